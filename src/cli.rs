@@ -1,0 +1,79 @@
+//! Command-line front end: clap definitions and the headless subcommands.
+//!
+//! Each subcommand lives in `src/cli/<name>.rs` with its `Args` and a `run` function; this file
+//! only dispatches. With no subcommand, fluxmap opens the TUI on its simulator.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+pub mod apply;
+pub mod calibrate;
+pub mod evaluate;
+pub mod grid;
+pub mod map;
+pub mod profiles;
+pub mod record;
+pub mod simulate;
+pub mod study;
+pub mod tui;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "fluxmap",
+    version,
+    about = "Calibrate a 3-axis fluxgate from a hand spin and map buried iron from a walked survey",
+    long_about = "fluxmap turns a low-cost 3-axis fluxgate magnetometer into a survey instrument.\n\
+                  With no subcommand it opens the guided field workflow on its built-in simulator."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Fit a calibration from one or more hand spins and save it as a profile.
+    Calibrate(calibrate::Args),
+    /// Apply a calibration to a recording: writes t,x,y,z,total in corrected nT.
+    Apply(apply::Args),
+    /// Measure how well a calibration holds on recordings, or compare strategies.
+    Evaluate(evaluate::Args),
+    /// Simulate a sensor: a hand spin, a static hold or a walked survey.
+    Simulate(simulate::Args),
+    /// The hardware study: sweep bandwidth, averaging, rate and spin through the calibration.
+    Study(study::Args),
+    /// Turn a walked survey into an anomaly grid and a target list.
+    Map(map::Args),
+    /// Grid data that are already positioned (x, y, value columns).
+    Grid(grid::Args),
+    /// Record from a source into a session, headless.
+    Record(record::Args),
+    /// List or show sensor and calibration profiles.
+    Profiles(profiles::Args),
+    /// The guided field workflow in the terminal.
+    Tui(tui::Args),
+}
+
+/// Runs the parsed command line; errors are printed with their causes and give exit code 1.
+pub fn run(cli: Cli) -> ExitCode {
+    let result = match cli.command {
+        None => tui::run(tui::Args::default()),
+        Some(Command::Calibrate(a)) => calibrate::run(a),
+        Some(Command::Apply(a)) => apply::run(a),
+        Some(Command::Evaluate(a)) => evaluate::run(a),
+        Some(Command::Simulate(a)) => simulate::run(a),
+        Some(Command::Study(a)) => study::run(a),
+        Some(Command::Map(a)) => map::run(a),
+        Some(Command::Grid(a)) => grid::run(a),
+        Some(Command::Record(a)) => record::run(a),
+        Some(Command::Profiles(a)) => profiles::run(a),
+        Some(Command::Tui(a)) => tui::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("fluxmap: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

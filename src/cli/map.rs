@@ -1,0 +1,8 @@
+//! `fluxmap map` (not built yet).
+
+#[derive(Debug, Default, clap::Args)]
+pub struct Args {}
+
+pub fn run(_args: Args) -> anyhow::Result<()> {
+    anyhow::bail!("'fluxmap map' is not built yet")
+}

@@ -1,0 +1,8 @@
+//! `fluxmap record` (not built yet).
+
+#[derive(Debug, Default, clap::Args)]
+pub struct Args {}
+
+pub fn run(_args: Args) -> anyhow::Result<()> {
+    anyhow::bail!("'fluxmap record' is not built yet")
+}

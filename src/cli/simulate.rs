@@ -1,0 +1,8 @@
+//! `fluxmap simulate` (not built yet).
+
+#[derive(Debug, Default, clap::Args)]
+pub struct Args {}
+
+pub fn run(_args: Args) -> anyhow::Result<()> {
+    anyhow::bail!("'fluxmap simulate' is not built yet")
+}

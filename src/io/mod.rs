@@ -1,0 +1,5 @@
+//! Edges of the system: readers and writers, sources, sessions, profiles, exports.
+
+pub mod atomic;
+pub mod profiles;
+pub mod readers;

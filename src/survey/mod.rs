@@ -1,0 +1,1 @@
+//! Pure survey processing: plan, segmentation, positions, levelling, gridding, targets.

@@ -1,0 +1,1 @@
+//! The ratatui field workflow: app state machine, screens, widgets, keys, theme.
