@@ -123,7 +123,7 @@ impl Calibration {
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Self, String> {
         let c: Calibration =
             toml::from_str(text).map_err(|e| format!("calibration {source_name}: {e}"))?;
-        if !c.correction().is_finite() || !(c.field_nt.is_finite() && c.field_nt > 0.0) {
+        if !(c.correction().is_finite() && c.field_nt.is_finite() && c.field_nt > 0.0) {
             return Err(format!(
                 "calibration {source_name}: matrix, offset_nt and field_nt must be finite (field_nt > 0)"
             ));
