@@ -1,1 +1,207 @@
-//! dynamics
+//! Dynamics: what the sensor's low-pass and the converter's averaging do to a turning sensor.
+//!
+//! A linear filter with impulse response g turns the true field h(t) into
+//! `(g * h)(t) ≈ h(t − μ) + (σ²/2) ḧ(t)`, where μ and σ² are the mean and variance of g.
+//! The delay μ keeps readings on the ellipsoid; the second term pulls them inside it by an
+//! amount that grows with the square of the turn rate, so fast turns bias an ellipsoid fit.
+//! fluxmap compensates readings by `h − c ḧ` with the smear `c = σ²/2` (from the profile, then
+//! refined on the spin itself) and leaves out what turns too fast to compensate.
+
+use crate::sample::{Sample, norm3};
+
+/// Variance of the impulse response of an n-th order Butterworth low-pass at `bandwidth_hz`, s².
+///
+/// For H(s) = 1/(1 + a₁s + a₂s² + …) the variance is a₁² − 2a₂; for a Butterworth filter of
+/// order ≥ 2 that is exactly zero (its |H|² is maximally flat), for a single pole it is 1/ω_c².
+pub fn filter_variance_s2(bandwidth_hz: f64, order: u32) -> f64 {
+    if !(bandwidth_hz.is_finite() && bandwidth_hz > 0.0) {
+        return 0.0;
+    }
+    let wc = 2.0 * std::f64::consts::PI * bandwidth_hz;
+    match order {
+        1 => 1.0 / (wc * wc),
+        _ => 0.0,
+    }
+}
+
+/// Variance of a converter that outputs the mean of its last `k` samples at `rate_hz`, s².
+pub fn averaging_variance_s2(k: u32, rate_hz: f64) -> f64 {
+    if k <= 1 || !(rate_hz.is_finite() && rate_hz > 0.0) {
+        return 0.0;
+    }
+    let k = k as f64;
+    (k * k - 1.0) / (12.0 * rate_hz * rate_hz)
+}
+
+/// The smear coefficient c = σ²/2 of the whole chain, s².
+pub fn smear_prior_s2(
+    bandwidth_hz: Option<f64>,
+    order: u32,
+    internal_avg: u32,
+    rate_hz: f64,
+) -> f64 {
+    let filt = bandwidth_hz.map_or(0.0, |b| filter_variance_s2(b, order));
+    0.5 * (filt + averaging_variance_s2(internal_avg, rate_hz))
+}
+
+/// Inward bias of |B| a turn at `rate_rad_s` causes for smear `c`, nT (uncompensated).
+pub fn smear_bias_nt(smear_s2: f64, rate_rad_s: f64, field_nt: f64) -> f64 {
+    smear_s2 * rate_rad_s * rate_rad_s * field_nt
+}
+
+/// Turn rate at which the uncompensated bias reaches `bias_nt`, rad/s (∞ for no smear).
+pub fn rate_for_bias_rad_s(smear_s2: f64, bias_nt: f64, field_nt: f64) -> f64 {
+    if smear_s2 <= 0.0 || field_nt <= 0.0 {
+        f64::INFINITY
+    } else {
+        (bias_nt / (smear_s2 * field_nt)).sqrt()
+    }
+}
+
+/// Half-width of the derivative window in samples: about 20 ms, at least 2, at most 16.
+pub fn derivative_half_window(rate_hz: f64) -> usize {
+    ((0.02 * rate_hz).round() as usize).clamp(2, 16)
+}
+
+/// Local quadratic (Savitzky–Golay) second derivatives, nT/s², and first derivatives, nT/s.
+///
+/// `None` where the window runs off the ends or over a gap in the time stamps (a spacing
+/// outside 0.5–1.5 × the nominal `dt_s`).
+pub struct Derivatives {
+    pub first: Vec<Option<[f64; 3]>>,
+    pub second: Vec<Option<[f64; 3]>>,
+}
+
+pub fn derivatives(samples: &[Sample], dt_s: f64, half: usize) -> Derivatives {
+    let n = samples.len();
+    let mut first = vec![None; n];
+    let mut second = vec![None; n];
+    if n < 2 * half + 1 || !(dt_s > 0.0) {
+        return Derivatives { first, second };
+    }
+    let k = half as f64;
+    let m = k * (k + 1.0) / 3.0; // mean of j² over the window
+    let sum_j2: f64 = (1..=half).map(|j| 2.0 * (j * j) as f64).sum();
+    let sum_q2: f64 = (-(half as i64)..=half as i64)
+        .map(|j| ((j * j) as f64 - m).powi(2))
+        .sum();
+    // A run of good spacings tells whether the window around i is free of gaps.
+    let good_gap: Vec<bool> = samples
+        .windows(2)
+        .map(|w| {
+            let d = w[1].t - w[0].t;
+            d > 0.5 * dt_s && d < 1.5 * dt_s
+        })
+        .collect();
+    let mut bad_prefix = vec![0usize; good_gap.len() + 1];
+    for (i, g) in good_gap.iter().enumerate() {
+        bad_prefix[i + 1] = bad_prefix[i] + usize::from(!g);
+    }
+    let inv_d1 = 1.0 / (sum_j2 * dt_s);
+    let inv_d2 = 2.0 / (sum_q2 * dt_s * dt_s);
+    for i in half..n - half {
+        if bad_prefix[i + half] - bad_prefix[i - half] > 0 {
+            continue;
+        }
+        let centre = samples[i].raw;
+        let mut d1 = [0.0; 3];
+        let mut d2 = [0.0; 3];
+        for j in -(half as i64)..=half as i64 {
+            let v = samples[(i as i64 + j) as usize].raw;
+            let jf = j as f64;
+            let q = jf * jf - m;
+            for a in 0..3 {
+                let x = v[a] - centre[a];
+                d1[a] += jf * x;
+                d2[a] += q * x;
+            }
+        }
+        first[i] = Some([d1[0] * inv_d1, d1[1] * inv_d1, d1[2] * inv_d1]);
+        second[i] = Some([d2[0] * inv_d2, d2[1] * inv_d2, d2[2] * inv_d2]);
+    }
+    Derivatives { first, second }
+}
+
+/// Turn rate of each sample, rad/s, from the first derivative of the field about `centre_nt`:
+/// the tangential part of ḣ divided by |h − centre|.
+pub fn turn_rates_rad_s(
+    samples: &[Sample],
+    first: &[Option<[f64; 3]>],
+    centre_nt: [f64; 3],
+) -> Vec<f64> {
+    samples
+        .iter()
+        .zip(first)
+        .map(|(s, d)| match d {
+            Some(d) => {
+                let v = [
+                    s.raw[0] - centre_nt[0],
+                    s.raw[1] - centre_nt[1],
+                    s.raw[2] - centre_nt[2],
+                ];
+                let r = norm3(v);
+                if r <= 0.0 {
+                    return f64::NAN;
+                }
+                let radial = (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / r;
+                let total2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                (total2 - radial * radial).max(0.0).sqrt() / r
+            }
+            None => f64::NAN,
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn single_pole_variance_is_one_over_omega_squared() {
+        let v = filter_variance_s2(30.0, 1);
+        let tau = 1.0 / (2.0 * std::f64::consts::PI * 30.0);
+        assert!((v - tau * tau).abs() < 1e-15);
+        assert_eq!(filter_variance_s2(30.0, 2), 0.0);
+    }
+
+    #[test]
+    fn boxcar_variance_known_answer() {
+        // 5 samples at 1 Hz: offsets −2..2 s, variance 2 s².
+        assert!((averaging_variance_s2(5, 1.0) - 2.0).abs() < 1e-12);
+        assert_eq!(averaging_variance_s2(1, 250.0), 0.0);
+    }
+
+    #[test]
+    fn derivatives_of_a_circle() {
+        // h = R (cos ωt, sin ωt, 0): |ḣ| = Rω, ḧ = −ω² h.
+        let (r, w, fs) = (45_000.0, 1.5, 1000.0);
+        let s: Vec<Sample> = (0..2000)
+            .map(|i| {
+                let t = i as f64 / fs;
+                Sample::new(t, [r * (w * t).cos(), r * (w * t).sin(), 0.0])
+            })
+            .collect();
+        let d = derivatives(&s, 1.0 / fs, 10);
+        let i = 1000;
+        let d2 = d.second[i].unwrap();
+        let expect = [-w * w * s[i].raw[0], -w * w * s[i].raw[1]];
+        assert!((d2[0] - expect[0]).abs() < 1e-3 * r * w * w);
+        assert!((d2[1] - expect[1]).abs() < 1e-3 * r * w * w);
+        let rates = turn_rates_rad_s(&s, &d.first, [0.0; 3]);
+        assert!((rates[i] - w).abs() < 1e-4, "{}", rates[i]);
+        assert!(d.second[3].is_none());
+    }
+
+    #[test]
+    fn a_gap_in_time_stamps_blanks_the_window() {
+        let mut s: Vec<Sample> = (0..100)
+            .map(|i| Sample::new(i as f64 * 0.01, [1.0, 2.0, 3.0]))
+            .collect();
+        for x in s.iter_mut().skip(50) {
+            x.t += 1.0;
+        }
+        let d = derivatives(&s, 0.01, 3);
+        assert!(d.second[50].is_none() && d.second[47].is_none());
+        assert!(d.second[40].is_some() && d.second[60].is_some());
+    }
+}

@@ -2,10 +2,18 @@
 
 use super::calibration::{Calibration, Correction, LeftOutCount};
 use super::coverage::SphereCoverage;
+use super::dynamics::{
+    derivative_half_window, derivatives, rate_for_bias_rad_s, smear_bias_nt, smear_prior_s2,
+    turn_rates_rad_s,
+};
 use super::error::CalibError;
+use super::fit::{Ellipsoid, centroid_frame, fit_ellipsoid};
+use super::moments::Moments;
+use super::quality::median_spacing_s;
 use super::quality::{Histogram, Quality};
+use super::refine::{RefineInput, UnitModel, refine};
 use crate::profile::SensorProfile;
-use crate::sample::Sample;
+use crate::sample::{Sample, norm3};
 
 /// How the corrected sphere's radius is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -181,10 +189,490 @@ impl CalibReport {
     }
 }
 
+/// Smear below which dynamics are not worth compensating: the bias of a one-turn-per-second
+/// spin stays under this many nT.
+const NEGLIGIBLE_SMEAR_BIAS_NT: f64 = 0.05;
+/// Readings whose uncompensated smear would exceed this are left out as too fast.
+const MAX_COMPENSATED_BIAS_NT: f64 = 50.0;
+/// No hand turns a sensor faster than this; faster readings are glitches.
+const MAX_HAND_RATE_RAD_S: f64 = 4.0 * std::f64::consts::PI;
+/// The refinement works on at most this many points (a stride through the spin).
+const MAX_REFINE_POINTS: usize = 200_000;
+/// Residuals beyond this many robust standard deviations are outliers.
+const OUTLIER_SIGMAS: f64 = 8.0;
+
 /// Fits a calibration to one recording (or several united into one slice).
 pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibReport, CalibError> {
-    let _ = (samples, options);
-    unimplemented!("calibration engine lands in the next commit")
+    let total = samples.len();
+    let finite: Vec<Sample> = samples.iter().copied().filter(Sample::is_finite).collect();
+    let mut left_out = Vec::new();
+    push_left_out(
+        &mut left_out,
+        LeftOutReason::NonFinite,
+        total - finite.len(),
+    );
+    if finite.is_empty() {
+        return Err(CalibError::NoFiniteValues);
+    }
+    if finite.len() < options.min_samples {
+        return Err(CalibError::TooFewSamples {
+            got: finite.len(),
+            need: options.min_samples,
+        });
+    }
+    check_geometry(&finite)?;
+
+    let times: Vec<f64> = finite.iter().map(|s| s.t).collect();
+    let dt_s = median_spacing_s(&times);
+    let rate_hz = if dt_s.is_finite() && dt_s > 0.0 {
+        1.0 / dt_s
+    } else {
+        f64::NAN
+    };
+
+    // First algebraic fit of everything: the centre and radius for what follows.
+    let first = fit_with_coverage_check(&finite, options)?;
+    let rough_field_nt = rms_radius_nt(&finite, first.centre_nt);
+
+    // Dynamics: what the filter and converter smear, and which readings turn too fast.
+    let smear0 = if options.dynamics {
+        smear_prior_s2(
+            options.bandwidth_hz,
+            options.filter_order,
+            options.internal_avg,
+            rate_hz,
+        )
+    } else {
+        0.0
+    };
+    let use_dynamics = options.dynamics
+        && rate_hz.is_finite()
+        && smear_bias_nt(smear0, 2.0 * std::f64::consts::PI, rough_field_nt)
+            > NEGLIGIBLE_SMEAR_BIAS_NT;
+    let half = derivative_half_window(if rate_hz.is_finite() { rate_hz } else { 1.0 });
+    let (second, rates) = if use_dynamics {
+        let d = derivatives(&finite, dt_s, half);
+        let rates = turn_rates_rad_s(&finite, &d.first, first.centre_nt);
+        (d.second, rates)
+    } else {
+        (
+            Vec::new(),
+            cheap_turn_rates_rad_s(&finite, first.centre_nt, half),
+        )
+    };
+    let median_rate_deg_s = median_finite(&rates).to_degrees();
+
+    let mut keep: Vec<bool> = vec![true; finite.len()];
+    if use_dynamics {
+        let limit = rate_for_bias_rad_s(smear0, MAX_COMPENSATED_BIAS_NT, rough_field_nt)
+            .min(MAX_HAND_RATE_RAD_S);
+        let mut too_fast = 0;
+        for (i, k) in keep.iter_mut().enumerate() {
+            let fast = !(rates[i] <= limit) || second[i].is_none();
+            if fast {
+                *k = false;
+                too_fast += 1;
+            }
+        }
+        if too_fast * 2 > finite.len() {
+            return Err(CalibError::TooFast {
+                left_out: too_fast,
+                total,
+            });
+        }
+        push_left_out(&mut left_out, LeftOutReason::TooFast, too_fast);
+    }
+
+    let mut used: Vec<Sample> = select(&finite, &keep);
+    let mut used_dd: Vec<[f64; 3]> = if use_dynamics {
+        select_opt(&second, &keep)
+    } else {
+        Vec::new()
+    };
+    let mut ellipsoid = if used.len() == finite.len() {
+        first
+    } else {
+        fit_with_coverage_check(&used, options)?
+    };
+    let mut method = String::from("ellipsoid-rms");
+    let mut correction_unit = ellipsoid.unit_correction();
+    let mut smear_s2 = 0.0;
+
+    if options.refine {
+        method.push_str(" + lm-refine");
+        if use_dynamics {
+            method.push_str(" + dynamics");
+        }
+        let (c, s) = refine_in_frame(&used, &used_dd, &ellipsoid, smear0, use_dynamics);
+        correction_unit = c;
+        smear_s2 = s;
+        // Outliers: spikes and passing iron, judged against the refined fit; then once more.
+        let residuals = unit_residuals(&used, &used_dd, &correction_unit, smear_s2);
+        let sigma = 1.4826 * median_abs(&residuals);
+        let cut = OUTLIER_SIGMAS * sigma;
+        let outlier: Vec<bool> = residuals.iter().map(|r| r.abs() > cut).collect();
+        let n_out = outlier.iter().filter(|&&o| o).count();
+        if n_out > 0 && sigma > 0.0 {
+            let inlier: Vec<bool> = outlier.iter().map(|o| !o).collect();
+            used = select(&used, &inlier);
+            if use_dynamics {
+                used_dd = select(&used_dd, &inlier);
+            }
+            push_left_out(&mut left_out, LeftOutReason::Outlier, n_out);
+            ellipsoid = fit_with_coverage_check(&used, options)?;
+            let (c, s) = refine_in_frame(&used, &used_dd, &ellipsoid, smear_s2, use_dynamics);
+            correction_unit = c;
+            smear_s2 = s;
+        }
+    }
+    if used.len() < options.min_samples {
+        return Err(CalibError::TooFewSamples {
+            got: used.len(),
+            need: options.min_samples,
+        });
+    }
+
+    let field_nt = match options.normalize {
+        Normalize::Rms => rms_radius_after_nt(&used, &correction_unit, &ellipsoid),
+        Normalize::Volume => {
+            // The equal-volume radius of the ellipsoid the unit correction maps to the sphere.
+            let m = super::fit::from_rows(&correction_unit.matrix);
+            m.determinant().abs().powf(-1.0 / 3.0)
+        }
+        Normalize::Field(f) => f,
+    };
+    if !(field_nt.is_finite() && field_nt > 0.0) {
+        return Err(CalibError::NotAnEllipsoid {
+            shape: "degenerate",
+        });
+    }
+    let correction = correction_unit.scaled(field_nt);
+    if !correction.is_finite() {
+        return Err(CalibError::NotAnEllipsoid {
+            shape: "degenerate",
+        });
+    }
+
+    let coverage = coverage_of(&used, &correction);
+    if coverage.fraction() < options.min_coverage {
+        return Err(CalibError::TooLittleCoverage {
+            coverage_pct: 100.0 * coverage.fraction(),
+            need_pct: 100.0 * options.min_coverage,
+        });
+    }
+
+    let used_times: Vec<f64> = used.iter().map(|s| s.t).collect();
+    let raw_mag: Vec<f64> = used.iter().map(Sample::magnitude_nt).collect();
+    let cor_mag: Vec<f64> = used
+        .iter()
+        .map(|s| correction.magnitude_nt(s.raw))
+        .collect();
+    let quality_before = Quality::of_magnitudes(&raw_mag, &used_times, options.window_s);
+    let quality_after = Quality::of_magnitudes(&cor_mag, &used_times, options.window_s);
+    let residuals: Vec<f64> = cor_mag.iter().map(|m| m - field_nt).collect();
+
+    let mut report = CalibReport {
+        correction,
+        field_nt,
+        normalize: options.normalize,
+        method,
+        smear_s2,
+        samples_total: total,
+        samples_used: used.len(),
+        left_out,
+        quality_before,
+        quality_after,
+        coverage,
+        condition_number: ellipsoid.condition_number,
+        residual_histogram: Histogram::of(&residuals, 21),
+        median_rate_deg_s,
+        warnings: Vec::new(),
+    };
+    report.warnings = warnings_for(&report, rough_field_nt);
+    Ok(report)
+}
+
+fn push_left_out(list: &mut Vec<LeftOut>, reason: LeftOutReason, count: usize) {
+    if count > 0 {
+        list.push(LeftOut { reason, count });
+    }
+}
+
+fn select<T: Copy>(items: &[T], keep: &[bool]) -> Vec<T> {
+    items
+        .iter()
+        .zip(keep)
+        .filter(|(_, k)| **k)
+        .map(|(x, _)| *x)
+        .collect()
+}
+
+fn select_opt(items: &[Option<[f64; 3]>], keep: &[bool]) -> Vec<[f64; 3]> {
+    items
+        .iter()
+        .zip(keep)
+        .filter(|(_, k)| **k)
+        .map(|(x, _)| x.unwrap_or([0.0; 3]))
+        .collect()
+}
+
+/// Refuses static and planar spins before any fit is tried.
+fn check_geometry(samples: &[Sample]) -> Result<(), CalibError> {
+    let n = samples.len() as f64;
+    let mut mean = [0.0; 3];
+    for s in samples {
+        for a in 0..3 {
+            mean[a] += s.raw[a] / n;
+        }
+    }
+    let mut cov = nalgebra::Matrix3::<f64>::zeros();
+    for s in samples {
+        let d = nalgebra::Vector3::new(s.raw[0] - mean[0], s.raw[1] - mean[1], s.raw[2] - mean[2]);
+        cov += d * d.transpose() / n;
+    }
+    let spread = cov.trace().max(0.0).sqrt();
+    let spread_deg = spread.atan2(norm3(mean)).to_degrees();
+    if spread_deg < 3.0 {
+        return Err(CalibError::Static { spread_deg });
+    }
+    let eig = nalgebra::SymmetricEigen::new(cov);
+    let lo = eig.eigenvalues.min().max(0.0);
+    let hi = eig.eigenvalues.max();
+    let thin_pct = 100.0 * (lo / hi).sqrt();
+    if thin_pct < 5.0 {
+        return Err(CalibError::Planar { thin_pct });
+    }
+    Ok(())
+}
+
+/// The algebraic fit; when it fails on a spin that covered too little of the sphere, says that
+/// instead (the surveyor can fix coverage, not a quadric).
+fn fit_with_coverage_check(
+    samples: &[Sample],
+    options: &CalibOptions,
+) -> Result<Ellipsoid, CalibError> {
+    let mut m = Moments::new();
+    m.add_samples(samples);
+    match fit_ellipsoid(&m) {
+        Ok(e) => Ok(e),
+        Err(err) => {
+            let centre = centroid_frame(&m).map(|f| f.centre_nt).unwrap_or([0.0; 3]);
+            let mut cov = SphereCoverage::default();
+            for s in samples {
+                cov.add([
+                    s.raw[0] - centre[0],
+                    s.raw[1] - centre[1],
+                    s.raw[2] - centre[2],
+                ]);
+            }
+            if cov.fraction() < options.min_coverage {
+                Err(CalibError::TooLittleCoverage {
+                    coverage_pct: 100.0 * cov.fraction(),
+                    need_pct: 100.0 * options.min_coverage,
+                })
+            } else {
+                Err(err)
+            }
+        }
+    }
+}
+
+/// LM refinement in the centroid frame of `samples`; returns the unit-sphere correction in raw
+/// nT and the smear. Keeps the algebraic fit when refinement does not lower the residual.
+fn refine_in_frame(
+    samples: &[Sample],
+    second_nt: &[[f64; 3]],
+    start: &Ellipsoid,
+    smear0: f64,
+    use_dynamics: bool,
+) -> (Correction, f64) {
+    let mut m = Moments::new();
+    m.add_samples(samples);
+    let Ok(frame) = centroid_frame(&m) else {
+        return (start.unit_correction(), 0.0);
+    };
+    let stride = samples.len().div_ceil(MAX_REFINE_POINTS).max(1);
+    let s = frame.scale_nt;
+    let u: Vec<[f64; 3]> = samples
+        .iter()
+        .step_by(stride)
+        .map(|x| frame.to_unit(x.raw))
+        .collect();
+    let u_dd: Vec<[f64; 3]> = if use_dynamics {
+        second_nt
+            .iter()
+            .step_by(stride)
+            .map(|a| [a[0] / s, a[1] / s, a[2] / s])
+            .collect()
+    } else {
+        Vec::new()
+    };
+    // The algebraic fit in this frame: L = s · M_raw, u₀ = (b − c) / s.
+    let unit = start.unit_correction();
+    let l = super::fit::from_rows(&unit.matrix) * s;
+    let u0 = nalgebra::Vector3::new(
+        (unit.offset_nt[0] - frame.centre_nt[0]) / s,
+        (unit.offset_nt[1] - frame.centre_nt[1]) / s,
+        (unit.offset_nt[2] - frame.centre_nt[2]) / s,
+    );
+    let start_model = UnitModel {
+        l,
+        u0,
+        smear_s2: if use_dynamics { smear0 } else { 0.0 },
+    };
+    let out = refine(start_model, &RefineInput { u: &u, u_dd: &u_dd }, 50);
+    let model = if out.rms_after < out.rms_before {
+        out.model
+    } else {
+        start_model
+    };
+    let l_raw = model.l / s;
+    let b = [
+        frame.centre_nt[0] + s * model.u0[0],
+        frame.centre_nt[1] + s * model.u0[1],
+        frame.centre_nt[2] + s * model.u0[2],
+    ];
+    (
+        Correction {
+            matrix: super::fit::to_rows(&l_raw),
+            offset_nt: b,
+        },
+        model.smear_s2,
+    )
+}
+
+/// |M (h − c ḧ − b)| − 1 per sample for a unit-sphere correction.
+fn unit_residuals(
+    samples: &[Sample],
+    second_nt: &[[f64; 3]],
+    unit: &Correction,
+    smear_s2: f64,
+) -> Vec<f64> {
+    samples
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let h = match second_nt.get(i) {
+                Some(a) => [
+                    s.raw[0] - smear_s2 * a[0],
+                    s.raw[1] - smear_s2 * a[1],
+                    s.raw[2] - smear_s2 * a[2],
+                ],
+                None => s.raw,
+            };
+            unit.magnitude_nt(h) - 1.0
+        })
+        .collect()
+}
+
+/// RMS of |h − centre| over the samples, nT.
+fn rms_radius_nt(samples: &[Sample], centre_nt: [f64; 3]) -> f64 {
+    let ss: f64 = samples
+        .iter()
+        .map(|s| {
+            (0..3)
+                .map(|a| (s.raw[a] - centre_nt[a]).powi(2))
+                .sum::<f64>()
+        })
+        .sum();
+    (ss / samples.len().max(1) as f64).sqrt()
+}
+
+/// The RMS radius normalisation: the corrected sphere gets the RMS distance of the raw readings
+/// from the fitted centre, so |B| keeps the sensor's own scale.
+fn rms_radius_after_nt(samples: &[Sample], unit: &Correction, _e: &Ellipsoid) -> f64 {
+    rms_radius_nt(samples, unit.offset_nt)
+}
+
+fn coverage_of(samples: &[Sample], correction: &Correction) -> SphereCoverage {
+    let mut c = SphereCoverage::default();
+    for s in samples {
+        c.add(correction.apply(s.raw));
+    }
+    c
+}
+
+/// Turn rates from the angle between readings `half` samples either side (no smoothing).
+fn cheap_turn_rates_rad_s(samples: &[Sample], centre_nt: [f64; 3], half: usize) -> Vec<f64> {
+    let n = samples.len();
+    let dir = |s: &Sample| {
+        let v = [
+            s.raw[0] - centre_nt[0],
+            s.raw[1] - centre_nt[1],
+            s.raw[2] - centre_nt[2],
+        ];
+        let r = norm3(v);
+        [v[0] / r, v[1] / r, v[2] / r]
+    };
+    (0..n)
+        .map(|i| {
+            if i < half || i + half >= n {
+                return f64::NAN;
+            }
+            let (a, b) = (&samples[i - half], &samples[i + half]);
+            let dt = b.t - a.t;
+            let (da, db) = (dir(a), dir(b));
+            let cos = (da[0] * db[0] + da[1] * db[1] + da[2] * db[2]).clamp(-1.0, 1.0);
+            if dt > 0.0 { cos.acos() / dt } else { f64::NAN }
+        })
+        .collect()
+}
+
+fn median_finite(v: &[f64]) -> f64 {
+    let mut f: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if f.is_empty() {
+        return f64::NAN;
+    }
+    let mid = f.len() / 2;
+    *f.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
+fn median_abs(v: &[f64]) -> f64 {
+    let a: Vec<f64> = v.iter().map(|x| x.abs()).collect();
+    median_finite(&a)
+}
+
+fn warnings_for(r: &CalibReport, rough_field_nt: f64) -> Vec<String> {
+    let mut w = Vec::new();
+    let cov = 100.0 * r.coverage.fraction();
+    if cov < 70.0 {
+        w.push(format!(
+            "only {cov:.0} % of orientations covered: the fit extrapolates to the rest; spin again through the missing directions"
+        ));
+    }
+    let (up, down) = r.coverage.hemisphere_fractions();
+    if (up - down).abs() > 0.4 {
+        w.push(format!(
+            "one hemisphere is much better covered ({:.0} % against {:.0} %): turn the sensor upside down too",
+            100.0 * up.max(down),
+            100.0 * up.min(down)
+        ));
+    }
+    let left = r.samples_left_out();
+    if left * 10 > r.samples_total {
+        w.push(format!(
+            "{left} of {} samples were left out; see the reasons below",
+            r.samples_total
+        ));
+    }
+    if let Normalize::Field(f) = r.normalize
+        && (rough_field_nt / f - 1.0).abs() > 0.1
+    {
+        w.push(format!(
+            "the spin's own radius ({rough_field_nt:.0} nT) is {:.0} % off the expected field ({f:.0} nT): check the units and the place",
+            100.0 * (rough_field_nt / f - 1.0)
+        ));
+    }
+    if r.smear_s2 > 0.0 {
+        let bias = smear_bias_nt(r.smear_s2, r.median_rate_deg_s.to_radians(), r.field_nt);
+        if bias > 1.0 {
+            w.push(format!(
+                "the spin was fast for this sensor: about {bias:.1} nT of filter smear was compensated at the median rate of {:.0} °/s; spin more slowly for the best result",
+                r.median_rate_deg_s
+            ));
+        }
+    }
+    w
 }
 
 /// A live fit of the spin so far, from the accumulated moments.

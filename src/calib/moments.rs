@@ -1,1 +1,346 @@
-//! moments
+//! Streaming moments of a spin: the power sums of every monomial of degree ≤ 4 of the readings.
+//!
+//! Those 35 sums are all the algebraic ellipsoid fit needs (its normal equations are built from
+//! products of degree-2 monomials), so the live screen re-fits every second without re-reading
+//! old samples. Readings are centred and scaled into a frame `u = (h − c) / s` with |u| ≈ 1, so
+//! the sums stay well conditioned at |B| ≈ 45,000 nT; two accumulators in different frames are
+//! merged by re-expressing one in the other's frame (binomial expansion), which also lets the
+//! live fit move the frame to the fitted centre.
+
+/// Exponents (i, j, k) of x^i y^j z^k, i + j + k ≤ 4, in a fixed order.
+pub const MONOMIALS: usize = 35;
+
+/// The 35 exponent triples, ordered by total degree.
+pub fn exponents() -> &'static [[u8; 3]; MONOMIALS] {
+    static E: std::sync::OnceLock<[[u8; 3]; MONOMIALS]> = std::sync::OnceLock::new();
+    E.get_or_init(|| {
+        let mut e = [[0u8; 3]; MONOMIALS];
+        let mut n = 0;
+        for deg in 0..=4u8 {
+            for i in (0..=deg).rev() {
+                for j in (0..=deg - i).rev() {
+                    e[n] = [i, j, deg - i - j];
+                    n += 1;
+                }
+            }
+        }
+        e
+    })
+}
+
+/// Index of x^i y^j z^k in the sums.
+pub fn index_of(i: u8, j: u8, k: u8) -> usize {
+    exponents()
+        .iter()
+        .position(|e| *e == [i, j, k])
+        .expect("exponent of degree ≤ 4")
+}
+
+/// The frame readings are accumulated in: `u = (h − centre_nt) / scale_nt`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    pub centre_nt: [f64; 3],
+    pub scale_nt: f64,
+}
+
+impl Frame {
+    #[inline]
+    pub fn to_unit(&self, h: [f64; 3]) -> [f64; 3] {
+        let s = 1.0 / self.scale_nt;
+        [
+            (h[0] - self.centre_nt[0]) * s,
+            (h[1] - self.centre_nt[1]) * s,
+            (h[2] - self.centre_nt[2]) * s,
+        ]
+    }
+
+    /// A frame for a batch: its mean as centre, its RMS distance from that (or |mean|, if larger)
+    /// as scale, so that later readings from other orientations still have |u| of order 1.
+    pub fn for_batch(batch: &[[f64; 3]]) -> Option<Frame> {
+        let n = batch.len();
+        if n == 0 {
+            return None;
+        }
+        let mut c = [0.0; 3];
+        for h in batch {
+            for a in 0..3 {
+                c[a] += h[a];
+            }
+        }
+        c.iter_mut().for_each(|v| *v /= n as f64);
+        let mut ss = 0.0;
+        for h in batch {
+            ss += (0..3).map(|a| (h[a] - c[a]).powi(2)).sum::<f64>();
+        }
+        let spread = (ss / n as f64).sqrt();
+        let scale = spread.max(crate::sample::norm3(c));
+        if !(scale.is_finite() && c.iter().all(|v| v.is_finite())) {
+            return None;
+        }
+        Some(Frame {
+            centre_nt: c,
+            scale_nt: if scale > 0.0 { scale } else { 1.0 },
+        })
+    }
+}
+
+/// Power sums Σ u^e over the samples, for every exponent triple e of degree ≤ 4.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Moments {
+    frame: Option<Frame>,
+    sums: [f64; MONOMIALS],
+}
+
+impl Default for Moments {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Samples summed into a local block before it is added to the totals (pairwise-style
+/// summation: the error grows with log of the count, not with the count).
+const BLOCK: usize = 1024;
+
+impl Moments {
+    /// An empty accumulator; its frame is set by the first batch.
+    pub fn new() -> Self {
+        Moments {
+            frame: None,
+            sums: [0.0; MONOMIALS],
+        }
+    }
+
+    /// An empty accumulator in a given frame.
+    pub fn with_frame(frame: Frame) -> Self {
+        Moments {
+            frame: Some(frame),
+            sums: [0.0; MONOMIALS],
+        }
+    }
+
+    pub fn frame(&self) -> Option<Frame> {
+        self.frame
+    }
+
+    /// Number of samples accumulated.
+    pub fn count(&self) -> f64 {
+        self.sums[0]
+    }
+
+    /// Σ u^e for the exponent triple at `index`.
+    pub fn sum(&self, index: usize) -> f64 {
+        self.sums[index]
+    }
+
+    pub fn sums(&self) -> &[f64; MONOMIALS] {
+        &self.sums
+    }
+
+    /// Adds a batch of raw readings (nT). Non-finite readings must be filtered out before.
+    pub fn add_batch(&mut self, batch: &[[f64; 3]]) {
+        if batch.is_empty() {
+            return;
+        }
+        let frame = match self.frame {
+            Some(f) => f,
+            None => match Frame::for_batch(batch) {
+                Some(f) => {
+                    self.frame = Some(f);
+                    f
+                }
+                None => return,
+            },
+        };
+        for block in batch.chunks(BLOCK) {
+            let mut local = [0.0; MONOMIALS];
+            for &h in block {
+                accumulate_monomials(&mut local, frame.to_unit(h));
+            }
+            for (t, l) in self.sums.iter_mut().zip(local.iter()) {
+                *t += l;
+            }
+        }
+    }
+
+    /// Adds the readings of samples.
+    pub fn add_samples(&mut self, samples: &[crate::sample::Sample]) {
+        let raw: Vec<[f64; 3]> = samples.iter().map(|s| s.raw).collect();
+        self.add_batch(&raw);
+    }
+
+    /// The same moments expressed in another frame.
+    pub fn reframed(&self, to: Frame) -> Moments {
+        let Some(from) = self.frame else {
+            return Moments::with_frame(to);
+        };
+        // u' = (h − c') / s' = α u + β with α = s / s', β = (c − c') / s'.
+        let alpha = from.scale_nt / to.scale_nt;
+        let beta = [
+            (from.centre_nt[0] - to.centre_nt[0]) / to.scale_nt,
+            (from.centre_nt[1] - to.centre_nt[1]) / to.scale_nt,
+            (from.centre_nt[2] - to.centre_nt[2]) / to.scale_nt,
+        ];
+        let e = exponents();
+        let mut out = [0.0; MONOMIALS];
+        for (n, p) in e.iter().enumerate() {
+            let mut acc = 0.0;
+            for q0 in 0..=p[0] {
+                for q1 in 0..=p[1] {
+                    for q2 in 0..=p[2] {
+                        let coeff = binomial(p[0], q0)
+                            * binomial(p[1], q1)
+                            * binomial(p[2], q2)
+                            * alpha.powi((q0 + q1 + q2) as i32)
+                            * beta[0].powi((p[0] - q0) as i32)
+                            * beta[1].powi((p[1] - q1) as i32)
+                            * beta[2].powi((p[2] - q2) as i32);
+                        if coeff != 0.0 {
+                            acc += coeff * self.sums[index_of(q0, q1, q2)];
+                        }
+                    }
+                }
+            }
+            out[n] = acc;
+        }
+        Moments {
+            frame: Some(to),
+            sums: out,
+        }
+    }
+
+    /// Adds another accumulator (another batch or another spin) into this one.
+    pub fn merge(&mut self, other: &Moments) {
+        let Some(of) = other.frame else { return };
+        match self.frame {
+            None => *self = other.clone(),
+            Some(f) => {
+                let o = if of == f {
+                    other.clone()
+                } else {
+                    other.reframed(f)
+                };
+                for (a, b) in self.sums.iter_mut().zip(o.sums.iter()) {
+                    *a += b;
+                }
+            }
+        }
+    }
+}
+
+fn binomial(n: u8, k: u8) -> f64 {
+    const C: [[f64; 5]; 5] = [
+        [1.0, 0.0, 0.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0, 0.0, 0.0],
+        [1.0, 2.0, 1.0, 0.0, 0.0],
+        [1.0, 3.0, 3.0, 1.0, 0.0],
+        [1.0, 4.0, 6.0, 4.0, 1.0],
+    ];
+    C[n as usize][k as usize]
+}
+
+/// Adds every monomial of degree ≤ 4 of `u` into `acc`, in the order of [`exponents`].
+#[inline]
+fn accumulate_monomials(acc: &mut [f64; MONOMIALS], u: [f64; 3]) {
+    let [x, y, z] = u;
+    let (xx, yy, zz) = (x * x, y * y, z * z);
+    let (xy, xz, yz) = (x * y, x * z, y * z);
+    let m: [f64; MONOMIALS] = [
+        1.0,
+        // degree 1: x, y, z
+        x,
+        y,
+        z,
+        // degree 2: x², xy, xz, y², yz, z²
+        xx,
+        xy,
+        xz,
+        yy,
+        yz,
+        zz,
+        // degree 3
+        xx * x,
+        xx * y,
+        xx * z,
+        x * yy,
+        x * yz,
+        x * zz,
+        yy * y,
+        yy * z,
+        y * zz,
+        zz * z,
+        // degree 4
+        xx * xx,
+        xx * xy,
+        xx * xz,
+        xx * yy,
+        xx * yz,
+        xx * zz,
+        xy * yy,
+        xy * yz,
+        xy * zz,
+        xz * zz,
+        yy * yy,
+        yy * yz,
+        yy * zz,
+        yz * zz,
+        zz * zz,
+    ];
+    for (a, v) in acc.iter_mut().zip(m.iter()) {
+        *a += v;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn monomial(u: [f64; 3], e: [u8; 3]) -> f64 {
+        u[0].powi(e[0] as i32) * u[1].powi(e[1] as i32) * u[2].powi(e[2] as i32)
+    }
+
+    #[test]
+    fn exponent_order_matches_the_hand_written_monomials() {
+        let u = [0.3, -0.7, 1.1];
+        let mut acc = [0.0; MONOMIALS];
+        accumulate_monomials(&mut acc, u);
+        for (n, e) in exponents().iter().enumerate() {
+            assert!((acc[n] - monomial(u, *e)).abs() < 1e-12, "{e:?}");
+        }
+    }
+
+    #[test]
+    fn reframing_equals_accumulating_in_the_new_frame() {
+        let pts: Vec<[f64; 3]> = (0..500)
+            .map(|i| {
+                let a = i as f64 * 0.1;
+                [
+                    45_000.0 * a.cos() + 80.0,
+                    45_000.0 * a.sin() - 30.0,
+                    500.0 * a.sin(),
+                ]
+            })
+            .collect();
+        let f1 = Frame {
+            centre_nt: [100.0, 0.0, 0.0],
+            scale_nt: 40_000.0,
+        };
+        let f2 = Frame {
+            centre_nt: [-200.0, 50.0, 10.0],
+            scale_nt: 46_000.0,
+        };
+        let mut a = Moments::with_frame(f1);
+        a.add_batch(&pts);
+        let mut b = Moments::with_frame(f2);
+        b.add_batch(&pts);
+        let r = a.reframed(f2);
+        for n in 0..MONOMIALS {
+            let tol = 1e-9 * b.sum(n).abs().max(1.0);
+            assert!(
+                (r.sum(n) - b.sum(n)).abs() < tol,
+                "{n}: {} {}",
+                r.sum(n),
+                b.sum(n)
+            );
+        }
+    }
+}

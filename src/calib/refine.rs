@@ -1,1 +1,187 @@
-//! refine
+//! Geometric refinement: Levenberg–Marquardt on the magnitude residual |L (u − c ü − u₀)| − 1.
+//!
+//! Started from the algebraic fit, in the unit frame of the moments. L is symmetric (six
+//! parameters: the least-rotation correction), u₀ the centre, and c the dynamic smear (s²),
+//! which is estimated only when the caller gives second derivatives.
+
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+/// Points of a spin in the unit frame, with their second derivatives when dynamics are on.
+pub struct RefineInput<'a> {
+    pub u: &'a [[f64; 3]],
+    /// ü in unit-frame units per s², one per point (same length as `u`), or empty.
+    pub u_dd: &'a [[f64; 3]],
+}
+
+/// A correction in the unit frame: |L (u − c ü − u₀)| = 1 on the sphere.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UnitModel {
+    pub l: Matrix3<f64>,
+    pub u0: Vector3<f64>,
+    pub smear_s2: f64,
+}
+
+/// What the refinement did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RefineOutcome {
+    pub model: UnitModel,
+    pub rms_before: f64,
+    pub rms_after: f64,
+    pub iterations: usize,
+}
+
+const NP: usize = 10;
+
+impl UnitModel {
+    fn params(&self) -> SVector<f64, NP> {
+        let l = &self.l;
+        SVector::<f64, NP>::from_column_slice(&[
+            l[(0, 0)],
+            l[(1, 1)],
+            l[(2, 2)],
+            l[(0, 1)],
+            l[(0, 2)],
+            l[(1, 2)],
+            self.u0[0],
+            self.u0[1],
+            self.u0[2],
+            self.smear_s2,
+        ])
+    }
+
+    fn from_params(p: &SVector<f64, NP>) -> Self {
+        UnitModel {
+            l: Matrix3::new(p[0], p[3], p[4], p[3], p[1], p[5], p[4], p[5], p[2]),
+            u0: Vector3::new(p[6], p[7], p[8]),
+            smear_s2: p[9],
+        }
+    }
+
+    /// Residual |L (u − c ü − u₀)| − 1 of one point.
+    #[inline]
+    pub fn residual(&self, u: [f64; 3], u_dd: Option<[f64; 3]>) -> f64 {
+        let w = self.centred(u, u_dd);
+        (self.l * w).norm() - 1.0
+    }
+
+    #[inline]
+    fn centred(&self, u: [f64; 3], u_dd: Option<[f64; 3]>) -> Vector3<f64> {
+        let mut w = Vector3::new(u[0] - self.u0[0], u[1] - self.u0[1], u[2] - self.u0[2]);
+        if let Some(a) = u_dd {
+            w -= Vector3::new(a[0], a[1], a[2]) * self.smear_s2;
+        }
+        w
+    }
+}
+
+fn rms(model: &UnitModel, input: &RefineInput) -> f64 {
+    let n = input.u.len().max(1);
+    let ss: f64 = (0..input.u.len())
+        .map(|i| {
+            model
+                .residual(input.u[i], input.u_dd.get(i).copied())
+                .powi(2)
+        })
+        .sum();
+    (ss / n as f64).sqrt()
+}
+
+/// Accumulates JᵀJ and Jᵀr over all points.
+fn normal_equations(
+    model: &UnitModel,
+    input: &RefineInput,
+    with_smear: bool,
+) -> (SMatrix<f64, NP, NP>, SVector<f64, NP>) {
+    let mut jtj = SMatrix::<f64, NP, NP>::zeros();
+    let mut jtr = SVector::<f64, NP>::zeros();
+    for (i, &u) in input.u.iter().enumerate() {
+        let dd = input.u_dd.get(i).copied();
+        let w = model.centred(u, dd);
+        let y = model.l * w;
+        let n = y.norm();
+        if n <= 0.0 {
+            continue;
+        }
+        let r = n - 1.0;
+        let g = y / n; // dr/dy
+        let ly = model.l * g; // L symmetric: dr/dw = Lᵀ g
+        let mut j = [0.0; NP];
+        j[0] = g[0] * w[0];
+        j[1] = g[1] * w[1];
+        j[2] = g[2] * w[2];
+        j[3] = g[0] * w[1] + g[1] * w[0];
+        j[4] = g[0] * w[2] + g[2] * w[0];
+        j[5] = g[1] * w[2] + g[2] * w[1];
+        j[6] = -ly[0];
+        j[7] = -ly[1];
+        j[8] = -ly[2];
+        if with_smear && let Some(a) = dd {
+            j[9] = -(ly[0] * a[0] + ly[1] * a[1] + ly[2] * a[2]);
+        }
+        for p in 0..NP {
+            jtr[p] += j[p] * r;
+            for q in p..NP {
+                jtj[(p, q)] += j[p] * j[q];
+            }
+        }
+    }
+    for p in 0..NP {
+        for q in 0..p {
+            jtj[(p, q)] = jtj[(q, p)];
+        }
+    }
+    (jtj, jtr)
+}
+
+/// Refines `start` by Levenberg–Marquardt; keeps the start if nothing lowers the residual.
+pub fn refine(start: UnitModel, input: &RefineInput, max_iterations: usize) -> RefineOutcome {
+    let with_smear = !input.u_dd.is_empty();
+    let mut model = start;
+    if !with_smear {
+        model.smear_s2 = 0.0;
+    }
+    let rms_before = rms(&model, input);
+    let mut cost = rms_before;
+    let mut lambda = 1e-3;
+    let mut iterations = 0;
+    for _ in 0..max_iterations {
+        iterations += 1;
+        let (jtj, jtr) = normal_equations(&model, input, with_smear);
+        let mut improved = false;
+        for _ in 0..10 {
+            let mut a = jtj;
+            for p in 0..NP {
+                // Marquardt scaling, with a floor so an unobservable parameter stays put.
+                let d = jtj[(p, p)].max(1e-30);
+                a[(p, p)] += lambda * d + 1e-30;
+            }
+            if !with_smear {
+                a[(9, 9)] = 1.0;
+            }
+            let Some(step) = a.cholesky().map(|c| c.solve(&(-jtr))) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let trial = UnitModel::from_params(&(model.params() + step));
+            let trial_cost = rms(&trial, input);
+            if trial_cost.is_finite() && trial_cost < cost {
+                let gain = (cost - trial_cost) / cost.max(1e-300);
+                model = trial;
+                cost = trial_cost;
+                lambda = (lambda * 0.3).max(1e-12);
+                improved = gain > 1e-10;
+                break;
+            }
+            lambda *= 10.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    RefineOutcome {
+        model,
+        rms_before,
+        rms_after: cost,
+        iterations,
+    }
+}
