@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 pub mod apply;
 pub mod calibrate;
+pub mod common;
 pub mod evaluate;
 pub mod grid;
 pub mod map;

@@ -103,6 +103,8 @@ pub enum LeftOutReason {
     NonFinite,
     /// Turned faster than the sensor's bandwidth and converter averaging allow.
     TooFast,
+    /// Next to a gap in the time stamps (or the ends), where the turn cannot be measured.
+    TimeGap,
     /// Far off the fitted ellipsoid (a spike, a nearby iron object passing).
     Outlier,
 }
@@ -112,6 +114,9 @@ impl LeftOutReason {
         match self {
             LeftOutReason::NonFinite => "not a finite number",
             LeftOutReason::TooFast => "turned too fast for the sensor's bandwidth",
+            LeftOutReason::TimeGap => {
+                "next to a gap in the time stamps, where the turn rate is unknown"
+            }
             LeftOutReason::Outlier => "far off the fitted ellipsoid (spike or nearby iron)",
         }
     }
@@ -267,13 +272,17 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         let limit = rate_for_bias_rad_s(smear0, MAX_COMPENSATED_BIAS_NT, rough_field_nt)
             .min(MAX_HAND_RATE_RAD_S);
         let mut too_fast = 0;
+        let mut gap = 0;
         for (i, k) in keep.iter_mut().enumerate() {
-            let fast = !(rates[i] <= limit) || second[i].is_none();
-            if fast {
+            if second[i].is_none() {
+                *k = false;
+                gap += 1;
+            } else if !(rates[i] <= limit) {
                 *k = false;
                 too_fast += 1;
             }
         }
+        push_left_out(&mut left_out, LeftOutReason::TimeGap, gap);
         if too_fast * 2 > finite.len() {
             return Err(CalibError::TooFast {
                 left_out: too_fast,

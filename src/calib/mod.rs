@@ -10,6 +10,7 @@ pub mod coverage;
 pub mod dynamics;
 pub mod engine;
 pub mod error;
+pub mod field;
 pub mod fit;
 pub mod moments;
 pub mod quality;

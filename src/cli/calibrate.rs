@@ -1,8 +1,231 @@
-//! `fluxmap calibrate` (not built yet).
+//! `fluxmap calibrate`: fit a calibration from hand spins, print a before/after report and save
+//! the calibration profile atomically. A refused fit writes nothing.
+
+use super::common::{InputArgs, read_reporting};
+use crate::calib::engine::{CalibOptions, CalibReport, Normalize};
+use crate::calib::field::{parse_date, wmm_field};
+use crate::calib::strategies::unite;
+use crate::io::{atomic::write_atomic, clock::utc_now_rfc3339, profiles::resolve_sensor};
+use anyhow::{Context, bail};
+use std::path::PathBuf;
+
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum NormalizeArg {
+    /// The RMS radius of the corrected readings.
+    #[default]
+    Rms,
+    /// The sphere of equal volume to the fitted ellipsoid.
+    Volume,
+    /// A known field: --field, or --lat --lon --date.
+    Field,
+}
 
 #[derive(Debug, Default, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Spin recordings (CSV or LabVIEW .lvm); several are united into one fit.
+    #[arg(required = true, value_name = "FILES")]
+    pub files: Vec<PathBuf>,
+    /// Sensor profile: mag649, mag648, generic, or a path to a .toml profile.
+    #[arg(long, value_name = "NAME|PATH")]
+    pub sensor: String,
+    /// Where to write the calibration profile.
+    #[arg(short, long, value_name = "CAL.toml")]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// Expected field strength, nT (implies --normalize field).
+    #[arg(long, value_name = "NT", conflicts_with_all = ["lat", "lon", "date"])]
+    pub field: Option<f64>,
+    /// Latitude for the World Magnetic Model, degrees north.
+    #[arg(long, requires_all = ["lon", "date"], allow_negative_numbers = true)]
+    pub lat: Option<f64>,
+    /// Longitude for the World Magnetic Model, degrees east.
+    #[arg(long, requires_all = ["lat", "date"], allow_negative_numbers = true)]
+    pub lon: Option<f64>,
+    /// Date for the World Magnetic Model, YYYY-MM-DD.
+    #[arg(long, requires_all = ["lat", "lon"])]
+    pub date: Option<String>,
+    /// How to choose the corrected sphere's radius.
+    #[arg(long, value_enum)]
+    pub normalize: Option<NormalizeArg>,
+    /// Moving-average window for the averaged figures, s.
+    #[arg(long, default_value_t = 0.1, value_name = "S")]
+    pub window: f64,
+    /// The sensor's serial number, kept in the profile.
+    #[arg(long, default_value = "")]
+    pub serial: String,
+    /// The study's plain algebraic fit only (no refinement, no dynamics).
+    #[arg(long)]
+    pub plain: bool,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("'fluxmap calibrate' is not built yet")
+/// The radius normalisation the flags ask for.
+fn normalisation(args: &Args) -> anyhow::Result<Normalize> {
+    let known = match (args.field, args.lat, args.lon, args.date.as_deref()) {
+        (Some(f), ..) => {
+            if !(f.is_finite() && f > 0.0) {
+                bail!("--field must be a positive number of nT, got {f}");
+            }
+            Some(f)
+        }
+        (None, Some(lat), Some(lon), Some(date)) => {
+            let d = parse_date(date).map_err(anyhow::Error::msg)?;
+            Some(wmm_field(lat, lon, d).map_err(anyhow::Error::msg)?.total_nt)
+        }
+        _ => None,
+    };
+    Ok(match (args.normalize, known) {
+        (Some(NormalizeArg::Field), None) => {
+            bail!("--normalize field needs --field NT or --lat, --lon and --date")
+        }
+        (Some(NormalizeArg::Rms), _) => Normalize::Rms,
+        (Some(NormalizeArg::Volume), _) => Normalize::Volume,
+        (_, Some(f)) => Normalize::Field(f),
+        (None, None) => Normalize::Rms,
+    })
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if !(args.window.is_finite() && args.window >= 0.0) {
+        bail!(
+            "--window must be zero or a positive number of seconds, got {}",
+            args.window
+        );
+    }
+    let profile = resolve_sensor(&args.sensor)?;
+    let read = args.input.read_options(&profile)?;
+    let normalize = normalisation(&args)?;
+    let mut spins = Vec::new();
+    for f in &args.files {
+        spins.push(read_reporting(f, &read)?.samples);
+    }
+    let samples = unite(&spins);
+    let mut options = CalibOptions::for_profile(&profile);
+    options.normalize = normalize;
+    options.window_s = args.window;
+    if args.plain {
+        options = options.plain_algebraic();
+    }
+    let report = crate::calib::calibrate(&samples, &options)
+        .map_err(|e| anyhow::anyhow!("calibration refused: {e}"))
+        .with_context(|| format!("nothing was written to {}", args.output.display()))?;
+    let cal = report.to_calibration(&profile, &args.serial, &utc_now_rfc3339());
+    let text = cal
+        .to_toml_string()
+        .context("cannot serialise the calibration")?;
+    write_atomic(&args.output, text.as_bytes())
+        .with_context(|| format!("cannot write {}", args.output.display()))?;
+    if args.json {
+        println!("{}", report_json(&report, &args.output));
+    } else {
+        print!("{}", report_text(&report, &profile.model, args.files.len()));
+        println!("saved {}", args.output.display());
+    }
+    Ok(())
+}
+
+/// The before/after table (the study's Table 5, with standard deviations added).
+pub fn report_text(r: &CalibReport, model: &str, files: usize) -> String {
+    let (b, a) = (&r.quality_before, &r.quality_after);
+    let mut s = String::new();
+    let plural = if files == 1 { "" } else { "s" };
+    s.push_str(&format!(
+        "calibration of {model}: {files} file{plural}, {} samples, {} used\n",
+        r.samples_total, r.samples_used
+    ));
+    for l in &r.left_out {
+        s.push_str(&format!(
+            "  left out {:>8}  {}\n",
+            l.count,
+            l.reason.describe()
+        ));
+    }
+    let w = if a.window_s > 0.0 {
+        format!("+ {:.2} s average", a.window_s)
+    } else {
+        "(no average)".into()
+    };
+    s.push_str(&format!(
+        "\n  {:<16} {:>12} {:>12} {:>20}\n",
+        "|B|",
+        "raw",
+        "corrected",
+        format!("corrected {w}")
+    ));
+    s.push_str(&format!(
+        "  {:<16} {:>12.2} {:>12.3} {:>20.3}\n",
+        "p-p [nT]", b.ptp_nt, a.ptp_nt, a.ptp_avg_nt
+    ));
+    s.push_str(&format!(
+        "  {:<16} {:>12.2} {:>12.4} {:>20.4}\n",
+        "variance [nT²]", b.variance_nt2, a.variance_nt2, a.variance_avg_nt2
+    ));
+    s.push_str(&format!(
+        "  {:<16} {:>12.2} {:>12.4} {:>20.4}\n",
+        "std [nT]", b.std_nt, a.std_nt, a.std_avg_nt
+    ));
+    let (up, down) = r.coverage.hemisphere_fractions();
+    s.push_str(&format!(
+        "\n  field {:.1} nT ({}), method {}\n  coverage {:.0} % of {} cells (upper {:.0} %, lower {:.0} %), condition number {:.1}\n  median turn rate {:.0} °/s, filter smear {:.3e} s²\n",
+        r.field_nt,
+        r.normalize.name(),
+        r.method,
+        100.0 * r.coverage.fraction(),
+        r.coverage.cell_count(),
+        100.0 * up,
+        100.0 * down,
+        r.condition_number,
+        r.median_rate_deg_s,
+        r.smear_s2
+    ));
+    s.push_str(&histogram_text(r));
+    for w in &r.warnings {
+        s.push_str(&format!("  warning: {w}\n"));
+    }
+    s
+}
+
+fn histogram_text(r: &CalibReport) -> String {
+    let h = &r.residual_histogram;
+    let max = h.counts.iter().copied().max().unwrap_or(0).max(1);
+    let mut s = String::from("  residual |B| − field:\n");
+    for (i, c) in h.counts.iter().enumerate() {
+        let lo = h.start_nt + i as f64 * h.bin_nt;
+        let bar = "█".repeat((40 * c).div_ceil(max));
+        s.push_str(&format!("  {:>9.3} nT {:>8} {bar}\n", lo, c));
+    }
+    s
+}
+
+fn report_json(r: &CalibReport, output: &std::path::Path) -> String {
+    let q = |q: &crate::calib::Quality| {
+        serde_json::json!({
+            "mean_nt": q.mean_nt, "ptp_nt": q.ptp_nt, "variance_nt2": q.variance_nt2,
+            "std_nt": q.std_nt, "window_s": q.window_s, "ptp_avg_nt": q.ptp_avg_nt,
+            "variance_avg_nt2": q.variance_avg_nt2, "std_avg_nt": q.std_avg_nt,
+        })
+    };
+    serde_json::json!({
+        "output": output.display().to_string(),
+        "method": r.method,
+        "normalize": r.normalize.name(),
+        "field_nt": r.field_nt,
+        "matrix": r.correction.matrix,
+        "offset_nt": r.correction.offset_nt,
+        "smear_s2": r.smear_s2,
+        "samples_total": r.samples_total,
+        "samples_used": r.samples_used,
+        "left_out": r.left_out.iter().map(|l| serde_json::json!({"reason": l.reason.describe(), "count": l.count})).collect::<Vec<_>>(),
+        "coverage_pct": 100.0 * r.coverage.fraction(),
+        "condition_number": r.condition_number,
+        "median_rate_deg_s": r.median_rate_deg_s,
+        "quality_before": q(&r.quality_before),
+        "quality_after": q(&r.quality_after),
+        "residual_histogram": {"start_nt": r.residual_histogram.start_nt, "bin_nt": r.residual_histogram.bin_nt, "counts": r.residual_histogram.counts},
+        "warnings": r.warnings,
+    })
+    .to_string()
 }

@@ -1,0 +1,83 @@
+//! Options and helpers the file-reading subcommands share.
+
+use crate::io::readers::{ReadOptions, Recording, read_recording};
+use crate::profile::{SensorProfile, Units};
+use anyhow::Context;
+use std::path::Path;
+
+/// How to read input files.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct InputArgs {
+    /// Units of the field columns: nT, uT, mG, G or V (default: the sensor profile's).
+    #[arg(long, value_name = "UNIT")]
+    pub units: Option<Units>,
+    /// Names of the x, y, z columns, e.g. `mx,my,mz`.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_columns)]
+    pub columns: Option<ColumnNames>,
+    /// Sample rate for files without a time column, Hz (default: the profile's).
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColumnNames(pub [String; 3]);
+
+fn parse_columns(s: &str) -> Result<ColumnNames, String> {
+    let parts: Vec<String> = s.split(',').map(|p| p.trim().to_string()).collect();
+    match <[String; 3]>::try_from(parts) {
+        Ok(c) if c.iter().all(|n| !n.is_empty()) => Ok(ColumnNames(c)),
+        _ => Err(format!(
+            "--columns needs three names separated by commas, got '{s}'"
+        )),
+    }
+}
+
+impl InputArgs {
+    pub fn read_options(&self, profile: &SensorProfile) -> anyhow::Result<ReadOptions> {
+        if let Some(r) = self.rate
+            && !(r.is_finite() && r > 0.0)
+        {
+            anyhow::bail!("--rate must be a positive number of Hz, got {r}");
+        }
+        Ok(ReadOptions {
+            units: self.units.unwrap_or(profile.units),
+            scaling_mv_per_ut: profile.scaling_mv_per_ut,
+            columns: self.columns.clone().map(|c| c.0),
+            rate_hz: self.rate.or(profile.default_rate_hz),
+        })
+    }
+}
+
+/// Reads one file, printing every refused row (up to a limit) to stderr with its line number.
+pub fn read_reporting(path: &Path, options: &ReadOptions) -> anyhow::Result<Recording> {
+    let rec = read_recording(path, options)?;
+    report_bad_rows(&rec);
+    Ok(rec)
+}
+
+pub fn report_bad_rows(rec: &Recording) {
+    const SHOWN: usize = 10;
+    for b in rec.bad_rows.iter().take(SHOWN) {
+        eprintln!(
+            "warning: {}:{}: {} (row left out)",
+            rec.path.display(),
+            b.line,
+            b.reason
+        );
+    }
+    if rec.bad_rows.len() > SHOWN {
+        eprintln!(
+            "warning: {}: {} more rows left out",
+            rec.path.display(),
+            rec.bad_rows.len() - SHOWN
+        );
+    }
+}
+
+/// Reads a calibration profile.
+pub fn read_calibration(path: &Path) -> anyhow::Result<crate::calib::Calibration> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read calibration {}", path.display()))?;
+    crate::calib::Calibration::from_toml_str(&text, &path.display().to_string())
+        .map_err(anyhow::Error::msg)
+}
