@@ -76,7 +76,7 @@ pub fn derivatives(samples: &[Sample], dt_s: f64, half: usize) -> Derivatives {
     let n = samples.len();
     let mut first = vec![None; n];
     let mut second = vec![None; n];
-    if n < 2 * half + 1 || !(dt_s > 0.0) {
+    if n < 2 * half + 1 || dt_s.is_nan() || dt_s <= 0.0 {
         return Derivatives { first, second };
     }
     let k = half as f64;

@@ -277,7 +277,7 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
             if second[i].is_none() {
                 *k = false;
                 gap += 1;
-            } else if !(rates[i] <= limit) {
+            } else if rates[i].is_nan() || rates[i] > limit {
                 *k = false;
                 too_fast += 1;
             }
@@ -430,8 +430,8 @@ fn check_geometry(samples: &[Sample]) -> Result<(), CalibError> {
     let n = samples.len() as f64;
     let mut mean = [0.0; 3];
     for s in samples {
-        for a in 0..3 {
-            mean[a] += s.raw[a] / n;
+        for (m, v) in mean.iter_mut().zip(s.raw) {
+            *m += v / n;
         }
     }
     let mut cov = nalgebra::Matrix3::<f64>::zeros();

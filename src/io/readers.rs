@@ -99,7 +99,7 @@ pub fn parse_recording(
     };
     let mut rec = parse_rows(bytes, &layout, factor);
     rec.path = path.to_path_buf();
-    if !layout.time.is_some() {
+    if layout.time.is_none() {
         let rate = options
             .rate_hz
             .or(layout.delta_x_s.map(|d| 1.0 / d))
@@ -544,8 +544,8 @@ fn parse_row(fields: &[&[u8]], layout: &Layout, factor: f64) -> Result<Sample, S
         None => 0.0,
     };
     let mut raw = [0.0; 3];
-    for k in 0..3 {
-        raw[k] = value(layout.xyz[k], &layout.names[k])? * factor;
+    for ((r, &col), name) in raw.iter_mut().zip(&layout.xyz).zip(&layout.names) {
+        *r = value(col, name)? * factor;
     }
     Ok(Sample { t, raw })
 }
