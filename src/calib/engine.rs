@@ -209,7 +209,11 @@ const OUTLIER_SIGMAS: f64 = 8.0;
 /// Fits a calibration to one recording (or several united into one slice).
 pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibReport, CalibError> {
     let total = samples.len();
-    let finite: Vec<Sample> = samples.iter().copied().filter(Sample::is_finite).collect();
+    let finite: std::borrow::Cow<[Sample]> = if samples.iter().all(Sample::is_finite) {
+        std::borrow::Cow::Borrowed(samples)
+    } else {
+        std::borrow::Cow::Owned(samples.iter().copied().filter(Sample::is_finite).collect())
+    };
     let mut left_out = Vec::new();
     push_left_out(
         &mut left_out,
@@ -292,7 +296,11 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         push_left_out(&mut left_out, LeftOutReason::TooFast, too_fast);
     }
 
-    let mut used: Vec<Sample> = select(&finite, &keep);
+    let mut used: std::borrow::Cow<[Sample]> = if keep.iter().all(|&k| k) {
+        finite.clone()
+    } else {
+        std::borrow::Cow::Owned(select(&finite, &keep))
+    };
     let mut used_dd: Vec<[f64; 3]> = if use_dynamics {
         select_opt(&second, &keep)
     } else {
@@ -323,7 +331,7 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         let n_out = outlier.iter().filter(|&&o| o).count();
         if n_out > 0 && sigma > 0.0 {
             let inlier: Vec<bool> = outlier.iter().map(|o| !o).collect();
-            used = select(&used, &inlier);
+            used = std::borrow::Cow::Owned(select(&used, &inlier));
             if use_dynamics {
                 used_dd = select(&used_dd, &inlier);
             }
@@ -593,15 +601,19 @@ fn rms_radius_after_nt(samples: &[Sample], unit: &Correction, _e: &Ellipsoid) ->
     rms_radius_nt(samples, unit.offset_nt)
 }
 
+/// Coverage of the corrected directions; a long recording is thinned to about 200,000 samples
+/// (a cell is still covered only where the spin dwelt).
 fn coverage_of(samples: &[Sample], correction: &Correction) -> SphereCoverage {
     let mut c = SphereCoverage::default();
-    for s in samples {
+    let stride = samples.len().div_ceil(MAX_REFINE_POINTS).max(1);
+    for s in samples.iter().step_by(stride) {
         c.add(correction.apply(s.raw));
     }
     c
 }
 
-/// Turn rates from the angle between readings `half` samples either side (no smoothing).
+/// Turn rates from the angle between readings `half` samples either side (no smoothing), for
+/// every `half`-th sample: enough for the median the report shows.
 fn cheap_turn_rates_rad_s(samples: &[Sample], centre_nt: [f64; 3], half: usize) -> Vec<f64> {
     let n = samples.len();
     let dir = |s: &Sample| {
@@ -614,6 +626,7 @@ fn cheap_turn_rates_rad_s(samples: &[Sample], centre_nt: [f64; 3], half: usize) 
         [v[0] / r, v[1] / r, v[2] / r]
     };
     (0..n)
+        .step_by(half.max(1))
         .map(|i| {
             if i < half || i + half >= n {
                 return f64::NAN;

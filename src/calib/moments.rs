@@ -164,8 +164,13 @@ impl Moments {
 
     /// Adds the readings of samples.
     pub fn add_samples(&mut self, samples: &[crate::sample::Sample]) {
-        let raw: Vec<[f64; 3]> = samples.iter().map(|s| s.raw).collect();
-        self.add_batch(&raw);
+        let mut raw = [[0.0; 3]; BLOCK];
+        for block in samples.chunks(BLOCK) {
+            for (r, s) in raw.iter_mut().zip(block) {
+                *r = s.raw;
+            }
+            self.add_batch(&raw[..block.len()]);
+        }
     }
 
     /// The same moments expressed in another frame.

@@ -135,8 +135,11 @@ impl Histogram {
         if finite.is_empty() {
             return Histogram::default();
         }
-        finite.sort_unstable_by(f64::total_cmp);
-        let q = |p: f64| finite[((finite.len() - 1) as f64 * p).round() as usize];
+        let last = finite.len() - 1;
+        let mut q = |p: f64| {
+            let k = (last as f64 * p).round() as usize;
+            *finite.select_nth_unstable_by(k, f64::total_cmp).1
+        };
         let (lo, hi) = (q(0.001), q(0.999));
         let width = if hi > lo {
             (hi - lo) / bins as f64
@@ -144,7 +147,7 @@ impl Histogram {
             1.0
         };
         let mut counts = vec![0usize; bins];
-        for v in &finite {
+        for v in values.iter().filter(|v| v.is_finite()) {
             let k = ((v - lo) / width).floor();
             let k = if k < 0.0 {
                 0

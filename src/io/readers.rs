@@ -186,6 +186,27 @@ fn split_fields(line: &[u8], sep: Separator) -> Vec<&[u8]> {
     }
 }
 
+/// Splits a line into `out` (reused between lines: no allocation per row).
+fn split_into<'a>(line: &'a [u8], sep: Separator, out: &mut Vec<&'a [u8]>) {
+    out.clear();
+    match sep {
+        Separator::Byte(b) => {
+            let mut start = 0;
+            for (i, &c) in line.iter().enumerate() {
+                if c == b {
+                    out.push(&line[start..i]);
+                    start = i + 1;
+                }
+            }
+            out.push(&line[start..]);
+        }
+        Separator::Whitespace => out.extend(
+            line.split(|c| c.is_ascii_whitespace())
+                .filter(|f| !f.is_empty()),
+        ),
+    }
+}
+
 fn detect_separator(line: &[u8]) -> Separator {
     for b in [b',', b'\t', b';'] {
         if line.contains(&b) {
@@ -195,6 +216,86 @@ fn detect_separator(line: &[u8]) -> Separator {
     Separator::Whitespace
 }
 
+/// Parses a decimal number exactly. Plain decimals of up to 15 significant digits take the
+/// exact fast path (an integer mantissa times an exactly representable power of ten: one
+/// rounding, so the result is the correctly rounded value); anything else goes to std's parser.
+pub fn parse_f64(field: &[u8]) -> Option<f64> {
+    fast_decimal(field).or_else(|| std::str::from_utf8(field).ok()?.parse().ok())
+}
+
+fn fast_decimal(s: &[u8]) -> Option<f64> {
+    const POW10: [f64; 23] = [
+        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+        1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+    ];
+    let (neg, mut i) = match s.first()? {
+        b'-' => (true, 1),
+        b'+' => (false, 1),
+        _ => (false, 0),
+    };
+    let mut mantissa: u64 = 0;
+    let mut digits = 0u32;
+    let mut frac_digits = 0i32;
+    let mut seen_point = false;
+    let mut any = false;
+    while i < s.len() {
+        let c = s[i];
+        match c {
+            b'0'..=b'9' => {
+                any = true;
+                if mantissa == 0 && c == b'0' {
+                    // Leading zeros are not significant.
+                } else {
+                    digits += 1;
+                    if digits > 15 {
+                        return None;
+                    }
+                }
+                mantissa = mantissa * 10 + u64::from(c - b'0');
+                if seen_point {
+                    frac_digits += 1;
+                }
+            }
+            b'.' if !seen_point => seen_point = true,
+            b'e' | b'E' => break,
+            _ => return None,
+        }
+        i += 1;
+    }
+    if !any {
+        return None;
+    }
+    let mut exp: i32 = 0;
+    if i < s.len() {
+        i += 1; // the 'e'
+        let (eneg, start) = match s.get(i) {
+            Some(b'-') => (true, i + 1),
+            Some(b'+') => (false, i + 1),
+            _ => (false, i),
+        };
+        if start >= s.len() || s.len() - start > 3 {
+            return None;
+        }
+        for &c in &s[start..] {
+            if !c.is_ascii_digit() {
+                return None;
+            }
+            exp = exp * 10 + i32::from(c - b'0');
+        }
+        if eneg {
+            exp = -exp;
+        }
+    }
+    let e = exp - frac_digits;
+    let m = mantissa as f64;
+    let v = if e >= 0 {
+        m * *POW10.get(e as usize)?
+    } else {
+        m / *POW10.get((-e) as usize)?
+    };
+    Some(if neg { -v } else { v })
+}
+
 fn parse_number(field: &[u8], decimal_comma: bool) -> Option<f64> {
     let t = field.trim_ascii();
     if decimal_comma && t.contains(&b',') {
@@ -202,9 +303,9 @@ fn parse_number(field: &[u8], decimal_comma: bool) -> Option<f64> {
             .iter()
             .map(|&c| if c == b',' { b'.' } else { c })
             .collect();
-        return std::str::from_utf8(&s).ok()?.parse().ok();
+        return parse_f64(&s);
     }
-    std::str::from_utf8(t).ok()?.parse().ok()
+    parse_f64(t)
 }
 
 fn wanted_names(options: &ReadOptions) -> [String; 3] {
@@ -484,14 +585,7 @@ fn parse_chunk(chunk: &[u8], first_line: usize, layout: &Layout, factor: f64) ->
         if t.is_empty() || t.starts_with(b"#") || t.starts_with(b"***") {
             continue;
         }
-        fields.clear();
-        match layout.separator {
-            Separator::Byte(b) => fields.extend(line.split(|&c| c == b)),
-            Separator::Whitespace => fields.extend(
-                line.split(|c| c.is_ascii_whitespace())
-                    .filter(|f| !f.is_empty()),
-            ),
-        }
+        split_into(line, layout.separator, &mut fields);
         if fields.len() < needed {
             rec.bad_rows.push(BadRow {
                 line: line_no,
@@ -654,6 +748,42 @@ mod tests {
         let r = parse(&no_x, "spin.lvm", &ReadOptions::default()).unwrap();
         assert_eq!(r.samples[1].t, 0.001);
         assert_eq!(r.samples[1].raw, [4.0, 5.0, 6.0]);
+    }
+
+    #[test]
+    fn fast_parse_is_exact() {
+        for text in [
+            "0",
+            "-0.5",
+            "45000.125",
+            "-27164.37888023",
+            "1e3",
+            "1.5E-2",
+            "123456789012345",
+            "0.000123",
+            "+7.25",
+            "3.14159265358979",
+        ] {
+            assert_eq!(
+                parse_f64(text.as_bytes()),
+                text.parse::<f64>().ok(),
+                "{text}"
+            );
+        }
+        // Beyond the fast path: std's parser.
+        for text in [
+            "1234567890.1234567890123",
+            "1e300",
+            "NaN",
+            "inf",
+            "-0.1e-30",
+        ] {
+            let a = parse_f64(text.as_bytes()).map(f64::to_bits);
+            assert_eq!(a, text.parse::<f64>().ok().map(f64::to_bits), "{text}");
+        }
+        for text in ["", "-", ".", "1.2.3", "1e", "abc", "1,5", "--1"] {
+            assert_eq!(parse_f64(text.as_bytes()), None, "{text}");
+        }
     }
 
     #[test]

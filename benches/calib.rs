@@ -1,0 +1,154 @@
+//! Calibration benchmarks that print their figures:
+//! 1. streaming accumulation + algebraic fit of 10 M samples, in process;
+//! 2. `fluxmap calibrate` end to end on a 2 M-row CSV (about 100 MB) against pandas
+//!    `read_csv` + a numpy least-squares ellipsoid fit of the same file, side by side.
+//!
+//! Run: `cargo bench --bench calib`. Needs python3 with numpy and pandas for (2); installs them
+//! with pip when missing, and says so (and skips (2)) when that fails.
+
+use fluxmap::Sample;
+use fluxmap::calib::fit::fit_ellipsoid;
+use fluxmap::calib::moments::Moments;
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+use std::io::Write;
+use std::process::Command;
+use std::time::Instant;
+
+/// Points of a spin of a sensor with a known error, with 0.1 nT noise.
+fn spin(n: usize, seed: u64) -> Vec<Sample> {
+    let mut rng = SmallRng::seed_from_u64(seed);
+    (0..n)
+        .map(|i| {
+            let mut d = [0.0f64; 3];
+            for v in &mut d {
+                *v = rng.sample(StandardNormal);
+            }
+            let r = fluxmap::sample::norm3(d);
+            let h = d.map(|v| 45_000.0 * v / r);
+            let noise = |rng: &mut SmallRng| 0.1 * rng.sample::<f64, _>(StandardNormal);
+            Sample::new(
+                i as f64 / 3000.0,
+                [
+                    1.004 * h[0] + 0.01 * h[1] + 95.0 + noise(&mut rng),
+                    0.997 * h[1] + 0.015 * h[2] - 60.0 + noise(&mut rng),
+                    1.001 * h[2] + 30.0 + noise(&mut rng),
+                ],
+            )
+        })
+        .collect()
+}
+
+fn best_of<F: FnMut() -> f64>(runs: usize, mut f: F) -> f64 {
+    (0..runs).map(|_| f()).fold(f64::INFINITY, f64::min)
+}
+
+fn bench_accumulate_and_fit() {
+    let n = 10_000_000;
+    let samples = spin(n, 1);
+    let raw: Vec<[f64; 3]> = samples.iter().map(|s| s.raw).collect();
+    let secs = best_of(3, || {
+        let t = Instant::now();
+        let mut m = Moments::new();
+        for chunk in raw.chunks(3000) {
+            m.add_batch(chunk);
+        }
+        let e = fit_ellipsoid(&m).expect("fit");
+        std::hint::black_box(e);
+        t.elapsed().as_secs_f64()
+    });
+    println!(
+        "accumulate + fit, 10 M samples in batches of 3,000: {:.3} s ({:.1} M samples/s)",
+        secs,
+        n as f64 / secs / 1e6
+    );
+}
+
+fn python_with_numpy_pandas() -> bool {
+    let ok = |py: &str| {
+        Command::new("python3")
+            .args(["-c", py])
+            .output()
+            .is_ok_and(|o| o.status.success())
+    };
+    if ok("import numpy, pandas") {
+        return true;
+    }
+    eprintln!("installing numpy and pandas for the baseline (python3 -m pip install numpy pandas)");
+    let _ = Command::new("python3")
+        .args(["-m", "pip", "install", "--quiet", "numpy", "pandas"])
+        .status();
+    ok("import numpy, pandas")
+}
+
+fn bench_calibrate_vs_numpy() {
+    let dir = std::env::temp_dir().join(format!("fluxmap-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let csv = dir.join("spin.csv");
+    {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(&csv).expect("create csv"));
+        writeln!(f, "t,x,y,z").expect("write");
+        for s in spin(2_000_000, 2) {
+            writeln!(
+                f,
+                "{:.6},{:.4},{:.4},{:.4}",
+                s.t, s.raw[0], s.raw[1], s.raw[2]
+            )
+            .expect("write");
+        }
+    }
+    let mb = std::fs::metadata(&csv).map_or(0.0, |m| m.len() as f64 / 1e6);
+    let out = dir.join("cal.toml");
+    let fluxmap = env!("CARGO_BIN_EXE_fluxmap");
+    let ours = best_of(3, || {
+        let t = Instant::now();
+        let st = Command::new(fluxmap)
+            .args(["calibrate", "--sensor", "mag649", "-o"])
+            .arg(&out)
+            .arg(&csv)
+            .output()
+            .expect("run fluxmap");
+        assert!(
+            st.status.success(),
+            "{}",
+            String::from_utf8_lossy(&st.stderr)
+        );
+        t.elapsed().as_secs_f64()
+    });
+    println!(
+        "fluxmap calibrate end to end, 2 M rows ({mb:.0} MB): {ours:.3} s ({:.0} MB/s)",
+        mb / ours
+    );
+    if !python_with_numpy_pandas() {
+        println!("baseline skipped: python3 with numpy and pandas is not available");
+        return;
+    }
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/ellipsoid_fit.py");
+    let theirs = best_of(3, || {
+        let t = Instant::now();
+        let o = Command::new("python3")
+            .arg(script)
+            .arg(&csv)
+            .output()
+            .expect("python3");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        t.elapsed().as_secs_f64()
+    });
+    println!(
+        "pandas read_csv + numpy lstsq ellipsoid fit, same file: {theirs:.3} s ({:.0} MB/s)",
+        mb / theirs
+    );
+    println!("ratio: fluxmap is {:.1}× faster (goal ≥ 5×)", theirs / ours);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn main() {
+    // `cargo test --benches` runs benches with --bench absent: keep that quick.
+    if !std::env::args().any(|a| a == "--bench") {
+        println!("calib bench: run with `cargo bench --bench calib`");
+        return;
+    }
+    bench_accumulate_and_fit();
+    bench_calibrate_vs_numpy();
+}
