@@ -1,0 +1,448 @@
+//! The calibrate, apply and evaluate commands, run as a surveyor would, with good and bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_fluxmap");
+const REAL: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/data/real/ck-explorer-acc_mag_log.csv"
+);
+
+fn run(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().expect("run fluxmap")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// A spin of a sensor with a known error: directions on a spiral over the whole sphere.
+fn write_spin(path: &Path, n: usize, nan_at: Option<usize>) {
+    let mut s = String::from("t,x,y,z\n");
+    for i in 0..n {
+        let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+        let r = (1.0 - z * z).sqrt();
+        let phi = i as f64 * 2.399_963;
+        let h = [
+            45_000.0 * r * phi.cos(),
+            45_000.0 * r * phi.sin(),
+            45_000.0 * z,
+        ];
+        let raw = [
+            1.004 * h[0] + 0.012 * h[1] + 95.0,
+            0.996 * h[1] - 60.0,
+            1.002 * h[2] + 0.01 * h[0] + 30.0,
+        ];
+        if Some(i) == nan_at {
+            s.push_str(&format!("{},{},NaN,{}\n", i as f64 / 100.0, raw[0], raw[2]));
+        } else {
+            s.push_str(&format!(
+                "{},{},{},{}\n",
+                i as f64 / 100.0,
+                raw[0],
+                raw[1],
+                raw[2]
+            ));
+        }
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+fn p(dir: &tempfile::TempDir, name: &str) -> PathBuf {
+    dir.path().join(name)
+}
+
+#[test]
+fn calibrate_apply_evaluate_round_trip() {
+    let d = tmp();
+    let spin = p(&d, "spin.csv");
+    write_spin(&spin, 4000, None);
+    let cal = p(&d, "cal.toml");
+    let o = run(&[
+        "calibrate",
+        spin.to_str().unwrap(),
+        "--sensor",
+        "mag649",
+        "--field",
+        "45000",
+        "-o",
+        cal.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let out = text(&o);
+    assert!(
+        out.contains("p-p [nT]") && out.contains("variance [nT²]") && out.contains("coverage"),
+        "{out}"
+    );
+    let profile = std::fs::read_to_string(&cal).unwrap();
+    for key in [
+        "sensor_model",
+        "created_utc",
+        "method",
+        "matrix",
+        "offset_nt",
+        "field_nt",
+        "samples_used",
+        "samples_left_out",
+        "coverage_pct",
+        "quality_before",
+        "quality_after",
+        "fluxmap_version",
+    ] {
+        assert!(profile.contains(key), "{key} missing from\n{profile}");
+    }
+    let corrected = p(&d, "out.csv");
+    let o = run(&[
+        "apply",
+        "--calibration",
+        cal.to_str().unwrap(),
+        spin.to_str().unwrap(),
+        "-o",
+        corrected.to_str().unwrap(),
+        "--window",
+        "0.1",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let body = std::fs::read_to_string(&corrected).unwrap();
+    let mut lines = body.lines();
+    assert_eq!(lines.next(), Some("t,x,y,z,total,total_avg"));
+    let totals: Vec<f64> = lines
+        .map(|l| l.split(',').nth(4).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(totals.len(), 4000);
+    assert!(
+        totals.iter().all(|t| (t - 45_000.0).abs() < 0.01),
+        "{:?}",
+        &totals[..5]
+    );
+    let o = run(&[
+        "evaluate",
+        "--calibration",
+        cal.to_str().unwrap(),
+        spin.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v[0]["corrected"]["ptp_nt"].as_f64().unwrap() < 0.02);
+    assert!(v[0]["raw"]["ptp_nt"].as_f64().unwrap() > 100.0);
+}
+
+#[test]
+fn json_report_and_strategies() {
+    let d = tmp();
+    let (a, b) = (p(&d, "a.csv"), p(&d, "b.csv"));
+    write_spin(&a, 3000, None);
+    write_spin(&b, 2000, None);
+    let cal = p(&d, "cal.toml");
+    let o = run(&[
+        "calibrate",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--sensor",
+        "generic",
+        "-o",
+        cal.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["samples_total"].as_u64(), Some(5000));
+    assert!(v["quality_after"]["ptp_nt"].as_f64().unwrap() < 0.05);
+    let o = run(&[
+        "evaluate",
+        "--strategies",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let out = text(&o);
+    for s in ["each spin alone", "best spin for all", "united spins"] {
+        assert!(out.contains(s), "{out}");
+    }
+    let o = run(&["evaluate", "--strategies", a.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("at least two"), "{}", text(&o));
+}
+
+#[test]
+fn a_nan_row_in_a_good_spin_is_named_by_its_line() {
+    let d = tmp();
+    let spin = p(&d, "spin.csv");
+    write_spin(&spin, 3000, Some(41));
+    let cal = p(&d, "cal.toml");
+    let o = run(&[
+        "calibrate",
+        spin.to_str().unwrap(),
+        "--sensor",
+        "mag649",
+        "-o",
+        cal.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    // Row 41 (0-based) is line 43: the header is line 1.
+    assert!(text(&o).contains("spin.csv:43"), "{}", text(&o));
+    assert!(cal.exists());
+}
+
+fn assert_refused(args: &[&str], cal: &Path, why: &str) {
+    let o = run(args);
+    assert!(!o.status.success(), "should be refused: {}", text(&o));
+    assert!(text(&o).contains(why), "expected '{why}' in: {}", text(&o));
+    assert!(
+        !cal.exists(),
+        "a refused calibration wrote {}",
+        cal.display()
+    );
+}
+
+#[test]
+fn bad_spins_are_refused_and_write_nothing() {
+    let d = tmp();
+    let cal = p(&d, "cal.toml");
+    let c = cal.to_str().unwrap();
+    let stat = p(&d, "static.csv");
+    std::fs::write(
+        &stat,
+        (0..500)
+            .map(|i| {
+                format!(
+                    "{i},45000,{},{}\n",
+                    0.01 * (i % 3) as f64,
+                    0.02 * (i % 5) as f64
+                )
+            })
+            .collect::<String>(),
+    )
+    .unwrap();
+    assert_refused(
+        &[
+            "calibrate",
+            stat.to_str().unwrap(),
+            "--sensor",
+            "mag649",
+            "-o",
+            c,
+        ],
+        &cal,
+        "hardly moved",
+    );
+    let planar = p(&d, "planar.csv");
+    std::fs::write(
+        &planar,
+        (0..500)
+            .map(|i| {
+                let a = i as f64 * 0.05;
+                format!("{i},{},{},100\n", 45000.0 * a.cos(), 45000.0 * a.sin())
+            })
+            .collect::<String>(),
+    )
+    .unwrap();
+    assert_refused(
+        &[
+            "calibrate",
+            planar.to_str().unwrap(),
+            "--sensor",
+            "mag649",
+            "-o",
+            c,
+        ],
+        &cal,
+        "one plane",
+    );
+    let short = p(&d, "short.csv");
+    write_spin(&short, 40, None);
+    assert_refused(
+        &[
+            "calibrate",
+            short.to_str().unwrap(),
+            "--sensor",
+            "mag649",
+            "-o",
+            c,
+        ],
+        &cal,
+        "at least 50",
+    );
+    let garbage = p(&d, "garbage.csv");
+    std::fs::write(&garbage, "t,x,y,z\nfoo,bar,baz,qux\n\u{1}\u{2}\u{3}\n1,2\n").unwrap();
+    assert_refused(
+        &[
+            "calibrate",
+            garbage.to_str().unwrap(),
+            "--sensor",
+            "mag649",
+            "-o",
+            c,
+        ],
+        &cal,
+        "no valid rows",
+    );
+    let nan = p(&d, "nan.csv");
+    std::fs::write(&nan, "t,x,y,z\n0,NaN,NaN,NaN\n1,nan,inf,-inf\n").unwrap();
+    assert_refused(
+        &[
+            "calibrate",
+            nan.to_str().unwrap(),
+            "--sensor",
+            "mag649",
+            "-o",
+            c,
+        ],
+        &cal,
+        "no valid rows",
+    );
+    assert_refused(
+        &[
+            "calibrate",
+            "/no/such/file.csv",
+            "--sensor",
+            "mag649",
+            "-o",
+            c,
+        ],
+        &cal,
+        "/no/such/file.csv",
+    );
+    assert_refused(
+        &[
+            "calibrate",
+            short.to_str().unwrap(),
+            "--sensor",
+            "mag999",
+            "-o",
+            c,
+        ],
+        &cal,
+        "mag999",
+    );
+    assert_refused(
+        &[
+            "calibrate",
+            short.to_str().unwrap(),
+            "--sensor",
+            "mag649",
+            "--normalize",
+            "field",
+            "-o",
+            c,
+        ],
+        &cal,
+        "--field",
+    );
+}
+
+#[test]
+fn a_refusal_leaves_an_earlier_profile_untouched() {
+    let d = tmp();
+    let spin = p(&d, "spin.csv");
+    write_spin(&spin, 3000, None);
+    let cal = p(&d, "cal.toml");
+    let c = cal.to_str().unwrap();
+    assert!(
+        run(&[
+            "calibrate",
+            spin.to_str().unwrap(),
+            "--sensor",
+            "mag649",
+            "-o",
+            c
+        ])
+        .status
+        .success()
+    );
+    let before = std::fs::read(&cal).unwrap();
+    let short = p(&d, "short.csv");
+    write_spin(&short, 10, None);
+    let o = run(&[
+        "calibrate",
+        short.to_str().unwrap(),
+        "--sensor",
+        "mag649",
+        "-o",
+        c,
+    ]);
+    assert!(!o.status.success());
+    assert_eq!(std::fs::read(&cal).unwrap(), before);
+}
+
+#[test]
+fn apply_refuses_a_broken_calibration() {
+    let d = tmp();
+    let spin = p(&d, "spin.csv");
+    write_spin(&spin, 100, None);
+    let cal = p(&d, "cal.toml");
+    std::fs::write(&cal, "matrix = 3\n").unwrap();
+    let o = run(&[
+        "apply",
+        "--calibration",
+        cal.to_str().unwrap(),
+        spin.to_str().unwrap(),
+        "-o",
+        p(&d, "o.csv").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("cal.toml"), "{}", text(&o));
+    let o = run(&[
+        "apply",
+        "--calibration",
+        "/no/cal.toml",
+        spin.to_str().unwrap(),
+        "-o",
+        p(&d, "o.csv").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success() && text(&o).contains("/no/cal.toml"));
+}
+
+#[test]
+fn the_real_spin_calibrates_at_least_ten_times_tighter() {
+    let d = tmp();
+    let cal = p(&d, "real.toml");
+    let o = run(&[
+        "calibrate",
+        REAL,
+        "--sensor",
+        "generic",
+        "--columns",
+        "mx,my,mz",
+        "--units",
+        "G",
+        "-o",
+        cal.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let raw_std = v["quality_before"]["std_nt"].as_f64().unwrap();
+    let cor_std = v["quality_after"]["std_nt"].as_f64().unwrap();
+    let raw_ptp = v["quality_before"]["ptp_nt"].as_f64().unwrap();
+    let cor_ptp = v["quality_after"]["ptp_nt"].as_f64().unwrap();
+    eprintln!("real spin: std {raw_std:.0} → {cor_std:.0} nT, p-p {raw_ptp:.0} → {cor_ptp:.0} nT");
+    assert!(raw_std / cor_std >= 10.0, "std {raw_std} → {cor_std}");
+    assert!(raw_ptp / cor_ptp >= 10.0, "p-p {raw_ptp} → {cor_ptp}");
+    // The study's plain algebraic fit takes the same data too.
+    let o = run(&[
+        "calibrate",
+        REAL,
+        "--sensor",
+        "generic",
+        "--columns",
+        "mx,my,mz",
+        "--units",
+        "G",
+        "-o",
+        cal.to_str().unwrap(),
+        "--json",
+        "--plain",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+}
