@@ -9,6 +9,7 @@ use super::dynamics::{
 use super::error::CalibError;
 use super::fit::{Ellipsoid, centroid_frame, fit_ellipsoid};
 use super::moments::Moments;
+use super::parallel::map_each;
 use super::quality::median_spacing_s;
 use super::quality::{Histogram, Quality};
 use super::refine::{RefineInput, UnitModel, refine};
@@ -325,7 +326,9 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         smear_s2 = s;
         // Outliers: spikes and passing iron, judged against the refined fit; then once more.
         let residuals = unit_residuals(&used, &used_dd, &correction_unit, smear_s2);
-        let sigma = 1.4826 * median_abs(&residuals);
+        let stride = residuals.len().div_ceil(MAX_REFINE_POINTS).max(1);
+        let thinned: Vec<f64> = residuals.iter().step_by(stride).copied().collect();
+        let sigma = 1.4826 * median_abs(&thinned);
         let cut = OUTLIER_SIGMAS * sigma;
         let outlier: Vec<bool> = residuals.iter().map(|r| r.abs() > cut).collect();
         let n_out = outlier.iter().filter(|&&o| o).count();
@@ -379,13 +382,19 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
     }
 
     let used_times: Vec<f64> = used.iter().map(|s| s.t).collect();
-    let raw_mag: Vec<f64> = used.iter().map(Sample::magnitude_nt).collect();
-    let cor_mag: Vec<f64> = used
-        .iter()
-        .map(|s| correction.magnitude_nt(s.raw))
-        .collect();
-    let quality_before = Quality::of_magnitudes(&raw_mag, &used_times, options.window_s);
-    let quality_after = Quality::of_magnitudes(&cor_mag, &used_times, options.window_s);
+    let raw_mag: Vec<f64> = map_each(&used, Sample::magnitude_nt);
+    let cor_mag: Vec<f64> = map_each(&used, |s| correction.magnitude_nt(s.raw));
+    // Before and after are independent: one core each.
+    let (quality_before, quality_after) = std::thread::scope(|scope| {
+        let before =
+            scope.spawn(|| Quality::of_magnitudes(&raw_mag, &used_times, options.window_s));
+        let after = Quality::of_magnitudes(&cor_mag, &used_times, options.window_s);
+        let before = match before.join() {
+            Ok(q) => q,
+            Err(p) => std::panic::resume_unwind(p),
+        };
+        (before, after)
+    });
     let residuals: Vec<f64> = cor_mag.iter().map(|m| m - field_nt).collect();
 
     let mut report = CalibReport {
@@ -468,8 +477,7 @@ fn fit_with_coverage_check(
     samples: &[Sample],
     options: &CalibOptions,
 ) -> Result<Ellipsoid, CalibError> {
-    let mut m = Moments::new();
-    m.add_samples(samples);
+    let m = Moments::of_samples(samples);
     match fit_ellipsoid(&m) {
         Ok(e) => Ok(e),
         Err(err) => {
@@ -503,8 +511,7 @@ fn refine_in_frame(
     smear0: f64,
     use_dynamics: bool,
 ) -> (Correction, f64) {
-    let mut m = Moments::new();
-    m.add_samples(samples);
+    let m = Moments::of_samples(samples);
     let Ok(frame) = centroid_frame(&m) else {
         return (start.unit_correction(), 0.0);
     };

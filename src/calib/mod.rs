@@ -13,6 +13,7 @@ pub mod error;
 pub mod field;
 pub mod fit;
 pub mod moments;
+pub mod parallel;
 pub mod quality;
 pub mod refine;
 pub mod strategies;

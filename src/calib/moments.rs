@@ -173,6 +173,28 @@ impl Moments {
         }
     }
 
+    /// Moments of many samples, accumulated on all cores (each core sums its share in the same
+    /// frame; the shares are then added, so the result equals a one-shot accumulation up to
+    /// rounding).
+    pub fn of_samples(samples: &[crate::sample::Sample]) -> Moments {
+        let head: Vec<[f64; 3]> = samples.iter().take(BLOCK).map(|s| s.raw).collect();
+        let Some(frame) = Frame::for_batch(&head) else {
+            return Moments::new();
+        };
+        let parts = crate::calib::parallel::map_chunks(samples, 100_000, |chunk| {
+            let mut m = Moments::with_frame(frame);
+            m.add_samples(chunk);
+            m
+        });
+        let mut total = Moments::with_frame(frame);
+        for p in &parts {
+            for (a, b) in total.sums.iter_mut().zip(p.sums.iter()) {
+                *a += b;
+            }
+        }
+        total
+    }
+
     /// The same moments expressed in another frame.
     pub fn reframed(&self, to: Frame) -> Moments {
         let Some(from) = self.frame else {

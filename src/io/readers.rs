@@ -531,20 +531,14 @@ fn parse_rows(bytes: &[u8], layout: &Layout, factor: f64) -> Recording {
     }
     bounds.push(data.len());
     let chunks: Vec<&[u8]> = bounds.windows(2).map(|w| &data[w[0]..w[1]]).collect();
-    let mut first_lines = Vec::with_capacity(chunks.len());
-    let mut line = layout.first_line;
-    for c in &chunks {
-        first_lines.push(line);
-        line += c.iter().filter(|&&b| b == b'\n').count();
-    }
-    let parts: Vec<Recording> = if chunks.len() == 1 {
-        vec![parse_chunk(chunks[0], first_lines[0], layout, factor)]
+    // Each chunk numbers its lines from 0; the offsets are fixed up once all are done.
+    let parts: Vec<(Recording, usize)> = if chunks.len() == 1 {
+        vec![parse_chunk(chunks[0], layout, factor)]
     } else {
         std::thread::scope(|scope| {
             let handles: Vec<_> = chunks
                 .iter()
-                .zip(&first_lines)
-                .map(|(c, &l)| scope.spawn(move || parse_chunk(c, l, layout, factor)))
+                .map(|c| scope.spawn(move || parse_chunk(c, layout, factor)))
                 .collect();
             handles
                 .into_iter()
@@ -552,20 +546,31 @@ fn parse_rows(bytes: &[u8], layout: &Layout, factor: f64) -> Recording {
                 .collect()
         })
     };
-    let mut out = Recording::default();
-    for p in parts {
+    let mut parts = parts.into_iter();
+    let Some((mut out, mut lines)) = parts.next() else {
+        return Recording::default();
+    };
+    let first_line = layout.first_line;
+    out.bad_rows.iter_mut().for_each(|b| b.line += first_line);
+    for (p, n) in parts {
         let base = out.samples.len();
         out.samples.extend(p.samples);
         out.markers.extend(p.markers.into_iter().map(|mut m| {
             m.index += base;
             m
         }));
-        out.bad_rows.extend(p.bad_rows);
+        out.bad_rows.extend(p.bad_rows.into_iter().map(|mut b| {
+            b.line += first_line + lines;
+            b
+        }));
+        lines += n;
     }
     out
 }
 
-fn parse_chunk(chunk: &[u8], first_line: usize, layout: &Layout, factor: f64) -> Recording {
+/// Parses one chunk; bad rows carry 0-based line numbers within the chunk. Also returns the
+/// number of lines in the chunk.
+fn parse_chunk(chunk: &[u8], layout: &Layout, factor: f64) -> (Recording, usize) {
     let mut rec = Recording {
         samples: Vec::with_capacity(chunk.len() / 40),
         ..Recording::default()
@@ -579,8 +584,10 @@ fn parse_chunk(chunk: &[u8], first_line: usize, layout: &Layout, factor: f64) ->
         .unwrap_or(0)
         + 1;
     let mut fields: Vec<&[u8]> = Vec::with_capacity(8);
+    let mut lines = 0;
     for (i, (_, line)) in lines_with_offsets(chunk).enumerate() {
-        let line_no = first_line + i;
+        let line_no = i;
+        lines = i + 1;
         let t = line.trim_ascii();
         if t.is_empty() || t.starts_with(b"#") || t.starts_with(b"***") {
             continue;
@@ -615,7 +622,7 @@ fn parse_chunk(chunk: &[u8], first_line: usize, layout: &Layout, factor: f64) ->
             }),
         }
     }
-    rec
+    (rec, lines)
 }
 
 fn parse_row(fields: &[&[u8]], layout: &Layout, factor: f64) -> Result<Sample, String> {
