@@ -1,1 +1,8 @@
 //! Pure survey processing: plan, segmentation, positions, levelling, gridding, targets.
+//!
+//! The offline commands (`fluxmap map`, `fluxmap grid`) and the live walk screen call the same
+//! functions: [`pipeline::map_survey`] runs the whole chain on a recording, and
+//! [`live::StripTracker`] follows a survey a batch at a time.
+
+pub mod plan;
+pub mod segment;

@@ -1,0 +1,246 @@
+//! The survey plan: how many strips, how far apart, how long, how fast, in which pattern.
+//!
+//! A plan is checked once, at the edge ([`Plan::validate`]), with an error that names the field;
+//! the rest of `survey` then trusts it.
+
+use serde::{Deserialize, Serialize};
+
+/// How consecutive strips are walked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Pattern {
+    /// Up the first strip, down the second, up the third… (the study's procedure).
+    #[default]
+    ZigZag,
+    /// Every strip walked in the same direction (walk back between strips).
+    Parallel,
+}
+
+/// Which corner of the area the first strip starts from. x grows across strips and y along
+/// them; the grid always has its origin at the south-west (bottom-left) corner.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum StartCorner {
+    /// First strip at x = 0, walked towards +y.
+    #[default]
+    BottomLeft,
+    /// First strip at x = (strips − 1)·spacing, walked towards +y.
+    BottomRight,
+    /// First strip at x = 0, walked towards −y.
+    TopLeft,
+    /// First strip at x = (strips − 1)·spacing, walked towards −y.
+    TopRight,
+}
+
+/// A walked survey as planned.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// Number of strips.
+    pub strips: usize,
+    /// Distance between neighbouring strips, m.
+    pub spacing_m: f64,
+    /// Length of every strip, m; `None` when it was not measured (positions then come from pace).
+    pub length_m: Option<f64>,
+    /// Walking pace, m/s.
+    pub speed_mps: f64,
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    pub pattern: Pattern,
+    pub start: StartCorner,
+}
+
+impl Default for Plan {
+    fn default() -> Self {
+        Plan {
+            strips: 10,
+            spacing_m: 0.5,
+            length_m: None,
+            speed_mps: 1.0,
+            rate_hz: 250.0,
+            pattern: Pattern::ZigZag,
+            start: StartCorner::BottomLeft,
+        }
+    }
+}
+
+/// A plan that cannot be walked; the message names the field.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    #[error("plan field `{field}`: {reason}")]
+    Invalid { field: &'static str, reason: String },
+}
+
+fn invalid(field: &'static str, reason: impl Into<String>) -> PlanError {
+    PlanError::Invalid {
+        field,
+        reason: reason.into(),
+    }
+}
+
+fn positive_finite(field: &'static str, v: f64) -> Result<(), PlanError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, format!("must be a positive number, got {v}")))
+    }
+}
+
+impl Plan {
+    /// Checks every field; the error names the first one that is wrong.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        if self.strips == 0 {
+            return Err(invalid("strips", "must be at least 1"));
+        }
+        if self.strips > 100_000 {
+            return Err(invalid("strips", format!("{} is not a plausible count", self.strips)));
+        }
+        positive_finite("spacing_m", self.spacing_m)?;
+        if let Some(l) = self.length_m {
+            positive_finite("length_m", l)?;
+        }
+        positive_finite("speed_mps", self.speed_mps)?;
+        if self.speed_mps > 20.0 {
+            return Err(invalid(
+                "speed_mps",
+                format!("{} m/s is not a walking pace", self.speed_mps),
+            ));
+        }
+        positive_finite("rate_hz", self.rate_hz)?;
+        Ok(())
+    }
+
+    /// Samples per metre along a strip.
+    pub fn samples_per_m(&self) -> f64 {
+        self.rate_hz / self.speed_mps
+    }
+
+    /// Along-track distance between two samples, m.
+    pub fn sample_interval_m(&self) -> f64 {
+        self.speed_mps / self.rate_hz
+    }
+
+    /// Width of the surveyed area across the strips, m.
+    pub fn width_m(&self) -> f64 {
+        self.spacing_m * (self.strips.saturating_sub(1)) as f64
+    }
+
+    /// Time spent walking strips, s (`None` without a length).
+    pub fn walking_time_s(&self) -> Option<f64> {
+        self.length_m
+            .map(|l| l * self.strips as f64 / self.speed_mps)
+    }
+
+    /// Expected duration including the turns and moves between strips, s (`None` without a
+    /// length). A turn-and-step is taken as `turn_s` plus the walk across the spacing, and for a
+    /// parallel pattern the walk back along the strip as well.
+    pub fn expected_duration_s(&self, turn_s: f64) -> Option<f64> {
+        let walk = self.walking_time_s()?;
+        let gaps = self.strips.saturating_sub(1) as f64;
+        let back = match self.pattern {
+            Pattern::ZigZag => 0.0,
+            Pattern::Parallel => self.length_m.unwrap_or(0.0) / self.speed_mps,
+        };
+        Some(walk + gaps * (2.0 * turn_s + self.spacing_m / self.speed_mps + back))
+    }
+
+    /// Expected number of samples over the whole walk (`None` without a length).
+    pub fn expected_samples(&self, turn_s: f64) -> Option<f64> {
+        self.expected_duration_s(turn_s).map(|d| d * self.rate_hz)
+    }
+
+    /// x of strip `index` (0-based), m, honouring the start corner.
+    pub fn strip_x_m(&self, index: usize) -> f64 {
+        let x = self.spacing_m * index as f64;
+        match self.start {
+            StartCorner::BottomLeft | StartCorner::TopLeft => x,
+            StartCorner::BottomRight | StartCorner::TopRight => self.width_m() - x,
+        }
+    }
+
+    /// True when strip `index` (0-based) is walked towards +y.
+    pub fn strip_goes_up(&self, index: usize) -> bool {
+        let first_up = matches!(self.start, StartCorner::BottomLeft | StartCorner::BottomRight);
+        let same_as_first = match self.pattern {
+            Pattern::Parallel => true,
+            Pattern::ZigZag => index % 2 == 0,
+        };
+        first_up == same_as_first
+    }
+
+    /// Default grid cell: a quarter of the spacing or 0.25 m, whichever is smaller.
+    pub fn default_cell_m(&self) -> f64 {
+        (self.spacing_m / 4.0).min(0.25)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_plan_is_valid() {
+        Plan::default().validate().unwrap();
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let p = Plan {
+            spacing_m: -1.0,
+            ..Plan::default()
+        };
+        let e = p.validate().unwrap_err().to_string();
+        assert!(e.contains("spacing_m"), "{e}");
+        let p = Plan {
+            length_m: Some(f64::NAN),
+            ..Plan::default()
+        };
+        assert!(p.validate().unwrap_err().to_string().contains("length_m"));
+        let p = Plan {
+            strips: 0,
+            ..Plan::default()
+        };
+        assert!(p.validate().unwrap_err().to_string().contains("strips"));
+        let p = Plan {
+            rate_hz: 0.0,
+            ..Plan::default()
+        };
+        assert!(p.validate().unwrap_err().to_string().contains("rate_hz"));
+    }
+
+    #[test]
+    fn derived_figures() {
+        let p = Plan {
+            strips: 4,
+            spacing_m: 0.5,
+            length_m: Some(20.0),
+            speed_mps: 1.0,
+            rate_hz: 100.0,
+            ..Plan::default()
+        };
+        assert_eq!(p.samples_per_m(), 100.0);
+        assert_eq!(p.walking_time_s(), Some(80.0));
+        // 3 gaps × (2 × 1 s turn + 0.5 s step)
+        assert_eq!(p.expected_duration_s(1.0), Some(87.5));
+        assert_eq!(p.width_m(), 1.5);
+        assert_eq!(p.default_cell_m(), 0.125);
+    }
+
+    #[test]
+    fn zigzag_and_corners() {
+        let p = Plan {
+            strips: 3,
+            spacing_m: 1.0,
+            ..Plan::default()
+        };
+        assert!(p.strip_goes_up(0) && !p.strip_goes_up(1) && p.strip_goes_up(2));
+        assert_eq!(p.strip_x_m(2), 2.0);
+        let p = Plan {
+            start: StartCorner::TopRight,
+            pattern: Pattern::Parallel,
+            ..p
+        };
+        assert!(!p.strip_goes_up(0) && !p.strip_goes_up(1));
+        assert_eq!(p.strip_x_m(0), 2.0);
+        assert_eq!(p.strip_x_m(2), 0.0);
+    }
+}
