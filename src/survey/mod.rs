@@ -6,3 +6,6 @@
 
 pub mod plan;
 pub mod segment;
+pub mod grid;
+pub mod position;
+pub mod process;

@@ -1,0 +1,409 @@
+//! Signal processing of the survey: calibrated |B|, diurnal correction, smoothing, along-track
+//! binning, per-strip levelling, despiking and destaggering.
+
+use crate::calib::Correction;
+use crate::sample::Sample;
+use serde::{Deserialize, Serialize};
+
+/// Corrected field vectors, nT.
+pub fn corrected_vectors(samples: &[Sample], correction: &Correction) -> Vec<[f64; 3]> {
+    samples.iter().map(|s| correction.apply(s.raw)).collect()
+}
+
+/// |B| of each vector, nT.
+pub fn totals_nt(vectors: &[[f64; 3]]) -> Vec<f64> {
+    vectors.iter().map(|v| crate::sample::norm3(*v)).collect()
+}
+
+/// Median of `values` (NaN when empty). Reorders a copy.
+pub fn median(values: &[f64]) -> f64 {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    median_in_place(&mut v)
+}
+
+/// Median, reordering `v` (NaN when empty).
+pub fn median_in_place(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mid = v.len() / 2;
+    let odd = v.len() % 2 == 1;
+    let (lo, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+    let upper = *m;
+    if odd {
+        return upper;
+    }
+    let lower = lo.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    0.5 * (lower + upper)
+}
+
+/// Robust standard deviation: 1.4826 × median absolute deviation.
+pub fn robust_sigma(values: &[f64]) -> f64 {
+    let m = median(values);
+    let mut d: Vec<f64> = values
+        .iter()
+        .filter(|x| x.is_finite())
+        .map(|x| (x - m).abs())
+        .collect();
+    1.4826 * median_in_place(&mut d)
+}
+
+/// Centred moving average over `len` samples (odd; shrinks at the ends), same length as input.
+pub fn moving_average_centered(values: &[f64], len: usize) -> Vec<f64> {
+    let n = values.len();
+    if len <= 1 || n == 0 {
+        return values.to_vec();
+    }
+    let h = len / 2;
+    let base = values[0];
+    let mut prefix = Vec::with_capacity(n + 1);
+    prefix.push(0.0);
+    let mut acc = 0.0;
+    for v in values {
+        acc += v - base;
+        prefix.push(acc);
+    }
+    (0..n)
+        .map(|i| {
+            let a = i.saturating_sub(h);
+            let b = (i + h + 1).min(n);
+            base + (prefix[b] - prefix[a]) / (b - a) as f64
+        })
+        .collect()
+}
+
+/// A base-station record of the total field (t, |B| nT) for diurnal correction.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct BaseStation {
+    pub t: Vec<f64>,
+    pub total_nt: Vec<f64>,
+}
+
+impl BaseStation {
+    /// From (t, total) pairs; non-finite pairs are dropped and times sorted.
+    pub fn new(mut pairs: Vec<(f64, f64)>) -> BaseStation {
+        pairs.retain(|(t, v)| t.is_finite() && v.is_finite());
+        pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        BaseStation {
+            t: pairs.iter().map(|p| p.0).collect(),
+            total_nt: pairs.iter().map(|p| p.1).collect(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// Variation of the base field at `t` from its median, nT (held flat outside the record).
+    pub fn variation_at(&self, t: f64, median_nt: f64) -> f64 {
+        let n = self.t.len();
+        if n == 0 {
+            return 0.0;
+        }
+        let i = self.t.partition_point(|x| *x < t);
+        let v = if i == 0 {
+            self.total_nt[0]
+        } else if i >= n {
+            self.total_nt[n - 1]
+        } else {
+            let (t0, t1) = (self.t[i - 1], self.t[i]);
+            let (v0, v1) = (self.total_nt[i - 1], self.total_nt[i]);
+            if t1 > t0 {
+                v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+            } else {
+                v1
+            }
+        };
+        v - median_nt
+    }
+
+    /// Subtracts the base variation from each total (times `t`), in place.
+    pub fn correct(&self, t: &[f64], totals_nt: &mut [f64]) {
+        if self.is_empty() {
+            return;
+        }
+        let med = median(&self.total_nt);
+        for (v, &ti) in totals_nt.iter_mut().zip(t) {
+            *v -= self.variation_at(ti, med);
+        }
+    }
+}
+
+/// Hampel despike parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Despike {
+    /// Neighbours on each side.
+    pub half_window: usize,
+    /// Replace a value further than `k` robust σ from its window's median.
+    pub k: f64,
+}
+
+impl Default for Despike {
+    fn default() -> Self {
+        Despike {
+            half_window: 2,
+            k: 4.0,
+        }
+    }
+}
+
+/// Hampel filter: values further than k·σ (σ from the window's MAD, at least `floor_sigma`) from
+/// their window's median are replaced by it. Returns the number replaced.
+pub fn hampel(values: &mut [f64], d: Despike, floor_sigma: f64) -> usize {
+    let n = values.len();
+    if n < 3 || d.half_window == 0 {
+        return 0;
+    }
+    let src = values.to_vec();
+    let mut win = Vec::with_capacity(2 * d.half_window + 1);
+    let mut dev = Vec::with_capacity(2 * d.half_window + 1);
+    let mut replaced = 0;
+    for i in 0..n {
+        let a = i.saturating_sub(d.half_window);
+        let b = (i + d.half_window + 1).min(n);
+        win.clear();
+        win.extend_from_slice(&src[a..b]);
+        let m = median_in_place(&mut win);
+        dev.clear();
+        dev.extend(src[a..b].iter().map(|x| (x - m).abs()));
+        let s = (1.4826 * median_in_place(&mut dev)).max(floor_sigma);
+        if (src[i] - m).abs() > d.k * s {
+            values[i] = m;
+            replaced += 1;
+        }
+    }
+    replaced
+}
+
+/// One along-track bin: mean position and robust mean value of the samples in it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Bin {
+    pub y_m: f64,
+    pub t: f64,
+    pub value_nt: f64,
+    pub count: u32,
+}
+
+/// Averages consecutive samples into bins of `bin_m` along the track. Within a bin, samples
+/// further than 4 robust σ (or, with few samples, 4× the bin's spread) from the bin median are
+/// left out, so a single wild sample cannot move a bin. `ys`, `ts` and `values` have one entry per
+/// sample, in walking order.
+pub fn bin_along_track(ys: &[f64], ts: &[f64], values: &[f64], bin_m: f64) -> Vec<Bin> {
+    let n = ys.len().min(values.len()).min(ts.len());
+    let mut out = Vec::new();
+    if n == 0 {
+        return out;
+    }
+    let bin_m = if bin_m > 0.0 { bin_m } else { f64::INFINITY };
+    let key = |y: f64| (y / bin_m).floor() as i64;
+    let mut scratch = Vec::new();
+    let mut i = 0;
+    while i < n {
+        let k = key(ys[i]);
+        let mut j = i + 1;
+        while j < n && key(ys[j]) == k {
+            j += 1;
+        }
+        if let Some(b) = robust_bin(&ys[i..j], &ts[i..j], &values[i..j], &mut scratch) {
+            out.push(b);
+        }
+        i = j;
+    }
+    out
+}
+
+fn robust_bin(ys: &[f64], ts: &[f64], vs: &[f64], scratch: &mut Vec<f64>) -> Option<Bin> {
+    scratch.clear();
+    scratch.extend(vs.iter().copied().filter(|v| v.is_finite()));
+    if scratch.is_empty() {
+        return None;
+    }
+    let med = median_in_place(scratch);
+    let mut keep_dev = f64::INFINITY;
+    if vs.len() >= 5 {
+        for v in scratch.iter_mut() {
+            *v = (*v - med).abs();
+        }
+        let mad = median_in_place(scratch);
+        keep_dev = (4.0 * 1.4826 * mad).max(1e-9);
+    }
+    let (mut sy, mut st, mut sv, mut c) = (0.0, 0.0, 0.0, 0u32);
+    for ((y, t), v) in ys.iter().zip(ts).zip(vs) {
+        if v.is_finite() && (v - med).abs() <= keep_dev {
+            sy += y;
+            st += t;
+            sv += v - med;
+            c += 1;
+        }
+    }
+    if c == 0 {
+        return None;
+    }
+    let cf = c as f64;
+    Some(Bin {
+        y_m: sy / cf,
+        t: st / cf,
+        value_nt: med + sv / cf,
+        count: c,
+    })
+}
+
+/// A strip profile for destaggering: positions and values, in walking order, and its direction.
+pub struct Profile<'a> {
+    pub ys: &'a [f64],
+    pub values: &'a [f64],
+    pub goes_up: bool,
+}
+
+/// Resamples a profile onto `y0 + k·step`, k = 0..n (linear; NaN outside).
+fn resample(ys: &[f64], vs: &[f64], y0: f64, step: f64, n: usize) -> Vec<f64> {
+    let mut pts: Vec<(f64, f64)> = ys.iter().copied().zip(vs.iter().copied()).collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out = vec![f64::NAN; n];
+    let mut j = 0;
+    for (k, o) in out.iter_mut().enumerate() {
+        let y = y0 + k as f64 * step;
+        while j + 1 < pts.len() && pts[j + 1].0 < y {
+            j += 1;
+        }
+        if j + 1 < pts.len() && pts[j].0 <= y {
+            let (a, b) = (pts[j], pts[j + 1]);
+            *o = if b.0 > a.0 {
+                a.1 + (b.1 - a.1) * (y - a.0) / (b.0 - a.0)
+            } else {
+                a.1
+            };
+        }
+    }
+    out
+}
+
+/// Estimates the stagger: the along-walk offset `e` (m) such that a feature at y appears at
+/// y + e·dir in every strip (dir = +1 up, −1 down). Found as half the lag that best aligns
+/// neighbouring opposite-direction strips (cross-correlation on a common 0.02 m grid, within
+/// ±`max_offset_m`), as the median over pairs. `None` without opposite-direction pairs with
+/// enough signal.
+pub fn estimate_stagger(profiles: &[Profile<'_>], max_offset_m: f64) -> Option<f64> {
+    let step = 0.02;
+    let max_lag = ((2.0 * max_offset_m / step).ceil() as isize).max(1);
+    let mut lags = Vec::new();
+    for w in profiles.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        if a.goes_up == b.goes_up || a.ys.len() < 4 || b.ys.len() < 4 {
+            continue;
+        }
+        let (up, down) = if a.goes_up { (a, b) } else { (b, a) };
+        let lo = up.ys.iter().chain(down.ys).copied().fold(f64::INFINITY, f64::min);
+        let hi = up.ys.iter().chain(down.ys).copied().fold(f64::NEG_INFINITY, f64::max);
+        if !(hi > lo) {
+            continue;
+        }
+        let n = ((hi - lo) / step) as usize + 1;
+        let fu = resample(up.ys, up.values, lo, step, n);
+        let fd = resample(down.ys, down.values, lo, step, n);
+        if let Some(l) = best_lag(&fu, &fd, max_lag) {
+            lags.push(l as f64 * step);
+        }
+    }
+    if lags.is_empty() {
+        return None;
+    }
+    Some(0.5 * median(&lags))
+}
+
+/// The lag L (samples) maximising the normalised correlation of f(k) with g(k − L).
+fn best_lag(f: &[f64], g: &[f64], max_lag: isize) -> Option<isize> {
+    let mut best: Option<(isize, f64)> = None;
+    let n = f.len() as isize;
+    for lag in -max_lag..=max_lag {
+        let (mut sfg, mut sff, mut sgg, mut c) = (0.0, 0.0, 0.0, 0usize);
+        for k in 0..n {
+            let j = k - lag;
+            if j < 0 || j >= n {
+                continue;
+            }
+            let (a, b) = (f[k as usize], g[j as usize]);
+            if a.is_finite() && b.is_finite() {
+                sfg += a * b;
+                sff += a * a;
+                sgg += b * b;
+                c += 1;
+            }
+        }
+        if c < 10 || sff <= 0.0 || sgg <= 0.0 {
+            continue;
+        }
+        let r = sfg / (sff * sgg).sqrt();
+        if best.is_none_or(|(_, br)| r > br) {
+            best = Some((lag, r));
+        }
+    }
+    // Only trust a clear correlation (a strip pair over featureless ground says nothing).
+    best.filter(|(_, r)| *r > 0.5).map(|(l, _)| l)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_and_sigma() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert!(median(&[]).is_nan());
+        let s = robust_sigma(&[1.0, 2.0, 3.0, 4.0, 100.0]);
+        assert!((s - 1.4826).abs() < 1e-9);
+    }
+
+    #[test]
+    fn hampel_removes_a_spike_and_keeps_a_ramp() {
+        let mut v: Vec<f64> = (0..20).map(|i| i as f64).collect();
+        v[10] = 500.0;
+        let n = hampel(&mut v, Despike::default(), 0.1);
+        assert_eq!(n, 1);
+        // replaced by its window median (8, 9, 11, 12, 500 → 11)
+        assert_eq!(v[10], 11.0);
+    }
+
+    #[test]
+    fn bins_ignore_a_wild_sample() {
+        let ys: Vec<f64> = (0..100).map(|i| i as f64 * 0.01).collect();
+        let ts = ys.clone();
+        let mut vs = vec![5.0; 100];
+        vs[3] = 1e6;
+        let b = bin_along_track(&ys, &ts, &vs, 0.1);
+        assert_eq!(b.len(), 10);
+        assert!(b.iter().all(|b| (b.value_nt - 5.0).abs() < 1e-9));
+        assert_eq!(b[0].count, 9);
+    }
+
+    #[test]
+    fn base_station_removes_drift() {
+        let base = BaseStation::new(vec![(0.0, 100.0), (10.0, 110.0), (20.0, 120.0)]);
+        let t = [0.0, 5.0, 20.0];
+        let mut v = [100.0, 105.0, 120.0];
+        base.correct(&t, &mut v);
+        assert_eq!(v, [110.0, 110.0, 110.0]);
+    }
+
+    #[test]
+    fn stagger_is_recovered() {
+        let ys: Vec<f64> = (0..500).map(|i| i as f64 * 0.02).collect();
+        let bump = |y: f64| (-(y - 5.0) * (y - 5.0) / 0.2).exp();
+        let e = 0.15;
+        let up: Vec<f64> = ys.iter().map(|y| bump(y - e)).collect();
+        let down: Vec<f64> = ys.iter().map(|y| bump(y + e)).collect();
+        let p = [
+            Profile { ys: &ys, values: &up, goes_up: true },
+            Profile { ys: &ys, values: &down, goes_up: false },
+        ];
+        let s = estimate_stagger(&p, 0.5).unwrap();
+        assert!((s - e).abs() < 0.021, "{s}");
+    }
+
+    #[test]
+    fn centred_average_keeps_length() {
+        let v = [0.0, 3.0, 6.0, 9.0];
+        assert_eq!(moving_average_centered(&v, 3), vec![1.5, 3.0, 6.0, 7.5]);
+    }
+}
