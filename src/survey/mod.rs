@@ -9,3 +9,5 @@ pub mod segment;
 pub mod grid;
 pub mod position;
 pub mod process;
+pub mod dipole;
+pub mod targets;
