@@ -11,3 +11,4 @@ pub mod position;
 pub mod process;
 pub mod dipole;
 pub mod targets;
+pub mod pipeline;

@@ -434,8 +434,19 @@ fn trim_turns(vectors: &[[f64; 3]], times: &[f64], s: StripSpan, floor_deg_s: f6
     while a < q1 && turn_rate(vectors, times, a, (a + lag).min(s.end - 1)) > thr {
         a += 1;
     }
+    // The end of a turn decelerates; wobble does not change much within a few lags. Keep
+    // trimming while the rate still falls steeply, so the boundary lands where the turn ended
+    // rather than where it crossed the threshold.
+    let rate_in = |a: usize| turn_rate(vectors, times, a, (a + lag).min(s.end - 1));
+    while a < q1 && rate_in(a) > 1.25 * rate_in(a + lag) + 0.5 {
+        a += 1;
+    }
     let mut b = s.end;
     while b > q3 && turn_rate(vectors, times, (b - 1).saturating_sub(lag).max(s.start), b - 1) > thr {
+        b -= 1;
+    }
+    let rate_back = |b: usize| turn_rate(vectors, times, (b - 1).saturating_sub(lag).max(s.start), b - 1);
+    while b > q3 && rate_back(b) > 1.25 * rate_back(b.saturating_sub(lag)) + 0.5 {
         b -= 1;
     }
     StripSpan { start: a, end: b }

@@ -1,0 +1,388 @@
+//! The whole chain on a recording: segment ▶ position ▶ bin ▶ level ▶ despike ▶ destagger ▶
+//! grid ▶ targets. Bad input gives warnings and a map of what is there; only "nothing to map"
+//! is an error.
+
+use super::grid::{Grid, GridError, GridOptions, grid_points};
+use super::plan::{Plan, PlanError};
+use super::position::{PositionMode, StripGeometry, strip_geometry};
+use super::process::{
+    BaseStation, Bin, Despike, Profile, bin_along_track, corrected_vectors, estimate_stagger,
+    hampel, median, moving_average_centered, totals_nt,
+};
+use super::segment::{HeadingRule, SegmentMethod, Segmentation, StripSpan, segment};
+use super::targets::{TargetOptions, TargetReport, find_targets};
+use crate::calib::Correction;
+use crate::sample::{Marker, Sample};
+use serde::{Deserialize, Serialize};
+
+/// How the anomaly is formed from |B|.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Levelling {
+    /// Each strip's median removed (drift and heading error go with it).
+    #[default]
+    StripMedian,
+    /// The mean of all scan samples removed (the study's).
+    GlobalMean,
+}
+
+/// Everything `map_survey` needs besides the data.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MapOptions {
+    pub plan: Plan,
+    pub segment: SegmentMethod,
+    pub heading: HeadingRule,
+    pub position: PositionMode,
+    /// Centred moving average of |B| before binning, s (0: none; bins average anyway).
+    pub smooth_s: f64,
+    /// Along-track bin, m (`None`: the smaller of 0.1 m — the sensor's footprint — and the cell).
+    pub bin_m: Option<f64>,
+    pub levelling: Levelling,
+    /// The study's |deviation| instead of the signed one.
+    pub absolute: bool,
+    pub despike: Option<Despike>,
+    pub destagger: bool,
+    pub max_stagger_m: f64,
+    /// Grid cell (`None`: the plan's default, min(0.25 m, spacing/4)).
+    pub cell_m: Option<f64>,
+    /// Gap mask: triangles with a longer edge stay blank (`None`: 2.5 × spacing).
+    pub max_edge_m: Option<f64>,
+    pub targets: TargetOptions,
+}
+
+impl Default for MapOptions {
+    fn default() -> Self {
+        MapOptions {
+            plan: Plan::default(),
+            segment: SegmentMethod::Heading,
+            heading: HeadingRule::default(),
+            position: PositionMode::Auto,
+            smooth_s: 0.0,
+            bin_m: None,
+            levelling: Levelling::StripMedian,
+            absolute: false,
+            despike: Some(Despike::default()),
+            destagger: false,
+            max_stagger_m: 0.5,
+            cell_m: None,
+            max_edge_m: None,
+            targets: TargetOptions::default(),
+        }
+    }
+}
+
+impl MapOptions {
+    pub fn cell(&self) -> f64 {
+        self.cell_m.unwrap_or_else(|| self.plan.default_cell_m())
+    }
+    pub fn bin(&self) -> f64 {
+        self.bin_m.unwrap_or_else(|| self.cell().min(0.1))
+    }
+    pub fn grid_options(&self) -> GridOptions {
+        GridOptions {
+            cell_m: self.cell(),
+            max_edge_m: Some(
+                self.max_edge_m
+                    .unwrap_or_else(|| (2.5 * self.plan.spacing_m).max(3.0 * self.bin())),
+            ),
+        }
+    }
+}
+
+/// One positioned, levelled value (an along-track bin).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SurveyPoint {
+    pub x_m: f64,
+    pub y_m: f64,
+    pub value_nt: f64,
+    /// 0-based strip number.
+    pub strip: usize,
+    pub t: f64,
+}
+
+/// What happened to one strip.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StripReport {
+    pub span: StripSpan,
+    pub t_start: f64,
+    pub t_end: f64,
+    pub geometry: StripGeometry,
+    /// Walked length at the planned pace, m.
+    pub walked_m: f64,
+    /// Level removed, nT.
+    pub level_nt: f64,
+    pub spikes: usize,
+    pub bins: usize,
+}
+
+/// A processed strip: its report and its bins (values are raw |B| until levelled).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProcessedStrip {
+    pub report: StripReport,
+    pub bins: Vec<Bin>,
+}
+
+/// The map of a survey.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SurveyMap {
+    pub segmentation: Segmentation,
+    pub strips: Vec<StripReport>,
+    pub points: Vec<SurveyPoint>,
+    pub grid: Grid,
+    pub targets: TargetReport,
+    /// Stagger removed, m (when destaggering found one).
+    pub stagger_m: Option<f64>,
+    pub warnings: Vec<String>,
+}
+
+/// Nothing could be mapped.
+#[derive(Debug, thiserror::Error)]
+pub enum SurveyError {
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    #[error("the recording has no samples with finite time and field")]
+    NoSamples,
+    #[error("no strips found ({0}); check --segment, the markers, or the scan/idle turns")]
+    NoStrips(String),
+    #[error("gridding: {0}")]
+    Grid(#[from] GridError),
+}
+
+/// Positions, smooths and bins one strip (`times` and `totals` are its samples). `index` is its
+/// 0-based number in walking order; `prev_end_y` where the previous strip ended.
+#[allow(clippy::too_many_arguments)]
+pub fn process_strip(
+    plan: &Plan,
+    index: usize,
+    span: StripSpan,
+    times: &[f64],
+    totals_nt: &[f64],
+    mode: PositionMode,
+    prev_end_y: Option<f64>,
+    smooth_s: f64,
+    bin_m: f64,
+) -> ProcessedStrip {
+    let n = times.len().min(totals_nt.len());
+    let (t0, t1) = match (times.first(), times.get(n.saturating_sub(1))) {
+        (Some(a), Some(b)) => (*a, *b),
+        _ => (0.0, 0.0),
+    };
+    let geometry = strip_geometry(plan, index, t0, t1, mode, prev_end_y);
+    let smoothed;
+    let values = if smooth_s > 0.0 && n > 2 {
+        let dt = (t1 - t0) / (n - 1) as f64;
+        let len = if dt > 0.0 { (smooth_s / dt).round() as usize | 1 } else { 1 };
+        smoothed = moving_average_centered(&totals_nt[..n], len);
+        &smoothed[..]
+    } else {
+        &totals_nt[..n]
+    };
+    // Bin along the walking direction so bins follow the walk order.
+    let along: Vec<f64> = times[..n]
+        .iter()
+        .map(|&t| (t - t0) * plan.speed_mps)
+        .collect();
+    let mut bins = bin_along_track(&along, &times[..n], values, bin_m);
+    for b in &mut bins {
+        b.y_m = geometry.y_at(b.t, t0, t1);
+    }
+    ProcessedStrip {
+        report: StripReport {
+            span,
+            t_start: t0,
+            t_end: t1,
+            geometry,
+            walked_m: (t1 - t0) * plan.speed_mps,
+            level_nt: 0.0,
+            spikes: 0,
+            bins: bins.len(),
+        },
+        bins,
+    }
+}
+
+/// Removes a strip's median (or `level`), despikes, and returns the level removed.
+pub fn level_and_despike(s: &mut ProcessedStrip, level: Option<f64>, despike: Option<Despike>, absolute: bool) {
+    let vals: Vec<f64> = s.bins.iter().map(|b| b.value_nt).collect();
+    let lv = level.unwrap_or_else(|| median(&vals));
+    let mut v: Vec<f64> = vals.iter().map(|x| x - lv).collect();
+    if let Some(d) = despike {
+        s.report.spikes = hampel(&mut v, d, 0.5);
+    }
+    for (b, x) in s.bins.iter_mut().zip(v) {
+        b.value_nt = if absolute { x.abs() } else { x };
+    }
+    s.report.level_nt = lv;
+}
+
+/// Keeps finite samples and moves marker indices to match.
+fn finite_only(samples: &[Sample], markers: &[Marker]) -> (Vec<Sample>, Vec<Marker>, usize) {
+    let kept: Vec<usize> = (0..samples.len()).filter(|&i| samples[i].is_finite()).collect();
+    let dropped = samples.len() - kept.len();
+    let s = kept.iter().map(|&i| samples[i]).collect();
+    let m = markers
+        .iter()
+        .map(|m| Marker {
+            index: kept.partition_point(|&k| k < m.index),
+            ..m.clone()
+        })
+        .collect();
+    (s, m, dropped)
+}
+
+/// Runs the whole chain. `base` is an optional base-station record for diurnal correction.
+pub fn map_survey(
+    samples: &[Sample],
+    markers: &[Marker],
+    correction: &Correction,
+    base: Option<&BaseStation>,
+    o: &MapOptions,
+) -> Result<SurveyMap, SurveyError> {
+    o.plan.validate()?;
+    let mut warnings = Vec::new();
+    let (samples, markers, dropped) = finite_only(samples, markers);
+    if dropped > 0 {
+        warnings.push(format!("{dropped} samples with a non-finite time or field left out"));
+    }
+    if samples.is_empty() {
+        return Err(SurveyError::NoSamples);
+    }
+    let vectors = corrected_vectors(&samples, correction);
+    let times: Vec<f64> = samples.iter().map(|s| s.t).collect();
+    let mut totals = totals_nt(&vectors);
+    if let Some(b) = base {
+        b.correct(&times, &mut totals);
+    }
+    let seg = segment(&vectors, &times, &markers, o.segment, &o.heading, o.plan.strips);
+    drop(vectors);
+    if seg.strips.is_empty() {
+        return Err(SurveyError::NoStrips(seg.summary()));
+    }
+    warnings.extend(seg.notes.iter().cloned());
+    warnings.extend(seg.disagreements.iter().map(|d| d.to_string()));
+    if seg.found() > o.plan.strips {
+        warnings.push(format!(
+            "more strips found than planned: strips beyond {} are placed past the planned area",
+            o.plan.strips
+        ));
+    }
+    let strips = process_all(&seg.strips, &times, &totals, o);
+    finish_map(seg, strips, warnings, o)
+}
+
+fn process_all(spans: &[StripSpan], times: &[f64], totals: &[f64], o: &MapOptions) -> Vec<ProcessedStrip> {
+    let mut out: Vec<ProcessedStrip> = Vec::with_capacity(spans.len());
+    let global = match o.levelling {
+        Levelling::GlobalMean => {
+            let (s, c) = spans.iter().fold((0.0, 0usize), |(s, c), sp| {
+                (s + totals[sp.start..sp.end].iter().sum::<f64>(), c + sp.len())
+            });
+            Some(s / c.max(1) as f64)
+        }
+        Levelling::StripMedian => None,
+    };
+    for (k, sp) in spans.iter().enumerate() {
+        let prev = out.last().map(|p| p.report.geometry.y_end_m);
+        let mut s = process_strip(
+            &o.plan,
+            k,
+            *sp,
+            &times[sp.start..sp.end],
+            &totals[sp.start..sp.end],
+            o.position,
+            prev,
+            o.smooth_s,
+            o.bin(),
+        );
+        level_and_despike(&mut s, global, o.despike, o.absolute);
+        out.push(s);
+    }
+    out
+}
+
+/// Destaggers, grids and picks targets from processed strips (shared with the live tracker).
+pub fn finish_map(
+    seg: Segmentation,
+    mut strips: Vec<ProcessedStrip>,
+    mut warnings: Vec<String>,
+    o: &MapOptions,
+) -> Result<SurveyMap, SurveyError> {
+    for s in &strips {
+        if s.report.geometry.cut_short {
+            warnings.push(format!(
+                "strip {} is cut short ({:.1} m walked of {:.1} m planned): positioned by pace from its start",
+                s.report.geometry.index + 1,
+                s.report.walked_m,
+                o.plan.length_m.unwrap_or(0.0)
+            ));
+        }
+    }
+    let stagger_m = if o.destagger { destagger(&mut strips, o.max_stagger_m) } else { None };
+    if o.destagger && stagger_m.is_none() {
+        warnings.push("destagger: no clear offset between opposite strips; none applied".into());
+    }
+    let points: Vec<SurveyPoint> = strips
+        .iter()
+        .flat_map(|s| {
+            let g = s.report.geometry;
+            s.bins.iter().map(move |b| SurveyPoint {
+                x_m: g.x_m,
+                y_m: b.y_m,
+                value_nt: b.value_nt,
+                strip: g.index,
+                t: b.t,
+            })
+        })
+        .collect();
+    let (grid, targets) = grid_and_targets(&points, o)?;
+    Ok(SurveyMap {
+        segmentation: seg,
+        strips: strips.into_iter().map(|s| s.report).collect(),
+        points,
+        grid,
+        targets,
+        stagger_m,
+        warnings,
+    })
+}
+
+/// Grids points and picks targets from them.
+pub fn grid_and_targets(points: &[SurveyPoint], o: &MapOptions) -> Result<(Grid, TargetReport), SurveyError> {
+    let xs: Vec<f64> = points.iter().map(|p| p.x_m).collect();
+    let ys: Vec<f64> = points.iter().map(|p| p.y_m).collect();
+    let vs: Vec<f64> = points.iter().map(|p| p.value_nt).collect();
+    let grid = grid_points(&xs, &ys, &vs, &o.grid_options())?;
+    let pts: Vec<(f64, f64, f64)> = points.iter().map(|p| (p.x_m, p.y_m, p.value_nt)).collect();
+    let targets = find_targets(&grid, &pts, &o.targets);
+    Ok((grid, targets))
+}
+
+/// Estimates and removes the stagger between up and down strips; returns it.
+fn destagger(strips: &mut [ProcessedStrip], max_m: f64) -> Option<f64> {
+    let cols: Vec<(Vec<f64>, Vec<f64>)> = strips
+        .iter()
+        .map(|s| {
+            (
+                s.bins.iter().map(|b| b.y_m).collect(),
+                s.bins.iter().map(|b| b.value_nt).collect(),
+            )
+        })
+        .collect();
+    let profiles: Vec<Profile<'_>> = cols
+        .iter()
+        .zip(strips.iter())
+        .map(|((ys, vs), s)| Profile {
+            ys,
+            values: vs,
+            goes_up: s.report.geometry.goes_up,
+        })
+        .collect();
+    let e = estimate_stagger(&profiles, max_m)?;
+    for s in strips.iter_mut() {
+        let dir = if s.report.geometry.goes_up { 1.0 } else { -1.0 };
+        for b in &mut s.bins {
+            b.y_m -= e * dir;
+        }
+    }
+    Some(e)
+}
