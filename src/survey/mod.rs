@@ -12,3 +12,4 @@ pub mod process;
 pub mod dipole;
 pub mod targets;
 pub mod pipeline;
+pub mod live;

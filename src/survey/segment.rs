@@ -239,7 +239,7 @@ pub fn strongest_axis(vectors: &[[f64; 3]], percentile: f64) -> Option<(usize, f
 }
 
 /// Scan/idle runs as (start, end, is_scan).
-fn runs(flags: &[bool]) -> Vec<(usize, usize, bool)> {
+pub(crate) fn runs(flags: &[bool]) -> Vec<(usize, usize, bool)> {
     let mut out = Vec::new();
     let mut i = 0;
     while i < flags.len() {
@@ -316,7 +316,7 @@ pub fn segment_by_heading(
 }
 
 /// Per-sample "axis is in the high state", by the study's threshold or with hysteresis.
-fn classify_high(
+pub(crate) fn classify_high(
     vectors: &[[f64; 3]],
     axis: usize,
     lo: f64,
@@ -346,7 +346,7 @@ fn classify_high(
 }
 
 /// True when the median length of high runs exceeds that of low runs.
-fn high_runs_are_longer(high: &[bool]) -> bool {
+pub(crate) fn high_runs_are_longer(high: &[bool]) -> bool {
     let r = runs(high);
     let med = |want: bool| {
         let mut v: Vec<usize> = r
@@ -413,7 +413,7 @@ fn turn_rate(vectors: &[[f64; 3]], times: &[f64], a: usize, b: usize) -> f64 {
 
 /// Moves a strip's ends inward past the samples where the sensor is still turning: where the
 /// turn rate is above three times the strip's own (wobble) rate and above `floor_deg_s`.
-fn trim_turns(vectors: &[[f64; 3]], times: &[f64], s: StripSpan, floor_deg_s: f64) -> StripSpan {
+pub(crate) fn trim_turns(vectors: &[[f64; 3]], times: &[f64], s: StripSpan, floor_deg_s: f64) -> StripSpan {
     if s.len() < 8 {
         return s;
     }

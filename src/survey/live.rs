@@ -1,0 +1,370 @@
+//! Following a survey as it is walked, a batch at a time, for the walk screen.
+//!
+//! [`StripTracker`] keeps only the samples since the last finished strip (plus a small reservoir
+//! of the strongest axis for its two levels) and runs the same rule as the offline segmentation
+//! on them each batch: when a strip is followed by enough idle samples it is finished —
+//! positioned, binned and levelled exactly as `map_survey` would — and its samples dropped. So an
+//! hour of survey is never re-processed; the screen can redraw a partial map from
+//! [`StripTracker::points`] or [`grid_strips`] at any time.
+
+use super::grid::{Grid, GridError, GridOptions, grid_points};
+use super::pipeline::{MapOptions, ProcessedStrip, SurveyPoint, level_and_despike, process_strip};
+use super::segment::{
+    MarkerKind, ScanSign, StripSpan, classify_high, high_runs_are_longer, marker_kind, runs,
+    strips_from_flags, trim_turns,
+};
+use crate::calib::Correction;
+use crate::sample::{Marker, Sample, norm3};
+
+/// Something the walk screen may want to announce.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StripEvent {
+    /// The sensor turned to scan: strip `index` (0-based) is being walked since `t`.
+    Started { index: usize, t: f64 },
+    /// Strip `index` is finished and in [`StripTracker::strips`].
+    Finished { index: usize, t_end: f64 },
+}
+
+/// Where the tracker takes strip boundaries from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LiveSource {
+    Heading,
+    Markers,
+}
+
+const RESERVOIR: usize = 20_000;
+
+/// Online segmentation and processing of a survey.
+pub struct StripTracker {
+    options: MapOptions,
+    correction: Correction,
+    source: LiveSource,
+    /// Global index of `t[0]`.
+    offset: usize,
+    t: Vec<f64>,
+    v: Vec<[f64; 3]>,
+    total: Vec<f64>,
+    /// Every k-th vector seen, for the levels of the strongest axis.
+    reservoir: Vec<[f64; 3]>,
+    reservoir_step: usize,
+    seen: usize,
+    /// Which state is scan, once a strip has been finished (or as set by the rule).
+    scan_high: Option<bool>,
+    last_scan_high: Option<bool>,
+    strips: Vec<ProcessedStrip>,
+    started: Option<usize>,
+    marker_open: Option<usize>,
+    /// Strips whose start has been announced.
+    announced: usize,
+    dt: f64,
+}
+
+impl StripTracker {
+    /// A tracker for `options.plan`, correcting raw samples with `correction`. With
+    /// `SegmentMethod::Markers` boundaries come from [`push_marker`](Self::push_marker); otherwise
+    /// from the heading rule.
+    pub fn new(options: MapOptions, correction: Correction) -> Self {
+        let source = match options.segment {
+            super::segment::SegmentMethod::Markers => LiveSource::Markers,
+            _ => LiveSource::Heading,
+        };
+        let scan_high = match options.heading.scan_sign {
+            ScanSign::Auto => None,
+            ScanSign::Positive => Some(true),
+            ScanSign::Negative => Some(false),
+        };
+        StripTracker {
+            dt: 1.0 / options.plan.rate_hz.max(1e-9),
+            options,
+            correction,
+            source,
+            offset: 0,
+            t: Vec::new(),
+            v: Vec::new(),
+            total: Vec::new(),
+            reservoir: Vec::new(),
+            reservoir_step: 1,
+            seen: 0,
+            scan_high,
+            last_scan_high: None,
+            strips: Vec::new(),
+            started: None,
+            marker_open: None,
+            announced: 0,
+        }
+    }
+
+    /// Finished strips, levelled, in walking order.
+    pub fn strips(&self) -> &[ProcessedStrip] {
+        &self.strips
+    }
+
+    /// Number of samples taken so far.
+    pub fn samples_seen(&self) -> usize {
+        self.seen
+    }
+
+    /// The strip being walked (0-based), if the sensor is in scan now.
+    pub fn walking(&self) -> Option<usize> {
+        self.started.map(|_| self.strips.len())
+    }
+
+    /// All finished points so far.
+    pub fn points(&self) -> Vec<SurveyPoint> {
+        points_of(&self.strips)
+    }
+
+    /// Feeds a batch of raw samples (non-finite ones are skipped).
+    pub fn push(&mut self, samples: &[Sample]) -> Vec<StripEvent> {
+        for s in samples.iter().filter(|s| s.is_finite()) {
+            let c = self.correction.apply(s.raw);
+            self.t.push(s.t);
+            self.v.push(c);
+            self.total.push(norm3(c));
+            if self.seen.is_multiple_of(self.reservoir_step) {
+                self.reservoir.push(c);
+                if self.reservoir.len() >= RESERVOIR {
+                    // Halve the reservoir and double the step: it keeps spanning the whole walk.
+                    let kept: Vec<[f64; 3]> = self.reservoir.iter().step_by(2).copied().collect();
+                    self.reservoir = kept;
+                    self.reservoir_step *= 2;
+                }
+            }
+            self.seen += 1;
+        }
+        match self.source {
+            LiveSource::Heading => self.scan_heading(),
+            LiveSource::Markers => Vec::new(),
+        }
+    }
+
+    /// Feeds an operator marker (`strip_start` / `strip_end`); `marker.index` is the global
+    /// sample index. Returns the events it caused.
+    pub fn push_marker(&mut self, marker: &Marker) -> Vec<StripEvent> {
+        if self.source != LiveSource::Markers {
+            return Vec::new();
+        }
+        match marker_kind(&marker.label) {
+            Some(MarkerKind::Start) => {
+                self.marker_open = Some(marker.index.max(self.offset));
+                self.started = self.marker_open;
+                self.announced = self.strips.len() + 1;
+                vec![StripEvent::Started {
+                    index: self.strips.len(),
+                    t: marker.t,
+                }]
+            }
+            Some(MarkerKind::End) => match self.marker_open.take() {
+                Some(a) => {
+                    let b = marker.index.min(self.offset + self.t.len());
+                    self.started = None;
+                    let local = StripSpan {
+                        start: a.saturating_sub(self.offset),
+                        end: b.saturating_sub(self.offset),
+                    };
+                    self.finish_strip(local)
+                }
+                None => Vec::new(),
+            },
+            None => Vec::new(),
+        }
+    }
+
+    /// Ends the walk: a strip still being walked is finished as it is.
+    pub fn finish(&mut self) -> Vec<StripEvent> {
+        let mut ev = Vec::new();
+        match self.source {
+            LiveSource::Markers => {
+                if let Some(a) = self.marker_open.take() {
+                    let local = StripSpan {
+                        start: a.saturating_sub(self.offset),
+                        end: self.t.len(),
+                    };
+                    ev.extend(self.finish_strip(local));
+                }
+            }
+            LiveSource::Heading => {
+                if let Some(spans) = self.candidate_strips() {
+                    for (_, s) in spans {
+                        ev.extend(self.finish_strip(s));
+                    }
+                }
+            }
+        }
+        self.started = None;
+        ev
+    }
+
+    /// Levels of the strongest axis from the reservoir, once both orientations were seen.
+    fn levels(&self) -> Option<(usize, f64, f64)> {
+        let (axis, lo, hi) =
+            super::segment::strongest_axis(&self.reservoir, self.options.heading.level_percentile)?;
+        let mut mags: Vec<f64> = self.reservoir.iter().map(|v| norm3(*v)).collect();
+        let field = super::process::median_in_place(&mut mags);
+        // A 180° turn moves the axis by twice the horizontal field: demand a real turn.
+        (hi - lo > 0.2 * field).then_some((axis, lo, hi))
+    }
+
+    /// Strips in the buffer by the heading rule (spans local to the buffer).
+    /// Returns (scan run, trimmed strip) pairs: the run decides whether a strip is over.
+    fn candidate_strips(&mut self) -> Option<Vec<(StripSpan, StripSpan)>> {
+        let (axis, lo, hi) = self.levels()?;
+        let rule = &self.options.heading;
+        let high = classify_high(&self.v, axis, lo, hi, rule);
+        let scan_high = match self.scan_high {
+            Some(s) => s,
+            None => match decide_from_complete_runs(&high) {
+                Some(s) => s,
+                // Not yet both orientations held for a whole spell: nothing is a strip yet.
+                None => return Some(Vec::new()),
+            },
+        };
+        self.last_scan_high = Some(scan_high);
+        let scan: Vec<bool> = high.iter().map(|h| *h == scan_high).collect();
+        let min_idle = rule
+            .min_idle_samples
+            .max((rule.min_idle_s / self.dt).ceil() as usize)
+            .max(1);
+        let min_strip = ((rule.min_strip_s / self.dt).ceil() as usize).max(1);
+        let mut spans = strips_from_flags(&scan, min_idle, min_strip);
+        // Is a strip under way at the end of the buffer?
+        let tail_scan = scan.len().saturating_sub(min_idle.min(scan.len()));
+        let walking = scan.len() > min_idle && scan[tail_scan..].iter().all(|s| *s);
+        self.started = if walking {
+            Some(self.offset + scan.len())
+        } else {
+            None
+        };
+        let runs = spans.clone();
+        if rule.trim_turns {
+            for s in &mut spans {
+                *s = trim_turns(&self.v, &self.t, *s, rule.min_turn_rate_deg_s);
+            }
+        }
+        Some(runs.into_iter().zip(spans).collect())
+    }
+
+    fn scan_heading(&mut self) -> Vec<StripEvent> {
+        let was_walking = self.started.is_some();
+        let Some(spans) = self.candidate_strips() else {
+            return Vec::new();
+        };
+        let rule = &self.options.heading;
+        let min_idle = rule
+            .min_idle_samples
+            .max((rule.min_idle_s / self.dt).ceil() as usize)
+            .max(1);
+        let n = self.t.len();
+        let mut ev = Vec::new();
+        let walking_now = self.started.is_some();
+        // Finished: the scan run is followed by at least an idle spell within the buffer.
+        let done: Vec<(StripSpan, StripSpan)> = spans
+            .into_iter()
+            .filter(|(run, _)| run.end + min_idle <= n)
+            .collect();
+        if !done.is_empty() && self.scan_high.is_none() {
+            self.scan_high = self.last_scan_high;
+        }
+        let last_end = done.last().map(|(run, _)| run.end);
+        for (_, s) in done {
+            ev.extend(self.finish_strip(s));
+        }
+        if let Some(e) = last_end {
+            self.drop_before(e);
+        }
+        if walking_now && !was_walking && self.announced <= self.strips.len() {
+            self.announced = self.strips.len() + 1;
+            ev.push(StripEvent::Started {
+                index: self.strips.len(),
+                t: self.t.last().copied().unwrap_or(0.0),
+            });
+        }
+        ev
+    }
+
+    /// Processes buffer span `s` as the next strip and drops the buffer before its end.
+    fn finish_strip(&mut self, s: StripSpan) -> Vec<StripEvent> {
+        let (a, b) = (s.start.min(self.t.len()), s.end.min(self.t.len()));
+        if b <= a + 1 {
+            return Vec::new();
+        }
+        let index = self.strips.len();
+        let prev = self.strips.last().map(|p| p.report.geometry.y_end_m);
+        let global = StripSpan {
+            start: a + self.offset,
+            end: b + self.offset,
+        };
+        let mut p = process_strip(
+            &self.options.plan,
+            index,
+            global,
+            &self.t[a..b],
+            &self.total[a..b],
+            self.options.position,
+            prev,
+            self.options.smooth_s,
+            self.options.bin(),
+        );
+        level_and_despike(&mut p, None, self.options.despike, self.options.absolute);
+        let t_end = p.report.t_end;
+        let t_start = p.report.t_start;
+        self.strips.push(p);
+        let mut ev = Vec::new();
+        if self.announced <= index {
+            // The scan orientation became known only after this strip began.
+            ev.push(StripEvent::Started { index, t: t_start });
+            self.announced = index + 1;
+        }
+        if self.source == LiveSource::Markers {
+            self.drop_before(b);
+        }
+        ev.push(StripEvent::Finished { index, t_end });
+        ev
+    }
+
+    fn drop_before(&mut self, local: usize) {
+        let k = local.min(self.t.len());
+        self.t.drain(..k);
+        self.v.drain(..k);
+        self.total.drain(..k);
+        self.offset += k;
+    }
+}
+
+/// Which state is scan, from the runs that are over (the last one may still be growing): needs
+/// at least one finished run of each state. Scan runs (strips) are the longer ones.
+fn decide_from_complete_runs(high: &[bool]) -> Option<bool> {
+    let r = runs(high);
+    let complete = &r[..r.len().saturating_sub(1)];
+    let has = |want: bool| complete.iter().any(|(_, _, s)| *s == want);
+    if !(has(true) && has(false)) {
+        return None;
+    }
+    let end = complete.last().map_or(0, |c| c.1);
+    Some(high_runs_are_longer(&high[..end]))
+}
+
+fn points_of(strips: &[ProcessedStrip]) -> Vec<SurveyPoint> {
+    strips
+        .iter()
+        .flat_map(|s| {
+            let g = s.report.geometry;
+            s.bins.iter().map(move |b| SurveyPoint {
+                x_m: g.x_m,
+                y_m: b.y_m,
+                value_nt: b.value_nt,
+                strip: g.index,
+                t: b.t,
+            })
+        })
+        .collect()
+}
+
+/// A quick grid of the strips so far (for the partial map on the walk screen).
+pub fn grid_strips(strips: &[ProcessedStrip], options: &GridOptions) -> Result<Grid, GridError> {
+    let pts = points_of(strips);
+    let xs: Vec<f64> = pts.iter().map(|p| p.x_m).collect();
+    let ys: Vec<f64> = pts.iter().map(|p| p.y_m).collect();
+    let vs: Vec<f64> = pts.iter().map(|p| p.value_nt).collect();
+    grid_points(&xs, &ys, &vs, options)
+}
