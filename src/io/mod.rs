@@ -1,5 +1,6 @@
 //! Edges of the system: readers and writers, sources, sessions, profiles, exports.
 
 pub mod atomic;
+pub mod export;
 pub mod profiles;
 pub mod readers;

@@ -1,0 +1,532 @@
+//! Exports of a survey map: ESRI ASCII grid, Surfer ASCII (DSAA) grid, CSV points and targets,
+//! and a PNG image with a diverging colour scale, a colour bar and a scale bar.
+//!
+//! The PNG encoder is written here (stored deflate blocks, CRC-32, Adler-32): a map image is a
+//! few hundred kB uncompressed, and no crate is needed.
+
+use crate::survey::grid::Grid;
+use crate::survey::pipeline::SurveyPoint;
+use crate::survey::targets::Target;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Grid text formats.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum GridFormat {
+    /// ESRI ASCII raster (.asc).
+    #[default]
+    Esri,
+    /// Surfer 6 ASCII grid (DSAA, .grd).
+    Surfer,
+}
+
+/// ESRI's conventional no-data value.
+pub const ESRI_NODATA: f64 = -9999.0;
+/// Surfer's blanking value.
+pub const SURFER_BLANK: f64 = 1.70141e38;
+
+fn num(v: f64) -> String {
+    // Enough digits for nT to 0.001 without noise digits.
+    let s = format!("{v:.4}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.to_string() }
+}
+
+/// ESRI ASCII grid text. Rows run north to south; the corner is the lower-left cell's edge.
+pub fn esri_ascii(grid: &Grid) -> String {
+    let mut s = String::with_capacity(grid.nx * grid.ny * 8 + 200);
+    let half = 0.5 * grid.cell_m;
+    let _ = writeln!(s, "ncols {}", grid.nx);
+    let _ = writeln!(s, "nrows {}", grid.ny);
+    let _ = writeln!(s, "xllcorner {}", num(grid.x0_m - half));
+    let _ = writeln!(s, "yllcorner {}", num(grid.y0_m - half));
+    let _ = writeln!(s, "cellsize {}", num(grid.cell_m));
+    let _ = writeln!(s, "NODATA_value {}", num(ESRI_NODATA));
+    for j in (0..grid.ny).rev() {
+        let row = &grid.values[j * grid.nx..(j + 1) * grid.nx];
+        push_row(&mut s, row, ESRI_NODATA, false);
+    }
+    s
+}
+
+fn push_row(s: &mut String, row: &[f64], blank: f64, sci_blank: bool) {
+    for (i, v) in row.iter().enumerate() {
+        if i > 0 {
+            s.push(' ');
+        }
+        if v.is_finite() {
+            s.push_str(&num(*v));
+        } else if sci_blank {
+            s.push_str("1.70141e38");
+        } else {
+            s.push_str(&num(blank));
+        }
+    }
+    s.push('\n');
+}
+
+/// Surfer 6 ASCII (DSAA) grid text. Rows run south to north; blanks are 1.70141e38.
+pub fn surfer_dsaa(grid: &Grid) -> String {
+    let mut s = String::with_capacity(grid.nx * grid.ny * 8 + 200);
+    let (lo, hi) = grid.range().unwrap_or((0.0, 0.0));
+    let _ = writeln!(s, "DSAA");
+    let _ = writeln!(s, "{} {}", grid.nx, grid.ny);
+    let _ = writeln!(s, "{} {}", num(grid.x0_m), num(grid.x_of(grid.nx - 1)));
+    let _ = writeln!(s, "{} {}", num(grid.y0_m), num(grid.y_of(grid.ny - 1)));
+    let _ = writeln!(s, "{} {}", num(lo), num(hi));
+    for j in 0..grid.ny {
+        let row = &grid.values[j * grid.nx..(j + 1) * grid.nx];
+        push_row(&mut s, row, SURFER_BLANK, true);
+    }
+    s
+}
+
+/// Grid text in the chosen format.
+pub fn grid_text(grid: &Grid, format: GridFormat) -> String {
+    match format {
+        GridFormat::Esri => esri_ascii(grid),
+        GridFormat::Surfer => surfer_dsaa(grid),
+    }
+}
+
+/// The header of `targets.csv` (a contract).
+pub const TARGETS_HEADER: &str = "x,y,amplitude_nt,depth_m,moment_am2,quality";
+
+fn opt(v: f64, digits: usize) -> String {
+    if v.is_finite() { format!("{v:.digits$}") } else { String::new() }
+}
+
+/// Targets as CSV; unknown depth and moment (no dipole fit) are left empty.
+pub fn targets_csv(targets: &[Target]) -> String {
+    let mut s = String::from(TARGETS_HEADER);
+    s.push('\n');
+    for t in targets {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{}",
+            opt(t.x_m, 3),
+            opt(t.y_m, 3),
+            opt(t.amplitude_nt, 2),
+            opt(t.depth_m, 3),
+            opt(t.moment_am2, 4),
+            opt(t.quality, 4)
+        );
+    }
+    s
+}
+
+/// Positioned, levelled points as CSV `x,y,value_nt,strip,t`.
+pub fn points_csv(points: &[SurveyPoint]) -> String {
+    let mut s = String::with_capacity(points.len() * 40 + 32);
+    s.push_str("x,y,value_nt,strip,t\n");
+    for p in points {
+        let _ = writeln!(
+            s,
+            "{:.4},{:.4},{:.3},{},{:.4}",
+            p.x_m,
+            p.y_m,
+            p.value_nt,
+            p.strip + 1,
+            p.t
+        );
+    }
+    s
+}
+
+/// Writes text or bytes atomically, naming the file in the error.
+pub fn write_file(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    crate::io::atomic::write_atomic(path, bytes)
+        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
+}
+
+// ---------------------------------------------------------------------------------------------
+// PNG
+
+/// CRC-32 (IEEE, as PNG uses), bitwise with a small table.
+pub fn crc32(bytes: &[u8]) -> u32 {
+    static TABLE: std::sync::OnceLock<[u32; 256]> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| {
+        let mut t = [0u32; 256];
+        for (n, e) in t.iter_mut().enumerate() {
+            let mut c = n as u32;
+            for _ in 0..8 {
+                c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+            }
+            *e = c;
+        }
+        t
+    });
+    let mut c = 0xFFFF_FFFFu32;
+    for b in bytes {
+        c = table[((c ^ *b as u32) & 0xFF) as usize] ^ (c >> 8);
+    }
+    c ^ 0xFFFF_FFFF
+}
+
+/// Adler-32 (zlib's checksum).
+pub fn adler32(bytes: &[u8]) -> u32 {
+    let (mut a, mut b) = (1u32, 0u32);
+    for chunk in bytes.chunks(5552) {
+        for x in chunk {
+            a += *x as u32;
+            b += a;
+        }
+        a %= 65521;
+        b %= 65521;
+    }
+    (b << 16) | a
+}
+
+/// A zlib stream of stored (uncompressed) deflate blocks.
+fn zlib_stored(data: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(data.len() + data.len() / 65535 * 5 + 16);
+    out.extend_from_slice(&[0x78, 0x01]);
+    let mut blocks = data.chunks(65535).peekable();
+    if blocks.peek().is_none() {
+        out.extend_from_slice(&[1, 0, 0, 0xFF, 0xFF]);
+    }
+    while let Some(b) = blocks.next() {
+        let last = blocks.peek().is_none();
+        out.push(u8::from(last));
+        let len = b.len() as u16;
+        out.extend_from_slice(&len.to_le_bytes());
+        out.extend_from_slice(&(!len).to_le_bytes());
+        out.extend_from_slice(b);
+    }
+    out.extend_from_slice(&adler32(data).to_be_bytes());
+    out
+}
+
+fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
+    out.extend_from_slice(&(data.len() as u32).to_be_bytes());
+    let start = out.len();
+    out.extend_from_slice(kind);
+    out.extend_from_slice(data);
+    let crc = crc32(&out[start..]);
+    out.extend_from_slice(&crc.to_be_bytes());
+}
+
+/// An 8-bit RGB image.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rgb {
+    pub width: usize,
+    pub height: usize,
+    pub pixels: Vec<[u8; 3]>,
+}
+
+impl Rgb {
+    pub fn new(width: usize, height: usize, fill: [u8; 3]) -> Rgb {
+        Rgb {
+            width,
+            height,
+            pixels: vec![fill; width * height],
+        }
+    }
+    pub fn set(&mut self, x: usize, y: usize, c: [u8; 3]) {
+        if x < self.width && y < self.height {
+            self.pixels[y * self.width + x] = c;
+        }
+    }
+    fn rect(&mut self, x: usize, y: usize, w: usize, h: usize, c: [u8; 3]) {
+        for yy in y..y + h {
+            for xx in x..x + w {
+                self.set(xx, yy, c);
+            }
+        }
+    }
+}
+
+/// Encodes an RGB image as PNG, with `text` as tEXt chunks (keyword, value).
+pub fn encode_png(img: &Rgb, text: &[(&str, String)]) -> Vec<u8> {
+    let mut raw = Vec::with_capacity((img.width * 3 + 1) * img.height);
+    for row in img.pixels.chunks(img.width.max(1)) {
+        raw.push(0); // filter: none
+        for p in row {
+            raw.extend_from_slice(p);
+        }
+    }
+    let mut out = vec![0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A];
+    let mut ihdr = Vec::with_capacity(13);
+    ihdr.extend_from_slice(&(img.width as u32).to_be_bytes());
+    ihdr.extend_from_slice(&(img.height as u32).to_be_bytes());
+    ihdr.extend_from_slice(&[8, 2, 0, 0, 0]);
+    chunk(&mut out, b"IHDR", &ihdr);
+    for (k, v) in text {
+        let mut d = k.as_bytes().to_vec();
+        d.push(0);
+        d.extend_from_slice(v.as_bytes());
+        chunk(&mut out, b"tEXt", &d);
+    }
+    chunk(&mut out, b"IDAT", &zlib_stored(&raw));
+    chunk(&mut out, b"IEND", &[]);
+    out
+}
+
+/// Diverging colour for `u` in [−1, 1]: blue – white – red.
+pub fn diverging(u: f64) -> [u8; 3] {
+    let u = if u.is_finite() { u.clamp(-1.0, 1.0) } else { 0.0 };
+    // Ends: (33, 102, 172) and (178, 24, 43), as in ColorBrewer RdBu.
+    let (end, t) = if u < 0.0 {
+        ([33.0, 102.0, 172.0], -u)
+    } else {
+        ([178.0, 24.0, 43.0], u)
+    };
+    let w = [247.0, 247.0, 247.0];
+    let mix = |k: usize| (w[k] + (end[k] - w[k]) * t).round() as u8;
+    [mix(0), mix(1), mix(2)]
+}
+
+/// A symmetric colour range: the 99th percentile of |value| (a strong target does not wash out
+/// the rest), at least 1 nT.
+pub fn robust_clip_nt(grid: &Grid) -> f64 {
+    let mut a: Vec<f64> = grid
+        .values
+        .iter()
+        .filter(|v| v.is_finite())
+        .map(|v| v.abs())
+        .collect();
+    if a.is_empty() {
+        return 1.0;
+    }
+    let k = ((a.len() - 1) as f64 * 0.99) as usize;
+    let (_, m, _) = a.select_nth_unstable_by(k, f64::total_cmp);
+    m.max(1.0)
+}
+
+/// 3×5 pixel glyphs for labels: digits, '.', '-', '+', ' ', 'm', 'n', 'T'.
+fn glyph(c: char) -> [u8; 5] {
+    match c {
+        '0' => [0b111, 0b101, 0b101, 0b101, 0b111],
+        '1' => [0b010, 0b110, 0b010, 0b010, 0b111],
+        '2' => [0b111, 0b001, 0b111, 0b100, 0b111],
+        '3' => [0b111, 0b001, 0b111, 0b001, 0b111],
+        '4' => [0b101, 0b101, 0b111, 0b001, 0b001],
+        '5' => [0b111, 0b100, 0b111, 0b001, 0b111],
+        '6' => [0b111, 0b100, 0b111, 0b101, 0b111],
+        '7' => [0b111, 0b001, 0b010, 0b010, 0b010],
+        '8' => [0b111, 0b101, 0b111, 0b101, 0b111],
+        '9' => [0b111, 0b101, 0b111, 0b001, 0b111],
+        '.' => [0, 0, 0, 0, 0b010],
+        '-' => [0, 0, 0b111, 0, 0],
+        '+' => [0, 0b010, 0b111, 0b010, 0],
+        'm' => [0, 0, 0b111, 0b111, 0b101],
+        'n' => [0, 0, 0b110, 0b101, 0b101],
+        'T' => [0b111, 0b010, 0b010, 0b010, 0b010],
+        _ => [0; 5],
+    }
+}
+
+fn draw_text(img: &mut Rgb, x: usize, y: usize, text: &str, scale: usize, c: [u8; 3]) {
+    for (k, ch) in text.chars().enumerate() {
+        let g = glyph(ch);
+        for (row, bits) in g.iter().enumerate() {
+            for col in 0..3 {
+                if bits & (0b100 >> col) != 0 {
+                    img.rect(x + (k * 4 + col) * scale, y + row * scale, scale, scale, c);
+                }
+            }
+        }
+    }
+}
+
+/// A round length for the scale bar: 1, 2 or 5 × 10ⁿ m, about a quarter of `width_m`.
+pub fn scale_bar_m(width_m: f64) -> f64 {
+    let target = (width_m / 4.0).max(1e-3);
+    let p = 10f64.powf(target.log10().floor());
+    [5.0, 2.0, 1.0]
+        .iter()
+        .map(|k| k * p)
+        .find(|v| *v <= target)
+        .unwrap_or(p)
+}
+
+/// Options of the PNG image.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct PngOptions {
+    /// Colour range ±clip, nT (`None`: robust, see [`robust_clip_nt`]).
+    pub clip_nt: Option<f64>,
+    /// Pixels per grid cell (`None`: enough for about 600 px across).
+    pub pixels_per_cell: Option<usize>,
+}
+
+/// Renders the grid as a map image (north up), with target crosses, a colour bar on the right
+/// and a scale bar below.
+pub fn map_png(grid: &Grid, targets: &[Target], o: &PngOptions) -> Vec<u8> {
+    let longest = grid.nx.max(grid.ny).max(1);
+    let ppc = o
+        .pixels_per_cell
+        .unwrap_or_else(|| (600 / longest).clamp(1, 16));
+    let clip = o.clip_nt.unwrap_or_else(|| robust_clip_nt(grid)).max(1e-9);
+    let (mw, mh) = (grid.nx * ppc, grid.ny * ppc);
+    let margin = 10;
+    let bar_w = 20;
+    let text_w = 4 * 4 * 9;
+    let width = margin + mw + margin + bar_w + 6 + text_w;
+    let height = margin + mh.max(120) + 40;
+    let mut img = Rgb::new(width, height, [255, 255, 255]);
+    let blank = [200, 200, 200];
+    for j in 0..grid.ny {
+        let py = margin + (grid.ny - 1 - j) * ppc;
+        for i in 0..grid.nx {
+            let v = grid.get(i, j);
+            let c = if v.is_finite() { diverging(v / clip) } else { blank };
+            img.rect(margin + i * ppc, py, ppc, ppc, c);
+        }
+    }
+    for t in targets {
+        let fx = (t.x_m - grid.x0_m) / grid.cell_m + 0.5;
+        let fy = (t.y_m - grid.y0_m) / grid.cell_m + 0.5;
+        if !(fx >= 0.0 && fy >= 0.0) {
+            continue;
+        }
+        let px = margin + (fx * ppc as f64) as usize;
+        let py = margin + mh.saturating_sub((fy * ppc as f64) as usize);
+        for d in 0..7usize {
+            img.set(px + d, py, [0, 0, 0]);
+            img.set(px.saturating_sub(d), py, [0, 0, 0]);
+            img.set(px, py + d, [0, 0, 0]);
+            img.set(px, py.saturating_sub(d), [0, 0, 0]);
+        }
+    }
+    // Colour bar: +clip at the top, −clip at the bottom.
+    let bx = margin + mw + margin;
+    let bh = mh.max(120);
+    for y in 0..bh {
+        let u = 1.0 - 2.0 * y as f64 / (bh - 1).max(1) as f64;
+        img.rect(bx, margin + y, bar_w, 1, diverging(u));
+    }
+    let lab = |v: f64| format!("{}{} nT", if v > 0.0 { "+" } else { "" }, num_short(v));
+    draw_text(&mut img, bx + bar_w + 4, margin, &lab(clip), 2, [0, 0, 0]);
+    draw_text(&mut img, bx + bar_w + 4, margin + bh / 2 - 5, "0 nT", 2, [0, 0, 0]);
+    draw_text(&mut img, bx + bar_w + 4, margin + bh - 10, &lab(-clip), 2, [0, 0, 0]);
+    // Scale bar.
+    let width_m = grid.nx as f64 * grid.cell_m;
+    let sb = scale_bar_m(width_m);
+    let sb_px = ((sb / grid.cell_m) * ppc as f64).round() as usize;
+    let sy = margin + bh + 12;
+    img.rect(margin, sy, sb_px.max(1), 4, [0, 0, 0]);
+    img.rect(margin, sy - 4, 2, 12, [0, 0, 0]);
+    img.rect(margin + sb_px.saturating_sub(2), sy - 4, 2, 12, [0, 0, 0]);
+    draw_text(&mut img, margin + sb_px + 8, sy - 3, &format!("{} m", num_short(sb)), 2, [0, 0, 0]);
+    let meta = [
+        ("Software", format!("fluxmap {}", crate::VERSION)),
+        ("Colour range nT", format!("-{} +{}", num(clip), num(clip))),
+        ("Scale bar m", num(sb)),
+        ("Cell m", num(grid.cell_m)),
+    ];
+    encode_png(&img, &meta)
+}
+
+fn num_short(v: f64) -> String {
+    if v.abs() >= 10.0 { format!("{v:.0}") } else { num(v) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid() -> Grid {
+        let mut g = Grid::blank(0.0, 0.5, 0.0, 0.25, 0.25);
+        g.values = vec![1.0, 2.0, f64::NAN, 4.0, 5.5, 6.0];
+        g
+    }
+
+    #[test]
+    fn esri_rows_run_north_to_south() {
+        let t = esri_ascii(&grid());
+        assert_eq!(
+            t,
+            "ncols 3\nnrows 2\nxllcorner -0.125\nyllcorner -0.125\ncellsize 0.25\nNODATA_value -9999\n4 5.5 6\n1 2 -9999\n"
+        );
+    }
+
+    #[test]
+    fn surfer_rows_run_south_to_north() {
+        let t = surfer_dsaa(&grid());
+        assert_eq!(t, "DSAA\n3 2\n0 0.5\n0 0.25\n1 6\n1 2 1.70141e38\n4 5.5 6\n");
+    }
+
+    #[test]
+    fn checksums_match_known_values() {
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+        assert_eq!(adler32(b"Wikipedia"), 0x11E6_0398);
+    }
+
+    /// Inflates a zlib stream of stored blocks (all this encoder writes).
+    fn inflate_stored(z: &[u8]) -> Vec<u8> {
+        assert_eq!(&z[..2], &[0x78, 0x01]);
+        let mut i = 2;
+        let mut out = Vec::new();
+        loop {
+            let last = z[i] & 1;
+            assert_eq!(z[i] >> 1, 0, "stored block");
+            let len = u16::from_le_bytes([z[i + 1], z[i + 2]]) as usize;
+            let nlen = u16::from_le_bytes([z[i + 3], z[i + 4]]);
+            assert_eq!(!(len as u16), nlen);
+            out.extend_from_slice(&z[i + 5..i + 5 + len]);
+            i += 5 + len;
+            if last == 1 {
+                break;
+            }
+        }
+        assert_eq!(u32::from_be_bytes(z[i..i + 4].try_into().unwrap()), adler32(&out));
+        out
+    }
+
+    #[test]
+    fn png_round_trips_through_a_reader() {
+        let mut img = Rgb::new(300, 250, [1, 2, 3]);
+        img.set(299, 249, [9, 8, 7]);
+        let png = encode_png(&img, &[("Software", "test".into())]);
+        assert_eq!(&png[..8], &[0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A]);
+        // Walk the chunks, checking each CRC; collect IDAT.
+        let mut i = 8;
+        let mut idat = Vec::new();
+        let mut kinds = Vec::new();
+        while i < png.len() {
+            let len = u32::from_be_bytes(png[i..i + 4].try_into().unwrap()) as usize;
+            let kind = &png[i + 4..i + 8];
+            let crc = u32::from_be_bytes(png[i + 8 + len..i + 12 + len].try_into().unwrap());
+            assert_eq!(crc, crc32(&png[i + 4..i + 8 + len]));
+            if kind == b"IDAT" {
+                idat.extend_from_slice(&png[i + 8..i + 8 + len]);
+            }
+            kinds.push(String::from_utf8_lossy(kind).to_string());
+            i += 12 + len;
+        }
+        assert_eq!(kinds, ["IHDR", "tEXt", "IDAT", "IEND"]);
+        let raw = inflate_stored(&idat);
+        assert_eq!(raw.len(), 250 * (300 * 3 + 1));
+        assert_eq!(&raw[1..4], &[1, 2, 3]);
+        assert_eq!(&raw[raw.len() - 3..], &[9, 8, 7]);
+    }
+
+    #[test]
+    fn diverging_scale_is_white_at_zero_and_saturates() {
+        assert_eq!(diverging(0.0), [247, 247, 247]);
+        assert_eq!(diverging(5.0), [178, 24, 43]);
+        assert_eq!(diverging(-1.0), [33, 102, 172]);
+        assert_eq!(scale_bar_m(20.0), 5.0);
+        assert_eq!(scale_bar_m(7.0), 1.0);
+    }
+
+    #[test]
+    fn targets_csv_has_the_contract_header_and_blanks_for_unknowns() {
+        let t = Target {
+            x_m: 1.0,
+            y_m: 2.0,
+            amplitude_nt: -12.345,
+            depth_m: f64::NAN,
+            moment_am2: f64::NAN,
+            quality: 0.0,
+            peak_x_m: 1.0,
+            peak_y_m: 2.0,
+            lobes: 0,
+            fit: None,
+        };
+        assert_eq!(
+            targets_csv(&[t]),
+            "x,y,amplitude_nt,depth_m,moment_am2,quality\n1.000,2.000,-12.35,,,0.0000\n"
+        );
+    }
+}
