@@ -1,1 +1,3 @@
 //! The ratatui field workflow: app state machine, screens, widgets, keys, theme.
+
+pub mod widgets;

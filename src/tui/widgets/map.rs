@@ -1,0 +1,265 @@
+//! The anomaly map widget: a grid drawn with half-block cells (▀ with foreground = upper pixel
+//! and background = lower pixel, so two map rows per character), a diverging scale from the 16
+//! ANSI colours, and — without colour (NO_COLOR) — character shading by |value| with separate
+//! ramps for the two signs. Optional target markers and a cursor. The same widget draws the
+//! walk screen's partial map and `fluxmap map --ascii`.
+
+use crate::survey::grid::Grid;
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::style::{Color, Modifier};
+use ratatui::widgets::Widget;
+
+/// Positive values by rising |value|.
+pub const POS_RAMP: &[u8] = b" .:-=+*#%@";
+/// Negative values by rising |value|.
+pub const NEG_RAMP: &[u8] = b" .,;~ouvwW";
+
+/// Diverging scale: strong negative … neutral … strong positive (16-colour ANSI).
+pub const SCALE: [Color; 7] = [
+    Color::Blue,
+    Color::LightBlue,
+    Color::Cyan,
+    Color::DarkGray,
+    Color::Yellow,
+    Color::LightRed,
+    Color::Red,
+];
+
+/// True unless `NO_COLOR` is set to something non-empty (no-color.org).
+pub fn colour_from_env() -> bool {
+    std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty())
+}
+
+/// A map of a grid.
+#[derive(Clone, Debug)]
+pub struct MapWidget<'a> {
+    grid: &'a Grid,
+    targets: Vec<(f64, f64)>,
+    cursor: Option<(f64, f64)>,
+    colour: bool,
+    clip_nt: Option<f64>,
+}
+
+impl<'a> MapWidget<'a> {
+    pub fn new(grid: &'a Grid) -> Self {
+        MapWidget {
+            grid,
+            targets: Vec::new(),
+            cursor: None,
+            colour: true,
+            clip_nt: None,
+        }
+    }
+    /// Target positions (x, y) in metres.
+    pub fn targets(mut self, t: impl IntoIterator<Item = (f64, f64)>) -> Self {
+        self.targets = t.into_iter().collect();
+        self
+    }
+    pub fn cursor(mut self, c: Option<(f64, f64)>) -> Self {
+        self.cursor = c;
+        self
+    }
+    pub fn colour(mut self, on: bool) -> Self {
+        self.colour = on;
+        self
+    }
+    /// Full-scale |value|, nT (default: the 99th percentile of |value|).
+    pub fn clip_nt(mut self, clip: f64) -> Self {
+        self.clip_nt = Some(clip);
+        self
+    }
+
+    /// The full-scale value the widget will use, nT.
+    pub fn scale_nt(&self) -> f64 {
+        self.clip_nt
+            .unwrap_or_else(|| crate::io::export::robust_clip_nt(self.grid))
+    }
+
+    /// Metres per character column for an area `w` × `h` characters (a character is twice as
+    /// tall as it is wide; the map keeps its proportions).
+    pub fn metres_per_column(&self, w: u16, h: u16) -> f64 {
+        let g = self.grid;
+        let width_m = g.nx as f64 * g.cell_m;
+        let height_m = g.ny as f64 * g.cell_m;
+        (width_m / w.max(1) as f64).max(height_m / (2.0 * h.max(1) as f64))
+    }
+
+    /// The value shown for a block [x0, x0+s) × [y0, y0+s): the one of largest |value| (a small
+    /// target must not be averaged away), NaN when all blank.
+    fn block(&self, x0: f64, y0: f64, sx: f64, sy: f64) -> f64 {
+        let g = self.grid;
+        let i0 = ((x0 - g.x0_m) / g.cell_m + 0.5).floor().max(0.0) as usize;
+        let i1 = (((x0 + sx - g.x0_m) / g.cell_m + 0.5).ceil().max(0.0) as usize).min(g.nx);
+        let j0 = ((y0 - g.y0_m) / g.cell_m + 0.5).floor().max(0.0) as usize;
+        let j1 = (((y0 + sy - g.y0_m) / g.cell_m + 0.5).ceil().max(0.0) as usize).min(g.ny);
+        let mut best = f64::NAN;
+        for j in j0..j1.max(j0 + 1).min(g.ny) {
+            for i in i0..i1.max(i0 + 1).min(g.nx) {
+                let v = g.get(i, j);
+                if v.is_finite() && !(best.abs() >= v.abs()) {
+                    best = v;
+                }
+            }
+        }
+        best
+    }
+
+    fn colour_of(v: f64, clip: f64) -> Option<Color> {
+        if !v.is_finite() {
+            return None;
+        }
+        let u = (v / clip).clamp(-1.0, 1.0);
+        // 7 levels: |u| < 1/7 neutral, then three steps each side.
+        let k = ((u + 1.0) / 2.0 * 7.0).floor().clamp(0.0, 6.0) as usize;
+        Some(SCALE[k])
+    }
+
+    fn shade(v: f64, clip: f64) -> char {
+        if !v.is_finite() {
+            return ' ';
+        }
+        let u = (v.abs() / clip).min(1.0);
+        let ramp = if v >= 0.0 { POS_RAMP } else { NEG_RAMP };
+        let k = ((u * (ramp.len() - 1) as f64).round() as usize).min(ramp.len() - 1);
+        ramp[k] as char
+    }
+
+    /// Terminal cell (column, row) of a map position in `area`, if inside.
+    fn cell_of(&self, area: Rect, x: f64, y: f64) -> Option<(u16, u16)> {
+        let g = self.grid;
+        let s = self.metres_per_column(area.width, area.height);
+        let left = g.x0_m - 0.5 * g.cell_m;
+        let top = g.y0_m - 0.5 * g.cell_m + g.ny as f64 * g.cell_m;
+        let c = ((x - left) / s).floor();
+        let r = ((top - y) / (2.0 * s)).floor();
+        (c >= 0.0 && r >= 0.0 && c < area.width as f64 && r < area.height as f64)
+            .then(|| (area.x + c as u16, area.y + r as u16))
+    }
+}
+
+impl Widget for MapWidget<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        if area.width == 0 || area.height == 0 || self.grid.nx == 0 || self.grid.ny == 0 {
+            return;
+        }
+        let g = self.grid;
+        let clip = self.scale_nt().max(1e-9);
+        let s = self.metres_per_column(area.width, area.height);
+        let left = g.x0_m - 0.5 * g.cell_m;
+        let top = g.y0_m - 0.5 * g.cell_m + g.ny as f64 * g.cell_m;
+        for r in 0..area.height {
+            for c in 0..area.width {
+                let x0 = left + c as f64 * s;
+                let Some(cell) = buf.cell_mut((area.x + c, area.y + r)) else {
+                    continue;
+                };
+                if self.colour {
+                    // Upper and lower half of the character, each s × s metres.
+                    let y_up = top - (2 * r as usize) as f64 * s - s;
+                    let y_lo = y_up - s;
+                    let up = Self::colour_of(self.block(x0, y_up, s, s), clip);
+                    let lo = Self::colour_of(self.block(x0, y_lo, s, s), clip);
+                    match (up, lo) {
+                        (None, None) => {
+                            cell.set_symbol(" ").set_fg(Color::Reset).set_bg(Color::Reset);
+                        }
+                        (u, l) => {
+                            cell.set_symbol("▀")
+                                .set_fg(u.unwrap_or(Color::Reset))
+                                .set_bg(l.unwrap_or(Color::Reset));
+                        }
+                    }
+                } else {
+                    let y0 = top - (r as f64 + 1.0) * 2.0 * s;
+                    let v = self.block(x0, y0, s, 2.0 * s);
+                    cell.set_char(Self::shade(v, clip));
+                }
+            }
+        }
+        for &(x, y) in &self.targets {
+            if let Some(p) = self.cell_of(area, x, y)
+                && let Some(cell) = buf.cell_mut(p)
+            {
+                cell.set_char('X');
+                if self.colour {
+                    cell.set_fg(Color::White).set_bg(Color::Black);
+                    cell.modifier.insert(Modifier::BOLD);
+                }
+            }
+        }
+        if let Some((x, y)) = self.cursor
+            && let Some(p) = self.cell_of(area, x, y)
+            && let Some(cell) = buf.cell_mut(p)
+        {
+            cell.set_char('O');
+            cell.modifier.insert(Modifier::REVERSED);
+        }
+    }
+}
+
+/// Renders the widget into a `width` × `height` buffer and returns its characters, one line per
+/// row (trailing spaces trimmed).
+pub fn render_to_string(widget: MapWidget<'_>, width: u16, height: u16) -> String {
+    let area = Rect::new(0, 0, width, height);
+    let mut buf = Buffer::empty(area);
+    widget.render(area, &mut buf);
+    let mut out = String::new();
+    for r in 0..height {
+        let mut line = String::new();
+        for c in 0..width {
+            line.push_str(buf[(c, r)].symbol());
+        }
+        out.push_str(line.trim_end());
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 4 × 2 m grid at 0.25 m with a positive bump on the left and a negative one on the right.
+    fn grid() -> Grid {
+        let mut g = Grid::blank(0.0, 3.75, 0.0, 1.75, 0.25);
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                let (x, y) = (g.x_of(i), g.y_of(j));
+                let b = |cx: f64, cy: f64| (-((x - cx).powi(2) + (y - cy).powi(2)) / 0.3).exp();
+                g.values[j * g.nx + i] = 100.0 * b(1.0, 1.0) - 60.0 * b(3.0, 0.8);
+            }
+        }
+        // a blank corner
+        g.values[0] = f64::NAN;
+        g
+    }
+
+    #[test]
+    fn mono_render_snapshot() {
+        let g = grid();
+        let w = MapWidget::new(&g).colour(false).clip_nt(100.0).targets([(1.0, 1.0)]);
+        insta::assert_snapshot!(render_to_string(w, 16, 4));
+    }
+
+    #[test]
+    fn colour_render_snapshot() {
+        let g = grid();
+        let w = MapWidget::new(&g).clip_nt(100.0).cursor(Some((3.0, 0.8)));
+        let area = Rect::new(0, 0, 8, 2);
+        let mut buf = Buffer::empty(area);
+        w.render(area, &mut buf);
+        insta::assert_debug_snapshot!(buf);
+    }
+
+    #[test]
+    fn tiny_and_blank_areas_do_not_panic() {
+        let g = grid();
+        for (w, h) in [(0, 0), (1, 1), (1, 50), (200, 1)] {
+            let _ = render_to_string(MapWidget::new(&g), w, h);
+        }
+        let blank = Grid::blank(0.0, 1.0, 0.0, 1.0, 0.5);
+        let s = render_to_string(MapWidget::new(&blank).colour(false), 4, 2);
+        assert_eq!(s, "\n\n");
+    }
+}

@@ -1,0 +1,3 @@
+//! Widgets of the field workflow.
+
+pub mod map;
