@@ -1,6 +1,7 @@
 //! Edges of the system: readers and writers, sources, sessions, profiles, exports.
 
 pub mod atomic;
+pub mod clock;
 pub mod export;
 pub mod profiles;
 pub mod readers;
