@@ -3,3 +3,7 @@
 pub mod atomic;
 pub mod profiles;
 pub mod readers;
+pub mod line;
+pub mod session;
+pub mod source;
+pub mod store;

@@ -1,0 +1,233 @@
+//! The line parser of live streams: `x,y,z` or `t,x,y,z`, fields separated by commas, spaces or
+//! tabs (a comma with spaces around it is one separator).
+//!
+//! Numbers go through std's `f64` parsing, which is correctly rounded, so every digit the sensor
+//! sent survives. A line that is not a reading says which kind of trouble it is, so that a source
+//! can count malformed, partial and non-finite lines separately.
+
+/// One reading as it stood on the line, in the stream's own units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParsedLine {
+    /// Seconds, when the line carried a time column.
+    pub t: Option<f64>,
+    /// x, y, z in the stream's units.
+    pub values: [f64; 3],
+}
+
+/// Why a line is not a reading.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum LineError {
+    /// Nothing but white space: not counted as an error.
+    #[error("blank line")]
+    Blank,
+    /// A comment (`#`, `%`, `;`) or a header of column names: not counted as an error.
+    #[error("comment or header line")]
+    Header,
+    /// Fewer than three fields: the line was cut short.
+    #[error("partial line: {fields} field(s), 3 (x,y,z) or 4 (t,x,y,z) expected")]
+    Partial { fields: usize },
+    /// Something that is not a reading at all.
+    #[error("malformed line: field {field}: {reason}")]
+    Malformed { field: usize, reason: &'static str },
+    /// A number that is NaN or infinite (or overflows f64).
+    #[error("field {field} is not a finite number")]
+    NonFinite { field: usize },
+}
+
+impl LineError {
+    /// True for lines that are no reading but no trouble either (blank, comment, header).
+    pub fn is_ignorable(&self) -> bool {
+        matches!(self, LineError::Blank | LineError::Header)
+    }
+}
+
+/// Most fields a line may have before it is taken as malformed.
+const MAX_FIELDS: usize = 4;
+
+/// Parses one line (without or with its `\n` / `\r\n`).
+pub fn parse_line(line: &[u8]) -> Result<ParsedLine, LineError> {
+    let line = trim_ascii_space(line);
+    if line.is_empty() {
+        return Err(LineError::Blank);
+    }
+    if matches!(line[0], b'#' | b'%' | b';') {
+        return Err(LineError::Header);
+    }
+    let mut fields: [&[u8]; MAX_FIELDS] = [&[]; MAX_FIELDS];
+    let count = split_fields(line, &mut fields)?;
+    let fields = &fields[..count];
+    if looks_like_header(fields) {
+        return Err(LineError::Header);
+    }
+
+    let mut numbers = [0.0f64; MAX_FIELDS];
+    for (i, field) in fields.iter().enumerate() {
+        match parse_number(field) {
+            Ok(v) => numbers[i] = v,
+            // The last field of a short line is where a cut falls: still a partial line.
+            Err(_) if count < 3 && i + 1 == count => return Err(LineError::Partial { fields: count }),
+            Err(reason) => return Err(LineError::Malformed { field: i + 1, reason }),
+        }
+    }
+    if count < 3 {
+        return Err(LineError::Partial { fields: count });
+    }
+    if let Some(i) = numbers[..count].iter().position(|v| !v.is_finite()) {
+        return Err(LineError::NonFinite { field: i + 1 });
+    }
+    Ok(if count == 4 {
+        ParsedLine {
+            t: Some(numbers[0]),
+            values: [numbers[1], numbers[2], numbers[3]],
+        }
+    } else {
+        ParsedLine {
+            t: None,
+            values: [numbers[0], numbers[1], numbers[2]],
+        }
+    })
+}
+
+fn is_blank(b: u8) -> bool {
+    matches!(b, b' ' | b'\t' | b'\r' | b'\n')
+}
+
+fn trim_ascii_space(mut s: &[u8]) -> &[u8] {
+    while let [first, rest @ ..] = s {
+        if !is_blank(*first) {
+            break;
+        }
+        s = rest;
+    }
+    while let [rest @ .., last] = s {
+        if !is_blank(*last) {
+            break;
+        }
+        s = rest;
+    }
+    s
+}
+
+/// Splits on commas when the line has any (fields trimmed), else on runs of spaces and tabs.
+fn split_fields<'a>(
+    line: &'a [u8],
+    out: &mut [&'a [u8]; MAX_FIELDS],
+) -> Result<usize, LineError> {
+    let mut count = 0;
+    let mut push = |field: &'a [u8], count: &mut usize| -> Result<(), LineError> {
+        if *count == MAX_FIELDS {
+            return Err(LineError::Malformed {
+                field: MAX_FIELDS + 1,
+                reason: "more than 4 fields (t,x,y,z)",
+            });
+        }
+        out[*count] = field;
+        *count += 1;
+        Ok(())
+    };
+    if line.contains(&b',') {
+        for field in line.split(|&b| b == b',') {
+            let field = trim_ascii_space(field);
+            if field.is_empty() {
+                return Err(LineError::Malformed {
+                    field: count + 1,
+                    reason: "empty field",
+                });
+            }
+            push(field, &mut count)?;
+        }
+    } else {
+        for field in line.split(|&b| b == b' ' || b == b'\t') {
+            if !field.is_empty() {
+                push(field, &mut count)?;
+            }
+        }
+    }
+    Ok(count)
+}
+
+/// A header names its columns: every field starts with a letter and none is a number
+/// (`nan` and `inf` are numbers here, so they count as non-finite, not as a header).
+fn looks_like_header(fields: &[&[u8]]) -> bool {
+    fields.iter().all(|f| {
+        f.first().is_some_and(|b| b.is_ascii_alphabetic())
+            && f.iter().all(|b| b.is_ascii_alphanumeric() || b"_-()[]/ ".contains(b))
+            && parse_number(f).is_err()
+    })
+}
+
+fn parse_number(field: &[u8]) -> Result<f64, &'static str> {
+    let text = std::str::from_utf8(field).map_err(|_| "not text")?;
+    text.parse::<f64>().map_err(|_| "not a number")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ok(s: &str) -> ParsedLine {
+        parse_line(s.as_bytes()).unwrap_or_else(|e| panic!("{s:?}: {e}"))
+    }
+
+    #[test]
+    fn three_and_four_columns_with_every_separator() {
+        let p = ok("1.5,-2.25,3e3\n");
+        assert_eq!(p.t, None);
+        assert_eq!(p.values, [1.5, -2.25, 3000.0]);
+        let p = ok("0.001\t12345.678901\t-0.000001\t4\r\n");
+        assert_eq!(p.t, Some(0.001));
+        assert_eq!(p.values, [12345.678901, -0.000001, 4.0]);
+        assert_eq!(ok("  1   2 3 ").values, [1.0, 2.0, 3.0]);
+        assert_eq!(ok("1 , 2 ,\t3").values, [1.0, 2.0, 3.0]);
+    }
+
+    #[test]
+    fn digits_are_kept_exactly() {
+        let text = "48123.456789012345";
+        let p = ok(&format!("{text},{text},{text}"));
+        assert_eq!(p.values[0], text.parse::<f64>().unwrap());
+        assert_eq!(p.values[0].to_string(), "48123.456789012345");
+    }
+
+    #[test]
+    fn kinds_of_trouble() {
+        assert_eq!(parse_line(b""), Err(LineError::Blank));
+        assert_eq!(parse_line(b" \r\n"), Err(LineError::Blank));
+        assert_eq!(parse_line(b"t,x,y,z"), Err(LineError::Header));
+        assert_eq!(parse_line(b"# logger v2"), Err(LineError::Header));
+        assert_eq!(parse_line(b"1.0,2.0"), Err(LineError::Partial { fields: 2 }));
+        assert_eq!(parse_line(b"1.0,2.0e"), Err(LineError::Partial { fields: 2 }));
+        assert_eq!(parse_line(b"17"), Err(LineError::Partial { fields: 1 }));
+        assert_eq!(
+            parse_line(b"1,2,x3"),
+            Err(LineError::Malformed {
+                field: 3,
+                reason: "not a number"
+            })
+        );
+        assert!(matches!(
+            parse_line(b"1,2,3,4,5"),
+            Err(LineError::Malformed { field: 5, .. })
+        ));
+        assert!(matches!(
+            parse_line(b"1,,3"),
+            Err(LineError::Malformed { field: 2, .. })
+        ));
+        assert!(matches!(
+            parse_line(b"1,\xff\xfe,3"),
+            Err(LineError::Malformed { field: 2, .. })
+        ));
+        assert_eq!(parse_line(b"1,NaN,3"), Err(LineError::NonFinite { field: 2 }));
+        assert_eq!(parse_line(b"nan,nan,nan"), Err(LineError::NonFinite { field: 1 }));
+        assert_eq!(parse_line(b"0,1,2,inf"), Err(LineError::NonFinite { field: 4 }));
+        assert_eq!(parse_line(b"1e999,1,2"), Err(LineError::NonFinite { field: 1 }));
+    }
+
+    #[test]
+    fn ignorable_kinds() {
+        assert!(LineError::Blank.is_ignorable());
+        assert!(LineError::Header.is_ignorable());
+        assert!(!LineError::Partial { fields: 1 }.is_ignorable());
+        assert!(!LineError::NonFinite { field: 1 }.is_ignorable());
+    }
+}

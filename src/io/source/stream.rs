@@ -1,0 +1,205 @@
+//! Byte-stream sources: serial ports and TCP connections that are re-opened with backoff when
+//! they go away, and stdin, read until its end.
+
+use super::SourceEvent;
+use super::decode::{Emitter, LineDecoder};
+use std::io::{ErrorKind, Read};
+use std::net::{TcpStream, ToSocketAddrs};
+use std::time::{Duration, Instant};
+
+/// A blocking read returns at least this often, so a stop request is seen.
+const READ_TIMEOUT: Duration = Duration::from_millis(100);
+const BACKOFF_FIRST: Duration = Duration::from_millis(100);
+const BACKOFF_MAX: Duration = Duration::from_secs(2);
+const READ_CHUNK: usize = 64 * 1024;
+
+/// Something that can be (re)opened into a byte stream.
+pub(crate) trait Opener: Send + 'static {
+    type Stream: Read;
+    fn describe(&self) -> String;
+    /// The stream, and whether data was already waiting (then the first line is a fragment).
+    fn open(&self) -> Result<(Self::Stream, bool), String>;
+}
+
+pub(crate) struct SerialOpener {
+    pub(crate) path: String,
+    pub(crate) baud: u32,
+}
+
+impl Opener for SerialOpener {
+    type Stream = serialport::TTYPort;
+
+    fn describe(&self) -> String {
+        format!("serial {}", self.path)
+    }
+
+    fn open(&self) -> Result<(Self::Stream, bool), String> {
+        use serialport::SerialPort;
+        let port = serialport::new(&self.path, self.baud)
+            .timeout(READ_TIMEOUT)
+            .open_native()
+            .map_err(|e| e.to_string())?;
+        let stale = port.bytes_to_read().map(|n| n > 0).unwrap_or(false);
+        Ok((port, stale))
+    }
+}
+
+pub(crate) struct TcpOpener {
+    pub(crate) addr: String,
+}
+
+impl Opener for TcpOpener {
+    type Stream = TcpStream;
+
+    fn describe(&self) -> String {
+        format!("tcp {}", self.addr)
+    }
+
+    fn open(&self) -> Result<(Self::Stream, bool), String> {
+        let addrs = self
+            .addr
+            .to_socket_addrs()
+            .map_err(|e| format!("cannot resolve: {e}"))?;
+        let mut last = String::from("no address");
+        for addr in addrs {
+            match TcpStream::connect_timeout(&addr, Duration::from_secs(2)) {
+                Ok(s) => {
+                    s.set_read_timeout(Some(READ_TIMEOUT))
+                        .map_err(|e| e.to_string())?;
+                    return Ok((s, false));
+                }
+                Err(e) => last = e.to_string(),
+            }
+        }
+        Err(last)
+    }
+}
+
+/// Opens, reads until the stream breaks, reports `Lost`, waits, re-opens and reports `Back`,
+/// until stopped.
+pub(crate) fn run_reconnecting<O: Opener>(opener: O, mut decoder: LineDecoder, mut emitter: Emitter) {
+    let start = Instant::now();
+    let mut backoff = BACKOFF_FIRST;
+    let mut lost = false;
+    let mut buf = vec![0u8; READ_CHUNK];
+    while !emitter.should_stop() {
+        match opener.open() {
+            Ok((mut stream, stale)) => {
+                backoff = BACKOFF_FIRST;
+                if stale {
+                    decoder.skip_to_next_line();
+                }
+                decoder.resync_clock(start.elapsed().as_secs_f64());
+                emitter.set_connected(true);
+                if std::mem::take(&mut lost) {
+                    emitter.count_reconnect();
+                    emitter.control(SourceEvent::Back);
+                } else {
+                    emitter.send_status();
+                }
+                let broken = read_until_broken(&mut stream, &mut buf, start, &mut decoder, &mut emitter);
+                drop(stream);
+                decoder.end_of_stream();
+                emitter.set_line_counts(decoder.counts());
+                emitter.set_connected(false);
+                match broken {
+                    Some(reason) => {
+                        lost = true;
+                        emitter.control(SourceEvent::Lost(format!("{}: {reason}", opener.describe())));
+                    }
+                    None => break,
+                }
+            }
+            Err(reason) => {
+                if !lost {
+                    lost = true;
+                    emitter.set_connected(false);
+                    emitter.control(SourceEvent::Lost(format!(
+                        "{}: cannot open: {reason}",
+                        opener.describe()
+                    )));
+                }
+                wait_unless_stopped(backoff, &mut emitter);
+                backoff = (backoff * 2).min(BACKOFF_MAX);
+            }
+        }
+    }
+    finish(&mut decoder, &mut emitter, false);
+}
+
+/// Reads stdin until its end.
+pub(crate) fn run_stdin(mut decoder: LineDecoder, mut emitter: Emitter) {
+    let start = Instant::now();
+    let stdin = std::io::stdin();
+    let mut lock = stdin.lock();
+    let mut buf = vec![0u8; READ_CHUNK];
+    emitter.set_connected(true);
+    emitter.send_status();
+    let broken = read_until_broken(&mut lock, &mut buf, start, &mut decoder, &mut emitter);
+    emitter.set_connected(false);
+    if let Some(reason) = broken.filter(|r| r != END_OF_STREAM) {
+        emitter.control(SourceEvent::Lost(format!("stdin: {reason}")));
+    }
+    finish(&mut decoder, &mut emitter, true);
+}
+
+const END_OF_STREAM: &str = "end of stream";
+
+/// Sends the last counts and `Ended`; `natural` ends (end of a file) wait for room.
+pub(crate) fn finish(decoder: &mut LineDecoder, emitter: &mut Emitter, natural: bool) {
+    decoder.end_of_stream();
+    emitter.set_line_counts(decoder.counts());
+    emitter.set_connected(false);
+    if natural && !emitter.should_stop() {
+        emitter.control(SourceEvent::Ended);
+    } else {
+        emitter.send_batch();
+        emitter.send_status();
+        emitter.try_control(SourceEvent::Ended);
+    }
+}
+
+/// Reads and decodes until the stream ends or fails (the reason) or a stop is asked (`None`).
+fn read_until_broken<R: Read>(
+    stream: &mut R,
+    buf: &mut [u8],
+    start: Instant,
+    decoder: &mut LineDecoder,
+    emitter: &mut Emitter,
+) -> Option<String> {
+    let mut out = Vec::with_capacity(4096);
+    loop {
+        if emitter.should_stop() {
+            return None;
+        }
+        match stream.read(buf) {
+            Ok(0) => return Some(END_OF_STREAM.to_string()),
+            Ok(n) => {
+                emitter.add_bytes(n);
+                decoder.push(&buf[..n], start.elapsed().as_secs_f64(), &mut out);
+                emitter.push(&mut out);
+            }
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    ErrorKind::TimedOut | ErrorKind::WouldBlock | ErrorKind::Interrupted
+                ) => {}
+            Err(e) => return Some(e.to_string()),
+        }
+        emitter.set_line_counts(decoder.counts());
+        emitter.tick();
+    }
+}
+
+/// Sleeps for `d` in short steps, publishing status, unless a stop is asked.
+fn wait_unless_stopped(d: Duration, emitter: &mut Emitter) {
+    let until = Instant::now() + d;
+    while !emitter.should_stop() {
+        let now = Instant::now();
+        if now >= until {
+            break;
+        }
+        std::thread::sleep((until - now).min(Duration::from_millis(50)));
+        emitter.tick();
+    }
+}

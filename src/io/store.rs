@@ -1,0 +1,439 @@
+//! The user's data directory: sensor profiles of their own, calibration profiles per sensor
+//! serial with their whole history, and sessions.
+//!
+//! ```text
+//! DATA/profiles/<name>.toml                     sensor profiles (found before the shipped ones)
+//! DATA/calibrations/<serial>/<created>.toml     every calibration ever accepted; the newest is used
+//! DATA/sessions/<created>/                      sessions (see io::session)
+//! ```
+//! DATA is `--data-dir`, else `$FLUXMAP_DATA`, else the platform's data directory for fluxmap.
+//! Every file here is written atomically: a crash or a full disk leaves the old file whole.
+
+use crate::calib::Calibration;
+use crate::io::atomic::write_atomic;
+use crate::io::profiles::{SHIPPED, resolve_sensor};
+use crate::profile::{ProfileError, SensorProfile};
+use std::path::{Path, PathBuf};
+use std::time::{SystemTime, UNIX_EPOCH};
+
+/// The environment variable that overrides the data directory.
+pub const DATA_ENV: &str = "FLUXMAP_DATA";
+
+/// A store that cannot be read or written; names the file and the reason.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    #[error("{path}: cannot {action}: {source}")]
+    Io {
+        path: PathBuf,
+        action: &'static str,
+        source: std::io::Error,
+    },
+    #[error("{path}: {reason}")]
+    Invalid { path: PathBuf, reason: String },
+    #[error(
+        "no data directory: the platform has none for this user; give --data-dir or set {DATA_ENV}"
+    )]
+    NoDataDir,
+    #[error(transparent)]
+    Profile(#[from] ProfileError),
+}
+
+impl StoreError {
+    fn io(path: &Path, action: &'static str, source: std::io::Error) -> StoreError {
+        StoreError::Io {
+            path: path.to_path_buf(),
+            action,
+            source,
+        }
+    }
+}
+
+/// The root of the user's data.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DataDir {
+    root: PathBuf,
+}
+
+impl DataDir {
+    /// `override_dir` (from `--data-dir`), else `$FLUXMAP_DATA`, else the platform data dir.
+    pub fn resolve(override_dir: Option<&Path>) -> Result<DataDir, StoreError> {
+        if let Some(d) = override_dir {
+            return Ok(DataDir::at(d));
+        }
+        if let Some(d) = std::env::var_os(DATA_ENV).filter(|d| !d.is_empty()) {
+            return Ok(DataDir::at(Path::new(&d)));
+        }
+        directories::ProjectDirs::from("", "", "fluxmap")
+            .map(|p| DataDir::at(p.data_dir()))
+            .ok_or(StoreError::NoDataDir)
+    }
+
+    pub fn at(root: &Path) -> DataDir {
+        DataDir {
+            root: root.to_path_buf(),
+        }
+    }
+
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    pub fn profiles_dir(&self) -> PathBuf {
+        self.root.join("profiles")
+    }
+
+    pub fn calibrations_dir(&self) -> PathBuf {
+        self.root.join("calibrations")
+    }
+
+    pub fn sessions_dir(&self) -> PathBuf {
+        self.root.join("sessions")
+    }
+
+    /// The directory for a new session created at `created_utc`.
+    pub fn new_session_dir(&self, created_utc: &str) -> PathBuf {
+        let base = self.sessions_dir().join(path_stamp(created_utc));
+        first_free(&base, "")
+    }
+
+    /// The directory of one sensor's calibrations.
+    pub fn calibration_dir(&self, serial: &str) -> PathBuf {
+        self.calibrations_dir().join(safe_component(serial))
+    }
+}
+
+/// Where a sensor profile came from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ProfileOrigin {
+    Shipped,
+    User(PathBuf),
+}
+
+/// A sensor profile found in the store.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SensorEntry {
+    /// The short name to give `--sensor`.
+    pub name: String,
+    pub profile: SensorProfile,
+    pub origin: ProfileOrigin,
+}
+
+/// A sensor profile by short name: the user's `DATA/profiles/<name>.toml` first, then the
+/// shipped profiles, then `name_or_path` as a path.
+pub fn resolve_sensor_in(data: &DataDir, name_or_path: &str) -> Result<SensorProfile, ProfileError> {
+    if let Some(path) = user_profile_path(data, name_or_path) {
+        let text = std::fs::read_to_string(&path).map_err(|e| ProfileError::Parse {
+            source_name: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        return SensorProfile::from_toml_str(&text, &path.display().to_string());
+    }
+    resolve_sensor(name_or_path)
+}
+
+/// The TOML text of a sensor profile and where it is, for `profiles show`.
+pub fn sensor_profile_text(
+    data: &DataDir,
+    name_or_path: &str,
+) -> Result<(String, ProfileOrigin), StoreError> {
+    if let Some(path) = user_profile_path(data, name_or_path) {
+        let text =
+            std::fs::read_to_string(&path).map_err(|e| StoreError::io(&path, "read", e))?;
+        return Ok((text, ProfileOrigin::User(path)));
+    }
+    if let Some((_, text)) = SHIPPED.iter().find(|(n, _)| *n == name_or_path) {
+        return Ok((text.to_string(), ProfileOrigin::Shipped));
+    }
+    let path = Path::new(name_or_path);
+    // Validates it too, so `show` refuses what `--sensor` would refuse.
+    resolve_sensor(name_or_path)?;
+    let text = std::fs::read_to_string(path).map_err(|e| StoreError::io(path, "read", e))?;
+    Ok((text, ProfileOrigin::User(path.to_path_buf())))
+}
+
+fn user_profile_path(data: &DataDir, name: &str) -> Option<PathBuf> {
+    let plain = !name.is_empty() && name == safe_component(name) && !name.ends_with(".toml");
+    let path = data.profiles_dir().join(format!("{name}.toml"));
+    (plain && path.is_file()).then_some(path)
+}
+
+/// A file of the store that could not be used (listed, not fatal).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StoreProblem {
+    pub path: PathBuf,
+    pub reason: String,
+}
+
+/// The user's sensor profiles (shadowing shipped ones of the same name) and the shipped ones.
+pub fn list_sensors(data: &DataDir) -> (Vec<SensorEntry>, Vec<StoreProblem>) {
+    let mut entries = Vec::new();
+    let mut problems = Vec::new();
+    for path in toml_files(&data.profiles_dir(), &mut problems) {
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        match std::fs::read_to_string(&path)
+            .map_err(|e| e.to_string())
+            .and_then(|t| {
+                SensorProfile::from_toml_str(&t, &path.display().to_string())
+                    .map_err(|e| e.to_string())
+            }) {
+            Ok(profile) => entries.push(SensorEntry {
+                name,
+                profile,
+                origin: ProfileOrigin::User(path),
+            }),
+            Err(reason) => problems.push(StoreProblem { path, reason }),
+        }
+    }
+    for (name, text) in SHIPPED {
+        if entries.iter().any(|e| e.name == name) {
+            continue;
+        }
+        if let Ok(profile) = SensorProfile::from_toml_str(text, name) {
+            entries.push(SensorEntry {
+                name: name.to_string(),
+                profile,
+                origin: ProfileOrigin::Shipped,
+            });
+        }
+    }
+    (entries, problems)
+}
+
+/// Saves a calibration into its sensor's history; earlier ones are never overwritten.
+/// Returns the new file.
+pub fn save_calibration(data: &DataDir, calibration: &Calibration) -> Result<PathBuf, StoreError> {
+    let dir = data.calibration_dir(&calibration.sensor_serial);
+    std::fs::create_dir_all(&dir).map_err(|e| StoreError::io(&dir, "create the directory", e))?;
+    let stamp = if calibration.created_utc.trim().is_empty() {
+        path_stamp(&utc_now_rfc3339())
+    } else {
+        path_stamp(&calibration.created_utc)
+    };
+    let path = first_free(&dir.join(stamp), ".toml");
+    let text = calibration
+        .to_toml_string()
+        .map_err(|e| StoreError::Invalid {
+            path: path.clone(),
+            reason: format!("cannot serialise the calibration: {e}"),
+        })?;
+    write_atomic(&path, text.as_bytes()).map_err(|e| StoreError::io(&path, "write", e))?;
+    Ok(path)
+}
+
+/// One calibration of a sensor's history.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CalibrationEntry {
+    pub path: PathBuf,
+    pub calibration: Calibration,
+}
+
+/// A sensor's calibrations, oldest first (by `created_utc`); unreadable files are listed apart.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct CalibrationHistory {
+    pub serial: String,
+    pub entries: Vec<CalibrationEntry>,
+    pub problems: Vec<StoreProblem>,
+}
+
+impl CalibrationHistory {
+    /// The calibration in use: the newest.
+    pub fn newest(&self) -> Option<&CalibrationEntry> {
+        self.entries.last()
+    }
+}
+
+/// Every calibration kept for `serial`.
+pub fn calibration_history(data: &DataDir, serial: &str) -> CalibrationHistory {
+    let dir = data.calibration_dir(serial);
+    let mut history = CalibrationHistory {
+        serial: serial.to_string(),
+        ..CalibrationHistory::default()
+    };
+    for path in toml_files(&dir, &mut history.problems) {
+        let read = std::fs::read_to_string(&path)
+            .map_err(|e| e.to_string())
+            .and_then(|t| Calibration::from_toml_str(&t, &path.display().to_string()));
+        match read {
+            Ok(calibration) => history.entries.push(CalibrationEntry { path, calibration }),
+            Err(reason) => history.problems.push(StoreProblem { path, reason }),
+        }
+    }
+    history.entries.sort_by(|a, b| {
+        (&a.calibration.created_utc, &a.path).cmp(&(&b.calibration.created_utc, &b.path))
+    });
+    history
+}
+
+/// The calibration to use for `serial`, if it has any.
+pub fn latest_calibration(data: &DataDir, serial: &str) -> Option<CalibrationEntry> {
+    calibration_history(data, serial).entries.pop()
+}
+
+/// The serials (directory names) that have calibrations.
+pub fn calibrated_serials(data: &DataDir) -> Vec<String> {
+    let mut serials: Vec<String> = std::fs::read_dir(data.calibrations_dir())
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.path().is_dir())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    serials.sort();
+    serials
+}
+
+fn toml_files(dir: &Path, problems: &mut Vec<StoreProblem>) -> Vec<PathBuf> {
+    let read = match std::fs::read_dir(dir) {
+        Ok(r) => r,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Vec::new(),
+        Err(e) => {
+            problems.push(StoreProblem {
+                path: dir.to_path_buf(),
+                reason: e.to_string(),
+            });
+            return Vec::new();
+        }
+    };
+    let mut files: Vec<PathBuf> = read
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.extension().is_some_and(|x| x == "toml")
+                // Leftovers of an interrupted atomic write are hidden files.
+                && !p.file_name().is_some_and(|n| n.to_string_lossy().starts_with('.'))
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+/// `base` + `ext` if free, else `base-2` + `ext`, `base-3` + `ext`, ...
+fn first_free(base: &Path, ext: &str) -> PathBuf {
+    let candidate = |suffix: String| {
+        let mut s = base.as_os_str().to_os_string();
+        s.push(suffix);
+        s.push(ext);
+        PathBuf::from(s)
+    };
+    let first = candidate(String::new());
+    if !first.exists() {
+        return first;
+    }
+    (2u32..)
+        .map(|i| candidate(format!("-{i}")))
+        .find(|p| !p.exists())
+        .unwrap_or(first)
+}
+
+/// A string made safe as one path component (a serial number, a time stamp).
+pub fn safe_component(s: &str) -> String {
+    let cleaned: String = s
+        .trim()
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let cleaned = cleaned.trim_start_matches('.').to_string();
+    if cleaned.is_empty() {
+        "no-serial".to_string()
+    } else {
+        cleaned
+    }
+}
+
+/// An RFC 3339 time as a file name (`:` is not allowed everywhere).
+pub fn path_stamp(rfc3339: &str) -> String {
+    safe_component(&rfc3339.replace(':', "-"))
+}
+
+/// The current time, RFC 3339 UTC to the second (`2026-12-13T07:05:09Z`).
+pub fn utc_now_rfc3339() -> String {
+    let since = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_secs() as i64)
+        .unwrap_or(0);
+    rfc3339_from_unix(since)
+}
+
+/// Seconds since 1970 as RFC 3339 UTC.
+pub fn rfc3339_from_unix(secs: i64) -> String {
+    let days = secs.div_euclid(86_400);
+    let rem = secs.rem_euclid(86_400);
+    let (y, m, d) = civil_from_days(days);
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
+
+/// Days since 1970-01-01 to (year, month, day), proleptic Gregorian (H. Hinnant's algorithm).
+fn civil_from_days(z: i64) -> (i64, u32, u32) {
+    let z = z + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    (y, m, d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn known_dates() {
+        assert_eq!(rfc3339_from_unix(0), "1970-01-01T00:00:00Z");
+        assert_eq!(rfc3339_from_unix(951_782_400), "2000-02-29T00:00:00Z");
+        assert_eq!(rfc3339_from_unix(1_796_972_709), "2026-12-11T07:05:09Z");
+        assert_eq!(rfc3339_from_unix(-1), "1969-12-31T23:59:59Z");
+    }
+
+    #[test]
+    fn components_are_safe() {
+        assert_eq!(safe_component("SN 0042/a"), "SN_0042_a");
+        assert_eq!(safe_component("../../etc"), "_.._etc");
+        assert_eq!(safe_component(""), "no-serial");
+        assert_eq!(path_stamp("2026-12-13T07:05:09Z"), "2026-12-13T07-05-09Z");
+    }
+
+    #[test]
+    fn user_profile_shadows_shipped_and_paths_still_work() {
+        let dir = tempfile::tempdir().unwrap();
+        let data = DataDir::at(dir.path());
+        assert_eq!(resolve_sensor_in(&data, "mag648").unwrap().bandwidth_hz, Some(30.0));
+        std::fs::create_dir_all(data.profiles_dir()).unwrap();
+        let mine = "name = \"mag648\"\nmodel = \"my 648\"\nbandwidth_hz = 25.0\n";
+        std::fs::write(data.profiles_dir().join("mag648.toml"), mine).unwrap();
+        std::fs::write(
+            data.profiles_dir().join("broken.toml"),
+            "name = \"b\"\nmodel = \"b\"\nbandwidth_hz = -1\n",
+        )
+        .unwrap();
+        assert_eq!(resolve_sensor_in(&data, "mag648").unwrap().bandwidth_hz, Some(25.0));
+        let e = resolve_sensor_in(&data, "broken").unwrap_err().to_string();
+        assert!(e.contains("broken.toml") && e.contains("bandwidth_hz"), "{e}");
+        let (list, problems) = list_sensors(&data);
+        let names: Vec<_> = list.iter().map(|e| e.name.as_str()).collect();
+        assert_eq!(names, ["mag648", "mag649", "generic"]);
+        assert_eq!(problems.len(), 1);
+        let path = data.profiles_dir().join("mag648.toml");
+        let by_path = resolve_sensor_in(&data, &path.display().to_string()).unwrap();
+        assert_eq!(by_path.model, "my 648");
+        let (text, origin) = sensor_profile_text(&data, "mag649").unwrap();
+        assert!(text.contains("Mag-649") && origin == ProfileOrigin::Shipped);
+    }
+}
