@@ -1,8 +1,121 @@
-//! `fluxmap profiles` (not built yet).
+//! `fluxmap profiles list|show NAME`: sensor profiles (shipped and the user's) and calibration
+//! profiles per sensor serial with their history.
+
+use crate::io::store::{
+    self, CalibrationHistory, DataDir, ProfileOrigin, calibrated_serials, calibration_history,
+};
+use anyhow::Context;
+use std::path::PathBuf;
 
 #[derive(Debug, Default, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    #[command(subcommand)]
+    pub action: Option<Action>,
+    /// The data directory (default: $FLUXMAP_DATA, else the platform's data dir).
+    #[arg(long, global = true)]
+    pub data_dir: Option<PathBuf>,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("'fluxmap profiles' is not built yet")
+#[derive(Debug, clap::Subcommand)]
+pub enum Action {
+    /// Sensor profiles, and calibrations per sensor serial (the default).
+    List,
+    /// One sensor profile (name or path) or a serial's calibrations (the newest in full).
+    Show {
+        /// A sensor profile name or path, or a sensor serial.
+        name: String,
+    },
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let data = DataDir::resolve(args.data_dir.as_deref())?;
+    match args.action.unwrap_or(Action::List) {
+        Action::List => list(&data),
+        Action::Show { name } => show(&data, &name),
+    }
+}
+
+fn list(data: &DataDir) -> anyhow::Result<()> {
+    let (sensors, problems) = store::list_sensors(data);
+    println!("Sensor profiles (--sensor NAME):");
+    for e in &sensors {
+        let origin = match &e.origin {
+            ProfileOrigin::Shipped => "shipped".to_string(),
+            ProfileOrigin::User(p) => p.display().to_string(),
+        };
+        println!("  {:<12} {:<28} {}", e.name, e.profile.model, origin);
+    }
+    for p in &problems {
+        println!("  (unreadable) {}: {}", p.path.display(), p.reason);
+    }
+    let serials = calibrated_serials(data);
+    println!("Calibrations ({}):", data.calibrations_dir().display());
+    if serials.is_empty() {
+        println!("  none yet");
+    }
+    for serial in serials {
+        let h = calibration_history(data, &serial);
+        match h.newest() {
+            Some(newest) => println!(
+                "  {:<12} {} calibration(s), newest {} ({}, {:.1} nT)",
+                serial,
+                h.entries.len(),
+                newest.calibration.created_utc,
+                newest.calibration.sensor_model,
+                newest.calibration.field_nt
+            ),
+            None => println!("  {serial:<12} no readable calibration"),
+        }
+        print_problems(&h);
+    }
+    Ok(())
+}
+
+fn show(data: &DataDir, name: &str) -> anyhow::Result<()> {
+    let history = calibration_history(data, name);
+    if let Some(newest) = history.newest() {
+        println!(
+            "# calibration in use for serial {name}: {}",
+            newest.path.display()
+        );
+        let text = newest
+            .calibration
+            .to_toml_string()
+            .context("cannot show the calibration")?;
+        print!("{text}");
+        println!("# history, oldest first:");
+        for e in &history.entries {
+            println!(
+                "#   {}  {}  p-p after {:.1} nT  {}",
+                e.calibration.created_utc,
+                e.calibration.method,
+                e.calibration.quality_after.ptp_nt,
+                e.path.display()
+            );
+        }
+        print_problems(&history);
+        return Ok(());
+    }
+    match store::sensor_profile_text(data, name) {
+        Ok((text, origin)) => {
+            match origin {
+                ProfileOrigin::Shipped => println!("# shipped sensor profile {name}"),
+                ProfileOrigin::User(p) => println!("# sensor profile {}", p.display()),
+            }
+            print!("{text}");
+            Ok(())
+        }
+        Err(e) => {
+            print_problems(&history);
+            Err(e).with_context(|| {
+                format!("'{name}' is neither a sensor profile nor a serial with calibrations")
+            })
+        }
+    }
+}
+
+fn print_problems(h: &CalibrationHistory) {
+    for p in &h.problems {
+        println!("  (unreadable) {}: {}", p.path.display(), p.reason);
+    }
 }

@@ -1,8 +1,337 @@
-//! `fluxmap record` (not built yet).
+//! `fluxmap record`: headless acquisition from a source into a session directory.
+//!
+//! Prints once a second the rate, the parse errors by kind and the drops; ends cleanly (all
+//! flushed and fsynced, `session.toml` rewritten) on `--duration`, the end of a file or stdin,
+//! Ctrl-C, SIGTERM or SIGHUP. `--resume DIR` continues a session after a crash.
+
+use crate::io::session::{EventKind, Session, SessionCounts, SessionMeta};
+use crate::io::source::{SourceEvent, SourceOptions, SourceSpec, SourceStats, spawn_source};
+use crate::io::store::{self, DataDir};
+use anyhow::{Context, bail};
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
 
 #[derive(Debug, Default, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Where samples come from: sim, serial:/dev/ttyUSB0?baud=115200, tcp:HOST:PORT,
+    /// file:PATH[?realtime], or - for stdin. With --resume, defaults to the session's source.
+    #[arg(long)]
+    pub source: Option<String>,
+    /// Sensor profile: mag649, mag648, generic, one of yours in DATA/profiles, or a path.
+    #[arg(long)]
+    pub sensor: Option<String>,
+    /// Serial number of the sensor (picks its newest calibration, noted in the session).
+    #[arg(long)]
+    pub serial: Option<String>,
+    /// Rate of lines without a time column, Hz (default: the profile's rate, else arrival time).
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// Stop after this many seconds.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Session directory (default: DATA/sessions/<time>).
+    #[arg(long, conflicts_with = "resume")]
+    pub session_dir: Option<PathBuf>,
+    /// The data directory (default: $FLUXMAP_DATA, else the platform's data dir).
+    #[arg(long)]
+    pub data_dir: Option<PathBuf>,
+    /// Continue the session in this directory (after a crash or a stop).
+    #[arg(long)]
+    pub resume: Option<PathBuf>,
+    /// Notes kept in session.toml.
+    #[arg(long)]
+    pub notes: Option<String>,
+    /// The simulator runs this many times faster than the clock.
+    #[arg(long)]
+    pub speed_up: Option<f64>,
+    /// No status lines, only the summary.
+    #[arg(long)]
+    pub quiet: bool,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("'fluxmap record' is not built yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(d) = args.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        bail!("--duration must be a positive number of seconds, got {d}");
+    }
+    if let Some(r) = args.rate
+        && !(r.is_finite() && r > 0.0)
+    {
+        bail!("--rate must be a positive number of Hz, got {r}");
+    }
+    if let Some(s) = args.speed_up
+        && !(s.is_finite() && s > 0.0)
+    {
+        bail!("--speed-up must be a positive number, got {s}");
+    }
+    let data = DataDir::resolve(args.data_dir.as_deref())?;
+    let prepared = match &args.resume {
+        Some(dir) => prepare_resume(&args, &data, dir)?,
+        None => prepare_new(&args, &data)?,
+    };
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("cannot start the async runtime")?;
+    runtime.block_on(acquire(args, prepared))
+}
+
+/// Everything a run needs before the first sample.
+struct Prepared {
+    session: Session,
+    spec: SourceSpec,
+    profile: crate::SensorProfile,
+    options: SourceOptions,
+    /// Counts of earlier runs of a resumed session.
+    base_counts: SessionCounts,
+}
+
+fn prepare_new(args: &Args, data: &DataDir) -> anyhow::Result<Prepared> {
+    let source = args
+        .source
+        .as_deref()
+        .context("--source is required (or --resume DIR)")?;
+    let spec = SourceSpec::parse(source)?;
+    let sensor = args
+        .sensor
+        .as_deref()
+        .context("--sensor is required: mag649, mag648, generic or a profile path")?;
+    let profile = store::resolve_sensor_in(data, sensor)?;
+    let created_utc = store::utc_now_rfc3339();
+    let dir = match &args.session_dir {
+        Some(d) => d.clone(),
+        None => data.new_session_dir(&created_utc),
+    };
+    let serial = args.serial.clone().unwrap_or_default();
+    let calibration = (!serial.is_empty())
+        .then(|| store::latest_calibration(data, &serial))
+        .flatten()
+        .map(|e| e.path.display().to_string());
+    let rate_hz = args.rate.or(profile.default_rate_hz);
+    let meta = SessionMeta {
+        created_utc,
+        sensor: sensor.to_string(),
+        sensor_model: profile.model.clone(),
+        sensor_serial: serial,
+        calibration,
+        source: spec.to_string(),
+        rate_hz,
+        notes: args.notes.clone().unwrap_or_default(),
+        ..SessionMeta::default()
+    };
+    let mut session = Session::create(&dir, meta)?;
+    if let Some(w) = profile.warmup_s {
+        session.event(
+            0.0,
+            EventKind::WarmUp,
+            &format!("sensor warm-up {w} s: offsets settle after it"),
+        )?;
+    }
+    let options = SourceOptions {
+        rate_hz,
+        speed_up: args.speed_up.unwrap_or(1.0),
+        ..SourceOptions::default()
+    };
+    Ok(Prepared {
+        session,
+        spec,
+        profile,
+        options,
+        base_counts: SessionCounts::default(),
+    })
+}
+
+fn prepare_resume(args: &Args, data: &DataDir, dir: &std::path::Path) -> anyhow::Result<Prepared> {
+    let session = Session::resume(dir)?;
+    let meta = session.meta().clone();
+    if let Some(s) = &args.sensor
+        && s != &meta.sensor
+    {
+        bail!(
+            "--sensor {s} differs from the session's sensor {} ({})",
+            meta.sensor,
+            dir.display()
+        );
+    }
+    let profile = store::resolve_sensor_in(data, &meta.sensor)
+        .with_context(|| format!("the sensor of session {}", dir.display()))?;
+    let source = args.source.clone().unwrap_or(meta.source.clone());
+    let spec = SourceSpec::parse(&source)?;
+    let rate_hz = args.rate.or(meta.rate_hz).or(profile.default_rate_hz);
+    // The clock goes on after the last sample, so `t` stays increasing.
+    let time_offset_s = session
+        .last_t()
+        .map_or(0.0, |t| t + rate_hz.map_or(0.001, |r| 1.0 / r));
+    let options = SourceOptions {
+        rate_hz,
+        time_offset_s,
+        speed_up: args.speed_up.unwrap_or(1.0),
+        ..SourceOptions::default()
+    };
+    Ok(Prepared {
+        base_counts: meta.counts.clone(),
+        session,
+        spec,
+        profile,
+        options,
+    })
+}
+
+/// Why the acquisition ended.
+#[derive(Debug)]
+enum Stop {
+    Duration,
+    SourceEnded,
+    Signal(&'static str),
+}
+
+async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
+    use tokio::signal::unix::{SignalKind, signal};
+    let Prepared {
+        mut session,
+        spec,
+        profile,
+        options,
+        base_counts,
+    } = prepared;
+    let mut hangup = signal(SignalKind::hangup()).context("cannot watch SIGHUP")?;
+    let mut terminate = signal(SignalKind::terminate()).context("cannot watch SIGTERM")?;
+    let mut interrupt = signal(SignalKind::interrupt()).context("cannot watch SIGINT")?;
+    let (mut rx, handle) = spawn_source(spec.clone(), &profile, options)?;
+    let dir = session.dir().to_path_buf();
+    if !args.quiet {
+        println!("recording {spec} into {}", dir.display());
+    }
+    let started = Instant::now();
+    let deadline = args.duration.map(Duration::from_secs_f64);
+    let mut tick = tokio::time::interval(Duration::from_secs(1));
+    tick.tick().await;
+    let mut lost = false;
+    let mut ticks = 0u64;
+    let mut failure: Option<anyhow::Error> = None;
+    let stop = loop {
+        let until_deadline = deadline.map(|d| d.saturating_sub(started.elapsed()));
+        tokio::select! {
+            event = rx.recv() => match event {
+                Some(SourceEvent::Samples(batch)) => {
+                    if let Err(e) = session.append(&batch) {
+                        failure = Some(e.into());
+                        break Stop::Signal("write failure");
+                    }
+                }
+                // The tick reads the handle's counters.
+                Some(SourceEvent::Status(_)) => {}
+                Some(SourceEvent::Lost(reason)) => {
+                    lost = true;
+                    println!("source lost: {reason} (retrying)");
+                    let t = session.last_t().unwrap_or(0.0);
+                    if let Err(e) = session.event(t, EventKind::SourceLost, &reason) {
+                        failure = Some(e.into());
+                        break Stop::Signal("write failure");
+                    }
+                }
+                Some(SourceEvent::Back) => {
+                    lost = false;
+                    println!("source back");
+                    let t = session.last_t().unwrap_or(0.0);
+                    if let Err(e) = session.event(t, EventKind::SourceBack, &spec.to_string()) {
+                        failure = Some(e.into());
+                        break Stop::Signal("write failure");
+                    }
+                }
+                Some(SourceEvent::Ended) | None => break Stop::SourceEnded,
+            },
+            _ = tick.tick() => {
+                ticks += 1;
+                let stats = handle.stats();
+                if !args.quiet {
+                    print_status(started.elapsed(), &stats, session.meta().counts.samples, lost);
+                }
+                if ticks % 5 == 0 {
+                    set_counts(&mut session, &base_counts, &stats);
+                    if let Err(e) = session.save_meta() {
+                        failure = Some(e.into());
+                        break Stop::Signal("write failure");
+                    }
+                }
+            }
+            _ = sleep_or_forever(until_deadline) => break Stop::Duration,
+            _ = hangup.recv() => break Stop::Signal("SIGHUP"),
+            _ = terminate.recv() => break Stop::Signal("SIGTERM"),
+            _ = interrupt.recv() => break Stop::Signal("Ctrl-C"),
+        }
+    };
+    handle.stop();
+    // What the source had already read is kept: drain the channel.
+    if failure.is_none() {
+        while let Ok(event) = rx.try_recv() {
+            if let SourceEvent::Samples(batch) = event
+                && let Err(e) = session.append(&batch)
+            {
+                failure = Some(e.into());
+                break;
+            }
+        }
+    }
+    let final_stats = handle.stats();
+    handle.join();
+    set_counts(&mut session, &base_counts, &final_stats);
+    let closed = session.close();
+    if let Some(e) = failure {
+        return Err(e.context(format!(
+            "recording stopped; the samples written before are intact in {}",
+            dir.display()
+        )));
+    }
+    let meta = closed.with_context(|| format!("closing session {}", dir.display()))?;
+    let c = &meta.counts;
+    println!(
+        "done ({}): {} samples in {} — malformed {}, partial {}, non-finite {}, saturated {}, dropped {}",
+        match stop {
+            Stop::Duration => "duration reached",
+            Stop::SourceEnded => "source ended",
+            Stop::Signal(s) => s,
+        },
+        c.samples,
+        dir.display(),
+        c.malformed,
+        c.partial,
+        c.non_finite,
+        c.saturated,
+        c.dropped
+    );
+    Ok(())
+}
+
+async fn sleep_or_forever(d: Option<Duration>) {
+    match d {
+        Some(d) => tokio::time::sleep(d).await,
+        None => std::future::pending().await,
+    }
+}
+
+fn set_counts(session: &mut Session, base: &SessionCounts, s: &SourceStats) {
+    let c = &mut session.meta_mut().counts;
+    c.malformed = base.malformed + s.malformed;
+    c.partial = base.partial + s.partial;
+    c.non_finite = base.non_finite + s.non_finite;
+    c.saturated = base.saturated + s.saturated;
+    c.dropped = base.dropped + s.dropped;
+}
+
+fn print_status(elapsed: Duration, s: &SourceStats, samples: u64, lost: bool) {
+    println!(
+        "[{:>5.0} s] rate {:>8.1} Hz  samples {samples}  malformed {} partial {} non-finite {} saturated {}  dropped {}{}",
+        elapsed.as_secs_f64(),
+        s.rate_hz,
+        s.malformed,
+        s.partial,
+        s.non_finite,
+        s.saturated,
+        s.dropped,
+        if lost { "  (source lost)" } else { "" }
+    );
+    let _ = std::io::stdout().flush();
 }

@@ -64,9 +64,17 @@ pub fn parse_line(line: &[u8]) -> Result<ParsedLine, LineError> {
     for (i, field) in fields.iter().enumerate() {
         match parse_number(field) {
             Ok(v) => numbers[i] = v,
-            // The last field of a short line is where a cut falls: still a partial line.
-            Err(_) if count < 3 && i + 1 == count => return Err(LineError::Partial { fields: count }),
-            Err(reason) => return Err(LineError::Malformed { field: i + 1, reason }),
+            // The last field of a short line is where a cut falls: a number cut short there
+            // still makes a partial line.
+            Err(_) if count < 3 && i + 1 == count && is_number_prefix(field) => {
+                return Err(LineError::Partial { fields: count });
+            }
+            Err(reason) => {
+                return Err(LineError::Malformed {
+                    field: i + 1,
+                    reason,
+                });
+            }
         }
     }
     if count < 3 {
@@ -109,10 +117,7 @@ fn trim_ascii_space(mut s: &[u8]) -> &[u8] {
 }
 
 /// Splits on commas when the line has any (fields trimmed), else on runs of spaces and tabs.
-fn split_fields<'a>(
-    line: &'a [u8],
-    out: &mut [&'a [u8]; MAX_FIELDS],
-) -> Result<usize, LineError> {
+fn split_fields<'a>(line: &'a [u8], out: &mut [&'a [u8]; MAX_FIELDS]) -> Result<usize, LineError> {
     let mut count = 0;
     let mut push = |field: &'a [u8], count: &mut usize| -> Result<(), LineError> {
         if *count == MAX_FIELDS {
@@ -146,14 +151,23 @@ fn split_fields<'a>(
     Ok(count)
 }
 
-/// A header names its columns: every field starts with a letter and none is a number
-/// (`nan` and `inf` are numbers here, so they count as non-finite, not as a header).
+/// A header names its (at least three) columns: every field starts with a letter and none is a
+/// number (`nan` and `inf` are numbers here, so they count as non-finite, not as a header).
 fn looks_like_header(fields: &[&[u8]]) -> bool {
-    fields.iter().all(|f| {
-        f.first().is_some_and(|b| b.is_ascii_alphabetic())
-            && f.iter().all(|b| b.is_ascii_alphanumeric() || b"_-()[]/ ".contains(b))
-            && parse_number(f).is_err()
-    })
+    fields.len() >= 3
+        && fields.iter().all(|f| {
+            f.first().is_some_and(|b| b.is_ascii_alphabetic())
+                && f.iter()
+                    .all(|b| b.is_ascii_alphanumeric() || b"_-()[]/ ".contains(b))
+                && parse_number(f).is_err()
+        })
+}
+
+/// Only characters of a decimal number: what is left of a number cut anywhere.
+fn is_number_prefix(field: &[u8]) -> bool {
+    field
+        .iter()
+        .all(|b| b.is_ascii_digit() || matches!(b, b'+' | b'-' | b'.' | b'e' | b'E'))
 }
 
 fn parse_number(field: &[u8]) -> Result<f64, &'static str> {
@@ -183,10 +197,11 @@ mod tests {
 
     #[test]
     fn digits_are_kept_exactly() {
-        let text = "48123.456789012345";
+        // 15 significant digits: the shortest text of the parsed f64 is the text itself.
+        let text = "48123.4567890123";
         let p = ok(&format!("{text},{text},{text}"));
         assert_eq!(p.values[0], text.parse::<f64>().unwrap());
-        assert_eq!(p.values[0].to_string(), "48123.456789012345");
+        assert_eq!(p.values[0].to_string(), text);
     }
 
     #[test]
@@ -195,9 +210,23 @@ mod tests {
         assert_eq!(parse_line(b" \r\n"), Err(LineError::Blank));
         assert_eq!(parse_line(b"t,x,y,z"), Err(LineError::Header));
         assert_eq!(parse_line(b"# logger v2"), Err(LineError::Header));
-        assert_eq!(parse_line(b"1.0,2.0"), Err(LineError::Partial { fields: 2 }));
-        assert_eq!(parse_line(b"1.0,2.0e"), Err(LineError::Partial { fields: 2 }));
+        assert_eq!(
+            parse_line(b"1.0,2.0"),
+            Err(LineError::Partial { fields: 2 })
+        );
+        assert_eq!(
+            parse_line(b"1.0,2.0e"),
+            Err(LineError::Partial { fields: 2 })
+        );
         assert_eq!(parse_line(b"17"), Err(LineError::Partial { fields: 1 }));
+        assert!(matches!(
+            parse_line(b"bad"),
+            Err(LineError::Malformed { field: 1, .. })
+        ));
+        assert!(matches!(
+            parse_line(b"x,y"),
+            Err(LineError::Malformed { field: 1, .. })
+        ));
         assert_eq!(
             parse_line(b"1,2,x3"),
             Err(LineError::Malformed {
@@ -217,10 +246,22 @@ mod tests {
             parse_line(b"1,\xff\xfe,3"),
             Err(LineError::Malformed { field: 2, .. })
         ));
-        assert_eq!(parse_line(b"1,NaN,3"), Err(LineError::NonFinite { field: 2 }));
-        assert_eq!(parse_line(b"nan,nan,nan"), Err(LineError::NonFinite { field: 1 }));
-        assert_eq!(parse_line(b"0,1,2,inf"), Err(LineError::NonFinite { field: 4 }));
-        assert_eq!(parse_line(b"1e999,1,2"), Err(LineError::NonFinite { field: 1 }));
+        assert_eq!(
+            parse_line(b"1,NaN,3"),
+            Err(LineError::NonFinite { field: 2 })
+        );
+        assert_eq!(
+            parse_line(b"nan,nan,nan"),
+            Err(LineError::NonFinite { field: 1 })
+        );
+        assert_eq!(
+            parse_line(b"0,1,2,inf"),
+            Err(LineError::NonFinite { field: 4 })
+        );
+        assert_eq!(
+            parse_line(b"1e999,1,2"),
+            Err(LineError::NonFinite { field: 1 })
+        );
     }
 
     #[test]

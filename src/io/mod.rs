@@ -1,9 +1,9 @@
 //! Edges of the system: readers and writers, sources, sessions, profiles, exports.
 
 pub mod atomic;
+pub mod line;
 pub mod profiles;
 pub mod readers;
-pub mod line;
 pub mod session;
 pub mod source;
 pub mod store;

@@ -214,7 +214,8 @@ pub struct Session {
 impl Session {
     /// Creates a new session in `dir` (created if needed; refused if it already holds one).
     pub fn create(dir: &Path, mut meta: SessionMeta) -> Result<Session, SessionError> {
-        std::fs::create_dir_all(dir).map_err(|e| SessionError::io(dir, "create the directory", &e))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| SessionError::io(dir, "create the directory", &e))?;
         let samples_path = dir.join(SAMPLES_FILE);
         if samples_path.exists() || dir.join(META_FILE).exists() {
             return Err(SessionError::Invalid {
@@ -249,11 +250,17 @@ impl Session {
         let (events, event_tail) = open_repaired(&events_path, EVENTS_HEADER)?;
         meta.counts.samples = sample_tail.rows;
         meta.counts.events = event_tail.rows;
-        meta.counts.torn_lines_repaired +=
-            u64::from(sample_tail.torn) + u64::from(event_tail.torn);
+        meta.counts.torn_lines_repaired += u64::from(sample_tail.torn) + u64::from(event_tail.torn);
         meta.resumed += 1;
         let last_t = sample_tail.last_t;
-        let mut session = Session::start(dir, meta, samples, events, sample_tail.rows, event_tail.rows);
+        let mut session = Session::start(
+            dir,
+            meta,
+            samples,
+            events,
+            sample_tail.rows,
+            event_tail.rows,
+        );
         session.last_t = last_t;
         let detail = if sample_tail.torn {
             "torn last line of samples.csv cut off"
@@ -343,9 +350,10 @@ impl Session {
     }
 
     fn send(&self, c: Command) -> Result<(), SessionError> {
-        self.tx
-            .send(c)
-            .map_err(|_| self.failure().unwrap_or(SessionError::WriterGone(self.dir.clone())))
+        self.tx.send(c).map_err(|_| {
+            self.failure()
+                .unwrap_or(SessionError::WriterGone(self.dir.clone()))
+        })
     }
 
     /// Queues samples for `samples.csv`; returns at once. An earlier write failure comes back here.
@@ -373,9 +381,10 @@ impl Session {
         self.check()?;
         let (reply_tx, reply_rx) = mpsc::sync_channel(1);
         self.send(Command::Flush(reply_tx))?;
-        reply_rx
-            .recv()
-            .map_err(|_| self.failure().unwrap_or(SessionError::WriterGone(self.dir.clone())))?
+        reply_rx.recv().map_err(|_| {
+            self.failure()
+                .unwrap_or(SessionError::WriterGone(self.dir.clone()))
+        })?
     }
 
     /// Rewrites `session.toml` atomically (the old one stays if this fails).
@@ -567,7 +576,11 @@ fn format_event(t: f64, kind: EventKind, detail: &str) -> String {
         .map(|c| if c == '\n' || c == '\r' { ' ' } else { c })
         .collect();
     if detail.contains([',', '"']) {
-        format!("{t},{},\"{}\"\n", kind.as_str(), detail.replace('"', "\"\""))
+        format!(
+            "{t},{},\"{}\"\n",
+            kind.as_str(),
+            detail.replace('"', "\"\"")
+        )
     } else {
         format!("{t},{},{detail}\n", kind.as_str())
     }
@@ -794,7 +807,8 @@ mod tests {
         let mut s = Session::create(&d, meta()).unwrap();
         let a = samples(1000, 0.0);
         s.append(&a).unwrap();
-        s.event(0.5, EventKind::Marker, "stake \"A\", north").unwrap();
+        s.event(0.5, EventKind::Marker, "stake \"A\", north")
+            .unwrap();
         let m = s.close().unwrap();
         assert_eq!(m.counts.samples, 1000);
         assert_eq!(m.counts.events, 1);
@@ -802,7 +816,10 @@ mod tests {
         assert_eq!(back.samples, a);
         assert!(!back.torn_tail);
         let events = std::fs::read_to_string(d.join(EVENTS_FILE)).unwrap();
-        assert_eq!(events, "t,kind,detail\n0.5,marker,\"stake \"\"A\"\", north\"\n");
+        assert_eq!(
+            events,
+            "t,kind,detail\n0.5,marker,\"stake \"\"A\"\", north\"\n"
+        );
         let saved: SessionMeta =
             toml::from_str(&std::fs::read_to_string(d.join(META_FILE)).unwrap()).unwrap();
         assert_eq!(saved.counts.samples, 1000);
@@ -812,8 +829,14 @@ mod tests {
     #[test]
     fn create_refuses_an_existing_session() {
         let dir = tempfile::tempdir().unwrap();
-        Session::create(dir.path(), meta()).unwrap().close().unwrap();
-        let e = Session::create(dir.path(), meta()).err().unwrap().to_string();
+        Session::create(dir.path(), meta())
+            .unwrap()
+            .close()
+            .unwrap();
+        let e = Session::create(dir.path(), meta())
+            .err()
+            .unwrap()
+            .to_string();
         assert!(e.contains("--resume"), "{e}");
     }
 
@@ -827,7 +850,10 @@ mod tests {
         s.close().unwrap();
         let before = std::fs::read(d.join(SAMPLES_FILE)).unwrap();
         // A crash in the middle of a line.
-        let mut f = OpenOptions::new().append(true).open(d.join(SAMPLES_FILE)).unwrap();
+        let mut f = OpenOptions::new()
+            .append(true)
+            .open(d.join(SAMPLES_FILE))
+            .unwrap();
         f.write_all(b"0.011,48000.5,-0.0").unwrap();
         drop(f);
         assert!(read_session_samples(d).unwrap().torn_tail);
@@ -842,7 +868,11 @@ mod tests {
         let m = s.close().unwrap();
         assert_eq!(m.counts.samples, 15);
         let after = std::fs::read(d.join(SAMPLES_FILE)).unwrap();
-        assert_eq!(&after[..before.len()], &before[..], "bytes before the tear changed");
+        assert_eq!(
+            &after[..before.len()],
+            &before[..],
+            "bytes before the tear changed"
+        );
         let back = read_session_samples(d).unwrap();
         assert_eq!(back.samples, [a, b].concat());
         let events = std::fs::read_to_string(d.join(EVENTS_FILE)).unwrap();
@@ -852,11 +882,17 @@ mod tests {
     #[test]
     fn resume_refuses_a_foreign_file_and_names_it() {
         let dir = tempfile::tempdir().unwrap();
-        Session::create(dir.path(), meta()).unwrap().close().unwrap();
+        Session::create(dir.path(), meta())
+            .unwrap()
+            .close()
+            .unwrap();
         std::fs::write(dir.path().join(SAMPLES_FILE), "a,b\n1,2\n").unwrap();
         let e = Session::resume(dir.path()).err().unwrap().to_string();
         assert!(e.contains("samples.csv") && e.contains("header"), "{e}");
-        let e = Session::resume(&dir.path().join("nope")).err().unwrap().to_string();
+        let e = Session::resume(&dir.path().join("nope"))
+            .err()
+            .unwrap()
+            .to_string();
         assert!(e.contains("session.toml"), "{e}");
     }
 

@@ -120,13 +120,23 @@ pub struct SensorEntry {
 
 /// A sensor profile by short name: the user's `DATA/profiles/<name>.toml` first, then the
 /// shipped profiles, then `name_or_path` as a path.
-pub fn resolve_sensor_in(data: &DataDir, name_or_path: &str) -> Result<SensorProfile, ProfileError> {
+pub fn resolve_sensor_in(
+    data: &DataDir,
+    name_or_path: &str,
+) -> Result<SensorProfile, ProfileError> {
     if let Some(path) = user_profile_path(data, name_or_path) {
         let text = std::fs::read_to_string(&path).map_err(|e| ProfileError::Parse {
             source_name: path.display().to_string(),
             reason: e.to_string(),
         })?;
-        return SensorProfile::from_toml_str(&text, &path.display().to_string());
+        let name = path.display().to_string();
+        return SensorProfile::from_toml_str(&text, &name).map_err(|e| match e {
+            ProfileError::Field { .. } => ProfileError::Parse {
+                source_name: name.clone(),
+                reason: e.to_string(),
+            },
+            other => other,
+        });
     }
     resolve_sensor(name_or_path)
 }
@@ -137,8 +147,7 @@ pub fn sensor_profile_text(
     name_or_path: &str,
 ) -> Result<(String, ProfileOrigin), StoreError> {
     if let Some(path) = user_profile_path(data, name_or_path) {
-        let text =
-            std::fs::read_to_string(&path).map_err(|e| StoreError::io(&path, "read", e))?;
+        let text = std::fs::read_to_string(&path).map_err(|e| StoreError::io(&path, "read", e))?;
         return Ok((text, ProfileOrigin::User(path)));
     }
     if let Some((_, text)) = SHIPPED.iter().find(|(n, _)| *n == name_or_path) {
@@ -261,9 +270,12 @@ pub fn calibration_history(data: &DataDir, serial: &str) -> CalibrationHistory {
             Err(reason) => history.problems.push(StoreProblem { path, reason }),
         }
     }
-    history.entries.sort_by(|a, b| {
-        (&a.calibration.created_utc, &a.path).cmp(&(&b.calibration.created_utc, &b.path))
-    });
+    // Same second: `X.toml` was saved before `X-2.toml`, which was before `X-10.toml`.
+    let key = |e: &CalibrationEntry| {
+        let stem = e.path.file_stem().map(|s| s.len()).unwrap_or(0);
+        (e.calibration.created_utc.clone(), stem, e.path.clone())
+    };
+    history.entries.sort_by_key(key);
     history
 }
 
@@ -394,6 +406,73 @@ fn civil_from_days(z: i64) -> (i64, u32, u32) {
 mod tests {
     use super::*;
 
+    pub(crate) fn calibration(serial: &str, created: &str, offset: f64) -> Calibration {
+        Calibration {
+            sensor_model: "Bartington Mag-649".into(),
+            sensor_serial: serial.into(),
+            created_utc: created.into(),
+            method: "ellipsoid-rms".into(),
+            normalize: "rms".into(),
+            matrix: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            offset_nt: [offset, -2.5, 3.25],
+            field_nt: 48_000.0,
+            smear_s2: 0.0,
+            samples_used: 1000,
+            samples_left_out: 0,
+            left_out: Vec::new(),
+            coverage_pct: 80.0,
+            condition_number: 2.0,
+            quality_before: Default::default(),
+            quality_after: Default::default(),
+            fluxmap_version: crate::VERSION.into(),
+        }
+    }
+
+    #[test]
+    fn every_calibration_is_kept_and_the_newest_used() {
+        let dir = tempfile::tempdir().unwrap();
+        let data = DataDir::at(dir.path());
+        assert!(latest_calibration(&data, "SN42").is_none());
+        let b = save_calibration(&data, &calibration("SN42", "2026-12-13T08:00:00Z", 2.0)).unwrap();
+        let a = save_calibration(&data, &calibration("SN42", "2026-12-12T08:00:00Z", 1.0)).unwrap();
+        // Same second: kept beside, not over.
+        let c = save_calibration(&data, &calibration("SN42", "2026-12-13T08:00:00Z", 3.0)).unwrap();
+        assert_ne!(b, c);
+        assert!(
+            c.to_string_lossy().ends_with("2026-12-13T08-00-00Z-2.toml"),
+            "{c:?}"
+        );
+        std::fs::write(data.calibration_dir("SN42").join("junk.toml"), "matrix = 1").unwrap();
+        let h = calibration_history(&data, "SN42");
+        let offsets: Vec<f64> = h
+            .entries
+            .iter()
+            .map(|e| e.calibration.offset_nt[0])
+            .collect();
+        assert_eq!(offsets, [1.0, 2.0, 3.0]);
+        assert_eq!(h.entries[0].path, a);
+        assert_eq!(h.problems.len(), 1);
+        assert!(h.problems[0].reason.contains("junk.toml"));
+        assert_eq!(
+            latest_calibration(&data, "SN42")
+                .unwrap()
+                .calibration
+                .offset_nt[0],
+            3.0
+        );
+        assert_eq!(calibrated_serials(&data), ["SN42"]);
+    }
+
+    #[test]
+    fn data_dir_override_comes_first() {
+        let d = DataDir::resolve(Some(Path::new("/tmp/x"))).unwrap();
+        assert_eq!(d.root(), Path::new("/tmp/x"));
+        assert_eq!(
+            d.calibration_dir("a/b"),
+            Path::new("/tmp/x/calibrations/a_b")
+        );
+    }
+
     #[test]
     fn known_dates() {
         assert_eq!(rfc3339_from_unix(0), "1970-01-01T00:00:00Z");
@@ -414,7 +493,10 @@ mod tests {
     fn user_profile_shadows_shipped_and_paths_still_work() {
         let dir = tempfile::tempdir().unwrap();
         let data = DataDir::at(dir.path());
-        assert_eq!(resolve_sensor_in(&data, "mag648").unwrap().bandwidth_hz, Some(30.0));
+        assert_eq!(
+            resolve_sensor_in(&data, "mag648").unwrap().bandwidth_hz,
+            Some(30.0)
+        );
         std::fs::create_dir_all(data.profiles_dir()).unwrap();
         let mine = "name = \"mag648\"\nmodel = \"my 648\"\nbandwidth_hz = 25.0\n";
         std::fs::write(data.profiles_dir().join("mag648.toml"), mine).unwrap();
@@ -423,9 +505,15 @@ mod tests {
             "name = \"b\"\nmodel = \"b\"\nbandwidth_hz = -1\n",
         )
         .unwrap();
-        assert_eq!(resolve_sensor_in(&data, "mag648").unwrap().bandwidth_hz, Some(25.0));
+        assert_eq!(
+            resolve_sensor_in(&data, "mag648").unwrap().bandwidth_hz,
+            Some(25.0)
+        );
         let e = resolve_sensor_in(&data, "broken").unwrap_err().to_string();
-        assert!(e.contains("broken.toml") && e.contains("bandwidth_hz"), "{e}");
+        assert!(
+            e.contains("broken.toml") && e.contains("bandwidth_hz"),
+            "{e}"
+        );
         let (list, problems) = list_sensors(&data);
         let names: Vec<_> = list.iter().map(|e| e.name.as_str()).collect();
         assert_eq!(names, ["mag648", "mag649", "generic"]);

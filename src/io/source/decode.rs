@@ -34,6 +34,9 @@ pub struct LineDecoder {
     time_offset_s: f64,
     /// Lines stamped from the rate so far.
     stamped: u64,
+    /// Whether the stream carries a time column, fixed by its first good line: a later line
+    /// with one field fewer was cut short (a torn `t,x,y,z` would otherwise pass as `x,y,z`).
+    has_time: Option<bool>,
     counts: LineCounts,
 }
 
@@ -83,6 +86,7 @@ impl LineDecoder {
             rate_hz,
             time_offset_s,
             stamped: 0,
+            has_time: None,
             counts: LineCounts::default(),
         }
     }
@@ -161,6 +165,15 @@ impl LineDecoder {
         match parse_line(line) {
             Ok(parsed) => {
                 self.counts.lines += 1;
+                let has_time = *self.has_time.get_or_insert(parsed.t.is_some());
+                if has_time != parsed.t.is_some() {
+                    if has_time {
+                        self.counts.partial += 1;
+                    } else {
+                        self.counts.malformed += 1;
+                    }
+                    return;
+                }
                 let raw = parsed.values.map(|v| v * self.to_nt);
                 if let Some(range) = self.range_nt
                     && raw.iter().any(|v| v.abs() >= range)
@@ -309,7 +322,9 @@ impl Emitter {
             Ok(mut s) => *s = self.stats.clone(),
             Err(poisoned) => *poisoned.into_inner() = self.stats.clone(),
         }
-        if let Err(TrySendError::Closed(_)) = self.tx.try_send(SourceEvent::Status(self.stats.clone())) {
+        if let Err(TrySendError::Closed(_)) =
+            self.tx.try_send(SourceEvent::Status(self.stats.clone()))
+        {
             self.closed = true;
         }
     }
@@ -356,7 +371,10 @@ mod tests {
         let mut d = LineDecoder::new(1.0, None, Some(10.0), 0.0);
         let out = decode(&[b"1.25,2", b".5,3\n4,5", b",6\n7,8,9", b"\n"], &mut d);
         let raw: Vec<_> = out.iter().map(|s| s.raw).collect();
-        assert_eq!(raw, vec![[1.25, 2.5, 3.0], [4.0, 5.0, 6.0], [7.0, 8.0, 9.0]]);
+        assert_eq!(
+            raw,
+            vec![[1.25, 2.5, 3.0], [4.0, 5.0, 6.0], [7.0, 8.0, 9.0]]
+        );
         let t: Vec<_> = out.iter().map(|s| s.t).collect();
         assert_eq!(t, vec![0.0, 0.1, 0.2]);
         assert_eq!(d.counts().lines, 3);
@@ -366,7 +384,7 @@ mod tests {
     fn units_range_and_counts() {
         // uT in, range 100 uT
         let mut d = LineDecoder::new(1000.0, Some(100_000.0), None, 0.0);
-        let text = b"t,x,y,z\n0.5,1,2,3\n0.6,100,0,0\n0.7,nan,1,1\n0.8,1,2\n0.9,a,b,c\n1.0,-4,5,6\n1.1,7";
+        let text = b"t,x,y,z\n0.5,1,2,3\n0.6,100,0,0\n0.7,nan,1,1\n0.8,1,2\n0.9,a,b,c\n1.0,-4,5,6\n1.1,7,8\n1.2,7";
         let out = decode(&[text], &mut d);
         assert_eq!(out.len(), 2);
         assert_eq!(out[0], Sample::new(0.5, [1000.0, 2000.0, 3000.0]));
@@ -378,7 +396,7 @@ mod tests {
             LineCounts {
                 lines: 8,
                 malformed: 1,
-                partial: 2,
+                partial: 3,
                 non_finite: 1,
                 saturated: 1
             }

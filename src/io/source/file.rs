@@ -66,7 +66,12 @@ pub(crate) fn run_file(job: FileJob, mut decoder: LineDecoder, mut emitter: Emit
     finish(&mut decoder, &mut emitter, true);
 }
 
-fn stream_lines(job: &FileJob, decoder: &mut LineDecoder, pacer: &mut Pacer, emitter: &mut Emitter) {
+fn stream_lines(
+    job: &FileJob,
+    decoder: &mut LineDecoder,
+    pacer: &mut Pacer,
+    emitter: &mut Emitter,
+) {
     let mut file = match std::fs::File::open(&job.path) {
         Ok(f) => f,
         Err(e) => {
@@ -96,7 +101,12 @@ fn stream_lines(job: &FileJob, decoder: &mut LineDecoder, pacer: &mut Pacer, emi
     }
 }
 
-fn replay_recording(job: &FileJob, options: &ReadOptions, pacer: &mut Pacer, emitter: &mut Emitter) {
+fn replay_recording(
+    job: &FileJob,
+    options: &ReadOptions,
+    pacer: &mut Pacer,
+    emitter: &mut Emitter,
+) {
     let recording = match read_recording(&job.path, options) {
         Ok(r) => r,
         Err(e) => {

@@ -47,7 +47,9 @@ pub enum SourceSpec {
 
 /// A source string that cannot be understood.
 #[derive(Debug, thiserror::Error, PartialEq)]
-#[error("source '{spec}': {reason} (use sim, serial:/dev/ttyUSB0?baud=115200, tcp:HOST:PORT, file:PATH[?realtime] or - for stdin)")]
+#[error(
+    "source '{spec}': {reason} (use sim, serial:/dev/ttyUSB0?baud=115200, tcp:HOST:PORT, file:PATH[?realtime] or - for stdin)"
+)]
 pub struct SpecError {
     pub spec: String,
     pub reason: String,
@@ -67,7 +69,9 @@ impl SourceSpec {
         if s == "sim" {
             return Ok(SourceSpec::Sim);
         }
-        let (kind, rest) = s.split_once(':').ok_or_else(|| err("unknown kind of source"))?;
+        let (kind, rest) = s
+            .split_once(':')
+            .ok_or_else(|| err("unknown kind of source"))?;
         let (body, query) = match rest.split_once('?') {
             Some((b, q)) => (b, Some(q)),
             None => (rest, None),
@@ -126,10 +130,9 @@ impl SourceSpec {
                         "columns" => {
                             let names: Vec<String> =
                                 v.split(',').map(|n| n.trim().to_string()).collect();
-                            columns = Some(
-                                <[String; 3]>::try_from(names)
-                                    .map_err(|_| err("columns needs three names, e.g. columns=mx,my,mz"))?,
-                            );
+                            columns = Some(<[String; 3]>::try_from(names).map_err(|_| {
+                                err("columns needs three names, e.g. columns=mx,my,mz")
+                            })?);
                         }
                         _ => return Err(err(&format!("unknown file option '{k}'"))),
                     }
@@ -146,7 +149,13 @@ impl SourceSpec {
 
     /// True for sources whose data cannot wait (they drop when the consumer falls behind).
     pub fn is_live(&self) -> bool {
-        !matches!(self, SourceSpec::File { realtime: false, .. })
+        !matches!(
+            self,
+            SourceSpec::File {
+                realtime: false,
+                ..
+            }
+        )
     }
 }
 
@@ -374,7 +383,8 @@ pub fn spawn_source(
             realtime,
             columns,
         } => {
-            let job = file::FileJob::new(path.clone(), *realtime, columns.clone(), profile, &options)?;
+            let job =
+                file::FileJob::new(path.clone(), *realtime, columns.clone(), profile, &options)?;
             let decoder = decoder()?;
             builder.spawn(move || file::run_file(job, decoder, emitter))
         }

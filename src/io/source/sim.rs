@@ -11,7 +11,10 @@ pub enum SimCommand {}
 pub(crate) struct SimJob;
 
 impl SimJob {
-    pub(crate) fn new(_profile: &SensorProfile, _options: &SourceOptions) -> Result<SimJob, SourceError> {
+    pub(crate) fn new(
+        _profile: &SensorProfile,
+        _options: &SourceOptions,
+    ) -> Result<SimJob, SourceError> {
         Err(SourceError::Start {
             what: "sim".into(),
             reason: "the simulator source is not built yet".into(),
@@ -19,4 +22,9 @@ impl SimJob {
     }
 }
 
-pub(crate) fn run_sim(_job: SimJob, _commands: std::sync::mpsc::Receiver<SimCommand>, _emitter: Emitter) {}
+pub(crate) fn run_sim(
+    _job: SimJob,
+    _commands: std::sync::mpsc::Receiver<SimCommand>,
+    _emitter: Emitter,
+) {
+}

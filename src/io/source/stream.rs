@@ -77,7 +77,11 @@ impl Opener for TcpOpener {
 
 /// Opens, reads until the stream breaks, reports `Lost`, waits, re-opens and reports `Back`,
 /// until stopped.
-pub(crate) fn run_reconnecting<O: Opener>(opener: O, mut decoder: LineDecoder, mut emitter: Emitter) {
+pub(crate) fn run_reconnecting<O: Opener>(
+    opener: O,
+    mut decoder: LineDecoder,
+    mut emitter: Emitter,
+) {
     let start = Instant::now();
     let mut backoff = BACKOFF_FIRST;
     let mut lost = false;
@@ -97,7 +101,8 @@ pub(crate) fn run_reconnecting<O: Opener>(opener: O, mut decoder: LineDecoder, m
                 } else {
                     emitter.send_status();
                 }
-                let broken = read_until_broken(&mut stream, &mut buf, start, &mut decoder, &mut emitter);
+                let broken =
+                    read_until_broken(&mut stream, &mut buf, start, &mut decoder, &mut emitter);
                 drop(stream);
                 decoder.end_of_stream();
                 emitter.set_line_counts(decoder.counts());
@@ -105,7 +110,10 @@ pub(crate) fn run_reconnecting<O: Opener>(opener: O, mut decoder: LineDecoder, m
                 match broken {
                     Some(reason) => {
                         lost = true;
-                        emitter.control(SourceEvent::Lost(format!("{}: {reason}", opener.describe())));
+                        emitter.control(SourceEvent::Lost(format!(
+                            "{}: {reason}",
+                            opener.describe()
+                        )));
                     }
                     None => break,
                 }
