@@ -249,7 +249,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
                 if !args.quiet {
                     print_status(started.elapsed(), &stats, session.meta().counts.samples, lost);
                 }
-                if ticks % 5 == 0 {
+                if ticks.is_multiple_of(5) {
                     set_counts(&mut session, &base_counts, &stats);
                     if let Err(e) = session.save_meta() {
                         failure = Some(e.into());
