@@ -99,7 +99,7 @@ fn prepare_new(args: &Args, data: &DataDir) -> anyhow::Result<Prepared> {
         .as_deref()
         .context("--sensor is required: mag649, mag648, generic or a profile path")?;
     let profile = store::resolve_sensor_in(data, sensor)?;
-    let created_utc = store::utc_now_rfc3339();
+    let created_utc = crate::io::clock::utc_now_rfc3339();
     let dir = match &args.session_dir {
         Some(d) => d.clone(),
         None => data.new_session_dir(&created_utc),

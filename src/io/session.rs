@@ -389,7 +389,7 @@ impl Session {
 
     /// Rewrites `session.toml` atomically (the old one stays if this fails).
     pub fn save_meta(&mut self) -> Result<(), SessionError> {
-        self.meta.updated_utc = crate::io::store::utc_now_rfc3339();
+        self.meta.updated_utc = crate::io::clock::utc_now_rfc3339();
         write_meta(&self.dir, &self.meta)
     }
 

@@ -14,7 +14,6 @@ use crate::io::atomic::write_atomic;
 use crate::io::profiles::{SHIPPED, resolve_sensor};
 use crate::profile::{ProfileError, SensorProfile};
 use std::path::{Path, PathBuf};
-use std::time::{SystemTime, UNIX_EPOCH};
 
 /// The environment variable that overrides the data directory.
 pub const DATA_ENV: &str = "FLUXMAP_DATA";
@@ -217,7 +216,7 @@ pub fn save_calibration(data: &DataDir, calibration: &Calibration) -> Result<Pat
     let dir = data.calibration_dir(&calibration.sensor_serial);
     std::fs::create_dir_all(&dir).map_err(|e| StoreError::io(&dir, "create the directory", e))?;
     let stamp = if calibration.created_utc.trim().is_empty() {
-        path_stamp(&utc_now_rfc3339())
+        path_stamp(&crate::io::clock::utc_now_rfc3339())
     } else {
         path_stamp(&calibration.created_utc)
     };
@@ -366,42 +365,6 @@ pub fn path_stamp(rfc3339: &str) -> String {
     safe_component(&rfc3339.replace(':', "-"))
 }
 
-/// The current time, RFC 3339 UTC to the second (`2026-12-13T07:05:09Z`).
-pub fn utc_now_rfc3339() -> String {
-    let since = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map(|d| d.as_secs() as i64)
-        .unwrap_or(0);
-    rfc3339_from_unix(since)
-}
-
-/// Seconds since 1970 as RFC 3339 UTC.
-pub fn rfc3339_from_unix(secs: i64) -> String {
-    let days = secs.div_euclid(86_400);
-    let rem = secs.rem_euclid(86_400);
-    let (y, m, d) = civil_from_days(days);
-    format!(
-        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
-        rem / 3600,
-        rem % 3600 / 60,
-        rem % 60
-    )
-}
-
-/// Days since 1970-01-01 to (year, month, day), proleptic Gregorian (H. Hinnant's algorithm).
-fn civil_from_days(z: i64) -> (i64, u32, u32) {
-    let z = z + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    (y, m, d)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -471,14 +434,6 @@ mod tests {
             d.calibration_dir("a/b"),
             Path::new("/tmp/x/calibrations/a_b")
         );
-    }
-
-    #[test]
-    fn known_dates() {
-        assert_eq!(rfc3339_from_unix(0), "1970-01-01T00:00:00Z");
-        assert_eq!(rfc3339_from_unix(951_782_400), "2000-02-29T00:00:00Z");
-        assert_eq!(rfc3339_from_unix(1_796_972_709), "2026-12-11T07:05:09Z");
-        assert_eq!(rfc3339_from_unix(-1), "1969-12-31T23:59:59Z");
     }
 
     #[test]
