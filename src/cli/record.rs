@@ -264,19 +264,18 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
         }
     };
     handle.stop();
-    // What the source had already read is kept: drain the channel.
-    if failure.is_none() {
-        while let Ok(event) = rx.try_recv() {
-            if let SourceEvent::Samples(batch) = event
-                && let Err(e) = session.append(&batch)
-            {
-                failure = Some(e.into());
-                break;
-            }
+    // What the source had already read is kept: drain the channel until the reader has gone
+    // (a reader blocked on stdin never goes: the drain gives up after a moment).
+    let drain_until = tokio::time::Instant::now() + Duration::from_secs(2);
+    while let Ok(Some(event)) = tokio::time::timeout_at(drain_until, rx.recv()).await {
+        if failure.is_none()
+            && let SourceEvent::Samples(batch) = event
+            && let Err(e) = session.append(&batch)
+        {
+            failure = Some(e.into());
         }
     }
-    let final_stats = handle.stats();
-    handle.join();
+    let final_stats = handle.join();
     set_counts(&mut session, &base_counts, &final_stats);
     let closed = session.close();
     if let Some(e) = failure {

@@ -151,16 +151,26 @@ fn split_fields<'a>(line: &'a [u8], out: &mut [&'a [u8]; MAX_FIELDS]) -> Result<
     Ok(count)
 }
 
-/// A header names its (at least three) columns: every field starts with a letter and none is a
-/// number (`nan` and `inf` are numbers here, so they count as non-finite, not as a header).
+/// A header names its columns: at least three fields, every one a name (starting with a letter,
+/// not a number: `nan` and `inf` count as non-finite numbers), and they name the axes (an `x`,
+/// then a `y`, then a `z` in three fields, as in `t,x,y,z` or `time Bx By Bz`). A device's status
+/// text such as `ERR adc overrun` is therefore malformed, not a header.
 fn looks_like_header(fields: &[&[u8]]) -> bool {
-    fields.len() >= 3
+    let names = fields.len() >= 3
         && fields.iter().all(|f| {
             f.first().is_some_and(|b| b.is_ascii_alphabetic())
-                && f.iter()
-                    .all(|b| b.is_ascii_alphanumeric() || b"_-()[]/ ".contains(b))
+                && f.iter().all(|b| b.is_ascii_alphanumeric() || b"_-()[]/".contains(b))
                 && parse_number(f).is_err()
-        })
+        });
+    let mut axes = [b'x', b'y', b'z'].into_iter().peekable();
+    for f in fields {
+        if let Some(&axis) = axes.peek()
+            && f.iter().any(|b| b.to_ascii_lowercase() == axis)
+        {
+            axes.next();
+        }
+    }
+    names && axes.peek().is_none()
 }
 
 /// Only characters of a decimal number: what is left of a number cut anywhere.
@@ -210,6 +220,11 @@ mod tests {
         assert_eq!(parse_line(b" \r\n"), Err(LineError::Blank));
         assert_eq!(parse_line(b"t,x,y,z"), Err(LineError::Header));
         assert_eq!(parse_line(b"# logger v2"), Err(LineError::Header));
+        assert_eq!(parse_line(b"time\tBx\tBy\tBz"), Err(LineError::Header));
+        assert!(matches!(
+            parse_line(b"ERR adc overrun"),
+            Err(LineError::Malformed { field: 1, .. })
+        ));
         assert_eq!(
             parse_line(b"1.0,2.0"),
             Err(LineError::Partial { fields: 2 })

@@ -326,14 +326,16 @@ impl SourceHandle {
         self.shared.stop.store(true, Ordering::Relaxed);
     }
 
-    /// Stops the reader and waits for its thread (stdin's blocking read is not waited for).
-    pub fn join(mut self) {
+    /// Stops the reader, waits for its thread (stdin's blocking read is not waited for) and
+    /// returns the final counters.
+    pub fn join(mut self) -> SourceStats {
         self.stop();
         if let Some(t) = self.thread.take()
             && !matches!(self.spec, SourceSpec::Stdin)
         {
             let _ = t.join();
         }
+        self.stats()
     }
 }
 

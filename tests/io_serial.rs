@@ -1,0 +1,250 @@
+//! A serial device emulated by a pseudo-terminal: 3,000 lines/s with 1 % garbage, unplugged and
+//! plugged back in. The device appears under a symlink (as udev's /dev/serial/by-id does), so a
+//! new pty can take the old one's place.
+
+use fluxmap::Sample;
+use fluxmap::io::profiles::resolve_sensor;
+use fluxmap::io::source::{SourceEvent, SourceOptions, SourceSpec, spawn_source};
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
+use serialport::{SerialPort, TTYPort};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+use tokio::sync::mpsc::Receiver;
+
+/// What the emulated device sends, and what of it is a valid reading.
+struct Script {
+    lines: Vec<Vec<u8>>,
+    valid: Vec<[f64; 3]>,
+    malformed: u64,
+    partial: u64,
+    non_finite: u64,
+    saturated: u64,
+}
+
+/// `n` lines, one in a hundred garbage of a rotating kind, ending with the sentinel reading.
+fn script(n: usize, seed: u64, sentinel: f64) -> Script {
+    let mut rng = SmallRng::seed_from_u64(seed);
+    let mut s = Script {
+        lines: Vec::new(),
+        valid: Vec::new(),
+        malformed: 0,
+        partial: 0,
+        non_finite: 0,
+        saturated: 0,
+    };
+    for i in 0..n {
+        if i % 100 == 57 {
+            let line: &[u8] = match (i / 100) % 5 {
+                0 => {
+                    s.malformed += 1;
+                    b"ERR adc overrun\n"
+                }
+                1 => {
+                    s.malformed += 1;
+                    b"\x00\xff\xfe\x13,\x80\n"
+                }
+                2 => {
+                    s.partial += 1;
+                    b"-12345.67,890\n"
+                }
+                3 => {
+                    s.non_finite += 1;
+                    b"nan,1.0,2.0\n"
+                }
+                _ => {
+                    s.saturated += 1;
+                    b"150000.000000,0.5,0.5\n"
+                }
+            };
+            s.lines.push(line.to_vec());
+            continue;
+        }
+        // Six decimals as a 24-bit logger prints them; every digit must survive.
+        let texts: Vec<String> = (0..3)
+            .map(|_| format!("{:.6}", rng.random_range(-99_999.0..99_999.0)))
+            .collect();
+        let values = [0, 1, 2].map(|k| texts[k].parse::<f64>().unwrap());
+        s.valid.push(values);
+        s.lines.push(format!("{},{},{}\n", texts[0], texts[1], texts[2]).into_bytes());
+    }
+    s.valid.push([sentinel; 3]);
+    s.lines.push(format!("{sentinel},{sentinel},{sentinel}\n").into_bytes());
+    s
+}
+
+/// Writes the lines at `lines_per_s`, in 10 ms bursts (as a USB CDC device delivers them).
+fn stream(mut master: TTYPort, lines: Vec<Vec<u8>>, lines_per_s: f64) -> TTYPort {
+    let start = Instant::now();
+    let per_burst = (lines_per_s / 100.0).ceil() as usize;
+    for (k, burst) in lines.chunks(per_burst).enumerate() {
+        let due = start + Duration::from_secs_f64(k as f64 / 100.0);
+        if let Some(wait) = due.checked_duration_since(Instant::now()) {
+            std::thread::sleep(wait);
+        }
+        let bytes = burst.concat();
+        let mut sent = 0;
+        while sent < bytes.len() {
+            match master.write(&bytes[sent..]) {
+                Ok(n) => sent += n,
+                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+                Err(e) => panic!("pty write: {e}"),
+            }
+        }
+    }
+    master
+}
+
+fn plug_in(link: &Path) -> (TTYPort, TTYPort) {
+    let (master, slave) = TTYPort::pair().expect("cannot open a pty pair");
+    let name = slave.name().expect("pty has a name");
+    let tmp = link.with_extension("new");
+    let _ = std::fs::remove_file(&tmp);
+    std::os::unix::fs::symlink(&name, &tmp).unwrap();
+    std::fs::rename(&tmp, link).unwrap();
+    (master, slave)
+}
+
+struct Listener {
+    rt: tokio::runtime::Runtime,
+    rx: Receiver<SourceEvent>,
+    samples: Vec<Sample>,
+    lost: Vec<String>,
+    backs: usize,
+}
+
+impl Listener {
+    /// Takes events until `done` says so; a hang guard (not a timing assertion) stops a broken run.
+    fn until(&mut self, what: &str, mut done: impl FnMut(&SourceEvent, &[Sample]) -> bool) {
+        loop {
+            let event = self
+                .rt
+                .block_on(async { tokio::time::timeout(Duration::from_secs(30), self.rx.recv()).await })
+                .unwrap_or_else(|_| panic!("no event while waiting for {what}"))
+                .unwrap_or_else(|| panic!("source closed while waiting for {what}"));
+            match &event {
+                SourceEvent::Samples(batch) => self.samples.extend_from_slice(batch),
+                SourceEvent::Lost(reason) => self.lost.push(reason.clone()),
+                SourceEvent::Back => self.backs += 1,
+                _ => {}
+            }
+            if done(&event, &self.samples) {
+                return;
+            }
+        }
+    }
+}
+
+fn has_sentinel(samples: &[Sample], v: f64) -> bool {
+    samples.iter().rev().take(4096).any(|s| s.raw == [v; 3])
+}
+
+/// Counts the expected readings found, in order, with every digit equal.
+fn kept_in_order(expected: &[[f64; 3]], got: &[Sample]) -> usize {
+    let mut i = 0;
+    let mut kept = 0;
+    for s in got {
+        while i < expected.len() && expected[i] != s.raw {
+            i += 1;
+        }
+        assert!(i < expected.len(), "a received sample was never sent: {:?}", s.raw);
+        kept += 1;
+        i += 1;
+    }
+    kept
+}
+
+#[test]
+fn pty_at_3000_lines_per_s_with_garbage_and_an_unplug() {
+    let dir = tempfile::tempdir().unwrap();
+    let link: PathBuf = dir.path().join("ttyFLUX0");
+    let (master, slave) = plug_in(&link);
+    let profile = resolve_sensor("mag649").unwrap();
+    let spec = SourceSpec::parse(&format!("serial:{}?baud=115200", link.display())).unwrap();
+    let (rx, handle) = spawn_source(spec, &profile, SourceOptions::default()).unwrap();
+    let mut l = Listener {
+        rt: tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap(),
+        rx,
+        samples: Vec::new(),
+        lost: Vec::new(),
+        backs: 0,
+    };
+    l.until("the port to open", |e, _| matches!(e, SourceEvent::Status(s) if s.connected));
+
+    // Two seconds at 3,000 lines/s.
+    let first = script(6000, 1, 7.0);
+    let writer = std::thread::spawn({
+        let lines = first.lines.clone();
+        move || stream(master, lines, 3000.0)
+    });
+    l.until("the first sentinel", |_, s| has_sentinel(s, 7.0));
+    let master = writer.join().unwrap();
+    let n_first = l.samples.len();
+
+    // Unplug: the port is reported lost and the source keeps trying.
+    drop(master);
+    drop(slave);
+    l.until("the loss", |e, _| matches!(e, SourceEvent::Lost(_)));
+    assert!(l.lost[0].contains("ttyFLUX0"), "{:?}", l.lost);
+
+    // Plug a device back in under the same name: reported back, recording resumes.
+    let (master, slave) = plug_in(&link);
+    l.until("the return", |e, _| matches!(e, SourceEvent::Back));
+    let second = script(3000, 2, 8.0);
+    let writer = std::thread::spawn({
+        let lines = second.lines.clone();
+        move || stream(master, lines, 3000.0)
+    });
+    l.until("the second sentinel", |_, s| has_sentinel(s, 8.0));
+    let master = writer.join().unwrap();
+    let stats = handle.join();
+    drop(master);
+    drop(slave);
+
+    let kept_first = kept_in_order(&first.valid, &l.samples[..n_first]);
+    let kept_second = kept_in_order(&second.valid, &l.samples[n_first..]);
+    let sent = first.valid.len() + second.valid.len();
+    let kept = kept_first + kept_second;
+    let share = kept as f64 / sent as f64;
+    println!(
+        "pty: sent {sent} valid lines, kept {kept} ({:.3} %) with every digit exact; \
+         malformed {} partial {} non-finite {} saturated {} dropped {}; lost {:?}, back {}",
+        100.0 * share,
+        stats.malformed,
+        stats.partial,
+        stats.non_finite,
+        stats.saturated,
+        stats.dropped,
+        l.lost,
+        l.backs
+    );
+    assert!(share >= 0.995, "kept only {kept} of {sent}");
+    assert_eq!(stats.malformed, first.malformed + second.malformed);
+    assert_eq!(stats.non_finite, first.non_finite + second.non_finite);
+    assert_eq!(stats.saturated, first.saturated + second.saturated);
+    assert!(stats.partial >= first.partial + second.partial);
+    assert_eq!(stats.dropped, 0);
+    assert_eq!(stats.reconnects, 1);
+    assert_eq!(l.backs, 1);
+    // Samples are stamped at the profile's rate and never go back in time.
+    assert!(l.samples.windows(2).all(|w| w[1].t > w[0].t));
+}
+
+#[test]
+fn a_missing_port_is_reported_not_fatal() {
+    let profile = resolve_sensor("generic").unwrap();
+    let spec = SourceSpec::parse("serial:/dev/fluxmap-no-such-port").unwrap();
+    let (rx, handle) = spawn_source(spec, &profile, SourceOptions::default()).unwrap();
+    let mut l = Listener {
+        rt: tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap(),
+        rx,
+        samples: Vec::new(),
+        lost: Vec::new(),
+        backs: 0,
+    };
+    l.until("the report", |e, _| matches!(e, SourceEvent::Lost(_)));
+    assert!(l.lost[0].contains("/dev/fluxmap-no-such-port") && l.lost[0].contains("cannot open"));
+    assert!(!handle.stats().connected);
+    handle.join();
+}
