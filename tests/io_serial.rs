@@ -67,10 +67,12 @@ fn script(n: usize, seed: u64, sentinel: f64) -> Script {
             .collect();
         let values = [0, 1, 2].map(|k| texts[k].parse::<f64>().unwrap());
         s.valid.push(values);
-        s.lines.push(format!("{},{},{}\n", texts[0], texts[1], texts[2]).into_bytes());
+        s.lines
+            .push(format!("{},{},{}\n", texts[0], texts[1], texts[2]).into_bytes());
     }
     s.valid.push([sentinel; 3]);
-    s.lines.push(format!("{sentinel},{sentinel},{sentinel}\n").into_bytes());
+    s.lines
+        .push(format!("{sentinel},{sentinel},{sentinel}\n").into_bytes());
     s
 }
 
@@ -120,7 +122,9 @@ impl Listener {
         loop {
             let event = self
                 .rt
-                .block_on(async { tokio::time::timeout(Duration::from_secs(30), self.rx.recv()).await })
+                .block_on(async {
+                    tokio::time::timeout(Duration::from_secs(30), self.rx.recv()).await
+                })
                 .unwrap_or_else(|_| panic!("no event while waiting for {what}"))
                 .unwrap_or_else(|| panic!("source closed while waiting for {what}"));
             match &event {
@@ -148,7 +152,11 @@ fn kept_in_order(expected: &[[f64; 3]], got: &[Sample]) -> usize {
         while i < expected.len() && expected[i] != s.raw {
             i += 1;
         }
-        assert!(i < expected.len(), "a received sample was never sent: {:?}", s.raw);
+        assert!(
+            i < expected.len(),
+            "a received sample was never sent: {:?}",
+            s.raw
+        );
         kept += 1;
         i += 1;
     }
@@ -164,13 +172,19 @@ fn pty_at_3000_lines_per_s_with_garbage_and_an_unplug() {
     let spec = SourceSpec::parse(&format!("serial:{}?baud=115200", link.display())).unwrap();
     let (rx, handle) = spawn_source(spec, &profile, SourceOptions::default()).unwrap();
     let mut l = Listener {
-        rt: tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap(),
+        rt: tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .unwrap(),
         rx,
         samples: Vec::new(),
         lost: Vec::new(),
         backs: 0,
     };
-    l.until("the port to open", |e, _| matches!(e, SourceEvent::Status(s) if s.connected));
+    l.until(
+        "the port to open",
+        |e, _| matches!(e, SourceEvent::Status(s) if s.connected),
+    );
 
     // Two seconds at 3,000 lines/s.
     let first = script(6000, 1, 7.0);
@@ -237,7 +251,10 @@ fn a_missing_port_is_reported_not_fatal() {
     let spec = SourceSpec::parse("serial:/dev/fluxmap-no-such-port").unwrap();
     let (rx, handle) = spawn_source(spec, &profile, SourceOptions::default()).unwrap();
     let mut l = Listener {
-        rt: tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap(),
+        rt: tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .unwrap(),
         rx,
         samples: Vec::new(),
         lost: Vec::new(),

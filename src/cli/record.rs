@@ -12,6 +12,16 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+/// Prints a line on stdout; a closed stdout (`| head`, a gone terminal) must not stop a
+/// recording, so write errors are ignored.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        let mut out = std::io::stdout().lock();
+        let _ = writeln!(out, $($arg)*);
+        let _ = out.flush();
+    }};
+}
+
 #[derive(Debug, Default, clap::Args)]
 pub struct Args {
     /// Where samples come from: sim, serial:/dev/ttyUSB0?baud=115200, tcp:HOST:PORT,
@@ -202,7 +212,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     let (mut rx, handle) = spawn_source(spec.clone(), &profile, options)?;
     let dir = session.dir().to_path_buf();
     if !args.quiet {
-        println!("recording {spec} into {}", dir.display());
+        say!("recording {spec} into {}", dir.display());
     }
     let started = Instant::now();
     let deadline = args.duration.map(Duration::from_secs_f64);
@@ -225,7 +235,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
                 Some(SourceEvent::Status(_)) => {}
                 Some(SourceEvent::Lost(reason)) => {
                     lost = true;
-                    println!("source lost: {reason} (retrying)");
+                    say!("source lost: {reason} (retrying)");
                     let t = session.last_t().unwrap_or(0.0);
                     if let Err(e) = session.event(t, EventKind::SourceLost, &reason) {
                         failure = Some(e.into());
@@ -234,7 +244,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
                 }
                 Some(SourceEvent::Back) => {
                     lost = false;
-                    println!("source back");
+                    say!("source back");
                     let t = session.last_t().unwrap_or(0.0);
                     if let Err(e) = session.event(t, EventKind::SourceBack, &spec.to_string()) {
                         failure = Some(e.into());
@@ -286,7 +296,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     }
     let meta = closed.with_context(|| format!("closing session {}", dir.display()))?;
     let c = &meta.counts;
-    println!(
+    say!(
         "done ({}): {} samples in {} — malformed {}, partial {}, non-finite {}, saturated {}, dropped {}",
         match stop {
             Stop::Duration => "duration reached",
@@ -321,7 +331,7 @@ fn set_counts(session: &mut Session, base: &SessionCounts, s: &SourceStats) {
 }
 
 fn print_status(elapsed: Duration, s: &SourceStats, samples: u64, lost: bool) {
-    println!(
+    say!(
         "[{:>5.0} s] rate {:>8.1} Hz  samples {samples}  malformed {} partial {} non-finite {} saturated {}  dropped {}{}",
         elapsed.as_secs_f64(),
         s.rate_hz,
@@ -332,5 +342,4 @@ fn print_status(elapsed: Duration, s: &SourceStats, samples: u64, lost: bool) {
         s.dropped,
         if lost { "  (source lost)" } else { "" }
     );
-    let _ = std::io::stdout().flush();
 }

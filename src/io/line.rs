@@ -159,7 +159,8 @@ fn looks_like_header(fields: &[&[u8]]) -> bool {
     let names = fields.len() >= 3
         && fields.iter().all(|f| {
             f.first().is_some_and(|b| b.is_ascii_alphabetic())
-                && f.iter().all(|b| b.is_ascii_alphanumeric() || b"_-()[]/".contains(b))
+                && f.iter()
+                    .all(|b| b.is_ascii_alphanumeric() || b"_-()[]/".contains(b))
                 && parse_number(f).is_err()
         });
     let mut axes = [b'x', b'y', b'z'].into_iter().peekable();

@@ -1,0 +1,310 @@
+//! `fluxmap record` killed with SIGKILL loses at most a second, its samples.csv parses, and
+//! `--resume` continues the same session. SIGHUP ends a recording cleanly.
+
+use fluxmap::io::session::{SessionMeta, read_session_samples};
+use std::io::{BufRead, BufReader, Write};
+use std::net::TcpListener;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+const RATE_HZ: f64 = 1000.0;
+
+/// A logger on TCP: `x,y,z` lines at 1,000 lines/s, x counting up from `first` so every sample
+/// can be checked. `sent` counts the lines written so far.
+fn serve(listener: &TcpListener, first: u64, sent: Arc<AtomicU64>, stop: Arc<AtomicBool>) {
+    let (mut conn, _) = listener.accept().expect("record never connected");
+    let start = Instant::now();
+    let mut i = 0u64;
+    while !stop.load(Ordering::Relaxed) {
+        let due = (start.elapsed().as_secs_f64() * RATE_HZ) as u64;
+        let mut text = String::new();
+        while i < due {
+            text.push_str(&format!("{}.000,-20000.125,43000.0625\n", first + i));
+            i += 1;
+        }
+        if conn.write_all(text.as_bytes()).is_err() {
+            break;
+        }
+        sent.store(i, Ordering::Relaxed);
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+fn record(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_fluxmap"))
+        .arg("record")
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("cannot start fluxmap")
+}
+
+/// Reads status lines until `samples N` reaches `at_least`; returns N.
+fn wait_for_samples(child: &mut Child, at_least: u64) -> u64 {
+    let out = child.stdout.take().unwrap();
+    for line in BufReader::new(out).lines() {
+        let line = line.unwrap();
+        let n = line
+            .split_whitespace()
+            .skip_while(|w| *w != "samples")
+            .nth(1)
+            .and_then(|n| n.parse::<u64>().ok());
+        if let Some(n) = n
+            && n >= at_least
+        {
+            return n;
+        }
+    }
+    panic!("record ended before {at_least} samples");
+}
+
+fn meta(dir: &Path) -> SessionMeta {
+    toml::from_str(&std::fs::read_to_string(dir.join("session.toml")).unwrap()).unwrap()
+}
+
+#[test]
+fn sigkill_loses_at_most_a_second_and_resume_continues() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("session");
+    let data = tmp.path().join("data");
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap();
+    let source = format!("tcp:{addr}");
+    let mut child = record(&[
+        "--source",
+        &source,
+        "--sensor",
+        "generic",
+        "--rate",
+        "1000",
+        "--session-dir",
+        dir.to_str().unwrap(),
+        "--data-dir",
+        data.to_str().unwrap(),
+    ]);
+    let sent = Arc::new(AtomicU64::new(0));
+    let stop = Arc::new(AtomicBool::new(false));
+    let server = std::thread::scope(|scope| {
+        let h = scope.spawn(|| serve(&listener, 0, Arc::clone(&sent), Arc::clone(&stop)));
+        wait_for_samples(&mut child, 2000);
+        child.kill().unwrap(); // SIGKILL
+        let sent_at_kill = sent.load(Ordering::Relaxed);
+        child.wait().unwrap();
+        stop.store(true, Ordering::Relaxed);
+        h.join().unwrap();
+        sent_at_kill
+    });
+    let sent_at_kill = server;
+
+    let before = read_session_samples(&dir).expect("samples.csv must parse after SIGKILL");
+    let n = before.samples.len() as u64;
+    for (k, s) in before.samples.iter().enumerate() {
+        assert_eq!(s.raw, [k as f64, -20000.125, 43000.0625], "row {}", k + 2);
+        assert_eq!(s.t, k as f64 / RATE_HZ);
+    }
+    let lost_s = sent_at_kill.saturating_sub(n) as f64 / RATE_HZ;
+    println!(
+        "SIGKILL: {sent_at_kill} lines sent, {n} samples on disk, {lost_s:.3} s lost, torn tail: {}",
+        before.torn_tail
+    );
+    assert!(lost_s <= 1.0, "lost {lost_s} s");
+    let bytes_before = std::fs::read(dir.join("samples.csv")).unwrap();
+
+    // --resume: same directory, same session, appended after the repaired end.
+    let sent = Arc::new(AtomicU64::new(0));
+    let stop = Arc::new(AtomicBool::new(false));
+    std::thread::scope(|scope| {
+        let h = scope.spawn(|| serve(&listener, 1_000_000, Arc::clone(&sent), Arc::clone(&stop)));
+        let mut child = record(&[
+            "--resume",
+            dir.to_str().unwrap(),
+            "--data-dir",
+            data.to_str().unwrap(),
+        ]);
+        wait_for_samples(&mut child, n + 500);
+        // SIGHUP: a clean end.
+        let hup = Command::new("kill")
+            .args(["-HUP", &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(hup.success());
+        let status = child.wait().unwrap();
+        let mut err = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+        assert!(status.success(), "resumed record failed: {err}");
+        stop.store(true, Ordering::Relaxed);
+        h.join().unwrap();
+    });
+
+    let after = std::fs::read(dir.join("samples.csv")).unwrap();
+    let kept = bytes_before
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |i| i + 1);
+    assert_eq!(
+        &after[..kept],
+        &bytes_before[..kept],
+        "the old samples changed"
+    );
+    let all = read_session_samples(&dir).unwrap();
+    assert!(!all.torn_tail, "a clean end leaves no torn line");
+    let resumed = &all.samples[n as usize..];
+    assert!(resumed.len() >= 500);
+    for (k, s) in resumed.iter().enumerate() {
+        assert_eq!(s.raw[0], 1_000_000.0 + k as f64);
+    }
+    assert!(
+        all.samples.windows(2).all(|w| w[1].t > w[0].t),
+        "time went back"
+    );
+    let m = meta(&dir);
+    assert_eq!(m.resumed, 1);
+    assert_eq!(m.counts.samples, all.samples.len() as u64);
+    assert_eq!(m.source, source);
+    let events = std::fs::read_to_string(dir.join("events.csv")).unwrap();
+    assert!(events.contains(",resumed,"), "{events}");
+}
+
+#[test]
+fn a_file_source_records_to_its_end() {
+    let tmp = tempfile::tempdir().unwrap();
+    let input = tmp.path().join("rec.csv");
+    let mut text = String::from("t,x,y,z\n");
+    for i in 0..500 {
+        text.push_str(&format!("{},{}.5,-2.25,3\n", i as f64 / 100.0, i));
+    }
+    text.push_str("oops\n0.1,nan,1,1\n");
+    std::fs::write(&input, text).unwrap();
+    let dir = tmp.path().join("s");
+    let out = Command::new(env!("CARGO_BIN_EXE_fluxmap"))
+        .args(["record", "--sensor", "mag649", "--session-dir"])
+        .arg(&dir)
+        .arg("--source")
+        .arg(format!("file:{}", input.display()))
+        .arg("--data-dir")
+        .arg(tmp.path().join("data"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("500 samples")
+            && stdout.contains("malformed 1")
+            && stdout.contains("non-finite 1"),
+        "{stdout}"
+    );
+    let s = read_session_samples(&dir).unwrap();
+    assert_eq!(s.samples.len(), 500);
+    assert_eq!(s.samples[499].raw, [499.5, -2.25, 3.0]);
+    let m = meta(&dir);
+    assert_eq!(
+        (m.counts.samples, m.counts.malformed, m.counts.non_finite),
+        (500, 1, 1)
+    );
+    assert_eq!(m.sensor, "mag649");
+    // The profile's warm-up is noted.
+    let events = std::fs::read_to_string(dir.join("events.csv")).unwrap();
+    assert!(events.contains(",warm-up,"), "{events}");
+}
+
+#[test]
+fn bad_command_lines_say_what_is_wrong() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().to_str().unwrap();
+    for (args, expect) in [
+        (vec!["--source", "usb:1", "--sensor", "generic"], "usb:1"),
+        (vec!["--sensor", "generic"], "--source"),
+        (vec!["--source", "sim"], "--sensor"),
+        (vec!["--source", "tcp:h:1", "--sensor", "mag999"], "mag999"),
+        (
+            vec!["--source", "file:/no/such.csv", "--sensor", "generic"],
+            "/no/such.csv",
+        ),
+        (vec!["--resume", "/no/such/session"], "session.toml"),
+        (
+            vec!["--source", "sim", "--sensor", "generic", "--duration", "0"],
+            "--duration",
+        ),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_fluxmap"))
+            .arg("record")
+            .args(&args)
+            .args(["--data-dir", data])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} should fail");
+        assert!(err.contains(expect), "{args:?}: {err}");
+    }
+    // A session directory is never overwritten.
+    let dir = tmp.path().join("s");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("session.toml"), "x").unwrap();
+    let input = tmp.path().join("a.csv");
+    std::fs::write(&input, "1,2,3\n").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_fluxmap"))
+        .args(["record", "--sensor", "generic", "--source"])
+        .arg(format!("file:{}", input.display()))
+        .arg("--session-dir")
+        .arg(&dir)
+        .args(["--data-dir", data])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--resume"));
+    assert_eq!(
+        std::fs::read_to_string(dir.join("session.toml")).unwrap(),
+        "x"
+    );
+}
+
+#[test]
+fn a_lost_connection_is_logged_and_recording_goes_on() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("s");
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap();
+    let mut child = record(&[
+        "--source",
+        &format!("tcp:{addr}"),
+        "--sensor",
+        "generic",
+        "--rate",
+        "100",
+        "--session-dir",
+        dir.to_str().unwrap(),
+        "--data-dir",
+        tmp.path().to_str().unwrap(),
+    ]);
+    // First connection: 50 lines, then hang up.
+    let (mut c, _) = listener.accept().unwrap();
+    let lines: String = (0..50).map(|i| format!("{i},0,0\n")).collect();
+    c.write_all(lines.as_bytes()).unwrap();
+    drop(c);
+    // It comes back: 50 more, then the record is stopped.
+    let (mut c, _) = listener.accept().unwrap();
+    let lines: String = (50..100).map(|i| format!("{i},0,0\n")).collect();
+    c.write_all(lines.as_bytes()).unwrap();
+    wait_for_samples(&mut child, 100);
+    let _ = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status();
+    assert!(child.wait().unwrap().success());
+    drop(c);
+    let s = read_session_samples(&dir).unwrap();
+    let xs: Vec<f64> = s.samples.iter().map(|s| s.raw[0]).collect();
+    assert_eq!(xs, (0..100).map(f64::from).collect::<Vec<_>>());
+    let events = std::fs::read_to_string(dir.join("events.csv")).unwrap();
+    assert!(
+        events.contains(",source-lost,") && events.contains(",source-back,"),
+        "{events}"
+    );
+}
