@@ -1,0 +1,318 @@
+//! The magnetic field the sensor moves through: the Earth field (World Magnetic Model, or total
+//! + inclination + declination), its diurnal drift, and buried iron as point dipoles.
+//!
+//! The world frame is x east, y north, z up, in metres; the survey grid's x and y are the same
+//! axes. Depths are measured down from the sensor's plane at height 0 unless a walk plan gives
+//! the sensor a height.
+
+use super::error::{SimError, check_non_negative, check_positive};
+use world_magnetic_model::GeomagneticField;
+use world_magnetic_model::time::{Date, Month};
+use world_magnetic_model::uom::si::angle::degree;
+use world_magnetic_model::uom::si::f32::{Angle, Length};
+use world_magnetic_model::uom::si::length::meter;
+use world_magnetic_model::uom::si::magnetic_flux_density::nanotesla;
+
+/// µ0 / 4π in nT·m³ / (A·m²): a 1 A·m² dipole gives 100 nT at 1 m on its equator.
+const MU0_OVER_4PI_NT_M3_PER_AM2: f64 = 100.0;
+
+/// The study's approximation of the Earth field strength, nT.
+pub const DEFAULT_FIELD_NT: f64 = 45_000.0;
+
+/// The main field at the site, as a vector in the world frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EarthField {
+    /// (east, north, up) components, nT.
+    pub vector_nt: [f64; 3],
+}
+
+impl Default for EarthField {
+    /// 45,000 nT, inclination 60°, declination 0° (a mid-latitude site).
+    fn default() -> Self {
+        EarthField::from_elements(DEFAULT_FIELD_NT, 60.0, 0.0)
+    }
+}
+
+impl EarthField {
+    /// From total intensity, inclination (positive down, degrees) and declination (east of
+    /// true north, degrees).
+    pub fn from_elements(total_nt: f64, inclination_deg: f64, declination_deg: f64) -> Self {
+        let (si, ci) = inclination_deg.to_radians().sin_cos();
+        let (sd, cd) = declination_deg.to_radians().sin_cos();
+        let horizontal = total_nt * ci;
+        EarthField {
+            vector_nt: [horizontal * sd, horizontal * cd, -total_nt * si],
+        }
+    }
+
+    /// Checked version of [`EarthField::from_elements`].
+    pub fn try_from_elements(
+        total_nt: f64,
+        inclination_deg: f64,
+        declination_deg: f64,
+    ) -> Result<Self, SimError> {
+        check_positive("field_nt", total_nt)?;
+        if !(inclination_deg.is_finite() && (-90.0..=90.0).contains(&inclination_deg)) {
+            return Err(SimError::invalid(
+                "inclination_deg",
+                format!("must be between -90 and 90, got {inclination_deg}"),
+            ));
+        }
+        if !(declination_deg.is_finite() && (-180.0..=180.0).contains(&declination_deg)) {
+            return Err(SimError::invalid(
+                "declination_deg",
+                format!("must be between -180 and 180, got {declination_deg}"),
+            ));
+        }
+        Ok(Self::from_elements(
+            total_nt,
+            inclination_deg,
+            declination_deg,
+        ))
+    }
+
+    /// The World Magnetic Model's main field at a place (degrees) and date (`YYYY-MM-DD`), at
+    /// the WGS 84 ellipsoid's surface.
+    pub fn from_wmm(latitude_deg: f64, longitude_deg: f64, date: &str) -> Result<Self, SimError> {
+        let date = parse_date(date)?;
+        let field = GeomagneticField::new(
+            Length::new::<meter>(0.0),
+            Angle::new::<degree>(latitude_deg as f32),
+            Angle::new::<degree>(longitude_deg as f32),
+            date,
+        )
+        .map_err(|e| SimError::Wmm(e.to_string()))?;
+        let north = field.x().get::<nanotesla>() as f64;
+        let east = field.y().get::<nanotesla>() as f64;
+        let down = field.z().get::<nanotesla>() as f64;
+        Ok(EarthField {
+            vector_nt: [east, north, -down],
+        })
+    }
+
+    pub fn total_nt(&self) -> f64 {
+        crate::sample::norm3(self.vector_nt)
+    }
+
+    /// The field's direction (unit vector).
+    pub fn direction(&self) -> [f64; 3] {
+        let t = self.total_nt();
+        [
+            self.vector_nt[0] / t,
+            self.vector_nt[1] / t,
+            self.vector_nt[2] / t,
+        ]
+    }
+
+    /// Inclination, degrees, positive when the field points down.
+    pub fn inclination_deg(&self) -> f64 {
+        let [e, n, u] = self.vector_nt;
+        (-u).atan2((e * e + n * n).sqrt()).to_degrees()
+    }
+
+    /// Declination, degrees east of north.
+    pub fn declination_deg(&self) -> f64 {
+        self.vector_nt[0].atan2(self.vector_nt[1]).to_degrees()
+    }
+}
+
+/// Parses `YYYY-MM-DD`.
+fn parse_date(text: &str) -> Result<Date, SimError> {
+    let bad = || SimError::invalid("date", format!("'{text}' is not a date like 2026-06-30"));
+    let mut parts = text.trim().split('-');
+    let (Some(y), Some(m), Some(d), None) = (parts.next(), parts.next(), parts.next(), parts.next())
+    else {
+        return Err(bad());
+    };
+    let year: i32 = y.parse().map_err(|_| bad())?;
+    let month: u8 = m.parse().map_err(|_| bad())?;
+    let day: u8 = d.parse().map_err(|_| bad())?;
+    let month = Month::try_from(month).map_err(|_| bad())?;
+    Date::from_calendar_date(year, month, day).map_err(|_| bad())
+}
+
+/// Buried iron as a point dipole, magnetised (induced) along the Earth field.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dipole {
+    pub x_m: f64,
+    pub y_m: f64,
+    /// Depth below the sensor's plane (z = 0), m.
+    pub depth_m: f64,
+    /// Magnetic moment, A·m².
+    pub moment_am2: f64,
+}
+
+impl Dipole {
+    pub fn new(x_m: f64, y_m: f64, depth_m: f64, moment_am2: f64) -> Result<Dipole, SimError> {
+        for (name, v) in [("target x_m", x_m), ("target y_m", y_m)] {
+            if !v.is_finite() {
+                return Err(SimError::invalid(
+                    "target",
+                    format!("{name} must be finite, got {v}"),
+                ));
+            }
+        }
+        check_positive("target depth_m", depth_m)?;
+        check_non_negative("target moment_am2", moment_am2)?;
+        Ok(Dipole {
+            x_m,
+            y_m,
+            depth_m,
+            moment_am2,
+        })
+    }
+
+    /// The dipole's field at `position_m` (x, y, z), nT, with its moment along `direction`.
+    #[inline]
+    pub fn field_nt(&self, position_m: [f64; 3], direction: [f64; 3]) -> [f64; 3] {
+        let r = [
+            position_m[0] - self.x_m,
+            position_m[1] - self.y_m,
+            position_m[2] + self.depth_m,
+        ];
+        let r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+        // A sensor cannot sit inside the iron; keep the field finite at 1 cm.
+        let r2 = r2.max(1.0e-4);
+        let inv_r = 1.0 / r2.sqrt();
+        let inv_r3 = inv_r / r2;
+        let m = [
+            self.moment_am2 * direction[0],
+            self.moment_am2 * direction[1],
+            self.moment_am2 * direction[2],
+        ];
+        let m_dot_r_over_r2 = (m[0] * r[0] + m[1] * r[1] + m[2] * r[2]) / r2;
+        let k = MU0_OVER_4PI_NT_M3_PER_AM2 * inv_r3;
+        [
+            k * (3.0 * m_dot_r_over_r2 * r[0] - m[0]),
+            k * (3.0 * m_dot_r_over_r2 * r[1] - m[1]),
+            k * (3.0 * m_dot_r_over_r2 * r[2] - m[2]),
+        ]
+    }
+}
+
+/// Everything that makes the field at a place and time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FieldModel {
+    pub earth: EarthField,
+    /// Linear change of the total field with time (a diurnal drift over a survey), nT/h.
+    pub drift_nt_per_h: f64,
+    pub dipoles: Vec<Dipole>,
+    direction: [f64; 3],
+}
+
+impl Default for FieldModel {
+    fn default() -> Self {
+        FieldModel::new(EarthField::default(), 0.0, Vec::new())
+    }
+}
+
+impl FieldModel {
+    pub fn new(earth: EarthField, drift_nt_per_h: f64, dipoles: Vec<Dipole>) -> FieldModel {
+        FieldModel {
+            direction: earth.direction(),
+            earth,
+            drift_nt_per_h,
+            dipoles,
+        }
+    }
+
+    /// The Earth's field at time `t_s`, drift included, nT.
+    #[inline]
+    pub fn earth_at(&self, t_s: f64) -> [f64; 3] {
+        let total = self.earth.total_nt() + self.drift_nt_per_h * t_s / 3600.0;
+        [
+            self.direction[0] * total,
+            self.direction[1] * total,
+            self.direction[2] * total,
+        ]
+    }
+
+    /// Sum of the dipoles' fields at `position_m`, nT.
+    #[inline]
+    pub fn anomaly_vector_nt(&self, position_m: [f64; 3]) -> [f64; 3] {
+        let mut b = [0.0; 3];
+        for d in &self.dipoles {
+            let f = d.field_nt(position_m, self.direction);
+            b[0] += f[0];
+            b[1] += f[1];
+            b[2] += f[2];
+        }
+        b
+    }
+
+    /// The full field vector at a place and time, nT.
+    #[inline]
+    pub fn field_at(&self, position_m: [f64; 3], t_s: f64) -> [f64; 3] {
+        let e = self.earth_at(t_s);
+        if self.dipoles.is_empty() {
+            return e;
+        }
+        let a = self.anomaly_vector_nt(position_m);
+        [e[0] + a[0], e[1] + a[1], e[2] + a[2]]
+    }
+
+    /// The total-field anomaly a scalar magnetometer sees: |B_earth + B_dipoles| − |B_earth|.
+    pub fn total_anomaly_nt(&self, position_m: [f64; 3], t_s: f64) -> f64 {
+        let e = self.earth_at(t_s);
+        let a = self.anomaly_vector_nt(position_m);
+        crate::sample::norm3([e[0] + a[0], e[1] + a[1], e[2] + a[2]]) - crate::sample::norm3(e)
+    }
+
+    /// The textbook total-field anomaly: the dipoles' field projected on the Earth field's
+    /// direction (first order in |B_dipole| / |B_earth|).
+    pub fn analytic_anomaly_nt(&self, position_m: [f64; 3]) -> f64 {
+        let a = self.anomaly_vector_nt(position_m);
+        a[0] * self.direction[0] + a[1] * self.direction[1] + a[2] * self.direction[2]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn elements_give_the_vector() {
+        let e = EarthField::from_elements(45_000.0, 60.0, 10.0);
+        assert!((e.total_nt() - 45_000.0).abs() < 1e-9);
+        assert!((e.inclination_deg() - 60.0).abs() < 1e-9);
+        assert!((e.declination_deg() - 10.0).abs() < 1e-9);
+        assert!(e.vector_nt[2] < 0.0, "the northern field points down");
+    }
+
+    #[test]
+    fn wmm_gives_a_plausible_field() {
+        // Natick, MA (the MathWorks example): about 51,000 nT, dip 66°, declination −14°.
+        let e = EarthField::from_wmm(42.283, -71.35, "2028-07-04").unwrap();
+        assert!((e.total_nt() - 50_940.0).abs() < 300.0, "{}", e.total_nt());
+        assert!((e.inclination_deg() - 66.0).abs() < 1.0);
+        assert!((e.declination_deg() + 13.7).abs() < 1.0);
+        assert!(EarthField::from_wmm(42.0, -71.0, "2026-13-01").is_err());
+        assert!(EarthField::from_wmm(95.0, 0.0, "2026-01-01").is_err());
+    }
+
+    #[test]
+    fn dipole_on_axis_known_answer() {
+        // Vertical moment (field straight down), sensor 1 m above: 2·100·m / r³ along −z.
+        let d = Dipole::new(0.0, 0.0, 1.0, 1.0).unwrap();
+        let b = d.field_nt([0.0, 0.0, 0.0], [0.0, 0.0, -1.0]);
+        assert!((b[2] + 200.0).abs() < 1e-9 && b[0].abs() < 1e-12);
+        // On the equator at 2 m: −100·m / 8 along the moment.
+        let b = d.field_nt([2.0, 0.0, -1.0], [0.0, 0.0, -1.0]);
+        assert!((b[2] - 12.5).abs() < 1e-9);
+    }
+
+    #[test]
+    fn projection_matches_the_exact_total_field_anomaly_within_2_percent() {
+        let earth = EarthField::from_elements(45_000.0, 62.0, 3.0);
+        let model = FieldModel::new(earth, 0.0, vec![Dipole::new(0.0, 0.0, 0.7, 2.0).unwrap()]);
+        let mut peak_exact = 0.0f64;
+        let mut peak_analytic = 0.0f64;
+        for i in -40..=40 {
+            let p = [0.0, i as f64 * 0.05, 0.0];
+            peak_exact = peak_exact.max(model.total_anomaly_nt(p, 0.0));
+            peak_analytic = peak_analytic.max(model.analytic_anomaly_nt(p));
+        }
+        assert!(peak_analytic > 100.0);
+        assert!(((peak_exact - peak_analytic) / peak_analytic).abs() < 0.02);
+    }
+}

@@ -1,0 +1,249 @@
+//! The simulator as a live source, with a simulated operator who does what the screens ask.
+//!
+//! Pure: the caller brings the time (`advance_to`), and the io layer wraps this into an async
+//! stream with a clock and a speed-up. The operator rests on a table, spins when asked, walks
+//! the survey plan strip by strip (turning to idle between strips) and rests again when done.
+
+use super::engine::Simulator;
+use super::error::SimError;
+use super::field::{Dipole, EarthField, FieldModel};
+use super::motion::{Motion, OrientationState, WalkPlan};
+use super::run::DEFAULT_SPIN_RATE_DEG_S;
+use super::sensor::{
+    ChainConfig, DEFAULT_ANALOG_RATE_HZ, STREAM_MOTION, SensorModel, stream_rng,
+};
+use crate::profile::SensorProfile;
+use crate::sample::Sample;
+
+/// The live chain's analog rate is this many times the output rate (the output statistics do
+/// not depend on it, and a long live run stays cheap).
+const LIVE_ANALOG_PER_OUTPUT: f64 = 8.0;
+/// …and at least this many times the sensor's bandwidth, so its filter is modelled.
+const LIVE_ANALOG_PER_BANDWIDTH: f64 = 10.0;
+
+/// How the live source is set up.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LiveConfig {
+    pub seed: u64,
+    /// Output rate, Hz (None: the profile's usual rate).
+    pub rate_hz: Option<f64>,
+    pub field: EarthField,
+    pub targets: Vec<Dipole>,
+    pub drift_nt_per_h: f64,
+    /// The survey the operator walks when asked to walk without a plan of the caller's.
+    pub plan: WalkPlan,
+    pub spin_rate_deg_s: f64,
+    /// The sensor was just switched on: its offset still drifts over the warm-up time.
+    pub cold_start: bool,
+}
+
+impl Default for LiveConfig {
+    /// A 10 × 20 m survey with three buried objects, 5 nT/h of drift and a cold sensor.
+    fn default() -> Self {
+        LiveConfig {
+            seed: 1,
+            rate_hz: None,
+            field: EarthField::default(),
+            targets: vec![
+                Dipole {
+                    x_m: 3.3,
+                    y_m: 6.0,
+                    depth_m: 0.6,
+                    moment_am2: 1.0,
+                },
+                Dipole {
+                    x_m: 6.6,
+                    y_m: 13.5,
+                    depth_m: 0.8,
+                    moment_am2: 2.5,
+                },
+                Dipole {
+                    x_m: 1.6,
+                    y_m: 16.0,
+                    depth_m: 0.5,
+                    moment_am2: 0.4,
+                },
+            ],
+            drift_nt_per_h: 5.0,
+            plan: WalkPlan::default(),
+            spin_rate_deg_s: DEFAULT_SPIN_RATE_DEG_S,
+            cold_start: true,
+        }
+    }
+}
+
+/// What the operator is asked to do.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Activity {
+    /// Sensor held still, idle on a table.
+    Rest,
+    /// The calibration hand spin.
+    Spin,
+    /// Walk this survey plan.
+    Walk(WalkPlan),
+}
+
+/// What the simulated person is doing, for the screens to show (and to debug by).
+#[derive(Clone, Debug, PartialEq)]
+pub struct OperatorState {
+    pub activity: Activity,
+    /// Time of the world's newest tick, s.
+    pub t_s: f64,
+    pub state: OrientationState,
+    /// 1-based strip being walked, 0 when not on a strip.
+    pub strip: u32,
+    pub x_m: f64,
+    pub y_m: f64,
+    /// Holding the scan orientation on a strip (false: idle, turning, spinning, resting).
+    pub scanning: bool,
+    /// The last walk asked for has been completed.
+    pub walk_finished: bool,
+}
+
+/// The live source.
+#[derive(Clone, Debug)]
+pub struct LiveSim {
+    sim: Simulator,
+    sensor: SensorModel,
+    activity: Activity,
+    spin_rate_deg_s: f64,
+    default_plan: WalkPlan,
+    walk_end_s: Option<f64>,
+    walk_finished: bool,
+}
+
+impl LiveSim {
+    /// A live sensor of this profile (its errors drawn from the seed), resting at the plan's
+    /// start. The profile is trusted to be validated (it came through `SensorProfile`).
+    pub fn new(profile: &SensorProfile, config: LiveConfig) -> LiveSim {
+        Self::try_new(profile, config.clone()).unwrap_or_else(|_| {
+            // Only an invalid rate or plan in `config` can fail: fall back to the profile's
+            // own rate and the default plan, keeping the field and targets.
+            let safe = LiveConfig {
+                rate_hz: None,
+                plan: WalkPlan::default(),
+                ..config
+            };
+            Self::try_new(profile, safe).expect("a validated profile at its own rate simulates")
+        })
+    }
+
+    /// As [`LiveSim::new`], with the configuration's errors reported.
+    pub fn try_new(profile: &SensorProfile, config: LiveConfig) -> Result<LiveSim, SimError> {
+        config.plan.validate()?;
+        let sensor = SensorModel::from_profile(profile, config.seed);
+        let mut chain = ChainConfig::for_profile(profile);
+        if let Some(r) = config.rate_hz {
+            chain.rate_hz = r;
+        }
+        chain.analog_rate_hz = live_analog_rate_hz(chain.rate_hz, chain.bandwidth_hz);
+        if config.cold_start {
+            chain.powered_on_s = 0.0;
+        }
+        chain.validate()?;
+        let field = FieldModel::new(config.field, config.drift_nt_per_h, config.targets.clone());
+        let plan = &config.plan;
+        let start = [
+            plan.strip_x_m(1),
+            plan.strip_y_m(1).0,
+            plan.sensor_height_m,
+        ];
+        let motion = Motion::resting(
+            chain.analog_rate_hz,
+            plan.idle_orientation(),
+            start,
+            plan.wobble_deg,
+            stream_rng(config.seed, STREAM_MOTION),
+        );
+        let sim = Simulator::new(&sensor, &chain, field, motion, config.seed, false);
+        Ok(LiveSim {
+            sim,
+            sensor,
+            activity: Activity::Rest,
+            spin_rate_deg_s: config.spin_rate_deg_s,
+            default_plan: config.plan,
+            walk_end_s: None,
+            walk_finished: false,
+        })
+    }
+
+    /// The simulated unit (its true errors, for tests and the debug view).
+    pub fn sensor(&self) -> &SensorModel {
+        &self.sensor
+    }
+
+    pub fn rate_hz(&self) -> f64 {
+        self.sim.rate_hz()
+    }
+
+    /// The plan walked by `Activity::Walk` when the caller has none of its own.
+    pub fn default_plan(&self) -> &WalkPlan {
+        &self.default_plan
+    }
+
+    /// Asks the operator to do something else from now on (the world's newest tick). A turn
+    /// in progress is finished first; a walk in progress is abandoned where it stands.
+    pub fn set_activity(&mut self, activity: Activity) {
+        let now = self.sim.horizon_s();
+        match &activity {
+            Activity::Rest => self.sim.motion_mut().rest_from(now),
+            Activity::Spin => {
+                let rate = self.spin_rate_deg_s;
+                self.sim.motion_mut().spin_from(now, rate);
+            }
+            Activity::Walk(plan) => {
+                let plan = if plan.validate().is_ok() {
+                    plan.clone()
+                } else {
+                    self.default_plan.clone()
+                };
+                let end = self.sim.motion_mut().walk_from(now, &plan);
+                self.walk_end_s = Some(end);
+                self.walk_finished = false;
+            }
+        }
+        if !matches!(activity, Activity::Walk(_)) {
+            self.walk_end_s = None;
+        }
+        self.activity = activity;
+    }
+
+    /// Appends every sample with a time up to `t_s`.
+    pub fn advance_to(&mut self, t_s: f64, out: &mut Vec<Sample>) {
+        self.sim.advance_to(t_s, out, None);
+        if let Some(end) = self.walk_end_s
+            && self.sim.horizon_s() >= end
+        {
+            self.walk_end_s = None;
+            self.walk_finished = true;
+            self.activity = Activity::Rest;
+        }
+    }
+
+    /// What the operator is doing now.
+    pub fn operator(&self) -> OperatorState {
+        let pose = self.sim.pose();
+        OperatorState {
+            activity: self.activity.clone(),
+            t_s: self.sim.horizon_s(),
+            state: pose.state,
+            strip: pose.strip,
+            x_m: pose.position_m[0],
+            y_m: pose.position_m[1],
+            scanning: pose.state == OrientationState::Scan,
+            walk_finished: self.walk_finished,
+        }
+    }
+
+    /// The field the operator walks through (targets, drift), for the debug view and tests.
+    pub fn field(&self) -> &FieldModel {
+        self.sim.field()
+    }
+}
+
+/// The live chain's analog rate for an output rate and a sensor bandwidth.
+fn live_analog_rate_hz(rate_hz: f64, bandwidth_hz: Option<f64>) -> f64 {
+    let by_rate = LIVE_ANALOG_PER_OUTPUT * rate_hz;
+    let by_band = bandwidth_hz.map_or(0.0, |b| LIVE_ANALOG_PER_BANDWIDTH * b);
+    by_rate.max(by_band).min(DEFAULT_ANALOG_RATE_HZ.max(2.0 * rate_hz))
+}
