@@ -10,16 +10,10 @@ use super::field::{Dipole, EarthField, FieldModel};
 use super::motion::{Motion, OrientationState, WalkPlan};
 use super::run::DEFAULT_SPIN_RATE_DEG_S;
 use super::sensor::{
-    ChainConfig, DEFAULT_ANALOG_RATE_HZ, STREAM_MOTION, SensorModel, stream_rng,
+    ChainConfig, STREAM_MOTION, SensorModel, economical_analog_rate_hz, stream_rng,
 };
 use crate::profile::SensorProfile;
 use crate::sample::Sample;
-
-/// The live chain's analog rate is this many times the output rate (the output statistics do
-/// not depend on it, and a long live run stays cheap).
-const LIVE_ANALOG_PER_OUTPUT: f64 = 8.0;
-/// …and at least this many times the sensor's bandwidth, so its filter is modelled.
-const LIVE_ANALOG_PER_BANDWIDTH: f64 = 10.0;
 
 /// How the live source is set up.
 #[derive(Clone, Debug, PartialEq)]
@@ -136,7 +130,7 @@ impl LiveSim {
         if let Some(r) = config.rate_hz {
             chain.rate_hz = r;
         }
-        chain.analog_rate_hz = live_analog_rate_hz(chain.rate_hz, chain.bandwidth_hz);
+        chain.analog_rate_hz = economical_analog_rate_hz(chain.rate_hz, chain.bandwidth_hz);
         if config.cold_start {
             chain.powered_on_s = 0.0;
         }
@@ -239,11 +233,4 @@ impl LiveSim {
     pub fn field(&self) -> &FieldModel {
         self.sim.field()
     }
-}
-
-/// The live chain's analog rate for an output rate and a sensor bandwidth.
-fn live_analog_rate_hz(rate_hz: f64, bandwidth_hz: Option<f64>) -> f64 {
-    let by_rate = LIVE_ANALOG_PER_OUTPUT * rate_hz;
-    let by_band = bandwidth_hz.map_or(0.0, |b| LIVE_ANALOG_PER_BANDWIDTH * b);
-    by_rate.max(by_band).min(DEFAULT_ANALOG_RATE_HZ.max(2.0 * rate_hz))
 }

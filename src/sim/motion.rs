@@ -525,22 +525,32 @@ impl Motion {
 
     /// The segment that holds `t_s`, extending the queue from the tail when it runs out.
     #[inline]
-    fn segment_at(&mut self, t_s: f64) -> Segment {
-        loop {
-            let front = *self.queue.front().expect("the motion queue is never empty");
-            if t_s < front.end_s() {
-                return front;
-            }
+    fn segment_at(&mut self, t_s: f64) -> &Segment {
+        while self.queue.front().is_some_and(|f| t_s >= f.end_s()) {
             if self.queue.len() == 1 {
-                let (q, p) = front.end();
-                match self.tail {
-                    Tail::Hold(state) => self
-                        .queue
-                        .push_back(Segment::hold(front.end_s(), q, p, state)),
-                    Tail::Spin(_) => self.extend_spin(front.end_s(), q, p),
-                }
+                self.extend_from_tail();
             }
             self.queue.pop_front();
+        }
+        if self.queue.is_empty() {
+            // Unreachable by construction (the tail always appends); stay safe regardless.
+            self.queue
+                .push_back(Segment::hold(t_s, UnitQuaternion::identity(), [0.0; 3], OrientationState::Static));
+        }
+        &self.queue[0]
+    }
+
+    /// Appends what the tail does after the last planned segment.
+    fn extend_from_tail(&mut self) {
+        let Some(last) = self.queue.back().copied() else {
+            return;
+        };
+        let (q, p) = last.end();
+        match self.tail {
+            Tail::Hold(state) => self
+                .queue
+                .push_back(Segment::hold(last.end_s(), q, p, state)),
+            Tail::Spin(_) => self.extend_spin(last.end_s(), q, p),
         }
     }
 
@@ -565,7 +575,7 @@ impl Motion {
     /// Where the motion stands at `t_s` (no wobble), and the time from which a new activity
     /// can start: a turn in progress is finished first, a hold or a walk is cut at `t_s`.
     fn cut_point(&mut self, t_s: f64) -> (f64, UnitQuaternion<f64>, [f64; 3]) {
-        let seg = self.segment_at(t_s);
+        let seg = *self.segment_at(t_s);
         let cut_s = if seg.is_turning_at(t_s) {
             seg.end_s()
         } else {

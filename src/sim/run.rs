@@ -4,7 +4,9 @@ use super::engine::Simulator;
 use super::error::{SimError, check_positive};
 use super::field::FieldModel;
 use super::motion::{Motion, OrientationState, WalkPlan};
-use super::sensor::{ChainConfig, STREAM_MOTION, SensorModel, stream_rng};
+use super::sensor::{
+    ChainConfig, STREAM_MOTION, SensorModel, economical_analog_rate_hz, stream_rng,
+};
 use crate::sample::Sample;
 
 /// The spin rate the study calls slow (about one turn in ten seconds), °/s.
@@ -105,10 +107,15 @@ impl MotionPlan {
 }
 
 impl Scenario {
-    /// A scenario with the sensor's own chain and the default field.
+    /// A scenario with the sensor's own chain and the default field. A survey runs its chain
+    /// at the economical analog rate (a walk has no fast turns for 50 kHz to resolve).
     pub fn new(sensor: SensorModel, motion: MotionPlan, seed: u64) -> Scenario {
+        let mut chain = ChainConfig::for_profile(&sensor.profile);
+        if matches!(motion, MotionPlan::Survey(_)) {
+            chain.analog_rate_hz = economical_analog_rate_hz(chain.rate_hz, chain.bandwidth_hz);
+        }
         Scenario {
-            chain: ChainConfig::for_profile(&sensor.profile),
+            chain,
             sensor,
             field: FieldModel::default(),
             motion,

@@ -12,6 +12,23 @@ use rand::{Rng, SeedableRng};
 
 /// The study's "analog sampling" rate, Hz.
 pub const DEFAULT_ANALOG_RATE_HZ: f64 = 50_000.0;
+/// An economical analog rate is this many times the output rate…
+const ECONOMICAL_ANALOG_PER_OUTPUT: f64 = 8.0;
+/// …and at least this many times the sensor's bandwidth, so its filter is still modelled.
+const ECONOMICAL_ANALOG_PER_BANDWIDTH: f64 = 10.0;
+
+/// An analog rate that keeps the output statistics of the 50 kHz chain at a fraction of its
+/// cost: the filter is placed exactly by the pre-warped design at any rate, and interpolating
+/// the sampling instant stays far below a picotesla for a walking or hand-turned sensor.
+/// Used by the survey walk and the live source, where an hour of data must stay cheap.
+pub fn economical_analog_rate_hz(rate_hz: f64, bandwidth_hz: Option<f64>) -> f64 {
+    let by_rate = ECONOMICAL_ANALOG_PER_OUTPUT * rate_hz;
+    let by_band = bandwidth_hz.map_or(0.0, |b| ECONOMICAL_ANALOG_PER_BANDWIDTH * b);
+    by_rate
+        .max(by_band)
+        .min(DEFAULT_ANALOG_RATE_HZ.max(2.0 * rate_hz))
+}
+
 /// Output rate when the profile does not give one, Hz.
 pub const FALLBACK_RATE_HZ: f64 = 1_000.0;
 /// A bandwidth this close to the analog Nyquist limit is treated as wide band (no filter):

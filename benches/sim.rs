@@ -1,0 +1,82 @@
+//! Simulator throughput, printed as figures (no criterion: each run is long enough to time).
+//!
+//! `cargo bench --bench sim` prints the time of a 60 s spin at the 50 kHz analog rate
+//! (3 M ticks × 3 axes through the sensor's filter, sampled, noised and quantised), of a
+//! 20 × 20 m survey at 3 kHz, and the cost of the live source at 3 kHz as a share of a core.
+
+use fluxmap::io::profiles::shipped;
+use fluxmap::sim::{
+    LiveConfig, LiveSim, MotionPlan, Scenario, SensorModel, WalkPlan, simulate,
+};
+use fluxmap::sim::field::{Dipole, FieldModel, EarthField};
+use fluxmap::sample::Sample;
+use std::hint::black_box;
+use std::time::Instant;
+
+fn best_of<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, T) {
+    let mut best = f64::INFINITY;
+    let mut last = None;
+    for _ in 0..runs {
+        let t0 = Instant::now();
+        let v = f();
+        best = best.min(t0.elapsed().as_secs_f64());
+        last = Some(v);
+    }
+    (best, last.expect("at least one run"))
+}
+
+fn main() {
+    let profile = shipped("mag649").expect("shipped profile");
+    let sensor = SensorModel::from_profile(&profile, 1);
+
+    let spin = Scenario::new(
+        sensor.clone(),
+        MotionPlan::Spin { duration_s: 60.0, spin_rate_deg_s: 36.0 },
+        1,
+    );
+    let (secs, out) = best_of(3, || simulate(black_box(&spin)).expect("spin"));
+    let ticks = 60.0 * spin.chain.analog_rate_hz;
+    println!(
+        "spin 60 s, analog {:.0} Hz ({:.1} M ticks x 3 axes), fs {:.0} Hz: {:.3} s ({:.1} M ticks/s), {} samples  [goal <= 1 s]",
+        spin.chain.analog_rate_hz, ticks / 1e6, spin.chain.rate_hz, secs, ticks / secs / 1e6, out.samples.len()
+    );
+
+    let plan = WalkPlan { strips: 20, spacing_m: 1.0, length_m: 20.0, ..WalkPlan::default() };
+    let mut survey = Scenario::new(sensor.clone(), MotionPlan::Survey(plan), 2);
+    survey.chain.rate_hz = 3000.0;
+    survey.field = FieldModel::new(
+        EarthField::default(),
+        20.0,
+        vec![
+            Dipole::new(4.2, 6.0, 0.6, 1.0).expect("dipole"),
+            Dipole::new(12.5, 13.0, 0.8, 3.0).expect("dipole"),
+            Dipole::new(16.0, 4.0, 0.5, 0.3).expect("dipole"),
+        ],
+    );
+    survey.record_truth = true;
+    let (secs, out) = best_of(2, || simulate(black_box(&survey)).expect("survey"));
+    let dur = out.samples.last().map_or(0.0, |s| s.t);
+    println!(
+        "survey 20 x 20 m (20 strips), {:.0} s walked, fs 3000 Hz, analog {:.0} Hz, 3 dipoles, truth on: {:.3} s, {} samples  [goal <= 2 s]",
+        dur, survey.chain.analog_rate_hz, secs, out.samples.len()
+    );
+
+    let mut live = LiveSim::new(&profile, LiveConfig { rate_hz: Some(3000.0), ..LiveConfig::default() });
+    live.set_activity(fluxmap::sim::Activity::Spin);
+    let mut buf: Vec<Sample> = Vec::with_capacity(4096);
+    let sim_s = 600.0;
+    let t0 = Instant::now();
+    let mut t = 0.0;
+    let mut n = 0usize;
+    while t < sim_s {
+        t += 0.05;
+        buf.clear();
+        live.advance_to(t, &mut buf);
+        n += buf.len();
+    }
+    let secs = t0.elapsed().as_secs_f64();
+    println!(
+        "live source, 3000 Hz output, {:.0} s simulated in 50 ms steps: {:.3} s = {:.2} % of one core, {} samples  [goal far below 10 %]",
+        sim_s, secs, 100.0 * secs / sim_s, n
+    );
+}
