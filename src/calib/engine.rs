@@ -2,10 +2,18 @@
 
 use super::calibration::{Calibration, Correction, LeftOutCount};
 use super::coverage::SphereCoverage;
+use super::dynamics::{
+    derivative_half_window, derivatives, rate_for_bias_rad_s, smear_bias_nt, smear_prior_s2,
+    turn_rates_rad_s,
+};
 use super::error::CalibError;
+use super::fit::{Ellipsoid, centroid_frame, fit_ellipsoid};
+use super::moments::Moments;
+use super::quality::median_spacing_s;
 use super::quality::{Histogram, Quality};
+use super::refine::{RefineInput, UnitModel, refine};
 use crate::profile::SensorProfile;
-use crate::sample::Sample;
+use crate::sample::{Sample, norm3};
 
 /// How the corrected sphere's radius is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -95,6 +103,8 @@ pub enum LeftOutReason {
     NonFinite,
     /// Turned faster than the sensor's bandwidth and converter averaging allow.
     TooFast,
+    /// Next to a gap in the time stamps (or the ends), where the turn cannot be measured.
+    TimeGap,
     /// Far off the fitted ellipsoid (a spike, a nearby iron object passing).
     Outlier,
 }
@@ -104,6 +114,9 @@ impl LeftOutReason {
         match self {
             LeftOutReason::NonFinite => "not a finite number",
             LeftOutReason::TooFast => "turned too fast for the sensor's bandwidth",
+            LeftOutReason::TimeGap => {
+                "next to a gap in the time stamps, where the turn rate is unknown"
+            }
             LeftOutReason::Outlier => "far off the fitted ellipsoid (spike or nearby iron)",
         }
     }
@@ -181,10 +194,507 @@ impl CalibReport {
     }
 }
 
+/// Smear below which dynamics are not worth compensating: the bias of a one-turn-per-second
+/// spin stays under this many nT.
+const NEGLIGIBLE_SMEAR_BIAS_NT: f64 = 0.05;
+/// Readings whose uncompensated smear would exceed this are left out as too fast.
+const MAX_COMPENSATED_BIAS_NT: f64 = 50.0;
+/// No hand turns a sensor faster than this; faster readings are glitches.
+const MAX_HAND_RATE_RAD_S: f64 = 4.0 * std::f64::consts::PI;
+/// The refinement works on at most this many points (a stride through the spin).
+const MAX_REFINE_POINTS: usize = 200_000;
+/// Residuals beyond this many robust standard deviations are outliers.
+const OUTLIER_SIGMAS: f64 = 8.0;
+
 /// Fits a calibration to one recording (or several united into one slice).
 pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibReport, CalibError> {
-    let _ = (samples, options);
-    unimplemented!("calibration engine lands in the next commit")
+    let total = samples.len();
+    let finite: std::borrow::Cow<[Sample]> = if samples.iter().all(Sample::is_finite) {
+        std::borrow::Cow::Borrowed(samples)
+    } else {
+        std::borrow::Cow::Owned(samples.iter().copied().filter(Sample::is_finite).collect())
+    };
+    let mut left_out = Vec::new();
+    push_left_out(
+        &mut left_out,
+        LeftOutReason::NonFinite,
+        total - finite.len(),
+    );
+    if finite.is_empty() {
+        return Err(CalibError::NoFiniteValues);
+    }
+    if finite.len() < options.min_samples {
+        return Err(CalibError::TooFewSamples {
+            got: finite.len(),
+            need: options.min_samples,
+        });
+    }
+    check_geometry(&finite)?;
+
+    let times: Vec<f64> = finite.iter().map(|s| s.t).collect();
+    let dt_s = median_spacing_s(&times);
+    let rate_hz = if dt_s.is_finite() && dt_s > 0.0 {
+        1.0 / dt_s
+    } else {
+        f64::NAN
+    };
+
+    // First algebraic fit of everything: the centre and radius for what follows.
+    let first = fit_with_coverage_check(&finite, options)?;
+    let rough_field_nt = rms_radius_nt(&finite, first.centre_nt);
+
+    // Dynamics: what the filter and converter smear, and which readings turn too fast.
+    let smear0 = if options.dynamics {
+        smear_prior_s2(
+            options.bandwidth_hz,
+            options.filter_order,
+            options.internal_avg,
+            rate_hz,
+        )
+    } else {
+        0.0
+    };
+    let use_dynamics = options.dynamics
+        && rate_hz.is_finite()
+        && smear_bias_nt(smear0, 2.0 * std::f64::consts::PI, rough_field_nt)
+            > NEGLIGIBLE_SMEAR_BIAS_NT;
+    let half = derivative_half_window(if rate_hz.is_finite() { rate_hz } else { 1.0 });
+    let (second, rates) = if use_dynamics {
+        let d = derivatives(&finite, dt_s, half);
+        let rates = turn_rates_rad_s(&finite, &d.first, first.centre_nt);
+        (d.second, rates)
+    } else {
+        (
+            Vec::new(),
+            cheap_turn_rates_rad_s(&finite, first.centre_nt, half),
+        )
+    };
+    let median_rate_deg_s = median_finite(&rates).to_degrees();
+
+    let mut keep: Vec<bool> = vec![true; finite.len()];
+    if use_dynamics {
+        let limit = rate_for_bias_rad_s(smear0, MAX_COMPENSATED_BIAS_NT, rough_field_nt)
+            .min(MAX_HAND_RATE_RAD_S);
+        let mut too_fast = 0;
+        let mut gap = 0;
+        for (i, k) in keep.iter_mut().enumerate() {
+            if second[i].is_none() {
+                *k = false;
+                gap += 1;
+            } else if rates[i].is_nan() || rates[i] > limit {
+                *k = false;
+                too_fast += 1;
+            }
+        }
+        push_left_out(&mut left_out, LeftOutReason::TimeGap, gap);
+        if too_fast * 2 > finite.len() {
+            return Err(CalibError::TooFast {
+                left_out: too_fast,
+                total,
+            });
+        }
+        push_left_out(&mut left_out, LeftOutReason::TooFast, too_fast);
+    }
+
+    let mut used: std::borrow::Cow<[Sample]> = if keep.iter().all(|&k| k) {
+        finite.clone()
+    } else {
+        std::borrow::Cow::Owned(select(&finite, &keep))
+    };
+    let mut used_dd: Vec<[f64; 3]> = if use_dynamics {
+        select_opt(&second, &keep)
+    } else {
+        Vec::new()
+    };
+    let mut ellipsoid = if used.len() == finite.len() {
+        first
+    } else {
+        fit_with_coverage_check(&used, options)?
+    };
+    let mut method = String::from("ellipsoid-rms");
+    let mut correction_unit = ellipsoid.unit_correction();
+    let mut smear_s2 = 0.0;
+
+    if options.refine {
+        method.push_str(" + lm-refine");
+        if use_dynamics {
+            method.push_str(" + dynamics");
+        }
+        let (c, s) = refine_in_frame(&used, &used_dd, &ellipsoid, smear0, use_dynamics);
+        correction_unit = c;
+        smear_s2 = s;
+        // Outliers: spikes and passing iron, judged against the refined fit; then once more.
+        let residuals = unit_residuals(&used, &used_dd, &correction_unit, smear_s2);
+        let sigma = 1.4826 * median_abs(&residuals);
+        let cut = OUTLIER_SIGMAS * sigma;
+        let outlier: Vec<bool> = residuals.iter().map(|r| r.abs() > cut).collect();
+        let n_out = outlier.iter().filter(|&&o| o).count();
+        if n_out > 0 && sigma > 0.0 {
+            let inlier: Vec<bool> = outlier.iter().map(|o| !o).collect();
+            used = std::borrow::Cow::Owned(select(&used, &inlier));
+            if use_dynamics {
+                used_dd = select(&used_dd, &inlier);
+            }
+            push_left_out(&mut left_out, LeftOutReason::Outlier, n_out);
+            ellipsoid = fit_with_coverage_check(&used, options)?;
+            let (c, s) = refine_in_frame(&used, &used_dd, &ellipsoid, smear_s2, use_dynamics);
+            correction_unit = c;
+            smear_s2 = s;
+        }
+    }
+    if used.len() < options.min_samples {
+        return Err(CalibError::TooFewSamples {
+            got: used.len(),
+            need: options.min_samples,
+        });
+    }
+
+    let field_nt = match options.normalize {
+        Normalize::Rms => rms_radius_after_nt(&used, &correction_unit, &ellipsoid),
+        Normalize::Volume => {
+            // The equal-volume radius of the ellipsoid the unit correction maps to the sphere.
+            let m = super::fit::from_rows(&correction_unit.matrix);
+            m.determinant().abs().powf(-1.0 / 3.0)
+        }
+        Normalize::Field(f) => f,
+    };
+    if !(field_nt.is_finite() && field_nt > 0.0) {
+        return Err(CalibError::NotAnEllipsoid {
+            shape: "degenerate",
+        });
+    }
+    let correction = correction_unit.scaled(field_nt);
+    if !correction.is_finite() {
+        return Err(CalibError::NotAnEllipsoid {
+            shape: "degenerate",
+        });
+    }
+
+    let coverage = coverage_of(&used, &correction);
+    if coverage.fraction() < options.min_coverage {
+        return Err(CalibError::TooLittleCoverage {
+            coverage_pct: 100.0 * coverage.fraction(),
+            need_pct: 100.0 * options.min_coverage,
+        });
+    }
+
+    let used_times: Vec<f64> = used.iter().map(|s| s.t).collect();
+    let raw_mag: Vec<f64> = used.iter().map(Sample::magnitude_nt).collect();
+    let cor_mag: Vec<f64> = used
+        .iter()
+        .map(|s| correction.magnitude_nt(s.raw))
+        .collect();
+    let quality_before = Quality::of_magnitudes(&raw_mag, &used_times, options.window_s);
+    let quality_after = Quality::of_magnitudes(&cor_mag, &used_times, options.window_s);
+    let residuals: Vec<f64> = cor_mag.iter().map(|m| m - field_nt).collect();
+
+    let mut report = CalibReport {
+        correction,
+        field_nt,
+        normalize: options.normalize,
+        method,
+        smear_s2,
+        samples_total: total,
+        samples_used: used.len(),
+        left_out,
+        quality_before,
+        quality_after,
+        coverage,
+        condition_number: ellipsoid.condition_number,
+        residual_histogram: Histogram::of(&residuals, 21),
+        median_rate_deg_s,
+        warnings: Vec::new(),
+    };
+    report.warnings = warnings_for(&report, rough_field_nt);
+    Ok(report)
+}
+
+fn push_left_out(list: &mut Vec<LeftOut>, reason: LeftOutReason, count: usize) {
+    if count > 0 {
+        list.push(LeftOut { reason, count });
+    }
+}
+
+fn select<T: Copy>(items: &[T], keep: &[bool]) -> Vec<T> {
+    items
+        .iter()
+        .zip(keep)
+        .filter(|(_, k)| **k)
+        .map(|(x, _)| *x)
+        .collect()
+}
+
+fn select_opt(items: &[Option<[f64; 3]>], keep: &[bool]) -> Vec<[f64; 3]> {
+    items
+        .iter()
+        .zip(keep)
+        .filter(|(_, k)| **k)
+        .map(|(x, _)| x.unwrap_or([0.0; 3]))
+        .collect()
+}
+
+/// Refuses static and planar spins before any fit is tried.
+fn check_geometry(samples: &[Sample]) -> Result<(), CalibError> {
+    let n = samples.len() as f64;
+    let mut mean = [0.0; 3];
+    for s in samples {
+        for (m, v) in mean.iter_mut().zip(s.raw) {
+            *m += v / n;
+        }
+    }
+    let mut cov = nalgebra::Matrix3::<f64>::zeros();
+    for s in samples {
+        let d = nalgebra::Vector3::new(s.raw[0] - mean[0], s.raw[1] - mean[1], s.raw[2] - mean[2]);
+        cov += d * d.transpose() / n;
+    }
+    let spread = cov.trace().max(0.0).sqrt();
+    let spread_deg = spread.atan2(norm3(mean)).to_degrees();
+    if spread_deg < 3.0 {
+        return Err(CalibError::Static { spread_deg });
+    }
+    let eig = nalgebra::SymmetricEigen::new(cov);
+    let lo = eig.eigenvalues.min().max(0.0);
+    let hi = eig.eigenvalues.max();
+    let thin_pct = 100.0 * (lo / hi).sqrt();
+    if thin_pct < 5.0 {
+        return Err(CalibError::Planar { thin_pct });
+    }
+    Ok(())
+}
+
+/// The algebraic fit; when it fails on a spin that covered too little of the sphere, says that
+/// instead (the surveyor can fix coverage, not a quadric).
+fn fit_with_coverage_check(
+    samples: &[Sample],
+    options: &CalibOptions,
+) -> Result<Ellipsoid, CalibError> {
+    let mut m = Moments::new();
+    m.add_samples(samples);
+    match fit_ellipsoid(&m) {
+        Ok(e) => Ok(e),
+        Err(err) => {
+            let centre = centroid_frame(&m).map(|f| f.centre_nt).unwrap_or([0.0; 3]);
+            let mut cov = SphereCoverage::default();
+            for s in samples {
+                cov.add([
+                    s.raw[0] - centre[0],
+                    s.raw[1] - centre[1],
+                    s.raw[2] - centre[2],
+                ]);
+            }
+            if cov.fraction() < options.min_coverage {
+                Err(CalibError::TooLittleCoverage {
+                    coverage_pct: 100.0 * cov.fraction(),
+                    need_pct: 100.0 * options.min_coverage,
+                })
+            } else {
+                Err(err)
+            }
+        }
+    }
+}
+
+/// LM refinement in the centroid frame of `samples`; returns the unit-sphere correction in raw
+/// nT and the smear. Keeps the algebraic fit when refinement does not lower the residual.
+fn refine_in_frame(
+    samples: &[Sample],
+    second_nt: &[[f64; 3]],
+    start: &Ellipsoid,
+    smear0: f64,
+    use_dynamics: bool,
+) -> (Correction, f64) {
+    let mut m = Moments::new();
+    m.add_samples(samples);
+    let Ok(frame) = centroid_frame(&m) else {
+        return (start.unit_correction(), 0.0);
+    };
+    let stride = samples.len().div_ceil(MAX_REFINE_POINTS).max(1);
+    let s = frame.scale_nt;
+    let u: Vec<[f64; 3]> = samples
+        .iter()
+        .step_by(stride)
+        .map(|x| frame.to_unit(x.raw))
+        .collect();
+    let u_dd: Vec<[f64; 3]> = if use_dynamics {
+        second_nt
+            .iter()
+            .step_by(stride)
+            .map(|a| [a[0] / s, a[1] / s, a[2] / s])
+            .collect()
+    } else {
+        Vec::new()
+    };
+    // The algebraic fit in this frame: L = s · M_raw, u₀ = (b − c) / s.
+    let unit = start.unit_correction();
+    let l = super::fit::from_rows(&unit.matrix) * s;
+    let u0 = nalgebra::Vector3::new(
+        (unit.offset_nt[0] - frame.centre_nt[0]) / s,
+        (unit.offset_nt[1] - frame.centre_nt[1]) / s,
+        (unit.offset_nt[2] - frame.centre_nt[2]) / s,
+    );
+    let start_model = UnitModel {
+        l,
+        u0,
+        smear_s2: if use_dynamics { smear0 } else { 0.0 },
+    };
+    let out = refine(start_model, &RefineInput { u: &u, u_dd: &u_dd }, 50);
+    let model = if out.rms_after < out.rms_before {
+        out.model
+    } else {
+        start_model
+    };
+    let l_raw = model.l / s;
+    let b = [
+        frame.centre_nt[0] + s * model.u0[0],
+        frame.centre_nt[1] + s * model.u0[1],
+        frame.centre_nt[2] + s * model.u0[2],
+    ];
+    (
+        Correction {
+            matrix: super::fit::to_rows(&l_raw),
+            offset_nt: b,
+        },
+        model.smear_s2,
+    )
+}
+
+/// |M (h − c ḧ − b)| − 1 per sample for a unit-sphere correction.
+fn unit_residuals(
+    samples: &[Sample],
+    second_nt: &[[f64; 3]],
+    unit: &Correction,
+    smear_s2: f64,
+) -> Vec<f64> {
+    samples
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let h = match second_nt.get(i) {
+                Some(a) => [
+                    s.raw[0] - smear_s2 * a[0],
+                    s.raw[1] - smear_s2 * a[1],
+                    s.raw[2] - smear_s2 * a[2],
+                ],
+                None => s.raw,
+            };
+            unit.magnitude_nt(h) - 1.0
+        })
+        .collect()
+}
+
+/// RMS of |h − centre| over the samples, nT.
+fn rms_radius_nt(samples: &[Sample], centre_nt: [f64; 3]) -> f64 {
+    let ss: f64 = samples
+        .iter()
+        .map(|s| {
+            (0..3)
+                .map(|a| (s.raw[a] - centre_nt[a]).powi(2))
+                .sum::<f64>()
+        })
+        .sum();
+    (ss / samples.len().max(1) as f64).sqrt()
+}
+
+/// The RMS radius normalisation: the corrected sphere gets the RMS distance of the raw readings
+/// from the fitted centre, so |B| keeps the sensor's own scale.
+fn rms_radius_after_nt(samples: &[Sample], unit: &Correction, _e: &Ellipsoid) -> f64 {
+    rms_radius_nt(samples, unit.offset_nt)
+}
+
+/// Coverage of the corrected directions; a long recording is thinned to about 200,000 samples
+/// (a cell is still covered only where the spin dwelt).
+fn coverage_of(samples: &[Sample], correction: &Correction) -> SphereCoverage {
+    let mut c = SphereCoverage::default();
+    let stride = samples.len().div_ceil(MAX_REFINE_POINTS).max(1);
+    for s in samples.iter().step_by(stride) {
+        c.add(correction.apply(s.raw));
+    }
+    c
+}
+
+/// Turn rates from the angle between readings `half` samples either side (no smoothing), for
+/// every `half`-th sample: enough for the median the report shows.
+fn cheap_turn_rates_rad_s(samples: &[Sample], centre_nt: [f64; 3], half: usize) -> Vec<f64> {
+    let n = samples.len();
+    let dir = |s: &Sample| {
+        let v = [
+            s.raw[0] - centre_nt[0],
+            s.raw[1] - centre_nt[1],
+            s.raw[2] - centre_nt[2],
+        ];
+        let r = norm3(v);
+        [v[0] / r, v[1] / r, v[2] / r]
+    };
+    (0..n)
+        .step_by(half.max(1))
+        .map(|i| {
+            if i < half || i + half >= n {
+                return f64::NAN;
+            }
+            let (a, b) = (&samples[i - half], &samples[i + half]);
+            let dt = b.t - a.t;
+            let (da, db) = (dir(a), dir(b));
+            let cos = (da[0] * db[0] + da[1] * db[1] + da[2] * db[2]).clamp(-1.0, 1.0);
+            if dt > 0.0 { cos.acos() / dt } else { f64::NAN }
+        })
+        .collect()
+}
+
+fn median_finite(v: &[f64]) -> f64 {
+    let mut f: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if f.is_empty() {
+        return f64::NAN;
+    }
+    let mid = f.len() / 2;
+    *f.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
+fn median_abs(v: &[f64]) -> f64 {
+    let a: Vec<f64> = v.iter().map(|x| x.abs()).collect();
+    median_finite(&a)
+}
+
+fn warnings_for(r: &CalibReport, rough_field_nt: f64) -> Vec<String> {
+    let mut w = Vec::new();
+    let cov = 100.0 * r.coverage.fraction();
+    if cov < 70.0 {
+        w.push(format!(
+            "only {cov:.0} % of orientations covered: the fit extrapolates to the rest; spin again through the missing directions"
+        ));
+    }
+    let (up, down) = r.coverage.hemisphere_fractions();
+    if (up - down).abs() > 0.4 {
+        w.push(format!(
+            "one hemisphere is much better covered ({:.0} % against {:.0} %): turn the sensor upside down too",
+            100.0 * up.max(down),
+            100.0 * up.min(down)
+        ));
+    }
+    let left = r.samples_left_out();
+    if left * 10 > r.samples_total {
+        w.push(format!(
+            "{left} of {} samples were left out; see the reasons below",
+            r.samples_total
+        ));
+    }
+    if let Normalize::Field(f) = r.normalize
+        && (rough_field_nt / f - 1.0).abs() > 0.1
+    {
+        w.push(format!(
+            "the spin's own radius ({rough_field_nt:.0} nT) is {:.0} % off the expected field ({f:.0} nT): check the units and the place",
+            100.0 * (rough_field_nt / f - 1.0)
+        ));
+    }
+    if r.smear_s2 > 0.0 {
+        let bias = smear_bias_nt(r.smear_s2, r.median_rate_deg_s.to_radians(), r.field_nt);
+        if bias > 1.0 {
+            w.push(format!(
+                "the spin was fast for this sensor: about {bias:.1} nT of filter smear was compensated at the median rate of {:.0} °/s; spin more slowly for the best result",
+                r.median_rate_deg_s
+            ));
+        }
+    }
+    w
 }
 
 /// A live fit of the spin so far, from the accumulated moments.
@@ -192,19 +702,35 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
 pub struct LiveFit {
     pub correction: Correction,
     pub field_nt: f64,
-    /// RMS of |B| − field over the samples so far, nT.
+    /// RMS of |B| − field over the samples so far, nT (from the moments, to first order).
     pub residual_rms_nt: f64,
     pub samples: usize,
+    pub condition_number: f64,
 }
+
+/// The rate above which the live screen asks the surveyor to slow down, °/s: where the filter's
+/// smear would reach this many nT before compensation, and never above a steady hand's pace.
+const SLOWER_BIAS_NT: f64 = 10.0;
+const SLOWER_MAX_DEG_S: f64 = 180.0;
+/// The live centre estimate is trusted for the coverage picture until it moves this far
+/// (as a share of the field); then the picture is redrawn around the new centre.
+const RECENTRE_SHARE: f64 = 0.02;
 
 /// Feeds a spin a batch at a time; re-fits from moments without re-reading old samples.
 ///
 /// It also keeps the samples (a 60 s spin at 3 kHz is 180,000 of them) so that the final,
-/// refined fit of the review screen can run [`calibrate`] on them.
+/// refined fit of the review screen can run [`calibrate`] on them, and so that "add another
+/// spin" simply keeps feeding the same calibrator (united data).
 #[derive(Clone, Debug)]
 pub struct LiveCalibrator {
     options: CalibOptions,
     samples: Vec<Sample>,
+    moments: Moments,
+    coverage: SphereCoverage,
+    centre_nt: [f64; 3],
+    rate_deg_s: f64,
+    rate_hz: f64,
+    non_finite: usize,
 }
 
 impl LiveCalibrator {
@@ -212,37 +738,299 @@ impl LiveCalibrator {
         LiveCalibrator {
             options,
             samples: Vec::new(),
+            moments: Moments::new(),
+            coverage: SphereCoverage::default(),
+            centre_nt: [0.0; 3],
+            rate_deg_s: 0.0,
+            rate_hz: f64::NAN,
+            non_finite: 0,
         }
     }
+
     pub fn options(&self) -> &CalibOptions {
         &self.options
     }
-    /// Adds a batch of samples (non-finite ones are counted and skipped).
+
+    /// Adds a batch of samples; non-finite ones are counted and skipped.
     pub fn push(&mut self, batch: &[Sample]) {
-        self.samples.extend_from_slice(batch);
+        let good: Vec<Sample> = batch.iter().copied().filter(Sample::is_finite).collect();
+        self.non_finite += batch.len() - good.len();
+        let (Some(first), Some(last)) = (good.first(), good.last()) else {
+            return;
+        };
+        // Turn rate over the batch, smoothed: the gauge should not flicker.
+        let prev = self.samples.last().copied().unwrap_or(*first);
+        let dt = last.t - prev.t;
+        if dt > 0.0 {
+            let a = self.direction(prev.raw);
+            let b = self.direction(last.raw);
+            let cos = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]).clamp(-1.0, 1.0);
+            let now = cos.acos().to_degrees() / dt;
+            self.rate_deg_s = if self.samples.is_empty() {
+                now
+            } else {
+                0.7 * self.rate_deg_s + 0.3 * now
+            };
+            let n = good.len() as f64 + if self.samples.is_empty() { -1.0 } else { 0.0 };
+            if n > 0.0 {
+                self.rate_hz = n / dt;
+            }
+        }
+        for s in &good {
+            self.coverage.add(self.offset_from_centre(s.raw));
+        }
+        let raw: Vec<[f64; 3]> = good.iter().map(|s| s.raw).collect();
+        self.moments.add_batch(&raw);
+        self.samples.extend_from_slice(&good);
     }
+
+    fn offset_from_centre(&self, h: [f64; 3]) -> [f64; 3] {
+        [
+            h[0] - self.centre_nt[0],
+            h[1] - self.centre_nt[1],
+            h[2] - self.centre_nt[2],
+        ]
+    }
+
+    fn direction(&self, h: [f64; 3]) -> [f64; 3] {
+        let v = self.offset_from_centre(h);
+        let r = norm3(v).max(f64::MIN_POSITIVE);
+        [v[0] / r, v[1] / r, v[2] / r]
+    }
+
     /// All samples fed so far.
     pub fn samples(&self) -> &[Sample] {
         &self.samples
     }
-    /// Coverage of the sphere so far (directions relative to the current centre estimate).
+
+    /// Non-finite samples skipped so far.
+    pub fn non_finite(&self) -> usize {
+        self.non_finite
+    }
+
+    /// Coverage of the sphere so far (directions about the current centre estimate).
     pub fn coverage(&self) -> &SphereCoverage {
-        unimplemented!()
+        &self.coverage
     }
-    /// Angular rate over the last batch, °/s.
+
+    /// Smoothed angular rate over the last batches, °/s.
     pub fn angular_rate_deg_s(&self) -> f64 {
-        unimplemented!()
+        self.rate_deg_s
     }
-    /// The fastest rate the sensor's bandwidth and averaging allow without bias, °/s.
+
+    /// The fastest turn the sensor's bandwidth and averaging take without noticeable smear, °/s.
     pub fn rate_limit_deg_s(&self) -> f64 {
-        unimplemented!()
+        let rate_hz = if self.rate_hz.is_finite() {
+            self.rate_hz
+        } else {
+            1.0e3
+        };
+        let smear = smear_prior_s2(
+            self.options.bandwidth_hz,
+            self.options.filter_order,
+            self.options.internal_avg,
+            rate_hz,
+        );
+        let field = if norm3(self.centre_nt) > 0.0 || !self.samples.is_empty() {
+            self.samples
+                .last()
+                .map_or(45_000.0, |s| norm3(self.offset_from_centre(s.raw)))
+        } else {
+            45_000.0
+        };
+        rate_for_bias_rad_s(smear, SLOWER_BIAS_NT, field)
+            .to_degrees()
+            .min(SLOWER_MAX_DEG_S)
     }
-    /// Algebraic fit of everything so far (cheap: from the moments).
-    pub fn fit(&self) -> Result<LiveFit, CalibError> {
-        unimplemented!()
+
+    /// Algebraic fit of everything so far, from the moments (cheap: no sample is re-read unless
+    /// the centre moved enough to redraw the coverage picture).
+    pub fn fit(&mut self) -> Result<LiveFit, CalibError> {
+        if self.samples.len() < self.options.min_samples {
+            return Err(CalibError::TooFewSamples {
+                got: self.samples.len(),
+                need: self.options.min_samples,
+            });
+        }
+        let e = fit_ellipsoid(&self.moments)?;
+        let unit = e.unit_correction();
+        let field_nt = match self.options.normalize {
+            Normalize::Field(f) => f,
+            Normalize::Volume => e.equal_volume_radius_nt(),
+            Normalize::Rms => self.rms_radius_from_moments(e.centre_nt),
+        };
+        let residual_rms_nt = 0.5 * field_nt * self.unit_residual_rms(&e);
+        let moved = norm3([
+            e.centre_nt[0] - self.centre_nt[0],
+            e.centre_nt[1] - self.centre_nt[1],
+            e.centre_nt[2] - self.centre_nt[2],
+        ]);
+        if moved > RECENTRE_SHARE * field_nt {
+            self.centre_nt = e.centre_nt;
+            self.coverage.clear();
+            for i in 0..self.samples.len() {
+                let v = self.offset_from_centre(self.samples[i].raw);
+                self.coverage.add(v);
+            }
+        }
+        Ok(LiveFit {
+            correction: unit.scaled(field_nt),
+            field_nt,
+            residual_rms_nt,
+            samples: self.samples.len(),
+            condition_number: e.condition_number,
+        })
     }
+
+    /// sqrt(mean |h − b|²) from the moments, nT.
+    fn rms_radius_from_moments(&self, b: [f64; 3]) -> f64 {
+        let Some(f) = self.moments.frame() else {
+            return f64::NAN;
+        };
+        let m = self.moments.reframed(super::moments::Frame {
+            centre_nt: b,
+            scale_nt: f.scale_nt,
+        });
+        let n = m.count();
+        let i = super::moments::index_of;
+        let ss = m.sum(i(2, 0, 0)) + m.sum(i(0, 2, 0)) + m.sum(i(0, 0, 2));
+        f.scale_nt * (ss / n).max(0.0).sqrt()
+    }
+
+    /// RMS of q = |M (h − b)|² − 1 over the samples, exactly, from the degree-4 moments.
+    fn unit_residual_rms(&self, e: &Ellipsoid) -> f64 {
+        let Some(f) = self.moments.frame() else {
+            return f64::NAN;
+        };
+        let frame = super::moments::Frame {
+            centre_nt: e.centre_nt,
+            scale_nt: f.scale_nt,
+        };
+        let m = self.moments.reframed(frame);
+        let q = e.shape * (f.scale_nt * f.scale_nt);
+        // q(u) = uᵀ Q u − 1 in the frame centred on b: coefficients on monomials of degree ≤ 2.
+        let terms: [([u8; 3], f64); 7] = [
+            ([0, 0, 0], -1.0),
+            ([2, 0, 0], q[(0, 0)]),
+            ([0, 2, 0], q[(1, 1)]),
+            ([0, 0, 2], q[(2, 2)]),
+            ([1, 1, 0], 2.0 * q[(0, 1)]),
+            ([1, 0, 1], 2.0 * q[(0, 2)]),
+            ([0, 1, 1], 2.0 * q[(1, 2)]),
+        ];
+        let mut ss = 0.0;
+        for (ea, ca) in &terms {
+            for (eb, cb) in &terms {
+                ss += ca
+                    * cb
+                    * m.sum(super::moments::index_of(
+                        ea[0] + eb[0],
+                        ea[1] + eb[1],
+                        ea[2] + eb[2],
+                    ));
+            }
+        }
+        (ss / m.count()).max(0.0).sqrt()
+    }
+
     /// The full offline fit (refinement and dynamics) of everything so far.
     pub fn finish(&self) -> Result<CalibReport, CalibError> {
         calibrate(&self.samples, &self.options)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn circle_spin(n: usize) -> Vec<Sample> {
+        // A spiral over the whole sphere of an offset, slightly squashed sensor.
+        (0..n)
+            .map(|i| {
+                let t = i as f64 / 100.0;
+                let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+                let r = (1.0 - z * z).sqrt();
+                let phi = i as f64 * 0.3;
+                let h = [
+                    45_000.0 * r * phi.cos(),
+                    45_000.0 * r * phi.sin(),
+                    45_000.0 * z,
+                ];
+                Sample::new(t, [1.004 * h[0] + 120.0, 0.997 * h[1] - 40.0, h[2] + 75.0])
+            })
+            .collect()
+    }
+
+    #[test]
+    fn live_fit_in_batches_matches_the_offline_algebraic_fit() {
+        let s = circle_spin(6000);
+        let opts = CalibOptions {
+            dynamics: false,
+            refine: false,
+            ..CalibOptions::default()
+        };
+        let mut live = LiveCalibrator::new(opts.clone());
+        for chunk in s.chunks(137) {
+            live.push(chunk);
+        }
+        let fit = live.fit().unwrap();
+        let offline = calibrate(&s, &opts).unwrap();
+        for k in 0..3 {
+            assert!((fit.correction.offset_nt[k] - offline.correction.offset_nt[k]).abs() < 1e-6);
+        }
+        assert!(fit.residual_rms_nt < 1e-3, "{}", fit.residual_rms_nt);
+        assert!(
+            live.coverage().fraction() > 0.9,
+            "{}",
+            live.coverage().fraction()
+        );
+        assert!(live.angular_rate_deg_s() > 0.0);
+        assert_eq!(live.samples().len(), 6000);
+        assert!(live.finish().is_ok());
+    }
+
+    #[test]
+    fn live_residual_reports_noise() {
+        let mut s = circle_spin(6000);
+        for (i, x) in s.iter_mut().enumerate() {
+            x.raw[0] += if i % 2 == 0 { 1.0 } else { -1.0 };
+        }
+        let mut live = LiveCalibrator::new(CalibOptions::default());
+        live.push(&s);
+        let fit = live.fit().unwrap();
+        // ±1 nT on one axis: about 0.58 nT rms along the field direction.
+        assert!(
+            fit.residual_rms_nt > 0.3 && fit.residual_rms_nt < 0.9,
+            "{}",
+            fit.residual_rms_nt
+        );
+    }
+
+    #[test]
+    fn too_early_to_fit_says_so() {
+        let mut live = LiveCalibrator::new(CalibOptions::default());
+        live.push(&circle_spin(6000)[..10]);
+        assert!(matches!(
+            live.fit(),
+            Err(CalibError::TooFewSamples { got: 10, .. })
+        ));
+        live.push(&[Sample::new(1.0, [f64::NAN; 3])]);
+        assert_eq!(live.non_finite(), 1);
+    }
+
+    #[test]
+    fn narrow_band_sensor_has_a_rate_limit() {
+        let opts = CalibOptions {
+            bandwidth_hz: Some(5.0),
+            ..CalibOptions::default()
+        };
+        let live = LiveCalibrator::new(opts);
+        let lim = live.rate_limit_deg_s();
+        assert!(lim > 10.0 && lim < 180.0, "{lim}");
+        let wide = LiveCalibrator::new(CalibOptions {
+            bandwidth_hz: Some(1000.0),
+            ..CalibOptions::default()
+        });
+        assert_eq!(wide.rate_limit_deg_s(), 180.0);
     }
 }

@@ -6,12 +6,7 @@
 //! the sensor a height.
 
 use super::error::{SimError, check_non_negative, check_positive};
-use world_magnetic_model::GeomagneticField;
-use world_magnetic_model::time::{Date, Month};
-use world_magnetic_model::uom::si::angle::degree;
-use world_magnetic_model::uom::si::f32::{Angle, Length};
-use world_magnetic_model::uom::si::length::meter;
-use world_magnetic_model::uom::si::magnetic_flux_density::nanotesla;
+use crate::calib::field::{parse_date, wmm_field};
 
 /// µ0 / 4π in nT·m³ / (A·m²): a 1 A·m² dipole gives 100 nT at 1 m on its equator.
 const MU0_OVER_4PI_NT_M3_PER_AM2: f64 = 100.0;
@@ -72,22 +67,15 @@ impl EarthField {
     }
 
     /// The World Magnetic Model's main field at a place (degrees) and date (`YYYY-MM-DD`), at
-    /// the WGS 84 ellipsoid's surface.
+    /// the WGS 84 ellipsoid's surface (through the calibration's own WMM lookup).
     pub fn from_wmm(latitude_deg: f64, longitude_deg: f64, date: &str) -> Result<Self, SimError> {
-        let date = parse_date(date)?;
-        let field = GeomagneticField::new(
-            Length::new::<meter>(0.0),
-            Angle::new::<degree>(latitude_deg as f32),
-            Angle::new::<degree>(longitude_deg as f32),
-            date,
-        )
-        .map_err(|e| SimError::Wmm(e.to_string()))?;
-        let north = field.x().get::<nanotesla>() as f64;
-        let east = field.y().get::<nanotesla>() as f64;
-        let down = field.z().get::<nanotesla>() as f64;
-        Ok(EarthField {
-            vector_nt: [east, north, -down],
-        })
+        let date = parse_date(date).map_err(|reason| SimError::invalid("date", reason))?;
+        let f = wmm_field(latitude_deg, longitude_deg, date).map_err(SimError::Wmm)?;
+        Ok(Self::from_elements(
+            f.total_nt,
+            f.inclination_deg,
+            f.declination_deg,
+        ))
     }
 
     pub fn total_nt(&self) -> f64 {
@@ -114,21 +102,6 @@ impl EarthField {
     pub fn declination_deg(&self) -> f64 {
         self.vector_nt[0].atan2(self.vector_nt[1]).to_degrees()
     }
-}
-
-/// Parses `YYYY-MM-DD`.
-fn parse_date(text: &str) -> Result<Date, SimError> {
-    let bad = || SimError::invalid("date", format!("'{text}' is not a date like 2026-06-30"));
-    let mut parts = text.trim().split('-');
-    let (Some(y), Some(m), Some(d), None) = (parts.next(), parts.next(), parts.next(), parts.next())
-    else {
-        return Err(bad());
-    };
-    let year: i32 = y.parse().map_err(|_| bad())?;
-    let month: u8 = m.parse().map_err(|_| bad())?;
-    let day: u8 = d.parse().map_err(|_| bad())?;
-    let month = Month::try_from(month).map_err(|_| bad())?;
-    Date::from_calendar_date(year, month, day).map_err(|_| bad())
 }
 
 /// Buried iron as a point dipole, magnetised (induced) along the Earth field.
