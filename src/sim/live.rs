@@ -148,7 +148,8 @@ impl LiveSim {
             start,
             plan.wobble_deg,
             stream_rng(config.seed, STREAM_MOTION),
-        );
+        )
+        .with_spin_reference(config.field.direction());
         let sim = Simulator::new(&sensor, &chain, field, motion, config.seed, false);
         Ok(LiveSim {
             sim,

@@ -22,6 +22,10 @@ const IDLE_PAUSE_S: f64 = 0.5;
 const READY_TURN_RATE_RAD_S: f64 = PI / 2.0;
 /// Shortest spin segment, s (a hand does not flick the sensor).
 const MIN_SPIN_SEGMENT_S: f64 = 0.3;
+/// Candidate orientations a spinning hand chooses its next way-point from.
+const SPIN_CANDIDATES: usize = 6;
+/// Way-points the hand remembers when it looks for directions not yet visited.
+const SPIN_MEMORY: usize = 24;
 /// Time constant with which the hand's wobble fades in and out, s.
 const WOBBLE_FADE_S: f64 = 0.5;
 /// Ticks between re-normalisations of the wobble's phasors (they drift by ~1e-16 a step).
@@ -396,6 +400,11 @@ pub struct Motion {
     tail: Tail,
     rng: SmallRng,
     wobble: Wobble,
+    /// World direction whose image in the sensor frame a spin spreads over the sphere (the
+    /// Earth field's: what a calibration needs covered).
+    spin_reference: Vector3<f64>,
+    /// That direction in the sensor frame at the latest spin way-points.
+    visited: VecDeque<Vector3<f64>>,
 }
 
 impl Motion {
@@ -423,13 +432,35 @@ impl Motion {
             tail: Tail::Hold(OrientationState::Static),
             rng,
             wobble,
+            spin_reference: -Vector3::z(),
+            visited: VecDeque::new(),
         }
     }
 
-    /// A hand spin from a random orientation at a mean angular rate.
-    pub fn spin(analog_rate_hz: f64, spin_rate_deg_s: f64, mut rng: SmallRng) -> Motion {
+    /// Sets the world direction a spin spreads over the sphere (the Earth field's direction).
+    pub fn with_spin_reference(mut self, direction_world: [f64; 3]) -> Motion {
+        self.set_spin_reference(direction_world);
+        self
+    }
+
+    pub fn set_spin_reference(&mut self, direction_world: [f64; 3]) {
+        let v = Vector3::from(direction_world);
+        if v.norm() > 0.0 {
+            self.spin_reference = v.normalize();
+        }
+    }
+
+    /// A hand spin from a random orientation at a mean angular rate, spreading the image of
+    /// `reference_world` (the Earth field's direction) over the sensor's sphere.
+    pub fn spin(
+        analog_rate_hz: f64,
+        spin_rate_deg_s: f64,
+        reference_world: [f64; 3],
+        mut rng: SmallRng,
+    ) -> Motion {
         let start = random_orientation(&mut rng);
-        let mut m = Motion::resting(analog_rate_hz, start, [0.0; 3], 0.0, rng);
+        let mut m = Motion::resting(analog_rate_hz, start, [0.0; 3], 0.0, rng)
+            .with_spin_reference(reference_world);
         m.queue.clear();
         m.tail = Tail::Spin(spin_rate_deg_s.to_radians());
         m.extend_spin(0.0, start, [0.0; 3]);
@@ -554,12 +585,36 @@ impl Motion {
         }
     }
 
-    /// Appends one spin segment to a new random orientation.
+    /// Appends one spin segment to a new way-point. Like a person who tries to cover every
+    /// orientation, the hand picks, of a few random orientations, the one that takes the
+    /// field's direction (in the sensor frame) farthest from where it has recently been.
     fn extend_spin(&mut self, t0_s: f64, q0: UnitQuaternion<f64>, p: [f64; 3]) {
         let Tail::Spin(rate_rad_s) = self.tail else {
             return;
         };
-        let q1 = random_orientation(&mut self.rng);
+        let image = |q: &UnitQuaternion<f64>, r: &Vector3<f64>| q.inverse_transform_vector(r);
+        if self.visited.is_empty() {
+            self.visited.push_back(image(&q0, &self.spin_reference));
+        }
+        let mut best = (f64::NEG_INFINITY, q0);
+        for _ in 0..SPIN_CANDIDATES {
+            let q = random_orientation(&mut self.rng);
+            let d = image(&q, &self.spin_reference);
+            let nearest = self
+                .visited
+                .iter()
+                .map(|v| v.dot(&d))
+                .fold(f64::NEG_INFINITY, f64::max);
+            // Smaller cosine to the nearest visited direction = farther from all of them.
+            if -nearest > best.0 {
+                best = (-nearest, q);
+            }
+        }
+        let q1 = best.1;
+        self.visited.push_back(image(&q1, &self.spin_reference));
+        if self.visited.len() > SPIN_MEMORY {
+            self.visited.pop_front();
+        }
         let angle = q0.angle_to(&q1);
         let duration = (angle / rate_rad_s).max(MIN_SPIN_SEGMENT_S);
         self.queue.push_back(Segment::turn(
@@ -731,7 +786,7 @@ mod tests {
     #[test]
     fn spin_has_the_mean_rate_and_a_continuous_angular_velocity() {
         let rate_hz = 1000.0;
-        let mut m = Motion::spin(rate_hz, 36.0, rng());
+        let mut m = Motion::spin(rate_hz, 36.0, [0.0, 0.5, -0.866], rng());
         let mut prev = m.next_pose().orientation;
         let mut total = 0.0;
         let mut prev_rate = 0.0;

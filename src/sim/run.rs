@@ -83,14 +83,19 @@ impl MotionPlan {
     }
 
     /// The motion and the run's duration.
-    fn build(&self, analog_rate_hz: f64, seed: u64) -> (Motion, f64) {
+    fn build(&self, analog_rate_hz: f64, field: &FieldModel, seed: u64) -> (Motion, f64) {
         let rng = stream_rng(seed, STREAM_MOTION);
         match self {
             MotionPlan::Spin {
                 duration_s,
                 spin_rate_deg_s,
             } => (
-                Motion::spin(analog_rate_hz, *spin_rate_deg_s, rng),
+                Motion::spin(
+                    analog_rate_hz,
+                    *spin_rate_deg_s,
+                    field.earth.direction(),
+                    rng,
+                ),
                 *duration_s,
             ),
             MotionPlan::Static { duration_s, holds } => (
@@ -132,7 +137,8 @@ impl Scenario {
     /// The simulator of this scenario and the time its run ends.
     pub fn simulator(&self) -> Result<(Simulator, f64), SimError> {
         self.validate()?;
-        let (motion, duration_s) = self.motion.build(self.chain.analog_rate_hz, self.seed);
+        let (motion, duration_s) = self.motion
+            .build(self.chain.analog_rate_hz, &self.field, self.seed);
         let sim = Simulator::new(
             &self.sensor,
             &self.chain,

@@ -84,7 +84,7 @@ pub fn study_cases(quick: bool) -> Vec<StudyCase> {
     let spin_rates: &[f64] = if quick {
         &[36.0, 180.0]
     } else {
-        &[18.0, 36.0, 90.0, 180.0, 360.0]
+        &[36.0, 90.0, 180.0, 360.0]
     };
     for &rate in spin_rates {
         cases.push(StudyCase {
@@ -114,7 +114,8 @@ pub fn study_cases(quick: bool) -> Vec<StudyCase> {
             });
         }
     }
-    for duration in [20.0, 60.0, 120.0] {
+    // Below ~40 s at 36 °/s a spin covers too little of the sphere for any fit.
+    for duration in [40.0, 60.0, 120.0] {
         cases.push(StudyCase {
             duration_s: duration,
             ..base("duration", 30.0, 1)
