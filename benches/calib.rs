@@ -44,6 +44,39 @@ fn best_of<F: FnMut() -> f64>(runs: usize, mut f: F) -> f64 {
     (0..runs).map(|_| f()).fold(f64::INFINITY, f64::min)
 }
 
+/// CPU seconds (user + system) of all waited-for children so far, from /proc/self/stat
+/// (USER_HZ is 100 on Linux). On a shared machine this is steadier than the wall clock.
+fn children_cpu_s() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the parenthesised command name; cutime and cstime are fields 16 and 17.
+    let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r) else {
+        return f64::NAN;
+    };
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| {
+        f.get(i)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+    };
+    (tick(13) + tick(14)) / 100.0
+}
+
+/// Best wall time and best CPU time of `runs` runs of a child process.
+fn best_child<F: FnMut()>(runs: usize, mut f: F) -> (f64, f64) {
+    let mut wall = f64::INFINITY;
+    let mut cpu = f64::INFINITY;
+    for _ in 0..runs {
+        let c0 = children_cpu_s();
+        let t = Instant::now();
+        f();
+        wall = wall.min(t.elapsed().as_secs_f64());
+        cpu = cpu.min(children_cpu_s() - c0);
+    }
+    (wall, cpu)
+}
+
 fn bench_accumulate_and_fit() {
     let n = 10_000_000;
     let samples = spin(n, 1);
@@ -101,8 +134,7 @@ fn bench_calibrate_vs_numpy() {
     let mb = std::fs::metadata(&csv).map_or(0.0, |m| m.len() as f64 / 1e6);
     let out = dir.join("cal.toml");
     let fluxmap = env!("CARGO_BIN_EXE_fluxmap");
-    let ours = best_of(3, || {
-        let t = Instant::now();
+    let (ours, ours_cpu) = best_child(3, || {
         let st = Command::new(fluxmap)
             .args(["calibrate", "--sensor", "mag649", "-o"])
             .arg(&out)
@@ -114,10 +146,9 @@ fn bench_calibrate_vs_numpy() {
             "{}",
             String::from_utf8_lossy(&st.stderr)
         );
-        t.elapsed().as_secs_f64()
     });
     println!(
-        "fluxmap calibrate end to end, 2 M rows ({mb:.0} MB): {ours:.3} s ({:.0} MB/s)",
+        "fluxmap calibrate end to end, 2 M rows ({mb:.0} MB): {ours:.3} s wall ({:.0} MB/s), {ours_cpu:.2} s CPU",
         mb / ours
     );
     if !python_with_numpy_pandas() {
@@ -125,21 +156,23 @@ fn bench_calibrate_vs_numpy() {
         return;
     }
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/ellipsoid_fit.py");
-    let theirs = best_of(3, || {
-        let t = Instant::now();
+    let (theirs, theirs_cpu) = best_child(3, || {
         let o = Command::new("python3")
             .arg(script)
             .arg(&csv)
             .output()
             .expect("python3");
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        t.elapsed().as_secs_f64()
     });
     println!(
-        "pandas read_csv + numpy lstsq ellipsoid fit, same file: {theirs:.3} s ({:.0} MB/s)",
+        "pandas read_csv + numpy lstsq ellipsoid fit, same file: {theirs:.3} s wall ({:.0} MB/s), {theirs_cpu:.2} s CPU",
         mb / theirs
     );
-    println!("ratio: fluxmap is {:.1}× faster (goal ≥ 5×)", theirs / ours);
+    println!(
+        "ratio: fluxmap is {:.1}x faster by the wall clock, {:.1}x by CPU time (goal: 5x)",
+        theirs / ours,
+        theirs_cpu / ours_cpu
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

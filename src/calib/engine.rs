@@ -381,7 +381,11 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         });
     }
 
-    let used_times: Vec<f64> = used.iter().map(|s| s.t).collect();
+    let used_times: Vec<f64> = if used.len() == times.len() {
+        times
+    } else {
+        used.iter().map(|s| s.t).collect()
+    };
     let raw_mag: Vec<f64> = map_each(&used, Sample::magnitude_nt);
     let cor_mag: Vec<f64> = map_each(&used, |s| correction.magnitude_nt(s.raw));
     // Before and after are independent: one core each.

@@ -68,8 +68,11 @@ pub fn window_len(times: &[f64], window_s: f64) -> usize {
 
 /// Median time between consecutive samples, s (robust to gaps and a few bad stamps).
 pub fn median_spacing_s(times: &[f64]) -> f64 {
+    // A long recording is sampled: 100,000 spacings fix the median well enough.
+    let stride = times.len().div_ceil(100_000).max(1);
     let mut d: Vec<f64> = times
         .windows(2)
+        .step_by(stride)
         .map(|w| w[1] - w[0])
         .filter(|d| d.is_finite() && *d > 0.0)
         .collect();
@@ -131,7 +134,14 @@ impl Histogram {
     /// `bins` equal bins spanning the central 99.8 % of `values` (the tails go in the end bins).
     pub fn of(values: &[f64], bins: usize) -> Histogram {
         let bins = bins.max(1);
-        let mut finite: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
+        // The edges come from a thinned copy of a long series; every value is still counted.
+        let stride = values.len().div_ceil(200_000).max(1);
+        let mut finite: Vec<f64> = values
+            .iter()
+            .step_by(stride)
+            .copied()
+            .filter(|v| v.is_finite())
+            .collect();
         if finite.is_empty() {
             return Histogram::default();
         }

@@ -104,6 +104,9 @@ pub fn compare_strategies(
 /// Spins joined end to end; each later spin's clock continues after the one before, with a gap
 /// of a second so derivatives never run across the join.
 pub fn unite(spins: &[Vec<Sample>]) -> Vec<Sample> {
+    if let [one] = spins {
+        return one.clone();
+    }
     let mut out: Vec<Sample> = Vec::with_capacity(spins.iter().map(Vec::len).sum());
     let mut offset = 0.0;
     for spin in spins {

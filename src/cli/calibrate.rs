@@ -102,7 +102,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for f in &args.files {
         spins.push(read_reporting(f, &read)?.samples);
     }
-    let samples = unite(&spins);
+    let samples = match spins.len() {
+        1 => spins.pop().unwrap_or_default(),
+        _ => unite(&spins),
+    };
     let mut options = CalibOptions::for_profile(&profile);
     options.normalize = normalize;
     options.window_s = args.window;

@@ -228,65 +228,70 @@ fn fast_decimal(s: &[u8]) -> Option<f64> {
         1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
         1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
     ];
+    let n = s.len();
     let (neg, mut i) = match s.first()? {
         b'-' => (true, 1),
         b'+' => (false, 1),
         _ => (false, 0),
     };
     let mut mantissa: u64 = 0;
-    let mut digits = 0u32;
-    let mut frac_digits = 0i32;
-    let mut seen_point = false;
-    let mut any = false;
-    while i < s.len() {
-        let c = s[i];
-        match c {
-            b'0'..=b'9' => {
-                any = true;
-                if mantissa == 0 && c == b'0' {
-                    // Leading zeros are not significant.
-                } else {
-                    digits += 1;
-                    if digits > 15 {
-                        return None;
-                    }
-                }
-                mantissa = mantissa * 10 + u64::from(c - b'0');
-                if seen_point {
-                    frac_digits += 1;
-                }
-            }
-            b'.' if !seen_point => seen_point = true,
-            b'e' | b'E' => break,
-            _ => return None,
-        }
+    let int_start = i;
+    while i < n && s[i].is_ascii_digit() {
+        mantissa = mantissa
+            .wrapping_mul(10)
+            .wrapping_add(u64::from(s[i] - b'0'));
         i += 1;
     }
-    if !any {
+    let mut digits = i - int_start;
+    let mut frac_digits = 0usize;
+    if i < n && s[i] == b'.' {
+        i += 1;
+        let frac_start = i;
+        while i < n && s[i].is_ascii_digit() {
+            mantissa = mantissa
+                .wrapping_mul(10)
+                .wrapping_add(u64::from(s[i] - b'0'));
+            i += 1;
+        }
+        frac_digits = i - frac_start;
+        digits += frac_digits;
+    }
+    // 19 digits cannot overflow a u64; beyond 2^53 the mantissa is not exact in an f64.
+    if digits == 0 || digits > 19 || mantissa > (1u64 << 53) {
         return None;
     }
-    let mut exp: i32 = 0;
-    if i < s.len() {
-        i += 1; // the 'e'
-        let (eneg, start) = match s.get(i) {
-            Some(b'-') => (true, i + 1),
-            Some(b'+') => (false, i + 1),
-            _ => (false, i),
-        };
-        if start >= s.len() || s.len() - start > 3 {
+    let mut exp: i64 = 0;
+    if i < n {
+        if s[i] != b'e' && s[i] != b'E' {
             return None;
         }
-        for &c in &s[start..] {
-            if !c.is_ascii_digit() {
+        i += 1;
+        let eneg = match s.get(i) {
+            Some(b'-') => {
+                i += 1;
+                true
+            }
+            Some(b'+') => {
+                i += 1;
+                false
+            }
+            _ => false,
+        };
+        if i >= n || n - i > 3 {
+            return None;
+        }
+        while i < n {
+            if !s[i].is_ascii_digit() {
                 return None;
             }
-            exp = exp * 10 + i32::from(c - b'0');
+            exp = exp * 10 + i64::from(s[i] - b'0');
+            i += 1;
         }
         if eneg {
             exp = -exp;
         }
     }
-    let e = exp - frac_digits;
+    let e = exp - frac_digits as i64;
     let m = mantissa as f64;
     let v = if e >= 0 {
         m * *POW10.get(e as usize)?
@@ -546,10 +551,12 @@ fn parse_rows(bytes: &[u8], layout: &Layout, factor: f64) -> Recording {
                 .collect()
         })
     };
+    let total: usize = parts.iter().map(|(r, _)| r.samples.len()).sum();
     let mut parts = parts.into_iter();
     let Some((mut out, mut lines)) = parts.next() else {
         return Recording::default();
     };
+    out.samples.reserve_exact(total - out.samples.len());
     let first_line = layout.first_line;
     out.bad_rows.iter_mut().for_each(|b| b.line += first_line);
     for (p, n) in parts {
@@ -585,44 +592,99 @@ fn parse_chunk(chunk: &[u8], layout: &Layout, factor: f64) -> (Recording, usize)
         + 1;
     let mut fields: Vec<&[u8]> = Vec::with_capacity(8);
     let mut lines = 0;
-    for (i, (_, line)) in lines_with_offsets(chunk).enumerate() {
-        let line_no = i;
-        lines = i + 1;
-        let t = line.trim_ascii();
-        if t.is_empty() || t.starts_with(b"#") || t.starts_with(b"***") {
-            continue;
-        }
-        split_into(line, layout.separator, &mut fields);
-        if fields.len() < needed {
-            rec.bad_rows.push(BadRow {
-                line: line_no,
-                reason: format!("expected at least {needed} columns, found {}", fields.len()),
-            });
-            continue;
-        }
-        match parse_row(&fields, layout, factor) {
-            Ok(s) => {
-                if let Some(mc) = layout.marker
-                    && let Some(label) = fields.get(mc)
-                {
-                    let label = label.trim_ascii();
-                    if !label.is_empty() {
-                        rec.markers.push(Marker {
-                            t: s.t,
-                            index: rec.samples.len(),
-                            label: String::from_utf8_lossy(label).into_owned(),
-                        });
-                    }
+    match layout.separator {
+        Separator::Byte(sep) => {
+            // One pass over the bytes finds both the lines and their fields.
+            let mut line_start = 0;
+            let mut field_start = 0;
+            for (i, &c) in chunk.iter().enumerate() {
+                if c == sep {
+                    fields.push(&chunk[field_start..i]);
+                    field_start = i + 1;
+                } else if c == b'\n' {
+                    fields.push(&chunk[field_start..i]);
+                    take_row(
+                        &chunk[line_start..i],
+                        &fields,
+                        lines,
+                        needed,
+                        layout,
+                        factor,
+                        &mut rec,
+                    );
+                    fields.clear();
+                    lines += 1;
+                    line_start = i + 1;
+                    field_start = i + 1;
                 }
-                rec.samples.push(s);
             }
-            Err(reason) => rec.bad_rows.push(BadRow {
-                line: line_no,
-                reason,
-            }),
+            if line_start < chunk.len() {
+                fields.push(&chunk[field_start..]);
+                take_row(
+                    &chunk[line_start..],
+                    &fields,
+                    lines,
+                    needed,
+                    layout,
+                    factor,
+                    &mut rec,
+                );
+                lines += 1;
+            }
+        }
+        Separator::Whitespace => {
+            for (_, line) in lines_with_offsets(chunk) {
+                split_into(line, layout.separator, &mut fields);
+                take_row(line, &fields, lines, needed, layout, factor, &mut rec);
+                lines += 1;
+            }
         }
     }
     (rec, lines)
+}
+
+/// Takes one split line into the recording: a sample (and its marker), or a bad row.
+fn take_row(
+    line: &[u8],
+    fields: &[&[u8]],
+    line_no: usize,
+    needed: usize,
+    layout: &Layout,
+    factor: f64,
+    rec: &mut Recording,
+) {
+    let t = line.trim_ascii();
+    if t.is_empty() || t.starts_with(b"#") || t.starts_with(b"***") {
+        return;
+    }
+    if fields.len() < needed {
+        rec.bad_rows.push(BadRow {
+            line: line_no,
+            reason: format!("expected at least {needed} columns, found {}", fields.len()),
+        });
+        return;
+    }
+    match parse_row(fields, layout, factor) {
+        Ok(s) => {
+            if let Some(mc) = layout.marker
+                && let Some(label) = fields.get(mc)
+            {
+                let label = label.trim_ascii();
+                if !label.is_empty() {
+                    rec.markers.push(Marker {
+                        t: s.t,
+                        index: rec.samples.len(),
+                        label: String::from_utf8_lossy(label).into_owned(),
+                    });
+                }
+            }
+            rec.samples.push(s);
+        }
+        Err(reason) => rec.bad_rows.push(BadRow {
+            line: line_no,
+            reason,
+        }),
+    }
 }
 
 fn parse_row(fields: &[&[u8]], layout: &Layout, factor: f64) -> Result<Sample, String> {
