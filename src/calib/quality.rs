@@ -101,6 +101,27 @@ pub fn moving_average(values: &[f64], len: usize) -> Vec<f64> {
     out
 }
 
+/// Centred moving average of the same length (the window shrinks at the ends).
+pub fn moving_average_centred(values: &[f64], len: usize) -> Vec<f64> {
+    let n = values.len();
+    if len <= 1 || n == 0 {
+        return values.to_vec();
+    }
+    let half = len / 2;
+    let base = values[0];
+    let mut prefix = vec![0.0; n + 1];
+    for i in 0..n {
+        prefix[i + 1] = prefix[i] + (values[i] - base);
+    }
+    (0..n)
+        .map(|i| {
+            let lo = i.saturating_sub(half);
+            let hi = (i + half + 1).min(n);
+            base + (prefix[hi] - prefix[lo]) / (hi - lo) as f64
+        })
+        .collect()
+}
+
 impl Quality {
     /// Quality of a |B| series; `times` set the moving-average window length.
     pub fn of_magnitudes(magnitudes_nt: &[f64], times: &[f64], window_s: f64) -> Quality {
@@ -193,6 +214,14 @@ mod tests {
         let a = moving_average(&v, 3);
         assert_eq!(a.len(), 8);
         assert!((a[0] - 1.0).abs() < 1e-12 && (a[7] - 8.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn centred_average_keeps_length_and_a_constant() {
+        let v = vec![5.0; 10];
+        assert_eq!(moving_average_centred(&v, 3), v);
+        let r: Vec<f64> = (0..5).map(|i| i as f64).collect();
+        assert_eq!(moving_average_centred(&r, 3), vec![0.5, 1.0, 2.0, 3.0, 3.5]);
     }
 
     #[test]

@@ -89,18 +89,21 @@ fn normalisation(args: &Args) -> anyhow::Result<Normalize> {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    if !(args.window.is_finite() && args.window >= 0.0) {
-        bail!(
-            "--window must be zero or a positive number of seconds, got {}",
-            args.window
-        );
-    }
+    super::common::check_window(args.window)?;
     let profile = resolve_sensor(&args.sensor)?;
     let read = args.input.read_options(&profile)?;
     let normalize = normalisation(&args)?;
     let mut spins = Vec::new();
     for f in &args.files {
-        spins.push(read_reporting(f, &read)?.samples);
+        let rec = read_reporting(f, &read)?;
+        if !rec.has_time {
+            eprintln!(
+                "note: {} has no time column: rows were stamped at {} Hz (set --rate); the turn rate and the averaged figures assume it",
+                f.display(),
+                read.rate_hz.unwrap_or(1.0)
+            );
+        }
+        spins.push(rec.samples);
     }
     let samples = match spins.len() {
         1 => spins.pop().unwrap_or_default(),

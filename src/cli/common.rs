@@ -81,3 +81,11 @@ pub fn read_calibration(path: &Path) -> anyhow::Result<crate::calib::Calibration
     crate::calib::Calibration::from_toml_str(&text, &path.display().to_string())
         .map_err(anyhow::Error::msg)
 }
+
+/// Checks a `--window` value (zero means no averaging).
+pub fn check_window(window_s: f64) -> anyhow::Result<()> {
+    if !(window_s.is_finite() && window_s >= 0.0) {
+        anyhow::bail!("--window must be zero or a positive number of seconds, got {window_s}");
+    }
+    Ok(())
+}

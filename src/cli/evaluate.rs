@@ -41,12 +41,7 @@ fn quality_json(q: &Quality) -> serde_json::Value {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    if !(args.window.is_finite() && args.window >= 0.0) {
-        bail!(
-            "--window must be zero or a positive number of seconds, got {}",
-            args.window
-        );
-    }
+    super::common::check_window(args.window)?;
     let profile = resolve_sensor(&args.sensor)?;
     let read = args.input.read_options(&profile)?;
     let mut recs = Vec::new();

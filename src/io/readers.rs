@@ -320,6 +320,29 @@ fn wanted_names(options: &ReadOptions) -> [String; 3] {
         .unwrap_or_else(|| ["x".into(), "y".into(), "z".into()])
 }
 
+/// Indices of the named x, y, z columns in a header line, or an error naming the missing one.
+fn map_columns(
+    header: &[String],
+    names: &[String; 3],
+    path: &str,
+    line: usize,
+    hint: &str,
+) -> Result<[usize; 3], ReadError> {
+    let mut xyz = [0usize; 3];
+    for (slot, n) in xyz.iter_mut().zip(names) {
+        *slot = find_column(header, n).ok_or_else(|| {
+            format_err(
+                path,
+                format!(
+                    "line {line}: no column '{n}' (columns: {}){hint}",
+                    header.join(",")
+                ),
+            )
+        })?;
+    }
+    Ok(xyz)
+}
+
 fn find_column(header: &[String], name: &str) -> Option<usize> {
     let n = name.trim().to_ascii_lowercase();
     header.iter().position(|h| *h == n)
@@ -373,19 +396,13 @@ fn csv_layout(bytes: &[u8], options: &ReadOptions, path: &str) -> Result<Layout,
         .iter()
         .map(|f| String::from_utf8_lossy(f.trim_ascii()).to_ascii_lowercase())
         .collect();
-    let mut xyz = [0usize; 3];
-    for (k, n) in names.iter().enumerate() {
-        xyz[k] = find_column(&header, n).ok_or_else(|| {
-            format_err(
-                path,
-                format!(
-                    "line {}: no column '{n}' in the header (columns: {}); use --columns to pick others",
-                    line_idx + 1,
-                    header.join(",")
-                ),
-            )
-        })?;
-    }
+    let xyz = map_columns(
+        &header,
+        &names,
+        path,
+        line_idx + 1,
+        "; use --columns to pick others",
+    )?;
     let time = ["t", "time", "time_s", "t_s"]
         .iter()
         .find_map(|n| find_column(&header, n));
@@ -454,20 +471,7 @@ fn lvm_layout(bytes: &[u8], options: &ReadOptions, path: &str) -> Result<Layout,
         .collect();
     let names = wanted_names(options);
     let xyz = if let Some(cols) = &options.columns {
-        let mut xyz = [0usize; 3];
-        for (k, n) in cols.iter().enumerate() {
-            xyz[k] = find_column(&header, n).ok_or_else(|| {
-                format_err(
-                    path,
-                    format!(
-                        "line {}: no channel '{n}' (channels: {})",
-                        idx + 1,
-                        header.join(", ")
-                    ),
-                )
-            })?;
-        }
-        xyz
+        map_columns(&header, cols, path, idx + 1, "")?
     } else {
         // The first three channels after X_Value, skipping a trailing Comment column.
         let chans: Vec<usize> = (1..header.len())
