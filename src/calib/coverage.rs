@@ -25,8 +25,9 @@ pub struct SphereCoverage {
 }
 
 impl Default for SphereCoverage {
+    /// 8 bands: 82 cells of about 22°, which a steady 90 s hand spin fills to 90 %.
     fn default() -> Self {
-        Self::new(12)
+        Self::new(8)
     }
 }
 
