@@ -70,7 +70,7 @@ impl Default for CalibOptions {
             internal_avg: 1,
             refine: true,
             dynamics: true,
-            min_coverage: 0.30,
+            min_coverage: 0.40,
             min_samples: 50,
         }
     }
