@@ -116,7 +116,7 @@ impl LeftOutReason {
             LeftOutReason::NonFinite => "not a finite number",
             LeftOutReason::TooFast => "turned too fast for the sensor's bandwidth",
             LeftOutReason::TimeGap => {
-                "next to a gap in the time stamps, where the turn rate is unknown"
+                "at the ends or next to a gap in the time stamps, where the turn rate is unknown"
             }
             LeftOutReason::Outlier => "far off the fitted ellipsoid (spike or nearby iron)",
         }
@@ -145,6 +145,9 @@ pub struct CalibReport {
     pub left_out: Vec<LeftOut>,
     pub quality_before: Quality,
     pub quality_after: Quality,
+    /// Quality of the corrected readings with the smear of fast turns compensated (when the
+    /// fit compensated dynamics): the calibration's own error on its training spin.
+    pub quality_compensated: Option<Quality>,
     pub coverage: SphereCoverage,
     pub condition_number: f64,
     /// |B| − field over the used samples.
@@ -399,9 +402,26 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         };
         (before, after)
     });
+    // With dynamics, the same readings with the filter's smear taken out: what is left is the
+    // calibration's own error, not the smear of fast turns.
+    let quality_compensated = (smear_s2 > 0.0 && used_dd.len() == used.len()).then(|| {
+        let m: Vec<f64> = used
+            .iter()
+            .zip(&used_dd)
+            .map(|(s, a)| {
+                correction.magnitude_nt([
+                    s.raw[0] - smear_s2 * a[0],
+                    s.raw[1] - smear_s2 * a[1],
+                    s.raw[2] - smear_s2 * a[2],
+                ])
+            })
+            .collect();
+        Quality::of_magnitudes(&m, &used_times, options.window_s)
+    });
     let residuals: Vec<f64> = cor_mag.iter().map(|m| m - field_nt).collect();
 
     let mut report = CalibReport {
+        quality_compensated,
         correction,
         field_nt,
         normalize: options.normalize,

@@ -154,28 +154,51 @@ pub fn report_text(r: &CalibReport, model: &str, files: usize) -> String {
     } else {
         "(no average)".into()
     };
+    let comp = r.quality_compensated.as_ref();
     s.push_str(&format!(
-        "\n  {:<16} {:>12} {:>12} {:>20}\n",
+        "\n  {:<16} {:>12} {:>12} {:>20}{}\n",
         "|B|",
         "raw",
         "corrected",
-        format!("corrected {w}")
+        format!("corrected {w}"),
+        if comp.is_some() {
+            format!(" {:>22}", "smear compensated")
+        } else {
+            String::new()
+        }
     ));
-    s.push_str(&format!(
-        "  {:<16} {:>12.2} {:>12.3} {:>20.3}\n",
-        "p-p [nT]", b.ptp_nt, a.ptp_nt, a.ptp_avg_nt
-    ));
-    s.push_str(&format!(
-        "  {:<16} {:>12.2} {:>12.4} {:>20.4}\n",
-        "variance [nT²]", b.variance_nt2, a.variance_nt2, a.variance_avg_nt2
-    ));
-    s.push_str(&format!(
-        "  {:<16} {:>12.2} {:>12.4} {:>20.4}\n",
-        "std [nT]", b.std_nt, a.std_nt, a.std_avg_nt
-    ));
+    type Row = (
+        &'static str,
+        fn(&crate::calib::Quality) -> f64,
+        fn(&crate::calib::Quality) -> f64,
+        usize,
+    );
+    let rows: [Row; 3] = [
+        ("p-p [nT]", |q| q.ptp_nt, |q| q.ptp_avg_nt, 3),
+        (
+            "variance [nT²]",
+            |q| q.variance_nt2,
+            |q| q.variance_avg_nt2,
+            4,
+        ),
+        ("std [nT]", |q| q.std_nt, |q| q.std_avg_nt, 4),
+    ];
+    for (name, plain, averaged, digits) in rows {
+        s.push_str(&format!(
+            "  {:<16} {:>12.2} {:>12.digits$} {:>20.digits$}",
+            name,
+            plain(b),
+            plain(a),
+            averaged(a)
+        ));
+        if let Some(c) = comp {
+            s.push_str(&format!(" {:>22.digits$}", plain(c)));
+        }
+        s.push('\n');
+    }
     let (up, down) = r.coverage.hemisphere_fractions();
     s.push_str(&format!(
-        "\n  field {:.1} nT ({}), method {}\n  coverage {:.0} % of {} cells (upper {:.0} %, lower {:.0} %), condition number {:.1}\n  median turn rate {:.0} °/s, filter smear {:.3e} s²\n",
+        "\n  field {:.1} nT ({}), method {}\n  coverage {:.0} % of {} cells (upper {:.0} %, lower {:.0} %), condition number {:.1}\n  median turn rate {:.0} °/s, {}\n",
         r.field_nt,
         r.normalize.name(),
         r.method,
@@ -185,7 +208,11 @@ pub fn report_text(r: &CalibReport, model: &str, files: usize) -> String {
         100.0 * down,
         r.condition_number,
         r.median_rate_deg_s,
-        r.smear_s2
+        if r.smear_s2 > 0.0 {
+            format!("filter smear {:.3e} s² compensated", r.smear_s2)
+        } else {
+            "no filter smear to compensate".to_string()
+        }
     ));
     s.push_str(&histogram_text(r));
     for w in &r.warnings {
@@ -230,6 +257,7 @@ fn report_json(r: &CalibReport, output: &std::path::Path) -> String {
         "median_rate_deg_s": r.median_rate_deg_s,
         "quality_before": q(&r.quality_before),
         "quality_after": q(&r.quality_after),
+        "quality_compensated": r.quality_compensated.as_ref().map(q),
         "residual_histogram": {"start_nt": r.residual_histogram.start_nt, "bin_nt": r.residual_histogram.bin_nt, "counts": r.residual_histogram.counts},
         "warnings": r.warnings,
     })
