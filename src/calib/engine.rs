@@ -469,17 +469,36 @@ fn select_opt(items: &[Option<[f64; 3]>], keep: &[bool]) -> Vec<[f64; 3]> {
 /// Refuses static and planar spins before any fit is tried.
 fn check_geometry(samples: &[Sample]) -> Result<(), CalibError> {
     let n = samples.len() as f64;
-    let mut mean = [0.0; 3];
+    // Sums relative to the first reading keep the digits at 45,000 nT.
+    let o = samples.first().map_or([0.0; 3], |s| s.raw);
+    let mut s1 = [0.0; 3];
+    let mut s2 = [0.0; 6]; // xx, yy, zz, xy, xz, yz
     for s in samples {
-        for (m, v) in mean.iter_mut().zip(s.raw) {
-            *m += v / n;
-        }
+        let d = [s.raw[0] - o[0], s.raw[1] - o[1], s.raw[2] - o[2]];
+        s1[0] += d[0];
+        s1[1] += d[1];
+        s1[2] += d[2];
+        s2[0] += d[0] * d[0];
+        s2[1] += d[1] * d[1];
+        s2[2] += d[2] * d[2];
+        s2[3] += d[0] * d[1];
+        s2[4] += d[0] * d[2];
+        s2[5] += d[1] * d[2];
     }
-    let mut cov = nalgebra::Matrix3::<f64>::zeros();
-    for s in samples {
-        let d = nalgebra::Vector3::new(s.raw[0] - mean[0], s.raw[1] - mean[1], s.raw[2] - mean[2]);
-        cov += d * d.transpose() / n;
-    }
+    let m = [s1[0] / n, s1[1] / n, s1[2] / n];
+    let c = |k: usize, a: usize, b: usize| s2[k] / n - m[a] * m[b];
+    let cov = nalgebra::Matrix3::new(
+        c(0, 0, 0),
+        c(3, 0, 1),
+        c(4, 0, 2),
+        c(3, 0, 1),
+        c(1, 1, 1),
+        c(5, 1, 2),
+        c(4, 0, 2),
+        c(5, 1, 2),
+        c(2, 2, 2),
+    );
+    let mean = [o[0] + m[0], o[1] + m[1], o[2] + m[2]];
     let spread = cov.trace().max(0.0).sqrt();
     let spread_deg = spread.atan2(norm3(mean)).to_degrees();
     if spread_deg < 3.0 {

@@ -17,7 +17,7 @@ pub struct Quality {
     pub std_avg_nt: f64,
 }
 
-/// Mean, peak-to-peak and variance of a series in one pass (Welford: safe at 45,000 nT).
+/// Mean, peak-to-peak and variance of a series.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Spread {
     pub n: usize,
@@ -27,28 +27,26 @@ pub struct Spread {
 }
 
 impl Spread {
+    /// Two passes, both free of divisions so they vectorise: the mean (summed relative to the
+    /// first value, so 45,000 nT offsets keep their digits), then the squared deviations.
     pub fn of(values: &[f64]) -> Spread {
-        let mut n = 0usize;
-        let mut mean = 0.0;
-        let mut m2 = 0.0;
-        let mut lo = f64::INFINITY;
-        let mut hi = f64::NEG_INFINITY;
+        let Some(&first) = values.first() else {
+            return Spread::default();
+        };
+        let n = values.len() as f64;
+        let (mut sum, mut lo, mut hi) = (0.0, f64::INFINITY, f64::NEG_INFINITY);
         for &v in values {
-            n += 1;
-            let d = v - mean;
-            mean += d / n as f64;
-            m2 += d * (v - mean);
+            sum += v - first;
             lo = lo.min(v);
             hi = hi.max(v);
         }
-        if n == 0 {
-            return Spread::default();
-        }
+        let mean = first + sum / n;
+        let m2: f64 = values.iter().map(|&v| (v - mean) * (v - mean)).sum();
         Spread {
-            n,
+            n: values.len(),
             mean,
             ptp: hi - lo,
-            variance: m2 / n as f64,
+            variance: m2 / n,
         }
     }
 }
