@@ -63,7 +63,8 @@ impl LowPass {
         let k = (PI * cutoff_hz / rate_hz).tan();
         let mut sections = Vec::new();
         for i in 1..=order / 2 {
-            let q = 1.0 / (2.0 * (PI * (2 * i - 1) as f64 / (2 * order) as f64).cos());
+            // Pole pair k of an order-n Butterworth: Q = 1 / (2 sin((2k − 1)π / 2n)).
+            let q = 1.0 / (2.0 * (PI * (2 * i - 1) as f64 / (2 * order) as f64).sin());
             sections.push(second_order_section(k, q));
         }
         if order % 2 == 1 {
