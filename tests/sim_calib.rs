@@ -21,7 +21,10 @@ fn spin(name: &str, seed: u64, rate_hz: f64) -> (SensorModel, Vec<fluxmap::Sampl
     let sensor = SensorModel::from_profile(&profile, seed);
     let mut s = Scenario::new(
         sensor.clone(),
-        MotionPlan::Spin { duration_s: 60.0, spin_rate_deg_s: 36.0 },
+        MotionPlan::Spin {
+            duration_s: 60.0,
+            spin_rate_deg_s: 36.0,
+        },
         seed,
     );
     s.chain.rate_hz = rate_hz;
@@ -34,12 +37,18 @@ fn calibration_recovers_m_and_b_of_a_simulated_mag649() {
     for seed in [1, 2] {
         let (sensor, samples, options) = spin("mag649", seed, 1000.0);
         let truth = sensor.true_correction();
-        for (label, opts) in [("full", options.clone()), ("plain", options.plain_algebraic())] {
+        for (label, opts) in [
+            ("full", options.clone()),
+            ("plain", options.plain_algebraic()),
+        ] {
             let rep = calibrate(&samples, &opts).unwrap();
             let c = rep.correction;
             for i in 0..3 {
                 let db = (c.offset_nt[i] - truth.offset_nt[i]).abs();
-                assert!(db < 0.5, "{label} seed {seed}: offset axis {i} off by {db} nT");
+                assert!(
+                    db < 0.5,
+                    "{label} seed {seed}: offset axis {i} off by {db} nT"
+                );
             }
             // Scale the fitted M to the true field strength before comparing shapes.
             let k = 45_000.0 / rep.field_nt;
@@ -49,7 +58,9 @@ fn calibration_recovers_m_and_b_of_a_simulated_mag649() {
                 .fold(0.0, f64::max);
             eprintln!(
                 "{label} seed {seed}: offset error {:.3?} nT, max |MᵀM − M₀ᵀM₀| {worst:.2e}",
-                (0..3).map(|i| c.offset_nt[i] - truth.offset_nt[i]).collect::<Vec<_>>()
+                (0..3)
+                    .map(|i| c.offset_nt[i] - truth.offset_nt[i])
+                    .collect::<Vec<_>>()
             );
             // The errors themselves are ~1e-2 (1° non-orthogonality, 0.5 % scale).
             assert!(worst < 2e-5, "{label} seed {seed}: MᵀM off by {worst:e}");
@@ -61,7 +72,14 @@ fn calibration_recovers_m_and_b_of_a_simulated_mag649() {
 fn static_noise_std(seed: u64, rate_hz: f64) -> f64 {
     let profile = shipped("mag649").unwrap();
     let sensor = SensorModel::from_profile(&profile, seed);
-    let mut s = Scenario::new(sensor, MotionPlan::Static { duration_s: 60.0, holds: 1 }, seed + 100);
+    let mut s = Scenario::new(
+        sensor,
+        MotionPlan::Static {
+            duration_s: 60.0,
+            holds: 1,
+        },
+        seed + 100,
+    );
     s.chain.rate_hz = rate_hz;
     let out = simulate(&s).unwrap();
     let m: Vec<f64> = out.samples.iter().map(|x| x.magnitude_nt()).collect();
@@ -79,6 +97,12 @@ fn wide_band_residual_is_at_the_noise_level() {
     eprintln!(
         "corrected |B| std: fit {fitted:.4} nT, true correction {truth:.4} nT, sensor held still {still:.4} nT"
     );
-    assert!(fitted < 1.2 * still, "fit residual {fitted} nT vs noise {still} nT");
-    assert!(fitted <= truth + 0.005, "the fit should not do worse than the truth: {fitted} vs {truth}");
+    assert!(
+        fitted < 1.2 * still,
+        "fit residual {fitted} nT vs noise {still} nT"
+    );
+    assert!(
+        fitted <= truth + 0.005,
+        "the fit should not do worse than the truth: {fitted} vs {truth}"
+    );
 }

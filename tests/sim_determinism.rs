@@ -1,16 +1,23 @@
 //! A seed gives the same data every time, whatever the chunking of a live stream.
 
+use fluxmap::Sample;
 use fluxmap::io::profiles::shipped;
 use fluxmap::sim::{
     Activity, LiveConfig, LiveSim, MotionPlan, OrientationState, Scenario, SensorModel, WalkPlan,
     simulate,
 };
-use fluxmap::Sample;
 
 fn spin(seed: u64) -> Vec<Sample> {
     let profile = shipped("mag648").unwrap();
     let sensor = SensorModel::from_profile(&profile, seed);
-    let mut s = Scenario::new(sensor, MotionPlan::Spin { duration_s: 5.0, spin_rate_deg_s: 60.0 }, seed);
+    let mut s = Scenario::new(
+        sensor,
+        MotionPlan::Spin {
+            duration_s: 5.0,
+            spin_rate_deg_s: 60.0,
+        },
+        seed,
+    );
     s.chain.analog_rate_hz = 20_000.0;
     simulate(&s).unwrap().samples
 }
@@ -28,12 +35,25 @@ fn the_same_seed_gives_the_same_samples_and_another_does_not() {
 /// with the activities asked for at the same times.
 fn live_run(step_s: f64) -> (Vec<Sample>, Vec<OperatorStateSnapshot>) {
     let profile = shipped("mag649").unwrap();
-    let plan = WalkPlan { strips: 2, length_m: 4.0, ..WalkPlan::default() };
+    let plan = WalkPlan {
+        strips: 2,
+        length_m: 4.0,
+        ..WalkPlan::default()
+    };
     let mut live = LiveSim::new(
         &profile,
-        LiveConfig { rate_hz: Some(500.0), seed: 3, plan: plan.clone(), ..LiveConfig::default() },
+        LiveConfig {
+            rate_hz: Some(500.0),
+            seed: 3,
+            plan: plan.clone(),
+            ..LiveConfig::default()
+        },
     );
-    let schedule = [(2.0, Activity::Spin), (9.0, Activity::Walk(plan)), (40.0, Activity::Rest)];
+    let schedule = [
+        (2.0, Activity::Spin),
+        (9.0, Activity::Walk(plan)),
+        (40.0, Activity::Rest),
+    ];
     let mut out = Vec::new();
     let mut states = Vec::new();
     let mut t = 0.0;
@@ -92,8 +112,19 @@ fn live_stream_does_not_depend_on_chunking() {
 #[test]
 fn live_operator_spins_walks_and_rests_when_done() {
     let profile = shipped("mag649").unwrap();
-    let plan = WalkPlan { strips: 2, length_m: 3.0, ..WalkPlan::default() };
-    let mut live = LiveSim::new(&profile, LiveConfig { rate_hz: Some(200.0), plan: plan.clone(), ..LiveConfig::default() });
+    let plan = WalkPlan {
+        strips: 2,
+        length_m: 3.0,
+        ..WalkPlan::default()
+    };
+    let mut live = LiveSim::new(
+        &profile,
+        LiveConfig {
+            rate_hz: Some(200.0),
+            plan: plan.clone(),
+            ..LiveConfig::default()
+        },
+    );
     let mut out = Vec::new();
     live.advance_to(1.0, &mut out);
     assert_eq!(live.operator().activity, Activity::Rest);

@@ -10,10 +10,22 @@ use std::f64::consts::PI;
 
 /// A static run of the Mag-649 at `rate_hz`, fully warmed up (so no drift colours the
 /// spectrum), with the analog world stepped at 10 × the bandwidth.
-fn static_run(rate_hz: f64, duration_s: f64, pink: bool, seed: u64) -> (Vec<[f64; 3]>, ChainConfig) {
+fn static_run(
+    rate_hz: f64,
+    duration_s: f64,
+    pink: bool,
+    seed: u64,
+) -> (Vec<[f64; 3]>, ChainConfig) {
     let profile = shipped("mag649").unwrap();
     let sensor = SensorModel::from_profile(&profile, seed);
-    let mut s = Scenario::new(sensor, MotionPlan::Static { duration_s, holds: 1 }, seed);
+    let mut s = Scenario::new(
+        sensor,
+        MotionPlan::Static {
+            duration_s,
+            holds: 1,
+        },
+        seed,
+    );
     s.chain.rate_hz = rate_hz;
     s.chain.analog_rate_hz = 10_000.0;
     s.chain.powered_on_s = 100.0 * s.chain.warmup_s;
@@ -27,7 +39,9 @@ fn static_run(rate_hz: f64, duration_s: f64, pink: bool, seed: u64) -> (Vec<[f64
 /// Mean of consecutive blocks of `k` values (a decimation whose droop at 1 Hz from 20 Hz is
 /// under 1 %).
 fn block_means(v: &[f64], k: usize) -> Vec<f64> {
-    v.chunks_exact(k).map(|c| c.iter().sum::<f64>() / k as f64).collect()
+    v.chunks_exact(k)
+        .map(|c| c.iter().sum::<f64>() / k as f64)
+        .collect()
 }
 
 #[test]
@@ -58,7 +72,10 @@ fn ten_minute_static_run_has_the_pink_slope_within_0_15() {
     let expect = (0.020f64).powi(2) + 2.0 * 0.1f64.powi(2) / rate;
     let got = density_at_1hz.iter().sum::<f64>() / 3.0;
     eprintln!("PSD at 1 Hz: {got:.3e} nT²/Hz, expected {expect:.3e}");
-    assert!((got / expect - 1.0).abs() < 0.35, "{got:.3e} vs {expect:.3e} nT²/Hz");
+    assert!(
+        (got / expect - 1.0).abs() < 0.35,
+        "{got:.3e} vs {expect:.3e} nT²/Hz"
+    );
 }
 
 #[test]
@@ -72,9 +89,13 @@ fn white_floor_is_as_configured() {
         let psd = welch_psd(&series, rate, 2048);
         let floor = psd.band_mean(20.0, 900.0);
         eprintln!("white floor axis {axis}: {floor:.4e} nT²/Hz, configured {expect:.4e}");
-        assert!((floor / expect - 1.0).abs() < 0.06, "axis {axis}: {floor:.3e} vs {expect:.3e}");
+        assert!(
+            (floor / expect - 1.0).abs() < 0.06,
+            "axis {axis}: {floor:.3e} vs {expect:.3e}"
+        );
         let mean = series.iter().sum::<f64>() / series.len() as f64;
-        let rms = (series.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / series.len() as f64).sqrt();
+        let rms =
+            (series.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / series.len() as f64).sqrt();
         assert!((rms / sigma - 1.0).abs() < 0.03, "axis {axis}: rms {rms}");
     }
 }
@@ -83,14 +104,22 @@ fn white_floor_is_as_configured() {
 fn white_plus_pink_floor_matches_the_design_at_high_frequency() {
     let rate = 2000.0;
     let (raw, chain) = static_run(rate, 30.0, true, 6);
-    let design = SensorNoise::new(rate, chain.noise_white_nt, chain.pink_pt_per_rthz_at_1hz, chain.pink_alpha);
+    let design = SensorNoise::new(
+        rate,
+        chain.noise_white_nt,
+        chain.pink_pt_per_rthz_at_1hz,
+        chain.pink_alpha,
+    );
     let series: Vec<f64> = raw.iter().map(|r| r[1]).collect();
     let psd = welch_psd(&series, rate, 2048);
-    for (lo, hi) in [(50.0, 100.0), (200.0, 400.0), (500.0, 900.0)] {
-        let f = (lo * hi as f64).sqrt();
+    for (lo, hi) in [(50.0f64, 100.0f64), (200.0, 400.0), (500.0, 900.0)] {
+        let f = (lo * hi).sqrt();
         let expect = 2.0 * chain.noise_white_nt.powi(2) / rate + design.pink_psd(f, rate);
         let got = psd.band_mean(lo, hi);
-        assert!((got / expect - 1.0).abs() < 0.12, "{lo}-{hi} Hz: {got:.3e} vs {expect:.3e}");
+        assert!(
+            (got / expect - 1.0).abs() < 0.12,
+            "{lo}-{hi} Hz: {got:.3e} vs {expect:.3e}"
+        );
     }
 }
 
@@ -116,9 +145,12 @@ fn measured_gain(mut filter: LowPass, freq_hz: f64, rate_hz: f64) -> f64 {
 
 /// The frequency where the measured gain falls to 1/√2, by bisection.
 fn minus_3db_hz(chain: &ChainConfig) -> f64 {
-    let (mut lo, mut hi) = (0.2 * chain.bandwidth_hz.unwrap(), 5.0 * chain.bandwidth_hz.unwrap());
+    let (mut lo, mut hi) = (
+        0.2 * chain.bandwidth_hz.unwrap(),
+        5.0 * chain.bandwidth_hz.unwrap(),
+    );
     for _ in 0..30 {
-        let mid = (lo * hi as f64).sqrt();
+        let mid = (lo * hi).sqrt();
         let g = measured_gain(chain.lowpass().unwrap(), mid, chain.analog_rate_hz);
         if g > 0.5f64.sqrt() {
             lo = mid;
@@ -126,7 +158,7 @@ fn minus_3db_hz(chain: &ChainConfig) -> f64 {
             hi = mid;
         }
     }
-    (lo * hi as f64).sqrt()
+    (lo * hi).sqrt()
 }
 
 #[test]
@@ -140,7 +172,9 @@ fn filter_minus_3db_point_is_within_5_percent_of_the_bandwidth() {
                 chain.analog_rate_hz = analog;
                 let bw = chain.bandwidth_hz.unwrap();
                 let f3 = minus_3db_hz(&chain);
-                eprintln!("{name} order {order} analog {analog} Hz: −3 dB at {f3:.3} Hz (bandwidth {bw} Hz)");
+                eprintln!(
+                    "{name} order {order} analog {analog} Hz: −3 dB at {f3:.3} Hz (bandwidth {bw} Hz)"
+                );
                 assert!(
                     (f3 / bw - 1.0).abs() < 0.05,
                     "{name} order {order} at {analog} Hz: −3 dB at {f3:.2} Hz, bandwidth {bw}"

@@ -20,7 +20,12 @@ fn survey(targets: Vec<Dipole>, plan: WalkPlan, seed: u64) -> (Scenario, fluxmap
 #[test]
 fn measured_anomaly_peak_matches_the_analytic_dipole_within_2_percent() {
     let target = Dipole::new(1.0, 10.0, 0.7, 1.5).unwrap();
-    let plan = WalkPlan { strips: 3, spacing_m: 1.0, length_m: 20.0, ..WalkPlan::default() };
+    let plan = WalkPlan {
+        strips: 3,
+        spacing_m: 1.0,
+        length_m: 20.0,
+        ..WalkPlan::default()
+    };
     let (s, out) = survey(vec![target], plan, 7);
     let correction = s.sensor.true_correction();
     let earth_nt = s.field.earth.total_nt();
@@ -36,15 +41,28 @@ fn measured_anomaly_peak_matches_the_analytic_dipole_within_2_percent() {
         analytic = analytic.max(a);
         truth = truth.max(row.anomaly_nt);
     }
-    eprintln!("anomaly peak: measured {measured:.2} nT, truth {truth:.2} nT, analytic {analytic:.2} nT");
+    eprintln!(
+        "anomaly peak: measured {measured:.2} nT, truth {truth:.2} nT, analytic {analytic:.2} nT"
+    );
     assert!(analytic > 100.0, "the target should stand out: {analytic}");
-    assert!(((measured - analytic) / analytic).abs() < 0.02, "{measured} vs {analytic}");
-    assert!(((truth - analytic) / analytic).abs() < 0.02, "{truth} vs {analytic}");
+    assert!(
+        ((measured - analytic) / analytic).abs() < 0.02,
+        "{measured} vs {analytic}"
+    );
+    assert!(
+        ((truth - analytic) / analytic).abs() < 0.02,
+        "{truth} vs {analytic}"
+    );
 }
 
 #[test]
 fn walk_follows_the_plan_and_the_strongest_axis_flips_between_scan_and_idle() {
-    let plan = WalkPlan { strips: 4, spacing_m: 0.5, length_m: 6.0, ..WalkPlan::default() };
+    let plan = WalkPlan {
+        strips: 4,
+        spacing_m: 0.5,
+        length_m: 6.0,
+        ..WalkPlan::default()
+    };
     let (_, out) = survey(Vec::new(), plan.clone(), 8);
     let mut strips = Vec::new();
     let (mut scan_y, mut idle_y) = (Vec::new(), Vec::new());
@@ -73,17 +91,29 @@ fn walk_follows_the_plan_and_the_strongest_axis_flips_between_scan_and_idle() {
     assert!(s < -15_000.0 && i > 15_000.0, "scan {s}, idle {i}");
     // Zig-zag: the first strip runs north, the second south.
     let first = out.truth.iter().find(|r| r.strip == 2).unwrap();
-    assert!((first.y_m - plan.length_m).abs() < 0.05, "strip 2 starts at the top: {}", first.y_m);
+    assert!(
+        (first.y_m - plan.length_m).abs() < 0.05,
+        "strip 2 starts at the top: {}",
+        first.y_m
+    );
 }
 
 #[test]
 fn pace_varies_within_the_jitter() {
-    let plan = WalkPlan { strips: 6, length_m: 10.0, pace_jitter: 0.05, ..WalkPlan::default() };
+    let plan = WalkPlan {
+        strips: 6,
+        length_m: 10.0,
+        pace_jitter: 0.05,
+        ..WalkPlan::default()
+    };
     let (_, out) = survey(Vec::new(), plan.clone(), 9);
     for m in 1..=plan.strips {
         let rows: Vec<_> = out.truth.iter().filter(|r| r.strip == m).collect();
         let duration = rows.last().unwrap().t - rows.first().unwrap().t;
         let pace = plan.length_m / duration;
-        assert!((pace / plan.speed_m_s - 1.0).abs() <= 0.051, "strip {m}: {pace} m/s");
+        assert!(
+            (pace / plan.speed_m_s - 1.0).abs() <= 0.051,
+            "strip {m}: {pace} m/s"
+        );
     }
 }

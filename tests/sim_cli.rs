@@ -1,0 +1,347 @@
+//! `fluxmap simulate` and `fluxmap study` from the command line, with good and bad input.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn fluxmap(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fluxmap"))
+        .args(args)
+        .output()
+        .expect("run fluxmap")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap()
+}
+
+#[test]
+fn spin_writes_t_x_y_z_in_nt() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("spin.csv");
+    let o = fluxmap(&[
+        "simulate",
+        "spin",
+        "--sensor",
+        "mag649",
+        "--rate",
+        "250",
+        "--duration",
+        "4",
+        "--analog-rate",
+        "10000",
+        "--seed",
+        "3",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = read(&out);
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("t,x,y,z"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 1000);
+    assert_eq!(rows[1][0], 0.004);
+    for r in &rows {
+        let b = (r[1] * r[1] + r[2] * r[2] + r[3] * r[3]).sqrt();
+        assert!((b - 45_000.0).abs() < 1_000.0, "|B| {b}");
+    }
+    // The same seed writes the same file.
+    let again = dir.path().join("again.csv");
+    let o = fluxmap(&[
+        "simulate",
+        "spin",
+        "--sensor",
+        "mag649",
+        "--rate",
+        "250",
+        "--duration",
+        "4",
+        "--analog-rate",
+        "10000",
+        "--seed",
+        "3",
+        "-o",
+        again.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    assert_eq!(text, read(&again));
+}
+
+#[test]
+fn survey_writes_truth_and_markers() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, truth) = (dir.path().join("s.csv"), dir.path().join("t.csv"));
+    let o = fluxmap(&[
+        "simulate",
+        "survey",
+        "--sensor",
+        "mag648",
+        "--rate",
+        "200",
+        "--strips",
+        "2",
+        "--spacing",
+        "0.5",
+        "--length",
+        "3",
+        "--speed",
+        "1",
+        "--target",
+        "0.5,1.5,0.6,1",
+        "--target",
+        "-2,1,0.5,0.3",
+        "--drift",
+        "-20",
+        "--markers",
+        "-o",
+        out.to_str().unwrap(),
+        "--truth",
+        truth.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let samples = read(&out);
+    assert!(samples.starts_with("t,x,y,z,marker\n"));
+    assert_eq!(samples.matches("strip_start").count(), 2);
+    assert_eq!(samples.matches("strip_end").count(), 2);
+    let truth = read(&truth);
+    assert!(truth.starts_with("t,x_m,y_m,state,strip,anomaly_nt,total_nt\n"));
+    assert_eq!(truth.lines().count(), samples.lines().count());
+    assert!(truth.contains(",scan,1,") && truth.contains(",scan,2,") && truth.contains(",idle,0,"));
+    let peak = truth
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').nth(5)?.parse::<f64>().ok())
+        .fold(0.0f64, f64::max);
+    assert!(peak > 50.0, "the target on strip 2 should show: {peak}");
+}
+
+#[test]
+fn static_with_wmm_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("st.csv");
+    let o = fluxmap(&[
+        "simulate",
+        "static",
+        "--sensor",
+        "generic",
+        "--rate",
+        "100",
+        "--duration",
+        "2",
+        "--holds",
+        "2",
+        "--lat",
+        "31.77",
+        "--lon",
+        "35.21",
+        "--date",
+        "2026-06-01",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // A perfect, noiseless sensor in Jerusalem reads the World Magnetic Model's total field.
+    let wmm = fluxmap::calib::field::wmm_field(31.77, 35.21, (2026, 6, 1)).unwrap();
+    let text = read(&out);
+    assert_eq!(text.lines().count(), 201);
+    for line in text.lines().skip(1) {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let b = (v[1] * v[1] + v[2] * v[2] + v[3] * v[3]).sqrt();
+        assert!((b - wmm.total_nt).abs() < 1e-6, "{b} vs {}", wmm.total_nt);
+    }
+}
+
+#[test]
+fn bad_arguments_name_the_flag_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bad.csv");
+    let o_arg = out.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &[
+                "simulate", "spin", "--sensor", "mag649", "--rate", "-3", "-o", o_arg,
+            ],
+            "--rate",
+        ),
+        (
+            &[
+                "simulate", "spin", "--sensor", "mag649", "--rate", "fast", "-o", o_arg,
+            ],
+            "--rate",
+        ),
+        (
+            &[
+                "simulate", "spin", "--sensor", "mag649", "--rate", "40000", "-o", o_arg,
+            ],
+            "--rate",
+        ),
+        (
+            &[
+                "simulate",
+                "spin",
+                "--sensor",
+                "mag649",
+                "--duration",
+                "0",
+                "-o",
+                o_arg,
+            ],
+            "--duration",
+        ),
+        (
+            &["simulate", "spin", "--sensor", "mag999", "-o", o_arg],
+            "mag999",
+        ),
+        (
+            &[
+                "simulate",
+                "spin",
+                "--sensor",
+                "mag649",
+                "--internal-avg",
+                "0",
+                "-o",
+                o_arg,
+            ],
+            "--internal-avg",
+        ),
+        (
+            &[
+                "simulate", "survey", "--sensor", "mag649", "--target", "1,2", "-o", o_arg,
+            ],
+            "--target",
+        ),
+        (
+            &[
+                "simulate", "survey", "--sensor", "mag649", "--target", "1,2,-1,3", "-o", o_arg,
+            ],
+            "depth",
+        ),
+        (
+            &[
+                "simulate",
+                "survey",
+                "--sensor",
+                "mag649",
+                "--duration",
+                "10",
+                "-o",
+                o_arg,
+            ],
+            "--duration",
+        ),
+        (
+            &[
+                "simulate",
+                "survey",
+                "--sensor",
+                "mag649",
+                "--pace-jitter",
+                "0.9",
+                "-o",
+                o_arg,
+            ],
+            "--pace-jitter",
+        ),
+        (
+            &[
+                "simulate", "spin", "--sensor", "mag649", "--strips", "3", "-o", o_arg,
+            ],
+            "--strips",
+        ),
+        (
+            &[
+                "simulate", "spin", "--sensor", "mag649", "--lat", "45", "-o", o_arg,
+            ],
+            "--lon",
+        ),
+        (
+            &[
+                "simulate",
+                "spin",
+                "--sensor",
+                "mag649",
+                "--lat",
+                "45",
+                "--lon",
+                "7",
+                "--date",
+                "2026-02-30",
+                "-o",
+                o_arg,
+            ],
+            "--lat/--lon/--date",
+        ),
+        (
+            &[
+                "simulate",
+                "spin",
+                "--sensor",
+                "mag649",
+                "--inclination",
+                "120",
+                "-o",
+                o_arg,
+            ],
+            "--inclination",
+        ),
+        (
+            &["simulate", "wobble", "--sensor", "mag649", "-o", o_arg],
+            "wobble",
+        ),
+        (&["simulate", "spin", "--sensor", "mag649"], "--output"),
+    ];
+    for (args, needle) in cases {
+        let o = fluxmap(args);
+        assert!(!o.status.success(), "{args:?} should fail");
+        let e = stderr(&o);
+        assert!(
+            e.contains(needle),
+            "{args:?}: error should name {needle}: {e}"
+        );
+        assert!(!e.contains("panicked"), "{args:?}: {e}");
+        assert!(!out.exists(), "{args:?} wrote a file");
+    }
+}
+
+#[test]
+fn study_quick_json_has_the_rows_and_the_trends() {
+    let o = fluxmap(&["study", "--quick", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert!(rows.len() >= 8);
+    for key in [
+        "bandwidth_hz",
+        "internal_avg",
+        "rate_hz",
+        "spin_rate_deg_s",
+        "raw_ptp_nt",
+        "calibrated_ptp_nt",
+        "calibrated_var_nt2",
+    ] {
+        assert!(rows.iter().all(|r| r.get(key).is_some()), "missing {key}");
+    }
+    let cal = |bw: f64, avg: u64| {
+        rows.iter()
+            .find(|r| {
+                r["group"] == "bandwidth" && r["bandwidth_hz"] == bw && r["internal_avg"] == avg
+            })
+            .and_then(|r| r["calibrated_ptp_nt"].as_f64())
+            .unwrap()
+    };
+    assert!(cal(5.0, 1) > cal(30.0, 1) && cal(30.0, 1) > cal(250.0, 1));
+    let table = fluxmap(&["study", "--quick"]);
+    assert!(table.status.success());
+    let text = String::from_utf8_lossy(&table.stdout);
+    assert!(
+        text.contains("Table 13") && text.contains("250 Hz"),
+        "{text}"
+    );
+}
