@@ -102,12 +102,17 @@ impl Simulator {
     }
 
     /// Appends every sample with t ≤ `t_s` (and, when truth is on and asked for, its truth).
+    /// A NaN time asks for nothing; an infinite one would never return, so callers bound it
+    /// (the batch runner by the duration, the live source by its clock).
     pub fn advance_to(
         &mut self,
         t_s: f64,
         samples: &mut Vec<Sample>,
         mut truth: Option<&mut Vec<TruthRow>>,
     ) {
+        if t_s.is_nan() {
+            return;
+        }
         let ticks_per_sample = self.analog_rate_hz / self.rate_hz;
         loop {
             let k = self.next_sample;

@@ -199,8 +199,12 @@ impl LiveSim {
         self.activity = activity;
     }
 
-    /// Appends every sample with a time up to `t_s`.
+    /// Appends every sample with a time up to `t_s`. A time that is not finite is ignored
+    /// (the stream cannot run to infinity).
     pub fn advance_to(&mut self, t_s: f64, out: &mut Vec<Sample>) {
+        if !t_s.is_finite() {
+            return;
+        }
         self.sim.advance_to(t_s, out, None);
         if let Some(end) = self.walk_end_s
             && self.sim.horizon_s() >= end

@@ -849,6 +849,41 @@ mod tests {
     }
 
     #[test]
+    fn a_turn_ends_at_its_target_orientation() {
+        let mut r = rng();
+        for _ in 0..500 {
+            let (a, b) = (random_orientation(&mut r), random_orientation(&mut r));
+            let s = Segment::turn(0.0, 2.0, a, b, [0.0; 3], OrientationState::Spin);
+            assert!(s.end().0.angle_to(&b) < 1e-9);
+            assert!(s.at(0.0).0.angle_to(&a) < 1e-12);
+            assert!(s.angle_rad <= PI + 1e-12);
+        }
+    }
+
+    #[test]
+    fn resting_mid_walk_keeps_the_position_continuous() {
+        let plan = WalkPlan {
+            strips: 2,
+            length_m: 10.0,
+            ..WalkPlan::default()
+        };
+        let rate_hz = 100.0;
+        let mut m = Motion::survey(rate_hz, &plan, rng());
+        let mut last = m.next_pose();
+        while last.state != OrientationState::Scan || last.position_m[1] < 4.0 {
+            last = m.next_pose();
+        }
+        m.rest_from(m.now_s() - 1.0 / rate_hz);
+        let next = m.next_pose();
+        assert!(dist(last.position_m, next.position_m) < 0.05);
+        for _ in 0..500 {
+            let p = m.next_pose();
+            assert_eq!(p.state, OrientationState::Static);
+            assert!(dist(p.position_m, last.position_m) < 0.05);
+        }
+    }
+
+    #[test]
     fn paced_walk_is_monotone_and_reaches_the_end() {
         for c in [-0.2, 0.0, 0.2] {
             let mut s = Segment::hold(
