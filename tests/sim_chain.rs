@@ -35,12 +35,13 @@ fn converter_averaging_is_the_mean_of_the_last_k_conversions() {
     let one = spin_with_avg(1, false);
     let five = spin_with_avg(5, false);
     assert_eq!(one.len(), five.len());
-    for i in 4..one.len() {
+    for (i, (window, averaged)) in one.windows(5).zip(&five[4..]).enumerate() {
         for axis in 0..3 {
-            let mean = (i - 4..=i).map(|j| one[j][axis]).sum::<f64>() / 5.0;
+            let mean = window.iter().map(|w| w[axis]).sum::<f64>() / 5.0;
             assert!(
-                (five[i][axis] - mean).abs() < 1e-8,
-                "sample {i} axis {axis}"
+                (averaged[axis] - mean).abs() < 1e-8,
+                "sample {} axis {axis}",
+                i + 4
             );
         }
     }
