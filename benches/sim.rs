@@ -11,16 +11,31 @@ use fluxmap::sim::{LiveConfig, LiveSim, MotionPlan, Scenario, SensorModel, WalkP
 use std::hint::black_box;
 use std::time::Instant;
 
-fn best_of<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, T) {
-    let mut best = f64::INFINITY;
+/// CPU time of this process (user + system), s, from /proc/self/stat (Linux; 0 elsewhere).
+/// The bench machine is shared, so wall time alone overstates the cost.
+fn cpu_s() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // Fields after the command name (which is in parentheses): utime and stime are 14 and 15.
+    let rest = stat.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    (ticks(11) + ticks(12)) / 100.0
+}
+
+/// Best wall time and best CPU time of `runs` runs, and the last result.
+fn best_of<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, f64, T) {
+    let (mut wall, mut cpu) = (f64::INFINITY, f64::INFINITY);
     let mut last = None;
     for _ in 0..runs {
-        let t0 = Instant::now();
+        let (t0, c0) = (Instant::now(), cpu_s());
         let v = f();
-        best = best.min(t0.elapsed().as_secs_f64());
+        wall = wall.min(t0.elapsed().as_secs_f64());
+        cpu = cpu.min(cpu_s() - c0);
         last = Some(v);
     }
-    (best, last.expect("at least one run"))
+    (wall, cpu, last.expect("at least one run"))
 }
 
 fn main() {
@@ -35,20 +50,22 @@ fn main() {
         },
         1,
     );
-    let (secs, out) = best_of(3, || simulate(black_box(&spin)).expect("spin"));
+    let (secs, cpu, out) = best_of(3, || simulate(black_box(&spin)).expect("spin"));
     let ticks = 60.0 * spin.chain.analog_rate_hz;
     println!(
-        "spin 60 s, analog {:.0} Hz ({:.1} M ticks x 3 axes), fs {:.0} Hz: {:.3} s ({:.1} M ticks/s), {} samples  [goal <= 1 s]",
+        "spin 60 s, analog {:.0} Hz ({:.1} M ticks x 3 axes), fs {:.0} Hz: {:.3} s wall, {:.2} s CPU ({:.1} M ticks/s), {} samples  [goal <= 1 s]",
         spin.chain.analog_rate_hz,
         ticks / 1e6,
         spin.chain.rate_hz,
         secs,
+        cpu,
         ticks / secs / 1e6,
         out.samples.len()
     );
 
+    // 21 strips 1 m apart span 20 m across; each is 20 m long.
     let plan = WalkPlan {
-        strips: 20,
+        strips: 21,
         spacing_m: 1.0,
         length_m: 20.0,
         ..WalkPlan::default()
@@ -65,15 +82,19 @@ fn main() {
         ],
     );
     survey.record_truth = true;
-    let (secs, out) = best_of(2, || simulate(black_box(&survey)).expect("survey"));
-    let dur = out.samples.last().map_or(0.0, |s| s.t);
-    println!(
-        "survey 20 x 20 m (20 strips), {:.0} s walked, fs 3000 Hz, analog {:.0} Hz, 3 dipoles, truth on: {:.3} s, {} samples  [goal <= 2 s]",
-        dur,
-        survey.chain.analog_rate_hz,
-        secs,
-        out.samples.len()
-    );
+    for analog in [survey.chain.analog_rate_hz, 50_000.0] {
+        survey.chain.analog_rate_hz = analog;
+        let (secs, cpu, out) = best_of(2, || simulate(black_box(&survey)).expect("survey"));
+        let dur = out.samples.last().map_or(0.0, |s| s.t);
+        println!(
+            "survey 20 x 20 m (21 strips), {:.0} s walked, fs 3000 Hz, analog {:.0} Hz, 3 dipoles, truth on: {:.3} s wall, {:.2} s CPU, {} samples  [goal <= 2 s at the survey's default analog rate]",
+            dur,
+            analog,
+            secs,
+            cpu,
+            out.samples.len()
+        );
+    }
 
     let mut live = LiveSim::new(
         &profile,
@@ -85,7 +106,7 @@ fn main() {
     live.set_activity(fluxmap::sim::Activity::Spin);
     let mut buf: Vec<Sample> = Vec::with_capacity(4096);
     let sim_s = 600.0;
-    let t0 = Instant::now();
+    let (t0, c0) = (Instant::now(), cpu_s());
     let mut t = 0.0;
     let mut n = 0usize;
     while t < sim_s {
@@ -94,12 +115,13 @@ fn main() {
         live.advance_to(t, &mut buf);
         n += buf.len();
     }
-    let secs = t0.elapsed().as_secs_f64();
+    let (secs, cpu) = (t0.elapsed().as_secs_f64(), cpu_s() - c0);
     println!(
-        "live source, 3000 Hz output, {:.0} s simulated in 50 ms steps: {:.3} s = {:.2} % of one core, {} samples  [goal far below 10 %]",
+        "live source, 3000 Hz output, {:.0} s simulated in 50 ms steps: {:.3} s wall, {:.2} s CPU = {:.2} % of one core, {} samples  [goal far below 10 %]",
         sim_s,
         secs,
-        100.0 * secs / sim_s,
+        cpu,
+        100.0 * cpu / sim_s,
         n
     );
 }

@@ -186,7 +186,7 @@ fn tick_value(
     let out_nt = front.tick([h.x, h.y, h.z]);
     let (anomaly_nt, total_nt) = if truth {
         let total = crate::sample::norm3(b_world);
-        (total - crate::sample::norm3(earth), total)
+        (total - field.earth_total_at(t_s), total)
     } else {
         (0.0, 0.0)
     };

@@ -189,10 +189,16 @@ impl FieldModel {
         }
     }
 
+    /// |B_earth| at time `t_s`, drift included, nT.
+    #[inline]
+    pub fn earth_total_at(&self, t_s: f64) -> f64 {
+        self.earth.total_nt() + self.drift_nt_per_h * t_s / 3600.0
+    }
+
     /// The Earth's field at time `t_s`, drift included, nT.
     #[inline]
     pub fn earth_at(&self, t_s: f64) -> [f64; 3] {
-        let total = self.earth.total_nt() + self.drift_nt_per_h * t_s / 3600.0;
+        let total = self.earth_total_at(t_s);
         [
             self.direction[0] * total,
             self.direction[1] * total,
