@@ -63,7 +63,7 @@ pub struct Args {
     /// Seed of the sensor's errors, the motion and the noise.
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub seed: u64,
-    /// Mean angular rate of the spin, °/s.
+    /// Mean angular rate of the spin, °/s (default 36, the study's slow spin).
     #[arg(long, value_name = "DEG_S", allow_hyphen_values = true, value_parser = positive_f64)]
     pub spin_rate: Option<f64>,
     /// Conversions averaged into each sample by the converter (1 = none; default: profile's).
@@ -89,28 +89,28 @@ pub struct Args {
     #[arg(long = "target", value_name = "X,Y,DEPTH,MOMENT", allow_hyphen_values = true,
           value_parser = parse_target)]
     pub targets: Vec<Dipole>,
-    /// Survey: number of strips.
+    /// Survey: number of strips (default 10).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=10_000))]
     pub strips: Option<u32>,
-    /// Survey: distance between strips, m.
+    /// Survey: distance between strips, m (default 1).
     #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = positive_f64)]
     pub spacing: Option<f64>,
-    /// Survey: length of each strip, m.
+    /// Survey: length of each strip, m (default 20).
     #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = positive_f64)]
     pub length: Option<f64>,
-    /// Survey: walking pace, m/s.
+    /// Survey: walking pace, m/s (default 1).
     #[arg(long, value_name = "MPS", allow_hyphen_values = true, value_parser = positive_f64)]
     pub speed: Option<f64>,
     /// Survey: zigzag (the study's) or parallel strips.
     #[arg(long, value_enum)]
     pub pattern: Option<PatternArg>,
-    /// Survey: pace variation, fraction (0.05 = ±5 %).
+    /// Survey: pace variation, fraction (default 0.05 = ±5 %).
     #[arg(long, value_name = "F")]
     pub pace_jitter: Option<f64>,
-    /// Survey: hand wobble, rms degrees.
+    /// Survey: hand wobble, rms degrees (default 1.5).
     #[arg(long, value_name = "DEG")]
     pub wobble: Option<f64>,
-    /// Survey: sensor height above the plane target depths are measured from, m.
+    /// Survey: sensor height above the plane target depths are measured from, m (default 0).
     #[arg(long, value_name = "M")]
     pub sensor_height: Option<f64>,
     /// Diurnal drift of the total field, nT per hour.

@@ -884,6 +884,35 @@ mod tests {
     }
 
     #[test]
+    fn parallel_strips_all_run_north_and_the_walk_back_is_idle() {
+        let plan = WalkPlan {
+            strips: 3,
+            length_m: 4.0,
+            pattern: Pattern::Parallel,
+            ..WalkPlan::default()
+        };
+        let mut m = Motion::survey(100.0, &plan, rng());
+        let end = m.planned_end_s();
+        let mut prev = m.next_pose();
+        while m.now_s() < end {
+            let p = m.next_pose();
+            if p.state == OrientationState::Scan && prev.state == OrientationState::Scan {
+                assert!(
+                    p.position_m[1] >= prev.position_m[1],
+                    "scan always northwards"
+                );
+            }
+            if p.state == OrientationState::Idle && prev.state == OrientationState::Idle {
+                assert!(
+                    p.position_m[1] <= prev.position_m[1] + 1e-12,
+                    "back south in idle"
+                );
+            }
+            prev = p;
+        }
+    }
+
+    #[test]
     fn paced_walk_is_monotone_and_reaches_the_end() {
         for c in [-0.2, 0.0, 0.2] {
             let mut s = Segment::hold(

@@ -3,7 +3,11 @@
 
 use std::f64::consts::PI;
 
-/// In-place iterative radix-2 FFT of `re + j·im`; the length must be a power of two.
+/// In-place iterative radix-2 FFT of `re + j·im`.
+///
+/// # Panics
+/// When the length is not a power of two or the two slices differ in length (a caller's
+/// bug, never a property of data: [`welch_psd`] picks its own lengths).
 pub fn fft_in_place(re: &mut [f64], im: &mut [f64]) {
     let n = re.len();
     assert!(
