@@ -2,5 +2,10 @@
 
 pub mod atomic;
 pub mod clock;
+pub mod export;
+pub mod line;
 pub mod profiles;
 pub mod readers;
+pub mod session;
+pub mod source;
+pub mod store;
