@@ -4,7 +4,7 @@
 use fluxmap::io::profiles::shipped;
 use fluxmap::sim::filter::LowPass;
 use fluxmap::sim::noise::SensorNoise;
-use fluxmap::sim::spectrum::welch_psd;
+use fluxmap::sim::spectrum::{Psd, welch_psd};
 use fluxmap::sim::{ChainConfig, MotionPlan, Scenario, SensorModel, simulate};
 use std::f64::consts::PI;
 
@@ -50,30 +50,41 @@ fn ten_minute_static_run_has_the_pink_slope_within_0_15() {
     let (raw, chain) = static_run(rate, 600.0, true, 4);
     let alpha = chain.pink_alpha;
     let decim = 50; // → 20 Hz
-    let mut slopes = Vec::new();
-    let mut density_at_1hz = Vec::new();
+    // The three axes' noises are independent draws of one spectrum: average their spectra.
+    let mut mean_psd = Vec::new();
+    let mut freq_hz = Vec::new();
+    let mut axis_slopes = Vec::new();
     for axis in 0..3 {
         let series: Vec<f64> = raw.iter().map(|r| r[axis]).collect();
-        let low = block_means(&series, decim);
-        let psd = welch_psd(&low, rate / decim as f64, 4096);
-        slopes.push(psd.log_slope(0.01, 1.0, 5));
-        density_at_1hz.push(psd.band_mean(0.8, 1.25));
+        let psd = welch_psd(&block_means(&series, decim), rate / decim as f64, 4096);
+        axis_slopes.push(psd.log_slope(0.01, 1.0, 5));
+        if mean_psd.is_empty() {
+            mean_psd = vec![0.0; psd.psd.len()];
+            freq_hz = psd.freq_hz.clone();
+        }
+        for (m, p) in mean_psd.iter_mut().zip(&psd.psd) {
+            *m += p / 3.0;
+        }
     }
-    let mean_slope = slopes.iter().sum::<f64>() / 3.0;
-    eprintln!("PSD slope 0.01–1 Hz: mean {mean_slope:.3}, axes {slopes:.3?} (target −{alpha})");
+    let psd = Psd {
+        freq_hz,
+        psd: mean_psd,
+    };
+    let slope = psd.log_slope(0.01, 1.0, 5);
+    eprintln!("PSD slope 0.01–1 Hz: {slope:.3} (axes {axis_slopes:.3?}), target −{alpha}");
     assert!(
-        (mean_slope + alpha).abs() <= 0.15,
-        "slope {mean_slope:.3} (axes {slopes:?}) vs −{alpha}"
+        (slope + alpha).abs() <= 0.15,
+        "slope {slope:.3} vs −{alpha}"
     );
-    for s in &slopes {
-        assert!((s + alpha).abs() <= 0.25, "an axis strays: {slopes:?}");
+    for s in &axis_slopes {
+        assert!((s + alpha).abs() <= 0.25, "an axis strays: {axis_slopes:?}");
     }
-    // The level at 1 Hz: the profile's 20 pT/√Hz (plus the white floor, 2σ²/fs).
+    // The level at 1 Hz: the profile's 20 pT/√Hz plus the white floor 2σ²/fs.
     let expect = (0.020f64).powi(2) + 2.0 * 0.1f64.powi(2) / rate;
-    let got = density_at_1hz.iter().sum::<f64>() / 3.0;
+    let got = psd.band_mean(0.8, 1.25);
     eprintln!("PSD at 1 Hz: {got:.3e} nT²/Hz, expected {expect:.3e}");
     assert!(
-        (got / expect - 1.0).abs() < 0.35,
+        (got / expect - 1.0).abs() < 0.25,
         "{got:.3e} vs {expect:.3e} nT²/Hz"
     );
 }
