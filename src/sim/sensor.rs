@@ -98,6 +98,23 @@ impl SensorErrors {
             warmup_drift_nt,
         }
     }
+
+    /// Errors at the edge of the specs, with random signs: the study's simulation took the
+    /// data sheet's maxima ("orthogonality error between axes: 1 degree"). Angles are 98 % of
+    /// the spec so that the y–z angle, which carries a second-order term, stays within it.
+    pub fn at_spec(profile: &SensorProfile, seed: u64) -> SensorErrors {
+        let mut rng = stream_rng(seed, STREAM_ERRORS);
+        let mut signed = |limit: Option<f64>| -> [f64; 3] {
+            let l = limit.unwrap_or(0.0);
+            std::array::from_fn(|_| if rng.random_bool(0.5) { l } else { -l })
+        };
+        SensorErrors {
+            scale: signed(profile.scale_error),
+            nonorthogonality_deg: signed(profile.orthogonality_deg.map(|d| 0.98 * d)),
+            offset_nt: signed(profile.offset_error_nt),
+            warmup_drift_nt: [0.0; 3],
+        }
+    }
 }
 
 /// A sensor: its profile and the particular errors of this unit.
@@ -410,6 +427,20 @@ mod tests {
             for i in 0..3 {
                 assert!(s.errors.scale[i].abs() <= 0.005);
                 assert!(s.errors.offset_nt[i].abs() <= 100.0);
+            }
+        }
+    }
+
+    #[test]
+    fn errors_at_spec_are_at_the_edge_and_within_it() {
+        let p = shipped("mag648").unwrap();
+        for seed in 0..50 {
+            let e = SensorErrors::at_spec(&p, seed);
+            assert!(e.scale.iter().all(|s| (s.abs() - 0.005).abs() < 1e-15));
+            assert!(e.offset_nt.iter().all(|o| (o.abs() - 100.0).abs() < 1e-12));
+            let s = SensorModel::with_errors(&p, e);
+            for a in s.axis_angles_from_orthogonal_deg() {
+                assert!(a.abs() <= 1.0 && a.abs() > 0.95, "seed {seed}: {a}°");
             }
         }
     }

@@ -7,7 +7,7 @@
 
 use super::error::SimError;
 use super::run::{DEFAULT_SPIN_RATE_DEG_S, MotionPlan, Scenario, simulate};
-use super::sensor::{ChainConfig, SensorModel};
+use super::sensor::{ChainConfig, SensorErrors, SensorModel};
 use crate::calib::quality::Spread;
 use crate::calib::{CalibOptions, Correction, calibrate};
 use crate::profile::SensorProfile;
@@ -136,7 +136,7 @@ pub fn run_case(
     profile.bandwidth_hz = case.bandwidth_hz;
     profile.internal_avg = case.internal_avg;
     profile.default_rate_hz = Some(case.rate_hz);
-    let sensor = SensorModel::from_profile(&profile, seed);
+    let sensor = SensorModel::with_errors(&profile, SensorErrors::at_spec(&profile, seed));
     let mut chain = ChainConfig::for_profile(&profile);
     if quick {
         chain.analog_rate_hz = QUICK_ANALOG_RATE_HZ;
