@@ -8,7 +8,7 @@ use crate::sim::motion::{Pattern, WalkPlan};
 use crate::sim::run::{
     DEFAULT_SPIN_RATE_DEG_S, MotionPlan, Scenario, SimOutput, TruthRow, simulate,
 };
-use crate::sim::sensor::{SensorModel, economical_analog_rate_hz};
+use crate::sim::sensor::{SensorErrors, SensorModel, economical_analog_rate_hz};
 use anyhow::{Context, bail};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -85,6 +85,10 @@ pub struct Args {
     /// Start with a cold sensor (its offset drifts over the warm-up time).
     #[arg(long)]
     pub cold: bool,
+    /// Put the sensor's errors at the data sheet's limits (the study's model) instead of
+    /// drawing them within the limits.
+    #[arg(long)]
+    pub at_spec: bool,
     /// A buried target: x, y, depth (m) and moment (A·m²), magnetised along the Earth field.
     #[arg(long = "target", value_name = "X,Y,DEPTH,MOMENT", allow_hyphen_values = true,
           value_parser = parse_target)]
@@ -246,7 +250,11 @@ pub fn scenario_of(args: &Args) -> anyhow::Result<Scenario> {
     if let Some(r) = args.rate {
         profile.default_rate_hz = Some(r);
     }
-    let sensor = SensorModel::from_profile(&profile, args.seed);
+    let sensor = if args.at_spec {
+        SensorModel::with_errors(&profile, SensorErrors::at_spec(&profile, args.seed))
+    } else {
+        SensorModel::from_profile(&profile, args.seed)
+    };
     let motion = motion_of(args)?;
     let mut scenario = Scenario::new(sensor, motion, args.seed);
     if let Some(a) = args.analog_rate {
