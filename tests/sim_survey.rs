@@ -28,7 +28,7 @@ fn measured_anomaly_peak_matches_the_analytic_dipole_within_2_percent() {
     };
     let (s, out) = survey(vec![target], plan, 7);
     let correction = s.sensor.true_correction();
-    let earth_nt = s.field.earth.total_nt();
+    let earth_nt = s.field.earth().total_nt();
     let (mut measured, mut analytic, mut truth) = (0.0f64, 0.0f64, 0.0f64);
     for (sample, row) in out.samples.iter().zip(&out.truth) {
         // The strip that passes over the target.

@@ -173,13 +173,7 @@ fn tick_value(
     t_s: f64,
     truth: bool,
 ) -> TickValue {
-    let earth = field.earth_at(t_s);
-    let b_world = if field.dipoles.is_empty() {
-        earth
-    } else {
-        let a = field.anomaly_vector_nt(pose.position_m);
-        [earth[0] + a[0], earth[1] + a[1], earth[2] + a[2]]
-    };
+    let b_world = field.field_at(pose.position_m, t_s);
     let h = pose
         .orientation
         .inverse_transform_vector(&Vector3::new(b_world[0], b_world[1], b_world[2]));

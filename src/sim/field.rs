@@ -138,39 +138,53 @@ impl Dipole {
     /// The dipole's field at `position_m` (x, y, z), nT, with its moment along `direction`.
     #[inline]
     pub fn field_nt(&self, position_m: [f64; 3], direction: [f64; 3]) -> [f64; 3] {
-        let r = [
-            position_m[0] - self.x_m,
-            position_m[1] - self.y_m,
-            position_m[2] + self.depth_m,
-        ];
-        let r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-        // A sensor cannot sit inside the iron; keep the field finite at 1 cm.
-        let r2 = r2.max(1.0e-4);
-        let inv_r = 1.0 / r2.sqrt();
-        let inv_r3 = inv_r / r2;
-        let m = [
-            self.moment_am2 * direction[0],
-            self.moment_am2 * direction[1],
-            self.moment_am2 * direction[2],
-        ];
-        let m_dot_r_over_r2 = (m[0] * r[0] + m[1] * r[1] + m[2] * r[2]) / r2;
-        let k = MU0_OVER_4PI_NT_M3_PER_AM2 * inv_r3;
-        [
-            k * (3.0 * m_dot_r_over_r2 * r[0] - m[0]),
-            k * (3.0 * m_dot_r_over_r2 * r[1] - m[1]),
-            k * (3.0 * m_dot_r_over_r2 * r[2] - m[2]),
-        ]
+        dipole_field_nt(self.centre_m(), self.moment_vector(direction), position_m)
+    }
+
+    /// Where the dipole sits, (x, y, −depth), m.
+    fn centre_m(&self) -> [f64; 3] {
+        [self.x_m, self.y_m, -self.depth_m]
+    }
+
+    /// Its moment vector along `direction`, A·m².
+    fn moment_vector(&self, direction: [f64; 3]) -> [f64; 3] {
+        direction.map(|d| self.moment_am2 * d)
     }
 }
 
-/// Everything that makes the field at a place and time.
+/// B = (µ0/4π) (3 (m·r̂) r̂ − m) / r³ of a moment `m_am2` at `centre_m`, seen at `position_m`.
+/// One division and one square root: this runs for every target at every analog tick.
+#[inline]
+fn dipole_field_nt(centre_m: [f64; 3], m_am2: [f64; 3], position_m: [f64; 3]) -> [f64; 3] {
+    let r = [
+        position_m[0] - centre_m[0],
+        position_m[1] - centre_m[1],
+        position_m[2] - centre_m[2],
+    ];
+    // A sensor cannot sit inside the iron; keep the field finite at 1 cm.
+    let r2 = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).max(1.0e-4);
+    let inv_r2 = 1.0 / r2;
+    let inv_r3 = inv_r2 * inv_r2.sqrt();
+    let m_dot_r_over_r2 = (m_am2[0] * r[0] + m_am2[1] * r[1] + m_am2[2] * r[2]) * inv_r2;
+    let k = MU0_OVER_4PI_NT_M3_PER_AM2 * inv_r3;
+    [
+        k * (3.0 * m_dot_r_over_r2 * r[0] - m_am2[0]),
+        k * (3.0 * m_dot_r_over_r2 * r[1] - m_am2[1]),
+        k * (3.0 * m_dot_r_over_r2 * r[2] - m_am2[2]),
+    ]
+}
+
+/// Everything that makes the field at a place and time. The drift may be changed after
+/// construction; the main field and the targets are fixed (see [`FieldModel::new`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct FieldModel {
-    pub earth: EarthField,
+    earth: EarthField,
     /// Linear change of the total field with time (a diurnal drift over a survey), nT/h.
     pub drift_nt_per_h: f64,
-    pub dipoles: Vec<Dipole>,
+    dipoles: Vec<Dipole>,
     direction: [f64; 3],
+    /// (centre, moment vector) of each dipole, worked out once.
+    sources: Vec<([f64; 3], [f64; 3])>,
 }
 
 impl Default for FieldModel {
@@ -181,12 +195,28 @@ impl Default for FieldModel {
 
 impl FieldModel {
     pub fn new(earth: EarthField, drift_nt_per_h: f64, dipoles: Vec<Dipole>) -> FieldModel {
+        let direction = earth.direction();
+        let sources = dipoles
+            .iter()
+            .map(|d| (d.centre_m(), d.moment_vector(direction)))
+            .collect();
         FieldModel {
-            direction: earth.direction(),
+            direction,
             earth,
             drift_nt_per_h,
             dipoles,
+            sources,
         }
+    }
+
+    /// The main field (fixed at construction: its direction magnetises the targets).
+    pub fn earth(&self) -> &EarthField {
+        &self.earth
+    }
+
+    /// The buried targets (fixed at construction: the model keeps their moments worked out).
+    pub fn dipoles(&self) -> &[Dipole] {
+        &self.dipoles
     }
 
     /// |B_earth| at time `t_s`, drift included, nT.
@@ -210,8 +240,8 @@ impl FieldModel {
     #[inline]
     pub fn anomaly_vector_nt(&self, position_m: [f64; 3]) -> [f64; 3] {
         let mut b = [0.0; 3];
-        for d in &self.dipoles {
-            let f = d.field_nt(position_m, self.direction);
+        for (centre, moment) in &self.sources {
+            let f = dipole_field_nt(*centre, *moment, position_m);
             b[0] += f[0];
             b[1] += f[1];
             b[2] += f[2];
@@ -223,7 +253,7 @@ impl FieldModel {
     #[inline]
     pub fn field_at(&self, position_m: [f64; 3], t_s: f64) -> [f64; 3] {
         let e = self.earth_at(t_s);
-        if self.dipoles.is_empty() {
+        if self.sources.is_empty() {
             return e;
         }
         let a = self.anomaly_vector_nt(position_m);

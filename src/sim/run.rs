@@ -93,7 +93,7 @@ impl MotionPlan {
                 Motion::spin(
                     analog_rate_hz,
                     *spin_rate_deg_s,
-                    field.earth.direction(),
+                    field.earth().direction(),
                     rng,
                 ),
                 *duration_s,
