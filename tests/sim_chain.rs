@@ -115,3 +115,32 @@ fn a_cold_sensor_drifts_and_settles_over_its_warm_up() {
         }
     }
 }
+
+#[test]
+fn diurnal_drift_changes_the_total_field_at_its_rate() {
+    let profile = shipped("generic").unwrap();
+    let sensor = SensorModel::with_errors(&profile, SensorErrors::NONE);
+    let mut s = Scenario::new(
+        sensor,
+        MotionPlan::Static {
+            duration_s: 601.0,
+            holds: 3,
+        },
+        4,
+    );
+    s.chain.rate_hz = 10.0;
+    s.chain.analog_rate_hz = 100.0;
+    s.field = FieldModel::new(EarthField::default(), 36.0, vec![]);
+    s.record_truth = true;
+    let out = simulate(&s).unwrap();
+    for (sample, row) in out.samples.iter().zip(&out.truth) {
+        let expect = 45_000.0 + 36.0 * sample.t / 3600.0;
+        assert!(
+            (sample.magnitude_nt() - expect).abs() < 1e-6,
+            "t {}",
+            sample.t
+        );
+        assert!((row.total_nt - expect).abs() < 1e-6);
+        assert_eq!(row.anomaly_nt, 0.0);
+    }
+}
