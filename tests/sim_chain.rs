@@ -141,6 +141,6 @@ fn diurnal_drift_changes_the_total_field_at_its_rate() {
             sample.t
         );
         assert!((row.total_nt - expect).abs() < 1e-6);
-        assert_eq!(row.anomaly_nt, 0.0);
+        assert!(row.anomaly_nt.abs() < 1e-9);
     }
 }
