@@ -68,8 +68,11 @@ pub fn window_len(times: &[f64], window_s: f64) -> usize {
 
 /// Median time between consecutive samples, s (robust to gaps and a few bad stamps).
 pub fn median_spacing_s(times: &[f64]) -> f64 {
+    // A long recording is sampled: 100,000 spacings fix the median well enough.
+    let stride = times.len().div_ceil(100_000).max(1);
     let mut d: Vec<f64> = times
         .windows(2)
+        .step_by(stride)
         .map(|w| w[1] - w[0])
         .filter(|d| d.is_finite() && *d > 0.0)
         .collect();
@@ -96,6 +99,27 @@ pub fn moving_average(values: &[f64], len: usize) -> Vec<f64> {
         out.push(base + sum / len as f64);
     }
     out
+}
+
+/// Centred moving average of the same length (the window shrinks at the ends).
+pub fn moving_average_centred(values: &[f64], len: usize) -> Vec<f64> {
+    let n = values.len();
+    if len <= 1 || n == 0 {
+        return values.to_vec();
+    }
+    let half = len / 2;
+    let base = values[0];
+    let mut prefix = vec![0.0; n + 1];
+    for i in 0..n {
+        prefix[i + 1] = prefix[i] + (values[i] - base);
+    }
+    (0..n)
+        .map(|i| {
+            let lo = i.saturating_sub(half);
+            let hi = (i + half + 1).min(n);
+            base + (prefix[hi] - prefix[lo]) / (hi - lo) as f64
+        })
+        .collect()
 }
 
 impl Quality {
@@ -131,7 +155,14 @@ impl Histogram {
     /// `bins` equal bins spanning the central 99.8 % of `values` (the tails go in the end bins).
     pub fn of(values: &[f64], bins: usize) -> Histogram {
         let bins = bins.max(1);
-        let mut finite: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
+        // The edges come from a thinned copy of a long series; every value is still counted.
+        let stride = values.len().div_ceil(200_000).max(1);
+        let mut finite: Vec<f64> = values
+            .iter()
+            .step_by(stride)
+            .copied()
+            .filter(|v| v.is_finite())
+            .collect();
         if finite.is_empty() {
             return Histogram::default();
         }
@@ -183,6 +214,14 @@ mod tests {
         let a = moving_average(&v, 3);
         assert_eq!(a.len(), 8);
         assert!((a[0] - 1.0).abs() < 1e-12 && (a[7] - 8.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn centred_average_keeps_length_and_a_constant() {
+        let v = vec![5.0; 10];
+        assert_eq!(moving_average_centred(&v, 3), v);
+        let r: Vec<f64> = (0..5).map(|i| i as f64).collect();
+        assert_eq!(moving_average_centred(&r, 3), vec![0.5, 1.0, 2.0, 3.0, 3.5]);
     }
 
     #[test]
