@@ -1,8 +1,521 @@
-//! `fluxmap map` (not built yet).
+//! `fluxmap map`: a walked survey to an anomaly grid, an image and a target list.
+
+use super::common::{InputArgs, read_calibration, read_reporting};
+use crate::calib::Correction;
+use crate::io::export::{
+    GridFormat, PngOptions, grid_text, map_png, points_csv, targets_csv, write_file,
+};
+use crate::io::profiles::resolve_sensor;
+use crate::survey::dipole::{FieldDirection, MomentModel};
+use crate::survey::grid::Grid;
+use crate::survey::pipeline::{Levelling, MapOptions, SurveyMap, map_survey};
+use crate::survey::plan::{Pattern, Plan, StartCorner};
+use crate::survey::process::{BaseStation, Despike, median};
+use crate::survey::segment::SegmentMethod;
+use crate::survey::targets::{Target, TargetOptions, TargetReport};
+use crate::tui::widgets::map::{MapWidget, render_to_string};
+use anyhow::{Context, bail};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Clone, Copy, Default, clap::ValueEnum)]
+pub enum SegmentArg {
+    /// The strongest-axis (scan/idle heading) rule.
+    #[default]
+    Heading,
+    /// Operator markers (`strip_start` / `strip_end` in a `marker` column).
+    Markers,
+    /// Both, with disagreements reported.
+    Both,
+}
+
+#[derive(Debug, Clone, Copy, Default, clap::ValueEnum)]
+pub enum PatternArg {
+    #[default]
+    ZigZag,
+    Parallel,
+}
+
+#[derive(Debug, Clone, Copy, Default, clap::ValueEnum)]
+pub enum StartArg {
+    #[default]
+    BottomLeft,
+    BottomRight,
+    TopLeft,
+    TopRight,
+}
+
+/// Outputs shared by `map` and `grid`.
+#[derive(Debug, Default, Clone, clap::Args)]
+pub struct OutputArgs {
+    /// Grid cell, m (default: min(0.25 m, spacing/4) for `map`, 0.25 m for `grid`).
+    #[arg(long, value_name = "M")]
+    pub cell: Option<f64>,
+    /// Gap mask: triangles with a longer edge stay blank, m.
+    #[arg(long, value_name = "M")]
+    pub max_edge: Option<f64>,
+    /// Where to write the grid.
+    #[arg(long, value_name = "FILE")]
+    pub grid_out: Option<PathBuf>,
+    /// Grid format.
+    #[arg(long, value_enum, default_value_t = GridFormat::Esri)]
+    pub format: GridFormat,
+    /// Also write a PNG image of the map.
+    #[arg(long, value_name = "FILE.png")]
+    pub png: Option<PathBuf>,
+    /// Where to write the targets (x,y,amplitude_nt,depth_m,moment_am2,quality).
+    #[arg(long, value_name = "FILE.csv")]
+    pub targets_out: Option<PathBuf>,
+    /// Draw the map in the terminal (characters; the TUI's widget).
+    #[arg(long)]
+    pub ascii: bool,
+    /// Width of the --ascii map, characters.
+    #[arg(long, default_value_t = 80, value_name = "COLS")]
+    pub ascii_width: u16,
+    /// Print the report as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Target threshold in robust noise σ.
+    #[arg(long, default_value_t = 8.0, value_name = "K")]
+    pub k_sigma: f64,
+    /// Earth-field inclination for the dipole fit, degrees (positive down).
+    #[arg(long, default_value_t = 65.0, value_name = "DEG", allow_hyphen_values = true)]
+    pub inclination: f64,
+    /// Earth-field declination from the strip direction (+y) towards +x, degrees.
+    #[arg(long, default_value_t = 0.0, value_name = "DEG", allow_hyphen_values = true)]
+    pub declination: f64,
+    /// Fit the dipole moment in any direction (remanence) instead of along the field.
+    #[arg(long)]
+    pub free_moment: bool,
+    /// Sensor height above ground, m (depths are reported below ground).
+    #[arg(long, default_value_t = 0.0, value_name = "M")]
+    pub sensor_height: f64,
+}
+
+impl OutputArgs {
+    pub fn target_options(&self) -> anyhow::Result<TargetOptions> {
+        for (name, v) in [
+            ("--k-sigma", self.k_sigma),
+            ("--inclination", self.inclination),
+            ("--declination", self.declination),
+            ("--sensor-height", self.sensor_height),
+        ] {
+            if !v.is_finite() {
+                bail!("{name} must be a number, got {v}");
+            }
+        }
+        if self.k_sigma <= 0.0 {
+            bail!("--k-sigma must be positive, got {}", self.k_sigma);
+        }
+        if self.sensor_height < 0.0 {
+            bail!("--sensor-height must be ≥ 0, got {}", self.sensor_height);
+        }
+        if !(-90.0..=90.0).contains(&self.inclination) {
+            bail!("--inclination must be within ±90°, got {}", self.inclination);
+        }
+        Ok(TargetOptions {
+            k_sigma: self.k_sigma,
+            field: FieldDirection {
+                inclination_deg: self.inclination,
+                declination_deg: self.declination,
+            },
+            moment: if self.free_moment {
+                MomentModel::Free
+            } else {
+                MomentModel::Induced
+            },
+            sensor_height_m: self.sensor_height,
+            ..TargetOptions::default()
+        })
+    }
+
+    pub fn check_cell(&self) -> anyhow::Result<()> {
+        for (name, v) in [("--cell", self.cell), ("--max-edge", self.max_edge)] {
+            if let Some(v) = v
+                && !(v.is_finite() && v > 0.0)
+            {
+                bail!("{name} must be a positive number of metres, got {v}");
+            }
+        }
+        Ok(())
+    }
+}
 
 #[derive(Debug, Default, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// The survey recording (CSV `t,x,y,z[,marker]` raw, or .lvm).
+    #[arg(value_name = "SURVEY.csv")]
+    pub file: PathBuf,
+    /// The calibration profile of the sensor (from `fluxmap calibrate`).
+    #[arg(long, value_name = "CAL.toml")]
+    pub calibration: Option<PathBuf>,
+    /// Map the raw |B| without a calibration (heading errors stay in the map).
+    #[arg(long, conflicts_with = "calibration")]
+    pub uncalibrated: bool,
+    /// Number of strips planned.
+    #[arg(long, value_name = "N")]
+    pub strips: usize,
+    /// Distance between strips, m.
+    #[arg(long, value_name = "M")]
+    pub spacing: f64,
+    /// Walking pace, m/s.
+    #[arg(long, value_name = "MPS")]
+    pub speed: f64,
+    /// Strip length, m (strips are then stretched between their ends).
+    #[arg(long, value_name = "M")]
+    pub length: Option<f64>,
+    /// Sample rate, Hz (default: from the recording's times).
+    #[arg(long = "rate", value_name = "HZ")]
+    pub rate_hz: Option<f64>,
+    #[arg(long, value_enum, default_value_t = PatternArg::ZigZag)]
+    pub pattern: PatternArg,
+    #[arg(long, value_enum, default_value_t = StartArg::BottomLeft)]
+    pub start: StartArg,
+    /// How strips are found.
+    #[arg(long, value_enum, default_value_t = SegmentArg::Heading)]
+    pub segment: SegmentArg,
+    /// Where to write the positioned, levelled points (x,y,value_nt,strip,t).
+    #[arg(long, value_name = "FILE.csv")]
+    pub points_out: Option<PathBuf>,
+    /// The study's |deviation| instead of the signed anomaly.
+    #[arg(long)]
+    pub absolute: bool,
+    /// Remove the mean of the whole survey instead of each strip's median (the study's).
+    #[arg(long)]
+    pub no_level: bool,
+    /// Keep spikes.
+    #[arg(long)]
+    pub no_despike: bool,
+    /// Remove the along-track offset between up and down strips.
+    #[arg(long)]
+    pub destagger: bool,
+    /// Centred moving average of |B| before binning, s.
+    #[arg(long, default_value_t = 0.0, value_name = "S")]
+    pub smooth: f64,
+    /// Base-station file for diurnal correction (CSV with `t` and `total` columns, nT).
+    #[arg(long, value_name = "BASE.csv")]
+    pub base: Option<PathBuf>,
+    /// Sensor profile for the input's units and rate.
+    #[arg(long, default_value = "generic", value_name = "NAME|PATH")]
+    pub sensor: String,
+    #[command(flatten)]
+    pub input: InputArgs,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("'fluxmap map' is not built yet")
+/// Reads a base-station CSV: columns `t` and `total` (or the first two columns).
+pub fn read_base_station(path: &Path) -> anyhow::Result<BaseStation> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_path(path)
+        .with_context(|| format!("cannot read base station {}", path.display()))?;
+    let headers = rdr
+        .headers()
+        .with_context(|| format!("{}: no header", path.display()))?
+        .clone();
+    let col = |name: &str, fallback: usize| {
+        headers
+            .iter()
+            .position(|h| h.trim().eq_ignore_ascii_case(name))
+            .unwrap_or(fallback)
+    };
+    let (ct, cv) = (col("t", 0), col("total", 1));
+    let mut pairs = Vec::new();
+    for (k, rec) in rdr.records().enumerate() {
+        let line = k + 2;
+        let rec = rec.with_context(|| format!("{}:{line}", path.display()))?;
+        let get = |c: usize| rec.get(c).and_then(|s| s.trim().parse::<f64>().ok());
+        match (get(ct), get(cv)) {
+            (Some(t), Some(v)) if t.is_finite() && v.is_finite() => pairs.push((t, v)),
+            _ => eprintln!("warning: {}:{line}: not a number pair (t, total); row left out", path.display()),
+        }
+    }
+    if pairs.is_empty() {
+        bail!("base station {}: no valid (t, total) rows", path.display());
+    }
+    Ok(BaseStation::new(pairs))
+}
+
+/// The report printed (or emitted as JSON).
+#[derive(Debug, Serialize)]
+pub struct Report {
+    pub file: String,
+    pub samples: usize,
+    pub rows_left_out: usize,
+    pub strips_found: usize,
+    pub strips_planned: usize,
+    pub warnings: Vec<String>,
+    pub grid: GridSummary,
+    pub noise_sigma_nt: f64,
+    pub threshold_nt: f64,
+    pub targets: Vec<TargetRow>,
+    pub stagger_m: Option<f64>,
+    pub written: Vec<String>,
+}
+
+#[derive(Debug, Serialize)]
+pub struct GridSummary {
+    pub nx: usize,
+    pub ny: usize,
+    pub cell_m: f64,
+    pub x0_m: f64,
+    pub y0_m: f64,
+    pub filled_pct: f64,
+    pub min_nt: Option<f64>,
+    pub max_nt: Option<f64>,
+}
+
+#[derive(Debug, Serialize)]
+pub struct TargetRow {
+    pub x: f64,
+    pub y: f64,
+    pub amplitude_nt: f64,
+    pub depth_m: Option<f64>,
+    pub moment_am2: Option<f64>,
+    pub quality: f64,
+}
+
+pub fn grid_summary(g: &Grid) -> GridSummary {
+    let range = g.range();
+    GridSummary {
+        nx: g.nx,
+        ny: g.ny,
+        cell_m: g.cell_m,
+        x0_m: g.x0_m,
+        y0_m: g.y0_m,
+        filled_pct: 100.0 * g.filled() as f64 / (g.nx * g.ny).max(1) as f64,
+        min_nt: range.map(|r| r.0),
+        max_nt: range.map(|r| r.1),
+    }
+}
+
+pub fn target_rows(t: &[Target]) -> Vec<TargetRow> {
+    let fin = |v: f64| v.is_finite().then_some(v);
+    t.iter()
+        .map(|t| TargetRow {
+            x: t.x_m,
+            y: t.y_m,
+            amplitude_nt: t.amplitude_nt,
+            depth_m: fin(t.depth_m),
+            moment_am2: fin(t.moment_am2),
+            quality: t.quality,
+        })
+        .collect()
+}
+
+/// Writes the grid, PNG and targets asked for; returns what was written.
+pub fn write_outputs(out: &OutputArgs, grid: &Grid, targets: &TargetReport) -> anyhow::Result<Vec<String>> {
+    let mut written = Vec::new();
+    if let Some(p) = &out.grid_out {
+        write_file(p, grid_text(grid, out.format).as_bytes())?;
+        written.push(p.display().to_string());
+    }
+    if let Some(p) = &out.png {
+        write_file(p, &map_png(grid, &targets.targets, &PngOptions::default()))?;
+        written.push(p.display().to_string());
+    }
+    if let Some(p) = &out.targets_out {
+        write_file(p, targets_csv(&targets.targets).as_bytes())?;
+        written.push(p.display().to_string());
+    }
+    Ok(written)
+}
+
+/// The terminal map with a legend line.
+pub fn ascii_map(grid: &Grid, targets: &[Target], width: u16) -> String {
+    let w = width.clamp(10, 400);
+    let base = MapWidget::new(grid).colour(false);
+    let s = base.metres_per_column(w, u16::MAX / 4);
+    let rows = ((grid.ny as f64 * grid.cell_m) / (2.0 * s)).ceil().clamp(1.0, 200.0) as u16;
+    let s = base.metres_per_column(w, rows);
+    let clip = base.scale_nt();
+    let widget = base.targets(targets.iter().map(|t| (t.x_m, t.y_m)));
+    let mut text = render_to_string(widget, w, rows);
+    text.push_str(&format!(
+        "north up; one character = {:.2} m × {:.2} m; full scale ±{:.1} nT; positive \" .:-=+*#%@\", negative \" .,;~ouvwW\"; X = target\n",
+        s,
+        2.0 * s,
+        clip
+    ));
+    text
+}
+
+pub fn print_report(r: &Report, json: bool) -> anyhow::Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(r)?);
+        return Ok(());
+    }
+    if r.strips_planned == 0 {
+        println!("{}: {} points", r.file, r.samples);
+    } else {
+        println!(
+            "{}: {} samples, {} strips found, {} planned",
+            r.file, r.samples, r.strips_found, r.strips_planned
+        );
+    }
+    for w in &r.warnings {
+        println!("warning: {w}");
+    }
+    let g = &r.grid;
+    println!(
+        "grid {} × {} cells of {} m from ({:.2}, {:.2}) m, {:.0} % filled, {} … {} nT",
+        g.nx,
+        g.ny,
+        g.cell_m,
+        g.x0_m,
+        g.y0_m,
+        g.filled_pct,
+        g.min_nt.map_or("-".into(), |v| format!("{v:.1}")),
+        g.max_nt.map_or("-".into(), |v| format!("{v:.1}")),
+    );
+    if let Some(s) = r.stagger_m {
+        println!("stagger removed: {s:+.3} m");
+    }
+    println!(
+        "noise σ {:.2} nT, threshold {:.1} nT, {} targets",
+        r.noise_sigma_nt,
+        r.threshold_nt,
+        r.targets.len()
+    );
+    if !r.targets.is_empty() {
+        println!("       x m     y m   amp nT  depth m  moment A·m²  quality");
+        for t in &r.targets {
+            let o = |v: Option<f64>, d: usize| v.map_or("-".to_string(), |v| format!("{v:.d$}"));
+            println!(
+                "  {:8.2} {:7.2} {:8.1} {:>8} {:>12} {:8.3}",
+                t.x,
+                t.y,
+                t.amplitude_nt,
+                o(t.depth_m, 2),
+                o(t.moment_am2, 3),
+                t.quality
+            );
+        }
+    }
+    for w in &r.written {
+        println!("wrote {w}");
+    }
+    Ok(())
+}
+
+fn plan_from(args: &Args, rate_hz: f64) -> Plan {
+    Plan {
+        strips: args.strips,
+        spacing_m: args.spacing,
+        length_m: args.length,
+        speed_mps: args.speed,
+        rate_hz,
+        pattern: match args.pattern {
+            PatternArg::ZigZag => Pattern::ZigZag,
+            PatternArg::Parallel => Pattern::Parallel,
+        },
+        start: match args.start {
+            StartArg::BottomLeft => StartCorner::BottomLeft,
+            StartArg::BottomRight => StartCorner::BottomRight,
+            StartArg::TopLeft => StartCorner::TopLeft,
+            StartArg::TopRight => StartCorner::TopRight,
+        },
+    }
+}
+
+/// Warns when the corrected |B| is far from the calibration's field: the wrong sensor, units or
+/// calibration.
+fn calibration_mismatch(samples: &[crate::sample::Sample], c: &Correction, field_nt: f64) -> Option<String> {
+    let stride = (samples.len() / 20_000).max(1);
+    let mags: Vec<f64> = samples.iter().step_by(stride).map(|s| c.magnitude_nt(s.raw)).collect();
+    let m = median(&mags);
+    (m.is_finite() && field_nt > 0.0 && ((m - field_nt) / field_nt).abs() > 0.1).then(|| {
+        format!(
+            "the calibration does not match this recording: corrected |B| is {m:.0} nT, the calibration's field {field_nt:.0} nT (wrong sensor, units or calibration file?)"
+        )
+    })
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    args.out.check_cell()?;
+    let targets = args.out.target_options()?;
+    if !(args.smooth.is_finite() && args.smooth >= 0.0) {
+        bail!("--smooth must be a non-negative number of seconds, got {}", args.smooth);
+    }
+    let (correction, field_nt) = match (&args.calibration, args.uncalibrated) {
+        (Some(p), _) => {
+            let c = read_calibration(p)?;
+            (c.correction(), Some(c.field_nt))
+        }
+        (None, true) => (Correction::IDENTITY, None),
+        (None, false) => bail!(
+            "map needs --calibration CAL.toml (made by `fluxmap calibrate`), or --uncalibrated to map the raw |B|"
+        ),
+    };
+    let profile = resolve_sensor(&args.sensor)?;
+    let rec = read_reporting(&args.file, &args.input.read_options(&profile)?)?;
+    let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
+    let rate_hz = match args.rate_hz {
+        Some(r) => r,
+        None => {
+            let dt = crate::calib::quality::median_spacing_s(&times);
+            if dt.is_finite() && dt > 0.0 { 1.0 / dt } else { profile.default_rate_hz.unwrap_or(1.0) }
+        }
+    };
+    let plan = plan_from(&args, rate_hz);
+    plan.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let base = args.base.as_deref().map(read_base_station).transpose()?;
+    let options = MapOptions {
+        plan,
+        segment: match args.segment {
+            SegmentArg::Heading => SegmentMethod::Heading,
+            SegmentArg::Markers => SegmentMethod::Markers,
+            SegmentArg::Both => SegmentMethod::Both,
+        },
+        smooth_s: args.smooth,
+        levelling: if args.no_level {
+            Levelling::GlobalMean
+        } else {
+            Levelling::StripMedian
+        },
+        absolute: args.absolute,
+        despike: (!args.no_despike).then(Despike::default),
+        destagger: args.destagger,
+        cell_m: args.out.cell,
+        max_edge_m: args.out.max_edge,
+        targets,
+        ..MapOptions::default()
+    };
+    let mut pre_warnings = Vec::new();
+    if let Some(f) = field_nt
+        && let Some(w) = calibration_mismatch(&rec.samples, &correction, f)
+    {
+        pre_warnings.push(w);
+    }
+    if args.uncalibrated {
+        pre_warnings.push("no calibration: heading errors of the raw sensor stay in the map".into());
+    }
+    let map: SurveyMap = map_survey(&rec.samples, &rec.markers, &correction, base.as_ref(), &options)
+        .with_context(|| format!("{}", args.file.display()))?;
+    let mut written = write_outputs(&args.out, &map.grid, &map.targets)?;
+    if let Some(p) = &args.points_out {
+        write_file(p, points_csv(&map.points).as_bytes())?;
+        written.push(p.display().to_string());
+    }
+    let mut warnings = pre_warnings;
+    warnings.extend(map.warnings.iter().cloned());
+    let report = Report {
+        file: args.file.display().to_string(),
+        samples: rec.samples.len(),
+        rows_left_out: rec.bad_rows.len(),
+        strips_found: map.segmentation.found(),
+        strips_planned: map.segmentation.planned,
+        warnings,
+        grid: grid_summary(&map.grid),
+        noise_sigma_nt: map.targets.noise_sigma_nt,
+        threshold_nt: map.targets.threshold_nt,
+        targets: target_rows(&map.targets.targets),
+        stagger_m: map.stagger_m,
+        written,
+    };
+    if args.out.ascii && !args.out.json {
+        print!("{}", ascii_map(&map.grid, &map.targets.targets, args.out.ascii_width));
+    }
+    print_report(&report, args.out.json)
 }

@@ -1,0 +1,300 @@
+//! `fluxmap map` and `fluxmap grid` run as a surveyor would, with good and bad input.
+
+mod survey_common;
+
+use fluxmap::calib::{Calibration, Correction, Quality};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use survey_common::{Walk, WalkOut};
+
+const BIN: &str = env!("CARGO_BIN_EXE_fluxmap");
+
+fn run(args: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("run fluxmap")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn write_survey(path: &Path, out: &WalkOut, nan_rows: &[usize]) {
+    let mut s = String::from("t,x,y,z,marker\n");
+    let mut mk = out.markers.iter().peekable();
+    for (i, smp) in out.samples.iter().enumerate() {
+        let mut label = "";
+        if let Some(m) = mk.peek()
+            && m.index == i
+        {
+            label = if m.label.contains("start") { "strip_start" } else { "strip_end" };
+            mk.next();
+        }
+        if nan_rows.contains(&i) {
+            s.push_str(&format!("{},NaN,{},{},{label}\n", smp.t, smp.raw[1], smp.raw[2]));
+        } else {
+            s.push_str(&format!(
+                "{:.5},{:.3},{:.3},{:.3},{label}\n",
+                smp.t, smp.raw[0], smp.raw[1], smp.raw[2]
+            ));
+        }
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+fn write_calibration(path: &Path, c: &Correction, field_nt: f64) {
+    let cal = Calibration {
+        sensor_model: "test".into(),
+        sensor_serial: String::new(),
+        created_utc: "2026-01-01T00:00:00Z".into(),
+        method: "test".into(),
+        normalize: "field".into(),
+        matrix: c.matrix,
+        offset_nt: c.offset_nt,
+        field_nt,
+        smear_s2: 0.0,
+        samples_used: 1,
+        samples_left_out: 0,
+        left_out: vec![],
+        coverage_pct: 100.0,
+        condition_number: 1.0,
+        quality_before: Quality::default(),
+        quality_after: Quality::default(),
+        fluxmap_version: fluxmap::VERSION.into(),
+    };
+    std::fs::write(path, cal.to_toml_string().unwrap()).unwrap();
+}
+
+struct Fixture {
+    dir: tempfile::TempDir,
+    walk: Walk,
+}
+
+impl Fixture {
+    fn new(walk: Walk, nan_rows: &[usize]) -> Fixture {
+        let dir = tempfile::tempdir().unwrap();
+        let out = walk.run();
+        write_survey(&dir.path().join("survey.csv"), &out, nan_rows);
+        write_calibration(&dir.path().join("cal.toml"), &out.correction, walk.field_nt);
+        Fixture { dir, walk }
+    }
+    fn p(&self, name: &str) -> String {
+        self.dir.path().join(name).display().to_string()
+    }
+    fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+    fn plan_args(&self) -> Vec<String> {
+        vec![
+            "--strips".into(),
+            self.walk.strips.to_string(),
+            "--spacing".into(),
+            self.walk.spacing_m.to_string(),
+            "--speed".into(),
+            self.walk.speed_mps.to_string(),
+            "--length".into(),
+            self.walk.length_m.to_string(),
+        ]
+    }
+    fn map(&self, extra: &[&str]) -> Output {
+        let mut a: Vec<String> = vec!["map".into(), self.p("survey.csv")];
+        a.extend(self.plan_args());
+        a.extend(extra.iter().map(|s| s.to_string()));
+        let r: Vec<&str> = a.iter().map(|s| s.as_str()).collect();
+        run(&r)
+    }
+}
+
+fn read_targets(path: &Path) -> Vec<Vec<f64>> {
+    let t = std::fs::read_to_string(path).unwrap();
+    let mut lines = t.lines();
+    assert_eq!(lines.next(), Some("x,y,amplitude_nt,depth_m,moment_am2,quality"));
+    lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect())
+        .collect()
+}
+
+#[test]
+fn map_writes_grid_png_targets_and_points() {
+    let f = Fixture::new(Walk { seed: 21, ..Walk::default() }, &[]);
+    let cal = f.p("cal.toml");
+    let o = f.map(&[
+        "--calibration", &cal,
+        "--grid-out", &f.p("map.asc"),
+        "--png", &f.p("map.png"),
+        "--targets-out", &f.p("targets.csv"),
+        "--points-out", &f.p("pts.csv"),
+        "--ascii",
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert!(out.contains("21 strips found, 21 planned"), "{out}");
+    assert!(out.contains('X') && out.contains("north up"), "{out}");
+    let asc = std::fs::read_to_string(f.path("map.asc")).unwrap();
+    assert!(asc.starts_with("ncols "), "{asc:.100}");
+    assert!(asc.contains("NODATA_value -9999"));
+    let png = std::fs::read(f.path("map.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let targets = read_targets(&f.path("targets.csv"));
+    for d in &f.walk.dipoles {
+        let best = targets
+            .iter()
+            .map(|t| (t[0] - d.x_m).hypot(t[1] - d.y_m))
+            .fold(f64::INFINITY, f64::min);
+        assert!(best <= 0.25, "dipole at ({}, {}): nearest target {best} m\n{out}", d.x_m, d.y_m);
+    }
+    assert!(targets.len() <= 4, "{out}");
+    let pts = std::fs::read_to_string(f.path("pts.csv")).unwrap();
+    assert!(pts.starts_with("x,y,value_nt,strip,t\n"));
+
+    // The points grid back with `fluxmap grid` to the same targets.
+    let o = run(&[
+        "grid", &f.p("pts.csv"), "--x", "x", "--y", "y", "--value", "value_nt",
+        "--cell", "0.125", "--grid-out", &f.p("g.grd"), "--format", "surfer",
+        "--targets-out", &f.p("t2.csv"), "--json",
+    ]);
+    let out2 = text(&o);
+    assert!(o.status.success(), "{out2}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json report");
+    assert!(v["grid"]["nx"].as_u64().unwrap() > 10);
+    assert!(std::fs::read_to_string(f.path("g.grd")).unwrap().starts_with("DSAA\n"));
+    let t2 = read_targets(&f.path("t2.csv"));
+    for d in &f.walk.dipoles {
+        let best = t2.iter().map(|t| (t[0] - d.x_m).hypot(t[1] - d.y_m)).fold(f64::INFINITY, f64::min);
+        assert!(best <= 0.25, "{out2}");
+    }
+}
+
+#[test]
+fn map_json_and_marker_segmentation() {
+    let f = Fixture::new(Walk { strips: 8, seed: 22, ..Walk::default() }, &[]);
+    let cal = f.p("cal.toml");
+    for seg in ["markers", "both"] {
+        let o = f.map(&["--calibration", &cal, "--segment", seg, "--json"]);
+        assert!(o.status.success(), "{}", text(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+        assert_eq!(v["strips_found"], 8, "{seg}: {}", text(&o));
+        assert_eq!(v["strips_planned"], 8);
+    }
+}
+
+#[test]
+fn fewer_strips_than_planned_still_maps_what_is_there() {
+    let f = Fixture::new(Walk { walk_only: Some(12), seed: 23, ..Walk::default() }, &[]);
+    let cal = f.p("cal.toml");
+    let o = f.map(&["--calibration", &cal, "--grid-out", &f.p("m.asc"), "--targets-out", &f.p("t.csv")]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert!(out.contains("12 strips found but 21 planned"), "{out}");
+    assert!(f.path("m.asc").exists());
+    // The first two dipoles lie under the strips walked (x ≤ 5.5 m)…
+    let t = read_targets(&f.path("t.csv"));
+    let d = &f.walk.dipoles[0];
+    assert!(t.iter().any(|t| (t[0] - d.x_m).hypot(t[1] - d.y_m) < 0.3), "{out}");
+}
+
+#[test]
+fn a_strip_cut_short_is_reported_and_placed_by_pace() {
+    let f = Fixture::new(Walk { strips: 6, walk_only: Some(6), last_strip_fraction: 0.5, seed: 24, ..Walk::default() }, &[]);
+    let cal = f.p("cal.toml");
+    let o = f.map(&["--calibration", &cal, "--points-out", &f.p("p.csv")]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert!(out.contains("strip 6 is cut short"), "{out}");
+    // strip 6 walks down from y = 12 m: its points stay in 5.5..12 m
+    let pts = std::fs::read_to_string(f.path("p.csv")).unwrap();
+    let ys: Vec<f64> = pts
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').nth(3) == Some("6"))
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
+    assert!(!ys.is_empty());
+    let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(lo > 5.0 && lo < 6.5, "lowest y of the short strip {lo}");
+}
+
+#[test]
+fn nan_rows_are_left_out_with_their_lines() {
+    let f = Fixture::new(Walk { strips: 6, seed: 25, ..Walk::default() }, &[100, 2000, 2001]);
+    let cal = f.p("cal.toml");
+    let o = f.map(&["--calibration", &cal, "--grid-out", &f.p("m.asc")]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert!(out.contains(":102:"), "line of the first NaN row: {out}");
+    assert!(out.contains("6 strips found, 6 planned"), "{out}");
+}
+
+#[test]
+fn missing_or_mismatched_calibration_is_clear() {
+    let f = Fixture::new(Walk { strips: 4, seed: 26, ..Walk::default() }, &[]);
+    let o = f.map(&["--calibration", &f.p("nope.toml")]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("nope.toml"), "{}", text(&o));
+    let o = f.map(&[]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("--calibration"), "{}", text(&o));
+    // A calibration of another sensor: the field it expects is far from what it gives here.
+    let wrong = Correction {
+        matrix: [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5]],
+        offset_nt: [0.0; 3],
+    };
+    write_calibration(&f.path("wrong.toml"), &wrong, 50_000.0);
+    let o = f.map(&["--calibration", &f.p("wrong.toml"), "--grid-out", &f.p("m.asc")]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert!(out.contains("does not match"), "{out}");
+    assert!(f.path("m.asc").exists());
+    // A broken calibration file names the file and the problem.
+    std::fs::write(f.path("broken.toml"), "matrix = 3\n").unwrap();
+    let o = f.map(&["--calibration", &f.p("broken.toml")]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("broken.toml"), "{}", text(&o));
+}
+
+#[test]
+fn bad_files_and_arguments_give_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let junk = dir.path().join("junk.csv");
+    std::fs::write(&junk, "t,x,y,z\nfoo,bar,baz,qux\n").unwrap();
+    let cal = dir.path().join("cal.toml");
+    write_calibration(&cal, &Correction::IDENTITY, 50_000.0);
+    let (j, c) = (junk.display().to_string(), cal.display().to_string());
+    let o = run(&["map", &j, "--calibration", &c, "--strips", "3", "--spacing", "0.5", "--speed", "1"]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("junk.csv"), "{}", text(&o));
+    // A flat recording: no turns, so no strips — said so.
+    let flat = dir.path().join("flat.csv");
+    let mut s = String::from("t,x,y,z\n");
+    for i in 0..2000 {
+        s.push_str(&format!("{},20000,1000,45000\n", i as f64 * 0.01));
+    }
+    std::fs::write(&flat, s).unwrap();
+    let fl = flat.display().to_string();
+    let o = run(&["map", &fl, "--calibration", &c, "--strips", "3", "--spacing", "0.5", "--speed", "1"]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("no strips found"), "{}", text(&o));
+    // A bad plan names the field.
+    let o = run(&["map", &fl, "--calibration", &c, "--strips", "3", "--spacing=-1", "--speed", "1"]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("spacing_m"), "{}", text(&o));
+    // grid: a missing column lists the columns there are; rows with NaN are refused by line.
+    let pts = dir.path().join("pts.csv");
+    std::fs::write(&pts, "e,n,v\n0,0,1\n1,0,2\n0,1,NaN\n1,1,4\n0.5,0.5,2\n").unwrap();
+    let p = pts.display().to_string();
+    let o = run(&["grid", &p, "--x", "east", "--y", "n", "--value", "v"]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("no column 'east'") && text(&o).contains("e, n, v"), "{}", text(&o));
+    let o = run(&["grid", &p, "--x", "e", "--y", "n", "--value", "v", "--cell", "0.1", "--ascii"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains(":4:"), "{}", text(&o));
+    let o = run(&["grid", &p, "--x", "e", "--y", "n", "--value", "v", "--cell", "0"]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("--cell"), "{}", text(&o));
+}
