@@ -298,3 +298,4 @@ fn bad_files_and_arguments_give_clear_errors() {
     assert!(!o.status.success());
     assert!(text(&o).contains("--cell"), "{}", text(&o));
 }
+
