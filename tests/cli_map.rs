@@ -33,11 +33,18 @@ fn write_survey(path: &Path, out: &WalkOut, nan_rows: &[usize]) {
         if let Some(m) = mk.peek()
             && m.index == i
         {
-            label = if m.label.contains("start") { "strip_start" } else { "strip_end" };
+            label = if m.label.contains("start") {
+                "strip_start"
+            } else {
+                "strip_end"
+            };
             mk.next();
         }
         if nan_rows.contains(&i) {
-            s.push_str(&format!("{},NaN,{},{},{label}\n", smp.t, smp.raw[1], smp.raw[2]));
+            s.push_str(&format!(
+                "{},NaN,{},{},{label}\n",
+                smp.t, smp.raw[1], smp.raw[2]
+            ));
         } else {
             s.push_str(&format!(
                 "{:.5},{:.3},{:.3},{:.3},{label}\n",
@@ -114,22 +121,40 @@ impl Fixture {
 fn read_targets(path: &Path) -> Vec<Vec<f64>> {
     let t = std::fs::read_to_string(path).unwrap();
     let mut lines = t.lines();
-    assert_eq!(lines.next(), Some("x,y,amplitude_nt,depth_m,moment_am2,quality"));
+    assert_eq!(
+        lines.next(),
+        Some("x,y,amplitude_nt,depth_m,moment_am2,quality")
+    );
     lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect())
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
         .collect()
 }
 
 #[test]
 fn map_writes_grid_png_targets_and_points() {
-    let f = Fixture::new(Walk { seed: 21, ..Walk::default() }, &[]);
+    let f = Fixture::new(
+        Walk {
+            seed: 21,
+            ..Walk::default()
+        },
+        &[],
+    );
     let cal = f.p("cal.toml");
     let o = f.map(&[
-        "--calibration", &cal,
-        "--grid-out", &f.p("map.asc"),
-        "--png", &f.p("map.png"),
-        "--targets-out", &f.p("targets.csv"),
-        "--points-out", &f.p("pts.csv"),
+        "--calibration",
+        &cal,
+        "--grid-out",
+        &f.p("map.asc"),
+        "--png",
+        &f.p("map.png"),
+        "--targets-out",
+        &f.p("targets.csv"),
+        "--points-out",
+        &f.p("pts.csv"),
         "--ascii",
     ]);
     let out = text(&o);
@@ -147,7 +172,12 @@ fn map_writes_grid_png_targets_and_points() {
             .iter()
             .map(|t| (t[0] - d.x_m).hypot(t[1] - d.y_m))
             .fold(f64::INFINITY, f64::min);
-        assert!(best <= 0.25, "dipole at ({}, {}): nearest target {best} m\n{out}", d.x_m, d.y_m);
+        assert!(
+            best <= 0.25,
+            "dipole at ({}, {}): nearest target {best} m\n{out}",
+            d.x_m,
+            d.y_m
+        );
     }
     assert!(targets.len() <= 4, "{out}");
     let pts = std::fs::read_to_string(f.path("pts.csv")).unwrap();
@@ -155,25 +185,53 @@ fn map_writes_grid_png_targets_and_points() {
 
     // The points grid back with `fluxmap grid` to the same targets.
     let o = run(&[
-        "grid", &f.p("pts.csv"), "--x", "x", "--y", "y", "--value", "value_nt",
-        "--cell", "0.125", "--grid-out", &f.p("g.grd"), "--format", "surfer",
-        "--targets-out", &f.p("t2.csv"), "--json",
+        "grid",
+        &f.p("pts.csv"),
+        "--x",
+        "x",
+        "--y",
+        "y",
+        "--value",
+        "value_nt",
+        "--cell",
+        "0.125",
+        "--grid-out",
+        &f.p("g.grd"),
+        "--format",
+        "surfer",
+        "--targets-out",
+        &f.p("t2.csv"),
+        "--json",
     ]);
     let out2 = text(&o);
     assert!(o.status.success(), "{out2}");
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json report");
     assert!(v["grid"]["nx"].as_u64().unwrap() > 10);
-    assert!(std::fs::read_to_string(f.path("g.grd")).unwrap().starts_with("DSAA\n"));
+    assert!(
+        std::fs::read_to_string(f.path("g.grd"))
+            .unwrap()
+            .starts_with("DSAA\n")
+    );
     let t2 = read_targets(&f.path("t2.csv"));
     for d in &f.walk.dipoles {
-        let best = t2.iter().map(|t| (t[0] - d.x_m).hypot(t[1] - d.y_m)).fold(f64::INFINITY, f64::min);
+        let best = t2
+            .iter()
+            .map(|t| (t[0] - d.x_m).hypot(t[1] - d.y_m))
+            .fold(f64::INFINITY, f64::min);
         assert!(best <= 0.25, "{out2}");
     }
 }
 
 #[test]
 fn map_json_and_marker_segmentation() {
-    let f = Fixture::new(Walk { strips: 8, seed: 22, ..Walk::default() }, &[]);
+    let f = Fixture::new(
+        Walk {
+            strips: 8,
+            seed: 22,
+            ..Walk::default()
+        },
+        &[],
+    );
     let cal = f.p("cal.toml");
     for seg in ["markers", "both"] {
         let o = f.map(&["--calibration", &cal, "--segment", seg, "--json"]);
@@ -186,9 +244,23 @@ fn map_json_and_marker_segmentation() {
 
 #[test]
 fn fewer_strips_than_planned_still_maps_what_is_there() {
-    let f = Fixture::new(Walk { walk_only: Some(12), seed: 23, ..Walk::default() }, &[]);
+    let f = Fixture::new(
+        Walk {
+            walk_only: Some(12),
+            seed: 23,
+            ..Walk::default()
+        },
+        &[],
+    );
     let cal = f.p("cal.toml");
-    let o = f.map(&["--calibration", &cal, "--grid-out", &f.p("m.asc"), "--targets-out", &f.p("t.csv")]);
+    let o = f.map(&[
+        "--calibration",
+        &cal,
+        "--grid-out",
+        &f.p("m.asc"),
+        "--targets-out",
+        &f.p("t.csv"),
+    ]);
     let out = text(&o);
     assert!(o.status.success(), "{out}");
     assert!(out.contains("12 strips found but 21 planned"), "{out}");
@@ -196,12 +268,24 @@ fn fewer_strips_than_planned_still_maps_what_is_there() {
     // The first two dipoles lie under the strips walked (x ≤ 5.5 m)…
     let t = read_targets(&f.path("t.csv"));
     let d = &f.walk.dipoles[0];
-    assert!(t.iter().any(|t| (t[0] - d.x_m).hypot(t[1] - d.y_m) < 0.3), "{out}");
+    assert!(
+        t.iter().any(|t| (t[0] - d.x_m).hypot(t[1] - d.y_m) < 0.3),
+        "{out}"
+    );
 }
 
 #[test]
 fn a_strip_cut_short_is_reported_and_placed_by_pace() {
-    let f = Fixture::new(Walk { strips: 6, walk_only: Some(6), last_strip_fraction: 0.5, seed: 24, ..Walk::default() }, &[]);
+    let f = Fixture::new(
+        Walk {
+            strips: 6,
+            walk_only: Some(6),
+            last_strip_fraction: 0.5,
+            seed: 24,
+            ..Walk::default()
+        },
+        &[],
+    );
     let cal = f.p("cal.toml");
     let o = f.map(&["--calibration", &cal, "--points-out", &f.p("p.csv")]);
     let out = text(&o);
@@ -222,7 +306,14 @@ fn a_strip_cut_short_is_reported_and_placed_by_pace() {
 
 #[test]
 fn nan_rows_are_left_out_with_their_lines() {
-    let f = Fixture::new(Walk { strips: 6, seed: 25, ..Walk::default() }, &[100, 2000, 2001]);
+    let f = Fixture::new(
+        Walk {
+            strips: 6,
+            seed: 25,
+            ..Walk::default()
+        },
+        &[100, 2000, 2001],
+    );
     let cal = f.p("cal.toml");
     let o = f.map(&["--calibration", &cal, "--grid-out", &f.p("m.asc")]);
     let out = text(&o);
@@ -233,7 +324,14 @@ fn nan_rows_are_left_out_with_their_lines() {
 
 #[test]
 fn missing_or_mismatched_calibration_is_clear() {
-    let f = Fixture::new(Walk { strips: 4, seed: 26, ..Walk::default() }, &[]);
+    let f = Fixture::new(
+        Walk {
+            strips: 4,
+            seed: 26,
+            ..Walk::default()
+        },
+        &[],
+    );
     let o = f.map(&["--calibration", &f.p("nope.toml")]);
     assert!(!o.status.success());
     assert!(text(&o).contains("nope.toml"), "{}", text(&o));
@@ -246,7 +344,12 @@ fn missing_or_mismatched_calibration_is_clear() {
         offset_nt: [0.0; 3],
     };
     write_calibration(&f.path("wrong.toml"), &wrong, 50_000.0);
-    let o = f.map(&["--calibration", &f.p("wrong.toml"), "--grid-out", &f.p("m.asc")]);
+    let o = f.map(&[
+        "--calibration",
+        &f.p("wrong.toml"),
+        "--grid-out",
+        &f.p("m.asc"),
+    ]);
     let out = text(&o);
     assert!(o.status.success(), "{out}");
     assert!(out.contains("does not match"), "{out}");
@@ -266,7 +369,18 @@ fn bad_files_and_arguments_give_clear_errors() {
     let cal = dir.path().join("cal.toml");
     write_calibration(&cal, &Correction::IDENTITY, 50_000.0);
     let (j, c) = (junk.display().to_string(), cal.display().to_string());
-    let o = run(&["map", &j, "--calibration", &c, "--strips", "3", "--spacing", "0.5", "--speed", "1"]);
+    let o = run(&[
+        "map",
+        &j,
+        "--calibration",
+        &c,
+        "--strips",
+        "3",
+        "--spacing",
+        "0.5",
+        "--speed",
+        "1",
+    ]);
     assert!(!o.status.success());
     assert!(text(&o).contains("junk.csv"), "{}", text(&o));
     // A flat recording: no turns, so no strips — said so.
@@ -277,11 +391,32 @@ fn bad_files_and_arguments_give_clear_errors() {
     }
     std::fs::write(&flat, s).unwrap();
     let fl = flat.display().to_string();
-    let o = run(&["map", &fl, "--calibration", &c, "--strips", "3", "--spacing", "0.5", "--speed", "1"]);
+    let o = run(&[
+        "map",
+        &fl,
+        "--calibration",
+        &c,
+        "--strips",
+        "3",
+        "--spacing",
+        "0.5",
+        "--speed",
+        "1",
+    ]);
     assert!(!o.status.success());
     assert!(text(&o).contains("no strips found"), "{}", text(&o));
     // A bad plan names the field.
-    let o = run(&["map", &fl, "--calibration", &c, "--strips", "3", "--spacing=-1", "--speed", "1"]);
+    let o = run(&[
+        "map",
+        &fl,
+        "--calibration",
+        &c,
+        "--strips",
+        "3",
+        "--spacing=-1",
+        "--speed",
+        "1",
+    ]);
     assert!(!o.status.success());
     assert!(text(&o).contains("spacing_m"), "{}", text(&o));
     // grid: a missing column lists the columns there are; rows with NaN are refused by line.
@@ -290,12 +425,19 @@ fn bad_files_and_arguments_give_clear_errors() {
     let p = pts.display().to_string();
     let o = run(&["grid", &p, "--x", "east", "--y", "n", "--value", "v"]);
     assert!(!o.status.success());
-    assert!(text(&o).contains("no column 'east'") && text(&o).contains("e, n, v"), "{}", text(&o));
-    let o = run(&["grid", &p, "--x", "e", "--y", "n", "--value", "v", "--cell", "0.1", "--ascii"]);
+    assert!(
+        text(&o).contains("no column 'east'") && text(&o).contains("e, n, v"),
+        "{}",
+        text(&o)
+    );
+    let o = run(&[
+        "grid", &p, "--x", "e", "--y", "n", "--value", "v", "--cell", "0.1", "--ascii",
+    ]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains(":4:"), "{}", text(&o));
-    let o = run(&["grid", &p, "--x", "e", "--y", "n", "--value", "v", "--cell", "0"]);
+    let o = run(&[
+        "grid", &p, "--x", "e", "--y", "n", "--value", "v", "--cell", "0",
+    ]);
     assert!(!o.status.success());
     assert!(text(&o).contains("--cell"), "{}", text(&o));
 }
-

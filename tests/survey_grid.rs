@@ -30,8 +30,21 @@ fn strips(n: usize, spacing: f64, length: f64, step: f64) -> (Vec<f64>, Vec<f64>
 #[test]
 fn analytic_field_within_one_percent_of_range_inside_the_mask() {
     let (xs, ys, vs) = strips(21, 0.5, 12.0, 0.1);
-    let g = grid_points(&xs, &ys, &vs, &GridOptions { cell_m: 0.125, max_edge_m: Some(1.25) }).unwrap();
-    let (lo, hi) = vs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+    let g = grid_points(
+        &xs,
+        &ys,
+        &vs,
+        &GridOptions {
+            cell_m: 0.125,
+            max_edge_m: Some(1.25),
+        },
+    )
+    .unwrap();
+    let (lo, hi) = vs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(*v), b.max(*v))
+        });
     let range = hi - lo;
     let (mut worst, mut n) = (0.0f64, 0usize);
     for j in 0..g.ny {
@@ -43,8 +56,15 @@ fn analytic_field_within_one_percent_of_range_inside_the_mask() {
             }
         }
     }
-    eprintln!("worst gridding error {worst:.3} nT = {:.3} % of the {range:.1} nT range over {n} cells", 100.0 * worst / range);
-    assert!(n as f64 > 0.9 * (g.nx * g.ny) as f64, "mask too eager: {n} of {}", g.nx * g.ny);
+    eprintln!(
+        "worst gridding error {worst:.3} nT = {:.3} % of the {range:.1} nT range over {n} cells",
+        100.0 * worst / range
+    );
+    assert!(
+        n as f64 > 0.9 * (g.nx * g.ny) as f64,
+        "mask too eager: {n} of {}",
+        g.nx * g.ny
+    );
     assert!(worst <= 0.01 * range);
 }
 
@@ -52,11 +72,22 @@ fn analytic_field_within_one_percent_of_range_inside_the_mask() {
 fn a_missing_strip_is_a_gap_not_made_up() {
     let (mut xs, mut ys, mut vs) = strips(11, 0.5, 6.0, 0.1);
     // take out strips 5, 6 and 7 (x = 2.5 … 3.5 m): a 2 m gap
-    let keep: Vec<usize> = (0..xs.len()).filter(|&i| !(2.3..3.7).contains(&xs[i])).collect();
+    let keep: Vec<usize> = (0..xs.len())
+        .filter(|&i| !(2.3..3.7).contains(&xs[i]))
+        .collect();
     xs = keep.iter().map(|&i| xs[i]).collect();
     ys = keep.iter().map(|&i| ys[i]).collect();
     vs = keep.iter().map(|&i| vs[i]).collect();
-    let g = grid_points(&xs, &ys, &vs, &GridOptions { cell_m: 0.125, max_edge_m: Some(1.25) }).unwrap();
+    let g = grid_points(
+        &xs,
+        &ys,
+        &vs,
+        &GridOptions {
+            cell_m: 0.125,
+            max_edge_m: Some(1.25),
+        },
+    )
+    .unwrap();
     assert!(g.sample(3.0, 3.0).is_nan());
     assert!(g.sample(1.0, 3.0).is_finite());
 }

@@ -2,8 +2,8 @@
 //! loggers, other instruments, or `fluxmap map --points-out`.
 
 use super::map::{
-    GridSummary, OutputArgs, ascii_map, grid_summary, print_report, target_rows, write_outputs,
-    Report,
+    GridSummary, OutputArgs, Report, ascii_map, grid_summary, print_report, target_rows,
+    write_outputs,
 };
 use crate::survey::grid::{GridOptions, grid_points};
 use crate::survey::targets::find_targets;
@@ -86,14 +86,20 @@ pub fn read_points(path: &Path, x: &str, y: &str, v: &str) -> anyhow::Result<Poi
                 continue;
             }
         };
-        let get = |c: usize| rec.get(c).and_then(|s| s.parse::<f64>().ok()).filter(|v| v.is_finite());
+        let get = |c: usize| {
+            rec.get(c)
+                .and_then(|s| s.parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+        };
         match (get(cx), get(cy), get(cv)) {
             (Some(a), Some(b), Some(c)) => {
                 p.xs.push(a);
                 p.ys.push(b);
                 p.vs.push(c);
             }
-            _ => p.bad.push((line, "x, y and value must be finite numbers".into())),
+            _ => p
+                .bad
+                .push((line, "x, y and value must be finite numbers".into())),
         }
     }
     Ok(p)
@@ -104,13 +110,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let topt = args.out.target_options()?;
     let pts = read_points(&args.file, &args.x, &args.y, &args.value)?;
     for (line, reason) in pts.bad.iter().take(10) {
-        eprintln!("warning: {}:{line}: {reason} (row left out)", args.file.display());
+        eprintln!(
+            "warning: {}:{line}: {reason} (row left out)",
+            args.file.display()
+        );
     }
     if pts.bad.len() > 10 {
-        eprintln!("warning: {}: {} more rows left out", args.file.display(), pts.bad.len() - 10);
+        eprintln!(
+            "warning: {}: {} more rows left out",
+            args.file.display(),
+            pts.bad.len() - 10
+        );
     }
     if pts.xs.is_empty() {
-        bail!("{}: no rows with finite x, y and value", args.file.display());
+        bail!(
+            "{}: no rows with finite x, y and value",
+            args.file.display()
+        );
     }
     let opts = GridOptions {
         cell_m: args.out.cell.unwrap_or(0.25),
@@ -118,7 +134,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let grid = grid_points(&pts.xs, &pts.ys, &pts.vs, &opts)
         .with_context(|| format!("{}", args.file.display()))?;
-    let triples: Vec<(f64, f64, f64)> = (0..pts.xs.len()).map(|i| (pts.xs[i], pts.ys[i], pts.vs[i])).collect();
+    let triples: Vec<(f64, f64, f64)> = (0..pts.xs.len())
+        .map(|i| (pts.xs[i], pts.ys[i], pts.vs[i]))
+        .collect();
     let targets = find_targets(&grid, &triples, &topt);
     let written = write_outputs(&args.out, &grid, &targets)?;
     let mut warnings = Vec::new();
@@ -127,7 +145,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let g: GridSummary = grid_summary(&grid);
     if g.filled_pct < 1.0 {
-        warnings.push("almost nothing could be gridded: are x and y in metres, and the cell right?".into());
+        warnings.push(
+            "almost nothing could be gridded: are x and y in metres, and the cell right?".into(),
+        );
     }
     let report = Report {
         file: args.file.display().to_string(),
@@ -144,7 +164,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         written,
     };
     if args.out.ascii && !args.out.json {
-        print!("{}", ascii_map(&grid, &targets.targets, args.out.ascii_width));
+        print!(
+            "{}",
+            ascii_map(&grid, &targets.targets, args.out.ascii_width)
+        );
     }
     print_report(&report, args.out.json)
 }

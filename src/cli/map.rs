@@ -79,10 +79,20 @@ pub struct OutputArgs {
     #[arg(long, default_value_t = 8.0, value_name = "K")]
     pub k_sigma: f64,
     /// Earth-field inclination for the dipole fit, degrees (positive down).
-    #[arg(long, default_value_t = 65.0, value_name = "DEG", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        default_value_t = 65.0,
+        value_name = "DEG",
+        allow_hyphen_values = true
+    )]
     pub inclination: f64,
     /// Earth-field declination from the strip direction (+y) towards +x, degrees.
-    #[arg(long, default_value_t = 0.0, value_name = "DEG", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        value_name = "DEG",
+        allow_hyphen_values = true
+    )]
     pub declination: f64,
     /// Fit the dipole moment in any direction (remanence) instead of along the field.
     #[arg(long)]
@@ -111,7 +121,10 @@ impl OutputArgs {
             bail!("--sensor-height must be ≥ 0, got {}", self.sensor_height);
         }
         if !(-90.0..=90.0).contains(&self.inclination) {
-            bail!("--inclination must be within ±90°, got {}", self.inclination);
+            bail!(
+                "--inclination must be within ±90°, got {}",
+                self.inclination
+            );
         }
         Ok(TargetOptions {
             k_sigma: self.k_sigma,
@@ -228,7 +241,10 @@ pub fn read_base_station(path: &Path) -> anyhow::Result<BaseStation> {
         let get = |c: usize| rec.get(c).and_then(|s| s.trim().parse::<f64>().ok());
         match (get(ct), get(cv)) {
             (Some(t), Some(v)) if t.is_finite() && v.is_finite() => pairs.push((t, v)),
-            _ => eprintln!("warning: {}:{line}: not a number pair (t, total); row left out", path.display()),
+            _ => eprintln!(
+                "warning: {}:{line}: not a number pair (t, total); row left out",
+                path.display()
+            ),
         }
     }
     if pairs.is_empty() {
@@ -305,7 +321,11 @@ pub fn target_rows(t: &[Target]) -> Vec<TargetRow> {
 }
 
 /// Writes the grid, PNG and targets asked for; returns what was written.
-pub fn write_outputs(out: &OutputArgs, grid: &Grid, targets: &TargetReport) -> anyhow::Result<Vec<String>> {
+pub fn write_outputs(
+    out: &OutputArgs,
+    grid: &Grid,
+    targets: &TargetReport,
+) -> anyhow::Result<Vec<String>> {
     let mut written = Vec::new();
     if let Some(p) = &out.grid_out {
         write_file(p, grid_text(grid, out.format).as_bytes())?;
@@ -327,7 +347,9 @@ pub fn ascii_map(grid: &Grid, targets: &[Target], width: u16) -> String {
     let w = width.clamp(10, 400);
     let base = MapWidget::new(grid).colour(false);
     let s = base.metres_per_column(w, u16::MAX / 4);
-    let rows = ((grid.ny as f64 * grid.cell_m) / (2.0 * s)).ceil().clamp(1.0, 200.0) as u16;
+    let rows = ((grid.ny as f64 * grid.cell_m) / (2.0 * s))
+        .ceil()
+        .clamp(1.0, 200.0) as u16;
     let s = base.metres_per_column(w, rows);
     let clip = base.scale_nt();
     let widget = base.targets(targets.iter().map(|t| (t.x_m, t.y_m)));
@@ -421,9 +443,17 @@ fn plan_from(args: &Args, rate_hz: f64) -> Plan {
 
 /// Warns when the corrected |B| is far from the calibration's field: the wrong sensor, units or
 /// calibration.
-fn calibration_mismatch(samples: &[crate::sample::Sample], c: &Correction, field_nt: f64) -> Option<String> {
+fn calibration_mismatch(
+    samples: &[crate::sample::Sample],
+    c: &Correction,
+    field_nt: f64,
+) -> Option<String> {
     let stride = (samples.len() / 20_000).max(1);
-    let mags: Vec<f64> = samples.iter().step_by(stride).map(|s| c.magnitude_nt(s.raw)).collect();
+    let mags: Vec<f64> = samples
+        .iter()
+        .step_by(stride)
+        .map(|s| c.magnitude_nt(s.raw))
+        .collect();
     let m = median(&mags);
     (m.is_finite() && field_nt > 0.0 && ((m - field_nt) / field_nt).abs() > 0.1).then(|| {
         format!(
@@ -436,7 +466,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     args.out.check_cell()?;
     let targets = args.out.target_options()?;
     if !(args.smooth.is_finite() && args.smooth >= 0.0) {
-        bail!("--smooth must be a non-negative number of seconds, got {}", args.smooth);
+        bail!(
+            "--smooth must be a non-negative number of seconds, got {}",
+            args.smooth
+        );
     }
     let (correction, field_nt) = match (&args.calibration, args.uncalibrated) {
         (Some(p), _) => {
@@ -455,7 +488,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(r) => r,
         None => {
             let dt = crate::calib::quality::median_spacing_s(&times);
-            if dt.is_finite() && dt > 0.0 { 1.0 / dt } else { profile.default_rate_hz.unwrap_or(1.0) }
+            if dt.is_finite() && dt > 0.0 {
+                1.0 / dt
+            } else {
+                profile.default_rate_hz.unwrap_or(1.0)
+            }
         }
     };
     let plan = plan_from(&args, rate_hz);
@@ -489,10 +526,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         pre_warnings.push(w);
     }
     if args.uncalibrated {
-        pre_warnings.push("no calibration: heading errors of the raw sensor stay in the map".into());
+        pre_warnings
+            .push("no calibration: heading errors of the raw sensor stay in the map".into());
     }
-    let map: SurveyMap = map_survey(&rec.samples, &rec.markers, &correction, base.as_ref(), &options)
-        .with_context(|| format!("{}", args.file.display()))?;
+    let map: SurveyMap = map_survey(
+        &rec.samples,
+        &rec.markers,
+        &correction,
+        base.as_ref(),
+        &options,
+    )
+    .with_context(|| format!("{}", args.file.display()))?;
     let mut written = write_outputs(&args.out, &map.grid, &map.targets)?;
     if let Some(p) = &args.points_out {
         write_file(p, points_csv(&map.points).as_bytes())?;
@@ -515,7 +559,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         written,
     };
     if args.out.ascii && !args.out.json {
-        print!("{}", ascii_map(&map.grid, &map.targets.targets, args.out.ascii_width));
+        print!(
+            "{}",
+            ascii_map(&map.grid, &map.targets.targets, args.out.ascii_width)
+        );
     }
     print_report(&report, args.out.json)
 }
