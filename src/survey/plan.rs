@@ -171,7 +171,7 @@ impl Plan {
         );
         let same_as_first = match self.pattern {
             Pattern::Parallel => true,
-            Pattern::ZigZag => index % 2 == 0,
+            Pattern::ZigZag => index.is_multiple_of(2),
         };
         first_up == same_as_first
     }

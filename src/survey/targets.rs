@@ -90,7 +90,7 @@ fn grid_peaks(grid: &Grid, threshold: f64, radius_cells: usize) -> Vec<Peak> {
     for j in 0..grid.ny {
         for i in 0..grid.nx {
             let v = grid.values[j * grid.nx + i];
-            if !(v.abs() > threshold) {
+            if v.is_nan() || v.abs() <= threshold {
                 continue;
             }
             let mut best = true;

@@ -97,7 +97,7 @@ impl<'a> MapWidget<'a> {
         for j in j0..j1.max(j0 + 1).min(g.ny) {
             for i in i0..i1.max(i0 + 1).min(g.nx) {
                 let v = g.get(i, j);
-                if v.is_finite() && !(best.abs() >= v.abs()) {
+                if v.is_finite() && (best.is_nan() || v.abs() > best.abs()) {
                     best = v;
                 }
             }
