@@ -162,6 +162,11 @@ impl LineDecoder {
     }
 
     fn take_line(&mut self, line: &[u8], arrival_s: f64, out: &mut Vec<Sample>) {
+        if line.len() > MAX_LINE_BYTES {
+            // The same verdict however the stream was cut into chunks.
+            self.count_skipped(SkipReason::Overlong);
+            return;
+        }
         match parse_line(line) {
             Ok(parsed) => {
                 self.counts.lines += 1;
