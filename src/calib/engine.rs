@@ -9,6 +9,7 @@ use super::dynamics::{
 use super::error::CalibError;
 use super::fit::{Ellipsoid, centroid_frame, fit_ellipsoid};
 use super::moments::Moments;
+use super::parallel::map_each;
 use super::quality::median_spacing_s;
 use super::quality::{Histogram, Quality};
 use super::refine::{RefineInput, UnitModel, refine};
@@ -209,7 +210,11 @@ const OUTLIER_SIGMAS: f64 = 8.0;
 /// Fits a calibration to one recording (or several united into one slice).
 pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibReport, CalibError> {
     let total = samples.len();
-    let finite: Vec<Sample> = samples.iter().copied().filter(Sample::is_finite).collect();
+    let finite: std::borrow::Cow<[Sample]> = if samples.iter().all(Sample::is_finite) {
+        std::borrow::Cow::Borrowed(samples)
+    } else {
+        std::borrow::Cow::Owned(samples.iter().copied().filter(Sample::is_finite).collect())
+    };
     let mut left_out = Vec::new();
     push_left_out(
         &mut left_out,
@@ -292,7 +297,11 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         push_left_out(&mut left_out, LeftOutReason::TooFast, too_fast);
     }
 
-    let mut used: Vec<Sample> = select(&finite, &keep);
+    let mut used: std::borrow::Cow<[Sample]> = if keep.iter().all(|&k| k) {
+        finite.clone()
+    } else {
+        std::borrow::Cow::Owned(select(&finite, &keep))
+    };
     let mut used_dd: Vec<[f64; 3]> = if use_dynamics {
         select_opt(&second, &keep)
     } else {
@@ -317,13 +326,15 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         smear_s2 = s;
         // Outliers: spikes and passing iron, judged against the refined fit; then once more.
         let residuals = unit_residuals(&used, &used_dd, &correction_unit, smear_s2);
-        let sigma = 1.4826 * median_abs(&residuals);
+        let stride = residuals.len().div_ceil(MAX_REFINE_POINTS).max(1);
+        let thinned: Vec<f64> = residuals.iter().step_by(stride).copied().collect();
+        let sigma = 1.4826 * median_abs(&thinned);
         let cut = OUTLIER_SIGMAS * sigma;
         let outlier: Vec<bool> = residuals.iter().map(|r| r.abs() > cut).collect();
         let n_out = outlier.iter().filter(|&&o| o).count();
         if n_out > 0 && sigma > 0.0 {
             let inlier: Vec<bool> = outlier.iter().map(|o| !o).collect();
-            used = select(&used, &inlier);
+            used = std::borrow::Cow::Owned(select(&used, &inlier));
             if use_dynamics {
                 used_dd = select(&used_dd, &inlier);
             }
@@ -371,13 +382,19 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
     }
 
     let used_times: Vec<f64> = used.iter().map(|s| s.t).collect();
-    let raw_mag: Vec<f64> = used.iter().map(Sample::magnitude_nt).collect();
-    let cor_mag: Vec<f64> = used
-        .iter()
-        .map(|s| correction.magnitude_nt(s.raw))
-        .collect();
-    let quality_before = Quality::of_magnitudes(&raw_mag, &used_times, options.window_s);
-    let quality_after = Quality::of_magnitudes(&cor_mag, &used_times, options.window_s);
+    let raw_mag: Vec<f64> = map_each(&used, Sample::magnitude_nt);
+    let cor_mag: Vec<f64> = map_each(&used, |s| correction.magnitude_nt(s.raw));
+    // Before and after are independent: one core each.
+    let (quality_before, quality_after) = std::thread::scope(|scope| {
+        let before =
+            scope.spawn(|| Quality::of_magnitudes(&raw_mag, &used_times, options.window_s));
+        let after = Quality::of_magnitudes(&cor_mag, &used_times, options.window_s);
+        let before = match before.join() {
+            Ok(q) => q,
+            Err(p) => std::panic::resume_unwind(p),
+        };
+        (before, after)
+    });
     let residuals: Vec<f64> = cor_mag.iter().map(|m| m - field_nt).collect();
 
     let mut report = CalibReport {
@@ -460,8 +477,7 @@ fn fit_with_coverage_check(
     samples: &[Sample],
     options: &CalibOptions,
 ) -> Result<Ellipsoid, CalibError> {
-    let mut m = Moments::new();
-    m.add_samples(samples);
+    let m = Moments::of_samples(samples);
     match fit_ellipsoid(&m) {
         Ok(e) => Ok(e),
         Err(err) => {
@@ -495,8 +511,7 @@ fn refine_in_frame(
     smear0: f64,
     use_dynamics: bool,
 ) -> (Correction, f64) {
-    let mut m = Moments::new();
-    m.add_samples(samples);
+    let m = Moments::of_samples(samples);
     let Ok(frame) = centroid_frame(&m) else {
         return (start.unit_correction(), 0.0);
     };
@@ -593,15 +608,19 @@ fn rms_radius_after_nt(samples: &[Sample], unit: &Correction, _e: &Ellipsoid) ->
     rms_radius_nt(samples, unit.offset_nt)
 }
 
+/// Coverage of the corrected directions; a long recording is thinned to about 200,000 samples
+/// (a cell is still covered only where the spin dwelt).
 fn coverage_of(samples: &[Sample], correction: &Correction) -> SphereCoverage {
     let mut c = SphereCoverage::default();
-    for s in samples {
+    let stride = samples.len().div_ceil(MAX_REFINE_POINTS).max(1);
+    for s in samples.iter().step_by(stride) {
         c.add(correction.apply(s.raw));
     }
     c
 }
 
-/// Turn rates from the angle between readings `half` samples either side (no smoothing).
+/// Turn rates from the angle between readings `half` samples either side (no smoothing), for
+/// every `half`-th sample: enough for the median the report shows.
 fn cheap_turn_rates_rad_s(samples: &[Sample], centre_nt: [f64; 3], half: usize) -> Vec<f64> {
     let n = samples.len();
     let dir = |s: &Sample| {
@@ -614,6 +633,7 @@ fn cheap_turn_rates_rad_s(samples: &[Sample], centre_nt: [f64; 3], half: usize) 
         [v[0] / r, v[1] / r, v[2] / r]
     };
     (0..n)
+        .step_by(half.max(1))
         .map(|i| {
             if i < half || i + half >= n {
                 return f64::NAN;

@@ -2,6 +2,7 @@
 
 pub mod atomic;
 pub mod clock;
+pub mod export;
 pub mod line;
 pub mod profiles;
 pub mod readers;
