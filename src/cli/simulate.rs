@@ -2,11 +2,13 @@
 //! on request, the ground truth of every sample.
 
 use crate::io::profiles::resolve_sensor;
+use crate::sim::SimError;
 use crate::sim::field::{Dipole, EarthField, FieldModel};
 use crate::sim::motion::{Pattern, WalkPlan};
-use crate::sim::run::{DEFAULT_SPIN_RATE_DEG_S, MotionPlan, Scenario, SimOutput, TruthRow, simulate};
+use crate::sim::run::{
+    DEFAULT_SPIN_RATE_DEG_S, MotionPlan, Scenario, SimOutput, TruthRow, simulate,
+};
 use crate::sim::sensor::{SensorModel, economical_analog_rate_hz};
-use crate::sim::SimError;
 use anyhow::{Context, bail};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -112,7 +114,12 @@ pub struct Args {
     #[arg(long, value_name = "M")]
     pub sensor_height: Option<f64>,
     /// Diurnal drift of the total field, nT per hour.
-    #[arg(long, value_name = "NT_PER_H", allow_hyphen_values = true, default_value_t = 0.0)]
+    #[arg(
+        long,
+        value_name = "NT_PER_H",
+        allow_hyphen_values = true,
+        default_value_t = 0.0
+    )]
     pub drift: f64,
     /// Site latitude for the World Magnetic Model, degrees (with --lon and --date).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true, requires_all = ["lon", "date"],
@@ -253,7 +260,10 @@ pub fn scenario_of(args: &Args) -> anyhow::Result<Scenario> {
     }
     scenario.field = FieldModel::new(earth_of(args)?, args.drift, args.targets.clone());
     if !args.drift.is_finite() {
-        bail!("--drift: must be a finite number of nT per hour, got {}", args.drift);
+        bail!(
+            "--drift: must be a finite number of nT per hour, got {}",
+            args.drift
+        );
     }
     scenario.record_truth = args.truth.is_some() || args.markers;
     scenario.validate().map_err(with_flag)?;
@@ -416,7 +426,11 @@ fn write_samples(
                         }
                         label.push_str(l);
                     }
-                    writeln!(w, "{},{},{},{},{}", s.t, s.raw[0], s.raw[1], s.raw[2], label)?;
+                    writeln!(
+                        w,
+                        "{},{},{},{},{}",
+                        s.t, s.raw[0], s.raw[1], s.raw[2], label
+                    )?;
                 }
             }
         }

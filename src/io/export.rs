@@ -93,7 +93,11 @@ pub fn grid_text(grid: &Grid, format: GridFormat) -> String {
 pub const TARGETS_HEADER: &str = "x,y,amplitude_nt,depth_m,moment_am2,quality";
 
 fn opt(v: f64, digits: usize) -> String {
-    if v.is_finite() { format!("{v:.digits$}") } else { String::new() }
+    if v.is_finite() {
+        format!("{v:.digits$}")
+    } else {
+        String::new()
+    }
 }
 
 /// Targets as CSV; unknown depth and moment (no dipole fit) are left empty.
@@ -150,7 +154,11 @@ pub fn crc32(bytes: &[u8]) -> u32 {
         for (n, e) in t.iter_mut().enumerate() {
             let mut c = n as u32;
             for _ in 0..8 {
-                c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+                c = if c & 1 != 0 {
+                    0xEDB8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
             }
             *e = c;
         }
@@ -264,7 +272,11 @@ pub fn encode_png(img: &Rgb, text: &[(&str, String)]) -> Vec<u8> {
 
 /// Diverging colour for `u` in [−1, 1]: blue – white – red.
 pub fn diverging(u: f64) -> [u8; 3] {
-    let u = if u.is_finite() { u.clamp(-1.0, 1.0) } else { 0.0 };
+    let u = if u.is_finite() {
+        u.clamp(-1.0, 1.0)
+    } else {
+        0.0
+    };
     // Ends: (33, 102, 172) and (178, 24, 43), as in ColorBrewer RdBu.
     let (end, t) = if u < 0.0 {
         ([33.0, 102.0, 172.0], -u)
@@ -369,7 +381,11 @@ pub fn map_png(grid: &Grid, targets: &[Target], o: &PngOptions) -> Vec<u8> {
         let py = margin + (grid.ny - 1 - j) * ppc;
         for i in 0..grid.nx {
             let v = grid.get(i, j);
-            let c = if v.is_finite() { diverging(v / clip) } else { blank };
+            let c = if v.is_finite() {
+                diverging(v / clip)
+            } else {
+                blank
+            };
             img.rect(margin + i * ppc, py, ppc, ppc, c);
         }
     }
@@ -397,8 +413,22 @@ pub fn map_png(grid: &Grid, targets: &[Target], o: &PngOptions) -> Vec<u8> {
     }
     let lab = |v: f64| format!("{}{} nT", if v > 0.0 { "+" } else { "" }, num_short(v));
     draw_text(&mut img, bx + bar_w + 4, margin, &lab(clip), 2, [0, 0, 0]);
-    draw_text(&mut img, bx + bar_w + 4, margin + bh / 2 - 5, "0 nT", 2, [0, 0, 0]);
-    draw_text(&mut img, bx + bar_w + 4, margin + bh - 10, &lab(-clip), 2, [0, 0, 0]);
+    draw_text(
+        &mut img,
+        bx + bar_w + 4,
+        margin + bh / 2 - 5,
+        "0 nT",
+        2,
+        [0, 0, 0],
+    );
+    draw_text(
+        &mut img,
+        bx + bar_w + 4,
+        margin + bh - 10,
+        &lab(-clip),
+        2,
+        [0, 0, 0],
+    );
     // Scale bar.
     let width_m = grid.nx as f64 * grid.cell_m;
     let sb = scale_bar_m(width_m);
@@ -407,7 +437,14 @@ pub fn map_png(grid: &Grid, targets: &[Target], o: &PngOptions) -> Vec<u8> {
     img.rect(margin, sy, sb_px.max(1), 4, [0, 0, 0]);
     img.rect(margin, sy - 4, 2, 12, [0, 0, 0]);
     img.rect(margin + sb_px.saturating_sub(2), sy - 4, 2, 12, [0, 0, 0]);
-    draw_text(&mut img, margin + sb_px + 8, sy - 3, &format!("{} m", num_short(sb)), 2, [0, 0, 0]);
+    draw_text(
+        &mut img,
+        margin + sb_px + 8,
+        sy - 3,
+        &format!("{} m", num_short(sb)),
+        2,
+        [0, 0, 0],
+    );
     let meta = [
         ("Software", format!("fluxmap {}", crate::VERSION)),
         ("Colour range nT", format!("-{} +{}", num(clip), num(clip))),
@@ -418,7 +455,11 @@ pub fn map_png(grid: &Grid, targets: &[Target], o: &PngOptions) -> Vec<u8> {
 }
 
 fn num_short(v: f64) -> String {
-    if v.abs() >= 10.0 { format!("{v:.0}") } else { num(v) }
+    if v.abs() >= 10.0 {
+        format!("{v:.0}")
+    } else {
+        num(v)
+    }
 }
 
 #[cfg(test)]
@@ -443,7 +484,10 @@ mod tests {
     #[test]
     fn surfer_rows_run_south_to_north() {
         let t = surfer_dsaa(&grid());
-        assert_eq!(t, "DSAA\n3 2\n0 0.5\n0 0.25\n1 6\n1 2 1.70141e38\n4 5.5 6\n");
+        assert_eq!(
+            t,
+            "DSAA\n3 2\n0 0.5\n0 0.25\n1 6\n1 2 1.70141e38\n4 5.5 6\n"
+        );
     }
 
     #[test]
@@ -469,7 +513,10 @@ mod tests {
                 break;
             }
         }
-        assert_eq!(u32::from_be_bytes(z[i..i + 4].try_into().unwrap()), adler32(&out));
+        assert_eq!(
+            u32::from_be_bytes(z[i..i + 4].try_into().unwrap()),
+            adler32(&out)
+        );
         out
     }
 

@@ -137,11 +137,7 @@ impl LiveSim {
         chain.validate()?;
         let field = FieldModel::new(config.field, config.drift_nt_per_h, config.targets.clone());
         let plan = &config.plan;
-        let start = [
-            plan.strip_x_m(1),
-            plan.strip_y_m(1).0,
-            plan.sensor_height_m,
-        ];
+        let start = [plan.strip_x_m(1), plan.strip_y_m(1).0, plan.sensor_height_m];
         let motion = Motion::resting(
             chain.analog_rate_hz,
             plan.idle_orientation(),

@@ -370,7 +370,8 @@ impl Wobble {
             return None;
         }
         let a = self.amplitude_rad * self.gain;
-        let w: [f64; 3] = std::array::from_fn(|i| a * (self.phasor[2 * i][1] + self.phasor[2 * i + 1][1]));
+        let w: [f64; 3] =
+            std::array::from_fn(|i| a * (self.phasor[2 * i][1] + self.phasor[2 * i + 1][1]));
         // (1, w/2) normalised is a rotation by 2·atan(|w|/2) ≈ |w| about w: exact enough for
         // a few degrees of random wobble, and free of trigonometry.
         Some(UnitQuaternion::from_quaternion(Quaternion::new(
@@ -469,12 +470,7 @@ impl Motion {
 
     /// `holds` random orientations, each held for `hold_s` (the first `move_s` of every hold
     /// after the first is the turn into it).
-    pub fn static_holds(
-        analog_rate_hz: f64,
-        holds: u32,
-        hold_s: f64,
-        mut rng: SmallRng,
-    ) -> Motion {
+    pub fn static_holds(analog_rate_hz: f64, holds: u32, hold_s: f64, mut rng: SmallRng) -> Motion {
         let first = random_orientation(&mut rng);
         let mut m = Motion::resting(analog_rate_hz, first, [0.0; 3], 0.0, rng);
         m.queue.clear();
@@ -498,8 +494,9 @@ impl Motion {
                 t += move_s;
                 hold_s - move_s
             };
-            m.queue
-                .push_back(Segment::hold(t, q, [0.0; 3], OrientationState::Static).with_duration(still_s));
+            m.queue.push_back(
+                Segment::hold(t, q, [0.0; 3], OrientationState::Static).with_duration(still_s),
+            );
             t += still_s;
         }
         m
@@ -565,8 +562,12 @@ impl Motion {
         }
         if self.queue.is_empty() {
             // Unreachable by construction (the tail always appends); stay safe regardless.
-            self.queue
-                .push_back(Segment::hold(t_s, UnitQuaternion::identity(), [0.0; 3], OrientationState::Static));
+            self.queue.push_back(Segment::hold(
+                t_s,
+                UnitQuaternion::identity(),
+                [0.0; 3],
+                OrientationState::Static,
+            ));
         }
         &self.queue[0]
     }
@@ -679,7 +680,13 @@ impl Motion {
 
     /// Appends the segments of a walk starting at `t0_s` from orientation `q` at `p`; returns
     /// the time the walk ends (after the final idle hold).
-    fn plan_walk(&mut self, t0_s: f64, q: UnitQuaternion<f64>, p: [f64; 3], plan: &WalkPlan) -> f64 {
+    fn plan_walk(
+        &mut self,
+        t0_s: f64,
+        q: UnitQuaternion<f64>,
+        p: [f64; 3],
+        plan: &WalkPlan,
+    ) -> f64 {
         let scan = plan.scan_orientation();
         let idle = plan.idle_orientation();
         let mut t = t0_s;
@@ -702,7 +709,8 @@ impl Motion {
             let x = plan.strip_x_m(m);
             let (a, b) = (plan.point(x, y0), plan.point(x, y1));
             self.push_turn(&mut t, plan, idle, scan, a);
-            let pace = plan.speed_m_s * (1.0 + plan.pace_jitter * self.rng.random_range(-1.0..=1.0));
+            let pace =
+                plan.speed_m_s * (1.0 + plan.pace_jitter * self.rng.random_range(-1.0..=1.0));
             let c = plan.pace_jitter * self.rng.random_range(-1.0..=1.0);
             let walk_s = plan.length_m / pace;
             let mut s = Segment::hold(t, scan, a, OrientationState::Scan)
@@ -832,7 +840,10 @@ mod tests {
         }
         assert_eq!(strips_seen, vec![1, 2, 3]);
         assert_eq!(last.state, OrientationState::Idle);
-        assert!((last.position_m[1] - 5.0).abs() < 1e-9, "zig-zag ends at the top");
+        assert!(
+            (last.position_m[1] - 5.0).abs() < 1e-9,
+            "zig-zag ends at the top"
+        );
         let angle = last.orientation.angle_to(&plan.idle_orientation());
         assert!(angle.to_degrees() < 10.0, "{}", angle.to_degrees());
     }
@@ -840,8 +851,13 @@ mod tests {
     #[test]
     fn paced_walk_is_monotone_and_reaches_the_end() {
         for c in [-0.2, 0.0, 0.2] {
-            let mut s = Segment::hold(0.0, UnitQuaternion::identity(), [0.0; 3], OrientationState::Scan)
-                .with_duration(10.0);
+            let mut s = Segment::hold(
+                0.0,
+                UnitQuaternion::identity(),
+                [0.0; 3],
+                OrientationState::Scan,
+            )
+            .with_duration(10.0);
             s.p1 = [0.0, 20.0, 0.0];
             s.timing = Timing::Paced { c };
             let mut prev = -1.0;

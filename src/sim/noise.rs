@@ -158,7 +158,10 @@ mod tests {
         for &(rate, alpha) in &[(250.0, 0.75), (3000.0, 0.75), (1000.0, 1.0), (1000.0, 0.5)] {
             let noise = SensorNoise::new(rate, 0.0, 20.0, alpha);
             let slope = design_slope(&noise, rate, 0.01, 1.0);
-            assert!((slope + alpha).abs() < 0.03, "rate {rate} alpha {alpha}: {slope}");
+            assert!(
+                (slope + alpha).abs() < 0.03,
+                "rate {rate} alpha {alpha}: {slope}"
+            );
             let d = noise.pink_psd(1.0, rate).sqrt();
             assert!((d - 0.020).abs() < 1e-9, "{d}");
         }

@@ -137,8 +137,9 @@ impl Scenario {
     /// The simulator of this scenario and the time its run ends.
     pub fn simulator(&self) -> Result<(Simulator, f64), SimError> {
         self.validate()?;
-        let (motion, duration_s) = self.motion
-            .build(self.chain.analog_rate_hz, &self.field, self.seed);
+        let (motion, duration_s) =
+            self.motion
+                .build(self.chain.analog_rate_hz, &self.field, self.seed);
         let sim = Simulator::new(
             &self.sensor,
             &self.chain,

@@ -173,7 +173,8 @@ fn response_matrix(e: &SensorErrors) -> [[f64; 3]; 3] {
 
 /// Inverse of a 3×3 matrix by cofactors (A is always close to the identity here).
 fn invert3(m: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    let c = |r1: usize, c1: usize, r2: usize, c2: usize| m[r1][c1] * m[r2][c2] - m[r1][c2] * m[r2][c1];
+    let c =
+        |r1: usize, c1: usize, r2: usize, c2: usize| m[r1][c1] * m[r2][c2] - m[r1][c2] * m[r2][c1];
     let cof = [
         [c(1, 1, 2, 2), -c(1, 0, 2, 2), c(1, 0, 2, 1)],
         [-c(0, 1, 2, 2), c(0, 0, 2, 2), -c(0, 0, 2, 1)],

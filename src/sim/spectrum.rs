@@ -6,7 +6,10 @@ use std::f64::consts::PI;
 /// In-place iterative radix-2 FFT of `re + j·im`; the length must be a power of two.
 pub fn fft_in_place(re: &mut [f64], im: &mut [f64]) {
     let n = re.len();
-    assert!(n.is_power_of_two() && im.len() == n, "FFT length must be a power of two");
+    assert!(
+        n.is_power_of_two() && im.len() == n,
+        "FFT length must be a power of two"
+    );
     let mut j = 0;
     for i in 1..n {
         let mut bit = n >> 1;
@@ -107,7 +110,11 @@ impl Psd {
             .zip(&self.psd)
             .filter(|(f, _)| **f >= lo_hz && **f < hi_hz)
             .fold((0.0, 0usize), |(s, c), (_, p)| (s + p, c + 1));
-        if count == 0 { f64::NAN } else { sum / count as f64 }
+        if count == 0 {
+            f64::NAN
+        } else {
+            sum / count as f64
+        }
     }
 
     /// Least-squares slope of log PSD against log f, from band means over `bands_per_decade`
@@ -142,7 +149,9 @@ mod tests {
     #[test]
     fn fft_of_a_cosine_is_two_lines() {
         let n = 64;
-        let mut re: Vec<f64> = (0..n).map(|i| (2.0 * PI * 5.0 * i as f64 / n as f64).cos()).collect();
+        let mut re: Vec<f64> = (0..n)
+            .map(|i| (2.0 * PI * 5.0 * i as f64 / n as f64).cos())
+            .collect();
         let mut im = vec![0.0; n];
         fft_in_place(&mut re, &mut im);
         for k in 0..n {

@@ -118,7 +118,12 @@ pub struct DipoleFit {
 }
 
 /// Basis anomalies of unit moments at the points, plus a constant column.
-fn design(pts: &[(f64, f64, f64)], p: [f64; 3], f: FieldDirection, model: MomentModel) -> DMatrix<f64> {
+fn design(
+    pts: &[(f64, f64, f64)],
+    p: [f64; 3],
+    f: FieldDirection,
+    model: MomentModel,
+) -> DMatrix<f64> {
     let u = f.unit();
     let moments: Vec<[f64; 3]> = match model {
         MomentModel::Induced => vec![u],
@@ -239,7 +244,11 @@ fn finish(
     let mean = pts.iter().map(|q| q.2).sum::<f64>() / pts.len() as f64;
     let ss_tot: f64 = pts.iter().map(|q| (q.2 - mean).powi(2)).sum();
     let ss_res = res.norm_squared();
-    let r2 = if ss_tot > 0.0 { 1.0 - ss_res / ss_tot } else { 0.0 };
+    let r2 = if ss_tot > 0.0 {
+        1.0 - ss_res / ss_tot
+    } else {
+        0.0
+    };
     Some(DipoleFit {
         dipole: Dipole {
             x_m: p[0],
@@ -287,7 +296,10 @@ mod tests {
             assert!((fit.dipole.x_m - 1.3).abs() < 1e-3, "{fit:?}");
             assert!((fit.dipole.y_m - 2.2).abs() < 1e-3, "{fit:?}");
             assert!((fit.dipole.depth_m - 0.7).abs() < 1e-3, "{fit:?}");
-            assert!((fit.dipole.moment_magnitude_am2() - 1.5).abs() < 1e-2, "{fit:?}");
+            assert!(
+                (fit.dipole.moment_magnitude_am2() - 1.5).abs() < 1e-2,
+                "{fit:?}"
+            );
             assert!((fit.offset_nt - 3.0).abs() < 1e-3);
             assert!(fit.r2 > 0.999999);
         }

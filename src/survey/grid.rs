@@ -24,8 +24,12 @@ pub struct Grid {
 impl Grid {
     /// A blank grid covering [xmin, xmax] × [ymin, ymax].
     pub fn blank(xmin: f64, xmax: f64, ymin: f64, ymax: f64, cell_m: f64) -> Grid {
-        let nx = (((xmax - xmin) / cell_m).floor() as usize).saturating_add(1).max(1);
-        let ny = (((ymax - ymin) / cell_m).floor() as usize).saturating_add(1).max(1);
+        let nx = (((xmax - xmin) / cell_m).floor() as usize)
+            .saturating_add(1)
+            .max(1);
+        let ny = (((ymax - ymin) / cell_m).floor() as usize)
+            .saturating_add(1)
+            .max(1);
         Grid {
             x0_m: xmin,
             y0_m: ymin,
@@ -227,7 +231,11 @@ fn median_edge(tri: &DelaunayTriangulation<Vertex>) -> f64 {
         })
         .collect();
     let m = super::process::median_in_place(&mut lens);
-    if m.is_finite() && m > 0.0 { m } else { f64::INFINITY }
+    if m.is_finite() && m > 0.0 {
+        m
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// Fills the cells whose centres are inside triangle abc with the linear blend of its values.
@@ -295,7 +303,16 @@ mod tests {
                 vs.push(3.0 * x - 2.0 * y + 1.0);
             }
         }
-        let g = grid_points(&xs, &ys, &vs, &GridOptions { cell_m: 0.1, max_edge_m: None }).unwrap();
+        let g = grid_points(
+            &xs,
+            &ys,
+            &vs,
+            &GridOptions {
+                cell_m: 0.1,
+                max_edge_m: None,
+            },
+        )
+        .unwrap();
         assert!(g.filled() > g.nx * g.ny * 9 / 10);
         for j in 0..g.ny {
             for i in 0..g.nx {
@@ -318,20 +335,49 @@ mod tests {
                 vs.push(1.0);
             }
         }
-        let g = grid_points(&xs, &ys, &vs, &GridOptions { cell_m: 0.1, max_edge_m: Some(1.0) }).unwrap();
+        let g = grid_points(
+            &xs,
+            &ys,
+            &vs,
+            &GridOptions {
+                cell_m: 0.1,
+                max_edge_m: Some(1.0),
+            },
+        )
+        .unwrap();
         assert!(g.sample(2.5, 2.0).is_nan());
         assert_eq!(g.sample(0.7, 2.0), 1.0);
     }
 
     #[test]
     fn bad_input_is_an_error_not_a_panic() {
-        assert_eq!(grid_points(&[], &[], &[], &GridOptions::default()), Err(GridError::NoPoints));
+        assert_eq!(
+            grid_points(&[], &[], &[], &GridOptions::default()),
+            Err(GridError::NoPoints)
+        );
         let nan = [f64::NAN];
-        assert_eq!(grid_points(&nan, &nan, &nan, &GridOptions::default()), Err(GridError::NoPoints));
-        let g = grid_points(&[0.0, 0.0], &[0.0, 1.0], &[1.0, 2.0], &GridOptions::default()).unwrap();
+        assert_eq!(
+            grid_points(&nan, &nan, &nan, &GridOptions::default()),
+            Err(GridError::NoPoints)
+        );
+        let g = grid_points(
+            &[0.0, 0.0],
+            &[0.0, 1.0],
+            &[1.0, 2.0],
+            &GridOptions::default(),
+        )
+        .unwrap();
         assert_eq!(g.filled(), 2);
         assert!(matches!(
-            grid_points(&[0.0], &[0.0], &[0.0], &GridOptions { cell_m: 0.0, max_edge_m: None }),
+            grid_points(
+                &[0.0],
+                &[0.0],
+                &[0.0],
+                &GridOptions {
+                    cell_m: 0.0,
+                    max_edge_m: None
+                }
+            ),
             Err(GridError::BadCell(_))
         ));
     }

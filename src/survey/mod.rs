@@ -4,12 +4,12 @@
 //! functions: [`pipeline::map_survey`] runs the whole chain on a recording, and
 //! [`live::StripTracker`] follows a survey a batch at a time.
 
-pub mod plan;
-pub mod segment;
+pub mod dipole;
 pub mod grid;
+pub mod live;
+pub mod pipeline;
+pub mod plan;
 pub mod position;
 pub mod process;
-pub mod dipole;
+pub mod segment;
 pub mod targets;
-pub mod pipeline;
-pub mod live;

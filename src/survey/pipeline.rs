@@ -171,7 +171,11 @@ pub fn process_strip(
     let smoothed;
     let values = if smooth_s > 0.0 && n > 2 {
         let dt = (t1 - t0) / (n - 1) as f64;
-        let len = if dt > 0.0 { (smooth_s / dt).round() as usize | 1 } else { 1 };
+        let len = if dt > 0.0 {
+            (smooth_s / dt).round() as usize | 1
+        } else {
+            1
+        };
         smoothed = moving_average_centered(&totals_nt[..n], len);
         &smoothed[..]
     } else {
@@ -202,7 +206,12 @@ pub fn process_strip(
 }
 
 /// Removes a strip's median (or `level`), despikes, and returns the level removed.
-pub fn level_and_despike(s: &mut ProcessedStrip, level: Option<f64>, despike: Option<Despike>, absolute: bool) {
+pub fn level_and_despike(
+    s: &mut ProcessedStrip,
+    level: Option<f64>,
+    despike: Option<Despike>,
+    absolute: bool,
+) {
     let vals: Vec<f64> = s.bins.iter().map(|b| b.value_nt).collect();
     let lv = level.unwrap_or_else(|| median(&vals));
     let mut v: Vec<f64> = vals.iter().map(|x| x - lv).collect();
@@ -217,7 +226,9 @@ pub fn level_and_despike(s: &mut ProcessedStrip, level: Option<f64>, despike: Op
 
 /// Keeps finite samples and moves marker indices to match.
 fn finite_only(samples: &[Sample], markers: &[Marker]) -> (Vec<Sample>, Vec<Marker>, usize) {
-    let kept: Vec<usize> = (0..samples.len()).filter(|&i| samples[i].is_finite()).collect();
+    let kept: Vec<usize> = (0..samples.len())
+        .filter(|&i| samples[i].is_finite())
+        .collect();
     let dropped = samples.len() - kept.len();
     let s = kept.iter().map(|&i| samples[i]).collect();
     let m = markers
@@ -242,7 +253,9 @@ pub fn map_survey(
     let mut warnings = Vec::new();
     let (samples, markers, dropped) = finite_only(samples, markers);
     if dropped > 0 {
-        warnings.push(format!("{dropped} samples with a non-finite time or field left out"));
+        warnings.push(format!(
+            "{dropped} samples with a non-finite time or field left out"
+        ));
     }
     if samples.is_empty() {
         return Err(SurveyError::NoSamples);
@@ -253,7 +266,14 @@ pub fn map_survey(
     if let Some(b) = base {
         b.correct(&times, &mut totals);
     }
-    let seg = segment(&vectors, &times, &markers, o.segment, &o.heading, o.plan.strips);
+    let seg = segment(
+        &vectors,
+        &times,
+        &markers,
+        o.segment,
+        &o.heading,
+        o.plan.strips,
+    );
     drop(vectors);
     if seg.strips.is_empty() {
         return Err(SurveyError::NoStrips(seg.summary()));
@@ -270,12 +290,20 @@ pub fn map_survey(
     finish_map(seg, strips, warnings, o)
 }
 
-fn process_all(spans: &[StripSpan], times: &[f64], totals: &[f64], o: &MapOptions) -> Vec<ProcessedStrip> {
+fn process_all(
+    spans: &[StripSpan],
+    times: &[f64],
+    totals: &[f64],
+    o: &MapOptions,
+) -> Vec<ProcessedStrip> {
     let mut out: Vec<ProcessedStrip> = Vec::with_capacity(spans.len());
     let global = match o.levelling {
         Levelling::GlobalMean => {
             let (s, c) = spans.iter().fold((0.0, 0usize), |(s, c), sp| {
-                (s + totals[sp.start..sp.end].iter().sum::<f64>(), c + sp.len())
+                (
+                    s + totals[sp.start..sp.end].iter().sum::<f64>(),
+                    c + sp.len(),
+                )
             });
             Some(s / c.max(1) as f64)
         }
@@ -317,7 +345,11 @@ pub fn finish_map(
             ));
         }
     }
-    let stagger_m = if o.destagger { destagger(&mut strips, o.max_stagger_m) } else { None };
+    let stagger_m = if o.destagger {
+        destagger(&mut strips, o.max_stagger_m)
+    } else {
+        None
+    };
     if o.destagger && stagger_m.is_none() {
         warnings.push("destagger: no clear offset between opposite strips; none applied".into());
     }
@@ -347,7 +379,10 @@ pub fn finish_map(
 }
 
 /// Grids points and picks targets from them.
-pub fn grid_and_targets(points: &[SurveyPoint], o: &MapOptions) -> Result<(Grid, TargetReport), SurveyError> {
+pub fn grid_and_targets(
+    points: &[SurveyPoint],
+    o: &MapOptions,
+) -> Result<(Grid, TargetReport), SurveyError> {
     let xs: Vec<f64> = points.iter().map(|p| p.x_m).collect();
     let ys: Vec<f64> = points.iter().map(|p| p.y_m).collect();
     let vs: Vec<f64> = points.iter().map(|p| p.value_nt).collect();

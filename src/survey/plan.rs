@@ -81,7 +81,10 @@ fn positive_finite(field: &'static str, v: f64) -> Result<(), PlanError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(invalid(field, format!("must be a positive number, got {v}")))
+        Err(invalid(
+            field,
+            format!("must be a positive number, got {v}"),
+        ))
     }
 }
 
@@ -92,7 +95,10 @@ impl Plan {
             return Err(invalid("strips", "must be at least 1"));
         }
         if self.strips > 100_000 {
-            return Err(invalid("strips", format!("{} is not a plausible count", self.strips)));
+            return Err(invalid(
+                "strips",
+                format!("{} is not a plausible count", self.strips),
+            ));
         }
         positive_finite("spacing_m", self.spacing_m)?;
         if let Some(l) = self.length_m {
@@ -159,7 +165,10 @@ impl Plan {
 
     /// True when strip `index` (0-based) is walked towards +y.
     pub fn strip_goes_up(&self, index: usize) -> bool {
-        let first_up = matches!(self.start, StartCorner::BottomLeft | StartCorner::BottomRight);
+        let first_up = matches!(
+            self.start,
+            StartCorner::BottomLeft | StartCorner::BottomRight
+        );
         let same_as_first = match self.pattern {
             Pattern::Parallel => true,
             Pattern::ZigZag => index % 2 == 0,

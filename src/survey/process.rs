@@ -293,8 +293,18 @@ pub fn estimate_stagger(profiles: &[Profile<'_>], max_offset_m: f64) -> Option<f
             continue;
         }
         let (up, down) = if a.goes_up { (a, b) } else { (b, a) };
-        let lo = up.ys.iter().chain(down.ys).copied().fold(f64::INFINITY, f64::min);
-        let hi = up.ys.iter().chain(down.ys).copied().fold(f64::NEG_INFINITY, f64::max);
+        let lo = up
+            .ys
+            .iter()
+            .chain(down.ys)
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let hi = up
+            .ys
+            .iter()
+            .chain(down.ys)
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
         if !(hi > lo) {
             continue;
         }
@@ -394,8 +404,16 @@ mod tests {
         let up: Vec<f64> = ys.iter().map(|y| bump(y - e)).collect();
         let down: Vec<f64> = ys.iter().map(|y| bump(y + e)).collect();
         let p = [
-            Profile { ys: &ys, values: &up, goes_up: true },
-            Profile { ys: &ys, values: &down, goes_up: false },
+            Profile {
+                ys: &ys,
+                values: &up,
+                goes_up: true,
+            },
+            Profile {
+                ys: &ys,
+                values: &down,
+                goes_up: false,
+            },
         ];
         let s = estimate_stagger(&p, 0.5).unwrap();
         assert!((s - e).abs() < 0.021, "{s}");

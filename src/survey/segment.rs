@@ -413,7 +413,12 @@ fn turn_rate(vectors: &[[f64; 3]], times: &[f64], a: usize, b: usize) -> f64 {
 
 /// Moves a strip's ends inward past the samples where the sensor is still turning: where the
 /// turn rate is above three times the strip's own (wobble) rate and above `floor_deg_s`.
-pub(crate) fn trim_turns(vectors: &[[f64; 3]], times: &[f64], s: StripSpan, floor_deg_s: f64) -> StripSpan {
+pub(crate) fn trim_turns(
+    vectors: &[[f64; 3]],
+    times: &[f64],
+    s: StripSpan,
+    floor_deg_s: f64,
+) -> StripSpan {
     if s.len() < 8 {
         return s;
     }
@@ -423,9 +428,14 @@ pub(crate) fn trim_turns(vectors: &[[f64; 3]], times: &[f64], s: StripSpan, floo
     let q3 = s.end - s.len() / 4;
     let stride = ((q3 - q1) / 2000).max(1);
     let wobble = percentile_strided(
-        (q1..q3)
-            .step_by(stride)
-            .map(|i| turn_rate(vectors, times, i.saturating_sub(lag).max(s.start), (i + lag).min(s.end - 1))),
+        (q1..q3).step_by(stride).map(|i| {
+            turn_rate(
+                vectors,
+                times,
+                i.saturating_sub(lag).max(s.start),
+                (i + lag).min(s.end - 1),
+            )
+        }),
         0.95,
     );
     let thr = (3.0 * wobble).max(floor_deg_s);
@@ -442,10 +452,24 @@ pub(crate) fn trim_turns(vectors: &[[f64; 3]], times: &[f64], s: StripSpan, floo
         a += 1;
     }
     let mut b = s.end;
-    while b > q3 && turn_rate(vectors, times, (b - 1).saturating_sub(lag).max(s.start), b - 1) > thr {
+    while b > q3
+        && turn_rate(
+            vectors,
+            times,
+            (b - 1).saturating_sub(lag).max(s.start),
+            b - 1,
+        ) > thr
+    {
         b -= 1;
     }
-    let rate_back = |b: usize| turn_rate(vectors, times, (b - 1).saturating_sub(lag).max(s.start), b - 1);
+    let rate_back = |b: usize| {
+        turn_rate(
+            vectors,
+            times,
+            (b - 1).saturating_sub(lag).max(s.start),
+            b - 1,
+        )
+    };
     while b > q3 && rate_back(b) > 1.25 * rate_back(b.saturating_sub(lag)) + 0.5 {
         b -= 1;
     }
@@ -532,7 +556,12 @@ pub fn reconcile(
     times: &[f64],
     tolerance_s: f64,
 ) -> (Vec<StripSpan>, Vec<Disagreement>) {
-    let t = |i: usize| times.get(i.min(times.len().saturating_sub(1))).copied().unwrap_or(0.0);
+    let t = |i: usize| {
+        times
+            .get(i.min(times.len().saturating_sub(1)))
+            .copied()
+            .unwrap_or(0.0)
+    };
     let mut used = vec![false; markers.len()];
     let mut out = Vec::new();
     let mut dis = Vec::new();
@@ -657,7 +686,13 @@ mod tests {
         let (s, axis) = segment_by_heading(&v, &t, &HeadingRule::study());
         assert_eq!(s.len(), 3);
         assert_eq!(axis.unwrap().axis, 0);
-        assert_eq!(s[0], StripSpan { start: 50, end: 550 });
+        assert_eq!(
+            s[0],
+            StripSpan {
+                start: 50,
+                end: 550
+            }
+        );
     }
 
     #[test]
@@ -674,7 +709,13 @@ mod tests {
         let (s, axis) = segment_by_heading(&v, &t, &HeadingRule::default());
         assert_eq!(s.len(), 4, "{s:?}");
         assert!(axis.unwrap().scan_level_nt < 0.0);
-        assert_eq!(s[1], StripSpan { start: 600, end: 1100 });
+        assert_eq!(
+            s[1],
+            StripSpan {
+                start: 600,
+                end: 1100
+            }
+        );
     }
 
     #[test]
@@ -691,7 +732,19 @@ mod tests {
             mk(7.0, "START"),
         ];
         let (s, notes) = segment_by_markers(&m, 1000);
-        assert_eq!(s, vec![StripSpan { start: 100, end: 500 }, StripSpan { start: 700, end: 1000 }]);
+        assert_eq!(
+            s,
+            vec![
+                StripSpan {
+                    start: 100,
+                    end: 500
+                },
+                StripSpan {
+                    start: 700,
+                    end: 1000
+                }
+            ]
+        );
         assert_eq!(notes.len(), 2, "{notes:?}");
     }
 
@@ -713,8 +766,14 @@ mod tests {
         let seg = segment(&v, &t, &m, SegmentMethod::Both, &HeadingRule::default(), 3);
         assert_eq!(seg.found(), 3);
         assert_eq!(seg.disagreements.len(), 2, "{:?}", seg.disagreements);
-        assert!(matches!(seg.disagreements[0], Disagreement::Boundaries { .. }));
-        assert!(matches!(seg.disagreements[1], Disagreement::HeadingOnly { .. }));
+        assert!(matches!(
+            seg.disagreements[0],
+            Disagreement::Boundaries { .. }
+        ));
+        assert!(matches!(
+            seg.disagreements[1],
+            Disagreement::HeadingOnly { .. }
+        ));
     }
 
     #[test]

@@ -142,7 +142,12 @@ struct Buckets<'a> {
 
 impl<'a> Buckets<'a> {
     fn new(pts: &'a [(f64, f64, f64)], size: f64) -> Self {
-        let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+        let (mut x0, mut y0, mut x1, mut y1) = (
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        );
         for p in pts {
             x0 = x0.min(p.0);
             y0 = y0.min(p.1);
@@ -174,12 +179,23 @@ impl<'a> Buckets<'a> {
             order[fill[k]] = idx;
             fill[k] += 1;
         }
-        Buckets { pts, x0, y0, size, nx, ny, start, order }
+        Buckets {
+            pts,
+            x0,
+            y0,
+            size,
+            nx,
+            ny,
+            start,
+            order,
+        }
     }
 
     fn within(&self, x: f64, y: f64, r: f64) -> Vec<(f64, f64, f64)> {
         let mut out = Vec::new();
-        let ci = |v: f64, o: f64, n: usize| ((((v - o) / self.size).floor()).max(0.0) as usize).min(n - 1);
+        let ci = |v: f64, o: f64, n: usize| {
+            ((((v - o) / self.size).floor()).max(0.0) as usize).min(n - 1)
+        };
         let (i0, i1) = (ci(x - r, self.x0, self.nx), ci(x + r, self.x0, self.nx));
         let (j0, j1) = (ci(y - r, self.y0, self.ny), ci(y + r, self.y0, self.ny));
         for j in j0..=j1 {
@@ -200,7 +216,11 @@ impl<'a> Buckets<'a> {
 /// Picks targets from a grid, fitting dipoles to the (positioned, levelled) points.
 pub fn find_targets(grid: &Grid, points: &[(f64, f64, f64)], o: &TargetOptions) -> TargetReport {
     let vals: Vec<f64> = if points.is_empty() {
-        grid.values.iter().copied().filter(|v| v.is_finite()).collect()
+        grid.values
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .collect()
     } else {
         points.iter().map(|p| p.2).collect()
     };
@@ -340,7 +360,16 @@ mod tests {
             pts.iter().map(|p| p.1).collect(),
             pts.iter().map(|p| p.2).collect(),
         );
-        let g = grid_points(&xs, &ys, &vs, &GridOptions { cell_m: 0.1, max_edge_m: None }).unwrap();
+        let g = grid_points(
+            &xs,
+            &ys,
+            &vs,
+            &GridOptions {
+                cell_m: 0.1,
+                max_edge_m: None,
+            },
+        )
+        .unwrap();
         let rep = find_targets(&g, &pts, &TargetOptions::default());
         assert_eq!(rep.targets.len(), 2, "{:#?}", rep.targets);
         for d in &truth {
@@ -353,7 +382,10 @@ mod tests {
                     da.total_cmp(&db)
                 })
                 .unwrap();
-            assert!((t.x_m - d.x_m).abs() < 0.02 && (t.y_m - d.y_m).abs() < 0.02, "{t:?}");
+            assert!(
+                (t.x_m - d.x_m).abs() < 0.02 && (t.y_m - d.y_m).abs() < 0.02,
+                "{t:?}"
+            );
             assert!((t.depth_m - d.depth_m).abs() < 0.02, "{t:?}");
             assert!(t.quality > 0.99);
         }

@@ -353,6 +353,14 @@ impl Emitter {
         self.send_status();
     }
 
+    /// What the simulated operator does, for the handle.
+    pub(crate) fn publish_operator(&mut self, state: crate::sim::OperatorState) {
+        match self.shared.operator.lock() {
+            Ok(mut o) => *o = Some(state),
+            Err(p) => *p.into_inner() = Some(state),
+        }
+    }
+
     /// A last event when the consumer may have stopped listening: sent only if there is room.
     pub(crate) fn try_control(&mut self, event: SourceEvent) {
         let _ = self.tx.try_send(event);

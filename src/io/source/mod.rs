@@ -18,6 +18,7 @@ pub use sim::SimCommand;
 
 use crate::profile::{ProfileError, SensorProfile};
 use crate::sample::Sample;
+use crate::sim::OperatorState;
 use std::fmt;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -282,6 +283,8 @@ pub enum SourceError {
 pub(crate) struct Shared {
     pub(crate) stop: AtomicBool,
     pub(crate) stats: Mutex<SourceStats>,
+    /// What the simulated operator is doing (sim only).
+    pub(crate) operator: Mutex<Option<OperatorState>>,
 }
 
 impl Shared {
@@ -308,6 +311,15 @@ impl SourceHandle {
         match self.shared.stats.lock() {
             Ok(s) => s.clone(),
             Err(poisoned) => poisoned.into_inner().clone(),
+        }
+    }
+
+    /// What the simulated operator is doing now (`None` for other sources, or before the
+    /// first step).
+    pub fn operator(&self) -> Option<OperatorState> {
+        match self.shared.operator.lock() {
+            Ok(o) => o.clone(),
+            Err(p) => p.into_inner().clone(),
         }
     }
 
@@ -355,6 +367,7 @@ pub fn spawn_source(
     let shared = Arc::new(Shared {
         stop: AtomicBool::new(false),
         stats: Mutex::new(SourceStats::default()),
+        operator: Mutex::new(None),
     });
     let decoder = || LineDecoder::for_profile(profile, &options);
     let mut commands = None;

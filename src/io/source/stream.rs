@@ -167,6 +167,14 @@ pub(crate) fn finish(decoder: &mut LineDecoder, emitter: &mut Emitter, natural: 
     }
 }
 
+/// The end of a source without lines (the simulator): last batch, counters, `Ended`.
+pub(crate) fn finish_without_lines(emitter: &mut Emitter) {
+    emitter.set_connected(false);
+    emitter.send_batch();
+    emitter.send_status();
+    emitter.try_control(SourceEvent::Ended);
+}
+
 /// Reads and decodes until the stream ends or fails (the reason) or a stop is asked (`None`).
 fn read_until_broken<R: Read>(
     stream: &mut R,
