@@ -202,3 +202,54 @@ fn stdin_records_to_its_end() {
     let s = fluxmap::io::session::read_session_samples(&dir).unwrap();
     assert_eq!(s.samples[99], Sample::new(9.9, [99.0, -1.5, 2000.0]));
 }
+
+#[test]
+fn a_burst_never_blocks_the_reader_and_drops_are_counted() {
+    use std::net::TcpListener;
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap();
+    let spec = SourceSpec::parse(&format!("tcp:{addr}")).unwrap();
+    let options = SourceOptions {
+        channel_batches: 2,
+        rate_hz: Some(1000.0),
+        ..SourceOptions::default()
+    };
+    let (mut rx, handle) =
+        spawn_source(spec, &resolve_sensor("generic").unwrap(), options).unwrap();
+    let (mut conn, _) = listener.accept().unwrap();
+    const N: u64 = 100_000;
+    let burst: String = (0..N).map(|i| format!("{i},1,2\n")).collect();
+    conn.write_all(burst.as_bytes()).unwrap();
+    // Nobody reads the channel: the reader must still take the whole burst off the socket.
+    let guard = std::time::Instant::now() + Duration::from_secs(30);
+    while handle.stats().lines < N {
+        assert!(
+            std::time::Instant::now() < guard,
+            "the reader stalled: {:?}",
+            handle.stats()
+        );
+        std::thread::yield_now();
+    }
+    drop(conn);
+    let rt = runtime();
+    let mut samples = Vec::new();
+    loop {
+        match rt.block_on(async { tokio::time::timeout(Duration::from_secs(30), rx.recv()).await })
+        {
+            Ok(Some(SourceEvent::Samples(b))) => samples.extend(b),
+            Ok(Some(SourceEvent::Lost(_))) => break,
+            Ok(Some(_)) => {}
+            other => panic!("no loss reported: {other:?}"),
+        }
+    }
+    let stats = handle.join();
+    println!(
+        "burst of {N}: delivered {}, dropped {}",
+        stats.samples, stats.dropped
+    );
+    assert!(stats.dropped > 0);
+    assert_eq!(stats.samples + stats.dropped, N);
+    assert_eq!(samples.len() as u64, stats.samples);
+    // What was delivered is in order and exact.
+    assert!(samples.windows(2).all(|w| w[1].raw[0] > w[0].raw[0]));
+}

@@ -288,6 +288,8 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     let final_stats = handle.join();
     set_counts(&mut session, &base_counts, &final_stats);
     let closed = session.close();
+    // The last writes happen in close: a full disk may show up only there.
+    let failure = failure.or_else(|| closed.as_ref().err().cloned().map(anyhow::Error::from));
     if let Some(e) = failure {
         return Err(e.context(format!(
             "recording stopped; the samples written before are intact in {}",

@@ -327,10 +327,12 @@ impl Emitter {
             Ok(mut s) => *s = self.stats.clone(),
             Err(poisoned) => *poisoned.into_inner() = self.stats.clone(),
         }
-        if let Err(TrySendError::Closed(_)) =
-            self.tx.try_send(SourceEvent::Status(self.stats.clone()))
-        {
+        // Counters never take the room samples need: sent only while the channel is at least
+        // half empty (the handle has them anyway).
+        if self.tx.is_closed() {
             self.closed = true;
+        } else if self.tx.capacity() * 2 >= self.tx.max_capacity() {
+            let _ = self.tx.try_send(SourceEvent::Status(self.stats.clone()));
         }
     }
 
