@@ -29,7 +29,12 @@ fn children_cpu_s() -> f64 {
     let rest = stat.rsplit_once(')').map(|(_, r)| r).unwrap_or("");
     let fields: Vec<&str> = rest.split_whitespace().collect();
     // rest starts at field 3 (state); cutime is field 16, cstime field 17.
-    let get = |n: usize| fields.get(n - 3).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    let get = |n: usize| {
+        fields
+            .get(n - 3)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
     (get(16) + get(17)) / clock_ticks_per_s()
 }
 
@@ -174,7 +179,9 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(if quick { 2.0 } else { 60.0 });
 
-    println!("io_throughput: tcp source at {RATE_HZ} Hz x 3 channels for {seconds} s into `fluxmap record`");
+    println!(
+        "io_throughput: tcp source at {RATE_HZ} Hz x 3 channels for {seconds} s into `fluxmap record`"
+    );
     let o = tcp_run(seconds);
     println!(
         "  sent {} samples, recorded {}, dropped {}; record used {:.2} s CPU over {:.1} s = {:.1} % of one core ({:.2} us/sample)",

@@ -5,11 +5,9 @@
 //! 20 × 20 m survey at 3 kHz, and the cost of the live source at 3 kHz as a share of a core.
 
 use fluxmap::io::profiles::shipped;
-use fluxmap::sim::{
-    LiveConfig, LiveSim, MotionPlan, Scenario, SensorModel, WalkPlan, simulate,
-};
-use fluxmap::sim::field::{Dipole, FieldModel, EarthField};
 use fluxmap::sample::Sample;
+use fluxmap::sim::field::{Dipole, EarthField, FieldModel};
+use fluxmap::sim::{LiveConfig, LiveSim, MotionPlan, Scenario, SensorModel, WalkPlan, simulate};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -31,17 +29,30 @@ fn main() {
 
     let spin = Scenario::new(
         sensor.clone(),
-        MotionPlan::Spin { duration_s: 60.0, spin_rate_deg_s: 36.0 },
+        MotionPlan::Spin {
+            duration_s: 60.0,
+            spin_rate_deg_s: 36.0,
+        },
         1,
     );
     let (secs, out) = best_of(3, || simulate(black_box(&spin)).expect("spin"));
     let ticks = 60.0 * spin.chain.analog_rate_hz;
     println!(
         "spin 60 s, analog {:.0} Hz ({:.1} M ticks x 3 axes), fs {:.0} Hz: {:.3} s ({:.1} M ticks/s), {} samples  [goal <= 1 s]",
-        spin.chain.analog_rate_hz, ticks / 1e6, spin.chain.rate_hz, secs, ticks / secs / 1e6, out.samples.len()
+        spin.chain.analog_rate_hz,
+        ticks / 1e6,
+        spin.chain.rate_hz,
+        secs,
+        ticks / secs / 1e6,
+        out.samples.len()
     );
 
-    let plan = WalkPlan { strips: 20, spacing_m: 1.0, length_m: 20.0, ..WalkPlan::default() };
+    let plan = WalkPlan {
+        strips: 20,
+        spacing_m: 1.0,
+        length_m: 20.0,
+        ..WalkPlan::default()
+    };
     let mut survey = Scenario::new(sensor.clone(), MotionPlan::Survey(plan), 2);
     survey.chain.rate_hz = 3000.0;
     survey.field = FieldModel::new(
@@ -58,10 +69,19 @@ fn main() {
     let dur = out.samples.last().map_or(0.0, |s| s.t);
     println!(
         "survey 20 x 20 m (20 strips), {:.0} s walked, fs 3000 Hz, analog {:.0} Hz, 3 dipoles, truth on: {:.3} s, {} samples  [goal <= 2 s]",
-        dur, survey.chain.analog_rate_hz, secs, out.samples.len()
+        dur,
+        survey.chain.analog_rate_hz,
+        secs,
+        out.samples.len()
     );
 
-    let mut live = LiveSim::new(&profile, LiveConfig { rate_hz: Some(3000.0), ..LiveConfig::default() });
+    let mut live = LiveSim::new(
+        &profile,
+        LiveConfig {
+            rate_hz: Some(3000.0),
+            ..LiveConfig::default()
+        },
+    );
     live.set_activity(fluxmap::sim::Activity::Spin);
     let mut buf: Vec<Sample> = Vec::with_capacity(4096);
     let sim_s = 600.0;
@@ -77,6 +97,9 @@ fn main() {
     let secs = t0.elapsed().as_secs_f64();
     println!(
         "live source, 3000 Hz output, {:.0} s simulated in 50 ms steps: {:.3} s = {:.2} % of one core, {} samples  [goal far below 10 %]",
-        sim_s, secs, 100.0 * secs / sim_s, n
+        sim_s,
+        secs,
+        100.0 * secs / sim_s,
+        n
     );
 }

@@ -44,6 +44,12 @@ proptest! {
         prop_assert_eq!(p.t, with_t.then_some(values[0]));
     }
 
+}
+
+proptest! {
+    // Whole streams and files: fewer, longer cases.
+    #![proptest_config(ProptestConfig { cases: 600, ..ProptestConfig::default() })]
+
     #[test]
     fn decoder_never_panics_and_cuts_do_not_matter(
         bytes in prop::collection::vec(
@@ -68,6 +74,7 @@ proptest! {
         prop_assert_eq!(a, b);
         prop_assert_eq!(whole.counts(), pieces.counts());
     }
+
 
     #[test]
     fn lvm_reader_never_panics(bytes in prop::collection::vec(any::<u8>(), 0..2000)) {
