@@ -908,6 +908,19 @@ mod tests {
     }
 
     #[test]
+    fn meta_with_a_plan_round_trips() {
+        let mut m = meta();
+        let plan: toml::Table =
+            toml::from_str("strips = 10\nspacing_m = 0.5\npace_m_s = 0.8").unwrap();
+        m.plan = Some(plan);
+        m.notes = "field 7, north corner".into();
+        m.rate_hz = Some(3000.0);
+        let text = toml::to_string_pretty(&m).unwrap();
+        let back: SessionMeta = toml::from_str(&text).unwrap();
+        assert_eq!(back, m);
+    }
+
+    #[test]
     fn event_names_round_trip() {
         for k in EventKind::ALL {
             assert_eq!(EventKind::from_name(k.as_str()), Some(k));

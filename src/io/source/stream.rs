@@ -89,7 +89,6 @@ pub(crate) fn run_reconnecting<O: Opener>(
     while !emitter.should_stop() {
         match opener.open() {
             Ok((mut stream, stale)) => {
-                backoff = BACKOFF_FIRST;
                 if stale {
                     decoder.skip_to_next_line();
                 }
@@ -101,6 +100,7 @@ pub(crate) fn run_reconnecting<O: Opener>(
                 } else {
                     emitter.send_status();
                 }
+                let opened_at = Instant::now();
                 let broken =
                     read_until_broken(&mut stream, &mut buf, start, &mut decoder, &mut emitter);
                 drop(stream);
@@ -114,6 +114,14 @@ pub(crate) fn run_reconnecting<O: Opener>(
                             "{}: {reason}",
                             opener.describe()
                         )));
+                        // A link that held is re-opened at once; a peer that accepts and hangs
+                        // up straight away is not hammered.
+                        if opened_at.elapsed() >= Duration::from_secs(1) {
+                            backoff = BACKOFF_FIRST;
+                        } else {
+                            wait_unless_stopped(backoff, &mut emitter);
+                            backoff = (backoff * 2).min(BACKOFF_MAX);
+                        }
                     }
                     None => break,
                 }
