@@ -171,6 +171,24 @@ fn file_run(n: u64) -> (Outcome, u64) {
     )
 }
 
+/// The line decoder alone, in process: ns per line.
+fn decoder_ns_per_line(n: usize) -> f64 {
+    let lines = lines();
+    let mut bytes = Vec::with_capacity(n * 40);
+    for i in 0..n {
+        bytes.extend_from_slice(&lines[i % 1000]);
+    }
+    let mut decoder = fluxmap::io::source::LineDecoder::new(1.0, Some(1e5), Some(50_000.0), 0.0);
+    let mut out = Vec::with_capacity(n);
+    let start = Instant::now();
+    for chunk in bytes.chunks(64 * 1024) {
+        decoder.push(chunk, 0.0, &mut out);
+    }
+    let ns = start.elapsed().as_secs_f64() * 1e9 / n as f64;
+    assert_eq!(out.len(), n);
+    ns
+}
+
 fn main() {
     // `cargo test --benches` runs benches with --bench absent; keep that quick.
     let quick = !std::env::args().any(|a| a == "--bench");
@@ -178,6 +196,12 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(if quick { 2.0 } else { 60.0 });
+
+    let n = if quick { 100_000 } else { 2_000_000 };
+    println!(
+        "io_throughput: line decoder (parse, units, range, stamp) {:.0} ns/line over {n} lines",
+        decoder_ns_per_line(n)
+    );
 
     println!(
         "io_throughput: tcp source at {RATE_HZ} Hz x 3 channels for {seconds} s into `fluxmap record`"
