@@ -162,6 +162,11 @@ impl LineDecoder {
     }
 
     fn take_line(&mut self, line: &[u8], arrival_s: f64, out: &mut Vec<Sample>) {
+        if line.len() > MAX_LINE_BYTES {
+            // The same verdict however the stream was cut into chunks.
+            self.count_skipped(SkipReason::Overlong);
+            return;
+        }
         match parse_line(line) {
             Ok(parsed) => {
                 self.counts.lines += 1;
@@ -322,10 +327,12 @@ impl Emitter {
             Ok(mut s) => *s = self.stats.clone(),
             Err(poisoned) => *poisoned.into_inner() = self.stats.clone(),
         }
-        if let Err(TrySendError::Closed(_)) =
-            self.tx.try_send(SourceEvent::Status(self.stats.clone()))
-        {
+        // Counters never take the room samples need: sent only while the channel is at least
+        // half empty (the handle has them anyway).
+        if self.tx.is_closed() {
             self.closed = true;
+        } else if self.tx.capacity() * 2 >= self.tx.max_capacity() {
+            let _ = self.tx.try_send(SourceEvent::Status(self.stats.clone()));
         }
     }
 
@@ -346,6 +353,14 @@ impl Emitter {
             self.closed = true;
         }
         self.send_status();
+    }
+
+    /// What the simulated operator does, for the handle.
+    pub(crate) fn publish_operator(&mut self, state: crate::sim::OperatorState) {
+        match self.shared.operator.lock() {
+            Ok(mut o) => *o = Some(state),
+            Err(p) => *p.into_inner() = Some(state),
+        }
     }
 
     /// A last event when the consumer may have stopped listening: sent only if there is room.
