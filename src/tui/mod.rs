@@ -1,1 +1,19 @@
 //! The ratatui field workflow: app state machine, screens, widgets, keys, theme.
+//!
+//! One [`event::Event`] enum carries sensor batches, source status, keys, ticks and resizes; one
+//! [`app::App`] owns all state and is changed only by [`app::update`]; `impl Widget for &App`
+//! (in `view`) draws it. Time comes in; nothing here reads a clock except the loop in `run`.
+
+pub mod app;
+pub mod event;
+pub mod keys;
+pub mod plug;
+pub mod ports;
+pub mod screens;
+pub mod stats;
+pub mod theme;
+pub mod view;
+pub mod widgets;
+
+pub use app::{App, Config, Msg, Step, update};
+pub use event::Event;

@@ -1,0 +1,41 @@
+//! The one event enum: everything the loop hears arrives as an [`Event`].
+//!
+//! The sensor task, the key reader and the ticker each send `Event`s down one channel; the app
+//! loop owns all state, applies them with [`crate::tui::app::update`] and redraws.
+
+use crate::sample::Sample;
+use crossterm::event::KeyEvent;
+
+/// Counters a source reports about itself (io's `SourceEvent::Status`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SourceStatus {
+    /// Sample rate the source measures, Hz (None: not known yet).
+    pub rate_hz: Option<f64>,
+    /// Lines that could not be parsed, all kinds together.
+    pub parse_errors: u64,
+    /// Samples dropped because the reader could not keep up.
+    pub drops: u64,
+    /// Readings beyond the sensor's range.
+    pub saturated: u64,
+}
+
+/// Something that happened outside the app.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Event {
+    /// A batch of samples from the source, in arrival order.
+    Samples(Vec<Sample>),
+    /// The source's counters.
+    Status(SourceStatus),
+    /// The source disappeared (unplugged, connection lost); the reason as the source says it.
+    SourceLost(String),
+    /// The source is back after [`Event::SourceLost`].
+    SourceBack,
+    /// The source has no more data (end of a replayed file).
+    SourceEnded,
+    /// A key press.
+    Key(KeyEvent),
+    /// The redraw ticker (20 per second).
+    Tick,
+    /// The terminal changed size (columns, rows).
+    Resize(u16, u16),
+}

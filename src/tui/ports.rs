@@ -1,0 +1,175 @@
+//! Adapters between the TUI and the modules it stands on (`sim`, `survey`, `io`).
+//!
+//! The app talks to the simulator, the strip tracker and the session log only through these
+//! small traits, so that each module plugs in with a few lines and the screens never compute
+//! physics themselves. The implementations on the real modules live in `tui::plug`.
+
+use super::theme::Theme;
+use crate::sample::Sample;
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use std::path::{Path, PathBuf};
+
+/// How strips follow each other.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pattern {
+    /// Up one strip, down the next (the study's procedure).
+    ZigZag,
+    /// Every strip walked the same way (walk back along the side).
+    Parallel,
+}
+
+/// How strips are found in the stream.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Segmentation {
+    /// The study's strongest-axis rule (scan vs idle orientation).
+    Heading,
+    /// The operator's marks (space at the start and end of each strip).
+    Markers,
+    /// Both, with disagreements reported.
+    Both,
+}
+
+/// The survey plan as the setup screen edits it; converted to `survey::plan::Plan` by the
+/// survey adapter, which checks it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanForm {
+    pub strips: u32,
+    pub spacing_m: f64,
+    pub length_m: f64,
+    pub pace_m_s: f64,
+    pub pattern: Pattern,
+    pub segmentation: Segmentation,
+}
+
+impl Default for PlanForm {
+    fn default() -> Self {
+        PlanForm {
+            strips: 10,
+            spacing_m: 0.5,
+            length_m: 10.0,
+            pace_m_s: 0.8,
+            pattern: Pattern::ZigZag,
+            segmentation: Segmentation::Heading,
+        }
+    }
+}
+
+/// What the current screen asks the (simulated) operator to do.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OperatorTask {
+    Rest,
+    Spin,
+    Walk(PlanForm),
+}
+
+/// A simulated sensor with its operator: the TUI tells it what the screen asks and advances it
+/// to the sensor time the clock has reached.
+pub trait Simulator {
+    fn set_task(&mut self, task: &OperatorTask);
+    /// Appends every sample up to sensor time `t_s`.
+    fn advance_to(&mut self, t_s: f64, out: &mut Vec<Sample>);
+    /// Nominal sample rate, Hz.
+    fn rate_hz(&self) -> f64;
+}
+
+/// The session log: samples and events, flushed and closed cleanly.
+pub trait Recorder {
+    fn append(&mut self, samples: &[Sample]) -> Result<(), String>;
+    /// An event on the samples' clock (`kind` is a short word, `detail` free text).
+    fn event(&mut self, t_s: f64, kind: &str, detail: &str) -> Result<(), String>;
+    fn flush(&mut self) -> Result<(), String>;
+    /// The session directory, once there is one.
+    fn path(&self) -> Option<&Path>;
+    fn samples_written(&self) -> u64;
+}
+
+/// No session (the session module is not in this build, or it could not be opened): the
+/// status bar says "not recording" and nothing pretends otherwise.
+pub struct NoRecorder;
+
+impl Recorder for NoRecorder {
+    fn append(&mut self, _: &[Sample]) -> Result<(), String> {
+        Ok(())
+    }
+    fn event(&mut self, _: f64, _: &str, _: &str) -> Result<(), String> {
+        Ok(())
+    }
+    fn flush(&mut self) -> Result<(), String> {
+        Ok(())
+    }
+    fn path(&self) -> Option<&Path> {
+        None
+    }
+    fn samples_written(&self) -> u64 {
+        0
+    }
+}
+
+/// Orientation of the sensor as the strip tracker sees it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Orientation {
+    Unknown,
+    Scan,
+    Idle,
+}
+
+/// Where the walk stands, as the strip tracker reports it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Progress {
+    pub strips_done: usize,
+    pub orientation: Orientation,
+    /// Sensor time the current strip began (scanning now), s.
+    pub strip_started_t: Option<f64>,
+}
+
+/// A target as the target list shows it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TargetRow {
+    pub x_m: f64,
+    pub y_m: f64,
+    pub amplitude_nt: f64,
+    pub depth_m: Option<f64>,
+}
+
+/// The value under the map cursor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reading {
+    pub x_m: f64,
+    pub y_m: f64,
+    /// None outside the gap mask.
+    pub value_nt: Option<f64>,
+}
+
+/// The live survey: segmentation, positions, gridding and targets, behind one face.
+pub trait SurveyLive {
+    /// Raw samples in arrival order (the adapter applies the calibration it was made with).
+    fn push(&mut self, batch: &[Sample]);
+    fn mark(&mut self, t_s: f64);
+    /// Drops the last strip; false when there is none.
+    fn undo_last_strip(&mut self) -> bool;
+    fn progress(&self) -> Progress;
+    /// Re-grids what has been walked (called about once a second and at the end, never per frame).
+    fn refresh_map(&mut self);
+    fn targets(&self) -> &[TargetRow];
+    /// Grid columns and rows, once there is a grid.
+    fn grid_size(&self) -> Option<(usize, usize)>;
+    fn reading(&self, col: usize, row: usize) -> Option<Reading>;
+    /// Draws the anomaly map with its scale; `cursor` is highlighted.
+    fn draw_map(&self, area: Rect, buf: &mut Buffer, cursor: Option<(usize, usize)>, theme: Theme);
+    /// Writes the grid, the target list and a PNG into `dir`; returns the files written.
+    fn export(&self, dir: &Path) -> Result<Vec<PathBuf>, String>;
+}
+
+/// Makes the live survey for a plan, a calibration and a sample rate.
+pub type SurveyFactory =
+    fn(&PlanForm, &crate::calib::Calibration, f64) -> Result<Box<dyn SurveyLive>, String>;
+
+/// Used until a survey module is plugged in: says so on the walk screen.
+pub fn survey_unavailable(
+    _: &PlanForm,
+    _: &crate::calib::Calibration,
+    _: f64,
+) -> Result<Box<dyn SurveyLive>, String> {
+    Err("the survey module is not in this build: strips cannot be tracked".to_string())
+}

@@ -1,0 +1,91 @@
+//! Map: the anomaly map with its scale, the target list, a cursor that reads values, and the
+//! export of grid, targets and PNG.
+
+use super::{grouped, lines};
+use crate::tui::app::App;
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+
+pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
+    let t = app.cfg.theme;
+    let Some(survey) = &app.walk.survey else {
+        lines(area, buf, vec![Line::from(" No survey to map.")]);
+        return;
+    };
+    let list_w = 34.min(area.width / 3);
+    let map_area = Rect::new(area.x, area.y, area.width - list_w - 1, area.height - 2);
+    survey.draw_map(map_area, buf, Some(app.map.cursor), t);
+
+    let targets = survey.targets();
+    let mut l = vec![
+        Line::styled(format!("Targets ({})", targets.len()), t.title()),
+        Line::styled("   x m    y m     nT  depth", t.dim()),
+    ];
+    for (i, tg) in targets.iter().enumerate() {
+        let style = if app.map.target_index == Some(i) {
+            t.selected()
+        } else {
+            t.text()
+        };
+        l.push(Line::styled(
+            format!(
+                "{:>2} {:>5.1} {:>6.1} {:>6} {}",
+                i + 1,
+                tg.x_m,
+                tg.y_m,
+                grouped(tg.amplitude_nt, 0),
+                tg.depth_m.map_or("  --".into(), |d| format!("{d:>4.1}m"))
+            ),
+            style,
+        ));
+    }
+    if targets.is_empty() {
+        l.push(Line::styled("none above the noise", t.dim()));
+    }
+    lines(
+        Rect::new(area.right() - list_w, area.y, list_w, area.height - 2),
+        buf,
+        l,
+    );
+
+    let (c, r) = app.map.cursor;
+    let reading = match survey.reading(c, r) {
+        Some(rd) => match rd.value_nt {
+            Some(v) => Span::raw(format!(
+                "x {:.2} m, y {:.2} m: {} nT",
+                rd.x_m,
+                rd.y_m,
+                grouped(v, 1)
+            )),
+            None => Span::styled(
+                format!("x {:.2} m, y {:.2} m: no data here", rd.x_m, rd.y_m),
+                t.dim(),
+            ),
+        },
+        None => Span::styled("no grid yet", t.dim()),
+    };
+    let export = match &app.map.exported {
+        None => Span::styled("Enter exports grid, targets and PNG", t.dim()),
+        Some(Ok(files)) => Span::styled(
+            format!(
+                "exported: {}",
+                files
+                    .iter()
+                    .filter_map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            t.good(),
+        ),
+        Some(Err(e)) => Span::styled(format!("export failed: {e}"), t.bad()),
+    };
+    lines(
+        Rect::new(area.x, area.bottom() - 2, area.width, 2),
+        buf,
+        vec![
+            Line::from(vec![Span::styled(" Cursor ", t.dim()), reading]),
+            Line::from(vec![Span::raw(" "), export]),
+        ],
+    );
+}

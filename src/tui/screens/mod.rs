@@ -1,0 +1,98 @@
+//! One file per screen. Each `render` reads the app and draws into the body area.
+
+pub mod map;
+pub mod review;
+pub mod setup;
+pub mod spin;
+pub mod walk;
+pub mod warmup;
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::style::Style;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::Widget;
+
+/// A number with thin grouping of thousands: 45 123.4
+pub fn grouped(v: f64, decimals: usize) -> String {
+    if !v.is_finite() {
+        return "--".into();
+    }
+    let s = format!("{:.*}", decimals, v.abs());
+    let (int, frac) = match s.split_once('.') {
+        Some((i, f)) => (i.to_string(), format!(".{f}")),
+        None => (s.clone(), String::new()),
+    };
+    let mut out = String::new();
+    for (i, ch) in int.chars().enumerate() {
+        if i > 0 && (int.len() - i) % 3 == 0 {
+            out.push(' ');
+        }
+        out.push(ch);
+    }
+    let sign = if v < 0.0 { "-" } else { "" };
+    format!("{sign}{out}{frac}")
+}
+
+/// "label   value" on one line, the label dimmed and padded.
+pub fn kv<'a>(label: &str, value: impl Into<Span<'a>>, label_style: Style) -> Line<'a> {
+    Line::from(vec![
+        Span::styled(format!("{label:<16}"), label_style),
+        value.into(),
+    ])
+}
+
+/// Draws lines from the top of `area`, one per row, clipped.
+pub fn lines(area: Rect, buf: &mut Buffer, lines: Vec<Line>) {
+    for (i, l) in lines.into_iter().enumerate() {
+        if i as u16 >= area.height {
+            break;
+        }
+        let r = Rect::new(area.x, area.y + i as u16, area.width, 1);
+        l.render(r, buf);
+    }
+}
+
+/// A horizontal bar `▕████░░░░▏` of `frac` (0..1) in `width` columns.
+pub fn bar(frac: f64, width: usize) -> String {
+    let w = width.saturating_sub(2);
+    let f = if frac.is_finite() {
+        frac.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let n = (f * w as f64).round() as usize;
+    format!("▕{}{}▏", "█".repeat(n), "░".repeat(w - n))
+}
+
+/// m:ss of a duration in seconds.
+pub fn mmss(s: f64) -> String {
+    let s = if s.is_finite() { s.max(0.0) } else { 0.0 };
+    let total = s.round() as u64;
+    if total >= 3600 {
+        format!(
+            "{}:{:02}:{:02}",
+            total / 3600,
+            total % 3600 / 60,
+            total % 60
+        )
+    } else {
+        format!("{}:{:02}", total / 60, total % 60)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grouping() {
+        assert_eq!(grouped(45123.44, 1), "45 123.4");
+        assert_eq!(grouped(-1234567.0, 0), "-1 234 567");
+        assert_eq!(grouped(12.0, 0), "12");
+        assert_eq!(grouped(f64::NAN, 1), "--");
+        assert_eq!(mmss(900.0), "15:00");
+        assert_eq!(mmss(3725.0), "1:02:05");
+        assert_eq!(bar(0.5, 12), "▕█████░░░░░▏");
+    }
+}

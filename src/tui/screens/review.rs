@@ -1,0 +1,193 @@
+//! Review: the before/after table (p-p, variance, std; with and without the moving average),
+//! coverage, what was left out and why, warnings, and the optional validation spin.
+
+use super::{grouped, lines};
+use crate::calib::Quality;
+use crate::tui::app::App;
+use ratatui::buffer::Buffer;
+use ratatui::layout::{Constraint, Rect};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Cell, Row, Table, Widget};
+
+pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
+    let t = app.cfg.theme;
+    let Some(review) = &app.review else {
+        lines(area, buf, vec![Line::from(" No spin to review yet.")]);
+        return;
+    };
+    let report = match &review.result {
+        Ok(r) => r,
+        Err(e) => {
+            let w = area.width.saturating_sub(4) as usize;
+            let mut l = vec![
+                Line::from(""),
+                Line::styled(" The spin was refused:", t.bad()),
+                Line::from(""),
+            ];
+            for chunk in wrap(&e.to_string(), w) {
+                l.push(Line::from(format!("  {chunk}")));
+            }
+            l.push(Line::from(""));
+            l.push(Line::styled(
+                "  Press r to spin again, or Esc to go back and add to this spin.",
+                t.prompt(),
+            ));
+            lines(area, buf, l);
+            return;
+        }
+    };
+    let (b, a) = (&report.quality_before, &report.quality_after);
+    let win = if a.window_s > 0.0 {
+        format!("{:.2} s avg", a.window_s)
+    } else {
+        "no avg".into()
+    };
+    lines(
+        Rect::new(area.x, area.y, area.width, 2),
+        buf,
+        vec![Line::styled(
+            format!(
+                " Calibration fitted: |B| spread {} → {} nT p-p. Enter accepts and saves it.",
+                grouped(b.ptp_nt, 0),
+                grouped(a.ptp_nt, 1)
+            ),
+            t.prompt(),
+        )],
+    );
+    let header = Row::new(vec![
+        Cell::from(""),
+        Cell::from("raw"),
+        Cell::from("corrected"),
+        Cell::from(format!("raw, {win}")),
+        Cell::from(format!("corr., {win}")),
+    ])
+    .style(t.title());
+    let row = |name: &str, f: fn(&Quality) -> f64, avg: fn(&Quality) -> f64, d: usize| {
+        Row::new(vec![
+            Cell::from(name.to_string()),
+            Cell::from(grouped(f(b), d)),
+            Cell::from(Span::styled(grouped(f(a), d), t.good())),
+            Cell::from(grouped(avg(b), d)),
+            Cell::from(Span::styled(grouped(avg(a), d), t.good())),
+        ])
+    };
+    let rows = vec![
+        row("p-p, nT", |q| q.ptp_nt, |q| q.ptp_avg_nt, 1),
+        row(
+            "variance, nT²",
+            |q| q.variance_nt2,
+            |q| q.variance_avg_nt2,
+            1,
+        ),
+        row("std, nT", |q| q.std_nt, |q| q.std_avg_nt, 2),
+    ];
+    let table = Table::new(
+        rows,
+        [
+            Constraint::Length(15),
+            Constraint::Length(12),
+            Constraint::Length(12),
+            Constraint::Length(16),
+            Constraint::Length(16),
+        ],
+    )
+    .header(header);
+    let table_area = Rect::new(area.x + 1, area.y + 2, area.width.saturating_sub(2), 4);
+    Widget::render(table, table_area, buf);
+
+    let mut l = vec![
+        Line::from(vec![
+            Span::styled(" Coverage  ", t.dim()),
+            Span::raw(format!(
+                "{:.0} % of orientations   ",
+                100.0 * report.coverage.fraction()
+            )),
+            Span::styled("Samples  ", t.dim()),
+            Span::raw(format!(
+                "{} used of {}   ",
+                grouped(report.samples_used as f64, 0),
+                grouped(report.samples_total as f64, 0)
+            )),
+            Span::styled("|B|  ", t.dim()),
+            Span::raw(format!("{} nT", grouped(report.field_nt, 1))),
+        ]),
+        Line::from(vec![
+            Span::styled(" Method    ", t.dim()),
+            Span::raw(format!(
+                "{}  (median turn rate {:.0} °/s, condition {:.1})",
+                report.method, report.median_rate_deg_s, report.condition_number
+            )),
+        ]),
+    ];
+    if report.left_out.iter().all(|x| x.count == 0) {
+        l.push(Line::from(vec![
+            Span::styled(" Left out  ", t.dim()),
+            Span::raw("nothing"),
+        ]));
+    } else {
+        for (i, lo) in report.left_out.iter().filter(|x| x.count > 0).enumerate() {
+            l.push(Line::from(vec![
+                Span::styled(if i == 0 { " Left out  " } else { "           " }, t.dim()),
+                Span::raw(format!(
+                    "{}: {}",
+                    grouped(lo.count as f64, 0),
+                    lo.reason.describe()
+                )),
+            ]));
+        }
+    }
+    for w in &report.warnings {
+        l.push(Line::styled(format!(" Warning   {w}"), t.warn()));
+    }
+    match &review.validation {
+        None => l.push(Line::styled(
+            " Validation: none yet (v spins again to check the fit on held-out data)",
+            t.dim(),
+        )),
+        Some(Ok(q)) => l.push(Line::from(vec![
+            Span::styled(" Validation ", t.dim()),
+            Span::styled(
+                format!(
+                    "held-out spin, corrected: {} nT p-p, {} nT² variance, {} nT std",
+                    grouped(q.ptp_nt, 1),
+                    grouped(q.variance_nt2, 1),
+                    grouped(q.std_nt, 2)
+                ),
+                t.good(),
+            ),
+        ])),
+        Some(Err(e)) => l.push(Line::styled(format!(" Validation: {e}"), t.warn())),
+    }
+    if let Some(Err(e)) = &review.saved {
+        l.push(Line::styled(format!(" Not saved: {e}"), t.bad()));
+    }
+    lines(
+        Rect::new(
+            area.x,
+            area.y + 7,
+            area.width,
+            area.height.saturating_sub(7),
+        ),
+        buf,
+        l,
+    );
+}
+
+/// Greedy word wrap to `w` columns.
+fn wrap(s: &str, w: usize) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut line = String::new();
+    for word in s.split_whitespace() {
+        if !line.is_empty() && line.chars().count() + 1 + word.chars().count() > w {
+            out.push(std::mem::take(&mut line));
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    if !line.is_empty() {
+        out.push(line);
+    }
+    out
+}

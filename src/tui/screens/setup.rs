@@ -1,0 +1,103 @@
+//! Survey setup: strips, spacing, length, pace, pattern and segmentation, with derived figures.
+
+use super::{grouped, lines, mmss};
+use crate::tui::app::{App, Field, TURN_S};
+use crate::tui::ports::{Pattern, Segmentation};
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+
+fn value(app: &App, f: Field) -> String {
+    let p = &app.setup;
+    match f {
+        Field::Strips => format!("{}", p.strips),
+        Field::Spacing => format!("{:.2} m", p.spacing_m),
+        Field::Length => format!("{:.0} m", p.length_m),
+        Field::Pace => format!("{:.1} m/s", p.pace_m_s),
+        Field::Pattern => match p.pattern {
+            Pattern::ZigZag => "zig-zag (up one strip, down the next)".into(),
+            Pattern::Parallel => "parallel (every strip walked north)".into(),
+        },
+        Field::Segmentation => match p.segmentation {
+            Segmentation::Heading => "heading (scan vs idle orientation)".into(),
+            Segmentation::Markers => "markers (Space at each strip's start and end)".into(),
+            Segmentation::Both => "both (disagreements reported)".into(),
+        },
+    }
+}
+
+fn name(f: Field) -> &'static str {
+    match f {
+        Field::Strips => "Strips",
+        Field::Spacing => "Spacing",
+        Field::Length => "Strip length",
+        Field::Pace => "Pace",
+        Field::Pattern => "Pattern",
+        Field::Segmentation => "Segmentation",
+    }
+}
+
+pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
+    let t = app.cfg.theme;
+    let p = &app.setup;
+    let mut l = vec![
+        Line::from(""),
+        Line::styled(
+            " Plan the survey: ↑↓ choose, ←→ change, Enter starts walking",
+            t.prompt(),
+        ),
+        Line::from(""),
+    ];
+    for (i, f) in Field::ALL.iter().enumerate() {
+        let style = if i == app.setup_field {
+            t.selected()
+        } else {
+            t.text()
+        };
+        l.push(Line::from(vec![
+            Span::styled(format!("   {:<14}", name(*f)), t.dim()),
+            Span::styled(format!(" {} ", value(app, *f)), style),
+        ]));
+    }
+    let (per_m, duration) = app.plan_figures();
+    let width_m = p.spacing_m * p.strips.saturating_sub(1) as f64;
+    l.push(Line::from(""));
+    l.push(Line::styled("   Derived", t.title()));
+    l.push(Line::from(vec![
+        Span::styled(format!("   {:<14}", "Area"), t.dim()),
+        Span::raw(format!(
+            " {:.1} m × {:.0} m = {} m²",
+            width_m,
+            p.length_m,
+            grouped(width_m * p.length_m, 0)
+        )),
+    ]));
+    l.push(Line::from(vec![
+        Span::styled(format!("   {:<14}", "Samples/metre"), t.dim()),
+        Span::raw(match per_m {
+            Some(n) => format!(
+                " {}  (one every {:.1} mm along a strip)",
+                grouped(n, 0),
+                1000.0 / n
+            ),
+            None => " -- (sample rate not known yet)".into(),
+        }),
+    ]));
+    l.push(Line::from(vec![
+        Span::styled(format!("   {:<14}", "Duration"), t.dim()),
+        Span::raw(format!(
+            " about {}  ({} walking + {:.0} s per turn)",
+            mmss(duration),
+            mmss(p.strips as f64 * p.length_m / p.pace_m_s),
+            TURN_S
+        )),
+    ]));
+    if app.calibration.is_none() {
+        l.push(Line::from(""));
+        l.push(Line::styled(
+            "   No calibration yet: Esc goes back to the spin.",
+            t.warn(),
+        ));
+    }
+    lines(area, buf, l);
+}

@@ -1,0 +1,160 @@
+//! Spin: what to do, the coverage of the sphere (both hemispheres), the angular-rate gauge
+//! against the sensor's limit, raw |B|, and the live fit residual re-fitted every second.
+
+use super::{bar, grouped, kv, lines};
+use crate::tui::app::{App, SUGGEST_COVERAGE, SpinMode};
+use crate::tui::widgets::gauge::RateGauge;
+use crate::tui::widgets::spark::Spark;
+use crate::tui::widgets::sphere::SphereWidget;
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::Widget;
+
+pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
+    let t = app.cfg.theme;
+    let cal = &app.spin.calibrator;
+    let coverage = cal.coverage();
+    let frac = coverage.fraction();
+    let n = cal.samples().len();
+    let duration = match (app.spin.started_t, app.last_t) {
+        (Some(a), Some(b)) => (b - a).max(0.0),
+        _ => 0.0,
+    };
+    let title = match app.spin.mode {
+        SpinMode::Calibrate if app.spin.spins > 1 => format!(
+            "Spin {} (united with the earlier ones): turn the sensor slowly through every orientation, upside down too",
+            app.spin.spins
+        ),
+        SpinMode::Calibrate => {
+            "Turn the sensor slowly through every orientation, upside down too".to_string()
+        }
+        SpinMode::Validate => {
+            "Validation spin: turn the sensor through every orientation again (held out of the fit)"
+                .to_string()
+        }
+    };
+    lines(
+        Rect::new(area.x, area.y, area.width, 2),
+        buf,
+        vec![
+            Line::styled(format!(" {title}"), t.prompt()),
+            Line::styled(
+                "  About one turn in ten seconds; away from iron, cars and fences.",
+                t.dim(),
+            ),
+        ],
+    );
+    let body = Rect::new(
+        area.x + 1,
+        area.y + 3,
+        area.width - 1,
+        area.height.saturating_sub(3),
+    );
+    // The sphere takes the left part: discs of up to 12 rows.
+    let disc_rows = body
+        .height
+        .saturating_sub(2)
+        .min(12)
+        .min((body.width / 2) / 4);
+    let (sw, sh) = SphereWidget::size_for_rows(disc_rows);
+    SphereWidget { coverage, theme: t }.render(Rect::new(body.x, body.y, sw, sh), buf);
+    let right = Rect::new(
+        body.x + sw + 2,
+        body.y,
+        body.width.saturating_sub(sw + 2),
+        body.height,
+    );
+    let gw = (right.width as usize).saturating_sub(16).min(40);
+
+    let rate = cal.angular_rate_deg_s();
+    let limit = cal.rate_limit_deg_s();
+    let gauge = RateGauge {
+        rate_deg_s: rate,
+        limit_deg_s: limit,
+        theme: t,
+    };
+    let too_fast = gauge.too_fast();
+    let limit_text = if limit.is_finite() {
+        format!("{rate:.0} °/s  (limit {limit:.0} °/s)")
+    } else {
+        format!("{rate:.0} °/s  (wide-band sensor)")
+    };
+    let cov_style = if frac >= SUGGEST_COVERAGE {
+        t.good()
+    } else {
+        t.text()
+    };
+    let residual = match (&app.spin.mode, &app.spin.last_fit) {
+        (SpinMode::Validate, _) => Span::styled("held out: checked at the end", t.dim()),
+        (_, None) => Span::styled("fitting once a second…", t.dim()),
+        (_, Some(Ok(f))) => Span::raw(format!(
+            "{:.2} nT rms  (|B| {} nT)",
+            f.residual_rms_nt,
+            grouped(f.field_nt, 0)
+        )),
+        (_, Some(Err(e))) => Span::styled(short(&e.to_string(), 60), t.warn()),
+    };
+    let stable = if app.spin.residual_stable() {
+        Span::styled("stable", t.good())
+    } else {
+        Span::styled("settling", t.dim())
+    };
+    let mut l = vec![
+        kv(
+            "Coverage",
+            Span::styled(format!("{:>3.0} %", 100.0 * frac), cov_style),
+            t.dim(),
+        ),
+        kv("", bar(frac / SUGGEST_COVERAGE, gw), t.dim()),
+        kv("Turn rate", limit_text, t.dim()),
+        Line::from(""), // the gauge goes here
+        if too_fast {
+            kv(
+                "",
+                Span::styled("SLOWER — too fast for the sensor", t.bad()),
+                t.dim(),
+            )
+        } else {
+            Line::from("")
+        },
+        kv("Live residual", residual, t.dim()),
+        kv("", stable, t.dim()),
+        kv(
+            "Samples",
+            format!("{}  in {:.0} s", grouped(n as f64, 0), duration),
+            t.dim(),
+        ),
+        kv("Raw |B|", "", t.dim()),
+    ];
+    if app.spin_ready() {
+        l.push(Line::from(""));
+        l.push(Line::from(""));
+        l.push(Line::styled(
+            "Coverage ≥ 90 % and the residual is stable: press Enter to finish",
+            t.good(),
+        ));
+    }
+    lines(right, buf, l);
+    if right.height > 4 {
+        gauge.render(Rect::new(right.x + 16, right.y + 3, gw as u16, 1), buf);
+    }
+    if right.height > 12 {
+        let values = app.raw.tail(gw);
+        Spark {
+            values: &values,
+            theme: t,
+        }
+        .render(Rect::new(right.x + 16, right.y + 8, gw as u16, 2), buf);
+    }
+}
+
+fn short(s: &str, n: usize) -> String {
+    if s.chars().count() <= n {
+        s.to_string()
+    } else {
+        let mut t: String = s.chars().take(n.saturating_sub(1)).collect();
+        t.push('…');
+        t
+    }
+}

@@ -1,0 +1,79 @@
+//! Warm-up: a countdown from the profile's warm-up time and the drift of |B| over the last
+//! minute; "stable" when the drift is small. `s` skips (recorded as an event).
+
+use super::{bar, grouped, kv, lines, mmss};
+use crate::tui::app::{App, STABLE_DRIFT_NT_PER_MIN};
+use crate::tui::widgets::spark::Spark;
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::Widget;
+
+pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
+    let t = app.cfg.theme;
+    let total = app.warmup_total_s();
+    let left = app.warmup_remaining_s();
+    let done = left <= 0.0;
+    let drift = app.drift_nt_per_min();
+    let stable = app.drift_stable();
+    let prompt = if done || stable {
+        "The sensor is ready: press Enter to start the spin"
+    } else {
+        "Let the sensor warm up: keep it still, away from iron"
+    };
+    let drift_text = match drift {
+        None => Span::styled("measuring (needs 10 s of data)", t.dim()),
+        Some(d) => Span::raw(format!("{d:+.2} nT/min over the last minute")),
+    };
+    let verdict = match drift {
+        None => Span::styled("", t.dim()),
+        Some(_) if stable => Span::styled("stable", t.good()),
+        Some(_) => Span::styled(
+            format!("not yet stable (below {STABLE_DRIFT_NT_PER_MIN} nT/min)"),
+            t.warn(),
+        ),
+    };
+    let now_b = app
+        .raw
+        .last()
+        .map_or("--".to_string(), |b| format!("{} nT", grouped(b, 1)));
+    let w = (area.width as usize).saturating_sub(20).min(60);
+    let frac = if total > 0.0 { 1.0 - left / total } else { 1.0 };
+    let mut l = vec![
+        Line::from(""),
+        Line::styled(format!(" {prompt}"), t.prompt()),
+        Line::from(""),
+        kv(
+            "  Time left",
+            format!("{}  of {}", mmss(left), mmss(total)),
+            t.dim(),
+        ),
+        kv("", bar(frac, w), t.dim()),
+        kv("  Drift of |B|", drift_text, t.dim()),
+        kv("", verdict, t.dim()),
+        kv("  |B| now", now_b, t.dim()),
+        Line::from(""),
+        Line::styled("  |B| over the last minute", t.dim()),
+    ];
+    if app.warmup.skipped {
+        l.push(Line::styled("  warm-up skipped", t.warn()));
+    }
+    lines(area, buf, l);
+    let spark_y = area.y + 10;
+    if area.bottom() > spark_y + 3 {
+        let h = (area.bottom() - spark_y - 2).min(6);
+        let r = Rect::new(area.x + 2, spark_y, area.width.saturating_sub(4).min(62), h);
+        let values: Vec<f64> = app.warmup.minute.points().map(|p| p.1).collect();
+        Spark {
+            values: &values,
+            theme: t,
+        }
+        .render(r, buf);
+        let hint = Rect::new(area.x, area.bottom() - 1, area.width, 1);
+        Line::styled(
+            "  Enter goes on when the time is up or the drift is stable; s skips (noted in the session).",
+            t.dim(),
+        )
+        .render(hint, buf);
+    }
+}

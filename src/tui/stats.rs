@@ -1,0 +1,173 @@
+//! Bounded, decimated views of the stream for the screens: a trace for sparklines and the
+//! warm-up drift. Memory stays flat however long the session runs.
+
+use std::collections::VecDeque;
+
+/// Means of a value over fixed buckets of sensor time, the newest `cap` kept.
+#[derive(Clone, Debug)]
+pub struct Trace {
+    bucket_s: f64,
+    cap: usize,
+    bucket_start: Option<f64>,
+    sum: f64,
+    n: u32,
+    /// (bucket start time, mean)
+    points: VecDeque<(f64, f64)>,
+}
+
+impl Trace {
+    pub fn new(bucket_s: f64, cap: usize) -> Trace {
+        Trace {
+            bucket_s,
+            cap: cap.max(1),
+            bucket_start: None,
+            sum: 0.0,
+            n: 0,
+            points: VecDeque::with_capacity(cap.max(1)),
+        }
+    }
+
+    /// Adds one value at sensor time `t`; non-finite values are ignored.
+    pub fn push(&mut self, t: f64, v: f64) {
+        if !(t.is_finite() && v.is_finite()) {
+            return;
+        }
+        let start = *self.bucket_start.get_or_insert(t);
+        if t - start >= self.bucket_s || t < start {
+            if self.n > 0 {
+                if self.points.len() == self.cap {
+                    self.points.pop_front();
+                }
+                self.points.push_back((start, self.sum / self.n as f64));
+            }
+            self.bucket_start = Some(t);
+            self.sum = 0.0;
+            self.n = 0;
+        }
+        self.sum += v;
+        self.n += 1;
+    }
+
+    pub fn clear(&mut self) {
+        self.points.clear();
+        self.bucket_start = None;
+        self.sum = 0.0;
+        self.n = 0;
+    }
+
+    pub fn points(&self) -> impl ExactSizeIterator<Item = &(f64, f64)> + DoubleEndedIterator {
+        self.points.iter()
+    }
+
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    pub fn last(&self) -> Option<f64> {
+        self.points.back().map(|p| p.1)
+    }
+
+    /// The newest `n` means, oldest first.
+    pub fn tail(&self, n: usize) -> Vec<f64> {
+        let skip = self.points.len().saturating_sub(n);
+        self.points.iter().skip(skip).map(|p| p.1).collect()
+    }
+
+    /// Least-squares slope of the kept means against time, per second; None below 3 points.
+    pub fn slope_per_s(&self) -> Option<f64> {
+        if self.points.len() < 3 {
+            return None;
+        }
+        let n = self.points.len() as f64;
+        let t0 = self.points[0].0;
+        let (st, sv) = self
+            .points
+            .iter()
+            .fold((0.0, 0.0), |(a, b), (t, v)| (a + (t - t0), b + v));
+        let (mt, mv) = (st / n, sv / n);
+        let (mut num, mut den) = (0.0, 0.0);
+        for (t, v) in &self.points {
+            let dt = t - t0 - mt;
+            num += dt * (v - mv);
+            den += dt * dt;
+        }
+        (den > 0.0).then(|| num / den)
+    }
+
+    /// Time spanned by the kept means, s.
+    pub fn span_s(&self) -> f64 {
+        match (self.points.front(), self.points.back()) {
+            (Some(a), Some(b)) => b.0 - a.0,
+            _ => 0.0,
+        }
+    }
+}
+
+/// Samples per second of sensor time over windows of at least one second.
+#[derive(Clone, Debug, Default)]
+pub struct RateMeter {
+    window_start: Option<f64>,
+    count: u64,
+    pub rate_hz: Option<f64>,
+}
+
+impl RateMeter {
+    pub fn push(&mut self, t: f64) {
+        if !t.is_finite() {
+            return;
+        }
+        let start = *self.window_start.get_or_insert(t);
+        self.count += 1;
+        let span = t - start;
+        if span >= 1.0 {
+            self.rate_hz = Some((self.count - 1) as f64 / span);
+            self.window_start = Some(t);
+            self.count = 1;
+        } else if span < 0.0 {
+            self.window_start = Some(t);
+            self.count = 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trace_means_buckets_and_stays_bounded() {
+        let mut tr = Trace::new(1.0, 5);
+        for i in 0..1000 {
+            let t = i as f64 * 0.01; // 10 s at 100 Hz
+            tr.push(t, if i % 2 == 0 { 1.0 } else { 3.0 });
+        }
+        assert_eq!(tr.len(), 5);
+        for (_, v) in tr.points() {
+            assert!((v - 2.0).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn slope_of_a_ramp() {
+        let mut tr = Trace::new(1.0, 60);
+        for i in 0..6000 {
+            let t = i as f64 * 0.01;
+            tr.push(t, 45_000.0 + 0.5 * t); // 0.5 nT/s = 30 nT/min
+        }
+        let s = tr.slope_per_s().unwrap();
+        assert!((s - 0.5).abs() < 1e-6, "{s}");
+    }
+
+    #[test]
+    fn rate_meter_measures_sensor_rate() {
+        let mut m = RateMeter::default();
+        for i in 0..3001 {
+            m.push(i as f64 / 3000.0);
+        }
+        assert!((m.rate_hz.unwrap() - 3000.0).abs() < 1.0);
+    }
+}

@@ -1,0 +1,47 @@
+//! Drawing the app: `impl Widget for &App`. Rendering only reads state.
+
+use super::app::{App, Step};
+use super::screens;
+use super::widgets::bars;
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::text::Line;
+use ratatui::widgets::Widget;
+
+impl Widget for &App {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        if area.width < bars::MIN_COLS || area.height < bars::MIN_ROWS {
+            bars::too_small(self, area, buf);
+            if self.confirm_quit {
+                bars::quit_overlay(self, area, buf);
+            }
+            return;
+        }
+        let top = Rect::new(area.x, area.y, area.width, 1);
+        let hints = Rect::new(area.x, area.bottom() - 2, area.width, 1);
+        let status = Rect::new(area.x, area.bottom() - 1, area.width, 1);
+        let mut body = Rect::new(area.x, area.y + 1, area.width, area.height - 3);
+        bars::step_bar(self, top, buf);
+        if let Some(n) = &self.notice {
+            let r = Rect::new(body.x, body.bottom() - 1, body.width, 1);
+            Line::styled(format!(" {n}"), self.cfg.theme.warn()).render(r, buf);
+            body.height -= 1;
+        }
+        match self.step {
+            Step::Warmup => screens::warmup::render(self, body, buf),
+            Step::Spin => screens::spin::render(self, body, buf),
+            Step::Review => screens::review::render(self, body, buf),
+            Step::SurveySetup => screens::setup::render(self, body, buf),
+            Step::Walk => screens::walk::render(self, body, buf),
+            Step::Map => screens::map::render(self, body, buf),
+        }
+        bars::hint_bar(self, hints, buf);
+        bars::status_bar(self, status, buf);
+        if self.help_open {
+            bars::help_overlay(self, area, buf);
+        }
+        if self.confirm_quit {
+            bars::quit_overlay(self, area, buf);
+        }
+    }
+}
