@@ -23,11 +23,15 @@ pub mod tui;
     version,
     about = "Calibrate a 3-axis fluxgate from a hand spin and map buried iron from a walked survey",
     long_about = "fluxmap turns a low-cost 3-axis fluxgate magnetometer into a survey instrument.\n\
-                  With no subcommand it opens the guided field workflow on its built-in simulator."
+                  With no subcommand it opens the guided field workflow on its built-in simulator.",
+    args_conflicts_with_subcommands = true
 )]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// With no subcommand, the options of `fluxmap tui`.
+    #[command(flatten)]
+    pub tui: tui::Args,
 }
 
 #[derive(Debug, Subcommand)]
@@ -57,7 +61,7 @@ pub enum Command {
 /// Runs the parsed command line; errors are printed with their causes and give exit code 1.
 pub fn run(cli: Cli) -> ExitCode {
     let result = match cli.command {
-        None => tui::run(tui::Args::default()),
+        None => tui::run(cli.tui),
         Some(Command::Calibrate(a)) => calibrate::run(a),
         Some(Command::Apply(a)) => apply::run(a),
         Some(Command::Evaluate(a)) => evaluate::run(a),

@@ -1,8 +1,131 @@
-//! `fluxmap tui` (not built yet).
+//! `fluxmap tui` (and `fluxmap` with no subcommand): the guided field workflow.
 
-#[derive(Debug, Default, clap::Args)]
-pub struct Args {}
+use crate::calib::Calibration;
+use crate::tui::app::Config;
+use crate::tui::run::Feed;
+use crate::tui::theme::Theme;
+use anyhow::Context;
+use std::path::{Path, PathBuf};
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("'fluxmap tui' is not built yet")
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Where samples come from: sim, serial:/dev/ttyUSB0?baud=115200, tcp:HOST:PORT,
+    /// file:PATH[?realtime] or - (stdin).
+    #[arg(long, default_value = "sim")]
+    pub source: String,
+    /// Sensor profile: mag649, mag648, generic or a path to a TOML file.
+    #[arg(long, default_value = "mag649")]
+    pub sensor: String,
+    /// A calibration profile to use; the spin may then be skipped.
+    #[arg(long)]
+    pub calibration: Option<PathBuf>,
+    /// Where sessions, calibrations and the log go (default: the user's data dir; FLUXMAP_DATA
+    /// overrides it).
+    #[arg(long)]
+    pub data_dir: Option<PathBuf>,
+    /// Run the simulator this many times faster than real time.
+    #[arg(long, default_value_t = 1.0)]
+    pub speed_up: f64,
+    /// The sensor's serial number, written into the calibration profile.
+    #[arg(long, default_value = "")]
+    pub serial: String,
+    /// Seed of the simulator.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+impl Default for Args {
+    fn default() -> Self {
+        Args {
+            source: "sim".into(),
+            sensor: "mag649".into(),
+            calibration: None,
+            data_dir: None,
+            speed_up: 1.0,
+            serial: String::new(),
+            seed: 1,
+        }
+    }
+}
+
+/// The data dir: `--data-dir`, else `FLUXMAP_DATA`, else the platform's user data dir.
+pub fn data_dir(given: Option<&Path>) -> anyhow::Result<PathBuf> {
+    if let Some(d) = given {
+        return Ok(d.to_path_buf());
+    }
+    if let Some(d) = std::env::var_os("FLUXMAP_DATA").filter(|d| !d.is_empty()) {
+        return Ok(PathBuf::from(d));
+    }
+    directories::ProjectDirs::from("", "", "fluxmap")
+        .map(|p| p.data_dir().to_path_buf())
+        .context("no home directory to keep data in: give --data-dir or set FLUXMAP_DATA")
+}
+
+/// Logs go to `DATA/logs/tui.log`, never to the terminal.
+fn start_log(dir: &Path) -> anyhow::Result<tracing_appender::non_blocking::WorkerGuard> {
+    let logs = dir.join("logs");
+    std::fs::create_dir_all(&logs).with_context(|| format!("{}", logs.display()))?;
+    let path = logs.join("tui.log");
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .with_context(|| format!("{}", path.display()))?;
+    let (writer, guard) = tracing_appender::non_blocking(file);
+    let _ = tracing_subscriber::fmt()
+        .with_writer(writer)
+        .with_ansi(false)
+        .try_init();
+    Ok(guard)
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if !(args.speed_up.is_finite() && args.speed_up > 0.0) {
+        anyhow::bail!(
+            "--speed-up must be a positive number, got {}",
+            args.speed_up
+        );
+    }
+    let profile = crate::io::profiles::resolve_sensor(&args.sensor)?;
+    let calibration = match &args.calibration {
+        None => None,
+        Some(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("{}", p.display()))?;
+            Some(
+                Calibration::from_toml_str(&text, &p.display().to_string())
+                    .map_err(anyhow::Error::msg)?,
+            )
+        }
+    };
+    let dir = data_dir(args.data_dir.as_deref())?;
+    std::fs::create_dir_all(&dir).with_context(|| format!("{}", dir.display()))?;
+    let _log = start_log(&dir)?;
+    let is_sim = args.source == "sim";
+    let feed = if is_sim {
+        let sim =
+            crate::tui::plug::make_simulator(&profile, args.seed).map_err(anyhow::Error::msg)?;
+        Feed::Sim {
+            sim,
+            speed_up: args.speed_up,
+        }
+    } else {
+        Feed::Channel(
+            crate::tui::plug::spawn_source(&args.source, &profile).map_err(anyhow::Error::msg)?,
+        )
+    };
+    let recorder =
+        crate::tui::plug::open_session(&dir, &profile, &args.source).map_err(anyhow::Error::msg)?;
+    let start_unix_s = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0);
+    let mut cfg = Config::new(profile, dir);
+    cfg.source_name = args.source.clone();
+    cfg.is_sim = is_sim;
+    cfg.calibration = calibration;
+    cfg.sensor_serial = args.serial.clone();
+    cfg.theme = Theme::from_env();
+    cfg.start_unix_s = start_unix_s;
+    cfg.survey_factory = crate::tui::plug::make_survey;
+    crate::tui::run::run(cfg, recorder, feed)
 }

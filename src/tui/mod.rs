@@ -9,6 +9,7 @@ pub mod event;
 pub mod keys;
 pub mod plug;
 pub mod ports;
+pub mod run;
 pub mod screens;
 pub mod stats;
 pub mod theme;

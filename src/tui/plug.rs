@@ -43,3 +43,42 @@ fn file_safe(s: &str) -> String {
         .collect();
     if t.is_empty() { "sensor".into() } else { t }
 }
+
+/// The simulator with its operator, for `--source sim`.
+pub fn make_simulator(
+    profile: &crate::profile::SensorProfile,
+    seed: u64,
+) -> Result<Box<dyn super::ports::Simulator>, String> {
+    let _ = (profile, seed);
+    Err("the simulator (sim::live) is not in this build yet".into())
+}
+
+/// Opens a new session under `data_dir` for this sensor and source.
+pub fn open_session(
+    data_dir: &Path,
+    profile: &crate::profile::SensorProfile,
+    source: &str,
+) -> Result<Box<dyn super::ports::Recorder>, String> {
+    let _ = (data_dir, profile, source);
+    Err("the session log (io::session) is not in this build yet".into())
+}
+
+/// Starts an outside source (serial, tcp, file, stdin); its events arrive on the channel.
+pub fn spawn_source(
+    spec: &str,
+    profile: &crate::profile::SensorProfile,
+) -> Result<tokio::sync::mpsc::Receiver<super::event::Event>, String> {
+    let _ = profile;
+    Err(format!(
+        "source '{spec}': outside sources (io::source) are not in this build yet"
+    ))
+}
+
+/// The live survey on the survey module.
+pub fn make_survey(
+    plan: &super::ports::PlanForm,
+    cal: &Calibration,
+    rate_hz: f64,
+) -> Result<Box<dyn super::ports::SurveyLive>, String> {
+    super::ports::survey_unavailable(plan, cal, rate_hz)
+}

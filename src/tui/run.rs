@@ -1,0 +1,137 @@
+//! The loop: keys (read on a blocking thread), the source's events and a 20 fps ticker arrive
+//! as [`Event`]s; the app owns the state; the terminal is redrawn on every tick.
+//!
+//! This is the only place in the TUI that reads a clock. Ctrl-C, SIGINT, SIGTERM and SIGHUP
+//! flush and close the session before the terminal is restored.
+
+use super::app::{App, Config, Msg, update};
+use super::event::Event;
+use super::ports::{OperatorTask, Recorder, Simulator};
+use std::time::{Duration, Instant};
+use tokio::sync::mpsc;
+
+/// Redraw period: 20 frames per second.
+pub const FRAME: Duration = Duration::from_millis(50);
+
+/// How the loop gets its samples.
+pub enum Feed {
+    /// The built-in simulator, advanced by the loop's clock times `speed_up`.
+    Sim {
+        sim: Box<dyn Simulator>,
+        speed_up: f64,
+    },
+    /// An outside source whose events arrive on a channel.
+    Channel(mpsc::Receiver<Event>),
+}
+
+/// Reads keys and resizes on a blocking thread and forwards them; ends when the loop is gone.
+fn spawn_key_reader(tx: mpsc::Sender<Event>) {
+    std::thread::Builder::new()
+        .name("keys".into())
+        .spawn(move || {
+            use crossterm::event::{Event as CEvent, read};
+            loop {
+                let ev = match read() {
+                    Ok(CEvent::Key(k)) => Event::Key(k),
+                    Ok(CEvent::Resize(w, h)) => Event::Resize(w, h),
+                    Ok(_) => continue,
+                    Err(e) => {
+                        tracing::warn!(%e, "key reader stopped");
+                        return;
+                    }
+                };
+                if tx.blocking_send(ev).is_err() {
+                    return;
+                }
+            }
+        })
+        .map(|_| ())
+        .unwrap_or_else(|e| tracing::error!(%e, "cannot start the key reader"));
+}
+
+/// Applies a message and every follow-up it asks for.
+pub fn apply(app: &mut App, msg: Msg, now: f64) {
+    let mut next = Some(msg);
+    while let Some(m) = next {
+        next = update(app, m, now);
+    }
+}
+
+/// Runs the field workflow until the user quits or a signal arrives.
+pub fn run(cfg: Config, recorder: Box<dyn Recorder>, feed: Feed) -> anyhow::Result<()> {
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()?;
+    let mut terminal = ratatui::init();
+    let result = rt.block_on(event_loop(&mut terminal, cfg, recorder, feed));
+    ratatui::restore();
+    result
+}
+
+async fn event_loop(
+    terminal: &mut ratatui::DefaultTerminal,
+    cfg: Config,
+    recorder: Box<dyn Recorder>,
+    feed: Feed,
+) -> anyhow::Result<()> {
+    use tokio::signal::unix::{SignalKind, signal};
+    let start = Instant::now();
+    let mut app = App::new(cfg, recorder);
+    if let Ok(size) = terminal.size() {
+        app.size = (size.width, size.height);
+    }
+    let (key_tx, mut keys) = mpsc::channel(64);
+    spawn_key_reader(key_tx);
+    let mut hup = signal(SignalKind::hangup())?;
+    let mut term = signal(SignalKind::terminate())?;
+    let mut int = signal(SignalKind::interrupt())?;
+    let mut ticker = tokio::time::interval(FRAME);
+    ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    let (mut sim, mut source) = match feed {
+        Feed::Sim { sim, speed_up } => (Some((sim, speed_up)), None),
+        Feed::Channel(rx) => (None, Some(rx)),
+    };
+    let mut task = OperatorTask::Rest;
+    if let Some((s, _)) = sim.as_mut() {
+        s.set_task(&task);
+    }
+    let mut batch = Vec::new();
+    tracing::info!(source = %app.cfg.source_name, "tui started");
+    while !app.should_quit {
+        let now_s = || start.elapsed().as_secs_f64();
+        tokio::select! {
+            Some(ev) = keys.recv() => apply(&mut app, ev.into(), now_s()),
+            Some(ev) = async {
+                match source.as_mut() {
+                    Some(rx) => rx.recv().await,
+                    None => std::future::pending().await,
+                }
+            } => apply(&mut app, ev.into(), now_s()),
+            _ = hup.recv() => apply(&mut app, Msg::Shutdown("sighup"), now_s()),
+            _ = term.recv() => apply(&mut app, Msg::Shutdown("sigterm"), now_s()),
+            _ = int.recv() => apply(&mut app, Msg::Shutdown("sigint"), now_s()),
+            _ = ticker.tick() => {
+                let now = now_s();
+                if let Some((s, speed_up)) = sim.as_mut() {
+                    let wanted = app.operator_task();
+                    if wanted != task {
+                        task = wanted;
+                        s.set_task(&task);
+                    }
+                    batch.clear();
+                    s.advance_to(now * *speed_up, &mut batch);
+                    if !batch.is_empty() {
+                        apply(&mut app, Event::Samples(std::mem::take(&mut batch)).into(), now);
+                    }
+                }
+                apply(&mut app, Event::Tick.into(), now);
+                terminal.draw(|f| f.render_widget(&app, f.area()))?;
+            }
+        }
+    }
+    if let Err(e) = app.recorder.flush() {
+        tracing::error!(%e, "final flush");
+    }
+    tracing::info!(samples = app.link.samples_total, "tui stopped");
+    Ok(())
+}
