@@ -403,7 +403,7 @@ pub fn update(app: &mut App, msg: Msg, now: f64) -> Option<Msg> {
         Msg::Event(e) => on_event(app, e, now),
         Msg::Act(a) => on_action(app, a, now),
         Msg::Shutdown(why) => {
-            app.log_event("quit", why);
+            app.log_event("note", &format!("quit ({why})"));
             if let Err(e) = app.recorder.flush() {
                 app.record_error = Some(e);
             }
@@ -424,19 +424,19 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             None
         }
         Event::SourceLost(why) => {
-            app.log_event("source_lost", &why);
+            app.log_event("source-lost", &why);
             app.link.lost = Some((why, now));
             None
         }
         Event::SourceBack => {
             if app.link.lost.take().is_some() {
-                app.log_event("source_back", "");
+                app.log_event("source-back", "");
             }
             None
         }
         Event::SourceEnded => {
             app.link.ended = true;
-            app.log_event("source_ended", "");
+            app.log_event("note", "source ended");
             None
         }
         Event::Key(k) => {
@@ -504,7 +504,8 @@ fn on_samples(app: &mut App, batch: &[Sample]) {
         Step::Walk => {
             if let Some(survey) = app.walk.survey.as_mut() {
                 survey.push(batch);
-                app.walk.progress = survey.progress();
+                let before = std::mem::replace(&mut app.walk.progress, survey.progress());
+                log_strip_changes(app, &before);
             }
             if let Some(cal) = &app.calibration {
                 let c = cal.correction();
@@ -514,6 +515,17 @@ fn on_samples(app: &mut App, batch: &[Sample]) {
             }
         }
         _ => {}
+    }
+}
+
+/// strip-start and strip-end events from what the tracker reports.
+fn log_strip_changes(app: &mut App, before: &Progress) {
+    let after = app.walk.progress.clone();
+    if after.strips_done > before.strips_done {
+        app.log_event("strip-end", &after.strips_done.to_string());
+    }
+    if after.strip_started_t.is_some() && after.strip_started_t != before.strip_started_t {
+        app.log_event("strip-start", &(after.strips_done + 1).to_string());
     }
 }
 
@@ -587,7 +599,7 @@ fn warmup_action(app: &mut App, action: Action) {
     match action {
         Action::Main => {
             if app.warmup_remaining_s() <= 0.0 || app.drift_stable() {
-                app.log_event("warmup_done", "");
+                app.log_event("warm-up", "done");
                 leave_warmup(app);
             } else {
                 app.notice = Some(format!(
@@ -599,7 +611,7 @@ fn warmup_action(app: &mut App, action: Action) {
         Action::SkipWarmup => {
             app.warmup.skipped = true;
             let detail = format!("{:.0} s before the end", app.warmup_remaining_s());
-            app.log_event("warmup_skipped", &detail);
+            app.log_event("warm-up", &format!("skipped {detail}"));
             leave_warmup(app);
         }
         _ => {}
@@ -608,11 +620,11 @@ fn warmup_action(app: &mut App, action: Action) {
 
 fn start_spin(app: &mut App, mode: SpinMode) {
     app.spin = SpinState::new(&app.cfg.profile, mode);
-    let kind = match mode {
-        SpinMode::Calibrate => "spin_start",
-        SpinMode::Validate => "validation_spin_start",
+    let detail = match mode {
+        SpinMode::Calibrate => "1",
+        SpinMode::Validate => "validation",
     };
-    app.log_event(kind, "1");
+    app.log_event("spin-start", detail);
     app.go(Step::Spin);
 }
 
@@ -620,7 +632,7 @@ fn spin_action(app: &mut App, action: Action) {
     match (action, app.spin.mode) {
         (Action::Main, SpinMode::Calibrate) => {
             let spins = app.spin.spins.to_string();
-            app.log_event("spin_stop", &spins);
+            app.log_event("spin-stop", &spins);
             let result = app.spin.calibrator.finish();
             match &result {
                 Ok(r) => tracing::info!(
@@ -638,7 +650,7 @@ fn spin_action(app: &mut App, action: Action) {
             app.go(Step::Review);
         }
         (Action::Main, SpinMode::Validate) => {
-            app.log_event("validation_spin_stop", "");
+            app.log_event("spin-stop", "validation");
             let q = validate(app);
             if let Some(r) = app.review.as_mut() {
                 r.validation = Some(q);
@@ -648,14 +660,14 @@ fn spin_action(app: &mut App, action: Action) {
         (Action::AnotherSpin, SpinMode::Calibrate) => {
             app.spin.spins += 1;
             let n = app.spin.spins.to_string();
-            app.log_event("spin_start", &n);
+            app.log_event("spin-start", &n);
             app.notice = Some(format!(
                 "Spin {n}: its data are united with the earlier spins"
             ));
         }
         (Action::Redo, _) => {
             let mode = app.spin.mode;
-            app.log_event("spin_redo", "");
+            app.log_event("note", "spin thrown away (redo)");
             start_spin(app, mode);
         }
         (Action::Back, SpinMode::Validate) => app.go(Step::Review),
@@ -708,7 +720,7 @@ fn review_action(app: &mut App, action: Action, now: f64) {
                     return;
                 }
             };
-            let created = rfc3339_utc(app.cfg.start_unix_s + now);
+            let created = crate::io::clock::format_rfc3339((app.cfg.start_unix_s + now).floor() as i64);
             let cal = report.to_calibration(&app.cfg.profile, &app.cfg.sensor_serial, &created);
             let saved = (app.cfg.save_calibration)(&app.cfg.data_dir, &cal);
             let detail = match &saved {
@@ -716,7 +728,7 @@ fn review_action(app: &mut App, action: Action, now: f64) {
                 Err(e) => format!("not saved: {e}"),
             };
             review.saved = Some(saved.clone());
-            app.log_event("calibration_accepted", &detail);
+            app.log_event("calibration-accepted", &detail);
             match saved {
                 Ok(p) => {
                     app.calibration = Some(cal);
@@ -805,7 +817,7 @@ fn start_walk(app: &mut App) {
             app.walk.progress = s.progress();
             app.walk.survey = Some(s);
             app.walk.started_t = app.last_t;
-            app.log_event("survey_start", &plan);
+            app.log_event("note", &format!("survey start {plan}"));
         }
         Err(e) => app.walk.error = Some(e),
     }
@@ -838,7 +850,7 @@ fn walk_action(app: &mut App, action: Action, now: f64) {
                     app.walk.progress = p;
                 }
                 let n = (app.walk.progress.strips_done + 1).to_string();
-                app.log_event("strip_undone", &n);
+                app.log_event("note", &format!("strip {n} undone"));
                 app.notice = Some(format!("Last strip undone: walk strip {n} again"));
             } else {
                 app.notice = Some("No strip to undo yet".into());
@@ -849,7 +861,7 @@ fn walk_action(app: &mut App, action: Action, now: f64) {
                 s.refresh_map();
                 app.walk.last_regrid_at = Some(now);
                 let done = app.walk.progress.strips_done.to_string();
-                app.log_event("survey_end", &done);
+                app.log_event("note", &format!("survey end, {done} strips"));
                 app.map.target_index = None;
                 app.go(Step::Map);
             } else {
@@ -900,7 +912,7 @@ fn map_action(app: &mut App, action: Action) {
                     .join(" "),
                 Err(e) => e.clone(),
             };
-            app.log_event("export", &detail);
+            app.log_event("note", &format!("export {detail}"));
             app.map.exported = Some(result);
         }
         (Action::Back, _) => app.go(Step::Walk),
@@ -931,32 +943,6 @@ fn nearest_cell(
     best
 }
 
-/// RFC 3339 UTC text of a Unix time (civil-from-days, proleptic Gregorian).
-pub fn rfc3339_utc(unix_s: f64) -> String {
-    let secs = if unix_s.is_finite() {
-        unix_s.floor() as i64
-    } else {
-        0
-    };
-    let days = secs.div_euclid(86_400);
-    let sod = secs.rem_euclid(86_400);
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!(
-        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
-        sod / 3600,
-        sod % 3600 / 60,
-        sod % 60
-    )
-}
-
 /// An app with no session, for the tests of this module and the snapshot tests.
 pub fn app_for_tests(profile: SensorProfile) -> App {
     App::new(
@@ -965,17 +951,3 @@ pub fn app_for_tests(profile: SensorProfile) -> App {
     )
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn rfc3339_known_answers() {
-        assert_eq!(rfc3339_utc(0.0), "1970-01-01T00:00:00Z");
-        assert_eq!(rfc3339_utc(951_782_400.0), "2000-02-29T00:00:00Z");
-        assert_eq!(
-            rfc3339_utc(1_796_745_600.0 + 3661.0),
-            "2026-12-08T17:01:01Z"
-        );
-    }
-}

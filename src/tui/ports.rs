@@ -76,7 +76,9 @@ pub trait Simulator {
 /// The session log: samples and events, flushed and closed cleanly.
 pub trait Recorder {
     fn append(&mut self, samples: &[Sample]) -> Result<(), String>;
-    /// An event on the samples' clock (`kind` is a short word, `detail` free text).
+    /// An event on the samples' clock; `kind` is an `io::session` event name (`warm-up`,
+    /// `spin-start`, `spin-stop`, `calibration-accepted`, `strip-start`, `strip-end`, `marker`,
+    /// `source-lost`, `source-back`, `note`), `detail` free text.
     fn event(&mut self, t_s: f64, kind: &str, detail: &str) -> Result<(), String>;
     fn flush(&mut self) -> Result<(), String>;
     /// The session directory, once there is one.

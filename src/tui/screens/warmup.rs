@@ -37,6 +37,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         .raw
         .last()
         .map_or("--".to_string(), |b| format!("{} nT", grouped(b, 1)));
+    let minute: Vec<f64> = app.warmup.minute.points().map(|p| p.1).collect();
     let w = (area.width as usize).saturating_sub(20).min(60);
     let frac = if total > 0.0 { 1.0 - left / total } else { 1.0 };
     let mut l = vec![
@@ -53,7 +54,13 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         kv("", verdict, t.dim()),
         kv("  |B| now", now_b, t.dim()),
         Line::from(""),
-        Line::styled("  |B| over the last minute", t.dim()),
+        Line::styled(
+            format!(
+                "  |B| over the last minute   {}",
+                crate::tui::widgets::spark::range_text(&minute)
+            ),
+            t.dim(),
+        ),
     ];
     if app.warmup.skipped {
         l.push(Line::styled("  warm-up skipped", t.warn()));
@@ -63,15 +70,14 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     if area.bottom() > spark_y + 3 {
         let h = (area.bottom() - spark_y - 2).min(6);
         let r = Rect::new(area.x + 2, spark_y, area.width.saturating_sub(4).min(62), h);
-        let values: Vec<f64> = app.warmup.minute.points().map(|p| p.1).collect();
         Spark {
-            values: &values,
+            values: &minute,
             theme: t,
         }
         .render(r, buf);
         let hint = Rect::new(area.x, area.bottom() - 1, area.width, 1);
         Line::styled(
-            "  Enter goes on when the time is up or the drift is stable; s skips (noted in the session).",
+            "  Enter goes on once the time is up or |B| is stable; s skips (noted in the session)",
             t.dim(),
         )
         .render(hint, buf);

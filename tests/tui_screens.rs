@@ -1,0 +1,123 @@
+//! Snapshot tests of every screen, driven by injected keys, samples and time (no sleeps).
+
+mod tui_support;
+
+use crossterm::event::KeyCode;
+use fluxmap::calib::{Calibration, Quality};
+use fluxmap::io::profiles::shipped;
+use fluxmap::tui::app::{App, Config, Step};
+use fluxmap::tui::theme::Theme;
+use tui_support::*;
+
+fn new_app() -> App {
+    let profile = shipped("mag649").expect("shipped profile");
+    let mut cfg = Config::new(profile, std::path::PathBuf::from("/data"));
+    cfg.theme = Theme::COLOR;
+    let (rec, _log) = MemoryRecorder::new();
+    App::new(cfg, Box::new(rec))
+}
+
+fn identity_calibration() -> Calibration {
+    Calibration {
+        sensor_model: "Bartington Mag-649".into(),
+        sensor_serial: "T1".into(),
+        created_utc: "2026-12-13T07:00:00Z".into(),
+        method: "ellipsoid-rms".into(),
+        normalize: "rms".into(),
+        matrix: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        offset_nt: [0.0; 3],
+        field_nt: 48_000.0,
+        smear_s2: 0.0,
+        samples_used: 1000,
+        samples_left_out: 0,
+        left_out: vec![],
+        coverage_pct: 95.0,
+        condition_number: 2.0,
+        quality_before: Quality::default(),
+        quality_after: Quality::default(),
+        fluxmap_version: "test".into(),
+    }
+}
+
+#[test]
+fn warmup_measuring_then_drifting() {
+    let mut app = new_app();
+    samples(&mut app, still(0.0, 5.0, 3000.0, 0.5), 0.0);
+    tick(&mut app, 0.05);
+    insta::assert_snapshot!("warmup_measuring_80x24", draw(&app, 80, 24));
+    samples(&mut app, still(5.0, 55.0, 3000.0, 0.5), 1.0);
+    tick(&mut app, 1.05);
+    assert!(!app.drift_stable());
+    insta::assert_snapshot!("warmup_drifting_120x40", draw(&app, 120, 40));
+    insta::assert_snapshot!("warmup_drifting_80x24", draw(&app, 80, 24));
+}
+
+#[test]
+fn warmup_stable_and_enter_is_refused_while_drifting() {
+    let mut app = new_app();
+    samples(&mut app, still(0.0, 30.0, 3000.0, 0.5), 0.0);
+    key(&mut app, KeyCode::Enter, 0.1);
+    assert_eq!(app.step, Step::Warmup, "Enter must wait while drifting");
+    assert!(app.notice.is_some());
+    let mut app = new_app();
+    samples(&mut app, still(0.0, 70.0, 3000.0, 0.0), 0.0);
+    assert!(app.drift_stable());
+    insta::assert_snapshot!("warmup_stable_120x40", draw(&app, 120, 40));
+}
+
+#[test]
+fn help_overlay_comes_from_the_key_table() {
+    let mut app = new_app();
+    ch(&mut app, '?', 0.0);
+    assert!(app.help_open);
+    let screen = draw(&app, 80, 24);
+    for b in fluxmap::tui::keys::bindings_for(Step::Warmup).filter(|b| !b.help.is_empty()) {
+        assert!(screen.contains(b.help), "help lacks '{}'", b.help);
+    }
+    insta::assert_snapshot!("help_warmup_80x24", screen);
+    ch(&mut app, 'x', 0.1);
+    assert!(!app.help_open);
+}
+
+#[test]
+fn quit_asks_for_y() {
+    let mut app = new_app();
+    ch(&mut app, 'q', 0.0);
+    assert!(app.confirm_quit && !app.should_quit);
+    insta::assert_snapshot!("quit_confirm_80x24", draw(&app, 80, 24));
+    ch(&mut app, 'n', 0.1);
+    assert!(!app.confirm_quit && !app.should_quit);
+    ch(&mut app, 'q', 0.2);
+    ch(&mut app, 'y', 0.3);
+    assert!(app.should_quit);
+}
+
+#[test]
+fn small_terminal_shows_a_notice() {
+    let app = new_app();
+    let screen = draw(&app, 60, 20);
+    assert!(screen.contains("Terminal too small"));
+    insta::assert_snapshot!("too_small_60x20", screen);
+}
+
+#[test]
+fn setup_with_a_calibration_from_the_command_line() {
+    let profile = shipped("mag649").unwrap();
+    let mut cfg = Config::new(profile, std::path::PathBuf::from("/data"));
+    cfg.calibration = Some(identity_calibration());
+    let (rec, log) = MemoryRecorder::new();
+    let mut app = App::new(cfg, Box::new(rec));
+    samples(&mut app, still(0.0, 2.0, 3000.0, 0.0), 0.0);
+    ch(&mut app, 's', 0.1);
+    assert_eq!(app.step, Step::SurveySetup);
+    assert!(log.borrow().events.iter().any(|e| e.1 == "warm-up" && e.2.starts_with("skipped")));
+    // strips 10 → 12, then spacing 0.5 → 0.75
+    key(&mut app, KeyCode::Right, 0.2);
+    key(&mut app, KeyCode::Right, 0.3);
+    key(&mut app, KeyCode::Down, 0.4);
+    key(&mut app, KeyCode::Right, 0.5);
+    assert_eq!(app.setup.strips, 12);
+    assert!((app.setup.spacing_m - 0.75).abs() < 1e-12);
+    insta::assert_snapshot!("setup_80x24", draw(&app, 80, 24));
+    insta::assert_snapshot!("setup_120x40", draw(&app, 120, 40));
+}
