@@ -110,7 +110,12 @@ fn setup_with_a_calibration_from_the_command_line() {
     samples(&mut app, still(0.0, 2.0, 3000.0, 0.0), 0.0);
     ch(&mut app, 's', 0.1);
     assert_eq!(app.step, Step::SurveySetup);
-    assert!(log.borrow().events.iter().any(|e| e.1 == "warm-up" && e.2.starts_with("skipped")));
+    assert!(
+        log.borrow()
+            .events
+            .iter()
+            .any(|e| e.1 == "warm-up" && e.2.starts_with("skipped"))
+    );
     // strips 10 → 12, then spacing 0.5 → 0.75
     key(&mut app, KeyCode::Right, 0.2);
     key(&mut app, KeyCode::Right, 0.3);
@@ -120,4 +125,123 @@ fn setup_with_a_calibration_from_the_command_line() {
     assert!((app.setup.spacing_m - 0.75).abs() < 1e-12);
     insta::assert_snapshot!("setup_80x24", draw(&app, 80, 24));
     insta::assert_snapshot!("setup_120x40", draw(&app, 120, 40));
+}
+
+fn app_at_spin(data_dir: &std::path::Path) -> App {
+    let profile = shipped("mag649").unwrap();
+    let cfg = Config::new(profile, data_dir.to_path_buf());
+    let (rec, _log) = MemoryRecorder::new();
+    let mut app = App::new(cfg, Box::new(rec));
+    samples(&mut app, still(0.0, 1.0, 1000.0, 0.0), 0.0);
+    ch(&mut app, 's', 0.5);
+    assert_eq!(app.step, Step::Spin);
+    app
+}
+
+#[test]
+fn spin_partial_then_ready() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = app_at_spin(dir.path());
+    let now = feed_spin(&mut app, 1.0, 20.0, 1000.0, 60.0);
+    let cov = app.spin.calibrator.coverage().fraction();
+    assert!(cov > 0.1 && cov < 0.9, "partial coverage {cov}");
+    assert!(!app.spin_ready());
+    insta::assert_snapshot!("spin_partial_80x24", draw(&app, 80, 24));
+    insta::assert_snapshot!("spin_partial_120x40", draw(&app, 120, 40));
+    feed_spin(&mut app, now, 70.0, 1000.0, 60.0);
+    assert!(
+        app.spin_ready(),
+        "coverage {} residuals {:?}",
+        app.spin.calibrator.coverage().fraction(),
+        app.spin.residuals
+    );
+    insta::assert_snapshot!("spin_ready_120x40", draw(&app, 120, 40));
+    insta::assert_snapshot!("spin_ready_80x24", draw(&app, 80, 24));
+    app.cfg.theme = Theme::MONO;
+    insta::assert_snapshot!("spin_ready_mono_80x24", draw(&app, 80, 24));
+}
+
+#[test]
+fn spin_too_fast_says_slower() {
+    let dir = tempfile::tempdir().unwrap();
+    let profile = shipped("mag648").unwrap();
+    let cfg = Config::new(profile, dir.path().to_path_buf());
+    let mut app = App::new(cfg, Box::new(fluxmap::tui::ports::NoRecorder));
+    ch(&mut app, 's', 0.0);
+    feed_spin(&mut app, 0.0, 5.0, 1000.0, 1500.0);
+    let screen = draw(&app, 80, 24);
+    assert!(
+        app.spin.calibrator.angular_rate_deg_s() > app.spin.calibrator.rate_limit_deg_s(),
+        "{} vs {}",
+        app.spin.calibrator.angular_rate_deg_s(),
+        app.spin.calibrator.rate_limit_deg_s()
+    );
+    assert!(screen.contains("SLOWER"), "{screen}");
+}
+
+#[test]
+fn review_accept_saves_a_profile_and_opens_the_setup() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = app_at_spin(dir.path());
+    let now = feed_spin(&mut app, 1.0, 90.0, 1000.0, 60.0);
+    key(&mut app, KeyCode::Enter, now);
+    assert_eq!(app.step, Step::Review);
+    let report = app
+        .review
+        .as_ref()
+        .unwrap()
+        .result
+        .as_ref()
+        .expect("the fit");
+    assert!(report.quality_after.ptp_nt < report.quality_before.ptp_nt / 10.0);
+    insta::assert_snapshot!("review_80x24", draw(&app, 80, 24));
+    insta::assert_snapshot!("review_120x40", draw(&app, 120, 40));
+    // A validation spin, checked on held-out data.
+    ch(&mut app, 'v', now + 1.0);
+    assert_eq!(app.step, Step::Spin);
+    let now = feed_spin(&mut app, 100.0, 60.0, 1000.0, 60.0);
+    key(&mut app, KeyCode::Enter, now);
+    assert_eq!(app.step, Step::Review);
+    let q = app
+        .review
+        .as_ref()
+        .unwrap()
+        .validation
+        .clone()
+        .unwrap()
+        .expect("validation");
+    assert!(q.ptp_nt < 20.0, "held-out p-p {}", q.ptp_nt);
+    insta::assert_snapshot!("review_validated_120x40", draw(&app, 120, 40));
+    key(&mut app, KeyCode::Enter, now + 1.0);
+    assert_eq!(app.step, Step::SurveySetup);
+    let saved = app
+        .review
+        .as_ref()
+        .unwrap()
+        .saved
+        .clone()
+        .unwrap()
+        .expect("saved");
+    let text = std::fs::read_to_string(&saved).unwrap();
+    let cal = Calibration::from_toml_str(&text, "saved").unwrap();
+    assert_eq!(cal.sensor_model, "Bartington Mag-649");
+    assert!(app.calibration.is_some());
+}
+
+#[test]
+fn a_static_spin_is_refused_with_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = app_at_spin(dir.path());
+    samples(&mut app, still(1.0, 20.0, 1000.0, 0.0), 1.0);
+    tick(&mut app, 2.0);
+    key(&mut app, KeyCode::Enter, 3.0);
+    assert_eq!(app.step, Step::Review);
+    assert!(app.review.as_ref().unwrap().result.is_err());
+    let screen = draw(&app, 80, 24);
+    assert!(screen.contains("refused"), "{screen}");
+    insta::assert_snapshot!("review_refused_80x24", screen);
+    key(&mut app, KeyCode::Enter, 4.0);
+    assert_eq!(app.step, Step::Review, "a refused fit cannot be accepted");
+    ch(&mut app, 'r', 5.0);
+    assert_eq!(app.step, Step::Spin);
 }

@@ -57,6 +57,8 @@ pub const STABLE_DRIFT_NT_PER_MIN: f64 = 1.0;
 pub const SUGGEST_COVERAGE: f64 = 0.90;
 /// Consecutive live fits whose residuals agree within this share count as stable.
 pub const STABLE_RESIDUAL_SHARE: f64 = 0.10;
+/// Residuals closer than this always agree, nT (a noise-free spin fits to zero).
+pub const STABLE_RESIDUAL_FLOOR_NT: f64 = 0.05;
 /// Live re-fit period, s of the loop's clock.
 pub const REFIT_EVERY_S: f64 = 1.0;
 /// Map re-grid period during the walk, s.
@@ -173,7 +175,9 @@ impl SpinState {
         let last = &self.residuals[n - 3..];
         let hi = last.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
         let lo = last.iter().cloned().fold(f64::INFINITY, f64::min);
-        hi.is_finite() && lo > 0.0 && (hi - lo) <= STABLE_RESIDUAL_SHARE * hi
+        hi.is_finite()
+            && lo >= 0.0
+            && (hi - lo) <= STABLE_RESIDUAL_SHARE * hi + STABLE_RESIDUAL_FLOOR_NT
     }
 }
 
@@ -720,7 +724,8 @@ fn review_action(app: &mut App, action: Action, now: f64) {
                     return;
                 }
             };
-            let created = crate::io::clock::format_rfc3339((app.cfg.start_unix_s + now).floor() as i64);
+            let created =
+                crate::io::clock::format_rfc3339((app.cfg.start_unix_s + now).floor() as i64);
             let cal = report.to_calibration(&app.cfg.profile, &app.cfg.sensor_serial, &created);
             let saved = (app.cfg.save_calibration)(&app.cfg.data_dir, &cal);
             let detail = match &saved {
@@ -950,4 +955,3 @@ pub fn app_for_tests(profile: SensorProfile) -> App {
         Box::new(NoRecorder),
     )
 }
-

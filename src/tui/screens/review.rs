@@ -38,7 +38,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     };
     let (b, a) = (&report.quality_before, &report.quality_after);
     let win = if a.window_s > 0.0 {
-        format!("{:.2} s avg", a.window_s)
+        format!("{} s avg", a.window_s)
     } else {
         "no avg".into()
     };
@@ -58,8 +58,8 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         Cell::from(""),
         Cell::from("raw"),
         Cell::from("corrected"),
-        Cell::from(format!("raw, {win}")),
-        Cell::from(format!("corr., {win}")),
+        Cell::from(format!("raw {win}")),
+        Cell::from(format!("corr. {win}")),
     ])
     .style(t.title());
     let row = |name: &str, f: fn(&Quality) -> f64, avg: fn(&Quality) -> f64, d: usize| {
@@ -85,10 +85,10 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         rows,
         [
             Constraint::Length(15),
-            Constraint::Length(12),
-            Constraint::Length(12),
-            Constraint::Length(16),
-            Constraint::Length(16),
+            Constraint::Length(11),
+            Constraint::Length(11),
+            Constraint::Length(17),
+            Constraint::Length(17),
         ],
     )
     .header(header);

@@ -34,16 +34,21 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
                 .to_string()
         }
     };
+    let second = if app.spin_ready() {
+        Line::styled(
+            "  Coverage ≥ 90 % and the residual is stable: press Enter to finish",
+            t.good(),
+        )
+    } else {
+        Line::styled(
+            "  About one turn in ten seconds; away from iron, cars and fences.",
+            t.dim(),
+        )
+    };
     lines(
         Rect::new(area.x, area.y, area.width, 2),
         buf,
-        vec![
-            Line::styled(format!(" {title}"), t.prompt()),
-            Line::styled(
-                "  About one turn in ten seconds; away from iron, cars and fences.",
-                t.dim(),
-            ),
-        ],
+        vec![Line::styled(format!(" {title}"), t.prompt()), second],
     );
     let body = Rect::new(
         area.x + 1,
@@ -65,7 +70,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         body.width.saturating_sub(sw + 2),
         body.height,
     );
-    let gw = (right.width as usize).saturating_sub(16).min(40);
+    let gw = (right.width as usize).saturating_sub(17).min(40);
 
     let rate = cal.angular_rate_deg_s();
     let limit = cal.rate_limit_deg_s();
@@ -76,9 +81,9 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     };
     let too_fast = gauge.too_fast();
     let limit_text = if limit.is_finite() {
-        format!("{rate:.0} °/s  (limit {limit:.0} °/s)")
+        format!("{rate:.0} °/s  (limit {limit:.0})")
     } else {
-        format!("{rate:.0} °/s  (wide-band sensor)")
+        format!("{rate:.0} °/s  (no limit)")
     };
     let cov_style = if frac >= SUGGEST_COVERAGE {
         t.good()
@@ -89,7 +94,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         (SpinMode::Validate, _) => Span::styled("held out: checked at the end", t.dim()),
         (_, None) => Span::styled("fitting once a second…", t.dim()),
         (_, Some(Ok(f))) => Span::raw(format!(
-            "{:.2} nT rms  (|B| {} nT)",
+            "{:.2} nT rms of {} nT",
             f.residual_rms_nt,
             grouped(f.field_nt, 0)
         )),
@@ -127,14 +132,6 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         ),
         kv("Raw |B|", "", t.dim()),
     ];
-    if app.spin_ready() {
-        l.push(Line::from(""));
-        l.push(Line::from(""));
-        l.push(Line::styled(
-            "Coverage ≥ 90 % and the residual is stable: press Enter to finish",
-            t.good(),
-        ));
-    }
     lines(right, buf, l);
     if right.height > 4 {
         gauge.render(Rect::new(right.x + 16, right.y + 3, gw as u16, 1), buf);

@@ -9,7 +9,7 @@ use crate::calib::SphereCoverage;
 use crate::tui::theme::Theme;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
-use ratatui::style::{Color, Style};
+use ratatui::style::Style;
 use ratatui::widgets::Widget;
 
 pub struct SphereWidget<'a> {
@@ -73,27 +73,35 @@ impl SphereWidget<'_> {
                 let bot = self.pixel(u, v_bot, upper);
                 let (x, y) = (area.x + col as u16, area.y + row as u16);
                 if let Some(cell) = buf.cell_mut((x, y)) {
-                    if self.theme.color {
-                        let colour = |p: Px| match p {
-                            Px::Outside => Color::Reset,
-                            Px::Empty => self.theme.empty(),
-                            Px::Lit => self.theme.filled(),
+                    // The same glyphs with or without colour, so a text capture shows the
+                    // picture; colour only adds the grey of the empty disc.
+                    let lit = (top == Px::Lit, bot == Px::Lit);
+                    let in_disc = top != Px::Outside || bot != Px::Outside;
+                    let ch = match lit {
+                        (true, true) => '█',
+                        (true, false) => '▀',
+                        (false, true) => '▄',
+                        (false, false) if in_disc => '░',
+                        _ => ' ',
+                    };
+                    cell.set_char(ch);
+                    if self.theme.color && in_disc {
+                        let other_empty = match lit {
+                            (true, false) => bot == Px::Empty,
+                            (false, true) => top == Px::Empty,
+                            _ => false,
                         };
-                        if top == Px::Outside && bot == Px::Outside {
-                            cell.set_char(' ');
+                        let style = if lit.0 || lit.1 {
+                            let s = Style::new().fg(self.theme.filled());
+                            if other_empty {
+                                s.bg(self.theme.empty())
+                            } else {
+                                s
+                            }
                         } else {
-                            cell.set_char('▀')
-                                .set_style(Style::new().fg(colour(top)).bg(colour(bot)));
-                        }
-                    } else {
-                        let ch = match (top == Px::Lit, bot == Px::Lit) {
-                            (true, true) => '█',
-                            (true, false) => '▀',
-                            (false, true) => '▄',
-                            (false, false) if top == Px::Empty || bot == Px::Empty => '░',
-                            _ => ' ',
+                            Style::new().fg(self.theme.empty())
                         };
-                        cell.set_char(ch);
+                        cell.set_style(style);
                     }
                 }
             }
