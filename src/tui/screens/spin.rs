@@ -105,7 +105,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     } else {
         Span::styled("settling", t.dim())
     };
-    let mut l = vec![
+    let l = vec![
         kv(
             "Coverage",
             Span::styled(format!("{:>3.0} %", 100.0 * frac), cov_style),

@@ -40,16 +40,6 @@ impl Widget for Spark<'_> {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn scaled_spans_the_range() {
-        let s = super::scaled(&[45_000.0, 45_010.0, 45_005.0]);
-        assert_eq!(s, vec![1, 100, 51]);
-        assert_eq!(super::scaled(&[3.0, 3.0]), vec![1, 1]);
-    }
-}
-
 /// "48 000.0 … 48 030.0 nT": the range a sparkline spans.
 pub fn range_text(values: &[f64]) -> String {
     let lo = values.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -62,5 +52,15 @@ pub fn range_text(values: &[f64]) -> String {
         )
     } else {
         String::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn scaled_spans_the_range() {
+        let s = super::scaled(&[45_000.0, 45_010.0, 45_005.0]);
+        assert_eq!(s, vec![1, 100, 51]);
+        assert_eq!(super::scaled(&[3.0, 3.0]), vec![1, 1]);
     }
 }
