@@ -50,7 +50,7 @@ pub fn draw(app: &App, w: u16, h: u16) -> String {
 /// A held sensor: a fixed raw vector with a slow linear drift of |B| (nT/s) and no noise.
 pub fn still(t0: f64, seconds: f64, rate_hz: f64, drift_nt_s: f64) -> Vec<Sample> {
     let n = (seconds * rate_hz).round() as usize;
-    let dir = [0.4, 0.1, 0.91];
+    let dir: [f64; 3] = [0.4, 0.1, 0.91];
     let norm = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
     (0..n)
         .map(|i| {
