@@ -116,13 +116,13 @@ fn setup_with_a_calibration_from_the_command_line() {
             .iter()
             .any(|e| e.1 == "warm-up" && e.2.starts_with("skipped"))
     );
-    // strips 10 → 12, then spacing 0.5 → 0.75
+    // strips 10 → 12, then spacing 1.0 → 1.25
     key(&mut app, KeyCode::Right, 0.2);
     key(&mut app, KeyCode::Right, 0.3);
     key(&mut app, KeyCode::Down, 0.4);
     key(&mut app, KeyCode::Right, 0.5);
     assert_eq!(app.setup.strips, 12);
-    assert!((app.setup.spacing_m - 0.75).abs() < 1e-12);
+    assert!((app.setup.spacing_m - 1.25).abs() < 1e-12);
     insta::assert_snapshot!("setup_80x24", draw(&app, 80, 24));
     insta::assert_snapshot!("setup_120x40", draw(&app, 120, 40));
 }

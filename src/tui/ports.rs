@@ -44,11 +44,12 @@ pub struct PlanForm {
 
 impl Default for PlanForm {
     fn default() -> Self {
+        // The simulator's default site: 10 × 20 m walked at 1 m/s.
         PlanForm {
             strips: 10,
-            spacing_m: 0.5,
-            length_m: 10.0,
-            pace_m_s: 0.8,
+            spacing_m: 1.0,
+            length_m: 20.0,
+            pace_m_s: 1.0,
             pattern: Pattern::ZigZag,
             segmentation: Segmentation::Heading,
         }
