@@ -2,5 +2,6 @@
 
 pub mod atomic;
 pub mod clock;
+pub mod export;
 pub mod profiles;
 pub mod readers;

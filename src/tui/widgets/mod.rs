@@ -1,6 +1,7 @@
-//! Widgets of the field screens. Each only reads what it is given.
+//! Widgets of the field workflow. Each only reads what it is given.
 
 pub mod bars;
 pub mod gauge;
+pub mod map;
 pub mod spark;
 pub mod sphere;
