@@ -18,7 +18,11 @@ fn options(w: &Walk, segment: SegmentMethod) -> MapOptions {
 
 #[test]
 fn tracker_follows_the_walk_strip_by_strip() {
-    let w = Walk { strips: 8, seed: 5, ..Walk::default() };
+    let w = Walk {
+        strips: 8,
+        seed: 5,
+        ..Walk::default()
+    };
     let out = w.run();
     let o = options(&w, SegmentMethod::Heading);
     let offline = map_survey(&out.samples, &[], &out.correction, None, &o).unwrap();
@@ -43,7 +47,10 @@ fn tracker_follows_the_walk_strip_by_strip() {
     assert_eq!(tr.strips().len(), offline.strips.len());
     for (a, b) in tr.strips().iter().zip(&offline.strips) {
         let (sa, sb) = (a.report.span, b.span);
-        assert!(sa.start.abs_diff(sb.start) <= 3 && sa.end.abs_diff(sb.end) <= 3, "{sa:?} vs {sb:?}");
+        assert!(
+            sa.start.abs_diff(sb.start) <= 3 && sa.end.abs_diff(sb.end) <= 3,
+            "{sa:?} vs {sb:?}"
+        );
     }
     let g = grid_strips(tr.strips(), &o.grid_options()).unwrap();
     let mut worst: f64 = 0.0;
@@ -60,7 +67,11 @@ fn tracker_follows_the_walk_strip_by_strip() {
 
 #[test]
 fn tracker_takes_markers() {
-    let w = Walk { strips: 4, seed: 6, ..Walk::default() };
+    let w = Walk {
+        strips: 4,
+        seed: 6,
+        ..Walk::default()
+    };
     let out = w.run();
     let mut tr = StripTracker::new(options(&w, SegmentMethod::Markers), out.correction);
     let mut pending: Vec<&Marker> = out.markers.iter().collect();

@@ -7,7 +7,7 @@ use super::event::{Event, SourceStatus};
 use super::keys::{self, Action};
 use super::ports::{
     NoRecorder, OperatorTask, Pattern, PlanForm, Progress, Recorder, Segmentation, SurveyFactory,
-    SurveyLive, survey_unavailable,
+    SurveyLive,
 };
 use super::stats::{RateMeter, Trace};
 use super::theme::Theme;
@@ -63,8 +63,8 @@ pub const STABLE_RESIDUAL_FLOOR_NT: f64 = 0.05;
 pub const REFIT_EVERY_S: f64 = 1.0;
 /// Map re-grid period during the walk, s.
 pub const REGRID_EVERY_S: f64 = 1.0;
-/// Time to turn and step over between strips, s (for the expected duration only).
-pub const TURN_S: f64 = 5.0;
+/// Time of one 180° turn between scan and idle, s (for the expected duration only).
+pub const TURN_S: f64 = 2.0;
 
 /// What the app is started with.
 pub struct Config {
@@ -97,7 +97,7 @@ impl Config {
             sensor_serial: String::new(),
             theme: Theme::COLOR,
             start_unix_s: 0.0,
-            survey_factory: survey_unavailable,
+            survey_factory: super::plug::make_survey,
             save_calibration: super::plug::save_calibration,
         }
     }
@@ -370,13 +370,14 @@ impl App {
             && self.spin.residual_stable()
     }
 
-    /// The plan's derived figures: samples per metre along a strip and the expected duration, s.
-    pub fn plan_figures(&self) -> (Option<f64>, f64) {
-        let p = &self.setup;
-        let per_m = self.rate_hz().map(|r| r / p.pace_m_s);
-        let walking = p.strips as f64 * p.length_m / p.pace_m_s;
-        let turning = p.strips.saturating_sub(1) as f64 * TURN_S;
-        (per_m, walking + turning)
+    /// The plan's derived figures from `survey::plan::Plan`: samples per metre along a strip
+    /// and the expected duration, s (None while the rate is not known).
+    pub fn plan_figures(&self) -> (Option<f64>, Option<f64>) {
+        let Some(rate) = self.rate_hz() else {
+            return (None, None);
+        };
+        let plan = super::plug::survey_plan(&self.setup, rate);
+        (Some(plan.samples_per_m()), plan.expected_duration_s(TURN_S))
     }
 
     fn event_t(&self) -> f64 {

@@ -1,7 +1,23 @@
 //! The real modules plugged into the TUI's ports: the calibration store and, as they land, the
 //! simulator, the strip tracker and the session log.
 
+use super::ports::{
+    Orientation, Pattern, PlanForm, Progress, Reading, Segmentation, SurveyLive, TargetRow,
+};
+use super::theme::Theme;
+use super::widgets::map::{MapWidget, NEG_RAMP, POS_RAMP, SCALE};
 use crate::calib::Calibration;
+use crate::sample::{Marker, Sample};
+use crate::survey;
+use crate::survey::grid::{Grid, grid_points};
+use crate::survey::live::{StripEvent, StripTracker};
+use crate::survey::pipeline::MapOptions;
+use crate::survey::plan::Plan;
+use crate::survey::segment::SegmentMethod;
+use crate::survey::targets::{Target, find_targets};
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::widgets::Widget;
 use std::path::{Path, PathBuf};
 
 /// Saves an accepted calibration under `data_dir/calibrations/`, atomically, never over an
@@ -74,11 +90,320 @@ pub fn spawn_source(
     ))
 }
 
+/// The survey plan of the setup form (checked by `survey::plan::Plan::validate`).
+pub fn survey_plan(form: &PlanForm, rate_hz: f64) -> Plan {
+    Plan {
+        strips: form.strips as usize,
+        spacing_m: form.spacing_m,
+        length_m: Some(form.length_m),
+        speed_mps: form.pace_m_s,
+        rate_hz,
+        pattern: match form.pattern {
+            Pattern::ZigZag => survey::plan::Pattern::ZigZag,
+            Pattern::Parallel => survey::plan::Pattern::Parallel,
+        },
+        start: survey::plan::StartCorner::BottomLeft,
+    }
+}
+
+/// The live survey on `survey::live::StripTracker`: strips are found and levelled as they are
+/// walked; the map is re-gridded (and targets picked) only when a strip is finished or undone.
+pub struct LiveSurvey {
+    tracker: StripTracker,
+    options: MapOptions,
+    /// Tracker strip indices the operator undid (walked again).
+    undone: Vec<usize>,
+    strip_started_t: Option<f64>,
+    /// Strips (tracker's count, undone count) the current grid was made from.
+    gridded: Option<(usize, usize)>,
+    grid: Option<Grid>,
+    targets: Vec<Target>,
+    rows: Vec<TargetRow>,
+    markers_open: bool,
+}
+
+impl LiveSurvey {
+    pub fn new(form: &PlanForm, cal: &Calibration, rate_hz: f64) -> Result<LiveSurvey, String> {
+        let plan = survey_plan(form, rate_hz);
+        plan.validate().map_err(|e| e.to_string())?;
+        let options = MapOptions {
+            plan,
+            segment: match form.segmentation {
+                Segmentation::Heading => SegmentMethod::Heading,
+                Segmentation::Markers => SegmentMethod::Markers,
+                Segmentation::Both => SegmentMethod::Both,
+            },
+            ..MapOptions::default()
+        };
+        Ok(LiveSurvey {
+            tracker: StripTracker::new(options.clone(), cal.correction()),
+            options,
+            undone: Vec::new(),
+            strip_started_t: None,
+            gridded: None,
+            grid: None,
+            targets: Vec::new(),
+            rows: Vec::new(),
+            markers_open: false,
+        })
+    }
+
+    /// Walk-order index a tracker strip takes once the undone strips before it are removed.
+    fn plan_index(&self, tracker_index: usize) -> usize {
+        tracker_index - self.undone.iter().filter(|&&u| u < tracker_index).count()
+    }
+
+    /// The kept strips' points, each strip placed where its walk-order index puts it. A strip
+    /// walked again after an undo was positioned by the tracker as the next strip; it is moved
+    /// to its plan position (and mirrored along y if that strip runs the other way).
+    fn points(&self) -> Vec<(f64, f64, f64)> {
+        let plan = &self.options.plan;
+        let mut out = Vec::new();
+        for (m, strip) in self.tracker.strips().iter().enumerate() {
+            if self.undone.contains(&m) {
+                continue;
+            }
+            let p = self.plan_index(m);
+            let g = strip.report.geometry;
+            let x = if p == m { g.x_m } else { plan.strip_x_m(p) };
+            let mirror = p != m && plan.strip_goes_up(p) != g.goes_up;
+            for b in &strip.bins {
+                let y = if mirror {
+                    g.y_start_m + g.y_end_m - b.y_m
+                } else {
+                    b.y_m
+                };
+                out.push((x, y, b.value_nt));
+            }
+        }
+        out
+    }
+
+    fn regrid(&mut self) {
+        let pts = self.points();
+        if pts.is_empty() {
+            self.grid = None;
+            self.targets.clear();
+            self.rows.clear();
+            return;
+        }
+        let xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
+        let ys: Vec<f64> = pts.iter().map(|p| p.1).collect();
+        let vs: Vec<f64> = pts.iter().map(|p| p.2).collect();
+        match grid_points(&xs, &ys, &vs, &self.options.grid_options()) {
+            Ok(grid) => {
+                self.targets = find_targets(&grid, &pts, &self.options.targets).targets;
+                self.rows = self
+                    .targets
+                    .iter()
+                    .map(|t| TargetRow {
+                        x_m: t.x_m,
+                        y_m: t.y_m,
+                        amplitude_nt: t.amplitude_nt,
+                        depth_m: t.depth_m.is_finite().then_some(t.depth_m),
+                    })
+                    .collect();
+                self.grid = Some(grid);
+            }
+            Err(e) => {
+                // One strip cannot be triangulated: no map yet, and that is no error.
+                tracing::debug!(%e, "no grid yet");
+                self.grid = None;
+            }
+        }
+    }
+}
+
+impl SurveyLive for LiveSurvey {
+    fn push(&mut self, batch: &[Sample]) {
+        for ev in self.tracker.push(batch) {
+            match ev {
+                StripEvent::Started { t, .. } => self.strip_started_t = Some(t),
+                StripEvent::Finished { .. } => self.strip_started_t = None,
+            }
+        }
+    }
+
+    fn mark(&mut self, t_s: f64) {
+        if self.options.segment != SegmentMethod::Markers {
+            return;
+        }
+        let label = if self.markers_open {
+            "strip_end"
+        } else {
+            "strip_start"
+        };
+        self.markers_open = !self.markers_open;
+        let marker = Marker {
+            t: t_s,
+            index: self.tracker.samples_seen(),
+            label: label.into(),
+        };
+        for ev in self.tracker.push_marker(&marker) {
+            match ev {
+                StripEvent::Started { t, .. } => self.strip_started_t = Some(t),
+                StripEvent::Finished { .. } => self.strip_started_t = None,
+            }
+        }
+    }
+
+    fn undo_last_strip(&mut self) -> bool {
+        let kept = (0..self.tracker.strips().len())
+            .rev()
+            .find(|m| !self.undone.contains(m));
+        match kept {
+            Some(m) => {
+                self.undone.push(m);
+                true
+            }
+            None => false,
+        }
+    }
+
+    fn progress(&self) -> Progress {
+        let finished = self.tracker.strips().len();
+        let done = finished - self.undone.len();
+        let orientation = if self.tracker.walking().is_some() {
+            Orientation::Scan
+        } else if finished > 0 {
+            Orientation::Idle
+        } else {
+            Orientation::Unknown
+        };
+        Progress {
+            strips_done: done,
+            orientation,
+            strip_started_t: self.tracker.walking().and(self.strip_started_t),
+        }
+    }
+
+    fn refresh_map(&mut self) {
+        let now = (self.tracker.strips().len(), self.undone.len());
+        if self.gridded != Some(now) {
+            self.regrid();
+            self.gridded = Some(now);
+        }
+    }
+
+    fn targets(&self) -> &[TargetRow] {
+        &self.rows
+    }
+
+    fn grid_size(&self) -> Option<(usize, usize)> {
+        self.grid.as_ref().map(|g| (g.nx, g.ny))
+    }
+
+    fn reading(&self, col: usize, row: usize) -> Option<Reading> {
+        let g = self.grid.as_ref()?;
+        if col >= g.nx || row >= g.ny {
+            return None;
+        }
+        let v = g.get(col, row);
+        Some(Reading {
+            x_m: g.x_of(col),
+            y_m: g.y_of(row),
+            value_nt: v.is_finite().then_some(v),
+        })
+    }
+
+    fn draw_map(&self, area: Rect, buf: &mut Buffer, cursor: Option<(usize, usize)>, theme: Theme) {
+        let Some(g) = self.grid.as_ref() else {
+            let msg = if self.tracker.strips().is_empty() {
+                " The map fills in here strip by strip."
+            } else {
+                " The map appears once two strips are walked."
+            };
+            ratatui::text::Line::styled(msg, theme.dim()).render(area, buf);
+            return;
+        };
+        if area.height < 3 {
+            return;
+        }
+        let map_area = Rect::new(
+            area.x + 1,
+            area.y,
+            area.width.saturating_sub(1),
+            area.height - 1,
+        );
+        let widget = MapWidget::new(g)
+            .targets(self.targets.iter().map(|t| (t.x_m, t.y_m)))
+            .cursor(cursor.map(|(c, r)| (g.x_of(c), g.y_of(r))))
+            .colour(theme.color);
+        let clip = widget.scale_nt();
+        let m_per_col = widget.metres_per_column(map_area.width, map_area.height);
+        widget.render(map_area, buf);
+        let width_m = g.nx as f64 * g.cell_m;
+        let bar_m = crate::io::export::scale_bar_m(width_m);
+        let cols = (bar_m / m_per_col).round().max(1.0) as usize;
+        let ramp: String = if theme.color {
+            " ".repeat(SCALE.len())
+        } else {
+            let neg: String = NEG_RAMP
+                .iter()
+                .rev()
+                .filter(|c| **c != b' ')
+                .map(|c| *c as char)
+                .collect();
+            let pos: String = POS_RAMP
+                .iter()
+                .filter(|c| **c != b' ')
+                .map(|c| *c as char)
+                .collect();
+            format!("{neg} {pos}")
+        };
+        let head = format!(" scale ±{clip:.0} nT  −");
+        let legend = format!(
+            "{head}{ramp}+   X target   {} {bar_m} m",
+            "─".repeat(cols.min(40)),
+        );
+        let y = area.bottom() - 1;
+        buf.set_stringn(area.x, y, &legend, area.width as usize, theme.dim());
+        if theme.color {
+            // The colour ramp itself, from strong negative to strong positive.
+            let x0 = area.x + head.chars().count() as u16;
+            for (i, c) in SCALE.iter().enumerate() {
+                if let Some(cell) = buf.cell_mut((x0 + i as u16, y)) {
+                    cell.set_char('█').set_fg(*c);
+                }
+            }
+        }
+    }
+
+    fn export(&self, dir: &Path) -> Result<Vec<PathBuf>, String> {
+        let Some(g) = self.grid.as_ref() else {
+            return Err("no map yet: walk at least two strips".into());
+        };
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let files = [
+            ("map.asc", crate::io::export::esri_ascii(g).into_bytes()),
+            (
+                "targets.csv",
+                crate::io::export::targets_csv(&self.targets).into_bytes(),
+            ),
+            (
+                "map.png",
+                crate::io::export::map_png(
+                    g,
+                    &self.targets,
+                    &crate::io::export::PngOptions::default(),
+                ),
+            ),
+        ];
+        let mut written = Vec::new();
+        for (name, bytes) in files {
+            let p = dir.join(name);
+            crate::io::export::write_file(&p, &bytes).map_err(|e| format!("{e:#}"))?;
+            written.push(p);
+        }
+        Ok(written)
+    }
+}
+
 /// The live survey on the survey module.
 pub fn make_survey(
-    plan: &super::ports::PlanForm,
+    plan: &PlanForm,
     cal: &Calibration,
     rate_hz: f64,
-) -> Result<Box<dyn super::ports::SurveyLive>, String> {
-    super::ports::survey_unavailable(plan, cal, rate_hz)
+) -> Result<Box<dyn SurveyLive>, String> {
+    Ok(Box::new(LiveSurvey::new(plan, cal, rate_hz)?))
 }

@@ -167,12 +167,3 @@ pub trait SurveyLive {
 /// Makes the live survey for a plan, a calibration and a sample rate.
 pub type SurveyFactory =
     fn(&PlanForm, &crate::calib::Calibration, f64) -> Result<Box<dyn SurveyLive>, String>;
-
-/// Used until a survey module is plugged in: says so on the walk screen.
-pub fn survey_unavailable(
-    _: &PlanForm,
-    _: &crate::calib::Calibration,
-    _: f64,
-) -> Result<Box<dyn SurveyLive>, String> {
-    Err("the survey module is not in this build: strips cannot be tracked".to_string())
-}

@@ -154,11 +154,7 @@ impl Walk {
         let mut rng = SmallRng::seed_from_u64(self.seed);
         let noise = Normal::new(0.0, self.noise_nt.max(1e-12)).unwrap();
         // Sensor error: non-orthogonality and scale (≈1°, 2 %) and an offset of hundreds of nT.
-        let sensor: M3 = [
-            [1.02, 0.017, -0.008],
-            [0.0, 0.985, 0.012],
-            [0.0, 0.0, 1.01],
-        ];
+        let sensor: M3 = [[1.02, 0.017, -0.008], [0.0, 0.985, 0.012], [0.0, 0.0, 1.01]];
         let offset = [350.0, -220.0, 140.0];
         let mut m_corr = inverse(&sensor);
         for row in &mut m_corr {
@@ -187,15 +183,21 @@ impl Walk {
         let mut phases: Vec<(f64, Phase)> = Vec::new();
         let mut markers = Vec::new();
         let mut t = 0.0;
-        let push_idle = |phases: &mut Vec<(f64, Phase)>, t: &mut f64, dur: f64, from: f64, to: f64| {
-            let n = (dur / dt).round() as usize;
-            for i in 0..n {
-                let u = (i as f64 + 0.5) / n as f64;
-                let s = 0.5 - 0.5 * (std::f64::consts::PI * u).cos();
-                phases.push((*t, Phase::Idle { turn: from + (to - from) * s }));
-                *t += dt;
-            }
-        };
+        let push_idle =
+            |phases: &mut Vec<(f64, Phase)>, t: &mut f64, dur: f64, from: f64, to: f64| {
+                let n = (dur / dt).round() as usize;
+                for i in 0..n {
+                    let u = (i as f64 + 0.5) / n as f64;
+                    let s = 0.5 - 0.5 * (std::f64::consts::PI * u).cos();
+                    phases.push((
+                        *t,
+                        Phase::Idle {
+                            turn: from + (to - from) * s,
+                        },
+                    ));
+                    *t += dt;
+                }
+            };
         let mut steady = |phases: &mut Vec<(f64, Phase)>, t: &mut f64, dur: f64| {
             let n = (dur / dt).round() as usize;
             for _ in 0..n {
@@ -225,7 +227,8 @@ impl Walk {
             while s <= len {
                 let y = if up { s } else { self.length_m - s };
                 phases.push((t, Phase::Scan { x, y }));
-                let p = pace * (1.0 + self.pace_wander * (0.6 * (t - t_start) + wander_phase).sin());
+                let p =
+                    pace * (1.0 + self.pace_wander * (0.6 * (t - t_start) + wander_phase).sin());
                 s += p * dt;
                 t += dt;
             }

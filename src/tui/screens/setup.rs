@@ -85,12 +85,15 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     ]));
     l.push(Line::from(vec![
         Span::styled(format!("   {:<14}", "Duration"), t.dim()),
-        Span::raw(format!(
-            " about {}  ({} walking + {:.0} s per turn)",
-            mmss(duration),
-            mmss(p.strips as f64 * p.length_m / p.pace_m_s),
-            TURN_S
-        )),
+        Span::raw(match duration {
+            Some(d) => format!(
+                " about {}  ({} walking, turns of {:.0} s)",
+                mmss(d),
+                mmss(p.strips as f64 * p.length_m / p.pace_m_s),
+                TURN_S
+            ),
+            None => " --".into(),
+        }),
     ]));
     if app.calibration.is_none() {
         l.push(Line::from(""));

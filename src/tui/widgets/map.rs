@@ -162,7 +162,9 @@ impl Widget for MapWidget<'_> {
                     let lo = Self::colour_of(self.block(x0, y_lo, s, s), clip);
                     match (up, lo) {
                         (None, None) => {
-                            cell.set_symbol(" ").set_fg(Color::Reset).set_bg(Color::Reset);
+                            cell.set_symbol(" ")
+                                .set_fg(Color::Reset)
+                                .set_bg(Color::Reset);
                         }
                         (u, l) => {
                             cell.set_symbol("▀")
@@ -238,7 +240,10 @@ mod tests {
     #[test]
     fn mono_render_snapshot() {
         let g = grid();
-        let w = MapWidget::new(&g).colour(false).clip_nt(100.0).targets([(1.0, 1.0)]);
+        let w = MapWidget::new(&g)
+            .colour(false)
+            .clip_nt(100.0)
+            .targets([(1.0, 1.0)]);
         insta::assert_snapshot!(render_to_string(w, 16, 4));
     }
 
