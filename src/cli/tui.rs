@@ -48,19 +48,6 @@ impl Default for Args {
     }
 }
 
-/// The data dir: `--data-dir`, else `FLUXMAP_DATA`, else the platform's user data dir.
-pub fn data_dir(given: Option<&Path>) -> anyhow::Result<PathBuf> {
-    if let Some(d) = given {
-        return Ok(d.to_path_buf());
-    }
-    if let Some(d) = std::env::var_os("FLUXMAP_DATA").filter(|d| !d.is_empty()) {
-        return Ok(PathBuf::from(d));
-    }
-    directories::ProjectDirs::from("", "", "fluxmap")
-        .map(|p| p.data_dir().to_path_buf())
-        .context("no home directory to keep data in: give --data-dir or set FLUXMAP_DATA")
-}
-
 /// Logs go to `DATA/logs/tui.log`, never to the terminal.
 fn start_log(dir: &Path) -> anyhow::Result<tracing_appender::non_blocking::WorkerGuard> {
     let logs = dir.join("logs");
@@ -97,24 +84,38 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             )
         }
     };
-    let dir = data_dir(args.data_dir.as_deref())?;
+    let dir = crate::io::store::DataDir::resolve(args.data_dir.as_deref())?
+        .root()
+        .to_path_buf();
     std::fs::create_dir_all(&dir).with_context(|| format!("{}", dir.display()))?;
     let _log = start_log(&dir)?;
     let is_sim = args.source == "sim";
     let feed = if is_sim {
-        let sim =
-            crate::tui::plug::make_simulator(&profile, args.seed).map_err(anyhow::Error::msg)?;
         Feed::Sim {
-            sim,
+            sim: crate::tui::plug::make_simulator(&profile, args.seed),
             speed_up: args.speed_up,
         }
     } else {
-        Feed::Channel(
-            crate::tui::plug::spawn_source(&args.source, &profile).map_err(anyhow::Error::msg)?,
-        )
+        let (rx, handle) =
+            crate::tui::plug::spawn_source(&args.source, &profile).map_err(anyhow::Error::msg)?;
+        Feed::Source { rx, handle }
     };
-    let recorder =
-        crate::tui::plug::open_session(&dir, &profile, &args.source).map_err(anyhow::Error::msg)?;
+    let serial = if !args.serial.is_empty() {
+        args.serial.clone()
+    } else if is_sim {
+        format!("sim-{}", args.seed)
+    } else {
+        profile.name.clone()
+    };
+    let recorder = crate::tui::plug::open_session(
+        &dir,
+        &args.sensor,
+        &profile,
+        &serial,
+        &args.source,
+        args.calibration.as_deref(),
+    )
+    .map_err(anyhow::Error::msg)?;
     let start_unix_s = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs_f64())
@@ -123,7 +124,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     cfg.source_name = args.source.clone();
     cfg.is_sim = is_sim;
     cfg.calibration = calibration;
-    cfg.sensor_serial = args.serial.clone();
+    cfg.sensor_serial = serial;
     cfg.theme = Theme::from_env();
     cfg.start_unix_s = start_unix_s;
     cfg.survey_factory = crate::tui::plug::make_survey;

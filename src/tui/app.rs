@@ -735,6 +735,9 @@ fn review_action(app: &mut App, action: Action, now: f64) {
             };
             review.saved = Some(saved.clone());
             app.log_event("calibration-accepted", &detail);
+            if let Ok(p) = &saved {
+                app.recorder.describe(Some(&p.display().to_string()), None);
+            }
             match saved {
                 Ok(p) => {
                     app.calibration = Some(cal);
@@ -824,6 +827,8 @@ fn start_walk(app: &mut App) {
             app.walk.survey = Some(s);
             app.walk.started_t = app.last_t;
             app.log_event("note", &format!("survey start {plan}"));
+            let table = toml::Table::try_from(super::plug::survey_plan(&app.setup, rate)).ok();
+            app.recorder.describe(None, table);
         }
         Err(e) => app.walk.error = Some(e),
     }

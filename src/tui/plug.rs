@@ -1,13 +1,21 @@
 //! The real modules plugged into the TUI's ports: the calibration store and, as they land, the
 //! simulator, the strip tracker and the session log.
 
+use super::event::{Event, SourceStatus};
+use super::ports::{OperatorTask, Recorder, Simulator};
 use super::ports::{
     Orientation, Pattern, PlanForm, Progress, Reading, Segmentation, SurveyLive, TargetRow,
 };
 use super::theme::Theme;
 use super::widgets::map::{MapWidget, NEG_RAMP, POS_RAMP, SCALE};
 use crate::calib::Calibration;
+use crate::io::session::{EventKind, Session, SessionMeta};
+use crate::io::source::{SourceEvent, SourceHandle, SourceOptions, SourceSpec};
+use crate::io::store::DataDir;
+use crate::profile::SensorProfile;
 use crate::sample::{Marker, Sample};
+use crate::sim::live::{Activity, LiveConfig, LiveSim};
+use crate::sim::motion::WalkPlan;
 use crate::survey;
 use crate::survey::grid::{Grid, grid_points};
 use crate::survey::live::{StripEvent, StripTracker};
@@ -20,74 +28,193 @@ use ratatui::layout::Rect;
 use ratatui::widgets::Widget;
 use std::path::{Path, PathBuf};
 
-/// Saves an accepted calibration under `data_dir/calibrations/`, atomically, never over an
-/// earlier one (every calibration is kept; the newest is the one in use).
+/// Saves an accepted calibration in the profiles store (`calibrations/SERIAL/STAMP.toml`),
+/// atomically and never over an earlier one: every calibration is kept, the newest is used.
 pub fn save_calibration(data_dir: &Path, cal: &Calibration) -> Result<PathBuf, String> {
-    let dir = data_dir.join("calibrations");
-    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let who = if cal.sensor_serial.trim().is_empty() {
-        file_safe(&cal.sensor_model)
-    } else {
-        file_safe(&cal.sensor_serial)
-    };
-    let stamp = file_safe(&cal.created_utc);
-    let mut path = dir.join(format!("{who}-{stamp}.toml"));
-    let mut k = 2;
-    while path.exists() {
-        path = dir.join(format!("{who}-{stamp}-{k}.toml"));
-        k += 1;
-    }
-    let text = cal
-        .to_toml_string()
-        .map_err(|e| format!("calibration to TOML: {e}"))?;
-    crate::io::atomic::write_atomic(&path, text.as_bytes())
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok(path)
+    crate::io::store::save_calibration(&DataDir::at(data_dir), cal).map_err(|e| e.to_string())
 }
 
-/// Letters, digits, '-' and '_' kept; anything else becomes '-'.
-fn file_safe(s: &str) -> String {
-    let t: String = s
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '-'
-            }
-        })
-        .collect();
-    if t.is_empty() { "sensor".into() } else { t }
+/// The simulator with its operator (`sim::live::LiveSim`), for `--source sim`.
+pub struct SimOperator {
+    sim: LiveSim,
+}
+
+impl SimOperator {
+    pub fn new(profile: &SensorProfile, seed: u64) -> SimOperator {
+        let config = LiveConfig {
+            seed,
+            ..LiveConfig::default()
+        };
+        SimOperator {
+            sim: LiveSim::new(profile, config),
+        }
+    }
+
+    /// The simulated site's buried objects (x, y) — what the map should show.
+    pub fn target_positions(&self) -> Vec<(f64, f64)> {
+        LiveConfig::default()
+            .targets
+            .iter()
+            .map(|d| (d.x_m, d.y_m))
+            .collect()
+    }
+
+    pub fn operator(&self) -> crate::sim::live::OperatorState {
+        self.sim.operator()
+    }
+
+    /// The simulator's walk for a plan of the setup form (its pace jitter, wobble and turns
+    /// kept from the simulator's own default walk).
+    fn walk_plan(&self, form: &PlanForm) -> WalkPlan {
+        WalkPlan {
+            strips: form.strips,
+            spacing_m: form.spacing_m,
+            length_m: form.length_m,
+            speed_m_s: form.pace_m_s,
+            pattern: match form.pattern {
+                Pattern::ZigZag => crate::sim::motion::Pattern::ZigZag,
+                Pattern::Parallel => crate::sim::motion::Pattern::Parallel,
+            },
+            ..self.sim.default_plan().clone()
+        }
+    }
+}
+
+impl Simulator for SimOperator {
+    fn set_task(&mut self, task: &OperatorTask) {
+        let activity = match task {
+            OperatorTask::Rest => Activity::Rest,
+            OperatorTask::Spin => Activity::Spin,
+            OperatorTask::Walk(form) => Activity::Walk(self.walk_plan(form)),
+        };
+        self.sim.set_activity(activity);
+    }
+    fn advance_to(&mut self, t_s: f64, out: &mut Vec<Sample>) {
+        self.sim.advance_to(t_s, out);
+    }
+    fn rate_hz(&self) -> f64 {
+        self.sim.rate_hz()
+    }
 }
 
 /// The simulator with its operator, for `--source sim`.
-pub fn make_simulator(
-    profile: &crate::profile::SensorProfile,
-    seed: u64,
-) -> Result<Box<dyn super::ports::Simulator>, String> {
-    let _ = (profile, seed);
-    Err("the simulator (sim::live) is not in this build yet".into())
+pub fn make_simulator(profile: &SensorProfile, seed: u64) -> Box<dyn Simulator> {
+    Box::new(SimOperator::new(profile, seed))
 }
 
-/// Opens a new session under `data_dir` for this sensor and source.
+/// The session log on `io::session::Session`.
+pub struct SessionRecorder {
+    session: Option<Session>,
+    dir: PathBuf,
+    written: u64,
+}
+
+impl SessionRecorder {
+    fn live(&mut self) -> Result<&mut Session, String> {
+        self.session
+            .as_mut()
+            .ok_or_else(|| format!("session {} is closed", self.dir.display()))
+    }
+}
+
+impl Recorder for SessionRecorder {
+    fn append(&mut self, samples: &[Sample]) -> Result<(), String> {
+        self.live()?.append(samples).map_err(|e| e.to_string())?;
+        self.written += samples.len() as u64;
+        Ok(())
+    }
+    fn event(&mut self, t_s: f64, kind: &str, detail: &str) -> Result<(), String> {
+        let (k, detail) = match EventKind::from_name(kind) {
+            Some(k) => (k, detail.to_string()),
+            None => (EventKind::Note, format!("{kind}: {detail}")),
+        };
+        self.live()?
+            .event(t_s, k, &detail)
+            .map_err(|e| e.to_string())
+    }
+    fn flush(&mut self) -> Result<(), String> {
+        self.live()?.flush().map_err(|e| e.to_string())
+    }
+    fn describe(&mut self, calibration: Option<&str>, plan: Option<toml::Table>) {
+        if let Some(s) = self.session.as_mut() {
+            if let Some(c) = calibration {
+                s.meta_mut().calibration = Some(c.to_string());
+            }
+            if plan.is_some() {
+                s.meta_mut().plan = plan;
+            }
+            if let Err(e) = s.save_meta() {
+                tracing::warn!(%e, "session.toml");
+            }
+        }
+    }
+    fn close(&mut self) -> Result<(), String> {
+        match self.session.take() {
+            Some(s) => s.close().map(|_| ()).map_err(|e| e.to_string()),
+            None => Ok(()),
+        }
+    }
+    fn path(&self) -> Option<&Path> {
+        Some(&self.dir)
+    }
+    fn samples_written(&self) -> u64 {
+        self.written
+    }
+}
+
+/// Opens a new session under `data_dir/sessions/` for this sensor and source.
 pub fn open_session(
     data_dir: &Path,
-    profile: &crate::profile::SensorProfile,
+    sensor: &str,
+    profile: &SensorProfile,
+    serial: &str,
     source: &str,
-) -> Result<Box<dyn super::ports::Recorder>, String> {
-    let _ = (data_dir, profile, source);
-    Err("the session log (io::session) is not in this build yet".into())
+    calibration: Option<&Path>,
+) -> Result<Box<dyn Recorder>, String> {
+    let created = crate::io::clock::utc_now_rfc3339();
+    let dir = DataDir::at(data_dir).new_session_dir(&created);
+    let meta = SessionMeta {
+        created_utc: created,
+        sensor: sensor.to_string(),
+        sensor_model: profile.model.clone(),
+        sensor_serial: serial.to_string(),
+        calibration: calibration.map(|p| p.display().to_string()),
+        source: source.to_string(),
+        rate_hz: profile.default_rate_hz,
+        ..SessionMeta::default()
+    };
+    let session = Session::create(&dir, meta).map_err(|e| e.to_string())?;
+    Ok(Box::new(SessionRecorder {
+        session: Some(session),
+        dir,
+        written: 0,
+    }))
 }
 
-/// Starts an outside source (serial, tcp, file, stdin); its events arrive on the channel.
+/// An outside source (serial, tcp, file, stdin) on `io::source`.
 pub fn spawn_source(
     spec: &str,
-    profile: &crate::profile::SensorProfile,
-) -> Result<tokio::sync::mpsc::Receiver<super::event::Event>, String> {
-    let _ = profile;
-    Err(format!(
-        "source '{spec}': outside sources (io::source) are not in this build yet"
-    ))
+    profile: &SensorProfile,
+) -> Result<(tokio::sync::mpsc::Receiver<SourceEvent>, SourceHandle), String> {
+    let spec = SourceSpec::parse(spec).map_err(|e| e.to_string())?;
+    crate::io::source::spawn_source(spec, profile, SourceOptions::default())
+        .map_err(|e| e.to_string())
+}
+
+/// An io source event as the app's event.
+pub fn source_event(e: SourceEvent) -> Event {
+    match e {
+        SourceEvent::Samples(s) => Event::Samples(s),
+        SourceEvent::Status(st) => Event::Status(SourceStatus {
+            rate_hz: (st.rate_hz > 0.0).then_some(st.rate_hz),
+            parse_errors: st.parse_errors(),
+            drops: st.dropped,
+            saturated: st.saturated,
+        }),
+        SourceEvent::Lost(why) => Event::SourceLost(why),
+        SourceEvent::Back => Event::SourceBack,
+        SourceEvent::Ended => Event::SourceEnded,
+    }
 }
 
 /// The survey plan of the setup form (checked by `survey::plan::Plan::validate`).

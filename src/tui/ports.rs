@@ -82,6 +82,14 @@ pub trait Recorder {
     /// `source-lost`, `source-back`, `note`), `detail` free text.
     fn event(&mut self, t_s: f64, kind: &str, detail: &str) -> Result<(), String>;
     fn flush(&mut self) -> Result<(), String>;
+    /// Notes the calibration in use and the survey plan in the session's description.
+    fn describe(&mut self, calibration: Option<&str>, plan: Option<toml::Table>) {
+        let _ = (calibration, plan);
+    }
+    /// Flushes and closes for good (later calls fail).
+    fn close(&mut self) -> Result<(), String> {
+        self.flush()
+    }
     /// The session directory, once there is one.
     fn path(&self) -> Option<&Path>;
     fn samples_written(&self) -> u64;

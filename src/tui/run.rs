@@ -20,8 +20,12 @@ pub enum Feed {
         sim: Box<dyn Simulator>,
         speed_up: f64,
     },
-    /// An outside source whose events arrive on a channel.
-    Channel(mpsc::Receiver<Event>),
+    /// An outside source (`io::source`): its events arrive on a channel; dropping the handle
+    /// stops it.
+    Source {
+        rx: mpsc::Receiver<crate::io::source::SourceEvent>,
+        handle: crate::io::source::SourceHandle,
+    },
 }
 
 /// Reads keys and resizes on a blocking thread and forwards them; ends when the loop is gone.
@@ -87,9 +91,9 @@ async fn event_loop(
     let mut int = signal(SignalKind::interrupt())?;
     let mut ticker = tokio::time::interval(FRAME);
     ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
-    let (mut sim, mut source) = match feed {
-        Feed::Sim { sim, speed_up } => (Some((sim, speed_up)), None),
-        Feed::Channel(rx) => (None, Some(rx)),
+    let (mut sim, mut source, _handle) = match feed {
+        Feed::Sim { sim, speed_up } => (Some((sim, speed_up)), None, None),
+        Feed::Source { rx, handle } => (None, Some(rx), Some(handle)),
     };
     let mut task = OperatorTask::Rest;
     if let Some((s, _)) = sim.as_mut() {
@@ -106,7 +110,7 @@ async fn event_loop(
                     Some(rx) => rx.recv().await,
                     None => std::future::pending().await,
                 }
-            } => apply(&mut app, ev.into(), now_s()),
+            } => apply(&mut app, super::plug::source_event(ev).into(), now_s()),
             _ = hup.recv() => apply(&mut app, Msg::Shutdown("sighup"), now_s()),
             _ = term.recv() => apply(&mut app, Msg::Shutdown("sigterm"), now_s()),
             _ = int.recv() => apply(&mut app, Msg::Shutdown("sigint"), now_s()),
@@ -129,8 +133,8 @@ async fn event_loop(
             }
         }
     }
-    if let Err(e) = app.recorder.flush() {
-        tracing::error!(%e, "final flush");
+    if let Err(e) = app.recorder.close() {
+        tracing::error!(%e, "closing the session");
     }
     tracing::info!(samples = app.link.samples_total, "tui stopped");
     Ok(())
