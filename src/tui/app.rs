@@ -6,8 +6,8 @@
 use super::event::{Event, SourceStatus};
 use super::keys::{self, Action};
 use super::ports::{
-    NoRecorder, OperatorTask, Pattern, PlanForm, Progress, Recorder, Segmentation, SurveyFactory,
-    SurveyLive,
+    NoRecorder, OperatorTask, Pattern, PlanForm, Progress, Recorder, Segmentation, StripChange,
+    SurveyFactory, SurveyLive,
 };
 use super::stats::{RateMeter, Trace};
 use super::theme::Theme;
@@ -63,8 +63,8 @@ pub const STABLE_RESIDUAL_FLOOR_NT: f64 = 0.05;
 pub const REFIT_EVERY_S: f64 = 1.0;
 /// Map re-grid period during the walk, s.
 pub const REGRID_EVERY_S: f64 = 1.0;
-/// Time of one 180° turn between scan and idle, s (for the expected duration only).
-pub const TURN_S: f64 = 2.0;
+/// Time of one 180° turn between scan and idle, s (for the expected duration and the pace).
+pub const TURN_S: f64 = 1.5;
 
 /// What the app is started with.
 pub struct Config {
@@ -508,9 +508,9 @@ fn on_samples(app: &mut App, batch: &[Sample]) {
         }
         Step::Walk => {
             if let Some(survey) = app.walk.survey.as_mut() {
-                survey.push(batch);
-                let before = std::mem::replace(&mut app.walk.progress, survey.progress());
-                log_strip_changes(app, &before);
+                let changes = survey.push(batch);
+                app.walk.progress = survey.progress();
+                log_strip_changes(app, &changes);
             }
             if let Some(cal) = &app.calibration {
                 let c = cal.correction();
@@ -523,14 +523,16 @@ fn on_samples(app: &mut App, batch: &[Sample]) {
     }
 }
 
-/// strip-start and strip-end events from what the tracker reports.
-fn log_strip_changes(app: &mut App, before: &Progress) {
-    let after = app.walk.progress.clone();
-    if after.strips_done > before.strips_done {
-        app.log_event("strip-end", &after.strips_done.to_string());
-    }
-    if after.strip_started_t.is_some() && after.strip_started_t != before.strip_started_t {
-        app.log_event("strip-start", &(after.strips_done + 1).to_string());
+/// strip-start and strip-end events, at the times the tracker found them.
+fn log_strip_changes(app: &mut App, changes: &[StripChange]) {
+    for c in changes {
+        let (kind, strip, t) = match *c {
+            StripChange::Started { strip, t_s } => ("strip-start", strip, t_s),
+            StripChange::Finished { strip, t_s } => ("strip-end", strip, t_s),
+        };
+        if let Err(e) = app.recorder.event(t, kind, &strip.to_string()) {
+            app.record_error = Some(e);
+        }
     }
 }
 
@@ -842,7 +844,9 @@ fn walk_action(app: &mut App, action: Action, now: f64) {
             let t = app.event_t();
             app.walk.marks += 1;
             if let Some(s) = app.walk.survey.as_mut() {
-                s.mark(t);
+                let changes = s.mark(t);
+                app.walk.progress = s.progress();
+                log_strip_changes(app, &changes);
             }
             let n = app.walk.marks.to_string();
             app.log_event("marker", &n);
@@ -875,6 +879,8 @@ fn walk_action(app: &mut App, action: Action, now: f64) {
                 app.log_event("note", &format!("survey end, {done} strips"));
                 app.map.target_index = None;
                 app.go(Step::Map);
+                // Start with the cursor on the strongest target.
+                map_action(app, Action::NextTarget);
             } else {
                 app.notice = Some("Nothing to map".into());
             }
@@ -898,7 +904,6 @@ fn map_action(app: &mut App, action: Action) {
             };
             let targets = survey.targets();
             if targets.is_empty() {
-                app.notice = Some("No targets above the noise".into());
                 return;
             }
             let i = app.map.target_index.map_or(0, |i| (i + 1) % targets.len());

@@ -4,7 +4,8 @@
 use super::event::{Event, SourceStatus};
 use super::ports::{OperatorTask, Recorder, Simulator};
 use super::ports::{
-    Orientation, Pattern, PlanForm, Progress, Reading, Segmentation, SurveyLive, TargetRow,
+    Orientation, Pattern, PlanForm, Progress, Reading, Segmentation, StripChange, SurveyLive,
+    TargetRow,
 };
 use super::theme::Theme;
 use super::widgets::map::{MapWidget, NEG_RAMP, POS_RAMP, SCALE};
@@ -41,10 +42,16 @@ pub struct SimOperator {
 
 impl SimOperator {
     pub fn new(profile: &SensorProfile, seed: u64) -> SimOperator {
-        let config = LiveConfig {
-            seed,
-            ..LiveConfig::default()
-        };
+        Self::with_config(
+            profile,
+            LiveConfig {
+                seed,
+                ..LiveConfig::default()
+            },
+        )
+    }
+
+    pub fn with_config(profile: &SensorProfile, config: LiveConfig) -> SimOperator {
         SimOperator {
             sim: LiveSim::new(profile, config),
         }
@@ -52,8 +59,9 @@ impl SimOperator {
 
     /// The simulated site's buried objects (x, y) — what the map should show.
     pub fn target_positions(&self) -> Vec<(f64, f64)> {
-        LiveConfig::default()
-            .targets
+        self.sim
+            .field()
+            .dipoles
             .iter()
             .map(|d| (d.x_m, d.y_m))
             .collect()
@@ -306,6 +314,29 @@ impl LiveSurvey {
         out
     }
 
+    /// The tracker's events in walk order (undone strips do not count).
+    fn changes(&mut self, events: Vec<StripEvent>) -> Vec<StripChange> {
+        events
+            .into_iter()
+            .map(|ev| match ev {
+                StripEvent::Started { index, t } => {
+                    self.strip_started_t = Some(t);
+                    StripChange::Started {
+                        strip: self.plan_index(index) + 1,
+                        t_s: t,
+                    }
+                }
+                StripEvent::Finished { index, t_end } => {
+                    self.strip_started_t = None;
+                    StripChange::Finished {
+                        strip: self.plan_index(index) + 1,
+                        t_s: t_end,
+                    }
+                }
+            })
+            .collect()
+    }
+
     fn regrid(&mut self) {
         let pts = self.points();
         if pts.is_empty() {
@@ -342,18 +373,14 @@ impl LiveSurvey {
 }
 
 impl SurveyLive for LiveSurvey {
-    fn push(&mut self, batch: &[Sample]) {
-        for ev in self.tracker.push(batch) {
-            match ev {
-                StripEvent::Started { t, .. } => self.strip_started_t = Some(t),
-                StripEvent::Finished { .. } => self.strip_started_t = None,
-            }
-        }
+    fn push(&mut self, batch: &[Sample]) -> Vec<StripChange> {
+        let events = self.tracker.push(batch);
+        self.changes(events)
     }
 
-    fn mark(&mut self, t_s: f64) {
+    fn mark(&mut self, t_s: f64) -> Vec<StripChange> {
         if self.options.segment != SegmentMethod::Markers {
-            return;
+            return Vec::new();
         }
         let label = if self.markers_open {
             "strip_end"
@@ -366,12 +393,8 @@ impl SurveyLive for LiveSurvey {
             index: self.tracker.samples_seen(),
             label: label.into(),
         };
-        for ev in self.tracker.push_marker(&marker) {
-            match ev {
-                StripEvent::Started { t, .. } => self.strip_started_t = Some(t),
-                StripEvent::Finished { .. } => self.strip_started_t = None,
-            }
-        }
+        let events = self.tracker.push_marker(&marker);
+        self.changes(events)
     }
 
     fn undo_last_strip(&mut self) -> bool {
@@ -459,8 +482,8 @@ impl SurveyLive for LiveSurvey {
         let clip = widget.scale_nt();
         let m_per_col = widget.metres_per_column(map_area.width, map_area.height);
         widget.render(map_area, buf);
-        let width_m = g.nx as f64 * g.cell_m;
-        let bar_m = crate::io::export::scale_bar_m(width_m);
+        let shown_m = m_per_col * map_area.width as f64;
+        let bar_m = crate::io::export::scale_bar_m(shown_m.min(g.nx as f64 * g.cell_m * 2.0));
         let cols = (bar_m / m_per_col).round().max(1.0) as usize;
         let ramp: String = if theme.color {
             " ".repeat(SCALE.len())

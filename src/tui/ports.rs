@@ -152,11 +152,19 @@ pub struct Reading {
     pub value_nt: Option<f64>,
 }
 
+/// A strip began or ended (1-based walk-order number, sensor time).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StripChange {
+    Started { strip: usize, t_s: f64 },
+    Finished { strip: usize, t_s: f64 },
+}
+
 /// The live survey: segmentation, positions, gridding and targets, behind one face.
 pub trait SurveyLive {
-    /// Raw samples in arrival order (the adapter applies the calibration it was made with).
-    fn push(&mut self, batch: &[Sample]);
-    fn mark(&mut self, t_s: f64);
+    /// Raw samples in arrival order (the adapter applies the calibration it was made with);
+    /// returns the strips that began or ended.
+    fn push(&mut self, batch: &[Sample]) -> Vec<StripChange>;
+    fn mark(&mut self, t_s: f64) -> Vec<StripChange>;
     /// Drops the last strip; false when there is none.
     fn undo_last_strip(&mut self) -> bool;
     fn progress(&self) -> Progress;

@@ -13,14 +13,14 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         lines(area, buf, vec![Line::from(" No survey to map.")]);
         return;
     };
-    let list_w = 34.min(area.width / 3);
+    let list_w = 30.min(area.width / 3);
     let map_area = Rect::new(area.x, area.y, area.width - list_w - 1, area.height - 2);
     survey.draw_map(map_area, buf, Some(app.map.cursor), t);
 
     let targets = survey.targets();
     let mut l = vec![
         Line::styled(format!("Targets ({})", targets.len()), t.title()),
-        Line::styled("   x m    y m     nT  depth", t.dim()),
+        Line::styled("    x m   y m    nT depth", t.dim()),
     ];
     for (i, tg) in targets.iter().enumerate() {
         let style = if app.map.target_index == Some(i) {
@@ -30,12 +30,12 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         };
         l.push(Line::styled(
             format!(
-                "{:>2} {:>5.1} {:>6.1} {:>6} {}",
+                "{:>2}{:>6.1}{:>6.1}{:>6} {}",
                 i + 1,
                 tg.x_m,
                 tg.y_m,
                 grouped(tg.amplitude_nt, 0),
-                tg.depth_m.map_or("  --".into(), |d| format!("{d:>4.1}m"))
+                tg.depth_m.map_or("  --".into(), |d| format!("{d:.1}m"))
             ),
             style,
         ));

@@ -73,7 +73,17 @@ fn behind_schedule_s(app: &App) -> Option<f64> {
     let start = app.walk.started_t?;
     let now = app.last_t?;
     let plan = &app.setup;
+    if app.walk.progress.strips_done >= plan.strips as usize {
+        return None;
+    }
     let strip_s = plan.length_m / plan.pace_m_s;
+    // Between strips: a turn to idle, the step across, a turn back to scan (and for a parallel
+    // pattern the walk back), as `survey::plan::Plan::expected_duration_s` counts it.
+    let back_s = match plan.pattern {
+        Pattern::ZigZag => 0.0,
+        Pattern::Parallel => strip_s,
+    };
+    let gap_s = 2.0 * TURN_S + plan.spacing_m / plan.pace_m_s + back_s;
     let done = app.walk.progress.strips_done as f64;
     let in_strip = match (
         app.walk.progress.orientation,
@@ -82,7 +92,7 @@ fn behind_schedule_s(app: &App) -> Option<f64> {
         (Orientation::Scan, Some(s)) => (now - s).min(strip_s),
         _ => 0.0,
     };
-    let expected_now = done * (strip_s + TURN_S) + in_strip;
+    let expected_now = done * (strip_s + gap_s) + in_strip;
     Some((now - start) - expected_now)
 }
 
@@ -121,14 +131,15 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         Orientation::Unknown => Span::styled("not yet known", t.dim()),
     };
     let pos = position_m(app);
+    let bw = if area.width < 100 { 10 } else { 18 };
     let pace_bar = match (progress.orientation, pos) {
         (Orientation::Scan, Some(m)) => format!(
             "{} {:>4.1}/{:.0} m",
-            bar(m / app.setup.length_m, 18),
+            bar(m / app.setup.length_m, bw),
             m,
             app.setup.length_m
         ),
-        _ => format!("{} turning", bar(0.0, 18)),
+        _ => format!("{} turning", bar(0.0, bw)),
     };
     let schedule = match behind_schedule_s(app) {
         Some(s) if s > 3.0 => Span::styled(format!("behind plan by {}", mmss(s)), t.warn()),

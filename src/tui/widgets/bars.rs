@@ -117,7 +117,7 @@ pub fn help_overlay(app: &App, area: Rect, buf: &mut Buffer) {
 
 pub fn quit_overlay(app: &App, area: Rect, buf: &mut Buffer) {
     let t = app.cfg.theme;
-    let r = centered(area, 52, 6);
+    let r = centered(area, 44, 5);
     Clear.render(r, buf);
     Paragraph::new(vec![
         Line::styled("Quit fluxmap?", t.prompt()),

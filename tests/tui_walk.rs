@@ -1,0 +1,287 @@
+//! The whole field day in-process, on the simulator: warm-up skipped, spin to ≥ 90 %, accept,
+//! the default plan walked by the simulated operator, the map with the simulated targets.
+//! Keys and time are injected; the simulator is advanced by the test's clock (no sleeps).
+
+mod tui_support;
+
+use crossterm::event::KeyCode;
+use fluxmap::io::profiles::shipped;
+use fluxmap::sim::live::LiveConfig;
+use fluxmap::tui::app::{App, Config, Step};
+use fluxmap::tui::event::Event;
+use fluxmap::tui::plug::SimOperator;
+use fluxmap::tui::ports::{OperatorTask, Simulator};
+use tui_support::*;
+
+const RATE_HZ: f64 = 500.0;
+const FRAME_S: f64 = 0.05;
+
+/// The app and the simulated sensor, advanced together as the run loop does.
+struct Day {
+    app: App,
+    sim: SimOperator,
+    task: OperatorTask,
+    now: f64,
+    log: std::rc::Rc<std::cell::RefCell<Log>>,
+    /// Everything the simulator produced.
+    produced: usize,
+    /// Samples held back while the source is "lost" (delivered when it is back).
+    held: Vec<fluxmap::Sample>,
+    lost: bool,
+}
+
+impl Day {
+    fn new(data_dir: &std::path::Path) -> Day {
+        let profile = shipped("mag649").unwrap();
+        let sim = SimOperator::with_config(
+            &profile,
+            LiveConfig {
+                seed: 7,
+                rate_hz: Some(RATE_HZ),
+                ..LiveConfig::default()
+            },
+        );
+        let cfg = Config::new(profile, data_dir.to_path_buf());
+        let (rec, log) = MemoryRecorder::new();
+        Day {
+            app: App::new(cfg, Box::new(rec)),
+            sim,
+            task: OperatorTask::Rest,
+            now: 0.0,
+            log,
+            produced: 0,
+            held: Vec::new(),
+            lost: false,
+        }
+    }
+
+    /// One frame: the operator told what the screen asks, the sim advanced, a tick.
+    fn frame(&mut self) {
+        let wanted = self.app.operator_task();
+        if wanted != self.task {
+            self.task = wanted;
+            self.sim.set_task(&self.task);
+        }
+        self.now += FRAME_S;
+        let mut batch = Vec::new();
+        self.sim.advance_to(self.now, &mut batch);
+        self.produced += batch.len();
+        if self.lost {
+            self.held.extend(batch);
+        } else {
+            samples(&mut self.app, batch, self.now);
+        }
+        tick(&mut self.app, self.now);
+    }
+
+    fn run_until(&mut self, max_s: f64, done: impl Fn(&App) -> bool) {
+        let end = self.now + max_s;
+        while !done(&self.app) {
+            assert!(
+                self.now < end,
+                "not done after {max_s} s on {:?} (survey {}): {:?}, operator {:?}",
+                self.app.step,
+                self.app.walk.survey.is_some(),
+                self.app.walk.progress,
+                self.sim.operator()
+            );
+            self.frame();
+        }
+    }
+
+    fn key(&mut self, code: KeyCode) {
+        key(&mut self.app, code, self.now);
+    }
+
+    /// A person reads the screen before the next key: a few seconds pass.
+    fn read(&mut self, seconds: f64) {
+        for _ in 0..(seconds / FRAME_S).round() as usize {
+            self.frame();
+        }
+    }
+}
+
+#[test]
+fn a_field_day_on_the_simulator() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut d = Day::new(dir.path());
+    d.run_until(5.0, |a| a.last_t.is_some_and(|t| t > 3.0));
+    d.app.size = (120, 40);
+    d.key(KeyCode::Char('s'));
+    assert_eq!(d.app.step, Step::Spin);
+    d.run_until(400.0, |a| a.spin_ready());
+    d.key(KeyCode::Enter);
+    d.read(5.0);
+    assert_eq!(d.app.step, Step::Review);
+    let report = d.app.review.as_ref().unwrap().result.as_ref().expect("fit");
+    assert!(report.quality_after.ptp_nt < 0.05 * report.quality_before.ptp_nt);
+    d.key(KeyCode::Enter);
+    d.read(5.0);
+    assert_eq!(d.app.step, Step::SurveySetup);
+    let saved = d
+        .app
+        .review
+        .as_ref()
+        .unwrap()
+        .saved
+        .clone()
+        .unwrap()
+        .unwrap();
+    assert!(saved.starts_with(dir.path()) && saved.exists());
+    d.key(KeyCode::Enter);
+    assert_eq!(d.app.step, Step::Walk);
+    assert!(matches!(d.app.operator_task(), OperatorTask::Walk(_)));
+
+    d.run_until(300.0, |a| a.walk.progress.strips_done >= 6);
+    d.run_until(10.0, |a| {
+        a.walk.progress.orientation == fluxmap::tui::ports::Orientation::Scan
+    });
+    d.run_until(30.0, |a| {
+        a.walk
+            .progress
+            .strip_started_t
+            .zip(a.last_t)
+            .is_some_and(|(s, t)| t - s > 8.0)
+    });
+    insta::assert_snapshot!("walk_strip7_120x40", draw(&d.app, 120, 40));
+    insta::assert_snapshot!("walk_strip7_80x24", draw(&d.app, 80, 24));
+
+    // The source goes away mid-strip: the screen says so; what it buffered arrives when it is back.
+    d.lost = true;
+    send(
+        &mut d.app,
+        Event::SourceLost("connection reset".into()).into(),
+        d.now,
+    );
+    for _ in 0..40 {
+        d.frame();
+    }
+    let screen = draw(&d.app, 80, 24);
+    assert!(screen.contains("SOURCE LOST"), "{screen}");
+    insta::assert_snapshot!("walk_source_lost_80x24", screen);
+    d.lost = false;
+    send(&mut d.app, Event::SourceBack.into(), d.now);
+    let held = std::mem::take(&mut d.held);
+    samples(&mut d.app, held, d.now);
+
+    d.run_until(400.0, |a| a.walk.progress.strips_done >= 10);
+    for _ in 0..25 {
+        d.frame(); // the map is re-gridded once a second
+    }
+    d.key(KeyCode::Enter);
+    assert_eq!(d.app.step, Step::Map);
+    insta::assert_snapshot!("map_120x40", draw(&d.app, 120, 40));
+    insta::assert_snapshot!("map_80x24", draw(&d.app, 80, 24));
+    d.app.cfg.theme = fluxmap::tui::theme::Theme::MONO;
+    insta::assert_snapshot!("map_mono_120x40", draw(&d.app, 120, 40));
+
+    // Every simulated target is found within half a metre.
+    let survey = d.app.walk.survey.as_ref().unwrap();
+    for (x, y) in d.sim.target_positions() {
+        let nearest = survey
+            .targets()
+            .iter()
+            .map(|t| ((t.x_m - x).powi(2) + (t.y_m - y).powi(2)).sqrt())
+            .fold(f64::INFINITY, f64::min);
+        assert!(nearest < 0.5, "target at ({x}, {y}) missed by {nearest} m");
+    }
+    // The cursor reads the map.
+    let (c, r) = d.app.map.cursor;
+    assert!(survey.reading(c, r).and_then(|rd| rd.value_nt).is_some());
+
+    // Export: grid, targets, PNG into the data dir (no session dir with a memory log).
+    d.key(KeyCode::Enter);
+    let files = d.app.map.exported.clone().unwrap().expect("export");
+    assert_eq!(files.len(), 3);
+    for f in &files {
+        assert!(std::fs::metadata(f).unwrap().len() > 0, "{}", f.display());
+    }
+
+    // Nothing was lost: every sample the simulator made is in the session log, in order.
+    let log = d.log.borrow();
+    assert_eq!(log.samples.len(), d.produced);
+    assert!(log.samples.windows(2).all(|w| w[0].t < w[1].t));
+    let kinds: Vec<&str> = log.events.iter().map(|e| e.1.as_str()).collect();
+    for k in [
+        "warm-up",
+        "spin-start",
+        "spin-stop",
+        "calibration-accepted",
+        "strip-start",
+        "strip-end",
+        "source-lost",
+        "source-back",
+    ] {
+        assert!(kinds.contains(&k), "no {k} event in {kinds:?}");
+    }
+    assert_eq!(
+        kinds.iter().filter(|k| **k == "strip-end").count(),
+        10,
+        "{:?}",
+        log.events
+    );
+}
+
+#[test]
+fn undo_drops_the_last_strip() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut d = Day::new(dir.path());
+    d.app.calibration =
+        Some(fluxmap::calib::Calibration::from_toml_str(IDENTITY, "identity").unwrap());
+    d.frame();
+    d.key(KeyCode::Char('s'));
+    assert_eq!(d.app.step, Step::SurveySetup);
+    d.key(KeyCode::Enter);
+    d.run_until(200.0, |a| a.walk.progress.strips_done >= 2);
+    d.key(KeyCode::Char('u'));
+    assert_eq!(d.app.walk.progress.strips_done, 1);
+    assert!(
+        d.app
+            .notice
+            .as_deref()
+            .unwrap_or("")
+            .contains("strip 2 again")
+    );
+    let screen = draw(&d.app, 80, 24);
+    assert!(screen.contains("Strips 1/10"), "{screen}");
+    assert!(
+        d.log
+            .borrow()
+            .events
+            .iter()
+            .any(|e| e.2.contains("strip 2 undone"))
+    );
+}
+
+const IDENTITY: &str = r#"
+sensor_model = "Bartington Mag-649"
+created_utc = "2026-12-13T07:00:00Z"
+method = "identity"
+normalize = "rms"
+matrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+offset_nt = [0.0, 0.0, 0.0]
+field_nt = 45000.0
+samples_used = 0
+samples_left_out = 0
+coverage_pct = 0.0
+condition_number = 1.0
+fluxmap_version = "test"
+[quality_before]
+mean_nt = 0.0
+ptp_nt = 0.0
+variance_nt2 = 0.0
+std_nt = 0.0
+window_s = 0.0
+ptp_avg_nt = 0.0
+variance_avg_nt2 = 0.0
+std_avg_nt = 0.0
+[quality_after]
+mean_nt = 0.0
+ptp_nt = 0.0
+variance_nt2 = 0.0
+std_nt = 0.0
+window_s = 0.0
+ptp_avg_nt = 0.0
+variance_avg_nt2 = 0.0
+std_avg_nt = 0.0
+"#;
