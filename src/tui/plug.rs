@@ -61,7 +61,7 @@ impl SimOperator {
     pub fn target_positions(&self) -> Vec<(f64, f64)> {
         self.sim
             .field()
-            .dipoles
+            .dipoles()
             .iter()
             .map(|d| (d.x_m, d.y_m))
             .collect()
