@@ -446,3 +446,155 @@ fn the_real_spin_calibrates_at_least_ten_times_tighter() {
     ]);
     assert!(o.status.success(), "{}", text(&o));
 }
+
+#[test]
+fn field_from_the_world_magnetic_model_and_other_normalisations() {
+    let d = tmp();
+    let spin = p(&d, "spin.csv");
+    write_spin(&spin, 3000, None);
+    let cal = p(&d, "cal.toml");
+    let c = cal.to_str().unwrap();
+    let s = spin.to_str().unwrap();
+    let o = run(&[
+        "calibrate",
+        s,
+        "--sensor",
+        "mag649",
+        "-o",
+        c,
+        "--lat",
+        "31.77",
+        "--lon",
+        "35.21",
+        "--date",
+        "2026-12-13",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let f = v["field_nt"].as_f64().unwrap();
+    assert!(
+        (44_000.0..46_500.0).contains(&f) && v["normalize"] == "field",
+        "{v}"
+    );
+    let o = run(&[
+        "calibrate",
+        s,
+        "--sensor",
+        "mag649",
+        "-o",
+        c,
+        "--normalize",
+        "volume",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["normalize"], "volume");
+    let o = run(&[
+        "calibrate",
+        s,
+        "--sensor",
+        "mag649",
+        "-o",
+        c,
+        "--lat",
+        "31.77",
+        "--lon",
+        "35.21",
+        "--date",
+        "2026-14-01",
+    ]);
+    assert!(
+        !o.status.success() && text(&o).contains("month 14"),
+        "{}",
+        text(&o)
+    );
+    let o = run(&[
+        "calibrate",
+        s,
+        "--sensor",
+        "mag649",
+        "-o",
+        c,
+        "--field",
+        "-5",
+    ]);
+    assert!(
+        !o.status.success() && text(&o).contains("--field"),
+        "{}",
+        text(&o)
+    );
+    let o = run(&[
+        "calibrate",
+        s,
+        "--sensor",
+        "mag649",
+        "-o",
+        c,
+        "--window",
+        "-1",
+    ]);
+    assert!(
+        !o.status.success() && text(&o).contains("--window"),
+        "{}",
+        text(&o)
+    );
+}
+
+#[test]
+fn labview_files_and_other_units_calibrate() {
+    let d = tmp();
+    let csv = p(&d, "spin.csv");
+    write_spin(&csv, 3000, None);
+    // The same spin as a LabVIEW text file in microtesla.
+    let body = std::fs::read_to_string(&csv).unwrap();
+    let mut lvm = String::from(
+        "LabVIEW Measurement\t\nSeparator\tTab\nDecimal_Separator\t.\n***End_of_Header***\t\n\nChannels\t3\n***End_of_Header***\t\nX_Value\tBx\tBy\tBz\tComment\n",
+    );
+    for line in body.lines().skip(1) {
+        let f: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
+        lvm.push_str(&format!(
+            "{}\t{}\t{}\t{}\n",
+            f[0],
+            f[1] / 1000.0,
+            f[2] / 1000.0,
+            f[3] / 1000.0
+        ));
+    }
+    let lvm_path = p(&d, "spin.lvm");
+    std::fs::write(&lvm_path, lvm).unwrap();
+    let cal = p(&d, "cal.toml");
+    let o = run(&[
+        "calibrate",
+        lvm_path.to_str().unwrap(),
+        "--sensor",
+        "generic",
+        "--units",
+        "uT",
+        "-o",
+        cal.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(
+        (v["field_nt"].as_f64().unwrap() / 45_000.0 - 1.0).abs() < 0.01,
+        "{v}"
+    );
+    assert!(v["quality_after"]["ptp_nt"].as_f64().unwrap() < 0.05);
+    let o = run(&[
+        "calibrate",
+        lvm_path.to_str().unwrap(),
+        "--sensor",
+        "generic",
+        "--units",
+        "furlong",
+        "-o",
+        cal.to_str().unwrap(),
+    ]);
+    assert!(
+        !o.status.success() && text(&o).contains("furlong"),
+        "{}",
+        text(&o)
+    );
+}

@@ -19,7 +19,7 @@ pub struct Args {
     #[arg(short, long, value_name = "OUT.csv")]
     pub output: PathBuf,
     /// Also write `total_avg`, the centred moving average of |B| over this window, s.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub window: Option<f64>,
     /// Sensor profile for units and rate of the input (default: generic).
     #[arg(long, default_value = "generic", value_name = "NAME|PATH")]

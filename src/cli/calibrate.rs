@@ -34,7 +34,7 @@ pub struct Args {
     #[command(flatten)]
     pub input: InputArgs,
     /// Expected field strength, nT (implies --normalize field).
-    #[arg(long, value_name = "NT", conflicts_with_all = ["lat", "lon", "date"])]
+    #[arg(long, value_name = "NT", conflicts_with_all = ["lat", "lon", "date"], allow_negative_numbers = true)]
     pub field: Option<f64>,
     /// Latitude for the World Magnetic Model, degrees north.
     #[arg(long, requires_all = ["lon", "date"], allow_negative_numbers = true)]
@@ -49,7 +49,12 @@ pub struct Args {
     #[arg(long, value_enum)]
     pub normalize: Option<NormalizeArg>,
     /// Moving-average window for the averaged figures, s.
-    #[arg(long, default_value_t = 0.1, value_name = "S")]
+    #[arg(
+        long,
+        default_value_t = 0.1,
+        value_name = "S",
+        allow_negative_numbers = true
+    )]
     pub window: f64,
     /// The sensor's serial number, kept in the profile.
     #[arg(long, default_value = "")]

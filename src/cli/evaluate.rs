@@ -26,7 +26,12 @@ pub struct Args {
     #[command(flatten)]
     pub input: InputArgs,
     /// Moving-average window for the averaged figures, s.
-    #[arg(long, default_value_t = 0.1, value_name = "S")]
+    #[arg(
+        long,
+        default_value_t = 0.1,
+        value_name = "S",
+        allow_negative_numbers = true
+    )]
     pub window: f64,
     /// Print JSON.
     #[arg(long)]
