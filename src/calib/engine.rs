@@ -211,18 +211,131 @@ const MAX_REFINE_POINTS: usize = 200_000;
 const OUTLIER_SIGMAS: f64 = 8.0;
 
 /// Fits a calibration to one recording (or several united into one slice).
+///
+/// The stages: keep the finite readings and refuse hopeless geometry; a first algebraic fit;
+/// screen the dynamics (smear prior, derivatives, too-fast readings); fit and refine, once more
+/// without outliers; normalise the radius; check coverage; measure quality.
 pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibReport, CalibError> {
     let total = samples.len();
+    let mut left_out = Vec::new();
+    let finite = finite_samples(samples, options, &mut left_out)?;
+    let times: Vec<f64> = finite.iter().map(|s| s.t).collect();
+    let dt_s = median_spacing_s(&times);
+
+    let first = fit_with_coverage_check(&finite, options)?;
+    let rough_field_nt = rms_radius_nt(&finite, first.centre_nt);
+    let screen = screen_dynamics(
+        &finite,
+        dt_s,
+        &first,
+        rough_field_nt,
+        options,
+        &mut left_out,
+    )?;
+
+    let mut used: Vec<Sample> = Vec::new();
+    let mut used_dd: Vec<[f64; 3]> = Vec::new();
+    let all_kept = screen.keep.iter().all(|&k| k);
+    if !all_kept {
+        used = select(&finite, &screen.keep);
+    }
+    if screen.use_dynamics {
+        used_dd = select_opt(&screen.second, &screen.keep);
+    }
+    let fit = {
+        let view: &[Sample] = if all_kept { &finite } else { &used };
+        let start = if all_kept {
+            first
+        } else {
+            fit_with_coverage_check(view, options)?
+        };
+        fit_and_refine(view, &used_dd, start, &screen, options)?
+    };
+    if let Some(inlier) = &fit.inliers {
+        let view: &[Sample] = if all_kept { &finite } else { &used };
+        used = select(view, inlier);
+        if screen.use_dynamics {
+            used_dd = select(&used_dd, inlier);
+        }
+        push_left_out(
+            &mut left_out,
+            LeftOutReason::Outlier,
+            inlier.iter().filter(|k| !**k).count(),
+        );
+    }
+    let used: &[Sample] = if all_kept && fit.inliers.is_none() {
+        &finite
+    } else {
+        &used
+    };
+    if used.len() < options.min_samples {
+        return Err(CalibError::TooFewSamples {
+            got: used.len(),
+            need: options.min_samples,
+        });
+    }
+
+    let (field_nt, correction) = normalised(&fit.unit, used, options.normalize)?;
+    let coverage = coverage_of(used, &correction);
+    if coverage.fraction() < options.min_coverage {
+        return Err(CalibError::TooLittleCoverage {
+            coverage_pct: 100.0 * coverage.fraction(),
+            need_pct: 100.0 * options.min_coverage,
+        });
+    }
+    let used_times: Vec<f64> = if used.len() == times.len() {
+        times
+    } else {
+        used.iter().map(|s| s.t).collect()
+    };
+    let assessed = assess(
+        used,
+        &used_times,
+        &used_dd,
+        &correction,
+        field_nt,
+        fit.smear_s2,
+        options.window_s,
+    );
+
+    let mut report = CalibReport {
+        correction,
+        field_nt,
+        normalize: options.normalize,
+        method: fit.method,
+        smear_s2: fit.smear_s2,
+        samples_total: total,
+        samples_used: used.len(),
+        left_out,
+        quality_before: assessed.before,
+        quality_after: assessed.after,
+        quality_compensated: assessed.compensated,
+        coverage,
+        condition_number: fit.ellipsoid.condition_number,
+        residual_histogram: assessed.residuals,
+        median_rate_deg_s: screen.median_rate_deg_s,
+        warnings: Vec::new(),
+    };
+    report.warnings = warnings_for(&report, rough_field_nt);
+    Ok(report)
+}
+
+/// The finite readings (borrowed when all are), counted into `left_out`; refuses empty, short,
+/// static and planar data.
+fn finite_samples<'a>(
+    samples: &'a [Sample],
+    options: &CalibOptions,
+    left_out: &mut Vec<LeftOut>,
+) -> Result<std::borrow::Cow<'a, [Sample]>, CalibError> {
     let finite: std::borrow::Cow<[Sample]> = if samples.iter().all(Sample::is_finite) {
         std::borrow::Cow::Borrowed(samples)
     } else {
         std::borrow::Cow::Owned(samples.iter().copied().filter(Sample::is_finite).collect())
     };
-    let mut left_out = Vec::new();
     push_left_out(
-        &mut left_out,
+        left_out,
         LeftOutReason::NonFinite,
-        total - finite.len(),
+        samples.len() - finite.len(),
     );
     if finite.is_empty() {
         return Err(CalibError::NoFiniteValues);
@@ -234,20 +347,35 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         });
     }
     check_geometry(&finite)?;
+    Ok(finite)
+}
 
-    let times: Vec<f64> = finite.iter().map(|s| s.t).collect();
-    let dt_s = median_spacing_s(&times);
+/// What the dynamics screening found.
+struct Screening {
+    use_dynamics: bool,
+    /// The smear the profile predicts, s².
+    smear0: f64,
+    /// ḧ per finite sample (empty without dynamics).
+    second: Vec<Option<[f64; 3]>>,
+    keep: Vec<bool>,
+    median_rate_deg_s: f64,
+}
+
+/// Decides whether the smear is worth compensating, measures turn rates, and leaves out what
+/// turns too fast (or sits where the rate cannot be measured).
+fn screen_dynamics(
+    finite: &[Sample],
+    dt_s: f64,
+    first: &Ellipsoid,
+    rough_field_nt: f64,
+    options: &CalibOptions,
+    left_out: &mut Vec<LeftOut>,
+) -> Result<Screening, CalibError> {
     let rate_hz = if dt_s.is_finite() && dt_s > 0.0 {
         1.0 / dt_s
     } else {
         f64::NAN
     };
-
-    // First algebraic fit of everything: the centre and radius for what follows.
-    let first = fit_with_coverage_check(&finite, options)?;
-    let rough_field_nt = rms_radius_nt(&finite, first.centre_nt);
-
-    // Dynamics: what the filter and converter smear, and which readings turn too fast.
     let smear0 = if options.dynamics {
         smear_prior_s2(
             options.bandwidth_hz,
@@ -263,151 +391,164 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         && smear_bias_nt(smear0, 2.0 * std::f64::consts::PI, rough_field_nt)
             > NEGLIGIBLE_SMEAR_BIAS_NT;
     let half = derivative_half_window(if rate_hz.is_finite() { rate_hz } else { 1.0 });
-    let (second, rates) = if use_dynamics {
-        let d = derivatives(&finite, dt_s, half);
-        let rates = turn_rates_rad_s(&finite, &d.first, first.centre_nt);
-        (d.second, rates)
-    } else {
-        (
-            Vec::new(),
-            cheap_turn_rates_rad_s(&finite, first.centre_nt, half),
-        )
-    };
-    let median_rate_deg_s = median_finite(&rates).to_degrees();
-
-    let mut keep: Vec<bool> = vec![true; finite.len()];
-    if use_dynamics {
-        let limit = rate_for_bias_rad_s(smear0, MAX_COMPENSATED_BIAS_NT, rough_field_nt)
-            .min(MAX_HAND_RATE_RAD_S);
-        let mut too_fast = 0;
-        let mut gap = 0;
-        for (i, k) in keep.iter_mut().enumerate() {
-            if second[i].is_none() {
-                *k = false;
-                gap += 1;
-            } else if rates[i].is_nan() || rates[i] > limit {
-                *k = false;
-                too_fast += 1;
-            }
-        }
-        push_left_out(&mut left_out, LeftOutReason::TimeGap, gap);
-        if too_fast * 2 > finite.len() {
-            return Err(CalibError::TooFast {
-                left_out: too_fast,
-                total,
-            });
-        }
-        push_left_out(&mut left_out, LeftOutReason::TooFast, too_fast);
-    }
-
-    let mut used: std::borrow::Cow<[Sample]> = if keep.iter().all(|&k| k) {
-        finite.clone()
-    } else {
-        std::borrow::Cow::Owned(select(&finite, &keep))
-    };
-    let mut used_dd: Vec<[f64; 3]> = if use_dynamics {
-        select_opt(&second, &keep)
-    } else {
-        Vec::new()
-    };
-    let mut ellipsoid = if used.len() == finite.len() {
-        first
-    } else {
-        fit_with_coverage_check(&used, options)?
-    };
-    let mut method = String::from("ellipsoid-rms");
-    let mut correction_unit = ellipsoid.unit_correction();
-    let mut smear_s2 = 0.0;
-
-    if options.refine {
-        method.push_str(" + lm-refine");
-        if use_dynamics {
-            method.push_str(" + dynamics");
-        }
-        let (c, s) = refine_in_frame(&used, &used_dd, &ellipsoid, smear0, use_dynamics);
-        correction_unit = c;
-        smear_s2 = s;
-        // Outliers: spikes and passing iron, judged against the refined fit; then once more.
-        let residuals = unit_residuals(&used, &used_dd, &correction_unit, smear_s2);
-        let stride = residuals.len().div_ceil(MAX_REFINE_POINTS).max(1);
-        let thinned: Vec<f64> = residuals.iter().step_by(stride).copied().collect();
-        let sigma = 1.4826 * median_abs(&thinned);
-        let cut = OUTLIER_SIGMAS * sigma;
-        let outlier: Vec<bool> = residuals.iter().map(|r| r.abs() > cut).collect();
-        let n_out = outlier.iter().filter(|&&o| o).count();
-        if n_out > 0 && sigma > 0.0 {
-            let inlier: Vec<bool> = outlier.iter().map(|o| !o).collect();
-            used = std::borrow::Cow::Owned(select(&used, &inlier));
-            if use_dynamics {
-                used_dd = select(&used_dd, &inlier);
-            }
-            push_left_out(&mut left_out, LeftOutReason::Outlier, n_out);
-            ellipsoid = fit_with_coverage_check(&used, options)?;
-            let (c, s) = refine_in_frame(&used, &used_dd, &ellipsoid, smear_s2, use_dynamics);
-            correction_unit = c;
-            smear_s2 = s;
-        }
-    }
-    if used.len() < options.min_samples {
-        return Err(CalibError::TooFewSamples {
-            got: used.len(),
-            need: options.min_samples,
+    let mut keep = vec![true; finite.len()];
+    if !use_dynamics {
+        let rates = cheap_turn_rates_rad_s(finite, first.centre_nt, half);
+        return Ok(Screening {
+            use_dynamics,
+            smear0,
+            second: Vec::new(),
+            keep,
+            median_rate_deg_s: median_finite(&rates).to_degrees(),
         });
     }
-
-    let field_nt = match options.normalize {
-        Normalize::Rms => rms_radius_after_nt(&used, &correction_unit, &ellipsoid),
-        Normalize::Volume => {
-            // The equal-volume radius of the ellipsoid the unit correction maps to the sphere.
-            let m = super::fit::from_rows(&correction_unit.matrix);
-            m.determinant().abs().powf(-1.0 / 3.0)
+    let d = derivatives(finite, dt_s, half);
+    let rates = turn_rates_rad_s(finite, &d.first, first.centre_nt);
+    let limit = rate_for_bias_rad_s(smear0, MAX_COMPENSATED_BIAS_NT, rough_field_nt)
+        .min(MAX_HAND_RATE_RAD_S);
+    let (mut too_fast, mut gap) = (0, 0);
+    for (i, k) in keep.iter_mut().enumerate() {
+        if d.second[i].is_none() {
+            *k = false;
+            gap += 1;
+        } else if rates[i].is_nan() || rates[i] > limit {
+            *k = false;
+            too_fast += 1;
         }
+    }
+    push_left_out(left_out, LeftOutReason::TimeGap, gap);
+    if too_fast * 2 > finite.len() {
+        return Err(CalibError::TooFast {
+            left_out: too_fast,
+            total: finite.len(),
+        });
+    }
+    push_left_out(left_out, LeftOutReason::TooFast, too_fast);
+    Ok(Screening {
+        use_dynamics,
+        smear0,
+        second: d.second,
+        keep,
+        median_rate_deg_s: median_finite(&rates).to_degrees(),
+    })
+}
+
+/// The fitted correction onto the unit sphere, and how it was found.
+struct Fitted {
+    unit: Correction,
+    smear_s2: f64,
+    ellipsoid: Ellipsoid,
+    method: String,
+    /// Which of the used samples survived the outlier cut (None: all did).
+    inliers: Option<Vec<bool>>,
+}
+
+/// Refines the algebraic fit, then cuts outliers against it and fits once more without them.
+fn fit_and_refine(
+    used: &[Sample],
+    used_dd: &[[f64; 3]],
+    start: Ellipsoid,
+    screen: &Screening,
+    options: &CalibOptions,
+) -> Result<Fitted, CalibError> {
+    let mut fitted = Fitted {
+        unit: start.unit_correction(),
+        smear_s2: 0.0,
+        ellipsoid: start,
+        method: String::from("ellipsoid-rms"),
+        inliers: None,
+    };
+    if !options.refine {
+        return Ok(fitted);
+    }
+    fitted.method.push_str(" + lm-refine");
+    if screen.use_dynamics {
+        fitted.method.push_str(" + dynamics");
+    }
+    let dyn_on = screen.use_dynamics;
+    (fitted.unit, fitted.smear_s2) =
+        refine_in_frame(used, used_dd, &fitted.ellipsoid, screen.smear0, dyn_on);
+    // Outliers: spikes and passing iron, judged against the refined fit.
+    let residuals = unit_residuals(used, used_dd, &fitted.unit, fitted.smear_s2);
+    let stride = residuals.len().div_ceil(MAX_REFINE_POINTS).max(1);
+    let thinned: Vec<f64> = residuals.iter().step_by(stride).copied().collect();
+    let sigma = 1.4826 * median_abs(&thinned);
+    let cut = OUTLIER_SIGMAS * sigma;
+    let inlier: Vec<bool> = residuals.iter().map(|r| r.abs() <= cut).collect();
+    if sigma > 0.0 && inlier.iter().any(|k| !k) {
+        let kept = select(used, &inlier);
+        let kept_dd = if dyn_on {
+            select(used_dd, &inlier)
+        } else {
+            Vec::new()
+        };
+        fitted.ellipsoid = fit_with_coverage_check(&kept, options)?;
+        (fitted.unit, fitted.smear_s2) =
+            refine_in_frame(&kept, &kept_dd, &fitted.ellipsoid, fitted.smear_s2, dyn_on);
+        fitted.inliers = Some(inlier);
+    }
+    Ok(fitted)
+}
+
+/// The sphere's radius the options ask for, and the correction scaled onto it.
+fn normalised(
+    unit: &Correction,
+    used: &[Sample],
+    normalize: Normalize,
+) -> Result<(f64, Correction), CalibError> {
+    let field_nt = match normalize {
+        // The corrected sphere keeps the RMS distance of the raw readings from the centre.
+        Normalize::Rms => rms_radius_nt(used, unit.offset_nt),
+        // The equal-volume radius of the ellipsoid the unit correction maps to the sphere.
+        Normalize::Volume => super::fit::from_rows(&unit.matrix)
+            .determinant()
+            .abs()
+            .powf(-1.0 / 3.0),
         Normalize::Field(f) => f,
     };
-    if !(field_nt.is_finite() && field_nt > 0.0) {
+    let correction = unit.scaled(field_nt);
+    if !(field_nt.is_finite() && field_nt > 0.0 && correction.is_finite()) {
         return Err(CalibError::NotAnEllipsoid {
             shape: "degenerate",
         });
     }
-    let correction = correction_unit.scaled(field_nt);
-    if !correction.is_finite() {
-        return Err(CalibError::NotAnEllipsoid {
-            shape: "degenerate",
-        });
-    }
+    Ok((field_nt, correction))
+}
 
-    let coverage = coverage_of(&used, &correction);
-    if coverage.fraction() < options.min_coverage {
-        return Err(CalibError::TooLittleCoverage {
-            coverage_pct: 100.0 * coverage.fraction(),
-            need_pct: 100.0 * options.min_coverage,
-        });
-    }
+/// Quality of the used samples before and after, and with the smear compensated.
+struct Assessed {
+    before: Quality,
+    after: Quality,
+    compensated: Option<Quality>,
+    residuals: Histogram,
+}
 
-    let used_times: Vec<f64> = if used.len() == times.len() {
-        times
-    } else {
-        used.iter().map(|s| s.t).collect()
-    };
-    let raw_mag: Vec<f64> = map_each(&used, Sample::magnitude_nt);
-    let cor_mag: Vec<f64> = map_each(&used, |s| correction.magnitude_nt(s.raw));
+fn assess(
+    used: &[Sample],
+    times: &[f64],
+    used_dd: &[[f64; 3]],
+    correction: &Correction,
+    field_nt: f64,
+    smear_s2: f64,
+    window_s: f64,
+) -> Assessed {
+    let raw_mag: Vec<f64> = map_each(used, Sample::magnitude_nt);
+    let cor_mag: Vec<f64> = map_each(used, |s| correction.magnitude_nt(s.raw));
     // Before and after are independent: one core each.
-    let (quality_before, quality_after) = std::thread::scope(|scope| {
-        let before =
-            scope.spawn(|| Quality::of_magnitudes(&raw_mag, &used_times, options.window_s));
-        let after = Quality::of_magnitudes(&cor_mag, &used_times, options.window_s);
-        let before = match before.join() {
-            Ok(q) => q,
+    let (before, after) = std::thread::scope(|scope| {
+        let before = scope.spawn(|| Quality::of_magnitudes(&raw_mag, times, window_s));
+        let after = Quality::of_magnitudes(&cor_mag, times, window_s);
+        match before.join() {
+            Ok(q) => (q, after),
             Err(p) => std::panic::resume_unwind(p),
-        };
-        (before, after)
+        }
     });
     // With dynamics, the same readings with the filter's smear taken out: what is left is the
     // calibration's own error, not the smear of fast turns.
-    let quality_compensated = (smear_s2 > 0.0 && used_dd.len() == used.len()).then(|| {
+    let compensated = (smear_s2 > 0.0 && used_dd.len() == used.len()).then(|| {
         let m: Vec<f64> = used
             .iter()
-            .zip(&used_dd)
+            .zip(used_dd)
             .map(|(s, a)| {
                 correction.magnitude_nt([
                     s.raw[0] - smear_s2 * a[0],
@@ -416,30 +557,15 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
                 ])
             })
             .collect();
-        Quality::of_magnitudes(&m, &used_times, options.window_s)
+        Quality::of_magnitudes(&m, times, window_s)
     });
     let residuals: Vec<f64> = cor_mag.iter().map(|m| m - field_nt).collect();
-
-    let mut report = CalibReport {
-        quality_compensated,
-        correction,
-        field_nt,
-        normalize: options.normalize,
-        method,
-        smear_s2,
-        samples_total: total,
-        samples_used: used.len(),
-        left_out,
-        quality_before,
-        quality_after,
-        coverage,
-        condition_number: ellipsoid.condition_number,
-        residual_histogram: Histogram::of(&residuals, 21),
-        median_rate_deg_s,
-        warnings: Vec::new(),
-    };
-    report.warnings = warnings_for(&report, rough_field_nt);
-    Ok(report)
+    Assessed {
+        before,
+        after,
+        compensated,
+        residuals: Histogram::of(&residuals, 21),
+    }
 }
 
 fn push_left_out(list: &mut Vec<LeftOut>, reason: LeftOutReason, count: usize) {
@@ -643,12 +769,6 @@ fn rms_radius_nt(samples: &[Sample], centre_nt: [f64; 3]) -> f64 {
         })
         .sum();
     (ss / samples.len().max(1) as f64).sqrt()
-}
-
-/// The RMS radius normalisation: the corrected sphere gets the RMS distance of the raw readings
-/// from the fitted centre, so |B| keeps the sensor's own scale.
-fn rms_radius_after_nt(samples: &[Sample], unit: &Correction, _e: &Ellipsoid) -> f64 {
-    rms_radius_nt(samples, unit.offset_nt)
 }
 
 /// Coverage of the corrected directions; a long recording is thinned to about 200,000 samples
