@@ -1,5 +1,5 @@
 //! `fluxmap record` killed with SIGKILL loses at most a second, its samples.csv parses, and
-//! `--resume` continues the same session. SIGHUP ends a recording cleanly.
+//! `--resume` continues the same session. SIGHUP, SIGTERM and Ctrl-C end a recording cleanly.
 
 use fluxmap::io::session::{SessionMeta, read_session_samples};
 use std::io::{BufRead, BufReader, Write};
@@ -306,5 +306,44 @@ fn a_lost_connection_is_logged_and_recording_goes_on() {
     assert!(
         events.contains(",source-lost,") && events.contains(",source-back,"),
         "{events}"
+    );
+}
+
+#[test]
+fn record_the_simulator_until_ctrl_c() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("s");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fluxmap"))
+        .args([
+            "record",
+            "--source",
+            "sim",
+            "--sensor",
+            "mag648",
+            "--speed-up",
+            "4",
+        ])
+        .arg("--session-dir")
+        .arg(&dir)
+        .arg("--data-dir")
+        .arg(tmp.path().join("data"))
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for_samples(&mut child, 2000);
+    // Ctrl-C: a clean end.
+    let int = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(int.success());
+    assert!(child.wait().unwrap().success());
+    let got = read_session_samples(&dir).unwrap();
+    assert!(got.samples.len() >= 2000 && !got.torn_tail);
+    // Stamped at the sensor's 1 kHz, in order.
+    assert!(
+        got.samples
+            .windows(2)
+            .all(|w| (w[1].t - w[0].t - 0.001).abs() < 1e-9)
     );
 }

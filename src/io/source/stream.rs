@@ -85,6 +85,8 @@ pub(crate) fn run_reconnecting<O: Opener>(
     let start = Instant::now();
     let mut backoff = BACKOFF_FIRST;
     let mut lost = false;
+    let mut opened_before = false;
+    let mut first_open_s = 0.0;
     let mut buf = vec![0u8; READ_CHUNK];
     while !emitter.should_stop() {
         match opener.open() {
@@ -92,7 +94,13 @@ pub(crate) fn run_reconnecting<O: Opener>(
                 if stale {
                     decoder.skip_to_next_line();
                 }
-                decoder.resync_clock(start.elapsed().as_secs_f64());
+                // The stamped clock starts at the first opening and jumps over later outages.
+                if opened_before {
+                    decoder.resync_clock(start.elapsed().as_secs_f64() - first_open_s);
+                } else {
+                    opened_before = true;
+                    first_open_s = start.elapsed().as_secs_f64();
+                }
                 emitter.set_connected(true);
                 if std::mem::take(&mut lost) {
                     emitter.count_reconnect();

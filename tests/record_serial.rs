@@ -1,0 +1,165 @@
+//! `fluxmap record` on a serial device emulated by a pseudo-terminal: unplugged and plugged back
+//! in mid-session, the loss and the return are reported and logged, recording resumes, every
+//! digit is kept. Ctrl-C (SIGINT) ends it cleanly.
+
+use fluxmap::io::session::{SessionMeta, read_session_samples};
+use serialport::{SerialPort, TTYPort};
+use std::io::{BufRead, BufReader, Lines, Write};
+use std::path::Path;
+use std::process::{ChildStdout, Command, Stdio};
+
+/// A new pty under `link`. Its descriptors are made close-on-exec (the pair's are not), so a
+/// child process cannot keep the device alive after the test unplugs it.
+fn plug_in(link: &Path) -> (TTYPort, TTYPort) {
+    let (master, slave) = TTYPort::pair().expect("cannot open a pty pair");
+    let master = master
+        .try_clone_native()
+        .expect("cannot clone the pty master");
+    let slave = slave
+        .try_clone_native()
+        .expect("cannot clone the pty slave");
+    let name = slave.name().expect("pty has a name");
+    let tmp = link.with_extension("new");
+    let _ = std::fs::remove_file(&tmp);
+    std::os::unix::fs::symlink(&name, &tmp).unwrap();
+    std::fs::rename(&tmp, link).unwrap();
+    (master, slave)
+}
+
+fn send(master: &mut TTYPort, lines: &[String]) {
+    let bytes = lines.concat().into_bytes();
+    let mut sent = 0;
+    while sent < bytes.len() {
+        match master.write(&bytes[sent..]) {
+            Ok(n) => sent += n,
+            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+            Err(e) => panic!("pty write: {e}"),
+        }
+    }
+}
+
+/// Lines as a 24-bit logger prints them; `k` makes every one distinct.
+fn readings(range: std::ops::Range<usize>) -> Vec<String> {
+    range
+        .map(|k| {
+            format!(
+                "{:.6},-20000.125000,{:.6}\n",
+                40_000.0 + k as f64 * 0.001_001,
+                0.5 * k as f64
+            )
+        })
+        .collect()
+}
+
+/// Reads stdout until a line satisfies `done`.
+fn until(
+    lines: &mut Lines<BufReader<ChildStdout>>,
+    what: &str,
+    done: impl Fn(&str) -> bool,
+) -> String {
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        if done(&line) {
+            return line;
+        }
+    }
+    panic!("record ended before {what}");
+}
+
+fn samples_in(line: &str) -> Option<u64> {
+    line.split_whitespace()
+        .skip_while(|w| *w != "samples")
+        .nth(1)
+        .and_then(|n| n.parse().ok())
+}
+
+fn kill(sig: &str, pid: u32) {
+    let ok = Command::new("kill")
+        .args([sig, &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+}
+
+#[test]
+fn record_survives_an_unplugged_serial_device() {
+    let tmp = tempfile::tempdir().unwrap();
+    let link = tmp.path().join("ttyFLUX1");
+    let dir = tmp.path().join("s");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fluxmap"))
+        .args(["record", "--sensor", "mag649", "--source"])
+        .arg(format!("serial:{}?baud=115200", link.display()))
+        .arg("--session-dir")
+        .arg(&dir)
+        .arg("--data-dir")
+        .arg(tmp.path().join("data"))
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut out = BufReader::new(child.stdout.take().unwrap()).lines();
+    until(&mut out, "the start", |l| l.starts_with("recording"));
+    // Not plugged in yet: reported, and the recording waits for it.
+    let absent = until(&mut out, "the absence", |l| l.starts_with("source lost"));
+    assert!(absent.contains("cannot open"), "{absent}");
+    let (mut master, slave) = plug_in(&link);
+    until(&mut out, "the device", |l| l.starts_with("source back"));
+
+    let first = readings(0..3000);
+    send(&mut master, &first);
+    // A fragment may be skipped if the port opened after the first bytes: at most one line.
+    until(&mut out, "the first part", |l| {
+        samples_in(l).is_some_and(|n| n >= 2999)
+    });
+    drop(master);
+    drop(slave);
+    let lost = until(&mut out, "the loss", |l| l.starts_with("source lost"));
+    assert!(lost.contains("ttyFLUX1"), "{lost}");
+
+    let (mut master, slave) = plug_in(&link);
+    until(&mut out, "the return", |l| l.starts_with("source back"));
+    let second = readings(3000..6000);
+    send(&mut master, &second);
+    until(&mut out, "the second part", |l| {
+        samples_in(l).is_some_and(|n| n >= 5998)
+    });
+    kill("-INT", child.id());
+    let summary = until(&mut out, "the summary", |l| l.starts_with("done"));
+    assert!(child.wait().unwrap().success());
+    assert!(summary.contains("Ctrl-C"), "{summary}");
+    drop(master);
+    drop(slave);
+
+    let got = read_session_samples(&dir).unwrap();
+    let sent: Vec<[f64; 3]> = [first, second]
+        .concat()
+        .iter()
+        .map(|l| {
+            let v: Vec<f64> = l.trim().split(',').map(|f| f.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    // All of it, in order, every digit exact.
+    let mut i = 0;
+    for s in &got.samples {
+        while i < sent.len() && sent[i] != s.raw {
+            i += 1;
+        }
+        assert!(i < sent.len(), "recorded but never sent: {:?}", s.raw);
+        i += 1;
+    }
+    assert!(
+        got.samples.len() >= sent.len() - 2,
+        "{} of {}",
+        got.samples.len(),
+        sent.len()
+    );
+    let events = std::fs::read_to_string(dir.join("events.csv")).unwrap();
+    assert!(
+        events.contains(",source-lost,") && events.contains(",source-back,"),
+        "{events}"
+    );
+    let meta: SessionMeta =
+        toml::from_str(&std::fs::read_to_string(dir.join("session.toml")).unwrap()).unwrap();
+    assert_eq!(meta.counts.samples, got.samples.len() as u64);
+    assert_eq!(meta.counts.dropped, 0);
+}
