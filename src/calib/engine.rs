@@ -70,7 +70,7 @@ impl Default for CalibOptions {
             internal_avg: 1,
             refine: true,
             dynamics: true,
-            min_coverage: 0.30,
+            min_coverage: 0.40,
             min_samples: 50,
         }
     }
@@ -116,7 +116,7 @@ impl LeftOutReason {
             LeftOutReason::NonFinite => "not a finite number",
             LeftOutReason::TooFast => "turned too fast for the sensor's bandwidth",
             LeftOutReason::TimeGap => {
-                "next to a gap in the time stamps, where the turn rate is unknown"
+                "at the ends or next to a gap in the time stamps, where the turn rate is unknown"
             }
             LeftOutReason::Outlier => "far off the fitted ellipsoid (spike or nearby iron)",
         }
@@ -145,6 +145,9 @@ pub struct CalibReport {
     pub left_out: Vec<LeftOut>,
     pub quality_before: Quality,
     pub quality_after: Quality,
+    /// Quality of the corrected readings with the smear of fast turns compensated (when the
+    /// fit compensated dynamics): the calibration's own error on its training spin.
+    pub quality_compensated: Option<Quality>,
     pub coverage: SphereCoverage,
     pub condition_number: f64,
     /// |B| − field over the used samples.
@@ -399,9 +402,26 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         };
         (before, after)
     });
+    // With dynamics, the same readings with the filter's smear taken out: what is left is the
+    // calibration's own error, not the smear of fast turns.
+    let quality_compensated = (smear_s2 > 0.0 && used_dd.len() == used.len()).then(|| {
+        let m: Vec<f64> = used
+            .iter()
+            .zip(&used_dd)
+            .map(|(s, a)| {
+                correction.magnitude_nt([
+                    s.raw[0] - smear_s2 * a[0],
+                    s.raw[1] - smear_s2 * a[1],
+                    s.raw[2] - smear_s2 * a[2],
+                ])
+            })
+            .collect();
+        Quality::of_magnitudes(&m, &used_times, options.window_s)
+    });
     let residuals: Vec<f64> = cor_mag.iter().map(|m| m - field_nt).collect();
 
     let mut report = CalibReport {
+        quality_compensated,
         correction,
         field_nt,
         normalize: options.normalize,
@@ -449,17 +469,36 @@ fn select_opt(items: &[Option<[f64; 3]>], keep: &[bool]) -> Vec<[f64; 3]> {
 /// Refuses static and planar spins before any fit is tried.
 fn check_geometry(samples: &[Sample]) -> Result<(), CalibError> {
     let n = samples.len() as f64;
-    let mut mean = [0.0; 3];
+    // Sums relative to the first reading keep the digits at 45,000 nT.
+    let o = samples.first().map_or([0.0; 3], |s| s.raw);
+    let mut s1 = [0.0; 3];
+    let mut s2 = [0.0; 6]; // xx, yy, zz, xy, xz, yz
     for s in samples {
-        for (m, v) in mean.iter_mut().zip(s.raw) {
-            *m += v / n;
-        }
+        let d = [s.raw[0] - o[0], s.raw[1] - o[1], s.raw[2] - o[2]];
+        s1[0] += d[0];
+        s1[1] += d[1];
+        s1[2] += d[2];
+        s2[0] += d[0] * d[0];
+        s2[1] += d[1] * d[1];
+        s2[2] += d[2] * d[2];
+        s2[3] += d[0] * d[1];
+        s2[4] += d[0] * d[2];
+        s2[5] += d[1] * d[2];
     }
-    let mut cov = nalgebra::Matrix3::<f64>::zeros();
-    for s in samples {
-        let d = nalgebra::Vector3::new(s.raw[0] - mean[0], s.raw[1] - mean[1], s.raw[2] - mean[2]);
-        cov += d * d.transpose() / n;
-    }
+    let m = [s1[0] / n, s1[1] / n, s1[2] / n];
+    let c = |k: usize, a: usize, b: usize| s2[k] / n - m[a] * m[b];
+    let cov = nalgebra::Matrix3::new(
+        c(0, 0, 0),
+        c(3, 0, 1),
+        c(4, 0, 2),
+        c(3, 0, 1),
+        c(1, 1, 1),
+        c(5, 1, 2),
+        c(4, 0, 2),
+        c(5, 1, 2),
+        c(2, 2, 2),
+    );
+    let mean = [o[0] + m[0], o[1] + m[1], o[2] + m[2]];
     let spread = cov.trace().max(0.0).sqrt();
     let spread_deg = spread.atan2(norm3(mean)).to_degrees();
     if spread_deg < 3.0 {

@@ -17,7 +17,7 @@ pub struct Quality {
     pub std_avg_nt: f64,
 }
 
-/// Mean, peak-to-peak and variance of a series in one pass (Welford: safe at 45,000 nT).
+/// Mean, peak-to-peak and variance of a series.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Spread {
     pub n: usize,
@@ -27,28 +27,26 @@ pub struct Spread {
 }
 
 impl Spread {
+    /// Two passes, both free of divisions so they vectorise: the mean (summed relative to the
+    /// first value, so 45,000 nT offsets keep their digits), then the squared deviations.
     pub fn of(values: &[f64]) -> Spread {
-        let mut n = 0usize;
-        let mut mean = 0.0;
-        let mut m2 = 0.0;
-        let mut lo = f64::INFINITY;
-        let mut hi = f64::NEG_INFINITY;
+        let Some(&first) = values.first() else {
+            return Spread::default();
+        };
+        let n = values.len() as f64;
+        let (mut sum, mut lo, mut hi) = (0.0, f64::INFINITY, f64::NEG_INFINITY);
         for &v in values {
-            n += 1;
-            let d = v - mean;
-            mean += d / n as f64;
-            m2 += d * (v - mean);
+            sum += v - first;
             lo = lo.min(v);
             hi = hi.max(v);
         }
-        if n == 0 {
-            return Spread::default();
-        }
+        let mean = first + sum / n;
+        let m2: f64 = values.iter().map(|&v| (v - mean) * (v - mean)).sum();
         Spread {
-            n,
+            n: values.len(),
             mean,
             ptp: hi - lo,
-            variance: m2 / n as f64,
+            variance: m2 / n,
         }
     }
 }
@@ -99,6 +97,27 @@ pub fn moving_average(values: &[f64], len: usize) -> Vec<f64> {
         out.push(base + sum / len as f64);
     }
     out
+}
+
+/// Centred moving average of the same length (the window shrinks at the ends).
+pub fn moving_average_centred(values: &[f64], len: usize) -> Vec<f64> {
+    let n = values.len();
+    if len <= 1 || n == 0 {
+        return values.to_vec();
+    }
+    let half = len / 2;
+    let base = values[0];
+    let mut prefix = vec![0.0; n + 1];
+    for i in 0..n {
+        prefix[i + 1] = prefix[i] + (values[i] - base);
+    }
+    (0..n)
+        .map(|i| {
+            let lo = i.saturating_sub(half);
+            let hi = (i + half + 1).min(n);
+            base + (prefix[hi] - prefix[lo]) / (hi - lo) as f64
+        })
+        .collect()
 }
 
 impl Quality {
@@ -193,6 +212,14 @@ mod tests {
         let a = moving_average(&v, 3);
         assert_eq!(a.len(), 8);
         assert!((a[0] - 1.0).abs() < 1e-12 && (a[7] - 8.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn centred_average_keeps_length_and_a_constant() {
+        let v = vec![5.0; 10];
+        assert_eq!(moving_average_centred(&v, 3), v);
+        let r: Vec<f64> = (0..5).map(|i| i as f64).collect();
+        assert_eq!(moving_average_centred(&r, 3), vec![0.5, 1.0, 2.0, 3.0, 3.5]);
     }
 
     #[test]

@@ -102,12 +102,17 @@ impl Simulator {
     }
 
     /// Appends every sample with t ≤ `t_s` (and, when truth is on and asked for, its truth).
+    /// A NaN time asks for nothing; an infinite one would never return, so callers bound it
+    /// (the batch runner by the duration, the live source by its clock).
     pub fn advance_to(
         &mut self,
         t_s: f64,
         samples: &mut Vec<Sample>,
         mut truth: Option<&mut Vec<TruthRow>>,
     ) {
+        if t_s.is_nan() {
+            return;
+        }
         let ticks_per_sample = self.analog_rate_hz / self.rate_hz;
         loop {
             let k = self.next_sample;
@@ -168,20 +173,14 @@ fn tick_value(
     t_s: f64,
     truth: bool,
 ) -> TickValue {
-    let earth = field.earth_at(t_s);
-    let b_world = if field.dipoles.is_empty() {
-        earth
-    } else {
-        let a = field.anomaly_vector_nt(pose.position_m);
-        [earth[0] + a[0], earth[1] + a[1], earth[2] + a[2]]
-    };
+    let b_world = field.field_at(pose.position_m, t_s);
     let h = pose
         .orientation
         .inverse_transform_vector(&Vector3::new(b_world[0], b_world[1], b_world[2]));
     let out_nt = front.tick([h.x, h.y, h.z]);
     let (anomaly_nt, total_nt) = if truth {
         let total = crate::sample::norm3(b_world);
-        (total - crate::sample::norm3(earth), total)
+        (total - field.earth_total_at(t_s), total)
     } else {
         (0.0, 0.0)
     };
