@@ -156,6 +156,7 @@ fn split_fields<'a>(line: &'a [u8], out: &mut [&'a [u8]; MAX_FIELDS]) -> Result<
 /// then a `y`, then a `z` in three fields, as in `t,x,y,z` or `time Bx By Bz`). A device's status
 /// text such as `ERR adc overrun` is therefore malformed, not a header.
 fn looks_like_header(fields: &[&[u8]]) -> bool {
+    // Most lines are numbers: they fail on their first byte.
     let names = fields.len() >= 3
         && fields.iter().all(|f| {
             f.first().is_some_and(|b| b.is_ascii_alphabetic())
@@ -163,6 +164,9 @@ fn looks_like_header(fields: &[&[u8]]) -> bool {
                     .all(|b| b.is_ascii_alphanumeric() || b"_-()[]/".contains(b))
                 && parse_number(f).is_err()
         });
+    if !names {
+        return false;
+    }
     let mut axes = [b'x', b'y', b'z'].into_iter().peekable();
     for f in fields {
         if let Some(&axis) = axes.peek()
@@ -171,7 +175,7 @@ fn looks_like_header(fields: &[&[u8]]) -> bool {
             axes.next();
         }
     }
-    names && axes.peek().is_none()
+    axes.peek().is_none()
 }
 
 /// Only characters of a decimal number: what is left of a number cut anywhere.

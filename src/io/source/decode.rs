@@ -419,6 +419,19 @@ mod tests {
     }
 
     #[test]
+    fn volts_are_scaled_by_the_profile() {
+        let text = "name = \"v\"\nmodel = \"analogue\"\nunits = \"V\"\nscaling_mv_per_ut = 50.0\nrange_nt = 200000.0\n";
+        let profile = SensorProfile::from_toml_str(text, "v.toml").unwrap();
+        let mut d = LineDecoder::for_profile(&profile, &SourceOptions::default()).unwrap();
+        let mut out = Vec::new();
+        // 50 mV/uT: 2.25 V is 45 uT; 10 V is 200 uT, the range.
+        d.push(b"0,2.25,-0.5,0.05\n1,10,0,0\n", 0.0, &mut out);
+        assert_eq!(out.len(), 1);
+        assert_eq!(out[0].raw, [45_000.0, -10_000.0, 1_000.0]);
+        assert_eq!(d.counts().saturated, 1);
+    }
+
+    #[test]
     fn overlong_junk_is_one_malformed_line() {
         let mut d = LineDecoder::new(1.0, None, None, 0.0);
         let junk = vec![0xAAu8; 5000];
