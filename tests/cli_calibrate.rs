@@ -598,3 +598,32 @@ fn labview_files_and_other_units_calibrate() {
         text(&o)
     );
 }
+
+#[test]
+fn store_keeps_every_calibration_of_a_serial() {
+    let d = tmp();
+    let spin = p(&d, "spin.csv");
+    write_spin(&spin, 3000, None);
+    let data = p(&d, "data");
+    for _ in 0..2 {
+        let o = run(&[
+            "calibrate",
+            spin.to_str().unwrap(),
+            "--sensor",
+            "mag649",
+            "-o",
+            p(&d, "cal.toml").to_str().unwrap(),
+            "--serial",
+            "SN-42",
+            "--store",
+            "--data-dir",
+            data.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o));
+        assert!(text(&o).contains("kept in the history"), "{}", text(&o));
+    }
+    let kept = std::fs::read_dir(data.join("calibrations").join("SN-42"))
+        .unwrap()
+        .count();
+    assert_eq!(kept, 2);
+}

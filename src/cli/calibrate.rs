@@ -65,6 +65,13 @@ pub struct Args {
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Also keep the calibration in the data dir's history for this sensor's serial.
+    #[arg(long)]
+    pub store: bool,
+    /// Data directory for --store and for user sensor profiles (default: FLUXMAP_DATA or the
+    /// platform's data dir).
+    #[arg(long, value_name = "DIR")]
+    pub data_dir: Option<PathBuf>,
 }
 
 /// The radius normalisation the flags ask for.
@@ -95,7 +102,11 @@ fn normalisation(args: &Args) -> anyhow::Result<Normalize> {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     super::common::check_window(args.window)?;
-    let profile = resolve_sensor(&args.sensor)?;
+    let data = crate::io::store::DataDir::resolve(args.data_dir.as_deref());
+    let profile = match &data {
+        Ok(d) => crate::io::store::resolve_sensor_in(d, &args.sensor)?,
+        Err(_) => resolve_sensor(&args.sensor)?,
+    };
     let read = args.input.read_options(&profile)?;
     let normalize = normalisation(&args)?;
     let mut spins = Vec::new();
@@ -129,6 +140,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .context("cannot serialise the calibration")?;
     write_atomic(&args.output, text.as_bytes())
         .with_context(|| format!("cannot write {}", args.output.display()))?;
+    if args.store {
+        let data = data.context("--store needs a data directory")?;
+        let kept = crate::io::store::save_calibration(&data, &cal)?;
+        eprintln!("kept in the history: {}", kept.display());
+    }
     if args.json {
         println!("{}", report_json(&report, &args.output));
     } else {
