@@ -116,7 +116,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             eprintln!(
                 "note: {} has no time column: rows were stamped at {} Hz (set --rate); the turn rate and the averaged figures assume it",
                 f.display(),
-                read.rate_hz.unwrap_or(1.0)
+                rec.assumed_rate_hz.unwrap_or(1.0)
             );
         }
         spins.push(rec.samples);

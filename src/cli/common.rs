@@ -43,7 +43,8 @@ impl InputArgs {
             units: self.units.unwrap_or(profile.units),
             scaling_mv_per_ut: profile.scaling_mv_per_ut,
             columns: self.columns.clone().map(|c| c.0),
-            rate_hz: self.rate.or(profile.default_rate_hz),
+            rate_hz: self.rate,
+            default_rate_hz: profile.default_rate_hz,
         })
     }
 }

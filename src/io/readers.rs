@@ -14,8 +14,12 @@ pub struct ReadOptions {
     pub scaling_mv_per_ut: Option<f64>,
     /// Names of the x, y, z columns (default `x`, `y`, `z`).
     pub columns: Option<[String; 3]>,
-    /// Sample rate to stamp rows with when the file has no time column, Hz.
+    /// Sample rate to stamp rows with when the file has no time column, Hz (an explicit
+    /// `--rate`: it wins over a LabVIEW file's own `Delta_X`).
     pub rate_hz: Option<f64>,
+    /// The sensor profile's usual rate: used for a file without time only when neither
+    /// `rate_hz` nor the file itself says.
+    pub default_rate_hz: Option<f64>,
 }
 
 impl Default for ReadOptions {
@@ -25,6 +29,7 @@ impl Default for ReadOptions {
             scaling_mv_per_ut: None,
             columns: None,
             rate_hz: None,
+            default_rate_hz: None,
         }
     }
 }
@@ -45,6 +50,8 @@ pub struct Recording {
     pub bad_rows: Vec<BadRow>,
     /// False when times were made up from the rate (no time column).
     pub has_time: bool,
+    /// The rate the rows were stamped at when the file had no time column, Hz.
+    pub assumed_rate_hz: Option<f64>,
 }
 
 /// A file that cannot be read at all.
@@ -100,10 +107,13 @@ pub fn parse_recording(
     let mut rec = parse_rows(bytes, &layout, factor);
     rec.path = path.to_path_buf();
     if layout.time.is_none() {
+        // An explicit rate, then the file's own Delta_X, then the profile's, then 1 Hz.
         let rate = options
             .rate_hz
             .or(layout.delta_x_s.map(|d| 1.0 / d))
+            .or(options.default_rate_hz)
             .unwrap_or(1.0);
+        rec.assumed_rate_hz = Some(rate);
         for (i, s) in rec.samples.iter_mut().enumerate() {
             s.t = i as f64 / rate;
         }
@@ -473,9 +483,10 @@ fn lvm_layout(bytes: &[u8], options: &ReadOptions, path: &str) -> Result<Layout,
     let xyz = if let Some(cols) = &options.columns {
         map_columns(&header, cols, path, idx + 1, "")?
     } else {
-        // The first three channels after X_Value, skipping a trailing Comment column.
-        let chans: Vec<usize> = (1..header.len())
-            .filter(|&i| header[i] != "comment")
+        // The first three channels, skipping the X_Value columns (one per channel when the
+        // file was written with `X_Columns Multi`) and a trailing Comment column.
+        let chans: Vec<usize> = (0..header.len())
+            .filter(|&i| header[i] != "comment" && header[i] != "x_value")
             .collect();
         if chans.len() < 3 {
             return Err(format_err(
@@ -551,7 +562,10 @@ fn parse_rows(bytes: &[u8], layout: &Layout, factor: f64) -> Recording {
                 .collect();
             handles
                 .into_iter()
-                .map(|h| h.join().unwrap_or_default())
+                .map(|h| match h.join() {
+                    Ok(part) => part,
+                    Err(panic) => std::panic::resume_unwind(panic),
+                })
                 .collect()
         })
     };
@@ -814,12 +828,29 @@ mod tests {
         assert_eq!(r.samples.len(), 2);
         assert_eq!(r.samples[0].raw, [1.5, 2.5, 3.5]);
         assert_eq!(r.samples[1].t, 0.001);
+        // One X column per channel (X_Columns Multi): the channels are the non-X ones.
+        let multi = "LabVIEW Measurement\t\nSeparator\tTab\n***End_of_Header***\t\nX_Value\tBx\tX_Value\tBy\tX_Value\tBz\n0\t1\t0\t2\t0\t3\n0.5\t4\t0.5\t5\t0.5\t6\n";
+        let r = parse(multi, "m.lvm", &ReadOptions::default()).unwrap();
+        assert_eq!(r.samples[1], Sample::new(0.5, [4.0, 5.0, 6.0]));
         // Without an X column, time comes from Delta_X.
         let no_x = text
             .replace("0,000\t1,5", "\t1,5")
             .replace("0,001\t4", "\t4");
         let r = parse(&no_x, "spin.lvm", &ReadOptions::default()).unwrap();
         assert_eq!(r.samples[1].t, 0.001);
+        // ... even when the sensor profile has a usual rate of its own; --rate still wins.
+        let profile_rate = ReadOptions {
+            default_rate_hz: Some(3000.0),
+            ..Default::default()
+        };
+        let r = parse(&no_x, "spin.lvm", &profile_rate).unwrap();
+        assert_eq!((r.samples[1].t, r.assumed_rate_hz), (0.001, Some(1000.0)));
+        let explicit = ReadOptions {
+            rate_hz: Some(10.0),
+            ..profile_rate
+        };
+        let r = parse(&no_x, "spin.lvm", &explicit).unwrap();
+        assert_eq!(r.samples[1].t, 0.1);
         assert_eq!(r.samples[1].raw, [4.0, 5.0, 6.0]);
     }
 

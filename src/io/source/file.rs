@@ -42,7 +42,8 @@ impl FileJob {
             units: profile.units,
             scaling_mv_per_ut: profile.scaling_mv_per_ut,
             columns,
-            rate_hz: options.rate_hz.or(profile.default_rate_hz),
+            rate_hz: options.rate_hz,
+            default_rate_hz: profile.default_rate_hz,
         });
         Ok(FileJob {
             path,
