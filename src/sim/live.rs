@@ -3,6 +3,22 @@
 //! Pure: the caller brings the time (`advance_to`), and the io layer wraps this into an async
 //! stream with a clock and a speed-up. The operator rests on a table, spins when asked, walks
 //! the survey plan strip by strip (turning to idle between strips) and rests again when done.
+//!
+//! ```
+//! use fluxmap::io::profiles::shipped;
+//! use fluxmap::sim::{Activity, LiveConfig, LiveSim};
+//!
+//! let profile = shipped("mag649").unwrap();
+//! let mut live = LiveSim::new(&profile, LiveConfig::default());
+//! let mut samples = Vec::new();
+//! live.set_activity(Activity::Spin);
+//! live.advance_to(1.0, &mut samples); // the caller's clock (times a speed-up) says how far
+//! assert_eq!(samples.len(), 3001); // 3 kHz, t = 0 … 1 s
+//! let plan = live.default_plan().clone();
+//! live.set_activity(Activity::Walk(plan));
+//! live.advance_to(20.0, &mut samples); // mid-way up the first strip
+//! assert!(live.operator().scanning && live.operator().strip == 1);
+//! ```
 
 use super::engine::Simulator;
 use super::error::SimError;
