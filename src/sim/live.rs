@@ -189,7 +189,9 @@ impl LiveSim {
     }
 
     /// Asks the operator to do something else from now on (the world's newest tick). A turn
-    /// in progress is finished first; a walk in progress is abandoned where it stands.
+    /// in progress is finished first; a walk in progress is abandoned where it stands. A walk
+    /// plan that fails its checks (the caller should have checked it) is replaced by the
+    /// default plan rather than leaving the operator idle.
     pub fn set_activity(&mut self, activity: Activity) {
         let now = self.sim.horizon_s();
         match &activity {
