@@ -117,3 +117,50 @@ fn pace_varies_within_the_jitter() {
         );
     }
 }
+
+#[test]
+fn the_economical_analog_rate_gives_the_same_survey_as_50_khz() {
+    let profile = shipped("mag649").unwrap();
+    let plan = WalkPlan {
+        strips: 2,
+        length_m: 6.0,
+        ..WalkPlan::default()
+    };
+    let run = |analog_hz: f64| {
+        let sensor = SensorModel::from_profile(&profile, 12);
+        let mut s = Scenario::new(sensor, MotionPlan::Survey(plan.clone()), 12);
+        s.chain.rate_hz = 3000.0;
+        if analog_hz > 0.0 {
+            s.chain.analog_rate_hz = analog_hz;
+        }
+        s.field = FieldModel::new(
+            EarthField::default(),
+            20.0,
+            vec![Dipole::new(1.0, 3.0, 0.5, 1.0).unwrap()],
+        );
+        s.record_truth = true;
+        (s.chain.analog_rate_hz, simulate(&s).unwrap())
+    };
+    let (economical_hz, cheap) = run(0.0);
+    let (_, full) = run(50_000.0);
+    assert!(economical_hz < 20_000.0, "{economical_hz}");
+    assert_eq!(cheap.samples.len(), full.samples.len());
+    let (mut worst_total, mut worst_scan) = (0.0f64, 0.0f64);
+    for ((a, b), row) in cheap.samples.iter().zip(&full.samples).zip(&full.truth) {
+        worst_total = worst_total.max((a.magnitude_nt() - b.magnitude_nt()).abs());
+        if row.state == OrientationState::Scan {
+            for i in 0..3 {
+                worst_scan = worst_scan.max((a.raw[i] - b.raw[i]).abs());
+            }
+        }
+    }
+    eprintln!(
+        "economical ({economical_hz} Hz) vs 50 kHz analog: |B| differs by at most {worst_total:.4} nT, \
+         components while scanning by {worst_scan:.4} nT"
+    );
+    // The noise draws are the same. What is left is the filter's delay, a few µs shorter at
+    // the lower rate: it moves the vector by up to ~1 nT during a 180° turn but leaves |B|
+    // and the slowly wobbling scan alone (to a few hundredths of a nT, and a code).
+    assert!(worst_total < 0.1, "|B|: {worst_total} nT");
+    assert!(worst_scan < 0.1, "scan: {worst_scan} nT");
+}

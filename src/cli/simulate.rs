@@ -75,7 +75,7 @@ pub struct Args {
     /// Order of the sensor's low-pass (default: the profile's).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=8))]
     pub filter_order: Option<u32>,
-    /// Rate of the simulated analog world, Hz (default 50,000; a survey's is 8 × fs).
+    /// Rate of the simulated analog world, Hz (default 50,000; a survey runs at 4 × fs, at least 10 × the bandwidth).
     #[arg(long, value_name = "HZ", allow_hyphen_values = true, value_parser = positive_f64)]
     pub analog_rate: Option<f64>,
     /// Number of static holds (static mode), each held for duration / holds.

@@ -348,13 +348,17 @@ impl Wobble {
             // Two sinusoids of amplitude a have an rms of a.
             amplitude_rad: rms_deg.to_radians(),
             gain: 0.0,
-            fade_per_tick: (dt_s / WOBBLE_FADE_S).min(1.0),
+            // Exact for any tick: the gain follows 1 − e^(−t/τ) whatever the analog rate.
+            fade_per_tick: 1.0 - (-dt_s / WOBBLE_FADE_S).exp(),
         }
     }
 
-    /// Advances one tick and returns the wobble rotation (sensor frame), or None when still.
+    /// The wobble rotation (sensor frame) at this tick, or None when still; then moves one
+    /// tick on. The value is read before the state advances, so tick n is time n·dt at any
+    /// analog rate.
     #[inline]
     fn step(&mut self, handheld: bool, tick: u64) -> Option<UnitQuaternion<f64>> {
+        let rotation = self.rotation();
         let target = if handheld { 1.0 } else { 0.0 };
         self.gain += (target - self.gain) * self.fade_per_tick;
         for (p, s) in self.phasor.iter_mut().zip(self.step.iter()) {
@@ -366,6 +370,12 @@ impl Wobble {
                 *p = [p[0] / n, p[1] / n];
             }
         }
+        rotation
+    }
+
+    /// The wobble rotation of the current state.
+    #[inline]
+    fn rotation(&self) -> Option<UnitQuaternion<f64>> {
         if self.gain < 1.0e-9 || self.amplitude_rad == 0.0 {
             return None;
         }

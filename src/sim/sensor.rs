@@ -13,7 +13,7 @@ use rand::{Rng, SeedableRng};
 /// The study's "analog sampling" rate, Hz.
 pub const DEFAULT_ANALOG_RATE_HZ: f64 = 50_000.0;
 /// An economical analog rate is this many times the output rate…
-const ECONOMICAL_ANALOG_PER_OUTPUT: f64 = 8.0;
+const ECONOMICAL_ANALOG_PER_OUTPUT: f64 = 4.0;
 /// …and at least this many times the sensor's bandwidth, so its filter is still modelled.
 const ECONOMICAL_ANALOG_PER_BANDWIDTH: f64 = 10.0;
 
