@@ -305,7 +305,7 @@ pub fn estimate_stagger(profiles: &[Profile<'_>], max_offset_m: f64) -> Option<f
             .chain(down.ys)
             .copied()
             .fold(f64::NEG_INFINITY, f64::max);
-        if !(hi > lo) {
+        if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
             continue;
         }
         let n = ((hi - lo) / step) as usize + 1;

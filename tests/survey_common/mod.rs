@@ -198,7 +198,7 @@ impl Walk {
                     *t += dt;
                 }
             };
-        let mut steady = |phases: &mut Vec<(f64, Phase)>, t: &mut f64, dur: f64| {
+        let steady = |phases: &mut Vec<(f64, Phase)>, t: &mut f64, dur: f64| {
             let n = (dur / dt).round() as usize;
             for _ in 0..n {
                 phases.push((*t, Phase::Idle { turn: 1.0 }));
