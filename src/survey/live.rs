@@ -236,9 +236,16 @@ impl StripTracker {
             None
         };
         let runs = spans.clone();
+        let idle_level = if scan_high { lo } else { hi };
         if rule.trim_turns {
             for s in &mut spans {
-                *s = trim_turns(&self.v, &self.t, *s, rule.min_turn_rate_deg_s);
+                *s = trim_turns(
+                    &self.v,
+                    &self.t,
+                    *s,
+                    rule.min_turn_rate_deg_s,
+                    Some((axis, idle_level)),
+                );
             }
         }
         Some(runs.into_iter().zip(spans).collect())
@@ -258,9 +265,11 @@ impl StripTracker {
         let mut ev = Vec::new();
         let walking_now = self.started.is_some();
         // Finished: the scan run is followed by at least an idle spell within the buffer.
+        // Wait a second past the end so the turn that ended it can be timed as offline.
+        let settle = min_idle.max((1.0 / self.dt) as usize);
         let done: Vec<(StripSpan, StripSpan)> = spans
             .into_iter()
-            .filter(|(run, _)| run.end + min_idle <= n)
+            .filter(|(run, _)| run.end + settle <= n)
             .collect();
         if !done.is_empty() && self.scan_high.is_none() {
             self.scan_high = self.last_scan_high;

@@ -269,11 +269,14 @@ fn median_dt(times: &[f64]) -> f64 {
 }
 
 /// The heading rule over a whole recording. `vectors` are the (corrected or raw) field vectors,
-/// `times` their times. Returns the strips and the axis used.
+/// `times` their times, `planned` the strips planned (0: unknown; it helps to tell scan from
+/// idle when both are held as long, as in a parallel pattern). Returns the strips and the axis
+/// used.
 pub fn segment_by_heading(
     vectors: &[[f64; 3]],
     times: &[f64],
     rule: &HeadingRule,
+    planned: usize,
 ) -> (Vec<StripSpan>, Option<HeadingAxis>) {
     let n = vectors.len().min(times.len());
     let vectors = &vectors[..n];
@@ -291,20 +294,32 @@ pub fn segment_by_heading(
         .max((rule.min_idle_s / dt).ceil() as usize)
         .max(1);
     let min_strip = ((rule.min_strip_s / dt).ceil() as usize).max(1);
-    let scan_is_high = match rule.scan_sign {
-        ScanSign::Positive => true,
-        ScanSign::Negative => false,
-        ScanSign::Auto => high_runs_are_longer(&high),
+    let strips_if = |scan_high: bool| {
+        let scan: Vec<bool> = high.iter().map(|h| *h == scan_high).collect();
+        strips_from_flags(&scan, min_idle, min_strip)
     };
-    let scan: Vec<bool> = high.iter().map(|h| *h == scan_is_high).collect();
-    let mut strips = strips_from_flags(&scan, min_idle, min_strip);
+    let (scan_is_high, mut strips) = match rule.scan_sign {
+        ScanSign::Positive => (true, strips_if(true)),
+        ScanSign::Negative => (false, strips_if(false)),
+        ScanSign::Auto => {
+            let (h, l) = (strips_if(true), strips_if(false));
+            let pick = auto_scan_is_high(&h, &l, planned);
+            (pick, if pick { h } else { l })
+        }
+    };
+    let (scan_level_nt, idle_level_nt) = if scan_is_high { (hi, lo) } else { (lo, hi) };
     if rule.trim_turns {
         for s in &mut strips {
-            *s = trim_turns(vectors, times, *s, rule.min_turn_rate_deg_s);
+            *s = trim_turns(
+                vectors,
+                times,
+                *s,
+                rule.min_turn_rate_deg_s,
+                Some((axis, idle_level_nt)),
+            );
         }
         strips.retain(|s| s.len() >= 2);
     }
-    let (scan_level_nt, idle_level_nt) = if scan_is_high { (hi, lo) } else { (lo, hi) };
     (
         strips,
         Some(HeadingAxis {
@@ -343,6 +358,23 @@ pub(crate) fn classify_high(
             state
         })
         .collect()
+}
+
+/// Which state is scan, from the strips each choice would give. Strips are walked, turns and
+/// steps are short: when one state's spells are clearly longer (×1.5), it is scan. When both are
+/// alike (a parallel pattern walks back in idle), the choice whose count is nearer the plan.
+fn auto_scan_is_high(high: &[StripSpan], low: &[StripSpan], planned: usize) -> bool {
+    let med = |v: &[StripSpan]| {
+        let mut l: Vec<usize> = v.iter().map(|s| s.len()).collect();
+        l.sort_unstable();
+        l.get(l.len() / 2).copied().unwrap_or(0) as f64
+    };
+    let (mh, ml) = (med(high), med(low));
+    if mh >= 1.5 * ml || ml >= 1.5 * mh || planned == 0 {
+        return mh >= ml;
+    }
+    let (dh, dl) = (high.len().abs_diff(planned), low.len().abs_diff(planned));
+    if dh == dl { mh >= ml } else { dh < dl }
 }
 
 /// True when the median length of high runs exceeds that of low runs.
@@ -411,17 +443,308 @@ fn turn_rate(vectors: &[[f64; 3]], times: &[f64], a: usize, b: usize) -> f64 {
     angle_deg(unit(vectors[a]), unit(vectors[b])) / dt
 }
 
-/// Moves a strip's ends inward past the samples where the sensor is still turning: where the
-/// turn rate is above three times the strip's own (wobble) rate and above `floor_deg_s`.
+/// Moves a strip's ends inward past the samples where the sensor is still turning: by the
+/// timing of the turns when the strongest axis (`axis`: index and idle level) shows complete
+/// ones, else by the turn rate.
 pub(crate) fn trim_turns(
     vectors: &[[f64; 3]],
     times: &[f64],
     s: StripSpan,
     floor_deg_s: f64,
+    axis: Option<(usize, f64)>,
 ) -> StripSpan {
     if s.len() < 8 {
         return s;
     }
+    let by_rate = trim_by_rate(vectors, times, s, floor_deg_s);
+    let Some((axis, idle_level)) = axis else {
+        return by_rate;
+    };
+    let (start, end) = turn_timing_bounds(vectors, times, s, axis, idle_level);
+    StripSpan {
+        start: start.unwrap_or(by_rate.start),
+        end: end.unwrap_or(by_rate.end),
+    }
+}
+
+/// Share of a bell-shaped (minimum-jerk) turn's duration spent between a third and two thirds
+/// of its angle: progress 1/3 to 2/3 of 10τ³ − 15τ⁴ + 6τ⁵.
+/// Human arm movements follow this profile (Flash & Hogan 1985); the simulator's turns too.
+pub const TURN_MIDDLE_SHARE: f64 = 0.1817;
+
+/// Linear time of a level crossing between samples j and j + 1.
+fn cross_time(times: &[f64], f: &dyn Fn(usize) -> f64, j: usize, level: f64) -> f64 {
+    let (a, b) = (f(j), f(j + 1));
+    let u = if b != a {
+        ((level - a) / (b - a)).clamp(0.0, 1.0)
+    } else {
+        0.5
+    };
+    times[j] + u * (times[j + 1] - times[j])
+}
+
+/// Progress of a minimum-jerk turn at time share τ: 10τ³ − 15τ⁴ + 6τ⁵.
+fn turn_shape(tau: f64) -> f64 {
+    let t = tau.clamp(0.0, 1.0);
+    t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
+}
+
+/// Refines a turn's start `ts` and duration `tt` by least squares of the axis fraction to the
+/// turn's shape plus an offset and a slope (the slow hand wobble under the turn), over the
+/// samples `a..b`. `rising`: the fraction goes from scan (0) to idle (1).
+fn fit_turn(
+    times: &[f64],
+    f: &dyn Fn(usize) -> f64,
+    a: usize,
+    b: usize,
+    ts: f64,
+    tt: f64,
+    rising: bool,
+) -> Option<(f64, f64)> {
+    use nalgebra::{Matrix4, Vector4};
+    if b <= a + 8 || tt.is_nan() || tt <= 0.0 {
+        return None;
+    }
+    let tc = 0.5 * (times[a] + times[b - 1]);
+    let model = |p: &[f64; 4], t: f64| {
+        let g = turn_shape((t - p[0]) / p[1]);
+        (if rising { g } else { 1.0 - g }) + p[2] + p[3] * (t - tc)
+    };
+    let cost = |p: &[f64; 4]| -> f64 { (a..b).map(|i| (f(i) - model(p, times[i])).powi(2)).sum() };
+    let mut p = [ts, tt, 0.0, 0.0];
+    let mut c = cost(&p);
+    let mut lambda = 1e-3;
+    for _ in 0..30 {
+        let h = [1e-4 * tt, 1e-4 * tt, 1e-6, 1e-6];
+        let mut jtj = Matrix4::<f64>::zeros();
+        let mut jtr = Vector4::<f64>::zeros();
+        for (i, &t) in times.iter().enumerate().take(b).skip(a) {
+            let r = f(i) - model(&p, t);
+            let mut j = [0.0; 4];
+            for k in 0..4 {
+                let mut q = p;
+                q[k] += h[k];
+                j[k] = (model(&q, t) - model(&p, t)) / h[k];
+            }
+            for r1 in 0..4 {
+                jtr[r1] += j[r1] * r;
+                for c1 in 0..4 {
+                    jtj[(r1, c1)] += j[r1] * j[c1];
+                }
+            }
+        }
+        let mut improved = false;
+        for _ in 0..8 {
+            let mut m = jtj;
+            for d in 0..4 {
+                m[(d, d)] *= 1.0 + lambda;
+            }
+            let Some(step) = m.lu().solve(&jtr) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let q = [
+                p[0] + step[0],
+                (p[1] + step[1]).max(1e-3),
+                p[2] + step[2],
+                p[3] + step[3],
+            ];
+            let cq = cost(&q);
+            if cq < c {
+                let done = (c - cq) < 1e-12 * c.max(1e-300);
+                p = q;
+                c = cq;
+                lambda = (lambda * 0.3).max(1e-9);
+                improved = true;
+                if done {
+                    return Some((p[0], p[1]));
+                }
+                break;
+            }
+            lambda *= 10.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    // A fit that wandered far from the crossings' estimate is not trusted.
+    ((p[0] - ts).abs() < 0.5 * tt && (p[1] / tt - 1.0).abs() < 0.5).then_some((p[0], p[1]))
+}
+
+/// Strip ends from the timing of the turns around it. The middle of a turn is measured well even
+/// under wobble (the sensor turns fast there): the times it passes a third and two thirds of the
+/// turn give the turn's midpoint and, by [`TURN_MIDDLE_SHARE`], its duration; a least-squares
+/// fit of the turn's shape refines both. So where a turn began (strip end) and ended (strip
+/// start) is found although wobble hides it. The turn's progress is the angle the field has
+/// turned about the axis of the turn, from the strip's steady direction towards the idle one.
+/// `None` for a side without a complete turn.
+fn turn_timing_bounds(
+    vectors: &[[f64; 3]],
+    times: &[f64],
+    s: StripSpan,
+    axis: usize,
+    idle_level: f64,
+) -> (Option<usize>, Option<usize>) {
+    let q1 = s.start + s.len() / 4;
+    let q3 = s.end - s.len() / 4;
+    let stride = ((q3 - q1) / 4000).max(1);
+    let scan_level = percentile_strided((q1..q3).step_by(stride).map(|i| vectors[i][axis]), 0.5);
+    let span = idle_level - scan_level;
+    if !(span.abs() > 0.0 && scan_level.is_finite()) {
+        return (None, None);
+    }
+    let frac = |i: usize| (vectors[i][axis] - scan_level) / span;
+    let n = vectors.len().min(times.len());
+    let dt = median_dt(&times[s.start..s.end]);
+    let reach = ((5.0 / dt) as usize).max(10);
+    let u_scan = median_direction(vectors, q1, q3);
+    // The idle direction just outside each end: where the axis is (nearly) at the idle level.
+    let idle_dir = |lo: usize, hi: usize| -> Option<[f64; 3]> {
+        let mut acc = [0.0; 3];
+        let mut c = 0usize;
+        for v in &vectors[lo.min(n)..hi.min(n)] {
+            let f = (v[axis] - scan_level) / span;
+            if f >= 0.95 {
+                let u = unit(*v);
+                acc = [acc[0] + u[0], acc[1] + u[1], acc[2] + u[2]];
+                c += 1;
+            }
+        }
+        (c >= 3).then(|| unit(acc))
+    };
+    let end = idle_dir(s.end, s.end + reach).and_then(|u_idle| {
+        let prog = turn_progress(vectors, u_scan, u_idle)?;
+        side_bound(times, &prog, s.end - 1, q3, (s.end + reach).min(n), true)
+            .filter(|e| *e > q3 && *e <= s.end)
+    });
+    let start = idle_dir(s.start.saturating_sub(reach), s.start).and_then(|u_idle| {
+        let prog = turn_progress(vectors, u_scan, u_idle)?;
+        side_bound(
+            times,
+            &prog,
+            s.start,
+            q1,
+            s.start.saturating_sub(reach),
+            false,
+        )
+        .filter(|a| *a >= s.start && *a < q1)
+    });
+    let _ = frac;
+    (start, end)
+}
+
+/// Component-wise median of the unit vectors of `lo..hi`, normalised.
+fn median_direction(vectors: &[[f64; 3]], lo: usize, hi: usize) -> [f64; 3] {
+    let stride = ((hi - lo) / 4000).max(1);
+    let m =
+        |k: usize| percentile_strided((lo..hi).step_by(stride).map(|i| unit(vectors[i])[k]), 0.5);
+    unit([m(0), m(1), m(2)])
+}
+
+/// Progress of a turn from `u_scan` to `u_idle`, 0 to 1: the angle the field direction has
+/// turned about the turn's axis (along u_scan + u_idle, the vertical for a level turn), over π.
+fn turn_progress(
+    vectors: &[[f64; 3]],
+    u_scan: [f64; 3],
+    u_idle: [f64; 3],
+) -> Option<impl Fn(usize) -> f64 + '_> {
+    let d = [
+        u_scan[0] - u_idle[0],
+        u_scan[1] - u_idle[1],
+        u_scan[2] - u_idle[2],
+    ];
+    let sum = [
+        u_scan[0] + u_idle[0],
+        u_scan[1] + u_idle[1],
+        u_scan[2] + u_idle[2],
+    ];
+    if crate::sample::norm3(d) < 0.2 || crate::sample::norm3(sum) < 1e-6 {
+        return None;
+    }
+    let h = unit(d);
+    let a = unit(sum);
+    let k = [
+        a[1] * h[2] - a[2] * h[1],
+        a[2] * h[0] - a[0] * h[2],
+        a[0] * h[1] - a[1] * h[0],
+    ];
+    Some(move |i: usize| {
+        let u = unit(vectors[i]);
+        let p1 = u[0] * h[0] + u[1] * h[1] + u[2] * h[2];
+        let p2 = u[0] * k[0] + u[1] * k[1] + u[2] * k[2];
+        p2.atan2(p1).abs() / std::f64::consts::PI
+    })
+}
+
+/// One strip end from a turn's progress `prog` (0 on the strip, 1 in idle). `run` is the run's
+/// boundary sample (mid-turn), `inner` how far inward to look, `outer` how far outward;
+/// `is_end`: the turn follows the strip (else precedes it).
+fn side_bound(
+    times: &[f64],
+    prog: &dyn Fn(usize) -> f64,
+    run: usize,
+    inner: usize,
+    outer: usize,
+    is_end: bool,
+) -> Option<usize> {
+    let (lo_level, hi_level) = (1.0 / 3.0, 2.0 / 3.0);
+    // Crossing of the lower level, looking inward from the run's boundary.
+    let mut j = run;
+    let t_lo = if is_end {
+        while j > inner && prog(j) >= lo_level {
+            j -= 1;
+        }
+        if prog(j) >= lo_level {
+            return None;
+        }
+        cross_time(times, prog, j, lo_level)
+    } else {
+        while j < inner && prog(j) >= lo_level {
+            j += 1;
+        }
+        if prog(j) >= lo_level || j == 0 {
+            return None;
+        }
+        cross_time(times, prog, j - 1, lo_level)
+    };
+    // Crossing of the upper level, looking outward.
+    let mut k = run;
+    let t_hi = if is_end {
+        while k + 1 < outer && prog(k + 1) < hi_level {
+            k += 1;
+        }
+        if k + 1 >= outer || prog(k + 1) < hi_level {
+            return None;
+        }
+        cross_time(times, prog, k, hi_level)
+    } else {
+        while k > outer && k > 0 && prog(k - 1) < hi_level {
+            k -= 1;
+        }
+        if k == 0 || k <= outer || prog(k - 1) < hi_level {
+            return None;
+        }
+        cross_time(times, prog, k - 1, hi_level)
+    };
+    let tt = (t_hi - t_lo).abs() / TURN_MIDDLE_SHARE;
+    let ts = 0.5 * (t_lo + t_hi) - 0.5 * tt;
+    let n = times.len();
+    let wa = times.partition_point(|t| *t < ts - 0.3 * tt);
+    let wb = times.partition_point(|t| *t < ts + 1.3 * tt).min(n);
+    // A turn over a handful of samples has no shape to fit: the crossings say it all.
+    let dt = (times[times.len() - 1] - times[0]) / (times.len().max(2) - 1) as f64;
+    let tb = if tt > 8.0 * dt {
+        let (ts, tt) = fit_turn(times, prog, wa, wb, ts, tt, is_end).unwrap_or((ts, tt));
+        if is_end { ts } else { ts + tt }
+    } else {
+        0.5 * (t_lo + t_hi)
+    };
+    Some(times.partition_point(|t| *t < tb))
+}
+
+/// Moves a strip's ends inward past the samples where the sensor is still turning: where the
+/// turn rate is above three times the strip's own (wobble) rate and above `floor_deg_s`.
+fn trim_by_rate(vectors: &[[f64; 3]], times: &[f64], s: StripSpan, floor_deg_s: f64) -> StripSpan {
     let dt = median_dt(&times[s.start..s.end]);
     let lag = ((0.01 / dt).round() as usize).max(1);
     let q1 = s.start + s.len() / 4;
@@ -619,7 +942,7 @@ pub fn segment(
     };
     match method {
         SegmentMethod::Heading => {
-            let (s, axis) = segment_by_heading(vectors, times, rule);
+            let (s, axis) = segment_by_heading(vectors, times, rule, planned);
             seg.strips = s;
             seg.axis = axis;
         }
@@ -633,7 +956,7 @@ pub fn segment(
             }
         }
         SegmentMethod::Both => {
-            let (h, axis) = segment_by_heading(vectors, times, rule);
+            let (h, axis) = segment_by_heading(vectors, times, rule, planned);
             let (m, notes) = segment_by_markers(markers, n);
             seg.axis = axis;
             seg.notes = notes;
@@ -683,7 +1006,7 @@ mod tests {
     #[test]
     fn study_rule_finds_square_strips() {
         let (v, t) = square(3, 500, 50);
-        let (s, axis) = segment_by_heading(&v, &t, &HeadingRule::study());
+        let (s, axis) = segment_by_heading(&v, &t, &HeadingRule::study(), 3);
         assert_eq!(s.len(), 3);
         assert_eq!(axis.unwrap().axis, 0);
         assert_eq!(
@@ -706,7 +1029,7 @@ mod tests {
         v[701][0] = 20_000.0;
         v[702][0] = 20_000.0;
         v[560][0] = -20_000.0;
-        let (s, axis) = segment_by_heading(&v, &t, &HeadingRule::default());
+        let (s, axis) = segment_by_heading(&v, &t, &HeadingRule::default(), 0);
         assert_eq!(s.len(), 4, "{s:?}");
         assert!(axis.unwrap().scan_level_nt < 0.0);
         assert_eq!(
@@ -778,11 +1101,11 @@ mod tests {
 
     #[test]
     fn empty_and_flat_inputs_give_no_strips() {
-        let (s, a) = segment_by_heading(&[], &[], &HeadingRule::default());
+        let (s, a) = segment_by_heading(&[], &[], &HeadingRule::default(), 0);
         assert!(s.is_empty() && a.is_none());
         let v = vec![[1.0, 2.0, 3.0]; 100];
         let t: Vec<f64> = (0..100).map(|i| i as f64).collect();
-        let (s, _) = segment_by_heading(&v, &t, &HeadingRule::default());
+        let (s, _) = segment_by_heading(&v, &t, &HeadingRule::default(), 0);
         assert!(s.is_empty());
     }
 }

@@ -38,6 +38,11 @@ pub struct Walk {
     pub walk_only: Option<usize>,
     /// The last strip walked stops at this fraction of its length.
     pub last_strip_fraction: f64,
+    /// The sensor is carried this far ahead of the walker's (recorded) position, m: the
+    /// stagger between up and down strips.
+    pub sensor_ahead_m: f64,
+    /// A diurnal variation of the total field: (amplitude nT, period s).
+    pub diurnal: Option<(f64, f64)>,
 }
 
 impl Default for Walk {
@@ -68,6 +73,8 @@ impl Default for Walk {
             seed: 7,
             walk_only: None,
             last_strip_fraction: 1.0,
+            sensor_ahead_m: 0.0,
+            diurnal: None,
         }
     }
 }
@@ -143,8 +150,8 @@ fn inverse(m: &M3) -> M3 {
 /// Phase of the walk at a moment.
 #[derive(Clone, Copy)]
 enum Phase {
-    /// Walking strip k at y.
-    Scan { x: f64, y: f64 },
+    /// Walking strip k at y, in direction `dir` (±1).
+    Scan { x: f64, y: f64, dir: f64 },
     /// Turning or stepping; `turn` in 0..1 from scan (0) to idle (1).
     Idle { turn: f64 },
 }
@@ -188,7 +195,8 @@ impl Walk {
                 let n = (dur / dt).round() as usize;
                 for i in 0..n {
                     let u = (i as f64 + 0.5) / n as f64;
-                    let s = 0.5 - 0.5 * (std::f64::consts::PI * u).cos();
+                    // A minimum-jerk turn, as a hand makes it (and the simulator).
+                    let s = u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
                     phases.push((
                         *t,
                         Phase::Idle {
@@ -226,7 +234,14 @@ impl Walk {
             });
             while s <= len {
                 let y = if up { s } else { self.length_m - s };
-                phases.push((t, Phase::Scan { x, y }));
+                phases.push((
+                    t,
+                    Phase::Scan {
+                        x,
+                        y,
+                        dir: if up { 1.0 } else { -1.0 },
+                    },
+                ));
                 let p =
                     pace * (1.0 + self.pace_wander * (0.6 * (t - t_start) + wander_phase).sin());
                 s += p * dt;
@@ -254,9 +269,9 @@ impl Walk {
         // Scan orientation: sensor x along world +y (north); idle: turned 180° about vertical.
         let base = rz(std::f64::consts::FRAC_PI_2);
         for &(t, ph) in &phases {
-            let (turn, pos) = match ph {
-                Phase::Scan { x, y } => (0.0, Some((x, y))),
-                Phase::Idle { turn } => (turn, None),
+            let (turn, pos, dir) = match ph {
+                Phase::Scan { x, y, dir } => (0.0, Some((x, y)), dir),
+                Phase::Idle { turn } => (turn, None, 0.0),
             };
             let w = |a: usize| -> f64 {
                 (0..3)
@@ -272,9 +287,10 @@ impl Walk {
                 &mul(&rz(std::f64::consts::PI * turn + w(2)), &base),
                 &mul(&rx(w(0)), &ry(w(1))),
             );
-            let f_total = self.field_nt + self.drift_nt_per_h * t / 3600.0;
+            let f_total = self.field_nt + self.drift_nt_per_h * t / 3600.0 + self.diurnal_at(t);
             let mut b = [fhat[0] * f_total, fhat[1] * f_total, fhat[2] * f_total];
             if let Some((x, y)) = pos {
+                let y = y + dir * self.sensor_ahead_m;
                 for d in &self.dipoles {
                     let bd = dipole_field_nt(d.moment_am2, [x - d.x_m, y - d.y_m, d.depth_m]);
                     for i in 0..3 {
@@ -301,6 +317,25 @@ impl Walk {
             markers,
             strips_walked: walked,
         }
+    }
+
+    /// The diurnal variation at `t`, nT.
+    pub fn diurnal_at(&self, t: f64) -> f64 {
+        self.diurnal
+            .map_or(0.0, |(a, p)| a * (std::f64::consts::TAU * t / p).sin())
+    }
+
+    /// A base station's record of the total field, one reading a second.
+    pub fn base_station(&self, until_s: f64) -> Vec<(f64, f64)> {
+        (0..=until_s.ceil() as usize)
+            .map(|k| {
+                let t = k as f64;
+                (
+                    t,
+                    self.field_nt + self.drift_nt_per_h * t / 3600.0 + self.diurnal_at(t),
+                )
+            })
+            .collect()
     }
 
     pub fn plan(&self) -> fluxmap::survey::plan::Plan {
