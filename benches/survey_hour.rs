@@ -52,6 +52,27 @@ fn main() {
         );
     }
     println!("{summary}");
+    // Where the time goes (one pass each).
+    let t = Instant::now();
+    let v = fluxmap::survey::process::corrected_vectors(&out.samples, &out.correction);
+    let times: Vec<f64> = out.samples.iter().map(|s| s.t).collect();
+    let totals = fluxmap::survey::process::totals_nt(&v);
+    let t_correct = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let seg = fluxmap::survey::segment::segment(
+        &v,
+        &times,
+        &[],
+        options.segment,
+        &options.heading,
+        walk.strips,
+    );
+    let t_segment = t.elapsed().as_secs_f64();
+    drop((v, totals));
+    println!(
+        "  of which: correction + |B| {t_correct:.3} s, segmentation {t_segment:.3} s ({} strips)",
+        seg.found()
+    );
     println!(
         "survey_hour: {n} samples -> grid + targets in {best:.3} s (best of 3; goal <= 3 s), {:.1} M samples/s",
         n as f64 / best / 1e6

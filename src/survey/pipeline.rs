@@ -14,6 +14,7 @@ use super::targets::{TargetOptions, TargetReport, find_targets};
 use crate::calib::Correction;
 use crate::sample::{Marker, Sample};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// How the anomaly is formed from |B|.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -224,8 +225,15 @@ pub fn level_and_despike(
     s.report.level_nt = lv;
 }
 
-/// Keeps finite samples and moves marker indices to match.
-fn finite_only(samples: &[Sample], markers: &[Marker]) -> (Vec<Sample>, Vec<Marker>, usize) {
+/// Keeps finite samples and moves marker indices to match (borrowing when all are finite: an
+/// hour at 3 kHz is 350 MB not worth copying).
+fn finite_only<'a>(
+    samples: &'a [Sample],
+    markers: &'a [Marker],
+) -> (Cow<'a, [Sample]>, Cow<'a, [Marker]>, usize) {
+    if samples.iter().all(Sample::is_finite) {
+        return (Cow::Borrowed(samples), Cow::Borrowed(markers), 0);
+    }
     let kept: Vec<usize> = (0..samples.len())
         .filter(|&i| samples[i].is_finite())
         .collect();
@@ -238,7 +246,7 @@ fn finite_only(samples: &[Sample], markers: &[Marker]) -> (Vec<Sample>, Vec<Mark
             ..m.clone()
         })
         .collect();
-    (s, m, dropped)
+    (Cow::Owned(s), Cow::Owned(m), dropped)
 }
 
 /// Runs the whole chain. `base` is an optional base-station record for diurnal correction.

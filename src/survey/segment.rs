@@ -510,7 +510,10 @@ fn fit_turn(
         let g = turn_shape((t - p[0]) / p[1]);
         (if rising { g } else { 1.0 - g }) + p[2] + p[3] * (t - tc)
     };
-    let cost = |p: &[f64; 4]| -> f64 { (a..b).map(|i| (f(i) - model(p, times[i])).powi(2)).sum() };
+    // At most ~400 points: a turn has no detail finer than that, and kHz rates stay cheap.
+    let stride = ((b - a) / 400).max(1);
+    let pts: Vec<(f64, f64)> = (a..b).step_by(stride).map(|i| (times[i], f(i))).collect();
+    let cost = |p: &[f64; 4]| -> f64 { pts.iter().map(|&(t, v)| (v - model(p, t)).powi(2)).sum() };
     let mut p = [ts, tt, 0.0, 0.0];
     let mut c = cost(&p);
     let mut lambda = 1e-3;
@@ -518,8 +521,8 @@ fn fit_turn(
         let h = [1e-4 * tt, 1e-4 * tt, 1e-6, 1e-6];
         let mut jtj = Matrix4::<f64>::zeros();
         let mut jtr = Vector4::<f64>::zeros();
-        for (i, &t) in times.iter().enumerate().take(b).skip(a) {
-            let r = f(i) - model(&p, t);
+        for &(t, v) in &pts {
+            let r = v - model(&p, t);
             let mut j = [0.0; 4];
             for k in 0..4 {
                 let mut q = p;
