@@ -441,3 +441,44 @@ fn bad_files_and_arguments_give_clear_errors() {
     assert!(!o.status.success());
     assert!(text(&o).contains("--cell"), "{}", text(&o));
 }
+
+#[test]
+fn base_station_and_destagger_options() {
+    let f = Fixture::new(
+        Walk {
+            strips: 8,
+            diurnal: Some((15.0, 40.0)),
+            sensor_ahead_m: 0.2,
+            seed: 27,
+            ..Walk::default()
+        },
+        &[],
+    );
+    let mut base = String::from("t,total\n");
+    for (t, v) in f.walk.base_station(400.0) {
+        base.push_str(&format!("{t},{v}\n"));
+    }
+    base.push_str("oops,1\n");
+    std::fs::write(f.path("base.csv"), base).unwrap();
+    let cal = f.p("cal.toml");
+    let o = f.map(&[
+        "--calibration",
+        &cal,
+        "--base",
+        &f.p("base.csv"),
+        "--destagger",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("base.csv:403"),
+        "the refused base row by line: {}",
+        text(&o)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    let e = v["stagger_m"].as_f64().expect("a stagger");
+    assert!((e + 0.2).abs() < 0.06, "{e}");
+    let o = f.map(&["--calibration", &cal, "--base", &f.p("missing.csv")]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("missing.csv"), "{}", text(&o));
+}

@@ -178,3 +178,48 @@ fn live_tracker_on_the_simulator_matches_offline() {
         );
     }
 }
+
+#[test]
+fn live_tracker_follows_a_parallel_walk_given_a_scan_reference() {
+    use fluxmap::survey::live::StripTracker;
+    let r = run(35, Pattern::Parallel);
+    let o = options(&r);
+    let first_scan = r
+        .out
+        .truth
+        .iter()
+        .position(|t| t.state == OrientationState::Scan)
+        .unwrap();
+    let mut tr = StripTracker::new(o, r.correction);
+    tr.set_scan_reference(r.out.samples[first_scan + 50].raw);
+    for batch in r.out.samples.chunks(500) {
+        tr.push(batch);
+    }
+    tr.finish();
+    assert_eq!(tr.strips().len(), r.walk.strips as usize);
+    let mid = |sp: fluxmap::survey::segment::StripSpan| (sp.start + sp.end) / 2;
+    assert!(
+        tr.strips()
+            .iter()
+            .all(|s| r.out.truth[mid(s.report.span)].state == OrientationState::Scan)
+    );
+    // The reference decides: told that idle is scan, the tracker maps the walks back.
+    let first_idle = r.out.truth[..first_scan]
+        .iter()
+        .rposition(|t| t.state == OrientationState::Idle)
+        .unwrap();
+    assert_eq!(r.out.truth[first_idle].state, OrientationState::Idle);
+    let mut wrong = StripTracker::new(options(&r), r.correction);
+    wrong.set_scan_reference(r.out.samples[first_idle].raw);
+    for batch in r.out.samples.chunks(500) {
+        wrong.push(batch);
+    }
+    wrong.finish();
+    assert!(!wrong.strips().is_empty());
+    assert!(
+        wrong
+            .strips()
+            .iter()
+            .all(|s| r.out.truth[mid(s.report.span)].state != OrientationState::Scan)
+    );
+}

@@ -56,6 +56,8 @@ pub struct StripTracker {
     marker_open: Option<usize>,
     /// Strips whose start has been announced.
     announced: usize,
+    /// A corrected reading in the scan orientation, if the operator gave one.
+    scan_reference: Option<[f64; 3]>,
     dt: f64,
 }
 
@@ -91,7 +93,16 @@ impl StripTracker {
             started: None,
             marker_open: None,
             announced: 0,
+            scan_reference: None,
         }
+    }
+
+    /// Tells the tracker which orientation is scan from one raw reading taken while the operator
+    /// holds the sensor as for walking a strip (the setup screen asks for it). Needed for a
+    /// parallel pattern, where the walk back in idle lasts as long as a strip and run lengths
+    /// cannot tell the two apart; harmless otherwise.
+    pub fn set_scan_reference(&mut self, raw_nt: [f64; 3]) {
+        self.scan_reference = Some(self.correction.apply(raw_nt));
     }
 
     /// Finished strips, levelled, in walking order.
@@ -211,7 +222,8 @@ impl StripTracker {
         let (axis, lo, hi) = self.levels()?;
         let rule = &self.options.heading;
         let high = classify_high(&self.v, axis, lo, hi, rule);
-        let scan_high = match self.scan_high {
+        let from_reference = self.scan_reference.map(|r| r[axis] > 0.5 * (lo + hi));
+        let scan_high = match self.scan_high.or(from_reference) {
             Some(s) => s,
             None => match decide_from_complete_runs(&high) {
                 Some(s) => s,
