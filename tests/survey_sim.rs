@@ -173,7 +173,8 @@ fn live_tracker_on_the_simulator_matches_offline() {
     for (a, b) in tr.strips().iter().zip(&offline.strips) {
         let (sa, sb) = (a.report.span, b.span);
         assert!(
-            sa.start.abs_diff(sb.start) <= 10 && sa.end.abs_diff(sb.end) <= 10,
+            // 64 ms at 250 Hz: the live levels come from a reservoir of the walk so far.
+            sa.start.abs_diff(sb.start) <= 16 && sa.end.abs_diff(sb.end) <= 16,
             "{sa:?} vs {sb:?}"
         );
     }

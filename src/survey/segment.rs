@@ -489,9 +489,9 @@ fn turn_shape(tau: f64) -> f64 {
     t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
 }
 
-/// Refines a turn's start `ts` and duration `tt` by least squares of the axis fraction to the
-/// turn's shape plus an offset and a slope (the slow hand wobble under the turn), over the
-/// samples `a..b`. `rising`: the fraction goes from scan (0) to idle (1).
+/// Refines a turn's start `ts` and duration `tt` by least squares of its progress to the turn's
+/// shape plus an offset (the slow hand wobble under the turn), over the samples `a..b`.
+/// `rising`: the progress goes from scan (0) to idle (1).
 fn fit_turn(
     times: &[f64],
     f: &dyn Fn(usize) -> f64,
@@ -535,6 +535,16 @@ fn fit_turn(
                     jtj[(r1, c1)] += j[r1] * j[c1];
                 }
             }
+        }
+        // The slope stays at 0: free, it trades against the duration and biases both ends
+        // (measured on the simulator: 3.5 samples at 250 Hz); the offset alone helps.
+        for k in 3..4 {
+            for c1 in 0..4 {
+                jtj[(k, c1)] = 0.0;
+                jtj[(c1, k)] = 0.0;
+            }
+            jtj[(k, k)] = 1.0;
+            jtr[k] = 0.0;
         }
         let mut improved = false;
         for _ in 0..8 {
@@ -607,7 +617,7 @@ fn turn_timing_bounds(
         let mut c = 0usize;
         for v in &vectors[lo.min(n)..hi.min(n)] {
             let f = (v[axis] - scan_level) / span;
-            if f >= 0.95 {
+            if f >= 0.9 {
                 let u = unit(*v);
                 acc = [acc[0] + u[0], acc[1] + u[1], acc[2] + u[2]];
                 c += 1;
