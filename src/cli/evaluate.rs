@@ -26,7 +26,12 @@ pub struct Args {
     #[command(flatten)]
     pub input: InputArgs,
     /// Moving-average window for the averaged figures, s.
-    #[arg(long, default_value_t = 0.1, value_name = "S")]
+    #[arg(
+        long,
+        default_value_t = 0.1,
+        value_name = "S",
+        allow_negative_numbers = true
+    )]
     pub window: f64,
     /// Print JSON.
     #[arg(long)]
@@ -41,12 +46,7 @@ fn quality_json(q: &Quality) -> serde_json::Value {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    if !(args.window.is_finite() && args.window >= 0.0) {
-        bail!(
-            "--window must be zero or a positive number of seconds, got {}",
-            args.window
-        );
-    }
+    super::common::check_window(args.window)?;
     let profile = resolve_sensor(&args.sensor)?;
     let read = args.input.read_options(&profile)?;
     let mut recs = Vec::new();

@@ -1,3 +1,7 @@
-//! Widgets of the field workflow.
+//! Widgets of the field workflow. Each only reads what it is given.
 
+pub mod bars;
+pub mod gauge;
 pub mod map;
+pub mod spark;
+pub mod sphere;
