@@ -209,6 +209,9 @@ const MAX_HAND_RATE_RAD_S: f64 = 4.0 * std::f64::consts::PI;
 const MAX_REFINE_POINTS: usize = 200_000;
 /// Residuals beyond this many robust standard deviations are outliers.
 const OUTLIER_SIGMAS: f64 = 8.0;
+/// The smear fitted on a spin may differ from the profile's, but not by more than this factor
+/// (and it is never negative: it is half a variance).
+const MAX_SMEAR_OVER_PRIOR: f64 = 10.0;
 
 /// Fits a calibration to one recording (or several united into one slice).
 ///
@@ -466,28 +469,75 @@ fn fit_and_refine(
         fitted.method.push_str(" + dynamics");
     }
     let dyn_on = screen.use_dynamics;
-    (fitted.unit, fitted.smear_s2) =
-        refine_in_frame(used, used_dd, &fitted.ellipsoid, screen.smear0, dyn_on);
-    // Outliers: spikes and passing iron, judged against the refined fit.
-    let residuals = unit_residuals(used, used_dd, &fitted.unit, fitted.smear_s2);
-    let stride = residuals.len().div_ceil(MAX_REFINE_POINTS).max(1);
-    let thinned: Vec<f64> = residuals.iter().step_by(stride).copied().collect();
-    let sigma = 1.4826 * median_abs(&thinned);
-    let cut = OUTLIER_SIGMAS * sigma;
-    let inlier: Vec<bool> = residuals.iter().map(|r| r.abs() <= cut).collect();
-    if sigma > 0.0 && inlier.iter().any(|k| !k) {
-        let kept = select(used, &inlier);
-        let kept_dd = if dyn_on {
-            select(used_dd, &inlier)
+    // Outliers (spikes, a passing tool) are cut twice: first against the algebraic fit with
+    // the profile's smear, so that a spike (and the neighbours whose second derivative it
+    // spoils) cannot steer the estimate of the smear; then against the refined fit.
+    let mut keep = vec![true; used.len()];
+    let start_residuals = unit_residuals(used, used_dd, &fitted.unit, screen.smear0);
+    let mut any_cut = cut_outliers(&start_residuals, &mut keep);
+    let mut smear_start = screen.smear0;
+    for pass in 0..2 {
+        let (kept, kept_dd);
+        let (view, view_dd): (&[Sample], &[[f64; 3]]) = if any_cut {
+            kept = select(used, &keep);
+            kept_dd = if dyn_on {
+                select(used_dd, &keep)
+            } else {
+                Vec::new()
+            };
+            fitted.ellipsoid = fit_with_coverage_check(&kept, options)?;
+            (&kept, &kept_dd)
         } else {
-            Vec::new()
+            (used, used_dd)
         };
-        fitted.ellipsoid = fit_with_coverage_check(&kept, options)?;
         (fitted.unit, fitted.smear_s2) =
-            refine_in_frame(&kept, &kept_dd, &fitted.ellipsoid, fitted.smear_s2, dyn_on);
-        fitted.inliers = Some(inlier);
+            refine_in_frame(view, view_dd, &fitted.ellipsoid, smear_start, dyn_on);
+        fitted.smear_s2 = fitted
+            .smear_s2
+            .clamp(0.0, MAX_SMEAR_OVER_PRIOR * screen.smear0);
+        if pass == 1 {
+            break;
+        }
+        let residuals = unit_residuals(used, used_dd, &fitted.unit, fitted.smear_s2);
+        let before = keep.iter().filter(|k| **k).count();
+        cut_outliers(&residuals, &mut keep);
+        if keep.iter().filter(|k| **k).count() == before {
+            break;
+        }
+        any_cut = true;
+        // Start again from the profile's smear: the first estimate saw the outliers.
+        smear_start = screen.smear0;
+    }
+    if keep.iter().any(|k| !k) {
+        fitted.inliers = Some(keep);
     }
     Ok(fitted)
+}
+
+/// Marks as outliers (in `keep`) the residuals beyond `OUTLIER_SIGMAS` robust standard
+/// deviations, judged on the residuals still kept; true when any was cut.
+fn cut_outliers(residuals: &[f64], keep: &mut [bool]) -> bool {
+    let kept: Vec<f64> = residuals
+        .iter()
+        .zip(keep.iter())
+        .filter(|(_, k)| **k)
+        .map(|(r, _)| *r)
+        .collect();
+    let stride = kept.len().div_ceil(MAX_REFINE_POINTS).max(1);
+    let thinned: Vec<f64> = kept.iter().step_by(stride).copied().collect();
+    let sigma = 1.4826 * median_abs(&thinned);
+    if !(sigma > 0.0 && sigma.is_finite()) {
+        return false;
+    }
+    let cut = OUTLIER_SIGMAS * sigma;
+    let mut any = false;
+    for (k, r) in keep.iter_mut().zip(residuals) {
+        if *k && r.abs() > cut {
+            *k = false;
+            any = true;
+        }
+    }
+    any
 }
 
 /// The sphere's radius the options ask for, and the correction scaled onto it.
