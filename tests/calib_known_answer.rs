@@ -306,3 +306,76 @@ proptest! {
         prop_assert!((r.field_nt - mags[0]).abs() < 1e-6);
     }
 }
+
+fn count_of(r: &fluxmap::calib::CalibReport, reason: fluxmap::calib::LeftOutReason) -> usize {
+    r.left_out
+        .iter()
+        .find(|l| l.reason == reason)
+        .map_or(0, |l| l.count)
+}
+
+#[test]
+fn sentinels_zeros_and_saturated_readings_are_left_out_by_name() {
+    let (a, b) = sensor_error([1.0, -0.6, 0.4], [1.004, 0.997, 1.0], [90.0, -30.0, 15.0]);
+    let mut s = spin(&a, &b, 45_000.0, 5000, 0.05, 31);
+    s[10].raw = [2_147_483_647.0, 0.0, 0.0];
+    s[20].raw = [0.0; 3];
+    s[30].raw[2] = 1e12;
+    s[40].raw[0] = 100_000.0; // full scale of a ±100 uT sensor
+    let o = CalibOptions {
+        range_nt: Some(100_000.0),
+        ..options()
+    };
+    let r = calibrate(&s, &o).unwrap();
+    let count = |reason| count_of(&r, reason);
+    // Beyond the range counts as saturated first; the zero is a glitch.
+    assert_eq!(
+        count(fluxmap::calib::LeftOutReason::Saturated),
+        3,
+        "{:?}",
+        r.left_out
+    );
+    assert_eq!(
+        count(fluxmap::calib::LeftOutReason::Glitch),
+        1,
+        "{:?}",
+        r.left_out
+    );
+    assert_recovers(
+        &r.correction.scaled(45_000.0 / r.field_nt),
+        &a,
+        &b,
+        45_000.0,
+        1e-4,
+        0.5,
+    );
+    // A sensor of unknown range: the sentinels are glitches.
+    s[40] = s[41];
+    let r = calibrate(&s, &options()).unwrap();
+    assert_eq!(
+        count_of(&r, fluxmap::calib::LeftOutReason::Glitch),
+        3,
+        "{:?}",
+        r.left_out
+    );
+    assert!(r.quality_after.ptp_nt < 1.0);
+}
+
+#[test]
+fn the_live_fit_ignores_a_glitch_it_could_never_forget() {
+    let (a, b) = sensor_error([1.0, -0.6, 0.4], [1.004, 0.997, 1.0], [90.0, -30.0, 15.0]);
+    let s = spin(&a, &b, 45_000.0, 5000, 0.05, 32);
+    let mut live = fluxmap::calib::LiveCalibrator::new(CalibOptions {
+        range_nt: Some(100_000.0),
+        ..options()
+    });
+    live.push(&s[..100]);
+    live.push(&[
+        Sample::new(1.0, [0.0; 3]),
+        Sample::new(1.01, [1e6, 0.0, 0.0]),
+    ]);
+    live.push(&s[100..]);
+    assert_eq!(live.glitches(), 2);
+    let fit = live.fit().unwrap();
+    assert!(fit.residual_rms_nt < 0.2, "{}", fit.residual_rms_nt);
+}

@@ -58,6 +58,8 @@ pub struct CalibOptions {
     pub min_coverage: f64,
     /// Refuse with fewer usable samples than this.
     pub min_samples: usize,
+    /// The sensor's full-scale range, ± nT: readings at or beyond it are saturated.
+    pub range_nt: Option<f64>,
 }
 
 impl Default for CalibOptions {
@@ -72,6 +74,7 @@ impl Default for CalibOptions {
             dynamics: true,
             min_coverage: 0.40,
             min_samples: 50,
+            range_nt: None,
         }
     }
 }
@@ -83,6 +86,7 @@ impl CalibOptions {
             bandwidth_hz: profile.bandwidth_hz,
             filter_order: profile.filter_order,
             internal_avg: profile.internal_avg,
+            range_nt: profile.range_nt,
             ..CalibOptions::default()
         }
     }
@@ -102,6 +106,10 @@ impl CalibOptions {
 pub enum LeftOutReason {
     /// NaN or infinite time or field.
     NonFinite,
+    /// At or beyond the sensor's full-scale range.
+    Saturated,
+    /// Nowhere near every other reading: a sentinel value, a zero, a transmission glitch.
+    Glitch,
     /// Turned faster than the sensor's bandwidth and converter averaging allow.
     TooFast,
     /// Next to a gap in the time stamps (or the ends), where the turn cannot be measured.
@@ -114,6 +122,8 @@ impl LeftOutReason {
     pub fn describe(&self) -> &'static str {
         match self {
             LeftOutReason::NonFinite => "not a finite number",
+            LeftOutReason::Saturated => "at or beyond the sensor's range (saturated)",
+            LeftOutReason::Glitch => "nowhere near the other readings (a glitch or sentinel value)",
             LeftOutReason::TooFast => "turned too fast for the sensor's bandwidth",
             LeftOutReason::TimeGap => {
                 "at the ends or next to a gap in the time stamps, where the turn rate is unknown"
@@ -343,6 +353,17 @@ fn finite_samples<'a>(
     if finite.is_empty() {
         return Err(CalibError::NoFiniteValues);
     }
+    let verdicts = plausibility(&finite, options.range_nt);
+    let finite = if verdicts.iter().all(|v| v.is_none()) {
+        finite
+    } else {
+        for reason in [LeftOutReason::Saturated, LeftOutReason::Glitch] {
+            let n = verdicts.iter().filter(|v| **v == Some(reason)).count();
+            push_left_out(left_out, reason, n);
+        }
+        let keep: Vec<bool> = verdicts.iter().map(Option::is_none).collect();
+        std::borrow::Cow::Owned(select(&finite, &keep))
+    };
     if finite.len() < options.min_samples {
         return Err(CalibError::TooFewSamples {
             got: finite.len(),
@@ -351,6 +372,38 @@ fn finite_samples<'a>(
     }
     check_geometry(&finite)?;
     Ok(finite)
+}
+
+/// Readings a fit must never see: saturated ones, and glitches — a reading whose distance from
+/// the median reading is under a fifth or over three times the median distance (no turn of a
+/// sensor in a steady field does that; a sentinel such as 2³¹ − 1, a zero or a 1e12 does).
+pub fn plausibility(samples: &[Sample], range_nt: Option<f64>) -> Vec<Option<LeftOutReason>> {
+    let stride = samples.len().div_ceil(MAX_REFINE_POINTS).max(1);
+    let axis_median = |a: usize| {
+        let v: Vec<f64> = samples.iter().step_by(stride).map(|s| s.raw[a]).collect();
+        median_finite(&v)
+    };
+    let centre = [axis_median(0), axis_median(1), axis_median(2)];
+    let dist = |s: &Sample| {
+        norm3([
+            s.raw[0] - centre[0],
+            s.raw[1] - centre[1],
+            s.raw[2] - centre[2],
+        ])
+    };
+    let d: Vec<f64> = samples.iter().step_by(stride).map(dist).collect();
+    let d_med = median_finite(&d);
+    samples
+        .iter()
+        .map(|s| {
+            if range_nt.is_some_and(|r| s.raw.iter().any(|v| v.abs() >= r)) {
+                return Some(LeftOutReason::Saturated);
+            }
+            let r = dist(s);
+            let glitch = d_med > 0.0 && !(r >= 0.2 * d_med && r <= 3.0 * d_med);
+            glitch.then_some(LeftOutReason::Glitch)
+        })
+        .collect()
 }
 
 /// What the dynamics screening found.
@@ -951,6 +1004,10 @@ pub struct LiveCalibrator {
     rate_deg_s: f64,
     rate_hz: f64,
     non_finite: usize,
+    /// Median distance of the first readings from the centre, nT: later readings far from it
+    /// are glitches, which moments could never forget.
+    reference_radius_nt: Option<f64>,
+    glitches: usize,
 }
 
 impl LiveCalibrator {
@@ -964,6 +1021,8 @@ impl LiveCalibrator {
             rate_deg_s: 0.0,
             rate_hz: f64::NAN,
             non_finite: 0,
+            reference_radius_nt: None,
+            glitches: 0,
         }
     }
 
@@ -973,8 +1032,28 @@ impl LiveCalibrator {
 
     /// Adds a batch of samples; non-finite ones are counted and skipped.
     pub fn push(&mut self, batch: &[Sample]) {
-        let good: Vec<Sample> = batch.iter().copied().filter(Sample::is_finite).collect();
-        self.non_finite += batch.len() - good.len();
+        let finite: Vec<Sample> = batch.iter().copied().filter(Sample::is_finite).collect();
+        self.non_finite += batch.len() - finite.len();
+        if self.reference_radius_nt.is_none() && finite.len() >= 5 {
+            let r: Vec<f64> = finite
+                .iter()
+                .map(|s| norm3(self.offset_from_centre(s.raw)))
+                .collect();
+            self.reference_radius_nt = Some(median_finite(&r)).filter(|r| *r > 0.0);
+        }
+        let range = self.options.range_nt;
+        let reference = self.reference_radius_nt;
+        let good: Vec<Sample> = finite
+            .into_iter()
+            .filter(|s| {
+                let saturated = range.is_some_and(|r| s.raw.iter().any(|v| v.abs() >= r));
+                let r = norm3(self.offset_from_centre(s.raw));
+                let far = reference.is_some_and(|r0| !(r >= 0.2 * r0 && r <= 3.0 * r0));
+                let bad = saturated || far;
+                self.glitches += usize::from(bad);
+                !bad
+            })
+            .collect();
         let (Some(first), Some(last)) = (good.first(), good.last()) else {
             return;
         };
@@ -1026,6 +1105,11 @@ impl LiveCalibrator {
     /// Non-finite samples skipped so far.
     pub fn non_finite(&self) -> usize {
         self.non_finite
+    }
+
+    /// Saturated readings and glitches skipped so far.
+    pub fn glitches(&self) -> usize {
+        self.glitches
     }
 
     /// Coverage of the sphere so far (directions about the current centre estimate).
