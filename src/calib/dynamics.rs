@@ -73,6 +73,17 @@ pub struct Derivatives {
 }
 
 pub fn derivatives(samples: &[Sample], dt_s: f64, half: usize) -> Derivatives {
+    derivatives_with(samples, dt_s, half, true)
+}
+
+/// As [`derivatives`]; with `check_gaps` false the samples are taken as evenly spaced at
+/// `dt_s` whatever their stamps say (for coarse or jittery stamps of a steady converter).
+pub fn derivatives_with(
+    samples: &[Sample],
+    dt_s: f64,
+    half: usize,
+    check_gaps: bool,
+) -> Derivatives {
     let n = samples.len();
     let mut first = vec![None; n];
     let mut second = vec![None; n];
@@ -90,7 +101,7 @@ pub fn derivatives(samples: &[Sample], dt_s: f64, half: usize) -> Derivatives {
         .windows(2)
         .map(|w| {
             let d = w[1].t - w[0].t;
-            d > 0.5 * dt_s && d < 1.5 * dt_s
+            !check_gaps || (d > 0.5 * dt_s && d < 1.5 * dt_s)
         })
         .collect();
     let mut bad_prefix = vec![0usize; good_gap.len() + 1];

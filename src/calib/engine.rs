@@ -3,8 +3,8 @@
 use super::calibration::{Calibration, Correction, LeftOutCount};
 use super::coverage::SphereCoverage;
 use super::dynamics::{
-    derivative_half_window, derivatives, rate_for_bias_rad_s, smear_bias_nt, smear_prior_s2,
-    turn_rates_rad_s,
+    derivative_half_window, derivatives, derivatives_with, rate_for_bias_rad_s, smear_bias_nt,
+    smear_prior_s2, turn_rates_rad_s,
 };
 use super::error::CalibError;
 use super::fit::{Ellipsoid, centroid_frame, fit_ellipsoid};
@@ -330,6 +330,7 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         warnings: Vec::new(),
     };
     report.warnings = warnings_for(&report, rough_field_nt);
+    report.warnings.extend(screen.notes);
     Ok(report)
 }
 
@@ -415,6 +416,8 @@ struct Screening {
     second: Vec<Option<[f64; 3]>>,
     keep: Vec<bool>,
     median_rate_deg_s: f64,
+    /// Things the surveyor should know about the time base.
+    notes: Vec<String>,
 }
 
 /// Decides whether the smear is worth compensating, measures turn rates, and leaves out what
@@ -456,9 +459,22 @@ fn screen_dynamics(
             second: Vec::new(),
             keep,
             median_rate_deg_s: median_finite(&rates).to_degrees(),
+            notes: time_base_notes(dt_s, options),
         });
     }
-    let d = derivatives(finite, dt_s, half);
+    let mut d = derivatives(finite, dt_s, half);
+    let mut notes = Vec::new();
+    let gaps = d.second.iter().filter(|x| x.is_none()).count();
+    if gaps * 2 > finite.len() {
+        // Most spacings are off the median: coarse (e.g. millisecond) or jittery stamps of a
+        // converter that runs steadily. Take the samples as evenly spaced instead.
+        d = derivatives_with(finite, dt_s, half, false);
+        notes.push(format!(
+            "the time stamps are irregular ({gaps} of {} samples sit next to an uneven spacing): turn rates were taken from the sample order at {:.0} Hz",
+            finite.len(),
+            1.0 / dt_s
+        ));
+    }
     let rates = turn_rates_rad_s(finite, &d.first, first.centre_nt);
     let limit = rate_for_bias_rad_s(smear0, MAX_COMPENSATED_BIAS_NT, rough_field_nt)
         .min(MAX_HAND_RATE_RAD_S);
@@ -486,7 +502,27 @@ fn screen_dynamics(
         second: d.second,
         keep,
         median_rate_deg_s: median_finite(&rates).to_degrees(),
+        notes,
     })
+}
+
+/// Warnings about a time base the dynamics could not use.
+fn time_base_notes(dt_s: f64, options: &CalibOptions) -> Vec<String> {
+    let mut notes = Vec::new();
+    let wants_dynamics =
+        options.dynamics && (options.bandwidth_hz.is_some() || options.internal_avg > 1);
+    if !(dt_s.is_finite() && dt_s > 0.0) {
+        if wants_dynamics {
+            notes.push(
+                "the time stamps do not increase, so the sensor's filter smear could not be compensated: check the t column, or drop it and give --rate".into(),
+            );
+        }
+    } else if dt_s > 0.5 {
+        notes.push(format!(
+            "the samples are {dt_s:.3} s apart: if the t column is not in seconds (milliseconds?), give the rate with --rate and drop the column"
+        ));
+    }
+    notes
 }
 
 /// The fitted correction onto the unit sphere, and how it was found.
