@@ -85,17 +85,9 @@ fn app() -> App {
 
 /// Feeds `seconds` of 3 kHz input in 50 ms batches, a tick and a frame after each; returns the
 /// CPU share of one core per second of sensor time (input generated beforehand, not counted).
-fn pipeline_share(
-    app: &mut App,
-    t0: f64,
-    seconds: f64,
-    make: &dyn Fn(f64, usize) -> Vec<Sample>,
-) -> f64 {
-    let per = (RATE_HZ / FPS) as usize;
-    let frames = (seconds * FPS) as usize;
-    let batches: Vec<Vec<Sample>> = (0..frames)
-        .map(|k| make(t0 + k as f64 / FPS, per))
-        .collect();
+fn pipeline_share(app: &mut App, t0: f64, batches: Vec<Vec<Sample>>) -> f64 {
+    let frames = batches.len();
+    let seconds = frames as f64 / FPS;
     let mut term = Terminal::with_options(
         CrosstermBackend::new(std::io::sink()),
         TerminalOptions {
@@ -147,7 +139,61 @@ fn frame_times(app: &App, label: &str) {
     );
 }
 
+/// A 3 kHz simulated sensor walking a plan (the simulated operator), pre-generated in frames.
+fn walk_frames(
+    sim: &mut fluxmap::tui::plug::SimOperator,
+    t0: f64,
+    seconds: f64,
+) -> Vec<Vec<Sample>> {
+    use fluxmap::tui::ports::Simulator;
+    (1..=(seconds * FPS) as usize)
+        .map(|k| {
+            let mut b = Vec::new();
+            sim.advance_to(t0 + k as f64 / FPS, &mut b);
+            b
+        })
+        .collect()
+}
+
+/// An app on the walk screen with a calibration from a real (simulated) spin.
+fn walking_app(
+    form: fluxmap::tui::ports::PlanForm,
+    recorder: Box<dyn fluxmap::tui::ports::Recorder>,
+) -> (App, fluxmap::tui::plug::SimOperator, f64) {
+    use fluxmap::tui::ports::Simulator;
+    let profile = shipped("mag649").expect("profile");
+    let mut sim = fluxmap::tui::plug::SimOperator::new(&profile, 3);
+    let mut a = App::new(Config::new(profile, std::env::temp_dir()), recorder);
+    let mut b = Vec::new();
+    sim.advance_to(1.0, &mut b);
+    send(&mut a, Event::Samples(std::mem::take(&mut b)).into(), 1.0);
+    key(&mut a, crossterm::event::KeyCode::Char('s'), 1.0);
+    sim.set_task(&a.operator_task());
+    let mut t = 1.0;
+    while !a.spin_ready() && t < 400.0 {
+        t += 0.5;
+        sim.advance_to(t, &mut b);
+        send(&mut a, Event::Samples(std::mem::take(&mut b)).into(), t);
+        send(&mut a, Event::Tick.into(), t);
+    }
+    key(&mut a, crossterm::event::KeyCode::Enter, t);
+    key(&mut a, crossterm::event::KeyCode::Enter, t);
+    sim.set_task(&a.operator_task());
+    t += 5.0;
+    sim.advance_to(t, &mut b);
+    send(&mut a, Event::Samples(std::mem::take(&mut b)).into(), t);
+    a.setup = form;
+    key(&mut a, crossterm::event::KeyCode::Enter, t);
+    assert_eq!(a.step, Step::Walk, "walk screen");
+    sim.set_task(&a.operator_task());
+    (a, sim, t)
+}
+
 fn main() {
+    if std::env::args().any(|a| a == "--hour") {
+        hour();
+        return;
+    }
     println!(
         "tui bench: live pipeline at 3 kHz with 20 fps redraws (crossterm backend into a sink)"
     );
@@ -155,7 +201,11 @@ fn main() {
     send(&mut a, Event::Samples(spin(0.0, 300)).into(), 0.0);
     key(&mut a, crossterm::event::KeyCode::Char('s'), 0.1);
     assert_eq!(a.step, Step::Spin);
-    let share = pipeline_share(&mut a, 0.1, 60.0, &spin);
+    let per = (RATE_HZ / FPS) as usize;
+    let batches = (0..(60.0 * FPS) as usize)
+        .map(|k| spin(0.1 + k as f64 / FPS, per))
+        .collect();
+    let share = pipeline_share(&mut a, 0.1, batches);
     println!(
         "  goal < 10 % of one core: {}",
         if share < 0.10 { "met" } else { "NOT met" }
@@ -171,7 +221,77 @@ fn main() {
     key(&mut a, crossterm::event::KeyCode::Enter, 62.0);
     frame_times(&a, "survey setup");
 
-    if let Some(mb) = rss_mb() {
-        println!("memory: RSS now {mb:.1} MB");
+    // The walk screen at 3 kHz: the strip tracker, the map re-gridded as strips finish.
+    let (mut w, mut sim, t0) = walking_app(
+        fluxmap::tui::ports::PlanForm::default(),
+        Box::new(NoRecorder),
+    );
+    let frames = walk_frames(&mut sim, t0, 120.0);
+    let share = pipeline_share(&mut w, t0, frames);
+    println!(
+        "  goal < 10 % of one core: {}",
+        if share < 0.10 { "met" } else { "NOT met" }
+    );
+    frame_times(&w, "walk");
+    key(&mut w, crossterm::event::KeyCode::Enter, t0 + 121.0);
+    frame_times(&w, "map");
+
+    // The hour runs in a fresh process of this bench, so its RSS is the pipeline's alone.
+    let exe = std::env::current_exe().expect("bench executable");
+    let status = std::process::Command::new(exe).arg("--hour").status();
+    if !status.as_ref().is_ok_and(|s| s.success()) {
+        println!("  the hour run failed: {status:?}");
     }
+}
+
+/// An hour of walking at 3 kHz into a real session on disk: RSS every ten simulated minutes.
+fn hour() {
+    println!(
+        "memory over a simulated hour of walking at 3 kHz (36 strips of 100 m), session on disk"
+    );
+    let dir = tempfile::tempdir().expect("tempdir");
+    let profile = shipped("mag649").expect("profile");
+    let rec =
+        fluxmap::tui::plug::open_session(dir.path(), "mag649", &profile, "bench", "sim", None)
+            .expect("session");
+    let form = fluxmap::tui::ports::PlanForm {
+        strips: 36,
+        length_m: 100.0,
+        ..fluxmap::tui::ports::PlanForm::default()
+    };
+    let (mut h, mut sim, t0) = walking_app(form, rec);
+    let area = Rect::new(0, 0, 120, 40);
+    let mut buf = Buffer::empty(area);
+    let mut samples_fed = 0usize;
+    let mut worst_rss = 0.0f64;
+    let start_rss = rss_mb().unwrap_or(0.0);
+    let wall = Instant::now();
+    let hour_frames = (3600.0 * FPS) as usize;
+    for k in 1..=hour_frames {
+        use fluxmap::tui::ports::Simulator;
+        let now = t0 + k as f64 / FPS;
+        let mut b = Vec::new();
+        sim.advance_to(now, &mut b);
+        samples_fed += b.len();
+        send(&mut h, Event::Samples(b).into(), now);
+        send(&mut h, Event::Tick.into(), now);
+        buf.reset();
+        (&h).render(area, &mut buf);
+        if k % (600 * FPS as usize) == 0 {
+            let rss = rss_mb().unwrap_or(f64::NAN);
+            worst_rss = worst_rss.max(rss);
+            println!(
+                "  t = {:>4.0} min: {:>9} samples, strips {:>2}, RSS {rss:6.1} MB",
+                (k as f64 / FPS) / 60.0,
+                samples_fed,
+                h.walk.progress.strips_done
+            );
+        }
+    }
+    let _ = h.recorder.close();
+    println!(
+        "  RSS at the start of the hour {start_rss:.1} MB, highest {worst_rss:.1} MB (goal < 100 MB: {}); {:.0} s wall",
+        if worst_rss < 100.0 { "met" } else { "NOT met" },
+        wall.elapsed().as_secs_f64()
+    );
 }

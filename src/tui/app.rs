@@ -743,6 +743,8 @@ fn review_action(app: &mut App, action: Action, now: f64) {
             match saved {
                 Ok(p) => {
                     app.calibration = Some(cal);
+                    // The spin's samples (a minute at 3 kHz is 5 MB) are in the session; free them.
+                    app.spin = SpinState::new(&app.cfg.profile, SpinMode::Calibrate);
                     app.notice = Some(format!("Calibration saved to {}", p.display()));
                     app.go(Step::SurveySetup);
                 }
