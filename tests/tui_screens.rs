@@ -159,6 +159,10 @@ fn spin_partial_then_ready() {
     insta::assert_snapshot!("spin_ready_80x24", draw(&app, 80, 24));
     app.cfg.theme = Theme::MONO;
     insta::assert_snapshot!("spin_ready_mono_80x24", draw(&app, 80, 24));
+    assert!(
+        colourless(&app, 80, 24),
+        "a colour on the NO_COLOR spin screen"
+    );
 }
 
 #[test]
@@ -195,6 +199,12 @@ fn review_accept_saves_a_profile_and_opens_the_setup() {
         .expect("the fit");
     assert!(report.quality_after.ptp_nt < report.quality_before.ptp_nt / 10.0);
     insta::assert_snapshot!("review_80x24", draw(&app, 80, 24));
+    app.cfg.theme = Theme::MONO;
+    assert!(
+        colourless(&app, 120, 40),
+        "a colour on the NO_COLOR review screen"
+    );
+    app.cfg.theme = Theme::COLOR;
     insta::assert_snapshot!("review_120x40", draw(&app, 120, 40));
     // A validation spin, checked on held-out data.
     ch(&mut app, 'v', now + 1.0);

@@ -145,6 +145,12 @@ fn a_field_day_on_the_simulator() {
     });
     insta::assert_snapshot!("walk_strip7_120x40", draw(&d.app, 120, 40));
     insta::assert_snapshot!("walk_strip7_80x24", draw(&d.app, 80, 24));
+    d.app.cfg.theme = fluxmap::tui::theme::Theme::MONO;
+    assert!(
+        colourless(&d.app, 80, 24),
+        "a colour on the NO_COLOR walk screen"
+    );
+    d.app.cfg.theme = fluxmap::tui::theme::Theme::COLOR;
 
     // The source goes away mid-strip: the screen says so; what it buffered arrives when it is back.
     d.lost = true;
@@ -174,6 +180,9 @@ fn a_field_day_on_the_simulator() {
     insta::assert_snapshot!("map_80x24", draw(&d.app, 80, 24));
     d.app.cfg.theme = fluxmap::tui::theme::Theme::MONO;
     insta::assert_snapshot!("map_mono_120x40", draw(&d.app, 120, 40));
+    assert!(colourless(&d.app, 120, 40), "a colour on the NO_COLOR map");
+    d.app.cfg.theme = fluxmap::tui::theme::Theme::COLOR;
+    assert!(!colourless(&d.app, 120, 40));
 
     // Every simulated target is found within half a metre.
     let survey = d.app.walk.survey.as_ref().unwrap();

@@ -13,8 +13,14 @@ pub struct Theme {
 impl Theme {
     /// Colour unless the environment's `NO_COLOR` is set to anything non-empty (no-color.org).
     pub fn from_env() -> Theme {
-        let no_color = std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty());
-        Theme { color: !no_color }
+        Theme::from_no_color(std::env::var_os("NO_COLOR"))
+    }
+
+    /// The theme for a given value of `NO_COLOR`.
+    pub fn from_no_color(no_color: Option<std::ffi::OsString>) -> Theme {
+        Theme {
+            color: !no_color.is_some_and(|v| !v.is_empty()),
+        }
     }
 
     pub const COLOR: Theme = Theme { color: true };
@@ -105,5 +111,17 @@ impl Theme {
     }
     pub fn spark(&self) -> Style {
         self.fg(Color::Cyan)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_color_set_and_non_empty_turns_colour_off() {
+        assert!(Theme::from_no_color(None).color);
+        assert!(Theme::from_no_color(Some("".into())).color);
+        assert!(!Theme::from_no_color(Some("1".into())).color);
     }
 }

@@ -47,6 +47,18 @@ pub fn draw(app: &App, w: u16, h: u16) -> String {
     format!("{}", t.backend())
 }
 
+/// True when no cell of the drawn screen carries a colour (what `NO_COLOR` asks for).
+pub fn colourless(app: &App, w: u16, h: u16) -> bool {
+    use ratatui::style::Color;
+    let mut t = Terminal::new(TestBackend::new(w, h)).expect("test backend");
+    t.draw(|f| f.render_widget(app, f.area())).expect("draw");
+    t.backend()
+        .buffer()
+        .content()
+        .iter()
+        .all(|c| c.fg == Color::Reset && c.bg == Color::Reset)
+}
+
 /// A held sensor: a fixed raw vector with a slow linear drift of |B| (nT/s) and no noise.
 pub fn still(t0: f64, seconds: f64, rate_hz: f64, drift_nt_s: f64) -> Vec<Sample> {
     let n = (seconds * rate_hz).round() as usize;

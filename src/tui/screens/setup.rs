@@ -87,7 +87,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         Span::styled(format!("   {:<14}", "Duration"), t.dim()),
         Span::raw(match duration {
             Some(d) => format!(
-                " about {}  ({} walking, turns of {:.0} s)",
+                " about {}  ({} walking, turns of {:.1} s)",
                 mmss(d),
                 mmss(p.strips as f64 * p.length_m / p.pace_m_s),
                 TURN_S
