@@ -22,7 +22,7 @@ use crate::survey::grid::{Grid, grid_points};
 use crate::survey::live::{StripEvent, StripTracker};
 use crate::survey::pipeline::MapOptions;
 use crate::survey::plan::Plan;
-use crate::survey::segment::SegmentMethod;
+use crate::survey::segment::{HeadingRule, SegmentMethod};
 use crate::survey::targets::{Target, find_targets};
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
@@ -241,6 +241,10 @@ pub fn survey_plan(form: &PlanForm, rate_hz: f64) -> Plan {
     }
 }
 
+/// Shortest scan spell taken as a strip, s (the survey module's default is 1 s; turning the
+/// sensor from rest to idle at the start of a walk can pass through scan for longer than that).
+pub const MIN_STRIP_S: f64 = 3.0;
+
 /// The live survey on `survey::live::StripTracker`: strips are found and levelled as they are
 /// walked; the map is re-gridded (and targets picked) only when a strip is finished or undone.
 pub struct LiveSurvey {
@@ -261,8 +265,15 @@ impl LiveSurvey {
     pub fn new(form: &PlanForm, cal: &Calibration, rate_hz: f64) -> Result<LiveSurvey, String> {
         let plan = survey_plan(form, rate_hz);
         plan.validate().map_err(|e| e.to_string())?;
+        // A strip is a walk of the planned length: a scan-like spell of a few seconds (the
+        // sensor passing through the scan orientation while being turned) is not one.
+        let heading = HeadingRule {
+            min_strip_s: MIN_STRIP_S.min(0.5 * form.length_m / form.pace_m_s),
+            ..HeadingRule::default()
+        };
         let options = MapOptions {
             plan,
+            heading,
             segment: match form.segmentation {
                 Segmentation::Heading => SegmentMethod::Heading,
                 Segmentation::Markers => SegmentMethod::Markers,
