@@ -164,7 +164,7 @@ impl WalkPlan {
     /// Start and end y of strip `m`, m.
     pub fn strip_y_m(&self, m: u32) -> (f64, f64) {
         let (y0, y1) = (self.origin_m[1], self.origin_m[1] + self.length_m);
-        if self.pattern == Pattern::ZigZag && m % 2 == 0 {
+        if self.pattern == Pattern::ZigZag && m.is_multiple_of(2) {
             (y1, y0)
         } else {
             (y0, y1)
@@ -846,6 +846,70 @@ mod tests {
         );
         let angle = last.orientation.angle_to(&plan.idle_orientation());
         assert!(angle.to_degrees() < 10.0, "{}", angle.to_degrees());
+    }
+
+    #[test]
+    fn a_turn_ends_at_its_target_orientation() {
+        let mut r = rng();
+        for _ in 0..500 {
+            let (a, b) = (random_orientation(&mut r), random_orientation(&mut r));
+            let s = Segment::turn(0.0, 2.0, a, b, [0.0; 3], OrientationState::Spin);
+            assert!(s.end().0.angle_to(&b) < 1e-9);
+            assert!(s.at(0.0).0.angle_to(&a) < 1e-12);
+            assert!(s.angle_rad <= PI + 1e-12);
+        }
+    }
+
+    #[test]
+    fn resting_mid_walk_keeps_the_position_continuous() {
+        let plan = WalkPlan {
+            strips: 2,
+            length_m: 10.0,
+            ..WalkPlan::default()
+        };
+        let rate_hz = 100.0;
+        let mut m = Motion::survey(rate_hz, &plan, rng());
+        let mut last = m.next_pose();
+        while last.state != OrientationState::Scan || last.position_m[1] < 4.0 {
+            last = m.next_pose();
+        }
+        m.rest_from(m.now_s() - 1.0 / rate_hz);
+        let next = m.next_pose();
+        assert!(dist(last.position_m, next.position_m) < 0.05);
+        for _ in 0..500 {
+            let p = m.next_pose();
+            assert_eq!(p.state, OrientationState::Static);
+            assert!(dist(p.position_m, last.position_m) < 0.05);
+        }
+    }
+
+    #[test]
+    fn parallel_strips_all_run_north_and_the_walk_back_is_idle() {
+        let plan = WalkPlan {
+            strips: 3,
+            length_m: 4.0,
+            pattern: Pattern::Parallel,
+            ..WalkPlan::default()
+        };
+        let mut m = Motion::survey(100.0, &plan, rng());
+        let end = m.planned_end_s();
+        let mut prev = m.next_pose();
+        while m.now_s() < end {
+            let p = m.next_pose();
+            if p.state == OrientationState::Scan && prev.state == OrientationState::Scan {
+                assert!(
+                    p.position_m[1] >= prev.position_m[1],
+                    "scan always northwards"
+                );
+            }
+            if p.state == OrientationState::Idle && prev.state == OrientationState::Idle {
+                assert!(
+                    p.position_m[1] <= prev.position_m[1] + 1e-12,
+                    "back south in idle"
+                );
+            }
+            prev = p;
+        }
     }
 
     #[test]

@@ -302,7 +302,7 @@ pub fn segment_by_heading(
         for s in &mut strips {
             *s = trim_turns(vectors, times, *s, rule.min_turn_rate_deg_s);
         }
-        strips.retain(|s| s.len() >= min_strip.min(2).max(1));
+        strips.retain(|s| s.len() >= 2);
     }
     let (scan_level_nt, idle_level_nt) = if scan_is_high { (hi, lo) } else { (lo, hi) };
     (

@@ -8,7 +8,7 @@ use std::net::{TcpStream, ToSocketAddrs};
 use std::time::{Duration, Instant};
 
 /// A blocking read returns at least this often, so a stop request is seen.
-const READ_TIMEOUT: Duration = Duration::from_millis(100);
+const READ_TIMEOUT: Duration = Duration::from_millis(50);
 const BACKOFF_FIRST: Duration = Duration::from_millis(100);
 const BACKOFF_MAX: Duration = Duration::from_secs(2);
 const READ_CHUNK: usize = 64 * 1024;
@@ -85,15 +85,22 @@ pub(crate) fn run_reconnecting<O: Opener>(
     let start = Instant::now();
     let mut backoff = BACKOFF_FIRST;
     let mut lost = false;
+    let mut opened_before = false;
+    let mut first_open_s = 0.0;
     let mut buf = vec![0u8; READ_CHUNK];
     while !emitter.should_stop() {
         match opener.open() {
             Ok((mut stream, stale)) => {
-                backoff = BACKOFF_FIRST;
                 if stale {
                     decoder.skip_to_next_line();
                 }
-                decoder.resync_clock(start.elapsed().as_secs_f64());
+                // The stamped clock starts at the first opening and jumps over later outages.
+                if opened_before {
+                    decoder.resync_clock(start.elapsed().as_secs_f64() - first_open_s);
+                } else {
+                    opened_before = true;
+                    first_open_s = start.elapsed().as_secs_f64();
+                }
                 emitter.set_connected(true);
                 if std::mem::take(&mut lost) {
                     emitter.count_reconnect();
@@ -101,6 +108,7 @@ pub(crate) fn run_reconnecting<O: Opener>(
                 } else {
                     emitter.send_status();
                 }
+                let opened_at = Instant::now();
                 let broken =
                     read_until_broken(&mut stream, &mut buf, start, &mut decoder, &mut emitter);
                 drop(stream);
@@ -114,6 +122,14 @@ pub(crate) fn run_reconnecting<O: Opener>(
                             "{}: {reason}",
                             opener.describe()
                         )));
+                        // A link that held is re-opened at once; a peer that accepts and hangs
+                        // up straight away is not hammered.
+                        if opened_at.elapsed() >= Duration::from_secs(1) {
+                            backoff = BACKOFF_FIRST;
+                        } else {
+                            wait_unless_stopped(backoff, &mut emitter);
+                            backoff = (backoff * 2).min(BACKOFF_MAX);
+                        }
                     }
                     None => break,
                 }
@@ -165,6 +181,14 @@ pub(crate) fn finish(decoder: &mut LineDecoder, emitter: &mut Emitter, natural: 
         emitter.send_status();
         emitter.try_control(SourceEvent::Ended);
     }
+}
+
+/// The end of a source without lines (the simulator): last batch, counters, `Ended`.
+pub(crate) fn finish_without_lines(emitter: &mut Emitter) {
+    emitter.set_connected(false);
+    emitter.send_batch();
+    emitter.send_status();
+    emitter.try_control(SourceEvent::Ended);
 }
 
 /// Reads and decodes until the stream ends or fails (the reason) or a stop is asked (`None`).
