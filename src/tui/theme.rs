@@ -19,7 +19,7 @@ impl Theme {
     /// The theme for a given value of `NO_COLOR`.
     pub fn from_no_color(no_color: Option<std::ffi::OsString>) -> Theme {
         Theme {
-            color: !no_color.is_some_and(|v| !v.is_empty()),
+            color: no_color.is_none_or(|v| v.is_empty()),
         }
     }
 
