@@ -1040,8 +1040,8 @@ pub struct LiveCalibrator {
     rate_deg_s: f64,
     rate_hz: f64,
     non_finite: usize,
-    /// Median distance of the first readings from the centre, nT: later readings far from it
-    /// are glitches, which moments could never forget.
+    /// Median |h| of the first readings, nT: later readings far from it are glitches, which
+    /// moments could never forget.
     reference_radius_nt: Option<f64>,
     glitches: usize,
 }
@@ -1070,11 +1070,10 @@ impl LiveCalibrator {
     pub fn push(&mut self, batch: &[Sample]) {
         let finite: Vec<Sample> = batch.iter().copied().filter(Sample::is_finite).collect();
         self.non_finite += batch.len() - finite.len();
+        // Glitches are judged by the distance from the origin, a frame that never moves (the
+        // live centre does, and an early fit of a short arc can put it anywhere).
         if self.reference_radius_nt.is_none() && finite.len() >= 5 {
-            let r: Vec<f64> = finite
-                .iter()
-                .map(|s| norm3(self.offset_from_centre(s.raw)))
-                .collect();
+            let r: Vec<f64> = finite.iter().map(|s| norm3(s.raw)).collect();
             self.reference_radius_nt = Some(median_finite(&r)).filter(|r| *r > 0.0);
         }
         let range = self.options.range_nt;
@@ -1083,7 +1082,7 @@ impl LiveCalibrator {
             .into_iter()
             .filter(|s| {
                 let saturated = range.is_some_and(|r| s.raw.iter().any(|v| v.abs() >= r));
-                let r = norm3(self.offset_from_centre(s.raw));
+                let r = norm3(s.raw);
                 let far = reference.is_some_and(|r0| !(r >= 0.2 * r0 && r <= 3.0 * r0));
                 let bad = saturated || far;
                 self.glitches += usize::from(bad);
