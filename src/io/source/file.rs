@@ -38,7 +38,7 @@ impl FileJob {
         let is_lvm = path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("lvm"));
-        let via_readers = (is_lvm || columns.is_some()).then(|| ReadOptions {
+        let via_readers = (is_lvm || columns.is_some()).then_some(ReadOptions {
             units: profile.units,
             scaling_mv_per_ut: profile.scaling_mv_per_ut,
             columns,
