@@ -26,9 +26,8 @@ fn scenario(sensor: &SensorModel, motion: MotionPlan, seed: u64) -> Scenario {
 }
 
 /// Mean raw reading of every static hold, skipping the first `settle_s` of each.
-fn hold_means(sensor: &SensorModel, mut sc: Scenario, settle_s: f64) -> Vec<[f64; 3]> {
+fn hold_means(mut sc: Scenario, settle_s: f64) -> Vec<[f64; 3]> {
     sc.record_truth = true;
-    let _ = sensor;
     let out = simulate(&sc).expect("static holds simulate");
     let mut means = Vec::new();
     let mut acc = ([0.0; 3], 0usize);
@@ -94,7 +93,7 @@ fn mag649_heading_error_is_within_a_cesium_magnetometer_spec() {
         12,
     );
     held.chain.rate_hz = 3000.0;
-    let holds = hold_means(&sensor, held, 0.05);
+    let holds = hold_means(held, 0.05);
     assert!(holds.len() >= 300, "{} holds", holds.len());
     let opts = CalibOptions::for_profile(&profile);
     let full = calibrate(&training, &opts).unwrap();
@@ -142,7 +141,7 @@ fn fast_spins_of_a_narrow_band_averaging_sensor_are_compensated() {
     );
     held.chain.rate_hz = rate_hz;
     held.chain.internal_avg = 5;
-    let holds = hold_means(&sensor, held, 0.2);
+    let holds = hold_means(held, 0.2);
     assert!(holds.len() >= 300, "{} holds", holds.len());
     let opts = CalibOptions::for_profile(&profile);
     let full = calibrate(&training, &opts).unwrap();

@@ -79,11 +79,9 @@ fn assert_recovers(
     c: &Correction,
     a: &Matrix3<f64>,
     b: &Vector3<f64>,
-    field_nt: f64,
     tol_rel: f64,
     tol_offset_nt: f64,
 ) {
-    let _ = field_nt;
     let m_true = a.try_inverse().unwrap();
     let m = fluxmap::calib::fit::from_rows(&c.matrix);
     let shape_true = m_true.transpose() * m_true;
@@ -115,7 +113,7 @@ fn noiseless_spin_gives_back_m_and_b() {
         },
     )
     .unwrap();
-    assert_recovers(&r.correction, &a, &b, 45_000.0, 1e-9, 1e-5);
+    assert_recovers(&r.correction, &a, &b, 1e-9, 1e-5);
     assert!(r.quality_after.ptp_nt < 1e-5, "{}", r.quality_after.ptp_nt);
 }
 
@@ -131,7 +129,7 @@ fn noisy_spin_gives_back_m_and_b_within_noise() {
         },
     )
     .unwrap();
-    assert_recovers(&r.correction, &a, &b, 45_000.0, 2e-6, 0.05);
+    assert_recovers(&r.correction, &a, &b, 2e-6, 0.05);
     // The residual is the noise.
     assert!(r.quality_after.std_nt < 0.12, "{}", r.quality_after.std_nt);
     assert!(r.quality_before.ptp_nt > 100.0);
@@ -256,6 +254,10 @@ fn nan_rows_in_a_good_spin_are_left_out_and_counted() {
     let r = calibrate(&s, &options()).unwrap();
     assert_eq!(r.samples_used + r.samples_left_out(), 3000);
     assert_eq!(r.left_out[0].count, 2);
+    assert_eq!(
+        r.left_out[0].reason,
+        fluxmap::calib::LeftOutReason::NonFinite
+    );
 }
 
 proptest! {
@@ -302,7 +304,7 @@ proptest! {
         let mags: Vec<f64> = s.iter().map(|x| r.correction.magnitude_nt(x.raw)).collect();
         let (lo, hi) = mags.iter().fold((f64::MAX, f64::MIN), |(l, h), &m| (l.min(m), h.max(m)));
         prop_assert!(hi - lo < 1e-6, "p-p {}", hi - lo);
-        // Applying it again to the corrected sphere changes nothing but the radius (idempotent up to scale).
+        // The constant is the sphere's radius.
         prop_assert!((r.field_nt - mags[0]).abs() < 1e-6);
     }
 }
@@ -345,7 +347,6 @@ fn sentinels_zeros_and_saturated_readings_are_left_out_by_name() {
         &r.correction.scaled(45_000.0 / r.field_nt),
         &a,
         &b,
-        45_000.0,
         1e-4,
         0.5,
     );

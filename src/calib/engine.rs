@@ -19,7 +19,8 @@ use crate::sample::{Sample, norm3};
 /// How the corrected sphere's radius is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub enum Normalize {
-    /// The RMS radius of the corrected readings (default).
+    /// The RMS distance of the raw readings from the fitted centre (default): |B| keeps the
+    /// sensor's own scale.
     #[default]
     Rms,
     /// The sphere of equal volume to the fitted ellipsoid (the study's alternative).

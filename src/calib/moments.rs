@@ -4,8 +4,8 @@
 //! products of degree-2 monomials), so the live screen re-fits every second without re-reading
 //! old samples. Readings are centred and scaled into a frame `u = (h − c) / s` with |u| ≈ 1, so
 //! the sums stay well conditioned at |B| ≈ 45,000 nT; two accumulators in different frames are
-//! merged by re-expressing one in the other's frame (binomial expansion), which also lets the
-//! live fit move the frame to the fitted centre.
+//! merged by re-expressing one in the other's frame (binomial expansion); the fit itself
+//! re-expresses them about their centroid before it solves.
 
 /// Exponents (i, j, k) of x^i y^j z^k, i + j + k ≤ 4, in a fixed order.
 pub const MONOMIALS: usize = 35;

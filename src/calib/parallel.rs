@@ -44,8 +44,9 @@ mod tests {
     #[test]
     fn results_come_back_in_order() {
         let v: Vec<u64> = (0..1_000_000).collect();
-        let sums = map_chunks(&v, 1000, |c| c.iter().sum::<u64>());
-        assert_eq!(sums.iter().sum::<u64>(), v.iter().sum::<u64>());
+        let firsts = map_chunks(&v, 1000, |c| c[0]);
+        assert!(firsts.windows(2).all(|w| w[0] < w[1]), "{firsts:?}");
+        assert_eq!(map_each(&v, |x| *x), v);
         assert_eq!(map_each(&v, |x| x * 2)[999_999], 1_999_998);
         assert_eq!(map_chunks(&v[..10], 1000, |c| c.len()), vec![10]);
     }

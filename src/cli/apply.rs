@@ -35,7 +35,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bail!("--window must be a positive number of seconds, got {w}");
     }
     let cal = read_calibration(&args.calibration)?;
-    let profile = resolve_sensor(&args.sensor)?;
+    let profile = match crate::io::store::DataDir::resolve(None) {
+        Ok(data) => crate::io::store::resolve_sensor_in(&data, &args.sensor)?,
+        Err(_) => resolve_sensor(&args.sensor)?,
+    };
     let rec = read_reporting(&args.file, &args.input.read_options(&profile)?)?;
     let corrected: Vec<[f64; 3]> = rec.samples.iter().map(|s| cal.apply(s.raw)).collect();
     let total: Vec<f64> = corrected.iter().map(|v| crate::sample::norm3(*v)).collect();

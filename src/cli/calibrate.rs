@@ -89,6 +89,16 @@ fn normalisation(args: &Args) -> anyhow::Result<Normalize> {
         }
         _ => None,
     };
+    if known.is_some()
+        && matches!(
+            args.normalize,
+            Some(NormalizeArg::Rms | NormalizeArg::Volume)
+        )
+    {
+        bail!(
+            "--field (or --lat/--lon/--date) sets the radius: it cannot go with --normalize rms or volume"
+        );
+    }
     Ok(match (args.normalize, known) {
         (Some(NormalizeArg::Field), None) => {
             bail!("--normalize field needs --field NT or --lat, --lon and --date")

@@ -47,7 +47,10 @@ fn quality_json(q: &Quality) -> serde_json::Value {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     super::common::check_window(args.window)?;
-    let profile = resolve_sensor(&args.sensor)?;
+    let profile = match crate::io::store::DataDir::resolve(None) {
+        Ok(data) => crate::io::store::resolve_sensor_in(&data, &args.sensor)?,
+        Err(_) => resolve_sensor(&args.sensor)?,
+    };
     let read = args.input.read_options(&profile)?;
     let mut recs = Vec::new();
     for f in &args.files {
