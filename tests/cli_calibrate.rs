@@ -490,55 +490,28 @@ fn field_from_the_world_magnetic_model_and_other_normalisations() {
     ]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["normalize"], "volume");
-    let o = run(&[
-        "calibrate",
-        s,
-        "--sensor",
-        "mag649",
-        "-o",
-        c,
-        "--lat",
-        "31.77",
-        "--lon",
-        "35.21",
-        "--date",
-        "2026-14-01",
-    ]);
-    assert!(
-        !o.status.success() && text(&o).contains("month 14"),
-        "{}",
-        text(&o)
-    );
-    let o = run(&[
-        "calibrate",
-        s,
-        "--sensor",
-        "mag649",
-        "-o",
-        c,
-        "--field",
-        "-5",
-    ]);
-    assert!(
-        !o.status.success() && text(&o).contains("--field"),
-        "{}",
-        text(&o)
-    );
-    let o = run(&[
-        "calibrate",
-        s,
-        "--sensor",
-        "mag649",
-        "-o",
-        c,
-        "--window",
-        "-1",
-    ]);
-    assert!(
-        !o.status.success() && text(&o).contains("--window"),
-        "{}",
-        text(&o)
-    );
+    // Each bad flag is refused with its name (or its value's fault) in the message.
+    for (extra, why) in [
+        (
+            &["--lat", "31.77", "--lon", "35.21", "--date", "2026-14-01"][..],
+            "month 14",
+        ),
+        (&["--field", "-5"][..], "--field"),
+        (&["--window", "-1"][..], "--window"),
+        (
+            &["--field", "45000", "--normalize", "rms"][..],
+            "cannot go with",
+        ),
+    ] {
+        let mut args = vec!["calibrate", s, "--sensor", "mag649", "-o", c];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        assert!(
+            !o.status.success() && text(&o).contains(why),
+            "{extra:?}: {}",
+            text(&o)
+        );
+    }
 }
 
 #[test]
