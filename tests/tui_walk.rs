@@ -289,11 +289,10 @@ std_avg_nt = 0.0
 "#;
 
 /// Every simulated target is found within 0.75 m (the survey issue's bar for peaks alone).
-/// Ignored: on main as of 08:40 UTC this walk (3 kHz, seed 1, 50 ms batches) places the
-/// (6.6, 13.5) target 1.8 m off — strips are split or lengthened by the live segmentation — while
-/// the same walk driven through tmux at 30× finds all three within 0.2 m. Reported to the lead.
+/// This walk (3 kHz, seed 1, 50 ms batches) once placed the (6.6, 13.5) target 1.8 m off: the
+/// live tracker took the turn from rest and the lead-in at the start of the walk for strip 1
+/// and shifted every later strip by one.
 #[test]
-#[ignore = "live segmentation regression on main, see the doc comment"]
 fn targets_match_the_simulated_site() {
     let dir = tempfile::tempdir().unwrap();
     let mut d = Day::new(dir.path());

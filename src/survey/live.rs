@@ -208,8 +208,14 @@ impl StripTracker {
 
     /// Levels of the strongest axis from the reservoir, once both orientations were seen.
     fn levels(&self) -> Option<(usize, f64, f64)> {
-        let (axis, lo, hi) =
-            super::segment::strongest_axis(&self.reservoir, self.options.heading.level_percentile)?;
+        let rule = &self.options.heading;
+        // The levels are those of orientations *held*: at least a shortest strip's worth of
+        // samples beyond each level. Early in a walk the reservoir is short and the
+        // turn from however the sensor was carried to the walking orientation would otherwise
+        // set the levels (and the axis) alone.
+        let held = (rule.min_strip_s / self.dt) / self.seen.max(1) as f64;
+        let percentile = rule.level_percentile.max(100.0 * held).min(25.0);
+        let (axis, lo, hi) = super::segment::strongest_axis(&self.reservoir, percentile)?;
         let mut mags: Vec<f64> = self.reservoir.iter().map(|v| norm3(*v)).collect();
         let field = super::process::median_in_place(&mut mags);
         // A 180° turn moves the axis by twice the horizontal field: demand a real turn.
@@ -353,11 +359,17 @@ impl StripTracker {
 }
 
 /// Which state is scan, from the runs that are over (the last one may still be growing): needs
-/// at least one finished run of each state. Scan runs (strips) are the longer ones.
+/// at least two finished runs of each state. Scan runs (strips) are the longer ones.
+///
+/// One run of each is not enough: a walk starts with the sensor turned from however it was
+/// carried to idle (a spell that may read as scan) and held idle for a lead-in of a few
+/// seconds, longer than that spell. Told apart on those two alone, the lead-in is taken for a
+/// strip and the scan sign is wrong for the whole walk. With two of each, the first strip
+/// walked is among them.
 fn decide_from_complete_runs(high: &[bool]) -> Option<bool> {
     let r = runs(high);
     let complete = &r[..r.len().saturating_sub(1)];
-    let has = |want: bool| complete.iter().any(|(_, _, s)| *s == want);
+    let has = |want: bool| complete.iter().filter(|(_, _, s)| *s == want).count() >= 2;
     if !(has(true) && has(false)) {
         return None;
     }
