@@ -48,29 +48,9 @@ pub fn robust_sigma(values: &[f64]) -> f64 {
     1.4826 * median_in_place(&mut d)
 }
 
-/// Centred moving average over `len` samples (odd; shrinks at the ends), same length as input.
-pub fn moving_average_centered(values: &[f64], len: usize) -> Vec<f64> {
-    let n = values.len();
-    if len <= 1 || n == 0 {
-        return values.to_vec();
-    }
-    let h = len / 2;
-    let base = values[0];
-    let mut prefix = Vec::with_capacity(n + 1);
-    prefix.push(0.0);
-    let mut acc = 0.0;
-    for v in values {
-        acc += v - base;
-        prefix.push(acc);
-    }
-    (0..n)
-        .map(|i| {
-            let a = i.saturating_sub(h);
-            let b = (i + h + 1).min(n);
-            base + (prefix[b] - prefix[a]) / (b - a) as f64
-        })
-        .collect()
-}
+/// Centred moving average over `len` samples (shrinks at the ends), same length as input: the
+/// one the calibration report uses.
+pub use crate::calib::quality::moving_average_centred as moving_average_centered;
 
 /// A base-station record of the total field (t, |B| nT) for diurnal correction.
 #[derive(Clone, Debug, PartialEq, Default)]
