@@ -211,134 +211,54 @@ fn bad_spins_are_refused_and_write_nothing() {
     let cal = p(&d, "cal.toml");
     let c = cal.to_str().unwrap();
     let stat = p(&d, "static.csv");
-    std::fs::write(
-        &stat,
-        (0..500)
-            .map(|i| {
-                format!(
-                    "{i},45000,{},{}\n",
-                    0.01 * (i % 3) as f64,
-                    0.02 * (i % 5) as f64
-                )
-            })
-            .collect::<String>(),
-    )
-    .unwrap();
-    assert_refused(
-        &[
-            "calibrate",
-            stat.to_str().unwrap(),
-            "--sensor",
-            "mag649",
-            "-o",
-            c,
-        ],
-        &cal,
-        "hardly moved",
-    );
+    let still: String = (0..500)
+        .map(|i| {
+            format!(
+                "{i},45000,{},{}\n",
+                0.01 * (i % 3) as f64,
+                0.02 * (i % 5) as f64
+            )
+        })
+        .collect();
+    std::fs::write(&stat, still).unwrap();
     let planar = p(&d, "planar.csv");
-    std::fs::write(
-        &planar,
-        (0..500)
-            .map(|i| {
-                let a = i as f64 * 0.05;
-                format!("{i},{},{},100\n", 45000.0 * a.cos(), 45000.0 * a.sin())
-            })
-            .collect::<String>(),
-    )
-    .unwrap();
-    assert_refused(
-        &[
-            "calibrate",
-            planar.to_str().unwrap(),
-            "--sensor",
-            "mag649",
-            "-o",
-            c,
-        ],
-        &cal,
-        "one plane",
-    );
+    let circle: String = (0..500)
+        .map(|i| {
+            let a = i as f64 * 0.05;
+            format!("{i},{},{},100\n", 45000.0 * a.cos(), 45000.0 * a.sin())
+        })
+        .collect();
+    std::fs::write(&planar, circle).unwrap();
     let short = p(&d, "short.csv");
     write_spin(&short, 40, None);
-    assert_refused(
-        &[
-            "calibrate",
-            short.to_str().unwrap(),
-            "--sensor",
-            "mag649",
-            "-o",
-            c,
-        ],
-        &cal,
-        "at least 50",
-    );
     let garbage = p(&d, "garbage.csv");
     std::fs::write(&garbage, "t,x,y,z\nfoo,bar,baz,qux\n\u{1}\u{2}\u{3}\n1,2\n").unwrap();
-    assert_refused(
-        &[
-            "calibrate",
-            garbage.to_str().unwrap(),
-            "--sensor",
-            "mag649",
-            "-o",
-            c,
-        ],
-        &cal,
-        "no valid rows",
-    );
     let nan = p(&d, "nan.csv");
     std::fs::write(&nan, "t,x,y,z\n0,NaN,NaN,NaN\n1,nan,inf,-inf\n").unwrap();
-    assert_refused(
-        &[
-            "calibrate",
-            nan.to_str().unwrap(),
-            "--sensor",
-            "mag649",
-            "-o",
-            c,
-        ],
-        &cal,
-        "no valid rows",
+    let (stat, planar, short, garbage, nan) = (
+        stat.to_str().unwrap(),
+        planar.to_str().unwrap(),
+        short.to_str().unwrap(),
+        garbage.to_str().unwrap(),
+        nan.to_str().unwrap(),
     );
-    assert_refused(
-        &[
-            "calibrate",
-            "/no/such/file.csv",
-            "--sensor",
-            "mag649",
-            "-o",
-            c,
-        ],
-        &cal,
-        "/no/such/file.csv",
-    );
-    assert_refused(
-        &[
-            "calibrate",
-            short.to_str().unwrap(),
-            "--sensor",
-            "mag999",
-            "-o",
-            c,
-        ],
-        &cal,
-        "mag999",
-    );
-    assert_refused(
-        &[
-            "calibrate",
-            short.to_str().unwrap(),
-            "--sensor",
-            "mag649",
-            "--normalize",
-            "field",
-            "-o",
-            c,
-        ],
-        &cal,
-        "--field",
-    );
+    // (file, sensor, extra flags, what the refusal must say)
+    let cases: [(&str, &str, &[&str], &str); 8] = [
+        (stat, "mag649", &[], "hardly moved"),
+        (planar, "mag649", &[], "one plane"),
+        (short, "mag649", &[], "at least 50"),
+        (garbage, "mag649", &[], "no valid rows"),
+        (nan, "mag649", &[], "no valid rows"),
+        ("/no/such/file.csv", "mag649", &[], "/no/such/file.csv"),
+        (short, "mag999", &[], "mag999"),
+        (short, "mag649", &["--normalize", "field"], "--field"),
+    ];
+    for (file, sensor, extra, why) in cases {
+        let mut args = vec!["calibrate", file, "--sensor", sensor];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["-o", c]);
+        assert_refused(&args, &cal, why);
+    }
 }
 
 #[test]

@@ -233,6 +233,19 @@ pub fn parse_f64(field: &[u8]) -> Option<f64> {
     fast_decimal(field).or_else(|| std::str::from_utf8(field).ok()?.parse().ok())
 }
 
+/// Appends the decimal digits from `s[*i..]` to `mantissa` (wrapping: the caller checks the
+/// count) and returns how many there were.
+fn take_digits(s: &[u8], i: &mut usize, mantissa: &mut u64) -> usize {
+    let start = *i;
+    while *i < s.len() && s[*i].is_ascii_digit() {
+        *mantissa = mantissa
+            .wrapping_mul(10)
+            .wrapping_add(u64::from(s[*i] - b'0'));
+        *i += 1;
+    }
+    *i - start
+}
+
 fn fast_decimal(s: &[u8]) -> Option<f64> {
     const POW10: [f64; 23] = [
         1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
@@ -245,25 +258,11 @@ fn fast_decimal(s: &[u8]) -> Option<f64> {
         _ => (false, 0),
     };
     let mut mantissa: u64 = 0;
-    let int_start = i;
-    while i < n && s[i].is_ascii_digit() {
-        mantissa = mantissa
-            .wrapping_mul(10)
-            .wrapping_add(u64::from(s[i] - b'0'));
-        i += 1;
-    }
-    let mut digits = i - int_start;
+    let mut digits = take_digits(s, &mut i, &mut mantissa);
     let mut frac_digits = 0usize;
     if i < n && s[i] == b'.' {
         i += 1;
-        let frac_start = i;
-        while i < n && s[i].is_ascii_digit() {
-            mantissa = mantissa
-                .wrapping_mul(10)
-                .wrapping_add(u64::from(s[i] - b'0'));
-            i += 1;
-        }
-        frac_digits = i - frac_start;
+        frac_digits = take_digits(s, &mut i, &mut mantissa);
         digits += frac_digits;
     }
     // 19 digits cannot overflow a u64; beyond 2^53 the mantissa is not exact in an f64.

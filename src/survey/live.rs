@@ -8,7 +8,9 @@
 //! [`StripTracker::points`] or [`grid_strips`] at any time.
 
 use super::grid::{Grid, GridError, GridOptions, grid_points};
-use super::pipeline::{MapOptions, ProcessedStrip, SurveyPoint, level_and_despike, process_strip};
+use super::pipeline::{
+    MapOptions, ProcessedStrip, SurveyPoint, level_and_despike, points_of, process_strip,
+};
 use super::segment::{
     MarkerKind, ScanSign, StripSpan, classify_high, high_runs_are_longer, marker_kind, runs,
     strips_from_flags, trim_turns,
@@ -375,22 +377,6 @@ fn decide_from_complete_runs(high: &[bool]) -> Option<bool> {
     }
     let end = complete.last().map_or(0, |c| c.1);
     Some(high_runs_are_longer(&high[..end]))
-}
-
-fn points_of(strips: &[ProcessedStrip]) -> Vec<SurveyPoint> {
-    strips
-        .iter()
-        .flat_map(|s| {
-            let g = s.report.geometry;
-            s.bins.iter().map(move |b| SurveyPoint {
-                x_m: g.x_m,
-                y_m: b.y_m,
-                value_nt: b.value_nt,
-                strip: g.index,
-                t: b.t,
-            })
-        })
-        .collect()
 }
 
 /// A quick grid of the strips so far (for the partial map on the walk screen).

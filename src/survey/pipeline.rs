@@ -361,19 +361,7 @@ pub fn finish_map(
     if o.destagger && stagger_m.is_none() {
         warnings.push("destagger: no clear offset between opposite strips; none applied".into());
     }
-    let points: Vec<SurveyPoint> = strips
-        .iter()
-        .flat_map(|s| {
-            let g = s.report.geometry;
-            s.bins.iter().map(move |b| SurveyPoint {
-                x_m: g.x_m,
-                y_m: b.y_m,
-                value_nt: b.value_nt,
-                strip: g.index,
-                t: b.t,
-            })
-        })
-        .collect();
+    let points = points_of(&strips);
     let (grid, targets) = grid_and_targets(&points, o)?;
     Ok(SurveyMap {
         segmentation: seg,
@@ -428,4 +416,22 @@ fn destagger(strips: &mut [ProcessedStrip], max_m: f64) -> Option<f64> {
         }
     }
     Some(e)
+}
+
+/// The positioned points of processed strips, strip by strip (the offline map and the live
+/// walk screen grid the same points).
+pub(crate) fn points_of(strips: &[ProcessedStrip]) -> Vec<SurveyPoint> {
+    strips
+        .iter()
+        .flat_map(|s| {
+            let g = s.report.geometry;
+            s.bins.iter().map(move |b| SurveyPoint {
+                x_m: g.x_m,
+                y_m: b.y_m,
+                value_nt: b.value_nt,
+                strip: g.index,
+                t: b.t,
+            })
+        })
+        .collect()
 }
