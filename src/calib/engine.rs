@@ -8,10 +8,9 @@ use super::dynamics::{
 };
 use super::error::CalibError;
 use super::fit::{Ellipsoid, centroid_frame, fit_ellipsoid};
-use super::moments::Moments;
-use super::parallel::map_each;
-use super::quality::median_spacing_s;
-use super::quality::{Histogram, Quality};
+use super::moments::{Frame, Moments};
+use super::parallel::{map_chunks, map_ranges};
+use super::quality::{Histogram, Quality, median_spacing_by, window_len_at};
 use super::refine::{RefineInput, UnitModel, refine};
 use crate::profile::SensorProfile;
 use crate::sample::{Sample, norm3};
@@ -218,6 +217,8 @@ const MAX_COMPENSATED_BIAS_NT: f64 = 50.0;
 const MAX_HAND_RATE_RAD_S: f64 = 4.0 * std::f64::consts::PI;
 /// The refinement works on at most this many points (a stride through the spin).
 const MAX_REFINE_POINTS: usize = 200_000;
+/// Samples per core below which a full pass over the samples stays on one thread.
+const PASS_CHUNK: usize = 100_000;
 /// Residuals beyond this many robust standard deviations are outliers.
 const OUTLIER_SIGMAS: f64 = 8.0;
 /// The smear fitted on a spin may differ from the profile's, but not by more than this factor
@@ -232,11 +233,10 @@ const MAX_SMEAR_OVER_PRIOR: f64 = 10.0;
 pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibReport, CalibError> {
     let total = samples.len();
     let mut left_out = Vec::new();
-    let finite = finite_samples(samples, options, &mut left_out)?;
-    let times: Vec<f64> = finite.iter().map(|s| s.t).collect();
-    let dt_s = median_spacing_s(&times);
+    let (finite, moments) = finite_samples(samples, options, &mut left_out)?;
+    let dt_s = median_spacing_by(finite.len(), |i| finite[i].t);
 
-    let first = fit_with_coverage_check(&finite, options)?;
+    let first = fit_moments_with_coverage_check(&finite, &moments, options)?;
     let rough_field_nt = rms_radius_nt(&finite, first.centre_nt);
     let screen = screen_dynamics(
         &finite,
@@ -297,14 +297,8 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
             need_pct: 100.0 * options.min_coverage,
         });
     }
-    let used_times: Vec<f64> = if used.len() == times.len() {
-        times
-    } else {
-        used.iter().map(|s| s.t).collect()
-    };
     let assessed = assess(
         used,
-        &used_times,
         &used_dd,
         &correction,
         field_nt,
@@ -335,77 +329,175 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
     Ok(report)
 }
 
-/// The finite readings (borrowed when all are), counted into `left_out`; refuses empty, short,
-/// static and planar data.
+/// The finite, plausible readings (borrowed when all are) and their moments, with what was
+/// left out counted into `left_out`; refuses empty, short, static and planar data. One pass
+/// over the readings, on all cores, finds all of it.
 fn finite_samples<'a>(
     samples: &'a [Sample],
     options: &CalibOptions,
     left_out: &mut Vec<LeftOut>,
-) -> Result<std::borrow::Cow<'a, [Sample]>, CalibError> {
-    let finite: std::borrow::Cow<[Sample]> = if samples.iter().all(Sample::is_finite) {
-        std::borrow::Cow::Borrowed(samples)
-    } else {
-        std::borrow::Cow::Owned(samples.iter().copied().filter(Sample::is_finite).collect())
-    };
-    push_left_out(
-        left_out,
-        LeftOutReason::NonFinite,
-        samples.len() - finite.len(),
-    );
-    if finite.is_empty() {
+) -> Result<(std::borrow::Cow<'a, [Sample]>, Moments), CalibError> {
+    let test = Plausibility::of(samples, options.range_nt);
+    let shares = map_chunks(samples, PASS_CHUNK, |chunk| test.screen(chunk));
+    let mut all = Screened::new(test.frame);
+    for share in &shares {
+        all.merge(share);
+    }
+    push_left_out(left_out, LeftOutReason::NonFinite, all.non_finite);
+    if all.non_finite == samples.len() {
         return Err(CalibError::NoFiniteValues);
     }
-    let verdicts = plausibility(&finite, options.range_nt);
-    let finite = if verdicts.iter().all(|v| v.is_none()) {
-        finite
-    } else {
-        for reason in [LeftOutReason::Saturated, LeftOutReason::Glitch] {
-            let n = verdicts.iter().filter(|v| **v == Some(reason)).count();
-            push_left_out(left_out, reason, n);
-        }
-        let keep: Vec<bool> = verdicts.iter().map(Option::is_none).collect();
-        std::borrow::Cow::Owned(select(&finite, &keep))
-    };
-    if finite.len() < options.min_samples {
+    push_left_out(left_out, LeftOutReason::Saturated, all.saturated);
+    push_left_out(left_out, LeftOutReason::Glitch, all.glitches);
+    if all.kept < options.min_samples {
         return Err(CalibError::TooFewSamples {
-            got: finite.len(),
+            got: all.kept,
             need: options.min_samples,
         });
     }
-    check_geometry(&finite)?;
-    Ok(finite)
+    all.geometry.check()?;
+    let finite = if all.kept == samples.len() {
+        std::borrow::Cow::Borrowed(samples)
+    } else {
+        std::borrow::Cow::Owned(
+            samples
+                .iter()
+                .copied()
+                .filter(|s| test.verdict(s).is_none())
+                .collect(),
+        )
+    };
+    Ok((finite, all.moments))
 }
 
-/// Readings a fit must never see: saturated ones, and glitches — a reading whose distance from
-/// the median reading is under a fifth or over three times the median distance (no turn of a
-/// sensor in a steady field does that; a sentinel such as 2³¹ − 1, a zero or a 1e12 does).
-pub fn plausibility(samples: &[Sample], range_nt: Option<f64>) -> Vec<Option<LeftOutReason>> {
-    let stride = samples.len().div_ceil(MAX_REFINE_POINTS).max(1);
-    let axis_median = |a: usize| {
-        let v: Vec<f64> = samples.iter().step_by(stride).map(|s| s.raw[a]).collect();
-        median_finite(&v)
-    };
-    let centre = [axis_median(0), axis_median(1), axis_median(2)];
-    let dist = |s: &Sample| {
-        norm3([
-            s.raw[0] - centre[0],
-            s.raw[1] - centre[1],
-            s.raw[2] - centre[2],
-        ])
-    };
-    let d: Vec<f64> = samples.iter().step_by(stride).map(dist).collect();
-    let d_med = median_finite(&d);
-    samples
-        .iter()
-        .map(|s| {
-            if range_nt.is_some_and(|r| s.raw.iter().any(|v| v.abs() >= r)) {
-                return Some(LeftOutReason::Saturated);
+/// Readings a fit must never see: non-finite and saturated ones, and glitches — a reading
+/// whose distance from the median reading is under a fifth or over three times the median
+/// distance (no turn of a sensor in a steady field does that; a sentinel such as 2³¹ − 1, a
+/// zero or a 1e12 does).
+struct Plausibility {
+    range_nt: Option<f64>,
+    centre_nt: [f64; 3],
+    median_distance_nt: f64,
+    /// A frame for the moments of the plausible readings.
+    frame: Option<Frame>,
+}
+
+/// Readings the medians of the plausibility test are taken from (a thinned copy of a long
+/// recording: the test's bounds are a factor of 3 wide).
+const PLAUSIBILITY_POINTS: usize = 50_000;
+
+impl Plausibility {
+    fn of(samples: &[Sample], range_nt: Option<f64>) -> Plausibility {
+        let stride = samples.len().div_ceil(PLAUSIBILITY_POINTS).max(1);
+        let thinned: Vec<[f64; 3]> = samples
+            .iter()
+            .step_by(stride)
+            .filter(|s| s.is_finite())
+            .map(|s| s.raw)
+            .collect();
+        let axis_median = |a: usize| {
+            let v: Vec<f64> = thinned.iter().map(|h| h[a]).collect();
+            median_finite(&v)
+        };
+        let mut test = Plausibility {
+            range_nt,
+            centre_nt: [axis_median(0), axis_median(1), axis_median(2)],
+            median_distance_nt: f64::NAN,
+            frame: None,
+        };
+        let d: Vec<f64> = thinned.iter().map(|&h| test.distance_nt(h)).collect();
+        test.median_distance_nt = median_finite(&d);
+        let plausible: Vec<[f64; 3]> = thinned
+            .into_iter()
+            .filter(|h| test.verdict_raw(*h).is_none())
+            .collect();
+        test.frame = Frame::for_batch(&plausible);
+        test
+    }
+
+    fn distance_nt(&self, h: [f64; 3]) -> f64 {
+        let c = self.centre_nt;
+        norm3([h[0] - c[0], h[1] - c[1], h[2] - c[2]])
+    }
+
+    /// Why a reading is left out, or None when it is usable.
+    fn verdict(&self, s: &Sample) -> Option<LeftOutReason> {
+        if !s.is_finite() {
+            return Some(LeftOutReason::NonFinite);
+        }
+        self.verdict_raw(s.raw)
+    }
+
+    fn verdict_raw(&self, h: [f64; 3]) -> Option<LeftOutReason> {
+        if self
+            .range_nt
+            .is_some_and(|r| h.iter().any(|v| v.abs() >= r))
+        {
+            return Some(LeftOutReason::Saturated);
+        }
+        let r = self.distance_nt(h);
+        let d_med = self.median_distance_nt;
+        let glitch = d_med > 0.0 && !(r >= 0.2 * d_med && r <= 3.0 * d_med);
+        glitch.then_some(LeftOutReason::Glitch)
+    }
+
+    /// Counts one share of the readings and sums the usable ones.
+    fn screen(&self, chunk: &[Sample]) -> Screened {
+        let mut out = Screened::new(self.frame);
+        let mut batch = [[0.0; 3]; 1024];
+        let mut filled = 0;
+        for s in chunk {
+            match self.verdict(s) {
+                None => {
+                    out.geometry.add(s.raw);
+                    batch[filled] = s.raw;
+                    filled += 1;
+                    if filled == batch.len() {
+                        out.moments.add_batch(&batch);
+                        filled = 0;
+                    }
+                }
+                Some(LeftOutReason::NonFinite) => out.non_finite += 1,
+                Some(LeftOutReason::Saturated) => out.saturated += 1,
+                Some(_) => out.glitches += 1,
             }
-            let r = dist(s);
-            let glitch = d_med > 0.0 && !(r >= 0.2 * d_med && r <= 3.0 * d_med);
-            glitch.then_some(LeftOutReason::Glitch)
-        })
-        .collect()
+        }
+        out.moments.add_batch(&batch[..filled]);
+        out.kept = out.geometry.n;
+        out
+    }
+}
+
+/// What the screening pass found in a share of the readings.
+struct Screened {
+    kept: usize,
+    non_finite: usize,
+    saturated: usize,
+    glitches: usize,
+    geometry: Geometry,
+    moments: Moments,
+}
+
+impl Screened {
+    fn new(frame: Option<Frame>) -> Screened {
+        Screened {
+            kept: 0,
+            non_finite: 0,
+            saturated: 0,
+            glitches: 0,
+            geometry: Geometry::default(),
+            moments: frame.map_or_else(Moments::new, Moments::with_frame),
+        }
+    }
+
+    fn merge(&mut self, other: &Screened) {
+        self.kept += other.kept;
+        self.non_finite += other.non_finite;
+        self.saturated += other.saturated;
+        self.glitches += other.glitches;
+        self.geometry.merge(&other.geometry);
+        self.moments.merge(&other.moments);
+    }
 }
 
 /// What the dynamics screening found.
@@ -560,11 +652,18 @@ fn fit_and_refine(
     }
     let dyn_on = screen.use_dynamics;
     // Outliers (spikes, a passing tool) are cut twice: first against the algebraic fit with
-    // the profile's smear, so that a spike (and the neighbours whose second derivative it
-    // spoils) cannot steer the estimate of the smear; then against the refined fit.
+    // the profile's smear, among the points the refinement will see, so that a spike (and the
+    // neighbours whose second derivative it spoils) cannot steer the estimate of the smear;
+    // then against the refined fit, among all.
     let mut keep = vec![true; used.len()];
-    let start_residuals = unit_residuals(used, used_dd, &fitted.unit, screen.smear0);
-    let mut any_cut = cut_outliers(&start_residuals, &mut keep);
+    let mut any_cut = cut_outliers(
+        used,
+        used_dd,
+        &fitted.unit,
+        screen.smear0,
+        &mut keep,
+        Judged::Refined,
+    );
     let mut smear_start = screen.smear0;
     for pass in 0..2 {
         let (kept, kept_dd);
@@ -588,10 +687,14 @@ fn fit_and_refine(
         if pass == 1 {
             break;
         }
-        let residuals = unit_residuals(used, used_dd, &fitted.unit, fitted.smear_s2);
-        let before = keep.iter().filter(|k| **k).count();
-        cut_outliers(&residuals, &mut keep);
-        if keep.iter().filter(|k| **k).count() == before {
+        if !cut_outliers(
+            used,
+            used_dd,
+            &fitted.unit,
+            fitted.smear_s2,
+            &mut keep,
+            Judged::All,
+        ) {
             break;
         }
         any_cut = true;
@@ -604,30 +707,118 @@ fn fit_and_refine(
     Ok(fitted)
 }
 
-/// Marks as outliers (in `keep`) the residuals beyond `OUTLIER_SIGMAS` robust standard
-/// deviations, judged on the residuals still kept; true when any was cut.
-fn cut_outliers(residuals: &[f64], keep: &mut [bool]) -> bool {
-    let kept: Vec<f64> = residuals
+/// Which samples an outlier cut judges.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Judged {
+    /// Only the thinned set the refinement fits (every `thinning_stride`-th sample).
+    Refined,
+    /// Every sample still kept.
+    All,
+}
+
+/// The step between the samples the refinement fits, so that at most `MAX_REFINE_POINTS` are.
+fn thinning_stride(n: usize) -> usize {
+    n.div_ceil(MAX_REFINE_POINTS).max(1)
+}
+
+/// Marks as outliers (in `keep`) the samples whose residual against the unit correction lies
+/// beyond `OUTLIER_SIGMAS` robust standard deviations (judged on a thinned set of the samples
+/// still kept); true when any was cut. Residuals are computed where needed and never stored.
+fn cut_outliers(
+    samples: &[Sample],
+    second_nt: &[[f64; 3]],
+    unit: &Correction,
+    smear_s2: f64,
+    keep: &mut [bool],
+    judged: Judged,
+) -> bool {
+    let residual = |i: usize| unit_residual(&samples[i], second_nt.get(i), unit, smear_s2);
+    let n = samples.len();
+    let kept = keep.iter().filter(|k| **k).count();
+    let thinned_at: Vec<usize> = if kept == n || judged == Judged::Refined {
+        (0..n).step_by(thinning_stride(n)).collect()
+    } else {
+        keep.iter()
+            .enumerate()
+            .filter(|(_, k)| **k)
+            .step_by(thinning_stride(kept))
+            .map(|(i, _)| i)
+            .collect()
+    };
+    let thinned: Vec<f64> = thinned_at
         .iter()
-        .zip(keep.iter())
-        .filter(|(_, k)| **k)
-        .map(|(r, _)| *r)
+        .filter(|&&i| keep[i])
+        .map(|&i| residual(i))
         .collect();
-    let stride = kept.len().div_ceil(MAX_REFINE_POINTS).max(1);
-    let thinned: Vec<f64> = kept.iter().step_by(stride).copied().collect();
     let sigma = 1.4826 * median_abs(&thinned);
     if !(sigma > 0.0 && sigma.is_finite()) {
         return false;
     }
     let cut = OUTLIER_SIGMAS * sigma;
-    let mut any = false;
-    for (k, r) in keep.iter_mut().zip(residuals) {
-        if *k && r.abs() > cut {
-            *k = false;
-            any = true;
+    let beyond: Vec<usize> = match judged {
+        Judged::Refined => thinned_at
+            .into_iter()
+            .filter(|&i| keep[i] && residual(i).abs() > cut)
+            .collect(),
+        Judged::All => {
+            let still: &[bool] = keep;
+            map_ranges(n, PASS_CHUNK, |r| {
+                outliers_in(
+                    &samples[r.clone()],
+                    second_nt,
+                    r.start,
+                    still,
+                    unit,
+                    smear_s2,
+                    cut,
+                )
+            })
+            .concat()
         }
+    };
+    for &i in &beyond {
+        keep[i] = false;
     }
-    any
+    !beyond.is_empty()
+}
+
+/// Indices (from `first`) of the samples of `chunk` still kept whose |residual| exceeds `cut`.
+fn outliers_in(
+    chunk: &[Sample],
+    second_nt: &[[f64; 3]],
+    first: usize,
+    keep: &[bool],
+    unit: &Correction,
+    smear_s2: f64,
+    cut: f64,
+) -> Vec<usize> {
+    let keep = &keep[first..first + chunk.len()];
+    let Some(dd) = second_nt.get(first..first + chunk.len()) else {
+        // |m − 1| > cut compared as m² against (1 ± cut)²: no square root per sample (a NaN
+        // residual is kept either way).
+        let (hi, lo) = (
+            (1.0 + cut).powi(2),
+            if cut < 1.0 { (1.0 - cut).powi(2) } else { -1.0 },
+        );
+        return chunk
+            .iter()
+            .zip(keep)
+            .enumerate()
+            .filter(|(_, (s, k))| {
+                let m2 = norm3_sq(unit.apply(s.raw));
+                **k && (m2 > hi || m2 < lo)
+            })
+            .map(|(j, _)| first + j)
+            .collect::<Vec<_>>();
+    };
+    (0..chunk.len())
+        .filter(|&j| keep[j] && unit_residual(&chunk[j], Some(&dd[j]), unit, smear_s2).abs() > cut)
+        .map(|j| first + j)
+        .collect()
+}
+
+fn norm3_sq(v: [f64; 3]) -> f64 {
+    v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
 }
 
 /// The sphere's radius the options ask for, and the correction scaled onto it.
@@ -665,46 +856,47 @@ struct Assessed {
 
 fn assess(
     used: &[Sample],
-    times: &[f64],
     used_dd: &[[f64; 3]],
     correction: &Correction,
     field_nt: f64,
     smear_s2: f64,
     window_s: f64,
 ) -> Assessed {
-    let raw_mag: Vec<f64> = map_each(used, Sample::magnitude_nt);
-    let cor_mag: Vec<f64> = map_each(used, |s| correction.magnitude_nt(s.raw));
-    // Before and after are independent: one core each.
-    let (before, after) = std::thread::scope(|scope| {
-        let before = scope.spawn(|| Quality::of_magnitudes(&raw_mag, times, window_s));
-        let after = Quality::of_magnitudes(&cor_mag, times, window_s);
-        match before.join() {
-            Ok(q) => (q, after),
-            Err(p) => std::panic::resume_unwind(p),
-        }
+    let n = used.len();
+    let dt_s = median_spacing_by(n, |i| used[i].t);
+    let len = window_len_at(dt_s, window_s, n);
+    // Each figure is one block-wise pass over the samples on all cores; no |B| series is kept.
+    let before = Quality::of_series(n, len, window_s, |r, out| {
+        out.extend(used[r].iter().map(Sample::magnitude_nt));
+    });
+    let after = Quality::of_series(n, len, window_s, |r, out| {
+        out.extend(used[r].iter().map(|s| correction.magnitude_nt(s.raw)));
     });
     // With dynamics, the same readings with the filter's smear taken out: what is left is the
     // calibration's own error, not the smear of fast turns.
-    let compensated = (smear_s2 > 0.0 && used_dd.len() == used.len()).then(|| {
-        let m: Vec<f64> = used
-            .iter()
-            .zip(used_dd)
-            .map(|(s, a)| {
+    let compensated = (smear_s2 > 0.0 && used_dd.len() == n).then(|| {
+        Quality::of_series(n, len, window_s, |r, out| {
+            out.extend(used[r.clone()].iter().zip(&used_dd[r]).map(|(s, a)| {
                 correction.magnitude_nt([
                     s.raw[0] - smear_s2 * a[0],
                     s.raw[1] - smear_s2 * a[1],
                     s.raw[2] - smear_s2 * a[2],
                 ])
-            })
-            .collect();
-        Quality::of_magnitudes(&m, times, window_s)
+            }));
+        })
     });
-    let residuals: Vec<f64> = cor_mag.iter().map(|m| m - field_nt).collect();
+    let residuals = Histogram::of_series(n, 21, |r, out| {
+        out.extend(
+            used[r]
+                .iter()
+                .map(|s| correction.magnitude_nt(s.raw) - field_nt),
+        );
+    });
     Assessed {
         before,
         after,
         compensated,
-        residuals: Histogram::of(&residuals, 21),
+        residuals,
     }
 }
 
@@ -732,52 +924,93 @@ fn select_opt(items: &[Option<[f64; 3]>], keep: &[bool]) -> Vec<[f64; 3]> {
         .collect()
 }
 
-/// Refuses static and planar spins before any fit is tried.
-fn check_geometry(samples: &[Sample]) -> Result<(), CalibError> {
-    let n = samples.len() as f64;
-    // Sums relative to the first reading keep the digits at 45,000 nT.
-    let o = samples.first().map_or([0.0; 3], |s| s.raw);
-    let mut s1 = [0.0; 3];
-    let mut s2 = [0.0; 6]; // xx, yy, zz, xy, xz, yz
-    for s in samples {
-        let d = [s.raw[0] - o[0], s.raw[1] - o[1], s.raw[2] - o[2]];
-        s1[0] += d[0];
-        s1[1] += d[1];
-        s1[2] += d[2];
-        s2[0] += d[0] * d[0];
-        s2[1] += d[1] * d[1];
-        s2[2] += d[2] * d[2];
-        s2[3] += d[0] * d[1];
-        s2[4] += d[0] * d[2];
-        s2[5] += d[1] * d[2];
+/// First and second sums of the readings, for refusing static and planar spins before any fit
+/// is tried. Sums are taken relative to an origin (the first reading a share sees) so the
+/// digits survive at 45,000 nT.
+#[derive(Clone, Copy, Debug, Default)]
+struct Geometry {
+    n: usize,
+    origin: [f64; 3],
+    s1: [f64; 3],
+    /// xx, yy, zz, xy, xz, yz
+    s2: [f64; 6],
+}
+
+impl Geometry {
+    #[inline]
+    fn add(&mut self, h: [f64; 3]) {
+        if self.n == 0 {
+            self.origin = h;
+        }
+        self.n += 1;
+        let o = self.origin;
+        let d = [h[0] - o[0], h[1] - o[1], h[2] - o[2]];
+        self.s1[0] += d[0];
+        self.s1[1] += d[1];
+        self.s1[2] += d[2];
+        self.s2[0] += d[0] * d[0];
+        self.s2[1] += d[1] * d[1];
+        self.s2[2] += d[2] * d[2];
+        self.s2[3] += d[0] * d[1];
+        self.s2[4] += d[0] * d[2];
+        self.s2[5] += d[1] * d[2];
     }
-    let m = [s1[0] / n, s1[1] / n, s1[2] / n];
-    let c = |k: usize, a: usize, b: usize| s2[k] / n - m[a] * m[b];
-    let cov = nalgebra::Matrix3::new(
-        c(0, 0, 0),
-        c(3, 0, 1),
-        c(4, 0, 2),
-        c(3, 0, 1),
-        c(1, 1, 1),
-        c(5, 1, 2),
-        c(4, 0, 2),
-        c(5, 1, 2),
-        c(2, 2, 2),
-    );
-    let mean = [o[0] + m[0], o[1] + m[1], o[2] + m[2]];
-    let spread = cov.trace().max(0.0).sqrt();
-    let spread_deg = spread.atan2(norm3(mean)).to_degrees();
-    if spread_deg < 3.0 {
-        return Err(CalibError::Static { spread_deg });
+
+    /// Adds another share's sums, moved to this share's origin.
+    fn merge(&mut self, other: &Geometry) {
+        if other.n == 0 {
+            return;
+        }
+        if self.n == 0 {
+            *self = *other;
+            return;
+        }
+        // Σ(h − o) = Σ(h − o') + n (o' − o), and likewise for the products.
+        let m = other.n as f64;
+        let e: [f64; 3] = std::array::from_fn(|a| other.origin[a] - self.origin[a]);
+        let t = other.s1;
+        let pairs = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)];
+        for (k, (a, b)) in pairs.into_iter().enumerate() {
+            self.s2[k] += other.s2[k] + e[a] * t[b] + e[b] * t[a] + m * e[a] * e[b];
+        }
+        for a in 0..3 {
+            self.s1[a] += t[a] + m * e[a];
+        }
+        self.n += other.n;
     }
-    let eig = nalgebra::SymmetricEigen::new(cov);
-    let lo = eig.eigenvalues.min().max(0.0);
-    let hi = eig.eigenvalues.max();
-    let thin_pct = 100.0 * (lo / hi).sqrt();
-    if thin_pct < 5.0 {
-        return Err(CalibError::Planar { thin_pct });
+
+    /// Refuses readings that hardly turned (static) or turned about one axis only (planar).
+    fn check(&self) -> Result<(), CalibError> {
+        let n = self.n.max(1) as f64;
+        let (o, s1, s2) = (self.origin, self.s1, self.s2);
+        let m = [s1[0] / n, s1[1] / n, s1[2] / n];
+        let c = |k: usize, a: usize, b: usize| s2[k] / n - m[a] * m[b];
+        let cov = nalgebra::Matrix3::new(
+            c(0, 0, 0),
+            c(3, 0, 1),
+            c(4, 0, 2),
+            c(3, 0, 1),
+            c(1, 1, 1),
+            c(5, 1, 2),
+            c(4, 0, 2),
+            c(5, 1, 2),
+            c(2, 2, 2),
+        );
+        let mean = [o[0] + m[0], o[1] + m[1], o[2] + m[2]];
+        let spread = cov.trace().max(0.0).sqrt();
+        let spread_deg = spread.atan2(norm3(mean)).to_degrees();
+        if spread_deg < 3.0 {
+            return Err(CalibError::Static { spread_deg });
+        }
+        let eig = nalgebra::SymmetricEigen::new(cov);
+        let lo = eig.eigenvalues.min().max(0.0);
+        let hi = eig.eigenvalues.max();
+        let thin_pct = 100.0 * (lo / hi).sqrt();
+        if thin_pct < 5.0 {
+            return Err(CalibError::Planar { thin_pct });
+        }
+        Ok(())
     }
-    Ok(())
 }
 
 /// The algebraic fit; when it fails on a spin that covered too little of the sphere, says that
@@ -786,11 +1019,19 @@ fn fit_with_coverage_check(
     samples: &[Sample],
     options: &CalibOptions,
 ) -> Result<Ellipsoid, CalibError> {
-    let m = Moments::of_samples(samples);
-    match fit_ellipsoid(&m) {
+    fit_moments_with_coverage_check(samples, &Moments::of_samples(samples), options)
+}
+
+/// As [`fit_with_coverage_check`], from the moments of `samples` already summed.
+fn fit_moments_with_coverage_check(
+    samples: &[Sample],
+    m: &Moments,
+    options: &CalibOptions,
+) -> Result<Ellipsoid, CalibError> {
+    match fit_ellipsoid(m) {
         Ok(e) => Ok(e),
         Err(err) => {
-            let centre = centroid_frame(&m).map(|f| f.centre_nt).unwrap_or([0.0; 3]);
+            let centre = centroid_frame(m).map(|f| f.centre_nt).unwrap_or([0.0; 3]);
             let mut cov = SphereCoverage::default();
             for s in samples {
                 cov.add([
@@ -820,17 +1061,17 @@ fn refine_in_frame(
     smear0: f64,
     use_dynamics: bool,
 ) -> (Correction, f64) {
-    let m = Moments::of_samples(samples);
+    let stride = thinning_stride(samples.len());
+    let thinned: Vec<[f64; 3]> = samples.iter().step_by(stride).map(|x| x.raw).collect();
+    // The centroid frame of the points refined on (any well-scaled frame would do: it only
+    // keeps the normal equations well conditioned).
+    let mut m = Moments::new();
+    m.add_batch(&thinned);
     let Ok(frame) = centroid_frame(&m) else {
         return (start.unit_correction(), 0.0);
     };
-    let stride = samples.len().div_ceil(MAX_REFINE_POINTS).max(1);
     let s = frame.scale_nt;
-    let u: Vec<[f64; 3]> = samples
-        .iter()
-        .step_by(stride)
-        .map(|x| frame.to_unit(x.raw))
-        .collect();
+    let u: Vec<[f64; 3]> = thinned.iter().map(|&h| frame.to_unit(h)).collect();
     let u_dd: Vec<[f64; 3]> = if use_dynamics {
         second_nt
             .iter()
@@ -874,52 +1115,59 @@ fn refine_in_frame(
     )
 }
 
-/// |M (h − c ḧ − b)| − 1 per sample for a unit-sphere correction.
-fn unit_residuals(
-    samples: &[Sample],
-    second_nt: &[[f64; 3]],
+/// |M (h − c ḧ − b)| − 1 of one sample for a unit-sphere correction.
+#[inline]
+fn unit_residual(
+    s: &Sample,
+    second_nt: Option<&[f64; 3]>,
     unit: &Correction,
     smear_s2: f64,
-) -> Vec<f64> {
-    samples
-        .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let h = match second_nt.get(i) {
-                Some(a) => [
-                    s.raw[0] - smear_s2 * a[0],
-                    s.raw[1] - smear_s2 * a[1],
-                    s.raw[2] - smear_s2 * a[2],
-                ],
-                None => s.raw,
-            };
-            unit.magnitude_nt(h) - 1.0
-        })
-        .collect()
+) -> f64 {
+    let h = match second_nt {
+        Some(a) => [
+            s.raw[0] - smear_s2 * a[0],
+            s.raw[1] - smear_s2 * a[1],
+            s.raw[2] - smear_s2 * a[2],
+        ],
+        None => s.raw,
+    };
+    unit.magnitude_nt(h) - 1.0
 }
 
 /// RMS of |h − centre| over the samples, nT.
 fn rms_radius_nt(samples: &[Sample], centre_nt: [f64; 3]) -> f64 {
-    let ss: f64 = samples
-        .iter()
-        .map(|s| {
-            (0..3)
-                .map(|a| (s.raw[a] - centre_nt[a]).powi(2))
-                .sum::<f64>()
-        })
-        .sum();
+    let ss: f64 = map_chunks(samples, PASS_CHUNK, |chunk| {
+        chunk
+            .iter()
+            .map(|s| {
+                (0..3)
+                    .map(|a| (s.raw[a] - centre_nt[a]).powi(2))
+                    .sum::<f64>()
+            })
+            .sum::<f64>()
+    })
+    .into_iter()
+    .sum();
     (ss / samples.len().max(1) as f64).sqrt()
 }
 
 /// Coverage of the corrected directions; a long recording is thinned to about 200,000 samples
 /// (a cell is still covered only where the spin dwelt).
 fn coverage_of(samples: &[Sample], correction: &Correction) -> SphereCoverage {
-    let mut c = SphereCoverage::default();
     let stride = samples.len().div_ceil(MAX_REFINE_POINTS).max(1);
-    for s in samples.iter().step_by(stride) {
-        c.add(correction.apply(s.raw));
+    let thinned = samples.len().div_ceil(stride);
+    let shares = map_ranges(thinned, PASS_CHUNK / 4, |r| {
+        let mut c = SphereCoverage::default();
+        for k in r {
+            c.add(correction.apply(samples[k * stride].raw));
+        }
+        c
+    });
+    let mut total = SphereCoverage::default();
+    for share in &shares {
+        total.merge(share);
     }
-    c
+    total
 }
 
 /// Turn rates from the angle between readings `half` samples either side (no smoothing), for
@@ -1299,6 +1547,58 @@ mod tests {
                 Sample::new(t, [1.004 * h[0] + 120.0, 0.997 * h[1] - 40.0, h[2] + 75.0])
             })
             .collect()
+    }
+
+    #[test]
+    fn geometry_of_shares_merges_into_the_geometry_of_the_whole() {
+        let pts: Vec<[f64; 3]> = (0..1000)
+            .map(|i| {
+                let a = i as f64 * 0.1;
+                [
+                    45_000.0 * a.cos() + 30.0,
+                    45_000.0 * a.sin() - 7.0,
+                    100.0 * (i % 13) as f64,
+                ]
+            })
+            .collect();
+        let mut whole = Geometry::default();
+        pts.iter().for_each(|&h| whole.add(h));
+        for cut in [0, 1, 400, 1000] {
+            let (mut a, mut b) = (Geometry::default(), Geometry::default());
+            pts[..cut].iter().for_each(|&h| a.add(h));
+            pts[cut..].iter().for_each(|&h| b.add(h));
+            // The later share first, so the merged sums are about another origin.
+            b.merge(&a);
+            assert_eq!(b.n, whole.n);
+            let n = b.n as f64;
+            let cov = |g: &Geometry| {
+                let m: Vec<f64> = g.s1.iter().map(|v| v / n).collect();
+                let pairs = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)];
+                let c: Vec<f64> = pairs
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &(i, j))| g.s2[k] / n - m[i] * m[j])
+                    .collect();
+                let mean: Vec<f64> = (0..3).map(|k| g.origin[k] + m[k]).collect();
+                (c, mean)
+            };
+            let ((c1, m1), (c2, m2)) = (cov(&b), cov(&whole));
+            for k in 0..6 {
+                assert!(
+                    (c1[k] - c2[k]).abs() < 1e-6 * (1.0 + c2[k].abs()),
+                    "{cut}: {c1:?} vs {c2:?}"
+                );
+            }
+            for k in 0..3 {
+                assert!((m1[k] - m2[k]).abs() < 1e-9 * (1.0 + m2[k].abs()), "{cut}");
+            }
+            assert_eq!(b.check().is_ok(), whole.check().is_ok());
+        }
+        let mut planar = Geometry::default();
+        pts.iter()
+            .map(|h| [h[0], h[1], 0.0])
+            .for_each(|h| planar.add(h));
+        assert!(matches!(planar.check(), Err(CalibError::Planar { .. })));
     }
 
     #[test]

@@ -7,17 +7,28 @@ pub fn map_chunks<T: Sync, R: Send>(
     min_per_thread: usize,
     f: impl Fn(&[T]) -> R + Sync,
 ) -> Vec<R> {
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let threads = (items.len() / min_per_thread.max(1)).clamp(1, cores);
+    map_ranges(items.len(), min_per_thread, |r| f(&items[r]))
+}
+
+/// Applies `f` to consecutive index ranges covering `0..n` on all available cores and returns
+/// the results in order (for passes that need the indices, or several slices at once). Below
+/// `min_per_thread` indices per core it runs on the calling thread.
+pub fn map_ranges<R: Send>(
+    n: usize,
+    min_per_thread: usize,
+    f: impl Fn(std::ops::Range<usize>) -> R + Sync,
+) -> Vec<R> {
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let threads = (n / min_per_thread.max(1)).clamp(1, cores);
     if threads == 1 {
-        return vec![f(items)];
+        return vec![f(0..n)];
     }
-    let chunk = items.len().div_ceil(threads);
+    let chunk = n.div_ceil(threads);
     std::thread::scope(|scope| {
         let f = &f;
-        let handles: Vec<_> = items
-            .chunks(chunk)
-            .map(|c| scope.spawn(move || f(c)))
+        let handles: Vec<_> = (0..n)
+            .step_by(chunk)
+            .map(|a| scope.spawn(move || f(a..(a + chunk).min(n))))
             .collect();
         handles
             .into_iter()
@@ -49,5 +60,19 @@ mod tests {
         assert_eq!(map_each(&v, |x| *x), v);
         assert_eq!(map_each(&v, |x| x * 2)[999_999], 1_999_998);
         assert_eq!(map_chunks(&v[..10], 1000, |c| c.len()), vec![10]);
+        assert_eq!(map_chunks(&v[..0], 1000, |c| c.len()), vec![0]);
+    }
+
+    #[test]
+    fn ranges_cover_every_index_once_in_order() {
+        for n in [0, 1, 99_999, 200_000, 200_001, 1_000_003] {
+            let parts = map_ranges(n, 100_000, |r| r);
+            let mut next = 0;
+            for r in &parts {
+                assert_eq!(r.start, next, "n = {n}: {parts:?}");
+                next = r.end;
+            }
+            assert_eq!(next, n, "n = {n}: {parts:?}");
+        }
     }
 }

@@ -30,8 +30,38 @@ impl Spread {
     /// Two passes, both free of divisions so they vectorise: the mean (summed relative to the
     /// first value, so 45,000 nT offsets keep their digits), then the squared deviations.
     pub fn of(values: &[f64]) -> Spread {
+        SpreadSums::of(values).spread()
+    }
+}
+
+/// What a spread of part of a series is merged from: count, mean, sum of squared deviations
+/// and the extremes. Parts merge exactly (Chan, Golub & LeVeque's pairwise update), so a long
+/// series can be measured block by block on several cores.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct SpreadSums {
+    n: usize,
+    mean: f64,
+    m2: f64,
+    lo: f64,
+    hi: f64,
+}
+
+impl Default for SpreadSums {
+    fn default() -> Self {
+        SpreadSums {
+            n: 0,
+            mean: 0.0,
+            m2: 0.0,
+            lo: f64::INFINITY,
+            hi: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl SpreadSums {
+    fn of(values: &[f64]) -> SpreadSums {
         let Some(&first) = values.first() else {
-            return Spread::default();
+            return SpreadSums::default();
         };
         let n = values.len() as f64;
         let (mut sum, mut lo, mut hi) = (0.0, f64::INFINITY, f64::NEG_INFINITY);
@@ -42,14 +72,53 @@ impl Spread {
         }
         let mean = first + sum / n;
         let m2: f64 = values.iter().map(|&v| (v - mean) * (v - mean)).sum();
-        Spread {
+        SpreadSums {
             n: values.len(),
             mean,
-            ptp: hi - lo,
-            variance: m2 / n,
+            m2,
+            lo,
+            hi,
+        }
+    }
+
+    fn merge(self, other: SpreadSums) -> SpreadSums {
+        if self.n == 0 {
+            return other;
+        }
+        if other.n == 0 {
+            return self;
+        }
+        let (na, nb) = (self.n as f64, other.n as f64);
+        let n = na + nb;
+        let d = other.mean - self.mean;
+        SpreadSums {
+            n: self.n + other.n,
+            mean: self.mean + d * (nb / n),
+            m2: self.m2 + other.m2 + d * d * (na * nb / n),
+            lo: self.lo.min(other.lo),
+            hi: self.hi.max(other.hi),
+        }
+    }
+
+    fn spread(self) -> Spread {
+        if self.n == 0 {
+            return Spread::default();
+        }
+        Spread {
+            n: self.n,
+            mean: self.mean,
+            ptp: self.hi - self.lo,
+            variance: self.m2 / self.n as f64,
         }
     }
 }
+
+/// Values per block of the block-wise passes: a block (and its moving average) stays in a
+/// core's cache, and a long series is never held whole.
+const SERIES_BLOCK: usize = 1 << 15;
+
+/// Blocks per thread below which a block-wise pass stays on the calling thread.
+const BLOCKS_PER_THREAD: usize = 4;
 
 /// Number of samples in a window of `window_s` at the median sample spacing of `times`.
 /// Returns 1 (no averaging) when the window is zero or the times do not say.
@@ -57,21 +126,30 @@ pub fn window_len(times: &[f64], window_s: f64) -> usize {
     if window_s <= 0.0 || times.len() < 2 {
         return 1;
     }
-    let dt = median_spacing_s(times);
-    if !(dt.is_finite() && dt > 0.0) {
+    window_len_at(median_spacing_s(times), window_s, times.len())
+}
+
+/// Number of samples in a window of `window_s` at a sample spacing of `dt_s`, at most `n`;
+/// 1 (no averaging) when the window is zero or the spacing is unknown.
+pub fn window_len_at(dt_s: f64, window_s: f64, n: usize) -> usize {
+    if window_s <= 0.0 || n < 2 || !(dt_s.is_finite() && dt_s > 0.0) {
         return 1;
     }
-    ((window_s / dt).round() as usize).clamp(1, times.len())
+    ((window_s / dt_s).round() as usize).clamp(1, n)
 }
 
 /// Median time between consecutive samples, s (robust to gaps and a few bad stamps).
 pub fn median_spacing_s(times: &[f64]) -> f64 {
+    median_spacing_by(times.len(), |i| times[i])
+}
+
+/// Median positive spacing of the `n` times `time_at(0..n)`, s; NaN when none is positive.
+pub fn median_spacing_by(n: usize, time_at: impl Fn(usize) -> f64) -> f64 {
     // A long recording is sampled: 100,000 spacings fix the median well enough.
-    let stride = times.len().div_ceil(100_000).max(1);
-    let mut d: Vec<f64> = times
-        .windows(2)
+    let stride = n.div_ceil(100_000).max(1);
+    let mut d: Vec<f64> = (0..n.saturating_sub(1))
         .step_by(stride)
-        .map(|w| w[1] - w[0])
+        .map(|i| time_at(i + 1) - time_at(i))
         .filter(|d| d.is_finite() && *d > 0.0)
         .collect();
     if d.is_empty() {
@@ -88,15 +166,25 @@ pub fn moving_average(values: &[f64], len: usize) -> Vec<f64> {
         return values.to_vec();
     }
     let mut out = Vec::with_capacity(values.len() - len + 1);
+    moving_average_into(values, len, &mut out);
+    out
+}
+
+/// Appends the valid moving average of `values` over `len ≥ 1` samples to `out` (nothing when
+/// there are fewer than `len` values).
+fn moving_average_into(values: &[f64], len: usize, out: &mut Vec<f64>) {
+    if values.len() < len || len == 0 {
+        return;
+    }
     // Sum relative to the first value so 45,000 nT offsets do not eat the digits.
     let base = values[0];
+    let inv = 1.0 / len as f64;
     let mut sum: f64 = values[..len].iter().map(|v| v - base).sum();
-    out.push(base + sum / len as f64);
-    for i in len..values.len() {
-        sum += values[i] - values[i - len];
-        out.push(base + sum / len as f64);
+    out.push(base + sum * inv);
+    for (new, old) in values[len..].iter().zip(values) {
+        sum += new - old;
+        out.push(base + sum * inv);
     }
-    out
 }
 
 /// Centred moving average of the same length (the window shrinks at the ends).
@@ -123,9 +211,53 @@ pub fn moving_average_centred(values: &[f64], len: usize) -> Vec<f64> {
 impl Quality {
     /// Quality of a |B| series; `times` set the moving-average window length.
     pub fn of_magnitudes(magnitudes_nt: &[f64], times: &[f64], window_s: f64) -> Quality {
-        let s = Spread::of(magnitudes_nt);
         let len = window_len(times, window_s);
-        let avg = Spread::of(&moving_average(magnitudes_nt, len));
+        Quality::of_series(magnitudes_nt.len(), len, window_s, |r, out| {
+            out.extend_from_slice(&magnitudes_nt[r]);
+        })
+    }
+
+    /// Quality of a series of `n` values of |B| that `fill(range, out)` computes (appending the
+    /// values of `range` to `out`), with a moving average of `len` values (`window_s` long).
+    /// The series is measured block by block on all cores and never held whole, so a long
+    /// recording costs one pass over its samples.
+    pub fn of_series(
+        n: usize,
+        len: usize,
+        window_s: f64,
+        fill: impl Fn(std::ops::Range<usize>, &mut Vec<f64>) + Sync,
+    ) -> Quality {
+        // Fewer values than a window: the averaged figures are the plain ones.
+        let avg_len = if n >= len { len.max(1) } else { 1 };
+        let blocks = n.div_ceil(SERIES_BLOCK);
+        let parts = super::parallel::map_ranges(blocks, BLOCKS_PER_THREAD, |range| {
+            let mut values = Vec::with_capacity(SERIES_BLOCK + avg_len);
+            let mut averaged = Vec::with_capacity(SERIES_BLOCK);
+            let (mut plain, mut smooth) = (SpreadSums::default(), SpreadSums::default());
+            for block in range {
+                let a = block * SERIES_BLOCK;
+                let b = (a + SERIES_BLOCK).min(n);
+                // A block's averages need the next len − 1 values too.
+                let end = (b + avg_len - 1).min(n);
+                values.clear();
+                fill(a..end, &mut values);
+                plain = plain.merge(SpreadSums::of(&values[..(b - a).min(values.len())]));
+                if avg_len > 1 {
+                    averaged.clear();
+                    moving_average_into(&values, avg_len, &mut averaged);
+                    smooth = smooth.merge(SpreadSums::of(&averaged));
+                }
+            }
+            (plain, smooth)
+        });
+        let (plain, smooth) = parts.into_iter().fold(
+            (SpreadSums::default(), SpreadSums::default()),
+            |(p, s), (bp, bs)| (p.merge(bp), s.merge(bs)),
+        );
+        let (s, avg) = (
+            plain.spread(),
+            (if avg_len > 1 { smooth } else { plain }).spread(),
+        );
         Quality {
             mean_nt: s.mean,
             ptp_nt: s.ptp,
@@ -152,15 +284,26 @@ pub struct Histogram {
 impl Histogram {
     /// `bins` equal bins spanning the central 99.8 % of `values` (the tails go in the end bins).
     pub fn of(values: &[f64], bins: usize) -> Histogram {
+        Histogram::of_series(values.len(), bins, |r, out| {
+            out.extend_from_slice(&values[r]);
+        })
+    }
+
+    /// The histogram of a series of `n` values that `fill(range, out)` computes (appending the
+    /// values of `range` to `out`), counted block by block on all cores.
+    pub fn of_series(
+        n: usize,
+        bins: usize,
+        fill: impl Fn(std::ops::Range<usize>, &mut Vec<f64>) + Sync,
+    ) -> Histogram {
         let bins = bins.max(1);
         // The edges come from a thinned copy of a long series; every value is still counted.
-        let stride = values.len().div_ceil(200_000).max(1);
-        let mut finite: Vec<f64> = values
-            .iter()
-            .step_by(stride)
-            .copied()
-            .filter(|v| v.is_finite())
-            .collect();
+        let stride = n.div_ceil(200_000).max(1);
+        let mut finite = Vec::with_capacity(n / stride + 1);
+        for i in (0..n).step_by(stride) {
+            fill(i..i + 1, &mut finite);
+        }
+        finite.retain(|v| v.is_finite());
         if finite.is_empty() {
             return Histogram::default();
         }
@@ -175,15 +318,29 @@ impl Histogram {
         } else {
             1.0
         };
+        let blocks = n.div_ceil(SERIES_BLOCK);
+        let parts = super::parallel::map_ranges(blocks, BLOCKS_PER_THREAD, |range| {
+            let mut counts = vec![0usize; bins];
+            let mut values = Vec::with_capacity(SERIES_BLOCK);
+            for block in range {
+                let a = block * SERIES_BLOCK;
+                values.clear();
+                fill(a..(a + SERIES_BLOCK).min(n), &mut values);
+                for v in values.iter().filter(|v| v.is_finite()) {
+                    let k = ((v - lo) / width).floor();
+                    let k = if k < 0.0 {
+                        0
+                    } else {
+                        (k as usize).min(bins - 1)
+                    };
+                    counts[k] += 1;
+                }
+            }
+            counts
+        });
         let mut counts = vec![0usize; bins];
-        for v in values.iter().filter(|v| v.is_finite()) {
-            let k = ((v - lo) / width).floor();
-            let k = if k < 0.0 {
-                0
-            } else {
-                (k as usize).min(bins - 1)
-            };
-            counts[k] += 1;
+        for part in parts {
+            counts.iter_mut().zip(part).for_each(|(c, p)| *c += p);
         }
         Histogram {
             start_nt: lo,
@@ -227,6 +384,88 @@ mod tests {
         let t: Vec<f64> = (0..1000).map(|i| i as f64 / 250.0).collect();
         assert_eq!(window_len(&t, 0.1), 25);
         assert_eq!(window_len(&t, 0.0), 1);
+    }
+
+    /// The quality of a series the plain way: all of it in memory, one moving average.
+    fn quality_in_one_piece(values: &[f64], len: usize, window_s: f64) -> Quality {
+        let s = Spread::of(values);
+        let avg = Spread::of(&moving_average(values, len));
+        Quality {
+            mean_nt: s.mean,
+            ptp_nt: s.ptp,
+            variance_nt2: s.variance,
+            std_nt: s.variance.sqrt(),
+            window_s: if len > 1 { window_s } else { 0.0 },
+            ptp_avg_nt: avg.ptp,
+            variance_avg_nt2: avg.variance,
+            std_avg_nt: avg.variance.sqrt(),
+        }
+    }
+
+    #[test]
+    fn block_wise_quality_equals_the_whole_series() {
+        // Lengths around the block size, windows from none to longer than a block.
+        for n in [
+            0,
+            1,
+            7,
+            SERIES_BLOCK - 1,
+            SERIES_BLOCK + 1,
+            5 * SERIES_BLOCK + 123,
+        ] {
+            let v: Vec<f64> = (0..n)
+                .map(|i| 45_000.0 + 3.0 * (i as f64 * 0.013).sin() + 0.1 * (i % 7) as f64)
+                .collect();
+            for len in [1, 2, 300, SERIES_BLOCK + 5, n + 1] {
+                let got = Quality::of_series(n, len, 0.1, |r, out| out.extend_from_slice(&v[r]));
+                let want = quality_in_one_piece(&v, len, 0.1);
+                let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
+                assert!(
+                    close(got.mean_nt, want.mean_nt)
+                        && close(got.ptp_nt, want.ptp_nt)
+                        && close(got.variance_nt2, want.variance_nt2)
+                        && close(got.ptp_avg_nt, want.ptp_avg_nt)
+                        && close(got.variance_avg_nt2, want.variance_avg_nt2)
+                        && got.window_s == want.window_s,
+                    "n {n}, len {len}: {got:?} vs {want:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn spreads_of_parts_merge_into_the_spread_of_the_whole() {
+        let v: Vec<f64> = (0..1000)
+            .map(|i| 45_000.0 + ((i * 37) % 101) as f64)
+            .collect();
+        let whole = Spread::of(&v);
+        for cut in [0, 1, 500, 999, 1000] {
+            let merged = SpreadSums::of(&v[..cut])
+                .merge(SpreadSums::of(&v[cut..]))
+                .spread();
+            assert_eq!(merged.n, whole.n);
+            assert!((merged.mean - whole.mean).abs() < 1e-9, "{cut}");
+            assert!((merged.variance - whole.variance).abs() < 1e-9, "{cut}");
+            assert_eq!(merged.ptp, whole.ptp);
+        }
+    }
+
+    #[test]
+    fn block_wise_histogram_counts_like_one_pass() {
+        let v: Vec<f64> = (0..3 * SERIES_BLOCK + 17)
+            .map(|i| (i as f64 * 0.37).sin() + if i % 1000 == 0 { f64::NAN } else { 0.0 })
+            .collect();
+        let h = Histogram::of(&v, 21);
+        assert_eq!(
+            h.counts.iter().sum::<usize>(),
+            v.iter().filter(|x| x.is_finite()).count()
+        );
+        let mut by_hand = vec![0usize; 21];
+        for x in v.iter().filter(|x| x.is_finite()) {
+            let k = ((x - h.start_nt) / h.bin_nt).floor().max(0.0) as usize;
+            by_hand[k.min(20)] += 1;
+        }
+        assert_eq!(h.counts, by_hand);
     }
 
     #[test]

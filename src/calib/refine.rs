@@ -4,6 +4,7 @@
 //! parameters: the least-rotation correction), u₀ the centre, and c the dynamic smear (s²),
 //! which is estimated only when the caller gives second derivatives.
 
+use super::parallel::map_ranges;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Points of a spin in the unit frame, with their second derivatives when dynamics are on.
@@ -74,27 +75,56 @@ impl UnitModel {
     }
 }
 
+/// Points per core below which a pass of the refinement stays on one thread.
+const POINTS_PER_THREAD: usize = 50_000;
+
 fn rms(model: &UnitModel, input: &RefineInput) -> f64 {
     let n = input.u.len().max(1);
-    let ss: f64 = (0..input.u.len())
-        .map(|i| {
+    let ss: f64 = map_ranges(input.u.len(), POINTS_PER_THREAD, |r| {
+        r.map(|i| {
             model
                 .residual(input.u[i], input.u_dd.get(i).copied())
                 .powi(2)
         })
-        .sum();
+        .sum::<f64>()
+    })
+    .into_iter()
+    .sum();
     (ss / n as f64).sqrt()
 }
 
-/// Accumulates JᵀJ and Jᵀr over all points.
-fn normal_equations(
+type Normal = (SMatrix<f64, NP, NP>, SVector<f64, NP>);
+
+/// Accumulates JᵀJ and Jᵀr over all points, on all cores.
+fn normal_equations(model: &UnitModel, input: &RefineInput, with_smear: bool) -> Normal {
+    let shares = map_ranges(input.u.len(), POINTS_PER_THREAD, |r| {
+        normal_equations_of(model, input, with_smear, r)
+    });
+    let mut jtj = SMatrix::<f64, NP, NP>::zeros();
+    let mut jtr = SVector::<f64, NP>::zeros();
+    for (a, b) in shares {
+        jtj += a;
+        jtr += b;
+    }
+    for p in 0..NP {
+        for q in 0..p {
+            jtj[(p, q)] = jtj[(q, p)];
+        }
+    }
+    (jtj, jtr)
+}
+
+/// JᵀJ (upper triangle) and Jᵀr of the points in `range`.
+fn normal_equations_of(
     model: &UnitModel,
     input: &RefineInput,
     with_smear: bool,
-) -> (SMatrix<f64, NP, NP>, SVector<f64, NP>) {
+    range: std::ops::Range<usize>,
+) -> Normal {
     let mut jtj = SMatrix::<f64, NP, NP>::zeros();
     let mut jtr = SVector::<f64, NP>::zeros();
-    for (i, &u) in input.u.iter().enumerate() {
+    for i in range {
+        let u = input.u[i];
         let dd = input.u_dd.get(i).copied();
         let w = model.centred(u, dd);
         let y = model.l * w;
@@ -123,11 +153,6 @@ fn normal_equations(
             for q in p..NP {
                 jtj[(p, q)] += j[p] * j[q];
             }
-        }
-    }
-    for p in 0..NP {
-        for q in 0..p {
-            jtj[(p, q)] = jtj[(q, p)];
         }
     }
     (jtj, jtr)

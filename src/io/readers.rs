@@ -73,12 +73,172 @@ pub enum ReadError {
 }
 
 /// Reads a CSV or `.lvm` recording (by extension, or by its first line).
+///
+/// A large file is read in blocks by several threads at once, each parsing its own stretch of
+/// lines as it reads: the file is never held whole in memory, and the reading (a copy out of
+/// the page cache) is shared among the cores like the parsing.
 pub fn read_recording(path: &Path, options: &ReadOptions) -> Result<Recording, ReadError> {
+    let io_err = |source| ReadError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(io_err)?;
+    let len = file.metadata().map_err(io_err)?.len();
+    if len <= PARALLEL_BYTES as u64 {
+        return read_whole(path, options);
+    }
+    let mut head = vec![0u8; HEAD_BYTES.min(len as usize)];
+    let got = read_at_most(&file, &mut head, 0).map_err(io_err)?;
+    head.truncate(got);
+    let name = path.display().to_string();
+    let factor = unit_factor(options, &name)?;
+    let layout = match layout_of(&head, path, options, &name) {
+        // The head must hold the header and the first row whole; else read all of it.
+        Ok(l) if head[l.data_start.min(head.len())..].contains(&b'\n') => l,
+        _ => return read_whole(path, options),
+    };
+    let threads = parse_threads((len as usize).saturating_sub(layout.data_start));
+    let rec = read_rows_blocked(&file, len, &layout, factor, threads, READ_BLOCK_BYTES)
+        .map_err(io_err)?;
+    finish_recording(rec, path, &layout, options)
+}
+
+/// The bytes the layout of a large file is taken from.
+const HEAD_BYTES: usize = 1 << 20;
+
+/// Bytes each thread reads at a time: a block and its samples stay in the core's cache.
+const READ_BLOCK_BYTES: usize = 1 << 20;
+
+fn read_whole(path: &Path, options: &ReadOptions) -> Result<Recording, ReadError> {
     let bytes = std::fs::read(path).map_err(|source| ReadError::Io {
         path: path.display().to_string(),
         source,
     })?;
     parse_recording(&bytes, path, options)
+}
+
+/// Reads into `buf` from `offset` until it is full or the file ends; returns the bytes read.
+fn read_at_most(file: &std::fs::File, buf: &mut [u8], offset: u64) -> std::io::Result<usize> {
+    use std::os::unix::fs::FileExt;
+    let mut got = 0;
+    while got < buf.len() {
+        match file.read_at(&mut buf[got..], offset + got as u64) {
+            Ok(0) => break,
+            Ok(k) => got += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(got)
+}
+
+/// Parses the rows of a file of `len` bytes from `layout.data_start` on, `threads` threads
+/// each reading its own stretch in blocks of `block` bytes.
+fn read_rows_blocked(
+    file: &std::fs::File,
+    len: u64,
+    layout: &Layout,
+    factor: f64,
+    threads: usize,
+    block: usize,
+) -> std::io::Result<Recording> {
+    let start = layout.data_start as u64;
+    let span = len.saturating_sub(start);
+    let threads = threads.max(1) as u64;
+    let bounds: Vec<u64> = (0..=threads).map(|k| start + span * k / threads).collect();
+    let parts: Vec<std::io::Result<(Recording, usize)>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = bounds
+            .windows(2)
+            .enumerate()
+            .map(|(k, w)| {
+                let (from, to) = (w[0], w[1]);
+                scope.spawn(move || read_stretch(file, from, to, k == 0, layout, factor, block))
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| match h.join() {
+                Ok(part) => part,
+                Err(panic) => std::panic::resume_unwind(panic),
+            })
+            .collect()
+    });
+    let parts = parts.into_iter().collect::<std::io::Result<Vec<_>>>()?;
+    Ok(join_parts(parts, layout.first_line))
+}
+
+/// Parses the lines that start in `from..to` (a line belongs to the stretch it starts in; the
+/// first stretch starts at a line), reading blocks of `block` bytes. Returns the recording,
+/// with lines numbered from 0, and the number of lines.
+fn read_stretch(
+    file: &std::fs::File,
+    from: u64,
+    to: u64,
+    starts_at_line: bool,
+    layout: &Layout,
+    factor: f64,
+    block: usize,
+) -> std::io::Result<(Recording, usize)> {
+    let mut rec = Recording {
+        samples: Vec::with_capacity(((to - from) / 40) as usize),
+        ..Recording::default()
+    };
+    let mut lines = 0;
+    let mut buf: Vec<u8> = Vec::with_capacity(2 * block);
+    // `buf` holds the file from offset `at`; a stretch that does not start at a line starts
+    // one byte early, to see whether the byte before it ends a line.
+    let aligned_at_start = starts_at_line || from == 0;
+    let mut at = if aligned_at_start { from } else { from - 1 };
+    let mut eof = false;
+    let mut aligned = aligned_at_start;
+    loop {
+        if !eof {
+            let old = buf.len();
+            buf.resize(old + block, 0);
+            let got = read_at_most(file, &mut buf[old..], at + old as u64)?;
+            buf.truncate(old + got);
+            eof = got < block;
+        }
+        if !aligned {
+            match buf.iter().position(|&b| b == b'\n') {
+                Some(i) => {
+                    buf.drain(..=i);
+                    at += i as u64 + 1;
+                    aligned = true;
+                }
+                None if eof => return Ok((rec, 0)),
+                None => continue,
+            }
+        }
+        if at >= to {
+            break;
+        }
+        // Lines starting before `to` end at the first newline from `to − 1` on.
+        let limit = (to - at) as usize;
+        let end = if buf.len() >= limit {
+            buf[limit - 1..]
+                .iter()
+                .position(|&b| b == b'\n')
+                .map(|i| limit - 1 + i + 1)
+        } else {
+            None
+        };
+        if let Some(end) = end {
+            lines += parse_chunk(&buf[..end], layout, factor, lines, &mut rec);
+            break;
+        }
+        if eof {
+            lines += parse_chunk(&buf, layout, factor, lines, &mut rec);
+            break;
+        }
+        // Whole lines so far; the partial last one waits for the next block.
+        if let Some(i) = buf.iter().rposition(|&b| b == b'\n') {
+            lines += parse_chunk(&buf[..=i], layout, factor, lines, &mut rec);
+            buf.drain(..=i);
+            at += i as u64 + 1;
+        }
+    }
+    Ok((rec, lines))
 }
 
 /// Parses the bytes of a recording; `path` names it in errors.
@@ -88,23 +248,48 @@ pub fn parse_recording(
     options: &ReadOptions,
 ) -> Result<Recording, ReadError> {
     let name = path.display().to_string();
-    let factor = options
+    let factor = unit_factor(options, &name)?;
+    let layout = layout_of(bytes, path, options, &name)?;
+    let rec = parse_rows(bytes, &layout, factor);
+    finish_recording(rec, path, &layout, options)
+}
+
+/// The factor from the file's units to nT.
+fn unit_factor(options: &ReadOptions, name: &str) -> Result<f64, ReadError> {
+    options
         .units
         .to_nt_factor(options.scaling_mv_per_ut)
         .map_err(|e| ReadError::Format {
-            path: name.clone(),
+            path: name.to_string(),
             reason: e.to_string(),
-        })?;
+        })
+}
+
+/// Where the rows are and what their columns hold, from the start of the file.
+fn layout_of(
+    bytes: &[u8],
+    path: &Path,
+    options: &ReadOptions,
+    name: &str,
+) -> Result<Layout, ReadError> {
     let is_lvm = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("lvm"))
         || bytes.starts_with(b"LabVIEW Measurement");
-    let layout = if is_lvm {
-        lvm_layout(bytes, options, &name)?
+    if is_lvm {
+        lvm_layout(bytes, options, name)
     } else {
-        csv_layout(bytes, options, &name)?
-    };
-    let mut rec = parse_rows(bytes, &layout, factor);
+        csv_layout(bytes, options, name)
+    }
+}
+
+/// Stamps rows of a file without time, and refuses a file without a valid row.
+fn finish_recording(
+    mut rec: Recording,
+    path: &Path,
+    layout: &Layout,
+    options: &ReadOptions,
+) -> Result<Recording, ReadError> {
     rec.path = path.to_path_buf();
     if layout.time.is_none() {
         // An explicit rate, then the file's own Delta_X, then the profile's, then 1 Hz.
@@ -129,7 +314,7 @@ pub fn parse_recording(
             .map(|b| format!("; first at line {}: {}", b.line, b.reason))
             .unwrap_or_default();
         return Err(ReadError::NoValidRows {
-            path: name,
+            path: path.display().to_string(),
             bad: rec.bad_rows.len(),
             first,
         });
@@ -235,8 +420,29 @@ pub fn parse_f64(field: &[u8]) -> Option<f64> {
 
 /// Appends the decimal digits from `s[*i..]` to `mantissa` (wrapping: the caller checks the
 /// count) and returns how many there were.
+#[inline]
 fn take_digits(s: &[u8], i: &mut usize, mantissa: &mut u64) -> usize {
+    const POW10_U64: [u64; 9] = [
+        1,
+        10,
+        100,
+        1_000,
+        10_000,
+        100_000,
+        1_000_000,
+        10_000_000,
+        100_000_000,
+    ];
     let start = *i;
+    // Up to eight digits at a time while eight bytes are left.
+    while let Some(bytes) = s.get(*i..*i + 8) {
+        let (value, count) = leading_digits8(bytes);
+        *mantissa = mantissa.wrapping_mul(POW10_U64[count]).wrapping_add(value);
+        *i += count;
+        if count < 8 {
+            return *i - start;
+        }
+    }
     while *i < s.len() && s[*i].is_ascii_digit() {
         *mantissa = mantissa
             .wrapping_mul(10)
@@ -246,16 +452,50 @@ fn take_digits(s: &[u8], i: &mut usize, mantissa: &mut u64) -> usize {
     *i - start
 }
 
+/// The value and count of the decimal digits that lead eight bytes, found and combined in one
+/// 64-bit word (byte k of the word is character k): no loop over the characters.
+#[inline]
+fn leading_digits8(bytes: &[u8]) -> (u64, usize) {
+    const ONES: u64 = 0x0101_0101_0101_0101;
+    let mut word = [0u8; 8];
+    word.copy_from_slice(&bytes[..8]);
+    let v = u64::from_le_bytes(word);
+    // A byte is a digit when its high nibble is 3 and its low nibble at most 9; `bad` has a
+    // non-zero byte wherever that fails (no carry crosses a byte: 15 + 6 < 256).
+    let high_not_3 = (v & (0xF0 * ONES)) ^ (0x30 * ONES);
+    let low_over_9 = ((v & (0x0F * ONES)) + 0x06 * ONES) & (0xF0 * ONES);
+    let bad = high_not_3 | low_over_9;
+    let count = (bad.trailing_zeros() / 8) as usize;
+    if count == 0 {
+        return (0, 0);
+    }
+    // The digits' values moved to the low end of the number (the last bytes), zeros before.
+    let d = (v & (0x0F * ONES)) << (8 * (8 - count));
+    // Pairs, then quadruples, then all eight: each step combines neighbouring lanes.
+    let pairs = (d * 10 + (d >> 8)) & 0x00FF_00FF_00FF_00FF;
+    let quads = (pairs * 100 + (pairs >> 16)) & 0x0000_FFFF_0000_FFFF;
+    let all = (quads * 10_000 + (quads >> 32)) & 0xFFFF_FFFF;
+    (all, count)
+}
+
 fn fast_decimal(s: &[u8]) -> Option<f64> {
+    decimal_prefix(s, 0).and_then(|(v, end)| (end == s.len()).then_some(v))
+}
+
+/// The plain decimal that starts at `s[start]`, exactly (see [`parse_f64`]), and where it
+/// ends; None when there is none or it is not a plain decimal of the fast path (too many
+/// digits, an exponent out of range, an `e` without digits).
+#[inline]
+fn decimal_prefix(s: &[u8], start: usize) -> Option<(f64, usize)> {
     const POW10: [f64; 23] = [
         1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
         1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
     ];
     let n = s.len();
-    let (neg, mut i) = match s.first()? {
-        b'-' => (true, 1),
-        b'+' => (false, 1),
-        _ => (false, 0),
+    let (neg, mut i) = match s.get(start)? {
+        b'-' => (true, start + 1),
+        b'+' => (false, start + 1),
+        _ => (false, start),
     };
     let mut mantissa: u64 = 0;
     let mut digits = take_digits(s, &mut i, &mut mantissa);
@@ -270,10 +510,7 @@ fn fast_decimal(s: &[u8]) -> Option<f64> {
         return None;
     }
     let mut exp: i64 = 0;
-    if i < n {
-        if s[i] != b'e' && s[i] != b'E' {
-            return None;
-        }
+    if i < n && (s[i] == b'e' || s[i] == b'E') {
         i += 1;
         let eneg = match s.get(i) {
             Some(b'-') => {
@@ -286,15 +523,16 @@ fn fast_decimal(s: &[u8]) -> Option<f64> {
             }
             _ => false,
         };
-        if i >= n || n - i > 3 {
-            return None;
-        }
-        while i < n {
-            if !s[i].is_ascii_digit() {
+        let exp_start = i;
+        while i < n && s[i].is_ascii_digit() {
+            if i - exp_start == 3 {
                 return None;
             }
             exp = exp * 10 + i64::from(s[i] - b'0');
             i += 1;
+        }
+        if i == exp_start {
+            return None;
         }
         if eneg {
             exp = -exp;
@@ -307,7 +545,7 @@ fn fast_decimal(s: &[u8]) -> Option<f64> {
     } else {
         m / *POW10.get((-e) as usize)?
     };
-    Some(if neg { -v } else { v })
+    Some((if neg { -v } else { v }, i))
 }
 
 fn parse_number(field: &[u8], decimal_comma: bool) -> Option<f64> {
@@ -527,16 +765,24 @@ fn lvm_layout(bytes: &[u8], options: &ReadOptions, path: &str) -> Result<Layout,
     })
 }
 
-/// Parses the data rows, split across threads at line boundaries for large files.
-fn parse_rows(bytes: &[u8], layout: &Layout, factor: f64) -> Recording {
-    let data = &bytes[layout.data_start.min(bytes.len())..];
-    let threads = if data.len() > 4 << 20 {
+/// Files larger than this are parsed by several threads.
+const PARALLEL_BYTES: usize = 4 << 20;
+
+/// Threads that parse a large file (more do not help: the readers share the memory bus).
+fn parse_threads(bytes: usize) -> usize {
+    if bytes > PARALLEL_BYTES {
         std::thread::available_parallelism()
             .map_or(1, |n| n.get())
             .min(8)
     } else {
         1
-    };
+    }
+}
+
+/// Parses the data rows, split across threads at line boundaries for large files.
+fn parse_rows(bytes: &[u8], layout: &Layout, factor: f64) -> Recording {
+    let data = &bytes[layout.data_start.min(bytes.len())..];
+    let threads = parse_threads(data.len());
     let mut bounds = vec![0usize];
     for k in 1..threads {
         let guess = data.len() * k / threads;
@@ -550,14 +796,22 @@ fn parse_rows(bytes: &[u8], layout: &Layout, factor: f64) -> Recording {
     }
     bounds.push(data.len());
     let chunks: Vec<&[u8]> = bounds.windows(2).map(|w| &data[w[0]..w[1]]).collect();
+    let parse = |c: &[u8]| {
+        let mut rec = Recording {
+            samples: Vec::with_capacity(c.len() / 40),
+            ..Recording::default()
+        };
+        let lines = parse_chunk(c, layout, factor, 0, &mut rec);
+        (rec, lines)
+    };
     // Each chunk numbers its lines from 0; the offsets are fixed up once all are done.
     let parts: Vec<(Recording, usize)> = if chunks.len() == 1 {
-        vec![parse_chunk(chunks[0], layout, factor)]
+        vec![parse(chunks[0])]
     } else {
         std::thread::scope(|scope| {
             let handles: Vec<_> = chunks
                 .iter()
-                .map(|c| scope.spawn(move || parse_chunk(c, layout, factor)))
+                .map(|c| scope.spawn(move || parse(c)))
                 .collect();
             handles
                 .into_iter()
@@ -568,13 +822,18 @@ fn parse_rows(bytes: &[u8], layout: &Layout, factor: f64) -> Recording {
                 .collect()
         })
     };
+    join_parts(parts, layout.first_line)
+}
+
+/// Joins the recordings of consecutive parts of a file, each with its lines numbered from 0
+/// and its line count, into one numbered from `first_line`.
+fn join_parts(parts: Vec<(Recording, usize)>, first_line: usize) -> Recording {
     let total: usize = parts.iter().map(|(r, _)| r.samples.len()).sum();
     let mut parts = parts.into_iter();
     let Some((mut out, mut lines)) = parts.next() else {
         return Recording::default();
     };
     out.samples.reserve_exact(total - out.samples.len());
-    let first_line = layout.first_line;
     out.bad_rows.iter_mut().for_each(|b| b.line += first_line);
     for (p, n) in parts {
         let base = out.samples.len();
@@ -592,13 +851,15 @@ fn parse_rows(bytes: &[u8], layout: &Layout, factor: f64) -> Recording {
     out
 }
 
-/// Parses one chunk; bad rows carry 0-based line numbers within the chunk. Also returns the
-/// number of lines in the chunk.
-fn parse_chunk(chunk: &[u8], layout: &Layout, factor: f64) -> (Recording, usize) {
-    let mut rec = Recording {
-        samples: Vec::with_capacity(chunk.len() / 40),
-        ..Recording::default()
-    };
+/// Parses one chunk of whole lines into `rec`; bad rows are numbered from `line_base` (0-based
+/// within the part of the file the caller is reading). Returns the number of lines.
+fn parse_chunk(
+    chunk: &[u8],
+    layout: &Layout,
+    factor: f64,
+    line_base: usize,
+    rec: &mut Recording,
+) -> usize {
     let needed = layout
         .xyz
         .iter()
@@ -610,54 +871,132 @@ fn parse_chunk(chunk: &[u8], layout: &Layout, factor: f64) -> (Recording, usize)
     let mut fields: Vec<&[u8]> = Vec::with_capacity(8);
     let mut lines = 0;
     match layout.separator {
-        Separator::Byte(sep) => {
-            // One pass over the bytes finds both the lines and their fields.
-            let mut line_start = 0;
-            let mut field_start = 0;
-            for (i, &c) in chunk.iter().enumerate() {
-                if c == sep {
-                    fields.push(&chunk[field_start..i]);
-                    field_start = i + 1;
-                } else if c == b'\n' {
-                    fields.push(&chunk[field_start..i]);
-                    take_row(
-                        &chunk[line_start..i],
-                        &fields,
-                        lines,
-                        needed,
-                        layout,
-                        factor,
-                        &mut rec,
-                    );
-                    fields.clear();
+        Separator::Byte(_) => {
+            let quick = QuickRows::for_layout(layout, needed);
+            let mut pos = 0;
+            while pos < chunk.len() {
+                // Most rows are plain numbers: parsed as the bytes are scanned, once.
+                if let Some(plan) = &quick
+                    && let Some((sample, next)) = plan.row(chunk, pos, factor)
+                {
+                    rec.samples.push(sample);
                     lines += 1;
-                    line_start = i + 1;
-                    field_start = i + 1;
+                    pos = next;
+                    continue;
                 }
-            }
-            if line_start < chunk.len() {
-                fields.push(&chunk[field_start..]);
+                // Anything else (comments, blanks, spaces, bad rows) the careful way.
+                let end = chunk[pos..]
+                    .iter()
+                    .position(|&b| b == b'\n')
+                    .map_or(chunk.len(), |i| pos + i);
+                let line = &chunk[pos..end];
+                split_into(line, layout.separator, &mut fields);
                 take_row(
-                    &chunk[line_start..],
+                    line,
                     &fields,
-                    lines,
+                    line_base + lines,
                     needed,
                     layout,
                     factor,
-                    &mut rec,
+                    rec,
                 );
                 lines += 1;
+                pos = end + 1;
             }
         }
         Separator::Whitespace => {
             for (_, line) in lines_with_offsets(chunk) {
                 split_into(line, layout.separator, &mut fields);
-                take_row(line, &fields, lines, needed, layout, factor, &mut rec);
+                take_row(
+                    line,
+                    &fields,
+                    line_base + lines,
+                    needed,
+                    layout,
+                    factor,
+                    rec,
+                );
                 lines += 1;
             }
         }
     }
-    (rec, lines)
+    lines
+}
+
+/// The quick path for rows of plain decimals: what each of the first `needed` columns holds.
+struct QuickRows {
+    sep: u8,
+    /// Per column: the slot of the value (0 = t, 1..=3 = x, y, z) or None to skip it.
+    slots: Vec<Option<usize>>,
+}
+
+impl QuickRows {
+    /// None when the layout needs the careful path for every row (markers, decimal commas).
+    fn for_layout(layout: &Layout, needed: usize) -> Option<QuickRows> {
+        let Separator::Byte(sep) = layout.separator else {
+            return None;
+        };
+        if layout.marker.is_some() || layout.decimal_comma {
+            return None;
+        }
+        let mut slots = vec![None; needed];
+        if let Some(t) = layout.time {
+            slots[t] = Some(0);
+        }
+        for (k, &c) in layout.xyz.iter().enumerate() {
+            slots[c] = Some(k + 1);
+        }
+        Some(QuickRows { sep, slots })
+    }
+
+    /// The sample of the row starting at `chunk[start]` and where the next row starts, when
+    /// the row is plain (every field wanted a plain decimal, no spaces); None otherwise, and
+    /// the careful path then reads the row (and names what is wrong with it).
+    #[inline]
+    fn row(&self, chunk: &[u8], start: usize, factor: f64) -> Option<(Sample, usize)> {
+        let n = chunk.len();
+        let mut values = [0.0f64; 4];
+        let mut i = start;
+        let last = self.slots.len() - 1;
+        for (col, slot) in self.slots.iter().enumerate() {
+            match slot {
+                Some(k) => {
+                    let (v, end) = decimal_prefix(chunk, i)?;
+                    values[*k] = v;
+                    i = end;
+                }
+                None => {
+                    while i < n && chunk[i] != self.sep && chunk[i] != b'\n' {
+                        i += 1;
+                    }
+                }
+            }
+            let at_end = i == n
+                || chunk[i] == b'\n'
+                || (chunk[i] == b'\r' && (i + 1 == n || chunk[i + 1] == b'\n'));
+            if col < last {
+                if i == n || chunk[i] != self.sep {
+                    return None;
+                }
+                i += 1;
+            } else if !at_end && chunk[i] != self.sep {
+                return None;
+            }
+        }
+        // Columns beyond the last one wanted are not read.
+        let next = chunk[i..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(n, |j| i + j + 1);
+        let [t, x, y, z] = values;
+        Some((
+            Sample {
+                t,
+                raw: [x * factor, y * factor, z * factor],
+            },
+            next,
+        ))
+    }
 }
 
 /// Takes one split line into the recording: a sample (and its marker), or a bad row.
@@ -887,6 +1226,118 @@ mod tests {
         for text in ["", "-", ".", "1.2.3", "1e", "abc", "1,5", "--1"] {
             assert_eq!(parse_f64(text.as_bytes()), None, "{text}");
         }
+    }
+
+    #[test]
+    fn eight_digit_words_match_a_digit_loop() {
+        // Every split of eight bytes into a run of digits and what follows.
+        for count in 0..=8 {
+            for tail in [b',', b'.', b'\n', b'e', b'/', b':', b' ', b'\r'] {
+                let mut bytes = [tail; 8];
+                for (k, b) in bytes.iter_mut().take(count).enumerate() {
+                    *b = b"90817263"[k];
+                }
+                let want: u64 = std::str::from_utf8(&bytes[..count])
+                    .unwrap()
+                    .parse()
+                    .unwrap_or(0);
+                assert_eq!(leading_digits8(&bytes), (want, count), "{bytes:?}");
+            }
+        }
+        assert_eq!(leading_digits8(b"00000000"), (0, 8));
+        assert_eq!(leading_digits8(b"99999999"), (99_999_999, 8));
+    }
+
+    #[test]
+    fn plain_decimals_of_every_length_are_exact() {
+        // Digit runs across the eight-byte words, with a tail to stop at.
+        let mut digits = String::new();
+        for len in 1..=17 {
+            digits.push(char::from(b'0' + (len * 7 % 10) as u8));
+            for dot in 0..=len {
+                let (a, b) = digits.split_at(dot);
+                let text = if b.is_empty() {
+                    a.to_string()
+                } else {
+                    format!("{a}.{b}")
+                };
+                let line = format!("-{text},1");
+                let got = decimal_prefix(line.as_bytes(), 0);
+                let want: f64 = format!("-{text}").parse().unwrap();
+                if len <= 15 {
+                    assert_eq!(got, Some((want, text.len() + 1)), "{line}");
+                }
+                assert_eq!(
+                    parse_f64(format!("-{text}").as_bytes()),
+                    Some(want),
+                    "{text}"
+                );
+            }
+        }
+    }
+
+    /// A messy recording: blank lines, comments, CRLF rows, extra columns, spaces, bad rows.
+    fn messy_csv(rows: usize) -> String {
+        let mut text = String::from("# a comment before the header\nt,x,y,z,extra\n");
+        for i in 0..rows {
+            let row = match i % 97 {
+                0 => "\n".to_string(),
+                13 => "# note\n".to_string(),
+                29 => format!("{},{},oops,1,a\n", i, i),
+                41 => format!(" {}, {} ,{},{},b\r\n", i, i as f64 * 0.25, -2.5, 7),
+                53 => format!("{},{},{}\n", i, 1, 2),
+                61 => format!("{},1e3,2.5E-1,{}\n", i, -0.0),
+                _ => format!(
+                    "{},{:.4},{:.4},{},x\n",
+                    i as f64 / 3000.0,
+                    i as f64 * 0.37,
+                    45000.125 - i as f64,
+                    i % 11
+                ),
+            };
+            text.push_str(&row);
+        }
+        text.push_str("9,9,9,9"); // a last line without its newline
+        text
+    }
+
+    #[test]
+    fn blocked_reads_parse_like_the_whole_file() {
+        let text = messy_csv(20_000);
+        let whole = parse(&text, "m.csv", &ReadOptions::default()).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.csv");
+        std::fs::write(&path, &text).unwrap();
+        let file = std::fs::File::open(&path).unwrap();
+        let layout = csv_layout(text.as_bytes(), &ReadOptions::default(), "m.csv").unwrap();
+        for (threads, block) in [(1, 64), (2, 1000), (3, 4096), (7, 333), (2, 1 << 20)] {
+            let rec =
+                read_rows_blocked(&file, text.len() as u64, &layout, 1.0, threads, block).unwrap();
+            assert_eq!(
+                rec.samples, whole.samples,
+                "{threads} threads, {block} B blocks"
+            );
+            assert_eq!(
+                rec.bad_rows, whole.bad_rows,
+                "{threads} threads, {block} B blocks"
+            );
+        }
+        assert!(whole.bad_rows.iter().any(|b| b.reason.contains("'y'")));
+        assert_eq!(whole.samples.last().map(|s| s.raw), Some([9.0, 9.0, 9.0]));
+    }
+
+    #[test]
+    fn large_files_read_from_disk_like_from_memory() {
+        let text = messy_csv(150_000);
+        assert!(text.len() > PARALLEL_BYTES);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("big.csv");
+        std::fs::write(&path, &text).unwrap();
+        let o = ReadOptions::default();
+        let from_disk = read_recording(&path, &o).unwrap();
+        let from_memory = parse_recording(text.as_bytes(), &path, &o).unwrap();
+        assert_eq!(from_disk, from_memory);
+        assert!(from_disk.bad_rows.len() > 1000);
     }
 
     #[test]
