@@ -10,7 +10,10 @@ use super::error::CalibError;
 use super::fit::{Ellipsoid, centroid_frame, fit_ellipsoid};
 use super::moments::{Frame, Moments};
 use super::parallel::{map_chunks, map_ranges};
-use super::quality::{Histogram, Quality, median_spacing_by, window_len_at};
+use super::quality::{
+    BLOCKS_PER_THREAD, Histogram, HistogramBins, Quality, QualitySums, SERIES_BLOCK,
+    effective_window_len, median_spacing_by, window_len_at,
+};
 use super::refine::{RefineInput, UnitModel, refine};
 use crate::profile::SensorProfile;
 use crate::sample::{Sample, norm3};
@@ -237,7 +240,8 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
     let dt_s = median_spacing_by(finite.len(), |i| finite[i].t);
 
     let first = fit_moments_with_coverage_check(&finite, &moments, options)?;
-    let rough_field_nt = rms_radius_nt(&finite, first.centre_nt);
+    let rough_field_nt = radius_from_moments(&moments, first.centre_nt)
+        .unwrap_or_else(|| rms_radius_nt(&finite, first.centre_nt));
     let screen = screen_dynamics(
         &finite,
         dt_s,
@@ -289,7 +293,9 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         });
     }
 
-    let (field_nt, correction) = normalised(&fit.unit, used, options.normalize)?;
+    // Nothing cut: the moments of the screening pass are those of the samples used.
+    let used_moments = (used.len() == finite.len()).then_some(&moments);
+    let (field_nt, correction) = normalised(&fit.unit, used, used_moments, options.normalize)?;
     let coverage = coverage_of(used, &correction);
     if coverage.fraction() < options.min_coverage {
         return Err(CalibError::TooLittleCoverage {
@@ -745,20 +751,22 @@ fn cut_outliers(
             .map(|(i, _)| i)
             .collect()
     };
-    let thinned: Vec<f64> = thinned_at
-        .iter()
-        .filter(|&&i| keep[i])
-        .map(|&i| residual(i))
+    let thinned: Vec<(usize, f64)> = thinned_at
+        .into_iter()
+        .filter(|&i| keep[i])
+        .map(|i| (i, residual(i)))
         .collect();
-    let sigma = 1.4826 * median_abs(&thinned);
+    let mut abs: Vec<f64> = thinned.iter().map(|(_, r)| r.abs()).collect();
+    let sigma = 1.4826 * median_finite_in_place(&mut abs);
     if !(sigma > 0.0 && sigma.is_finite()) {
         return false;
     }
     let cut = OUTLIER_SIGMAS * sigma;
     let beyond: Vec<usize> = match judged {
-        Judged::Refined => thinned_at
+        Judged::Refined => thinned
             .into_iter()
-            .filter(|&i| keep[i] && residual(i).abs() > cut)
+            .filter(|(_, r)| r.abs() > cut)
+            .map(|(i, _)| i)
             .collect(),
         Judged::All => {
             let still: &[bool] = keep;
@@ -825,11 +833,14 @@ fn norm3_sq(v: [f64; 3]) -> f64 {
 fn normalised(
     unit: &Correction,
     used: &[Sample],
+    used_moments: Option<&Moments>,
     normalize: Normalize,
 ) -> Result<(f64, Correction), CalibError> {
     let field_nt = match normalize {
         // The corrected sphere keeps the RMS distance of the raw readings from the centre.
-        Normalize::Rms => rms_radius_nt(used, unit.offset_nt),
+        Normalize::Rms => used_moments
+            .and_then(|m| radius_from_moments(m, unit.offset_nt))
+            .unwrap_or_else(|| rms_radius_nt(used, unit.offset_nt)),
         // The equal-volume radius of the ellipsoid the unit correction maps to the sphere.
         Normalize::Volume => super::fit::from_rows(&unit.matrix)
             .determinant()
@@ -864,39 +875,77 @@ fn assess(
 ) -> Assessed {
     let n = used.len();
     let dt_s = median_spacing_by(n, |i| used[i].t);
-    let len = window_len_at(dt_s, window_s, n);
-    // Each figure is one block-wise pass over the samples on all cores; no |B| series is kept.
-    let before = Quality::of_series(n, len, window_s, |r, out| {
-        out.extend(used[r].iter().map(Sample::magnitude_nt));
-    });
-    let after = Quality::of_series(n, len, window_s, |r, out| {
-        out.extend(used[r].iter().map(|s| correction.magnitude_nt(s.raw)));
-    });
+    let asked_len = window_len_at(dt_s, window_s, n);
+    let len = effective_window_len(n, asked_len);
     // With dynamics, the same readings with the filter's smear taken out: what is left is the
     // calibration's own error, not the smear of fast turns.
-    let compensated = (smear_s2 > 0.0 && used_dd.len() == n).then(|| {
-        Quality::of_series(n, len, window_s, |r, out| {
-            out.extend(used[r.clone()].iter().zip(&used_dd[r]).map(|(s, a)| {
-                correction.magnitude_nt([
-                    s.raw[0] - smear_s2 * a[0],
-                    s.raw[1] - smear_s2 * a[1],
-                    s.raw[2] - smear_s2 * a[2],
-                ])
-            }));
-        })
-    });
-    let residuals = Histogram::of_series(n, 21, |r, out| {
+    let compensate = smear_s2 > 0.0 && used_dd.len() == n;
+    let compensated_nt = |i: usize| {
+        let (s, a) = (&used[i], &used_dd[i]);
+        correction.magnitude_nt([
+            s.raw[0] - smear_s2 * a[0],
+            s.raw[1] - smear_s2 * a[1],
+            s.raw[2] - smear_s2 * a[2],
+        ])
+    };
+    let edges = HistogramBins::of_thinned(n, 21, |r, out| {
         out.extend(
             used[r]
                 .iter()
                 .map(|s| correction.magnitude_nt(s.raw) - field_nt),
         );
     });
+    // One block-wise pass over the samples on all cores measures everything; no |B| series
+    // is kept.
+    let parts = map_ranges(n.div_ceil(SERIES_BLOCK), BLOCKS_PER_THREAD, |range| {
+        let mut sums = [QualitySums::default(); 3];
+        let mut counts = vec![0usize; edges.map_or(0, |e| e.bins())];
+        let mut series: [Vec<f64>; 3] =
+            std::array::from_fn(|_| Vec::with_capacity(SERIES_BLOCK + len));
+        let mut scratch = Vec::with_capacity(SERIES_BLOCK);
+        for block in range {
+            let a = block * SERIES_BLOCK;
+            let b = (a + SERIES_BLOCK).min(n);
+            let span = a..QualitySums::block_end(b, len, n);
+            let [raw, cor, comp] = &mut series;
+            raw.clear();
+            raw.extend(used[span.clone()].iter().map(Sample::magnitude_nt));
+            cor.clear();
+            cor.extend(
+                used[span.clone()]
+                    .iter()
+                    .map(|s| correction.magnitude_nt(s.raw)),
+            );
+            sums[0].add_block(raw, b - a, len, &mut scratch);
+            sums[1].add_block(cor, b - a, len, &mut scratch);
+            if compensate {
+                comp.clear();
+                comp.extend(span.map(compensated_nt));
+                sums[2].add_block(comp, b - a, len, &mut scratch);
+            }
+            if let Some(e) = &edges {
+                // Residuals from the corrected |B| already at hand.
+                scratch.clear();
+                scratch.extend(cor[..b - a].iter().map(|m| m - field_nt));
+                e.count(&scratch, &mut counts);
+            }
+        }
+        (sums, counts)
+    });
+    let mut sums = [QualitySums::default(); 3];
+    let mut all_counts = Vec::with_capacity(parts.len());
+    for (part, counts) in parts {
+        for (t, p) in sums.iter_mut().zip(part) {
+            *t = t.merge(p);
+        }
+        all_counts.push(counts);
+    }
+    let quality = |k: usize| sums[k].quality(asked_len, window_s);
     Assessed {
-        before,
-        after,
-        compensated,
-        residuals,
+        before: quality(0),
+        after: quality(1),
+        compensated: compensate.then(|| quality(2)),
+        residuals: edges.map_or_else(Histogram::default, |e| e.histogram(all_counts)),
     }
 }
 
@@ -1134,6 +1183,11 @@ fn unit_residual(
     unit.magnitude_nt(h) - 1.0
 }
 
+/// RMS of |h − centre| over the samples summed in `moments`, nT.
+fn radius_from_moments(moments: &Moments, centre_nt: [f64; 3]) -> Option<f64> {
+    moments.mean_square_distance_nt2(centre_nt).map(f64::sqrt)
+}
+
 /// RMS of |h − centre| over the samples, nT.
 fn rms_radius_nt(samples: &[Sample], centre_nt: [f64; 3]) -> f64 {
     let ss: f64 = map_chunks(samples, PASS_CHUNK, |chunk| {
@@ -1170,8 +1224,12 @@ fn coverage_of(samples: &[Sample], correction: &Correction) -> SphereCoverage {
     total
 }
 
+/// Turn rates the median of the report is taken from, at most this many.
+const RATE_POINTS: usize = 50_000;
+
 /// Turn rates from the angle between readings `half` samples either side (no smoothing), for
-/// every `half`-th sample: enough for the median the report shows.
+/// every `half`-th sample (or sparser, at most `RATE_POINTS`): enough for the median the
+/// report shows.
 fn cheap_turn_rates_rad_s(samples: &[Sample], centre_nt: [f64; 3], half: usize) -> Vec<f64> {
     let n = samples.len();
     let dir = |s: &Sample| {
@@ -1184,7 +1242,7 @@ fn cheap_turn_rates_rad_s(samples: &[Sample], centre_nt: [f64; 3], half: usize) 
         [v[0] / r, v[1] / r, v[2] / r]
     };
     (0..n)
-        .step_by(half.max(1))
+        .step_by(half.max(n.div_ceil(RATE_POINTS)).max(1))
         .map(|i| {
             if i < half || i + half >= n {
                 return f64::NAN;
@@ -1199,17 +1257,17 @@ fn cheap_turn_rates_rad_s(samples: &[Sample], centre_nt: [f64; 3], half: usize) 
 }
 
 fn median_finite(v: &[f64]) -> f64 {
-    let mut f: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    if f.is_empty() {
-        return f64::NAN;
-    }
-    let mid = f.len() / 2;
-    *f.select_nth_unstable_by(mid, f64::total_cmp).1
+    median_finite_in_place(&mut v.to_vec())
 }
 
-fn median_abs(v: &[f64]) -> f64 {
-    let a: Vec<f64> = v.iter().map(|x| x.abs()).collect();
-    median_finite(&a)
+/// The median of the finite values, reordering them (NaN when there is none).
+fn median_finite_in_place(v: &mut Vec<f64>) -> f64 {
+    v.retain(|x| x.is_finite());
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mid = v.len() / 2;
+    *v.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
 fn warnings_for(r: &CalibReport, rough_field_nt: f64) -> Vec<String> {

@@ -195,6 +195,32 @@ impl Moments {
         total
     }
 
+    /// Mean of |h − c|² over the readings summed, nT², for a point `c_nt` (from the first and
+    /// second moments, without a pass over the readings); None when nothing was summed.
+    pub fn mean_square_distance_nt2(&self, c_nt: [f64; 3]) -> Option<f64> {
+        let frame = self.frame?;
+        let n = self.count();
+        if n < 1.0 {
+            return None;
+        }
+        // h − c = s (u − v) with v = (c − centre) / s; the frame keeps |u| of order 1, so the
+        // expansion mean|u|² − 2 v·mean(u) + |v|² loses no digits.
+        let s = frame.scale_nt;
+        let v: [f64; 3] = std::array::from_fn(|a| (c_nt[a] - frame.centre_nt[a]) / s);
+        let mean = [
+            self.sums[index_of(1, 0, 0)] / n,
+            self.sums[index_of(0, 1, 0)] / n,
+            self.sums[index_of(0, 0, 1)] / n,
+        ];
+        let square = (self.sums[index_of(2, 0, 0)]
+            + self.sums[index_of(0, 2, 0)]
+            + self.sums[index_of(0, 0, 2)])
+            / n;
+        let cross = v[0] * mean[0] + v[1] * mean[1] + v[2] * mean[2];
+        let vv = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+        Some(s * s * (square - 2.0 * cross + vv).max(0.0))
+    }
+
     /// The same moments expressed in another frame.
     pub fn reframed(&self, to: Frame) -> Moments {
         let Some(from) = self.frame else {
@@ -323,6 +349,38 @@ mod tests {
 
     fn monomial(u: [f64; 3], e: [u8; 3]) -> f64 {
         u[0].powi(e[0] as i32) * u[1].powi(e[1] as i32) * u[2].powi(e[2] as i32)
+    }
+
+    #[test]
+    fn mean_square_distance_from_moments_equals_a_pass_over_the_readings() {
+        let pts: Vec<[f64; 3]> = (0..5000)
+            .map(|i| {
+                let (a, b) = (i as f64 * 0.01, i as f64 * 0.0037);
+                let r = 45_000.0 + (i % 7) as f64;
+                [
+                    r * a.cos() * b.cos() + 95.0,
+                    r * a.sin() * b.cos() - 60.0,
+                    r * b.sin() + 30.0,
+                ]
+            })
+            .collect();
+        let mut m = Moments::new();
+        for chunk in pts.chunks(700) {
+            m.add_batch(chunk);
+        }
+        for c in [[0.0; 3], [95.0, -60.0, 30.0], [1e4, 2e4, -3e4]] {
+            let by_pass = pts
+                .iter()
+                .map(|h| (0..3).map(|a| (h[a] - c[a]).powi(2)).sum::<f64>())
+                .sum::<f64>()
+                / pts.len() as f64;
+            let got = m.mean_square_distance_nt2(c).unwrap();
+            assert!(
+                (got - by_pass).abs() < 1e-9 * by_pass,
+                "{c:?}: {got} vs {by_pass}"
+            );
+        }
+        assert_eq!(Moments::new().mean_square_distance_nt2([0.0; 3]), None);
     }
 
     #[test]

@@ -115,10 +115,71 @@ impl SpreadSums {
 
 /// Values per block of the block-wise passes: a block (and its moving average) stays in a
 /// core's cache, and a long series is never held whole.
-const SERIES_BLOCK: usize = 1 << 15;
+pub const SERIES_BLOCK: usize = 1 << 15;
 
 /// Blocks per thread below which a block-wise pass stays on the calling thread.
-const BLOCKS_PER_THREAD: usize = 4;
+pub const BLOCKS_PER_THREAD: usize = 4;
+
+/// The quality of a series accumulated block by block (on several cores; blocks merge in
+/// order): the spread of the values and of their moving average.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct QualitySums {
+    plain: SpreadSums,
+    smooth: SpreadSums,
+}
+
+impl QualitySums {
+    /// The values a block must hold for a moving average of `len` over a series of `n`: its
+    /// own `a..b` and the `len − 1` after them that its averages reach into.
+    pub fn block_end(b: usize, len: usize, n: usize) -> usize {
+        (b + len.max(1) - 1).min(n)
+    }
+
+    /// Adds one block: `values` are its `own` values followed by the ones its moving averages
+    /// reach into (see [`QualitySums::block_end`]); `len` is the moving average's length
+    /// (1: none, and `series_len < len` counts as none); `scratch` is reused between blocks.
+    pub fn add_block(&mut self, values: &[f64], own: usize, len: usize, scratch: &mut Vec<f64>) {
+        self.plain = self
+            .plain
+            .merge(SpreadSums::of(&values[..own.min(values.len())]));
+        if len > 1 {
+            scratch.clear();
+            moving_average_into(values, len, scratch);
+            self.smooth = self.smooth.merge(SpreadSums::of(scratch));
+        }
+    }
+
+    /// The sums of this part of the series followed by `later`.
+    pub fn merge(self, later: QualitySums) -> QualitySums {
+        QualitySums {
+            plain: self.plain.merge(later.plain),
+            smooth: self.smooth.merge(later.smooth),
+        }
+    }
+
+    /// The quality, for a moving average of `len` values, `window_s` long.
+    pub fn quality(self, len: usize, window_s: f64) -> Quality {
+        let s = self.plain.spread();
+        let avg = if len > 1 { self.smooth } else { self.plain }.spread();
+        Quality {
+            mean_nt: s.mean,
+            ptp_nt: s.ptp,
+            variance_nt2: s.variance,
+            std_nt: s.variance.sqrt(),
+            window_s: 0.0,
+            ptp_avg_nt: avg.ptp,
+            variance_avg_nt2: avg.variance,
+            std_avg_nt: avg.variance.sqrt(),
+        }
+        .with_window(len, window_s)
+    }
+}
+
+/// The moving-average length a block-wise pass uses over `n` values: fewer values than a
+/// window get no average (the averaged figures are then the plain ones).
+pub fn effective_window_len(n: usize, len: usize) -> usize {
+    if n >= len { len.max(1) } else { 1 }
+}
 
 /// Number of samples in a window of `window_s` at the median sample spacing of `times`.
 /// Returns 1 (no averaging) when the window is zero or the times do not say.
@@ -227,47 +288,32 @@ impl Quality {
         window_s: f64,
         fill: impl Fn(std::ops::Range<usize>, &mut Vec<f64>) + Sync,
     ) -> Quality {
-        // Fewer values than a window: the averaged figures are the plain ones.
-        let avg_len = if n >= len { len.max(1) } else { 1 };
+        let avg_len = effective_window_len(n, len);
         let blocks = n.div_ceil(SERIES_BLOCK);
         let parts = super::parallel::map_ranges(blocks, BLOCKS_PER_THREAD, |range| {
             let mut values = Vec::with_capacity(SERIES_BLOCK + avg_len);
-            let mut averaged = Vec::with_capacity(SERIES_BLOCK);
-            let (mut plain, mut smooth) = (SpreadSums::default(), SpreadSums::default());
+            let mut scratch = Vec::with_capacity(SERIES_BLOCK);
+            let mut sums = QualitySums::default();
             for block in range {
                 let a = block * SERIES_BLOCK;
                 let b = (a + SERIES_BLOCK).min(n);
-                // A block's averages need the next len − 1 values too.
-                let end = (b + avg_len - 1).min(n);
                 values.clear();
-                fill(a..end, &mut values);
-                plain = plain.merge(SpreadSums::of(&values[..(b - a).min(values.len())]));
-                if avg_len > 1 {
-                    averaged.clear();
-                    moving_average_into(&values, avg_len, &mut averaged);
-                    smooth = smooth.merge(SpreadSums::of(&averaged));
-                }
+                fill(a..QualitySums::block_end(b, avg_len, n), &mut values);
+                sums.add_block(&values, b - a, avg_len, &mut scratch);
             }
-            (plain, smooth)
+            sums
         });
-        let (plain, smooth) = parts.into_iter().fold(
-            (SpreadSums::default(), SpreadSums::default()),
-            |(p, s), (bp, bs)| (p.merge(bp), s.merge(bs)),
-        );
-        let (s, avg) = (
-            plain.spread(),
-            (if avg_len > 1 { smooth } else { plain }).spread(),
-        );
-        Quality {
-            mean_nt: s.mean,
-            ptp_nt: s.ptp,
-            variance_nt2: s.variance,
-            std_nt: s.variance.sqrt(),
-            window_s: if len > 1 { window_s } else { 0.0 },
-            ptp_avg_nt: avg.ptp,
-            variance_avg_nt2: avg.variance,
-            std_avg_nt: avg.variance.sqrt(),
-        }
+        let sums = parts
+            .into_iter()
+            .fold(QualitySums::default(), QualitySums::merge);
+        let q = sums.quality(avg_len, window_s);
+        // A window asked for but longer than the series still names its width.
+        q.with_window(len, window_s)
+    }
+
+    fn with_window(mut self, len: usize, window_s: f64) -> Quality {
+        self.window_s = if len > 1 { window_s } else { 0.0 };
+        self
     }
 }
 
@@ -296,8 +342,43 @@ impl Histogram {
         bins: usize,
         fill: impl Fn(std::ops::Range<usize>, &mut Vec<f64>) + Sync,
     ) -> Histogram {
+        let Some(edges) = HistogramBins::of_thinned(n, bins, &fill) else {
+            return Histogram::default();
+        };
+        let blocks = n.div_ceil(SERIES_BLOCK);
+        let parts = super::parallel::map_ranges(blocks, BLOCKS_PER_THREAD, |range| {
+            let mut counts = vec![0usize; edges.bins];
+            let mut values = Vec::with_capacity(SERIES_BLOCK);
+            for block in range {
+                let a = block * SERIES_BLOCK;
+                values.clear();
+                fill(a..(a + SERIES_BLOCK).min(n), &mut values);
+                edges.count(&values, &mut counts);
+            }
+            counts
+        });
+        edges.histogram(parts)
+    }
+}
+
+/// The bins of a histogram, before counting.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HistogramBins {
+    lo: f64,
+    width: f64,
+    bins: usize,
+}
+
+impl HistogramBins {
+    /// `bins` equal bins spanning the central 99.8 % of the `n` values `fill` computes, judged
+    /// on a thinned copy of a long series (every value is still counted); None without a
+    /// finite value.
+    pub fn of_thinned(
+        n: usize,
+        bins: usize,
+        fill: impl Fn(std::ops::Range<usize>, &mut Vec<f64>),
+    ) -> Option<HistogramBins> {
         let bins = bins.max(1);
-        // The edges come from a thinned copy of a long series; every value is still counted.
         let stride = n.div_ceil(200_000).max(1);
         let mut finite = Vec::with_capacity(n / stride + 1);
         for i in (0..n).step_by(stride) {
@@ -305,7 +386,7 @@ impl Histogram {
         }
         finite.retain(|v| v.is_finite());
         if finite.is_empty() {
-            return Histogram::default();
+            return None;
         }
         let last = finite.len() - 1;
         let mut q = |p: f64| {
@@ -318,33 +399,35 @@ impl Histogram {
         } else {
             1.0
         };
-        let blocks = n.div_ceil(SERIES_BLOCK);
-        let parts = super::parallel::map_ranges(blocks, BLOCKS_PER_THREAD, |range| {
-            let mut counts = vec![0usize; bins];
-            let mut values = Vec::with_capacity(SERIES_BLOCK);
-            for block in range {
-                let a = block * SERIES_BLOCK;
-                values.clear();
-                fill(a..(a + SERIES_BLOCK).min(n), &mut values);
-                for v in values.iter().filter(|v| v.is_finite()) {
-                    let k = ((v - lo) / width).floor();
-                    let k = if k < 0.0 {
-                        0
-                    } else {
-                        (k as usize).min(bins - 1)
-                    };
-                    counts[k] += 1;
-                }
-            }
-            counts
-        });
-        let mut counts = vec![0usize; bins];
+        Some(HistogramBins { lo, width, bins })
+    }
+
+    pub fn bins(&self) -> usize {
+        self.bins
+    }
+
+    /// Counts the finite `values` into `counts` (one per bin; the tails in the end bins).
+    pub fn count(&self, values: &[f64], counts: &mut [usize]) {
+        for v in values.iter().filter(|v| v.is_finite()) {
+            let k = ((v - self.lo) / self.width).floor();
+            let k = if k < 0.0 {
+                0
+            } else {
+                (k as usize).min(self.bins - 1)
+            };
+            counts[k] += 1;
+        }
+    }
+
+    /// The histogram of the counts of several parts, added.
+    pub fn histogram(&self, parts: impl IntoIterator<Item = Vec<usize>>) -> Histogram {
+        let mut counts = vec![0usize; self.bins];
         for part in parts {
             counts.iter_mut().zip(part).for_each(|(c, p)| *c += p);
         }
         Histogram {
-            start_nt: lo,
-            bin_nt: width,
+            start_nt: self.lo,
+            bin_nt: self.width,
             counts,
         }
     }

@@ -478,6 +478,40 @@ fn leading_digits8(bytes: &[u8]) -> (u64, usize) {
     (all, count)
 }
 
+/// The common shape of a reading, fewer than eight digits either side of the point and no
+/// exponent, in two words of eight bytes (None for anything else, or too near the end of `s`).
+#[inline]
+fn short_decimal(s: &[u8], start: usize) -> Option<(f64, usize)> {
+    const POW10: [f64; 8] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7];
+    const POW10_U64: [u64; 8] = [1, 10, 100, 1_000, 10_000, 100_000, 1_000_000, 10_000_000];
+    let neg = *s.get(start)? == b'-';
+    let i = start + usize::from(neg);
+    let (int, int_digits) = leading_digits8(s.get(i..i + 8)?);
+    if int_digits == 8 {
+        return None;
+    }
+    let mut end = i + int_digits;
+    // Through i64 (the values are under 2^53): one instruction where u64 takes several.
+    let mut value = int as i64 as f64;
+    if s.get(end) == Some(&b'.') {
+        let (frac, frac_digits) = leading_digits8(s.get(end + 1..end + 9)?);
+        if frac_digits == 8 || int_digits + frac_digits == 0 {
+            return None;
+        }
+        end += 1 + frac_digits;
+        // Both parts under 10^7: the mantissa is exact (< 2^53), and so is the power of ten,
+        // so the division rounds once, correctly.
+        let mantissa = int * POW10_U64[frac_digits] + frac;
+        value = mantissa as i64 as f64 / POW10[frac_digits];
+    } else if int_digits == 0 {
+        return None;
+    }
+    if matches!(s.get(end), Some(b'e' | b'E')) {
+        return None;
+    }
+    Some((if neg { -value } else { value }, end))
+}
+
 fn fast_decimal(s: &[u8]) -> Option<f64> {
     decimal_prefix(s, 0).and_then(|(v, end)| (end == s.len()).then_some(v))
 }
@@ -487,6 +521,9 @@ fn fast_decimal(s: &[u8]) -> Option<f64> {
 /// digits, an exponent out of range, an `e` without digits).
 #[inline]
 fn decimal_prefix(s: &[u8], start: usize) -> Option<(f64, usize)> {
+    if let Some(short) = short_decimal(s, start) {
+        return Some(short);
+    }
     const POW10: [f64; 23] = [
         1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
         1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
@@ -539,7 +576,7 @@ fn decimal_prefix(s: &[u8], start: usize) -> Option<(f64, usize)> {
         }
     }
     let e = exp - frac_digits as i64;
-    let m = mantissa as f64;
+    let m = mantissa as i64 as f64; // ≤ 2^53, checked above
     let v = if e >= 0 {
         m * *POW10.get(e as usize)?
     } else {
