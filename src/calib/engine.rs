@@ -15,6 +15,7 @@ use super::quality::{
     effective_window_len, median_spacing_by, window_len_at,
 };
 use super::refine::{RefineInput, UnitModel, refine};
+use super::thin::{RUN, runs, thinned};
 use crate::profile::SensorProfile;
 use crate::sample::{Sample, norm3};
 
@@ -240,6 +241,7 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
     let dt_s = median_spacing_by(finite.len(), |i| finite[i].t);
 
     let first = fit_moments_with_coverage_check(&finite, &moments, options)?;
+    let frame = centroid_frame(&moments).ok();
     let rough_field_nt = radius_from_moments(&moments, first.centre_nt)
         .unwrap_or_else(|| rms_radius_nt(&finite, first.centre_nt));
     let screen = screen_dynamics(
@@ -267,7 +269,7 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         } else {
             fit_with_coverage_check(view, options)?
         };
-        fit_and_refine(view, &used_dd, start, &screen, options)?
+        fit_and_refine(view, &used_dd, start, frame, &screen, options)?
     };
     if let Some(inlier) = &fit.inliers {
         let view: &[Sample] = if all_kept { &finite } else { &used };
@@ -394,10 +396,8 @@ const PLAUSIBILITY_POINTS: usize = 50_000;
 
 impl Plausibility {
     fn of(samples: &[Sample], range_nt: Option<f64>) -> Plausibility {
-        let stride = samples.len().div_ceil(PLAUSIBILITY_POINTS).max(1);
-        let thinned: Vec<[f64; 3]> = samples
-            .iter()
-            .step_by(stride)
+        let thinned: Vec<[f64; 3]> = thinned(samples.len(), PLAUSIBILITY_POINTS)
+            .map(|i| &samples[i])
             .filter(|s| s.is_finite())
             .map(|s| s.raw)
             .collect();
@@ -639,6 +639,7 @@ fn fit_and_refine(
     used: &[Sample],
     used_dd: &[[f64; 3]],
     start: Ellipsoid,
+    frame: Option<Frame>,
     screen: &Screening,
     options: &CalibOptions,
 ) -> Result<Fitted, CalibError> {
@@ -686,7 +687,7 @@ fn fit_and_refine(
             (used, used_dd)
         };
         (fitted.unit, fitted.smear_s2) =
-            refine_in_frame(view, view_dd, &fitted.ellipsoid, smear_start, dyn_on);
+            refine_in_frame(view, view_dd, &fitted.ellipsoid, frame, smear_start, dyn_on);
         fitted.smear_s2 = fitted
             .smear_s2
             .clamp(0.0, MAX_SMEAR_OVER_PRIOR * screen.smear0);
@@ -716,7 +717,7 @@ fn fit_and_refine(
 /// Which samples an outlier cut judges.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Judged {
-    /// Only the thinned set the refinement fits (every `thinning_stride`-th sample).
+    /// Only the thinned set the refinement fits (`thin::thinned`).
     Refined,
     /// Every sample still kept.
     All,
@@ -742,7 +743,7 @@ fn cut_outliers(
     let n = samples.len();
     let kept = keep.iter().filter(|k| **k).count();
     let thinned_at: Vec<usize> = if kept == n || judged == Judged::Refined {
-        (0..n).step_by(thinning_stride(n)).collect()
+        thinned(n, MAX_REFINE_POINTS).collect()
     } else {
         keep.iter()
             .enumerate()
@@ -1107,26 +1108,27 @@ fn refine_in_frame(
     samples: &[Sample],
     second_nt: &[[f64; 3]],
     start: &Ellipsoid,
+    frame: Option<Frame>,
     smear0: f64,
     use_dynamics: bool,
 ) -> (Correction, f64) {
-    let stride = thinning_stride(samples.len());
-    let thinned: Vec<[f64; 3]> = samples.iter().step_by(stride).map(|x| x.raw).collect();
-    // The centroid frame of the points refined on (any well-scaled frame would do: it only
-    // keeps the normal equations well conditioned).
-    let mut m = Moments::new();
-    m.add_batch(&thinned);
-    let Ok(frame) = centroid_frame(&m) else {
+    // The points refined on: the same thinned set the first outlier cut judged.
+    let points = || thinned(samples.len(), MAX_REFINE_POINTS);
+    // The centroid frame of the readings (any well-scaled frame would do: it only keeps the
+    // normal equations well conditioned), else that of the points refined on.
+    let frame = frame.or_else(|| {
+        let mut m = Moments::new();
+        let raw: Vec<[f64; 3]> = points().map(|i| samples[i].raw).collect();
+        m.add_batch(&raw);
+        centroid_frame(&m).ok()
+    });
+    let Some(frame) = frame else {
         return (start.unit_correction(), 0.0);
     };
     let s = frame.scale_nt;
-    let u: Vec<[f64; 3]> = thinned.iter().map(|&h| frame.to_unit(h)).collect();
-    let u_dd: Vec<[f64; 3]> = if use_dynamics {
-        second_nt
-            .iter()
-            .step_by(stride)
-            .map(|a| [a[0] / s, a[1] / s, a[2] / s])
-            .collect()
+    let u: Vec<[f64; 3]> = points().map(|i| frame.to_unit(samples[i].raw)).collect();
+    let u_dd: Vec<[f64; 3]> = if use_dynamics && second_nt.len() == samples.len() {
+        points().map(|i| second_nt[i].map(|a| a / s)).collect()
     } else {
         Vec::new()
     };
@@ -1208,12 +1210,11 @@ fn rms_radius_nt(samples: &[Sample], centre_nt: [f64; 3]) -> f64 {
 /// Coverage of the corrected directions; a long recording is thinned to about 200,000 samples
 /// (a cell is still covered only where the spin dwelt).
 fn coverage_of(samples: &[Sample], correction: &Correction) -> SphereCoverage {
-    let stride = samples.len().div_ceil(MAX_REFINE_POINTS).max(1);
-    let thinned = samples.len().div_ceil(stride);
-    let shares = map_ranges(thinned, PASS_CHUNK / 4, |r| {
+    let runs: Vec<std::ops::Range<usize>> = runs(samples.len(), MAX_REFINE_POINTS).collect();
+    let shares = map_chunks(&runs, PASS_CHUNK / 4 / RUN, |some| {
         let mut c = SphereCoverage::default();
-        for k in r {
-            c.add(correction.apply(samples[k * stride].raw));
+        for s in some.iter().flat_map(|r| &samples[r.clone()]) {
+            c.add(correction.apply(s.raw));
         }
         c
     });

@@ -17,6 +17,7 @@ pub mod parallel;
 pub mod quality;
 pub mod refine;
 pub mod strategies;
+pub mod thin;
 
 pub use calibration::{Calibration, Correction};
 

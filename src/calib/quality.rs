@@ -59,25 +59,50 @@ impl Default for SpreadSums {
 }
 
 impl SpreadSums {
+    /// Two passes over the values, each with four independent lanes (so the additions overlap
+    /// instead of waiting on one another); comparisons rather than `f64::min` so that a NaN is
+    /// passed over the same way and the loop stays branch-free.
     fn of(values: &[f64]) -> SpreadSums {
         let Some(&first) = values.first() else {
             return SpreadSums::default();
         };
         let n = values.len() as f64;
-        let (mut sum, mut lo, mut hi) = (0.0, f64::INFINITY, f64::NEG_INFINITY);
-        for &v in values {
-            sum += v - first;
-            lo = lo.min(v);
-            hi = hi.max(v);
+        let mut sum = [0.0; 4];
+        let mut lo = [f64::INFINITY; 4];
+        let mut hi = [f64::NEG_INFINITY; 4];
+        let quads = values.chunks_exact(4);
+        let rest = quads.remainder();
+        for q in quads {
+            for k in 0..4 {
+                sum[k] += q[k] - first;
+                lo[k] = if q[k] < lo[k] { q[k] } else { lo[k] };
+                hi[k] = if q[k] > hi[k] { q[k] } else { hi[k] };
+            }
         }
-        let mean = first + sum / n;
-        let m2: f64 = values.iter().map(|&v| (v - mean) * (v - mean)).sum();
+        for (k, &v) in rest.iter().enumerate() {
+            sum[k] += v - first;
+            lo[k] = if v < lo[k] { v } else { lo[k] };
+            hi[k] = if v > hi[k] { v } else { hi[k] };
+        }
+        let mean = first + (sum[0] + sum[1] + (sum[2] + sum[3])) / n;
+        let mut m2 = [0.0; 4];
+        let quads = values.chunks_exact(4);
+        let rest = quads.remainder();
+        for q in quads {
+            for k in 0..4 {
+                m2[k] += (q[k] - mean) * (q[k] - mean);
+            }
+        }
+        for (k, &v) in rest.iter().enumerate() {
+            m2[k] += (v - mean) * (v - mean);
+        }
+        let pick = |a: [f64; 4], f: fn(f64, f64) -> f64| f(f(a[0], a[1]), f(a[2], a[3]));
         SpreadSums {
             n: values.len(),
             mean,
-            m2,
-            lo,
-            hi,
+            m2: m2[0] + m2[1] + (m2[2] + m2[3]),
+            lo: pick(lo, f64::min),
+            hi: pick(hi, f64::max),
         }
     }
 
@@ -207,9 +232,7 @@ pub fn median_spacing_s(times: &[f64]) -> f64 {
 /// Median positive spacing of the `n` times `time_at(0..n)`, s; NaN when none is positive.
 pub fn median_spacing_by(n: usize, time_at: impl Fn(usize) -> f64) -> f64 {
     // A long recording is sampled: 100,000 spacings fix the median well enough.
-    let stride = n.div_ceil(100_000).max(1);
-    let mut d: Vec<f64> = (0..n.saturating_sub(1))
-        .step_by(stride)
+    let mut d: Vec<f64> = super::thin::thinned(n.saturating_sub(1), 100_000)
         .map(|i| time_at(i + 1) - time_at(i))
         .filter(|d| d.is_finite() && *d > 0.0)
         .collect();
@@ -379,10 +402,9 @@ impl HistogramBins {
         fill: impl Fn(std::ops::Range<usize>, &mut Vec<f64>),
     ) -> Option<HistogramBins> {
         let bins = bins.max(1);
-        let stride = n.div_ceil(200_000).max(1);
-        let mut finite = Vec::with_capacity(n / stride + 1);
-        for i in (0..n).step_by(stride) {
-            fill(i..i + 1, &mut finite);
+        let mut finite = Vec::with_capacity(200_000.min(n) + super::thin::RUN);
+        for run in super::thin::runs(n, 200_000) {
+            fill(run, &mut finite);
         }
         finite.retain(|v| v.is_finite());
         if finite.is_empty() {
@@ -408,8 +430,11 @@ impl HistogramBins {
 
     /// Counts the finite `values` into `counts` (one per bin; the tails in the end bins).
     pub fn count(&self, values: &[f64], counts: &mut [usize]) {
+        let per_width = 1.0 / self.width;
         for v in values.iter().filter(|v| v.is_finite()) {
-            let k = ((v - self.lo) / self.width).floor();
+            // Truncation is the floor for the bins at or above `lo` (no call to libm's floor);
+            // anything below goes to the first bin.
+            let k = (v - self.lo) * per_width;
             let k = if k < 0.0 {
                 0
             } else {
