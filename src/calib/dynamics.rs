@@ -110,27 +110,83 @@ pub fn derivatives_with(
     }
     let inv_d1 = 1.0 / (sum_j2 * dt_s);
     let inv_d2 = 2.0 / (sum_q2 * dt_s * dt_s);
+    // Sliding sums over the window, S0 = Σ x, S1 = Σ j x, S2 = Σ j² x (x the reading less a
+    // reference), moved one sample per step in a few operations instead of a pass over the
+    // window; the derivatives are S1 / Σj² and the quadratic term S2 − m S0. The sums start
+    // afresh every `RESTART` samples (from a reference in that stretch) so that rounding cannot
+    // build up.
+    const RESTART: usize = 64;
+    let h = half as i64;
+    let mut sums = WindowSums::default();
     for i in half..n - half {
+        if (i - half).is_multiple_of(RESTART) {
+            sums = WindowSums::at(samples, i, h);
+        } else {
+            sums.slide(samples, i, h);
+        }
         if bad_prefix[i + half] - bad_prefix[i - half] > 0 {
             continue;
         }
-        let centre = samples[i].raw;
-        let mut d1 = [0.0; 3];
-        let mut d2 = [0.0; 3];
-        for j in -(half as i64)..=half as i64 {
-            let v = samples[(i as i64 + j) as usize].raw;
-            let jf = j as f64;
-            let q = jf * jf - m;
-            for a in 0..3 {
-                let x = v[a] - centre[a];
-                d1[a] += jf * x;
-                d2[a] += q * x;
-            }
-        }
+        let (d1, d2) = (sums.s1, sums.quadratic(m));
         first[i] = Some([d1[0] * inv_d1, d1[1] * inv_d1, d1[2] * inv_d1]);
         second[i] = Some([d2[0] * inv_d2, d2[1] * inv_d2, d2[2] * inv_d2]);
     }
     Derivatives { first, second }
+}
+
+/// Σ x, Σ j x and Σ j² x over the window j = −h..h around a sample, per axis, with x the
+/// reading less a reference reading near the window (which keeps the digits).
+#[derive(Clone, Copy, Debug, Default)]
+struct WindowSums {
+    reference: [f64; 3],
+    s0: [f64; 3],
+    s1: [f64; 3],
+    s2: [f64; 3],
+}
+
+impl WindowSums {
+    /// The sums for the window around `i`, from scratch.
+    fn at(samples: &[Sample], i: usize, h: i64) -> WindowSums {
+        let mut w = WindowSums {
+            reference: samples[i].raw,
+            ..WindowSums::default()
+        };
+        for j in -h..=h {
+            let v = samples[(i as i64 + j) as usize].raw;
+            let jf = j as f64;
+            for (a, va) in v.iter().enumerate() {
+                let x = va - w.reference[a];
+                w.s0[a] += x;
+                w.s1[a] += jf * x;
+                w.s2[a] += jf * jf * x;
+            }
+        }
+        w
+    }
+
+    /// Moves the window from around `i − 1` to around `i`: the reading at i − 1 − h leaves
+    /// (at j = −h − 1 after the shift), the one at i + h enters.
+    #[inline]
+    fn slide(&mut self, samples: &[Sample], i: usize, h: i64) {
+        let out = samples[i - 1 - h as usize].raw;
+        let inn = samples[i + h as usize].raw;
+        let (hf, h1) = (h as f64, (h + 1) as f64);
+        for a in 0..3 {
+            let (xo, xi) = (out[a] - self.reference[a], inn[a] - self.reference[a]);
+            // With k = j + 1: Σ (k − 1) x = S1 − S0, Σ (k − 1)² x = S2 − 2 S1 + S0.
+            let s0 = self.s0[a];
+            let s1 = self.s1[a];
+            self.s2[a] += -2.0 * s1 + s0 - h1 * h1 * xo + hf * hf * xi;
+            self.s1[a] += -s0 + h1 * xo + hf * xi;
+            self.s0[a] += -xo + xi;
+        }
+    }
+
+    /// Σ (j² − m) x per axis.
+    #[inline]
+    fn quadratic(&self, m: f64) -> [f64; 3] {
+        std::array::from_fn(|a| self.s2[a] - m * self.s0[a])
+    }
 }
 
 /// Turn rate of each sample, rad/s, from the first derivative of the field about `centre_nt`:
@@ -201,6 +257,70 @@ mod tests {
         let rates = turn_rates_rad_s(&s, &d.first, [0.0; 3]);
         assert!((rates[i] - w).abs() < 1e-4, "{}", rates[i]);
         assert!(d.second[3].is_none());
+    }
+
+    /// The window sums of the Savitzky–Golay derivatives taken directly, one window at a time.
+    fn direct(samples: &[Sample], i: usize, half: usize) -> ([f64; 3], [f64; 3]) {
+        let k = half as f64;
+        let m = k * (k + 1.0) / 3.0;
+        let (mut d1, mut d2) = ([0.0; 3], [0.0; 3]);
+        let c = samples[i].raw;
+        for j in -(half as i64)..=half as i64 {
+            let v = samples[(i as i64 + j) as usize].raw;
+            let jf = j as f64;
+            for a in 0..3 {
+                d1[a] += jf * (v[a] - c[a]);
+                d2[a] += (jf * jf - m) * (v[a] - c[a]);
+            }
+        }
+        (d1, d2)
+    }
+
+    #[test]
+    fn sliding_sums_equal_the_window_sums_taken_directly() {
+        // A wobbling spin at 45,000 nT, sampled at 1 kHz, with noise-like ripple.
+        let fs = 1000.0;
+        let s: Vec<Sample> = (0..5000)
+            .map(|i| {
+                let t = i as f64 / fs;
+                let (a, b) = (0.9 * t + 0.3 * (7.0 * t).sin(), 0.4 * t);
+                let r = 45_000.0 + 0.1 * ((i * 7919) % 13) as f64;
+                Sample::new(
+                    t,
+                    [r * a.cos() * b.cos(), r * a.sin() * b.cos(), r * b.sin()],
+                )
+            })
+            .collect();
+        for half in [2, 5, 16] {
+            let d = derivatives(&s, 1.0 / fs, half);
+            let k = half as f64;
+            let sum_j2: f64 = (1..=half).map(|j| 2.0 * (j * j) as f64).sum();
+            let m = k * (k + 1.0) / 3.0;
+            let sum_q2: f64 = (-(half as i64)..=half as i64)
+                .map(|j| ((j * j) as f64 - m).powi(2))
+                .sum();
+            for i in (half..s.len() - half).step_by(37) {
+                let (w1, w2) = direct(&s, i, half);
+                let (g1, g2) = (d.first[i].unwrap(), d.second[i].unwrap());
+                for a in 0..3 {
+                    let want1 = w1[a] * fs / sum_j2;
+                    let want2 = 2.0 * w2[a] * fs * fs / sum_q2;
+                    // The sliding sums round like sums of readings of 45,000 nT (about 1e-8
+                    // nT over a restart), which the derivatives scale by fs / Σj² and
+                    // 2 fs² / Σq²: with the smear c ≤ 3e-4 s², a few 1e-6 nT of |B| at most.
+                    let tol1 = 1e-7 * fs / sum_j2 + 1e-9 * want1.abs();
+                    let tol2 = 1e-7 * fs * fs / sum_q2 + 1e-9 * want2.abs();
+                    assert!(
+                        (g1[a] - want1).abs() < tol1,
+                        "{half} {i}: {g1:?} vs {want1}"
+                    );
+                    assert!(
+                        (g2[a] - want2).abs() < tol2,
+                        "{half} {i}: {g2:?} vs {want2}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
