@@ -6,6 +6,28 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// Prints a line of a command's output on stdout. A closed stdout (`| head`, a terminal that
+/// went away) is not the command's failure: the line is dropped and the work goes on (a profile
+/// or a session is still written), so write errors are ignored rather than turned into a panic.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let mut out = std::io::stdout().lock();
+        let _ = writeln!(out, $($arg)*);
+        let _ = out.flush();
+    }};
+}
+
+/// As [`say!`], without the newline.
+macro_rules! say_part {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let mut out = std::io::stdout().lock();
+        let _ = write!(out, $($arg)*);
+        let _ = out.flush();
+    }};
+}
+
 pub mod apply;
 pub mod calibrate;
 pub mod common;

@@ -520,3 +520,27 @@ fn store_keeps_every_calibration_of_a_serial() {
         .count();
     assert_eq!(kept, 2);
 }
+
+/// `fluxmap calibrate ... | head -1`: the reader goes away before the report is printed. The
+/// profile must still be written, the exit be clean, and nothing panic.
+#[test]
+fn a_closed_stdout_does_not_stop_or_crash_a_calibration() {
+    let dir = tmp();
+    let spin = p(&dir, "spin.csv");
+    let cal = p(&dir, "cal.toml");
+    write_spin(&spin, 20_000, None);
+    let mut child = Command::new(BIN)
+        .args(["calibrate", "--sensor", "mag649", "-o"])
+        .arg(&cal)
+        .arg(&spin)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take()); // the reader is gone before a byte is read
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(std::fs::read_to_string(&cal).unwrap().contains("matrix"));
+}

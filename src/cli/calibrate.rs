@@ -156,10 +156,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         eprintln!("kept in the history: {}", kept.display());
     }
     if args.json {
-        println!("{}", report_json(&report, &args.output));
+        say!("{}", report_json(&report, &args.output));
     } else {
-        print!("{}", report_text(&report, &profile.model, args.files.len()));
-        println!("saved {}", args.output.display());
+        say_part!("{}", report_text(&report, &profile.model, args.files.len()));
+        say!("saved {}", args.output.display());
     }
     Ok(())
 }

@@ -78,14 +78,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     "per_spin": r.per_spin.iter().map(quality_json).collect::<Vec<_>>(),
                 }))
                 .collect();
-            println!("{}", serde_json::Value::Array(rows));
+            say!("{}", serde_json::Value::Array(rows));
         } else {
-            println!(
+            say!(
                 "{:<20} {:>12} {:>16} {:>14} {:>18}",
-                "strategy", "p-p [nT]", "variance [nT²]", "p-p avg [nT]", "variance avg [nT²]"
+                "strategy",
+                "p-p [nT]",
+                "variance [nT²]",
+                "p-p avg [nT]",
+                "variance avg [nT²]"
             );
             for r in &results {
-                println!(
+                say!(
                     "{:<20} {:>12.3} {:>16.4} {:>14.3} {:>18.4}",
                     r.strategy.name(),
                     r.mean_ptp_nt,
@@ -94,7 +98,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     r.mean_variance_avg_nt2
                 );
             }
-            println!(
+            say!(
                 "(means over {} spins; averages over {:.2} s)",
                 spins.len(),
                 args.window
@@ -119,16 +123,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .iter()
             .map(|(f, n, raw, cor)| serde_json::json!({"file": f, "samples": n, "raw": quality_json(raw), "corrected": quality_json(cor)}))
             .collect();
-        println!("{}", serde_json::Value::Array(v));
+        say!("{}", serde_json::Value::Array(v));
     } else {
-        println!(
+        say!(
             "{:<32} {:>9} {:>12} {:>12} {:>14} {:>14} {:>12}",
-            "file", "samples", "raw p-p", "p-p [nT]", "variance [nT²]", "std [nT]", "p-p avg"
+            "file",
+            "samples",
+            "raw p-p",
+            "p-p [nT]",
+            "variance [nT²]",
+            "std [nT]",
+            "p-p avg"
         );
         for (f, n, raw, cor) in &rows {
-            println!(
+            say!(
                 "{:<32} {:>9} {:>12.2} {:>12.3} {:>14.4} {:>14.4} {:>12.3}",
-                f, n, raw.ptp_nt, cor.ptp_nt, cor.variance_nt2, cor.std_nt, cor.ptp_avg_nt
+                f,
+                n,
+                raw.ptp_nt,
+                cor.ptp_nt,
+                cor.variance_nt2,
+                cor.std_nt,
+                cor.ptp_avg_nt
             );
         }
     }

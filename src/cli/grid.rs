@@ -164,7 +164,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         written,
     };
     if args.out.ascii && !args.out.json {
-        print!(
+        say_part!(
             "{}",
             ascii_map(&grid, &targets.targets, args.out.ascii_width)
         );

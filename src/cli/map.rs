@@ -365,22 +365,25 @@ pub fn ascii_map(grid: &Grid, targets: &[Target], width: u16) -> String {
 
 pub fn print_report(r: &Report, json: bool) -> anyhow::Result<()> {
     if json {
-        println!("{}", serde_json::to_string_pretty(r)?);
+        say!("{}", serde_json::to_string_pretty(r)?);
         return Ok(());
     }
     if r.strips_planned == 0 {
-        println!("{}: {} points", r.file, r.samples);
+        say!("{}: {} points", r.file, r.samples);
     } else {
-        println!(
+        say!(
             "{}: {} samples, {} strips found, {} planned",
-            r.file, r.samples, r.strips_found, r.strips_planned
+            r.file,
+            r.samples,
+            r.strips_found,
+            r.strips_planned
         );
     }
     for w in &r.warnings {
-        println!("warning: {w}");
+        say!("warning: {w}");
     }
     let g = &r.grid;
-    println!(
+    say!(
         "grid {} × {} cells of {} m from ({:.2}, {:.2}) m, {:.0} % filled, {} … {} nT",
         g.nx,
         g.ny,
@@ -392,19 +395,19 @@ pub fn print_report(r: &Report, json: bool) -> anyhow::Result<()> {
         g.max_nt.map_or("-".into(), |v| format!("{v:.1}")),
     );
     if let Some(s) = r.stagger_m {
-        println!("stagger removed: {s:+.3} m");
+        say!("stagger removed: {s:+.3} m");
     }
-    println!(
+    say!(
         "noise σ {:.2} nT, threshold {:.1} nT, {} targets",
         r.noise_sigma_nt,
         r.threshold_nt,
         r.targets.len()
     );
     if !r.targets.is_empty() {
-        println!("       x m     y m   amp nT  depth m  moment A·m²  quality");
+        say!("       x m     y m   amp nT  depth m  moment A·m²  quality");
         for t in &r.targets {
             let o = |v: Option<f64>, d: usize| v.map_or("-".to_string(), |v| format!("{v:.d$}"));
-            println!(
+            say!(
                 "  {:8.2} {:7.2} {:8.1} {:>8} {:>12} {:8.3}",
                 t.x,
                 t.y,
@@ -416,7 +419,7 @@ pub fn print_report(r: &Report, json: bool) -> anyhow::Result<()> {
         }
     }
     for w in &r.written {
-        println!("wrote {w}");
+        say!("wrote {w}");
     }
     Ok(())
 }
@@ -559,7 +562,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         written,
     };
     if args.out.ascii && !args.out.json {
-        print!(
+        say_part!(
             "{}",
             ascii_map(&map.grid, &map.targets.targets, args.out.ascii_width)
         );

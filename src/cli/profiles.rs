@@ -37,26 +37,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 fn list(data: &DataDir) -> anyhow::Result<()> {
     let (sensors, problems) = store::list_sensors(data);
-    println!("Sensor profiles (--sensor NAME):");
+    say!("Sensor profiles (--sensor NAME):");
     for e in &sensors {
         let origin = match &e.origin {
             ProfileOrigin::Shipped => "shipped".to_string(),
             ProfileOrigin::User(p) => p.display().to_string(),
         };
-        println!("  {:<12} {:<28} {}", e.name, e.profile.model, origin);
+        say!("  {:<12} {:<28} {}", e.name, e.profile.model, origin);
     }
     for p in &problems {
-        println!("  (unreadable) {}: {}", p.path.display(), p.reason);
+        say!("  (unreadable) {}: {}", p.path.display(), p.reason);
     }
     let serials = calibrated_serials(data);
-    println!("Calibrations ({}):", data.calibrations_dir().display());
+    say!("Calibrations ({}):", data.calibrations_dir().display());
     if serials.is_empty() {
-        println!("  none yet");
+        say!("  none yet");
     }
     for serial in serials {
         let h = calibration_history(data, &serial);
         match h.newest() {
-            Some(newest) => println!(
+            Some(newest) => say!(
                 "  {:<12} {} calibration(s), newest {} ({}, {:.1} nT)",
                 serial,
                 h.entries.len(),
@@ -64,7 +64,7 @@ fn list(data: &DataDir) -> anyhow::Result<()> {
                 newest.calibration.sensor_model,
                 newest.calibration.field_nt
             ),
-            None => println!("  {serial:<12} no readable calibration"),
+            None => say!("  {serial:<12} no readable calibration"),
         }
         print_problems(&h);
     }
@@ -74,7 +74,7 @@ fn list(data: &DataDir) -> anyhow::Result<()> {
 fn show(data: &DataDir, name: &str) -> anyhow::Result<()> {
     let history = calibration_history(data, name);
     if let Some(newest) = history.newest() {
-        println!(
+        say!(
             "# calibration in use for serial {name}: {}",
             newest.path.display()
         );
@@ -82,10 +82,10 @@ fn show(data: &DataDir, name: &str) -> anyhow::Result<()> {
             .calibration
             .to_toml_string()
             .context("cannot show the calibration")?;
-        print!("{text}");
-        println!("# history, oldest first:");
+        say_part!("{text}");
+        say!("# history, oldest first:");
         for e in &history.entries {
-            println!(
+            say!(
                 "#   {}  {}  p-p after {:.1} nT  {}",
                 e.calibration.created_utc,
                 e.calibration.method,
@@ -99,10 +99,10 @@ fn show(data: &DataDir, name: &str) -> anyhow::Result<()> {
     match store::sensor_profile_text(data, name) {
         Ok((text, origin)) => {
             match origin {
-                ProfileOrigin::Shipped => println!("# shipped sensor profile {name}"),
-                ProfileOrigin::User(p) => println!("# sensor profile {}", p.display()),
+                ProfileOrigin::Shipped => say!("# shipped sensor profile {name}"),
+                ProfileOrigin::User(p) => say!("# sensor profile {}", p.display()),
             }
-            print!("{text}");
+            say_part!("{text}");
             Ok(())
         }
         Err(e) => {
@@ -116,6 +116,6 @@ fn show(data: &DataDir, name: &str) -> anyhow::Result<()> {
 
 fn print_problems(h: &CalibrationHistory) {
     for p in &h.problems {
-        println!("  (unreadable) {}: {}", p.path.display(), p.reason);
+        say!("  (unreadable) {}: {}", p.path.display(), p.reason);
     }
 }

@@ -8,19 +8,8 @@ use crate::io::session::{EventKind, Session, SessionCounts, SessionMeta};
 use crate::io::source::{SourceEvent, SourceOptions, SourceSpec, SourceStats, spawn_source};
 use crate::io::store::{self, DataDir};
 use anyhow::{Context, bail};
-use std::io::Write;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-
-/// Prints a line on stdout; a closed stdout (`| head`, a gone terminal) must not stop a
-/// recording, so write errors are ignored.
-macro_rules! say {
-    ($($arg:tt)*) => {{
-        let mut out = std::io::stdout().lock();
-        let _ = writeln!(out, $($arg)*);
-        let _ = out.flush();
-    }};
-}
 
 #[derive(Debug, Default, clap::Args)]
 pub struct Args {

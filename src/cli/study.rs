@@ -22,9 +22,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let cases = study_cases(args.quick);
     let rows = run_study(&cases, shipped, args.seed, args.quick)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&rows)?);
+        say!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
-        print!("{}", render_table(&rows));
+        say_part!("{}", render_table(&rows));
     }
     Ok(())
 }
