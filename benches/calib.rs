@@ -115,30 +115,37 @@ fn python_with_numpy_pandas() -> bool {
     ok("import numpy, pandas")
 }
 
-fn bench_calibrate_vs_numpy() {
-    let dir = std::env::temp_dir().join(format!("fluxmap-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let csv = dir.join("spin.csv");
-    {
-        let mut f = std::io::BufWriter::new(std::fs::File::create(&csv).expect("create csv"));
-        writeln!(f, "t,x,y,z").expect("write");
-        for s in spin(2_000_000, 2) {
-            writeln!(
-                f,
-                "{:.6},{:.4},{:.4},{:.4}",
-                s.t, s.raw[0], s.raw[1], s.raw[2]
-            )
-            .expect("write");
-        }
+/// Writes the spin as `t,x,y,z`; with `spike_every`, every so many rows carry a +300 nT spike
+/// on x (what a passing vehicle or a loose connector leaves), which the outlier cut must find.
+fn write_csv(path: &std::path::Path, spin: &[Sample], spike_every: Option<usize>) {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path).expect("create csv"));
+    writeln!(f, "t,x,y,z").expect("write");
+    for (i, s) in spin.iter().enumerate() {
+        let spike = if spike_every.is_some_and(|k| i % k == k / 2) {
+            300.0
+        } else {
+            0.0
+        };
+        writeln!(
+            f,
+            "{:.6},{:.4},{:.4},{:.4}",
+            s.t,
+            s.raw[0] + spike,
+            s.raw[1],
+            s.raw[2]
+        )
+        .expect("write");
     }
-    let mb = std::fs::metadata(&csv).map_or(0.0, |m| m.len() as f64 / 1e6);
-    let out = dir.join("cal.toml");
+}
+
+/// Best wall and CPU time of `fluxmap calibrate` on `csv`.
+fn time_fluxmap(csv: &std::path::Path, out: &std::path::Path) -> (f64, f64) {
     let fluxmap = env!("CARGO_BIN_EXE_fluxmap");
-    let (ours, ours_cpu) = best_child(3, || {
+    best_child(3, || {
         let st = Command::new(fluxmap)
             .args(["calibrate", "--sensor", "mag649", "-o"])
-            .arg(&out)
-            .arg(&csv)
+            .arg(out)
+            .arg(csv)
             .output()
             .expect("run fluxmap");
         assert!(
@@ -146,24 +153,47 @@ fn bench_calibrate_vs_numpy() {
             "{}",
             String::from_utf8_lossy(&st.stderr)
         );
-    });
+    })
+}
+
+/// Best wall and CPU time of the pandas + numpy baseline on `csv`.
+fn time_baseline(csv: &std::path::Path) -> (f64, f64) {
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/ellipsoid_fit.py");
+    best_child(3, || {
+        let o = Command::new("python3")
+            .arg(script)
+            .arg(csv)
+            .output()
+            .expect("python3");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    })
+}
+
+fn bench_calibrate_vs_numpy() {
+    let dir = std::env::temp_dir().join(format!("fluxmap-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let samples = spin(2_000_000, 2);
+    let csv = dir.join("spin.csv");
+    let spiky = dir.join("spin-spikes.csv");
+    write_csv(&csv, &samples, None);
+    // One row in 2,000 (0.05 %): the outlier cut and the second fit run.
+    write_csv(&spiky, &samples, Some(2000));
+    let mb = std::fs::metadata(&csv).map_or(0.0, |m| m.len() as f64 / 1e6);
+    let out = dir.join("cal.toml");
+    let (ours, ours_cpu) = time_fluxmap(&csv, &out);
     println!(
         "fluxmap calibrate end to end, 2 M rows ({mb:.0} MB): {ours:.3} s wall ({:.0} MB/s), {ours_cpu:.2} s CPU",
         mb / ours
+    );
+    let (ours_spiky, ours_spiky_cpu) = time_fluxmap(&spiky, &out);
+    println!(
+        "  the same with 0.05 % spikes (cut as outliers, fitted again): {ours_spiky:.3} s wall, {ours_spiky_cpu:.2} s CPU"
     );
     if !python_with_numpy_pandas() {
         println!("baseline skipped: python3 with numpy and pandas is not available");
         return;
     }
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/ellipsoid_fit.py");
-    let (theirs, theirs_cpu) = best_child(3, || {
-        let o = Command::new("python3")
-            .arg(script)
-            .arg(&csv)
-            .output()
-            .expect("python3");
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    });
+    let (theirs, theirs_cpu) = time_baseline(&csv);
     println!(
         "pandas read_csv + numpy lstsq ellipsoid fit, same file: {theirs:.3} s wall ({:.0} MB/s), {theirs_cpu:.2} s CPU",
         mb / theirs
@@ -172,6 +202,11 @@ fn bench_calibrate_vs_numpy() {
         "ratio: fluxmap is {:.1}x faster by the wall clock, {:.1}x by CPU time (goal: 5x)",
         theirs / ours,
         theirs_cpu / ours_cpu
+    );
+    println!(
+        "  with spikes (the baseline does not look for them): {:.1}x by the wall clock, {:.1}x by CPU time",
+        theirs / ours_spiky,
+        theirs_cpu / ours_spiky_cpu
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -240,7 +240,7 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
     let (finite, moments) = finite_samples(samples, options, &mut left_out)?;
     let dt_s = median_spacing_by(finite.len(), |i| finite[i].t);
 
-    let first = fit_moments_with_coverage_check(&finite, &moments, options)?;
+    let first = fit_moments_with_coverage_check(&finite, None, &moments, options)?;
     let frame = centroid_frame(&moments).ok();
     let rough_field_nt = radius_from_moments(&moments, first.centre_nt)
         .unwrap_or_else(|| rms_radius_nt(&finite, first.centre_nt));
@@ -262,14 +262,27 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
     if screen.use_dynamics {
         used_dd = select_opt(&screen.second, &screen.keep);
     }
+    let view_moments = if all_kept {
+        moments
+    } else {
+        Moments::of_samples(&used)
+    };
     let fit = {
         let view: &[Sample] = if all_kept { &finite } else { &used };
         let start = if all_kept {
             first
         } else {
-            fit_with_coverage_check(view, options)?
+            fit_moments_with_coverage_check(view, None, &view_moments, options)?
         };
-        fit_and_refine(view, &used_dd, start, frame, &screen, options)?
+        fit_and_refine(
+            view,
+            &used_dd,
+            &view_moments,
+            start,
+            frame,
+            &screen,
+            options,
+        )?
     };
     if let Some(inlier) = &fit.inliers {
         let view: &[Sample] = if all_kept { &finite } else { &used };
@@ -295,8 +308,11 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         });
     }
 
-    // Nothing cut: the moments of the screening pass are those of the samples used.
-    let used_moments = (used.len() == finite.len()).then_some(&moments);
+    // The moments of the samples used: of the view, less the outliers the fit cut.
+    let used_moments = match (&fit.inliers, &fit.kept_moments) {
+        (None, _) => Some(&view_moments),
+        (Some(_), kept) => kept.as_ref(),
+    };
     let (field_nt, correction) = normalised(&fit.unit, used, used_moments, options.normalize)?;
     let coverage = coverage_of(used, &correction);
     if coverage.fraction() < options.min_coverage {
@@ -632,12 +648,15 @@ struct Fitted {
     method: String,
     /// Which of the used samples survived the outlier cut (None: all did).
     inliers: Option<Vec<bool>>,
+    /// The moments of the samples that survived, when any was cut.
+    kept_moments: Option<Moments>,
 }
 
 /// Refines the algebraic fit, then cuts outliers against it and fits once more without them.
 fn fit_and_refine(
     used: &[Sample],
     used_dd: &[[f64; 3]],
+    used_moments: &Moments,
     start: Ellipsoid,
     frame: Option<Frame>,
     screen: &Screening,
@@ -649,6 +668,7 @@ fn fit_and_refine(
         ellipsoid: start,
         method: String::from("ellipsoid-rms"),
         inliers: None,
+        kept_moments: None,
     };
     if !options.refine {
         return Ok(fitted);
@@ -673,21 +693,23 @@ fn fit_and_refine(
     );
     let mut smear_start = screen.smear0;
     for pass in 0..2 {
-        let (kept, kept_dd);
-        let (view, view_dd): (&[Sample], &[[f64; 3]]) = if any_cut {
-            kept = select(used, &keep);
-            kept_dd = if dyn_on {
-                select(used_dd, &keep)
-            } else {
-                Vec::new()
-            };
-            fitted.ellipsoid = fit_with_coverage_check(&kept, options)?;
-            (&kept, &kept_dd)
-        } else {
-            (used, used_dd)
-        };
-        (fitted.unit, fitted.smear_s2) =
-            refine_in_frame(view, view_dd, &fitted.ellipsoid, frame, smear_start, dyn_on);
+        // The samples still kept are marked, not copied; their moments are those of all less
+        // the few cut.
+        if any_cut {
+            let kept = moments_without(used, used_moments, &keep);
+            fitted.ellipsoid = fit_moments_with_coverage_check(used, Some(&keep), &kept, options)?;
+            fitted.kept_moments = Some(kept);
+        }
+        let mask = any_cut.then_some(keep.as_slice());
+        (fitted.unit, fitted.smear_s2) = refine_in_frame(
+            used,
+            used_dd,
+            mask,
+            &fitted.ellipsoid,
+            frame,
+            smear_start,
+            dyn_on,
+        );
         fitted.smear_s2 = fitted
             .smear_s2
             .clamp(0.0, MAX_SMEAR_OVER_PRIOR * screen.smear0);
@@ -712,6 +734,20 @@ fn fit_and_refine(
         fitted.inliers = Some(keep);
     }
     Ok(fitted)
+}
+
+/// The moments of the samples `keep` marks, from the moments of all of them: the ones left
+/// out are taken back out (moments are sums), with no pass over the ones kept.
+fn moments_without(samples: &[Sample], all: &Moments, keep: &[bool]) -> Moments {
+    let out: Vec<[f64; 3]> = samples
+        .iter()
+        .zip(keep)
+        .filter(|(_, k)| !**k)
+        .map(|(s, _)| s.raw)
+        .collect();
+    let mut m = all.clone();
+    m.remove_batch(&out);
+    m
 }
 
 /// Which samples an outlier cut judges.
@@ -1063,18 +1099,12 @@ impl Geometry {
     }
 }
 
-/// The algebraic fit; when it fails on a spin that covered too little of the sphere, says that
-/// instead (the surveyor can fix coverage, not a quadric).
-fn fit_with_coverage_check(
-    samples: &[Sample],
-    options: &CalibOptions,
-) -> Result<Ellipsoid, CalibError> {
-    fit_moments_with_coverage_check(samples, &Moments::of_samples(samples), options)
-}
-
-/// As [`fit_with_coverage_check`], from the moments of `samples` already summed.
+/// The algebraic fit from the moments of the samples `keep` marks (all without it); when it
+/// fails on a spin that covered too little of the sphere, says that instead (the surveyor can
+/// fix coverage, not a quadric).
 fn fit_moments_with_coverage_check(
     samples: &[Sample],
+    keep: Option<&[bool]>,
     m: &Moments,
     options: &CalibOptions,
 ) -> Result<Ellipsoid, CalibError> {
@@ -1083,7 +1113,8 @@ fn fit_moments_with_coverage_check(
         Err(err) => {
             let centre = centroid_frame(m).map(|f| f.centre_nt).unwrap_or([0.0; 3]);
             let mut cov = SphereCoverage::default();
-            for s in samples {
+            let kept = |i: &usize| keep.is_none_or(|k| k[*i]);
+            for s in (0..samples.len()).filter(kept).map(|i| &samples[i]) {
                 cov.add([
                     s.raw[0] - centre[0],
                     s.raw[1] - centre[1],
@@ -1102,18 +1133,20 @@ fn fit_moments_with_coverage_check(
     }
 }
 
-/// LM refinement in the centroid frame of `samples`; returns the unit-sphere correction in raw
+/// LM refinement of the samples `keep` marks (all without it) in the centroid frame; returns the unit-sphere correction in raw
 /// nT and the smear. Keeps the algebraic fit when refinement does not lower the residual.
 fn refine_in_frame(
     samples: &[Sample],
     second_nt: &[[f64; 3]],
+    keep: Option<&[bool]>,
     start: &Ellipsoid,
     frame: Option<Frame>,
     smear0: f64,
     use_dynamics: bool,
 ) -> (Correction, f64) {
-    // The points refined on: the same thinned set the first outlier cut judged.
-    let points = || thinned(samples.len(), MAX_REFINE_POINTS);
+    // The points refined on: the same thinned set the first outlier cut judged, less those cut.
+    let points =
+        || thinned(samples.len(), MAX_REFINE_POINTS).filter(|&i| keep.is_none_or(|k| k[i]));
     // The centroid frame of the readings (any well-scaled frame would do: it only keeps the
     // normal equations well conditioned), else that of the points refined on.
     let frame = frame.or_else(|| {

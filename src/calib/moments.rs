@@ -162,6 +162,24 @@ impl Moments {
         }
     }
 
+    /// Takes readings added before back out (moments are sums): the moments of a recording
+    /// less a few of its readings, without a pass over the rest. Nothing happens before the
+    /// first batch set the frame.
+    pub fn remove_batch(&mut self, batch: &[[f64; 3]]) {
+        let Some(frame) = self.frame else {
+            return;
+        };
+        for block in batch.chunks(BLOCK) {
+            let mut local = [0.0; MONOMIALS];
+            for &h in block {
+                accumulate_monomials(&mut local, frame.to_unit(h));
+            }
+            for (t, l) in self.sums.iter_mut().zip(local.iter()) {
+                *t -= l;
+            }
+        }
+    }
+
     /// Adds the readings of samples.
     pub fn add_samples(&mut self, samples: &[crate::sample::Sample]) {
         let mut raw = [[0.0; 3]; BLOCK];
@@ -349,6 +367,36 @@ mod tests {
 
     fn monomial(u: [f64; 3], e: [u8; 3]) -> f64 {
         u[0].powi(e[0] as i32) * u[1].powi(e[1] as i32) * u[2].powi(e[2] as i32)
+    }
+
+    #[test]
+    fn removing_readings_leaves_the_moments_of_the_rest() {
+        let pts: Vec<[f64; 3]> = (0..3000)
+            .map(|i| {
+                let a = i as f64 * 0.01;
+                [
+                    45_000.0 * a.cos(),
+                    45_000.0 * a.sin() * 0.8,
+                    27_000.0 * (a * 0.3).sin(),
+                ]
+            })
+            .collect();
+        let mut all = Moments::new();
+        all.add_batch(&pts);
+        let out: Vec<[f64; 3]> = pts.iter().step_by(7).copied().collect();
+        let rest: Vec<[f64; 3]> = (0..pts.len())
+            .filter(|i| i % 7 != 0)
+            .map(|i| pts[i])
+            .collect();
+        all.remove_batch(&out);
+        let mut direct = Moments::with_frame(all.frame().unwrap());
+        direct.add_batch(&rest);
+        for (a, b) in all.sums().iter().zip(direct.sums()) {
+            assert!((a - b).abs() < 1e-9 * (1.0 + b.abs()), "{a} vs {b}");
+        }
+        let mut empty = Moments::new();
+        empty.remove_batch(&out);
+        assert_eq!(empty, Moments::new());
     }
 
     #[test]
