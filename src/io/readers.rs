@@ -542,8 +542,8 @@ fn decimal_prefix(s: &[u8], start: usize) -> Option<(f64, usize)> {
         frac_digits = take_digits(s, &mut i, &mut mantissa);
         digits += frac_digits;
     }
-    // 19 digits cannot overflow a u64; beyond 2^53 the mantissa is not exact in an f64.
-    if digits == 0 || digits > 19 || mantissa > (1u64 << 53) {
+    // 19 digits cannot overflow a u64.
+    if digits == 0 || digits > 19 {
         return None;
     }
     let mut exp: i64 = 0;
@@ -576,13 +576,85 @@ fn decimal_prefix(s: &[u8], start: usize) -> Option<(f64, usize)> {
         }
     }
     let e = exp - frac_digits as i64;
-    let m = mantissa as i64 as f64; // ≤ 2^53, checked above
-    let v = if e >= 0 {
-        m * *POW10.get(e as usize)?
+    let v = if mantissa > 1u64 << 53 {
+        // Not exact in an f64 (16 to 19 digits, as a lossless writer of f64 leaves them).
+        long_decimal(mantissa, e)?
     } else {
-        m / *POW10.get((-e) as usize)?
+        let m = mantissa as i64 as f64; // ≤ 2^53: exact
+        if e >= 0 {
+            m * *POW10.get(e as usize)?
+        } else {
+            m / *POW10.get((-e) as usize)?
+        }
     };
     Some((if neg { -v } else { v }, i))
+}
+
+/// `mantissa / 10^-e` correctly rounded, for a mantissa too long to be exact in an f64 and a
+/// power of ten that fits a u64 (None otherwise, and for the rare cases it leaves to std: a
+/// tie, a power of two, a quotient too small for the integer test).
+///
+/// A first quotient of the rounded operands is within an ulp or two of the exact one; whether
+/// it is the nearest f64 is then decided exactly, in integers: r = m·2^k is nearest to M / Q
+/// when (2m − 1)·Q < M·2^(1−k) < (2m + 1)·Q, i.e. the exact value lies between the midpoints
+/// to r's neighbours. Otherwise r steps one ulp towards it and is tested again.
+fn long_decimal(mantissa: u64, e: i64) -> Option<f64> {
+    const POW10_U64: [u64; 20] = [
+        1,
+        10,
+        100,
+        1_000,
+        10_000,
+        100_000,
+        1_000_000,
+        10_000_000,
+        100_000_000,
+        1_000_000_000,
+        10_000_000_000,
+        100_000_000_000,
+        1_000_000_000_000,
+        10_000_000_000_000,
+        100_000_000_000_000,
+        1_000_000_000_000_000,
+        10_000_000_000_000_000,
+        100_000_000_000_000_000,
+        1_000_000_000_000_000_000,
+        10_000_000_000_000_000_000,
+    ];
+    if e >= 0 {
+        return None;
+    }
+    let q = *POW10_U64.get((-e) as usize)?;
+    let mut r = mantissa as f64 / q as f64;
+    for _ in 0..3 {
+        let bits = r.to_bits();
+        let exp_bits = ((bits >> 52) & 0x7FF) as i64;
+        let frac = bits & ((1u64 << 52) - 1);
+        // Normal numbers only, and not a power of two (its lower neighbour is nearer).
+        if exp_bits == 0 || exp_bits == 0x7FF || frac == 0 {
+            return None;
+        }
+        let m = u128::from(frac | (1u64 << 52));
+        let k = exp_bits - 1075; // r = m · 2^k
+        let shift = 1 - k;
+        if !(0..=63).contains(&shift) {
+            return None;
+        }
+        let scaled = u128::from(mantissa) << shift; // < 2^127
+        let (lower, upper) = ((2 * m - 1) * u128::from(q), (2 * m + 1) * u128::from(q));
+        if scaled > lower && scaled < upper {
+            return Some(r);
+        }
+        if scaled == lower || scaled == upper {
+            return None;
+        }
+        r = if scaled > upper {
+            r.next_up()
+        } else {
+            r.next_down()
+        };
+    }
+    None
 }
 
 fn parse_number(field: &[u8], decimal_comma: bool) -> Option<f64> {
@@ -1310,6 +1382,55 @@ mod tests {
                     "{text}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn long_decimals_round_like_std() {
+        // What a lossless writer of f64 leaves (up to 17 significant digits), and longer
+        // mantissas of up to 19 digits, at every position of the point.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut checked = 0;
+        for _ in 0..200_000 {
+            let v = f64::from_bits(
+                next() % (0x40F8_6A00_0000_0000 - 0x3F00_0000_0000_0000) + 0x3F00_0000_0000_0000,
+            );
+            let shortest = format!("{v}");
+            let digits = 16 + (next() % 4) as usize;
+            let long = format!(
+                "{v:.prec$}",
+                prec = digits.saturating_sub(format!("{}", v.trunc()).len())
+            );
+            for text in [shortest, long] {
+                let want: f64 = text.parse().unwrap();
+                assert_eq!(
+                    parse_f64(text.as_bytes()).map(f64::to_bits),
+                    Some(want.to_bits()),
+                    "{text}"
+                );
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 400_000);
+        // Ties and near-ties go to std, and still agree with it.
+        for text in [
+            "9007199254740993.0",
+            "0.30000000000000004",
+            "45000.00000000000364",
+            "1.0000000000000001110",
+        ] {
+            let want: f64 = text.parse().unwrap();
+            assert_eq!(
+                parse_f64(text.as_bytes()).map(f64::to_bits),
+                Some(want.to_bits()),
+                "{text}"
+            );
         }
     }
 
