@@ -253,53 +253,50 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         &mut left_out,
     )?;
 
-    let mut used: Vec<Sample> = Vec::new();
-    let mut used_dd: Vec<[f64; 3]> = Vec::new();
-    let all_kept = screen.keep.iter().all(|&k| k);
-    if !all_kept {
-        used = select(&finite, &screen.keep);
-    }
-    if screen.use_dynamics {
-        used_dd = select_opt(&screen.second, &screen.keep);
-    }
-    let view_moments = if all_kept {
-        moments
+    // What the screening left out is marked, not copied out: the fit works on the finite
+    // readings with a mask, and the ones used are copied once, after it.
+    let dd: Vec<[f64; 3]> = if screen.use_dynamics {
+        screen
+            .second
+            .iter()
+            .map(|a| a.unwrap_or([0.0; 3]))
+            .collect()
     } else {
-        Moments::of_samples(&used)
+        Vec::new()
     };
-    let fit = {
-        let view: &[Sample] = if all_kept { &finite } else { &used };
-        let start = if all_kept {
-            first
-        } else {
-            fit_moments_with_coverage_check(view, None, &view_moments, options)?
-        };
-        fit_and_refine(
-            view,
-            &used_dd,
-            &view_moments,
-            start,
-            frame,
-            &screen,
-            options,
-        )?
+    let screened_out = screen.keep.iter().filter(|k| !**k).count();
+    let start = if screened_out == 0 {
+        first
+    } else {
+        let kept = moments_without(&finite, &moments, &screen.keep);
+        fit_moments_with_coverage_check(&finite, Some(&screen.keep), &kept, options)?
     };
-    if let Some(inlier) = &fit.inliers {
-        let view: &[Sample] = if all_kept { &finite } else { &used };
-        used = select(view, inlier);
-        if screen.use_dynamics {
-            used_dd = select(&used_dd, inlier);
+    let fit = fit_and_refine(
+        &finite,
+        &dd,
+        &moments,
+        screen.keep.clone(),
+        start,
+        frame,
+        &screen,
+        options,
+    )?;
+    let (used_copy, used_dd) = match &fit.inliers {
+        Some(keep) => {
+            push_left_out(
+                &mut left_out,
+                LeftOutReason::Outlier,
+                keep.iter().filter(|k| !**k).count() - screened_out,
+            );
+            let dd_kept = if dd.is_empty() { dd } else { select(&dd, keep) };
+            (select(&finite, keep), dd_kept)
         }
-        push_left_out(
-            &mut left_out,
-            LeftOutReason::Outlier,
-            inlier.iter().filter(|k| !**k).count(),
-        );
-    }
-    let used: &[Sample] = if all_kept && fit.inliers.is_none() {
-        &finite
+        None => (Vec::new(), dd),
+    };
+    let used: &[Sample] = if fit.inliers.is_some() {
+        &used_copy
     } else {
-        &used
+        &finite
     };
     if used.len() < options.min_samples {
         return Err(CalibError::TooFewSamples {
@@ -308,9 +305,9 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         });
     }
 
-    // The moments of the samples used: of the view, less the outliers the fit cut.
+    // The moments of the samples used: of all the finite ones, less those left out.
     let used_moments = match (&fit.inliers, &fit.kept_moments) {
-        (None, _) => Some(&view_moments),
+        (None, _) => Some(&moments),
         (Some(_), kept) => kept.as_ref(),
     };
     let (field_nt, correction) = normalised(&fit.unit, used, used_moments, options.normalize)?;
@@ -653,24 +650,29 @@ struct Fitted {
 }
 
 /// Refines the algebraic fit, then cuts outliers against it and fits once more without them.
+#[allow(clippy::too_many_arguments)]
 fn fit_and_refine(
     used: &[Sample],
     used_dd: &[[f64; 3]],
     used_moments: &Moments,
+    mut keep: Vec<bool>,
     start: Ellipsoid,
     frame: Option<Frame>,
     screen: &Screening,
     options: &CalibOptions,
 ) -> Result<Fitted, CalibError> {
+    // `keep` marks what the screening kept; `used_moments` are the moments of all of `used`.
+    let masked = keep.iter().any(|k| !k);
     let mut fitted = Fitted {
         unit: start.unit_correction(),
         smear_s2: 0.0,
         ellipsoid: start,
         method: String::from("ellipsoid-rms"),
         inliers: None,
-        kept_moments: None,
+        kept_moments: masked.then(|| moments_without(used, used_moments, &keep)),
     };
     if !options.refine {
+        fitted.inliers = masked.then_some(keep);
         return Ok(fitted);
     }
     fitted.method.push_str(" + lm-refine");
@@ -682,7 +684,6 @@ fn fit_and_refine(
     // the profile's smear, among the points the refinement will see, so that a spike (and the
     // neighbours whose second derivative it spoils) cannot steer the estimate of the smear;
     // then against the refined fit, among all.
-    let mut keep = vec![true; used.len()];
     let mut any_cut = cut_outliers(
         used,
         used_dd,
@@ -700,7 +701,7 @@ fn fit_and_refine(
             fitted.ellipsoid = fit_moments_with_coverage_check(used, Some(&keep), &kept, options)?;
             fitted.kept_moments = Some(kept);
         }
-        let mask = any_cut.then_some(keep.as_slice());
+        let mask = (masked || any_cut).then_some(keep.as_slice());
         (fitted.unit, fitted.smear_s2) = refine_in_frame(
             used,
             used_dd,
@@ -998,15 +999,6 @@ fn select<T: Copy>(items: &[T], keep: &[bool]) -> Vec<T> {
         .zip(keep)
         .filter(|(_, k)| **k)
         .map(|(x, _)| *x)
-        .collect()
-}
-
-fn select_opt(items: &[Option<[f64; 3]>], keep: &[bool]) -> Vec<[f64; 3]> {
-    items
-        .iter()
-        .zip(keep)
-        .filter(|(_, k)| **k)
-        .map(|(x, _)| x.unwrap_or([0.0; 3]))
         .collect()
 }
 
