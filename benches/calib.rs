@@ -1,7 +1,8 @@
 //! Calibration benchmarks that print their figures:
 //! 1. streaming accumulation + algebraic fit of 10 M samples, in process;
 //! 2. `fluxmap calibrate` end to end on a 2 M-row CSV (about 100 MB) against pandas
-//!    `read_csv` + a numpy least-squares ellipsoid fit of the same file, side by side.
+//!    `read_csv` + a numpy least-squares ellipsoid fit of the same file, side by side; and
+//!    fluxmap on the same spin with 0.05 % spikes, which it cuts as outliers and fits again.
 //!
 //! Run: `cargo bench --bench calib`. Needs python3 with numpy and pandas for (2); installs them
 //! with pip when missing, and says so (and skips (2)) when that fails.
