@@ -93,14 +93,22 @@ pub fn read_recording(path: &Path, options: &ReadOptions) -> Result<Recording, R
     let name = path.display().to_string();
     let factor = unit_factor(options, &name)?;
     let layout = match layout_of(&head, path, options, &name) {
-        // The head must hold the header and the first row whole; else read all of it.
-        Ok(l) if head[l.data_start.min(head.len())..].contains(&b'\n') => l,
+        // The head must hold the header and the first data row whole (the layout may have
+        // looked at it); else read all of it.
+        Ok(l) if first_row_is_whole(&head[l.data_start.min(head.len())..]) => l,
         _ => return read_whole(path, options),
     };
     let threads = parse_threads((len as usize).saturating_sub(layout.data_start));
     let rec = read_rows_blocked(&file, len, &layout, factor, threads, READ_BLOCK_BYTES)
         .map_err(io_err)?;
     finish_recording(rec, path, &layout, options)
+}
+
+/// True when `rows` holds a whole line that is not blank.
+fn first_row_is_whole(rows: &[u8]) -> bool {
+    rows.split_inclusive(|&b| b == b'\n')
+        .find(|line| !line.trim_ascii().is_empty())
+        .is_some_and(|line| line.ends_with(b"\n"))
 }
 
 /// The bytes the layout of a large file is taken from.
@@ -1040,7 +1048,8 @@ struct QuickRows {
 }
 
 impl QuickRows {
-    /// None when the layout needs the careful path for every row (markers, decimal commas).
+    /// None when the layout needs the careful path for every row (markers, decimal commas, or
+    /// one column read into two values, as `--columns t,y,z` asks).
     fn for_layout(layout: &Layout, needed: usize) -> Option<QuickRows> {
         let Separator::Byte(sep) = layout.separator else {
             return None;
@@ -1049,11 +1058,12 @@ impl QuickRows {
             return None;
         }
         let mut slots = vec![None; needed];
-        if let Some(t) = layout.time {
-            slots[t] = Some(0);
-        }
-        for (k, &c) in layout.xyz.iter().enumerate() {
-            slots[c] = Some(k + 1);
+        let targets = layout.time.into_iter().map(|t| (t, 0));
+        let targets = targets.chain(layout.xyz.iter().enumerate().map(|(k, &c)| (c, k + 1)));
+        for (column, slot) in targets {
+            if slots[column].replace(slot).is_some() {
+                return None;
+            }
         }
         Some(QuickRows { sep, slots })
     }
@@ -1432,6 +1442,47 @@ mod tests {
                 "{text}"
             );
         }
+    }
+
+    #[test]
+    fn one_column_read_into_two_values_fills_both() {
+        let o = ReadOptions {
+            columns: Some(["t".into(), "y".into(), "z".into()]),
+            ..ReadOptions::default()
+        };
+        let r = parse("t,y,z\n5,6,7\n", "dup.csv", &o).unwrap();
+        assert_eq!((r.samples[0].t, r.samples[0].raw), (5.0, [5.0, 6.0, 7.0]));
+        let o = ReadOptions {
+            columns: Some(["x".into(), "x".into(), "z".into()]),
+            ..ReadOptions::default()
+        };
+        let r = parse("t,x,z\n1,6,7\n", "dup.csv", &o).unwrap();
+        assert_eq!((r.samples[0].t, r.samples[0].raw), (1.0, [6.0, 6.0, 7.0]));
+    }
+
+    #[test]
+    fn a_large_file_whose_first_rows_lie_beyond_the_head_reads_like_the_whole() {
+        // A LabVIEW file without time values, its channel line followed by more blank lines
+        // than the head holds: the layout must come from the first row, wherever it is.
+        let mut text = String::from(
+            "LabVIEW Measurement\t\nX_Columns\tNo\n***End_of_Header***\t\n\nX_Value\tBx\tBy\tBz\tComment\n",
+        );
+        text.push_str(&"\n".repeat(HEAD_BYTES + 10));
+        for i in 0..300_000 {
+            text.push_str(&format!("\t{i}\t2\t3\n"));
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("late.lvm");
+        std::fs::write(&path, &text).unwrap();
+        let o = ReadOptions::default();
+        let from_disk = read_recording(&path, &o).unwrap();
+        assert_eq!(
+            from_disk,
+            parse_recording(text.as_bytes(), &path, &o).unwrap()
+        );
+        assert!(!from_disk.has_time);
+        assert_eq!(from_disk.samples.len(), 300_000);
+        assert!(first_row_is_whole(b"\n\n1,2\n") && !first_row_is_whole(b"\n \n1,2"));
     }
 
     /// A messy recording: blank lines, comments, CRLF rows, extra columns, spaces, bad rows.
