@@ -87,8 +87,40 @@ pub fn derivatives_with(
     let n = samples.len();
     let mut first = vec![None; n];
     let mut second = vec![None; n];
+    each_derivative(samples, dt_s, half, check_gaps, 0..n, |i, d1, d2| {
+        first[i] = Some(d1);
+        second[i] = Some(d2);
+    });
+    Derivatives { first, second }
+}
+
+/// The sliding sums start afresh every this many samples (see [`each_derivative`]).
+const RESTART: usize = 64;
+
+/// Calls `f(i, ḣ, ḧ)`, in order, for every sample `i` in `range` whose window of `half`
+/// samples either side is whole and (with `check_gaps`) free of gaps in the time stamps.
+///
+/// Sliding sums over the window, S0 = Σ x, S1 = Σ j x, S2 = Σ j² x (x the reading less a
+/// reference), are moved one sample per step in a few operations instead of a pass over the
+/// window; the derivatives are S1 / Σj² and the quadratic term S2 − m S0. The sums start afresh
+/// at every `RESTART`-th sample from `half` on (from a reference in that stretch), so that
+/// rounding cannot build up, and so that any range starting at such a sample gives the same
+/// digits as the whole.
+fn each_derivative(
+    samples: &[Sample],
+    dt_s: f64,
+    half: usize,
+    check_gaps: bool,
+    range: std::ops::Range<usize>,
+    mut f: impl FnMut(usize, [f64; 3], [f64; 3]),
+) {
+    let n = samples.len();
     if n < 2 * half + 1 || dt_s.is_nan() || dt_s <= 0.0 {
-        return Derivatives { first, second };
+        return;
+    }
+    let (lo, hi) = (range.start.max(half), range.end.min(n - half));
+    if lo >= hi {
+        return;
     }
     let k = half as f64;
     let m = k * (k + 1.0) / 3.0; // mean of j² over the window
@@ -96,42 +128,98 @@ pub fn derivatives_with(
     let sum_q2: f64 = (-(half as i64)..=half as i64)
         .map(|j| ((j * j) as f64 - m).powi(2))
         .sum();
-    // A run of good spacings tells whether the window around i is free of gaps.
-    let good_gap: Vec<bool> = samples
-        .windows(2)
-        .map(|w| {
-            let d = w[1].t - w[0].t;
-            !check_gaps || (d > 0.5 * dt_s && d < 1.5 * dt_s)
-        })
-        .collect();
-    let mut bad_prefix = vec![0usize; good_gap.len() + 1];
-    for (i, g) in good_gap.iter().enumerate() {
-        bad_prefix[i + 1] = bad_prefix[i] + usize::from(!g);
+    // Bad spacings (spacing j lies between samples j and j + 1) counted from `base` on: the
+    // window around i is free of gaps when none of the spacings i − half .. i + half is bad.
+    let base = lo - half;
+    let mut bad_prefix = Vec::with_capacity(hi + half - base);
+    bad_prefix.push(0usize);
+    for j in base..hi + half - 1 {
+        let d = samples[j + 1].t - samples[j].t;
+        let bad = check_gaps && !(d > 0.5 * dt_s && d < 1.5 * dt_s);
+        bad_prefix.push(bad_prefix[j - base] + usize::from(bad));
     }
     let inv_d1 = 1.0 / (sum_j2 * dt_s);
     let inv_d2 = 2.0 / (sum_q2 * dt_s * dt_s);
-    // Sliding sums over the window, S0 = Σ x, S1 = Σ j x, S2 = Σ j² x (x the reading less a
-    // reference), moved one sample per step in a few operations instead of a pass over the
-    // window; the derivatives are S1 / Σj² and the quadratic term S2 − m S0. The sums start
-    // afresh every `RESTART` samples (from a reference in that stretch) so that rounding cannot
-    // build up.
-    const RESTART: usize = 64;
     let h = half as i64;
-    let mut sums = WindowSums::default();
-    for i in half..n - half {
-        if (i - half).is_multiple_of(RESTART) {
-            sums = WindowSums::at(samples, i, h);
-        } else {
-            sums.slide(samples, i, h);
+    let mut sums = WindowSums::at(samples, lo, h);
+    for i in lo..hi {
+        if i > lo {
+            if (i - half).is_multiple_of(RESTART) {
+                sums = WindowSums::at(samples, i, h);
+            } else {
+                sums.slide(samples, i, h);
+            }
         }
-        if bad_prefix[i + half] - bad_prefix[i - half] > 0 {
+        if bad_prefix[i + half - base] - bad_prefix[i - half - base] > 0 {
             continue;
         }
         let (d1, d2) = (sums.s1, sums.quadratic(m));
-        first[i] = Some([d1[0] * inv_d1, d1[1] * inv_d1, d1[2] * inv_d1]);
-        second[i] = Some([d2[0] * inv_d2, d2[1] * inv_d2, d2[2] * inv_d2]);
+        f(
+            i,
+            [d1[0] * inv_d1, d1[1] * inv_d1, d1[2] * inv_d1],
+            [d2[0] * inv_d2, d2[1] * inv_d2, d2[2] * inv_d2],
+        );
     }
-    Derivatives { first, second }
+}
+
+/// What the smear screening needs of every sample, computed on all cores.
+pub struct SpinDynamics {
+    /// ḧ, nT/s² (zero where unknown).
+    pub second: Vec<[f64; 3]>,
+    /// Whether the window around the sample was whole and free of gaps.
+    pub known: Vec<bool>,
+    /// Turn rate about the centre, rad/s (NaN where unknown).
+    pub rate_rad_s: Vec<f64>,
+}
+
+/// The second derivatives, where they are known, and the turn rates about `centre_nt` of
+/// every sample (as [`derivatives_with`] and [`turn_rates_rad_s`]; the same digits), each core
+/// filling its own stretch of the results.
+pub fn spin_dynamics(
+    samples: &[Sample],
+    dt_s: f64,
+    half: usize,
+    check_gaps: bool,
+    centre_nt: [f64; 3],
+) -> SpinDynamics {
+    let n = samples.len();
+    // Zeroed allocations: the pages are touched by the cores that fill them.
+    let mut out = SpinDynamics {
+        second: vec![[0.0; 3]; n],
+        known: vec![false; n],
+        rate_rad_s: vec![0.0; n],
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    // Stretches start at restart points of the sliding sums, so each gives the serial digits.
+    let per = (n / cores.max(1)).div_ceil(RESTART).max(1) * RESTART;
+    let mut starts: Vec<usize> = (1..cores)
+        .map(|k| half + k * per)
+        .filter(|&b| b < n)
+        .collect();
+    starts.insert(0, 0);
+    std::thread::scope(|scope| {
+        let (mut second, mut known, mut rate) = (
+            out.second.as_mut_slice(),
+            out.known.as_mut_slice(),
+            out.rate_rad_s.as_mut_slice(),
+        );
+        for (k, &a) in starts.iter().enumerate() {
+            let b = starts.get(k + 1).copied().unwrap_or(n);
+            let (s, rest_s) = std::mem::take(&mut second).split_at_mut(b - a);
+            let (kn, rest_k) = std::mem::take(&mut known).split_at_mut(b - a);
+            let (r, rest_r) = std::mem::take(&mut rate).split_at_mut(b - a);
+            (second, known, rate) = (rest_s, rest_k, rest_r);
+            scope.spawn(move || {
+                r.fill(f64::NAN);
+                each_derivative(samples, dt_s, half, check_gaps, a..b, |i, d1, d2| {
+                    s[i - a] = d2;
+                    kn[i - a] = true;
+                    r[i - a] = turn_rate_rad_s(samples[i].raw, d1, centre_nt);
+                });
+            });
+        }
+    });
+    out
 }
 
 /// Σ x, Σ j x and Σ j² x over the window j = −h..h around a sample, per axis, with x the
@@ -199,24 +287,25 @@ pub fn turn_rates_rad_s(
     samples
         .iter()
         .zip(first)
-        .map(|(s, d)| match d {
-            Some(d) => {
-                let v = [
-                    s.raw[0] - centre_nt[0],
-                    s.raw[1] - centre_nt[1],
-                    s.raw[2] - centre_nt[2],
-                ];
-                let r = norm3(v);
-                if r <= 0.0 {
-                    return f64::NAN;
-                }
-                let radial = (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / r;
-                let total2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                (total2 - radial * radial).max(0.0).sqrt() / r
-            }
-            None => f64::NAN,
-        })
+        .map(|(s, d)| d.map_or(f64::NAN, |d| turn_rate_rad_s(s.raw, d, centre_nt)))
         .collect()
+}
+
+/// The tangential part of ḣ divided by |h − centre|, rad/s (NaN at the centre).
+#[inline]
+fn turn_rate_rad_s(raw: [f64; 3], d: [f64; 3], centre_nt: [f64; 3]) -> f64 {
+    let v = [
+        raw[0] - centre_nt[0],
+        raw[1] - centre_nt[1],
+        raw[2] - centre_nt[2],
+    ];
+    let r = norm3(v);
+    if r <= 0.0 {
+        return f64::NAN;
+    }
+    let radial = (d[0] * v[0] + d[1] * v[1] + d[2] * v[2]) / r;
+    let total2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    (total2 - radial * radial).max(0.0).sqrt() / r
 }
 
 #[cfg(test)]
@@ -321,6 +410,39 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn spin_dynamics_on_all_cores_equals_the_serial_derivatives() {
+        let fs = 1000.0;
+        let mut s: Vec<Sample> = (0..20_011)
+            .map(|i| {
+                let t = i as f64 / fs;
+                let (a, b) = (0.9 * t, 0.4 * t + 0.2 * (3.0 * t).sin());
+                let r = 45_000.0;
+                Sample::new(
+                    t,
+                    [r * a.cos() * b.cos(), r * a.sin() * b.cos(), r * b.sin()],
+                )
+            })
+            .collect();
+        for x in s.iter_mut().skip(7_000) {
+            x.t += 0.5; // a gap
+        }
+        let centre = [10.0, -20.0, 5.0];
+        for (half, check) in [(3, true), (16, true), (16, false)] {
+            let d = derivatives_with(&s, 1.0 / fs, half, check);
+            let rates = turn_rates_rad_s(&s, &d.first, centre);
+            let p = spin_dynamics(&s, 1.0 / fs, half, check, centre);
+            for (i, (second, rate)) in d.second.iter().zip(&rates).enumerate() {
+                assert_eq!(p.known[i], second.is_some(), "{half} {i}");
+                assert_eq!(p.second[i], second.unwrap_or([0.0; 3]), "{half} {i}");
+                assert_eq!(p.rate_rad_s[i].to_bits(), rate.to_bits(), "{half} {i}");
+            }
+            assert_eq!(p.known.iter().filter(|k| !**k).count() > 2 * half, check);
+        }
+        let tiny = spin_dynamics(&s[..5], 1e-3, 3, true, centre);
+        assert!(tiny.known.iter().all(|k| !k) && tiny.rate_rad_s.iter().all(|r| r.is_nan()));
     }
 
     #[test]

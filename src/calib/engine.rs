@@ -3,8 +3,7 @@
 use super::calibration::{Calibration, Correction, LeftOutCount};
 use super::coverage::SphereCoverage;
 use super::dynamics::{
-    derivative_half_window, derivatives, derivatives_with, rate_for_bias_rad_s, smear_bias_nt,
-    smear_prior_s2, turn_rates_rad_s,
+    derivative_half_window, rate_for_bias_rad_s, smear_bias_nt, smear_prior_s2, spin_dynamics,
 };
 use super::error::CalibError;
 use super::fit::{Ellipsoid, centroid_frame, fit_ellipsoid};
@@ -244,7 +243,7 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
     let frame = centroid_frame(&moments).ok();
     let rough_field_nt = radius_from_moments(&moments, first.centre_nt)
         .unwrap_or_else(|| rms_radius_nt(&finite, first.centre_nt));
-    let screen = screen_dynamics(
+    let mut screen = screen_dynamics(
         &finite,
         dt_s,
         &first,
@@ -255,15 +254,7 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
 
     // What the screening left out is marked, not copied out: the fit works on the finite
     // readings with a mask, and the ones used are copied once, after it.
-    let dd: Vec<[f64; 3]> = if screen.use_dynamics {
-        screen
-            .second
-            .iter()
-            .map(|a| a.unwrap_or([0.0; 3]))
-            .collect()
-    } else {
-        Vec::new()
-    };
+    let dd: Vec<[f64; 3]> = std::mem::take(&mut screen.second);
     let screened_out = screen.keep.iter().filter(|k| !**k).count();
     let start = if screened_out == 0 {
         first
@@ -524,8 +515,8 @@ struct Screening {
     use_dynamics: bool,
     /// The smear the profile predicts, s².
     smear0: f64,
-    /// ḧ per finite sample (empty without dynamics).
-    second: Vec<Option<[f64; 3]>>,
+    /// ḧ per finite sample, zero where unknown (empty without dynamics).
+    second: Vec<[f64; 3]>,
     keep: Vec<bool>,
     median_rate_deg_s: f64,
     /// Things the surveyor should know about the time base.
@@ -574,25 +565,26 @@ fn screen_dynamics(
             notes: time_base_notes(dt_s, options),
         });
     }
-    let mut d = derivatives(finite, dt_s, half);
+    let centre = first.centre_nt;
+    let mut d = spin_dynamics(finite, dt_s, half, true, centre);
     let mut notes = Vec::new();
-    let gaps = d.second.iter().filter(|x| x.is_none()).count();
+    let gaps = d.known.iter().filter(|k| !**k).count();
     if gaps * 2 > finite.len() {
         // Most spacings are off the median: coarse (e.g. millisecond) or jittery stamps of a
         // converter that runs steadily. Take the samples as evenly spaced instead.
-        d = derivatives_with(finite, dt_s, half, false);
+        d = spin_dynamics(finite, dt_s, half, false, centre);
         notes.push(format!(
             "the time stamps are irregular ({gaps} of {} samples sit next to an uneven spacing): turn rates were taken from the sample order at {:.0} Hz",
             finite.len(),
             1.0 / dt_s
         ));
     }
-    let rates = turn_rates_rad_s(finite, &d.first, first.centre_nt);
+    let rates = &d.rate_rad_s;
     let limit = rate_for_bias_rad_s(smear0, MAX_COMPENSATED_BIAS_NT, rough_field_nt)
         .min(MAX_HAND_RATE_RAD_S);
     let (mut too_fast, mut gap) = (0, 0);
     for (i, k) in keep.iter_mut().enumerate() {
-        if d.second[i].is_none() {
+        if !d.known[i] {
             *k = false;
             gap += 1;
         } else if rates[i].is_nan() || rates[i] > limit {
@@ -611,9 +603,9 @@ fn screen_dynamics(
     Ok(Screening {
         use_dynamics,
         smear0,
+        median_rate_deg_s: median_finite(rates).to_degrees(),
         second: d.second,
         keep,
-        median_rate_deg_s: median_finite(&rates).to_degrees(),
         notes,
     })
 }
