@@ -137,6 +137,9 @@ fn write_csv(path: &std::path::Path, spin: &[Sample], spike_every: Option<usize>
         )
         .expect("write");
     }
+    // On disk before anything is timed: writeback of a fresh 90 MB file would load the runs.
+    let file = f.into_inner().expect("flush csv");
+    file.sync_all().expect("sync csv");
 }
 
 /// Best wall and CPU time of `fluxmap calibrate` on `csv`.
