@@ -2,7 +2,9 @@
 //! 1. streaming accumulation + algebraic fit of 10 M samples, in process;
 //! 2. `fluxmap calibrate` end to end on a 2 M-row CSV (about 100 MB) against pandas
 //!    `read_csv` + a numpy least-squares ellipsoid fit of the same file, side by side; and
-//!    fluxmap on the same spin with 0.05 % spikes, which it cuts as outliers and fits again.
+//!    fluxmap on the same spin with 0.05 % spikes, which it cuts as outliers and fits again;
+//! 3. `fluxmap calibrate` on 2 M-sample simulated spins written losslessly (Mag-649, and
+//!    Mag-648 with the filter's dynamics on).
 //!
 //! Run: `cargo bench --bench calib`. Needs python3 with numpy and pandas for (2); installs them
 //! with pip when missing, and says so (and skips (2)) when that fails.
@@ -142,12 +144,17 @@ fn write_csv(path: &std::path::Path, spin: &[Sample], spike_every: Option<usize>
     file.sync_all().expect("sync csv");
 }
 
-/// Best wall and CPU time of `fluxmap calibrate` on `csv`.
+/// Best wall and CPU time of `fluxmap calibrate --sensor mag649` on `csv`.
 fn time_fluxmap(csv: &std::path::Path, out: &std::path::Path) -> (f64, f64) {
+    time_fluxmap_as(csv, out, "mag649")
+}
+
+/// Best wall and CPU time of `fluxmap calibrate --sensor SENSOR` on `csv`.
+fn time_fluxmap_as(csv: &std::path::Path, out: &std::path::Path, sensor: &str) -> (f64, f64) {
     let fluxmap = env!("CARGO_BIN_EXE_fluxmap");
     best_child(3, || {
         let st = Command::new(fluxmap)
-            .args(["calibrate", "--sensor", "mag649", "-o"])
+            .args(["calibrate", "--sensor", sensor, "-o"])
             .arg(out)
             .arg(csv)
             .output()
@@ -215,6 +222,41 @@ fn bench_calibrate_vs_numpy() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `fluxmap calibrate` on 2 M-sample spins from the simulator, which writes readings
+/// losslessly (up to 17 digits, as fluxmap's own sessions do): the long-decimal reader, and
+/// with the Mag-648 profile the filter's dynamics.
+fn bench_simulated_spins() {
+    let dir = std::env::temp_dir().join(format!("fluxmap-bench-sim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let fluxmap = env!("CARGO_BIN_EXE_fluxmap");
+    for (sensor, rate, duration, what) in [
+        ("mag649", "3000", "667", "Mag-649 at 3 kHz"),
+        ("mag648", "1000", "2000", "Mag-648 at 1 kHz, dynamics on"),
+    ] {
+        let csv = dir.join(format!("{sensor}.csv"));
+        let st = Command::new(fluxmap)
+            .args(["simulate", "spin", "--sensor", sensor, "--rate", rate])
+            .args(["--duration", duration, "-o"])
+            .arg(&csv)
+            .output()
+            .expect("run fluxmap simulate");
+        assert!(
+            st.status.success(),
+            "{}",
+            String::from_utf8_lossy(&st.stderr)
+        );
+        if let Ok(f) = std::fs::File::open(&csv) {
+            let _ = f.sync_all();
+        }
+        let mb = std::fs::metadata(&csv).map_or(0.0, |m| m.len() as f64 / 1e6);
+        let (wall, cpu) = time_fluxmap_as(&csv, &dir.join("cal.toml"), sensor);
+        println!(
+            "fluxmap calibrate, simulated {what}, 2 M samples written losslessly ({mb:.0} MB): {wall:.3} s wall, {cpu:.2} s CPU"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 fn main() {
     // `cargo test --benches` runs benches with --bench absent: keep that quick.
     if !std::env::args().any(|a| a == "--bench") {
@@ -223,4 +265,5 @@ fn main() {
     }
     bench_accumulate_and_fit();
     bench_calibrate_vs_numpy();
+    bench_simulated_spins();
 }

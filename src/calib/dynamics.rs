@@ -66,18 +66,22 @@ pub fn derivative_half_window(rate_hz: f64) -> usize {
 /// Local quadratic (Savitzky–Golay) second derivatives, nT/s², and first derivatives, nT/s.
 ///
 /// `None` where the window runs off the ends or over a gap in the time stamps (a spacing
-/// outside 0.5–1.5 × the nominal `dt_s`).
+/// outside 0.5–1.5 × the nominal `dt_s`). The serial, one-`Option`-per-sample form the tests
+/// hold [`spin_dynamics`] to; the engine uses `spin_dynamics`.
+#[cfg(test)]
 pub struct Derivatives {
     pub first: Vec<Option<[f64; 3]>>,
     pub second: Vec<Option<[f64; 3]>>,
 }
 
+#[cfg(test)]
 pub fn derivatives(samples: &[Sample], dt_s: f64, half: usize) -> Derivatives {
     derivatives_with(samples, dt_s, half, true)
 }
 
 /// As [`derivatives`]; with `check_gaps` false the samples are taken as evenly spaced at
 /// `dt_s` whatever their stamps say (for coarse or jittery stamps of a steady converter).
+#[cfg(test)]
 pub fn derivatives_with(
     samples: &[Sample],
     dt_s: f64,
@@ -278,7 +282,8 @@ impl WindowSums {
 }
 
 /// Turn rate of each sample, rad/s, from the first derivative of the field about `centre_nt`:
-/// the tangential part of ḣ divided by |h − centre|.
+/// the tangential part of ḣ divided by |h − centre|. (Serial, for the tests, as [`Derivatives`].)
+#[cfg(test)]
 pub fn turn_rates_rad_s(
     samples: &[Sample],
     first: &[Option<[f64; 3]>],

@@ -241,8 +241,8 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
 
     let first = fit_moments_with_coverage_check(&finite, None, &moments, options)?;
     let frame = centroid_frame(&moments).ok();
-    let rough_field_nt = radius_from_moments(&moments, first.centre_nt)
-        .unwrap_or_else(|| rms_radius_nt(&finite, first.centre_nt));
+    // (The fit succeeded, so the moments hold readings: the radius is a number.)
+    let rough_field_nt = radius_from_moments(&moments, first.centre_nt).unwrap_or(f64::NAN);
     let mut screen = screen_dynamics(
         &finite,
         dt_s,
@@ -296,12 +296,7 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         });
     }
 
-    // The moments of the samples used: of all the finite ones, less those left out.
-    let used_moments = match (&fit.inliers, &fit.kept_moments) {
-        (None, _) => Some(&moments),
-        (Some(_), kept) => kept.as_ref(),
-    };
-    let (field_nt, correction) = normalised(&fit.unit, used, used_moments, options.normalize)?;
+    let (field_nt, correction) = normalised(&fit.unit, &fit.kept_moments, options.normalize)?;
     let coverage = coverage_of(used, &correction);
     if coverage.fraction() < options.min_coverage {
         return Err(CalibError::TooLittleCoverage {
@@ -637,8 +632,8 @@ struct Fitted {
     method: String,
     /// Which of the used samples survived the outlier cut (None: all did).
     inliers: Option<Vec<bool>>,
-    /// The moments of the samples that survived, when any was cut.
-    kept_moments: Option<Moments>,
+    /// The moments of the samples used: of all of them, less those left out.
+    kept_moments: Moments,
 }
 
 /// Refines the algebraic fit, then cuts outliers against it and fits once more without them.
@@ -661,7 +656,11 @@ fn fit_and_refine(
         ellipsoid: start,
         method: String::from("ellipsoid-rms"),
         inliers: None,
-        kept_moments: masked.then(|| moments_without(used, used_moments, &keep)),
+        kept_moments: if masked {
+            moments_without(used, used_moments, &keep)
+        } else {
+            used_moments.clone()
+        },
     };
     if !options.refine {
         fitted.inliers = masked.then_some(keep);
@@ -691,7 +690,7 @@ fn fit_and_refine(
         if any_cut {
             let kept = moments_without(used, used_moments, &keep);
             fitted.ellipsoid = fit_moments_with_coverage_check(used, Some(&keep), &kept, options)?;
-            fitted.kept_moments = Some(kept);
+            fitted.kept_moments = kept;
         }
         let mask = (masked || any_cut).then_some(keep.as_slice());
         (fitted.unit, fitted.smear_s2) = refine_in_frame(
@@ -862,15 +861,13 @@ fn norm3_sq(v: [f64; 3]) -> f64 {
 /// The sphere's radius the options ask for, and the correction scaled onto it.
 fn normalised(
     unit: &Correction,
-    used: &[Sample],
-    used_moments: Option<&Moments>,
+    used_moments: &Moments,
     normalize: Normalize,
 ) -> Result<(f64, Correction), CalibError> {
     let field_nt = match normalize {
-        // The corrected sphere keeps the RMS distance of the raw readings from the centre.
-        Normalize::Rms => used_moments
-            .and_then(|m| radius_from_moments(m, unit.offset_nt))
-            .unwrap_or_else(|| rms_radius_nt(used, unit.offset_nt)),
+        // The corrected sphere keeps the RMS distance of the raw readings from the centre
+        // (NaN, refused below, only if nothing was summed).
+        Normalize::Rms => radius_from_moments(used_moments, unit.offset_nt).unwrap_or(f64::NAN),
         // The equal-volume radius of the ellipsoid the unit correction maps to the sphere.
         Normalize::Volume => super::fit::from_rows(&unit.matrix)
             .determinant()
@@ -1207,23 +1204,6 @@ fn radius_from_moments(moments: &Moments, centre_nt: [f64; 3]) -> Option<f64> {
     moments.mean_square_distance_nt2(centre_nt).map(f64::sqrt)
 }
 
-/// RMS of |h − centre| over the samples, nT.
-fn rms_radius_nt(samples: &[Sample], centre_nt: [f64; 3]) -> f64 {
-    let ss: f64 = map_chunks(samples, PASS_CHUNK, |chunk| {
-        chunk
-            .iter()
-            .map(|s| {
-                (0..3)
-                    .map(|a| (s.raw[a] - centre_nt[a]).powi(2))
-                    .sum::<f64>()
-            })
-            .sum::<f64>()
-    })
-    .into_iter()
-    .sum();
-    (ss / samples.len().max(1) as f64).sqrt()
-}
-
 /// Coverage of the corrected directions; a long recording is thinned to about 200,000 samples
 /// (a cell is still covered only where the spin dwelt).
 fn coverage_of(samples: &[Sample], correction: &Correction) -> SphereCoverage {
@@ -1548,17 +1528,7 @@ impl LiveCalibrator {
 
     /// sqrt(mean |h − b|²) from the moments, nT.
     fn rms_radius_from_moments(&self, b: [f64; 3]) -> f64 {
-        let Some(f) = self.moments.frame() else {
-            return f64::NAN;
-        };
-        let m = self.moments.reframed(super::moments::Frame {
-            centre_nt: b,
-            scale_nt: f.scale_nt,
-        });
-        let n = m.count();
-        let i = super::moments::index_of;
-        let ss = m.sum(i(2, 0, 0)) + m.sum(i(0, 2, 0)) + m.sum(i(0, 0, 2));
-        f.scale_nt * (ss / n).max(0.0).sqrt()
+        radius_from_moments(&self.moments, b).unwrap_or(f64::NAN)
     }
 
     /// RMS of q = |M (h − b)|² − 1 over the samples, exactly, from the degree-4 moments.

@@ -180,39 +180,6 @@ impl Moments {
         }
     }
 
-    /// Adds the readings of samples.
-    pub fn add_samples(&mut self, samples: &[crate::sample::Sample]) {
-        let mut raw = [[0.0; 3]; BLOCK];
-        for block in samples.chunks(BLOCK) {
-            for (r, s) in raw.iter_mut().zip(block) {
-                *r = s.raw;
-            }
-            self.add_batch(&raw[..block.len()]);
-        }
-    }
-
-    /// Moments of many samples, accumulated on all cores (each core sums its share in the same
-    /// frame; the shares are then added, so the result equals a one-shot accumulation up to
-    /// rounding).
-    pub fn of_samples(samples: &[crate::sample::Sample]) -> Moments {
-        let head: Vec<[f64; 3]> = samples.iter().take(BLOCK).map(|s| s.raw).collect();
-        let Some(frame) = Frame::for_batch(&head) else {
-            return Moments::new();
-        };
-        let parts = crate::calib::parallel::map_chunks(samples, 100_000, |chunk| {
-            let mut m = Moments::with_frame(frame);
-            m.add_samples(chunk);
-            m
-        });
-        let mut total = Moments::with_frame(frame);
-        for p in &parts {
-            for (a, b) in total.sums.iter_mut().zip(p.sums.iter()) {
-                *a += b;
-            }
-        }
-        total
-    }
-
     /// Mean of |h − c|² over the readings summed, nT², for a point `c_nt` (from the first and
     /// second moments, without a pass over the readings); None when nothing was summed.
     pub fn mean_square_distance_nt2(&self, c_nt: [f64; 3]) -> Option<f64> {

@@ -40,14 +40,6 @@ pub fn map_ranges<R: Send>(
     })
 }
 
-/// `f` of every item, computed on all cores, in order.
-pub fn map_each<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
-    map_chunks(items, 100_000, |c| c.iter().map(&f).collect::<Vec<R>>())
-        .into_iter()
-        .flatten()
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -57,8 +49,6 @@ mod tests {
         let v: Vec<u64> = (0..1_000_000).collect();
         let firsts = map_chunks(&v, 1000, |c| c[0]);
         assert!(firsts.windows(2).all(|w| w[0] < w[1]), "{firsts:?}");
-        assert_eq!(map_each(&v, |x| *x), v);
-        assert_eq!(map_each(&v, |x| x * 2)[999_999], 1_999_998);
         assert_eq!(map_chunks(&v[..10], 1000, |c| c.len()), vec![10]);
         assert_eq!(map_chunks(&v[..0], 1000, |c| c.len()), vec![0]);
     }

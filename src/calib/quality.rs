@@ -182,21 +182,23 @@ impl QualitySums {
         }
     }
 
-    /// The quality, for a moving average of `len` values, `window_s` long.
+    /// The quality, for a moving average of `len` values, `window_s` long. A series shorter
+    /// than the window has no averages: its averaged figures are the plain ones (the width
+    /// asked for is still named).
     pub fn quality(self, len: usize, window_s: f64) -> Quality {
         let s = self.plain.spread();
-        let avg = if len > 1 { self.smooth } else { self.plain }.spread();
+        let averaged = len > 1 && self.smooth.n > 0;
+        let avg = if averaged { self.smooth } else { self.plain }.spread();
         Quality {
             mean_nt: s.mean,
             ptp_nt: s.ptp,
             variance_nt2: s.variance,
             std_nt: s.variance.sqrt(),
-            window_s: 0.0,
+            window_s: if len > 1 { window_s } else { 0.0 },
             ptp_avg_nt: avg.ptp,
             variance_avg_nt2: avg.variance,
             std_avg_nt: avg.variance.sqrt(),
         }
-        .with_window(len, window_s)
     }
 }
 
@@ -329,14 +331,7 @@ impl Quality {
         let sums = parts
             .into_iter()
             .fold(QualitySums::default(), QualitySums::merge);
-        let q = sums.quality(avg_len, window_s);
-        // A window asked for but longer than the series still names its width.
-        q.with_window(len, window_s)
-    }
-
-    fn with_window(mut self, len: usize, window_s: f64) -> Quality {
-        self.window_s = if len > 1 { window_s } else { 0.0 };
-        self
+        sums.quality(len, window_s)
     }
 }
 

@@ -2,7 +2,7 @@
 
 use super::common::{InputArgs, read_calibration, read_reporting};
 use crate::calib::quality::{moving_average_centred, window_len};
-use crate::io::{atomic::write_atomic, profiles::resolve_sensor};
+use crate::io::atomic::write_atomic;
 use anyhow::{Context, bail};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -35,10 +35,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bail!("--window must be a positive number of seconds, got {w}");
     }
     let cal = read_calibration(&args.calibration)?;
-    let profile = match crate::io::store::DataDir::resolve(None) {
-        Ok(data) => crate::io::store::resolve_sensor_in(&data, &args.sensor)?,
-        Err(_) => resolve_sensor(&args.sensor)?,
-    };
+    let data = crate::io::store::DataDir::resolve(None).ok();
+    let profile = super::common::sensor_profile(data.as_ref(), &args.sensor)?;
     let rec = read_reporting(&args.file, &args.input.read_options(&profile)?)?;
     let corrected: Vec<[f64; 3]> = rec.samples.iter().map(|s| cal.apply(s.raw)).collect();
     let total: Vec<f64> = corrected.iter().map(|v| crate::sample::norm3(*v)).collect();

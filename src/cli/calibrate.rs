@@ -5,7 +5,7 @@ use super::common::{InputArgs, read_reporting};
 use crate::calib::engine::{CalibOptions, CalibReport, Normalize};
 use crate::calib::field::{parse_date, wmm_field};
 use crate::calib::strategies::unite;
-use crate::io::{atomic::write_atomic, clock::utc_now_rfc3339, profiles::resolve_sensor};
+use crate::io::{atomic::write_atomic, clock::utc_now_rfc3339};
 use anyhow::{Context, bail};
 use std::path::PathBuf;
 
@@ -48,14 +48,8 @@ pub struct Args {
     /// How to choose the corrected sphere's radius.
     #[arg(long, value_enum)]
     pub normalize: Option<NormalizeArg>,
-    /// Moving-average window for the averaged figures, s.
-    #[arg(
-        long,
-        default_value_t = 0.1,
-        value_name = "S",
-        allow_negative_numbers = true
-    )]
-    pub window: f64,
+    #[command(flatten)]
+    pub average: super::common::AverageArgs,
     /// The sensor's serial number, kept in the profile.
     #[arg(long, default_value = "")]
     pub serial: String,
@@ -111,12 +105,9 @@ fn normalisation(args: &Args) -> anyhow::Result<Normalize> {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    super::common::check_window(args.window)?;
+    let window_s = args.average.window_s()?;
     let data = crate::io::store::DataDir::resolve(args.data_dir.as_deref());
-    let profile = match &data {
-        Ok(d) => crate::io::store::resolve_sensor_in(d, &args.sensor)?,
-        Err(_) => resolve_sensor(&args.sensor)?,
-    };
+    let profile = super::common::sensor_profile(data.as_ref().ok(), &args.sensor)?;
     let read = args.input.read_options(&profile)?;
     let normalize = normalisation(&args)?;
     let mut spins = Vec::new();
@@ -137,7 +128,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let mut options = CalibOptions::for_profile(&profile);
     options.normalize = normalize;
-    options.window_s = args.window;
+    options.window_s = window_s;
     if args.plain {
         options = options.plain_algebraic();
     }

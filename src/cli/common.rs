@@ -83,10 +83,38 @@ pub fn read_calibration(path: &Path) -> anyhow::Result<crate::calib::Calibration
         .map_err(anyhow::Error::msg)
 }
 
-/// Checks a `--window` value (zero means no averaging).
-pub fn check_window(window_s: f64) -> anyhow::Result<()> {
-    if !(window_s.is_finite() && window_s >= 0.0) {
-        anyhow::bail!("--window must be zero or a positive number of seconds, got {window_s}");
+/// The moving-average window of the averaged quality figures (`calibrate`, `evaluate`).
+#[derive(Debug, Clone, Copy, Default, clap::Args)]
+pub struct AverageArgs {
+    /// Moving-average window for the averaged figures, s.
+    #[arg(
+        long,
+        default_value_t = 0.1,
+        value_name = "S",
+        allow_negative_numbers = true
+    )]
+    pub window: f64,
+}
+
+impl AverageArgs {
+    /// The window, s, once checked: zero (no average) or a positive number.
+    pub fn window_s(&self) -> anyhow::Result<f64> {
+        let w = self.window;
+        if !(w.is_finite() && w >= 0.0) {
+            anyhow::bail!("--window must be zero or a positive number of seconds, got {w}");
+        }
+        Ok(w)
     }
-    Ok(())
+}
+
+/// The sensor profile a command names: one of the user's own in the data directory when there
+/// is one, else a shipped profile or a path.
+pub fn sensor_profile(
+    data: Option<&crate::io::store::DataDir>,
+    name_or_path: &str,
+) -> anyhow::Result<SensorProfile> {
+    Ok(match data {
+        Some(d) => crate::io::store::resolve_sensor_in(d, name_or_path)?,
+        None => crate::io::profiles::resolve_sensor(name_or_path)?,
+    })
 }

@@ -5,7 +5,6 @@ use super::common::{InputArgs, read_calibration, read_reporting};
 use crate::calib::Quality;
 use crate::calib::engine::CalibOptions;
 use crate::calib::strategies::{compare_strategies, quality_with};
-use crate::io::profiles::resolve_sensor;
 use anyhow::bail;
 use std::path::PathBuf;
 
@@ -25,14 +24,8 @@ pub struct Args {
     pub sensor: String,
     #[command(flatten)]
     pub input: InputArgs,
-    /// Moving-average window for the averaged figures, s.
-    #[arg(
-        long,
-        default_value_t = 0.1,
-        value_name = "S",
-        allow_negative_numbers = true
-    )]
-    pub window: f64,
+    #[command(flatten)]
+    pub average: super::common::AverageArgs,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -46,11 +39,9 @@ fn quality_json(q: &Quality) -> serde_json::Value {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    super::common::check_window(args.window)?;
-    let profile = match crate::io::store::DataDir::resolve(None) {
-        Ok(data) => crate::io::store::resolve_sensor_in(&data, &args.sensor)?,
-        Err(_) => resolve_sensor(&args.sensor)?,
-    };
+    let window_s = args.average.window_s()?;
+    let data = crate::io::store::DataDir::resolve(None).ok();
+    let profile = super::common::sensor_profile(data.as_ref(), &args.sensor)?;
     let read = args.input.read_options(&profile)?;
     let mut recs = Vec::new();
     for f in &args.files {
@@ -62,7 +53,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         let spins: Vec<_> = recs.iter().map(|r| r.samples.clone()).collect();
         let mut options = CalibOptions::for_profile(&profile);
-        options.window_s = args.window;
+        options.window_s = window_s;
         let results =
             compare_strategies(&spins, &options).map_err(|(i, e)| match args.files.get(i) {
                 Some(f) => anyhow::anyhow!("{}: calibration refused: {e}", f.display()),
@@ -101,7 +92,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             say!(
                 "(means over {} spins; averages over {:.2} s)",
                 spins.len(),
-                args.window
+                window_s
             );
         }
         return Ok(());
@@ -114,8 +105,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let identity = crate::calib::Correction::IDENTITY;
     let mut rows = Vec::new();
     for r in &recs {
-        let raw = quality_with(&r.samples, &identity, args.window);
-        let cor = quality_with(&r.samples, &correction, args.window);
+        let raw = quality_with(&r.samples, &identity, window_s);
+        let cor = quality_with(&r.samples, &correction, window_s);
         rows.push((r.path.display().to_string(), r.samples.len(), raw, cor));
     }
     if args.json {

@@ -987,55 +987,37 @@ fn parse_chunk(
         + 1;
     let mut fields: Vec<&[u8]> = Vec::with_capacity(8);
     let mut lines = 0;
-    match layout.separator {
-        Separator::Byte(_) => {
-            let quick = QuickRows::for_layout(layout, needed);
-            let mut pos = 0;
-            while pos < chunk.len() {
-                // Most rows are plain numbers: parsed as the bytes are scanned, once.
-                if let Some(plan) = &quick
-                    && let Some((sample, next)) = plan.row(chunk, pos, factor)
-                {
-                    rec.samples.push(sample);
-                    lines += 1;
-                    pos = next;
-                    continue;
-                }
-                // Anything else (comments, blanks, spaces, bad rows) the careful way.
-                let end = chunk[pos..]
-                    .iter()
-                    .position(|&b| b == b'\n')
-                    .map_or(chunk.len(), |i| pos + i);
-                let line = &chunk[pos..end];
-                split_into(line, layout.separator, &mut fields);
-                take_row(
-                    line,
-                    &fields,
-                    line_base + lines,
-                    needed,
-                    layout,
-                    factor,
-                    rec,
-                );
-                lines += 1;
-                pos = end + 1;
-            }
+    let quick = QuickRows::for_layout(layout, needed);
+    let mut pos = 0;
+    while pos < chunk.len() {
+        // Most rows are plain numbers: parsed as the bytes are scanned, once.
+        if let Some(plan) = &quick
+            && let Some((sample, next)) = plan.row(chunk, pos, factor)
+        {
+            rec.samples.push(sample);
+            lines += 1;
+            pos = next;
+            continue;
         }
-        Separator::Whitespace => {
-            for (_, line) in lines_with_offsets(chunk) {
-                split_into(line, layout.separator, &mut fields);
-                take_row(
-                    line,
-                    &fields,
-                    line_base + lines,
-                    needed,
-                    layout,
-                    factor,
-                    rec,
-                );
-                lines += 1;
-            }
-        }
+        // Anything else (comments, blanks, spaces, bad rows, whitespace-separated files) the
+        // careful way; a trailing `\r` is trimmed with the fields.
+        let end = chunk[pos..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(chunk.len(), |i| pos + i);
+        let line = &chunk[pos..end];
+        split_into(line, layout.separator, &mut fields);
+        take_row(
+            line,
+            &fields,
+            line_base + lines,
+            needed,
+            layout,
+            factor,
+            rec,
+        );
+        lines += 1;
+        pos = end + 1;
     }
     lines
 }

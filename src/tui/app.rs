@@ -695,21 +695,15 @@ fn validate(app: &App) -> Result<Quality, String> {
         return Err("no accepted fit to check".into());
     };
     let held_out = app.spin.calibrator.samples();
-    let good: Vec<&Sample> = held_out.iter().filter(|s| s.is_finite()).collect();
-    if good.len() < 50 {
+    let good = held_out.iter().filter(|s| s.is_finite()).count();
+    if good < 50 {
         return Err(format!(
-            "only {} samples in the validation spin: spin for longer",
-            good.len()
+            "only {good} samples in the validation spin: spin for longer"
         ));
     }
-    let mags: Vec<f64> = good
-        .iter()
-        .map(|s| report.correction.magnitude_nt(s.raw))
-        .collect();
-    let times: Vec<f64> = good.iter().map(|s| s.t).collect();
-    Ok(Quality::of_magnitudes(
-        &mags,
-        &times,
+    Ok(crate::calib::strategies::quality_with(
+        held_out,
+        &report.correction,
         app.spin.calibrator.options().window_s,
     ))
 }
