@@ -1,6 +1,7 @@
 //! Readers for recordings: CSV (header `t,x,y,z`, extra columns ignored, optional `marker`;
 //! or headerless with 3 or 4 numeric columns) and LabVIEW `.lvm` text files.
 
+use crate::calib::parallel::{map_chunks, map_ranges};
 use crate::profile::Units;
 use crate::sample::{Marker, Sample};
 use std::path::{Path, PathBuf};
@@ -154,23 +155,19 @@ fn read_rows_blocked(
     let span = len.saturating_sub(start);
     let threads = threads.max(1) as u64;
     let bounds: Vec<u64> = (0..=threads).map(|k| start + span * k / threads).collect();
-    let parts: Vec<std::io::Result<(Recording, usize)>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = bounds
-            .windows(2)
-            .enumerate()
-            .map(|(k, w)| {
-                let (from, to) = (w[0], w[1]);
-                scope.spawn(move || read_stretch(file, from, to, k == 0, layout, factor, block))
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| match h.join() {
-                Ok(part) => part,
-                Err(panic) => std::panic::resume_unwind(panic),
-            })
-            .collect()
-    });
+    // One stretch per core (more stretches than cores are read in turn).
+    let parts: Vec<std::io::Result<(Recording, usize)>> =
+        map_ranges(bounds.len() - 1, 1, |stretches| {
+            stretches
+                .map(|k| {
+                    let (from, to) = (bounds[k], bounds[k + 1]);
+                    read_stretch(file, from, to, k == 0, layout, factor, block)
+                })
+                .collect::<Vec<_>>()
+        })
+        .into_iter()
+        .flatten()
+        .collect();
     let parts = parts.into_iter().collect::<std::io::Result<Vec<_>>>()?;
     Ok(join_parts(parts, layout.first_line))
 }
@@ -922,23 +919,12 @@ fn parse_rows(bytes: &[u8], layout: &Layout, factor: f64) -> Recording {
         (rec, lines)
     };
     // Each chunk numbers its lines from 0; the offsets are fixed up once all are done.
-    let parts: Vec<(Recording, usize)> = if chunks.len() == 1 {
-        vec![parse(chunks[0])]
-    } else {
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = chunks
-                .iter()
-                .map(|c| scope.spawn(move || parse(c)))
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| match h.join() {
-                    Ok(part) => part,
-                    Err(panic) => std::panic::resume_unwind(panic),
-                })
-                .collect()
-        })
-    };
+    let parts: Vec<(Recording, usize)> = map_chunks(&chunks, 1, |some| {
+        some.iter().map(|c| parse(c)).collect::<Vec<_>>()
+    })
+    .into_iter()
+    .flatten()
+    .collect();
     join_parts(parts, layout.first_line)
 }
 
