@@ -423,21 +423,27 @@ pub fn parse_f64(field: &[u8]) -> Option<f64> {
     fast_decimal(field).or_else(|| std::str::from_utf8(field).ok()?.parse().ok())
 }
 
+/// The powers of ten exact in an f64 (10^22 is the last).
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// The powers of ten a u64 holds.
+const POW10_U64: [u64; 20] = {
+    let mut p = [1u64; 20];
+    let mut k = 1;
+    while k < 20 {
+        p[k] = p[k - 1] * 10;
+        k += 1;
+    }
+    p
+};
+
 /// Appends the decimal digits from `s[*i..]` to `mantissa` (wrapping: the caller checks the
 /// count) and returns how many there were.
 #[inline]
 fn take_digits(s: &[u8], i: &mut usize, mantissa: &mut u64) -> usize {
-    const POW10_U64: [u64; 9] = [
-        1,
-        10,
-        100,
-        1_000,
-        10_000,
-        100_000,
-        1_000_000,
-        10_000_000,
-        100_000_000,
-    ];
     let start = *i;
     // Up to eight digits at a time while eight bytes are left.
     while let Some(bytes) = s.get(*i..*i + 8) {
@@ -487,8 +493,6 @@ fn leading_digits8(bytes: &[u8]) -> (u64, usize) {
 /// exponent, in two words of eight bytes (None for anything else, or too near the end of `s`).
 #[inline]
 fn short_decimal(s: &[u8], start: usize) -> Option<(f64, usize)> {
-    const POW10: [f64; 8] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7];
-    const POW10_U64: [u64; 8] = [1, 10, 100, 1_000, 10_000, 100_000, 1_000_000, 10_000_000];
     let neg = *s.get(start)? == b'-';
     let i = start + usize::from(neg);
     let (int, int_digits) = leading_digits8(s.get(i..i + 8)?);
@@ -529,10 +533,6 @@ fn decimal_prefix(s: &[u8], start: usize) -> Option<(f64, usize)> {
     if let Some(short) = short_decimal(s, start) {
         return Some(short);
     }
-    const POW10: [f64; 23] = [
-        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
-        1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
-    ];
     let n = s.len();
     let (neg, mut i) = match s.get(start)? {
         b'-' => (true, start + 1),
@@ -604,28 +604,6 @@ fn decimal_prefix(s: &[u8], start: usize) -> Option<(f64, usize)> {
 /// when (2m − 1)·Q < M·2^(1−k) < (2m + 1)·Q, i.e. the exact value lies between the midpoints
 /// to r's neighbours. Otherwise r steps one ulp towards it and is tested again.
 fn long_decimal(mantissa: u64, e: i64) -> Option<f64> {
-    const POW10_U64: [u64; 20] = [
-        1,
-        10,
-        100,
-        1_000,
-        10_000,
-        100_000,
-        1_000_000,
-        10_000_000,
-        100_000_000,
-        1_000_000_000,
-        10_000_000_000,
-        100_000_000_000,
-        1_000_000_000_000,
-        10_000_000_000_000,
-        100_000_000_000_000,
-        1_000_000_000_000_000,
-        10_000_000_000_000_000,
-        100_000_000_000_000_000,
-        1_000_000_000_000_000_000,
-        10_000_000_000_000_000_000,
-    ];
     if e >= 0 {
         return None;
     }
