@@ -6,6 +6,7 @@
 pub mod calib;
 pub mod cli;
 pub mod io;
+pub mod numeric;
 pub mod profile;
 pub mod sample;
 pub mod sim;
