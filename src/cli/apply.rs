@@ -29,6 +29,10 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::common::refuse_outputs_over_inputs(
+        &[Some(args.output.as_path())],
+        &[&args.file, &args.calibration],
+    )?;
     if let Some(w) = args.window
         && !(w.is_finite() && w > 0.0)
     {

@@ -105,6 +105,8 @@ fn normalisation(args: &Args) -> anyhow::Result<Normalize> {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let inputs: Vec<&std::path::Path> = args.files.iter().map(|f| f.as_path()).collect();
+    super::common::refuse_outputs_over_inputs(&[Some(args.output.as_path())], &inputs)?;
     let window_s = args.average.window_s()?;
     let data = crate::io::store::DataDir::resolve(args.data_dir.as_deref());
     let profile = super::common::sensor_profile(data.as_ref().ok(), &args.sensor)?;

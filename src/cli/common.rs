@@ -118,3 +118,15 @@ pub fn sensor_profile(
         None => crate::io::profiles::resolve_sensor(name_or_path)?,
     })
 }
+
+/// Refuses, before anything is read, a run whose output is one of its inputs: writing it would
+/// destroy the recording (or calibration) the run is made from.
+pub fn refuse_outputs_over_inputs(
+    outputs: &[Option<&Path>],
+    inputs: &[&Path],
+) -> anyhow::Result<()> {
+    for out in outputs.iter().flatten() {
+        crate::io::output::refuse_input_as_output(out, inputs)?;
+    }
+    Ok(())
+}

@@ -106,6 +106,14 @@ pub fn read_points(path: &Path, x: &str, y: &str, v: &str) -> anyhow::Result<Poi
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::common::refuse_outputs_over_inputs(
+        &[
+            args.out.grid_out.as_deref(),
+            args.out.png.as_deref(),
+            args.out.targets_out.as_deref(),
+        ],
+        &[&args.file],
+    )?;
     args.out.check_cell()?;
     let topt = args.out.target_options()?;
     let pts = read_points(&args.file, &args.x, &args.y, &args.value)?;

@@ -466,6 +466,18 @@ fn calibration_mismatch(
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let mut inputs: Vec<&Path> = vec![&args.file];
+    inputs.extend(args.calibration.as_deref());
+    inputs.extend(args.base.as_deref());
+    super::common::refuse_outputs_over_inputs(
+        &[
+            args.out.grid_out.as_deref(),
+            args.out.png.as_deref(),
+            args.out.targets_out.as_deref(),
+            args.points_out.as_deref(),
+        ],
+        &inputs,
+    )?;
     args.out.check_cell()?;
     let targets = args.out.target_options()?;
     if !(args.smooth.is_finite() && args.smooth >= 0.0) {

@@ -377,36 +377,14 @@ pub fn strip_markers(truth: &[TruthRow]) -> Vec<(usize, &'static str)> {
     marks
 }
 
-/// Writes through a temporary file renamed into place, so a failed run leaves no half file
-/// under the name asked for (and an earlier file survives).
+/// Writes by the output rules (`io::output`): a regular file is replaced atomically, so a failed
+/// run leaves no half file under the name asked for and an earlier file survives; a device, FIFO
+/// or symlink is written through, never replaced.
 fn write_via_temp(
     path: &Path,
     body: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> anyhow::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path
-        .file_name()
-        .with_context(|| format!("{}: not a file name", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| -> std::io::Result<()> {
-        let file = std::fs::File::create(&tmp)?;
-        let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
-        body(&mut w)?;
-        w.flush()?;
-        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e).with_context(|| format!("writing {}", path.display()));
-    }
+    crate::io::output::write_output(path, body)?;
     Ok(())
 }
 

@@ -4,6 +4,7 @@ pub mod atomic;
 pub mod clock;
 pub mod export;
 pub mod line;
+pub mod output;
 pub mod profiles;
 pub mod readers;
 pub mod session;
