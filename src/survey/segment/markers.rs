@@ -11,17 +11,47 @@ pub enum MarkerKind {
     End,
 }
 
-/// Reads a marker label: `strip_start`, `start`, `s`, `begin` open; `strip_end`, `end`, `e`,
-/// `stop` close (case and separators do not matter). Anything else is not a strip marker.
-pub fn marker_kind(label: &str) -> Option<MarkerKind> {
-    let l = label.trim().to_ascii_lowercase();
-    if l == "s" || l.contains("start") || l.contains("begin") {
-        Some(MarkerKind::Start)
-    } else if l == "e" || l.contains("end") || l.contains("stop") {
-        Some(MarkerKind::End)
-    } else {
-        None
+impl MarkerKind {
+    pub const ALL: [MarkerKind; 2] = [MarkerKind::Start, MarkerKind::End];
+
+    /// The words that name this kind in a label, lower case.
+    pub fn words(self) -> &'static [&'static str] {
+        match self {
+            MarkerKind::Start => &["start", "begin", "s"],
+            MarkerKind::End => &["end", "stop", "e"],
+        }
     }
+
+    /// The kind one word names (any case).
+    fn of_word(word: &str) -> Option<MarkerKind> {
+        MarkerKind::ALL
+            .into_iter()
+            .find(|k| k.words().iter().any(|w| w.eq_ignore_ascii_case(word)))
+    }
+}
+
+/// Words a strip marker may carry besides its kind: `strip` and a strip number.
+fn is_neutral_word(word: &str) -> bool {
+    word.eq_ignore_ascii_case("strip") || word.bytes().all(|b| b.is_ascii_digit())
+}
+
+/// Reads a marker label as words (split at anything but letters and digits, any case): one
+/// word naming a kind ([`MarkerKind::words`]: `start`, `begin`, `s` open; `end`, `stop`, `e`
+/// close), with at most `strip` and a number beside it: `strip_start`, `Strip End 3`, `stop`.
+/// Anything else is not a strip marker: a word that only contains a kind's word (`legend`,
+/// `restart`), a word outside the vocabulary (`end of fence`) or both kinds at once.
+pub fn marker_kind(label: &str) -> Option<MarkerKind> {
+    let mut kind = None;
+    let words = label
+        .split(|c: char| !c.is_alphanumeric())
+        .filter(|w| !w.is_empty() && !is_neutral_word(w));
+    for word in words {
+        let named = MarkerKind::of_word(word)?;
+        if kind.replace(named).is_some() {
+            return None;
+        }
+    }
+    kind
 }
 
 /// Strips from operator markers over `n` samples, with notes on anything odd.
@@ -166,5 +196,56 @@ mod tests {
             ]
         );
         assert_eq!(notes.len(), 2, "{notes:?}");
+    }
+
+    #[test]
+    fn a_word_that_contains_end_does_not_close_a_strip() {
+        let m = vec![
+            mark(1.0, "strip_start"),
+            mark(3.0, "legend"),
+            mark(5.0, "strip_end"),
+        ];
+        let (s, notes) = segment_by_markers(&m, 1000);
+        assert_eq!(
+            s,
+            vec![StripSpan {
+                start: 100,
+                end: 500
+            }]
+        );
+        assert_eq!(notes.len(), 1, "{notes:?}");
+        assert!(notes[0].contains("'legend'") && notes[0].contains("not a strip marker"));
+    }
+
+    #[test]
+    fn labels_are_whole_words_from_the_vocabulary() {
+        for label in [
+            "strip_start",
+            "START",
+            "Strip Start 3",
+            "begin",
+            "s",
+            " strip-start ",
+        ] {
+            assert_eq!(marker_kind(label), Some(MarkerKind::Start), "{label}");
+        }
+        for label in ["strip_end", "end", "STOP", "e", "strip 12 end", "strip.end"] {
+            assert_eq!(marker_kind(label), Some(MarkerKind::End), "{label}");
+        }
+        for label in [
+            "legend",
+            "bend",
+            "friend",
+            "restart",
+            "ends",
+            "end of fence",
+            "strip",
+            "3",
+            "",
+            "start_end",
+            "note",
+        ] {
+            assert_eq!(marker_kind(label), None, "{label}");
+        }
     }
 }
