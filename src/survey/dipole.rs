@@ -5,6 +5,7 @@
 //! declination D (from the grid's +y axis towards +x), is F̂ = (cos I sin D, cos I cos D, −sin I).
 //! The total-field anomaly a total-field sensor sees is ΔT ≈ F̂·B_dipole.
 
+use crate::numeric::{LeastSquares, LmOptions, NormalEquations, Stop, minimize};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -153,9 +154,68 @@ fn linear_solve(
     Some((coef, res))
 }
 
+/// The dipole fit's damping schedule and limits: Marquardt scaling with a small floor, so a
+/// direction the points hardly see still has a damped step.
+const OPTIONS: LmOptions = LmOptions {
+    max_iterations: 60,
+    tries_per_iteration: 10,
+    lambda_start: 1e-2,
+    lambda_min: 1e-9,
+    damping_floor: 1e-12,
+    relative_tolerance: 1e-10,
+};
+
+/// The dipole's position (x, y, depth) as a least-squares problem: at each position the moment
+/// and the offset are solved linearly (variable projection), the residual is what they leave.
+struct DipolePosition<'a> {
+    pts: &'a [(f64, f64, f64)],
+    field: FieldDirection,
+    model: MomentModel,
+    depth_limits_m: (f64, f64),
+}
+
+impl DipolePosition<'_> {
+    /// Residuals data − model at `p`, the moment and offset solved for.
+    fn residuals(&self, p: [f64; 3]) -> Option<DVector<f64>> {
+        linear_solve(self.pts, p, self.field, self.model).map(|(_, res)| res)
+    }
+}
+
+fn position(p: &[f64]) -> [f64; 3] {
+    [p[0], p[1], p[2]]
+}
+
+impl LeastSquares for DipolePosition<'_> {
+    fn cost(&self, p: &[f64]) -> Option<f64> {
+        Some(self.residuals(position(p))?.norm_squared())
+    }
+
+    /// J by forward differences of the residuals r = data − model (the sign of r and J flip
+    /// together, so Jᵀr is the solver's).
+    fn normal_equations(&self, p: &[f64]) -> Option<NormalEquations> {
+        let p = position(p);
+        let res = self.residuals(p)?;
+        let h = 1e-4 * (1.0 + p[2].abs());
+        let mut jac = DMatrix::zeros(self.pts.len(), 3);
+        for k in 0..3 {
+            let mut q = p;
+            q[k] += h;
+            jac.set_column(k, &((self.residuals(q)? - &res) / h));
+        }
+        Some(NormalEquations {
+            jtj: jac.transpose() * &jac,
+            jtr: jac.transpose() * &res,
+        })
+    }
+
+    fn project(&self, p: &mut [f64]) {
+        p[2] = p[2].clamp(self.depth_limits_m.0, self.depth_limits_m.1);
+    }
+}
+
 /// Fits a point dipole to points `(x, y, anomaly_nt)` from start position `start` (x, y, depth),
 /// by Levenberg–Marquardt on the position with the moment and offset solved linearly at each
-/// step (variable projection). Depth is kept within [`min_depth_m`, `max_depth_m`].
+/// step (variable projection). Depth is kept within `depth_limits_m` (min, max).
 pub fn fit_dipole(
     pts: &[(f64, f64, f64)],
     start: [f64; 3],
@@ -170,61 +230,19 @@ pub fn fit_dipole(
     if pts.len() < n_lin + 3 + 2 {
         return None;
     }
-    let clamp = |mut p: [f64; 3]| {
-        p[2] = p[2].clamp(depth_limits_m.0, depth_limits_m.1);
-        p
+    let problem = DipolePosition {
+        pts,
+        field: f,
+        model,
+        depth_limits_m,
     };
-    let mut p = clamp(start);
-    let (_, mut res) = linear_solve(pts, p, f, model)?;
-    let mut cost = res.norm_squared();
-    let mut lambda = 1e-2;
-    let mut iterations = 0;
-    for it in 0..60 {
-        iterations = it + 1;
-        // Numerical Jacobian of the residual with respect to (x0, y0, d).
-        let mut jac = DMatrix::zeros(pts.len(), 3);
-        for k in 0..3 {
-            let h = 1e-4 * (1.0 + p[2].abs());
-            let mut q = p;
-            q[k] += h;
-            let (_, rq) = linear_solve(pts, q, f, model)?;
-            jac.set_column(k, &((rq - &res) / h));
-        }
-        let jtj = jac.transpose() * &jac;
-        let jtr = jac.transpose() * &res;
-        let mut improved = false;
-        for _ in 0..10 {
-            let mut m = jtj.clone();
-            for d in 0..3 {
-                m[(d, d)] += lambda * (jtj[(d, d)] + 1e-12);
-            }
-            let Some(step) = m.lu().solve(&(-&jtr)) else {
-                lambda *= 10.0;
-                continue;
-            };
-            let q = clamp([p[0] + step[0], p[1] + step[1], p[2] + step[2]]);
-            if let Some((_, rq)) = linear_solve(pts, q, f, model) {
-                let c = rq.norm_squared();
-                if c < cost {
-                    let rel = (cost - c) / cost.max(1e-300);
-                    p = q;
-                    res = rq;
-                    cost = c;
-                    lambda = (lambda * 0.3).max(1e-9);
-                    improved = true;
-                    if rel < 1e-10 {
-                        return finish(pts, p, f, model, iterations);
-                    }
-                    break;
-                }
-            }
-            lambda *= 10.0;
-        }
-        if !improved {
-            break;
-        }
+    let out = minimize(&problem, &start, &OPTIONS);
+    // A Jacobian that could not be formed on the way gives no fit; a start without a linear
+    // solve gives none either (`finish` solves there again).
+    if out.stop == Stop::NotFormed && out.iterations > 0 {
+        return None;
     }
-    finish(pts, p, f, model, iterations)
+    finish(pts, position(&out.params), f, model, out.iterations)
 }
 
 fn finish(
