@@ -230,7 +230,7 @@ fn median_edge(tri: &DelaunayTriangulation<Vertex>) -> f64 {
             ((p.x - q.x).powi(2) + (p.y - q.y).powi(2)).sqrt()
         })
         .collect();
-    let m = super::process::median_in_place(&mut lens);
+    let m = crate::numeric::median_in_place(&mut lens);
     if m.is_finite() && m > 0.0 {
         m
     } else {
@@ -289,8 +289,20 @@ fn splat(grid: &mut Grid, verts: &[Vertex]) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
+
+    /// The grid of the points at `cell_m`, gaps beyond `max_edge_m`; for tests that know their
+    /// points are fine.
+    pub(crate) fn grid_of(
+        xs: &[f64],
+        ys: &[f64],
+        vs: &[f64],
+        cell_m: f64,
+        max_edge_m: Option<f64>,
+    ) -> Grid {
+        grid_points(xs, ys, vs, &GridOptions { cell_m, max_edge_m }).unwrap()
+    }
 
     #[test]
     fn a_plane_is_reproduced() {
@@ -303,16 +315,7 @@ mod tests {
                 vs.push(3.0 * x - 2.0 * y + 1.0);
             }
         }
-        let g = grid_points(
-            &xs,
-            &ys,
-            &vs,
-            &GridOptions {
-                cell_m: 0.1,
-                max_edge_m: None,
-            },
-        )
-        .unwrap();
+        let g = grid_of(&xs, &ys, &vs, 0.1, None);
         assert!(g.filled() > g.nx * g.ny * 9 / 10);
         for j in 0..g.ny {
             for i in 0..g.nx {
@@ -335,16 +338,7 @@ mod tests {
                 vs.push(1.0);
             }
         }
-        let g = grid_points(
-            &xs,
-            &ys,
-            &vs,
-            &GridOptions {
-                cell_m: 0.1,
-                max_edge_m: Some(1.0),
-            },
-        )
-        .unwrap();
+        let g = grid_of(&xs, &ys, &vs, 0.1, Some(1.0));
         assert!(g.sample(2.5, 2.0).is_nan());
         assert_eq!(g.sample(0.7, 2.0), 1.0);
     }

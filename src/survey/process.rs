@@ -2,6 +2,7 @@
 //! binning, per-strip levelling, despiking and destaggering.
 
 use crate::calib::Correction;
+use crate::numeric::robust::MAD_TO_SIGMA;
 use crate::sample::Sample;
 use serde::{Deserialize, Serialize};
 
@@ -15,38 +16,8 @@ pub fn totals_nt(vectors: &[[f64; 3]]) -> Vec<f64> {
     vectors.iter().map(|v| crate::sample::norm3(*v)).collect()
 }
 
-/// Median of `values` (NaN when empty). Reorders a copy.
-pub fn median(values: &[f64]) -> f64 {
-    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
-    median_in_place(&mut v)
-}
-
-/// Median, reordering `v` (NaN when empty).
-pub fn median_in_place(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let mid = v.len() / 2;
-    let odd = v.len() % 2 == 1;
-    let (lo, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
-    let upper = *m;
-    if odd {
-        return upper;
-    }
-    let lower = lo.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    0.5 * (lower + upper)
-}
-
-/// Robust standard deviation: 1.4826 × median absolute deviation.
-pub fn robust_sigma(values: &[f64]) -> f64 {
-    let m = median(values);
-    let mut d: Vec<f64> = values
-        .iter()
-        .filter(|x| x.is_finite())
-        .map(|x| (x - m).abs())
-        .collect();
-    1.4826 * median_in_place(&mut d)
-}
+/// The median, for the callers that take it from here (the map command, the live tracker).
+pub use crate::numeric::robust::{median, median_in_place};
 
 /// Centred moving average over `len` samples (shrinks at the ends), same length as input: the
 /// one the calibration report uses.
@@ -146,7 +117,7 @@ pub fn hampel(values: &mut [f64], d: Despike, floor_sigma: f64) -> usize {
         let m = median_in_place(&mut win);
         dev.clear();
         dev.extend(src[a..b].iter().map(|x| (x - m).abs()));
-        let s = (1.4826 * median_in_place(&mut dev)).max(floor_sigma);
+        let s = (MAD_TO_SIGMA * median_in_place(&mut dev)).max(floor_sigma);
         if (src[i] - m).abs() > d.k * s {
             values[i] = m;
             replaced += 1;
@@ -205,7 +176,7 @@ fn robust_bin(ys: &[f64], ts: &[f64], vs: &[f64], scratch: &mut Vec<f64>) -> Opt
             *v = (*v - med).abs();
         }
         let mad = median_in_place(scratch);
-        keep_dev = (4.0 * 1.4826 * mad).max(1e-9);
+        keep_dev = (4.0 * MAD_TO_SIGMA * mad).max(1e-9);
     }
     let (mut sy, mut st, mut sv, mut c) = (0.0, 0.0, 0.0, 0u32);
     for ((y, t), v) in ys.iter().zip(ts).zip(vs) {
@@ -273,18 +244,13 @@ pub fn estimate_stagger(profiles: &[Profile<'_>], max_offset_m: f64) -> Option<f
             continue;
         }
         let (up, down) = if a.goes_up { (a, b) } else { (b, a) };
-        let lo = up
+        let (lo, hi) = up
             .ys
             .iter()
             .chain(down.ys)
-            .copied()
-            .fold(f64::INFINITY, f64::min);
-        let hi = up
-            .ys
-            .iter()
-            .chain(down.ys)
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &y| {
+                (lo.min(y), hi.max(y))
+            });
         if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
             continue;
         }
@@ -341,7 +307,7 @@ mod tests {
         assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
         assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
         assert!(median(&[]).is_nan());
-        let s = robust_sigma(&[1.0, 2.0, 3.0, 4.0, 100.0]);
+        let s = crate::numeric::mad_sigma(&[1.0, 2.0, 3.0, 4.0, 100.0]);
         assert!((s - 1.4826).abs() < 1e-9);
     }
 

@@ -3,7 +3,7 @@
 
 use super::dipole::{Dipole, DipoleFit, FieldDirection, MomentModel, fit_dipole};
 use super::grid::Grid;
-use super::process::robust_sigma;
+use crate::numeric::robust::mad_sigma;
 use serde::{Deserialize, Serialize};
 
 /// How targets are picked and fitted.
@@ -224,7 +224,7 @@ pub fn find_targets(grid: &Grid, points: &[(f64, f64, f64)], o: &TargetOptions) 
     } else {
         points.iter().map(|p| p.2).collect()
     };
-    let sigma = robust_sigma(&vals);
+    let sigma = mad_sigma(&vals);
     let sigma = if sigma.is_finite() { sigma } else { 0.0 };
     let threshold = (o.k_sigma * sigma).max(o.min_amplitude_nt);
     let radius_cells = ((o.peak_radius_m / grid.cell_m).round() as usize).max(1);
@@ -339,7 +339,7 @@ pub fn model_anomaly_nt(dipoles: &[Dipole], x: f64, y: f64, f: FieldDirection) -
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::survey::grid::{GridOptions, grid_points};
+    use crate::survey::grid::tests::grid_of;
 
     #[test]
     fn two_dipoles_on_a_clean_field_are_found_and_fitted() {
@@ -360,16 +360,7 @@ mod tests {
             pts.iter().map(|p| p.1).collect(),
             pts.iter().map(|p| p.2).collect(),
         );
-        let g = grid_points(
-            &xs,
-            &ys,
-            &vs,
-            &GridOptions {
-                cell_m: 0.1,
-                max_edge_m: None,
-            },
-        )
-        .unwrap();
+        let g = grid_of(&xs, &ys, &vs, 0.1, None);
         let rep = find_targets(&g, &pts, &TargetOptions::default());
         assert_eq!(rep.targets.len(), 2, "{:#?}", rep.targets);
         for d in &truth {
