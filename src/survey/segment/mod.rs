@@ -10,9 +10,9 @@
 //! (b) Operator markers (`strip_start` / `strip_end`).
 //! (c) Both, matched strip by strip, with every disagreement reported.
 //!
-//! The files, each on one seam: [`types`] (spans, methods, the rule's parameters, the report),
-//! [`heading`] (the rule), [`turns`] (trimming a strip's ends to its turns) and [`turn_fit`]
-//! (the shape of one turn), [`markers`] (the marker vocabulary and reconciling), [`strided`]
+//! The files, each on one seam: `types` (spans, methods, the rule's parameters, the report),
+//! `heading` (the rule), `turns` (trimming a strip's ends to its turns) and `turn_fit`
+//! (the shape of one turn), `markers` (the marker vocabulary and reconciling), `strided`
 //! (levels of long recordings). This file chooses between them.
 
 mod heading;
