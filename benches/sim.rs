@@ -7,7 +7,8 @@
 use fluxmap::io::profiles::shipped;
 use fluxmap::sample::Sample;
 use fluxmap::sim::field::{Dipole, EarthField, FieldModel};
-use fluxmap::sim::{LiveConfig, LiveSim, MotionPlan, Scenario, SensorModel, WalkPlan, simulate};
+use fluxmap::sim::{LiveConfig, LiveSim, MotionPlan, Scenario, SensorModel, Walker, simulate};
+use fluxmap::survey::plan::Plan;
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -64,12 +65,12 @@ fn main() {
     );
 
     // 21 strips 1 m apart span 20 m across; each is 20 m long.
-    let plan = WalkPlan {
+    let plan = Walker::new(Plan {
         strips: 21,
         spacing_m: 1.0,
-        length_m: 20.0,
-        ..WalkPlan::default()
-    };
+        length_m: Some(20.0),
+        ..Plan::example_site()
+    });
     let mut survey = Scenario::new(sensor.clone(), MotionPlan::Survey(plan), 2);
     survey.chain.rate_hz = 3000.0;
     survey.field = FieldModel::new(

@@ -255,8 +255,11 @@ fn hour() {
         fluxmap::tui::plug::open_session(dir.path(), "mag649", &profile, "bench", "sim", None)
             .expect("session");
     let form = fluxmap::tui::ports::PlanForm {
-        strips: 36,
-        length_m: 100.0,
+        plan: fluxmap::survey::plan::Plan {
+            strips: 36,
+            length_m: Some(100.0),
+            ..fluxmap::survey::plan::Plan::example_site()
+        },
         ..fluxmap::tui::ports::PlanForm::default()
     };
     let (mut h, mut sim, t0) = walking_app(form, rec);

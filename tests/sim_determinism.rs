@@ -3,9 +3,10 @@
 use fluxmap::Sample;
 use fluxmap::io::profiles::shipped;
 use fluxmap::sim::{
-    Activity, LiveConfig, LiveSim, MotionPlan, OrientationState, Scenario, SensorModel, WalkPlan,
+    Activity, LiveConfig, LiveSim, MotionPlan, OrientationState, Scenario, SensorModel, Walker,
     simulate,
 };
+use fluxmap::survey::plan::Plan;
 
 fn spin(seed: u64) -> Vec<Sample> {
     let profile = shipped("mag648").unwrap();
@@ -35,11 +36,11 @@ fn the_same_seed_gives_the_same_samples_and_another_does_not() {
 /// with the activities asked for at the same times.
 fn live_run(step_s: f64) -> (Vec<Sample>, Vec<OperatorStateSnapshot>) {
     let profile = shipped("mag649").unwrap();
-    let plan = WalkPlan {
+    let plan = Walker::new(Plan {
         strips: 2,
-        length_m: 4.0,
-        ..WalkPlan::default()
-    };
+        length_m: Some(4.0),
+        ..Plan::example_site()
+    });
     let mut live = LiveSim::new(
         &profile,
         LiveConfig {
@@ -112,11 +113,11 @@ fn live_stream_does_not_depend_on_chunking() {
 #[test]
 fn live_operator_spins_walks_and_rests_when_done() {
     let profile = shipped("mag649").unwrap();
-    let plan = WalkPlan {
+    let plan = Walker::new(Plan {
         strips: 2,
-        length_m: 3.0,
-        ..WalkPlan::default()
-    };
+        length_m: Some(3.0),
+        ..Plan::example_site()
+    });
     let mut live = LiveSim::new(
         &profile,
         LiveConfig {

@@ -3,9 +3,10 @@
 
 use fluxmap::io::profiles::shipped;
 use fluxmap::sim::field::{Dipole, EarthField, FieldModel};
-use fluxmap::sim::{MotionPlan, OrientationState, Scenario, SensorModel, WalkPlan, simulate};
+use fluxmap::sim::{MotionPlan, OrientationState, Scenario, SensorModel, Walker, simulate};
+use fluxmap::survey::plan::Plan;
 
-fn survey(targets: Vec<Dipole>, plan: WalkPlan, seed: u64) -> (Scenario, fluxmap::sim::SimOutput) {
+fn survey(targets: Vec<Dipole>, plan: Walker, seed: u64) -> (Scenario, fluxmap::sim::SimOutput) {
     let profile = shipped("mag649").unwrap();
     let sensor = SensorModel::from_profile(&profile, seed);
     let mut s = Scenario::new(sensor, MotionPlan::Survey(plan), seed);
@@ -20,12 +21,12 @@ fn survey(targets: Vec<Dipole>, plan: WalkPlan, seed: u64) -> (Scenario, fluxmap
 #[test]
 fn measured_anomaly_peak_matches_the_analytic_dipole_within_2_percent() {
     let target = Dipole::new(1.0, 10.0, 0.7, 1.5).unwrap();
-    let plan = WalkPlan {
+    let plan = Walker::new(Plan {
         strips: 3,
         spacing_m: 1.0,
-        length_m: 20.0,
-        ..WalkPlan::default()
-    };
+        length_m: Some(20.0),
+        ..Plan::example_site()
+    });
     let (s, out) = survey(vec![target], plan, 7);
     let correction = s.sensor.true_correction();
     let earth_nt = s.field.earth().total_nt();
@@ -57,12 +58,12 @@ fn measured_anomaly_peak_matches_the_analytic_dipole_within_2_percent() {
 
 #[test]
 fn walk_follows_the_plan_and_the_strongest_axis_flips_between_scan_and_idle() {
-    let plan = WalkPlan {
+    let plan = Walker::new(Plan {
         strips: 4,
         spacing_m: 0.5,
-        length_m: 6.0,
-        ..WalkPlan::default()
-    };
+        length_m: Some(6.0),
+        ..Plan::example_site()
+    });
     let (_, out) = survey(Vec::new(), plan.clone(), 8);
     let mut strips = Vec::new();
     let (mut scan_y, mut idle_y) = (Vec::new(), Vec::new());
@@ -72,8 +73,8 @@ fn walk_follows_the_plan_and_the_strongest_axis_flips_between_scan_and_idle() {
                 if strips.last() != Some(&row.strip) {
                     strips.push(row.strip);
                 }
-                assert!((row.x_m - plan.strip_x_m(row.strip)).abs() < 1e-9);
-                assert!(row.y_m >= -1e-9 && row.y_m <= plan.length_m + 1e-9);
+                assert!((row.x_m - plan.plan.strip_x_m(row.strip as usize - 1)).abs() < 1e-9);
+                assert!(row.y_m >= -1e-9 && row.y_m <= plan.strip_length_m() + 1e-9);
                 scan_y.push(sample.raw[1]);
             }
             OrientationState::Idle => {
@@ -92,7 +93,7 @@ fn walk_follows_the_plan_and_the_strongest_axis_flips_between_scan_and_idle() {
     // Zig-zag: the first strip runs north, the second south.
     let first = out.truth.iter().find(|r| r.strip == 2).unwrap();
     assert!(
-        (first.y_m - plan.length_m).abs() < 0.05,
+        (first.y_m - plan.strip_length_m()).abs() < 0.05,
         "strip 2 starts at the top: {}",
         first.y_m
     );
@@ -100,19 +101,22 @@ fn walk_follows_the_plan_and_the_strongest_axis_flips_between_scan_and_idle() {
 
 #[test]
 fn pace_varies_within_the_jitter() {
-    let plan = WalkPlan {
-        strips: 6,
-        length_m: 10.0,
+    let plan = Walker {
+        plan: Plan {
+            strips: 6,
+            length_m: Some(10.0),
+            ..Plan::example_site()
+        },
         pace_jitter: 0.05,
-        ..WalkPlan::default()
+        ..Walker::default()
     };
     let (_, out) = survey(Vec::new(), plan.clone(), 9);
-    for m in 1..=plan.strips {
+    for m in 1..=plan.plan.strips as u32 {
         let rows: Vec<_> = out.truth.iter().filter(|r| r.strip == m).collect();
         let duration = rows.last().unwrap().t - rows.first().unwrap().t;
-        let pace = plan.length_m / duration;
+        let pace = plan.strip_length_m() / duration;
         assert!(
-            (pace / plan.speed_m_s - 1.0).abs() <= 0.051,
+            (pace / plan.plan.speed_m_s - 1.0).abs() <= 0.051,
             "strip {m}: {pace} m/s"
         );
     }
@@ -121,11 +125,11 @@ fn pace_varies_within_the_jitter() {
 #[test]
 fn the_economical_analog_rate_gives_the_same_survey_as_50_khz() {
     let profile = shipped("mag649").unwrap();
-    let plan = WalkPlan {
+    let plan = Walker::new(Plan {
         strips: 2,
-        length_m: 6.0,
-        ..WalkPlan::default()
-    };
+        length_m: Some(6.0),
+        ..Plan::example_site()
+    });
     let run = |analog_hz: f64| {
         let sensor = SensorModel::from_profile(&profile, 12);
         let mut s = Scenario::new(sensor, MotionPlan::Survey(plan.clone()), 12);

@@ -5,18 +5,18 @@
 use fluxmap::calib::{CalibOptions, calibrate};
 use fluxmap::io::profiles::resolve_sensor;
 use fluxmap::sim::field::{Dipole, EarthField, FieldModel};
-use fluxmap::sim::motion::{OrientationState, Pattern, WalkPlan};
+use fluxmap::sim::motion::{OrientationState, Walker};
 use fluxmap::sim::run::{MotionPlan, Scenario, SimOutput, simulate};
 use fluxmap::sim::sensor::SensorModel;
 use fluxmap::survey::dipole::FieldDirection;
 use fluxmap::survey::pipeline::{MapOptions, map_survey};
-use fluxmap::survey::plan::{Plan, StartCorner};
+use fluxmap::survey::plan::{Pattern, Plan};
 use fluxmap::survey::targets::TargetOptions;
 
 const RATE_HZ: f64 = 250.0;
 
 struct Run {
-    walk: WalkPlan,
+    walk: Walker,
     dipoles: Vec<Dipole>,
     out: SimOutput,
     correction: fluxmap::calib::Correction,
@@ -66,16 +66,8 @@ fn options(r: &Run) -> MapOptions {
     let e = EarthField::default();
     MapOptions {
         plan: Plan {
-            strips: r.walk.strips as usize,
-            spacing_m: r.walk.spacing_m,
-            length_m: Some(r.walk.length_m),
-            speed_mps: r.walk.speed_m_s,
             rate_hz: RATE_HZ,
-            pattern: match r.walk.pattern {
-                Pattern::ZigZag => fluxmap::survey::plan::Pattern::ZigZag,
-                Pattern::Parallel => fluxmap::survey::plan::Pattern::Parallel,
-            },
-            start: StartCorner::BottomLeft,
+            ..r.walk.plan.clone()
         },
         targets: TargetOptions {
             field: FieldDirection {
@@ -109,12 +101,12 @@ fn simulated_survey_segments_and_maps_within_the_acceptance() {
             "sim seed {seed} {pattern:?}: segmentation {:.3} %, {} strips of {}",
             100.0 * share,
             map.segmentation.found(),
-            r.walk.strips
+            r.walk.plan.strips
         );
         assert!(share >= 0.995, "seed {seed}: {share}");
         assert_eq!(
             map.segmentation.found(),
-            r.walk.strips as usize,
+            r.walk.plan.strips,
             "{:?}",
             map.warnings
         );
@@ -197,7 +189,7 @@ fn live_tracker_follows_a_parallel_walk_given_a_scan_reference() {
         tr.push(batch);
     }
     tr.finish();
-    assert_eq!(tr.strips().len(), r.walk.strips as usize);
+    assert_eq!(tr.strips().len(), r.walk.plan.strips);
     let mid = |sp: fluxmap::survey::segment::StripSpan| (sp.start + sp.end) / 2;
     assert!(
         tr.strips()

@@ -121,8 +121,8 @@ fn setup_with_a_calibration_from_the_command_line() {
     key(&mut app, KeyCode::Right, 0.3);
     key(&mut app, KeyCode::Down, 0.4);
     key(&mut app, KeyCode::Right, 0.5);
-    assert_eq!(app.setup.strips, 12);
-    assert!((app.setup.spacing_m - 1.25).abs() < 1e-12);
+    assert_eq!(app.setup.plan.strips, 12);
+    assert!((app.setup.plan.spacing_m - 1.25).abs() < 1e-12);
     insta::assert_snapshot!("setup_80x24", draw(&app, 80, 24));
     insta::assert_snapshot!("setup_120x40", draw(&app, 120, 40));
 }

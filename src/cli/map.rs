@@ -1,6 +1,8 @@
 //! `fluxmap map`: a walked survey to an anomaly grid, an image and a target list.
 
-use super::common::{InputArgs, read_calibration, read_reporting};
+use super::common::{
+    DEFAULT_DECLINATION_DEG, DEFAULT_INCLINATION_DEG, InputArgs, read_calibration, read_reporting,
+};
 use crate::calib::Correction;
 use crate::io::export::{
     GridFormat, PngOptions, grid_text, map_png, points_csv, targets_csv, write_file,
@@ -27,22 +29,6 @@ pub enum SegmentArg {
     Markers,
     /// Both, with disagreements reported.
     Both,
-}
-
-#[derive(Debug, Clone, Copy, Default, clap::ValueEnum)]
-pub enum PatternArg {
-    #[default]
-    ZigZag,
-    Parallel,
-}
-
-#[derive(Debug, Clone, Copy, Default, clap::ValueEnum)]
-pub enum StartArg {
-    #[default]
-    BottomLeft,
-    BottomRight,
-    TopLeft,
-    TopRight,
 }
 
 /// Outputs shared by `map` and `grid`.
@@ -81,7 +67,7 @@ pub struct OutputArgs {
     /// Earth-field inclination for the dipole fit, degrees (positive down).
     #[arg(
         long,
-        default_value_t = 65.0,
+        default_value_t = DEFAULT_INCLINATION_DEG,
         value_name = "DEG",
         allow_hyphen_values = true
     )]
@@ -89,7 +75,7 @@ pub struct OutputArgs {
     /// Earth-field declination from the strip direction (+y) towards +x, degrees.
     #[arg(
         long,
-        default_value_t = 0.0,
+        default_value_t = DEFAULT_DECLINATION_DEG,
         value_name = "DEG",
         allow_hyphen_values = true
     )]
@@ -180,10 +166,12 @@ pub struct Args {
     /// Sample rate, Hz (default: from the recording's times).
     #[arg(long = "rate", value_name = "HZ")]
     pub rate_hz: Option<f64>,
-    #[arg(long, value_enum, default_value_t = PatternArg::ZigZag)]
-    pub pattern: PatternArg,
-    #[arg(long, value_enum, default_value_t = StartArg::BottomLeft)]
-    pub start: StartArg,
+    /// zigzag (the study's) or parallel strips.
+    #[arg(long, value_enum, default_value_t = Pattern::ZigZag)]
+    pub pattern: Pattern,
+    /// The corner the first strip starts from.
+    #[arg(long, value_enum, default_value_t = StartCorner::BottomLeft)]
+    pub start: StartCorner,
     /// How strips are found.
     #[arg(long, value_enum, default_value_t = SegmentArg::Heading)]
     pub segment: SegmentArg,
@@ -429,18 +417,10 @@ fn plan_from(args: &Args, rate_hz: f64) -> Plan {
         strips: args.strips,
         spacing_m: args.spacing,
         length_m: args.length,
-        speed_mps: args.speed,
+        speed_m_s: args.speed,
         rate_hz,
-        pattern: match args.pattern {
-            PatternArg::ZigZag => Pattern::ZigZag,
-            PatternArg::Parallel => Pattern::Parallel,
-        },
-        start: match args.start {
-            StartArg::BottomLeft => StartCorner::BottomLeft,
-            StartArg::BottomRight => StartCorner::BottomRight,
-            StartArg::TopLeft => StartCorner::TopLeft,
-            StartArg::TopRight => StartCorner::TopRight,
-        },
+        pattern: args.pattern,
+        start: args.start,
     }
 }
 

@@ -1,14 +1,15 @@
 //! `fluxmap simulate spin|static|survey`: the physical simulator, writing `t,x,y,z` in nT and,
 //! on request, the ground truth of every sample.
 
+use super::common::{DEFAULT_DECLINATION_DEG, DEFAULT_INCLINATION_DEG};
 use crate::io::profiles::resolve_sensor;
 use crate::sim::SimError;
+use crate::sim::engine::TruthRow;
 use crate::sim::field::{Dipole, EarthField, FieldModel};
-use crate::sim::motion::{Pattern, WalkPlan};
-use crate::sim::run::{
-    DEFAULT_SPIN_RATE_DEG_S, MotionPlan, Scenario, SimOutput, TruthRow, simulate,
-};
+use crate::sim::motion::Walker;
+use crate::sim::run::{DEFAULT_SPIN_RATE_DEG_S, MotionPlan, Scenario, SimOutput, simulate};
 use crate::sim::sensor::{SensorErrors, SensorModel, economical_analog_rate_hz};
+use crate::survey::plan::{MAX_STRIPS, Pattern, Plan};
 use anyhow::{Context, bail};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -23,13 +24,6 @@ pub enum Mode {
     Static,
     /// A walked survey: strips in the scan orientation, idle between them.
     Survey,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
-pub enum PatternArg {
-    #[default]
-    Zigzag,
-    Parallel,
 }
 
 #[derive(Debug, Default, clap::Args)]
@@ -94,7 +88,7 @@ pub struct Args {
           value_parser = parse_target)]
     pub targets: Vec<Dipole>,
     /// Survey: number of strips (default 10).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=MAX_STRIPS as i64))]
     pub strips: Option<u32>,
     /// Survey: distance between strips, m (default 1).
     #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = positive_f64)]
@@ -107,7 +101,7 @@ pub struct Args {
     pub speed: Option<f64>,
     /// Survey: zigzag (the study's) or parallel strips.
     #[arg(long, value_enum)]
-    pub pattern: Option<PatternArg>,
+    pub pattern: Option<Pattern>,
     /// Survey: pace variation, fraction (default 0.05 = ±5 %).
     #[arg(long, value_name = "F")]
     pub pace_jitter: Option<f64>,
@@ -138,7 +132,7 @@ pub struct Args {
     /// Earth field total intensity, nT (default 45,000).
     #[arg(long, value_name = "NT", allow_hyphen_values = true, value_parser = positive_f64)]
     pub field: Option<f64>,
-    /// Inclination, degrees (positive down; default 60).
+    /// Inclination, degrees (positive down; default 60, as `map` takes it).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub inclination: Option<f64>,
     /// Declination, degrees east (default 0).
@@ -328,15 +322,16 @@ fn motion_of(args: &Args) -> anyhow::Result<MotionPlan> {
             holds: args.holds,
         },
         Mode::Survey => {
-            let d = WalkPlan::default();
-            MotionPlan::Survey(WalkPlan {
-                strips: args.strips.unwrap_or(d.strips),
-                spacing_m: args.spacing.unwrap_or(d.spacing_m),
-                length_m: args.length.unwrap_or(d.length_m),
-                speed_m_s: args.speed.unwrap_or(d.speed_m_s),
-                pattern: match args.pattern.unwrap_or_default() {
-                    PatternArg::Zigzag => Pattern::ZigZag,
-                    PatternArg::Parallel => Pattern::Parallel,
+            let d = Walker::default();
+            let p = &d.plan;
+            MotionPlan::Survey(Walker {
+                plan: Plan {
+                    strips: args.strips.map_or(p.strips, |n| n as usize),
+                    spacing_m: args.spacing.unwrap_or(p.spacing_m),
+                    length_m: args.length.or(p.length_m),
+                    speed_m_s: args.speed.unwrap_or(p.speed_m_s),
+                    pattern: args.pattern.unwrap_or(p.pattern),
+                    ..p.clone()
                 },
                 pace_jitter: args.pace_jitter.unwrap_or(d.pace_jitter),
                 wobble_deg: args.wobble.unwrap_or(d.wobble_deg),
@@ -355,8 +350,8 @@ fn earth_of(args: &Args) -> anyhow::Result<EarthField> {
     }
     EarthField::try_from_elements(
         args.field.unwrap_or(crate::sim::field::DEFAULT_FIELD_NT),
-        args.inclination.unwrap_or(60.0),
-        args.declination.unwrap_or(0.0),
+        args.inclination.unwrap_or(DEFAULT_INCLINATION_DEG),
+        args.declination.unwrap_or(DEFAULT_DECLINATION_DEG),
     )
     .map_err(with_flag)
 }

@@ -8,10 +8,24 @@
 
 use super::field::FieldModel;
 use super::motion::{Motion, OrientationState, Pose};
-use super::run::TruthRow;
 use super::sensor::{AnalogFront, ChainConfig, Converter, SensorModel};
 use crate::sample::Sample;
 use nalgebra::Vector3;
+
+/// The ground truth of one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TruthRow {
+    pub t: f64,
+    pub x_m: f64,
+    pub y_m: f64,
+    pub state: OrientationState,
+    /// 1-based strip number, 0 when not on a strip.
+    pub strip: u32,
+    /// |B_earth + B_dipoles| − |B_earth| at the sensor, nT.
+    pub anomaly_nt: f64,
+    /// |B| at the sensor, drift included, nT.
+    pub total_nt: f64,
+}
 
 /// What the simulator knows at one analog tick.
 #[derive(Clone, Copy, Debug, PartialEq)]

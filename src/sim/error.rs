@@ -1,5 +1,7 @@
 //! Why a simulation could not be set up. Each error names the configuration field at fault.
 
+use crate::survey::plan::PlanError;
+
 /// A simulation configuration that fails its checks.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
@@ -9,6 +11,15 @@ pub enum SimError {
     /// The World Magnetic Model refused the place or date.
     #[error("World Magnetic Model: {0}")]
     Wmm(String),
+}
+
+/// A walk plan's error keeps the field it names, so the CLI can point at the flag.
+impl From<PlanError> for SimError {
+    fn from(e: PlanError) -> Self {
+        match e {
+            PlanError::Invalid { field, reason } => SimError::Invalid { field, reason },
+        }
+    }
 }
 
 impl SimError {

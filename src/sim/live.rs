@@ -23,7 +23,7 @@
 use super::engine::Simulator;
 use super::error::SimError;
 use super::field::{Dipole, EarthField, FieldModel};
-use super::motion::{Motion, OrientationState, WalkPlan};
+use super::motion::{Motion, OrientationState, Walker};
 use super::run::DEFAULT_SPIN_RATE_DEG_S;
 use super::sensor::{
     ChainConfig, STREAM_MOTION, SensorModel, economical_analog_rate_hz, stream_rng,
@@ -41,7 +41,7 @@ pub struct LiveConfig {
     pub targets: Vec<Dipole>,
     pub drift_nt_per_h: f64,
     /// The survey the operator walks when asked to walk without a plan of the caller's.
-    pub plan: WalkPlan,
+    pub plan: Walker,
     pub spin_rate_deg_s: f64,
     /// The sensor was just switched on: its offset still drifts over the warm-up time.
     pub cold_start: bool,
@@ -75,7 +75,7 @@ impl Default for LiveConfig {
                 },
             ],
             drift_nt_per_h: 5.0,
-            plan: WalkPlan::default(),
+            plan: Walker::default(),
             spin_rate_deg_s: DEFAULT_SPIN_RATE_DEG_S,
             cold_start: true,
         }
@@ -90,7 +90,7 @@ pub enum Activity {
     /// The calibration hand spin.
     Spin,
     /// Walk this survey plan.
-    Walk(WalkPlan),
+    Walk(Walker),
 }
 
 /// What the simulated person is doing, for the screens to show (and to debug by).
@@ -117,7 +117,7 @@ pub struct LiveSim {
     sensor: SensorModel,
     activity: Activity,
     spin_rate_deg_s: f64,
-    default_plan: WalkPlan,
+    default_plan: Walker,
     walk_end_s: Option<f64>,
     walk_finished: bool,
 }
@@ -131,7 +131,7 @@ impl LiveSim {
             // own rate and the default plan, keeping the field and targets.
             let safe = LiveConfig {
                 rate_hz: None,
-                plan: WalkPlan::default(),
+                plan: Walker::default(),
                 ..config
             };
             Self::try_new(profile, safe).expect("a validated profile at its own rate simulates")
@@ -153,7 +153,7 @@ impl LiveSim {
         chain.validate()?;
         let field = FieldModel::new(config.field, config.drift_nt_per_h, config.targets.clone());
         let plan = &config.plan;
-        let start = [plan.strip_x_m(1), plan.strip_y_m(1).0, plan.sensor_height_m];
+        let start = plan.strip_ends_m(0).0;
         let motion = Motion::resting(
             chain.analog_rate_hz,
             plan.idle_orientation(),
@@ -184,7 +184,7 @@ impl LiveSim {
     }
 
     /// The plan walked by `Activity::Walk` when the caller has none of its own.
-    pub fn default_plan(&self) -> &WalkPlan {
+    pub fn default_plan(&self) -> &Walker {
         &self.default_plan
     }
 

@@ -21,10 +21,10 @@ pub mod sensor;
 pub mod spectrum;
 pub mod study;
 
-pub use engine::Simulator;
+pub use engine::{Simulator, TruthRow};
 pub use error::SimError;
 pub use field::{Dipole, EarthField, FieldModel};
 pub use live::{Activity, LiveConfig, LiveSim, OperatorState};
-pub use motion::{OrientationState, Pattern, WalkPlan};
-pub use run::{MotionPlan, Scenario, SimOutput, TruthRow, simulate};
+pub use motion::{OrientationState, Walker};
+pub use run::{MotionPlan, Scenario, SimOutput, simulate};
 pub use sensor::{ChainConfig, SensorErrors, SensorModel};

@@ -1,9 +1,9 @@
 //! Batch simulation: a scenario in, samples and their ground truth out.
 
-use super::engine::Simulator;
+use super::engine::{Simulator, TruthRow};
 use super::error::{SimError, check_positive};
 use super::field::FieldModel;
-use super::motion::{Motion, OrientationState, WalkPlan};
+use super::motion::{Motion, Walker};
 use super::sensor::{
     ChainConfig, STREAM_MOTION, SensorModel, economical_analog_rate_hz, stream_rng,
 };
@@ -23,7 +23,7 @@ pub enum MotionPlan {
     /// `holds` random orientations, each held for `duration_s / holds`.
     Static { duration_s: f64, holds: u32 },
     /// The walked survey; its duration follows from the plan.
-    Survey(WalkPlan),
+    Survey(Walker),
 }
 
 /// Everything a batch run needs.
@@ -37,21 +37,6 @@ pub struct Scenario {
     pub seed: u64,
     /// Compute the truth rows (position, state, true anomaly) too.
     pub record_truth: bool,
-}
-
-/// The ground truth of one sample.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TruthRow {
-    pub t: f64,
-    pub x_m: f64,
-    pub y_m: f64,
-    pub state: OrientationState,
-    /// 1-based strip number, 0 when not on a strip.
-    pub strip: u32,
-    /// |B_earth + B_dipoles| − |B_earth| at the sensor, nT.
-    pub anomaly_nt: f64,
-    /// |B| at the sensor, drift included, nT.
-    pub total_nt: f64,
 }
 
 /// The samples of a run and (when asked for) their truth, row for row.

@@ -185,7 +185,7 @@ pub fn process_strip(
     // Bin along the walking direction so bins follow the walk order.
     let along: Vec<f64> = times[..n]
         .iter()
-        .map(|&t| (t - t0) * plan.speed_mps)
+        .map(|&t| (t - t0) * plan.speed_m_s)
         .collect();
     let mut bins = bin_along_track(&along, &times[..n], values, bin_m);
     for b in &mut bins {
@@ -197,7 +197,7 @@ pub fn process_strip(
             t_start: t0,
             t_end: t1,
             geometry,
-            walked_m: (t1 - t0) * plan.speed_mps,
+            walked_m: (t1 - t0) * plan.speed_m_s,
             level_nt: 0.0,
             spikes: 0,
             bins: bins.len(),

@@ -1,16 +1,26 @@
 //! The survey plan: how many strips, how far apart, how long, how fast, in which pattern.
 //!
-//! A plan is checked once, at the edge ([`Plan::validate`]), with an error that names the field;
-//! the rest of `survey` then trusts it.
+//! One plan for the walk's geometry, used by the survey pipeline, the simulator (which wraps it
+//! with the operator's imperfections in `sim::motion::Walker`), the TUI's setup form and the CLI.
+//! Strips are numbered from 0 in walk order. A plan is checked once, at the edge
+//! ([`Plan::validate`]), with an error that names the field; the rest then trusts it.
 
 use serde::{Deserialize, Serialize};
 
-/// How consecutive strips are walked.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+/// Most strips a plan may have (a walk of more is a typing error, not a survey).
+pub const MAX_STRIPS: usize = 10_000;
+
+/// Fastest pace taken for a walk, m/s.
+pub const MAX_WALKING_SPEED_M_S: f64 = 20.0;
+
+/// How consecutive strips are walked. On the command line: `zigzag` (or `zig-zag`), `parallel`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Pattern {
     /// Up the first strip, down the second, up the third… (the study's procedure).
     #[default]
+    #[serde(alias = "zigzag")]
+    #[value(name = "zigzag", alias = "zig-zag")]
     ZigZag,
     /// Every strip walked in the same direction (walk back between strips).
     Parallel,
@@ -18,7 +28,7 @@ pub enum Pattern {
 
 /// Which corner of the area the first strip starts from. x grows across strips and y along
 /// them; the grid always has its origin at the south-west (bottom-left) corner.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum StartCorner {
     /// First strip at x = 0, walked towards +y.
@@ -42,8 +52,9 @@ pub struct Plan {
     /// Length of every strip, m; `None` when it was not measured (positions then come from pace).
     pub length_m: Option<f64>,
     /// Walking pace, m/s.
-    pub speed_mps: f64,
-    /// Sample rate, Hz.
+    #[serde(alias = "speed_mps")]
+    pub speed_m_s: f64,
+    /// Sample rate of the recording, Hz (the simulator keeps its sensor's own and ignores this).
     pub rate_hz: f64,
     pub pattern: Pattern,
     pub start: StartCorner,
@@ -55,7 +66,7 @@ impl Default for Plan {
             strips: 10,
             spacing_m: 0.5,
             length_m: None,
-            speed_mps: 1.0,
+            speed_m_s: 1.0,
             rate_hz: 250.0,
             pattern: Pattern::ZigZag,
             start: StartCorner::BottomLeft,
@@ -89,26 +100,35 @@ fn positive_finite(field: &'static str, v: f64) -> Result<(), PlanError> {
 }
 
 impl Plan {
+    /// The simulator's site and the setup form's starting point: ten 20 m strips 1 m apart,
+    /// walked at 1 m/s.
+    pub fn example_site() -> Plan {
+        Plan {
+            strips: 10,
+            spacing_m: 1.0,
+            length_m: Some(20.0),
+            speed_m_s: 1.0,
+            ..Plan::default()
+        }
+    }
+
     /// Checks every field; the error names the first one that is wrong.
     pub fn validate(&self) -> Result<(), PlanError> {
-        if self.strips == 0 {
-            return Err(invalid("strips", "must be at least 1"));
-        }
-        if self.strips > 100_000 {
+        if !(1..=MAX_STRIPS).contains(&self.strips) {
             return Err(invalid(
                 "strips",
-                format!("{} is not a plausible count", self.strips),
+                format!("must be 1 to {MAX_STRIPS}, got {}", self.strips),
             ));
         }
         positive_finite("spacing_m", self.spacing_m)?;
         if let Some(l) = self.length_m {
             positive_finite("length_m", l)?;
         }
-        positive_finite("speed_mps", self.speed_mps)?;
-        if self.speed_mps > 20.0 {
+        positive_finite("speed_m_s", self.speed_m_s)?;
+        if self.speed_m_s > MAX_WALKING_SPEED_M_S {
             return Err(invalid(
-                "speed_mps",
-                format!("{} m/s is not a walking pace", self.speed_mps),
+                "speed_m_s",
+                format!("{} m/s is not a walking pace", self.speed_m_s),
             ));
         }
         positive_finite("rate_hz", self.rate_hz)?;
@@ -117,12 +137,12 @@ impl Plan {
 
     /// Samples per metre along a strip.
     pub fn samples_per_m(&self) -> f64 {
-        self.rate_hz / self.speed_mps
+        self.rate_hz / self.speed_m_s
     }
 
     /// Along-track distance between two samples, m.
     pub fn sample_interval_m(&self) -> f64 {
-        self.speed_mps / self.rate_hz
+        self.speed_m_s / self.rate_hz
     }
 
     /// Width of the surveyed area across the strips, m.
@@ -133,7 +153,7 @@ impl Plan {
     /// Time spent walking strips, s (`None` without a length).
     pub fn walking_time_s(&self) -> Option<f64> {
         self.length_m
-            .map(|l| l * self.strips as f64 / self.speed_mps)
+            .map(|l| l * self.strips as f64 / self.speed_m_s)
     }
 
     /// Expected duration including the turns and moves between strips, s (`None` without a
@@ -144,9 +164,9 @@ impl Plan {
         let gaps = self.strips.saturating_sub(1) as f64;
         let back = match self.pattern {
             Pattern::ZigZag => 0.0,
-            Pattern::Parallel => self.length_m.unwrap_or(0.0) / self.speed_mps,
+            Pattern::Parallel => self.length_m.unwrap_or(0.0) / self.speed_m_s,
         };
-        Some(walk + gaps * (2.0 * turn_s + self.spacing_m / self.speed_mps + back))
+        Some(walk + gaps * (2.0 * turn_s + self.spacing_m / self.speed_m_s + back))
     }
 
     /// Expected number of samples over the whole walk (`None` without a length).
@@ -217,12 +237,67 @@ mod tests {
     }
 
     #[test]
+    fn the_strip_limit_is_the_one_constant() {
+        let at = |strips| Plan {
+            strips,
+            ..Plan::default()
+        };
+        assert!(at(MAX_STRIPS).validate().is_ok());
+        let e = at(MAX_STRIPS + 1).validate().unwrap_err().to_string();
+        assert!(e.contains("strips") && e.contains("10000"), "{e}");
+        let e = Plan {
+            speed_m_s: 25.0,
+            ..Plan::default()
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("speed_m_s"), "{e}");
+    }
+
+    #[test]
+    fn example_site_is_valid_and_ten_by_twenty() {
+        let p = Plan::example_site();
+        p.validate().unwrap();
+        assert_eq!((p.strips, p.length_m, p.spacing_m), (10, Some(20.0), 1.0));
+        assert_eq!(p.width_m(), 9.0);
+    }
+
+    #[test]
+    fn pattern_spellings_on_the_command_line() {
+        use clap::ValueEnum;
+        for (s, p) in [
+            ("zigzag", Pattern::ZigZag),
+            ("zig-zag", Pattern::ZigZag),
+            ("parallel", Pattern::Parallel),
+        ] {
+            assert_eq!(Pattern::from_str(s, false), Ok(p), "{s}");
+        }
+        let name = Pattern::ZigZag.to_possible_value().unwrap();
+        assert_eq!(name.get_name(), "zigzag");
+        assert_eq!(
+            StartCorner::from_str("top-right", false),
+            Ok(StartCorner::TopRight)
+        );
+    }
+
+    #[test]
+    fn an_old_plan_table_with_speed_mps_still_reads() {
+        let text = "strips = 4\nspacing_m = 0.5\nspeed_mps = 0.8\nrate_hz = 100.0\n\
+                    pattern = \"zig-zag\"\nstart = \"bottom-left\"\n";
+        let p: Plan = toml::from_str(text).unwrap();
+        assert_eq!((p.strips, p.speed_m_s, p.length_m), (4, 0.8, None));
+        let back: Plan = toml::from_str(&toml::to_string(&p).unwrap()).unwrap();
+        assert_eq!(back, p);
+    }
+
+    #[test]
     fn derived_figures() {
         let p = Plan {
             strips: 4,
             spacing_m: 0.5,
             length_m: Some(20.0),
-            speed_mps: 1.0,
+            speed_m_s: 1.0,
             rate_hz: 100.0,
             ..Plan::default()
         };

@@ -63,7 +63,7 @@ pub fn strip_geometry(
     prev_end_y: Option<f64>,
 ) -> StripGeometry {
     let goes_up = plan.strip_goes_up(index);
-    let walked = ((t1 - t0).max(0.0)) * plan.speed_mps;
+    let walked = ((t1 - t0).max(0.0)) * plan.speed_m_s;
     let stretch_wanted = match mode {
         PositionMode::Pace => false,
         PositionMode::Stretch | PositionMode::Auto => plan.length_m.is_some(),
@@ -104,7 +104,7 @@ mod tests {
             strips: 4,
             spacing_m: 0.5,
             length_m: length,
-            speed_mps: 1.0,
+            speed_m_s: 1.0,
             rate_hz: 10.0,
             ..Plan::default()
         }

@@ -6,7 +6,7 @@
 use super::event::{Event, SourceStatus};
 use super::keys::{self, Action};
 use super::ports::{
-    NoRecorder, OperatorTask, Pattern, PlanForm, Progress, Recorder, Segmentation, StripChange,
+    NoRecorder, OperatorTask, PlanForm, Progress, Recorder, Segmentation, StripChange,
     SurveyFactory, SurveyLive,
 };
 use super::stats::{RateMeter, Trace};
@@ -16,6 +16,7 @@ use crate::calib::{
 };
 use crate::profile::SensorProfile;
 use crate::sample::Sample;
+use crate::survey::plan::Pattern;
 use std::path::PathBuf;
 
 /// The workflow's screens, in order.
@@ -358,7 +359,7 @@ impl App {
     pub fn operator_task(&self) -> OperatorTask {
         match self.step {
             Step::Spin => OperatorTask::Spin,
-            Step::Walk if self.walk.survey.is_some() => OperatorTask::Walk(self.setup.clone()),
+            Step::Walk if self.walk.survey.is_some() => OperatorTask::Walk(self.setup.plan.clone()),
             _ => OperatorTask::Rest,
         }
     }
@@ -376,7 +377,7 @@ impl App {
         let Some(rate) = self.rate_hz() else {
             return (None, None);
         };
-        let plan = super::plug::survey_plan(&self.setup, rate);
+        let plan = self.setup.survey_plan(rate);
         (Some(plan.samples_per_m()), plan.expected_duration_s(TURN_S))
     }
 
@@ -778,15 +779,17 @@ fn setup_action(app: &mut App, action: Action) {
 }
 
 /// One step of a setup field, kept in a sensible range.
-fn adjust(p: &mut PlanForm, field: Field, dir: i32) {
+fn adjust(form: &mut PlanForm, field: Field, dir: i32) {
     let d = dir as f64;
+    let length_m = form.length_m();
+    let p = &mut form.plan;
     match field {
         Field::Strips => {
-            p.strips = (p.strips as i64 + dir as i64).clamp(1, 500) as u32;
+            p.strips = (p.strips as i64 + dir as i64).clamp(1, 500) as usize;
         }
         Field::Spacing => p.spacing_m = (p.spacing_m + 0.25 * d).clamp(0.25, 10.0),
-        Field::Length => p.length_m = (p.length_m + 1.0 * d).clamp(1.0, 500.0),
-        Field::Pace => p.pace_m_s = ((p.pace_m_s + 0.1 * d) * 10.0).round() / 10.0,
+        Field::Length => p.length_m = Some((length_m + 1.0 * d).clamp(1.0, 500.0)),
+        Field::Pace => p.speed_m_s = ((p.speed_m_s + 0.1 * d) * 10.0).round() / 10.0,
         Field::Pattern => {
             p.pattern = match p.pattern {
                 Pattern::ZigZag => Pattern::Parallel,
@@ -799,11 +802,14 @@ fn adjust(p: &mut PlanForm, field: Field, dir: i32) {
                 Segmentation::Markers,
                 Segmentation::Both,
             ];
-            let i = all.iter().position(|s| *s == p.segmentation).unwrap_or(0);
-            p.segmentation = all[(i as i32 + dir).rem_euclid(3) as usize];
+            let i = all
+                .iter()
+                .position(|s| *s == form.segmentation)
+                .unwrap_or(0);
+            form.segmentation = all[(i as i32 + dir).rem_euclid(3) as usize];
         }
     }
-    p.pace_m_s = p.pace_m_s.clamp(0.1, 3.0);
+    form.plan.speed_m_s = form.plan.speed_m_s.clamp(0.1, 3.0);
 }
 
 fn start_walk(app: &mut App) {
@@ -815,8 +821,13 @@ fn start_walk(app: &mut App) {
     let made = (app.cfg.survey_factory)(&app.setup, cal, rate);
     let p = &app.setup;
     let plan = format!(
-        "strips={} spacing_m={} length_m={} pace_m_s={} pattern={:?} segmentation={:?}",
-        p.strips, p.spacing_m, p.length_m, p.pace_m_s, p.pattern, p.segmentation
+        "strips={} spacing_m={} length_m={} speed_m_s={} pattern={:?} segmentation={:?}",
+        p.plan.strips,
+        p.plan.spacing_m,
+        p.length_m(),
+        p.plan.speed_m_s,
+        p.plan.pattern,
+        p.segmentation
     );
     app.walk = WalkState::new();
     match made {
@@ -825,7 +836,7 @@ fn start_walk(app: &mut App) {
             app.walk.survey = Some(s);
             app.walk.started_t = app.last_t;
             app.log_event("note", &format!("survey start {plan}"));
-            let table = toml::Table::try_from(super::plug::survey_plan(&app.setup, rate)).ok();
+            let table = toml::Table::try_from(app.setup.survey_plan(rate)).ok();
             app.recorder.describe(None, table);
         }
         Err(e) => app.walk.error = Some(e),

@@ -4,8 +4,7 @@
 use super::event::{Event, SourceStatus};
 use super::ports::{OperatorTask, Recorder, Simulator};
 use super::ports::{
-    Orientation, Pattern, PlanForm, Progress, Reading, Segmentation, StripChange, SurveyLive,
-    TargetRow,
+    Orientation, PlanForm, Progress, Reading, Segmentation, StripChange, SurveyLive, TargetRow,
 };
 use super::theme::Theme;
 use super::widgets::map::{MapWidget, NEG_RAMP, POS_RAMP, SCALE};
@@ -16,8 +15,7 @@ use crate::io::store::DataDir;
 use crate::profile::SensorProfile;
 use crate::sample::{Marker, Sample};
 use crate::sim::live::{Activity, LiveConfig, LiveSim};
-use crate::sim::motion::WalkPlan;
-use crate::survey;
+use crate::sim::motion::Walker;
 use crate::survey::grid::{Grid, grid_points};
 use crate::survey::live::{StripEvent, StripTracker};
 use crate::survey::pipeline::MapOptions;
@@ -71,18 +69,11 @@ impl SimOperator {
         self.sim.operator()
     }
 
-    /// The simulator's walk for a plan of the setup form (its pace jitter, wobble and turns
-    /// kept from the simulator's own default walk).
-    fn walk_plan(&self, form: &PlanForm) -> WalkPlan {
-        WalkPlan {
-            strips: form.strips,
-            spacing_m: form.spacing_m,
-            length_m: form.length_m,
-            speed_m_s: form.pace_m_s,
-            pattern: match form.pattern {
-                Pattern::ZigZag => crate::sim::motion::Pattern::ZigZag,
-                Pattern::Parallel => crate::sim::motion::Pattern::Parallel,
-            },
+    /// The simulator's walk of a plan (its pace jitter, wobble and turns kept from the
+    /// simulator's own default walk).
+    fn walker(&self, plan: &Plan) -> Walker {
+        Walker {
+            plan: plan.clone(),
             ..self.sim.default_plan().clone()
         }
     }
@@ -93,7 +84,7 @@ impl Simulator for SimOperator {
         let activity = match task {
             OperatorTask::Rest => Activity::Rest,
             OperatorTask::Spin => Activity::Spin,
-            OperatorTask::Walk(form) => Activity::Walk(self.walk_plan(form)),
+            OperatorTask::Walk(plan) => Activity::Walk(self.walker(plan)),
         };
         self.sim.set_activity(activity);
     }
@@ -227,18 +218,7 @@ pub fn source_event(e: SourceEvent) -> Event {
 
 /// The survey plan of the setup form (checked by `survey::plan::Plan::validate`).
 pub fn survey_plan(form: &PlanForm, rate_hz: f64) -> Plan {
-    Plan {
-        strips: form.strips as usize,
-        spacing_m: form.spacing_m,
-        length_m: Some(form.length_m),
-        speed_mps: form.pace_m_s,
-        rate_hz,
-        pattern: match form.pattern {
-            Pattern::ZigZag => survey::plan::Pattern::ZigZag,
-            Pattern::Parallel => survey::plan::Pattern::Parallel,
-        },
-        start: survey::plan::StartCorner::BottomLeft,
-    }
+    form.survey_plan(rate_hz)
 }
 
 /// Shortest scan spell taken as a strip, s (the survey module's default is 1 s; turning the
@@ -268,7 +248,7 @@ impl LiveSurvey {
         // A strip is a walk of the planned length: a scan-like spell of a few seconds (the
         // sensor passing through the scan orientation while being turned) is not one.
         let heading = HeadingRule {
-            min_strip_s: MIN_STRIP_S.min(0.5 * form.length_m / form.pace_m_s),
+            min_strip_s: MIN_STRIP_S.min(0.5 * form.length_m() / form.plan.speed_m_s),
             ..HeadingRule::default()
         };
         let options = MapOptions {

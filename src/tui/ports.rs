@@ -6,18 +6,10 @@
 
 use super::theme::Theme;
 use crate::sample::Sample;
+use crate::survey::plan::Plan;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use std::path::{Path, PathBuf};
-
-/// How strips follow each other.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Pattern {
-    /// Up one strip, down the next (the study's procedure).
-    ZigZag,
-    /// Every strip walked the same way (walk back along the side).
-    Parallel,
-}
 
 /// How strips are found in the stream.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -30,28 +22,35 @@ pub enum Segmentation {
     Both,
 }
 
-/// The survey plan as the setup screen edits it; converted to `survey::plan::Plan` by the
-/// survey adapter, which checks it.
+/// What the setup screen edits: the walk's plan itself, and how its strips are to be found.
+/// The form always holds a strip length; the sample rate is filled in when the walk starts
+/// ([`PlanForm::survey_plan`]), and the survey adapter checks the plan.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlanForm {
-    pub strips: u32,
-    pub spacing_m: f64,
-    pub length_m: f64,
-    pub pace_m_s: f64,
-    pub pattern: Pattern,
+    pub plan: Plan,
     pub segmentation: Segmentation,
 }
 
 impl Default for PlanForm {
     fn default() -> Self {
-        // The simulator's default site: 10 × 20 m walked at 1 m/s.
         PlanForm {
-            strips: 10,
-            spacing_m: 1.0,
-            length_m: 20.0,
-            pace_m_s: 1.0,
-            pattern: Pattern::ZigZag,
+            plan: Plan::example_site(),
             segmentation: Segmentation::Heading,
+        }
+    }
+}
+
+impl PlanForm {
+    /// Length of every strip, m (the form always sets one).
+    pub fn length_m(&self) -> f64 {
+        self.plan.length_m.unwrap_or(0.0)
+    }
+
+    /// The plan with the source's sample rate, as the survey maps by it.
+    pub fn survey_plan(&self, rate_hz: f64) -> Plan {
+        Plan {
+            rate_hz,
+            ..self.plan.clone()
         }
     }
 }
@@ -61,7 +60,7 @@ impl Default for PlanForm {
 pub enum OperatorTask {
     Rest,
     Spin,
-    Walk(PlanForm),
+    Walk(Plan),
 }
 
 /// A simulated sensor with its operator: the TUI tells it what the screen asks and advances it

@@ -343,7 +343,7 @@ impl Walk {
             strips: self.strips,
             spacing_m: self.spacing_m,
             length_m: Some(self.length_m),
-            speed_mps: self.speed_mps,
+            speed_m_s: self.speed_mps,
             rate_hz: self.rate_hz,
             pattern: if self.zigzag {
                 fluxmap::survey::plan::Pattern::ZigZag

@@ -1,24 +1,25 @@
 //! Survey setup: strips, spacing, length, pace, pattern and segmentation, with derived figures.
 
 use super::{grouped, lines, mmss};
+use crate::survey::plan::Pattern;
 use crate::tui::app::{App, Field, TURN_S};
-use crate::tui::ports::{Pattern, Segmentation};
+use crate::tui::ports::Segmentation;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 
 fn value(app: &App, f: Field) -> String {
-    let p = &app.setup;
+    let p = &app.setup.plan;
     match f {
         Field::Strips => format!("{}", p.strips),
         Field::Spacing => format!("{:.2} m", p.spacing_m),
-        Field::Length => format!("{:.0} m", p.length_m),
-        Field::Pace => format!("{:.1} m/s", p.pace_m_s),
+        Field::Length => format!("{:.0} m", app.setup.length_m()),
+        Field::Pace => format!("{:.1} m/s", p.speed_m_s),
         Field::Pattern => match p.pattern {
             Pattern::ZigZag => "zig-zag (up one strip, down the next)".into(),
             Pattern::Parallel => "parallel (every strip walked north)".into(),
         },
-        Field::Segmentation => match p.segmentation {
+        Field::Segmentation => match app.setup.segmentation {
             Segmentation::Heading => "heading (scan vs idle orientation)".into(),
             Segmentation::Markers => "markers (Space at each strip's start and end)".into(),
             Segmentation::Both => "both (disagreements reported)".into(),
@@ -39,7 +40,8 @@ fn name(f: Field) -> &'static str {
 
 pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let t = app.cfg.theme;
-    let p = &app.setup;
+    let p = &app.setup.plan;
+    let length_m = app.setup.length_m();
     let mut l = vec![
         Line::from(""),
         Line::styled(
@@ -60,7 +62,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         ]));
     }
     let (per_m, duration) = app.plan_figures();
-    let width_m = p.spacing_m * p.strips.saturating_sub(1) as f64;
+    let width_m = p.width_m();
     l.push(Line::from(""));
     l.push(Line::styled("   Derived", t.title()));
     l.push(Line::from(vec![
@@ -68,8 +70,8 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         Span::raw(format!(
             " {:.1} m × {:.0} m = {} m²",
             width_m,
-            p.length_m,
-            grouped(width_m * p.length_m, 0)
+            length_m,
+            grouped(width_m * length_m, 0)
         )),
     ]));
     l.push(Line::from(vec![
@@ -89,7 +91,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             Some(d) => format!(
                 " about {}  ({} walking, turns of {:.1} s)",
                 mmss(d),
-                mmss(p.strips as f64 * p.length_m / p.pace_m_s),
+                mmss(p.strips as f64 * length_m / p.speed_m_s),
                 TURN_S
             ),
             None => " --".into(),

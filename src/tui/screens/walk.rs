@@ -2,25 +2,27 @@
 //! count, corrected |B| live, and the anomaly map filling in strip by strip.
 
 use super::{bar, lines, mmss};
+use crate::survey::plan::{Pattern, Plan};
 use crate::tui::app::{App, TURN_S};
-use crate::tui::ports::{Orientation, Pattern};
+use crate::tui::ports::Orientation;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph, Widget};
 
-/// Which way strip `n` (1-based) is walked.
-fn direction(pattern: Pattern, n: usize) -> &'static str {
-    match pattern {
-        Pattern::ZigZag if n.is_multiple_of(2) => "south",
-        _ => "north",
+/// Which way strip `n` (1-based, as the prompts count) is walked.
+fn direction(plan: &Plan, n: usize) -> &'static str {
+    if plan.strip_goes_up(n.saturating_sub(1)) {
+        "north"
+    } else {
+        "south"
     }
 }
 
 /// The two prompt lines for where the walk stands.
 pub fn prompts(app: &App) -> (String, String) {
-    let plan = &app.setup;
-    let total = plan.strips as usize;
+    let plan = &app.setup.plan;
+    let total = plan.strips;
     let p = &app.walk.progress;
     let next = p.strips_done + 1;
     if p.strips_done >= total {
@@ -33,18 +35,18 @@ pub fn prompts(app: &App) -> (String, String) {
         Orientation::Scan => (
             format!(
                 "Strip {next}/{total}: scan orientation, walk {}",
-                direction(plan.pattern, next)
+                direction(plan, next)
             ),
             format!(
                 "Steady pace, {:.1} m/s, {:.0} m to go to the strip's end",
-                plan.pace_m_s,
-                (plan.length_m - position_m(app).unwrap_or(0.0)).max(0.0)
+                plan.speed_m_s,
+                (app.setup.length_m() - position_m(app).unwrap_or(0.0)).max(0.0)
             ),
         ),
         _ if p.strips_done == 0 => (
             format!(
                 "Strip 1/{total}: hold the sensor in scan orientation, walk {}",
-                direction(plan.pattern, 1)
+                direction(plan, 1)
             ),
             "Stand at the start corner; the strip begins when the sensor is turned to scan".into(),
         ),
@@ -55,7 +57,7 @@ pub fn prompts(app: &App) -> (String, String) {
             ),
             format!(
                 "Then turn to scan and walk {} for strip {next}/{total}",
-                direction(plan.pattern, next)
+                direction(plan, next)
             ),
         ),
     }
@@ -65,25 +67,25 @@ pub fn prompts(app: &App) -> (String, String) {
 fn position_m(app: &App) -> Option<f64> {
     let start = app.walk.progress.strip_started_t?;
     let now = app.last_t?;
-    Some(((now - start) * app.setup.pace_m_s).clamp(0.0, app.setup.length_m))
+    Some(((now - start) * app.setup.plan.speed_m_s).clamp(0.0, app.setup.length_m()))
 }
 
 /// Seconds behind (+) or ahead (−) of the plan's schedule.
 fn behind_schedule_s(app: &App) -> Option<f64> {
     let start = app.walk.started_t?;
     let now = app.last_t?;
-    let plan = &app.setup;
-    if app.walk.progress.strips_done >= plan.strips as usize {
+    let plan = &app.setup.plan;
+    if app.walk.progress.strips_done >= plan.strips {
         return None;
     }
-    let strip_s = plan.length_m / plan.pace_m_s;
+    let strip_s = app.setup.length_m() / plan.speed_m_s;
     // Between strips: a turn to idle, the step across, a turn back to scan (and for a parallel
     // pattern the walk back), as `survey::plan::Plan::expected_duration_s` counts it.
     let back_s = match plan.pattern {
         Pattern::ZigZag => 0.0,
         Pattern::Parallel => strip_s,
     };
-    let gap_s = 2.0 * TURN_S + plan.spacing_m / plan.pace_m_s + back_s;
+    let gap_s = 2.0 * TURN_S + plan.spacing_m / plan.speed_m_s + back_s;
     let done = app.walk.progress.strips_done as f64;
     let in_strip = match (
         app.walk.progress.orientation,
@@ -135,9 +137,9 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let pace_bar = match (progress.orientation, pos) {
         (Orientation::Scan, Some(m)) => format!(
             "{} {:>4.1}/{:.0} m",
-            bar(m / app.setup.length_m, bw),
+            bar(m / app.setup.length_m(), bw),
             m,
-            app.setup.length_m
+            app.setup.length_m()
         ),
         _ => format!("{} turning", bar(0.0, bw)),
     };
@@ -155,7 +157,10 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     } else {
         Line::from(vec![
             Span::styled(" Strips ", t.dim()),
-            Span::raw(format!("{}/{}  ", progress.strips_done, app.setup.strips)),
+            Span::raw(format!(
+                "{}/{}  ",
+                progress.strips_done, app.setup.plan.strips
+            )),
             Span::styled("Sensor ", t.dim()),
             orient,
             Span::styled("  Pace ", t.dim()),

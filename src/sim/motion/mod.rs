@@ -6,30 +6,26 @@
 //! While walking, the hand wobbles by a few degrees (a sum of slow sinusoids, switched on and
 //! off smoothly). The operator of the live source swaps the queue's future for a new activity.
 
-use super::error::{SimError, check_non_negative, check_positive};
-use nalgebra::{Quaternion, Unit, UnitQuaternion, Vector3};
+mod segment;
+mod walk;
+mod wobble;
+
+pub use walk::Walker;
+
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rand::Rng;
 use rand::rngs::SmallRng;
 use rand_distr::StandardNormal;
+use segment::Segment;
 use std::collections::VecDeque;
-use std::f64::consts::{PI, TAU};
+use wobble::Wobble;
 
-/// Seconds of idle before the first strip and after the last.
-const LEAD_IN_S: f64 = 3.0;
-/// A pause in idle before turning to scan, s.
-const IDLE_PAUSE_S: f64 = 0.5;
-/// A hand turns the sensor at most this fast when getting ready or between holds, rad/s.
-const READY_TURN_RATE_RAD_S: f64 = PI / 2.0;
 /// Shortest spin segment, s (a hand does not flick the sensor).
 const MIN_SPIN_SEGMENT_S: f64 = 0.3;
 /// Candidate orientations a spinning hand chooses its next way-point from.
 const SPIN_CANDIDATES: usize = 6;
 /// Way-points the hand remembers when it looks for directions not yet visited.
 const SPIN_MEMORY: usize = 24;
-/// Time constant with which the hand's wobble fades in and out, s.
-const WOBBLE_FADE_S: f64 = 0.5;
-/// Ticks between re-normalisations of the wobble's phasors (they drift by ~1e-16 a step).
-const PHASOR_RENORM_TICKS: u64 = 1 << 16;
 
 /// What the sensor is doing at a sample, as the truth file reports it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -58,124 +54,6 @@ impl OrientationState {
     }
 }
 
-/// The order in which strips are walked.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Pattern {
-    /// Up the odd strips, down the even ones (the study's procedure).
-    #[default]
-    ZigZag,
-    /// Every strip in the same direction; the operator walks back in idle.
-    Parallel,
-}
-
-/// A survey as the operator walks it. Strips run along y (north) at x = origin + spacing·(m−1).
-#[derive(Clone, Debug, PartialEq)]
-pub struct WalkPlan {
-    pub strips: u32,
-    pub spacing_m: f64,
-    pub length_m: f64,
-    pub speed_m_s: f64,
-    pub pattern: Pattern,
-    /// Pace variation, fraction: each strip's mean pace within ±jitter of `speed_m_s`, and the
-    /// pace along a strip varies by about as much again.
-    pub pace_jitter: f64,
-    /// Hand wobble, rms degrees about each axis.
-    pub wobble_deg: f64,
-    /// Time of a 180° turn between scan and idle, s (each turn varies by ±20 %).
-    pub turn_s: f64,
-    /// Azimuth of the sensor's x axis in the scan orientation, degrees clockwise from north.
-    /// 270° is the study's "edge heading left" when walking the first strip north.
-    pub scan_azimuth_deg: f64,
-    /// Start of the first strip (x, y), m.
-    pub origin_m: [f64; 2],
-    /// Height of the sensor above the plane the target depths are measured from, m.
-    pub sensor_height_m: f64,
-}
-
-impl Default for WalkPlan {
-    fn default() -> Self {
-        WalkPlan {
-            strips: 10,
-            spacing_m: 1.0,
-            length_m: 20.0,
-            speed_m_s: 1.0,
-            pattern: Pattern::ZigZag,
-            pace_jitter: 0.05,
-            wobble_deg: 1.5,
-            turn_s: 1.5,
-            scan_azimuth_deg: 270.0,
-            origin_m: [0.0, 0.0],
-            sensor_height_m: 0.0,
-        }
-    }
-}
-
-impl WalkPlan {
-    /// Checks every field once, naming the one at fault.
-    pub fn validate(&self) -> Result<(), SimError> {
-        if self.strips == 0 || self.strips > 10_000 {
-            return Err(SimError::invalid(
-                "strips",
-                format!("must be 1 to 10000, got {}", self.strips),
-            ));
-        }
-        check_positive("spacing_m", self.spacing_m)?;
-        check_positive("length_m", self.length_m)?;
-        check_positive("speed_m_s", self.speed_m_s)?;
-        if !(self.pace_jitter.is_finite() && (0.0..0.5).contains(&self.pace_jitter)) {
-            return Err(SimError::invalid(
-                "pace_jitter",
-                format!("must be from 0 to below 0.5, got {}", self.pace_jitter),
-            ));
-        }
-        check_non_negative("wobble_deg", self.wobble_deg)?;
-        check_positive("turn_s", self.turn_s)?;
-        for (name, v) in [
-            ("scan_azimuth_deg", self.scan_azimuth_deg),
-            ("origin_m", self.origin_m[0]),
-            ("origin_m", self.origin_m[1]),
-            ("sensor_height_m", self.sensor_height_m),
-        ] {
-            if !v.is_finite() {
-                return Err(SimError::invalid(name, format!("must be finite, got {v}")));
-            }
-        }
-        Ok(())
-    }
-
-    /// The sensor held level with its x axis at the scan azimuth.
-    pub fn scan_orientation(&self) -> UnitQuaternion<f64> {
-        UnitQuaternion::from_axis_angle(
-            &Vector3::z_axis(),
-            (90.0 - self.scan_azimuth_deg).to_radians(),
-        )
-    }
-
-    /// The scan orientation turned 180° about the vertical.
-    pub fn idle_orientation(&self) -> UnitQuaternion<f64> {
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI) * self.scan_orientation()
-    }
-
-    /// x of strip `m` (1-based), m.
-    pub fn strip_x_m(&self, m: u32) -> f64 {
-        self.origin_m[0] + self.spacing_m * (m as f64 - 1.0)
-    }
-
-    /// Start and end y of strip `m`, m.
-    pub fn strip_y_m(&self, m: u32) -> (f64, f64) {
-        let (y0, y1) = (self.origin_m[1], self.origin_m[1] + self.length_m);
-        if self.pattern == Pattern::ZigZag && m.is_multiple_of(2) {
-            (y1, y0)
-        } else {
-            (y0, y1)
-        }
-    }
-
-    fn point(&self, x_m: f64, y_m: f64) -> [f64; 3] {
-        [x_m, y_m, self.sensor_height_m]
-    }
-}
-
 /// Where the sensor is and how it is turned.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pose {
@@ -188,209 +66,10 @@ pub struct Pose {
     pub strip: u32,
 }
 
-/// How a segment's position moves from start to end.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Timing {
-    /// Smooth start and stop (a side-step while turning).
-    MinJerk,
-    /// A walk whose pace varies: d(τ) = τ + c·τ(1−τ)(1−2τ), monotone for −1 < c < 2.
-    Paced { c: f64 },
-}
-
-/// One smooth piece of motion.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Segment {
-    t0_s: f64,
-    /// Length of the segment's timing, s.
-    duration_s: f64,
-    /// When the segment stops being active: its end, or earlier when a new activity cut it.
-    until_s: f64,
-    q0: UnitQuaternion<f64>,
-    /// Rotation during the segment, about a sensor-frame axis.
-    axis: Unit<Vector3<f64>>,
-    angle_rad: f64,
-    p0: [f64; 3],
-    p1: [f64; 3],
-    timing: Timing,
-    state: OrientationState,
-    strip: u32,
-    /// Held in a hand (wobbles) rather than spun or resting on a table.
-    handheld: bool,
-}
-
-/// Minimum-jerk progress 10τ³ − 15τ⁴ + 6τ⁵: zero velocity and acceleration at both ends.
-#[inline]
-fn min_jerk(tau: f64) -> f64 {
-    tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
-}
-
-impl Segment {
-    fn hold(t0_s: f64, q: UnitQuaternion<f64>, p: [f64; 3], state: OrientationState) -> Segment {
-        Segment {
-            t0_s,
-            duration_s: f64::INFINITY,
-            until_s: f64::INFINITY,
-            q0: q,
-            axis: Vector3::z_axis(),
-            angle_rad: 0.0,
-            p0: p,
-            p1: p,
-            timing: Timing::MinJerk,
-            state,
-            strip: 0,
-            handheld: false,
-        }
-    }
-
-    fn with_duration(mut self, duration_s: f64) -> Segment {
-        self.duration_s = duration_s;
-        self.until_s = self.t0_s + duration_s;
-        self
-    }
-
-    fn handheld(mut self, yes: bool) -> Segment {
-        self.handheld = yes;
-        self
-    }
-
-    /// A rotation from `q0` to `q1` (the shorter way) over `duration_s`.
-    fn turn(
-        t0_s: f64,
-        duration_s: f64,
-        q0: UnitQuaternion<f64>,
-        q1: UnitQuaternion<f64>,
-        p: [f64; 3],
-        state: OrientationState,
-    ) -> Segment {
-        let (axis, angle_rad) = (q0.inverse() * q1)
-            .axis_angle()
-            .unwrap_or((Vector3::z_axis(), 0.0));
-        Segment {
-            axis,
-            angle_rad,
-            ..Segment::hold(t0_s, q0, p, state).with_duration(duration_s)
-        }
-    }
-
-    fn end_s(&self) -> f64 {
-        self.until_s
-    }
-
-    fn progress(&self, t_s: f64) -> f64 {
-        if self.duration_s.is_finite() && self.duration_s > 0.0 {
-            ((t_s - self.t0_s) / self.duration_s).clamp(0.0, 1.0)
-        } else {
-            0.0
-        }
-    }
-
-    /// Orientation and position at `t_s` (clamped to the segment).
-    #[inline]
-    fn at(&self, t_s: f64) -> (UnitQuaternion<f64>, [f64; 3]) {
-        let tau = self.progress(t_s);
-        let q = if self.angle_rad == 0.0 {
-            self.q0
-        } else {
-            self.q0 * UnitQuaternion::from_axis_angle(&self.axis, self.angle_rad * min_jerk(tau))
-        };
-        let d = match self.timing {
-            Timing::MinJerk => min_jerk(tau),
-            Timing::Paced { c } => tau + c * tau * (1.0 - tau) * (1.0 - 2.0 * tau),
-        };
-        let p = std::array::from_fn(|i| self.p0[i] + (self.p1[i] - self.p0[i]) * d);
-        (q, p)
-    }
-
-    /// Pose at the segment's end.
-    fn end(&self) -> (UnitQuaternion<f64>, [f64; 3]) {
-        self.at(self.end_s())
-    }
-
-    fn is_turning_at(&self, t_s: f64) -> bool {
-        self.angle_rad != 0.0 && t_s < self.end_s()
-    }
-}
-
 /// A uniformly random orientation (a normalised 4-D Gaussian).
 pub fn random_orientation(rng: &mut SmallRng) -> UnitQuaternion<f64> {
     let mut n = || -> f64 { rng.sample(StandardNormal) };
     UnitQuaternion::from_quaternion(Quaternion::new(n(), n(), n(), n()))
-}
-
-/// The hand's wobble: three small rotation angles, each a sum of two slow sinusoids, advanced
-/// by rotating phasors (one multiply-add per tick, no `sin` in the loop).
-#[derive(Clone, Debug)]
-struct Wobble {
-    /// (cos, sin) of each oscillator, 2 per axis.
-    phasor: [[f64; 2]; 6],
-    /// (cos, sin) of each oscillator's phase step per tick.
-    step: [[f64; 2]; 6],
-    amplitude_rad: f64,
-    /// 0 = still, 1 = full wobble; follows `target` with [`WOBBLE_FADE_S`].
-    gain: f64,
-    fade_per_tick: f64,
-}
-
-impl Wobble {
-    fn new(rms_deg: f64, dt_s: f64, rng: &mut SmallRng) -> Wobble {
-        let mut phasor = [[1.0, 0.0]; 6];
-        let mut step = [[1.0, 0.0]; 6];
-        for i in 0..6 {
-            let freq_hz: f64 = rng.random_range(0.15..0.9);
-            let phase: f64 = rng.random_range(0.0..TAU);
-            phasor[i] = [phase.cos(), phase.sin()];
-            let d = TAU * freq_hz * dt_s;
-            step[i] = [d.cos(), d.sin()];
-        }
-        Wobble {
-            phasor,
-            step,
-            // Two sinusoids of amplitude a have an rms of a.
-            amplitude_rad: rms_deg.to_radians(),
-            gain: 0.0,
-            // Exact for any tick: the gain follows 1 − e^(−t/τ) whatever the analog rate.
-            fade_per_tick: 1.0 - (-dt_s / WOBBLE_FADE_S).exp(),
-        }
-    }
-
-    /// The wobble rotation (sensor frame) at this tick, or None when still; then moves one
-    /// tick on. The value is read before the state advances, so tick n is time n·dt at any
-    /// analog rate.
-    #[inline]
-    fn step(&mut self, handheld: bool, tick: u64) -> Option<UnitQuaternion<f64>> {
-        let rotation = self.rotation();
-        let target = if handheld { 1.0 } else { 0.0 };
-        self.gain += (target - self.gain) * self.fade_per_tick;
-        for (p, s) in self.phasor.iter_mut().zip(self.step.iter()) {
-            *p = [p[0] * s[0] - p[1] * s[1], p[0] * s[1] + p[1] * s[0]];
-        }
-        if tick.is_multiple_of(PHASOR_RENORM_TICKS) {
-            for p in &mut self.phasor {
-                let n = (p[0] * p[0] + p[1] * p[1]).sqrt();
-                *p = [p[0] / n, p[1] / n];
-            }
-        }
-        rotation
-    }
-
-    /// The wobble rotation of the current state.
-    #[inline]
-    fn rotation(&self) -> Option<UnitQuaternion<f64>> {
-        if self.gain < 1.0e-9 || self.amplitude_rad == 0.0 {
-            return None;
-        }
-        let a = self.amplitude_rad * self.gain;
-        let w: [f64; 3] =
-            std::array::from_fn(|i| a * (self.phasor[2 * i][1] + self.phasor[2 * i + 1][1]));
-        // (1, w/2) normalised is a rotation by 2·atan(|w|/2) ≈ |w| about w: exact enough for
-        // a few degrees of random wobble, and free of trigonometry.
-        Some(UnitQuaternion::from_quaternion(Quaternion::new(
-            1.0,
-            0.5 * w[0],
-            0.5 * w[1],
-            0.5 * w[2],
-        )))
-    }
 }
 
 /// What the motion does when its queue of segments runs out.
@@ -509,22 +188,6 @@ impl Motion {
             );
             t += still_s;
         }
-        m
-    }
-
-    /// The survey walk of `plan`, starting idle at the first strip's start.
-    pub fn survey(analog_rate_hz: f64, plan: &WalkPlan, rng: SmallRng) -> Motion {
-        let start = plan.point(plan.strip_x_m(1), plan.strip_y_m(1).0);
-        let mut m = Motion::resting(
-            analog_rate_hz,
-            plan.idle_orientation(),
-            start,
-            plan.wobble_deg,
-            rng,
-        );
-        m.queue.clear();
-        m.tail = Tail::Hold(OrientationState::Idle);
-        m.plan_walk(0.0, plan.idle_orientation(), start, plan);
         m
     }
 
@@ -679,113 +342,6 @@ impl Motion {
         self.tail = Tail::Spin(spin_rate_deg_s.to_radians());
         self.extend_spin(cut, q, p);
     }
-
-    /// From `t_s` on, walk `plan`; returns when the walk will end.
-    pub fn walk_from(&mut self, t_s: f64, plan: &WalkPlan) -> f64 {
-        let (cut, q, p) = self.cut_point(t_s);
-        self.truncate_at(cut);
-        self.tail = Tail::Hold(OrientationState::Static);
-        self.plan_walk(cut, q, p, plan)
-    }
-
-    /// Appends the segments of a walk starting at `t0_s` from orientation `q` at `p`; returns
-    /// the time the walk ends (after the final idle hold).
-    fn plan_walk(
-        &mut self,
-        t0_s: f64,
-        q: UnitQuaternion<f64>,
-        p: [f64; 3],
-        plan: &WalkPlan,
-    ) -> f64 {
-        let scan = plan.scan_orientation();
-        let idle = plan.idle_orientation();
-        let mut t = t0_s;
-        let start = plan.point(plan.strip_x_m(1), plan.strip_y_m(1).0);
-        // Get ready: turn to idle and go to the first strip's start.
-        let distance = dist(p, start);
-        let angle = q.angle_to(&idle);
-        if angle > 1e-6 || distance > 1e-6 {
-            let d = (angle / READY_TURN_RATE_RAD_S)
-                .max(distance / plan.speed_m_s)
-                .max(1.0);
-            let mut s = Segment::turn(t, d, q, idle, p, OrientationState::Turning).handheld(true);
-            s.p1 = start;
-            self.queue.push_back(s);
-            t += d;
-        }
-        self.push_hold(&mut t, LEAD_IN_S, idle, start, OrientationState::Idle);
-        for m in 1..=plan.strips {
-            let (y0, y1) = plan.strip_y_m(m);
-            let x = plan.strip_x_m(m);
-            let (a, b) = (plan.point(x, y0), plan.point(x, y1));
-            self.push_turn(&mut t, plan, idle, scan, a);
-            let pace =
-                plan.speed_m_s * (1.0 + plan.pace_jitter * self.rng.random_range(-1.0..=1.0));
-            let c = plan.pace_jitter * self.rng.random_range(-1.0..=1.0);
-            let walk_s = plan.length_m / pace;
-            let mut s = Segment::hold(t, scan, a, OrientationState::Scan)
-                .with_duration(walk_s)
-                .handheld(true);
-            s.p1 = b;
-            s.timing = Timing::Paced { c };
-            s.strip = m;
-            self.queue.push_back(s);
-            t += walk_s;
-            self.push_turn(&mut t, plan, scan, idle, b);
-            if m < plan.strips {
-                let next = plan.point(plan.strip_x_m(m + 1), plan.strip_y_m(m + 1).0);
-                let step_s = match plan.pattern {
-                    Pattern::ZigZag => (1.5 * plan.spacing_m / plan.speed_m_s).max(1.0),
-                    Pattern::Parallel => dist(b, next) / plan.speed_m_s,
-                };
-                let mut s = Segment::hold(t, idle, b, OrientationState::Idle)
-                    .with_duration(step_s)
-                    .handheld(true);
-                s.p1 = next;
-                self.queue.push_back(s);
-                t += step_s;
-                self.push_hold(&mut t, IDLE_PAUSE_S, idle, next, OrientationState::Idle);
-            }
-        }
-        let end = plan.point(plan.strip_x_m(plan.strips), plan.strip_y_m(plan.strips).1);
-        self.push_hold(&mut t, LEAD_IN_S, idle, end, OrientationState::Idle);
-        t
-    }
-
-    fn push_hold(
-        &mut self,
-        t: &mut f64,
-        duration_s: f64,
-        q: UnitQuaternion<f64>,
-        p: [f64; 3],
-        state: OrientationState,
-    ) {
-        self.queue.push_back(
-            Segment::hold(*t, q, p, state)
-                .with_duration(duration_s)
-                .handheld(true),
-        );
-        *t += duration_s;
-    }
-
-    /// A 180° turn about the vertical from `from` to `to` (the hand turns the same way each
-    /// time, as people do), lasting the plan's turn time ±20 %.
-    fn push_turn(
-        &mut self,
-        t: &mut f64,
-        plan: &WalkPlan,
-        from: UnitQuaternion<f64>,
-        to: UnitQuaternion<f64>,
-        p: [f64; 3],
-    ) {
-        let d = plan.turn_s * self.rng.random_range(0.8..=1.2);
-        let axis = Unit::new_normalize(from.inverse_transform_vector(&Vector3::z()));
-        let mut s = Segment::turn(*t, d, from, to, p, OrientationState::Turning).handheld(true);
-        s.axis = axis;
-        s.angle_rad = PI;
-        self.queue.push_back(s);
-        *t += d;
-    }
 }
 
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -794,8 +350,11 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::segment::Timing;
     use super::*;
+    use crate::survey::plan::{Pattern, Plan};
     use rand::SeedableRng;
+    use std::f64::consts::PI;
 
     fn rng() -> SmallRng {
         SmallRng::seed_from_u64(11)
@@ -827,11 +386,11 @@ mod tests {
 
     #[test]
     fn survey_walks_every_strip_in_scan_and_ends_idle() {
-        let plan = WalkPlan {
+        let plan = Walker::new(Plan {
             strips: 3,
-            length_m: 5.0,
-            ..WalkPlan::default()
-        };
+            length_m: Some(5.0),
+            ..Plan::example_site()
+        });
         let rate_hz = 200.0;
         let mut m = Motion::survey(rate_hz, &plan, rng());
         let end = m.planned_end_s();
@@ -841,7 +400,8 @@ mod tests {
         while m.now_s() < end {
             let p = m.next_pose();
             if p.state == OrientationState::Scan {
-                assert!((p.position_m[0] - plan.strip_x_m(p.strip)).abs() < 1e-9);
+                let x_m = plan.plan.strip_x_m(p.strip as usize - 1);
+                assert!((p.position_m[0] - x_m).abs() < 1e-9);
                 if strips_seen.last() != Some(&p.strip) {
                     strips_seen.push(p.strip);
                 }
@@ -872,11 +432,11 @@ mod tests {
 
     #[test]
     fn resting_mid_walk_keeps_the_position_continuous() {
-        let plan = WalkPlan {
+        let plan = Walker::new(Plan {
             strips: 2,
-            length_m: 10.0,
-            ..WalkPlan::default()
-        };
+            length_m: Some(10.0),
+            ..Plan::example_site()
+        });
         let rate_hz = 100.0;
         let mut m = Motion::survey(rate_hz, &plan, rng());
         let mut last = m.next_pose();
@@ -895,12 +455,12 @@ mod tests {
 
     #[test]
     fn parallel_strips_all_run_north_and_the_walk_back_is_idle() {
-        let plan = WalkPlan {
+        let plan = Walker::new(Plan {
             strips: 3,
-            length_m: 4.0,
+            length_m: Some(4.0),
             pattern: Pattern::Parallel,
-            ..WalkPlan::default()
-        };
+            ..Plan::example_site()
+        });
         let mut m = Motion::survey(100.0, &plan, rng());
         let end = m.planned_end_s();
         let mut prev = m.next_pose();
