@@ -37,13 +37,13 @@ fn run(seed: u64, pattern: Pattern) -> Run {
     spin.chain.rate_hz = RATE_HZ;
     let spin_out = simulate(&spin).unwrap();
     let cal = calibrate(&spin_out.samples, &CalibOptions::for_profile(&profile)).unwrap();
-    let walk = WalkPlan {
+    let walk = Walker::new(Plan {
         strips: 21,
         spacing_m: 0.5,
-        length_m: 12.0,
+        length_m: Some(12.0),
         pattern,
-        ..WalkPlan::default()
-    };
+        ..Plan::example_site()
+    });
     let dipoles = vec![
         Dipole::new(2.1, 3.2, 0.9, 0.3).unwrap(),
         Dipole::new(7.3, 4.1, 0.7, 1.0).unwrap(),

@@ -360,6 +360,16 @@ mod tests {
         SmallRng::seed_from_u64(11)
     }
 
+    /// The default operator walking `strips` strips of `length_m` in `pattern`.
+    fn walker(strips: usize, length_m: f64, pattern: Pattern) -> Walker {
+        Walker::new(Plan {
+            strips,
+            length_m: Some(length_m),
+            pattern,
+            ..Plan::example_site()
+        })
+    }
+
     #[test]
     fn spin_has_the_mean_rate_and_a_continuous_angular_velocity() {
         let rate_hz = 1000.0;
@@ -386,11 +396,7 @@ mod tests {
 
     #[test]
     fn survey_walks_every_strip_in_scan_and_ends_idle() {
-        let plan = Walker::new(Plan {
-            strips: 3,
-            length_m: Some(5.0),
-            ..Plan::example_site()
-        });
+        let plan = walker(3, 5.0, Pattern::ZigZag);
         let rate_hz = 200.0;
         let mut m = Motion::survey(rate_hz, &plan, rng());
         let end = m.planned_end_s();
@@ -432,11 +438,7 @@ mod tests {
 
     #[test]
     fn resting_mid_walk_keeps_the_position_continuous() {
-        let plan = Walker::new(Plan {
-            strips: 2,
-            length_m: Some(10.0),
-            ..Plan::example_site()
-        });
+        let plan = walker(2, 10.0, Pattern::ZigZag);
         let rate_hz = 100.0;
         let mut m = Motion::survey(rate_hz, &plan, rng());
         let mut last = m.next_pose();
@@ -455,12 +457,7 @@ mod tests {
 
     #[test]
     fn parallel_strips_all_run_north_and_the_walk_back_is_idle() {
-        let plan = Walker::new(Plan {
-            strips: 3,
-            length_m: Some(4.0),
-            pattern: Pattern::Parallel,
-            ..Plan::example_site()
-        });
+        let plan = walker(3, 4.0, Pattern::Parallel);
         let mut m = Motion::survey(100.0, &plan, rng());
         let end = m.planned_end_s();
         let mut prev = m.next_pose();

@@ -244,3 +244,61 @@ impl Motion {
         *t += d;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::survey::plan::StartCorner;
+
+    #[test]
+    fn strip_ends_follow_the_plans_corner_and_pattern() {
+        let w = Walker {
+            sensor_height_m: 0.2,
+            ..Walker::new(Plan {
+                strips: 3,
+                spacing_m: 2.0,
+                length_m: Some(5.0),
+                ..Plan::example_site()
+            })
+        };
+        assert_eq!(w.strip_ends_m(0), ([0.0, 0.0, 0.2], [0.0, 5.0, 0.2]));
+        assert_eq!(w.strip_ends_m(1), ([2.0, 5.0, 0.2], [2.0, 0.0, 0.2]));
+        assert_eq!(w.strip_ends_m(2), ([4.0, 0.0, 0.2], [4.0, 5.0, 0.2]));
+        let w = Walker::new(Plan {
+            start: StartCorner::TopRight,
+            pattern: Pattern::Parallel,
+            ..w.plan
+        });
+        assert_eq!(w.strip_ends_m(0), ([4.0, 5.0, 0.0], [4.0, 0.0, 0.0]));
+        assert_eq!(w.strip_ends_m(2), ([0.0, 5.0, 0.0], [0.0, 0.0, 0.0]));
+    }
+
+    #[test]
+    fn validation_names_the_field_of_the_plan_or_the_operator() {
+        let field = |w: Walker| match w.validate() {
+            Err(SimError::Invalid { field, .. }) => field,
+            other => panic!("{other:?}"),
+        };
+        Walker::default().validate().unwrap();
+        let no_length = Walker::new(Plan {
+            length_m: None,
+            ..Plan::example_site()
+        });
+        assert_eq!(field(no_length), "length_m");
+        let too_many = Walker::new(Plan {
+            strips: 10_001,
+            ..Plan::example_site()
+        });
+        assert_eq!(field(too_many), "strips");
+        let too_fast = Walker::new(Plan {
+            speed_m_s: -1.0,
+            ..Plan::example_site()
+        });
+        assert_eq!(field(too_fast), "speed_m_s");
+        let shaky = Walker {
+            pace_jitter: 0.7,
+            ..Walker::default()
+        };
+        assert_eq!(field(shaky), "pace_jitter");
+    }
+}
