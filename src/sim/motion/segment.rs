@@ -1,7 +1,7 @@
 //! One smooth piece of the sensor's motion: a hold, a turn or a walk, with minimum-jerk
 //! timing so the angular velocity is continuous and zero at each way-point.
 
-use super::OrientationState;
+use super::state::OrientationState;
 use crate::numeric::min_jerk;
 use nalgebra::{Unit, UnitQuaternion, Vector3};
 

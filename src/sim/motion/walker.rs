@@ -1,22 +1,11 @@
 //! The survey walk as the simulated operator does it: the plan's geometry
 //! ([`crate::survey::plan::Plan`], the same the survey pipeline maps by) with a person's
-//! imperfections ([`Walker`]), and the segments of motion that walk it.
+//! imperfections. `Motion::survey` and `Motion::walk_from` turn it into segments.
 
-use super::segment::{Segment, Timing};
-use super::{Motion, OrientationState, Tail, dist};
 use crate::sim::error::{SimError, check_non_negative, check_positive};
-use crate::survey::plan::{Pattern, Plan};
-use nalgebra::{Unit, UnitQuaternion, Vector3};
-use rand::Rng;
-use rand::rngs::SmallRng;
+use crate::survey::plan::Plan;
+use nalgebra::{UnitQuaternion, Vector3};
 use std::f64::consts::PI;
-
-/// Seconds of idle before the first strip and after the last.
-const LEAD_IN_S: f64 = 3.0;
-/// A pause in idle before turning to scan, s.
-const IDLE_PAUSE_S: f64 = 0.5;
-/// A hand turns the sensor at most this fast when getting ready, rad/s.
-const READY_TURN_RATE_RAD_S: f64 = PI / 2.0;
 
 /// A survey as the simulated operator walks it: the plan's geometry, and the pace, hand and
 /// turns of a person. Strips run along y (north); strip `i` (0-based) lies where
@@ -125,130 +114,10 @@ impl Walker {
     }
 }
 
-impl Motion {
-    /// The survey walk of `walk`, starting idle at the first strip's start.
-    pub fn survey(analog_rate_hz: f64, walk: &Walker, rng: SmallRng) -> Motion {
-        let start = walk.strip_ends_m(0).0;
-        let mut m = Motion::resting(
-            analog_rate_hz,
-            walk.idle_orientation(),
-            start,
-            walk.wobble_deg,
-            rng,
-        );
-        m.queue.clear();
-        m.tail = Tail::Hold(OrientationState::Idle);
-        m.plan_walk(0.0, walk.idle_orientation(), start, walk);
-        m
-    }
-
-    /// From `t_s` on, walk `walk`; returns when the walk will end.
-    pub fn walk_from(&mut self, t_s: f64, walk: &Walker) -> f64 {
-        let (cut, q, p) = self.cut_point(t_s);
-        self.truncate_at(cut);
-        self.tail = Tail::Hold(OrientationState::Static);
-        self.plan_walk(cut, q, p, walk)
-    }
-
-    /// Appends the segments of a walk starting at `t0_s` from orientation `q` at `p`; returns
-    /// the time the walk ends (after the final idle hold).
-    fn plan_walk(&mut self, t0_s: f64, q: UnitQuaternion<f64>, p: [f64; 3], walk: &Walker) -> f64 {
-        let scan = walk.scan_orientation();
-        let idle = walk.idle_orientation();
-        let mut t = t0_s;
-        let start = walk.strip_ends_m(0).0;
-        // Get ready: turn to idle and go to the first strip's start.
-        let distance = dist(p, start);
-        let angle = q.angle_to(&idle);
-        if angle > 1e-6 || distance > 1e-6 {
-            let d = (angle / READY_TURN_RATE_RAD_S)
-                .max(distance / walk.plan.speed_m_s)
-                .max(1.0);
-            let mut s = Segment::turn(t, d, q, idle, p, OrientationState::Turning).handheld(true);
-            s.p1 = start;
-            self.queue.push_back(s);
-            t += d;
-        }
-        self.push_hold(&mut t, LEAD_IN_S, idle, start, OrientationState::Idle);
-        let strips = walk.plan.strips;
-        let speed_m_s = walk.plan.speed_m_s;
-        for i in 0..strips {
-            let (a, b) = walk.strip_ends_m(i);
-            self.push_turn(&mut t, walk, idle, scan, a);
-            let pace = speed_m_s * (1.0 + walk.pace_jitter * self.rng.random_range(-1.0..=1.0));
-            let c = walk.pace_jitter * self.rng.random_range(-1.0..=1.0);
-            let walk_s = walk.strip_length_m() / pace;
-            let mut s = Segment::hold(t, scan, a, OrientationState::Scan)
-                .with_duration(walk_s)
-                .handheld(true);
-            s.p1 = b;
-            s.timing = Timing::Paced { c };
-            // The truth file numbers strips from 1 (0: not on a strip); the plan caps the count
-            // far below u32::MAX.
-            s.strip = (i + 1) as u32;
-            self.queue.push_back(s);
-            t += walk_s;
-            self.push_turn(&mut t, walk, scan, idle, b);
-            if i + 1 < strips {
-                let next = walk.strip_ends_m(i + 1).0;
-                let step_s = match walk.plan.pattern {
-                    Pattern::ZigZag => (1.5 * walk.plan.spacing_m / speed_m_s).max(1.0),
-                    Pattern::Parallel => dist(b, next) / speed_m_s,
-                };
-                let mut s = Segment::hold(t, idle, b, OrientationState::Idle)
-                    .with_duration(step_s)
-                    .handheld(true);
-                s.p1 = next;
-                self.queue.push_back(s);
-                t += step_s;
-                self.push_hold(&mut t, IDLE_PAUSE_S, idle, next, OrientationState::Idle);
-            }
-        }
-        let end = walk.strip_ends_m(strips.saturating_sub(1)).1;
-        self.push_hold(&mut t, LEAD_IN_S, idle, end, OrientationState::Idle);
-        t
-    }
-
-    fn push_hold(
-        &mut self,
-        t: &mut f64,
-        duration_s: f64,
-        q: UnitQuaternion<f64>,
-        p: [f64; 3],
-        state: OrientationState,
-    ) {
-        self.queue.push_back(
-            Segment::hold(*t, q, p, state)
-                .with_duration(duration_s)
-                .handheld(true),
-        );
-        *t += duration_s;
-    }
-
-    /// A 180° turn about the vertical from `from` to `to` (the hand turns the same way each
-    /// time, as people do), lasting the plan's turn time ±20 %.
-    fn push_turn(
-        &mut self,
-        t: &mut f64,
-        walk: &Walker,
-        from: UnitQuaternion<f64>,
-        to: UnitQuaternion<f64>,
-        p: [f64; 3],
-    ) {
-        let d = walk.turn_s * self.rng.random_range(0.8..=1.2);
-        let axis = Unit::new_normalize(from.inverse_transform_vector(&Vector3::z()));
-        let mut s = Segment::turn(*t, d, from, to, p, OrientationState::Turning).handheld(true);
-        s.axis = axis;
-        s.angle_rad = PI;
-        self.queue.push_back(s);
-        *t += d;
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::survey::plan::StartCorner;
+    use crate::survey::plan::{Pattern, StartCorner};
 
     #[test]
     fn strip_ends_follow_the_plans_corner_and_pattern() {
