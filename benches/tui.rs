@@ -79,7 +79,11 @@ fn rss_mb() -> Option<f64> {
 }
 
 fn app() -> App {
-    let cfg = Config::new(shipped("mag649").expect("profile"), std::env::temp_dir());
+    let cfg = Config::new(
+        shipped("mag649").expect("profile"),
+        std::env::temp_dir(),
+        fluxmap::tui::plug::adapters(),
+    );
     App::new(cfg, Box::new(NoRecorder))
 }
 
@@ -163,7 +167,14 @@ fn walking_app(
     use fluxmap::tui::ports::Simulator;
     let profile = shipped("mag649").expect("profile");
     let mut sim = fluxmap::tui::plug::SimOperator::new(&profile, 3);
-    let mut a = App::new(Config::new(profile, std::env::temp_dir()), recorder);
+    let mut a = App::new(
+        Config::new(
+            profile,
+            std::env::temp_dir(),
+            fluxmap::tui::plug::adapters(),
+        ),
+        recorder,
+    );
     let mut b = Vec::new();
     sim.advance_to(1.0, &mut b);
     send(&mut a, Event::Samples(std::mem::take(&mut b)).into(), 1.0);

@@ -11,7 +11,11 @@ use fluxmap::tui::ports::OperatorTask;
 use tui_support::*;
 
 fn app_with_log() -> (App, std::rc::Rc<std::cell::RefCell<Log>>) {
-    let cfg = Config::new(shipped("mag649").unwrap(), std::env::temp_dir());
+    let cfg = Config::new(
+        shipped("mag649").unwrap(),
+        std::env::temp_dir(),
+        fluxmap::tui::plug::adapters(),
+    );
     let (rec, log) = MemoryRecorder::new();
     (App::new(cfg, Box::new(rec)), log)
 }

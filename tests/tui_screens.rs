@@ -6,12 +6,13 @@ use crossterm::event::KeyCode;
 use fluxmap::calib::{Calibration, Quality};
 use fluxmap::io::profiles::shipped;
 use fluxmap::tui::app::{App, Config, Step};
+use fluxmap::tui::plug::adapters;
 use fluxmap::tui::theme::Theme;
 use tui_support::*;
 
 fn new_app() -> App {
     let profile = shipped("mag649").expect("shipped profile");
-    let mut cfg = Config::new(profile, std::path::PathBuf::from("/data"));
+    let mut cfg = Config::new(profile, std::path::PathBuf::from("/data"), adapters());
     cfg.theme = Theme::COLOR;
     let (rec, _log) = MemoryRecorder::new();
     App::new(cfg, Box::new(rec))
@@ -103,7 +104,7 @@ fn small_terminal_shows_a_notice() {
 #[test]
 fn setup_with_a_calibration_from_the_command_line() {
     let profile = shipped("mag649").unwrap();
-    let mut cfg = Config::new(profile, std::path::PathBuf::from("/data"));
+    let mut cfg = Config::new(profile, std::path::PathBuf::from("/data"), adapters());
     cfg.calibration = Some(identity_calibration());
     let (rec, log) = MemoryRecorder::new();
     let mut app = App::new(cfg, Box::new(rec));
@@ -129,7 +130,7 @@ fn setup_with_a_calibration_from_the_command_line() {
 
 fn app_at_spin(data_dir: &std::path::Path) -> App {
     let profile = shipped("mag649").unwrap();
-    let cfg = Config::new(profile, data_dir.to_path_buf());
+    let cfg = Config::new(profile, data_dir.to_path_buf(), adapters());
     let (rec, _log) = MemoryRecorder::new();
     let mut app = App::new(cfg, Box::new(rec));
     samples(&mut app, still(0.0, 1.0, 1000.0, 0.0), 0.0);
@@ -169,7 +170,7 @@ fn spin_partial_then_ready() {
 fn spin_too_fast_says_slower() {
     let dir = tempfile::tempdir().unwrap();
     let profile = shipped("mag648").unwrap();
-    let cfg = Config::new(profile, dir.path().to_path_buf());
+    let cfg = Config::new(profile, dir.path().to_path_buf(), adapters());
     let mut app = App::new(cfg, Box::new(fluxmap::tui::ports::NoRecorder));
     ch(&mut app, 's', 0.0);
     feed_spin(&mut app, 0.0, 5.0, 1000.0, 1500.0);

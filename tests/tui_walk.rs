@@ -9,7 +9,7 @@ use fluxmap::io::profiles::shipped;
 use fluxmap::sim::live::LiveConfig;
 use fluxmap::tui::app::{App, Config, Step};
 use fluxmap::tui::event::Event;
-use fluxmap::tui::plug::SimOperator;
+use fluxmap::tui::plug::{SimOperator, adapters};
 use fluxmap::tui::ports::{OperatorTask, Simulator};
 use tui_support::*;
 
@@ -41,7 +41,7 @@ impl Day {
                 ..LiveConfig::default()
             },
         );
-        let cfg = Config::new(profile, data_dir.to_path_buf());
+        let cfg = Config::new(profile, data_dir.to_path_buf(), adapters());
         let (rec, log) = MemoryRecorder::new();
         Day {
             app: App::new(cfg, Box::new(rec)),

@@ -2,9 +2,7 @@
 
 use super::common::{InputArgs, read_calibration, read_reporting};
 use crate::calib::Correction;
-use crate::io::export::{
-    GridFormat, PngOptions, grid_text, map_png, points_csv, targets_csv, write_file,
-};
+use crate::io::export::{BundlePart, GridFormat, MapBundle, write_map_bundle};
 use crate::io::profiles::resolve_sensor;
 use crate::survey::dipole::{FieldDirection, MomentModel};
 use crate::survey::grid::Grid;
@@ -320,26 +318,39 @@ pub fn target_rows(t: &[Target]) -> Vec<TargetRow> {
         .collect()
 }
 
+/// The bundle files `--grid-out`, `--png` and `--targets-out` ask for, in that order.
+pub fn bundle_files(out: &OutputArgs) -> Vec<(BundlePart, PathBuf)> {
+    [
+        (BundlePart::Grid(out.format), &out.grid_out),
+        (BundlePart::Png, &out.png),
+        (BundlePart::Targets, &out.targets_out),
+    ]
+    .into_iter()
+    .filter_map(|(part, path)| path.clone().map(|p| (part, p)))
+    .collect()
+}
+
+/// Writes the bundle files asked for; returns what was written, as the report names them.
+fn write_bundle(
+    bundle: &MapBundle<'_>,
+    files: &[(BundlePart, PathBuf)],
+) -> anyhow::Result<Vec<String>> {
+    let written = write_map_bundle(bundle, files)?;
+    Ok(written.iter().map(|p| p.display().to_string()).collect())
+}
+
 /// Writes the grid, PNG and targets asked for; returns what was written.
 pub fn write_outputs(
     out: &OutputArgs,
     grid: &Grid,
     targets: &TargetReport,
 ) -> anyhow::Result<Vec<String>> {
-    let mut written = Vec::new();
-    if let Some(p) = &out.grid_out {
-        write_file(p, grid_text(grid, out.format).as_bytes())?;
-        written.push(p.display().to_string());
-    }
-    if let Some(p) = &out.png {
-        write_file(p, &map_png(grid, &targets.targets, &PngOptions::default()))?;
-        written.push(p.display().to_string());
-    }
-    if let Some(p) = &out.targets_out {
-        write_file(p, targets_csv(&targets.targets).as_bytes())?;
-        written.push(p.display().to_string());
-    }
-    Ok(written)
+    let bundle = MapBundle {
+        grid,
+        targets: &targets.targets,
+        points: &[],
+    };
+    write_bundle(&bundle, &bundle_files(out))
 }
 
 /// The terminal map with a legend line.
@@ -540,11 +551,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &options,
     )
     .with_context(|| format!("{}", args.file.display()))?;
-    let mut written = write_outputs(&args.out, &map.grid, &map.targets)?;
+    let mut files = bundle_files(&args.out);
     if let Some(p) = &args.points_out {
-        write_file(p, points_csv(&map.points).as_bytes())?;
-        written.push(p.display().to_string());
+        files.push((BundlePart::Points, p.clone()));
     }
+    let bundle = MapBundle {
+        grid: &map.grid,
+        targets: &map.targets.targets,
+        points: &map.points,
+    };
+    let written = write_bundle(&bundle, &files)?;
     let mut warnings = pre_warnings;
     warnings.extend(map.warnings.iter().cloned());
     let report = Report {

@@ -96,8 +96,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             speed_up: args.speed_up,
         }
     } else {
-        let (rx, handle) =
-            crate::tui::plug::spawn_source(&args.source, &profile).map_err(anyhow::Error::msg)?;
+        let (rx, handle) = crate::tui::plug::spawn_source(&args.source, &profile)?;
         Feed::Source { rx, handle }
     };
     let serial = if !args.serial.is_empty() {
@@ -114,19 +113,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &serial,
         &args.source,
         args.calibration.as_deref(),
-    )
-    .map_err(anyhow::Error::msg)?;
+    )?;
     let start_unix_s = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs_f64())
         .unwrap_or(0.0);
-    let mut cfg = Config::new(profile, dir);
+    // Every module behind the app's ports is chosen here; the app knows only the ports.
+    let mut cfg = Config::new(profile, dir, crate::tui::plug::adapters());
     cfg.source_name = args.source.clone();
     cfg.is_sim = is_sim;
     cfg.calibration = calibration;
     cfg.sensor_serial = serial;
     cfg.theme = Theme::from_env();
     cfg.start_unix_s = start_unix_s;
-    cfg.survey_factory = crate::tui::plug::make_survey;
     crate::tui::run::run(cfg, recorder, feed)
 }

@@ -5,10 +5,11 @@
 //! few hundred kB uncompressed, and no crate is needed.
 
 use crate::survey::grid::Grid;
+pub use crate::survey::legend::{robust_clip_nt, scale_bar_m};
 use crate::survey::pipeline::SurveyPoint;
 use crate::survey::targets::Target;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Grid text formats.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
@@ -137,10 +138,76 @@ pub fn points_csv(points: &[SurveyPoint]) -> String {
     s
 }
 
+/// A file could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write {}: {source}", path.display())]
+pub struct WriteError {
+    pub path: PathBuf,
+    #[source]
+    pub source: std::io::Error,
+}
+
 /// Writes text or bytes atomically, naming the file in the error.
-pub fn write_file(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    crate::io::atomic::write_atomic(path, bytes)
-        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+    crate::io::atomic::write_atomic(path, bytes).map_err(|source| WriteError {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// One file of a map bundle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BundlePart {
+    /// The grid as text in this format.
+    Grid(GridFormat),
+    /// The PNG image (colour scale, colour bar, scale bar, targets).
+    Png,
+    /// `targets.csv` ([`TARGETS_HEADER`]).
+    Targets,
+    /// The positioned, levelled points (`x,y,value_nt,strip,t`).
+    Points,
+}
+
+/// What a map bundle is made of: the grid, its targets and the points it was gridded from.
+#[derive(Clone, Copy, Debug)]
+pub struct MapBundle<'a> {
+    pub grid: &'a Grid,
+    pub targets: &'a [Target],
+    pub points: &'a [SurveyPoint],
+}
+
+/// The live map's bundle as the TUI exports it into a session directory: ESRI grid, targets,
+/// PNG, under fixed names.
+pub fn session_bundle_files(dir: &Path) -> [(BundlePart, PathBuf); 3] {
+    [
+        (BundlePart::Grid(GridFormat::Esri), dir.join("map.asc")),
+        (BundlePart::Targets, dir.join("targets.csv")),
+        (BundlePart::Png, dir.join("map.png")),
+    ]
+}
+
+/// The bytes of one part of a bundle.
+pub fn bundle_part_bytes(bundle: &MapBundle<'_>, part: BundlePart) -> Vec<u8> {
+    match part {
+        BundlePart::Grid(format) => grid_text(bundle.grid, format).into_bytes(),
+        BundlePart::Png => map_png(bundle.grid, bundle.targets, &PngOptions::default()),
+        BundlePart::Targets => targets_csv(bundle.targets).into_bytes(),
+        BundlePart::Points => points_csv(bundle.points).into_bytes(),
+    }
+}
+
+/// Writes the parts of a map bundle asked for, each atomically, in the order given; returns the
+/// files written. `fluxmap map`/`grid` and the TUI's export both write through this.
+pub fn write_map_bundle(
+    bundle: &MapBundle<'_>,
+    files: &[(BundlePart, PathBuf)],
+) -> Result<Vec<PathBuf>, WriteError> {
+    let mut written = Vec::with_capacity(files.len());
+    for (part, path) in files {
+        write_file(path, &bundle_part_bytes(bundle, *part))?;
+        written.push(path.clone());
+    }
+    Ok(written)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -288,23 +355,6 @@ pub fn diverging(u: f64) -> [u8; 3] {
     [mix(0), mix(1), mix(2)]
 }
 
-/// A symmetric colour range: the 99th percentile of |value| (a strong target does not wash out
-/// the rest), at least 1 nT.
-pub fn robust_clip_nt(grid: &Grid) -> f64 {
-    let mut a: Vec<f64> = grid
-        .values
-        .iter()
-        .filter(|v| v.is_finite())
-        .map(|v| v.abs())
-        .collect();
-    if a.is_empty() {
-        return 1.0;
-    }
-    let k = ((a.len() - 1) as f64 * 0.99) as usize;
-    let (_, m, _) = a.select_nth_unstable_by(k, f64::total_cmp);
-    m.max(1.0)
-}
-
 /// 3×5 pixel glyphs for labels: digits, '.', '-', '+', ' ', 'm', 'n', 'T'.
 fn glyph(c: char) -> [u8; 5] {
     match c {
@@ -339,17 +389,6 @@ fn draw_text(img: &mut Rgb, x: usize, y: usize, text: &str, scale: usize, c: [u8
             }
         }
     }
-}
-
-/// A round length for the scale bar: 1, 2 or 5 × 10ⁿ m, about a quarter of `width_m`.
-pub fn scale_bar_m(width_m: f64) -> f64 {
-    let target = (width_m / 4.0).max(1e-3);
-    let p = 10f64.powf(target.log10().floor());
-    [5.0, 2.0, 1.0]
-        .iter()
-        .map(|k| k * p)
-        .find(|v| *v <= target)
-        .unwrap_or(p)
 }
 
 /// Options of the PNG image.
@@ -574,6 +613,72 @@ mod tests {
         assert_eq!(
             targets_csv(&[t]),
             "x,y,amplitude_nt,depth_m,moment_am2,quality\n1.000,2.000,-12.35,,,0.0000\n"
+        );
+    }
+
+    #[test]
+    fn a_bundle_is_written_in_the_order_asked_with_each_part_s_text() {
+        let dir = tempfile::tempdir().unwrap();
+        let grid = Grid {
+            x0_m: 0.0,
+            y0_m: 0.0,
+            cell_m: 0.5,
+            nx: 2,
+            ny: 2,
+            values: vec![1.0, -2.0, f64::NAN, 4.0],
+        };
+        let points = [SurveyPoint {
+            x_m: 0.0,
+            y_m: 0.5,
+            value_nt: 1.25,
+            strip: 0,
+            t: 2.0,
+        }];
+        let bundle = MapBundle {
+            grid: &grid,
+            targets: &[],
+            points: &points,
+        };
+        let mut files = session_bundle_files(dir.path()).to_vec();
+        files.push((BundlePart::Points, dir.path().join("points.csv")));
+        let written = write_map_bundle(&bundle, &files).unwrap();
+        let names: Vec<_> = written
+            .iter()
+            .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names, ["map.asc", "targets.csv", "map.png", "points.csv"]);
+        let read = |n: &str| std::fs::read(dir.path().join(n)).unwrap();
+        assert_eq!(read("map.asc"), esri_ascii(&grid).into_bytes());
+        assert_eq!(
+            read("targets.csv"),
+            format!("{TARGETS_HEADER}\n").into_bytes()
+        );
+        assert_eq!(read("map.png"), map_png(&grid, &[], &PngOptions::default()));
+        assert_eq!(
+            read("points.csv"),
+            b"x,y,value_nt,strip,t\n0.0000,0.5000,1.250,1,2.0000\n"
+        );
+    }
+
+    #[test]
+    fn a_bundle_that_cannot_be_written_names_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let grid = Grid::blank(0.0, 1.0, 0.0, 1.0, 0.5);
+        let bundle = MapBundle {
+            grid: &grid,
+            targets: &[],
+            points: &[],
+        };
+        let path = dir.path().join("missing").join("map.asc");
+        let e = write_map_bundle(
+            &bundle,
+            &[(BundlePart::Grid(GridFormat::Esri), path.clone())],
+        )
+        .unwrap_err();
+        assert_eq!(e.path, path);
+        assert!(
+            e.to_string()
+                .starts_with(&format!("cannot write {}: ", path.display()))
         );
     }
 }

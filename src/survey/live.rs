@@ -54,6 +54,8 @@ pub struct StripTracker {
     scan_high: Option<bool>,
     last_scan_high: Option<bool>,
     strips: Vec<ProcessedStrip>,
+    /// Indices into `strips` the operator undid: they are walked again and left off the map.
+    undone: Vec<usize>,
     started: Option<usize>,
     marker_open: Option<usize>,
     /// Strips whose start has been announced.
@@ -92,6 +94,7 @@ impl StripTracker {
             scan_high,
             last_scan_high: None,
             strips: Vec::new(),
+            undone: Vec::new(),
             started: None,
             marker_open: None,
             announced: 0,
@@ -125,6 +128,68 @@ impl StripTracker {
     /// All finished points so far.
     pub fn points(&self) -> Vec<SurveyPoint> {
         points_of(&self.strips)
+    }
+
+    /// Drops the last strip still kept from the map (the operator walks it again); false when
+    /// there is none. Its samples are gone already, so it is only marked: the next strip
+    /// finished takes its place in the walk order.
+    pub fn undo_last_strip(&mut self) -> bool {
+        let last_kept = (0..self.strips.len())
+            .rev()
+            .find(|m| !self.undone.contains(m));
+        match last_kept {
+            Some(m) => {
+                self.undone.push(m);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Finished strips that were not undone.
+    pub fn strips_kept(&self) -> usize {
+        self.strips.len() - self.undone.len()
+    }
+
+    /// Strips finished and strips undone: the map of the kept strips changes with either.
+    pub fn strip_counts(&self) -> (usize, usize) {
+        (self.strips.len(), self.undone.len())
+    }
+
+    /// The walk-order index (0-based) of tracker strip `tracker_index` (as in [`StripEvent`])
+    /// once the undone strips before it are taken out.
+    pub fn walk_index(&self, tracker_index: usize) -> usize {
+        tracker_index - self.undone.iter().filter(|&&u| u < tracker_index).count()
+    }
+
+    /// The kept strips' points, each strip placed where its walk-order index puts it. A strip
+    /// walked again after an undo was positioned as the next strip in the tracker's count; it is
+    /// moved to its plan position (and mirrored along y when that strip runs the other way).
+    /// `strip` is the walk-order index.
+    pub fn kept_points(&self) -> Vec<SurveyPoint> {
+        let plan = &self.options.plan;
+        let mut out = Vec::new();
+        for (m, strip) in self.strips.iter().enumerate() {
+            if self.undone.contains(&m) {
+                continue;
+            }
+            let p = self.walk_index(m);
+            let g = strip.report.geometry;
+            let x_m = if p == m { g.x_m } else { plan.strip_x_m(p) };
+            let mirror = p != m && plan.strip_goes_up(p) != g.goes_up;
+            out.extend(strip.bins.iter().map(|b| SurveyPoint {
+                x_m,
+                y_m: if mirror {
+                    g.y_start_m + g.y_end_m - b.y_m
+                } else {
+                    b.y_m
+                },
+                value_nt: b.value_nt,
+                strip: p,
+                t: b.t,
+            }));
+        }
+        out
     }
 
     /// Feeds a batch of raw samples (non-finite ones are skipped).
@@ -386,4 +451,103 @@ pub fn grid_strips(strips: &[ProcessedStrip], options: &GridOptions) -> Result<G
     let ys: Vec<f64> = pts.iter().map(|p| p.y_m).collect();
     let vs: Vec<f64> = pts.iter().map(|p| p.value_nt).collect();
     grid_points(&xs, &ys, &vs, options)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::survey::pipeline::StripReport;
+    use crate::survey::plan::Plan;
+    use crate::survey::position::StripGeometry;
+    use crate::survey::process::Bin;
+
+    /// Four 10 m strips 1 m apart, zig-zag from the bottom-left corner.
+    fn tracker() -> StripTracker {
+        let options = MapOptions {
+            plan: Plan {
+                strips: 4,
+                spacing_m: 1.0,
+                length_m: Some(10.0),
+                speed_mps: 1.0,
+                rate_hz: 10.0,
+                ..Plan::default()
+            },
+            ..MapOptions::default()
+        };
+        StripTracker::new(options, Correction::IDENTITY)
+    }
+
+    /// A finished strip as the tracker positions it: the `index`-th, at x = index m, running up
+    /// or down its 10 m, with one bin at each of `ys` (value = y, so a point shows where it came
+    /// from).
+    fn strip(index: usize, goes_up: bool, ys: &[f64]) -> ProcessedStrip {
+        let (y_start_m, y_end_m) = if goes_up { (0.0, 10.0) } else { (10.0, 0.0) };
+        let geometry = StripGeometry {
+            index,
+            x_m: index as f64,
+            goes_up,
+            y_start_m,
+            y_end_m,
+            cut_short: false,
+        };
+        ProcessedStrip {
+            report: StripReport {
+                span: StripSpan { start: 0, end: 1 },
+                t_start: 0.0,
+                t_end: 10.0,
+                geometry,
+                walked_m: 10.0,
+                level_nt: 0.0,
+                spikes: 0,
+                bins: ys.len(),
+            },
+            bins: ys
+                .iter()
+                .map(|&y_m| Bin {
+                    y_m,
+                    t: 0.0,
+                    value_nt: y_m,
+                    count: 1,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn undo_takes_the_last_kept_strip_and_stops_when_none_is_left() {
+        let mut t = tracker();
+        assert!(!t.undo_last_strip());
+        t.strips.push(strip(0, true, &[1.0]));
+        t.strips.push(strip(1, false, &[9.0]));
+        assert!(t.undo_last_strip());
+        assert_eq!(t.strips_kept(), 1);
+        assert!(t.undo_last_strip());
+        assert!(!t.undo_last_strip());
+        assert_eq!(t.strip_counts(), (2, 2));
+        assert_eq!(t.strips_kept(), 0);
+        assert!(t.kept_points().is_empty());
+    }
+
+    #[test]
+    fn a_strip_walked_again_after_an_undo_takes_the_undone_strip_s_place() {
+        let mut t = tracker();
+        t.strips.push(strip(0, true, &[1.0, 2.0]));
+        t.strips.push(strip(1, false, &[9.0]));
+        assert!(t.undo_last_strip());
+        // Walked again: the tracker positioned it as its third strip (x = 2 m, going up).
+        t.strips.push(strip(2, true, &[3.0]));
+        assert_eq!(t.walk_index(0), 0);
+        assert_eq!(t.walk_index(2), 1);
+        assert_eq!(t.strip_counts(), (3, 1));
+        let pts: Vec<(f64, f64, f64, usize)> = t
+            .kept_points()
+            .iter()
+            .map(|p| (p.x_m, p.y_m, p.value_nt, p.strip))
+            .collect();
+        // Moved to the second strip's x (1 m) and mirrored: that strip is walked down.
+        assert_eq!(
+            pts,
+            [(0.0, 1.0, 1.0, 0), (0.0, 2.0, 2.0, 0), (1.0, 7.0, 3.0, 1)]
+        );
+    }
 }

@@ -6,6 +6,7 @@
 
 pub mod dipole;
 pub mod grid;
+pub mod legend;
 pub mod live;
 pub mod pipeline;
 pub mod plan;

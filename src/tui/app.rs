@@ -2,191 +2,18 @@
 //!
 //! Time comes in as `now` (seconds on the loop's monotonic clock); sensor time comes with the
 //! samples. Nothing here reads a clock, draws or sleeps, so tests drive it with keys and time.
+//! The state itself is in `tui::state`, the screens' names in `tui::step`.
 
-use super::event::{Event, SourceStatus};
+pub use super::state::*;
+pub use super::step::Step;
+
+use super::event::Event;
 use super::keys::{self, Action};
 use super::ports::{
-    NoRecorder, OperatorTask, Pattern, PlanForm, Progress, Recorder, Segmentation, StripChange,
-    SurveyFactory, SurveyLive,
+    EventKind, ExportError, Pattern, PlanForm, Segmentation, StripChange, SurveyLive, TargetRow,
 };
-use super::stats::{RateMeter, Trace};
-use super::theme::Theme;
-use crate::calib::{
-    CalibError, CalibOptions, CalibReport, Calibration, LiveCalibrator, LiveFit, Quality,
-};
-use crate::profile::SensorProfile;
+use crate::calib::Quality;
 use crate::sample::Sample;
-use std::path::PathBuf;
-
-/// The workflow's screens, in order.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Step {
-    Warmup,
-    Spin,
-    Review,
-    SurveySetup,
-    Walk,
-    Map,
-}
-
-impl Step {
-    pub const ALL: [Step; 6] = [
-        Step::Warmup,
-        Step::Spin,
-        Step::Review,
-        Step::SurveySetup,
-        Step::Walk,
-        Step::Map,
-    ];
-
-    pub fn title(&self) -> &'static str {
-        match self {
-            Step::Warmup => "Warm-up",
-            Step::Spin => "Spin",
-            Step::Review => "Review",
-            Step::SurveySetup => "Survey setup",
-            Step::Walk => "Walk",
-            Step::Map => "Map",
-        }
-    }
-}
-
-/// Drift below this is "stable", nT/min.
-pub const STABLE_DRIFT_NT_PER_MIN: f64 = 1.0;
-/// Coverage from which finishing the spin is suggested.
-pub const SUGGEST_COVERAGE: f64 = 0.90;
-/// Consecutive live fits whose residuals agree within this share count as stable.
-pub const STABLE_RESIDUAL_SHARE: f64 = 0.10;
-/// Residuals closer than this always agree, nT (a noise-free spin fits to zero).
-pub const STABLE_RESIDUAL_FLOOR_NT: f64 = 0.05;
-/// Live re-fit period, s of the loop's clock.
-pub const REFIT_EVERY_S: f64 = 1.0;
-/// Map re-grid period during the walk, s.
-pub const REGRID_EVERY_S: f64 = 1.0;
-/// Time of one 180° turn between scan and idle, s (for the expected duration and the pace).
-pub const TURN_S: f64 = 1.5;
-
-/// What the app is started with.
-pub struct Config {
-    pub profile: SensorProfile,
-    /// The source as the user gave it (`sim`, `serial:/dev/ttyUSB0`, ...).
-    pub source_name: String,
-    pub is_sim: bool,
-    pub data_dir: PathBuf,
-    /// A calibration given on the command line: the spin may be skipped.
-    pub calibration: Option<Calibration>,
-    /// Where an accepted calibration is saved, and under which serial.
-    pub sensor_serial: String,
-    pub theme: Theme,
-    /// Unix time at `now = 0`, s: stamps calibration profiles.
-    pub start_unix_s: f64,
-    pub survey_factory: SurveyFactory,
-    /// Saves an accepted calibration; returns where it went.
-    pub save_calibration: fn(&std::path::Path, &Calibration) -> Result<PathBuf, String>,
-}
-
-impl Config {
-    /// A configuration for the given profile with no session and no survey module plugged in.
-    pub fn new(profile: SensorProfile, data_dir: PathBuf) -> Config {
-        Config {
-            profile,
-            source_name: "sim".into(),
-            is_sim: true,
-            data_dir,
-            calibration: None,
-            sensor_serial: String::new(),
-            theme: Theme::COLOR,
-            start_unix_s: 0.0,
-            survey_factory: super::plug::make_survey,
-            save_calibration: super::plug::save_calibration,
-        }
-    }
-}
-
-/// The source as the status bar shows it.
-#[derive(Clone, Debug, Default)]
-pub struct Link {
-    pub status: SourceStatus,
-    pub measured: RateMeter,
-    /// Why and since when (loop clock) the source is gone.
-    pub lost: Option<(String, f64)>,
-    pub ended: bool,
-    pub samples_total: u64,
-}
-
-#[derive(Debug)]
-pub struct WarmupState {
-    /// Sensor time of the first warm-up sample.
-    pub started_t: Option<f64>,
-    /// Per-second means of raw |B| over the last minute (the drift).
-    pub minute: Trace,
-    pub skipped: bool,
-}
-
-impl WarmupState {
-    fn new() -> Self {
-        WarmupState {
-            started_t: None,
-            minute: Trace::new(1.0, 60),
-            skipped: false,
-        }
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SpinMode {
-    /// Spins that go into the fit.
-    Calibrate,
-    /// A held-out spin that checks an accepted fit.
-    Validate,
-}
-
-pub struct SpinState {
-    pub mode: SpinMode,
-    pub calibrator: LiveCalibrator,
-    /// Spins united so far (1 for the first).
-    pub spins: u32,
-    pub started_t: Option<f64>,
-    pub last_fit: Option<Result<LiveFit, CalibError>>,
-    /// Residuals of the last few live fits, for "stable".
-    pub residuals: Vec<f64>,
-    pub last_fit_at: Option<f64>,
-}
-
-impl SpinState {
-    fn new(profile: &SensorProfile, mode: SpinMode) -> Self {
-        SpinState {
-            mode,
-            calibrator: LiveCalibrator::new(CalibOptions::for_profile(profile)),
-            spins: 1,
-            started_t: None,
-            last_fit: None,
-            residuals: Vec::new(),
-            last_fit_at: None,
-        }
-    }
-
-    /// True when the last three live fits agree within [`STABLE_RESIDUAL_SHARE`].
-    pub fn residual_stable(&self) -> bool {
-        let n = self.residuals.len();
-        if n < 3 {
-            return false;
-        }
-        let last = &self.residuals[n - 3..];
-        let hi = last.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        let lo = last.iter().cloned().fold(f64::INFINITY, f64::min);
-        hi.is_finite()
-            && lo >= 0.0
-            && (hi - lo) <= STABLE_RESIDUAL_SHARE * hi + STABLE_RESIDUAL_FLOOR_NT
-    }
-}
-
-pub struct ReviewState {
-    pub result: Result<CalibReport, CalibError>,
-    /// Corrected |B| quality of a held-out validation spin.
-    pub validation: Option<Result<Quality, String>>,
-    pub saved: Option<Result<PathBuf, String>>,
-}
 
 /// The setup form's fields, in screen order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -210,71 +37,6 @@ impl Field {
     ];
 }
 
-pub struct WalkState {
-    pub survey: Option<Box<dyn SurveyLive>>,
-    pub error: Option<String>,
-    pub started_t: Option<f64>,
-    /// Corrected |B| for the sparkline.
-    pub corrected: Trace,
-    pub marks: u32,
-    pub last_regrid_at: Option<f64>,
-    pub progress: Progress,
-}
-
-impl WalkState {
-    fn new() -> Self {
-        WalkState {
-            survey: None,
-            error: None,
-            started_t: None,
-            corrected: Trace::new(0.05, 400),
-            marks: 0,
-            last_regrid_at: None,
-            progress: Progress {
-                strips_done: 0,
-                orientation: super::ports::Orientation::Unknown,
-                strip_started_t: None,
-            },
-        }
-    }
-}
-
-#[derive(Default)]
-pub struct MapState {
-    pub cursor: (usize, usize),
-    pub target_index: Option<usize>,
-    pub exported: Option<Result<Vec<PathBuf>, String>>,
-}
-
-/// Everything the program knows.
-pub struct App {
-    pub cfg: Config,
-    pub step: Step,
-    pub help_open: bool,
-    pub confirm_quit: bool,
-    pub should_quit: bool,
-    /// Terminal size (columns, rows).
-    pub size: (u16, u16),
-    pub link: Link,
-    pub recorder: Box<dyn Recorder>,
-    pub record_error: Option<String>,
-    /// Sensor time of the newest sample.
-    pub last_t: Option<f64>,
-    /// Raw |B| for the sparklines.
-    pub raw: Trace,
-    pub warmup: WarmupState,
-    pub spin: SpinState,
-    pub review: Option<ReviewState>,
-    /// The calibration in use (accepted, or from the command line).
-    pub calibration: Option<Calibration>,
-    pub setup: PlanForm,
-    pub setup_field: usize,
-    pub walk: WalkState,
-    pub map: MapState,
-    /// A one-line message (what was just saved, why an action was refused).
-    pub notice: Option<String>,
-}
-
 /// A message for [`update`]: an outside event, or an action a key (or a previous message) asked.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Msg {
@@ -290,125 +52,13 @@ impl From<Event> for Msg {
     }
 }
 
-impl App {
-    pub fn new(cfg: Config, recorder: Box<dyn Recorder>) -> App {
-        let spin = SpinState::new(&cfg.profile, SpinMode::Calibrate);
-        let calibration = cfg.calibration.clone();
-        App {
-            cfg,
-            step: Step::Warmup,
-            help_open: false,
-            confirm_quit: false,
-            should_quit: false,
-            size: (80, 24),
-            link: Link::default(),
-            recorder,
-            record_error: None,
-            last_t: None,
-            raw: Trace::new(0.05, 400),
-            warmup: WarmupState::new(),
-            spin,
-            review: None,
-            calibration,
-            setup: PlanForm::default(),
-            setup_field: 0,
-            walk: WalkState::new(),
-            map: MapState::default(),
-            notice: None,
-        }
-    }
-
-    /// The profile's warm-up time, s (0 when the profile does not say).
-    pub fn warmup_total_s(&self) -> f64 {
-        self.cfg.profile.warmup_s.unwrap_or(0.0)
-    }
-
-    /// Warm-up time still to go, s of sensor time.
-    pub fn warmup_remaining_s(&self) -> f64 {
-        let elapsed = match (self.warmup.started_t, self.last_t) {
-            (Some(a), Some(b)) => (b - a).max(0.0),
-            _ => 0.0,
-        };
-        (self.warmup_total_s() - elapsed).max(0.0)
-    }
-
-    /// Drift of raw |B| over the last minute, nT/min (None until ten seconds are in).
-    pub fn drift_nt_per_min(&self) -> Option<f64> {
-        if self.warmup.minute.span_s() < 10.0 {
-            return None;
-        }
-        self.warmup.minute.slope_per_s().map(|s| s * 60.0)
-    }
-
-    pub fn drift_stable(&self) -> bool {
-        self.drift_nt_per_min()
-            .is_some_and(|d| d.abs() < STABLE_DRIFT_NT_PER_MIN)
-    }
-
-    /// The sample rate to show and plan with: the source's word, else measured, else the profile.
-    pub fn rate_hz(&self) -> Option<f64> {
-        self.link
-            .status
-            .rate_hz
-            .or(self.link.measured.rate_hz)
-            .or(self.cfg.profile.default_rate_hz)
-    }
-
-    /// What the screen asks the simulated operator to do.
-    pub fn operator_task(&self) -> OperatorTask {
-        match self.step {
-            Step::Spin => OperatorTask::Spin,
-            Step::Walk if self.walk.survey.is_some() => OperatorTask::Walk(self.setup.clone()),
-            _ => OperatorTask::Rest,
-        }
-    }
-
-    /// True when the spin screen should suggest finishing.
-    pub fn spin_ready(&self) -> bool {
-        self.spin.mode == SpinMode::Calibrate
-            && self.spin.calibrator.coverage().fraction() >= SUGGEST_COVERAGE
-            && self.spin.residual_stable()
-    }
-
-    /// The plan's derived figures from `survey::plan::Plan`: samples per metre along a strip
-    /// and the expected duration, s (None while the rate is not known).
-    pub fn plan_figures(&self) -> (Option<f64>, Option<f64>) {
-        let Some(rate) = self.rate_hz() else {
-            return (None, None);
-        };
-        let plan = super::plug::survey_plan(&self.setup, rate);
-        (Some(plan.samples_per_m()), plan.expected_duration_s(TURN_S))
-    }
-
-    fn event_t(&self) -> f64 {
-        self.last_t.unwrap_or(0.0)
-    }
-
-    /// Writes an event to the session; a failure is shown, never fatal.
-    fn log_event(&mut self, kind: &str, detail: &str) {
-        let t = self.event_t();
-        if let Err(e) = self.recorder.event(t, kind, detail) {
-            self.record_error = Some(e);
-        }
-        tracing::info!(t, kind, detail, "event");
-    }
-
-    fn go(&mut self, step: Step) {
-        if self.step != step {
-            tracing::info!(from = ?self.step, to = ?step, "screen");
-        }
-        self.step = step;
-        self.help_open = false;
-    }
-}
-
 /// Applies one message; returns the follow-up message, if any.
 pub fn update(app: &mut App, msg: Msg, now: f64) -> Option<Msg> {
     match msg {
         Msg::Event(e) => on_event(app, e, now),
         Msg::Act(a) => on_action(app, a, now),
         Msg::Shutdown(why) => {
-            app.log_event("note", &format!("quit ({why})"));
+            app.log_event(EventKind::Note, &format!("quit ({why})"));
             if let Err(e) = app.recorder.flush() {
                 app.record_error = Some(e);
             }
@@ -429,19 +79,19 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             None
         }
         Event::SourceLost(why) => {
-            app.log_event("source-lost", &why);
+            app.log_event(EventKind::SourceLost, &why);
             app.link.lost = Some((why, now));
             None
         }
         Event::SourceBack => {
             if app.link.lost.take().is_some() {
-                app.log_event("source-back", "");
+                app.log_event(EventKind::SourceBack, "");
             }
             None
         }
         Event::SourceEnded => {
             app.link.ended = true;
-            app.log_event("note", "source ended");
+            app.log_event(EventKind::Note, "source ended");
             None
         }
         Event::Key(k) => {
@@ -527,12 +177,10 @@ fn on_samples(app: &mut App, batch: &[Sample]) {
 fn log_strip_changes(app: &mut App, changes: &[StripChange]) {
     for c in changes {
         let (kind, strip, t) = match *c {
-            StripChange::Started { strip, t_s } => ("strip-start", strip, t_s),
-            StripChange::Finished { strip, t_s } => ("strip-end", strip, t_s),
+            StripChange::Started { strip, t_s } => (EventKind::StripStart, strip, t_s),
+            StripChange::Finished { strip, t_s } => (EventKind::StripEnd, strip, t_s),
         };
-        if let Err(e) = app.recorder.event(t, kind, &strip.to_string()) {
-            app.record_error = Some(e);
-        }
+        app.log_event_at(t, kind, &strip.to_string());
     }
 }
 
@@ -606,7 +254,7 @@ fn warmup_action(app: &mut App, action: Action) {
     match action {
         Action::Main => {
             if app.warmup_remaining_s() <= 0.0 || app.drift_stable() {
-                app.log_event("warm-up", "done");
+                app.log_event(EventKind::WarmUp, "done");
                 leave_warmup(app);
             } else {
                 app.notice = Some(format!(
@@ -618,7 +266,7 @@ fn warmup_action(app: &mut App, action: Action) {
         Action::SkipWarmup => {
             app.warmup.skipped = true;
             let detail = format!("{:.0} s before the end", app.warmup_remaining_s());
-            app.log_event("warm-up", &format!("skipped {detail}"));
+            app.log_event(EventKind::WarmUp, &format!("skipped {detail}"));
             leave_warmup(app);
         }
         _ => {}
@@ -631,7 +279,7 @@ fn start_spin(app: &mut App, mode: SpinMode) {
         SpinMode::Calibrate => "1",
         SpinMode::Validate => "validation",
     };
-    app.log_event("spin-start", detail);
+    app.log_event(EventKind::SpinStart, detail);
     app.go(Step::Spin);
 }
 
@@ -639,7 +287,7 @@ fn spin_action(app: &mut App, action: Action) {
     match (action, app.spin.mode) {
         (Action::Main, SpinMode::Calibrate) => {
             let spins = app.spin.spins.to_string();
-            app.log_event("spin-stop", &spins);
+            app.log_event(EventKind::SpinStop, &spins);
             let result = app.spin.calibrator.finish();
             match &result {
                 Ok(r) => tracing::info!(
@@ -657,7 +305,7 @@ fn spin_action(app: &mut App, action: Action) {
             app.go(Step::Review);
         }
         (Action::Main, SpinMode::Validate) => {
-            app.log_event("spin-stop", "validation");
+            app.log_event(EventKind::SpinStop, "validation");
             let q = validate(app);
             if let Some(r) = app.review.as_mut() {
                 r.validation = Some(q);
@@ -667,14 +315,14 @@ fn spin_action(app: &mut App, action: Action) {
         (Action::AnotherSpin, SpinMode::Calibrate) => {
             app.spin.spins += 1;
             let n = app.spin.spins.to_string();
-            app.log_event("spin-start", &n);
+            app.log_event(EventKind::SpinStart, &n);
             app.notice = Some(format!(
                 "Spin {n}: its data are united with the earlier spins"
             ));
         }
         (Action::Redo, _) => {
             let mode = app.spin.mode;
-            app.log_event("note", "spin thrown away (redo)");
+            app.log_event(EventKind::Note, "spin thrown away (redo)");
             start_spin(app, mode);
         }
         (Action::Back, SpinMode::Validate) => app.go(Step::Review),
@@ -721,18 +369,17 @@ fn review_action(app: &mut App, action: Action, now: f64) {
                     return;
                 }
             };
-            let created =
-                crate::io::clock::format_rfc3339((app.cfg.start_unix_s + now).floor() as i64);
+            let created = (app.cfg.adapters.utc_stamp)((app.cfg.start_unix_s + now).floor() as i64);
             let cal = report.to_calibration(&app.cfg.profile, &app.cfg.sensor_serial, &created);
-            let saved = (app.cfg.save_calibration)(&app.cfg.data_dir, &cal);
+            let saved = (app.cfg.adapters.save_calibration)(&app.cfg.data_dir, &cal);
             let detail = match &saved {
                 Ok(p) => p.display().to_string(),
                 Err(e) => format!("not saved: {e}"),
             };
             review.saved = Some(saved.clone());
-            app.log_event("calibration-accepted", &detail);
+            app.log_event(EventKind::CalibrationAccepted, &detail);
             if let Ok(p) = &saved {
-                app.recorder.describe(Some(&p.display().to_string()), None);
+                app.recorder.describe(Some(p), None);
             }
             match saved {
                 Ok(p) => {
@@ -812,7 +459,7 @@ fn start_walk(app: &mut App) {
         return;
     };
     let rate = app.rate_hz().unwrap_or(0.0);
-    let made = (app.cfg.survey_factory)(&app.setup, cal, rate);
+    let made = (app.cfg.adapters.survey)(&app.setup, cal, rate);
     let p = &app.setup;
     let plan = format!(
         "strips={} spacing_m={} length_m={} pace_m_s={} pattern={:?} segmentation={:?}",
@@ -824,9 +471,9 @@ fn start_walk(app: &mut App) {
             app.walk.progress = s.progress();
             app.walk.survey = Some(s);
             app.walk.started_t = app.last_t;
-            app.log_event("note", &format!("survey start {plan}"));
-            let table = toml::Table::try_from(super::plug::survey_plan(&app.setup, rate)).ok();
-            app.recorder.describe(None, table);
+            app.log_event(EventKind::Note, &format!("survey start {plan}"));
+            let plan = (app.cfg.adapters.survey_plan)(&app.setup, rate);
+            app.recorder.describe(None, Some(&plan));
         }
         Err(e) => app.walk.error = Some(e),
     }
@@ -845,7 +492,7 @@ fn walk_action(app: &mut App, action: Action, now: f64) {
                 log_strip_changes(app, &changes);
             }
             let n = app.walk.marks.to_string();
-            app.log_event("marker", &n);
+            app.log_event(EventKind::Marker, &n);
             app.notice = Some(format!("Mark {n} at t = {t:.1} s"));
         }
         Action::UndoStrip => {
@@ -861,7 +508,7 @@ fn walk_action(app: &mut App, action: Action, now: f64) {
                     app.walk.progress = p;
                 }
                 let n = (app.walk.progress.strips_done + 1).to_string();
-                app.log_event("note", &format!("strip {n} undone"));
+                app.log_event(EventKind::Note, &format!("strip {n} undone"));
                 app.notice = Some(format!("Last strip undone: walk strip {n} again"));
             } else {
                 app.notice = Some("No strip to undo yet".into());
@@ -872,7 +519,7 @@ fn walk_action(app: &mut App, action: Action, now: f64) {
                 s.refresh_map();
                 app.walk.last_regrid_at = Some(now);
                 let done = app.walk.progress.strips_done.to_string();
-                app.log_event("note", &format!("survey end, {done} strips"));
+                app.log_event(EventKind::Note, &format!("survey end, {done} strips"));
                 app.map.target_index = None;
                 app.go(Step::Map);
                 // Start with the cursor on the strongest target.
@@ -914,7 +561,7 @@ fn map_action(app: &mut App, action: Action) {
                 .unwrap_or_else(|| app.cfg.data_dir.clone());
             let result = match app.walk.survey.as_ref() {
                 Some(s) => s.export(&dir),
-                None => Err("nothing to export".into()),
+                None => Err(ExportError::NoSurvey),
             };
             let detail = match &result {
                 Ok(files) => files
@@ -922,9 +569,9 @@ fn map_action(app: &mut App, action: Action) {
                     .map(|f| f.display().to_string())
                     .collect::<Vec<_>>()
                     .join(" "),
-                Err(e) => e.clone(),
+                Err(e) => e.to_string(),
             };
-            app.log_event("note", &format!("export {detail}"));
+            app.log_event(EventKind::Note, &format!("export {detail}"));
             app.map.exported = Some(result);
         }
         (Action::Back, _) => app.go(Step::Walk),
@@ -935,7 +582,7 @@ fn map_action(app: &mut App, action: Action) {
 /// The grid cell whose centre is nearest a target.
 fn nearest_cell(
     survey: &dyn SurveyLive,
-    t: &super::ports::TargetRow,
+    t: &TargetRow,
     cols: usize,
     rows: usize,
 ) -> (usize, usize) {
@@ -953,12 +600,4 @@ fn nearest_cell(
         }
     }
     best
-}
-
-/// An app with no session, for the tests of this module and the snapshot tests.
-pub fn app_for_tests(profile: SensorProfile) -> App {
-    App::new(
-        Config::new(profile, std::env::temp_dir()),
-        Box::new(NoRecorder),
-    )
 }

@@ -1,7 +1,7 @@
 //! The one key table. The key-hint bar and the `?` help overlay are both drawn from it, so help
 //! cannot drift from the bindings.
 
-use super::app::Step;
+use super::step::Step;
 use crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 
 /// What a key asks for. Meaning depends on the screen, the binding says which.
@@ -120,14 +120,7 @@ pub const BINDINGS: &[Binding] = &[
         action: Action::Up,
         steps: &[SurveySetup],
     },
-    Binding {
-        code: KeyCode::Down,
-        key: "↓",
-        label: "",
-        help: "",
-        action: Action::Down,
-        steps: &[SurveySetup],
-    },
+    silent(KeyCode::Down, "↓", Action::Down, &[SurveySetup]),
     Binding {
         code: KeyCode::Left,
         key: "←→",
@@ -136,14 +129,7 @@ pub const BINDINGS: &[Binding] = &[
         action: Action::Left,
         steps: &[SurveySetup],
     },
-    Binding {
-        code: KeyCode::Right,
-        key: "→",
-        label: "",
-        help: "",
-        action: Action::Right,
-        steps: &[SurveySetup],
-    },
+    silent(KeyCode::Right, "→", Action::Right, &[SurveySetup]),
     Binding {
         code: KeyCode::Enter,
         key: "Enter",
@@ -184,30 +170,9 @@ pub const BINDINGS: &[Binding] = &[
         action: Action::Up,
         steps: &[Map],
     },
-    Binding {
-        code: KeyCode::Down,
-        key: "↓",
-        label: "",
-        help: "",
-        action: Action::Down,
-        steps: &[Map],
-    },
-    Binding {
-        code: KeyCode::Left,
-        key: "←",
-        label: "",
-        help: "",
-        action: Action::Left,
-        steps: &[Map],
-    },
-    Binding {
-        code: KeyCode::Right,
-        key: "→",
-        label: "",
-        help: "",
-        action: Action::Right,
-        steps: &[Map],
-    },
+    silent(KeyCode::Down, "↓", Action::Down, &[Map]),
+    silent(KeyCode::Left, "←", Action::Left, &[Map]),
+    silent(KeyCode::Right, "→", Action::Right, &[Map]),
     Binding {
         code: KeyCode::Char('t'),
         key: "t",
@@ -249,6 +214,24 @@ pub const BINDINGS: &[Binding] = &[
         steps: &[],
     },
 ];
+
+/// A key that works but is not listed on its own: it shares its hint and help line with the
+/// binding before it (↑ and ↓ are written once as "↑↓").
+const fn silent(
+    code: KeyCode,
+    key: &'static str,
+    action: Action,
+    steps: &'static [Step],
+) -> Binding {
+    Binding {
+        code,
+        key,
+        label: "",
+        help: "",
+        action,
+        steps,
+    }
+}
 
 impl Binding {
     pub fn applies_to(&self, step: Step) -> bool {

@@ -2,37 +2,52 @@
 //! simulator, the strip tracker and the session log.
 
 use super::event::{Event, SourceStatus};
-use super::ports::{OperatorTask, Recorder, Simulator};
 use super::ports::{
-    Orientation, Pattern, PlanForm, Progress, Reading, Segmentation, StripChange, SurveyLive,
+    Adapters, Cause, EventKind, ExportError, LiveMap, Orientation, Pattern, PlanForm, Progress,
+    Reading, RecordError, SaveError, Segmentation, StripChange, SurveyLive, SurveyStartError,
     TargetRow,
 };
-use super::theme::Theme;
-use super::widgets::map::{MapWidget, NEG_RAMP, POS_RAMP, SCALE};
+use super::ports::{OperatorTask, Recorder, Simulator};
 use crate::calib::Calibration;
-use crate::io::session::{EventKind, Session, SessionMeta};
-use crate::io::source::{SourceEvent, SourceHandle, SourceOptions, SourceSpec};
+use crate::io::export::{MapBundle, session_bundle_files, write_map_bundle};
+use crate::io::session::{self, Session, SessionError, SessionMeta};
+use crate::io::source::{
+    SourceError, SourceEvent, SourceHandle, SourceOptions, SourceSpec, SpecError,
+};
 use crate::io::store::DataDir;
 use crate::profile::SensorProfile;
 use crate::sample::{Marker, Sample};
 use crate::sim::live::{Activity, LiveConfig, LiveSim};
 use crate::sim::motion::WalkPlan;
 use crate::survey;
-use crate::survey::grid::{Grid, grid_points};
+use crate::survey::grid::Grid;
 use crate::survey::live::{StripEvent, StripTracker};
-use crate::survey::pipeline::MapOptions;
+use crate::survey::pipeline::{MapOptions, grid_and_targets};
 use crate::survey::plan::Plan;
 use crate::survey::segment::{HeadingRule, SegmentMethod};
-use crate::survey::targets::{Target, find_targets};
-use ratatui::buffer::Buffer;
-use ratatui::layout::Rect;
-use ratatui::widgets::Widget;
+use crate::survey::targets::Target;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// The real modules behind the app's ports (what `fluxmap tui` runs with).
+pub fn adapters() -> Adapters {
+    Adapters {
+        survey: make_survey,
+        save_calibration,
+        survey_plan,
+        utc_stamp: crate::io::clock::format_rfc3339,
+    }
+}
+
+/// A module's error as the cause a port carries.
+fn cause(e: impl std::error::Error + Send + Sync + 'static) -> Cause {
+    Arc::new(e)
+}
 
 /// Saves an accepted calibration in the profiles store (`calibrations/SERIAL/STAMP.toml`),
 /// atomically and never over an earlier one: every calibration is kept, the newest is used.
-pub fn save_calibration(data_dir: &Path, cal: &Calibration) -> Result<PathBuf, String> {
-    crate::io::store::save_calibration(&DataDir::at(data_dir), cal).map_err(|e| e.to_string())
+pub fn save_calibration(data_dir: &Path, cal: &Calibration) -> Result<PathBuf, SaveError> {
+    crate::io::store::save_calibration(&DataDir::at(data_dir), cal).map_err(|e| SaveError(cause(e)))
 }
 
 /// The simulator with its operator (`sim::live::LiveSim`), for `--source sim`.
@@ -118,47 +133,64 @@ pub struct SessionRecorder {
 }
 
 impl SessionRecorder {
-    fn live(&mut self) -> Result<&mut Session, String> {
+    fn live(&mut self) -> Result<&mut Session, RecordError> {
         self.session
             .as_mut()
-            .ok_or_else(|| format!("session {} is closed", self.dir.display()))
+            .ok_or_else(|| RecordError::Closed(self.dir.clone()))
+    }
+}
+
+/// A session module failure as the port's error.
+fn session_error(e: SessionError) -> RecordError {
+    RecordError::Session(cause(e))
+}
+
+/// The session module's event kind for the app's (the two name the same `events.csv` kinds).
+fn session_kind(kind: EventKind) -> session::EventKind {
+    match kind {
+        EventKind::WarmUp => session::EventKind::WarmUp,
+        EventKind::SpinStart => session::EventKind::SpinStart,
+        EventKind::SpinStop => session::EventKind::SpinStop,
+        EventKind::CalibrationAccepted => session::EventKind::CalibrationAccepted,
+        EventKind::StripStart => session::EventKind::StripStart,
+        EventKind::StripEnd => session::EventKind::StripEnd,
+        EventKind::Marker => session::EventKind::Marker,
+        EventKind::SourceLost => session::EventKind::SourceLost,
+        EventKind::SourceBack => session::EventKind::SourceBack,
+        EventKind::Note => session::EventKind::Note,
     }
 }
 
 impl Recorder for SessionRecorder {
-    fn append(&mut self, samples: &[Sample]) -> Result<(), String> {
-        self.live()?.append(samples).map_err(|e| e.to_string())?;
+    fn append(&mut self, samples: &[Sample]) -> Result<(), RecordError> {
+        self.live()?.append(samples).map_err(session_error)?;
         self.written += samples.len() as u64;
         Ok(())
     }
-    fn event(&mut self, t_s: f64, kind: &str, detail: &str) -> Result<(), String> {
-        let (k, detail) = match EventKind::from_name(kind) {
-            Some(k) => (k, detail.to_string()),
-            None => (EventKind::Note, format!("{kind}: {detail}")),
-        };
+    fn event(&mut self, t_s: f64, kind: EventKind, detail: &str) -> Result<(), RecordError> {
         self.live()?
-            .event(t_s, k, &detail)
-            .map_err(|e| e.to_string())
+            .event(t_s, session_kind(kind), detail)
+            .map_err(session_error)
     }
-    fn flush(&mut self) -> Result<(), String> {
-        self.live()?.flush().map_err(|e| e.to_string())
+    fn flush(&mut self) -> Result<(), RecordError> {
+        self.live()?.flush().map_err(session_error)
     }
-    fn describe(&mut self, calibration: Option<&str>, plan: Option<toml::Table>) {
+    fn describe(&mut self, calibration: Option<&Path>, plan: Option<&Plan>) {
         if let Some(s) = self.session.as_mut() {
             if let Some(c) = calibration {
-                s.meta_mut().calibration = Some(c.to_string());
+                s.meta_mut().calibration = Some(c.display().to_string());
             }
-            if plan.is_some() {
-                s.meta_mut().plan = plan;
+            if let Some(p) = plan.and_then(|p| toml::Table::try_from(p).ok()) {
+                s.meta_mut().plan = Some(p);
             }
             if let Err(e) = s.save_meta() {
                 tracing::warn!(%e, "session.toml");
             }
         }
     }
-    fn close(&mut self) -> Result<(), String> {
+    fn close(&mut self) -> Result<(), RecordError> {
         match self.session.take() {
-            Some(s) => s.close().map(|_| ()).map_err(|e| e.to_string()),
+            Some(s) => s.close().map(|_| ()).map_err(session_error),
             None => Ok(()),
         }
     }
@@ -178,7 +210,7 @@ pub fn open_session(
     serial: &str,
     source: &str,
     calibration: Option<&Path>,
-) -> Result<Box<dyn Recorder>, String> {
+) -> Result<Box<dyn Recorder>, SessionError> {
     let created = crate::io::clock::utc_now_rfc3339();
     let dir = DataDir::at(data_dir).new_session_dir(&created);
     let meta = SessionMeta {
@@ -191,7 +223,7 @@ pub fn open_session(
         rate_hz: profile.default_rate_hz,
         ..SessionMeta::default()
     };
-    let session = Session::create(&dir, meta).map_err(|e| e.to_string())?;
+    let session = Session::create(&dir, meta)?;
     Ok(Box::new(SessionRecorder {
         session: Some(session),
         dir,
@@ -199,14 +231,26 @@ pub fn open_session(
     }))
 }
 
+/// An outside source could not be started.
+#[derive(Debug, thiserror::Error)]
+pub enum SourceStartError {
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+    #[error(transparent)]
+    Source(#[from] SourceError),
+}
+
 /// An outside source (serial, tcp, file, stdin) on `io::source`.
 pub fn spawn_source(
     spec: &str,
     profile: &SensorProfile,
-) -> Result<(tokio::sync::mpsc::Receiver<SourceEvent>, SourceHandle), String> {
-    let spec = SourceSpec::parse(spec).map_err(|e| e.to_string())?;
-    crate::io::source::spawn_source(spec, profile, SourceOptions::default())
-        .map_err(|e| e.to_string())
+) -> Result<(tokio::sync::mpsc::Receiver<SourceEvent>, SourceHandle), SourceStartError> {
+    let spec = SourceSpec::parse(spec)?;
+    Ok(crate::io::source::spawn_source(
+        spec,
+        profile,
+        SourceOptions::default(),
+    )?)
 }
 
 /// An io source event as the app's event.
@@ -245,15 +289,14 @@ pub fn survey_plan(form: &PlanForm, rate_hz: f64) -> Plan {
 /// sensor from rest to idle at the start of a walk can pass through scan for longer than that).
 pub const MIN_STRIP_S: f64 = 3.0;
 
-/// The live survey on `survey::live::StripTracker`: strips are found and levelled as they are
-/// walked; the map is re-gridded (and targets picked) only when a strip is finished or undone.
+/// The live survey on `survey::live::StripTracker`: strips are found, levelled and (after an
+/// undo) renumbered by the tracker as they are walked; the map is re-gridded through
+/// `survey::pipeline` (and targets picked) only when a strip is finished or undone.
 pub struct LiveSurvey {
     tracker: StripTracker,
     options: MapOptions,
-    /// Tracker strip indices the operator undid (walked again).
-    undone: Vec<usize>,
     strip_started_t: Option<f64>,
-    /// Strips (tracker's count, undone count) the current grid was made from.
+    /// The tracker's strip counts (finished, undone) the current grid was made from.
     gridded: Option<(usize, usize)>,
     grid: Option<Grid>,
     targets: Vec<Target>,
@@ -262,9 +305,13 @@ pub struct LiveSurvey {
 }
 
 impl LiveSurvey {
-    pub fn new(form: &PlanForm, cal: &Calibration, rate_hz: f64) -> Result<LiveSurvey, String> {
+    pub fn new(
+        form: &PlanForm,
+        cal: &Calibration,
+        rate_hz: f64,
+    ) -> Result<LiveSurvey, SurveyStartError> {
         let plan = survey_plan(form, rate_hz);
-        plan.validate().map_err(|e| e.to_string())?;
+        plan.validate()?;
         // A strip is a walk of the planned length: a scan-like spell of a few seconds (the
         // sensor passing through the scan orientation while being turned) is not one.
         let heading = HeadingRule {
@@ -284,7 +331,6 @@ impl LiveSurvey {
         Ok(LiveSurvey {
             tracker: StripTracker::new(options.clone(), cal.correction()),
             options,
-            undone: Vec::new(),
             strip_started_t: None,
             gridded: None,
             grid: None,
@@ -292,37 +338,6 @@ impl LiveSurvey {
             rows: Vec::new(),
             markers_open: false,
         })
-    }
-
-    /// Walk-order index a tracker strip takes once the undone strips before it are removed.
-    fn plan_index(&self, tracker_index: usize) -> usize {
-        tracker_index - self.undone.iter().filter(|&&u| u < tracker_index).count()
-    }
-
-    /// The kept strips' points, each strip placed where its walk-order index puts it. A strip
-    /// walked again after an undo was positioned by the tracker as the next strip; it is moved
-    /// to its plan position (and mirrored along y if that strip runs the other way).
-    fn points(&self) -> Vec<(f64, f64, f64)> {
-        let plan = &self.options.plan;
-        let mut out = Vec::new();
-        for (m, strip) in self.tracker.strips().iter().enumerate() {
-            if self.undone.contains(&m) {
-                continue;
-            }
-            let p = self.plan_index(m);
-            let g = strip.report.geometry;
-            let x = if p == m { g.x_m } else { plan.strip_x_m(p) };
-            let mirror = p != m && plan.strip_goes_up(p) != g.goes_up;
-            for b in &strip.bins {
-                let y = if mirror {
-                    g.y_start_m + g.y_end_m - b.y_m
-                } else {
-                    b.y_m
-                };
-                out.push((x, y, b.value_nt));
-            }
-        }
-        out
     }
 
     /// The tracker's events in walk order (undone strips do not count).
@@ -333,14 +348,14 @@ impl LiveSurvey {
                 StripEvent::Started { index, t } => {
                     self.strip_started_t = Some(t);
                     StripChange::Started {
-                        strip: self.plan_index(index) + 1,
+                        strip: self.tracker.walk_index(index) + 1,
                         t_s: t,
                     }
                 }
                 StripEvent::Finished { index, t_end } => {
                     self.strip_started_t = None;
                     StripChange::Finished {
-                        strip: self.plan_index(index) + 1,
+                        strip: self.tracker.walk_index(index) + 1,
                         t_s: t_end,
                     }
                 }
@@ -349,29 +364,17 @@ impl LiveSurvey {
     }
 
     fn regrid(&mut self) {
-        let pts = self.points();
-        if pts.is_empty() {
+        let points = self.tracker.kept_points();
+        if points.is_empty() {
             self.grid = None;
             self.targets.clear();
             self.rows.clear();
             return;
         }
-        let xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
-        let ys: Vec<f64> = pts.iter().map(|p| p.1).collect();
-        let vs: Vec<f64> = pts.iter().map(|p| p.2).collect();
-        match grid_points(&xs, &ys, &vs, &self.options.grid_options()) {
-            Ok(grid) => {
-                self.targets = find_targets(&grid, &pts, &self.options.targets).targets;
-                self.rows = self
-                    .targets
-                    .iter()
-                    .map(|t| TargetRow {
-                        x_m: t.x_m,
-                        y_m: t.y_m,
-                        amplitude_nt: t.amplitude_nt,
-                        depth_m: t.depth_m.is_finite().then_some(t.depth_m),
-                    })
-                    .collect();
+        match grid_and_targets(&points, &self.options) {
+            Ok((grid, report)) => {
+                self.targets = report.targets;
+                self.rows = self.targets.iter().map(target_row).collect();
                 self.grid = Some(grid);
             }
             Err(e) => {
@@ -380,6 +383,16 @@ impl LiveSurvey {
                 self.grid = None;
             }
         }
+    }
+}
+
+/// A target as the target list shows it (an unknown depth left out).
+fn target_row(t: &Target) -> TargetRow {
+    TargetRow {
+        x_m: t.x_m,
+        y_m: t.y_m,
+        amplitude_nt: t.amplitude_nt,
+        depth_m: t.depth_m.is_finite().then_some(t.depth_m),
     }
 }
 
@@ -409,37 +422,26 @@ impl SurveyLive for LiveSurvey {
     }
 
     fn undo_last_strip(&mut self) -> bool {
-        let kept = (0..self.tracker.strips().len())
-            .rev()
-            .find(|m| !self.undone.contains(m));
-        match kept {
-            Some(m) => {
-                self.undone.push(m);
-                true
-            }
-            None => false,
-        }
+        self.tracker.undo_last_strip()
     }
 
     fn progress(&self) -> Progress {
-        let finished = self.tracker.strips().len();
-        let done = finished - self.undone.len();
         let orientation = if self.tracker.walking().is_some() {
             Orientation::Scan
-        } else if finished > 0 {
+        } else if !self.tracker.strips().is_empty() {
             Orientation::Idle
         } else {
             Orientation::Unknown
         };
         Progress {
-            strips_done: done,
+            strips_done: self.tracker.strips_kept(),
             orientation,
             strip_started_t: self.tracker.walking().and(self.strip_started_t),
         }
     }
 
     fn refresh_map(&mut self) {
-        let now = (self.tracker.strips().len(), self.undone.len());
+        let now = self.tracker.strip_counts();
         if self.gridded != Some(now) {
             self.regrid();
             self.gridded = Some(now);
@@ -467,96 +469,35 @@ impl SurveyLive for LiveSurvey {
         })
     }
 
-    fn draw_map(&self, area: Rect, buf: &mut Buffer, cursor: Option<(usize, usize)>, theme: Theme) {
-        let Some(g) = self.grid.as_ref() else {
-            let msg = if self.tracker.strips().is_empty() {
-                " The map fills in here strip by strip."
-            } else {
-                " The map appears once two strips are walked."
-            };
-            ratatui::text::Line::styled(msg, theme.dim()).render(area, buf);
-            return;
-        };
-        if area.height < 3 {
-            return;
-        }
-        let map_area = Rect::new(
-            area.x + 1,
-            area.y,
-            area.width.saturating_sub(1),
-            area.height - 1,
-        );
-        let widget = MapWidget::new(g)
-            .targets(self.targets.iter().map(|t| (t.x_m, t.y_m)))
-            .cursor(cursor.map(|(c, r)| (g.x_of(c), g.y_of(r))))
-            .colour(theme.color);
-        let clip = widget.scale_nt();
-        let m_per_col = widget.metres_per_column(map_area.width, map_area.height);
-        widget.render(map_area, buf);
-        let shown_m = m_per_col * map_area.width as f64;
-        let bar_m = crate::io::export::scale_bar_m(shown_m.min(g.nx as f64 * g.cell_m * 2.0));
-        let cols = (bar_m / m_per_col).round().max(1.0) as usize;
-        let ramp: String = if theme.color {
-            " ".repeat(SCALE.len())
-        } else {
-            let neg: String = NEG_RAMP
-                .iter()
-                .rev()
-                .filter(|c| **c != b' ')
-                .map(|c| *c as char)
-                .collect();
-            let pos: String = POS_RAMP
-                .iter()
-                .filter(|c| **c != b' ')
-                .map(|c| *c as char)
-                .collect();
-            format!("{neg} {pos}")
-        };
-        let head = format!(" scale ±{clip:.0} nT  −");
-        let legend = format!(
-            "{head}{ramp}+   X target   {} {bar_m} m",
-            "─".repeat(cols.min(40)),
-        );
-        let y = area.bottom() - 1;
-        buf.set_stringn(area.x, y, &legend, area.width as usize, theme.dim());
-        if theme.color {
-            // The colour ramp itself, from strong negative to strong positive.
-            let x0 = area.x + head.chars().count() as u16;
-            for (i, c) in SCALE.iter().enumerate() {
-                if let Some(cell) = buf.cell_mut((x0 + i as u16, y)) {
-                    cell.set_char('█').set_fg(*c);
-                }
-            }
+    fn map(&self) -> LiveMap<'_> {
+        match self.grid.as_ref() {
+            Some(grid) => LiveMap::Ready {
+                grid,
+                targets: &self.rows,
+            },
+            None => LiveMap::NotYet {
+                strips_finished: self.tracker.strips().len(),
+            },
         }
     }
 
-    fn export(&self, dir: &Path) -> Result<Vec<PathBuf>, String> {
-        let Some(g) = self.grid.as_ref() else {
-            return Err("no map yet: walk at least two strips".into());
+    fn export(&self, dir: &Path) -> Result<Vec<PathBuf>, ExportError> {
+        let Some(grid) = self.grid.as_ref() else {
+            return Err(ExportError::NoMap);
         };
-        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        let files = [
-            ("map.asc", crate::io::export::esri_ascii(g).into_bytes()),
-            (
-                "targets.csv",
-                crate::io::export::targets_csv(&self.targets).into_bytes(),
-            ),
-            (
-                "map.png",
-                crate::io::export::map_png(
-                    g,
-                    &self.targets,
-                    &crate::io::export::PngOptions::default(),
-                ),
-            ),
-        ];
-        let mut written = Vec::new();
-        for (name, bytes) in files {
-            let p = dir.join(name);
-            crate::io::export::write_file(&p, &bytes).map_err(|e| format!("{e:#}"))?;
-            written.push(p);
-        }
-        Ok(written)
+        std::fs::create_dir_all(dir).map_err(|e| {
+            ExportError::Write(cause(std::io::Error::new(
+                e.kind(),
+                format!("{}: {e}", dir.display()),
+            )))
+        })?;
+        let bundle = MapBundle {
+            grid,
+            targets: &self.targets,
+            points: &[],
+        };
+        write_map_bundle(&bundle, &session_bundle_files(dir))
+            .map_err(|e| ExportError::Write(cause(e)))
     }
 }
 
@@ -565,6 +506,18 @@ pub fn make_survey(
     plan: &PlanForm,
     cal: &Calibration,
     rate_hz: f64,
-) -> Result<Box<dyn SurveyLive>, String> {
+) -> Result<Box<dyn SurveyLive>, SurveyStartError> {
     Ok(Box::new(LiveSurvey::new(plan, cal, rate_hz)?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn event_kinds_keep_the_session_s_names() {
+        for kind in EventKind::ALL {
+            assert_eq!(kind.as_str(), session_kind(kind).as_str());
+        }
+    }
 }

@@ -4,11 +4,12 @@
 //! small traits, so that each module plugs in with a few lines and the screens never compute
 //! physics themselves. The implementations on the real modules live in `tui::plug`.
 
-use super::theme::Theme;
+use crate::calib::Calibration;
 use crate::sample::Sample;
-use ratatui::buffer::Buffer;
-use ratatui::layout::Rect;
+use crate::survey::grid::Grid;
+use crate::survey::plan::{Plan, PlanError};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// How strips follow each other.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -74,20 +75,82 @@ pub trait Simulator {
     fn rate_hz(&self) -> f64;
 }
 
+/// What a module behind a port reported, kept as the error it is (shown with its own words).
+pub type Cause = Arc<dyn std::error::Error + Send + Sync>;
+
+/// The session log could not take what it was given.
+#[derive(Clone, Debug, thiserror::Error)]
+pub enum RecordError {
+    #[error("session {} is closed", .0.display())]
+    Closed(PathBuf),
+    #[error(transparent)]
+    Session(Cause),
+}
+
+/// What happened, as the session's `events.csv` names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum EventKind {
+    WarmUp,
+    SpinStart,
+    SpinStop,
+    CalibrationAccepted,
+    StripStart,
+    StripEnd,
+    Marker,
+    SourceLost,
+    SourceBack,
+    Note,
+}
+
+impl EventKind {
+    pub const ALL: [EventKind; 10] = [
+        EventKind::WarmUp,
+        EventKind::SpinStart,
+        EventKind::SpinStop,
+        EventKind::CalibrationAccepted,
+        EventKind::StripStart,
+        EventKind::StripEnd,
+        EventKind::Marker,
+        EventKind::SourceLost,
+        EventKind::SourceBack,
+        EventKind::Note,
+    ];
+
+    /// The name in `events.csv` (the session adapter checks it is the session module's).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EventKind::WarmUp => "warm-up",
+            EventKind::SpinStart => "spin-start",
+            EventKind::SpinStop => "spin-stop",
+            EventKind::CalibrationAccepted => "calibration-accepted",
+            EventKind::StripStart => "strip-start",
+            EventKind::StripEnd => "strip-end",
+            EventKind::Marker => "marker",
+            EventKind::SourceLost => "source-lost",
+            EventKind::SourceBack => "source-back",
+            EventKind::Note => "note",
+        }
+    }
+}
+
+impl std::fmt::Display for EventKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// The session log: samples and events, flushed and closed cleanly.
 pub trait Recorder {
-    fn append(&mut self, samples: &[Sample]) -> Result<(), String>;
-    /// An event on the samples' clock; `kind` is an `io::session` event name (`warm-up`,
-    /// `spin-start`, `spin-stop`, `calibration-accepted`, `strip-start`, `strip-end`, `marker`,
-    /// `source-lost`, `source-back`, `note`), `detail` free text.
-    fn event(&mut self, t_s: f64, kind: &str, detail: &str) -> Result<(), String>;
-    fn flush(&mut self) -> Result<(), String>;
+    fn append(&mut self, samples: &[Sample]) -> Result<(), RecordError>;
+    /// An event on the samples' clock; `detail` is free text.
+    fn event(&mut self, t_s: f64, kind: EventKind, detail: &str) -> Result<(), RecordError>;
+    fn flush(&mut self) -> Result<(), RecordError>;
     /// Notes the calibration in use and the survey plan in the session's description.
-    fn describe(&mut self, calibration: Option<&str>, plan: Option<toml::Table>) {
+    fn describe(&mut self, calibration: Option<&Path>, plan: Option<&Plan>) {
         let _ = (calibration, plan);
     }
     /// Flushes and closes for good (later calls fail).
-    fn close(&mut self) -> Result<(), String> {
+    fn close(&mut self) -> Result<(), RecordError> {
         self.flush()
     }
     /// The session directory, once there is one.
@@ -100,13 +163,13 @@ pub trait Recorder {
 pub struct NoRecorder;
 
 impl Recorder for NoRecorder {
-    fn append(&mut self, _: &[Sample]) -> Result<(), String> {
+    fn append(&mut self, _: &[Sample]) -> Result<(), RecordError> {
         Ok(())
     }
-    fn event(&mut self, _: f64, _: &str, _: &str) -> Result<(), String> {
+    fn event(&mut self, _: f64, _: EventKind, _: &str) -> Result<(), RecordError> {
         Ok(())
     }
-    fn flush(&mut self) -> Result<(), String> {
+    fn flush(&mut self) -> Result<(), RecordError> {
         Ok(())
     }
     fn path(&self) -> Option<&Path> {
@@ -159,6 +222,36 @@ pub enum StripChange {
     Finished { strip: usize, t_s: f64 },
 }
 
+/// The live map as the map widget draws it: plain data, no drawing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LiveMap<'a> {
+    /// No grid yet; `strips_finished` counts every strip finished, undone ones too.
+    NotYet { strips_finished: usize },
+    /// The grid of the strips kept and the targets picked from it.
+    Ready {
+        grid: &'a Grid,
+        targets: &'a [TargetRow],
+    },
+}
+
+/// The live survey could not be started.
+#[derive(Clone, Debug, thiserror::Error)]
+pub enum SurveyStartError {
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+}
+
+/// The map could not be exported.
+#[derive(Clone, Debug, thiserror::Error)]
+pub enum ExportError {
+    #[error("no map yet: walk at least two strips")]
+    NoMap,
+    #[error("nothing to export")]
+    NoSurvey,
+    #[error(transparent)]
+    Write(Cause),
+}
+
 /// The live survey: segmentation, positions, gridding and targets, behind one face.
 pub trait SurveyLive {
     /// Raw samples in arrival order (the adapter applies the calibration it was made with);
@@ -174,12 +267,32 @@ pub trait SurveyLive {
     /// Grid columns and rows, once there is a grid.
     fn grid_size(&self) -> Option<(usize, usize)>;
     fn reading(&self, col: usize, row: usize) -> Option<Reading>;
-    /// Draws the anomaly map with its scale; `cursor` is highlighted.
-    fn draw_map(&self, area: Rect, buf: &mut Buffer, cursor: Option<(usize, usize)>, theme: Theme);
+    /// The anomaly map and its targets, for `tui::widgets::map` to draw.
+    fn map(&self) -> LiveMap<'_>;
     /// Writes the grid, the target list and a PNG into `dir`; returns the files written.
-    fn export(&self, dir: &Path) -> Result<Vec<PathBuf>, String>;
+    fn export(&self, dir: &Path) -> Result<Vec<PathBuf>, ExportError>;
 }
 
 /// Makes the live survey for a plan, a calibration and a sample rate.
 pub type SurveyFactory =
-    fn(&PlanForm, &crate::calib::Calibration, f64) -> Result<Box<dyn SurveyLive>, String>;
+    fn(&PlanForm, &Calibration, f64) -> Result<Box<dyn SurveyLive>, SurveyStartError>;
+
+/// An accepted calibration could not be saved.
+#[derive(Clone, Debug, thiserror::Error)]
+#[error(transparent)]
+pub struct SaveError(pub Cause);
+
+/// Saves an accepted calibration under the data directory; returns where it went.
+pub type CalibrationSaver = fn(&Path, &Calibration) -> Result<PathBuf, SaveError>;
+
+/// The modules the app stands on, chosen by whoever starts it (`cli::tui`, or a test): the app
+/// reaches them only through these.
+#[derive(Clone, Copy)]
+pub struct Adapters {
+    pub survey: SurveyFactory,
+    pub save_calibration: CalibrationSaver,
+    /// The survey plan of the setup form at a sample rate (for its figures and the session).
+    pub survey_plan: fn(&PlanForm, f64) -> Plan,
+    /// A Unix time, s, as the RFC 3339 UTC stamp a calibration profile carries.
+    pub utc_stamp: fn(i64) -> String,
+}

@@ -26,23 +26,25 @@ impl Theme {
     pub const COLOR: Theme = Theme { color: true };
     pub const MONO: Theme = Theme { color: false };
 
+    /// The colour style, or the monochrome one when colour is off.
+    fn pick(&self, colour: Style, mono: Style) -> Style {
+        if self.color { colour } else { mono }
+    }
+
+    /// A colour, or the terminal's default when colour is off.
+    fn pick_color(&self, c: Color) -> Color {
+        if self.color { c } else { Color::Reset }
+    }
+
     fn fg(&self, c: Color) -> Style {
-        if self.color {
-            Style::new().fg(c)
-        } else {
-            Style::new()
-        }
+        self.pick(Style::new().fg(c), Style::new())
     }
 
     pub fn text(&self) -> Style {
         Style::new()
     }
     pub fn dim(&self) -> Style {
-        if self.color {
-            Style::new().fg(Color::DarkGray)
-        } else {
-            Style::new()
-        }
+        self.fg(Color::DarkGray)
     }
     pub fn title(&self) -> Style {
         self.fg(Color::Cyan).add_modifier(Modifier::BOLD)
@@ -58,56 +60,44 @@ impl Theme {
         self.fg(Color::Yellow).add_modifier(Modifier::BOLD)
     }
     pub fn bad(&self) -> Style {
-        if self.color {
+        self.pick(
             Style::new()
                 .fg(Color::LightRed)
-                .add_modifier(Modifier::BOLD)
-        } else {
-            Style::new().add_modifier(Modifier::BOLD | Modifier::REVERSED)
-        }
+                .add_modifier(Modifier::BOLD),
+            Style::new().add_modifier(Modifier::BOLD | Modifier::REVERSED),
+        )
     }
     pub fn key(&self) -> Style {
-        if self.color {
+        self.pick(
             Style::new()
                 .fg(Color::Black)
                 .bg(Color::Cyan)
-                .add_modifier(Modifier::BOLD)
-        } else {
-            Style::new().add_modifier(Modifier::REVERSED)
-        }
+                .add_modifier(Modifier::BOLD),
+            Style::new().add_modifier(Modifier::REVERSED),
+        )
     }
     pub fn bar(&self) -> Style {
-        if self.color {
-            Style::new().fg(Color::White).bg(Color::Blue)
-        } else {
-            Style::new().add_modifier(Modifier::REVERSED)
-        }
+        self.pick(
+            Style::new().fg(Color::White).bg(Color::Blue),
+            Style::new().add_modifier(Modifier::REVERSED),
+        )
     }
     pub fn selected(&self) -> Style {
-        if self.color {
+        self.pick(
             Style::new()
                 .fg(Color::Black)
                 .bg(Color::Yellow)
-                .add_modifier(Modifier::BOLD)
-        } else {
-            Style::new().add_modifier(Modifier::REVERSED | Modifier::BOLD)
-        }
+                .add_modifier(Modifier::BOLD),
+            Style::new().add_modifier(Modifier::REVERSED | Modifier::BOLD),
+        )
     }
     /// A filled cell of the coverage sphere, or a filled gauge.
     pub fn filled(&self) -> Color {
-        if self.color {
-            Color::Green
-        } else {
-            Color::Reset
-        }
+        self.pick_color(Color::Green)
     }
     /// An empty cell inside the sphere's disc.
     pub fn empty(&self) -> Color {
-        if self.color {
-            Color::DarkGray
-        } else {
-            Color::Reset
-        }
+        self.pick_color(Color::DarkGray)
     }
     pub fn spark(&self) -> Style {
         self.fg(Color::Cyan)

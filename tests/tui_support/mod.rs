@@ -5,7 +5,7 @@ use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use fluxmap::Sample;
 use fluxmap::tui::app::{App, Msg, update};
 use fluxmap::tui::event::Event;
-use fluxmap::tui::ports::Recorder;
+use fluxmap::tui::ports::{EventKind, RecordError, Recorder};
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 use std::cell::RefCell;
@@ -101,18 +101,18 @@ impl MemoryRecorder {
 }
 
 impl Recorder for MemoryRecorder {
-    fn append(&mut self, s: &[Sample]) -> Result<(), String> {
+    fn append(&mut self, s: &[Sample]) -> Result<(), RecordError> {
         self.log.borrow_mut().samples.extend_from_slice(s);
         Ok(())
     }
-    fn event(&mut self, t: f64, kind: &str, detail: &str) -> Result<(), String> {
+    fn event(&mut self, t: f64, kind: EventKind, detail: &str) -> Result<(), RecordError> {
         self.log
             .borrow_mut()
             .events
             .push((t, kind.to_string(), detail.to_string()));
         Ok(())
     }
-    fn flush(&mut self) -> Result<(), String> {
+    fn flush(&mut self) -> Result<(), RecordError> {
         self.log.borrow_mut().flushes += 1;
         Ok(())
     }

@@ -3,9 +3,11 @@
 
 use super::{grouped, lines};
 use crate::tui::app::App;
+use crate::tui::widgets::map::LiveMapView;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
+use ratatui::widgets::Widget;
 
 pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let t = app.cfg.theme;
@@ -15,7 +17,12 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     };
     let list_w = 30.min(area.width / 3);
     let map_area = Rect::new(area.x, area.y, area.width - list_w - 1, area.height - 2);
-    survey.draw_map(map_area, buf, Some(app.map.cursor), t);
+    LiveMapView {
+        map: survey.map(),
+        cursor: Some(app.map.cursor),
+        theme: t,
+    }
+    .render(map_area, buf);
 
     let targets = survey.targets();
     let mut l = vec![

@@ -187,6 +187,11 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         area.height.saturating_sub(7),
     );
     if let Some(s) = &app.walk.survey {
-        s.draw_map(map_area, buf, None, t);
+        crate::tui::widgets::map::LiveMapView {
+            map: s.map(),
+            cursor: None,
+            theme: t,
+        }
+        .render(map_area, buf);
     }
 }

@@ -5,6 +5,9 @@
 //! walk screen's partial map and `fluxmap map --ascii`.
 
 use crate::survey::grid::Grid;
+use crate::survey::legend::{robust_clip_nt, scale_bar_m};
+use crate::tui::ports::LiveMap;
+use crate::tui::theme::Theme;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier};
@@ -72,8 +75,7 @@ impl<'a> MapWidget<'a> {
 
     /// The full-scale value the widget will use, nT.
     pub fn scale_nt(&self) -> f64 {
-        self.clip_nt
-            .unwrap_or_else(|| crate::io::export::robust_clip_nt(self.grid))
+        self.clip_nt.unwrap_or_else(|| robust_clip_nt(self.grid))
     }
 
     /// Metres per character column for an area `w` × `h` characters (a character is twice as
@@ -200,6 +202,93 @@ impl Widget for MapWidget<'_> {
     }
 }
 
+/// The live survey's map with its legend line (scale, ramp, target mark, scale bar) below it,
+/// as the walk and map screens show it; before there is a grid, a line saying when there will be.
+pub struct LiveMapView<'a> {
+    pub map: LiveMap<'a>,
+    /// Grid cell (column, row) under the cursor, highlighted.
+    pub cursor: Option<(usize, usize)>,
+    pub theme: Theme,
+}
+
+/// The shading ramp the legend shows between − and +: blanks where the colour ramp is drawn,
+/// else the two character ramps from strong negative to strong positive.
+fn legend_ramp(colour: bool) -> String {
+    if colour {
+        return " ".repeat(SCALE.len());
+    }
+    let shades = |ramp: &[u8]| -> Vec<char> {
+        ramp.iter()
+            .filter(|c| **c != b' ')
+            .map(|c| *c as char)
+            .collect()
+    };
+    let neg: String = shades(NEG_RAMP).into_iter().rev().collect();
+    let pos: String = shades(POS_RAMP).into_iter().collect();
+    format!("{neg} {pos}")
+}
+
+/// The legend line and the width of its head (where the colour ramp starts).
+fn legend_line(clip_nt: f64, colour: bool, bar_m: f64, bar_cols: usize) -> (String, usize) {
+    let head = format!(" scale ±{clip_nt:.0} nT  −");
+    let legend = format!(
+        "{head}{}+   X target   {} {bar_m} m",
+        legend_ramp(colour),
+        "─".repeat(bar_cols.min(40)),
+    );
+    (legend, head.chars().count())
+}
+
+impl Widget for LiveMapView<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let theme = self.theme;
+        let (grid, targets) = match self.map {
+            LiveMap::Ready { grid, targets } => (grid, targets),
+            LiveMap::NotYet { strips_finished } => {
+                let msg = if strips_finished == 0 {
+                    " The map fills in here strip by strip."
+                } else {
+                    " The map appears once two strips are walked."
+                };
+                ratatui::text::Line::styled(msg, theme.dim()).render(area, buf);
+                return;
+            }
+        };
+        if area.height < 3 {
+            return;
+        }
+        let map_area = Rect::new(
+            area.x + 1,
+            area.y,
+            area.width.saturating_sub(1),
+            area.height - 1,
+        );
+        let g = grid;
+        let widget = MapWidget::new(g)
+            .targets(targets.iter().map(|t| (t.x_m, t.y_m)))
+            .cursor(self.cursor.map(|(c, r)| (g.x_of(c), g.y_of(r))))
+            .colour(theme.color);
+        let clip = widget.scale_nt();
+        let m_per_col = widget.metres_per_column(map_area.width, map_area.height);
+        widget.render(map_area, buf);
+        let shown_m = m_per_col * map_area.width as f64;
+        let bar_m = scale_bar_m(shown_m.min(g.nx as f64 * g.cell_m * 2.0));
+        let cols = (bar_m / m_per_col).round().max(1.0) as usize;
+        let (legend, head_w) = legend_line(clip, theme.color, bar_m, cols);
+        let y = area.bottom() - 1;
+        buf.set_stringn(area.x, y, &legend, area.width as usize, theme.dim());
+        if theme.color {
+            // The colour ramp itself, from strong negative to strong positive.
+            let x0 = area.x + head_w as u16;
+            for (i, c) in SCALE.iter().enumerate() {
+                if let Some(cell) = buf.cell_mut((x0 + i as u16, y)) {
+                    cell.set_char('█').set_fg(*c);
+                }
+            }
+        }
+    }
+}
+
 /// Renders the widget into a `width` × `height` buffer and returns its characters, one line per
 /// row (trailing spaces trimmed).
 pub fn render_to_string(widget: MapWidget<'_>, width: u16, height: u16) -> String {
@@ -266,5 +355,24 @@ mod tests {
         let blank = Grid::blank(0.0, 1.0, 0.0, 1.0, 0.5);
         let s = render_to_string(MapWidget::new(&blank).colour(false), 4, 2);
         assert_eq!(s, "\n\n");
+    }
+
+    #[test]
+    fn legend_names_the_scale_the_ramp_and_the_bar() {
+        let (mono, head) = legend_line(42.4, false, 5.0, 3);
+        assert_eq!(
+            mono,
+            " scale ±42 nT  −Wwvuo~;,. .:-=+*#%@+   X target   ─── 5 m"
+        );
+        assert_eq!(head, 16);
+        let (colour, _) = legend_line(42.4, true, 0.5, 99);
+        assert_eq!(
+            colour,
+            format!(
+                " scale ±42 nT  −{}+   X target   {} 0.5 m",
+                " ".repeat(7),
+                "─".repeat(40)
+            )
+        );
     }
 }
