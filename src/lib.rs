@@ -5,6 +5,7 @@
 
 pub mod calib;
 pub mod cli;
+pub mod event_kind;
 pub mod io;
 pub mod numeric;
 pub mod profile;

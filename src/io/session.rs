@@ -91,58 +91,7 @@ pub struct SessionCounts {
     pub torn_lines_repaired: u64,
 }
 
-/// The kinds of session event.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum EventKind {
-    WarmUp,
-    SpinStart,
-    SpinStop,
-    CalibrationAccepted,
-    StripStart,
-    StripEnd,
-    Marker,
-    SourceLost,
-    SourceBack,
-    Resumed,
-    Note,
-}
-
-impl EventKind {
-    pub const ALL: [EventKind; 11] = [
-        EventKind::WarmUp,
-        EventKind::SpinStart,
-        EventKind::SpinStop,
-        EventKind::CalibrationAccepted,
-        EventKind::StripStart,
-        EventKind::StripEnd,
-        EventKind::Marker,
-        EventKind::SourceLost,
-        EventKind::SourceBack,
-        EventKind::Resumed,
-        EventKind::Note,
-    ];
-
-    /// The name in `events.csv`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            EventKind::WarmUp => "warm-up",
-            EventKind::SpinStart => "spin-start",
-            EventKind::SpinStop => "spin-stop",
-            EventKind::CalibrationAccepted => "calibration-accepted",
-            EventKind::StripStart => "strip-start",
-            EventKind::StripEnd => "strip-end",
-            EventKind::Marker => "marker",
-            EventKind::SourceLost => "source-lost",
-            EventKind::SourceBack => "source-back",
-            EventKind::Resumed => "resumed",
-            EventKind::Note => "note",
-        }
-    }
-
-    pub fn from_name(name: &str) -> Option<EventKind> {
-        EventKind::ALL.into_iter().find(|k| k.as_str() == name)
-    }
-}
+pub use crate::event_kind::EventKind;
 
 /// A session that cannot be written or read; always names the file.
 #[derive(Clone, Debug, thiserror::Error, PartialEq)]

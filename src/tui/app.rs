@@ -326,14 +326,18 @@ fn spin_action(app: &mut App, action: Action) {
             start_spin(app, mode);
         }
         (Action::Back, SpinMode::Validate) => app.go(Step::Review),
-        (Action::Back, SpinMode::Calibrate) => {
-            if app.review.is_some() {
-                app.go(Step::Review);
-            } else {
-                app.go(Step::Warmup);
-            }
-        }
+        (Action::Back, SpinMode::Calibrate) => back_to_review_or_warmup(app),
         _ => {}
+    }
+}
+
+/// Back from the calibration spin or the setup: to the review when there is a spin to review,
+/// else to the warm-up.
+fn back_to_review_or_warmup(app: &mut App) {
+    if app.review.is_some() {
+        app.go(Step::Review);
+    } else {
+        app.go(Step::Warmup);
     }
 }
 
@@ -413,13 +417,7 @@ fn setup_action(app: &mut App, action: Action) {
         Action::Left => adjust(&mut app.setup, Field::ALL[app.setup_field], -1),
         Action::Right => adjust(&mut app.setup, Field::ALL[app.setup_field], 1),
         Action::Main => start_walk(app),
-        Action::Back => {
-            if app.review.is_some() {
-                app.go(Step::Review);
-            } else {
-                app.go(Step::Warmup);
-            }
-        }
+        Action::Back => back_to_review_or_warmup(app),
         _ => {}
     }
 }

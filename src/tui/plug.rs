@@ -10,7 +10,7 @@ use super::ports::{
 use super::ports::{OperatorTask, Recorder, Simulator};
 use crate::calib::Calibration;
 use crate::io::export::{MapBundle, session_bundle_files, write_map_bundle};
-use crate::io::session::{self, Session, SessionError, SessionMeta};
+use crate::io::session::{Session, SessionError, SessionMeta};
 use crate::io::source::{
     SourceError, SourceEvent, SourceHandle, SourceOptions, SourceSpec, SpecError,
 };
@@ -145,22 +145,6 @@ fn session_error(e: SessionError) -> RecordError {
     RecordError::Session(cause(e))
 }
 
-/// The session module's event kind for the app's (the two name the same `events.csv` kinds).
-fn session_kind(kind: EventKind) -> session::EventKind {
-    match kind {
-        EventKind::WarmUp => session::EventKind::WarmUp,
-        EventKind::SpinStart => session::EventKind::SpinStart,
-        EventKind::SpinStop => session::EventKind::SpinStop,
-        EventKind::CalibrationAccepted => session::EventKind::CalibrationAccepted,
-        EventKind::StripStart => session::EventKind::StripStart,
-        EventKind::StripEnd => session::EventKind::StripEnd,
-        EventKind::Marker => session::EventKind::Marker,
-        EventKind::SourceLost => session::EventKind::SourceLost,
-        EventKind::SourceBack => session::EventKind::SourceBack,
-        EventKind::Note => session::EventKind::Note,
-    }
-}
-
 impl Recorder for SessionRecorder {
     fn append(&mut self, samples: &[Sample]) -> Result<(), RecordError> {
         self.live()?.append(samples).map_err(session_error)?;
@@ -168,9 +152,7 @@ impl Recorder for SessionRecorder {
         Ok(())
     }
     fn event(&mut self, t_s: f64, kind: EventKind, detail: &str) -> Result<(), RecordError> {
-        self.live()?
-            .event(t_s, session_kind(kind), detail)
-            .map_err(session_error)
+        self.live()?.event(t_s, kind, detail).map_err(session_error)
     }
     fn flush(&mut self) -> Result<(), RecordError> {
         self.live()?.flush().map_err(session_error)
@@ -508,16 +490,4 @@ pub fn make_survey(
     rate_hz: f64,
 ) -> Result<Box<dyn SurveyLive>, SurveyStartError> {
     Ok(Box::new(LiveSurvey::new(plan, cal, rate_hz)?))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn event_kinds_keep_the_session_s_names() {
-        for kind in EventKind::ALL {
-            assert_eq!(kind.as_str(), session_kind(kind).as_str());
-        }
-    }
 }

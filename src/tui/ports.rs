@@ -5,6 +5,7 @@
 //! physics themselves. The implementations on the real modules live in `tui::plug`.
 
 use crate::calib::Calibration;
+pub use crate::event_kind::EventKind;
 use crate::sample::Sample;
 use crate::survey::grid::Grid;
 use crate::survey::plan::{Plan, PlanError};
@@ -85,58 +86,6 @@ pub enum RecordError {
     Closed(PathBuf),
     #[error(transparent)]
     Session(Cause),
-}
-
-/// What happened, as the session's `events.csv` names it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum EventKind {
-    WarmUp,
-    SpinStart,
-    SpinStop,
-    CalibrationAccepted,
-    StripStart,
-    StripEnd,
-    Marker,
-    SourceLost,
-    SourceBack,
-    Note,
-}
-
-impl EventKind {
-    pub const ALL: [EventKind; 10] = [
-        EventKind::WarmUp,
-        EventKind::SpinStart,
-        EventKind::SpinStop,
-        EventKind::CalibrationAccepted,
-        EventKind::StripStart,
-        EventKind::StripEnd,
-        EventKind::Marker,
-        EventKind::SourceLost,
-        EventKind::SourceBack,
-        EventKind::Note,
-    ];
-
-    /// The name in `events.csv` (the session adapter checks it is the session module's).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            EventKind::WarmUp => "warm-up",
-            EventKind::SpinStart => "spin-start",
-            EventKind::SpinStop => "spin-stop",
-            EventKind::CalibrationAccepted => "calibration-accepted",
-            EventKind::StripStart => "strip-start",
-            EventKind::StripEnd => "strip-end",
-            EventKind::Marker => "marker",
-            EventKind::SourceLost => "source-lost",
-            EventKind::SourceBack => "source-back",
-            EventKind::Note => "note",
-        }
-    }
-}
-
-impl std::fmt::Display for EventKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.as_str())
-    }
 }
 
 /// The session log: samples and events, flushed and closed cleanly.

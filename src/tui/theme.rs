@@ -67,14 +67,18 @@ impl Theme {
             Style::new().add_modifier(Modifier::BOLD | Modifier::REVERSED),
         )
     }
-    pub fn key(&self) -> Style {
+    /// Bold black on `bg`; without colour, the modifiers `mono`.
+    fn black_on(&self, bg: Color, mono: Modifier) -> Style {
         self.pick(
             Style::new()
                 .fg(Color::Black)
-                .bg(Color::Cyan)
+                .bg(bg)
                 .add_modifier(Modifier::BOLD),
-            Style::new().add_modifier(Modifier::REVERSED),
+            Style::new().add_modifier(mono),
         )
+    }
+    pub fn key(&self) -> Style {
+        self.black_on(Color::Cyan, Modifier::REVERSED)
     }
     pub fn bar(&self) -> Style {
         self.pick(
@@ -83,13 +87,7 @@ impl Theme {
         )
     }
     pub fn selected(&self) -> Style {
-        self.pick(
-            Style::new()
-                .fg(Color::Black)
-                .bg(Color::Yellow)
-                .add_modifier(Modifier::BOLD),
-            Style::new().add_modifier(Modifier::REVERSED | Modifier::BOLD),
-        )
+        self.black_on(Color::Yellow, Modifier::REVERSED | Modifier::BOLD)
     }
     /// A filled cell of the coverage sphere, or a filled gauge.
     pub fn filled(&self) -> Color {
