@@ -11,9 +11,7 @@ use super::ports::{OperatorTask, Recorder, Simulator};
 use crate::calib::Calibration;
 use crate::io::export::{MapBundle, session_bundle_files, write_map_bundle};
 use crate::io::session::{Session, SessionError, SessionMeta};
-use crate::io::source::{
-    SourceError, SourceEvent, SourceHandle, SourceOptions, SourceSpec, SpecError,
-};
+use crate::io::source::{SourceError, SourceEvent, SourceHandle, SourceOptions, SourceSpec};
 use crate::io::store::DataDir;
 use crate::profile::SensorProfile;
 use crate::sample::{Marker, Sample};
@@ -213,26 +211,13 @@ pub fn open_session(
     }))
 }
 
-/// An outside source could not be started.
-#[derive(Debug, thiserror::Error)]
-pub enum SourceStartError {
-    #[error(transparent)]
-    Spec(#[from] SpecError),
-    #[error(transparent)]
-    Source(#[from] SourceError),
-}
-
 /// An outside source (serial, tcp, file, stdin) on `io::source`.
 pub fn spawn_source(
     spec: &str,
     profile: &SensorProfile,
-) -> Result<(tokio::sync::mpsc::Receiver<SourceEvent>, SourceHandle), SourceStartError> {
+) -> Result<(tokio::sync::mpsc::Receiver<SourceEvent>, SourceHandle), SourceError> {
     let spec = SourceSpec::parse(spec)?;
-    Ok(crate::io::source::spawn_source(
-        spec,
-        profile,
-        SourceOptions::default(),
-    )?)
+    crate::io::source::spawn_source(spec, profile, SourceOptions::default())
 }
 
 /// An io source event as the app's event.
