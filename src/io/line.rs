@@ -1,18 +1,15 @@
 //! The line parser of live streams: `x,y,z` or `t,x,y,z`, fields separated by commas, spaces or
 //! tabs (a comma with spaces around it is one separator).
 //!
-//! Numbers go through std's `f64` parsing, which is correctly rounded, so every digit the sensor
-//! sent survives. A line that is not a reading says which kind of trouble it is, so that a source
-//! can count malformed, partial and non-finite lines separately.
+//! The fields go through the one row parser ([`crate::io::row`]), whose numbers are correctly
+//! rounded, so every digit the sensor sent survives. A line that is not a reading says which
+//! kind of trouble it is, so that a source can count malformed, partial and non-finite lines
+//! separately.
 
-/// One reading as it stood on the line, in the stream's own units.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ParsedLine {
-    /// Seconds, when the line carried a time column.
-    pub t: Option<f64>,
-    /// x, y, z in the stream's units.
-    pub values: [f64; 3],
-}
+use crate::io::row::{RowError, RowFormat, parse_number, parse_row};
+
+/// One reading as it stood on the line, in the stream's own units: the shared row type.
+pub use crate::io::row::Row as ParsedLine;
 
 /// Why a line is not a reading.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
@@ -60,40 +57,44 @@ pub fn parse_line(line: &[u8]) -> Result<ParsedLine, LineError> {
         return Err(LineError::Header);
     }
 
-    let mut numbers = [0.0f64; MAX_FIELDS];
-    for (i, field) in fields.iter().enumerate() {
-        match parse_number(field) {
-            Ok(v) => numbers[i] = v,
-            // The last field of a short line is where a cut falls: a number cut short there
-            // still makes a partial line.
-            Err(_) if count < 3 && i + 1 == count && is_number_prefix(field) => {
-                return Err(LineError::Partial { fields: count });
-            }
-            Err(reason) => {
-                return Err(LineError::Malformed {
-                    field: i + 1,
-                    reason,
-                });
-            }
-        }
-    }
     if count < 3 {
-        return Err(LineError::Partial { fields: count });
+        return Err(short_line(fields));
     }
-    if let Some(i) = numbers[..count].iter().position(|v| !v.is_finite()) {
-        return Err(LineError::NonFinite { field: i + 1 });
-    }
-    Ok(if count == 4 {
-        ParsedLine {
-            t: Some(numbers[0]),
-            values: [numbers[1], numbers[2], numbers[3]],
-        }
+    let format = if count == 4 {
+        RowFormat::T_XYZ
     } else {
-        ParsedLine {
-            t: None,
-            values: [numbers[0], numbers[1], numbers[2]],
+        RowFormat::XYZ
+    };
+    // Every field must be a number before any is judged finite: a line with a word in it is
+    // malformed, whatever else it holds.
+    let row = parse_row(fields, &format)
+        .and_then(|row| row.require_finite(&format))
+        .map_err(|e| match e {
+            RowError::NotANumber { field, reason, .. } => LineError::Malformed {
+                field: field + 1,
+                reason,
+            },
+            RowError::NonFinite { field, .. } => LineError::NonFinite { field: field + 1 },
+            RowError::TooFewFields { found, .. } => LineError::Partial { fields: found },
+        })?;
+    Ok(row)
+}
+
+/// What a line of one or two fields is: partial (cut short), unless a field is no number, the
+/// last one excepted when it is what is left of a number cut there.
+fn short_line(fields: &[&[u8]]) -> LineError {
+    let count = fields.len();
+    for (i, field) in fields.iter().enumerate() {
+        if let Err(reason) = parse_number(field, false)
+            && !(i + 1 == count && is_number_prefix(field))
+        {
+            return LineError::Malformed {
+                field: i + 1,
+                reason,
+            };
         }
-    })
+    }
+    LineError::Partial { fields: count }
 }
 
 fn is_blank(b: u8) -> bool {
@@ -162,7 +163,7 @@ fn looks_like_header(fields: &[&[u8]]) -> bool {
             f.first().is_some_and(|b| b.is_ascii_alphabetic())
                 && f.iter()
                     .all(|b| b.is_ascii_alphanumeric() || b"_-()[]/".contains(b))
-                && parse_number(f).is_err()
+                && parse_number(f, false).is_err()
         });
     if !names {
         return false;
@@ -183,11 +184,6 @@ fn is_number_prefix(field: &[u8]) -> bool {
     field
         .iter()
         .all(|b| b.is_ascii_digit() || matches!(b, b'+' | b'-' | b'.' | b'e' | b'E'))
-}
-
-fn parse_number(field: &[u8]) -> Result<f64, &'static str> {
-    let text = std::str::from_utf8(field).map_err(|_| "not text")?;
-    text.parse::<f64>().map_err(|_| "not a number")
 }
 
 #[cfg(test)]
@@ -221,66 +217,55 @@ mod tests {
 
     #[test]
     fn kinds_of_trouble() {
-        assert_eq!(parse_line(b""), Err(LineError::Blank));
-        assert_eq!(parse_line(b" \r\n"), Err(LineError::Blank));
-        assert_eq!(parse_line(b"t,x,y,z"), Err(LineError::Header));
-        assert_eq!(parse_line(b"# logger v2"), Err(LineError::Header));
-        assert_eq!(parse_line(b"time\tBx\tBy\tBz"), Err(LineError::Header));
-        assert!(matches!(
-            parse_line(b"ERR adc overrun"),
-            Err(LineError::Malformed { field: 1, .. })
-        ));
+        use LineError::*;
+        let exactly: [(&[u8], LineError); 12] = [
+            (b"", Blank),
+            (b" \r\n", Blank),
+            (b"t,x,y,z", Header),
+            (b"# logger v2", Header),
+            (b"time\tBx\tBy\tBz", Header),
+            (b"1.0,2.0", Partial { fields: 2 }),
+            (b"1.0,2.0e", Partial { fields: 2 }),
+            (b"17", Partial { fields: 1 }),
+            (
+                b"1,2,x3",
+                Malformed {
+                    field: 3,
+                    reason: "not a number",
+                },
+            ),
+            (b"1,NaN,3", NonFinite { field: 2 }),
+            (b"nan,nan,nan", NonFinite { field: 1 }),
+            (b"0,1,2,inf", NonFinite { field: 4 }),
+        ];
+        for (line, want) in exactly {
+            assert_eq!(parse_line(line), Err(want), "{:?}", line.escape_ascii());
+        }
+        assert_eq!(parse_line(b"1e999,1,2"), Err(NonFinite { field: 1 }));
+        // Malformed, whatever the reason, in this field.
+        let malformed: [(&[u8], usize); 6] = [
+            (b"ERR adc overrun", 1),
+            (b"bad", 1),
+            (b"x,y", 1),
+            (b"1,2,3,4,5", 5),
+            (b"1,,3", 2),
+            (b"1,\xff\xfe,3", 2),
+        ];
+        for (line, field) in malformed {
+            let got = parse_line(line);
+            assert!(
+                matches!(got, Err(Malformed { field: f, .. }) if f == field),
+                "{:?}: {got:?}",
+                line.escape_ascii()
+            );
+        }
+        // A word anywhere makes a line malformed, even after a NaN.
         assert_eq!(
-            parse_line(b"1.0,2.0"),
-            Err(LineError::Partial { fields: 2 })
-        );
-        assert_eq!(
-            parse_line(b"1.0,2.0e"),
-            Err(LineError::Partial { fields: 2 })
-        );
-        assert_eq!(parse_line(b"17"), Err(LineError::Partial { fields: 1 }));
-        assert!(matches!(
-            parse_line(b"bad"),
-            Err(LineError::Malformed { field: 1, .. })
-        ));
-        assert!(matches!(
-            parse_line(b"x,y"),
-            Err(LineError::Malformed { field: 1, .. })
-        ));
-        assert_eq!(
-            parse_line(b"1,2,x3"),
-            Err(LineError::Malformed {
+            parse_line(b"1,NaN,x"),
+            Err(Malformed {
                 field: 3,
                 reason: "not a number"
             })
-        );
-        assert!(matches!(
-            parse_line(b"1,2,3,4,5"),
-            Err(LineError::Malformed { field: 5, .. })
-        ));
-        assert!(matches!(
-            parse_line(b"1,,3"),
-            Err(LineError::Malformed { field: 2, .. })
-        ));
-        assert!(matches!(
-            parse_line(b"1,\xff\xfe,3"),
-            Err(LineError::Malformed { field: 2, .. })
-        ));
-        assert_eq!(
-            parse_line(b"1,NaN,3"),
-            Err(LineError::NonFinite { field: 2 })
-        );
-        assert_eq!(
-            parse_line(b"nan,nan,nan"),
-            Err(LineError::NonFinite { field: 1 })
-        );
-        assert_eq!(
-            parse_line(b"0,1,2,inf"),
-            Err(LineError::NonFinite { field: 4 })
-        );
-        assert_eq!(
-            parse_line(b"1e999,1,2"),
-            Err(LineError::NonFinite { field: 1 })
         );
     }
 

@@ -3,9 +3,11 @@
 pub mod atomic;
 pub mod clock;
 pub mod export;
+pub mod decimal;
 pub mod line;
 pub mod profiles;
 pub mod readers;
+pub mod row;
 pub mod session;
 pub mod source;
 pub mod store;

@@ -1,0 +1,365 @@
+//! The exact decimal parser: the numbers of recordings, streams and sessions, correctly
+//! rounded, most of them without std's parser (a plain decimal of up to 15 significant digits
+//! in one or two 64-bit words; 16 to 19 digits checked exactly in integers).
+
+/// Parses a decimal number exactly. Plain decimals of up to 15 significant digits take the
+/// exact fast path (an integer mantissa times an exactly representable power of ten: one
+/// rounding, so the result is the correctly rounded value); anything else goes to std's parser.
+pub fn parse_f64(field: &[u8]) -> Option<f64> {
+    fast_decimal(field).or_else(|| std::str::from_utf8(field).ok()?.parse().ok())
+}
+
+/// The powers of ten exact in an f64 (10^22 is the last).
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// The powers of ten a u64 holds.
+const POW10_U64: [u64; 20] = {
+    let mut p = [1u64; 20];
+    let mut k = 1;
+    while k < 20 {
+        p[k] = p[k - 1] * 10;
+        k += 1;
+    }
+    p
+};
+
+/// Appends the decimal digits from `s[*i..]` to `mantissa` (wrapping: the caller checks the
+/// count) and returns how many there were.
+#[inline]
+fn take_digits(s: &[u8], i: &mut usize, mantissa: &mut u64) -> usize {
+    let start = *i;
+    // Up to eight digits at a time while eight bytes are left.
+    while let Some(bytes) = s.get(*i..*i + 8) {
+        let (value, count) = leading_digits8(bytes);
+        *mantissa = mantissa.wrapping_mul(POW10_U64[count]).wrapping_add(value);
+        *i += count;
+        if count < 8 {
+            return *i - start;
+        }
+    }
+    while *i < s.len() && s[*i].is_ascii_digit() {
+        *mantissa = mantissa
+            .wrapping_mul(10)
+            .wrapping_add(u64::from(s[*i] - b'0'));
+        *i += 1;
+    }
+    *i - start
+}
+
+/// The value and count of the decimal digits that lead eight bytes, found and combined in one
+/// 64-bit word (byte k of the word is character k): no loop over the characters.
+#[inline]
+fn leading_digits8(bytes: &[u8]) -> (u64, usize) {
+    const ONES: u64 = 0x0101_0101_0101_0101;
+    let mut word = [0u8; 8];
+    word.copy_from_slice(&bytes[..8]);
+    let v = u64::from_le_bytes(word);
+    // A byte is a digit when its high nibble is 3 and its low nibble at most 9; `bad` has a
+    // non-zero byte wherever that fails (no carry crosses a byte: 15 + 6 < 256).
+    let high_not_3 = (v & (0xF0 * ONES)) ^ (0x30 * ONES);
+    let low_over_9 = ((v & (0x0F * ONES)) + 0x06 * ONES) & (0xF0 * ONES);
+    let bad = high_not_3 | low_over_9;
+    let count = (bad.trailing_zeros() / 8) as usize;
+    if count == 0 {
+        return (0, 0);
+    }
+    // The digits' values moved to the low end of the number (the last bytes), zeros before.
+    let d = (v & (0x0F * ONES)) << (8 * (8 - count));
+    // Pairs, then quadruples, then all eight: each step combines neighbouring lanes.
+    let pairs = (d * 10 + (d >> 8)) & 0x00FF_00FF_00FF_00FF;
+    let quads = (pairs * 100 + (pairs >> 16)) & 0x0000_FFFF_0000_FFFF;
+    let all = (quads * 10_000 + (quads >> 32)) & 0xFFFF_FFFF;
+    (all, count)
+}
+
+/// The common shape of a reading, fewer than eight digits either side of the point and no
+/// exponent, in two words of eight bytes (None for anything else, or too near the end of `s`).
+#[inline]
+fn short_decimal(s: &[u8], start: usize) -> Option<(f64, usize)> {
+    let neg = *s.get(start)? == b'-';
+    let i = start + usize::from(neg);
+    let (int, int_digits) = leading_digits8(s.get(i..i + 8)?);
+    if int_digits == 8 {
+        return None;
+    }
+    let mut end = i + int_digits;
+    // Through i64 (the values are under 2^53): one instruction where u64 takes several.
+    let mut value = int as i64 as f64;
+    if s.get(end) == Some(&b'.') {
+        let (frac, frac_digits) = leading_digits8(s.get(end + 1..end + 9)?);
+        if frac_digits == 8 || int_digits + frac_digits == 0 {
+            return None;
+        }
+        end += 1 + frac_digits;
+        // Both parts under 10^7: the mantissa is exact (< 2^53), and so is the power of ten,
+        // so the division rounds once, correctly.
+        let mantissa = int * POW10_U64[frac_digits] + frac;
+        value = mantissa as i64 as f64 / POW10[frac_digits];
+    } else if int_digits == 0 {
+        return None;
+    }
+    if matches!(s.get(end), Some(b'e' | b'E')) {
+        return None;
+    }
+    Some((if neg { -value } else { value }, end))
+}
+
+fn fast_decimal(s: &[u8]) -> Option<f64> {
+    decimal_prefix(s, 0).and_then(|(v, end)| (end == s.len()).then_some(v))
+}
+
+/// The plain decimal that starts at `s[start]`, exactly (see [`parse_f64`]), and where it
+/// ends; None when there is none or it is not a plain decimal of the fast path (too many
+/// digits, an exponent out of range, an `e` without digits).
+#[inline]
+pub(crate) fn decimal_prefix(s: &[u8], start: usize) -> Option<(f64, usize)> {
+    if let Some(short) = short_decimal(s, start) {
+        return Some(short);
+    }
+    let n = s.len();
+    let (neg, mut i) = match s.get(start)? {
+        b'-' => (true, start + 1),
+        b'+' => (false, start + 1),
+        _ => (false, start),
+    };
+    let mut mantissa: u64 = 0;
+    let mut digits = take_digits(s, &mut i, &mut mantissa);
+    let mut frac_digits = 0usize;
+    if i < n && s[i] == b'.' {
+        i += 1;
+        frac_digits = take_digits(s, &mut i, &mut mantissa);
+        digits += frac_digits;
+    }
+    // 19 digits cannot overflow a u64.
+    if digits == 0 || digits > 19 {
+        return None;
+    }
+    let mut exp: i64 = 0;
+    if i < n && (s[i] == b'e' || s[i] == b'E') {
+        i += 1;
+        let eneg = match s.get(i) {
+            Some(b'-') => {
+                i += 1;
+                true
+            }
+            Some(b'+') => {
+                i += 1;
+                false
+            }
+            _ => false,
+        };
+        let exp_start = i;
+        while i < n && s[i].is_ascii_digit() {
+            if i - exp_start == 3 {
+                return None;
+            }
+            exp = exp * 10 + i64::from(s[i] - b'0');
+            i += 1;
+        }
+        if i == exp_start {
+            return None;
+        }
+        if eneg {
+            exp = -exp;
+        }
+    }
+    let e = exp - frac_digits as i64;
+    let v = if mantissa > 1u64 << 53 {
+        // Not exact in an f64 (16 to 19 digits, as a lossless writer of f64 leaves them).
+        long_decimal(mantissa, e)?
+    } else {
+        let m = mantissa as i64 as f64; // ≤ 2^53: exact
+        if e >= 0 {
+            m * *POW10.get(e as usize)?
+        } else {
+            m / *POW10.get((-e) as usize)?
+        }
+    };
+    Some((if neg { -v } else { v }, i))
+}
+
+/// `mantissa / 10^-e` correctly rounded, for a mantissa too long to be exact in an f64 and a
+/// power of ten that fits a u64 (None otherwise, and for the rare cases it leaves to std: a
+/// tie, a power of two, a quotient too small for the integer test).
+///
+/// A first quotient of the rounded operands is within an ulp or two of the exact one; whether
+/// it is the nearest f64 is then decided exactly, in integers: r = m·2^k is nearest to M / Q
+/// when (2m − 1)·Q < M·2^(1−k) < (2m + 1)·Q, i.e. the exact value lies between the midpoints
+/// to r's neighbours. Otherwise r steps one ulp towards it and is tested again.
+fn long_decimal(mantissa: u64, e: i64) -> Option<f64> {
+    if e >= 0 {
+        return None;
+    }
+    let q = *POW10_U64.get((-e) as usize)?;
+    let mut r = mantissa as f64 / q as f64;
+    for _ in 0..3 {
+        let bits = r.to_bits();
+        let exp_bits = ((bits >> 52) & 0x7FF) as i64;
+        let frac = bits & ((1u64 << 52) - 1);
+        // Normal numbers only, and not a power of two (its lower neighbour is nearer).
+        if exp_bits == 0 || exp_bits == 0x7FF || frac == 0 {
+            return None;
+        }
+        let m = u128::from(frac | (1u64 << 52));
+        let k = exp_bits - 1075; // r = m · 2^k
+        let shift = 1 - k;
+        if !(0..=63).contains(&shift) {
+            return None;
+        }
+        let scaled = u128::from(mantissa) << shift; // < 2^127
+        let (lower, upper) = ((2 * m - 1) * u128::from(q), (2 * m + 1) * u128::from(q));
+        if scaled > lower && scaled < upper {
+            return Some(r);
+        }
+        if scaled == lower || scaled == upper {
+            return None;
+        }
+        r = if scaled > upper {
+            r.next_up()
+        } else {
+            r.next_down()
+        };
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_parse_is_exact() {
+        for text in [
+            "0",
+            "-0.5",
+            "45000.125",
+            "-27164.37888023",
+            "1e3",
+            "1.5E-2",
+            "123456789012345",
+            "0.000123",
+            "+7.25",
+            "3.14159265358979",
+        ] {
+            assert_eq!(
+                parse_f64(text.as_bytes()),
+                text.parse::<f64>().ok(),
+                "{text}"
+            );
+        }
+        // Beyond the fast path: std's parser.
+        for text in [
+            "1234567890.1234567890123",
+            "1e300",
+            "NaN",
+            "inf",
+            "-0.1e-30",
+        ] {
+            let a = parse_f64(text.as_bytes()).map(f64::to_bits);
+            assert_eq!(a, text.parse::<f64>().ok().map(f64::to_bits), "{text}");
+        }
+        for text in ["", "-", ".", "1.2.3", "1e", "abc", "1,5", "--1"] {
+            assert_eq!(parse_f64(text.as_bytes()), None, "{text}");
+        }
+    }
+
+    #[test]
+    fn eight_digit_words_match_a_digit_loop() {
+        // Every split of eight bytes into a run of digits and what follows.
+        for count in 0..=8 {
+            for tail in [b',', b'.', b'\n', b'e', b'/', b':', b' ', b'\r'] {
+                let mut bytes = [tail; 8];
+                for (k, b) in bytes.iter_mut().take(count).enumerate() {
+                    *b = b"90817263"[k];
+                }
+                let want: u64 = std::str::from_utf8(&bytes[..count])
+                    .unwrap()
+                    .parse()
+                    .unwrap_or(0);
+                assert_eq!(leading_digits8(&bytes), (want, count), "{bytes:?}");
+            }
+        }
+        assert_eq!(leading_digits8(b"00000000"), (0, 8));
+        assert_eq!(leading_digits8(b"99999999"), (99_999_999, 8));
+    }
+
+    #[test]
+    fn plain_decimals_of_every_length_are_exact() {
+        // Digit runs across the eight-byte words, with a tail to stop at.
+        let mut digits = String::new();
+        for len in 1..=17 {
+            digits.push(char::from(b'0' + (len * 7 % 10) as u8));
+            for dot in 0..=len {
+                let (a, b) = digits.split_at(dot);
+                let text = if b.is_empty() {
+                    a.to_string()
+                } else {
+                    format!("{a}.{b}")
+                };
+                let line = format!("-{text},1");
+                let got = decimal_prefix(line.as_bytes(), 0);
+                let want: f64 = format!("-{text}").parse().unwrap();
+                if len <= 15 {
+                    assert_eq!(got, Some((want, text.len() + 1)), "{line}");
+                }
+                assert_eq!(
+                    parse_f64(format!("-{text}").as_bytes()),
+                    Some(want),
+                    "{text}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn long_decimals_round_like_std() {
+        // What a lossless writer of f64 leaves (up to 17 significant digits), and longer
+        // mantissas of up to 19 digits, at every position of the point.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut checked = 0;
+        for _ in 0..200_000 {
+            let v = f64::from_bits(
+                next() % (0x40F8_6A00_0000_0000 - 0x3F00_0000_0000_0000) + 0x3F00_0000_0000_0000,
+            );
+            let shortest = format!("{v}");
+            let digits = 16 + (next() % 4) as usize;
+            let long = format!(
+                "{v:.prec$}",
+                prec = digits.saturating_sub(format!("{}", v.trunc()).len())
+            );
+            for text in [shortest, long] {
+                let want: f64 = text.parse().unwrap();
+                assert_eq!(
+                    parse_f64(text.as_bytes()).map(f64::to_bits),
+                    Some(want.to_bits()),
+                    "{text}"
+                );
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 400_000);
+        // Ties and near-ties go to std, and still agree with it.
+        for text in [
+            "9007199254740993.0",
+            "0.30000000000000004",
+            "45000.00000000000364",
+            "1.0000000000000001110",
+        ] {
+            let want: f64 = text.parse().unwrap();
+            assert_eq!(
+                parse_f64(text.as_bytes()).map(f64::to_bits),
+                Some(want.to_bits()),
+                "{text}"
+            );
+        }
+    }
+}

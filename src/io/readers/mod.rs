@@ -1,0 +1,383 @@
+//! Readers for recordings: CSV (header `t,x,y,z`, extra columns ignored, optional `marker`;
+//! or headerless with 3 or 4 numeric columns) and LabVIEW `.lvm` text files.
+//!
+//! - [`layout`]: where the rows are and which column holds what;
+//! - [`rows`]: what a chunk of lines becomes (a quick path for plain rows, the shared row
+//!   parser for the rest);
+//! - [`block`]: the one parallel strategy, blocks read and parsed by several threads;
+//! - the numbers themselves: [`crate::io::decimal`].
+
+mod block;
+mod layout;
+mod recording;
+mod rows;
+
+pub use crate::io::decimal::parse_f64;
+pub use recording::{BadRow, ReadError, ReadOptions, Recording};
+
+use block::{ByteSource, HEAD_BYTES, PARALLEL_BYTES, READ_BLOCK_BYTES, first_row_is_whole};
+use block::{parse_threads, read_rows_blocked};
+use layout::{Layout, layout_of, unit_factor};
+use std::path::Path;
+
+/// Reads a CSV or `.lvm` recording (by extension, or by its first line).
+///
+/// A large file is read in blocks by several threads at once, each parsing its own stretch of
+/// lines as it reads (see [`block`]): the file is never held whole in memory, and the reading
+/// (a copy out of the page cache) is shared among the cores like the parsing. A small one is
+/// read whole and parsed as bytes.
+pub fn read_recording(path: &Path, options: &ReadOptions) -> Result<Recording, ReadError> {
+    let io_err = |source| ReadError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(io_err)?;
+    let len = file.metadata().map_err(io_err)?.len();
+    if len <= PARALLEL_BYTES as u64 {
+        return read_whole(path, options);
+    }
+    let mut head = vec![0u8; HEAD_BYTES.min(len as usize)];
+    let got = file.read_at_most(&mut head, 0).map_err(io_err)?;
+    head.truncate(got);
+    let name = path.display().to_string();
+    let factor = unit_factor(options, &name)?;
+    let layout = match layout_of(&head, path, options, &name) {
+        // The head must hold the header and the first data row whole (the layout may have
+        // looked at it); else read all of it.
+        Ok(l) if first_row_is_whole(&head[l.data_start.min(head.len())..]) => l,
+        _ => return read_whole(path, options),
+    };
+    let threads = parse_threads((len as usize).saturating_sub(layout.data_start));
+    let rec = read_rows_blocked(&file, len, &layout, factor, threads, READ_BLOCK_BYTES)
+        .map_err(io_err)?;
+    finish_recording(rec, path, &layout, options)
+}
+
+fn read_whole(path: &Path, options: &ReadOptions) -> Result<Recording, ReadError> {
+    let bytes = std::fs::read(path).map_err(|source| ReadError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    parse_recording(&bytes, path, options)
+}
+
+/// Parses the bytes of a recording; `path` names it in errors.
+pub fn parse_recording(
+    bytes: &[u8],
+    path: &Path,
+    options: &ReadOptions,
+) -> Result<Recording, ReadError> {
+    let name = path.display().to_string();
+    let factor = unit_factor(options, &name)?;
+    let layout = layout_of(bytes, path, options, &name)?;
+    let rec = parse_rows(bytes, &layout, factor).map_err(|source| ReadError::Io {
+        path: name.clone(),
+        source,
+    })?;
+    finish_recording(rec, path, &layout, options)
+}
+
+/// Parses the data rows of bytes in memory, the same way as a large file's: by the block
+/// reader, over as many threads as the size asks for.
+/// (Copying out of memory never fails: the error is only the block reader's type.)
+fn parse_rows(bytes: &[u8], layout: &Layout, factor: f64) -> std::io::Result<Recording> {
+    let threads = parse_threads(bytes.len().saturating_sub(layout.data_start));
+    // No block larger than the bytes (a short file is not copied into a megabyte).
+    let block = READ_BLOCK_BYTES.min(bytes.len().max(1));
+    read_rows_blocked(bytes, bytes.len() as u64, layout, factor, threads, block)
+}
+
+/// Stamps rows of a file without time, and refuses a file without a valid row.
+fn finish_recording(
+    mut rec: Recording,
+    path: &Path,
+    layout: &Layout,
+    options: &ReadOptions,
+) -> Result<Recording, ReadError> {
+    rec.path = path.to_path_buf();
+    if layout.time.is_none() {
+        // An explicit rate, then the file's own Delta_X, then the profile's, then 1 Hz.
+        let rate = options
+            .rate_hz
+            .or(layout.delta_x_s.map(|d| 1.0 / d))
+            .or(options.default_rate_hz)
+            .unwrap_or(1.0);
+        rec.assumed_rate_hz = Some(rate);
+        for (i, s) in rec.samples.iter_mut().enumerate() {
+            s.t = i as f64 / rate;
+        }
+        for m in &mut rec.markers {
+            m.t = m.index as f64 / rate;
+        }
+    }
+    rec.has_time = layout.time.is_some();
+    if rec.samples.is_empty() {
+        let first = rec
+            .bad_rows
+            .first()
+            .map(|b| format!("; first at line {}: {}", b.line, b.reason))
+            .unwrap_or_default();
+        return Err(ReadError::NoValidRows {
+            path: path.display().to_string(),
+            bad: rec.bad_rows.len(),
+            first,
+        });
+    }
+    Ok(rec)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::layout::csv_layout;
+    use super::*;
+    use crate::profile::Units;
+    use crate::sample::Sample;
+
+    fn parse(text: &str, name: &str, o: &ReadOptions) -> Result<Recording, ReadError> {
+        parse_recording(text.as_bytes(), Path::new(name), o)
+    }
+
+    /// Options that read x, y, z from the columns named.
+    fn columns(names: [&str; 3]) -> ReadOptions {
+        ReadOptions {
+            columns: Some(names.map(String::from)),
+            ..ReadOptions::default()
+        }
+    }
+
+    #[test]
+    fn header_csv_with_extra_columns_and_marker() {
+        let text = "t,x,y,z,temp,marker\n0,1,2,3,20,\n0.5,4,5,6,20,strip_start\n";
+        let r = parse(text, "a.csv", &ReadOptions::default()).unwrap();
+        assert_eq!(
+            r.samples,
+            vec![
+                Sample::new(0.0, [1.0, 2.0, 3.0]),
+                Sample::new(0.5, [4.0, 5.0, 6.0])
+            ]
+        );
+        assert_eq!(r.markers.len(), 1);
+        assert_eq!(
+            (r.markers[0].index, r.markers[0].label.as_str()),
+            (1, "strip_start")
+        );
+        assert!(r.has_time);
+    }
+
+    #[test]
+    fn headerless_three_and_four_columns() {
+        let r = parse(
+            "1 2 3\n4 5 6\n",
+            "a.csv",
+            &ReadOptions {
+                rate_hz: Some(10.0),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(r.samples[1], Sample::new(0.1, [4.0, 5.0, 6.0]));
+        assert!(!r.has_time);
+        let r = parse("0,1,2,3\n1,4,5,6\n", "a.csv", &ReadOptions::default()).unwrap();
+        assert_eq!(r.samples[1], Sample::new(1.0, [4.0, 5.0, 6.0]));
+        assert!(parse("1,2\n", "a.csv", &ReadOptions::default()).is_err());
+    }
+
+    #[test]
+    fn bad_rows_are_named_by_line_and_units_convert() {
+        let text = "t,x,y,z\n0,1,2,3\n1,NaN,2,3\n2,1,zz,3\n3,1,2\n4,0.5,0.5,0.5\n";
+        let o = ReadOptions {
+            units: Units::Gauss,
+            ..Default::default()
+        };
+        let r = parse(text, "a.csv", &o).unwrap();
+        assert_eq!(r.samples.len(), 2);
+        assert_eq!(r.samples[1].raw, [50_000.0; 3]);
+        let lines: Vec<usize> = r.bad_rows.iter().map(|b| b.line).collect();
+        assert_eq!(lines, vec![3, 4, 5]);
+        assert!(
+            r.bad_rows[0].reason.contains("not finite"),
+            "{}",
+            r.bad_rows[0].reason
+        );
+        assert!(
+            r.bad_rows[1].reason.contains("'y'"),
+            "{}",
+            r.bad_rows[1].reason
+        );
+    }
+
+    #[test]
+    fn no_valid_rows_is_refused_with_the_first_reason() {
+        let e = parse("t,x,y,z\n0,a,b,c\n", "bad.csv", &ReadOptions::default()).unwrap_err();
+        let m = e.to_string();
+        assert!(m.contains("bad.csv") && m.contains("line 2"), "{m}");
+    }
+
+    #[test]
+    fn named_columns_and_missing_column() {
+        let o = columns(["mx", "my", "mz"]);
+        let r = parse("ax,mx,my,mz\n9,1,2,3\n", "a.csv", &o).unwrap();
+        assert_eq!(r.samples[0].raw, [1.0, 2.0, 3.0]);
+        let e = parse("ax,mx,my\n9,1,2\n", "a.csv", &o)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("'mz'"), "{e}");
+    }
+
+    #[test]
+    fn labview_lvm_with_decimal_comma() {
+        let text = "LabVIEW Measurement\t\nWriter_Version\t2\nSeparator\tTab\nDecimal_Separator\t,\n***End_of_Header***\t\n\nChannels\t3\nDelta_X\t0,001\t0,001\t0,001\n***End_of_Header***\t\nX_Value\tUntitled\tUntitled 1\tUntitled 2\tComment\n0,000\t1,5\t2,5\t3,5\n0,001\t4\t5\t6\n";
+        let r = parse(text, "spin.lvm", &ReadOptions::default()).unwrap();
+        assert_eq!(r.samples.len(), 2);
+        assert_eq!(r.samples[0].raw, [1.5, 2.5, 3.5]);
+        assert_eq!(r.samples[1].t, 0.001);
+        // One X column per channel (X_Columns Multi): the channels are the non-X ones.
+        let multi = "LabVIEW Measurement\t\nSeparator\tTab\n***End_of_Header***\t\nX_Value\tBx\tX_Value\tBy\tX_Value\tBz\n0\t1\t0\t2\t0\t3\n0.5\t4\t0.5\t5\t0.5\t6\n";
+        let r = parse(multi, "m.lvm", &ReadOptions::default()).unwrap();
+        assert_eq!(r.samples[1], Sample::new(0.5, [4.0, 5.0, 6.0]));
+        // Without an X column, time comes from Delta_X.
+        let no_x = text
+            .replace("0,000\t1,5", "\t1,5")
+            .replace("0,001\t4", "\t4");
+        let r = parse(&no_x, "spin.lvm", &ReadOptions::default()).unwrap();
+        assert_eq!(r.samples[1].t, 0.001);
+        // ... even when the sensor profile has a usual rate of its own; --rate still wins.
+        let profile_rate = ReadOptions {
+            default_rate_hz: Some(3000.0),
+            ..Default::default()
+        };
+        let r = parse(&no_x, "spin.lvm", &profile_rate).unwrap();
+        assert_eq!((r.samples[1].t, r.assumed_rate_hz), (0.001, Some(1000.0)));
+        let explicit = ReadOptions {
+            rate_hz: Some(10.0),
+            ..profile_rate
+        };
+        let r = parse(&no_x, "spin.lvm", &explicit).unwrap();
+        assert_eq!(r.samples[1].t, 0.1);
+        assert_eq!(r.samples[1].raw, [4.0, 5.0, 6.0]);
+    }
+
+    #[test]
+    fn one_column_read_into_two_values_fills_both() {
+        let o = columns(["t", "y", "z"]);
+        let r = parse("t,y,z\n5,6,7\n", "dup.csv", &o).unwrap();
+        assert_eq!((r.samples[0].t, r.samples[0].raw), (5.0, [5.0, 6.0, 7.0]));
+        let o = columns(["x", "x", "z"]);
+        let r = parse("t,x,z\n1,6,7\n", "dup.csv", &o).unwrap();
+        assert_eq!((r.samples[0].t, r.samples[0].raw), (1.0, [6.0, 6.0, 7.0]));
+    }
+
+    #[test]
+    fn a_large_file_whose_first_rows_lie_beyond_the_head_reads_like_the_whole() {
+        // A LabVIEW file without time values, its channel line followed by more blank lines
+        // than the head holds: the layout must come from the first row, wherever it is.
+        let mut text = String::from(
+            "LabVIEW Measurement\t\nX_Columns\tNo\n***End_of_Header***\t\n\nX_Value\tBx\tBy\tBz\tComment\n",
+        );
+        text.push_str(&"\n".repeat(HEAD_BYTES + 10));
+        for i in 0..300_000 {
+            text.push_str(&format!("\t{i}\t2\t3\n"));
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("late.lvm");
+        std::fs::write(&path, &text).unwrap();
+        let o = ReadOptions::default();
+        let from_disk = read_recording(&path, &o).unwrap();
+        assert_eq!(
+            from_disk,
+            parse_recording(text.as_bytes(), &path, &o).unwrap()
+        );
+        assert!(!from_disk.has_time);
+        assert_eq!(from_disk.samples.len(), 300_000);
+        assert!(first_row_is_whole(b"\n\n1,2\n") && !first_row_is_whole(b"\n \n1,2"));
+    }
+
+    /// A messy recording: blank lines, comments, CRLF rows, extra columns, spaces, bad rows.
+    fn messy_csv(rows: usize) -> String {
+        let mut text = String::from("# a comment before the header\nt,x,y,z,extra\n");
+        for i in 0..rows {
+            let row = match i % 97 {
+                0 => "\n".to_string(),
+                13 => "# note\n".to_string(),
+                29 => format!("{},{},oops,1,a\n", i, i),
+                41 => format!(" {}, {} ,{},{},b\r\n", i, i as f64 * 0.25, -2.5, 7),
+                53 => format!("{},{},{}\n", i, 1, 2),
+                61 => format!("{},1e3,2.5E-1,{}\n", i, -0.0),
+                _ => format!(
+                    "{},{:.4},{:.4},{},x\n",
+                    i as f64 / 3000.0,
+                    i as f64 * 0.37,
+                    45000.125 - i as f64,
+                    i % 11
+                ),
+            };
+            text.push_str(&row);
+        }
+        text.push_str("9,9,9,9"); // a last line without its newline
+        text
+    }
+
+    #[test]
+    fn blocked_reads_parse_like_the_whole_file() {
+        let text = messy_csv(20_000);
+        let whole = parse(&text, "m.csv", &ReadOptions::default()).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.csv");
+        std::fs::write(&path, &text).unwrap();
+        let file = std::fs::File::open(&path).unwrap();
+        let layout = csv_layout(text.as_bytes(), &ReadOptions::default(), "m.csv").unwrap();
+        for (threads, block) in [(1, 64), (2, 1000), (3, 4096), (7, 333), (2, 1 << 20)] {
+            let rec =
+                read_rows_blocked(&file, text.len() as u64, &layout, 1.0, threads, block).unwrap();
+            assert_eq!(
+                rec.samples, whole.samples,
+                "{threads} threads, {block} B blocks"
+            );
+            assert_eq!(
+                rec.bad_rows, whole.bad_rows,
+                "{threads} threads, {block} B blocks"
+            );
+        }
+        assert!(whole.bad_rows.iter().any(|b| b.reason.contains("'y'")));
+        assert_eq!(whole.samples.last().map(|s| s.raw), Some([9.0, 9.0, 9.0]));
+    }
+
+    #[test]
+    fn large_files_read_from_disk_like_from_memory() {
+        let text = messy_csv(150_000);
+        assert!(text.len() > PARALLEL_BYTES);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("big.csv");
+        std::fs::write(&path, &text).unwrap();
+        let o = ReadOptions::default();
+        let from_disk = read_recording(&path, &o).unwrap();
+        let from_memory = parse_recording(text.as_bytes(), &path, &o).unwrap();
+        assert_eq!(from_disk, from_memory);
+        assert!(from_disk.bad_rows.len() > 1000);
+    }
+
+    #[test]
+    fn large_files_parse_the_same_across_threads() {
+        let mut text = String::from("t,x,y,z\n");
+        for i in 0..200_000 {
+            text.push_str(&format!(
+                "{},{},{},{}\n",
+                i,
+                i as f64 * 0.5,
+                -(i as f64),
+                45000.125
+            ));
+        }
+        text.push_str("oops\n");
+        let r = parse(&text, "big.csv", &ReadOptions::default()).unwrap();
+        assert_eq!(r.samples.len(), 200_000);
+        assert!(
+            r.samples
+                .iter()
+                .enumerate()
+                .all(|(i, s)| s.t == i as f64 && s.raw[2] == 45000.125)
+        );
+        assert_eq!(r.bad_rows.len(), 1);
+        assert_eq!(r.bad_rows[0].line, 200_002);
+    }
+}

@@ -1,0 +1,234 @@
+//! What a chunk of whole lines becomes: samples, markers and bad rows.
+
+use super::layout::{Layout, Separator, split_into};
+use super::recording::{BadRow, Recording};
+use crate::io::decimal::decimal_prefix;
+use crate::io::row::{RowError, RowFormat, Slot, parse_row};
+use crate::sample::{Marker, Sample};
+
+/// Parses one chunk of whole lines into `rec`; bad rows are numbered from `line_base` (0-based
+/// within the part of the file the caller is reading). Returns the number of lines.
+pub(super) fn parse_chunk(
+    chunk: &[u8],
+    layout: &Layout,
+    factor: f64,
+    line_base: usize,
+    rec: &mut Recording,
+) -> usize {
+    let format = layout.row_format();
+    let needed = format.fields_needed();
+    let mut fields: Vec<&[u8]> = Vec::with_capacity(8);
+    let mut lines = 0;
+    let quick = QuickRows::for_layout(layout, needed);
+    let mut pos = 0;
+    while pos < chunk.len() {
+        // Most rows are plain numbers: parsed as the bytes are scanned, once (a byte loop of
+        // its own, about a third less CPU for a whole calibration than splitting each row
+        // and handing it to the shared row parser).
+        if let Some(plan) = &quick
+            && let Some((sample, next)) = plan.row(chunk, pos, factor)
+        {
+            rec.samples.push(sample);
+            lines += 1;
+            pos = next;
+            continue;
+        }
+        // Anything else (comments, blanks, spaces, bad rows, whitespace-separated files) the
+        // careful way, through the shared row parser; a trailing `\r` is trimmed with the
+        // fields.
+        let end = chunk[pos..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(chunk.len(), |i| pos + i);
+        let line = &chunk[pos..end];
+        split_into(line, layout.separator, &mut fields);
+        take_row(line, &fields, line_base + lines, layout, &format, factor, rec);
+        lines += 1;
+        pos = end + 1;
+    }
+    lines
+}
+
+/// The quick path for rows of plain decimals: what each of the first `needed` columns holds.
+struct QuickRows {
+    sep: u8,
+    /// Per column: the slot of the value (0 = t, 1..=3 = x, y, z) or None to skip it.
+    slots: Vec<Option<usize>>,
+}
+
+impl QuickRows {
+    /// None when the layout needs the careful path for every row (markers, decimal commas, or
+    /// one column read into two values, as `--columns t,y,z` asks).
+    fn for_layout(layout: &Layout, needed: usize) -> Option<QuickRows> {
+        let Separator::Byte(sep) = layout.separator else {
+            return None;
+        };
+        if layout.marker.is_some() || layout.decimal_comma {
+            return None;
+        }
+        let mut slots = vec![None; needed];
+        let targets = layout.time.into_iter().map(|t| (t, 0));
+        let targets = targets.chain(layout.xyz.iter().enumerate().map(|(k, &c)| (c, k + 1)));
+        for (column, slot) in targets {
+            if slots[column].replace(slot).is_some() {
+                return None;
+            }
+        }
+        Some(QuickRows { sep, slots })
+    }
+
+    /// The sample of the row starting at `chunk[start]` and where the next row starts, when
+    /// the row is plain (every field wanted a plain decimal, no spaces); None otherwise, and
+    /// the careful path then reads the row (and names what is wrong with it).
+    #[inline]
+    fn row(&self, chunk: &[u8], start: usize, factor: f64) -> Option<(Sample, usize)> {
+        let n = chunk.len();
+        let mut values = [0.0f64; 4];
+        let mut i = start;
+        let last = self.slots.len() - 1;
+        for (col, slot) in self.slots.iter().enumerate() {
+            match slot {
+                Some(k) => {
+                    let (v, end) = decimal_prefix(chunk, i)?;
+                    values[*k] = v;
+                    i = end;
+                }
+                None => {
+                    while i < n && chunk[i] != self.sep && chunk[i] != b'\n' {
+                        i += 1;
+                    }
+                }
+            }
+            let at_end = i == n
+                || chunk[i] == b'\n'
+                || (chunk[i] == b'\r' && (i + 1 == n || chunk[i + 1] == b'\n'));
+            if col < last {
+                if i == n || chunk[i] != self.sep {
+                    return None;
+                }
+                i += 1;
+            } else if !at_end && chunk[i] != self.sep {
+                return None;
+            }
+        }
+        // Columns beyond the last one wanted are not read.
+        let next = chunk[i..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(n, |j| i + j + 1);
+        let [t, x, y, z] = values;
+        Some((
+            Sample {
+                t,
+                raw: [x * factor, y * factor, z * factor],
+            },
+            next,
+        ))
+    }
+}
+
+/// Takes one split line into the recording: a sample (and its marker), or a bad row.
+fn take_row(
+    line: &[u8],
+    fields: &[&[u8]],
+    line_no: usize,
+    layout: &Layout,
+    format: &RowFormat,
+    factor: f64,
+    rec: &mut Recording,
+) {
+    let t = line.trim_ascii();
+    if t.is_empty() || t.starts_with(b"#") || t.starts_with(b"***") {
+        return;
+    }
+    match parse_row(fields, format) {
+        Ok(row) => {
+            let s = Sample {
+                t: row.t.unwrap_or(0.0),
+                raw: row.values.map(|v| v * factor),
+            };
+            if let Some(mc) = layout.marker
+                && let Some(label) = fields.get(mc)
+                && !label.is_empty()
+            {
+                rec.markers.push(Marker {
+                    t: s.t,
+                    index: rec.samples.len(),
+                    label: String::from_utf8_lossy(label).into_owned(),
+                });
+            }
+            rec.samples.push(s);
+        }
+        Err(e) => rec.bad_rows.push(BadRow {
+            line: line_no,
+            reason: bad_row_reason(&e, fields, layout),
+        }),
+    }
+}
+
+/// What a refused row is told, naming the column by the name the user knows it by.
+fn bad_row_reason(e: &RowError, fields: &[&[u8]], layout: &Layout) -> String {
+    let name = |slot: &Slot| match slot {
+        Slot::T => "t",
+        Slot::X => layout.names[0].as_str(),
+        Slot::Y => layout.names[1].as_str(),
+        Slot::Z => layout.names[2].as_str(),
+    };
+    let text = |field: &usize| String::from_utf8_lossy(fields[*field]);
+    match e {
+        RowError::TooFewFields { .. } => e.to_string(),
+        RowError::NotANumber { slot, field, .. } => format!(
+            "column '{}' is not a number ('{}')",
+            name(slot),
+            text(field)
+        ),
+        RowError::NonFinite { slot, field } => {
+            format!("column '{}' is not finite ({})", name(slot), text(field))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::layout::csv_layout;
+    use super::super::recording::ReadOptions;
+    use super::*;
+
+    /// The recording of `rows` under the header `t,x,y,z`, and its layout.
+    fn chunk_of(rows: &str) -> Recording {
+        let text = format!("t,x,y,z\n{rows}");
+        let layout = csv_layout(text.as_bytes(), &ReadOptions::default(), "r.csv").unwrap();
+        let mut rec = Recording::default();
+        parse_chunk(&text.as_bytes()[layout.data_start..], &layout, 2.0, 0, &mut rec);
+        rec
+    }
+
+    #[test]
+    fn quick_and_careful_rows_read_alike() {
+        // Plain rows take the quick path; the same numbers spaced out take the careful one.
+        let plain = chunk_of("0.5,1,-2.25,3e3\n1,45000.125,0,-7\r\n");
+        let spaced = chunk_of(" 0.5 , 1,-2.25 ,3e3\n1, 45000.125,0 ,-7 \r\n");
+        assert_eq!(plain.samples, spaced.samples);
+        assert_eq!(plain.samples[1], Sample::new(1.0, [90000.25, 0.0, -14.0]));
+        assert!(plain.bad_rows.is_empty() && spaced.bad_rows.is_empty());
+    }
+
+    #[test]
+    fn a_bad_row_names_its_first_bad_column() {
+        let rec = chunk_of("0,NaN,zz,3\n1,2,zz,inf\n2,1,2\n\n# note\n3, 4 ,5,6\n");
+        let reasons: Vec<(usize, &str)> = rec
+            .bad_rows
+            .iter()
+            .map(|b| (b.line, b.reason.as_str()))
+            .collect();
+        assert_eq!(
+            reasons,
+            [
+                (0, "column 'x' is not finite (NaN)"),
+                (1, "column 'y' is not a number ('zz')"),
+                (2, "expected at least 4 columns, found 3"),
+            ]
+        );
+        assert_eq!(rec.samples, [Sample::new(3.0, [8.0, 10.0, 12.0])]);
+    }
+}

@@ -1,0 +1,147 @@
+//! The session's files on disk: `session.toml` replaced atomically, the CSV files created
+//! with their header, and a torn last line repaired on resume.
+
+use super::error::SessionError;
+use super::meta::{META_FILE, SessionMeta};
+use std::fs::{File, OpenOptions};
+use std::io::{ErrorKind, Read, Seek, SeekFrom, Write};
+use std::path::Path;
+
+pub(super) fn write_meta(dir: &Path, meta: &SessionMeta) -> Result<(), SessionError> {
+    let path = dir.join(META_FILE);
+    let text = toml::to_string_pretty(meta).map_err(|e| SessionError::Invalid {
+        path: path.clone(),
+        reason: e.to_string(),
+    })?;
+    crate::io::atomic::write_atomic(&path, text.as_bytes())
+        .map_err(|e| SessionError::io(&path, "write", &e))
+}
+
+pub(super) fn create_with_header(path: &Path, header: &str) -> Result<File, SessionError> {
+    let mut f = OpenOptions::new()
+        .create_new(true)
+        .append(true)
+        .open(path)
+        .map_err(|e| SessionError::io(path, "create", &e))?;
+    f.write_all(format!("{header}\n").as_bytes())
+        .and_then(|()| f.sync_all())
+        .map_err(|e| SessionError::io(path, "write", &e))?;
+    Ok(f)
+}
+
+/// What a file held at resume.
+#[derive(Debug, Default)]
+pub(super) struct Tail {
+    /// Data rows (complete lines after the header).
+    pub(super) rows: u64,
+    /// A torn last line was cut off.
+    pub(super) torn: bool,
+    /// `t` of the last row (samples only).
+    pub(super) last_t: Option<f64>,
+}
+
+/// Opens a session file for appending after cutting a torn last line (bytes after the last
+/// newline). Nothing before that newline is touched. The file is streamed, never held whole.
+pub(super) fn open_repaired(path: &Path, header: &str) -> Result<(File, Tail), SessionError> {
+    let mut f = OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .map_err(|e| SessionError::io(path, "open", &e))?;
+    let scan = scan_lines(&mut f).map_err(|e| SessionError::io(path, "read", &e))?;
+    let keep = scan.last_newline_end;
+    let mut tail = Tail {
+        torn: keep < scan.len,
+        ..Tail::default()
+    };
+    if tail.torn {
+        f.set_len(keep)
+            .and_then(|()| f.sync_all())
+            .map_err(|e| SessionError::io(path, "repair the torn last line of", &e))?;
+    }
+    f.seek(SeekFrom::End(0))
+        .map_err(|e| SessionError::io(path, "seek in", &e))?;
+    if keep == 0 {
+        // Crashed before even the header was durable.
+        f.write_all(format!("{header}\n").as_bytes())
+            .and_then(|()| f.sync_all())
+            .map_err(|e| SessionError::io(path, "write", &e))?;
+        return Ok((f, tail));
+    }
+    if scan.first_line != header.as_bytes() {
+        return Err(SessionError::Invalid {
+            path: path.to_path_buf(),
+            reason: format!("does not start with the header '{header}'"),
+        });
+    }
+    tail.rows = scan.newlines.saturating_sub(1);
+    if tail.rows > 0 {
+        tail.last_t = std::str::from_utf8(&scan.last_line)
+            .ok()
+            .and_then(|l| l.split(',').next())
+            .and_then(|t| t.parse::<f64>().ok());
+    }
+    Ok((f, tail))
+}
+
+/// What a pass over a file found.
+#[derive(Debug, Default)]
+struct LineScan {
+    len: u64,
+    newlines: u64,
+    /// Offset just after the last newline (0 when there is none).
+    last_newline_end: u64,
+    first_line: Vec<u8>,
+    /// The last complete line, without its newline.
+    last_line: Vec<u8>,
+}
+
+fn scan_lines(f: &mut File) -> std::io::Result<LineScan> {
+    f.seek(SeekFrom::Start(0))?;
+    let mut scan = LineScan::default();
+    let mut buf = vec![0u8; 1 << 20];
+    // The current (not yet ended) line, kept only up to a bounded length.
+    let mut current: Vec<u8> = Vec::new();
+    const KEEP: usize = 4096;
+    loop {
+        let n = match f.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if e.kind() == ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        };
+        let chunk = &buf[..n];
+        let mut start = 0;
+        for i in memchr_all(chunk) {
+            let piece = &chunk[start..i];
+            if current.len() < KEEP {
+                current.extend_from_slice(&piece[..piece.len().min(KEEP - current.len())]);
+            }
+            if scan.newlines == 0 {
+                scan.first_line = current.clone();
+            }
+            scan.newlines += 1;
+            scan.last_newline_end = scan.len + i as u64 + 1;
+            std::mem::swap(&mut scan.last_line, &mut current);
+            current.clear();
+            start = i + 1;
+        }
+        let rest = &chunk[start..];
+        if current.len() < KEEP {
+            current.extend_from_slice(&rest[..rest.len().min(KEEP - current.len())]);
+        }
+        scan.len += n as u64;
+    }
+    Ok(scan)
+}
+
+/// Positions of the newlines in a chunk.
+fn memchr_all(chunk: &[u8]) -> impl Iterator<Item = usize> + '_ {
+    chunk
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| **b == b'\n')
+        .map(|(i, _)| i)
+}

@@ -1,0 +1,148 @@
+//! What a session is on disk: its files and their headers, its `session.toml` and the kinds of
+//! event in `events.csv`.
+
+use serde::{Deserialize, Serialize};
+
+pub const META_FILE: &str = "session.toml";
+pub const SAMPLES_FILE: &str = "samples.csv";
+pub const EVENTS_FILE: &str = "events.csv";
+pub const SAMPLES_HEADER: &str = "t,x,y,z";
+pub const EVENTS_HEADER: &str = "t,kind,detail";
+
+/// What a session is about, and how much it holds (`session.toml`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub struct SessionMeta {
+    /// RFC 3339 UTC time the session was created.
+    pub created_utc: String,
+    /// Sensor profile name (`mag649`) or path.
+    pub sensor: String,
+    #[serde(default)]
+    pub sensor_model: String,
+    #[serde(default)]
+    pub sensor_serial: String,
+    /// The calibration profile used (path), if any.
+    #[serde(default)]
+    pub calibration: Option<String>,
+    /// The source spec (`serial:/dev/ttyUSB0?baud=115200`).
+    #[serde(default)]
+    pub source: String,
+    /// Rate stamped on lines without time, Hz.
+    #[serde(default)]
+    pub rate_hz: Option<f64>,
+    /// The survey plan, as its own TOML table.
+    #[serde(default)]
+    pub plan: Option<toml::Table>,
+    #[serde(default)]
+    pub notes: String,
+    #[serde(default)]
+    pub fluxmap_version: String,
+    /// RFC 3339 UTC of the last rewrite of this file.
+    #[serde(default)]
+    pub updated_utc: String,
+    /// How many times the session was resumed after a crash or a stop.
+    #[serde(default)]
+    pub resumed: u32,
+    #[serde(default)]
+    pub counts: SessionCounts,
+}
+
+/// Counts kept in `session.toml`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub struct SessionCounts {
+    /// Samples in `samples.csv`.
+    pub samples: u64,
+    /// Events in `events.csv`.
+    pub events: u64,
+    pub malformed: u64,
+    pub partial: u64,
+    pub non_finite: u64,
+    pub saturated: u64,
+    pub dropped: u64,
+    /// Torn last lines cut off by resumes.
+    #[serde(default)]
+    pub torn_lines_repaired: u64,
+}
+
+/// The kinds of session event.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EventKind {
+    WarmUp,
+    SpinStart,
+    SpinStop,
+    CalibrationAccepted,
+    StripStart,
+    StripEnd,
+    Marker,
+    SourceLost,
+    SourceBack,
+    Resumed,
+    Note,
+}
+
+impl EventKind {
+    pub const ALL: [EventKind; 11] = [
+        EventKind::WarmUp,
+        EventKind::SpinStart,
+        EventKind::SpinStop,
+        EventKind::CalibrationAccepted,
+        EventKind::StripStart,
+        EventKind::StripEnd,
+        EventKind::Marker,
+        EventKind::SourceLost,
+        EventKind::SourceBack,
+        EventKind::Resumed,
+        EventKind::Note,
+    ];
+
+    /// The name in `events.csv`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EventKind::WarmUp => "warm-up",
+            EventKind::SpinStart => "spin-start",
+            EventKind::SpinStop => "spin-stop",
+            EventKind::CalibrationAccepted => "calibration-accepted",
+            EventKind::StripStart => "strip-start",
+            EventKind::StripEnd => "strip-end",
+            EventKind::Marker => "marker",
+            EventKind::SourceLost => "source-lost",
+            EventKind::SourceBack => "source-back",
+            EventKind::Resumed => "resumed",
+            EventKind::Note => "note",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<EventKind> {
+        EventKind::ALL.into_iter().find(|k| k.as_str() == name)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn meta_with_a_plan_round_trips() {
+        let mut m = SessionMeta {
+            created_utc: "2026-12-13T07:00:00Z".into(),
+            sensor: "mag649".into(),
+            source: "sim".into(),
+            ..SessionMeta::default()
+        };
+        let plan: toml::Table =
+            toml::from_str("strips = 10\nspacing_m = 0.5\npace_m_s = 0.8").unwrap();
+        m.plan = Some(plan);
+        m.notes = "field 7, north corner".into();
+        m.rate_hz = Some(3000.0);
+        let text = toml::to_string_pretty(&m).unwrap();
+        let back: SessionMeta = toml::from_str(&text).unwrap();
+        assert_eq!(back, m);
+    }
+
+    #[test]
+    fn event_names_round_trip() {
+        for k in EventKind::ALL {
+            assert_eq!(EventKind::from_name(k.as_str()), Some(k));
+        }
+        assert_eq!(EventKind::from_name("nap"), None);
+    }
+}

@@ -1,0 +1,391 @@
+//! Sessions: one directory per acquisition, written so that a crash or a full disk loses at most
+//! the last second.
+//!
+//! - `session.toml`: sensor, serial, calibration used, plan, notes, counts; always replaced
+//!   atomically, so it is either the old or the new version.
+//! - `samples.csv`: `t,x,y,z` raw nT, append-only. A writer thread formats the samples, hands them
+//!   to the OS at least every 250 ms and fsyncs at least every second; the caller never waits for
+//!   the disk.
+//! - `events.csv`: `t,kind,detail` (warm-up, spin start/stop, calibration accepted, strip start/end,
+//!   markers, source lost/back, resumed).
+//!
+//! [`Session::resume`] repairs a torn last line (cuts the file back to its last newline; nothing
+//! before it is touched) and appends again. When a write fails (disk full) the file is cut back to
+//! the end of the last complete write, so what was written stays whole, and every later call
+//! returns the error.
+
+mod error;
+mod files;
+mod meta;
+mod read;
+mod writer;
+
+pub use error::SessionError;
+pub use meta::{
+    EVENTS_FILE, EVENTS_HEADER, EventKind, META_FILE, SAMPLES_FILE, SAMPLES_HEADER,
+    SessionCounts, SessionMeta,
+};
+pub use read::{SessionSamples, read_session_samples};
+pub use writer::{FLUSH_EVERY, SYNC_EVERY};
+
+use crate::sample::Sample;
+use files::{create_with_header, open_repaired, write_meta};
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use writer::{Command, Writer, WriterReport, format_event};
+
+/// A session being written.
+pub struct Session {
+    dir: PathBuf,
+    meta: SessionMeta,
+    tx: mpsc::Sender<Command>,
+    writer: Option<JoinHandle<WriterReport>>,
+    failure: Arc<Mutex<Option<SessionError>>>,
+    last_t: Option<f64>,
+}
+
+impl Session {
+    /// Creates a new session in `dir` (created if needed; refused if it already holds one).
+    pub fn create(dir: &Path, mut meta: SessionMeta) -> Result<Session, SessionError> {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| SessionError::io(dir, "create the directory", &e))?;
+        let samples_path = dir.join(SAMPLES_FILE);
+        if samples_path.exists() || dir.join(META_FILE).exists() {
+            return Err(SessionError::Invalid {
+                path: dir.to_path_buf(),
+                reason: "already holds a session (use --resume to continue it)".into(),
+            });
+        }
+        let samples = create_with_header(&samples_path, SAMPLES_HEADER)?;
+        let events_path = dir.join(EVENTS_FILE);
+        let events = create_with_header(&events_path, EVENTS_HEADER)?;
+        if meta.fluxmap_version.is_empty() {
+            meta.fluxmap_version = crate::VERSION.to_string();
+        }
+        meta.counts = SessionCounts::default();
+        let mut session = Session::start(dir, meta, samples, events, 0, 0);
+        session.save_meta()?;
+        Ok(session)
+    }
+
+    /// Continues a session: repairs torn last lines, then appends after them.
+    pub fn resume(dir: &Path) -> Result<Session, SessionError> {
+        let meta_path = dir.join(META_FILE);
+        let text = std::fs::read_to_string(&meta_path)
+            .map_err(|e| SessionError::io(&meta_path, "read", &e))?;
+        let mut meta: SessionMeta = toml::from_str(&text).map_err(|e| SessionError::Invalid {
+            path: meta_path.clone(),
+            reason: e.to_string(),
+        })?;
+        let samples_path = dir.join(SAMPLES_FILE);
+        let (samples, sample_tail) = open_repaired(&samples_path, SAMPLES_HEADER)?;
+        let events_path = dir.join(EVENTS_FILE);
+        let (events, event_tail) = open_repaired(&events_path, EVENTS_HEADER)?;
+        meta.counts.samples = sample_tail.rows;
+        meta.counts.events = event_tail.rows;
+        meta.counts.torn_lines_repaired += u64::from(sample_tail.torn) + u64::from(event_tail.torn);
+        meta.resumed += 1;
+        let last_t = sample_tail.last_t;
+        let mut session = Session::start(
+            dir,
+            meta,
+            samples,
+            events,
+            sample_tail.rows,
+            event_tail.rows,
+        );
+        session.last_t = last_t;
+        let detail = if sample_tail.torn {
+            "torn last line of samples.csv cut off"
+        } else {
+            "samples.csv was whole"
+        };
+        session.event(last_t.unwrap_or(0.0), EventKind::Resumed, detail)?;
+        session.save_meta()?;
+        Ok(session)
+    }
+
+    fn start(
+        dir: &Path,
+        meta: SessionMeta,
+        samples: File,
+        events: File,
+        samples_before: u64,
+        events_before: u64,
+    ) -> Session {
+        let (tx, rx) = mpsc::channel();
+        let failure = Arc::new(Mutex::new(None));
+        let writer = Writer::new(
+            (samples, dir.join(SAMPLES_FILE)),
+            (events, dir.join(EVENTS_FILE)),
+            Arc::clone(&failure),
+            samples_before,
+            events_before,
+        );
+        let handle = std::thread::Builder::new()
+            .name("fluxmap-session-writer".into())
+            .spawn(move || writer.run(rx));
+        let (writer, failure) = match handle {
+            Ok(h) => (Some(h), failure),
+            Err(e) => {
+                let f = Arc::new(Mutex::new(Some(SessionError::Io {
+                    path: dir.to_path_buf(),
+                    action: "start the writer thread",
+                    kind: e.kind(),
+                    reason: e.to_string(),
+                })));
+                (None, f)
+            }
+        };
+        Session {
+            dir: dir.to_path_buf(),
+            meta,
+            tx,
+            writer,
+            failure,
+            last_t: None,
+        }
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    pub fn meta(&self) -> &SessionMeta {
+        &self.meta
+    }
+
+    /// For the counts and notes; written by [`Session::save_meta`] and [`Session::close`].
+    pub fn meta_mut(&mut self) -> &mut SessionMeta {
+        &mut self.meta
+    }
+
+    /// Time of the last sample appended (or found on resume).
+    pub fn last_t(&self) -> Option<f64> {
+        self.last_t
+    }
+
+    /// The first failure of the writer, if any.
+    pub fn failure(&self) -> Option<SessionError> {
+        match self.failure.lock() {
+            Ok(f) => f.clone(),
+            Err(p) => p.into_inner().clone(),
+        }
+    }
+
+    fn check(&self) -> Result<(), SessionError> {
+        match self.failure() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    fn send(&self, c: Command) -> Result<(), SessionError> {
+        self.tx.send(c).map_err(|_| {
+            self.failure()
+                .unwrap_or(SessionError::WriterGone(self.dir.clone()))
+        })
+    }
+
+    /// Queues samples for `samples.csv`; returns at once. An earlier write failure comes back here.
+    pub fn append(&mut self, samples: &[Sample]) -> Result<(), SessionError> {
+        self.check()?;
+        if samples.is_empty() {
+            return Ok(());
+        }
+        self.send(Command::Samples(samples.to_vec()))?;
+        self.meta.counts.samples += samples.len() as u64;
+        self.last_t = samples.last().map(|s| s.t);
+        Ok(())
+    }
+
+    /// Queues an event for `events.csv`.
+    pub fn event(&mut self, t: f64, kind: EventKind, detail: &str) -> Result<(), SessionError> {
+        self.check()?;
+        self.send(Command::Event(format_event(t, kind, detail)))?;
+        self.meta.counts.events += 1;
+        Ok(())
+    }
+
+    /// Writes and fsyncs everything queued so far, and waits for it.
+    pub fn flush(&mut self) -> Result<(), SessionError> {
+        self.check()?;
+        let (reply_tx, reply_rx) = mpsc::sync_channel(1);
+        self.send(Command::Flush(reply_tx))?;
+        reply_rx.recv().map_err(|_| {
+            self.failure()
+                .unwrap_or(SessionError::WriterGone(self.dir.clone()))
+        })?
+    }
+
+    /// Rewrites `session.toml` atomically (the old one stays if this fails).
+    pub fn save_meta(&mut self) -> Result<(), SessionError> {
+        self.meta.updated_utc = crate::io::clock::utc_now_rfc3339();
+        write_meta(&self.dir, &self.meta)
+    }
+
+    /// Writes everything, fsyncs, stops the writer and saves the final `session.toml`.
+    pub fn close(mut self) -> Result<SessionMeta, SessionError> {
+        let report = self.stop_writer();
+        if let Some(r) = report {
+            self.meta.counts.samples = r.samples_written;
+            self.meta.counts.events = r.events_written;
+        }
+        let failure = self.failure();
+        // The counts on disk are true even after a failure; the old file stays if this one fails.
+        let saved = self.save_meta();
+        match failure {
+            Some(e) => Err(e),
+            None => saved.map(|()| self.meta.clone()),
+        }
+    }
+
+    fn stop_writer(&mut self) -> Option<WriterReport> {
+        let writer = self.writer.take()?;
+        let _ = self.tx.send(Command::Close);
+        writer.join().ok()
+    }
+}
+
+impl Drop for Session {
+    fn drop(&mut self) {
+        // A session dropped without close still gets everything queued onto the disk.
+        self.stop_writer();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::fs::OpenOptions;
+    use std::io::Write;
+
+    fn meta() -> SessionMeta {
+        SessionMeta {
+            created_utc: "2026-12-13T07:00:00Z".into(),
+            sensor: "mag649".into(),
+            source: "sim".into(),
+            ..SessionMeta::default()
+        }
+    }
+
+    fn samples(n: usize, t0: f64) -> Vec<Sample> {
+        (0..n)
+            .map(|i| {
+                let t = t0 + i as f64 * 0.001;
+                Sample::new(t, [48_000.123456789 + i as f64, -0.000123, 1e-9 * i as f64])
+            })
+            .collect()
+    }
+
+    /// A temporary directory holding an empty session, closed.
+    fn closed_session() -> tempfile::TempDir {
+        let dir = tempfile::tempdir().unwrap();
+        Session::create(dir.path(), meta())
+            .unwrap()
+            .close()
+            .unwrap();
+        dir
+    }
+
+    /// The message of a session that could not be opened.
+    fn refusal(opened: Result<Session, SessionError>) -> String {
+        opened.err().unwrap().to_string()
+    }
+
+    #[test]
+    fn writes_reads_back_exactly_and_counts() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path().join("s1");
+        let mut s = Session::create(&d, meta()).unwrap();
+        let a = samples(1000, 0.0);
+        s.append(&a).unwrap();
+        s.event(0.5, EventKind::Marker, "stake \"A\", north")
+            .unwrap();
+        let m = s.close().unwrap();
+        assert_eq!(m.counts.samples, 1000);
+        assert_eq!(m.counts.events, 1);
+        let back = read_session_samples(&d).unwrap();
+        assert_eq!(back.samples, a);
+        assert!(!back.torn_tail);
+        let events = std::fs::read_to_string(d.join(EVENTS_FILE)).unwrap();
+        assert_eq!(
+            events,
+            "t,kind,detail\n0.5,marker,\"stake \"\"A\"\", north\"\n"
+        );
+        let saved: SessionMeta =
+            toml::from_str(&std::fs::read_to_string(d.join(META_FILE)).unwrap()).unwrap();
+        assert_eq!(saved.counts.samples, 1000);
+        assert_eq!(saved.sensor, "mag649");
+    }
+
+    #[test]
+    fn create_refuses_an_existing_session() {
+        let dir = closed_session();
+        let e = refusal(Session::create(dir.path(), meta()));
+        assert!(e.contains("--resume"), "{e}");
+    }
+
+    #[test]
+    fn resume_cuts_only_the_torn_line_and_appends() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        let mut s = Session::create(d, meta()).unwrap();
+        let a = samples(10, 0.0);
+        s.append(&a).unwrap();
+        s.close().unwrap();
+        let before = std::fs::read(d.join(SAMPLES_FILE)).unwrap();
+        // A crash in the middle of a line.
+        let mut f = OpenOptions::new()
+            .append(true)
+            .open(d.join(SAMPLES_FILE))
+            .unwrap();
+        f.write_all(b"0.011,48000.5,-0.0").unwrap();
+        drop(f);
+        assert!(read_session_samples(d).unwrap().torn_tail);
+
+        let mut s = Session::resume(d).unwrap();
+        assert_eq!(s.meta().counts.samples, 10);
+        assert_eq!(s.meta().counts.torn_lines_repaired, 1);
+        assert_eq!(s.meta().resumed, 1);
+        assert_eq!(s.last_t(), Some(a[9].t));
+        let b = samples(5, 1.0);
+        s.append(&b).unwrap();
+        let m = s.close().unwrap();
+        assert_eq!(m.counts.samples, 15);
+        let after = std::fs::read(d.join(SAMPLES_FILE)).unwrap();
+        assert_eq!(
+            &after[..before.len()],
+            &before[..],
+            "bytes before the tear changed"
+        );
+        let back = read_session_samples(d).unwrap();
+        assert_eq!(back.samples, [a, b].concat());
+        let events = std::fs::read_to_string(d.join(EVENTS_FILE)).unwrap();
+        assert!(events.contains(",resumed,torn last line"), "{events}");
+    }
+
+    #[test]
+    fn resume_refuses_a_foreign_file_and_names_it() {
+        let dir = closed_session();
+        std::fs::write(dir.path().join(SAMPLES_FILE), "a,b\n1,2\n").unwrap();
+        let e = refusal(Session::resume(dir.path()));
+        assert!(e.contains("samples.csv") && e.contains("header"), "{e}");
+        let e = refusal(Session::resume(&dir.path().join("nope")));
+        assert!(e.contains("session.toml"), "{e}");
+    }
+
+    #[test]
+    fn flush_makes_everything_visible() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut s = Session::create(dir.path(), meta()).unwrap();
+        let a = samples(3, 0.0);
+        s.append(&a).unwrap();
+        s.flush().unwrap();
+        assert_eq!(read_session_samples(dir.path()).unwrap().samples, a);
+        s.close().unwrap();
+    }
+}
