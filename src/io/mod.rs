@@ -2,8 +2,8 @@
 
 pub mod atomic;
 pub mod clock;
-pub mod export;
 pub mod decimal;
+pub mod export;
 pub mod line;
 pub mod profiles;
 pub mod readers;

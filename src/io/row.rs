@@ -94,12 +94,13 @@ pub fn parse_row(fields: &[&[u8]], format: &RowFormat) -> Result<Row, RowError> 
         });
     }
     let value = |slot: Slot, field: usize| -> Result<f64, RowError> {
-        let v = parse_number(fields[field], format.decimal_comma)
-            .map_err(|reason| RowError::NotANumber {
+        let v = parse_number(fields[field], format.decimal_comma).map_err(|reason| {
+            RowError::NotANumber {
                 slot,
                 field,
                 reason,
-            })?;
+            }
+        })?;
         if format.finite_only && !v.is_finite() {
             return Err(RowError::NonFinite { slot, field });
         }
@@ -121,13 +122,20 @@ impl Row {
     /// z is named, by its field in `format`).
     pub fn require_finite(self, format: &RowFormat) -> Result<Row, RowError> {
         let slots = [Slot::X, Slot::Y, Slot::Z];
-        let timed = self.t.zip(format.time).map(|(t, field)| (Slot::T, field, t));
+        let timed = self
+            .t
+            .zip(format.time)
+            .map(|(t, field)| (Slot::T, field, t));
         let values = slots
             .into_iter()
             .zip(format.xyz)
             .zip(self.values)
             .map(|((slot, field), v)| (slot, field, v));
-        match timed.into_iter().chain(values).find(|(_, _, v)| !v.is_finite()) {
+        match timed
+            .into_iter()
+            .chain(values)
+            .find(|(_, _, v)| !v.is_finite())
+        {
             Some((slot, field, _)) => Err(RowError::NonFinite { slot, field }),
             None => Ok(self),
         }
@@ -230,7 +238,10 @@ mod tests {
             Err("field 2 is not a number".to_string())
         );
         let not_text = parse_row(&[b"1", b"\xff", b"2", b"3"], &RowFormat::T_XYZ);
-        assert_eq!(not_text.map_err(|e| e.to_string()), Err("field 2 is not text".into()));
+        assert_eq!(
+            not_text.map_err(|e| e.to_string()),
+            Err("field 2 is not text".into())
+        );
     }
 
     #[test]

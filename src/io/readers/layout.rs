@@ -178,7 +178,11 @@ fn find_column(header: &[String], name: &str) -> Option<usize> {
     header.iter().position(|h| *h == n)
 }
 
-pub(super) fn csv_layout(bytes: &[u8], options: &ReadOptions, path: &str) -> Result<Layout, ReadError> {
+pub(super) fn csv_layout(
+    bytes: &[u8],
+    options: &ReadOptions,
+    path: &str,
+) -> Result<Layout, ReadError> {
     let (line_idx, (offset, first)) = lines_with_offsets(bytes)
         .enumerate()
         .find(|(_, (_, l))| {
@@ -256,7 +260,11 @@ pub(super) fn csv_layout(bytes: &[u8], options: &ReadOptions, path: &str) -> Res
 
 /// LabVIEW Measurement text: header blocks ending in `***End_of_Header***`, then a line of
 /// channel names starting `X_Value`, then rows.
-pub(super) fn lvm_layout(bytes: &[u8], options: &ReadOptions, path: &str) -> Result<Layout, ReadError> {
+pub(super) fn lvm_layout(
+    bytes: &[u8],
+    options: &ReadOptions,
+    path: &str,
+) -> Result<Layout, ReadError> {
     let mut separator = Separator::Byte(b'\t');
     let mut decimal_comma = false;
     let mut delta_x_s = None;

@@ -70,10 +70,8 @@ pub fn parse_recording(
     let name = path.display().to_string();
     let factor = unit_factor(options, &name)?;
     let layout = layout_of(bytes, path, options, &name)?;
-    let rec = parse_rows(bytes, &layout, factor).map_err(|source| ReadError::Io {
-        path: name.clone(),
-        source,
-    })?;
+    let rec = parse_rows(bytes, &layout, factor)
+        .map_err(|source| ReadError::Io { path: name, source })?;
     finish_recording(rec, path, &layout, options)
 }
 

@@ -42,7 +42,15 @@ pub(super) fn parse_chunk(
             .map_or(chunk.len(), |i| pos + i);
         let line = &chunk[pos..end];
         split_into(line, layout.separator, &mut fields);
-        take_row(line, &fields, line_base + lines, layout, &format, factor, rec);
+        take_row(
+            line,
+            &fields,
+            line_base + lines,
+            layout,
+            &format,
+            factor,
+            rec,
+        );
         lines += 1;
         pos = end + 1;
     }
@@ -199,7 +207,13 @@ mod tests {
         let text = format!("t,x,y,z\n{rows}");
         let layout = csv_layout(text.as_bytes(), &ReadOptions::default(), "r.csv").unwrap();
         let mut rec = Recording::default();
-        parse_chunk(&text.as_bytes()[layout.data_start..], &layout, 2.0, 0, &mut rec);
+        parse_chunk(
+            &text.as_bytes()[layout.data_start..],
+            &layout,
+            2.0,
+            0,
+            &mut rec,
+        );
         rec
     }
 

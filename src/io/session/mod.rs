@@ -22,8 +22,8 @@ mod writer;
 
 pub use error::SessionError;
 pub use meta::{
-    EVENTS_FILE, EVENTS_HEADER, EventKind, META_FILE, SAMPLES_FILE, SAMPLES_HEADER,
-    SessionCounts, SessionMeta,
+    EVENTS_FILE, EVENTS_HEADER, EventKind, META_FILE, SAMPLES_FILE, SAMPLES_HEADER, SessionCounts,
+    SessionMeta,
 };
 pub use read::{SessionSamples, read_session_samples};
 pub use writer::{FLUSH_EVERY, SYNC_EVERY};

@@ -70,7 +70,15 @@ mod tests {
         );
         let nan = sample_of_row("1,NaN,2,3").map(|s| s.raw[0]);
         assert!(nan.is_some_and(f64::is_nan));
-        for bad in ["", "1,2,3", "1,2,3,4,5", "1,2,3,4,", " 1,2,3,4", "1,2,x,4", "1;2;3;4"] {
+        for bad in [
+            "",
+            "1,2,3",
+            "1,2,3,4,5",
+            "1,2,3,4,",
+            " 1,2,3,4",
+            "1,2,x,4",
+            "1;2;3;4",
+        ] {
             assert_eq!(sample_of_row(bad), None, "{bad:?}");
         }
     }
