@@ -198,3 +198,35 @@ fn join_parts(parts: Vec<(Recording, usize)>, first_line: usize) -> Recording {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Up to four bytes of `source` from `offset`.
+    fn four_from<S: ByteSource + ?Sized>(source: &S, offset: u64) -> Vec<u8> {
+        let mut buf = [0u8; 4];
+        let got = source.read_at_most(&mut buf, offset).unwrap();
+        buf[..got].to_vec()
+    }
+
+    #[test]
+    fn bytes_in_memory_read_like_a_file_of_them() {
+        let bytes: &[u8] = b"0123456789";
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("digits");
+        std::fs::write(&path, bytes).unwrap();
+        let file = std::fs::File::open(&path).unwrap();
+        for (offset, want) in [
+            (0, &b"0123"[..]),
+            (3, b"3456"),
+            (8, b"89"),
+            (10, b""),
+            (99, b""),
+        ] {
+            assert_eq!(four_from(bytes, offset), want, "from {offset}");
+            assert_eq!(four_from(&file, offset), want, "file, from {offset}");
+        }
+        assert_eq!(four_from(bytes, u64::MAX), b"");
+    }
+}
