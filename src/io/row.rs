@@ -5,7 +5,7 @@
 //! for its own reader: the recording readers (`io::readers`, their careful path; their quick
 //! path for plain rows is a specialised byte loop, measurably faster), the line parser of live
 //! streams (`io::line`) and the session reader (`io::session`). The numbers themselves all go
-//! through [`parse_f64`](crate::io::decimal::parse_f64), which is correctly rounded.
+//! through [`crate::io::decimal::parse_f64`], which is correctly rounded.
 
 use crate::io::decimal::parse_f64;
 

@@ -1,10 +1,10 @@
 //! Readers for recordings: CSV (header `t,x,y,z`, extra columns ignored, optional `marker`;
 //! or headerless with 3 or 4 numeric columns) and LabVIEW `.lvm` text files.
 //!
-//! - [`layout`]: where the rows are and which column holds what;
-//! - [`rows`]: what a chunk of lines becomes (a quick path for plain rows, the shared row
+//! - `layout`: where the rows are and which column holds what;
+//! - `rows`: what a chunk of lines becomes (a quick path for plain rows, the shared row
 //!   parser for the rest);
-//! - [`block`]: the one parallel strategy, blocks read and parsed by several threads;
+//! - `block`: the one parallel strategy, blocks read and parsed by several threads;
 //! - the numbers themselves: [`crate::io::decimal`].
 
 mod block;
@@ -23,7 +23,7 @@ use std::path::Path;
 /// Reads a CSV or `.lvm` recording (by extension, or by its first line).
 ///
 /// A large file is read in blocks by several threads at once, each parsing its own stretch of
-/// lines as it reads (see [`block`]): the file is never held whole in memory, and the reading
+/// lines as it reads (see `block`): the file is never held whole in memory, and the reading
 /// (a copy out of the page cache) is shared among the cores like the parsing. A small one is
 /// read whole and parsed as bytes.
 pub fn read_recording(path: &Path, options: &ReadOptions) -> Result<Recording, ReadError> {
