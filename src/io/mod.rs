@@ -2,11 +2,13 @@
 
 pub mod atomic;
 pub mod clock;
+pub mod decimal;
 pub mod export;
 pub mod line;
 pub mod output;
 pub mod profiles;
 pub mod readers;
+pub mod row;
 pub mod session;
 pub mod source;
 pub mod store;
