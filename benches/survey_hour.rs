@@ -2,7 +2,7 @@
 //! binning, levelling, despike, gridding and targets, timed end to end on data in memory.
 //! Goal: ≤ 3 s. Run: `cargo bench --bench survey_hour`.
 
-#[path = "../tests/survey_common/mod.rs"]
+#[path = "../tests/support/survey.rs"]
 mod survey_common;
 
 use fluxmap::survey::pipeline::{MapOptions, map_survey};

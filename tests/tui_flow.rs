@@ -1,14 +1,14 @@
 //! The workflow's promises that are not about pixels: nothing lost when the source goes away,
 //! clean shutdown, and the simulated operator told what each screen asks.
 
-mod tui_support;
+mod support;
 
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use fluxmap::io::profiles::shipped;
 use fluxmap::tui::app::{App, Config, Step};
 use fluxmap::tui::event::Event;
 use fluxmap::tui::ports::OperatorTask;
-use tui_support::*;
+use support::tui::*;
 
 fn app_with_log() -> (App, std::rc::Rc<std::cell::RefCell<Log>>) {
     let cfg = Config::new(shipped("mag649").unwrap(), std::env::temp_dir());

@@ -1,13 +1,14 @@
 //! Snapshot tests of every screen, driven by injected keys, samples and time (no sleeps).
 
-mod tui_support;
+mod support;
 
 use crossterm::event::KeyCode;
-use fluxmap::calib::{Calibration, Quality};
+use fluxmap::calib::{Calibration, Correction};
 use fluxmap::io::profiles::shipped;
 use fluxmap::tui::app::{App, Config, Step};
 use fluxmap::tui::theme::Theme;
-use tui_support::*;
+use support::fixtures;
+use support::tui::*;
 
 fn new_app() -> App {
     let profile = shipped("mag649").expect("shipped profile");
@@ -19,23 +20,16 @@ fn new_app() -> App {
 
 fn identity_calibration() -> Calibration {
     Calibration {
-        sensor_model: "Bartington Mag-649".into(),
-        sensor_serial: "T1".into(),
-        created_utc: "2026-12-13T07:00:00Z".into(),
-        method: "ellipsoid-rms".into(),
-        normalize: "rms".into(),
-        matrix: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-        offset_nt: [0.0; 3],
-        field_nt: 48_000.0,
-        smear_s2: 0.0,
         samples_used: 1000,
-        samples_left_out: 0,
-        left_out: vec![],
         coverage_pct: 95.0,
         condition_number: 2.0,
-        quality_before: Quality::default(),
-        quality_after: Quality::default(),
         fluxmap_version: "test".into(),
+        ..fixtures::calibration(
+            "T1",
+            "2026-12-13T07:00:00Z",
+            &Correction::IDENTITY,
+            48_000.0,
+        )
     }
 }
 

@@ -2,7 +2,7 @@
 //! the default plan walked by the simulated operator, the map with the simulated targets.
 //! Keys and time are injected; the simulator is advanced by the test's clock (no sleeps).
 
-mod tui_support;
+mod support;
 
 use crossterm::event::KeyCode;
 use fluxmap::io::profiles::shipped;
@@ -11,7 +11,7 @@ use fluxmap::tui::app::{App, Config, Step};
 use fluxmap::tui::event::Event;
 use fluxmap::tui::plug::SimOperator;
 use fluxmap::tui::ports::{OperatorTask, Simulator};
-use tui_support::*;
+use support::tui::*;
 
 const RATE_HZ: f64 = 3000.0;
 const FRAME_S: f64 = 0.05;

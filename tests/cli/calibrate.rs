@@ -1,65 +1,11 @@
 //! The calibrate, apply and evaluate commands, run as a surveyor would, with good and bad input.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-const BIN: &str = env!("CARGO_BIN_EXE_fluxmap");
-const REAL: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../shared/data/real/ck-explorer-acc_mag_log.csv"
-);
-
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("run fluxmap")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-/// A spin of a sensor with a known error: directions on a spiral over the whole sphere.
-fn write_spin(path: &Path, n: usize, nan_at: Option<usize>) {
-    let mut s = String::from("t,x,y,z\n");
-    for i in 0..n {
-        let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
-        let r = (1.0 - z * z).sqrt();
-        let phi = i as f64 * 2.399_963;
-        let h = [
-            45_000.0 * r * phi.cos(),
-            45_000.0 * r * phi.sin(),
-            45_000.0 * z,
-        ];
-        let raw = [
-            1.004 * h[0] + 0.012 * h[1] + 95.0,
-            0.996 * h[1] - 60.0,
-            1.002 * h[2] + 0.01 * h[0] + 30.0,
-        ];
-        if Some(i) == nan_at {
-            s.push_str(&format!("{},{},NaN,{}\n", i as f64 / 100.0, raw[0], raw[2]));
-        } else {
-            s.push_str(&format!(
-                "{},{},{},{}\n",
-                i as f64 / 100.0,
-                raw[0],
-                raw[1],
-                raw[2]
-            ));
-        }
-    }
-    std::fs::write(path, s).unwrap();
-}
-
-fn tmp() -> tempfile::TempDir {
-    tempfile::tempdir().unwrap()
-}
-
-fn p(dir: &tempfile::TempDir, name: &str) -> PathBuf {
-    dir.path().join(name)
-}
+use crate::support::cmd::{argv, fluxmap, json, run, text, words};
+use crate::support::data::real_spin;
+use crate::support::spin::write_spin;
+use crate::support::tmp::{p, tmp};
+use std::ffi::OsString;
+use std::path::Path;
 
 #[test]
 fn calibrate_apply_evaluate_round_trip() {
@@ -67,15 +13,11 @@ fn calibrate_apply_evaluate_round_trip() {
     let spin = p(&d, "spin.csv");
     write_spin(&spin, 4000, None);
     let cal = p(&d, "cal.toml");
-    let o = run(&[
+    let o = run(&argv![
         "calibrate",
-        spin.to_str().unwrap(),
-        "--sensor",
-        "mag649",
-        "--field",
-        "45000",
-        "-o",
-        cal.to_str().unwrap(),
+        spin,
+        "--sensor mag649 --field 45000 -o",
+        cal
     ]);
     assert!(o.status.success(), "{}", text(&o));
     let out = text(&o);
@@ -101,15 +43,13 @@ fn calibrate_apply_evaluate_round_trip() {
         assert!(profile.contains(key), "{key} missing from\n{profile}");
     }
     let corrected = p(&d, "out.csv");
-    let o = run(&[
-        "apply",
-        "--calibration",
-        cal.to_str().unwrap(),
-        spin.to_str().unwrap(),
+    let o = run(&argv![
+        "apply --calibration",
+        cal,
+        spin,
         "-o",
-        corrected.to_str().unwrap(),
-        "--window",
-        "0.1",
+        corrected,
+        "--window 0.1"
     ]);
     assert!(o.status.success(), "{}", text(&o));
     let body = std::fs::read_to_string(&corrected).unwrap();
@@ -124,15 +64,9 @@ fn calibrate_apply_evaluate_round_trip() {
         "{:?}",
         &totals[..5]
     );
-    let o = run(&[
-        "evaluate",
-        "--calibration",
-        cal.to_str().unwrap(),
-        spin.to_str().unwrap(),
-        "--json",
-    ]);
+    let o = run(&argv!["evaluate --calibration", cal, spin, "--json"]);
     assert!(o.status.success(), "{}", text(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v: serde_json::Value = json(&o);
     assert!(v[0]["corrected"]["ptp_nt"].as_f64().unwrap() < 0.02);
     assert!(v[0]["raw"]["ptp_nt"].as_f64().unwrap() > 100.0);
 }
@@ -144,32 +78,25 @@ fn json_report_and_strategies() {
     write_spin(&a, 3000, None);
     write_spin(&b, 2000, None);
     let cal = p(&d, "cal.toml");
-    let o = run(&[
+    let o = run(&argv![
         "calibrate",
-        a.to_str().unwrap(),
-        b.to_str().unwrap(),
-        "--sensor",
-        "generic",
-        "-o",
-        cal.to_str().unwrap(),
-        "--json",
+        a,
+        b,
+        "--sensor generic -o",
+        cal,
+        "--json"
     ]);
     assert!(o.status.success(), "{}", text(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v: serde_json::Value = json(&o);
     assert_eq!(v["samples_total"].as_u64(), Some(5000));
     assert!(v["quality_after"]["ptp_nt"].as_f64().unwrap() < 0.05);
-    let o = run(&[
-        "evaluate",
-        "--strategies",
-        a.to_str().unwrap(),
-        b.to_str().unwrap(),
-    ]);
+    let o = run(&argv!["evaluate --strategies", a, b]);
     assert!(o.status.success(), "{}", text(&o));
     let out = text(&o);
     for s in ["each spin alone", "best spin for all", "united spins"] {
         assert!(out.contains(s), "{out}");
     }
-    let o = run(&["evaluate", "--strategies", a.to_str().unwrap()]);
+    let o = run(&argv!["evaluate --strategies", a]);
     assert!(!o.status.success());
     assert!(text(&o).contains("at least two"), "{}", text(&o));
 }
@@ -180,14 +107,7 @@ fn a_nan_row_in_a_good_spin_is_named_by_its_line() {
     let spin = p(&d, "spin.csv");
     write_spin(&spin, 3000, Some(41));
     let cal = p(&d, "cal.toml");
-    let o = run(&[
-        "calibrate",
-        spin.to_str().unwrap(),
-        "--sensor",
-        "mag649",
-        "-o",
-        cal.to_str().unwrap(),
-    ]);
+    let o = run(&argv!["calibrate", spin, "--sensor mag649 -o", cal]);
     assert!(o.status.success(), "{}", text(&o));
     // Row 41 (0-based) is line 43: the header is line 1.
     assert!(text(&o).contains("spin.csv:43"), "{}", text(&o));
@@ -269,28 +189,14 @@ fn a_refusal_leaves_an_earlier_profile_untouched() {
     let cal = p(&d, "cal.toml");
     let c = cal.to_str().unwrap();
     assert!(
-        run(&[
-            "calibrate",
-            spin.to_str().unwrap(),
-            "--sensor",
-            "mag649",
-            "-o",
-            c
-        ])
-        .status
-        .success()
+        run(&argv!["calibrate", spin, "--sensor mag649 -o", c])
+            .status
+            .success()
     );
     let before = std::fs::read(&cal).unwrap();
     let short = p(&d, "short.csv");
     write_spin(&short, 10, None);
-    let o = run(&[
-        "calibrate",
-        short.to_str().unwrap(),
-        "--sensor",
-        "mag649",
-        "-o",
-        c,
-    ]);
+    let o = run(&argv!["calibrate", short, "--sensor mag649 -o", c]);
     assert!(!o.status.success());
     assert_eq!(std::fs::read(&cal).unwrap(), before);
 }
@@ -302,23 +208,20 @@ fn apply_refuses_a_broken_calibration() {
     write_spin(&spin, 100, None);
     let cal = p(&d, "cal.toml");
     std::fs::write(&cal, "matrix = 3\n").unwrap();
-    let o = run(&[
-        "apply",
-        "--calibration",
-        cal.to_str().unwrap(),
-        spin.to_str().unwrap(),
+    let o = run(&argv![
+        "apply --calibration",
+        cal,
+        spin,
         "-o",
-        p(&d, "o.csv").to_str().unwrap(),
+        p(&d, "o.csv")
     ]);
     assert!(!o.status.success());
     assert!(text(&o).contains("cal.toml"), "{}", text(&o));
-    let o = run(&[
-        "apply",
-        "--calibration",
-        "/no/cal.toml",
-        spin.to_str().unwrap(),
+    let o = run(&argv![
+        "apply --calibration /no/cal.toml",
+        spin,
         "-o",
-        p(&d, "o.csv").to_str().unwrap(),
+        p(&d, "o.csv")
     ]);
     assert!(!o.status.success() && text(&o).contains("/no/cal.toml"));
 }
@@ -327,21 +230,21 @@ fn apply_refuses_a_broken_calibration() {
 fn the_real_spin_calibrates_at_least_ten_times_tighter() {
     let d = tmp();
     let cal = p(&d, "real.toml");
-    let o = run(&[
-        "calibrate",
-        REAL,
-        "--sensor",
-        "generic",
-        "--columns",
-        "mx,my,mz",
-        "--units",
-        "G",
-        "-o",
-        cal.to_str().unwrap(),
-        "--json",
-    ]);
+    let real = real_spin();
+    // The real spin in gauss, its three columns named; `extra` after the common flags.
+    let calibrate_real = |extra: &str| {
+        let mut args = argv![
+            "calibrate",
+            real,
+            "--sensor generic --columns mx,my,mz --units G -o",
+            cal
+        ];
+        args.extend(words(extra).into_iter().map(OsString::from));
+        run(&args)
+    };
+    let o = calibrate_real("--json");
     assert!(o.status.success(), "{}", text(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v: serde_json::Value = json(&o);
     let raw_std = v["quality_before"]["std_nt"].as_f64().unwrap();
     let cor_std = v["quality_after"]["std_nt"].as_f64().unwrap();
     let raw_ptp = v["quality_before"]["ptp_nt"].as_f64().unwrap();
@@ -350,20 +253,7 @@ fn the_real_spin_calibrates_at_least_ten_times_tighter() {
     assert!(raw_std / cor_std >= 10.0, "std {raw_std} → {cor_std}");
     assert!(raw_ptp / cor_ptp >= 10.0, "p-p {raw_ptp} → {cor_ptp}");
     // The study's plain algebraic fit takes the same data too.
-    let o = run(&[
-        "calibrate",
-        REAL,
-        "--sensor",
-        "generic",
-        "--columns",
-        "mx,my,mz",
-        "--units",
-        "G",
-        "-o",
-        cal.to_str().unwrap(),
-        "--json",
-        "--plain",
-    ]);
+    let o = calibrate_real("--json --plain");
     assert!(o.status.success(), "{}", text(&o));
 }
 
@@ -375,40 +265,28 @@ fn field_from_the_world_magnetic_model_and_other_normalisations() {
     let cal = p(&d, "cal.toml");
     let c = cal.to_str().unwrap();
     let s = spin.to_str().unwrap();
-    let o = run(&[
+    let o = run(&argv![
         "calibrate",
         s,
-        "--sensor",
-        "mag649",
-        "-o",
+        "--sensor mag649 -o",
         c,
-        "--lat",
-        "31.77",
-        "--lon",
-        "35.21",
-        "--date",
-        "2026-12-13",
-        "--json",
+        "--lat 31.77 --lon 35.21 --date 2026-12-13 --json"
     ]);
     assert!(o.status.success(), "{}", text(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v: serde_json::Value = json(&o);
     let f = v["field_nt"].as_f64().unwrap();
     assert!(
         (44_000.0..46_500.0).contains(&f) && v["normalize"] == "field",
         "{v}"
     );
-    let o = run(&[
+    let o = run(&argv![
         "calibrate",
         s,
-        "--sensor",
-        "mag649",
-        "-o",
+        "--sensor mag649 -o",
         c,
-        "--normalize",
-        "volume",
-        "--json",
+        "--normalize volume --json"
     ]);
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v: serde_json::Value = json(&o);
     assert_eq!(v["normalize"], "volume");
     // Each bad flag is refused with its name (or its value's fault) in the message.
     for (extra, why) in [
@@ -457,33 +335,25 @@ fn labview_files_and_other_units_calibrate() {
     let lvm_path = p(&d, "spin.lvm");
     std::fs::write(&lvm_path, lvm).unwrap();
     let cal = p(&d, "cal.toml");
-    let o = run(&[
+    let o = run(&argv![
         "calibrate",
-        lvm_path.to_str().unwrap(),
-        "--sensor",
-        "generic",
-        "--units",
-        "uT",
-        "-o",
-        cal.to_str().unwrap(),
-        "--json",
+        lvm_path,
+        "--sensor generic --units uT -o",
+        cal,
+        "--json"
     ]);
     assert!(o.status.success(), "{}", text(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v: serde_json::Value = json(&o);
     assert!(
         (v["field_nt"].as_f64().unwrap() / 45_000.0 - 1.0).abs() < 0.01,
         "{v}"
     );
     assert!(v["quality_after"]["ptp_nt"].as_f64().unwrap() < 0.05);
-    let o = run(&[
+    let o = run(&argv![
         "calibrate",
-        lvm_path.to_str().unwrap(),
-        "--sensor",
-        "generic",
-        "--units",
-        "furlong",
-        "-o",
-        cal.to_str().unwrap(),
+        lvm_path,
+        "--sensor generic --units furlong -o",
+        cal
     ]);
     assert!(
         !o.status.success() && text(&o).contains("furlong"),
@@ -499,18 +369,13 @@ fn store_keeps_every_calibration_of_a_serial() {
     write_spin(&spin, 3000, None);
     let data = p(&d, "data");
     for _ in 0..2 {
-        let o = run(&[
+        let o = run(&argv![
             "calibrate",
-            spin.to_str().unwrap(),
-            "--sensor",
-            "mag649",
-            "-o",
-            p(&d, "cal.toml").to_str().unwrap(),
-            "--serial",
-            "SN-42",
-            "--store",
-            "--data-dir",
-            data.to_str().unwrap(),
+            spin,
+            "--sensor mag649 -o",
+            p(&d, "cal.toml"),
+            "--serial SN-42 --store --data-dir",
+            data
         ]);
         assert!(o.status.success(), "{}", text(&o));
         assert!(text(&o).contains("kept in the history"), "{}", text(&o));
@@ -529,8 +394,7 @@ fn a_closed_stdout_does_not_stop_or_crash_a_calibration() {
     let spin = p(&dir, "spin.csv");
     let cal = p(&dir, "cal.toml");
     write_spin(&spin, 20_000, None);
-    let mut child = Command::new(BIN)
-        .args(["calibrate", "--sensor", "mag649", "-o"])
+    let mut child = fluxmap(["calibrate", "--sensor", "mag649", "-o"])
         .arg(&cal)
         .arg(&spin)
         .stdout(std::process::Stdio::piped())

@@ -1,29 +1,11 @@
 //! `fluxmap map` and `fluxmap grid` run as a surveyor would, with good and bad input.
 
-mod survey_common;
-
-use fluxmap::calib::{Calibration, Correction, Quality};
+use crate::support::cmd::{argv, json, run_no_color as run, text};
+use crate::support::fixtures;
+use crate::support::survey::{Walk, WalkOut};
+use fluxmap::calib::{Calibration, Correction};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use survey_common::{Walk, WalkOut};
-
-const BIN: &str = env!("CARGO_BIN_EXE_fluxmap");
-
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .env("NO_COLOR", "1")
-        .output()
-        .expect("run fluxmap")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use std::process::Output;
 
 fn write_survey(path: &Path, out: &WalkOut, nan_rows: &[usize]) {
     let mut s = String::from("t,x,y,z,marker\n");
@@ -62,18 +44,7 @@ fn write_calibration(path: &Path, c: &Correction, field_nt: f64) {
         created_utc: "2026-01-01T00:00:00Z".into(),
         method: "test".into(),
         normalize: "field".into(),
-        matrix: c.matrix,
-        offset_nt: c.offset_nt,
-        field_nt,
-        smear_s2: 0.0,
-        samples_used: 1,
-        samples_left_out: 0,
-        left_out: vec![],
-        coverage_pct: 100.0,
-        condition_number: 1.0,
-        quality_before: Quality::default(),
-        quality_after: Quality::default(),
-        fluxmap_version: fluxmap::VERSION.into(),
+        ..fixtures::calibration("", "", c, field_nt)
     };
     std::fs::write(path, cal.to_toml_string().unwrap()).unwrap();
 }
@@ -184,28 +155,18 @@ fn map_writes_grid_png_targets_and_points() {
     assert!(pts.starts_with("x,y,value_nt,strip,t\n"));
 
     // The points grid back with `fluxmap grid` to the same targets.
-    let o = run(&[
+    let o = run(&argv![
         "grid",
         &f.p("pts.csv"),
-        "--x",
-        "x",
-        "--y",
-        "y",
-        "--value",
-        "value_nt",
-        "--cell",
-        "0.125",
-        "--grid-out",
+        "--x x --y y --value value_nt --cell 0.125 --grid-out",
         &f.p("g.grd"),
-        "--format",
-        "surfer",
-        "--targets-out",
+        "--format surfer --targets-out",
         &f.p("t2.csv"),
-        "--json",
+        "--json"
     ]);
     let out2 = text(&o);
     assert!(o.status.success(), "{out2}");
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json report");
+    let v: serde_json::Value = json(&o);
     assert!(v["grid"]["nx"].as_u64().unwrap() > 10);
     assert!(
         std::fs::read_to_string(f.path("g.grd"))
@@ -236,7 +197,7 @@ fn map_json_and_marker_segmentation() {
     for seg in ["markers", "both"] {
         let o = f.map(&["--calibration", &cal, "--segment", seg, "--json"]);
         assert!(o.status.success(), "{}", text(&o));
-        let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+        let v: serde_json::Value = json(&o);
         assert_eq!(v["strips_found"], 8, "{seg}: {}", text(&o));
         assert_eq!(v["strips_planned"], 8);
     }
@@ -369,17 +330,12 @@ fn bad_files_and_arguments_give_clear_errors() {
     let cal = dir.path().join("cal.toml");
     write_calibration(&cal, &Correction::IDENTITY, 50_000.0);
     let (j, c) = (junk.display().to_string(), cal.display().to_string());
-    let o = run(&[
+    let o = run(&argv![
         "map",
         &j,
         "--calibration",
         &c,
-        "--strips",
-        "3",
-        "--spacing",
-        "0.5",
-        "--speed",
-        "1",
+        "--strips 3 --spacing 0.5 --speed 1"
     ]);
     assert!(!o.status.success());
     assert!(text(&o).contains("junk.csv"), "{}", text(&o));
@@ -391,31 +347,22 @@ fn bad_files_and_arguments_give_clear_errors() {
     }
     std::fs::write(&flat, s).unwrap();
     let fl = flat.display().to_string();
-    let o = run(&[
+    let o = run(&argv![
         "map",
         &fl,
         "--calibration",
         &c,
-        "--strips",
-        "3",
-        "--spacing",
-        "0.5",
-        "--speed",
-        "1",
+        "--strips 3 --spacing 0.5 --speed 1"
     ]);
     assert!(!o.status.success());
     assert!(text(&o).contains("no strips found"), "{}", text(&o));
     // A bad plan names the field.
-    let o = run(&[
+    let o = run(&argv![
         "map",
         &fl,
         "--calibration",
         &c,
-        "--strips",
-        "3",
-        "--spacing=-1",
-        "--speed",
-        "1",
+        "--strips 3 --spacing=-1 --speed 1"
     ]);
     assert!(!o.status.success());
     assert!(text(&o).contains("spacing_m"), "{}", text(&o));
@@ -423,21 +370,21 @@ fn bad_files_and_arguments_give_clear_errors() {
     let pts = dir.path().join("pts.csv");
     std::fs::write(&pts, "e,n,v\n0,0,1\n1,0,2\n0,1,NaN\n1,1,4\n0.5,0.5,2\n").unwrap();
     let p = pts.display().to_string();
-    let o = run(&["grid", &p, "--x", "east", "--y", "n", "--value", "v"]);
+    let o = run(&argv!["grid", &p, "--x east --y n --value v"]);
     assert!(!o.status.success());
     assert!(
         text(&o).contains("no column 'east'") && text(&o).contains("e, n, v"),
         "{}",
         text(&o)
     );
-    let o = run(&[
-        "grid", &p, "--x", "e", "--y", "n", "--value", "v", "--cell", "0.1", "--ascii",
+    let o = run(&argv![
+        "grid",
+        &p,
+        "--x e --y n --value v --cell 0.1 --ascii"
     ]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains(":4:"), "{}", text(&o));
-    let o = run(&[
-        "grid", &p, "--x", "e", "--y", "n", "--value", "v", "--cell", "0",
-    ]);
+    let o = run(&argv!["grid", &p, "--x e --y n --value v --cell 0"]);
     assert!(!o.status.success());
     assert!(text(&o).contains("--cell"), "{}", text(&o));
 }
@@ -475,7 +422,7 @@ fn base_station_and_destagger_options() {
         "the refused base row by line: {}",
         text(&o)
     );
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    let v: serde_json::Value = json(&o);
     let e = v["stagger_m"].as_f64().expect("a stagger");
     assert!((e + 0.2).abs() < 0.06, "{e}");
     let o = f.map(&["--calibration", &cal, "--base", &f.p("missing.csv")]);

@@ -1,48 +1,33 @@
 //! `fluxmap profiles list|show`: shipped and user sensor profiles, calibrations per serial with
 //! their history, found through `--data-dir` or `FLUXMAP_DATA`.
 
-use fluxmap::calib::Calibration;
+use crate::support::cmd::{fluxmap, text};
+use crate::support::fixtures;
+use fluxmap::calib::{Calibration, Correction};
 use fluxmap::io::store::{DataDir, save_calibration};
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn calibration(created: &str, field_nt: f64) -> Calibration {
-    Calibration {
-        sensor_model: "Bartington Mag-649".into(),
-        sensor_serial: "SN42".into(),
-        created_utc: created.into(),
-        method: "ellipsoid-rms".into(),
-        normalize: "rms".into(),
-        matrix: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+    let c = Correction {
+        matrix: Correction::IDENTITY.matrix,
         offset_nt: [10.0, 20.0, 30.0],
-        field_nt,
-        smear_s2: 0.0,
+    };
+    Calibration {
         samples_used: 100,
-        samples_left_out: 0,
-        left_out: Vec::new(),
         coverage_pct: 90.0,
         condition_number: 1.5,
-        quality_before: Default::default(),
-        quality_after: Default::default(),
-        fluxmap_version: fluxmap::VERSION.into(),
+        ..fixtures::calibration("SN42", created, &c, field_nt)
     }
 }
 
 fn profiles(env_data: Option<&Path>, args: &[&str]) -> Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_fluxmap"));
-    c.arg("profiles").args(args).env_remove("FLUXMAP_DATA");
+    let mut c = fluxmap(["profiles"]);
+    c.args(args).env_remove("FLUXMAP_DATA");
     if let Some(d) = env_data {
         c.env("FLUXMAP_DATA", d);
     }
     c.output().unwrap()
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 #[test]

@@ -1,11 +1,12 @@
 //! `fluxmap record` killed with SIGKILL loses at most a second, its samples.csv parses, and
 //! `--resume` continues the same session. SIGHUP, SIGTERM and Ctrl-C end a recording cleanly.
 
+use crate::support::cmd::{fluxmap, record as record_cmd, signal, spawn_piped};
 use fluxmap::io::session::{SessionMeta, read_session_samples};
 use std::io::{BufRead, BufReader, Write};
 use std::net::TcpListener;
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Stdio};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
@@ -34,13 +35,7 @@ fn serve(listener: &TcpListener, first: u64, sent: Arc<AtomicU64>, stop: Arc<Ato
 }
 
 fn record(args: &[&str]) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_fluxmap"))
-        .arg("record")
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("cannot start fluxmap")
+    spawn_piped(&[&["record"], args].concat())
 }
 
 /// Reads status lines until `samples N` reaches `at_least`; returns N.
@@ -127,11 +122,7 @@ fn sigkill_loses_at_most_a_second_and_resume_continues() {
         ]);
         wait_for_samples(&mut child, n + 500);
         // SIGHUP: a clean end.
-        let hup = Command::new("kill")
-            .args(["-HUP", &child.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(hup.success());
+        assert!(signal("-HUP", child.id()));
         let status = child.wait().unwrap();
         let mut err = String::new();
         std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
@@ -180,13 +171,8 @@ fn a_file_source_records_to_its_end() {
     text.push_str("oops\n0.1,nan,1,1\n");
     std::fs::write(&input, text).unwrap();
     let dir = tmp.path().join("s");
-    let out = Command::new(env!("CARGO_BIN_EXE_fluxmap"))
-        .args(["record", "--sensor", "mag649", "--session-dir"])
-        .arg(&dir)
-        .arg("--source")
-        .arg(format!("file:{}", input.display()))
-        .arg("--data-dir")
-        .arg(tmp.path().join("data"))
+    let source = format!("file:{}", input.display());
+    let out = record_cmd(source, "mag649", &dir, &tmp.path().join("data"))
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -234,8 +220,7 @@ fn bad_command_lines_say_what_is_wrong() {
             "--duration",
         ),
     ] {
-        let out = Command::new(env!("CARGO_BIN_EXE_fluxmap"))
-            .arg("record")
+        let out = fluxmap(["record"])
             .args(&args)
             .args(["--data-dir", data])
             .output()
@@ -250,12 +235,8 @@ fn bad_command_lines_say_what_is_wrong() {
     std::fs::write(dir.join("session.toml"), "x").unwrap();
     let input = tmp.path().join("a.csv");
     std::fs::write(&input, "1,2,3\n").unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_fluxmap"))
-        .args(["record", "--sensor", "generic", "--source"])
-        .arg(format!("file:{}", input.display()))
-        .arg("--session-dir")
-        .arg(&dir)
-        .args(["--data-dir", data])
+    let source = format!("file:{}", input.display());
+    let out = record_cmd(source, "generic", &dir, Path::new(data))
         .output()
         .unwrap();
     assert!(!out.status.success());
@@ -294,9 +275,7 @@ fn a_lost_connection_is_logged_and_recording_goes_on() {
     let lines: String = (50..100).map(|i| format!("{i},0,0\n")).collect();
     c.write_all(lines.as_bytes()).unwrap();
     wait_for_samples(&mut child, 100);
-    let _ = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status();
+    let _ = signal("-TERM", child.id());
     assert!(child.wait().unwrap().success());
     drop(c);
     let s = read_session_samples(&dir).unwrap();
@@ -313,30 +292,14 @@ fn a_lost_connection_is_logged_and_recording_goes_on() {
 fn record_the_simulator_until_ctrl_c() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("s");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_fluxmap"))
-        .args([
-            "record",
-            "--source",
-            "sim",
-            "--sensor",
-            "mag648",
-            "--speed-up",
-            "4",
-        ])
-        .arg("--session-dir")
-        .arg(&dir)
-        .arg("--data-dir")
-        .arg(tmp.path().join("data"))
+    let mut child = record_cmd("sim", "mag648", &dir, &tmp.path().join("data"))
+        .args(["--speed-up", "4"])
         .stdout(Stdio::piped())
         .spawn()
         .unwrap();
     wait_for_samples(&mut child, 2000);
     // Ctrl-C: a clean end.
-    let int = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(int.success());
+    assert!(signal("-INT", child.id()));
     assert!(child.wait().unwrap().success());
     let got = read_session_samples(&dir).unwrap();
     assert!(got.samples.len() >= 2000 && !got.torn_tail);

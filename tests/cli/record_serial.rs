@@ -2,11 +2,12 @@
 //! in mid-session, the loss and the return are reported and logged, recording resumes, every
 //! digit is kept. Ctrl-C (SIGINT) ends it cleanly.
 
+use crate::support::cmd::{record, signal};
 use fluxmap::io::session::{SessionMeta, read_session_samples};
 use serialport::{SerialPort, TTYPort};
 use std::io::{BufRead, BufReader, Lines, Write};
 use std::path::Path;
-use std::process::{ChildStdout, Command, Stdio};
+use std::process::{ChildStdout, Stdio};
 
 /// A new pty under `link`. Its descriptors are made close-on-exec (the pair's are not), so a
 /// child process cannot keep the device alive after the test unplugs it.
@@ -74,11 +75,7 @@ fn samples_in(line: &str) -> Option<u64> {
 }
 
 fn kill(sig: &str, pid: u32) {
-    let ok = Command::new("kill")
-        .args([sig, &pid.to_string()])
-        .status()
-        .unwrap();
-    assert!(ok.success());
+    assert!(signal(sig, pid));
 }
 
 #[test]
@@ -86,13 +83,8 @@ fn record_survives_an_unplugged_serial_device() {
     let tmp = tempfile::tempdir().unwrap();
     let link = tmp.path().join("ttyFLUX1");
     let dir = tmp.path().join("s");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_fluxmap"))
-        .args(["record", "--sensor", "mag649", "--source"])
-        .arg(format!("serial:{}?baud=115200", link.display()))
-        .arg("--session-dir")
-        .arg(&dir)
-        .arg("--data-dir")
-        .arg(tmp.path().join("data"))
+    let source = format!("serial:{}?baud=115200", link.display());
+    let mut child = record(source, "mag649", &dir, &tmp.path().join("data"))
         .stdout(Stdio::piped())
         .spawn()
         .unwrap();

@@ -1,18 +1,7 @@
 //! `fluxmap simulate` and `fluxmap study` from the command line, with good and bad input.
 
+use crate::support::cmd::{argv, json, run as fluxmap, stderr, words};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn fluxmap(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fluxmap"))
-        .args(args)
-        .output()
-        .expect("run fluxmap")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 fn read(p: &Path) -> String {
     std::fs::read_to_string(p).unwrap()
@@ -22,21 +11,9 @@ fn read(p: &Path) -> String {
 fn spin_writes_t_x_y_z_in_nt() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("spin.csv");
-    let o = fluxmap(&[
-        "simulate",
-        "spin",
-        "--sensor",
-        "mag649",
-        "--rate",
-        "250",
-        "--duration",
-        "4",
-        "--analog-rate",
-        "10000",
-        "--seed",
-        "3",
-        "-o",
-        out.to_str().unwrap(),
+    let o = fluxmap(&argv![
+        "simulate spin --sensor mag649 --rate 250 --duration 4 --analog-rate 10000 --seed 3 -o",
+        out
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = read(&out);
@@ -53,21 +30,9 @@ fn spin_writes_t_x_y_z_in_nt() {
     }
     // The same seed writes the same file.
     let again = dir.path().join("again.csv");
-    let o = fluxmap(&[
-        "simulate",
-        "spin",
-        "--sensor",
-        "mag649",
-        "--rate",
-        "250",
-        "--duration",
-        "4",
-        "--analog-rate",
-        "10000",
-        "--seed",
-        "3",
-        "-o",
-        again.to_str().unwrap(),
+    let o = fluxmap(&argv![
+        "simulate spin --sensor mag649 --rate 250 --duration 4 --analog-rate 10000 --seed 3 -o",
+        again
     ]);
     assert!(o.status.success());
     assert_eq!(text, read(&again));
@@ -77,32 +42,11 @@ fn spin_writes_t_x_y_z_in_nt() {
 fn survey_writes_truth_and_markers() {
     let dir = tempfile::tempdir().unwrap();
     let (out, truth) = (dir.path().join("s.csv"), dir.path().join("t.csv"));
-    let o = fluxmap(&[
-        "simulate",
-        "survey",
-        "--sensor",
-        "mag648",
-        "--rate",
-        "200",
-        "--strips",
-        "2",
-        "--spacing",
-        "0.5",
-        "--length",
-        "3",
-        "--speed",
-        "1",
-        "--target",
-        "0.5,1.5,0.6,1",
-        "--target",
-        "-2,1,0.5,0.3",
-        "--drift",
-        "-20",
-        "--markers",
-        "-o",
-        out.to_str().unwrap(),
+    let o = fluxmap(&argv![
+        "simulate survey --sensor mag648 --rate 200 --strips 2 --spacing 0.5 --length 3 --speed 1 --target 0.5,1.5,0.6,1 --target -2,1,0.5,0.3 --drift -20 --markers -o",
+        out,
         "--truth",
-        truth.to_str().unwrap(),
+        truth
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let samples = read(&out);
@@ -125,25 +69,9 @@ fn survey_writes_truth_and_markers() {
 fn static_with_wmm_field() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("st.csv");
-    let o = fluxmap(&[
-        "simulate",
-        "static",
-        "--sensor",
-        "generic",
-        "--rate",
-        "100",
-        "--duration",
-        "2",
-        "--holds",
-        "2",
-        "--lat",
-        "31.77",
-        "--lon",
-        "35.21",
-        "--date",
-        "2026-06-01",
-        "-o",
-        out.to_str().unwrap(),
+    let o = fluxmap(&argv![
+        "simulate static --sensor generic --rate 100 --duration 2 --holds 2 --lat 31.77 --lon 35.21 --date 2026-06-01 -o",
+        out
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     // A perfect, noiseless sensor in Jerusalem reads the World Magnetic Model's total field.
@@ -162,143 +90,47 @@ fn bad_arguments_name_the_flag_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("bad.csv");
     let o_arg = out.to_str().unwrap();
-    let cases: &[(&[&str], &str)] = &[
+    // (command line, what the refusal must name); each is given `-o <out>` but the last.
+    let cases: &[(&str, &str)] = &[
+        ("simulate spin --sensor mag649 --rate -3", "--rate"),
+        ("simulate spin --sensor mag649 --rate fast", "--rate"),
+        ("simulate spin --sensor mag649 --rate 40000", "--rate"),
+        ("simulate spin --sensor mag649 --duration 0", "--duration"),
+        ("simulate spin --sensor mag999", "mag999"),
         (
-            &[
-                "simulate", "spin", "--sensor", "mag649", "--rate", "-3", "-o", o_arg,
-            ],
-            "--rate",
-        ),
-        (
-            &[
-                "simulate", "spin", "--sensor", "mag649", "--rate", "fast", "-o", o_arg,
-            ],
-            "--rate",
-        ),
-        (
-            &[
-                "simulate", "spin", "--sensor", "mag649", "--rate", "40000", "-o", o_arg,
-            ],
-            "--rate",
-        ),
-        (
-            &[
-                "simulate",
-                "spin",
-                "--sensor",
-                "mag649",
-                "--duration",
-                "0",
-                "-o",
-                o_arg,
-            ],
-            "--duration",
-        ),
-        (
-            &["simulate", "spin", "--sensor", "mag999", "-o", o_arg],
-            "mag999",
-        ),
-        (
-            &[
-                "simulate",
-                "spin",
-                "--sensor",
-                "mag649",
-                "--internal-avg",
-                "0",
-                "-o",
-                o_arg,
-            ],
+            "simulate spin --sensor mag649 --internal-avg 0",
             "--internal-avg",
         ),
+        ("simulate survey --sensor mag649 --target 1,2", "--target"),
+        ("simulate survey --sensor mag649 --target 1,2,-1,3", "depth"),
         (
-            &[
-                "simulate", "survey", "--sensor", "mag649", "--target", "1,2", "-o", o_arg,
-            ],
-            "--target",
-        ),
-        (
-            &[
-                "simulate", "survey", "--sensor", "mag649", "--target", "1,2,-1,3", "-o", o_arg,
-            ],
-            "depth",
-        ),
-        (
-            &[
-                "simulate",
-                "survey",
-                "--sensor",
-                "mag649",
-                "--duration",
-                "10",
-                "-o",
-                o_arg,
-            ],
+            "simulate survey --sensor mag649 --duration 10",
             "--duration",
         ),
         (
-            &[
-                "simulate",
-                "survey",
-                "--sensor",
-                "mag649",
-                "--pace-jitter",
-                "0.9",
-                "-o",
-                o_arg,
-            ],
+            "simulate survey --sensor mag649 --pace-jitter 0.9",
             "--pace-jitter",
         ),
+        ("simulate spin --sensor mag649 --strips 3", "--strips"),
+        ("simulate spin --sensor mag649 --lat 45", "--lon"),
         (
-            &[
-                "simulate", "spin", "--sensor", "mag649", "--strips", "3", "-o", o_arg,
-            ],
-            "--strips",
-        ),
-        (
-            &[
-                "simulate", "spin", "--sensor", "mag649", "--lat", "45", "-o", o_arg,
-            ],
-            "--lon",
-        ),
-        (
-            &[
-                "simulate",
-                "spin",
-                "--sensor",
-                "mag649",
-                "--lat",
-                "45",
-                "--lon",
-                "7",
-                "--date",
-                "2026-02-30",
-                "-o",
-                o_arg,
-            ],
+            "simulate spin --sensor mag649 --lat 45 --lon 7 --date 2026-02-30",
             "--lat/--lon/--date",
         ),
         (
-            &[
-                "simulate",
-                "spin",
-                "--sensor",
-                "mag649",
-                "--inclination",
-                "120",
-                "-o",
-                o_arg,
-            ],
+            "simulate spin --sensor mag649 --inclination 120",
             "--inclination",
         ),
-        (
-            &["simulate", "wobble", "--sensor", "mag649", "-o", o_arg],
-            "wobble",
-        ),
-        (&["simulate", "spin", "--sensor", "mag649"], "--output"),
+        ("simulate wobble --sensor mag649", "wobble"),
+        ("simulate spin --sensor mag649", "--output"),
     ];
-    for (args, needle) in cases {
-        let o = fluxmap(args);
+    let last = cases.len() - 1;
+    for (row, (line, needle)) in cases.iter().enumerate() {
+        let mut args = words(line);
+        if row < last {
+            args.extend(["-o", o_arg]);
+        }
+        let o = fluxmap(&args);
         assert!(!o.status.success(), "{args:?} should fail");
         let e = stderr(&o);
         assert!(
@@ -312,9 +144,9 @@ fn bad_arguments_name_the_flag_and_write_nothing() {
 
 #[test]
 fn study_quick_json_has_the_rows_and_the_trends() {
-    let o = fluxmap(&["study", "--quick", "--json"]);
+    let o = fluxmap(&argv!["study --quick --json"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows: serde_json::Value = json(&o);
     let rows = rows.as_array().unwrap();
     assert!(rows.len() >= 8);
     for key in [
@@ -337,7 +169,7 @@ fn study_quick_json_has_the_rows_and_the_trends() {
             .unwrap()
     };
     assert!(cal(5.0, 1) > cal(30.0, 1) && cal(30.0, 1) > cal(250.0, 1));
-    let table = fluxmap(&["study", "--quick"]);
+    let table = fluxmap(&argv!["study --quick"]);
     assert!(table.status.success());
     let text = String::from_utf8_lossy(&table.stdout);
     assert!(

@@ -1,8 +1,10 @@
 //! A full disk (a 1 MiB tmpfs): a clear error, the samples already written intact, no profile
 //! corrupted. Needs permission to mount; without it the tests say so and pass.
 
+use crate::support::cmd::record;
+use crate::support::fixtures;
 use fluxmap::Sample;
-use fluxmap::calib::Calibration;
+use fluxmap::calib::{Calibration, Correction};
 use fluxmap::io::session::{Session, SessionMeta, read_session_samples};
 use fluxmap::io::store::{DataDir, calibration_history, save_calibration};
 use std::io::Write;
@@ -44,24 +46,16 @@ impl Drop for SmallDisk {
 }
 
 fn calibration(created: &str) -> Calibration {
-    Calibration {
-        sensor_model: "Bartington Mag-649".into(),
-        sensor_serial: "SN7".into(),
-        created_utc: created.into(),
-        method: "ellipsoid-rms".into(),
-        normalize: "rms".into(),
+    let c = Correction {
         matrix: [[1.01, 0.002, 0.0], [0.0, 0.99, 0.001], [0.0, 0.0, 1.0]],
         offset_nt: [120.5, -80.25, 33.0],
-        field_nt: 48_500.0,
-        smear_s2: 0.0,
+    };
+    Calibration {
         samples_used: 6000,
         samples_left_out: 2,
-        left_out: Vec::new(),
         coverage_pct: 85.0,
         condition_number: 3.0,
-        quality_before: Default::default(),
-        quality_after: Default::default(),
-        fluxmap_version: fluxmap::VERSION.into(),
+        ..fixtures::calibration("SN7", created, &c, 48_500.0)
     }
 }
 
@@ -172,13 +166,8 @@ fn record_on_a_full_disk_stops_with_a_clear_error() {
     }
     std::fs::write(&input, text).unwrap();
     let dir = disk.path.join("s");
-    let out = Command::new(env!("CARGO_BIN_EXE_fluxmap"))
-        .args(["record", "--sensor", "generic", "--source"])
-        .arg(format!("file:{}", input.display()))
-        .arg("--session-dir")
-        .arg(&dir)
-        .arg("--data-dir")
-        .arg(disk.path.join("data"))
+    let source = format!("file:{}", input.display());
+    let out = record(source, "generic", &dir, &disk.path.join("data"))
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);

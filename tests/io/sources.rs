@@ -1,6 +1,8 @@
 //! The other sources behind the same interface: the simulator (with commands), file replay
 //! (line by line, through `io::readers` with named columns, at the recorded rate) and stdin.
 
+use crate::support::cmd::record;
+use crate::support::data::real_spin;
 use fluxmap::Sample;
 use fluxmap::io::profiles::resolve_sensor;
 use fluxmap::io::source::{
@@ -9,7 +11,7 @@ use fluxmap::io::source::{
 use fluxmap::profile::SensorProfile;
 use fluxmap::sim::Activity;
 use std::io::Write;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::Duration;
 use tokio::sync::mpsc::Receiver;
 
@@ -138,7 +140,7 @@ fn file_replay_fast_and_realtime_give_the_same_samples() {
 #[test]
 fn named_columns_go_through_the_readers_with_the_profile_units() {
     // The real MEMS spin: mx,my,mz in gauss, no time column, logged at a steady rate.
-    let path = std::path::Path::new("/work/shared/data/real/ck-explorer-acc_mag_log.csv");
+    let path = real_spin();
     if !path.exists() {
         eprintln!("NOTE: the real recording is not here; skipping");
         return;
@@ -168,20 +170,8 @@ fn named_columns_go_through_the_readers_with_the_profile_units() {
 fn stdin_records_to_its_end() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("s");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_fluxmap"))
-        .args([
-            "record",
-            "--source",
-            "-",
-            "--sensor",
-            "generic",
-            "--rate",
-            "10",
-            "--session-dir",
-        ])
-        .arg(&dir)
-        .arg("--data-dir")
-        .arg(tmp.path())
+    let mut child = record("-", "generic", &dir, tmp.path())
+        .args(["--rate", "10"])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .spawn()

@@ -1,5 +1,4 @@
 //! Shared helpers of the TUI tests: drive the app with keys and time, draw it on a TestBackend.
-#![allow(dead_code)]
 
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use fluxmap::Sample;
@@ -11,6 +10,8 @@ use ratatui::backend::TestBackend;
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
+
+pub use super::spin::{noise, spin, still};
 
 /// Applies a message and its follow-ups at time `now`.
 pub fn send(app: &mut App, msg: Msg, now: f64) {
@@ -57,20 +58,6 @@ pub fn colourless(app: &App, w: u16, h: u16) -> bool {
         .content()
         .iter()
         .all(|c| c.fg == Color::Reset && c.bg == Color::Reset)
-}
-
-/// A held sensor: a fixed raw vector with a slow linear drift of |B| (nT/s) and no noise.
-pub fn still(t0: f64, seconds: f64, rate_hz: f64, drift_nt_s: f64) -> Vec<Sample> {
-    let n = (seconds * rate_hz).round() as usize;
-    let dir: [f64; 3] = [0.4, 0.1, 0.91];
-    let norm = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
-    (0..n)
-        .map(|i| {
-            let t = t0 + i as f64 / rate_hz;
-            let b = 48_000.0 + drift_nt_s * t;
-            Sample::new(t, dir.map(|d| d / norm * b))
-        })
-        .collect()
 }
 
 /// What a session log received.
@@ -124,37 +111,6 @@ impl Recorder for MemoryRecorder {
     }
 }
 
-/// A hand spin of a distorted sensor (offset, scale errors, 1° skew), deterministic: the
-/// direction spirals about z at `deg_s` while its z goes from pole to pole and back every 120 s,
-/// so about a minute covers the sphere.
-pub fn spin(t0: f64, seconds: f64, rate_hz: f64, deg_s: f64) -> Vec<Sample> {
-    let n = (seconds * rate_hz).round() as usize;
-    let field = 48_000.0;
-    let skew = 1.0f64.to_radians();
-    let half_period_s = 60.0;
-    (0..n)
-        .map(|i| {
-            let t = t0 + i as f64 / rate_hz;
-            let a = deg_s.to_radians() * t;
-            let ph = (t % (2.0 * half_period_s)) / half_period_s;
-            let z = if ph <= 1.0 {
-                1.0 - 2.0 * ph
-            } else {
-                2.0 * ph - 3.0
-            }
-            .clamp(-1.0, 1.0);
-            let r = (1.0 - z * z).max(0.0).sqrt();
-            let h = [r * a.cos(), r * a.sin(), z].map(|v| v * field);
-            let raw = [
-                1.004 * h[0] + 120.0 + noise(3 * i),
-                0.997 * (h[1] + skew * h[0]) - 80.0 + noise(3 * i + 1),
-                1.002 * h[2] + 45.0 + noise(3 * i + 2),
-            ];
-            Sample::new(t, raw)
-        })
-        .collect()
-}
-
 /// Feeds `seconds` of a spin in 0.1 s batches with a tick after each; returns the end time.
 pub fn feed_spin(app: &mut App, t0: f64, seconds: f64, rate_hz: f64, deg_s: f64) -> f64 {
     let all = spin(t0, seconds, rate_hz, deg_s);
@@ -166,10 +122,4 @@ pub fn feed_spin(app: &mut App, t0: f64, seconds: f64, rate_hz: f64, deg_s: f64)
         tick(app, now);
     }
     now
-}
-
-/// Deterministic noise, uniform in ±0.5 nT (a Weyl sequence: no generator state to carry).
-pub fn noise(i: usize) -> f64 {
-    let x = (i as f64 * 0.754_877_666_246_692_8).fract();
-    x - 0.5
 }

@@ -1,12 +1,10 @@
 //! Acceptance of the survey chain on generated walks: segmentation against the truth, every
 //! target found and placed, depth within 30 %, at most one false target.
 
-mod survey_common;
-
+use crate::support::survey::Walk;
 use fluxmap::survey::pipeline::{MapOptions, map_survey};
 use fluxmap::survey::process::corrected_vectors;
 use fluxmap::survey::segment::{HeadingRule, SegmentMethod, segment};
-use survey_common::Walk;
 
 fn options(w: &Walk) -> MapOptions {
     MapOptions {

@@ -1,12 +1,10 @@
 //! The live strip tracker agrees with the offline segmentation and builds the same map.
 
-mod survey_common;
-
+use crate::support::survey::Walk;
 use fluxmap::sample::Marker;
 use fluxmap::survey::live::{StripEvent, StripTracker, grid_strips};
 use fluxmap::survey::pipeline::{MapOptions, map_survey};
 use fluxmap::survey::segment::SegmentMethod;
-use survey_common::Walk;
 
 fn options(w: &Walk, segment: SegmentMethod) -> MapOptions {
     MapOptions {

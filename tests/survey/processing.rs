@@ -1,12 +1,10 @@
 //! Processing options on generated walks: destagger, diurnal correction from a base station,
 //! and the study's rule and unlevelled anomaly for comparison.
 
-mod survey_common;
-
+use crate::support::survey::Walk;
 use fluxmap::survey::pipeline::{Levelling, MapOptions, SurveyMap, map_survey};
 use fluxmap::survey::process::BaseStation;
 use fluxmap::survey::segment::HeadingRule;
-use survey_common::Walk;
 
 fn map(w: &Walk, o: MapOptions, base: Option<&BaseStation>) -> SurveyMap {
     let out = w.run();

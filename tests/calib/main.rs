@@ -1,0 +1,10 @@
+//! The calibration engine: known answers, acceptance against the study's specs, and damaged input that must never panic.
+//!
+//! One test binary (fewer to link); each module was once a binary of its own.
+
+#[path = "../support/mod.rs"]
+mod support;
+
+mod acceptance;
+mod known_answer;
+mod never_panics;

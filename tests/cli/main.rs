@@ -1,0 +1,15 @@
+//! The command line run as a surveyor would: calibrate, map and grid, simulate and study, profiles, record, the TUI's arguments.
+//!
+//! One test binary (fewer to link); each module was once a binary of its own.
+
+#[path = "../support/mod.rs"]
+mod support;
+
+mod calibrate;
+mod map;
+mod profiles;
+mod record;
+mod record_serial;
+mod simulate;
+mod support_selftest;
+mod tui_cli;

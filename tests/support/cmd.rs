@@ -1,0 +1,113 @@
+//! The fluxmap binary as a command (like bottom's `btm_command`), and what it said.
+
+use std::ffi::OsStr;
+use std::process::{Command, Output, Stdio};
+
+/// The binary cargo built for these tests.
+pub const BIN: &str = env!("CARGO_BIN_EXE_fluxmap");
+
+/// A command that runs fluxmap with `args`; add more, pipes or environment before running it.
+pub fn fluxmap<I, S>(args: I) -> Command
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<OsStr>,
+{
+    let mut c = Command::new(BIN);
+    c.args(args);
+    c
+}
+
+/// The words of a command line written as one string (`"calibrate --sensor mag649"`): for
+/// arguments that hold no spaces, so a case of a table reads as the surveyor would type it.
+pub fn words(line: &str) -> Vec<&str> {
+    line.split_whitespace().collect()
+}
+
+/// Runs fluxmap with `args` to its end.
+pub fn run<S: AsRef<OsStr>>(args: &[S]) -> Output {
+    fluxmap(args).output().expect("run fluxmap")
+}
+
+/// Runs fluxmap with `args` to its end, asked for no colour (`NO_COLOR=1`).
+pub fn run_no_color<S: AsRef<OsStr>>(args: &[S]) -> Output {
+    fluxmap(args)
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("run fluxmap")
+}
+
+/// Starts fluxmap with `args`, stdout and stderr piped.
+pub fn spawn_piped<S: AsRef<OsStr>>(args: &[S]) -> std::process::Child {
+    fluxmap(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("cannot start fluxmap")
+}
+
+/// Everything the command said: stdout, then stderr.
+pub fn text(o: &Output) -> String {
+    format!("{}{}", stdout(o), stderr(o))
+}
+
+/// What the command wrote to stdout.
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// What the command wrote to stderr.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Its stdout read as a JSON report.
+pub fn json(o: &Output) -> serde_json::Value {
+    serde_json::from_slice(&o.stdout).expect("a JSON report on stdout")
+}
+
+/// Sends signal `sig` (`"-INT"`, `"-KILL"`, …) to process `pid`; true when `kill` succeeded.
+pub fn signal(sig: &str, pid: u32) -> bool {
+    Command::new("kill")
+        .args([sig, &pid.to_string()])
+        .status()
+        .expect("run kill")
+        .success()
+}
+
+/// A command line as a list of arguments: each string literal is split on whitespace (so flags
+/// and their values read as typed), every other expression (a path, a `String`) is one argument
+/// whatever it holds. `argv!["calibrate", spin, "--sensor mag649 -o", cal]`.
+macro_rules! argv {
+    (@push $v:ident;) => {};
+    (@push $v:ident; $l:literal $(, $($rest:tt)*)?) => {
+        $v.extend($l.split_whitespace().map(std::ffi::OsString::from));
+        $crate::support::cmd::argv!(@push $v; $($($rest)*)?);
+    };
+    (@push $v:ident; $e:expr $(, $($rest:tt)*)?) => {
+        $v.push(std::ffi::OsString::from(&$e));
+        $crate::support::cmd::argv!(@push $v; $($($rest)*)?);
+    };
+    ($($part:tt)*) => {{
+        let mut v: Vec<std::ffi::OsString> = Vec::new();
+        $crate::support::cmd::argv!(@push v; $($part)*);
+        v
+    }};
+}
+pub(crate) use argv;
+
+/// `fluxmap record` from `source` (`file:…`, `serial:…`, `sim`, `-`) of a `sensor` into the
+/// session directory `session_dir`, its store in `data_dir`; add more flags or pipes to it.
+pub fn record(
+    source: impl AsRef<OsStr>,
+    sensor: &str,
+    session_dir: &std::path::Path,
+    data_dir: &std::path::Path,
+) -> Command {
+    let mut c = fluxmap(["record", "--source"]);
+    c.arg(source)
+        .args(["--sensor", sensor, "--session-dir"])
+        .arg(session_dir)
+        .arg("--data-dir")
+        .arg(data_dir);
+    c
+}

@@ -1,0 +1,16 @@
+//! What the integration tests share: the fluxmap binary as a command and its output as text or
+//! JSON ([`cmd`]), synthetic spins ([`spin`]) and walked surveys ([`survey`]), the real recorded
+//! data ([`data`]), temporary directories ([`tmp`]) and the TUI driver ([`tui`]).
+//!
+//! Each test binary takes it with `mod support;` (from `tests/*.rs`) or
+//! `#[path = "../support/mod.rs"] mod support;` (from `tests/*/main.rs`); a binary uses only part
+//! of it, hence the allowances.
+#![allow(dead_code, unused_imports, unused_macros)]
+
+pub mod cmd;
+pub mod data;
+pub mod fixtures;
+pub mod spin;
+pub mod survey;
+pub mod tmp;
+pub mod tui;

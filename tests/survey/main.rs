@@ -1,0 +1,12 @@
+//! The survey pipeline: gridding, segmentation and targets, processing options, the live tracker, and simulated walks.
+//!
+//! One test binary (fewer to link); each module was once a binary of its own.
+
+#[path = "../support/mod.rs"]
+mod support;
+
+mod acceptance;
+mod grid;
+mod live;
+mod processing;
+mod sim;
