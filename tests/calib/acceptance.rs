@@ -4,6 +4,7 @@
 //! The heading error is the p-p, over ≥ 300 held-out static orientations, of the mean corrected
 //! |B| of each hold (the orientations are not in the training spin).
 
+use crate::support::sim::{hold_for, spin_for};
 use fluxmap::Sample;
 use fluxmap::calib::{CalibOptions, Correction, calibrate};
 use fluxmap::io::profiles::shipped;
@@ -66,14 +67,7 @@ fn spin(
     spin_rate_deg_s: f64,
     seed: u64,
 ) -> Vec<Sample> {
-    let mut sc = scenario(
-        sensor,
-        MotionPlan::Spin {
-            duration_s: 60.0,
-            spin_rate_deg_s,
-        },
-        seed,
-    );
+    let mut sc = scenario(sensor, spin_for(60.0, spin_rate_deg_s), seed);
     sc.chain.rate_hz = rate_hz;
     sc.chain.internal_avg = internal_avg;
     simulate(&sc).expect("spin simulates").samples
@@ -84,14 +78,7 @@ fn mag649_heading_error_is_within_a_cesium_magnetometer_spec() {
     let profile = shipped("mag649").unwrap();
     let sensor = SensorModel::with_errors(&profile, spec_errors());
     let training = spin(&sensor, 3000.0, 1, 36.0, 11);
-    let mut held = scenario(
-        &sensor,
-        MotionPlan::Static {
-            duration_s: 320.0 * 0.6,
-            holds: 320,
-        },
-        12,
-    );
+    let mut held = scenario(&sensor, hold_for(320.0 * 0.6, 320), 12);
     held.chain.rate_hz = 3000.0;
     let holds = hold_means(held, 0.05);
     assert!(holds.len() >= 300, "{} holds", holds.len());
@@ -131,14 +118,7 @@ fn fast_spins_of_a_narrow_band_averaging_sensor_are_compensated() {
     let sensor = SensorModel::with_errors(&profile, spec_errors());
     let rate_hz = 250.0;
     let training = spin(&sensor, rate_hz, 5, 90.0, 21);
-    let mut held = scenario(
-        &sensor,
-        MotionPlan::Static {
-            duration_s: 320.0 * 0.8,
-            holds: 320,
-        },
-        22,
-    );
+    let mut held = scenario(&sensor, hold_for(320.0 * 0.8, 320), 22);
     held.chain.rate_hz = rate_hz;
     held.chain.internal_avg = 5;
     let holds = hold_means(held, 0.2);

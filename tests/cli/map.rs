@@ -4,6 +4,7 @@ use crate::support::cmd::{argv, json, run_no_color as run, text};
 use crate::support::fixtures;
 use crate::support::survey::{Walk, WalkOut};
 use fluxmap::calib::{Calibration, Correction};
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
@@ -80,12 +81,11 @@ impl Fixture {
             self.walk.length_m.to_string(),
         ]
     }
-    fn map(&self, extra: &[&str]) -> Output {
-        let mut a: Vec<String> = vec!["map".into(), self.p("survey.csv")];
-        a.extend(self.plan_args());
-        a.extend(extra.iter().map(|s| s.to_string()));
-        let r: Vec<&str> = a.iter().map(|s| s.as_str()).collect();
-        run(&r)
+    fn map(&self, extra: &[OsString]) -> Output {
+        let mut a = argv!["map", self.p("survey.csv")];
+        a.extend(self.plan_args().into_iter().map(OsString::from));
+        a.extend_from_slice(extra);
+        run(&a)
     }
 }
 
@@ -105,6 +105,14 @@ fn read_targets(path: &Path) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// How far the target nearest to (x, y) lies, m (∞ when there is none).
+fn nearest_m(targets: &[Vec<f64>], x_m: f64, y_m: f64) -> f64 {
+    targets
+        .iter()
+        .map(|t| (t[0] - x_m).hypot(t[1] - y_m))
+        .fold(f64::INFINITY, f64::min)
+}
+
 #[test]
 fn map_writes_grid_png_targets_and_points() {
     let f = Fixture::new(
@@ -115,7 +123,7 @@ fn map_writes_grid_png_targets_and_points() {
         &[],
     );
     let cal = f.p("cal.toml");
-    let o = f.map(&[
+    let o = f.map(&argv![
         "--calibration",
         &cal,
         "--grid-out",
@@ -126,7 +134,7 @@ fn map_writes_grid_png_targets_and_points() {
         &f.p("targets.csv"),
         "--points-out",
         &f.p("pts.csv"),
-        "--ascii",
+        "--ascii"
     ]);
     let out = text(&o);
     assert!(o.status.success(), "{out}");
@@ -139,10 +147,7 @@ fn map_writes_grid_png_targets_and_points() {
     assert_eq!(&png[1..4], b"PNG");
     let targets = read_targets(&f.path("targets.csv"));
     for d in &f.walk.dipoles {
-        let best = targets
-            .iter()
-            .map(|t| (t[0] - d.x_m).hypot(t[1] - d.y_m))
-            .fold(f64::INFINITY, f64::min);
+        let best = nearest_m(&targets, d.x_m, d.y_m);
         assert!(
             best <= 0.25,
             "dipole at ({}, {}): nearest target {best} m\n{out}",
@@ -175,10 +180,7 @@ fn map_writes_grid_png_targets_and_points() {
     );
     let t2 = read_targets(&f.path("t2.csv"));
     for d in &f.walk.dipoles {
-        let best = t2
-            .iter()
-            .map(|t| (t[0] - d.x_m).hypot(t[1] - d.y_m))
-            .fold(f64::INFINITY, f64::min);
+        let best = nearest_m(&t2, d.x_m, d.y_m);
         assert!(best <= 0.25, "{out2}");
     }
 }
@@ -195,7 +197,7 @@ fn map_json_and_marker_segmentation() {
     );
     let cal = f.p("cal.toml");
     for seg in ["markers", "both"] {
-        let o = f.map(&["--calibration", &cal, "--segment", seg, "--json"]);
+        let o = f.map(&argv!["--calibration", &cal, "--segment", seg, "--json"]);
         assert!(o.status.success(), "{}", text(&o));
         let v: serde_json::Value = json(&o);
         assert_eq!(v["strips_found"], 8, "{seg}: {}", text(&o));
@@ -214,13 +216,13 @@ fn fewer_strips_than_planned_still_maps_what_is_there() {
         &[],
     );
     let cal = f.p("cal.toml");
-    let o = f.map(&[
+    let o = f.map(&argv![
         "--calibration",
         &cal,
         "--grid-out",
         &f.p("m.asc"),
         "--targets-out",
-        &f.p("t.csv"),
+        &f.p("t.csv")
     ]);
     let out = text(&o);
     assert!(o.status.success(), "{out}");
@@ -248,7 +250,7 @@ fn a_strip_cut_short_is_reported_and_placed_by_pace() {
         &[],
     );
     let cal = f.p("cal.toml");
-    let o = f.map(&["--calibration", &cal, "--points-out", &f.p("p.csv")]);
+    let o = f.map(&argv!["--calibration", &cal, "--points-out", &f.p("p.csv")]);
     let out = text(&o);
     assert!(o.status.success(), "{out}");
     assert!(out.contains("strip 6 is cut short"), "{out}");
@@ -276,7 +278,7 @@ fn nan_rows_are_left_out_with_their_lines() {
         &[100, 2000, 2001],
     );
     let cal = f.p("cal.toml");
-    let o = f.map(&["--calibration", &cal, "--grid-out", &f.p("m.asc")]);
+    let o = f.map(&argv!["--calibration", &cal, "--grid-out", &f.p("m.asc")]);
     let out = text(&o);
     assert!(o.status.success(), "{out}");
     assert!(out.contains(":102:"), "line of the first NaN row: {out}");
@@ -293,10 +295,10 @@ fn missing_or_mismatched_calibration_is_clear() {
         },
         &[],
     );
-    let o = f.map(&["--calibration", &f.p("nope.toml")]);
+    let o = f.map(&argv!["--calibration", &f.p("nope.toml")]);
     assert!(!o.status.success());
     assert!(text(&o).contains("nope.toml"), "{}", text(&o));
-    let o = f.map(&[]);
+    let o = f.map(&argv![]);
     assert!(!o.status.success());
     assert!(text(&o).contains("--calibration"), "{}", text(&o));
     // A calibration of another sensor: the field it expects is far from what it gives here.
@@ -305,11 +307,11 @@ fn missing_or_mismatched_calibration_is_clear() {
         offset_nt: [0.0; 3],
     };
     write_calibration(&f.path("wrong.toml"), &wrong, 50_000.0);
-    let o = f.map(&[
+    let o = f.map(&argv![
         "--calibration",
         &f.p("wrong.toml"),
         "--grid-out",
-        &f.p("m.asc"),
+        &f.p("m.asc")
     ]);
     let out = text(&o);
     assert!(o.status.success(), "{out}");
@@ -317,7 +319,7 @@ fn missing_or_mismatched_calibration_is_clear() {
     assert!(f.path("m.asc").exists());
     // A broken calibration file names the file and the problem.
     std::fs::write(f.path("broken.toml"), "matrix = 3\n").unwrap();
-    let o = f.map(&["--calibration", &f.p("broken.toml")]);
+    let o = f.map(&argv!["--calibration", &f.p("broken.toml")]);
     assert!(!o.status.success());
     assert!(text(&o).contains("broken.toml"), "{}", text(&o));
 }
@@ -408,13 +410,12 @@ fn base_station_and_destagger_options() {
     base.push_str("oops,1\n");
     std::fs::write(f.path("base.csv"), base).unwrap();
     let cal = f.p("cal.toml");
-    let o = f.map(&[
+    let o = f.map(&argv![
         "--calibration",
         &cal,
         "--base",
         &f.p("base.csv"),
-        "--destagger",
-        "--json",
+        "--destagger --json"
     ]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(
@@ -425,7 +426,7 @@ fn base_station_and_destagger_options() {
     let v: serde_json::Value = json(&o);
     let e = v["stagger_m"].as_f64().expect("a stagger");
     assert!((e + 0.2).abs() < 0.06, "{e}");
-    let o = f.map(&["--calibration", &cal, "--base", &f.p("missing.csv")]);
+    let o = f.map(&argv!["--calibration", &cal, "--base", &f.p("missing.csv")]);
     assert!(!o.status.success());
     assert!(text(&o).contains("missing.csv"), "{}", text(&o));
 }

@@ -3,40 +3,14 @@
 //! digit is kept. Ctrl-C (SIGINT) ends it cleanly.
 
 use crate::support::cmd::{record, signal};
+use crate::support::pty::{self, plug_in};
 use fluxmap::io::session::{SessionMeta, read_session_samples};
-use serialport::{SerialPort, TTYPort};
-use std::io::{BufRead, BufReader, Lines, Write};
-use std::path::Path;
+use serialport::TTYPort;
+use std::io::{BufRead, BufReader, Lines};
 use std::process::{ChildStdout, Stdio};
 
-/// A new pty under `link`. Its descriptors are made close-on-exec (the pair's are not), so a
-/// child process cannot keep the device alive after the test unplugs it.
-fn plug_in(link: &Path) -> (TTYPort, TTYPort) {
-    let (master, slave) = TTYPort::pair().expect("cannot open a pty pair");
-    let master = master
-        .try_clone_native()
-        .expect("cannot clone the pty master");
-    let slave = slave
-        .try_clone_native()
-        .expect("cannot clone the pty slave");
-    let name = slave.name().expect("pty has a name");
-    let tmp = link.with_extension("new");
-    let _ = std::fs::remove_file(&tmp);
-    std::os::unix::fs::symlink(&name, &tmp).unwrap();
-    std::fs::rename(&tmp, link).unwrap();
-    (master, slave)
-}
-
 fn send(master: &mut TTYPort, lines: &[String]) {
-    let bytes = lines.concat().into_bytes();
-    let mut sent = 0;
-    while sent < bytes.len() {
-        match master.write(&bytes[sent..]) {
-            Ok(n) => sent += n,
-            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
-            Err(e) => panic!("pty write: {e}"),
-        }
-    }
+    pty::write_all(master, lines.concat().as_bytes());
 }
 
 /// Lines as a 24-bit logger prints them; `k` makes every one distinct.

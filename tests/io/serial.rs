@@ -2,14 +2,15 @@
 //! plugged back in. The device appears under a symlink (as udev's /dev/serial/by-id does), so a
 //! new pty can take the old one's place.
 
+use crate::support::pty::{self, plug_in};
 use fluxmap::Sample;
 use fluxmap::io::profiles::resolve_sensor;
 use fluxmap::io::source::{SourceEvent, SourceOptions, SourceSpec, spawn_source};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
-use serialport::{SerialPort, TTYPort};
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use serialport::TTYPort;
+
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use tokio::sync::mpsc::Receiver;
 
@@ -85,27 +86,9 @@ fn stream(mut master: TTYPort, lines: Vec<Vec<u8>>, lines_per_s: f64) -> TTYPort
         if let Some(wait) = due.checked_duration_since(Instant::now()) {
             std::thread::sleep(wait);
         }
-        let bytes = burst.concat();
-        let mut sent = 0;
-        while sent < bytes.len() {
-            match master.write(&bytes[sent..]) {
-                Ok(n) => sent += n,
-                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
-                Err(e) => panic!("pty write: {e}"),
-            }
-        }
+        pty::write_all(&mut master, &burst.concat());
     }
     master
-}
-
-fn plug_in(link: &Path) -> (TTYPort, TTYPort) {
-    let (master, slave) = TTYPort::pair().expect("cannot open a pty pair");
-    let name = slave.name().expect("pty has a name");
-    let tmp = link.with_extension("new");
-    let _ = std::fs::remove_file(&tmp);
-    std::os::unix::fs::symlink(&name, &tmp).unwrap();
-    std::fs::rename(&tmp, link).unwrap();
-    (master, slave)
 }
 
 struct Listener {
@@ -117,6 +100,20 @@ struct Listener {
 }
 
 impl Listener {
+    /// Listens to a source's events on a runtime of its own.
+    fn new(rx: Receiver<SourceEvent>) -> Listener {
+        Listener {
+            rt: tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+                .unwrap(),
+            rx,
+            samples: Vec::new(),
+            lost: Vec::new(),
+            backs: 0,
+        }
+    }
+
     /// Takes events until `done` says so; a hang guard (not a timing assertion) stops a broken run.
     fn until(&mut self, what: &str, mut done: impl FnMut(&SourceEvent, &[Sample]) -> bool) {
         loop {
@@ -171,16 +168,7 @@ fn pty_at_3000_lines_per_s_with_garbage_and_an_unplug() {
     let profile = resolve_sensor("mag649").unwrap();
     let spec = SourceSpec::parse(&format!("serial:{}?baud=115200", link.display())).unwrap();
     let (rx, handle) = spawn_source(spec, &profile, SourceOptions::default()).unwrap();
-    let mut l = Listener {
-        rt: tokio::runtime::Builder::new_current_thread()
-            .enable_all()
-            .build()
-            .unwrap(),
-        rx,
-        samples: Vec::new(),
-        lost: Vec::new(),
-        backs: 0,
-    };
+    let mut l = Listener::new(rx);
     l.until(
         "the port to open",
         |e, _| matches!(e, SourceEvent::Status(s) if s.connected),
@@ -250,16 +238,7 @@ fn a_missing_port_is_reported_not_fatal() {
     let profile = resolve_sensor("generic").unwrap();
     let spec = SourceSpec::parse("serial:/dev/fluxmap-no-such-port").unwrap();
     let (rx, handle) = spawn_source(spec, &profile, SourceOptions::default()).unwrap();
-    let mut l = Listener {
-        rt: tokio::runtime::Builder::new_current_thread()
-            .enable_all()
-            .build()
-            .unwrap(),
-        rx,
-        samples: Vec::new(),
-        lost: Vec::new(),
-        backs: 0,
-    };
+    let mut l = Listener::new(rx);
     l.until("the report", |e, _| matches!(e, SourceEvent::Lost(_)));
     assert!(l.lost[0].contains("/dev/fluxmap-no-such-port") && l.lost[0].contains("cannot open"));
     assert!(!handle.stats().connected);

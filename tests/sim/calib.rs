@@ -1,9 +1,10 @@
 //! The real calibration engine recovers the simulated sensor's M and b, and for a wide-band
 //! sensor leaves a residual at the noise level.
 
+use crate::support::sim::{hold_for, spin_for};
 use fluxmap::calib::{CalibOptions, Correction, calibrate};
 use fluxmap::io::profiles::shipped;
-use fluxmap::sim::{MotionPlan, Scenario, SensorModel, simulate};
+use fluxmap::sim::{Scenario, SensorModel, simulate};
 
 /// MᵀM: the ellipsoid's shape, which a fit determines (M itself only up to a rotation).
 fn gram(m: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
@@ -19,14 +20,7 @@ fn magnitude_std(samples: &[fluxmap::Sample], c: &Correction) -> f64 {
 fn spin(name: &str, seed: u64, rate_hz: f64) -> (SensorModel, Vec<fluxmap::Sample>, CalibOptions) {
     let profile = shipped(name).unwrap();
     let sensor = SensorModel::from_profile(&profile, seed);
-    let mut s = Scenario::new(
-        sensor.clone(),
-        MotionPlan::Spin {
-            duration_s: 60.0,
-            spin_rate_deg_s: 36.0,
-        },
-        seed,
-    );
+    let mut s = Scenario::new(sensor.clone(), spin_for(60.0, 36.0), seed);
     s.chain.rate_hz = rate_hz;
     let out = simulate(&s).unwrap();
     (sensor, out.samples, CalibOptions::for_profile(&profile))
@@ -72,14 +66,7 @@ fn calibration_recovers_m_and_b_of_a_simulated_mag649() {
 fn static_noise_std(seed: u64, rate_hz: f64) -> f64 {
     let profile = shipped("mag649").unwrap();
     let sensor = SensorModel::from_profile(&profile, seed);
-    let mut s = Scenario::new(
-        sensor,
-        MotionPlan::Static {
-            duration_s: 60.0,
-            holds: 1,
-        },
-        seed + 100,
-    );
+    let mut s = Scenario::new(sensor, hold_for(60.0, 1), seed + 100);
     s.chain.rate_hz = rate_hz;
     let out = simulate(&s).unwrap();
     let m: Vec<f64> = out.samples.iter().map(|x| x.magnitude_nt()).collect();

@@ -1,21 +1,15 @@
 //! Known answers of the converter and the sensor's slow terms: averaging of k conversions,
 //! 24-bit codes and saturation, and the warm-up drift.
 
+use crate::support::sim::{hold_for, spin_for};
 use fluxmap::io::profiles::shipped;
 use fluxmap::sim::field::{EarthField, FieldModel};
-use fluxmap::sim::{MotionPlan, Scenario, SensorErrors, SensorModel, simulate};
+use fluxmap::sim::{Scenario, SensorErrors, SensorModel, simulate};
 
 fn spin_with_avg(k: u32, quantise: bool) -> Vec<[f64; 3]> {
     let profile = shipped("mag648").unwrap();
     let sensor = SensorModel::from_profile(&profile, 9);
-    let mut s = Scenario::new(
-        sensor,
-        MotionPlan::Spin {
-            duration_s: 3.0,
-            spin_rate_deg_s: 90.0,
-        },
-        9,
-    );
+    let mut s = Scenario::new(sensor, spin_for(3.0, 90.0), 9);
     s.chain.rate_hz = 250.0;
     s.chain.analog_rate_hz = 5_000.0;
     s.chain.internal_avg = k;
@@ -60,14 +54,7 @@ fn outputs_are_24_bit_codes_over_the_range() {
 fn a_field_beyond_the_range_saturates() {
     let profile = shipped("mag649").unwrap();
     let sensor = SensorModel::with_errors(&profile, SensorErrors::NONE);
-    let mut s = Scenario::new(
-        sensor,
-        MotionPlan::Static {
-            duration_s: 1.0,
-            holds: 1,
-        },
-        1,
-    );
+    let mut s = Scenario::new(sensor, hold_for(1.0, 1), 1);
     s.chain.rate_hz = 100.0;
     s.field = FieldModel::new(EarthField::from_elements(150_000.0, 90.0, 0.0), 0.0, vec![]);
     let out = simulate(&s).unwrap();
@@ -89,14 +76,7 @@ fn a_cold_sensor_drifts_and_settles_over_its_warm_up() {
         ..SensorErrors::NONE
     };
     let sensor = SensorModel::with_errors(&profile, errors);
-    let mut s = Scenario::new(
-        sensor,
-        MotionPlan::Static {
-            duration_s: 1801.0,
-            holds: 1,
-        },
-        2,
-    );
+    let mut s = Scenario::new(sensor, hold_for(1801.0, 1), 2);
     s.chain.rate_hz = 1.0;
     s.chain.analog_rate_hz = 10.0;
     s.chain.powered_on_s = 0.0;
@@ -120,14 +100,7 @@ fn a_cold_sensor_drifts_and_settles_over_its_warm_up() {
 fn diurnal_drift_changes_the_total_field_at_its_rate() {
     let profile = shipped("generic").unwrap();
     let sensor = SensorModel::with_errors(&profile, SensorErrors::NONE);
-    let mut s = Scenario::new(
-        sensor,
-        MotionPlan::Static {
-            duration_s: 601.0,
-            holds: 3,
-        },
-        4,
-    );
+    let mut s = Scenario::new(sensor, hold_for(601.0, 3), 4);
     s.chain.rate_hz = 10.0;
     s.chain.analog_rate_hz = 100.0;
     s.field = FieldModel::new(EarthField::default(), 36.0, vec![]);

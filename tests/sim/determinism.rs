@@ -1,23 +1,16 @@
 //! A seed gives the same data every time, whatever the chunking of a live stream.
 
+use crate::support::sim::spin_for;
 use fluxmap::Sample;
 use fluxmap::io::profiles::shipped;
 use fluxmap::sim::{
-    Activity, LiveConfig, LiveSim, MotionPlan, OrientationState, Scenario, SensorModel, WalkPlan,
-    simulate,
+    Activity, LiveConfig, LiveSim, OrientationState, Scenario, SensorModel, WalkPlan, simulate,
 };
 
 fn spin(seed: u64) -> Vec<Sample> {
     let profile = shipped("mag648").unwrap();
     let sensor = SensorModel::from_profile(&profile, seed);
-    let mut s = Scenario::new(
-        sensor,
-        MotionPlan::Spin {
-            duration_s: 5.0,
-            spin_rate_deg_s: 60.0,
-        },
-        seed,
-    );
+    let mut s = Scenario::new(sensor, spin_for(5.0, 60.0), seed);
     s.chain.analog_rate_hz = 20_000.0;
     simulate(&s).unwrap().samples
 }

@@ -1,11 +1,12 @@
 //! The simulated sensor's noise and filter against its profile: the pink slope over a
 //! 10-minute static run, the white floor, and the low-pass's −3 dB point.
 
+use crate::support::sim::hold_for;
 use fluxmap::io::profiles::shipped;
 use fluxmap::sim::filter::LowPass;
 use fluxmap::sim::noise::SensorNoise;
 use fluxmap::sim::spectrum::{Psd, welch_psd};
-use fluxmap::sim::{ChainConfig, MotionPlan, Scenario, SensorModel, simulate};
+use fluxmap::sim::{ChainConfig, Scenario, SensorModel, simulate};
 use std::f64::consts::PI;
 
 /// A static run of the Mag-649 at `rate_hz`, fully warmed up (so no drift colours the
@@ -18,14 +19,7 @@ fn static_run(
 ) -> (Vec<[f64; 3]>, ChainConfig) {
     let profile = shipped("mag649").unwrap();
     let sensor = SensorModel::from_profile(&profile, seed);
-    let mut s = Scenario::new(
-        sensor,
-        MotionPlan::Static {
-            duration_s,
-            holds: 1,
-        },
-        seed,
-    );
+    let mut s = Scenario::new(sensor, hold_for(duration_s, 1), seed);
     s.chain.rate_hz = rate_hz;
     s.chain.analog_rate_hz = 10_000.0;
     s.chain.powered_on_s = 100.0 * s.chain.warmup_s;

@@ -88,6 +88,7 @@ macro_rules! argv {
         $crate::support::cmd::argv!(@push $v; $($($rest)*)?);
     };
     ($($part:tt)*) => {{
+        #[allow(unused_mut)] // an empty command line pushes nothing
         let mut v: Vec<std::ffi::OsString> = Vec::new();
         $crate::support::cmd::argv!(@push v; $($part)*);
         v

@@ -10,6 +10,8 @@
 pub mod cmd;
 pub mod data;
 pub mod fixtures;
+pub mod pty;
+pub mod sim;
 pub mod spin;
 pub mod survey;
 pub mod tmp;

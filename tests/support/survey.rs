@@ -354,3 +354,16 @@ impl Walk {
         }
     }
 }
+
+/// The target nearest to (x, y) and its index among `targets`; `None` when there is none.
+pub fn nearest_target(
+    targets: &[fluxmap::survey::targets::Target],
+    x_m: f64,
+    y_m: f64,
+) -> Option<(usize, &fluxmap::survey::targets::Target)> {
+    targets.iter().enumerate().min_by(|a, b| {
+        let da = (a.1.x_m - x_m).hypot(a.1.y_m - y_m);
+        let db = (b.1.x_m - x_m).hypot(b.1.y_m - y_m);
+        da.total_cmp(&db)
+    })
+}

@@ -1,7 +1,7 @@
 //! Acceptance of the survey chain on generated walks: segmentation against the truth, every
 //! target found and placed, depth within 30 %, at most one false target.
 
-use crate::support::survey::Walk;
+use crate::support::survey::{Walk, nearest_target};
 use fluxmap::survey::pipeline::{MapOptions, map_survey};
 use fluxmap::survey::process::corrected_vectors;
 use fluxmap::survey::segment::{HeadingRule, SegmentMethod, segment};
@@ -70,17 +70,7 @@ fn three_dipoles_found_placed_and_sized() {
         assert_eq!(map.segmentation.found(), w.strips, "{:?}", map.warnings);
         let mut matched = vec![false; map.targets.targets.len()];
         for d in &w.dipoles {
-            let (k, t) = map
-                .targets
-                .targets
-                .iter()
-                .enumerate()
-                .min_by(|a, b| {
-                    let da = (a.1.x_m - d.x_m).hypot(a.1.y_m - d.y_m);
-                    let db = (b.1.x_m - d.x_m).hypot(b.1.y_m - d.y_m);
-                    da.total_cmp(&db)
-                })
-                .expect("some target");
+            let (k, t) = nearest_target(&map.targets.targets, d.x_m, d.y_m).expect("some target");
             matched[k] = true;
             let err = (t.x_m - d.x_m).hypot(t.y_m - d.y_m);
             let peak_err = (t.peak_x_m - d.x_m).hypot(t.peak_y_m - d.y_m);

@@ -2,6 +2,8 @@
 //! simulated spin, then walked over three dipoles with pace jitter, wobble and 20 nT/h drift.
 //! Segmentation against the simulator's truth, every target found and placed, depth within 30 %.
 
+use crate::support::sim::spin_for;
+use crate::support::survey::nearest_target;
 use fluxmap::calib::{CalibOptions, calibrate};
 use fluxmap::io::profiles::resolve_sensor;
 use fluxmap::sim::field::{Dipole, EarthField, FieldModel};
@@ -26,14 +28,7 @@ fn run(seed: u64, pattern: Pattern) -> Run {
     let profile = resolve_sensor("mag649").unwrap();
     let sensor = SensorModel::from_profile(&profile, seed);
     // Calibrate from a simulated spin, as in the field.
-    let mut spin = Scenario::new(
-        sensor.clone(),
-        MotionPlan::Spin {
-            duration_s: 60.0,
-            spin_rate_deg_s: 36.0,
-        },
-        seed + 100,
-    );
+    let mut spin = Scenario::new(sensor.clone(), spin_for(60.0, 36.0), seed + 100);
     spin.chain.rate_hz = RATE_HZ;
     let spin_out = simulate(&spin).unwrap();
     let cal = calibrate(&spin_out.samples, &CalibOptions::for_profile(&profile)).unwrap();
@@ -120,17 +115,7 @@ fn simulated_survey_segments_and_maps_within_the_acceptance() {
         );
         let mut matched = vec![false; map.targets.targets.len()];
         for d in &r.dipoles {
-            let (k, t) = map
-                .targets
-                .targets
-                .iter()
-                .enumerate()
-                .min_by(|a, b| {
-                    let da = (a.1.x_m - d.x_m).hypot(a.1.y_m - d.y_m);
-                    let db = (b.1.x_m - d.x_m).hypot(b.1.y_m - d.y_m);
-                    da.total_cmp(&db)
-                })
-                .expect("a target");
+            let (k, t) = nearest_target(&map.targets.targets, d.x_m, d.y_m).expect("a target");
             matched[k] = true;
             let err = (t.x_m - d.x_m).hypot(t.y_m - d.y_m);
             let peak = (t.peak_x_m - d.x_m).hypot(t.peak_y_m - d.y_m);

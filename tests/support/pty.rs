@@ -1,0 +1,36 @@
+//! A serial device emulated by a pseudo-terminal, plugged in and out under a fixed name.
+
+use serialport::{SerialPort, TTYPort};
+use std::io::Write;
+use std::path::Path;
+
+/// A new pty under `link` (a symlink swapped in atomically, as udev does). Its descriptors are
+/// made close-on-exec (the pair's are not), so a child process cannot keep the device alive
+/// after the test unplugs it by dropping both ends.
+pub fn plug_in(link: &Path) -> (TTYPort, TTYPort) {
+    let (master, slave) = TTYPort::pair().expect("cannot open a pty pair");
+    let master = master
+        .try_clone_native()
+        .expect("cannot clone the pty master");
+    let slave = slave
+        .try_clone_native()
+        .expect("cannot clone the pty slave");
+    let name = slave.name().expect("pty has a name");
+    let tmp = link.with_extension("new");
+    let _ = std::fs::remove_file(&tmp);
+    std::os::unix::fs::symlink(&name, &tmp).unwrap();
+    std::fs::rename(&tmp, link).unwrap();
+    (master, slave)
+}
+
+/// Writes all of `bytes` to the device, waiting out the port's write timeouts.
+pub fn write_all(master: &mut TTYPort, bytes: &[u8]) {
+    let mut sent = 0;
+    while sent < bytes.len() {
+        match master.write(&bytes[sent..]) {
+            Ok(n) => sent += n,
+            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+            Err(e) => panic!("pty write: {e}"),
+        }
+    }
+}
