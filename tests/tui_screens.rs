@@ -218,14 +218,7 @@ fn review_accept_saves_a_profile_and_opens_the_setup() {
     insta::assert_snapshot!("review_validated_120x40", draw(&app, 120, 40));
     key(&mut app, KeyCode::Enter, now + 1.0);
     assert_eq!(app.step, Step::SurveySetup);
-    let saved = app
-        .review
-        .as_ref()
-        .unwrap()
-        .saved
-        .clone()
-        .unwrap()
-        .expect("saved");
+    let saved = saved_profile(&app);
     let text = std::fs::read_to_string(&saved).unwrap();
     let cal = Calibration::from_toml_str(&text, "saved").unwrap();
     assert_eq!(cal.sensor_model, "Bartington Mag-649");

@@ -118,15 +118,7 @@ fn a_field_day_on_the_simulator() {
     d.key(KeyCode::Enter);
     d.read(5.0);
     assert_eq!(d.app.step, Step::SurveySetup);
-    let saved = d
-        .app
-        .review
-        .as_ref()
-        .unwrap()
-        .saved
-        .clone()
-        .unwrap()
-        .unwrap();
+    let saved = saved_profile(&d.app);
     assert!(saved.starts_with(dir.path()) && saved.exists());
     d.key(KeyCode::Enter);
     assert_eq!(d.app.step, Step::Walk);
@@ -255,7 +247,23 @@ fn undo_drops_the_last_strip() {
     );
 }
 
-const IDENTITY: &str = r#"
+/// A quality block of a calibration that was never measured: all zeros.
+macro_rules! zero_quality {
+    () => {
+        r#"mean_nt = 0.0
+ptp_nt = 0.0
+variance_nt2 = 0.0
+std_nt = 0.0
+window_s = 0.0
+ptp_avg_nt = 0.0
+variance_avg_nt2 = 0.0
+std_avg_nt = 0.0
+"#
+    };
+}
+
+const IDENTITY: &str = concat!(
+    r#"
 sensor_model = "Bartington Mag-649"
 created_utc = "2026-12-13T07:00:00Z"
 method = "identity"
@@ -268,25 +276,12 @@ samples_left_out = 0
 coverage_pct = 0.0
 condition_number = 1.0
 fluxmap_version = "test"
-[quality_before]
-mean_nt = 0.0
-ptp_nt = 0.0
-variance_nt2 = 0.0
-std_nt = 0.0
-window_s = 0.0
-ptp_avg_nt = 0.0
-variance_avg_nt2 = 0.0
-std_avg_nt = 0.0
-[quality_after]
-mean_nt = 0.0
-ptp_nt = 0.0
-variance_nt2 = 0.0
-std_nt = 0.0
-window_s = 0.0
-ptp_avg_nt = 0.0
-variance_avg_nt2 = 0.0
-std_avg_nt = 0.0
-"#;
+"#,
+    "[quality_before]\n",
+    zero_quality!(),
+    "[quality_after]\n",
+    zero_quality!(),
+);
 
 /// Every simulated target is found within 0.75 m (the survey issue's bar for peaks alone).
 /// This walk (3 kHz, seed 1, 50 ms batches) once placed the (6.6, 13.5) target 1.8 m off: the

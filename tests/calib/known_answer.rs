@@ -74,6 +74,14 @@ fn options() -> CalibOptions {
     }
 }
 
+/// The options of `options()`, the corrected field normalised to `field_nt`.
+fn field_options(field_nt: f64) -> CalibOptions {
+    CalibOptions {
+        normalize: Normalize::Field(field_nt),
+        ..options()
+    }
+}
+
 /// The true correction's shape MᵀM and offset, which a fit must give back whatever its rotation.
 fn assert_recovers(
     c: &Correction,
@@ -105,14 +113,7 @@ fn noiseless_spin_gives_back_m_and_b() {
         [100.0, -80.0, 55.0],
     );
     let s = spin(&a, &b, 45_000.0, 5_000, 0.0, 1);
-    let r = calibrate(
-        &s,
-        &CalibOptions {
-            normalize: Normalize::Field(45_000.0),
-            ..options()
-        },
-    )
-    .unwrap();
+    let r = calibrate(&s, &field_options(45_000.0)).unwrap();
     assert_recovers(&r.correction, &a, &b, 1e-9, 1e-5);
     assert!(r.quality_after.ptp_nt < 1e-5, "{}", r.quality_after.ptp_nt);
 }
@@ -121,14 +122,7 @@ fn noiseless_spin_gives_back_m_and_b() {
 fn noisy_spin_gives_back_m_and_b_within_noise() {
     let (a, b) = sensor_error([0.9, 0.4, -1.0], [0.995, 1.004, 1.0], [-60.0, 100.0, 20.0]);
     let s = spin(&a, &b, 45_000.0, 50_000, 0.1, 2);
-    let r = calibrate(
-        &s,
-        &CalibOptions {
-            normalize: Normalize::Field(45_000.0),
-            ..options()
-        },
-    )
-    .unwrap();
+    let r = calibrate(&s, &field_options(45_000.0)).unwrap();
     assert_recovers(&r.correction, &a, &b, 2e-6, 0.05);
     // The residual is the noise.
     assert!(r.quality_after.std_nt < 0.12, "{}", r.quality_after.std_nt);
@@ -148,14 +142,7 @@ fn plain_algebraic_fit_also_recovers_a_noiseless_sensor() {
 fn normalisations_set_the_radius() {
     let (a, b) = sensor_error([1.0, -0.5, 0.3], [1.01, 0.99, 1.0], [10.0, 20.0, 30.0]);
     let s = spin(&a, &b, 45_000.0, 5_000, 0.0, 4);
-    let field = calibrate(
-        &s,
-        &CalibOptions {
-            normalize: Normalize::Field(44_321.0),
-            ..options()
-        },
-    )
-    .unwrap();
+    let field = calibrate(&s, &field_options(44_321.0)).unwrap();
     assert!((field.quality_after.mean_nt - 44_321.0).abs() < 1e-3);
     let rms = calibrate(&s, &options()).unwrap();
     let vol = calibrate(

@@ -4,8 +4,17 @@ use crate::support::cmd::{argv, fluxmap, json, run, text, words};
 use crate::support::data::real_spin;
 use crate::support::spin::write_spin;
 use crate::support::tmp::{p, tmp};
-use std::ffi::OsString;
+use std::ffi::{OsStr, OsString};
 use std::path::Path;
+use std::process::Output;
+
+/// `fluxmap calibrate <input> <flags> -o <cal>`: a spin calibrated into a profile.
+fn calibrate(input: &impl AsRef<OsStr>, flags: &str, cal: &impl AsRef<OsStr>) -> Output {
+    let mut args = argv!["calibrate", input.as_ref()];
+    args.extend(words(flags).into_iter().map(OsString::from));
+    args.extend(argv!["-o", cal.as_ref()]);
+    run(&args)
+}
 
 #[test]
 fn calibrate_apply_evaluate_round_trip() {
@@ -13,12 +22,7 @@ fn calibrate_apply_evaluate_round_trip() {
     let spin = p(&d, "spin.csv");
     write_spin(&spin, 4000, None);
     let cal = p(&d, "cal.toml");
-    let o = run(&argv![
-        "calibrate",
-        spin,
-        "--sensor mag649 --field 45000 -o",
-        cal
-    ]);
+    let o = calibrate(&spin, "--sensor mag649 --field 45000", &cal);
     assert!(o.status.success(), "{}", text(&o));
     let out = text(&o);
     assert!(
@@ -107,7 +111,7 @@ fn a_nan_row_in_a_good_spin_is_named_by_its_line() {
     let spin = p(&d, "spin.csv");
     write_spin(&spin, 3000, Some(41));
     let cal = p(&d, "cal.toml");
-    let o = run(&argv!["calibrate", spin, "--sensor mag649 -o", cal]);
+    let o = calibrate(&spin, "--sensor mag649", &cal);
     assert!(o.status.success(), "{}", text(&o));
     // Row 41 (0-based) is line 43: the header is line 1.
     assert!(text(&o).contains("spin.csv:43"), "{}", text(&o));
@@ -188,15 +192,11 @@ fn a_refusal_leaves_an_earlier_profile_untouched() {
     write_spin(&spin, 3000, None);
     let cal = p(&d, "cal.toml");
     let c = cal.to_str().unwrap();
-    assert!(
-        run(&argv!["calibrate", spin, "--sensor mag649 -o", c])
-            .status
-            .success()
-    );
+    assert!(calibrate(&spin, "--sensor mag649", &c).status.success());
     let before = std::fs::read(&cal).unwrap();
     let short = p(&d, "short.csv");
     write_spin(&short, 10, None);
-    let o = run(&argv!["calibrate", short, "--sensor mag649 -o", c]);
+    let o = calibrate(&short, "--sensor mag649", &c);
     assert!(!o.status.success());
     assert_eq!(std::fs::read(&cal).unwrap(), before);
 }
@@ -265,13 +265,11 @@ fn field_from_the_world_magnetic_model_and_other_normalisations() {
     let cal = p(&d, "cal.toml");
     let c = cal.to_str().unwrap();
     let s = spin.to_str().unwrap();
-    let o = run(&argv![
-        "calibrate",
-        s,
-        "--sensor mag649 -o",
-        c,
-        "--lat 31.77 --lon 35.21 --date 2026-12-13 --json"
-    ]);
+    let o = calibrate(
+        &s,
+        "--sensor mag649 --lat 31.77 --lon 35.21 --date 2026-12-13 --json",
+        &c,
+    );
     assert!(o.status.success(), "{}", text(&o));
     let v: serde_json::Value = json(&o);
     let f = v["field_nt"].as_f64().unwrap();
@@ -279,13 +277,7 @@ fn field_from_the_world_magnetic_model_and_other_normalisations() {
         (44_000.0..46_500.0).contains(&f) && v["normalize"] == "field",
         "{v}"
     );
-    let o = run(&argv![
-        "calibrate",
-        s,
-        "--sensor mag649 -o",
-        c,
-        "--normalize volume --json"
-    ]);
+    let o = calibrate(&s, "--sensor mag649 --normalize volume --json", &c);
     let v: serde_json::Value = json(&o);
     assert_eq!(v["normalize"], "volume");
     // Each bad flag is refused with its name (or its value's fault) in the message.
@@ -335,13 +327,7 @@ fn labview_files_and_other_units_calibrate() {
     let lvm_path = p(&d, "spin.lvm");
     std::fs::write(&lvm_path, lvm).unwrap();
     let cal = p(&d, "cal.toml");
-    let o = run(&argv![
-        "calibrate",
-        lvm_path,
-        "--sensor generic --units uT -o",
-        cal,
-        "--json"
-    ]);
+    let o = calibrate(&lvm_path, "--sensor generic --units uT --json", &cal);
     assert!(o.status.success(), "{}", text(&o));
     let v: serde_json::Value = json(&o);
     assert!(
@@ -349,12 +335,7 @@ fn labview_files_and_other_units_calibrate() {
         "{v}"
     );
     assert!(v["quality_after"]["ptp_nt"].as_f64().unwrap() < 0.05);
-    let o = run(&argv![
-        "calibrate",
-        lvm_path,
-        "--sensor generic --units furlong -o",
-        cal
-    ]);
+    let o = calibrate(&lvm_path, "--sensor generic --units furlong", &cal);
     assert!(
         !o.status.success() && text(&o).contains("furlong"),
         "{}",

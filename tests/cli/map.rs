@@ -115,13 +115,7 @@ fn nearest_m(targets: &[Vec<f64>], x_m: f64, y_m: f64) -> f64 {
 
 #[test]
 fn map_writes_grid_png_targets_and_points() {
-    let f = Fixture::new(
-        Walk {
-            seed: 21,
-            ..Walk::default()
-        },
-        &[],
-    );
+    let f = Fixture::new(Walk::seeded(21), &[]);
     let cal = f.p("cal.toml");
     let o = f.map(&argv![
         "--calibration",

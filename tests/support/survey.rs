@@ -338,6 +338,22 @@ impl Walk {
             .collect()
     }
 
+    /// The default walk, its randomness drawn from `seed`.
+    pub fn seeded(seed: u64) -> Walk {
+        Walk {
+            seed,
+            ..Walk::default()
+        }
+    }
+
+    /// The mapper's default options for this walk's plan.
+    pub fn map_options(&self) -> fluxmap::survey::pipeline::MapOptions {
+        fluxmap::survey::pipeline::MapOptions {
+            plan: self.plan(),
+            ..Default::default()
+        }
+    }
+
     pub fn plan(&self) -> fluxmap::survey::plan::Plan {
         fluxmap::survey::plan::Plan {
             strips: self.strips,

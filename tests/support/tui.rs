@@ -123,3 +123,14 @@ pub fn feed_spin(app: &mut App, t0: f64, seconds: f64, rate_hz: f64, deg_s: f64)
     }
     now
 }
+
+/// Where the review saved the calibration it accepted (panics if it has not saved one).
+pub fn saved_profile(app: &App) -> PathBuf {
+    app.review
+        .as_ref()
+        .expect("a review")
+        .saved
+        .clone()
+        .expect("a save")
+        .expect("saved")
+}

@@ -7,10 +7,7 @@ use fluxmap::survey::process::corrected_vectors;
 use fluxmap::survey::segment::{HeadingRule, SegmentMethod, segment};
 
 fn options(w: &Walk) -> MapOptions {
-    MapOptions {
-        plan: w.plan(),
-        ..MapOptions::default()
-    }
+    w.map_options()
 }
 
 fn segmentation_agreement(w: &Walk) -> (f64, usize, usize) {
@@ -37,10 +34,7 @@ fn segmentation_agreement(w: &Walk) -> (f64, usize, usize) {
 #[test]
 fn segmentation_matches_truth_on_995_permille() {
     for seed in [1, 2, 3] {
-        let w = Walk {
-            seed,
-            ..Walk::default()
-        };
+        let w = Walk::seeded(seed);
         let (share, found, walked) = segmentation_agreement(&w);
         eprintln!(
             "seed {seed}: segmentation agrees on {:.3} % of samples, {found}/{walked} strips",
@@ -54,10 +48,7 @@ fn segmentation_matches_truth_on_995_permille() {
 #[test]
 fn three_dipoles_found_placed_and_sized() {
     for seed in [11, 12, 13] {
-        let w = Walk {
-            seed,
-            ..Walk::default()
-        };
+        let w = Walk::seeded(seed);
         let out = w.run();
         let map = map_survey(
             &out.samples,

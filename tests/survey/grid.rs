@@ -27,19 +27,16 @@ fn strips(n: usize, spacing: f64, length: f64, step: f64) -> (Vec<f64>, Vec<f64>
     (xs, ys, vs)
 }
 
+/// The walked grids' options: 12.5 cm cells, no triangle edge over 1.25 m.
+const EIGHTH_M_CELLS: GridOptions = GridOptions {
+    cell_m: 0.125,
+    max_edge_m: Some(1.25),
+};
+
 #[test]
 fn analytic_field_within_one_percent_of_range_inside_the_mask() {
     let (xs, ys, vs) = strips(21, 0.5, 12.0, 0.1);
-    let g = grid_points(
-        &xs,
-        &ys,
-        &vs,
-        &GridOptions {
-            cell_m: 0.125,
-            max_edge_m: Some(1.25),
-        },
-    )
-    .unwrap();
+    let g = grid_points(&xs, &ys, &vs, &EIGHTH_M_CELLS).unwrap();
     let (lo, hi) = vs
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
@@ -78,16 +75,7 @@ fn a_missing_strip_is_a_gap_not_made_up() {
     xs = keep.iter().map(|&i| xs[i]).collect();
     ys = keep.iter().map(|&i| ys[i]).collect();
     vs = keep.iter().map(|&i| vs[i]).collect();
-    let g = grid_points(
-        &xs,
-        &ys,
-        &vs,
-        &GridOptions {
-            cell_m: 0.125,
-            max_edge_m: Some(1.25),
-        },
-    )
-    .unwrap();
+    let g = grid_points(&xs, &ys, &vs, &EIGHTH_M_CELLS).unwrap();
     assert!(g.sample(3.0, 3.0).is_nan());
     assert!(g.sample(1.0, 3.0).is_finite());
 }

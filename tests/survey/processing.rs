@@ -31,14 +31,7 @@ fn destagger_finds_and_removes_a_sensor_carried_ahead() {
         seed: 41,
         ..Walk::default()
     };
-    let plain = map(
-        &w,
-        MapOptions {
-            plan: w.plan(),
-            ..MapOptions::default()
-        },
-        None,
-    );
+    let plain = map(&w, w.map_options(), None);
     let fixed = map(
         &w,
         MapOptions {
@@ -70,10 +63,7 @@ fn base_station_removes_a_diurnal_swing_levelling_cannot() {
     let out = w.run();
     let until = out.samples.last().unwrap().t;
     let base = BaseStation::new(w.base_station(until));
-    let o = MapOptions {
-        plan: w.plan(),
-        ..MapOptions::default()
-    };
+    let o = w.map_options();
     let without = map_survey(&out.samples, &[], &out.correction, None, &o).unwrap();
     let with = map_survey(&out.samples, &[], &out.correction, Some(&base), &o).unwrap();
     let calm = Walk {
@@ -116,14 +106,7 @@ fn study_rule_and_unlevelled_anomaly_still_map_a_clean_walk() {
         },
         None,
     );
-    let robust = map(
-        &w,
-        MapOptions {
-            plan: w.plan(),
-            ..MapOptions::default()
-        },
-        None,
-    );
+    let robust = map(&w, w.map_options(), None);
     assert_eq!(study.segmentation.found(), w.strips);
     eprintln!(
         "worst target error: study chain {:.3} m, robust chain {:.3} m",
