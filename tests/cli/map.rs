@@ -181,14 +181,7 @@ fn map_writes_grid_png_targets_and_points() {
 
 #[test]
 fn map_json_and_marker_segmentation() {
-    let f = Fixture::new(
-        Walk {
-            strips: 8,
-            seed: 22,
-            ..Walk::default()
-        },
-        &[],
-    );
+    let f = Fixture::new(Walk::seeded(22).with_strips(8), &[]);
     let cal = f.p("cal.toml");
     for seg in ["markers", "both"] {
         let o = f.map(&argv!["--calibration", &cal, "--segment", seg, "--json"]);
@@ -263,14 +256,7 @@ fn a_strip_cut_short_is_reported_and_placed_by_pace() {
 
 #[test]
 fn nan_rows_are_left_out_with_their_lines() {
-    let f = Fixture::new(
-        Walk {
-            strips: 6,
-            seed: 25,
-            ..Walk::default()
-        },
-        &[100, 2000, 2001],
-    );
+    let f = Fixture::new(Walk::seeded(25).with_strips(6), &[100, 2000, 2001]);
     let cal = f.p("cal.toml");
     let o = f.map(&argv!["--calibration", &cal, "--grid-out", &f.p("m.asc")]);
     let out = text(&o);
@@ -281,14 +267,7 @@ fn nan_rows_are_left_out_with_their_lines() {
 
 #[test]
 fn missing_or_mismatched_calibration_is_clear() {
-    let f = Fixture::new(
-        Walk {
-            strips: 4,
-            seed: 26,
-            ..Walk::default()
-        },
-        &[],
-    );
+    let f = Fixture::new(Walk::seeded(26).with_strips(4), &[]);
     let o = f.map(&argv!["--calibration", &f.p("nope.toml")]);
     assert!(!o.status.success());
     assert!(text(&o).contains("nope.toml"), "{}", text(&o));

@@ -346,6 +346,11 @@ impl Walk {
         }
     }
 
+    /// This walk with `strips` strips planned (and walked).
+    pub fn with_strips(self, strips: usize) -> Walk {
+        Walk { strips, ..self }
+    }
+
     /// The mapper's default options for this walk's plan.
     pub fn map_options(&self) -> fluxmap::survey::pipeline::MapOptions {
         fluxmap::survey::pipeline::MapOptions {

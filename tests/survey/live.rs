@@ -16,11 +16,7 @@ fn options(w: &Walk, segment: SegmentMethod) -> MapOptions {
 
 #[test]
 fn tracker_follows_the_walk_strip_by_strip() {
-    let w = Walk {
-        strips: 8,
-        seed: 5,
-        ..Walk::default()
-    };
+    let w = Walk::seeded(5).with_strips(8);
     let out = w.run();
     let o = options(&w, SegmentMethod::Heading);
     let offline = map_survey(&out.samples, &[], &out.correction, None, &o).unwrap();
@@ -65,11 +61,7 @@ fn tracker_follows_the_walk_strip_by_strip() {
 
 #[test]
 fn tracker_takes_markers() {
-    let w = Walk {
-        strips: 4,
-        seed: 6,
-        ..Walk::default()
-    };
+    let w = Walk::seeded(6).with_strips(4);
     let out = w.run();
     let mut tr = StripTracker::new(options(&w, SegmentMethod::Markers), out.correction);
     let mut pending: Vec<&Marker> = out.markers.iter().collect();
