@@ -248,7 +248,7 @@ fn nan_rows_in_a_good_spin_are_left_out_and_counted() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(24))]
+    #![proptest_config(crate::support::props::cases(24))]
 
     #[test]
     fn chunked_accumulation_equals_one_shot(seed in 0u64..1000, chunk in 1usize..700) {

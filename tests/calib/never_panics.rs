@@ -23,7 +23,7 @@ fn sample() -> impl Strategy<Value = Sample> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(crate::support::props::cases(64))]
 
     #[test]
     fn csv_and_lvm_readers_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..2000)) {
@@ -88,7 +88,7 @@ fn damaged_spin(n: usize, damage: &[(usize, u8, f64)]) -> Vec<Sample> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(32))]
+    #![proptest_config(crate::support::props::cases(32))]
 
     #[test]
     fn a_damaged_spin_never_panics_and_mostly_calibrates(

@@ -42,3 +42,10 @@ fn the_golden_spiral_covers_the_sphere_with_unit_vectors() {
     let first_octant = v.iter().filter(|u| u.iter().all(|c| *c > 0.0)).count();
     assert!((100..150).contains(&first_octant), "{first_octant}");
 }
+
+#[test]
+fn property_settings_keep_the_case_count_and_a_failure_file() {
+    let c = crate::support::props::cases(7);
+    assert_eq!(c.cases, 7);
+    assert!(c.failure_persistence.is_some());
+}

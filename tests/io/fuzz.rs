@@ -18,7 +18,7 @@ fn finite() -> impl Strategy<Value = f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+    #![proptest_config(crate::support::props::cases(2000))]
 
     #[test]
     fn line_parser_never_panics(bytes in prop::collection::vec(any::<u8>(), 0..200)) {
@@ -48,7 +48,7 @@ proptest! {
 
 proptest! {
     // Whole streams and files: fewer, longer cases.
-    #![proptest_config(ProptestConfig { cases: 600, ..ProptestConfig::default() })]
+    #![proptest_config(crate::support::props::cases(600))]
 
     #[test]
     fn decoder_never_panics_and_cuts_do_not_matter(

@@ -20,7 +20,7 @@ fn errors() -> impl Strategy<Value = SensorErrors> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(crate::support::props::cases(64))]
 
     /// The exposed true correction undoes the DC response for any errors.
     #[test]
@@ -52,7 +52,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(12))]
+    #![proptest_config(crate::support::props::cases(12))]
 
     /// However the live stream is chunked, it gives the same samples.
     #[test]

@@ -10,6 +10,7 @@
 pub mod cmd;
 pub mod data;
 pub mod fixtures;
+pub mod props;
 pub mod pty;
 pub mod sim;
 pub mod spin;

@@ -81,7 +81,7 @@ fn a_missing_strip_is_a_gap_not_made_up() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(crate::support::props::cases(48))]
     #[test]
     fn gridding_a_plane_returns_the_plane(
         a in -50.0..50.0f64, b in -50.0..50.0f64, c in -1000.0..1000.0f64,
