@@ -1,6 +1,6 @@
 //! `fluxmap map` and `fluxmap grid` run as a surveyor would, with good and bad input.
 
-use crate::support::cmd::{argv, json, run_no_color as run, text};
+use crate::support::cmd::{argv, json, run_no_color as run, text, words};
 use crate::support::fixtures;
 use crate::support::survey::{Walk, WalkOut};
 use fluxmap::calib::{Calibration, Correction};
@@ -81,10 +81,25 @@ impl Fixture {
             self.walk.length_m.to_string(),
         ]
     }
-    fn map(&self, extra: &[OsString]) -> Output {
+    /// The words of `line`, a word `@name` standing for the file `name` of the fixture.
+    fn args(&self, line: &str) -> Vec<OsString> {
+        words(line)
+            .into_iter()
+            .map(|w| match w.strip_prefix('@') {
+                Some(name) => self.path(name).into_os_string(),
+                None => OsString::from(w),
+            })
+            .collect()
+    }
+    /// `fluxmap <line>` on the fixture's files.
+    fn run(&self, line: &str) -> Output {
+        run(&self.args(line))
+    }
+    /// `fluxmap map survey.csv <the walk's plan> <extra>`.
+    fn map(&self, extra: &str) -> Output {
         let mut a = argv!["map", self.p("survey.csv")];
         a.extend(self.plan_args().into_iter().map(OsString::from));
-        a.extend_from_slice(extra);
+        a.extend(self.args(extra));
         run(&a)
     }
 }
@@ -116,20 +131,7 @@ fn nearest_m(targets: &[Vec<f64>], x_m: f64, y_m: f64) -> f64 {
 #[test]
 fn map_writes_grid_png_targets_and_points() {
     let f = Fixture::new(Walk::seeded(21), &[]);
-    let cal = f.p("cal.toml");
-    let o = f.map(&argv![
-        "--calibration",
-        &cal,
-        "--grid-out",
-        &f.p("map.asc"),
-        "--png",
-        &f.p("map.png"),
-        "--targets-out",
-        &f.p("targets.csv"),
-        "--points-out",
-        &f.p("pts.csv"),
-        "--ascii"
-    ]);
+    let o = f.map("--calibration @cal.toml --grid-out @map.asc --png @map.png --targets-out @targets.csv --points-out @pts.csv --ascii");
     let out = text(&o);
     assert!(o.status.success(), "{out}");
     assert!(out.contains("21 strips found, 21 planned"), "{out}");
@@ -154,15 +156,7 @@ fn map_writes_grid_png_targets_and_points() {
     assert!(pts.starts_with("x,y,value_nt,strip,t\n"));
 
     // The points grid back with `fluxmap grid` to the same targets.
-    let o = run(&argv![
-        "grid",
-        &f.p("pts.csv"),
-        "--x x --y y --value value_nt --cell 0.125 --grid-out",
-        &f.p("g.grd"),
-        "--format surfer --targets-out",
-        &f.p("t2.csv"),
-        "--json"
-    ]);
+    let o = f.run("grid @pts.csv --x x --y y --value value_nt --cell 0.125 --grid-out @g.grd --format surfer --targets-out @t2.csv --json");
     let out2 = text(&o);
     assert!(o.status.success(), "{out2}");
     let v: serde_json::Value = json(&o);
@@ -182,9 +176,8 @@ fn map_writes_grid_png_targets_and_points() {
 #[test]
 fn map_json_and_marker_segmentation() {
     let f = Fixture::new(Walk::seeded(22).with_strips(8), &[]);
-    let cal = f.p("cal.toml");
     for seg in ["markers", "both"] {
-        let o = f.map(&argv!["--calibration", &cal, "--segment", seg, "--json"]);
+        let o = f.map(&format!("--calibration @cal.toml --segment {seg} --json"));
         assert!(o.status.success(), "{}", text(&o));
         let v: serde_json::Value = json(&o);
         assert_eq!(v["strips_found"], 8, "{seg}: {}", text(&o));
@@ -202,15 +195,7 @@ fn fewer_strips_than_planned_still_maps_what_is_there() {
         },
         &[],
     );
-    let cal = f.p("cal.toml");
-    let o = f.map(&argv![
-        "--calibration",
-        &cal,
-        "--grid-out",
-        &f.p("m.asc"),
-        "--targets-out",
-        &f.p("t.csv")
-    ]);
+    let o = f.map("--calibration @cal.toml --grid-out @m.asc --targets-out @t.csv");
     let out = text(&o);
     assert!(o.status.success(), "{out}");
     assert!(out.contains("12 strips found but 21 planned"), "{out}");
@@ -236,8 +221,7 @@ fn a_strip_cut_short_is_reported_and_placed_by_pace() {
         },
         &[],
     );
-    let cal = f.p("cal.toml");
-    let o = f.map(&argv!["--calibration", &cal, "--points-out", &f.p("p.csv")]);
+    let o = f.map("--calibration @cal.toml --points-out @p.csv");
     let out = text(&o);
     assert!(o.status.success(), "{out}");
     assert!(out.contains("strip 6 is cut short"), "{out}");
@@ -257,8 +241,7 @@ fn a_strip_cut_short_is_reported_and_placed_by_pace() {
 #[test]
 fn nan_rows_are_left_out_with_their_lines() {
     let f = Fixture::new(Walk::seeded(25).with_strips(6), &[100, 2000, 2001]);
-    let cal = f.p("cal.toml");
-    let o = f.map(&argv!["--calibration", &cal, "--grid-out", &f.p("m.asc")]);
+    let o = f.map("--calibration @cal.toml --grid-out @m.asc");
     let out = text(&o);
     assert!(o.status.success(), "{out}");
     assert!(out.contains(":102:"), "line of the first NaN row: {out}");
@@ -268,10 +251,10 @@ fn nan_rows_are_left_out_with_their_lines() {
 #[test]
 fn missing_or_mismatched_calibration_is_clear() {
     let f = Fixture::new(Walk::seeded(26).with_strips(4), &[]);
-    let o = f.map(&argv!["--calibration", &f.p("nope.toml")]);
+    let o = f.map("--calibration @nope.toml");
     assert!(!o.status.success());
     assert!(text(&o).contains("nope.toml"), "{}", text(&o));
-    let o = f.map(&argv![]);
+    let o = f.map("");
     assert!(!o.status.success());
     assert!(text(&o).contains("--calibration"), "{}", text(&o));
     // A calibration of another sensor: the field it expects is far from what it gives here.
@@ -280,19 +263,14 @@ fn missing_or_mismatched_calibration_is_clear() {
         offset_nt: [0.0; 3],
     };
     write_calibration(&f.path("wrong.toml"), &wrong, 50_000.0);
-    let o = f.map(&argv![
-        "--calibration",
-        &f.p("wrong.toml"),
-        "--grid-out",
-        &f.p("m.asc")
-    ]);
+    let o = f.map("--calibration @wrong.toml --grid-out @m.asc");
     let out = text(&o);
     assert!(o.status.success(), "{out}");
     assert!(out.contains("does not match"), "{out}");
     assert!(f.path("m.asc").exists());
     // A broken calibration file names the file and the problem.
     std::fs::write(f.path("broken.toml"), "matrix = 3\n").unwrap();
-    let o = f.map(&argv!["--calibration", &f.p("broken.toml")]);
+    let o = f.map("--calibration @broken.toml");
     assert!(!o.status.success());
     assert!(text(&o).contains("broken.toml"), "{}", text(&o));
 }
@@ -382,14 +360,7 @@ fn base_station_and_destagger_options() {
     }
     base.push_str("oops,1\n");
     std::fs::write(f.path("base.csv"), base).unwrap();
-    let cal = f.p("cal.toml");
-    let o = f.map(&argv![
-        "--calibration",
-        &cal,
-        "--base",
-        &f.p("base.csv"),
-        "--destagger --json"
-    ]);
+    let o = f.map("--calibration @cal.toml --base @base.csv --destagger --json");
     assert!(o.status.success(), "{}", text(&o));
     assert!(
         text(&o).contains("base.csv:403"),
@@ -399,7 +370,7 @@ fn base_station_and_destagger_options() {
     let v: serde_json::Value = json(&o);
     let e = v["stagger_m"].as_f64().expect("a stagger");
     assert!((e + 0.2).abs() < 0.06, "{e}");
-    let o = f.map(&argv!["--calibration", &cal, "--base", &f.p("missing.csv")]);
+    let o = f.map("--calibration @cal.toml --base @missing.csv");
     assert!(!o.status.success());
     assert!(text(&o).contains("missing.csv"), "{}", text(&o));
 }

@@ -388,3 +388,34 @@ pub fn nearest_target(
         da.total_cmp(&db)
     })
 }
+
+/// How well `t` places a buried dipole at (x, y) and `depth_m`: the fitted position's error (m),
+/// the anomaly peak's error (m) and the depth's error relative to the depth.
+pub fn placement_errors(
+    t: &fluxmap::survey::targets::Target,
+    x_m: f64,
+    y_m: f64,
+    depth_m: f64,
+) -> (f64, f64, f64) {
+    (
+        (t.x_m - x_m).hypot(t.y_m - y_m),
+        (t.peak_x_m - x_m).hypot(t.peak_y_m - y_m),
+        (t.depth_m - depth_m).abs() / depth_m,
+    )
+}
+
+/// Asserts that the live tracker found the offline strips, each end within `tol_samples`.
+pub fn assert_spans_agree(
+    live: &[fluxmap::survey::pipeline::ProcessedStrip],
+    offline: &[fluxmap::survey::pipeline::StripReport],
+    tol_samples: usize,
+) {
+    assert_eq!(live.len(), offline.len());
+    for (a, b) in live.iter().zip(offline) {
+        let (sa, sb) = (a.report.span, b.span);
+        assert!(
+            sa.start.abs_diff(sb.start) <= tol_samples && sa.end.abs_diff(sb.end) <= tol_samples,
+            "{sa:?} vs {sb:?}"
+        );
+    }
+}

@@ -1,7 +1,7 @@
 //! Acceptance of the survey chain on generated walks: segmentation against the truth, every
 //! target found and placed, depth within 30 %, at most one false target.
 
-use crate::support::survey::{Walk, nearest_target};
+use crate::support::survey::{Walk, nearest_target, placement_errors};
 use fluxmap::survey::pipeline::{MapOptions, map_survey};
 use fluxmap::survey::process::corrected_vectors;
 use fluxmap::survey::segment::{HeadingRule, SegmentMethod, segment};
@@ -63,9 +63,7 @@ fn three_dipoles_found_placed_and_sized() {
         for d in &w.dipoles {
             let (k, t) = nearest_target(&map.targets.targets, d.x_m, d.y_m).expect("some target");
             matched[k] = true;
-            let err = (t.x_m - d.x_m).hypot(t.y_m - d.y_m);
-            let peak_err = (t.peak_x_m - d.x_m).hypot(t.peak_y_m - d.y_m);
-            let depth_err = (t.depth_m - d.depth_m).abs() / d.depth_m;
+            let (err, peak_err, depth_err) = placement_errors(t, d.x_m, d.y_m, d.depth_m);
             eprintln!(
                 "seed {seed}: dipole {:.1} A·m² at {:.1} m: fit error {err:.3} m, peak error {peak_err:.3} m, depth {:.2} m ({:.0} %), moment {:.2}, R² {:.3}",
                 d.moment_magnitude_am2(),

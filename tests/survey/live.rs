@@ -1,6 +1,6 @@
 //! The live strip tracker agrees with the offline segmentation and builds the same map.
 
-use crate::support::survey::Walk;
+use crate::support::survey::{Walk, assert_spans_agree};
 use fluxmap::sample::Marker;
 use fluxmap::survey::live::{StripEvent, StripTracker, grid_strips};
 use fluxmap::survey::pipeline::{MapOptions, map_survey};
@@ -38,14 +38,7 @@ fn tracker_follows_the_walk_strip_by_strip() {
     }
     assert_eq!(finished, (0..8).collect::<Vec<_>>());
     assert_eq!(started, 8);
-    assert_eq!(tr.strips().len(), offline.strips.len());
-    for (a, b) in tr.strips().iter().zip(&offline.strips) {
-        let (sa, sb) = (a.report.span, b.span);
-        assert!(
-            sa.start.abs_diff(sb.start) <= 3 && sa.end.abs_diff(sb.end) <= 3,
-            "{sa:?} vs {sb:?}"
-        );
-    }
+    assert_spans_agree(tr.strips(), &offline.strips, 3);
     let g = grid_strips(tr.strips(), &o.grid_options()).unwrap();
     let mut worst: f64 = 0.0;
     for j in 0..g.ny {

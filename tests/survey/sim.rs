@@ -3,7 +3,7 @@
 //! Segmentation against the simulator's truth, every target found and placed, depth within 30 %.
 
 use crate::support::sim::spin_for;
-use crate::support::survey::nearest_target;
+use crate::support::survey::{assert_spans_agree, nearest_target, placement_errors};
 use fluxmap::calib::{CalibOptions, calibrate};
 use fluxmap::io::profiles::resolve_sensor;
 use fluxmap::sim::field::{Dipole, EarthField, FieldModel};
@@ -117,9 +117,7 @@ fn simulated_survey_segments_and_maps_within_the_acceptance() {
         for d in &r.dipoles {
             let (k, t) = nearest_target(&map.targets.targets, d.x_m, d.y_m).expect("a target");
             matched[k] = true;
-            let err = (t.x_m - d.x_m).hypot(t.y_m - d.y_m);
-            let peak = (t.peak_x_m - d.x_m).hypot(t.peak_y_m - d.y_m);
-            let depth = (t.depth_m - d.depth_m).abs() / d.depth_m;
+            let (err, peak, depth) = placement_errors(t, d.x_m, d.y_m, d.depth_m);
             eprintln!(
                 "  {:.1} A·m² at {:.1} m: fit {err:.3} m, peak {peak:.3} m, depth {:.2} m ({:.0} %), moment {:.2}, R² {:.3}",
                 d.moment_am2,
@@ -154,15 +152,8 @@ fn live_tracker_on_the_simulator_matches_offline() {
         tr.push(batch);
     }
     tr.finish();
-    assert_eq!(tr.strips().len(), offline.strips.len());
-    for (a, b) in tr.strips().iter().zip(&offline.strips) {
-        let (sa, sb) = (a.report.span, b.span);
-        assert!(
-            // 64 ms at 250 Hz: the live levels come from a reservoir of the walk so far.
-            sa.start.abs_diff(sb.start) <= 16 && sa.end.abs_diff(sb.end) <= 16,
-            "{sa:?} vs {sb:?}"
-        );
-    }
+    // 64 ms at 250 Hz: the live levels come from a reservoir of the walk so far.
+    assert_spans_agree(tr.strips(), &offline.strips, 16);
 }
 
 #[test]
