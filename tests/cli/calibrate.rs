@@ -1,6 +1,6 @@
 //! The calibrate, apply and evaluate commands, run as a surveyor would, with good and bad input.
 
-use crate::support::cmd::{argv, fluxmap, json, run, text, words};
+use crate::support::cmd::{argv, assert_fails_saying, fluxmap, json, run, text, words};
 use crate::support::data::real_spin;
 use crate::support::spin::write_spin;
 use crate::support::tmp::{p, tmp};
@@ -101,8 +101,7 @@ fn json_report_and_strategies() {
         assert!(out.contains(s), "{out}");
     }
     let o = run(&argv!["evaluate --strategies", a]);
-    assert!(!o.status.success());
-    assert!(text(&o).contains("at least two"), "{}", text(&o));
+    assert_fails_saying(&o, "at least two");
 }
 
 #[test]
@@ -215,8 +214,7 @@ fn apply_refuses_a_broken_calibration() {
         "-o",
         p(&d, "o.csv")
     ]);
-    assert!(!o.status.success());
-    assert!(text(&o).contains("cal.toml"), "{}", text(&o));
+    assert_fails_saying(&o, "cal.toml");
     let o = run(&argv![
         "apply --calibration /no/cal.toml",
         spin,

@@ -1,6 +1,6 @@
 //! `fluxmap map` and `fluxmap grid` run as a surveyor would, with good and bad input.
 
-use crate::support::cmd::{argv, json, run_no_color as run, text, words};
+use crate::support::cmd::{argv, assert_fails_saying, json, run_no_color as run, text, words};
 use crate::support::fixtures;
 use crate::support::survey::{Walk, WalkOut};
 use fluxmap::calib::{Calibration, Correction};
@@ -252,11 +252,9 @@ fn nan_rows_are_left_out_with_their_lines() {
 fn missing_or_mismatched_calibration_is_clear() {
     let f = Fixture::new(Walk::seeded(26).with_strips(4), &[]);
     let o = f.map("--calibration @nope.toml");
-    assert!(!o.status.success());
-    assert!(text(&o).contains("nope.toml"), "{}", text(&o));
+    assert_fails_saying(&o, "nope.toml");
     let o = f.map("");
-    assert!(!o.status.success());
-    assert!(text(&o).contains("--calibration"), "{}", text(&o));
+    assert_fails_saying(&o, "--calibration");
     // A calibration of another sensor: the field it expects is far from what it gives here.
     let wrong = Correction {
         matrix: [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5]],
@@ -271,8 +269,7 @@ fn missing_or_mismatched_calibration_is_clear() {
     // A broken calibration file names the file and the problem.
     std::fs::write(f.path("broken.toml"), "matrix = 3\n").unwrap();
     let o = f.map("--calibration @broken.toml");
-    assert!(!o.status.success());
-    assert!(text(&o).contains("broken.toml"), "{}", text(&o));
+    assert_fails_saying(&o, "broken.toml");
 }
 
 #[test]
@@ -290,8 +287,7 @@ fn bad_files_and_arguments_give_clear_errors() {
         &c,
         "--strips 3 --spacing 0.5 --speed 1"
     ]);
-    assert!(!o.status.success());
-    assert!(text(&o).contains("junk.csv"), "{}", text(&o));
+    assert_fails_saying(&o, "junk.csv");
     // A flat recording: no turns, so no strips — said so.
     let flat = dir.path().join("flat.csv");
     let mut s = String::from("t,x,y,z\n");
@@ -307,8 +303,7 @@ fn bad_files_and_arguments_give_clear_errors() {
         &c,
         "--strips 3 --spacing 0.5 --speed 1"
     ]);
-    assert!(!o.status.success());
-    assert!(text(&o).contains("no strips found"), "{}", text(&o));
+    assert_fails_saying(&o, "no strips found");
     // A bad plan names the field.
     let o = run(&argv![
         "map",
@@ -317,8 +312,7 @@ fn bad_files_and_arguments_give_clear_errors() {
         &c,
         "--strips 3 --spacing=-1 --speed 1"
     ]);
-    assert!(!o.status.success());
-    assert!(text(&o).contains("spacing_m"), "{}", text(&o));
+    assert_fails_saying(&o, "spacing_m");
     // grid: a missing column lists the columns there are; rows with NaN are refused by line.
     let pts = dir.path().join("pts.csv");
     std::fs::write(&pts, "e,n,v\n0,0,1\n1,0,2\n0,1,NaN\n1,1,4\n0.5,0.5,2\n").unwrap();
@@ -338,8 +332,7 @@ fn bad_files_and_arguments_give_clear_errors() {
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains(":4:"), "{}", text(&o));
     let o = run(&argv!["grid", &p, "--x e --y n --value v --cell 0"]);
-    assert!(!o.status.success());
-    assert!(text(&o).contains("--cell"), "{}", text(&o));
+    assert_fails_saying(&o, "--cell");
 }
 
 #[test]
@@ -371,6 +364,5 @@ fn base_station_and_destagger_options() {
     let e = v["stagger_m"].as_f64().expect("a stagger");
     assert!((e + 0.2).abs() < 0.06, "{e}");
     let o = f.map("--calibration @cal.toml --base @missing.csv");
-    assert!(!o.status.success());
-    assert!(text(&o).contains("missing.csv"), "{}", text(&o));
+    assert_fails_saying(&o, "missing.csv");
 }

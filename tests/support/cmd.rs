@@ -112,3 +112,9 @@ pub fn record(
         .arg(data_dir);
     c
 }
+
+/// Asserts that the command failed and said `why` (on stdout or stderr).
+pub fn assert_fails_saying(o: &Output, why: &str) {
+    assert!(!o.status.success(), "should have failed: {}", text(o));
+    assert!(text(o).contains(why), "expected '{why}' in: {}", text(o));
+}
