@@ -1,14 +1,15 @@
 //! Snapshot tests of every screen, driven by injected keys, samples and time (no sleeps).
 
-mod tui_support;
+mod support;
 
 use crossterm::event::KeyCode;
-use fluxmap::calib::{Calibration, Quality};
+use fluxmap::calib::{Calibration, Correction};
 use fluxmap::io::profiles::shipped;
 use fluxmap::tui::app::{App, Config, Step};
 use fluxmap::tui::plug::adapters;
 use fluxmap::tui::theme::Theme;
-use tui_support::*;
+use support::fixtures;
+use support::tui::*;
 
 fn new_app() -> App {
     let profile = shipped("mag649").expect("shipped profile");
@@ -20,23 +21,16 @@ fn new_app() -> App {
 
 fn identity_calibration() -> Calibration {
     Calibration {
-        sensor_model: "Bartington Mag-649".into(),
-        sensor_serial: "T1".into(),
-        created_utc: "2026-12-13T07:00:00Z".into(),
-        method: "ellipsoid-rms".into(),
-        normalize: "rms".into(),
-        matrix: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-        offset_nt: [0.0; 3],
-        field_nt: 48_000.0,
-        smear_s2: 0.0,
         samples_used: 1000,
-        samples_left_out: 0,
-        left_out: vec![],
         coverage_pct: 95.0,
         condition_number: 2.0,
-        quality_before: Quality::default(),
-        quality_after: Quality::default(),
         fluxmap_version: "test".into(),
+        ..fixtures::calibration(
+            "T1",
+            "2026-12-13T07:00:00Z",
+            &Correction::IDENTITY,
+            48_000.0,
+        )
     }
 }
 
@@ -225,14 +219,7 @@ fn review_accept_saves_a_profile_and_opens_the_setup() {
     insta::assert_snapshot!("review_validated_120x40", draw(&app, 120, 40));
     key(&mut app, KeyCode::Enter, now + 1.0);
     assert_eq!(app.step, Step::SurveySetup);
-    let saved = app
-        .review
-        .as_ref()
-        .unwrap()
-        .saved
-        .clone()
-        .unwrap()
-        .expect("saved");
+    let saved = saved_profile(&app);
     let text = std::fs::read_to_string(&saved).unwrap();
     let cal = Calibration::from_toml_str(&text, "saved").unwrap();
     assert_eq!(cal.sensor_model, "Bartington Mag-649");

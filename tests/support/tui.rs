@@ -1,0 +1,136 @@
+//! Shared helpers of the TUI tests: drive the app with keys and time, draw it on a TestBackend.
+
+use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use fluxmap::Sample;
+use fluxmap::tui::app::{App, Msg, update};
+use fluxmap::tui::event::Event;
+use fluxmap::tui::ports::{EventKind, RecordError, Recorder};
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
+
+pub use super::spin::{noise, spin, still};
+
+/// Applies a message and its follow-ups at time `now`.
+pub fn send(app: &mut App, msg: Msg, now: f64) {
+    let mut next = Some(msg);
+    while let Some(m) = next {
+        next = update(app, m, now);
+    }
+}
+
+pub fn key(app: &mut App, code: KeyCode, now: f64) {
+    send(
+        app,
+        Event::Key(KeyEvent::new(code, KeyModifiers::NONE)).into(),
+        now,
+    );
+}
+
+pub fn ch(app: &mut App, c: char, now: f64) {
+    key(app, KeyCode::Char(c), now);
+}
+
+pub fn tick(app: &mut App, now: f64) {
+    send(app, Event::Tick.into(), now);
+}
+
+pub fn samples(app: &mut App, batch: Vec<Sample>, now: f64) {
+    send(app, Event::Samples(batch).into(), now);
+}
+
+/// The screen as text.
+pub fn draw(app: &App, w: u16, h: u16) -> String {
+    let mut t = Terminal::new(TestBackend::new(w, h)).expect("test backend");
+    t.draw(|f| f.render_widget(app, f.area())).expect("draw");
+    format!("{}", t.backend())
+}
+
+/// True when no cell of the drawn screen carries a colour (what `NO_COLOR` asks for).
+pub fn colourless(app: &App, w: u16, h: u16) -> bool {
+    use ratatui::style::Color;
+    let mut t = Terminal::new(TestBackend::new(w, h)).expect("test backend");
+    t.draw(|f| f.render_widget(app, f.area())).expect("draw");
+    t.backend()
+        .buffer()
+        .content()
+        .iter()
+        .all(|c| c.fg == Color::Reset && c.bg == Color::Reset)
+}
+
+/// What a session log received.
+#[derive(Default, Debug)]
+pub struct Log {
+    pub samples: Vec<Sample>,
+    pub events: Vec<(f64, String, String)>,
+    pub flushes: u32,
+}
+
+/// A session log in memory, shared with the test.
+pub struct MemoryRecorder {
+    pub log: Rc<RefCell<Log>>,
+    pub dir: PathBuf,
+}
+
+impl MemoryRecorder {
+    pub fn new() -> (MemoryRecorder, Rc<RefCell<Log>>) {
+        let log = Rc::new(RefCell::new(Log::default()));
+        (
+            MemoryRecorder {
+                log: Rc::clone(&log),
+                dir: PathBuf::from("/data/sessions/2026-12-13T07-00-00Z"),
+            },
+            log,
+        )
+    }
+}
+
+impl Recorder for MemoryRecorder {
+    fn append(&mut self, s: &[Sample]) -> Result<(), RecordError> {
+        self.log.borrow_mut().samples.extend_from_slice(s);
+        Ok(())
+    }
+    fn event(&mut self, t: f64, kind: EventKind, detail: &str) -> Result<(), RecordError> {
+        self.log
+            .borrow_mut()
+            .events
+            .push((t, kind.to_string(), detail.to_string()));
+        Ok(())
+    }
+    fn flush(&mut self) -> Result<(), RecordError> {
+        self.log.borrow_mut().flushes += 1;
+        Ok(())
+    }
+    fn path(&self) -> Option<&Path> {
+        Some(&self.dir)
+    }
+    fn samples_written(&self) -> u64 {
+        self.log.borrow().samples.len() as u64
+    }
+}
+
+/// Feeds `seconds` of a spin in 0.1 s batches with a tick after each; returns the end time.
+pub fn feed_spin(app: &mut App, t0: f64, seconds: f64, rate_hz: f64, deg_s: f64) -> f64 {
+    let all = spin(t0, seconds, rate_hz, deg_s);
+    let per = (rate_hz * 0.1).round().max(1.0) as usize;
+    let mut now = t0;
+    for chunk in all.chunks(per) {
+        samples(app, chunk.to_vec(), now);
+        now += 0.1;
+        tick(app, now);
+    }
+    now
+}
+
+/// Where the review saved the calibration it accepted (panics if it has not saved one).
+pub fn saved_profile(app: &App) -> PathBuf {
+    app.review
+        .as_ref()
+        .expect("a review")
+        .saved
+        .clone()
+        .expect("a save")
+        .expect("saved")
+}
