@@ -153,7 +153,11 @@ fn static_with_wmm_field() {
     for line in text.lines().skip(1) {
         let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
         let b = (v[1] * v[1] + v[2] * v[2] + v[3] * v[3]).sqrt();
-        assert!((b - wmm.total_nt).abs() < 1e-6, "{b} vs {}", wmm.total_nt);
+        assert!(
+            (b - wmm.total_nt()).abs() < 1e-6,
+            "{b} vs {}",
+            wmm.total_nt()
+        );
     }
 }
 

@@ -1,4 +1,5 @@
-//! The expected field strength at a place and date, from the World Magnetic Model (WMM2025).
+//! The Earth's main field at a place: one type for the calibration and the simulator, and its
+//! value at a place and date from the World Magnetic Model (WMM2025).
 
 use world_magnetic_model::GeomagneticField;
 use world_magnetic_model::time::{Date, Month};
@@ -7,12 +8,62 @@ use world_magnetic_model::uom::si::f32::{Angle, Length};
 use world_magnetic_model::uom::si::length::meter;
 use world_magnetic_model::uom::si::magnetic_flux_density::nanotesla;
 
-/// The main field of the Earth at a place.
+/// The study's approximation of the Earth field strength, nT.
+pub const DEFAULT_FIELD_NT: f64 = 45_000.0;
+
+/// The main field of the Earth at a place, as a vector in the world frame (x east, y north,
+/// z up). The calibration takes its strength for `--lat/--lon/--date`; the simulator moves a
+/// sensor through it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EarthField {
-    pub total_nt: f64,
-    pub inclination_deg: f64,
-    pub declination_deg: f64,
+    /// (east, north, up) components, nT.
+    pub vector_nt: [f64; 3],
+}
+
+impl Default for EarthField {
+    /// 45,000 nT, inclination 60°, declination 0° (a mid-latitude site).
+    fn default() -> Self {
+        EarthField::from_elements(DEFAULT_FIELD_NT, 60.0, 0.0)
+    }
+}
+
+impl EarthField {
+    /// From total intensity, inclination (positive down, degrees) and declination (east of
+    /// true north, degrees).
+    pub fn from_elements(total_nt: f64, inclination_deg: f64, declination_deg: f64) -> Self {
+        let (si, ci) = inclination_deg.to_radians().sin_cos();
+        let (sd, cd) = declination_deg.to_radians().sin_cos();
+        let horizontal = total_nt * ci;
+        EarthField {
+            vector_nt: [horizontal * sd, horizontal * cd, -total_nt * si],
+        }
+    }
+
+    /// Total intensity |B|, nT.
+    pub fn total_nt(&self) -> f64 {
+        crate::sample::norm3(self.vector_nt)
+    }
+
+    /// The field's direction (unit vector).
+    pub fn direction(&self) -> [f64; 3] {
+        let t = self.total_nt();
+        [
+            self.vector_nt[0] / t,
+            self.vector_nt[1] / t,
+            self.vector_nt[2] / t,
+        ]
+    }
+
+    /// Inclination, degrees, positive when the field points down.
+    pub fn inclination_deg(&self) -> f64 {
+        let [e, n, u] = self.vector_nt;
+        (-u).atan2((e * e + n * n).sqrt()).to_degrees()
+    }
+
+    /// Declination, degrees east of north.
+    pub fn declination_deg(&self) -> f64 {
+        self.vector_nt[0].atan2(self.vector_nt[1]).to_degrees()
+    }
 }
 
 /// Parses `YYYY-MM-DD`.
@@ -45,11 +96,11 @@ pub fn wmm_field(lat_deg: f64, lon_deg: f64, date: (i32, u8, u8)) -> Result<Eart
         day,
     )
     .map_err(|e| format!("World Magnetic Model: {e}"))?;
-    Ok(EarthField {
-        total_nt: f.f().get::<nanotesla>() as f64,
-        inclination_deg: f.inclination().get::<degree>() as f64,
-        declination_deg: f.declination().get::<degree>() as f64,
-    })
+    Ok(EarthField::from_elements(
+        f.f().get::<nanotesla>() as f64,
+        f.inclination().get::<degree>() as f64,
+        f.declination().get::<degree>() as f64,
+    ))
 }
 
 #[cfg(test)]
@@ -59,8 +110,21 @@ mod tests {
     #[test]
     fn jerusalem_is_about_44000_nt() {
         let f = wmm_field(31.77, 35.21, (2026, 6, 1)).unwrap();
-        assert!((43_000.0..46_500.0).contains(&f.total_nt), "{}", f.total_nt);
-        assert!(f.inclination_deg > 40.0 && f.inclination_deg < 50.0);
+        assert!(
+            (43_000.0..46_500.0).contains(&f.total_nt()),
+            "{}",
+            f.total_nt()
+        );
+        assert!(f.inclination_deg() > 40.0 && f.inclination_deg() < 50.0);
+    }
+
+    #[test]
+    fn elements_give_the_vector() {
+        let e = EarthField::from_elements(45_000.0, 60.0, 10.0);
+        assert!((e.total_nt() - 45_000.0).abs() < 1e-9);
+        assert!((e.inclination_deg() - 60.0).abs() < 1e-9);
+        assert!((e.declination_deg() - 10.0).abs() < 1e-9);
+        assert!(e.vector_nt[2] < 0.0, "the northern field points down");
     }
 
     #[test]

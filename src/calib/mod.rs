@@ -2,29 +2,43 @@
 //! quality metrics and sphere coverage.
 //!
 //! The corrected field is `h_c = M (h_r − b)`. Offline commands call [`calibrate`] on a whole
-//! recording; the live spin screen feeds a [`LiveCalibrator`] a batch at a time and re-fits from
-//! its moments without re-reading old samples.
+//! recording (`pipeline`, which screens the readings with `screen` and cuts outliers with
+//! `outliers`); the live spin screen feeds a [`LiveCalibrator`] (`live`) a batch at a time and
+//! re-fits from its moments without re-reading old samples. Both answer in the types of
+//! `report`.
 
 pub mod calibration;
 pub mod coverage;
 pub mod dynamics;
-pub mod engine;
 pub mod error;
 pub mod field;
 pub mod fit;
+pub mod live;
 pub mod moments;
+mod outliers;
 pub mod parallel;
+pub mod pipeline;
 pub mod quality;
 pub mod refine;
+pub mod report;
+mod screen;
 pub mod strategies;
 pub mod thin;
 
 pub use calibration::{Calibration, Correction};
 
 pub use coverage::SphereCoverage;
-pub use engine::{
-    CalibOptions, CalibReport, LeftOut, LeftOutReason, LiveCalibrator, LiveFit, Normalize,
-    calibrate,
-};
 pub use error::CalibError;
+pub use field::EarthField;
+pub use live::{LiveCalibrator, LiveFit};
+pub use pipeline::calibrate;
 pub use quality::Quality;
+pub use report::{CalibOptions, CalibReport, LeftOut, LeftOutReason, Normalize};
+
+/// The former home of the options, the report, `calibrate` and the live calibrator (split
+/// into `report`, `pipeline` and `live`): its paths still work.
+pub mod engine {
+    pub use super::live::{LiveCalibrator, LiveFit};
+    pub use super::pipeline::calibrate;
+    pub use super::report::{CalibOptions, CalibReport, LeftOut, LeftOutReason, Normalize};
+}

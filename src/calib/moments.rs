@@ -180,6 +180,12 @@ impl Moments {
         }
     }
 
+    /// RMS of |h − c| over the readings summed, nT: the radius of the sphere about `c_nt`
+    /// (None when nothing was summed).
+    pub fn rms_distance_nt(&self, c_nt: [f64; 3]) -> Option<f64> {
+        self.mean_square_distance_nt2(c_nt).map(f64::sqrt)
+    }
+
     /// Mean of |h − c|² over the readings summed, nT², for a point `c_nt` (from the first and
     /// second moments, without a pass over the readings); None when nothing was summed.
     pub fn mean_square_distance_nt2(&self, c_nt: [f64; 3]) -> Option<f64> {
@@ -328,6 +334,26 @@ fn accumulate_monomials(acc: &mut [f64; MONOMIALS], u: [f64; 3]) {
     }
 }
 
+/// Readings on a 45,000 nT horizontal circle about `centre_nt` (x, y), one every 0.1 rad, at
+/// the height `z_nt(i, angle)`: test data for sums that must merge and reframe exactly.
+#[cfg(test)]
+pub(crate) fn circle_readings_nt(
+    n: usize,
+    centre_nt: [f64; 2],
+    z_nt: impl Fn(usize, f64) -> f64,
+) -> Vec<[f64; 3]> {
+    (0..n)
+        .map(|i| {
+            let a = i as f64 * 0.1;
+            [
+                45_000.0 * a.cos() + centre_nt[0],
+                45_000.0 * a.sin() + centre_nt[1],
+                z_nt(i, a),
+            ]
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -410,16 +436,7 @@ mod tests {
 
     #[test]
     fn reframing_equals_accumulating_in_the_new_frame() {
-        let pts: Vec<[f64; 3]> = (0..500)
-            .map(|i| {
-                let a = i as f64 * 0.1;
-                [
-                    45_000.0 * a.cos() + 80.0,
-                    45_000.0 * a.sin() - 30.0,
-                    500.0 * a.sin(),
-                ]
-            })
-            .collect();
+        let pts = circle_readings_nt(500, [80.0, -30.0], |_, a| 500.0 * a.sin());
         let f1 = Frame {
             centre_nt: [100.0, 0.0, 0.0],
             scale_nt: 40_000.0,

@@ -1,5 +1,8 @@
 //! Splitting a long pass over samples across the cores (pure: scoped threads, no I/O).
 
+/// Samples per core below which a full pass over a calibration's samples stays on one thread.
+pub const PASS_CHUNK: usize = 100_000;
+
 /// Applies `f` to consecutive chunks of `items` on all available cores and returns the results
 /// in order. Below `min_per_thread` items per core it runs on the calling thread.
 pub fn map_chunks<T: Sync, R: Send>(

@@ -1,6 +1,7 @@
 //! Quality metrics of |B|: peak-to-peak, variance (nT²), standard deviation, with and without a
 //! moving average, and a residual histogram.
 
+use crate::numeric::robust::median_in_place;
 use serde::{Deserialize, Serialize};
 
 /// Spread of |B| over a recording. Variance is in nT² and named so; the study wrote "nT".
@@ -186,19 +187,9 @@ impl QualitySums {
     /// than the window has no averages: its averaged figures are the plain ones (the width
     /// asked for is still named).
     pub fn quality(self, len: usize, window_s: f64) -> Quality {
-        let s = self.plain.spread();
         let averaged = len > 1 && self.smooth.n > 0;
-        let avg = if averaged { self.smooth } else { self.plain }.spread();
-        Quality {
-            mean_nt: s.mean,
-            ptp_nt: s.ptp,
-            variance_nt2: s.variance,
-            std_nt: s.variance.sqrt(),
-            window_s: if len > 1 { window_s } else { 0.0 },
-            ptp_avg_nt: avg.ptp,
-            variance_avg_nt2: avg.variance,
-            std_avg_nt: avg.variance.sqrt(),
-        }
+        let avg = if averaged { self.smooth } else { self.plain };
+        Quality::of_spreads(self.plain.spread(), avg.spread(), len, window_s)
     }
 }
 
@@ -238,12 +229,7 @@ pub fn median_spacing_by(n: usize, time_at: impl Fn(usize) -> f64) -> f64 {
         .map(|i| time_at(i + 1) - time_at(i))
         .filter(|d| d.is_finite() && *d > 0.0)
         .collect();
-    if d.is_empty() {
-        return f64::NAN;
-    }
-    let mid = d.len() / 2;
-    let (_, m, _) = d.select_nth_unstable_by(mid, f64::total_cmp);
-    *m
+    median_in_place(&mut d)
 }
 
 /// Moving average over `len` samples, "valid" part only (every output is a full window).
@@ -295,6 +281,21 @@ pub fn moving_average_centred(values: &[f64], len: usize) -> Vec<f64> {
 }
 
 impl Quality {
+    /// The figures of the plain series' spread and of its moving average of `len` values
+    /// (`window_s` long; a window of one value is no average, named 0 s).
+    pub fn of_spreads(plain: Spread, averaged: Spread, len: usize, window_s: f64) -> Quality {
+        Quality {
+            mean_nt: plain.mean,
+            ptp_nt: plain.ptp,
+            variance_nt2: plain.variance,
+            std_nt: plain.variance.sqrt(),
+            window_s: if len > 1 { window_s } else { 0.0 },
+            ptp_avg_nt: averaged.ptp,
+            variance_avg_nt2: averaged.variance,
+            std_avg_nt: averaged.variance.sqrt(),
+        }
+    }
+
     /// Quality of a |B| series; `times` set the moving-average window length.
     pub fn of_magnitudes(magnitudes_nt: &[f64], times: &[f64], window_s: f64) -> Quality {
         let len = window_len(times, window_s);
@@ -491,18 +492,8 @@ mod tests {
 
     /// The quality of a series the plain way: all of it in memory, one moving average.
     fn quality_in_one_piece(values: &[f64], len: usize, window_s: f64) -> Quality {
-        let s = Spread::of(values);
         let avg = Spread::of(&moving_average(values, len));
-        Quality {
-            mean_nt: s.mean,
-            ptp_nt: s.ptp,
-            variance_nt2: s.variance,
-            std_nt: s.variance.sqrt(),
-            window_s: if len > 1 { window_s } else { 0.0 },
-            ptp_avg_nt: avg.ptp,
-            variance_avg_nt2: avg.variance,
-            std_avg_nt: avg.variance.sqrt(),
-        }
+        Quality::of_spreads(Spread::of(values), avg, len, window_s)
     }
 
     #[test]

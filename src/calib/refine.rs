@@ -5,7 +5,8 @@
 //! which is estimated only when the caller gives second derivatives.
 
 use super::parallel::map_ranges;
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use crate::numeric::lm::{LeastSquares, LmOptions, NormalEquations, Stop, minimize};
+use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, SVector, Vector3};
 
 /// Points of a spin in the unit frame, with their second derivatives when dynamics are on.
 pub struct RefineInput<'a> {
@@ -29,14 +30,16 @@ pub struct RefineOutcome {
     pub rms_before: f64,
     pub rms_after: f64,
     pub iterations: usize,
+    /// Why the solver stopped.
+    pub stop: Stop,
 }
 
 const NP: usize = 10;
 
 impl UnitModel {
-    fn params(&self) -> SVector<f64, NP> {
+    fn params(&self) -> [f64; NP] {
         let l = &self.l;
-        SVector::<f64, NP>::from_column_slice(&[
+        [
             l[(0, 0)],
             l[(1, 1)],
             l[(2, 2)],
@@ -47,10 +50,10 @@ impl UnitModel {
             self.u0[1],
             self.u0[2],
             self.smear_s2,
-        ])
+        ]
     }
 
-    fn from_params(p: &SVector<f64, NP>) -> Self {
+    fn from_params(p: &[f64]) -> Self {
         UnitModel {
             l: Matrix3::new(p[0], p[3], p[4], p[3], p[1], p[5], p[4], p[5], p[2]),
             u0: Vector3::new(p[6], p[7], p[8]),
@@ -74,6 +77,9 @@ impl UnitModel {
         w
     }
 }
+
+/// The refinement works on at most this many points (runs thinned through the spin).
+pub const MAX_REFINE_POINTS: usize = 200_000;
 
 /// Points per core below which a pass of the refinement stays on one thread.
 const POINTS_PER_THREAD: usize = 50_000;
@@ -158,55 +164,61 @@ fn normal_equations_of(
     (jtj, jtr)
 }
 
+/// The refinement as a least-squares problem for the shared solver: the cost is the RMS of
+/// the residuals, and the smear (parameter 9) is frozen when there are no second derivatives.
+struct Refinement<'a> {
+    input: &'a RefineInput<'a>,
+    with_smear: bool,
+}
+
+impl LeastSquares for Refinement<'_> {
+    fn cost(&self, p: &[f64]) -> Option<f64> {
+        Some(rms(&UnitModel::from_params(p), self.input))
+    }
+
+    fn normal_equations(&self, p: &[f64]) -> Option<NormalEquations> {
+        let (jtj, jtr) = normal_equations(&UnitModel::from_params(p), self.input, self.with_smear);
+        Some(NormalEquations {
+            jtj: DMatrix::from_column_slice(NP, NP, jtj.as_slice()),
+            jtr: DVector::from_column_slice(jtr.as_slice()),
+        })
+    }
+
+    fn frozen(&self, k: usize) -> bool {
+        k == SMEAR && !self.with_smear
+    }
+}
+
+/// Index of the smear among the parameters.
+const SMEAR: usize = 9;
+
+/// The refinement's damping: Marquardt scaling with a floor so an unobservable parameter
+/// stays put, and a stop once a step gains less than 1e-10 of the RMS.
+fn lm_options(max_iterations: usize) -> LmOptions {
+    LmOptions {
+        max_iterations,
+        tries_per_iteration: 10,
+        lambda_start: 1e-3,
+        lambda_min: 1e-12,
+        damping_floor: 1e-30,
+        relative_tolerance: 1e-10,
+    }
+}
+
 /// Refines `start` by Levenberg–Marquardt; keeps the start if nothing lowers the residual.
 pub fn refine(start: UnitModel, input: &RefineInput, max_iterations: usize) -> RefineOutcome {
     let with_smear = !input.u_dd.is_empty();
-    let mut model = start;
+    let mut start = start;
     if !with_smear {
-        model.smear_s2 = 0.0;
+        start.smear_s2 = 0.0;
     }
-    let rms_before = rms(&model, input);
-    let mut cost = rms_before;
-    let mut lambda = 1e-3;
-    let mut iterations = 0;
-    for _ in 0..max_iterations {
-        iterations += 1;
-        let (jtj, jtr) = normal_equations(&model, input, with_smear);
-        let mut improved = false;
-        for _ in 0..10 {
-            let mut a = jtj;
-            for p in 0..NP {
-                // Marquardt scaling, with a floor so an unobservable parameter stays put.
-                let d = jtj[(p, p)].max(1e-30);
-                a[(p, p)] += lambda * d + 1e-30;
-            }
-            if !with_smear {
-                a[(9, 9)] = 1.0;
-            }
-            let Some(step) = a.cholesky().map(|c| c.solve(&(-jtr))) else {
-                lambda *= 10.0;
-                continue;
-            };
-            let trial = UnitModel::from_params(&(model.params() + step));
-            let trial_cost = rms(&trial, input);
-            if trial_cost.is_finite() && trial_cost < cost {
-                let gain = (cost - trial_cost) / cost.max(1e-300);
-                model = trial;
-                cost = trial_cost;
-                lambda = (lambda * 0.3).max(1e-12);
-                improved = gain > 1e-10;
-                break;
-            }
-            lambda *= 10.0;
-        }
-        if !improved {
-            break;
-        }
-    }
+    let problem = Refinement { input, with_smear };
+    let out = minimize(&problem, &start.params(), &lm_options(max_iterations));
     RefineOutcome {
-        model,
-        rms_before,
-        rms_after: cost,
-        iterations,
+        model: UnitModel::from_params(&out.params),
+        rms_before: out.start_cost,
+        rms_after: out.cost,
+        iterations: out.iterations,
+        stop: out.stop,
     }
 }

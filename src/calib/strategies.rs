@@ -2,9 +2,10 @@
 //! the best spin's calibration used for all, or all spins united into one fit.
 
 use super::calibration::Correction;
-use super::engine::{CalibOptions, calibrate};
 use super::error::CalibError;
+use super::pipeline::calibrate;
 use super::quality::Quality;
+use super::report::CalibOptions;
 use crate::sample::Sample;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

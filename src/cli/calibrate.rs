@@ -79,7 +79,11 @@ fn normalisation(args: &Args) -> anyhow::Result<Normalize> {
         }
         (None, Some(lat), Some(lon), Some(date)) => {
             let d = parse_date(date).map_err(anyhow::Error::msg)?;
-            Some(wmm_field(lat, lon, d).map_err(anyhow::Error::msg)?.total_nt)
+            Some(
+                wmm_field(lat, lon, d)
+                    .map_err(anyhow::Error::msg)?
+                    .total_nt(),
+            )
         }
         _ => None,
     };

@@ -6,40 +6,15 @@
 //! the sensor a height.
 
 use super::error::{SimError, check_non_negative, check_positive};
+pub use crate::calib::field::{DEFAULT_FIELD_NT, EarthField};
 use crate::calib::field::{parse_date, wmm_field};
 
 /// µ0 / 4π in nT·m³ / (A·m²): a 1 A·m² dipole gives 100 nT at 1 m on its equator.
 const MU0_OVER_4PI_NT_M3_PER_AM2: f64 = 100.0;
 
-/// The study's approximation of the Earth field strength, nT.
-pub const DEFAULT_FIELD_NT: f64 = 45_000.0;
-
-/// The main field at the site, as a vector in the world frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EarthField {
-    /// (east, north, up) components, nT.
-    pub vector_nt: [f64; 3],
-}
-
-impl Default for EarthField {
-    /// 45,000 nT, inclination 60°, declination 0° (a mid-latitude site).
-    fn default() -> Self {
-        EarthField::from_elements(DEFAULT_FIELD_NT, 60.0, 0.0)
-    }
-}
-
+/// The simulator's checked constructors of the shared field type: errors name the
+/// configuration field at fault.
 impl EarthField {
-    /// From total intensity, inclination (positive down, degrees) and declination (east of
-    /// true north, degrees).
-    pub fn from_elements(total_nt: f64, inclination_deg: f64, declination_deg: f64) -> Self {
-        let (si, ci) = inclination_deg.to_radians().sin_cos();
-        let (sd, cd) = declination_deg.to_radians().sin_cos();
-        let horizontal = total_nt * ci;
-        EarthField {
-            vector_nt: [horizontal * sd, horizontal * cd, -total_nt * si],
-        }
-    }
-
     /// Checked version of [`EarthField::from_elements`].
     pub fn try_from_elements(
         total_nt: f64,
@@ -70,37 +45,7 @@ impl EarthField {
     /// the WGS 84 ellipsoid's surface (through the calibration's own WMM lookup).
     pub fn from_wmm(latitude_deg: f64, longitude_deg: f64, date: &str) -> Result<Self, SimError> {
         let date = parse_date(date).map_err(|reason| SimError::invalid("date", reason))?;
-        let f = wmm_field(latitude_deg, longitude_deg, date).map_err(SimError::Wmm)?;
-        Ok(Self::from_elements(
-            f.total_nt,
-            f.inclination_deg,
-            f.declination_deg,
-        ))
-    }
-
-    pub fn total_nt(&self) -> f64 {
-        crate::sample::norm3(self.vector_nt)
-    }
-
-    /// The field's direction (unit vector).
-    pub fn direction(&self) -> [f64; 3] {
-        let t = self.total_nt();
-        [
-            self.vector_nt[0] / t,
-            self.vector_nt[1] / t,
-            self.vector_nt[2] / t,
-        ]
-    }
-
-    /// Inclination, degrees, positive when the field points down.
-    pub fn inclination_deg(&self) -> f64 {
-        let [e, n, u] = self.vector_nt;
-        (-u).atan2((e * e + n * n).sqrt()).to_degrees()
-    }
-
-    /// Declination, degrees east of north.
-    pub fn declination_deg(&self) -> f64 {
-        self.vector_nt[0].atan2(self.vector_nt[1]).to_degrees()
+        wmm_field(latitude_deg, longitude_deg, date).map_err(SimError::Wmm)
     }
 }
 
@@ -278,15 +223,6 @@ impl FieldModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn elements_give_the_vector() {
-        let e = EarthField::from_elements(45_000.0, 60.0, 10.0);
-        assert!((e.total_nt() - 45_000.0).abs() < 1e-9);
-        assert!((e.inclination_deg() - 60.0).abs() < 1e-9);
-        assert!((e.declination_deg() - 10.0).abs() < 1e-9);
-        assert!(e.vector_nt[2] < 0.0, "the northern field points down");
-    }
 
     #[test]
     fn wmm_gives_a_plausible_field() {

@@ -1,0 +1,484 @@
+//! Screening the readings before and around the first fit: what is implausible (non-finite,
+//! saturated, a glitch), whether a spin turned at all and out of one plane, and — with the
+//! sensor's dynamics — which readings turned too fast or sit where the turn rate is unknown.
+
+use super::dynamics::{
+    derivative_half_window, rate_for_bias_rad_s, smear_bias_nt, smear_prior_s2, spin_dynamics,
+};
+use super::error::CalibError;
+use super::fit::Ellipsoid;
+use super::moments::{Frame, Moments};
+use super::parallel::{PASS_CHUNK, map_chunks};
+use super::report::{CalibOptions, LeftOut, LeftOutReason, push_left_out};
+use super::thin::thinned;
+use crate::numeric::robust::median;
+use crate::sample::{Sample, norm3};
+use std::borrow::Cow;
+
+/// Smear below which dynamics are not worth compensating: the bias of a one-turn-per-second
+/// spin stays under this many nT.
+const NEGLIGIBLE_SMEAR_BIAS_NT: f64 = 0.05;
+/// Readings whose uncompensated smear would exceed this are left out as too fast.
+const MAX_COMPENSATED_BIAS_NT: f64 = 50.0;
+/// No hand turns a sensor faster than this; faster readings are glitches.
+const MAX_HAND_RATE_RAD_S: f64 = 4.0 * std::f64::consts::PI;
+
+/// The finite, plausible readings (borrowed when all are) and their moments, with what was
+/// left out counted into `left_out`; refuses empty, short, static and planar data. One pass
+/// over the readings, on all cores, finds all of it.
+pub(super) fn finite_samples<'a>(
+    samples: &'a [Sample],
+    options: &CalibOptions,
+    left_out: &mut Vec<LeftOut>,
+) -> Result<(Cow<'a, [Sample]>, Moments), CalibError> {
+    let test = Plausibility::of(samples, options.range_nt);
+    let shares = map_chunks(samples, PASS_CHUNK, |chunk| test.screen(chunk));
+    let mut all = Screened::new(test.frame);
+    for share in &shares {
+        all.merge(share);
+    }
+    push_left_out(left_out, LeftOutReason::NonFinite, all.non_finite);
+    if all.non_finite == samples.len() {
+        return Err(CalibError::NoFiniteValues);
+    }
+    push_left_out(left_out, LeftOutReason::Saturated, all.saturated);
+    push_left_out(left_out, LeftOutReason::Glitch, all.glitches);
+    if all.kept < options.min_samples {
+        return Err(CalibError::TooFewSamples {
+            got: all.kept,
+            need: options.min_samples,
+        });
+    }
+    all.geometry.check()?;
+    let finite = if all.kept == samples.len() {
+        Cow::Borrowed(samples)
+    } else {
+        Cow::Owned(
+            samples
+                .iter()
+                .copied()
+                .filter(|s| test.verdict(s).is_none())
+                .collect(),
+        )
+    };
+    Ok((finite, all.moments))
+}
+
+/// Readings a fit must never see: non-finite and saturated ones, and glitches — a reading
+/// whose distance from the median reading is under a fifth or over three times the median
+/// distance (no turn of a sensor in a steady field does that; a sentinel such as 2³¹ − 1, a
+/// zero or a 1e12 does).
+struct Plausibility {
+    range_nt: Option<f64>,
+    centre_nt: [f64; 3],
+    median_distance_nt: f64,
+    /// A frame for the moments of the plausible readings.
+    frame: Option<Frame>,
+}
+
+/// Readings the medians of the plausibility test are taken from (a thinned copy of a long
+/// recording: the test's bounds are a factor of 3 wide).
+const PLAUSIBILITY_POINTS: usize = 50_000;
+
+impl Plausibility {
+    fn of(samples: &[Sample], range_nt: Option<f64>) -> Plausibility {
+        let thinned: Vec<[f64; 3]> = thinned(samples.len(), PLAUSIBILITY_POINTS)
+            .map(|i| &samples[i])
+            .filter(|s| s.is_finite())
+            .map(|s| s.raw)
+            .collect();
+        let axis_median = |a: usize| {
+            let v: Vec<f64> = thinned.iter().map(|h| h[a]).collect();
+            median(&v)
+        };
+        let mut test = Plausibility {
+            range_nt,
+            centre_nt: [axis_median(0), axis_median(1), axis_median(2)],
+            median_distance_nt: f64::NAN,
+            frame: None,
+        };
+        let d: Vec<f64> = thinned.iter().map(|&h| test.distance_nt(h)).collect();
+        test.median_distance_nt = median(&d);
+        let plausible: Vec<[f64; 3]> = thinned
+            .into_iter()
+            .filter(|h| test.verdict_raw(*h).is_none())
+            .collect();
+        test.frame = Frame::for_batch(&plausible);
+        test
+    }
+
+    fn distance_nt(&self, h: [f64; 3]) -> f64 {
+        let c = self.centre_nt;
+        norm3([h[0] - c[0], h[1] - c[1], h[2] - c[2]])
+    }
+
+    /// Why a reading is left out, or None when it is usable.
+    fn verdict(&self, s: &Sample) -> Option<LeftOutReason> {
+        if !s.is_finite() {
+            return Some(LeftOutReason::NonFinite);
+        }
+        self.verdict_raw(s.raw)
+    }
+
+    fn verdict_raw(&self, h: [f64; 3]) -> Option<LeftOutReason> {
+        if self
+            .range_nt
+            .is_some_and(|r| h.iter().any(|v| v.abs() >= r))
+        {
+            return Some(LeftOutReason::Saturated);
+        }
+        let r = self.distance_nt(h);
+        let d_med = self.median_distance_nt;
+        let glitch = d_med > 0.0 && !(r >= 0.2 * d_med && r <= 3.0 * d_med);
+        glitch.then_some(LeftOutReason::Glitch)
+    }
+
+    /// Counts one share of the readings and sums the usable ones.
+    fn screen(&self, chunk: &[Sample]) -> Screened {
+        let mut out = Screened::new(self.frame);
+        let mut batch = [[0.0; 3]; 1024];
+        let mut filled = 0;
+        for s in chunk {
+            match self.verdict(s) {
+                None => {
+                    out.geometry.add(s.raw);
+                    batch[filled] = s.raw;
+                    filled += 1;
+                    if filled == batch.len() {
+                        out.moments.add_batch(&batch);
+                        filled = 0;
+                    }
+                }
+                Some(LeftOutReason::NonFinite) => out.non_finite += 1,
+                Some(LeftOutReason::Saturated) => out.saturated += 1,
+                Some(_) => out.glitches += 1,
+            }
+        }
+        out.moments.add_batch(&batch[..filled]);
+        out.kept = out.geometry.n;
+        out
+    }
+}
+
+/// What the screening pass found in a share of the readings.
+struct Screened {
+    kept: usize,
+    non_finite: usize,
+    saturated: usize,
+    glitches: usize,
+    geometry: Geometry,
+    moments: Moments,
+}
+
+impl Screened {
+    fn new(frame: Option<Frame>) -> Screened {
+        Screened {
+            kept: 0,
+            non_finite: 0,
+            saturated: 0,
+            glitches: 0,
+            geometry: Geometry::default(),
+            moments: frame.map_or_else(Moments::new, Moments::with_frame),
+        }
+    }
+
+    fn merge(&mut self, other: &Screened) {
+        self.kept += other.kept;
+        self.non_finite += other.non_finite;
+        self.saturated += other.saturated;
+        self.glitches += other.glitches;
+        self.geometry.merge(&other.geometry);
+        self.moments.merge(&other.moments);
+    }
+}
+
+/// What the dynamics screening found.
+pub(super) struct Screening {
+    pub(super) use_dynamics: bool,
+    /// The smear the profile predicts, s².
+    pub(super) smear0: f64,
+    /// ḧ per finite sample, zero where unknown (empty without dynamics).
+    pub(super) second: Vec<[f64; 3]>,
+    pub(super) keep: Vec<bool>,
+    pub(super) median_rate_deg_s: f64,
+    /// Things the surveyor should know about the time base.
+    pub(super) notes: Vec<String>,
+}
+
+/// Decides whether the smear is worth compensating, measures turn rates, and leaves out what
+/// turns too fast (or sits where the rate cannot be measured).
+pub(super) fn screen_dynamics(
+    finite: &[Sample],
+    dt_s: f64,
+    first: &Ellipsoid,
+    rough_field_nt: f64,
+    options: &CalibOptions,
+    left_out: &mut Vec<LeftOut>,
+) -> Result<Screening, CalibError> {
+    let rate_hz = if dt_s.is_finite() && dt_s > 0.0 {
+        1.0 / dt_s
+    } else {
+        f64::NAN
+    };
+    let smear0 = if options.dynamics {
+        smear_prior_s2(
+            options.bandwidth_hz,
+            options.filter_order,
+            options.internal_avg,
+            rate_hz,
+        )
+    } else {
+        0.0
+    };
+    let use_dynamics = options.dynamics
+        && rate_hz.is_finite()
+        && smear_bias_nt(smear0, 2.0 * std::f64::consts::PI, rough_field_nt)
+            > NEGLIGIBLE_SMEAR_BIAS_NT;
+    let half = derivative_half_window(if rate_hz.is_finite() { rate_hz } else { 1.0 });
+    let mut keep = vec![true; finite.len()];
+    if !use_dynamics {
+        let rates = cheap_turn_rates_rad_s(finite, first.centre_nt, half);
+        return Ok(Screening {
+            use_dynamics,
+            smear0,
+            second: Vec::new(),
+            keep,
+            median_rate_deg_s: median(&rates).to_degrees(),
+            notes: time_base_notes(dt_s, options),
+        });
+    }
+    let centre = first.centre_nt;
+    let mut d = spin_dynamics(finite, dt_s, half, true, centre);
+    let mut notes = Vec::new();
+    let gaps = d.known.iter().filter(|k| !**k).count();
+    if gaps * 2 > finite.len() {
+        // Most spacings are off the median: coarse (e.g. millisecond) or jittery stamps of a
+        // converter that runs steadily. Take the samples as evenly spaced instead.
+        d = spin_dynamics(finite, dt_s, half, false, centre);
+        notes.push(format!(
+            "the time stamps are irregular ({gaps} of {} samples sit next to an uneven spacing): turn rates were taken from the sample order at {:.0} Hz",
+            finite.len(),
+            1.0 / dt_s
+        ));
+    }
+    let rates = &d.rate_rad_s;
+    let limit = rate_for_bias_rad_s(smear0, MAX_COMPENSATED_BIAS_NT, rough_field_nt)
+        .min(MAX_HAND_RATE_RAD_S);
+    let (mut too_fast, mut gap) = (0, 0);
+    for (i, k) in keep.iter_mut().enumerate() {
+        if !d.known[i] {
+            *k = false;
+            gap += 1;
+        } else if rates[i].is_nan() || rates[i] > limit {
+            *k = false;
+            too_fast += 1;
+        }
+    }
+    push_left_out(left_out, LeftOutReason::TimeGap, gap);
+    if too_fast * 2 > finite.len() {
+        return Err(CalibError::TooFast {
+            left_out: too_fast,
+            total: finite.len(),
+        });
+    }
+    push_left_out(left_out, LeftOutReason::TooFast, too_fast);
+    Ok(Screening {
+        use_dynamics,
+        smear0,
+        median_rate_deg_s: median(rates).to_degrees(),
+        second: d.second,
+        keep,
+        notes,
+    })
+}
+
+/// Warnings about a time base the dynamics could not use.
+fn time_base_notes(dt_s: f64, options: &CalibOptions) -> Vec<String> {
+    let mut notes = Vec::new();
+    let wants_dynamics =
+        options.dynamics && (options.bandwidth_hz.is_some() || options.internal_avg > 1);
+    if !(dt_s.is_finite() && dt_s > 0.0) {
+        if wants_dynamics {
+            notes.push(
+                "the time stamps do not increase, so the sensor's filter smear could not be compensated: check the t column, or drop it and give --rate".into(),
+            );
+        }
+    } else if dt_s > 0.5 {
+        notes.push(format!(
+            "the samples are {dt_s:.3} s apart: if the t column is not in seconds (milliseconds?), give the rate with --rate and drop the column"
+        ));
+    }
+    notes
+}
+
+/// First and second sums of the readings, for refusing static and planar spins before any fit
+/// is tried. Sums are taken relative to an origin (the first reading a share sees) so the
+/// digits survive at 45,000 nT.
+#[derive(Clone, Copy, Debug, Default)]
+struct Geometry {
+    n: usize,
+    origin: [f64; 3],
+    s1: [f64; 3],
+    /// xx, yy, zz, xy, xz, yz
+    s2: [f64; 6],
+}
+
+impl Geometry {
+    #[inline]
+    fn add(&mut self, h: [f64; 3]) {
+        if self.n == 0 {
+            self.origin = h;
+        }
+        self.n += 1;
+        let o = self.origin;
+        let d = [h[0] - o[0], h[1] - o[1], h[2] - o[2]];
+        self.s1[0] += d[0];
+        self.s1[1] += d[1];
+        self.s1[2] += d[2];
+        self.s2[0] += d[0] * d[0];
+        self.s2[1] += d[1] * d[1];
+        self.s2[2] += d[2] * d[2];
+        self.s2[3] += d[0] * d[1];
+        self.s2[4] += d[0] * d[2];
+        self.s2[5] += d[1] * d[2];
+    }
+
+    /// Adds another share's sums, moved to this share's origin.
+    fn merge(&mut self, other: &Geometry) {
+        if other.n == 0 {
+            return;
+        }
+        if self.n == 0 {
+            *self = *other;
+            return;
+        }
+        // Σ(h − o) = Σ(h − o') + n (o' − o), and likewise for the products.
+        let m = other.n as f64;
+        let e: [f64; 3] = std::array::from_fn(|a| other.origin[a] - self.origin[a]);
+        let t = other.s1;
+        let pairs = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)];
+        for (k, (a, b)) in pairs.into_iter().enumerate() {
+            self.s2[k] += other.s2[k] + e[a] * t[b] + e[b] * t[a] + m * e[a] * e[b];
+        }
+        for a in 0..3 {
+            self.s1[a] += t[a] + m * e[a];
+        }
+        self.n += other.n;
+    }
+
+    /// Refuses readings that hardly turned (static) or turned about one axis only (planar).
+    fn check(&self) -> Result<(), CalibError> {
+        let n = self.n.max(1) as f64;
+        let (o, s1, s2) = (self.origin, self.s1, self.s2);
+        let m = [s1[0] / n, s1[1] / n, s1[2] / n];
+        let c = |k: usize, a: usize, b: usize| s2[k] / n - m[a] * m[b];
+        let cov = nalgebra::Matrix3::new(
+            c(0, 0, 0),
+            c(3, 0, 1),
+            c(4, 0, 2),
+            c(3, 0, 1),
+            c(1, 1, 1),
+            c(5, 1, 2),
+            c(4, 0, 2),
+            c(5, 1, 2),
+            c(2, 2, 2),
+        );
+        let mean = [o[0] + m[0], o[1] + m[1], o[2] + m[2]];
+        let spread = cov.trace().max(0.0).sqrt();
+        let spread_deg = spread.atan2(norm3(mean)).to_degrees();
+        if spread_deg < 3.0 {
+            return Err(CalibError::Static { spread_deg });
+        }
+        let eig = nalgebra::SymmetricEigen::new(cov);
+        let lo = eig.eigenvalues.min().max(0.0);
+        let hi = eig.eigenvalues.max();
+        let thin_pct = 100.0 * (lo / hi).sqrt();
+        if thin_pct < 5.0 {
+            return Err(CalibError::Planar { thin_pct });
+        }
+        Ok(())
+    }
+}
+
+/// The algebraic fit from the moments of the samples `keep` marks (all without it); when it
+
+/// Turn rates the median of the report is taken from, at most this many.
+const RATE_POINTS: usize = 50_000;
+
+/// Turn rates from the angle between readings `half` samples either side (no smoothing), for
+/// every `half`-th sample (or sparser, at most `RATE_POINTS`): enough for the median the
+/// report shows.
+fn cheap_turn_rates_rad_s(samples: &[Sample], centre_nt: [f64; 3], half: usize) -> Vec<f64> {
+    let n = samples.len();
+    let dir = |s: &Sample| {
+        let v = [
+            s.raw[0] - centre_nt[0],
+            s.raw[1] - centre_nt[1],
+            s.raw[2] - centre_nt[2],
+        ];
+        let r = norm3(v);
+        [v[0] / r, v[1] / r, v[2] / r]
+    };
+    (0..n)
+        .step_by(half.max(n.div_ceil(RATE_POINTS)).max(1))
+        .map(|i| {
+            if i < half || i + half >= n {
+                return f64::NAN;
+            }
+            let (a, b) = (&samples[i - half], &samples[i + half]);
+            let dt = b.t - a.t;
+            let (da, db) = (dir(a), dir(b));
+            let cos = (da[0] * db[0] + da[1] * db[1] + da[2] * db[2]).clamp(-1.0, 1.0);
+            if dt > 0.0 { cos.acos() / dt } else { f64::NAN }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calib::moments::circle_readings_nt;
+
+    #[test]
+    fn geometry_of_shares_merges_into_the_geometry_of_the_whole() {
+        let pts = circle_readings_nt(1000, [30.0, -7.0], |i, _| 100.0 * (i % 13) as f64);
+        let mut whole = Geometry::default();
+        pts.iter().for_each(|&h| whole.add(h));
+        for cut in [0, 1, 400, 1000] {
+            let (mut a, mut b) = (Geometry::default(), Geometry::default());
+            pts[..cut].iter().for_each(|&h| a.add(h));
+            pts[cut..].iter().for_each(|&h| b.add(h));
+            // The later share first, so the merged sums are about another origin.
+            b.merge(&a);
+            assert_eq!(b.n, whole.n);
+            let n = b.n as f64;
+            let cov = |g: &Geometry| {
+                let m: Vec<f64> = g.s1.iter().map(|v| v / n).collect();
+                let pairs = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)];
+                let c: Vec<f64> = pairs
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &(i, j))| g.s2[k] / n - m[i] * m[j])
+                    .collect();
+                let mean: Vec<f64> = (0..3).map(|k| g.origin[k] + m[k]).collect();
+                (c, mean)
+            };
+            let ((c1, m1), (c2, m2)) = (cov(&b), cov(&whole));
+            for k in 0..6 {
+                assert!(
+                    (c1[k] - c2[k]).abs() < 1e-6 * (1.0 + c2[k].abs()),
+                    "{cut}: {c1:?} vs {c2:?}"
+                );
+            }
+            for k in 0..3 {
+                assert!((m1[k] - m2[k]).abs() < 1e-9 * (1.0 + m2[k].abs()), "{cut}");
+            }
+            assert_eq!(b.check().is_ok(), whole.check().is_ok());
+        }
+        let mut planar = Geometry::default();
+        pts.iter()
+            .map(|h| [h[0], h[1], 0.0])
+            .for_each(|h| planar.add(h));
+        assert!(matches!(planar.check(), Err(CalibError::Planar { .. })));
+    }
+}
