@@ -400,8 +400,6 @@ impl Geometry {
     }
 }
 
-/// The algebraic fit from the moments of the samples `keep` marks (all without it); when it
-
 /// Turn rates the median of the report is taken from, at most this many.
 const RATE_POINTS: usize = 50_000;
 
