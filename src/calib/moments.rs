@@ -393,6 +393,25 @@ mod tests {
     }
 
     #[test]
+    fn rms_distance_of_a_sphere_about_its_centre_is_its_radius() {
+        // Directions spread over the sphere, 45,000 nT from (100, −50, 20).
+        let c = [100.0, -50.0, 20.0];
+        let pts: Vec<[f64; 3]> = (0..2000)
+            .map(|i| {
+                let z = 1.0 - 2.0 * (i as f64 + 0.5) / 2000.0;
+                let (r, phi) = ((1.0 - z * z).sqrt(), i as f64 * 2.4);
+                let d = [r * phi.cos(), r * phi.sin(), z];
+                std::array::from_fn(|a| c[a] + 45_000.0 * d[a])
+            })
+            .collect();
+        let mut m = Moments::new();
+        m.add_batch(&pts);
+        let got = m.rms_distance_nt(c).unwrap();
+        assert!((got - 45_000.0).abs() < 1e-6, "{got}");
+        assert_eq!(Moments::new().rms_distance_nt(c), None);
+    }
+
+    #[test]
     fn mean_square_distance_from_moments_equals_a_pass_over_the_readings() {
         let pts: Vec<[f64; 3]> = (0..5000)
             .map(|i| {

@@ -468,6 +468,20 @@ mod tests {
     }
 
     #[test]
+    fn quality_of_spreads_known_answer() {
+        let plain = Spread::of(&[45_000.0, 45_002.0, 45_004.0]);
+        let averaged = Spread::of(&[45_001.0, 45_003.0]);
+        let q = Quality::of_spreads(plain, averaged, 2, 0.1);
+        assert!((q.mean_nt - 45_002.0).abs() < 1e-9);
+        assert!((q.ptp_nt - 4.0).abs() < 1e-9 && (q.ptp_avg_nt - 2.0).abs() < 1e-9);
+        assert!((q.std_nt - (8.0f64 / 3.0).sqrt()).abs() < 1e-9);
+        assert!((q.variance_avg_nt2 - 1.0).abs() < 1e-9 && (q.std_avg_nt - 1.0).abs() < 1e-9);
+        assert_eq!(q.window_s, 0.1);
+        // A window of one value is no average: named 0 s.
+        assert_eq!(Quality::of_spreads(plain, plain, 1, 0.1).window_s, 0.0);
+    }
+
+    #[test]
     fn moving_average_of_a_ramp_is_the_ramp_shifted() {
         let v: Vec<f64> = (0..10).map(|i| i as f64).collect();
         let a = moving_average(&v, 3);

@@ -222,3 +222,69 @@ pub fn refine(start: UnitModel, input: &RefineInput, max_iterations: usize) -> R
         stop: out.stop,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A symmetric correction and a centre, and points u with |L (u − c ü − u₀)| = 1 exactly.
+    fn known_spin(smear_s2: f64) -> (UnitModel, Vec<[f64; 3]>, Vec<[f64; 3]>) {
+        let l = Matrix3::new(1.05, 0.02, -0.01, 0.02, 0.97, 0.03, -0.01, 0.03, 1.01);
+        let truth = UnitModel {
+            l,
+            u0: Vector3::new(0.03, -0.02, 0.01),
+            smear_s2,
+        };
+        let l_inv = l.try_inverse().unwrap();
+        let n = 4000;
+        let (mut u, mut u_dd) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+            let (r, phi) = ((1.0 - z * z).sqrt(), i as f64 * 2.4);
+            let dd = Vector3::new((i as f64 * 0.7).sin(), (i as f64 * 1.3).cos(), 0.5);
+            let p =
+                l_inv * Vector3::new(r * phi.cos(), r * phi.sin(), z) + truth.u0 + dd * smear_s2;
+            u.push([p[0], p[1], p[2]]);
+            u_dd.push([dd[0], dd[1], dd[2]]);
+        }
+        (truth, u, u_dd)
+    }
+
+    fn sphere() -> UnitModel {
+        UnitModel {
+            l: Matrix3::identity(),
+            u0: Vector3::zeros(),
+            smear_s2: 0.0,
+        }
+    }
+
+    #[test]
+    fn recovers_a_known_correction_with_the_smear_frozen() {
+        let (truth, u, _) = known_spin(0.0);
+        let input = RefineInput { u: &u, u_dd: &[] };
+        let mut start = sphere();
+        start.smear_s2 = 0.5; // No second derivatives: the smear is held at zero.
+        let out = refine(start, &input, 50);
+        assert!(
+            matches!(out.stop, Stop::Converged | Stop::NoDescent),
+            "{out:?}"
+        );
+        assert!(
+            out.rms_after < 1e-9 && out.rms_after < out.rms_before,
+            "{out:?}"
+        );
+        assert!((out.model.l - truth.l).abs().max() < 1e-7, "{out:?}");
+        assert!((out.model.u0 - truth.u0).abs().max() < 1e-7, "{out:?}");
+        assert_eq!(out.model.smear_s2, 0.0);
+    }
+
+    #[test]
+    fn recovers_a_known_smear() {
+        let (truth, u, u_dd) = known_spin(0.002);
+        let input = RefineInput { u: &u, u_dd: &u_dd };
+        let out = refine(sphere(), &input, 50);
+        assert!(out.rms_after < 1e-9, "{out:?}");
+        assert!((out.model.smear_s2 - 0.002).abs() < 1e-8, "{out:?}");
+        assert!((out.model.l - truth.l).abs().max() < 1e-7, "{out:?}");
+    }
+}

@@ -1,5 +1,6 @@
-//! The magnetic field the sensor moves through: the Earth field (World Magnetic Model, or total
-//! + inclination + declination), its diurnal drift, and buried iron as point dipoles.
+//! The magnetic field the sensor moves through: the Earth field (the one [`EarthField`] of
+//! `calib::field`, from the World Magnetic Model or total + inclination + declination), its
+//! diurnal drift, and buried iron as point dipoles.
 //!
 //! The world frame is x east, y north, z up, in metres; the survey grid's x and y are the same
 //! axes. Depths are measured down from the sensor's plane at height 0 unless a walk plan gives
