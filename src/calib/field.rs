@@ -10,6 +10,12 @@ use world_magnetic_model::uom::si::magnetic_flux_density::nanotesla;
 
 /// The study's approximation of the Earth field strength, nT.
 pub const DEFAULT_FIELD_NT: f64 = 45_000.0;
+/// The site's Earth-field inclination when none is given, degrees (positive down): the field
+/// the simulator puts a survey in and the field direction `map`, `grid` and the live map fit
+/// targets with, so a simulated survey maps with the field it was made in. Stated once here.
+pub const DEFAULT_INCLINATION_DEG: f64 = 60.0;
+/// The site's declination when none is given, degrees east (along the strips' +y).
+pub const DEFAULT_DECLINATION_DEG: f64 = 0.0;
 
 /// The main field of the Earth at a place, as a vector in the world frame (x east, y north,
 /// z up). The calibration takes its strength for `--lat/--lon/--date`; the simulator moves a
@@ -21,9 +27,13 @@ pub struct EarthField {
 }
 
 impl Default for EarthField {
-    /// 45,000 nT, inclination 60°, declination 0° (a mid-latitude site).
+    /// 45,000 nT at the default inclination and declination (a mid-latitude site).
     fn default() -> Self {
-        EarthField::from_elements(DEFAULT_FIELD_NT, 60.0, 0.0)
+        EarthField::from_elements(
+            DEFAULT_FIELD_NT,
+            DEFAULT_INCLINATION_DEG,
+            DEFAULT_DECLINATION_DEG,
+        )
     }
 }
 

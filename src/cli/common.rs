@@ -5,12 +5,7 @@ use crate::profile::{SensorProfile, Units};
 use anyhow::Context;
 use std::path::Path;
 
-/// The site's Earth-field inclination when none is given, degrees (positive down): the field
-/// `simulate` puts a survey in and the field direction `map` and `grid` fit targets with, so a
-/// simulated survey maps with the field it was made in.
-pub const DEFAULT_INCLINATION_DEG: f64 = 60.0;
-/// The site's declination when none is given, degrees east (along the strips' +y).
-pub const DEFAULT_DECLINATION_DEG: f64 = 0.0;
+pub use crate::calib::field::{DEFAULT_DECLINATION_DEG, DEFAULT_INCLINATION_DEG};
 
 /// How to read input files.
 #[derive(Debug, Clone, Default, clap::Args)]

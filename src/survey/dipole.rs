@@ -21,11 +21,11 @@ pub struct FieldDirection {
 }
 
 impl Default for FieldDirection {
-    /// Mid-latitude northern hemisphere, strips walked north.
+    /// The default site's field (mid-latitude northern hemisphere), strips walked north.
     fn default() -> Self {
         FieldDirection {
-            inclination_deg: 65.0,
-            declination_deg: 0.0,
+            inclination_deg: crate::calib::field::DEFAULT_INCLINATION_DEG,
+            declination_deg: crate::calib::field::DEFAULT_DECLINATION_DEG,
         }
     }
 }
