@@ -18,17 +18,6 @@ use anyhow::{Context, bail};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, Clone, Copy, Default, clap::ValueEnum)]
-pub enum SegmentArg {
-    /// The strongest-axis (scan/idle heading) rule.
-    #[default]
-    Heading,
-    /// Operator markers (`strip_start` / `strip_end` in a `marker` column).
-    Markers,
-    /// Both, with disagreements reported.
-    Both,
-}
-
 /// Outputs shared by `map` and `grid`.
 #[derive(Debug, Default, Clone, clap::Args)]
 pub struct OutputArgs {
@@ -171,8 +160,8 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = StartCorner::BottomLeft)]
     pub start: StartCorner,
     /// How strips are found.
-    #[arg(long, value_enum, default_value_t = SegmentArg::Heading)]
-    pub segment: SegmentArg,
+    #[arg(long, value_enum, default_value_t = SegmentMethod::Heading)]
+    pub segment: SegmentMethod,
     /// Where to write the positioned, levelled points (x,y,value_nt,strip,t).
     #[arg(long, value_name = "FILE.csv")]
     pub points_out: Option<PathBuf>,
@@ -506,11 +495,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let base = args.base.as_deref().map(read_base_station).transpose()?;
     let options = MapOptions {
         plan,
-        segment: match args.segment {
-            SegmentArg::Heading => SegmentMethod::Heading,
-            SegmentArg::Markers => SegmentMethod::Markers,
-            SegmentArg::Both => SegmentMethod::Both,
-        },
+        segment: args.segment,
         smooth_s: args.smooth,
         levelling: if args.no_level {
             Levelling::GlobalMean

@@ -10,7 +10,7 @@ pub use super::step::Step;
 use super::event::Event;
 use super::keys::{self, Action};
 use super::ports::{
-    EventKind, ExportError, PlanForm, Segmentation, StripChange, SurveyLive, TargetRow,
+    EventKind, ExportError, PlanForm, SegmentMethod, StripChange, SurveyLive, TargetRow,
 };
 use crate::calib::Quality;
 use crate::sample::Sample;
@@ -24,7 +24,7 @@ pub enum Field {
     Length,
     Pace,
     Pattern,
-    Segmentation,
+    SegmentMethod,
 }
 
 impl Field {
@@ -34,7 +34,7 @@ impl Field {
         Field::Length,
         Field::Pace,
         Field::Pattern,
-        Field::Segmentation,
+        Field::SegmentMethod,
     ];
 }
 
@@ -441,11 +441,11 @@ fn adjust(form: &mut PlanForm, field: Field, dir: i32) {
                 Pattern::Parallel => Pattern::ZigZag,
             }
         }
-        Field::Segmentation => {
+        Field::SegmentMethod => {
             let all = [
-                Segmentation::Heading,
-                Segmentation::Markers,
-                Segmentation::Both,
+                SegmentMethod::Heading,
+                SegmentMethod::Markers,
+                SegmentMethod::Both,
             ];
             let i = all
                 .iter()

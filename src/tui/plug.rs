@@ -4,7 +4,7 @@
 use super::event::{Event, SourceStatus};
 use super::ports::{
     Adapters, Cause, EventKind, ExportError, LiveMap, Orientation, PlanForm, Progress, Reading,
-    RecordError, SaveError, Segmentation, StripChange, SurveyLive, SurveyStartError, TargetRow,
+    RecordError, SaveError, StripChange, SurveyLive, SurveyStartError, TargetRow,
 };
 use super::ports::{OperatorTask, Recorder, Simulator};
 use crate::calib::Calibration;
@@ -268,11 +268,7 @@ impl LiveSurvey {
         let options = MapOptions {
             plan,
             heading,
-            segment: match form.segmentation {
-                Segmentation::Heading => SegmentMethod::Heading,
-                Segmentation::Markers => SegmentMethod::Markers,
-                Segmentation::Both => SegmentMethod::Both,
-            },
+            segment: form.segmentation,
             ..MapOptions::default()
         };
         Ok(LiveSurvey {

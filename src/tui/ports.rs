@@ -12,16 +12,8 @@ use crate::survey::plan::{Plan, PlanError};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// How strips are found in the stream.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Segmentation {
-    /// The study's strongest-axis rule (scan vs idle orientation).
-    Heading,
-    /// The operator's marks (space at the start and end of each strip).
-    Markers,
-    /// Both, with disagreements reported.
-    Both,
-}
+/// How strips are found in the stream: the survey core's own choice.
+pub use crate::survey::segment::SegmentMethod;
 
 /// What the setup screen edits: the walk's plan itself, and how its strips are to be found.
 /// The form always holds a strip length; the sample rate is filled in when the walk starts
@@ -29,14 +21,14 @@ pub enum Segmentation {
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlanForm {
     pub plan: Plan,
-    pub segmentation: Segmentation,
+    pub segmentation: SegmentMethod,
 }
 
 impl Default for PlanForm {
     fn default() -> Self {
         PlanForm {
             plan: Plan::example_site(),
-            segmentation: Segmentation::Heading,
+            segmentation: SegmentMethod::Heading,
         }
     }
 }

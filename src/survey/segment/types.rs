@@ -24,14 +24,15 @@ impl StripSpan {
     }
 }
 
-/// Which evidence decides where the strips are.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+/// Which evidence decides where the strips are (`map --segment`, the setup screen's field).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum SegmentMethod {
-    /// The strongest-axis (heading) rule.
+    /// The strongest-axis (scan/idle heading) rule.
     #[default]
     Heading,
-    /// Operator markers only.
+    /// Operator markers (`strip_start` / `strip_end` in a `marker` column, or the walk
+    /// screen's marks).
     Markers,
     /// Both; heading boundaries where they agree, disagreements reported.
     Both,

@@ -3,7 +3,7 @@
 use super::{grouped, lines, mmss};
 use crate::survey::plan::Pattern;
 use crate::tui::app::{App, Field, TURN_S};
-use crate::tui::ports::Segmentation;
+use crate::tui::ports::SegmentMethod;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
@@ -19,10 +19,10 @@ fn value(app: &App, f: Field) -> String {
             Pattern::ZigZag => "zig-zag (up one strip, down the next)".into(),
             Pattern::Parallel => "parallel (every strip walked north)".into(),
         },
-        Field::Segmentation => match app.setup.segmentation {
-            Segmentation::Heading => "heading (scan vs idle orientation)".into(),
-            Segmentation::Markers => "markers (Space at each strip's start and end)".into(),
-            Segmentation::Both => "both (disagreements reported)".into(),
+        Field::SegmentMethod => match app.setup.segmentation {
+            SegmentMethod::Heading => "heading (scan vs idle orientation)".into(),
+            SegmentMethod::Markers => "markers (Space at each strip's start and end)".into(),
+            SegmentMethod::Both => "both (disagreements reported)".into(),
         },
     }
 }
@@ -34,7 +34,7 @@ fn name(f: Field) -> &'static str {
         Field::Length => "Strip length",
         Field::Pace => "Pace",
         Field::Pattern => "Pattern",
-        Field::Segmentation => "Segmentation",
+        Field::SegmentMethod => "SegmentMethod",
     }
 }
 
