@@ -12,7 +12,7 @@ use std::process::ExitCode;
 macro_rules! say {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
-        let mut out = std::io::stdout().lock();
+        let mut out = $crate::cli::report_stream();
         let _ = writeln!(out, $($arg)*);
         let _ = out.flush();
     }};
@@ -22,10 +22,27 @@ macro_rules! say {
 macro_rules! say_part {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
-        let mut out = std::io::stdout().lock();
+        let mut out = $crate::cli::report_stream();
         let _ = write!(out, $($arg)*);
         let _ = out.flush();
     }};
+}
+
+/// Set when a command's data goes to standard output (`-o -`): its report then goes to stderr.
+static REPORT_TO_STDERR: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Sends the rest of this run's report to stderr.
+pub fn report_to_stderr() {
+    REPORT_TO_STDERR.store(true, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Where [`say!`] writes: stdout, or stderr once the data has taken stdout.
+pub fn report_stream() -> Box<dyn std::io::Write> {
+    if REPORT_TO_STDERR.load(std::sync::atomic::Ordering::Relaxed) {
+        Box::new(std::io::stderr().lock())
+    } else {
+        Box::new(std::io::stdout().lock())
+    }
 }
 
 pub mod apply;

@@ -2,8 +2,7 @@
 
 use super::common::{InputArgs, read_calibration, read_reporting};
 use crate::calib::quality::{moving_average_centred, window_len};
-use crate::io::atomic::write_atomic;
-use anyhow::{Context, bail};
+use anyhow::bail;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -29,10 +28,10 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    super::common::refuse_outputs_over_inputs(
-        &[Some(args.output.as_path())],
-        &[&args.file, &args.calibration],
-    )?;
+    let sensor_file = super::common::sensor_profile_file(None, &args.sensor);
+    let mut inputs: Vec<&std::path::Path> = vec![&args.file, &args.calibration];
+    inputs.extend(sensor_file.as_deref());
+    super::common::check_outputs(&[Some(args.output.as_path())], &inputs)?;
     if let Some(w) = args.window
         && !(w.is_finite() && w > 0.0)
     {
@@ -62,8 +61,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         out.push('\n');
     }
-    write_atomic(&args.output, out.as_bytes())
-        .with_context(|| format!("cannot write {}", args.output.display()))?;
+    crate::io::output::write_bytes(&args.output, out.as_bytes())?;
     eprintln!(
         "corrected {} samples of {} into {}",
         rec.samples.len(),

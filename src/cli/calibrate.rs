@@ -5,7 +5,7 @@ use super::common::{InputArgs, read_reporting};
 use crate::calib::engine::{CalibOptions, CalibReport, Normalize};
 use crate::calib::field::{parse_date, wmm_field};
 use crate::calib::strategies::unite;
-use crate::io::{atomic::write_atomic, clock::utc_now_rfc3339};
+use crate::io::clock::utc_now_rfc3339;
 use anyhow::{Context, bail};
 use std::path::PathBuf;
 
@@ -109,8 +109,10 @@ fn normalisation(args: &Args) -> anyhow::Result<Normalize> {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let inputs: Vec<&std::path::Path> = args.files.iter().map(|f| f.as_path()).collect();
-    super::common::refuse_outputs_over_inputs(&[Some(args.output.as_path())], &inputs)?;
+    let sensor_file = super::common::sensor_profile_file(args.data_dir.as_deref(), &args.sensor);
+    let mut inputs: Vec<&std::path::Path> = args.files.iter().map(|f| f.as_path()).collect();
+    inputs.extend(sensor_file.as_deref());
+    super::common::check_outputs(&[Some(args.output.as_path())], &inputs)?;
     let window_s = args.average.window_s()?;
     let data = crate::io::store::DataDir::resolve(args.data_dir.as_deref());
     let profile = super::common::sensor_profile(data.as_ref().ok(), &args.sensor)?;
@@ -145,8 +147,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let text = cal
         .to_toml_string()
         .context("cannot serialise the calibration")?;
-    write_atomic(&args.output, text.as_bytes())
-        .with_context(|| format!("cannot write {}", args.output.display()))?;
+    crate::io::output::write_bytes(&args.output, text.as_bytes())?;
     if args.store {
         let data = data.context("--store needs a data directory")?;
         let kept = crate::io::store::save_calibration(&data, &cal)?;

@@ -3,7 +3,7 @@
 use crate::io::readers::{ReadOptions, Recording, read_recording};
 use crate::profile::{SensorProfile, Units};
 use anyhow::Context;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 pub use crate::calib::field::{DEFAULT_DECLINATION_DEG, DEFAULT_INCLINATION_DEG};
 
@@ -121,14 +121,36 @@ pub fn sensor_profile(
     })
 }
 
-/// Refuses, before anything is read, a run whose output is one of its inputs: writing it would
-/// destroy the recording (or calibration) the run is made from.
-pub fn refuse_outputs_over_inputs(
-    outputs: &[Option<&Path>],
-    inputs: &[&Path],
-) -> anyhow::Result<()> {
-    for out in outputs.iter().flatten() {
-        crate::io::output::refuse_input_as_output(out, inputs)?;
+/// The file a `--sensor` names, when it is one (a user's profile in the data dir, or a path; a
+/// shipped profile is built in): an input like the recordings, never to be written over.
+pub fn sensor_profile_file(data_dir: Option<&Path>, name_or_path: &str) -> Option<PathBuf> {
+    let data = crate::io::store::DataDir::resolve(data_dir).ok();
+    if let Some(p) = data.and_then(|d| crate::io::store::user_profile_path(&d, name_or_path)) {
+        return Some(p);
     }
+    if crate::io::profiles::shipped(name_or_path).is_some() {
+        return None;
+    }
+    let p = Path::new(name_or_path);
+    p.exists().then(|| p.to_path_buf())
+}
+
+/// Checks a run's outputs before anything is read: none is one of its inputs (writing it would
+/// destroy the recording, calibration or profile the run is made from), no two are one file,
+/// and each can be made. When one is standard output, the run's report goes to stderr so the
+/// data on stdout stays clean. Also starts removing temporaries on SIGINT/SIGTERM.
+pub fn check_outputs(outputs: &[Option<&Path>], inputs: &[&Path]) -> anyhow::Result<()> {
+    use crate::io::output;
+    let outputs: Vec<&Path> = outputs.iter().flatten().copied().collect();
+    output::refuse_repeated_outputs(&outputs)?;
+    for out in &outputs {
+        output::refuse_input_as_output(out, inputs)?;
+        output::refuse_unmakeable(out)?;
+    }
+    if outputs.iter().any(|o| o.as_os_str() == "-") {
+        super::report_to_stderr();
+    }
+    // Best effort: without the handler a signal leaves a temporary for the next write to sweep.
+    let _ = output::remove_temporaries_on_signals();
     Ok(())
 }

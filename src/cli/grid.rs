@@ -106,7 +106,7 @@ pub fn read_points(path: &Path, x: &str, y: &str, v: &str) -> anyhow::Result<Poi
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    super::common::refuse_outputs_over_inputs(
+    super::common::check_outputs(
         &[
             args.out.grid_out.as_deref(),
             args.out.png.as_deref(),

@@ -446,10 +446,12 @@ fn calibration_mismatch(
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let sensor_file = super::common::sensor_profile_file(None, &args.sensor);
     let mut inputs: Vec<&Path> = vec![&args.file];
     inputs.extend(args.calibration.as_deref());
     inputs.extend(args.base.as_deref());
-    super::common::refuse_outputs_over_inputs(
+    inputs.extend(sensor_file.as_deref());
+    super::common::check_outputs(
         &[
             args.out.grid_out.as_deref(),
             args.out.png.as_deref(),

@@ -207,6 +207,12 @@ fn with_flag(e: SimError) -> anyhow::Error {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let sensor_file = super::common::sensor_profile_file(None, &args.sensor);
+    let inputs: Vec<&Path> = sensor_file.as_deref().into_iter().collect();
+    super::common::check_outputs(
+        &[Some(args.output.as_path()), args.truth.as_deref()],
+        &inputs,
+    )?;
     let scenario = scenario_of(&args)?;
     let out = simulate(&scenario).map_err(with_flag)?;
     let markers = args.markers.then(|| strip_markers(&out.truth));

@@ -138,20 +138,20 @@ pub fn points_csv(points: &[SurveyPoint]) -> String {
     s
 }
 
-/// A file could not be written.
+/// A file could not be written (the output module's error names the file and says why, once).
 #[derive(Debug, thiserror::Error)]
-#[error("cannot write {}: {source}", path.display())]
+#[error("cannot write {cause}")]
 pub struct WriteError {
     pub path: PathBuf,
-    #[source]
-    pub source: std::io::Error,
+    pub cause: crate::io::output::OutputError,
 }
 
-/// Writes text or bytes atomically, naming the file in the error.
+/// Writes text or bytes by the output rules (atomically for a regular file), naming the file in
+/// the error.
 pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
-    crate::io::atomic::write_atomic(path, bytes).map_err(|source| WriteError {
+    crate::io::output::write_bytes(path, bytes).map_err(|cause| WriteError {
         path: path.to_path_buf(),
-        source,
+        cause,
     })
 }
 

@@ -159,7 +159,7 @@ pub fn sensor_profile_text(
     Ok((text, ProfileOrigin::User(path.to_path_buf())))
 }
 
-fn user_profile_path(data: &DataDir, name: &str) -> Option<PathBuf> {
+pub fn user_profile_path(data: &DataDir, name: &str) -> Option<PathBuf> {
     let plain = !name.is_empty() && name == safe_component(name) && !name.ends_with(".toml");
     let path = data.profiles_dir().join(format!("{name}.toml"));
     (plain && path.is_file()).then_some(path)

@@ -1,0 +1,186 @@
+//! What is checked before a command reads anything: no output is one of its inputs (standard
+//! output included), no two outputs are the same file, and every output can be made (its
+//! directory exists, no other user's link in a shared directory is followed).
+
+use super::{OutputError, shown};
+use std::fs::Metadata;
+use std::os::unix::fs::MetadataExt;
+use std::path::{Path, PathBuf};
+
+/// Whether two metadata describe the same file (device and inode).
+fn same_file(a: &Metadata, b: &Metadata) -> bool {
+    a.dev() == b.dev() && a.ino() == b.ino()
+}
+
+/// What standard output is, when it is a file of the file system (`-o - >> input`).
+fn stdout_metadata() -> Option<Metadata> {
+    std::fs::metadata("/proc/self/fd/1").ok()
+}
+
+/// The file an output names, followed through links, when it exists.
+fn existing(output: &Path) -> Option<Metadata> {
+    if output.as_os_str() == "-" {
+        return stdout_metadata();
+    }
+    std::fs::metadata(output).ok()
+}
+
+/// Refuses an output that is one of the inputs (the same file by device and inode, whatever
+/// the spelling, link or bind mount that reaches it; `-` when standard output is redirected
+/// into an input). A device or FIFO is never refused: writing one does not replace it.
+pub fn refuse_input_as_output(output: &Path, inputs: &[&Path]) -> Result<(), OutputError> {
+    let Some(out) = existing(output) else {
+        return Ok(()); // a new file cannot be an input
+    };
+    if !out.is_file() {
+        return Ok(());
+    }
+    for input in inputs {
+        if let Ok(m) = std::fs::metadata(input)
+            && same_file(&out, &m)
+        {
+            return Err(OutputError::SameAsInput {
+                output: shown(output),
+                input: shown(input),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Where an output will land, to compare two outputs that do not exist yet: its directory's
+/// real path and its name.
+fn landing(output: &Path) -> Option<PathBuf> {
+    let name = output.file_name()?;
+    let dir = match output.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    Some(std::fs::canonicalize(dir).ok()?.join(name))
+}
+
+/// Refuses two outputs of one run that are the same file: the second would silently replace
+/// the first. Standard output may be named once.
+pub fn refuse_repeated_outputs(outputs: &[&Path]) -> Result<(), OutputError> {
+    for (i, a) in outputs.iter().enumerate() {
+        for b in &outputs[i + 1..] {
+            let same = match (a.as_os_str() == "-", b.as_os_str() == "-") {
+                (true, true) => true,
+                (true, false) | (false, true) => false,
+                (false, false) => match (existing(a), existing(b)) {
+                    (Some(x), Some(y)) => same_file(&x, &y) && x.is_file(),
+                    _ => landing(a).is_some() && landing(a) == landing(b),
+                },
+            };
+            if same {
+                return Err(OutputError::Repeated {
+                    first: shown(a),
+                    second: shown(b),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Refuses, before any work, an output that cannot be made: its directory is missing or not a
+/// directory, or it is another user's symlink in a shared (sticky, world-writable) directory —
+/// the link a planted-symlink attack leaves, which fluxmap does not follow (like the kernel's
+/// `fs.protected_symlinks`, whatever this machine's setting).
+pub fn refuse_unmakeable(output: &Path) -> Result<(), OutputError> {
+    if output.as_os_str() == "-" {
+        return Ok(());
+    }
+    let dir = match output.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let dir_meta = match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() => m,
+        Ok(_) => {
+            return Err(OutputError::NoDirectory {
+                path: shown(output),
+            });
+        }
+        Err(_) => {
+            return Err(OutputError::NoDirectory {
+                path: shown(output),
+            });
+        }
+    };
+    if let Ok(link) = std::fs::symlink_metadata(output)
+        && link.file_type().is_symlink()
+    {
+        let shared = dir_meta.mode() & 0o1002 == 0o1002;
+        let foreign = link.uid() != dir_meta.uid() && Some(link.uid()) != effective_uid();
+        if shared && foreign {
+            return Err(OutputError::ForeignLink {
+                path: shown(output),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// This process's effective user id, from /proc (no libc needed for one number).
+fn effective_uid() -> Option<u32> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("Uid:"))?;
+    line.split_whitespace().nth(2)?.parse().ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::os::unix::fs::symlink;
+
+    #[test]
+    fn an_input_as_output_is_refused_through_any_spelling() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join("spin.csv");
+        std::fs::write(&input, b"t,x,y,z\n").unwrap();
+        let link = dir.path().join("alias.csv");
+        symlink(&input, &link).unwrap();
+        let hard = dir.path().join("hard.csv");
+        std::fs::hard_link(&input, &hard).unwrap();
+        let other = dir.path().join("cal.toml");
+        assert!(refuse_input_as_output(&link, &[&input]).is_err());
+        assert!(refuse_input_as_output(&hard, &[&input]).is_err());
+        assert!(refuse_input_as_output(&input, &[&other, &input]).is_err());
+        assert!(refuse_input_as_output(&other, &[&input]).is_ok());
+        let e = refuse_input_as_output(&input, &[&input]).unwrap_err();
+        assert!(e.to_string().contains("same file as the input"), "{e}");
+    }
+
+    #[test]
+    fn two_outputs_of_one_run_may_not_be_one_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("m.out");
+        let dotted = dir.path().join(".").join("m.out");
+        let b = dir.path().join("g.asc");
+        assert!(
+            refuse_repeated_outputs(&[&a, &dotted]).is_err(),
+            "new files"
+        );
+        std::fs::write(&a, b"x").unwrap();
+        let link = dir.path().join("l.out");
+        symlink(&a, &link).unwrap();
+        assert!(
+            refuse_repeated_outputs(&[&b, &a, &link]).is_err(),
+            "through a link"
+        );
+        assert!(refuse_repeated_outputs(&[&a, &b]).is_ok());
+        let dash = Path::new("-");
+        assert!(refuse_repeated_outputs(&[dash, dash]).is_err());
+        assert!(refuse_repeated_outputs(&[dash, &a]).is_ok());
+    }
+
+    #[test]
+    fn a_missing_directory_is_refused_before_any_work() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = refuse_unmakeable(&dir.path().join("nowhere/out.csv")).unwrap_err();
+        assert!(e.to_string().contains("no such directory"), "{e}");
+        assert!(refuse_unmakeable(&dir.path().join("out.csv")).is_ok());
+        assert!(refuse_unmakeable(Path::new("-")).is_ok());
+    }
+}
