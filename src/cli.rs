@@ -99,8 +99,55 @@ pub fn run(cli: Cli) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("fluxmap: {e:#}");
+            eprintln!("fluxmap: {}", error_chain(&e));
             ExitCode::FAILURE
         }
+    }
+}
+
+/// An error and its causes on one line, `a: b: c`, each said once: an error whose message
+/// already ends with its cause's text (`{path}: {source}` next to a `source` field, as
+/// thiserror and `io::Error` wrappers do) does not have the cause repeated after it, which
+/// `{:#}` would (`No such file or directory (os error 2): No such file or directory (os
+/// error 2)`).
+pub fn error_chain(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.ends_with(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::error_chain;
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("{path}: {source}")]
+    struct Wrapped {
+        path: String,
+        source: std::io::Error,
+    }
+
+    #[test]
+    fn each_cause_is_said_once() {
+        let io = std::io::Error::from_raw_os_error(2);
+        let e = anyhow::Error::new(Wrapped {
+            path: "a.csv".into(),
+            source: io,
+        })
+        .context("cannot read");
+        let m = error_chain(&e);
+        assert_eq!(m.matches("os error 2").count(), 1, "{m}");
+        assert!(m.starts_with("cannot read: a.csv: "), "{m}");
+        let plain = anyhow::anyhow!("inner").context("outer");
+        assert_eq!(error_chain(&plain), "outer: inner");
     }
 }

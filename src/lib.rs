@@ -5,6 +5,7 @@
 
 pub mod calib;
 pub mod cli;
+pub mod echo;
 pub mod event_kind;
 pub mod io;
 pub mod numeric;

@@ -141,7 +141,7 @@ impl SensorProfile {
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Self, ProfileError> {
         let p: SensorProfile = toml::from_str(text).map_err(|e| ProfileError::Parse {
             source_name: source_name.to_string(),
-            reason: e.to_string(),
+            reason: crate::echo::toml_error(&e, text),
         })?;
         p.validate()?;
         Ok(p)

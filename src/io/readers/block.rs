@@ -3,8 +3,8 @@
 //! of the page cache is shared among the cores like the parsing. Bytes already in memory take
 //! the same path, so both read alike.
 
-use super::layout::Layout;
-use super::recording::Recording;
+use super::layout::{Layout, split_into};
+use super::recording::{BadRow, Recording};
 use super::rows::parse_chunk;
 use crate::calib::parallel::map_ranges;
 
@@ -23,6 +23,58 @@ pub(super) const READ_BLOCK_BYTES: usize = 1 << 20;
 
 /// Files (and bytes) larger than this are parsed by several threads.
 pub(super) const PARALLEL_BYTES: usize = 4 << 20;
+
+/// The longest line a recording may have. A row is ~40 bytes and a header a few hundred: a
+/// line that has not ended within 1 MB is not a recording's (`/dev/zero`, a binary file, a
+/// CR-only file read as one line) and is refused by its number rather than held.
+pub const LINE_LIMIT_BYTES: usize = 1 << 20;
+
+/// The most samples one recording may hold: 64 Mi samples of 32 bytes are 2 GiB, which is
+/// 6 h at 3 kHz or a week at 100 Hz, more than any spin or a day's survey, and about what a
+/// field laptop can give one command (the calibration and the map copy the samples again).
+/// Past it reading stops with a message rather than growing until the machine swaps.
+pub const MAX_SAMPLES: usize = 64 << 20;
+
+/// Why the rows of a file could not be read.
+#[derive(Debug)]
+pub(super) enum BlockError {
+    Io(std::io::Error),
+    /// The line (1-based in the file) did not end within [`LINE_LIMIT_BYTES`].
+    LineTooLong { line: usize },
+    /// More than [`MAX_SAMPLES`] samples.
+    TooManySamples,
+}
+
+impl From<std::io::Error> for BlockError {
+    fn from(e: std::io::Error) -> Self {
+        BlockError::Io(e)
+    }
+}
+
+impl BlockError {
+    /// The reader's error for the file `path`.
+    pub(super) fn for_file(self, path: &str) -> super::ReadError {
+        let format = |reason: String| super::ReadError::Format {
+            path: path.to_string(),
+            reason,
+        };
+        match self {
+            BlockError::Io(source) => super::ReadError::Io {
+                path: path.to_string(),
+                source,
+            },
+            BlockError::LineTooLong { line } => format(format!(
+                "line {line}: no line end within {} MB: not a text recording",
+                LINE_LIMIT_BYTES >> 20
+            )),
+            BlockError::TooManySamples => format(format!(
+                "more than {} M samples ({} GiB of memory): split the recording",
+                MAX_SAMPLES >> 20,
+                (MAX_SAMPLES * std::mem::size_of::<crate::sample::Sample>()) >> 30
+            )),
+        }
+    }
+}
 
 /// Threads that parse a large file (more do not help: the readers share the memory bus).
 pub(super) fn parse_threads(bytes: usize) -> usize {
@@ -77,26 +129,168 @@ pub(super) fn read_rows_blocked<S: ByteSource + ?Sized>(
     factor: f64,
     threads: usize,
     block: usize,
-) -> std::io::Result<Recording> {
+) -> Result<Recording, BlockError> {
     let start = layout.data_start as u64;
+    // A last line without its newline is judged on its own, after the others (see
+    // `take_unended_line`); the stretches end at the last newline.
+    let unended = unended_last_line(file, start, len)?;
+    let len = unended.as_ref().map_or(len, |u| u.starts_at);
     let span = len.saturating_sub(start);
     let threads = threads.max(1) as u64;
+    let budget = MAX_SAMPLES / threads as usize;
     let bounds: Vec<u64> = (0..=threads).map(|k| start + span * k / threads).collect();
     // One stretch per core (more stretches than cores are read in turn).
-    let parts: Vec<std::io::Result<(Recording, usize)>> =
+    let parts: Vec<Result<(Recording, usize), StretchError>> =
         map_ranges(bounds.len() - 1, 1, |stretches| {
             stretches
                 .map(|k| {
                     let (from, to) = (bounds[k], bounds[k + 1]);
-                    read_stretch(file, from, to, k == 0, layout, factor, block)
+                    read_stretch(file, from, to, k == 0, layout, factor, block, budget)
                 })
                 .collect::<Vec<_>>()
         })
         .into_iter()
         .flatten()
         .collect();
-    let parts = parts.into_iter().collect::<std::io::Result<Vec<_>>>()?;
-    Ok(join_parts(parts, layout.first_line))
+    let mut ok = Vec::with_capacity(parts.len());
+    let mut lines_before = layout.first_line;
+    for part in parts {
+        match part {
+            Ok(p) => {
+                lines_before += p.1;
+                ok.push(p);
+            }
+            Err(StretchError::LineTooLong { line }) => {
+                return Err(BlockError::LineTooLong {
+                    line: lines_before + line,
+                });
+            }
+            Err(StretchError::Block(e)) => return Err(e),
+        }
+    }
+    let mut rec = join_parts(ok, layout.first_line);
+    if let Some(u) = unended {
+        take_unended_line(&u, layout, factor, lines_before, &mut rec);
+    }
+    Ok(rec)
+}
+
+/// A stretch's trouble: a line too long (numbered from 0 within the stretch), or the file's.
+enum StretchError {
+    LineTooLong { line: usize },
+    Block(BlockError),
+}
+
+impl From<std::io::Error> for StretchError {
+    fn from(e: std::io::Error) -> Self {
+        StretchError::Block(BlockError::Io(e))
+    }
+}
+
+/// The last line of a file that does not end in a newline (a file still being written, or
+/// cut), and the line before it.
+struct UnendedLine {
+    /// Offset of its first byte: the rows before it end here.
+    starts_at: u64,
+    line: Vec<u8>,
+    /// The whole line before it, when that is a data line.
+    before: Option<Vec<u8>>,
+}
+
+/// The unended last line of the rows in `start..len`, if the file does not end in a newline.
+/// Reads only the file's tail: one byte for a file that ends as it should.
+fn unended_last_line<S: ByteSource + ?Sized>(
+    file: &S,
+    start: u64,
+    len: u64,
+) -> Result<Option<UnendedLine>, BlockError> {
+    if len <= start {
+        return Ok(None);
+    }
+    let mut last = [0u8; 1];
+    if file.read_at_most(&mut last, len - 1)? == 1 && last[0] == b'\n' {
+        return Ok(None);
+    }
+    // A small window first (rows are short); two whole lines at the limit at most.
+    for window in [64 << 10, 2 * LINE_LIMIT_BYTES + 2] {
+        let from = len.saturating_sub(window as u64).max(start);
+        let mut tail = vec![0u8; (len - from) as usize];
+        let got = file.read_at_most(&mut tail, from)?;
+        tail.truncate(got);
+        let at_start = from == start;
+        let Some(nl) = tail.iter().rposition(|&b| b == b'\n') else {
+            if at_start {
+                return Ok(Some(UnendedLine {
+                    starts_at: start,
+                    line: tail,
+                    before: None,
+                }));
+            }
+            continue;
+        };
+        let before = match tail[..nl].iter().rposition(|&b| b == b'\n') {
+            Some(j) => Some(tail[j + 1..nl].to_vec()),
+            None if at_start => Some(tail[..nl].to_vec()),
+            None => continue,
+        };
+        return Ok(Some(UnendedLine {
+            starts_at: from + nl as u64 + 1,
+            line: tail[nl + 1..].to_vec(),
+            before,
+        }));
+    }
+    // No room for the two lines in twice the line limit: one of them is too long, and the
+    // stretch that reads it refuses it by its number.
+    Ok(None)
+}
+
+/// Takes the unended last line (line `line_no` of the file) when it parses whole and has as
+/// many fields as the row before it; else it is a bad row, "incomplete last line", left out.
+///
+/// What cannot be caught: a line cut inside its last number that still reads as one
+/// (`…,45012.3` cut to `…,450`) with all its fields is taken, being a valid row. A line cut
+/// before its last field (`60.01,-12.5,2` of a `t,x,y,z` file) has too few fields; a line
+/// cut in a trailing column (a marker, a temperature) is caught by the field count.
+fn take_unended_line(
+    u: &UnendedLine,
+    layout: &Layout,
+    factor: f64,
+    line_no: usize,
+    rec: &mut Recording,
+) {
+    let trimmed = u.line.trim_ascii();
+    if trimmed.is_empty() || trimmed.starts_with(b"#") {
+        return;
+    }
+    let mut one = Recording::default();
+    parse_chunk(&u.line, layout, factor, line_no, &mut one);
+    let count = |l: &[u8]| {
+        let mut f = Vec::new();
+        split_into(l, layout.separator, &mut f);
+        f.len()
+    };
+    let before_is_row = |l: &&Vec<u8>| {
+        let t = l.trim_ascii();
+        !t.is_empty() && !t.starts_with(b"#")
+    };
+    let fields_match = u
+        .before
+        .as_ref()
+        .filter(before_is_row)
+        .is_none_or(|b| count(b) == count(&u.line));
+    match one.samples.first() {
+        Some(&s) if one.bad_rows.is_empty() && fields_match => {
+            rec.markers.extend(one.markers.into_iter().map(|mut m| {
+                m.index = rec.samples.len();
+                m
+            }));
+            rec.samples.push(s);
+        }
+        _ => rec.bad_rows.push(BadRow {
+            line: line_no,
+            reason: "incomplete last line".into(),
+        }),
+    }
 }
 
 /// Parses the lines that start in `from..to` (a line belongs to the stretch it starts in; the
@@ -110,9 +304,10 @@ fn read_stretch<S: ByteSource + ?Sized>(
     layout: &Layout,
     factor: f64,
     block: usize,
-) -> std::io::Result<(Recording, usize)> {
+    budget: usize,
+) -> Result<(Recording, usize), StretchError> {
     let mut rec = Recording {
-        samples: Vec::with_capacity(((to - from) / 40) as usize),
+        samples: Vec::with_capacity((((to - from) / 40) as usize).min(budget)),
         ..Recording::default()
     };
     let mut lines = 0;
@@ -139,6 +334,8 @@ fn read_stretch<S: ByteSource + ?Sized>(
                     aligned = true;
                 }
                 None if eof => return Ok((rec, 0)),
+                // A line this long started in an earlier stretch, which refuses it.
+                None if buf.len() > LINE_LIMIT_BYTES => return Ok((rec, 0)),
                 None => continue,
             }
         }
@@ -168,6 +365,12 @@ fn read_stretch<S: ByteSource + ?Sized>(
             lines += parse_chunk(&buf[..=i], layout, factor, lines, &mut rec);
             buf.drain(..=i);
             at += i as u64 + 1;
+        } else if buf.len() > LINE_LIMIT_BYTES {
+            // Checked once a block, on the line still waiting: the rows loop is not touched.
+            return Err(StretchError::LineTooLong { line: lines });
+        }
+        if rec.samples.len() > budget {
+            return Err(StretchError::Block(BlockError::TooManySamples));
         }
     }
     Ok((rec, lines))

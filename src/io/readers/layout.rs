@@ -24,15 +24,60 @@ pub(super) fn layout_of(
     options: &ReadOptions,
     name: &str,
 ) -> Result<Layout, ReadError> {
+    // A byte order mark before the first header field (Excel's "CSV UTF-8") would hide the
+    // time column (`\u{feff}t`): the layout is found after it, the rows start after it.
+    let body = crate::echo::strip_bom(bytes);
+    let bom = bytes.len() - body.len();
+    refuse_odd_line_ends(body, name)?;
     let is_lvm = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("lvm"))
-        || bytes.starts_with(b"LabVIEW Measurement");
-    if is_lvm {
-        lvm_layout(bytes, options, name)
+        || body.starts_with(b"LabVIEW Measurement");
+    let mut layout = if is_lvm {
+        lvm_layout(body, options, name)
     } else {
-        csv_layout(bytes, options, name)
+        csv_layout(body, options, name)
+    }?;
+    layout.data_start += bom;
+    Ok(layout)
+}
+
+/// Refuses, from its first line, a file whose lines do not end in LF (or CRLF) within the
+/// line limit: a CR-only file (classic Mac) is refused rather than read, since its lines
+/// would otherwise be one line of the whole file, and the rows' fast path reads LF ends only.
+fn refuse_odd_line_ends(body: &[u8], name: &str) -> Result<(), ReadError> {
+    let end = body.iter().position(|&b| b == b'\n').unwrap_or(body.len());
+    let first = &body[..end];
+    let first = first.strip_suffix(b"\r").unwrap_or(first);
+    if first.contains(&b'\r') {
+        return Err(format_err(
+            name,
+            "line 1: the lines end in CR only (an old Mac text file): convert the line ends to LF",
+        ));
     }
+    if end > super::block::LINE_LIMIT_BYTES {
+        return Err(format_err(
+            name,
+            format!(
+                "line 1: no line end within {} MB: not a text recording",
+                super::block::LINE_LIMIT_BYTES >> 20
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The names of a header line's fields, as columns are looked up: trimmed, lower case, a
+/// byte order mark left out (every reader's header goes through here).
+fn header_names(fields: &[&[u8]]) -> Vec<String> {
+    fields
+        .iter()
+        .map(|f| {
+            String::from_utf8_lossy(crate::echo::strip_bom(f.trim_ascii()))
+                .trim()
+                .to_ascii_lowercase()
+        })
+        .collect()
 }
 
 /// Where the numbers are: the byte offset and line number the data start at, the separator,
@@ -164,8 +209,9 @@ fn map_columns(
             format_err(
                 path,
                 format!(
-                    "line {line}: no column '{n}' (columns: {}){hint}",
-                    header.join(",")
+                    "line {line}: no column '{}' (columns: {}){hint}",
+                    crate::echo::echo(n.as_bytes()),
+                    crate::echo::echo(header.join(",").as_bytes())
                 ),
             )
         })?;
@@ -226,10 +272,7 @@ pub(super) fn csv_layout(
             delta_x_s: None,
         });
     }
-    let header: Vec<String> = fields
-        .iter()
-        .map(|f| String::from_utf8_lossy(f.trim_ascii()).to_ascii_lowercase())
-        .collect();
+    let header = header_names(&fields);
     let xyz = map_columns(
         &header,
         &names,
@@ -256,6 +299,28 @@ pub(super) fn csv_layout(
         names,
         delta_x_s: None,
     })
+}
+
+/// The slowest and fastest rates a `Delta_X` may give, Hz: a sensor sampled every 1000 s or
+/// at 10 MHz is already beyond any fluxgate; outside them the value is a writer's slip
+/// (`1e-320` gives an infinite rate, `inf` a zero one).
+const DELTA_X_RATES_HZ: (f64, f64) = (0.001, 1.0e7);
+
+/// The sample interval a LabVIEW `Delta_X` value gives, s, or an error naming it.
+fn delta_x_of(value: &str, decimal_comma: bool, line: usize, path: &str) -> Result<f64, ReadError> {
+    let d = parse_number(value.as_bytes(), decimal_comma);
+    let (slowest, fastest) = DELTA_X_RATES_HZ;
+    match d {
+        Some(d) if d.is_finite() && (1.0 / d).is_finite() && (slowest..=fastest).contains(&(1.0 / d)) => Ok(d),
+        _ => Err(format_err(
+            path,
+            format!(
+                "line {line}: Delta_X '{}' gives no sample rate between {slowest} Hz and {} MHz",
+                crate::echo::echo(value.as_bytes()),
+                fastest / 1e6
+            ),
+        )),
+    }
 }
 
 /// LabVIEW Measurement text: header blocks ending in `***End_of_Header***`, then a line of
@@ -287,8 +352,8 @@ pub(super) fn lvm_layout(
                 }
             }
             "Decimal_Separator" => decimal_comma = value == ",",
-            "Delta_X" => {
-                delta_x_s = parse_number(value.as_bytes(), decimal_comma).filter(|d| *d > 0.0)
+            "Delta_X" if !value.is_empty() => {
+                delta_x_s = Some(delta_x_of(value, decimal_comma, idx + 1, path)?)
             }
             "X_Value" => {
                 names_line = Some((idx, offset, line));
@@ -303,10 +368,7 @@ pub(super) fn lvm_layout(
             "LabVIEW file without a channel line (X_Value ...) after its header",
         )
     })?;
-    let header: Vec<String> = split_fields(line, separator)
-        .iter()
-        .map(|f| String::from_utf8_lossy(f.trim_ascii()).to_ascii_lowercase())
-        .collect();
+    let header = header_names(&split_fields(line, separator));
     let names = wanted_names(options);
     let xyz = if let Some(cols) = &options.columns {
         map_columns(&header, cols, path, idx + 1, "")?

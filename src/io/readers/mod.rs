@@ -16,7 +16,7 @@ pub use crate::io::decimal::parse_f64;
 pub use recording::{BadRow, ReadError, ReadOptions, Recording};
 
 use block::{ByteSource, HEAD_BYTES, PARALLEL_BYTES, READ_BLOCK_BYTES, first_row_is_whole};
-use block::{parse_threads, read_rows_blocked};
+use block::{BlockError, LINE_LIMIT_BYTES, parse_threads, read_rows_blocked};
 use layout::{Layout, layout_of, unit_factor};
 use std::path::Path;
 
@@ -32,7 +32,13 @@ pub fn read_recording(path: &Path, options: &ReadOptions) -> Result<Recording, R
         source,
     };
     let file = std::fs::File::open(path).map_err(io_err)?;
-    let len = file.metadata().map_err(io_err)?.len();
+    let meta = file.metadata().map_err(io_err)?;
+    if !meta.is_file() {
+        // A pipe, FIFO or device has no size to plan blocks by, and may never end.
+        let bytes = read_stream(file, &path.display().to_string())?;
+        return parse_recording(&bytes, path, options);
+    }
+    let len = meta.len();
     if len <= PARALLEL_BYTES as u64 {
         return read_whole(path, options);
     }
@@ -49,7 +55,7 @@ pub fn read_recording(path: &Path, options: &ReadOptions) -> Result<Recording, R
     };
     let threads = parse_threads((len as usize).saturating_sub(layout.data_start));
     let rec = read_rows_blocked(&file, len, &layout, factor, threads, READ_BLOCK_BYTES)
-        .map_err(io_err)?;
+        .map_err(|e| e.for_file(&name))?;
     finish_recording(rec, path, &layout, options)
 }
 
@@ -61,6 +67,61 @@ fn read_whole(path: &Path, options: &ReadOptions) -> Result<Recording, ReadError
     parse_recording(&bytes, path, options)
 }
 
+/// The most bytes of a pipe, FIFO or device held for one recording: 1 GiB is ~25 M rows of
+/// `t,x,y,z` (2 h at 3 kHz), which with their samples (~0.8 GiB) stays within what a field
+/// laptop gives one command. Past it reading stops: such a recording belongs in a file.
+pub const STREAM_BYTES_BUDGET: usize = 1 << 30;
+
+/// Reads a non-regular input as it comes, in blocks, until it ends; refused by line number
+/// when a line does not end within [`LINE_LIMIT_BYTES`] (`/dev/zero` is refused after 1 MB)
+/// and past [`STREAM_BYTES_BUDGET`].
+fn read_stream(mut input: impl std::io::Read, name: &str) -> Result<Vec<u8>, ReadError> {
+    let mut bytes: Vec<u8> = Vec::new();
+    let mut lines_ended = 0;
+    let mut line_start = 0;
+    loop {
+        let old = bytes.len();
+        bytes.resize(old + READ_BLOCK_BYTES, 0);
+        let read = input.read(&mut bytes[old..]);
+        let got = *read.as_ref().unwrap_or(&0);
+        bytes.truncate(old + got);
+        match read {
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(source) => {
+                return Err(ReadError::Io {
+                    path: name.to_string(),
+                    source,
+                });
+            }
+            Ok(_) => {}
+        }
+        for (i, &b) in bytes[old..].iter().enumerate() {
+            if b == b'\n' {
+                lines_ended += 1;
+                line_start = old + i + 1;
+            }
+        }
+        if bytes.len() - line_start > LINE_LIMIT_BYTES {
+            return Err(BlockError::LineTooLong {
+                line: lines_ended + 1,
+            }
+            .for_file(name));
+        }
+        if bytes.len() > STREAM_BYTES_BUDGET {
+            return Err(ReadError::Format {
+                path: name.to_string(),
+                reason: format!(
+                    "more than {} GiB from a pipe or device: save it to a file and read that",
+                    STREAM_BYTES_BUDGET >> 30
+                ),
+            });
+        }
+        if got == 0 {
+            return Ok(bytes);
+        }
+    }
+}
+
 /// Parses the bytes of a recording; `path` names it in errors.
 pub fn parse_recording(
     bytes: &[u8],
@@ -70,15 +131,13 @@ pub fn parse_recording(
     let name = path.display().to_string();
     let factor = unit_factor(options, &name)?;
     let layout = layout_of(bytes, path, options, &name)?;
-    let rec = parse_rows(bytes, &layout, factor)
-        .map_err(|source| ReadError::Io { path: name, source })?;
+    let rec = parse_rows(bytes, &layout, factor).map_err(|e| e.for_file(&name))?;
     finish_recording(rec, path, &layout, options)
 }
 
 /// Parses the data rows of bytes in memory, the same way as a large file's: by the block
 /// reader, over as many threads as the size asks for.
-/// (Copying out of memory never fails: the error is only the block reader's type.)
-fn parse_rows(bytes: &[u8], layout: &Layout, factor: f64) -> std::io::Result<Recording> {
+fn parse_rows(bytes: &[u8], layout: &Layout, factor: f64) -> Result<Recording, BlockError> {
     let threads = parse_threads(bytes.len().saturating_sub(layout.data_start));
     // No block larger than the bytes (a short file is not copied into a megabyte).
     let block = READ_BLOCK_BYTES.min(bytes.len().max(1));

@@ -182,7 +182,7 @@ fn bad_row_reason(e: &RowError, fields: &[&[u8]], layout: &Layout) -> String {
         Slot::Y => layout.names[1].as_str(),
         Slot::Z => layout.names[2].as_str(),
     };
-    let text = |field: &usize| String::from_utf8_lossy(fields[*field]);
+    let text = |field: &usize| crate::echo::echo(fields[*field]);
     match e {
         RowError::TooFewFields { .. } => e.to_string(),
         RowError::NotANumber { slot, field, .. } => format!(
