@@ -170,8 +170,17 @@ fn case7_a_torn_last_line_is_reported_and_left_out() {
         "mag649",
         "--json",
     ]);
+    // The figures, without the file's name (which differs: spin.csv, torn.csv).
+    let figures = |o: &Output| {
+        let mut v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        for r in v.as_array_mut().into_iter().flatten() {
+            r.as_object_mut().map(|m| m.remove("file"));
+        }
+        v
+    };
     assert_eq!(
-        whole.stdout, cut.stdout,
+        figures(&whole),
+        figures(&cut),
         "the torn line changed the figures"
     );
     assert!(
