@@ -26,7 +26,10 @@ pub(super) const PARALLEL_BYTES: usize = 4 << 20;
 
 /// The longest line a recording may have. A row is ~40 bytes and a header a few hundred: a
 /// line that has not ended within 1 MB is not a recording's (`/dev/zero`, a binary file, a
-/// CR-only file read as one line) and is refused by its number rather than held.
+/// CR-only file read as one line) and is refused by its number rather than held. Checked
+/// once a block, on the line the reader waits for (never in the rows loop): a line of up to
+/// two blocks that arrives whole in a stretch's last block is read (as a bad row); memory
+/// stays bounded either way.
 pub const LINE_LIMIT_BYTES: usize = 1 << 20;
 
 /// The most samples one recording may hold: 64 Mi samples of 32 bytes are 2 GiB, which is

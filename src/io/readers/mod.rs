@@ -370,7 +370,8 @@ mod tests {
             };
             text.push_str(&row);
         }
-        text.push_str("9,9,9,9"); // a last line without its newline
+        // A last line without its newline, whole: as many fields as the row before it.
+        text.push_str("9,9,9,9,x");
         text
     }
 
@@ -397,6 +398,94 @@ mod tests {
         }
         assert!(whole.bad_rows.iter().any(|b| b.reason.contains("'y'")));
         assert_eq!(whole.samples.last().map(|s| s.raw), Some([9.0, 9.0, 9.0]));
+    }
+
+    #[test]
+    fn an_unended_last_line_is_taken_only_whole() {
+        let o = ReadOptions::default();
+        let rows = "t,x,y,z\n0,1,2,3\n1,4,5,6\n";
+        // Whole: taken, as if it ended.
+        let r = parse(&format!("{rows}2,7,8,9"), "a.csv", &o).unwrap();
+        assert_eq!((r.samples.len(), r.bad_rows.len()), (3, 0));
+        // Cut before its last field, or in a trailing column: left out, by its line.
+        for torn in ["2,7,8", "2,7,8,", "2,7,8,9,1"] {
+            let r = parse(&format!("{rows}{torn}"), "a.csv", &o).unwrap();
+            assert_eq!(r.samples.len(), 2, "{torn}");
+            assert_eq!(r.bad_rows.len(), 1, "{torn}");
+            assert_eq!(r.bad_rows[0].line, 4, "{torn}");
+            assert_eq!(r.bad_rows[0].reason, "incomplete last line", "{torn}");
+        }
+        // A trailing marker column cut: the field count tells.
+        let marked = "t,x,y,z,marker\n0,1,2,3,a\n";
+        let r = parse(&format!("{marked}1,4,5,6"), "m.csv", &o).unwrap();
+        assert_eq!((r.samples.len(), r.bad_rows.len()), (1, 1));
+        let r = parse(&format!("{marked}1,4,5,6,b"), "m.csv", &o).unwrap();
+        assert_eq!((r.samples.len(), r.markers.len()), (2, 2));
+        assert_eq!(r.markers[1].index, 1);
+        // The only row, unended: taken when it parses.
+        let r = parse("t,x,y,z\n0,1,2,3", "a.csv", &o).unwrap();
+        assert_eq!(r.samples.len(), 1);
+    }
+
+    #[test]
+    fn a_bom_changes_nothing() {
+        let o = ReadOptions::default();
+        let text = "t,x,y,z\n0.5,1,2,3\n";
+        let plain = parse(text, "a.csv", &o).unwrap();
+        let bom = parse(&format!("\u{feff}{text}"), "a.csv", &o).unwrap();
+        assert_eq!(plain.samples, bom.samples);
+        assert!(bom.has_time);
+        let headerless = parse("\u{feff}0.5,1,2,3\n", "a.csv", &o).unwrap();
+        assert_eq!(headerless.samples, plain.samples);
+    }
+
+    #[test]
+    fn odd_line_ends_and_endless_lines_are_refused_shortly() {
+        let o = ReadOptions::default();
+        let cr = "t,x,y,z\r0,1,2,3\r".repeat(1000);
+        let m = parse(&cr, "cr.csv", &o).unwrap_err().to_string();
+        assert!(m.contains("CR only") && m.len() < 200, "{m}");
+        let zeros = vec![0u8; 3 << 20];
+        let m = parse_recording(&zeros, Path::new("z.csv"), &o)
+            .unwrap_err()
+            .to_string();
+        assert!(m.contains("line 1") && m.len() < 200, "{m}");
+        // A long line further in is named by its number.
+        let mut text = String::from("t,x,y,z\n0,1,2,3\n");
+        // (Checked once a block while the reader waits for the line's end: a line up to
+        // two blocks long that arrives whole at the end is read, as a bad row.)
+        text.push_str(&"1".repeat(3 * LINE_LIMIT_BYTES));
+        text.push_str("\n2,1,2,3\n");
+        let m = parse(&text, "long.csv", &o).unwrap_err().to_string();
+        assert!(m.contains("line 3") && m.len() < 200, "{m}");
+    }
+
+    #[test]
+    fn a_stream_is_read_until_it_ends_and_no_further_than_a_line_limit() {
+        let bytes = read_stream(&b"t,x,y,z\n0,1,2,3\n"[..], "s").unwrap();
+        assert_eq!(bytes, b"t,x,y,z\n0,1,2,3\n");
+        let endless = std::io::repeat(b'0');
+        let m = read_stream(endless, "/dev/zero").unwrap_err().to_string();
+        assert!(m.contains("line 1"), "{m}");
+        use std::io::Read as _;
+        let lines = std::io::repeat(b'\n')
+            .take(10)
+            .chain(std::io::repeat(b'1'));
+        let m = read_stream(lines, "s").unwrap_err().to_string();
+        assert!(m.contains("line 11"), "{m}");
+    }
+
+    #[test]
+    fn a_delta_x_without_a_rate_is_refused() {
+        let lvm = |dx: &str| {
+            format!("LabVIEW Measurement\nDelta_X\t{dx}\n***End_of_Header***\nX_Value\tx\ty\tz\n\t1\t2\t3\n")
+        };
+        for dx in ["1e-320", "inf", "0", "-1", "1e-9", "1e4", "abc"] {
+            let e = parse(&lvm(dx), "d.lvm", &ReadOptions::default()).unwrap_err();
+            assert!(e.to_string().contains("Delta_X"), "{dx}: {e}");
+        }
+        let r = parse(&lvm("0.001"), "d.lvm", &ReadOptions::default()).unwrap();
+        assert_eq!(r.assumed_rate_hz, Some(1000.0));
     }
 
     #[test]
