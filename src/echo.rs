@@ -23,8 +23,7 @@ pub fn echo(bytes: &[u8]) -> String {
     let head = &bytes[..bytes.len().min(4 * ECHO_CHARS + 4)];
     let text = String::from_utf8_lossy(head);
     let mut out = String::new();
-    let mut shown = 0;
-    for c in text.chars() {
+    for (shown, c) in text.chars().enumerate() {
         if shown >= ECHO_CHARS {
             out.push('…');
             return out;
@@ -34,7 +33,6 @@ pub fn echo(bytes: &[u8]) -> String {
         } else {
             out.push(c);
         }
-        shown += 1;
     }
     if head.len() < bytes.len() {
         out.push('…');
@@ -58,7 +56,11 @@ pub fn toml_error(e: &toml::de::Error, text: &str) -> String {
     let at = span.start.min(text.len());
     let before = text.as_bytes()[..at].iter().rposition(|&b| b == b'\n');
     let line_start = before.map_or(0, |i| i + 1);
-    let line_no = text.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+    let line_no = text.as_bytes()[..at]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1;
     let line_end = text[line_start..]
         .find('\n')
         .map_or(text.len(), |i| line_start + i);
@@ -114,7 +116,10 @@ mod tests {
     #[test]
     fn a_file_that_is_not_toml_is_not_echoed() {
         let m = err_of("root:$6$secrethash:19000:0:99999:7:::\n");
-        assert!(!m.contains("secret") && m.contains("not a TOML file"), "{m}");
+        assert!(
+            !m.contains("secret") && m.contains("not a TOML file"),
+            "{m}"
+        );
     }
 
     #[test]

@@ -121,8 +121,12 @@ impl Calibration {
 
     /// Parses and checks a calibration profile; `source_name` goes into errors.
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Self, String> {
-        let c: Calibration =
-            toml::from_str(text).map_err(|e| format!("calibration {source_name}: {}", crate::echo::toml_error(&e, text)))?;
+        let c: Calibration = toml::from_str(text).map_err(|e| {
+            format!(
+                "calibration {source_name}: {}",
+                crate::echo::toml_error(&e, text)
+            )
+        })?;
         if !(c.correction().is_finite() && c.field_nt.is_finite() && c.field_nt > 0.0) {
             return Err(format!(
                 "calibration {source_name}: matrix, offset_nt and field_nt must be finite (field_nt > 0)"

@@ -43,7 +43,9 @@ pub const MAX_SAMPLES: usize = 64 << 20;
 pub(super) enum BlockError {
     Io(std::io::Error),
     /// The line (1-based in the file) did not end within [`LINE_LIMIT_BYTES`].
-    LineTooLong { line: usize },
+    LineTooLong {
+        line: usize,
+    },
     /// More than [`MAX_SAMPLES`] samples.
     TooManySamples,
 }
@@ -147,8 +149,8 @@ pub(super) fn read_rows_blocked<S: ByteSource + ?Sized>(
         map_ranges(bounds.len() - 1, 1, |stretches| {
             stretches
                 .map(|k| {
-                    let (from, to) = (bounds[k], bounds[k + 1]);
-                    read_stretch(file, from, to, k == 0, layout, factor, block, budget)
+                    let stretch = bounds[k]..bounds[k + 1];
+                    read_stretch(file, stretch, k == 0, layout, factor, block, budget)
                 })
                 .collect::<Vec<_>>()
         })
@@ -296,19 +298,19 @@ fn take_unended_line(
     }
 }
 
-/// Parses the lines that start in `from..to` (a line belongs to the stretch it starts in; the
+/// Parses the lines that start in `stretch` (a line belongs to the stretch it starts in; the
 /// first stretch starts at a line), reading blocks of `block` bytes. Returns the recording,
-/// with lines numbered from 0, and the number of lines.
+/// with lines numbered from 0, and the number of lines; more than `budget` samples is an error.
 fn read_stretch<S: ByteSource + ?Sized>(
     file: &S,
-    from: u64,
-    to: u64,
+    stretch: std::ops::Range<u64>,
     starts_at_line: bool,
     layout: &Layout,
     factor: f64,
     block: usize,
     budget: usize,
 ) -> Result<(Recording, usize), StretchError> {
+    let (from, to) = (stretch.start, stretch.end);
     let mut rec = Recording {
         samples: Vec::with_capacity((((to - from) / 40) as usize).min(budget)),
         ..Recording::default()

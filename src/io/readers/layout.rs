@@ -311,7 +311,13 @@ fn delta_x_of(value: &str, decimal_comma: bool, line: usize, path: &str) -> Resu
     let d = parse_number(value.as_bytes(), decimal_comma);
     let (slowest, fastest) = DELTA_X_RATES_HZ;
     match d {
-        Some(d) if d.is_finite() && (1.0 / d).is_finite() && (slowest..=fastest).contains(&(1.0 / d)) => Ok(d),
+        Some(d)
+            if d.is_finite()
+                && (1.0 / d).is_finite()
+                && (slowest..=fastest).contains(&(1.0 / d)) =>
+        {
+            Ok(d)
+        }
         _ => Err(format_err(
             path,
             format!(

@@ -15,8 +15,8 @@ mod rows;
 pub use crate::io::decimal::parse_f64;
 pub use recording::{BadRow, ReadError, ReadOptions, Recording};
 
-use block::{ByteSource, HEAD_BYTES, PARALLEL_BYTES, READ_BLOCK_BYTES, first_row_is_whole};
 use block::{BlockError, LINE_LIMIT_BYTES, parse_threads, read_rows_blocked};
+use block::{ByteSource, HEAD_BYTES, PARALLEL_BYTES, READ_BLOCK_BYTES, first_row_is_whole};
 use layout::{Layout, layout_of, unit_factor};
 use std::path::Path;
 
@@ -468,9 +468,7 @@ mod tests {
         let m = read_stream(endless, "/dev/zero").unwrap_err().to_string();
         assert!(m.contains("line 1"), "{m}");
         use std::io::Read as _;
-        let lines = std::io::repeat(b'\n')
-            .take(10)
-            .chain(std::io::repeat(b'1'));
+        let lines = std::io::repeat(b'\n').take(10).chain(std::io::repeat(b'1'));
         let m = read_stream(lines, "s").unwrap_err().to_string();
         assert!(m.contains("line 11"), "{m}");
     }
@@ -478,7 +476,9 @@ mod tests {
     #[test]
     fn a_delta_x_without_a_rate_is_refused() {
         let lvm = |dx: &str| {
-            format!("LabVIEW Measurement\nDelta_X\t{dx}\n***End_of_Header***\nX_Value\tx\ty\tz\n\t1\t2\t3\n")
+            format!(
+                "LabVIEW Measurement\nDelta_X\t{dx}\n***End_of_Header***\nX_Value\tx\ty\tz\n\t1\t2\t3\n"
+            )
         };
         for dx in ["1e-320", "inf", "0", "-1", "1e-9", "1e4", "abc"] {
             let e = parse(&lvm(dx), "d.lvm", &ReadOptions::default()).unwrap_err();
