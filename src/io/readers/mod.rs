@@ -15,8 +15,8 @@ mod rows;
 pub use crate::io::decimal::parse_f64;
 pub use recording::{BadRow, ReadError, ReadOptions, Recording};
 
+use block::{BlockError, LINE_LIMIT_BYTES, parse_threads, read_rows_blocked};
 use block::{ByteSource, HEAD_BYTES, PARALLEL_BYTES, READ_BLOCK_BYTES, first_row_is_whole};
-use block::{parse_threads, read_rows_blocked};
 use layout::{Layout, layout_of, unit_factor};
 use std::path::Path;
 
@@ -32,7 +32,13 @@ pub fn read_recording(path: &Path, options: &ReadOptions) -> Result<Recording, R
         source,
     };
     let file = std::fs::File::open(path).map_err(io_err)?;
-    let len = file.metadata().map_err(io_err)?.len();
+    let meta = file.metadata().map_err(io_err)?;
+    if !meta.is_file() {
+        // A pipe, FIFO or device has no size to plan blocks by, and may never end.
+        let bytes = read_stream(file, &path.display().to_string())?;
+        return parse_recording(&bytes, path, options);
+    }
+    let len = meta.len();
     if len <= PARALLEL_BYTES as u64 {
         return read_whole(path, options);
     }
@@ -49,7 +55,7 @@ pub fn read_recording(path: &Path, options: &ReadOptions) -> Result<Recording, R
     };
     let threads = parse_threads((len as usize).saturating_sub(layout.data_start));
     let rec = read_rows_blocked(&file, len, &layout, factor, threads, READ_BLOCK_BYTES)
-        .map_err(io_err)?;
+        .map_err(|e| e.for_file(&name))?;
     finish_recording(rec, path, &layout, options)
 }
 
@@ -61,6 +67,61 @@ fn read_whole(path: &Path, options: &ReadOptions) -> Result<Recording, ReadError
     parse_recording(&bytes, path, options)
 }
 
+/// The most bytes of a pipe, FIFO or device held for one recording: 1 GiB is ~25 M rows of
+/// `t,x,y,z` (2 h at 3 kHz), which with their samples (~0.8 GiB) stays within what a field
+/// laptop gives one command. Past it reading stops: such a recording belongs in a file.
+pub const STREAM_BYTES_BUDGET: usize = 1 << 30;
+
+/// Reads a non-regular input as it comes, in blocks, until it ends; refused by line number
+/// when a line does not end within [`LINE_LIMIT_BYTES`] (`/dev/zero` is refused after 1 MB)
+/// and past [`STREAM_BYTES_BUDGET`].
+fn read_stream(mut input: impl std::io::Read, name: &str) -> Result<Vec<u8>, ReadError> {
+    let mut bytes: Vec<u8> = Vec::new();
+    let mut lines_ended = 0;
+    let mut line_start = 0;
+    loop {
+        let old = bytes.len();
+        bytes.resize(old + READ_BLOCK_BYTES, 0);
+        let read = input.read(&mut bytes[old..]);
+        let got = *read.as_ref().unwrap_or(&0);
+        bytes.truncate(old + got);
+        match read {
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(source) => {
+                return Err(ReadError::Io {
+                    path: name.to_string(),
+                    source,
+                });
+            }
+            Ok(_) => {}
+        }
+        for (i, &b) in bytes[old..].iter().enumerate() {
+            if b == b'\n' {
+                lines_ended += 1;
+                line_start = old + i + 1;
+            }
+        }
+        if bytes.len() - line_start > LINE_LIMIT_BYTES {
+            return Err(BlockError::LineTooLong {
+                line: lines_ended + 1,
+            }
+            .for_file(name));
+        }
+        if bytes.len() > STREAM_BYTES_BUDGET {
+            return Err(ReadError::Format {
+                path: name.to_string(),
+                reason: format!(
+                    "more than {} GiB from a pipe or device: save it to a file and read that",
+                    STREAM_BYTES_BUDGET >> 30
+                ),
+            });
+        }
+        if got == 0 {
+            return Ok(bytes);
+        }
+    }
+}
+
 /// Parses the bytes of a recording; `path` names it in errors.
 pub fn parse_recording(
     bytes: &[u8],
@@ -70,15 +131,13 @@ pub fn parse_recording(
     let name = path.display().to_string();
     let factor = unit_factor(options, &name)?;
     let layout = layout_of(bytes, path, options, &name)?;
-    let rec = parse_rows(bytes, &layout, factor)
-        .map_err(|source| ReadError::Io { path: name, source })?;
+    let rec = parse_rows(bytes, &layout, factor).map_err(|e| e.for_file(&name))?;
     finish_recording(rec, path, &layout, options)
 }
 
 /// Parses the data rows of bytes in memory, the same way as a large file's: by the block
 /// reader, over as many threads as the size asks for.
-/// (Copying out of memory never fails: the error is only the block reader's type.)
-fn parse_rows(bytes: &[u8], layout: &Layout, factor: f64) -> std::io::Result<Recording> {
+fn parse_rows(bytes: &[u8], layout: &Layout, factor: f64) -> Result<Recording, BlockError> {
     let threads = parse_threads(bytes.len().saturating_sub(layout.data_start));
     // No block larger than the bytes (a short file is not copied into a megabyte).
     let block = READ_BLOCK_BYTES.min(bytes.len().max(1));
@@ -311,7 +370,8 @@ mod tests {
             };
             text.push_str(&row);
         }
-        text.push_str("9,9,9,9"); // a last line without its newline
+        // A last line without its newline, whole: as many fields as the row before it.
+        text.push_str("9,9,9,9,x");
         text
     }
 
@@ -338,6 +398,94 @@ mod tests {
         }
         assert!(whole.bad_rows.iter().any(|b| b.reason.contains("'y'")));
         assert_eq!(whole.samples.last().map(|s| s.raw), Some([9.0, 9.0, 9.0]));
+    }
+
+    #[test]
+    fn an_unended_last_line_is_taken_only_whole() {
+        let o = ReadOptions::default();
+        let rows = "t,x,y,z\n0,1,2,3\n1,4,5,6\n";
+        // Whole: taken, as if it ended.
+        let r = parse(&format!("{rows}2,7,8,9"), "a.csv", &o).unwrap();
+        assert_eq!((r.samples.len(), r.bad_rows.len()), (3, 0));
+        // Cut before its last field, or in a trailing column: left out, by its line.
+        for torn in ["2,7,8", "2,7,8,", "2,7,8,9,1"] {
+            let r = parse(&format!("{rows}{torn}"), "a.csv", &o).unwrap();
+            assert_eq!(r.samples.len(), 2, "{torn}");
+            assert_eq!(r.bad_rows.len(), 1, "{torn}");
+            assert_eq!(r.bad_rows[0].line, 4, "{torn}");
+            assert_eq!(r.bad_rows[0].reason, "incomplete last line", "{torn}");
+        }
+        // A trailing marker column cut: the field count tells.
+        let marked = "t,x,y,z,marker\n0,1,2,3,a\n";
+        let r = parse(&format!("{marked}1,4,5,6"), "m.csv", &o).unwrap();
+        assert_eq!((r.samples.len(), r.bad_rows.len()), (1, 1));
+        let r = parse(&format!("{marked}1,4,5,6,b"), "m.csv", &o).unwrap();
+        assert_eq!((r.samples.len(), r.markers.len()), (2, 2));
+        assert_eq!(r.markers[1].index, 1);
+        // The only row, unended: taken when it parses.
+        let r = parse("t,x,y,z\n0,1,2,3", "a.csv", &o).unwrap();
+        assert_eq!(r.samples.len(), 1);
+    }
+
+    #[test]
+    fn a_bom_changes_nothing() {
+        let o = ReadOptions::default();
+        let text = "t,x,y,z\n0.5,1,2,3\n";
+        let plain = parse(text, "a.csv", &o).unwrap();
+        let bom = parse(&format!("\u{feff}{text}"), "a.csv", &o).unwrap();
+        assert_eq!(plain.samples, bom.samples);
+        assert!(bom.has_time);
+        let headerless = parse("\u{feff}0.5,1,2,3\n", "a.csv", &o).unwrap();
+        assert_eq!(headerless.samples, plain.samples);
+    }
+
+    #[test]
+    fn odd_line_ends_and_endless_lines_are_refused_shortly() {
+        let o = ReadOptions::default();
+        let cr = "t,x,y,z\r0,1,2,3\r".repeat(1000);
+        let m = parse(&cr, "cr.csv", &o).unwrap_err().to_string();
+        assert!(m.contains("CR only") && m.len() < 200, "{m}");
+        let zeros = vec![0u8; 3 << 20];
+        let m = parse_recording(&zeros, Path::new("z.csv"), &o)
+            .unwrap_err()
+            .to_string();
+        assert!(m.contains("line 1") && m.len() < 200, "{m}");
+        // A long line further in is named by its number.
+        let mut text = String::from("t,x,y,z\n0,1,2,3\n");
+        // (Checked once a block while the reader waits for the line's end: a line up to
+        // two blocks long that arrives whole at the end is read, as a bad row.)
+        text.push_str(&"1".repeat(3 * LINE_LIMIT_BYTES));
+        text.push_str("\n2,1,2,3\n");
+        let m = parse(&text, "long.csv", &o).unwrap_err().to_string();
+        assert!(m.contains("line 3") && m.len() < 200, "{m}");
+    }
+
+    #[test]
+    fn a_stream_is_read_until_it_ends_and_no_further_than_a_line_limit() {
+        let bytes = read_stream(&b"t,x,y,z\n0,1,2,3\n"[..], "s").unwrap();
+        assert_eq!(bytes, b"t,x,y,z\n0,1,2,3\n");
+        let endless = std::io::repeat(b'0');
+        let m = read_stream(endless, "/dev/zero").unwrap_err().to_string();
+        assert!(m.contains("line 1"), "{m}");
+        use std::io::Read as _;
+        let lines = std::io::repeat(b'\n').take(10).chain(std::io::repeat(b'1'));
+        let m = read_stream(lines, "s").unwrap_err().to_string();
+        assert!(m.contains("line 11"), "{m}");
+    }
+
+    #[test]
+    fn a_delta_x_without_a_rate_is_refused() {
+        let lvm = |dx: &str| {
+            format!(
+                "LabVIEW Measurement\nDelta_X\t{dx}\n***End_of_Header***\nX_Value\tx\ty\tz\n\t1\t2\t3\n"
+            )
+        };
+        for dx in ["1e-320", "inf", "0", "-1", "1e-9", "1e4", "abc"] {
+            let e = parse(&lvm(dx), "d.lvm", &ReadOptions::default()).unwrap_err();
+            assert!(e.to_string().contains("Delta_X"), "{dx}: {e}");
+        }
+        let r = parse(&lvm("0.001"), "d.lvm", &ReadOptions::default()).unwrap();
+        assert_eq!(r.assumed_rate_hz, Some(1000.0));
     }
 
     #[test]
