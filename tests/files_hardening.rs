@@ -363,9 +363,8 @@ fn case9_a_time_outlier_never_aborts_the_map_nor_stretches_its_grid() {
             );
             if o.status.success() {
                 let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-                let filled = report["grid"]["filled_fraction"]
-                    .as_f64()
-                    .or(report["filled_fraction"].as_f64());
+                // `map --json` reports `grid.filled_pct` (percent).
+                let filled = report["grid"]["filled_pct"].as_f64().map(|p| p / 100.0);
                 if let Some(f) = filled {
                     assert!(f > 0.2, "{what}: a grid stretched to {f} filled");
                 }

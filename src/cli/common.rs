@@ -63,6 +63,19 @@ pub fn read_reporting(path: &Path, options: &ReadOptions) -> anyhow::Result<Reco
     Ok(rec)
 }
 
+/// Reads a survey recording: as [`read_reporting`], with its times settled first (rows off the
+/// time track left out and named by line, breaks closed). Returns the notes on breaks closed,
+/// for the command's report; the rows left out are printed with the other refused rows.
+pub fn read_survey(path: &Path, options: &ReadOptions) -> anyhow::Result<(Recording, Vec<String>)> {
+    let mut rec = read_recording(path, options)?;
+    let settled = crate::io::time_rows::settle_times(&mut rec);
+    report_bad_rows(&rec);
+    if rec.samples.is_empty() {
+        anyhow::bail!("{}: no rows left with a time on the track", path.display());
+    }
+    Ok((rec, settled.breaks))
+}
+
 pub fn report_bad_rows(rec: &Recording) {
     const SHOWN: usize = 10;
     for b in rec.bad_rows.iter().take(SHOWN) {

@@ -1,7 +1,7 @@
 //! `fluxmap map`: a walked survey to an anomaly grid, an image and a target list.
 
 use super::common::{
-    DEFAULT_DECLINATION_DEG, DEFAULT_INCLINATION_DEG, InputArgs, read_calibration, read_reporting,
+    DEFAULT_DECLINATION_DEG, DEFAULT_INCLINATION_DEG, InputArgs, read_calibration, read_survey,
 };
 use crate::calib::Correction;
 use crate::io::export::{
@@ -477,7 +477,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ),
     };
     let profile = resolve_sensor(&args.sensor)?;
-    let rec = read_reporting(&args.file, &args.input.read_options(&profile)?)?;
+    let (rec, time_breaks) = read_survey(&args.file, &args.input.read_options(&profile)?)?;
     let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
     let rate_hz = match args.rate_hz {
         Some(r) => r,
@@ -514,7 +514,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         targets,
         ..MapOptions::default()
     };
-    let mut pre_warnings = Vec::new();
+    let mut pre_warnings = time_breaks;
     if let Some(f) = field_nt
         && let Some(w) = calibration_mismatch(&rec.samples, &correction, f)
     {

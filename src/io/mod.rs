@@ -7,6 +7,8 @@ pub mod line;
 pub mod output;
 pub mod profiles;
 pub mod readers;
+pub mod sample_lines;
 pub mod session;
 pub mod source;
 pub mod store;
+pub mod time_rows;

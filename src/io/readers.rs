@@ -49,6 +49,8 @@ pub struct Recording {
     pub samples: Vec<Sample>,
     pub markers: Vec<Marker>,
     pub bad_rows: Vec<BadRow>,
+    /// The file line of each sample (for checks that name the user's line).
+    pub lines: super::sample_lines::SampleLines,
     /// False when times were made up from the rate (no time column).
     pub has_time: bool,
     /// The rate the rows were stamped at when the file had no time column, Hz.
@@ -916,9 +918,11 @@ fn join_parts(parts: Vec<(Recording, usize)>, first_line: usize) -> Recording {
     };
     out.samples.reserve_exact(total - out.samples.len());
     out.bad_rows.iter_mut().for_each(|b| b.line += first_line);
+    out.lines.shift(first_line);
     for (p, n) in parts {
         let base = out.samples.len();
         out.samples.extend(p.samples);
+        out.lines.append(&p.lines, first_line + lines);
         out.markers.extend(p.markers.into_iter().map(|mut m| {
             m.index += base;
             m
@@ -959,6 +963,7 @@ fn parse_chunk(
             && let Some((sample, next)) = plan.row(chunk, pos, factor)
         {
             rec.samples.push(sample);
+            rec.lines.push(line_base + lines);
             lines += 1;
             pos = next;
             continue;
@@ -1100,6 +1105,7 @@ fn take_row(
                 }
             }
             rec.samples.push(s);
+            rec.lines.push(line_no);
         }
         Err(reason) => rec.bad_rows.push(BadRow {
             line: line_no,

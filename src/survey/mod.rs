@@ -13,3 +13,4 @@ pub mod position;
 pub mod process;
 pub mod segment;
 pub mod targets;
+pub mod times;

@@ -1,0 +1,155 @@
+//! A recording's times settled by line: the pure check ([`crate::survey::times`]) says which
+//! samples are off the track and where the track breaks; here, where the file's lines are
+//! known, those become rows left out (named by line, like any refused row) and breaks closed
+//! (named by line too), so every command that positions by time sees the same samples.
+
+use super::readers::{BadRow, Recording};
+use crate::sample::Marker;
+use crate::survey::times::{TimeBreak, TimeFault, check_times};
+
+/// What settling did that the caller should tell the user (rows left out are in `bad_rows`).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct SettledTimes {
+    pub left_out: usize,
+    /// One line per break closed, naming its line.
+    pub breaks: Vec<String>,
+}
+
+/// Leaves out the rows whose time is off the track and closes the breaks the rows keep (later
+/// times shifted so the walk goes on one typical step after the track). Files without a time
+/// column (times made from the rate) are left as they are.
+pub fn settle_times(rec: &mut Recording) -> SettledTimes {
+    if !rec.has_time {
+        return SettledTimes::default();
+    }
+    let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
+    let check = check_times(&times);
+    drop(times);
+    if check.is_clean() {
+        return SettledTimes::default();
+    }
+    let file = rec.path.display().to_string();
+    let line_of = |rec: &Recording, i: usize| rec.lines.line_of(i);
+    let breaks = check
+        .breaks
+        .iter()
+        .map(|b| break_note(&file, line_of(rec, b.index), b))
+        .collect();
+    let mut drop_at = vec![false; rec.samples.len()];
+    for o in &check.outliers {
+        drop_at[o.index] = true;
+        if let Some(line) = line_of(rec, o.index) {
+            rec.bad_rows.push(BadRow {
+                line,
+                reason: outlier_reason(o.t_s, o.fault),
+            });
+        }
+    }
+    rec.bad_rows.sort_by_key(|b| b.line);
+    shift_after_breaks(rec, &check.breaks);
+    remove_samples(rec, &drop_at);
+    SettledTimes {
+        left_out: check.outliers.len(),
+        breaks,
+    }
+}
+
+/// The shift of sample `index`: that of the last break at or before it.
+fn shift_at(breaks: &[TimeBreak], index: usize) -> f64 {
+    let k = breaks.partition_point(|b| b.index <= index);
+    k.checked_sub(1).map_or(0.0, |k| breaks[k].shift_s)
+}
+
+fn shift_after_breaks(rec: &mut Recording, breaks: &[TimeBreak]) {
+    if breaks.is_empty() {
+        return;
+    }
+    for (i, s) in rec.samples.iter_mut().enumerate() {
+        s.t += shift_at(breaks, i);
+    }
+    for m in &mut rec.markers {
+        m.t += shift_at(breaks, m.index);
+    }
+}
+
+/// Removes the samples marked in `drop_at`, keeping markers (moved to the next kept sample)
+/// and lines in step.
+fn remove_samples(rec: &mut Recording, drop_at: &[bool]) {
+    let kept: Vec<usize> = (0..rec.samples.len()).filter(|&i| !drop_at[i]).collect();
+    rec.lines = rec.lines.retained(|i| !drop_at[i]);
+    rec.samples = kept.iter().map(|&i| rec.samples[i]).collect();
+    let markers = std::mem::take(&mut rec.markers);
+    rec.markers = markers
+        .into_iter()
+        .map(|m| Marker {
+            index: kept.partition_point(|&k| k < m.index),
+            ..m
+        })
+        .collect();
+}
+
+fn outlier_reason(t_s: f64, fault: TimeFault) -> String {
+    match fault {
+        TimeFault::NotFinite => format!("time {t_s} s is not a number"),
+        TimeFault::Ahead { track_s } => {
+            format!("time {t_s} s jumps ahead of the rows around it ({track_s} s)")
+        }
+        TimeFault::Behind { track_s } => {
+            format!("time {t_s} s is behind the rows before it ({track_s} s)")
+        }
+    }
+}
+
+fn break_note(file: &str, line: Option<usize>, b: &TimeBreak) -> String {
+    let at = line.map_or(file.to_string(), |l| format!("{file}:{l}"));
+    format!(
+        "{at}: time steps from {} s to {} s and the rows after keep it (a pause, a clock reset or two recordings joined?): the recording is split there, the times after it shifted by {:+} s so the gap is not walked",
+        b.from_s, b.to_s, b.shift_s
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::readers::{ReadOptions, parse_recording};
+    use std::path::Path;
+
+    fn recording(times: &[&str]) -> Recording {
+        let mut text = String::from("t,x,y,z,marker\n");
+        for (k, t) in times.iter().enumerate() {
+            let marker = if k == 6 { "strip_start" } else { "" };
+            text.push_str(&format!("{t},1,2,3,{marker}\n"));
+        }
+        parse_recording(text.as_bytes(), Path::new("s.csv"), &ReadOptions::default()).unwrap()
+    }
+
+    #[test]
+    fn a_wild_row_is_left_out_by_line_and_markers_follow() {
+        let times: Vec<String> = (0..20).map(|i| format!("{}", i as f64 * 0.1)).collect();
+        let mut t: Vec<&str> = times.iter().map(String::as_str).collect();
+        t[4] = "1e15";
+        let mut rec = recording(&t);
+        let settled = settle_times(&mut rec);
+        assert_eq!(settled.left_out, 1);
+        assert_eq!(rec.samples.len(), 19);
+        assert_eq!(rec.bad_rows.len(), 1);
+        assert_eq!(rec.bad_rows[0].line, 6, "header on line 1, row 4 on line 6");
+        assert!(rec.bad_rows[0].reason.contains("1000000000000000"));
+        assert_eq!(rec.markers[0].index, 5);
+        assert_eq!(rec.lines.line_of(4), Some(7));
+    }
+
+    #[test]
+    fn a_kept_jump_is_closed_and_named() {
+        let times: Vec<String> = (0..20)
+            .map(|i| format!("{}", i as f64 * 0.1 + if i >= 10 { 1e6 } else { 0.0 }))
+            .collect();
+        let t: Vec<&str> = times.iter().map(String::as_str).collect();
+        let mut rec = recording(&t);
+        let settled = settle_times(&mut rec);
+        assert_eq!(settled.breaks.len(), 1);
+        assert!(settled.breaks[0].starts_with("s.csv:12:"), "{settled:?}");
+        assert!((rec.samples[10].t - 1.0).abs() < 1e-6);
+        assert!(rec.samples.windows(2).all(|w| w[1].t > w[0].t));
+    }
+}

@@ -1,0 +1,286 @@
+//! A survey's times checked before anything is positioned by them.
+//!
+//! Positions along a strip come from time (y = (t − t_start) × pace), so one row stamped 1e15 s
+//! would stretch a strip to 1e15 m and the grid (and the destagger's resampling) with it. The
+//! rule: time is finite and non-decreasing within one typical step. A row that leaves the track
+//! and comes back within a few rows (a wild stamp) is left out; a step that the rows after it
+//! keep (a pause in recording, a clock reset, two recordings joined) splits the recording: the
+//! times from there on are shifted so the walk goes on one typical step later, so the gap is
+//! never walked. Both are returned with the sample index, for the caller to name by line.
+
+/// Rows looked ahead to tell a wild stamp (the track comes back) from a break (it does not).
+const LOOK_AHEAD: usize = 8;
+
+/// Typical steps a forward step may be before it is a jump.
+const JUMP_STEPS: f64 = 100.0;
+
+/// A forward step shorter than this is never a jump, s (a dropout of a second is walked on).
+const MIN_JUMP_S: f64 = 1.0;
+
+/// What is wrong with one row's time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TimeFault {
+    NotFinite,
+    /// Ahead of the rows around it (`track_s` is the time of the track before it).
+    Ahead {
+        track_s: f64,
+    },
+    /// Behind the rows before it.
+    Behind {
+        track_s: f64,
+    },
+}
+
+/// A row left out for its time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeOutlier {
+    pub index: usize,
+    pub t_s: f64,
+    pub fault: TimeFault,
+}
+
+/// A step the rows after it keep: from sample `index` on, times are shifted by `shift_s`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeBreak {
+    pub index: usize,
+    /// The time of the track before the break and of the row at it, s.
+    pub from_s: f64,
+    pub to_s: f64,
+    pub shift_s: f64,
+}
+
+/// The verdict on a recording's times.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct TimeCheck {
+    /// The typical (median) step, s (0 when the times do not advance).
+    pub step_s: f64,
+    pub outliers: Vec<TimeOutlier>,
+    pub breaks: Vec<TimeBreak>,
+}
+
+impl TimeCheck {
+    /// True when the times are fine as they are.
+    pub fn is_clean(&self) -> bool {
+        self.outliers.is_empty() && self.breaks.is_empty()
+    }
+}
+
+/// The median of the positive finite steps (of at most ~100,000 of them, evenly taken).
+pub fn typical_step_s(times: &[f64]) -> f64 {
+    let n = times.len().saturating_sub(1);
+    let stride = (n / 100_000).max(1);
+    let mut steps: Vec<f64> = (0..n)
+        .step_by(stride)
+        .map(|i| times[i + 1] - times[i])
+        .filter(|d| d.is_finite() && *d > 0.0)
+        .collect();
+    if steps.is_empty() {
+        return 0.0;
+    }
+    crate::numeric::median_in_place(&mut steps)
+}
+
+/// Checks `times` (seconds, in row order): the rows to leave out and the breaks to close.
+pub fn check_times(times: &[f64]) -> TimeCheck {
+    let step_s = typical_step_s(times);
+    let back_tolerance_s = step_s;
+    let jump_s = (JUMP_STEPS * step_s).max(MIN_JUMP_S);
+    let mut check = TimeCheck {
+        step_s,
+        ..TimeCheck::default()
+    };
+    let Some(start) = track_start(times, back_tolerance_s, jump_s) else {
+        return check;
+    };
+    for (i, &t) in times.iter().enumerate().take(start) {
+        let fault = if t.is_finite() {
+            TimeFault::Ahead {
+                track_s: times[start],
+            }
+        } else {
+            TimeFault::NotFinite
+        };
+        check.outliers.push(TimeOutlier {
+            index: i,
+            t_s: t,
+            fault,
+        });
+    }
+    // `track` is the latest time on the track, in the shifted times (raw + `shift`).
+    let mut track = times[start];
+    let mut shift = 0.0;
+    let mut i = start + 1;
+    while i < times.len() {
+        let t = times[i] + shift;
+        let behind = t < track - back_tolerance_s;
+        let ahead = t - track > jump_s;
+        if t.is_finite() && !behind && !ahead {
+            track = track.max(t);
+            i += 1;
+            continue;
+        }
+        if let Some(resume) = track_resumes(times, i, shift, track, back_tolerance_s) {
+            for (k, &tk) in times.iter().enumerate().take(resume).skip(i) {
+                check.outliers.push(TimeOutlier {
+                    index: k,
+                    t_s: tk,
+                    fault: fault_of(tk + shift, track, back_tolerance_s, shift),
+                });
+            }
+            i = resume;
+        } else if !t.is_finite() {
+            check.outliers.push(TimeOutlier {
+                index: i,
+                t_s: times[i],
+                fault: TimeFault::NotFinite,
+            });
+            i += 1;
+        } else {
+            // The rows after keep the new time: go on one typical step after the track.
+            let from_s = track - shift;
+            shift += (track + step_s) - t;
+            check.breaks.push(TimeBreak {
+                index: i,
+                from_s,
+                to_s: times[i],
+                shift_s: shift,
+            });
+            track += step_s;
+            i += 1;
+        }
+    }
+    check
+}
+
+/// The fault of a row at `t` off a track at `track_s` (both shifted by `shift_s`; the fault
+/// names the track's time as recorded).
+fn fault_of(t: f64, track_s: f64, back_tolerance_s: f64, shift_s: f64) -> TimeFault {
+    let recorded = track_s - shift_s;
+    if !t.is_finite() {
+        TimeFault::NotFinite
+    } else if t < track_s - back_tolerance_s {
+        TimeFault::Behind { track_s: recorded }
+    } else {
+        TimeFault::Ahead { track_s: recorded }
+    }
+}
+
+/// The first row after `i` (within the look-ahead) that is back on the track at `track_s`:
+/// not behind it, and before the row at `i` when that one jumped ahead. Times are compared
+/// shifted by `shift_s`, as the track is.
+fn track_resumes(
+    times: &[f64],
+    i: usize,
+    shift_s: f64,
+    track_s: f64,
+    back_tolerance_s: f64,
+) -> Option<usize> {
+    let t_i = times[i] + shift_s;
+    let end = (i + 1 + LOOK_AHEAD).min(times.len());
+    (i + 1..end).find(|&j| {
+        let t = times[j] + shift_s;
+        let on_track = t.is_finite() && t >= track_s - back_tolerance_s;
+        let below_jump = !(t_i.is_finite() && t_i > track_s) || t < t_i - back_tolerance_s;
+        on_track && below_jump
+    })
+}
+
+/// The first row the track can start from: a finite time that most of the rows after it follow
+/// (so a wild first stamp is not taken as the start).
+fn track_start(times: &[f64], back_tolerance_s: f64, jump_s: f64) -> Option<usize> {
+    let first_finite = times.iter().position(|t| t.is_finite())?;
+    let candidates = (first_finite..times.len().min(first_finite + LOOK_AHEAD))
+        .filter(|&i| times[i].is_finite());
+    for i in candidates {
+        let t = times[i];
+        let after: Vec<f64> = times[i + 1..]
+            .iter()
+            .copied()
+            .filter(|x| x.is_finite())
+            .take(LOOK_AHEAD)
+            .collect();
+        let follow = after
+            .iter()
+            .filter(|&&x| x >= t - back_tolerance_s && x - t <= jump_s * LOOK_AHEAD as f64)
+            .count();
+        if 2 * follow >= after.len() {
+            return Some(i);
+        }
+    }
+    Some(first_finite)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ramp(n: usize, dt: f64) -> Vec<f64> {
+        (0..n).map(|i| i as f64 * dt).collect()
+    }
+
+    #[test]
+    fn clean_times_are_clean() {
+        let c = check_times(&ramp(1000, 0.01));
+        assert!(c.is_clean());
+        assert!((c.step_s - 0.01).abs() < 1e-12);
+        let mut repeated = ramp(100, 0.01);
+        repeated[50] = repeated[49];
+        assert!(
+            check_times(&repeated).is_clean(),
+            "a repeated stamp is not a fault"
+        );
+    }
+
+    #[test]
+    fn a_wild_row_is_left_out_whichever_way_it_goes() {
+        for wild in [1e4, 1e15, -1e15, -3.0, f64::NAN, f64::INFINITY] {
+            let mut t = ramp(1000, 0.01);
+            t[500] = wild;
+            let c = check_times(&t);
+            assert_eq!(c.outliers.len(), 1, "{wild}: {c:?}");
+            assert_eq!(c.outliers[0].index, 500);
+            assert!(c.breaks.is_empty(), "{wild}");
+        }
+    }
+
+    #[test]
+    fn a_wild_first_row_is_left_out() {
+        let mut t = ramp(100, 0.01);
+        t[0] = 1e9;
+        let c = check_times(&t);
+        assert_eq!(c.outliers.len(), 1);
+        assert_eq!(c.outliers[0].index, 0);
+    }
+
+    #[test]
+    fn a_kept_step_is_a_break_that_is_closed() {
+        let mut t = ramp(1000, 0.01);
+        for x in &mut t[600..] {
+            *x += 5000.0;
+        }
+        let c = check_times(&t);
+        assert!(c.outliers.is_empty());
+        assert_eq!(c.breaks.len(), 1);
+        let b = c.breaks[0];
+        assert_eq!(b.index, 600);
+        // After the shift the row at 600 is one step after row 599.
+        assert!((t[600] + b.shift_s - (t[599] + 0.01)).abs() < 1e-9, "{b:?}");
+        let mut back = ramp(1000, 0.01);
+        for x in &mut back[300..] {
+            *x -= 100.0;
+        }
+        let c = check_times(&back);
+        assert_eq!(c.breaks.len(), 1);
+        assert_eq!(c.breaks[0].index, 300);
+        assert!(c.breaks[0].shift_s > 0.0);
+    }
+
+    #[test]
+    fn a_short_dropout_is_walked_on() {
+        let mut t = ramp(1000, 0.01);
+        for x in &mut t[600..] {
+            *x += 0.5;
+        }
+        assert!(check_times(&t).is_clean());
+    }
+}
