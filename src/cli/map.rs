@@ -10,7 +10,7 @@ use crate::io::export::{
 use crate::io::profiles::resolve_sensor;
 use crate::survey::dipole::{FieldDirection, MomentModel};
 use crate::survey::grid::Grid;
-use crate::survey::pipeline::{Levelling, MapOptions, SurveyMap, map_survey};
+use crate::survey::pipeline::{Levelling, MapOptions, SurveyError, SurveyMap, map_survey};
 use crate::survey::plan::{Pattern, Plan, StartCorner};
 use crate::survey::process::{BaseStation, Despike, median};
 use crate::survey::segment::SegmentMethod;
@@ -445,6 +445,23 @@ fn calibration_mismatch(
     })
 }
 
+/// A survey that could not be mapped, named by file, and by the lines of the rows that made its
+/// grid too large when that was the reason.
+fn survey_error(e: SurveyError, rec: &crate::io::readers::Recording) -> anyhow::Error {
+    let file = rec.path.display();
+    match &e {
+        SurveyError::Extent(x) => {
+            let first = rec.lines.line_of(x.span.start);
+            let last = rec.lines.line_of(x.span.end.saturating_sub(1));
+            match (first, last) {
+                (Some(a), Some(b)) => anyhow::anyhow!("{file}:{a}–{b}: {x}"),
+                _ => anyhow::anyhow!("{file}: {x}"),
+            }
+        }
+        _ => anyhow::Error::new(e).context(file.to_string()),
+    }
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     let mut inputs: Vec<&Path> = vec![&args.file];
     inputs.extend(args.calibration.as_deref());
@@ -531,7 +548,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         base.as_ref(),
         &options,
     )
-    .with_context(|| format!("{}", args.file.display()))?;
+    .map_err(|e| survey_error(e, &rec))?;
     let mut written = write_outputs(&args.out, &map.grid, &map.targets)?;
     if let Some(p) = &args.points_out {
         write_file(p, points_csv(&map.points).as_bytes())?;

@@ -5,6 +5,7 @@
 //! [`live::StripTracker`] follows a survey a batch at a time.
 
 pub mod dipole;
+pub mod extent;
 pub mod grid;
 pub mod live;
 pub mod pipeline;

@@ -147,6 +147,8 @@ pub enum SurveyError {
     NoStrips(String),
     #[error("gridding: {0}")]
     Grid(#[from] GridError),
+    #[error(transparent)]
+    Extent(#[from] super::extent::ExtentError),
 }
 
 /// Positions, smooths and bins one strip (`times` and `totals` are its samples). `index` is its
@@ -353,6 +355,7 @@ pub fn finish_map(
             ));
         }
     }
+    super::extent::check_extent(&strips, o.cell(), o.max_stagger_m)?;
     let stagger_m = if o.destagger {
         destagger(&mut strips, o.max_stagger_m)
     } else {

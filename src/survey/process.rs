@@ -229,6 +229,9 @@ fn resample(ys: &[f64], vs: &[f64], y0: f64, step: f64, n: usize) -> Vec<f64> {
     out
 }
 
+/// Most points a strip pair is resampled to for destaggering (20 km at 0.02 m).
+pub const MAX_RESAMPLED: usize = 1_000_000;
+
 /// Estimates the stagger: the along-walk offset `e` (m) such that a feature at y appears at
 /// y + e·dir in every strip (dir = +1 up, −1 down). Found as half the lag that best aligns
 /// neighbouring opposite-direction strips (cross-correlation on a common 0.02 m grid, within
@@ -254,7 +257,13 @@ pub fn estimate_stagger(profiles: &[Profile<'_>], max_offset_m: f64) -> Option<f
         if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
             continue;
         }
-        let n = ((hi - lo) / step) as usize + 1;
+        // A pair longer than the resampling's budget (strips stretched by a bad time) says
+        // nothing about a stagger of a few centimetres; it is not resampled.
+        let span_steps = (hi - lo) / step;
+        if !(span_steps < MAX_RESAMPLED as f64) {
+            continue;
+        }
+        let n = span_steps as usize + 1;
         let fu = resample(up.ys, up.values, lo, step, n);
         let fd = resample(down.ys, down.values, lo, step, n);
         if let Some(l) = best_lag(&fu, &fd, max_lag) {

@@ -128,14 +128,7 @@ pub fn check_times(times: &[f64]) -> TimeCheck {
                 });
             }
             i = resume;
-        } else if !t.is_finite() {
-            check.outliers.push(TimeOutlier {
-                index: i,
-                t_s: times[i],
-                fault: TimeFault::NotFinite,
-            });
-            i += 1;
-        } else {
+        } else if rows_follow(times, i, back_tolerance_s, jump_s) {
             // The rows after keep the new time: go on one typical step after the track.
             let from_s = track - shift;
             shift += (track + step_s) - t;
@@ -146,6 +139,14 @@ pub fn check_times(times: &[f64]) -> TimeCheck {
                 shift_s: shift,
             });
             track += step_s;
+            i += 1;
+        } else {
+            // Neither the track nor the rows after go on from it: this row alone is wrong.
+            check.outliers.push(TimeOutlier {
+                index: i,
+                t_s: times[i],
+                fault: fault_of(t, track, back_tolerance_s, shift),
+            });
             i += 1;
         }
     }
@@ -183,6 +184,25 @@ fn track_resumes(
         let below_jump = !(t_i.is_finite() && t_i > track_s) || t < t_i - back_tolerance_s;
         on_track && below_jump
     })
+}
+
+/// True when most of the (finite) rows after `i`, within the look-ahead, go on from its time:
+/// not behind it, and not jumping from it. A row without rows after it is not followed.
+fn rows_follow(times: &[f64], i: usize, back_tolerance_s: f64, jump_s: f64) -> bool {
+    let t_i = times[i];
+    if !t_i.is_finite() {
+        return false;
+    }
+    let end = (i + 1 + LOOK_AHEAD).min(times.len());
+    let after: Vec<(usize, f64)> = (i + 1..end)
+        .map(|j| (j, times[j]))
+        .filter(|(_, t)| t.is_finite())
+        .collect();
+    let follow = after
+        .iter()
+        .filter(|&&(j, t)| t >= t_i - back_tolerance_s && t - t_i <= jump_s * (j - i) as f64)
+        .count();
+    !after.is_empty() && 2 * follow > after.len()
 }
 
 /// The first row the track can start from: a finite time that most of the rows after it follow
@@ -273,6 +293,19 @@ mod tests {
         assert_eq!(c.breaks.len(), 1);
         assert_eq!(c.breaks[0].index, 300);
         assert!(c.breaks[0].shift_s > 0.0);
+    }
+
+    #[test]
+    fn a_wild_row_just_before_a_kept_step_is_left_out_and_the_step_closed() {
+        let mut t = ramp(1000, 0.02);
+        for x in &mut t[135..] {
+            *x -= 30.0;
+        }
+        t[134] = 1e300;
+        let c = check_times(&t);
+        let out: Vec<usize> = c.outliers.iter().map(|o| o.index).collect();
+        let at: Vec<usize> = c.breaks.iter().map(|b| b.index).collect();
+        assert_eq!((out, at), (vec![134], vec![135]), "{c:?}");
     }
 
     #[test]
