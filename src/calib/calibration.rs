@@ -119,16 +119,13 @@ impl Calibration {
         toml::to_string_pretty(self)
     }
 
-    /// Parses and checks a calibration profile; `source_name` goes into errors.
+    /// Parses and checks a calibration profile; `source_name` goes into errors. Warnings (unknown
+    /// keys, a newer version) are dropped: loaders that can show them use
+    /// [`super::profile_check::check_profile`].
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Self, String> {
-        let c: Calibration =
-            toml::from_str(text).map_err(|e| format!("calibration {source_name}: {e}"))?;
-        if !(c.correction().is_finite() && c.field_nt.is_finite() && c.field_nt > 0.0) {
-            return Err(format!(
-                "calibration {source_name}: matrix, offset_nt and field_nt must be finite (field_nt > 0)"
-            ));
-        }
-        Ok(c)
+        super::profile_check::check_profile(text, source_name)
+            .map(|p| p.calibration)
+            .map_err(|e| e.to_string())
     }
 }
 

@@ -14,6 +14,7 @@ pub mod field;
 pub mod fit;
 pub mod moments;
 pub mod parallel;
+pub mod profile_check;
 pub mod quality;
 pub mod refine;
 pub mod strategies;

@@ -28,6 +28,34 @@ pub struct Args {
     pub input: InputArgs,
 }
 
+/// Refuses, before anything is written, a run whose corrected values are not all finite (a
+/// reading near f64's limit overflows through the matrix): the row is named by its line.
+fn refuse_non_finite(
+    rec: &crate::io::readers::Recording,
+    corrected: &[[f64; 3]],
+    total: &[f64],
+    avg: Option<&[f64]>,
+) -> anyhow::Result<()> {
+    let bad = (0..corrected.len()).find(|&i| {
+        !(corrected[i].iter().all(|v| v.is_finite())
+            && total[i].is_finite()
+            && avg.is_none_or(|a| a[i].is_finite()))
+    });
+    let Some(i) = bad else {
+        return Ok(());
+    };
+    let at = match rec.lines.line_of(i) {
+        Some(line) => format!("{}:{line}", rec.path.display()),
+        None => format!("{} (sample {})", rec.path.display(), i + 1),
+    };
+    bail!(
+        "{at}: the corrected value is not a finite number (a reading of {:e}, {:e}, {:e} nT overflows); nothing written",
+        rec.samples[i].raw[0],
+        rec.samples[i].raw[1],
+        rec.samples[i].raw[2]
+    )
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     super::common::refuse_outputs_over_inputs(
         &[Some(args.output.as_path())],
@@ -48,6 +76,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let t: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
         moving_average_centred(&total, window_len(&t, w))
     });
+    refuse_non_finite(&rec, &corrected, &total, avg.as_deref())?;
     let mut out = String::with_capacity(rec.samples.len() * 64);
     out.push_str(if avg.is_some() {
         "t,x,y,z,total,total_avg\n"

@@ -95,12 +95,16 @@ pub fn report_bad_rows(rec: &Recording) {
     }
 }
 
-/// Reads a calibration profile.
+/// Reads a calibration profile, checked (a profile that cannot be a correction is refused by
+/// file and field); its warnings (unknown keys, a newer version) go to stderr.
 pub fn read_calibration(path: &Path) -> anyhow::Result<crate::calib::Calibration> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read calibration {}", path.display()))?;
-    crate::calib::Calibration::from_toml_str(&text, &path.display().to_string())
-        .map_err(anyhow::Error::msg)
+    let checked = crate::calib::profile_check::check_profile(&text, &path.display().to_string())?;
+    for w in &checked.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(checked.calibration)
 }
 
 /// The moving-average window of the averaged quality figures (`calibrate`, `evaluate`).

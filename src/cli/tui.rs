@@ -1,6 +1,5 @@
 //! `fluxmap tui` (and `fluxmap` with no subcommand): the guided field workflow.
 
-use crate::calib::Calibration;
 use crate::tui::app::Config;
 use crate::tui::run::Feed;
 use crate::tui::theme::Theme;
@@ -74,16 +73,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     let profile = crate::io::profiles::resolve_sensor(&args.sensor)?;
-    let calibration = match &args.calibration {
-        None => None,
-        Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("{}", p.display()))?;
-            Some(
-                Calibration::from_toml_str(&text, &p.display().to_string())
-                    .map_err(anyhow::Error::msg)?,
-            )
-        }
-    };
+    let calibration = args
+        .calibration
+        .as_deref()
+        .map(super::common::read_calibration)
+        .transpose()?;
     let dir = crate::io::store::DataDir::resolve(args.data_dir.as_deref())?
         .root()
         .to_path_buf();
