@@ -141,12 +141,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let text = cal
         .to_toml_string()
         .context("cannot serialise the calibration")?;
-    write_atomic(&args.output, text.as_bytes())
-        .with_context(|| format!("cannot write {}", args.output.display()))?;
-    if args.store {
+    // Everything that can fail comes before `-o` is written: the history (its directory, its
+    // name) first, then the profile; a profile that cannot be written takes its history entry
+    // back, so a failed run leaves neither.
+    let kept = if args.store {
         let data = data.context("--store needs a data directory")?;
-        let kept = crate::io::store::save_calibration(&data, &cal)?;
-        eprintln!("kept in the history: {}", kept.display());
+        Some(crate::io::store::save_calibration(&data, &cal)?)
+    } else {
+        None
+    };
+    if let Err(e) = write_atomic(&args.output, text.as_bytes()) {
+        if let Some(k) = &kept {
+            let _ = std::fs::remove_file(k);
+        }
+        return Err(anyhow::Error::new(e))
+            .with_context(|| format!("cannot write {}", args.output.display()));
+    }
+    if let Some(k) = &kept {
+        eprintln!("kept in the history: {}", k.display());
     }
     if args.json {
         say!("{}", report_json(&report, &args.output));

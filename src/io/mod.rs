@@ -8,6 +8,7 @@ pub mod output;
 pub mod profiles;
 pub mod readers;
 pub mod sample_lines;
+pub mod serial_names;
 pub mod session;
 pub mod source;
 pub mod store;

@@ -95,9 +95,17 @@ impl DataDir {
         first_free(&base, "")
     }
 
-    /// The directory of one sensor's calibrations.
+    /// The directory of one sensor's calibrations (one per serial: see `serial_names`).
     pub fn calibration_dir(&self, serial: &str) -> PathBuf {
-        self.calibrations_dir().join(safe_component(serial))
+        self.calibrations_dir()
+            .join(super::serial_names::serial_dir_name(serial))
+    }
+
+    /// Where fluxmap before one-to-one names kept `serial`'s calibrations (shared by serials
+    /// that differ only in characters it replaced by `_`), when that is another directory.
+    fn legacy_calibration_dir(&self, serial: &str) -> Option<PathBuf> {
+        let old = self.calibrations_dir().join(safe_component(serial));
+        (old != self.calibration_dir(serial)).then_some(old)
     }
 }
 
@@ -260,14 +268,10 @@ pub fn calibration_history(data: &DataDir, serial: &str) -> CalibrationHistory {
         serial: serial.to_string(),
         ..CalibrationHistory::default()
     };
-    for path in toml_files(&dir, &mut history.problems) {
-        let read = std::fs::read_to_string(&path)
-            .map_err(|e| e.to_string())
-            .and_then(|t| Calibration::from_toml_str(&t, &path.display().to_string()));
-        match read {
-            Ok(calibration) => history.entries.push(CalibrationEntry { path, calibration }),
-            Err(reason) => history.problems.push(StoreProblem { path, reason }),
-        }
+    read_history_dir(&dir, None, &mut history);
+    // A history saved under the old, shared name: only the calibrations made for this serial.
+    if let Some(old) = data.legacy_calibration_dir(serial) {
+        read_history_dir(&old, Some(serial), &mut history);
     }
     // Same second: `X.toml` was saved before `X-2.toml`, which was before `X-10.toml`.
     let key = |e: &CalibrationEntry| {
@@ -278,22 +282,59 @@ pub fn calibration_history(data: &DataDir, serial: &str) -> CalibrationHistory {
     history
 }
 
+/// Adds the calibrations in `dir` to `history`; with `only_serial`, those of that serial only
+/// (the others of a shared old directory are not this sensor's, nor problems of it).
+fn read_history_dir(dir: &Path, only_serial: Option<&str>, history: &mut CalibrationHistory) {
+    let mut problems = Vec::new();
+    for path in toml_files(dir, &mut problems) {
+        let read = std::fs::read_to_string(&path)
+            .map_err(|e| e.to_string())
+            .and_then(|t| Calibration::from_toml_str(&t, &path.display().to_string()));
+        match read {
+            Ok(c) if only_serial.is_some_and(|s| c.sensor_serial != s) => {}
+            Ok(calibration) => history.entries.push(CalibrationEntry { path, calibration }),
+            Err(_) if only_serial.is_some() => {}
+            Err(reason) => history.problems.push(StoreProblem { path, reason }),
+        }
+    }
+    if only_serial.is_none() {
+        history.problems.extend(problems);
+    }
+}
+
 /// The calibration to use for `serial`, if it has any.
 pub fn latest_calibration(data: &DataDir, serial: &str) -> Option<CalibrationEntry> {
     calibration_history(data, serial).entries.pop()
 }
 
-/// The serials (directory names) that have calibrations.
+/// The serials that have calibrations (a directory's name decoded; a hashed one by the serial
+/// its calibrations name, else as it is).
 pub fn calibrated_serials(data: &DataDir) -> Vec<String> {
     let mut serials: Vec<String> = std::fs::read_dir(data.calibrations_dir())
         .into_iter()
         .flatten()
         .flatten()
         .filter(|e| e.path().is_dir())
-        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            super::serial_names::serial_of_dir_name(&name)
+                .or_else(|| serial_inside(&e.path()))
+                .unwrap_or(name)
+        })
         .collect();
     serials.sort();
+    serials.dedup();
     serials
+}
+
+/// The serial the first readable calibration in `dir` was made for.
+fn serial_inside(dir: &Path) -> Option<String> {
+    toml_files(dir, &mut Vec::new()).iter().find_map(|p| {
+        let text = std::fs::read_to_string(p).ok()?;
+        Calibration::from_toml_str(&text, "")
+            .ok()
+            .map(|c| c.sensor_serial)
+    })
 }
 
 fn toml_files(dir: &Path, problems: &mut Vec<StoreProblem>) -> Vec<PathBuf> {
@@ -432,8 +473,36 @@ mod tests {
         assert_eq!(d.root(), Path::new("/tmp/x"));
         assert_eq!(
             d.calibration_dir("a/b"),
-            Path::new("/tmp/x/calibrations/a_b")
+            Path::new("/tmp/x/calibrations/a%2Fb")
         );
+    }
+
+    #[test]
+    fn an_old_shared_history_is_found_by_each_serial_in_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let data = DataDir::at(dir.path());
+        // Before one-to-one names, "SN/1" and "SN 1" both went to "SN_1".
+        let old = data.calibrations_dir().join("SN_1");
+        std::fs::create_dir_all(&old).unwrap();
+        for (serial, stamp, offset) in [("SN/1", "a", 1.0), ("SN 1", "b", 2.0)] {
+            let c = calibration(serial, "2026-12-12T08:00:00Z", offset);
+            std::fs::write(
+                old.join(format!("{stamp}.toml")),
+                c.to_toml_string().unwrap(),
+            )
+            .unwrap();
+        }
+        save_calibration(&data, &calibration("SN/1", "2026-12-13T08:00:00Z", 3.0)).unwrap();
+        let offsets = |serial: &str| -> Vec<f64> {
+            let h = calibration_history(&data, serial);
+            h.entries
+                .iter()
+                .map(|e| e.calibration.offset_nt[0])
+                .collect()
+        };
+        assert_eq!(offsets("SN/1"), [1.0, 3.0]);
+        assert_eq!(offsets("SN 1"), [2.0]);
+        assert!(data.calibration_dir("SN/1").ends_with("SN%2F1"));
     }
 
     #[test]
