@@ -140,7 +140,8 @@ fn check_matrix(m: &[[f64; 3]; 3]) -> Result<(), String> {
         return Err("has an entry that is not a finite number".into());
     }
     let (cond, det) = condition_and_determinant(m);
-    if !(cond < MAX_CONDITION) {
+    // NaN (from an overflowing SVD) is refused too.
+    if cond.is_nan() || cond >= MAX_CONDITION {
         return Err(format!(
             "condition number {cond:.3e} is not that of a magnetometer correction (< {MAX_CONDITION}); a singular or degenerate matrix"
         ));

@@ -146,7 +146,7 @@ mod tests {
         let n = serial_dir_name(&spaced);
         let prefix = &n[..n.find('~').unwrap()];
         assert!(
-            prefix.len() % 3 == 0
+            prefix.len().is_multiple_of(3)
                 && prefix.chars().filter(|&c| c == '%').count() == prefix.len() / 3
         );
     }

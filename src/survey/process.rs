@@ -260,7 +260,7 @@ pub fn estimate_stagger(profiles: &[Profile<'_>], max_offset_m: f64) -> Option<f
         // A pair longer than the resampling's budget (strips stretched by a bad time) says
         // nothing about a stagger of a few centimetres; it is not resampled.
         let span_steps = (hi - lo) / step;
-        if !(span_steps < MAX_RESAMPLED as f64) {
+        if span_steps.is_nan() || span_steps >= MAX_RESAMPLED as f64 {
             continue;
         }
         let n = span_steps as usize + 1;
