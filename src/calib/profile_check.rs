@@ -5,8 +5,9 @@
 //!
 //! What a correction `h_c = M (h_r − b)` of a fluxgate can be: M is 3 × 3 and finite, close to
 //! a rotation times a scale near 1 (the raw readings are already in nT), so its condition
-//! number is small (a fit refuses above ~10; 100 leaves room) and its volume scale det(M)^(1/3)
-//! is within a factor of 10 of 1; b is finite and within a fluxgate's range.
+//! number is small (a real sensor's axes differ in gain by a few percent: cond ≈ 1.0–1.2; 100
+//! leaves room) and its volume scale det(M)^(1/3) is within a factor of 10 of 1; b is finite
+//! and within a fluxgate's range. (`condition_number` in the file is the fit's, not M's.)
 
 use super::calibration::Calibration;
 use nalgebra::Matrix3;

@@ -141,6 +141,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let text = cal
         .to_toml_string()
         .context("cannot serialise the calibration")?;
+    // A profile no loader would take is refused before anything is kept.
+    crate::calib::profile_check::check_profile(&text, &args.output.display().to_string())
+        .context("the fit is not a plausible correction; nothing was written")?;
     // Everything that can fail comes before `-o` is written: the history (its directory, its
     // name) first, then the profile; a profile that cannot be written takes its history entry
     // back, so a failed run leaves neither.
