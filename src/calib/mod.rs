@@ -18,6 +18,7 @@ pub mod moments;
 mod outliers;
 pub mod parallel;
 pub mod pipeline;
+pub mod profile_check;
 pub mod quality;
 pub mod refine;
 pub mod report;

@@ -58,6 +58,19 @@ pub fn read_reporting(path: &Path, options: &ReadOptions) -> anyhow::Result<Reco
     Ok(rec)
 }
 
+/// Reads a survey recording: as [`read_reporting`], with its times settled first (rows off the
+/// time track left out and named by line, breaks closed). Returns the notes on breaks closed,
+/// for the command's report; the rows left out are printed with the other refused rows.
+pub fn read_survey(path: &Path, options: &ReadOptions) -> anyhow::Result<(Recording, Vec<String>)> {
+    let mut rec = read_recording(path, options)?;
+    let settled = crate::io::time_rows::settle_times(&mut rec);
+    report_bad_rows(&rec);
+    if rec.samples.is_empty() {
+        anyhow::bail!("{}: no rows left with a time on the track", path.display());
+    }
+    Ok((rec, settled.breaks))
+}
+
 pub fn report_bad_rows(rec: &Recording) {
     const SHOWN: usize = 10;
     for b in rec.bad_rows.iter().take(SHOWN) {
@@ -77,12 +90,16 @@ pub fn report_bad_rows(rec: &Recording) {
     }
 }
 
-/// Reads a calibration profile.
+/// Reads a calibration profile, checked (a profile that cannot be a correction is refused by
+/// file and field); its warnings (unknown keys, a newer version) go to stderr.
 pub fn read_calibration(path: &Path) -> anyhow::Result<crate::calib::Calibration> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read calibration {}", path.display()))?;
-    crate::calib::Calibration::from_toml_str(&text, &path.display().to_string())
-        .map_err(anyhow::Error::msg)
+    let checked = crate::calib::profile_check::check_profile(&text, &path.display().to_string())?;
+    for w in &checked.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(checked.calibration)
 }
 
 /// The moving-average window of the averaged quality figures (`calibrate`, `evaluate`).

@@ -1,14 +1,14 @@
 //! `fluxmap map`: a walked survey to an anomaly grid, an image and a target list.
 
 use super::common::{
-    DEFAULT_DECLINATION_DEG, DEFAULT_INCLINATION_DEG, InputArgs, read_calibration, read_reporting,
+    DEFAULT_DECLINATION_DEG, DEFAULT_INCLINATION_DEG, InputArgs, read_calibration, read_survey,
 };
 use crate::calib::Correction;
 use crate::io::export::{BundlePart, GridFormat, MapBundle, write_map_bundle};
 use crate::io::profiles::resolve_sensor;
 use crate::survey::dipole::{FieldDirection, MomentModel};
 use crate::survey::grid::Grid;
-use crate::survey::pipeline::{Levelling, MapOptions, SurveyMap, map_survey};
+use crate::survey::pipeline::{Levelling, MapOptions, SurveyError, SurveyMap, map_survey};
 use crate::survey::plan::{Pattern, Plan, StartCorner};
 use crate::survey::process::{BaseStation, Despike, median};
 use crate::survey::segment::SegmentMethod;
@@ -445,6 +445,23 @@ fn calibration_mismatch(
     })
 }
 
+/// A survey that could not be mapped, named by file, and by the lines of the rows that made its
+/// grid too large when that was the reason.
+fn survey_error(e: SurveyError, rec: &crate::io::readers::Recording) -> anyhow::Error {
+    let file = rec.path.display();
+    match &e {
+        SurveyError::Extent(x) => {
+            let first = rec.lines.line_of(x.span.start);
+            let last = rec.lines.line_of(x.span.end.saturating_sub(1));
+            match (first, last) {
+                (Some(a), Some(b)) => anyhow::anyhow!("{file}:{a}–{b}: {x}"),
+                _ => anyhow::anyhow!("{file}: {x}"),
+            }
+        }
+        _ => anyhow::Error::new(e).context(file.to_string()),
+    }
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     let sensor_file = super::common::sensor_profile_file(None, &args.sensor);
     let mut inputs: Vec<&Path> = vec![&args.file];
@@ -479,7 +496,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ),
     };
     let profile = resolve_sensor(&args.sensor)?;
-    let rec = read_reporting(&args.file, &args.input.read_options(&profile)?)?;
+    let (rec, time_breaks) = read_survey(&args.file, &args.input.read_options(&profile)?)?;
     let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
     let rate_hz = match args.rate_hz {
         Some(r) => r,
@@ -512,7 +529,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         targets,
         ..MapOptions::default()
     };
-    let mut pre_warnings = Vec::new();
+    let mut pre_warnings = time_breaks;
     if let Some(f) = field_nt
         && let Some(w) = calibration_mismatch(&rec.samples, &correction, f)
     {
@@ -529,7 +546,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         base.as_ref(),
         &options,
     )
-    .with_context(|| format!("{}", args.file.display()))?;
+    .map_err(|e| survey_error(e, &rec))?;
     let mut files = bundle_files(&args.out);
     if let Some(p) = &args.points_out {
         files.push((BundlePart::Points, p.clone()));

@@ -5,6 +5,7 @@
 //! [`live::StripTracker`] follows a survey a batch at a time.
 
 pub mod dipole;
+pub mod extent;
 pub mod grid;
 pub mod legend;
 pub mod live;
@@ -14,3 +15,4 @@ pub mod position;
 pub mod process;
 pub mod segment;
 pub mod targets;
+pub mod times;

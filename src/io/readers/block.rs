@@ -290,6 +290,7 @@ fn take_unended_line(
                 m
             }));
             rec.samples.push(s);
+            rec.lines.push(line_no);
         }
         _ => rec.bad_rows.push(BadRow {
             line: line_no,
@@ -391,9 +392,11 @@ fn join_parts(parts: Vec<(Recording, usize)>, first_line: usize) -> Recording {
     };
     out.samples.reserve_exact(total - out.samples.len());
     out.bad_rows.iter_mut().for_each(|b| b.line += first_line);
+    out.lines.shift(first_line);
     for (p, n) in parts {
         let base = out.samples.len();
         out.samples.extend(p.samples);
+        out.lines.append(&p.lines, first_line + lines);
         out.markers.extend(p.markers.into_iter().map(|mut m| {
             m.index += base;
             m

@@ -48,6 +48,8 @@ pub struct Recording {
     pub samples: Vec<Sample>,
     pub markers: Vec<Marker>,
     pub bad_rows: Vec<BadRow>,
+    /// The file line of each sample (for checks that name the user's line).
+    pub lines: crate::io::sample_lines::SampleLines,
     /// False when times were made up from the rate (no time column).
     pub has_time: bool,
     /// The rate the rows were stamped at when the file had no time column, Hz.

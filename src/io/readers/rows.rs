@@ -29,6 +29,7 @@ pub(super) fn parse_chunk(
             && let Some((sample, next)) = plan.row(chunk, pos, factor)
         {
             rec.samples.push(sample);
+            rec.lines.push(line_base + lines);
             lines += 1;
             pos = next;
             continue;
@@ -166,6 +167,7 @@ fn take_row(
                 });
             }
             rec.samples.push(s);
+            rec.lines.push(line_no);
         }
         Err(e) => rec.bad_rows.push(BadRow {
             line: line_no,
