@@ -17,9 +17,13 @@ pub enum LineError {
     /// Nothing but white space: not counted as an error.
     #[error("blank line")]
     Blank,
-    /// A comment (`#`, `%`, `;`) or a header of column names: not counted as an error.
-    #[error("comment or header line")]
-    Header,
+    /// A comment (`#`, `%`, `;`): not counted as an error.
+    #[error("comment line")]
+    Comment,
+    /// A header of column names (`t,x,y,z`, `time Bx By Bz`): not counted as an error. Its
+    /// field count tells the stream's layout (4: with a time column, 3: without).
+    #[error("header line ({fields} columns)")]
+    Header { fields: usize },
     /// Fewer than three fields: the line was cut short.
     #[error("partial line: {fields} field(s), 3 (x,y,z) or 4 (t,x,y,z) expected")]
     Partial { fields: usize },
@@ -34,8 +38,31 @@ pub enum LineError {
 impl LineError {
     /// True for lines that are no reading but no trouble either (blank, comment, header).
     pub fn is_ignorable(&self) -> bool {
-        matches!(self, LineError::Blank | LineError::Header)
+        matches!(
+            self,
+            LineError::Blank | LineError::Comment | LineError::Header { .. }
+        )
     }
+}
+
+/// A line a source sent that is not a sample, kept as it came (the session's `rejects.csv`), so
+/// nothing the sensor sent is ever gone.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RejectedLine {
+    /// When it arrived, s on the session's clock (time since the source started, plus the offset
+    /// of a resumed session).
+    pub arrival_s: f64,
+    /// Why it is not a sample, in words.
+    pub reason: String,
+    /// Its bytes without the newline; an overlong line keeps its first
+    /// [`crate::io::source::MAX_LINE_BYTES`].
+    pub line: Vec<u8>,
+}
+
+/// Where a source puts the lines it rejects (a session's `rejects.csv`). Called on the source's
+/// reader thread, so it must not wait long.
+pub trait RejectSink: Send {
+    fn reject(&mut self, lines: &[RejectedLine]);
 }
 
 /// Most fields a line may have before it is taken as malformed.
@@ -48,13 +75,13 @@ pub fn parse_line(line: &[u8]) -> Result<ParsedLine, LineError> {
         return Err(LineError::Blank);
     }
     if matches!(line[0], b'#' | b'%' | b';') {
-        return Err(LineError::Header);
+        return Err(LineError::Comment);
     }
     let mut fields: [&[u8]; MAX_FIELDS] = [&[]; MAX_FIELDS];
     let count = split_fields(line, &mut fields)?;
     let fields = &fields[..count];
     if looks_like_header(fields) {
-        return Err(LineError::Header);
+        return Err(LineError::Header { fields: count });
     }
 
     if count < 3 {
@@ -221,9 +248,9 @@ mod tests {
         let exactly: [(&[u8], LineError); 12] = [
             (b"", Blank),
             (b" \r\n", Blank),
-            (b"t,x,y,z", Header),
-            (b"# logger v2", Header),
-            (b"time\tBx\tBy\tBz", Header),
+            (b"t,x,y,z", Header { fields: 4 }),
+            (b"# logger v2", Comment),
+            (b"time\tBx\tBy\tBz", Header { fields: 4 }),
             (b"1.0,2.0", Partial { fields: 2 }),
             (b"1.0,2.0e", Partial { fields: 2 }),
             (b"17", Partial { fields: 1 }),
@@ -272,7 +299,8 @@ mod tests {
     #[test]
     fn ignorable_kinds() {
         assert!(LineError::Blank.is_ignorable());
-        assert!(LineError::Header.is_ignorable());
+        assert!(LineError::Header { fields: 3 }.is_ignorable());
+        assert!(LineError::Comment.is_ignorable());
         assert!(!LineError::Partial { fields: 1 }.is_ignorable());
         assert!(!LineError::NonFinite { field: 1 }.is_ignorable());
     }

@@ -1,15 +1,19 @@
-//! Bytes to samples: the line decoder (framing, units, time stamps, counts of bad lines) and the
-//! emitter that batches samples into the channel and counts what the consumer had no room for.
+//! Bytes to samples: the line decoder (framing, layout, units, time stamps, counts of bad lines,
+//! and every line that is no sample kept for the session's `rejects.csv`).
+//!
+//! The layout (`t,x,y,z` or `x,y,z`) is judged line by line, never locked by the first line: a
+//! header, when the stream has one, says how many fields a line has; without one, a line whose
+//! field count differs from the stream's so far (and the first line after every open, when
+//! nothing is known yet) is held until the next line decides. Two agreeing lines are taken (the
+//! stream's layout is now theirs); a lone odd line is the torn or stray one and is rejected.
 
-use super::{Shared, SourceEvent, SourceOptions, SourceStats};
-use crate::io::line::{LineError, parse_line};
+use super::SourceOptions;
+use crate::io::line::{LineError, ParsedLine, RejectedLine, parse_line};
 use crate::profile::{ProfileError, SensorProfile};
 use crate::sample::Sample;
-use std::sync::Arc;
-use std::time::{Duration, Instant};
-use tokio::sync::mpsc::{self, error::TrySendError};
 
-/// A line longer than this is junk (no newline in a binary stream): counted as malformed.
+/// A line longer than this is junk (no newline in a binary stream): counted as malformed, and
+/// only its first this many bytes are kept.
 pub const MAX_LINE_BYTES: usize = 1024;
 
 /// Counts of the lines a decoder has seen.
@@ -22,9 +26,23 @@ pub struct LineCounts {
     pub saturated: u64,
 }
 
+/// A line whose layout the next line decides.
+#[derive(Clone, Debug)]
+struct Held {
+    parsed: ParsedLine,
+    line: Vec<u8>,
+    arrival_s: f64,
+}
+
+/// 4 for `t,x,y,z`, 3 for `x,y,z`.
+fn field_count(parsed: &ParsedLine) -> usize {
+    if parsed.t.is_some() { 4 } else { 3 }
+}
+
 /// Cuts a byte stream into lines and turns them into samples in nT.
 #[derive(Clone, Debug)]
 pub struct LineDecoder {
+    /// The line being assembled; while skipping, what is kept of the line being skipped.
     pending: Vec<u8>,
     /// Throw away everything up to the next newline (a fragment of a line, or an overlong line).
     skipping: Option<SkipReason>,
@@ -34,16 +52,30 @@ pub struct LineDecoder {
     time_offset_s: f64,
     /// Lines stamped from the rate so far.
     stamped: u64,
-    /// Whether the stream carries a time column, fixed by its first good line: a later line
-    /// with one field fewer was cut short (a torn `t,x,y,z` would otherwise pass as `x,y,z`).
-    has_time: Option<bool>,
+    /// Fields per line named by the stream's header (its latest one), if it sent one.
+    header_fields: Option<usize>,
+    /// Fields per line of the lines taken last (without a header).
+    learned_fields: Option<usize>,
+    /// A line that may be torn or stray, waiting for the next one.
+    held: Option<Held>,
     counts: LineCounts,
+    /// Lines that are no sample, not yet taken by [`LineDecoder::take_rejected`].
+    rejected: Vec<RejectedLine>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum SkipReason {
     Fragment,
     Overlong,
+}
+
+impl SkipReason {
+    fn describe(self) -> &'static str {
+        match self {
+            SkipReason::Fragment => "fragment: the rest of a line that began before the port opened",
+            SkipReason::Overlong => "overlong line: no newline within 1024 bytes (first 1024 kept)",
+        }
+    }
 }
 
 impl LineDecoder {
@@ -86,13 +118,21 @@ impl LineDecoder {
             rate_hz,
             time_offset_s,
             stamped: 0,
-            has_time: None,
+            header_fields: None,
+            learned_fields: None,
+            held: None,
             counts: LineCounts::default(),
+            rejected: Vec::new(),
         }
     }
 
     pub fn counts(&self) -> LineCounts {
         self.counts
+    }
+
+    /// The lines rejected since the last call, in order, as they came.
+    pub fn take_rejected(&mut self) -> Vec<RejectedLine> {
+        std::mem::take(&mut self.rejected)
     }
 
     /// Decodes a chunk of the stream; `arrival_s` (seconds since the source started) stamps
@@ -102,8 +142,10 @@ impl LineDecoder {
             let (head, rest) = bytes.split_at(nl);
             bytes = &rest[1..];
             if let Some(reason) = self.skipping.take() {
+                self.keep_pending(head);
+                let kept = std::mem::take(&mut self.pending);
                 self.count_skipped(reason);
-                self.pending.clear();
+                self.reject(&kept, arrival_s, reason.describe().to_string());
                 continue;
             }
             if self.pending.is_empty() {
@@ -116,28 +158,55 @@ impl LineDecoder {
                 self.pending = line;
             }
         }
-        if self.skipping.is_none() {
+        if self.skipping.is_some() {
+            self.keep_pending(bytes);
+        } else {
             self.pending.extend_from_slice(bytes);
             if self.pending.len() > MAX_LINE_BYTES {
-                self.pending.clear();
+                self.pending.truncate(MAX_LINE_BYTES);
                 self.skipping = Some(SkipReason::Overlong);
             }
         }
     }
 
-    /// The stream broke: an unfinished line is counted as partial and thrown away.
-    pub fn end_of_stream(&mut self) {
+    /// Keeps the first [`MAX_LINE_BYTES`] of a line being skipped.
+    fn keep_pending(&mut self, bytes: &[u8]) {
+        let room = MAX_LINE_BYTES.saturating_sub(self.pending.len());
+        self.pending.extend_from_slice(&bytes[..bytes.len().min(room)]);
+    }
+
+    /// The stream broke or ended: an unfinished line is counted as partial (and kept), and a
+    /// held line is judged alone: taken when nothing was known of the layout, rejected when it
+    /// differs from the lines before it. Its sample, if any, goes to `out`.
+    pub fn end_of_stream(&mut self, arrival_s: f64, out: &mut Vec<Sample>) {
+        let rest = std::mem::take(&mut self.pending);
         if let Some(reason) = self.skipping.take() {
             self.count_skipped(reason);
-        } else if !self.pending.iter().all(|b| b.is_ascii_whitespace()) {
+            self.reject(&rest, arrival_s, reason.describe().to_string());
+        } else if !rest.iter().all(|b| b.is_ascii_whitespace()) {
             self.counts.lines += 1;
             self.counts.partial += 1;
+            self.reject(
+                &rest,
+                arrival_s,
+                "unfinished line: the stream ended before its newline".into(),
+            );
         }
+        if let Some(held) = self.held.take() {
+            match self.learned_fields {
+                None => {
+                    self.learned_fields = Some(field_count(&held.parsed));
+                    self.accept(held.parsed, &held.line, held.arrival_s, out);
+                }
+                Some(fields) => self.settle_held(held, fields, "the lines before it", out),
+            }
+        }
+        self.pending = rest;
         self.pending.clear();
     }
 
     /// A device opened with data already waiting: the first bytes are most likely the tail of a
-    /// line, so everything up to the first newline is dropped (and counted as partial).
+    /// line, so everything up to the first newline is set aside (counted as partial and kept).
     pub fn skip_to_next_line(&mut self) {
         self.pending.clear();
         self.skipping = Some(SkipReason::Fragment);
@@ -161,47 +230,32 @@ impl LineDecoder {
         }
     }
 
+    fn reject(&mut self, line: &[u8], arrival_s: f64, reason: String) {
+        self.rejected.push(RejectedLine {
+            arrival_s: self.time_offset_s + arrival_s,
+            reason,
+            line: line[..line.len().min(MAX_LINE_BYTES)].to_vec(),
+        });
+    }
+
     fn take_line(&mut self, line: &[u8], arrival_s: f64, out: &mut Vec<Sample>) {
         if line.len() > MAX_LINE_BYTES {
             // The same verdict however the stream was cut into chunks.
             self.count_skipped(SkipReason::Overlong);
+            self.reject(line, arrival_s, SkipReason::Overlong.describe().to_string());
             return;
         }
         match parse_line(line) {
-            Ok(parsed) => {
-                self.counts.lines += 1;
-                let has_time = *self.has_time.get_or_insert(parsed.t.is_some());
-                if has_time != parsed.t.is_some() {
-                    if has_time {
-                        self.counts.partial += 1;
-                    } else {
-                        self.counts.malformed += 1;
-                    }
-                    return;
+            Ok(parsed) => self.judge_layout(parsed, line, arrival_s, out),
+            Err(LineError::Blank) => {}
+            Err(LineError::Header { fields }) => {
+                self.header_fields = Some(fields);
+                if let Some(held) = self.held.take() {
+                    self.settle_held(held, fields, "the header after it", out);
                 }
-                let raw = parsed.values.map(|v| v * self.to_nt);
-                if let Some(range) = self.range_nt
-                    && raw.iter().any(|v| v.abs() >= range)
-                {
-                    self.counts.saturated += 1;
-                    return;
-                }
-                if !raw.iter().all(|v| v.is_finite()) {
-                    self.counts.non_finite += 1;
-                    return;
-                }
-                let t = match (parsed.t, self.rate_hz) {
-                    (Some(t), _) => t,
-                    (None, Some(rate)) => {
-                        let t = self.time_offset_s + self.stamped as f64 / rate;
-                        self.stamped += 1;
-                        t
-                    }
-                    (None, None) => self.time_offset_s + arrival_s,
-                };
-                out.push(Sample { t, raw });
+                self.reject(line, arrival_s, format!("header ({fields} columns)"));
             }
-            Err(e) if e.is_ignorable() => {}
+            Err(e @ LineError::Comment) => self.reject(line, arrival_s, e.to_string()),
             Err(e) => {
                 self.counts.lines += 1;
                 match e {
@@ -209,163 +263,110 @@ impl LineDecoder {
                     LineError::NonFinite { .. } => self.counts.non_finite += 1,
                     _ => self.counts.malformed += 1,
                 }
+                self.reject(line, arrival_s, e.to_string());
             }
         }
     }
-}
 
-/// Largest batch sent at once.
-const BATCH_MAX: usize = 4096;
-/// A batch is sent when it is this old even if small, so screens stay live.
-const BATCH_AGE: Duration = Duration::from_millis(20);
-/// How often counters are published.
-const STATUS_EVERY: Duration = Duration::from_millis(250);
-
-/// The reader's end of the channel: batches, counts, drops and status.
-pub(crate) struct Emitter {
-    tx: mpsc::Sender<SourceEvent>,
-    shared: Arc<Shared>,
-    /// Live sources drop when the channel is full; a file replay waits.
-    live: bool,
-    batch: Vec<Sample>,
-    stats: SourceStats,
-    last_batch: Instant,
-    last_status: Instant,
-    samples_at_status: u64,
-    /// The consumer is gone: the reader should end.
-    closed: bool,
-}
-
-impl Emitter {
-    pub(crate) fn new(tx: mpsc::Sender<SourceEvent>, shared: Arc<Shared>, live: bool) -> Emitter {
-        let now = Instant::now();
-        Emitter {
-            tx,
-            shared,
-            live,
-            batch: Vec::with_capacity(BATCH_MAX),
-            stats: SourceStats::default(),
-            last_batch: now,
-            last_status: now,
-            samples_at_status: 0,
-            closed: false,
-        }
-    }
-
-    /// True when the reader should stop: asked to, or nobody listens any more.
-    pub(crate) fn should_stop(&self) -> bool {
-        self.closed || self.shared.stopped()
-    }
-
-    pub(crate) fn add_bytes(&mut self, n: usize) {
-        self.stats.bytes += n as u64;
-    }
-
-    pub(crate) fn set_line_counts(&mut self, c: LineCounts) {
-        self.stats.lines = c.lines;
-        self.stats.malformed = c.malformed;
-        self.stats.partial = c.partial;
-        self.stats.non_finite = c.non_finite;
-        self.stats.saturated = c.saturated;
-    }
-
-    /// Moves samples into the batch, sending full batches.
-    pub(crate) fn push(&mut self, samples: &mut Vec<Sample>) {
-        let mut drained = samples.drain(..);
-        loop {
-            let room = BATCH_MAX - self.batch.len();
-            self.batch.extend(drained.by_ref().take(room));
-            if self.batch.len() < BATCH_MAX {
-                break;
+    /// Takes, holds or rejects a line that parsed, by its field count against the header or
+    /// against its neighbours.
+    fn judge_layout(
+        &mut self,
+        parsed: ParsedLine,
+        line: &[u8],
+        arrival_s: f64,
+        out: &mut Vec<Sample>,
+    ) {
+        let fields = field_count(&parsed);
+        if let Some(header) = self.header_fields {
+            if fields == header {
+                self.accept(parsed, line, arrival_s, out);
+            } else {
+                self.reject_layout(fields, line, arrival_s, header, "the header");
             }
-            self.send_batch();
-        }
-    }
-
-    /// Sends an old batch and due counters.
-    pub(crate) fn tick(&mut self) {
-        let now = Instant::now();
-        if !self.batch.is_empty() && now.duration_since(self.last_batch) >= BATCH_AGE {
-            self.send_batch();
-        }
-        if now.duration_since(self.last_status) >= STATUS_EVERY {
-            self.send_status();
-        }
-    }
-
-    pub(crate) fn send_batch(&mut self) {
-        self.last_batch = Instant::now();
-        if self.batch.is_empty() {
             return;
         }
-        let n = self.batch.len() as u64;
-        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH_MAX));
-        if self.live {
-            match self.tx.try_send(SourceEvent::Samples(batch)) {
-                Ok(()) => self.stats.samples += n,
-                Err(TrySendError::Full(_)) => self.stats.dropped += n,
-                Err(TrySendError::Closed(_)) => self.closed = true,
+        if let Some(held) = self.held.take() {
+            let held_fields = field_count(&held.parsed);
+            if held_fields == fields {
+                // Two agreeing lines: this is the stream's layout now.
+                self.learned_fields = Some(fields);
+                self.accept(held.parsed, &held.line, held.arrival_s, out);
+                self.accept(parsed, line, arrival_s, out);
+                return;
             }
+            self.reject_layout(held_fields, &held.line, held.arrival_s, fields, "the next line");
+        }
+        if self.learned_fields == Some(fields) {
+            self.accept(parsed, line, arrival_s, out);
         } else {
-            match self.tx.blocking_send(SourceEvent::Samples(batch)) {
-                Ok(()) => self.stats.samples += n,
-                Err(_) => self.closed = true,
+            self.held = Some(Held {
+                parsed,
+                line: line.to_vec(),
+                arrival_s,
+            });
+        }
+    }
+
+    /// Takes a held line whose layout is `fields`, else rejects it.
+    fn settle_held(&mut self, held: Held, fields: usize, against: &str, out: &mut Vec<Sample>) {
+        let held_fields = field_count(&held.parsed);
+        if held_fields == fields {
+            self.accept(held.parsed, &held.line, held.arrival_s, out);
+        } else {
+            self.reject_layout(held_fields, &held.line, held.arrival_s, fields, against);
+        }
+    }
+
+    /// A line of `fields` fields where `expected` were due: cut short when it has fewer (a torn
+    /// `t,x,y,z`), malformed when it has more (a stray line).
+    fn reject_layout(
+        &mut self,
+        fields: usize,
+        line: &[u8],
+        arrival_s: f64,
+        expected: usize,
+        against: &str,
+    ) {
+        self.counts.lines += 1;
+        let kind = if fields < expected {
+            self.counts.partial += 1;
+            "torn"
+        } else {
+            self.counts.malformed += 1;
+            "stray"
+        };
+        let reason = format!("{kind} line: {fields} fields where {against} has {expected}");
+        self.reject(line, arrival_s, reason);
+    }
+
+    /// A line of the stream's layout: checked against the range and stamped.
+    fn accept(&mut self, parsed: ParsedLine, line: &[u8], arrival_s: f64, out: &mut Vec<Sample>) {
+        self.counts.lines += 1;
+        let raw = parsed.values.map(|v| v * self.to_nt);
+        if let Some(range) = self.range_nt
+            && raw.iter().any(|v| v.abs() >= range)
+        {
+            self.counts.saturated += 1;
+            let reason = format!("saturated: a value at or beyond the sensor's range {range} nT");
+            self.reject(line, arrival_s, reason);
+            return;
+        }
+        if !raw.iter().all(|v| v.is_finite()) {
+            self.counts.non_finite += 1;
+            self.reject(line, arrival_s, "not finite once scaled to nT".into());
+            return;
+        }
+        let t = match (parsed.t, self.rate_hz) {
+            (Some(t), _) => t,
+            (None, Some(rate)) => {
+                let t = self.time_offset_s + self.stamped as f64 / rate;
+                self.stamped += 1;
+                t
             }
-        }
-    }
-
-    /// Publishes the counters to the handle and, if there is room, to the channel.
-    pub(crate) fn send_status(&mut self) {
-        let now = Instant::now();
-        let dt = now.duration_since(self.last_status).as_secs_f64();
-        if dt > 0.0 {
-            self.stats.rate_hz = (self.stats.samples - self.samples_at_status) as f64 / dt;
-        }
-        self.samples_at_status = self.stats.samples;
-        self.last_status = now;
-        match self.shared.stats.lock() {
-            Ok(mut s) => *s = self.stats.clone(),
-            Err(poisoned) => *poisoned.into_inner() = self.stats.clone(),
-        }
-        // Counters never take the room samples need: sent only while the channel is at least
-        // half empty (the handle has them anyway).
-        if self.tx.is_closed() {
-            self.closed = true;
-        } else if self.tx.capacity() * 2 >= self.tx.max_capacity() {
-            let _ = self.tx.try_send(SourceEvent::Status(self.stats.clone()));
-        }
-    }
-
-    /// Opened or lost: the state goes out at once with a status.
-    pub(crate) fn set_connected(&mut self, connected: bool) {
-        self.stats.connected = connected;
-    }
-
-    pub(crate) fn count_reconnect(&mut self) {
-        self.stats.reconnects += 1;
-    }
-
-    /// `Lost`, `Back` and `Ended` must not be dropped: they wait for room (the data before them
-    /// goes first).
-    pub(crate) fn control(&mut self, event: SourceEvent) {
-        self.send_batch();
-        if self.tx.blocking_send(event).is_err() {
-            self.closed = true;
-        }
-        self.send_status();
-    }
-
-    /// What the simulated operator does, for the handle.
-    pub(crate) fn publish_operator(&mut self, state: crate::sim::OperatorState) {
-        match self.shared.operator.lock() {
-            Ok(mut o) => *o = Some(state),
-            Err(p) => *p.into_inner() = Some(state),
-        }
-    }
-
-    /// A last event when the consumer may have stopped listening: sent only if there is room.
-    pub(crate) fn try_control(&mut self, event: SourceEvent) {
-        let _ = self.tx.try_send(event);
+            (None, None) => self.time_offset_s + arrival_s,
+        };
+        out.push(Sample { t, raw });
     }
 }
 
@@ -379,6 +380,21 @@ mod tests {
             d.push(c, 0.0, &mut out);
         }
         out
+    }
+
+    /// The samples of a whole stream, its end included.
+    fn decode_to_end(chunks: &[&[u8]], d: &mut LineDecoder) -> Vec<Sample> {
+        let mut out = decode(chunks, d);
+        d.end_of_stream(0.0, &mut out);
+        out
+    }
+
+    /// The reasons and texts of the lines rejected so far.
+    fn rejected(d: &mut LineDecoder) -> Vec<(String, String)> {
+        d.take_rejected()
+            .into_iter()
+            .map(|r| (r.reason, String::from_utf8_lossy(&r.line).into_owned()))
+            .collect()
     }
 
     #[test]
@@ -400,11 +416,10 @@ mod tests {
         // uT in, range 100 uT
         let mut d = LineDecoder::new(1000.0, Some(100_000.0), None, 0.0);
         let text = b"t,x,y,z\n0.5,1,2,3\n0.6,100,0,0\n0.7,nan,1,1\n0.8,1,2\n0.9,a,b,c\n1.0,-4,5,6\n1.1,7,8\n1.2,7";
-        let out = decode(&[text], &mut d);
+        let out = decode_to_end(&[text], &mut d);
         assert_eq!(out.len(), 2);
         assert_eq!(out[0], Sample::new(0.5, [1000.0, 2000.0, 3000.0]));
         assert_eq!(out[1], Sample::new(1.0, [-4000.0, 5000.0, 6000.0]));
-        d.end_of_stream();
         let c = d.counts();
         assert_eq!(
             c,
@@ -415,6 +430,20 @@ mod tests {
                 non_finite: 1,
                 saturated: 1
             }
+        );
+        // Every line but the two samples is kept, the header too, each as it came.
+        let kept: Vec<String> = rejected(&mut d).into_iter().map(|(_, l)| l).collect();
+        assert_eq!(
+            kept,
+            [
+                "t,x,y,z",
+                "0.6,100,0,0",
+                "0.7,nan,1,1",
+                "0.8,1,2",
+                "0.9,a,b,c",
+                "1.1,7,8",
+                "1.2,7"
+            ]
         );
     }
 
@@ -435,18 +464,26 @@ mod tests {
     fn overlong_junk_is_one_malformed_line() {
         let mut d = LineDecoder::new(1.0, None, None, 0.0);
         let junk = vec![0xAAu8; 5000];
-        let out = decode(&[&junk, &junk, b"\n1,2,3\n"], &mut d);
+        let out = decode_to_end(&[&junk, &junk, b"\n1,2,3\n"], &mut d);
         assert_eq!(out.len(), 1);
         assert_eq!(d.counts().malformed, 1);
+        let kept = d.take_rejected();
+        assert_eq!(kept.len(), 1);
+        assert_eq!(kept[0].line, vec![0xAAu8; MAX_LINE_BYTES]);
+        assert!(kept[0].reason.contains("overlong"), "{}", kept[0].reason);
     }
 
     #[test]
     fn fragment_after_open_is_skipped_and_clock_jumps_the_gap() {
         let mut d = LineDecoder::new(1.0, None, Some(100.0), 5.0);
         d.skip_to_next_line();
-        let out = decode(&[b"45.6,7,8\n1,2,3\n"], &mut d);
+        let out = decode_to_end(&[b"45.6,7,8\n1,2,3\n"], &mut d);
         assert_eq!(out, vec![Sample::new(5.0, [1.0, 2.0, 3.0])]);
         assert_eq!(d.counts().partial, 1);
+        let kept = rejected(&mut d);
+        assert_eq!(kept.len(), 1);
+        assert_eq!(kept[0].1, "45.6,7,8");
+        assert!(kept[0].0.starts_with("fragment"), "{kept:?}");
         d.resync_clock(2.0);
         let out = decode(&[b"1,2,3\n"], &mut d);
         assert_eq!(out[0].t, 5.0 + 2.0);
@@ -457,6 +494,81 @@ mod tests {
         let mut d = LineDecoder::new(1.0, None, None, 10.0);
         let mut out = Vec::new();
         d.push(b"1,2,3\n", 0.25, &mut out);
+        d.end_of_stream(0.5, &mut out);
         assert_eq!(out[0].t, 10.25);
+    }
+
+    /// `n` lines `t,x,y,z` from `t0` (`with_time`) or `x,y,z`.
+    fn good_lines(n: usize, with_time: bool) -> String {
+        (0..n)
+            .map(|i| {
+                let xyz = format!("{},-3000,40000", 20000 + i);
+                if with_time {
+                    format!("{},{xyz}\n", i as f64 * 0.01)
+                } else {
+                    format!("{xyz}\n")
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_torn_first_line_of_three_fields_costs_only_itself() {
+        let mut d = LineDecoder::new(1.0, None, None, 0.0);
+        let text = format!("5.2,-20000.5,40000\n{}", good_lines(100, true));
+        let out = decode_to_end(&[text.as_bytes()], &mut d);
+        assert_eq!(out.len(), 100);
+        assert_eq!(out[0].t, 0.0);
+        assert_eq!(d.counts().partial, 1);
+        let kept = rejected(&mut d);
+        assert_eq!(kept.len(), 1);
+        assert_eq!(kept[0].1, "5.2,-20000.5,40000");
+        assert!(kept[0].0.starts_with("torn line: 3 fields"), "{kept:?}");
+    }
+
+    #[test]
+    fn a_stray_first_line_of_four_fields_costs_only_itself() {
+        let mut d = LineDecoder::new(1.0, None, Some(100.0), 0.0);
+        let text = format!("1,2,3,4\n{}", good_lines(100, false));
+        let out = decode_to_end(&[text.as_bytes()], &mut d);
+        assert_eq!(out.len(), 100);
+        assert_eq!((out[0].t, out[99].t), (0.0, 0.99));
+        assert_eq!(d.counts().malformed, 1);
+        assert!(rejected(&mut d)[0].0.starts_with("stray line: 4 fields"));
+    }
+
+    #[test]
+    fn a_lone_odd_line_mid_stream_is_rejected_and_a_new_layout_is_taken() {
+        let mut d = LineDecoder::new(1.0, None, Some(10.0), 0.0);
+        // A t,x,y,z stream with one line that lost its first field, then two in x,y,z: the
+        // device switched format.
+        let text = b"0,1,2,3\n0.1,1,2,3\n1,2,3\n0.3,1,2,3\n4,5,6\n7,8,9\n";
+        let out = decode_to_end(&[text], &mut d);
+        let t: Vec<f64> = out.iter().map(|s| s.t).collect();
+        assert_eq!(t, [0.0, 0.1, 0.3, 0.0, 0.1]);
+        assert_eq!(rejected(&mut d)[0].1, "1,2,3");
+        assert_eq!(d.counts().partial, 1);
+    }
+
+    #[test]
+    fn the_header_decides_the_layout() {
+        let mut d = LineDecoder::new(1.0, None, Some(10.0), 0.0);
+        let out = decode_to_end(&[b"x,y,z\n1,2,3\n0.1,1,2,3\n4,5,6\n"], &mut d);
+        assert_eq!(out.len(), 2);
+        let kept = rejected(&mut d);
+        assert_eq!(kept[0], ("header (3 columns)".into(), "x,y,z".into()));
+        assert_eq!(kept[1].1, "0.1,1,2,3");
+        assert_eq!(d.counts().malformed, 1);
+    }
+
+    #[test]
+    fn after_a_reconnect_a_line_of_the_known_layout_is_taken_at_once() {
+        let mut d = LineDecoder::new(1.0, None, None, 0.0);
+        let mut out = decode(&[b"0,1,2,3\n0.1,1,2,3\n0.2,1"], &mut d);
+        d.end_of_stream(0.0, &mut out);
+        assert_eq!(out.len(), 2);
+        d.push(b"0.3,1,2,3\n", 0.0, &mut out);
+        assert_eq!(out.len(), 3, "held although it agrees with the stream");
+        assert_eq!(rejected(&mut d)[0].1, "0.2,1");
     }
 }

@@ -2,7 +2,8 @@
 //! (no need to hold a long file in memory); LabVIEW `.lvm` files and CSVs with named columns go
 //! through `io::readers`. As fast as the consumer takes it, or `?realtime` at the recorded rate.
 
-use super::decode::{Emitter, LineDecoder};
+use super::decode::LineDecoder;
+use super::emit::Emitter;
 use super::stream::finish;
 use super::{SourceError, SourceEvent, SourceOptions};
 use crate::io::readers::{ReadOptions, read_recording};
@@ -29,12 +30,7 @@ impl FileJob {
         profile: &SensorProfile,
         options: &SourceOptions,
     ) -> Result<FileJob, SourceError> {
-        if !path.is_file() {
-            return Err(SourceError::Start {
-                what: path.display().to_string(),
-                reason: "no such file".into(),
-            });
-        }
+        check_readable(&path)?;
         let is_lvm = path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("lvm"));
@@ -53,6 +49,28 @@ impl FileJob {
             time_offset_s: options.time_offset_s,
         })
     }
+}
+
+/// A file source may be anything that can be read as a stream of bytes: a regular file, and
+/// also a FIFO, a character device or a socket (read until its end). Only what is missing or a
+/// directory is refused, before the session starts.
+fn check_readable(path: &std::path::Path) -> Result<(), SourceError> {
+    let refuse = |reason: String| SourceError::Start {
+        what: path.display().to_string(),
+        reason,
+    };
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => Err(refuse("is a directory, not a recording".into())),
+        Ok(_) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(refuse("no such file".into())),
+        Err(e) => Err(refuse(e.to_string())),
+    }
+}
+
+/// True for what is not a regular file (a FIFO, a device): its reader may block without end,
+/// so it is not waited for when the source stops.
+pub(crate) fn is_stream(path: &std::path::Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| !m.is_file())
 }
 
 pub(crate) fn run_file(job: FileJob, mut decoder: LineDecoder, mut emitter: Emitter) {
@@ -89,6 +107,7 @@ fn stream_lines(
             Ok(n) => {
                 emitter.add_bytes(n);
                 decoder.push(&buf[..n], start.elapsed().as_secs_f64(), &mut out);
+                emitter.reject(decoder.take_rejected());
                 emitter.set_line_counts(decoder.counts());
                 pacer.emit(&mut out, emitter);
             }

@@ -9,11 +9,13 @@
 //! ([`SourceEvent::Back`]) while the session goes on.
 
 mod decode;
+mod emit;
 mod file;
 mod sim;
 mod stream;
 
-pub use decode::LineDecoder;
+pub use crate::io::line::{RejectSink, RejectedLine};
+pub use decode::{LineDecoder, MAX_LINE_BYTES};
 pub use sim::SimCommand;
 
 use crate::profile::{ProfileError, SensorProfile};
@@ -296,6 +298,8 @@ impl Shared {
 /// Controls a running source; dropping it stops the reader.
 pub struct SourceHandle {
     spec: SourceSpec,
+    /// The reader may block in a read that no stop can cut (stdin, a FIFO): not waited for.
+    unjoinable: bool,
     shared: Arc<Shared>,
     commands: Option<std::sync::mpsc::Sender<SimCommand>>,
     thread: Option<JoinHandle<()>>,
@@ -338,12 +342,12 @@ impl SourceHandle {
         self.shared.stop.store(true, Ordering::Relaxed);
     }
 
-    /// Stops the reader, waits for its thread (stdin's blocking read is not waited for) and
-    /// returns the final counters.
+    /// Stops the reader, waits for its thread (a blocking read of stdin or a FIFO is not waited
+    /// for) and returns the final counters.
     pub fn join(mut self) -> SourceStats {
         self.stop();
         if let Some(t) = self.thread.take()
-            && !matches!(self.spec, SourceSpec::Stdin)
+            && !self.unjoinable
         {
             let _ = t.join();
         }
@@ -357,11 +361,23 @@ impl Drop for SourceHandle {
     }
 }
 
-/// Starts a source on its own thread; its events arrive on the returned receiver.
+/// Starts a source on its own thread; its events arrive on the returned receiver. Lines that are
+/// no sample are only counted: [`spawn_source_keeping_rejects`] keeps them too.
 pub fn spawn_source(
     spec: SourceSpec,
     profile: &SensorProfile,
     options: SourceOptions,
+) -> Result<(mpsc::Receiver<SourceEvent>, SourceHandle), SourceError> {
+    spawn_source_keeping_rejects(spec, profile, options, None)
+}
+
+/// [`spawn_source`], with every line that is no sample handed to `rejects` (from the reader's
+/// thread) as it came.
+pub fn spawn_source_keeping_rejects(
+    spec: SourceSpec,
+    profile: &SensorProfile,
+    options: SourceOptions,
+    rejects: Option<Box<dyn RejectSink>>,
 ) -> Result<(mpsc::Receiver<SourceEvent>, SourceHandle), SourceError> {
     let (tx, rx) = mpsc::channel(options.channel_batches.max(2));
     let shared = Arc::new(Shared {
@@ -374,7 +390,7 @@ pub fn spawn_source(
     let thread_shared = Arc::clone(&shared);
     let name = format!("fluxmap-source-{}", kind_name(&spec));
     let builder = std::thread::Builder::new().name(name);
-    let emitter = decode::Emitter::new(tx, thread_shared, spec.is_live());
+    let emitter = emit::Emitter::new(tx, thread_shared, spec.is_live()).with_rejects(rejects);
     let spawned = match &spec {
         SourceSpec::Serial { path, baud } => {
             let opener = stream::SerialOpener {
@@ -414,9 +430,15 @@ pub fn spawn_source(
         what: spec.to_string(),
         reason: format!("cannot start the reader thread: {e}"),
     })?;
+    let unjoinable = match &spec {
+        SourceSpec::Stdin => true,
+        SourceSpec::File { path, .. } => file::is_stream(path),
+        _ => false,
+    };
     Ok((
         rx,
         SourceHandle {
+            unjoinable,
             spec,
             shared,
             commands,

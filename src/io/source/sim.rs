@@ -2,7 +2,7 @@
 //! speed-up), on its own thread, taking commands (what the simulated operator should do) from
 //! the screens.
 
-use super::decode::Emitter;
+use super::emit::Emitter;
 use super::stream::finish_without_lines;
 use super::{SourceError, SourceOptions};
 use crate::profile::SensorProfile;

@@ -2,7 +2,8 @@
 //! they go away, and stdin, read until its end.
 
 use super::SourceEvent;
-use super::decode::{Emitter, LineDecoder};
+use super::decode::LineDecoder;
+use super::emit::Emitter;
 use std::io::{ErrorKind, Read};
 use std::net::{TcpStream, ToSocketAddrs};
 use std::time::{Duration, Instant};
@@ -112,8 +113,7 @@ pub(crate) fn run_reconnecting<O: Opener>(
                 let broken =
                     read_until_broken(&mut stream, &mut buf, start, &mut decoder, &mut emitter);
                 drop(stream);
-                decoder.end_of_stream();
-                emitter.set_line_counts(decoder.counts());
+                end_stream(&mut decoder, &mut emitter, start);
                 emitter.set_connected(false);
                 match broken {
                     Some(reason) => {
@@ -171,8 +171,8 @@ const END_OF_STREAM: &str = "end of stream";
 
 /// Sends the last counts and `Ended`; `natural` ends (end of a file) wait for room.
 pub(crate) fn finish(decoder: &mut LineDecoder, emitter: &mut Emitter, natural: bool) {
-    decoder.end_of_stream();
-    emitter.set_line_counts(decoder.counts());
+    // The stream's end was judged already, unless it was cut by a stop.
+    end_stream(decoder, emitter, emitter.started());
     emitter.set_connected(false);
     if natural && !emitter.should_stop() {
         emitter.control(SourceEvent::Ended);
@@ -181,6 +181,16 @@ pub(crate) fn finish(decoder: &mut LineDecoder, emitter: &mut Emitter, natural: 
         emitter.send_status();
         emitter.try_control(SourceEvent::Ended);
     }
+}
+
+/// The stream broke or ended: its unfinished and held lines are judged; what comes of them goes
+/// out with the counts.
+pub(crate) fn end_stream(decoder: &mut LineDecoder, emitter: &mut Emitter, start: Instant) {
+    let mut out = Vec::new();
+    decoder.end_of_stream(start.elapsed().as_secs_f64(), &mut out);
+    emitter.push(&mut out);
+    emitter.reject(decoder.take_rejected());
+    emitter.set_line_counts(decoder.counts());
 }
 
 /// The end of a source without lines (the simulator): last batch, counters, `Ended`.
@@ -210,6 +220,7 @@ fn read_until_broken<R: Read>(
                 emitter.add_bytes(n);
                 decoder.push(&buf[..n], start.elapsed().as_secs_f64(), &mut out);
                 emitter.push(&mut out);
+                emitter.reject(decoder.take_rejected());
             }
             Err(e)
                 if matches!(
