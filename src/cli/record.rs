@@ -5,7 +5,9 @@
 //! Ctrl-C, SIGTERM or SIGHUP. `--resume DIR` continues a session after a crash.
 
 use crate::io::session::{EventKind, Session, SessionCounts, SessionMeta};
-use crate::io::source::{SourceEvent, SourceOptions, SourceSpec, SourceStats, spawn_source};
+use crate::io::source::{
+    SourceEvent, SourceOptions, SourceSpec, SourceStats, spawn_source_keeping_rejects,
+};
 use crate::io::store::{self, DataDir};
 use anyhow::{Context, bail};
 use std::path::PathBuf;
@@ -121,12 +123,16 @@ fn prepare_new(args: &Args, data: &DataDir) -> anyhow::Result<Prepared> {
         ..SessionMeta::default()
     };
     let mut session = Session::create(&dir, meta)?;
-    if let Some(w) = profile.warmup_s {
-        session.event(
+    if let Some(w) = profile.warmup_s
+        && let Err(e) = session.event(
             0.0,
             EventKind::WarmUp,
             &format!("sensor warm-up {w} s: offsets settle after it"),
-        )?;
+        )
+    {
+        // A start that fails leaves the directory as it was.
+        let _ = session.discard();
+        return Err(e.into());
     }
     let options = SourceOptions {
         rate_hz,
@@ -186,8 +192,23 @@ enum Stop {
     Signal(&'static str),
 }
 
-async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
+/// The signals that end a recording cleanly.
+struct Signals {
+    hangup: tokio::signal::unix::Signal,
+    terminate: tokio::signal::unix::Signal,
+    interrupt: tokio::signal::unix::Signal,
+}
+
+fn watch_signals() -> anyhow::Result<Signals> {
     use tokio::signal::unix::{SignalKind, signal};
+    Ok(Signals {
+        hangup: signal(SignalKind::hangup()).context("cannot watch SIGHUP")?,
+        terminate: signal(SignalKind::terminate()).context("cannot watch SIGTERM")?,
+        interrupt: signal(SignalKind::interrupt()).context("cannot watch SIGINT")?,
+    })
+}
+
+async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     let Prepared {
         mut session,
         spec,
@@ -195,10 +216,26 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
         options,
         base_counts,
     } = prepared;
-    let mut hangup = signal(SignalKind::hangup()).context("cannot watch SIGHUP")?;
-    let mut terminate = signal(SignalKind::terminate()).context("cannot watch SIGTERM")?;
-    let mut interrupt = signal(SignalKind::interrupt()).context("cannot watch SIGINT")?;
-    let (mut rx, handle) = spawn_source(spec.clone(), &profile, options)?;
+    let rejects = Box::new(session.reject_log());
+    let started = watch_signals().and_then(|signals| {
+        let source = spawn_source_keeping_rejects(spec.clone(), &profile, options, Some(rejects))?;
+        Ok((signals, source))
+    });
+    let (mut signals, (mut rx, handle)) = match started {
+        Ok(s) => s,
+        Err(e) => {
+            // A start that fails leaves no session behind (a resumed one is closed as it was).
+            return match session.discard() {
+                Ok(()) => Err(e),
+                Err(d) => Err(e.context(format!("and the session it began is left: {d}"))),
+            };
+        }
+    };
+    let Signals {
+        hangup,
+        terminate,
+        interrupt,
+    } = &mut signals;
     let dir = session.dir().to_path_buf();
     if !args.quiet {
         say!("recording {spec} into {}", dir.display());
@@ -288,7 +325,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     let meta = closed.with_context(|| format!("closing session {}", dir.display()))?;
     let c = &meta.counts;
     say!(
-        "done ({}): {} samples in {} — malformed {}, partial {}, non-finite {}, saturated {}, dropped {}",
+        "done ({}): {} samples in {} — malformed {}, partial {}, non-finite {}, saturated {}, dropped {}; {} lines kept in rejects.csv{}",
         match stop {
             Stop::Duration => "duration reached",
             Stop::SourceEnded => "source ended",
@@ -300,7 +337,13 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
         c.partial,
         c.non_finite,
         c.saturated,
-        c.dropped
+        c.dropped,
+        c.rejects,
+        if c.rejects_cut > 0 {
+            format!(" ({} more not kept: the file reached its cap)", c.rejects_cut)
+        } else {
+            String::new()
+        }
     );
     Ok(())
 }

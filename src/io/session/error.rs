@@ -17,6 +17,13 @@ pub enum SessionError {
     Invalid { path: PathBuf, reason: String },
     #[error("session {0}: the writer has stopped")]
     WriterGone(PathBuf),
+    /// Another process writes this session: only one writer at a time.
+    #[error(
+        "{dir}: this session is being written by another fluxmap ({holder}); only one writer at a time (lock: {lock})",
+        holder = match pid { Some(p) => format!("PID {p}"), None => "PID unknown".to_string() },
+        lock = dir.join(super::meta::LOCK_FILE).display()
+    )]
+    Locked { dir: PathBuf, pid: Option<u32> },
 }
 
 impl SessionError {

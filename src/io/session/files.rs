@@ -2,10 +2,71 @@
 //! with their header, and a torn last line repaired on resume.
 
 use super::error::SessionError;
-use super::meta::{META_FILE, SessionMeta};
-use std::fs::{File, OpenOptions};
+use super::meta::{
+    EVENTS_FILE, LOCK_FILE, META_FILE, REJECTS_FILE, REJECTS_HEADER, SAMPLES_FILE, SAMPLES_HEADER,
+    SessionMeta,
+};
+use std::fs::{File, OpenOptions, TryLockError};
 use std::io::{ErrorKind, Read, Seek, SeekFrom, Write};
 use std::path::Path;
+
+/// Takes the session's lock for this process (held while the returned file is open) and writes
+/// the PID into it, or says which process holds it. A file system without locks (some network
+/// mounts) is written without one, with a warning.
+pub(super) fn lock_session(dir: &Path) -> Result<File, SessionError> {
+    let path = dir.join(LOCK_FILE);
+    let mut f = OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)
+        .map_err(|e| SessionError::io(&path, "open", &e))?;
+    match f.try_lock() {
+        Ok(()) => {}
+        Err(TryLockError::WouldBlock) => {
+            let mut text = String::new();
+            let _ = (&f).take(32).read_to_string(&mut text);
+            return Err(SessionError::Locked {
+                dir: dir.to_path_buf(),
+                pid: text.trim().parse().ok(),
+            });
+        }
+        Err(TryLockError::Error(e)) if e.kind() == ErrorKind::Unsupported => {
+            tracing::warn!(path = %path.display(), "no file locks here: one writer is not enforced");
+        }
+        Err(TryLockError::Error(e)) => return Err(SessionError::io(&path, "lock", &e)),
+    }
+    f.set_len(0)
+        .and_then(|()| f.seek(SeekFrom::Start(0)).map(|_| ()))
+        .and_then(|()| f.write_all(format!("{}\n", std::process::id()).as_bytes()))
+        .map_err(|e| SessionError::io(&path, "write", &e))?;
+    Ok(f)
+}
+
+/// True when `dir` holds a session with nothing the sensor sent in it (no sample, no rejected
+/// line): what a start that failed, or was killed straight away, leaves. Such a session is
+/// taken over by the next start instead of blocking its directory.
+pub(super) fn holds_nothing_sent(dir: &Path) -> bool {
+    let no_rows = |name: &str, header: &str| match std::fs::metadata(dir.join(name)) {
+        Ok(m) => m.len() <= header.len() as u64 + 1,
+        Err(e) => e.kind() == ErrorKind::NotFound,
+    };
+    no_rows(SAMPLES_FILE, SAMPLES_HEADER) && no_rows(REJECTS_FILE, REJECTS_HEADER)
+}
+
+/// Removes the files of a session (not its lock, which the caller holds). Missing ones are fine.
+pub(super) fn remove_session_files(dir: &Path) -> Result<(), SessionError> {
+    for name in [SAMPLES_FILE, EVENTS_FILE, REJECTS_FILE, META_FILE] {
+        let path = dir.join(name);
+        match std::fs::remove_file(&path) {
+            Ok(()) => {}
+            Err(e) if e.kind() == ErrorKind::NotFound => {}
+            Err(e) => return Err(SessionError::io(&path, "remove", &e)),
+        }
+    }
+    Ok(())
+}
 
 pub(super) fn write_meta(dir: &Path, meta: &SessionMeta) -> Result<(), SessionError> {
     let path = dir.join(META_FILE);
@@ -42,10 +103,11 @@ pub(super) struct Tail {
 
 /// Opens a session file for appending after cutting a torn last line (bytes after the last
 /// newline). Nothing before that newline is touched. The file is streamed, never held whole.
+/// It is opened in append mode: every write lands at its end, whatever else has the file open.
 pub(super) fn open_repaired(path: &Path, header: &str) -> Result<(File, Tail), SessionError> {
     let mut f = OpenOptions::new()
         .read(true)
-        .write(true)
+        .append(true)
         .create(true)
         .truncate(false)
         .open(path)

@@ -8,6 +8,13 @@ pub const SAMPLES_FILE: &str = "samples.csv";
 pub const EVENTS_FILE: &str = "events.csv";
 pub const SAMPLES_HEADER: &str = "t,x,y,z";
 pub const EVENTS_HEADER: &str = "t,kind,detail";
+/// Every line the source sent that is not a sample, as it came.
+pub const REJECTS_FILE: &str = "rejects.csv";
+/// When it arrived (s, the session's clock), why it is no sample, the line itself (bytes that
+/// are not printable ASCII, and `\`, written as `\xNN` / `\\`, so any byte survives).
+pub const REJECTS_HEADER: &str = "arrival_s,reason,line";
+/// Held locked (advisory, `flock`) by the one process writing the session; holds its PID.
+pub const LOCK_FILE: &str = "session.lock";
 
 /// What a session is about, and how much it holds (`session.toml`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
@@ -61,6 +68,12 @@ pub struct SessionCounts {
     /// Torn last lines cut off by resumes.
     #[serde(default)]
     pub torn_lines_repaired: u64,
+    /// Lines kept in `rejects.csv`.
+    #[serde(default)]
+    pub rejects: u64,
+    /// Rejected lines not kept because `rejects.csv` had reached its cap.
+    #[serde(default)]
+    pub rejects_cut: u64,
 }
 
 pub use crate::event_kind::EventKind;

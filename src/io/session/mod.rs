@@ -8,6 +8,15 @@
 //!   the disk.
 //! - `events.csv`: `t,kind,detail` (warm-up, spin start/stop, calibration accepted, strip start/end,
 //!   markers, source lost/back, resumed).
+//! - `rejects.csv`: `arrival_s,reason,line`, every line the source sent that is not a sample,
+//!   as it came (fed through [`Session::reject_log`]; capped at [`REJECTS_MAX_BYTES`], the rest
+//!   counted).
+//! - `session.lock`: one writer per session. The process writing it holds an advisory lock on
+//!   this file for the session's life and its PID is written in it; a second writer, new or
+//!   resuming, is refused naming that PID. All files are opened in append mode.
+//!
+//! A start that fails leaves nothing behind ([`Session::discard`]); a session that holds nothing
+//! the sensor sent (a start killed at once) is taken over by the next [`Session::create`].
 //!
 //! [`Session::resume`] repairs a torn last line (cuts the file back to its last newline; nothing
 //! before it is touched) and appends again. When a write fails (disk full) the file is cut back to
@@ -18,18 +27,24 @@ mod error;
 mod files;
 mod meta;
 mod read;
+mod rejects;
 mod writer;
 
 pub use error::SessionError;
 pub use meta::{
-    EVENTS_FILE, EVENTS_HEADER, EventKind, META_FILE, SAMPLES_FILE, SAMPLES_HEADER, SessionCounts,
-    SessionMeta,
+    EVENTS_FILE, EVENTS_HEADER, EventKind, LOCK_FILE, META_FILE, REJECTS_FILE, REJECTS_HEADER,
+    SAMPLES_FILE, SAMPLES_HEADER, SessionCounts, SessionMeta,
 };
 pub use read::{SessionSamples, read_session_samples};
+pub use rejects::{REJECTS_MAX_BYTES, RejectLog};
 pub use writer::{FLUSH_EVERY, SYNC_EVERY};
 
 use crate::sample::Sample;
-use files::{create_with_header, open_repaired, write_meta};
+use files::{
+    create_with_header, holds_nothing_sent, lock_session, open_repaired, remove_session_files,
+    write_meta,
+};
+use rejects::RejectTally;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
@@ -45,33 +60,56 @@ pub struct Session {
     writer: Option<JoinHandle<WriterReport>>,
     failure: Arc<Mutex<Option<SessionError>>>,
     last_t: Option<f64>,
+    rejects: Arc<RejectTally>,
+    /// Created by this process in a directory that did not exist before (removed on discard).
+    made_dir: bool,
+    /// The advisory lock: held while this is open (dropped last).
+    _lock: File,
+}
+
+/// The session's three CSV files, open for appending.
+struct Files {
+    samples: File,
+    events: File,
+    rejects: File,
 }
 
 impl Session {
-    /// Creates a new session in `dir` (created if needed; refused if it already holds one).
+    /// Creates a new session in `dir` (created if needed). Refused while another process writes
+    /// `dir`, and when it already holds a session with anything the sensor sent in it (one with
+    /// nothing, left by a failed start, is replaced).
     pub fn create(dir: &Path, mut meta: SessionMeta) -> Result<Session, SessionError> {
+        let made_dir = !dir.exists();
         std::fs::create_dir_all(dir)
             .map_err(|e| SessionError::io(dir, "create the directory", &e))?;
+        let lock = lock_session(dir)?;
         let samples_path = dir.join(SAMPLES_FILE);
         if samples_path.exists() || dir.join(META_FILE).exists() {
-            return Err(SessionError::Invalid {
-                path: dir.to_path_buf(),
-                reason: "already holds a session (use --resume to continue it)".into(),
-            });
+            if !holds_nothing_sent(dir) {
+                return Err(SessionError::Invalid {
+                    path: dir.to_path_buf(),
+                    reason: "already holds a session (use --resume to continue it)".into(),
+                });
+            }
+            remove_session_files(dir)?;
         }
-        let samples = create_with_header(&samples_path, SAMPLES_HEADER)?;
-        let events_path = dir.join(EVENTS_FILE);
-        let events = create_with_header(&events_path, EVENTS_HEADER)?;
+        let files = Files {
+            samples: create_with_header(&samples_path, SAMPLES_HEADER)?,
+            events: create_with_header(&dir.join(EVENTS_FILE), EVENTS_HEADER)?,
+            rejects: create_with_header(&dir.join(REJECTS_FILE), REJECTS_HEADER)?,
+        };
         if meta.fluxmap_version.is_empty() {
             meta.fluxmap_version = crate::VERSION.to_string();
         }
         meta.counts = SessionCounts::default();
-        let mut session = Session::start(dir, meta, samples, events, 0, 0);
+        let mut session = Session::start(dir, meta, files, (0, 0), lock);
+        session.made_dir = made_dir;
         session.save_meta()?;
         Ok(session)
     }
 
-    /// Continues a session: repairs torn last lines, then appends after them.
+    /// Continues a session: repairs torn last lines, then appends after them. Refused while
+    /// another process writes it.
     pub fn resume(dir: &Path) -> Result<Session, SessionError> {
         let meta_path = dir.join(META_FILE);
         let text = std::fs::read_to_string(&meta_path)
@@ -80,23 +118,35 @@ impl Session {
             path: meta_path.clone(),
             reason: e.to_string(),
         })?;
+        // Nothing is touched before the lock is held.
+        let lock = lock_session(dir)?;
         let samples_path = dir.join(SAMPLES_FILE);
         let (samples, sample_tail) = open_repaired(&samples_path, SAMPLES_HEADER)?;
         let events_path = dir.join(EVENTS_FILE);
         let (events, event_tail) = open_repaired(&events_path, EVENTS_HEADER)?;
+        let rejects_path = dir.join(REJECTS_FILE);
+        let (rejects, reject_tail) = open_repaired(&rejects_path, REJECTS_HEADER)?;
         meta.counts.samples = sample_tail.rows;
         meta.counts.events = event_tail.rows;
-        meta.counts.torn_lines_repaired += u64::from(sample_tail.torn) + u64::from(event_tail.torn);
+        meta.counts.rejects = reject_tail.rows;
+        meta.counts.torn_lines_repaired += u64::from(sample_tail.torn)
+            + u64::from(event_tail.torn)
+            + u64::from(reject_tail.torn);
         meta.resumed += 1;
         let last_t = sample_tail.last_t;
-        let mut session = Session::start(
-            dir,
-            meta,
+        let files = Files {
             samples,
             events,
-            sample_tail.rows,
-            event_tail.rows,
-        );
+            rejects,
+        };
+        let rows_before = (sample_tail.rows, event_tail.rows);
+        let mut session = Session::start(dir, meta, files, rows_before, lock);
+        let rejects_bytes = std::fs::metadata(&rejects_path).map_or(0, |m| m.len());
+        session.rejects = Arc::new(RejectTally::starting_at(
+            rejects_bytes,
+            reject_tail.rows,
+            session.meta.counts.rejects_cut,
+        ));
         session.last_t = last_t;
         let detail = if sample_tail.torn {
             "torn last line of samples.csv cut off"
@@ -111,16 +161,16 @@ impl Session {
     fn start(
         dir: &Path,
         meta: SessionMeta,
-        samples: File,
-        events: File,
-        samples_before: u64,
-        events_before: u64,
+        files: Files,
+        (samples_before, events_before): (u64, u64),
+        lock: File,
     ) -> Session {
         let (tx, rx) = mpsc::channel();
         let failure = Arc::new(Mutex::new(None));
         let writer = Writer::new(
-            (samples, dir.join(SAMPLES_FILE)),
-            (events, dir.join(EVENTS_FILE)),
+            (files.samples, dir.join(SAMPLES_FILE)),
+            (files.events, dir.join(EVENTS_FILE)),
+            (files.rejects, dir.join(REJECTS_FILE)),
             Arc::clone(&failure),
             samples_before,
             events_before,
@@ -147,7 +197,39 @@ impl Session {
             writer,
             failure,
             last_t: None,
+            rejects: Arc::new(RejectTally::default()),
+            made_dir: false,
+            _lock: lock,
         }
+    }
+
+    /// Where a source puts the lines that are no sample: this session's `rejects.csv`.
+    pub fn reject_log(&self) -> RejectLog {
+        RejectLog {
+            tx: self.tx.clone(),
+            tally: Arc::clone(&self.rejects),
+        }
+    }
+
+    /// Undoes a start that failed: a session created by this process that holds nothing the
+    /// sensor sent is removed (its directory too, when this process made it), so the next start
+    /// finds the directory as it was. Anything else is closed as usual.
+    pub fn discard(mut self) -> Result<(), SessionError> {
+        let empty = self.meta.resumed == 0
+            && self.meta.counts.samples == 0
+            && self.rejects.rows() == 0
+            && self.rejects.cut() == 0;
+        if !empty {
+            return self.close().map(|_| ());
+        }
+        self.stop_writer();
+        remove_session_files(&self.dir)?;
+        if self.made_dir {
+            // The lock file goes with the directory it locks; the lock is still held meanwhile.
+            let _ = std::fs::remove_file(self.dir.join(LOCK_FILE));
+            let _ = std::fs::remove_dir(&self.dir);
+        }
+        Ok(())
     }
 
     pub fn dir(&self) -> &Path {
@@ -224,6 +306,8 @@ impl Session {
     /// Rewrites `session.toml` atomically (the old one stays if this fails).
     pub fn save_meta(&mut self) -> Result<(), SessionError> {
         self.meta.updated_utc = crate::io::clock::utc_now_rfc3339();
+        self.meta.counts.rejects = self.rejects.rows();
+        self.meta.counts.rejects_cut = self.rejects.cut();
         write_meta(&self.dir, &self.meta)
     }
 

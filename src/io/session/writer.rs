@@ -22,6 +22,8 @@ const WRITE_AT_BYTES: usize = 256 * 1024;
 pub(super) enum Command {
     Samples(Vec<Sample>),
     Event(String),
+    /// Formatted `rejects.csv` rows.
+    Rejects(String),
     Flush(mpsc::SyncSender<Result<(), SessionError>>),
     Close,
 }
@@ -46,14 +48,16 @@ pub(super) fn format_event(t: f64, kind: EventKind, detail: &str) -> String {
         .chars()
         .map(|c| if c == '\n' || c == '\r' { ' ' } else { c })
         .collect();
-    if detail.contains([',', '"']) {
-        format!(
-            "{t},{},\"{}\"\n",
-            kind.as_str(),
-            detail.replace('"', "\"\"")
-        )
+    format!("{t},{},{}\n", kind.as_str(), csv_field(&detail))
+}
+
+/// A CSV field: as it is, or quoted (quotes doubled) when it holds a comma, a quote or a line
+/// break.
+pub(super) fn csv_field(text: &str) -> std::borrow::Cow<'_, str> {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\"")).into()
     } else {
-        format!("{t},{},{detail}\n", kind.as_str())
+        text.into()
     }
 }
 
@@ -117,16 +121,19 @@ impl Appender {
 pub(super) struct Writer {
     samples: Appender,
     events: Appender,
+    rejects: Appender,
     failure: Arc<Mutex<Option<SessionError>>>,
     report: WriterReport,
 }
 
 impl Writer {
-    /// A writer appending to the session's open `samples` and `events` files, which already
-    /// hold `samples_before` and `events_before` rows; its first failure goes to `failure`.
+    /// A writer appending to the session's open `samples`, `events` and `rejects` files, which
+    /// already hold `samples_before` and `events_before` rows; its first failure goes to
+    /// `failure`.
     pub(super) fn new(
         (samples, samples_path): (File, PathBuf),
         (events, events_path): (File, PathBuf),
+        (rejects, rejects_path): (File, PathBuf),
         failure: Arc<Mutex<Option<SessionError>>>,
         samples_before: u64,
         events_before: u64,
@@ -134,6 +141,7 @@ impl Writer {
         Writer {
             samples: Appender::new(samples, samples_path),
             events: Appender::new(events, events_path),
+            rejects: Appender::new(rejects, rejects_path),
             failure,
             report: WriterReport {
                 samples_written: samples_before,
@@ -166,7 +174,10 @@ impl Writer {
                     self.events.buf.extend_from_slice(line.as_bytes());
                     pending_events += 1;
                 }
-                Ok(Command::Samples(_)) | Ok(Command::Event(_)) => {}
+                Ok(Command::Rejects(rows)) if !failed => {
+                    self.rejects.buf.extend_from_slice(rows.as_bytes());
+                }
+                Ok(Command::Samples(_) | Command::Event(_) | Command::Rejects(_)) => {}
                 Ok(Command::Flush(r)) => reply = Some(r),
                 Ok(Command::Close) | Err(RecvTimeoutError::Disconnected) => closing = true,
                 Err(RecvTimeoutError::Timeout) => {}
@@ -181,10 +192,12 @@ impl Writer {
                     .map(|()| self.report.samples_written += std::mem::take(&mut pending_samples))
                     .and_then(|()| self.events.write_out())
                     .map(|()| self.report.events_written += std::mem::take(&mut pending_events))
+                    .and_then(|()| self.rejects.write_out())
                     .and_then(|()| {
                         if must_sync {
                             self.samples.sync()?;
                             self.events.sync()?;
+                            self.rejects.sync()?;
                         }
                         Ok(())
                     });
@@ -199,6 +212,7 @@ impl Writer {
                     pending_samples = 0;
                     pending_events = 0;
                     self.events.buf.clear();
+                    self.rejects.buf.clear();
                     match self.failure.lock() {
                         Ok(mut f) => *f = Some(e),
                         Err(p) => *p.into_inner() = Some(e),
