@@ -310,3 +310,100 @@ fn record_the_simulator_until_ctrl_c() {
             .all(|w| (w[1].t - w[0].t - 0.001).abs() < 1e-9)
     );
 }
+
+/// A session of 500 `x,y,z` samples at 1,000 Hz recorded from a file, in `dir`.
+fn recorded_session(tmp: &Path, dir: &Path) {
+    let input = tmp.join("first.csv");
+    let text: String = (0..500)
+        .map(|i| format!("{i}.000,-20000.125,43000.0625\n"))
+        .collect();
+    std::fs::write(&input, text).unwrap();
+    let source = format!("file:{}", input.display());
+    let out = record_cmd(source, "generic", dir, &tmp.join("data"))
+        .args(["--rate", "1000", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn a_second_resume_at_once_is_refused_naming_the_first() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("session");
+    let data = tmp.path().join("data");
+    recorded_session(tmp.path(), &dir);
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let source = format!("tcp:{}", listener.local_addr().unwrap());
+    let sent = Arc::new(AtomicU64::new(0));
+    let stop = Arc::new(AtomicBool::new(false));
+    std::thread::scope(|scope| {
+        let h = scope.spawn(|| serve(&listener, 1_000_000, Arc::clone(&sent), Arc::clone(&stop)));
+        let resume = |extra: &[&str]| {
+            let mut args = vec![
+                "--resume",
+                dir.to_str().unwrap(),
+                "--data-dir",
+                data.to_str().unwrap(),
+            ];
+            args.extend_from_slice(extra);
+            args.iter().map(|a| a.to_string()).collect::<Vec<_>>()
+        };
+        let first_args = resume(&["--source", &source]);
+        let mut first = record(&first_args.iter().map(String::as_str).collect::<Vec<_>>());
+        wait_for_samples(&mut first, 1000);
+        // The second, resuming the same directory from its own source (the file again).
+        let second = fluxmap(["record"]).args(resume(&[])).output().unwrap();
+        let said = String::from_utf8_lossy(&second.stderr).into_owned();
+        assert!(!second.status.success(), "both writers were accepted");
+        assert!(
+            said.contains(&format!("PID {}", first.id())),
+            "the holder is not named: {said}"
+        );
+        assert!(signal("-INT", first.id()));
+        assert!(first.wait().unwrap().success());
+        stop.store(true, Ordering::Relaxed);
+        h.join().unwrap();
+    });
+    let all = read_session_samples(&dir).unwrap();
+    assert!(!all.torn_tail);
+    assert!(all.samples.len() > 1500, "{} samples", all.samples.len());
+    for (k, s) in all.samples[..500].iter().enumerate() {
+        assert_eq!(s.raw[0], k as f64, "the first run's rows changed");
+    }
+    for (k, s) in all.samples[500..].iter().enumerate() {
+        assert_eq!(s.raw[0], 1_000_000.0 + k as f64, "a row of another writer");
+    }
+    assert!(
+        all.samples.windows(2).all(|w| w[1].t >= w[0].t),
+        "time went back"
+    );
+    let m = meta(&dir);
+    assert_eq!((m.resumed, m.counts.samples), (1, all.samples.len() as u64));
+}
+
+#[test]
+fn a_failed_start_leaves_nothing_that_blocks_the_next() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let good = tmp.path().join("good.csv");
+    std::fs::write(&good, "0,1,2,3\n0.1,1,2,3\n").unwrap();
+    let existing = tmp.path().join("existing");
+    std::fs::create_dir(&existing).unwrap();
+    for dir in [tmp.path().join("new"), existing.clone()] {
+        let missing = format!("file:{}", tmp.path().join("missing.csv").display());
+        let failed = record_cmd(missing, "generic", &dir, &data).output().unwrap();
+        assert!(!failed.status.success());
+        let said = String::from_utf8_lossy(&failed.stderr);
+        assert!(said.contains("no such file"), "{said}");
+        assert!(
+            !dir.join("session.toml").exists() && !dir.join("samples.csv").exists(),
+            "a failed start left a session in {}",
+            dir.display()
+        );
+        let source = format!("file:{}", good.display());
+        let o = record_cmd(source, "generic", &dir, &data).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(read_session_samples(&dir).unwrap().samples.len(), 2);
+    }
+    assert!(existing.is_dir(), "a directory that was there stays");
+}

@@ -129,3 +129,56 @@ fn record_survives_an_unplugged_serial_device() {
     assert_eq!(meta.counts.samples, got.samples.len() as u64);
     assert_eq!(meta.counts.dropped, 0);
 }
+
+/// A port opened in the middle of a line: its first line is the torn tail of a `t,x,y,z` line,
+/// three fields that look like `x,y,z`. It costs only itself, kept in `rejects.csv`; every
+/// `t,x,y,z` line after it is a sample.
+#[test]
+fn a_torn_first_line_over_a_serial_port_costs_only_itself() {
+    let tmp = tempfile::tempdir().unwrap();
+    let link = tmp.path().join("ttyFLUX2");
+    let dir = tmp.path().join("s");
+    let source = format!("serial:{}?baud=115200", link.display());
+    let mut child = record(source, "generic", &dir, &tmp.path().join("data"))
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut out = BufReader::new(child.stdout.take().unwrap()).lines();
+    until(&mut out, "the absence", |l| l.starts_with("source lost"));
+    let (mut master, slave) = plug_in(&link);
+    until(&mut out, "the device", |l| l.starts_with("source back"));
+    let torn = "3.2,-20000.500000,40000.250000\n".to_string();
+    let good: Vec<String> = (0..5000)
+        .map(|k| {
+            format!(
+                "{:.3},{:.6},-20000.125000,40000.0\n",
+                k as f64 * 0.01,
+                30_000.0 + k as f64 * 0.001_001
+            )
+        })
+        .collect();
+    send(&mut master, &[vec![torn], good].concat());
+    until(&mut out, "every good line", |l| {
+        samples_in(l).is_some_and(|n| n >= 5000)
+    });
+    kill("-INT", child.id());
+    until(&mut out, "the summary", |l| l.starts_with("done"));
+    assert!(child.wait().unwrap().success());
+    drop(master);
+    drop(slave);
+
+    let got = read_session_samples(&dir).unwrap();
+    assert_eq!(got.samples.len(), 5000, "every t,x,y,z line after the torn one");
+    for (k, s) in got.samples.iter().enumerate() {
+        assert_eq!(s.t, format!("{:.3}", k as f64 * 0.01).parse::<f64>().unwrap());
+    }
+    let rejects = std::fs::read_to_string(dir.join("rejects.csv")).unwrap();
+    assert!(
+        rejects.starts_with("arrival_s,reason,line\n")
+            && rejects.contains("\"3.2,-20000.500000,40000.250000\""),
+        "{rejects}"
+    );
+    let meta: SessionMeta =
+        toml::from_str(&std::fs::read_to_string(dir.join("session.toml")).unwrap()).unwrap();
+    assert_eq!((meta.counts.samples, meta.counts.rejects), (5000, 1));
+}

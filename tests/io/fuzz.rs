@@ -59,7 +59,7 @@ proptest! {
         let mut whole = LineDecoder::new(1.0, Some(1e5), Some(100.0), 0.0);
         let mut a = Vec::new();
         whole.push(&bytes, 0.0, &mut a);
-        whole.end_of_stream();
+        whole.end_of_stream(0.0, &mut a);
 
         let mut pieces = LineDecoder::new(1.0, Some(1e5), Some(100.0), 0.0);
         let mut b = Vec::new();
@@ -70,7 +70,7 @@ proptest! {
             pieces.push(&bytes[start..c], 0.0, &mut b);
             start = c;
         }
-        pieces.end_of_stream();
+        pieces.end_of_stream(0.0, &mut b);
         prop_assert_eq!(a, b);
         prop_assert_eq!(whole.counts(), pieces.counts());
     }

@@ -44,15 +44,30 @@ pub(super) fn lock_session(dir: &Path) -> Result<File, SessionError> {
     Ok(f)
 }
 
-/// True when `dir` holds a session with nothing the sensor sent in it (no sample, no rejected
-/// line): what a start that failed, or was killed straight away, leaves. Such a session is
-/// taken over by the next start instead of blocking its directory.
+/// True when `dir` holds a session of fluxmap's with nothing the sensor sent in it (its
+/// `samples.csv` and `rejects.csv` hold their header at most; its `session.toml`, if written,
+/// counts no sample and no resume): what a start that failed, or was killed straight away,
+/// leaves. Such a session is taken over by the next start instead of blocking its directory;
+/// anything else (a foreign file among them) is left alone.
 pub(super) fn holds_nothing_sent(dir: &Path) -> bool {
-    let no_rows = |name: &str, header: &str| match std::fs::metadata(dir.join(name)) {
-        Ok(m) => m.len() <= header.len() as u64 + 1,
+    let header_only = |name: &str, header: &str, missing_ok: bool| {
+        let path = dir.join(name);
+        match std::fs::metadata(&path) {
+            // Only a file no longer than its header is read.
+            Ok(m) if m.len() <= header.len() as u64 + 1 => std::fs::read(&path)
+                .is_ok_and(|b| b.is_empty() || b == format!("{header}\n").as_bytes()),
+            Ok(_) => false,
+            Err(e) => missing_ok && e.kind() == ErrorKind::NotFound,
+        }
+    };
+    let meta_empty = match std::fs::read_to_string(dir.join(META_FILE)) {
+        Ok(text) => toml::from_str::<SessionMeta>(&text)
+            .is_ok_and(|m| m.counts.samples == 0 && m.resumed == 0),
         Err(e) => e.kind() == ErrorKind::NotFound,
     };
-    no_rows(SAMPLES_FILE, SAMPLES_HEADER) && no_rows(REJECTS_FILE, REJECTS_HEADER)
+    meta_empty
+        && header_only(SAMPLES_FILE, SAMPLES_HEADER, false)
+        && header_only(REJECTS_FILE, REJECTS_HEADER, true)
 }
 
 /// Removes the files of a session (not its lock, which the caller holds). Missing ones are fine.

@@ -365,13 +365,12 @@ mod tests {
             .collect()
     }
 
-    /// A temporary directory holding an empty session, closed.
+    /// A temporary directory holding a session of one sample, closed.
     fn closed_session() -> tempfile::TempDir {
         let dir = tempfile::tempdir().unwrap();
-        Session::create(dir.path(), meta())
-            .unwrap()
-            .close()
-            .unwrap();
+        let mut s = Session::create(dir.path(), meta()).unwrap();
+        s.append(&samples(1, 0.0)).unwrap();
+        s.close().unwrap();
         dir
     }
 
@@ -460,6 +459,81 @@ mod tests {
         assert!(e.contains("samples.csv") && e.contains("header"), "{e}");
         let e = refusal(Session::resume(&dir.path().join("nope")));
         assert!(e.contains("session.toml"), "{e}");
+    }
+
+    #[test]
+    fn a_second_writer_is_refused_naming_the_first() {
+        let dir = closed_session();
+        let first = Session::resume(dir.path()).unwrap();
+        for second in [Session::resume(dir.path()), Session::create(dir.path(), meta())] {
+            let e = refusal(second);
+            assert!(
+                e.contains(&format!("PID {}", std::process::id())),
+                "{e}"
+            );
+        }
+        let lock = std::fs::read_to_string(dir.path().join(LOCK_FILE)).unwrap();
+        assert_eq!(lock.trim(), std::process::id().to_string());
+        first.close().unwrap();
+        // Free again once the first has closed.
+        Session::resume(dir.path()).unwrap().close().unwrap();
+    }
+
+    #[test]
+    fn a_discarded_start_leaves_the_directory_as_it_was() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path().join("new");
+        Session::create(&d, meta()).unwrap().discard().unwrap();
+        assert!(!d.exists());
+        // In a directory that was there, only the session's files go.
+        Session::create(dir.path(), meta())
+            .unwrap()
+            .discard()
+            .unwrap();
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        assert_eq!(left, [LOCK_FILE]);
+        // A session with samples is kept by discard.
+        let mut s = Session::create(&d, meta()).unwrap();
+        s.append(&samples(2, 0.0)).unwrap();
+        s.discard().unwrap();
+        assert_eq!(read_session_samples(&d).unwrap().samples.len(), 2);
+    }
+
+    #[test]
+    fn a_session_with_nothing_sent_is_taken_over() {
+        let dir = tempfile::tempdir().unwrap();
+        // Killed straight after its start: the files with their headers only.
+        drop(Session::create(dir.path(), meta()).unwrap());
+        let mut s = Session::create(dir.path(), meta()).unwrap();
+        s.append(&samples(3, 0.0)).unwrap();
+        assert_eq!(s.close().unwrap().counts.samples, 3);
+    }
+
+    #[test]
+    fn rejected_lines_are_kept_and_counted_across_a_resume() {
+        use crate::io::line::{RejectSink, RejectedLine};
+        let dir = tempfile::tempdir().unwrap();
+        let line = |text: &[u8]| RejectedLine {
+            arrival_s: 0.25,
+            reason: "torn line: 3 fields where the next line has 4".into(),
+            line: text.to_vec(),
+        };
+        let s = Session::create(dir.path(), meta()).unwrap();
+        s.reject_log().reject(&[line(b"3.2,-20000.5,4")]);
+        assert_eq!(s.close().unwrap().counts.rejects, 1);
+        let s = Session::resume(dir.path()).unwrap();
+        s.reject_log().reject(&[line(b"\xff")]);
+        assert_eq!(s.close().unwrap().counts.rejects, 2);
+        let text = std::fs::read_to_string(dir.path().join(REJECTS_FILE)).unwrap();
+        assert_eq!(
+            text,
+            "arrival_s,reason,line\n\
+             0.25,torn line: 3 fields where the next line has 4,\"3.2,-20000.5,4\"\n\
+             0.25,torn line: 3 fields where the next line has 4,\\xff\n"
+        );
     }
 
     #[test]
