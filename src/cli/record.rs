@@ -340,7 +340,10 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
         c.dropped,
         c.rejects,
         if c.rejects_cut > 0 {
-            format!(" ({} more not kept: the file reached its cap)", c.rejects_cut)
+            format!(
+                " ({} more not kept: the file reached its cap)",
+                c.rejects_cut
+            )
         } else {
             String::new()
         }

@@ -323,7 +323,11 @@ fn recorded_session(tmp: &Path, dir: &Path) {
         .args(["--rate", "1000", "--quiet"])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 #[test]
@@ -391,7 +395,9 @@ fn a_failed_start_leaves_nothing_that_blocks_the_next() {
     std::fs::create_dir(&existing).unwrap();
     for dir in [tmp.path().join("new"), existing.clone()] {
         let missing = format!("file:{}", tmp.path().join("missing.csv").display());
-        let failed = record_cmd(missing, "generic", &dir, &data).output().unwrap();
+        let failed = record_cmd(missing, "generic", &dir, &data)
+            .output()
+            .unwrap();
         assert!(!failed.status.success());
         let said = String::from_utf8_lossy(&failed.stderr);
         assert!(said.contains("no such file"), "{said}");

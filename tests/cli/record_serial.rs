@@ -168,9 +168,16 @@ fn a_torn_first_line_over_a_serial_port_costs_only_itself() {
     drop(slave);
 
     let got = read_session_samples(&dir).unwrap();
-    assert_eq!(got.samples.len(), 5000, "every t,x,y,z line after the torn one");
+    assert_eq!(
+        got.samples.len(),
+        5000,
+        "every t,x,y,z line after the torn one"
+    );
     for (k, s) in got.samples.iter().enumerate() {
-        assert_eq!(s.t, format!("{:.3}", k as f64 * 0.01).parse::<f64>().unwrap());
+        assert_eq!(
+            s.t,
+            format!("{:.3}", k as f64 * 0.01).parse::<f64>().unwrap()
+        );
     }
     let rejects = std::fs::read_to_string(dir.join("rejects.csv")).unwrap();
     assert!(

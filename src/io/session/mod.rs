@@ -129,9 +129,8 @@ impl Session {
         meta.counts.samples = sample_tail.rows;
         meta.counts.events = event_tail.rows;
         meta.counts.rejects = reject_tail.rows;
-        meta.counts.torn_lines_repaired += u64::from(sample_tail.torn)
-            + u64::from(event_tail.torn)
-            + u64::from(reject_tail.torn);
+        meta.counts.torn_lines_repaired +=
+            u64::from(sample_tail.torn) + u64::from(event_tail.torn) + u64::from(reject_tail.torn);
         meta.resumed += 1;
         let last_t = sample_tail.last_t;
         let files = Files {
@@ -465,12 +464,12 @@ mod tests {
     fn a_second_writer_is_refused_naming_the_first() {
         let dir = closed_session();
         let first = Session::resume(dir.path()).unwrap();
-        for second in [Session::resume(dir.path()), Session::create(dir.path(), meta())] {
+        for second in [
+            Session::resume(dir.path()),
+            Session::create(dir.path(), meta()),
+        ] {
             let e = refusal(second);
-            assert!(
-                e.contains(&format!("PID {}", std::process::id())),
-                "{e}"
-            );
+            assert!(e.contains(&format!("PID {}", std::process::id())), "{e}");
         }
         let lock = std::fs::read_to_string(dir.path().join(LOCK_FILE)).unwrap();
         assert_eq!(lock.trim(), std::process::id().to_string());

@@ -72,7 +72,9 @@ enum SkipReason {
 impl SkipReason {
     fn describe(self) -> &'static str {
         match self {
-            SkipReason::Fragment => "fragment: the rest of a line that began before the port opened",
+            SkipReason::Fragment => {
+                "fragment: the rest of a line that began before the port opened"
+            }
             SkipReason::Overlong => "overlong line: no newline within 1024 bytes (first 1024 kept)",
         }
     }
@@ -172,7 +174,8 @@ impl LineDecoder {
     /// Keeps the first [`MAX_LINE_BYTES`] of a line being skipped.
     fn keep_pending(&mut self, bytes: &[u8]) {
         let room = MAX_LINE_BYTES.saturating_sub(self.pending.len());
-        self.pending.extend_from_slice(&bytes[..bytes.len().min(room)]);
+        self.pending
+            .extend_from_slice(&bytes[..bytes.len().min(room)]);
     }
 
     /// The stream broke or ended: an unfinished line is counted as partial (and kept), and a
@@ -295,7 +298,13 @@ impl LineDecoder {
                 self.accept(parsed, line, arrival_s, out);
                 return;
             }
-            self.reject_layout(held_fields, &held.line, held.arrival_s, fields, "the next line");
+            self.reject_layout(
+                held_fields,
+                &held.line,
+                held.arrival_s,
+                fields,
+                "the next line",
+            );
         }
         if self.learned_fields == Some(fields) {
             self.accept(parsed, line, arrival_s, out);

@@ -189,4 +189,3 @@ impl Emitter {
         let _ = self.tx.try_send(event);
     }
 }
-
