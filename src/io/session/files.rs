@@ -114,6 +114,9 @@ pub(super) struct Tail {
     pub(super) torn: bool,
     /// `t` of the last row (samples only).
     pub(super) last_t: Option<f64>,
+    /// Rows whose `t` is before the row above (two writers spliced, or a clock set back), and
+    /// the line number of the first.
+    pub(super) backwards: (u64, Option<u64>),
 }
 
 /// Opens a session file for appending after cutting a torn last line (bytes after the last
@@ -154,6 +157,7 @@ pub(super) fn open_repaired(path: &Path, header: &str) -> Result<(File, Tail), S
         });
     }
     tail.rows = scan.newlines.saturating_sub(1);
+    tail.backwards = (scan.backwards, scan.first_backwards_line);
     if tail.rows > 0 {
         tail.last_t = std::str::from_utf8(&scan.last_line)
             .ok()
@@ -173,6 +177,30 @@ struct LineScan {
     first_line: Vec<u8>,
     /// The last complete line, without its newline.
     last_line: Vec<u8>,
+    /// Lines whose first field, a number, is below the one of the line above.
+    backwards: u64,
+    first_backwards_line: Option<u64>,
+    /// First field of the line above, when it was a number.
+    previous_t: Option<f64>,
+}
+
+impl LineScan {
+    /// Notes whether the line just ended (line number `newlines`) steps back in its first field.
+    fn check_order(&mut self, line: &[u8]) {
+        let t = std::str::from_utf8(line)
+            .ok()
+            .and_then(|l| l.split(',').next())
+            .and_then(|t| t.parse::<f64>().ok());
+        if let (Some(t), Some(before)) = (t, self.previous_t)
+            && t < before
+        {
+            self.backwards += 1;
+            self.first_backwards_line.get_or_insert(self.newlines);
+        }
+        if t.is_some() {
+            self.previous_t = t;
+        }
+    }
 }
 
 fn scan_lines(f: &mut File) -> std::io::Result<LineScan> {
@@ -200,6 +228,7 @@ fn scan_lines(f: &mut File) -> std::io::Result<LineScan> {
                 scan.first_line = current.clone();
             }
             scan.newlines += 1;
+            scan.check_order(&current);
             scan.last_newline_end = scan.len + i as u64 + 1;
             std::mem::swap(&mut scan.last_line, &mut current);
             current.clear();

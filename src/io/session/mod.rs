@@ -147,12 +147,8 @@ impl Session {
             session.meta.counts.rejects_cut,
         ));
         session.last_t = last_t;
-        let detail = if sample_tail.torn {
-            "torn last line of samples.csv cut off"
-        } else {
-            "samples.csv was whole"
-        };
-        session.event(last_t.unwrap_or(0.0), EventKind::Resumed, detail)?;
+        let detail = resume_detail(&sample_tail);
+        session.event(last_t.unwrap_or(0.0), EventKind::Resumed, &detail)?;
         session.save_meta()?;
         Ok(session)
     }
@@ -330,6 +326,22 @@ impl Session {
         let writer = self.writer.take()?;
         let _ = self.tx.send(Command::Close);
         writer.join().ok()
+    }
+}
+
+/// What a resume found in `samples.csv`: torn or whole, and whether its time ever runs back.
+fn resume_detail(tail: &files::Tail) -> String {
+    let state = if tail.torn {
+        "torn last line of samples.csv cut off"
+    } else {
+        "samples.csv was whole"
+    };
+    match tail.backwards {
+        (0, _) => state.to_string(),
+        (n, first) => format!(
+            "{state}; its time runs backwards at {n} row(s), first at line {}",
+            first.unwrap_or(0)
+        ),
     }
 }
 
@@ -532,6 +544,26 @@ mod tests {
             "arrival_s,reason,line\n\
              0.25,torn line: 3 fields where the next line has 4,\"3.2,-20000.5,4\"\n\
              0.25,torn line: 3 fields where the next line has 4,\\xff\n"
+        );
+    }
+
+    #[test]
+    fn a_resume_says_where_time_runs_backwards() {
+        let dir = closed_session();
+        // What two writers at once once left: rows of one spliced among the other's.
+        let mut f = OpenOptions::new()
+            .append(true)
+            .open(dir.path().join(SAMPLES_FILE))
+            .unwrap();
+        f.write_all(b"0.5,1,2,3\n0.25,1,2,3\n0.75,1,2,3\n").unwrap();
+        drop(f);
+        Session::resume(dir.path()).unwrap().close().unwrap();
+        let events = std::fs::read_to_string(dir.path().join(EVENTS_FILE)).unwrap();
+        assert!(
+            events.contains(
+                "samples.csv was whole; its time runs backwards at 1 row(s), first at line 4"
+            ),
+            "{events}"
         );
     }
 
