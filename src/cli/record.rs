@@ -149,8 +149,8 @@ fn prepare_new(args: &Args, data: &DataDir) -> anyhow::Result<Prepared> {
 }
 
 fn prepare_resume(args: &Args, data: &DataDir, dir: &std::path::Path) -> anyhow::Result<Prepared> {
-    let session = Session::resume(dir)?;
-    let meta = session.meta().clone();
+    // Everything that can refuse the run is checked before the session is touched.
+    let meta = SessionMeta::read(dir)?;
     if let Some(s) = &args.sensor
         && s != &meta.sensor
     {
@@ -164,6 +164,8 @@ fn prepare_resume(args: &Args, data: &DataDir, dir: &std::path::Path) -> anyhow:
         .with_context(|| format!("the sensor of session {}", dir.display()))?;
     let source = args.source.clone().unwrap_or(meta.source.clone());
     let spec = SourceSpec::parse(&source)?;
+    let session = Session::resume(dir)?;
+    let meta = session.meta().clone();
     let rate_hz = args.rate.or(meta.rate_hz).or(profile.default_rate_hz);
     // The clock goes on after the last sample, so `t` stays increasing.
     let time_offset_s = session

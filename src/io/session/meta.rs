@@ -53,6 +53,19 @@ pub struct SessionMeta {
     pub counts: SessionCounts,
 }
 
+impl SessionMeta {
+    /// The `session.toml` of the session in `dir`.
+    pub fn read(dir: &std::path::Path) -> Result<SessionMeta, super::SessionError> {
+        let path = dir.join(META_FILE);
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| super::SessionError::io(&path, "read", &e))?;
+        toml::from_str(&text).map_err(|e| super::SessionError::Invalid {
+            path,
+            reason: e.to_string(),
+        })
+    }
+}
+
 /// Counts kept in `session.toml`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 pub struct SessionCounts {

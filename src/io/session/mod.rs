@@ -111,13 +111,7 @@ impl Session {
     /// Continues a session: repairs torn last lines, then appends after them. Refused while
     /// another process writes it.
     pub fn resume(dir: &Path) -> Result<Session, SessionError> {
-        let meta_path = dir.join(META_FILE);
-        let text = std::fs::read_to_string(&meta_path)
-            .map_err(|e| SessionError::io(&meta_path, "read", &e))?;
-        let mut meta: SessionMeta = toml::from_str(&text).map_err(|e| SessionError::Invalid {
-            path: meta_path.clone(),
-            reason: e.to_string(),
-        })?;
+        let mut meta = SessionMeta::read(dir)?;
         // Nothing is touched before the lock is held.
         let lock = lock_session(dir)?;
         let samples_path = dir.join(SAMPLES_FILE);
