@@ -2,10 +2,86 @@
 //! with their header, and a torn last line repaired on resume.
 
 use super::error::SessionError;
-use super::meta::{META_FILE, SessionMeta};
-use std::fs::{File, OpenOptions};
+use super::meta::{
+    EVENTS_FILE, LOCK_FILE, META_FILE, REJECTS_FILE, REJECTS_HEADER, SAMPLES_FILE, SAMPLES_HEADER,
+    SessionMeta,
+};
+use std::fs::{File, OpenOptions, TryLockError};
 use std::io::{ErrorKind, Read, Seek, SeekFrom, Write};
 use std::path::Path;
+
+/// Takes the session's lock for this process (held while the returned file is open) and writes
+/// the PID into it, or says which process holds it. A file system without locks (some network
+/// mounts) is written without one, with a warning.
+pub(super) fn lock_session(dir: &Path) -> Result<File, SessionError> {
+    let path = dir.join(LOCK_FILE);
+    let mut f = OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)
+        .map_err(|e| SessionError::io(&path, "open", &e))?;
+    match f.try_lock() {
+        Ok(()) => {}
+        Err(TryLockError::WouldBlock) => {
+            let mut text = String::new();
+            let _ = (&f).take(32).read_to_string(&mut text);
+            return Err(SessionError::Locked {
+                dir: dir.to_path_buf(),
+                pid: text.trim().parse().ok(),
+            });
+        }
+        Err(TryLockError::Error(e)) if e.kind() == ErrorKind::Unsupported => {
+            tracing::warn!(path = %path.display(), "no file locks here: one writer is not enforced");
+        }
+        Err(TryLockError::Error(e)) => return Err(SessionError::io(&path, "lock", &e)),
+    }
+    f.set_len(0)
+        .and_then(|()| f.seek(SeekFrom::Start(0)).map(|_| ()))
+        .and_then(|()| f.write_all(format!("{}\n", std::process::id()).as_bytes()))
+        .map_err(|e| SessionError::io(&path, "write", &e))?;
+    Ok(f)
+}
+
+/// True when `dir` holds a session of fluxmap's with nothing the sensor sent in it (its
+/// `samples.csv` and `rejects.csv` hold their header at most; its `session.toml`, if written,
+/// counts no sample and no resume): what a start that failed, or was killed straight away,
+/// leaves. Such a session is taken over by the next start instead of blocking its directory;
+/// anything else (a foreign file among them) is left alone.
+pub(super) fn holds_nothing_sent(dir: &Path) -> bool {
+    let header_only = |name: &str, header: &str, missing_ok: bool| {
+        let path = dir.join(name);
+        match std::fs::metadata(&path) {
+            // Only a file no longer than its header is read.
+            Ok(m) if m.len() <= header.len() as u64 + 1 => std::fs::read(&path)
+                .is_ok_and(|b| b.is_empty() || b == format!("{header}\n").as_bytes()),
+            Ok(_) => false,
+            Err(e) => missing_ok && e.kind() == ErrorKind::NotFound,
+        }
+    };
+    let meta_empty = match std::fs::read_to_string(dir.join(META_FILE)) {
+        Ok(text) => toml::from_str::<SessionMeta>(&text)
+            .is_ok_and(|m| m.counts.samples == 0 && m.resumed == 0),
+        Err(e) => e.kind() == ErrorKind::NotFound,
+    };
+    meta_empty
+        && header_only(SAMPLES_FILE, SAMPLES_HEADER, false)
+        && header_only(REJECTS_FILE, REJECTS_HEADER, true)
+}
+
+/// Removes the files of a session (not its lock, which the caller holds). Missing ones are fine.
+pub(super) fn remove_session_files(dir: &Path) -> Result<(), SessionError> {
+    for name in [SAMPLES_FILE, EVENTS_FILE, REJECTS_FILE, META_FILE] {
+        let path = dir.join(name);
+        match std::fs::remove_file(&path) {
+            Ok(()) => {}
+            Err(e) if e.kind() == ErrorKind::NotFound => {}
+            Err(e) => return Err(SessionError::io(&path, "remove", &e)),
+        }
+    }
+    Ok(())
+}
 
 pub(super) fn write_meta(dir: &Path, meta: &SessionMeta) -> Result<(), SessionError> {
     let path = dir.join(META_FILE);
@@ -38,14 +114,18 @@ pub(super) struct Tail {
     pub(super) torn: bool,
     /// `t` of the last row (samples only).
     pub(super) last_t: Option<f64>,
+    /// Rows whose `t` is before the row above (two writers spliced, or a clock set back), and
+    /// the line number of the first.
+    pub(super) backwards: (u64, Option<u64>),
 }
 
 /// Opens a session file for appending after cutting a torn last line (bytes after the last
 /// newline). Nothing before that newline is touched. The file is streamed, never held whole.
+/// It is opened in append mode: every write lands at its end, whatever else has the file open.
 pub(super) fn open_repaired(path: &Path, header: &str) -> Result<(File, Tail), SessionError> {
     let mut f = OpenOptions::new()
         .read(true)
-        .write(true)
+        .append(true)
         .create(true)
         .truncate(false)
         .open(path)
@@ -77,6 +157,7 @@ pub(super) fn open_repaired(path: &Path, header: &str) -> Result<(File, Tail), S
         });
     }
     tail.rows = scan.newlines.saturating_sub(1);
+    tail.backwards = (scan.backwards, scan.first_backwards_line);
     if tail.rows > 0 {
         tail.last_t = std::str::from_utf8(&scan.last_line)
             .ok()
@@ -96,6 +177,30 @@ struct LineScan {
     first_line: Vec<u8>,
     /// The last complete line, without its newline.
     last_line: Vec<u8>,
+    /// Lines whose first field, a number, is below the one of the line above.
+    backwards: u64,
+    first_backwards_line: Option<u64>,
+    /// First field of the line above, when it was a number.
+    previous_t: Option<f64>,
+}
+
+impl LineScan {
+    /// Notes whether the line just ended (line number `newlines`) steps back in its first field.
+    fn check_order(&mut self, line: &[u8]) {
+        let t = std::str::from_utf8(line)
+            .ok()
+            .and_then(|l| l.split(',').next())
+            .and_then(|t| t.parse::<f64>().ok());
+        if let (Some(t), Some(before)) = (t, self.previous_t)
+            && t < before
+        {
+            self.backwards += 1;
+            self.first_backwards_line.get_or_insert(self.newlines);
+        }
+        if t.is_some() {
+            self.previous_t = t;
+        }
+    }
 }
 
 fn scan_lines(f: &mut File) -> std::io::Result<LineScan> {
@@ -123,6 +228,7 @@ fn scan_lines(f: &mut File) -> std::io::Result<LineScan> {
                 scan.first_line = current.clone();
             }
             scan.newlines += 1;
+            scan.check_order(&current);
             scan.last_newline_end = scan.len + i as u64 + 1;
             std::mem::swap(&mut scan.last_line, &mut current);
             current.clear();

@@ -8,6 +8,13 @@ pub const SAMPLES_FILE: &str = "samples.csv";
 pub const EVENTS_FILE: &str = "events.csv";
 pub const SAMPLES_HEADER: &str = "t,x,y,z";
 pub const EVENTS_HEADER: &str = "t,kind,detail";
+/// Every line the source sent that is not a sample, as it came.
+pub const REJECTS_FILE: &str = "rejects.csv";
+/// When it arrived (s, the session's clock), why it is no sample, the line itself (bytes that
+/// are not printable ASCII, and `\`, written as `\xNN` / `\\`, so any byte survives).
+pub const REJECTS_HEADER: &str = "arrival_s,reason,line";
+/// Held locked (advisory, `flock`) by the one process writing the session; holds its PID.
+pub const LOCK_FILE: &str = "session.lock";
 
 /// What a session is about, and how much it holds (`session.toml`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
@@ -46,6 +53,19 @@ pub struct SessionMeta {
     pub counts: SessionCounts,
 }
 
+impl SessionMeta {
+    /// The `session.toml` of the session in `dir`.
+    pub fn read(dir: &std::path::Path) -> Result<SessionMeta, super::SessionError> {
+        let path = dir.join(META_FILE);
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| super::SessionError::io(&path, "read", &e))?;
+        toml::from_str(&text).map_err(|e| super::SessionError::Invalid {
+            path,
+            reason: e.to_string(),
+        })
+    }
+}
+
 /// Counts kept in `session.toml`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 pub struct SessionCounts {
@@ -61,6 +81,12 @@ pub struct SessionCounts {
     /// Torn last lines cut off by resumes.
     #[serde(default)]
     pub torn_lines_repaired: u64,
+    /// Lines kept in `rejects.csv`.
+    #[serde(default)]
+    pub rejects: u64,
+    /// Rejected lines not kept because `rejects.csv` had reached its cap.
+    #[serde(default)]
+    pub rejects_cut: u64,
 }
 
 pub use crate::event_kind::EventKind;
