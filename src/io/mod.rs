@@ -1,6 +1,5 @@
 //! Edges of the system: readers and writers, sources, sessions, profiles, exports.
 
-pub mod atomic;
 pub mod clock;
 pub mod decimal;
 pub mod export;

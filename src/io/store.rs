@@ -10,7 +10,6 @@
 //! Every file here is written atomically: a crash or a full disk leaves the old file whole.
 
 use crate::calib::Calibration;
-use crate::io::atomic::write_atomic;
 use crate::io::profiles::{SHIPPED, resolve_sensor};
 use crate::profile::{ProfileError, SensorProfile};
 use std::path::{Path, PathBuf};
@@ -228,15 +227,53 @@ pub fn save_calibration(data: &DataDir, calibration: &Calibration) -> Result<Pat
     } else {
         path_stamp(&calibration.created_utc)
     };
-    let path = first_free(&dir.join(stamp), ".toml");
+    let base = dir.join(stamp);
     let text = calibration
         .to_toml_string()
         .map_err(|e| StoreError::Invalid {
-            path: path.clone(),
+            path: base.clone(),
             reason: format!("cannot serialise the calibration: {e}"),
         })?;
-    write_atomic(&path, text.as_bytes()).map_err(|e| StoreError::io(&path, "write", e))?;
-    Ok(path)
+    keep_as_new_file(&base, ".toml", text.as_bytes())
+}
+
+/// Names a history entry may take before the history is called full.
+const MAX_SAME_STAMP: u32 = 10_000;
+
+/// Writes `bytes` as a new file `BASE.ext` (or `BASE-2.ext`, `BASE-3.ext`, … when taken),
+/// whole or not at all: written to a temporary, then linked in under a name nobody holds
+/// (`persist_noclobber`), so two runs in the same second each keep their own entry and a link
+/// planted at the next name is never written through.
+fn keep_as_new_file(base: &Path, ext: &str, bytes: &[u8]) -> Result<PathBuf, StoreError> {
+    use std::io::Write;
+    let dir = base.parent().unwrap_or(Path::new("."));
+    let mut tmp =
+        tempfile::NamedTempFile::new_in(dir).map_err(|e| StoreError::io(dir, "write", e))?;
+    tmp.write_all(bytes)
+        .and_then(|_| tmp.as_file().sync_all())
+        .map_err(|e| StoreError::io(dir, "write", e))?;
+    for i in 1..=MAX_SAME_STAMP {
+        let mut name = base.as_os_str().to_os_string();
+        if i > 1 {
+            name.push(format!("-{i}"));
+        }
+        name.push(ext);
+        let path = PathBuf::from(name);
+        match tmp.persist_noclobber(&path) {
+            Ok(_) => {
+                if let Ok(d) = std::fs::File::open(dir) {
+                    let _ = d.sync_all();
+                }
+                return Ok(path);
+            }
+            Err(e) if e.error.kind() == std::io::ErrorKind::AlreadyExists => tmp = e.file,
+            Err(e) => return Err(StoreError::io(&path, "write", e.error)),
+        }
+    }
+    Err(StoreError::Invalid {
+        path: base.to_path_buf(),
+        reason: format!("{MAX_SAME_STAMP} calibrations share this time stamp"),
+    })
 }
 
 /// One calibration of a sensor's history.
@@ -430,6 +467,45 @@ mod tests {
             quality_after: Default::default(),
             fluxmap_version: crate::VERSION.into(),
         }
+    }
+
+    #[test]
+    fn calibrations_saved_at_once_in_one_second_are_all_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let data = DataDir::at(dir.path());
+        let saved: Vec<PathBuf> = std::thread::scope(|s| {
+            let runs: Vec<_> = (0..6)
+                .map(|i| {
+                    let data = &data;
+                    s.spawn(move || {
+                        let cal = calibration("RACE", "2026-12-13T08:00:00Z", i as f64);
+                        save_calibration(data, &cal).unwrap()
+                    })
+                })
+                .collect();
+            runs.into_iter().map(|r| r.join().unwrap()).collect()
+        });
+        let distinct: std::collections::BTreeSet<_> = saved.iter().collect();
+        assert_eq!(distinct.len(), 6, "{saved:?}");
+        assert_eq!(calibration_history(&data, "RACE").entries.len(), 6);
+    }
+
+    #[test]
+    fn a_link_planted_at_the_next_history_name_is_not_written_through() {
+        let dir = tempfile::tempdir().unwrap();
+        let data = DataDir::at(dir.path());
+        let hist = data.calibration_dir("SNX");
+        std::fs::create_dir_all(&hist).unwrap();
+        let outside = dir.path().join("planted.toml");
+        std::os::unix::fs::symlink(&outside, hist.join("2026-12-13T08-00-00Z.toml")).unwrap();
+        let kept =
+            save_calibration(&data, &calibration("SNX", "2026-12-13T08:00:00Z", 1.0)).unwrap();
+        assert!(!outside.exists(), "written through the planted link");
+        assert!(
+            kept.to_string_lossy()
+                .ends_with("2026-12-13T08-00-00Z-2.toml"),
+            "{kept:?}"
+        );
     }
 
     #[test]

@@ -24,7 +24,7 @@ pub enum Field {
     Length,
     Pace,
     Pattern,
-    SegmentMethod,
+    Segmentation,
 }
 
 impl Field {
@@ -34,7 +34,7 @@ impl Field {
         Field::Length,
         Field::Pace,
         Field::Pattern,
-        Field::SegmentMethod,
+        Field::Segmentation,
     ];
 }
 
@@ -441,7 +441,7 @@ fn adjust(form: &mut PlanForm, field: Field, dir: i32) {
                 Pattern::Parallel => Pattern::ZigZag,
             }
         }
-        Field::SegmentMethod => {
+        Field::Segmentation => {
             let all = [
                 SegmentMethod::Heading,
                 SegmentMethod::Markers,

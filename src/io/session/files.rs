@@ -89,7 +89,8 @@ pub(super) fn write_meta(dir: &Path, meta: &SessionMeta) -> Result<(), SessionEr
         path: path.clone(),
         reason: e.to_string(),
     })?;
-    crate::io::atomic::write_atomic(&path, text.as_bytes())
+    crate::io::output::write_bytes(&path, text.as_bytes())
+        .map_err(std::io::Error::from)
         .map_err(|e| SessionError::io(&path, "write", &e))
 }
 

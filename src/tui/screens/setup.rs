@@ -19,7 +19,7 @@ fn value(app: &App, f: Field) -> String {
             Pattern::ZigZag => "zig-zag (up one strip, down the next)".into(),
             Pattern::Parallel => "parallel (every strip walked north)".into(),
         },
-        Field::SegmentMethod => match app.setup.segmentation {
+        Field::Segmentation => match app.setup.segmentation {
             SegmentMethod::Heading => "heading (scan vs idle orientation)".into(),
             SegmentMethod::Markers => "markers (Space at each strip's start and end)".into(),
             SegmentMethod::Both => "both (disagreements reported)".into(),
@@ -34,7 +34,7 @@ fn name(f: Field) -> &'static str {
         Field::Length => "Strip length",
         Field::Pace => "Pace",
         Field::Pattern => "Pattern",
-        Field::SegmentMethod => "SegmentMethod",
+        Field::Segmentation => "Segmentation",
     }
 }
 
