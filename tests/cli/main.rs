@@ -6,6 +6,8 @@
 mod support;
 
 mod calibrate;
+mod files_hardening;
+mod files_promise;
 mod map;
 mod profiles;
 mod record;

@@ -13,6 +13,7 @@ pub mod fixtures;
 pub mod props;
 pub mod pty;
 pub mod sim;
+pub mod site;
 pub mod spin;
 pub mod survey;
 pub mod tmp;

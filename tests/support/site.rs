@@ -1,0 +1,125 @@
+//! A surveyor's site for the file-promise tests: a temporary directory with its own data
+//! directory, the fluxmap binary run in it, and the inputs a day makes (a simulated spin, its
+//! calibration, a walked survey).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+pub fn fluxmap_in(data: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fluxmap"))
+        .args(args)
+        .env("FLUXMAP_DATA", data)
+        .output()
+        .expect("the fluxmap binary runs")
+}
+
+pub fn s(p: &Path) -> &str {
+    p.to_str().expect("temporary paths are UTF-8")
+}
+
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A process that ended by itself, not by a signal (an abort is SIGABRT, a panic exit 101).
+pub fn assert_no_crash(o: &Output, what: &str) {
+    use std::os::unix::process::ExitStatusExt;
+    assert!(
+        o.status.signal().is_none(),
+        "{what}: killed by a signal: {}",
+        stderr(o)
+    );
+    assert_ne!(
+        o.status.code(),
+        Some(101),
+        "{what}: panicked: {}",
+        stderr(o)
+    );
+    assert!(!stderr(o).contains("panicked"), "{what}: {}", stderr(o));
+}
+
+pub struct Site {
+    pub dir: tempfile::TempDir,
+}
+
+impl Default for Site {
+    fn default() -> Self {
+        Site::new()
+    }
+}
+
+impl Site {
+    pub fn new() -> Self {
+        Site {
+            dir: tempfile::tempdir().unwrap(),
+        }
+    }
+
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+
+    pub fn run(&self, args: &[&str]) -> Output {
+        fluxmap_in(&self.path("data"), args)
+    }
+
+    pub fn ok(&self, args: &[&str]) -> Output {
+        let o = self.run(args);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        o
+    }
+
+    /// A 60 s simulated Mag-649 spin at 100 Hz.
+    pub fn spin(&self, name: &str) -> PathBuf {
+        let p = self.path(name);
+        self.ok(&[
+            "simulate",
+            "spin",
+            "--sensor",
+            "mag649",
+            "--duration",
+            "60",
+            "--rate",
+            "100",
+            "--seed",
+            "3",
+            "-o",
+            s(&p),
+        ]);
+        p
+    }
+
+    pub fn calibration(&self, spin: &Path) -> PathBuf {
+        let p = self.path("cal.toml");
+        self.ok(&["calibrate", s(spin), "--sensor", "mag649", "-o", s(&p)]);
+        p
+    }
+
+    /// A 4-strip simulated survey at 100 Hz with one target.
+    pub fn survey(&self, name: &str) -> PathBuf {
+        let p = self.path(name);
+        self.ok(&[
+            "simulate",
+            "survey",
+            "--sensor",
+            "mag649",
+            "--strips",
+            "4",
+            "--spacing",
+            "1",
+            "--length",
+            "10",
+            "--speed",
+            "1",
+            "--rate",
+            "100",
+            "--seed",
+            "1",
+            "--target",
+            "2,5,0.6,1.5",
+            "-o",
+            s(&p),
+        ]);
+        p
+    }
+}
