@@ -34,8 +34,7 @@ fn case6_a_bom_gives_the_same_calibration_as_the_file_without_it() {
 #[test]
 fn case7_a_torn_last_line_is_reported_and_left_out() {
     let site = Site::new();
-    let spin = site.spin("spin.csv");
-    let cal = site.calibration(&spin);
+    let (spin, cal) = site.spin_and_calibration();
     let mut text = std::fs::read_to_string(&spin).unwrap();
     text.push_str("60.01,-12.5,2"); // cut mid-number, no newline: a file still being written
     let torn = site.path("torn.csv");
@@ -77,16 +76,7 @@ fn case7_a_torn_last_line_is_reported_and_left_out() {
         stderr(&cut)
     );
     let out = site.path("applied.csv");
-    let o = site.ok(&[
-        "apply",
-        "--calibration",
-        s(&cal),
-        s(&torn),
-        "--sensor",
-        "mag649",
-        "-o",
-        s(&out),
-    ]);
+    let o = site.ok(&site.apply_args(&cal, &torn, &out));
     assert!(
         stderr(&o).contains("incomplete last line"),
         "{}",
@@ -113,8 +103,7 @@ fn with_matrix(site: &Site, cal: &Path, name: &str, matrix: &str) -> PathBuf {
 #[test]
 fn case8_a_profile_that_cannot_be_a_correction_is_refused_on_load() {
     let site = Site::new();
-    let spin = site.spin("spin.csv");
-    let cal = site.calibration(&spin);
+    let (spin, cal) = site.spin_and_calibration();
     let cases = [
         (
             "zero",
@@ -169,8 +158,7 @@ fn case8_a_profile_that_cannot_be_a_correction_is_refused_on_load() {
 #[test]
 fn case8_a_reading_that_overflows_is_an_error_naming_the_row() {
     let site = Site::new();
-    let spin = site.spin("spin.csv");
-    let cal = site.calibration(&spin);
+    let (spin, cal) = site.spin_and_calibration();
     let mut lines: Vec<String> = std::fs::read_to_string(&spin)
         .unwrap()
         .lines()
@@ -180,16 +168,7 @@ fn case8_a_reading_that_overflows_is_an_error_naming_the_row() {
     let wild = site.path("wild.csv");
     std::fs::write(&wild, lines.join("\n") + "\n").unwrap();
     let out = site.path("out.csv");
-    let o = site.run(&[
-        "apply",
-        "--calibration",
-        s(&cal),
-        s(&wild),
-        "--sensor",
-        "mag649",
-        "-o",
-        s(&out),
-    ]);
+    let o = site.run(&site.apply_args(&cal, &wild, &out));
     assert_no_crash(&o, "apply 1e308");
     let written = std::fs::read_to_string(&out).unwrap_or_default();
     assert!(
@@ -220,27 +199,12 @@ fn with_time(site: &Site, survey: &Path, row: usize, t: &str) -> PathBuf {
 #[test]
 fn case9_a_time_outlier_never_aborts_the_map_nor_stretches_its_grid() {
     let site = Site::new();
-    let spin = site.spin("spin.csv");
-    let cal = site.calibration(&spin);
+    let (_spin, cal) = site.spin_and_calibration();
     let survey = site.survey("survey.csv");
     for t in ["1e4", "1e6", "1e15", "-1e15", "NaN"] {
         let bad = with_time(&site, &survey, 500, t);
         for destagger in [false, true] {
-            let mut args = vec![
-                "map",
-                s(&bad),
-                "--calibration",
-                s(&cal),
-                "--sensor",
-                "mag649",
-                "--strips",
-                "4",
-                "--spacing",
-                "1",
-                "--speed",
-                "1",
-                "--json",
-            ];
+            let mut args = site.map_args(&bad, &cal, &["--json"]);
             if destagger {
                 args.push("--destagger");
             }
@@ -462,39 +426,39 @@ fn case10_a_fifo_source_is_read() {
     assert_eq!(samples.lines().count(), 501, "header and every line");
 }
 
-#[test]
-fn case4_a_torn_first_line_loses_nothing_after_it() {
-    let site = Site::new();
+/// `first` then 3,000 good lines (`t,x,y,z` or, with `timed` false, `x,y,z`) recorded from a
+/// `file:` source; returns the session directory.
+fn record_after(site: &Site, first: &str, timed: bool, more: &[&str]) -> PathBuf {
     let feed = site.path("feed.csv");
-    let mut text = String::from("3.2,-20000.5\n"); // a serial port opened mid-line
+    let mut text = format!("{first}\n");
     for i in 0..3000 {
-        text.push_str(&format!(
-            "{},{},{},{}\n",
-            i as f64 * 0.01,
-            20000.0 + i as f64,
-            -3000.0,
-            40000.0
-        ));
+        let xyz = format!("{},{},{}", 20000.0 + i as f64, -3000.0, 40000.0);
+        match timed {
+            true => text.push_str(&format!("{},{xyz}\n", i as f64 * 0.01)),
+            false => text.push_str(&format!("{xyz}\n")),
+        }
     }
     std::fs::write(&feed, &text).unwrap();
     let session = site.path("session");
     let source = format!("file:{}", s(&feed));
-    site.ok(&[
-        "record",
-        "--source",
-        &source,
-        "--sensor",
-        "generic",
-        "--session-dir",
-        s(&session),
-        "--quiet",
-    ]);
+    let mut args = vec!["record", "--source", &source, "--sensor", "generic"];
+    args.extend_from_slice(more);
+    args.extend_from_slice(&["--session-dir", s(&session), "--quiet"]);
+    site.ok(&args);
+    session
+}
+
+fn rows_of(session: &Path) -> usize {
     let samples = std::fs::read_to_string(session.join("samples.csv")).unwrap();
-    assert_eq!(
-        samples.lines().count(),
-        3001,
-        "header and all 3,000 good lines"
-    );
+    samples.lines().count()
+}
+
+#[test]
+fn case4_a_torn_first_line_loses_nothing_after_it() {
+    let site = Site::new();
+    // A serial port opened mid-line.
+    let session = record_after(&site, "3.2,-20000.5", true, &[]);
+    assert_eq!(rows_of(&session), 3001, "header and all 3,000 good lines");
     let rejects = std::fs::read_to_string(session.join("rejects.csv")).unwrap();
     assert!(
         rejects.contains("3.2,-20000.5"),
@@ -505,32 +469,9 @@ fn case4_a_torn_first_line_loses_nothing_after_it() {
 #[test]
 fn case4_one_stray_four_field_line_then_x_y_z_loses_nothing() {
     let site = Site::new();
-    let feed = site.path("feed.csv");
-    let mut text = String::from("1,2,3,4\n");
-    for i in 0..3000 {
-        text.push_str(&format!("{},{},{}\n", 20000.0 + i as f64, -3000.0, 40000.0));
-    }
-    std::fs::write(&feed, &text).unwrap();
-    let session = site.path("session");
-    let source = format!("file:{}", s(&feed));
-    site.ok(&[
-        "record",
-        "--source",
-        &source,
-        "--sensor",
-        "generic",
-        "--rate",
-        "100",
-        "--session-dir",
-        s(&session),
-        "--quiet",
-    ]);
-    let samples = std::fs::read_to_string(session.join("samples.csv")).unwrap();
-    assert!(
-        samples.lines().count() >= 3001,
-        "all 3,000 x,y,z lines: {} rows",
-        samples.lines().count() - 1
-    );
+    let session = record_after(&site, "1,2,3,4", false, &["--rate", "100"]);
+    let rows = rows_of(&session);
+    assert!(rows >= 3001, "all 3,000 x,y,z lines: {} rows", rows - 1);
 }
 
 #[test]

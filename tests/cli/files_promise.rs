@@ -103,8 +103,7 @@ fn assert_refused_and_kept(site: &Site, args: &[&str], kept: &Path) {
 #[test]
 fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
     let site = Site::new();
-    let rec = site.spin("spin.csv");
-    let cal = site.calibration(&rec);
+    let (rec, cal) = site.spin_and_calibration();
     let alias = site.path("alias.csv");
     symlink(&rec, &alias).unwrap();
 
@@ -145,20 +144,7 @@ fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
     );
     assert_refused_and_kept(
         &site,
-        &[
-            "map",
-            s(&rec),
-            "--calibration",
-            s(&cal),
-            "--strips",
-            "4",
-            "--spacing",
-            "1",
-            "--speed",
-            "1",
-            "--grid-out",
-            s(&rec),
-        ],
+        &site.map_args(&rec, &cal, &["--grid-out", s(&rec)]),
         &rec,
     );
 }

@@ -95,6 +95,47 @@ impl Site {
         p
     }
 
+    /// `map SURVEY --calibration CAL` with the plan of [`Site::survey`], then `more`.
+    pub fn map_args<'a>(&self, survey: &'a Path, cal: &'a Path, more: &[&'a str]) -> Vec<&'a str> {
+        let mut args = vec![
+            "map",
+            s(survey),
+            "--calibration",
+            s(cal),
+            "--sensor",
+            "mag649",
+            "--strips",
+            "4",
+            "--spacing",
+            "1",
+            "--speed",
+            "1",
+        ];
+        args.extend_from_slice(more);
+        args
+    }
+
+    /// `apply --calibration CAL FILE --sensor mag649 -o OUT`.
+    pub fn apply_args<'a>(&self, cal: &'a Path, file: &'a Path, out: &'a Path) -> Vec<&'a str> {
+        vec![
+            "apply",
+            "--calibration",
+            s(cal),
+            s(file),
+            "--sensor",
+            "mag649",
+            "-o",
+            s(out),
+        ]
+    }
+
+    /// A spin (`spin.csv`) and its calibration (`cal.toml`).
+    pub fn spin_and_calibration(&self) -> (PathBuf, PathBuf) {
+        let spin = self.spin("spin.csv");
+        let cal = self.calibration(&spin);
+        (spin, cal)
+    }
+
     /// A 4-strip simulated survey at 100 Hz with one target.
     pub fn survey(&self, name: &str) -> PathBuf {
         let p = self.path(name);

@@ -323,6 +323,13 @@ mod tests {
     use super::*;
     use std::os::unix::fs::{FileTypeExt, symlink};
 
+    fn is_link(p: &Path) -> bool {
+        std::fs::symlink_metadata(p)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    }
+
     fn mode_of(p: &Path) -> u32 {
         std::fs::metadata(p).unwrap().permissions().mode() & 0o7777
     }
@@ -348,12 +355,7 @@ mod tests {
         std::fs::write(&target, b"old").unwrap();
         symlink(&target, &link).unwrap();
         write_bytes(&link, b"new").unwrap();
-        assert!(
-            std::fs::symlink_metadata(&link)
-                .unwrap()
-                .file_type()
-                .is_symlink()
-        );
+        assert!(is_link(&link));
         assert_eq!(std::fs::read(&target).unwrap(), b"new");
     }
 
@@ -363,12 +365,7 @@ mod tests {
         let link = dir.path().join("link.csv");
         symlink("made.csv", &link).unwrap();
         write_bytes(&link, b"x").unwrap();
-        assert!(
-            std::fs::symlink_metadata(&link)
-                .unwrap()
-                .file_type()
-                .is_symlink()
-        );
+        assert!(is_link(&link));
         assert_eq!(std::fs::read(dir.path().join("made.csv")).unwrap(), b"x");
     }
 
