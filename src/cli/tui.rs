@@ -1,6 +1,10 @@
 //! `fluxmap tui` (and `fluxmap` with no subcommand): the guided field workflow.
 
+use crate::io::source::SourceSpec;
+use crate::profile::SensorProfile;
 use crate::tui::app::Config;
+use crate::tui::plug;
+use crate::tui::ports::Recorder;
 use crate::tui::run::Feed;
 use crate::tui::theme::Theme;
 use anyhow::Context;
@@ -47,6 +51,75 @@ impl Default for Args {
     }
 }
 
+impl Args {
+    /// True for the built-in simulator (no outside source, so no lines to reject).
+    fn is_sim(&self) -> bool {
+        self.source == "sim"
+    }
+
+    /// The serial number the session and the calibration carry: the one given, else one named
+    /// for the simulator's seed or the sensor profile.
+    fn sensor_serial(&self, profile: &SensorProfile) -> String {
+        if !self.serial.is_empty() {
+            self.serial.clone()
+        } else if self.is_sim() {
+            format!("sim-{}", self.seed)
+        } else {
+            profile.name.clone()
+        }
+    }
+}
+
+/// What the loop runs on: the session it records into and the samples that feed it.
+pub struct Started {
+    pub recorder: Box<dyn Recorder>,
+    pub feed: Feed,
+    /// The sensor serial the session was opened with.
+    pub serial: String,
+}
+
+/// Opens the session, then starts the source with the session's `rejects.csv` as the sink of
+/// every line it sends that is not a sample (the session must exist before the first line
+/// arrives). A source spec that does not parse is refused before the session is made; a source
+/// that cannot start takes its session with it (no empty session is left behind).
+pub fn start(args: &Args, profile: &SensorProfile, data_dir: &Path) -> anyhow::Result<Started> {
+    let spec = if args.is_sim() {
+        None
+    } else {
+        Some(SourceSpec::parse(&args.source)?)
+    };
+    let serial = args.sensor_serial(profile);
+    let opened = plug::open_session(
+        data_dir,
+        &args.sensor,
+        profile,
+        &serial,
+        &args.source,
+        args.calibration.as_deref(),
+    )?;
+    let feed = match spec {
+        None => Feed::Sim {
+            sim: plug::make_simulator(profile, args.seed),
+            speed_up: args.speed_up,
+        },
+        Some(spec) => match plug::spawn_source(spec, profile, opened.rejects) {
+            Ok((rx, handle)) => Feed::Source { rx, handle },
+            Err(e) => {
+                let e = anyhow::Error::from(e);
+                return Err(match opened.recorder.discard() {
+                    Ok(()) => e,
+                    Err(d) => e.context(format!("and the session it began is left: {d}")),
+                });
+            }
+        },
+    };
+    Ok(Started {
+        recorder: Box::new(opened.recorder),
+        feed,
+        serial,
+    })
+}
+
 /// Logs go to `DATA/logs/tui.log`, never to the terminal.
 fn start_log(dir: &Path) -> anyhow::Result<tracing_appender::non_blocking::WorkerGuard> {
     let logs = dir.join("logs");
@@ -83,42 +156,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .to_path_buf();
     std::fs::create_dir_all(&dir).with_context(|| format!("{}", dir.display()))?;
     let _log = start_log(&dir)?;
-    let is_sim = args.source == "sim";
-    let feed = if is_sim {
-        Feed::Sim {
-            sim: crate::tui::plug::make_simulator(&profile, args.seed),
-            speed_up: args.speed_up,
-        }
-    } else {
-        let (rx, handle) = crate::tui::plug::spawn_source(&args.source, &profile)?;
-        Feed::Source { rx, handle }
-    };
-    let serial = if !args.serial.is_empty() {
-        args.serial.clone()
-    } else if is_sim {
-        format!("sim-{}", args.seed)
-    } else {
-        profile.name.clone()
-    };
-    let recorder = crate::tui::plug::open_session(
-        &dir,
-        &args.sensor,
-        &profile,
-        &serial,
-        &args.source,
-        args.calibration.as_deref(),
-    )?;
+    let started = start(&args, &profile, &dir)?;
     let start_unix_s = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs_f64())
         .unwrap_or(0.0);
     // Every module behind the app's ports is chosen here; the app knows only the ports.
-    let mut cfg = Config::new(profile, dir, crate::tui::plug::adapters());
+    let mut cfg = Config::new(profile, dir, plug::adapters());
     cfg.source_name = args.source.clone();
-    cfg.is_sim = is_sim;
+    cfg.is_sim = args.is_sim();
     cfg.calibration = calibration;
-    cfg.sensor_serial = serial;
+    cfg.sensor_serial = started.serial;
     cfg.theme = Theme::from_env();
     cfg.start_unix_s = start_unix_s;
-    crate::tui::run::run(cfg, recorder, feed)
+    crate::tui::run::run(cfg, started.recorder, started.feed)
 }

@@ -10,7 +10,10 @@ use super::ports::{OperatorTask, Recorder, Simulator};
 use crate::calib::Calibration;
 use crate::io::export::{MapBundle, session_bundle_files, write_map_bundle};
 use crate::io::session::{Session, SessionError, SessionMeta};
-use crate::io::source::{SourceError, SourceEvent, SourceHandle, SourceOptions, SourceSpec};
+use crate::io::source::{
+    RejectSink, SourceError, SourceEvent, SourceHandle, SourceOptions, SourceSpec,
+    spawn_source_keeping_rejects,
+};
 use crate::io::store::DataDir;
 use crate::profile::SensorProfile;
 use crate::sample::{Marker, Sample};
@@ -122,6 +125,15 @@ pub struct SessionRecorder {
 }
 
 impl SessionRecorder {
+    /// Undoes a start that failed (the source could not be started): the session, still holding
+    /// nothing the sensor sent, is removed, so no empty session is left behind.
+    pub fn discard(mut self) -> Result<(), SessionError> {
+        match self.session.take() {
+            Some(s) => s.discard(),
+            None => Ok(()),
+        }
+    }
+
     fn live(&mut self) -> Result<&mut Session, RecordError> {
         self.session
             .as_mut()
@@ -173,6 +185,13 @@ impl Recorder for SessionRecorder {
     }
 }
 
+/// A session opened for the TUI: what the app records through, and where the source puts every
+/// line it sent that is not a sample (the session's `rejects.csv`).
+pub struct OpenedSession {
+    pub recorder: SessionRecorder,
+    pub rejects: Box<dyn RejectSink>,
+}
+
 /// Opens a new session under `data_dir/sessions/` for this sensor and source.
 pub fn open_session(
     data_dir: &Path,
@@ -181,7 +200,7 @@ pub fn open_session(
     serial: &str,
     source: &str,
     calibration: Option<&Path>,
-) -> Result<Box<dyn Recorder>, SessionError> {
+) -> Result<OpenedSession, SessionError> {
     let created = crate::io::clock::utc_now_rfc3339();
     let dir = DataDir::at(data_dir).new_session_dir(&created);
     let meta = SessionMeta {
@@ -195,20 +214,25 @@ pub fn open_session(
         ..SessionMeta::default()
     };
     let session = Session::create(&dir, meta)?;
-    Ok(Box::new(SessionRecorder {
-        session: Some(session),
-        dir,
-        written: 0,
-    }))
+    let rejects = Box::new(session.reject_log());
+    Ok(OpenedSession {
+        recorder: SessionRecorder {
+            session: Some(session),
+            dir,
+            written: 0,
+        },
+        rejects,
+    })
 }
 
-/// An outside source (serial, tcp, file, stdin) on `io::source`.
+/// An outside source (serial, tcp, file, stdin) on `io::source`; every line it sends that is not
+/// a sample goes to `rejects` (the session's `rejects.csv`, from [`open_session`]).
 pub fn spawn_source(
-    spec: &str,
+    spec: SourceSpec,
     profile: &SensorProfile,
+    rejects: Box<dyn RejectSink>,
 ) -> Result<(tokio::sync::mpsc::Receiver<SourceEvent>, SourceHandle), SourceError> {
-    let spec = SourceSpec::parse(spec)?;
-    crate::io::source::spawn_source(spec, profile, SourceOptions::default())
+    spawn_source_keeping_rejects(spec, profile, SourceOptions::default(), Some(rejects))
 }
 
 /// An io source event as the app's event.

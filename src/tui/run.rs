@@ -91,7 +91,7 @@ async fn event_loop(
     let mut int = signal(SignalKind::interrupt())?;
     let mut ticker = tokio::time::interval(FRAME);
     ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
-    let (mut sim, mut source, _handle) = match feed {
+    let (mut sim, mut source, handle) = match feed {
         Feed::Sim { sim, speed_up } => (Some((sim, speed_up)), None, None),
         Feed::Source { rx, handle } => (None, Some(rx), Some(handle)),
     };
@@ -133,6 +133,9 @@ async fn event_loop(
             }
         }
     }
+    // The source stops before the session closes, so the lines it has rejected so far reach
+    // `rejects.csv` ahead of the close.
+    drop(handle);
     if let Err(e) = app.recorder.close() {
         tracing::error!(%e, "closing the session");
     }

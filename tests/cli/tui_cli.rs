@@ -47,3 +47,99 @@ fn no_subcommand_takes_the_tui_options() {
     let (ok, _) = fluxmap(&argv!["--speed-up 30 calibrate"]);
     assert!(!ok);
 }
+
+/// The sessions under a data directory.
+fn sessions(data: &std::path::Path) -> Vec<std::path::PathBuf> {
+    match std::fs::read_dir(data.join("sessions")) {
+        Ok(dir) => dir.map(|e| e.unwrap().path()).collect(),
+        Err(_) => Vec::new(),
+    }
+}
+
+/// The TUI's session keeps what its source sent that is no sample, as `record` does: the session
+/// is opened before the source, and the source hands its rejects to the session's `rejects.csv`.
+#[test]
+fn the_tui_session_keeps_a_torn_first_line_and_garbage_in_rejects_csv() {
+    use fluxmap::cli::tui::{Args, start};
+    use fluxmap::tui::run::Feed;
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let recording = dir.path().join("walk.txt");
+    let mut text = String::from("5.2,-20000.5,40000\n");
+    for i in 0..200 {
+        if i == 100 {
+            text.push_str("hello sensor\n");
+        }
+        text.push_str(&format!("{},12000.5,-3000.25,45000\n", i as f64 * 0.01));
+    }
+    std::fs::write(&recording, text).unwrap();
+    let args = Args {
+        source: format!("file:{}", recording.display()),
+        data_dir: Some(data.clone()),
+        ..Args::default()
+    };
+    let profile = fluxmap::io::profiles::resolve_sensor(&args.sensor).unwrap();
+    let started = start(&args, &profile, &data).unwrap();
+    let mut recorder = started.recorder;
+    let Feed::Source { mut rx, handle } = started.feed else {
+        panic!("a file source is no simulator");
+    };
+    let mut samples = 0;
+    while let Some(event) = rx.blocking_recv() {
+        match event {
+            fluxmap::io::source::SourceEvent::Samples(batch) => {
+                samples += batch.len();
+                recorder.append(&batch).unwrap();
+            }
+            fluxmap::io::source::SourceEvent::Ended => break,
+            _ => {}
+        }
+    }
+    handle.join();
+    recorder.close().unwrap();
+    assert_eq!(samples, 200);
+
+    let session = recorder.path().unwrap().to_path_buf();
+    assert_eq!(sessions(&data), [session.clone()]);
+    let rejects = std::fs::read_to_string(session.join("rejects.csv")).unwrap();
+    let rows: Vec<&str> = rejects.lines().collect();
+    assert_eq!(rows.len(), 3, "{rejects}");
+    assert_eq!(rows[0], "arrival_s,reason,line");
+    // arrival_s,reason,line: each line as it came, with why it is no sample.
+    let kept: Vec<(f64, &str)> = rows[1..]
+        .iter()
+        .map(|row| {
+            let (arrival_s, rest) = row.split_once(',').unwrap();
+            (arrival_s.parse().unwrap(), rest)
+        })
+        .collect();
+    assert!(kept.iter().all(|(t, _)| *t >= 0.0), "{rejects}");
+    assert_eq!(
+        kept[0].1,
+        "torn line: 3 fields where the next line has 4,\"5.2,-20000.5,40000\""
+    );
+    assert_eq!(
+        kept[1].1,
+        "malformed line: field 1: not a number,hello sensor"
+    );
+    let meta = fluxmap::io::session::SessionMeta::read(&session).unwrap();
+    assert_eq!((meta.counts.samples, meta.counts.rejects), (200, 2));
+}
+
+/// A source that cannot start (a file that is not there) leaves no session behind.
+#[test]
+fn a_tui_source_that_cannot_start_leaves_no_session() {
+    use fluxmap::cli::tui::{Args, start};
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let missing = dir.path().join("missing.txt");
+    let args = Args {
+        source: format!("file:{}", missing.display()),
+        data_dir: Some(data.clone()),
+        ..Args::default()
+    };
+    let profile = fluxmap::io::profiles::resolve_sensor(&args.sensor).unwrap();
+    let err = start(&args, &profile, &data).err().unwrap();
+    assert!(format!("{err:#}").contains("missing.txt"), "{err:#}");
+    assert_eq!(sessions(&data), Vec::<std::path::PathBuf>::new());
+}
