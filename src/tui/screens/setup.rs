@@ -34,7 +34,7 @@ fn name(f: Field) -> &'static str {
         Field::Length => "Strip length",
         Field::Pace => "Pace",
         Field::Pattern => "Pattern",
-        Field::SegmentMethod => "SegmentMethod",
+        Field::SegmentMethod => "Segmentation",
     }
 }
 
