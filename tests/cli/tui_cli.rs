@@ -100,7 +100,7 @@ fn the_tui_session_keeps_a_torn_first_line_and_garbage_in_rejects_csv() {
     assert_eq!(samples, 200);
 
     let session = recorder.path().unwrap().to_path_buf();
-    assert_eq!(sessions(&data), [session.clone()]);
+    assert_eq!(sessions(&data), std::slice::from_ref(&session));
     let rejects = std::fs::read_to_string(session.join("rejects.csv")).unwrap();
     let rows: Vec<&str> = rejects.lines().collect();
     assert_eq!(rows.len(), 3, "{rejects}");
