@@ -26,6 +26,11 @@ struct Script {
 
 /// `n` lines, one in a hundred garbage of a rotating kind, ending with the sentinel reading.
 fn script(n: usize, seed: u64, sentinel: f64) -> Script {
+    script_with_garbage_every(n, seed, sentinel, 100)
+}
+
+/// `n` lines, one in `every` garbage of a rotating kind, ending with the sentinel reading.
+fn script_with_garbage_every(n: usize, seed: u64, sentinel: f64, every: usize) -> Script {
     let mut rng = SmallRng::seed_from_u64(seed);
     let mut s = Script {
         lines: Vec::new(),
@@ -36,8 +41,8 @@ fn script(n: usize, seed: u64, sentinel: f64) -> Script {
         saturated: 0,
     };
     for i in 0..n {
-        if i % 100 == 57 {
-            let line: &[u8] = match (i / 100) % 5 {
+        if i % every == 57 % every {
+            let line: &[u8] = match (i / every) % 5 {
                 0 => {
                     s.malformed += 1;
                     b"ERR adc overrun\n"
@@ -231,6 +236,46 @@ fn pty_at_3000_lines_per_s_with_garbage_and_an_unplug() {
     assert_eq!(l.backs, 1);
     // Samples are stamped at the profile's rate and never go back in time.
     assert!(l.samples.windows(2).all(|w| w[1].t > w[0].t));
+}
+
+#[test]
+fn pty_at_10_percent_garbage_keeps_every_valid_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let link: PathBuf = dir.path().join("ttyFLUX1");
+    let (master, slave) = plug_in(&link);
+    let profile = resolve_sensor("mag649").unwrap();
+    let spec = SourceSpec::parse(&format!("serial:{}?baud=115200", link.display())).unwrap();
+    let (rx, handle) = spawn_source(spec, &profile, SourceOptions::default()).unwrap();
+    let mut l = Listener::new(rx);
+    l.until(
+        "the port to open",
+        |e, _| matches!(e, SourceEvent::Status(s) if s.connected),
+    );
+    let sent = script_with_garbage_every(3000, 3, 9.0, 10);
+    let writer = std::thread::spawn({
+        let lines = sent.lines.clone();
+        move || stream(master, lines, 3000.0)
+    });
+    l.until("the sentinel", |_, s| has_sentinel(s, 9.0));
+    let master = writer.join().unwrap();
+    let stats = handle.join();
+    drop(master);
+    drop(slave);
+    let kept = kept_in_order(&sent.valid, &l.samples);
+    println!(
+        "pty at 10 % garbage: sent {} valid lines, kept {kept}; malformed {} partial {} \
+         non-finite {} saturated {}",
+        sent.valid.len(),
+        stats.malformed,
+        stats.partial,
+        stats.non_finite,
+        stats.saturated
+    );
+    assert_eq!(kept, sent.valid.len(), "every valid line is kept");
+    assert_eq!(stats.malformed, sent.malformed);
+    assert_eq!(stats.non_finite, sent.non_finite);
+    assert_eq!(stats.saturated, sent.saturated);
+    assert!(stats.partial >= sent.partial);
 }
 
 #[test]
