@@ -5,12 +5,12 @@
 use crate::support::pty::{self, plug_in};
 use fluxmap::Sample;
 use fluxmap::io::profiles::resolve_sensor;
-use fluxmap::io::source::{SourceEvent, SourceOptions, SourceSpec, spawn_source};
+use fluxmap::io::source::{SourceEvent, SourceHandle, SourceOptions, SourceSpec, spawn_source};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use serialport::TTYPort;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use tokio::sync::mpsc::Receiver;
 
@@ -165,11 +165,10 @@ fn kept_in_order(expected: &[[f64; 3]], got: &[Sample]) -> usize {
     kept
 }
 
-#[test]
-fn pty_at_3000_lines_per_s_with_garbage_and_an_unplug() {
-    let dir = tempfile::tempdir().unwrap();
-    let link: PathBuf = dir.path().join("ttyFLUX0");
-    let (master, slave) = plug_in(&link);
+/// A pty plugged in at `link`, a Mag-649 serial source on it, and its events, once the port is
+/// open.
+fn open_pty_source(link: &Path) -> (TTYPort, TTYPort, Listener, SourceHandle) {
+    let (master, slave) = plug_in(link);
     let profile = resolve_sensor("mag649").unwrap();
     let spec = SourceSpec::parse(&format!("serial:{}?baud=115200", link.display())).unwrap();
     let (rx, handle) = spawn_source(spec, &profile, SourceOptions::default()).unwrap();
@@ -178,6 +177,14 @@ fn pty_at_3000_lines_per_s_with_garbage_and_an_unplug() {
         "the port to open",
         |e, _| matches!(e, SourceEvent::Status(s) if s.connected),
     );
+    (master, slave, l, handle)
+}
+
+#[test]
+fn pty_at_3000_lines_per_s_with_garbage_and_an_unplug() {
+    let dir = tempfile::tempdir().unwrap();
+    let link: PathBuf = dir.path().join("ttyFLUX0");
+    let (master, slave, mut l, handle) = open_pty_source(&link);
 
     // Two seconds at 3,000 lines/s.
     let first = script(6000, 1, 7.0);
@@ -242,15 +249,7 @@ fn pty_at_3000_lines_per_s_with_garbage_and_an_unplug() {
 fn pty_at_10_percent_garbage_keeps_every_valid_line() {
     let dir = tempfile::tempdir().unwrap();
     let link: PathBuf = dir.path().join("ttyFLUX1");
-    let (master, slave) = plug_in(&link);
-    let profile = resolve_sensor("mag649").unwrap();
-    let spec = SourceSpec::parse(&format!("serial:{}?baud=115200", link.display())).unwrap();
-    let (rx, handle) = spawn_source(spec, &profile, SourceOptions::default()).unwrap();
-    let mut l = Listener::new(rx);
-    l.until(
-        "the port to open",
-        |e, _| matches!(e, SourceEvent::Status(s) if s.connected),
-    );
+    let (master, slave, mut l, handle) = open_pty_source(&link);
     let sent = script_with_garbage_every(3000, 3, 9.0, 10);
     let writer = std::thread::spawn({
         let lines = sent.lines.clone();

@@ -5,6 +5,18 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// The sensor and plan of [`Site::survey`]'s walk, as `map` needs them too.
+const SURVEY_PLAN: [&str; 8] = [
+    "--sensor",
+    "mag649",
+    "--strips",
+    "4",
+    "--spacing",
+    "1",
+    "--speed",
+    "1",
+];
+
 pub fn fluxmap_in(data: &Path, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_fluxmap"))
         .args(args)
@@ -97,20 +109,8 @@ impl Site {
 
     /// `map SURVEY --calibration CAL` with the plan of [`Site::survey`], then `more`.
     pub fn map_args<'a>(&self, survey: &'a Path, cal: &'a Path, more: &[&'a str]) -> Vec<&'a str> {
-        let mut args = vec![
-            "map",
-            s(survey),
-            "--calibration",
-            s(cal),
-            "--sensor",
-            "mag649",
-            "--strips",
-            "4",
-            "--spacing",
-            "1",
-            "--speed",
-            "1",
-        ];
+        let mut args = vec!["map", s(survey), "--calibration", s(cal)];
+        args.extend_from_slice(&SURVEY_PLAN);
         args.extend_from_slice(more);
         args
     }
@@ -139,19 +139,11 @@ impl Site {
     /// A 4-strip simulated survey at 100 Hz with one target.
     pub fn survey(&self, name: &str) -> PathBuf {
         let p = self.path(name);
-        self.ok(&[
-            "simulate",
-            "survey",
-            "--sensor",
-            "mag649",
-            "--strips",
-            "4",
-            "--spacing",
-            "1",
+        let mut args = vec!["simulate", "survey"];
+        args.extend_from_slice(&SURVEY_PLAN);
+        args.extend_from_slice(&[
             "--length",
             "10",
-            "--speed",
-            "1",
             "--rate",
             "100",
             "--seed",
@@ -161,6 +153,7 @@ impl Site {
             "-o",
             s(&p),
         ]);
+        self.ok(&args);
         p
     }
 }

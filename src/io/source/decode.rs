@@ -1,11 +1,13 @@
 //! Bytes to samples: the line decoder (framing, layout, units, time stamps, counts of bad lines,
 //! and every line that is no sample kept for the session's `rejects.csv`).
 //!
-//! The layout (`t,x,y,z` or `x,y,z`) is judged line by line, never locked by the first line: a
-//! header, when the stream has one, says how many fields a line has; without one, a line whose
+//! The layout (`t,x,y,z` or `x,y,z`) is judged line by line, never locked: a header, when the
+//! stream sends one, says what the layout is now, as two agreeing lines would; a line whose
 //! field count differs from the stream's so far (and the first line after every open, when
 //! nothing is known yet) is held until the next line decides. Two agreeing lines are taken (the
-//! stream's layout is now theirs); a lone odd line is the torn or stray one and is rejected.
+//! stream's layout is now theirs); a lone odd line is the torn or stray one and is rejected. So
+//! a header-like line in the middle of a stream (a logger restarted, text typed into the port)
+//! costs nothing of what follows it.
 
 use super::SourceOptions;
 use crate::io::line::{LineError, ParsedLine, RejectedLine, parse_line};
@@ -52,9 +54,8 @@ pub struct LineDecoder {
     time_offset_s: f64,
     /// Lines stamped from the rate so far.
     stamped: u64,
-    /// Fields per line named by the stream's header (its latest one), if it sent one.
-    header_fields: Option<usize>,
-    /// Fields per line of the lines taken last (without a header).
+    /// Fields per line of the stream's layout now: named by its latest header or by the lines
+    /// taken last.
     learned_fields: Option<usize>,
     /// A line that may be torn or stray, waiting for the next one.
     held: Option<Held>,
@@ -120,7 +121,6 @@ impl LineDecoder {
             rate_hz,
             time_offset_s,
             stamped: 0,
-            header_fields: None,
             learned_fields: None,
             held: None,
             counts: LineCounts::default(),
@@ -252,7 +252,7 @@ impl LineDecoder {
             Ok(parsed) => self.judge_layout(parsed, line, arrival_s, out),
             Err(LineError::Blank) => {}
             Err(LineError::Header { fields }) => {
-                self.header_fields = Some(fields);
+                self.learned_fields = Some(fields);
                 if let Some(held) = self.held.take() {
                     self.settle_held(held, fields, "the header after it", out);
                 }
@@ -281,14 +281,6 @@ impl LineDecoder {
         out: &mut Vec<Sample>,
     ) {
         let fields = field_count(&parsed);
-        if let Some(header) = self.header_fields {
-            if fields == header {
-                self.accept(parsed, line, arrival_s, out);
-            } else {
-                self.reject_layout(fields, line, arrival_s, header, "the header");
-            }
-            return;
-        }
         if let Some(held) = self.held.take() {
             let held_fields = field_count(&held.parsed);
             if held_fields == fields {
@@ -440,7 +432,9 @@ mod tests {
                 saturated: 1
             }
         );
-        // Every line but the two samples is kept, the header too, each as it came.
+        // Every line but the two samples is kept, the header too, each as it came; a line of an
+        // odd layout is kept once the next line of numbers has judged it (after any line of no
+        // numbers between them), each with its own arrival time.
         let kept: Vec<String> = rejected(&mut d).into_iter().map(|(_, l)| l).collect();
         assert_eq!(
             kept,
@@ -448,10 +442,10 @@ mod tests {
                 "t,x,y,z",
                 "0.6,100,0,0",
                 "0.7,nan,1,1",
-                "0.8,1,2",
                 "0.9,a,b,c",
-                "1.1,7,8",
-                "1.2,7"
+                "0.8,1,2",
+                "1.2,7",
+                "1.1,7,8"
             ]
         );
     }
@@ -568,6 +562,25 @@ mod tests {
         assert_eq!(kept[0], ("header (3 columns)".into(), "x,y,z".into()));
         assert_eq!(kept[1].1, "0.1,1,2,3");
         assert_eq!(d.counts().malformed, 1);
+    }
+
+    #[test]
+    fn a_header_like_line_mid_stream_costs_nothing_after_it() {
+        // A t,x,y,z stream; someone's `x,y,z` (a restarted logger's header) in the middle.
+        let mut text = String::new();
+        for i in 0..50 {
+            text.push_str(&format!("{}.0,1,2,3\n", i));
+        }
+        text.push_str("x,y,z\n");
+        for i in 50..100 {
+            text.push_str(&format!("{}.0,1,2,3\n", i));
+        }
+        let mut d = LineDecoder::new(1.0, None, None, 0.0);
+        let out = decode_to_end(&[text.as_bytes()], &mut d);
+        assert_eq!(out.len(), 100, "every t,x,y,z line is a sample");
+        let kept = rejected(&mut d);
+        assert_eq!(kept.len(), 1, "{kept:?}");
+        assert_eq!(kept[0].1, "x,y,z");
     }
 
     #[test]

@@ -64,16 +64,36 @@ pub fn status_bar(app: &App, area: Rect, buf: &mut Buffer) {
         .recorder
         .path()
         .map_or_else(|| "no session".to_string(), |p| p.display().to_string());
-    let left = format!(
-        " {} │ {} │ errors {} │ drops {} │ ",
-        app.cfg.source_name, rate, app.link.status.parse_errors, app.link.status.drops
+    let rest = format!(
+        " │ {} │ errors {} │ drops {} │ ",
+        rate, app.link.status.parse_errors, app.link.status.drops
     );
+    // The recording indicator must always show: a long source name gives way to it.
+    let room = (area.width as usize)
+        .saturating_sub(1 + rest.chars().count() + rec.chars().count() + 1)
+        .max(4);
+    let left = format!(" {}{rest}", shortened(&app.cfg.source_name, room));
     let line = Line::from(vec![
         Span::styled(left, t.bar()),
         Span::styled(rec, rec_style),
         Span::styled(format!(" │ {path}"), t.bar()),
     ]);
     line.render(area, buf);
+}
+
+/// `name` in at most `room` characters: without its options (`?baud=…`) first, then its end
+/// after an ellipsis (the device's own name is at the end of its path).
+fn shortened(name: &str, room: usize) -> String {
+    if name.chars().count() <= room {
+        return name.to_string();
+    }
+    let bare = name.split('?').next().unwrap_or(name);
+    let n = bare.chars().count();
+    if n <= room {
+        return bare.to_string();
+    }
+    let tail: String = bare.chars().skip(n + 1 - room).collect();
+    format!("…{tail}")
 }
 
 fn centered(area: Rect, w: u16, h: u16) -> Rect {
@@ -146,4 +166,28 @@ pub fn too_small(app: &App, area: Rect, buf: &mut Buffer) {
     Paragraph::new(text)
         .wrap(Wrap { trim: true })
         .render(area, buf);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shortened;
+
+    #[test]
+    fn a_long_source_name_gives_way_from_its_options_then_its_start() {
+        assert_eq!(shortened("sim", 10), "sim");
+        assert_eq!(
+            shortened("serial:/dev/ttyUSB0?baud=115200", 20),
+            "serial:/dev/ttyUSB0"
+        );
+        assert_eq!(
+            shortened("serial:/tmp/user/work/p2/mag?baud=115200", 12),
+            "…work/p2/mag"
+        );
+        assert_eq!(
+            shortened("serial:/tmp/user/work/p2/mag", 12)
+                .chars()
+                .count(),
+            12
+        );
+    }
 }
