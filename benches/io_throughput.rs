@@ -65,11 +65,16 @@ fn summary_number(summary: &str, before: &str) -> u64 {
         .unwrap_or(0)
 }
 
+/// The `dropped N` count of `record`'s summary line (whatever follows it, such as the count
+/// of lines kept in rejects.csv); u64::MAX when the line has none.
 fn dropped(summary: &str) -> u64 {
     summary
         .rsplit("dropped ")
         .next()
-        .and_then(|n| n.trim().parse().ok())
+        .and_then(|n| {
+            let digits: String = n.chars().take_while(char::is_ascii_digit).collect();
+            digits.parse().ok()
+        })
         .unwrap_or(u64::MAX)
 }
 
