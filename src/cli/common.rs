@@ -55,7 +55,27 @@ impl InputArgs {
 pub fn read_reporting(path: &Path, options: &ReadOptions) -> anyhow::Result<Recording> {
     let rec = read_recording(path, options)?;
     report_bad_rows(&rec);
+    report_time_faults(&rec);
     Ok(rec)
+}
+
+/// Says, by line, where a recording's time jumps, runs backwards or is not a number: the turn
+/// rate, the smear estimate and the averaged figures assume a steady clock (at most ten shown).
+fn report_time_faults(rec: &Recording) {
+    const SHOWN: usize = 10;
+    let faults = crate::io::time_rows::time_faults(rec);
+    for f in faults.iter().take(SHOWN) {
+        eprintln!(
+            "warning: {f} (the turn rate and averaged figures near it are not to be trusted)"
+        );
+    }
+    if faults.len() > SHOWN {
+        eprintln!(
+            "warning: {}: {} more time faults",
+            rec.path.display(),
+            faults.len() - SHOWN
+        );
+    }
 }
 
 /// Reads a survey recording: as [`read_reporting`], with its times settled first (rows off the

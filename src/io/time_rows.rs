@@ -88,6 +88,38 @@ fn remove_samples(rec: &mut Recording, drop_at: &[bool]) {
         .collect();
 }
 
+/// The rows whose time is off the track and the steps the rows after keep, named by line,
+/// without changing the recording: for the commands that do not position by time (calibrate,
+/// evaluate, apply), which say so rather than stay silent. Empty for a clean file or one
+/// without a time column.
+pub fn time_faults(rec: &Recording) -> Vec<String> {
+    if !rec.has_time {
+        return Vec::new();
+    }
+    let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
+    let check = check_times(&times);
+    let file = rec.path.display().to_string();
+    let at = |i: usize| {
+        rec.lines
+            .line_of(i)
+            .map_or(file.clone(), |l| format!("{file}:{l}"))
+    };
+    let mut notes: Vec<String> = check
+        .outliers
+        .iter()
+        .map(|o| format!("{}: {}", at(o.index), outlier_reason(o.t_s, o.fault)))
+        .collect();
+    notes.extend(check.breaks.iter().map(|b| {
+        format!(
+            "{}: time steps from {} s to {} s and the rows after keep it (a pause, a clock reset or two recordings joined?)",
+            at(b.index),
+            b.from_s,
+            b.to_s
+        )
+    }));
+    notes
+}
+
 fn outlier_reason(t_s: f64, fault: TimeFault) -> String {
     match fault {
         TimeFault::NotFinite => format!("time {t_s} s is not a number"),

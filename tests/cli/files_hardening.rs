@@ -517,3 +517,19 @@ fn case11_serial_names_map_to_distinct_calibration_histories() {
         stderr(&o)
     );
 }
+
+#[test]
+fn case9_a_time_outlier_in_a_spin_is_named_by_line() {
+    let site = Site::new();
+    let spin = site.spin("spin.csv");
+    let bad = with_time(&site, &spin, 500, "1e15");
+    let out = site.path("c.toml");
+    let o = site.ok(&["calibrate", s(&bad), "--sensor", "mag649", "-o", s(&out)]);
+    assert!(
+        stderr(&o).contains(":501: time ") && stderr(&o).contains("jumps ahead"),
+        "the wild stamp is not named: {}",
+        stderr(&o)
+    );
+    let o = site.ok(&["calibrate", s(&spin), "--sensor", "mag649", "-o", s(&out)]);
+    assert!(!stderr(&o).contains("time "), "{}", stderr(&o));
+}
