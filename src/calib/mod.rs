@@ -35,11 +35,3 @@ pub use live::{LiveCalibrator, LiveFit};
 pub use pipeline::calibrate;
 pub use quality::Quality;
 pub use report::{CalibOptions, CalibReport, LeftOut, LeftOutReason, Normalize};
-
-/// The former home of the options, the report, `calibrate` and the live calibrator (split
-/// into `report`, `pipeline` and `live`): its paths still work.
-pub mod engine {
-    pub use super::live::{LiveCalibrator, LiveFit};
-    pub use super::pipeline::calibrate;
-    pub use super::report::{CalibOptions, CalibReport, LeftOut, LeftOutReason, Normalize};
-}

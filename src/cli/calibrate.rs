@@ -2,9 +2,9 @@
 //! the calibration profile atomically. A refused fit writes nothing.
 
 use super::common::{InputArgs, read_reporting};
-use crate::calib::engine::{CalibOptions, CalibReport, Normalize};
 use crate::calib::field::{parse_date, wmm_field};
 use crate::calib::strategies::unite;
+use crate::calib::{CalibOptions, CalibReport, Normalize};
 use crate::io::clock::utc_now_rfc3339;
 use anyhow::{Context, bail};
 use std::path::PathBuf;

@@ -2,8 +2,8 @@
 //! calibration strategies over several spins.
 
 use super::common::{InputArgs, read_calibration, read_reporting};
+use crate::calib::CalibOptions;
 use crate::calib::Quality;
-use crate::calib::engine::CalibOptions;
 use crate::calib::strategies::{compare_strategies, quality_with};
 use anyhow::bail;
 use std::path::PathBuf;

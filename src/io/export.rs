@@ -5,7 +5,7 @@
 //! few hundred kB uncompressed, and no crate is needed.
 
 use crate::survey::grid::Grid;
-pub use crate::survey::legend::{robust_clip_nt, scale_bar_m};
+use crate::survey::legend::{robust_clip_nt, scale_bar_m};
 use crate::survey::pipeline::SurveyPoint;
 use crate::survey::targets::Target;
 use std::fmt::Write as _;

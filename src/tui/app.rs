@@ -481,7 +481,7 @@ fn start_walk(app: &mut App) {
             app.walk.survey = Some(s);
             app.walk.started_t = app.last_t;
             app.log_event(EventKind::Note, &format!("survey start {plan}"));
-            let plan = (app.cfg.adapters.survey_plan)(&app.setup, rate);
+            let plan = app.setup.survey_plan(rate);
             app.recorder.describe(None, Some(&plan));
         }
         Err(e) => app.walk.error = Some(e),

@@ -33,7 +33,6 @@ pub fn adapters() -> Adapters {
     Adapters {
         survey: make_survey,
         save_calibration,
-        survey_plan,
         utc_stamp: crate::io::clock::format_rfc3339,
     }
 }
@@ -251,11 +250,6 @@ pub fn source_event(e: SourceEvent) -> Event {
     }
 }
 
-/// The survey plan of the setup form (checked by `survey::plan::Plan::validate`).
-pub fn survey_plan(form: &PlanForm, rate_hz: f64) -> Plan {
-    form.survey_plan(rate_hz)
-}
-
 /// Shortest scan spell taken as a strip, s (the survey module's default is 1 s; turning the
 /// sensor from rest to idle at the start of a walk can pass through scan for longer than that).
 pub const MIN_STRIP_S: f64 = 3.0;
@@ -281,7 +275,7 @@ impl LiveSurvey {
         cal: &Calibration,
         rate_hz: f64,
     ) -> Result<LiveSurvey, SurveyStartError> {
-        let plan = survey_plan(form, rate_hz);
+        let plan = form.survey_plan(rate_hz);
         plan.validate()?;
         // A strip is a walk of the planned length: a scan-like spell of a few seconds (the
         // sensor passing through the scan orientation while being turned) is not one.

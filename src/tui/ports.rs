@@ -230,8 +230,6 @@ pub type CalibrationSaver = fn(&Path, &Calibration) -> Result<PathBuf, SaveError
 pub struct Adapters {
     pub survey: SurveyFactory,
     pub save_calibration: CalibrationSaver,
-    /// The survey plan of the setup form at a sample rate (for its figures and the session).
-    pub survey_plan: fn(&PlanForm, f64) -> Plan,
     /// A Unix time, s, as the RFC 3339 UTC stamp a calibration profile carries.
     pub utc_stamp: fn(i64) -> String,
 }

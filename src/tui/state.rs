@@ -301,7 +301,7 @@ impl App {
         let Some(rate) = self.rate_hz() else {
             return (None, None);
         };
-        let plan = (self.cfg.adapters.survey_plan)(&self.setup, rate);
+        let plan = self.setup.survey_plan(rate);
         (Some(plan.samples_per_m()), plan.expected_duration_s(TURN_S))
     }
 
