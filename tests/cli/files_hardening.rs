@@ -175,8 +175,9 @@ fn case8_a_reading_that_overflows_is_an_error_naming_the_row() {
         !written.contains("inf") && !written.contains("NaN"),
         "a non-finite value was written"
     );
+    // Refused, naming the row (line 102: the header is line 1), and nothing written.
     assert!(
-        !o.status.success() || stderr(&o).contains("102"),
+        !o.status.success() && stderr(&o).contains(":102:"),
         "{}",
         stderr(&o)
     );
@@ -225,10 +226,11 @@ fn case9_a_time_outlier_never_aborts_the_map_nor_stretches_its_grid() {
             if o.status.success() {
                 let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
                 // `map --json` reports `grid.filled_pct` (percent).
-                let filled = report["grid"]["filled_pct"].as_f64().map(|p| p / 100.0);
-                if let Some(f) = filled {
-                    assert!(f > 0.2, "{what}: a grid stretched to {f} filled");
-                }
+                let f = report["grid"]["filled_pct"]
+                    .as_f64()
+                    .map(|p| p / 100.0)
+                    .unwrap_or_else(|| panic!("{what}: no grid.filled_pct in the report"));
+                assert!(f > 0.2, "{what}: a grid stretched to {f} filled");
             }
         }
     }
