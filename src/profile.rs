@@ -22,6 +22,11 @@ pub enum Units {
     /// Volts at the sensor's analogue output; needs the profile's `scaling_mv_per_ut`.
     #[serde(rename = "V")]
     Volt,
+    /// A digital sensor's raw counts (LSB): read as they are; the calibration scales them to
+    /// nT by a known field (`--field` or the World Magnetic Model), so its corrected output is
+    /// in nT.
+    #[serde(rename = "counts")]
+    Counts,
 }
 
 impl Units {
@@ -40,7 +45,15 @@ impl Units {
                 // 1 V = 1000 mV = 1000/s uT = 1e6/s nT
                 1.0e6 / s
             }
+            // Counts have no fixed factor: the fit's matrix carries the scale to nT.
+            Units::Counts => 1.0,
         })
+    }
+
+    /// Units with a fixed factor to nT: the readings' magnitude can be checked against an
+    /// Earth field before any fit (counts are scaled by the fit, so they cannot be).
+    pub fn is_physical(self) -> bool {
+        self != Units::Counts
     }
 }
 
@@ -53,7 +66,10 @@ impl FromStr for Units {
             "mG" | "mg" => Ok(Units::MilliGauss),
             "G" | "g" | "gauss" => Ok(Units::Gauss),
             "V" | "v" => Ok(Units::Volt),
-            other => Err(format!("unknown unit '{other}': use nT, uT, mG, G or V")),
+            "counts" | "Counts" | "count" | "LSB" | "lsb" => Ok(Units::Counts),
+            other => Err(format!(
+                "unknown unit '{other}': use nT, uT, mG, G, V or counts"
+            )),
         }
     }
 }
@@ -66,6 +82,7 @@ impl fmt::Display for Units {
             Units::MilliGauss => "mG",
             Units::Gauss => "G",
             Units::Volt => "V",
+            Units::Counts => "counts",
         })
     }
 }
@@ -236,6 +253,28 @@ mod tests {
         let f = Units::Volt.to_nt_factor(Some(30.0)).unwrap();
         assert!((f - 33_333.333).abs() < 0.01);
         assert!(Units::Volt.to_nt_factor(None).is_err());
+        assert_eq!(Units::Counts.to_nt_factor(None).unwrap(), 1.0);
+    }
+
+    #[test]
+    fn units_read_and_write_by_their_names() {
+        for u in [
+            Units::NanoTesla,
+            Units::MicroTesla,
+            Units::MilliGauss,
+            Units::Gauss,
+            Units::Volt,
+            Units::Counts,
+        ] {
+            assert_eq!(u.to_string().parse::<Units>(), Ok(u));
+        }
+        let p = SensorProfile::from_toml_str(
+            "name = \"qmc\"\nmodel = \"QMC5883L\"\nunits = \"counts\"\n",
+            "qmc.toml",
+        )
+        .unwrap();
+        assert_eq!(p.units, Units::Counts);
+        assert!(!Units::Counts.is_physical() && Units::Gauss.is_physical());
     }
 
     #[test]

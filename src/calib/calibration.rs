@@ -78,6 +78,11 @@ pub struct Calibration {
     pub method: String,
     /// How the corrected sphere's radius was chosen: "rms", "volume" or "field".
     pub normalize: String,
+    /// Units of the raw readings the fit was made on; `None` in profiles written before
+    /// fluxmap recorded them. They are the default units where the profile is applied, and
+    /// `counts` says the matrix carries the scale from the sensor's counts to nT.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub units: Option<crate::profile::Units>,
     /// Row-major M.
     pub matrix: [[f64; 3]; 3],
     /// b, nT.

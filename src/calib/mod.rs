@@ -25,6 +25,7 @@ pub mod report;
 mod screen;
 pub mod strategies;
 pub mod thin;
+pub mod units;
 
 pub use calibration::{Calibration, Correction};
 

@@ -16,6 +16,10 @@ use nalgebra::Matrix3;
 pub const MAX_CONDITION: f64 = 100.0;
 /// The range of det(M)^(1/3), M's volume scale (raw nT to corrected nT).
 pub const SCALE_RANGE: (f64, f64) = (0.1, 10.0);
+/// The range of det(M)^(1/3) of a profile fitted on counts: the matrix then carries the
+/// sensor's sensitivity (nT per count: 0.01 for a 16-bit MEMS at ±8 G, 100 for a coarse
+/// 8-bit converter), so the band is that of the scale's, around it, not around 1.
+pub const COUNTS_SCALE_RANGE: (f64, f64) = (1e-4, 1e4);
 /// The largest |b| per axis, nT: 1 mT, ten times the ±100 µT range of common fluxgates.
 pub const MAX_OFFSET_NT: f64 = 1e6;
 /// The largest corrected field a profile may name, nT (1 mT, as the offset).
@@ -53,7 +57,11 @@ pub fn check_profile(text: &str, file: &str) -> Result<CheckedProfile, ProfileRe
         .clone()
         .try_into()
         .map_err(|e: toml::de::Error| refuse("toml", toml_reason(text, &e)))?;
-    check_matrix(&calibration.matrix).map_err(|r| refuse("matrix", r))?;
+    let scale_range = match calibration.units {
+        Some(crate::profile::Units::Counts) => COUNTS_SCALE_RANGE,
+        _ => SCALE_RANGE,
+    };
+    check_matrix(&calibration.matrix, scale_range).map_err(|r| refuse("matrix", r))?;
     check_offset(&calibration.offset_nt).map_err(|r| refuse("offset_nt", r))?;
     let f = calibration.field_nt;
     if !(f.is_finite() && f > 0.0 && f <= MAX_FIELD_NT) {
@@ -136,7 +144,7 @@ pub fn condition_and_determinant(m: &[[f64; 3]; 3]) -> (f64, f64) {
     (cond, a.determinant())
 }
 
-fn check_matrix(m: &[[f64; 3]; 3]) -> Result<(), String> {
+fn check_matrix(m: &[[f64; 3]; 3], (lo, hi): (f64, f64)) -> Result<(), String> {
     if !m.iter().flatten().all(|v| v.is_finite()) {
         return Err("has an entry that is not a finite number".into());
     }
@@ -148,10 +156,9 @@ fn check_matrix(m: &[[f64; 3]; 3]) -> Result<(), String> {
         ));
     }
     let scale = det.cbrt();
-    let (lo, hi) = SCALE_RANGE;
     if !(scale > lo && scale < hi) {
         return Err(format!(
-            "det^(1/3) = {scale:.3e} is outside {lo}…{hi} (the matrix scales raw nT to corrected nT{})",
+            "det^(1/3) = {scale:.3e} is outside {lo}…{hi} (the matrix scales the raw readings to corrected nT{})",
             if det < 0.0 {
                 "; a negative determinant mirrors the axes"
             } else {
@@ -230,15 +237,54 @@ mod tests {
 
     #[test]
     fn implausible_matrices_and_offsets_are_named() {
-        assert!(check_matrix(&[[0.0; 3]; 3]).is_err());
-        assert!(check_matrix(&[[1e308, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]).is_err());
+        let r = SCALE_RANGE;
+        assert!(check_matrix(&[[0.0; 3]; 3], r).is_err());
+        assert!(check_matrix(&[[1e308, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], r).is_err());
         let mirror = [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-        assert!(check_matrix(&mirror).unwrap_err().contains("mirrors"));
+        assert!(check_matrix(&mirror, r).unwrap_err().contains("mirrors"));
         let small = [[0.05, 0.0, 0.0], [0.0, 0.05, 0.0], [0.0, 0.0, 0.05]];
-        assert!(check_matrix(&small).is_err());
+        assert!(check_matrix(&small, r).is_err());
         assert!(check_offset(&[0.0, f64::NAN, 0.0]).is_err());
         assert!(check_offset(&[52.0, -7.0, 1e7]).is_err());
         assert!(check_offset(&[52.0, -7.0, -45.0]).is_ok());
+    }
+
+    #[test]
+    fn a_profile_fitted_on_counts_may_scale_them_to_nt_and_old_ones_still_load() {
+        use crate::calib::Calibration;
+        use crate::profile::Units;
+        // 1,100 counts to 45,000 nT: a scale of ~41, refused for nT readings, taken for counts.
+        let cal = Calibration {
+            sensor_model: "QMC5883L".into(),
+            sensor_serial: "SN1".into(),
+            created_utc: "2026-01-01T00:00:00Z".into(),
+            method: "ellipsoid-rms".into(),
+            normalize: "field".into(),
+            units: Some(Units::Counts),
+            matrix: [[41.0, 0.0, 0.0], [0.0, 40.0, 0.0], [0.0, 0.0, 42.0]],
+            offset_nt: [12.0, -30.0, 4.0],
+            field_nt: 45_000.0,
+            smear_s2: 0.0,
+            samples_used: 1000,
+            samples_left_out: 0,
+            left_out: Vec::new(),
+            coverage_pct: 90.0,
+            condition_number: 1.2,
+            quality_before: Default::default(),
+            quality_after: Default::default(),
+            fluxmap_version: crate::VERSION.into(),
+        };
+        let text = cal.to_toml_string().unwrap();
+        assert!(text.contains("units = \"counts\""), "{text}");
+        let checked = check_profile(&text, "qmc.toml").unwrap();
+        assert_eq!(checked.calibration.units, Some(Units::Counts));
+        assert!(checked.warnings.is_empty(), "{:?}", checked.warnings);
+        let as_nt = text.replace("units = \"counts\"", "units = \"nT\"");
+        let e = check_profile(&as_nt, "qmc.toml").unwrap_err();
+        assert_eq!(e.field, "matrix");
+        // A profile written before units were kept: no units, still loads.
+        let old = text.replace("units = \"counts\"\n", "").replace("41.0", "1.0").replace("40.0", "1.0").replace("42.0", "1.0");
+        assert_eq!(check_profile(&old, "old.toml").unwrap().calibration.units, None);
     }
 
     #[test]

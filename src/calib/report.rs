@@ -177,6 +177,7 @@ impl CalibReport {
             created_utc: created_utc.to_string(),
             method: self.method.clone(),
             normalize: self.normalize.name().to_string(),
+            units: Some(profile.units),
             matrix: self.correction.matrix,
             offset_nt: self.correction.offset_nt,
             field_nt: self.field_nt,

@@ -454,6 +454,7 @@ mod tests {
             created_utc: created.into(),
             method: "ellipsoid-rms".into(),
             normalize: "rms".into(),
+            units: None,
             matrix: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
             offset_nt: [offset, -2.5, 3.25],
             field_nt: 48_000.0,

@@ -12,6 +12,7 @@ pub fn calibration(serial: &str, created_utc: &str, c: &Correction, field_nt: f6
         created_utc: created_utc.into(),
         method: "ellipsoid-rms".into(),
         normalize: "rms".into(),
+        units: None,
         matrix: c.matrix,
         offset_nt: c.offset_nt,
         field_nt,
