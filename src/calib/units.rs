@@ -8,16 +8,19 @@
 
 use crate::profile::Units;
 
-/// The range of the Earth's main field at the surface, nT, with room for a raw sensor's
-/// offsets and scale errors: the weakest field (South Atlantic, ~22,000 nT) to the strongest
-/// (near the magnetic poles, ~67,000 nT). The units a file may be in are a factor of 10 or more
-/// apart (mG ×100, µT ×1,000, G ×100,000), so a band this wide still tells them apart.
-pub const EARTH_FIELD_RANGE_NT: (f64, f64) = (20_000.0, 70_000.0);
+/// The plausible typical |B| of raw readings, nT: the Earth's main field at the surface runs
+/// from ~22,000 nT (South Atlantic) to ~67,000 nT (near the magnetic poles), and the readings
+/// are raw: an uncalibrated sensor's offset adds to a spin's typical |B| (a spin averages
+/// `|b + F u|` over the sphere, `F + |b|²/3F` for `|b| < F`; the real MEMS spin in
+/// `shared/data/real/` reads 62,100 nT in a 31,000 nT field) and can take from a hold's. The
+/// band is widened for both, and stays narrower (6.7×) than the factor of 10 between the
+/// nearest units a file may be in (mG ×100, µT ×1,000; G ×100,000), so one unit at most fits.
+pub const EARTH_FIELD_RANGE_NT: (f64, f64) = (15_000.0, 100_000.0);
 
-/// How far the raw magnitude may be from a field the run names (the WMM's, `--field`): a factor
-/// of 1.5 either way, the same room for offsets and scale errors the Earth band gives about
-/// its middle; still short of the factor of 10 between units.
-pub const EXPECTED_FIELD_FACTOR: f64 = 1.5;
+/// How far the typical raw |B| may be from a field the run names (the WMM's, `--field`): a
+/// factor of 2.2 either way (the real spin's raw magnitude is 2.0× its field, by its offset);
+/// the band's span, 4.8×, still short of the factor of 10 between units.
+pub const EXPECTED_FIELD_FACTOR: f64 = 2.2;
 
 /// The units a magnitude is tried in, in this order, when it is not plausible as assumed.
 const CANDIDATES: [Units; 4] = [
@@ -181,7 +184,8 @@ mod tests {
         assert_eq!(check_units(45_000.0, Units::NanoTesla, 1.0, None), Ok(()));
         // 0.452 G read as gauss: 45,200 nT.
         assert_eq!(check_units(45_200.0, Units::Gauss, 1e5, None), Ok(()));
-        assert_eq!(check_units(30_866.0, Units::Gauss, 1e5, None), Ok(()));
+        // The real MEMS spin: 0.621 G typical raw |B| (its offset adds to its 0.31 G field).
+        assert_eq!(check_units(62_100.0, Units::Gauss, 1e5, None), Ok(()));
         // Counts are scaled by the fit: any magnitude.
         assert_eq!(check_units(1_145.5, Units::Counts, 1.0, None), Ok(()));
     }
@@ -217,6 +221,11 @@ mod tests {
         assert_eq!(likely(0.452), Some(Units::Gauss));
         // A QMC5883L's ~1,100 counts: no fixed unit makes them an Earth field.
         assert_eq!(likely(1_145.5), None);
+        // The band never holds two units: each magnitude has one answer at most.
+        let (lo, hi) = EARTH_FIELD_RANGE_NT;
+        assert!(hi / lo < 10.0);
+        let (lo, hi) = plausible_range_nt(Some(45_000.0));
+        assert!(hi / lo < 10.0);
         let m = refused_as_nt(45.1).to_string();
         assert!(m.contains("µT? pass --units uT"), "{m}");
         let m = refused_as_nt(1_145.5).to_string();
@@ -231,10 +240,16 @@ mod tests {
 
     #[test]
     fn a_named_field_narrows_the_band() {
-        // 45,000 nT where the WMM says 25,000: beyond a factor of 1.5, refused.
-        assert!(check_units(45_000.0, Units::NanoTesla, 1.0, Some(25_000.0)).is_err());
+        // 60,000 nT where the WMM says 25,000: beyond a factor of 2.2, refused.
+        assert!(check_units(60_000.0, Units::NanoTesla, 1.0, Some(25_000.0)).is_err());
         assert_eq!(
-            check_units(26_000.0, Units::NanoTesla, 1.0, Some(25_000.0)),
+            check_units(50_000.0, Units::NanoTesla, 1.0, Some(25_000.0)),
+            Ok(())
+        );
+        // 10,000 nT is no Earth field, but it is a coil's when the run names 10,000 nT.
+        assert!(check_units(10_000.0, Units::NanoTesla, 1.0, None).is_err());
+        assert_eq!(
+            check_units(10_000.0, Units::NanoTesla, 1.0, Some(10_000.0)),
             Ok(())
         );
         // A coil's 100 µT, named: plausible though beyond the Earth's band.

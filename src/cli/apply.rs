@@ -1,6 +1,6 @@
 //! `fluxmap apply`: corrected `t,x,y,z,total` (nT) of a recording, with `total_avg` when asked.
 
-use super::common::{InputArgs, read_calibration, read_reporting};
+use super::common::{InputArgs, read_calibration, read_checked};
 use crate::calib::quality::{moving_average_centred, window_len};
 use anyhow::bail;
 use std::fmt::Write as _;
@@ -68,7 +68,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let cal = read_calibration(&args.calibration)?;
     let data = crate::io::store::DataDir::resolve(None).ok();
     let profile = super::common::sensor_profile(data.as_ref(), &args.sensor)?;
-    let rec = read_reporting(&args.file, &args.input.read_options(&profile)?)?;
+    let read = args
+        .input
+        .read_options_for(&profile, Some(&args.calibration))?;
+    let rec = read_checked(&args.file, &read, None)?;
     let corrected: Vec<[f64; 3]> = rec.samples.iter().map(|s| cal.apply(s.raw)).collect();
     let total: Vec<f64> = corrected.iter().map(|v| crate::sample::norm3(*v)).collect();
     let avg = args.window.map(|w| {

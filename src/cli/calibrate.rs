@@ -1,7 +1,7 @@
 //! `fluxmap calibrate`: fit a calibration from hand spins, print a before/after report and save
 //! the calibration profile atomically. A refused fit writes nothing.
 
-use super::common::{InputArgs, read_reporting};
+use super::common::{InputArgs, read_checked};
 use crate::calib::field::{parse_date, wmm_field};
 use crate::calib::strategies::unite;
 use crate::calib::{CalibOptions, CalibReport, Normalize};
@@ -118,17 +118,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let profile = super::common::sensor_profile(data.as_ref().ok(), &args.sensor)?;
     let read = args.input.read_options(&profile)?;
     let normalize = normalisation(&args)?;
+    let expected_nt = super::common::spin_units_field(&read, &normalize)?;
     let mut spins = Vec::new();
     for f in &args.files {
-        let rec = read_reporting(f, &read)?;
-        if !rec.has_time {
-            eprintln!(
-                "note: {} has no time column: rows were stamped at {} Hz (set --rate); the turn rate and the averaged figures assume it",
-                f.display(),
-                rec.assumed_rate_hz.unwrap_or(1.0)
-            );
-        }
-        spins.push(rec.samples);
+        spins.push(read_checked(f, &read, expected_nt)?.samples);
     }
     let samples = match spins.len() {
         1 => spins.pop().unwrap_or_default(),
@@ -143,7 +136,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let report = crate::calib::calibrate(&samples, &options)
         .map_err(|e| anyhow::anyhow!("calibration refused: {e}"))
         .with_context(|| format!("nothing was written to {}", args.output.display()))?;
-    let cal = report.to_calibration(&profile, &args.serial, &utc_now_rfc3339());
+    let mut cal = report.to_calibration(&profile, &args.serial, &utc_now_rfc3339());
+    cal.units = Some(read.units);
     let text = cal
         .to_toml_string()
         .context("cannot serialise the calibration")?;

@@ -10,7 +10,9 @@ pub use crate::calib::field::{DEFAULT_DECLINATION_DEG, DEFAULT_INCLINATION_DEG};
 /// How to read input files.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct InputArgs {
-    /// Units of the field columns: nT, uT, mG, G or V (default: the sensor profile's).
+    /// Units of the field columns: nT, uT, mG, G, V or counts (default: the calibration's,
+    /// else the sensor profile's). Counts are scaled to nT by a known field (--field, or the
+    /// WMM's for --lat/--lon/--date); other units are checked against an Earth field.
     #[arg(long, value_name = "UNIT")]
     pub units: Option<Units>,
     /// Names of the x, y, z columns, e.g. `mx,my,mz`.
@@ -35,6 +37,35 @@ fn parse_columns(s: &str) -> Result<ColumnNames, String> {
 }
 
 impl InputArgs {
+    /// The read options where a calibration is applied: its units (those of the readings it
+    /// was fitted on) are the default before the sensor profile's; counts read with a
+    /// calibration not fitted on counts (or the other way about) are refused, since its matrix
+    /// would scale them wrongly by the sensor's sensitivity. A calibration that cannot be read
+    /// is left to the command's own reading of it, which names the fault.
+    pub fn read_options_for(
+        &self,
+        profile: &SensorProfile,
+        calibration: Option<&Path>,
+    ) -> anyhow::Result<ReadOptions> {
+        let fitted_on = calibration.and_then(calibration_units);
+        let mut options = self.read_options(profile)?;
+        if self.units.is_none()
+            && let Some(u) = fitted_on
+        {
+            options.units = u;
+        }
+        if let (Some(u), Some(path)) = (fitted_on, calibration)
+            && u.is_physical() != options.units.is_physical()
+        {
+            anyhow::bail!(
+                "{} was fitted on readings in {u}; these are read as {}: a calibration scales counts to nT only when fitted on counts (give --units {u}, or calibrate on these readings)",
+                path.display(),
+                options.units
+            );
+        }
+        Ok(options)
+    }
+
     pub fn read_options(&self, profile: &SensorProfile) -> anyhow::Result<ReadOptions> {
         if let Some(r) = self.rate
             && !(r.is_finite() && r > 0.0)
@@ -51,12 +82,93 @@ impl InputArgs {
     }
 }
 
-/// Reads one file, printing every refused row (up to a limit) to stderr with its line number.
+/// Reads one file, printing every refused row (up to a limit) to stderr with its line number,
+/// and notes on how it was read (a preamble skipped, a rate assumed).
 pub fn read_reporting(path: &Path, options: &ReadOptions) -> anyhow::Result<Recording> {
     let rec = read_recording(path, options)?;
+    report_reading_notes(&rec, options);
     report_bad_rows(&rec);
     report_time_faults(&rec);
     Ok(rec)
+}
+
+/// As [`read_reporting`], then the readings' units checked: their typical |B| must be an Earth
+/// field (or near `expected_nt`, a field the run names), else the run is refused with the unit
+/// they are likely in.
+pub fn read_checked(
+    path: &Path,
+    options: &ReadOptions,
+    expected_nt: Option<f64>,
+) -> anyhow::Result<Recording> {
+    let rec = read_reporting(path, options)?;
+    check_units(&rec, options, expected_nt)?;
+    Ok(rec)
+}
+
+/// What the user should know of how a file was read: the preamble lines skipped before its
+/// header, and the rate its rows were stamped at when it has no time column (with the flag
+/// that sets it, unless `--rate` already did).
+fn report_reading_notes(rec: &Recording, options: &ReadOptions) {
+    if rec.preamble_lines > 0 {
+        let plural = if rec.preamble_lines == 1 { "" } else { "s" };
+        eprintln!(
+            "note: {}: skipped {} preamble line{plural} before the header",
+            rec.path.display(),
+            rec.preamble_lines
+        );
+    }
+    if !rec.has_time {
+        let hint = if options.rate_hz.is_some() {
+            "as --rate says"
+        } else {
+            "(set --rate)"
+        };
+        eprintln!(
+            "note: {} has no time column: rows were stamped at {} Hz {hint}; the turn rate and the averaged figures assume it",
+            rec.path.display(),
+            rec.assumed_rate_hz.unwrap_or(1.0)
+        );
+    }
+}
+
+/// The typical raw |B| of a recording, nT as read: the median, so a few glitches (or a
+/// reading near f64's limit) do not decide it.
+fn typical_magnitude_nt(rec: &Recording) -> f64 {
+    let m: Vec<f64> = rec.samples.iter().map(|s| crate::sample::norm3(s.raw)).collect();
+    crate::numeric::robust::median(&m)
+}
+
+/// Refuses a recording whose readings are not in the units assumed (see
+/// [`crate::calib::units`]), naming the file and the likely unit.
+pub fn check_units(
+    rec: &Recording,
+    options: &ReadOptions,
+    expected_nt: Option<f64>,
+) -> anyhow::Result<()> {
+    let factor = options.units.to_nt_factor(options.scaling_mv_per_ut)?;
+    crate::calib::units::check_units(
+        typical_magnitude_nt(rec),
+        options.units,
+        factor,
+        expected_nt,
+    )
+    .map_err(|e| anyhow::anyhow!("{}: {e}", rec.path.display()))
+}
+
+/// The field a spin's units are judged against, nT (a field the run names: `--field` or the
+/// WMM's), refusing counts without one: they are scaled to nT by it.
+pub fn spin_units_field(
+    options: &ReadOptions,
+    normalize: &crate::calib::Normalize,
+) -> anyhow::Result<Option<f64>> {
+    let known = match normalize {
+        crate::calib::Normalize::Field(f) => Some(*f),
+        _ => None,
+    };
+    if !options.units.is_physical() && known.is_none() {
+        anyhow::bail!("{}", crate::calib::units::UnitsRefused::CountsNeedField);
+    }
+    Ok(known)
 }
 
 /// Says, by line, where a recording's time jumps, runs backwards or is not a number: the turn
@@ -78,16 +190,18 @@ fn report_time_faults(rec: &Recording) {
     }
 }
 
-/// Reads a survey recording: as [`read_reporting`], with its times settled first (rows off the
+/// Reads a survey recording: as [`read_checked`], with its times settled first (rows off the
 /// time track left out and named by line, breaks closed). Returns the notes on breaks closed,
 /// for the command's report; the rows left out are printed with the other refused rows.
 pub fn read_survey(path: &Path, options: &ReadOptions) -> anyhow::Result<(Recording, Vec<String>)> {
     let mut rec = read_recording(path, options)?;
     let settled = crate::io::time_rows::settle_times(&mut rec);
+    report_reading_notes(&rec, options);
     report_bad_rows(&rec);
     if rec.samples.is_empty() {
         anyhow::bail!("{}: no rows left with a time on the track", path.display());
     }
+    check_units(&rec, options, None)?;
     Ok((rec, settled.breaks))
 }
 
@@ -108,6 +222,16 @@ pub fn report_bad_rows(rec: &Recording) {
             rec.bad_rows.len() - SHOWN
         );
     }
+}
+
+/// The units a calibration profile says its fit was made on, quietly (`None` when it does not
+/// say, or cannot be read: its reader reports that).
+fn calibration_units(path: &Path) -> Option<Units> {
+    let text = std::fs::read_to_string(path).ok()?;
+    crate::calib::profile_check::check_profile(&text, "")
+        .ok()?
+        .calibration
+        .units
 }
 
 /// Reads a calibration profile, checked (a profile that cannot be a correction is refused by

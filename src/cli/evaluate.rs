@@ -1,7 +1,7 @@
 //! `fluxmap evaluate`: how well a calibration holds on recordings, or the study's comparison of
 //! calibration strategies over several spins.
 
-use super::common::{InputArgs, read_calibration, read_reporting};
+use super::common::{InputArgs, read_calibration, read_checked};
 use crate::calib::CalibOptions;
 use crate::calib::Quality;
 use crate::calib::strategies::{compare_strategies, quality_with};
@@ -42,10 +42,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let window_s = args.average.window_s()?;
     let data = crate::io::store::DataDir::resolve(None).ok();
     let profile = super::common::sensor_profile(data.as_ref(), &args.sensor)?;
-    let read = args.input.read_options(&profile)?;
+    let read = args
+        .input
+        .read_options_for(&profile, args.calibration.as_deref())?;
     let mut recs = Vec::new();
     for f in &args.files {
-        recs.push(read_reporting(f, &read)?);
+        recs.push(read_checked(f, &read, None)?);
     }
     if args.strategies {
         if recs.len() < 2 {

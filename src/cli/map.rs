@@ -496,7 +496,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ),
     };
     let profile = resolve_sensor(&args.sensor)?;
-    let (rec, time_breaks) = read_survey(&args.file, &args.input.read_options(&profile)?)?;
+    let read = args
+        .input
+        .read_options_for(&profile, args.calibration.as_deref())?;
+    let (rec, time_breaks) = read_survey(&args.file, &read)?;
     let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
     let rate_hz = match args.rate_hz {
         Some(r) => r,

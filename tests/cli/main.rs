@@ -15,3 +15,4 @@ mod record_serial;
 mod simulate;
 mod support_selftest;
 mod tui_cli;
+mod units;

@@ -20,3 +20,39 @@ pub fn real(name: &str) -> PathBuf {
 pub fn real_spin() -> PathBuf {
     real("ck-explorer-acc_mag_log.csv")
 }
+
+/// nT per count of the QMC5883L-like sensor [`write_counts_log`] imitates (its ±8 G range:
+/// 3,000 counts per gauss), so a 45,000 nT field reads ~1,350 counts.
+pub const QMC_NT_PER_COUNT: f64 = 100_000.0 / 3_000.0;
+
+/// The preamble a popular Arduino logger writes before its header.
+pub const ARDUINO_PREAMBLE: &str = "Fs,50.00\nInitialization time,60\n";
+
+/// A 90 s hand spin of a QMC5883L-like MEMS sensor from the simulator (50 Hz, 20 nT noise, its
+/// offsets and scale errors drawn from the profile), written as an Arduino logger does: the
+/// preamble, a `mx,my,mz` header, then integer counts (one count = [`QMC_NT_PER_COUNT`] nT) and
+/// no time column. Returns the typical |raw| in counts.
+pub fn write_counts_log(path: &std::path::Path, seed: u64) -> f64 {
+    use fluxmap::sim::run::{MotionPlan, Scenario, simulate};
+    use fluxmap::sim::sensor::SensorModel;
+    let profile = fluxmap::SensorProfile::from_toml_str(
+        "name = \"qmc\"\nmodel = \"QMC5883L-like\"\ndefault_rate_hz = 50.0\nnoise_white_nt = 20.0\noffset_error_nt = 2000.0\nscale_error = 0.02\northogonality_deg = 1.0\n",
+        "qmc",
+    )
+    .expect("the QMC-like profile");
+    let motion = MotionPlan::Spin {
+        duration_s: 90.0,
+        spin_rate_deg_s: 36.0,
+    };
+    let sc = Scenario::new(SensorModel::from_profile(&profile, seed), motion, seed);
+    let out = simulate(&sc).expect("the QMC-like spin simulates");
+    let mut text = format!("{ARDUINO_PREAMBLE}mx,my,mz\n");
+    let mut magnitudes = Vec::new();
+    for s in &out.samples {
+        let c = s.raw.map(|v| (v / QMC_NT_PER_COUNT).round());
+        magnitudes.push((c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt());
+        text.push_str(&format!("{},{},{}\n", c[0], c[1], c[2]));
+    }
+    std::fs::write(path, text).expect("write the counts log");
+    fluxmap::numeric::robust::median(&magnitudes)
+}

@@ -28,6 +28,7 @@ pub(super) fn layout_of(
     // time column (`\u{feff}t`): the layout is found after it, the rows start after it.
     let body = crate::echo::strip_bom(bytes);
     let bom = bytes.len() - body.len();
+    refuse_binary(body, name)?;
     refuse_odd_line_ends(body, name)?;
     let is_lvm = path
         .extension()
@@ -40,6 +41,51 @@ pub(super) fn layout_of(
     }?;
     layout.data_start += bom;
     Ok(layout)
+}
+
+/// How much of a file's start is looked at to tell text from binary.
+const SNIFF_BYTES: usize = 8192;
+
+/// Signatures of the binary files a recording is most often mistaken for, and what to say.
+const SIGNATURES: [(&[u8], &str); 6] = [
+    (b"MATLAB", "a MATLAB .mat file: save the data as CSV (writematrix) and read that"),
+    (b"\x89HDF\r\n\x1a\n", "an HDF5 file (or a MATLAB v7.3 .mat file): export the data as CSV and read that"),
+    (b"PK\x03\x04", "a zip archive (an Excel .xlsx workbook?): save the sheet as CSV and read that"),
+    (b"\xD0\xCF\x11\xE0", "an old Excel .xls workbook: save the sheet as CSV and read that"),
+    (b"\x1f\x8b", "a gzip-compressed file: decompress it (gunzip) and read that"),
+    (b"TDSm", "a LabVIEW TDMS file: export it as a .lvm text file or CSV and read that"),
+];
+
+/// Refuses a file that is not text, in one sentence that names the file and what it looks
+/// like, without a byte of it (a binary header echoed would garble the terminal). Told by a
+/// known signature, then by NUL or other control bytes that no text recording holds.
+pub(super) fn refuse_binary(body: &[u8], name: &str) -> Result<(), ReadError> {
+    let head = &body[..body.len().min(SNIFF_BYTES)];
+    // MATLAB v5 files start with a text header, "MATLAB 5.0 MAT-file, ...".
+    if let Some((_, what)) = SIGNATURES.iter().find(|(sig, _)| head.starts_with(sig))
+        && (!head.starts_with(b"MATLAB") || head.windows(8).any(|w| w == b"MAT-file"))
+    {
+        return Err(format_err(name, format!("not a text recording: it looks like {what}")));
+    }
+    if let Some(at) = head.iter().position(|&b| b == 0) {
+        let line = head[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+        return Err(format_err(
+            name,
+            format!("line {line} holds NUL bytes: not a text recording (a binary file?); give the data as CSV or .lvm text"),
+        ));
+    }
+    let control = head
+        .iter()
+        .filter(|&&b| b < 0x20 && !matches!(b, b'\n' | b'\r' | b'\t' | 0x0c))
+        .count();
+    // A text file has none; a few in a long head (an escape code a logger wrote) are let by.
+    if control * 100 > head.len().max(100) {
+        return Err(format_err(
+            name,
+            "not a text recording: its first bytes are mostly control characters (a binary file?); give the data as CSV or .lvm text",
+        ));
+    }
+    Ok(())
 }
 
 /// Refuses, from its first line, a file whose lines do not end in LF (or CRLF) within the
@@ -93,6 +139,9 @@ pub(super) struct Layout {
     pub(super) marker: Option<usize>,
     pub(super) names: [String; 3],
     pub(super) delta_x_s: Option<f64>,
+    /// Lines of text before the header that were not the header (a logger's `Fs,50.00`):
+    /// skipped because a header with the wanted columns follows them.
+    pub(super) preamble_lines: usize,
 }
 
 impl Layout {
@@ -224,18 +273,60 @@ fn find_column(header: &[String], name: &str) -> Option<usize> {
     header.iter().position(|h| *h == n)
 }
 
+/// The most lines of a preamble looked through for the header after it.
+const PREAMBLE_LINES_MAX: usize = 64;
+
+/// True for a line that holds something: not blank, not a `#` comment.
+fn is_content(line: &[u8]) -> bool {
+    let t = line.trim_ascii();
+    !t.is_empty() && !t.starts_with(b"#")
+}
+
+/// The header a preamble hides: when the first line with content is neither numbers nor a
+/// header with the wanted columns, the first of the next lines that is one (within
+/// [`PREAMBLE_LINES_MAX`] lines), with the number of content lines skipped before it.
+fn header_after_preamble<'a>(
+    bytes: &'a [u8],
+    names: &[String; 3],
+) -> Option<(usize, (usize, &'a [u8]), usize)> {
+    let mut skipped = 0;
+    for (idx, (offset, line)) in lines_with_offsets(bytes).enumerate().take(PREAMBLE_LINES_MAX) {
+        if !is_content(line) {
+            continue;
+        }
+        let fields = split_fields(line, detect_separator(line));
+        let header = header_names(&fields);
+        if names.iter().all(|n| find_column(&header, n).is_some()) {
+            return Some((idx, (offset, line), skipped));
+        }
+        skipped += 1;
+    }
+    None
+}
+
+/// True when a line's fields are all numbers: a data row, not a header.
+fn is_numeric_row(line: &[u8]) -> bool {
+    split_fields(line, detect_separator(line))
+        .iter()
+        .all(|f| parse_number(f, false).is_some())
+}
+
 pub(super) fn csv_layout(
     bytes: &[u8],
     options: &ReadOptions,
     path: &str,
 ) -> Result<Layout, ReadError> {
-    let (line_idx, (offset, first)) = lines_with_offsets(bytes)
+    let (mut line_idx, (mut offset, mut first)) = lines_with_offsets(bytes)
         .enumerate()
-        .find(|(_, (_, l))| {
-            let t = l.trim_ascii();
-            !t.is_empty() && !t.starts_with(b"#")
-        })
+        .find(|(_, (_, l))| is_content(l))
         .ok_or_else(|| format_err(path, "the file is empty"))?;
+    let mut preamble_lines = 0;
+    if !is_numeric_row(first)
+        && let Some((idx, line, skipped)) = header_after_preamble(bytes, &wanted_names(options))
+        && skipped > 0
+    {
+        (line_idx, (offset, first), preamble_lines) = (idx, line, skipped);
+    }
     let separator = detect_separator(first);
     let fields = split_fields(first, separator);
     let numeric = fields.iter().all(|f| parse_number(f, false).is_some());
@@ -270,6 +361,7 @@ pub(super) fn csv_layout(
             marker: None,
             names,
             delta_x_s: None,
+            preamble_lines: 0,
         });
     }
     let header = header_names(&fields);
@@ -298,6 +390,7 @@ pub(super) fn csv_layout(
         marker: find_column(&header, "marker"),
         names,
         delta_x_s: None,
+        preamble_lines,
     })
 }
 
@@ -421,5 +514,6 @@ pub(super) fn lvm_layout(
         marker: None,
         names,
         delta_x_s,
+        preamble_lines: 0,
     })
 }

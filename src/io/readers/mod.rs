@@ -46,6 +46,8 @@ pub fn read_recording(path: &Path, options: &ReadOptions) -> Result<Recording, R
     let got = file.read_at_most(&mut head, 0).map_err(io_err)?;
     head.truncate(got);
     let name = path.display().to_string();
+    // A binary file is refused from its head, not read whole first.
+    layout::refuse_binary(crate::echo::strip_bom(&head), &name)?;
     let factor = unit_factor(options, &name)?;
     let layout = match layout_of(&head, path, options, &name) {
         // The head must hold the header and the first data row whole (the layout may have
@@ -168,6 +170,7 @@ fn finish_recording(
         }
     }
     rec.has_time = layout.time.is_some();
+    rec.preamble_lines = layout.preamble_lines;
     if rec.samples.is_empty() {
         let first = rec
             .bad_rows

@@ -54,6 +54,8 @@ pub struct Recording {
     pub has_time: bool,
     /// The rate the rows were stamped at when the file had no time column, Hz.
     pub assumed_rate_hz: Option<f64>,
+    /// Lines before the header that were skipped (a logger's preamble), for the report.
+    pub preamble_lines: usize,
 }
 
 /// A file that cannot be read at all.

@@ -1,0 +1,266 @@
+//! Units are checked (issue 11, part 4): a recording whose typical |B| is no Earth field in the
+//! units assumed is refused with the unit it is likely in; a calibration records the units it
+//! was fitted on, and they are the default where it is applied; counts are scaled to nT by a
+//! known field.
+
+use crate::support::cmd::{argv, assert_fails_saying, json, run, stderr, text};
+use crate::support::data::{real_spin, write_counts_log};
+use crate::support::spin::write_spin;
+use crate::support::tmp::{p, tmp};
+use std::path::Path;
+
+/// The real spin's corrected figures with `--units G`, recorded before units were checked
+/// (`calibrate ck-explorer-acc_mag_log.csv --sensor generic --columns mx,my,mz --units G`:
+/// p-p 2933.863 nT, std 387.3397 nT).
+const REAL_SPIN_PTP_NT: f64 = 2933.863;
+const REAL_SPIN_STD_NT: f64 = 387.3397;
+
+/// The typical value of column `col` of a CSV's rows (its median).
+fn median_column(path: &Path, col: usize) -> f64 {
+    let text = std::fs::read_to_string(path).unwrap();
+    let v: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+        .collect();
+    fluxmap::numeric::robust::median(&v)
+}
+
+/// A file of `rows` t,x,y,z rows with the field columns divided by `nt_per_unit`.
+fn rescaled(from: &Path, to: &Path, nt_per_unit: f64) {
+    let text = std::fs::read_to_string(from).unwrap();
+    let mut out = String::new();
+    for (i, l) in text.lines().enumerate() {
+        if i == 0 {
+            out.push_str(l);
+        } else {
+            let f: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
+            out.push_str(&format!(
+                "{},{},{},{}",
+                f[0],
+                f[1] / nt_per_unit,
+                f[2] / nt_per_unit,
+                f[3] / nt_per_unit
+            ));
+        }
+        out.push('\n');
+    }
+    std::fs::write(to, out).unwrap();
+}
+
+#[test]
+fn the_real_spin_in_gauss_is_refused_without_units_with_the_gauss_hint() {
+    let d = tmp();
+    let cal = p(&d, "cal.toml");
+    let o = run(&argv![
+        "calibrate",
+        real_spin(),
+        "--sensor generic --columns mx,my,mz -o",
+        cal
+    ]);
+    assert_fails_saying(&o, "gauss? pass --units G");
+    assert_fails_saying(&o, "ck-explorer-acc_mag_log.csv");
+    assert!(!cal.exists(), "nothing may be written");
+}
+
+#[test]
+fn the_real_spin_with_units_g_calibrates_as_before_and_its_profile_says_g() {
+    let d = tmp();
+    let cal = p(&d, "cal.toml");
+    let o = run(&argv![
+        "calibrate",
+        real_spin(),
+        "--sensor generic --columns mx,my,mz --units G --json -o",
+        cal
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v = json(&o);
+    let ptp = v["quality_after"]["ptp_nt"].as_f64().unwrap();
+    let std = v["quality_after"]["std_nt"].as_f64().unwrap();
+    eprintln!("real spin --units G: corrected p-p {ptp:.3} nT, std {std:.4} nT");
+    assert!((ptp / REAL_SPIN_PTP_NT - 1.0).abs() < 0.01, "p-p {ptp}");
+    assert!((std / REAL_SPIN_STD_NT - 1.0).abs() < 0.01, "std {std}");
+    let profile = std::fs::read_to_string(&cal).unwrap();
+    assert!(profile.contains("units = \"G\""), "{profile}");
+}
+
+#[test]
+fn apply_takes_the_units_the_profile_was_fitted_on() {
+    let d = tmp();
+    let cal = p(&d, "cal.toml");
+    let o = run(&argv![
+        "calibrate",
+        real_spin(),
+        "--sensor generic --columns mx,my,mz --units G --json -o",
+        cal
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let field_nt = json(&o)["field_nt"].as_f64().unwrap();
+    // No --units: the profile's gauss, so |B| is the fitted field in nT, not 0.3 "nT".
+    let out = p(&d, "out.csv");
+    let o = run(&argv![
+        "apply --calibration",
+        cal,
+        real_spin(),
+        "--columns mx,my,mz -o",
+        out
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let total = median_column(&out, 4);
+    assert!(
+        (total / field_nt - 1.0).abs() < 0.02,
+        "median |B| {total} nT, field {field_nt} nT"
+    );
+    // evaluate takes them too: its corrected p-p is the calibration's, not 0.03 nT.
+    let o = run(&argv![
+        "evaluate --calibration",
+        cal,
+        real_spin(),
+        "--columns mx,my,mz --json"
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let ptp = json(&o)[0]["corrected"]["ptp_nt"].as_f64().unwrap();
+    assert!((ptp / REAL_SPIN_PTP_NT - 1.0).abs() < 0.01, "p-p {ptp}");
+    // A profile from before units were kept says none: nT is assumed, and refused.
+    let old = p(&d, "old.toml");
+    let text_old = std::fs::read_to_string(&cal)
+        .unwrap()
+        .replace("units = \"G\"\n", "");
+    std::fs::write(&old, text_old).unwrap();
+    let o = run(&argv![
+        "apply --calibration",
+        old,
+        real_spin(),
+        "--columns mx,my,mz -o",
+        p(&d, "old.csv")
+    ]);
+    assert_fails_saying(&o, "gauss? pass --units G");
+    // ... and --units still wins over the profile's.
+    let o = run(&argv![
+        "apply --calibration",
+        old,
+        real_spin(),
+        "--columns mx,my,mz --units G -o",
+        p(&d, "old.csv")
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+}
+
+#[test]
+fn a_spin_in_microtesla_is_refused_without_units_and_calibrates_in_nt_with_them() {
+    let d = tmp();
+    let nt = p(&d, "nt.csv");
+    write_spin(&nt, 3000, None);
+    let ut = p(&d, "ut.csv");
+    rescaled(&nt, &ut, 1000.0);
+    let cal = p(&d, "cal.toml");
+    let o = run(&argv!["calibrate", ut, "--sensor generic -o", cal]);
+    assert_fails_saying(&o, "µT? pass --units uT");
+    assert!(!cal.exists());
+    // Issue 13: "a µT file calibrates as field 45.1 nT". With the unit it is 45,000 nT.
+    let o = run(&argv!["calibrate", ut, "--sensor generic --units uT --json -o", cal]);
+    assert!(o.status.success(), "{}", text(&o));
+    let f = json(&o)["field_nt"].as_f64().unwrap();
+    assert!((44_000.0..46_000.0).contains(&f), "field {f} nT");
+}
+
+#[test]
+fn the_same_check_runs_in_map_and_evaluate() {
+    let d = tmp();
+    let o = run(&argv![
+        "map --uncalibrated",
+        real_spin(),
+        "--columns mx,my,mz --strips 2 --spacing 1 --speed 1 --grid-out",
+        p(&d, "m.asc")
+    ]);
+    assert_fails_saying(&o, "gauss? pass --units G");
+    let nt = p(&d, "nt.csv");
+    write_spin(&nt, 3000, None);
+    let ut = p(&d, "ut.csv");
+    rescaled(&nt, &ut, 1000.0);
+    let o = run(&argv!["evaluate --strategies", ut, nt]);
+    assert_fails_saying(&o, "µT? pass --units uT");
+}
+
+#[test]
+fn a_counts_log_with_a_preamble_calibrates_with_a_known_field() {
+    let d = tmp();
+    let log = p(&d, "LOG00.CSV");
+    let counts = write_counts_log(&log, 7);
+    assert!((1_000.0..2_000.0).contains(&counts), "{counts} counts");
+    let cal = p(&d, "qmc.toml");
+    // Without units: no unit makes ~1,400 an Earth field: counts.
+    let o = run(&argv!["calibrate", log, "--sensor generic --columns mx,my,mz --rate 50 -o", cal]);
+    assert_fails_saying(&o, "a sensor's counts? pass --units counts --field NT");
+    // Counts without a known field cannot be scaled to nT.
+    let o = run(&argv![
+        "calibrate",
+        log,
+        "--sensor generic --columns mx,my,mz --rate 50 --units counts -o",
+        cal
+    ]);
+    assert_fails_saying(&o, "pass --field NT");
+    assert!(!cal.exists());
+    let o = run(&argv![
+        "calibrate",
+        log,
+        "--sensor generic --columns mx,my,mz --rate 50 --units counts --field 45000 --json -o",
+        cal
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let err = stderr(&o);
+    assert!(err.contains("skipped 2 preamble lines"), "{err}");
+    assert!(!err.contains("set --rate"), "--rate was given: {err}");
+    let v = json(&o);
+    assert_eq!(v["field_nt"].as_f64(), Some(45_000.0));
+    let std = v["quality_after"]["std_nt"].as_f64().unwrap();
+    eprintln!("QMC-like counts log: corrected std {std:.1} nT");
+    // 33 nT counts and 20 nT noise: tens of nT, not counts nor a scale error of the field.
+    assert!(std < 100.0, "corrected std {std} nT");
+    let profile = std::fs::read_to_string(&cal).unwrap();
+    assert!(profile.contains("units = \"counts\""), "{profile}");
+    // Applied without --units: the profile's counts, corrected into nT.
+    let out = p(&d, "out.csv");
+    let o = run(&argv![
+        "apply --calibration",
+        cal,
+        log,
+        "--rate 50 --columns mx,my,mz -o",
+        out
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let total = median_column(&out, 4);
+    assert!((total / 45_000.0 - 1.0).abs() < 0.01, "median |B| {total} nT");
+    // Counts read as nT with a counts profile: refused, the scale would be wrong.
+    let o = run(&argv![
+        "apply --calibration",
+        cal,
+        log,
+        "--rate 50 --columns mx,my,mz --units nT -o",
+        out
+    ]);
+    assert_fails_saying(&o, "fitted on readings in counts");
+}
+
+#[test]
+fn the_rate_hint_is_given_only_when_no_rate_was() {
+    let d = tmp();
+    let base = argv![
+        "calibrate",
+        real_spin(),
+        "--sensor generic --columns mx,my,mz --units G -o",
+        p(&d, "cal.toml")
+    ];
+    let o = run(&base);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(stderr(&o).contains("(set --rate)"), "{}", stderr(&o));
+    let mut with_rate = base.clone();
+    with_rate.extend(argv!["--rate 100"]);
+    let o = run(&with_rate);
+    assert!(o.status.success(), "{}", text(&o));
+    let err = stderr(&o);
+    assert!(
+        !err.contains("set --rate") && err.contains("100 Hz"),
+        "{err}"
+    );
+}
