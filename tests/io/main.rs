@@ -7,5 +7,6 @@ mod support;
 
 mod diskfull;
 mod fuzz;
+mod readers;
 mod serial;
 mod sources;
