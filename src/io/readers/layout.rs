@@ -78,11 +78,13 @@ pub(super) fn refuse_binary(body: &[u8], name: &str) -> Result<(), ReadError> {
         .iter()
         .filter(|&&b| b < 0x20 && !matches!(b, b'\n' | b'\r' | b'\t' | 0x0c))
         .count();
-    // A text file has none; a few in a long head (an escape code a logger wrote) are let by.
-    if control * 100 > head.len().max(100) {
+    // A text file has none; a few (an escape code a logger wrote, a garbled line) are let by
+    // to be refused as rows by their lines. Binary data have them everywhere.
+    const FEW: usize = 16;
+    if control > FEW && control * 10 > head.len() {
         return Err(format_err(
             name,
-            "not a text recording: its first bytes are mostly control characters (a binary file?); give the data as CSV or .lvm text",
+            "not a text recording: its first bytes are many control characters (a binary file?); give the data as CSV or .lvm text",
         ));
     }
     Ok(())
