@@ -283,8 +283,15 @@ mod tests {
         let e = check_profile(&as_nt, "qmc.toml").unwrap_err();
         assert_eq!(e.field, "matrix");
         // A profile written before units were kept: no units, still loads.
-        let old = text.replace("units = \"counts\"\n", "").replace("41.0", "1.0").replace("40.0", "1.0").replace("42.0", "1.0");
-        assert_eq!(check_profile(&old, "old.toml").unwrap().calibration.units, None);
+        let old = text
+            .replace("units = \"counts\"\n", "")
+            .replace("41.0", "1.0")
+            .replace("40.0", "1.0")
+            .replace("42.0", "1.0");
+        assert_eq!(
+            check_profile(&old, "old.toml").unwrap().calibration.units,
+            None
+        );
     }
 
     #[test]

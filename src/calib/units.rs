@@ -57,7 +57,9 @@ pub enum UnitsRefused {
 /// The band of plausible |B|, nT: about a field the run names, else the Earth's.
 pub fn plausible_range_nt(expected_nt: Option<f64>) -> (f64, f64) {
     match expected_nt {
-        Some(f) if f.is_finite() && f > 0.0 => (f / EXPECTED_FIELD_FACTOR, f * EXPECTED_FIELD_FACTOR),
+        Some(f) if f.is_finite() && f > 0.0 => {
+            (f / EXPECTED_FIELD_FACTOR, f * EXPECTED_FIELD_FACTOR)
+        }
         _ => EARTH_FIELD_RANGE_NT,
     }
 }
@@ -162,7 +164,7 @@ fn thousands(v: f64) -> String {
     let digits = n.unsigned_abs().to_string();
     let mut out = String::new();
     for (i, c) in digits.chars().enumerate() {
-        if i > 0 && (digits.len() - i) % 3 == 0 {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
             out.push(',');
         }
         out.push(c);

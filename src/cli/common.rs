@@ -117,6 +117,12 @@ fn report_reading_notes(rec: &Recording, options: &ReadOptions) {
             rec.preamble_lines
         );
     }
+    if options.units == Units::Counts {
+        eprintln!(
+            "note: {}: readings in counts: raw figures are in counts, corrected ones in nT (scaled by the known field)",
+            rec.path.display()
+        );
+    }
     if !rec.has_time {
         let hint = if options.rate_hz.is_some() {
             "as --rate says"
@@ -134,7 +140,11 @@ fn report_reading_notes(rec: &Recording, options: &ReadOptions) {
 /// The typical raw |B| of a recording, nT as read: the median, so a few glitches (or a
 /// reading near f64's limit) do not decide it.
 fn typical_magnitude_nt(rec: &Recording) -> f64 {
-    let m: Vec<f64> = rec.samples.iter().map(|s| crate::sample::norm3(s.raw)).collect();
+    let m: Vec<f64> = rec
+        .samples
+        .iter()
+        .map(|s| crate::sample::norm3(s.raw))
+        .collect();
     crate::numeric::robust::median(&m)
 }
 

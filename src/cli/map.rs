@@ -496,9 +496,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ),
     };
     let profile = resolve_sensor(&args.sensor)?;
-    let read = args
+    let mut read = args
         .input
         .read_options_for(&profile, args.calibration.as_deref())?;
+    // map's own --rate takes the flag: it stamps a file without time too.
+    read.rate_hz = read.rate_hz.or(args.rate_hz);
     let (rec, time_breaks) = read_survey(&args.file, &read)?;
     let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
     let rate_hz = match args.rate_hz {

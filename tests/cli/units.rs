@@ -158,7 +158,12 @@ fn a_spin_in_microtesla_is_refused_without_units_and_calibrates_in_nt_with_them(
     assert_fails_saying(&o, "µT? pass --units uT");
     assert!(!cal.exists());
     // Issue 13: "a µT file calibrates as field 45.1 nT". With the unit it is 45,000 nT.
-    let o = run(&argv!["calibrate", ut, "--sensor generic --units uT --json -o", cal]);
+    let o = run(&argv![
+        "calibrate",
+        ut,
+        "--sensor generic --units uT --json -o",
+        cal
+    ]);
     assert!(o.status.success(), "{}", text(&o));
     let f = json(&o)["field_nt"].as_f64().unwrap();
     assert!((44_000.0..46_000.0).contains(&f), "field {f} nT");
@@ -190,7 +195,12 @@ fn a_counts_log_with_a_preamble_calibrates_with_a_known_field() {
     assert!((1_000.0..2_000.0).contains(&counts), "{counts} counts");
     let cal = p(&d, "qmc.toml");
     // Without units: no unit makes ~1,400 an Earth field: counts.
-    let o = run(&argv!["calibrate", log, "--sensor generic --columns mx,my,mz --rate 50 -o", cal]);
+    let o = run(&argv![
+        "calibrate",
+        log,
+        "--sensor generic --columns mx,my,mz --rate 50 -o",
+        cal
+    ]);
     assert_fails_saying(&o, "a sensor's counts? pass --units counts --field NT");
     // Counts without a known field cannot be scaled to nT.
     let o = run(&argv![
@@ -230,7 +240,10 @@ fn a_counts_log_with_a_preamble_calibrates_with_a_known_field() {
     ]);
     assert!(o.status.success(), "{}", text(&o));
     let total = median_column(&out, 4);
-    assert!((total / 45_000.0 - 1.0).abs() < 0.01, "median |B| {total} nT");
+    assert!(
+        (total / 45_000.0 - 1.0).abs() < 0.01,
+        "median |B| {total} nT"
+    );
     // Counts read as nT with a counts profile: refused, the scale would be wrong.
     let o = run(&argv![
         "apply --calibration",
@@ -263,4 +276,61 @@ fn the_rate_hint_is_given_only_when_no_rate_was() {
         !err.contains("set --rate") && err.contains("100 Hz"),
         "{err}"
     );
+}
+
+#[test]
+fn map_stamps_a_file_without_time_at_its_rate_and_does_not_ask_for_one() {
+    let d = tmp();
+    let f = p(&d, "walk.csv");
+    let mut rows = String::from("x,y,z\n");
+    for i in 0..200 {
+        rows.push_str(&format!("45000,{i},0\n"));
+    }
+    std::fs::write(&f, rows).unwrap();
+    let o = run(&argv![
+        "map --uncalibrated",
+        f,
+        "--strips 2 --spacing 1 --speed 1 --rate 10"
+    ]);
+    let err = stderr(&o);
+    assert!(
+        !err.contains("set --rate") && err.contains("stamped at 10 Hz"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_sensor_profile_may_say_it_gives_counts_and_the_wmm_gives_the_field() {
+    let d = tmp();
+    let log = p(&d, "LOG01.CSV");
+    write_counts_log(&log, 11);
+    let sensor = p(&d, "qmc.toml");
+    std::fs::write(
+        &sensor,
+        "name = \"qmc\"\nmodel = \"QMC5883L\"\nunits = \"counts\"\ndefault_rate_hz = 50.0\n",
+    )
+    .unwrap();
+    let cal = p(&d, "cal.toml");
+    let o = run(&argv![
+        "calibrate",
+        log,
+        "--sensor",
+        sensor,
+        "--columns mx,my,mz --lat 31.77 --lon 35.21 --date 2026-12-13 --json -o",
+        cal
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let f = json(&o)["field_nt"].as_f64().unwrap();
+    assert!((44_000.0..46_500.0).contains(&f), "field {f} nT");
+    // The profile's rate stamps the rows: the hint to set one is still given.
+    assert!(stderr(&o).contains("50 Hz (set --rate)"), "{}", stderr(&o));
+    let o = run(&argv![
+        "calibrate",
+        log,
+        "--sensor",
+        sensor,
+        "--columns mx,my,mz -o",
+        cal
+    ]);
+    assert_fails_saying(&o, "pass --field NT");
 }

@@ -92,7 +92,9 @@ fn column_names_match_in_any_case() {
 fn binaries() -> Vec<(&'static str, Vec<u8>, &'static str)> {
     let mut mat = b"MATLAB 5.0 MAT-file, Platform: GLNXA64, Created on: Mon Dec 14 2026".to_vec();
     mat.resize(116, b' ');
-    mat.extend_from_slice(&[0, 0, 0, 0, 0, 0, 0, 0, 0, 1, b'I', b'M', 14, 0, 0, 0, 0x1b, b'[', b'2', b'J']);
+    mat.extend_from_slice(&[
+        0, 0, 0, 0, 0, 0, 0, 0, 0, 1, b'I', b'M', 14, 0, 0, 0, 0x1b, b'[', b'2', b'J',
+    ]);
     let mut hdf = b"\x89HDF\r\n\x1a\n\0\0\0\0\0\x08\x08\0".to_vec();
     hdf.extend_from_slice(b"\x1b[31mred");
     let mut nul = b"t,x,y,z\n0,1,2,3\n".to_vec();
@@ -119,9 +121,17 @@ fn a_binary_file_is_refused_in_one_sentence_without_its_bytes() {
             !e.to_lowercase().contains("platform") && !e.contains("red"),
             "{name} echoed: {e}"
         );
-        assert!(!e.contains('\n') && e.len() < 200, "{name}: one sentence: {e}");
+        assert!(
+            !e.contains('\n') && e.len() < 200,
+            "{name}: one sentence: {e}"
+        );
         // Through a command: nothing but text reaches the terminal.
-        let o = run(&argv!["calibrate", f, "--sensor generic -o", p(&d, "cal.toml")]);
+        let o = run(&argv![
+            "calibrate",
+            f,
+            "--sensor generic -o",
+            p(&d, "cal.toml")
+        ]);
         assert_fails_saying(&o, "not a text recording");
         let all = [o.stdout.as_slice(), o.stderr.as_slice()].concat();
         assert!(

@@ -48,12 +48,30 @@ const SNIFF_BYTES: usize = 8192;
 
 /// Signatures of the binary files a recording is most often mistaken for, and what to say.
 const SIGNATURES: [(&[u8], &str); 6] = [
-    (b"MATLAB", "a MATLAB .mat file: save the data as CSV (writematrix) and read that"),
-    (b"\x89HDF\r\n\x1a\n", "an HDF5 file (or a MATLAB v7.3 .mat file): export the data as CSV and read that"),
-    (b"PK\x03\x04", "a zip archive (an Excel .xlsx workbook?): save the sheet as CSV and read that"),
-    (b"\xD0\xCF\x11\xE0", "an old Excel .xls workbook: save the sheet as CSV and read that"),
-    (b"\x1f\x8b", "a gzip-compressed file: decompress it (gunzip) and read that"),
-    (b"TDSm", "a LabVIEW TDMS file: export it as a .lvm text file or CSV and read that"),
+    (
+        b"MATLAB",
+        "a MATLAB .mat file: save the data as CSV (writematrix) and read that",
+    ),
+    (
+        b"\x89HDF\r\n\x1a\n",
+        "an HDF5 file (or a MATLAB v7.3 .mat file): export the data as CSV and read that",
+    ),
+    (
+        b"PK\x03\x04",
+        "a zip archive (an Excel .xlsx workbook?): save the sheet as CSV and read that",
+    ),
+    (
+        b"\xD0\xCF\x11\xE0",
+        "an old Excel .xls workbook: save the sheet as CSV and read that",
+    ),
+    (
+        b"\x1f\x8b",
+        "a gzip-compressed file: decompress it (gunzip) and read that",
+    ),
+    (
+        b"TDSm",
+        "a LabVIEW TDMS file: export it as a .lvm text file or CSV and read that",
+    ),
 ];
 
 /// Refuses a file that is not text, in one sentence that names the file and what it looks
@@ -65,13 +83,18 @@ pub(super) fn refuse_binary(body: &[u8], name: &str) -> Result<(), ReadError> {
     if let Some((_, what)) = SIGNATURES.iter().find(|(sig, _)| head.starts_with(sig))
         && (!head.starts_with(b"MATLAB") || head.windows(8).any(|w| w == b"MAT-file"))
     {
-        return Err(format_err(name, format!("not a text recording: it looks like {what}")));
+        return Err(format_err(
+            name,
+            format!("not a text recording: it looks like {what}"),
+        ));
     }
     if let Some(at) = head.iter().position(|&b| b == 0) {
         let line = head[..at].iter().filter(|&&b| b == b'\n').count() + 1;
         return Err(format_err(
             name,
-            format!("line {line} holds NUL bytes: not a text recording (a binary file?); give the data as CSV or .lvm text"),
+            format!(
+                "line {line} holds NUL bytes: not a text recording (a binary file?); give the data as CSV or .lvm text"
+            ),
         ));
     }
     let control = head
@@ -284,22 +307,36 @@ fn is_content(line: &[u8]) -> bool {
     !t.is_empty() && !t.starts_with(b"#")
 }
 
+/// A header line found after a preamble: its 0-based index, byte offset and text, and the
+/// content lines skipped before it.
+struct HeaderLine<'a> {
+    index: usize,
+    offset: usize,
+    line: &'a [u8],
+    skipped: usize,
+}
+
 /// The header a preamble hides: when the first line with content is neither numbers nor a
 /// header with the wanted columns, the first of the next lines that is one (within
 /// [`PREAMBLE_LINES_MAX`] lines), with the number of content lines skipped before it.
-fn header_after_preamble<'a>(
-    bytes: &'a [u8],
-    names: &[String; 3],
-) -> Option<(usize, (usize, &'a [u8]), usize)> {
+fn header_after_preamble<'a>(bytes: &'a [u8], names: &[String; 3]) -> Option<HeaderLine<'a>> {
     let mut skipped = 0;
-    for (idx, (offset, line)) in lines_with_offsets(bytes).enumerate().take(PREAMBLE_LINES_MAX) {
+    for (idx, (offset, line)) in lines_with_offsets(bytes)
+        .enumerate()
+        .take(PREAMBLE_LINES_MAX)
+    {
         if !is_content(line) {
             continue;
         }
         let fields = split_fields(line, detect_separator(line));
         let header = header_names(&fields);
         if names.iter().all(|n| find_column(&header, n).is_some()) {
-            return Some((idx, (offset, line), skipped));
+            return Some(HeaderLine {
+                index: idx,
+                offset,
+                line,
+                skipped,
+            });
         }
         skipped += 1;
     }
@@ -324,10 +361,10 @@ pub(super) fn csv_layout(
         .ok_or_else(|| format_err(path, "the file is empty"))?;
     let mut preamble_lines = 0;
     if !is_numeric_row(first)
-        && let Some((idx, line, skipped)) = header_after_preamble(bytes, &wanted_names(options))
-        && skipped > 0
+        && let Some(h) = header_after_preamble(bytes, &wanted_names(options))
+        && h.skipped > 0
     {
-        (line_idx, (offset, first), preamble_lines) = (idx, line, skipped);
+        (line_idx, offset, first, preamble_lines) = (h.index, h.offset, h.line, h.skipped);
     }
     let separator = detect_separator(first);
     let fields = split_fields(first, separator);
