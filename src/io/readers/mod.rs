@@ -506,6 +506,57 @@ mod tests {
     }
 
     #[test]
+    fn a_large_file_with_a_preamble_reads_like_the_whole() {
+        let mut text = String::from("Fs,50.00\nInitialization time,60\n\nmx,my,mz\n");
+        for i in 0..300_000 {
+            text.push_str(&format!(
+                "{}.25,{}.5,{}\n",
+                1000 + i % 1000,
+                -(i % 777),
+                1100
+            ));
+        }
+        text.push_str("1,x,3\n");
+        assert!(text.len() > PARALLEL_BYTES);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("LOG.CSV");
+        std::fs::write(&path, &text).unwrap();
+        let o = columns(["mx", "my", "mz"]);
+        let from_disk = read_recording(&path, &o).unwrap();
+        assert_eq!(
+            from_disk,
+            parse_recording(text.as_bytes(), &path, &o).unwrap()
+        );
+        assert_eq!(from_disk.preamble_lines, 2);
+        assert_eq!(from_disk.samples.len(), 300_000);
+        // Lines count from the file's first: 4 before the data, the bad row last.
+        assert_eq!(from_disk.bad_rows[0].line, 300_005);
+    }
+
+    #[test]
+    fn binary_files_are_told_by_their_signatures() {
+        let o = ReadOptions::default();
+        for (bytes, what) in [
+            (&b"PK\x03\x04\x14\0\x06\0"[..], "zip archive"),
+            (&b"\x1f\x8b\x08\0\0\0"[..], "gzip"),
+            (&b"\xD0\xCF\x11\xE0\xA1\xB1\x1A\xE1"[..], ".xls"),
+            (&b"TDSm\x0e\0\0\0"[..], "TDMS"),
+            (&b"MATLAB 7.3 MAT-file, Platform: x\0\0"[..], "MATLAB"),
+        ] {
+            let m = parse_recording(bytes, Path::new("f.dat"), &o)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                m.starts_with("f.dat: not a text recording") && m.contains(what),
+                "{m}"
+            );
+        }
+        // A text file that merely starts with the word is read as text.
+        let m = parse("MATLAB,x,y,z\n1,2,3,4\n", "m.csv", &o).unwrap();
+        assert_eq!(m.samples.len(), 1);
+    }
+
+    #[test]
     fn large_files_parse_the_same_across_threads() {
         let mut text = String::from("t,x,y,z\n");
         for i in 0..200_000 {
