@@ -1,6 +1,6 @@
 //! Options and helpers the file-reading subcommands share.
 
-use crate::io::readers::{ReadOptions, Recording, read_recording};
+use crate::io::readers::{RateFrom, ReadOptions, Recording, read_recording};
 use crate::profile::{SensorProfile, Units};
 use anyhow::Context;
 use std::path::{Path, PathBuf};
@@ -124,10 +124,11 @@ fn report_reading_notes(rec: &Recording, options: &ReadOptions) {
         );
     }
     if !rec.has_time {
-        let hint = if options.rate_hz.is_some() {
-            "as --rate says"
-        } else {
-            "(set --rate)"
+        let hint = match rec.assumed_rate_from {
+            RateFrom::Flag => "as --rate says",
+            RateFrom::File => "as the file's header says",
+            RateFrom::Profile => "the sensor profile's rate (set --rate)",
+            RateFrom::Guess => "(set --rate)",
         };
         eprintln!(
             "note: {} has no time column: rows were stamped at {} Hz {hint}; the turn rate and the averaged figures assume it",

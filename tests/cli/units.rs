@@ -322,8 +322,12 @@ fn a_sensor_profile_may_say_it_gives_counts_and_the_wmm_gives_the_field() {
     assert!(o.status.success(), "{}", text(&o));
     let f = json(&o)["field_nt"].as_f64().unwrap();
     assert!((44_000.0..46_500.0).contains(&f), "field {f} nT");
-    // The profile's rate stamps the rows: the hint to set one is still given.
-    assert!(stderr(&o).contains("50 Hz (set --rate)"), "{}", stderr(&o));
+    // The logger's own `Fs,50.00` stamps the rows, ahead of the profile's rate.
+    assert!(
+        stderr(&o).contains("50 Hz as the file's header says"),
+        "{}",
+        stderr(&o)
+    );
     let o = run(&argv![
         "calibrate",
         log,

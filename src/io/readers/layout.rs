@@ -269,6 +269,54 @@ fn wanted_names(options: &ReadOptions) -> [String; 3] {
         .unwrap_or_else(|| ["x".into(), "y".into(), "z".into()])
 }
 
+/// The names a header's field columns go by when `--columns` does not say: `x,y,z` first, then
+/// what common loggers write (`mx,my,mz` beside an accelerometer's `ax,ay,az`, `magX`, `Bx`).
+const FIELD_NAME_SETS: [[&str; 3]; 6] = [
+    ["x", "y", "z"],
+    ["mx", "my", "mz"],
+    ["magx", "magy", "magz"],
+    ["mag_x", "mag_y", "mag_z"],
+    ["bx", "by", "bz"],
+    ["hx", "hy", "hz"],
+];
+
+/// The field columns a header holds: the `--columns` names, or the first of
+/// [`FIELD_NAME_SETS`] whose three names are all there; `None` when it holds none of them.
+fn field_names_in(header: &[String], options: &ReadOptions) -> Option<[String; 3]> {
+    let all_there = |names: &[String; 3]| names.iter().all(|n| find_column(header, n).is_some());
+    match &options.columns {
+        Some(cols) => all_there(cols).then(|| cols.clone()),
+        None => FIELD_NAME_SETS
+            .iter()
+            .map(|set| set.map(String::from))
+            .find(all_there),
+    }
+}
+
+/// Keys a logger's preamble gives its sampling rate under (`Fs,50.00`), compared lower-case.
+const PREAMBLE_RATE_KEYS: [&str; 8] = [
+    "fs",
+    "fs (hz)",
+    "rate",
+    "rate_hz",
+    "sample rate",
+    "sample_rate",
+    "sampling rate",
+    "sampling_rate",
+];
+
+/// The sampling rate a preamble line states, Hz (`Fs,50.00`), when it is a plausible one.
+fn preamble_rate_hz(fields: &[&[u8]]) -> Option<f64> {
+    let key = String::from_utf8_lossy(fields.first()?.trim_ascii()).to_ascii_lowercase();
+    if !PREAMBLE_RATE_KEYS.contains(&key.as_str()) {
+        return None;
+    }
+    let rate = parse_number(fields.get(1)?, false)?;
+    (DELTA_X_RATES_HZ.0..=DELTA_X_RATES_HZ.1)
+        .contains(&rate)
+        .then_some(rate)
+}
+
 /// Indices of the named x, y, z columns in a header line, or an error naming the missing one.
 fn map_columns(
     header: &[String],
@@ -314,13 +362,16 @@ struct HeaderLine<'a> {
     offset: usize,
     line: &'a [u8],
     skipped: usize,
+    /// The rate a skipped line stated (`Fs,50.00`), Hz.
+    rate_hz: Option<f64>,
 }
 
 /// The header a preamble hides: when the first line with content is neither numbers nor a
 /// header with the wanted columns, the first of the next lines that is one (within
 /// [`PREAMBLE_LINES_MAX`] lines), with the number of content lines skipped before it.
-fn header_after_preamble<'a>(bytes: &'a [u8], names: &[String; 3]) -> Option<HeaderLine<'a>> {
+fn header_after_preamble<'a>(bytes: &'a [u8], options: &ReadOptions) -> Option<HeaderLine<'a>> {
     let mut skipped = 0;
+    let mut rate_hz = None;
     for (idx, (offset, line)) in lines_with_offsets(bytes)
         .enumerate()
         .take(PREAMBLE_LINES_MAX)
@@ -330,14 +381,16 @@ fn header_after_preamble<'a>(bytes: &'a [u8], names: &[String; 3]) -> Option<Hea
         }
         let fields = split_fields(line, detect_separator(line));
         let header = header_names(&fields);
-        if names.iter().all(|n| find_column(&header, n).is_some()) {
+        if field_names_in(&header, options).is_some() {
             return Some(HeaderLine {
                 index: idx,
                 offset,
                 line,
                 skipped,
+                rate_hz,
             });
         }
+        rate_hz = rate_hz.or_else(|| preamble_rate_hz(&fields));
         skipped += 1;
     }
     None
@@ -360,16 +413,17 @@ pub(super) fn csv_layout(
         .find(|(_, (_, l))| is_content(l))
         .ok_or_else(|| format_err(path, "the file is empty"))?;
     let mut preamble_lines = 0;
+    let mut preamble_rate_hz = None;
     if !is_numeric_row(first)
-        && let Some(h) = header_after_preamble(bytes, &wanted_names(options))
+        && let Some(h) = header_after_preamble(bytes, options)
         && h.skipped > 0
     {
         (line_idx, offset, first, preamble_lines) = (h.index, h.offset, h.line, h.skipped);
+        preamble_rate_hz = h.rate_hz;
     }
     let separator = detect_separator(first);
     let fields = split_fields(first, separator);
     let numeric = fields.iter().all(|f| parse_number(f, false).is_some());
-    let names = wanted_names(options);
     if numeric {
         if options.columns.is_some() {
             return Err(format_err(
@@ -398,12 +452,13 @@ pub(super) fn csv_layout(
             time,
             xyz,
             marker: None,
-            names,
+            names: wanted_names(options),
             delta_x_s: None,
             preamble_lines: 0,
         });
     }
     let header = header_names(&fields);
+    let names = field_names_in(&header, options).unwrap_or_else(|| wanted_names(options));
     let xyz = map_columns(
         &header,
         &names,
@@ -428,7 +483,7 @@ pub(super) fn csv_layout(
         xyz,
         marker: find_column(&header, "marker"),
         names,
-        delta_x_s: None,
+        delta_x_s: preamble_rate_hz.map(|r| 1.0 / r),
         preamble_lines,
     })
 }

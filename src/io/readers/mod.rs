@@ -13,7 +13,7 @@ mod recording;
 mod rows;
 
 pub use crate::io::decimal::parse_f64;
-pub use recording::{BadRow, ReadError, ReadOptions, Recording};
+pub use recording::{BadRow, RateFrom, ReadError, ReadOptions, Recording};
 
 use block::{BlockError, LINE_LIMIT_BYTES, parse_threads, read_rows_blocked};
 use block::{ByteSource, HEAD_BYTES, PARALLEL_BYTES, READ_BLOCK_BYTES, first_row_is_whole};
@@ -155,13 +155,16 @@ fn finish_recording(
 ) -> Result<Recording, ReadError> {
     rec.path = path.to_path_buf();
     if layout.time.is_none() {
-        // An explicit rate, then the file's own Delta_X, then the profile's, then 1 Hz.
-        let rate = options
+        // An explicit rate, then the file's own (Delta_X, a preamble's Fs), then the
+        // profile's, then 1 Hz.
+        let (rate, from) = options
             .rate_hz
-            .or(layout.delta_x_s.map(|d| 1.0 / d))
-            .or(options.default_rate_hz)
-            .unwrap_or(1.0);
+            .map(|r| (r, RateFrom::Flag))
+            .or(layout.delta_x_s.map(|d| (1.0 / d, RateFrom::File)))
+            .or(options.default_rate_hz.map(|r| (r, RateFrom::Profile)))
+            .unwrap_or((1.0, RateFrom::Guess));
         rec.assumed_rate_hz = Some(rate);
+        rec.assumed_rate_from = from;
         for (i, s) in rec.samples.iter_mut().enumerate() {
             s.t = i as f64 / rate;
         }
@@ -503,6 +506,41 @@ mod tests {
         let from_memory = parse_recording(text.as_bytes(), &path, &o).unwrap();
         assert_eq!(from_disk, from_memory);
         assert!(from_disk.bad_rows.len() > 1000);
+    }
+
+    #[test]
+    fn a_preamble_rate_stamps_the_rows_unless_rate_says_otherwise() {
+        let text = "Fs,50.00\nInitialization time,60\nmx,my,mz\n1,2,3\n4,5,6\n7,8,9\n";
+        let rec = parse(text, "log.csv", &ReadOptions::default()).unwrap();
+        assert_eq!(rec.preamble_lines, 2);
+        assert_eq!(rec.assumed_rate_hz, Some(50.0));
+        assert_eq!(rec.assumed_rate_from, RateFrom::File);
+        assert!((rec.samples[2].t - 0.04).abs() < 1e-12);
+        let flagged = ReadOptions {
+            rate_hz: Some(10.0),
+            ..ReadOptions::default()
+        };
+        let rec = parse(text, "log.csv", &flagged).unwrap();
+        assert_eq!(rec.assumed_rate_hz, Some(10.0));
+        assert_eq!(rec.assumed_rate_from, RateFrom::Flag);
+        // An implausible stated rate is no rate: the profile's, then 1 Hz, as without one.
+        let zero = "Fs,0\nmx,my,mz\n1,2,3\n";
+        let rec = parse(zero, "log.csv", &ReadOptions::default()).unwrap();
+        assert_eq!(rec.assumed_rate_from, RateFrom::Guess);
+    }
+
+    #[test]
+    fn common_field_column_names_are_found_without_columns() {
+        // An IMU logger's accelerometer beside its magnetometer: the mx,my,mz are the field.
+        let text = "ax,ay,az,MX,My,mz\n0.1,0.2,1.0,10,20,30\n";
+        let rec = parse(text, "imu.csv", &ReadOptions::default()).unwrap();
+        assert_eq!(rec.samples[0].raw, [10.0, 20.0, 30.0]);
+        // x,y,z win over the others, and a header with none of them names what it lacks.
+        let both = "mx,my,mz,x,y,z\n1,2,3,4,5,6\n";
+        let rec = parse(both, "b.csv", &ReadOptions::default()).unwrap();
+        assert_eq!(rec.samples[0].raw[0], 4.0);
+        let err = parse("a,b,c\n1,2,3\n", "n.csv", &ReadOptions::default()).unwrap_err();
+        assert!(err.to_string().contains("no column 'x'"), "{err}");
     }
 
     #[test]

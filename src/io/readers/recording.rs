@@ -54,8 +54,24 @@ pub struct Recording {
     pub has_time: bool,
     /// The rate the rows were stamped at when the file had no time column, Hz.
     pub assumed_rate_hz: Option<f64>,
+    /// Where that rate came from, for the note that tells the user.
+    pub assumed_rate_from: RateFrom,
     /// Lines before the header that were skipped (a logger's preamble), for the report.
     pub preamble_lines: usize,
+}
+
+/// Where the rate of a file without time came from, in the order they are taken.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RateFrom {
+    /// `--rate`.
+    Flag,
+    /// The file itself: a LabVIEW `Delta_X`, a logger preamble's `Fs,50.00`.
+    File,
+    /// The sensor profile's `default_rate_hz`.
+    Profile,
+    /// Nothing said: 1 Hz.
+    #[default]
+    Guess,
 }
 
 /// A file that cannot be read at all.
