@@ -8,27 +8,51 @@ pub enum EventKind {
     SpinStart,
     SpinStop,
     CalibrationAccepted,
+    /// A walk began (detail: its plan); the strips after it are this walk's.
+    SurveyStart,
     StripStart,
     StripEnd,
     Marker,
     SourceLost,
     SourceBack,
     Resumed,
+    /// The last strip was undone (detail: its walk-order number); its samples stay in the file.
+    StripUndone,
+    /// A spin's samples were left out of the fit (redo); they stay in the file.
+    SpinDiscarded,
+    /// The walk screen was left for the setup (detail: strips done); the walk is kept.
+    WalkLeft,
+    /// The walk went on after a pause, a resume or a return from the map (detail: next strip).
+    WalkContinued,
+    /// A new walk replaced the one in progress (detail: strips it had).
+    WalkRestarted,
+    /// The map was shown: the walk is over (detail: strips kept).
+    SurveyEnd,
+    /// The operator quit (detail: the screen and what was kept).
+    Quit,
     Note,
 }
 
 impl EventKind {
-    pub const ALL: [EventKind; 11] = [
+    pub const ALL: [EventKind; 19] = [
         EventKind::WarmUp,
         EventKind::SpinStart,
         EventKind::SpinStop,
         EventKind::CalibrationAccepted,
+        EventKind::SurveyStart,
         EventKind::StripStart,
         EventKind::StripEnd,
         EventKind::Marker,
         EventKind::SourceLost,
         EventKind::SourceBack,
         EventKind::Resumed,
+        EventKind::StripUndone,
+        EventKind::SpinDiscarded,
+        EventKind::WalkLeft,
+        EventKind::WalkContinued,
+        EventKind::WalkRestarted,
+        EventKind::SurveyEnd,
+        EventKind::Quit,
         EventKind::Note,
     ];
 
@@ -39,12 +63,20 @@ impl EventKind {
             EventKind::SpinStart => "spin-start",
             EventKind::SpinStop => "spin-stop",
             EventKind::CalibrationAccepted => "calibration-accepted",
+            EventKind::SurveyStart => "survey-start",
             EventKind::StripStart => "strip-start",
             EventKind::StripEnd => "strip-end",
             EventKind::Marker => "marker",
             EventKind::SourceLost => "source-lost",
             EventKind::SourceBack => "source-back",
             EventKind::Resumed => "resumed",
+            EventKind::StripUndone => "strip-undone",
+            EventKind::SpinDiscarded => "spin-discarded",
+            EventKind::WalkLeft => "walk-left",
+            EventKind::WalkContinued => "walk-continued",
+            EventKind::WalkRestarted => "walk-restarted",
+            EventKind::SurveyEnd => "survey-end",
+            EventKind::Quit => "quit",
             EventKind::Note => "note",
         }
     }

@@ -78,10 +78,10 @@ fn help_overlay_comes_from_the_key_table() {
 fn quit_asks_for_y() {
     let mut app = new_app();
     ch(&mut app, 'q', 0.0);
-    assert!(app.confirm_quit && !app.should_quit);
+    assert!(app.dialog.is_some() && !app.should_quit);
     insta::assert_snapshot!("quit_confirm_80x24", draw(&app, 80, 24));
     ch(&mut app, 'n', 0.1);
-    assert!(!app.confirm_quit && !app.should_quit);
+    assert!(app.dialog.is_none() && !app.should_quit);
     ch(&mut app, 'q', 0.2);
     ch(&mut app, 'y', 0.3);
     assert!(app.should_quit);

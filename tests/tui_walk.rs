@@ -122,7 +122,7 @@ fn a_field_day_on_the_simulator() {
     assert!(saved.starts_with(dir.path()) && saved.exists());
     d.key(KeyCode::Enter);
     assert_eq!(d.app.step, Step::Walk);
-    assert!(matches!(d.app.operator_task(), OperatorTask::Walk(_)));
+    assert!(matches!(d.app.operator_task(), OperatorTask::Walk { .. }));
 
     d.run_until(300.0, |a| a.walk.progress.strips_done >= 6);
     d.run_until(10.0, |a| {

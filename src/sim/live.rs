@@ -45,6 +45,9 @@ pub struct LiveConfig {
     pub spin_rate_deg_s: f64,
     /// The sensor was just switched on: its offset still drifts over the warm-up time.
     pub cold_start: bool,
+    /// Added to every sample's time, s: a resumed session's clock goes on from where it stopped
+    /// (the caller's `advance_to` times stay the simulator's own, from 0).
+    pub time_offset_s: f64,
 }
 
 impl Default for LiveConfig {
@@ -78,6 +81,7 @@ impl Default for LiveConfig {
             plan: Walker::default(),
             spin_rate_deg_s: DEFAULT_SPIN_RATE_DEG_S,
             cold_start: true,
+            time_offset_s: 0.0,
         }
     }
 }
@@ -120,6 +124,7 @@ pub struct LiveSim {
     default_plan: Walker,
     walk_end_s: Option<f64>,
     walk_finished: bool,
+    time_offset_s: f64,
 }
 
 impl LiveSim {
@@ -171,6 +176,11 @@ impl LiveSim {
             default_plan: config.plan,
             walk_end_s: None,
             walk_finished: false,
+            time_offset_s: if config.time_offset_s.is_finite() {
+                config.time_offset_s
+            } else {
+                0.0
+            },
         })
     }
 
@@ -223,7 +233,13 @@ impl LiveSim {
         if !t_s.is_finite() {
             return;
         }
+        let from = out.len();
         self.sim.advance_to(t_s, out, None);
+        if self.time_offset_s != 0.0 {
+            for s in &mut out[from..] {
+                s.t += self.time_offset_s;
+            }
+        }
         if let Some(end) = self.walk_end_s
             && self.sim.horizon_s() >= end
         {

@@ -59,7 +59,9 @@ pub fn update(app: &mut App, msg: Msg, now: f64) -> Option<Msg> {
         Msg::Event(e) => on_event(app, e, now),
         Msg::Act(a) => on_action(app, a, now),
         Msg::Shutdown(why) => {
-            app.log_event(EventKind::Note, &format!("quit ({why})"));
+            let detail = quit_detail(app, why);
+            app.log_event(EventKind::Quit, &detail);
+            app.note_stage();
             if let Err(e) = app.recorder.flush() {
                 app.record_error = Some(e);
             }
@@ -99,11 +101,11 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             if keys::is_interrupt(&k) {
                 return Some(Msg::Shutdown("ctrl-c"));
             }
-            if app.confirm_quit {
-                app.confirm_quit = false;
+            if let Some(dialog) = app.dialog.take() {
                 if matches!(k.code, crossterm::event::KeyCode::Char('y' | 'Y')) {
-                    return Some(Msg::Shutdown("quit"));
+                    return confirmed(app, dialog);
                 }
+                app.notice = Some(kept_notice(dialog).into());
                 return None;
             }
             let action = keys::action_for(app.step, &k);
@@ -226,7 +228,7 @@ fn on_action(app: &mut App, action: Action, now: f64) -> Option<Msg> {
         }
         Action::Quit => {
             app.help_open = false;
-            app.confirm_quit = true;
+            app.dialog = Some(Dialog::Quit);
             return None;
         }
         _ => {}
@@ -322,9 +324,12 @@ fn spin_action(app: &mut App, action: Action) {
             ));
         }
         (Action::Redo, _) => {
-            let mode = app.spin.mode;
-            app.log_event(EventKind::Note, "spin thrown away (redo)");
-            start_spin(app, mode);
+            if app.spin.calibrator.samples().is_empty() {
+                let mode = app.spin.mode;
+                start_spin(app, mode);
+            } else {
+                app.dialog = Some(Dialog::RedoSpin);
+            }
         }
         (Action::Back, SpinMode::Validate) => app.go(Step::Review),
         (Action::Back, SpinMode::Calibrate) => back_to_review_or_warmup(app),
@@ -397,7 +402,7 @@ fn review_action(app: &mut App, action: Action, now: f64) {
                 Err(e) => app.notice = Some(format!("Could not save the calibration: {e}")),
             }
         }
-        Action::Redo => start_spin(app, SpinMode::Calibrate),
+        Action::Redo => app.dialog = Some(Dialog::RedoSpin),
         Action::Validate => {
             if matches!(app.review.as_ref().map(|r| r.result.is_ok()), Some(true)) {
                 start_spin(app, SpinMode::Validate);
@@ -417,7 +422,7 @@ fn setup_action(app: &mut App, action: Action) {
         Action::Down => app.setup_field = (app.setup_field + 1) % n,
         Action::Left => adjust(&mut app.setup, Field::ALL[app.setup_field], -1),
         Action::Right => adjust(&mut app.setup, Field::ALL[app.setup_field], 1),
-        Action::Main => start_walk(app),
+        Action::Main => enter_walk(app),
         Action::Back => back_to_review_or_warmup(app),
         _ => {}
     }
@@ -457,6 +462,38 @@ fn adjust(form: &mut PlanForm, field: Field, dir: i32) {
     form.plan.speed_m_s = form.plan.speed_m_s.clamp(0.1, 3.0);
 }
 
+/// Enter on the setup: the walk in progress goes on when its plan is unchanged; another plan
+/// asks before the strips walked leave the map; else a new walk starts.
+fn enter_walk(app: &mut App) {
+    let in_progress = app.walk.survey.is_some() && app.walk.form.is_some();
+    if !in_progress {
+        return start_walk(app);
+    }
+    if app.walk.form.as_ref() == Some(&app.setup) {
+        return continue_walk(app);
+    }
+    let strips_done = app.walk.progress.strips_done;
+    if strips_done == 0 {
+        app.log_event(EventKind::WalkRestarted, "0");
+        start_walk(app);
+    } else {
+        app.dialog = Some(Dialog::NewWalk { strips_done });
+    }
+}
+
+/// Back into the walk in progress: the operator goes on at the next strip.
+fn continue_walk(app: &mut App) {
+    app.walk.walk_from = app.walk.progress.strips_done;
+    let next = app.walk.progress.strips_done + 1;
+    app.log_event(EventKind::WalkContinued, &next.to_string());
+    app.notice = Some(if app.walk_complete() {
+        "Every strip of the plan is walked: Enter shows the map".into()
+    } else {
+        format!("The walk goes on at strip {next}")
+    });
+    app.go(Step::Walk);
+}
+
 fn start_walk(app: &mut App) {
     let Some(cal) = app.calibration.as_ref() else {
         app.notice = Some("No calibration yet: spin first (Esc)".into());
@@ -480,7 +517,8 @@ fn start_walk(app: &mut App) {
             app.walk.progress = s.progress();
             app.walk.survey = Some(s);
             app.walk.started_t = app.last_t;
-            app.log_event(EventKind::Note, &format!("survey start {plan}"));
+            app.walk.form = Some(app.setup.clone());
+            app.log_event(EventKind::SurveyStart, &plan);
             let plan = app.setup.survey_plan(rate);
             app.recorder.describe(None, Some(&plan));
         }
@@ -505,20 +543,9 @@ fn walk_action(app: &mut App, action: Action, now: f64) {
             app.notice = Some(format!("Mark {n} at t = {t:.1} s"));
         }
         Action::UndoStrip => {
-            let undone = app
-                .walk
-                .survey
-                .as_mut()
-                .map(|s| s.undo_last_strip())
-                .unwrap_or(false);
-            if undone {
-                let done = app.walk.survey.as_ref().map(|s| s.progress());
-                if let Some(p) = done {
-                    app.walk.progress = p;
-                }
-                let n = (app.walk.progress.strips_done + 1).to_string();
-                app.log_event(EventKind::Note, &format!("strip {n} undone"));
-                app.notice = Some(format!("Last strip undone: walk strip {n} again"));
+            let done = app.walk.progress.strips_done;
+            if app.walk.survey.is_some() && done > 0 {
+                app.dialog = Some(Dialog::UndoStrip { strip: done });
             } else {
                 app.notice = Some("No strip to undo yet".into());
             }
@@ -528,7 +555,7 @@ fn walk_action(app: &mut App, action: Action, now: f64) {
                 s.refresh_map();
                 app.walk.last_regrid_at = Some(now);
                 let done = app.walk.progress.strips_done.to_string();
-                app.log_event(EventKind::Note, &format!("survey end, {done} strips"));
+                app.log_event(EventKind::SurveyEnd, &done);
                 app.map.target_index = None;
                 app.go(Step::Map);
                 // Start with the cursor on the strongest target.
@@ -537,9 +564,21 @@ fn walk_action(app: &mut App, action: Action, now: f64) {
                 app.notice = Some("Nothing to map".into());
             }
         }
-        Action::Back => app.go(Step::SurveySetup),
+        Action::Back => leave_walk(app),
         _ => {}
     }
+}
+
+/// Esc on the walk: to the setup, the walk kept (Enter there goes on with it).
+fn leave_walk(app: &mut App) {
+    let done = app.walk.progress.strips_done;
+    if app.walk.survey.is_some() {
+        app.log_event(EventKind::WalkLeft, &done.to_string());
+        app.notice = Some(format!(
+            "Walk paused with {done} strip(s) kept: Enter goes on with it; a changed plan asks first"
+        ));
+    }
+    app.go(Step::SurveySetup);
 }
 
 fn map_action(app: &mut App, action: Action) {
@@ -583,7 +622,7 @@ fn map_action(app: &mut App, action: Action) {
             app.log_event(EventKind::Note, &format!("export {detail}"));
             app.map.exported = Some(result);
         }
-        (Action::Back, _) => app.go(Step::Walk),
+        (Action::Back, _) => continue_walk(app),
         _ => {}
     }
 }
@@ -609,4 +648,78 @@ fn nearest_cell(
         }
     }
     best
+}
+
+/// The operator said `y`: do what the dialog asked about, as an event in the session.
+fn confirmed(app: &mut App, dialog: Dialog) -> Option<Msg> {
+    match dialog {
+        Dialog::Quit => return Some(Msg::Shutdown("quit")),
+        Dialog::RedoSpin => redo_spin(app),
+        Dialog::UndoStrip { .. } => undo_strip(app),
+        Dialog::NewWalk { strips_done } => {
+            app.log_event(EventKind::WalkRestarted, &strips_done.to_string());
+            start_walk(app);
+        }
+    }
+    None
+}
+
+/// What the notice says when the operator answered no.
+fn kept_notice(dialog: Dialog) -> &'static str {
+    match dialog {
+        Dialog::Quit => "Not quitting",
+        Dialog::RedoSpin => "The spin is kept",
+        Dialog::UndoStrip { .. } => "The strip is kept",
+        Dialog::NewWalk { .. } => "The walk is kept: Esc, then Enter, goes on with it",
+    }
+}
+
+/// The spin (or the reviewed fit) is left out and a new one begins; its samples stay in the
+/// session.
+fn redo_spin(app: &mut App) {
+    let mode = if app.step == Step::Review {
+        SpinMode::Calibrate
+    } else {
+        app.spin.mode
+    };
+    let n = app.spin.calibrator.samples().len();
+    let what = if app.step == Step::Review {
+        "the reviewed fit".to_string()
+    } else {
+        format!("{n} samples")
+    };
+    app.log_event(EventKind::SpinDiscarded, &what);
+    start_spin(app, mode);
+}
+
+/// The last strip leaves the map; the operator walks it again.
+fn undo_strip(app: &mut App) {
+    let undone = app
+        .walk
+        .survey
+        .as_mut()
+        .map(|s| s.undo_last_strip())
+        .unwrap_or(false);
+    if !undone {
+        app.notice = Some("No strip to undo yet".into());
+        return;
+    }
+    if let Some(p) = app.walk.survey.as_ref().map(|s| s.progress()) {
+        app.walk.progress = p;
+    }
+    let n = app.walk.progress.strips_done + 1;
+    app.walk.walk_from = n - 1;
+    app.log_event(EventKind::StripUndone, &n.to_string());
+    app.notice = Some(format!(
+        "Strip {n} undone (its samples stay in the session): walk strip {n} again"
+    ));
+}
+
+/// What a quit leaves: the screen, the strips kept, and that the session can be resumed.
+fn quit_detail(app: &App, why: &str) -> String {
+    let mut d = format!("{why} on {}", app.step.slug());
+    if app.walk.survey.is_some() {
+        d.push_str(&format!(", {} strips kept", app.walk.progress.strips_done));
+    }
+    d
 }

@@ -99,7 +99,10 @@ impl Simulator for SimOperator {
         let activity = match task {
             OperatorTask::Rest => Activity::Rest,
             OperatorTask::Spin => Activity::Spin,
-            OperatorTask::Walk(plan) => Activity::Walk(self.walker(plan)),
+            OperatorTask::Walk { plan, first_strip } => Activity::Walk(Walker {
+                first_strip: *first_strip,
+                ..self.walker(plan)
+            }),
         };
         self.sim.set_activity(activity);
     }

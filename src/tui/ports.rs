@@ -53,7 +53,43 @@ impl PlanForm {
 pub enum OperatorTask {
     Rest,
     Spin,
-    Walk(Plan),
+    /// Walk the plan from strip `first_strip` (0-based) on: 0 for a new walk, the strip to walk
+    /// again after an undo, the next strip after a resume.
+    Walk { plan: Plan, first_strip: usize },
+}
+
+/// Where a session stands, for `session.toml` (what a resume needs besides the plan and the
+/// calibration, which [`Recorder::describe`] notes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stage {
+    pub step: super::step::Step,
+    /// How the walk's strips are found, once a walk began.
+    pub segmentation: Option<SegmentMethod>,
+    /// The map was shown: nothing is left to resume.
+    pub finished: bool,
+}
+
+/// An operator's act during a recorded walk that a replay repeats at its time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WalkAct {
+    /// `u`: the last strip was undone.
+    Undo,
+    /// Space: a marker (markers mode opens and closes strips with them).
+    Mark,
+}
+
+/// A walk as the session recorded it, to be rebuilt on resume: its plan, its samples from the
+/// walk's start on, the operator's acts, and where an unfinished strip began (the replay stops
+/// there: that strip is walked again).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordedWalk {
+    pub form: PlanForm,
+    pub samples: Vec<Sample>,
+    /// Sensor time of each act, in order.
+    pub acts: Vec<(f64, WalkAct)>,
+    pub open_strip_t: Option<f64>,
+    /// Strips the session kept (finished, not undone): what the replay must find again.
+    pub strips_kept: usize,
 }
 
 /// A simulated sensor with its operator: the TUI tells it what the screen asks and advances it
@@ -87,6 +123,10 @@ pub trait Recorder {
     /// Notes the calibration in use and the survey plan in the session's description.
     fn describe(&mut self, calibration: Option<&Path>, plan: Option<&Plan>) {
         let _ = (calibration, plan);
+    }
+    /// Notes the screen reached (and the walk's segmentation) in the session's description.
+    fn stage(&mut self, stage: &Stage) {
+        let _ = stage;
     }
     /// Flushes and closes for good (later calls fail).
     fn close(&mut self) -> Result<(), RecordError> {

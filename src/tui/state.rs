@@ -4,7 +4,7 @@
 use super::event::SourceStatus;
 use super::ports::{
     Adapters, EventKind, ExportError, OperatorTask, Orientation, PlanForm, Progress, RecordError,
-    Recorder, SaveError, SurveyLive, SurveyStartError,
+    Recorder, SaveError, Stage, SurveyLive, SurveyStartError,
 };
 use super::stats::{RateMeter, Trace};
 use super::step::Step;
@@ -159,6 +159,11 @@ pub struct WalkState {
     pub marks: u32,
     pub last_regrid_at: Option<f64>,
     pub progress: Progress,
+    /// The strip (0-based) the operator was last sent to walk from: 0 at the start, the strip
+    /// to walk again after an undo, the next one after a resume or a return to the walk.
+    pub walk_from: usize,
+    /// The plan the walk in progress was started with (a changed plan on setup starts anew).
+    pub form: Option<PlanForm>,
 }
 
 impl WalkState {
@@ -175,6 +180,8 @@ impl WalkState {
                 orientation: Orientation::Unknown,
                 strip_started_t: None,
             },
+            walk_from: 0,
+            form: None,
         }
     }
 }
@@ -186,12 +193,28 @@ pub struct MapState {
     pub exported: Option<Result<Vec<PathBuf>, ExportError>>,
 }
 
+/// A question the operator answers with `y` (any other key: no) before the program ends or
+/// work leaves what is being built; what each says is in `tui::screens::dialog`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dialog {
+    /// `q`: leave the program (the session is kept and can be resumed).
+    Quit,
+    /// `r` on the spin or the review: the spin's samples leave the fit.
+    RedoSpin,
+    /// `u` on the walk: strip `strip` (1-based) leaves the map, to be walked again.
+    UndoStrip { strip: usize },
+    /// Enter on the setup with another plan while a walk is in progress: its strips leave
+    /// the map.
+    NewWalk { strips_done: usize },
+}
+
 /// Everything the program knows.
 pub struct App {
     pub cfg: Config,
     pub step: Step,
     pub help_open: bool,
-    pub confirm_quit: bool,
+    /// The question on screen, if any: every key goes to it.
+    pub dialog: Option<Dialog>,
     pub should_quit: bool,
     /// Terminal size (columns, rows).
     pub size: (u16, u16),
@@ -223,7 +246,7 @@ impl App {
             cfg,
             step: Step::Warmup,
             help_open: false,
-            confirm_quit: false,
+            dialog: None,
             should_quit: false,
             size: (80, 24),
             link: Link::default(),
@@ -283,9 +306,20 @@ impl App {
     pub fn operator_task(&self) -> OperatorTask {
         match self.step {
             Step::Spin => OperatorTask::Spin,
-            Step::Walk if self.walk.survey.is_some() => OperatorTask::Walk(self.setup.plan.clone()),
+            Step::Walk if self.walk.survey.is_some() && !self.walk_complete() => {
+                OperatorTask::Walk {
+                    plan: self.walk.form.as_ref().unwrap_or(&self.setup).plan.clone(),
+                    first_strip: self.walk.walk_from,
+                }
+            }
             _ => OperatorTask::Rest,
         }
+    }
+
+    /// True when every strip of the walk's plan is walked (the operator then rests).
+    pub fn walk_complete(&self) -> bool {
+        let planned = self.walk.form.as_ref().unwrap_or(&self.setup).plan.strips;
+        self.walk.survey.is_some() && self.walk.progress.strips_done >= planned
     }
 
     /// True when the spin screen should suggest finishing.
@@ -330,5 +364,16 @@ impl App {
         }
         self.step = step;
         self.help_open = false;
+        self.note_stage();
+    }
+
+    /// Notes in the session where it stands, so that a crash on any screen can be resumed.
+    pub(super) fn note_stage(&mut self) {
+        let stage = Stage {
+            step: self.step,
+            segmentation: self.walk.form.as_ref().map(|f| f.segmentation),
+            finished: self.step == Step::Map,
+        };
+        self.recorder.stage(&stage);
     }
 }

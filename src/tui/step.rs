@@ -32,4 +32,33 @@ impl Step {
             Step::Map => "Map",
         }
     }
+
+    /// The name `session.toml` records the screen reached by (a resume reads it back).
+    pub fn slug(&self) -> &'static str {
+        match self {
+            Step::Warmup => "warm-up",
+            Step::Spin => "spin",
+            Step::Review => "review",
+            Step::SurveySetup => "survey-setup",
+            Step::Walk => "walk",
+            Step::Map => "map",
+        }
+    }
+
+    pub fn from_slug(slug: &str) -> Option<Step> {
+        Step::ALL.into_iter().find(|s| s.slug() == slug)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slugs_read_back() {
+        for s in Step::ALL {
+            assert_eq!(Step::from_slug(s.slug()), Some(s));
+        }
+        assert_eq!(Step::from_slug("lunch"), None);
+    }
 }

@@ -12,8 +12,8 @@ impl Widget for &App {
     fn render(self, area: Rect, buf: &mut Buffer) {
         if area.width < bars::MIN_COLS || area.height < bars::MIN_ROWS {
             bars::too_small(self, area, buf);
-            if self.confirm_quit {
-                bars::quit_overlay(self, area, buf);
+            if let Some(d) = self.dialog {
+                screens::dialog::render(self, d, area, buf);
             }
             return;
         }
@@ -40,8 +40,8 @@ impl Widget for &App {
         if self.help_open {
             bars::help_overlay(self, area, buf);
         }
-        if self.confirm_quit {
-            bars::quit_overlay(self, area, buf);
+        if let Some(d) = self.dialog {
+            screens::dialog::render(self, d, area, buf);
         }
     }
 }

@@ -357,7 +357,9 @@ impl Motion {
         let scan = walk.scan_orientation();
         let idle = walk.idle_orientation();
         let mut t = t0_s;
-        let start = walk.strip_ends_m(0).0;
+        let strips = walk.plan.strips;
+        let first = walk.first_strip.min(strips.saturating_sub(1));
+        let start = walk.strip_ends_m(first).0;
         // Get ready: turn to idle and go to the first strip's start.
         let distance = dist(p, start);
         let angle = q.angle_to(&idle);
@@ -371,9 +373,8 @@ impl Motion {
             t += d;
         }
         self.push_hold(&mut t, LEAD_IN_S, idle, start, OrientationState::Idle);
-        let strips = walk.plan.strips;
         let speed_m_s = walk.plan.speed_m_s;
-        for i in 0..strips {
+        for i in first..strips {
             let (a, b) = walk.strip_ends_m(i);
             self.push_turn(&mut t, walk, idle, scan, a);
             let pace = speed_m_s * (1.0 + walk.pace_jitter * self.rng.random_range(-1.0..=1.0));

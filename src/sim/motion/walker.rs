@@ -27,6 +27,9 @@ pub struct Walker {
     pub scan_azimuth_deg: f64,
     /// Height of the sensor above the plane the target depths are measured from, m.
     pub sensor_height_m: f64,
+    /// The strip (0-based) the walk begins at: 0 for a whole walk; later to walk the rest of a
+    /// plan again (after an undone strip, or when a walk is resumed).
+    pub first_strip: usize,
 }
 
 impl Default for Walker {
@@ -39,6 +42,7 @@ impl Default for Walker {
             turn_s: 1.5,
             scan_azimuth_deg: 270.0,
             sensor_height_m: 0.0,
+            first_strip: 0,
         }
     }
 }

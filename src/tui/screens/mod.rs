@@ -1,5 +1,6 @@
 //! One file per screen. Each `render` reads the app and draws into the body area.
 
+pub mod dialog;
 pub mod map;
 pub mod review;
 pub mod setup;
