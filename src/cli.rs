@@ -52,6 +52,7 @@ pub mod evaluate;
 pub mod grid;
 pub mod map;
 pub mod profiles;
+pub mod session_input;
 pub mod record;
 pub mod simulate;
 pub mod study;

@@ -35,6 +35,10 @@ pub struct Args {
     /// Seed of the simulator.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Go on with an unfinished session: the one given, else the newest of the data dir. Its
+    /// calibration, plan and strips come back and the walk goes on at the next strip.
+    #[arg(long, num_args = 0..=1, value_name = "SESSION_DIR")]
+    pub resume: Option<Option<PathBuf>>,
 }
 
 impl Default for Args {
@@ -47,6 +51,7 @@ impl Default for Args {
             speed_up: 1.0,
             serial: String::new(),
             seed: 1,
+            resume: None,
         }
     }
 }
@@ -72,6 +77,8 @@ impl Args {
 
 /// What the loop runs on: the session it records into and the samples that feed it.
 pub struct Started {
+    /// What a resumed session brings back (None for a new one).
+    pub resumed: Option<Resumed>,
     pub recorder: Box<dyn Recorder>,
     pub feed: Feed,
     /// The sensor serial the session was opened with.
@@ -83,23 +90,38 @@ pub struct Started {
 /// arrives). A source spec that does not parse is refused before the session is made; a source
 /// that cannot start takes its session with it (no empty session is left behind).
 pub fn start(args: &Args, profile: &SensorProfile, data_dir: &Path) -> anyhow::Result<Started> {
+    start_with(args, profile, data_dir, None)
+}
+
+/// As [`start`], or with `resume`, continues that session (`Session::resume`) and reads back
+/// what it recorded (calibration, plan, walk) for the app to rebuild.
+pub fn start_with(
+    args: &Args,
+    profile: &SensorProfile,
+    data_dir: &Path,
+    resume: Option<&Path>,
+) -> anyhow::Result<Started> {
     let spec = if args.is_sim() {
         None
     } else {
         Some(SourceSpec::parse(&args.source)?)
     };
     let serial = args.sensor_serial(profile);
-    let opened = plug::open_session(
-        data_dir,
-        &args.sensor,
-        profile,
-        &serial,
-        &args.source,
-        args.calibration.as_deref(),
-    )?;
+    let resumed = resume.map(read_resume).transpose()?;
+    let opened = match resume {
+        Some(dir) => plug::resume_session(dir)?,
+        None => plug::open_session(
+            data_dir,
+            &args.sensor,
+            profile,
+            &serial,
+            &args.source,
+            args.calibration.as_deref(),
+        )?,
+    };
     let feed = match spec {
         None => Feed::Sim {
-            sim: plug::make_simulator(profile, args.seed),
+            sim: simulator(profile, args.seed, resumed.as_ref()),
             speed_up: args.speed_up,
         },
         Some(spec) => match plug::spawn_source(spec, profile, opened.rejects) {
@@ -114,6 +136,7 @@ pub fn start(args: &Args, profile: &SensorProfile, data_dir: &Path) -> anyhow::R
         },
     };
     Ok(Started {
+        resumed,
         recorder: Box::new(opened.recorder),
         feed,
         serial,
@@ -138,6 +161,33 @@ fn start_log(dir: &Path) -> anyhow::Result<tracing_appender::non_blocking::Worke
     Ok(guard)
 }
 
+/// Time between the last recorded sample and the first of a resumed simulator, s.
+pub const RESUME_GAP_S: f64 = 1.0;
+
+/// The built-in simulator; for a resumed session its clock goes on after the last recorded
+/// sample and its sensor is already warm.
+fn simulator(
+    profile: &SensorProfile,
+    seed: u64,
+    resumed: Option<&Resumed>,
+) -> Box<dyn crate::tui::ports::Simulator> {
+    let config = match resumed {
+        None => crate::sim::live::LiveConfig {
+            seed,
+            ..Default::default()
+        },
+        Some(r) => crate::sim::live::LiveConfig {
+            seed,
+            time_offset_s: r.resume.last_t.unwrap_or(0.0) + RESUME_GAP_S,
+            cold_start: false,
+            ..Default::default()
+        },
+    };
+    Box::new(plug::SimOperator::with_config(profile, config))
+}
+
+pub use super::session_input::{Resumed, read_resume};
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     if !(args.speed_up.is_finite() && args.speed_up > 0.0) {
         anyhow::bail!(
@@ -146,17 +196,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     let profile = crate::io::profiles::resolve_sensor(&args.sensor)?;
+    let data = crate::io::store::DataDir::resolve(args.data_dir.as_deref())?;
+    let dir = data.root().to_path_buf();
+    std::fs::create_dir_all(&dir).with_context(|| format!("{}", dir.display()))?;
+    let _log = start_log(&dir)?;
+    let theme = Theme::from_env();
+    let mut args = args;
+    let Some(resume) = choose_start(&mut args, &profile, &data, theme)? else {
+        return Ok(());
+    };
     let calibration = args
         .calibration
         .as_deref()
         .map(super::common::read_calibration)
         .transpose()?;
-    let dir = crate::io::store::DataDir::resolve(args.data_dir.as_deref())?
-        .root()
-        .to_path_buf();
-    std::fs::create_dir_all(&dir).with_context(|| format!("{}", dir.display()))?;
-    let _log = start_log(&dir)?;
-    let started = start(&args, &profile, &dir)?;
+    let started = start_with(&args, &profile, &dir, resume.as_deref())?;
+    let session = started.recorder.path().map(Path::to_path_buf);
     let start_unix_s = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs_f64())
@@ -167,7 +222,82 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     cfg.is_sim = args.is_sim();
     cfg.calibration = calibration;
     cfg.sensor_serial = started.serial;
-    cfg.theme = Theme::from_env();
+    cfg.theme = theme;
     cfg.start_unix_s = start_unix_s;
-    crate::tui::run::run(cfg, started.recorder, started.feed)
+    if let Some(r) = started.resumed {
+        cfg.calibration = r.calibration.or(cfg.calibration);
+        cfg.resume = Some(r.resume);
+    }
+    let result = crate::tui::run::run(cfg, started.recorder, started.feed);
+    if let Some(s) = &session {
+        print!("{}", exit_summary(s));
+    }
+    result
+}
+
+/// How this run starts: `Some(Some(dir))` resumes `dir`, `Some(None)` opens a new session,
+/// `None` leaves. `--resume` decides; else the newest unfinished session is offered, and a
+/// fresh start without `--calibration` is offered the newest calibration of this serial.
+fn choose_start(
+    args: &mut Args,
+    profile: &SensorProfile,
+    data: &crate::io::store::DataDir,
+    theme: Theme,
+) -> anyhow::Result<Option<Option<PathBuf>>> {
+    use crate::tui::offer::{Answer, Offer, ask};
+    match &args.resume {
+        Some(Some(dir)) => return Ok(Some(Some(dir.clone()))),
+        Some(None) => {
+            let dir = crate::io::store::resumable_session(data).with_context(|| {
+                format!(
+                    "no unfinished session in {} to resume",
+                    data.sessions_dir().display()
+                )
+            })?;
+            return Ok(Some(Some(dir)));
+        }
+        None => {}
+    }
+    if let Some(offer) = super::session_input::session_offer(data) {
+        match ask(&Offer::Resume(offer.clone()), theme)? {
+            Answer::Yes => return Ok(Some(Some(offer.dir))),
+            Answer::No => {}
+            Answer::Leave => return Ok(None),
+        }
+    }
+    if args.calibration.is_none() {
+        let serial = args.sensor_serial(profile);
+        if let Some(offer) = super::session_input::calibration_offer(data, &serial) {
+            match ask(&Offer::Calibration(offer.clone()), theme)? {
+                Answer::Yes => args.calibration = Some(offer.path),
+                Answer::No => {}
+                Answer::Leave => return Ok(None),
+            }
+        }
+    }
+    Ok(Some(None))
+}
+
+/// What is printed once the terminal is restored: where the session is, what was exported,
+/// and how to go on with it when it is unfinished.
+pub fn exit_summary(session: &Path) -> String {
+    let mut out = format!("Session: {}\n", session.display());
+    let exported: Vec<String> = crate::io::export::session_bundle_files(session)
+        .iter()
+        .filter(|(_, p)| p.is_file())
+        .map(|(_, p)| p.display().to_string())
+        .collect();
+    if exported.is_empty() {
+        out.push_str("Exported: nothing (Enter on the map writes the grid, targets and a PNG)\n");
+    } else {
+        out.push_str(&format!("Exported: {}\n", exported.join(", ")));
+    }
+    let meta = crate::io::session::SessionMeta::read(session).ok();
+    if meta.is_some_and(|m| m.resumable()) {
+        out.push_str(&format!(
+            "Unfinished: start fluxmap again on this data directory, or fluxmap tui --resume {}\n",
+            session.display()
+        ));
+    }
+    out
 }

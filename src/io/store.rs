@@ -443,6 +443,69 @@ pub fn path_stamp(rfc3339: &str) -> String {
     safe_component(&rfc3339.replace(':', "-"))
 }
 
+/// The session directories under `sessions/`, newest first (their names are their creation
+/// stamps, so the name orders them; one without a `session.toml` is left out).
+pub fn sessions_newest_first(data: &DataDir) -> Vec<PathBuf> {
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(data.sessions_dir())
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.join(crate::io::session::META_FILE).is_file())
+        .collect();
+    dirs.sort();
+    dirs.reverse();
+    dirs
+}
+
+/// The newest session, when it is unfinished (it reached a calibration and its map was not
+/// shown): the one a start offers to resume.
+pub fn resumable_session(data: &DataDir) -> Option<PathBuf> {
+    let newest = sessions_newest_first(data).into_iter().next()?;
+    let meta = crate::io::session::SessionMeta::read(&newest).ok()?;
+    meta.resumable().then_some(newest)
+}
+
+/// Seconds from an RFC 3339 UTC stamp (`2026-12-13T06:50:32Z`, fractions of a second allowed)
+/// to `now_unix_s`; None for a stamp that is not one.
+pub fn age_s(stamp_utc: &str, now_unix_s: f64) -> Option<f64> {
+    let s = stamp_utc.trim().strip_suffix('Z')?;
+    let (date, time) = s.split_once('T')?;
+    let mut d = date.splitn(3, '-').map(|p| p.parse::<i64>().ok());
+    let (y, m, day) = (d.next()??, d.next()??, d.next()??);
+    let mut t = time.splitn(3, ':');
+    let h = t.next()?.parse::<i64>().ok()?;
+    let min = t.next()?.parse::<i64>().ok()?;
+    let sec = t.next()?.parse::<f64>().ok()?;
+    if !(1..=12).contains(&m) || !(1..=31).contains(&day) || h > 23 || min > 59 || !(0.0..61.0).contains(&sec) {
+        return None;
+    }
+    let unix = days_from_civil(y, m, day) * 86_400 + h * 3600 + min * 60;
+    Some(now_unix_s - unix as f64 - sec)
+}
+
+/// Days since 1970-01-01 of a proleptic Gregorian date (Howard Hinnant's algorithm).
+fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
+    let y = if m <= 2 { y - 1 } else { y };
+    let era = y.div_euclid(400);
+    let yoe = y.rem_euclid(400);
+    let mp = (m + 9) % 12;
+    let doy = (153 * mp + 2) / 5 + d - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    era * 146_097 + doe - 719_468
+}
+
+/// An age as a person says it: "40 s", "12 min", "3 h", "2 days".
+pub fn age_words(age_s: f64) -> String {
+    let a = age_s.max(0.0);
+    match a {
+        a if a < 90.0 => format!("{a:.0} s"),
+        a if a < 5400.0 => format!("{:.0} min", a / 60.0),
+        a if a < 172_800.0 => format!("{:.0} h", a / 3600.0),
+        a => format!("{:.0} days", a / 86_400.0),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -623,5 +686,44 @@ mod tests {
         assert_eq!(by_path.model, "my 648");
         let (text, origin) = sensor_profile_text(&data, "mag649").unwrap();
         assert!(text.contains("Mag-649") && origin == ProfileOrigin::Shipped);
+    }
+
+    #[test]
+    fn ages_of_stamps() {
+        let now = 1_797_144_032.0; // 2026-12-13T06:40:32Z
+        assert_eq!(crate::io::clock::format_rfc3339(now as i64), "2026-12-13T06:40:32Z");
+        assert_eq!(age_s("2026-12-13T06:40:32Z", now), Some(0.0));
+        assert_eq!(age_s("2026-12-13T04:40:32Z", now), Some(7200.0));
+        assert_eq!(age_s("2024-02-29T06:40:32.5Z", now).map(|a| a.round()), Some((1018.0 * 86_400.0 - 0.5f64).round()));
+        for bad in ["", "2026-13-01T00:00:00Z", "yesterday", "2026-12-13 06:40:32"] {
+            assert_eq!(age_s(bad, now), None, "{bad}");
+        }
+        assert_eq!(age_words(7200.0), "2 h");
+        assert_eq!(age_words(30.0), "30 s");
+    }
+
+    #[test]
+    fn the_newest_unfinished_session_is_offered() {
+        use crate::io::session::{SessionMeta, SessionStage};
+        let dir = tempfile::tempdir().unwrap();
+        let data = DataDir::at(dir.path());
+        let write = |name: &str, screen: &str, finished: bool| {
+            let d = data.sessions_dir().join(name);
+            std::fs::create_dir_all(&d).unwrap();
+            let meta = SessionMeta {
+                stage: Some(SessionStage { screen: screen.into(), segmentation: None, finished }),
+                ..SessionMeta::default()
+            };
+            std::fs::write(d.join("session.toml"), toml::to_string(&meta).unwrap()).unwrap();
+            d
+        };
+        assert_eq!(resumable_session(&data), None);
+        write("2026-12-13T07-00-00Z", "walk", false);
+        let newest = write("2026-12-13T08-00-00Z", "walk", false);
+        assert_eq!(resumable_session(&data), Some(newest));
+        write("2026-12-13T09-00-00Z", "map", true);
+        assert_eq!(resumable_session(&data), None);
+        write("2026-12-13T10-00-00Z", "warm-up", false);
+        assert_eq!(resumable_session(&data), None, "nothing calibrated: nothing to resume");
     }
 }

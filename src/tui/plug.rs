@@ -173,6 +173,18 @@ impl Recorder for SessionRecorder {
             }
         }
     }
+    fn stage(&mut self, stage: &super::ports::Stage) {
+        if let Some(s) = self.session.as_mut() {
+            s.meta_mut().stage = Some(crate::io::session::SessionStage {
+                screen: stage.step.slug().into(),
+                segmentation: stage.segmentation,
+                finished: stage.finished,
+            });
+            if let Err(e) = s.save_meta() {
+                tracing::warn!(%e, "session.toml");
+            }
+        }
+    }
     fn close(&mut self) -> Result<(), RecordError> {
         match self.session.take() {
             Some(s) => s.close().map(|_| ()).map_err(session_error),
@@ -222,6 +234,22 @@ pub fn open_session(
             session: Some(session),
             dir,
             written: 0,
+        },
+        rejects,
+    })
+}
+
+/// Continues the session in `dir` (`io::session::Session::resume`: torn lines repaired, a
+/// `resumed` event written), for `fluxmap tui --resume`.
+pub fn resume_session(dir: &Path) -> Result<OpenedSession, SessionError> {
+    let session = Session::resume(dir)?;
+    let rejects = Box::new(session.reject_log());
+    let written = session.meta().counts.samples;
+    Ok(OpenedSession {
+        recorder: SessionRecorder {
+            session: Some(session),
+            dir: dir.to_path_buf(),
+            written,
         },
         rejects,
     })

@@ -69,27 +69,31 @@ pub struct Stage {
     pub finished: bool,
 }
 
-/// An operator's act during a recorded walk that a replay repeats at its time.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum WalkAct {
-    /// `u`: the last strip was undone.
-    Undo,
-    /// Space: a marker (markers mode opens and closes strips with them).
-    Mark,
-}
-
 /// A walk as the session recorded it, to be rebuilt on resume: its plan, its samples from the
 /// walk's start on, the operator's acts, and where an unfinished strip began (the replay stops
 /// there: that strip is walked again).
 #[derive(Clone, Debug, PartialEq)]
 pub struct RecordedWalk {
+    /// The plan as walked (its `rate_hz` the rate the walk was mapped with).
     pub form: PlanForm,
     pub samples: Vec<Sample>,
-    /// Sensor time of each act, in order.
-    pub acts: Vec<(f64, WalkAct)>,
+    /// `strip-undone` and `marker` events at their sensor times, in order.
+    pub acts: Vec<(f64, EventKind)>,
     pub open_strip_t: Option<f64>,
     /// Strips the session kept (finished, not undone): what the replay must find again.
     pub strips_kept: usize,
+}
+
+/// What a resumed session brings back (read by `cli::tui` from the session's files).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Resume {
+    /// The screen the session had reached.
+    pub step: super::step::Step,
+    /// The plan of the setup (the walk's, when there was one).
+    pub form: Option<PlanForm>,
+    pub walk: Option<RecordedWalk>,
+    /// Sensor time of the newest recorded sample.
+    pub last_t: Option<f64>,
 }
 
 /// A simulated sensor with its operator: the TUI tells it what the screen asks and advances it

@@ -4,7 +4,7 @@
 use super::event::SourceStatus;
 use super::ports::{
     Adapters, EventKind, ExportError, OperatorTask, Orientation, PlanForm, Progress, RecordError,
-    Recorder, SaveError, Stage, SurveyLive, SurveyStartError,
+    Recorder, Resume, SaveError, Stage, SurveyLive, SurveyStartError,
 };
 use super::stats::{RateMeter, Trace};
 use super::step::Step;
@@ -46,6 +46,8 @@ pub struct Config {
     pub start_unix_s: f64,
     /// The modules behind the ports (the survey, the calibration store, ...).
     pub adapters: Adapters,
+    /// A session being resumed: its plan and walk come back ([`App::new`] rebuilds the map).
+    pub resume: Option<Resume>,
 }
 
 impl Config {
@@ -61,6 +63,7 @@ impl Config {
             theme: Theme::COLOR,
             start_unix_s: 0.0,
             adapters,
+            resume: None,
         }
     }
 }
@@ -239,7 +242,16 @@ pub struct App {
 }
 
 impl App {
-    pub fn new(cfg: Config, recorder: Box<dyn Recorder>) -> App {
+    pub fn new(mut cfg: Config, recorder: Box<dyn Recorder>) -> App {
+        let resume = cfg.resume.take();
+        let mut app = App::fresh(cfg, recorder);
+        if let Some(r) = resume {
+            super::resume::apply(&mut app, r);
+        }
+        app
+    }
+
+    fn fresh(cfg: Config, recorder: Box<dyn Recorder>) -> App {
         let spin = SpinState::new(&cfg.profile, SpinMode::Calibrate);
         let calibration = cfg.calibration.clone();
         App {

@@ -51,6 +51,33 @@ pub struct SessionMeta {
     pub resumed: u32,
     #[serde(default)]
     pub counts: SessionCounts,
+    /// Where the session stands (the screen reached), for a resume.
+    #[serde(default)]
+    pub stage: Option<SessionStage>,
+}
+
+/// Where a session stands (`[stage]` of `session.toml`): rewritten on every change of screen,
+/// so that a crash anywhere leaves what a resume needs besides the plan and the calibration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub struct SessionStage {
+    /// The screen reached: warm-up, spin, review, survey-setup, walk or map.
+    pub screen: String,
+    /// How the walk's strips are found, once a walk began.
+    #[serde(default)]
+    pub segmentation: Option<crate::survey::segment::SegmentMethod>,
+    /// The map was shown: the session is done, nothing to resume.
+    #[serde(default)]
+    pub finished: bool,
+}
+
+impl SessionMeta {
+    /// True when the session got as far as a calibration (setup, walk) and its map was not
+    /// shown: worth offering to resume.
+    pub fn resumable(&self) -> bool {
+        self.stage.as_ref().is_some_and(|s| {
+            !s.finished && matches!(s.screen.as_str(), "survey-setup" | "walk" | "map")
+        })
+    }
 }
 
 impl SessionMeta {

@@ -28,13 +28,15 @@ mod files;
 mod meta;
 mod read;
 mod rejects;
+mod walk;
 mod writer;
 
 pub use error::SessionError;
 pub use meta::{
     EVENTS_FILE, EVENTS_HEADER, EventKind, LOCK_FILE, META_FILE, REJECTS_FILE, REJECTS_HEADER,
-    SAMPLES_FILE, SAMPLES_HEADER, SessionCounts, SessionMeta,
+    SAMPLES_FILE, SAMPLES_HEADER, SessionCounts, SessionMeta, SessionStage,
 };
+pub use walk::{SessionEvent, SessionWalk, kept_strips, read_session_events, read_session_walk};
 pub use read::{SessionSamples, read_session_samples};
 pub use rejects::{REJECTS_MAX_BYTES, RejectLog};
 pub use writer::{FLUSH_EVERY, SYNC_EVERY};

@@ -1,0 +1,231 @@
+//! A session's walk read back from its files: the events of `events.csv`, and from them the
+//! last walk's plan, its samples, the operator's acts and the strips it kept. A resume rebuilds
+//! the live map from this; `fluxmap map SESSION_DIR` maps the kept strips.
+
+use super::error::SessionError;
+use super::meta::{EVENTS_FILE, EVENTS_HEADER, EventKind, SessionMeta};
+use super::read::read_session_samples;
+use crate::sample::Sample;
+use crate::survey::plan::Plan;
+use crate::survey::segment::SegmentMethod;
+use std::path::Path;
+
+/// One row of `events.csv`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SessionEvent {
+    pub t: f64,
+    /// None for a kind this version does not know (kept, not refused: a newer fluxmap wrote it).
+    pub kind: Option<EventKind>,
+    pub detail: String,
+}
+
+/// Reads `events.csv` (a torn last line is left out; any other bad row names its line).
+pub fn read_session_events(dir: &Path) -> Result<Vec<SessionEvent>, SessionError> {
+    let path = dir.join(EVENTS_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| SessionError::io(&path, "read", &e))?;
+    let whole = text.rfind('\n').map_or("", |i| &text[..=i]);
+    let mut rows = split_rows(whole).into_iter();
+    if rows.next().map(|(_, r)| r) != Some(EVENTS_HEADER.to_string()) {
+        return Err(SessionError::Invalid {
+            path,
+            reason: format!("line 1: expected the header '{EVENTS_HEADER}'"),
+        });
+    }
+    let mut out = Vec::new();
+    for (line, row) in rows {
+        let bad = |why: &str| SessionError::Invalid {
+            path: path.clone(),
+            reason: format!("line {line}: {why}: '{row}'"),
+        };
+        let mut it = row.splitn(3, ',');
+        let t = it
+            .next()
+            .and_then(|t| t.parse::<f64>().ok())
+            .ok_or_else(|| bad("no time"))?;
+        let kind = it.next().ok_or_else(|| bad("no kind"))?;
+        let detail = unquote(it.next().unwrap_or(""));
+        out.push(SessionEvent {
+            t,
+            kind: EventKind::from_name(kind),
+            detail,
+        });
+    }
+    Ok(out)
+}
+
+/// Rows with their first line number; a quoted field may hold a line break.
+fn split_rows(text: &str) -> Vec<(usize, String)> {
+    let mut rows = Vec::new();
+    let mut row = String::new();
+    let (mut quoted, mut line, mut first) = (false, 1, 1);
+    for c in text.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            '\n' if !quoted => {
+                rows.push((first, std::mem::take(&mut row)));
+                line += 1;
+                first = line;
+                continue;
+            }
+            '\n' => line += 1,
+            _ => {}
+        }
+        row.push(c);
+    }
+    rows
+}
+
+/// A CSV field as written by the session (quoted when it holds a comma or a quote).
+fn unquote(field: &str) -> String {
+    match field.strip_prefix('"').and_then(|f| f.strip_suffix('"')) {
+        Some(inner) => inner.replace("\"\"", "\""),
+        None => field.to_string(),
+    }
+}
+
+/// The last walk of a session, as recorded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SessionWalk {
+    /// The plan `session.toml` holds (its `rate_hz` the rate the walk was mapped with).
+    pub plan: Plan,
+    pub segmentation: SegmentMethod,
+    /// The calibration the session used (path), if any.
+    pub calibration: Option<String>,
+    /// Samples from the walk's start on.
+    pub samples: Vec<Sample>,
+    /// Undone strips and markers, at their times, in order.
+    pub acts: Vec<(f64, EventKind)>,
+    /// The kept strips (finished, not undone), in walk order: start and end, s.
+    pub strips: Vec<(f64, f64)>,
+    /// Where a strip that was begun and not finished began (walked again on resume).
+    pub open_strip_t: Option<f64>,
+    /// Time of the newest sample, s.
+    pub last_t: Option<f64>,
+}
+
+/// The last walk of the session in `dir`: refused, naming the file, when `session.toml` has no
+/// plan or `events.csv` no walk.
+pub fn read_session_walk(dir: &Path) -> Result<SessionWalk, SessionError> {
+    let meta = SessionMeta::read(dir)?;
+    let meta_path = dir.join(super::meta::META_FILE);
+    let plan: Plan = meta
+        .plan
+        .clone()
+        .ok_or_else(|| SessionError::Invalid {
+            path: meta_path.clone(),
+            reason: "no [plan]: no walk was started in this session".into(),
+        })?
+        .try_into()
+        .map_err(|e: toml::de::Error| SessionError::Invalid {
+            path: meta_path.clone(),
+            reason: format!("[plan]: {e}"),
+        })?;
+    let events = read_session_events(dir)?;
+    let start = events
+        .iter()
+        .rposition(|e| e.kind == Some(EventKind::SurveyStart))
+        .ok_or_else(|| SessionError::Invalid {
+            path: dir.join(EVENTS_FILE),
+            reason: "no survey-start event: no walk was started in this session".into(),
+        })?;
+    let walk_events = &events[start..];
+    let t0 = walk_events[0].t;
+    let (strips, open_strip_t) = kept_strips(walk_events);
+    let acts = walk_events
+        .iter()
+        .filter_map(|e| match e.kind {
+            Some(k @ (EventKind::StripUndone | EventKind::Marker)) => Some((e.t, k)),
+            _ => None,
+        })
+        .collect();
+    let all = read_session_samples(dir)?.samples;
+    let last_t = all.iter().rev().map(|s| s.t).find(|t| t.is_finite());
+    let samples = all.into_iter().filter(|s| s.t >= t0).collect();
+    Ok(SessionWalk {
+        plan,
+        segmentation: meta.stage.and_then(|s| s.segmentation).unwrap_or_default(),
+        calibration: meta.calibration,
+        samples,
+        acts,
+        strips,
+        open_strip_t,
+        last_t,
+    })
+}
+
+/// The strips a walk's events leave: a strip begun (its number says where in the walk), ended,
+/// or undone (it and every later one leave); and where an unfinished one began.
+pub fn kept_strips(events: &[SessionEvent]) -> (Vec<(f64, f64)>, Option<f64>) {
+    let mut strips: Vec<(f64, Option<f64>)> = Vec::new();
+    for e in events {
+        let n = e.detail.trim().parse::<usize>().ok().filter(|n| *n >= 1);
+        match (e.kind, n) {
+            (Some(EventKind::StripStart), Some(n)) => {
+                strips.truncate(n - 1);
+                strips.push((e.t, None));
+            }
+            (Some(EventKind::StripEnd), Some(n)) => {
+                if let Some(s) = strips.get_mut(n - 1) {
+                    s.1 = Some(e.t);
+                }
+            }
+            (Some(EventKind::StripUndone), Some(n)) => strips.truncate(n - 1),
+            _ => {}
+        }
+    }
+    let open = strips.iter().find(|s| s.1.is_none()).map(|s| s.0);
+    let kept = strips
+        .iter()
+        .map_while(|&(a, b)| b.map(|b| (a, b)))
+        .collect();
+    (kept, open)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ev(t: f64, kind: EventKind, detail: &str) -> SessionEvent {
+        SessionEvent {
+            t,
+            kind: Some(kind),
+            detail: detail.into(),
+        }
+    }
+
+    #[test]
+    fn an_undone_strip_and_an_open_one_leave_the_map() {
+        use EventKind::*;
+        let events = [
+            ev(0.0, StripStart, "1"),
+            ev(10.0, StripEnd, "1"),
+            ev(12.0, StripStart, "2"),
+            ev(20.0, StripEnd, "2"),
+            ev(21.0, StripUndone, "2"),
+            ev(30.0, StripStart, "2"),
+            ev(40.0, StripEnd, "2"),
+            ev(42.0, StripStart, "3"),
+        ];
+        let (kept, open) = kept_strips(&events);
+        assert_eq!(kept, [(0.0, 10.0), (30.0, 40.0)]);
+        assert_eq!(open, Some(42.0));
+    }
+
+    #[test]
+    fn events_read_back_with_quoted_details() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join(EVENTS_FILE),
+            "t,kind,detail\n0.5,marker,\"stake \"\"A\"\", north\"\n1,strip-start,1\n2,nap,x\n3,strip-e",
+        )
+        .unwrap();
+        let e = read_session_events(dir.path()).unwrap();
+        assert_eq!(e.len(), 3);
+        assert_eq!(e[0].detail, "stake \"A\", north");
+        assert_eq!(e[1].kind, Some(EventKind::StripStart));
+        assert_eq!(e[2].kind, None);
+        std::fs::write(dir.path().join(EVENTS_FILE), "t,kind,detail\nx,marker,1\n").unwrap();
+        let err = read_session_events(dir.path()).unwrap_err().to_string();
+        assert!(err.contains("events.csv") && err.contains("line 2"), "{err}");
+    }
+}

@@ -1,0 +1,110 @@
+//! A resumed session: the plan and the calibration come back, and the walk is rebuilt from what
+//! the session recorded — its samples are fed again through the live survey, with the
+//! operator's undos and markers at their times — so the map holds the strips kept and the walk
+//! goes on at the next strip. A strip begun and not finished is left out (walked again).
+
+use super::app::{App, Step};
+use super::ports::{EventKind, RecordedWalk, Resume};
+
+/// Samples fed to the survey at once in the replay (about the loop's batch at 3 kHz).
+const REPLAY_BATCH: usize = 150;
+
+/// Applies a resume to a fresh app: the screen reached, the plan, the walk rebuilt.
+pub fn apply(app: &mut App, resume: Resume) {
+    app.last_t = resume.last_t;
+    if let Some(form) = resume.form {
+        app.setup = form;
+    }
+    let target = match (resume.step, app.calibration.is_some()) {
+        (_, false) => Step::Warmup,
+        (Step::Walk | Step::Map, true) => Step::Walk,
+        (_, true) => Step::SurveySetup,
+    };
+    match (target, resume.walk) {
+        (Step::Walk, Some(walk)) => rebuild_walk(app, walk),
+        (Step::Walk, None) => {
+            app.notice = Some("Resumed: no walk was recorded; Enter starts it".into());
+            app.go(Step::SurveySetup);
+        }
+        (step, _) => {
+            app.notice = Some(match step {
+                Step::SurveySetup => "Resumed with the session's calibration: Enter starts the walk",
+                _ => "Resumed: no calibration in this session, spin first",
+            }
+            .into());
+            app.go(step);
+        }
+    }
+}
+
+/// The live survey made again for the walk's plan and fed what was recorded.
+fn rebuild_walk(app: &mut App, walk: RecordedWalk) {
+    let Some(cal) = app.calibration.as_ref() else {
+        return;
+    };
+    let rate = walk.form.plan.rate_hz;
+    let mut survey = match (app.cfg.adapters.survey)(&walk.form, cal, rate) {
+        Ok(s) => s,
+        Err(e) => {
+            app.notice = Some(format!("The recorded walk cannot be rebuilt: {e}"));
+            app.walk.error = Some(e);
+            app.go(Step::SurveySetup);
+            return;
+        }
+    };
+    let stop_t = walk.open_strip_t.unwrap_or(f64::INFINITY);
+    let fed: Vec<_> = walk.samples.iter().filter(|s| s.t < stop_t).collect();
+    let mut acts = walk.acts.iter().filter(|(t, _)| *t < stop_t).peekable();
+    let mut batch = Vec::with_capacity(REPLAY_BATCH);
+    for s in fed {
+        while let Some((t, kind)) = acts.next_if(|(t, _)| *t < s.t) {
+            survey.push(&std::mem::take(&mut batch));
+            replay_act(survey.as_mut(), *t, *kind);
+        }
+        batch.push(*s);
+        if batch.len() >= REPLAY_BATCH {
+            survey.push(&std::mem::take(&mut batch));
+        }
+    }
+    survey.push(&batch);
+    for (t, kind) in acts {
+        replay_act(survey.as_mut(), *t, *kind);
+    }
+    survey.refresh_map();
+    let progress = survey.progress();
+    let done = progress.strips_done;
+    app.walk.started_t = walk.samples.first().map(|s| s.t);
+    app.walk.progress = progress;
+    app.walk.survey = Some(survey);
+    app.walk.form = Some(walk.form.clone());
+    app.walk.walk_from = done;
+    app.setup = walk.form;
+    let planned = app.setup.plan.strips;
+    app.log_event(EventKind::WalkContinued, &(done + 1).to_string());
+    app.notice = Some(if done == walk.strips_kept {
+        format!(
+            "Resumed: the map holds strips 1-{done}; walk strip {} of {planned}",
+            done + 1
+        )
+    } else {
+        format!(
+            "Resumed: the session kept {} strips, the rebuilt map has {done}; walk strip {} next",
+            walk.strips_kept,
+            done + 1
+        )
+    });
+    app.go(Step::Walk);
+}
+
+/// One recorded act, repeated on the rebuilt survey.
+fn replay_act(survey: &mut dyn super::ports::SurveyLive, t: f64, kind: EventKind) {
+    match kind {
+        EventKind::StripUndone => {
+            survey.undo_last_strip();
+        }
+        EventKind::Marker => {
+            survey.mark(t);
+        }
+        _ => {}
+    }
+}
