@@ -16,6 +16,15 @@ use support::tui::*;
 const RATE_HZ: f64 = 3000.0;
 const FRAME_S: f64 = 0.05;
 
+/// The simulator of these tests: seed 1 at 3 kHz.
+fn sim_config() -> LiveConfig {
+    LiveConfig {
+        seed: 1,
+        rate_hz: Some(RATE_HZ),
+        ..LiveConfig::default()
+    }
+}
+
 /// The app and the simulated sensor, advanced together as the run loop does.
 struct Day {
     app: App,
@@ -32,19 +41,31 @@ struct Day {
 
 impl Day {
     fn new(data_dir: &std::path::Path) -> Day {
-        let profile = shipped("mag649").unwrap();
-        let sim = SimOperator::with_config(
-            &profile,
-            LiveConfig {
-                seed: 1,
-                rate_hz: Some(RATE_HZ),
-                ..LiveConfig::default()
-            },
-        );
-        let cfg = Config::new(profile, data_dir.to_path_buf(), adapters());
         let (rec, log) = MemoryRecorder::new();
+        let mut d = Day::on(data_dir, Box::new(rec), sim_config(), None);
+        d.log = log;
+        d
+    }
+
+    /// The app on `recorder` (a real session, for the resume tests), the simulator as
+    /// configured, and a resumed session's records when there are any.
+    fn on(
+        data_dir: &std::path::Path,
+        recorder: Box<dyn fluxmap::tui::ports::Recorder>,
+        config: LiveConfig,
+        resumed: Option<fluxmap::cli::tui::Resumed>,
+    ) -> Day {
+        let profile = shipped("mag649").unwrap();
+        let sim = SimOperator::with_config(&profile, config);
+        let mut cfg = Config::new(profile, data_dir.to_path_buf(), adapters());
+        cfg.sensor_serial = "sim-1".into();
+        if let Some(r) = resumed {
+            cfg.calibration = r.calibration;
+            cfg.resume = Some(r.resume);
+        }
+        let log = std::rc::Rc::new(std::cell::RefCell::new(Log::default()));
         Day {
-            app: App::new(cfg, Box::new(rec)),
+            app: App::new(cfg, recorder),
             sim,
             task: OperatorTask::Rest,
             now: 0.0,
@@ -228,6 +249,10 @@ fn undo_drops_the_last_strip() {
     d.key(KeyCode::Enter);
     d.run_until(200.0, |a| a.walk.progress.strips_done >= 2);
     d.key(KeyCode::Char('u'));
+    assert_eq!(d.app.walk.progress.strips_done, 2, "u only asks");
+    let screen = draw(&d.app, 80, 24);
+    assert!(screen.contains("Undo strip 2?"), "{screen}");
+    d.key(KeyCode::Char('y'));
     assert_eq!(d.app.walk.progress.strips_done, 1);
     assert!(
         d.app
@@ -243,7 +268,7 @@ fn undo_drops_the_last_strip() {
             .borrow()
             .events
             .iter()
-            .any(|e| e.2.contains("strip 2 undone"))
+            .any(|e| e.1 == "strip-undone" && e.2 == "2")
     );
 }
 
@@ -310,5 +335,200 @@ fn targets_match_the_simulated_site() {
             .map(|t| ((t.x_m - x).powi(2) + (t.y_m - y).powi(2)).sqrt())
             .fold(f64::INFINITY, f64::min);
         assert!(nearest < 0.75, "target at ({x}, {y}) missed by {nearest} m");
+    }
+}
+
+/// Distance from each simulated target to the nearest target on the app's map, m.
+fn misses(d: &Day) -> Vec<f64> {
+    let survey = d.app.walk.survey.as_ref().expect("a survey");
+    d.sim
+        .target_positions()
+        .into_iter()
+        .map(|(x, y)| {
+            survey
+                .targets()
+                .iter()
+                .map(|t| ((t.x_m - x).powi(2) + (t.y_m - y).powi(2)).sqrt())
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect()
+}
+
+/// Warm-up skipped, a spin to ≥ 90 %, accepted (saved in the data dir), the walk begun.
+fn calibrate_and_walk(d: &mut Day) {
+    d.read(3.0);
+    d.key(KeyCode::Char('s'));
+    d.run_until(400.0, |a| a.spin_ready());
+    d.key(KeyCode::Enter);
+    d.read(5.0);
+    d.key(KeyCode::Enter);
+    d.read(5.0);
+    assert_eq!(d.app.step, Step::SurveySetup);
+    d.key(KeyCode::Enter);
+    assert_eq!(d.app.step, Step::Walk);
+}
+
+/// The app with the identity calibration on the setup screen, walking a plan of `strips`.
+fn walking_identity(dir: &std::path::Path, strips: usize) -> Day {
+    let mut d = Day::new(dir);
+    d.app.calibration =
+        Some(fluxmap::calib::Calibration::from_toml_str(IDENTITY, "identity").unwrap());
+    d.frame();
+    d.key(KeyCode::Char('s'));
+    d.app.setup.plan.strips = strips;
+    d.key(KeyCode::Enter);
+    d
+}
+
+fn kinds(d: &Day) -> Vec<String> {
+    d.log.borrow().events.iter().map(|e| e.1.clone()).collect()
+}
+
+/// Quit mid-walk at strip 4 (q, y); a resume on the same session goes on at strip 5 with the
+/// map of strips 1–4; the finished map has the simulated targets; `events.csv` has the quit
+/// and the resume.
+#[test]
+fn quit_mid_walk_then_resume_goes_on_at_the_next_strip() {
+    use fluxmap::io::session::{EventKind, read_session_events};
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path();
+    let profile = shipped("mag649").unwrap();
+    let opened = fluxmap::tui::plug::open_session(data, "mag649", &profile, "sim-1", "sim", None)
+        .unwrap();
+    let session = fluxmap::tui::ports::Recorder::path(&opened.recorder)
+        .unwrap()
+        .to_path_buf();
+    let mut d = Day::on(data, Box::new(opened.recorder), sim_config(), None);
+    calibrate_and_walk(&mut d);
+    d.run_until(300.0, |a| a.walk.progress.strips_done >= 4);
+    d.read(4.0); // on the way to strip 5
+    d.key(KeyCode::Char('q'));
+    let screen = draw(&d.app, 80, 24);
+    assert!(screen.contains("goes on at strip 5"), "{screen}");
+    d.key(KeyCode::Char('y'));
+    assert!(d.app.should_quit);
+    d.app.recorder.close().unwrap();
+    let before = d.app.last_t.unwrap();
+    drop(d);
+
+    let resumed = fluxmap::cli::tui::read_resume(&session).unwrap();
+    assert_eq!(resumed.resume.step, Step::Walk);
+    let last_t = resumed.resume.last_t.unwrap();
+    assert_eq!(last_t, before, "every sample given was recorded");
+    let opened = fluxmap::tui::plug::resume_session(&session).unwrap();
+    let config = LiveConfig {
+        time_offset_s: last_t + fluxmap::cli::tui::RESUME_GAP_S,
+        cold_start: false,
+        ..sim_config()
+    };
+    let mut d = Day::on(data, Box::new(opened.recorder), config, Some(resumed));
+    assert_eq!(d.app.step, Step::Walk);
+    assert_eq!(d.app.walk.progress.strips_done, 4);
+    assert_eq!(
+        d.app.operator_task(),
+        OperatorTask::Walk {
+            plan: d.app.setup.plan.clone(),
+            first_strip: 4
+        }
+    );
+    let screen = draw(&d.app, 120, 40);
+    assert!(screen.contains("Strips 4/10"), "{screen}");
+    assert!(screen.contains("strips 1-4"), "{screen}");
+    d.run_until(400.0, |a| a.walk.progress.strips_done >= 10);
+    d.read(2.0);
+    d.key(KeyCode::Enter);
+    assert_eq!(d.app.step, Step::Map);
+    assert_eq!(d.app.operator_task(), OperatorTask::Rest);
+    let m = misses(&d);
+    eprintln!("resumed walk: targets missed by {m:?} m");
+    assert!(m.iter().all(|m| *m < 0.25), "{m:?}");
+    d.key(KeyCode::Enter);
+    d.app.recorder.close().unwrap();
+    let events = read_session_events(&session).unwrap();
+    let has = |k: EventKind| events.iter().any(|e| e.kind == Some(k));
+    assert!(has(EventKind::Quit) && has(EventKind::Resumed) && has(EventKind::WalkContinued));
+    let quit = events.iter().find(|e| e.kind == Some(EventKind::Quit)).unwrap();
+    assert!(quit.detail.contains("4 strips kept"), "{}", quit.detail);
+    let summary = fluxmap::cli::tui::exit_summary(&session);
+    assert!(summary.contains("map.png"), "{summary}");
+    assert!(!summary.contains("Unfinished"), "{summary}");
+}
+
+/// After `u` on the last strip the operator walks it again (it once never walked again:
+/// "behind plan"); the map stops the walk, and Esc on the map does not start it anew
+/// (it once went on to "Strips 4/2").
+#[test]
+fn an_undone_last_strip_is_walked_again_and_the_map_stops_the_walk() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut d = walking_identity(dir.path(), 3);
+    d.run_until(200.0, |a| a.walk.progress.strips_done >= 2);
+    d.key(KeyCode::Char('q'));
+    insta::assert_snapshot!("dialog_quit_walk_80x24", draw(&d.app, 80, 24));
+    insta::assert_snapshot!("dialog_quit_walk_120x40", draw(&d.app, 120, 40));
+    d.key(KeyCode::Char('x'));
+    assert!(d.app.dialog.is_none() && !d.app.should_quit, "any other key stays");
+    d.run_until(200.0, |a| a.walk.progress.strips_done >= 3);
+    d.read(3.0);
+    d.key(KeyCode::Char('u'));
+    insta::assert_snapshot!("dialog_undo_80x24", draw(&d.app, 80, 24));
+    insta::assert_snapshot!("dialog_undo_120x40", draw(&d.app, 120, 40));
+    d.app.cfg.theme = fluxmap::tui::theme::Theme::MONO;
+    insta::assert_snapshot!("dialog_undo_mono_80x24", draw(&d.app, 80, 24));
+    assert!(colourless(&d.app, 80, 24));
+    d.app.cfg.theme = fluxmap::tui::theme::Theme::COLOR;
+    d.key(KeyCode::Char('y'));
+    assert_eq!(d.app.walk.progress.strips_done, 2);
+    d.run_until(120.0, |a| a.walk.progress.strips_done >= 3);
+    d.read(2.0);
+    d.key(KeyCode::Enter);
+    assert_eq!(d.app.step, Step::Map);
+    assert_eq!(d.app.operator_task(), OperatorTask::Rest);
+    d.key(KeyCode::Esc);
+    assert_eq!(d.app.step, Step::Walk);
+    assert_eq!(d.app.operator_task(), OperatorTask::Rest, "every strip walked");
+    d.read(60.0);
+    assert_eq!(d.app.walk.progress.strips_done, 3);
+    let k = kinds(&d);
+    for want in ["strip-undone", "survey-end", "walk-continued"] {
+        assert!(k.iter().any(|x| x == want), "no {want} in {k:?}");
+    }
+}
+
+/// Esc on the walk keeps it: Enter on the setup goes on with it (it once began again at
+/// Strip 1 with an empty map); another plan asks before the strips leave the map.
+#[test]
+fn esc_on_the_walk_keeps_it_and_a_new_plan_asks() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut d = walking_identity(dir.path(), 10);
+    d.run_until(200.0, |a| a.walk.progress.strips_done >= 1);
+    d.key(KeyCode::Esc);
+    assert_eq!(d.app.step, Step::SurveySetup);
+    d.read(2.0);
+    d.key(KeyCode::Enter);
+    assert_eq!(d.app.step, Step::Walk);
+    assert_eq!(d.app.walk.progress.strips_done, 1);
+    assert_eq!(
+        d.app.operator_task(),
+        OperatorTask::Walk {
+            plan: d.app.setup.plan.clone(),
+            first_strip: 1
+        }
+    );
+    d.run_until(200.0, |a| a.walk.progress.strips_done >= 2);
+    d.key(KeyCode::Esc);
+    d.key(KeyCode::Right); // one more strip
+    d.key(KeyCode::Enter);
+    assert_eq!(d.app.step, Step::SurveySetup);
+    insta::assert_snapshot!("dialog_new_walk_80x24", draw(&d.app, 80, 24));
+    insta::assert_snapshot!("dialog_new_walk_120x40", draw(&d.app, 120, 40));
+    d.key(KeyCode::Char('n'));
+    assert_eq!(d.app.walk.progress.strips_done, 2, "n keeps the walk");
+    d.key(KeyCode::Enter);
+    d.key(KeyCode::Char('y'));
+    assert_eq!(d.app.step, Step::Walk);
+    assert_eq!(d.app.walk.progress.strips_done, 0);
+    let k = kinds(&d);
+    for want in ["walk-left", "walk-continued", "walk-restarted", "survey-start"] {
+        assert!(k.iter().any(|x| x == want), "no {want} in {k:?}");
     }
 }
