@@ -101,3 +101,144 @@ fn garbage_from_the_source_never_panics() {
         let _ = draw(&app, w, h);
     }
 }
+
+/// `r` on the spin says what happens to the data and asks; no keeps the spin, yes throws it
+/// away as an event (it once redid at once, without a word).
+#[test]
+fn redo_on_the_spin_asks_and_is_an_event() {
+    let (mut app, log) = app_with_log();
+    samples(&mut app, still(0.0, 1.0, 500.0, 0.0), 0.0);
+    ch(&mut app, 's', 1.0);
+    let now = feed_spin(&mut app, 1.0, 10.0, 500.0, 60.0);
+    let held = app.spin.calibrator.samples().len();
+    assert!(held > 4000);
+    ch(&mut app, 'r', now);
+    let screen = draw(&app, 80, 24);
+    assert!(screen.contains("Throw this spin away?"), "{screen}");
+    assert!(screen.contains(&format!("({held} samples)")), "{screen}");
+    insta::assert_snapshot!("dialog_redo_spin_80x24", screen);
+    insta::assert_snapshot!("dialog_redo_spin_120x40", draw(&app, 120, 40));
+    app.cfg.theme = fluxmap::tui::theme::Theme::MONO;
+    insta::assert_snapshot!("dialog_redo_spin_mono_80x24", draw(&app, 80, 24));
+    assert!(colourless(&app, 80, 24));
+    ch(&mut app, 'n', now);
+    assert_eq!(app.spin.calibrator.samples().len(), held, "n keeps the spin");
+    assert!(log.borrow().events.iter().all(|e| e.1 != "spin-discarded"));
+    ch(&mut app, 'r', now);
+    ch(&mut app, 'y', now);
+    assert_eq!(app.step, Step::Spin);
+    assert!(app.spin.calibrator.samples().is_empty());
+    let log = log.borrow();
+    let ev = log.events.iter().find(|e| e.1 == "spin-discarded").unwrap();
+    assert_eq!(ev.2, format!("{held} samples"));
+    assert_eq!(log.samples.len(), 500 + held, "the samples stay in the session");
+}
+
+/// `q` asks, says where the session is, and the quit is an event naming the screen.
+#[test]
+fn quit_is_an_event_naming_the_screen() {
+    let (mut app, log) = app_with_log();
+    samples(&mut app, still(0.0, 1.0, 500.0, 0.0), 0.0);
+    ch(&mut app, 'q', 1.0);
+    let screen = draw(&app, 120, 40);
+    assert!(screen.contains("/data/sessions/2026-12-13T07-00-00Z"), "{screen}");
+    ch(&mut app, 'y', 1.0);
+    assert!(app.should_quit);
+    let log = log.borrow();
+    let quit = log.events.iter().find(|e| e.1 == "quit").unwrap();
+    assert_eq!(quit.2, "quit on warm-up");
+}
+
+fn offers() -> [fluxmap::tui::offer::Offer; 2] {
+    use fluxmap::tui::offer::{CalibrationOffer, Offer, SessionOffer};
+    [
+        Offer::Resume(SessionOffer {
+            dir: "/data/sessions/2026-12-13T07-00-00Z".into(),
+            created_utc: "2026-12-13T07:00:00Z".into(),
+            screen: "walk".into(),
+            strips: Some((4, 10)),
+            samples: 812_345,
+        }),
+        Offer::Calibration(CalibrationOffer {
+            path: "/data/calibrations/sim-1/2026-12-13T07-02-10Z.toml".into(),
+            serial: "sim-1".into(),
+            age: "3 h".into(),
+            ptp_after_nt: 1.234,
+            coverage_pct: 93.0,
+        }),
+    ]
+}
+
+/// The offers made on start: resume the unfinished session, reuse the newest calibration.
+#[test]
+fn the_start_offers_say_what_they_bring_back() {
+    use fluxmap::tui::offer::OfferView;
+    use fluxmap::tui::theme::Theme;
+    let [resume, calibration] = offers();
+    for (name, offer) in [("resume", &resume), ("calibration", &calibration)] {
+        for (w, h) in [(80, 24), (120, 40)] {
+            let view = OfferView {
+                offer,
+                theme: Theme::COLOR,
+            };
+            insta::assert_snapshot!(format!("offer_{name}_{w}x{h}"), draw_widget(&view, w, h));
+        }
+        let mono = OfferView {
+            offer,
+            theme: Theme::MONO,
+        };
+        insta::assert_snapshot!(format!("offer_{name}_mono_80x24"), draw_widget(&mono, 80, 24));
+        assert!(widget_colourless(&mono, 80, 24));
+    }
+    let text = draw_widget(
+        &OfferView {
+            offer: &resume,
+            theme: Theme::COLOR,
+        },
+        80,
+        24,
+    );
+    assert!(text.contains("goes on at strip 5"), "{text}");
+}
+
+#[test]
+fn the_start_offers_are_answered_with_y_n_or_q() {
+    use fluxmap::tui::offer::{Answer, answer};
+    let k = |c| KeyEvent::new(c, KeyModifiers::NONE);
+    assert_eq!(answer(&k(KeyCode::Char('y'))), Some(Answer::Yes));
+    assert_eq!(answer(&k(KeyCode::Char('N'))), Some(Answer::No));
+    assert_eq!(answer(&k(KeyCode::Esc)), Some(Answer::Leave));
+    assert_eq!(answer(&k(KeyCode::Char('x'))), None);
+    let c = KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL);
+    assert_eq!(answer(&c), Some(Answer::Leave));
+}
+
+/// A session resumed before any walk opens the setup with its calibration and plan.
+#[test]
+fn a_resume_without_a_walk_opens_the_setup() {
+    use fluxmap::tui::ports::{PlanForm, Resume};
+    let mut cfg = Config::new(
+        shipped("mag649").unwrap(),
+        std::env::temp_dir(),
+        fluxmap::tui::plug::adapters(),
+    );
+    let mut form = PlanForm::default();
+    form.plan.strips = 7;
+    cfg.calibration = Some(support::fixtures::calibration(
+        "sim-1",
+        "2026-12-13T07:00:00Z",
+        &fluxmap::calib::Correction::IDENTITY,
+        48_000.0,
+    ));
+    cfg.resume = Some(Resume {
+        step: Step::SurveySetup,
+        form: Some(form),
+        walk: None,
+        last_t: Some(12.5),
+    });
+    let (rec, _log) = MemoryRecorder::new();
+    let app = App::new(cfg, Box::new(rec));
+    assert_eq!(app.step, Step::SurveySetup);
+    assert_eq!(app.setup.plan.strips, 7);
+    assert_eq!(app.last_t, Some(12.5));
+}

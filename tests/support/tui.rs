@@ -134,3 +134,28 @@ pub fn saved_profile(app: &App) -> PathBuf {
         .expect("a save")
         .expect("saved")
 }
+
+/// Any widget drawn alone, as text (the start offers are drawn before the app exists).
+pub fn draw_widget<W>(widget: W, w: u16, h: u16) -> String
+where
+    W: ratatui::widgets::Widget,
+{
+    let mut t = Terminal::new(TestBackend::new(w, h)).expect("test backend");
+    t.draw(|f| f.render_widget(widget, f.area())).expect("draw");
+    format!("{}", t.backend())
+}
+
+/// True when no cell of the widget drawn alone carries a colour.
+pub fn widget_colourless<W>(widget: W, w: u16, h: u16) -> bool
+where
+    W: ratatui::widgets::Widget,
+{
+    use ratatui::style::Color;
+    let mut t = Terminal::new(TestBackend::new(w, h)).expect("test backend");
+    t.draw(|f| f.render_widget(widget, f.area())).expect("draw");
+    t.backend()
+        .buffer()
+        .content()
+        .iter()
+        .all(|c| c.fg == Color::Reset && c.bg == Color::Reset)
+}
