@@ -452,6 +452,34 @@ fn quit_mid_walk_then_resume_goes_on_at_the_next_strip() {
     let summary = fluxmap::cli::tui::exit_summary(&session);
     assert!(summary.contains("map.png"), "{summary}");
     assert!(!summary.contains("Unfinished"), "{summary}");
+
+    // The day re-mapped with one command: the session's plan, calibration and kept strips.
+    let tui: Vec<(f64, f64)> = {
+        let survey = d.app.walk.survey.as_ref().unwrap();
+        survey.targets().iter().map(|t| (t.x_m, t.y_m)).collect()
+    };
+    for command in ["map", "grid"] {
+        let o = support::cmd::run(&[command, session.to_str().unwrap(), "--json"]);
+        assert!(o.status.success(), "{}", support::cmd::text(&o));
+        let report = support::cmd::json(&o);
+        assert_eq!(report["strips_found"], 10, "{report}");
+        let found: Vec<(f64, f64)> = report["targets"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap()))
+            .collect();
+        for (x, y) in d.sim.target_positions() {
+            let near = |ts: &[(f64, f64)]| {
+                ts.iter()
+                    .map(|(a, b)| ((a - x).powi(2) + (b - y).powi(2)).sqrt())
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let (by_map, by_tui) = (near(&found), near(&tui));
+            eprintln!("{command} SESSION_DIR: target ({x}, {y}) missed by {by_map:.3} m (TUI {by_tui:.3} m)");
+            assert!(by_map < 0.25 && (by_map - by_tui).abs() < 0.1, "{report}");
+        }
+    }
 }
 
 /// After `u` on the last strip the operator walks it again (it once never walked again:

@@ -12,8 +12,9 @@ use std::path::{Path, PathBuf};
 
 #[derive(Debug, Default, clap::Args)]
 pub struct Args {
-    /// The points file (CSV with a header).
-    #[arg(value_name = "POINTS.csv")]
+    /// The points file (CSV with a header), or a session directory (its walk is mapped with
+    /// its plan and calibration, as `map SESSION_DIR` does).
+    #[arg(value_name = "POINTS.csv|SESSION_DIR")]
     pub file: PathBuf,
     /// Column with x, m (name, or 1-based number).
     #[arg(long, default_value = "x", value_name = "COL")]
@@ -106,6 +107,9 @@ pub fn read_points(path: &Path, x: &str, y: &str, v: &str) -> anyhow::Result<Poi
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if super::session_input::is_session_dir(&args.file) {
+        return grid_session(args);
+    }
     super::common::check_outputs(
         &[
             args.out.grid_out.as_deref(),
@@ -178,4 +182,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     print_report(&report, args.out.json)
+}
+
+/// `grid SESSION_DIR`: the session's walk gridded as `map SESSION_DIR` grids it.
+fn grid_session(args: Args) -> anyhow::Result<()> {
+    super::map::run(super::map::Args {
+        file: args.file,
+        sensor: "generic".into(),
+        out: args.out,
+        ..super::map::Args::default()
+    })
 }

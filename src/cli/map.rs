@@ -129,8 +129,9 @@ impl OutputArgs {
 
 #[derive(Debug, Default, clap::Args)]
 pub struct Args {
-    /// The survey recording (CSV `t,x,y,z[,marker]` raw, or .lvm).
-    #[arg(value_name = "SURVEY.csv")]
+    /// The survey recording (CSV `t,x,y,z[,marker]` raw, or .lvm), or a session directory:
+    /// its plan, its calibration and the strips its walk kept are then used.
+    #[arg(value_name = "SURVEY.csv|SESSION_DIR")]
     pub file: PathBuf,
     /// The calibration profile of the sensor (from `fluxmap calibrate`).
     #[arg(long, value_name = "CAL.toml")]
@@ -138,15 +139,15 @@ pub struct Args {
     /// Map the raw |B| without a calibration (heading errors stay in the map).
     #[arg(long, conflicts_with = "calibration")]
     pub uncalibrated: bool,
-    /// Number of strips planned.
+    /// Number of strips planned (needed, but for a session directory).
     #[arg(long, value_name = "N")]
-    pub strips: usize,
-    /// Distance between strips, m.
+    pub strips: Option<usize>,
+    /// Distance between strips, m (needed, but for a session directory).
     #[arg(long, value_name = "M")]
-    pub spacing: f64,
-    /// Walking pace, m/s.
+    pub spacing: Option<f64>,
+    /// Walking pace, m/s (needed, but for a session directory).
     #[arg(long, value_name = "MPS")]
-    pub speed: f64,
+    pub speed: Option<f64>,
     /// Strip length, m (strips are then stretched between their ends).
     #[arg(long, value_name = "M")]
     pub length: Option<f64>,
@@ -412,16 +413,32 @@ pub fn print_report(r: &Report, json: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn plan_from(args: &Args, rate_hz: f64) -> Plan {
-    Plan {
-        strips: args.strips,
-        spacing_m: args.spacing,
+fn plan_from(args: &Args, rate_hz: f64) -> anyhow::Result<Plan> {
+    let (Some(strips), Some(spacing_m), Some(speed_m_s)) = (args.strips, args.spacing, args.speed)
+    else {
+        bail!("map needs --strips, --spacing and --speed (or a session directory, whose plan it takes)");
+    };
+    Ok(Plan {
+        strips,
+        spacing_m,
         length_m: args.length,
-        speed_m_s: args.speed,
+        speed_m_s,
         rate_hz,
         pattern: args.pattern,
         start: args.start,
+    })
+}
+
+/// A session directory given as the file: its walk, with the plan and calibration it recorded
+/// filling what the command line left out.
+fn session_input(args: &mut Args) -> anyhow::Result<Option<super::session_input::SessionSurvey>> {
+    use super::session_input::{fill_map_args, is_session_dir, session_survey};
+    if !is_session_dir(&args.file) {
+        return Ok(None);
     }
+    let s = session_survey(&args.file)?;
+    fill_map_args(args, &s);
+    Ok(Some(s))
 }
 
 /// Warns when the corrected |B| is far from the calibration's field: the wrong sensor, units or
@@ -462,7 +479,8 @@ fn survey_error(e: SurveyError, rec: &crate::io::readers::Recording) -> anyhow::
     }
 }
 
-pub fn run(args: Args) -> anyhow::Result<()> {
+pub fn run(mut args: Args) -> anyhow::Result<()> {
+    let session = session_input(&mut args)?;
     let sensor_file = super::common::sensor_profile_file(None, &args.sensor);
     let mut inputs: Vec<&Path> = vec![&args.file];
     inputs.extend(args.calibration.as_deref());
@@ -496,7 +514,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ),
     };
     let profile = resolve_sensor(&args.sensor)?;
-    let (rec, time_breaks) = read_survey(&args.file, &args.input.read_options(&profile)?)?;
+    let (rec, time_breaks) = match session {
+        Some(s) => (
+            super::session_input::session_recording(s, &args.file),
+            Vec::new(),
+        ),
+        None => read_survey(&args.file, &args.input.read_options(&profile)?)?,
+    };
     let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
     let rate_hz = match args.rate_hz {
         Some(r) => r,
@@ -509,7 +533,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
         }
     };
-    let plan = plan_from(&args, rate_hz);
+    let plan = plan_from(&args, rate_hz)?;
     plan.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
     let base = args.base.as_deref().map(read_base_station).transpose()?;
     let options = MapOptions {

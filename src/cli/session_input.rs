@@ -76,14 +76,20 @@ fn form_of(w: &SessionWalk) -> PlanForm {
     }
 }
 
-/// The session's walk as the app replays it.
+/// The session's walk as the app replays it: up to the idle time after the last kept strip
+/// when a strip was begun after it and not finished (the turn into that strip is left out too,
+/// or the rebuilt tracker would take it for a strip's start).
 fn recorded_walk(w: SessionWalk) -> RecordedWalk {
+    let replay_until_t = w.open_strip_t.map(|open| match w.strips.last() {
+        Some(&(a, b)) => strip_window(a, b, &w.strip_times).1.min(open),
+        None => open - STRIP_MARGIN_S,
+    });
     RecordedWalk {
         form: form_of(&w),
         strips_kept: w.strips.len(),
         samples: w.samples,
         acts: w.acts,
-        open_strip_t: w.open_strip_t,
+        replay_until_t,
     }
 }
 
@@ -125,8 +131,10 @@ pub fn calibration_offer(data: &DataDir, serial: &str) -> Option<CalibrationOffe
 #[derive(Clone, Debug)]
 pub struct SessionSurvey {
     pub plan: Plan,
+    /// How the session found its strips (markers at the kept strips' ends serve all three).
+    pub segmentation: crate::survey::segment::SegmentMethod,
     pub calibration: Option<PathBuf>,
-    /// The walk's samples, from the first kept strip's start to the last one's end.
+    /// The kept strips' samples, with the idle time about each.
     pub samples: Vec<Sample>,
     /// `strip_start` / `strip_end` at each kept strip's ends (`index` into `samples`).
     pub markers: Vec<Marker>,
@@ -137,8 +145,13 @@ pub fn is_session_dir(path: &Path) -> bool {
     path.is_dir() && path.join(crate::io::session::META_FILE).is_file()
 }
 
-/// The walk part of a session for mapping: only the strips it kept (an undone strip or one left
-/// unfinished is left out), so the map is the one the TUI showed.
+/// Idle time kept on each side of a kept strip, s: enough for the turns that bound it, so
+/// the heading segmentation finds its ends as the live tracker did.
+pub const STRIP_MARGIN_S: f64 = 3.0;
+
+/// The walk part of a session for mapping: only the strips it kept, each with the idle time
+/// about it (at most [`STRIP_MARGIN_S`], and never into another strip, undone or unfinished),
+/// so the map is the one the TUI showed.
 pub fn session_survey(dir: &Path) -> anyhow::Result<SessionSurvey> {
     let w = read_session_walk(dir)?;
     anyhow::ensure!(
@@ -146,11 +159,15 @@ pub fn session_survey(dir: &Path) -> anyhow::Result<SessionSurvey> {
         "{}: the walk in this session kept no strip",
         dir.join("events.csv").display()
     );
-    let (first, last) = (w.strips[0].0, w.strips[w.strips.len() - 1].1);
+    let windows: Vec<(f64, f64)> = w
+        .strips
+        .iter()
+        .map(|&(a, b)| strip_window(a, b, &w.strip_times))
+        .collect();
     let samples: Vec<Sample> = w
         .samples
         .into_iter()
-        .filter(|s| s.t >= first && s.t <= last)
+        .filter(|s| windows.iter().any(|&(a, b)| s.t >= a && s.t <= b))
         .collect();
     let index_of = |t: f64| samples.partition_point(|s| s.t < t);
     let mut markers = Vec::new();
@@ -165,8 +182,59 @@ pub fn session_survey(dir: &Path) -> anyhow::Result<SessionSurvey> {
     }
     Ok(SessionSurvey {
         plan: w.plan,
+        segmentation: w.segmentation,
         calibration: w.calibration.map(PathBuf::from),
         samples,
         markers,
     })
+}
+
+/// The strip `a`..`b` with idle time about it, stopping half-way to any other strip's start or
+/// end.
+fn strip_window(a: f64, b: f64, strip_times: &[f64]) -> (f64, f64) {
+    let before = strip_times
+        .iter()
+        .filter(|&&t| t < a)
+        .fold(f64::NEG_INFINITY, |m, &t| m.max(t));
+    let after = strip_times
+        .iter()
+        .filter(|&&t| t > b)
+        .fold(f64::INFINITY, |m, &t| m.min(t));
+    (
+        a - STRIP_MARGIN_S.min(0.5 * (a - before)),
+        b + STRIP_MARGIN_S.min(0.5 * (after - b)),
+    )
+}
+
+/// `map SESSION_DIR`: what the command line leaves out comes from the session — its plan (the
+/// rate it was mapped at), its calibration and its segmentation, on the kept strips only.
+pub fn fill_map_args(args: &mut super::map::Args, s: &SessionSurvey) {
+    args.strips.get_or_insert(s.plan.strips);
+    args.spacing.get_or_insert(s.plan.spacing_m);
+    args.speed.get_or_insert(s.plan.speed_m_s);
+    if args.length.is_none() {
+        args.length = s.plan.length_m;
+    }
+    if args.rate_hz.is_none() && s.plan.rate_hz > 0.0 {
+        args.rate_hz = Some(s.plan.rate_hz);
+    }
+    args.pattern = s.plan.pattern;
+    args.start = s.plan.start;
+    args.segment = s.segmentation;
+    if args.calibration.is_none() && !args.uncalibrated {
+        args.calibration = s.calibration.clone();
+    }
+}
+
+/// The session's walk as the recording `map` reads.
+pub fn session_recording(s: SessionSurvey, dir: &Path) -> crate::io::readers::Recording {
+    crate::io::readers::Recording {
+        path: dir.join(crate::io::session::SAMPLES_FILE),
+        samples: s.samples,
+        markers: s.markers,
+        bad_rows: Vec::new(),
+        lines: Default::default(),
+        has_time: true,
+        assumed_rate_hz: None,
+    }
 }

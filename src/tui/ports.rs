@@ -70,8 +70,8 @@ pub struct Stage {
 }
 
 /// A walk as the session recorded it, to be rebuilt on resume: its plan, its samples from the
-/// walk's start on, the operator's acts, and where an unfinished strip began (the replay stops
-/// there: that strip is walked again).
+/// walk's start on, the operator's acts, and where the replay stops (a strip begun and not
+/// finished is left out: it is walked again).
 #[derive(Clone, Debug, PartialEq)]
 pub struct RecordedWalk {
     /// The plan as walked (its `rate_hz` the rate the walk was mapped with).
@@ -79,7 +79,9 @@ pub struct RecordedWalk {
     pub samples: Vec<Sample>,
     /// `strip-undone` and `marker` events at their sensor times, in order.
     pub acts: Vec<(f64, EventKind)>,
-    pub open_strip_t: Option<f64>,
+    /// Where the replay stops: before the turn into a strip that was begun and not finished
+    /// (None: the whole walk is replayed).
+    pub replay_until_t: Option<f64>,
     /// Strips the session kept (finished, not undone): what the replay must find again.
     pub strips_kept: usize,
 }

@@ -52,7 +52,7 @@ fn rebuild_walk(app: &mut App, walk: RecordedWalk) {
             return;
         }
     };
-    let stop_t = walk.open_strip_t.unwrap_or(f64::INFINITY);
+    let stop_t = walk.replay_until_t.unwrap_or(f64::INFINITY);
     let fed: Vec<_> = walk.samples.iter().filter(|s| s.t < stop_t).collect();
     let mut acts = walk.acts.iter().filter(|(t, _)| *t < stop_t).peekable();
     let mut batch = Vec::with_capacity(REPLAY_BATCH);

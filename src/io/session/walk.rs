@@ -99,6 +99,8 @@ pub struct SessionWalk {
     pub strips: Vec<(f64, f64)>,
     /// Where a strip that was begun and not finished began (walked again on resume).
     pub open_strip_t: Option<f64>,
+    /// Times of every strip start and end of the walk, kept or not, in order.
+    pub strip_times: Vec<f64>,
     /// Time of the newest sample, s.
     pub last_t: Option<f64>,
 }
@@ -138,6 +140,12 @@ pub fn read_session_walk(dir: &Path) -> Result<SessionWalk, SessionError> {
             _ => None,
         })
         .collect();
+    let mut strip_times: Vec<f64> = walk_events
+        .iter()
+        .filter(|e| matches!(e.kind, Some(EventKind::StripStart | EventKind::StripEnd)))
+        .map(|e| e.t)
+        .collect();
+    strip_times.sort_by(f64::total_cmp);
     let all = read_session_samples(dir)?.samples;
     let last_t = all.iter().rev().map(|s| s.t).find(|t| t.is_finite());
     let samples = all.into_iter().filter(|s| s.t >= t0).collect();
@@ -149,6 +157,7 @@ pub fn read_session_walk(dir: &Path) -> Result<SessionWalk, SessionError> {
         acts,
         strips,
         open_strip_t,
+        strip_times,
         last_t,
     })
 }
