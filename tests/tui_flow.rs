@@ -122,7 +122,11 @@ fn redo_on_the_spin_asks_and_is_an_event() {
     insta::assert_snapshot!("dialog_redo_spin_mono_80x24", draw(&app, 80, 24));
     assert!(colourless(&app, 80, 24));
     ch(&mut app, 'n', now);
-    assert_eq!(app.spin.calibrator.samples().len(), held, "n keeps the spin");
+    assert_eq!(
+        app.spin.calibrator.samples().len(),
+        held,
+        "n keeps the spin"
+    );
     assert!(log.borrow().events.iter().all(|e| e.1 != "spin-discarded"));
     ch(&mut app, 'r', now);
     ch(&mut app, 'y', now);
@@ -131,7 +135,11 @@ fn redo_on_the_spin_asks_and_is_an_event() {
     let log = log.borrow();
     let ev = log.events.iter().find(|e| e.1 == "spin-discarded").unwrap();
     assert_eq!(ev.2, format!("{held} samples"));
-    assert_eq!(log.samples.len(), 500 + held, "the samples stay in the session");
+    assert_eq!(
+        log.samples.len(),
+        500 + held,
+        "the samples stay in the session"
+    );
 }
 
 /// `q` asks, says where the session is, and the quit is an event naming the screen.
@@ -141,7 +149,10 @@ fn quit_is_an_event_naming_the_screen() {
     samples(&mut app, still(0.0, 1.0, 500.0, 0.0), 0.0);
     ch(&mut app, 'q', 1.0);
     let screen = draw(&app, 120, 40);
-    assert!(screen.contains("/data/sessions/2026-12-13T07-00-00Z"), "{screen}");
+    assert!(
+        screen.contains("/data/sessions/2026-12-13T07-00-00Z"),
+        "{screen}"
+    );
     ch(&mut app, 'y', 1.0);
     assert!(app.should_quit);
     let log = log.borrow();
@@ -187,7 +198,10 @@ fn the_start_offers_say_what_they_bring_back() {
             offer,
             theme: Theme::MONO,
         };
-        insta::assert_snapshot!(format!("offer_{name}_mono_80x24"), draw_widget(&mono, 80, 24));
+        insta::assert_snapshot!(
+            format!("offer_{name}_mono_80x24"),
+            draw_widget(&mono, 80, 24)
+        );
         assert!(widget_colourless(&mono, 80, 24));
     }
     let text = draw_widget(

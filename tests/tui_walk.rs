@@ -393,8 +393,8 @@ fn quit_mid_walk_then_resume_goes_on_at_the_next_strip() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path();
     let profile = shipped("mag649").unwrap();
-    let opened = fluxmap::tui::plug::open_session(data, "mag649", &profile, "sim-1", "sim", None)
-        .unwrap();
+    let opened =
+        fluxmap::tui::plug::open_session(data, "mag649", &profile, "sim-1", "sim", None).unwrap();
     let session = fluxmap::tui::ports::Recorder::path(&opened.recorder)
         .unwrap()
         .to_path_buf();
@@ -447,7 +447,10 @@ fn quit_mid_walk_then_resume_goes_on_at_the_next_strip() {
     let events = read_session_events(&session).unwrap();
     let has = |k: EventKind| events.iter().any(|e| e.kind == Some(k));
     assert!(has(EventKind::Quit) && has(EventKind::Resumed) && has(EventKind::WalkContinued));
-    let quit = events.iter().find(|e| e.kind == Some(EventKind::Quit)).unwrap();
+    let quit = events
+        .iter()
+        .find(|e| e.kind == Some(EventKind::Quit))
+        .unwrap();
     assert!(quit.detail.contains("4 strips kept"), "{}", quit.detail);
     let summary = fluxmap::cli::tui::exit_summary(&session);
     assert!(summary.contains("map.png"), "{summary}");
@@ -476,7 +479,9 @@ fn quit_mid_walk_then_resume_goes_on_at_the_next_strip() {
                     .fold(f64::INFINITY, f64::min)
             };
             let (by_map, by_tui) = (near(&found), near(&tui));
-            eprintln!("{command} SESSION_DIR: target ({x}, {y}) missed by {by_map:.3} m (TUI {by_tui:.3} m)");
+            eprintln!(
+                "{command} SESSION_DIR: target ({x}, {y}) missed by {by_map:.3} m (TUI {by_tui:.3} m)"
+            );
             assert!(by_map < 0.25 && (by_map - by_tui).abs() < 0.1, "{report}");
         }
     }
@@ -494,7 +499,10 @@ fn an_undone_last_strip_is_walked_again_and_the_map_stops_the_walk() {
     insta::assert_snapshot!("dialog_quit_walk_80x24", draw(&d.app, 80, 24));
     insta::assert_snapshot!("dialog_quit_walk_120x40", draw(&d.app, 120, 40));
     d.key(KeyCode::Char('x'));
-    assert!(d.app.dialog.is_none() && !d.app.should_quit, "any other key stays");
+    assert!(
+        d.app.dialog.is_none() && !d.app.should_quit,
+        "any other key stays"
+    );
     d.run_until(200.0, |a| a.walk.progress.strips_done >= 3);
     d.read(3.0);
     d.key(KeyCode::Char('u'));
@@ -513,7 +521,11 @@ fn an_undone_last_strip_is_walked_again_and_the_map_stops_the_walk() {
     assert_eq!(d.app.operator_task(), OperatorTask::Rest);
     d.key(KeyCode::Esc);
     assert_eq!(d.app.step, Step::Walk);
-    assert_eq!(d.app.operator_task(), OperatorTask::Rest, "every strip walked");
+    assert_eq!(
+        d.app.operator_task(),
+        OperatorTask::Rest,
+        "every strip walked"
+    );
     d.read(60.0);
     assert_eq!(d.app.walk.progress.strips_done, 3);
     let k = kinds(&d);
@@ -556,7 +568,12 @@ fn esc_on_the_walk_keeps_it_and_a_new_plan_asks() {
     assert_eq!(d.app.step, Step::Walk);
     assert_eq!(d.app.walk.progress.strips_done, 0);
     let k = kinds(&d);
-    for want in ["walk-left", "walk-continued", "walk-restarted", "survey-start"] {
+    for want in [
+        "walk-left",
+        "walk-continued",
+        "walk-restarted",
+        "survey-start",
+    ] {
         assert!(k.iter().any(|x| x == want), "no {want} in {k:?}");
     }
 }

@@ -416,7 +416,9 @@ pub fn print_report(r: &Report, json: bool) -> anyhow::Result<()> {
 fn plan_from(args: &Args, rate_hz: f64) -> anyhow::Result<Plan> {
     let (Some(strips), Some(spacing_m), Some(speed_m_s)) = (args.strips, args.spacing, args.speed)
     else {
-        bail!("map needs --strips, --spacing and --speed (or a session directory, whose plan it takes)");
+        bail!(
+            "map needs --strips, --spacing and --speed (or a session directory, whose plan it takes)"
+        );
     };
     Ok(Plan {
         strips,

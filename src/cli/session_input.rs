@@ -33,8 +33,12 @@ pub fn read_resume(dir: &Path) -> anyhow::Result<Resumed> {
         .calibration
         .as_deref()
         .map(|p| {
-            super::common::read_calibration(Path::new(p))
-                .with_context(|| format!("the calibration {} names", dir.join("session.toml").display()))
+            super::common::read_calibration(Path::new(p)).with_context(|| {
+                format!(
+                    "the calibration {} names",
+                    dir.join("session.toml").display()
+                )
+            })
         })
         .transpose()?;
     let walk = match step {
@@ -54,7 +58,11 @@ pub fn read_resume(dir: &Path) -> anyhow::Result<Resumed> {
         (Some(w), _) => Some(form_of(w)),
         (None, Some(p)) => p.clone().try_into::<Plan>().ok().map(|plan| PlanForm {
             plan,
-            segmentation: meta.stage.as_ref().and_then(|s| s.segmentation).unwrap_or_default(),
+            segmentation: meta
+                .stage
+                .as_ref()
+                .and_then(|s| s.segmentation)
+                .unwrap_or_default(),
         }),
         _ => None,
     };
@@ -97,7 +105,9 @@ fn recorded_walk(w: SessionWalk) -> RecordedWalk {
 pub fn session_offer(data: &DataDir) -> Option<SessionOffer> {
     let dir = crate::io::store::resumable_session(data)?;
     let meta = SessionMeta::read(&dir).ok()?;
-    let strips = read_session_walk(&dir).ok().map(|w| (w.strips.len(), w.plan.strips));
+    let strips = read_session_walk(&dir)
+        .ok()
+        .map(|w| (w.strips.len(), w.plan.strips));
     Some(SessionOffer {
         created_utc: meta.created_utc,
         screen: meta.stage.map(|s| s.screen).unwrap_or_default(),

@@ -477,7 +477,12 @@ pub fn age_s(stamp_utc: &str, now_unix_s: f64) -> Option<f64> {
     let h = t.next()?.parse::<i64>().ok()?;
     let min = t.next()?.parse::<i64>().ok()?;
     let sec = t.next()?.parse::<f64>().ok()?;
-    if !(1..=12).contains(&m) || !(1..=31).contains(&day) || h > 23 || min > 59 || !(0.0..61.0).contains(&sec) {
+    if !(1..=12).contains(&m)
+        || !(1..=31).contains(&day)
+        || h > 23
+        || min > 59
+        || !(0.0..61.0).contains(&sec)
+    {
         return None;
     }
     let unix = days_from_civil(y, m, day) * 86_400 + h * 3600 + min * 60;
@@ -691,11 +696,22 @@ mod tests {
     #[test]
     fn ages_of_stamps() {
         let now = 1_797_144_032.0; // 2026-12-13T06:40:32Z
-        assert_eq!(crate::io::clock::format_rfc3339(now as i64), "2026-12-13T06:40:32Z");
+        assert_eq!(
+            crate::io::clock::format_rfc3339(now as i64),
+            "2026-12-13T06:40:32Z"
+        );
         assert_eq!(age_s("2026-12-13T06:40:32Z", now), Some(0.0));
         assert_eq!(age_s("2026-12-13T04:40:32Z", now), Some(7200.0));
-        assert_eq!(age_s("2024-02-29T06:40:32.5Z", now).map(|a| a.round()), Some((1018.0 * 86_400.0 - 0.5f64).round()));
-        for bad in ["", "2026-13-01T00:00:00Z", "yesterday", "2026-12-13 06:40:32"] {
+        assert_eq!(
+            age_s("2024-02-29T06:40:32.5Z", now).map(|a| a.round()),
+            Some((1018.0 * 86_400.0 - 0.5f64).round())
+        );
+        for bad in [
+            "",
+            "2026-13-01T00:00:00Z",
+            "yesterday",
+            "2026-12-13 06:40:32",
+        ] {
             assert_eq!(age_s(bad, now), None, "{bad}");
         }
         assert_eq!(age_words(7200.0), "2 h");
@@ -711,7 +727,11 @@ mod tests {
             let d = data.sessions_dir().join(name);
             std::fs::create_dir_all(&d).unwrap();
             let meta = SessionMeta {
-                stage: Some(SessionStage { screen: screen.into(), segmentation: None, finished }),
+                stage: Some(SessionStage {
+                    screen: screen.into(),
+                    segmentation: None,
+                    finished,
+                }),
                 ..SessionMeta::default()
             };
             std::fs::write(d.join("session.toml"), toml::to_string(&meta).unwrap()).unwrap();
@@ -724,6 +744,10 @@ mod tests {
         write("2026-12-13T09-00-00Z", "map", true);
         assert_eq!(resumable_session(&data), None);
         write("2026-12-13T10-00-00Z", "warm-up", false);
-        assert_eq!(resumable_session(&data), None, "nothing calibrated: nothing to resume");
+        assert_eq!(
+            resumable_session(&data),
+            None,
+            "nothing calibrated: nothing to resume"
+        );
     }
 }

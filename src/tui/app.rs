@@ -402,6 +402,10 @@ fn review_action(app: &mut App, action: Action, now: f64) {
                 Err(e) => app.notice = Some(format!("Could not save the calibration: {e}")),
             }
         }
+        // A refused fit holds nothing to lose: spin again at once.
+        Action::Redo if app.review.as_ref().is_some_and(|r| r.result.is_err()) => {
+            start_spin(app, SpinMode::Calibrate)
+        }
         Action::Redo => app.dialog = Some(Dialog::RedoSpin),
         Action::Validate => {
             if matches!(app.review.as_ref().map(|r| r.result.is_ok()), Some(true)) {

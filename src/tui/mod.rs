@@ -7,8 +7,8 @@
 pub mod app;
 pub mod event;
 pub mod keys;
-pub mod plug;
 pub mod offer;
+pub mod plug;
 pub mod ports;
 pub mod resume;
 pub mod run;

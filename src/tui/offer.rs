@@ -60,7 +60,10 @@ impl Offer {
                          and goes on at strip {}.",
                         done + 1
                     ),
-                    None => format!("It reached {}; its calibration and plan come back.", s.screen),
+                    None => format!(
+                        "It reached {}; its calibration and plan come back.",
+                        s.screen
+                    ),
                 };
                 Question {
                     title: "Resume the unfinished session?".into(),
@@ -72,8 +75,7 @@ impl Offer {
                             s.samples
                         ),
                         walk,
-                        "A new session leaves it as it is (fluxmap tui --resume DIR later)."
-                            .into(),
+                        "A new session leaves it as it is (fluxmap tui --resume DIR later).".into(),
                     ],
                     answers: vec![
                         ("y", "resume".into()),

@@ -55,7 +55,10 @@ pub enum OperatorTask {
     Spin,
     /// Walk the plan from strip `first_strip` (0-based) on: 0 for a new walk, the strip to walk
     /// again after an undo, the next strip after a resume.
-    Walk { plan: Plan, first_strip: usize },
+    Walk {
+        plan: Plan,
+        first_strip: usize,
+    },
 }
 
 /// Where a session stands, for `session.toml` (what a resume needs besides the plan and the

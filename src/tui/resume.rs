@@ -27,11 +27,15 @@ pub fn apply(app: &mut App, resume: Resume) {
             app.go(Step::SurveySetup);
         }
         (step, _) => {
-            app.notice = Some(match step {
-                Step::SurveySetup => "Resumed with the session's calibration: Enter starts the walk",
-                _ => "Resumed: no calibration in this session, spin first",
-            }
-            .into());
+            app.notice = Some(
+                match step {
+                    Step::SurveySetup => {
+                        "Resumed with the session's calibration: Enter starts the walk"
+                    }
+                    _ => "Resumed: no calibration in this session, spin first",
+                }
+                .into(),
+            );
             app.go(step);
         }
     }

@@ -36,9 +36,9 @@ pub use meta::{
     EVENTS_FILE, EVENTS_HEADER, EventKind, LOCK_FILE, META_FILE, REJECTS_FILE, REJECTS_HEADER,
     SAMPLES_FILE, SAMPLES_HEADER, SessionCounts, SessionMeta, SessionStage,
 };
-pub use walk::{SessionEvent, SessionWalk, kept_strips, read_session_events, read_session_walk};
 pub use read::{SessionSamples, read_session_samples};
 pub use rejects::{REJECTS_MAX_BYTES, RejectLog};
+pub use walk::{SessionEvent, SessionWalk, kept_strips, read_session_events, read_session_walk};
 pub use writer::{FLUSH_EVERY, SYNC_EVERY};
 
 use crate::sample::Sample;

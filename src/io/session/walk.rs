@@ -235,6 +235,9 @@ mod tests {
         assert_eq!(e[2].kind, None);
         std::fs::write(dir.path().join(EVENTS_FILE), "t,kind,detail\nx,marker,1\n").unwrap();
         let err = read_session_events(dir.path()).unwrap_err().to_string();
-        assert!(err.contains("events.csv") && err.contains("line 2"), "{err}");
+        assert!(
+            err.contains("events.csv") && err.contains("line 2"),
+            "{err}"
+        );
     }
 }
