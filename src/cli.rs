@@ -53,6 +53,7 @@ pub mod grid;
 pub mod map;
 pub mod profiles;
 pub mod record;
+pub mod session_input;
 pub mod simulate;
 pub mod study;
 pub mod tui;

@@ -7,8 +7,10 @@
 pub mod app;
 pub mod event;
 pub mod keys;
+pub mod offer;
 pub mod plug;
 pub mod ports;
+pub mod resume;
 pub mod run;
 pub mod screens;
 pub mod state;

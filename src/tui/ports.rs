@@ -53,7 +53,52 @@ impl PlanForm {
 pub enum OperatorTask {
     Rest,
     Spin,
-    Walk(Plan),
+    /// Walk the plan from strip `first_strip` (0-based) on: 0 for a new walk, the strip to walk
+    /// again after an undo, the next strip after a resume.
+    Walk {
+        plan: Plan,
+        first_strip: usize,
+    },
+}
+
+/// Where a session stands, for `session.toml` (what a resume needs besides the plan and the
+/// calibration, which [`Recorder::describe`] notes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stage {
+    pub step: super::step::Step,
+    /// How the walk's strips are found, once a walk began.
+    pub segmentation: Option<SegmentMethod>,
+    /// The map was shown: nothing is left to resume.
+    pub finished: bool,
+}
+
+/// A walk as the session recorded it, to be rebuilt on resume: its plan, its samples from the
+/// walk's start on, the operator's acts, and where the replay stops (a strip begun and not
+/// finished is left out: it is walked again).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordedWalk {
+    /// The plan as walked (its `rate_hz` the rate the walk was mapped with).
+    pub form: PlanForm,
+    pub samples: Vec<Sample>,
+    /// `strip-undone` and `marker` events at their sensor times, in order.
+    pub acts: Vec<(f64, EventKind)>,
+    /// Where the replay stops: before the turn into a strip that was begun and not finished
+    /// (None: the whole walk is replayed).
+    pub replay_until_t: Option<f64>,
+    /// Strips the session kept (finished, not undone): what the replay must find again.
+    pub strips_kept: usize,
+}
+
+/// What a resumed session brings back (read by `cli::tui` from the session's files).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Resume {
+    /// The screen the session had reached.
+    pub step: super::step::Step,
+    /// The plan of the setup (the walk's, when there was one).
+    pub form: Option<PlanForm>,
+    pub walk: Option<RecordedWalk>,
+    /// Sensor time of the newest recorded sample.
+    pub last_t: Option<f64>,
 }
 
 /// A simulated sensor with its operator: the TUI tells it what the screen asks and advances it
@@ -87,6 +132,10 @@ pub trait Recorder {
     /// Notes the calibration in use and the survey plan in the session's description.
     fn describe(&mut self, calibration: Option<&Path>, plan: Option<&Plan>) {
         let _ = (calibration, plan);
+    }
+    /// Notes the screen reached (and the walk's segmentation) in the session's description.
+    fn stage(&mut self, stage: &Stage) {
+        let _ = stage;
     }
     /// Flushes and closes for good (later calls fail).
     fn close(&mut self) -> Result<(), RecordError> {

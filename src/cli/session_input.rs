@@ -1,0 +1,250 @@
+//! A session directory as the input of a command: what `tui --resume` brings back into the
+//! app, what a start offers, and the walk `map SESSION_DIR` / `grid SESSION_DIR` map.
+
+use crate::calib::Calibration;
+use crate::io::session::{SessionMeta, SessionWalk, read_session_samples, read_session_walk};
+use crate::io::store::DataDir;
+use crate::sample::{Marker, Sample};
+use crate::survey::plan::Plan;
+use crate::tui::offer::{CalibrationOffer, SessionOffer};
+use crate::tui::ports::{PlanForm, RecordedWalk, Resume};
+use crate::tui::step::Step;
+use anyhow::Context;
+use std::path::{Path, PathBuf};
+
+/// A session read back for a resume.
+#[derive(Clone, Debug)]
+pub struct Resumed {
+    pub resume: Resume,
+    /// The calibration the session used (read from the path `session.toml` names).
+    pub calibration: Option<Calibration>,
+}
+
+/// Reads what a resume of the session in `dir` needs: the screen it reached, the calibration it
+/// used, its plan and its walk.
+pub fn read_resume(dir: &Path) -> anyhow::Result<Resumed> {
+    let meta = SessionMeta::read(dir)?;
+    let step = meta
+        .stage
+        .as_ref()
+        .and_then(|s| Step::from_slug(&s.screen))
+        .unwrap_or(Step::Warmup);
+    let calibration = meta
+        .calibration
+        .as_deref()
+        .map(|p| {
+            super::common::read_calibration(Path::new(p)).with_context(|| {
+                format!(
+                    "the calibration {} names",
+                    dir.join("session.toml").display()
+                )
+            })
+        })
+        .transpose()?;
+    let walk = match step {
+        Step::Walk | Step::Map if meta.plan.is_some() => Some(read_session_walk(dir)?),
+        _ => None,
+    };
+    let last_t = match &walk {
+        Some(w) => w.last_t,
+        None => read_session_samples(dir)?
+            .samples
+            .iter()
+            .rev()
+            .map(|s| s.t)
+            .find(|t| t.is_finite()),
+    };
+    let form = match (&walk, &meta.plan) {
+        (Some(w), _) => Some(form_of(w)),
+        (None, Some(p)) => p.clone().try_into::<Plan>().ok().map(|plan| PlanForm {
+            plan,
+            segmentation: meta
+                .stage
+                .as_ref()
+                .and_then(|s| s.segmentation)
+                .unwrap_or_default(),
+        }),
+        _ => None,
+    };
+    Ok(Resumed {
+        resume: Resume {
+            step,
+            form,
+            walk: walk.map(recorded_walk),
+            last_t,
+        },
+        calibration,
+    })
+}
+
+fn form_of(w: &SessionWalk) -> PlanForm {
+    PlanForm {
+        plan: w.plan.clone(),
+        segmentation: w.segmentation,
+    }
+}
+
+/// The session's walk as the app replays it: up to the idle time after the last kept strip
+/// when a strip was begun after it and not finished (the turn into that strip is left out too,
+/// or the rebuilt tracker would take it for a strip's start).
+fn recorded_walk(w: SessionWalk) -> RecordedWalk {
+    let replay_until_t = w.open_strip_t.map(|open| match w.strips.last() {
+        Some(&(a, b)) => strip_window(a, b, &w.strip_times).1.min(open),
+        None => open - STRIP_MARGIN_S,
+    });
+    RecordedWalk {
+        form: form_of(&w),
+        strips_kept: w.strips.len(),
+        samples: w.samples,
+        acts: w.acts,
+        replay_until_t,
+    }
+}
+
+/// The newest session of the data dir, when it is unfinished, as a start offers it.
+pub fn session_offer(data: &DataDir) -> Option<SessionOffer> {
+    let dir = crate::io::store::resumable_session(data)?;
+    let meta = SessionMeta::read(&dir).ok()?;
+    let strips = read_session_walk(&dir)
+        .ok()
+        .map(|w| (w.strips.len(), w.plan.strips));
+    Some(SessionOffer {
+        created_utc: meta.created_utc,
+        screen: meta.stage.map(|s| s.screen).unwrap_or_default(),
+        strips,
+        samples: meta.counts.samples,
+        dir,
+    })
+}
+
+/// The newest calibration of `serial` in the profiles store, as a fresh start offers it.
+pub fn calibration_offer(data: &DataDir, serial: &str) -> Option<CalibrationOffer> {
+    let entry = crate::io::store::latest_calibration(data, serial)?;
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64());
+    let c = &entry.calibration;
+    let age = crate::io::store::age_s(&c.created_utc, now)
+        .map(crate::io::store::age_words)
+        .unwrap_or_else(|| format!("at {}", c.created_utc));
+    Some(CalibrationOffer {
+        path: entry.path.clone(),
+        serial: serial.to_string(),
+        age,
+        ptp_after_nt: c.quality_after.ptp_nt,
+        coverage_pct: c.coverage_pct,
+    })
+}
+
+/// What `map SESSION_DIR` maps: the kept strips of the session's last walk, as the markers
+/// that open and close them, with the walk's samples, its plan and its calibration.
+#[derive(Clone, Debug)]
+pub struct SessionSurvey {
+    pub plan: Plan,
+    /// How the session found its strips (markers at the kept strips' ends serve all three).
+    pub segmentation: crate::survey::segment::SegmentMethod,
+    pub calibration: Option<PathBuf>,
+    /// The kept strips' samples, with the idle time about each.
+    pub samples: Vec<Sample>,
+    /// `strip_start` / `strip_end` at each kept strip's ends (`index` into `samples`).
+    pub markers: Vec<Marker>,
+}
+
+/// True when `path` is a session directory (a `session.toml` inside).
+pub fn is_session_dir(path: &Path) -> bool {
+    path.is_dir() && path.join(crate::io::session::META_FILE).is_file()
+}
+
+/// Idle time kept on each side of a kept strip, s: enough for the turns that bound it, so
+/// the heading segmentation finds its ends as the live tracker did.
+pub const STRIP_MARGIN_S: f64 = 3.0;
+
+/// The walk part of a session for mapping: only the strips it kept, each with the idle time
+/// about it (at most [`STRIP_MARGIN_S`], and never into another strip, undone or unfinished),
+/// so the map is the one the TUI showed.
+pub fn session_survey(dir: &Path) -> anyhow::Result<SessionSurvey> {
+    let w = read_session_walk(dir)?;
+    anyhow::ensure!(
+        !w.strips.is_empty(),
+        "{}: the walk in this session kept no strip",
+        dir.join("events.csv").display()
+    );
+    let windows: Vec<(f64, f64)> = w
+        .strips
+        .iter()
+        .map(|&(a, b)| strip_window(a, b, &w.strip_times))
+        .collect();
+    let samples: Vec<Sample> = w
+        .samples
+        .into_iter()
+        .filter(|s| windows.iter().any(|&(a, b)| s.t >= a && s.t <= b))
+        .collect();
+    let index_of = |t: f64| samples.partition_point(|s| s.t < t);
+    let mut markers = Vec::new();
+    for &(a, b) in &w.strips {
+        for (t, label) in [(a, "strip_start"), (b, "strip_end")] {
+            markers.push(Marker {
+                t,
+                index: index_of(t),
+                label: label.into(),
+            });
+        }
+    }
+    Ok(SessionSurvey {
+        plan: w.plan,
+        segmentation: w.segmentation,
+        calibration: w.calibration.map(PathBuf::from),
+        samples,
+        markers,
+    })
+}
+
+/// The strip `a`..`b` with idle time about it, stopping half-way to any other strip's start or
+/// end.
+fn strip_window(a: f64, b: f64, strip_times: &[f64]) -> (f64, f64) {
+    let before = strip_times
+        .iter()
+        .filter(|&&t| t < a)
+        .fold(f64::NEG_INFINITY, |m, &t| m.max(t));
+    let after = strip_times
+        .iter()
+        .filter(|&&t| t > b)
+        .fold(f64::INFINITY, |m, &t| m.min(t));
+    (
+        a - STRIP_MARGIN_S.min(0.5 * (a - before)),
+        b + STRIP_MARGIN_S.min(0.5 * (after - b)),
+    )
+}
+
+/// `map SESSION_DIR`: what the command line leaves out comes from the session — its plan (the
+/// rate it was mapped at), its calibration and its segmentation, on the kept strips only.
+pub fn fill_map_args(args: &mut super::map::Args, s: &SessionSurvey) {
+    args.strips.get_or_insert(s.plan.strips);
+    args.spacing.get_or_insert(s.plan.spacing_m);
+    args.speed.get_or_insert(s.plan.speed_m_s);
+    if args.length.is_none() {
+        args.length = s.plan.length_m;
+    }
+    if args.rate_hz.is_none() && s.plan.rate_hz > 0.0 {
+        args.rate_hz = Some(s.plan.rate_hz);
+    }
+    args.pattern = s.plan.pattern;
+    args.start = s.plan.start;
+    args.segment = s.segmentation;
+    if args.calibration.is_none() && !args.uncalibrated {
+        args.calibration = s.calibration.clone();
+    }
+}
+
+/// The session's walk as the recording `map` reads.
+pub fn session_recording(s: SessionSurvey, dir: &Path) -> crate::io::readers::Recording {
+    crate::io::readers::Recording {
+        path: dir.join(crate::io::session::SAMPLES_FILE),
+        samples: s.samples,
+        markers: s.markers,
+        bad_rows: Vec::new(),
+        lines: Default::default(),
+        has_time: true,
+        assumed_rate_hz: None,
+    }
+}
