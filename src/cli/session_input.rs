@@ -242,9 +242,7 @@ pub fn session_recording(s: SessionSurvey, dir: &Path) -> crate::io::readers::Re
         path: dir.join(crate::io::session::SAMPLES_FILE),
         samples: s.samples,
         markers: s.markers,
-        bad_rows: Vec::new(),
-        lines: Default::default(),
         has_time: true,
-        assumed_rate_hz: None,
+        ..Default::default()
     }
 }
