@@ -18,6 +18,40 @@ use super::segment::{
 use crate::calib::Correction;
 use crate::sample::{Marker, Sample, norm3};
 
+/// The sensor's heading against the scan reference (see [`StripTracker::heading_offset_deg`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeadingOffset {
+    /// Turn this far left (negative: right) about the sensor's z axis to be back on heading.
+    pub turn_left_deg: f64,
+    /// The whole angle between the field now and the reference, degrees.
+    pub total_deg: f64,
+}
+
+/// The offset of field vector `now` from `reference` (both corrected, sensor frame). Turning
+/// the sensor left by θ about z turns the field it reads right by θ: the turn back is the
+/// angle from the reference to now, measured counter-clockwise in the sensor's x–y plane.
+pub fn heading_offset(reference: [f64; 3], now: [f64; 3]) -> HeadingOffset {
+    let cross_z = reference[0] * now[1] - reference[1] * now[0];
+    let dot_xy = reference[0] * now[0] + reference[1] * now[1];
+    let turn_left_deg = cross_z.atan2(dot_xy).to_degrees();
+    let dot: f64 = (0..3).map(|i| reference[i] * now[i]).sum();
+    let cos = (dot / (norm3(reference) * norm3(now)).max(1e-12)).clamp(-1.0, 1.0);
+    HeadingOffset {
+        turn_left_deg,
+        total_deg: cos.acos().to_degrees(),
+    }
+}
+
+/// Per-axis median of some vectors (one glitch cannot move it).
+fn median_vector(vs: &[[f64; 3]]) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    for (axis, o) in out.iter_mut().enumerate() {
+        let mut a: Vec<f64> = vs.iter().map(|v| v[axis]).collect();
+        *o = super::process::median_in_place(&mut a);
+    }
+    out
+}
+
 /// Something the walk screen may want to announce.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum StripEvent {
@@ -60,8 +94,13 @@ pub struct StripTracker {
     marker_open: Option<usize>,
     /// Strips whose start has been announced.
     announced: usize,
-    /// A corrected reading in the scan orientation, if the operator gave one.
+    /// A corrected reading in the scan orientation, if the operator gave one (or, failing that,
+    /// the median of the first strip walked).
     scan_reference: Option<[f64; 3]>,
+    /// Global index of the last sample of the lead-in: a scan spell begun at or before it (the
+    /// orientation the sensor lay in when the walk was started, or the one held for the scan
+    /// reference) is no strip. A strip starts at a turn into scan.
+    lead_end: usize,
     dt: f64,
 }
 
@@ -99,6 +138,7 @@ impl StripTracker {
             marker_open: None,
             announced: 0,
             scan_reference: None,
+            lead_end: 0,
         }
     }
 
@@ -108,6 +148,42 @@ impl StripTracker {
     /// cannot tell the two apart; harmless otherwise.
     pub fn set_scan_reference(&mut self, raw_nt: [f64; 3]) {
         self.scan_reference = Some(self.correction.apply(raw_nt));
+        self.lead_end = self.lead_end.max(self.seen);
+    }
+
+    /// Takes the scan reference from the last half second of samples, the operator holding the
+    /// scan orientation now (the walk screen asks for it before strip 1); false when there are
+    /// no samples yet. The spell held now is lead-in: strip 1 starts at the next turn to scan.
+    pub fn take_scan_reference(&mut self) -> bool {
+        let k = ((0.5 / self.dt).ceil() as usize).clamp(1, self.v.len().max(1));
+        let Some(tail) = self.v.get(self.v.len().saturating_sub(k)..) else {
+            return false;
+        };
+        if tail.is_empty() {
+            return false;
+        }
+        self.scan_reference = Some(median_vector(tail));
+        self.lead_end = self.lead_end.max(self.seen);
+        true
+    }
+
+    /// Whether a scan reference is known (given, or from the first strip).
+    pub fn has_scan_reference(&self) -> bool {
+        self.scan_reference.is_some()
+    }
+
+    /// How far the sensor is turned from the scan reference now, degrees: about the sensor's z
+    /// axis (held vertical: scan and idle are turned about it), positive when the operator must
+    /// turn it left (counter-clockwise seen from above) to be back on heading; and the whole
+    /// angle between the two field vectors. `None` without a reference or samples.
+    pub fn heading_offset_deg(&self) -> Option<HeadingOffset> {
+        let r = self.scan_reference?;
+        let k = ((0.2 / self.dt).ceil() as usize).max(1);
+        let tail = self.v.get(self.v.len().saturating_sub(k)..)?;
+        if tail.is_empty() {
+            return None;
+        }
+        Some(heading_offset(r, median_vector(tail)))
     }
 
     /// Finished strips, levelled, in walking order.
@@ -292,7 +368,9 @@ impl StripTracker {
     /// Strips in the buffer by the heading rule (spans local to the buffer).
     /// Returns (scan run, trimmed strip) pairs: the run decides whether a strip is over.
     fn candidate_strips(&mut self) -> Option<Vec<(StripSpan, StripSpan)>> {
-        let (axis, lo, hi) = self.levels()?;
+        let (axis, lo, hi) = self
+            .levels()
+            .or_else(|| self.scan_reference.and_then(levels_from_reference))?;
         let rule = &self.options.heading;
         let high = classify_high(&self.v, axis, lo, hi, rule);
         let from_reference = self.scan_reference.map(|r| r[axis] > 0.5 * (lo + hi));
@@ -312,9 +390,16 @@ impl StripTracker {
             .max(1);
         let min_strip = ((rule.min_strip_s / self.dt).ceil() as usize).max(1);
         let mut spans = strips_from_flags(&scan, min_idle, min_strip);
-        // Is a strip under way at the end of the buffer?
+        // The lead-in is no strip: what was held when the walk began (or for the reference).
+        let lead_end = self.lead_end;
+        let offset = self.offset;
+        spans.retain(|s| offset + s.start > lead_end);
+        // Is a strip under way at the end of the buffer (a scan spell begun after the lead-in)?
         let tail_scan = scan.len().saturating_sub(min_idle.min(scan.len()));
-        let walking = scan.len() > min_idle && scan[tail_scan..].iter().all(|s| *s);
+        let trailing_start = scan.iter().rposition(|s| !*s).map_or(0, |i| i + 1);
+        let walking = scan.len() > min_idle
+            && scan[tail_scan..].iter().all(|s| *s)
+            && offset + trailing_start > lead_end;
         self.started = if walking {
             Some(self.offset + scan.len())
         } else {
@@ -402,6 +487,10 @@ impl StripTracker {
         level_and_despike(&mut p, None, self.options.despike, self.options.absolute);
         let t_end = p.report.t_end;
         let t_start = p.report.t_start;
+        if self.scan_reference.is_none() && self.source == LiveSource::Heading {
+            // The heading prompt's reference, when the operator gave none: strip 1 as walked.
+            self.scan_reference = Some(median_vector(&self.v[a..b]));
+        }
         self.strips.push(p);
         let mut ev = Vec::new();
         if self.announced <= index {
@@ -432,16 +521,41 @@ impl StripTracker {
 /// carried to idle (a spell that may read as scan) and held idle for a lead-in of a few
 /// seconds, longer than that spell. Told apart on those two alone, the lead-in is taken for a
 /// strip and the scan sign is wrong for the whole walk. With two of each, the first strip
-/// walked is among them.
+/// walked is among them. Each state's runs are compared by their *lower* median: the spell the
+/// sensor lay still in before the walk (however long) is one run among them and cannot outvote
+/// the strips (the field test: 28 s at rest before the walk read as a strip).
 fn decide_from_complete_runs(high: &[bool]) -> Option<bool> {
     let r = runs(high);
     let complete = &r[..r.len().saturating_sub(1)];
-    let has = |want: bool| complete.iter().filter(|(_, _, s)| *s == want).count() >= 2;
-    if !(has(true) && has(false)) {
+    let lengths = |want: bool| {
+        let mut v: Vec<usize> = complete
+            .iter()
+            .filter(|(_, _, s)| *s == want)
+            .map(|(a, b, _)| b - a)
+            .collect();
+        v.sort_unstable();
+        v
+    };
+    let (h, l) = (lengths(true), lengths(false));
+    if h.len() < 2 || l.len() < 2 {
         return None;
     }
-    let end = complete.last().map_or(0, |c| c.1);
-    Some(high_runs_are_longer(&high[..end]))
+    let lower_median = |v: &[usize]| v[(v.len() - 1) / 2];
+    let (mh, ml) = (lower_median(&h), lower_median(&l));
+    if mh == ml {
+        let end = complete.last().map_or(0, |c| c.1);
+        return Some(high_runs_are_longer(&high[..end]));
+    }
+    Some(mh > ml)
+}
+
+/// The levels a scan reference implies, when the reservoir cannot tell them yet: idle is scan
+/// turned 180° about the sensor's z axis (held vertical), which flips the two horizontal
+/// components; the axis is the horizontal one the reference reads most of.
+fn levels_from_reference(r: [f64; 3]) -> Option<(usize, f64, f64)> {
+    let axis = if r[0].abs() >= r[1].abs() { 0 } else { 1 };
+    let a = r[axis].abs();
+    (a > 0.1 * norm3(r)).then_some((axis, -a, a))
 }
 
 /// A quick grid of the strips so far (for the partial map on the walk screen).
@@ -511,6 +625,21 @@ mod tests {
                 })
                 .collect(),
         }
+    }
+
+    /// The sensor turned left by 12° about its (vertical) z axis reads the field turned 12°
+    /// right: the prompt says turn 12° right to get back.
+    #[test]
+    fn heading_offset_says_which_way_to_turn_back() {
+        let reference = [20_000.0, 0.0, 40_000.0];
+        let a = 12f64.to_radians();
+        // Field turned by −12° (clockwise) in the sensor frame.
+        let now = [20_000.0 * a.cos(), -20_000.0 * a.sin(), 40_000.0];
+        let off = heading_offset(reference, now);
+        assert!((off.turn_left_deg + 12.0).abs() < 1e-9, "{off:?}");
+        assert!(off.total_deg > 0.0 && off.total_deg < 12.0);
+        let back = heading_offset(reference, reference);
+        assert!(back.turn_left_deg.abs() < 1e-9 && back.total_deg < 1e-6);
     }
 
     #[test]

@@ -43,6 +43,11 @@ pub struct Walk {
     pub sensor_ahead_m: f64,
     /// A diurnal variation of the total field: (amplitude nT, period s).
     pub diurnal: Option<(f64, f64)>,
+    /// Before the walk the sensor lies still this long, s (set down, as a real sensor is before
+    /// the walk begins), turned `rest_turn` of the way from scan (0) to idle (1), then is
+    /// turned to idle.
+    pub rest_s: f64,
+    pub rest_turn: f64,
 }
 
 impl Default for Walk {
@@ -75,6 +80,8 @@ impl Default for Walk {
             last_strip_fraction: 1.0,
             sensor_ahead_m: 0.0,
             diurnal: None,
+            rest_s: 0.0,
+            rest_turn: 0.0,
         }
     }
 }
@@ -213,6 +220,19 @@ impl Walk {
                 *t += dt;
             }
         };
+        if self.rest_s > 0.0 {
+            let n = (self.rest_s / dt).round() as usize;
+            for _ in 0..n {
+                phases.push((
+                    t,
+                    Phase::Idle {
+                        turn: self.rest_turn,
+                    },
+                ));
+                t += dt;
+            }
+            push_idle(&mut phases, &mut t, self.turn_s, self.rest_turn, 1.0);
+        }
         steady(&mut phases, &mut t, self.lead_s);
         push_idle(&mut phases, &mut t, self.turn_s, 1.0, 0.0);
         for k in 0..walked {
