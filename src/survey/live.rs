@@ -514,39 +514,26 @@ impl StripTracker {
     }
 }
 
-/// Which state is scan, from the runs that are over (the last one may still be growing): needs
-/// at least two finished runs of each state. Scan runs (strips) are the longer ones.
+/// Which state is scan, from the runs that are over (the last one may still be growing),
+/// leaving out the first: whatever the sensor was held in (or lay still in, however long) when
+/// the walk began is lead-in, not a strip, and must not vote (the field test: 28 s at rest read
+/// as a strip). Needs at least two finished runs of each state after it; scan runs (strips) are
+/// the longer ones.
 ///
 /// One run of each is not enough: a walk starts with the sensor turned from however it was
 /// carried to idle (a spell that may read as scan) and held idle for a lead-in of a few
 /// seconds, longer than that spell. Told apart on those two alone, the lead-in is taken for a
 /// strip and the scan sign is wrong for the whole walk. With two of each, the first strip
-/// walked is among them. Each state's runs are compared by their *lower* median: the spell the
-/// sensor lay still in before the walk (however long) is one run among them and cannot outvote
-/// the strips (the field test: 28 s at rest before the walk read as a strip).
+/// walked is among them.
 fn decide_from_complete_runs(high: &[bool]) -> Option<bool> {
     let r = runs(high);
-    let complete = &r[..r.len().saturating_sub(1)];
-    let lengths = |want: bool| {
-        let mut v: Vec<usize> = complete
-            .iter()
-            .filter(|(_, _, s)| *s == want)
-            .map(|(a, b, _)| b - a)
-            .collect();
-        v.sort_unstable();
-        v
-    };
-    let (h, l) = (lengths(true), lengths(false));
-    if h.len() < 2 || l.len() < 2 {
+    let complete = r.get(1..r.len().saturating_sub(1)).unwrap_or(&[]);
+    let has = |want: bool| complete.iter().filter(|(_, _, s)| *s == want).count() >= 2;
+    if !(has(true) && has(false)) {
         return None;
     }
-    let lower_median = |v: &[usize]| v[(v.len() - 1) / 2];
-    let (mh, ml) = (lower_median(&h), lower_median(&l));
-    if mh == ml {
-        let end = complete.last().map_or(0, |c| c.1);
-        return Some(high_runs_are_longer(&high[..end]));
-    }
-    Some(mh > ml)
+    let (from, to) = (complete[0].0, complete[complete.len() - 1].1);
+    Some(high_runs_are_longer(&high[from..to]))
 }
 
 /// The levels a scan reference implies, when the reservoir cannot tell them yet: idle is scan

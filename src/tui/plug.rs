@@ -365,6 +365,10 @@ impl SurveyLive for LiveSurvey {
 
     fn mark(&mut self, t_s: f64) -> Vec<StripChange> {
         if self.options.segment != SegmentMethod::Markers {
+            // Heading mode: Space before strip 1 marks the scan orientation held now.
+            if !self.tracker.has_scan_reference() && self.tracker.strips().is_empty() {
+                self.tracker.take_scan_reference();
+            }
             return Vec::new();
         }
         let label = if self.markers_open {
@@ -398,6 +402,11 @@ impl SurveyLive for LiveSurvey {
             strips_done: self.tracker.strips_kept(),
             orientation,
             strip_started_t: self.tracker.walking().and(self.strip_started_t),
+            scan_reference: self.tracker.has_scan_reference(),
+            turn_left_deg: self
+                .tracker
+                .heading_offset_deg()
+                .map(|h| h.turn_left_deg),
         }
     }
 

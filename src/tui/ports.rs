@@ -134,6 +134,10 @@ pub struct Progress {
     pub orientation: Orientation,
     /// Sensor time the current strip began (scanning now), s.
     pub strip_started_t: Option<f64>,
+    /// The scan orientation is known (held and marked with Space, or from strip 1).
+    pub scan_reference: bool,
+    /// How far to turn the sensor left (negative: right) to be back on the scan heading, °.
+    pub turn_left_deg: Option<f64>,
 }
 
 /// A target as the target list shows it.

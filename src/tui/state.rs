@@ -174,6 +174,8 @@ impl WalkState {
                 strips_done: 0,
                 orientation: Orientation::Unknown,
                 strip_started_t: None,
+                scan_reference: false,
+                turn_left_deg: None,
             },
         }
     }

@@ -65,6 +65,33 @@ pub fn bar(frac: f64, width: usize) -> String {
     format!("▕{}{}▏", "█".repeat(n), "░".repeat(w - n))
 }
 
+/// `text` broken at spaces into lines of at most `width` characters (a word longer than a line
+/// is cut): no sentence is cut off at the screen's edge.
+pub fn wrap_words(text: &str, width: usize) -> Vec<String> {
+    let width = width.max(1);
+    let mut out = Vec::new();
+    let mut line = String::new();
+    for word in text.split(' ').filter(|w| !w.is_empty()) {
+        let (lw, ww) = (line.chars().count(), word.chars().count());
+        if lw > 0 && lw + 1 + ww > width {
+            out.push(std::mem::take(&mut line));
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+        while line.chars().count() > width {
+            let head: String = line.chars().take(width).collect();
+            line = line.chars().skip(width).collect();
+            out.push(head);
+        }
+    }
+    if !line.is_empty() || out.is_empty() {
+        out.push(line);
+    }
+    out
+}
+
 /// m:ss of a duration in seconds.
 pub fn mmss(s: f64) -> String {
     let s = if s.is_finite() { s.max(0.0) } else { 0.0 };
@@ -94,5 +121,11 @@ mod tests {
         assert_eq!(mmss(900.0), "15:00");
         assert_eq!(mmss(3725.0), "1:02:05");
         assert_eq!(bar(0.5, 12), "▕█████░░░░░▏");
+        assert_eq!(
+            wrap_words("press Space to start the strip", 12),
+            ["press Space", "to start the", "strip"]
+        );
+        assert_eq!(wrap_words("", 5), [""]);
+        assert_eq!(wrap_words("abcdefgh", 3), ["abc", "def", "gh"]);
     }
 }

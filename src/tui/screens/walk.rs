@@ -1,10 +1,10 @@
 //! Walk: large prompts for each strip and turn, the pace, the detected orientation and strip
 //! count, corrected |B| live, and the anomaly map filling in strip by strip.
 
-use super::{bar, lines, mmss};
+use super::{lines, mmss, wrap_words};
 use crate::survey::plan::{Pattern, Plan};
 use crate::tui::app::{App, TURN_S};
-use crate::tui::ports::Orientation;
+use crate::tui::ports::{Orientation, SegmentMethod};
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
@@ -31,6 +31,10 @@ pub fn prompts(app: &App) -> (String, String) {
             "Press Enter for the map (u undoes the last strip)".into(),
         );
     }
+    if app.setup.segmentation == SegmentMethod::Markers {
+        return marker_prompts(app);
+    }
+    let to_go = (app.setup.length_m() - position_m(app).unwrap_or(0.0)).max(0.0);
     match p.orientation {
         Orientation::Scan => (
             format!(
@@ -38,17 +42,26 @@ pub fn prompts(app: &App) -> (String, String) {
                 direction(plan, next)
             ),
             format!(
-                "Steady pace, {:.1} m/s, {:.0} m to go to the strip's end",
-                plan.speed_m_s,
-                (app.setup.length_m() - position_m(app).unwrap_or(0.0)).max(0.0)
+                "Steady pace, {:.1} m/s, {to_go:.0} m to go to the strip's end",
+                plan.speed_m_s
+            ),
+        ),
+        _ if p.strips_done == 0 && !p.scan_reference => (
+            format!(
+                "Strip 1/{total}: at the start corner, hold the sensor in scan orientation \
+                 and press Space"
+            ),
+            format!(
+                "Then turn to idle and back to scan: strip 1 begins at that turn, walking {}",
+                direction(plan, 1)
             ),
         ),
         _ if p.strips_done == 0 => (
+            format!("Strip 1/{total}: scan orientation noted; now turn the sensor to idle"),
             format!(
-                "Strip 1/{total}: hold the sensor in scan orientation, walk {}",
+                "Then turn back to scan and walk {}: the strip begins at the turn",
                 direction(plan, 1)
             ),
-            "Stand at the start corner; the strip begins when the sensor is turned to scan".into(),
         ),
         _ => (
             format!(
@@ -61,6 +74,79 @@ pub fn prompts(app: &App) -> (String, String) {
             ),
         ),
     }
+}
+
+/// The prompts when strips are marked by hand: Space starts and ends each one.
+fn marker_prompts(app: &App) -> (String, String) {
+    let plan = &app.setup.plan;
+    let total = plan.strips;
+    let p = &app.walk.progress;
+    let next = p.strips_done + 1;
+    let to_go = (app.setup.length_m() - position_m(app).unwrap_or(0.0)).max(0.0);
+    match p.orientation {
+        Orientation::Scan if to_go < 0.5 => (
+            format!("Strip {next}/{total}: at the strip's end, press Space to end the strip"),
+            "Then step across to the next strip's start".into(),
+        ),
+        Orientation::Scan => (
+            format!(
+                "Strip {next}/{total}: walk {}, press Space at the strip's end",
+                direction(plan, next)
+            ),
+            format!(
+                "Steady pace, {:.1} m/s, about {to_go:.0} m to go",
+                plan.speed_m_s
+            ),
+        ),
+        _ if p.strips_done == 0 => (
+            format!("Strip 1/{total}: at the start corner, press Space to start the strip"),
+            format!(
+                "Hold the sensor in scan orientation and walk {}; Space again ends the strip",
+                direction(plan, 1)
+            ),
+        ),
+        _ => (
+            format!(
+                "End of strip {}: step {:.2} m right to the next start",
+                p.strips_done, plan.spacing_m
+            ),
+            format!(
+                "Then press Space to start strip {next}/{total}, walking {}",
+                direction(plan, next)
+            ),
+        ),
+    }
+}
+
+/// Where the plan's schedule puts the operator now: (strip, 1-based, and metres along it).
+fn schedule_position(app: &App) -> Option<(usize, f64)> {
+    let start = app.walk.started_t?;
+    let now = app.last_t?;
+    let plan = &app.setup.plan;
+    let strip_s = app.setup.length_m() / plan.speed_m_s;
+    let period_s = strip_s + gap_s(app);
+    if !(period_s.is_finite() && period_s > 0.0) {
+        return None;
+    }
+    let elapsed = (now - start).max(0.0);
+    let k = (elapsed / period_s).floor();
+    let within = elapsed - k * period_s;
+    let k = k as usize;
+    if k >= plan.strips {
+        return Some((plan.strips, app.setup.length_m()));
+    }
+    Some((k + 1, (within * plan.speed_m_s).min(app.setup.length_m())))
+}
+
+/// Time between strips in the plan's schedule, s: a turn to idle, the step across, a turn back
+/// to scan (and for a parallel pattern the walk back), as `Plan::expected_duration_s` counts it.
+fn gap_s(app: &App) -> f64 {
+    let plan = &app.setup.plan;
+    let back_s = match plan.pattern {
+        Pattern::ZigZag => 0.0,
+        Pattern::Parallel => app.setup.length_m() / plan.speed_m_s,
+    };
+    2.0 * TURN_S + plan.spacing_m / plan.speed_m_s + back_s
 }
 
 /// Where along the current strip the operator should be by now, m (time × pace).
@@ -79,13 +165,7 @@ fn behind_schedule_s(app: &App) -> Option<f64> {
         return None;
     }
     let strip_s = app.setup.length_m() / plan.speed_m_s;
-    // Between strips: a turn to idle, the step across, a turn back to scan (and for a parallel
-    // pattern the walk back), as `survey::plan::Plan::expected_duration_s` counts it.
-    let back_s = match plan.pattern {
-        Pattern::ZigZag => 0.0,
-        Pattern::Parallel => strip_s,
-    };
-    let gap_s = 2.0 * TURN_S + plan.spacing_m / plan.speed_m_s + back_s;
+    let gap_s = gap_s(app);
     let done = app.walk.progress.strips_done as f64;
     let in_strip = match (
         app.walk.progress.orientation,
@@ -118,64 +198,34 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         return;
     }
     let (p1, p2) = prompts(app);
-    let boxed = Rect::new(area.x, area.y, area.width, 4);
-    Paragraph::new(vec![
-        Line::styled(format!(" {p1}"), t.prompt()),
-        Line::from(format!(" {p2}")),
-    ])
-    .block(Block::default().borders(Borders::ALL))
-    .render(boxed, buf);
-
-    let progress = &app.walk.progress;
-    let orient = match progress.orientation {
-        Orientation::Scan => Span::styled("scan", t.good()),
-        Orientation::Idle => Span::styled("idle", t.warn()),
-        Orientation::Unknown => Span::styled("not yet known", t.dim()),
-    };
-    let pos = position_m(app);
-    let bw = if area.width < 100 { 10 } else { 18 };
-    let pace_bar = match (progress.orientation, pos) {
-        (Orientation::Scan, Some(m)) => format!(
-            "{} {:>4.1}/{:.0} m",
-            bar(m / app.setup.length_m(), bw),
-            m,
-            app.setup.length_m()
-        ),
-        _ => format!("{} turning", bar(0.0, bw)),
-    };
-    let schedule = match behind_schedule_s(app) {
-        Some(s) if s > 3.0 => Span::styled(format!("behind plan by {}", mmss(s)), t.warn()),
-        Some(s) if s < -3.0 => Span::styled(format!("ahead of plan by {}", mmss(-s)), t.warn()),
-        Some(_) => Span::styled("on plan", t.good()),
-        None => Span::styled("", t.dim()),
-    };
-    let status = if let Some((why, _)) = &app.link.lost {
-        Line::from(vec![Span::styled(
-            format!(" SOURCE LOST ({why}): keep still; recording resumes when it is back "),
-            t.bad(),
-        )])
-    } else {
-        Line::from(vec![
-            Span::styled(" Strips ", t.dim()),
-            Span::raw(format!(
-                "{}/{}  ",
-                progress.strips_done, app.setup.plan.strips
-            )),
-            Span::styled("Sensor ", t.dim()),
-            orient,
-            Span::styled("  Pace ", t.dim()),
-            Span::raw(pace_bar),
-            Span::raw("  "),
-            schedule,
-        ])
-    };
-    lines(
-        Rect::new(area.x, area.y + 4, area.width, 1),
-        buf,
-        vec![status],
+    let inner = area.width.saturating_sub(3) as usize;
+    let mut prompt_lines: Vec<Line> = wrap_words(&p1, inner)
+        .into_iter()
+        .map(|l| Line::styled(format!(" {l}"), t.prompt()))
+        .collect();
+    prompt_lines.extend(
+        wrap_words(&p2, inner)
+            .into_iter()
+            .map(|l| Line::from(format!(" {l}"))),
     );
+    let box_h = (prompt_lines.len() as u16 + 2).min(area.height);
+    Paragraph::new(prompt_lines)
+        .block(Block::default().borders(Borders::ALL))
+        .render(Rect::new(area.x, area.y, area.width, box_h), buf);
 
-    let label = Rect::new(area.x, area.y + 5, 16, 1);
+    let mut rows = vec![status_line(app)];
+    if app.link.lost.is_none() {
+        rows.push(pace_line(app, area.width));
+        if let Some(h) = heading_line(app, area.width) {
+            rows.push(h);
+        }
+    }
+    let top = area.y + box_h;
+    let n_rows = rows.len() as u16;
+    lines(Rect::new(area.x, top, area.width, n_rows), buf, rows);
+
+    let spark_y = top + n_rows;
+    let label = Rect::new(area.x, spark_y, 16, 1);
     Line::styled(" Corrected |B|", t.dim()).render(label, buf);
     let sw = area.width.saturating_sub(18);
     let values = app.walk.corrected.tail(sw as usize);
@@ -183,13 +233,14 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         values: &values,
         theme: t,
     }
-    .render(Rect::new(area.x + 17, area.y + 5, sw, 2), buf);
+    .render(Rect::new(area.x + 17, spark_y, sw, 2), buf);
 
+    let map_y = spark_y + 2;
     let map_area = Rect::new(
         area.x,
-        area.y + 7,
+        map_y,
         area.width,
-        area.height.saturating_sub(7),
+        area.bottom().saturating_sub(map_y),
     );
     if let Some(s) = &app.walk.survey {
         crate::tui::widgets::map::LiveMapView {
@@ -199,4 +250,148 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         }
         .render(map_area, buf);
     }
+}
+
+/// Strips walked, the sensor's orientation and the schedule (or the lost source, instead).
+fn status_line(app: &App) -> Line<'static> {
+    let t = app.cfg.theme;
+    if let Some((why, _)) = &app.link.lost {
+        return Line::from(vec![Span::styled(
+            format!(" SOURCE LOST ({why}): keep still; recording resumes when it is back "),
+            t.bad(),
+        )]);
+    }
+    let progress = &app.walk.progress;
+    let orient = match progress.orientation {
+        Orientation::Scan => Span::styled("scan", t.good()),
+        Orientation::Idle => Span::styled("idle", t.warn()),
+        Orientation::Unknown => Span::styled("not yet known", t.dim()),
+    };
+    let schedule = match behind_schedule_s(app) {
+        Some(s) if s > 3.0 => Span::styled(format!("behind plan by {}", mmss(s)), t.warn()),
+        Some(s) if s < -3.0 => Span::styled(format!("ahead of plan by {}", mmss(-s)), t.warn()),
+        Some(_) => Span::styled("on plan", t.good()),
+        None => Span::styled("", t.dim()),
+    };
+    Line::from(vec![
+        Span::styled(" Strips ", t.dim()),
+        Span::raw(format!(
+            "{}/{}  ",
+            progress.strips_done, app.setup.plan.strips
+        )),
+        Span::styled("Sensor ", t.dim()),
+        orient,
+        Span::raw("  "),
+        schedule,
+    ])
+}
+
+/// The pace bar over the whole survey: `●` where you are (strips done and this strip at the
+/// plan's pace since it began), `▲` where the plan's schedule puts you by now.
+fn pace_line(app: &App, width: u16) -> Line<'static> {
+    let t = app.cfg.theme;
+    let plan = &app.setup.plan;
+    let length_m = app.setup.length_m();
+    let total_m = (plan.strips as f64 * length_m).max(1e-9);
+    let done = app.walk.progress.strips_done.min(plan.strips);
+    let here_m = position_m(app).filter(|_| app.walk.progress.orientation == Orientation::Scan);
+    let you = (done + usize::from(here_m.is_some()).min(plan.strips - done), here_m);
+    let you_frac = (done as f64 * length_m + here_m.unwrap_or(0.0)) / total_m;
+    let planned = schedule_position(app);
+    let plan_frac = planned.map(|(k, m)| ((k - 1) as f64 * length_m + m) / total_m);
+    let bw = if width < 100 { 16 } else { 30 };
+    let you_text = match you {
+        (k, Some(m)) => format!("you: strip {k}, {m:.0} m"),
+        (k, None) => format!("you: {k} strips walked"),
+    };
+    let plan_text = match planned {
+        Some((k, m)) => format!("plan: strip {k}, {m:.0} m"),
+        None => "plan: not started".into(),
+    };
+    Line::from(vec![
+        Span::styled(" Pace ", t.dim()),
+        Span::raw(two_mark_bar(you_frac, plan_frac, bw)),
+        Span::styled(" ● ", t.good()),
+        Span::raw(you_text),
+        Span::styled("  ▲ ", t.warn()),
+        Span::raw(plan_text),
+    ])
+}
+
+/// A bar of `width` columns filled to `you`, with `▲` at `plan` (both fractions 0..1).
+fn two_mark_bar(you: f64, plan: Option<f64>, width: usize) -> String {
+    let w = width.saturating_sub(2).max(1);
+    let col = |f: f64| ((f.clamp(0.0, 1.0)) * (w - 1) as f64).round() as usize;
+    let y = col(if you.is_finite() { you } else { 0.0 });
+    let p = plan.filter(|f| f.is_finite()).map(col);
+    let mut s = String::from("▕");
+    for i in 0..w {
+        s.push(if i == y {
+            '●'
+        } else if Some(i) == p {
+            '▲'
+        } else if i < y {
+            '█'
+        } else {
+            '░'
+        });
+    }
+    s.push('▏');
+    s
+}
+
+/// Full scale of the heading gauge each side of on-heading, degrees.
+const HEADING_SCALE_DEG: f64 = 45.0;
+/// Within this, the sensor is on heading, degrees.
+const ON_HEADING_DEG: f64 = 3.0;
+
+/// The live heading prompt (heading mode, once the scan orientation is known): the angle
+/// between the field now and the scan reference, as a gauge and as "turn 12° left".
+fn heading_line(app: &App, width: u16) -> Option<Line<'static>> {
+    if app.setup.segmentation == SegmentMethod::Markers {
+        return None;
+    }
+    let t = app.cfg.theme;
+    let left = app.walk.progress.turn_left_deg?;
+    let bw = if width < 100 { 17 } else { 31 };
+    let (text, style) = if left.abs() <= ON_HEADING_DEG {
+        ("on heading".to_string(), t.good())
+    } else if left.abs() > 90.0 {
+        (
+            format!("turned {:.0}° from scan (idle)", left.abs()),
+            t.dim(),
+        )
+    } else if left > 0.0 {
+        (format!("turn {:.0}° left", left), t.warn())
+    } else {
+        (format!("turn {:.0}° right", -left), t.warn())
+    };
+    Some(Line::from(vec![
+        Span::styled(" Heading ", t.dim()),
+        Span::raw(heading_gauge(left, bw)),
+        Span::raw(" "),
+        Span::styled(text, style),
+    ]))
+}
+
+/// `▕───●──┼─────▏`: the centre is on heading, `●` is where the sensor points, ±45° at the
+/// ends. The operator turns towards the centre: a sensor turned right shows right of it.
+fn heading_gauge(turn_left_deg: f64, width: usize) -> String {
+    let w = width.saturating_sub(2).max(3) | 1;
+    let mid = w / 2;
+    // Turned right (the prompt says turn left) shows right of the centre.
+    let pointing = (-turn_left_deg / HEADING_SCALE_DEG).clamp(-1.0, 1.0);
+    let at = (mid as f64 + pointing * mid as f64).round() as usize;
+    let mut s = String::from("▕");
+    for i in 0..w {
+        s.push(if i == at {
+            '●'
+        } else if i == mid {
+            '┼'
+        } else {
+            '─'
+        });
+    }
+    s.push('▏');
+    s
 }
