@@ -391,7 +391,11 @@ fn review_action(app: &mut App, action: Action, now: f64) {
                     app.calibration = Some(cal);
                     // The spin's samples (a minute at 3 kHz is 5 MB) are in the session; free them.
                     app.spin = SpinState::new(&app.cfg.profile, SpinMode::Calibrate);
-                    app.notice = Some(format!("Calibration saved to {}", p.display()));
+                    // Relative to the data directory: the whole path would not fit at 80 columns.
+                    app.notice = Some(match p.strip_prefix(&app.cfg.data_dir) {
+                        Ok(rel) => format!("Calibration saved in the data dir: {}", rel.display()),
+                        Err(_) => format!("Calibration saved to {}", p.display()),
+                    });
                     app.go(Step::SurveySetup);
                 }
                 Err(e) => app.notice = Some(format!("Could not save the calibration: {e}")),

@@ -134,3 +134,36 @@ pub fn saved_profile(app: &App) -> PathBuf {
         .expect("a save")
         .expect("saved")
 }
+
+/// Rows of a drawn screen (as `draw` returns it) where text runs into the right edge mid-word:
+/// the last column inside any border holds a letter or digit and so does the one before it, so a
+/// sentence was cut where it could have wrapped. The status bar (the last row), which
+/// shortens a path on purpose, is left out.
+pub fn cut_rows(screen: &str) -> Vec<String> {
+    let rows: Vec<Vec<char>> = screen
+        .lines()
+        .filter(|l| l.starts_with('"'))
+        .map(|l| l.trim_matches('"').chars().collect())
+        .collect();
+    let n = rows.len();
+    rows.iter()
+        .take(n.saturating_sub(1))
+        .filter(|r| {
+            let mut end = r.len();
+            while end > 0 && matches!(r[end - 1], '│' | '|' | '▏' | '┐' | '┘' | '┤') {
+                end -= 1;
+            }
+            end >= 2 && r[end - 1].is_alphanumeric() && r[end - 2].is_alphanumeric()
+        })
+        .map(|r| r.iter().collect())
+        .collect()
+}
+
+/// Draws `app` at 80×24 and 120×40 and fails naming the rows cut mid-word.
+pub fn assert_no_cut_words(app: &App, what: &str) {
+    for (w, h) in [(80, 24), (120, 40)] {
+        let screen = draw(app, w, h);
+        let cut = cut_rows(&screen);
+        assert!(cut.is_empty(), "{what} at {w}x{h}: text cut at the edge:\n{}", cut.join("\n"));
+    }
+}

@@ -11,7 +11,7 @@ use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::style::Style;
 use ratatui::text::{Line, Span};
-use ratatui::widgets::Widget;
+use ratatui::widgets::{Paragraph, Widget, Wrap};
 
 /// A number with thin grouping of thousands: 45 123.4
 pub fn grouped(v: f64, decimals: usize) -> String {
@@ -34,6 +34,18 @@ pub fn grouped(v: f64, decimals: usize) -> String {
     format!("{sign}{out}{frac}")
 }
 
+/// Like [`grouped`], but a small value is not shown as a bare 0: below one unit of the last
+/// decimal it is written in scientific notation (`4.4e-2`), so a variance of 0.04 nT² does not
+/// read "0.0" beside a std of 0.21.
+pub fn precise(v: f64, decimals: usize) -> String {
+    let shown_to = 10f64.powi(-(decimals as i32));
+    if v.is_finite() && v != 0.0 && v.abs() < shown_to {
+        format!("{v:.1e}")
+    } else {
+        grouped(v, decimals)
+    }
+}
+
 /// "label   value" on one line, the label dimmed and padded.
 pub fn kv<'a>(label: &str, value: impl Into<Span<'a>>, label_style: Style) -> Line<'a> {
     Line::from(vec![
@@ -42,15 +54,12 @@ pub fn kv<'a>(label: &str, value: impl Into<Span<'a>>, label_style: Style) -> Li
     ])
 }
 
-/// Draws lines from the top of `area`, one per row, clipped.
+/// Draws lines from the top of `area`, a line too long for the width wrapped at a space onto
+/// the next row (no sentence cut at the edge), clipped at the bottom.
 pub fn lines(area: Rect, buf: &mut Buffer, lines: Vec<Line>) {
-    for (i, l) in lines.into_iter().enumerate() {
-        if i as u16 >= area.height {
-            break;
-        }
-        let r = Rect::new(area.x, area.y + i as u16, area.width, 1);
-        l.render(r, buf);
-    }
+    Paragraph::new(lines)
+        .wrap(Wrap { trim: false })
+        .render(area, buf);
 }
 
 /// A horizontal bar `▕████░░░░▏` of `frac` (0..1) in `width` columns.
@@ -118,6 +127,11 @@ mod tests {
         assert_eq!(grouped(-1234567.0, 0), "-1 234 567");
         assert_eq!(grouped(12.0, 0), "12");
         assert_eq!(grouped(f64::NAN, 1), "--");
+        assert_eq!(precise(0.0441, 1), "4.4e-2");
+        assert_eq!(precise(0.0, 1), "0.0");
+        assert_eq!(precise(1.2, 1), "1.2");
+        assert_eq!(precise(0.5, 1), "0.5");
+        assert_eq!(precise(62_619.5, 1), "62 619.5");
         assert_eq!(mmss(900.0), "15:00");
         assert_eq!(mmss(3725.0), "1:02:05");
         assert_eq!(bar(0.5, 12), "▕█████░░░░░▏");

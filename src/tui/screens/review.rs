@@ -1,7 +1,7 @@
 //! Review: the before/after table (p-p, variance, std; with and without the moving average),
 //! coverage, what was left out and why, warnings, and the optional validation spin.
 
-use super::{grouped, lines};
+use super::{grouped, lines, precise};
 use crate::calib::Quality;
 use crate::tui::app::App;
 use ratatui::buffer::Buffer;
@@ -65,10 +65,10 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let row = |name: &str, f: fn(&Quality) -> f64, avg: fn(&Quality) -> f64, d: usize| {
         Row::new(vec![
             Cell::from(name.to_string()),
-            Cell::from(grouped(f(b), d)),
-            Cell::from(Span::styled(grouped(f(a), d), t.good())),
-            Cell::from(grouped(avg(b), d)),
-            Cell::from(Span::styled(grouped(avg(a), d), t.good())),
+            Cell::from(precise(f(b), d)),
+            Cell::from(Span::styled(precise(f(a), d), t.good())),
+            Cell::from(precise(avg(b), d)),
+            Cell::from(Span::styled(precise(avg(a), d), t.good())),
         ])
     };
     let rows = vec![
@@ -99,7 +99,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         Line::from(vec![
             Span::styled(" Coverage  ", t.dim()),
             Span::raw(format!(
-                "{:.0} % of orientations   ",
+                "{:.0} %   ",
                 100.0 * report.coverage.fraction()
             )),
             Span::styled("Samples  ", t.dim()),
@@ -150,7 +150,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
                 format!(
                     "held-out spin, corrected: {} nT p-p, {} nT² variance, {} nT std",
                     grouped(q.ptp_nt, 1),
-                    grouped(q.variance_nt2, 1),
+                    precise(q.variance_nt2, 1),
                     grouped(q.std_nt, 2)
                 ),
                 t.good(),

@@ -93,17 +93,20 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let residual = match (&app.spin.mode, &app.spin.last_fit) {
         (SpinMode::Validate, _) => Span::styled("held out: checked at the end", t.dim()),
         (_, None) => Span::styled("fitting once a second…", t.dim()),
-        (_, Some(Ok(f))) => Span::raw(format!(
-            "{:.2} nT rms of {} nT",
-            f.residual_rms_nt,
-            grouped(f.field_nt, 0)
-        )),
+        (_, Some(Ok(f))) => Span::raw(format!("{:.2} nT rms", f.residual_rms_nt)),
         (_, Some(Err(e))) => Span::styled(short(&e.to_string(), 60), t.warn()),
     };
     let stable = if app.spin.residual_stable() {
         Span::styled("stable", t.good())
     } else {
         Span::styled("settling", t.dim())
+    };
+    // The fitted field beside the residual's state: the two make one short line at 80 columns.
+    let field = match &app.spin.last_fit {
+        Some(Ok(f)) if app.spin.mode != SpinMode::Validate => {
+            format!(", {} nT", grouped(f.field_nt, 0))
+        }
+        _ => String::new(),
     };
     let l = vec![
         kv(
@@ -124,7 +127,11 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             Line::from("")
         },
         kv("Live residual", residual, t.dim()),
-        kv("", stable, t.dim()),
+        Line::from(vec![
+            Span::styled(format!("{:<16}", ""), t.dim()),
+            stable,
+            Span::raw(field),
+        ]),
         kv(
             "Samples",
             format!("{}  in {:.0} s", grouped(n as f64, 0), duration),

@@ -48,11 +48,10 @@ pub fn prompts(app: &App) -> (String, String) {
         ),
         _ if p.strips_done == 0 && !p.scan_reference => (
             format!(
-                "Strip 1/{total}: at the start corner, hold the sensor in scan orientation \
-                 and press Space"
+                "Strip 1/{total}: at the corner, hold the sensor in scan orientation, press Space"
             ),
             format!(
-                "Then turn to idle and back to scan: strip 1 begins at that turn, walking {}",
+                "Then turn to idle and back to scan: strip 1 begins at that turn (walk {})",
                 direction(plan, 1)
             ),
         ),
@@ -101,7 +100,7 @@ fn marker_prompts(app: &App) -> (String, String) {
         _ if p.strips_done == 0 => (
             format!("Strip 1/{total}: at the start corner, press Space to start the strip"),
             format!(
-                "Hold the sensor in scan orientation and walk {}; Space again ends the strip",
+                "Hold the sensor in scan orientation, walk {}; Space again ends the strip",
                 direction(plan, 1)
             ),
         ),

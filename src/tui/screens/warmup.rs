@@ -77,7 +77,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         .render(r, buf);
         let hint = Rect::new(area.x, area.bottom() - 1, area.width, 1);
         Line::styled(
-            "  Enter goes on once the time is up or |B| is stable; s skips (noted in the session)",
+            "  Enter goes on once the time is up or |B| is stable; s skips (logged)",
             t.dim(),
         )
         .render(hint, buf);
