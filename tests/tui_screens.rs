@@ -333,6 +333,44 @@ mod honest_screens {
         insta::assert_snapshot!("walk_heading_reference_mono_80x24", draw(&app, 80, 24));
     }
 
+    /// A console without UTF-8 (or `--ascii`): every cell plain ASCII, the sphere, sparklines
+    /// and borders included; the Linux console's theme also uses only the 8 basic colours.
+    #[test]
+    fn ascii_and_console_renderings() {
+        use ratatui::style::Color;
+        let dir = tempfile::tempdir().unwrap();
+        let mut app = app_at_spin(dir.path());
+        feed_spin(&mut app, 1.0, 20.0, 1000.0, 60.0);
+        app.cfg.theme = Theme {
+            ascii: true,
+            ..Theme::MONO
+        };
+        for (w, h) in [(80, 24), (120, 40)] {
+            let screen = draw(&app, w, h);
+            assert!(screen.is_ascii(), "a non-ASCII cell:\n{screen}");
+            insta::assert_snapshot!(format!("spin_ascii_{w}x{h}"), screen);
+        }
+        app.cfg.theme = Theme::CONSOLE;
+        let mut t = ratatui::Terminal::new(ratatui::backend::TestBackend::new(80, 24)).unwrap();
+        t.draw(|f| f.render_widget(&app, f.area())).unwrap();
+        let bright = [
+            Color::LightRed,
+            Color::LightBlue,
+            Color::LightGreen,
+            Color::LightYellow,
+            Color::LightCyan,
+            Color::LightMagenta,
+            Color::DarkGray,
+            Color::Gray,
+        ];
+        for c in t.backend().buffer().content() {
+            assert!(!bright.contains(&c.fg) && !bright.contains(&c.bg), "{c:?}");
+            assert!(matches!(c.fg, Color::Reset | Color::Black | Color::Red | Color::Green
+                | Color::Yellow | Color::Blue | Color::Magenta | Color::Cyan | Color::White), "{c:?}");
+        }
+        insta::assert_snapshot!("spin_console_80x24", format!("{}", t.backend()));
+    }
+
     #[test]
     fn markers_mode_says_press_space() {
         let mut app = app_at_setup();

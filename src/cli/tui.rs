@@ -35,6 +35,10 @@ pub struct Args {
     /// Seed of the simulator.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Draw in plain ASCII only (sphere, sparklines, map and borders), as a locale without
+    /// UTF-8 gets anyway.
+    #[arg(long)]
+    pub ascii: bool,
 }
 
 impl Default for Args {
@@ -47,6 +51,7 @@ impl Default for Args {
             speed_up: 1.0,
             serial: String::new(),
             seed: 1,
+            ascii: false,
         }
     }
 }
@@ -168,6 +173,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     cfg.calibration = calibration;
     cfg.sensor_serial = started.serial;
     cfg.theme = Theme::from_env();
+    cfg.theme.ascii |= args.ascii;
     cfg.start_unix_s = start_unix_s;
     crate::tui::run::run(cfg, started.recorder, started.feed)
 }

@@ -1,4 +1,6 @@
-//! Colours: 16 ANSI colours by default, none at all when `NO_COLOR` is set.
+//! Colours: 16 ANSI colours by default, the 8 basic ones on the Linux console (`TERM=linux`),
+//! none at all when `NO_COLOR` is set or the terminal has none (`TERM=vt100`, `vt220`, `dumb`);
+//! and ASCII-only glyphs when the locale has no UTF-8 (or `--ascii`).
 //!
 //! Every screen takes its styles from here, so the monochrome variant cannot drift. Without
 //! colour, meaning is carried by modifiers (bold, reversed) and by glyphs.
@@ -8,23 +10,101 @@ use ratatui::style::{Color, Modifier, Style};
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Theme {
     pub color: bool,
+    /// Only the 8 basic colours (no bright ones, no dark grey): the Linux console.
+    pub basic: bool,
+    /// Plain ASCII glyphs only (`tui::widgets::ascii` rewrites each frame).
+    pub ascii: bool,
+}
+
+/// What the environment says about the terminal, as [`Theme::from_vars`] reads it.
+#[derive(Clone, Debug, Default)]
+pub struct TermVars {
+    pub no_color: Option<String>,
+    pub term: Option<String>,
+    pub lc_all: Option<String>,
+    pub lc_ctype: Option<String>,
+    pub lang: Option<String>,
 }
 
 impl Theme {
-    /// Colour unless the environment's `NO_COLOR` is set to anything non-empty (no-color.org).
+    /// The theme the environment asks for (`NO_COLOR`, `TERM`, `LC_ALL`/`LC_CTYPE`/`LANG`).
     pub fn from_env() -> Theme {
-        Theme::from_no_color(std::env::var_os("NO_COLOR"))
+        let var = |k: &str| std::env::var_os(k).map(|v| v.to_string_lossy().into_owned());
+        Theme::from_vars(&TermVars {
+            no_color: var("NO_COLOR"),
+            term: var("TERM"),
+            lc_all: var("LC_ALL"),
+            lc_ctype: var("LC_CTYPE"),
+            lang: var("LANG"),
+        })
     }
 
     /// The theme for a given value of `NO_COLOR`.
     pub fn from_no_color(no_color: Option<std::ffi::OsString>) -> Theme {
+        Theme::from_vars(&TermVars {
+            no_color: no_color.map(|v| v.to_string_lossy().into_owned()),
+            term: Some("xterm".into()),
+            lang: Some("C.UTF-8".into()),
+            ..TermVars::default()
+        })
+    }
+
+    /// The theme for these variables: colour unless `NO_COLOR` is non-empty (no-color.org) or
+    /// the terminal has none; basic colours on the Linux console; ASCII unless the locale in
+    /// force (the first set of `LC_ALL`, `LC_CTYPE`, `LANG`) is UTF-8.
+    pub fn from_vars(v: &TermVars) -> Theme {
+        let term = v.term.as_deref().unwrap_or("").to_ascii_lowercase();
+        let colourless_term = matches!(term.as_str(), "vt100" | "vt102" | "vt220" | "dumb");
+        let locale = [&v.lc_all, &v.lc_ctype, &v.lang]
+            .into_iter()
+            .flatten()
+            .find(|s| !s.is_empty())
+            .map(|s| s.to_ascii_lowercase())
+            .unwrap_or_default();
         Theme {
-            color: no_color.is_none_or(|v| v.is_empty()),
+            color: v.no_color.as_deref().is_none_or(str::is_empty) && !colourless_term,
+            basic: term == "linux" || term.starts_with("linux-"),
+            ascii: !(locale.contains("utf-8") || locale.contains("utf8")),
         }
     }
 
-    pub const COLOR: Theme = Theme { color: true };
-    pub const MONO: Theme = Theme { color: false };
+    pub const COLOR: Theme = Theme {
+        color: true,
+        basic: false,
+        ascii: false,
+    };
+    pub const MONO: Theme = Theme {
+        color: false,
+        basic: false,
+        ascii: false,
+    };
+    /// The Linux console: 8 colours, and (as its font has few glyphs) ASCII.
+    pub const CONSOLE: Theme = Theme {
+        color: true,
+        basic: true,
+        ascii: true,
+    };
+
+    /// `c` as this terminal can show it: on an 8-colour console the bright colours become their
+    /// basic ones and dark grey the default; without colour, the default.
+    pub fn color_of(&self, c: Color) -> Color {
+        if !self.color {
+            return Color::Reset;
+        }
+        if !self.basic {
+            return c;
+        }
+        match c {
+            Color::LightRed => Color::Red,
+            Color::LightGreen => Color::Green,
+            Color::LightYellow => Color::Yellow,
+            Color::LightBlue => Color::Blue,
+            Color::LightMagenta => Color::Magenta,
+            Color::LightCyan => Color::Cyan,
+            Color::DarkGray | Color::Gray => Color::Reset,
+            other => other,
+        }
+    }
 
     /// The colour style, or the monochrome one when colour is off.
     fn pick(&self, colour: Style, mono: Style) -> Style {
@@ -33,11 +113,11 @@ impl Theme {
 
     /// A colour, or the terminal's default when colour is off.
     fn pick_color(&self, c: Color) -> Color {
-        if self.color { c } else { Color::Reset }
+        self.color_of(c)
     }
 
     fn fg(&self, c: Color) -> Style {
-        self.pick(Style::new().fg(c), Style::new())
+        self.pick(Style::new().fg(self.color_of(c)), Style::new())
     }
 
     pub fn text(&self) -> Style {
@@ -62,7 +142,7 @@ impl Theme {
     pub fn bad(&self) -> Style {
         self.pick(
             Style::new()
-                .fg(Color::LightRed)
+                .fg(self.color_of(Color::LightRed))
                 .add_modifier(Modifier::BOLD),
             Style::new().add_modifier(Modifier::BOLD | Modifier::REVERSED),
         )
@@ -111,5 +191,28 @@ mod tests {
         assert!(Theme::from_no_color(None).color);
         assert!(Theme::from_no_color(Some("".into())).color);
         assert!(!Theme::from_no_color(Some("1".into())).color);
+    }
+
+    #[test]
+    fn consoles_get_fewer_colours_and_a_non_utf8_locale_gets_ascii() {
+        let vars = |term: &str, lang: Option<&str>| TermVars {
+            term: Some(term.into()),
+            lang: lang.map(str::to_string),
+            ..TermVars::default()
+        };
+        let xterm = Theme::from_vars(&vars("xterm-256color", Some("en_GB.UTF-8")));
+        assert_eq!(xterm, Theme::COLOR);
+        let linux = Theme::from_vars(&vars("linux", Some("en_GB.UTF-8")));
+        assert!(linux.color && linux.basic && !linux.ascii);
+        assert_eq!(linux.color_of(Color::LightRed), Color::Red);
+        assert_eq!(linux.color_of(Color::DarkGray), Color::Reset);
+        let vt100 = Theme::from_vars(&vars("vt100", Some("en_US.utf8")));
+        assert!(!vt100.color);
+        assert!(Theme::from_vars(&vars("xterm", Some("C"))).ascii);
+        assert!(Theme::from_vars(&vars("xterm", None)).ascii);
+        // LC_ALL wins over LANG.
+        let mut v = vars("xterm", Some("en_GB.UTF-8"));
+        v.lc_all = Some("POSIX".into());
+        assert!(Theme::from_vars(&v).ascii);
     }
 }

@@ -15,6 +15,9 @@ impl Widget for &App {
             if self.confirm_quit {
                 bars::quit_overlay(self, area, buf);
             }
+            if self.cfg.theme.ascii {
+                super::widgets::ascii::asciify(area, buf);
+            }
             return;
         }
         let top = Rect::new(area.x, area.y, area.width, 1);
@@ -42,6 +45,9 @@ impl Widget for &App {
         }
         if self.confirm_quit {
             bars::quit_overlay(self, area, buf);
+        }
+        if self.cfg.theme.ascii {
+            super::widgets::ascii::asciify(area, buf);
         }
     }
 }

@@ -47,7 +47,7 @@ impl Widget for RateGauge {
             Color::Green
         };
         let fill_style = if self.theme.color {
-            Style::new().fg(colour)
+            Style::new().fg(self.theme.color_of(colour))
         } else {
             Style::new()
         };

@@ -228,6 +228,29 @@ fn legend_ramp(colour: bool) -> String {
     format!("{neg} {pos}")
 }
 
+/// The scale bar for a map `width_m` wide at `m_per_col`: its length, m, and its columns. The bar
+/// is whole columns long and says how long it is drawn: never "0.1 m" for a column of 1 m.
+pub fn scale_bar(width_m: f64, m_per_col: f64) -> (f64, usize) {
+    let m_per_col = if m_per_col.is_finite() && m_per_col > 0.0 {
+        m_per_col
+    } else {
+        return (scale_bar_m(width_m), 1);
+    };
+    let nice = scale_bar_m(width_m).max(m_per_col);
+    let cols = (nice / m_per_col).round().max(1.0) as usize;
+    let drawn_m = cols as f64 * m_per_col;
+    // Two significant digits of what is drawn.
+    let p = 10f64.powf(drawn_m.log10().floor() - 1.0);
+    ((drawn_m / p).round() * p, cols)
+}
+
+/// `N↑` at the map's top-right corner: north is up (strips run along y, north).
+fn north_arrow(area: Rect, buf: &mut Buffer, theme: Theme) {
+    if area.width >= 4 && area.height >= 1 {
+        buf.set_string(area.right() - 3, area.y, "N↑", theme.title());
+    }
+}
+
 /// The legend line and the width of its head (where the colour ramp starts).
 fn legend_line(clip_nt: f64, colour: bool, bar_m: f64, bar_cols: usize) -> (String, usize) {
     let head = format!(" scale ±{clip_nt:.0} nT  −");
@@ -267,22 +290,23 @@ impl Widget for LiveMapView<'_> {
         let widget = MapWidget::new(g)
             .targets(targets.iter().map(|t| (t.x_m, t.y_m)))
             .cursor(self.cursor.map(|(c, r)| (g.x_of(c), g.y_of(r))))
-            .colour(theme.color);
+            // ASCII-only: the shading ramp (half blocks are not ASCII).
+            .colour(theme.color && !theme.ascii);
         let clip = widget.scale_nt();
         let m_per_col = widget.metres_per_column(map_area.width, map_area.height);
         widget.render(map_area, buf);
         let shown_m = m_per_col * map_area.width as f64;
-        let bar_m = scale_bar_m(shown_m.min(g.nx as f64 * g.cell_m * 2.0));
-        let cols = (bar_m / m_per_col).round().max(1.0) as usize;
-        let (legend, head_w) = legend_line(clip, theme.color, bar_m, cols);
+        let (bar_m, cols) = scale_bar(shown_m.min(g.nx as f64 * g.cell_m * 2.0), m_per_col);
+        let (legend, head_w) = legend_line(clip, theme.color && !theme.ascii, bar_m, cols);
+        north_arrow(map_area, buf, theme);
         let y = area.bottom() - 1;
         buf.set_stringn(area.x, y, &legend, area.width as usize, theme.dim());
-        if theme.color {
+        if theme.color && !theme.ascii {
             // The colour ramp itself, from strong negative to strong positive.
             let x0 = area.x + head_w as u16;
             for (i, c) in SCALE.iter().enumerate() {
                 if let Some(cell) = buf.cell_mut((x0 + i as u16, y)) {
-                    cell.set_char('█').set_fg(*c);
+                    cell.set_char('█').set_fg(theme.color_of(*c));
                 }
             }
         }
@@ -334,6 +358,20 @@ mod tests {
             .clip_nt(100.0)
             .targets([(1.0, 1.0)]);
         insta::assert_snapshot!(render_to_string(w, 16, 4));
+    }
+
+    /// The field report: a column of 1 m under a bar labelled 0.1 m.
+    #[test]
+    fn the_scale_bar_is_as_long_as_it_says() {
+        for (width_m, m_per_col) in [(0.5, 1.0), (20.0, 1.0), (12.0, 0.37), (100.0, 2.5)] {
+            let (bar_m, cols) = scale_bar(width_m, m_per_col);
+            let drawn = cols as f64 * m_per_col;
+            assert!(
+                (bar_m - drawn).abs() <= 0.05 * drawn,
+                "{width_m} m at {m_per_col} m/col: bar says {bar_m} m, drawn {drawn} m"
+            );
+            assert!(bar_m >= m_per_col * 0.95);
+        }
     }
 
     #[test]
