@@ -51,7 +51,8 @@ pub struct Args {
     /// Sampling rate fs, Hz (default: the profile's).
     #[arg(long, value_name = "HZ", allow_hyphen_values = true, value_parser = positive_f64)]
     pub rate: Option<f64>,
-    /// Duration of a spin or static run, s (default 60; a survey's follows from its plan).
+    /// Duration of a spin or static run, s (default: a spin 120, long enough at the default rate
+    /// for the ≥ 90 % coverage the TUI asks for; static 60; a survey's follows from its plan).
     #[arg(long, value_name = "S", allow_hyphen_values = true, value_parser = positive_f64)]
     pub duration: Option<f64>,
     /// Seed of the sensor's errors, the motion and the noise.
@@ -316,8 +317,15 @@ fn refuse_flags_of_other_modes(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// A default spin's length, s: at the study's 36 °/s, 60 s cover about 70 % of orientations,
+/// under the 90 % the TUI asks for; 120 s cover over 90 % (seeds 1 to 4: 93–98 %).
+const DEFAULT_SPIN_S: f64 = 120.0;
+
 fn motion_of(args: &Args) -> anyhow::Result<MotionPlan> {
-    let duration_s = args.duration.unwrap_or(60.0);
+    let duration_s = args.duration.unwrap_or(match args.mode {
+        Mode::Spin => DEFAULT_SPIN_S,
+        _ => 60.0,
+    });
     Ok(match args.mode {
         Mode::Spin => MotionPlan::Spin {
             duration_s,

@@ -181,3 +181,24 @@ fn study_quick_json_has_the_rows_and_the_trends() {
         "{text}"
     );
 }
+
+/// The default spin covers the ≥ 90 % of orientations the TUI asks for (it covered 70 %).
+#[test]
+fn the_default_spin_covers_what_the_tui_asks_for() {
+    let dir = tempfile::tempdir().unwrap();
+    let spin = dir.path().join("spin.csv");
+    let o = fluxmap(&argv!["simulate spin --sensor mag649 --rate 250 -o", spin]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let cal = dir.path().join("cal.toml");
+    let o = fluxmap(&argv!["calibrate", spin, "--sensor mag649 -o", cal]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), stderr(&o));
+    let pct: f64 = text
+        .split("coverage ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no coverage in: {text}"));
+    eprintln!("default spin coverage {pct} %");
+    assert!(pct >= 90.0, "the default spin covers {pct} %");
+}
