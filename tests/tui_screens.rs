@@ -365,8 +365,21 @@ mod honest_screens {
         ];
         for c in t.backend().buffer().content() {
             assert!(!bright.contains(&c.fg) && !bright.contains(&c.bg), "{c:?}");
-            assert!(matches!(c.fg, Color::Reset | Color::Black | Color::Red | Color::Green
-                | Color::Yellow | Color::Blue | Color::Magenta | Color::Cyan | Color::White), "{c:?}");
+            assert!(
+                matches!(
+                    c.fg,
+                    Color::Reset
+                        | Color::Black
+                        | Color::Red
+                        | Color::Green
+                        | Color::Yellow
+                        | Color::Blue
+                        | Color::Magenta
+                        | Color::Cyan
+                        | Color::White
+                ),
+                "{c:?}"
+            );
         }
         insta::assert_snapshot!("spin_console_80x24", format!("{}", t.backend()));
     }
@@ -380,15 +393,24 @@ mod honest_screens {
         samples(&mut app, still(2.0, 3.0, 3000.0, 0.0), 2.2);
         tick(&mut app, 3.0);
         let screen = draw(&app, 80, 24);
-        assert!(screen.contains("press Space to start the strip"), "{screen}");
-        assert!(!screen.contains("Heading"), "no heading prompt by markers: {screen}");
+        assert!(
+            screen.contains("press Space to start the strip"),
+            "{screen}"
+        );
+        assert!(
+            !screen.contains("Heading"),
+            "no heading prompt by markers: {screen}"
+        );
         assert_no_cut_words(&app, "markers before strip 1");
         insta::assert_snapshot!("walk_markers_before_strip1_80x24", screen);
         ch(&mut app, ' ', 3.1);
         samples(&mut app, still(3.0, 4.0, 3000.0, 0.0), 3.2);
         tick(&mut app, 4.0);
         let screen = draw(&app, 120, 40);
-        assert!(screen.contains("press Space at the strip's end"), "{screen}");
+        assert!(
+            screen.contains("press Space at the strip's end"),
+            "{screen}"
+        );
         assert!(screen.contains("● you: strip 1"), "{screen}");
         assert!(screen.contains("▲ plan: strip 1"), "{screen}");
         assert_no_cut_words(&app, "markers on strip 1");

@@ -403,10 +403,7 @@ impl SurveyLive for LiveSurvey {
             orientation,
             strip_started_t: self.tracker.walking().and(self.strip_started_t),
             scan_reference: self.tracker.has_scan_reference(),
-            turn_left_deg: self
-                .tracker
-                .heading_offset_deg()
-                .map(|h| h.turn_left_deg),
+            turn_left_deg: self.tracker.heading_offset_deg().map(|h| h.turn_left_deg),
         }
     }
 

@@ -164,6 +164,10 @@ pub fn assert_no_cut_words(app: &App, what: &str) {
     for (w, h) in [(80, 24), (120, 40)] {
         let screen = draw(app, w, h);
         let cut = cut_rows(&screen);
-        assert!(cut.is_empty(), "{what} at {w}x{h}: text cut at the edge:\n{}", cut.join("\n"));
+        assert!(
+            cut.is_empty(),
+            "{what} at {w}x{h}: text cut at the edge:\n{}",
+            cut.join("\n")
+        );
     }
 }

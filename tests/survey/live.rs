@@ -75,7 +75,11 @@ fn tracker_takes_markers() {
 }
 
 /// The events of a whole recording fed to `tr` in batches of `chunk`, then finished.
-fn feed(tr: &mut StripTracker, samples: &[fluxmap::sample::Sample], chunk: usize) -> Vec<StripEvent> {
+fn feed(
+    tr: &mut StripTracker,
+    samples: &[fluxmap::sample::Sample],
+    chunk: usize,
+) -> Vec<StripEvent> {
     let mut events = Vec::new();
     for batch in samples.chunks(chunk) {
         events.extend(tr.push(batch));
@@ -106,7 +110,12 @@ fn a_sensor_lying_still_at_the_start_begins_no_strip() {
         // in scan would be a strip there).
         let skip = (w.rest_s * w.rate_hz) as usize;
         let offline = map_survey(&out.samples[skip..], &[], &out.correction, None, &o).unwrap();
-        assert_eq!(offline.strips.len(), 4, "offline: {:?}", offline.segmentation.notes);
+        assert_eq!(
+            offline.strips.len(),
+            4,
+            "offline: {:?}",
+            offline.segmentation.notes
+        );
         let mut tr = StripTracker::new(o.clone(), out.correction);
         let events = feed(&mut tr, &out.samples, 97);
         let first_start = out.markers[0].t;
@@ -129,7 +138,10 @@ fn a_sensor_lying_still_at_the_start_begins_no_strip() {
         for t in &offline.targets.targets {
             let (_, near) = nearest_target(&live.targets, t.x_m, t.y_m).unwrap();
             let d = (near.x_m - t.x_m).hypot(near.y_m - t.y_m);
-            assert!(d <= 0.25, "rest at {rest_turn}: a live target is {d:.2} m from the offline one");
+            assert!(
+                d <= 0.25,
+                "rest at {rest_turn}: a live target is {d:.2} m from the offline one"
+            );
         }
     }
 }
@@ -170,8 +182,14 @@ fn a_scan_reference_lets_strip_1_start_at_the_turn() {
     }
     let turn = out.markers[0].t;
     let (t_start, at) = announced.expect("strip 1 announced");
-    assert!((t_start - turn).abs() < 1.0, "strip 1 from {t_start} s, turn at {turn} s");
-    assert!(at - turn < 1.5, "strip 1 announced at {at} s, the turn was at {turn} s");
+    assert!(
+        (t_start - turn).abs() < 1.0,
+        "strip 1 from {t_start} s, turn at {turn} s"
+    );
+    assert!(
+        at - turn < 1.5,
+        "strip 1 announced at {at} s, the turn was at {turn} s"
+    );
     let idle = idle_offset.expect("an offset in the lead-in");
     assert!(idle.turn_left_deg.abs() > 150.0, "in idle: {idle:?}");
 }

@@ -98,10 +98,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let mut l = vec![
         Line::from(vec![
             Span::styled(" Coverage  ", t.dim()),
-            Span::raw(format!(
-                "{:.0} %   ",
-                100.0 * report.coverage.fraction()
-            )),
+            Span::raw(format!("{:.0} %   ", 100.0 * report.coverage.fraction())),
             Span::styled("Samples  ", t.dim()),
             Span::raw(format!(
                 "{} used of {}   ",

@@ -294,7 +294,10 @@ fn pace_line(app: &App, width: u16) -> Line<'static> {
     let total_m = (plan.strips as f64 * length_m).max(1e-9);
     let done = app.walk.progress.strips_done.min(plan.strips);
     let here_m = position_m(app).filter(|_| app.walk.progress.orientation == Orientation::Scan);
-    let you = (done + usize::from(here_m.is_some()).min(plan.strips - done), here_m);
+    let you = (
+        done + usize::from(here_m.is_some()).min(plan.strips - done),
+        here_m,
+    );
     let you_frac = (done as f64 * length_m + here_m.unwrap_or(0.0)) / total_m;
     let planned = schedule_position(app);
     let plan_frac = planned.map(|(k, m)| ((k - 1) as f64 * length_m + m) / total_m);
