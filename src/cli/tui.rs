@@ -39,6 +39,10 @@ pub struct Args {
     /// calibration, plan and strips come back and the walk goes on at the next strip.
     #[arg(long, num_args = 0..=1, value_name = "SESSION_DIR")]
     pub resume: Option<Option<PathBuf>>,
+    /// Draw in plain ASCII only (sphere, sparklines, map and borders), as a locale without
+    /// UTF-8 gets anyway.
+    #[arg(long)]
+    pub ascii: bool,
 }
 
 impl Default for Args {
@@ -52,6 +56,7 @@ impl Default for Args {
             serial: String::new(),
             seed: 1,
             resume: None,
+            ascii: false,
         }
     }
 }
@@ -200,7 +205,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let dir = data.root().to_path_buf();
     std::fs::create_dir_all(&dir).with_context(|| format!("{}", dir.display()))?;
     let _log = start_log(&dir)?;
-    let theme = Theme::from_env();
+    let mut theme = Theme::from_env();
+    theme.ascii |= args.ascii;
     let mut args = args;
     let Some(resume) = choose_start(&mut args, &profile, &data, theme)? else {
         return Ok(());

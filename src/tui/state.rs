@@ -182,6 +182,8 @@ impl WalkState {
                 strips_done: 0,
                 orientation: Orientation::Unknown,
                 strip_started_t: None,
+                scan_reference: false,
+                turn_left_deg: None,
             },
             walk_from: 0,
             form: None,

@@ -15,6 +15,9 @@ impl Widget for &App {
             if let Some(d) = self.dialog {
                 screens::dialog::render(self, d, area, buf);
             }
+            if self.cfg.theme.ascii {
+                super::widgets::ascii::asciify(area, buf);
+            }
             return;
         }
         let top = Rect::new(area.x, area.y, area.width, 1);
@@ -42,6 +45,9 @@ impl Widget for &App {
         }
         if let Some(d) = self.dialog {
             screens::dialog::render(self, d, area, buf);
+        }
+        if self.cfg.theme.ascii {
+            super::widgets::ascii::asciify(area, buf);
         }
     }
 }
