@@ -115,6 +115,13 @@ pub struct SensorProfile {
     pub internal_avg: u32,
     /// Converter resolution, bits.
     pub adc_bits: Option<u32>,
+    /// How far a warm sensor's offset wanders between two spins of one session, ± nT (the
+    /// calibration refuses to unite spins whose offsets differ by more than this explains).
+    #[serde(default)]
+    pub offset_stability_nt: Option<f64>,
+    /// Offset drift of a warm sensor with time (temperature included), nT per hour.
+    #[serde(default)]
+    pub offset_drift_nt_per_h: Option<f64>,
 }
 
 fn default_filter_order() -> u32 {
@@ -183,6 +190,8 @@ impl SensorProfile {
         non_negative("noise_white_nt", self.noise_white_nt)?;
         non_negative("noise_pt_per_rthz_at_1hz", self.noise_pt_per_rthz_at_1hz)?;
         non_negative("warmup_s", self.warmup_s)?;
+        non_negative("offset_stability_nt", self.offset_stability_nt)?;
+        non_negative("offset_drift_nt_per_h", self.offset_drift_nt_per_h)?;
         if !(1..=8).contains(&self.filter_order) {
             return Err(ProfileError::Field {
                 field: "filter_order".into(),

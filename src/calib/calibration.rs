@@ -97,6 +97,13 @@ pub struct Calibration {
     pub condition_number: f64,
     pub quality_before: Quality,
     pub quality_after: Quality,
+    /// The fit-quality gate's verdict, e.g. "good (1.2× what noise and smear explain)" or
+    /// "poor (accepted by --accept-poor-fit)" (empty in profiles made before the gate).
+    #[serde(default)]
+    pub fit_quality: String,
+    /// What the spin's directions determine, percent of a full spin (0 in older profiles).
+    #[serde(default)]
+    pub observability_pct: f64,
     pub fluxmap_version: String,
 }
 

@@ -14,13 +14,23 @@ pub enum CalibError {
     )]
     Static { spread_deg: f64 },
     #[error(
-        "the spin stayed in one plane (the thinnest direction holds only {thin_pct:.1} % of the spread): tilt the sensor out of that plane, upside down too"
+        "the spin stayed in one plane (the thinnest direction holds only {thin_pct:.1} % of the spread): tilt the sensor out of that plane: turn it {turn} too"
     )]
-    Planar { thin_pct: f64 },
+    Planar { thin_pct: f64, turn: String },
     #[error(
         "only {coverage_pct:.0} % of orientations covered, at least {need_pct:.0} % are needed: turn the sensor upside down too and through the directions not yet visited"
     )]
     TooLittleCoverage { coverage_pct: f64, need_pct: f64 },
+    #[error(
+        "the spin does not determine the calibration: its directions fix only {observability_pct:.1} % of what a full spin does ({coverage_pct:.0} % of orientations covered); turn it {turn} too"
+    )]
+    Unobservable {
+        observability_pct: f64,
+        coverage_pct: f64,
+        turn: String,
+    },
+    #[error("{sentence}; spin again in one sensor state, away from moving metal")]
+    PoorFit { sentence: String },
     #[error(
         "the readings do not lie on an ellipsoid (the fitted surface is {shape}); the data may be several recordings of different sensors, wrong units, or a sensor near iron: spin again away from metal"
     )]

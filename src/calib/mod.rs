@@ -13,8 +13,10 @@ pub mod dynamics;
 pub mod error;
 pub mod field;
 pub mod fit;
+pub mod gate;
 pub mod live;
 pub mod moments;
+pub mod observability;
 mod outliers;
 pub mod parallel;
 pub mod pipeline;
@@ -24,6 +26,7 @@ pub mod refine;
 pub mod report;
 mod screen;
 pub mod strategies;
+pub mod union;
 pub mod thin;
 
 pub use calibration::{Calibration, Correction};

@@ -19,7 +19,11 @@ use super::refine::{MAX_REFINE_POINTS, RefineInput, UnitModel, refine};
 use super::report::{
     CalibOptions, CalibReport, LeftOutReason, Normalize, push_left_out, warnings_for,
 };
-use super::screen::{Screening, finite_samples, screen_dynamics};
+use super::dynamics::smear_bias_nt;
+use super::gate::{FitQuality, judge, smear_left_nt, spin_scatter_nt};
+use super::observability::{OBSERVABILITY_POINTS, Observability, observability_of};
+use super::report::add_left_out;
+use super::screen::{Screening, finite_samples, off_the_fitted_shell, screen_dynamics};
 use super::thin::{RUN, runs, thinned};
 use crate::sample::Sample;
 
@@ -35,10 +39,21 @@ const MAX_SMEAR_OVER_PRIOR: f64 = 10.0;
 pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibReport, CalibError> {
     let total = samples.len();
     let mut left_out = Vec::new();
-    let (finite, moments) = finite_samples(samples, options, &mut left_out)?;
+    let (mut finite, mut moments) = finite_samples(samples, options, &mut left_out)?;
     let dt_s = median_spacing_by(finite.len(), |i| finite[i].t);
 
-    let first = fit_moments_with_coverage_check(&finite, None, &moments, options)?;
+    let mut first = fit_moments_with_coverage_check(&finite, None, &moments, options)?;
+    // Fit, screen, fit again: glitches are judged about the fitted centre and shape.
+    let off = off_the_fitted_shell(&finite, &first.unit_correction());
+    if !off.is_empty() && off.len() * 2 < finite.len() {
+        add_left_out(&mut left_out, LeftOutReason::Glitch, off.len());
+        let out: Vec<[f64; 3]> = off.iter().map(|&i| finite[i].raw).collect();
+        moments.remove_batch(&out);
+        let mut keep = vec![true; finite.len()];
+        off.iter().for_each(|&i| keep[i] = false);
+        finite = std::borrow::Cow::Owned(select(&finite, &keep));
+        first = fit_moments_with_coverage_check(&finite, None, &moments, options)?;
+    }
     let frame = centroid_frame(&moments).ok();
     // (The fit succeeded, so the moments hold readings: the radius is a number.)
     let rough_field_nt = moments.rms_distance_nt(first.centre_nt).unwrap_or(f64::NAN);
@@ -97,11 +112,11 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
 
     let (field_nt, correction) = normalised(&fit.unit, &fit.kept_moments, options.normalize)?;
     let coverage = coverage_of(used, &correction);
-    if coverage.fraction() < options.min_coverage {
-        return Err(CalibError::TooLittleCoverage {
-            coverage_pct: 100.0 * coverage.fraction(),
-            need_pct: 100.0 * options.min_coverage,
-        });
+    let observability = observability_of(
+        thinned(used.len(), OBSERVABILITY_POINTS).map(|i| correction.apply(used[i].raw)),
+    );
+    if observability.refused() {
+        return Err(unobservable(&observability, &coverage));
     }
     let assessed = assess(
         used,
@@ -112,6 +127,7 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         options.window_s,
     );
 
+    let fit_quality = fit_quality_of(used, &assessed, &correction, field_nt, &fit, &screen, options);
     let mut report = CalibReport {
         correction,
         field_nt,
@@ -128,8 +144,15 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         condition_number: fit.ellipsoid.condition_number,
         residual_histogram: assessed.residuals,
         median_rate_deg_s: screen.median_rate_deg_s,
+        fit_quality,
+        observability,
         warnings: Vec::new(),
     };
+    if report.fit_quality.poor && !options.accept_poor_fit {
+        return Err(CalibError::PoorFit {
+            sentence: report.fit_quality.complaint(),
+        });
+    }
     report.warnings = warnings_for(&report, rough_field_nt);
     report.warnings.extend(screen.notes);
     Ok(report)
@@ -405,7 +428,18 @@ fn fit_moments_with_coverage_check(
                     s.raw[2] - centre[2],
                 ]);
             }
-            if cov.fraction() < options.min_coverage {
+            // What the directions about the centroid determine names the missing turn.
+            let seen = observability_of(
+                thinned(samples.len(), OBSERVABILITY_POINTS)
+                    .filter(|i| kept(i))
+                    .map(|i| {
+                        let h = samples[i].raw;
+                        [h[0] - centre[0], h[1] - centre[1], h[2] - centre[2]]
+                    }),
+            );
+            if seen.refused() {
+                Err(unobservable(&seen, &cov))
+            } else if cov.fraction() < options.min_coverage {
                 Err(CalibError::TooLittleCoverage {
                     coverage_pct: 100.0 * cov.fraction(),
                     need_pct: 100.0 * options.min_coverage,
@@ -415,6 +449,43 @@ fn fit_moments_with_coverage_check(
             }
         }
     }
+}
+
+/// The refusal of a spin whose directions leave the fit undetermined.
+fn unobservable(o: &Observability, cells: &SphereCoverage) -> CalibError {
+    CalibError::Unobservable {
+        observability_pct: 100.0 * o.ratio,
+        coverage_pct: 100.0 * cells.fraction(),
+        turn: o.missing_turn.clone(),
+    }
+}
+
+/// The gate's measure of the accepted fit: its residual (smear compensated when it was)
+/// against the noise (the profile's, or the spin's own scatter when larger or unknown) and the
+/// smear the model predicts at the median rate.
+fn fit_quality_of(
+    used: &[Sample],
+    assessed: &Assessed,
+    correction: &Correction,
+    field_nt: f64,
+    fit: &Fitted,
+    screen: &Screening,
+    options: &CalibOptions,
+) -> FitQuality {
+    let compensated = assessed.compensated.is_some();
+    let residual_nt = assessed
+        .compensated
+        .as_ref()
+        .map_or(assessed.after.std_nt, |q| q.std_nt);
+    let measured = spin_scatter_nt(used, correction);
+    let noise = match options.noise_nt {
+        Some(n) if !(measured > n) => (n, "profile"),
+        _ => (if measured.is_finite() { measured } else { 0.0 }, "spin's own scatter"),
+    };
+    let smear = if compensated { fit.smear_s2 } else { screen.smear0 };
+    let rate = screen.median_rate_deg_s.to_radians();
+    let bias = smear_bias_nt(smear, if rate.is_finite() { rate } else { 0.0 }, field_nt);
+    judge(residual_nt, noise, smear_left_nt(bias, compensated), field_nt)
 }
 
 /// LM refinement of the samples `keep` marks (all without it) in the centroid frame; returns the unit-sphere correction in raw

@@ -5,6 +5,8 @@ use super::calibration::{Calibration, Correction, LeftOutCount};
 use super::coverage::SphereCoverage;
 use super::dynamics::smear_bias_nt;
 use super::quality::{Histogram, Quality};
+use super::gate::FitQuality;
+use super::observability::Observability;
 use crate::profile::SensorProfile;
 
 /// How the corrected sphere's radius is chosen.
@@ -52,7 +54,23 @@ pub struct CalibOptions {
     pub min_samples: usize,
     /// The sensor's full-scale range, ± nT: readings at or beyond it are saturated.
     pub range_nt: Option<f64>,
+    /// The sensor's white noise and quantisation, nT rms (None: measured on the spin).
+    pub noise_nt: Option<f64>,
+    /// Return a fit whose residual the sensor does not explain (marked poor) instead of
+    /// refusing it.
+    pub accept_poor_fit: bool,
+    /// How far a warm sensor's offset wanders between spins of one session, nT.
+    pub offset_stability_nt: f64,
+    /// And how fast it drifts with time, nT per hour.
+    pub offset_drift_nt_per_h: f64,
 }
+
+/// A sensor whose profile says nothing about its offset's stability: spins of one session
+/// may differ by this much (a few nT for a fluxgate, more for anything unknown; the spins'
+/// own noise is added on top, so a noisy MEMS sensor is judged by its noise).
+pub const GENERIC_OFFSET_STABILITY_NT: f64 = 20.0;
+/// And its drift with time, nT per hour.
+pub const GENERIC_OFFSET_DRIFT_NT_PER_H: f64 = 20.0;
 
 impl Default for CalibOptions {
     fn default() -> Self {
@@ -67,6 +85,10 @@ impl Default for CalibOptions {
             min_coverage: 0.40,
             min_samples: 50,
             range_nt: None,
+            noise_nt: None,
+            accept_poor_fit: false,
+            offset_stability_nt: GENERIC_OFFSET_STABILITY_NT,
+            offset_drift_nt_per_h: GENERIC_OFFSET_DRIFT_NT_PER_H,
         }
     }
 }
@@ -79,6 +101,17 @@ impl CalibOptions {
             filter_order: profile.filter_order,
             internal_avg: profile.internal_avg,
             range_nt: profile.range_nt,
+            noise_nt: super::gate::profile_noise_nt(
+                profile.noise_white_nt,
+                profile.range_nt,
+                profile.adc_bits,
+            ),
+            offset_stability_nt: profile
+                .offset_stability_nt
+                .unwrap_or(GENERIC_OFFSET_STABILITY_NT),
+            offset_drift_nt_per_h: profile
+                .offset_drift_nt_per_h
+                .unwrap_or(GENERIC_OFFSET_DRIFT_NT_PER_H),
             ..CalibOptions::default()
         }
     }
@@ -156,6 +189,10 @@ pub struct CalibReport {
     pub residual_histogram: Histogram,
     /// Median angular rate of the spin, °/s.
     pub median_rate_deg_s: f64,
+    /// How well the fit explains the readings (the gate of `calib::gate`).
+    pub fit_quality: FitQuality,
+    /// What the spin's directions determine (`calib::observability`).
+    pub observability: Observability,
     pub warnings: Vec<String>,
 }
 
@@ -195,6 +232,8 @@ impl CalibReport {
             condition_number: self.condition_number,
             quality_before: self.quality_before,
             quality_after: self.quality_after,
+            fit_quality: self.fit_quality.label(),
+            observability_pct: 100.0 * self.observability.ratio,
             fluxmap_version: crate::VERSION.to_string(),
         }
     }
@@ -207,14 +246,26 @@ pub(super) fn push_left_out(list: &mut Vec<LeftOut>, reason: LeftOutReason, coun
     }
 }
 
+/// Adds `count` samples left out for `reason` to its entry (a new one when there is none).
+pub(super) fn add_left_out(list: &mut Vec<LeftOut>, reason: LeftOutReason, count: usize) {
+    match list.iter_mut().find(|l| l.reason == reason) {
+        Some(l) => l.count += count,
+        None => push_left_out(list, reason, count),
+    }
+}
+
 /// What the surveyor should know about an accepted fit: thin or lopsided coverage, many
 /// samples left out, a radius far off the expected field, a fast spin.
 pub(super) fn warnings_for(r: &CalibReport, rough_field_nt: f64) -> Vec<String> {
     let mut w = Vec::new();
     let cov = 100.0 * r.coverage.fraction();
-    if cov < 70.0 {
+    if let Some(note) = r.observability.note(cov) {
+        w.push(note);
+    }
+    if r.fit_quality.poor {
         w.push(format!(
-            "only {cov:.0} % of orientations covered: the fit extrapolates to the rest; spin again through the missing directions"
+            "poor fit, saved as asked: {}",
+            r.fit_quality.complaint()
         ));
     }
     let (up, down) = r.coverage.hemisphere_fractions();

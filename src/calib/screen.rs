@@ -65,9 +65,8 @@ pub(super) fn finite_samples<'a>(
 }
 
 /// Readings a fit must never see: non-finite and saturated ones, and glitches — a reading
-/// whose distance from the median reading is under a fifth or over three times the median
-/// distance (no turn of a sensor in a steady field does that; a sentinel such as 2³¹ − 1, a
-/// zero or a 1e12 does).
+/// more than three times the median distance from the median reading (no turn of a sensor in
+/// a steady field does that; a sentinel such as 2³¹ − 1 or a 1e12 does).
 struct Plausibility {
     range_nt: Option<f64>,
     centre_nt: [f64; 3],
@@ -127,9 +126,13 @@ impl Plausibility {
         {
             return Some(LeftOutReason::Saturated);
         }
+        // Only what lies far beyond every reading: the per-axis median sits off the shell when
+        // part of the sphere is missing, so nearness to it says nothing. Readings too near the
+        // centre (a zero) or between are judged about the fitted ellipsoid
+        // (`off_the_fitted_shell`), after the first fit.
         let r = self.distance_nt(h);
         let d_med = self.median_distance_nt;
-        let glitch = d_med > 0.0 && !(r >= 0.2 * d_med && r <= 3.0 * d_med);
+        let glitch = d_med > 0.0 && !(r <= 3.0 * d_med);
         glitch.then_some(LeftOutReason::Glitch)
     }
 
@@ -190,6 +193,26 @@ impl Screened {
         self.geometry.merge(&other.geometry);
         self.moments.merge(&other.moments);
     }
+}
+
+/// Readings far off the first fitted ellipsoid (below half or above one and a half times the
+/// field): a zero, a sentinel, a transmission glitch. Judged about the fitted centre and shape,
+/// so it holds at any coverage. One pass over the readings, on all cores.
+pub(super) fn off_the_fitted_shell(samples: &[Sample], unit: &super::calibration::Correction) -> Vec<usize> {
+    super::parallel::map_ranges(samples.len(), PASS_CHUNK, |r| {
+        let first = r.start;
+        samples[r]
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| {
+                let v = unit.apply(s.raw);
+                let m2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+                !(0.25..=2.25).contains(&m2)
+            })
+            .map(|(j, _)| first + j)
+            .collect::<Vec<_>>()
+    })
+    .concat()
 }
 
 /// What the dynamics screening found.
@@ -394,7 +417,18 @@ impl Geometry {
         let hi = eig.eigenvalues.max();
         let thin_pct = 100.0 * (lo / hi).sqrt();
         if thin_pct < 5.0 {
-            return Err(CalibError::Planar { thin_pct });
+            // The thinnest direction is the axis the sensor turned about; the turns missing
+            // are about the other two.
+            let k = eig.eigenvalues.imin();
+            let v = eig.eigenvectors.column(k);
+            let axis = (0..3).max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs())).unwrap_or(2);
+            let names = ["x", "y", "z"];
+            let turn = format!(
+                "about its {} or {} axis (upside down too)",
+                names[(axis + 1) % 3].min(names[(axis + 2) % 3]),
+                names[(axis + 1) % 3].max(names[(axis + 2) % 3])
+            );
+            return Err(CalibError::Planar { thin_pct, turn });
         }
         Ok(())
     }

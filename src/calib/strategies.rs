@@ -47,6 +47,15 @@ pub fn quality_with(samples: &[Sample], correction: &Correction, window_s: f64) 
     Quality::of_magnitudes(&m, &t, window_s)
 }
 
+/// The same on a thinned copy of a long recording (at most about 200,000 samples in runs), for
+/// comparisons that need the spread, not every sample.
+pub fn quality_with_thinned(samples: &[Sample], correction: &Correction, window_s: f64) -> Quality {
+    let some: Vec<Sample> = super::thin::runs(samples.len(), super::refine::MAX_REFINE_POINTS)
+        .flat_map(|r| samples[r].iter().copied())
+        .collect();
+    quality_with(&some, correction, window_s)
+}
+
 fn summarise(strategy: Strategy, per_spin: Vec<Quality>) -> StrategyResult {
     let n = per_spin.len().max(1) as f64;
     let mean = |f: fn(&Quality) -> f64| per_spin.iter().map(f).sum::<f64>() / n;

@@ -465,6 +465,8 @@ mod tests {
             condition_number: 2.0,
             quality_before: Default::default(),
             quality_after: Default::default(),
+            fit_quality: String::new(),
+            observability_pct: 0.0,
             fluxmap_version: crate::VERSION.into(),
         }
     }

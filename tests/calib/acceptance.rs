@@ -95,6 +95,11 @@ fn mag649_heading_error_is_within_a_cesium_magnetometer_spec() {
         "Mag-649 heading error over {} holds: fluxmap {e_full:.3} nT, plain algebraic {e_plain:.3} nT, true correction {e_true:.3} nT (noise floor)",
         holds.len()
     );
+    eprintln!(
+        "Mag-649 gate: fit {:.2}× what the sensor explains ({}), observability {:.2}",
+        full.fit_quality.ratio, full.fit_quality.label(), full.observability.ratio
+    );
+    assert!(!full.fit_quality.poor && !plain.fit_quality.poor);
     assert!(e_full <= 0.3, "heading error {e_full} nT");
     assert!(
         e_full <= e_plain * 1.05 + 0.01,
@@ -137,6 +142,11 @@ fn fast_spins_of_a_narrow_band_averaging_sensor_are_compensated() {
         full.smear_s2,
         full.samples_left_out()
     );
+    eprintln!(
+        "30 Hz gate: fit {:.2}× what the sensor explains ({}), observability {:.2}",
+        full.fit_quality.ratio, full.fit_quality.label(), full.observability.ratio
+    );
+    assert!(!full.fit_quality.poor && !plain.fit_quality.poor);
     assert!(
         full.median_rate_deg_s >= 60.0,
         "spin was {} °/s",

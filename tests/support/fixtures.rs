@@ -23,6 +23,8 @@ pub fn calibration(serial: &str, created_utc: &str, c: &Correction, field_nt: f6
         condition_number: 1.0,
         quality_before: Default::default(),
         quality_after: Default::default(),
-        fluxmap_version: fluxmap::VERSION.into(),
+        fit_quality: String::new(),
+            observability_pct: 0.0,
+            fluxmap_version: fluxmap::VERSION.into(),
     }
 }
