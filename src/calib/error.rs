@@ -14,7 +14,7 @@ pub enum CalibError {
     )]
     Static { spread_deg: f64 },
     #[error(
-        "the spin stayed in one plane (the thinnest direction holds only {thin_pct:.1} % of the spread): tilt the sensor out of that plane: turn it {turn} too"
+        "the spin stayed in one plane (the thinnest direction holds only {thin_pct:.1} % of the spread): tilt the sensor out of that plane: turn it {turn}"
     )]
     Planar { thin_pct: f64, turn: String },
     #[error(
@@ -22,7 +22,7 @@ pub enum CalibError {
     )]
     TooLittleCoverage { coverage_pct: f64, need_pct: f64 },
     #[error(
-        "the spin does not determine the calibration: its directions fix only {observability_pct:.1} % of what a full spin does ({coverage_pct:.0} % of orientations covered); turn it {turn} too"
+        "the spin does not determine the calibration: its directions fix only {observability_pct:.2} % of what a full spin does ({coverage_pct:.0} % of orientations covered); turn it {turn}"
     )]
     Unobservable {
         observability_pct: f64,

@@ -153,16 +153,19 @@ mod tests {
 
     #[test]
     fn scatter_of_white_noise_is_its_sigma() {
-        // Alternating ±1 has second differences ±4: σ = 4/√6 ≈ 1.63 by the formula; a Weyl
-        // sequence is closer to white.
+        // Uniform noise of σ = 1 nT from a small xorshift generator.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
         let s: Vec<Sample> = (0..10_000)
             .map(|i| {
-                let x = ((i as f64 * 0.754_877_666) % 1.0 - 0.5) * 12f64.sqrt();
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                let x = ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 12f64.sqrt();
                 Sample::new(i as f64, [45_000.0 + x, 0.0, 0.0])
             })
             .collect();
         let sigma = spin_scatter_nt(&s, &Correction::IDENTITY);
-        assert!(sigma > 0.5 && sigma < 2.0, "{sigma}");
+        assert!(sigma > 0.8 && sigma < 1.25, "{sigma}");
     }
 
     #[test]

@@ -78,7 +78,7 @@ impl Observability {
     pub fn note(&self, coverage_pct: f64) -> Option<String> {
         (self.needs_note() || (!self.refused() && coverage_pct < FEW_CELLS_PCT)).then(|| {
             format!(
-                "the directions seen determine the calibration only in part (observability {:.0} % of a full spin, {coverage_pct:.0} % of cells covered): the fit is accepted but extrapolates to the rest; turn it {} too for the best result",
+                "the directions seen determine the calibration only in part (observability {:.1} % of a full spin, {coverage_pct:.0} % of cells covered): the fit is accepted but extrapolates to the rest; turn it {} for the best result",
                 100.0 * self.ratio,
                 self.missing_turn
             )
@@ -107,7 +107,7 @@ impl DirectionMoments {
         if self.n < 1.0 {
             return Observability {
                 ratio: 0.0,
-                missing_turn: "through every orientation".into(),
+                missing_turn: "through every orientation, upside down too".into(),
             };
         }
         let mean = self.sum / self.n;
@@ -126,9 +126,9 @@ impl DirectionMoments {
             .map(|k| AXES[k])
             .collect();
         let missing_turn = match axes.as_slice() {
-            [one] => format!("about its {one} axis"),
-            [a, b] => format!("about its {a} or {b} axis (upside down too)"),
-            _ => "through more orientations, upside down too".to_string(),
+            [one] => format!("about its {one} axis too"),
+            [a, b] => format!("about its {a} or {b} axis too (upside down)"),
+            _ => "through more orientations too, upside down as well".to_string(),
         };
         Observability {
             ratio: ratio.max(0.0),
@@ -294,7 +294,7 @@ mod tests {
         assert!(hemi.missing_turn.contains("x or y"), "{hemi:?}");
         assert!(cap.refused(), "{cap:?}");
         assert!(!three.refused() && three.note(18.0).is_some(), "{three:?}");
-        assert!(two.refused() && two.missing_turn == "about its z axis", "{two:?}");
+        assert!(two.refused() && two.missing_turn == "about its z axis too", "{two:?}");
         assert!(one.refused() && one.missing_turn.contains("x or y"), "{one:?}");
     }
 }

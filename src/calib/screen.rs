@@ -424,7 +424,7 @@ impl Geometry {
             let axis = (0..3).max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs())).unwrap_or(2);
             let names = ["x", "y", "z"];
             let turn = format!(
-                "about its {} or {} axis (upside down too)",
+                "about its {} or {} axis too (upside down)",
                 names[(axis + 1) % 3].min(names[(axis + 2) % 3]),
                 names[(axis + 1) % 3].max(names[(axis + 2) % 3])
             );
@@ -469,6 +469,35 @@ fn cheap_turn_rates_rad_s(samples: &[Sample], centre_nt: [f64; 3], half: usize) 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_cap_or_a_hemisphere_has_no_glitch_about_the_fitted_shell() {
+        // Directions within 60° of +z (and, below, a hemisphere) of an offset sensor: the old
+        // per-axis-median screen dropped the readings near the pole as "too near".
+        for z_min in [0.5, 0.0] {
+            let s: Vec<Sample> = (0..6000)
+                .map(|i| {
+                    let f = i as f64 / 6000.0;
+                    let z = 1.0 - (1.0 - z_min) * f;
+                    let r = (1.0 - z * z).sqrt();
+                    let a = i as f64 * 0.05;
+                    let jitter = 0.3 * ((i as f64 * 0.7548).fract() - 0.5);
+                    let h = [r * a.cos(), r * a.sin(), z].map(|v| v * 48_000.0);
+                    Sample::new(i as f64 * 0.01, [h[0] + 120.0 + jitter, h[1] - 80.0, h[2] + 45.0])
+                })
+                .collect();
+            let mut left = Vec::new();
+            let (finite, moments) =
+                finite_samples(&s, &CalibOptions::default(), &mut left).unwrap();
+            assert!(left.is_empty(), "{z_min}: {left:?}");
+            let fit = super::super::fit::fit_ellipsoid(&moments).unwrap();
+            assert!(off_the_fitted_shell(&finite, &fit.unit_correction()).is_empty());
+            // A zero among them is caught about the fitted shell.
+            let mut bad = finite.to_vec();
+            bad[100].raw = [0.0; 3];
+            assert_eq!(off_the_fitted_shell(&bad, &fit.unit_correction()), vec![100]);
+        }
+    }
     use crate::calib::moments::circle_readings_nt;
 
     #[test]

@@ -25,15 +25,28 @@ impl Strategy {
     }
 }
 
-/// Mean quality over the spins for one strategy, and per spin.
+/// Mean quality over the spins for one strategy, and per spin (None: a spin refused alone,
+/// under "each spin alone").
 #[derive(Clone, Debug, PartialEq)]
 pub struct StrategyResult {
     pub strategy: Strategy,
-    pub per_spin: Vec<Quality>,
+    pub per_spin: Vec<Option<Quality>>,
     pub mean_ptp_nt: f64,
     pub mean_variance_nt2: f64,
     pub mean_ptp_avg_nt: f64,
     pub mean_variance_avg_nt2: f64,
+}
+
+/// The strategies that could be evaluated, and why the others (or a spin alone) could not.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StrategyComparison {
+    pub results: Vec<StrategyResult>,
+    /// Each spin's own calibration's refusal (None: it calibrated alone).
+    pub alone_refused: Vec<Option<CalibError>>,
+    /// Why no spin could be the best (every one was refused alone).
+    pub best_refused: bool,
+    /// Why the united spins were refused.
+    pub united_refused: Option<CalibError>,
 }
 
 /// Quality of |B| of a recording corrected by `correction`.
@@ -56,9 +69,10 @@ pub fn quality_with_thinned(samples: &[Sample], correction: &Correction, window_
     quality_with(&some, correction, window_s)
 }
 
-fn summarise(strategy: Strategy, per_spin: Vec<Quality>) -> StrategyResult {
-    let n = per_spin.len().max(1) as f64;
-    let mean = |f: fn(&Quality) -> f64| per_spin.iter().map(f).sum::<f64>() / n;
+fn summarise(strategy: Strategy, per_spin: Vec<Option<Quality>>) -> StrategyResult {
+    let some: Vec<&Quality> = per_spin.iter().flatten().collect();
+    let n = some.len().max(1) as f64;
+    let mean = |f: fn(&Quality) -> f64| some.iter().map(|q| f(q)).sum::<f64>() / n;
     StrategyResult {
         strategy,
         mean_ptp_nt: mean(|q| q.ptp_nt),
@@ -69,46 +83,46 @@ fn summarise(strategy: Strategy, per_spin: Vec<Quality>) -> StrategyResult {
     }
 }
 
-/// Runs all three strategies over `spins`. A spin that cannot be calibrated alone fails the lot,
-/// with the spin's index in the error.
-pub fn compare_strategies(
-    spins: &[Vec<Sample>],
-    options: &CalibOptions,
-) -> Result<Vec<StrategyResult>, (usize, CalibError)> {
-    let own: Vec<Correction> = spins
+/// Runs the three strategies over `spins`. A spin refused alone is reported in its row (and
+/// left out of "each spin alone"); "best spin" is chosen among those that calibrated, and
+/// "united" fits all of them together (a partial spin may be completed by the others).
+pub fn compare_strategies(spins: &[Vec<Sample>], options: &CalibOptions) -> StrategyComparison {
+    let own: Vec<Result<Correction, CalibError>> = spins
         .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            calibrate(s, options)
-                .map(|r| r.correction)
-                .map_err(|e| (i, e))
-        })
-        .collect::<Result<_, _>>()?;
+        .map(|s| calibrate(s, options).map(|r| r.correction))
+        .collect();
     let w = options.window_s;
-    let alone: Vec<Quality> = spins
+    let alone: Vec<Option<Quality>> = spins
         .iter()
         .zip(&own)
-        .map(|(s, c)| quality_with(s, c, w))
+        .map(|(s, c)| c.as_ref().ok().map(|c| quality_with(s, c, w)))
         .collect();
     let best = alone
         .iter()
         .enumerate()
+        .filter_map(|(i, q)| q.as_ref().map(|q| (i, q)))
         .min_by(|a, b| a.1.ptp_nt.total_cmp(&b.1.ptp_nt))
-        .map_or(0, |(i, _)| i);
-    let with_best: Vec<Quality> = spins
-        .iter()
-        .map(|s| quality_with(s, &own[best], w))
-        .collect();
-    let united_samples = unite(spins);
-    let united = calibrate(&united_samples, options)
-        .map_err(|e| (spins.len(), e))?
-        .correction;
-    let with_united: Vec<Quality> = spins.iter().map(|s| quality_with(s, &united, w)).collect();
-    Ok(vec![
-        summarise(Strategy::EachAlone, alone),
-        summarise(Strategy::BestSpin, with_best),
-        summarise(Strategy::United, with_united),
-    ])
+        .map(|(i, _)| i);
+    let mut results = Vec::new();
+    let any_alone = alone.iter().any(Option::is_some);
+    if any_alone {
+        results.push(summarise(Strategy::EachAlone, alone));
+    }
+    if let Some(Ok(c)) = best.map(|b| &own[b]) {
+        let with_best = spins.iter().map(|s| Some(quality_with(s, c, w))).collect();
+        results.push(summarise(Strategy::BestSpin, with_best));
+    }
+    let united = calibrate(&unite(spins), options).map(|r| r.correction);
+    if let Ok(c) = &united {
+        let with_united = spins.iter().map(|s| Some(quality_with(s, c, w))).collect();
+        results.push(summarise(Strategy::United, with_united));
+    }
+    StrategyComparison {
+        results,
+        alone_refused: own.iter().map(|c| c.as_ref().err().cloned()).collect(),
+        best_refused: best.is_none(),
+        united_refused: united.err(),
+    }
 }
 
 /// Spins joined end to end; each later spin's clock continues after the one before, with a gap

@@ -4,6 +4,7 @@
 use super::common::{InputArgs, read_reporting};
 use crate::calib::field::{parse_date, wmm_field};
 use crate::calib::strategies::unite;
+use crate::calib::union::{SpinComparison, compare_spins, gaps_between_s};
 use crate::calib::{CalibOptions, CalibReport, Normalize};
 use crate::io::clock::utc_now_rfc3339;
 use anyhow::{Context, bail};
@@ -56,6 +57,14 @@ pub struct Args {
     /// The study's plain algebraic fit only (no refinement, no dynamics).
     #[arg(long)]
     pub plain: bool,
+    /// Save a fit whose residual the sensor's noise and smear do not explain (the profile is
+    /// marked `fit_quality = "poor (accepted by --accept-poor-fit)"`).
+    #[arg(long)]
+    pub accept_poor_fit: bool,
+    /// Unite several files even when their offsets or shapes differ by more than the sensor's
+    /// stability explains (the profile is marked).
+    #[arg(long)]
+    pub force_union: bool,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -130,20 +139,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         spins.push(rec.samples);
     }
-    let samples = match spins.len() {
-        1 => spins.pop().unwrap_or_default(),
-        _ => unite(&spins),
-    };
     let mut options = CalibOptions::for_profile(&profile);
     options.normalize = normalize;
     options.window_s = window_s;
     if args.plain {
         options = options.plain_algebraic();
     }
-    let report = crate::calib::calibrate(&samples, &options)
-        .map_err(|e| anyhow::anyhow!("calibration refused: {e}"))
+    let (report, union) = fit_checked(&args, &spins, &options)
         .with_context(|| format!("nothing was written to {}", args.output.display()))?;
-    let cal = report.to_calibration(&profile, &args.serial, &utc_now_rfc3339());
+    let mut cal = report.to_calibration(&profile, &args.serial, &utc_now_rfc3339());
+    if union.as_ref().is_some_and(|u| u.differs()) {
+        cal.fit_quality
+            .push_str("; union of spins that differ (forced by --force-union)");
+    }
     let text = cal
         .to_toml_string()
         .context("cannot serialise the calibration")?;
@@ -172,9 +180,104 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         say!("{}", report_json(&report, &args.output));
     } else {
         say_part!("{}", report_text(&report, &profile.model, args.files.len()));
+        if let Some(u) = &union {
+            say_part!("{}", union_text(u, &file_names(&args)));
+        }
         say!("saved {}", args.output.display());
     }
     Ok(())
+}
+
+/// The file names the refusals and the per-file table name spins by.
+fn file_names(args: &Args) -> Vec<String> {
+    args.files
+        .iter()
+        .map(|f| {
+            f.file_name()
+                .map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into_owned())
+        })
+        .collect()
+}
+
+/// The fit with its gates: the fit-quality gate (unless --accept-poor-fit) and, with several
+/// files, each fitted alone and compared (unless --force-union). A refusal says why, naming
+/// the file.
+fn fit_checked(
+    args: &Args,
+    spins: &[Vec<crate::sample::Sample>],
+    options: &CalibOptions,
+) -> anyhow::Result<(CalibReport, Option<SpinComparison>)> {
+    if let [one] = spins {
+        let options = CalibOptions {
+            accept_poor_fit: args.accept_poor_fit,
+            ..options.clone()
+        };
+        let report = crate::calib::calibrate(one, &options).map_err(refusal)?;
+        return Ok((report, None));
+    }
+    // The union is fitted whatever its quality, so that the comparison can say which file
+    // spoils it; the gate is applied after.
+    let samples = unite(spins);
+    let lenient = CalibOptions {
+        accept_poor_fit: true,
+        ..options.clone()
+    };
+    let report = crate::calib::calibrate(&samples, &lenient).map_err(refusal)?;
+    let union = compare_spins(spins, &gaps_between_s(spins), &report.correction, options);
+    let names = file_names(args);
+    if union.differs() && !args.force_union {
+        let mut why = union.sentences(&names).join("; ");
+        if report.fit_quality.poor {
+            why.push_str(&format!(" (united, {})", report.fit_quality.complaint()));
+        }
+        bail!("calibration refused: {why} (or pass --force-union to unite them anyway)");
+    }
+    if report.fit_quality.poor && !args.accept_poor_fit {
+        bail!(
+            "calibration refused: {} (pass --accept-poor-fit to save it anyway)",
+            report.fit_quality.complaint()
+        );
+    }
+    Ok((report, Some(union)))
+}
+
+/// A refusal of the core, with the flag that overrides a poor fit.
+fn refusal(e: crate::calib::CalibError) -> anyhow::Error {
+    match e {
+        crate::calib::CalibError::PoorFit { .. } => anyhow::anyhow!(
+            "calibration refused: {e} (pass --accept-poor-fit to save it anyway)"
+        ),
+        e => anyhow::anyhow!("calibration refused: {e}"),
+    }
+}
+
+/// Each file alone and under the united fit.
+pub fn union_text(u: &SpinComparison, names: &[String]) -> String {
+    let mut s = String::from("\n  per file              alone std [nT]  united std [nT]  offset alone [nT]\n");
+    for (i, name) in names.iter().enumerate() {
+        let (alone, offset) = match u.alone.get(i) {
+            Some(Ok(r)) => (
+                format!("{:.3}", r.quality_after.std_nt),
+                format!(
+                    "{:.1}, {:.1}, {:.1}",
+                    r.correction.offset_nt[0], r.correction.offset_nt[1], r.correction.offset_nt[2]
+                ),
+            ),
+            Some(Err(e)) => ("refused".into(), format!("alone: {e}")),
+            None => (String::new(), String::new()),
+        };
+        s.push_str(&format!(
+            "  {:<20} {:>15} {:>16.3}  {}\n",
+            name,
+            alone,
+            u.united_std_nt.get(i).copied().unwrap_or(f64::NAN),
+            offset
+        ));
+    }
+    for f in u.sentences(names) {
+        s.push_str(&format!("  warning: {f}\n"));
+    }
+    s
 }
 
 /// The before/after table (the study's Table 5, with standard deviations added).
@@ -302,6 +405,9 @@ fn report_json(r: &CalibReport, output: &std::path::Path) -> String {
         "quality_before": q(&r.quality_before),
         "quality_after": q(&r.quality_after),
         "quality_compensated": r.quality_compensated.as_ref().map(q),
+        "fit_quality": r.fit_quality.label(), "fit_residual_nt": r.fit_quality.residual_nt,
+        "fit_explained_nt": r.fit_quality.explained_nt, "fit_ratio": r.fit_quality.ratio,
+        "observability_pct": 100.0 * r.observability.ratio,
         "residual_histogram": {"start_nt": r.residual_histogram.start_nt, "bin_nt": r.residual_histogram.bin_nt, "counts": r.residual_histogram.counts},
         "warnings": r.warnings,
     })

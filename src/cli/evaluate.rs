@@ -4,7 +4,7 @@
 use super::common::{InputArgs, read_calibration, read_reporting};
 use crate::calib::CalibOptions;
 use crate::calib::Quality;
-use crate::calib::strategies::{compare_strategies, quality_with};
+use crate::calib::strategies::{Strategy, StrategyComparison, compare_strategies, quality_with};
 use anyhow::bail;
 use std::path::PathBuf;
 
@@ -38,6 +38,85 @@ fn quality_json(q: &Quality) -> serde_json::Value {
     })
 }
 
+/// The strategies' table (or JSON): a row per strategy evaluated, then each spin refused alone
+/// and a strategy that could not be evaluated, with why.
+fn strategies_report(
+    cmp: &StrategyComparison,
+    files: &[PathBuf],
+    window_s: f64,
+    json: bool,
+) -> String {
+    let name = |i: usize| files.get(i).map_or(format!("spin {}", i + 1), |f| f.display().to_string());
+    let refusals: Vec<(String, String)> = cmp
+        .alone_refused
+        .iter()
+        .enumerate()
+        .filter_map(|(i, e)| e.as_ref().map(|e| (name(i), e.to_string())))
+        .collect();
+    let missing: Vec<(&str, String)> = [
+        (
+            Strategy::BestSpin,
+            cmp.best_refused
+                .then(|| "every spin was refused alone".to_string()),
+        ),
+        (
+            Strategy::United,
+            cmp.united_refused.as_ref().map(|e| e.to_string()),
+        ),
+    ]
+    .into_iter()
+    .filter_map(|(s, why)| why.map(|w| (s.name(), w)))
+    .collect();
+    if json {
+        let rows: Vec<_> = cmp
+            .results
+            .iter()
+            .map(|r| serde_json::json!({
+                "strategy": r.strategy.name(), "mean_ptp_nt": r.mean_ptp_nt,
+                "mean_variance_nt2": r.mean_variance_nt2, "mean_ptp_avg_nt": r.mean_ptp_avg_nt,
+                "mean_variance_avg_nt2": r.mean_variance_avg_nt2,
+                "per_spin": r.per_spin.iter().enumerate().map(|(i, q)| match q {
+                    Some(q) => quality_json(q),
+                    None => serde_json::json!({"refused": cmp.alone_refused.get(i).cloned().flatten().map(|e| e.to_string())}),
+                }).collect::<Vec<_>>(),
+            }))
+            .chain(missing.iter().map(|(s, why)| serde_json::json!({"strategy": s, "refused": why})))
+            .collect();
+        return format!("{}\n", serde_json::Value::Array(rows));
+    }
+    let mut out = format!(
+        "{:<20} {:>12} {:>16} {:>14} {:>18}\n",
+        "strategy", "p-p [nT]", "variance [nT²]", "p-p avg [nT]", "variance avg [nT²]"
+    );
+    for r in &cmp.results {
+        let fitted = r.per_spin.iter().flatten().count();
+        let of = if fitted < r.per_spin.len() {
+            format!("  (over the {fitted} spins that calibrated alone)")
+        } else {
+            String::new()
+        };
+        out.push_str(&format!(
+            "{:<20} {:>12.3} {:>16.4} {:>14.3} {:>18.4}{of}\n",
+            r.strategy.name(),
+            r.mean_ptp_nt,
+            r.mean_variance_nt2,
+            r.mean_ptp_avg_nt,
+            r.mean_variance_avg_nt2
+        ));
+    }
+    for (s, why) in &missing {
+        out.push_str(&format!("{s:<20} refused: {why}\n"));
+    }
+    for (f, why) in &refusals {
+        out.push_str(&format!("{f}: refused alone: {why}\n"));
+    }
+    out.push_str(&format!(
+        "(means over {} spins; averages over {window_s:.2} s)\n",
+        cmp.alone_refused.len()
+    ));
+    out
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     let window_s = args.average.window_s()?;
     let data = crate::io::store::DataDir::resolve(None).ok();
@@ -54,47 +133,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let spins: Vec<_> = recs.iter().map(|r| r.samples.clone()).collect();
         let mut options = CalibOptions::for_profile(&profile);
         options.window_s = window_s;
-        let results =
-            compare_strategies(&spins, &options).map_err(|(i, e)| match args.files.get(i) {
-                Some(f) => anyhow::anyhow!("{}: calibration refused: {e}", f.display()),
-                None => anyhow::anyhow!("united spins: calibration refused: {e}"),
-            })?;
-        if args.json {
-            let rows: Vec<_> = results
-                .iter()
-                .map(|r| serde_json::json!({
-                    "strategy": r.strategy.name(), "mean_ptp_nt": r.mean_ptp_nt,
-                    "mean_variance_nt2": r.mean_variance_nt2, "mean_ptp_avg_nt": r.mean_ptp_avg_nt,
-                    "mean_variance_avg_nt2": r.mean_variance_avg_nt2,
-                    "per_spin": r.per_spin.iter().map(quality_json).collect::<Vec<_>>(),
-                }))
-                .collect();
-            say!("{}", serde_json::Value::Array(rows));
-        } else {
-            say!(
-                "{:<20} {:>12} {:>16} {:>14} {:>18}",
-                "strategy",
-                "p-p [nT]",
-                "variance [nT²]",
-                "p-p avg [nT]",
-                "variance avg [nT²]"
-            );
-            for r in &results {
-                say!(
-                    "{:<20} {:>12.3} {:>16.4} {:>14.3} {:>18.4}",
-                    r.strategy.name(),
-                    r.mean_ptp_nt,
-                    r.mean_variance_nt2,
-                    r.mean_ptp_avg_nt,
-                    r.mean_variance_avg_nt2
-                );
-            }
-            say!(
-                "(means over {} spins; averages over {:.2} s)",
-                spins.len(),
-                window_s
-            );
-        }
+        let cmp = compare_strategies(&spins, &options);
+        say_part!("{}", strategies_report(&cmp, &args.files, window_s, args.json));
         return Ok(());
     }
     let Some(cal_path) = &args.calibration else {

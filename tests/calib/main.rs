@@ -6,5 +6,6 @@
 mod support;
 
 mod acceptance;
+mod gate;
 mod known_answer;
 mod never_panics;

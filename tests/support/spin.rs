@@ -89,3 +89,84 @@ pub fn noise(i: usize) -> f64 {
     let x = (i as f64 * 0.754_877_666_246_692_8).fract();
     x - 0.5
 }
+
+/// Which part of the sphere a partial spin covers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Partial {
+    /// Every direction with z > 0 (one hemisphere missing).
+    Hemisphere,
+    /// Directions within this many degrees of +z.
+    Cap(f64),
+    /// Full turns about the first `k` of the sensor's axes x, y, z (k great circles).
+    GreatCircles(usize),
+    /// One turn about z only (one plane).
+    Plane,
+}
+
+/// A partial spin of the distorted sensor of [`spin`] (same offset, scale errors and skew,
+/// ±0.5 nT noise) in a 48,000 nT field, `n` samples at 100 Hz, moving smoothly from one
+/// direction to the next.
+pub fn partial_spin(part: Partial, n: usize) -> Vec<Sample> {
+    let dirs: Vec<[f64; 3]> = match part {
+        Partial::Hemisphere => sweep(n, 0.0),
+        Partial::Cap(deg) => sweep(n, deg.to_radians().cos()),
+        Partial::GreatCircles(k) => (0..n)
+            .map(|i| {
+                let axis = i * k / n;
+                let a = (i as f64 / (n / k) as f64) * std::f64::consts::TAU * 3.0;
+                let mut u = [0.0; 3];
+                u[(axis + 1) % 3] = a.cos();
+                u[(axis + 2) % 3] = a.sin();
+                u
+            })
+            .collect(),
+        Partial::Plane => (0..n)
+            .map(|i| {
+                let a = i as f64 * 0.01;
+                [a.cos(), a.sin(), 0.0]
+            })
+            .collect(),
+    };
+    distorted(&dirs, 100.0)
+}
+
+/// A spiral sweep from the pole +z down to z = `z_min`, and back, azimuth turning steadily.
+fn sweep(n: usize, z_min: f64) -> Vec<[f64; 3]> {
+    (0..n)
+        .map(|i| {
+            let f = i as f64 / n as f64;
+            let tri = 1.0 - (2.0 * f - 1.0).abs(); // 0 → 1 → 0
+            let z = 1.0 - (1.0 - z_min) * (0.02 + 0.98 * tri);
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let a = i as f64 * 0.02;
+            [r * a.cos(), r * a.sin(), z]
+        })
+        .collect()
+}
+
+/// The raw readings of the sensor of [`spin`] along unit directions, at `rate_hz`.
+pub fn distorted(dirs: &[[f64; 3]], rate_hz: f64) -> Vec<Sample> {
+    let field = 48_000.0;
+    let skew = 1.0f64.to_radians();
+    dirs.iter()
+        .enumerate()
+        .map(|(i, u)| {
+            let h = u.map(|v| v * field);
+            let raw = [
+                1.004 * h[0] + 120.0 + noise(3 * i),
+                0.997 * (h[1] + skew * h[0]) - 80.0 + noise(3 * i + 1),
+                1.002 * h[2] + 45.0 + noise(3 * i + 2),
+            ];
+            Sample::new(i as f64 / rate_hz, raw)
+        })
+        .collect()
+}
+
+/// Samples written as a `t,x,y,z` file (nT).
+pub fn write_samples(path: &Path, samples: &[Sample]) {
+    let mut s = String::from("t,x,y,z\n");
+    for x in samples {
+        s.push_str(&format!("{},{},{},{}\n", x.t, x.raw[0], x.raw[1], x.raw[2]));
+    }
+    std::fs::write(path, s).unwrap();
+}
