@@ -6,6 +6,7 @@
 mod support;
 
 mod calibrate;
+mod calibrate_gate;
 mod files_hardening;
 mod files_promise;
 mod map;
