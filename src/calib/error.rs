@@ -31,6 +31,8 @@ pub enum CalibError {
     },
     #[error("{sentence}; spin again in one sensor state, away from moving metal")]
     PoorFit { sentence: String },
+    #[error("the spins should not be united: {sentences}")]
+    SpinsDiffer { sentences: String },
     #[error(
         "the readings do not lie on an ellipsoid (the fitted surface is {shape}); the data may be several recordings of different sensors, wrong units, or a sensor near iron: spin again away from metal"
     )]

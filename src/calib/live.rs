@@ -50,6 +50,8 @@ pub struct LiveCalibrator {
     /// moments could never forget.
     reference_radius_nt: Option<f64>,
     glitches: usize,
+    /// Where each spin after the first starts in `samples` (the TUI's "another spin").
+    spin_starts: Vec<usize>,
 }
 
 impl LiveCalibrator {
@@ -65,6 +67,16 @@ impl LiveCalibrator {
             non_finite: 0,
             reference_radius_nt: None,
             glitches: 0,
+            spin_starts: Vec::new(),
+        }
+    }
+
+    /// Marks the start of another spin: its data are united with the earlier ones, and
+    /// [`Self::finish`] compares them spin by spin.
+    pub fn start_another_spin(&mut self) {
+        let at = self.samples.len();
+        if at > 0 && self.spin_starts.last() != Some(&at) {
+            self.spin_starts.push(at);
         }
     }
 
@@ -263,8 +275,49 @@ impl LiveCalibrator {
     }
 
     /// The full offline fit (refinement and dynamics) of everything so far.
+    ///
+    /// With several spins, each is fitted alone too and compared (`calib::union`): spins that
+    /// differ by more than the sensor's stability explains are refused, naming them; otherwise
+    /// the report carries each spin's residual alone and united.
     pub fn finish(&self) -> Result<CalibReport, CalibError> {
-        calibrate(&self.samples, &self.options)
+        if self.spin_starts.is_empty() {
+            return calibrate(&self.samples, &self.options);
+        }
+        let mut bounds = vec![0];
+        bounds.extend(&self.spin_starts);
+        bounds.push(self.samples.len());
+        let spins: Vec<Vec<Sample>> = bounds
+            .windows(2)
+            .map(|w| self.samples[w[0]..w[1]].to_vec())
+            .collect();
+        let lenient = CalibOptions {
+            accept_poor_fit: true,
+            ..self.options.clone()
+        };
+        let mut report = calibrate(&self.samples, &lenient)?;
+        let gaps = super::union::gaps_between_s(&spins);
+        let cmp = super::union::compare_spins(&spins, &gaps, &report.correction, &self.options);
+        let names: Vec<String> = (1..=spins.len()).map(|i| format!("spin {i}")).collect();
+        if cmp.differs() {
+            return Err(CalibError::SpinsDiffer {
+                sentences: cmp.sentences(&names).join("; "),
+            });
+        }
+        if report.fit_quality.poor && !self.options.accept_poor_fit {
+            return Err(CalibError::PoorFit {
+                sentence: report.fit_quality.complaint(),
+            });
+        }
+        report.per_spin = names
+            .into_iter()
+            .enumerate()
+            .map(|(i, name)| super::report::PerSpin {
+                name,
+                alone_std_nt: cmp.alone[i].as_ref().ok().map(|r| r.quality_after.std_nt),
+                united_std_nt: cmp.united_std_nt[i],
+            })
+            .collect();
+        Ok(report)
     }
 }
 

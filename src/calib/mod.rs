@@ -37,4 +37,4 @@ pub use field::EarthField;
 pub use live::{LiveCalibrator, LiveFit};
 pub use pipeline::calibrate;
 pub use quality::Quality;
-pub use report::{CalibOptions, CalibReport, LeftOut, LeftOutReason, Normalize};
+pub use report::{CalibOptions, CalibReport, LeftOut, LeftOutReason, Normalize, PerSpin};

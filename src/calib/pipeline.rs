@@ -146,6 +146,7 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         median_rate_deg_s: screen.median_rate_deg_s,
         fit_quality,
         observability,
+        per_spin: Vec::new(),
         warnings: Vec::new(),
     };
     if report.fit_quality.poor && !options.accept_poor_fit {

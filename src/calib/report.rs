@@ -193,7 +193,17 @@ pub struct CalibReport {
     pub fit_quality: FitQuality,
     /// What the spin's directions determine (`calib::observability`).
     pub observability: Observability,
+    /// With several spins united (the TUI's `a`): each spin's residual alone and united.
+    pub per_spin: Vec<PerSpin>,
     pub warnings: Vec<String>,
+}
+
+/// One spin of a united fit: its residual alone (None: refused alone) and under the union.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PerSpin {
+    pub name: String,
+    pub alone_std_nt: Option<f64>,
+    pub united_std_nt: f64,
 }
 
 impl CalibReport {

@@ -314,6 +314,7 @@ fn spin_action(app: &mut App, action: Action) {
             app.go(Step::Review);
         }
         (Action::AnotherSpin, SpinMode::Calibrate) => {
+            app.spin.calibrator.start_another_spin();
             app.spin.spins += 1;
             let n = app.spin.spins.to_string();
             app.log_event(EventKind::SpinStart, &n);

@@ -119,6 +119,26 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             )),
         ]),
     ];
+    l.push(Line::from(vec![
+        Span::styled(" Fit       ", t.dim()),
+        Span::raw(format!(
+            "{}; directions determine {:.0} % of what a full spin does",
+            report.fit_quality.label(),
+            100.0 * report.observability.ratio.min(1.0)
+        )),
+    ]));
+    for s in &report.per_spin {
+        l.push(Line::from(vec![
+            Span::styled("           ", t.dim()),
+            Span::raw(format!(
+                "{}: std {} nT alone, {} nT united",
+                s.name,
+                s.alone_std_nt
+                    .map_or_else(|| "refused".to_string(), |v| grouped(v, 2)),
+                grouped(s.united_std_nt, 2)
+            )),
+        ]));
+    }
     if report.left_out.iter().all(|x| x.count == 0) {
         l.push(Line::from(vec![
             Span::styled(" Left out  ", t.dim()),
