@@ -54,10 +54,7 @@ impl FitQuality {
         if self.poor {
             "poor (accepted by --accept-poor-fit)".to_string()
         } else {
-            format!(
-                "good ({:.1}× what noise and smear explain)",
-                self.ratio
-            )
+            format!("good ({:.1}× what noise and smear explain)", self.ratio)
         }
     }
 
@@ -111,12 +108,7 @@ pub fn spin_scatter_nt(samples: &[Sample], correction: &Correction) -> f64 {
 }
 
 /// Judges a residual against the noise and smear the sensor explains.
-pub fn judge(
-    residual_nt: f64,
-    noise: (f64, &str),
-    smear_nt: f64,
-    field_nt: f64,
-) -> FitQuality {
+pub fn judge(residual_nt: f64, noise: (f64, &str), smear_nt: f64, field_nt: f64) -> FitQuality {
     let (noise_nt, noise_from) = noise;
     let floor = MODEL_FLOOR_SHARE * field_nt.abs();
     let explained_nt = (noise_nt.max(0.0).powi(2) + smear_nt.powi(2) + floor.powi(2)).sqrt();
@@ -173,7 +165,10 @@ mod tests {
         let ok = judge(1.0, (0.5, "profile"), 0.0, 48_000.0);
         assert!(!ok.poor, "{ok:?}");
         let bad = judge(300.0, (0.5, "profile"), 0.0, 48_000.0);
-        assert!(bad.poor && bad.complaint().contains("sensor states"), "{bad:?}");
+        assert!(
+            bad.poor && bad.complaint().contains("sensor states"),
+            "{bad:?}"
+        );
         assert_eq!(
             profile_noise_nt(Some(0.1), None, None),
             Some(0.1),

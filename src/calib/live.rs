@@ -7,6 +7,7 @@ use super::dynamics::{rate_for_bias_rad_s, smear_prior_s2};
 use super::error::CalibError;
 use super::fit::{Ellipsoid, fit_ellipsoid};
 use super::moments::{Frame, Moments, index_of};
+use super::observability::{DirectionMoments, Observability};
 use super::pipeline::calibrate;
 use super::report::{CalibOptions, CalibReport, Normalize};
 use crate::numeric::robust::median;
@@ -21,6 +22,9 @@ pub struct LiveFit {
     pub residual_rms_nt: f64,
     pub samples: usize,
     pub condition_number: f64,
+    /// What the directions so far determine, and the turn that is missing (for the spin
+    /// screen: "turn it about its y axis too").
+    pub observability: Observability,
 }
 
 /// The rate above which the live screen asks the surveyor to slow down, °/s: where the filter's
@@ -50,6 +54,8 @@ pub struct LiveCalibrator {
     /// moments could never forget.
     reference_radius_nt: Option<f64>,
     glitches: usize,
+    /// The directions about the centre estimate, for what they determine.
+    directions: DirectionMoments,
     /// Where each spin after the first starts in `samples` (the TUI's "another spin").
     spin_starts: Vec<usize>,
 }
@@ -68,6 +74,7 @@ impl LiveCalibrator {
             reference_radius_nt: None,
             glitches: 0,
             spin_starts: Vec::new(),
+            directions: DirectionMoments::default(),
         }
     }
 
@@ -129,7 +136,9 @@ impl LiveCalibrator {
             }
         }
         for s in &good {
-            self.coverage.add(self.offset_from_centre(s.raw));
+            let v = self.offset_from_centre(s.raw);
+            self.coverage.add(v);
+            self.directions.add(v);
         }
         let raw: Vec<[f64; 3]> = good.iter().map(|s| s.raw).collect();
         self.moments.add_batch(&raw);
@@ -225,9 +234,11 @@ impl LiveCalibrator {
         if moved > RECENTRE_SHARE * field_nt {
             self.centre_nt = e.centre_nt;
             self.coverage.clear();
+            self.directions = DirectionMoments::default();
             for i in 0..self.samples.len() {
                 let v = self.offset_from_centre(self.samples[i].raw);
                 self.coverage.add(v);
+                self.directions.add(v);
             }
         }
         Ok(LiveFit {
@@ -236,6 +247,7 @@ impl LiveCalibrator {
             residual_rms_nt,
             samples: self.samples.len(),
             condition_number: e.condition_number,
+            observability: self.directions.observability(),
         })
     }
 
@@ -386,6 +398,40 @@ mod tests {
             "{}",
             fit.residual_rms_nt
         );
+    }
+
+    #[test]
+    fn spins_added_are_compared_spin_by_spin() {
+        let noisy = |shift: f64, t0: f64| -> Vec<Sample> {
+            circle_spin(6000)
+                .into_iter()
+                .enumerate()
+                .map(|(i, mut s)| {
+                    s.t += t0;
+                    s.raw[0] += shift + if i % 2 == 0 { 0.5 } else { -0.5 };
+                    s
+                })
+                .collect()
+        };
+        for (shift, differs) in [(0.0, false), (2_000.0, true)] {
+            let mut live = LiveCalibrator::new(CalibOptions::default());
+            live.push(&noisy(0.0, 0.0));
+            live.start_another_spin();
+            live.push(&noisy(shift, 100.0));
+            match live.finish() {
+                Ok(r) if !differs => {
+                    assert_eq!(r.per_spin.len(), 2);
+                    assert!(r.per_spin.iter().all(|s| s.alone_std_nt.is_some()));
+                }
+                Err(CalibError::SpinsDiffer { sentences }) if differs => {
+                    assert!(
+                        sentences.contains("spin 2's offset differs from spin 1's"),
+                        "{sentences}"
+                    );
+                }
+                other => panic!("{shift}: {other:?}"),
+            }
+        }
     }
 
     #[test]

@@ -26,8 +26,8 @@ pub mod refine;
 pub mod report;
 mod screen;
 pub mod strategies;
-pub mod union;
 pub mod thin;
+pub mod union;
 
 pub use calibration::{Calibration, Correction};
 

@@ -118,7 +118,9 @@ impl DirectionMoments {
         // Scored by the log-determinant (eigenvalues floored at the noise level), so that a
         // turn that fixes several missing directions at once wins over one that fixes one.
         let gains: Vec<f64> = (0..3)
-            .map(|k| log_det(&(mean * (2.0 / 3.0) + swept_about(&mean, k) / 6.0 + great_circle(k) / 6.0)))
+            .map(|k| {
+                log_det(&(mean * (2.0 / 3.0) + swept_about(&mean, k) / 6.0 + great_circle(k) / 6.0))
+            })
             .collect();
         let best = gains.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let axes: Vec<&str> = (0..3)
@@ -231,7 +233,11 @@ fn design_transform(r: &nalgebra::Matrix3<f64>) -> SMatrix<f64, 9, 9> {
         }
         let turned = r * e * r.transpose();
         for (i, &(c, d)) in pairs.iter().enumerate() {
-            t[(i, j)] = if c == d { turned[(c, c)] } else { r2 * turned[(c, d)] };
+            t[(i, j)] = if c == d {
+                turned[(c, c)]
+            } else {
+                r2 * turned[(c, d)]
+            };
         }
     }
     for j in 0..3 {
@@ -294,7 +300,13 @@ mod tests {
         assert!(hemi.missing_turn.contains("x or y"), "{hemi:?}");
         assert!(cap.refused(), "{cap:?}");
         assert!(!three.refused() && three.note(18.0).is_some(), "{three:?}");
-        assert!(two.refused() && two.missing_turn == "about its z axis too", "{two:?}");
-        assert!(one.refused() && one.missing_turn.contains("x or y"), "{one:?}");
+        assert!(
+            two.refused() && two.missing_turn == "about its z axis too",
+            "{two:?}"
+        );
+        assert!(
+            one.refused() && one.missing_turn.contains("x or y"),
+            "{one:?}"
+        );
     }
 }

@@ -6,9 +6,12 @@
 
 use super::calibration::Correction;
 use super::coverage::SphereCoverage;
+use super::dynamics::smear_bias_nt;
 use super::error::CalibError;
 use super::fit::{Ellipsoid, centroid_frame, fit_ellipsoid};
+use super::gate::{FitQuality, judge, smear_left_nt, spin_scatter_nt};
 use super::moments::{Frame, Moments};
+use super::observability::{OBSERVABILITY_POINTS, Observability, observability_of};
 use super::outliers::{Judged, cut_outliers};
 use super::parallel::{PASS_CHUNK, map_chunks, map_ranges};
 use super::quality::{
@@ -16,13 +19,10 @@ use super::quality::{
     effective_window_len, median_spacing_by, window_len_at,
 };
 use super::refine::{MAX_REFINE_POINTS, RefineInput, UnitModel, refine};
+use super::report::add_left_out;
 use super::report::{
     CalibOptions, CalibReport, LeftOutReason, Normalize, push_left_out, warnings_for,
 };
-use super::dynamics::smear_bias_nt;
-use super::gate::{FitQuality, judge, smear_left_nt, spin_scatter_nt};
-use super::observability::{OBSERVABILITY_POINTS, Observability, observability_of};
-use super::report::add_left_out;
 use super::screen::{Screening, finite_samples, off_the_fitted_shell, screen_dynamics};
 use super::thin::{RUN, runs, thinned};
 use crate::sample::Sample;
@@ -127,7 +127,15 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         options.window_s,
     );
 
-    let fit_quality = fit_quality_of(used, &assessed, &correction, field_nt, &fit, &screen, options);
+    let fit_quality = fit_quality_of(
+        used,
+        &assessed,
+        &correction,
+        field_nt,
+        &fit,
+        &screen,
+        options,
+    );
     let mut report = CalibReport {
         correction,
         field_nt,
@@ -481,12 +489,24 @@ fn fit_quality_of(
     let measured = spin_scatter_nt(used, correction);
     let noise = match options.noise_nt {
         Some(n) if !(measured > n) => (n, "profile"),
-        _ => (if measured.is_finite() { measured } else { 0.0 }, "spin's own scatter"),
+        _ => (
+            if measured.is_finite() { measured } else { 0.0 },
+            "spin's own scatter",
+        ),
     };
-    let smear = if compensated { fit.smear_s2 } else { screen.smear0 };
+    let smear = if compensated {
+        fit.smear_s2
+    } else {
+        screen.smear0
+    };
     let rate = screen.median_rate_deg_s.to_radians();
     let bias = smear_bias_nt(smear, if rate.is_finite() { rate } else { 0.0 }, field_nt);
-    judge(residual_nt, noise, smear_left_nt(bias, compensated), field_nt)
+    judge(
+        residual_nt,
+        noise,
+        smear_left_nt(bias, compensated),
+        field_nt,
+    )
 }
 
 /// LM refinement of the samples `keep` marks (all without it) in the centroid frame; returns the unit-sphere correction in raw

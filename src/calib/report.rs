@@ -4,9 +4,9 @@
 use super::calibration::{Calibration, Correction, LeftOutCount};
 use super::coverage::SphereCoverage;
 use super::dynamics::smear_bias_nt;
-use super::quality::{Histogram, Quality};
 use super::gate::FitQuality;
 use super::observability::Observability;
+use super::quality::{Histogram, Quality};
 use crate::profile::SensorProfile;
 
 /// How the corrected sphere's radius is chosen.

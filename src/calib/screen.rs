@@ -198,7 +198,10 @@ impl Screened {
 /// Readings far off the first fitted ellipsoid (below half or above one and a half times the
 /// field): a zero, a sentinel, a transmission glitch. Judged about the fitted centre and shape,
 /// so it holds at any coverage. One pass over the readings, on all cores.
-pub(super) fn off_the_fitted_shell(samples: &[Sample], unit: &super::calibration::Correction) -> Vec<usize> {
+pub(super) fn off_the_fitted_shell(
+    samples: &[Sample],
+    unit: &super::calibration::Correction,
+) -> Vec<usize> {
     super::parallel::map_ranges(samples.len(), PASS_CHUNK, |r| {
         let first = r.start;
         samples[r]
@@ -421,7 +424,9 @@ impl Geometry {
             // are about the other two.
             let k = eig.eigenvalues.imin();
             let v = eig.eigenvectors.column(k);
-            let axis = (0..3).max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs())).unwrap_or(2);
+            let axis = (0..3)
+                .max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs()))
+                .unwrap_or(2);
             let names = ["x", "y", "z"];
             let turn = format!(
                 "about its {} or {} axis too (upside down)",
@@ -483,7 +488,10 @@ mod tests {
                     let a = i as f64 * 0.05;
                     let jitter = 0.3 * ((i as f64 * 0.7548).fract() - 0.5);
                     let h = [r * a.cos(), r * a.sin(), z].map(|v| v * 48_000.0);
-                    Sample::new(i as f64 * 0.01, [h[0] + 120.0 + jitter, h[1] - 80.0, h[2] + 45.0])
+                    Sample::new(
+                        i as f64 * 0.01,
+                        [h[0] + 120.0 + jitter, h[1] - 80.0, h[2] + 45.0],
+                    )
                 })
                 .collect();
             let mut left = Vec::new();
@@ -495,7 +503,10 @@ mod tests {
             // A zero among them is caught about the fitted shell.
             let mut bad = finite.to_vec();
             bad[100].raw = [0.0; 3];
-            assert_eq!(off_the_fitted_shell(&bad, &fit.unit_correction()), vec![100]);
+            assert_eq!(
+                off_the_fitted_shell(&bad, &fit.unit_correction()),
+                vec![100]
+            );
         }
     }
     use crate::calib::moments::circle_readings_nt;

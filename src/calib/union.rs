@@ -124,10 +124,8 @@ pub fn compare_spins(
         accept_poor_fit: true,
         ..options.clone()
     };
-    let alone: Vec<Result<CalibReport, CalibError>> = spins
-        .iter()
-        .map(|s| calibrate(s, &alone_options))
-        .collect();
+    let alone: Vec<Result<CalibReport, CalibError>> =
+        spins.iter().map(|s| calibrate(s, &alone_options)).collect();
     let w = options.window_s;
     let united_std_nt: Vec<f64> = spins
         .iter()
@@ -141,7 +139,9 @@ pub fn compare_spins(
         .collect();
     if let Some(&(reference, first)) = fitted.first() {
         for &(spin, r) in &fitted[1..] {
-            let elapsed_s: f64 = gaps_s.get(reference + 1..=spin).map_or(0.0, |g| g.iter().sum());
+            let elapsed_s: f64 = gaps_s
+                .get(reference + 1..=spin)
+                .map_or(0.0, |g| g.iter().sum());
             let tolerance_nt = options.offset_stability_nt
                 + options.offset_drift_nt_per_h * elapsed_s.max(0.0) / 3600.0
                 + OFFSET_SIGMAS * (offset_error_nt(first) + offset_error_nt(r));

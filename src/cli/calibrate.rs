@@ -193,8 +193,10 @@ fn file_names(args: &Args) -> Vec<String> {
     args.files
         .iter()
         .map(|f| {
-            f.file_name()
-                .map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into_owned())
+            f.file_name().map_or_else(
+                || f.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            )
         })
         .collect()
 }
@@ -244,16 +246,18 @@ fn fit_checked(
 /// A refusal of the core, with the flag that overrides a poor fit.
 fn refusal(e: crate::calib::CalibError) -> anyhow::Error {
     match e {
-        crate::calib::CalibError::PoorFit { .. } => anyhow::anyhow!(
-            "calibration refused: {e} (pass --accept-poor-fit to save it anyway)"
-        ),
+        crate::calib::CalibError::PoorFit { .. } => {
+            anyhow::anyhow!("calibration refused: {e} (pass --accept-poor-fit to save it anyway)")
+        }
         e => anyhow::anyhow!("calibration refused: {e}"),
     }
 }
 
 /// Each file alone and under the united fit.
 pub fn union_text(u: &SpinComparison, names: &[String]) -> String {
-    let mut s = String::from("\n  per file              alone std [nT]  united std [nT]  offset alone [nT]\n");
+    let mut s = String::from(
+        "\n  per file              alone std [nT]  united std [nT]  offset alone [nT]\n",
+    );
     for (i, name) in names.iter().enumerate() {
         let (alone, offset) = match u.alone.get(i) {
             Some(Ok(r)) => (

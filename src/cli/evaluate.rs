@@ -46,7 +46,11 @@ fn strategies_report(
     window_s: f64,
     json: bool,
 ) -> String {
-    let name = |i: usize| files.get(i).map_or(format!("spin {}", i + 1), |f| f.display().to_string());
+    let name = |i: usize| {
+        files
+            .get(i)
+            .map_or(format!("spin {}", i + 1), |f| f.display().to_string())
+    };
     let refusals: Vec<(String, String)> = cmp
         .alone_refused
         .iter()
@@ -134,7 +138,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let mut options = CalibOptions::for_profile(&profile);
         options.window_s = window_s;
         let cmp = compare_strategies(&spins, &options);
-        say_part!("{}", strategies_report(&cmp, &args.files, window_s, args.json));
+        say_part!(
+            "{}",
+            strategies_report(&cmp, &args.files, window_s, args.json)
+        );
         return Ok(());
     }
     let Some(cal_path) = &args.calibration else {

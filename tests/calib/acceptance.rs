@@ -97,7 +97,9 @@ fn mag649_heading_error_is_within_a_cesium_magnetometer_spec() {
     );
     eprintln!(
         "Mag-649 gate: fit {:.2}× what the sensor explains ({}), observability {:.2}",
-        full.fit_quality.ratio, full.fit_quality.label(), full.observability.ratio
+        full.fit_quality.ratio,
+        full.fit_quality.label(),
+        full.observability.ratio
     );
     assert!(!full.fit_quality.poor && !plain.fit_quality.poor);
     assert!(e_full <= 0.3, "heading error {e_full} nT");
@@ -144,7 +146,9 @@ fn fast_spins_of_a_narrow_band_averaging_sensor_are_compensated() {
     );
     eprintln!(
         "30 Hz gate: fit {:.2}× what the sensor explains ({}), observability {:.2}",
-        full.fit_quality.ratio, full.fit_quality.label(), full.observability.ratio
+        full.fit_quality.ratio,
+        full.fit_quality.label(),
+        full.observability.ratio
     );
     assert!(!full.fit_quality.poor && !plain.fit_quality.poor);
     assert!(

@@ -5,8 +5,8 @@
 use crate::support::sim::spin_for;
 use crate::support::spin::{Partial, partial_spin, spin};
 use fluxmap::Sample;
-use fluxmap::calib::union::{compare_spins, gaps_between_s};
 use fluxmap::calib::strategies::unite;
+use fluxmap::calib::union::{compare_spins, gaps_between_s};
 use fluxmap::calib::{CalibError, CalibOptions, CalibReport, LeftOutReason, calibrate};
 use fluxmap::io::profiles::shipped;
 use fluxmap::sim::run::{Scenario, simulate};
@@ -65,7 +65,10 @@ fn good_spins_pass_the_gate_with_margin() {
     let r = calibrate(&spin(0.0, 120.0, 100.0, 30.0), &CalibOptions::default()).unwrap();
     eprintln!(
         "generic spin: residual {:.3} nT, noise {:.3} nT from the {}, ratio {:.2}",
-        r.fit_quality.residual_nt, r.fit_quality.noise_nt, r.fit_quality.noise_from, r.fit_quality.ratio
+        r.fit_quality.residual_nt,
+        r.fit_quality.noise_nt,
+        r.fit_quality.noise_from,
+        r.fit_quality.ratio
     );
     assert!(r.fit_quality.ratio * 3.0 < fluxmap::calib::gate::POOR_FIT_RATIO);
 }
@@ -76,14 +79,20 @@ fn a_union_of_two_sensor_states_is_refused_naming_the_file() {
         let spins = [mag649_spin(0.0, 0.0, 5), mag649_spin(extra, 0.0, 6)];
         for s in &spins {
             let alone = calibrate(s, &mag649_options());
-            assert!(alone.is_ok(), "{extra} nT: each alone calibrates: {alone:?}");
+            assert!(
+                alone.is_ok(),
+                "{extra} nT: each alone calibrates: {alone:?}"
+            );
         }
         let (united, why) = union_verdict(&spins);
         eprintln!(
             "offsets {extra} nT apart: united ratio {:.0}, {why:?}",
             united.fit_quality.ratio
         );
-        assert!(!why.is_empty(), "{extra} nT apart: the union must be refused");
+        assert!(
+            !why.is_empty(),
+            "{extra} nT apart: the union must be refused"
+        );
         assert!(
             why[0].contains("spin2.csv's offset differs from spin1.csv's"),
             "{why:?}"
@@ -125,8 +134,15 @@ fn a_spin_with_spikes_still_calibrates() {
         .filter(|l| matches!(l.reason, LeftOutReason::Glitch | LeftOutReason::Outlier))
         .map(|l| l.count)
         .sum();
-    assert!(cut >= spikes && cut <= spikes + 2, "{cut} cut of {spikes} spikes");
-    assert!(!r.fit_quality.poor && r.quality_after.std_nt < 1.0, "{:?}", r.fit_quality);
+    assert!(
+        cut >= spikes && cut <= spikes + 2,
+        "{cut} cut of {spikes} spikes"
+    );
+    assert!(
+        !r.fit_quality.poor && r.quality_after.std_nt < 1.0,
+        "{:?}",
+        r.fit_quality
+    );
 }
 
 /// Samples labelled glitches or outliers (none of these spins has one).
@@ -156,7 +172,10 @@ fn partial_coverage_verdicts_name_the_missing_turn() {
     let three = verdict(Partial::GreatCircles(3)).expect("three great circles are accepted");
     assert_eq!(cut_as_glitches(&three), 0, "{:?}", three.left_out);
     assert!(
-        three.warnings.iter().any(|w| w.contains("determine the calibration only in part")),
+        three
+            .warnings
+            .iter()
+            .any(|w| w.contains("determine the calibration only in part")),
         "{:?}",
         three.warnings
     );
@@ -169,10 +188,16 @@ fn partial_coverage_verdicts_name_the_missing_turn() {
         let e = verdict(p).expect_err("refused");
         eprintln!("{p:?}: {e}");
         assert!(
-            matches!(e, CalibError::Unobservable { .. } | CalibError::Planar { .. }),
+            matches!(
+                e,
+                CalibError::Unobservable { .. } | CalibError::Planar { .. }
+            ),
             "{p:?}: {e:?}"
         );
-        assert!(e.to_string().contains(&format!("turn it {turn}")), "{p:?}: {e}");
+        assert!(
+            e.to_string().contains(&format!("turn it {turn}")),
+            "{p:?}: {e}"
+        );
     }
     eprintln!(
         "hemisphere: observability {:.3}, fit ratio {:.2}; three circles: {:.3}, {:.2}",

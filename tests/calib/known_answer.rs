@@ -226,12 +226,12 @@ fn a_small_cap_of_orientations_is_refused_for_coverage() {
         .collect();
     let err = calibrate(&s, &options()).unwrap_err();
     // Refused for what its directions determine, naming the turn that is missing.
-    assert!(
-        matches!(err, CalibError::Unobservable { .. }),
-        "{err:?}"
-    );
+    assert!(matches!(err, CalibError::Unobservable { .. }), "{err:?}");
     assert!(err.to_string().contains("upside down"), "{err}");
-    assert!(err.to_string().contains("turn it about its x or y axis"), "{err}");
+    assert!(
+        err.to_string().contains("turn it about its x or y axis"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -50,9 +50,16 @@ fn a_union_of_two_sensor_states_is_refused_naming_the_file() {
         cal
     ]);
     assert!(o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("per file") && text(&o).contains("spin2.csv"), "{}", text(&o));
+    assert!(
+        text(&o).contains("per file") && text(&o).contains("spin2.csv"),
+        "{}",
+        text(&o)
+    );
     let saved = std::fs::read_to_string(&cal).unwrap();
-    assert!(saved.contains("poor (accepted by --accept-poor-fit)"), "{saved}");
+    assert!(
+        saved.contains("poor (accepted by --accept-poor-fit)"),
+        "{saved}"
+    );
     assert!(saved.contains("forced by --force-union"), "{saved}");
 }
 
@@ -81,11 +88,23 @@ fn a_poor_single_spin_is_refused_unless_accepted() {
     let o = run(&argv!["calibrate", f, "--sensor generic -o", cal]);
     assert!(!o.status.success());
     assert!(text(&o).contains("--accept-poor-fit"), "{}", text(&o));
-    assert!(text(&o).contains("what the sensor explains"), "{}", text(&o));
-    let o = run(&argv!["calibrate", f, "--sensor generic --accept-poor-fit -o", cal]);
+    assert!(
+        text(&o).contains("what the sensor explains"),
+        "{}",
+        text(&o)
+    );
+    let o = run(&argv![
+        "calibrate",
+        f,
+        "--sensor generic --accept-poor-fit -o",
+        cal
+    ]);
     assert!(o.status.success(), "{}", text(&o));
     let saved = std::fs::read_to_string(&cal).unwrap();
-    assert!(saved.contains("fit_quality = \"poor (accepted by --accept-poor-fit)\""), "{saved}");
+    assert!(
+        saved.contains("fit_quality = \"poor (accepted by --accept-poor-fit)\""),
+        "{saved}"
+    );
 }
 
 #[test]
@@ -102,7 +121,10 @@ fn the_real_spin_passes_the_gate_with_the_same_figures() {
     let v = json(&o);
     let std = v["quality_after"]["std_nt"].as_f64().unwrap();
     let ptp = v["quality_after"]["ptp_nt"].as_f64().unwrap();
-    eprintln!("real spin: std {std:.2}, p-p {ptp:.2}, gate {}", v["fit_quality"]);
+    eprintln!(
+        "real spin: std {std:.2}, p-p {ptp:.2}, gate {}",
+        v["fit_quality"]
+    );
     // Before the gate: std 387.34 nT, p-p 2,933.86 nT.
     assert!((std / 387.34 - 1.0).abs() < 0.01, "{std}");
     assert!((ptp / 2933.86 - 1.0).abs() < 0.01, "{ptp}");
@@ -118,7 +140,10 @@ fn evaluate_strategies_reports_a_refused_spin_and_still_evaluates() {
     let o = run(&argv!["evaluate --strategies", a, b, plane]);
     assert!(o.status.success(), "{}", text(&o));
     let out = text(&o);
-    assert!(out.contains("plane.csv: refused alone: the spin stayed in one plane"), "{out}");
+    assert!(
+        out.contains("plane.csv: refused alone: the spin stayed in one plane"),
+        "{out}"
+    );
     assert!(out.contains("best spin for all"), "{out}");
     assert!(out.contains("united spins"), "{out}");
     let o = run(&argv!["evaluate --strategies --json", a, b, plane]);

@@ -24,7 +24,7 @@ pub fn calibration(serial: &str, created_utc: &str, c: &Correction, field_nt: f6
         quality_before: Default::default(),
         quality_after: Default::default(),
         fit_quality: String::new(),
-            observability_pct: 0.0,
-            fluxmap_version: fluxmap::VERSION.into(),
+        observability_pct: 0.0,
+        fluxmap_version: fluxmap::VERSION.into(),
     }
 }

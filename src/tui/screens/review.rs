@@ -122,7 +122,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     l.push(Line::from(vec![
         Span::styled(" Fit       ", t.dim()),
         Span::raw(format!(
-            "{}; directions determine {:.0} % of what a full spin does",
+            "{}; {:.0} % observable",
             report.fit_quality.label(),
             100.0 * report.observability.ratio.min(1.0)
         )),
