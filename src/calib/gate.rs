@@ -5,12 +5,13 @@
 //! field (two sensor states united, iron moving near the sensor, wrong units), whatever the
 //! quadric's type.
 //!
-//! The threshold, measured (`tests/calib/gate.rs`, printed with `--nocapture`): good spins of
-//! the simulator score 1.0–2.5 (Mag-649 at 3 kHz 1.1, the 30 Hz averaging sensor turned at
-//! 70 °/s 2.3, a generic sensor 1.0–1.6), the tests' deterministic spins 1–3, the real MEMS
-//! spin (`shared/data/real`) 2.6; a union of two spins whose offsets differ by 500 nT scores
-//! over 100 and by 16,000 nT some thousands. Refusing above 8 leaves a factor of 3 over the
-//! worst good spin and more than 10 under the first bad union.
+//! The threshold, measured (`tests/calib/gate.rs` and `tests/calib/acceptance.rs`, printed with
+//! `--nocapture`): good spins score well under 1 (simulated Mag-649 spins 0.27–0.29, the 30 Hz
+//! averaging sensor turned at 71 °/s 0.14, the tests' generic spins 0.48, one hemisphere or
+//! three great circles 0.47), the real MEMS spin (`shared/data/real`, noise measured on the
+//! spin) 1.9; a union of two Mag-649 spins whose offsets differ by 500 nT scores 306, by
+//! 20,000 nT 10,877. Refusing above 8 leaves a factor of 4 over the real spin, the worst good
+//! one, and almost 40 under the smallest bad union.
 
 use super::calibration::Correction;
 use super::thin::runs;

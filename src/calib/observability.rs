@@ -65,7 +65,7 @@ pub struct Observability {
 impl Observability {
     /// True when the directions leave the ellipsoid undetermined.
     pub fn refused(&self) -> bool {
-        !(self.ratio >= REFUSE_BELOW)
+        self.ratio.is_nan() || self.ratio < REFUSE_BELOW
     }
 
     /// True when the fit is accepted but extrapolates.

@@ -6,7 +6,7 @@
 
 use super::calibration::Correction;
 use super::coverage::SphereCoverage;
-use super::dynamics::smear_bias_nt;
+use super::dynamics::{smear_bias_nt, smear_prior_s2};
 use super::error::CalibError;
 use super::fit::{Ellipsoid, centroid_frame, fit_ellipsoid};
 use super::gate::{FitQuality, judge, smear_left_nt, spin_scatter_nt};
@@ -488,16 +488,29 @@ fn fit_quality_of(
         .map_or(assessed.after.std_nt, |q| q.std_nt);
     let measured = spin_scatter_nt(used, correction);
     let noise = match options.noise_nt {
-        Some(n) if !(measured > n) => (n, "profile"),
+        Some(n) if measured.is_nan() || measured <= n => (n, "profile"),
         _ => (
             if measured.is_finite() { measured } else { 0.0 },
             "spin's own scatter",
         ),
     };
+    // Uncompensated (no dynamics asked, as in the plain fit), the smear the profile predicts
+    // is still what the sensor explains.
+    let dt_s = median_spacing_by(used.len(), |i| used[i].t);
+    let prior = if dt_s > 0.0 {
+        smear_prior_s2(
+            options.bandwidth_hz,
+            options.filter_order,
+            options.internal_avg,
+            1.0 / dt_s,
+        )
+    } else {
+        0.0
+    };
     let smear = if compensated {
         fit.smear_s2
     } else {
-        screen.smear0
+        screen.smear0.max(prior)
     };
     let rate = screen.median_rate_deg_s.to_radians();
     let bias = smear_bias_nt(smear, if rate.is_finite() { rate } else { 0.0 }, field_nt);

@@ -132,7 +132,7 @@ impl Plausibility {
         // (`off_the_fitted_shell`), after the first fit.
         let r = self.distance_nt(h);
         let d_med = self.median_distance_nt;
-        let glitch = d_med > 0.0 && !(r <= 3.0 * d_med);
+        let glitch = d_med > 0.0 && (r.is_nan() || r > 3.0 * d_med);
         glitch.then_some(LeftOutReason::Glitch)
     }
 
