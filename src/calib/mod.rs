@@ -13,8 +13,10 @@ pub mod dynamics;
 pub mod error;
 pub mod field;
 pub mod fit;
+pub mod gate;
 pub mod live;
 pub mod moments;
+pub mod observability;
 mod outliers;
 pub mod parallel;
 pub mod pipeline;
@@ -26,6 +28,7 @@ mod screen;
 pub mod strategies;
 pub mod thin;
 pub mod units;
+pub mod union;
 
 pub use calibration::{Calibration, Correction};
 
@@ -35,4 +38,4 @@ pub use field::EarthField;
 pub use live::{LiveCalibrator, LiveFit};
 pub use pipeline::calibrate;
 pub use quality::Quality;
-pub use report::{CalibOptions, CalibReport, LeftOut, LeftOutReason, Normalize};
+pub use report::{CalibOptions, CalibReport, LeftOut, LeftOutReason, Normalize, PerSpin};

@@ -65,9 +65,8 @@ pub(super) fn finite_samples<'a>(
 }
 
 /// Readings a fit must never see: non-finite and saturated ones, and glitches — a reading
-/// whose distance from the median reading is under a fifth or over three times the median
-/// distance (no turn of a sensor in a steady field does that; a sentinel such as 2³¹ − 1, a
-/// zero or a 1e12 does).
+/// more than three times the median distance from the median reading (no turn of a sensor in
+/// a steady field does that; a sentinel such as 2³¹ − 1 or a 1e12 does).
 struct Plausibility {
     range_nt: Option<f64>,
     centre_nt: [f64; 3],
@@ -127,9 +126,13 @@ impl Plausibility {
         {
             return Some(LeftOutReason::Saturated);
         }
+        // Only what lies far beyond every reading: the per-axis median sits off the shell when
+        // part of the sphere is missing, so nearness to it says nothing. Readings too near the
+        // centre (a zero) or between are judged about the fitted ellipsoid
+        // (`off_the_fitted_shell`), after the first fit.
         let r = self.distance_nt(h);
         let d_med = self.median_distance_nt;
-        let glitch = d_med > 0.0 && !(r >= 0.2 * d_med && r <= 3.0 * d_med);
+        let glitch = d_med > 0.0 && (r.is_nan() || r > 3.0 * d_med);
         glitch.then_some(LeftOutReason::Glitch)
     }
 
@@ -190,6 +193,29 @@ impl Screened {
         self.geometry.merge(&other.geometry);
         self.moments.merge(&other.moments);
     }
+}
+
+/// Readings far off the first fitted ellipsoid (below half or above one and a half times the
+/// field): a zero, a sentinel, a transmission glitch. Judged about the fitted centre and shape,
+/// so it holds at any coverage. One pass over the readings, on all cores.
+pub(super) fn off_the_fitted_shell(
+    samples: &[Sample],
+    unit: &super::calibration::Correction,
+) -> Vec<usize> {
+    super::parallel::map_ranges(samples.len(), PASS_CHUNK, |r| {
+        let first = r.start;
+        samples[r]
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| {
+                let v = unit.apply(s.raw);
+                let m2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+                !(0.25..=2.25).contains(&m2)
+            })
+            .map(|(j, _)| first + j)
+            .collect::<Vec<_>>()
+    })
+    .concat()
 }
 
 /// What the dynamics screening found.
@@ -394,7 +420,20 @@ impl Geometry {
         let hi = eig.eigenvalues.max();
         let thin_pct = 100.0 * (lo / hi).sqrt();
         if thin_pct < 5.0 {
-            return Err(CalibError::Planar { thin_pct });
+            // The thinnest direction is the axis the sensor turned about; the turns missing
+            // are about the other two.
+            let k = eig.eigenvalues.imin();
+            let v = eig.eigenvectors.column(k);
+            let axis = (0..3)
+                .max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs()))
+                .unwrap_or(2);
+            let names = ["x", "y", "z"];
+            let turn = format!(
+                "about its {} or {} axis too (upside down)",
+                names[(axis + 1) % 3].min(names[(axis + 2) % 3]),
+                names[(axis + 1) % 3].max(names[(axis + 2) % 3])
+            );
+            return Err(CalibError::Planar { thin_pct, turn });
         }
         Ok(())
     }
@@ -435,6 +474,41 @@ fn cheap_turn_rates_rad_s(samples: &[Sample], centre_nt: [f64; 3], half: usize) 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_cap_or_a_hemisphere_has_no_glitch_about_the_fitted_shell() {
+        // Directions within 60° of +z (and, below, a hemisphere) of an offset sensor: the old
+        // per-axis-median screen dropped the readings near the pole as "too near".
+        for z_min in [0.5, 0.0] {
+            let s: Vec<Sample> = (0..6000)
+                .map(|i| {
+                    let f = i as f64 / 6000.0;
+                    let z = 1.0 - (1.0 - z_min) * f;
+                    let r = (1.0 - z * z).sqrt();
+                    let a = i as f64 * 0.05;
+                    let jitter = 0.3 * ((i as f64 * 0.7548).fract() - 0.5);
+                    let h = [r * a.cos(), r * a.sin(), z].map(|v| v * 48_000.0);
+                    Sample::new(
+                        i as f64 * 0.01,
+                        [h[0] + 120.0 + jitter, h[1] - 80.0, h[2] + 45.0],
+                    )
+                })
+                .collect();
+            let mut left = Vec::new();
+            let (finite, moments) =
+                finite_samples(&s, &CalibOptions::default(), &mut left).unwrap();
+            assert!(left.is_empty(), "{z_min}: {left:?}");
+            let fit = super::super::fit::fit_ellipsoid(&moments).unwrap();
+            assert!(off_the_fitted_shell(&finite, &fit.unit_correction()).is_empty());
+            // A zero among them is caught about the fitted shell.
+            let mut bad = finite.to_vec();
+            bad[100].raw = [0.0; 3];
+            assert_eq!(
+                off_the_fitted_shell(&bad, &fit.unit_correction()),
+                vec![100]
+            );
+        }
+    }
     use crate::calib::moments::circle_readings_nt;
 
     #[test]
