@@ -10,6 +10,7 @@
 //! costs nothing of what follows it.
 
 use super::SourceOptions;
+use super::arrival::ArrivalClock;
 use crate::io::line::{LineError, ParsedLine, RejectedLine, parse_line};
 use crate::profile::{ProfileError, SensorProfile};
 use crate::sample::Sample;
@@ -26,6 +27,19 @@ pub struct LineCounts {
     pub partial: u64,
     pub non_finite: u64,
     pub saturated: u64,
+}
+
+/// How lines without a time column get their time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StampClock {
+    /// By a counter at a rate given (stated with `--rate`, or the profile's for a file), Hz.
+    Counted(f64),
+    /// From their arrival, at the rate measured from the arrivals, Hz.
+    Measured(f64),
+    /// From their arrival; the rate is being measured (the first second is held).
+    Measuring,
+    /// Each at its arrival (no rate known, none measured).
+    Arrival,
 }
 
 /// A line whose layout the next line decides.
@@ -54,6 +68,16 @@ pub struct LineDecoder {
     time_offset_s: f64,
     /// Lines stamped from the rate so far.
     stamped: u64,
+    /// Stamps lines without time from their arrival at the measured rate (a live sensor with
+    /// no stated rate); `rate_hz` is then only the profile's word, for the last lines of a
+    /// stream too short to measure.
+    arrival: Option<ArrivalClock>,
+    /// Samples waiting for their time from the arrival clock, in order.
+    unstamped: Vec<Sample>,
+    /// Time stamps the arrival clock has given, not yet set on `unstamped`.
+    times: Vec<f64>,
+    /// A line without time was taken.
+    untimed: bool,
     /// Fields per line of the stream's layout now: named by its latest header or by the lines
     /// taken last.
     learned_fields: Option<usize>,
@@ -121,6 +145,10 @@ impl LineDecoder {
             rate_hz,
             time_offset_s,
             stamped: 0,
+            arrival: None,
+            unstamped: Vec::new(),
+            times: Vec::new(),
+            untimed: false,
             learned_fields: None,
             held: None,
             counts: LineCounts::default(),
@@ -132,6 +160,64 @@ impl LineDecoder {
         self.counts
     }
 
+    /// Lines without time are stamped from their arrival, on a clock at the rate measured from
+    /// the arrivals ([`ArrivalClock`]), not by a counter at the rate given: for a live sensor
+    /// whose rate was not stated. The rate given stays as the fallback of a stream too short to
+    /// measure.
+    pub fn clocked_by_arrival(mut self) -> LineDecoder {
+        self.arrival = Some(ArrivalClock::new());
+        self
+    }
+
+    /// How lines without time are stamped now, and at what rate (None before the first).
+    pub fn clock(&self) -> Option<StampClock> {
+        if !self.untimed {
+            return None;
+        }
+        Some(match (&self.arrival, self.rate_hz) {
+            (Some(c), _) => match c.rate_hz() {
+                Some(r) => StampClock::Measured(r),
+                None => StampClock::Measuring,
+            },
+            (None, Some(r)) => StampClock::Counted(r),
+            (None, None) => StampClock::Arrival,
+        })
+    }
+
+    /// Gives the samples waiting for the arrival clock the times it has for them (all of them
+    /// or none), in order, into `out`.
+    fn stamp_from_arrival(&mut self, arrival_s: f64, lines: usize, out: &mut Vec<Sample>) {
+        let Some(clock) = self.arrival.as_mut() else {
+            return;
+        };
+        clock.stamp(arrival_s, lines, &mut self.times);
+        self.release_stamped(out);
+    }
+
+    /// Moves the samples that have their time into `out`.
+    fn release_stamped(&mut self, out: &mut Vec<Sample>) {
+        if self.times.is_empty() {
+            return;
+        }
+        let n = self.times.len().min(self.unstamped.len());
+        for (mut s, t) in self.unstamped.drain(..n).zip(self.times.drain(..n)) {
+            s.t = self.time_offset_s + t;
+            out.push(s);
+        }
+        self.times.clear();
+    }
+
+    /// Stamps every sample still waiting for the arrival clock, with what is known now.
+    fn flush_arrival(&mut self, out: &mut Vec<Sample>) {
+        if self.unstamped.is_empty() {
+            return;
+        }
+        if let Some(clock) = self.arrival.as_mut() {
+            clock.flush(self.rate_hz, &mut self.times);
+        }
+        self.release_stamped(out);
+    }
+
     /// The lines rejected since the last call, in order, as they came.
     pub fn take_rejected(&mut self) -> Vec<RejectedLine> {
         std::mem::take(&mut self.rejected)
@@ -139,7 +225,16 @@ impl LineDecoder {
 
     /// Decodes a chunk of the stream; `arrival_s` (seconds since the source started) stamps
     /// lines without time when there is no rate. Good samples are appended to `out`.
-    pub fn push(&mut self, mut bytes: &[u8], arrival_s: f64, out: &mut Vec<Sample>) {
+    pub fn push(&mut self, bytes: &[u8], arrival_s: f64, out: &mut Vec<Sample>) {
+        let waiting = self.unstamped.len();
+        self.push_lines(bytes, arrival_s, out);
+        let arrived = self.unstamped.len().saturating_sub(waiting);
+        if arrived > 0 {
+            self.stamp_from_arrival(arrival_s, arrived, out);
+        }
+    }
+
+    fn push_lines(&mut self, mut bytes: &[u8], arrival_s: f64, out: &mut Vec<Sample>) {
         while let Some(nl) = bytes.iter().position(|&b| b == b'\n') {
             let (head, rest) = bytes.split_at(nl);
             bytes = &rest[1..];
@@ -182,6 +277,16 @@ impl LineDecoder {
     /// held line is judged alone: taken when nothing was known of the layout, rejected when it
     /// differs from the lines before it. Its sample, if any, goes to `out`.
     pub fn end_of_stream(&mut self, arrival_s: f64, out: &mut Vec<Sample>) {
+        let waiting = self.unstamped.len();
+        self.judge_rest(arrival_s, out);
+        let arrived = self.unstamped.len().saturating_sub(waiting);
+        if arrived > 0 {
+            self.stamp_from_arrival(arrival_s, arrived, out);
+        }
+        self.flush_arrival(out);
+    }
+
+    fn judge_rest(&mut self, arrival_s: f64, out: &mut Vec<Sample>) {
         let rest = std::mem::take(&mut self.pending);
         if let Some(reason) = self.skipping.take() {
             self.count_skipped(reason);
@@ -357,6 +462,16 @@ impl LineDecoder {
             self.counts.non_finite += 1;
             self.reject(line, arrival_s, "not finite once scaled to nT".into());
             return;
+        }
+        self.untimed |= parsed.t.is_none();
+        if parsed.t.is_none() && self.arrival.is_some() {
+            // Timed when the read it came in is complete.
+            self.unstamped.push(Sample { t: f64::NAN, raw });
+            return;
+        }
+        if parsed.t.is_some() {
+            // Lines without time before this one keep their place.
+            self.flush_arrival(out);
         }
         let t = match (parsed.t, self.rate_hz) {
             (Some(t), _) => t,

@@ -33,7 +33,15 @@ pub(crate) struct Emitter {
     rejects: Option<Box<dyn RejectSink>>,
     /// When the source started: arrival times count from here.
     started: Instant,
+    /// Time of the newest sample sent, and the steps between samples since the last status.
+    last_sample_t: Option<f64>,
+    steps: Vec<f64>,
 }
+
+/// Steps kept per status interval for the sample clock's rate (the first ones suffice).
+const STEPS_MAX: usize = 4096;
+/// Fewer steps than this in an interval leave the rate as it was.
+const STEPS_MIN: usize = 8;
 
 impl Emitter {
     pub(crate) fn new(tx: mpsc::Sender<SourceEvent>, shared: Arc<Shared>, live: bool) -> Emitter {
@@ -50,6 +58,8 @@ impl Emitter {
             closed: false,
             rejects: None,
             started: now,
+            last_sample_t: None,
+            steps: Vec::with_capacity(STEPS_MAX),
         }
     }
 
@@ -90,8 +100,29 @@ impl Emitter {
         self.stats.saturated = c.saturated;
     }
 
+    /// How lines without time are stamped.
+    pub(crate) fn set_clock(&mut self, clock: Option<super::StampClock>) {
+        self.stats.clock = clock;
+    }
+
+    /// Notes the steps between the samples' own times, for their rate.
+    fn note_steps(&mut self, samples: &[Sample]) {
+        for s in samples {
+            if let Some(prev) = self.last_sample_t
+                && self.steps.len() < STEPS_MAX
+            {
+                let dt = s.t - prev;
+                if dt.is_finite() && dt > 0.0 {
+                    self.steps.push(dt);
+                }
+            }
+            self.last_sample_t = Some(s.t);
+        }
+    }
+
     /// Moves samples into the batch, sending full batches.
     pub(crate) fn push(&mut self, samples: &mut Vec<Sample>) {
+        self.note_steps(samples);
         let mut drained = samples.drain(..);
         loop {
             let room = BATCH_MAX - self.batch.len();
@@ -144,6 +175,11 @@ impl Emitter {
         }
         self.samples_at_status = self.stats.samples;
         self.last_status = now;
+        if self.steps.len() >= STEPS_MIN {
+            let step = crate::numeric::robust::median_in_place(&mut self.steps);
+            self.stats.sample_rate_hz = (step > 0.0).then(|| 1.0 / step);
+        }
+        self.steps.clear();
         match self.shared.stats.lock() {
             Ok(mut s) => *s = self.stats.clone(),
             Err(poisoned) => *poisoned.into_inner() = self.stats.clone(),

@@ -109,6 +109,7 @@ fn stream_lines(
                 decoder.push(&buf[..n], start.elapsed().as_secs_f64(), &mut out);
                 emitter.reject(decoder.take_rejected());
                 emitter.set_line_counts(decoder.counts());
+                emitter.set_clock(decoder.clock());
                 pacer.emit(&mut out, emitter);
             }
             Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}

@@ -8,6 +8,7 @@
 //! TCP connections that go away are reported ([`SourceEvent::Lost`]) and re-opened with backoff
 //! ([`SourceEvent::Back`]) while the session goes on.
 
+mod arrival;
 mod decode;
 mod emit;
 mod file;
@@ -15,7 +16,8 @@ mod sim;
 mod stream;
 
 pub use crate::io::line::{RejectSink, RejectedLine};
-pub use decode::{LineDecoder, MAX_LINE_BYTES};
+pub use arrival::{ArrivalClock, RateEstimator};
+pub use decode::{LineDecoder, MAX_LINE_BYTES, StampClock};
 pub use sim::SimCommand;
 
 use crate::profile::{ProfileError, SensorProfile};
@@ -193,8 +195,9 @@ impl fmt::Display for SourceSpec {
 /// How a source runs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SourceOptions {
-    /// Rate to stamp lines without a time column, Hz; `None`: the profile's `default_rate_hz`,
-    /// and without that the arrival time.
+    /// Rate to stamp lines without a time column, Hz (`--rate`). `None`: a live sensor's lines
+    /// are stamped from their arrival at the rate measured from them; a file's at the profile's
+    /// `default_rate_hz`, and without that at their arrival.
     pub rate_hz: Option<f64>,
     /// Time of the first stamped sample, s (a resumed session continues its clock).
     pub time_offset_s: f64,
@@ -235,8 +238,14 @@ pub struct SourceStats {
     pub saturated: u64,
     /// Good samples the consumer had no room for.
     pub dropped: u64,
-    /// Samples per second over the last status interval.
+    /// Samples per second over the last status interval (how fast they are read: for a file
+    /// read as fast as it goes, no sensor's rate).
     pub rate_hz: f64,
+    /// Rate of the samples' own clock, Hz: one over the median step of their times over the
+    /// last status interval (for a file, its recorded rate however fast it is read).
+    pub sample_rate_hz: Option<f64>,
+    /// How lines without time are stamped (None: no such line yet).
+    pub clock: Option<StampClock>,
     /// True while the device or connection is open.
     pub connected: bool,
     /// How many times the source came back after being lost.
@@ -385,6 +394,18 @@ pub fn spawn_source_keeping_rejects(
         stats: Mutex::new(SourceStats::default()),
         operator: Mutex::new(None),
     });
+    // A live sensor's rate, unless stated, is measured: the profile's is a default, and a
+    // sensor set to another rate sends at its own.
+    let by_arrival = options.rate_hz.is_none();
+    let live_decoder = || {
+        LineDecoder::for_profile(profile, &options).map(|d| {
+            if by_arrival {
+                d.clocked_by_arrival()
+            } else {
+                d
+            }
+        })
+    };
     let decoder = || LineDecoder::for_profile(profile, &options);
     let mut commands = None;
     let thread_shared = Arc::clone(&shared);
@@ -397,16 +418,16 @@ pub fn spawn_source_keeping_rejects(
                 path: path.clone(),
                 baud: *baud,
             };
-            let decoder = decoder()?;
+            let decoder = live_decoder()?;
             builder.spawn(move || stream::run_reconnecting(opener, decoder, emitter))
         }
         SourceSpec::Tcp { addr } => {
             let opener = stream::TcpOpener { addr: addr.clone() };
-            let decoder = decoder()?;
+            let decoder = live_decoder()?;
             builder.spawn(move || stream::run_reconnecting(opener, decoder, emitter))
         }
         SourceSpec::Stdin => {
-            let decoder = decoder()?;
+            let decoder = live_decoder()?;
             builder.spawn(move || stream::run_stdin(decoder, emitter))
         }
         SourceSpec::File {

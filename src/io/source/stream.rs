@@ -191,6 +191,7 @@ pub(crate) fn end_stream(decoder: &mut LineDecoder, emitter: &mut Emitter, start
     emitter.push(&mut out);
     emitter.reject(decoder.take_rejected());
     emitter.set_line_counts(decoder.counts());
+    emitter.set_clock(decoder.clock());
 }
 
 /// The end of a source without lines (the simulator): last batch, counters, `Ended`.
@@ -230,6 +231,7 @@ fn read_until_broken<R: Read>(
             Err(e) => return Some(e.to_string()),
         }
         emitter.set_line_counts(decoder.counts());
+        emitter.set_clock(decoder.clock());
         emitter.tick();
     }
 }
