@@ -4,9 +4,10 @@
 //! flushed and fsynced, `session.toml` rewritten) on `--duration`, the end of a file or stdin,
 //! Ctrl-C, SIGTERM or SIGHUP. `--resume DIR` continues a session after a crash.
 
-use crate::io::session::{EventKind, Session, SessionCounts, SessionMeta};
+use crate::io::session::{EventKind, RateFrom, Session, SessionCounts, SessionMeta};
 use crate::io::source::{
-    SourceEvent, SourceOptions, SourceSpec, SourceStats, spawn_source_keeping_rejects,
+    SourceEvent, SourceOptions, SourceSpec, SourceStats, StampClock, profile_rate_differs,
+    rate_warning, spawn_source_keeping_rejects,
 };
 use crate::io::store::{self, DataDir};
 use anyhow::{Context, bail};
@@ -25,7 +26,8 @@ pub struct Args {
     /// Serial number of the sensor (picks its newest calibration, noted in the session).
     #[arg(long)]
     pub serial: Option<String>,
-    /// Rate of lines without a time column, Hz (default: the profile's rate, else arrival time).
+    /// Rate of lines without a time column, Hz (default: a live sensor's is measured from the
+    /// arrivals of its lines; a file's is the profile's rate, else the arrival time).
     #[arg(long)]
     pub rate: Option<f64>,
     /// Stop after this many seconds.
@@ -110,7 +112,9 @@ fn prepare_new(args: &Args, data: &DataDir) -> anyhow::Result<Prepared> {
         .then(|| store::latest_calibration(data, &serial))
         .flatten()
         .map(|e| e.path.display().to_string());
-    let rate_hz = args.rate.or(profile.default_rate_hz);
+    // A stated rate stamps the lines; without one a live sensor's rate is measured (and
+    // written here once known) and a file's is the profile's.
+    let rate_hz = args.rate;
     let meta = SessionMeta {
         created_utc,
         sensor: sensor.to_string(),
@@ -118,7 +122,12 @@ fn prepare_new(args: &Args, data: &DataDir) -> anyhow::Result<Prepared> {
         sensor_serial: serial,
         calibration,
         source: spec.to_string(),
-        rate_hz,
+        rate_hz: rate_hz.or(profile.default_rate_hz),
+        rate_from: Some(if rate_hz.is_some() {
+            RateFrom::Stated
+        } else {
+            RateFrom::Profile
+        }),
         notes: args.notes.clone().unwrap_or_default(),
         ..SessionMeta::default()
     };
@@ -164,13 +173,17 @@ fn prepare_resume(args: &Args, data: &DataDir, dir: &std::path::Path) -> anyhow:
         .with_context(|| format!("the sensor of session {}", dir.display()))?;
     let source = args.source.clone().unwrap_or(meta.source.clone());
     let spec = SourceSpec::parse(&source)?;
-    let session = Session::resume(dir)?;
+    let mut session = Session::resume(dir)?;
     let meta = session.meta().clone();
-    let rate_hz = args.rate.or(meta.rate_hz).or(profile.default_rate_hz);
+    let rate_hz = args.rate.or(meta.stamping_rate_hz());
+    if let Some(r) = args.rate {
+        let m = session.meta_mut();
+        m.rate_hz = Some(r);
+        m.rate_from = Some(RateFrom::Stated);
+    }
     // The clock goes on after the last sample, so `t` stays increasing.
-    let time_offset_s = session
-        .last_t()
-        .map_or(0.0, |t| t + rate_hz.map_or(0.001, |r| 1.0 / r));
+    let step_s = rate_hz.or(meta.rate_hz).map_or(0.001, |r| 1.0 / r);
+    let time_offset_s = session.last_t().map_or(0.0, |t| t + step_s);
     let options = SourceOptions {
         rate_hz,
         time_offset_s,
@@ -247,6 +260,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     let mut tick = tokio::time::interval(Duration::from_secs(1));
     tick.tick().await;
     let mut lost = false;
+    let mut rate_warned = false;
     let mut ticks = 0u64;
     let mut failure: Option<anyhow::Error> = None;
     let stop = loop {
@@ -287,6 +301,18 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
                 if !args.quiet {
                     print_status(started.elapsed(), &stats, session.meta().counts.samples, lost);
                 }
+                note_rate(&mut session, &stats);
+                if !rate_warned
+                    && let Some(warning) = rate_differs(&stats, profile.default_rate_hz)
+                {
+                    rate_warned = true;
+                    say!("warning: {warning}");
+                    let t = session.last_t().unwrap_or(0.0);
+                    if let Err(e) = session.event(t, EventKind::Note, &format!("warning: {warning}")) {
+                        failure = Some(e.into());
+                        break Stop::Signal("write failure");
+                    }
+                }
                 if ticks.is_multiple_of(5) {
                     set_counts(&mut session, &base_counts, &stats);
                     if let Err(e) = session.save_meta() {
@@ -315,6 +341,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     }
     let final_stats = handle.join();
     set_counts(&mut session, &base_counts, &final_stats);
+    note_rate(&mut session, &final_stats);
     let closed = session.close();
     // The last writes happen in close: a full disk may show up only there.
     let failure = failure.or_else(|| closed.as_ref().err().cloned().map(anyhow::Error::from));
@@ -360,6 +387,36 @@ async fn sleep_or_forever(d: Option<Duration>) {
     }
 }
 
+/// The rate measured from a live sensor's arrivals, else the rate of lines with their own
+/// time, into `session.toml` (a stated rate stays as stated).
+fn note_rate(session: &mut Session, s: &SourceStats) {
+    let m = session.meta_mut();
+    if m.rate_from == Some(RateFrom::Stated) {
+        return;
+    }
+    match (s.clock, s.sample_rate_hz) {
+        (Some(StampClock::Measured(r)), _) => {
+            m.rate_hz = Some(r);
+            m.rate_from = Some(RateFrom::Measured);
+        }
+        (None, Some(r)) => {
+            m.rate_hz = Some(r);
+            m.rate_from = Some(RateFrom::Sensor);
+        }
+        _ => {}
+    }
+}
+
+/// The warning when the sensor's rate, measured or by its own times, is not its profile's.
+fn rate_differs(s: &SourceStats, profile_hz: Option<f64>) -> Option<String> {
+    let measured = match s.clock {
+        Some(StampClock::Measured(r)) => r,
+        None => s.sample_rate_hz?,
+        _ => return None,
+    };
+    profile_rate_differs(measured, profile_hz).map(|p| rate_warning(measured, p))
+}
+
 fn set_counts(session: &mut Session, base: &SessionCounts, s: &SourceStats) {
     let c = &mut session.meta_mut().counts;
     c.malformed = base.malformed + s.malformed;
@@ -370,8 +427,17 @@ fn set_counts(session: &mut Session, base: &SessionCounts, s: &SourceStats) {
 }
 
 fn print_status(elapsed: Duration, s: &SourceStats, samples: u64, lost: bool) {
+    let clock = match s.clock {
+        Some(StampClock::Measured(r)) => format!("  sensor {r:.1} Hz (measured)"),
+        Some(StampClock::Measuring) => "  sensor rate: measuring".to_string(),
+        Some(StampClock::Counted(r)) => format!("  sensor {r:.1} Hz (given)"),
+        Some(StampClock::Arrival) => String::new(),
+        None => s
+            .sample_rate_hz
+            .map_or(String::new(), |r| format!("  sensor {r:.1} Hz (its times)")),
+    };
     say!(
-        "[{:>5.0} s] rate {:>8.1} Hz  samples {samples}  malformed {} partial {} non-finite {} saturated {}  dropped {}{}",
+        "[{:>5.0} s] rate {:>8.1} Hz{clock}  samples {samples}  malformed {} partial {} non-finite {} saturated {}  dropped {}{}",
         elapsed.as_secs_f64(),
         s.rate_hz,
         s.malformed,

@@ -189,3 +189,79 @@ fn a_torn_first_line_over_a_serial_port_costs_only_itself() {
         toml::from_str(&std::fs::read_to_string(dir.join("session.toml")).unwrap()).unwrap();
     assert_eq!((meta.counts.samples, meta.counts.rejects), (5000, 1));
 }
+
+/// A Mag-649 set to 500 Hz sends `x,y,z` lines, no time, in USB bursts; its profile says
+/// 3,000 Hz. The rate is measured (±2 %), said to differ from the profile's, written in
+/// `session.toml`; the samples step by 2 ms; an unplug of 3 s is a gap of 3 s (the clock is
+/// re-locked after a silence of any length beyond half a second; the 15 s case is the unit
+/// test `a_silence_stays_a_gap_of_its_length`).
+#[test]
+fn a_500_hz_sensor_without_time_is_timed_by_its_own_clock() {
+    use std::time::{Duration, Instant};
+    let tmp = tempfile::tempdir().unwrap();
+    let link = tmp.path().join("ttyFLUX3");
+    let dir = tmp.path().join("s");
+    let source = format!("serial:{}?baud=115200", link.display());
+    let (mut master, slave) = plug_in(&link);
+    let mut child = record(source, "mag649", &dir, &tmp.path().join("data"))
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut out = BufReader::new(child.stdout.take().unwrap()).lines();
+    until(&mut out, "the start", |l| l.starts_with("recording"));
+    let first = readings(0..2500);
+    let first_end = pty::send_paced(&mut master, &first, 500.0, 62.5);
+    let warning = until(&mut out, "the rate warning", |l| l.starts_with("warning:"));
+    assert!(
+        warning.contains("500 Hz") && warning.contains("3000 Hz"),
+        "{warning}"
+    );
+    drop(master);
+    drop(slave);
+    until(&mut out, "the loss", |l| l.starts_with("source lost"));
+    std::thread::sleep(Duration::from_secs(3).saturating_sub(first_end.elapsed()));
+    let (mut master, slave) = plug_in(&link);
+    until(&mut out, "the return", |l| l.starts_with("source back"));
+    let unplugged_s = first_end.elapsed().as_secs_f64();
+    let second = readings(2500..4000);
+    let second_end: Instant = pty::send_paced(&mut master, &second, 500.0, 62.5);
+    until(&mut out, "the second part", |l| {
+        samples_in(l).is_some_and(|n| n >= 3998)
+    });
+    kill("-INT", child.id());
+    until(&mut out, "the summary", |l| l.starts_with("done"));
+    assert!(child.wait().unwrap().success());
+    drop(master);
+    drop(slave);
+    let _ = second_end;
+
+    let got = read_session_samples(&dir).unwrap();
+    let t: Vec<f64> = got.samples.iter().map(|s| s.t).collect();
+    let steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let gaps: Vec<(usize, f64)> = steps
+        .iter()
+        .copied()
+        .enumerate()
+        .filter(|(_, d)| *d > 0.1)
+        .collect();
+    let off = steps
+        .iter()
+        .filter(|d| **d <= 0.1 && (**d / 0.002 - 1.0).abs() > 0.02)
+        .count();
+    println!(
+        "500 Hz serial: {} samples, gaps {gaps:?} (unplugged for {unplugged_s:.3} s), {off} steps off 2 ms by more than 2 %",
+        t.len()
+    );
+    assert_eq!(gaps.len(), 1, "{gaps:?}");
+    // The last line before the unplug to the first after it: the unplug as the test timed it
+    // (to the first line written after the return), less a burst.
+    assert!((gaps[0].1 - unplugged_s).abs() < 0.1, "{gaps:?} vs {unplugged_s}");
+    assert_eq!(off, 0, "every step is 2 ms");
+    let meta: SessionMeta =
+        toml::from_str(&std::fs::read_to_string(dir.join("session.toml")).unwrap()).unwrap();
+    let rate = meta.rate_hz.unwrap();
+    assert!((rate / 500.0 - 1.0).abs() < 0.02, "session rate {rate}");
+    assert_eq!(meta.rate_from, Some(fluxmap::io::session::RateFrom::Measured));
+    let events = std::fs::read_to_string(dir.join("events.csv")).unwrap();
+    assert!(events.contains("warning: the sensor sends 500 Hz"), "{events}");
+}

@@ -34,3 +34,31 @@ pub fn write_all(master: &mut TTYPort, bytes: &[u8]) {
         }
     }
 }
+
+/// Writes `lines` as a sensor sending `lines_per_s` through a USB link that delivers them in
+/// `bursts_per_s` bursts (each burst what is due by then); returns when the last burst went.
+pub fn send_paced(
+    master: &mut TTYPort,
+    lines: &[String],
+    lines_per_s: f64,
+    bursts_per_s: f64,
+) -> std::time::Instant {
+    use std::time::{Duration, Instant};
+    let start = Instant::now();
+    let mut sent = 0;
+    let mut k = 0u64;
+    while sent < lines.len() {
+        let at = k as f64 / bursts_per_s;
+        let due = Instant::now().max(start + Duration::from_secs_f64(at));
+        if let Some(wait) = due.checked_duration_since(Instant::now()) {
+            std::thread::sleep(wait);
+        }
+        let upto = (((at * lines_per_s).floor() as usize) + 1).min(lines.len());
+        if upto > sent {
+            write_all(master, lines[sent..upto].concat().as_bytes());
+            sent = upto;
+        }
+        k += 1;
+    }
+    Instant::now()
+}

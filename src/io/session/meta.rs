@@ -33,9 +33,13 @@ pub struct SessionMeta {
     /// The source spec (`serial:/dev/ttyUSB0?baud=115200`).
     #[serde(default)]
     pub source: String,
-    /// Rate stamped on lines without time, Hz.
+    /// Rate of the samples, Hz; `rate_from` says whose word it is.
     #[serde(default)]
     pub rate_hz: Option<f64>,
+    /// Where `rate_hz` comes from (absent in sessions before it was kept: then the rate lines
+    /// without time were stamped at).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_from: Option<RateFrom>,
     /// The survey plan, as its own TOML table.
     #[serde(default)]
     pub plan: Option<toml::Table>,
@@ -53,7 +57,30 @@ pub struct SessionMeta {
     pub counts: SessionCounts,
 }
 
+/// Whose word a session's `rate_hz` is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RateFrom {
+    /// Stated (`--rate`): lines without time were stamped at it.
+    Stated,
+    /// Measured from the arrivals of lines without time (they were stamped on that clock).
+    Measured,
+    /// The lines' own time column.
+    Sensor,
+    /// The sensor profile's default (nothing measured yet).
+    Profile,
+}
+
 impl SessionMeta {
+    /// The rate a resumed run stamps lines without time at: only one stated for the session
+    /// (a measured rate is measured again).
+    pub fn stamping_rate_hz(&self) -> Option<f64> {
+        match self.rate_from {
+            None | Some(RateFrom::Stated) => self.rate_hz,
+            Some(_) => None,
+        }
+    }
+
     /// The `session.toml` of the session in `dir`.
     pub fn read(dir: &std::path::Path) -> Result<SessionMeta, super::SessionError> {
         let path = dir.join(META_FILE);
@@ -111,6 +138,13 @@ mod tests {
         let text = toml::to_string_pretty(&m).unwrap();
         let back: SessionMeta = toml::from_str(&text).unwrap();
         assert_eq!(back, m);
+        m.rate_hz = Some(499.8);
+        m.rate_from = Some(RateFrom::Measured);
+        let text = toml::to_string_pretty(&m).unwrap();
+        assert!(text.contains("rate_from = \"measured\""), "{text}");
+        let back: SessionMeta = toml::from_str(&text).unwrap();
+        assert_eq!(back, m);
+        assert_eq!(back.stamping_rate_hz(), None, "a measured rate is measured again");
     }
 
     #[test]

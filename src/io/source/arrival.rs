@@ -41,6 +41,24 @@ const CHECKPOINT_EVERY_S: f64 = 0.01;
 /// The rate is re-estimated at most this often, s of arrivals.
 const ESTIMATE_EVERY_S: f64 = 0.1;
 
+/// A measured rate further than this share from the profile's is worth a warning.
+pub const RATE_WARN_SHARE: f64 = 0.05;
+
+/// The profile's rate, when the measured one differs from it by more than [`RATE_WARN_SHARE`]
+/// (a sensor set to another rate than its profile says: turn rates and distances would be off
+/// by as much if its lines were timed by the profile).
+pub fn profile_rate_differs(measured_hz: f64, profile_hz: Option<f64>) -> Option<f64> {
+    let p = profile_hz.filter(|p| p.is_finite() && *p > 0.0)?;
+    (measured_hz.is_finite() && (measured_hz / p - 1.0).abs() > RATE_WARN_SHARE).then_some(p)
+}
+
+/// What the warning says.
+pub fn rate_warning(measured_hz: f64, profile_hz: f64) -> String {
+    format!(
+        "the sensor sends {measured_hz:.0} Hz, its profile says {profile_hz:.0} Hz: samples are timed at the measured rate (--rate states one)"
+    )
+}
+
 /// The rate of lines measured from their arrivals: a robust estimate over a sliding window.
 #[derive(Clone, Debug, Default)]
 pub struct RateEstimator {
@@ -303,6 +321,14 @@ mod tests {
         for &(a, n) in reads {
             clock.stamp(a, n, times);
         }
+    }
+
+    #[test]
+    fn a_rate_five_percent_off_the_profile_is_flagged() {
+        assert_eq!(profile_rate_differs(500.0, Some(3000.0)), Some(3000.0));
+        assert_eq!(profile_rate_differs(2900.0, Some(3000.0)), None);
+        assert_eq!(profile_rate_differs(3200.0, Some(3000.0)), Some(3000.0));
+        assert_eq!(profile_rate_differs(500.0, None), None);
     }
 
     #[test]
