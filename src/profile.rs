@@ -136,7 +136,25 @@ pub enum ProfileError {
     Field { field: String, reason: String },
 }
 
+/// A measured rate further than this share from the profile's is worth a warning.
+pub const RATE_WARN_SHARE: f64 = 0.05;
+
+/// What the warning of a rate off its profile's says.
+pub fn rate_warning(measured_hz: f64, profile_hz: f64) -> String {
+    format!(
+        "the sensor sends {measured_hz:.0} Hz, its profile says {profile_hz:.0} Hz: samples are timed at the measured rate (--rate states one)"
+    )
+}
+
 impl SensorProfile {
+    /// The profile's rate, when `measured_hz` differs from it by more than [`RATE_WARN_SHARE`]
+    /// (a sensor set to another rate than its profile says: turn rates and distances would be
+    /// off by as much if its lines were timed by the profile).
+    pub fn rate_differs(&self, measured_hz: f64) -> Option<f64> {
+        let p = self.default_rate_hz.filter(|p| p.is_finite() && *p > 0.0)?;
+        (measured_hz.is_finite() && (measured_hz / p - 1.0).abs() > RATE_WARN_SHARE).then_some(p)
+    }
+
     /// Parses and validates a profile; `source_name` (a path or short name) goes into errors.
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Self, ProfileError> {
         let p: SensorProfile = toml::from_str(text).map_err(|e| ProfileError::Parse {
@@ -227,6 +245,16 @@ impl SensorProfile {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_rate_five_percent_off_the_profile_is_flagged() {
+        let mut p = SensorProfile::from_toml_str("name = \"x\"\nmodel = \"x\"\nunits = \"nT\"\ndefault_rate_hz = 3000.0\n", "x").unwrap();
+        assert_eq!(p.rate_differs(500.0), Some(3000.0));
+        assert_eq!(p.rate_differs(2900.0), None);
+        assert_eq!(p.rate_differs(3200.0), Some(3000.0));
+        p.default_rate_hz = None;
+        assert_eq!(p.rate_differs(500.0), None);
+    }
 
     #[test]
     fn units_convert_to_nt() {

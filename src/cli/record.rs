@@ -6,9 +6,9 @@
 
 use crate::io::session::{EventKind, RateFrom, Session, SessionCounts, SessionMeta};
 use crate::io::source::{
-    SourceEvent, SourceOptions, SourceSpec, SourceStats, StampClock, profile_rate_differs,
-    rate_warning, spawn_source_keeping_rejects,
+    SourceEvent, SourceOptions, SourceSpec, SourceStats, StampClock, spawn_source_keeping_rejects,
 };
+use crate::profile::{SensorProfile, rate_warning};
 use crate::io::store::{self, DataDir};
 use anyhow::{Context, bail};
 use std::path::PathBuf;
@@ -303,7 +303,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
                 }
                 note_rate(&mut session, &stats);
                 if !rate_warned
-                    && let Some(warning) = rate_differs(&stats, profile.default_rate_hz)
+                    && let Some(warning) = rate_differs(&stats, &profile)
                 {
                     rate_warned = true;
                     say!("warning: {warning}");
@@ -408,13 +408,13 @@ fn note_rate(session: &mut Session, s: &SourceStats) {
 }
 
 /// The warning when the sensor's rate, measured or by its own times, is not its profile's.
-fn rate_differs(s: &SourceStats, profile_hz: Option<f64>) -> Option<String> {
+fn rate_differs(s: &SourceStats, profile: &SensorProfile) -> Option<String> {
     let measured = match s.clock {
         Some(StampClock::Measured(r)) => r,
         None => s.sample_rate_hz?,
         _ => return None,
     };
-    profile_rate_differs(measured, profile_hz).map(|p| rate_warning(measured, p))
+    profile.rate_differs(measured).map(|p| rate_warning(measured, p))
 }
 
 fn set_counts(session: &mut Session, base: &SessionCounts, s: &SourceStats) {

@@ -35,6 +35,10 @@ pub struct Args {
     /// Seed of the simulator.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Rate of a sensor's lines without a time column, Hz (default: measured from their
+    /// arrival; a file's: the profile's rate).
+    #[arg(long)]
+    pub rate: Option<f64>,
 }
 
 impl Default for Args {
@@ -47,6 +51,7 @@ impl Default for Args {
             speed_up: 1.0,
             serial: String::new(),
             seed: 1,
+            rate: None,
         }
     }
 }
@@ -96,13 +101,14 @@ pub fn start(args: &Args, profile: &SensorProfile, data_dir: &Path) -> anyhow::R
         &serial,
         &args.source,
         args.calibration.as_deref(),
+        args.rate,
     )?;
     let feed = match spec {
         None => Feed::Sim {
             sim: plug::make_simulator(profile, args.seed),
             speed_up: args.speed_up,
         },
-        Some(spec) => match plug::spawn_source(spec, profile, opened.rejects) {
+        Some(spec) => match plug::spawn_source(spec, profile, source_options(args), opened.rejects) {
             Ok((rx, handle)) => Feed::Source { rx, handle },
             Err(e) => {
                 let e = anyhow::Error::from(e);
@@ -118,6 +124,14 @@ pub fn start(args: &Args, profile: &SensorProfile, data_dir: &Path) -> anyhow::R
         feed,
         serial,
     })
+}
+
+/// How the outside source runs: at the stated rate, else measuring the sensor's.
+fn source_options(args: &Args) -> crate::io::source::SourceOptions {
+    crate::io::source::SourceOptions {
+        rate_hz: args.rate,
+        ..Default::default()
+    }
 }
 
 /// Logs go to `DATA/logs/tui.log`, never to the terminal.
@@ -144,6 +158,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "--speed-up must be a positive number, got {}",
             args.speed_up
         );
+    }
+    if let Some(r) = args.rate
+        && !(r.is_finite() && r > 0.0)
+    {
+        anyhow::bail!("--rate must be a positive number of Hz, got {r}");
     }
     let profile = crate::io::profiles::resolve_sensor(&args.sensor)?;
     let calibration = args

@@ -72,11 +72,15 @@ pub fn update(app: &mut App, msg: Msg, now: f64) -> Option<Msg> {
 fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
     match event {
         Event::Samples(batch) => {
+            if !batch.is_empty() {
+                app.link.last_data_at = Some(now);
+            }
             on_samples(app, &batch);
             None
         }
         Event::Status(s) => {
             app.link.status = s;
+            super::stats::note_rate(app);
             None
         }
         Event::SourceLost(why) => {
@@ -114,6 +118,7 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             action.map(Msg::Act)
         }
         Event::Tick => {
+            app.link.now = now;
             on_tick(app, now);
             None
         }

@@ -9,8 +9,13 @@ use crossterm::event::KeyEvent;
 /// Counters a source reports about itself (io's `SourceEvent::Status`).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SourceStatus {
-    /// Sample rate the source measures, Hz (None: not known yet).
+    /// Rate of the samples' own clock, Hz (None: not known yet): the sensor's (lines without
+    /// time: measured from their arrival, or stated), a file's recorded rate however fast it is
+    /// read.
     pub rate_hz: Option<f64>,
+    /// The rate was measured from the arrivals of lines without time (not the lines' own times
+    /// nor a stated rate).
+    pub rate_measured: bool,
     /// Lines that could not be parsed, all kinds together.
     pub parse_errors: u64,
     /// Samples dropped because the reader could not keep up.

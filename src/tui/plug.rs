@@ -6,12 +6,12 @@ use super::ports::{
     Adapters, Cause, EventKind, ExportError, LiveMap, Orientation, PlanForm, Progress, Reading,
     RecordError, SaveError, StripChange, SurveyLive, SurveyStartError, TargetRow,
 };
-use super::ports::{OperatorTask, Recorder, Simulator};
+use super::ports::{DiskRoom, OperatorTask, Recorder, Simulator};
 use crate::calib::Calibration;
 use crate::io::export::{MapBundle, session_bundle_files, write_map_bundle};
-use crate::io::session::{Session, SessionError, SessionMeta};
+use crate::io::session::{RateFrom, Session, SessionError, SessionMeta};
 use crate::io::source::{
-    RejectSink, SourceError, SourceEvent, SourceHandle, SourceOptions, SourceSpec,
+    RejectSink, SourceError, SourceEvent, SourceHandle, SourceOptions, SourceSpec, StampClock,
     spawn_source_keeping_rejects,
 };
 use crate::io::store::DataDir;
@@ -121,6 +121,20 @@ pub struct SessionRecorder {
     session: Option<Session>,
     dir: PathBuf,
     written: u64,
+    disk: Option<DiskRoom>,
+    /// Sensor time the free space was last looked at.
+    disk_checked_t: Option<f64>,
+}
+
+/// The free space is looked at this often, s of sensor time.
+const DISK_CHECK_EVERY_S: f64 = 1.0;
+/// What a sample takes in `samples.csv` until enough are written to measure it, bytes.
+const BYTES_PER_SAMPLE_GUESS: f64 = 48.0;
+
+/// Bytes free for an unprivileged writer on the file system holding `path`.
+pub fn free_bytes(path: &Path) -> std::io::Result<u64> {
+    let st = rustix::fs::statvfs(path)?;
+    Ok(st.f_bavail.saturating_mul(st.f_frsize))
 }
 
 impl SessionRecorder {
@@ -131,6 +145,32 @@ impl SessionRecorder {
             Some(s) => s.discard(),
             None => Ok(()),
         }
+    }
+
+    /// Looks at the free space once a second of sensor time.
+    fn check_disk(&mut self, t_s: f64) {
+        if self
+            .disk_checked_t
+            .is_some_and(|c| (0.0..DISK_CHECK_EVERY_S).contains(&(t_s - c)))
+        {
+            return;
+        }
+        self.disk_checked_t = Some(t_s);
+        let csv = self.dir.join(crate::io::session::SAMPLES_FILE);
+        let bytes_per_sample = match std::fs::metadata(&csv) {
+            Ok(m) if self.written >= 1000 => m.len() as f64 / self.written as f64,
+            _ => BYTES_PER_SAMPLE_GUESS,
+        };
+        self.disk = match free_bytes(&self.dir) {
+            Ok(free_bytes) => Some(DiskRoom {
+                free_bytes,
+                bytes_per_sample: bytes_per_sample.max(1.0),
+            }),
+            Err(e) => {
+                tracing::debug!(%e, "free space");
+                None
+            }
+        };
     }
 
     fn live(&mut self) -> Result<&mut Session, RecordError> {
@@ -149,7 +189,34 @@ impl Recorder for SessionRecorder {
     fn append(&mut self, samples: &[Sample]) -> Result<(), RecordError> {
         self.live()?.append(samples).map_err(session_error)?;
         self.written += samples.len() as u64;
+        if let Some(last) = samples.last().filter(|s| s.t.is_finite()) {
+            self.check_disk(last.t);
+        }
         Ok(())
+    }
+    fn note_rate(&mut self, rate_hz: f64, measured: bool) {
+        let from = if measured {
+            RateFrom::Measured
+        } else {
+            RateFrom::Sensor
+        };
+        if let Some(s) = self.session.as_mut() {
+            let m = s.meta();
+            // A stated rate stays; a rate within 0.5 % of the one noted is not rewritten.
+            let same = m.rate_from == Some(from)
+                && m.rate_hz.is_some_and(|r| (r / rate_hz - 1.0).abs() < 0.005);
+            if m.rate_from == Some(RateFrom::Stated) || same || !rate_hz.is_finite() {
+                return;
+            }
+            s.meta_mut().rate_hz = Some(rate_hz);
+            s.meta_mut().rate_from = Some(from);
+            if let Err(e) = s.save_meta() {
+                tracing::warn!(%e, "session.toml");
+            }
+        }
+    }
+    fn disk(&self) -> Option<DiskRoom> {
+        self.disk
     }
     fn event(&mut self, t_s: f64, kind: EventKind, detail: &str) -> Result<(), RecordError> {
         self.live()?.event(t_s, kind, detail).map_err(session_error)
@@ -191,7 +258,8 @@ pub struct OpenedSession {
     pub rejects: Box<dyn RejectSink>,
 }
 
-/// Opens a new session under `data_dir/sessions/` for this sensor and source.
+/// Opens a new session under `data_dir/sessions/` for this sensor and source; `rate_hz` is a
+/// rate stated for it (`--rate`), else the profile's is noted until one is measured.
 pub fn open_session(
     data_dir: &Path,
     sensor: &str,
@@ -199,6 +267,7 @@ pub fn open_session(
     serial: &str,
     source: &str,
     calibration: Option<&Path>,
+    rate_hz: Option<f64>,
 ) -> Result<OpenedSession, SessionError> {
     let created = crate::io::clock::utc_now_rfc3339();
     let dir = DataDir::at(data_dir).new_session_dir(&created);
@@ -209,7 +278,12 @@ pub fn open_session(
         sensor_serial: serial.to_string(),
         calibration: calibration.map(|p| p.display().to_string()),
         source: source.to_string(),
-        rate_hz: profile.default_rate_hz,
+        rate_hz: rate_hz.or(profile.default_rate_hz),
+        rate_from: Some(if rate_hz.is_some() {
+            RateFrom::Stated
+        } else {
+            RateFrom::Profile
+        }),
         ..SessionMeta::default()
     };
     let session = Session::create(&dir, meta)?;
@@ -219,6 +293,8 @@ pub fn open_session(
             session: Some(session),
             dir,
             written: 0,
+            disk: None,
+            disk_checked_t: None,
         },
         rejects,
     })
@@ -226,12 +302,14 @@ pub fn open_session(
 
 /// An outside source (serial, tcp, file, stdin) on `io::source`; every line it sends that is not
 /// a sample goes to `rejects` (the session's `rejects.csv`, from [`open_session`]).
+/// `options.rate_hz` is a stated rate (`--rate`); without it a sensor's rate is measured.
 pub fn spawn_source(
     spec: SourceSpec,
     profile: &SensorProfile,
+    options: SourceOptions,
     rejects: Box<dyn RejectSink>,
 ) -> Result<(tokio::sync::mpsc::Receiver<SourceEvent>, SourceHandle), SourceError> {
-    spawn_source_keeping_rejects(spec, profile, SourceOptions::default(), Some(rejects))
+    spawn_source_keeping_rejects(spec, profile, options, Some(rejects))
 }
 
 /// An io source event as the app's event.
@@ -239,7 +317,13 @@ pub fn source_event(e: SourceEvent) -> Event {
     match e {
         SourceEvent::Samples(s) => Event::Samples(s),
         SourceEvent::Status(st) => Event::Status(SourceStatus {
-            rate_hz: (st.rate_hz > 0.0).then_some(st.rate_hz),
+            // The samples' own clock, never how fast they are read (a file read as fast as it
+            // goes would show millions).
+            rate_hz: match st.clock {
+                Some(StampClock::Measured(r)) => Some(r),
+                _ => st.sample_rate_hz,
+            },
+            rate_measured: matches!(st.clock, Some(StampClock::Measured(_))),
             parse_errors: st.parse_errors(),
             drops: st.dropped,
             saturated: st.saturated,

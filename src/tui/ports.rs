@@ -88,6 +88,15 @@ pub trait Recorder {
     fn describe(&mut self, calibration: Option<&Path>, plan: Option<&Plan>) {
         let _ = (calibration, plan);
     }
+    /// Notes the samples' rate in the session's description: measured from the arrivals of
+    /// lines without time (`measured`), else the rate of the lines' own times.
+    fn note_rate(&mut self, rate_hz: f64, measured: bool) {
+        let _ = (rate_hz, measured);
+    }
+    /// Room left where the session is written (None: not known).
+    fn disk(&self) -> Option<DiskRoom> {
+        None
+    }
     /// Flushes and closes for good (later calls fail).
     fn close(&mut self) -> Result<(), RecordError> {
         self.flush()
@@ -95,6 +104,22 @@ pub trait Recorder {
     /// The session directory, once there is one.
     fn path(&self) -> Option<&Path>;
     fn samples_written(&self) -> u64;
+}
+
+/// Room left on the disk a session is written to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DiskRoom {
+    pub free_bytes: u64,
+    /// What one sample takes in `samples.csv`, bytes (measured from what was written).
+    pub bytes_per_sample: f64,
+}
+
+impl DiskRoom {
+    /// Seconds of recording left at `rate_hz` (None when the rate is not known).
+    pub fn seconds_left(&self, rate_hz: f64) -> Option<f64> {
+        let per_s = rate_hz * self.bytes_per_sample;
+        (per_s.is_finite() && per_s > 0.0).then(|| self.free_bytes as f64 / per_s)
+    }
 }
 
 /// No session (the session module is not in this build, or it could not be opened): the

@@ -74,6 +74,14 @@ pub struct Link {
     pub lost: Option<(String, f64)>,
     pub ended: bool,
     pub samples_total: u64,
+    /// Loop time the last samples came (None: none yet).
+    pub last_data_at: Option<f64>,
+    /// Loop time of the latest tick (what the screens measure silences against).
+    pub now: f64,
+    /// The profile's rate, once the sensor's was found more than 5 % from it (warned once).
+    pub rate_differs_from: Option<f64>,
+    /// The rate last noted in the session's description, Hz.
+    pub rate_noted: Option<f64>,
 }
 
 #[derive(Debug)]

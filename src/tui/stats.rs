@@ -1,6 +1,9 @@
 //! Bounded, decimated views of the stream for the screens: a trace for sparklines and the
 //! warm-up drift. Memory stays flat however long the session runs.
 
+use super::ports::EventKind;
+use super::state::{App, Link};
+use crate::profile::rate_warning;
 use std::collections::VecDeque;
 
 /// Means of a value over fixed buckets of sensor time, the newest `cap` kept.
@@ -107,10 +110,15 @@ impl Trace {
     }
 }
 
-/// Samples per second of sensor time over windows of at least one second.
+/// A step between samples longer than this is a gap, s: no window spans it.
+pub const RATE_GAP_S: f64 = 0.5;
+
+/// Samples per second of sensor time over windows of at least one second (a window with a gap
+/// in it is no measure of the rate: it starts again after the gap).
 #[derive(Clone, Debug, Default)]
 pub struct RateMeter {
     window_start: Option<f64>,
+    last_t: Option<f64>,
     count: u64,
     pub rate_hz: Option<f64>,
 }
@@ -120,6 +128,15 @@ impl RateMeter {
         if !t.is_finite() {
             return;
         }
+        let gap = self
+            .last_t
+            .is_some_and(|last| !(0.0..=RATE_GAP_S).contains(&(t - last)));
+        self.last_t = Some(t);
+        if gap {
+            self.window_start = Some(t);
+            self.count = 1;
+            return;
+        }
         let start = *self.window_start.get_or_insert(t);
         self.count += 1;
         let span = t - start;
@@ -127,10 +144,42 @@ impl RateMeter {
             self.rate_hz = Some((self.count - 1) as f64 / span);
             self.window_start = Some(t);
             self.count = 1;
-        } else if span < 0.0 {
-            self.window_start = Some(t);
-            self.count = 1;
         }
+    }
+}
+
+/// Silence after which the screens say no data come, s.
+pub const SILENCE_S: f64 = 2.0;
+
+/// Seconds without data, once they are [`SILENCE_S`] or more (None while data come, before the
+/// first, after the source has ended, or while it is lost: that has its own banner).
+pub fn silence_s(link: &Link) -> Option<f64> {
+    if link.ended || link.lost.is_some() {
+        return None;
+    }
+    let quiet = link.now - link.last_data_at?;
+    (quiet >= SILENCE_S).then_some(quiet)
+}
+
+/// The source's rate news: noted in the session's description when it is new, and a warning
+/// (an event, and the status bar) when it is more than 5 % from the profile's.
+pub(super) fn note_rate(app: &mut App) {
+    let Some(rate) = app.link.status.rate_hz else {
+        return;
+    };
+    let changed = app
+        .link
+        .rate_noted
+        .is_none_or(|r| (r / rate - 1.0).abs() >= 0.005);
+    if changed {
+        app.link.rate_noted = Some(rate);
+        app.recorder.note_rate(rate, app.link.status.rate_measured);
+    }
+    if app.link.rate_differs_from.is_none()
+        && let Some(p) = app.cfg.profile.rate_differs(rate)
+    {
+        app.link.rate_differs_from = Some(p);
+        app.log_event(EventKind::Note, &format!("warning: {}", rate_warning(rate, p)));
     }
 }
 
@@ -160,6 +209,23 @@ mod tests {
         }
         let s = tr.slope_per_s().unwrap();
         assert!((s - 0.5).abs() < 1e-6, "{s}");
+    }
+
+    #[test]
+    fn a_gap_is_no_measure_of_the_rate() {
+        let mut m = RateMeter::default();
+        for i in 0..1001 {
+            m.push(i as f64 / 500.0);
+        }
+        // 15 s unplugged, then 0.5 s more: the window after the gap is not yet full.
+        for i in 0..250 {
+            m.push(17.0 + i as f64 / 500.0);
+        }
+        assert!((m.rate_hz.unwrap() - 500.0).abs() < 1.0, "{:?}", m.rate_hz);
+        for i in 250..1000 {
+            m.push(17.0 + i as f64 / 500.0);
+        }
+        assert!((m.rate_hz.unwrap() - 500.0).abs() < 1.0, "{:?}", m.rate_hz);
     }
 
     #[test]

@@ -22,6 +22,12 @@ impl Widget for &App {
         let status = Rect::new(area.x, area.bottom() - 1, area.width, 1);
         let mut body = Rect::new(area.x, area.y + 1, area.width, area.height - 3);
         bars::step_bar(self, top, buf);
+        // Loss is never missed: it goes over every screen, above its content.
+        if let Some((text, style)) = bars::loss_banner(self) {
+            let h = bars::draw_banner(&text, style, body, buf);
+            body.y += h;
+            body.height -= h;
+        }
         if let Some(n) = &self.notice {
             let r = Rect::new(body.x, body.bottom() - 1, body.width, 1);
             Line::styled(format!(" {n}"), self.cfg.theme.warn()).render(r, buf);

@@ -41,24 +41,6 @@ const CHECKPOINT_EVERY_S: f64 = 0.01;
 /// The rate is re-estimated at most this often, s of arrivals.
 const ESTIMATE_EVERY_S: f64 = 0.1;
 
-/// A measured rate further than this share from the profile's is worth a warning.
-pub const RATE_WARN_SHARE: f64 = 0.05;
-
-/// The profile's rate, when the measured one differs from it by more than [`RATE_WARN_SHARE`]
-/// (a sensor set to another rate than its profile says: turn rates and distances would be off
-/// by as much if its lines were timed by the profile).
-pub fn profile_rate_differs(measured_hz: f64, profile_hz: Option<f64>) -> Option<f64> {
-    let p = profile_hz.filter(|p| p.is_finite() && *p > 0.0)?;
-    (measured_hz.is_finite() && (measured_hz / p - 1.0).abs() > RATE_WARN_SHARE).then_some(p)
-}
-
-/// What the warning says.
-pub fn rate_warning(measured_hz: f64, profile_hz: f64) -> String {
-    format!(
-        "the sensor sends {measured_hz:.0} Hz, its profile says {profile_hz:.0} Hz: samples are timed at the measured rate (--rate states one)"
-    )
-}
-
 /// The rate of lines measured from their arrivals: a robust estimate over a sliding window.
 #[derive(Clone, Debug, Default)]
 pub struct RateEstimator {
@@ -204,6 +186,16 @@ impl ArrivalClock {
         self.release(arrival_s, rate, times);
     }
 
+    /// Nothing has come for a while (at `now_s`): lines held for the first rate since more
+    /// than [`GAP_S`] ago are stamped with what is known (as [`ArrivalClock::flush`]) rather
+    /// than held until more come; the clock re-locks at the next arrival.
+    pub fn idle(&mut self, now_s: f64, fallback_hz: Option<f64>, times: &mut Vec<f64>) {
+        if self.held > 0 && self.last_arrival.is_some_and(|a| now_s - a >= GAP_S) {
+            self.flush(fallback_hz, times);
+            self.relock = true;
+        }
+    }
+
     /// The stream ended: the lines still held get times from what is known (the rate so far,
     /// else their own spread over their arrivals, else `fallback_hz`, else one arrival each).
     pub fn flush(&mut self, fallback_hz: Option<f64>, times: &mut Vec<f64>) {
@@ -324,14 +316,6 @@ mod tests {
     }
 
     #[test]
-    fn a_rate_five_percent_off_the_profile_is_flagged() {
-        assert_eq!(profile_rate_differs(500.0, Some(3000.0)), Some(3000.0));
-        assert_eq!(profile_rate_differs(2900.0, Some(3000.0)), None);
-        assert_eq!(profile_rate_differs(3200.0, Some(3000.0)), Some(3000.0));
-        assert_eq!(profile_rate_differs(500.0, None), None);
-    }
-
-    #[test]
     fn rate_of_bursty_reads_is_the_sensors() {
         for (rate, every, jitter) in [(500.0, 0.002, 0.0), (500.0, 0.016, 0.008), (3000.0, 0.010, 0.010), (100.0, 0.05, 0.03)] {
             let mut est = RateEstimator::new();
@@ -413,6 +397,23 @@ mod tests {
         let lag = r.last().unwrap().0 - times.last().unwrap();
         assert!((-0.005..0.05).contains(&lag), "lag {lag}");
         assert_eq!(clock.relocks(), 0);
+    }
+
+    #[test]
+    fn a_short_burst_is_not_held_for_long() {
+        let mut clock = ArrivalClock::new();
+        let mut times = Vec::new();
+        clock.stamp(1.0, 100, &mut times);
+        clock.stamp(1.1, 100, &mut times);
+        clock.idle(1.3, Some(3000.0), &mut times);
+        assert!(times.is_empty());
+        clock.idle(1.7, Some(3000.0), &mut times);
+        assert_eq!(times.len(), 200);
+        // More later: a new lock at their arrival, after the first.
+        clock.stamp(9.0, 1, &mut times);
+        clock.flush(None, &mut times);
+        assert_eq!(times.len(), 201);
+        assert!((times[200] - 9.0).abs() < 1e-9, "{}", times[200]);
     }
 
     #[test]

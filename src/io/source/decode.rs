@@ -207,6 +207,18 @@ impl LineDecoder {
         self.times.clear();
     }
 
+    /// Nothing arrived in a read (at `now_s`): samples held for the first rate are not held
+    /// without end when the stream pauses.
+    pub fn idle(&mut self, now_s: f64, out: &mut Vec<Sample>) {
+        if self.unstamped.is_empty() {
+            return;
+        }
+        if let Some(clock) = self.arrival.as_mut() {
+            clock.idle(now_s, self.rate_hz, &mut self.times);
+        }
+        self.release_stamped(out);
+    }
+
     /// Stamps every sample still waiting for the arrival clock, with what is known now.
     fn flush_arrival(&mut self, out: &mut Vec<Sample>) {
         if self.unstamped.is_empty() {

@@ -16,9 +16,7 @@ mod sim;
 mod stream;
 
 pub use crate::io::line::{RejectSink, RejectedLine};
-pub use arrival::{
-    ArrivalClock, RATE_WARN_SHARE, RateEstimator, profile_rate_differs, rate_warning,
-};
+pub use arrival::{ArrivalClock, RateEstimator};
 pub use decode::{LineDecoder, MAX_LINE_BYTES, StampClock};
 pub use sim::SimCommand;
 

@@ -227,7 +227,11 @@ fn read_until_broken<R: Read>(
                 if matches!(
                     e.kind(),
                     ErrorKind::TimedOut | ErrorKind::WouldBlock | ErrorKind::Interrupted
-                ) => {}
+                ) =>
+            {
+                decoder.idle(start.elapsed().as_secs_f64(), &mut out);
+                emitter.push(&mut out);
+            }
             Err(e) => return Some(e.to_string()),
         }
         emitter.set_line_counts(decoder.counts());

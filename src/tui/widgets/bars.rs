@@ -2,6 +2,7 @@
 //! confirmation, terminal too small).
 
 use crate::tui::app::{App, Step};
+use crate::tui::stats::silence_s;
 use crate::tui::keys::{BINDINGS, bindings_for};
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
@@ -41,16 +42,107 @@ pub fn hint_bar(app: &App, area: Rect, buf: &mut Buffer) {
     Line::from(spans).render(area, buf);
 }
 
-/// Source, rate, parse errors, drops, session path and the recording indicator.
+/// Recording time left below which the free space is shown, s (a day).
+pub const DISK_SHOW_S: f64 = 86_400.0;
+/// Recording time left below which the free space is a warning, s (an hour).
+pub const DISK_WARN_S: f64 = 3_600.0;
+/// The source's name keeps at least this many characters before other parts give way.
+const SOURCE_MIN: usize = 14;
+
+/// One part of the status bar between the source and the recording flag.
+struct Part {
+    text: String,
+    style: ratatui::style::Style,
+    /// Parts of a higher rank give way first when the bar is too narrow (0: never).
+    gives_way: u8,
+}
+
+/// The sample rate as the bar shows it: the samples' own clock, "no data N s" after a silence,
+/// and the profile's rate beside it when the sensor's is more than 5 % off it.
+fn rate_part(app: &App) -> Part {
+    let t = app.cfg.theme;
+    if let Some(quiet) = silence_s(&app.link) {
+        return Part {
+            text: format!("no data {quiet:.0} s"),
+            style: t.bad(),
+            gives_way: 0,
+        };
+    }
+    let rate = app.link.status.rate_hz.or(app.link.measured.rate_hz);
+    let text = rate.map_or("-- Hz".to_string(), |r| format!("{r:.0} Hz"));
+    match app.link.rate_differs_from {
+        Some(p) => Part {
+            text: format!("{text} ≠ profile {p:.0}"),
+            style: t.warn(),
+            gives_way: 0,
+        },
+        None => Part {
+            text,
+            style: t.bar(),
+            gives_way: 0,
+        },
+    }
+}
+
+/// Free space, once under a day of recording at the current rate; a warning under an hour.
+fn disk_part(app: &App) -> Option<Part> {
+    let t = app.cfg.theme;
+    let room = app.recorder.disk()?;
+    let left_s = room.seconds_left(app.rate_hz()?)?;
+    if left_s >= DISK_SHOW_S {
+        return None;
+    }
+    let text = format!(
+        "disk {} {}",
+        bytes_text(room.free_bytes),
+        duration_text(left_s)
+    );
+    Some(if left_s < DISK_WARN_S {
+        Part {
+            text: format!("! {text}"),
+            style: t.bad(),
+            gives_way: 0,
+        }
+    } else {
+        Part {
+            text,
+            style: t.warn(),
+            gives_way: 1,
+        }
+    })
+}
+
+/// 3.2 GB, 410 MB, 12 kB.
+pub fn bytes_text(b: u64) -> String {
+    let b = b as f64;
+    if b >= 1e9 {
+        format!("{:.1} GB", b / 1e9)
+    } else if b >= 1e6 {
+        format!("{:.0} MB", b / 1e6)
+    } else {
+        format!("{:.0} kB", b / 1e3)
+    }
+}
+
+/// 5 h 20 min, 12 min, 40 s.
+pub fn duration_text(s: f64) -> String {
+    let s = s.max(0.0);
+    if s >= 3600.0 {
+        let m = (s / 60.0).floor() as u64;
+        format!("{} h {:02} min", m / 60, m % 60)
+    } else if s >= 60.0 {
+        format!("{:.0} min", (s / 60.0).floor())
+    } else {
+        format!("{s:.0} s")
+    }
+}
+
+/// Source, rate, parse errors, drops, free space, the recording flag and the session path.
+/// The flag and the rate always show: at any width from 80 the source's name is shortened
+/// first, then the counters give way; the session path takes what is left.
 pub fn status_bar(app: &App, area: Rect, buf: &mut Buffer) {
     let t = app.cfg.theme;
     buf.set_style(area, t.bar());
-    let rate = app
-        .link
-        .status
-        .rate_hz
-        .or(app.link.measured.rate_hz)
-        .map_or("-- Hz".to_string(), |r| format!("{r:.0} Hz"));
     let (rec, rec_style) = if app.link.lost.is_some() {
         ("! SOURCE LOST", t.bad())
     } else if app.record_error.is_some() {
@@ -64,21 +156,127 @@ pub fn status_bar(app: &App, area: Rect, buf: &mut Buffer) {
         .recorder
         .path()
         .map_or_else(|| "no session".to_string(), |p| p.display().to_string());
-    let rest = format!(
-        " │ {} │ errors {} │ drops {} │ ",
-        rate, app.link.status.parse_errors, app.link.status.drops
-    );
-    // The recording indicator must always show: a long source name gives way to it.
-    let room = (area.width as usize)
-        .saturating_sub(1 + rest.chars().count() + rec.chars().count() + 1)
-        .max(4);
-    let left = format!(" {}{rest}", shortened(&app.cfg.source_name, room));
-    let line = Line::from(vec![
-        Span::styled(left, t.bar()),
-        Span::styled(rec, rec_style),
-        Span::styled(format!(" │ {path}"), t.bar()),
-    ]);
-    line.render(area, buf);
+    let mut parts = vec![rate_part(app)];
+    let counters = [
+        format!("errors {}", app.link.status.parse_errors),
+        format!("drops {}", app.link.status.drops),
+    ];
+    parts.extend(counters.into_iter().map(|text| Part {
+        text,
+        style: t.bar(),
+        gives_way: 2,
+    }));
+    parts.extend(disk_part(app));
+    let sep = " │ ";
+    let width = area.width as usize;
+    let source_len = app.cfg.source_name.chars().count();
+    let room_for_source = |parts: &[Part]| {
+        let middle: usize = parts.iter().map(|p| p.text.chars().count() + 3).sum();
+        width.saturating_sub(1 + middle + 3 + rec.chars().count() + 1)
+    };
+    // The counters, then the free space, give way to a name too short to read.
+    while room_for_source(&parts) < SOURCE_MIN.min(source_len) {
+        let Some(i) = (0..parts.len())
+            .filter(|&i| parts[i].gives_way > 0)
+            .max_by_key(|&i| (parts[i].gives_way, i))
+        else {
+            break;
+        };
+        parts.remove(i);
+    }
+    let room = room_for_source(&parts).max(4);
+    let mut spans = vec![Span::styled(
+        format!(" {}", shortened(&app.cfg.source_name, room)),
+        t.bar(),
+    )];
+    for p in parts {
+        spans.push(Span::styled(sep, t.bar()));
+        spans.push(Span::styled(p.text, p.style));
+    }
+    spans.push(Span::styled(sep, t.bar()));
+    spans.push(Span::styled(rec, rec_style));
+    spans.push(Span::styled(format!("{sep}{path}"), t.bar()));
+    Line::from(spans).render(area, buf);
+}
+
+/// The banner over the screen when data stop: the source lost (with its reason), no data for a
+/// while, the source ended, or the disk nearly full. None while all is well.
+pub fn loss_banner(app: &App) -> Option<(String, ratatui::style::Style)> {
+    let t = app.cfg.theme;
+    if let Some((why, since)) = &app.link.lost {
+        let for_s = (app.link.now - since).max(0.0);
+        return Some((
+            format!(
+                "SOURCE LOST for {}: {why}. Reconnecting; the session keeps what came before.",
+                duration_text(for_s)
+            ),
+            t.bad(),
+        ));
+    }
+    if let Some(quiet) = silence_s(&app.link) {
+        return Some((
+            format!(
+                "NO DATA for {}: nothing from {} (cable, power, the sensor's output?). Still recording.",
+                duration_text(quiet),
+                app.cfg.source_name
+            ),
+            t.bad(),
+        ));
+    }
+    if app.link.ended {
+        return Some((
+            "The source has ended (end of the file or stream): no more data.".to_string(),
+            t.warn(),
+        ));
+    }
+    let left_s = app
+        .recorder
+        .disk()
+        .zip(app.rate_hz())
+        .and_then(|(d, r)| d.seconds_left(r))?;
+    (left_s < DISK_WARN_S).then(|| {
+        (
+            format!(
+                "DISK NEARLY FULL: {} left at this rate. Free space or end the session.",
+                duration_text(left_s)
+            ),
+            t.bad(),
+        )
+    })
+}
+
+/// Draws the banner across the top of `area` (wrapped to its width); returns the rows it took.
+pub fn draw_banner(text: &str, style: ratatui::style::Style, area: Rect, buf: &mut Buffer) -> u16 {
+    let lines: Vec<String> = wrap_words(text, area.width.saturating_sub(2) as usize)
+        .into_iter()
+        .map(|l| format!(" {l}"))
+        .collect();
+    let h = (lines.len() as u16).min(area.height);
+    let r = Rect::new(area.x, area.y, area.width, h);
+    buf.set_style(r, style);
+    for (i, l) in lines.into_iter().take(h as usize).enumerate() {
+        Line::styled(l, style).render(Rect::new(area.x, area.y + i as u16, area.width, 1), buf);
+    }
+    h
+}
+
+/// Words to lines of at most `width` characters (a word longer than a line is cut).
+fn wrap_words(text: &str, width: usize) -> Vec<String> {
+    let width = width.max(8);
+    let mut lines: Vec<String> = Vec::new();
+    let mut cur = String::new();
+    for word in text.split_whitespace() {
+        let (n, w) = (cur.chars().count(), word.chars().count());
+        if n > 0 && n + 1 + w > width {
+            lines.push(std::mem::take(&mut cur));
+        }
+        if !cur.is_empty() {
+            cur.push(' ');
+        }
+        cur.extend(word.chars().take(width));
+    }
+    lines.push(cur);
+    lines
 }
 
 /// `name` in at most `room` characters: without its options (`?baud=…`) first, then its end
