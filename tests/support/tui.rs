@@ -4,7 +4,7 @@ use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use fluxmap::Sample;
 use fluxmap::tui::app::{App, Msg, update};
 use fluxmap::tui::event::Event;
-use fluxmap::tui::ports::{EventKind, RecordError, Recorder};
+use fluxmap::tui::ports::{DiskRoom, EventKind, RecordError, Recorder};
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 use std::cell::RefCell;
@@ -66,12 +66,16 @@ pub struct Log {
     pub samples: Vec<Sample>,
     pub events: Vec<(f64, String, String)>,
     pub flushes: u32,
+    /// The rates noted for the session's description (rate, measured).
+    pub rates: Vec<(f64, bool)>,
 }
 
 /// A session log in memory, shared with the test.
 pub struct MemoryRecorder {
     pub log: Rc<RefCell<Log>>,
     pub dir: PathBuf,
+    /// The room the status bar is told is left on the disk.
+    pub disk: Option<DiskRoom>,
 }
 
 impl MemoryRecorder {
@@ -81,6 +85,7 @@ impl MemoryRecorder {
             MemoryRecorder {
                 log: Rc::clone(&log),
                 dir: PathBuf::from("/data/sessions/2026-12-13T07-00-00Z"),
+                disk: None,
             },
             log,
         )
@@ -108,6 +113,12 @@ impl Recorder for MemoryRecorder {
     }
     fn samples_written(&self) -> u64 {
         self.log.borrow().samples.len() as u64
+    }
+    fn note_rate(&mut self, rate_hz: f64, measured: bool) {
+        self.log.borrow_mut().rates.push((rate_hz, measured));
+    }
+    fn disk(&self) -> Option<DiskRoom> {
+        self.disk
     }
 }
 

@@ -218,7 +218,7 @@ pub fn loss_banner(app: &App) -> Option<(String, ratatui::style::Style)> {
             format!(
                 "NO DATA for {}: nothing from {} (cable, power, the sensor's output?). Still recording.",
                 duration_text(quiet),
-                app.cfg.source_name
+                app.cfg.source_name.split('?').next().unwrap_or_default()
             ),
             t.bad(),
         ));
@@ -260,20 +260,24 @@ pub fn draw_banner(text: &str, style: ratatui::style::Style, area: Rect, buf: &m
     h
 }
 
-/// Words to lines of at most `width` characters (a word longer than a line is cut).
+/// Words to lines of at most `width` characters; a word longer than a line (a device path)
+/// is broken across lines, never cut.
 fn wrap_words(text: &str, width: usize) -> Vec<String> {
     let width = width.max(8);
     let mut lines: Vec<String> = Vec::new();
     let mut cur = String::new();
     for word in text.split_whitespace() {
-        let (n, w) = (cur.chars().count(), word.chars().count());
-        if n > 0 && n + 1 + w > width {
-            lines.push(std::mem::take(&mut cur));
+        let chars: Vec<char> = word.chars().collect();
+        for piece in chars.chunks(width) {
+            let n = cur.chars().count();
+            if n > 0 && n + 1 + piece.len() > width {
+                lines.push(std::mem::take(&mut cur));
+            }
+            if !cur.is_empty() {
+                cur.push(' ');
+            }
+            cur.extend(piece);
         }
-        if !cur.is_empty() {
-            cur.push(' ');
-        }
-        cur.extend(word.chars().take(width));
     }
     lines.push(cur);
     lines
@@ -368,7 +372,17 @@ pub fn too_small(app: &App, area: Rect, buf: &mut Buffer) {
 
 #[cfg(test)]
 mod tests {
-    use super::shortened;
+    use super::{shortened, wrap_words};
+
+    #[test]
+    fn banner_text_wraps_at_words_and_breaks_only_overlong_ones() {
+        let lines = wrap_words("SOURCE LOST: serial /dev/serial/by-id/usb-0123456789: gone", 20);
+        assert_eq!(
+            lines,
+            ["SOURCE LOST: serial", "/dev/serial/by-id/us", "b-0123456789: gone"]
+        );
+        assert!(lines.iter().all(|l| l.chars().count() <= 20));
+    }
 
     #[test]
     fn a_long_source_name_gives_way_from_its_options_then_its_start() {
