@@ -262,9 +262,16 @@ fn hour() {
     );
     let dir = tempfile::tempdir().expect("tempdir");
     let profile = shipped("mag649").expect("profile");
-    let opened =
-        fluxmap::tui::plug::open_session(dir.path(), "mag649", &profile, "bench", "sim", None, None)
-            .expect("session");
+    let opened = fluxmap::tui::plug::open_session(
+        dir.path(),
+        "mag649",
+        &profile,
+        "bench",
+        "sim",
+        None,
+        None,
+    )
+    .expect("session");
     let rec = Box::new(opened.recorder);
     let form = fluxmap::tui::ports::PlanForm {
         plan: fluxmap::survey::plan::Plan {

@@ -248,7 +248,11 @@ mod tests {
 
     #[test]
     fn a_rate_five_percent_off_the_profile_is_flagged() {
-        let mut p = SensorProfile::from_toml_str("name = \"x\"\nmodel = \"x\"\nunits = \"nT\"\ndefault_rate_hz = 3000.0\n", "x").unwrap();
+        let mut p = SensorProfile::from_toml_str(
+            "name = \"x\"\nmodel = \"x\"\nunits = \"nT\"\ndefault_rate_hz = 3000.0\n",
+            "x",
+        )
+        .unwrap();
         assert_eq!(p.rate_differs(500.0), Some(3000.0));
         assert_eq!(p.rate_differs(2900.0), None);
         assert_eq!(p.rate_differs(3200.0), Some(3000.0));

@@ -245,12 +245,14 @@ fn a_static_spin_is_refused_with_the_reason() {
 }
 
 /// A long source path, as udev names a USB serial sensor.
-const LONG_SOURCE: &str =
-    "serial:/dev/serial/by-id/usb-Bartington_Instruments_Mag649_Digital_MS2-00017-if00-port0?baud=115200";
+const LONG_SOURCE: &str = "serial:/dev/serial/by-id/usb-Bartington_Instruments_Mag649_Digital_MS2-00017-if00-port0?baud=115200";
 
 /// A serial Mag-649 at 500 Hz (its profile says 3,000 Hz) on a long device path, warmed up
 /// for 5 s, the source's status in; `disk` is the room the recorder reports.
-fn serial_app(theme: Theme, disk: Option<fluxmap::tui::ports::DiskRoom>) -> (App, std::rc::Rc<std::cell::RefCell<Log>>) {
+fn serial_app(
+    theme: Theme,
+    disk: Option<fluxmap::tui::ports::DiskRoom>,
+) -> (App, std::rc::Rc<std::cell::RefCell<Log>>) {
     let profile = shipped("mag649").unwrap();
     let mut cfg = Config::new(profile, std::path::PathBuf::from("/data"), adapters());
     cfg.source_name = LONG_SOURCE.into();
@@ -269,7 +271,11 @@ fn serial_app(theme: Theme, disk: Option<fluxmap::tui::ports::DiskRoom>) -> (App
         rate_measured: true,
         ..Default::default()
     };
-    send(&mut app, fluxmap::tui::event::Event::Status(status).into(), 5.0);
+    send(
+        &mut app,
+        fluxmap::tui::event::Event::Status(status).into(),
+        5.0,
+    );
     (app, log)
 }
 
@@ -282,14 +288,20 @@ fn status_row(screen: &str) -> String {
 fn a_rate_off_the_profile_is_warned_and_noted() {
     let (app, log) = serial_app(Theme::COLOR, None);
     let events = &log.borrow().events;
-    let warnings: Vec<_> = events.iter().filter(|e| e.2.starts_with("warning: the sensor sends 500 Hz")).collect();
+    let warnings: Vec<_> = events
+        .iter()
+        .filter(|e| e.2.starts_with("warning: the sensor sends 500 Hz"))
+        .collect();
     assert_eq!(warnings.len(), 1, "{events:?}");
     assert!(warnings[0].2.contains("3000 Hz"));
     assert_eq!(log.borrow().rates, [(500.2, true)]);
     for w in [80, 120] {
         let screen = draw(&app, w, if w == 80 { 24 } else { 40 });
         let bar = status_row(&screen);
-        assert!(bar.contains("500 Hz ≠ profile 3000") && bar.contains("● REC"), "{bar}");
+        assert!(
+            bar.contains("500 Hz ≠ profile 3000") && bar.contains("● REC"),
+            "{bar}"
+        );
     }
     insta::assert_snapshot!("serial_rate_off_profile_80x24", draw(&app, 80, 24));
 }
@@ -299,13 +311,19 @@ fn no_data_for_a_while_is_a_banner_and_the_bar_says_so() {
     for (theme, name) in [(Theme::COLOR, "colour"), (Theme::MONO, "mono")] {
         let (mut app, _log) = serial_app(theme, None);
         tick(&mut app, 6.5);
-        assert!(!draw(&app, 80, 24).contains("NO DATA"), "1.5 s is no silence yet");
+        assert!(
+            !draw(&app, 80, 24).contains("NO DATA"),
+            "1.5 s is no silence yet"
+        );
         tick(&mut app, 13.0);
         for (w, h) in [(80, 24), (120, 40)] {
             let screen = draw(&app, w, h);
             assert!(screen.contains("NO DATA for 8 s"), "{screen}");
             let bar = status_row(&screen);
-            assert!(bar.contains("no data 8 s") && bar.contains("● REC"), "{bar}");
+            assert!(
+                bar.contains("no data 8 s") && bar.contains("● REC"),
+                "{bar}"
+            );
             if theme == Theme::MONO {
                 assert!(colourless(&app, w, h));
             }
@@ -328,12 +346,23 @@ fn a_lost_source_is_a_banner_with_its_reason() {
         tick(&mut app, 17.5);
         for (w, h) in [(80, 24), (120, 40)] {
             let screen = draw(&app, w, h);
-            assert!(screen.contains("SOURCE LOST for 12 s") && screen.contains("Broken"), "{screen}");
+            assert!(
+                screen.contains("SOURCE LOST for 12 s") && screen.contains("Broken"),
+                "{screen}"
+            );
             let bar = status_row(&screen);
-            assert!(bar.contains("! SOURCE LOST") && bar.contains("500 Hz"), "{bar}");
+            assert!(
+                bar.contains("! SOURCE LOST") && bar.contains("500 Hz"),
+                "{bar}"
+            );
             insta::assert_snapshot!(format!("banner_source_lost_{name}_{w}x{h}"), screen);
         }
-        assert!(log.borrow().events.iter().any(|e| e.1 == "source-lost" && e.2 == why));
+        assert!(
+            log.borrow()
+                .events
+                .iter()
+                .any(|e| e.1 == "source-lost" && e.2 == why)
+        );
         send(&mut app, Event::SourceBack.into(), 18.0);
         samples(&mut app, still(18.0, 0.1, 500.0, 0.0), 18.0);
         tick(&mut app, 18.05);
@@ -346,9 +375,16 @@ fn the_status_bar_keeps_its_flag_and_rate_at_every_width() {
     use fluxmap::tui::event::Event;
     use fluxmap::tui::ports::DiskRoom;
     // 40 MB at 500 Hz × 48 bytes: 27 min left, a warning.
-    let low = DiskRoom { free_bytes: 40_000_000, bytes_per_sample: 48.0 };
+    let low = DiskRoom {
+        free_bytes: 40_000_000,
+        bytes_per_sample: 48.0,
+    };
     let (mut app, _log) = serial_app(Theme::COLOR, Some(low));
-    send(&mut app, Event::SourceLost("serial: Broken pipe".into()).into(), 5.5);
+    send(
+        &mut app,
+        Event::SourceLost("serial: Broken pipe".into()).into(),
+        5.5,
+    );
     for w in 80..=160u16 {
         let screen = draw(&app, w, 24);
         let bar = status_row(&screen);
@@ -356,8 +392,14 @@ fn the_status_bar_keeps_its_flag_and_rate_at_every_width() {
         assert!(bar.contains("500 Hz"), "{w}: {bar}");
         assert!(bar.contains("! disk 40 MB 27 min"), "{w}: {bar}");
     }
-    insta::assert_snapshot!("status_lost_disk_low_80x24", status_row(&draw(&app, 80, 24)));
-    insta::assert_snapshot!("status_lost_disk_low_120x40", status_row(&draw(&app, 120, 40)));
+    insta::assert_snapshot!(
+        "status_lost_disk_low_80x24",
+        status_row(&draw(&app, 80, 24))
+    );
+    insta::assert_snapshot!(
+        "status_lost_disk_low_120x40",
+        status_row(&draw(&app, 120, 40))
+    );
 }
 
 #[test]
@@ -365,17 +407,37 @@ fn free_space_shows_under_a_day_and_warns_under_an_hour() {
     use fluxmap::tui::ports::DiskRoom;
     // 500 Hz × 48 B = 24 kB/s: 3 GB is 34 h (not shown), 1 GB 11 h 34 min (shown), 40 MB a
     // warning with its banner.
-    let cases = [(3_000_000_000u64, None), (1_000_000_000, Some("disk 1.0 GB 11 h 34 min")), (40_000_000, Some("! disk 40 MB 27 min"))];
+    let cases = [
+        (3_000_000_000u64, None),
+        (1_000_000_000, Some("disk 1.0 GB 11 h 34 min")),
+        (40_000_000, Some("! disk 40 MB 27 min")),
+    ];
     for (free, shown) in cases {
-        let (app, _log) = serial_app(Theme::COLOR, Some(DiskRoom { free_bytes: free, bytes_per_sample: 48.0 }));
+        let (app, _log) = serial_app(
+            Theme::COLOR,
+            Some(DiskRoom {
+                free_bytes: free,
+                bytes_per_sample: 48.0,
+            }),
+        );
         let screen = draw(&app, 120, 40);
         let bar = status_row(&screen);
         match shown {
             Some(s) => assert!(bar.contains(s), "{free}: {bar}"),
             None => assert!(!bar.contains("disk"), "{free}: {bar}"),
         }
-        assert_eq!(screen.contains("DISK NEARLY FULL"), free < 100_000_000, "{screen}");
+        assert_eq!(
+            screen.contains("DISK NEARLY FULL"),
+            free < 100_000_000,
+            "{screen}"
+        );
     }
-    let (app, _log) = serial_app(Theme::MONO, Some(DiskRoom { free_bytes: 40_000_000, bytes_per_sample: 48.0 }));
+    let (app, _log) = serial_app(
+        Theme::MONO,
+        Some(DiskRoom {
+            free_bytes: 40_000_000,
+            bytes_per_sample: 48.0,
+        }),
+    );
     insta::assert_snapshot!("banner_disk_low_mono_80x24", draw(&app, 80, 24));
 }

@@ -8,8 +8,8 @@ use crate::io::session::{EventKind, RateFrom, Session, SessionCounts, SessionMet
 use crate::io::source::{
     SourceEvent, SourceOptions, SourceSpec, SourceStats, StampClock, spawn_source_keeping_rejects,
 };
-use crate::profile::{SensorProfile, rate_warning};
 use crate::io::store::{self, DataDir};
+use crate::profile::{SensorProfile, rate_warning};
 use anyhow::{Context, bail};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -414,7 +414,9 @@ fn rate_differs(s: &SourceStats, profile: &SensorProfile) -> Option<String> {
         None => s.sample_rate_hz?,
         _ => return None,
     };
-    profile.rate_differs(measured).map(|p| rate_warning(measured, p))
+    profile
+        .rate_differs(measured)
+        .map(|p| rate_warning(measured, p))
 }
 
 fn set_counts(session: &mut Session, base: &SessionCounts, s: &SourceStats) {

@@ -108,7 +108,8 @@ pub fn start(args: &Args, profile: &SensorProfile, data_dir: &Path) -> anyhow::R
             sim: plug::make_simulator(profile, args.seed),
             speed_up: args.speed_up,
         },
-        Some(spec) => match plug::spawn_source(spec, profile, source_options(args), opened.rejects) {
+        Some(spec) => match plug::spawn_source(spec, profile, source_options(args), opened.rejects)
+        {
             Ok((rx, handle)) => Feed::Source { rx, handle },
             Err(e) => {
                 let e = anyhow::Error::from(e);

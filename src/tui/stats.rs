@@ -179,7 +179,10 @@ pub(super) fn note_rate(app: &mut App) {
         && let Some(p) = app.cfg.profile.rate_differs(rate)
     {
         app.link.rate_differs_from = Some(p);
-        app.log_event(EventKind::Note, &format!("warning: {}", rate_warning(rate, p)));
+        app.log_event(
+            EventKind::Note,
+            &format!("warning: {}", rate_warning(rate, p)),
+        );
     }
 }
 

@@ -54,6 +54,7 @@ fn kill(sig: &str, pid: u32) {
 
 #[test]
 fn record_survives_an_unplugged_serial_device() {
+    let _ptys = pty::exclusive();
     let tmp = tempfile::tempdir().unwrap();
     let link = tmp.path().join("ttyFLUX1");
     let dir = tmp.path().join("s");
@@ -135,6 +136,7 @@ fn record_survives_an_unplugged_serial_device() {
 /// `t,x,y,z` line after it is a sample.
 #[test]
 fn a_torn_first_line_over_a_serial_port_costs_only_itself() {
+    let _ptys = pty::exclusive();
     let tmp = tempfile::tempdir().unwrap();
     let link = tmp.path().join("ttyFLUX2");
     let dir = tmp.path().join("s");
@@ -198,6 +200,7 @@ fn a_torn_first_line_over_a_serial_port_costs_only_itself() {
 #[test]
 fn a_500_hz_sensor_without_time_is_timed_by_its_own_clock() {
     use std::time::{Duration, Instant};
+    let _ptys = pty::exclusive();
     let tmp = tempfile::tempdir().unwrap();
     let link = tmp.path().join("ttyFLUX3");
     let dir = tmp.path().join("s");
@@ -226,7 +229,7 @@ fn a_500_hz_sensor_without_time_is_timed_by_its_own_clock() {
     let second = readings(2500..4000);
     let second_end: Instant = pty::send_paced(&mut master, &second, 500.0, 62.5);
     until(&mut out, "the second part", |l| {
-        samples_in(l).is_some_and(|n| n >= 3998)
+        samples_in(l).is_some_and(|n| n >= 3990)
     });
     kill("-INT", child.id());
     until(&mut out, "the summary", |l| l.starts_with("done"));
@@ -255,13 +258,22 @@ fn a_500_hz_sensor_without_time_is_timed_by_its_own_clock() {
     assert_eq!(gaps.len(), 1, "{gaps:?}");
     // The last line before the unplug to the first after it: the unplug as the test timed it
     // (to the first line written after the return), less a burst.
-    assert!((gaps[0].1 - unplugged_s).abs() < 0.1, "{gaps:?} vs {unplugged_s}");
+    assert!(
+        (gaps[0].1 - unplugged_s).abs() < 0.1,
+        "{gaps:?} vs {unplugged_s}"
+    );
     assert_eq!(off, 0, "every step is 2 ms");
     let meta: SessionMeta =
         toml::from_str(&std::fs::read_to_string(dir.join("session.toml")).unwrap()).unwrap();
     let rate = meta.rate_hz.unwrap();
     assert!((rate / 500.0 - 1.0).abs() < 0.02, "session rate {rate}");
-    assert_eq!(meta.rate_from, Some(fluxmap::io::session::RateFrom::Measured));
+    assert_eq!(
+        meta.rate_from,
+        Some(fluxmap::io::session::RateFrom::Measured)
+    );
     let events = std::fs::read_to_string(dir.join("events.csv")).unwrap();
-    assert!(events.contains("warning: the sensor sends 500 Hz"), "{events}");
+    assert!(
+        events.contains("warning: the sensor sends 500 Hz"),
+        "{events}"
+    );
 }

@@ -10,7 +10,11 @@ use fluxmap::io::source::{LineDecoder, SourceOptions, StampClock};
 
 /// The lines of `samples` as a logger prints them, decoded as they would arrive: bursts every
 /// 16 ms (what was sent by then), each read up to 4 ms late.
-fn decode_in_bursts(samples: &[Sample], rate_hz: f64, mut d: LineDecoder) -> (Vec<Sample>, LineDecoder) {
+fn decode_in_bursts(
+    samples: &[Sample],
+    rate_hz: f64,
+    mut d: LineDecoder,
+) -> (Vec<Sample>, LineDecoder) {
     let lines: Vec<String> = samples
         .iter()
         .map(|s| format!("{:.3},{:.3},{:.3}\n", s.raw[0], s.raw[1], s.raw[2]))
@@ -72,6 +76,10 @@ fn a_500_hz_spin_without_time_turns_at_its_true_rate() {
     // The test can fail: timed by the profile's rate the turn is six times too fast.
     assert!(profile_deg_s > 3.0 * truth_deg_s, "{profile_deg_s}");
     for w in timed.windows(2) {
-        assert!(((w[1].t - w[0].t) / 0.002 - 1.0).abs() < 0.01, "{}", w[1].t - w[0].t);
+        assert!(
+            ((w[1].t - w[0].t) / 0.002 - 1.0).abs() < 0.01,
+            "{}",
+            w[1].t - w[0].t
+        );
     }
 }

@@ -62,3 +62,11 @@ pub fn send_paced(
     }
     Instant::now()
 }
+
+/// Held by a test for as long as it plugs ptys in and out while children run: a pty pair is
+/// born without close-on-exec, so a child spawned by another test at that moment would keep
+/// the device alive after this one unplugs it (and the source would re-open the dead one).
+pub fn exclusive() -> std::sync::MutexGuard<'static, ()> {
+    static PTYS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    PTYS.lock().unwrap_or_else(|p| p.into_inner())
+}

@@ -144,7 +144,11 @@ mod tests {
         assert!(text.contains("rate_from = \"measured\""), "{text}");
         let back: SessionMeta = toml::from_str(&text).unwrap();
         assert_eq!(back, m);
-        assert_eq!(back.stamping_rate_hz(), None, "a measured rate is measured again");
+        assert_eq!(
+            back.stamping_rate_hz(),
+            None,
+            "a measured rate is measured again"
+        );
     }
 
     #[test]

@@ -33,7 +33,7 @@ mod writer;
 pub use error::SessionError;
 pub use meta::{
     EVENTS_FILE, EVENTS_HEADER, EventKind, LOCK_FILE, META_FILE, REJECTS_FILE, REJECTS_HEADER,
-    SAMPLES_FILE, SAMPLES_HEADER, RateFrom, SessionCounts, SessionMeta,
+    RateFrom, SAMPLES_FILE, SAMPLES_HEADER, SessionCounts, SessionMeta,
 };
 pub use read::{SessionSamples, read_session_samples};
 pub use rejects::{REJECTS_MAX_BYTES, RejectLog};

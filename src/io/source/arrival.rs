@@ -205,7 +205,8 @@ impl ArrivalClock {
         let (Some(first), Some(last)) = (self.held_since, self.last_arrival) else {
             return;
         };
-        let spread = (self.held > 1 && last > first).then(|| (self.held - 1) as f64 / (last - first));
+        let spread =
+            (self.held > 1 && last > first).then(|| (self.held - 1) as f64 / (last - first));
         let rate = self.rate.rate_hz().or(spread).or(fallback_hz);
         match rate {
             Some(r) => self.release(last, r, times),
@@ -283,7 +284,13 @@ mod tests {
 
     /// Reads of a sensor sending at `rate_hz` from `t0` for `seconds`: every `read_every_s` a read
     /// takes what has arrived, delayed by up to `jitter_s` (a fixed pseudo-random pattern).
-    fn reads(t0: f64, seconds: f64, rate_hz: f64, read_every_s: f64, jitter_s: f64) -> Vec<(f64, usize)> {
+    fn reads(
+        t0: f64,
+        seconds: f64,
+        rate_hz: f64,
+        read_every_s: f64,
+        jitter_s: f64,
+    ) -> Vec<(f64, usize)> {
         let mut out = Vec::new();
         let mut sent = 0usize;
         let mut k = 0u64;
@@ -317,13 +324,21 @@ mod tests {
 
     #[test]
     fn rate_of_bursty_reads_is_the_sensors() {
-        for (rate, every, jitter) in [(500.0, 0.002, 0.0), (500.0, 0.016, 0.008), (3000.0, 0.010, 0.010), (100.0, 0.05, 0.03)] {
+        for (rate, every, jitter) in [
+            (500.0, 0.002, 0.0),
+            (500.0, 0.016, 0.008),
+            (3000.0, 0.010, 0.010),
+            (100.0, 0.05, 0.03),
+        ] {
             let mut est = RateEstimator::new();
             for (a, n) in reads(0.0, 12.0, rate, every, jitter) {
                 est.push(a, n as u64);
             }
             let got = est.rate_hz().unwrap();
-            assert!((got / rate - 1.0).abs() < 0.005, "{rate} Hz read every {every} s: {got}");
+            assert!(
+                (got / rate - 1.0).abs() < 0.005,
+                "{rate} Hz read every {every} s: {got}"
+            );
         }
     }
 
@@ -333,14 +348,22 @@ mod tests {
         let mut all = reads(0.0, 10.0, 500.0, 0.004, 0.002);
         // 300 ms without a read, then everything held back in one read.
         let (from, to) = (2.0, 2.3);
-        let held: usize = all.iter().filter(|r| r.0 > from && r.0 <= to).map(|r| r.1).sum();
+        let held: usize = all
+            .iter()
+            .filter(|r| r.0 > from && r.0 <= to)
+            .map(|r| r.1)
+            .sum();
         all.retain(|r| !(r.0 > from && r.0 <= to));
         let at = all.iter().position(|r| r.0 > to).unwrap();
         all.insert(at, (to, held));
         for (a, n) in all {
             est.push(a, n as u64);
         }
-        assert!((est.rate_hz().unwrap() / 500.0 - 1.0).abs() < 0.005, "{:?}", est.rate_hz());
+        assert!(
+            (est.rate_hz().unwrap() / 500.0 - 1.0).abs() < 0.005,
+            "{:?}",
+            est.rate_hz()
+        );
     }
 
     #[test]
@@ -381,7 +404,11 @@ mod tests {
         assert_eq!(clock.relocks(), 1);
         for (k, w) in times.windows(2).enumerate() {
             if k + 1 != n_first {
-                assert!(((w[1] - w[0]) / 0.002 - 1.0).abs() < 0.01, "step {k}: {}", w[1] - w[0]);
+                assert!(
+                    ((w[1] - w[0]) / 0.002 - 1.0).abs() < 0.01,
+                    "step {k}: {}",
+                    w[1] - w[0]
+                );
             }
         }
         assert!((clock.rate_hz().unwrap() / 500.0 - 1.0).abs() < 0.005);

@@ -2,8 +2,8 @@
 //! confirmation, terminal too small).
 
 use crate::tui::app::{App, Step};
-use crate::tui::stats::silence_s;
 use crate::tui::keys::{BINDINGS, bindings_for};
+use crate::tui::stats::silence_s;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
@@ -376,10 +376,17 @@ mod tests {
 
     #[test]
     fn banner_text_wraps_at_words_and_breaks_only_overlong_ones() {
-        let lines = wrap_words("SOURCE LOST: serial /dev/serial/by-id/usb-0123456789: gone", 20);
+        let lines = wrap_words(
+            "SOURCE LOST: serial /dev/serial/by-id/usb-0123456789: gone",
+            20,
+        );
         assert_eq!(
             lines,
-            ["SOURCE LOST: serial", "/dev/serial/by-id/us", "b-0123456789: gone"]
+            [
+                "SOURCE LOST: serial",
+                "/dev/serial/by-id/us",
+                "b-0123456789: gone"
+            ]
         );
         assert!(lines.iter().all(|l| l.chars().count() <= 20));
     }
