@@ -43,6 +43,10 @@ pub struct Args {
     /// UTF-8 gets anyway.
     #[arg(long)]
     pub ascii: bool,
+    /// Rate of a sensor's lines without a time column, Hz (default: measured from their
+    /// arrival; a file's: the profile's rate).
+    #[arg(long)]
+    pub rate: Option<f64>,
 }
 
 impl Default for Args {
@@ -57,6 +61,7 @@ impl Default for Args {
             seed: 1,
             resume: None,
             ascii: false,
+            rate: None,
         }
     }
 }
@@ -122,6 +127,7 @@ pub fn start_with(
             &serial,
             &args.source,
             args.calibration.as_deref(),
+            args.rate,
         )?,
     };
     let feed = match spec {
@@ -129,7 +135,12 @@ pub fn start_with(
             sim: simulator(profile, args.seed, resumed.as_ref()),
             speed_up: args.speed_up,
         },
-        Some(spec) => match plug::spawn_source(spec, profile, opened.rejects) {
+        Some(spec) => match plug::spawn_source(
+            spec,
+            profile,
+            source_options(args, resume),
+            opened.rejects,
+        ) {
             Ok((rx, handle)) => Feed::Source { rx, handle },
             Err(e) => {
                 let e = anyhow::Error::from(e);
@@ -146,6 +157,18 @@ pub fn start_with(
         feed,
         serial,
     })
+}
+
+/// How the outside source runs: at the stated rate (`--rate`, else the one a resumed session
+/// was stated to have), else measuring the sensor's.
+fn source_options(args: &Args, resume: Option<&Path>) -> crate::io::source::SourceOptions {
+    let resumed_rate_hz = resume
+        .and_then(|dir| crate::io::session::SessionMeta::read(dir).ok())
+        .and_then(|meta| meta.stamping_rate_hz());
+    crate::io::source::SourceOptions {
+        rate_hz: args.rate.or(resumed_rate_hz),
+        ..Default::default()
+    }
 }
 
 /// Logs go to `DATA/logs/tui.log`, never to the terminal.
@@ -199,6 +222,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "--speed-up must be a positive number, got {}",
             args.speed_up
         );
+    }
+    if let Some(r) = args.rate
+        && !(r.is_finite() && r > 0.0)
+    {
+        anyhow::bail!("--rate must be a positive number of Hz, got {r}");
     }
     let profile = crate::io::profiles::resolve_sensor(&args.sensor)?;
     let data = crate::io::store::DataDir::resolve(args.data_dir.as_deref())?;

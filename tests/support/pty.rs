@@ -34,3 +34,39 @@ pub fn write_all(master: &mut TTYPort, bytes: &[u8]) {
         }
     }
 }
+
+/// Writes `lines` as a sensor sending `lines_per_s` through a USB link that delivers them in
+/// `bursts_per_s` bursts (each burst what is due by then); returns when the last burst went.
+pub fn send_paced(
+    master: &mut TTYPort,
+    lines: &[String],
+    lines_per_s: f64,
+    bursts_per_s: f64,
+) -> std::time::Instant {
+    use std::time::{Duration, Instant};
+    let start = Instant::now();
+    let mut sent = 0;
+    let mut k = 0u64;
+    while sent < lines.len() {
+        let at = k as f64 / bursts_per_s;
+        let due = Instant::now().max(start + Duration::from_secs_f64(at));
+        if let Some(wait) = due.checked_duration_since(Instant::now()) {
+            std::thread::sleep(wait);
+        }
+        let upto = (((at * lines_per_s).floor() as usize) + 1).min(lines.len());
+        if upto > sent {
+            write_all(master, lines[sent..upto].concat().as_bytes());
+            sent = upto;
+        }
+        k += 1;
+    }
+    Instant::now()
+}
+
+/// Held by a test for as long as it plugs ptys in and out while children run: a pty pair is
+/// born without close-on-exec, so a child spawned by another test at that moment would keep
+/// the device alive after this one unplugs it (and the source would re-open the dead one).
+pub fn exclusive() -> std::sync::MutexGuard<'static, ()> {
+    static PTYS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    PTYS.lock().unwrap_or_else(|p| p.into_inner())
+}

@@ -191,6 +191,7 @@ pub(crate) fn end_stream(decoder: &mut LineDecoder, emitter: &mut Emitter, start
     emitter.push(&mut out);
     emitter.reject(decoder.take_rejected());
     emitter.set_line_counts(decoder.counts());
+    emitter.set_clock(decoder.clock());
 }
 
 /// The end of a source without lines (the simulator): last batch, counters, `Ended`.
@@ -226,10 +227,15 @@ fn read_until_broken<R: Read>(
                 if matches!(
                     e.kind(),
                     ErrorKind::TimedOut | ErrorKind::WouldBlock | ErrorKind::Interrupted
-                ) => {}
+                ) =>
+            {
+                decoder.idle(start.elapsed().as_secs_f64(), &mut out);
+                emitter.push(&mut out);
+            }
             Err(e) => return Some(e.to_string()),
         }
         emitter.set_line_counts(decoder.counts());
+        emitter.set_clock(decoder.clock());
         emitter.tick();
     }
 }
