@@ -244,6 +244,20 @@ pub fn scale_bar(width_m: f64, m_per_col: f64) -> (f64, usize) {
     ((drawn_m / p).round() * p, cols)
 }
 
+/// A length of two significant digits as text, without the float's noise ("2.3", not
+/// "2.3000000000000003"; "40", "0.25").
+fn two_digits(v: f64) -> String {
+    if !(v.is_finite() && v > 0.0) {
+        return format!("{v}");
+    }
+    let decimals = (1.0 - v.log10().floor()).max(0.0) as usize;
+    let text = format!("{v:.decimals$}");
+    match text.contains('.') {
+        true => text.trim_end_matches('0').trim_end_matches('.').to_string(),
+        false => text,
+    }
+}
+
 /// `N↑` at the map's top-right corner: north is up (strips run along y, north).
 fn north_arrow(area: Rect, buf: &mut Buffer, theme: Theme) {
     if area.width >= 4 && area.height >= 1 {
@@ -255,9 +269,10 @@ fn north_arrow(area: Rect, buf: &mut Buffer, theme: Theme) {
 fn legend_line(clip_nt: f64, colour: bool, bar_m: f64, bar_cols: usize) -> (String, usize) {
     let head = format!(" scale ±{clip_nt:.0} nT  −");
     let legend = format!(
-        "{head}{}+   X target   {} {bar_m} m",
+        "{head}{}+   X target   {} {} m",
         legend_ramp(colour),
         "─".repeat(bar_cols.min(40)),
+        two_digits(bar_m),
     );
     (legend, head.chars().count())
 }
@@ -361,6 +376,15 @@ mod tests {
     }
 
     /// The field report: a column of 1 m under a bar labelled 0.1 m.
+    #[test]
+    fn a_scale_bar_length_is_written_without_float_noise() {
+        assert_eq!(two_digits(2.3000000000000003), "2.3");
+        assert_eq!(two_digits(40.0), "40");
+        assert_eq!(two_digits(0.25), "0.25");
+        assert_eq!(two_digits(2.0), "2");
+        assert_eq!(two_digits(0.30000000000000004), "0.3");
+    }
+
     #[test]
     fn the_scale_bar_is_as_long_as_it_says() {
         for (width_m, m_per_col) in [(0.5, 1.0), (20.0, 1.0), (12.0, 0.37), (100.0, 2.5)] {
