@@ -15,4 +15,5 @@ mod record_serial;
 mod simulate;
 mod support_selftest;
 mod tui_cli;
+mod tui_kill;
 mod units;

@@ -12,6 +12,7 @@ pub mod data;
 pub mod fixtures;
 pub mod props;
 pub mod pty;
+pub mod session;
 pub mod sim;
 pub mod site;
 pub mod spin;

@@ -1,0 +1,50 @@
+//! A session directory's files read as the tests need them while the program is still writing.
+
+use std::io::{Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+
+/// The only session under `data_dir/sessions`, once there is one.
+pub fn only_session(data_dir: &Path) -> Option<PathBuf> {
+    let dirs: Vec<PathBuf> = std::fs::read_dir(data_dir.join("sessions"))
+        .ok()?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_dir())
+        .collect();
+    match dirs.as_slice() {
+        [one] => Some(one.clone()),
+        _ => None,
+    }
+}
+
+/// The time of the last complete line of `samples.csv` (a torn last line is skipped), s.
+pub fn last_sample_t(session: &Path) -> Option<f64> {
+    let mut f = std::fs::File::open(session.join("samples.csv")).ok()?;
+    let len = f.metadata().ok()?.len();
+    f.seek(SeekFrom::Start(len.saturating_sub(4096))).ok()?;
+    let mut tail = String::new();
+    f.read_to_string(&mut tail).ok()?;
+    let complete = &tail[..tail.rfind('\n')?];
+    complete
+        .lines()
+        .rev()
+        .find_map(|l| l.split(',').next()?.parse::<f64>().ok())
+}
+
+/// The rows of `events.csv` as (t, kind, detail), complete lines only.
+pub fn events(session: &Path) -> Vec<(f64, String, String)> {
+    let text = std::fs::read_to_string(session.join("events.csv")).unwrap_or_default();
+    let complete = match text.rfind('\n') {
+        Some(i) => &text[..i],
+        None => "",
+    };
+    complete
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let mut parts = l.splitn(3, ',');
+            let t = parts.next()?.parse().ok()?;
+            let kind = parts.next()?.to_string();
+            Some((t, kind, parts.next().unwrap_or("").to_string()))
+        })
+        .collect()
+}
