@@ -85,18 +85,7 @@ fn rebuild_walk(app: &mut App, walk: RecordedWalk) {
     app.setup = walk.form;
     let planned = app.setup.plan.strips;
     app.log_event(EventKind::WalkContinued, &(done + 1).to_string());
-    app.notice = Some(if done == walk.strips_kept {
-        format!(
-            "Resumed: the map holds strips 1-{done}; walk strip {} of {planned}",
-            done + 1
-        )
-    } else {
-        format!(
-            "Resumed: the session kept {} strips, the rebuilt map has {done}; walk strip {} next",
-            walk.strips_kept,
-            done + 1
-        )
-    });
+    app.notice = Some(resume_notice(done, walk.strips_kept, planned));
     app.go(Step::Walk);
 }
 
@@ -110,5 +99,42 @@ fn replay_act(survey: &mut dyn super::ports::SurveyLive, t: f64, kind: EventKind
             survey.mark(t);
         }
         _ => {}
+    }
+}
+
+/// What the resumed walk says first: the strips the rebuilt map holds and what to walk next (or,
+/// when every planned strip was walked before the interruption, that the map is next).
+fn resume_notice(done: usize, kept: usize, planned: usize) -> String {
+    let next = if done >= planned {
+        format!("all {planned} strips walked: Enter for the map")
+    } else {
+        format!("walk strip {} of {planned}", done + 1)
+    };
+    if done == kept {
+        format!("Resumed: the map holds strips 1-{done}; {next}")
+    } else {
+        format!("Resumed: the session kept {kept} strips, the rebuilt map has {done}; {next}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::resume_notice;
+
+    #[test]
+    fn a_walk_resumed_after_its_last_strip_points_to_the_map() {
+        assert_eq!(
+            resume_notice(4, 4, 10),
+            "Resumed: the map holds strips 1-4; walk strip 5 of 10"
+        );
+        // Killed after the last strip: there is no strip 11 of 10 to walk.
+        assert_eq!(
+            resume_notice(10, 10, 10),
+            "Resumed: the map holds strips 1-10; all 10 strips walked: Enter for the map"
+        );
+        assert_eq!(
+            resume_notice(3, 4, 10),
+            "Resumed: the session kept 4 strips, the rebuilt map has 3; walk strip 4 of 10"
+        );
     }
 }

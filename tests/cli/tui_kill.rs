@@ -83,12 +83,16 @@ fn calibrate_and_walk(t: &mut PtyChild, data: &Path) -> PathBuf {
         (session::last_sample_t(&s)? > spin + 200.0).then_some(())
     });
     t.keys("\r");
-    wait_for("the review", t, |t| t.text().contains("Enter accepts").then_some(()));
+    wait_for("the review", t, |t| {
+        t.text().contains("Enter accepts").then_some(())
+    });
     t.keys("\r");
     wait_for("calibration-accepted", t, |_| {
         event(&s, "calibration-accepted", None, spin)
     });
-    wait_for("the setup", t, |t| t.text().contains("Plan the survey").then_some(()));
+    wait_for("the setup", t, |t| {
+        t.text().contains("Plan the survey").then_some(())
+    });
     t.keys("\r");
     wait_for("survey-start", t, |_| event(&s, "survey-start", None, spin));
     s
@@ -175,7 +179,10 @@ fn sigkill_mid_walk_then_resume_finishes_the_day() {
          simulated s = {lost_wall_s:.3} s of a real-time day; {done} strips ended"
     );
     assert!(lost_wall_s <= 1.0, "lost {lost_wall_s} s");
-    assert!((3..=4).contains(&done), "killed at strip 4, {done} strips ended");
+    assert!(
+        (3..=4).contains(&done),
+        "killed at strip 4, {done} strips ended"
+    );
 
     let mut second = tui(data, &["--resume"]);
     let resumed = wait_for("resumed", &mut second, |_| event(&s, "resumed", None, -1.0));
@@ -185,9 +192,19 @@ fn sigkill_mid_walk_then_resume_finishes_the_day() {
             .into_iter()
             .find(|(t, k, _)| *t > resumed && k == "strip-start")
     });
-    eprintln!("resumed at simulated {resumed:.3} s, walking strip {}", restart.2);
-    assert_eq!(restart.2, next.to_string(), "the walk goes on at the next strip");
-    assert!(resumed >= kept, "the resumed clock goes on after the kept samples");
+    eprintln!(
+        "resumed at simulated {resumed:.3} s, walking strip {}",
+        restart.2
+    );
+    assert_eq!(
+        restart.2,
+        next.to_string(),
+        "the walk goes on at the next strip"
+    );
+    assert!(
+        resumed >= kept,
+        "the resumed clock goes on after the kept samples"
+    );
     let screen = second.text();
     assert!(
         screen.contains(&format!("strips 1-{done}")),
@@ -198,7 +215,9 @@ fn sigkill_mid_walk_then_resume_finishes_the_day() {
         (strips_ended(&s) >= STRIPS).then_some(())
     });
     second.keys("\r");
-    wait_for("the map", &mut second, |t| t.text().contains("Targets").then_some(()));
+    wait_for("the map", &mut second, |t| {
+        t.text().contains("Targets").then_some(())
+    });
     second.keys("\r");
     wait_for("the exports", &mut second, |_| {
         ["map.asc", "targets.csv", "map.png"]

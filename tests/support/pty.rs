@@ -59,7 +59,14 @@ pub fn spawn_in_pty(mut cmd: std::process::Command, cols: u16, rows: u16) -> Pty
     };
     let name = slave.name().expect("pty has a name");
     let size = std::process::Command::new("stty")
-        .args(["-F", &name, "rows", &rows.to_string(), "cols", &cols.to_string()])
+        .args([
+            "-F",
+            &name,
+            "rows",
+            &rows.to_string(),
+            "cols",
+            &cols.to_string(),
+        ])
         .stdin(Stdio::null())
         .status()
         .expect("run stty");
