@@ -394,7 +394,8 @@ fn quit_mid_walk_then_resume_goes_on_at_the_next_strip() {
     let data = dir.path();
     let profile = shipped("mag649").unwrap();
     let opened =
-        fluxmap::tui::plug::open_session(data, "mag649", &profile, "sim-1", "sim", None).unwrap();
+        fluxmap::tui::plug::open_session(data, "mag649", &profile, "sim-1", "sim", None, None)
+            .unwrap();
     let session = fluxmap::tui::ports::Recorder::path(&opened.recorder)
         .unwrap()
         .to_path_buf();

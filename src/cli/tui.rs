@@ -135,21 +135,18 @@ pub fn start_with(
             sim: simulator(profile, args.seed, resumed.as_ref()),
             speed_up: args.speed_up,
         },
-        Some(spec) => match plug::spawn_source(
-            spec,
-            profile,
-            source_options(args, resume),
-            opened.rejects,
-        ) {
-            Ok((rx, handle)) => Feed::Source { rx, handle },
-            Err(e) => {
-                let e = anyhow::Error::from(e);
-                return Err(match opened.recorder.discard() {
-                    Ok(()) => e,
-                    Err(d) => e.context(format!("and the session it began is left: {d}")),
-                });
+        Some(spec) => {
+            match plug::spawn_source(spec, profile, source_options(args, resume), opened.rejects) {
+                Ok((rx, handle)) => Feed::Source { rx, handle },
+                Err(e) => {
+                    let e = anyhow::Error::from(e);
+                    return Err(match opened.recorder.discard() {
+                        Ok(()) => e,
+                        Err(d) => e.context(format!("and the session it began is left: {d}")),
+                    });
+                }
             }
-        },
+        }
     };
     Ok(Started {
         resumed,
