@@ -541,21 +541,25 @@ fn an_undone_last_strip_is_walked_again_and_the_map_stops_the_walk() {
 fn esc_on_the_walk_keeps_it_and_a_new_plan_asks() {
     let dir = tempfile::tempdir().unwrap();
     let mut d = walking_identity(dir.path(), 10);
+    // Without Space at the start, strip 1 may be announced together with strip 2 (once a
+    // second strip tells scan from idle): the walk kept is whatever was walked at Esc.
     d.run_until(200.0, |a| a.walk.progress.strips_done >= 1);
+    let kept = d.app.walk.progress.strips_done;
     d.key(KeyCode::Esc);
     assert_eq!(d.app.step, Step::SurveySetup);
     d.read(2.0);
     d.key(KeyCode::Enter);
     assert_eq!(d.app.step, Step::Walk);
-    assert_eq!(d.app.walk.progress.strips_done, 1);
+    assert_eq!(d.app.walk.progress.strips_done, kept);
     assert_eq!(
         d.app.operator_task(),
         OperatorTask::Walk {
             plan: d.app.setup.plan.clone(),
-            first_strip: 1
+            first_strip: kept
         }
     );
-    d.run_until(200.0, |a| a.walk.progress.strips_done >= 2);
+    d.run_until(200.0, |a| a.walk.progress.strips_done > kept);
+    let kept = d.app.walk.progress.strips_done;
     d.key(KeyCode::Esc);
     d.key(KeyCode::Right); // one more strip
     d.key(KeyCode::Enter);
@@ -563,7 +567,7 @@ fn esc_on_the_walk_keeps_it_and_a_new_plan_asks() {
     insta::assert_snapshot!("dialog_new_walk_80x24", draw(&d.app, 80, 24));
     insta::assert_snapshot!("dialog_new_walk_120x40", draw(&d.app, 120, 40));
     d.key(KeyCode::Char('n'));
-    assert_eq!(d.app.walk.progress.strips_done, 2, "n keeps the walk");
+    assert_eq!(d.app.walk.progress.strips_done, kept, "n keeps the walk");
     d.key(KeyCode::Enter);
     d.key(KeyCode::Char('y'));
     assert_eq!(d.app.step, Step::Walk);
