@@ -108,26 +108,6 @@ fn quit_consequence(app: &App) -> String {
     }
 }
 
-/// Words of `text` in lines of at most `width` columns (a word longer than that stands alone).
-pub fn wrap(text: &str, width: usize) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut line = String::new();
-    for word in text.split_whitespace() {
-        let len = line.chars().count();
-        if len > 0 && len + 1 + word.chars().count() > width {
-            out.push(std::mem::take(&mut line));
-        }
-        if !line.is_empty() {
-            line.push(' ');
-        }
-        line.push_str(word);
-    }
-    if !line.is_empty() {
-        out.push(line);
-    }
-    out
-}
-
 /// A question box centred on `area`: the title, the body wrapped to the box, a blank line and
 /// the answers.
 pub fn draw_question(q: &Question, theme: Theme, area: Rect, buf: &mut Buffer) {
@@ -135,7 +115,7 @@ pub fn draw_question(q: &Question, theme: Theme, area: Rect, buf: &mut Buffer) {
     let inner = (width - 4) as usize;
     let mut lines = vec![Line::styled(q.title.clone(), theme.prompt())];
     for para in &q.body {
-        lines.extend(wrap(para, inner).into_iter().map(Line::from));
+        lines.extend(super::wrap_words(para, inner).into_iter().map(Line::from));
     }
     lines.push(Line::from(""));
     let mut spans = Vec::new();
@@ -162,16 +142,4 @@ pub fn draw_question(q: &Question, theme: Theme, area: Rect, buf: &mut Buffer) {
         inside.height,
     );
     super::lines(text, buf, lines);
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn wrap_breaks_between_words() {
-        assert_eq!(wrap("one two three", 7), ["one two", "three"]);
-        assert_eq!(wrap("a verylongword b", 4), ["a", "verylongword", "b"]);
-        assert!(wrap("   ", 5).is_empty());
-    }
 }

@@ -24,7 +24,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
                 Line::styled(" The spin was refused:", t.bad()),
                 Line::from(""),
             ];
-            for chunk in wrap(&e.to_string(), w) {
+            for chunk in super::wrap_words(&e.to_string(), w) {
                 l.push(Line::from(format!("  {chunk}")));
             }
             l.push(Line::from(""));
@@ -188,23 +188,4 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         buf,
         l,
     );
-}
-
-/// Greedy word wrap to `w` columns.
-fn wrap(s: &str, w: usize) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut line = String::new();
-    for word in s.split_whitespace() {
-        if !line.is_empty() && line.chars().count() + 1 + word.chars().count() > w {
-            out.push(std::mem::take(&mut line));
-        }
-        if !line.is_empty() {
-            line.push(' ');
-        }
-        line.push_str(word);
-    }
-    if !line.is_empty() {
-        out.push(line);
-    }
-    out
 }
