@@ -435,21 +435,26 @@ fn serial_app(
     let (mut rec, log) = MemoryRecorder::new();
     rec.disk = disk;
     let mut app = App::new(cfg, Box::new(rec));
+    let status = |rate_hz: f64| {
+        fluxmap::tui::event::Event::Status(fluxmap::tui::event::SourceStatus {
+            rate_hz: Some(rate_hz),
+            rate_measured: true,
+            ..Default::default()
+        })
+    };
     for k in 0..50 {
         let t0 = k as f64 * 0.1;
         samples(&mut app, still(t0, 0.1, 500.0, 0.0), t0);
         tick(&mut app, t0 + 0.05);
+        // The backlog a port held before it was opened comes as one burst: its rate is not
+        // the sensor's, and is not warned about.
+        match k {
+            5 => send(&mut app, status(1750.0).into(), t0 + 0.06),
+            10 => send(&mut app, status(500.2).into(), t0 + 0.06),
+            _ => {}
+        }
     }
-    let status = fluxmap::tui::event::SourceStatus {
-        rate_hz: Some(500.2),
-        rate_measured: true,
-        ..Default::default()
-    };
-    send(
-        &mut app,
-        fluxmap::tui::event::Event::Status(status).into(),
-        5.0,
-    );
+    send(&mut app, status(500.2).into(), 5.0);
     (app, log)
 }
 
@@ -468,7 +473,11 @@ fn a_rate_off_the_profile_is_warned_and_noted() {
         .collect();
     assert_eq!(warnings.len(), 1, "{events:?}");
     assert!(warnings[0].2.contains("3000 Hz"));
-    assert_eq!(log.borrow().rates, [(500.2, true)]);
+    assert!(
+        !events.iter().any(|e| e.2.contains("1750 Hz")),
+        "the burst's rate was warned: {events:?}"
+    );
+    assert_eq!(log.borrow().rates, [(1750.0, true), (500.2, true)]);
     for w in [80, 120] {
         let screen = draw(&app, w, if w == 80 { 24 } else { 40 });
         let bar = status_row(&screen);

@@ -85,6 +85,9 @@ pub struct Link {
     pub rate_differs_from: Option<f64>,
     /// The rate last noted in the session's description, Hz.
     pub rate_noted: Option<f64>,
+    /// The source's rate and the loop time since which it has held within 2 %: a warning waits
+    /// for a steady rate (a backlog the port held before it was opened arrives as one burst).
+    pub rate_steady: Option<(f64, f64)>,
 }
 
 #[derive(Debug)]

@@ -163,6 +163,12 @@ pub fn silence_s(link: &Link) -> Option<f64> {
 
 /// The source's rate news: noted in the session's description when it is new, and a warning
 /// (an event, and the status bar) when it is more than 5 % from the profile's.
+/// How close two reports of the source's rate must be to count as the same rate.
+const RATE_STEADY_WITHIN: f64 = 0.02;
+/// How long the rate must hold before it is warned about, s: longer than the estimator's first
+/// window, so the burst of lines a port held before it was opened is not taken for the rate.
+const RATE_STEADY_FOR_S: f64 = 3.0;
+
 pub(super) fn note_rate(app: &mut App) {
     let Some(rate) = app.link.status.rate_hz else {
         return;
@@ -175,7 +181,16 @@ pub(super) fn note_rate(app: &mut App) {
         app.link.rate_noted = Some(rate);
         app.recorder.note_rate(rate, app.link.status.rate_measured);
     }
+    let now = app.link.now;
+    let since = match app.link.rate_steady {
+        Some((r, since)) if (r / rate - 1.0).abs() < RATE_STEADY_WITHIN => since,
+        _ => {
+            app.link.rate_steady = Some((rate, now));
+            now
+        }
+    };
     if app.link.rate_differs_from.is_none()
+        && now - since >= RATE_STEADY_FOR_S
         && let Some(p) = app.cfg.profile.rate_differs(rate)
     {
         app.link.rate_differs_from = Some(p);
