@@ -272,6 +272,8 @@ mod tests {
             condition_number: 1.2,
             quality_before: Default::default(),
             quality_after: Default::default(),
+            fit_quality: String::new(),
+            observability_pct: 0.0,
             fluxmap_version: crate::VERSION.into(),
         };
         let text = cal.to_toml_string().unwrap();
