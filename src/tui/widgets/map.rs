@@ -29,6 +29,23 @@ pub const SCALE: [Color; 7] = [
     Color::Red,
 ];
 
+/// The same scale from the 8 basic colours of the Linux console (`TERM=linux`): no bright ones,
+/// no dark grey; the neutral is black. Five distinct steps, in the same order.
+pub const BASIC_SCALE: [Color; 7] = [
+    Color::Blue,
+    Color::Blue,
+    Color::Cyan,
+    Color::Black,
+    Color::Yellow,
+    Color::Red,
+    Color::Red,
+];
+
+/// The colour scale a terminal with only the 8 basic colours (`basic`) or with 16 can show.
+pub fn scale_for(basic: bool) -> &'static [Color; 7] {
+    if basic { &BASIC_SCALE } else { &SCALE }
+}
+
 /// True unless `NO_COLOR` is set to something non-empty (no-color.org).
 pub fn colour_from_env() -> bool {
     std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty())
@@ -41,6 +58,7 @@ pub struct MapWidget<'a> {
     targets: Vec<(f64, f64)>,
     cursor: Option<(f64, f64)>,
     colour: bool,
+    scale: &'static [Color; 7],
     clip_nt: Option<f64>,
 }
 
@@ -51,6 +69,7 @@ impl<'a> MapWidget<'a> {
             targets: Vec::new(),
             cursor: None,
             colour: true,
+            scale: &SCALE,
             clip_nt: None,
         }
     }
@@ -65,6 +84,11 @@ impl<'a> MapWidget<'a> {
     }
     pub fn colour(mut self, on: bool) -> Self {
         self.colour = on;
+        self
+    }
+    /// Only the 8 basic colours (the Linux console).
+    pub fn basic_colours(mut self, basic: bool) -> Self {
+        self.scale = scale_for(basic);
         self
     }
     /// Full-scale |value|, nT (default: the 99th percentile of |value|).
@@ -107,14 +131,14 @@ impl<'a> MapWidget<'a> {
         best
     }
 
-    fn colour_of(v: f64, clip: f64) -> Option<Color> {
+    fn colour_of(&self, v: f64, clip: f64) -> Option<Color> {
         if !v.is_finite() {
             return None;
         }
         let u = (v / clip).clamp(-1.0, 1.0);
         // 7 levels: |u| < 1/7 neutral, then three steps each side.
         let k = ((u + 1.0) / 2.0 * 7.0).floor().clamp(0.0, 6.0) as usize;
-        Some(SCALE[k])
+        Some(self.scale[k])
     }
 
     fn shade(v: f64, clip: f64) -> char {
@@ -160,8 +184,8 @@ impl Widget for MapWidget<'_> {
                     // Upper and lower half of the character, each s × s metres.
                     let y_up = top - (2 * r as usize) as f64 * s - s;
                     let y_lo = y_up - s;
-                    let up = Self::colour_of(self.block(x0, y_up, s, s), clip);
-                    let lo = Self::colour_of(self.block(x0, y_lo, s, s), clip);
+                    let up = self.colour_of(self.block(x0, y_up, s, s), clip);
+                    let lo = self.colour_of(self.block(x0, y_lo, s, s), clip);
                     match (up, lo) {
                         (None, None) => {
                             cell.set_symbol(" ")
@@ -291,7 +315,8 @@ impl Widget for LiveMapView<'_> {
             .targets(targets.iter().map(|t| (t.x_m, t.y_m)))
             .cursor(self.cursor.map(|(c, r)| (g.x_of(c), g.y_of(r))))
             // ASCII-only: the shading ramp (half blocks are not ASCII).
-            .colour(theme.color && !theme.ascii);
+            .colour(theme.color && !theme.ascii)
+            .basic_colours(theme.basic);
         let clip = widget.scale_nt();
         let m_per_col = widget.metres_per_column(map_area.width, map_area.height);
         widget.render(map_area, buf);
@@ -304,7 +329,7 @@ impl Widget for LiveMapView<'_> {
         if theme.color && !theme.ascii {
             // The colour ramp itself, from strong negative to strong positive.
             let x0 = area.x + head_w as u16;
-            for (i, c) in SCALE.iter().enumerate() {
+            for (i, c) in scale_for(theme.basic).iter().enumerate() {
                 if let Some(cell) = buf.cell_mut((x0 + i as u16, y)) {
                     cell.set_char('█').set_fg(theme.color_of(*c));
                 }
@@ -412,5 +437,50 @@ mod tests {
                 "─".repeat(40)
             )
         );
+    }
+
+    /// `TERM=linux`: the map and its legend use the 8 basic colours only (or the default).
+    #[test]
+    fn the_linux_console_gets_only_the_8_basic_colours() {
+        let g = grid();
+        let linux = Theme {
+            color: true,
+            basic: true,
+            ascii: false,
+        };
+        let area = Rect::new(0, 0, 40, 12);
+        let mut buf = Buffer::empty(area);
+        LiveMapView {
+            map: LiveMap::Ready {
+                grid: &g,
+                targets: &[],
+            },
+            cursor: None,
+            theme: linux,
+        }
+        .render(area, &mut buf);
+        let basic = [
+            Color::Reset,
+            Color::Black,
+            Color::Red,
+            Color::Green,
+            Color::Yellow,
+            Color::Blue,
+            Color::Magenta,
+            Color::Cyan,
+            Color::White,
+        ];
+        let mut colours = std::collections::BTreeSet::new();
+        for y in 0..area.height {
+            for x in 0..area.width {
+                let c = &buf[(x, y)];
+                for col in [c.fg, c.bg] {
+                    assert!(basic.contains(&col), "{col:?} at ({x}, {y})");
+                    colours.insert(format!("{col:?}"));
+                }
+            }
+        }
+        // Both signs are still told apart.
+        assert!(colours.contains("Blue") && colours.contains("Red"), "{colours:?}");
     }
 }
