@@ -27,8 +27,8 @@ pub mod report;
 mod screen;
 pub mod strategies;
 pub mod thin;
-pub mod units;
 pub mod union;
+pub mod units;
 
 pub use calibration::{Calibration, Correction};
 

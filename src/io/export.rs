@@ -1,11 +1,11 @@
 //! Exports of a survey map: ESRI ASCII grid, Surfer ASCII (DSAA) grid, CSV points and targets,
-//! and a PNG image with a diverging colour scale, a colour bar and a scale bar.
+//! and a PNG image (drawn in `map_png`: ticks, north arrow, colour bar, scale bar).
 //!
 //! The PNG encoder is written here (stored deflate blocks, CRC-32, Adler-32): a map image is a
 //! few hundred kB uncompressed, and no crate is needed.
 
+pub use super::map_png::{PngOptions, diverging, map_image, map_png};
 use crate::survey::grid::Grid;
-use crate::survey::legend::{robust_clip_nt, scale_bar_m};
 use crate::survey::pipeline::SurveyPoint;
 use crate::survey::targets::Target;
 use std::fmt::Write as _;
@@ -26,7 +26,7 @@ pub const ESRI_NODATA: f64 = -9999.0;
 /// Surfer's blanking value.
 pub const SURFER_BLANK: f64 = 1.70141e38;
 
-fn num(v: f64) -> String {
+pub(crate) fn num(v: f64) -> String {
     // Enough digits for nT to 0.001 without noise digits.
     let s = format!("{v:.4}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
@@ -302,7 +302,7 @@ impl Rgb {
             self.pixels[y * self.width + x] = c;
         }
     }
-    fn rect(&mut self, x: usize, y: usize, w: usize, h: usize, c: [u8; 3]) {
+    pub(crate) fn rect(&mut self, x: usize, y: usize, w: usize, h: usize, c: [u8; 3]) {
         for yy in y..y + h {
             for xx in x..x + w {
                 self.set(xx, yy, c);
@@ -335,170 +335,6 @@ pub fn encode_png(img: &Rgb, text: &[(&str, String)]) -> Vec<u8> {
     chunk(&mut out, b"IDAT", &zlib_stored(&raw));
     chunk(&mut out, b"IEND", &[]);
     out
-}
-
-/// Diverging colour for `u` in [−1, 1]: blue – white – red.
-pub fn diverging(u: f64) -> [u8; 3] {
-    let u = if u.is_finite() {
-        u.clamp(-1.0, 1.0)
-    } else {
-        0.0
-    };
-    // Ends: (33, 102, 172) and (178, 24, 43), as in ColorBrewer RdBu.
-    let (end, t) = if u < 0.0 {
-        ([33.0, 102.0, 172.0], -u)
-    } else {
-        ([178.0, 24.0, 43.0], u)
-    };
-    let w = [247.0, 247.0, 247.0];
-    let mix = |k: usize| (w[k] + (end[k] - w[k]) * t).round() as u8;
-    [mix(0), mix(1), mix(2)]
-}
-
-/// 3×5 pixel glyphs for labels: digits, '.', '-', '+', ' ', 'm', 'n', 'T'.
-fn glyph(c: char) -> [u8; 5] {
-    match c {
-        '0' => [0b111, 0b101, 0b101, 0b101, 0b111],
-        '1' => [0b010, 0b110, 0b010, 0b010, 0b111],
-        '2' => [0b111, 0b001, 0b111, 0b100, 0b111],
-        '3' => [0b111, 0b001, 0b111, 0b001, 0b111],
-        '4' => [0b101, 0b101, 0b111, 0b001, 0b001],
-        '5' => [0b111, 0b100, 0b111, 0b001, 0b111],
-        '6' => [0b111, 0b100, 0b111, 0b101, 0b111],
-        '7' => [0b111, 0b001, 0b010, 0b010, 0b010],
-        '8' => [0b111, 0b101, 0b111, 0b101, 0b111],
-        '9' => [0b111, 0b101, 0b111, 0b001, 0b111],
-        '.' => [0, 0, 0, 0, 0b010],
-        '-' => [0, 0, 0b111, 0, 0],
-        '+' => [0, 0b010, 0b111, 0b010, 0],
-        'm' => [0, 0, 0b111, 0b111, 0b101],
-        'n' => [0, 0, 0b110, 0b101, 0b101],
-        'T' => [0b111, 0b010, 0b010, 0b010, 0b010],
-        _ => [0; 5],
-    }
-}
-
-fn draw_text(img: &mut Rgb, x: usize, y: usize, text: &str, scale: usize, c: [u8; 3]) {
-    for (k, ch) in text.chars().enumerate() {
-        let g = glyph(ch);
-        for (row, bits) in g.iter().enumerate() {
-            for col in 0..3 {
-                if bits & (0b100 >> col) != 0 {
-                    img.rect(x + (k * 4 + col) * scale, y + row * scale, scale, scale, c);
-                }
-            }
-        }
-    }
-}
-
-/// Options of the PNG image.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct PngOptions {
-    /// Colour range ±clip, nT (`None`: robust, see [`robust_clip_nt`]).
-    pub clip_nt: Option<f64>,
-    /// Pixels per grid cell (`None`: enough for about 600 px across).
-    pub pixels_per_cell: Option<usize>,
-}
-
-/// Renders the grid as a map image (north up), with target crosses, a colour bar on the right
-/// and a scale bar below.
-pub fn map_png(grid: &Grid, targets: &[Target], o: &PngOptions) -> Vec<u8> {
-    let longest = grid.nx.max(grid.ny).max(1);
-    let ppc = o
-        .pixels_per_cell
-        .unwrap_or_else(|| (600 / longest).clamp(1, 16));
-    let clip = o.clip_nt.unwrap_or_else(|| robust_clip_nt(grid)).max(1e-9);
-    let (mw, mh) = (grid.nx * ppc, grid.ny * ppc);
-    let margin = 10;
-    let bar_w = 20;
-    let text_w = 4 * 4 * 9;
-    let width = margin + mw + margin + bar_w + 6 + text_w;
-    let height = margin + mh.max(120) + 40;
-    let mut img = Rgb::new(width, height, [255, 255, 255]);
-    let blank = [200, 200, 200];
-    for j in 0..grid.ny {
-        let py = margin + (grid.ny - 1 - j) * ppc;
-        for i in 0..grid.nx {
-            let v = grid.get(i, j);
-            let c = if v.is_finite() {
-                diverging(v / clip)
-            } else {
-                blank
-            };
-            img.rect(margin + i * ppc, py, ppc, ppc, c);
-        }
-    }
-    for t in targets {
-        let fx = (t.x_m - grid.x0_m) / grid.cell_m + 0.5;
-        let fy = (t.y_m - grid.y0_m) / grid.cell_m + 0.5;
-        if !(fx >= 0.0 && fy >= 0.0) {
-            continue;
-        }
-        let px = margin + (fx * ppc as f64) as usize;
-        let py = margin + mh.saturating_sub((fy * ppc as f64) as usize);
-        for d in 0..7usize {
-            img.set(px + d, py, [0, 0, 0]);
-            img.set(px.saturating_sub(d), py, [0, 0, 0]);
-            img.set(px, py + d, [0, 0, 0]);
-            img.set(px, py.saturating_sub(d), [0, 0, 0]);
-        }
-    }
-    // Colour bar: +clip at the top, −clip at the bottom.
-    let bx = margin + mw + margin;
-    let bh = mh.max(120);
-    for y in 0..bh {
-        let u = 1.0 - 2.0 * y as f64 / (bh - 1).max(1) as f64;
-        img.rect(bx, margin + y, bar_w, 1, diverging(u));
-    }
-    let lab = |v: f64| format!("{}{} nT", if v > 0.0 { "+" } else { "" }, num_short(v));
-    draw_text(&mut img, bx + bar_w + 4, margin, &lab(clip), 2, [0, 0, 0]);
-    draw_text(
-        &mut img,
-        bx + bar_w + 4,
-        margin + bh / 2 - 5,
-        "0 nT",
-        2,
-        [0, 0, 0],
-    );
-    draw_text(
-        &mut img,
-        bx + bar_w + 4,
-        margin + bh - 10,
-        &lab(-clip),
-        2,
-        [0, 0, 0],
-    );
-    // Scale bar.
-    let width_m = grid.nx as f64 * grid.cell_m;
-    let sb = scale_bar_m(width_m);
-    let sb_px = ((sb / grid.cell_m) * ppc as f64).round() as usize;
-    let sy = margin + bh + 12;
-    img.rect(margin, sy, sb_px.max(1), 4, [0, 0, 0]);
-    img.rect(margin, sy - 4, 2, 12, [0, 0, 0]);
-    img.rect(margin + sb_px.saturating_sub(2), sy - 4, 2, 12, [0, 0, 0]);
-    draw_text(
-        &mut img,
-        margin + sb_px + 8,
-        sy - 3,
-        &format!("{} m", num_short(sb)),
-        2,
-        [0, 0, 0],
-    );
-    let meta = [
-        ("Software", format!("fluxmap {}", crate::VERSION)),
-        ("Colour range nT", format!("-{} +{}", num(clip), num(clip))),
-        ("Scale bar m", num(sb)),
-        ("Cell m", num(grid.cell_m)),
-    ];
-    encode_png(&img, &meta)
-}
-
-fn num_short(v: f64) -> String {
-    if v.abs() >= 10.0 {
-        format!("{v:.0}")
-    } else {
-        num(v)
-    }
 }
 
 #[cfg(test)]
@@ -592,8 +428,8 @@ mod tests {
         assert_eq!(diverging(0.0), [247, 247, 247]);
         assert_eq!(diverging(5.0), [178, 24, 43]);
         assert_eq!(diverging(-1.0), [33, 102, 172]);
-        assert_eq!(scale_bar_m(20.0), 5.0);
-        assert_eq!(scale_bar_m(7.0), 1.0);
+        assert_eq!(crate::survey::legend::scale_bar_m(20.0), 5.0);
+        assert_eq!(crate::survey::legend::scale_bar_m(7.0), 1.0);
     }
 
     #[test]

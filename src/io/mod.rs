@@ -4,6 +4,7 @@ pub mod clock;
 pub mod decimal;
 pub mod export;
 pub mod line;
+pub mod map_png;
 pub mod output;
 pub mod profiles;
 pub mod readers;

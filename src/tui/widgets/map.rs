@@ -481,6 +481,9 @@ mod tests {
             }
         }
         // Both signs are still told apart.
-        assert!(colours.contains("Blue") && colours.contains("Red"), "{colours:?}");
+        assert!(
+            colours.contains("Blue") && colours.contains("Red"),
+            "{colours:?}"
+        );
     }
 }
