@@ -141,6 +141,8 @@ fn spin_partial_then_ready() {
     let cov = app.spin.calibrator.coverage().fraction();
     assert!(cov > 0.1 && cov < 0.9, "partial coverage {cov}");
     assert!(!app.spin_ready());
+    // A cap of directions: the live fit's missing turn is asked for.
+    assert!(draw(&app, 80, 24).contains("turn it about its x or y"));
     insta::assert_snapshot!("spin_partial_80x24", draw(&app, 80, 24));
     insta::assert_snapshot!("spin_partial_120x40", draw(&app, 120, 40));
     feed_spin(&mut app, now, 70.0, 1000.0, 60.0);

@@ -140,6 +140,16 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         kv("Raw |B|", "", t.dim()),
     ];
     lines(right, buf, l);
+    if let Some(hint) = observability_hint(app) {
+        let below = Rect::new(
+            right.x,
+            right.y + 11,
+            // A blank last column: a word ending at the edge would read as cut.
+            right.width.saturating_sub(1),
+            right.height.saturating_sub(11),
+        );
+        lines(below, buf, vec![Line::styled(hint, t.warn())]);
+    }
     if right.height > 4 {
         gauge.render(Rect::new(right.x + 16, right.y + 3, gw as u16, 1), buf);
     }
@@ -150,6 +160,31 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             theme: t,
         }
         .render(Rect::new(right.x + 16, right.y + 8, gw as u16, 2), buf);
+    }
+}
+
+/// While the directions so far do not determine the fit (or it would extrapolate), the live
+/// fit's turn that is missing: "turn it about its y axis too".
+fn observability_hint(app: &App) -> Option<String> {
+    if app.spin.mode == SpinMode::Validate {
+        return None;
+    }
+    let Some(Ok(f)) = &app.spin.last_fit else {
+        return None;
+    };
+    let o = &f.observability;
+    if o.refused() {
+        Some(format!(
+            "These directions do not fix the fit yet: turn it {}.",
+            o.missing_turn
+        ))
+    } else if o.needs_note() {
+        Some(format!(
+            "The fit still extrapolates: turn it {} for the best result.",
+            o.missing_turn
+        ))
+    } else {
+        None
     }
 }
 
