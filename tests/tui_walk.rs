@@ -189,6 +189,13 @@ fn a_field_day_on_the_simulator() {
     }
     d.key(KeyCode::Enter);
     assert_eq!(d.app.step, Step::Map);
+    // The map screen wraps its text too (axes, legend, target list, cursor line).
+    assert_no_cut_words(&d.app, "map");
+    let screen = draw(&d.app, 80, 24);
+    assert!(
+        screen.contains("0m") && screen.contains("┤") && screen.contains("N"),
+        "{screen}"
+    );
     insta::assert_snapshot!("map_120x40", draw(&d.app, 120, 40));
     insta::assert_snapshot!("map_80x24", draw(&d.app, 80, 24));
     d.app.cfg.theme = fluxmap::tui::theme::Theme::MONO;
@@ -208,6 +215,7 @@ fn a_field_day_on_the_simulator() {
     d.key(KeyCode::Enter);
     let files = d.app.map.exported.clone().unwrap().expect("export");
     assert_eq!(files.len(), 3);
+    assert_no_cut_words(&d.app, "map exported");
     for f in &files {
         assert!(std::fs::metadata(f).unwrap().len() > 0, "{}", f.display());
     }

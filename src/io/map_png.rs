@@ -9,7 +9,7 @@
 
 use super::export::{Rgb, encode_png, num};
 use crate::survey::grid::Grid;
-use crate::survey::legend::{robust_clip_nt, scale_bar_m};
+use crate::survey::legend::{robust_clip_nt, scale_bar_m, tick_label, tick_step_m, ticks_in};
 use crate::survey::targets::Target;
 
 const BLACK: [u8; 3] = [0, 0, 0];
@@ -124,42 +124,6 @@ impl Frame {
     /// Pixel row of northing `y_m` (north up).
     fn row_of(&self, y_m: f64) -> f64 {
         (MAP_TOP + self.mh) as f64 - ((y_m - self.grid_y0_m) / self.cell_m + 0.5) * self.ppc as f64
-    }
-}
-
-/// A round tick step, m (1, 2 or 5 × 10ⁿ) leaving at least `min_px` between ticks.
-pub fn tick_step_m(px_per_m: f64, min_px: f64) -> f64 {
-    let least = (min_px / px_per_m.max(1e-9)).max(1e-6);
-    let p = 10f64.powf(least.log10().floor());
-    [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|k| k * p)
-        .find(|v| *v >= least * (1.0 - 1e-9))
-        .unwrap_or(10.0 * p)
-}
-
-/// The multiples of `step` in [lo, hi].
-fn ticks_in(lo: f64, hi: f64, step: f64) -> Vec<f64> {
-    let first = (lo / step - 1e-9).ceil() as i64;
-    let last = (hi / step + 1e-9).floor() as i64;
-    (first..=last).map(|k| k as f64 * step).collect()
-}
-
-/// A tick label: as many decimals as the step has.
-fn tick_label(v: f64, step: f64) -> String {
-    let decimals = if step >= 1.0 {
-        0
-    } else {
-        (-step.log10()).ceil() as usize
-    };
-    let s = format!("{v:.decimals$}");
-    if s.trim_start_matches('-')
-        .chars()
-        .all(|c| c == '0' || c == '.')
-    {
-        "0".into()
-    } else {
-        s
     }
 }
 

@@ -5,7 +5,7 @@
 //! walk screen's partial map and `fluxmap map --ascii`.
 
 use crate::survey::grid::Grid;
-use crate::survey::legend::{robust_clip_nt, scale_bar_m};
+use crate::survey::legend::{robust_clip_nt, scale_bar_m, tick_label, tick_step_m, ticks_in};
 use crate::tui::ports::LiveMap;
 use crate::tui::theme::Theme;
 use ratatui::buffer::Buffer;
@@ -268,10 +268,70 @@ pub fn scale_bar(width_m: f64, m_per_col: f64) -> (f64, usize) {
     ((drawn_m / p).round() * p, cols)
 }
 
-/// `N↑` at the map's top-right corner: north is up (strips run along y, north).
-fn north_arrow(area: Rect, buf: &mut Buffer, theme: Theme) {
-    if area.width >= 4 && area.height >= 1 {
-        buf.set_string(area.right() - 3, area.y, "N↑", theme.title());
+/// `N` over `↑` just right of the drawn grid (`cols` columns of `map_area`): north is the
+/// survey frame's +y, up (the plan has no azimuth: grid north).
+fn north_arrow(map_area: Rect, cols: u16, buf: &mut Buffer, theme: Theme) {
+    let x = map_area.x + cols.min(map_area.width) + 1;
+    if map_area.height >= 2 && x < buf.area.right() {
+        buf.set_string(x, map_area.y, "N", theme.title());
+        buf.set_string(x, map_area.y + 1, "↑", theme.title());
+    }
+}
+
+/// Columns of the y axis's labels and tick ("12.5m┤").
+const Y_AXIS_COLS: u16 = 6;
+/// Columns kept right of the grid for the north arrow.
+const ARROW_COLS: u16 = 2;
+
+/// Metre ticks under and left of the grid drawn in `map_area` at `s` m a column: `┬` with its
+/// label below ("0m", "2m" …), `┤` with its label left; the step is round (1, 2, 5 × 10ⁿ m).
+fn axes(g: &Grid, map_area: Rect, s: f64, cols: u16, rows: u16, buf: &mut Buffer, theme: Theme) {
+    let step = tick_step_m(1.0 / s, 8.0);
+    let left = g.x0_m - 0.5 * g.cell_m;
+    let right = left + g.nx as f64 * g.cell_m;
+    let bottom = g.y0_m - 0.5 * g.cell_m;
+    let top = bottom + g.ny as f64 * g.cell_m;
+    let tick_y = map_area.y + rows;
+    let mut free_from = 0u16;
+    for x in ticks_in(left, right, step) {
+        let c = (((x - left) / s).floor() as u16).min(cols.saturating_sub(1));
+        let col = map_area.x + c;
+        buf.set_string(col, tick_y, "┬", theme.dim());
+        let label = format!("{}m", tick_label(x, step));
+        let lx = col.saturating_sub(label.len() as u16 / 2).max(free_from);
+        if lx + label.len() as u16 <= buf.area.right() {
+            buf.set_string(lx, tick_y + 1, &label, theme.dim());
+            free_from = lx + label.len() as u16 + 1;
+        }
+    }
+    for y in ticks_in(bottom, top, step) {
+        let r = (((top - y) / (2.0 * s)).floor() as u16).min(rows.saturating_sub(1));
+        let label = format!(
+            "{:>w$}m┤",
+            tick_label(y, step),
+            w = Y_AXIS_COLS as usize - 2
+        );
+        buf.set_string(
+            map_area.x - Y_AXIS_COLS,
+            map_area.y + r,
+            &label,
+            theme.dim(),
+        );
+    }
+}
+
+/// A length of two significant digits as text, without binary noise ("1.9", not
+/// "1.9000000000000001").
+fn metres_label(v: f64) -> String {
+    if !(v.is_finite() && v > 0.0) {
+        return format!("{v}");
+    }
+    let decimals = (1.0 - v.log10().floor()).max(0.0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
     }
 }
 
@@ -279,9 +339,10 @@ fn north_arrow(area: Rect, buf: &mut Buffer, theme: Theme) {
 fn legend_line(clip_nt: f64, colour: bool, bar_m: f64, bar_cols: usize) -> (String, usize) {
     let head = format!(" scale ±{clip_nt:.0} nT  −");
     let legend = format!(
-        "{head}{}+   X target   {} {bar_m} m",
+        "{head}{}+   X target   {} {} m",
         legend_ramp(colour),
         "─".repeat(bar_cols.min(40)),
+        metres_label(bar_m),
     );
     (legend, head.chars().count())
 }
@@ -304,12 +365,23 @@ impl Widget for LiveMapView<'_> {
         if area.height < 3 {
             return;
         }
-        let map_area = Rect::new(
-            area.x + 1,
-            area.y,
-            area.width.saturating_sub(1),
-            area.height - 1,
-        );
+        // Room for the axes (y labels left, ticks and x labels below) when the area allows.
+        let with_axes = area.width >= Y_AXIS_COLS + ARROW_COLS + 12 && area.height >= 6;
+        let map_area = if with_axes {
+            Rect::new(
+                area.x + Y_AXIS_COLS,
+                area.y,
+                area.width - Y_AXIS_COLS - ARROW_COLS,
+                area.height - 3,
+            )
+        } else {
+            Rect::new(
+                area.x + 1,
+                area.y,
+                area.width.saturating_sub(1),
+                area.height - 1,
+            )
+        };
         let g = grid;
         let widget = MapWidget::new(g)
             .targets(targets.iter().map(|t| (t.x_m, t.y_m)))
@@ -320,10 +392,17 @@ impl Widget for LiveMapView<'_> {
         let clip = widget.scale_nt();
         let m_per_col = widget.metres_per_column(map_area.width, map_area.height);
         widget.render(map_area, buf);
+        // The columns and rows the grid takes (the rest of the area stays blank).
+        let cols = ((g.nx as f64 * g.cell_m / m_per_col).ceil() as u16).min(map_area.width);
+        let rows =
+            ((g.ny as f64 * g.cell_m / (2.0 * m_per_col)).ceil() as u16).min(map_area.height);
         let shown_m = m_per_col * map_area.width as f64;
-        let (bar_m, cols) = scale_bar(shown_m.min(g.nx as f64 * g.cell_m * 2.0), m_per_col);
-        let (legend, head_w) = legend_line(clip, theme.color && !theme.ascii, bar_m, cols);
-        north_arrow(map_area, buf, theme);
+        let (bar_m, bar_cols) = scale_bar(shown_m.min(g.nx as f64 * g.cell_m * 2.0), m_per_col);
+        let (legend, head_w) = legend_line(clip, theme.color && !theme.ascii, bar_m, bar_cols);
+        north_arrow(map_area, cols, buf, theme);
+        if with_axes {
+            axes(g, map_area, m_per_col, cols, rows, buf, theme);
+        }
         let y = area.bottom() - 1;
         buf.set_stringn(area.x, y, &legend, area.width as usize, theme.dim());
         if theme.color && !theme.ascii {
@@ -418,6 +497,14 @@ mod tests {
         let blank = Grid::blank(0.0, 1.0, 0.0, 1.0, 0.5);
         let s = render_to_string(MapWidget::new(&blank).colour(false), 4, 2);
         assert_eq!(s, "\n\n");
+    }
+
+    #[test]
+    fn a_bar_length_reads_without_binary_noise() {
+        assert_eq!(metres_label(1.9000000000000001), "1.9");
+        assert_eq!(metres_label(0.55), "0.55");
+        assert_eq!(metres_label(22.0), "22");
+        assert_eq!(metres_label(5.0), "5");
     }
 
     #[test]
