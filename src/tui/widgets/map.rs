@@ -573,4 +573,41 @@ mod tests {
             "{colours:?}"
         );
     }
+
+    /// Ticks at their metres: a 4 × 2 m grid in 26 × 8 cells (20 map columns: 0.2 m a column)
+    /// has ┬ at the columns of 0, 1, 2, 3 m, labels in m, and N ↑ right of the grid.
+    #[test]
+    fn ticks_sit_at_their_metres_and_north_is_beside_the_grid() {
+        let g = grid();
+        let area = Rect::new(0, 0, 28, 10);
+        let mut buf = Buffer::empty(area);
+        LiveMapView {
+            map: LiveMap::Ready {
+                grid: &g,
+                targets: &[],
+            },
+            cursor: None,
+            theme: Theme::MONO,
+        }
+        .render(area, &mut buf);
+        let w = MapWidget::new(&g);
+        let s = w.metres_per_column(28 - Y_AXIS_COLS - ARROW_COLS, 7);
+        let rows = (g.ny as f64 * g.cell_m / (2.0 * s)).ceil() as u16;
+        let left = g.x0_m - 0.5 * g.cell_m;
+        let ticks: Vec<u16> = (0..28).filter(|x| buf[(*x, rows)].symbol() == "┬").collect();
+        let step = tick_step_m(1.0 / s, 8.0);
+        let want: Vec<u16> = ticks_in(left, left + g.nx as f64 * g.cell_m, step)
+            .iter()
+            .map(|x| Y_AXIS_COLS + ((x - left) / s).floor() as u16)
+            .collect();
+        assert_eq!(ticks, want, "step {step} m at {s} m a column");
+        assert!(want.len() >= 2);
+        let label_row: String = (0..28).map(|x| buf[(x, rows + 1)].symbol()).collect();
+        assert!(label_row.contains("0m"), "{label_row}");
+        let cols = (g.nx as f64 * g.cell_m / s).ceil() as u16;
+        assert_eq!(buf[(Y_AXIS_COLS + cols + 1, 0)].symbol(), "N");
+        assert_eq!(buf[(Y_AXIS_COLS + cols + 1, 1)].symbol(), "↑");
+        let y_axis: String = (0..rows).map(|r| buf[(Y_AXIS_COLS - 1, r)].symbol()).collect();
+        assert!(y_axis.contains('┤'), "{y_axis}");
+    }
 }
