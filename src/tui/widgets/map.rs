@@ -594,7 +594,9 @@ mod tests {
         let s = w.metres_per_column(28 - Y_AXIS_COLS - ARROW_COLS, 7);
         let rows = (g.ny as f64 * g.cell_m / (2.0 * s)).ceil() as u16;
         let left = g.x0_m - 0.5 * g.cell_m;
-        let ticks: Vec<u16> = (0..28).filter(|x| buf[(*x, rows)].symbol() == "┬").collect();
+        let ticks: Vec<u16> = (0..28)
+            .filter(|x| buf[(*x, rows)].symbol() == "┬")
+            .collect();
         let step = tick_step_m(1.0 / s, 8.0);
         let want: Vec<u16> = ticks_in(left, left + g.nx as f64 * g.cell_m, step)
             .iter()
@@ -607,7 +609,9 @@ mod tests {
         let cols = (g.nx as f64 * g.cell_m / s).ceil() as u16;
         assert_eq!(buf[(Y_AXIS_COLS + cols + 1, 0)].symbol(), "N");
         assert_eq!(buf[(Y_AXIS_COLS + cols + 1, 1)].symbol(), "↑");
-        let y_axis: String = (0..rows).map(|r| buf[(Y_AXIS_COLS - 1, r)].symbol()).collect();
+        let y_axis: String = (0..rows)
+            .map(|r| buf[(Y_AXIS_COLS - 1, r)].symbol())
+            .collect();
         assert!(y_axis.contains('┤'), "{y_axis}");
     }
 }
