@@ -5,7 +5,7 @@
 //! walk screen's partial map and `fluxmap map --ascii`.
 
 use crate::survey::grid::Grid;
-use crate::survey::legend::{robust_clip_nt, scale_bar_m};
+use crate::survey::legend::{robust_clip_nt, scale_bar_m, tick_label, tick_step_m, ticks_in};
 use crate::tui::ports::LiveMap;
 use crate::tui::theme::Theme;
 use ratatui::buffer::Buffer;
@@ -29,6 +29,23 @@ pub const SCALE: [Color; 7] = [
     Color::Red,
 ];
 
+/// The same scale from the 8 basic colours of the Linux console (`TERM=linux`): no bright ones,
+/// no dark grey; the neutral is black. Five distinct steps, in the same order.
+pub const BASIC_SCALE: [Color; 7] = [
+    Color::Blue,
+    Color::Blue,
+    Color::Cyan,
+    Color::Black,
+    Color::Yellow,
+    Color::Red,
+    Color::Red,
+];
+
+/// The colour scale a terminal with only the 8 basic colours (`basic`) or with 16 can show.
+pub fn scale_for(basic: bool) -> &'static [Color; 7] {
+    if basic { &BASIC_SCALE } else { &SCALE }
+}
+
 /// True unless `NO_COLOR` is set to something non-empty (no-color.org).
 pub fn colour_from_env() -> bool {
     std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty())
@@ -41,6 +58,7 @@ pub struct MapWidget<'a> {
     targets: Vec<(f64, f64)>,
     cursor: Option<(f64, f64)>,
     colour: bool,
+    scale: &'static [Color; 7],
     clip_nt: Option<f64>,
 }
 
@@ -51,6 +69,7 @@ impl<'a> MapWidget<'a> {
             targets: Vec::new(),
             cursor: None,
             colour: true,
+            scale: &SCALE,
             clip_nt: None,
         }
     }
@@ -65,6 +84,11 @@ impl<'a> MapWidget<'a> {
     }
     pub fn colour(mut self, on: bool) -> Self {
         self.colour = on;
+        self
+    }
+    /// Only the 8 basic colours (the Linux console).
+    pub fn basic_colours(mut self, basic: bool) -> Self {
+        self.scale = scale_for(basic);
         self
     }
     /// Full-scale |value|, nT (default: the 99th percentile of |value|).
@@ -107,14 +131,14 @@ impl<'a> MapWidget<'a> {
         best
     }
 
-    fn colour_of(v: f64, clip: f64) -> Option<Color> {
+    fn colour_of(&self, v: f64, clip: f64) -> Option<Color> {
         if !v.is_finite() {
             return None;
         }
         let u = (v / clip).clamp(-1.0, 1.0);
         // 7 levels: |u| < 1/7 neutral, then three steps each side.
         let k = ((u + 1.0) / 2.0 * 7.0).floor().clamp(0.0, 6.0) as usize;
-        Some(SCALE[k])
+        Some(self.scale[k])
     }
 
     fn shade(v: f64, clip: f64) -> char {
@@ -160,8 +184,8 @@ impl Widget for MapWidget<'_> {
                     // Upper and lower half of the character, each s × s metres.
                     let y_up = top - (2 * r as usize) as f64 * s - s;
                     let y_lo = y_up - s;
-                    let up = Self::colour_of(self.block(x0, y_up, s, s), clip);
-                    let lo = Self::colour_of(self.block(x0, y_lo, s, s), clip);
+                    let up = self.colour_of(self.block(x0, y_up, s, s), clip);
+                    let lo = self.colour_of(self.block(x0, y_lo, s, s), clip);
                     match (up, lo) {
                         (None, None) => {
                             cell.set_symbol(" ")
@@ -244,24 +268,70 @@ pub fn scale_bar(width_m: f64, m_per_col: f64) -> (f64, usize) {
     ((drawn_m / p).round() * p, cols)
 }
 
-/// A length of two significant digits as text, without the float's noise ("2.3", not
-/// "2.3000000000000003"; "40", "0.25").
-fn two_digits(v: f64) -> String {
+/// `N` over `↑` just right of the drawn grid (`cols` columns of `map_area`): north is the
+/// survey frame's +y, up (the plan has no azimuth: grid north).
+fn north_arrow(map_area: Rect, cols: u16, buf: &mut Buffer, theme: Theme) {
+    let x = map_area.x + cols.min(map_area.width) + 1;
+    if map_area.height >= 2 && x < buf.area.right() {
+        buf.set_string(x, map_area.y, "N", theme.title());
+        buf.set_string(x, map_area.y + 1, "↑", theme.title());
+    }
+}
+
+/// Columns of the y axis's labels and tick ("12.5m┤").
+const Y_AXIS_COLS: u16 = 6;
+/// Columns kept right of the grid for the north arrow.
+const ARROW_COLS: u16 = 2;
+
+/// Metre ticks under and left of the grid drawn in `map_area` at `s` m a column: `┬` with its
+/// label below ("0m", "2m" …), `┤` with its label left; the step is round (1, 2, 5 × 10ⁿ m).
+fn axes(g: &Grid, map_area: Rect, s: f64, cols: u16, rows: u16, buf: &mut Buffer, theme: Theme) {
+    let step = tick_step_m(1.0 / s, 8.0);
+    let left = g.x0_m - 0.5 * g.cell_m;
+    let right = left + g.nx as f64 * g.cell_m;
+    let bottom = g.y0_m - 0.5 * g.cell_m;
+    let top = bottom + g.ny as f64 * g.cell_m;
+    let tick_y = map_area.y + rows;
+    let mut free_from = 0u16;
+    for x in ticks_in(left, right, step) {
+        let c = (((x - left) / s).floor() as u16).min(cols.saturating_sub(1));
+        let col = map_area.x + c;
+        buf.set_string(col, tick_y, "┬", theme.dim());
+        let label = format!("{}m", tick_label(x, step));
+        let lx = col.saturating_sub(label.len() as u16 / 2).max(free_from);
+        if lx + label.len() as u16 <= buf.area.right() {
+            buf.set_string(lx, tick_y + 1, &label, theme.dim());
+            free_from = lx + label.len() as u16 + 1;
+        }
+    }
+    for y in ticks_in(bottom, top, step) {
+        let r = (((top - y) / (2.0 * s)).floor() as u16).min(rows.saturating_sub(1));
+        let label = format!(
+            "{:>w$}m┤",
+            tick_label(y, step),
+            w = Y_AXIS_COLS as usize - 2
+        );
+        buf.set_string(
+            map_area.x - Y_AXIS_COLS,
+            map_area.y + r,
+            &label,
+            theme.dim(),
+        );
+    }
+}
+
+/// A length of two significant digits as text, without binary noise ("1.9", not
+/// "1.9000000000000001").
+fn metres_label(v: f64) -> String {
     if !(v.is_finite() && v > 0.0) {
         return format!("{v}");
     }
     let decimals = (1.0 - v.log10().floor()).max(0.0) as usize;
-    let text = format!("{v:.decimals$}");
-    match text.contains('.') {
-        true => text.trim_end_matches('0').trim_end_matches('.').to_string(),
-        false => text,
-    }
-}
-
-/// `N↑` at the map's top-right corner: north is up (strips run along y, north).
-fn north_arrow(area: Rect, buf: &mut Buffer, theme: Theme) {
-    if area.width >= 4 && area.height >= 1 {
-        buf.set_string(area.right() - 3, area.y, "N↑", theme.title());
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
     }
 }
 
@@ -272,7 +342,7 @@ fn legend_line(clip_nt: f64, colour: bool, bar_m: f64, bar_cols: usize) -> (Stri
         "{head}{}+   X target   {} {} m",
         legend_ramp(colour),
         "─".repeat(bar_cols.min(40)),
-        two_digits(bar_m),
+        metres_label(bar_m),
     );
     (legend, head.chars().count())
 }
@@ -295,31 +365,50 @@ impl Widget for LiveMapView<'_> {
         if area.height < 3 {
             return;
         }
-        let map_area = Rect::new(
-            area.x + 1,
-            area.y,
-            area.width.saturating_sub(1),
-            area.height - 1,
-        );
+        // Room for the axes (y labels left, ticks and x labels below) when the area allows.
+        let with_axes = area.width >= Y_AXIS_COLS + ARROW_COLS + 12 && area.height >= 6;
+        let map_area = if with_axes {
+            Rect::new(
+                area.x + Y_AXIS_COLS,
+                area.y,
+                area.width - Y_AXIS_COLS - ARROW_COLS,
+                area.height - 3,
+            )
+        } else {
+            Rect::new(
+                area.x + 1,
+                area.y,
+                area.width.saturating_sub(1),
+                area.height - 1,
+            )
+        };
         let g = grid;
         let widget = MapWidget::new(g)
             .targets(targets.iter().map(|t| (t.x_m, t.y_m)))
             .cursor(self.cursor.map(|(c, r)| (g.x_of(c), g.y_of(r))))
             // ASCII-only: the shading ramp (half blocks are not ASCII).
-            .colour(theme.color && !theme.ascii);
+            .colour(theme.color && !theme.ascii)
+            .basic_colours(theme.basic);
         let clip = widget.scale_nt();
         let m_per_col = widget.metres_per_column(map_area.width, map_area.height);
         widget.render(map_area, buf);
+        // The columns and rows the grid takes (the rest of the area stays blank).
+        let cols = ((g.nx as f64 * g.cell_m / m_per_col).ceil() as u16).min(map_area.width);
+        let rows =
+            ((g.ny as f64 * g.cell_m / (2.0 * m_per_col)).ceil() as u16).min(map_area.height);
         let shown_m = m_per_col * map_area.width as f64;
-        let (bar_m, cols) = scale_bar(shown_m.min(g.nx as f64 * g.cell_m * 2.0), m_per_col);
-        let (legend, head_w) = legend_line(clip, theme.color && !theme.ascii, bar_m, cols);
-        north_arrow(map_area, buf, theme);
+        let (bar_m, bar_cols) = scale_bar(shown_m.min(g.nx as f64 * g.cell_m * 2.0), m_per_col);
+        let (legend, head_w) = legend_line(clip, theme.color && !theme.ascii, bar_m, bar_cols);
+        north_arrow(map_area, cols, buf, theme);
+        if with_axes {
+            axes(g, map_area, m_per_col, cols, rows, buf, theme);
+        }
         let y = area.bottom() - 1;
         buf.set_stringn(area.x, y, &legend, area.width as usize, theme.dim());
         if theme.color && !theme.ascii {
             // The colour ramp itself, from strong negative to strong positive.
             let x0 = area.x + head_w as u16;
-            for (i, c) in SCALE.iter().enumerate() {
+            for (i, c) in scale_for(theme.basic).iter().enumerate() {
                 if let Some(cell) = buf.cell_mut((x0 + i as u16, y)) {
                     cell.set_char('█').set_fg(theme.color_of(*c));
                 }
@@ -377,15 +466,6 @@ mod tests {
 
     /// The field report: a column of 1 m under a bar labelled 0.1 m.
     #[test]
-    fn a_scale_bar_length_is_written_without_float_noise() {
-        assert_eq!(two_digits(2.3000000000000003), "2.3");
-        assert_eq!(two_digits(40.0), "40");
-        assert_eq!(two_digits(0.25), "0.25");
-        assert_eq!(two_digits(2.0), "2");
-        assert_eq!(two_digits(0.30000000000000004), "0.3");
-    }
-
-    #[test]
     fn the_scale_bar_is_as_long_as_it_says() {
         for (width_m, m_per_col) in [(0.5, 1.0), (20.0, 1.0), (12.0, 0.37), (100.0, 2.5)] {
             let (bar_m, cols) = scale_bar(width_m, m_per_col);
@@ -420,6 +500,14 @@ mod tests {
     }
 
     #[test]
+    fn a_bar_length_reads_without_binary_noise() {
+        assert_eq!(metres_label(1.9000000000000001), "1.9");
+        assert_eq!(metres_label(0.55), "0.55");
+        assert_eq!(metres_label(22.0), "22");
+        assert_eq!(metres_label(5.0), "5");
+    }
+
+    #[test]
     fn legend_names_the_scale_the_ramp_and_the_bar() {
         let (mono, head) = legend_line(42.4, false, 5.0, 3);
         assert_eq!(
@@ -436,5 +524,94 @@ mod tests {
                 "─".repeat(40)
             )
         );
+    }
+
+    /// `TERM=linux`: the map and its legend use the 8 basic colours only (or the default).
+    #[test]
+    fn the_linux_console_gets_only_the_8_basic_colours() {
+        let g = grid();
+        let linux = Theme {
+            color: true,
+            basic: true,
+            ascii: false,
+        };
+        let area = Rect::new(0, 0, 40, 12);
+        let mut buf = Buffer::empty(area);
+        LiveMapView {
+            map: LiveMap::Ready {
+                grid: &g,
+                targets: &[],
+            },
+            cursor: None,
+            theme: linux,
+        }
+        .render(area, &mut buf);
+        let basic = [
+            Color::Reset,
+            Color::Black,
+            Color::Red,
+            Color::Green,
+            Color::Yellow,
+            Color::Blue,
+            Color::Magenta,
+            Color::Cyan,
+            Color::White,
+        ];
+        let mut colours = std::collections::BTreeSet::new();
+        for y in 0..area.height {
+            for x in 0..area.width {
+                let c = &buf[(x, y)];
+                for col in [c.fg, c.bg] {
+                    assert!(basic.contains(&col), "{col:?} at ({x}, {y})");
+                    colours.insert(format!("{col:?}"));
+                }
+            }
+        }
+        // Both signs are still told apart.
+        assert!(
+            colours.contains("Blue") && colours.contains("Red"),
+            "{colours:?}"
+        );
+    }
+
+    /// Ticks at their metres: a 4 × 2 m grid in 26 × 8 cells (20 map columns: 0.2 m a column)
+    /// has ┬ at the columns of 0, 1, 2, 3 m, labels in m, and N ↑ right of the grid.
+    #[test]
+    fn ticks_sit_at_their_metres_and_north_is_beside_the_grid() {
+        let g = grid();
+        let area = Rect::new(0, 0, 28, 10);
+        let mut buf = Buffer::empty(area);
+        LiveMapView {
+            map: LiveMap::Ready {
+                grid: &g,
+                targets: &[],
+            },
+            cursor: None,
+            theme: Theme::MONO,
+        }
+        .render(area, &mut buf);
+        let w = MapWidget::new(&g);
+        let s = w.metres_per_column(28 - Y_AXIS_COLS - ARROW_COLS, 7);
+        let rows = (g.ny as f64 * g.cell_m / (2.0 * s)).ceil() as u16;
+        let left = g.x0_m - 0.5 * g.cell_m;
+        let ticks: Vec<u16> = (0..28)
+            .filter(|x| buf[(*x, rows)].symbol() == "┬")
+            .collect();
+        let step = tick_step_m(1.0 / s, 8.0);
+        let want: Vec<u16> = ticks_in(left, left + g.nx as f64 * g.cell_m, step)
+            .iter()
+            .map(|x| Y_AXIS_COLS + ((x - left) / s).floor() as u16)
+            .collect();
+        assert_eq!(ticks, want, "step {step} m at {s} m a column");
+        assert!(want.len() >= 2);
+        let label_row: String = (0..28).map(|x| buf[(x, rows + 1)].symbol()).collect();
+        assert!(label_row.contains("0m"), "{label_row}");
+        let cols = (g.nx as f64 * g.cell_m / s).ceil() as u16;
+        assert_eq!(buf[(Y_AXIS_COLS + cols + 1, 0)].symbol(), "N");
+        assert_eq!(buf[(Y_AXIS_COLS + cols + 1, 1)].symbol(), "↑");
+        let y_axis: String = (0..rows)
+            .map(|r| buf[(Y_AXIS_COLS - 1, r)].symbol())
+            .collect();
+        assert!(y_axis.contains('┤'), "{y_axis}");
     }
 }
