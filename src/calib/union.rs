@@ -45,6 +45,13 @@ pub enum Finding {
         alone_nt: f64,
         united_nt: f64,
     },
+    /// It cannot be fitted alone (a part of a spin), and under the united fit its residual is
+    /// `united_nt` against `others_nt` for the best of the others: it lies off their shell.
+    Apart {
+        spin: usize,
+        united_nt: f64,
+        others_nt: f64,
+    },
 }
 
 impl Finding {
@@ -85,6 +92,16 @@ impl Finding {
                 name(spin),
                 united_nt,
                 alone_nt
+            ),
+            Finding::Apart {
+                spin,
+                united_nt,
+                others_nt,
+            } => format!(
+                "{} lies off the others' shell ({} nT std under the united fit against {:.1} nT for the others) and cannot be fitted alone: recorded in another sensor state (power cycle, temperature, a moved iron part)? calibrate it separately, from a fuller spin",
+                name(spin),
+                grouped(*united_nt),
+                others_nt
             ),
         }
     }
@@ -168,6 +185,7 @@ pub fn compare_spins(
             }
         }
     }
+    findings.extend(apart_spins(&alone, &united_std_nt, &fitted));
     // Where neither offset nor shape was named, a union that fits one spin markedly worse.
     if findings.is_empty() {
         for &(spin, r) in &fitted {
@@ -188,6 +206,49 @@ pub fn compare_spins(
         united_std_nt,
         findings,
     }
+}
+
+/// How many times the best other spin's residual a spin that cannot be fitted alone may have
+/// under the united fit. A part of a spin that only the union completes lies on the same shell
+/// (its residual is the others'); one from another sensor state lies off it by its offset
+/// change (hundreds to thousands of times the noise).
+const APART_FACTOR: f64 = 3.0;
+
+/// The spins that could not be fitted alone and lie off the shell the others define: the
+/// cross-file checks cannot compare their own fits, so their residual under the union decides.
+fn apart_spins(
+    alone: &[Result<CalibReport, CalibError>],
+    united_std_nt: &[f64],
+    fitted: &[(usize, &CalibReport)],
+) -> Vec<Finding> {
+    let explained_nt = fitted
+        .iter()
+        .map(|(_, r)| r.fit_quality.explained_nt)
+        .fold(0.0, f64::max);
+    let mut out = Vec::new();
+    for (spin, r) in alone.iter().enumerate() {
+        if r.is_ok() {
+            continue;
+        }
+        let others_nt = united_std_nt
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| i != spin)
+            .map(|(_, &v)| v)
+            .fold(f64::INFINITY, f64::min);
+        let united_nt = united_std_nt[spin];
+        if others_nt.is_finite()
+            && united_nt > APART_FACTOR * others_nt
+            && united_nt > others_nt + WORSE_UNITED * explained_nt
+        {
+            out.push(Finding::Apart {
+                spin,
+                united_nt,
+                others_nt,
+            });
+        }
+    }
+    out
 }
 
 /// The standard error of a fit's offset, per axis, nT: its residual over √(N/3) of its

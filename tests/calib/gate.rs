@@ -108,6 +108,39 @@ fn a_union_of_two_sensor_states_is_refused_naming_the_file() {
     }
 }
 
+/// The readings of a spin within ±3° of its horizontal plane: a turn in one plane, which
+/// cannot be fitted alone (`offset_x_nt` is the x offset it was simulated with).
+fn equatorial_band(spin: Vec<Sample>, offset_x_nt: f64) -> Vec<Sample> {
+    spin.into_iter()
+        .filter(|s| {
+            let v = [s.raw[0] - offset_x_nt, s.raw[1] + 100.0, s.raw[2] - 70.0];
+            let b = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            (v[2] / b).abs() < 0.05
+        })
+        .collect()
+}
+
+#[test]
+fn a_part_of_a_spin_from_another_sensor_state_is_named_though_it_cannot_be_fitted_alone() {
+    // Seen: a band 20,000 nT off, refused alone, was cut from the union as "spikes" and the
+    // union saved as a good fit.
+    for extra in [500.0, 20_000.0] {
+        let band = equatorial_band(mag649_spin(extra, 0.0, 6), 100.0 + extra);
+        assert!(calibrate(&band, &mag649_options()).is_err(), "a band alone");
+        let (_, why) = union_verdict(&[mag649_spin(0.0, 0.0, 5), band]);
+        assert!(
+            why.iter()
+                .any(|w| w.contains("spin2.csv lies off the others' shell")),
+            "{extra} nT: {why:?}"
+        );
+    }
+    // The same sensor state's band only completes the spin: united without a word.
+    let band = equatorial_band(mag649_spin(0.0, 0.0, 6), 100.0);
+    let (united, why) = union_verdict(&[mag649_spin(0.0, 0.0, 5), band]);
+    assert!(why.is_empty(), "{why:?}");
+    assert!(!united.fit_quality.poor, "{:?}", united.fit_quality);
+}
+
 #[test]
 fn two_warm_spins_ten_minutes_apart_are_united() {
     // 2 nT of warm-sensor offset drift between spins ten minutes apart.
