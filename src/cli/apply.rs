@@ -72,6 +72,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .input
         .read_options_for(&profile, Some(&args.calibration))?;
     let rec = read_checked(&args.file, &read, None)?;
+    for w in super::common::calibration_fits(&cal, &rec)? {
+        eprintln!("warning: {w}");
+    }
     let corrected: Vec<[f64; 3]> = rec.samples.iter().map(|s| cal.apply(s.raw)).collect();
     let total: Vec<f64> = corrected.iter().map(|v| crate::sample::norm3(*v)).collect();
     let avg = args.window.map(|w| {

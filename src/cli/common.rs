@@ -326,3 +326,56 @@ pub fn check_outputs(outputs: &[Option<&Path>], inputs: &[&Path]) -> anyhow::Res
     let _ = output::remove_temporaries_on_signals();
     Ok(())
 }
+
+/// How far the corrected |B| may be from the calibration's field before the calibration is
+/// refused for the recording (a factor): beyond it the readings are in other units or from
+/// another sensor (a counts profile on nT readings gives 1.8 M nT), and every figure would be
+/// meaningless. Within 10 % it is taken without a word; between, it is a warning.
+const MISMATCH_REFUSED_FACTOR: f64 = 2.0;
+const MISMATCH_WARNED_FRACTION: f64 = 0.1;
+
+/// Whether a calibration fits a recording: refused when its corrected |B| (median of a thinned
+/// set) is off the calibration's field by more than [`MISMATCH_REFUSED_FACTOR`]; the warnings
+/// otherwise (a milder mismatch, a profile saved as a poor or forced fit).
+pub fn calibration_fits(
+    cal: &crate::calib::Calibration,
+    rec: &Recording,
+) -> anyhow::Result<Vec<String>> {
+    let mut warnings = Vec::new();
+    let c = cal.correction();
+    let stride = (rec.samples.len() / 20_000).max(1);
+    let mags: Vec<f64> = rec
+        .samples
+        .iter()
+        .step_by(stride)
+        .map(|s| c.magnitude_nt(s.raw))
+        .filter(|m| m.is_finite())
+        .collect();
+    let m = crate::numeric::robust::median(&mags);
+    let field_nt = cal.field_nt;
+    if m.is_finite() && field_nt > 0.0 {
+        let ratio = m / field_nt;
+        let text = format!(
+            "{}: corrected |B| is {m:.0} nT, the calibration's field {field_nt:.0} nT",
+            rec.path.display()
+        );
+        if !(1.0 / MISMATCH_REFUSED_FACTOR..=MISMATCH_REFUSED_FACTOR).contains(&ratio) {
+            anyhow::bail!(
+                "the calibration does not fit this recording: {text} (readings in other units than the calibration's {}, or another sensor? pass --units, or the calibration of this sensor); nothing was written",
+                cal.units.map_or("nT".to_string(), |u| u.to_string())
+            );
+        }
+        if (ratio - 1.0).abs() > MISMATCH_WARNED_FRACTION {
+            warnings.push(format!(
+                "the calibration does not match this recording: {text} (wrong sensor, units or calibration file?)"
+            ));
+        }
+    }
+    if cal.fit_quality.starts_with("poor") || cal.fit_quality.contains("forced") {
+        warnings.push(format!(
+            "the calibration was saved as \"{}\": its figures may not hold",
+            cal.fit_quality
+        ));
+    }
+    Ok(warnings)
+}

@@ -150,6 +150,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bail!("give --calibration CAL.toml, or --strategies");
     };
     let cal = read_calibration(cal_path)?;
+    for r in &recs {
+        for w in super::common::calibration_fits(&cal, r)? {
+            eprintln!("warning: {w}");
+        }
+    }
     let correction = cal.correction();
     let identity = crate::calib::Correction::IDENTITY;
     let mut rows = Vec::new();

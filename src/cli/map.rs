@@ -10,7 +10,7 @@ use crate::survey::dipole::{FieldDirection, MomentModel};
 use crate::survey::grid::Grid;
 use crate::survey::pipeline::{Levelling, MapOptions, SurveyError, SurveyMap, map_survey};
 use crate::survey::plan::{Pattern, Plan, StartCorner};
-use crate::survey::process::{BaseStation, Despike, median};
+use crate::survey::process::{BaseStation, Despike};
 use crate::survey::segment::SegmentMethod;
 use crate::survey::targets::{Target, TargetOptions, TargetReport};
 use crate::tui::widgets::map::{MapWidget, render_to_string};
@@ -443,27 +443,6 @@ fn session_input(args: &mut Args) -> anyhow::Result<Option<super::session_input:
     Ok(Some(s))
 }
 
-/// Warns when the corrected |B| is far from the calibration's field: the wrong sensor, units or
-/// calibration.
-fn calibration_mismatch(
-    samples: &[crate::sample::Sample],
-    c: &Correction,
-    field_nt: f64,
-) -> Option<String> {
-    let stride = (samples.len() / 20_000).max(1);
-    let mags: Vec<f64> = samples
-        .iter()
-        .step_by(stride)
-        .map(|s| c.magnitude_nt(s.raw))
-        .collect();
-    let m = median(&mags);
-    (m.is_finite() && field_nt > 0.0 && ((m - field_nt) / field_nt).abs() > 0.1).then(|| {
-        format!(
-            "the calibration does not match this recording: corrected |B| is {m:.0} nT, the calibration's field {field_nt:.0} nT (wrong sensor, units or calibration file?)"
-        )
-    })
-}
-
 /// A survey that could not be mapped, named by file, and by the lines of the rows that made its
 /// grid too large when that was the reason.
 fn survey_error(e: SurveyError, rec: &crate::io::readers::Recording) -> anyhow::Error {
@@ -505,10 +484,10 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
             args.smooth
         );
     }
-    let (correction, field_nt) = match (&args.calibration, args.uncalibrated) {
+    let (correction, calibration) = match (&args.calibration, args.uncalibrated) {
         (Some(p), _) => {
             let c = read_calibration(p)?;
-            (c.correction(), Some(c.field_nt))
+            (c.correction(), Some(c))
         }
         (None, true) => (Correction::IDENTITY, None),
         (None, false) => bail!(
@@ -563,10 +542,8 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
         ..MapOptions::default()
     };
     let mut pre_warnings = time_breaks;
-    if let Some(f) = field_nt
-        && let Some(w) = calibration_mismatch(&rec.samples, &correction, f)
-    {
-        pre_warnings.push(w);
+    if let Some(c) = &calibration {
+        pre_warnings.extend(super::common::calibration_fits(c, &rec)?);
     }
     if args.uncalibrated {
         pre_warnings

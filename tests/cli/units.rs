@@ -253,6 +253,16 @@ fn a_counts_log_with_a_preamble_calibrates_with_a_known_field() {
         out
     ]);
     assert_fails_saying(&o, "fitted on readings in counts");
+    // Seen: readings in nT taken as counts by the profile's default, corrected to 1.8 M nT and
+    // written without a word. The corrected |B| against the calibration's field refuses it.
+    let nt = p(&d, "spin_nt.csv");
+    write_spin(&nt, 3000, None);
+    let out2 = p(&d, "out2.csv");
+    let o = run(&argv!["apply --calibration", cal, nt, "-o", out2]);
+    assert_fails_saying(&o, "the calibration does not fit this recording");
+    assert!(!out2.exists(), "a refused apply writes nothing");
+    let o = run(&argv!["evaluate --calibration", cal, nt]);
+    assert_fails_saying(&o, "the calibration does not fit this recording");
 }
 
 #[test]
