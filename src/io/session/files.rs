@@ -118,6 +118,36 @@ pub(super) struct Tail {
     /// Rows whose `t` is before the row above (two writers spliced, or a clock set back), and
     /// the line number of the first.
     pub(super) backwards: (u64, Option<u64>),
+    /// The last line had no newline but was a whole row (every field of the header, each a
+    /// number): the newline was added and the row kept.
+    pub(super) completed: bool,
+    /// The bytes of a torn last line that was cut off (kept by the caller in `rejects.csv`).
+    pub(super) torn_bytes: Vec<u8>,
+}
+
+/// The most bytes of a torn last line read back to be kept (a row is under 100).
+const TORN_KEPT_BYTES: u64 = 4096;
+
+/// True when `line` is a whole row of a file with `header`: as many fields, each a number.
+fn is_whole_numeric_row(line: &[u8], header: &str) -> bool {
+    let Ok(text) = std::str::from_utf8(line) else {
+        return false;
+    };
+    let fields: Vec<&str> = text.split(',').collect();
+    fields.len() == header.split(',').count()
+        && fields
+            .iter()
+            .all(|f| f.trim().parse::<f64>().is_ok_and(f64::is_finite))
+}
+
+/// The bytes after the last newline, up to [`TORN_KEPT_BYTES`].
+fn tail_bytes(f: &mut File, from: u64, len: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    f.seek(SeekFrom::Start(from))?;
+    let mut out = Vec::new();
+    f.take((len - from).min(TORN_KEPT_BYTES))
+        .read_to_end(&mut out)?;
+    Ok(out)
 }
 
 /// Opens a session file for appending after cutting a torn last line (bytes after the last
@@ -132,15 +162,31 @@ pub(super) fn open_repaired(path: &Path, header: &str) -> Result<(File, Tail), S
         .open(path)
         .map_err(|e| SessionError::io(path, "open", &e))?;
     let scan = scan_lines(&mut f).map_err(|e| SessionError::io(path, "read", &e))?;
-    let keep = scan.last_newline_end;
+    let mut keep = scan.last_newline_end;
     let mut tail = Tail {
         torn: keep < scan.len,
         ..Tail::default()
     };
+    let mut last_line = scan.last_line.clone();
+    let mut rows = scan.newlines.saturating_sub(1);
     if tail.torn {
-        f.set_len(keep)
-            .and_then(|()| f.sync_all())
-            .map_err(|e| SessionError::io(path, "repair the torn last line of", &e))?;
+        let bytes =
+            tail_bytes(&mut f, keep, scan.len).map_err(|e| SessionError::io(path, "read", &e))?;
+        if keep > 0 && is_whole_numeric_row(&bytes, header) {
+            // A row whose newline the crash took: every field is there, so it is kept.
+            f.write_all(b"\n")
+                .and_then(|()| f.sync_all())
+                .map_err(|e| SessionError::io(path, "end the last line of", &e))?;
+            (tail.torn, tail.completed) = (false, true);
+            keep = scan.len + 1;
+            last_line = bytes;
+            rows += 1;
+        } else {
+            f.set_len(keep)
+                .and_then(|()| f.sync_all())
+                .map_err(|e| SessionError::io(path, "repair the torn last line of", &e))?;
+            tail.torn_bytes = bytes;
+        }
     }
     f.seek(SeekFrom::End(0))
         .map_err(|e| SessionError::io(path, "seek in", &e))?;
@@ -157,10 +203,10 @@ pub(super) fn open_repaired(path: &Path, header: &str) -> Result<(File, Tail), S
             reason: format!("does not start with the header '{header}'"),
         });
     }
-    tail.rows = scan.newlines.saturating_sub(1);
+    tail.rows = rows;
     tail.backwards = (scan.backwards, scan.first_backwards_line);
     if tail.rows > 0 {
-        tail.last_t = std::str::from_utf8(&scan.last_line)
+        tail.last_t = std::str::from_utf8(&last_line)
             .ok()
             .and_then(|l| l.split(',').next())
             .and_then(|t| t.parse::<f64>().ok());

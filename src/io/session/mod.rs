@@ -144,6 +144,15 @@ impl Session {
         ));
         session.last_t = last_t;
         let detail = resume_detail(&sample_tail);
+        keep_torn_lines(
+            &mut session.reject_log(),
+            last_t.unwrap_or(0.0),
+            [
+                (SAMPLES_FILE, &sample_tail),
+                (EVENTS_FILE, &event_tail),
+                (REJECTS_FILE, &reject_tail),
+            ],
+        );
         session.event(last_t.unwrap_or(0.0), EventKind::Resumed, &detail)?;
         session.save_meta()?;
         Ok(session)
@@ -325,10 +334,31 @@ impl Session {
     }
 }
 
+/// The torn last lines a resume cut off, kept in `rejects.csv` with the file they ended.
+fn keep_torn_lines(log: &mut RejectLog, t: f64, tails: [(&str, &files::Tail); 3]) {
+    use crate::io::source::RejectSink;
+    let lines: Vec<crate::io::line::RejectedLine> = tails
+        .iter()
+        .filter(|(_, tail)| !tail.torn_bytes.is_empty())
+        .map(|(name, tail)| crate::io::line::RejectedLine {
+            arrival_s: t,
+            reason: format!(
+                "torn last line of {name}, cut off on resume (the program stopped mid-write)"
+            ),
+            line: tail.torn_bytes.clone(),
+        })
+        .collect();
+    if !lines.is_empty() {
+        log.reject(&lines);
+    }
+}
+
 /// What a resume found in `samples.csv`: torn or whole, and whether its time ever runs back.
 fn resume_detail(tail: &files::Tail) -> String {
     let state = if tail.torn {
-        "torn last line of samples.csv cut off"
+        "torn last line of samples.csv cut off (kept in rejects.csv)"
+    } else if tail.completed {
+        "the last line of samples.csv had lost its newline: ended and kept"
     } else {
         "samples.csv was whole"
     };
@@ -420,6 +450,37 @@ mod tests {
     }
 
     #[test]
+    fn resume_keeps_a_whole_last_row_that_lost_its_newline() {
+        // Seen: a complete row the crash left without its newline was deleted, kept nowhere.
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        let mut s = Session::create(d, meta()).unwrap();
+        s.append(&samples(10, 0.0)).unwrap();
+        s.close().unwrap();
+        let mut f = OpenOptions::new()
+            .append(true)
+            .open(d.join(SAMPLES_FILE))
+            .unwrap();
+        f.write_all(b"0.0115,-7297.25,4949.875,-44417.5").unwrap();
+        drop(f);
+        let s = Session::resume(d).unwrap();
+        assert_eq!(s.meta().counts.samples, 11);
+        assert_eq!(s.meta().counts.torn_lines_repaired, 0);
+        assert_eq!(s.last_t(), Some(0.0115));
+        s.close().unwrap();
+        let text = std::fs::read_to_string(d.join(SAMPLES_FILE)).unwrap();
+        assert!(
+            text.ends_with("0.0115,-7297.25,4949.875,-44417.5\n"),
+            "{text}"
+        );
+        let events = std::fs::read_to_string(d.join(EVENTS_FILE)).unwrap();
+        assert!(
+            events.contains("lost its newline: ended and kept"),
+            "{events}"
+        );
+    }
+
+    #[test]
     fn resume_cuts_only_the_torn_line_and_appends() {
         let dir = tempfile::tempdir().unwrap();
         let d = dir.path();
@@ -456,6 +517,13 @@ mod tests {
         assert_eq!(back.samples, [a, b].concat());
         let events = std::fs::read_to_string(d.join(EVENTS_FILE)).unwrap();
         assert!(events.contains(",resumed,torn last line"), "{events}");
+        // The torn bytes are kept, as a reject naming the file they ended.
+        let rejects = std::fs::read_to_string(d.join(REJECTS_FILE)).unwrap();
+        assert!(
+            rejects.contains("torn last line of samples.csv")
+                && rejects.contains("0.011,48000.5,-0.0"),
+            "{rejects}"
+        );
     }
 
     #[test]
