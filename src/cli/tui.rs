@@ -269,6 +269,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// How this run starts: `Some(Some(dir))` resumes `dir`, `Some(None)` opens a new session,
 /// `None` leaves. `--resume` decides; else the newest unfinished session is offered, and a
 /// fresh start without `--calibration` is offered the newest calibration of this serial.
+/// A session whose map was shown is done: resuming it would rewrite it as unfinished and
+/// walk strips past its plan. Its map is made again with `fluxmap map DIR`.
+fn refuse_finished(dir: &Path) -> anyhow::Result<()> {
+    let meta = crate::io::session::SessionMeta::read(dir)?;
+    if meta.stage.as_ref().is_some_and(|s| s.finished) {
+        anyhow::bail!(
+            "{}: this session is finished (its map was shown); nothing was changed. Map it again with `fluxmap map {}`, or start a new session",
+            dir.display(),
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
 fn choose_start(
     args: &mut Args,
     profile: &SensorProfile,
@@ -277,7 +291,10 @@ fn choose_start(
 ) -> anyhow::Result<Option<Option<PathBuf>>> {
     use crate::tui::offer::{Answer, Offer, ask};
     match &args.resume {
-        Some(Some(dir)) => return Ok(Some(Some(dir.clone()))),
+        Some(Some(dir)) => {
+            refuse_finished(dir)?;
+            return Ok(Some(Some(dir.clone())));
+        }
         Some(None) => {
             let dir = crate::io::store::resumable_session(data).with_context(|| {
                 format!(

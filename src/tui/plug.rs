@@ -119,6 +119,15 @@ pub fn make_simulator(profile: &SensorProfile, seed: u64) -> Box<dyn Simulator> 
     Box::new(SimOperator::new(profile, seed))
 }
 
+/// A path as `session.toml` keeps it: absolute, so a session can be resumed or mapped from
+/// any directory (a relative `--calibration` once made it unreadable elsewhere).
+fn absolute_text(p: &Path) -> String {
+    std::path::absolute(p)
+        .unwrap_or_else(|_| p.to_path_buf())
+        .display()
+        .to_string()
+}
+
 /// The session log on `io::session::Session`.
 pub struct SessionRecorder {
     session: Option<Session>,
@@ -230,7 +239,7 @@ impl Recorder for SessionRecorder {
     fn describe(&mut self, calibration: Option<&Path>, plan: Option<&Plan>) {
         if let Some(s) = self.session.as_mut() {
             if let Some(c) = calibration {
-                s.meta_mut().calibration = Some(c.display().to_string());
+                s.meta_mut().calibration = Some(absolute_text(c));
             }
             if let Some(p) = plan.and_then(|p| toml::Table::try_from(p).ok()) {
                 s.meta_mut().plan = Some(p);
@@ -291,7 +300,7 @@ pub fn open_session(
         sensor: sensor.to_string(),
         sensor_model: profile.model.clone(),
         sensor_serial: serial.to_string(),
-        calibration: calibration.map(|p| p.display().to_string()),
+        calibration: calibration.map(absolute_text),
         source: source.to_string(),
         rate_hz: rate_hz.or(profile.default_rate_hz),
         rate_from: Some(if rate_hz.is_some() {

@@ -143,3 +143,32 @@ fn a_tui_source_that_cannot_start_leaves_no_session() {
     assert!(format!("{err:#}").contains("missing.txt"), "{err:#}");
     assert_eq!(sessions(&data), Vec::<std::path::PathBuf>::new());
 }
+
+/// Seen: `--resume` on a finished session rewrote it as unfinished and walked "strip 11 of 10".
+#[test]
+fn resume_refuses_a_finished_session_and_changes_nothing() {
+    use fluxmap::io::session::{Session, SessionMeta, SessionStage};
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("sessions").join("done");
+    std::fs::create_dir_all(dir.parent().unwrap()).unwrap();
+    let meta = SessionMeta {
+        stage: Some(SessionStage {
+            screen: "map".into(),
+            segmentation: None,
+            finished: true,
+        }),
+        ..SessionMeta::default()
+    };
+    Session::create(&dir, meta).unwrap().close().unwrap();
+    let before = std::fs::read(dir.join("session.toml")).unwrap();
+    let data = tmp.path().join("data");
+    let o = crate::support::cmd::run(&[
+        "tui",
+        "--data-dir",
+        data.to_str().unwrap(),
+        "--resume",
+        dir.to_str().unwrap(),
+    ]);
+    crate::support::cmd::assert_fails_saying(&o, "this session is finished");
+    assert_eq!(std::fs::read(dir.join("session.toml")).unwrap(), before);
+}
