@@ -397,6 +397,17 @@ fn kinds(d: &Day) -> Vec<String> {
 /// and the resume.
 #[test]
 fn quit_mid_walk_then_resume_goes_on_at_the_next_strip() {
+    quit_and_resume_after(4);
+}
+
+/// Seen after a kill during strip 3: the resumed walk mapped every target 2 m off (the replay
+/// had not yet told strip 1 from the idle turns, so the walk began again at strip 1).
+#[test]
+fn quit_early_in_the_walk_then_resume_goes_on_at_the_next_strip() {
+    quit_and_resume_after(2);
+}
+
+fn quit_and_resume_after(k: usize) {
     use fluxmap::io::session::{EventKind, read_session_events};
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path();
@@ -409,11 +420,14 @@ fn quit_mid_walk_then_resume_goes_on_at_the_next_strip() {
         .to_path_buf();
     let mut d = Day::on(data, Box::new(opened.recorder), sim_config(), None);
     calibrate_and_walk(&mut d);
-    d.run_until(300.0, |a| a.walk.progress.strips_done >= 4);
-    d.read(4.0); // on the way to strip 5
+    d.run_until(300.0, |a| a.walk.progress.strips_done >= k);
+    d.read(4.0); // on the way to strip k + 1
     d.key(KeyCode::Char('q'));
     let screen = draw(&d.app, 80, 24);
-    assert!(screen.contains("goes on at strip 5"), "{screen}");
+    assert!(
+        screen.contains(&format!("goes on at strip {}", k + 1)),
+        "{screen}"
+    );
     d.key(KeyCode::Char('y'));
     assert!(d.app.should_quit);
     d.app.recorder.close().unwrap();
@@ -432,17 +446,17 @@ fn quit_mid_walk_then_resume_goes_on_at_the_next_strip() {
     };
     let mut d = Day::on(data, Box::new(opened.recorder), config, Some(resumed));
     assert_eq!(d.app.step, Step::Walk);
-    assert_eq!(d.app.walk.progress.strips_done, 4);
+    assert_eq!(d.app.walk.progress.strips_done, k);
     assert_eq!(
         d.app.operator_task(),
         OperatorTask::Walk {
             plan: d.app.setup.plan.clone(),
-            first_strip: 4
+            first_strip: k
         }
     );
     let screen = draw(&d.app, 120, 40);
-    assert!(screen.contains("Strips 4/10"), "{screen}");
-    assert!(screen.contains("strips 1-4"), "{screen}");
+    assert!(screen.contains(&format!("Strips {k}/10")), "{screen}");
+    assert!(screen.contains(&format!("strips 1-{k}")), "{screen}");
     d.run_until(400.0, |a| a.walk.progress.strips_done >= 10);
     d.read(2.0);
     d.key(KeyCode::Enter);
@@ -460,7 +474,11 @@ fn quit_mid_walk_then_resume_goes_on_at_the_next_strip() {
         .iter()
         .find(|e| e.kind == Some(EventKind::Quit))
         .unwrap();
-    assert!(quit.detail.contains("4 strips kept"), "{}", quit.detail);
+    assert!(
+        quit.detail.contains(&format!("{k} strips kept")),
+        "{}",
+        quit.detail
+    );
     let summary = fluxmap::cli::tui::exit_summary(&session);
     assert!(summary.contains("map.png"), "{summary}");
     assert!(!summary.contains("Unfinished"), "{summary}");
