@@ -397,17 +397,18 @@ fn kinds(d: &Day) -> Vec<String> {
 /// and the resume.
 #[test]
 fn quit_mid_walk_then_resume_goes_on_at_the_next_strip() {
-    quit_and_resume_after(4);
+    quit_and_resume_after(4, false);
 }
 
 /// Seen after a kill during strip 3: the resumed walk mapped every target 2 m off (the replay
 /// had not yet told strip 1 from the idle turns, so the walk began again at strip 1).
 #[test]
 fn quit_early_in_the_walk_then_resume_goes_on_at_the_next_strip() {
-    quit_and_resume_after(2);
+    quit_and_resume_after(2, false);
+    quit_and_resume_after(2, true);
 }
 
-fn quit_and_resume_after(k: usize) {
+fn quit_and_resume_after(k: usize, killed_mid_strip: bool) {
     use fluxmap::io::session::{EventKind, read_session_events};
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path();
@@ -421,15 +422,21 @@ fn quit_and_resume_after(k: usize) {
     let mut d = Day::on(data, Box::new(opened.recorder), sim_config(), None);
     calibrate_and_walk(&mut d);
     d.run_until(300.0, |a| a.walk.progress.strips_done >= k);
-    d.read(4.0); // on the way to strip k + 1
-    d.key(KeyCode::Char('q'));
-    let screen = draw(&d.app, 80, 24);
-    assert!(
-        screen.contains(&format!("goes on at strip {}", k + 1)),
-        "{screen}"
-    );
-    d.key(KeyCode::Char('y'));
-    assert!(d.app.should_quit);
+    if killed_mid_strip {
+        // Killed halfway along strip k + 1: no quit, only what the session had written.
+        d.run_until(60.0, |a| a.walk.progress.strip_started_t.is_some());
+        d.read(8.0);
+    } else {
+        d.read(4.0); // on the way to strip k + 1
+        d.key(KeyCode::Char('q'));
+        let screen = draw(&d.app, 80, 24);
+        assert!(
+            screen.contains(&format!("goes on at strip {}", k + 1)),
+            "{screen}"
+        );
+        d.key(KeyCode::Char('y'));
+        assert!(d.app.should_quit);
+    }
     d.app.recorder.close().unwrap();
     let before = d.app.last_t.unwrap();
     drop(d);
@@ -469,7 +476,11 @@ fn quit_and_resume_after(k: usize) {
     d.app.recorder.close().unwrap();
     let events = read_session_events(&session).unwrap();
     let has = |k: EventKind| events.iter().any(|e| e.kind == Some(k));
-    assert!(has(EventKind::Quit) && has(EventKind::Resumed) && has(EventKind::WalkContinued));
+    assert!(has(EventKind::Resumed) && has(EventKind::WalkContinued));
+    if killed_mid_strip {
+        return;
+    }
+    assert!(has(EventKind::Quit));
     let quit = events
         .iter()
         .find(|e| e.kind == Some(EventKind::Quit))

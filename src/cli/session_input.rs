@@ -84,6 +84,26 @@ fn form_of(w: &SessionWalk) -> PlanForm {
     }
 }
 
+/// The median raw field over the middle half of the first kept strip, nT: what the sensor read
+/// in the scan orientation.
+fn first_strip_raw_nt(w: &SessionWalk) -> Option<[f64; 3]> {
+    let &(start, end) = w.strips.first()?;
+    let quarter = 0.25 * (end - start);
+    let on: Vec<&crate::sample::Sample> = w
+        .samples
+        .iter()
+        .filter(|s| s.t >= start + quarter && s.t <= end - quarter && s.is_finite())
+        .collect();
+    if on.is_empty() {
+        return None;
+    }
+    let axis = |k: usize| {
+        let v: Vec<f64> = on.iter().map(|s| s.raw[k]).collect();
+        crate::numeric::robust::median(&v)
+    };
+    Some([axis(0), axis(1), axis(2)])
+}
+
 /// The session's walk as the app replays it: up to the idle time after the last kept strip
 /// when a strip was begun after it and not finished (the turn into that strip is left out too,
 /// or the rebuilt tracker would take it for a strip's start).
@@ -95,6 +115,7 @@ fn recorded_walk(w: SessionWalk) -> RecordedWalk {
     RecordedWalk {
         form: form_of(&w),
         strips_kept: w.strips.len(),
+        scan_raw_nt: first_strip_raw_nt(&w),
         samples: w.samples,
         acts: w.acts,
         replay_until_t,

@@ -489,6 +489,10 @@ impl SurveyLive for LiveSurvey {
         self.changes(events)
     }
 
+    fn set_scan_reference(&mut self, raw_nt: [f64; 3]) {
+        self.tracker.set_scan_reference(raw_nt);
+    }
+
     fn mark(&mut self, t_s: f64) -> Vec<StripChange> {
         if self.options.segment != SegmentMethod::Markers {
             // Heading mode: Space before strip 1 marks the scan orientation held now.

@@ -87,6 +87,9 @@ pub struct RecordedWalk {
     pub replay_until_t: Option<f64>,
     /// Strips the session kept (finished, not undone): what the replay must find again.
     pub strips_kept: usize,
+    /// The raw field held on the first kept strip (median), nT: the scan orientation, for a
+    /// replay too short for the tracker to tell scan from idle by itself.
+    pub scan_raw_nt: Option<[f64; 3]>,
 }
 
 /// What a resumed session brings back (read by `cli::tui` from the session's files).
@@ -275,6 +278,11 @@ pub trait SurveyLive {
     /// returns the strips that began or ended.
     fn push(&mut self, batch: &[Sample]) -> Vec<StripChange>;
     fn mark(&mut self, t_s: f64) -> Vec<StripChange>;
+    /// Tells the survey which orientation is scan from a raw reading held on a strip (a resume
+    /// knows it from the strips the session kept).
+    fn set_scan_reference(&mut self, raw_nt: [f64; 3]) {
+        let _ = raw_nt;
+    }
     /// Drops the last strip; false when there is none.
     fn undo_last_strip(&mut self) -> bool;
     fn progress(&self) -> Progress;

@@ -46,8 +46,8 @@ fn rebuild_walk(app: &mut App, walk: RecordedWalk) {
     let Some(cal) = app.calibration.as_ref() else {
         return;
     };
-    let rate = walk.form.plan.rate_hz;
-    let mut survey = match (app.cfg.adapters.survey)(&walk.form, cal, rate) {
+    let factory = app.cfg.adapters.survey;
+    let mut survey = match replayed(factory, cal, &walk, None) {
         Ok(s) => s,
         Err(e) => {
             app.notice = Some(format!("The recorded walk cannot be rebuilt: {e}"));
@@ -56,6 +56,43 @@ fn rebuild_walk(app: &mut App, walk: RecordedWalk) {
             return;
         }
     };
+    // A replay cut short early in the walk may end before the tracker can tell scan from idle
+    // by itself (seen: killed during strip 3, it found none and the walk began again at strip
+    // 1, every target 2 m off); the kept strips say which orientation was scan.
+    if survey.progress().strips_done < walk.strips_kept
+        && let Some(raw) = walk.scan_raw_nt
+        && let Ok(again) = replayed(factory, cal, &walk, Some(raw))
+        && again.progress().strips_done > survey.progress().strips_done
+    {
+        survey = again;
+    }
+    let progress = survey.progress();
+    let done = progress.strips_done;
+    app.walk.started_t = walk.samples.first().map(|s| s.t);
+    app.walk.progress = progress;
+    app.walk.survey = Some(survey);
+    app.walk.form = Some(walk.form.clone());
+    app.walk.walk_from = done;
+    app.setup = walk.form;
+    let planned = app.setup.plan.strips;
+    app.log_event(EventKind::WalkContinued, &(done + 1).to_string());
+    app.notice = Some(resume_notice(done, walk.strips_kept, planned));
+    app.go(Step::Walk);
+}
+
+/// A live survey for the walk's plan, fed the recorded walk up to where the replay stops (with
+/// the scan orientation given first, when `scan_raw_nt` says it).
+fn replayed(
+    factory: super::ports::SurveyFactory,
+    cal: &crate::calib::Calibration,
+    walk: &RecordedWalk,
+    scan_raw_nt: Option<[f64; 3]>,
+) -> Result<Box<dyn super::ports::SurveyLive>, super::ports::SurveyStartError> {
+    let rate = walk.form.plan.rate_hz;
+    let mut survey = factory(&walk.form, cal, rate)?;
+    if let Some(raw) = scan_raw_nt {
+        survey.set_scan_reference(raw);
+    }
     let stop_t = walk.replay_until_t.unwrap_or(f64::INFINITY);
     let fed: Vec<_> = walk.samples.iter().filter(|s| s.t < stop_t).collect();
     let mut acts = walk.acts.iter().filter(|(t, _)| *t < stop_t).peekable();
@@ -75,18 +112,7 @@ fn rebuild_walk(app: &mut App, walk: RecordedWalk) {
         replay_act(survey.as_mut(), *t, *kind);
     }
     survey.refresh_map();
-    let progress = survey.progress();
-    let done = progress.strips_done;
-    app.walk.started_t = walk.samples.first().map(|s| s.t);
-    app.walk.progress = progress;
-    app.walk.survey = Some(survey);
-    app.walk.form = Some(walk.form.clone());
-    app.walk.walk_from = done;
-    app.setup = walk.form;
-    let planned = app.setup.plan.strips;
-    app.log_event(EventKind::WalkContinued, &(done + 1).to_string());
-    app.notice = Some(resume_notice(done, walk.strips_kept, planned));
-    app.go(Step::Walk);
+    Ok(survey)
 }
 
 /// One recorded act, repeated on the rebuilt survey.
