@@ -3,7 +3,7 @@
 //! `evaluate --strategies` with a spin that is refused alone.
 
 use crate::support::cmd::{argv, json, run, text};
-use crate::support::data::real_spin;
+use crate::support::data::calibrate_real_spin_in_gauss;
 use crate::support::spin::{Partial, partial_spin, spin, write_samples};
 use crate::support::tmp::{p, tmp};
 
@@ -111,14 +111,7 @@ fn a_poor_single_spin_is_refused_unless_accepted() {
 fn the_real_spin_passes_the_gate_with_the_same_figures() {
     let d = tmp();
     let cal = p(&d, "real.toml");
-    let o = run(&argv![
-        "calibrate",
-        real_spin(),
-        "--sensor generic --columns mx,my,mz --units G --json -o",
-        cal
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
-    let v = json(&o);
+    let v = calibrate_real_spin_in_gauss(&cal);
     let std = v["quality_after"]["std_nt"].as_f64().unwrap();
     let ptp = v["quality_after"]["ptp_nt"].as_f64().unwrap();
     eprintln!(

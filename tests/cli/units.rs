@@ -4,7 +4,7 @@
 //! known field.
 
 use crate::support::cmd::{argv, assert_fails_saying, json, run, stderr, text};
-use crate::support::data::{real_spin, write_counts_log};
+use crate::support::data::{calibrate_real_spin_in_gauss, real_spin, write_counts_log};
 use crate::support::spin::write_spin;
 use crate::support::tmp::{p, tmp};
 use std::path::Path;
@@ -67,14 +67,7 @@ fn the_real_spin_in_gauss_is_refused_without_units_with_the_gauss_hint() {
 fn the_real_spin_with_units_g_calibrates_as_before_and_its_profile_says_g() {
     let d = tmp();
     let cal = p(&d, "cal.toml");
-    let o = run(&argv![
-        "calibrate",
-        real_spin(),
-        "--sensor generic --columns mx,my,mz --units G --json -o",
-        cal
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
-    let v = json(&o);
+    let v = calibrate_real_spin_in_gauss(&cal);
     let ptp = v["quality_after"]["ptp_nt"].as_f64().unwrap();
     let std = v["quality_after"]["std_nt"].as_f64().unwrap();
     eprintln!("real spin --units G: corrected p-p {ptp:.3} nT, std {std:.4} nT");
@@ -88,14 +81,9 @@ fn the_real_spin_with_units_g_calibrates_as_before_and_its_profile_says_g() {
 fn apply_takes_the_units_the_profile_was_fitted_on() {
     let d = tmp();
     let cal = p(&d, "cal.toml");
-    let o = run(&argv![
-        "calibrate",
-        real_spin(),
-        "--sensor generic --columns mx,my,mz --units G --json -o",
-        cal
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
-    let field_nt = json(&o)["field_nt"].as_f64().unwrap();
+    let field_nt = calibrate_real_spin_in_gauss(&cal)["field_nt"]
+        .as_f64()
+        .unwrap();
     // No --units: the profile's gauss, so |B| is the fitted field in nT, not 0.3 "nT".
     let out = p(&d, "out.csv");
     let o = run(&argv![

@@ -21,6 +21,19 @@ pub fn real_spin() -> PathBuf {
     real("ck-explorer-acc_mag_log.csv")
 }
 
+/// `fluxmap calibrate` of the real spin in gauss into `cal`, as the report's JSON (the run
+/// must succeed).
+pub fn calibrate_real_spin_in_gauss(cal: &std::path::Path) -> serde_json::Value {
+    let o = crate::support::cmd::run(&crate::support::cmd::argv![
+        "calibrate",
+        real_spin(),
+        "--sensor generic --columns mx,my,mz --units G --json -o",
+        cal
+    ]);
+    assert!(o.status.success(), "{}", crate::support::cmd::text(&o));
+    crate::support::cmd::json(&o)
+}
+
 /// nT per count of the QMC5883L-like sensor [`write_counts_log`] imitates (its ±8 G range:
 /// 3,000 counts per gauss), so a 45,000 nT field reads ~1,350 counts.
 pub const QMC_NT_PER_COUNT: f64 = 100_000.0 / 3_000.0;
