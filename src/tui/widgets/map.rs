@@ -527,6 +527,21 @@ mod tests {
     }
 
     /// `TERM=linux`: the map and its legend use the 8 basic colours only (or the default).
+    /// The map of `g` without targets or cursor, drawn into `area`.
+    fn rendered(g: &Grid, area: Rect, theme: Theme) -> Buffer {
+        let mut buf = Buffer::empty(area);
+        LiveMapView {
+            map: LiveMap::Ready {
+                grid: g,
+                targets: &[],
+            },
+            cursor: None,
+            theme,
+        }
+        .render(area, &mut buf);
+        buf
+    }
+
     #[test]
     fn the_linux_console_gets_only_the_8_basic_colours() {
         let g = grid();
@@ -536,16 +551,7 @@ mod tests {
             ascii: false,
         };
         let area = Rect::new(0, 0, 40, 12);
-        let mut buf = Buffer::empty(area);
-        LiveMapView {
-            map: LiveMap::Ready {
-                grid: &g,
-                targets: &[],
-            },
-            cursor: None,
-            theme: linux,
-        }
-        .render(area, &mut buf);
+        let buf = rendered(&g, area, linux);
         let basic = [
             Color::Reset,
             Color::Black,
@@ -580,16 +586,7 @@ mod tests {
     fn ticks_sit_at_their_metres_and_north_is_beside_the_grid() {
         let g = grid();
         let area = Rect::new(0, 0, 28, 10);
-        let mut buf = Buffer::empty(area);
-        LiveMapView {
-            map: LiveMap::Ready {
-                grid: &g,
-                targets: &[],
-            },
-            cursor: None,
-            theme: Theme::MONO,
-        }
-        .render(area, &mut buf);
+        let buf = rendered(&g, area, Theme::MONO);
         let w = MapWidget::new(&g);
         let s = w.metres_per_column(28 - Y_AXIS_COLS - ARROW_COLS, 7);
         let rows = (g.ny as f64 * g.cell_m / (2.0 * s)).ceil() as u16;
