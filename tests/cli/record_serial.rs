@@ -9,6 +9,21 @@ use serialport::TTYPort;
 use std::io::{BufRead, BufReader, Lines};
 use std::process::{ChildStdout, Stdio};
 
+/// `fluxmap record` from `source` into the session `dir`, its stdout read line by line.
+fn spawn_record(
+    source: String,
+    sensor: &str,
+    dir: &std::path::Path,
+    data: &std::path::Path,
+) -> (std::process::Child, Lines<BufReader<ChildStdout>>) {
+    let mut child = record(source, sensor, dir, data)
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let out = BufReader::new(child.stdout.take().unwrap()).lines();
+    (child, out)
+}
+
 fn send(master: &mut TTYPort, lines: &[String]) {
     pty::write_all(master, lines.concat().as_bytes());
 }
@@ -59,11 +74,7 @@ fn record_survives_an_unplugged_serial_device() {
     let link = tmp.path().join("ttyFLUX1");
     let dir = tmp.path().join("s");
     let source = format!("serial:{}?baud=115200", link.display());
-    let mut child = record(source, "mag649", &dir, &tmp.path().join("data"))
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut out = BufReader::new(child.stdout.take().unwrap()).lines();
+    let (mut child, mut out) = spawn_record(source, "mag649", &dir, &tmp.path().join("data"));
     until(&mut out, "the start", |l| l.starts_with("recording"));
     // Not plugged in yet: reported, and the recording waits for it.
     let absent = until(&mut out, "the absence", |l| l.starts_with("source lost"));
@@ -141,11 +152,7 @@ fn a_torn_first_line_over_a_serial_port_costs_only_itself() {
     let link = tmp.path().join("ttyFLUX2");
     let dir = tmp.path().join("s");
     let source = format!("serial:{}?baud=115200", link.display());
-    let mut child = record(source, "generic", &dir, &tmp.path().join("data"))
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut out = BufReader::new(child.stdout.take().unwrap()).lines();
+    let (mut child, mut out) = spawn_record(source, "generic", &dir, &tmp.path().join("data"));
     until(&mut out, "the absence", |l| l.starts_with("source lost"));
     let (mut master, slave) = plug_in(&link);
     until(&mut out, "the device", |l| l.starts_with("source back"));
@@ -206,11 +213,7 @@ fn a_500_hz_sensor_without_time_is_timed_by_its_own_clock() {
     let dir = tmp.path().join("s");
     let source = format!("serial:{}?baud=115200", link.display());
     let (mut master, slave) = plug_in(&link);
-    let mut child = record(source, "mag649", &dir, &tmp.path().join("data"))
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut out = BufReader::new(child.stdout.take().unwrap()).lines();
+    let (mut child, mut out) = spawn_record(source, "mag649", &dir, &tmp.path().join("data"));
     until(&mut out, "the start", |l| l.starts_with("recording"));
     let first = readings(0..2500);
     let first_end = pty::send_paced(&mut master, &first, 500.0, 62.5);
