@@ -96,6 +96,9 @@ fn show(data: &DataDir, name: &str) -> anyhow::Result<()> {
         print_problems(&history);
         return Ok(());
     }
+    if let Some(shown) = show_calibration_file(name)? {
+        return Ok(shown);
+    }
     match store::sensor_profile_text(data, name) {
         Ok((text, origin)) => {
             match origin {
@@ -112,6 +115,31 @@ fn show(data: &DataDir, name: &str) -> anyhow::Result<()> {
             })
         }
     }
+}
+
+/// `profiles show cal.toml`: a path to a calibration profile (one `calibrate` wrote) is shown
+/// as such, checked like `apply` checks it. `None` when `name` is not a file holding one.
+fn show_calibration_file(name: &str) -> anyhow::Result<Option<()>> {
+    let path = std::path::Path::new(name);
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(None);
+    };
+    if crate::calib::Calibration::from_toml_str(&text, name).is_err() {
+        return Ok(None);
+    }
+    let calibration = super::common::read_calibration(path)?;
+    say!("# calibration {}", path.display());
+    say!(
+        "# {} on {}: p-p after {:.1} nT",
+        calibration.method,
+        calibration.created_utc,
+        calibration.quality_after.ptp_nt
+    );
+    say_part!("{text}");
+    Ok(Some(()))
 }
 
 fn print_problems(h: &CalibrationHistory) {

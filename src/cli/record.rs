@@ -53,6 +53,10 @@ pub struct Args {
     pub quiet: bool,
 }
 
+/// The rates a stated `--rate` may have: the readers' `Delta_X` range (0.001 Hz to 10 MHz);
+/// outside it the time stamps would be meaningless (1e-300 Hz is one sample per 1e300 s).
+const RATE_RANGE_HZ: (f64, f64) = (0.001, 1.0e7);
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(d) = args.duration
         && !(d.is_finite() && d > 0.0)
@@ -60,9 +64,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bail!("--duration must be a positive number of seconds, got {d}");
     }
     if let Some(r) = args.rate
-        && !(r.is_finite() && r > 0.0)
+        && !(r.is_finite() && (RATE_RANGE_HZ.0..=RATE_RANGE_HZ.1).contains(&r))
     {
-        bail!("--rate must be a positive number of Hz, got {r}");
+        bail!(
+            "--rate must be between {} and {} Hz, got {r}",
+            RATE_RANGE_HZ.0,
+            RATE_RANGE_HZ.1
+        );
     }
     if let Some(s) = args.speed_up
         && !(s.is_finite() && s > 0.0)

@@ -114,3 +114,20 @@ fn bad_names_and_broken_files_are_named() {
         "{out}"
     );
 }
+
+#[test]
+fn show_takes_a_path_to_a_calibration_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("cal.toml");
+    let toml = calibration("2026-12-13T10:00:00Z", 48_500.0)
+        .to_toml_string()
+        .unwrap();
+    std::fs::write(&file, &toml).unwrap();
+    let o = profiles(Some(tmp.path()), &["show", file.to_str().unwrap()]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert!(
+        out.contains("# calibration ") && out.contains("offset_nt"),
+        "{out}"
+    );
+}

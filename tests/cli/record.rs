@@ -219,6 +219,10 @@ fn bad_command_lines_say_what_is_wrong() {
             vec!["--source", "sim", "--sensor", "generic", "--duration", "0"],
             "--duration",
         ),
+        (
+            vec!["--source", "sim", "--sensor", "generic", "--rate", "1e-300"],
+            "--rate must be between",
+        ),
     ] {
         let out = fluxmap(["record"])
             .args(&args)
@@ -229,6 +233,22 @@ fn bad_command_lines_say_what_is_wrong() {
         assert!(!out.status.success(), "{args:?} should fail");
         assert!(err.contains(expect), "{args:?}: {err}");
     }
+    // A session.toml that is not TOML any more is named in one line, not echoed as a snippet.
+    let broken = tmp.path().join("broken");
+    std::fs::create_dir_all(&broken).unwrap();
+    std::fs::write(broken.join("session.toml"), "a = [\n").unwrap();
+    let out = fluxmap(["record", "--resume"])
+        .arg(&broken)
+        .args(["--data-dir", data])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("session.toml") && err.contains("line 1"),
+        "{err}"
+    );
+    assert!(!err.contains("  |"), "a multi-line parser snippet: {err}");
     // A session directory is never overwritten.
     let dir = tmp.path().join("s");
     std::fs::create_dir_all(&dir).unwrap();

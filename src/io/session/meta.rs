@@ -113,9 +113,10 @@ impl SessionMeta {
         let path = dir.join(META_FILE);
         let text = std::fs::read_to_string(&path)
             .map_err(|e| super::SessionError::io(&path, "read", &e))?;
+        // One line naming where and why, never the parser's multi-line snippet.
         toml::from_str(&text).map_err(|e| super::SessionError::Invalid {
             path,
-            reason: e.to_string(),
+            reason: crate::echo::toml_error(&e, &text),
         })
     }
 }
