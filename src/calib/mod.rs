@@ -12,6 +12,7 @@ pub mod coverage;
 pub mod dynamics;
 pub mod error;
 pub mod field;
+pub mod filter_model;
 pub mod fit;
 pub mod gate;
 pub mod live;

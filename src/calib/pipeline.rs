@@ -8,6 +8,7 @@ use super::calibration::Correction;
 use super::coverage::SphereCoverage;
 use super::dynamics::{smear_bias_nt, smear_prior_s2};
 use super::error::CalibError;
+use super::filter_model::FilterLead;
 use super::fit::{Ellipsoid, centroid_frame, fit_ellipsoid};
 use super::gate::{FitQuality, judge, smear_left_nt, spin_scatter_nt};
 use super::moments::{Frame, Moments};
@@ -243,6 +244,7 @@ fn fit_and_refine(
             &fitted.ellipsoid,
             frame,
             smear_start,
+            dyn_on.then_some(screen.lead).flatten().as_ref(),
             dyn_on,
         );
         fitted.smear_s2 = fitted
@@ -524,6 +526,9 @@ fn fit_quality_of(
 
 /// LM refinement of the samples `keep` marks (all without it) in the centroid frame; returns the unit-sphere correction in raw
 /// nT and the smear. Keeps the algebraic fit when refinement does not lower the residual.
+/// With `lead`, the points refined on are the readings with the sensor's filter undone by its
+/// exact model ([`super::filter_model`]), the smear left to fit being the averaging's.
+#[allow(clippy::too_many_arguments)]
 fn refine_in_frame(
     samples: &[Sample],
     second_nt: &[[f64; 3]],
@@ -531,6 +536,7 @@ fn refine_in_frame(
     start: &Ellipsoid,
     frame: Option<Frame>,
     smear0: f64,
+    lead: Option<&FilterLead>,
     use_dynamics: bool,
 ) -> (Correction, f64) {
     // The points refined on: the same thinned set the first outlier cut judged, less those cut.
@@ -548,8 +554,14 @@ fn refine_in_frame(
         return (start.unit_correction(), 0.0);
     };
     let s = frame.scale_nt;
-    let u: Vec<[f64; 3]> = points().map(|i| frame.to_unit(samples[i].raw)).collect();
-    let u_dd: Vec<[f64; 3]> = if use_dynamics && second_nt.len() == samples.len() {
+    let have_dd = use_dynamics && second_nt.len() == samples.len();
+    let u: Vec<[f64; 3]> = match lead.filter(|_| have_dd) {
+        Some(lead) => points()
+            .map(|i| frame.to_unit(led_reading(samples, i, second_nt[i], lead)))
+            .collect(),
+        None => points().map(|i| frame.to_unit(samples[i].raw)).collect(),
+    };
+    let u_dd: Vec<[f64; 3]> = if have_dd {
         points().map(|i| second_nt[i].map(|a| a / s)).collect()
     } else {
         Vec::new()
@@ -586,6 +598,12 @@ fn refine_in_frame(
         },
         model.smear_s2,
     )
+}
+
+/// Reading `i` with the filter's lead added (see [`FilterLead`]), nT.
+fn led_reading(samples: &[Sample], i: usize, second_nt: [f64; 3], lead: &FilterLead) -> [f64; 3] {
+    let (r, d) = (samples[i].raw, lead.at(samples, i, second_nt));
+    [r[0] + d[0], r[1] + d[1], r[2] + d[2]]
 }
 
 /// Coverage of the corrected directions; a long recording is thinned to about 200,000 samples

@@ -3,9 +3,10 @@
 //! sensor's dynamics — which readings turned too fast or sit where the turn rate is unknown.
 
 use super::dynamics::{
-    derivative_half_window, rate_for_bias_rad_s, smear_bias_nt, smear_prior_s2, spin_dynamics,
+    averaging_variance_s2, derivative_half_window, smear_prior_s2, spin_dynamics,
 };
 use super::error::CalibError;
+use super::filter_model::{FilterLead, FilterModel, chain_bias_nt, rate_for_chain_bias_rad_s};
 use super::fit::Ellipsoid;
 use super::moments::{Frame, Moments};
 use super::parallel::{PASS_CHUNK, map_chunks};
@@ -223,6 +224,8 @@ pub(super) struct Screening {
     pub(super) use_dynamics: bool,
     /// The smear the profile predicts, s².
     pub(super) smear0: f64,
+    /// The sensor's filter, for the refinement to undo exactly (with dynamics and a bandwidth).
+    pub(super) lead: Option<FilterLead>,
     /// ḧ per finite sample, zero where unknown (empty without dynamics).
     pub(super) second: Vec<[f64; 3]>,
     pub(super) keep: Vec<bool>,
@@ -256,10 +259,24 @@ pub(super) fn screen_dynamics(
     } else {
         0.0
     };
+    // The chain's shrink by the filter's exact gain (so that a Butterworth of order ≥ 2, whose
+    // smear is zero, is still judged by the fourth and higher powers of the rate) and by the
+    // converter's averaging.
+    let filter = FilterModel::butterworth(options.bandwidth_hz, options.filter_order)
+        .filter(|_| options.dynamics);
+    let avg_smear = if options.dynamics && rate_hz.is_finite() {
+        0.5 * averaging_variance_s2(options.internal_avg, rate_hz)
+    } else {
+        0.0
+    };
     let use_dynamics = options.dynamics
         && rate_hz.is_finite()
-        && smear_bias_nt(smear0, 2.0 * std::f64::consts::PI, rough_field_nt)
-            > NEGLIGIBLE_SMEAR_BIAS_NT;
+        && chain_bias_nt(
+            filter.as_ref(),
+            avg_smear,
+            2.0 * std::f64::consts::PI,
+            rough_field_nt,
+        ) > NEGLIGIBLE_SMEAR_BIAS_NT;
     let half = derivative_half_window(if rate_hz.is_finite() { rate_hz } else { 1.0 });
     let mut keep = vec![true; finite.len()];
     if !use_dynamics {
@@ -267,6 +284,7 @@ pub(super) fn screen_dynamics(
         return Ok(Screening {
             use_dynamics,
             smear0,
+            lead: None,
             second: Vec::new(),
             keep,
             median_rate_deg_s: median(&rates).to_degrees(),
@@ -288,8 +306,15 @@ pub(super) fn screen_dynamics(
         ));
     }
     let rates = &d.rate_rad_s;
-    let limit = rate_for_bias_rad_s(smear0, MAX_COMPENSATED_BIAS_NT, rough_field_nt)
-        .min(MAX_HAND_RATE_RAD_S);
+    // Too fast is where the uncompensated shrink would pass what compensation can be trusted
+    // with, by the filter's exact gain at any order.
+    let limit = rate_for_chain_bias_rad_s(
+        filter.as_ref(),
+        avg_smear,
+        MAX_COMPENSATED_BIAS_NT,
+        rough_field_nt,
+        MAX_HAND_RATE_RAD_S,
+    );
     let (mut too_fast, mut gap) = (0, 0);
     for (i, k) in keep.iter_mut().enumerate() {
         if !d.known[i] {
@@ -311,6 +336,7 @@ pub(super) fn screen_dynamics(
     Ok(Screening {
         use_dynamics,
         smear0,
+        lead: filter.map(|model| FilterLead { model, dt_s, half }),
         median_rate_deg_s: median(rates).to_degrees(),
         second: d.second,
         keep,

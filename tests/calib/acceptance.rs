@@ -4,60 +4,17 @@
 //! The heading error is the p-p, over ≥ 300 held-out static orientations, of the mean corrected
 //! |B| of each hold (the orientations are not in the training spin).
 
-use crate::support::sim::{hold_for, spin_for};
+use crate::support::sim::{
+    heading_error_nt, hold_for, hold_means, sim_spin, spec_errors, spin_for,
+};
 use fluxmap::Sample;
-use fluxmap::calib::{CalibOptions, Correction, calibrate};
+use fluxmap::calib::{CalibOptions, calibrate};
 use fluxmap::io::profiles::shipped;
-use fluxmap::sim::motion::OrientationState;
-use fluxmap::sim::run::{MotionPlan, Scenario, simulate};
-use fluxmap::sim::sensor::{SensorErrors, SensorModel};
-
-/// The Mag-649: 1° non-orthogonality, 0.5 % scale error, 100 nT offset.
-fn spec_errors() -> SensorErrors {
-    SensorErrors {
-        scale: [0.005, -0.005, 0.003],
-        nonorthogonality_deg: [1.0, -0.8, 0.6],
-        offset_nt: [100.0, -100.0, 70.0],
-        warmup_drift_nt: [0.0; 3],
-    }
-}
+use fluxmap::sim::run::{MotionPlan, Scenario};
+use fluxmap::sim::sensor::SensorModel;
 
 fn scenario(sensor: &SensorModel, motion: MotionPlan, seed: u64) -> Scenario {
     Scenario::new(sensor.clone(), motion, seed)
-}
-
-/// Mean raw reading of every static hold, skipping the first `settle_s` of each.
-fn hold_means(mut sc: Scenario, settle_s: f64) -> Vec<[f64; 3]> {
-    sc.record_truth = true;
-    let out = simulate(&sc).expect("static holds simulate");
-    let mut means = Vec::new();
-    let mut acc = ([0.0; 3], 0usize);
-    let mut hold_start: Option<f64> = None;
-    for (s, tr) in out.samples.iter().zip(&out.truth) {
-        if tr.state == OrientationState::Static {
-            let start = *hold_start.get_or_insert(s.t);
-            if s.t - start >= settle_s {
-                for k in 0..3 {
-                    acc.0[k] += s.raw[k];
-                }
-                acc.1 += 1;
-            }
-        } else if hold_start.take().is_some() && acc.1 > 0 {
-            means.push(acc.0.map(|v| v / acc.1 as f64));
-            acc = ([0.0; 3], 0);
-        }
-    }
-    if acc.1 > 0 {
-        means.push(acc.0.map(|v| v / acc.1 as f64));
-    }
-    means
-}
-
-fn heading_error_nt(c: &Correction, holds: &[[f64; 3]]) -> f64 {
-    let m: Vec<f64> = holds.iter().map(|h| c.magnitude_nt(*h)).collect();
-    let lo = m.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = m.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    hi - lo
 }
 
 fn spin(
@@ -67,10 +24,13 @@ fn spin(
     spin_rate_deg_s: f64,
     seed: u64,
 ) -> Vec<Sample> {
-    let mut sc = scenario(sensor, spin_for(60.0, spin_rate_deg_s), seed);
-    sc.chain.rate_hz = rate_hz;
-    sc.chain.internal_avg = internal_avg;
-    simulate(&sc).expect("spin simulates").samples
+    sim_spin(
+        sensor,
+        rate_hz,
+        internal_avg,
+        spin_for(60.0, spin_rate_deg_s),
+        seed,
+    )
 }
 
 #[test]

@@ -8,4 +8,5 @@ mod support;
 mod acceptance;
 mod gate;
 mod known_answer;
+mod narrow_band;
 mod never_panics;

@@ -1,0 +1,284 @@
+//! The sensor's low-pass as a model: its exact inverse on the spin, and the shrink it causes.
+//!
+//! [`super::dynamics`] compensates a filter g by the moment approximation
+//! `g * h ≈ h(t − μ) + (σ²/2) ḧ`, which is the series of the delayed inverse cut after its
+//! second term. For a single pole the next term, `τ³/3 h⃛`, has a radial part of about
+//! `τ³ ω ω̇ |h|` wherever the turn rate changes: for a 5 Hz sensor (τ = 32 ms) turned at
+//! 1 rad/s and speeding up by 1 rad/s², some 1.5 nT of |B| that the fit takes for shape.
+//!
+//! So the refinement is given the filter's exact inverse instead. A Butterworth of order n is
+//! H(s) = 1 / (1 + a₁s + a₂s² + …); for n = 1 and n = 2 the series stops, and
+//! `x = y + a₁ẏ + a₂ÿ` undoes the filter exactly, at every turn rate and through every change
+//! of it (for n ≥ 3 the terms from s³ on are left, which only a turn far faster than a hand's
+//! would show). The derivatives are the spin's local quadratic ones, the same windows the
+//! smear screening uses, so the cost is a window per refined point (the thinned set, not the
+//! recording). The pure delay this also takes out is harmless: a delayed field lies on the
+//! same ellipsoid.
+//!
+//! Why not a forward model (the fit predicting raw = filter(C⁻¹ B)) or a regularised
+//! deconvolution: both need the true field as a series, either as unknowns (thousands of them
+//! per spin) or through an FFT of the whole recording, where the inverse above needs two
+//! derivatives that the engine computes anyway, and it is exact for the orders sensors ship
+//! with. The noise it adds is a₁ times the derivative's: about 0.08 nT per reading for a 5 Hz
+//! sensor at 250 Hz with 0.1 nT of noise, almost all of it along the turn (not in |B|).
+
+use crate::sample::Sample;
+use std::f64::consts::PI;
+
+/// The denominator coefficients of a Butterworth low-pass, H(s) = 1 / (1 + a₁s + a₂s² + …).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilterModel {
+    /// a₁, s: also the filter's delay (the mean of its impulse response).
+    pub a1_s: f64,
+    /// a₂, s² (0 for a single pole).
+    pub a2_s2: f64,
+    /// −3 dB bandwidth, Hz, and order, for the shrink.
+    pub bandwidth_hz: f64,
+    pub order: u32,
+}
+
+impl FilterModel {
+    /// The Butterworth of `order` at `bandwidth_hz`, or None for a wide-band sensor.
+    ///
+    /// The normalised Butterworth polynomial has c₁ = 1 / sin γ and c₂ = c₁ cos γ / sin 2γ with
+    /// γ = π / 2n; a_k = c_k / ω_c^k.
+    pub fn butterworth(bandwidth_hz: Option<f64>, order: u32) -> Option<FilterModel> {
+        let b = bandwidth_hz.filter(|b| b.is_finite() && *b > 0.0)?;
+        let order = order.max(1);
+        let wc = 2.0 * PI * b;
+        let g = PI / (2 * order) as f64;
+        let c1 = 1.0 / g.sin();
+        let c2 = if order == 1 {
+            0.0
+        } else {
+            c1 * g.cos() / (2.0 * g).sin()
+        };
+        Some(FilterModel {
+            a1_s: c1 / wc,
+            a2_s2: c2 / (wc * wc),
+            bandwidth_hz: b,
+            order,
+        })
+    }
+
+    /// Half the variance of the impulse response, a₁²/2 − a₂, s²: the smear the moment
+    /// approximation takes out by `c ḧ` (τ²/2 for a single pole, 0 for a Butterworth of order
+    /// ≥ 2, whose response is maximally flat).
+    pub fn smear_s2(&self) -> f64 {
+        (0.5 * self.a1_s * self.a1_s - self.a2_s2).max(0.0)
+    }
+
+    /// What to add to a reading y so that, less the chain's smear `c ÿ` (which the refinement
+    /// fits, its prior including this filter's [`smear_s2`](Self::smear_s2)), it is the
+    /// filter's exact inverse `y + a₁ẏ + a₂ÿ`: `a₁ẏ + (a₂ + smear) ÿ = a₁ẏ + (a₁²/2) ÿ`.
+    #[inline]
+    pub fn lead(&self, first: [f64; 3], second: [f64; 3]) -> [f64; 3] {
+        let k = 0.5 * self.a1_s * self.a1_s;
+        std::array::from_fn(|a| self.a1_s * first[a] + k * second[a])
+    }
+
+    /// The fraction by which a steady turn at `rate_rad_s` shortens the field vector,
+    /// 1 − |H(jω)| = 1 − 1/√(1 + (ω/ω_c)^2n): for a single pole about (ωτ)²/2, for order 2
+    /// the fourth power.
+    pub fn shrink(&self, rate_rad_s: f64) -> f64 {
+        let x = rate_rad_s / (2.0 * PI * self.bandwidth_hz);
+        let p = x.powi(2 * self.order as i32);
+        // 1 − 1/√(1+p), written so that small p keeps its digits.
+        p / ((1.0 + p).sqrt() * (1.0 + (1.0 + p).sqrt()))
+    }
+}
+
+/// The inward bias of |B| a steady turn at `rate_rad_s` causes, uncompensated, nT: the
+/// filter's exact shrink plus the converter averaging's `c_avg ω²` (`avg_smear_s2` = half the
+/// averaging window's variance).
+pub fn chain_bias_nt(
+    filter: Option<&FilterModel>,
+    avg_smear_s2: f64,
+    rate_rad_s: f64,
+    field_nt: f64,
+) -> f64 {
+    let f = filter.map_or(0.0, |f| f.shrink(rate_rad_s));
+    (f + avg_smear_s2 * rate_rad_s * rate_rad_s) * field_nt
+}
+
+/// The turn rate at which [`chain_bias_nt`] reaches `bias_nt`, rad/s, searched up to
+/// `max_rad_s` (returned when the bias stays below even there). The bias rises with the rate,
+/// so bisection finds it; 60 halvings leave no digit to gain.
+pub fn rate_for_chain_bias_rad_s(
+    filter: Option<&FilterModel>,
+    avg_smear_s2: f64,
+    bias_nt: f64,
+    field_nt: f64,
+    max_rad_s: f64,
+) -> f64 {
+    let bias = |w: f64| chain_bias_nt(filter, avg_smear_s2, w, field_nt);
+    if !(bias(max_rad_s) > bias_nt) {
+        return max_rad_s;
+    }
+    let (mut lo, mut hi) = (0.0, max_rad_s);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if bias(mid) > bias_nt {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    lo
+}
+
+/// How the refinement undoes the filter: its model and the derivative windows of the spin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilterLead {
+    pub model: FilterModel,
+    pub dt_s: f64,
+    /// Half-width of the derivative window, samples (as the smear screening's).
+    pub half: usize,
+}
+
+impl FilterLead {
+    /// The lead of sample `i` given its second derivative (already known to the screening),
+    /// nT; zero where the window runs off the ends.
+    pub fn at(&self, samples: &[Sample], i: usize, second: [f64; 3]) -> [f64; 3] {
+        match first_derivative_at(samples, i, self.half, self.dt_s) {
+            Some(d1) => self.model.lead(d1, second),
+            None => [0.0; 3],
+        }
+    }
+}
+
+/// The local cubic (Savitzky–Golay) first derivative at sample `i`, nT/s, over `half`
+/// samples either side, taken directly (a window per point: it is only asked for the refined
+/// points). None where the window runs off the ends.
+///
+/// Cubic, not the line the screening fits: a line's slope is off by `h⃛ Σj⁴ dt² / (6 Σj²)`,
+/// and h⃛ has a radial part of −3 ω ω̇ |h| wherever the turn speeds up; times a₁ that is some
+/// 0.2 nT of |B| for a 5 Hz sensor on a ±20 ms window — the error this module is here to
+/// remove. The cubic's slope is exact to the fifth derivative, for about twice the noise
+/// (along the turn, mostly).
+pub fn first_derivative_at(
+    samples: &[Sample],
+    i: usize,
+    half: usize,
+    dt_s: f64,
+) -> Option<[f64; 3]> {
+    if i < half || i + half >= samples.len() || !(dt_s > 0.0) {
+        return None;
+    }
+    let c = samples[i].raw;
+    // Odd sums Σ j x and Σ j³ x (the even part of the window cannot move the slope).
+    let (mut s1, mut s3) = ([0.0; 3], [0.0; 3]);
+    let (mut m2, mut m4, mut m6) = (0.0, 0.0, 0.0);
+    for j in 1..=half {
+        let (p, m) = (samples[i + j].raw, samples[i - j].raw);
+        let jf = j as f64;
+        let j3 = jf * jf * jf;
+        for a in 0..3 {
+            // (x₊ − c) − (x₋ − c): the reference cancels, the digits stay.
+            let odd = (p[a] - c[a]) - (m[a] - c[a]);
+            s1[a] += jf * odd;
+            s3[a] += j3 * odd;
+        }
+        m2 += 2.0 * jf * jf;
+        m4 += 2.0 * jf.powi(4);
+        m6 += 2.0 * jf.powi(6);
+    }
+    // Least squares of x = b₀ + b₁j + b₂j² + b₃j³: the odd normal equations
+    // [m2 m4; m4 m6] (b₁, b₃) = (S1, S3).
+    let det = m2 * m6 - m4 * m4;
+    if !(det > 0.0) {
+        // Fewer than two samples either side: the line's slope.
+        return Some(s1.map(|v| v / (m2 * dt_s)));
+    }
+    Some(std::array::from_fn(|a| {
+        (m6 * s1[a] - m4 * s3[a]) / (det * dt_s)
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn butterworth_coefficients_of_orders_one_and_two() {
+        let wc = 2.0 * PI * 5.0;
+        let f1 = FilterModel::butterworth(Some(5.0), 1).unwrap();
+        assert!((f1.a1_s - 1.0 / wc).abs() < 1e-15 && f1.a2_s2 == 0.0);
+        assert!((f1.smear_s2() - 0.5 / (wc * wc)).abs() < 1e-15);
+        let f2 = FilterModel::butterworth(Some(5.0), 2).unwrap();
+        assert!((f2.a1_s - 2f64.sqrt() / wc).abs() < 1e-15);
+        assert!((f2.a2_s2 - 1.0 / (wc * wc)).abs() < 1e-15);
+        assert!(f2.smear_s2() < 1e-15);
+        // Order 3: 1 + 2s + 2s² + s³.
+        let f3 = FilterModel::butterworth(Some(1.0 / (2.0 * PI)), 3).unwrap();
+        assert!((f3.a1_s - 2.0).abs() < 1e-12 && (f3.a2_s2 - 2.0).abs() < 1e-12);
+        assert!(FilterModel::butterworth(None, 1).is_none());
+        assert!(FilterModel::butterworth(Some(0.0), 1).is_none());
+    }
+
+    #[test]
+    fn shrink_is_one_less_the_gain_and_the_small_turn_limit_is_the_smear() {
+        let f = FilterModel::butterworth(Some(5.0), 1).unwrap();
+        let w = 2.0 * PI * 5.0; // at the cutoff the gain is 1/√2
+        assert!((f.shrink(w) - (1.0 - 0.5f64.sqrt())).abs() < 1e-12);
+        let slow = 0.5;
+        assert!((f.shrink(slow) / (f.smear_s2() * slow * slow) - 1.0).abs() < 1e-3);
+        let f2 = FilterModel::butterworth(Some(5.0), 2).unwrap();
+        assert!((f2.shrink(w) - (1.0 - 0.5f64.sqrt())).abs() < 1e-12);
+        // Order 2 at a fifth of the cutoff: (1/5)⁴ / 2.
+        assert!((f2.shrink(w / 5.0) / (0.5 * 0.2f64.powi(4)) - 1.0).abs() < 2e-3);
+    }
+
+    #[test]
+    fn the_rate_for_a_bias_inverts_the_bias() {
+        let f = FilterModel::butterworth(Some(5.0), 2).unwrap();
+        let w = rate_for_chain_bias_rad_s(Some(&f), 1e-5, 50.0, 45_000.0, 100.0);
+        assert!((chain_bias_nt(Some(&f), 1e-5, w, 45_000.0) - 50.0).abs() < 1e-6);
+        assert_eq!(
+            rate_for_chain_bias_rad_s(None, 0.0, 50.0, 45_000.0, 4.0),
+            4.0
+        );
+    }
+
+    /// y = (1/(1+τs)) x for x a turn that speeds up: y + τẏ is x again, where the moment
+    /// approximation y(t) − (τ²/2) ÿ is off by the τ³/3 term.
+    #[test]
+    fn the_lead_undoes_a_single_pole_on_an_accelerating_turn() {
+        let (tau, fs, r) = (1.0 / (2.0 * PI * 5.0), 20_000.0, 45_000.0);
+        let f = FilterModel::butterworth(Some(5.0), 1).unwrap();
+        // Angle θ(t) = 0.5 t + 0.5 t² (rate 0.5 → 2.5 rad/s over 2 s); the filter is stepped
+        // exactly for a piecewise-linear input at 20 kHz.
+        let n = 40_000;
+        let a = (-1.0 / (tau * fs)).exp();
+        let x = |t: f64| {
+            let th = 0.5 * t + 0.5 * t * t;
+            [r * th.cos(), r * th.sin(), 0.0]
+        };
+        let (mut y, mut prev) = (x(0.0), x(0.0));
+        let mut s = Vec::with_capacity(n);
+        for k in 0..n {
+            let t = k as f64 / fs;
+            let xt = x(t);
+            for i in 0..3 {
+                // The input's mean over the step (a linear input's exact response, nearly).
+                y[i] = a * y[i] + (1.0 - a) * 0.5 * (xt[i] + prev[i]);
+            }
+            prev = xt;
+            s.push(Sample::new(t, y));
+        }
+        let i = 30_000;
+        let half = 400; // 20 ms
+        let d1 = first_derivative_at(&s, i, half, 1.0 / fs).unwrap();
+        let want = x(i as f64 / fs);
+        let exact: [f64; 3] = std::array::from_fn(|k| s[i].raw[k] + tau * d1[k]);
+        let m = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        // The one-sample lag of the discrete step leaves a few hundredths of a nT.
+        assert!(
+            (m(exact) - m(want)).abs() < 0.05,
+            "{} vs {}",
+            m(exact),
+            m(want)
+        );
+        assert!(f.lead(d1, [0.0; 3])[0] == tau * d1[0]);
+    }
+}
