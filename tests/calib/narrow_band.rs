@@ -94,12 +94,7 @@ struct Row {
     left_out: usize,
 }
 
-fn measure(
-    c: &Case,
-    spin: &[Sample],
-    holds: &[[f64; 3]],
-    truth: &dyn Fn(&[[f64; 3]]) -> f64,
-) -> Row {
+fn measure(c: &Case, spin: &[Sample], holds: &[[f64; 3]], true_nt: f64) -> Row {
     let opts = CalibOptions::for_profile(&profile_of(c));
     let full = calibrate(spin, &opts).expect("fluxmap calibrates");
     let plain = calibrate(spin, &opts.plain_algebraic().accepting_poor()).expect("plain fit");
