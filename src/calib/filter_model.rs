@@ -77,6 +77,29 @@ impl FilterModel {
         std::array::from_fn(|a| self.a1_s * first[a] + k * second[a])
     }
 
+    /// The coefficient of s³ in the delayed inverse e^(−a₁s) / H(s), a₁³/3 − a₁a₂, s³: the
+    /// first term the moment approximation drops (τ³/3 for a single pole).
+    pub fn third_order_s3(&self) -> f64 {
+        self.a1_s.powi(3) / 3.0 - self.a1_s * self.a2_s2
+    }
+
+    /// What the moment approximation leaves in |B| on a brisk hand turn (ω = 2 rad/s, speeding
+    /// up by 2 rad/s²), nT: the radial part of the dropped `k₃ h⃛`, 3 |k₃| ω ω̇ |h|.
+    pub fn moment_error_nt(&self, field_nt: f64) -> f64 {
+        let (w, w_dot) = (2.0, 2.0);
+        3.0 * self.third_order_s3().abs() * w * w_dot * field_nt
+    }
+
+    /// Whether the exact inverse is worth its noise: where the moment approximation's error
+    /// would show (above [`EXACT_INVERSE_WORTH_NT`]), from about 24 Hz down for a single pole.
+    /// Measured on the 30 Hz + 5-sample averaging acceptance spin, the exact inverse moved the
+    /// heading error from 0.254 to 0.270 nT (the derivative's noise, and the averaging's cross
+    /// term it does not undo, against a dropped term of 0.02 nT); on a 5 Hz spin at 69 °/s
+    /// it moved it from 1.56 to 0.25 nT.
+    pub fn exact_inverse_pays(&self, field_nt: f64) -> bool {
+        self.moment_error_nt(field_nt) > EXACT_INVERSE_WORTH_NT
+    }
+
     /// The fraction by which a steady turn at `rate_rad_s` shortens the field vector,
     /// 1 − |H(jω)| = 1 − 1/√(1 + (ω/ω_c)^2n): for a single pole about (ωτ)²/2, for order 2
     /// the fourth power.
@@ -87,6 +110,9 @@ impl FilterModel {
         p / ((1.0 + p).sqrt() * (1.0 + (1.0 + p).sqrt()))
     }
 }
+
+/// The moment approximation's error (at a brisk turn) from which the exact inverse is used, nT.
+pub const EXACT_INVERSE_WORTH_NT: f64 = 0.05;
 
 /// The inward bias of |B| a steady turn at `rate_rad_s` causes, uncompensated, nT: the
 /// filter's exact shrink plus the converter averaging's `c_avg ω²` (`avg_smear_s2` = half the
@@ -212,6 +238,12 @@ mod tests {
         // Order 3: 1 + 2s + 2s² + s³.
         let f3 = FilterModel::butterworth(Some(1.0 / (2.0 * PI)), 3).unwrap();
         assert!((f3.a1_s - 2.0).abs() < 1e-12 && (f3.a2_s2 - 2.0).abs() < 1e-12);
+        assert!((f1.third_order_s3() - f1.a1_s.powi(3) / 3.0).abs() < 1e-18);
+        // Order 2: √2/(3ωc³) in size.
+        assert!((f2.third_order_s3().abs() - 2f64.sqrt() / (3.0 * wc.powi(3))).abs() < 1e-15);
+        assert!(f1.exact_inverse_pays(45_000.0));
+        let f30 = FilterModel::butterworth(Some(30.0), 1).unwrap();
+        assert!(!f30.exact_inverse_pays(45_000.0));
         assert!(FilterModel::butterworth(None, 1).is_none());
         assert!(FilterModel::butterworth(Some(0.0), 1).is_none());
     }

@@ -336,7 +336,9 @@ pub(super) fn screen_dynamics(
     Ok(Screening {
         use_dynamics,
         smear0,
-        lead: filter.map(|model| FilterLead { model, dt_s, half }),
+        lead: filter
+            .filter(|m| m.exact_inverse_pays(rough_field_nt))
+            .map(|model| FilterLead { model, dt_s, half }),
         median_rate_deg_s: median(rates).to_degrees(),
         second: d.second,
         keep,
