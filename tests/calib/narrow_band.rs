@@ -276,3 +276,28 @@ fn the_independent_butterworths_are_minus_3_db_at_their_cutoff() {
         assert!((dc - 1.0).abs() < 1e-6, "order {order}: {dc}");
     }
 }
+
+/// The too-fast screening judges a Butterworth of order ≥ 2 by its exact shrink (its smear,
+/// σ²/2, is zero, which once let any turn through): a 2 Hz second-order sensor spun at
+/// 140 °/s shrinks |B| by ~50 nT and more on the fast stretches, which are left out.
+#[test]
+fn too_fast_turns_of_a_second_order_narrow_band_sensor_are_left_out() {
+    use fluxmap::calib::LeftOutReason;
+    let c = case(2.0, 2, 250.0, 1, 140.0, 0.0);
+    let spin = (FLUXMAP_SIM.spin)(&c, 99);
+    // Judged on the screening alone: the fit of what is left is not this test's question.
+    let opts = CalibOptions::for_profile(&profile_of(&c)).accepting_poor();
+    let report = calibrate(&spin, &opts).expect("the slower stretches calibrate");
+    let too_fast: usize = report
+        .left_out
+        .iter()
+        .filter(|l| l.reason == LeftOutReason::TooFast)
+        .map(|l| l.count)
+        .sum();
+    eprintln!(
+        "2 Hz order 2 at {:.0} °/s median: {too_fast} of {} left out as too fast",
+        report.median_rate_deg_s,
+        spin.len()
+    );
+    assert!(too_fast > spin.len() / 20, "{too_fast} too fast");
+}
