@@ -138,7 +138,8 @@ pub fn rate_for_chain_bias_rad_s(
     max_rad_s: f64,
 ) -> f64 {
     let bias = |w: f64| chain_bias_nt(filter, avg_smear_s2, w, field_nt);
-    if !(bias(max_rad_s) > bias_nt) {
+    // (A NaN bias compares false: the search bound is returned.)
+    if bias(max_rad_s).partial_cmp(&bias_nt) != Some(std::cmp::Ordering::Greater) {
         return max_rad_s;
     }
     let (mut lo, mut hi) = (0.0, max_rad_s);
@@ -188,7 +189,7 @@ pub fn first_derivative_at(
     half: usize,
     dt_s: f64,
 ) -> Option<[f64; 3]> {
-    if i < half || i + half >= samples.len() || !(dt_s > 0.0) {
+    if i < half || i + half >= samples.len() || dt_s.is_nan() || dt_s <= 0.0 {
         return None;
     }
     let c = samples[i].raw;
@@ -212,7 +213,7 @@ pub fn first_derivative_at(
     // Least squares of x = b₀ + b₁j + b₂j² + b₃j³: the odd normal equations
     // [m2 m4; m4 m6] (b₁, b₃) = (S1, S3).
     let det = m2 * m6 - m4 * m4;
-    if !(det > 0.0) {
+    if det.is_nan() || det <= 0.0 {
         // Fewer than two samples either side: the line's slope.
         return Some(s1.map(|v| v / (m2 * dt_s)));
     }

@@ -244,7 +244,7 @@ fn print_table(title: &str, rows: &[Row]) {
 fn check(rows: &[Row]) {
     let failed: Vec<String> = rows
         .iter()
-        .filter(|r| !(r.fluxmap_nt <= r.case.limit_nt))
+        .filter(|r| r.fluxmap_nt.is_nan() || r.fluxmap_nt > r.case.limit_nt)
         .map(|r| format!("{:?}: {:.3} nT", r.case, r.fluxmap_nt))
         .collect();
     assert!(failed.is_empty(), "over the limit: {failed:#?}");
