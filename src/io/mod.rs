@@ -1,8 +1,10 @@
 //! Edges of the system: readers and writers, sources, sessions, profiles, exports.
 
+pub mod chart_png;
 pub mod clock;
 pub mod decimal;
 pub mod export;
+pub mod font;
 pub mod line;
 pub mod map_png;
 pub mod output;

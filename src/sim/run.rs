@@ -22,6 +22,9 @@ pub enum MotionPlan {
     },
     /// `holds` random orientations, each held for `duration_s / holds`.
     Static { duration_s: f64, holds: u32 },
+    /// The study's spin: `points` random orientations joined by turns of equal duration, each
+    /// at a constant rate (see [`Motion::random_points`]).
+    RandomPoints { duration_s: f64, points: u32 },
     /// The walked survey; its duration follows from the plan.
     Survey(Walker),
 }
@@ -63,6 +66,13 @@ impl MotionPlan {
                 }
                 Ok(())
             }
+            MotionPlan::RandomPoints { duration_s, points } => {
+                check_positive("duration_s", *duration_s)?;
+                if *points < 2 {
+                    return Err(SimError::invalid("points", "must be at least 2"));
+                }
+                Ok(())
+            }
             MotionPlan::Survey(plan) => plan.validate(),
         }
     }
@@ -85,6 +95,10 @@ impl MotionPlan {
             ),
             MotionPlan::Static { duration_s, holds } => (
                 Motion::static_holds(analog_rate_hz, *holds, duration_s / *holds as f64, rng),
+                *duration_s,
+            ),
+            MotionPlan::RandomPoints { duration_s, points } => (
+                Motion::random_points(analog_rate_hz, *points, *duration_s, rng),
                 *duration_s,
             ),
             MotionPlan::Survey(plan) => {

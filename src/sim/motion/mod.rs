@@ -175,6 +175,47 @@ impl Motion {
         m
     }
 
+    /// The study's spin: `points` random orientations, joined in order by turns of equal
+    /// duration at a constant rate each ("r random points … an interpolated path … by
+    /// linearly spaced new points between each 2 random points"), over `duration_s`; then held.
+    /// The rate differs from turn to turn (each turn's angle over the same time) and jumps at
+    /// every point, as the study's paths did.
+    pub fn random_points(
+        analog_rate_hz: f64,
+        points: u32,
+        duration_s: f64,
+        mut rng: SmallRng,
+    ) -> Motion {
+        let first = random_orientation(&mut rng);
+        let mut m = Motion::resting(analog_rate_hz, first, [0.0; 3], 0.0, rng);
+        m.queue.clear();
+        m.tail = Tail::Hold(OrientationState::Spin);
+        let turns = points.max(2) - 1;
+        let turn_s = duration_s / turns as f64;
+        let mut q = first;
+        for i in 0..turns {
+            let next = random_orientation(&mut m.rng);
+            let mut s = Segment::turn(
+                i as f64 * turn_s,
+                turn_s,
+                q,
+                next,
+                [0.0; 3],
+                OrientationState::Spin,
+            );
+            s.timing = Timing::Linear;
+            m.queue.push_back(s);
+            q = next;
+        }
+        m.queue.push_back(Segment::hold(
+            duration_s,
+            q,
+            [0.0; 3],
+            OrientationState::Spin,
+        ));
+        m
+    }
+
     /// Time of the next tick, s.
     pub fn now_s(&self) -> f64 {
         self.tick as f64 * self.dt_s
@@ -493,6 +534,33 @@ mod tests {
         assert!((mean_deg_s - 36.0).abs() < 3.0, "{mean_deg_s}");
         // Rate changes per 1 ms tick stay tiny: no steps in angular velocity.
         assert!(max_jump < 0.05, "{max_jump} rad/s in one tick");
+    }
+
+    #[test]
+    fn random_points_turn_at_a_constant_rate_between_the_points() {
+        let rate_hz = 1000.0;
+        let mut m = Motion::random_points(rate_hz, 7, 6.0, rng());
+        let mut prev = m.next_pose().orientation;
+        let mut rates = Vec::new();
+        for _ in 1..6000 {
+            let q = m.next_pose().orientation;
+            rates.push(prev.angle_to(&q) * rate_hz);
+            prev = q;
+        }
+        // Six turns of 1 s each: within a turn the rate is constant, from turn to turn it is
+        // that turn's angle over 1 s.
+        for turn in 0..6 {
+            let inner = &rates[turn * 1000 + 5..turn * 1000 + 995];
+            let (lo, hi) = inner
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(l, h), &r| (l.min(r), h.max(r)));
+            assert!(
+                hi - lo < 1e-6 * hi.max(1.0),
+                "turn {turn}: {lo}..{hi} rad/s"
+            );
+            assert!(hi <= PI + 1e-9);
+        }
+        assert!(m.planned_end_s() >= 6.0 - 1e-9 && m.planned_end_s().is_finite());
     }
 
     #[test]

@@ -12,6 +12,9 @@ pub(super) enum Timing {
     MinJerk,
     /// A walk whose pace varies: d(τ) = τ + c·τ(1−τ)(1−2τ), monotone for −1 < c < 2.
     Paced { c: f64 },
+    /// Constant rate from start to end, turn and position alike (the study's "linearly spaced
+    /// points" between two random orientations: the angular velocity jumps at each one).
+    Linear,
 }
 
 /// One smooth piece of motion.
@@ -104,14 +107,20 @@ impl Segment {
     #[inline]
     pub(super) fn at(&self, t_s: f64) -> (UnitQuaternion<f64>, [f64; 3]) {
         let tau = self.progress(t_s);
+        // A turn is smooth unless the segment is linear; a paced walk never turns.
+        let turned = match self.timing {
+            Timing::Linear => tau,
+            Timing::MinJerk | Timing::Paced { .. } => min_jerk(tau),
+        };
         let q = if self.angle_rad == 0.0 {
             self.q0
         } else {
-            self.q0 * UnitQuaternion::from_axis_angle(&self.axis, self.angle_rad * min_jerk(tau))
+            self.q0 * UnitQuaternion::from_axis_angle(&self.axis, self.angle_rad * turned)
         };
         let d = match self.timing {
             Timing::MinJerk => min_jerk(tau),
             Timing::Paced { c } => tau + c * tau * (1.0 - tau) * (1.0 - 2.0 * tau),
+            Timing::Linear => tau,
         };
         let p = std::array::from_fn(|i| self.p0[i] + (self.p1[i] - self.p0[i]) * d);
         (q, p)

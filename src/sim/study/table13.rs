@@ -1,0 +1,152 @@
+//! The study's Table 13 set-up as a preset, its published figures, and the comparison of both
+//! methods with them.
+//!
+//! The set-up (the study's "method for finding the best hardware configuration" and its
+//! Appendix 2): 60 s, 250 Hz sampling, a 50 kHz "analog" chain, r random orientations joined
+//! by linearly spaced paths, 1° non-orthogonality, 45,000 nT, 0.1 nT white + pink (α = 0.75)
+//! noise, a single-pole filter of 5, 30 or 250 Hz, with and without averaging of every 5
+//! conversions.
+//!
+//! The study does not give r. [`TABLE13_POINTS`] was chosen so that the study's own method in
+//! this simulator reproduces its 30 Hz, no-averaging cell (48 nT): see the sweep there.
+
+use super::{
+    STUDY_BANDWIDTHS_HZ, STUDY_DURATION_S, STUDY_INTERNAL_AVG, STUDY_RATE_HZ, StudyCase,
+    StudyErrors, StudyRow, StudySpin,
+};
+use serde::Serialize;
+
+/// The group name of the preset's rows.
+pub const TABLE13_GROUP: &str = "table 13";
+/// The sensor the preset starts from: the Mag-649's noise is the study's (0.1 nT white, pink
+/// with α = 0.75); its bandwidth and averaging are set per cell.
+pub const TABLE13_SENSOR: &str = "mag649";
+/// The study's non-orthogonality, degrees per pair of axes.
+pub const TABLE13_NONORTHOGONALITY_DEG: f64 = 1.0;
+
+/// r, the random orientations of the 60 s path: 160 turns of 0.375 s each, a median rate of
+/// about 260 °/s, the fastest turns (nearly 180° in 0.375 s) near 480 °/s.
+///
+/// Chosen by a sweep of the study's plain method over r (`fluxmap study --table13 --points R`,
+/// seed 1): its calibrated p-p (nT) against the study's, 30 Hz no-averaging cell first.
+///
+/// | r | 30 Hz no avg (48) | 5 Hz avg / no (2134 / 1556) | 30 Hz avg (170) | 250 Hz avg / no (54 / 7) |
+/// |---|---|---|---|---|
+/// | 121 | 27.8 | 974 / 944 | 58.6 | 31.8 / 1.1 |
+/// | 141 | 37.1 | 1298 / 1257 | 78.5 | 42.4 / 1.1 |
+/// | 151 | 41.5 | 1452 / 1406 | 88.2 | 47.6 / 1.2 |
+/// | **161** | **47.7** | 1654 / 1602 | 101.6 | 54.9 / 1.4 |
+/// | 171 | 52.1 | 1802 / 1745 | 111.0 | 60.0 / 1.3 |
+/// | 181 | 58.5 | 2013 / 1950 | 124.8 | 67.4 / 1.5 |
+///
+/// At r = 161 the 5 Hz no-averaging and 250 Hz averaging cells come out at 1.03× and 1.02×
+/// the study's, 5 Hz averaging at 0.78× and 30 Hz averaging at 0.60× (seeds 2 and 3 within
+/// 0.02 of these ratios). The 250 Hz no-averaging cell does not follow: at this speed a 250 Hz
+/// single pole smears |B| by σ²ω²B/2 ≈ 0.6 nT and the study's 0.1 nT noise adds about 0.8 nT
+/// p-p, 1.4 nT in all against the study's 7 nT, which none of the effects the study lists
+/// gives at the speed its other cells fix.
+pub const TABLE13_POINTS: u32 = 161;
+
+/// One cell of the study's Table 13 as published.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PublishedCell {
+    pub bandwidth_hz: f64,
+    pub internal_avg: u32,
+    pub raw_ptp_nt: f64,
+    pub calibrated_ptp_nt: f64,
+}
+
+const fn cell(bandwidth_hz: f64, internal_avg: u32, raw: f64, cal: f64) -> PublishedCell {
+    PublishedCell {
+        bandwidth_hz,
+        internal_avg,
+        raw_ptp_nt: raw,
+        calibrated_ptp_nt: cal,
+    }
+}
+
+/// The study's Table 13 ("an example of simulation results"), p-p in nT.
+pub const TABLE13_PUBLISHED: [PublishedCell; 6] = [
+    cell(5.0, 5, 2949.0, 2134.0),
+    cell(5.0, 1, 2570.0, 1556.0),
+    cell(30.0, 5, 1319.0, 170.0),
+    cell(30.0, 1, 1230.0, 48.0),
+    cell(250.0, 5, 1215.0, 54.0),
+    cell(250.0, 1, 1187.0, 7.0),
+];
+
+/// The published cell of a bandwidth and averaging.
+pub fn published(bandwidth_hz: f64, internal_avg: u32) -> Option<PublishedCell> {
+    TABLE13_PUBLISHED
+        .iter()
+        .copied()
+        .find(|c| c.bandwidth_hz == bandwidth_hz && c.internal_avg == internal_avg)
+}
+
+/// The six cases of Table 13 with `points` random orientations (normally
+/// [`TABLE13_POINTS`]), at the study's 50 kHz analog rate.
+pub fn table13_cases(points: u32) -> Vec<StudyCase> {
+    let mut cases = Vec::new();
+    for bw in STUDY_BANDWIDTHS_HZ {
+        for avg in [STUDY_INTERNAL_AVG, 1] {
+            cases.push(StudyCase {
+                group: TABLE13_GROUP,
+                sensor: TABLE13_SENSOR.to_string(),
+                bandwidth_hz: Some(bw),
+                internal_avg: avg,
+                rate_hz: STUDY_RATE_HZ,
+                spin: StudySpin::RandomPoints { points },
+                duration_s: STUDY_DURATION_S,
+                errors: StudyErrors::NonOrthogonality {
+                    deg: TABLE13_NONORTHOGONALITY_DEG,
+                },
+                analog_rate_hz: None,
+            });
+        }
+    }
+    cases
+}
+
+/// A row of the preset beside the study's published cell.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Table13Row {
+    pub study_raw_ptp_nt: f64,
+    pub study_calibrated_ptp_nt: f64,
+    /// The study's method here over the study's figure (1 = reproduced).
+    pub plain_over_study: f64,
+    /// How many times smaller fluxmap's calibrated p-p is than the study's method's.
+    pub plain_over_fluxmap: f64,
+    #[serde(flatten)]
+    pub row: StudyRow,
+}
+
+/// Pairs each row with its published cell (rows with no published cell are left out).
+pub fn beside_published(rows: &[StudyRow]) -> Vec<Table13Row> {
+    rows.iter()
+        .filter_map(|r| {
+            let p = published(r.bandwidth_hz?, r.internal_avg)?;
+            Some(Table13Row {
+                study_raw_ptp_nt: p.raw_ptp_nt,
+                study_calibrated_ptp_nt: p.calibrated_ptp_nt,
+                plain_over_study: r.plain_calibrated_ptp_nt / p.calibrated_ptp_nt,
+                plain_over_fluxmap: r.plain_calibrated_ptp_nt / r.calibrated_ptp_nt,
+                row: r.clone(),
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_published_table_has_six_cells_and_the_trends_the_study_describes() {
+        for bw in STUDY_BANDWIDTHS_HZ {
+            let (a, n) = (published(bw, 5).unwrap(), published(bw, 1).unwrap());
+            assert!(a.calibrated_ptp_nt > n.calibrated_ptp_nt && a.raw_ptp_nt > n.raw_ptp_nt);
+        }
+        assert_eq!(table13_cases(TABLE13_POINTS).len(), 6);
+        assert!(published(30.0, 2).is_none());
+    }
+}
