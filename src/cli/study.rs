@@ -77,6 +77,31 @@ fn num(v: f64) -> String {
     }
 }
 
+/// Width of the tables, characters.
+const TABLE_WIDTH: usize = 80;
+
+/// `text` broken at spaces into lines of at most 80 characters, each indented by `indent`.
+fn wrapped(text: &str, indent: usize) -> String {
+    let mut out = String::new();
+    let mut line = String::new();
+    for word in text.split_whitespace() {
+        if !line.is_empty()
+            && indent + line.chars().count() + 1 + word.chars().count() > TABLE_WIDTH
+        {
+            out.push_str(&format!("{:indent$}{line}\n", ""));
+            line.clear();
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    if !line.is_empty() {
+        out.push_str(&format!("{:indent$}{line}\n", ""));
+    }
+    out
+}
+
 /// The spin of a row in a few characters: "36°/s" or "r=121".
 fn spin_of(r: &StudyRow) -> String {
     match (r.spin_rate_deg_s, r.points) {
@@ -132,7 +157,7 @@ pub fn render_table(rows: &[StudyRow]) -> String {
             num(r.heading_error_nt),
         ));
         if let Some(e) = &r.error {
-            s.push_str(&format!("       ({e})\n"));
+            s.push_str(&wrapped(&format!("({e})"), 7));
         }
     }
     s
@@ -172,7 +197,7 @@ pub fn render_table13(table: &[Table13Row], rows: &[StudyRow]) -> String {
             num(r.heading_error_nt),
         ));
         if let Some(e) = &r.error {
-            s.push_str(&format!("          ({e})\n"));
+            s.push_str(&wrapped(&format!("({e})"), 10));
         }
     }
     let within2 = table
@@ -199,6 +224,20 @@ const STUDY_COLOUR: [u8; 3] = [0, 0, 0];
 const PLAIN_COLOUR: [u8; 3] = [200, 40, 30];
 const FLUXMAP_COLOUR: [u8; 3] = [30, 90, 200];
 
+/// " (refused at 5 Hz)" for the bandwidths a series has no number for (a fit was refused).
+fn refused_note(points: &[(f64, f64)]) -> String {
+    let missing: Vec<String> = points
+        .iter()
+        .filter(|p| !(p.1.is_finite() && p.1 > 0.0))
+        .map(|p| format!("{} Hz", p.0))
+        .collect();
+    if missing.is_empty() {
+        String::new()
+    } else {
+        format!(" (refused at {})", missing.join(", "))
+    }
+}
+
 /// The study's Graph 1: calibrated p-p against bandwidth, with averaging (squares, solid) and
 /// without (circles, dashed), for the study's published cells, its method here and fluxmap's.
 pub fn graph1(cells: &[&StudyRow]) -> LogChart {
@@ -218,8 +257,12 @@ pub fn graph1(cells: &[&StudyRow]) -> LogChart {
             .map(|c| (c.bandwidth_hz, c.calibrated_ptp_nt))
             .collect()
     };
-    let series = |label: &str, colour, avg: bool, points| Series {
-        label: format!("{label}, {}", if avg { "avg 5" } else { "no avg" }),
+    let series = |label: &str, colour, avg: bool, points: Vec<(f64, f64)>| Series {
+        label: format!(
+            "{label}, {}{}",
+            if avg { "avg 5" } else { "no avg" },
+            refused_note(&points)
+        ),
         colour,
         marker: if avg { Marker::Square } else { Marker::Circle },
         dashed: !avg,

@@ -6,11 +6,11 @@ use super::export::{Rgb, encode_png};
 use super::font::{draw_text, text_height, text_width};
 
 /// Image size, px.
-pub const CHART_W: usize = 900;
+pub const CHART_W: usize = 960;
 pub const CHART_H: usize = 520;
 /// The plot area: left edge, top edge, width and height, px.
 const PLOT_LEFT: usize = 90;
-const PLOT_TOP: usize = 50;
+const PLOT_TOP: usize = 60;
 const PLOT_W: usize = 500;
 const PLOT_H: usize = 400;
 /// Pixels per font pixel of the labels, and of the title.
@@ -87,8 +87,11 @@ fn usable(p: &(f64, f64)) -> bool {
     p.0 > 0.0 && p.1 > 0.0 && p.0.is_finite() && p.1.is_finite()
 }
 
+/// How far inside the plot's top and bottom every value stays, decades.
+const Y_MARGIN_DECADES: f64 = 0.05;
+
 /// The axes' ranges: x a fifth of a decade past the outer ticks (or points); y from the decade
-/// below the smallest value to the decade above the largest.
+/// below the smallest value to the decade above the largest, neither on the frame.
 pub fn plot_frame(chart: &LogChart) -> PlotFrame {
     let points = || {
         chart
@@ -105,8 +108,9 @@ pub fn plot_frame(chart: &LogChart) -> PlotFrame {
         .chain(points().map(|p| p.0));
     let (x_min, x_max) = min_max(xs.map(f64::log10)).unwrap_or((0.0, 1.0));
     let (y_min, y_max) = min_max(points().map(|p| p.1.log10())).unwrap_or((0.0, 1.0));
-    let y_lo = y_min.floor();
-    let y_hi = y_max.ceil().max(y_lo + 1.0);
+    // A value on a decade line would sit on the frame: keep a twentieth of a decade clear.
+    let y_lo = (y_min - Y_MARGIN_DECADES).floor();
+    let y_hi = (y_max + Y_MARGIN_DECADES).ceil().max(y_lo + 1.0);
     PlotFrame {
         x_lo: x_min - 0.2,
         x_hi: x_max + 0.2,

@@ -1,6 +1,6 @@
-//! A 3×5 pixel font for the labels of the PNG charts: digits, capitals (lower case is drawn as
-//! capitals, except the `n`, `m` and `z` of units such as nT and Hz), and the punctuation the
-//! labels need.
+//! A 3×5 pixel font for the labels of the PNG charts: digits, capitals, and the punctuation the
+//! labels need. Lower case is drawn in capitals, except in the units nT, Hz and mm, whose `n`,
+//! `z` and `m` have glyphs of their own (so that "nT" does not read "NT").
 
 use super::export::Rgb;
 
@@ -25,6 +25,7 @@ pub fn glyph(c: char) -> [u8; 5] {
         'm' => [0, 0, 0b111, 0b111, 0b101],
         'z' => [0, 0b111, 0b001, 0b010, 0b111],
         c if c.is_ascii_lowercase() => glyph(c.to_ascii_uppercase()),
+        '|' => [0b010, 0b010, 0b010, 0b010, 0b010],
         'A' => [0b010, 0b101, 0b111, 0b101, 0b101],
         'B' => [0b110, 0b101, 0b110, 0b101, 0b110],
         'C' => [0b111, 0b100, 0b100, 0b100, 0b111],
@@ -38,7 +39,7 @@ pub fn glyph(c: char) -> [u8; 5] {
         'K' => [0b101, 0b101, 0b110, 0b101, 0b101],
         'L' => [0b100, 0b100, 0b100, 0b100, 0b111],
         'M' => [0b101, 0b111, 0b111, 0b101, 0b101],
-        'N' => [0b101, 0b111, 0b111, 0b111, 0b101],
+        'N' => [0b110, 0b101, 0b101, 0b101, 0b101],
         'O' => [0b111, 0b101, 0b101, 0b101, 0b111],
         'P' => [0b111, 0b101, 0b111, 0b100, 0b100],
         'Q' => [0b111, 0b101, 0b101, 0b111, 0b001],
@@ -78,9 +79,29 @@ pub fn text_height(scale: usize) -> usize {
     GLYPH_H * scale
 }
 
+/// The units whose lower case is kept.
+const UNITS: [&str; 3] = ["nT", "Hz", "mm"];
+
+/// `text` as drawn: in capitals, but for the units.
+pub fn shown(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for (i, word) in text.split(' ').enumerate() {
+        if i > 0 {
+            out.push(' ');
+        }
+        let bare = word.trim_matches(|c: char| !c.is_alphanumeric());
+        if UNITS.contains(&bare) {
+            out.push_str(word);
+        } else {
+            out.push_str(&word.to_uppercase());
+        }
+    }
+    out
+}
+
 /// Draws `text` with its top-left corner at (`x`, `y`).
 pub fn draw_text(img: &mut Rgb, x: usize, y: usize, text: &str, scale: usize, c: [u8; 3]) {
-    for (k, ch) in text.chars().enumerate() {
+    for (k, ch) in shown(text).chars().enumerate() {
         for (row, bits) in glyph(ch).iter().enumerate() {
             for col in 0..GLYPH_W {
                 if bits & (0b100 >> col) != 0 {
@@ -103,10 +124,14 @@ mod tests {
 
     #[test]
     fn every_label_character_has_a_glyph_and_widths_add_up() {
-        for c in "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZnmz.,:-+=/()'°×".chars() {
+        for c in "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZnmz.,:-+=/()'°×|".chars() {
             assert!(glyph(c).iter().any(|r| *r != 0), "{c:?}");
         }
         assert_eq!(glyph(' '), [0; 5]);
+        assert_eq!(
+            shown("p-p of |B|, nT (sensor Hz)"),
+            "P-P OF |B|, nT (SENSOR Hz)"
+        );
         assert_eq!(glyph('a'), glyph('A'));
         assert_eq!(text_width("10", 2), 14);
         let mut img = Rgb::new(20, 12, [255; 3]);

@@ -14,6 +14,7 @@ mod profiles;
 mod record;
 mod record_serial;
 mod simulate;
+mod study;
 mod support_selftest;
 mod tui_cli;
 mod tui_kill;

@@ -1,6 +1,6 @@
 //! What the integration tests share: the fluxmap binary as a command and its output as text or
 //! JSON ([`cmd`]), synthetic spins ([`spin`]) and walked surveys ([`survey`]), the real recorded
-//! data ([`data`]), temporary directories ([`tmp`]) and the TUI driver ([`tui`]).
+//! data ([`data`]), temporary directories ([`tmp`]), PNG images read back ([`png`]) and the TUI driver ([`tui`]).
 //!
 //! Each test binary takes it with `mod support;` (from `tests/*.rs`) or
 //! `#[path = "../support/mod.rs"] mod support;` (from `tests/*/main.rs`); a binary uses only part
@@ -10,6 +10,7 @@
 pub mod cmd;
 pub mod data;
 pub mod fixtures;
+pub mod png;
 pub mod props;
 pub mod pty;
 pub mod session;
