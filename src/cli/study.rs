@@ -105,7 +105,7 @@ fn wrapped(text: &str, indent: usize) -> String {
 /// The spin of a row in a few characters: "36°/s" or "r=121".
 fn spin_of(r: &StudyRow) -> String {
     match (r.spin_rate_deg_s, r.points) {
-        (Some(rate), _) => format!("{}°/s", num(rate)),
+        (Some(rate), _) => format!("{rate:.0}°/s"),
         (None, Some(points)) => format!("r={points}"),
         (None, None) => "—".to_string(),
     }

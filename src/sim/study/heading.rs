@@ -16,7 +16,7 @@ const SETTLE_TIME_CONSTANTS: f64 = 20.0;
 /// Seconds of each hold averaged after it settled.
 const AVERAGED_S: f64 = 0.25;
 /// Seed offset of the held-out orientations (never the training spin's draw).
-const HELD_OUT_SEED: u64 = 0x4E1D_0E7;
+const HELD_OUT_SEED: u64 = 0x04E1_D0E7;
 
 /// How long the chain takes to settle after a turn, s: the filter's slowest time constant and
 /// the converter's averaging window.
