@@ -342,8 +342,8 @@ mod tests {
         assert_eq!(at(250.0, 0.2), [30, 80, 200]);
         // The NaN point is not drawn: 30 Hz at 1 nT is blank (or grid).
         assert!(matches!(at(30.0, 1.0), WHITE | GRID), "{:?}", at(30.0, 1.0));
-        // A point a decade away from every value stays blank.
-        assert_eq!(at(12.0, 10.0), WHITE);
+        // A point off every line and marker (and off the decade grid) stays blank.
+        assert_eq!(at(12.0, 20.0), WHITE);
         let png = chart_png(&c);
         assert_eq!(&png[1..4], b"PNG");
         assert_eq!(

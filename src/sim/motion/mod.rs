@@ -207,12 +207,7 @@ impl Motion {
             m.queue.push_back(s);
             q = next;
         }
-        m.queue.push_back(Segment::hold(
-            duration_s,
-            q,
-            [0.0; 3],
-            OrientationState::Spin,
-        ));
+        // After the last point the tail holds the sensor there.
         m
     }
 
