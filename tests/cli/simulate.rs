@@ -161,6 +161,9 @@ fn study_quick_json_has_the_rows_and_the_trends() {
         "raw_ptp_nt",
         "calibrated_ptp_nt",
         "calibrated_var_nt2",
+        "plain_calibrated_ptp_nt",
+        "plain_heading_error_nt",
+        "heading_error_nt",
     ] {
         assert!(rows.iter().all(|r| r.get(key).is_some()), "missing {key}");
     }
@@ -169,7 +172,7 @@ fn study_quick_json_has_the_rows_and_the_trends() {
             .find(|r| {
                 r["group"] == "bandwidth" && r["bandwidth_hz"] == bw && r["internal_avg"] == avg
             })
-            .and_then(|r| r["calibrated_ptp_nt"].as_f64())
+            .and_then(|r| r["plain_calibrated_ptp_nt"].as_f64())
             .unwrap()
     };
     assert!(cal(5.0, 1) > cal(30.0, 1) && cal(30.0, 1) > cal(250.0, 1));
@@ -177,7 +180,7 @@ fn study_quick_json_has_the_rows_and_the_trends() {
     assert!(table.status.success());
     let text = String::from_utf8_lossy(&table.stdout);
     assert!(
-        text.contains("Table 13") && text.contains("250 Hz"),
+        text.contains("bandwidth sweep") && text.contains("plain") && text.contains("fluxmap"),
         "{text}"
     );
 }
