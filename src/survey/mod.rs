@@ -4,6 +4,7 @@
 //! functions: [`pipeline::map_survey`] runs the whole chain on a recording, and
 //! [`live::StripTracker`] follows a survey a batch at a time.
 
+pub mod bounded;
 pub mod dipole;
 pub mod extent;
 pub mod grid;
@@ -15,4 +16,5 @@ pub mod position;
 pub mod process;
 pub mod segment;
 pub mod targets;
+pub mod thin;
 pub mod times;

@@ -341,9 +341,31 @@ fn process_all(
 /// Destaggers, grids and picks targets from processed strips (shared with the live tracker).
 pub fn finish_map(
     seg: Segmentation,
+    strips: Vec<ProcessedStrip>,
+    warnings: Vec<String>,
+    o: &MapOptions,
+) -> Result<SurveyMap, SurveyError> {
+    finish_map_with(seg, strips, warnings, o, None)
+}
+
+/// [`finish_map`] with the points folded into sub-cells ([`super::thin`]) before gridding: the
+/// bounded path's, whose point count follows the map's area.
+pub fn finish_map_thinned(
+    seg: Segmentation,
+    strips: Vec<ProcessedStrip>,
+    warnings: Vec<String>,
+    o: &MapOptions,
+) -> Result<SurveyMap, SurveyError> {
+    let sub_m = super::thin::sub_cell_m(o.cell(), o.bin());
+    finish_map_with(seg, strips, warnings, o, Some(sub_m))
+}
+
+fn finish_map_with(
+    seg: Segmentation,
     mut strips: Vec<ProcessedStrip>,
     mut warnings: Vec<String>,
     o: &MapOptions,
+    sub_cell_m: Option<f64>,
 ) -> Result<SurveyMap, SurveyError> {
     for s in &strips {
         if s.report.geometry.cut_short {
@@ -364,7 +386,10 @@ pub fn finish_map(
     if o.destagger && stagger_m.is_none() {
         warnings.push("destagger: no clear offset between opposite strips; none applied".into());
     }
-    let points = points_of(&strips);
+    let mut points = points_of(&strips);
+    if let Some(sub_m) = sub_cell_m {
+        points = super::thin::thin_points(&points, sub_m);
+    }
     let (grid, targets) = grid_and_targets(&points, o)?;
     Ok(SurveyMap {
         segmentation: seg,

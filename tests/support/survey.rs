@@ -439,3 +439,22 @@ pub fn assert_spans_agree(
         );
     }
 }
+
+/// The largest distance from a target of `a` to its nearest in `b` (m), after asserting the two
+/// lists have as many targets (the bounded map against the in-memory one).
+pub fn assert_same_targets(
+    a: &[fluxmap::survey::targets::Target],
+    b: &[fluxmap::survey::targets::Target],
+    tol_m: f64,
+) -> f64 {
+    assert_eq!(a.len(), b.len(), "target counts differ");
+    let worst = a
+        .iter()
+        .map(|t| {
+            nearest_target(b, t.x_m, t.y_m)
+                .map_or(f64::INFINITY, |(_, u)| (u.x_m - t.x_m).hypot(u.y_m - t.y_m))
+        })
+        .fold(0.0, f64::max);
+    assert!(worst <= tol_m, "targets moved by {worst:.3} m (> {tol_m} m)");
+    worst
+}

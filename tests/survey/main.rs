@@ -6,6 +6,7 @@
 mod support;
 
 mod acceptance;
+mod bounded;
 mod grid;
 mod live;
 mod processing;

@@ -1,0 +1,328 @@
+//! The map of a recording too long to hold: the same chain as [`super::pipeline::map_survey`],
+//! fed in blocks over two passes, so memory follows the map's area and the length of one strip,
+//! not the length of the recording.
+//!
+//! - Pass 1 ([`SegmentSketch`]): segmentation needs the whole walk (the strongest axis' levels,
+//!   the scan/idle runs, the turns around each strip). It runs on a **bounded-rate sketch**: the
+//!   corrected vectors averaged over `k` samples to at most [`SKETCH_RATE_HZ`] (32 B per
+//!   10 ms, ≈ 11.5 MB an hour whatever the sensor's rate). Strip ends come back at the sketch's
+//!   resolution (`k` samples: 10 ms, 1 cm at a walking pace), which the binning absorbs.
+//! - Pass 2 ([`StripPass`]): a **second pass over the file**. Each strip's samples (|B|,
+//!   base-corrected, exactly as the in-memory path computes it) are held only while that strip
+//!   is walked, then positioned, smoothed and binned by the same [`process_strip`]. Levelling by
+//!   each strip's median is exact: the median is over the strip's bins, which are kept.
+//! - The bins are folded into a bounded point set ([`super::thin`]: one representative per
+//!   sub-cell) before the triangulation, so walking an area twice does not double it.
+//!
+//! Pure: the caller reads the file (twice) and hands the blocks in, in order.
+
+use super::pipeline::{
+    Levelling, MapOptions, ProcessedStrip, SurveyError, SurveyMap, finish_map_thinned,
+    level_and_despike, process_strip,
+};
+use super::process::{BaseStation, median};
+use super::segment::{Segmentation, StripSpan, segment};
+use crate::calib::Correction;
+use crate::sample::{Marker, Sample, norm3};
+
+/// The highest rate segmentation sees, Hz: turns last a second or more, so 100 Hz resolves
+/// them; a 3 kHz day is averaged 30 to 1.
+pub const SKETCH_RATE_HZ: f64 = 100.0;
+
+/// Samples averaged into one sketch sample at `rate_hz`.
+pub fn sketch_factor(rate_hz: f64) -> usize {
+    if rate_hz.is_finite() && rate_hz > SKETCH_RATE_HZ {
+        (rate_hz / SKETCH_RATE_HZ).floor() as usize
+    } else {
+        1
+    }
+}
+
+/// Pass 1: the block-averaged vectors and the markers, for segmentation.
+#[derive(Clone, Debug)]
+pub struct SegmentSketch {
+    correction: Correction,
+    k: usize,
+    acc_v: [f64; 3],
+    acc_t: f64,
+    acc_n: usize,
+    vectors: Vec<[f64; 3]>,
+    times: Vec<f64>,
+    /// Markers with full-rate indices.
+    markers: Vec<Marker>,
+    /// Samples seen (every one, finite or not: the indices of both passes must agree).
+    seen: usize,
+}
+
+impl SegmentSketch {
+    /// A sketch of a recording at `rate_hz`, corrected by `correction`.
+    pub fn new(correction: Correction, rate_hz: f64) -> Self {
+        SegmentSketch {
+            correction,
+            k: sketch_factor(rate_hz),
+            acc_v: [0.0; 3],
+            acc_t: 0.0,
+            acc_n: 0,
+            vectors: Vec::new(),
+            times: Vec::new(),
+            markers: Vec::new(),
+            seen: 0,
+        }
+    }
+
+    /// The samples averaged into one sketch sample.
+    pub fn factor(&self) -> usize {
+        self.k
+    }
+
+    /// Samples fed so far.
+    pub fn samples(&self) -> usize {
+        self.seen
+    }
+
+    /// Sketch samples held (what pass 1 costs).
+    pub fn held(&self) -> usize {
+        self.vectors.len()
+    }
+
+    /// Feeds the next block of samples and the markers that fall in it (full-rate indices).
+    pub fn push(&mut self, block: &[Sample], markers: &[Marker]) {
+        self.markers.extend_from_slice(markers);
+        for s in block {
+            if s.is_finite() {
+                let c = self.correction.apply(s.raw);
+                for (a, c) in self.acc_v.iter_mut().zip(c) {
+                    *a += c;
+                }
+                self.acc_t += s.t;
+                self.acc_n += 1;
+            }
+            self.seen += 1;
+            if self.seen.is_multiple_of(self.k) {
+                self.flush();
+            }
+        }
+    }
+
+    fn flush(&mut self) {
+        if self.acc_n > 0 {
+            let n = self.acc_n as f64;
+            self.vectors.push(self.acc_v.map(|a| a / n));
+            self.times.push(self.acc_t / n);
+        } else {
+            // A sketch sample of only non-finite ones keeps its slot (indices stay k-aligned).
+            self.vectors.push([f64::NAN; 3]);
+            self.times.push(f64::NAN);
+        }
+        self.acc_v = [0.0; 3];
+        self.acc_t = 0.0;
+        self.acc_n = 0;
+    }
+
+    /// Segments the sketch; strips come back in full-rate sample indices.
+    pub fn segment(mut self, o: &MapOptions) -> Segmentation {
+        if !self.seen.is_multiple_of(self.k) {
+            self.flush();
+        }
+        let k = self.k;
+        let n = self.seen;
+        // Sketch samples that are all non-finite are dropped for segmenting (as `finite_only`
+        // drops samples): `keep[j]` is the sketch index of the j-th kept one.
+        let keep: Vec<usize> = (0..self.vectors.len())
+            .filter(|&j| self.times[j].is_finite())
+            .collect();
+        let (vectors, times): (Vec<[f64; 3]>, Vec<f64>) = if keep.len() == self.vectors.len() {
+            (
+                std::mem::take(&mut self.vectors),
+                std::mem::take(&mut self.times),
+            )
+        } else {
+            keep.iter()
+                .map(|&j| (self.vectors[j], self.times[j]))
+                .unzip()
+        };
+        let sketch_markers: Vec<Marker> = self
+            .markers
+            .iter()
+            .map(|m| Marker {
+                index: keep.partition_point(|&j| j * k < m.index),
+                ..m.clone()
+            })
+            .collect();
+        let mut seg = segment(
+            &vectors,
+            &times,
+            &sketch_markers,
+            o.segment,
+            &o.heading,
+            o.plan.strips,
+        );
+        let full = |j: usize| keep.get(j).map_or(n, |&s| (s * k).min(n));
+        for s in &mut seg.strips {
+            *s = StripSpan {
+                start: full(s.start),
+                end: full(s.end),
+            };
+        }
+        seg
+    }
+}
+
+/// Pass 2: each strip's samples while it is walked, then its bins.
+#[derive(Clone, Debug)]
+pub struct StripPass<'a> {
+    o: &'a MapOptions,
+    correction: Correction,
+    base: Option<(&'a BaseStation, f64)>,
+    spans: Vec<StripSpan>,
+    next: usize,
+    at: usize,
+    times: Vec<f64>,
+    totals: Vec<f64>,
+    strips: Vec<ProcessedStrip>,
+    /// Sum and count of |B| over the strips, for [`Levelling::GlobalMean`].
+    sum_nt: f64,
+    count: usize,
+    /// Most samples held at once (one strip's).
+    pub held_max: usize,
+}
+
+impl<'a> StripPass<'a> {
+    pub fn new(
+        o: &'a MapOptions,
+        correction: Correction,
+        base: Option<&'a BaseStation>,
+        seg: &Segmentation,
+    ) -> Self {
+        StripPass {
+            o,
+            correction,
+            base: base
+                .filter(|b| !b.is_empty())
+                .map(|b| (b, median(&b.total_nt))),
+            spans: seg.strips.clone(),
+            next: 0,
+            at: 0,
+            times: Vec::new(),
+            totals: Vec::new(),
+            strips: Vec::with_capacity(seg.strips.len()),
+            sum_nt: 0.0,
+            count: 0,
+            held_max: 0,
+        }
+    }
+
+    /// Feeds the next block of samples (the same blocks, in the same order, as pass 1's).
+    pub fn push(&mut self, block: &[Sample]) {
+        for s in block {
+            let i = self.at;
+            self.at += 1;
+            let Some(span) = self.spans.get(self.next).copied() else {
+                return;
+            };
+            if i < span.start || !s.is_finite() {
+                continue;
+            }
+            let mut total = norm3(self.correction.apply(s.raw));
+            if let Some((b, med)) = self.base {
+                total -= b.variation_at(s.t, med);
+            }
+            self.times.push(s.t);
+            self.totals.push(total);
+            if i + 1 >= span.end {
+                self.finish_strip(span);
+            }
+        }
+    }
+
+    fn finish_strip(&mut self, span: StripSpan) {
+        self.held_max = self.held_max.max(self.times.len());
+        self.sum_nt += self.totals.iter().sum::<f64>();
+        self.count += self.totals.len();
+        let prev = self.strips.last().map(|p| p.report.geometry.y_end_m);
+        let s = process_strip(
+            &self.o.plan,
+            self.next,
+            span,
+            &self.times,
+            &self.totals,
+            self.o.position,
+            prev,
+            self.o.smooth_s,
+            self.o.bin(),
+        );
+        self.strips.push(s);
+        self.times.clear();
+        self.totals.clear();
+        self.next += 1;
+    }
+
+    /// Levels, despikes, grids and picks targets, as the in-memory path does.
+    pub fn finish(
+        mut self,
+        seg: Segmentation,
+        mut warnings: Vec<String>,
+    ) -> Result<SurveyMap, SurveyError> {
+        if let Some(span) = self.spans.get(self.next).copied()
+            && !self.times.is_empty()
+        {
+            // The file ended inside the last strip's span.
+            self.finish_strip(span);
+        }
+        let o = self.o;
+        let global = match o.levelling {
+            Levelling::GlobalMean => Some(self.sum_nt / self.count.max(1) as f64),
+            Levelling::StripMedian => None,
+        };
+        for s in &mut self.strips {
+            level_and_despike(s, global, o.despike, o.absolute);
+        }
+        if seg.strips.is_empty() {
+            return Err(SurveyError::NoStrips(seg.summary()));
+        }
+        warnings.extend(seg.notes.iter().cloned());
+        warnings.extend(seg.disagreements.iter().map(|d| d.to_string()));
+        if seg.found() > o.plan.strips {
+            warnings.push(format!(
+                "more strips found than planned: strips beyond {} are placed past the planned area",
+                o.plan.strips
+            ));
+        }
+        finish_map_thinned(seg, self.strips, warnings, o)
+    }
+}
+
+/// Both passes over blocks held in memory (for tests and callers that have the samples): the
+/// blocks are `block` samples long. `markers` carry full-rate indices.
+pub fn map_survey_bounded(
+    samples: &[Sample],
+    markers: &[Marker],
+    correction: &Correction,
+    base: Option<&BaseStation>,
+    o: &MapOptions,
+    block: usize,
+) -> Result<SurveyMap, SurveyError> {
+    o.plan.validate()?;
+    if !samples.iter().any(Sample::is_finite) {
+        return Err(SurveyError::NoSamples);
+    }
+    let block = block.max(1);
+    let mut sketch = SegmentSketch::new(*correction, o.plan.rate_hz);
+    let mut from = 0;
+    for b in samples.chunks(block) {
+        let to = from + b.len();
+        let ms: Vec<Marker> = markers
+            .iter()
+            .filter(|m| (from..to).contains(&m.index) || (to == samples.len() && m.index >= to))
+            .cloned()
+            .collect();
+        sketch.push(b, &ms);
+        from = to;
+    }
+    let seg = sketch.segment(o);
+    let mut pass = StripPass::new(o, *correction, base, &seg);
+    for b in samples.chunks(block) {
+        pass.push(b);
+    }
+    pass.finish(seg, Vec::new())
+}

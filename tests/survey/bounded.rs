@@ -1,0 +1,69 @@
+//! The bounded map (two passes over blocks, segmentation on a 100 Hz sketch, strips held one at
+//! a time, points folded into sub-cells) against the in-memory map of the same walk.
+
+use crate::support::survey::{Walk, assert_same_targets};
+use fluxmap::survey::bounded::{SegmentSketch, map_survey_bounded, sketch_factor};
+use fluxmap::survey::pipeline::{Levelling, MapOptions, map_survey};
+
+/// A walk at 1 kHz: the sketch averages 10 samples to one.
+fn walk(seed: u64) -> Walk {
+    Walk {
+        rate_hz: 1000.0,
+        seed,
+        ..Walk::default()
+    }
+}
+
+#[test]
+fn the_bounded_map_finds_the_same_targets_as_the_in_memory_one() {
+    for seed in [7, 8] {
+        let w = walk(seed);
+        let out = w.run();
+        let o = w.map_options();
+        let exact = map_survey(&out.samples, &out.markers, &out.correction, None, &o).unwrap();
+        let bounded =
+            map_survey_bounded(&out.samples, &out.markers, &out.correction, None, &o, 4096)
+                .unwrap();
+        assert_eq!(bounded.strips.len(), exact.strips.len());
+        let worst = assert_same_targets(
+            &bounded.targets.targets,
+            &exact.targets.targets,
+            0.05,
+        );
+        eprintln!(
+            "seed {seed}: {} targets, worst move {worst:.4} m; points {} → {}",
+            exact.targets.targets.len(),
+            exact.points.len(),
+            bounded.points.len()
+        );
+        assert!(!exact.targets.targets.is_empty());
+    }
+}
+
+#[test]
+fn the_bounded_map_levels_by_the_global_mean_as_the_in_memory_one() {
+    let w = walk(9);
+    let out = w.run();
+    let o = MapOptions {
+        levelling: Levelling::GlobalMean,
+        ..w.map_options()
+    };
+    let exact = map_survey(&out.samples, &[], &out.correction, None, &o).unwrap();
+    let bounded = map_survey_bounded(&out.samples, &[], &out.correction, None, &o, 1000).unwrap();
+    assert_same_targets(&bounded.targets.targets, &exact.targets.targets, 0.05);
+}
+
+#[test]
+fn the_sketch_stays_at_a_hundred_hertz_whatever_the_rate() {
+    assert_eq!(sketch_factor(50.0), 1);
+    assert_eq!(sketch_factor(3000.0), 30);
+    let w = walk(7);
+    let out = w.run();
+    let mut s = SegmentSketch::new(out.correction, 1000.0);
+    for b in out.samples.chunks(777) {
+        s.push(b, &[]);
+    }
+    assert_eq!(s.samples(), out.samples.len());
+    // Whole groups of ten so far (the last, partial one is flushed when segmenting).
+    assert_eq!(s.held(), out.samples.len() / 10);
+}
