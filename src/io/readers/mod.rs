@@ -11,9 +11,11 @@ mod block;
 mod layout;
 mod recording;
 mod rows;
+mod stream;
 
 pub use crate::io::decimal::parse_f64;
 pub use recording::{BadRow, RateFrom, ReadError, ReadOptions, Recording};
+pub use stream::{SampleBlock, StreamSummary, can_stream, stream_recording};
 
 use block::{BlockError, LINE_LIMIT_BYTES, parse_threads, read_rows_blocked};
 use block::{ByteSource, HEAD_BYTES, PARALLEL_BYTES, READ_BLOCK_BYTES, first_row_is_whole};
