@@ -51,6 +51,7 @@ pub mod common;
 pub mod evaluate;
 pub mod grid;
 pub mod map;
+mod map_bounded;
 pub mod profiles;
 pub mod record;
 pub mod session_input;

@@ -108,7 +108,7 @@ pub fn read_checked(
 /// What the user should know of how a file was read: the preamble lines skipped before its
 /// header, and the rate its rows were stamped at when it has no time column (with the flag
 /// that sets it, unless `--rate` already did).
-fn report_reading_notes(rec: &Recording, options: &ReadOptions) {
+pub(super) fn report_reading_notes(rec: &Recording, options: &ReadOptions) {
     if rec.preamble_lines > 0 {
         let plural = if rec.preamble_lines == 1 { "" } else { "s" };
         eprintln!(

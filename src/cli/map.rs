@@ -166,6 +166,13 @@ pub struct Args {
     /// Where to write the positioned, levelled points (x,y,value_nt,strip,t).
     #[arg(long, value_name = "FILE.csv")]
     pub points_out: Option<PathBuf>,
+    /// Read the whole recording into memory (the exact path: memory grows with the recording,
+    /// ≈ 80 bytes a sample). By default a file of 64 MB or more is mapped in bounded memory.
+    #[arg(long, conflicts_with = "bounded")]
+    pub in_memory: bool,
+    /// Map in bounded memory whatever the file's size (two passes over the file).
+    #[arg(long)]
+    pub bounded: bool,
     /// The study's |deviation| instead of the signed anomaly.
     #[arg(long)]
     pub absolute: bool,
@@ -413,7 +420,7 @@ pub fn print_report(r: &Report, json: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn plan_from(args: &Args, rate_hz: f64) -> anyhow::Result<Plan> {
+pub(super) fn plan_from(args: &Args, rate_hz: f64) -> anyhow::Result<Plan> {
     let (Some(strips), Some(spacing_m), Some(speed_m_s)) = (args.strips, args.spacing, args.speed)
     else {
         bail!(
@@ -495,6 +502,24 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
         ),
     };
     let profile = resolve_sensor(&args.sensor)?;
+    let base = args.base.as_deref().map(read_base_station).transpose()?;
+    if session.is_none() && super::map_bounded::wants_bounded(&args) {
+        let mut read = args
+            .input
+            .read_options_for(&profile, args.calibration.as_deref())?;
+        read.rate_hz = read.rate_hz.or(args.rate_hz);
+        let inputs = super::map_bounded::Inputs {
+            read: &read,
+            correction: &correction,
+            calibration: calibration.as_ref(),
+            base: base.as_ref(),
+            default_rate_hz: profile.default_rate_hz,
+            targets: targets.clone(),
+        };
+        if super::map_bounded::run(&args, &inputs)? {
+            return Ok(());
+        }
+    }
     let (rec, time_breaks) = match session {
         Some(s) => (
             super::session_input::session_recording(s, &args.file),
@@ -523,8 +548,32 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
     };
     let plan = plan_from(&args, rate_hz)?;
     plan.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
-    let base = args.base.as_deref().map(read_base_station).transpose()?;
-    let options = MapOptions {
+    let options = map_options(&args, plan, targets);
+    let mut pre_warnings = time_breaks;
+    if let Some(c) = &calibration {
+        pre_warnings.extend(super::common::calibration_fits(c, &rec)?);
+    }
+    if args.uncalibrated {
+        pre_warnings.push(UNCALIBRATED_WARNING.into());
+    }
+    let map: SurveyMap = map_survey(
+        &rec.samples,
+        &rec.markers,
+        &correction,
+        base.as_ref(),
+        &options,
+    )
+    .map_err(|e| survey_error(e, &rec))?;
+    emit(&args, &map, rec.samples.len(), rec.bad_rows.len(), pre_warnings)
+}
+
+/// The warning of a map of the raw |B|.
+pub(super) const UNCALIBRATED_WARNING: &str =
+    "no calibration: heading errors of the raw sensor stay in the map";
+
+/// The processing options the command line asks for, on `plan`.
+pub(super) fn map_options(args: &Args, plan: Plan, targets: TargetOptions) -> MapOptions {
+    MapOptions {
         plan,
         segment: args.segment,
         smooth_s: args.smooth,
@@ -540,23 +589,18 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
         max_edge_m: args.out.max_edge,
         targets,
         ..MapOptions::default()
-    };
-    let mut pre_warnings = time_breaks;
-    if let Some(c) = &calibration {
-        pre_warnings.extend(super::common::calibration_fits(c, &rec)?);
     }
-    if args.uncalibrated {
-        pre_warnings
-            .push("no calibration: heading errors of the raw sensor stay in the map".into());
-    }
-    let map: SurveyMap = map_survey(
-        &rec.samples,
-        &rec.markers,
-        &correction,
-        base.as_ref(),
-        &options,
-    )
-    .map_err(|e| survey_error(e, &rec))?;
+}
+
+/// Writes the files asked for and prints the report of `map` (made from `samples` samples,
+/// `rows_left_out` rows refused), `pre_warnings` before the map's own.
+pub(super) fn emit(
+    args: &Args,
+    map: &SurveyMap,
+    samples: usize,
+    rows_left_out: usize,
+    pre_warnings: Vec<String>,
+) -> anyhow::Result<()> {
     let mut files = bundle_files(&args.out);
     if let Some(p) = &args.points_out {
         files.push((BundlePart::Points, p.clone()));
@@ -571,8 +615,8 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
     warnings.extend(map.warnings.iter().cloned());
     let report = Report {
         file: args.file.display().to_string(),
-        samples: rec.samples.len(),
-        rows_left_out: rec.bad_rows.len(),
+        samples,
+        rows_left_out,
         strips_found: map.segmentation.found(),
         strips_planned: map.segmentation.planned,
         warnings,

@@ -366,3 +366,55 @@ fn base_station_and_destagger_options() {
     let o = f.map("--calibration @cal.toml --base @missing.csv");
     assert_fails_saying(&o, "missing.csv");
 }
+
+/// The targets `map --json` reports, as (x, y).
+fn json_targets(o: &Output) -> Vec<(f64, f64)> {
+    json(o)["targets"]
+        .as_array()
+        .expect("targets")
+        .iter()
+        .map(|t| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap()))
+        .collect()
+}
+
+#[test]
+fn map_in_bounded_memory_finds_the_targets_it_finds_in_memory() {
+    let w = Walk {
+        rate_hz: 1000.0,
+        ..Walk::seeded(23)
+    };
+    let f = Fixture::new(w, &[]);
+    let exact = f.map("--calibration @cal.toml --json --in-memory");
+    let bounded = f.map("--calibration @cal.toml --json --bounded");
+    assert!(exact.status.success(), "{}", text(&exact));
+    assert!(bounded.status.success(), "{}", text(&bounded));
+    let (a, b) = (json_targets(&exact), json_targets(&bounded));
+    assert_eq!(a.len(), b.len(), "{a:?} vs {b:?}");
+    assert!(!a.is_empty());
+    for (x, y) in &a {
+        let d = b
+            .iter()
+            .map(|(u, v)| (u - x).hypot(v - y))
+            .fold(f64::INFINITY, f64::min);
+        assert!(d <= 0.05, "({x}, {y}) moved {d} m: {a:?} vs {b:?}");
+    }
+    assert_eq!(json(&exact)["samples"], json(&bounded)["samples"]);
+}
+
+#[test]
+fn map_in_bounded_memory_hands_unsettled_times_to_the_in_memory_path() {
+    let f = Fixture::new(Walk::seeded(24), &[]);
+    // One wild stamp in the middle: the in-memory path leaves its row out by line.
+    let text_in = std::fs::read_to_string(f.path("survey.csv")).unwrap();
+    let mut lines: Vec<String> = text_in.lines().map(String::from).collect();
+    let mid = lines.len() / 2;
+    let fields: Vec<&str> = lines[mid].split(',').collect();
+    let wild = format!("1e9,{}", fields[1..].join(","));
+    lines[mid] = wild;
+    std::fs::write(f.path("survey.csv"), lines.join("\n") + "\n").unwrap();
+    let o = f.map("--calibration @cal.toml --bounded");
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert!(out.contains("read whole"), "{out}");
+    assert!(out.contains(&format!("survey.csv:{}", mid + 1)), "{out}");
+}

@@ -1,0 +1,186 @@
+//! `fluxmap map` in bounded memory: the recording is read twice, a block at a time
+//! ([`crate::io::readers::stream_recording`]), and mapped by [`crate::survey::bounded`]: pass 1
+//! segments a 100 Hz sketch of the walk, pass 2 holds one strip's samples at a time. Memory
+//! follows the map's area and one strip, not the recording's length.
+//!
+//! A recording whose times need settling (a wild stamp, a clock step: see
+//! [`crate::io::time_rows`]) is handed back to the in-memory path, which settles them by line.
+
+use super::map::{Args, UNCALIBRATED_WARNING, emit, map_options, plan_from};
+use crate::calib::{Calibration, Correction};
+use crate::io::readers::{ReadOptions, Recording, SampleBlock, can_stream, stream_recording};
+use crate::sample::Sample;
+use crate::survey::bounded::{SegmentSketch, StripPass};
+use crate::survey::process::BaseStation;
+use crate::survey::segment::Segmentation;
+use crate::survey::targets::TargetOptions;
+
+/// Files from this size on are mapped in bounded memory unless `--in-memory` (below it the
+/// whole recording takes less than ≈ 100 MB).
+pub const BOUNDED_FROM_BYTES: u64 = 64 << 20;
+
+/// Samples kept (evenly spread over the walk) for the checks that look at the field's size:
+/// the units and whether the calibration fits.
+const CHECK_SAMPLES: usize = 40_000;
+
+/// What the bounded path takes from the command beside its arguments.
+pub struct Inputs<'a> {
+    pub read: &'a ReadOptions,
+    pub correction: &'a Correction,
+    pub calibration: Option<&'a Calibration>,
+    pub base: Option<&'a BaseStation>,
+    pub default_rate_hz: Option<f64>,
+    pub targets: TargetOptions,
+}
+
+/// True when `map` should take the bounded path for this input.
+pub fn wants_bounded(args: &Args) -> bool {
+    if args.in_memory || !can_stream(&args.file) {
+        return false;
+    }
+    args.bounded || std::fs::metadata(&args.file).is_ok_and(|m| m.len() >= BOUNDED_FROM_BYTES)
+}
+
+/// Maps `args.file` in two passes. `Ok(false)`: the times need settling; map it in memory.
+pub fn run(args: &Args, i: &Inputs<'_>) -> anyhow::Result<bool> {
+    let mut first = FirstPass::new(args.rate_hz, i.default_rate_hz, *i.correction);
+    let summary = stream_recording(&args.file, i.read, &mut |b| first.push(b))?;
+    if let Some(why) = &first.unsettled {
+        eprintln!(
+            "note: {}: {why}: the times need settling, so the recording is read whole",
+            args.file.display()
+        );
+        return Ok(false);
+    }
+    let check = Recording {
+        path: args.file.clone(),
+        samples: std::mem::take(&mut first.kept),
+        bad_rows: summary.bad_rows.clone(),
+        has_time: summary.has_time,
+        assumed_rate_hz: summary.assumed_rate_hz,
+        assumed_rate_from: summary.assumed_rate_from,
+        preamble_lines: summary.preamble_lines,
+        ..Recording::default()
+    };
+    super::common::report_reading_notes(&check, i.read);
+    super::common::report_bad_rows(&check);
+    super::common::check_units(&check, i.read, None)?;
+    let mut warnings = Vec::new();
+    if let Some(c) = i.calibration {
+        warnings.extend(super::common::calibration_fits(c, &check)?);
+    }
+    if args.uncalibrated {
+        warnings.push(UNCALIBRATED_WARNING.into());
+    }
+    let rate_hz = args.rate_hz.unwrap_or(first.rate_hz());
+    let plan = plan_from(args, rate_hz)?;
+    plan.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let options = map_options(args, plan, i.targets.clone());
+    let seg: Segmentation = first
+        .sketch
+        .take()
+        .unwrap_or_else(|| SegmentSketch::new(*i.correction, rate_hz))
+        .segment(&options);
+    let mut pass = StripPass::new(&options, *i.correction, i.base, &seg);
+    stream_recording(&args.file, i.read, &mut |b| pass.push(b.samples))?;
+    let map = pass
+        .finish(seg, Vec::new())
+        .map_err(|e| anyhow::Error::new(e).context(args.file.display().to_string()))?;
+    emit(args, &map, summary.samples, summary.bad_rows_total, warnings)?;
+    Ok(true)
+}
+
+/// Pass 1: the sketch for segmentation, the samples kept for the checks, and whether the times
+/// run as the bounded path needs (finite, forward, no jumps).
+struct FirstPass {
+    flag_rate_hz: Option<f64>,
+    default_rate_hz: Option<f64>,
+    correction: Correction,
+    sketch: Option<SegmentSketch>,
+    /// The typical step, from the first block, s.
+    step_s: Option<f64>,
+    prev_t: Option<f64>,
+    unsettled: Option<String>,
+    kept: Vec<Sample>,
+    keep_every: usize,
+    seen: usize,
+}
+
+impl FirstPass {
+    fn new(flag_rate_hz: Option<f64>, default_rate_hz: Option<f64>, correction: Correction) -> Self {
+        FirstPass {
+            flag_rate_hz,
+            default_rate_hz,
+            correction,
+            sketch: None,
+            step_s: None,
+            prev_t: None,
+            unsettled: None,
+            kept: Vec::new(),
+            keep_every: 1,
+            seen: 0,
+        }
+    }
+
+    /// The rate: `--rate`, else the first block's median spacing, else the profile's, else 1 Hz.
+    fn rate_hz(&self) -> f64 {
+        self.flag_rate_hz
+            .or(self.step_s.filter(|s| *s > 0.0).map(|s| 1.0 / s))
+            .or(self.default_rate_hz)
+            .unwrap_or(1.0)
+    }
+
+    fn push(&mut self, b: SampleBlock<'_>) {
+        if self.step_s.is_none() {
+            let times: Vec<f64> = b.samples.iter().map(|s| s.t).collect();
+            let dt = crate::calib::quality::median_spacing_s(&times);
+            self.step_s = Some(if dt.is_finite() && dt > 0.0 { dt } else { 0.0 });
+            self.sketch = Some(SegmentSketch::new(self.correction, self.rate_hz()));
+        }
+        self.check_times(b.samples);
+        self.keep_for_checks(b.samples);
+        if let Some(s) = &mut self.sketch {
+            s.push(b.samples, b.markers);
+        }
+    }
+
+    /// Notes the first time that the in-memory path would settle: not finite, behind the one
+    /// before by more than a step, or ahead by more than `time_rows`' jump.
+    fn check_times(&mut self, samples: &[Sample]) {
+        if self.unsettled.is_some() {
+            return;
+        }
+        let step = self.step_s.unwrap_or(0.0);
+        let jump = (100.0 * step).max(1.0);
+        for (k, s) in samples.iter().enumerate() {
+            let why = match self.prev_t {
+                _ if !s.t.is_finite() => Some("a time that is not a number"),
+                Some(p) if s.t < p - step => Some("a time that goes back"),
+                Some(p) if s.t - p > jump => Some("a jump in time"),
+                _ => None,
+            };
+            if let Some(why) = why {
+                self.unsettled = Some(format!("{why} (sample {})", self.seen + k + 1));
+                return;
+            }
+            self.prev_t = Some(s.t);
+        }
+        self.seen += samples.len();
+    }
+
+    /// Every `keep_every`-th sample; past [`CHECK_SAMPLES`] every other one is dropped and the
+    /// step doubled, so the kept ones keep spanning the whole walk.
+    fn keep_for_checks(&mut self, samples: &[Sample]) {
+        for s in samples.iter().step_by(self.keep_every) {
+            self.kept.push(*s);
+            if self.kept.len() >= 2 * CHECK_SAMPLES {
+                let mut k = 0;
+                self.kept.retain(|_| {
+                    k += 1;
+                    k % 2 == 1
+                });
+                self.keep_every *= 2;
+            }
+        }
+    }
+}
