@@ -243,12 +243,30 @@ impl StripTracker {
     /// moved to its plan position (and mirrored along y when that strip runs the other way).
     /// `strip` is the walk-order index.
     pub fn kept_points(&self) -> Vec<SurveyPoint> {
-        let plan = &self.options.plan;
         let mut out = Vec::new();
-        for (m, strip) in self.strips.iter().enumerate() {
-            if self.undone.contains(&m) {
-                continue;
-            }
+        for m in 0..self.strips.len() {
+            self.extend_kept_strip(m, &mut out);
+        }
+        out
+    }
+
+    /// The points of tracker strip `m` as [`kept_points`](Self::kept_points) places them (none
+    /// when it was undone): what the live map adds when a strip is finished.
+    pub fn kept_strip_points(&self, m: usize) -> Vec<SurveyPoint> {
+        let mut out = Vec::new();
+        self.extend_kept_strip(m, &mut out);
+        out
+    }
+
+    fn extend_kept_strip(&self, m: usize, out: &mut Vec<SurveyPoint>) {
+        let plan = &self.options.plan;
+        let Some(strip) = self.strips.get(m) else {
+            return;
+        };
+        if self.undone.contains(&m) {
+            return;
+        }
+        {
             let p = self.walk_index(m);
             let g = strip.report.geometry;
             let x_m = if p == m { g.x_m } else { plan.strip_x_m(p) };
@@ -265,7 +283,6 @@ impl StripTracker {
                 t: b.t,
             }));
         }
-        out
     }
 
     /// Feeds a batch of raw samples (non-finite ones are skipped).

@@ -10,6 +10,7 @@ pub mod extent;
 pub mod grid;
 pub mod legend;
 pub mod live;
+pub mod live_map;
 pub mod pipeline;
 pub mod plan;
 pub mod position;

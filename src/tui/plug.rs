@@ -19,9 +19,8 @@ use crate::profile::SensorProfile;
 use crate::sample::{Marker, Sample};
 use crate::sim::live::{Activity, LiveConfig, LiveSim};
 use crate::sim::motion::Walker;
-use crate::survey::grid::Grid;
 use crate::survey::live::{StripEvent, StripTracker};
-use crate::survey::pipeline::{MapOptions, grid_and_targets};
+use crate::survey::pipeline::MapOptions;
 use crate::survey::plan::Plan;
 use crate::survey::segment::{HeadingRule, SegmentMethod};
 use crate::survey::targets::Target;
@@ -389,8 +388,8 @@ pub struct LiveSurvey {
     strip_started_t: Option<f64>,
     /// The tracker's strip counts (finished, undone) the current grid was made from.
     gridded: Option<(usize, usize)>,
-    grid: Option<Grid>,
-    targets: Vec<Target>,
+    /// The map, updated a strip at a time (`survey::live_map`).
+    live_map: crate::survey::live_map::LiveMap,
     rows: Vec<TargetRow>,
     markers_open: bool,
 }
@@ -417,11 +416,10 @@ impl LiveSurvey {
         };
         Ok(LiveSurvey {
             tracker: StripTracker::new(options.clone(), cal.correction()),
-            options,
+            options: options.clone(),
             strip_started_t: None,
             gridded: None,
-            grid: None,
-            targets: Vec::new(),
+            live_map: crate::survey::live_map::LiveMap::new(options),
             rows: Vec::new(),
             markers_open: false,
         })
@@ -450,26 +448,22 @@ impl LiveSurvey {
             .collect()
     }
 
-    fn regrid(&mut self) {
-        let points = self.tracker.kept_points();
-        if points.is_empty() {
-            self.grid = None;
-            self.targets.clear();
-            self.rows.clear();
-            return;
-        }
-        match grid_and_targets(&points, &self.options) {
-            Ok((grid, report)) => {
-                self.targets = report.targets;
-                self.rows = self.targets.iter().map(target_row).collect();
-                self.grid = Some(grid);
+    /// Brings the map up to the tracker's strips `now` (finished, undone): the strips finished
+    /// since are added one by one (each touching only its neighbourhood); an undo renumbers the
+    /// strips after it, so the map is built again.
+    fn regrid(&mut self, now: (usize, usize)) {
+        match self.gridded {
+            Some((done, undone)) if undone == now.1 && done <= now.0 => {
+                for m in done..now.0 {
+                    let points = self.tracker.kept_strip_points(m);
+                    if !points.is_empty() {
+                        self.live_map.add_strip(self.tracker.walk_index(m), points);
+                    }
+                }
             }
-            Err(e) => {
-                // One strip cannot be triangulated: no map yet, and that is no error.
-                tracing::debug!(%e, "no grid yet");
-                self.grid = None;
-            }
+            _ => self.live_map.rebuild(&self.tracker.kept_points()),
         }
+        self.rows = self.live_map.targets().iter().map(target_row).collect();
     }
 }
 
@@ -540,7 +534,7 @@ impl SurveyLive for LiveSurvey {
     fn refresh_map(&mut self) {
         let now = self.tracker.strip_counts();
         if self.gridded != Some(now) {
-            self.regrid();
+            self.regrid(now);
             self.gridded = Some(now);
         }
     }
@@ -550,11 +544,11 @@ impl SurveyLive for LiveSurvey {
     }
 
     fn grid_size(&self) -> Option<(usize, usize)> {
-        self.grid.as_ref().map(|g| (g.nx, g.ny))
+        self.live_map.grid().map(|g| (g.nx, g.ny))
     }
 
     fn reading(&self, col: usize, row: usize) -> Option<Reading> {
-        let g = self.grid.as_ref()?;
+        let g = self.live_map.grid()?;
         if col >= g.nx || row >= g.ny {
             return None;
         }
@@ -567,7 +561,7 @@ impl SurveyLive for LiveSurvey {
     }
 
     fn map(&self) -> LiveMap<'_> {
-        match self.grid.as_ref() {
+        match self.live_map.grid() {
             Some(grid) => LiveMap::Ready {
                 grid,
                 targets: &self.rows,
@@ -579,7 +573,7 @@ impl SurveyLive for LiveSurvey {
     }
 
     fn export(&self, dir: &Path) -> Result<Vec<PathBuf>, ExportError> {
-        let Some(grid) = self.grid.as_ref() else {
+        let Some(grid) = self.live_map.grid() else {
             return Err(ExportError::NoMap);
         };
         std::fs::create_dir_all(dir).map_err(|e| {
@@ -590,7 +584,7 @@ impl SurveyLive for LiveSurvey {
         })?;
         let bundle = MapBundle {
             grid,
-            targets: &self.targets,
+            targets: self.live_map.targets(),
             points: &[],
         };
         write_map_bundle(&bundle, &session_bundle_files(dir))
