@@ -193,3 +193,69 @@ fn a_scan_reference_lets_strip_1_start_at_the_turn() {
     let idle = idle_offset.expect("an offset in the lead-in");
     assert!(idle.turn_left_deg.abs() > 150.0, "in idle: {idle:?}");
 }
+
+/// Strip `s` of a plan of 1 m spacing and 10 m length, a bin every 0.1 m; one bump at (20, 5).
+fn live_strip(s: usize) -> Vec<fluxmap::survey::pipeline::SurveyPoint> {
+    (0..100)
+        .map(|k| {
+            // Jittered along the strip (as walked bins are): a square lattice's triangulation
+            // is ambiguous, and the whole map and the strip's neighbours could split it
+            // differently.
+            let jitter = 0.002 * ((k * 31 + s * 17) % 13) as f64;
+            let (x, y) = (s as f64, 0.05 + 0.1 * k as f64 + jitter);
+            let r2 = (x - 20.0).powi(2) + (y - 5.0).powi(2);
+            fluxmap::survey::pipeline::SurveyPoint {
+                x_m: x,
+                y_m: y,
+                value_nt: 200.0 * (-r2 / 2.0).exp() + 0.1 * ((k * 7 + s * 13) % 11) as f64,
+                strip: s,
+                t: 0.0,
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn the_live_map_touches_as_much_at_strip_forty_as_at_strip_ten() {
+    use fluxmap::survey::live_map::LiveMap;
+    use fluxmap::survey::plan::Plan;
+    let o = MapOptions {
+        plan: Plan {
+            strips: 60,
+            spacing_m: 1.0,
+            length_m: Some(10.0),
+            speed_m_s: 1.0,
+            rate_hz: 10.0,
+            ..Plan::default()
+        },
+        ..MapOptions::default()
+    };
+    let mut map = LiveMap::new(o.clone());
+    let mut cost = Vec::new();
+    for s in 0..60 {
+        cost.push(map.add_strip(s, live_strip(s)));
+    }
+    eprintln!("touched at strip 10: {:?}, at strip 40: {:?}", cost[10], cost[40]);
+    assert_eq!(cost[10], cost[40], "the work of a strip grew with the strips before it");
+    // The map it built strip by strip is the map of all the points, and finds the one bump.
+    let all: Vec<_> = (0..60).flat_map(live_strip).collect();
+    let (whole, report) = grid_and_targets(&all, &o).unwrap();
+    let g = map.grid().expect("a grid");
+    let (mut worst, mut compared) = (0.0f64, 0);
+    for j in 0..whole.ny {
+        for i in 0..whole.nx {
+            let (x, y) = (whole.x_of(i), whole.y_of(j));
+            let (a, b) = (whole.get(i, j), g.sample(x, y));
+            if a.is_finite() && b.is_finite() {
+                worst = worst.max((a - b).abs());
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared > whole.filled() * 9 / 10, "{compared} of {}", whole.filled());
+    assert!(worst < 1e-6, "live and whole grids differ by {worst} nT");
+    assert_eq!(map.targets().len(), report.targets.len());
+    let (t, u) = (&map.targets()[0], &report.targets[0]);
+    assert!((t.peak_x_m - 20.0).hypot(t.peak_y_m - 5.0) < 0.15, "{t:?}");
+    assert!((t.x_m - u.x_m).hypot(t.y_m - u.y_m) < 0.05, "{t:?} vs {u:?}");
+}
