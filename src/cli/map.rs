@@ -514,7 +514,7 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
             calibration: calibration.as_ref(),
             base: base.as_ref(),
             default_rate_hz: profile.default_rate_hz,
-            targets: targets.clone(),
+            targets,
         };
         if super::map_bounded::run(&args, &inputs)? {
             return Ok(());
@@ -564,7 +564,13 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
         &options,
     )
     .map_err(|e| survey_error(e, &rec))?;
-    emit(&args, &map, rec.samples.len(), rec.bad_rows.len(), pre_warnings)
+    emit(
+        &args,
+        &map,
+        rec.samples.len(),
+        rec.bad_rows.len(),
+        pre_warnings,
+    )
 }
 
 /// The warning of a map of the raw |B|.

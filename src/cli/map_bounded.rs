@@ -75,7 +75,7 @@ pub fn run(args: &Args, i: &Inputs<'_>) -> anyhow::Result<bool> {
     let rate_hz = args.rate_hz.unwrap_or(first.rate_hz());
     let plan = plan_from(args, rate_hz)?;
     plan.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
-    let options = map_options(args, plan, i.targets.clone());
+    let options = map_options(args, plan, i.targets);
     let seg: Segmentation = first
         .sketch
         .take()
@@ -86,7 +86,13 @@ pub fn run(args: &Args, i: &Inputs<'_>) -> anyhow::Result<bool> {
     let map = pass
         .finish(seg, Vec::new())
         .map_err(|e| anyhow::Error::new(e).context(args.file.display().to_string()))?;
-    emit(args, &map, summary.samples, summary.bad_rows_total, warnings)?;
+    emit(
+        args,
+        &map,
+        summary.samples,
+        summary.bad_rows_total,
+        warnings,
+    )?;
     Ok(true)
 }
 
@@ -107,7 +113,11 @@ struct FirstPass {
 }
 
 impl FirstPass {
-    fn new(flag_rate_hz: Option<f64>, default_rate_hz: Option<f64>, correction: Correction) -> Self {
+    fn new(
+        flag_rate_hz: Option<f64>,
+        default_rate_hz: Option<f64>,
+        correction: Correction,
+    ) -> Self {
         FirstPass {
             flag_rate_hz,
             default_rate_hz,

@@ -137,10 +137,26 @@ impl LiveMap {
                 }
                 let (w, h) = (0.5 * (have.1 - have.0), 0.5 * (have.3 - have.2));
                 (
-                    if want.0 < have.0 { want.0.min(have.0 - w) } else { have.0 },
-                    if want.1 > have.1 { want.1.max(have.1 + w) } else { have.1 },
-                    if want.2 < have.2 { want.2.min(have.2 - h) } else { have.2 },
-                    if want.3 > have.3 { want.3.max(have.3 + h) } else { have.3 },
+                    if want.0 < have.0 {
+                        want.0.min(have.0 - w)
+                    } else {
+                        have.0
+                    },
+                    if want.1 > have.1 {
+                        want.1.max(have.1 + w)
+                    } else {
+                        have.1
+                    },
+                    if want.2 < have.2 {
+                        want.2.min(have.2 - h)
+                    } else {
+                        have.2
+                    },
+                    if want.3 > have.3 {
+                        want.3.max(have.3 + h)
+                    } else {
+                        have.3
+                    },
                 )
             }
             None => {

@@ -134,7 +134,9 @@ mod tests {
 
     #[test]
     fn a_second_walk_over_the_same_ground_adds_no_points() {
-        let walk: Vec<SurveyPoint> = (0..100).map(|k| pt(0.0, 0.1 * k as f64 + 0.05, 1.0)).collect();
+        let walk: Vec<SurveyPoint> = (0..100)
+            .map(|k| pt(0.0, 0.1 * k as f64 + 0.05, 1.0))
+            .collect();
         let mut s = SubCells::new(0.1);
         walk.iter().for_each(|p| s.add(*p));
         let once = s.len();

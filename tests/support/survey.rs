@@ -455,6 +455,9 @@ pub fn assert_same_targets(
                 .map_or(f64::INFINITY, |(_, u)| (u.x_m - t.x_m).hypot(u.y_m - t.y_m))
         })
         .fold(0.0, f64::max);
-    assert!(worst <= tol_m, "targets moved by {worst:.3} m (> {tol_m} m)");
+    assert!(
+        worst <= tol_m,
+        "targets moved by {worst:.3} m (> {tol_m} m)"
+    );
     worst
 }

@@ -25,11 +25,7 @@ fn the_bounded_map_finds_the_same_targets_as_the_in_memory_one() {
             map_survey_bounded(&out.samples, &out.markers, &out.correction, None, &o, 4096)
                 .unwrap();
         assert_eq!(bounded.strips.len(), exact.strips.len());
-        let worst = assert_same_targets(
-            &bounded.targets.targets,
-            &exact.targets.targets,
-            0.05,
-        );
+        let worst = assert_same_targets(&bounded.targets.targets, &exact.targets.targets, 0.05);
         eprintln!(
             "seed {seed}: {} targets, worst move {worst:.4} m; points {} → {}",
             exact.targets.targets.len(),

@@ -235,8 +235,14 @@ fn the_live_map_touches_as_much_at_strip_forty_as_at_strip_ten() {
     for s in 0..60 {
         cost.push(map.add_strip(s, live_strip(s)));
     }
-    eprintln!("touched at strip 10: {:?}, at strip 40: {:?}", cost[10], cost[40]);
-    assert_eq!(cost[10], cost[40], "the work of a strip grew with the strips before it");
+    eprintln!(
+        "touched at strip 10: {:?}, at strip 40: {:?}",
+        cost[10], cost[40]
+    );
+    assert_eq!(
+        cost[10], cost[40],
+        "the work of a strip grew with the strips before it"
+    );
     // The map it built strip by strip is the map of all the points, and finds the one bump.
     let all: Vec<_> = (0..60).flat_map(live_strip).collect();
     let (whole, report) = grid_and_targets(&all, &o).unwrap();
@@ -252,10 +258,17 @@ fn the_live_map_touches_as_much_at_strip_forty_as_at_strip_ten() {
             }
         }
     }
-    assert!(compared > whole.filled() * 9 / 10, "{compared} of {}", whole.filled());
+    assert!(
+        compared > whole.filled() * 9 / 10,
+        "{compared} of {}",
+        whole.filled()
+    );
     assert!(worst < 1e-6, "live and whole grids differ by {worst} nT");
     assert_eq!(map.targets().len(), report.targets.len());
     let (t, u) = (&map.targets()[0], &report.targets[0]);
     assert!((t.peak_x_m - 20.0).hypot(t.peak_y_m - 5.0) < 0.15, "{t:?}");
-    assert!((t.x_m - u.x_m).hypot(t.y_m - u.y_m) < 0.05, "{t:?} vs {u:?}");
+    assert!(
+        (t.x_m - u.x_m).hypot(t.y_m - u.y_m) < 0.05,
+        "{t:?} vs {u:?}"
+    );
 }
