@@ -4,15 +4,18 @@
 //! functions: [`pipeline::map_survey`] runs the whole chain on a recording, and
 //! [`live::StripTracker`] follows a survey a batch at a time.
 
+pub mod bounded;
 pub mod dipole;
 pub mod extent;
 pub mod grid;
 pub mod legend;
 pub mod live;
+pub mod live_map;
 pub mod pipeline;
 pub mod plan;
 pub mod position;
 pub mod process;
 pub mod segment;
 pub mod targets;
+pub mod thin;
 pub mod times;
