@@ -92,9 +92,62 @@ impl std::fmt::Display for EventKind {
     }
 }
 
+/// The detail of a `strip-end` event: the strip's walk-order number and, since the live tracker
+/// announces a strip only once it is sure (seconds after it began), the time of the strip's
+/// first sample as mapped (`4 start_s=324.612`), so a re-map takes the strip the TUI mapped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StripEndDetail {
+    pub strip: usize,
+    /// None in sessions written before the start was recorded.
+    pub start_t_s: Option<f64>,
+}
+
+impl StripEndDetail {
+    const START_KEY: &'static str = "start_s=";
+
+    /// The detail as `events.csv` holds it.
+    pub fn to_detail(self) -> String {
+        match self.start_t_s {
+            Some(t) => format!("{} {}{t}", self.strip, Self::START_KEY),
+            None => self.strip.to_string(),
+        }
+    }
+
+    /// Reads a detail written by [`to_detail`](Self::to_detail) (a bare number too); None when
+    /// it starts with no strip number ≥ 1.
+    pub fn parse(detail: &str) -> Option<StripEndDetail> {
+        let mut words = detail.split_whitespace();
+        let strip = words.next()?.parse::<usize>().ok().filter(|n| *n >= 1)?;
+        let start_t_s = words
+            .find_map(|w| w.strip_prefix(Self::START_KEY))
+            .and_then(|t| t.parse::<f64>().ok())
+            .filter(|t| t.is_finite());
+        Some(StripEndDetail { strip, start_t_s })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_strip_end_detail_reads_back_with_its_start() {
+        let d = StripEndDetail {
+            strip: 4,
+            start_t_s: Some(324.6123333333333),
+        };
+        assert_eq!(d.to_detail(), "4 start_s=324.6123333333333");
+        assert_eq!(StripEndDetail::parse(&d.to_detail()), Some(d));
+        assert_eq!(
+            StripEndDetail::parse(" 7 "),
+            Some(StripEndDetail {
+                strip: 7,
+                start_t_s: None
+            })
+        );
+        assert_eq!(StripEndDetail::parse("0"), None);
+        assert_eq!(StripEndDetail::parse("x start_s=1"), None);
+    }
 
     #[test]
     fn names_are_the_events_csv_kinds_and_read_back() {

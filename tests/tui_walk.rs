@@ -400,6 +400,14 @@ fn quit_mid_walk_then_resume_goes_on_at_the_next_strip() {
     quit_and_resume_after(4, false);
 }
 
+/// Killed halfway along strip 5 (only what the session had written kept) and resumed: the
+/// finished day re-mapped by `map SESSION_DIR` gives the TUI's targets (it once found strip 7
+/// cut short and a false pair of targets).
+#[test]
+fn killed_mid_walk_then_resumed_remaps_as_the_tui_mapped() {
+    quit_and_resume_after(4, true);
+}
+
 /// Seen after a kill during strip 3: the resumed walk mapped every target 2 m off (the replay
 /// had not yet told strip 1 from the idle turns, so the walk began again at strip 1).
 #[test]
@@ -477,6 +485,25 @@ fn quit_and_resume_after(k: usize, killed_mid_strip: bool) {
     let events = read_session_events(&session).unwrap();
     let has = |k: EventKind| events.iter().any(|e| e.kind == Some(k));
     assert!(has(EventKind::Resumed) && has(EventKind::WalkContinued));
+    // The day re-mapped with one command (the session's plan, calibration and kept strips)
+    // gives the targets the TUI showed: the same count, each within 0.25 m.
+    let tui: Vec<(f64, f64)> = {
+        let survey = d.app.walk.survey.as_ref().unwrap();
+        survey.targets().iter().map(|t| (t.x_m, t.y_m)).collect()
+    };
+    for command in ["map", "grid"] {
+        let (report, found) = remapped(command, &session);
+        assert_eq!(report["strips_found"], 10, "{command}: {report}");
+        let wrong = target_disagreements(&tui, &found);
+        eprintln!(
+            "{command} SESSION_DIR after strip {k} (killed: {killed_mid_strip}): {found:.2?}, TUI {tui:.2?}"
+        );
+        assert!(
+            wrong.is_empty(),
+            "{command} SESSION_DIR after strip {k} (killed: {killed_mid_strip}): {}",
+            wrong.join("; ")
+        );
+    }
     if killed_mid_strip {
         return;
     }
@@ -493,36 +520,6 @@ fn quit_and_resume_after(k: usize, killed_mid_strip: bool) {
     let summary = fluxmap::cli::tui::exit_summary(&session);
     assert!(summary.contains("map.png"), "{summary}");
     assert!(!summary.contains("Unfinished"), "{summary}");
-
-    // The day re-mapped with one command: the session's plan, calibration and kept strips.
-    let tui: Vec<(f64, f64)> = {
-        let survey = d.app.walk.survey.as_ref().unwrap();
-        survey.targets().iter().map(|t| (t.x_m, t.y_m)).collect()
-    };
-    for command in ["map", "grid"] {
-        let o = support::cmd::run(&[command, session.to_str().unwrap(), "--json"]);
-        assert!(o.status.success(), "{}", support::cmd::text(&o));
-        let report = support::cmd::json(&o);
-        assert_eq!(report["strips_found"], 10, "{report}");
-        let found: Vec<(f64, f64)> = report["targets"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|t| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap()))
-            .collect();
-        for (x, y) in d.sim.target_positions() {
-            let near = |ts: &[(f64, f64)]| {
-                ts.iter()
-                    .map(|(a, b)| ((a - x).powi(2) + (b - y).powi(2)).sqrt())
-                    .fold(f64::INFINITY, f64::min)
-            };
-            let (by_map, by_tui) = (near(&found), near(&tui));
-            eprintln!(
-                "{command} SESSION_DIR: target ({x}, {y}) missed by {by_map:.3} m (TUI {by_tui:.3} m)"
-            );
-            assert!(by_map < 0.25 && (by_map - by_tui).abs() < 0.1, "{report}");
-        }
-    }
 }
 
 /// After `u` on the last strip the operator walks it again (it once never walked again:

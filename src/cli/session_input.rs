@@ -162,7 +162,8 @@ pub fn calibration_offer(data: &DataDir, serial: &str) -> Option<CalibrationOffe
 #[derive(Clone, Debug)]
 pub struct SessionSurvey {
     pub plan: Plan,
-    /// How the session found its strips (markers at the kept strips' ends serve all three).
+    /// How the session found its strips; markers when the session recorded each kept strip as
+    /// mapped (the markers at the kept strips' ends then are its strips).
     pub segmentation: crate::survey::segment::SegmentMethod,
     pub calibration: Option<PathBuf>,
     /// The kept strips' samples, with the idle time about each.
@@ -200,24 +201,41 @@ pub fn session_survey(dir: &Path) -> anyhow::Result<SessionSurvey> {
         .into_iter()
         .filter(|s| windows.iter().any(|&(a, b)| s.t >= a && s.t <= b))
         .collect();
-    let index_of = |t: f64| samples.partition_point(|s| s.t < t);
-    let mut markers = Vec::new();
-    for &(a, b) in &w.strips {
-        for (t, label) in [(a, "strip_start"), (b, "strip_end")] {
-            markers.push(Marker {
-                t,
-                index: index_of(t),
-                label: label.into(),
-            });
-        }
-    }
+    let markers = strip_markers(&samples, &w.strips, w.plan.rate_hz);
+    // Spans the TUI recorded as it mapped them are taken as they are: found again by the
+    // heading rule, a strip whose start event lagged its start (seen after a resume: 4 s) was
+    // cut at the window's edge and mapped shorter, its target 0.4 m off the TUI's.
+    let segmentation = if w.strips_exact {
+        crate::survey::segment::SegmentMethod::Markers
+    } else {
+        w.segmentation
+    };
     Ok(SessionSurvey {
         plan: w.plan,
-        segmentation: w.segmentation,
+        segmentation,
         calibration: w.calibration.map(PathBuf::from),
         samples,
         markers,
     })
+}
+
+/// `strip_start` / `strip_end` markers at each strip's first and last sample (the end marker's
+/// index one past it), within half a sample of the recorded times.
+fn strip_markers(samples: &[Sample], strips: &[(f64, f64)], rate_hz: f64) -> Vec<Marker> {
+    let half_dt = if rate_hz > 0.0 { 0.5 / rate_hz } else { 0.0 };
+    let mut markers = Vec::with_capacity(2 * strips.len());
+    for &(a, b) in strips {
+        let first = samples.partition_point(|s| s.t < a - half_dt);
+        let past_last = samples.partition_point(|s| s.t <= b + half_dt);
+        for (t, index, label) in [(a, first, "strip_start"), (b, past_last, "strip_end")] {
+            markers.push(Marker {
+                t,
+                index,
+                label: label.into(),
+            });
+        }
+    }
+    markers
 }
 
 /// The strip `a`..`b` with idle time about it, stopping half-way to any other strip's start or

@@ -181,14 +181,25 @@ fn on_samples(app: &mut App, batch: &[Sample]) {
     }
 }
 
-/// strip-start and strip-end events, at the times the tracker found them.
+/// strip-start and strip-end events, at the times the tracker found them; a strip's end names
+/// where it began as mapped (its start event is logged later than that).
 fn log_strip_changes(app: &mut App, changes: &[StripChange]) {
     for c in changes {
-        let (kind, strip, t) = match *c {
-            StripChange::Started { strip, t_s } => (EventKind::StripStart, strip, t_s),
-            StripChange::Finished { strip, t_s } => (EventKind::StripEnd, strip, t_s),
+        let (kind, t, detail) = match *c {
+            StripChange::Started { strip, t_s } => (EventKind::StripStart, t_s, strip.to_string()),
+            StripChange::Finished {
+                strip,
+                t_s,
+                start_t_s,
+            } => {
+                let detail = crate::event_kind::StripEndDetail {
+                    strip,
+                    start_t_s: Some(start_t_s),
+                };
+                (EventKind::StripEnd, t_s, detail.to_detail())
+            }
         };
-        app.log_event_at(t, kind, &strip.to_string());
+        app.log_event_at(t, kind, &detail);
     }
 }
 

@@ -441,9 +441,15 @@ impl LiveSurvey {
                 }
                 StripEvent::Finished { index, t_end } => {
                     self.strip_started_t = None;
+                    let start_t_s = self
+                        .tracker
+                        .strips()
+                        .get(index)
+                        .map_or(t_end, |p| p.report.t_start);
                     StripChange::Finished {
                         strip: self.tracker.walk_index(index) + 1,
                         t_s: t_end,
+                        start_t_s,
                     }
                 }
             })

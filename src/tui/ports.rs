@@ -238,8 +238,14 @@ pub struct Reading {
 /// A strip began or ended (1-based walk-order number, sensor time).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum StripChange {
+    /// `t_s` is when the tracker was sure a strip is under way (it lags the strip's start).
     Started { strip: usize, t_s: f64 },
-    Finished { strip: usize, t_s: f64 },
+    /// The strip's span as mapped: `start_t_s` to `t_s` (its first and last sample).
+    Finished {
+        strip: usize,
+        t_s: f64,
+        start_t_s: f64,
+    },
 }
 
 /// The live map as the map widget draws it: plain data, no drawing.

@@ -3,6 +3,7 @@
 //! simulated targets as an uninterrupted one does (issue 13).
 
 use crate::support::pty::{PtyChild, spawn_in_pty};
+use crate::support::tui::{exported_targets, remapped, target_disagreements};
 use crate::support::{cmd, session};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -51,11 +52,14 @@ fn tail(text: &str) -> String {
     chars[chars.len().saturating_sub(3000)..].iter().collect()
 }
 
-/// The time of the first event of `kind` (with `detail`, when given) after `after`.
+/// The time of the first event of `kind` (whose detail begins with the word `detail`, when
+/// given: a strip's end says `3 start_s=…`) after `after`.
 fn event(s: &Path, kind: &str, detail: Option<&str>, after: f64) -> Option<f64> {
     session::events(s)
         .into_iter()
-        .find(|(t, k, d)| *t > after && k == kind && detail.is_none_or(|x| d == x))
+        .find(|(t, k, d)| {
+            *t > after && k == kind && detail.is_none_or(|x| d.split_whitespace().next() == Some(x))
+        })
         .map(|e| e.0)
 }
 
@@ -64,7 +68,7 @@ fn strips_ended(s: &Path) -> usize {
     session::events(s)
         .iter()
         .filter(|e| e.1 == "strip-end")
-        .filter_map(|e| e.2.parse().ok())
+        .filter_map(|e| e.2.split_whitespace().next()?.parse().ok())
         .max()
         .unwrap_or(0)
 }
@@ -105,38 +109,6 @@ fn sim_clock_at(seen: &[(Instant, f64)], killed_at: Instant) -> f64 {
     seen.iter()
         .map(|(at, t)| t + SPEED_UP * killed_at.duration_since(*at).as_secs_f64())
         .fold(f64::NEG_INFINITY, f64::max)
-}
-
-/// The distance from each simulated target to the nearest one `fluxmap map SESSION_DIR` found.
-fn target_misses(s: &Path) -> Vec<f64> {
-    // The day's own outcome: the targets the TUI exported.
-    let text = std::fs::read_to_string(s.join("targets.csv")).expect("targets.csv");
-    let found: Vec<(f64, f64)> = text
-        .lines()
-        .skip(1)
-        .filter_map(|l| {
-            let mut f = l.split(',').map(|v| v.parse::<f64>());
-            Some((f.next()?.ok()?, f.next()?.ok()?))
-        })
-        .collect();
-    misses_of(&found)
-}
-
-/// The same day mapped again by `fluxmap map SESSION_DIR`. After a resume it can differ from
-/// the TUI's map (a strip after the resume found shorter: issue 13, left open), so it is only
-/// required to map the session's strips; its misses are printed.
-fn remapped_misses(s: &Path) -> Vec<f64> {
-    let o = cmd::run(&["map".as_ref(), s.as_os_str(), "--json".as_ref()]);
-    assert!(o.status.success(), "{}", cmd::text(&o));
-    let report = cmd::json(&o);
-    assert_eq!(report["strips_found"], STRIPS, "{report}");
-    let found: Vec<(f64, f64)> = report["targets"]
-        .as_array()
-        .expect("targets")
-        .iter()
-        .filter_map(|t| Some((t["x"].as_f64()?, t["y"].as_f64()?)))
-        .collect();
-    misses_of(&found)
 }
 
 /// How far the nearest of `found` is from each simulated target, m.
@@ -260,9 +232,16 @@ fn sigkill_mid_walk_then_resume_finishes_the_day() {
     for kind in ["resumed", "walk-continued", "quit"] {
         assert!(kinds.iter().any(|k| k == kind), "no {kind} in {kinds:?}");
     }
-    let misses = target_misses(&s);
+    // The day's own outcome: the targets the TUI exported.
+    let exported = exported_targets(&s);
+    let misses = misses_of(&exported);
     eprintln!("after SIGKILL and resume: targets missed by {misses:.3?} m");
     assert!(misses.iter().all(|m| *m < 0.25), "{misses:?}");
-    let remapped = remapped_misses(&s);
-    eprintln!("the session mapped again by `fluxmap map`: targets missed by {remapped:.3?} m");
+    // The same day mapped again by `fluxmap map SESSION_DIR` gives the same targets (after a
+    // resume it once missed one by 0.41 m: a strip whose start event lagged was cut short).
+    let (report, remapped) = remapped("map", &s);
+    assert_eq!(report["strips_found"], STRIPS, "{report}");
+    eprintln!("the session mapped again by `fluxmap map`: {remapped:.3?}, the TUI {exported:.3?}");
+    let wrong = target_disagreements(&exported, &remapped);
+    assert!(wrong.is_empty(), "{}", wrong.join("; "));
 }

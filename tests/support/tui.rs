@@ -207,3 +207,67 @@ pub fn assert_no_cut_words(app: &App, what: &str) {
         );
     }
 }
+
+/// Targets within this of each other are the same target, m (the acceptance: a survey gives
+/// the same targets as headless `map` on the same recording within 0.25 m).
+pub const SAME_TARGET_M: f64 = 0.25;
+
+/// The session in `dir` mapped again by `fluxmap COMMAND SESSION_DIR --json` (`map` or
+/// `grid`): the report and its targets (x, y), m.
+pub fn remapped(command: &str, dir: &Path) -> (serde_json::Value, Vec<(f64, f64)>) {
+    let o = super::cmd::run(&[command.as_ref(), dir.as_os_str(), "--json".as_ref()]);
+    assert!(o.status.success(), "{}", super::cmd::text(&o));
+    let report = super::cmd::json(&o);
+    let targets = report["targets"]
+        .as_array()
+        .map(|ts| {
+            ts.iter()
+                .filter_map(|t| Some((t["x"].as_f64()?, t["y"].as_f64()?)))
+                .collect()
+        })
+        .unwrap_or_default();
+    (report, targets)
+}
+
+/// The targets of `targets.csv` the TUI exported into the session `dir` (x, y), m.
+pub fn exported_targets(dir: &Path) -> Vec<(f64, f64)> {
+    let text = std::fs::read_to_string(dir.join("targets.csv")).expect("targets.csv");
+    text.lines()
+        .skip(1)
+        .filter_map(|l| {
+            let mut f = l.split(',').map(|v| v.trim().parse::<f64>());
+            Some((f.next()?.ok()?, f.next()?.ok()?))
+        })
+        .collect()
+}
+
+/// How two target lists disagree: a different count, or a target of either with none of the
+/// other within [`SAME_TARGET_M`]. Empty when they are the same targets.
+pub fn target_disagreements(tui: &[(f64, f64)], remap: &[(f64, f64)]) -> Vec<String> {
+    let nearest = |p: (f64, f64), among: &[(f64, f64)]| {
+        among
+            .iter()
+            .map(|q| ((p.0 - q.0).powi(2) + (p.1 - q.1).powi(2)).sqrt())
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut out = Vec::new();
+    if tui.len() != remap.len() {
+        out.push(format!(
+            "the TUI found {} targets, the re-map {}",
+            tui.len(),
+            remap.len()
+        ));
+    }
+    for (what, from, other) in [("TUI", tui, remap), ("re-map", remap, tui)] {
+        for &p in from {
+            let d = nearest(p, other);
+            if d > SAME_TARGET_M {
+                out.push(format!(
+                    "the {what}'s target ({:.2}, {:.2}) has none of the other within {d:.2} m",
+                    p.0, p.1
+                ));
+            }
+        }
+    }
+    out
+}

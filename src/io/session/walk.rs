@@ -97,6 +97,9 @@ pub struct SessionWalk {
     pub acts: Vec<(f64, EventKind)>,
     /// The kept strips (finished, not undone), in walk order: start and end, s.
     pub strips: Vec<(f64, f64)>,
+    /// True when every kept strip's end named its start as mapped (the TUI's own spans, not
+    /// the lagging start events): a re-map can take them as they are.
+    pub strips_exact: bool,
     /// Where a strip that was begun and not finished began (walked again on resume).
     pub open_strip_t: Option<f64>,
     /// Times of every strip start and end of the walk, kept or not, in order.
@@ -132,7 +135,7 @@ pub fn read_session_walk(dir: &Path) -> Result<SessionWalk, SessionError> {
         })?;
     let walk_events = &events[start..];
     let t0 = walk_events[0].t;
-    let (strips, open_strip_t) = kept_strips(walk_events);
+    let (strips, open_strip_t, strips_exact) = kept_strips(walk_events);
     let acts = walk_events
         .iter()
         .filter_map(|e| match e.kind {
@@ -156,6 +159,7 @@ pub fn read_session_walk(dir: &Path) -> Result<SessionWalk, SessionError> {
         samples,
         acts,
         strips,
+        strips_exact,
         open_strip_t,
         strip_times,
         last_t,
@@ -163,19 +167,29 @@ pub fn read_session_walk(dir: &Path) -> Result<SessionWalk, SessionError> {
 }
 
 /// The strips a walk's events leave: a strip begun (its number says where in the walk), ended,
-/// or undone (it and every later one leave); and where an unfinished one began.
-pub fn kept_strips(events: &[SessionEvent]) -> (Vec<(f64, f64)>, Option<f64>) {
-    let mut strips: Vec<(f64, Option<f64>)> = Vec::new();
+/// or undone (it and every later one leave); where an unfinished one began; and whether every
+/// kept strip's end named its start as mapped (then that start replaces the start event's time,
+/// which lags it).
+pub fn kept_strips(events: &[SessionEvent]) -> (Vec<(f64, f64)>, Option<f64>, bool) {
+    use crate::event_kind::StripEndDetail;
+    // (start, end, start as mapped)
+    let mut strips: Vec<(f64, Option<f64>, bool)> = Vec::new();
     for e in events {
         let n = e.detail.trim().parse::<usize>().ok().filter(|n| *n >= 1);
         match (e.kind, n) {
             (Some(EventKind::StripStart), Some(n)) => {
                 strips.truncate(n - 1);
-                strips.push((e.t, None));
+                strips.push((e.t, None, false));
             }
-            (Some(EventKind::StripEnd), Some(n)) => {
-                if let Some(s) = strips.get_mut(n - 1) {
+            (Some(EventKind::StripEnd), _) => {
+                let Some(d) = StripEndDetail::parse(&e.detail) else {
+                    continue;
+                };
+                if let Some(s) = strips.get_mut(d.strip - 1) {
                     s.1 = Some(e.t);
+                    if let Some(t) = d.start_t_s.filter(|t| *t <= e.t) {
+                        (s.0, s.2) = (t, true);
+                    }
                 }
             }
             (Some(EventKind::StripUndone), Some(n)) => strips.truncate(n - 1),
@@ -183,11 +197,12 @@ pub fn kept_strips(events: &[SessionEvent]) -> (Vec<(f64, f64)>, Option<f64>) {
         }
     }
     let open = strips.iter().find(|s| s.1.is_none()).map(|s| s.0);
-    let kept = strips
+    let kept: Vec<(f64, f64, bool)> = strips
         .iter()
-        .map_while(|&(a, b)| b.map(|b| (a, b)))
+        .map_while(|&(a, b, x)| b.map(|b| (a, b, x)))
         .collect();
-    (kept, open)
+    let exact = !kept.is_empty() && kept.iter().all(|s| s.2);
+    (kept.iter().map(|&(a, b, _)| (a, b)).collect(), open, exact)
 }
 
 #[cfg(test)]
@@ -215,9 +230,26 @@ mod tests {
             ev(40.0, StripEnd, "2"),
             ev(42.0, StripStart, "3"),
         ];
-        let (kept, open) = kept_strips(&events);
+        let (kept, open, exact) = kept_strips(&events);
         assert_eq!(kept, [(0.0, 10.0), (30.0, 40.0)]);
         assert_eq!(open, Some(42.0));
+        assert!(!exact);
+    }
+
+    #[test]
+    fn a_strip_end_naming_its_start_gives_the_strip_as_mapped() {
+        use EventKind::*;
+        // The start event lags the strip's first sample (announced once the tracker was sure).
+        let events = [
+            ev(4.0, StripStart, "1"),
+            ev(10.0, StripEnd, "1 start_s=1.5"),
+            ev(16.0, StripStart, "2"),
+            ev(20.0, StripEnd, "2 start_s=12.25"),
+        ];
+        let (kept, open, exact) = kept_strips(&events);
+        assert_eq!(kept, [(1.5, 10.0), (12.25, 20.0)]);
+        assert_eq!(open, None);
+        assert!(exact);
     }
 
     #[test]
