@@ -616,3 +616,64 @@ fn esc_on_the_walk_keeps_it_and_a_new_plan_asks() {
         assert!(k.iter().any(|x| x == want), "no {want} in {k:?}");
     }
 }
+
+/// A real sensor keeps recording behind a dialog, and so does the simulated operator: the
+/// quit and undo dialogs say what `y` does now, not when they were opened (the quit dialog
+/// once kept the strip count of the moment `q` was pressed while strips went on behind it).
+#[test]
+fn dialogs_show_live_figures_while_the_walk_goes_on_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut d = walking_identity(dir.path(), 10);
+    d.run_until(200.0, |a| a.walk.progress.strips_done >= 2);
+    let quit_says = |n: usize| format!("({n} of 10 strips) goes on at strip {}", n + 1);
+    let undo_says = |n: usize| format!("Undo strip {n}?");
+    let cases: [(char, &dyn Fn(usize) -> String); 2] = [('q', &quit_says), ('u', &undo_says)];
+    for (key, says) in cases {
+        let opened = d.app.walk.progress.strips_done;
+        let recorded = d.log.borrow().samples.len();
+        d.key(KeyCode::Char(key));
+        assert!(d.app.dialog.is_some());
+        let screen = draw(&d.app, 120, 40);
+        assert!(screen.contains(&says(opened)), "{screen}");
+        // The operator walks on behind the dialog: samples recorded, a strip finished.
+        d.run_until(120.0, |a| a.walk.progress.strips_done > opened);
+        assert!(d.app.dialog.is_some(), "the dialog stays open");
+        assert!(d.log.borrow().samples.len() > recorded, "still recording");
+        let now = d.app.walk.progress.strips_done;
+        let screen = draw(&d.app, 120, 40);
+        assert!(screen.contains(&says(now)), "{screen}");
+        if key == 'u' {
+            d.key(KeyCode::Char('y'));
+            assert_eq!(
+                d.app.walk.progress.strips_done,
+                now - 1,
+                "the strip named was undone"
+            );
+            let undone = d
+                .log
+                .borrow()
+                .events
+                .iter()
+                .rev()
+                .find(|e| e.1 == "strip-undone")
+                .cloned();
+            assert_eq!(undone.map(|e| e.2), Some(now.to_string()));
+        } else {
+            d.key(KeyCode::Char('y'));
+            let quit = d
+                .log
+                .borrow()
+                .events
+                .iter()
+                .rev()
+                .find(|e| e.1 == "quit")
+                .cloned();
+            assert!(
+                quit.as_ref()
+                    .is_some_and(|e| e.2.contains(&format!("{now} strips kept"))),
+                "{quit:?}"
+            );
+            d.app.should_quit = false; // the same walk goes on for the undo dialog
+        }
+    }
+}

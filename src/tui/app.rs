@@ -570,7 +570,7 @@ fn walk_action(app: &mut App, action: Action, now: f64) {
         Action::UndoStrip => {
             let done = app.walk.progress.strips_done;
             if app.walk.survey.is_some() && done > 0 {
-                app.dialog = Some(Dialog::UndoStrip { strip: done });
+                app.dialog = Some(Dialog::UndoStrip);
             } else {
                 app.notice = Some("No strip to undo yet".into());
             }
@@ -680,7 +680,7 @@ fn confirmed(app: &mut App, dialog: Dialog) -> Option<Msg> {
     match dialog {
         Dialog::Quit => return Some(Msg::Shutdown("quit")),
         Dialog::RedoSpin => redo_spin(app),
-        Dialog::UndoStrip { .. } => undo_strip(app),
+        Dialog::UndoStrip => undo_strip(app),
         Dialog::NewWalk { strips_done } => {
             app.log_event(EventKind::WalkRestarted, &strips_done.to_string());
             start_walk(app);
@@ -694,7 +694,7 @@ fn kept_notice(dialog: Dialog) -> &'static str {
     match dialog {
         Dialog::Quit => "Not quitting",
         Dialog::RedoSpin => "The spin is kept",
-        Dialog::UndoStrip { .. } => "The strip is kept",
+        Dialog::UndoStrip => "The strip is kept",
         Dialog::NewWalk { .. } => "The walk is kept: Esc, then Enter, goes on with it",
     }
 }

@@ -217,8 +217,9 @@ pub enum Dialog {
     Quit,
     /// `r` on the spin or the review: the spin's samples leave the fit.
     RedoSpin,
-    /// `u` on the walk: strip `strip` (1-based) leaves the map, to be walked again.
-    UndoStrip { strip: usize },
+    /// `u` on the walk: the last strip kept leaves the map, to be walked again. Which one is
+    /// read when drawn and when answered: the walk goes on behind the question.
+    UndoStrip,
     /// Enter on the setup with another plan while a walk is in progress: its strips leave
     /// the map.
     NewWalk { strips_done: usize },

@@ -70,14 +70,18 @@ pub fn question(app: &App, dialog: Dialog) -> Question {
                 answers: vec![("y", "throw away".into()), stay("keep spinning")],
             }
         }
-        Dialog::UndoStrip { strip } => Question {
-            title: format!("Undo strip {strip}?"),
-            body: vec![format!(
-                "Its samples stay in samples.csv; it leaves the map and you walk strip {strip} \
-                 again."
-            )],
-            answers: vec![("y", "undo".into()), stay("keep the strip")],
-        },
+        Dialog::UndoStrip => {
+            // The last strip kept now: strips go on being walked behind the question.
+            let strip = app.walk.progress.strips_done;
+            Question {
+                title: format!("Undo strip {strip}?"),
+                body: vec![format!(
+                    "Its samples stay in samples.csv; it leaves the map and you walk strip \
+                     {strip} again."
+                )],
+                answers: vec![("y", "undo".into()), stay("keep the strip")],
+            }
+        }
         Dialog::NewWalk { strips_done } => Question {
             title: "Start a new walk with this plan?".into(),
             body: vec![format!(
