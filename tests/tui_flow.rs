@@ -256,3 +256,55 @@ fn a_resume_without_a_walk_opens_the_setup() {
     assert_eq!(app.setup.plan.strips, 7);
     assert_eq!(app.last_t, Some(12.5));
 }
+
+/// The final fit runs off the loop (issue 15): while the worker holds it, every message is
+/// answered at once, frames are drawn saying the fit runs, and the sensor's samples are
+/// recorded; the review opens when the fit comes back, with the spin as it was ended.
+#[test]
+fn the_final_fit_runs_off_the_loop_while_the_screen_draws_and_records() {
+    let (mut app, log) = app_with_log();
+    ch(&mut app, 's', 0.0);
+    let ended = feed_spin(&mut app, 0.0, 90.0, 500.0, 60.0);
+    assert!(app.spin_ready());
+    let fitted = app.spin.calibrator.samples().len();
+    let enter = Event::Key(KeyEvent::new(KeyCode::Enter, KeyModifiers::NONE));
+    // A worker that is slow: the job stays queued until the test runs it.
+    send_keeping_jobs(&mut app, enter.clone().into(), ended);
+    assert_eq!(app.jobs.len(), 1, "the final fit is queued for the worker");
+    assert_eq!(app.step, Step::Spin, "no review before the fit is done");
+    let recorded = log.borrow().samples.len();
+    let mut frames = 0;
+    let mut now = ended;
+    for chunk in still(ended, 5.0, 500.0, 0.0).chunks(50) {
+        send_keeping_jobs(&mut app, Event::Samples(chunk.to_vec()).into(), now);
+        now += 0.1;
+        send_keeping_jobs(&mut app, Event::Tick.into(), now);
+        // Enter again while it runs asks for no second fit.
+        send_keeping_jobs(&mut app, enter.clone().into(), now);
+        let screen = draw(&app, 80, 24);
+        assert!(screen.contains("Fitting the spin"), "{screen}");
+        frames += 1;
+    }
+    assert_eq!(frames, 50);
+    assert_eq!(app.jobs.len(), 1, "one fit, however often Enter is pressed");
+    assert_eq!(
+        log.borrow().samples.len(),
+        recorded + 2500,
+        "recorded while fitting"
+    );
+    let screen = draw(&app, 80, 24);
+    assert!(
+        screen.contains("samples), 5 s"),
+        "the time it has run is shown: {screen}"
+    );
+    let job = app.jobs.pop().unwrap();
+    send(&mut app, Event::JobDone(job.run()).into(), now);
+    assert_eq!(app.step, Step::Review);
+    let review = app.review.as_ref().expect("a review");
+    let report = review.result.as_ref().expect("the spin fits");
+    assert!(
+        report.samples_used <= fitted,
+        "the spin as it was ended is fitted"
+    );
+    assert!(!app.spin_ready() || app.step == Step::Review);
+}

@@ -128,6 +128,10 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             app.size = (w, h);
             None
         }
+        Event::JobDone(super::event::JobDone::FinalFit(result)) => {
+            final_fit_done(app, result);
+            None
+        }
     }
 }
 
@@ -162,7 +166,10 @@ fn on_samples(app: &mut App, batch: &[Sample]) {
             if app.spin.started_t.is_none() {
                 app.spin.started_t = batch.first().map(|s| s.t);
             }
-            app.spin.calibrator.push(batch);
+            // The spin as it was ended is being fitted: what arrives now is recorded only.
+            if app.spin.fitting_since.is_none() {
+                app.spin.calibrator.push(batch);
+            }
         }
         Step::Walk => {
             if let Some(survey) = app.walk.survey.as_mut() {
@@ -204,6 +211,10 @@ fn log_strip_changes(app: &mut App, changes: &[StripChange]) {
 }
 
 fn on_tick(app: &mut App, now: f64) {
+    if app.spin.fitting_since.is_some() && app.step == Step::Spin {
+        app.notice = Some(fitting_notice(app, now));
+        return;
+    }
     if app.step == Step::Spin && app.spin.mode == SpinMode::Calibrate {
         let due = app
             .spin
@@ -305,23 +316,19 @@ fn start_spin(app: &mut App, mode: SpinMode) {
 fn spin_action(app: &mut App, action: Action) {
     match (action, app.spin.mode) {
         (Action::Main, SpinMode::Calibrate) => {
+            if app.spin.fitting_since.is_some() {
+                // The fit asked for is running: no second one.
+                app.notice = Some(fitting_notice(app, app.link.now));
+                return;
+            }
             let spins = app.spin.spins.to_string();
             app.log_event(EventKind::SpinStop, &spins);
-            let result = app.spin.calibrator.finish();
-            match &result {
-                Ok(r) => tracing::info!(
-                    samples = r.samples_used,
-                    ptp_after = r.quality_after.ptp_nt,
-                    "fit accepted by engine"
-                ),
-                Err(e) => tracing::info!(%e, "fit refused"),
-            }
-            app.review = Some(ReviewState {
-                result,
-                validation: None,
-                saved: None,
-            });
-            app.go(Step::Review);
+            // The whole spin is fitted off the loop: the screen keeps drawing and the session
+            // recording; the review opens when the fit is done (JobDone).
+            let calibrator = Box::new(app.spin.calibrator.clone());
+            app.jobs.push(super::event::Job::FinalFit(calibrator));
+            app.spin.fitting_since = Some(app.link.now);
+            app.notice = Some(fitting_notice(app, app.link.now));
         }
         (Action::Main, SpinMode::Validate) => {
             app.log_event(EventKind::SpinStop, "validation");
@@ -352,6 +359,42 @@ fn spin_action(app: &mut App, action: Action) {
         (Action::Back, SpinMode::Calibrate) => back_to_review_or_warmup(app),
         _ => {}
     }
+}
+
+/// The spin's final fit came back from the worker: the review shows it (unless the spin was
+/// thrown away or left while it ran).
+fn final_fit_done(
+    app: &mut App,
+    result: Result<crate::calib::CalibReport, crate::calib::CalibError>,
+) {
+    if app.spin.fitting_since.take().is_none() || app.step != Step::Spin {
+        return;
+    }
+    app.notice = None;
+    match &result {
+        Ok(r) => tracing::info!(
+            samples = r.samples_used,
+            ptp_after = r.quality_after.ptp_nt,
+            "fit accepted by engine"
+        ),
+        Err(e) => tracing::info!(%e, "fit refused"),
+    }
+    app.review = Some(ReviewState {
+        result,
+        validation: None,
+        saved: None,
+    });
+    app.go(Step::Review);
+}
+
+/// What the spin screen says while its final fit runs.
+fn fitting_notice(app: &App, now: f64) -> String {
+    let since = app.spin.fitting_since.unwrap_or(now);
+    format!(
+        "Fitting the spin ({} samples), {:.0} s: the sensor keeps recording",
+        app.spin.calibrator.samples().len(),
+        (now - since).max(0.0)
+    )
 }
 
 /// Back from the calibration spin or the setup: to the review when there is a spin to review,

@@ -43,4 +43,30 @@ pub enum Event {
     Tick,
     /// The terminal changed size (columns, rows).
     Resize(u16, u16),
+    /// A [`Job`] the app asked for is done, off the loop (the loop kept drawing and recording).
+    JobDone(JobDone),
+}
+
+/// Work too long for the loop (a whole spin's final fit): the app queues it in
+/// [`App::jobs`](crate::tui::app::App::jobs), the loop runs it on a worker thread and hands its
+/// outcome back as [`Event::JobDone`]. Pure: it computes, it touches nothing.
+#[derive(Clone, Debug)]
+pub enum Job {
+    /// The final fit of the spin as it was when the operator ended it.
+    FinalFit(Box<crate::calib::live::LiveCalibrator>),
+}
+
+/// What a [`Job`] gave.
+#[derive(Clone, Debug, PartialEq)]
+pub enum JobDone {
+    FinalFit(Result<crate::calib::CalibReport, crate::calib::CalibError>),
+}
+
+impl Job {
+    /// Does the work (on whatever thread calls it).
+    pub fn run(self) -> JobDone {
+        match self {
+            Job::FinalFit(c) => JobDone::FinalFit(c.finish()),
+        }
+    }
 }

@@ -61,6 +61,23 @@ pub fn apply(app: &mut App, msg: Msg, now: f64) {
     }
 }
 
+/// Runs the jobs the app queued, each on a worker thread of its own; the outcome comes back
+/// on `done` as [`Event::JobDone`], so the loop never waits for it.
+fn dispatch_jobs(app: &mut App, done: &mpsc::Sender<Event>) {
+    for job in app.jobs.drain(..) {
+        let tx = done.clone();
+        let spawned = std::thread::Builder::new()
+            .name("job".into())
+            .spawn(move || {
+                // The loop may have ended meanwhile: then nobody waits for the outcome.
+                let _ = tx.blocking_send(Event::JobDone(job.run()));
+            });
+        if let Err(e) = spawned {
+            tracing::error!(%e, "cannot start a worker thread");
+        }
+    }
+}
+
 /// Runs the field workflow until the user quits or a signal arrives.
 pub fn run(cfg: Config, recorder: Box<dyn Recorder>, feed: Feed) -> anyhow::Result<()> {
     let rt = tokio::runtime::Builder::new_current_thread()
@@ -86,6 +103,7 @@ async fn event_loop(
     }
     let (key_tx, mut keys) = mpsc::channel(64);
     spawn_key_reader(key_tx);
+    let (job_tx, mut jobs_done) = mpsc::channel::<Event>(4);
     let mut hup = signal(SignalKind::hangup())?;
     let mut term = signal(SignalKind::terminate())?;
     let mut int = signal(SignalKind::interrupt())?;
@@ -105,6 +123,7 @@ async fn event_loop(
         let now_s = || start.elapsed().as_secs_f64();
         tokio::select! {
             Some(ev) = keys.recv() => apply(&mut app, ev.into(), now_s()),
+            Some(ev) = jobs_done.recv() => apply(&mut app, ev.into(), now_s()),
             Some(ev) = async {
                 match source.as_mut() {
                     Some(rx) => rx.recv().await,
@@ -132,6 +151,7 @@ async fn event_loop(
                 terminal.draw(|f| f.render_widget(&app, f.area()))?;
             }
         }
+        dispatch_jobs(&mut app, &job_tx);
     }
     // The source stops before the session closes, so the lines it has rejected so far reach
     // `rejects.csv` ahead of the close.

@@ -127,6 +127,8 @@ pub struct SpinState {
     /// Residuals of the last few live fits, for "stable".
     pub residuals: Vec<f64>,
     pub last_fit_at: Option<f64>,
+    /// The final fit is running off the loop since this loop time, s (samples go on arriving).
+    pub fitting_since: Option<f64>,
 }
 
 impl SpinState {
@@ -139,6 +141,7 @@ impl SpinState {
             last_fit: None,
             residuals: Vec::new(),
             last_fit_at: None,
+            fitting_since: None,
         }
     }
 
@@ -253,6 +256,9 @@ pub struct App {
     pub map: MapState,
     /// A one-line message (what was just saved, why an action was refused).
     pub notice: Option<String>,
+    /// Work queued for the loop to run off it ([`Event::JobDone`](super::event::Event) brings
+    /// the outcome back); the loop drains it after every message.
+    pub jobs: Vec<super::event::Job>,
 }
 
 impl App {
@@ -289,6 +295,7 @@ impl App {
             walk: WalkState::new(),
             map: MapState::default(),
             notice: None,
+            jobs: Vec::new(),
         }
     }
 

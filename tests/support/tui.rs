@@ -13,8 +13,20 @@ use std::rc::Rc;
 
 pub use super::spin::{noise, spin, still};
 
-/// Applies a message and its follow-ups at time `now`.
+/// Applies a message and its follow-ups at time `now`, and runs the jobs it queued at once
+/// (as a worker that is never slow), their outcomes applied at `now` too.
 pub fn send(app: &mut App, msg: Msg, now: f64) {
+    send_keeping_jobs(app, msg, now);
+    while !app.jobs.is_empty() {
+        for job in std::mem::take(&mut app.jobs) {
+            send_keeping_jobs(app, Event::JobDone(job.run()).into(), now);
+        }
+    }
+}
+
+/// Applies a message and its follow-ups at time `now`; the jobs it queues stay in `app.jobs`
+/// (a worker still busy with them).
+pub fn send_keeping_jobs(app: &mut App, msg: Msg, now: f64) {
     let mut next = Some(msg);
     while let Some(m) = next {
         next = update(app, m, now);
