@@ -129,7 +129,7 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             None
         }
         Event::JobDone(super::event::JobDone::FinalFit(result)) => {
-            final_fit_done(app, result);
+            final_fit_done(app, *result);
             None
         }
     }

@@ -59,14 +59,15 @@ pub enum Job {
 /// What a [`Job`] gave.
 #[derive(Clone, Debug, PartialEq)]
 pub enum JobDone {
-    FinalFit(Result<crate::calib::CalibReport, crate::calib::CalibError>),
+    /// Boxed: a report is large beside the loop's other events.
+    FinalFit(Box<Result<crate::calib::CalibReport, crate::calib::CalibError>>),
 }
 
 impl Job {
     /// Does the work (on whatever thread calls it).
     pub fn run(self) -> JobDone {
         match self {
-            Job::FinalFit(c) => JobDone::FinalFit(c.finish()),
+            Job::FinalFit(c) => JobDone::FinalFit(Box::new(c.finish())),
         }
     }
 }
