@@ -194,12 +194,12 @@ impl From<std::io::Error> for StretchError {
 
 /// The last line of a file that does not end in a newline (a file still being written, or
 /// cut), and the line before it.
-struct UnendedLine {
+pub(super) struct UnendedLine {
     /// Offset of its first byte: the rows before it end here.
-    starts_at: u64,
-    line: Vec<u8>,
+    pub(super) starts_at: u64,
+    pub(super) line: Vec<u8>,
     /// The whole line before it, when that is a data line.
-    before: Option<Vec<u8>>,
+    pub(super) before: Option<Vec<u8>>,
 }
 
 /// The unended last line of the rows in `start..len`, if the file does not end in a newline.
@@ -256,7 +256,7 @@ fn unended_last_line<S: ByteSource + ?Sized>(
 /// (`…,45012.3` cut to `…,450`) with all its fields is taken, being a valid row. A line cut
 /// before its last field (`60.01,-12.5,2` of a `t,x,y,z` file) has too few fields; a line
 /// cut in a trailing column (a marker, a temperature) is caught by the field count.
-fn take_unended_line(
+pub(super) fn take_unended_line(
     u: &UnendedLine,
     layout: &Layout,
     factor: f64,
@@ -384,7 +384,7 @@ fn read_stretch<S: ByteSource + ?Sized>(
 
 /// Joins the recordings of consecutive parts of a file, each with its lines numbered from 0
 /// and its line count, into one numbered from `first_line`.
-fn join_parts(parts: Vec<(Recording, usize)>, first_line: usize) -> Recording {
+pub(super) fn join_parts(parts: Vec<(Recording, usize)>, first_line: usize) -> Recording {
     let total: usize = parts.iter().map(|(r, _)| r.samples.len()).sum();
     let mut parts = parts.into_iter();
     let Some((mut out, mut lines)) = parts.next() else {

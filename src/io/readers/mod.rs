@@ -11,9 +11,11 @@ mod block;
 mod layout;
 mod recording;
 mod rows;
+mod stream;
 
 pub use crate::io::decimal::parse_f64;
 pub use recording::{BadRow, RateFrom, ReadError, ReadOptions, Recording};
+pub use stream::{RowStream, STREAM_STEP_BYTES, StreamError, StreamInfo, open_stream};
 
 use block::{BlockError, LINE_LIMIT_BYTES, parse_threads, read_rows_blocked};
 use block::{ByteSource, HEAD_BYTES, PARALLEL_BYTES, READ_BLOCK_BYTES, first_row_is_whole};
@@ -155,14 +157,7 @@ fn finish_recording(
 ) -> Result<Recording, ReadError> {
     rec.path = path.to_path_buf();
     if layout.time.is_none() {
-        // An explicit rate, then the file's own (Delta_X, a preamble's Fs), then the
-        // profile's, then 1 Hz.
-        let (rate, from) = options
-            .rate_hz
-            .map(|r| (r, RateFrom::Flag))
-            .or(layout.delta_x_s.map(|d| (1.0 / d, RateFrom::File)))
-            .or(options.default_rate_hz.map(|r| (r, RateFrom::Profile)))
-            .unwrap_or((1.0, RateFrom::Guess));
+        let (rate, from) = stream::stamping_rate(layout, options);
         rec.assumed_rate_hz = Some(rate);
         rec.assumed_rate_from = from;
         for (i, s) in rec.samples.iter_mut().enumerate() {

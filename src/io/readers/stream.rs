@@ -1,0 +1,379 @@
+//! The streaming reader: a large file read from start to end in steps of a few megabytes, each
+//! step's whole lines parsed by the cores and handed to the caller as a [`Recording`] of its
+//! own (samples numbered, lines and bad rows placed in the file), then dropped. Memory stays
+//! a few steps' worth, whatever the file's length: for the commands that need each sample
+//! once and in order (`apply`).
+//!
+//! The rows read exactly as [`super::read_recording`] reads them (the same layout, the same
+//! row parser, the same handling of an unended last line); only whole-file limits that exist
+//! because the samples are held ([`super::block::MAX_SAMPLES`]) do not apply.
+
+use super::block::{
+    ByteSource, HEAD_BYTES, LINE_LIMIT_BYTES, UnendedLine, first_row_is_whole, join_parts,
+    parse_threads, take_unended_line,
+};
+use super::layout::{self, Layout, layout_of, unit_factor};
+use super::recording::{RateFrom, ReadError, ReadOptions, Recording};
+use super::rows::parse_chunk;
+use crate::calib::parallel::map_ranges;
+use std::path::Path;
+
+/// Bytes read per step: a few megabytes per core, so each core parses a stretch of its own.
+pub const STREAM_STEP_BYTES: usize = 8 << 20;
+
+/// What is known of a streamed file before its rows: how its rows are stamped and what was
+/// skipped, for the notes a command prints.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StreamInfo {
+    pub path: std::path::PathBuf,
+    /// False when times are made up from the rate (no time column).
+    pub has_time: bool,
+    /// The rate rows are stamped at when there is no time column, Hz, and whose word it is.
+    pub assumed_rate_hz: Option<f64>,
+    pub assumed_rate_from: RateFrom,
+    pub preamble_lines: usize,
+}
+
+/// Why a stream stopped: the file could not be read, or the caller stopped it.
+#[derive(Debug)]
+pub enum StreamError<E> {
+    Read(ReadError),
+    Stopped(E),
+}
+
+impl<E> From<ReadError> for StreamError<E> {
+    fn from(e: ReadError) -> Self {
+        StreamError::Read(e)
+    }
+}
+
+/// A file opened for streaming, its layout read from its head.
+pub struct RowStream {
+    file: std::fs::File,
+    len: u64,
+    layout: Layout,
+    factor: f64,
+    info: StreamInfo,
+    name: String,
+}
+
+/// Opens `path` for streaming when it is a regular file of at least `min_bytes` whose head
+/// holds its layout and first row; `None` for any other input (a pipe, a small file, a
+/// layout only the whole file shows), which the caller reads whole with
+/// [`super::read_recording`].
+pub fn open_stream(
+    path: &Path,
+    options: &ReadOptions,
+    min_bytes: u64,
+) -> Result<Option<RowStream>, ReadError> {
+    let io_err = |source| ReadError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(io_err)?;
+    let meta = file.metadata().map_err(io_err)?;
+    if !meta.is_file() || meta.len() < min_bytes.max(1) {
+        return Ok(None);
+    }
+    let len = meta.len();
+    let mut head = vec![0u8; HEAD_BYTES.min(len as usize)];
+    let got = file.read_at_most(&mut head, 0).map_err(io_err)?;
+    head.truncate(got);
+    let name = path.display().to_string();
+    layout::refuse_binary(crate::echo::strip_bom(&head), &name)?;
+    let factor = unit_factor(options, &name)?;
+    let layout = match layout_of(&head, path, options, &name) {
+        Ok(l) if first_row_is_whole(&head[l.data_start.min(head.len())..]) => l,
+        _ => return Ok(None),
+    };
+    let (assumed_rate_hz, assumed_rate_from) = match layout.time {
+        Some(_) => (None, RateFrom::default()),
+        None => {
+            let (rate, from) = stamping_rate(&layout, options);
+            (Some(rate), from)
+        }
+    };
+    let info = StreamInfo {
+        path: path.to_path_buf(),
+        has_time: layout.time.is_some(),
+        assumed_rate_hz,
+        assumed_rate_from,
+        preamble_lines: layout.preamble_lines,
+    };
+    Ok(Some(RowStream {
+        file,
+        len,
+        layout,
+        factor,
+        info,
+        name,
+    }))
+}
+
+/// The rate rows without time are stamped at, and whose word it is: an explicit rate, then the
+/// file's own (Delta_X, a preamble's Fs), then the profile's, then 1 Hz.
+pub(super) fn stamping_rate(layout: &Layout, options: &ReadOptions) -> (f64, RateFrom) {
+    options
+        .rate_hz
+        .map(|r| (r, RateFrom::Flag))
+        .or(layout.delta_x_s.map(|d| (1.0 / d, RateFrom::File)))
+        .or(options.default_rate_hz.map(|r| (r, RateFrom::Profile)))
+        .unwrap_or((1.0, RateFrom::Guess))
+}
+
+/// Where the stream stands between steps.
+struct Position {
+    /// File offset of the first byte not yet parsed.
+    at: u64,
+    /// Lines parsed so far, from the layout's first data line.
+    lines: usize,
+    samples: usize,
+    /// The last whole line parsed (for judging an unended last line by its field count).
+    last_line: Option<Vec<u8>>,
+}
+
+impl RowStream {
+    pub fn info(&self) -> &StreamInfo {
+        &self.info
+    }
+
+    /// Reads the file to its end, handing each step's rows to `on_part` in order. Sample
+    /// indices (markers), lines and bad rows are the file's own, as a whole read numbers them;
+    /// times of a file without a time column are stamped from the sample's index in the file.
+    /// The file without one valid row is refused as a whole read refuses it.
+    pub fn for_each_part<E>(
+        self,
+        mut on_part: impl FnMut(Recording) -> Result<(), E>,
+    ) -> Result<StreamInfo, StreamError<E>> {
+        let mut pos = Position {
+            at: self.layout.data_start as u64,
+            lines: 0,
+            samples: 0,
+            last_line: None,
+        };
+        let mut buf: Vec<u8> = Vec::with_capacity(STREAM_STEP_BYTES);
+        let (mut first_bad, mut bad_count) = (None, 0usize);
+        loop {
+            buf.clear();
+            buf.resize(STREAM_STEP_BYTES, 0);
+            let got = self.read_step(&mut buf, pos.at)?;
+            buf.truncate(got);
+            let eof = pos.at + got as u64 >= self.len;
+            let part = match buf.iter().rposition(|&b| b == b'\n') {
+                Some(nl) => {
+                    let part = self.parse_step(&buf[..=nl], &pos);
+                    pos.last_line = last_line_of(&buf[..=nl]).map(<[u8]>::to_vec);
+                    pos.at += nl as u64 + 1;
+                    pos.lines += count_lines(&buf[..=nl]);
+                    part
+                }
+                None if eof => {
+                    let part = self.unended(&buf, &pos);
+                    pos.at = self.len;
+                    part
+                }
+                None => {
+                    return Err(
+                        super::block::BlockError::LineTooLong {
+                            line: self.layout.first_line + pos.lines,
+                        }
+                        .for_file(&self.name)
+                        .into(),
+                    );
+                }
+            };
+            if first_bad.is_none() {
+                first_bad = part.bad_rows.first().cloned();
+            }
+            bad_count += part.bad_rows.len();
+            pos.samples += part.samples.len();
+            if !part.samples.is_empty() || !part.bad_rows.is_empty() {
+                on_part(part).map_err(StreamError::Stopped)?;
+            }
+            if pos.at >= self.len {
+                break;
+            }
+        }
+        if pos.samples == 0 {
+            return Err(ReadError::NoValidRows {
+                path: self.name.clone(),
+                bad: bad_count,
+                first: first_bad
+                    .map(|b| format!("; first at line {}: {}", b.line, b.reason))
+                    .unwrap_or_default(),
+            }
+            .into());
+        }
+        Ok(self.info)
+    }
+
+    /// Reads the next step into `buf`: a step holds many lines, so one that has no line end
+    /// in it is longer than [`LINE_LIMIT_BYTES`].
+    fn read_step(&self, buf: &mut [u8], at: u64) -> Result<usize, ReadError> {
+        self.file
+            .read_at_most(buf, at)
+            .map_err(|source| ReadError::Io {
+                path: self.name.clone(),
+                source,
+            })
+    }
+
+    /// Parses whole lines: split among the cores at line ends, joined in order, placed in the
+    /// file.
+    fn parse_step(&self, bytes: &[u8], pos: &Position) -> Recording {
+        let threads = parse_threads(bytes.len()).max(1);
+        let cuts = line_cuts(bytes, threads);
+        let parts: Vec<(Recording, usize)> = map_ranges(cuts.len() - 1, 1, |r| {
+            r.map(|k| {
+                let mut rec = Recording::default();
+                let chunk = &bytes[cuts[k]..cuts[k + 1]];
+                let n = parse_chunk(chunk, &self.layout, self.factor, 0, &mut rec);
+                (rec, n)
+            })
+            .collect::<Vec<_>>()
+        })
+        .into_iter()
+        .flatten()
+        .collect();
+        let mut rec = join_parts(parts, self.layout.first_line + pos.lines);
+        self.place(&mut rec, pos.samples);
+        rec
+    }
+
+    /// The file's last line, without its newline: taken when whole, as a whole read takes it.
+    fn unended(&self, bytes: &[u8], pos: &Position) -> Recording {
+        let mut rec = Recording::default();
+        let u = UnendedLine {
+            starts_at: pos.at,
+            line: bytes.to_vec(),
+            before: pos.last_line.clone(),
+        };
+        let line_no = self.layout.first_line + pos.lines;
+        take_unended_line(&u, &self.layout, self.factor, line_no, &mut rec);
+        self.place(&mut rec, pos.samples);
+        rec
+    }
+
+    /// Makes a step's sample indices the file's, and stamps times from them when the file has
+    /// none.
+    fn place(&self, rec: &mut Recording, samples_before: usize) {
+        rec.markers.iter_mut().for_each(|m| m.index += samples_before);
+        rec.has_time = self.info.has_time;
+        if let Some(rate) = self.info.assumed_rate_hz {
+            for (i, s) in rec.samples.iter_mut().enumerate() {
+                s.t = (samples_before + i) as f64 / rate;
+            }
+            for m in &mut rec.markers {
+                m.t = m.index as f64 / rate;
+            }
+        }
+    }
+}
+
+/// Offsets cutting `bytes` (whole lines) into up to `parts` stretches at line ends.
+fn line_cuts(bytes: &[u8], parts: usize) -> Vec<usize> {
+    let mut cuts = vec![0];
+    for k in 1..parts {
+        let from = (bytes.len() * k / parts).max(*cuts.last().unwrap_or(&0));
+        match bytes[from..].iter().position(|&b| b == b'\n') {
+            Some(i) if from + i + 1 < bytes.len() => cuts.push(from + i + 1),
+            _ => break,
+        }
+    }
+    cuts.push(bytes.len());
+    cuts
+}
+
+fn count_lines(bytes: &[u8]) -> usize {
+    bytes.iter().filter(|&&b| b == b'\n').count()
+}
+
+/// The last line of whole lines, without its newline.
+fn last_line_of(bytes: &[u8]) -> Option<&[u8]> {
+    let body = bytes.strip_suffix(b"\n")?;
+    let start = body.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    Some(&body[start..])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Streams `text` from a file in steps and joins the parts into one recording.
+    fn streamed(text: &str, options: &ReadOptions) -> Result<Recording, ReadError> {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.csv");
+        std::fs::write(&path, text).unwrap();
+        let stream = open_stream(&path, options, 1)?.expect("a file to stream");
+        let mut whole = Recording::default();
+        let info = stream
+            .for_each_part(|p| -> Result<(), ()> {
+                let base = whole.samples.len();
+                whole.samples.extend(p.samples);
+                whole.lines.append(&p.lines, 0);
+                whole.bad_rows.extend(p.bad_rows);
+                whole.markers.extend(p.markers);
+                let _ = base;
+                Ok(())
+            })
+            .map_err(|e| match e {
+                StreamError::Read(r) => r,
+                StreamError::Stopped(()) => unreachable!(),
+            })?;
+        whole.path = path.clone();
+        whole.has_time = info.has_time;
+        Ok(whole)
+    }
+
+    fn rows(n: usize) -> String {
+        let mut text = String::from("# note\nt,x,y,z,marker\n");
+        for i in 0..n {
+            let row = match i % 1001 {
+                7 => format!("{i},oops,1,2,\n"),
+                500 => format!("{},{},2,3,m{i}\n", i as f64 / 3000.0, i),
+                _ => format!("{},{}.125,-2.5,{}e1,\n", i as f64 / 3000.0, i, i % 7),
+            };
+            text.push_str(&row);
+        }
+        text
+    }
+
+    #[test]
+    fn a_streamed_file_reads_like_a_whole_read() {
+        let o = ReadOptions::default();
+        for text in [rows(400_000), rows(400_000) + "9,1,2,3,x", rows(10) + "9,1,2"] {
+            let whole = super::super::parse_recording(text.as_bytes(), Path::new("s.csv"), &o)
+                .unwrap();
+            let s = streamed(&text, &o).unwrap();
+            assert_eq!(s.samples, whole.samples);
+            assert_eq!(s.bad_rows, whole.bad_rows);
+            assert_eq!(s.markers, whole.markers);
+            assert_eq!(s.lines, whole.lines);
+        }
+    }
+
+    #[test]
+    fn rows_without_time_are_stamped_by_their_place_in_the_file() {
+        let mut text = String::from("x,y,z\n");
+        for i in 0..300_000 {
+            text.push_str(&format!("{i},2,3\n"));
+        }
+        let o = ReadOptions {
+            rate_hz: Some(3000.0),
+            ..ReadOptions::default()
+        };
+        let whole =
+            super::super::parse_recording(text.as_bytes(), Path::new("s.csv"), &o).unwrap();
+        assert_eq!(streamed(&text, &o).unwrap().samples, whole.samples);
+    }
+
+    #[test]
+    fn a_file_without_rows_is_refused_and_an_endless_line_named() {
+        let e = streamed("t,x,y,z\n1,a,2,3\n", &ReadOptions::default()).unwrap_err();
+        assert!(e.to_string().contains("no valid rows"), "{e}");
+        let mut long = String::from("t,x,y,z\n0,1,2,3\n");
+        long.push_str(&"1".repeat(STREAM_STEP_BYTES + 2 * LINE_LIMIT_BYTES));
+        let e = streamed(&long, &ReadOptions::default()).unwrap_err();
+        assert!(e.to_string().contains("line 3"), "{e}");
+    }
+}
