@@ -1,10 +1,28 @@
 //! `fluxmap apply`: corrected `t,x,y,z,total` (nT) of a recording, with `total_avg` when asked.
+//!
+//! The rows stream through: a large file is read step by step (`io::readers::open_stream`),
+//! each step's rows corrected, checked and formatted on the cores and written on, so memory
+//! does not grow with the file (a small file or a pipe is read whole, as before, and takes the
+//! same path as one step). Numbers are written as `f64`'s `Display` writes them, the shortest
+//! text that reads back to the same number (`io::decimal::push_shortest`), so the output is
+//! what it always was, only faster.
+//!
+//! A run refused part-way (a corrected value that is not finite, readings in the wrong units)
+//! leaves nothing: a regular file is renamed into place only at the end (`io::output`); a
+//! FIFO, a device or `-`, which cannot be taken back, is written only after a first pass over
+//! the input found the whole run good.
 
 use super::common::{InputArgs, read_calibration, read_checked};
-use crate::calib::quality::{moving_average_centred, window_len};
-use anyhow::bail;
-use std::fmt::Write as _;
-use std::path::PathBuf;
+use crate::calib::Calibration;
+use crate::calib::parallel::map_ranges;
+use crate::calib::quality::window_len;
+use crate::io::decimal::push_shortest;
+use crate::io::readers::{BadRow, ReadOptions, Recording, StreamError, StreamInfo, open_stream};
+use crate::sample::Sample;
+use anyhow::{anyhow, bail};
+use std::collections::VecDeque;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, Default, clap::Args)]
 pub struct Args {
@@ -27,33 +45,24 @@ pub struct Args {
     pub input: InputArgs,
 }
 
-/// Refuses, before anything is written, a run whose corrected values are not all finite (a
-/// reading near f64's limit overflows through the matrix): the row is named by its line.
-fn refuse_non_finite(
-    rec: &crate::io::readers::Recording,
-    corrected: &[[f64; 3]],
-    total: &[f64],
-    avg: Option<&[f64]>,
-) -> anyhow::Result<()> {
-    let bad = (0..corrected.len()).find(|&i| {
-        !(corrected[i].iter().all(|v| v.is_finite())
-            && total[i].is_finite()
-            && avg.is_none_or(|a| a[i].is_finite()))
-    });
-    let Some(i) = bad else {
-        return Ok(());
-    };
-    let at = match rec.lines.line_of(i) {
-        Some(line) => format!("{}:{line}", rec.path.display()),
-        None => format!("{} (sample {})", rec.path.display(), i + 1),
-    };
-    bail!(
-        "{at}: the corrected value is not a finite number (a reading of {:e}, {:e}, {:e} nT overflows); nothing written",
-        rec.samples[i].raw[0],
-        rec.samples[i].raw[1],
-        rec.samples[i].raw[2]
-    )
-}
+/// Files at least this large are streamed; smaller ones are read whole (a few megabytes).
+const STREAM_MIN_BYTES: u64 = 4 << 20;
+
+/// Samples the bounded sketch of a streamed file keeps for the checks that look at the whole
+/// (the typical |B| for the units, the corrected |B| against the calibration's field): evenly
+/// spaced, every sample of a file of up to this many.
+const SKETCH_SAMPLES: usize = 1 << 18;
+
+/// Rows of the step before that a streamed step's time check starts from, so a jump at the
+/// seam between two steps is seen.
+const TIME_SEAM_ROWS: usize = 256;
+
+/// The longest half-window `--window` may ask of a streamed file, rows (the rows waiting for
+/// their average are held: 1 Mi rows are ~70 MB).
+const MAX_HALF_WINDOW_ROWS: usize = 1 << 20;
+
+/// Rows per core below which formatting stays on one thread.
+const ROWS_PER_THREAD: usize = 16_384;
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let sensor_file = super::common::sensor_profile_file(None, &args.sensor);
@@ -71,37 +80,526 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let read = args
         .input
         .read_options_for(&profile, Some(&args.calibration))?;
-    let rec = read_checked(&args.file, &read, None)?;
-    for w in super::common::calibration_fits(&cal, &rec)? {
-        eprintln!("warning: {w}");
+    let plan = Plan {
+        cal: &cal,
+        window_s: args.window,
+        read: &read,
+        file: &args.file,
+    };
+    let input = load(&plan)?;
+    // What reaches a FIFO, a device or stdout cannot be taken back: the whole run is checked
+    // first, writing nothing.
+    let in_place = crate::io::output::streams_in_place(&args.output)?;
+    if in_place {
+        pass(&plan, &input, None, true)?;
     }
-    let corrected: Vec<[f64; 3]> = rec.samples.iter().map(|s| cal.apply(s.raw)).collect();
-    let total: Vec<f64> = corrected.iter().map(|v| crate::sample::norm3(*v)).collect();
-    let avg = args.window.map(|w| {
-        let t: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
-        moving_average_centred(&total, window_len(&t, w))
-    });
-    refuse_non_finite(&rec, &corrected, &total, avg.as_deref())?;
-    let mut out = String::with_capacity(rec.samples.len() * 64);
-    out.push_str(if avg.is_some() {
-        "t,x,y,z,total,total_avg\n"
-    } else {
-        "t,x,y,z,total\n"
-    });
-    for (i, s) in rec.samples.iter().enumerate() {
-        let c = corrected[i];
-        let _ = write!(out, "{},{},{},{},{}", s.t, c[0], c[1], c[2], total[i]);
-        if let Some(a) = &avg {
-            let _ = write!(out, ",{}", a[i]);
+    let mut refused = None;
+    let mut count = 0;
+    let written = crate::io::output::write_output(&args.output, |w| {
+        match pass(&plan, &input, Some(w), !in_place) {
+            Ok(n) => {
+                count = n;
+                Ok(())
+            }
+            Err(e) => match e.downcast::<std::io::Error>() {
+                Ok(io) => Err(io),
+                Err(e) => {
+                    refused = Some(e);
+                    Err(std::io::Error::other("refused"))
+                }
+            },
         }
-        out.push('\n');
+    });
+    if let Some(e) = refused {
+        return Err(e);
     }
-    crate::io::output::write_bytes(&args.output, out.as_bytes())?;
+    written?;
     eprintln!(
-        "corrected {} samples of {} into {}",
-        rec.samples.len(),
+        "corrected {count} samples of {} into {}",
         args.file.display(),
         args.output.display()
     );
     Ok(())
+}
+
+/// What a run applies, to what.
+struct Plan<'a> {
+    cal: &'a Calibration,
+    window_s: Option<f64>,
+    read: &'a ReadOptions,
+    file: &'a Path,
+}
+
+/// The input: read whole and checked (small files, pipes), or a file streamed on each pass.
+enum Input {
+    Whole(Recording),
+    Stream,
+}
+
+/// Reads a small file (or a pipe) whole and checks it as `apply` always did; a large file is
+/// only opened, to stream.
+fn load(plan: &Plan) -> anyhow::Result<Input> {
+    if open_stream(plan.file, plan.read, STREAM_MIN_BYTES)?.is_some() {
+        return Ok(Input::Stream);
+    }
+    let rec = read_checked(plan.file, plan.read, None)?;
+    for w in super::common::calibration_fits(plan.cal, &rec)? {
+        eprintln!("warning: {w}");
+    }
+    Ok(Input::Whole(rec))
+}
+
+/// One pass over the input: every row corrected and checked, and written to `out` when given;
+/// `report` prints what the reading found. Returns the rows.
+fn pass(
+    plan: &Plan,
+    input: &Input,
+    out: Option<&mut dyn Write>,
+    report: bool,
+) -> anyhow::Result<usize> {
+    match input {
+        Input::Whole(rec) => {
+            let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
+            let len = plan.window_s.map(|w| window_len(&times, w));
+            let mut run = Run::new(plan, out, len);
+            run.part(rec)?;
+            run.finish()?;
+            Ok(run.rows)
+        }
+        Input::Stream => {
+            let stream = open_stream(plan.file, plan.read, STREAM_MIN_BYTES)?
+                .ok_or_else(|| anyhow!("{}: changed while it was read", plan.file.display()))?;
+            if report {
+                super::common::report_reading_notes(&info_only(stream.info()), plan.read);
+            }
+            let mut run = Run::new(plan, out, None);
+            let mut checks = StreamChecks::new(stream.info());
+            let info = stream
+                .for_each_part(|part| {
+                    checks.add(&part);
+                    run.part(&part)
+                })
+                .map_err(|e| match e {
+                    StreamError::Read(r) => anyhow::Error::new(r),
+                    StreamError::Stopped(e) => e,
+                })?;
+            run.finish()?;
+            checks.conclude(plan, &info, report)?;
+            Ok(run.rows)
+        }
+    }
+}
+
+/// A recording holding only what the reading notes tell (for `report_reading_notes`).
+fn info_only(info: &StreamInfo) -> Recording {
+    Recording {
+        path: info.path.clone(),
+        has_time: info.has_time,
+        assumed_rate_hz: info.assumed_rate_hz,
+        assumed_rate_from: info.assumed_rate_from,
+        preamble_lines: info.preamble_lines,
+        ..Recording::default()
+    }
+}
+
+/// What a streamed file's checks keep as it goes by: bounded whatever its length.
+struct StreamChecks {
+    /// An evenly spaced sketch of the samples (every `every`-th), for the checks of the whole.
+    sketch: Vec<Sample>,
+    every: usize,
+    seen: usize,
+    /// The last rows of the step before, for the time check at the seam.
+    seam: Recording,
+    bad_shown: Vec<BadRow>,
+    bad_total: usize,
+    faults_shown: Vec<String>,
+    faults_total: usize,
+}
+
+impl StreamChecks {
+    fn new(info: &StreamInfo) -> StreamChecks {
+        StreamChecks {
+            sketch: Vec::new(),
+            every: 1,
+            seen: 0,
+            seam: Recording {
+                path: info.path.clone(),
+                has_time: info.has_time,
+                ..Recording::default()
+            },
+            bad_shown: Vec::new(),
+            bad_total: 0,
+            faults_shown: Vec::new(),
+            faults_total: 0,
+        }
+    }
+
+    fn add(&mut self, part: &Recording) {
+        self.bad_total += part.bad_rows.len();
+        let room = super::common::SHOWN_BAD_ROWS.saturating_sub(self.bad_shown.len());
+        self.bad_shown
+            .extend(part.bad_rows.iter().take(room).cloned());
+        for s in &part.samples {
+            self.sketch_add(*s);
+        }
+        self.check_times(part);
+    }
+
+    /// Keeps every `every`-th sample; when the sketch is full, every other one of those, at
+    /// twice the spacing (so it stays evenly spaced over the whole file).
+    fn sketch_add(&mut self, s: Sample) {
+        if self.seen.is_multiple_of(self.every) {
+            self.sketch.push(s);
+            if self.sketch.len() >= SKETCH_SAMPLES {
+                let mut k = 0;
+                self.sketch.retain(|_| {
+                    k += 1;
+                    k % 2 == 1
+                });
+                self.every *= 2;
+            }
+        }
+        self.seen += 1;
+    }
+
+    /// The time check of a step, started a few rows before it (a window over the stream):
+    /// faults at the step's own rows are told, each once.
+    fn check_times(&mut self, part: &Recording) {
+        let seam_len = self.seam.samples.len();
+        self.seam.samples.extend_from_slice(&part.samples);
+        self.seam.lines.append(&part.lines, 0);
+        let faults = crate::io::time_rows::time_faults_from(&self.seam, seam_len);
+        self.faults_total += faults.len();
+        let room = super::common::SHOWN_TIME_FAULTS.saturating_sub(self.faults_shown.len());
+        self.faults_shown.extend(faults.into_iter().take(room));
+        let keep_from = self.seam.samples.len().saturating_sub(TIME_SEAM_ROWS);
+        let lines = self.seam.lines.retained(|i| i >= keep_from);
+        self.seam.samples.drain(..keep_from);
+        self.seam.lines = lines;
+    }
+
+    /// What a whole read would have said before correcting: the rows left out, the time
+    /// faults, the units, and how the calibration fits; the last two judged on the sketch (a
+    /// median of evenly spaced samples: exact for files of up to [`SKETCH_SAMPLES`]).
+    fn conclude(&self, plan: &Plan, info: &StreamInfo, report: bool) -> anyhow::Result<()> {
+        if report {
+            super::common::report_bad_rows_of(&info.path, &self.bad_shown, self.bad_total);
+            super::common::report_time_faults_of(
+                &info.path,
+                &self.faults_shown,
+                self.faults_total,
+            );
+        }
+        let sketch = Recording {
+            samples: self.sketch.clone(),
+            ..info_only(info)
+        };
+        super::common::check_units(&sketch, plan.read, None)?;
+        let warnings = super::common::calibration_fits(plan.cal, &sketch)?;
+        if report {
+            for w in warnings {
+                eprintln!("warning: {w}");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One corrected row.
+#[derive(Clone, Copy, Debug)]
+struct Row {
+    t: f64,
+    corrected: [f64; 3],
+    total: f64,
+    /// The reading and its place, for a refusal to name.
+    raw: [f64; 3],
+    line: Option<usize>,
+    index: usize,
+}
+
+impl Row {
+    fn is_finite(&self) -> bool {
+        self.corrected.iter().all(|v| v.is_finite()) && self.total.is_finite()
+    }
+}
+
+/// A pass's rows going through: corrected, averaged, checked, formatted and written in order.
+struct Run<'p, 'w> {
+    plan: &'p Plan<'p>,
+    out: Option<&'w mut dyn Write>,
+    /// The window's length in rows: known at the start for a whole file, from the first step
+    /// of a streamed one.
+    window_len: Option<usize>,
+    average: Option<CentredAverage>,
+    header_written: bool,
+    rows: usize,
+    ready: Vec<(Row, f64)>,
+}
+
+impl<'p, 'w> Run<'p, 'w> {
+    fn new(plan: &'p Plan<'p>, out: Option<&'w mut dyn Write>, len: Option<usize>) -> Self {
+        Run {
+            plan,
+            out,
+            window_len: len,
+            average: None,
+            header_written: false,
+            rows: 0,
+            ready: Vec::new(),
+        }
+    }
+
+    /// Corrects a step's samples on the cores, refusing the first that is not finite, and
+    /// sends on the rows whose average is known.
+    fn part(&mut self, part: &Recording) -> anyhow::Result<()> {
+        let cal = self.plan.cal;
+        let base = self.rows;
+        let rows: Vec<Row> = map_ranges(part.samples.len(), ROWS_PER_THREAD, |r| {
+            r.map(|i| {
+                let s = &part.samples[i];
+                let corrected = cal.apply(s.raw);
+                Row {
+                    t: s.t,
+                    corrected,
+                    total: crate::sample::norm3(corrected),
+                    raw: s.raw,
+                    line: part.lines.line_of(i),
+                    index: base + i,
+                }
+            })
+            .collect::<Vec<_>>()
+        })
+        .into_iter()
+        .flatten()
+        .collect();
+        self.rows += rows.len();
+        if let Some(bad) = rows.iter().find(|r| !r.is_finite()) {
+            return Err(self.not_finite(bad));
+        }
+        if self.average.is_none()
+            && let Some(w) = self.plan.window_s
+        {
+            // A streamed file's window is set by its first step's spacing (a bounded sketch: a
+            // recording's rate is set from its first seconds), a whole file's by all of it.
+            let len = self.window_len.unwrap_or_else(|| {
+                let times: Vec<f64> = part.samples.iter().map(|s| s.t).collect();
+                window_len(&times, w)
+            });
+            if len / 2 > MAX_HALF_WINDOW_ROWS {
+                bail!(
+                    "--window {w} s is {len} rows: more than {} rows a side cannot be streamed; give a shorter window",
+                    MAX_HALF_WINDOW_ROWS
+                );
+            }
+            self.average = Some(CentredAverage::new(len));
+        }
+        let mut ready = std::mem::take(&mut self.ready);
+        match &mut self.average {
+            Some(avg) => avg.push(rows, &mut ready),
+            None => ready.extend(rows.into_iter().map(|r| (r, r.total))),
+        }
+        self.write_ready(&mut ready)?;
+        self.ready = ready;
+        Ok(())
+    }
+
+    /// The rows still waiting for the end of the file to know their average.
+    fn finish(&mut self) -> anyhow::Result<()> {
+        let mut ready = std::mem::take(&mut self.ready);
+        if let Some(avg) = &mut self.average {
+            avg.finish(&mut ready);
+        }
+        self.write_ready(&mut ready)?;
+        let header = self.header();
+        if let Some(out) = self.out.as_mut() {
+            if !self.header_written {
+                out.write_all(header)?;
+            }
+            out.flush()?;
+        }
+        Ok(())
+    }
+
+    fn header(&self) -> &'static [u8] {
+        if self.plan.window_s.is_some() {
+            b"t,x,y,z,total,total_avg\n"
+        } else {
+            b"t,x,y,z,total\n"
+        }
+    }
+
+    /// Checks the averages of rows ready to go, formats them on the cores and writes them.
+    fn write_ready(&mut self, ready: &mut Vec<(Row, f64)>) -> anyhow::Result<()> {
+        if let Some((bad, _)) = ready.iter().find(|(_, a)| !a.is_finite()) {
+            return Err(self.not_finite(bad));
+        }
+        let averaged = self.plan.window_s.is_some();
+        let header = self.header();
+        if let Some(out) = self.out.as_mut() {
+            if !self.header_written {
+                out.write_all(header)?;
+                self.header_written = true;
+            }
+            let texts = map_ranges(ready.len(), ROWS_PER_THREAD, |r| {
+                format_rows(&ready[r], averaged)
+            });
+            for text in texts {
+                out.write_all(&text)?;
+            }
+        }
+        ready.clear();
+        Ok(())
+    }
+
+    /// The refusal of a row whose corrected value is not finite (a reading near f64's limit
+    /// overflows through the matrix), named by its line; nothing is written.
+    fn not_finite(&self, row: &Row) -> anyhow::Error {
+        let file = self.plan.file.display();
+        let at = match row.line {
+            Some(line) => format!("{file}:{line}"),
+            None => format!("{file} (sample {})", row.index + 1),
+        };
+        anyhow!(
+            "{at}: the corrected value is not a finite number (a reading of {:e}, {:e}, {:e} nT overflows); nothing written",
+            row.raw[0],
+            row.raw[1],
+            row.raw[2]
+        )
+    }
+}
+
+/// The CSV text of rows: `t,x,y,z,total[,total_avg]`, each number as `Display` writes it.
+fn format_rows(rows: &[(Row, f64)], averaged: bool) -> Vec<u8> {
+    let mut out = Vec::with_capacity(rows.len() * 96);
+    for (r, avg) in rows {
+        push_shortest(&mut out, r.t);
+        for v in r.corrected {
+            out.push(b',');
+            push_shortest(&mut out, v);
+        }
+        out.push(b',');
+        push_shortest(&mut out, r.total);
+        if averaged {
+            out.push(b',');
+            push_shortest(&mut out, *avg);
+        }
+        out.push(b'\n');
+    }
+    out
+}
+
+/// The centred moving average of the rows' |B| over `len` rows, as
+/// [`crate::calib::quality::moving_average_centred`] computes it over the whole series (the
+/// same prefix sums from the first value, the same window clipped at the ends), over a stream:
+/// a row goes on once the rows half a window after it have come.
+struct CentredAverage {
+    half: usize,
+    plain: bool,
+    base: Option<f64>,
+    /// Prefix sums `prefix[k]` for `k` from `first_prefix` to the rows seen.
+    prefixes: VecDeque<f64>,
+    first_prefix: usize,
+    pending: VecDeque<Row>,
+    /// Index of the first pending row; rows seen so far.
+    next_out: usize,
+    seen: usize,
+}
+
+impl CentredAverage {
+    fn new(len: usize) -> CentredAverage {
+        CentredAverage {
+            half: len / 2,
+            plain: len <= 1,
+            base: None,
+            prefixes: VecDeque::from([0.0]),
+            first_prefix: 0,
+            pending: VecDeque::new(),
+            next_out: 0,
+            seen: 0,
+        }
+    }
+
+    fn push(&mut self, rows: Vec<Row>, ready: &mut Vec<(Row, f64)>) {
+        for r in rows {
+            let base = *self.base.get_or_insert(r.total);
+            let last = self.prefixes.back().copied().unwrap_or(0.0);
+            self.prefixes.push_back(last + (r.total - base));
+            self.seen += 1;
+            self.pending.push_back(r);
+            while !self.pending.is_empty() && self.next_out + self.half < self.seen {
+                self.emit(self.next_out + self.half + 1, ready);
+            }
+        }
+    }
+
+    /// The last rows, their windows clipped at the end.
+    fn finish(&mut self, ready: &mut Vec<(Row, f64)>) {
+        while !self.pending.is_empty() {
+            self.emit((self.next_out + self.half + 1).min(self.seen), ready);
+        }
+    }
+
+    fn emit(&mut self, hi: usize, ready: &mut Vec<(Row, f64)>) {
+        let Some(row) = self.pending.pop_front() else {
+            return;
+        };
+        let i = self.next_out;
+        let lo = i.saturating_sub(self.half);
+        let prefix = |k: usize| self.prefixes[k - self.first_prefix];
+        let base = self.base.unwrap_or(0.0);
+        let avg = if self.plain {
+            row.total
+        } else {
+            base + (prefix(hi) - prefix(lo)) / (hi - lo) as f64
+        };
+        ready.push((row, avg));
+        self.next_out += 1;
+        let keep_from = self.next_out.saturating_sub(self.half);
+        while self.first_prefix < keep_from {
+            self.prefixes.pop_front();
+            self.first_prefix += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calib::quality::moving_average_centred;
+
+    fn rows_of(totals: &[f64]) -> Vec<Row> {
+        totals
+            .iter()
+            .enumerate()
+            .map(|(i, &total)| Row {
+                t: i as f64,
+                corrected: [total, 0.0, 0.0],
+                total,
+                raw: [0.0; 3],
+                line: None,
+                index: i,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_streamed_average_is_the_whole_series_average_bit_for_bit() {
+        let totals: Vec<f64> = (0..5000)
+            .map(|i| 48000.0 + ((i * 7919) % 1000) as f64 * 0.137 - (i as f64).sqrt())
+            .collect();
+        for len in [1, 2, 3, 10, 301, 4999, 5000] {
+            let want = moving_average_centred(&totals, len);
+            for step in [1, 7, 1000, 5000] {
+                let mut avg = CentredAverage::new(len);
+                let mut got = Vec::new();
+                for chunk in totals.chunks(step) {
+                    avg.push(rows_of(chunk), &mut got);
+                }
+                avg.finish(&mut got);
+                let got: Vec<u64> = got.iter().map(|(_, a)| a.to_bits()).collect();
+                let want: Vec<u64> = want.iter().map(|a| a.to_bits()).collect();
+                assert_eq!(got, want, "len {len}, steps of {step}");
+            }
+        }
+    }
 }

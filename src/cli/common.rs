@@ -108,7 +108,7 @@ pub fn read_checked(
 /// What the user should know of how a file was read: the preamble lines skipped before its
 /// header, and the rate its rows were stamped at when it has no time column (with the flag
 /// that sets it, unless `--rate` already did).
-fn report_reading_notes(rec: &Recording, options: &ReadOptions) {
+pub(super) fn report_reading_notes(rec: &Recording, options: &ReadOptions) {
     if rec.preamble_lines > 0 {
         let plural = if rec.preamble_lines == 1 { "" } else { "s" };
         eprintln!(
@@ -185,21 +185,29 @@ pub fn spin_units_field(
 /// Says, by line, where a recording's time jumps, runs backwards or is not a number: the turn
 /// rate, the smear estimate and the averaged figures assume a steady clock (at most ten shown).
 fn report_time_faults(rec: &Recording) {
-    const SHOWN: usize = 10;
     let faults = crate::io::time_rows::time_faults(rec);
-    for f in faults.iter().take(SHOWN) {
+    report_time_faults_of(&rec.path, &faults, faults.len());
+}
+
+/// As [`report_time_faults`], of `shown`, the first of `total` faults (a streamed file keeps
+/// only the first few).
+pub(super) fn report_time_faults_of(path: &Path, shown: &[String], total: usize) {
+    for f in shown.iter().take(SHOWN_TIME_FAULTS) {
         eprintln!(
             "warning: {f} (the turn rate and averaged figures near it are not to be trusted)"
         );
     }
-    if faults.len() > SHOWN {
+    if total > SHOWN_TIME_FAULTS {
         eprintln!(
             "warning: {}: {} more time faults",
-            rec.path.display(),
-            faults.len() - SHOWN
+            path.display(),
+            total - SHOWN_TIME_FAULTS
         );
     }
 }
+
+/// Time faults printed by line (the rest counted).
+pub(super) const SHOWN_TIME_FAULTS: usize = 10;
 
 /// Reads a survey recording: as [`read_checked`], with its times settled first (rows off the
 /// time track left out and named by line, breaks closed). Returns the notes on breaks closed,
@@ -217,23 +225,30 @@ pub fn read_survey(path: &Path, options: &ReadOptions) -> anyhow::Result<(Record
 }
 
 pub fn report_bad_rows(rec: &Recording) {
-    const SHOWN: usize = 10;
-    for b in rec.bad_rows.iter().take(SHOWN) {
+    report_bad_rows_of(&rec.path, &rec.bad_rows, rec.bad_rows.len());
+}
+
+/// The rows left out, of `shown`, the first of `total` (a streamed file keeps only the first).
+pub(super) fn report_bad_rows_of(path: &Path, shown: &[crate::io::readers::BadRow], total: usize) {
+    for b in shown.iter().take(SHOWN_BAD_ROWS) {
         eprintln!(
             "warning: {}:{}: {} (row left out)",
-            rec.path.display(),
+            path.display(),
             b.line,
             b.reason
         );
     }
-    if rec.bad_rows.len() > SHOWN {
+    if total > SHOWN_BAD_ROWS {
         eprintln!(
             "warning: {}: {} more rows left out",
-            rec.path.display(),
-            rec.bad_rows.len() - SHOWN
+            path.display(),
+            total - SHOWN_BAD_ROWS
         );
     }
 }
+
+/// Refused rows printed by line (the rest counted).
+pub(super) const SHOWN_BAD_ROWS: usize = 10;
 
 /// The units a calibration profile says its fit was made on, quietly (`None` when it does not
 /// say, or cannot be read: its reader reports that).

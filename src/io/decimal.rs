@@ -226,6 +226,114 @@ fn long_decimal(mantissa: u64, e: i64) -> Option<f64> {
     None
 }
 
+/// Appends `v` as `f64`'s `Display` writes it (the shortest decimal that reads back to the same
+/// number, never an exponent), at a fraction of its cost: the shortest digits come from Ryu,
+/// then are laid out in `Display`'s plain notation. For finite values; others as `Display`.
+pub fn push_shortest(out: &mut Vec<u8>, v: f64) {
+    if !v.is_finite() {
+        out.extend_from_slice(v.to_string().as_bytes());
+        return;
+    }
+    let mut buf = ryu::Buffer::new();
+    let text = buf.format_finite(v).as_bytes();
+    let Some(e_at) = text.iter().position(|&b| b == b'e') else {
+        // Plain already; Ryu writes an integer as `5.0`, `Display` as `5`.
+        out.extend_from_slice(text.strip_suffix(b".0").unwrap_or(text));
+        return;
+    };
+    let (mantissa, exponent) = (&text[..e_at], &text[e_at + 1..]);
+    let (negative, mantissa) = match mantissa.strip_prefix(b"-") {
+        Some(m) => (true, m),
+        None => (false, mantissa),
+    };
+    let exponent: i32 = std::str::from_utf8(exponent)
+        .ok()
+        .and_then(|e| e.parse().ok())
+        .unwrap_or(0);
+    if negative {
+        out.push(b'-');
+    }
+    let digits = mantissa.iter().copied().filter(|&b| b != b'.');
+    if exponent < 0 {
+        // 0.000ddd
+        out.extend_from_slice(b"0.");
+        out.extend(std::iter::repeat_n(b'0', (-exponent - 1) as usize));
+        out.extend(digits);
+    } else {
+        let whole = exponent as usize + 1;
+        let digits: Vec<u8> = digits.collect();
+        if digits.len() <= whole {
+            out.extend_from_slice(&digits);
+            out.extend(std::iter::repeat_n(b'0', whole - digits.len()));
+        } else {
+            out.extend_from_slice(&digits[..whole]);
+            out.push(b'.');
+            out.extend_from_slice(&digits[whole..]);
+        }
+    }
+}
+
+/// Appends `v` rounded to `decimals` places (at most 9), trailing zeros of the fraction left
+/// out (`48000.1` for 48000.100): a fixed resolution, for values whose last digits are noise
+/// (a simulated sensor's, a derived value's). Values too large for it (|v| ≥ 2^53 / 10^d) and
+/// non-finite ones are written as [`push_shortest`] writes them.
+pub fn push_fixed(out: &mut Vec<u8>, v: f64, decimals: u32) {
+    let decimals = decimals.min(9);
+    let scale = POW10[decimals as usize];
+    let scaled = (v * scale).round();
+    if !(scaled.abs() < 9_007_199_254_740_992.0) {
+        push_shortest(out, v);
+        return;
+    }
+    let units = scaled.abs() as u64;
+    if scaled < 0.0 {
+        out.push(b'-');
+    }
+    let step = POW10_U64[decimals as usize];
+    let (whole, mut fraction) = (units / step, units % step);
+    let mut itoa = itoa_buf(whole);
+    out.extend_from_slice(itoa.as_slice());
+    if fraction == 0 {
+        return;
+    }
+    let mut width = decimals as usize;
+    while fraction % 10 == 0 {
+        fraction /= 10;
+        width -= 1;
+    }
+    out.push(b'.');
+    itoa = itoa_buf(fraction);
+    out.extend(std::iter::repeat_n(b'0', width - itoa.len));
+    out.extend_from_slice(itoa.as_slice());
+}
+
+/// The decimal digits of a u64, right-aligned in a small buffer.
+struct Digits {
+    bytes: [u8; 20],
+    len: usize,
+}
+
+impl Digits {
+    fn as_slice(&self) -> &[u8] {
+        &self.bytes[20 - self.len..]
+    }
+}
+
+fn itoa_buf(mut n: u64) -> Digits {
+    let mut d = Digits {
+        bytes: [0; 20],
+        len: 0,
+    };
+    loop {
+        d.len += 1;
+        d.bytes[20 - d.len] = b'0' + (n % 10) as u8;
+        n /= 10;
+        if n == 0 {
+            return d;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -360,6 +468,52 @@ mod tests {
                 Some(want.to_bits()),
                 "{text}"
             );
+        }
+    }
+
+    #[test]
+    fn shortest_is_display_exactly() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut special = vec![
+            0.0, -0.0, 1.0, -1.0, 5e-324, f64::MAX, f64::MIN_POSITIVE, 1e16, 1e15, 1e-5, 1e-7,
+            123456789012345680.0, 0.1, 0.3, 45000.125, 1e21, 1e22, 1e23, -2.5e-10,
+        ];
+        special.extend((0..300_000).map(|_| f64::from_bits(next())));
+        special.extend((0..300_000).map(|k| k as f64 / 3000.0 + 1e-3 * (next() % 100) as f64));
+        let mut out = Vec::new();
+        for v in special.into_iter().filter(|v| v.is_finite()) {
+            out.clear();
+            push_shortest(&mut out, v);
+            assert_eq!(std::str::from_utf8(&out).unwrap(), v.to_string(), "{v:e}");
+        }
+    }
+
+    #[test]
+    fn fixed_rounds_to_its_places_and_reads_back() {
+        let shown = |v: f64, d: u32| {
+            let mut out = Vec::new();
+            push_fixed(&mut out, v, d);
+            String::from_utf8(out).unwrap()
+        };
+        assert_eq!(shown(48000.1004, 3), "48000.1");
+        assert_eq!(shown(-0.0004, 3), "0");
+        assert_eq!(shown(-12.0456, 3), "-12.046");
+        assert_eq!(shown(0.0105, 3), "0.011");
+        assert_eq!(shown(7.0, 3), "7");
+        assert_eq!(shown(1234.5673333333, 6), "1234.567333");
+        assert_eq!(shown(0.000333333, 6), "0.000333");
+        assert_eq!(shown(1e300, 3), "1e300".parse::<f64>().unwrap().to_string());
+        for k in 0..100_000 {
+            let v = (k as f64 - 50_000.0) * 1.37;
+            let text = shown(v, 3);
+            let back: f64 = text.parse().unwrap();
+            assert!((back - v).abs() <= 0.0005 + 1e-9, "{v} {text}");
         }
     }
 }

@@ -93,6 +93,13 @@ fn remove_samples(rec: &mut Recording, drop_at: &[bool]) {
 /// evaluate, apply), which say so rather than stay silent. Empty for a clean file or one
 /// without a time column.
 pub fn time_faults(rec: &Recording) -> Vec<String> {
+    time_faults_from(rec, 0)
+}
+
+/// As [`time_faults`], only the faults at sample `first` and after: a streamed file is checked
+/// step by step, each step after a few rows of the one before (so a jump at the seam is seen),
+/// its faults told once.
+pub fn time_faults_from(rec: &Recording, first: usize) -> Vec<String> {
     if !rec.has_time {
         return Vec::new();
     }
@@ -107,9 +114,10 @@ pub fn time_faults(rec: &Recording) -> Vec<String> {
     let mut notes: Vec<String> = check
         .outliers
         .iter()
+        .filter(|o| o.index >= first)
         .map(|o| format!("{}: {}", at(o.index), outlier_reason(o.t_s, o.fault)))
         .collect();
-    notes.extend(check.breaks.iter().map(|b| {
+    notes.extend(check.breaks.iter().filter(|b| b.index >= first).map(|b| {
         format!(
             "{}: time steps from {} s to {} s and the rows after keep it (a pause, a clock reset or two recordings joined?)",
             at(b.index),

@@ -173,6 +173,13 @@ pub fn write_output(
     }
 }
 
+/// True when `path` is written in place as it is produced (`-`, a device, a FIFO, a socket):
+/// what reaches it cannot be taken back, so a command that may refuse part-way checks its
+/// whole run before writing there. A regular file (or a new path) is replaced only at the end.
+pub fn streams_in_place(path: &Path) -> Result<bool, OutputError> {
+    Ok(matches!(classify(path)?, Target::Stdout | Target::Stream))
+}
+
 /// Writes `bytes` to `path` by the rules above.
 pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     write_output(path, |w| w.write_all(bytes))

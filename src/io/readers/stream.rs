@@ -9,7 +9,7 @@
 //! because the samples are held ([`super::block::MAX_SAMPLES`]) do not apply.
 
 use super::block::{
-    ByteSource, HEAD_BYTES, LINE_LIMIT_BYTES, UnendedLine, first_row_is_whole, join_parts,
+    ByteSource, HEAD_BYTES, UnendedLine, first_row_is_whole, join_parts,
     parse_threads, take_unended_line,
 };
 use super::layout::{self, Layout, layout_of, unit_factor};
@@ -297,6 +297,7 @@ fn last_line_of(bytes: &[u8]) -> Option<&[u8]> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::block::LINE_LIMIT_BYTES;
     use super::*;
 
     /// Streams `text` from a file in steps and joins the parts into one recording.
