@@ -5,6 +5,7 @@
 #[path = "../support/mod.rs"]
 mod support;
 
+mod apply_stream;
 mod calibrate;
 mod calibrate_gate;
 mod files_hardening;

@@ -18,11 +18,16 @@ const SURVEY_PLAN: [&str; 8] = [
 ];
 
 pub fn fluxmap_in(data: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fluxmap"))
-        .args(args)
-        .env("FLUXMAP_DATA", data)
+    fluxmap_command_in(data, args)
         .output()
         .expect("the fluxmap binary runs")
+}
+
+/// The fluxmap command with `args`, its data directory `data`, not yet run (to spawn).
+pub fn fluxmap_command_in(data: &Path, args: &[&str]) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_fluxmap"));
+    cmd.args(args).env("FLUXMAP_DATA", data);
+    cmd
 }
 
 pub fn s(p: &Path) -> &str {
@@ -156,4 +161,42 @@ impl Site {
         self.ok(&args);
         p
     }
+}
+
+/// What `apply` writes for `file` with `cal` (and `--window`), computed the plain way: the
+/// whole recording read, each sample corrected, every number in `f64`'s `Display`, the average
+/// over the whole series. The streamed command must write exactly this.
+pub fn apply_expected(cal: &Path, file: &Path, window_s: Option<f64>) -> Vec<u8> {
+    use fluxmap::calib::quality::{moving_average_centred, window_len};
+    use std::fmt::Write as _;
+    let text = std::fs::read_to_string(cal).unwrap();
+    let cal = fluxmap::calib::profile_check::check_profile(&text, "")
+        .unwrap()
+        .calibration;
+    let rec = fluxmap::io::readers::read_recording(file, &Default::default()).unwrap();
+    let corrected: Vec<[f64; 3]> = rec.samples.iter().map(|s| cal.apply(s.raw)).collect();
+    let total: Vec<f64> = corrected.iter().map(|c| fluxmap::sample::norm3(*c)).collect();
+    let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
+    let avg = window_s.map(|w| moving_average_centred(&total, window_len(&times, w)));
+    let mut out = String::from(match avg {
+        Some(_) => "t,x,y,z,total,total_avg\n",
+        None => "t,x,y,z,total\n",
+    });
+    for (i, c) in corrected.iter().enumerate() {
+        let _ = write!(out, "{},{},{},{},{}", times[i], c[0], c[1], c[2], total[i]);
+        if let Some(a) = &avg {
+            let _ = write!(out, ",{}", a[i]);
+        }
+        out.push('\n');
+    }
+    out.into_bytes()
+}
+
+/// A FIFO made at `path` (by `mkfifo`).
+pub fn make_fifo(path: &Path) {
+    let made = std::process::Command::new("mkfifo")
+        .arg(path)
+        .status()
+        .unwrap();
+    assert!(made.success(), "mkfifo {}", path.display());
 }
