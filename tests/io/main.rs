@@ -10,4 +10,5 @@ mod diskfull;
 mod fuzz;
 mod readers;
 mod serial;
+mod session_text;
 mod sources;

@@ -52,6 +52,7 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
+pub use writer::SampleText;
 use writer::{Command, Writer, WriterReport, format_event};
 
 /// A session being written.
@@ -65,6 +66,8 @@ pub struct Session {
     rejects: Arc<RejectTally>,
     /// Created by this process in a directory that did not exist before (removed on discard).
     made_dir: bool,
+    /// How its numbers are written (fixed for the simulator, exact for a sensor).
+    text: SampleText,
     /// The advisory lock: held while this is open (dropped last).
     _lock: File,
 }
@@ -167,6 +170,7 @@ impl Session {
     ) -> Session {
         let (tx, rx) = mpsc::channel();
         let failure = Arc::new(Mutex::new(None));
+        let text = SampleText::for_source(&meta.source);
         let writer = Writer::new(
             (files.samples, dir.join(SAMPLES_FILE)),
             (files.events, dir.join(EVENTS_FILE)),
@@ -174,6 +178,7 @@ impl Session {
             Arc::clone(&failure),
             samples_before,
             events_before,
+            text,
         );
         let handle = std::thread::Builder::new()
             .name("fluxmap-session-writer".into())
@@ -199,6 +204,7 @@ impl Session {
             last_t: None,
             rejects: Arc::new(RejectTally::default()),
             made_dir: false,
+            text,
             _lock: lock,
         }
     }
@@ -287,7 +293,7 @@ impl Session {
     /// Queues an event for `events.csv`.
     pub fn event(&mut self, t: f64, kind: EventKind, detail: &str) -> Result<(), SessionError> {
         self.check()?;
-        self.send(Command::Event(format_event(t, kind, detail)))?;
+        self.send(Command::Event(format_event(t, kind, detail, self.text)))?;
         self.meta.counts.events += 1;
         Ok(())
     }
@@ -388,7 +394,9 @@ mod tests {
         SessionMeta {
             created_utc: "2026-12-13T07:00:00Z".into(),
             sensor: "mag649".into(),
-            source: "sim".into(),
+            // A sensor's session: its numbers are written exactly (the simulator's to a fixed
+            // resolution: tests/io/session_text.rs).
+            source: "serial:/dev/ttyUSB0?baud=115200".into(),
             ..SessionMeta::default()
         }
     }

@@ -4,6 +4,7 @@
 
 use super::error::SessionError;
 use super::meta::EventKind;
+use crate::io::decimal::{push_fixed, push_shortest};
 use crate::sample::Sample;
 use std::fs::File;
 use std::io::Write;
@@ -35,20 +36,74 @@ pub(super) struct WriterReport {
     pub(super) events_written: u64,
 }
 
-/// One `samples.csv` row; `f64`'s `Display` is the shortest text that reads back to the same
-/// number, so nothing is lost.
-fn format_sample(buf: &mut Vec<u8>, s: &Sample) {
-    // Writing into a Vec cannot fail.
-    let _ = writeln!(buf, "{},{},{},{}", s.t, s.raw[0], s.raw[1], s.raw[2]);
+/// How a session writes its numbers: text, compact, and nothing the sensor gave lost.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SampleText {
+    /// The shortest text that reads back to the same number: for a sensor's readings (a serial
+    /// or TCP line, a file), whose values were parsed from the digits received, this is those
+    /// digits (trailing zeros dropped; a reading scaled from other units keeps every bit).
+    Exact,
+    /// A fixed resolution: times to 1 µs, fields to 0.001 nT (trailing zeros dropped), for
+    /// values whose last digits are arithmetic, not the sensor's (the simulator's, derived
+    /// ones). A 3 kHz session grows ~410 MB an hour instead of ~700.
+    Fixed,
+}
+
+/// Places kept of a time (1 µs) and of a field (0.001 nT) at [`SampleText::Fixed`].
+pub const FIXED_TIME_DECIMALS: u32 = 6;
+pub const FIXED_FIELD_DECIMALS: u32 = 3;
+
+impl SampleText {
+    /// How the session of a source writes: fixed for the simulator, exact for a sensor's.
+    pub fn for_source(spec: &str) -> SampleText {
+        match crate::io::source::SourceSpec::parse(spec) {
+            Ok(crate::io::source::SourceSpec::Sim) => SampleText::Fixed,
+            _ => SampleText::Exact,
+        }
+    }
+
+    pub(super) fn push_time(self, buf: &mut Vec<u8>, t: f64) {
+        match self {
+            SampleText::Exact => push_shortest(buf, t),
+            SampleText::Fixed => push_fixed(buf, t, FIXED_TIME_DECIMALS),
+        }
+    }
+
+    fn push_field(self, buf: &mut Vec<u8>, v: f64) {
+        match self {
+            SampleText::Exact => push_shortest(buf, v),
+            SampleText::Fixed => push_fixed(buf, v, FIXED_FIELD_DECIMALS),
+        }
+    }
+}
+
+/// One `samples.csv` row, as `text` writes numbers. Non-finite values are written as `Display`
+/// writes them (`NaN`), as they always were.
+fn format_sample(buf: &mut Vec<u8>, s: &Sample, text: SampleText) {
+    text.push_time(buf, s.t);
+    for v in s.raw {
+        buf.push(b',');
+        text.push_field(buf, v);
+    }
+    buf.push(b'\n');
 }
 
 /// One `events.csv` row; the detail is quoted when it holds a comma or a quote.
-pub(super) fn format_event(t: f64, kind: EventKind, detail: &str) -> String {
+/// Its time is written as the samples' are, so an event at a sample's time reads back at that
+/// sample's time.
+pub(super) fn format_event(t: f64, kind: EventKind, detail: &str, text: SampleText) -> String {
     let detail: String = detail
         .chars()
         .map(|c| if c == '\n' || c == '\r' { ' ' } else { c })
         .collect();
-    format!("{t},{},{}\n", kind.as_str(), csv_field(&detail))
+    let mut time = Vec::with_capacity(24);
+    text.push_time(&mut time, t);
+    format!(
+        "{},{},{}\n",
+        String::from_utf8_lossy(&time),
+        kind.as_str(),
+        csv_field(&detail)
+    )
 }
 
 /// A CSV field: as it is, or quoted (quotes doubled) when it holds a comma, a quote or a line
@@ -124,6 +179,7 @@ pub(super) struct Writer {
     rejects: Appender,
     failure: Arc<Mutex<Option<SessionError>>>,
     report: WriterReport,
+    text: SampleText,
 }
 
 impl Writer {
@@ -137,6 +193,7 @@ impl Writer {
         failure: Arc<Mutex<Option<SessionError>>>,
         samples_before: u64,
         events_before: u64,
+        text: SampleText,
     ) -> Writer {
         Writer {
             samples: Appender::new(samples, samples_path),
@@ -147,6 +204,7 @@ impl Writer {
                 samples_written: samples_before,
                 events_written: events_before,
             },
+            text,
         }
     }
 
@@ -165,7 +223,7 @@ impl Writer {
             match command {
                 Ok(Command::Samples(batch)) if !failed => {
                     for s in &batch {
-                        format_sample(&mut self.samples.buf, s);
+                        format_sample(&mut self.samples.buf, s, self.text);
                     }
                     pending_samples += batch.len() as u64;
                     flush_now = self.samples.buf.len() >= WRITE_AT_BYTES;
