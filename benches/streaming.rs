@@ -1,0 +1,143 @@
+//! A day's survey on a small laptop: the release binary's `apply`, `calibrate` and `evaluate`
+//! on simulated 10 M and 30 M-row recordings (3 kHz Mag-649 spins, ~0.7 and ~2.1 GB of CSV),
+//! each run as a child under `/usr/bin/time -v`, and the size a simulated 3 kHz session grows
+//! by in an hour (`record --source sim` for an hour of the simulator's time).
+//!
+//! `nice cargo bench --bench streaming` (FLUXMAP_BENCH_ROWS=2000000 for a short run; the files
+//! go to a temporary directory under $TMPDIR, ~6 GB at the full size). Prints, per run: wall,
+//! CPU (user + sys), maximum RSS, and for `apply` the MB/s written.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_fluxmap");
+const RATE_HZ: f64 = 3000.0;
+
+/// What `/usr/bin/time -v` measured of one child.
+struct Figures {
+    wall_s: f64,
+    cpu_s: f64,
+    max_rss_mb: f64,
+}
+
+/// Runs fluxmap with `args` under `/usr/bin/time -v`; panics (naming the command) if it fails.
+fn timed(args: &[&str]) -> Figures {
+    let out = Command::new("/usr/bin/time")
+        .arg("-v")
+        .arg(BIN)
+        .args(args)
+        .output()
+        .expect("/usr/bin/time runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "fluxmap {args:?} failed:\n{err}");
+    let field = |name: &str| {
+        err.lines()
+            .find_map(|l| l.trim().strip_prefix(name))
+            .map(|v| v.trim().to_string())
+            .unwrap_or_default()
+    };
+    let num = |name: &str| field(name).parse::<f64>().unwrap_or(f64::NAN);
+    Figures {
+        wall_s: wall_seconds(&field("Elapsed (wall clock) time (h:mm:ss or m:ss):")),
+        cpu_s: num("User time (seconds):") + num("System time (seconds):"),
+        max_rss_mb: num("Maximum resident set size (kbytes):") / 1024.0,
+    }
+}
+
+/// `m:ss.ss` or `h:mm:ss` as seconds.
+fn wall_seconds(text: &str) -> f64 {
+    text.split(':')
+        .map(|p| p.parse::<f64>().unwrap_or(f64::NAN))
+        .fold(0.0, |acc, v| acc * 60.0 + v)
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("a UTF-8 temporary path")
+}
+
+fn print(what: &str, rows: usize, f: &Figures, extra: &str) {
+    println!(
+        "{what:<10} {:>4} M rows: wall {:>6.2} s  CPU {:>6.2} s  max RSS {:>7.1} MB{extra}",
+        rows / 1_000_000,
+        f.wall_s,
+        f.cpu_s,
+        f.max_rss_mb
+    );
+}
+
+/// A simulated spin of `rows` rows at 3 kHz.
+fn spin_file(dir: &Path, rows: usize) -> PathBuf {
+    let p = dir.join(format!("spin_{rows}.csv"));
+    let duration = format!("{}", rows as f64 / RATE_HZ);
+    timed(&[
+        "simulate", "spin", "--sensor", "mag649", "--rate", "3000", "--duration", &duration,
+        "--seed", "7", "-o", s(&p),
+    ]);
+    p
+}
+
+fn commands(dir: &Path, rows: usize) {
+    let file = spin_file(dir, rows);
+    let mb_in = std::fs::metadata(&file).map_or(0, |m| m.len()) as f64 / 1e6;
+    println!("{} rows: {mb_in:.0} MB of CSV", rows);
+    let cal = dir.join("cal.toml");
+    let f = timed(&[
+        "calibrate", s(&file), "--sensor", "mag649", "-o", s(&cal),
+    ]);
+    print("calibrate", rows, &f, &format!("  ({:.0} MB/s read)", mb_in / f.wall_s));
+    let f = timed(&[
+        "evaluate", s(&file), "--calibration", s(&cal), "--sensor", "mag649",
+    ]);
+    print("evaluate", rows, &f, "");
+    let out = dir.join("corrected.csv");
+    let f = timed(&[
+        "apply", "--calibration", s(&cal), s(&file), "--sensor", "mag649", "-o", s(&out),
+    ]);
+    let mb_out = std::fs::metadata(&out).map_or(0, |m| m.len()) as f64 / 1e6;
+    print(
+        "apply",
+        rows,
+        &f,
+        &format!("  ({mb_out:.0} MB written, {:.0} MB/s)", mb_out / f.wall_s),
+    );
+    let _ = std::fs::remove_file(&out);
+    let _ = std::fs::remove_file(&file);
+}
+
+/// An hour of the simulator at 3 kHz recorded into a session (sped up 60 times): its bytes.
+fn session_hour(dir: &Path) {
+    let session = dir.join("session");
+    let f = timed(&[
+        "record", "--source", "sim", "--sensor", "mag649", "--duration", "60", "--speed-up",
+        "60", "--session-dir", s(&session), "--quiet",
+    ]);
+    let samples = std::fs::read_to_string(session.join("samples.csv")).unwrap_or_default();
+    let rows = samples.lines().count().saturating_sub(1);
+    let bytes = samples.len() as f64;
+    let hours = rows as f64 / RATE_HZ / 3600.0;
+    println!(
+        "session   {rows} samples ({hours:.2} h at 3 kHz): {:.0} MB, {:.0} MB an hour, {:.1} bytes a sample (record: wall {:.1} s, CPU {:.1} s, max RSS {:.1} MB)",
+        bytes / 1e6,
+        bytes / 1e6 / hours,
+        bytes / rows.max(1) as f64,
+        f.wall_s,
+        f.cpu_s,
+        f.max_rss_mb
+    );
+}
+
+fn main() {
+    // `cargo bench` passes --bench; a test run (`cargo test --benches`) is not one.
+    if !std::env::args().any(|a| a == "--bench") {
+        return;
+    }
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let rows: Vec<usize> = match std::env::var("FLUXMAP_BENCH_ROWS") {
+        Ok(n) => vec![n.parse().expect("FLUXMAP_BENCH_ROWS is a number")],
+        Err(_) => vec![10_000_000, 30_000_000],
+    };
+    for n in rows {
+        commands(dir.path(), n);
+    }
+    session_hour(dir.path());
+}
