@@ -70,8 +70,18 @@ fn spin_file(dir: &Path, rows: usize) -> PathBuf {
     let p = dir.join(format!("spin_{rows}.csv"));
     let duration = format!("{}", rows as f64 / RATE_HZ);
     timed(&[
-        "simulate", "spin", "--sensor", "mag649", "--rate", "3000", "--duration", &duration,
-        "--seed", "7", "-o", s(&p),
+        "simulate",
+        "spin",
+        "--sensor",
+        "mag649",
+        "--rate",
+        "3000",
+        "--duration",
+        &duration,
+        "--seed",
+        "7",
+        "-o",
+        s(&p),
     ]);
     p
 }
@@ -81,17 +91,32 @@ fn commands(dir: &Path, rows: usize) {
     let mb_in = std::fs::metadata(&file).map_or(0, |m| m.len()) as f64 / 1e6;
     println!("{} rows: {mb_in:.0} MB of CSV", rows);
     let cal = dir.join("cal.toml");
+    let f = timed(&["calibrate", s(&file), "--sensor", "mag649", "-o", s(&cal)]);
+    print(
+        "calibrate",
+        rows,
+        &f,
+        &format!("  ({:.0} MB/s read)", mb_in / f.wall_s),
+    );
     let f = timed(&[
-        "calibrate", s(&file), "--sensor", "mag649", "-o", s(&cal),
-    ]);
-    print("calibrate", rows, &f, &format!("  ({:.0} MB/s read)", mb_in / f.wall_s));
-    let f = timed(&[
-        "evaluate", s(&file), "--calibration", s(&cal), "--sensor", "mag649",
+        "evaluate",
+        s(&file),
+        "--calibration",
+        s(&cal),
+        "--sensor",
+        "mag649",
     ]);
     print("evaluate", rows, &f, "");
     let out = dir.join("corrected.csv");
     let f = timed(&[
-        "apply", "--calibration", s(&cal), s(&file), "--sensor", "mag649", "-o", s(&out),
+        "apply",
+        "--calibration",
+        s(&cal),
+        s(&file),
+        "--sensor",
+        "mag649",
+        "-o",
+        s(&out),
     ]);
     let mb_out = std::fs::metadata(&out).map_or(0, |m| m.len()) as f64 / 1e6;
     print(
@@ -108,8 +133,18 @@ fn commands(dir: &Path, rows: usize) {
 fn session_hour(dir: &Path) {
     let session = dir.join("session");
     let f = timed(&[
-        "record", "--source", "sim", "--sensor", "mag649", "--duration", "60", "--speed-up",
-        "60", "--session-dir", s(&session), "--quiet",
+        "record",
+        "--source",
+        "sim",
+        "--sensor",
+        "mag649",
+        "--duration",
+        "60",
+        "--speed-up",
+        "60",
+        "--session-dir",
+        s(&session),
+        "--quiet",
     ]);
     let samples = std::fs::read_to_string(session.join("samples.csv")).unwrap_or_default();
     let rows = samples.lines().count().saturating_sub(1);

@@ -284,11 +284,7 @@ impl StreamChecks {
     fn conclude(&self, plan: &Plan, info: &StreamInfo, report: bool) -> anyhow::Result<()> {
         if report {
             super::common::report_bad_rows_of(&info.path, &self.bad_shown, self.bad_total);
-            super::common::report_time_faults_of(
-                &info.path,
-                &self.faults_shown,
-                self.faults_total,
-            );
+            super::common::report_time_faults_of(&info.path, &self.faults_shown, self.faults_total);
         }
         let sketch = Recording {
             samples: self.sketch.clone(),

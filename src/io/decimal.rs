@@ -281,7 +281,7 @@ pub fn push_fixed(out: &mut Vec<u8>, v: f64, decimals: u32) {
     let decimals = decimals.min(9);
     let scale = POW10[decimals as usize];
     let scaled = (v * scale).round();
-    if !(scaled.abs() < 9_007_199_254_740_992.0) {
+    if scaled.is_nan() || scaled.abs() >= 9_007_199_254_740_992.0 {
         push_shortest(out, v);
         return;
     }
@@ -481,8 +481,25 @@ mod tests {
             state
         };
         let mut special = vec![
-            0.0, -0.0, 1.0, -1.0, 5e-324, f64::MAX, f64::MIN_POSITIVE, 1e16, 1e15, 1e-5, 1e-7,
-            123456789012345680.0, 0.1, 0.3, 45000.125, 1e21, 1e22, 1e23, -2.5e-10,
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            5e-324,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            1e16,
+            1e15,
+            1e-5,
+            1e-7,
+            123456789012345680.0,
+            0.1,
+            0.3,
+            45000.125,
+            1e21,
+            1e22,
+            1e23,
+            -2.5e-10,
         ];
         special.extend((0..300_000).map(|_| f64::from_bits(next())));
         special.extend((0..300_000).map(|k| k as f64 / 3000.0 + 1e-3 * (next() % 100) as f64));

@@ -10,8 +10,18 @@ use std::time::{Duration, Instant};
 fn large_spin(site: &Site) -> PathBuf {
     let p = site.path("large.csv");
     site.ok(&[
-        "simulate", "spin", "--sensor", "mag649", "--duration", "60", "--rate", "3000", "--seed",
-        "5", "-o", s(&p),
+        "simulate",
+        "spin",
+        "--sensor",
+        "mag649",
+        "--duration",
+        "60",
+        "--rate",
+        "3000",
+        "--seed",
+        "5",
+        "-o",
+        s(&p),
     ]);
     assert!(std::fs::metadata(&p).unwrap().len() > 8 << 20);
     p
@@ -97,7 +107,11 @@ fn a_fifo_output_streams_the_rows_and_a_refused_run_never_opens_it() {
     // not have been written before it reads).
     let got = std::fs::read(&fifo).unwrap();
     assert!(child.wait().unwrap().success());
-    assert!(got == apply_expected(&cal, &large, None), "{} bytes", got.len());
+    assert!(
+        got == apply_expected(&cal, &large, None),
+        "{} bytes",
+        got.len()
+    );
     // Refused: checked before the FIFO is opened, so no reader is waited for.
     let bad = site.path("bad.csv");
     with_row(&large, 150_000, "50.0,1e308,1e308,1e308", &bad);
@@ -105,6 +119,10 @@ fn a_fifo_output_streams_the_rows_and_a_refused_run_never_opens_it() {
     let o = site.run(&site.apply_args(&cal, &bad, &fifo));
     assert!(!o.status.success());
     assert!(stderr(&o).contains("nothing written"), "{}", stderr(&o));
-    assert!(!stderr(&o).contains("waiting for a reader"), "{}", stderr(&o));
+    assert!(
+        !stderr(&o).contains("waiting for a reader"),
+        "{}",
+        stderr(&o)
+    );
     assert!(started.elapsed() < Duration::from_secs(60));
 }

@@ -27,9 +27,9 @@ fn minute_at_3khz(t0_s: f64) -> Vec<Sample> {
             Sample::new(
                 t,
                 [
-                    21034.567_891_234 + 30.0 * a,
-                    -3012.345_678_912 * a,
-                    43210.987_654_321 - 5.0 * a,
+                    21_034.567_891_234 + 30.0 * a,
+                    -3_012.345_678_912 * a,
+                    43_210.987_654_321 - 5.0 * a,
                 ],
             )
         })
@@ -56,7 +56,9 @@ fn a_simulated_session_keeps_1_us_and_0_001_nt_and_stays_within_450_mb_an_hour()
             assert!((w.raw[k] - b.raw[k]).abs() <= 0.0005 + 1e-9, "{w:?} {b:?}");
         }
     }
-    let bytes = std::fs::metadata(dir.path().join(SAMPLES_FILE)).unwrap().len();
+    let bytes = std::fs::metadata(dir.path().join(SAMPLES_FILE))
+        .unwrap()
+        .len();
     let per_hour_mb = (bytes - SAMPLES_HEADER.len() as u64 - 1) as f64 * 60.0 / 1e6;
     eprintln!("a simulated 3 kHz session at hour 8: {per_hour_mb:.0} MB an hour");
     assert!(per_hour_mb <= 450.0, "{per_hour_mb:.0} MB an hour");

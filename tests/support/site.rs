@@ -175,7 +175,10 @@ pub fn apply_expected(cal: &Path, file: &Path, window_s: Option<f64>) -> Vec<u8>
         .calibration;
     let rec = fluxmap::io::readers::read_recording(file, &Default::default()).unwrap();
     let corrected: Vec<[f64; 3]> = rec.samples.iter().map(|s| cal.apply(s.raw)).collect();
-    let total: Vec<f64> = corrected.iter().map(|c| fluxmap::sample::norm3(*c)).collect();
+    let total: Vec<f64> = corrected
+        .iter()
+        .map(|c| fluxmap::sample::norm3(*c))
+        .collect();
     let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
     let avg = window_s.map(|w| moving_average_centred(&total, window_len(&times, w)));
     let mut out = String::from(match avg {

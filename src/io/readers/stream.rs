@@ -9,8 +9,8 @@
 //! because the samples are held ([`super::block::MAX_SAMPLES`]) do not apply.
 
 use super::block::{
-    ByteSource, HEAD_BYTES, UnendedLine, first_row_is_whole, join_parts,
-    parse_threads, take_unended_line,
+    ByteSource, HEAD_BYTES, UnendedLine, first_row_is_whole, join_parts, parse_threads,
+    take_unended_line,
 };
 use super::layout::{self, Layout, layout_of, unit_factor};
 use super::recording::{RateFrom, ReadError, ReadOptions, Recording};
@@ -173,13 +173,11 @@ impl RowStream {
                     part
                 }
                 None => {
-                    return Err(
-                        super::block::BlockError::LineTooLong {
-                            line: self.layout.first_line + pos.lines,
-                        }
-                        .for_file(&self.name)
-                        .into(),
-                    );
+                    return Err(super::block::BlockError::LineTooLong {
+                        line: self.layout.first_line + pos.lines,
+                    }
+                    .for_file(&self.name)
+                    .into());
                 }
             };
             if first_bad.is_none() {
@@ -257,7 +255,9 @@ impl RowStream {
     /// Makes a step's sample indices the file's, and stamps times from them when the file has
     /// none.
     fn place(&self, rec: &mut Recording, samples_before: usize) {
-        rec.markers.iter_mut().for_each(|m| m.index += samples_before);
+        rec.markers
+            .iter_mut()
+            .for_each(|m| m.index += samples_before);
         rec.has_time = self.info.has_time;
         if let Some(rate) = self.info.assumed_rate_hz {
             for (i, s) in rec.samples.iter_mut().enumerate() {
@@ -342,9 +342,13 @@ mod tests {
     #[test]
     fn a_streamed_file_reads_like_a_whole_read() {
         let o = ReadOptions::default();
-        for text in [rows(400_000), rows(400_000) + "9,1,2,3,x", rows(10) + "9,1,2"] {
-            let whole = super::super::parse_recording(text.as_bytes(), Path::new("s.csv"), &o)
-                .unwrap();
+        for text in [
+            rows(400_000),
+            rows(400_000) + "9,1,2,3,x",
+            rows(10) + "9,1,2",
+        ] {
+            let whole =
+                super::super::parse_recording(text.as_bytes(), Path::new("s.csv"), &o).unwrap();
             let s = streamed(&text, &o).unwrap();
             assert_eq!(s.samples, whole.samples);
             assert_eq!(s.bad_rows, whole.bad_rows);
@@ -363,8 +367,7 @@ mod tests {
             rate_hz: Some(3000.0),
             ..ReadOptions::default()
         };
-        let whole =
-            super::super::parse_recording(text.as_bytes(), Path::new("s.csv"), &o).unwrap();
+        let whole = super::super::parse_recording(text.as_bytes(), Path::new("s.csv"), &o).unwrap();
         assert_eq!(streamed(&text, &o).unwrap().samples, whole.samples);
     }
 
