@@ -234,6 +234,12 @@ pub fn push_shortest(out: &mut Vec<u8>, v: f64) {
         out.extend_from_slice(v.to_string().as_bytes());
         return;
     }
+    if has_short_expansion(v) {
+        // Its exact value may lie halfway between two shortest candidates, where Ryu and
+        // `Display` break the tie differently (…562.25 → `.2` or `.3`): `Display` decides.
+        out.extend_from_slice(v.to_string().as_bytes());
+        return;
+    }
     let mut buf = ryu::Buffer::new();
     let text = buf.format_finite(v).as_bytes();
     let Some(e_at) = text.iter().position(|&b| b == b'e') else {
@@ -271,6 +277,32 @@ pub fn push_shortest(out: &mut Vec<u8>, v: f64) {
             out.extend_from_slice(&digits[whole..]);
         }
     }
+}
+
+/// True when the exact decimal expansion of a finite non-integer `v` has at most 18
+/// significant digits (`m / 2^k` with `m·5^k < 10^18`): only such a value can sit exactly
+/// halfway between two 17-digit candidates.
+fn has_short_expansion(v: f64) -> bool {
+    let bits = v.to_bits();
+    let exp = ((bits >> 52) & 0x7ff) as i64;
+    let mut m = bits & ((1 << 52) - 1);
+    if exp != 0 {
+        m |= 1 << 52;
+    }
+    let e2 = if exp == 0 { -1074 } else { exp - 1075 };
+    if m == 0 || e2 >= 0 {
+        return false;
+    }
+    let zeros = i64::from(m.trailing_zeros());
+    let k = -e2 - zeros;
+    if k <= 0 {
+        return false;
+    }
+    if k > 25 {
+        return false;
+    }
+    let odd = u128::from(m >> zeros);
+    odd * 5u128.pow(k as u32) < 1_000_000_000_000_000_000
 }
 
 /// Appends `v` rounded to `decimals` places (at most 9), trailing zeros of the fraction left
