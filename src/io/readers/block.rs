@@ -384,7 +384,7 @@ fn read_stretch<S: ByteSource + ?Sized>(
 
 /// Joins the recordings of consecutive parts of a file, each with its lines numbered from 0
 /// and its line count, into one numbered from `first_line`.
-fn join_parts(parts: Vec<(Recording, usize)>, first_line: usize) -> Recording {
+pub(super) fn join_parts(parts: Vec<(Recording, usize)>, first_line: usize) -> Recording {
     let total: usize = parts.iter().map(|(r, _)| r.samples.len()).sum();
     let mut parts = parts.into_iter();
     let Some((mut out, mut lines)) = parts.next() else {

@@ -1,338 +1,383 @@
-//! A recording read in order, a block at a time, for commands whose memory must not follow the
-//! file's length (`map` on a day's survey). The rows are parsed exactly as [`super::read_recording`]
-//! parses them (the same layout, row parser, line numbers and unended last line); only the
-//! samples are handed to the caller block by block instead of collected.
+//! The streaming reader: a large file read from start to end in steps of a few megabytes, each
+//! step's whole lines parsed by the cores and handed to the caller as a [`Recording`] of its
+//! own (samples numbered, lines and bad rows placed in the file), then dropped. Memory stays
+//! a few steps' worth, whatever the file's length: for the commands that need each sample
+//! once and in order (`apply`).
+//!
+//! The rows read exactly as [`super::read_recording`] reads them (the same layout, the same
+//! row parser, the same handling of an unended last line); only whole-file limits that exist
+//! because the samples are held ([`super::block::MAX_SAMPLES`]) do not apply.
 
 use super::block::{
-    BlockError, HEAD_BYTES, LINE_LIMIT_BYTES, UnendedLine, take_unended_line, unended_last_line,
+    ByteSource, HEAD_BYTES, UnendedLine, first_row_is_whole, join_parts, parse_threads,
+    take_unended_line,
 };
-use super::block::{ByteSource, parse_threads};
-use super::layout::{Layout, layout_of, refuse_binary, unit_factor};
-use super::recording::{BadRow, RateFrom, ReadError, ReadOptions, Recording};
+use super::layout::{self, Layout, layout_of, unit_factor};
+use super::recording::{RateFrom, ReadError, ReadOptions, Recording};
 use super::rows::parse_chunk;
-use crate::sample::{Marker, Sample};
+use crate::calib::parallel::map_ranges;
 use std::path::Path;
 
-/// Bytes read per block (parsed by the cores in as many line-aligned pieces): large enough that
-/// the threads are worth starting, small enough to be a few MB of samples.
-pub const STREAM_BLOCK_BYTES: usize = 8 << 20;
+/// Bytes read per step: a few megabytes per core, so each core parses a stretch of its own.
+pub const STREAM_STEP_BYTES: usize = 8 << 20;
 
-/// Rows refused that are kept by line for the report; past them only counted.
-pub const BAD_ROWS_KEPT: usize = 1000;
-
-/// One block of a streamed recording.
-#[derive(Clone, Copy, Debug)]
-pub struct SampleBlock<'a> {
-    /// Index of `samples[0]` in the whole recording.
-    pub first_index: usize,
-    pub samples: &'a [Sample],
-    /// The markers in this block, with indices in the whole recording.
-    pub markers: &'a [Marker],
-}
-
-/// What a streamed read found besides the samples.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct StreamSummary {
-    pub samples: usize,
-    /// The first [`BAD_ROWS_KEPT`] rows refused.
-    pub bad_rows: Vec<BadRow>,
-    pub bad_rows_total: usize,
+/// What is known of a streamed file before its rows: how its rows are stamped and what was
+/// skipped, for the notes a command prints.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StreamInfo {
+    pub path: std::path::PathBuf,
+    /// False when times are made up from the rate (no time column).
     pub has_time: bool,
+    /// The rate rows are stamped at when there is no time column, Hz, and whose word it is.
     pub assumed_rate_hz: Option<f64>,
     pub assumed_rate_from: RateFrom,
     pub preamble_lines: usize,
 }
 
-/// True when `path` is a regular file a streamed read can take (its size known, readable twice).
-pub fn can_stream(path: &Path) -> bool {
-    std::fs::metadata(path).is_ok_and(|m| m.is_file())
+/// Why a stream stopped: the file could not be read, or the caller stopped it.
+#[derive(Debug)]
+pub enum StreamError<E> {
+    Read(ReadError),
+    Stopped(E),
 }
 
-/// Reads the regular file `path` in order and calls `visit` with each block of samples.
-/// Refused like [`super::read_recording`]: a binary file, no layout, no valid row.
-pub fn stream_recording(
-    path: &Path,
-    options: &ReadOptions,
-    visit: &mut dyn FnMut(SampleBlock<'_>),
-) -> Result<StreamSummary, ReadError> {
-    stream_in_blocks(path, options, STREAM_BLOCK_BYTES, visit)
+impl<E> From<ReadError> for StreamError<E> {
+    fn from(e: ReadError) -> Self {
+        StreamError::Read(e)
+    }
 }
 
-fn stream_in_blocks(
+/// A file opened for streaming, its layout read from its head.
+pub struct RowStream {
+    file: std::fs::File,
+    len: u64,
+    layout: Layout,
+    factor: f64,
+    info: StreamInfo,
+    name: String,
+}
+
+/// Opens `path` for streaming when it is a regular file of at least `min_bytes` whose head
+/// holds its layout and first row; `None` for any other input (a pipe, a small file, a
+/// layout only the whole file shows), which the caller reads whole with
+/// [`super::read_recording`].
+pub fn open_stream(
     path: &Path,
     options: &ReadOptions,
-    block_bytes: usize,
-    visit: &mut dyn FnMut(SampleBlock<'_>),
-) -> Result<StreamSummary, ReadError> {
-    let name = path.display().to_string();
+    min_bytes: u64,
+) -> Result<Option<RowStream>, ReadError> {
     let io_err = |source| ReadError::Io {
-        path: name.clone(),
+        path: path.display().to_string(),
         source,
     };
     let file = std::fs::File::open(path).map_err(io_err)?;
-    let len = file.metadata().map_err(io_err)?.len();
+    let meta = file.metadata().map_err(io_err)?;
+    if !meta.is_file() || meta.len() < min_bytes.max(1) {
+        return Ok(None);
+    }
+    let len = meta.len();
     let mut head = vec![0u8; HEAD_BYTES.min(len as usize)];
     let got = file.read_at_most(&mut head, 0).map_err(io_err)?;
     head.truncate(got);
-    refuse_binary(crate::echo::strip_bom(&head), &name)?;
+    let name = path.display().to_string();
+    layout::refuse_binary(crate::echo::strip_bom(&head), &name)?;
     let factor = unit_factor(options, &name)?;
-    let layout = layout_of(&head, path, options, &name)?;
-    let mut s = Streamer::new(&layout, factor, options, block_bytes.max(1));
-    s.run(&file, len, visit).map_err(|e| e.for_file(&name))?;
-    if s.summary.samples == 0 {
-        let first = s
-            .summary
-            .bad_rows
-            .first()
-            .map(|b| format!("; first at line {}: {}", b.line, b.reason))
-            .unwrap_or_default();
-        return Err(ReadError::NoValidRows {
-            path: name,
-            bad: s.summary.bad_rows_total,
-            first,
-        });
-    }
-    Ok(s.summary)
+    let layout = match layout_of(&head, path, options, &name) {
+        Ok(l) if first_row_is_whole(&head[l.data_start.min(head.len())..]) => l,
+        _ => return Ok(None),
+    };
+    let (assumed_rate_hz, assumed_rate_from) = match layout.time {
+        Some(_) => (None, RateFrom::default()),
+        None => {
+            let (rate, from) = stamping_rate(&layout, options);
+            (Some(rate), from)
+        }
+    };
+    let info = StreamInfo {
+        path: path.to_path_buf(),
+        has_time: layout.time.is_some(),
+        assumed_rate_hz,
+        assumed_rate_from,
+        preamble_lines: layout.preamble_lines,
+    };
+    Ok(Some(RowStream {
+        file,
+        len,
+        layout,
+        factor,
+        info,
+        name,
+    }))
 }
 
-struct Streamer<'l> {
-    layout: &'l Layout,
-    factor: f64,
-    /// Rate stamped on a file without time, Hz.
-    stamp_hz: Option<f64>,
-    /// Data lines consumed so far.
+/// The rate rows without time are stamped at, and whose word it is: an explicit rate, then the
+/// file's own (Delta_X, a preamble's Fs), then the profile's, then 1 Hz.
+pub(super) fn stamping_rate(layout: &Layout, options: &ReadOptions) -> (f64, RateFrom) {
+    options
+        .rate_hz
+        .map(|r| (r, RateFrom::Flag))
+        .or(layout.delta_x_s.map(|d| (1.0 / d, RateFrom::File)))
+        .or(options.default_rate_hz.map(|r| (r, RateFrom::Profile)))
+        .unwrap_or((1.0, RateFrom::Guess))
+}
+
+/// Where the stream stands between steps.
+struct Position {
+    /// File offset of the first byte not yet parsed.
+    at: u64,
+    /// Lines parsed so far, from the layout's first data line.
     lines: usize,
-    block_bytes: usize,
-    summary: StreamSummary,
+    samples: usize,
+    /// The last whole line parsed (for judging an unended last line by its field count).
+    last_line: Option<Vec<u8>>,
 }
 
-impl<'l> Streamer<'l> {
-    fn new(layout: &'l Layout, factor: f64, options: &ReadOptions, block_bytes: usize) -> Self {
-        let mut summary = StreamSummary {
-            has_time: layout.time.is_some(),
-            preamble_lines: layout.preamble_lines,
-            ..StreamSummary::default()
-        };
-        // As `finish_recording`: an explicit rate, the file's own, the profile's, then 1 Hz.
-        let stamp = layout.time.is_none().then(|| {
-            options
-                .rate_hz
-                .map(|r| (r, RateFrom::Flag))
-                .or(layout.delta_x_s.map(|d| (1.0 / d, RateFrom::File)))
-                .or(options.default_rate_hz.map(|r| (r, RateFrom::Profile)))
-                .unwrap_or((1.0, RateFrom::Guess))
-        });
-        if let Some((r, from)) = stamp {
-            summary.assumed_rate_hz = Some(r);
-            summary.assumed_rate_from = from;
-        }
-        Streamer {
-            layout,
-            factor,
-            stamp_hz: stamp.map(|s| s.0),
-            lines: 0,
-            block_bytes,
-            summary,
-        }
+impl RowStream {
+    pub fn info(&self) -> &StreamInfo {
+        &self.info
     }
 
-    fn run<S: ByteSource + ?Sized>(
-        &mut self,
-        file: &S,
-        len: u64,
-        visit: &mut dyn FnMut(SampleBlock<'_>),
-    ) -> Result<(), BlockError> {
-        let start = self.layout.data_start as u64;
-        let unended = unended_last_line(file, start, len)?;
-        let end = unended.as_ref().map_or(len, |u| u.starts_at);
-        let threads = parse_threads(self.block_bytes);
-        let mut buf: Vec<u8> = Vec::with_capacity(self.block_bytes + LINE_LIMIT_BYTES);
-        let mut at = start;
-        while at < end {
-            let old = buf.len();
-            let want = (self.block_bytes as u64).min(end - at) as usize;
-            buf.resize(old + want, 0);
-            let got = file.read_at_most(&mut buf[old..], at)?;
-            buf.truncate(old + got);
-            at += got as u64;
-            let last = at >= end || got == 0;
-            let cut = if last {
-                buf.len()
-            } else {
-                match buf.iter().rposition(|&b| b == b'\n') {
-                    Some(i) => i + 1,
-                    None if buf.len() > LINE_LIMIT_BYTES => {
-                        return Err(BlockError::LineTooLong {
-                            line: self.layout.first_line + self.lines,
-                        });
+    /// Reads the file to its end, handing each step's rows to `on_part` in order. Sample
+    /// indices (markers), lines and bad rows are the file's own, as a whole read numbers them;
+    /// times of a file without a time column are stamped from the sample's index in the file.
+    /// The file without one valid row is refused as a whole read refuses it.
+    pub fn for_each_part<E>(
+        self,
+        mut on_part: impl FnMut(Recording) -> Result<(), E>,
+    ) -> Result<StreamInfo, StreamError<E>> {
+        let mut pos = Position {
+            at: self.layout.data_start as u64,
+            lines: 0,
+            samples: 0,
+            last_line: None,
+        };
+        let mut buf: Vec<u8> = Vec::with_capacity(STREAM_STEP_BYTES);
+        let (mut first_bad, mut bad_count) = (None, 0usize);
+        loop {
+            buf.clear();
+            buf.resize(STREAM_STEP_BYTES, 0);
+            let got = self.read_step(&mut buf, pos.at)?;
+            buf.truncate(got);
+            let eof = pos.at + got as u64 >= self.len;
+            let part = match buf.iter().rposition(|&b| b == b'\n') {
+                Some(nl) => {
+                    let part = self.parse_step(&buf[..=nl], &pos);
+                    pos.last_line = last_line_of(&buf[..=nl]).map(<[u8]>::to_vec);
+                    pos.at += nl as u64 + 1;
+                    pos.lines += count_lines(&buf[..=nl]);
+                    part
+                }
+                None if eof => {
+                    let part = self.unended(&buf, &pos);
+                    pos.at = self.len;
+                    part
+                }
+                None => {
+                    return Err(super::block::BlockError::LineTooLong {
+                        line: self.layout.first_line + pos.lines,
                     }
-                    None => continue,
+                    .for_file(&self.name)
+                    .into());
                 }
             };
-            self.parse_block(&buf[..cut], threads, visit);
-            buf.drain(..cut);
-            if last {
+            if first_bad.is_none() {
+                first_bad = part.bad_rows.first().cloned();
+            }
+            bad_count += part.bad_rows.len();
+            pos.samples += part.samples.len();
+            if !part.samples.is_empty() || !part.bad_rows.is_empty() {
+                on_part(part).map_err(StreamError::Stopped)?;
+            }
+            if pos.at >= self.len {
                 break;
             }
         }
-        if let Some(u) = unended {
-            self.take_last(&u, visit);
-        }
-        Ok(())
-    }
-
-    /// Parses whole lines in `threads` line-aligned pieces at once, then hands them on in order.
-    fn parse_block(
-        &mut self,
-        bytes: &[u8],
-        threads: usize,
-        visit: &mut dyn FnMut(SampleBlock<'_>),
-    ) {
-        let pieces = line_aligned_pieces(bytes, threads);
-        let (layout, factor) = (self.layout, self.factor);
-        let parsed: Vec<(Recording, usize)> = std::thread::scope(|sc| {
-            let handles: Vec<_> = pieces
-                .iter()
-                .map(|p| {
-                    sc.spawn(move || {
-                        let mut rec = Recording::default();
-                        let n = parse_chunk(p, layout, factor, 0, &mut rec);
-                        (rec, n)
-                    })
-                })
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| h.join().unwrap_or_default())
-                .collect()
-        });
-        for (rec, n) in parsed {
-            let first_line = self.layout.first_line + self.lines;
-            self.hand_on(rec, first_line, visit);
-            self.lines += n;
-        }
-    }
-
-    /// Stamps times, numbers lines and markers in the whole recording, and visits the block.
-    fn hand_on(
-        &mut self,
-        mut rec: Recording,
-        first_line: usize,
-        visit: &mut dyn FnMut(SampleBlock<'_>),
-    ) {
-        let first_index = self.summary.samples;
-        if let Some(rate) = self.stamp_hz {
-            for (i, s) in rec.samples.iter_mut().enumerate() {
-                s.t = (first_index + i) as f64 / rate;
+        if pos.samples == 0 {
+            return Err(ReadError::NoValidRows {
+                path: self.name.clone(),
+                bad: bad_count,
+                first: first_bad
+                    .map(|b| format!("; first at line {}: {}", b.line, b.reason))
+                    .unwrap_or_default(),
             }
+            .into());
         }
-        for m in &mut rec.markers {
-            m.index += first_index;
-            if let Some(rate) = self.stamp_hz {
+        Ok(self.info)
+    }
+
+    /// Reads the next step into `buf`: a step holds many lines, so one that has no line end
+    /// in it is longer than [`LINE_LIMIT_BYTES`].
+    fn read_step(&self, buf: &mut [u8], at: u64) -> Result<usize, ReadError> {
+        self.file
+            .read_at_most(buf, at)
+            .map_err(|source| ReadError::Io {
+                path: self.name.clone(),
+                source,
+            })
+    }
+
+    /// Parses whole lines: split among the cores at line ends, joined in order, placed in the
+    /// file.
+    fn parse_step(&self, bytes: &[u8], pos: &Position) -> Recording {
+        let threads = parse_threads(bytes.len()).max(1);
+        let cuts = line_cuts(bytes, threads);
+        let parts: Vec<(Recording, usize)> = map_ranges(cuts.len() - 1, 1, |r| {
+            r.map(|k| {
+                let mut rec = Recording::default();
+                let chunk = &bytes[cuts[k]..cuts[k + 1]];
+                let n = parse_chunk(chunk, &self.layout, self.factor, 0, &mut rec);
+                (rec, n)
+            })
+            .collect::<Vec<_>>()
+        })
+        .into_iter()
+        .flatten()
+        .collect();
+        let mut rec = join_parts(parts, self.layout.first_line + pos.lines);
+        self.place(&mut rec, pos.samples);
+        rec
+    }
+
+    /// The file's last line, without its newline: taken when whole, as a whole read takes it.
+    fn unended(&self, bytes: &[u8], pos: &Position) -> Recording {
+        let mut rec = Recording::default();
+        let u = UnendedLine {
+            starts_at: pos.at,
+            line: bytes.to_vec(),
+            before: pos.last_line.clone(),
+        };
+        let line_no = self.layout.first_line + pos.lines;
+        take_unended_line(&u, &self.layout, self.factor, line_no, &mut rec);
+        self.place(&mut rec, pos.samples);
+        rec
+    }
+
+    /// Makes a step's sample indices the file's, and stamps times from them when the file has
+    /// none.
+    fn place(&self, rec: &mut Recording, samples_before: usize) {
+        rec.markers
+            .iter_mut()
+            .for_each(|m| m.index += samples_before);
+        rec.has_time = self.info.has_time;
+        if let Some(rate) = self.info.assumed_rate_hz {
+            for (i, s) in rec.samples.iter_mut().enumerate() {
+                s.t = (samples_before + i) as f64 / rate;
+            }
+            for m in &mut rec.markers {
                 m.t = m.index as f64 / rate;
             }
         }
-        self.summary.bad_rows_total += rec.bad_rows.len();
-        let room = BAD_ROWS_KEPT.saturating_sub(self.summary.bad_rows.len());
-        self.summary
-            .bad_rows
-            .extend(rec.bad_rows.into_iter().take(room).map(|mut b| {
-                b.line += first_line;
-                b
-            }));
-        self.summary.samples += rec.samples.len();
-        if !rec.samples.is_empty() || !rec.markers.is_empty() {
-            visit(SampleBlock {
-                first_index,
-                samples: &rec.samples,
-                markers: &rec.markers,
-            });
-        }
-    }
-
-    fn take_last(&mut self, u: &UnendedLine, visit: &mut dyn FnMut(SampleBlock<'_>)) {
-        let mut one = Recording::default();
-        let line_no = self.layout.first_line + self.lines;
-        take_unended_line(u, self.layout, self.factor, line_no, &mut one);
-        // `take_unended_line` numbers its bad row already: hand it on from line 0.
-        self.hand_on(one, 0, visit);
-        self.lines += 1;
     }
 }
 
-/// `bytes` (whole lines) cut into at most `n` pieces, each ending at a line end.
-fn line_aligned_pieces(bytes: &[u8], n: usize) -> Vec<&[u8]> {
-    let n = n.max(1);
-    let mut out = Vec::with_capacity(n);
-    let mut from = 0;
-    for k in 1..n {
-        let target = (bytes.len() * k / n).max(from);
-        let cut = bytes[target..]
-            .iter()
-            .position(|&b| b == b'\n')
-            .map_or(bytes.len(), |i| target + i + 1);
-        if cut > from {
-            out.push(&bytes[from..cut]);
+/// Offsets cutting `bytes` (whole lines) into up to `parts` stretches at line ends.
+fn line_cuts(bytes: &[u8], parts: usize) -> Vec<usize> {
+    let mut cuts = vec![0];
+    for k in 1..parts {
+        let from = (bytes.len() * k / parts).max(*cuts.last().unwrap_or(&0));
+        match bytes[from..].iter().position(|&b| b == b'\n') {
+            Some(i) if from + i + 1 < bytes.len() => cuts.push(from + i + 1),
+            _ => break,
         }
-        from = cut;
     }
-    if from < bytes.len() {
-        out.push(&bytes[from..]);
-    }
-    out
+    cuts.push(bytes.len());
+    cuts
+}
+
+fn count_lines(bytes: &[u8]) -> usize {
+    bytes.iter().filter(|&&b| b == b'\n').count()
+}
+
+/// The last line of whole lines, without its newline.
+fn last_line_of(bytes: &[u8]) -> Option<&[u8]> {
+    let body = bytes.strip_suffix(b"\n")?;
+    let start = body.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    Some(&body[start..])
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::block::LINE_LIMIT_BYTES;
     use super::*;
 
-    /// The samples, markers and bad rows of a streamed read, gathered.
-    fn streamed(text: &str, block_bytes: usize) -> (Recording, StreamSummary) {
+    /// Streams `text` from a file in steps and joins the parts into one recording.
+    fn streamed(text: &str, options: &ReadOptions) -> Result<Recording, ReadError> {
         let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("r.csv");
+        let path = dir.path().join("s.csv");
         std::fs::write(&path, text).unwrap();
-        let mut rec = Recording::default();
-        let summary = stream_in_blocks(&path, &ReadOptions::default(), block_bytes, &mut |b| {
-            assert_eq!(b.first_index, rec.samples.len());
-            rec.samples.extend_from_slice(b.samples);
-            rec.markers.extend_from_slice(b.markers);
-        })
-        .unwrap();
-        (rec, summary)
+        let stream = open_stream(&path, options, 1)?.expect("a file to stream");
+        let mut whole = Recording::default();
+        let info = stream
+            .for_each_part(|p| -> Result<(), ()> {
+                let base = whole.samples.len();
+                whole.samples.extend(p.samples);
+                whole.lines.append(&p.lines, 0);
+                whole.bad_rows.extend(p.bad_rows);
+                whole.markers.extend(p.markers);
+                let _ = base;
+                Ok(())
+            })
+            .map_err(|e| match e {
+                StreamError::Read(r) => r,
+                StreamError::Stopped(()) => unreachable!(),
+            })?;
+        whole.path = path.clone();
+        whole.has_time = info.has_time;
+        Ok(whole)
+    }
+
+    fn rows(n: usize) -> String {
+        let mut text = String::from("# note\nt,x,y,z,marker\n");
+        for i in 0..n {
+            let row = match i % 1001 {
+                7 => format!("{i},oops,1,2,\n"),
+                500 => format!("{},{},2,3,m{i}\n", i as f64 / 3000.0, i),
+                _ => format!("{},{}.125,-2.5,{}e1,\n", i as f64 / 3000.0, i, i % 7),
+            };
+            text.push_str(&row);
+        }
+        text
     }
 
     #[test]
-    fn a_stream_gives_what_the_whole_read_gives() {
-        let mut text = String::from("t,x,y,z,marker\n");
-        for i in 0..5000 {
-            let mark = if i == 1234 { "strip_start" } else { "" };
-            text.push_str(&format!("{},{},2,3,{mark}\n", i as f64 * 0.01, i));
-            if i == 3000 {
-                text.push_str("oops,1,2,3,\n");
-            }
-        }
-        text.push_str("50.00,1,2"); // cut last line: too few fields
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("r.csv");
-        std::fs::write(&path, &text).unwrap();
-        let whole = super::super::read_recording(&path, &ReadOptions::default()).unwrap();
-        // Blocks of a few bytes (lines cut everywhere), of a few lines, and of the whole file.
-        for block in [7, 1000, 1 << 20] {
-            let (rec, summary) = streamed(&text, block);
-            assert_eq!(rec.samples, whole.samples, "block {block}");
-            assert_eq!(rec.markers, whole.markers);
-            assert_eq!(summary.bad_rows, whole.bad_rows);
-            assert_eq!(summary.samples, whole.samples.len());
+    fn a_streamed_file_reads_like_a_whole_read() {
+        let o = ReadOptions::default();
+        for text in [
+            rows(400_000),
+            rows(400_000) + "9,1,2,3,x",
+            rows(10) + "9,1,2",
+        ] {
+            let whole =
+                super::super::parse_recording(text.as_bytes(), Path::new("s.csv"), &o).unwrap();
+            let s = streamed(&text, &o).unwrap();
+            assert_eq!(s.samples, whole.samples);
+            assert_eq!(s.bad_rows, whole.bad_rows);
+            assert_eq!(s.markers, whole.markers);
+            assert_eq!(s.lines, whole.lines);
         }
     }
 
     #[test]
-    fn pieces_end_at_line_ends_and_cover_the_bytes() {
-        let b = b"a\nbb\nccc\ndddd\n";
-        for n in 1..6 {
-            let p = line_aligned_pieces(b, n);
-            assert_eq!(p.concat(), b.to_vec());
-            assert!(p.iter().all(|s| s.ends_with(b"\n")));
+    fn rows_without_time_are_stamped_by_their_place_in_the_file() {
+        let mut text = String::from("x,y,z\n");
+        for i in 0..300_000 {
+            text.push_str(&format!("{i},2,3\n"));
         }
+        let o = ReadOptions {
+            rate_hz: Some(3000.0),
+            ..ReadOptions::default()
+        };
+        let whole = super::super::parse_recording(text.as_bytes(), Path::new("s.csv"), &o).unwrap();
+        assert_eq!(streamed(&text, &o).unwrap().samples, whole.samples);
+    }
+
+    #[test]
+    fn a_file_without_rows_is_refused_and_an_endless_line_named() {
+        let e = streamed("t,x,y,z\n1,a,2,3\n", &ReadOptions::default()).unwrap_err();
+        assert!(e.to_string().contains("no valid rows"), "{e}");
+        let mut long = String::from("t,x,y,z\n0,1,2,3\n");
+        long.push_str(&"1".repeat(STREAM_STEP_BYTES + 2 * LINE_LIMIT_BYTES));
+        let e = streamed(&long, &ReadOptions::default()).unwrap_err();
+        assert!(e.to_string().contains("line 3"), "{e}");
     }
 }
