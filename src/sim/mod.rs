@@ -16,6 +16,7 @@ pub mod filter;
 pub mod live;
 pub mod motion;
 pub mod noise;
+pub mod positioned;
 pub mod run;
 pub mod sensor;
 pub mod spectrum;

@@ -6,12 +6,16 @@
 
 pub mod dipole;
 pub mod extent;
+pub mod geo;
 pub mod grid;
+pub mod hull;
 pub mod legend;
+pub mod lines;
 pub mod live;
 pub mod pipeline;
 pub mod plan;
 pub mod position;
+pub mod positioned;
 pub mod process;
 pub mod segment;
 pub mod targets;

@@ -276,6 +276,85 @@ pub fn estimate_stagger(profiles: &[Profile<'_>], max_offset_m: f64) -> Option<f
     Some(0.5 * median(&lags))
 }
 
+/// Estimates the stagger as [`estimate_stagger`] does, but comparing each strip with the mean of
+/// its two neighbours (both walked the other way): the neighbours sit symmetrically either side,
+/// so an anomaly's shape changing across the strips (an inclined field, a target between strips)
+/// cancels to first order instead of biasing the lag. Surveys of real positions (a logger's
+/// fiducials) and time-positioned strips both pass their profiles here. `None` without such
+/// triples with a clear correlation.
+pub fn estimate_stagger_bracketed(profiles: &[Profile<'_>], max_offset_m: f64) -> Option<f64> {
+    let step = 0.02;
+    let max_lag = ((2.0 * max_offset_m / step).ceil() as isize).max(1);
+    let mut lags = Vec::new();
+    for w in profiles.windows(3) {
+        let (l, c, r) = (&w[0], &w[1], &w[2]);
+        if l.goes_up == c.goes_up || r.goes_up == c.goes_up {
+            continue;
+        }
+        if [l, c, r].iter().any(|p| p.ys.len() < 4) {
+            continue;
+        }
+        let (lo, hi) = c.ys.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &y| {
+            (lo.min(y), hi.max(y))
+        });
+        let span_steps = (hi - lo) / step;
+        if !(span_steps > 0.0 && span_steps < MAX_RESAMPLED as f64) {
+            continue;
+        }
+        let n = span_steps as usize + 1;
+        let fc = resample(c.ys, c.values, lo, step, n);
+        let fl = resample(l.ys, l.values, lo, step, n);
+        let fr = resample(r.ys, r.values, lo, step, n);
+        let side: Vec<f64> = fl.iter().zip(&fr).map(|(a, b)| 0.5 * (a + b)).collect();
+        let lag = if c.goes_up {
+            best_lag(&fc, &side, max_lag)
+        } else {
+            best_lag(&side, &fc, max_lag)
+        };
+        if let Some(lag) = lag {
+            lags.push(lag as f64 * step);
+        }
+    }
+    if lags.is_empty() {
+        return None;
+    }
+    Some(0.5 * median(&lags))
+}
+
+/// Removes a robust straight-line trend of `values` against `along_m` (the line's distance):
+/// fitted to the points within 3 robust σ of the median, so an anomaly does not tilt it.
+/// Returns the level removed at the line's middle, nT.
+pub fn remove_linear_trend(along_m: &[f64], values: &mut [f64]) -> f64 {
+    let n = along_m.len().min(values.len());
+    if n == 0 {
+        return 0.0;
+    }
+    let med = median(&values[..n]);
+    let sigma = crate::numeric::robust::mad_sigma(&values[..n]).max(1e-9);
+    let keep: Vec<usize> = (0..n)
+        .filter(|&i| (values[i] - med).abs() <= 3.0 * sigma && along_m[i].is_finite())
+        .collect();
+    if keep.len() < 3 {
+        for v in values[..n].iter_mut() {
+            *v -= med;
+        }
+        return med;
+    }
+    let k = keep.len() as f64;
+    let sm = keep.iter().map(|&i| along_m[i]).sum::<f64>() / k;
+    let vm = keep.iter().map(|&i| values[i]).sum::<f64>() / k;
+    let sxx: f64 = keep.iter().map(|&i| (along_m[i] - sm).powi(2)).sum();
+    let sxv: f64 = keep
+        .iter()
+        .map(|&i| (along_m[i] - sm) * (values[i] - vm))
+        .sum();
+    let slope = if sxx > 0.0 { sxv / sxx } else { 0.0 };
+    for i in 0..n {
+        values[i] -= vm + slope * (along_m[i] - sm);
+    }
+    vm
+}
+
 /// The lag L (samples) maximising the normalised correlation of f(k) with g(k − L).
 fn best_lag(f: &[f64], g: &[f64], max_lag: isize) -> Option<isize> {
     let mut best: Option<(isize, f64)> = None;
