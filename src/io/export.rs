@@ -445,6 +445,10 @@ mod tests {
             peak_y_m: 2.0,
             lobes: 0,
             fit: None,
+            sigma_x_m: f64::NAN,
+            sigma_y_m: f64::NAN,
+            sigma_depth_m: f64::NAN,
+            depth_unresolved: false,
         };
         assert_eq!(
             targets_csv(&[t]),

@@ -6,6 +6,7 @@ pub mod export;
 pub mod line;
 pub mod map_png;
 pub mod output;
+pub mod positioned;
 pub mod profiles;
 pub mod readers;
 pub mod row;

@@ -197,6 +197,27 @@ fn damped_step<P: LeastSquares + ?Sized>(
     step.iter().all(|x| x.is_finite()).then_some(step)
 }
 
+/// The parameters' covariance at a solution `p`: s²·(JᵀJ)⁻¹ with s² = cost/(n − k), the
+/// residuals' variance left after `n_residuals` residuals fitted `k` parameters in all (the
+/// problem's own and any solved linearly inside it). `None` when JᵀJ is singular, the problem's
+/// cost is not a plain sum of squares' worth of residuals, or nothing is left over.
+pub fn covariance<P: LeastSquares + ?Sized>(
+    problem: &P,
+    p: &[f64],
+    n_residuals: usize,
+    k: usize,
+) -> Option<DMatrix<f64>> {
+    if n_residuals <= k {
+        return None;
+    }
+    let ssr = problem.cost(p)?;
+    let ne = problem.normal_equations(p)?;
+    let inv = ne.jtj.try_inverse()?;
+    let s2 = ssr / (n_residuals - k) as f64;
+    let cov = inv * s2;
+    cov.iter().all(|v| v.is_finite()).then_some(cov)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,6 +5,6 @@ pub mod lm;
 pub mod min_jerk;
 pub mod robust;
 
-pub use lm::{LeastSquares, LmOptions, LmOutcome, NormalEquations, Stop, minimize};
+pub use lm::{LeastSquares, LmOptions, LmOutcome, NormalEquations, Stop, covariance, minimize};
 pub use min_jerk::min_jerk;
 pub use robust::{MAD_TO_SIGMA, mad_sigma, median, median_in_place};

@@ -5,7 +5,7 @@
 //! declination D (from the grid's +y axis towards +x), is F̂ = (cos I sin D, cos I cos D, −sin I).
 //! The total-field anomaly a total-field sensor sees is ΔT ≈ F̂·B_dipole.
 
-use crate::numeric::{LeastSquares, LmOptions, NormalEquations, Stop, minimize};
+use crate::numeric::{LeastSquares, LmOptions, NormalEquations, Stop, covariance, minimize};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -116,6 +116,17 @@ pub struct DipoleFit {
     /// RMS residual, nT.
     pub rms_nt: f64,
     pub iterations: usize,
+    /// 1-σ uncertainty of x, y and depth from the fit, m: s²(JᵀJ)⁻¹ at the solution (NaN when
+    /// it cannot be formed).
+    #[serde(default = "nan3")]
+    pub sigma_m: [f64; 3],
+    /// The depth ended on one of its limits: the data do not resolve it.
+    #[serde(default)]
+    pub depth_at_limit: bool,
+}
+
+fn nan3() -> [f64; 3] {
+    [f64::NAN; 3]
 }
 
 /// Basis anomalies of unit moments at the points, plus a constant column.
@@ -242,7 +253,14 @@ pub fn fit_dipole(
     if out.stop == Stop::NotFormed && out.iterations > 0 {
         return None;
     }
-    finish(pts, position(&out.params), f, model, out.iterations)
+    let p = position(&out.params);
+    let mut fit = finish(pts, p, f, model, out.iterations)?;
+    if let Some(cov) = covariance(&problem, &p, pts.len(), 3 + n_lin) {
+        fit.sigma_m = [cov[(0, 0)].sqrt(), cov[(1, 1)].sqrt(), cov[(2, 2)].sqrt()];
+    }
+    let (lo, hi) = depth_limits_m;
+    fit.depth_at_limit = p[2] <= lo + 1e-3 * (hi - lo) || p[2] >= hi - 1e-3 * (hi - lo);
+    Some(fit)
 }
 
 fn finish(
@@ -278,6 +296,8 @@ fn finish(
         r2,
         rms_nt: (ss_res / pts.len() as f64).sqrt(),
         iterations,
+        sigma_m: nan3(),
+        depth_at_limit: false,
     })
 }
 
@@ -320,6 +340,50 @@ mod tests {
             );
             assert!((fit.offset_nt - 3.0).abs() < 1e-3);
             assert!(fit.r2 > 0.999999);
+            assert!(!fit.depth_at_limit);
         }
+    }
+
+    /// σ from the fit matches the scatter of fits over noise draws (within a factor 1.5).
+    #[test]
+    fn sigma_matches_the_scatter_of_noisy_fits() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let f = FieldDirection::default();
+        let truth = Dipole::induced(1.0, 2.0, 1.0, 1.0, f);
+        let noise = Normal::new(0.0, 2.0).unwrap();
+        let mut rng = rand::rngs::SmallRng::seed_from_u64(3);
+        let (mut zs, mut sig) = (Vec::new(), Vec::new());
+        for _ in 0..40 {
+            let mut pts = Vec::new();
+            for s in 0..9 {
+                for k in 0..40 {
+                    let (x, y) = (s as f64 * 0.5 - 1.0, k as f64 * 0.1);
+                    pts.push((x, y, truth.anomaly_nt(x, y, f) + noise.sample(&mut rng)));
+                }
+            }
+            let fit = fit_dipole(&pts, [1.1, 1.9, 0.8], f, MomentModel::Induced, (0.05, 5.0)).unwrap();
+            zs.push(fit.dipole.depth_m);
+            sig.push(fit.sigma_m[2]);
+        }
+        let mean = zs.iter().sum::<f64>() / zs.len() as f64;
+        let sd = (zs.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / (zs.len() - 1) as f64).sqrt();
+        let s = crate::numeric::median(&sig);
+        assert!(s > sd / 1.5 && s < sd * 1.5, "σ {s} vs scatter {sd}");
+    }
+
+    #[test]
+    fn a_depth_the_data_cannot_reach_is_flagged() {
+        let f = FieldDirection::default();
+        let truth = Dipole::induced(1.0, 2.0, 4.0, 50.0, f);
+        let mut pts = Vec::new();
+        for s in 0..5 {
+            for k in 0..30 {
+                let (x, y) = (s as f64 * 0.5, k as f64 * 0.1 + 0.5);
+                pts.push((x, y, truth.anomaly_nt(x, y, f)));
+            }
+        }
+        let fit = fit_dipole(&pts, [1.0, 2.0, 0.5], f, MomentModel::Induced, (0.05, 1.5)).unwrap();
+        assert!(fit.depth_at_limit, "{fit:?}");
     }
 }

@@ -65,6 +65,20 @@ pub struct Target {
     /// Peaks of the other sign merged into this target.
     pub lobes: usize,
     pub fit: Option<DipoleFit>,
+    /// 1-σ of x, y and depth from the dipole fit, m (NaN when no fit).
+    #[serde(default = "nan")]
+    pub sigma_x_m: f64,
+    #[serde(default = "nan")]
+    pub sigma_y_m: f64,
+    #[serde(default = "nan")]
+    pub sigma_depth_m: f64,
+    /// The fit ran to its depth limit: the target is deeper than `depth_m`, not at it.
+    #[serde(default)]
+    pub depth_unresolved: bool,
+}
+
+fn nan() -> f64 {
+    f64::NAN
 }
 
 /// A candidate extremum on the grid.
@@ -251,19 +265,34 @@ pub fn find_targets(grid: &Grid, points: &[(f64, f64, f64)], o: &TargetOptions) 
 }
 
 /// True when an accepted target accounts for this peak: its fitted dipole predicts at least
-/// half the peak's value with the same sign there, or (no fit) it is an opposite-sign peak close
-/// to it — the other lobe of the same dipole.
+/// half the peak's value with the same sign there, or it is a weaker opposite-sign peak within
+/// the reach of the stronger one's lobes — the other lobe of the same dipole (a dipole's lobes
+/// lie about a depth and a half apart; without a fit, the fit radius).
 fn explained_by(targets: &[Target], pk: &Peak, o: &TargetOptions) -> bool {
     targets.iter().any(|t| {
         let d2 = (t.peak_x_m - pk.x).powi(2) + (t.peak_y_m - pk.y).powi(2);
-        match &t.fit {
-            Some(f) => {
-                let pred = f.dipole.anomaly_nt(pk.x, pk.y, o.field);
-                pred.signum() == pk.value.signum() && pred.abs() >= 0.5 * pk.value.abs()
-            }
-            None => pk.value.signum() != t.amplitude_nt.signum() && d2 <= o.fit_radius_m.powi(2),
-        }
+        let opposite = pk.value.signum() != t.amplitude_nt.signum()
+            && pk.value.abs() < t.amplitude_nt.abs();
+        let reach = match &t.fit {
+            Some(f) => o.fit_radius_m.max(2.0 * f.dipole.depth_m),
+            None => o.fit_radius_m,
+        };
+        let lobe = opposite && d2 <= reach * reach;
+        lobe || t.fit.as_ref().is_some_and(|f| {
+            let pred = f.dipole.anomaly_nt(pk.x, pk.y, o.field);
+            pred.signum() == pk.value.signum() && pred.abs() >= 0.5 * pk.value.abs()
+        })
     })
+}
+
+/// Drops the targets outside the surveyed hull (more than `tolerance_m` beyond its edge): a
+/// peak the gridding extrapolated, or a fit that wandered off the data. Returns how many.
+pub fn keep_within_hull(report: &mut TargetReport, hull: &super::hull::Hull, tolerance_m: f64) -> usize {
+    let before = report.targets.len();
+    report
+        .targets
+        .retain(|t| hull.contains(t.x_m, t.y_m, tolerance_m));
+    before - report.targets.len()
 }
 
 fn nearest_opposite<'t>(targets: &'t mut [Target], pk: &Peak, r: f64) -> Option<&'t mut Target> {
@@ -315,6 +344,10 @@ fn refine(pk: Peak, buckets: &Buckets<'_>, o: &TargetOptions) -> Target {
             peak_y_m: pk.y,
             lobes: 0,
             fit: Some(f),
+            sigma_x_m: f.sigma_m[0],
+            sigma_y_m: f.sigma_m[1],
+            sigma_depth_m: f.sigma_m[2],
+            depth_unresolved: f.depth_at_limit,
         },
         None => Target {
             x_m: pk.x,
@@ -327,6 +360,10 @@ fn refine(pk: Peak, buckets: &Buckets<'_>, o: &TargetOptions) -> Target {
             peak_y_m: pk.y,
             lobes: 0,
             fit: None,
+            sigma_x_m: f64::NAN,
+            sigma_y_m: f64::NAN,
+            sigma_depth_m: f64::NAN,
+            depth_unresolved: false,
         },
     }
 }

@@ -1,0 +1,493 @@
+//! Reader of surveys that carry their own positions: CSV or whitespace-separated XYZ with
+//! x/y (or easting/northing, or latitude/longitude, projected to UTM), a value (a total field,
+//! a gradient) or a raw vector to calibrate, an optional line and time column. Geometrics-style
+//! `.dat`/`.xyz` exports (a `LINE` column or `LINE n` blocks) and Geosoft-style XYZ (`/`
+//! comment headers, `Line n` / `Tie n` headers) read alike; a UTF-8 byte-order mark is skipped.
+//!
+//! The file is read whole: positioned exports are point lists of a few MB, not raw recordings.
+
+pub mod columns;
+pub mod write;
+
+use crate::survey::geo::UtmZone;
+use columns::{
+    GRADIENT_NAMES, LAT_NAMES, LINE_NAMES, LON_NAMES, TIME_NAMES, VALUE_NAMES, X_NAMES, Y_NAMES,
+    by_user, find, find_vector,
+};
+use std::path::Path;
+
+/// Why a positioned file could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum PositionedError {
+    #[error("cannot read {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: no header naming the columns (name them with --x --y --value, by 1-based number)")]
+    NoHeader { path: String },
+    #[error("{path}: no {what} column (columns: {columns}); name it with {flag}")]
+    NoColumn {
+        path: String,
+        what: &'static str,
+        flag: &'static str,
+        columns: String,
+    },
+    #[error("{path}: no rows with finite position and value")]
+    NoRows { path: String },
+}
+
+/// The user's column choices (names or 1-based numbers); `None` lets the reader choose.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ColumnArgs {
+    pub x: Option<String>,
+    pub y: Option<String>,
+    pub value: Option<String>,
+    pub line: Option<String>,
+}
+
+/// What the value column holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ValueKind {
+    TotalField,
+    Gradient,
+    /// |B| of a raw vector (calibrated by the caller).
+    Vector,
+}
+
+/// Where the lines came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LinesFrom {
+    Column,
+    /// `Line n` headers between blocks.
+    Headers,
+    /// Found from the track's turns.
+    Turns,
+}
+
+/// The columns used, by their names in the file, as the report says them.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ColumnChoice {
+    pub x: String,
+    pub y: String,
+    pub value: String,
+    pub value_kind: ValueKind,
+    pub line: Option<String>,
+    pub time: Option<String>,
+    /// Positions were latitude/longitude, projected to this UTM zone.
+    pub projected_to: Option<UtmZone>,
+    pub lines_from: LinesFrom,
+}
+
+impl ColumnChoice {
+    /// One sentence: "x = X, y = Y, value = TOP_RDG (total field), lines from LINE".
+    pub fn describe(&self) -> String {
+        let kind = match self.value_kind {
+            ValueKind::TotalField => "total field",
+            ValueKind::Gradient => "gradient",
+            ValueKind::Vector => "|B| of the vector",
+        };
+        let lines = match (self.lines_from, &self.line) {
+            (LinesFrom::Column, Some(c)) => format!("lines from {c}"),
+            (LinesFrom::Headers, _) => "lines from the Line headers".into(),
+            _ => "lines found from the track's turns".into(),
+        };
+        let proj = self
+            .projected_to
+            .map(|z| {
+                format!(
+                    " (lat/lon projected to UTM zone {}{})",
+                    z.zone,
+                    if z.north { "N" } else { "S" }
+                )
+            })
+            .unwrap_or_default();
+        let time = self
+            .time
+            .as_ref()
+            .map(|t| format!(", time = {t}"))
+            .unwrap_or_default();
+        format!(
+            "columns: x = {}, y = {}{proj}, value = {} ({kind}){time}, {lines}",
+            self.x, self.y, self.value
+        )
+    }
+}
+
+/// A positioned survey as read: one entry per kept row, in file order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PositionedFile {
+    pub x_m: Vec<f64>,
+    pub y_m: Vec<f64>,
+    /// The value, or NaN where a vector is given instead.
+    pub value: Vec<f64>,
+    /// The raw vector of each row, when the value is a vector's magnitude.
+    pub vector: Option<Vec<[f64; 3]>>,
+    /// Line label of each row (the column's text, or the header's).
+    pub line_label: Option<Vec<String>>,
+    pub t_s: Option<Vec<f64>>,
+    pub columns: ColumnChoice,
+    /// Rows left out: (1-based line in the file, reason).
+    pub bad_rows: Vec<(usize, String)>,
+}
+
+/// Splits a row: commas when the header had them, else whitespace (tabs, spaces).
+fn split<'a>(line: &'a str, comma: bool) -> Vec<&'a str> {
+    if comma {
+        line.split(',').map(|s| s.trim().trim_matches('"')).collect()
+    } else {
+        line.split_whitespace().collect()
+    }
+}
+
+/// `Line 10`, `LINE L10`, `Tie 3`: a block header of Geosoft or Geometrics XYZ, its label.
+fn block_header(line: &str) -> Option<String> {
+    let mut it = line.split_whitespace();
+    let first = it.next()?.to_lowercase();
+    let label = it.next()?;
+    if it.next().is_some() || !matches!(first.as_str(), "line" | "tie" | "trend") {
+        return None;
+    }
+    Some(format!("{first} {label}"))
+}
+
+fn is_comment(line: &str) -> bool {
+    line.starts_with('/') || line.starts_with('#') || line.starts_with('%')
+}
+
+fn is_number(s: &str) -> bool {
+    s.parse::<f64>().is_ok()
+}
+
+/// Seconds from `hh:mm:ss(.s)` or a plain number.
+fn parse_time(s: &str) -> Option<f64> {
+    if let Ok(v) = s.parse::<f64>() {
+        return v.is_finite().then_some(v);
+    }
+    let parts: Vec<&str> = s.split(':').collect();
+    if parts.len() != 3 {
+        return None;
+    }
+    let h: f64 = parts[0].parse().ok()?;
+    let m: f64 = parts[1].parse().ok()?;
+    let sec: f64 = parts[2].parse().ok()?;
+    Some(h * 3600.0 + m * 60.0 + sec)
+}
+
+/// The header and where the data start: the first non-comment line with a name in it, or the
+/// last comment line before the data when it has as many names as the rows have fields (a
+/// Geosoft `/ X Y MAG`).
+fn header_of(lines: &[&str]) -> Option<(Vec<String>, bool, Option<usize>)> {
+    let mut last_comment: Option<&str> = None;
+    for (k, l) in lines.iter().enumerate() {
+        let t = l.trim();
+        if t.is_empty() {
+            continue;
+        }
+        if is_comment(t) {
+            last_comment = Some(t.trim_start_matches(['/', '#', '%']).trim());
+            continue;
+        }
+        if block_header(t).is_some() {
+            continue;
+        }
+        let comma = t.contains(',');
+        let fields = split(t, comma);
+        if fields.iter().any(|f| !is_number(f) && !f.contains(':')) {
+            return Some((fields.iter().map(|s| s.to_string()).collect(), comma, Some(k)));
+        }
+        let c = last_comment?;
+        let names: Vec<String> = split(c, c.contains(',')).iter().map(|s| s.to_string()).collect();
+        return (names.len() == fields.len()).then_some((names, comma, None));
+    }
+    None
+}
+
+/// The columns to read, chosen by name or by the user.
+struct Chosen {
+    x: usize,
+    y: usize,
+    latlon: bool,
+    value: Option<usize>,
+    vector: Option<[usize; 3]>,
+    kind: ValueKind,
+    line: Option<usize>,
+    time: Option<usize>,
+}
+
+fn choose(headers: &[String], args: &ColumnArgs, path: &str) -> Result<Chosen, PositionedError> {
+    let missing = |what: &'static str, flag: &'static str| PositionedError::NoColumn {
+        path: path.into(),
+        what,
+        flag,
+        columns: headers.join(", "),
+    };
+    let user = |a: &Option<String>, what: &'static str, flag: &'static str| match a {
+        Some(name) => by_user(headers, name).map(Some).ok_or_else(|| missing(what, flag)),
+        None => Ok(None),
+    };
+    let ux = user(&args.x, "x", "--x")?;
+    let uy = user(&args.y, "y", "--y")?;
+    let (x, y, latlon) = match (ux.or(find(headers, X_NAMES)), uy.or(find(headers, Y_NAMES))) {
+        (Some(x), Some(y)) => (x, y, false),
+        _ => match (find(headers, LON_NAMES), find(headers, LAT_NAMES)) {
+            (Some(lon), Some(lat)) => (lon, lat, true),
+            _ => return Err(missing("x/easting (or lat/lon)", "--x and --y")),
+        },
+    };
+    let uv = user(&args.value, "value", "--value")?;
+    let (value, vector, kind) = match uv {
+        Some(v) => {
+            let grad = find(&headers[v..=v], GRADIENT_NAMES).is_some();
+            (Some(v), None, if grad { ValueKind::Gradient } else { ValueKind::TotalField })
+        }
+        None => match find(headers, VALUE_NAMES) {
+            Some(v) => (Some(v), None, ValueKind::TotalField),
+            None => match find(headers, GRADIENT_NAMES) {
+                Some(v) => (Some(v), None, ValueKind::Gradient),
+                None => match find_vector(headers) {
+                    Some(v) => (None, Some(v), ValueKind::Vector),
+                    None => return Err(missing("value (total field, gradient or bx,by,bz)", "--value")),
+                },
+            },
+        },
+    };
+    let line = user(&args.line, "line", "--line")?.or(find(headers, LINE_NAMES));
+    let time = find(headers, TIME_NAMES).filter(|t| ![x, y].contains(t));
+    Ok(Chosen {
+        x,
+        y,
+        latlon,
+        value,
+        vector,
+        kind,
+        line,
+        time,
+    })
+}
+
+/// Reads a positioned survey.
+pub fn read_positioned(path: &Path, args: &ColumnArgs) -> Result<PositionedFile, PositionedError> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| PositionedError::Io {
+        path: name.clone(),
+        source,
+    })?;
+    parse_positioned(&bytes, &name, args)
+}
+
+/// True when the file's header names positions and a value (peeks at the first 64 kB).
+pub fn is_positioned_file(path: &Path) -> bool {
+    use std::io::Read;
+    let mut head = vec![0u8; 64 * 1024];
+    let Ok(mut f) = std::fs::File::open(path) else {
+        return false;
+    };
+    let n = f.read(&mut head).unwrap_or(0);
+    let text = String::from_utf8_lossy(&head[..n]);
+    let text = text.trim_start_matches('\u{feff}');
+    let lines: Vec<&str> = text.lines().take(200).collect();
+    header_of(&lines).is_some_and(|(h, _, _)| columns::looks_positioned(&h))
+}
+
+/// Parses a positioned survey from its bytes (`name` names it in errors).
+pub fn parse_positioned(
+    bytes: &[u8],
+    name: &str,
+    args: &ColumnArgs,
+) -> Result<PositionedFile, PositionedError> {
+    let text = String::from_utf8_lossy(bytes);
+    let text = text.trim_start_matches('\u{feff}');
+    let lines: Vec<&str> = text.lines().collect();
+    let (headers, comma, header_line) = header_of(&lines).ok_or_else(|| PositionedError::NoHeader { path: name.into() })?;
+    let c = choose(&headers, args, name)?;
+    let mut out = Rows::default();
+    let mut block: Option<String> = None;
+    for (k, l) in lines.iter().enumerate() {
+        let t = l.trim();
+        if t.is_empty() || is_comment(t) {
+            continue;
+        }
+        if let Some(label) = block_header(t) {
+            block = Some(label);
+            out.blocks = true;
+            continue;
+        }
+        if Some(k) == header_line {
+            continue;
+        }
+        let fields = split(t, comma);
+        out.row(&fields, &c, k + 1, block.as_deref());
+    }
+    finish(out, &headers, &c, name)
+}
+
+#[derive(Default)]
+struct Rows {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    v: Vec<f64>,
+    vec: Vec<[f64; 3]>,
+    label: Vec<String>,
+    t: Vec<f64>,
+    bad: Vec<(usize, String)>,
+    blocks: bool,
+}
+
+impl Rows {
+    fn row(&mut self, f: &[&str], c: &Chosen, line_no: usize, block: Option<&str>) {
+        let num = |i: usize| {
+            f.get(i)
+                .and_then(|s| s.parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+        };
+        let (Some(x), Some(y)) = (num(c.x), num(c.y)) else {
+            self.bad.push((line_no, "no finite position".into()));
+            return;
+        };
+        let (v, vec) = match (c.value, c.vector) {
+            (Some(i), _) => match num(i) {
+                Some(v) => (v, None),
+                None => {
+                    // Loggers write a dummy (`*`, empty, 1e32) where a sensor dropped out.
+                    self.bad.push((line_no, "no finite value".into()));
+                    return;
+                }
+            },
+            (None, Some([a, b, cc])) => match (num(a), num(b), num(cc)) {
+                (Some(a), Some(b), Some(cc)) => (f64::NAN, Some([a, b, cc])),
+                _ => {
+                    self.bad.push((line_no, "no finite vector".into()));
+                    return;
+                }
+            },
+            _ => return,
+        };
+        if v.abs() > 1e30 {
+            self.bad.push((line_no, "a dummy value".into()));
+            return;
+        }
+        let t = c.time.and_then(|i| f.get(i)).and_then(|s| parse_time(s));
+        if c.time.is_some() && t.is_none() {
+            self.bad.push((line_no, "no time".into()));
+            return;
+        }
+        self.x.push(x);
+        self.y.push(y);
+        self.v.push(v);
+        if let Some(vec) = vec {
+            self.vec.push(vec);
+        }
+        if let Some(t) = t {
+            self.t.push(t);
+        }
+        let label = match c.line {
+            Some(i) => f.get(i).map(|s| s.to_string()).unwrap_or_default(),
+            None => block.unwrap_or("").to_string(),
+        };
+        self.label.push(label);
+    }
+}
+
+fn finish(
+    mut r: Rows,
+    headers: &[String],
+    c: &Chosen,
+    name: &str,
+) -> Result<PositionedFile, PositionedError> {
+    if r.x.is_empty() {
+        return Err(PositionedError::NoRows { path: name.into() });
+    }
+    let projected_to = c.latlon.then(|| {
+        let zone = UtmZone::of(r.y[0], r.x[0]);
+        let p = zone.projection();
+        for i in 0..r.x.len() {
+            let (e, n) = p.forward(r.y[i], r.x[i]);
+            r.x[i] = e;
+            r.y[i] = n;
+        }
+        zone
+    });
+    let lines_from = if c.line.is_some() {
+        LinesFrom::Column
+    } else if r.blocks {
+        LinesFrom::Headers
+    } else {
+        LinesFrom::Turns
+    };
+    let value_name = match (c.value, c.vector) {
+        (Some(i), _) => headers[i].clone(),
+        (None, Some(v)) => format!("{},{},{}", headers[v[0]], headers[v[1]], headers[v[2]]),
+        _ => String::new(),
+    };
+    Ok(PositionedFile {
+        columns: ColumnChoice {
+            x: headers[c.x].clone(),
+            y: headers[c.y].clone(),
+            value: value_name,
+            value_kind: c.kind,
+            line: c.line.map(|i| headers[i].clone()),
+            time: c.time.map(|i| headers[i].clone()),
+            projected_to,
+            lines_from,
+        },
+        x_m: r.x,
+        y_m: r.y,
+        value: r.v,
+        vector: c.vector.map(|_| r.vec),
+        line_label: (lines_from != LinesFrom::Turns).then_some(r.label),
+        t_s: c.time.map(|_| r.t),
+        bad_rows: r.bad,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn geometrics_layout_with_a_bom_reads() {
+        let text = "\u{feff}X,Y,TOP_RDG,BOT_RDG,VRT_GRAD,LINE\n0,0,45460.1,45461,2,1\n0,0.1,45460.2,45461,2,1\n1,0.1,45460.3,45461,2,2\n";
+        let f = parse_positioned(text.as_bytes(), "g.csv", &ColumnArgs::default()).unwrap();
+        assert_eq!(f.x_m.len(), 3);
+        assert_eq!(f.columns.value, "TOP_RDG");
+        assert_eq!(f.columns.line.as_deref(), Some("LINE"));
+        assert_eq!(f.line_label.unwrap(), vec!["1", "1", "2"]);
+    }
+
+    #[test]
+    fn geosoft_blocks_read() {
+        let text = "/ Geosoft XYZ\n/ X Y MAG\nLine 10\n0 0 1.5\n0 1 1.6\nLine 20\n1 1 1.7\n1 0 *\n";
+        let f = parse_positioned(text.as_bytes(), "g.xyz", &ColumnArgs::default()).unwrap();
+        assert_eq!(f.x_m.len(), 3);
+        assert_eq!(f.columns.lines_from, LinesFrom::Headers);
+        assert_eq!(f.line_label.unwrap(), vec!["line 10", "line 10", "line 20"]);
+        assert_eq!(f.bad_rows, vec![(8, "no finite value".to_string())]);
+    }
+
+    #[test]
+    fn user_columns_override_and_missing_ones_are_named() {
+        let text = "a b c\n1 2 3\n";
+        let e = parse_positioned(text.as_bytes(), "u.txt", &ColumnArgs::default()).unwrap_err();
+        assert!(e.to_string().contains("--x and --y"), "{e}");
+        let args = ColumnArgs {
+            x: Some("1".into()),
+            y: Some("b".into()),
+            value: Some("C".into()),
+            line: None,
+        };
+        let f = parse_positioned(text.as_bytes(), "u.txt", &args).unwrap();
+        assert_eq!((f.x_m[0], f.y_m[0], f.value[0]), (1.0, 2.0, 3.0));
+    }
+
+    #[test]
+    fn lat_lon_is_projected_to_utm() {
+        let text = "lat,lon,mag\n45.0,15.0,45000\n45.0001,15.0,45001\n";
+        let f = parse_positioned(text.as_bytes(), "ll.csv", &ColumnArgs::default()).unwrap();
+        assert_eq!(f.columns.projected_to.map(|z| z.epsg()), Some(32633));
+        assert!((f.x_m[0] - 500_000.0).abs() < 1e-6);
+        assert!((f.y_m[1] - f.y_m[0] - 11.1).abs() < 0.1);
+    }
+}
