@@ -16,15 +16,20 @@ pub struct Args {
     /// its plan and calibration, as `map SESSION_DIR` does).
     #[arg(value_name = "POINTS.csv|SESSION_DIR")]
     pub file: PathBuf,
-    /// Column with x, m (name, or 1-based number).
-    #[arg(long, default_value = "x", value_name = "COL")]
-    pub x: String,
-    /// Column with y, m.
-    #[arg(long, default_value = "y", value_name = "COL")]
-    pub y: String,
-    /// Column with the value, nT.
-    #[arg(long, default_value = "value_nt", value_name = "COL")]
-    pub value: String,
+    /// Column with x, m (name, or 1-based number; default: found by name — x, easting, E,
+    /// or lat/lon projected to UTM).
+    #[arg(long, value_name = "COL")]
+    pub x: Option<String>,
+    /// Column with y, m (default: found by name — y, northing, N).
+    #[arg(long, value_name = "COL")]
+    pub y: Option<String>,
+    /// Column with the value, nT (default: found by name — value_nt, TF, MAG, TOP_RDG, …, or a
+    /// gradient such as VRT_GRAD).
+    #[arg(long, value_name = "COL")]
+    pub value: Option<String>,
+    /// Column with the line (default: found by name, or `Line` headers).
+    #[arg(long, value_name = "COL")]
+    pub line: Option<String>,
     #[command(flatten)]
     pub out: OutputArgs,
 }
@@ -110,6 +115,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if super::session_input::is_session_dir(&args.file) {
         return grid_session(args);
     }
+    let (Some(x), Some(y), Some(value)) = (args.x.clone(), args.y.clone(), args.value.clone()) else {
+        // Columns found by their names: the positioned reader's way.
+        let columns = crate::io::positioned::ColumnArgs {
+            x: args.x.clone(),
+            y: args.y.clone(),
+            value: args.value.clone(),
+            line: args.line.clone(),
+        };
+        return super::positioned::run_grid(&args.file, columns, &args.out);
+    };
     super::common::check_outputs(
         &[
             args.out.grid_out.as_deref(),
@@ -120,7 +135,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     )?;
     args.out.check_cell()?;
     let topt = args.out.target_options()?;
-    let pts = read_points(&args.file, &args.x, &args.y, &args.value)?;
+    let mut pts = read_points(&args.file, &x, &y, &value)?;
     for (line, reason) in pts.bad.iter().take(10) {
         eprintln!(
             "warning: {}:{line}: {reason} (row left out)",
@@ -140,6 +155,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.file.display()
         );
     }
+    // An absolute total field is reduced to an anomaly before anything is picked from it.
+    let mut background = Vec::new();
+    if crate::survey::positioned::looks_absolute(&pts.vs) {
+        let m = crate::survey::process::median(&pts.vs);
+        pts.vs.iter_mut().for_each(|v| *v -= m);
+        background.push(format!(
+            "the values look like the absolute total field (median {m:.1} nT): reduced to an anomaly by the survey's median"
+        ));
+    }
     let opts = GridOptions {
         cell_m: args.out.cell.unwrap_or(0.25),
         max_edge_m: args.out.max_edge,
@@ -149,9 +173,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let triples: Vec<(f64, f64, f64)> = (0..pts.xs.len())
         .map(|i| (pts.xs[i], pts.ys[i], pts.vs[i]))
         .collect();
-    let targets = find_targets(&grid, &triples, &topt);
+    let mut targets = find_targets(&grid, &triples, &topt);
+    let outside = crate::survey::targets::keep_within_hull(
+        &mut targets,
+        &crate::survey::hull::Hull::of(&pts.xs, &pts.ys),
+        0.0,
+    );
     let written = write_outputs(&args.out, &grid, &targets)?;
-    let mut warnings = Vec::new();
+    let mut warnings = background;
+    if outside > 0 {
+        warnings.push(format!("{outside} targets outside the surveyed area dropped"));
+    }
     if !pts.bad.is_empty() {
         warnings.push(format!("{} rows left out", pts.bad.len()));
     }

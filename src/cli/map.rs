@@ -73,6 +73,8 @@ pub struct OutputArgs {
     /// Sensor height above ground, m (depths are reported below ground).
     #[arg(long, default_value_t = 0.0, value_name = "M")]
     pub sensor_height: f64,
+    #[command(flatten)]
+    pub georef: super::georef::GeorefArgs,
 }
 
 impl OutputArgs {
@@ -189,6 +191,8 @@ pub struct Args {
     pub sensor: String,
     #[command(flatten)]
     pub input: InputArgs,
+    #[command(flatten)]
+    pub positioned: super::positioned::PositionedArgs,
     #[command(flatten)]
     pub out: OutputArgs,
 }
@@ -461,6 +465,12 @@ fn survey_error(e: SurveyError, rec: &crate::io::readers::Recording) -> anyhow::
 }
 
 pub fn run(mut args: Args) -> anyhow::Result<()> {
+    // A survey that carries its own positions (x/y or lat/lon and a value) takes its own path.
+    if !super::session_input::is_session_dir(&args.file)
+        && (args.positioned.asked() || crate::io::positioned::is_positioned_file(&args.file))
+    {
+        return super::positioned::run_map(args);
+    }
     let session = session_input(&mut args)?;
     let sensor_file = super::common::sensor_profile_file(None, &args.sensor);
     let mut inputs: Vec<&Path> = vec![&args.file];

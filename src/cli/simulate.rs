@@ -139,6 +139,14 @@ pub struct Args {
     /// Declination, degrees east (default 0).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub declination: Option<f64>,
+    /// Survey: write a positioned survey (a gradiometer logger's fiducials with x, y, both
+    /// sensors' total field and the line) in this layout instead of the raw `t,x,y,z`.
+    #[arg(long, value_enum, value_name = "LAYOUT")]
+    pub positioned: Option<crate::io::positioned::write::PositionedLayout>,
+    /// With --positioned: the logged position runs this far ahead of the sensor along the
+    /// walk, m (a stagger to measure and remove).
+    #[arg(long, value_name = "M", allow_hyphen_values = true, requires = "positioned")]
+    pub stagger: Option<f64>,
 }
 
 /// A finite number above zero.
@@ -208,6 +216,9 @@ fn with_flag(e: SimError) -> anyhow::Error {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(layout) = args.positioned {
+        return run_positioned(&args, layout);
+    }
     let sensor_file = super::common::sensor_profile_file(None, &args.sensor);
     let inputs: Vec<&Path> = sensor_file.as_deref().into_iter().collect();
     super::common::check_outputs(
@@ -231,6 +242,61 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .as_ref()
             .map(|p| format!(", truth to {}", p.display()))
             .unwrap_or_default()
+    );
+    Ok(())
+}
+
+/// Separation of the simulated gradiometer's two sensors, m.
+const GRADIOMETER_SEPARATION_M: f64 = 0.5;
+
+/// `simulate survey --positioned LAYOUT`: a logger's positioned export of a walked survey.
+fn run_positioned(
+    args: &Args,
+    layout: crate::io::positioned::write::PositionedLayout,
+) -> anyhow::Result<()> {
+    use crate::sim::positioned::{PositionedSpec, simulate_positioned};
+    if args.mode != Mode::Survey {
+        bail!("--positioned applies to a survey (use 'fluxmap simulate survey')");
+    }
+    if args.truth.is_some() || args.markers {
+        bail!("--truth and --markers apply to the raw recording, not to --positioned");
+    }
+    super::common::check_outputs(&[Some(args.output.as_path())], &[])?;
+    let d = PositionedSpec::default();
+    let top = args.sensor_height.unwrap_or(d.top_height_m);
+    if !(top.is_finite() && top >= GRADIOMETER_SEPARATION_M) {
+        bail!(
+            "--sensor-height: the top sensor must be at least {GRADIOMETER_SEPARATION_M} m up (the bottom one is {GRADIOMETER_SEPARATION_M} m below it), got {top}"
+        );
+    }
+    let speed = args.speed.unwrap_or(d.speed_m_s);
+    let stagger = args.stagger.unwrap_or(0.0);
+    if !(stagger.is_finite() && stagger.abs() < 5.0) {
+        bail!("--stagger must be a number of metres within ±5, got {stagger}");
+    }
+    let spec = PositionedSpec {
+        lines: args.strips.map_or(d.lines, |n| n as usize),
+        spacing_m: args.spacing.unwrap_or(d.spacing_m),
+        length_m: args.length.unwrap_or(d.length_m),
+        step_m: speed / args.rate.unwrap_or(10.0),
+        speed_m_s: speed,
+        top_height_m: top,
+        bottom_height_m: top - GRADIOMETER_SEPARATION_M,
+        stagger_m: stagger,
+        drift_nt_per_h: args.drift,
+        earth: earth_of(args)?,
+        targets: args.targets.clone(),
+        seed: args.seed,
+        ..d
+    };
+    let rows = simulate_positioned(&spec).map_err(with_flag)?;
+    let text = crate::io::positioned::write::positioned_text(&rows, layout, GRADIOMETER_SEPARATION_M);
+    crate::io::export::write_file(&args.output, text.as_bytes())?;
+    eprintln!(
+        "fluxmap simulate: {} positioned fiducials on {} lines ({layout:?} layout) to {}",
+        rows.len(),
+        spec.lines,
+        args.output.display()
     );
     Ok(())
 }

@@ -185,6 +185,22 @@ fn draw_north_arrow(img: &mut Rgb, cx: usize, top: usize, len: usize) {
     );
 }
 
+/// The world file's six numbers for the PNG `map_png` draws with these options: x size of a
+/// pixel, two rotations (0: north up), y size (negative), and the centre of the upper-left
+/// pixel, in the grid's frame.
+pub fn png_world_file(grid: &Grid, o: &PngOptions) -> [f64; 6] {
+    let longest = grid.nx.max(grid.ny).max(1);
+    let ppc = o
+        .pixels_per_cell
+        .unwrap_or_else(|| (600 / longest).clamp(1, 16));
+    let px = grid.cell_m / ppc as f64;
+    let half = 0.5 * grid.cell_m;
+    // Pixel column MAP_LEFT starts at the left cell edge; row MAP_TOP at the top cell edge.
+    let left = grid.x0_m - half - MAP_LEFT as f64 * px;
+    let top = grid.y0_m - half + grid.ny as f64 * grid.cell_m + MAP_TOP as f64 * px;
+    [px, 0.0, 0.0, -px, left + 0.5 * px, top - 0.5 * px]
+}
+
 /// The image and its tEXt entries (keyword, value).
 pub fn map_image(
     grid: &Grid,

@@ -35,6 +35,8 @@ pub enum LineLevelling {
     Trend,
     /// Only the survey's median and each walking direction's offset removed.
     None,
+    /// Nothing levelled: only an absolute field's median removed (`grid`'s way).
+    Off,
 }
 
 /// Processing of a positioned survey.
@@ -229,6 +231,13 @@ fn level(
         LineLevelling::None => {
             remove_direction_offsets(value, spans, ups);
             "the survey's median and each walking direction's offset (heading correction)"
+        }
+        LineLevelling::Off => {
+            if looks_absolute(value) {
+                let m = median(value);
+                value.iter_mut().for_each(|v| *v -= m);
+            }
+            "the survey's median"
         }
     }
 }

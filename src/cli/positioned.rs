@@ -1,0 +1,433 @@
+//! `fluxmap map FILE` / `grid FILE` on a survey that carries its own positions: read (columns
+//! by name), process (diurnal, background, levelling, despike, destagger), place, grid, pick
+//! targets inside the surveyed hull, write the georeferenced bundle, report.
+
+use super::map::{GridSummary, OutputArgs, ascii_map, bundle_files, grid_summary};
+use crate::calib::Correction;
+use crate::io::export::{BundlePart, MapBundle, write_file, write_map_bundle};
+use crate::io::export_geo::{
+    Crs, depth_note, sidecar, targets_geo_csv, targets_geojson, wkt, world_file_text,
+};
+use crate::io::map_png::PngOptions;
+use crate::io::positioned::{ColumnArgs, ColumnChoice, PositionedFile, ValueKind, read_positioned};
+use crate::survey::geo::Placement;
+use crate::survey::grid::{GridOptions, grid_points};
+use crate::survey::hull::Hull;
+use crate::survey::lines::{lines_from_labels, lines_from_turns};
+use crate::survey::positioned::{
+    Background, LineLevelling, PositionedOptions, ProcessedTrack, Track, process_track,
+};
+use crate::survey::process::BaseStation;
+use crate::survey::targets::{Target, TargetReport, find_targets, keep_within_hull};
+use anyhow::Context;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// `map`'s flags for positioned files.
+#[derive(Debug, Default, Clone, clap::Args)]
+pub struct PositionedArgs {
+    /// Positioned file: the x (easting) column, name or 1-based number (default: found by name).
+    #[arg(long, value_name = "COL")]
+    pub x: Option<String>,
+    /// Positioned file: the y (northing) column.
+    #[arg(long, value_name = "COL")]
+    pub y: Option<String>,
+    /// Positioned file: the value column (a total field, or a gradient).
+    #[arg(long, value_name = "COL")]
+    pub value: Option<String>,
+    /// Positioned file: the line column (default: found by name, or from `Line` headers, or
+    /// from the track's turns).
+    #[arg(long, value_name = "COL")]
+    pub line: Option<String>,
+    /// Positioned file: how each line is levelled.
+    #[arg(long, value_enum, default_value_t = LineLevelling::Median)]
+    pub level: LineLevelling,
+    /// Positioned file: keep the stagger (it is measured and removed by default).
+    #[arg(long)]
+    pub no_destagger: bool,
+}
+
+impl PositionedArgs {
+    pub fn columns(&self) -> ColumnArgs {
+        ColumnArgs {
+            x: self.x.clone(),
+            y: self.y.clone(),
+            value: self.value.clone(),
+            line: self.line.clone(),
+        }
+    }
+
+    /// True when a flag only a positioned file takes was given.
+    pub fn asked(&self) -> bool {
+        self.x.is_some() || self.y.is_some() || self.value.is_some() || self.line.is_some()
+    }
+}
+
+/// One positioned run's inputs.
+pub struct PositionedRun<'a> {
+    pub file: &'a Path,
+    pub columns: ColumnArgs,
+    pub processing: PositionedOptions,
+    /// For a raw vector: its calibration (`None`: the raw |B|).
+    pub correction: Option<Correction>,
+    pub base: Option<BaseStation>,
+    pub out: &'a OutputArgs,
+    pub inputs: Vec<&'a Path>,
+}
+
+#[derive(Debug, Serialize)]
+pub struct TargetRow {
+    pub x: f64,
+    pub y: f64,
+    pub lat: Option<f64>,
+    pub lon: Option<f64>,
+    pub amplitude_nt: f64,
+    /// None when unresolved (see `depth_note`) or not fitted.
+    pub depth_m: Option<f64>,
+    pub depth_note: String,
+    pub sigma_x_m: Option<f64>,
+    pub sigma_y_m: Option<f64>,
+    pub sigma_depth_m: Option<f64>,
+    pub moment_am2: Option<f64>,
+    pub quality: f64,
+    pub lobes: usize,
+}
+
+/// The report of a positioned map.
+#[derive(Debug, Serialize)]
+pub struct PositionedReport {
+    pub file: String,
+    pub samples: usize,
+    pub rows_left_out: usize,
+    pub columns: ColumnChoice,
+    pub lines: usize,
+    pub background: Background,
+    pub stagger_m: Option<f64>,
+    pub destaggered: bool,
+    pub spikes: usize,
+    pub diurnal_range_nt: Option<f64>,
+    pub frame: Option<String>,
+    pub placement: Option<Placement>,
+    pub warnings: Vec<String>,
+    pub grid: GridSummary,
+    pub noise_sigma_nt: f64,
+    pub threshold_nt: f64,
+    pub targets_outside_hull: usize,
+    pub targets: Vec<TargetRow>,
+    pub written: Vec<String>,
+}
+
+/// The values to map: the file's, or the |B| of its vectors through the calibration.
+fn values_of(f: &PositionedFile, correction: Option<&Correction>, warnings: &mut Vec<String>) -> Vec<f64> {
+    match &f.vector {
+        Some(v) => {
+            let c = correction.copied().unwrap_or(Correction::IDENTITY);
+            if correction.is_none() {
+                warnings.push("no calibration: the raw |B| of the vector is mapped (heading errors stay)".into());
+            }
+            v.iter().map(|b| crate::sample::norm3(c.apply(*b))).collect()
+        }
+        None => f.value.clone(),
+    }
+}
+
+fn track_of(f: &PositionedFile, value: Vec<f64>) -> Track {
+    let line = match &f.line_label {
+        Some(l) => lines_from_labels(l),
+        None => lines_from_turns(&f.x_m, &f.y_m),
+    };
+    Track {
+        x_m: f.x_m.clone(),
+        y_m: f.y_m.clone(),
+        value,
+        line,
+        t_s: f.t_s.clone(),
+    }
+}
+
+/// Runs the positioned map and prints its report.
+pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
+    let out = r.out;
+    let mut outputs = vec![
+        out.grid_out.as_deref(),
+        out.png.as_deref(),
+        out.targets_out.as_deref(),
+        out.georef.targets_geojson.as_deref(),
+    ];
+    let prj = out.grid_out.as_deref().map(|p| sidecar(p, "prj"));
+    let pgw = out.png.as_deref().map(|p| sidecar(p, "pgw"));
+    outputs.push(prj.as_deref());
+    outputs.push(pgw.as_deref());
+    super::common::check_outputs(&outputs, &r.inputs)?;
+    out.check_cell()?;
+    let mut topt = out.target_options()?;
+    let placement = out.georef.placement()?;
+    let f = read_positioned(r.file, &r.columns)?;
+    let crs = out.georef.crs(f.columns.projected_to)?;
+    let mut warnings = Vec::new();
+    for (line, reason) in f.bad_rows.iter().take(5) {
+        eprintln!("warning: {}:{line}: {reason} (row left out)", r.file.display());
+    }
+    if f.bad_rows.len() > 5 {
+        eprintln!("warning: {}: {} more rows left out", r.file.display(), f.bad_rows.len() - 5);
+    }
+    let values = values_of(&f, r.correction.as_ref(), &mut warnings);
+    let track = track_of(&f, values);
+    let processed = process_track(&track, r.base.as_ref(), &r.processing);
+    warnings.extend(processed.warnings.iter().cloned());
+    if f.columns.value_kind == ValueKind::Gradient {
+        warnings.push("the value is a gradient: targets are placed on its peaks, but depths and moments come from a total-field dipole model and are indicative only".into());
+    }
+    let (xs, ys) = placed(&processed, placement);
+    if let Some(p) = placement {
+        // The field's declination was given from the survey's +y; the grid's +y is now north.
+        topt.field.declination_deg += p.azimuth_deg;
+    }
+    let grid = grid_points(
+        &xs,
+        &ys,
+        &processed.value,
+        &GridOptions {
+            cell_m: out.cell.unwrap_or(0.25),
+            max_edge_m: out.max_edge,
+        },
+    )
+    .with_context(|| r.file.display().to_string())?;
+    let points: Vec<(f64, f64, f64)> = (0..xs.len()).map(|i| (xs[i], ys[i], processed.value[i])).collect();
+    let mut targets = find_targets(&grid, &points, &topt);
+    let outside = keep_within_hull(&mut targets, &Hull::of(&xs, &ys), 0.0);
+    if crs.as_ref().is_some_and(|c| wkt(c).is_none()) && out.grid_out.is_some() {
+        warnings.push(format!(
+            "{}: no definition here to write a .prj from; the grid is in its coordinates",
+            crs.as_ref().map(Crs::name).unwrap_or_default()
+        ));
+    }
+    if placement.is_some() && crs.is_none() {
+        warnings.push("placed with --origin but no frame named (--epsg or --utm-zone): no .prj, no lat/lon".into());
+    }
+    let written = write_all(out, &grid, &targets, crs.as_ref(), prj, pgw)?;
+    let report = PositionedReport {
+        file: r.file.display().to_string(),
+        samples: f.x_m.len(),
+        rows_left_out: f.bad_rows.len(),
+        columns: f.columns.clone(),
+        lines: processed.lines,
+        background: processed.background.clone(),
+        stagger_m: processed.stagger_m,
+        destaggered: processed.destaggered,
+        spikes: processed.spikes,
+        diurnal_range_nt: processed.diurnal_range_nt,
+        frame: crs.as_ref().map(Crs::name),
+        placement,
+        warnings,
+        grid: grid_summary(&grid),
+        noise_sigma_nt: targets.noise_sigma_nt,
+        threshold_nt: targets.threshold_nt,
+        targets_outside_hull: outside,
+        targets: rows(&targets.targets, crs.as_ref()),
+        written,
+    };
+    if out.ascii && !out.json {
+        say_part!("{}", ascii_map(&grid, &targets.targets, out.ascii_width));
+    }
+    print(&report, out.json)
+}
+
+/// The processed points in the output frame: placed when asked, else as they are.
+fn placed(p: &ProcessedTrack, placement: Option<Placement>) -> (Vec<f64>, Vec<f64>) {
+    match placement {
+        Some(pl) => p.x_m.iter().zip(&p.y_m).map(|(&x, &y)| pl.place(x, y)).unzip(),
+        None => (p.x_m.clone(), p.y_m.clone()),
+    }
+}
+
+/// The bundle and its georeferenced sidecars; what was written.
+fn write_all(
+    out: &OutputArgs,
+    grid: &crate::survey::grid::Grid,
+    targets: &TargetReport,
+    crs: Option<&Crs>,
+    prj: Option<PathBuf>,
+    pgw: Option<PathBuf>,
+) -> anyhow::Result<Vec<String>> {
+    let mut files = bundle_files(out);
+    // The targets carry lat/lon and σ here: their CSV is the georeferenced one.
+    files.retain(|(part, _)| *part != BundlePart::Targets);
+    let bundle = MapBundle {
+        grid,
+        targets: &targets.targets,
+        points: &[],
+    };
+    let mut written: Vec<PathBuf> = write_map_bundle(&bundle, &files)?;
+    if let Some(p) = &out.targets_out {
+        write_file(p, targets_geo_csv(&targets.targets, crs).as_bytes())?;
+        written.push(p.clone());
+    }
+    if let Some(p) = &out.georef.targets_geojson {
+        write_file(p, targets_geojson(&targets.targets, crs).as_bytes())?;
+        written.push(p.clone());
+    }
+    if let (Some(p), Some(text)) = (prj, crs.and_then(wkt)) {
+        write_file(&p, text.as_bytes())?;
+        written.push(p);
+    }
+    if let Some(p) = pgw {
+        write_file(&p, world_file_text(grid, &PngOptions::default()).as_bytes())?;
+        written.push(p);
+    }
+    Ok(written.iter().map(|p| p.display().to_string()).collect())
+}
+
+fn rows(targets: &[Target], crs: Option<&Crs>) -> Vec<TargetRow> {
+    let fin = |v: f64| v.is_finite().then_some(v);
+    let proj = crs.and_then(Crs::projection);
+    targets
+        .iter()
+        .map(|t| {
+            let ll = proj.map(|p| p.inverse(t.x_m, t.y_m));
+            TargetRow {
+                x: t.x_m,
+                y: t.y_m,
+                lat: ll.map(|l| l.0),
+                lon: ll.map(|l| l.1),
+                amplitude_nt: t.amplitude_nt,
+                depth_m: if t.depth_unresolved { None } else { fin(t.depth_m) },
+                depth_note: depth_note(t),
+                sigma_x_m: fin(t.sigma_x_m),
+                sigma_y_m: fin(t.sigma_y_m),
+                sigma_depth_m: fin(t.sigma_depth_m),
+                moment_am2: fin(t.moment_am2),
+                quality: t.quality,
+                lobes: t.lobes,
+            }
+        })
+        .collect()
+}
+
+fn print(r: &PositionedReport, json: bool) -> anyhow::Result<()> {
+    if json {
+        say!("{}", serde_json::to_string_pretty(r)?);
+        return Ok(());
+    }
+    say!("{}: {} points on {} lines", r.file, r.samples, r.lines);
+    say!("{}", r.columns.describe());
+    say!("background: {}", r.background.how);
+    if let Some(d) = r.diurnal_range_nt {
+        say!("base station: diurnal variation of {d:.1} nT removed");
+    }
+    match (r.stagger_m, r.destaggered) {
+        (Some(s), true) => say!("stagger: {s:+.3} m measured between the two directions, removed"),
+        (Some(s), false) => say!("stagger: {s:+.3} m measured between the two directions, kept"),
+        (None, _) => say!("stagger: not measurable (no clear anomaly on neighbouring lines)"),
+    }
+    if let Some(f) = &r.frame {
+        say!("frame: {f}");
+    }
+    for w in &r.warnings {
+        say!("warning: {w}");
+    }
+    let g = &r.grid;
+    say!(
+        "grid {} × {} cells of {} m from ({:.2}, {:.2}) m, {:.0} % filled, {} … {}",
+        g.nx,
+        g.ny,
+        g.cell_m,
+        g.x0_m,
+        g.y0_m,
+        g.filled_pct,
+        g.min_nt.map_or("-".into(), |v| format!("{v:.1}")),
+        g.max_nt.map_or("-".into(), |v| format!("{v:.1}")),
+    );
+    let dropped = if r.targets_outside_hull > 0 {
+        format!(" ({} outside the surveyed area dropped)", r.targets_outside_hull)
+    } else {
+        String::new()
+    };
+    say!(
+        "noise σ {:.2}, threshold {:.1}, {} targets{dropped}",
+        r.noise_sigma_nt,
+        r.threshold_nt,
+        r.targets.len()
+    );
+    if !r.targets.is_empty() {
+        say!("         x m         y m   ±xy m   amp nT   depth m  ±d m  moment A·m²  quality");
+        for t in &r.targets {
+            let o = |v: Option<f64>, d: usize| v.map_or("-".to_string(), |v| format!("{v:.d$}"));
+            let sxy = match (t.sigma_x_m, t.sigma_y_m) {
+                (Some(a), Some(b)) => Some(a.hypot(b)),
+                _ => None,
+            };
+            let depth = if t.depth_note.is_empty() { o(t.depth_m, 2) } else { t.depth_note.clone() };
+            say!(
+                "  {:10.2} {:11.2} {:>7} {:8.1} {:>9} {:>5} {:>12} {:8.3}",
+                t.x,
+                t.y,
+                o(sxy, 2),
+                t.amplitude_nt,
+                depth,
+                o(t.sigma_depth_m, 2),
+                o(t.moment_am2, 3),
+                t.quality
+            );
+        }
+    }
+    for w in &r.written {
+        say!("wrote {w}");
+    }
+    Ok(())
+}
+
+/// `map FILE` on a positioned file: the map's flags that apply to it.
+pub fn run_map(args: super::map::Args) -> anyhow::Result<()> {
+    let mut inputs: Vec<&Path> = vec![&args.file];
+    inputs.extend(args.calibration.as_deref());
+    inputs.extend(args.base.as_deref());
+    let correction = args
+        .calibration
+        .as_deref()
+        .map(|p| super::common::read_calibration(p).map(|c| c.correction()))
+        .transpose()?;
+    let base = args
+        .base
+        .as_deref()
+        .map(super::map::read_base_station)
+        .transpose()?;
+    let processing = PositionedOptions {
+        levelling: if args.no_level {
+            LineLevelling::None
+        } else {
+            args.positioned.level
+        },
+        despike: (!args.no_despike).then(crate::survey::process::Despike::default),
+        destagger: !args.positioned.no_destagger,
+        ..PositionedOptions::default()
+    };
+    run(PositionedRun {
+        file: &args.file,
+        columns: args.positioned.columns(),
+        processing,
+        correction,
+        base,
+        out: &args.out,
+        inputs,
+    })
+}
+
+/// `grid FILE` with columns found by name: gridded as given, an absolute field reduced to an
+/// anomaly, targets kept within the surveyed hull.
+pub fn run_grid(file: &Path, columns: ColumnArgs, out: &OutputArgs) -> anyhow::Result<()> {
+    run(PositionedRun {
+        file,
+        columns,
+        processing: PositionedOptions {
+            levelling: LineLevelling::Off,
+            despike: None,
+            destagger: false,
+            ..PositionedOptions::default()
+        },
+        correction: None,
+        base: None,
+        out,
+        inputs: vec![file],
+    })
+}
