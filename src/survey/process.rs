@@ -285,7 +285,7 @@ pub fn estimate_stagger(profiles: &[Profile<'_>], max_offset_m: f64) -> Option<f
 pub fn estimate_stagger_bracketed(profiles: &[Profile<'_>], max_offset_m: f64) -> Option<f64> {
     let step = 0.02;
     let max_lag = ((2.0 * max_offset_m / step).ceil() as isize).max(1);
-    let mut lags = Vec::new();
+    let mut lags: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
     for w in profiles.windows(3) {
         let (l, c, r) = (&w[0], &w[1], &w[2]);
         if l.goes_up == c.goes_up || r.goes_up == c.goes_up {
@@ -307,18 +307,21 @@ pub fn estimate_stagger_bracketed(profiles: &[Profile<'_>], max_offset_m: f64) -
         let fr = resample(r.ys, r.values, lo, step, n);
         let side: Vec<f64> = fl.iter().zip(&fr).map(|(a, b)| 0.5 * (a + b)).collect();
         let lag = if c.goes_up {
-            best_lag(&fc, &side, max_lag)
+            best_lag_fractional(&fc, &side, max_lag)
         } else {
-            best_lag(&side, &fc, max_lag)
+            best_lag_fractional(&side, &fc, max_lag)
         };
         if let Some(lag) = lag {
-            lags.push(lag as f64 * step);
+            lags[usize::from(c.goes_up)].push(lag * step);
         }
     }
-    if lags.is_empty() {
+    // An anomaly's shape changing across the lines biases the lag one way when an up line is
+    // in the middle and the other way when a down line is: the two kinds are averaged.
+    let meds: Vec<f64> = lags.iter().filter(|l| !l.is_empty()).map(|l| median(l)).collect();
+    if meds.is_empty() {
         return None;
     }
-    Some(0.5 * median(&lags))
+    Some(0.5 * meds.iter().sum::<f64>() / meds.len() as f64)
 }
 
 /// Removes a robust straight-line trend of `values` against `along_m` (the line's distance):
@@ -355,35 +358,62 @@ pub fn remove_linear_trend(along_m: &[f64], values: &mut [f64]) -> f64 {
     vm
 }
 
-/// The lag L (samples) maximising the normalised correlation of f(k) with g(k − L).
-fn best_lag(f: &[f64], g: &[f64], max_lag: isize) -> Option<isize> {
-    let mut best: Option<(isize, f64)> = None;
+/// The normalised correlation of f(k) with g(k − lag) over their common finite samples
+/// (`None` with fewer than 10 of them or no signal).
+fn correlation_at(f: &[f64], g: &[f64], lag: isize) -> Option<f64> {
     let n = f.len() as isize;
-    for lag in -max_lag..=max_lag {
-        let (mut sfg, mut sff, mut sgg, mut c) = (0.0, 0.0, 0.0, 0usize);
-        for k in 0..n {
-            let j = k - lag;
-            if j < 0 || j >= n {
-                continue;
-            }
-            let (a, b) = (f[k as usize], g[j as usize]);
-            if a.is_finite() && b.is_finite() {
-                sfg += a * b;
-                sff += a * a;
-                sgg += b * b;
-                c += 1;
-            }
-        }
-        if c < 10 || sff <= 0.0 || sgg <= 0.0 {
+    let (mut sfg, mut sff, mut sgg, mut c) = (0.0, 0.0, 0.0, 0usize);
+    for k in 0..n {
+        let j = k - lag;
+        if j < 0 || j >= g.len() as isize {
             continue;
         }
-        let r = sfg / (sff * sgg).sqrt();
-        if best.is_none_or(|(_, br)| r > br) {
+        let (a, b) = (f[k as usize], g[j as usize]);
+        if a.is_finite() && b.is_finite() {
+            sfg += a * b;
+            sff += a * a;
+            sgg += b * b;
+            c += 1;
+        }
+    }
+    if c < 10 || sff <= 0.0 || sgg <= 0.0 {
+        return None;
+    }
+    Some(sfg / (sff * sgg).sqrt())
+}
+
+/// The lag L (samples) maximising the normalised correlation of f(k) with g(k − L), and that
+/// correlation.
+fn best_lag_r(f: &[f64], g: &[f64], max_lag: isize) -> Option<(isize, f64)> {
+    let mut best: Option<(isize, f64)> = None;
+    for lag in -max_lag..=max_lag {
+        if let Some(r) = correlation_at(f, g, lag)
+            && best.is_none_or(|(_, br)| r > br)
+        {
             best = Some((lag, r));
         }
     }
     // Only trust a clear correlation (a strip pair over featureless ground says nothing).
-    best.filter(|(_, r)| *r > 0.5).map(|(l, _)| l)
+    best.filter(|(_, r)| *r > 0.5)
+}
+
+/// The lag L (samples) maximising the normalised correlation of f(k) with g(k − L).
+fn best_lag(f: &[f64], g: &[f64], max_lag: isize) -> Option<isize> {
+    best_lag_r(f, g, max_lag).map(|(l, _)| l)
+}
+
+/// As [`best_lag`], refined between samples by the parabola through the correlation at the
+/// best lag and its two neighbours.
+fn best_lag_fractional(f: &[f64], g: &[f64], max_lag: isize) -> Option<f64> {
+    let (l, r0) = best_lag_r(f, g, max_lag)?;
+    let (Some(rm), Some(rp)) = (correlation_at(f, g, l - 1), correlation_at(f, g, l + 1)) else {
+        return Some(l as f64);
+    };
+    let curv = rm - 2.0 * r0 + rp;
+    if curv >= 0.0 {
+        return Some(l as f64);
+    }
+    Some(l as f64 + (0.5 * (rm - rp) / curv).clamp(-0.5, 0.5))
 }
 
 #[cfg(test)]

@@ -8,5 +8,6 @@ mod support;
 mod acceptance;
 mod grid;
 mod live;
+mod positioned;
 mod processing;
 mod sim;
