@@ -28,6 +28,15 @@ pub struct GeorefArgs {
 }
 
 impl GeorefArgs {
+    /// True when any of these flags was given.
+    pub fn asked(&self) -> bool {
+        self.origin.is_some()
+            || self.azimuth.is_some()
+            || self.epsg.is_some()
+            || self.utm_zone.is_some()
+            || self.targets_geojson.is_some()
+    }
+
     /// The placement `--origin`/`--azimuth` ask for.
     pub fn placement(&self) -> anyhow::Result<Option<Placement>> {
         let Some(o) = &self.origin else {

@@ -471,6 +471,11 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
     {
         return super::positioned::run_map(args);
     }
+    if args.out.georef.asked() {
+        bail!(
+            "--origin, --azimuth, --epsg, --utm-zone and --targets-geojson place a positioned survey; for a time-positioned one, write its points with --points-out and place them with `fluxmap grid POINTS.csv --origin E,N --azimuth DEG --epsg CODE`"
+        );
+    }
     let session = session_input(&mut args)?;
     let sensor_file = super::common::sensor_profile_file(None, &args.sensor);
     let mut inputs: Vec<&Path> = vec![&args.file];

@@ -104,6 +104,8 @@ pub struct PositionedReport {
     pub background: Background,
     pub stagger_m: Option<f64>,
     pub destaggered: bool,
+    /// Whether the stagger was looked for (`map`: unless --no-destagger; `grid`: never).
+    pub stagger_asked: bool,
     pub spikes: usize,
     pub diurnal_range_nt: Option<f64>,
     pub frame: Option<String>,
@@ -215,6 +217,7 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
         background: processed.background.clone(),
         stagger_m: processed.stagger_m,
         destaggered: processed.destaggered,
+        stagger_asked: r.processing.destagger,
         spikes: processed.spikes,
         diurnal_range_nt: processed.diurnal_range_nt,
         frame: crs.as_ref().map(Crs::name),
@@ -251,15 +254,18 @@ fn write_all(
     pgw: Option<PathBuf>,
 ) -> anyhow::Result<Vec<String>> {
     let mut files = bundle_files(out);
-    // The targets carry lat/lon and σ here: their CSV is the georeferenced one.
-    files.retain(|(part, _)| *part != BundlePart::Targets);
+    // In a known frame the targets carry lat/lon and σ: their CSV is the georeferenced one
+    // (the plain one's columns first). Otherwise the plain contract `targets.csv`.
+    if crs.is_some() {
+        files.retain(|(part, _)| *part != BundlePart::Targets);
+    }
     let bundle = MapBundle {
         grid,
         targets: &targets.targets,
         points: &[],
     };
     let mut written: Vec<PathBuf> = write_map_bundle(&bundle, &files)?;
-    if let Some(p) = &out.targets_out {
+    if let (Some(p), true) = (&out.targets_out, crs.is_some()) {
         write_file(p, targets_geo_csv(&targets.targets, crs).as_bytes())?;
         written.push(p.clone());
     }
@@ -318,7 +324,10 @@ fn print(r: &PositionedReport, json: bool) -> anyhow::Result<()> {
     match (r.stagger_m, r.destaggered) {
         (Some(s), true) => say!("stagger: {s:+.3} m measured between the two directions, removed"),
         (Some(s), false) => say!("stagger: {s:+.3} m measured between the two directions, kept"),
-        (None, _) => say!("stagger: not measurable (no clear anomaly on neighbouring lines)"),
+        (None, _) if r.stagger_asked => {
+            say!("stagger: not measurable (no clear anomaly on neighbouring lines)")
+        }
+        (None, _) => {}
     }
     if let Some(f) = &r.frame {
         say!("frame: {f}");

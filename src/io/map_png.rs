@@ -312,6 +312,27 @@ fn num_short(v: f64) -> String {
 mod tests {
     use super::*;
 
+    /// The world file puts each position at the pixel the map draws it at.
+    #[test]
+    fn the_world_file_agrees_with_the_drawing() {
+        let g = Grid::blank(500_000.0, 500_012.0, 4_000_000.0, 4_000_007.0, 0.25);
+        let o = PngOptions::default();
+        let w = png_world_file(&g, &o);
+        let ppc = (600 / g.nx.max(g.ny)).clamp(1, 16);
+        let f = Frame {
+            grid_x0_m: g.x0_m,
+            grid_y0_m: g.y0_m,
+            cell_m: g.cell_m,
+            ppc,
+            mh: g.ny * ppc,
+        };
+        for (x, y) in [(500_003.3, 4_000_001.7), (500_011.9, 4_000_006.9)] {
+            let (u, v) = (f.col_of(x), f.row_of(y));
+            assert!((w[4] + (u - 0.5) * w[0] - x).abs() < 1e-6);
+            assert!((w[5] + (v - 0.5) * w[3] - y).abs() < 1e-6);
+        }
+    }
+
     /// 10 × 5 m at 0.5 m (20 × 10 cells), 10 px a cell: 20 px a metre.
     fn known() -> (Grid, Rgb, Vec<(&'static str, String)>) {
         let mut g = Grid::blank(0.0, 9.5, 0.0, 4.5, 0.5);

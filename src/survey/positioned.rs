@@ -153,7 +153,12 @@ pub fn process_track(
         },
     };
     let (mut x_m, mut y_m) = (track.x_m.clone(), track.y_m.clone());
-    let stagger_m = measure_stagger(&along, &value, &spans, &ups, &x_m, &y_m, axis, o);
+    // Measured only when it is to be removed: `grid` maps the points as they are.
+    let stagger_m = if o.destagger {
+        measure_stagger(&along, &value, &spans, &ups, &x_m, &y_m, axis, o)
+    } else {
+        None
+    };
     let destaggered = o.destagger && stagger_m.is_some();
     if let (true, Some(e)) = (destaggered, stagger_m) {
         for (&(a, b), &up) in spans.iter().zip(&ups) {

@@ -10,6 +10,7 @@ mod calibrate_gate;
 mod files_hardening;
 mod files_promise;
 mod map;
+mod positioned;
 mod profiles;
 mod record;
 mod record_serial;

@@ -33,6 +33,12 @@ pub enum PositionedError {
         flag: &'static str,
         columns: String,
     },
+    #[error("{path}: no column '{name}' (columns: {columns})")]
+    NoUserColumn {
+        path: String,
+        name: String,
+        columns: String,
+    },
     #[error("{path}: no rows with finite position and value")]
     NoRows { path: String },
 }
@@ -224,12 +230,18 @@ fn choose(headers: &[String], args: &ColumnArgs, path: &str) -> Result<Chosen, P
         flag,
         columns: headers.join(", "),
     };
-    let user = |a: &Option<String>, what: &'static str, flag: &'static str| match a {
-        Some(name) => by_user(headers, name).map(Some).ok_or_else(|| missing(what, flag)),
+    let user = |a: &Option<String>| match a {
+        Some(name) => by_user(headers, name)
+            .map(Some)
+            .ok_or_else(|| PositionedError::NoUserColumn {
+                path: path.into(),
+                name: name.clone(),
+                columns: headers.join(", "),
+            }),
         None => Ok(None),
     };
-    let ux = user(&args.x, "x", "--x")?;
-    let uy = user(&args.y, "y", "--y")?;
+    let ux = user(&args.x)?;
+    let uy = user(&args.y)?;
     let (x, y, latlon) = match (ux.or(find(headers, X_NAMES)), uy.or(find(headers, Y_NAMES))) {
         (Some(x), Some(y)) => (x, y, false),
         _ => match (find(headers, LON_NAMES), find(headers, LAT_NAMES)) {
@@ -237,7 +249,7 @@ fn choose(headers: &[String], args: &ColumnArgs, path: &str) -> Result<Chosen, P
             _ => return Err(missing("x/easting (or lat/lon)", "--x and --y")),
         },
     };
-    let uv = user(&args.value, "value", "--value")?;
+    let uv = user(&args.value)?;
     let (value, vector, kind) = match uv {
         Some(v) => {
             let grad = find(&headers[v..=v], GRADIENT_NAMES).is_some();
@@ -254,7 +266,7 @@ fn choose(headers: &[String], args: &ColumnArgs, path: &str) -> Result<Chosen, P
             },
         },
     };
-    let line = user(&args.line, "line", "--line")?.or(find(headers, LINE_NAMES));
+    let line = user(&args.line)?.or(find(headers, LINE_NAMES));
     let time = find(headers, TIME_NAMES).filter(|t| ![x, y].contains(t));
     Ok(Chosen {
         x,
