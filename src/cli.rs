@@ -90,7 +90,7 @@ pub enum Command {
     /// The hardware study: sweep bandwidth, averaging, rate and spin through the calibration.
     Study(study::Args),
     /// Turn a walked survey into an anomaly grid and a target list.
-    Map(map::Args),
+    Map(Box<map::Args>),
     /// Grid data that are already positioned (x, y, value columns).
     Grid(grid::Args),
     /// Record from a source into a session, headless.
@@ -110,7 +110,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Some(Command::Evaluate(a)) => evaluate::run(a),
         Some(Command::Simulate(a)) => simulate::run(a),
         Some(Command::Study(a)) => study::run(a),
-        Some(Command::Map(a)) => map::run(a),
+        Some(Command::Map(a)) => map::run(*a),
         Some(Command::Grid(a)) => grid::run(a),
         Some(Command::Record(a)) => record::run(a),
         Some(Command::Profiles(a)) => profiles::run(a),

@@ -13,7 +13,12 @@ pub struct GeorefArgs {
     #[arg(long, value_name = "E,N", allow_hyphen_values = true)]
     pub origin: Option<String>,
     /// With --origin: bearing of the survey's +y axis, degrees clockwise from grid north.
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true, requires = "origin")]
+    #[arg(
+        long,
+        value_name = "DEG",
+        allow_hyphen_values = true,
+        requires = "origin"
+    )]
     pub azimuth: Option<f64>,
     /// The projected frame of the coordinates (or of --origin), as an EPSG code (WGS 84 / UTM
     /// zones 32601–32660, 32701–32760 get a .prj and lat/lon).

@@ -120,14 +120,23 @@ pub struct PositionedReport {
 }
 
 /// The values to map: the file's, or the |B| of its vectors through the calibration.
-fn values_of(f: &PositionedFile, correction: Option<&Correction>, warnings: &mut Vec<String>) -> Vec<f64> {
+fn values_of(
+    f: &PositionedFile,
+    correction: Option<&Correction>,
+    warnings: &mut Vec<String>,
+) -> Vec<f64> {
     match &f.vector {
         Some(v) => {
             let c = correction.copied().unwrap_or(Correction::IDENTITY);
             if correction.is_none() {
-                warnings.push("no calibration: the raw |B| of the vector is mapped (heading errors stay)".into());
+                warnings.push(
+                    "no calibration: the raw |B| of the vector is mapped (heading errors stay)"
+                        .into(),
+                );
             }
-            v.iter().map(|b| crate::sample::norm3(c.apply(*b))).collect()
+            v.iter()
+                .map(|b| crate::sample::norm3(c.apply(*b)))
+                .collect()
         }
         None => f.value.clone(),
     }
@@ -168,10 +177,17 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
     let crs = out.georef.crs(f.columns.projected_to)?;
     let mut warnings = Vec::new();
     for (line, reason) in f.bad_rows.iter().take(5) {
-        eprintln!("warning: {}:{line}: {reason} (row left out)", r.file.display());
+        eprintln!(
+            "warning: {}:{line}: {reason} (row left out)",
+            r.file.display()
+        );
     }
     if f.bad_rows.len() > 5 {
-        eprintln!("warning: {}: {} more rows left out", r.file.display(), f.bad_rows.len() - 5);
+        eprintln!(
+            "warning: {}: {} more rows left out",
+            r.file.display(),
+            f.bad_rows.len() - 5
+        );
     }
     let values = values_of(&f, r.correction.as_ref(), &mut warnings);
     let track = track_of(&f, values);
@@ -195,7 +211,9 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
         },
     )
     .with_context(|| r.file.display().to_string())?;
-    let points: Vec<(f64, f64, f64)> = (0..xs.len()).map(|i| (xs[i], ys[i], processed.value[i])).collect();
+    let points: Vec<(f64, f64, f64)> = (0..xs.len())
+        .map(|i| (xs[i], ys[i], processed.value[i]))
+        .collect();
     let mut targets = find_targets(&grid, &points, &topt);
     let outside = keep_within_hull(&mut targets, &Hull::of(&xs, &ys), 0.0);
     if crs.as_ref().is_some_and(|c| wkt(c).is_none()) && out.grid_out.is_some() {
@@ -205,7 +223,10 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
         ));
     }
     if placement.is_some() && crs.is_none() {
-        warnings.push("placed with --origin but no frame named (--epsg or --utm-zone): no .prj, no lat/lon".into());
+        warnings.push(
+            "placed with --origin but no frame named (--epsg or --utm-zone): no .prj, no lat/lon"
+                .into(),
+        );
     }
     let written = write_all(out, &grid, &targets, crs.as_ref(), prj, pgw)?;
     let report = PositionedReport {
@@ -239,7 +260,12 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
 /// The processed points in the output frame: placed when asked, else as they are.
 fn placed(p: &ProcessedTrack, placement: Option<Placement>) -> (Vec<f64>, Vec<f64>) {
     match placement {
-        Some(pl) => p.x_m.iter().zip(&p.y_m).map(|(&x, &y)| pl.place(x, y)).unzip(),
+        Some(pl) => p
+            .x_m
+            .iter()
+            .zip(&p.y_m)
+            .map(|(&x, &y)| pl.place(x, y))
+            .unzip(),
         None => (p.x_m.clone(), p.y_m.clone()),
     }
 }
@@ -297,7 +323,11 @@ fn rows(targets: &[Target], crs: Option<&Crs>) -> Vec<TargetRow> {
                 lat: ll.map(|l| l.0),
                 lon: ll.map(|l| l.1),
                 amplitude_nt: t.amplitude_nt,
-                depth_m: if t.depth_unresolved { None } else { fin(t.depth_m) },
+                depth_m: if t.depth_unresolved {
+                    None
+                } else {
+                    fin(t.depth_m)
+                },
                 depth_note: depth_note(t),
                 sigma_x_m: fin(t.sigma_x_m),
                 sigma_y_m: fin(t.sigma_y_m),
@@ -348,7 +378,10 @@ fn print(r: &PositionedReport, json: bool) -> anyhow::Result<()> {
         g.max_nt.map_or("-".into(), |v| format!("{v:.1}")),
     );
     let dropped = if r.targets_outside_hull > 0 {
-        format!(" ({} outside the surveyed area dropped)", r.targets_outside_hull)
+        format!(
+            " ({} outside the surveyed area dropped)",
+            r.targets_outside_hull
+        )
     } else {
         String::new()
     };
@@ -366,7 +399,11 @@ fn print(r: &PositionedReport, json: bool) -> anyhow::Result<()> {
                 (Some(a), Some(b)) => Some(a.hypot(b)),
                 _ => None,
             };
-            let depth = if t.depth_note.is_empty() { o(t.depth_m, 2) } else { t.depth_note.clone() };
+            let depth = if t.depth_note.is_empty() {
+                o(t.depth_m, 2)
+            } else {
+                t.depth_note.clone()
+            };
             say!(
                 "  {:10.2} {:11.2} {:>7} {:8.1} {:>9} {:>5} {:>12} {:8.3}",
                 t.x,

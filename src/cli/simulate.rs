@@ -145,7 +145,12 @@ pub struct Args {
     pub positioned: Option<crate::io::positioned::write::PositionedLayout>,
     /// With --positioned: the logged position runs this far ahead of the sensor along the
     /// walk, m (a stagger to measure and remove).
-    #[arg(long, value_name = "M", allow_hyphen_values = true, requires = "positioned")]
+    #[arg(
+        long,
+        value_name = "M",
+        allow_hyphen_values = true,
+        requires = "positioned"
+    )]
     pub stagger: Option<f64>,
 }
 
@@ -290,7 +295,8 @@ fn run_positioned(
         ..d
     };
     let rows = simulate_positioned(&spec).map_err(with_flag)?;
-    let text = crate::io::positioned::write::positioned_text(&rows, layout, GRADIOMETER_SEPARATION_M);
+    let text =
+        crate::io::positioned::write::positioned_text(&rows, layout, GRADIOMETER_SEPARATION_M);
     crate::io::export::write_file(&args.output, text.as_bytes())?;
     eprintln!(
         "fluxmap simulate: {} positioned fiducials on {} lines ({layout:?} layout) to {}",

@@ -68,7 +68,11 @@ fn g(v: f64) -> String {
 pub fn wkt(crs: &Crs) -> Option<String> {
     let (name, p, authority) = match crs {
         Crs::Utm(z) => (
-            format!("WGS 84 / UTM zone {}{}", z.zone, if z.north { "N" } else { "S" }),
+            format!(
+                "WGS 84 / UTM zone {}{}",
+                z.zone,
+                if z.north { "N" } else { "S" }
+            ),
             z.projection(),
             format!(",AUTHORITY[\"EPSG\",\"{}\"]", z.epsg()),
         ),
@@ -133,7 +137,11 @@ pub fn targets_geo_csv(targets: &[Target], crs: Option<&Crs>) -> String {
     s.push('\n');
     for t in targets {
         let (lat, lon) = lat_lon(crs, t);
-        let depth = if t.depth_unresolved { f64::NAN } else { t.depth_m };
+        let depth = if t.depth_unresolved {
+            f64::NAN
+        } else {
+            t.depth_m
+        };
         let _ = writeln!(
             s,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
@@ -190,8 +198,12 @@ pub fn targets_geojson(targets: &[Target], crs: Option<&Crs>) -> String {
     let mut fc = serde_json::json!({"type": "FeatureCollection", "features": features});
     if !known {
         fc["crs_note"] = serde_json::Value::String(match crs {
-            Some(c) => format!("coordinates in {} metres (no definition here to convert to lat/lon)", c.name()),
-            None => "coordinates in the survey's local metres (place it with --origin and --epsg)".into(),
+            Some(c) => format!(
+                "coordinates in {} metres (no definition here to convert to lat/lon)",
+                c.name()
+            ),
+            None => "coordinates in the survey's local metres (place it with --origin and --epsg)"
+                .into(),
         });
     }
     serde_json::to_string_pretty(&fc).unwrap_or_default() + "\n"

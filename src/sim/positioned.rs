@@ -91,7 +91,10 @@ fn check(spec: &PositionedSpec) -> Result<(), SimError> {
         return Err(SimError::invalid("strips", "must be 1 … 10,000"));
     }
     if spec.length_m / spec.step_m > 1.0e6 {
-        return Err(SimError::invalid("length_m", "more than 10⁶ fiducials a line"));
+        return Err(SimError::invalid(
+            "length_m",
+            "more than 10⁶ fiducials a line",
+        ));
     }
     Ok(())
 }
@@ -101,7 +104,8 @@ pub fn simulate_positioned(spec: &PositionedSpec) -> Result<Vec<PositionedRow>, 
     check(spec)?;
     let model = FieldModel::new(spec.earth, spec.drift_nt_per_h, spec.targets.clone());
     let mut rng = SmallRng::seed_from_u64(spec.seed);
-    let noise = Normal::new(0.0, spec.noise_nt.max(0.0)).map_err(|e| SimError::invalid("noise", e.to_string()))?;
+    let noise = Normal::new(0.0, spec.noise_nt.max(0.0))
+        .map_err(|e| SimError::invalid("noise", e.to_string()))?;
     let per_line = (spec.length_m / spec.step_m).round() as usize + 1;
     let line_time_s = spec.length_m / spec.speed_m_s;
     // A turn between lines takes as long as a few metres' walk.

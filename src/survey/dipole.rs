@@ -362,12 +362,14 @@ mod tests {
                     pts.push((x, y, truth.anomaly_nt(x, y, f) + noise.sample(&mut rng)));
                 }
             }
-            let fit = fit_dipole(&pts, [1.1, 1.9, 0.8], f, MomentModel::Induced, (0.05, 5.0)).unwrap();
+            let fit =
+                fit_dipole(&pts, [1.1, 1.9, 0.8], f, MomentModel::Induced, (0.05, 5.0)).unwrap();
             zs.push(fit.dipole.depth_m);
             sig.push(fit.sigma_m[2]);
         }
         let mean = zs.iter().sum::<f64>() / zs.len() as f64;
-        let sd = (zs.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / (zs.len() - 1) as f64).sqrt();
+        let sd =
+            (zs.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / (zs.len() - 1) as f64).sqrt();
         let s = crate::numeric::median(&sig);
         assert!(s > sd / 1.5 && s < sd * 1.5, "σ {s} vs scatter {sd}");
     }

@@ -65,8 +65,14 @@ impl UtmZone {
     /// The zone an EPSG code names, if it is a WGS 84 UTM one.
     pub fn from_epsg(code: u32) -> Option<UtmZone> {
         match code {
-            32601..=32660 => Some(UtmZone { zone: (code - 32600) as u8, north: true }),
-            32701..=32760 => Some(UtmZone { zone: (code - 32700) as u8, north: false }),
+            32601..=32660 => Some(UtmZone {
+                zone: (code - 32600) as u8,
+                north: true,
+            }),
+            32701..=32760 => Some(UtmZone {
+                zone: (code - 32700) as u8,
+                north: false,
+            }),
             _ => None,
         }
     }
@@ -77,7 +83,11 @@ impl UtmZone {
             central_meridian_deg: -183.0 + 6.0 * self.zone as f64,
             scale: UTM_K0,
             false_easting_m: UTM_FALSE_EASTING_M,
-            false_northing_m: if self.north { 0.0 } else { UTM_FALSE_NORTHING_SOUTH_M },
+            false_northing_m: if self.north {
+                0.0
+            } else {
+                UTM_FALSE_NORTHING_SOUTH_M
+            },
         }
     }
 }
@@ -174,7 +184,10 @@ impl TransverseMercator {
                 * d.powi(5)
                 / 120.0)
             / c1;
-        (phi.to_degrees(), self.central_meridian_deg + lam.to_degrees())
+        (
+            phi.to_degrees(),
+            self.central_meridian_deg + lam.to_degrees(),
+        )
     }
 }
 
@@ -206,7 +219,13 @@ mod tests {
     #[test]
     fn utm_on_the_central_meridian_is_the_scaled_meridian_arc() {
         let z = UtmZone::of(45.0, 15.2);
-        assert_eq!(z, UtmZone { zone: 33, north: true });
+        assert_eq!(
+            z,
+            UtmZone {
+                zone: 33,
+                north: true
+            }
+        );
         assert_eq!(z.epsg(), 32633);
         let (e, n) = z.projection().forward(45.0, 15.0);
         assert!((e - 500_000.0).abs() < 1e-6);
@@ -216,11 +235,20 @@ mod tests {
 
     #[test]
     fn forward_and_inverse_agree_across_a_zone() {
-        for (lat, lon) in [(52.1, 12.1), (-33.9, 18.4), (0.5, 2.9), (60.0, 14.9), (10.0, 17.9)] {
+        for (lat, lon) in [
+            (52.1, 12.1),
+            (-33.9, 18.4),
+            (0.5, 2.9),
+            (60.0, 14.9),
+            (10.0, 17.9),
+        ] {
             let p = UtmZone::of(lat, lon).projection();
             let (e, n) = p.forward(lat, lon);
             let (la, lo) = p.inverse(e, n);
-            assert!((la - lat).abs() < 1e-8 && (lo - lon).abs() < 1e-8, "{lat},{lon}: {la},{lo}");
+            assert!(
+                (la - lat).abs() < 1e-8 && (lo - lon).abs() < 1e-8,
+                "{lat},{lon}: {la},{lo}"
+            );
         }
         let l = TransverseMercator::local(48.0, 11.0);
         let (e, n) = l.forward(48.0009, 11.0012);
@@ -230,7 +258,11 @@ mod tests {
 
     #[test]
     fn placement_rotates_clockwise() {
-        let p = Placement { origin_e_m: 1000.0, origin_n_m: 2000.0, azimuth_deg: 90.0 };
+        let p = Placement {
+            origin_e_m: 1000.0,
+            origin_n_m: 2000.0,
+            azimuth_deg: 90.0,
+        };
         let (e, n) = p.place(0.0, 10.0);
         assert!((e - 1010.0).abs() < 1e-9 && (n - 2000.0).abs() < 1e-9);
         let (e, n) = p.place(1.0, 0.0);
@@ -239,9 +271,27 @@ mod tests {
 
     #[test]
     fn zones_parse() {
-        assert_eq!(UtmZone::parse("33N"), Some(UtmZone { zone: 33, north: true }));
-        assert_eq!(UtmZone::parse("1s"), Some(UtmZone { zone: 1, north: false }));
+        assert_eq!(
+            UtmZone::parse("33N"),
+            Some(UtmZone {
+                zone: 33,
+                north: true
+            })
+        );
+        assert_eq!(
+            UtmZone::parse("1s"),
+            Some(UtmZone {
+                zone: 1,
+                north: false
+            })
+        );
         assert_eq!(UtmZone::parse("61"), None);
-        assert_eq!(UtmZone::from_epsg(32733), Some(UtmZone { zone: 33, north: false }));
+        assert_eq!(
+            UtmZone::from_epsg(32733),
+            Some(UtmZone {
+                zone: 33,
+                north: false
+            })
+        );
     }
 }

@@ -84,7 +84,11 @@ pub fn main_axis(xs: &[f64], ys: &[f64], spans: &[(usize, usize)]) -> [f64; 2] {
             continue;
         }
         let f = *first.get_or_insert(d);
-        let s = if d[0] * f[0] + d[1] * f[1] < 0.0 { -1.0 } else { 1.0 };
+        let s = if d[0] * f[0] + d[1] * f[1] < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
         sum[0] += s * d[0];
         sum[1] += s * d[1];
     }
@@ -119,7 +123,11 @@ mod tests {
             for k in 0..per {
                 let y = k as f64 * 0.1;
                 xs.push(l as f64);
-                ys.push(if l % 2 == 0 { y } else { (per - 1) as f64 * 0.1 - y });
+                ys.push(if l % 2 == 0 {
+                    y
+                } else {
+                    (per - 1) as f64 * 0.1 - y
+                });
             }
         }
         (xs, ys)
@@ -152,6 +160,9 @@ mod tests {
 
     #[test]
     fn labels_make_runs() {
-        assert_eq!(lines_from_labels(&[10, 10, 20, 20, 10]), vec![0, 0, 1, 1, 2]);
+        assert_eq!(
+            lines_from_labels(&[10, 10, 20, 20, 10]),
+            vec![0, 0, 1, 1, 2]
+        );
     }
 }

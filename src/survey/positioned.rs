@@ -6,8 +6,7 @@
 
 use super::lines::{goes_up, line_spans, main_axis};
 use super::process::{
-    BaseStation, Despike, Profile, estimate_stagger_bracketed, hampel, median,
-    remove_linear_trend,
+    BaseStation, Despike, Profile, estimate_stagger_bracketed, hampel, median, remove_linear_trend,
 };
 use serde::{Deserialize, Serialize};
 
@@ -105,7 +104,8 @@ pub fn looks_absolute(values: &[f64]) -> bool {
     v.sort_by(f64::total_cmp);
     let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
     let med = q(0.5);
-    (EARTH_FIELD_RANGE_NT.0..=EARTH_FIELD_RANGE_NT.1).contains(&med) && q(0.95) - q(0.05) < 0.05 * med
+    (EARTH_FIELD_RANGE_NT.0..=EARTH_FIELD_RANGE_NT.1).contains(&med)
+        && q(0.95) - q(0.05) < 0.05 * med
 }
 
 /// Noise floor for the Hampel filter: the robust σ of first differences / √2 (the sensor's
@@ -147,7 +147,9 @@ pub fn process_track(
         absolute,
         median: med,
         how: if absolute {
-            format!("the values look like the absolute total field (median {med:.1} nT): reduced to an anomaly by {how}")
+            format!(
+                "the values look like the absolute total field (median {med:.1} nT): reduced to an anomaly by {how}"
+            )
         } else {
             format!("levelled by {how}")
         },
@@ -194,8 +196,7 @@ fn diurnal(
     let base = base.filter(|b| !b.is_empty())?;
     let Some(t) = &track.t_s else {
         warnings.push(
-            "the base station was not applied: the survey has no time column to match it by"
-                .into(),
+            "the base station was not applied: the survey has no time column to match it by".into(),
         );
         return None;
     };
@@ -281,7 +282,10 @@ fn measure_stagger(
 ) -> Option<f64> {
     let across = |&(a, b): &(usize, usize)| {
         let n = (b - a) as f64;
-        (a..b).map(|i| xs[i] * axis[1] - ys[i] * axis[0]).sum::<f64>() / n
+        (a..b)
+            .map(|i| xs[i] * axis[1] - ys[i] * axis[0])
+            .sum::<f64>()
+            / n
     };
     let mut order: Vec<usize> = (0..spans.len()).collect();
     order.sort_by(|&i, &j| across(&spans[i]).total_cmp(&across(&spans[j])));
@@ -305,7 +309,9 @@ mod tests {
 
     #[test]
     fn the_earth_field_looks_absolute_and_an_anomaly_does_not() {
-        let abs: Vec<f64> = (0..100).map(|i| 45_460.0 + (i as f64 * 0.3).sin() * 20.0).collect();
+        let abs: Vec<f64> = (0..100)
+            .map(|i| 45_460.0 + (i as f64 * 0.3).sin() * 20.0)
+            .collect();
         assert!(looks_absolute(&abs));
         let anom: Vec<f64> = abs.iter().map(|v| v - 45_460.0).collect();
         assert!(!looks_absolute(&anom));

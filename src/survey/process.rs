@@ -294,9 +294,11 @@ pub fn estimate_stagger_bracketed(profiles: &[Profile<'_>], max_offset_m: f64) -
         if [l, c, r].iter().any(|p| p.ys.len() < 4) {
             continue;
         }
-        let (lo, hi) = c.ys.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &y| {
-            (lo.min(y), hi.max(y))
-        });
+        let (lo, hi) =
+            c.ys.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &y| {
+                    (lo.min(y), hi.max(y))
+                });
         let span_steps = (hi - lo) / step;
         if !(span_steps > 0.0 && span_steps < MAX_RESAMPLED as f64) {
             continue;
@@ -317,7 +319,11 @@ pub fn estimate_stagger_bracketed(profiles: &[Profile<'_>], max_offset_m: f64) -
     }
     // An anomaly's shape changing across the lines biases the lag one way when an up line is
     // in the middle and the other way when a down line is: the two kinds are averaged.
-    let meds: Vec<f64> = lags.iter().filter(|l| !l.is_empty()).map(|l| median(l)).collect();
+    let meds: Vec<f64> = lags
+        .iter()
+        .filter(|l| !l.is_empty())
+        .map(|l| median(l))
+        .collect();
     if meds.is_empty() {
         return None;
     }

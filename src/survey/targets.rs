@@ -271,8 +271,8 @@ pub fn find_targets(grid: &Grid, points: &[(f64, f64, f64)], o: &TargetOptions) 
 fn explained_by(targets: &[Target], pk: &Peak, o: &TargetOptions) -> bool {
     targets.iter().any(|t| {
         let d2 = (t.peak_x_m - pk.x).powi(2) + (t.peak_y_m - pk.y).powi(2);
-        let opposite = pk.value.signum() != t.amplitude_nt.signum()
-            && pk.value.abs() < t.amplitude_nt.abs();
+        let opposite =
+            pk.value.signum() != t.amplitude_nt.signum() && pk.value.abs() < t.amplitude_nt.abs();
         let reach = match &t.fit {
             Some(f) => o.fit_radius_m.max(2.0 * f.dipole.depth_m),
             None => o.fit_radius_m,
@@ -287,7 +287,11 @@ fn explained_by(targets: &[Target], pk: &Peak, o: &TargetOptions) -> bool {
 
 /// Drops the targets outside the surveyed hull (more than `tolerance_m` beyond its edge): a
 /// peak the gridding extrapolated, or a fit that wandered off the data. Returns how many.
-pub fn keep_within_hull(report: &mut TargetReport, hull: &super::hull::Hull, tolerance_m: f64) -> usize {
+pub fn keep_within_hull(
+    report: &mut TargetReport,
+    hull: &super::hull::Hull,
+    tolerance_m: f64,
+) -> usize {
     let before = report.targets.len();
     report
         .targets

@@ -18,7 +18,13 @@ fn targets_xy(report: &Value) -> Vec<(f64, f64, f64)> {
         .as_array()
         .unwrap()
         .iter()
-        .map(|t| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap(), t["amplitude_nt"].as_f64().unwrap()))
+        .map(|t| {
+            (
+                t["x"].as_f64().unwrap(),
+                t["y"].as_f64().unwrap(),
+                t["amplitude_nt"].as_f64().unwrap(),
+            )
+        })
         .collect()
 }
 
@@ -27,10 +33,16 @@ fn assert_exactly(report: &Value, truth: &[(f64, f64)]) {
     let found = targets_xy(report);
     assert_eq!(found.len(), truth.len(), "{report:#}");
     for &(x, y) in truth {
-        let n = found.iter().filter(|t| (t.0 - x).hypot(t.1 - y) < 0.15).count();
+        let n = found
+            .iter()
+            .filter(|t| (t.0 - x).hypot(t.1 - y) < 0.15)
+            .count();
         assert_eq!(n, 1, "({x}, {y}): {found:?}");
     }
-    assert!(found.iter().all(|t| t.2 > 0.0), "a negative lobe listed: {found:?}");
+    assert!(
+        found.iter().all(|t| t.2 > 0.0),
+        "a negative lobe listed: {found:?}"
+    );
 }
 
 #[test]
@@ -39,7 +51,10 @@ fn a_geometrics_export_maps_with_no_column_flags() {
     let f = arg(&d, "site.dat");
     simulate("geometrics", &THREE, 0.3, 1, &f);
     let raw = std::fs::read(&f).unwrap();
-    assert!(raw.starts_with(b"\xEF\xBB\xBFX\tY\tTOP_RDG\tBOT_RDG\tVRT_GRAD\tLINE"), "the layout");
+    assert!(
+        raw.starts_with(b"\xEF\xBB\xBFX\tY\tTOP_RDG\tBOT_RDG\tVRT_GRAD\tLINE"),
+        "the layout"
+    );
     let o = run(&["map", &f, "--sensor-height", "0.8", "--json"]);
     assert!(o.status.success(), "{}", text(&o));
     let r = json(&o);
@@ -54,12 +69,21 @@ fn a_geometrics_export_maps_with_no_column_flags() {
     assert_eq!(r["targets_outside_hull"], 0);
     assert_exactly(&r, &THREE.map(|t| (t.0, t.1)));
     for t in r["targets"].as_array().unwrap() {
-        assert!(t["sigma_x_m"].as_f64().unwrap() < 0.05 && t["sigma_depth_m"].as_f64().unwrap() < 0.1, "{t}");
+        assert!(
+            t["sigma_x_m"].as_f64().unwrap() < 0.05 && t["sigma_depth_m"].as_f64().unwrap() < 0.1,
+            "{t}"
+        );
     }
     // The text report says what it chose and did.
     let o = run(&["map", &f]);
     let t = text(&o);
-    for want in ["columns: x = X, y = Y, value = TOP_RDG (total field)", "lines from LINE", "reduced to an anomaly", "stagger: +0.", "3 targets"] {
+    for want in [
+        "columns: x = X, y = Y, value = TOP_RDG (total field)",
+        "lines from LINE",
+        "reduced to an anomaly",
+        "stagger: +0.",
+        "3 targets",
+    ] {
         assert!(t.contains(want), "{want}: {t}");
     }
 }
@@ -76,7 +100,10 @@ fn a_geosoft_xyz_with_line_headers_maps() {
     assert_eq!(r["columns"]["value"], "TF");
     assert_eq!(r["columns"]["lines_from"], "headers");
     assert_eq!(r["lines"], 21);
-    assert!((r["stagger_m"].as_f64().unwrap() - 0.3).abs() <= 0.05, "{r:#}");
+    assert!(
+        (r["stagger_m"].as_f64().unwrap() - 0.3).abs() <= 0.05,
+        "{r:#}"
+    );
     assert_exactly(&r, &THREE.map(|t| (t.0, t.1)));
 }
 
@@ -94,9 +121,18 @@ fn the_gradient_and_grid_find_the_same_sources_and_quiet_sites_none() {
     let o = run(&["grid", &f, "--json"]);
     assert!(o.status.success(), "{}", text(&o));
     let r = json(&o);
-    assert!(r["background"]["how"].as_str().unwrap().contains("reduced to an anomaly"), "{r:#}");
+    assert!(
+        r["background"]["how"]
+            .as_str()
+            .unwrap()
+            .contains("reduced to an anomaly"),
+        "{r:#}"
+    );
     let found = targets_xy(&r);
-    assert!(found.iter().all(|t| t.2.abs() < 1000.0), "the Earth's field as targets: {found:?}");
+    assert!(
+        found.iter().all(|t| t.2.abs() < 1000.0),
+        "the Earth's field as targets: {found:?}"
+    );
     // grid with the columns named (any case) does the same.
     let o = run(&["grid", &f, "--x", "X", "--y", "Y", "--value", "TOP_RDG"]);
     assert!(o.status.success(), "{}", text(&o));
@@ -105,7 +141,11 @@ fn the_gradient_and_grid_find_the_same_sources_and_quiet_sites_none() {
         let q = arg(&d, &format!("quiet{seed}.dat"));
         simulate("geometrics", &[], 0.3, seed, &q);
         let r = json(&run(&["map", &q, "--json"]));
-        assert_eq!(r["targets"].as_array().unwrap().len(), 0, "seed {seed}: {r:#}");
+        assert_eq!(
+            r["targets"].as_array().unwrap().len(),
+            0,
+            "seed {seed}: {r:#}"
+        );
     }
 }
 
@@ -114,7 +154,9 @@ fn columns_can_be_named_and_a_missing_one_is_said() {
     let d = tmp();
     let f = arg(&d, "odd.txt");
     std::fs::write(&f, "\u{feff}a b c d\n0 0 1 1\n0 1 2 1\n1 1 3 2\n1 0 4 2\n").unwrap();
-    let o = run(&["map", &f, "--x", "a", "--y", "b", "--value", "C", "--line", "4", "--json"]);
+    let o = run(&[
+        "map", &f, "--x", "a", "--y", "b", "--value", "C", "--line", "4", "--json",
+    ]);
     assert!(o.status.success(), "{}", text(&o));
     assert_eq!(json(&o)["lines"], 2);
     let o = run(&["map", &f, "--x", "a", "--y", "b", "--value", "nope"]);
@@ -150,16 +192,40 @@ fn a_placed_survey_writes_a_grid_gdal_reads_with_its_prj_world_file_and_geojson(
     let d = tmp();
     let f = arg(&d, "site.dat");
     simulate("geometrics", &THREE, 0.3, 1, &f);
-    let (asc, png, csv, gj) = (arg(&d, "m.asc"), arg(&d, "m.png"), arg(&d, "t.csv"), arg(&d, "t.geojson"));
+    let (asc, png, csv, gj) = (
+        arg(&d, "m.asc"),
+        arg(&d, "m.png"),
+        arg(&d, "t.csv"),
+        arg(&d, "t.geojson"),
+    );
     let o = run(&[
-        "map", &f, "--origin", "500000,5000000", "--azimuth", "30", "--utm-zone", "33N", "--grid-out", &asc,
-        "--png", &png, "--targets-out", &csv, "--targets-geojson", &gj, "--json",
+        "map",
+        &f,
+        "--origin",
+        "500000,5000000",
+        "--azimuth",
+        "30",
+        "--utm-zone",
+        "33N",
+        "--grid-out",
+        &asc,
+        "--png",
+        &png,
+        "--targets-out",
+        &csv,
+        "--targets-geojson",
+        &gj,
+        "--json",
     ]);
     assert!(o.status.success(), "{}", text(&o));
     let r = json(&o);
     assert_eq!(r["frame"], "WGS 84 / UTM zone 33N (EPSG:32633)");
     // The targets are where the sources are, placed.
-    let place = Placement { origin_e_m: 500_000.0, origin_n_m: 5_000_000.0, azimuth_deg: 30.0 };
+    let place = Placement {
+        origin_e_m: 500_000.0,
+        origin_n_m: 5_000_000.0,
+        azimuth_deg: 30.0,
+    };
     assert_exactly(&r, &THREE.map(|t| place.place(t.0, t.1)));
     // The .prj: WGS 84 / UTM 33N, read by our WKT reader…
     let prj = std::fs::read_to_string(arg(&d, "m.prj")).unwrap();
@@ -177,15 +243,25 @@ fn a_placed_survey_writes_a_grid_gdal_reads_with_its_prj_world_file_and_geojson(
         .take(5)
         .map(|l| {
             let mut it = l.split_whitespace();
-            (it.next().unwrap().to_string(), it.next().unwrap().parse().unwrap())
+            (
+                it.next().unwrap().to_string(),
+                it.next().unwrap().parse().unwrap(),
+            )
         })
         .collect();
     let get = |k: &str| head.iter().find(|(n, _)| n == k).unwrap().1;
     let (xll, yll) = (get("xllcorner"), get("yllcorner"));
     // The placed site's south-west corner: x = 0 … 20 m, y = 0 … 30 m turned 30° clockwise.
-    assert!((xll - 500_000.0).abs() < 1.0 && (yll - (5_000_000.0 - 20.0 * 0.5)).abs() < 1.0, "{xll} {yll}");
+    assert!(
+        (xll - 500_000.0).abs() < 1.0 && (yll - (5_000_000.0 - 20.0 * 0.5)).abs() < 1.0,
+        "{xll} {yll}"
+    );
     // …the world file: six numbers, pixels square and north up, the upper left above the grid.
-    let pgw: Vec<f64> = std::fs::read_to_string(arg(&d, "m.pgw")).unwrap().lines().map(|l| l.parse().unwrap()).collect();
+    let pgw: Vec<f64> = std::fs::read_to_string(arg(&d, "m.pgw"))
+        .unwrap()
+        .lines()
+        .map(|l| l.parse().unwrap())
+        .collect();
     assert_eq!(pgw.len(), 6);
     assert!(pgw[0] > 0.0 && pgw[1] == 0.0 && pgw[2] == 0.0 && pgw[3] == -pgw[0]);
     assert!(pgw[4] < xll && pgw[5] > yll + get("nrows") * get("cellsize"));
@@ -193,18 +269,29 @@ fn a_placed_survey_writes_a_grid_gdal_reads_with_its_prj_world_file_and_geojson(
     match std::process::Command::new("gdalinfo").arg(&asc).output() {
         Ok(g) if g.status.success() => {
             let info = String::from_utf8_lossy(&g.stdout);
-            assert!(info.contains("ID[\"EPSG\",32633]") || info.contains("\"EPSG\",\"32633\""), "{info}");
+            assert!(
+                info.contains("ID[\"EPSG\",32633]") || info.contains("\"EPSG\",\"32633\""),
+                "{info}"
+            );
             let want = format!("Lower Left  (  {xll:.3}, {yll:.3})");
             assert!(info.contains(&want), "{want}: {info}");
             println!("gdalinfo read {asc}: EPSG:32633, {want}");
         }
-        _ => println!("gdalinfo is not installed: the .prj was checked by the test's own WKT reader only"),
+        _ => println!(
+            "gdalinfo is not installed: the .prj was checked by the test's own WKT reader only"
+        ),
     }
     // The targets: projected and lat/lon, which invert to each other.
-    let z = UtmZone { zone: 33, north: true }.projection();
+    let z = UtmZone {
+        zone: 33,
+        north: true,
+    }
+    .projection();
     let text_csv = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text_csv.lines();
-    assert!(lines.next().unwrap().starts_with("x,y,amplitude_nt,depth_m,moment_am2,quality,easting,northing,lat,lon,sigma_x_m"));
+    assert!(lines.next().unwrap().starts_with(
+        "x,y,amplitude_nt,depth_m,moment_am2,quality,easting,northing,lat,lon,sigma_x_m"
+    ));
     for l in lines {
         let c: Vec<f64> = l.split(',').take(10).map(|v| v.parse().unwrap()).collect();
         let (e, n) = z.forward(c[8], c[9]);
@@ -228,10 +315,21 @@ fn a_local_survey_keeps_its_metres_and_says_so() {
     let f = arg(&d, "site.dat");
     simulate("geometrics", &THREE, 0.0, 1, &f);
     let (asc, gj) = (arg(&d, "m.asc"), arg(&d, "t.geojson"));
-    let o = run(&["map", &f, "--grid-out", &asc, "--targets-geojson", &gj, "--json"]);
+    let o = run(&[
+        "map",
+        &f,
+        "--grid-out",
+        &asc,
+        "--targets-geojson",
+        &gj,
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(json(&o)["frame"].is_null());
-    assert!(!d.path().join("m.prj").exists(), "no .prj for a local frame");
+    assert!(
+        !d.path().join("m.prj").exists(),
+        "no .prj for a local frame"
+    );
     let g: Value = serde_json::from_str(&std::fs::read_to_string(&gj).unwrap()).unwrap();
     assert!(g["crs_note"].as_str().unwrap().contains("--origin"));
 }
@@ -251,13 +349,27 @@ fn a_time_positioned_survey_is_placed_through_its_points() {
     }
     std::fs::write(&pts, s).unwrap();
     let o = run(&["map", &pts, "--origin", "1,2"]);
-    assert!(o.status.success(), "a points file is positioned: {}", text(&o));
+    assert!(
+        o.status.success(),
+        "a points file is positioned: {}",
+        text(&o)
+    );
     let raw = arg(&d, "raw.csv");
     std::fs::write(&raw, "t,x,y,z\n0,1,2,3\n").unwrap();
     let o = run(&["map", &raw, "--uncalibrated", "--origin", "1,2"]);
     assert_fails_saying(&o, "--points-out");
     let asc = arg(&d, "g.asc");
-    let o = run(&["grid", &pts, "--origin", "600000,4000000", "--epsg", "32632", "--grid-out", &asc, "--json"]);
+    let o = run(&[
+        "grid",
+        &pts,
+        "--origin",
+        "600000,4000000",
+        "--epsg",
+        "32632",
+        "--grid-out",
+        &asc,
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(d.path().join("g.prj").exists());
     assert_eq!(json(&o)["frame"], "WGS 84 / UTM zone 32N (EPSG:32632)");

@@ -36,7 +36,11 @@ pub fn site(targets: &[(f64, f64, f64, f64)], stagger_m: f64, seed: u64) -> Posi
 
 /// The site's file text in a layout.
 pub fn text(spec: &PositionedSpec, layout: PositionedLayout) -> String {
-    positioned_text(&simulate_positioned(spec).expect("a valid site"), layout, 0.5)
+    positioned_text(
+        &simulate_positioned(spec).expect("a valid site"),
+        layout,
+        0.5,
+    )
 }
 
 /// Writes the site into `dir` as `name`; its path.
@@ -47,7 +51,13 @@ pub fn write(dir: &Path, name: &str, spec: &PositionedSpec, layout: PositionedLa
 }
 
 /// The simulator's own command line for a site (the `simulate survey --positioned` writer).
-pub fn simulate_args(layout: &str, targets: &[(f64, f64, f64, f64)], stagger_m: f64, seed: u64, out: &str) -> Vec<String> {
+pub fn simulate_args(
+    layout: &str,
+    targets: &[(f64, f64, f64, f64)],
+    stagger_m: f64,
+    seed: u64,
+    out: &str,
+) -> Vec<String> {
     let mut a: Vec<String> = format!(
         "simulate survey --sensor generic --positioned {layout} --field 45460 --strips 21 --spacing 1 --length 30 --sensor-height {TOP_HEIGHT_M} --seed {seed} --stagger {stagger_m}"
     )
@@ -91,7 +101,9 @@ impl Wkt {
 
     /// The first child node named `name`, depth first.
     pub fn find(&self, name: &str) -> Option<&Wkt> {
-        let Wkt::Node(_, args) = self else { return None };
+        let Wkt::Node(_, args) = self else {
+            return None;
+        };
         for a in args {
             if a.name() == name {
                 return Some(a);
@@ -105,7 +117,9 @@ impl Wkt {
 
     /// `PARAMETER["name", value]` among the children.
     pub fn parameter(&self, name: &str) -> Option<f64> {
-        let Wkt::Node(_, args) = self else { return None };
+        let Wkt::Node(_, args) = self else {
+            return None;
+        };
         args.iter().find_map(|a| match a {
             Wkt::Node(n, v) if n == "PARAMETER" => match (&v[0], &v[1]) {
                 (Wkt::Text(t), Wkt::Number(x)) if t == name => Some(*x),
@@ -150,11 +164,19 @@ fn parse_node(b: &[char], i: &mut usize) -> Wkt {
             *i += 1;
         } else if c == '-' || c.is_ascii_digit() {
             let s = *i;
-            while *i < b.len() && (b[*i] == '-' || b[*i] == '.' || b[*i] == 'e' || b[*i] == '+' || b[*i].is_ascii_digit()) {
+            while *i < b.len()
+                && (b[*i] == '-'
+                    || b[*i] == '.'
+                    || b[*i] == 'e'
+                    || b[*i] == '+'
+                    || b[*i].is_ascii_digit())
+            {
                 *i += 1;
             }
             let t: String = b[s..*i].iter().collect();
-            args.push(Wkt::Number(t.parse().unwrap_or_else(|_| panic!("a number: {t}"))));
+            args.push(Wkt::Number(
+                t.parse().unwrap_or_else(|_| panic!("a number: {t}")),
+            ));
         } else {
             args.push(parse_node(b, i));
         }

@@ -2,19 +2,56 @@
 //! user's `--x --y --value --line` (a name or a 1-based number).
 
 /// Names a logger or a processing tool gives each quantity, lower case, best first.
-pub const X_NAMES: &[&str] = &["x", "x_m", "easting", "east", "e", "utm_e", "utme", "x_local"];
-pub const Y_NAMES: &[&str] = &["y", "y_m", "northing", "north", "n", "utm_n", "utmn", "y_local"];
+pub const X_NAMES: &[&str] = &[
+    "x", "x_m", "easting", "east", "e", "utm_e", "utme", "x_local",
+];
+pub const Y_NAMES: &[&str] = &[
+    "y", "y_m", "northing", "north", "n", "utm_n", "utmn", "y_local",
+];
 pub const LAT_NAMES: &[&str] = &["lat", "latitude", "lat_deg", "gps_lat"];
 pub const LON_NAMES: &[&str] = &["lon", "long", "longitude", "lng", "lon_deg", "gps_lon"];
 /// Total-field names first: the dipole fit models a total-field anomaly.
 pub const VALUE_NAMES: &[&str] = &[
-    "value_nt", "tf", "tmi", "mag", "mag_nt", "nt", "total", "total_nt", "total_field", "field",
-    "field_nt", "top_rdg", "mag1", "reading", "bot_rdg", "mag2", "anomaly", "anomaly_nt",
+    "value_nt",
+    "tf",
+    "tmi",
+    "mag",
+    "mag_nt",
+    "nt",
+    "total",
+    "total_nt",
+    "total_field",
+    "field",
+    "field_nt",
+    "top_rdg",
+    "mag1",
+    "reading",
+    "bot_rdg",
+    "mag2",
+    "anomaly",
+    "anomaly_nt",
 ];
 /// Gradients, taken when there is no total field.
 pub const GRADIENT_NAMES: &[&str] = &["vrt_grad", "vert_grad", "vgrad", "grad", "gradient", "vg"];
-pub const LINE_NAMES: &[&str] = &["line", "line_no", "line_number", "lineno", "line_id", "track", "strip", "ln"];
-pub const TIME_NAMES: &[&str] = &["t", "time", "time_s", "seconds", "utc", "gps_time", "timestamp"];
+pub const LINE_NAMES: &[&str] = &[
+    "line",
+    "line_no",
+    "line_number",
+    "lineno",
+    "line_id",
+    "track",
+    "strip",
+    "ln",
+];
+pub const TIME_NAMES: &[&str] = &[
+    "t",
+    "time",
+    "time_s",
+    "seconds",
+    "utc",
+    "gps_time",
+    "timestamp",
+];
 /// A raw vector to calibrate (positions take x and y, so the vector has its own names).
 pub const VECTOR_NAMES: &[[&str; 3]] = &[
     ["bx", "by", "bz"],
@@ -96,7 +133,11 @@ mod tests {
     #[test]
     fn a_raw_recording_is_not_positioned() {
         assert!(!looks_positioned(&h(&["t", "x", "y", "z", "marker"])));
-        assert!(looks_positioned(&h(&["Easting (m)", "Northing (m)", "Mag [nT]"])));
+        assert!(looks_positioned(&h(&[
+            "Easting (m)",
+            "Northing (m)",
+            "Mag [nT]"
+        ])));
         assert!(looks_positioned(&h(&["lat", "lon", "bx", "by", "bz"])));
     }
 

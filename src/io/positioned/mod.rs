@@ -24,7 +24,9 @@ pub enum PositionedError {
         path: String,
         source: std::io::Error,
     },
-    #[error("{path}: no header naming the columns (name them with --x --y --value, by 1-based number)")]
+    #[error(
+        "{path}: no header naming the columns (name them with --x --y --value, by 1-based number)"
+    )]
     NoHeader { path: String },
     #[error("{path}: no {what} column (columns: {columns}); name it with {flag}")]
     NoColumn {
@@ -140,9 +142,11 @@ pub struct PositionedFile {
 }
 
 /// Splits a row: commas when the header had them, else whitespace (tabs, spaces).
-fn split<'a>(line: &'a str, comma: bool) -> Vec<&'a str> {
+fn split(line: &str, comma: bool) -> Vec<&str> {
     if comma {
-        line.split(',').map(|s| s.trim().trim_matches('"')).collect()
+        line.split(',')
+            .map(|s| s.trim().trim_matches('"'))
+            .collect()
     } else {
         line.split_whitespace().collect()
     }
@@ -202,10 +206,17 @@ fn header_of(lines: &[&str]) -> Option<(Vec<String>, bool, Option<usize>)> {
         let comma = t.contains(',');
         let fields = split(t, comma);
         if fields.iter().any(|f| !is_number(f) && !f.contains(':')) {
-            return Some((fields.iter().map(|s| s.to_string()).collect(), comma, Some(k)));
+            return Some((
+                fields.iter().map(|s| s.to_string()).collect(),
+                comma,
+                Some(k),
+            ));
         }
         let c = last_comment?;
-        let names: Vec<String> = split(c, c.contains(',')).iter().map(|s| s.to_string()).collect();
+        let names: Vec<String> = split(c, c.contains(','))
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
         return (names.len() == fields.len()).then_some((names, comma, None));
     }
     None
@@ -231,13 +242,15 @@ fn choose(headers: &[String], args: &ColumnArgs, path: &str) -> Result<Chosen, P
         columns: headers.join(", "),
     };
     let user = |a: &Option<String>| match a {
-        Some(name) => by_user(headers, name)
-            .map(Some)
-            .ok_or_else(|| PositionedError::NoUserColumn {
-                path: path.into(),
-                name: name.clone(),
-                columns: headers.join(", "),
-            }),
+        Some(name) => {
+            by_user(headers, name)
+                .map(Some)
+                .ok_or_else(|| PositionedError::NoUserColumn {
+                    path: path.into(),
+                    name: name.clone(),
+                    columns: headers.join(", "),
+                })
+        }
         None => Ok(None),
     };
     let ux = user(&args.x)?;
@@ -253,7 +266,15 @@ fn choose(headers: &[String], args: &ColumnArgs, path: &str) -> Result<Chosen, P
     let (value, vector, kind) = match uv {
         Some(v) => {
             let grad = find(&headers[v..=v], GRADIENT_NAMES).is_some();
-            (Some(v), None, if grad { ValueKind::Gradient } else { ValueKind::TotalField })
+            (
+                Some(v),
+                None,
+                if grad {
+                    ValueKind::Gradient
+                } else {
+                    ValueKind::TotalField
+                },
+            )
         }
         None => match find(headers, VALUE_NAMES) {
             Some(v) => (Some(v), None, ValueKind::TotalField),
@@ -261,7 +282,12 @@ fn choose(headers: &[String], args: &ColumnArgs, path: &str) -> Result<Chosen, P
                 Some(v) => (Some(v), None, ValueKind::Gradient),
                 None => match find_vector(headers) {
                     Some(v) => (None, Some(v), ValueKind::Vector),
-                    None => return Err(missing("value (total field, gradient or bx,by,bz)", "--value")),
+                    None => {
+                        return Err(missing(
+                            "value (total field, gradient or bx,by,bz)",
+                            "--value",
+                        ));
+                    }
                 },
             },
         },
@@ -313,7 +339,8 @@ pub fn parse_positioned(
     let text = String::from_utf8_lossy(bytes);
     let text = text.trim_start_matches('\u{feff}');
     let lines: Vec<&str> = text.lines().collect();
-    let (headers, comma, header_line) = header_of(&lines).ok_or_else(|| PositionedError::NoHeader { path: name.into() })?;
+    let (headers, comma, header_line) =
+        header_of(&lines).ok_or_else(|| PositionedError::NoHeader { path: name.into() })?;
     let c = choose(&headers, args, name)?;
     let mut out = Rows::default();
     let mut block: Option<String> = None;

@@ -25,7 +25,11 @@ fn clock(t_s: f64) -> String {
 }
 
 /// The survey's text in `layout`; `separation_m` makes the gradient column.
-pub fn positioned_text(rows: &[PositionedRow], layout: PositionedLayout, separation_m: f64) -> String {
+pub fn positioned_text(
+    rows: &[PositionedRow],
+    layout: PositionedLayout,
+    separation_m: f64,
+) -> String {
     let mut s = String::with_capacity(rows.len() * 64 + 100);
     match layout {
         PositionedLayout::Geometrics => {
