@@ -185,6 +185,22 @@ fn draw_north_arrow(img: &mut Rgb, cx: usize, top: usize, len: usize) {
     );
 }
 
+/// The world file's six numbers for the PNG `map_png` draws with these options: x size of a
+/// pixel, two rotations (0: north up), y size (negative), and the centre of the upper-left
+/// pixel, in the grid's frame.
+pub fn png_world_file(grid: &Grid, o: &PngOptions) -> [f64; 6] {
+    let longest = grid.nx.max(grid.ny).max(1);
+    let ppc = o
+        .pixels_per_cell
+        .unwrap_or_else(|| (600 / longest).clamp(1, 16));
+    let px = grid.cell_m / ppc as f64;
+    let half = 0.5 * grid.cell_m;
+    // Pixel column MAP_LEFT starts at the left cell edge; row MAP_TOP at the top cell edge.
+    let left = grid.x0_m - half - MAP_LEFT as f64 * px;
+    let top = grid.y0_m - half + grid.ny as f64 * grid.cell_m + MAP_TOP as f64 * px;
+    [px, 0.0, 0.0, -px, left + 0.5 * px, top - 0.5 * px]
+}
+
 /// The image and its tEXt entries (keyword, value).
 pub fn map_image(
     grid: &Grid,
@@ -295,6 +311,27 @@ fn num_short(v: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The world file puts each position at the pixel the map draws it at.
+    #[test]
+    fn the_world_file_agrees_with_the_drawing() {
+        let g = Grid::blank(500_000.0, 500_012.0, 4_000_000.0, 4_000_007.0, 0.25);
+        let o = PngOptions::default();
+        let w = png_world_file(&g, &o);
+        let ppc = (600 / g.nx.max(g.ny)).clamp(1, 16);
+        let f = Frame {
+            grid_x0_m: g.x0_m,
+            grid_y0_m: g.y0_m,
+            cell_m: g.cell_m,
+            ppc,
+            mh: g.ny * ppc,
+        };
+        for (x, y) in [(500_003.3, 4_000_001.7), (500_011.9, 4_000_006.9)] {
+            let (u, v) = (f.col_of(x), f.row_of(y));
+            assert!((w[4] + (u - 0.5) * w[0] - x).abs() < 1e-6);
+            assert!((w[5] + (v - 0.5) * w[3] - y).abs() < 1e-6);
+        }
+    }
 
     /// 10 × 5 m at 0.5 m (20 × 10 cells), 10 px a cell: 20 px a metre.
     fn known() -> (Grid, Rgb, Vec<(&'static str, String)>) {

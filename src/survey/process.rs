@@ -276,35 +276,150 @@ pub fn estimate_stagger(profiles: &[Profile<'_>], max_offset_m: f64) -> Option<f
     Some(0.5 * median(&lags))
 }
 
-/// The lag L (samples) maximising the normalised correlation of f(k) with g(k − L).
-fn best_lag(f: &[f64], g: &[f64], max_lag: isize) -> Option<isize> {
-    let mut best: Option<(isize, f64)> = None;
-    let n = f.len() as isize;
-    for lag in -max_lag..=max_lag {
-        let (mut sfg, mut sff, mut sgg, mut c) = (0.0, 0.0, 0.0, 0usize);
-        for k in 0..n {
-            let j = k - lag;
-            if j < 0 || j >= n {
-                continue;
-            }
-            let (a, b) = (f[k as usize], g[j as usize]);
-            if a.is_finite() && b.is_finite() {
-                sfg += a * b;
-                sff += a * a;
-                sgg += b * b;
-                c += 1;
-            }
-        }
-        if c < 10 || sff <= 0.0 || sgg <= 0.0 {
+/// Estimates the stagger as [`estimate_stagger`] does, but comparing each strip with the mean of
+/// its two neighbours (both walked the other way): the neighbours sit symmetrically either side,
+/// so an anomaly's shape changing across the strips (an inclined field, a target between strips)
+/// cancels to first order instead of biasing the lag. Surveys of real positions (a logger's
+/// fiducials) and time-positioned strips both pass their profiles here. `None` without such
+/// triples with a clear correlation.
+pub fn estimate_stagger_bracketed(profiles: &[Profile<'_>], max_offset_m: f64) -> Option<f64> {
+    let step = 0.02;
+    let max_lag = ((2.0 * max_offset_m / step).ceil() as isize).max(1);
+    let mut lags: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    for w in profiles.windows(3) {
+        let (l, c, r) = (&w[0], &w[1], &w[2]);
+        if l.goes_up == c.goes_up || r.goes_up == c.goes_up {
             continue;
         }
-        let r = sfg / (sff * sgg).sqrt();
-        if best.is_none_or(|(_, br)| r > br) {
+        if [l, c, r].iter().any(|p| p.ys.len() < 4) {
+            continue;
+        }
+        let (lo, hi) =
+            c.ys.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &y| {
+                    (lo.min(y), hi.max(y))
+                });
+        let span_steps = (hi - lo) / step;
+        if !(span_steps > 0.0 && span_steps < MAX_RESAMPLED as f64) {
+            continue;
+        }
+        let n = span_steps as usize + 1;
+        let fc = resample(c.ys, c.values, lo, step, n);
+        let fl = resample(l.ys, l.values, lo, step, n);
+        let fr = resample(r.ys, r.values, lo, step, n);
+        let side: Vec<f64> = fl.iter().zip(&fr).map(|(a, b)| 0.5 * (a + b)).collect();
+        let lag = if c.goes_up {
+            best_lag_fractional(&fc, &side, max_lag)
+        } else {
+            best_lag_fractional(&side, &fc, max_lag)
+        };
+        if let Some(lag) = lag {
+            lags[usize::from(c.goes_up)].push(lag * step);
+        }
+    }
+    // An anomaly's shape changing across the lines biases the lag one way when an up line is
+    // in the middle and the other way when a down line is: the two kinds are averaged.
+    let meds: Vec<f64> = lags
+        .iter()
+        .filter(|l| !l.is_empty())
+        .map(|l| median(l))
+        .collect();
+    if meds.is_empty() {
+        return None;
+    }
+    Some(0.5 * meds.iter().sum::<f64>() / meds.len() as f64)
+}
+
+/// Removes a robust straight-line trend of `values` against `along_m` (the line's distance):
+/// fitted to the points within 3 robust σ of the median, so an anomaly does not tilt it.
+/// Returns the level removed at the line's middle, nT.
+pub fn remove_linear_trend(along_m: &[f64], values: &mut [f64]) -> f64 {
+    let n = along_m.len().min(values.len());
+    if n == 0 {
+        return 0.0;
+    }
+    let med = median(&values[..n]);
+    let sigma = crate::numeric::robust::mad_sigma(&values[..n]).max(1e-9);
+    let keep: Vec<usize> = (0..n)
+        .filter(|&i| (values[i] - med).abs() <= 3.0 * sigma && along_m[i].is_finite())
+        .collect();
+    if keep.len() < 3 {
+        for v in values[..n].iter_mut() {
+            *v -= med;
+        }
+        return med;
+    }
+    let k = keep.len() as f64;
+    let sm = keep.iter().map(|&i| along_m[i]).sum::<f64>() / k;
+    let vm = keep.iter().map(|&i| values[i]).sum::<f64>() / k;
+    let sxx: f64 = keep.iter().map(|&i| (along_m[i] - sm).powi(2)).sum();
+    let sxv: f64 = keep
+        .iter()
+        .map(|&i| (along_m[i] - sm) * (values[i] - vm))
+        .sum();
+    let slope = if sxx > 0.0 { sxv / sxx } else { 0.0 };
+    for i in 0..n {
+        values[i] -= vm + slope * (along_m[i] - sm);
+    }
+    vm
+}
+
+/// The normalised correlation of f(k) with g(k − lag) over their common finite samples
+/// (`None` with fewer than 10 of them or no signal).
+fn correlation_at(f: &[f64], g: &[f64], lag: isize) -> Option<f64> {
+    let n = f.len() as isize;
+    let (mut sfg, mut sff, mut sgg, mut c) = (0.0, 0.0, 0.0, 0usize);
+    for k in 0..n {
+        let j = k - lag;
+        if j < 0 || j >= g.len() as isize {
+            continue;
+        }
+        let (a, b) = (f[k as usize], g[j as usize]);
+        if a.is_finite() && b.is_finite() {
+            sfg += a * b;
+            sff += a * a;
+            sgg += b * b;
+            c += 1;
+        }
+    }
+    if c < 10 || sff <= 0.0 || sgg <= 0.0 {
+        return None;
+    }
+    Some(sfg / (sff * sgg).sqrt())
+}
+
+/// The lag L (samples) maximising the normalised correlation of f(k) with g(k − L), and that
+/// correlation.
+fn best_lag_r(f: &[f64], g: &[f64], max_lag: isize) -> Option<(isize, f64)> {
+    let mut best: Option<(isize, f64)> = None;
+    for lag in -max_lag..=max_lag {
+        if let Some(r) = correlation_at(f, g, lag)
+            && best.is_none_or(|(_, br)| r > br)
+        {
             best = Some((lag, r));
         }
     }
     // Only trust a clear correlation (a strip pair over featureless ground says nothing).
-    best.filter(|(_, r)| *r > 0.5).map(|(l, _)| l)
+    best.filter(|(_, r)| *r > 0.5)
+}
+
+/// The lag L (samples) maximising the normalised correlation of f(k) with g(k − L).
+fn best_lag(f: &[f64], g: &[f64], max_lag: isize) -> Option<isize> {
+    best_lag_r(f, g, max_lag).map(|(l, _)| l)
+}
+
+/// As [`best_lag`], refined between samples by the parabola through the correlation at the
+/// best lag and its two neighbours.
+fn best_lag_fractional(f: &[f64], g: &[f64], max_lag: isize) -> Option<f64> {
+    let (l, r0) = best_lag_r(f, g, max_lag)?;
+    let (Some(rm), Some(rp)) = (correlation_at(f, g, l - 1), correlation_at(f, g, l + 1)) else {
+        return Some(l as f64);
+    };
+    let curv = rm - 2.0 * r0 + rp;
+    if curv >= 0.0 {
+        return Some(l as f64);
+    }
+    Some(l as f64 + (0.5 * (rm - rp) / curv).clamp(-0.5, 0.5))
 }
 
 #[cfg(test)]

@@ -12,6 +12,7 @@ pub mod data;
 pub mod fixtures;
 pub mod indep_spin;
 pub mod png;
+pub mod positioned;
 pub mod props;
 pub mod pty;
 pub mod session;

@@ -9,5 +9,6 @@ mod acceptance;
 mod bounded;
 mod grid;
 mod live;
+mod positioned;
 mod processing;
 mod sim;
