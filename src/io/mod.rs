@@ -3,6 +3,7 @@
 pub mod clock;
 pub mod decimal;
 pub mod export;
+pub mod gnss;
 pub mod line;
 pub mod map_png;
 pub mod output;

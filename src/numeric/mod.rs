@@ -1,6 +1,7 @@
 //! Shared numerics of the pure core: one Levenberg–Marquardt solver, robust statistics and the
 //! minimum-jerk profile. `calib`, `sim` and `survey` use these instead of their own copies.
 
+pub mod geo;
 pub mod lm;
 pub mod min_jerk;
 pub mod robust;

@@ -1,0 +1,223 @@
+//! `positions.csv` in a session: one row per fix, `t,utc_s,lat_deg,lon_deg,e_m,n_m,zone,
+//! quality,hdop,sigma_m` (t: arrival on the session clock; e/n: UTM in `zone`). Written with the
+//! session's habits: append-only, whole rows, handed to the OS at every fix and fsynced at least
+//! every second, so a crash loses at most the last second; a failed write is cut back to the
+//! last whole row and reported.
+
+use super::FixClock;
+use crate::numeric::geo::{LocalFrame, UtmZone, to_utm_in};
+use crate::survey::gnss_track::{Fix, FixQuality};
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+pub const POSITIONS_FILE: &str = "positions.csv";
+pub const HEADER: &str = "t,utc_s,lat_deg,lon_deg,e_m,n_m,zone,quality,hdop,sigma_m";
+const SYNC_EVERY: Duration = Duration::from_secs(1);
+
+#[derive(Debug, thiserror::Error)]
+pub enum PositionsError {
+    #[error("{path}: {reason}")]
+    Io { path: PathBuf, reason: String },
+    #[error("{path}, line {line}: {reason}")]
+    Row {
+        path: PathBuf,
+        line: usize,
+        reason: String,
+    },
+}
+
+/// Appends fixes to `positions.csv`.
+pub struct PositionsWriter {
+    file: File,
+    path: PathBuf,
+    good_len: u64,
+    last_sync: Instant,
+    pub rows: u64,
+}
+
+impl PositionsWriter {
+    /// Opens (or continues) `dir/positions.csv`, writing the header into a new file.
+    pub fn open(dir: &Path) -> Result<PositionsWriter, PositionsError> {
+        let path = dir.join(POSITIONS_FILE);
+        let io = |e: std::io::Error| PositionsError::Io {
+            path: path.clone(),
+            reason: e.to_string(),
+        };
+        let mut file = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)
+            .map_err(io)?;
+        let mut good_len = file.metadata().map_err(io)?.len();
+        if good_len == 0 {
+            file.write_all(format!("{HEADER}\n").as_bytes()).map_err(io)?;
+            file.sync_all().map_err(io)?;
+            good_len = HEADER.len() as u64 + 1;
+        }
+        Ok(PositionsWriter {
+            file,
+            path,
+            good_len,
+            last_sync: Instant::now(),
+            rows: 0,
+        })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Writes one fix's row (its UTM in `zone`).
+    pub fn write(&mut self, f: &Fix, zone: UtmZone) -> Result<(), PositionsError> {
+        let row = format_row(f, zone);
+        let res = self.file.write_all(row.as_bytes()).and_then(|_| {
+            if self.last_sync.elapsed() >= SYNC_EVERY {
+                self.last_sync = Instant::now();
+                self.file.sync_data()
+            } else {
+                Ok(())
+            }
+        });
+        match res {
+            Ok(()) => {
+                self.good_len += row.len() as u64;
+                self.rows += 1;
+                Ok(())
+            }
+            Err(e) => {
+                // A half row would read as garbage: cut back to the last whole one.
+                let _ = self.file.set_len(self.good_len);
+                Err(PositionsError::Io {
+                    path: self.path.clone(),
+                    reason: e.to_string(),
+                })
+            }
+        }
+    }
+
+    /// Makes everything written durable.
+    pub fn sync(&mut self) -> Result<(), PositionsError> {
+        self.file.sync_all().map_err(|e| PositionsError::Io {
+            path: self.path.clone(),
+            reason: e.to_string(),
+        })
+    }
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map(|x| x.to_string()).unwrap_or_default()
+}
+
+/// One row; f64's Display reads back to the same number.
+pub fn format_row(f: &Fix, zone: UtmZone) -> String {
+    let (e, n) = to_utm_in(zone, f.lat_deg, f.lon_deg)
+        .map(|u| (u.easting_m, u.northing_m))
+        .unwrap_or((f64::NAN, f64::NAN));
+    format!(
+        "{},{},{},{},{:.4},{:.4},{},{},{},{}\n",
+        f.t,
+        opt(f.utc_s),
+        f.lat_deg,
+        f.lon_deg,
+        e,
+        n,
+        zone.label(),
+        f.quality.as_str(),
+        opt(f.hdop),
+        opt(f.sigma_m)
+    )
+}
+
+fn quality_of(s: &str) -> Option<FixQuality> {
+    (0..=8)
+        .map(FixQuality::from_gga)
+        .find(|q| q.as_str() == s)
+}
+
+/// Reads `positions.csv` into fixes in the local frame `frame` (None: about the first fix),
+/// on the clock asked for. A last row cut short by a crash is left out; any other bad row is an
+/// error naming its line.
+pub fn read_positions(
+    path: &Path,
+    clock: FixClock,
+    frame: Option<LocalFrame>,
+) -> Result<(Vec<Fix>, Option<LocalFrame>), PositionsError> {
+    let text = std::fs::read_to_string(path).map_err(|e| PositionsError::Io {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    let mut frame = frame;
+    let mut out = Vec::new();
+    let lines: Vec<&str> = text.lines().collect();
+    let ends_whole = text.ends_with('\n');
+    for (i, line) in lines.iter().enumerate() {
+        if i == 0 && line.starts_with("t,") || line.trim().is_empty() {
+            continue;
+        }
+        let last_cut = i + 1 == lines.len() && !ends_whole;
+        match parse_row(line, clock, &mut frame) {
+            Ok(Some(f)) => out.push(f),
+            Ok(None) => {}
+            Err(_) if last_cut => {}
+            Err(reason) => {
+                return Err(PositionsError::Row {
+                    path: path.to_path_buf(),
+                    line: i + 1,
+                    reason,
+                });
+            }
+        }
+    }
+    Ok((out, frame))
+}
+
+fn parse_row(
+    line: &str,
+    clock: FixClock,
+    frame: &mut Option<LocalFrame>,
+) -> Result<Option<Fix>, String> {
+    let c: Vec<&str> = line.split(',').collect();
+    if c.len() != 10 {
+        return Err(format!("{} fields, 10 expected ({HEADER})", c.len()));
+    }
+    let num = |i: usize, name: &str| -> Result<Option<f64>, String> {
+        if c[i].is_empty() {
+            return Ok(None);
+        }
+        c[i].parse::<f64>()
+            .map(Some)
+            .map_err(|_| format!("{name} '{}' is not a number", c[i]))
+    };
+    let t = num(0, "t")?.ok_or("no t")?;
+    let utc_s = num(1, "utc_s")?;
+    let lat = num(2, "lat_deg")?.ok_or("no lat_deg")?;
+    let lon = num(3, "lon_deg")?.ok_or("no lon_deg")?;
+    let quality = quality_of(c[7]).ok_or_else(|| format!("quality '{}' unknown", c[7]))?;
+    if frame.is_none() {
+        *frame = LocalFrame::about(lat, lon).ok();
+    }
+    let Some(fr) = frame else {
+        return Err(format!("{lat},{lon} is no place"));
+    };
+    let (x, y) = fr.to_local(lat, lon).map_err(|e| e.to_string())?;
+    let t = match clock {
+        FixClock::Arrival => t,
+        FixClock::Utc => match utc_s {
+            Some(u) => u,
+            None => return Ok(None),
+        },
+    };
+    Ok(Some(Fix {
+        t,
+        utc_s,
+        lat_deg: lat,
+        lon_deg: lon,
+        x_m: x,
+        y_m: y,
+        quality,
+        hdop: num(8, "hdop")?,
+        sigma_m: num(9, "sigma_m")?,
+    }))
+}
