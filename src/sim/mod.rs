@@ -13,6 +13,7 @@ pub mod engine;
 pub mod error;
 pub mod field;
 pub mod filter;
+pub mod gnss;
 pub mod live;
 pub mod motion;
 pub mod noise;

@@ -6,6 +6,7 @@
 
 pub mod dipole;
 pub mod extent;
+pub mod gnss_map;
 pub mod gnss_track;
 pub mod grid;
 pub mod legend;

@@ -10,6 +10,7 @@
 pub mod cmd;
 pub mod data;
 pub mod fixtures;
+pub mod gnss;
 pub mod props;
 pub mod pty;
 pub mod session;

@@ -6,6 +6,7 @@
 mod support;
 
 mod acceptance;
+mod gnss;
 mod grid;
 mod live;
 mod processing;

@@ -201,3 +201,41 @@ pub fn logged_speeds_m_s(text: &str) -> Vec<(Option<f64>, f64)> {
         })
         .collect()
 }
+
+/// GGA, RMC and (with a σ) GST for one fix, checksummed, talker `GN`; `date` is (d, m, yy).
+pub fn fix_sentences(f: &Fix, date: (u32, u32, u32)) -> Vec<String> {
+    let mut out = vec![
+        nmea::format_gga(&nmea::Gga {
+            talker: "GN".into(),
+            utc_s: f.utc_s,
+            lat_deg: Some(f.lat_deg),
+            lon_deg: Some(f.lon_deg),
+            quality: f.quality.gga_code(),
+            satellites: Some(12),
+            hdop: f.hdop,
+            altitude_m: Some(100.0),
+        }),
+        nmea::format_rmc(&nmea::Rmc {
+            talker: "GN".into(),
+            utc_s: f.utc_s,
+            valid: f.quality.has_position(),
+            lat_deg: Some(f.lat_deg),
+            lon_deg: Some(f.lon_deg),
+            speed_knots: None,
+            course_deg: None,
+            date: Some(date),
+        }),
+    ];
+    if let Some(s) = f.sigma_m {
+        let axis = s / std::f64::consts::SQRT_2;
+        out.push(nmea::format_gst(&nmea::Gst {
+            talker: "GN".into(),
+            utc_s: f.utc_s,
+            rms_m: Some(s),
+            sigma_lat_m: Some(axis),
+            sigma_lon_m: Some(axis),
+            sigma_alt_m: Some(2.0 * s),
+        }));
+    }
+    out
+}

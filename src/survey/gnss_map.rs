@@ -1,0 +1,236 @@
+//! The map's GNSS branch: a survey mapped by pace (`pipeline::map_survey`) is re-positioned by
+//! the GNSS track wherever the fix allows it (RTK fixed/float, or a stated σ at most the limit),
+//! strip by strip, and the strips the fix does not allow keep their pace positions, carried
+//! into the GNSS frame by the rigid motion (rotation, maybe a mirror, and shift) that best lays
+//! the pace positions onto the track. The choice is recorded per strip; the map is then
+//! re-gridded and its targets picked again in the GNSS frame (east, north of the frame's origin).
+
+use super::gnss_track::{Fix, TrackOptions, TrackPoint, positions_at};
+use super::pipeline::{MapOptions, SurveyError, SurveyMap, SurveyPoint, grid_and_targets};
+
+/// A strip is positioned by GNSS when at least this share of its points has a mappable fix.
+pub const MIN_COVER: f64 = 0.9;
+
+/// How one strip was positioned.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StripPositioning {
+    /// 0-based strip number in walking order.
+    pub strip: usize,
+    pub by_gnss: bool,
+    /// Share of its points with a mappable fix.
+    pub cover: f64,
+    /// Median σ of the fixes along it, m (NaN without any).
+    pub sigma_m: f64,
+}
+
+/// What the GNSS branch did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GnssPositioning {
+    pub strips: Vec<StripPositioning>,
+    /// Median σ of the fixes over the survey, m.
+    pub sigma_m: f64,
+    /// RMS misfit of the pace positions laid onto the track, m (None when no strip was by pace
+    /// or no fix covered one).
+    pub pace_fit_rms_m: Option<f64>,
+    /// The positions, not the field, limit the map: its σ exceeds half a cell.
+    pub positions_limit: bool,
+    /// σ of each target's position from the positions (the fixes nearest it), m.
+    pub target_sigma_m: Vec<f64>,
+    pub notes: Vec<String>,
+}
+
+/// Re-positions `map` by `fixes` (in the local frame), re-grids and re-picks its targets.
+pub fn reposition_by_gnss(
+    map: &mut SurveyMap,
+    fixes: &[Fix],
+    track: &TrackOptions,
+    o: &MapOptions,
+) -> Result<GnssPositioning, SurveyError> {
+    let times: Vec<f64> = map.points.iter().map(|p| p.t).collect();
+    let at = positions_at(fixes, &times, track);
+    let n_strips = map.points.iter().map(|p| p.strip + 1).max().unwrap_or(0);
+    let mut strips = Vec::with_capacity(n_strips);
+    for k in 0..n_strips {
+        let idx: Vec<usize> = (0..map.points.len())
+            .filter(|&i| map.points[i].strip == k)
+            .collect();
+        let ok = idx
+            .iter()
+            .filter(|&&i| at[i].is_some_and(|p| p.mappable))
+            .count();
+        let mut sig: Vec<f64> = idx.iter().filter_map(|&i| at[i].map(|p| p.sigma_m)).collect();
+        let cover = if idx.is_empty() { 0.0 } else { ok as f64 / idx.len() as f64 };
+        strips.push(StripPositioning {
+            strip: k,
+            by_gnss: !idx.is_empty() && cover >= MIN_COVER,
+            cover,
+            sigma_m: median(&mut sig),
+        });
+    }
+    let fit = fit_pace_to_track(&map.points, &at, &strips);
+    let mut points = Vec::with_capacity(map.points.len());
+    for (p, a) in map.points.iter().zip(&at) {
+        let by_gnss = strips.get(p.strip).is_some_and(|s| s.by_gnss);
+        if by_gnss {
+            if let Some(a) = a.filter(|a| a.mappable) {
+                points.push(SurveyPoint {
+                    x_m: a.x_m,
+                    y_m: a.y_m,
+                    ..*p
+                });
+            }
+        } else if let Some(f) = &fit {
+            let (x, y) = f.apply(p.x_m, p.y_m);
+            points.push(SurveyPoint { x_m: x, y_m: y, ..*p });
+        }
+    }
+    let mut notes = Vec::new();
+    let by_gnss = strips.iter().filter(|s| s.by_gnss).count();
+    notes.push(format!(
+        "positions: {by_gnss} of {} strips by GNSS, {} by pace",
+        strips.len(),
+        strips.len() - by_gnss
+    ));
+    if fit.is_none() && by_gnss < strips.len() {
+        notes.push("strips by pace could not be placed on the GNSS track (no fix along them): left out".into());
+    }
+    if points.len() < 3 {
+        return Err(SurveyError::NoSamples);
+    }
+    let (grid, targets) = grid_and_targets(&points, o)?;
+    let mut all: Vec<f64> = at.iter().flatten().map(|p| p.sigma_m).collect();
+    let sigma_m = median(&mut all);
+    let positions_limit = sigma_m.is_finite() && sigma_m > 0.5 * o.cell();
+    if positions_limit {
+        notes.push(format!(
+            "the positions limit this map: GNSS σ {sigma_m:.2} m against {:.2} m cells; targets carry that σ",
+            o.cell()
+        ));
+    }
+    let target_sigma_m = targets
+        .targets
+        .iter()
+        .map(|t| sigma_near(&points, &at, &map.points, t.x_m, t.y_m).unwrap_or(sigma_m))
+        .collect();
+    map.points = points;
+    map.grid = grid;
+    map.targets = targets;
+    map.warnings.extend(notes.iter().cloned());
+    Ok(GnssPositioning {
+        strips,
+        sigma_m,
+        pace_fit_rms_m: fit.map(|f| f.rms_m),
+        positions_limit,
+        target_sigma_m,
+        notes,
+    })
+}
+
+/// σ of the fix at the point nearest (x, y).
+fn sigma_near(
+    points: &[SurveyPoint],
+    at: &[Option<TrackPoint>],
+    original: &[SurveyPoint],
+    x: f64,
+    y: f64,
+) -> Option<f64> {
+    let p = points.iter().min_by(|a, b| {
+        (a.x_m - x)
+            .hypot(a.y_m - y)
+            .total_cmp(&(b.x_m - x).hypot(b.y_m - y))
+    })?;
+    let i = original.iter().position(|o| o.t == p.t && o.strip == p.strip)?;
+    at[i].map(|a| a.sigma_m)
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// x' = c + R·(mirror?·p): pace coordinates into the GNSS frame.
+#[derive(Clone, Copy, Debug)]
+struct Rigid {
+    cos: f64,
+    sin: f64,
+    mirror: bool,
+    px: f64,
+    py: f64,
+    qx: f64,
+    qy: f64,
+    rms_m: f64,
+}
+
+impl Rigid {
+    fn apply(&self, x: f64, y: f64) -> (f64, f64) {
+        let (mut dx, dy) = (x - self.px, y - self.py);
+        if self.mirror {
+            dx = -dx;
+        }
+        (
+            self.qx + self.cos * dx - self.sin * dy,
+            self.qy + self.sin * dx + self.cos * dy,
+        )
+    }
+}
+
+/// The rigid motion laying the pace positions of the points with any fix onto those fixes
+/// (the better of a rotation and a mirrored rotation: a walk that started on the right is the
+/// plan's mirror image).
+fn fit_pace_to_track(
+    points: &[SurveyPoint],
+    at: &[Option<TrackPoint>],
+    _strips: &[StripPositioning],
+) -> Option<Rigid> {
+    let pairs: Vec<((f64, f64), (f64, f64))> = points
+        .iter()
+        .zip(at)
+        .filter_map(|(p, a)| a.map(|a| ((p.x_m, p.y_m), (a.x_m, a.y_m))))
+        .collect();
+    if pairs.len() < 3 {
+        return None;
+    }
+    let n = pairs.len() as f64;
+    let (px, py) = pairs.iter().fold((0.0, 0.0), |s, (p, _)| (s.0 + p.0, s.1 + p.1));
+    let (qx, qy) = pairs.iter().fold((0.0, 0.0), |s, (_, q)| (s.0 + q.0, s.1 + q.1));
+    let (px, py, qx, qy) = (px / n, py / n, qx / n, qy / n);
+    let best = [false, true]
+        .into_iter()
+        .map(|mirror| {
+            let (mut sc, mut ss) = (0.0, 0.0);
+            for ((x, y), (u, v)) in &pairs {
+                let mut dx = x - px;
+                if mirror {
+                    dx = -dx;
+                }
+                let (dy, du, dv) = (y - py, u - qx, v - qy);
+                sc += dx * du + dy * dv;
+                ss += dx * dv - dy * du;
+            }
+            let th = ss.atan2(sc);
+            let mut r = Rigid {
+                cos: th.cos(),
+                sin: th.sin(),
+                mirror,
+                px,
+                py,
+                qx,
+                qy,
+                rms_m: 0.0,
+            };
+            let sq: f64 = pairs
+                .iter()
+                .map(|((x, y), (u, v))| {
+                    let (a, b) = r.apply(*x, *y);
+                    (a - u).powi(2) + (b - v).powi(2)
+                })
+                .sum();
+            r.rms_m = (sq / n).sqrt();
+            r
+        })
+        .min_by(|a, b| a.rms_m.total_cmp(&b.rms_m))?;
+    Some(best)
+}
