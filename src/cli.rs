@@ -49,6 +49,7 @@ pub mod apply;
 pub mod calibrate;
 pub mod common;
 pub mod evaluate;
+pub mod gnss_args;
 pub mod grid;
 pub mod map;
 pub mod profiles;

@@ -191,6 +191,8 @@ pub struct Args {
     pub input: InputArgs,
     #[command(flatten)]
     pub out: OutputArgs,
+    #[command(flatten)]
+    pub gnss: super::gnss_args::MapGnssArgs,
 }
 
 /// Reads a base-station CSV: columns `t` and `total` (or the first two columns).
@@ -461,6 +463,7 @@ fn survey_error(e: SurveyError, rec: &crate::io::readers::Recording) -> anyhow::
 }
 
 pub fn run(mut args: Args) -> anyhow::Result<()> {
+    let gnss_input = args.file.clone();
     let session = session_input(&mut args)?;
     let sensor_file = super::common::sensor_profile_file(None, &args.sensor);
     let mut inputs: Vec<&Path> = vec![&args.file];
@@ -549,7 +552,7 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
         pre_warnings
             .push("no calibration: heading errors of the raw sensor stay in the map".into());
     }
-    let map: SurveyMap = map_survey(
+    let mut map: SurveyMap = map_survey(
         &rec.samples,
         &rec.markers,
         &correction,
@@ -557,6 +560,7 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
         &options,
     )
     .map_err(|e| survey_error(e, &rec))?;
+    super::gnss_args::apply_gnss(&args.gnss, &gnss_input, &mut map, &options)?;
     let mut files = bundle_files(&args.out);
     if let Some(p) = &args.points_out {
         files.push((BundlePart::Points, p.clone()));

@@ -139,6 +139,8 @@ pub struct Args {
     /// Declination, degrees east (default 0).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub declination: Option<f64>,
+    #[command(flatten)]
+    pub gnss: super::gnss_args::SimGnssArgs,
 }
 
 /// A finite number above zero.
@@ -221,6 +223,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(path) = &args.truth {
         write_truth(path, &out.truth)?;
     }
+    super::gnss_args::write_sim_gnss(&args.gnss, &out, args.seed)?;
     eprintln!(
         "fluxmap simulate: {} samples at {} Hz ({:.1} s) to {}{}",
         out.samples.len(),
@@ -274,7 +277,7 @@ pub fn scenario_of(args: &Args) -> anyhow::Result<Scenario> {
             args.drift
         );
     }
-    scenario.record_truth = args.truth.is_some() || args.markers;
+    scenario.record_truth = args.truth.is_some() || args.markers || args.gnss.gnss_out.is_some();
     scenario.validate().map_err(with_flag)?;
     Ok(scenario)
 }

@@ -8,6 +8,7 @@ mod support;
 mod clock;
 mod diskfull;
 mod fuzz;
+mod nmea;
 mod readers;
 mod serial;
 mod sources;
