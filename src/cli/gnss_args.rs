@@ -40,7 +40,12 @@ pub struct MapGnssArgs {
     #[arg(long, value_name = "ALONG,ACROSS", allow_hyphen_values = true, value_parser = pair)]
     pub antenna_offset: Option<(f64, f64)>,
     /// The receiver's latency: a fix tells where the antenna was this long before it came, s.
-    #[arg(long, value_name = "S", default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
     pub gnss_latency: f64,
     /// A fix maps the survey when it is RTK, or its σ is at most this, m.
     #[arg(long, value_name = "M", default_value_t = 0.1)]
@@ -50,7 +55,10 @@ pub struct MapGnssArgs {
 impl MapGnssArgs {
     fn track_options(&self) -> anyhow::Result<TrackOptions> {
         if !self.gnss_latency.is_finite() || self.gnss_latency.abs() > 10.0 {
-            bail!("--gnss-latency: must be within ±10 s, got {}", self.gnss_latency);
+            bail!(
+                "--gnss-latency: must be within ±10 s, got {}",
+                self.gnss_latency
+            );
         }
         if !(self.gnss_max_sigma.is_finite() && self.gnss_max_sigma > 0.0) {
             bail!("--gnss-max-sigma: must be a positive number of metres");
@@ -68,9 +76,7 @@ impl MapGnssArgs {
     /// The positions file to use: the flag's, else a session directory's positions.csv.
     fn source(&self, input: &Path) -> Option<(PathBuf, bool)> {
         if let Some(p) = &self.gnss {
-            let is_nmea = !p
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+            let is_nmea = !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
             return Some((p.clone(), is_nmea));
         }
         let p = input.join(POSITIONS_FILE);
@@ -93,7 +99,11 @@ fn read_fixes(path: &Path, is_nmea: bool, in_session: bool) -> anyhow::Result<Ve
         return Ok(fixes);
     }
     // A session's positions share its clock (arrival); a loose file is on the receiver's UTC.
-    let clock = if in_session { FixClock::Arrival } else { FixClock::Utc };
+    let clock = if in_session {
+        FixClock::Arrival
+    } else {
+        FixClock::Utc
+    };
     Ok(read_positions(path, clock, None)?.0)
 }
 
@@ -123,7 +133,13 @@ pub fn apply_gnss(
         "positioning per strip (G: GNSS, P: pace): {choice}; GNSS σ {:.3} m",
         g.sigma_m
     ));
-    for (k, (t, s)) in map.targets.targets.iter().zip(&g.target_sigma_m).enumerate() {
+    for (k, (t, s)) in map
+        .targets
+        .targets
+        .iter()
+        .zip(&g.target_sigma_m)
+        .enumerate()
+    {
         map.warnings.push(format!(
             "target {}: at ({:.2}, {:.2}) m ± {s:.2} m from the positions",
             k + 1,
@@ -164,14 +180,21 @@ pub fn write_sim_gnss(args: &SimGnssArgs, out: &SimOutput, seed: u64) -> anyhow:
         return Ok(());
     };
     if !(1.0..=10.0).contains(&args.gnss_rate) {
-        bail!("--gnss-rate: 1 to 10 fixes per second, got {}", args.gnss_rate);
+        bail!(
+            "--gnss-rate: 1 to 10 fixes per second, got {}",
+            args.gnss_rate
+        );
     }
     let (lat, lon) = args.origin_latlon;
     let frame = LocalFrame::about(lat, lon).map_err(|e| anyhow::anyhow!("--origin-latlon: {e}"))?;
     if out.truth.is_empty() {
         bail!("--gnss-out needs the walk's truth (a survey)");
     }
-    let track: Vec<(f64, f64, f64)> = out.truth.iter().map(|r: &TruthRow| (r.t, r.x_m, r.y_m)).collect();
+    let track: Vec<(f64, f64, f64)> = out
+        .truth
+        .iter()
+        .map(|r: &TruthRow| (r.t, r.x_m, r.y_m))
+        .collect();
     let o = GnssSimOptions {
         grade: match args.gnss_grade {
             GradeArg::Rtk => GnssGrade::Rtk,

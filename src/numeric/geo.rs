@@ -62,7 +62,9 @@ pub struct Utm {
 
 /// A latitude or longitude outside the globe, or not a number.
 #[derive(Debug, thiserror::Error, PartialEq)]
-#[error("latitude {lat_deg}, longitude {lon_deg}: not a place UTM covers (|lat| ≤ 84°, |lon| ≤ 180°)")]
+#[error(
+    "latitude {lat_deg}, longitude {lon_deg}: not a place UTM covers (|lat| ≤ 84°, |lon| ≤ 180°)"
+)]
 pub struct GeoError {
     pub lat_deg: f64,
     pub lon_deg: f64,
@@ -192,7 +194,10 @@ impl LocalFrame {
     /// (x east, y north) of a point, m.
     pub fn to_local(&self, lat_deg: f64, lon_deg: f64) -> Result<(f64, f64), GeoError> {
         let u = to_utm_in(self.zone, lat_deg, lon_deg)?;
-        Ok((u.easting_m - self.origin_e_m, u.northing_m - self.origin_n_m))
+        Ok((
+            u.easting_m - self.origin_e_m,
+            u.northing_m - self.origin_n_m,
+        ))
     }
 
     /// Latitude and longitude of a local point.
@@ -212,7 +217,13 @@ mod tests {
     #[test]
     fn the_equator_at_a_central_meridian_is_the_false_origin() {
         let u = to_utm(0.0, 3.0).unwrap();
-        assert_eq!(u.zone, UtmZone { number: 31, north: true });
+        assert_eq!(
+            u.zone,
+            UtmZone {
+                number: 31,
+                north: true
+            }
+        );
         assert!((u.easting_m - 500_000.0).abs() < 1e-6 && u.northing_m.abs() < 1e-6);
     }
 

@@ -50,12 +50,20 @@ impl Default for GnssSimOptions {
 }
 
 /// Fixes along `track` ((t, x east, y north) in `frame`, ascending t; NaN positions are no fix).
-pub fn simulate_fixes(track: &[(f64, f64, f64)], frame: &LocalFrame, o: &GnssSimOptions) -> Vec<Fix> {
+pub fn simulate_fixes(
+    track: &[(f64, f64, f64)],
+    frame: &LocalFrame,
+    o: &GnssSimOptions,
+) -> Vec<Fix> {
     let mut rng = SmallRng::seed_from_u64(o.seed ^ 0x6e55);
     let (Some(first), Some(last)) = (track.first(), track.last()) else {
         return Vec::new();
     };
-    let rate = if o.rate_hz.is_finite() && o.rate_hz > 0.0 { o.rate_hz } else { 1.0 };
+    let rate = if o.rate_hz.is_finite() && o.rate_hz > 0.0 {
+        o.rate_hz
+    } else {
+        1.0
+    };
     let dt = 1.0 / rate;
     let axis = o.grade.sigma_m() / std::f64::consts::SQRT_2;
     let white = Normal::new(0.0, axis.max(1e-9)).ok();
@@ -132,7 +140,11 @@ fn next_dropout(rng: &mut SmallRng, after: f64, o: &GnssSimOptions) -> f64 {
 fn interpolate(track: &[(f64, f64, f64)], j: usize, t: f64) -> Option<(f64, f64)> {
     let a = track[j];
     let b = *track.get(j + 1).unwrap_or(&a);
-    let w = if b.0 > a.0 { ((t - a.0) / (b.0 - a.0)).clamp(0.0, 1.0) } else { 0.0 };
+    let w = if b.0 > a.0 {
+        ((t - a.0) / (b.0 - a.0)).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let (x, y) = (a.1 + w * (b.1 - a.1), a.2 + w * (b.2 - a.2));
     (x.is_finite() && y.is_finite()).then_some((x, y))
 }

@@ -58,8 +58,15 @@ pub fn reposition_by_gnss(
             .iter()
             .filter(|&&i| at[i].is_some_and(|p| p.mappable))
             .count();
-        let mut sig: Vec<f64> = idx.iter().filter_map(|&i| at[i].map(|p| p.sigma_m)).collect();
-        let cover = if idx.is_empty() { 0.0 } else { ok as f64 / idx.len() as f64 };
+        let mut sig: Vec<f64> = idx
+            .iter()
+            .filter_map(|&i| at[i].map(|p| p.sigma_m))
+            .collect();
+        let cover = if idx.is_empty() {
+            0.0
+        } else {
+            ok as f64 / idx.len() as f64
+        };
         strips.push(StripPositioning {
             strip: k,
             by_gnss: !idx.is_empty() && cover >= MIN_COVER,
@@ -81,7 +88,11 @@ pub fn reposition_by_gnss(
             }
         } else if let Some(f) = &fit {
             let (x, y) = f.apply(p.x_m, p.y_m);
-            points.push(SurveyPoint { x_m: x, y_m: y, ..*p });
+            points.push(SurveyPoint {
+                x_m: x,
+                y_m: y,
+                ..*p
+            });
         }
     }
     let mut notes = Vec::new();
@@ -92,7 +103,10 @@ pub fn reposition_by_gnss(
         strips.len() - by_gnss
     ));
     if fit.is_none() && by_gnss < strips.len() {
-        notes.push("strips by pace could not be placed on the GNSS track (no fix along them): left out".into());
+        notes.push(
+            "strips by pace could not be placed on the GNSS track (no fix along them): left out"
+                .into(),
+        );
     }
     if points.len() < 3 {
         return Err(SurveyError::NoSamples);
@@ -139,7 +153,9 @@ fn sigma_near(
             .hypot(a.y_m - y)
             .total_cmp(&(b.x_m - x).hypot(b.y_m - y))
     })?;
-    let i = original.iter().position(|o| o.t == p.t && o.strip == p.strip)?;
+    let i = original
+        .iter()
+        .position(|o| o.t == p.t && o.strip == p.strip)?;
     at[i].map(|a| a.sigma_m)
 }
 
@@ -194,8 +210,12 @@ fn fit_pace_to_track(
         return None;
     }
     let n = pairs.len() as f64;
-    let (px, py) = pairs.iter().fold((0.0, 0.0), |s, (p, _)| (s.0 + p.0, s.1 + p.1));
-    let (qx, qy) = pairs.iter().fold((0.0, 0.0), |s, (_, q)| (s.0 + q.0, s.1 + q.1));
+    let (px, py) = pairs
+        .iter()
+        .fold((0.0, 0.0), |s, (p, _)| (s.0 + p.0, s.1 + p.1));
+    let (qx, qy) = pairs
+        .iter()
+        .fold((0.0, 0.0), |s, (_, q)| (s.0 + q.0, s.1 + q.1));
     let (px, py, qx, qy) = (px / n, py / n, qx / n, qy / n);
     let best = [false, true]
         .into_iter()

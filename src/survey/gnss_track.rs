@@ -194,7 +194,7 @@ fn position_between(
 ) -> Option<TrackPoint> {
     let (a, b) = (good[i], good[i + 1]);
     let span = ts[i + 1] - ts[i];
-    if !(span > 0.0) || span > o.max_gap_s {
+    if span.is_nan() || span <= 0.0 || span > o.max_gap_s {
         return None;
     }
     let w = ((t - ts[i]) / span).clamp(0.0, 1.0);
@@ -229,7 +229,11 @@ fn heading_around(good: &[&Fix], ts: &[f64], i: usize, max_gap_s: f64) -> (f64, 
     }
     let (dx, dy) = (good[hi].x_m - good[lo].x_m, good[hi].y_m - good[lo].y_m);
     let d = dx.hypot(dy);
-    if d < 1e-6 { (0.0, 0.0) } else { (dx / d, dy / d) }
+    if d < 1e-6 {
+        (0.0, 0.0)
+    } else {
+        (dx / d, dy / d)
+    }
 }
 
 /// Speed between consecutive fixes, m/s, at the midpoint times (for checks against a log's own
@@ -303,9 +307,25 @@ mod tests {
         let f = walk_north(1.0, 5.0, FixQuality::Autonomous);
         let p = positions_at(&f, &[2.5], &TrackOptions::default())[0].unwrap();
         assert!(!p.mappable && (p.sigma_m - 1.35).abs() < 1e-9);
-        let g: Vec<Fix> = f.iter().map(|x| Fix { sigma_m: Some(0.05), ..*x }).collect();
-        assert!(positions_at(&g, &[2.5], &TrackOptions::default())[0].unwrap().mappable);
-        let none: Vec<Fix> = f.iter().map(|x| Fix { quality: FixQuality::Invalid, ..*x }).collect();
+        let g: Vec<Fix> = f
+            .iter()
+            .map(|x| Fix {
+                sigma_m: Some(0.05),
+                ..*x
+            })
+            .collect();
+        assert!(
+            positions_at(&g, &[2.5], &TrackOptions::default())[0]
+                .unwrap()
+                .mappable
+        );
+        let none: Vec<Fix> = f
+            .iter()
+            .map(|x| Fix {
+                quality: FixQuality::Invalid,
+                ..*x
+            })
+            .collect();
         assert!(positions_at(&none, &[2.5], &TrackOptions::default())[0].is_none());
     }
 

@@ -14,11 +14,18 @@ use proptest::prelude::*;
 fn the_dashcam_log_parses_with_checksums_verified() {
     let text = std::fs::read_to_string(dashcam_log()).unwrap();
     let (fixes, counts, rejects, frame) = read_nmea_log(&text, None);
-    eprintln!("dashcam: {counts:?}, frame {:?}", frame.map(|f| f.zone.label()));
+    eprintln!(
+        "dashcam: {counts:?}, frame {:?}",
+        frame.map(|f| f.zone.label())
+    );
     assert_eq!(counts.good, 472);
     assert_eq!(counts.bad_checksum, 0);
     assert_eq!(counts.other_rejects, 62);
-    assert!(rejects.iter().all(|r| r.text.starts_with("$GSENSORD") && r.error == NmeaError::NoChecksum));
+    assert!(
+        rejects
+            .iter()
+            .all(|r| r.text.starts_with("$GSENSORD") && r.error == NmeaError::NoChecksum)
+    );
     assert_eq!(fixes.len(), 61);
     assert_eq!(frame.unwrap().zone.epsg(), 32636);
     // One flipped character is caught.
@@ -37,21 +44,37 @@ fn speed_from_positions_matches_the_logged_speed_over_ground() {
         .collect();
     let from_positions = speeds_m_s(&fixes);
     // Over the whole drive: distance by positions against the logged speed integrated.
-    let d_pos: f64 = fixes.windows(2).map(|w| (w[1].x_m - w[0].x_m).hypot(w[1].y_m - w[0].y_m)).sum();
-    let d_log: f64 = logged.windows(2).map(|w| 0.5 * (w[0].1 + w[1].1) * (w[1].0 - w[0].0)).sum();
+    let d_pos: f64 = fixes
+        .windows(2)
+        .map(|w| (w[1].x_m - w[0].x_m).hypot(w[1].y_m - w[0].y_m))
+        .sum();
+    let d_log: f64 = logged
+        .windows(2)
+        .map(|w| 0.5 * (w[0].1 + w[1].1) * (w[1].0 - w[0].0))
+        .sum();
     let whole = (d_pos - d_log).abs() / d_log;
-    eprintln!("dashcam: {d_pos:.1} m by positions, {d_log:.1} m by logged speed ({:.2} %)", 100.0 * whole);
+    eprintln!(
+        "dashcam: {d_pos:.1} m by positions, {d_log:.1} m by logged speed ({:.2} %)",
+        100.0 * whole
+    );
     assert!(whole <= 0.05);
     // Second by second while moving (above 3 m/s).
     let mut worst = 0.0f64;
     for (t, v) in &from_positions {
-        let near: Vec<f64> = logged.iter().filter(|(u, _)| (u - t).abs() <= 0.51).map(|x| x.1).collect();
+        let near: Vec<f64> = logged
+            .iter()
+            .filter(|(u, _)| (u - t).abs() <= 0.51)
+            .map(|x| x.1)
+            .collect();
         if near.len() == 2 && near.iter().all(|v| *v > 3.0) {
             let mean = 0.5 * (near[0] + near[1]);
             worst = worst.max((v - mean).abs() / mean);
         }
     }
-    eprintln!("dashcam: worst second-by-second speed disagreement {:.2} %", 100.0 * worst);
+    eprintln!(
+        "dashcam: worst second-by-second speed disagreement {:.2} %",
+        100.0 * worst
+    );
     assert!(worst <= 0.05, "{worst}");
 }
 

@@ -63,12 +63,19 @@ fn autonomous_positions_are_said_to_limit_the_map() {
     let o = w.map_options();
     let mut map = map_survey(&out.samples, &out.markers, &out.correction, None, &o).unwrap();
     let g = reposition_by_gnss(&mut map, &fixes, &TrackOptions::default(), &o).unwrap();
-    eprintln!("autonomous: {:?}, σ {:.2} m, pace fit rms {:?}", g.notes, g.sigma_m, g.pace_fit_rms_m);
+    eprintln!(
+        "autonomous: {:?}, σ {:.2} m, pace fit rms {:?}",
+        g.notes, g.sigma_m, g.pace_fit_rms_m
+    );
     assert!(g.strips.iter().all(|s| !s.by_gnss));
     assert!(g.positions_limit);
     assert!(map.warnings.iter().any(|n| n.contains("positions limit")));
     assert_eq!(g.target_sigma_m.len(), map.targets.targets.len());
-    assert!(g.target_sigma_m.iter().all(|s| (s - 1.5).abs() < 1e-9), "{:?}", g.target_sigma_m);
+    assert!(
+        g.target_sigma_m.iter().all(|s| (s - 1.5).abs() < 1e-9),
+        "{:?}",
+        g.target_sigma_m
+    );
     assert!((g.sigma_m - 1.5).abs() < 1e-9);
     // Placed by pace and laid onto the wandering track: still within a few σ of the truth.
     for d in &w.dipoles {

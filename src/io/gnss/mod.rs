@@ -139,7 +139,12 @@ impl FixAssembler {
     pub fn flush(&mut self) -> Option<Fix> {
         let e = self.epoch.take()?;
         let (lat, lon, quality, hdop) = if let Some(g) = &e.gga {
-            (g.lat_deg?, g.lon_deg?, FixQuality::from_gga(g.quality), g.hdop)
+            (
+                g.lat_deg?,
+                g.lon_deg?,
+                FixQuality::from_gga(g.quality),
+                g.hdop,
+            )
         } else {
             let r = e.rmc.as_ref()?;
             let q = if r.valid {

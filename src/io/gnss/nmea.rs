@@ -74,7 +74,10 @@ pub enum Sentence {
     Vtg(Vtg),
     Gst(Gst),
     /// A valid sentence of another kind (GSA, GSV, ...), by its talker and type.
-    Other { talker: String, kind: String },
+    Other {
+        talker: String,
+        kind: String,
+    },
 }
 
 /// Why a line is no sentence.
@@ -223,7 +226,9 @@ impl Fields<'_> {
         if s.is_empty() {
             return Ok(None);
         }
-        s.parse().map(Some).map_err(|_| self.bad(i, "not a whole number"))
+        s.parse()
+            .map(Some)
+            .map_err(|_| self.bad(i, "not a whole number"))
     }
 
     /// hhmmss[.ss] → seconds of the day.
@@ -405,10 +410,16 @@ mod tests {
         assert_eq!(e("$GSENSORD,-0.120,-0.060,0.060"), NmeaError::NoChecksum);
         assert!(matches!(
             e("$GPGGA,141917.00,6001.31475,N,03013.95043,E,1,08,1.06,1.5,M,15.9,M,,*59"),
-            NmeaError::Checksum { stated: 0x59, computed: 0x58 }
+            NmeaError::Checksum {
+                stated: 0x59,
+                computed: 0x58
+            }
         ));
         assert!(matches!(e(&with_checksum("XXGGA,1")), NmeaError::Talker(_)));
-        assert!(matches!(e(&with_checksum("GPGGA,99")), NmeaError::Field { field: 1, .. }));
+        assert!(matches!(
+            e(&with_checksum("GPGGA,99")),
+            NmeaError::Field { field: 1, .. }
+        ));
         assert_eq!(e("GPGGA*00"), NmeaError::NoDollar);
     }
 
@@ -428,8 +439,14 @@ mod tests {
         let Sentence::Gga(back) = parse_sentence(&s).unwrap() else {
             panic!("{s}")
         };
-        assert!((back.lat_deg.unwrap() - g.lat_deg.unwrap()).abs() < 1e-8, "{s}");
+        assert!(
+            (back.lat_deg.unwrap() - g.lat_deg.unwrap()).abs() < 1e-8,
+            "{s}"
+        );
         assert_eq!(back.lon_deg, g.lon_deg);
-        assert_eq!((back.quality, back.hdop, back.utc_s), (4, Some(0.7), Some(36_000.25)));
+        assert_eq!(
+            (back.quality, back.hdop, back.utc_s),
+            (4, Some(0.7), Some(36_000.25))
+        );
     }
 }

@@ -52,7 +52,8 @@ impl PositionsWriter {
             .map_err(io)?;
         let mut good_len = file.metadata().map_err(io)?.len();
         if good_len == 0 {
-            file.write_all(format!("{HEADER}\n").as_bytes()).map_err(io)?;
+            file.write_all(format!("{HEADER}\n").as_bytes())
+                .map_err(io)?;
             file.sync_all().map_err(io)?;
             good_len = HEADER.len() as u64 + 1;
         }
@@ -131,9 +132,7 @@ pub fn format_row(f: &Fix, zone: UtmZone) -> String {
 }
 
 fn quality_of(s: &str) -> Option<FixQuality> {
-    (0..=8)
-        .map(FixQuality::from_gga)
-        .find(|q| q.as_str() == s)
+    (0..=8).map(FixQuality::from_gga).find(|q| q.as_str() == s)
 }
 
 /// Reads `positions.csv` into fixes in the local frame `frame` (None: about the first fix),
