@@ -50,6 +50,7 @@ pub mod calibrate;
 pub mod common;
 pub mod evaluate;
 pub mod georef;
+pub mod gnss_args;
 pub mod grid;
 pub mod map;
 mod map_bounded;

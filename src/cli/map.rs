@@ -202,6 +202,8 @@ pub struct Args {
     pub positioned: super::positioned::PositionedArgs,
     #[command(flatten)]
     pub out: OutputArgs,
+    #[command(flatten)]
+    pub gnss: super::gnss_args::MapGnssArgs,
 }
 
 /// Reads a base-station CSV: columns `t` and `total` (or the first two columns).
@@ -483,6 +485,7 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
             "--origin, --azimuth, --epsg, --utm-zone and --targets-geojson place a positioned survey; for a time-positioned one, write its points with --points-out and place them with `fluxmap grid POINTS.csv --origin E,N --azimuth DEG --epsg CODE`"
         );
     }
+    let gnss_input = args.file.clone();
     let session = session_input(&mut args)?;
     let sensor_file = super::common::sensor_profile_file(None, &args.sensor);
     let mut inputs: Vec<&Path> = vec![&args.file];
@@ -518,7 +521,7 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
     };
     let profile = resolve_sensor(&args.sensor)?;
     let base = args.base.as_deref().map(read_base_station).transpose()?;
-    if session.is_none() && super::map_bounded::wants_bounded(&args) {
+    if session.is_none() && args.gnss.gnss.is_none() && super::map_bounded::wants_bounded(&args) {
         let mut read = args
             .input
             .read_options_for(&profile, args.calibration.as_deref())?;
@@ -571,7 +574,7 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
     if args.uncalibrated {
         pre_warnings.push(UNCALIBRATED_WARNING.into());
     }
-    let map: SurveyMap = map_survey(
+    let mut map: SurveyMap = map_survey(
         &rec.samples,
         &rec.markers,
         &correction,
@@ -579,6 +582,7 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
         &options,
     )
     .map_err(|e| survey_error(e, &rec))?;
+    super::gnss_args::apply_gnss(&args.gnss, &gnss_input, &mut map, &options)?;
     emit(
         &args,
         &map,

@@ -212,6 +212,100 @@ impl Placement {
     }
 }
 
+impl UtmZone {
+    /// The zone's central meridian, degrees.
+    pub fn central_meridian_deg(&self) -> f64 {
+        -183.0 + 6.0 * self.zone as f64
+    }
+
+    /// `33N`, `33S`.
+    pub fn label(&self) -> String {
+        format!("{}{}", self.zone, if self.north { 'N' } else { 'S' })
+    }
+}
+
+/// A point in a UTM zone.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Utm {
+    pub zone: UtmZone,
+    pub easting_m: f64,
+    pub northing_m: f64,
+}
+
+/// A latitude/longitude UTM does not cover (a receiver's nonsense, or a pole).
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error(
+    "latitude {lat_deg}, longitude {lon_deg}: not a place UTM covers (|lat| ≤ 84°, |lon| ≤ 180°)"
+)]
+pub struct GeoError {
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+}
+
+/// (lat, lon) in the UTM zone it falls in.
+pub fn to_utm(lat_deg: f64, lon_deg: f64) -> Result<Utm, GeoError> {
+    to_utm_in(UtmZone::of(lat_deg, lon_deg), lat_deg, lon_deg)
+}
+
+/// (lat, lon) in `zone` (a track that crosses a zone edge stays in its first zone).
+pub fn to_utm_in(zone: UtmZone, lat_deg: f64, lon_deg: f64) -> Result<Utm, GeoError> {
+    if !(lat_deg.is_finite() && lon_deg.is_finite() && lat_deg.abs() <= 84.0 + 1e-9)
+        || lon_deg.abs() > 180.0
+    {
+        return Err(GeoError { lat_deg, lon_deg });
+    }
+    let (easting_m, northing_m) = zone.projection().forward(lat_deg, lon_deg);
+    Ok(Utm {
+        zone,
+        easting_m,
+        northing_m,
+    })
+}
+
+/// A UTM point back to (lat, lon), degrees.
+pub fn from_utm(p: &Utm) -> (f64, f64) {
+    p.zone.projection().inverse(p.easting_m, p.northing_m)
+}
+
+/// A metric frame for a track: UTM minus a whole-metre origin near its first fix, so local
+/// coordinates stay small and exact in f64 while the frame remains a known EPSG one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalFrame {
+    pub zone: UtmZone,
+    pub origin_e_m: f64,
+    pub origin_n_m: f64,
+}
+
+impl LocalFrame {
+    /// The frame about (lat, lon): its zone, the origin floored to whole metres.
+    pub fn about(lat_deg: f64, lon_deg: f64) -> Result<LocalFrame, GeoError> {
+        let u = to_utm(lat_deg, lon_deg)?;
+        Ok(LocalFrame {
+            zone: u.zone,
+            origin_e_m: u.easting_m.floor(),
+            origin_n_m: u.northing_m.floor(),
+        })
+    }
+
+    /// (lat, lon) as metres east and north of the origin.
+    pub fn to_local(&self, lat_deg: f64, lon_deg: f64) -> Result<(f64, f64), GeoError> {
+        let u = to_utm_in(self.zone, lat_deg, lon_deg)?;
+        Ok((
+            u.easting_m - self.origin_e_m,
+            u.northing_m - self.origin_n_m,
+        ))
+    }
+
+    /// Metres east and north of the origin back to (lat, lon).
+    pub fn to_latlon(&self, x_m: f64, y_m: f64) -> (f64, f64) {
+        from_utm(&Utm {
+            zone: self.zone,
+            easting_m: self.origin_e_m + x_m,
+            northing_m: self.origin_n_m + y_m,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -293,5 +387,60 @@ mod tests {
                 north: false
             })
         );
+    }
+
+    // Known answers for the UTM helpers the GNSS track uses (Krüger/Karney textbook values).
+
+    #[test]
+    fn the_equator_at_a_central_meridian_is_the_false_origin() {
+        let u = to_utm(0.0, 3.0).unwrap();
+        assert_eq!(
+            u.zone,
+            UtmZone {
+                zone: 31,
+                north: true
+            }
+        );
+        assert!((u.easting_m - 500_000.0).abs() < 1e-6 && u.northing_m.abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_known_point_and_zone_edges() {
+        // (0°, 0°) lies 3° west of zone 31's meridian: E = 166 021.443 m (a textbook value).
+        let u = to_utm(0.0, 0.0).unwrap();
+        assert!((u.easting_m - 166_021.443).abs() < 0.01, "{u:?}");
+        assert_eq!(UtmZone::of(60.0, 30.2).zone, 36);
+        assert_eq!(UtmZone::of(-33.9, 18.4).epsg(), 32734);
+        assert_eq!(UtmZone::of(10.0, 180.0).zone, 1);
+        assert!(to_utm(85.0, 0.0).is_err() && to_utm(f64::NAN, 0.0).is_err());
+    }
+
+    #[test]
+    fn round_trips_below_a_millimetre_across_a_zone() {
+        for lat in [-80.0, -33.9, 0.0, 12.5, 45.0, 60.02, 83.9] {
+            for dlon in [-3.0, -1.2, 0.0, 0.7, 2.99] {
+                let zone = UtmZone::of(lat, 33.0);
+                let lon = 33.0 + dlon;
+                let u = to_utm_in(zone, lat, lon).unwrap();
+                let (la, lo) = from_utm(&u);
+                let back = to_utm_in(zone, la, lo).unwrap();
+                let err = (back.easting_m - u.easting_m).hypot(back.northing_m - u.northing_m);
+                assert!(err < 1e-3, "{lat},{lon}: {err}");
+                assert!((la - lat).abs() < 1e-8 && (lo - lon).abs() < 1e-8);
+            }
+        }
+    }
+
+    #[test]
+    fn a_local_frame_keeps_metres() {
+        let f = LocalFrame::about(60.02, 30.23).unwrap();
+        let (x, y) = f.to_local(60.02, 30.23).unwrap();
+        assert!((0.0..1.0).contains(&x) && (0.0..1.0).contains(&y));
+        let (la, lo) = f.to_latlon(10.0, 20.0);
+        let (x2, y2) = f.to_local(la, lo).unwrap();
+        assert!((x2 - 10.0).abs() < 1e-3 && (y2 - 20.0).abs() < 1e-3);
+        // One minute of latitude is about 1 855 m at 60°N.
+        let (_, y3) = f.to_local(60.02 + 1.0 / 60.0, 30.23).unwrap();
+        assert!((y3 - y - 1855.0).abs() < 10.0, "{}", y3 - y);
     }
 }

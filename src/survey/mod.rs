@@ -8,6 +8,8 @@ pub mod bounded;
 pub mod dipole;
 pub mod extent;
 pub mod geo;
+pub mod gnss_map;
+pub mod gnss_track;
 pub mod grid;
 pub mod hull;
 pub mod legend;

@@ -10,6 +10,7 @@
 pub mod cmd;
 pub mod data;
 pub mod fixtures;
+pub mod gnss;
 pub mod indep_spin;
 pub mod png;
 pub mod positioned;

@@ -7,6 +7,7 @@ mod support;
 
 mod acceptance;
 mod bounded;
+mod gnss;
 mod grid;
 mod live;
 mod positioned;
