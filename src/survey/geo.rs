@@ -426,7 +426,10 @@ mod tests {
                 let back = to_utm_in(zone, la, lo).unwrap();
                 let err = (back.easting_m - u.easting_m).hypot(back.northing_m - u.northing_m);
                 assert!(err < 1e-3, "{lat},{lon}: {err}");
-                assert!((la - lat).abs() < 1e-8 && (lo - lon).abs() < 1e-8);
+                // The way back in metres on the ground (Snyder's series: mm within a zone).
+                let ground_m = ((la - lat) * 111_320.0)
+                    .hypot((lo - lon) * 111_320.0 * lat.to_radians().cos());
+                assert!(ground_m < 1e-3, "{lat},{lon}: back {ground_m} m");
             }
         }
     }
