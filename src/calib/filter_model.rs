@@ -174,6 +174,89 @@ impl FilterLead {
     }
 }
 
+impl FilterLead {
+    /// The fraction of |h| that the exact inverse, taken through these derivative windows,
+    /// leaves on a steady turn at `rate_rad_s` (signed: positive is inward), with the
+    /// converter's `avg` samples undone by the refinement's smear term.
+    ///
+    /// On a steady turn every stage is a gain at ω: the filter's |H(jω)| (exact, any order),
+    /// the boxcar's [`boxcar_gain`], and the correction `1 + a₁ jω r₁ + (c_avg − a₂) ω² r₂`
+    /// where r₁, r₂ are what the windows' slope and curvature make of a sinusoid (1 for a
+    /// slow turn, less as a turn fills the window). So this is the error that is left after
+    /// the model has done all it can: from the windows, and from the filter's terms beyond
+    /// s² at order ≥ 3 — never the shrink itself, which the model undoes.
+    pub fn residual_shrink(&self, rate_rad_s: f64, avg: u32) -> f64 {
+        let w = rate_rad_s;
+        let x = w * self.dt_s;
+        let (r1, r2) = (
+            slope_response(self.half, x),
+            curvature_response(self.half, x),
+        );
+        let avg_smear_s2 = 0.5 * super::dynamics::averaging_variance_s2(avg, 1.0 / self.dt_s);
+        // x = y + a₁ẏ + a₂ÿ undoes the filter, y − c_avg ÿ the boxcar's smear; ÿ = −ω² y.
+        let re = 1.0 + (avg_smear_s2 - self.model.a2_s2) * w * w * r2;
+        let im = self.model.a1_s * w * r1;
+        let gain = (1.0 - self.model.shrink(w)) * boxcar_gain(avg, x) * re.hypot(im);
+        1.0 - gain
+    }
+}
+
+/// The gain at ω of a converter that outputs the mean of its last `n` samples, x = ω dt:
+/// sin(n x/2) / (n sin(x/2)) — the boxcar's exact shrink (its lag, (n − 1)/2 samples, is a
+/// delay, which leaves the field on its ellipsoid). Its leading term is the smear
+/// 1 − (n² − 1) x² / 24 the refinement fits.
+pub fn boxcar_gain(n: u32, x: f64) -> f64 {
+    if n <= 1 || x == 0.0 {
+        return 1.0;
+    }
+    let n = n as f64;
+    (0.5 * n * x).sin() / (n * (0.5 * x).sin())
+}
+
+/// What the local cubic slope ([`first_derivative_at`]) makes of sin(ω t) at its centre,
+/// over ω: 1 for a slow turn. x = ω dt.
+pub fn slope_response(half: usize, x: f64) -> f64 {
+    if x == 0.0 {
+        return 1.0;
+    }
+    let (mut m2, mut m4, mut m6) = (0.0, 0.0, 0.0);
+    let (mut s1, mut s3) = (0.0, 0.0);
+    for j in 1..=half {
+        let jf = j as f64;
+        let odd = 2.0 * (jf * x).sin();
+        s1 += jf * odd;
+        s3 += jf.powi(3) * odd;
+        m2 += 2.0 * jf * jf;
+        m4 += 2.0 * jf.powi(4);
+        m6 += 2.0 * jf.powi(6);
+    }
+    let det = m2 * m6 - m4 * m4;
+    let slope = if det > 0.0 {
+        (m6 * s1 - m4 * s3) / det
+    } else {
+        s1 / m2
+    };
+    slope / x
+}
+
+/// What the screening's local quadratic curvature makes of cos(ω t) at its centre, over
+/// −ω²: 1 for a slow turn. x = ω dt.
+pub fn curvature_response(half: usize, x: f64) -> f64 {
+    if x == 0.0 {
+        return 1.0;
+    }
+    let k = half as f64;
+    let m = k * (k + 1.0) / 3.0;
+    let h = half as i64;
+    let (mut num, mut den) = (0.0, 0.0);
+    for j in -h..=h {
+        let q = (j * j) as f64 - m;
+        num += q * (j as f64 * x).cos();
+        den += q * q;
+    }
+    -2.0 * num / den / (x * x)
+}
+
 /// The local cubic (Savitzky–Golay) first derivative at sample `i`, nT/s, over `half`
 /// samples either side, taken directly (a window per point: it is only asked for the refined
 /// points). None where the window runs off the ends.
@@ -271,6 +354,37 @@ mod tests {
             rate_for_chain_bias_rad_s(None, 0.0, 50.0, 45_000.0, 4.0),
             4.0
         );
+    }
+
+    #[test]
+    fn the_boxcar_gain_is_its_smear_for_slow_turns_and_zero_at_its_first_null() {
+        let x = 0.01;
+        let smear = 24.0 * x * x / 24.0; // (n² − 1) x² / 24 for n = 5
+        assert!(((1.0 - boxcar_gain(5, x)) / smear - 1.0).abs() < 1e-3);
+        assert!(boxcar_gain(5, 2.0 * PI / 5.0).abs() < 1e-12);
+        assert_eq!(boxcar_gain(1, 0.3), 1.0);
+    }
+
+    /// On a steady turn the exact inverse leaves only the windows' error: nothing of the
+    /// shrink, which for a 5 Hz single pole at 260 °/s is 1 % (about 470 nT of 45,000).
+    #[test]
+    fn the_exact_inverse_leaves_under_a_nt_of_a_one_percent_shrink() {
+        let f = FilterModel::butterworth(Some(5.0), 1).unwrap();
+        let w = 260f64.to_radians();
+        assert!(f.shrink(w) * 45_000.0 > 400.0);
+        let lead = FilterLead {
+            model: f,
+            dt_s: 1.0 / 250.0,
+            half: 5,
+        };
+        // With 5-sample averaging the boxcar's x⁴ term and its cross term with the filter
+        // (neither fitted) leave about 0.3 nT.
+        for (avg, bound_nt) in [(1, 0.01), (5, 0.5)] {
+            let left = lead.residual_shrink(w, avg).abs() * 45_000.0;
+            assert!(left < bound_nt, "avg {avg}: {left} nT");
+        }
+        // Were the lead's sign wrong (lag added, not taken out) it would double the shrink.
+        assert!(slope_response(5, 0.02) > 0.999 && curvature_response(5, 0.02) > 0.99);
     }
 
     /// y = (1/(1+τs)) x for x a turn that speeds up: y + τẏ is x again, where the moment

@@ -21,6 +21,10 @@ use std::borrow::Cow;
 const NEGLIGIBLE_SMEAR_BIAS_NT: f64 = 0.05;
 /// Readings whose uncompensated smear would exceed this are left out as too fast.
 const MAX_COMPENSATED_BIAS_NT: f64 = 50.0;
+/// Readings where the exact inverse would leave more than this of |B| are left out as too
+/// fast: a tenth of what the moment approximation may leave, as the exact model is meant to
+/// reach well under a nT.
+const MAX_RESIDUAL_BIAS_NT: f64 = 1.0;
 /// No hand turns a sensor faster than this; faster readings are glitches.
 const MAX_HAND_RATE_RAD_S: f64 = 4.0 * std::f64::consts::PI;
 
@@ -306,15 +310,25 @@ pub(super) fn screen_dynamics(
         ));
     }
     let rates = &d.rate_rad_s;
-    // Too fast is where the uncompensated shrink would pass what compensation can be trusted
-    // with, by the filter's exact gain at any order.
-    let limit = rate_for_chain_bias_rad_s(
-        filter.as_ref(),
-        avg_smear,
-        MAX_COMPENSATED_BIAS_NT,
-        rough_field_nt,
-        MAX_HAND_RATE_RAD_S,
-    );
+    let lead = filter
+        .filter(|m| m.exact_inverse_pays(rough_field_nt))
+        .map(|model| FilterLead { model, dt_s, half });
+    // Too fast is what the compensation cannot undo. With the exact inverse that is where
+    // what it leaves (the derivative windows' error on the turn, the filter's terms past s²,
+    // the boxcar past its smear) passes MAX_RESIDUAL_BIAS_NT — the shrink itself it undoes,
+    // at any rate a hand turns. Without it (a wide-band sensor, corrected by the moment
+    // approximation alone), where the uncompensated shrink passes what that approximation
+    // can be trusted with, by the filter's exact gain at any order.
+    let limit = match &lead {
+        Some(l) => rate_for_residual_bias_rad_s(l, options.internal_avg, rough_field_nt),
+        None => rate_for_chain_bias_rad_s(
+            filter.as_ref(),
+            avg_smear,
+            MAX_COMPENSATED_BIAS_NT,
+            rough_field_nt,
+            MAX_HAND_RATE_RAD_S,
+        ),
+    };
     let (mut too_fast, mut gap) = (0, 0);
     for (i, k) in keep.iter_mut().enumerate() {
         if !d.known[i] {
@@ -336,14 +350,38 @@ pub(super) fn screen_dynamics(
     Ok(Screening {
         use_dynamics,
         smear0,
-        lead: filter
-            .filter(|m| m.exact_inverse_pays(rough_field_nt))
-            .map(|model| FilterLead { model, dt_s, half }),
+        lead,
         median_rate_deg_s: median(rates).to_degrees(),
         second: d.second,
         keep,
         notes,
     })
+}
+
+/// The turn rate from which the exact inverse's residual ([`FilterLead::residual_shrink`])
+/// passes [`MAX_RESIDUAL_BIAS_NT`], rad/s, up to the hand's limit. The residual need not
+/// rise steadily (the windows' responses ripple), so the first crossing is bracketed on a
+/// grid and then bisected.
+fn rate_for_residual_bias_rad_s(lead: &FilterLead, avg: u32, field_nt: f64) -> f64 {
+    let over = |w: f64| {
+        let b = lead.residual_shrink(w, avg).abs() * field_nt;
+        b.is_nan() || b > MAX_RESIDUAL_BIAS_NT
+    };
+    const STEPS: usize = 256;
+    let step = MAX_HAND_RATE_RAD_S / STEPS as f64;
+    let Some(k) = (1..=STEPS).find(|k| over(*k as f64 * step)) else {
+        return MAX_HAND_RATE_RAD_S;
+    };
+    let (mut lo, mut hi) = ((k - 1) as f64 * step, k as f64 * step);
+    for _ in 0..50 {
+        let mid = 0.5 * (lo + hi);
+        if over(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    lo
 }
 
 /// Warnings about a time base the dynamics could not use.

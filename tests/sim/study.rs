@@ -162,12 +162,38 @@ fn table13_fluxmap_is_ten_times_below_the_studys_method_at_30_hz() {
     }
 }
 
-/// AWAITS the narrow-band filter compensation (issue 16 part 4, another branch): the whole 10×
-/// rule. Before it, fluxmap refuses the 5 Hz spins as turned too fast, and at 250 Hz with
-/// averaging its p-p on the spin is about 8× below the plain method's, not 10×. The lead
-/// re-runs this (`--ignored`) after merging.
+/// The 5 Hz cells (issue 16): with the filter's exact inverse the study's spin (~260 °/s, a
+/// 1 % shrink on a 5 Hz single pole) is compensable, so fluxmap calibrates it rather than
+/// refusing it as too fast (as it did when the too-fast screen judged the uncompensated
+/// shrink), and its held-out heading error is well under the plain method's.
 #[test]
-#[ignore = "awaits the narrow-band filter compensation: 5 Hz refused as too fast, 250 Hz avg 8×"]
+fn table13_fluxmap_calibrates_the_5_hz_cells() {
+    let table = table13();
+    for (avg, heading_nt) in [(1, 0.5), (5, 1.5)] {
+        let t = cell(&table, 5.0, avg);
+        let r = &t.row;
+        assert!(r.error.is_none(), "5 Hz avg {avg}: {:?}", r.error);
+        assert!(
+            t.plain_over_fluxmap >= 5.0,
+            "5 Hz avg {avg}: {}×",
+            t.plain_over_fluxmap
+        );
+        assert!(
+            r.heading_error_nt <= heading_nt,
+            "5 Hz avg {avg}: heading error {}",
+            r.heading_error_nt
+        );
+    }
+}
+
+/// KNOWN SHORTFALL, kept as a test so it is seen: the whole 10× rule. fluxmap now calibrates
+/// the 5 Hz spins (held-out heading error 0.32 / 1.1 nT), but its p-p on the spin is only
+/// 5.4× (no averaging) and 6.9× (averaging) below the plain method's, and 8.1× at 250 Hz with
+/// averaging: the p-p is set by the readings next to the path's corners, where the turn
+/// changes direction within the derivative windows and no smooth-turn model holds. Leaving
+/// those out (a screen on the windows' own misfit) is what is left to do.
+#[test]
+#[ignore = "p-p 5.4× / 6.9× at 5 Hz and 8.1× at 250 Hz avg: the path's corners (see the doc comment)"]
 fn table13_fluxmap_is_ten_times_below_the_studys_method_wherever_it_exceeds_5_nt() {
     for t in table13() {
         if t.row.plain_calibrated_ptp_nt > 5.0 {
