@@ -116,11 +116,10 @@ fn redo_on_the_spin_asks_and_is_an_event() {
     let screen = draw(&app, 80, 24);
     assert!(screen.contains("Throw this spin away?"), "{screen}");
     assert!(screen.contains(&format!("({held} samples)")), "{screen}");
-    insta::assert_snapshot!("dialog_redo_spin_80x24", screen);
-    insta::assert_snapshot!("dialog_redo_spin_120x40", draw(&app, 120, 40));
-    app.cfg.theme = fluxmap::tui::theme::Theme::MONO;
-    insta::assert_snapshot!("dialog_redo_spin_mono_80x24", draw(&app, 80, 24));
-    assert!(colourless(&app, 80, 24));
+    for (snap, screen) in app_renders(&mut app, "dialog_redo_spin") {
+        assert!(screen.contains("Throw this spin away?"), "{screen}");
+        insta::assert_snapshot!(snap, screen);
+    }
     ch(&mut app, 'n', now);
     assert_eq!(
         app.spin.calibrator.samples().len(),
@@ -187,22 +186,13 @@ fn the_start_offers_say_what_they_bring_back() {
     use fluxmap::tui::theme::Theme;
     let [resume, calibration] = offers();
     for (name, offer) in [("resume", &resume), ("calibration", &calibration)] {
-        for (w, h) in [(80, 24), (120, 40)] {
-            let view = OfferView {
-                offer,
-                theme: Theme::COLOR,
-            };
-            insta::assert_snapshot!(format!("offer_{name}_{w}x{h}"), draw_widget(&view, w, h));
+        let case = format!("offer_{name}");
+        for (snap, screen) in themed_renders(&case, |theme, f| {
+            f.render_widget(&OfferView { offer, theme }, f.area())
+        }) {
+            assert!(screen.contains(" y ") && screen.contains(" n "), "{screen}");
+            insta::assert_snapshot!(snap, screen);
         }
-        let mono = OfferView {
-            offer,
-            theme: Theme::MONO,
-        };
-        insta::assert_snapshot!(
-            format!("offer_{name}_mono_80x24"),
-            draw_widget(&mono, 80, 24)
-        );
-        assert!(widget_colourless(&mono, 80, 24));
     }
     let text = draw_widget(
         &OfferView {

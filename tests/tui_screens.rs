@@ -79,7 +79,10 @@ fn quit_asks_for_y() {
     let mut app = new_app();
     ch(&mut app, 'q', 0.0);
     assert!(app.dialog.is_some() && !app.should_quit);
-    insta::assert_snapshot!("quit_confirm_80x24", draw(&app, 80, 24));
+    for (snap, screen) in app_renders(&mut app, "quit_confirm") {
+        assert!(screen.contains("/data/sessions/"), "names the session: {screen}");
+        insta::assert_snapshot!(snap, screen);
+    }
     ch(&mut app, 'n', 0.1);
     assert!(app.dialog.is_none() && !app.should_quit);
     ch(&mut app, 'q', 0.2);
@@ -319,7 +322,10 @@ mod honest_screens {
         let screen = draw(&app, 80, 24);
         assert!(screen.contains("press Space"), "{screen}");
         assert_no_cut_words(&app, "walk before strip 1");
-        insta::assert_snapshot!("walk_heading_before_strip1_80x24", screen);
+        for (snap, screen) in app_renders(&mut app, "walk_heading_before_strip1") {
+            assert!(screen.contains("press Space"), "{screen}");
+            insta::assert_snapshot!(snap, screen);
+        }
         // Space: the orientation held now is the scan reference; the heading prompt reads it.
         ch(&mut app, ' ', 3.1);
         samples(&mut app, still(3.0, 4.0, 3000.0, 0.0), 3.2);
@@ -329,10 +335,10 @@ mod honest_screens {
         assert!(screen.contains("turn the sensor to idle"), "{screen}");
         assert!(screen.contains("on heading"), "{screen}");
         assert_no_cut_words(&app, "walk, scan noted");
-        insta::assert_snapshot!("walk_heading_reference_120x40", screen);
-        app.cfg.theme = Theme::MONO;
-        assert!(colourless(&app, 80, 24));
-        insta::assert_snapshot!("walk_heading_reference_mono_80x24", draw(&app, 80, 24));
+        for (snap, screen) in app_renders(&mut app, "walk_heading_reference") {
+            assert!(screen.contains("on heading"), "{screen}");
+            insta::assert_snapshot!(snap, screen);
+        }
     }
 
     /// A console without UTF-8 (or `--ascii`): every cell plain ASCII, the sphere, sparklines
@@ -404,7 +410,10 @@ mod honest_screens {
             "no heading prompt by markers: {screen}"
         );
         assert_no_cut_words(&app, "markers before strip 1");
-        insta::assert_snapshot!("walk_markers_before_strip1_80x24", screen);
+        for (snap, screen) in app_renders(&mut app, "walk_markers_before_strip1") {
+            assert!(screen.contains("press Space to start the strip"), "{screen}");
+            insta::assert_snapshot!(snap, screen);
+        }
         ch(&mut app, ' ', 3.1);
         samples(&mut app, still(3.0, 4.0, 3000.0, 0.0), 3.2);
         tick(&mut app, 4.0);
@@ -416,7 +425,10 @@ mod honest_screens {
         assert!(screen.contains("● you: strip 1"), "{screen}");
         assert!(screen.contains("▲ plan: strip 1"), "{screen}");
         assert_no_cut_words(&app, "markers on strip 1");
-        insta::assert_snapshot!("walk_markers_strip1_120x40", screen);
+        for (snap, screen) in app_renders(&mut app, "walk_markers_strip1") {
+            assert!(screen.contains("press Space at the strip's end"), "{screen}");
+            insta::assert_snapshot!(snap, screen);
+        }
     }
 }
 
@@ -467,7 +479,7 @@ fn status_row(screen: &str) -> String {
 
 #[test]
 fn a_rate_off_the_profile_is_warned_and_noted() {
-    let (app, log) = serial_app(Theme::COLOR, None);
+    let (mut app, log) = serial_app(Theme::COLOR, None);
     let events = &log.borrow().events;
     let warnings: Vec<_> = events
         .iter()
@@ -488,71 +500,65 @@ fn a_rate_off_the_profile_is_warned_and_noted() {
             "{bar}"
         );
     }
-    insta::assert_snapshot!("serial_rate_off_profile_80x24", draw(&app, 80, 24));
+    for (snap, screen) in app_renders(&mut app, "serial_rate_off_profile") {
+        let profile = if snap.contains("_ascii_") { "!= profile 3000" } else { "≠ profile 3000" };
+        assert!(status_row(&screen).contains(profile), "{screen}");
+        insta::assert_snapshot!(snap, screen);
+    }
 }
 
 #[test]
 fn no_data_for_a_while_is_a_banner_and_the_bar_says_so() {
-    for (theme, name) in [(Theme::COLOR, "colour"), (Theme::MONO, "mono")] {
-        let (mut app, _log) = serial_app(theme, None);
-        tick(&mut app, 6.5);
-        assert!(
-            !draw(&app, 80, 24).contains("NO DATA"),
-            "1.5 s is no silence yet"
-        );
-        tick(&mut app, 13.0);
-        for (w, h) in [(80, 24), (120, 40)] {
-            let screen = draw(&app, w, h);
-            assert!(screen.contains("NO DATA for 8 s"), "{screen}");
-            let bar = status_row(&screen);
-            assert!(
-                bar.contains("no data 8 s") && bar.contains("● REC"),
-                "{bar}"
-            );
-            if theme == Theme::MONO {
-                assert!(colourless(&app, w, h));
-            }
-            insta::assert_snapshot!(format!("banner_no_data_{name}_{w}x{h}"), screen);
-        }
-        // Data again: the banner goes.
-        samples(&mut app, still(13.0, 0.1, 500.0, 0.0), 13.0);
-        tick(&mut app, 13.05);
-        assert!(!draw(&app, 80, 24).contains("NO DATA"));
+    let (mut app, _log) = serial_app(Theme::COLOR, None);
+    tick(&mut app, 6.5);
+    assert!(
+        !draw(&app, 80, 24).contains("NO DATA"),
+        "1.5 s is no silence yet"
+    );
+    tick(&mut app, 13.0);
+    for (snap, screen) in app_renders(&mut app, "banner_no_data") {
+        assert!(screen.contains("NO DATA for 8 s"), "{screen}");
+        let bar = status_row(&screen);
+        let rec = if snap.contains("_ascii_") { "* REC" } else { "● REC" };
+        assert!(bar.contains("no data 8 s") && bar.contains(rec), "{bar}");
+        insta::assert_snapshot!(snap, screen);
     }
+    // Data again: the banner goes.
+    samples(&mut app, still(13.0, 0.1, 500.0, 0.0), 13.0);
+    tick(&mut app, 13.05);
+    assert!(!draw(&app, 80, 24).contains("NO DATA"));
 }
 
 #[test]
 fn a_lost_source_is_a_banner_with_its_reason() {
     use fluxmap::tui::event::Event;
-    for (theme, name) in [(Theme::COLOR, "colour"), (Theme::MONO, "mono")] {
-        let (mut app, log) = serial_app(theme, None);
-        let why = "serial /dev/serial/by-id/usb-Bartington_Instruments_Mag649_Digital_MS2-00017-if00-port0: Broken pipe (os error 32)";
-        send(&mut app, Event::SourceLost(why.into()).into(), 5.5);
-        tick(&mut app, 17.5);
-        for (w, h) in [(80, 24), (120, 40)] {
-            let screen = draw(&app, w, h);
-            assert!(
-                screen.contains("SOURCE LOST for 12 s") && screen.contains("Broken"),
-                "{screen}"
-            );
-            let bar = status_row(&screen);
-            assert!(
-                bar.contains("! SOURCE LOST") && bar.contains("500 Hz"),
-                "{bar}"
-            );
-            insta::assert_snapshot!(format!("banner_source_lost_{name}_{w}x{h}"), screen);
-        }
+    let (mut app, log) = serial_app(Theme::COLOR, None);
+    let why = "serial /dev/serial/by-id/usb-Bartington_Instruments_Mag649_Digital_MS2-00017-if00-port0: Broken pipe (os error 32)";
+    send(&mut app, Event::SourceLost(why.into()).into(), 5.5);
+    tick(&mut app, 17.5);
+    for (snap, screen) in app_renders(&mut app, "banner_source_lost") {
+        // The banner names the reason, not only the loss.
         assert!(
-            log.borrow()
-                .events
-                .iter()
-                .any(|e| e.1 == "source-lost" && e.2 == why)
+            screen.contains("SOURCE LOST for 12 s") && screen.contains("Broken"),
+            "{screen}"
         );
-        send(&mut app, Event::SourceBack.into(), 18.0);
-        samples(&mut app, still(18.0, 0.1, 500.0, 0.0), 18.0);
-        tick(&mut app, 18.05);
-        assert!(!draw(&app, 80, 24).contains("SOURCE LOST"));
+        let bar = status_row(&screen);
+        assert!(
+            bar.contains("! SOURCE LOST") && bar.contains("500 Hz"),
+            "{bar}"
+        );
+        insta::assert_snapshot!(snap, screen);
     }
+    assert!(
+        log.borrow()
+            .events
+            .iter()
+            .any(|e| e.1 == "source-lost" && e.2 == why)
+    );
+    send(&mut app, Event::SourceBack.into(), 18.0);
+    samples(&mut app, still(18.0, 0.1, 500.0, 0.0), 18.0);
+    tick(&mut app, 18.05);
+    assert!(!draw(&app, 80, 24).contains("SOURCE LOST"));
 }
 
 #[test]
@@ -617,12 +623,16 @@ fn free_space_shows_under_a_day_and_warns_under_an_hour() {
             "{screen}"
         );
     }
-    let (app, _log) = serial_app(
+    let (mut app, _log) = serial_app(
         Theme::MONO,
         Some(DiskRoom {
             free_bytes: 40_000_000,
             bytes_per_sample: 48.0,
         }),
     );
-    insta::assert_snapshot!("banner_disk_low_mono_80x24", draw(&app, 80, 24));
+    for (snap, screen) in app_renders(&mut app, "banner_disk_low") {
+        // The banner says why: the time left at this rate.
+        assert!(screen.contains("DISK NEARLY FULL") && screen.contains("27 min"), "{screen}");
+        insta::assert_snapshot!(snap, screen);
+    }
 }

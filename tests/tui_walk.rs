@@ -531,8 +531,10 @@ fn an_undone_last_strip_is_walked_again_and_the_map_stops_the_walk() {
     let mut d = walking_identity(dir.path(), 3);
     d.run_until(200.0, |a| a.walk.progress.strips_done >= 2);
     d.key(KeyCode::Char('q'));
-    insta::assert_snapshot!("dialog_quit_walk_80x24", draw(&d.app, 80, 24));
-    insta::assert_snapshot!("dialog_quit_walk_120x40", draw(&d.app, 120, 40));
+    for (snap, screen) in app_renders(&mut d.app, "dialog_quit_walk") {
+        assert!(screen.contains("goes on at strip"), "{screen}");
+        insta::assert_snapshot!(snap, screen);
+    }
     d.key(KeyCode::Char('x'));
     assert!(
         d.app.dialog.is_none() && !d.app.should_quit,
@@ -541,12 +543,10 @@ fn an_undone_last_strip_is_walked_again_and_the_map_stops_the_walk() {
     d.run_until(200.0, |a| a.walk.progress.strips_done >= 3);
     d.read(3.0);
     d.key(KeyCode::Char('u'));
-    insta::assert_snapshot!("dialog_undo_80x24", draw(&d.app, 80, 24));
-    insta::assert_snapshot!("dialog_undo_120x40", draw(&d.app, 120, 40));
-    d.app.cfg.theme = fluxmap::tui::theme::Theme::MONO;
-    insta::assert_snapshot!("dialog_undo_mono_80x24", draw(&d.app, 80, 24));
-    assert!(colourless(&d.app, 80, 24));
-    d.app.cfg.theme = fluxmap::tui::theme::Theme::COLOR;
+    for (snap, screen) in app_renders(&mut d.app, "dialog_undo") {
+        assert!(screen.contains("Undo strip 3?"), "{screen}");
+        insta::assert_snapshot!(snap, screen);
+    }
     d.key(KeyCode::Char('y'));
     assert_eq!(d.app.walk.progress.strips_done, 2);
     d.run_until(120.0, |a| a.walk.progress.strips_done >= 3);
@@ -598,8 +598,10 @@ fn esc_on_the_walk_keeps_it_and_a_new_plan_asks() {
     d.key(KeyCode::Right); // one more strip
     d.key(KeyCode::Enter);
     assert_eq!(d.app.step, Step::SurveySetup);
-    insta::assert_snapshot!("dialog_new_walk_80x24", draw(&d.app, 80, 24));
-    insta::assert_snapshot!("dialog_new_walk_120x40", draw(&d.app, 120, 40));
+    for (snap, screen) in app_renders(&mut d.app, "dialog_new_walk") {
+        assert!(screen.contains("strips"), "{screen}");
+        insta::assert_snapshot!(snap, screen);
+    }
     d.key(KeyCode::Char('n'));
     assert_eq!(d.app.walk.progress.strips_done, kept, "n keeps the walk");
     d.key(KeyCode::Enter);

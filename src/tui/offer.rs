@@ -131,6 +131,10 @@ pub struct OfferView<'a> {
 impl Widget for &OfferView<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
         draw_question(&self.offer.question(), self.theme, area, buf);
+        // Drawn before the app exists, so the app's own ASCII pass never sees it.
+        if self.theme.ascii {
+            super::widgets::ascii::asciify(area, buf);
+        }
     }
 }
 

@@ -283,3 +283,102 @@ pub fn target_disagreements(tui: &[(f64, f64)], remap: &[(f64, f64)]) -> Vec<Str
     }
     out
 }
+
+/// The three renderings every new screen, banner and dialog is snapshotted in: colour,
+/// `NO_COLOR` and ASCII-only (`--ascii` or a locale without UTF-8, on a colour terminal).
+pub const THEMES: [(&str, fluxmap::tui::theme::Theme); 3] = [
+    ("colour", fluxmap::tui::theme::Theme::COLOR),
+    ("mono", fluxmap::tui::theme::Theme::MONO),
+    (
+        "ascii",
+        fluxmap::tui::theme::Theme {
+            ascii: true,
+            ..fluxmap::tui::theme::Theme::COLOR
+        },
+    ),
+];
+
+/// The two sizes every screen is checked at: the smallest supported and a common one.
+pub const SIZES: [(u16, u16); 2] = [(80, 24), (120, 40)];
+
+/// How a drawn buffer breaks its theme's promise: a colour on a `NO_COLOR` render, no colour
+/// at all on a colour one, a byte ≥ 0x80 on an ASCII-only one, text cut mid-word at the edge.
+/// Empty when it keeps it.
+fn theme_faults(
+    theme: fluxmap::tui::theme::Theme,
+    buffer: &ratatui::buffer::Buffer,
+    screen: &str,
+) -> Vec<String> {
+    use ratatui::style::Color;
+    let coloured = buffer
+        .content()
+        .iter()
+        .filter(|c| c.fg != Color::Reset || c.bg != Color::Reset)
+        .count();
+    let mut out = Vec::new();
+    if theme.color && coloured == 0 {
+        out.push("no colour on a colour render".to_string());
+    }
+    if !theme.color && coloured > 0 {
+        out.push(format!("{coloured} coloured cells on a NO_COLOR render"));
+    }
+    if theme.ascii {
+        let wide: String = screen.chars().filter(|c| !c.is_ascii()).collect();
+        if !wide.is_empty() {
+            out.push(format!("non-ASCII on an ASCII render: {wide:?}"));
+        }
+    }
+    for row in cut_rows(screen) {
+        out.push(format!("text cut at the edge: {row}"));
+    }
+    out
+}
+
+/// Draws whatever `draw_one(theme, terminal)` draws in every theme of [`THEMES`] at every size
+/// of [`SIZES`], fails naming `case` and the broken promise (see `theme_faults`), and returns
+/// each screen as text with its snapshot name `{case}_{theme}_{w}x{h}`.
+pub fn themed_renders(
+    case: &str,
+    mut draw_one: impl FnMut(fluxmap::tui::theme::Theme, &mut ratatui::Frame),
+) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for (name, theme) in THEMES {
+        for (w, h) in SIZES {
+            let mut t = Terminal::new(TestBackend::new(w, h)).expect("test backend");
+            t.draw(|f| draw_one(theme, f)).expect("draw");
+            let screen = format!("{}", t.backend());
+            let faults = theme_faults(theme, t.backend().buffer(), &screen);
+            assert!(
+                faults.is_empty(),
+                "{case} ({name}, {w}x{h}):\n{}\n{screen}",
+                faults.join("\n")
+            );
+            out.push((format!("{case}_{name}_{w}x{h}"), screen));
+        }
+    }
+    // A glyph the ASCII pass did not foresee becomes `?`: more of them than in colour is one.
+    let queries = |theme: &str, w: u16| {
+        out.iter()
+            .find(|(n, _)| n.ends_with(&format!("_{theme}_{w}x{}", if w == 80 { 24 } else { 40 })))
+            .map_or(0, |(_, s)| s.matches('?').count())
+    };
+    for (w, _) in SIZES {
+        assert_eq!(
+            queries("ascii", w),
+            queries("colour", w),
+            "{case} at width {w}: a glyph the ASCII rendering turned into '?'"
+        );
+    }
+    out
+}
+
+/// [`themed_renders`] of the whole app, its theme set for each render and put back after.
+pub fn app_renders(app: &mut App, case: &str) -> Vec<(String, String)> {
+    let was = app.cfg.theme;
+    let renders = themed_renders(case, |theme, f| {
+        app.cfg.theme = theme;
+        f.render_widget(&*app, f.area());
+    });
+    app.cfg.theme = was;
+    renders
+}

@@ -72,7 +72,8 @@ fn rate_part(app: &App) -> Part {
     let text = rate.map_or("-- Hz".to_string(), |r| format!("{r:.0} Hz"));
     match app.link.rate_differs_from {
         Some(p) => Part {
-            text: format!("{text} ≠ profile {p:.0}"),
+            // One cell has no plain stand-in for "≠": spelt out where only ASCII shows.
+            text: format!("{text} {} profile {p:.0}", if t.ascii { "!=" } else { "≠" }),
             style: t.warn(),
             gives_way: 0,
         },
