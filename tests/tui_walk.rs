@@ -543,6 +543,18 @@ fn an_undone_last_strip_is_walked_again_and_the_map_stops_the_walk() {
     d.run_until(200.0, |a| a.walk.progress.strips_done >= 3);
     d.read(3.0);
     d.key(KeyCode::Char('u'));
+    // In colour every map cell is a half block ("▀▀▀▀" in a text snapshot): the colours
+    // differ from column to column, one strip's data is not drawn across the whole map.
+    let columns = distinct_map_columns(&d.app, 120, 40);
+    assert!(columns >= 4, "the map's columns carry {columns} distinct colourings");
+    // Every strip walked: quitting now leaves the map to come back to, not a strip 4 of 3.
+    d.key(KeyCode::Char('x'));
+    d.key(KeyCode::Char('q'));
+    let screen = draw(&d.app, 120, 40);
+    assert!(!screen.contains("strip 4"), "{screen}");
+    assert!(screen.contains("All 3 strips are walked"), "{screen}");
+    d.key(KeyCode::Char('x'));
+    d.key(KeyCode::Char('u'));
     for (snap, screen) in app_renders(&mut d.app, "dialog_undo") {
         assert!(screen.contains("Undo strip 3?"), "{screen}");
         insta::assert_snapshot!(snap, screen);
@@ -599,7 +611,7 @@ fn esc_on_the_walk_keeps_it_and_a_new_plan_asks() {
     d.key(KeyCode::Enter);
     assert_eq!(d.app.step, Step::SurveySetup);
     for (snap, screen) in app_renders(&mut d.app, "dialog_new_walk") {
-        assert!(screen.contains("strips"), "{screen}");
+        assert!(screen.contains("Start a new walk with this plan?"), "{screen}");
         insta::assert_snapshot!(snap, screen);
     }
     d.key(KeyCode::Char('n'));
@@ -678,4 +690,26 @@ fn dialogs_show_live_figures_while_the_walk_goes_on_behind() {
             d.app.should_quit = false; // the same walk goes on for the undo dialog
         }
     }
+}
+
+/// How many distinct columns of colours the colour map's half blocks show at `w`×`h` (a map
+/// drawn from one column repeated would give 1).
+fn distinct_map_columns(app: &App, w: u16, h: u16) -> usize {
+    let mut t = ratatui::Terminal::new(ratatui::backend::TestBackend::new(w, h)).unwrap();
+    t.draw(|f| f.render_widget(app, f.area())).unwrap();
+    let buf = t.backend().buffer();
+    let mut columns = std::collections::BTreeMap::<u16, Vec<String>>::new();
+    for y in 0..h {
+        for x in 0..w {
+            let c = &buf[(x, y)];
+            if c.symbol() == "▀" {
+                columns
+                    .entry(x)
+                    .or_default()
+                    .push(format!("{:?}{:?}", c.fg, c.bg));
+            }
+        }
+    }
+    let distinct: std::collections::BTreeSet<_> = columns.values().collect();
+    distinct.len()
 }

@@ -99,6 +99,11 @@ fn quit_consequence(app: &App) -> String {
     let done = app.walk.progress.strips_done;
     match app.step {
         Step::Map => "The map was shown; what was exported stays in the session.".into(),
+        // Every strip walked: what comes back is the map, there is no next strip.
+        _ if app.walk.survey.is_some() && done >= planned => format!(
+            "All {planned} strips are walked; the map comes back when you start fluxmap again \
+             on this data directory (or fluxmap tui --resume)."
+        ),
         _ if app.walk.survey.is_some() => format!(
             "The walk ({done} of {planned} strips) goes on at strip {} when you start fluxmap \
              again on this data directory (or fluxmap tui --resume).",
