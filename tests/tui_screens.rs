@@ -80,7 +80,10 @@ fn quit_asks_for_y() {
     ch(&mut app, 'q', 0.0);
     assert!(app.dialog.is_some() && !app.should_quit);
     for (snap, screen) in app_renders(&mut app, "quit_confirm") {
-        assert!(screen.contains("/data/sessions/"), "names the session: {screen}");
+        assert!(
+            screen.contains("/data/sessions/"),
+            "names the session: {screen}"
+        );
         insta::assert_snapshot!(snap, screen);
     }
     ch(&mut app, 'n', 0.1);
@@ -411,7 +414,10 @@ mod honest_screens {
         );
         assert_no_cut_words(&app, "markers before strip 1");
         for (snap, screen) in app_renders(&mut app, "walk_markers_before_strip1") {
-            assert!(screen.contains("press Space to start the strip"), "{screen}");
+            assert!(
+                screen.contains("press Space to start the strip"),
+                "{screen}"
+            );
             insta::assert_snapshot!(snap, screen);
         }
         ch(&mut app, ' ', 3.1);
@@ -426,7 +432,10 @@ mod honest_screens {
         assert!(screen.contains("▲ plan: strip 1"), "{screen}");
         assert_no_cut_words(&app, "markers on strip 1");
         for (snap, screen) in app_renders(&mut app, "walk_markers_strip1") {
-            assert!(screen.contains("press Space at the strip's end"), "{screen}");
+            assert!(
+                screen.contains("press Space at the strip's end"),
+                "{screen}"
+            );
             insta::assert_snapshot!(snap, screen);
         }
     }
@@ -501,7 +510,11 @@ fn a_rate_off_the_profile_is_warned_and_noted() {
         );
     }
     for (snap, screen) in app_renders(&mut app, "serial_rate_off_profile") {
-        let profile = if snap.contains("_ascii_") { "!= profile 3000" } else { "≠ profile 3000" };
+        let profile = if snap.contains("_ascii_") {
+            "!= profile 3000"
+        } else {
+            "≠ profile 3000"
+        };
         assert!(status_row(&screen).contains(profile), "{screen}");
         insta::assert_snapshot!(snap, screen);
     }
@@ -519,7 +532,11 @@ fn no_data_for_a_while_is_a_banner_and_the_bar_says_so() {
     for (snap, screen) in app_renders(&mut app, "banner_no_data") {
         assert!(screen.contains("NO DATA for 8 s"), "{screen}");
         let bar = status_row(&screen);
-        let rec = if snap.contains("_ascii_") { "* REC" } else { "● REC" };
+        let rec = if snap.contains("_ascii_") {
+            "* REC"
+        } else {
+            "● REC"
+        };
         assert!(bar.contains("no data 8 s") && bar.contains(rec), "{bar}");
         insta::assert_snapshot!(snap, screen);
     }
@@ -632,7 +649,10 @@ fn free_space_shows_under_a_day_and_warns_under_an_hour() {
     );
     for (snap, screen) in app_renders(&mut app, "banner_disk_low") {
         // The banner says why: the time left at this rate.
-        assert!(screen.contains("DISK NEARLY FULL") && screen.contains("27 min"), "{screen}");
+        assert!(
+            screen.contains("DISK NEARLY FULL") && screen.contains("27 min"),
+            "{screen}"
+        );
         insta::assert_snapshot!(snap, screen);
     }
 }

@@ -546,7 +546,10 @@ fn an_undone_last_strip_is_walked_again_and_the_map_stops_the_walk() {
     // In colour every map cell is a half block ("▀▀▀▀" in a text snapshot): the colours
     // differ from column to column, one strip's data is not drawn across the whole map.
     let columns = distinct_map_columns(&d.app, 120, 40);
-    assert!(columns >= 4, "the map's columns carry {columns} distinct colourings");
+    assert!(
+        columns >= 4,
+        "the map's columns carry {columns} distinct colourings"
+    );
     // Every strip walked: quitting now leaves the map to come back to, not a strip 4 of 3.
     d.key(KeyCode::Char('x'));
     d.key(KeyCode::Char('q'));
@@ -611,7 +614,10 @@ fn esc_on_the_walk_keeps_it_and_a_new_plan_asks() {
     d.key(KeyCode::Enter);
     assert_eq!(d.app.step, Step::SurveySetup);
     for (snap, screen) in app_renders(&mut d.app, "dialog_new_walk") {
-        assert!(screen.contains("Start a new walk with this plan?"), "{screen}");
+        assert!(
+            screen.contains("Start a new walk with this plan?"),
+            "{screen}"
+        );
         insta::assert_snapshot!(snap, screen);
     }
     d.key(KeyCode::Char('n'));
