@@ -531,8 +531,10 @@ fn an_undone_last_strip_is_walked_again_and_the_map_stops_the_walk() {
     let mut d = walking_identity(dir.path(), 3);
     d.run_until(200.0, |a| a.walk.progress.strips_done >= 2);
     d.key(KeyCode::Char('q'));
-    insta::assert_snapshot!("dialog_quit_walk_80x24", draw(&d.app, 80, 24));
-    insta::assert_snapshot!("dialog_quit_walk_120x40", draw(&d.app, 120, 40));
+    for (snap, screen) in app_renders(&mut d.app, "dialog_quit_walk") {
+        assert!(screen.contains("goes on at strip"), "{screen}");
+        insta::assert_snapshot!(snap, screen);
+    }
     d.key(KeyCode::Char('x'));
     assert!(
         d.app.dialog.is_none() && !d.app.should_quit,
@@ -541,12 +543,25 @@ fn an_undone_last_strip_is_walked_again_and_the_map_stops_the_walk() {
     d.run_until(200.0, |a| a.walk.progress.strips_done >= 3);
     d.read(3.0);
     d.key(KeyCode::Char('u'));
-    insta::assert_snapshot!("dialog_undo_80x24", draw(&d.app, 80, 24));
-    insta::assert_snapshot!("dialog_undo_120x40", draw(&d.app, 120, 40));
-    d.app.cfg.theme = fluxmap::tui::theme::Theme::MONO;
-    insta::assert_snapshot!("dialog_undo_mono_80x24", draw(&d.app, 80, 24));
-    assert!(colourless(&d.app, 80, 24));
-    d.app.cfg.theme = fluxmap::tui::theme::Theme::COLOR;
+    // In colour every map cell is a half block ("▀▀▀▀" in a text snapshot): the colours
+    // differ from column to column, one strip's data is not drawn across the whole map.
+    let columns = distinct_map_columns(&d.app, 120, 40);
+    assert!(
+        columns >= 4,
+        "the map's columns carry {columns} distinct colourings"
+    );
+    // Every strip walked: quitting now leaves the map to come back to, not a strip 4 of 3.
+    d.key(KeyCode::Char('x'));
+    d.key(KeyCode::Char('q'));
+    let screen = draw(&d.app, 120, 40);
+    assert!(!screen.contains("strip 4"), "{screen}");
+    assert!(screen.contains("All 3 strips are walked"), "{screen}");
+    d.key(KeyCode::Char('x'));
+    d.key(KeyCode::Char('u'));
+    for (snap, screen) in app_renders(&mut d.app, "dialog_undo") {
+        assert!(screen.contains("Undo strip 3?"), "{screen}");
+        insta::assert_snapshot!(snap, screen);
+    }
     d.key(KeyCode::Char('y'));
     assert_eq!(d.app.walk.progress.strips_done, 2);
     d.run_until(120.0, |a| a.walk.progress.strips_done >= 3);
@@ -598,8 +613,13 @@ fn esc_on_the_walk_keeps_it_and_a_new_plan_asks() {
     d.key(KeyCode::Right); // one more strip
     d.key(KeyCode::Enter);
     assert_eq!(d.app.step, Step::SurveySetup);
-    insta::assert_snapshot!("dialog_new_walk_80x24", draw(&d.app, 80, 24));
-    insta::assert_snapshot!("dialog_new_walk_120x40", draw(&d.app, 120, 40));
+    for (snap, screen) in app_renders(&mut d.app, "dialog_new_walk") {
+        assert!(
+            screen.contains("Start a new walk with this plan?"),
+            "{screen}"
+        );
+        insta::assert_snapshot!(snap, screen);
+    }
     d.key(KeyCode::Char('n'));
     assert_eq!(d.app.walk.progress.strips_done, kept, "n keeps the walk");
     d.key(KeyCode::Enter);
@@ -676,4 +696,26 @@ fn dialogs_show_live_figures_while_the_walk_goes_on_behind() {
             d.app.should_quit = false; // the same walk goes on for the undo dialog
         }
     }
+}
+
+/// How many distinct columns of colours the colour map's half blocks show at `w`×`h` (a map
+/// drawn from one column repeated would give 1).
+fn distinct_map_columns(app: &App, w: u16, h: u16) -> usize {
+    let mut t = ratatui::Terminal::new(ratatui::backend::TestBackend::new(w, h)).unwrap();
+    t.draw(|f| f.render_widget(app, f.area())).unwrap();
+    let buf = t.backend().buffer();
+    let mut columns = std::collections::BTreeMap::<u16, Vec<String>>::new();
+    for y in 0..h {
+        for x in 0..w {
+            let c = &buf[(x, y)];
+            if c.symbol() == "▀" {
+                columns
+                    .entry(x)
+                    .or_default()
+                    .push(format!("{:?}{:?}", c.fg, c.bg));
+            }
+        }
+    }
+    let distinct: std::collections::BTreeSet<_> = columns.values().collect();
+    distinct.len()
 }
