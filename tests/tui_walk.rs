@@ -78,6 +78,15 @@ impl Day {
 
     /// One frame: the operator told what the screen asks, the sim advanced, a tick.
     fn frame(&mut self) {
+        self.frame_with(send);
+    }
+
+    /// A frame while a worker is still busy: the jobs queued stay in `app.jobs`.
+    fn frame_keeping_jobs(&mut self) {
+        self.frame_with(send_keeping_jobs);
+    }
+
+    fn frame_with(&mut self, send: fn(&mut App, fluxmap::tui::app::Msg, f64)) {
         let wanted = self.app.operator_task();
         if wanted != self.task {
             self.task = wanted;
@@ -90,9 +99,9 @@ impl Day {
         if self.lost {
             self.held.extend(batch);
         } else {
-            samples(&mut self.app, batch, self.now);
+            send(&mut self.app, Event::Samples(batch).into(), self.now);
         }
-        tick(&mut self.app, self.now);
+        send(&mut self.app, Event::Tick.into(), self.now);
     }
 
     fn run_until(&mut self, max_s: f64, done: impl Fn(&App) -> bool) {
@@ -378,7 +387,11 @@ fn calibrate_and_walk(d: &mut Day) {
 
 /// The app with the identity calibration on the setup screen, walking a plan of `strips`.
 fn walking_identity(dir: &std::path::Path, strips: usize) -> Day {
-    let mut d = Day::new(dir);
+    identity_walk(Day::new(dir), strips)
+}
+
+/// `d` with the identity calibration on the setup screen, walking a plan of `strips`.
+fn identity_walk(mut d: Day, strips: usize) -> Day {
     d.app.calibration =
         Some(fluxmap::calib::Calibration::from_toml_str(IDENTITY, "identity").unwrap());
     d.frame();
@@ -676,4 +689,92 @@ fn dialogs_show_live_figures_while_the_walk_goes_on_behind() {
             d.app.should_quit = false; // the same walk goes on for the undo dialog
         }
     }
+}
+
+/// The map's last build and the export run off the loop (issue 15): while the worker holds
+/// either, frames are drawn saying so and every sample is recorded; one job however often
+/// Enter is pressed; the map and the files arrive and the screen moves on; a failed export is
+/// shown and logged, not lost.
+#[test]
+fn the_map_build_and_the_export_run_off_the_loop_while_the_screen_draws_and_records() {
+    let dir = tempfile::tempdir().unwrap();
+    // A session directory that cannot be made (its parent is a file): the export fails.
+    let blocker = dir.path().join("a-file");
+    std::fs::write(&blocker, "x").unwrap();
+    let (mut rec, log) = MemoryRecorder::new();
+    rec.dir = blocker.join("session");
+    let mut d = Day::on(dir.path(), Box::new(rec), sim_config(), None);
+    d.log = log;
+    let mut d = identity_walk(d, 3);
+    // No re-gridding on the walk: the whole map is left for the walk's end.
+    d.app.walk.last_regrid_at = Some(f64::INFINITY);
+    d.run_until(200.0, |a| a.walk.progress.strips_done >= 3);
+    let enter = Event::Key(crossterm::event::KeyEvent::new(
+        KeyCode::Enter,
+        crossterm::event::KeyModifiers::NONE,
+    ));
+    send_keeping_jobs(&mut d.app, enter.clone().into(), d.now);
+    assert_eq!(d.app.step, Step::Map);
+    assert_eq!(
+        d.app.jobs.len(),
+        1,
+        "the map's build is queued for the worker"
+    );
+    assert!(d.app.walk.survey.as_ref().unwrap().grid_size().is_none());
+    for _ in 0..40 {
+        d.frame_keeping_jobs();
+        send_keeping_jobs(&mut d.app, enter.clone().into(), d.now);
+        let screen = draw(&d.app, 120, 40);
+        assert!(screen.contains("Building the map"), "{screen}");
+    }
+    assert_eq!(
+        d.app.jobs.len(),
+        1,
+        "one build, however often Enter is pressed"
+    );
+    assert!(draw(&d.app, 120, 40).contains("Building the map, 2 s"));
+    assert_eq!(
+        d.log.borrow().samples.len(),
+        d.produced,
+        "recorded while building"
+    );
+    let job = d.app.jobs.pop().unwrap();
+    send(&mut d.app, Event::JobDone(job.run()).into(), d.now);
+    let survey = d.app.walk.survey.as_ref().unwrap();
+    assert!(survey.grid_size().is_some(), "the map arrived");
+    assert!(!survey.targets().is_empty());
+    assert_eq!(
+        d.app.map.target_index,
+        Some(0),
+        "the cursor on the strongest target"
+    );
+    assert!(!draw(&d.app, 120, 40).contains("Building the map"));
+
+    // The export fails: shown and logged once the worker is done.
+    send_keeping_jobs(&mut d.app, enter.clone().into(), d.now);
+    assert_eq!(d.app.jobs.len(), 1, "the export is queued for the worker");
+    for _ in 0..10 {
+        d.frame_keeping_jobs();
+        send_keeping_jobs(&mut d.app, enter.clone().into(), d.now);
+        assert!(draw(&d.app, 120, 40).contains("Exporting the map"));
+    }
+    assert_eq!(d.app.jobs.len(), 1, "one export at a time");
+    let job = d.app.jobs.pop().unwrap();
+    send(&mut d.app, Event::JobDone(job.run()).into(), d.now);
+    assert!(
+        matches!(d.app.map.exported, Some(Err(_))),
+        "the failure is kept: {:?}",
+        d.app.map.exported
+    );
+    let screen = draw(&d.app, 120, 40);
+    assert!(screen.contains("a-file"), "the failure is shown: {screen}");
+    assert!(
+        d.log
+            .borrow()
+            .events
+            .iter()
+            .any(|e| e.2.contains("export") && e.2.contains("a-file")),
+        "and logged"
+    );
+    assert_eq!(d.log.borrow().samples.len(), d.produced);
 }

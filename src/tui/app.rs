@@ -132,6 +132,14 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             final_fit_done(app, *result);
             None
         }
+        Event::JobDone(super::event::JobDone::MapBuilt(built)) => {
+            map_built(app, *built);
+            None
+        }
+        Event::JobDone(super::event::JobDone::Exported(done)) => {
+            exported(app, done.0);
+            None
+        }
     }
 }
 
@@ -211,6 +219,11 @@ fn log_strip_changes(app: &mut App, changes: &[StripChange]) {
 }
 
 fn on_tick(app: &mut App, now: f64) {
+    if app.step == Step::Map
+        && let Some(notice) = map_job_notice(app, now)
+    {
+        app.notice = Some(notice);
+    }
     if app.spin.fitting_since.is_some() && app.step == Step::Spin {
         app.notice = Some(fitting_notice(app, now));
         return;
@@ -620,14 +633,31 @@ fn walk_action(app: &mut App, action: Action, now: f64) {
         }
         Action::Main => {
             if let Some(s) = app.walk.survey.as_mut() {
-                s.refresh_map();
+                // The map's last build runs off the loop (after an undo it is a whole
+                // rebuild): the screen keeps drawing and the session recording.
+                let job = s.take_map_job();
                 app.walk.last_regrid_at = Some(now);
                 let done = app.walk.progress.strips_done.to_string();
                 app.log_event(EventKind::SurveyEnd, &done);
                 app.map.target_index = None;
                 app.go(Step::Map);
-                // Start with the cursor on the strongest target.
-                map_action(app, Action::NextTarget);
+                match job {
+                    Some(job) if app.map.building_since.is_none() => {
+                        app.jobs.push(super::event::Job::BuildMap(Box::new(job)));
+                        app.map.building_since = Some(now);
+                        app.notice = map_job_notice(app, now);
+                    }
+                    Some(job) => {
+                        // One build is already out: this one is put back at once.
+                        let built = job.run();
+                        if let Some(s) = app.walk.survey.as_mut() {
+                            s.install_map(built);
+                        }
+                        map_action(app, Action::NextTarget);
+                    }
+                    // Start with the cursor on the strongest target.
+                    None => map_action(app, Action::NextTarget),
+                }
             } else {
                 app.notice = Some("Nothing to map".into());
             }
@@ -669,30 +699,80 @@ fn map_action(app: &mut App, action: Action) {
             app.map.target_index = Some(i);
             app.map.cursor = nearest_cell(survey.as_ref(), &targets[i], cols, rows);
         }
-        (Action::Main, _) => {
-            let dir = app
-                .recorder
-                .path()
-                .map(|p| p.to_path_buf())
-                .unwrap_or_else(|| app.cfg.data_dir.clone());
-            let result = match app.walk.survey.as_ref() {
-                Some(s) => s.export(&dir),
-                None => Err(ExportError::NoSurvey),
-            };
-            let detail = match &result {
-                Ok(files) => files
-                    .iter()
-                    .map(|f| f.display().to_string())
-                    .collect::<Vec<_>>()
-                    .join(" "),
-                Err(e) => e.to_string(),
-            };
-            app.log_event(EventKind::Note, &format!("export {detail}"));
-            app.map.exported = Some(result);
-        }
+        (Action::Main, _) => start_export(app),
         (Action::Back, _) => continue_walk(app),
         _ => {}
     }
+}
+
+/// Export on the map: the grid and targets are copied out and written by a worker.
+fn start_export(app: &mut App) {
+    let now = app.link.now;
+    if app.map.building_since.is_some() || app.map.exporting_since.is_some() {
+        app.notice = map_job_notice(app, now);
+        return;
+    }
+    let dir = app
+        .recorder
+        .path()
+        .map(|p| p.to_path_buf())
+        .unwrap_or_else(|| app.cfg.data_dir.clone());
+    let job = match app.walk.survey.as_ref() {
+        Some(s) => s.export_job(&dir),
+        None => Err(ExportError::NoSurvey),
+    };
+    match job {
+        Ok(job) => {
+            app.jobs.push(super::event::Job::Export(Box::new(job)));
+            app.map.exporting_since = Some(now);
+            app.notice = map_job_notice(app, now);
+        }
+        Err(e) => exported(app, Err(e)),
+    }
+}
+
+/// The export came back from the worker: logged and shown, a failure as much as the files.
+fn exported(app: &mut App, result: Result<Vec<std::path::PathBuf>, ExportError>) {
+    if app.map.exporting_since.take().is_some() {
+        app.notice = None;
+    }
+    let detail = match &result {
+        Ok(files) => files
+            .iter()
+            .map(|f| f.display().to_string())
+            .collect::<Vec<_>>()
+            .join(" "),
+        Err(e) => e.to_string(),
+    };
+    app.log_event(EventKind::Note, &format!("export {detail}"));
+    app.map.exported = Some(result);
+}
+
+/// The map's last build came back from the worker: the survey shows it, the cursor goes to the
+/// strongest target.
+fn map_built(app: &mut App, built: super::ports::MapBuilt) {
+    let Some(s) = app.walk.survey.as_mut() else {
+        return;
+    };
+    s.install_map(built);
+    if app.map.building_since.take().is_some() && app.step == Step::Map {
+        app.notice = None;
+        app.map.target_index = None;
+        map_action(app, Action::NextTarget);
+    }
+}
+
+/// What the map screen says while its build or an export runs on the worker.
+fn map_job_notice(app: &App, now: f64) -> Option<String> {
+    let (what, since) = match (app.map.building_since, app.map.exporting_since) {
+        (Some(t), _) => ("Building the map", t),
+        (None, Some(t)) => ("Exporting the map", t),
+        (None, None) => return None,
+    };
+    Some(format!(
+        "{what}, {:.0} s: the sensor keeps recording",
+        (now - since).max(0.0)
+    ))
 }
 
 /// The grid cell whose centre is nearest a target.

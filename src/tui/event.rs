@@ -47,13 +47,18 @@ pub enum Event {
     JobDone(JobDone),
 }
 
-/// Work too long for the loop (a whole spin's final fit): the app queues it in
-/// [`App::jobs`](crate::tui::app::App::jobs), the loop runs it on a worker thread and hands its
-/// outcome back as [`Event::JobDone`]. Pure: it computes, it touches nothing.
+/// Work too long for the loop (a whole spin's final fit, the map's last build, an export): the
+/// app queues it in [`App::jobs`](crate::tui::app::App::jobs), the loop runs it on a worker
+/// thread and hands its outcome back as [`Event::JobDone`]. Each carries plain data copied
+/// out of the app (the survey itself is not `Send`); only an export writes files.
 #[derive(Clone, Debug)]
 pub enum Job {
     /// The final fit of the spin as it was when the operator ended it.
     FinalFit(Box<crate::calib::live::LiveCalibrator>),
+    /// The map's last build when the walk ends.
+    BuildMap(Box<super::ports::MapJob>),
+    /// The grid, the targets and a PNG written into the session.
+    Export(Box<super::ports::ExportJob>),
 }
 
 /// What a [`Job`] gave.
@@ -61,6 +66,22 @@ pub enum Job {
 pub enum JobDone {
     /// Boxed: a report is large beside the loop's other events.
     FinalFit(Box<Result<crate::calib::CalibReport, crate::calib::CalibError>>),
+    MapBuilt(Box<super::ports::MapBuilt>),
+    Exported(Exported),
+}
+
+/// The files an export wrote, or why it could not.
+#[derive(Clone, Debug)]
+pub struct Exported(pub Result<Vec<std::path::PathBuf>, super::ports::ExportError>);
+
+impl PartialEq for Exported {
+    fn eq(&self, other: &Self) -> bool {
+        match (&self.0, &other.0) {
+            (Ok(a), Ok(b)) => a == b,
+            (Err(a), Err(b)) => a.to_string() == b.to_string(),
+            _ => false,
+        }
+    }
 }
 
 impl Job {
@@ -68,6 +89,8 @@ impl Job {
     pub fn run(self) -> JobDone {
         match self {
             Job::FinalFit(c) => JobDone::FinalFit(Box::new(c.finish())),
+            Job::BuildMap(m) => JobDone::MapBuilt(Box::new(m.run())),
+            Job::Export(e) => JobDone::Exported(Exported(e.run())),
         }
     }
 }

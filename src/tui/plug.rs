@@ -3,8 +3,9 @@
 
 use super::event::{Event, SourceStatus};
 use super::ports::{
-    Adapters, Cause, EventKind, ExportError, LiveMap, Orientation, PlanForm, Progress, Reading,
-    RecordError, SaveError, StripChange, SurveyLive, SurveyStartError, TargetRow,
+    Adapters, Cause, EventKind, ExportError, ExportJob, LiveMap, MapBuilt, MapJob, MapWork,
+    Orientation, PlanForm, Progress, Reading, RecordError, SaveError, StripChange, SurveyLive,
+    SurveyStartError, TargetRow,
 };
 use super::ports::{DiskRoom, OperatorTask, Recorder, Simulator};
 use crate::calib::Calibration;
@@ -579,9 +580,63 @@ impl SurveyLive for LiveSurvey {
     }
 
     fn export(&self, dir: &Path) -> Result<Vec<PathBuf>, ExportError> {
+        self.export_job(dir)?.run()
+    }
+
+    fn export_job(&self, dir: &Path) -> Result<ExportJob, ExportError> {
         let Some(grid) = self.live_map.grid() else {
             return Err(ExportError::NoMap);
         };
+        Ok(ExportJob {
+            grid: grid.clone(),
+            targets: self.live_map.targets().to_vec(),
+            dir: dir.to_path_buf(),
+        })
+    }
+
+    fn take_map_job(&mut self) -> Option<MapJob> {
+        let now = self.tracker.strip_counts();
+        let work = match self.gridded {
+            Some(g) if g == now => return None,
+            Some((done, undone)) if undone == now.1 && done <= now.0 => MapWork::Add(
+                (done..now.0)
+                    .map(|m| {
+                        (
+                            self.tracker.walk_index(m),
+                            self.tracker.kept_strip_points(m),
+                        )
+                    })
+                    .filter(|(_, p)| !p.is_empty())
+                    .collect(),
+            ),
+            _ => MapWork::Rebuild(self.tracker.kept_points()),
+        };
+        let empty = crate::survey::live_map::LiveMap::new(self.options.clone());
+        // Until it comes back the survey has no map; a refresh meanwhile starts again.
+        self.gridded = None;
+        Some(MapJob {
+            map: std::mem::replace(&mut self.live_map, empty),
+            work,
+            counts: now,
+        })
+    }
+
+    fn install_map(&mut self, built: MapBuilt) {
+        if self.gridded.is_some() {
+            // Rebuilt on the loop meanwhile (a refresh while it ran): that one is newer.
+            return;
+        }
+        self.live_map = built.map;
+        self.gridded = Some(built.counts);
+        self.rows = self.live_map.targets().iter().map(target_row).collect();
+    }
+}
+
+impl ExportJob {
+    /// Writes the grid, the target list and a PNG into the job's directory (on whatever
+    /// thread calls it); returns the files written.
+    pub fn run(&self) -> Result<Vec<PathBuf>, ExportError> {
+        let dir = &self.dir;
         std::fs::create_dir_all(dir).map_err(|e| {
             ExportError::Write(cause(std::io::Error::new(
                 e.kind(),
@@ -589,8 +644,8 @@ impl SurveyLive for LiveSurvey {
             )))
         })?;
         let bundle = MapBundle {
-            grid,
-            targets: self.live_map.targets(),
+            grid: &self.grid,
+            targets: &self.targets,
             points: &[],
         };
         write_map_bundle(&bundle, &session_bundle_files(dir))

@@ -302,6 +302,79 @@ pub trait SurveyLive {
     fn map(&self) -> LiveMap<'_>;
     /// Writes the grid, the target list and a PNG into `dir`; returns the files written.
     fn export(&self, dir: &Path) -> Result<Vec<PathBuf>, ExportError>;
+    /// What an export into `dir` needs, copied out as plain data for a worker thread
+    /// ([`ExportJob::run`] writes it): the survey itself is not `Send`.
+    fn export_job(&self, dir: &Path) -> Result<ExportJob, ExportError>;
+    /// The map's last build, handed to a worker thread (None: nothing to build). The survey
+    /// shows no map until [`SurveyLive::install_map`] brings it back (a lost job is rebuilt
+    /// from the kept points at the next refresh).
+    fn take_map_job(&mut self) -> Option<MapJob> {
+        None
+    }
+    /// A map a [`MapJob`] built.
+    fn install_map(&mut self, built: MapBuilt) {
+        let _ = built;
+    }
+}
+
+/// An export copied out of the survey: the grid, the targets and where they go.
+#[derive(Clone, Debug)]
+pub struct ExportJob {
+    pub grid: Grid,
+    pub targets: Vec<crate::survey::targets::Target>,
+    pub dir: PathBuf,
+}
+
+/// What a [`MapJob`] still has to add to its map.
+#[derive(Clone, Debug)]
+pub enum MapWork {
+    /// Finished strips (walk order, their points) not yet on the map.
+    Add(Vec<(usize, Vec<crate::survey::pipeline::SurveyPoint>)>),
+    /// The strips were renumbered (an undo): the map is made again from all kept points.
+    Rebuild(Vec<crate::survey::pipeline::SurveyPoint>),
+}
+
+/// The map's last build, moved out of the survey with the work it still needs.
+#[derive(Clone, Debug)]
+pub struct MapJob {
+    pub map: crate::survey::live_map::LiveMap,
+    pub work: MapWork,
+    /// The tracker's strip counts (finished, undone) the map will be up to.
+    pub counts: (usize, usize),
+}
+
+/// A map built off the loop.
+#[derive(Clone, Debug)]
+pub struct MapBuilt {
+    pub map: crate::survey::live_map::LiveMap,
+    pub counts: (usize, usize),
+}
+
+impl PartialEq for MapBuilt {
+    fn eq(&self, other: &Self) -> bool {
+        self.counts == other.counts
+            && self.map.grid() == other.map.grid()
+            && self.map.targets() == other.map.targets()
+    }
+}
+
+impl MapJob {
+    /// Puts the strips on the map (pure: computes only).
+    pub fn run(self) -> MapBuilt {
+        let mut map = self.map;
+        match self.work {
+            MapWork::Add(strips) => {
+                for (walk_index, points) in strips {
+                    map.add_strip(walk_index, points);
+                }
+            }
+            MapWork::Rebuild(points) => map.rebuild(&points),
+        }
+        MapBuilt {
+            map,
+            counts: self.counts,
+        }
+    }
 }
 
 /// Makes the live survey for a plan, a calibration and a sample rate.

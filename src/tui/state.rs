@@ -210,6 +210,10 @@ pub struct MapState {
     pub cursor: (usize, usize),
     pub target_index: Option<usize>,
     pub exported: Option<Result<Vec<PathBuf>, ExportError>>,
+    /// When the map's last build went to the worker (None: not building).
+    pub building_since: Option<f64>,
+    /// When the export went to the worker (None: not exporting).
+    pub exporting_since: Option<f64>,
 }
 
 /// A question the operator answers with `y` (any other key: no) before the program ends or
