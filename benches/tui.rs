@@ -5,7 +5,13 @@
 //! - One frame of each screen at 120×40: mean and worst render time.
 //! - Memory over a simulated hour of walking at 3 kHz: RSS every ten minutes.
 //!
-//! Run: `cargo bench --bench tui`.
+//! - A simulated day (8 h at 3 kHz, `FLUXMAP_BENCH_HOURS` to change): max RSS and RSS every
+//!   hour, the work per finished strip at the first and the last hour, and frame p99 while the
+//!   final fit and the map's last build run on a worker. Accelerated: the app's update loop is
+//!   driven with the simulator's samples in 50 ms batches as fast as it goes (no sleeping), a
+//!   frame rendered each simulated second.
+//!
+//! Run: `cargo bench --bench tui` (the day alone: `cargo bench --bench tui -- --day`).
 
 use fluxmap::Sample;
 use fluxmap::io::profiles::shipped;
@@ -22,11 +28,67 @@ use std::time::{Duration, Instant};
 const RATE_HZ: f64 = 3000.0;
 const FPS: f64 = 20.0;
 
+/// Applies a message; the jobs it queues run at once (as a worker would, only sooner).
 fn send(app: &mut App, msg: Msg, now: f64) {
+    send_keeping_jobs(app, msg, now);
+    while !app.jobs.is_empty() {
+        for job in std::mem::take(&mut app.jobs) {
+            send_keeping_jobs(app, Event::JobDone(job.run()).into(), now);
+        }
+    }
+}
+
+fn send_keeping_jobs(app: &mut App, msg: Msg, now: f64) {
     let mut next = Some(msg);
     while let Some(m) = next {
         next = update(app, m, now);
     }
+}
+
+/// Runs the one queued job on a worker thread while frames of `app` are rendered into a
+/// 120×40 TestBackend (the loop goes on); returns the render times, µs, then hands the outcome
+/// to the app.
+fn frames_while_job_runs(app: &mut App, now: f64) -> Vec<f64> {
+    let jobs = std::mem::take(&mut app.jobs);
+    let (tx, rx) = std::sync::mpsc::channel();
+    let worker = std::thread::spawn(move || {
+        for job in jobs {
+            let _ = tx.send(job.run());
+        }
+    });
+    let mut term = Terminal::new(ratatui::backend::TestBackend::new(120, 40)).expect("terminal");
+    let mut times = Vec::new();
+    let mut done = Vec::new();
+    while !worker.is_finished() || times.len() < 20 {
+        let s = Instant::now();
+        term.draw(|f| f.render_widget(&*app, f.area()))
+            .expect("draw");
+        times.push(s.elapsed().as_secs_f64() * 1e6);
+        send_keeping_jobs(app, Event::Tick.into(), now);
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let _ = worker.join();
+    done.extend(rx.try_iter());
+    for d in done {
+        send(app, Event::JobDone(d).into(), now);
+    }
+    times
+}
+
+fn p99(mut times: Vec<f64>) -> (usize, f64, f64) {
+    times.sort_by(f64::total_cmp);
+    let n = times.len();
+    if n == 0 {
+        return (0, f64::NAN, f64::NAN);
+    }
+    (n, times[(n * 99 / 100).min(n - 1)], times[n - 1])
+}
+
+fn vm_hwm_mb() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
 }
 
 fn key(app: &mut App, c: crossterm::event::KeyCode, now: f64) {
@@ -187,7 +249,18 @@ fn walking_app(
         send(&mut a, Event::Samples(std::mem::take(&mut b)).into(), t);
         send(&mut a, Event::Tick.into(), t);
     }
-    key(&mut a, crossterm::event::KeyCode::Enter, t);
+    let enter = Event::Key(crossterm::event::KeyEvent::new(
+        crossterm::event::KeyCode::Enter,
+        crossterm::event::KeyModifiers::NONE,
+    ));
+    send_keeping_jobs(&mut a, enter.into(), t);
+    let (n, p, max) = p99(frames_while_job_runs(&mut a, t));
+    println!(
+        "  while the final fit runs: {n} frames 120×40 (TestBackend), p99 {:.2} ms, max {:.2} ms (goal p99 ≤ 16 ms: {})",
+        p / 1e3,
+        max / 1e3,
+        if p <= 16_000.0 { "met" } else { "NOT met" }
+    );
     key(&mut a, crossterm::event::KeyCode::Enter, t);
     sim.set_task(&a.operator_task());
     t += 5.0;
@@ -203,6 +276,10 @@ fn walking_app(
 fn main() {
     if std::env::args().any(|a| a == "--hour") {
         hour();
+        return;
+    }
+    if std::env::args().any(|a| a == "--day") {
+        day();
         return;
     }
     println!(
@@ -253,6 +330,152 @@ fn main() {
     if !status.as_ref().is_ok_and(|s| s.success()) {
         println!("  the hour run failed: {status:?}");
     }
+    let exe = std::env::current_exe().expect("bench executable");
+    let status = std::process::Command::new(exe).arg("--day").status();
+    if !status.as_ref().is_ok_and(|s| s.success()) {
+        println!("  the day run failed: {status:?}");
+    }
+}
+
+/// Mean and largest of a list of times, ms.
+fn mean_max_ms(v: &[f64]) -> (f64, f64) {
+    let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
+    (mean * 1e3, v.iter().copied().fold(0.0, f64::max) * 1e3)
+}
+
+/// A day of walking at 3 kHz into a real session on disk, accelerated (see the top).
+fn day() {
+    let hours: usize = std::env::var("FLUXMAP_BENCH_HOURS")
+        .ok()
+        .and_then(|h| h.parse().ok())
+        .unwrap_or(8);
+    println!(
+        "a simulated day: {hours} h of walking at 3 kHz (strips of 100 m), session on disk; accelerated: \
+         50 ms batches through the app's update as fast as it goes, a 120×40 frame each simulated second"
+    );
+    let dir = tempfile::tempdir().expect("tempdir");
+    let profile = shipped("mag649").expect("profile");
+    let opened = fluxmap::tui::plug::open_session(
+        dir.path(),
+        "mag649",
+        &profile,
+        "bench",
+        "sim",
+        None,
+        None,
+    )
+    .expect("session");
+    let form = fluxmap::tui::ports::PlanForm {
+        plan: fluxmap::survey::plan::Plan {
+            strips: 40 * hours + 10,
+            length_m: Some(100.0),
+            ..fluxmap::survey::plan::Plan::example_site()
+        },
+        ..fluxmap::tui::ports::PlanForm::default()
+    };
+    let (mut h, mut sim, t0) = walking_app(form, Box::new(opened.recorder));
+    let area = Rect::new(0, 0, 120, 40);
+    let mut buf = Buffer::empty(area);
+    let mut samples_fed = 0usize;
+    let cpu0 = cpu_time();
+    let wall = Instant::now();
+    let frames_per_hour = (3600.0 * FPS) as usize;
+    // Per hour: the update time (s) of each frame whose regrid put newly finished strips on the map.
+    let mut strip_work: Vec<Vec<f64>> = vec![Vec::new(); hours];
+    let mut gridded_strips = 0;
+    for k in 1..=hours * frames_per_hour {
+        use fluxmap::tui::ports::Simulator;
+        let now = t0 + k as f64 / FPS;
+        let mut b = Vec::new();
+        sim.advance_to(now, &mut b);
+        samples_fed += b.len();
+        let regrid_before = h.walk.last_regrid_at;
+        let s = Instant::now();
+        send(&mut h, Event::Samples(b).into(), now);
+        send(&mut h, Event::Tick.into(), now);
+        let took = s.elapsed().as_secs_f64();
+        let done = h.walk.progress.strips_done;
+        if h.walk.last_regrid_at != regrid_before && done > gridded_strips {
+            strip_work[(k - 1) / frames_per_hour].push(took / (done - gridded_strips) as f64);
+            gridded_strips = done;
+        }
+        if k % FPS as usize == 0 {
+            buf.reset();
+            (&h).render(area, &mut buf);
+        }
+        if k % frames_per_hour == 0 {
+            let cpu = match (cpu0, cpu_time()) {
+                (Some(a), Some(b)) => (b - a).as_secs_f64(),
+                _ => f64::NAN,
+            };
+            println!(
+                "  hour {}: {:>10} samples, strips {:>3}, RSS {:6.1} MB, cpu {cpu:.0} s, wall {:.0} s",
+                k / frames_per_hour,
+                samples_fed,
+                h.walk.progress.strips_done,
+                rss_mb().unwrap_or(f64::NAN),
+                wall.elapsed().as_secs_f64()
+            );
+        }
+    }
+    let (first_mean, first_max) = mean_max_ms(&strip_work[0]);
+    let (last_mean, last_max) = mean_max_ms(&strip_work[hours - 1]);
+    println!(
+        "  work per finished strip (update of the frame that mapped it): hour 1 mean {first_mean:.2} ms (max {first_max:.2}, {} strips), hour {hours} mean {last_mean:.2} ms (max {last_max:.2}, {} strips): ratio {:.2} (goal ≤ 1.5)",
+        strip_work[0].len(),
+        strip_work[hours - 1].len(),
+        last_mean / first_mean
+    );
+    // The walk's end: the map's last build on a worker while frames are drawn.
+    let now = t0 + (hours * frames_per_hour) as f64 / FPS;
+    h.walk.last_regrid_at = Some(f64::INFINITY);
+    let enter = Event::Key(crossterm::event::KeyEvent::new(
+        crossterm::event::KeyCode::Enter,
+        crossterm::event::KeyModifiers::NONE,
+    ));
+    // Strips finished since the last regrid would be all the build has to do: a rebuild of the
+    // whole day (as after an undo) is the worst case, so the last strip is undone first.
+    send(
+        &mut h,
+        Event::Key(crossterm::event::KeyEvent::new(
+            crossterm::event::KeyCode::Char('u'),
+            crossterm::event::KeyModifiers::NONE,
+        ))
+        .into(),
+        now,
+    );
+    send(
+        &mut h,
+        Event::Key(crossterm::event::KeyEvent::new(
+            crossterm::event::KeyCode::Char('y'),
+            crossterm::event::KeyModifiers::NONE,
+        ))
+        .into(),
+        now,
+    );
+    send_keeping_jobs(&mut h, enter.into(), now);
+    let queued = h.jobs.len();
+    let s = Instant::now();
+    let (n, p, max) = p99(frames_while_job_runs(&mut h, now));
+    println!(
+        "  while the map's last build runs ({queued} job, a rebuild of {} strips, {:.2} s): {n} frames 120×40 (TestBackend), p99 {:.2} ms, max {:.2} ms (goal p99 ≤ 16 ms: {})",
+        h.walk.progress.strips_done,
+        s.elapsed().as_secs_f64(),
+        p / 1e3,
+        max / 1e3,
+        if p <= 16_000.0 { "met" } else { "NOT met" }
+    );
+    let _ = h.recorder.close();
+    let cpu = match (cpu0, cpu_time()) {
+        (Some(a), Some(b)) => (b - a).as_secs_f64(),
+        _ => f64::NAN,
+    };
+    let hwm = vm_hwm_mb().unwrap_or(f64::NAN);
+    println!(
+        "  max RSS (VmHWM) {hwm:.1} MB at the end (goal ≤ 150 MB: {}); {samples_fed} samples, cpu {cpu:.0} s, wall {:.0} s",
+        if hwm <= 150.0 { "met" } else { "NOT met" },
+        wall.elapsed().as_secs_f64()
+    );
 }
 
 /// An hour of walking at 3 kHz into a real session on disk: RSS every ten simulated minutes.
