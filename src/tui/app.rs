@@ -7,14 +7,15 @@
 pub use super::state::*;
 pub use super::step::Step;
 
+mod map;
+
 use super::event::Event;
 use super::keys::{self, Action};
-use super::ports::{
-    EventKind, ExportError, PlanForm, SegmentMethod, StripChange, SurveyLive, TargetRow,
-};
+use super::ports::{EventKind, PlanForm, SegmentMethod, StripChange};
 use crate::calib::Quality;
 use crate::sample::Sample;
 use crate::survey::plan::Pattern;
+use map::{exported, map_action, map_built, map_job_notice};
 
 /// The setup form's fields, in screen order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -132,6 +133,14 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             final_fit_done(app, *result);
             None
         }
+        Event::JobDone(super::event::JobDone::MapBuilt(built)) => {
+            map_built(app, *built);
+            None
+        }
+        Event::JobDone(super::event::JobDone::Exported(done)) => {
+            exported(app, done.0);
+            None
+        }
     }
 }
 
@@ -211,6 +220,11 @@ fn log_strip_changes(app: &mut App, changes: &[StripChange]) {
 }
 
 fn on_tick(app: &mut App, now: f64) {
+    if app.step == Step::Map
+        && let Some(notice) = map_job_notice(app, now)
+    {
+        app.notice = Some(notice);
+    }
     if app.spin.fitting_since.is_some() && app.step == Step::Spin {
         app.notice = Some(fitting_notice(app, now));
         return;
@@ -620,14 +634,31 @@ fn walk_action(app: &mut App, action: Action, now: f64) {
         }
         Action::Main => {
             if let Some(s) = app.walk.survey.as_mut() {
-                s.refresh_map();
+                // The map's last build runs off the loop (after an undo it is a whole
+                // rebuild): the screen keeps drawing and the session recording.
+                let job = s.take_map_job();
                 app.walk.last_regrid_at = Some(now);
                 let done = app.walk.progress.strips_done.to_string();
                 app.log_event(EventKind::SurveyEnd, &done);
                 app.map.target_index = None;
                 app.go(Step::Map);
-                // Start with the cursor on the strongest target.
-                map_action(app, Action::NextTarget);
+                match job {
+                    Some(job) if app.map.building_since.is_none() => {
+                        app.jobs.push(super::event::Job::BuildMap(Box::new(job)));
+                        app.map.building_since = Some(now);
+                        app.notice = map_job_notice(app, now);
+                    }
+                    Some(job) => {
+                        // One build is already out: this one is put back at once.
+                        let built = job.run();
+                        if let Some(s) = app.walk.survey.as_mut() {
+                            s.install_map(built);
+                        }
+                        map_action(app, Action::NextTarget);
+                    }
+                    // Start with the cursor on the strongest target.
+                    None => map_action(app, Action::NextTarget),
+                }
             } else {
                 app.notice = Some("Nothing to map".into());
             }
@@ -647,75 +678,6 @@ fn leave_walk(app: &mut App) {
         ));
     }
     app.go(Step::SurveySetup);
-}
-
-fn map_action(app: &mut App, action: Action) {
-    let size = app.walk.survey.as_ref().and_then(|s| s.grid_size());
-    let (c, r) = app.map.cursor;
-    match (action, size) {
-        (Action::Up, Some((_, rows))) => app.map.cursor.1 = (r + 1).min(rows.saturating_sub(1)),
-        (Action::Down, Some(_)) => app.map.cursor.1 = r.saturating_sub(1),
-        (Action::Left, Some(_)) => app.map.cursor.0 = c.saturating_sub(1),
-        (Action::Right, Some((cols, _))) => app.map.cursor.0 = (c + 1).min(cols.saturating_sub(1)),
-        (Action::NextTarget, Some((cols, rows))) => {
-            let Some(survey) = app.walk.survey.as_ref() else {
-                return;
-            };
-            let targets = survey.targets();
-            if targets.is_empty() {
-                return;
-            }
-            let i = app.map.target_index.map_or(0, |i| (i + 1) % targets.len());
-            app.map.target_index = Some(i);
-            app.map.cursor = nearest_cell(survey.as_ref(), &targets[i], cols, rows);
-        }
-        (Action::Main, _) => {
-            let dir = app
-                .recorder
-                .path()
-                .map(|p| p.to_path_buf())
-                .unwrap_or_else(|| app.cfg.data_dir.clone());
-            let result = match app.walk.survey.as_ref() {
-                Some(s) => s.export(&dir),
-                None => Err(ExportError::NoSurvey),
-            };
-            let detail = match &result {
-                Ok(files) => files
-                    .iter()
-                    .map(|f| f.display().to_string())
-                    .collect::<Vec<_>>()
-                    .join(" "),
-                Err(e) => e.to_string(),
-            };
-            app.log_event(EventKind::Note, &format!("export {detail}"));
-            app.map.exported = Some(result);
-        }
-        (Action::Back, _) => continue_walk(app),
-        _ => {}
-    }
-}
-
-/// The grid cell whose centre is nearest a target.
-fn nearest_cell(
-    survey: &dyn SurveyLive,
-    t: &TargetRow,
-    cols: usize,
-    rows: usize,
-) -> (usize, usize) {
-    let mut best = (0, 0);
-    let mut best_d = f64::INFINITY;
-    for r in 0..rows {
-        for c in 0..cols {
-            if let Some(rd) = survey.reading(c, r) {
-                let d = (rd.x_m - t.x_m).powi(2) + (rd.y_m - t.y_m).powi(2);
-                if d < best_d {
-                    best_d = d;
-                    best = (c, r);
-                }
-            }
-        }
-    }
-    best
 }
 
 /// The operator said `y`: do what the dialog asked about, as an event in the session.
