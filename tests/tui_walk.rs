@@ -134,7 +134,12 @@ impl Day {
 #[test]
 fn a_field_day_on_the_simulator() {
     let dir = tempfile::tempdir().unwrap();
-    let mut d = Day::new(dir.path());
+    // The memory log's session directory is in the temporary one: the export writes there
+    // (it once went to the recorder's made-up /data/sessions/… on the machine itself).
+    let (mut rec, log) = MemoryRecorder::new();
+    rec.dir = dir.path().join("session");
+    let mut d = Day::on(dir.path(), Box::new(rec), sim_config(), None);
+    d.log = log;
     d.run_until(5.0, |a| a.last_t.is_some_and(|t| t > 3.0));
     d.app.size = (120, 40);
     d.key(KeyCode::Char('s'));
@@ -165,8 +170,8 @@ fn a_field_day_on_the_simulator() {
             .zip(a.last_t)
             .is_some_and(|(s, t)| t - s > 8.0)
     });
-    insta::assert_snapshot!("walk_strip7_120x40", draw(&d.app, 120, 40));
-    insta::assert_snapshot!("walk_strip7_80x24", draw(&d.app, 80, 24));
+    insta::assert_snapshot!("walk_strip7_120x40", masked(draw(&d.app, 120, 40)));
+    insta::assert_snapshot!("walk_strip7_80x24", masked(draw(&d.app, 80, 24)));
     d.app.cfg.theme = fluxmap::tui::theme::Theme::MONO;
     assert!(
         colourless(&d.app, 80, 24),
@@ -184,7 +189,7 @@ fn a_field_day_on_the_simulator() {
     for _ in 0..40 {
         d.frame();
     }
-    let screen = draw(&d.app, 80, 24);
+    let screen = masked(draw(&d.app, 80, 24));
     assert!(screen.contains("SOURCE LOST"), "{screen}");
     insta::assert_snapshot!("walk_source_lost_80x24", screen);
     d.lost = false;
@@ -205,10 +210,10 @@ fn a_field_day_on_the_simulator() {
         screen.contains("0m") && screen.contains("┤") && screen.contains("N"),
         "{screen}"
     );
-    insta::assert_snapshot!("map_120x40", draw(&d.app, 120, 40));
-    insta::assert_snapshot!("map_80x24", draw(&d.app, 80, 24));
+    insta::assert_snapshot!("map_120x40", masked(draw(&d.app, 120, 40)));
+    insta::assert_snapshot!("map_80x24", masked(draw(&d.app, 80, 24)));
     d.app.cfg.theme = fluxmap::tui::theme::Theme::MONO;
-    insta::assert_snapshot!("map_mono_120x40", draw(&d.app, 120, 40));
+    insta::assert_snapshot!("map_mono_120x40", masked(draw(&d.app, 120, 40)));
     assert!(colourless(&d.app, 120, 40), "a colour on the NO_COLOR map");
     d.app.cfg.theme = fluxmap::tui::theme::Theme::COLOR;
     assert!(!colourless(&d.app, 120, 40));
@@ -220,13 +225,18 @@ fn a_field_day_on_the_simulator() {
     let (c, r) = d.app.map.cursor;
     assert!(survey.reading(c, r).and_then(|rd| rd.value_nt).is_some());
 
-    // Export: grid, targets, PNG into the data dir (no session dir with a memory log).
+    // Export: grid, targets, PNG into the session's directory.
     d.key(KeyCode::Enter);
     let files = d.app.map.exported.clone().unwrap().expect("export");
     assert_eq!(files.len(), 3);
     assert_no_cut_words(&d.app, "map exported");
     for f in &files {
         assert!(std::fs::metadata(f).unwrap().len() > 0, "{}", f.display());
+        assert!(
+            f.starts_with(dir.path()),
+            "written outside the test's directory: {}",
+            f.display()
+        );
     }
 
     // Nothing was lost: every sample the simulator made is in the session log, in order.
@@ -819,4 +829,25 @@ fn the_map_build_and_the_export_run_off_the_loop_while_the_screen_draws_and_reco
         "and logged"
     );
     assert_eq!(d.log.borrow().samples.len(), d.produced);
+}
+
+/// `screen` with a temporary directory's random part (`.tmp` and six characters, the same
+/// length each run) shown as `.tmpXXXXXX`: a snapshot of a screen that names a session in a
+/// temporary directory compares its layout, not the name.
+fn masked(screen: String) -> String {
+    let mut out = String::with_capacity(screen.len());
+    let mut rest = screen.as_str();
+    while let Some(i) = rest.find(".tmp") {
+        let tail = &rest[i + 4..];
+        let random: String = tail.chars().take(6).collect();
+        out.push_str(&rest[..i + 4]);
+        if random.len() == 6 && random.chars().all(|c| c.is_ascii_alphanumeric()) {
+            out.push_str("XXXXXX");
+            rest = &tail[6..];
+        } else {
+            rest = tail;
+        }
+    }
+    out.push_str(rest);
+    out
 }

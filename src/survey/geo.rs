@@ -427,8 +427,8 @@ mod tests {
                 let err = (back.easting_m - u.easting_m).hypot(back.northing_m - u.northing_m);
                 assert!(err < 1e-3, "{lat},{lon}: {err}");
                 // The way back in metres on the ground (Snyder's series: mm within a zone).
-                let ground_m = ((la - lat) * 111_320.0)
-                    .hypot((lo - lon) * 111_320.0 * lat.to_radians().cos());
+                let ground_m =
+                    ((la - lat) * 111_320.0).hypot((lo - lon) * 111_320.0 * lat.to_radians().cos());
                 assert!(ground_m < 1e-3, "{lat},{lon}: back {ground_m} m");
             }
         }
