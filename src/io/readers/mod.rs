@@ -24,6 +24,33 @@ use block::{ByteSource, HEAD_BYTES, PARALLEL_BYTES, READ_BLOCK_BYTES, first_row_
 use layout::{Layout, layout_of, unit_factor};
 use std::path::Path;
 
+/// The layout of a regular file of `len` bytes and its unit factor, judged from its head: a
+/// binary file is refused from the head, not read whole first. `None` when the head does not
+/// hold the header and the first data row whole (the layout may have looked at it): such a
+/// file is read whole. The one place both the blocked reader and the stream start from.
+fn head_layout(
+    file: &std::fs::File,
+    len: u64,
+    path: &Path,
+    options: &ReadOptions,
+) -> Result<Option<(Layout, f64)>, ReadError> {
+    let name = path.display().to_string();
+    let mut head = vec![0u8; HEAD_BYTES.min(len as usize)];
+    let got = file
+        .read_at_most(&mut head, 0)
+        .map_err(|source| ReadError::Io {
+            path: name.clone(),
+            source,
+        })?;
+    head.truncate(got);
+    layout::refuse_binary(crate::echo::strip_bom(&head), &name)?;
+    let factor = unit_factor(options, &name)?;
+    Ok(match layout_of(&head, path, options, &name) {
+        Ok(l) if first_row_is_whole(&head[l.data_start.min(head.len())..]) => Some((l, factor)),
+        _ => None,
+    })
+}
+
 /// Reads a CSV or `.lvm` recording (by extension, or by its first line).
 ///
 /// A large file is read in blocks by several threads at once, each parsing its own stretch of
@@ -46,18 +73,9 @@ pub fn read_recording(path: &Path, options: &ReadOptions) -> Result<Recording, R
     if len <= PARALLEL_BYTES as u64 {
         return read_whole(path, options);
     }
-    let mut head = vec![0u8; HEAD_BYTES.min(len as usize)];
-    let got = file.read_at_most(&mut head, 0).map_err(io_err)?;
-    head.truncate(got);
     let name = path.display().to_string();
-    // A binary file is refused from its head, not read whole first.
-    layout::refuse_binary(crate::echo::strip_bom(&head), &name)?;
-    let factor = unit_factor(options, &name)?;
-    let layout = match layout_of(&head, path, options, &name) {
-        // The head must hold the header and the first data row whole (the layout may have
-        // looked at it); else read all of it.
-        Ok(l) if first_row_is_whole(&head[l.data_start.min(head.len())..]) => l,
-        _ => return read_whole(path, options),
+    let Some((layout, factor)) = head_layout(&file, len, path, options)? else {
+        return read_whole(path, options);
     };
     let threads = parse_threads((len as usize).saturating_sub(layout.data_start));
     let rec = read_rows_blocked(&file, len, &layout, factor, threads, READ_BLOCK_BYTES)

@@ -8,11 +8,8 @@
 //! row parser, the same handling of an unended last line); only whole-file limits that exist
 //! because the samples are held ([`super::block::MAX_SAMPLES`]) do not apply.
 
-use super::block::{
-    ByteSource, HEAD_BYTES, UnendedLine, first_row_is_whole, join_parts, parse_threads,
-    take_unended_line,
-};
-use super::layout::{self, Layout, layout_of, unit_factor};
+use super::block::{ByteSource, UnendedLine, join_parts, parse_threads, take_unended_line};
+use super::layout::Layout;
 use super::recording::{RateFrom, ReadError, ReadOptions, Recording};
 use super::rows::parse_chunk;
 use crate::calib::parallel::map_ranges;
@@ -76,15 +73,9 @@ pub fn open_stream(
         return Ok(None);
     }
     let len = meta.len();
-    let mut head = vec![0u8; HEAD_BYTES.min(len as usize)];
-    let got = file.read_at_most(&mut head, 0).map_err(io_err)?;
-    head.truncate(got);
     let name = path.display().to_string();
-    layout::refuse_binary(crate::echo::strip_bom(&head), &name)?;
-    let factor = unit_factor(options, &name)?;
-    let layout = match layout_of(&head, path, options, &name) {
-        Ok(l) if first_row_is_whole(&head[l.data_start.min(head.len())..]) => l,
-        _ => return Ok(None),
+    let Some((layout, factor)) = super::head_layout(&file, len, path, options)? else {
+        return Ok(None);
     };
     let (assumed_rate_hz, assumed_rate_from) = match layout.time {
         Some(_) => (None, RateFrom::default()),
