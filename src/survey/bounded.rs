@@ -277,17 +277,7 @@ impl<'a> StripPass<'a> {
         for s in &mut self.strips {
             level_and_despike(s, global, o.despike, o.absolute);
         }
-        if seg.strips.is_empty() {
-            return Err(SurveyError::NoStrips(seg.summary()));
-        }
-        warnings.extend(seg.notes.iter().cloned());
-        warnings.extend(seg.disagreements.iter().map(|d| d.to_string()));
-        if seg.found() > o.plan.strips {
-            warnings.push(format!(
-                "more strips found than planned: strips beyond {} are placed past the planned area",
-                o.plan.strips
-            ));
-        }
+        super::pipeline::segmentation_warnings(&seg, o.plan.strips, &mut warnings)?;
         finish_map_thinned(seg, self.strips, warnings, o)
     }
 }

@@ -285,17 +285,7 @@ pub fn map_survey(
         o.plan.strips,
     );
     drop(vectors);
-    if seg.strips.is_empty() {
-        return Err(SurveyError::NoStrips(seg.summary()));
-    }
-    warnings.extend(seg.notes.iter().cloned());
-    warnings.extend(seg.disagreements.iter().map(|d| d.to_string()));
-    if seg.found() > o.plan.strips {
-        warnings.push(format!(
-            "more strips found than planned: strips beyond {} are placed past the planned area",
-            o.plan.strips
-        ));
-    }
+    segmentation_warnings(&seg, o.plan.strips, &mut warnings)?;
     let strips = process_all(&seg.strips, &times, &totals, o);
     finish_map(seg, strips, warnings, o)
 }
@@ -339,6 +329,27 @@ fn process_all(
 }
 
 /// Destaggers, grids and picks targets from processed strips (shared with the live tracker).
+/// What the segmentation says to the user, added to `warnings`: its notes, where the methods
+/// disagree, and strips found beyond the plan. No strip at all is an error. Shared by the
+/// in-memory and the bounded map.
+pub(super) fn segmentation_warnings(
+    seg: &Segmentation,
+    planned_strips: usize,
+    warnings: &mut Vec<String>,
+) -> Result<(), SurveyError> {
+    if seg.strips.is_empty() {
+        return Err(SurveyError::NoStrips(seg.summary()));
+    }
+    warnings.extend(seg.notes.iter().cloned());
+    warnings.extend(seg.disagreements.iter().map(|d| d.to_string()));
+    if seg.found() > planned_strips {
+        warnings.push(format!(
+            "more strips found than planned: strips beyond {planned_strips} are placed past the planned area"
+        ));
+    }
+    Ok(())
+}
+
 pub fn finish_map(
     seg: Segmentation,
     strips: Vec<ProcessedStrip>,
