@@ -1,7 +1,9 @@
 //! `fluxmap apply`: corrected `t,x,y,z,total` (nT) of a recording, with `total_avg` when asked.
 //!
-//! The rows stream through: a large file is read step by step (`io::readers::open_stream`),
-//! each step's rows corrected, checked and formatted on the cores and written on, so memory
+//! The rows stream through: a large file is read step by step (`io::readers::open_stream`,
+//! the next step read ahead on a thread of its own), each step's rows corrected, checked and
+//! formatted on the cores and written on by the output's own writer thread in large chunks
+//! that bypass the page cache (`io::output::write_large_output`), so memory
 //! does not grow with the file (a small file or a pipe is read whole, as before, and takes the
 //! same path as one step). Numbers are written as `f64`'s `Display` writes them, the shortest
 //! text that reads back to the same number (`io::decimal::push_shortest`), so the output is
@@ -17,7 +19,9 @@ use crate::calib::Calibration;
 use crate::calib::parallel::map_ranges;
 use crate::calib::quality::window_len;
 use crate::io::decimal::push_shortest;
-use crate::io::readers::{BadRow, ReadOptions, Recording, StreamError, StreamInfo, open_stream};
+use crate::io::readers::{
+    BadRow, ReadOptions, Recording, RowStream, StreamError, StreamInfo, open_stream,
+};
 use crate::sample::Sample;
 use anyhow::{anyhow, bail};
 use std::collections::VecDeque;
@@ -95,7 +99,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let mut refused = None;
     let mut count = 0;
-    let written = crate::io::output::write_output(&args.output, |w| {
+    let written = crate::io::output::write_large_output(&args.output, |w| {
         match pass(&plan, &input, Some(w), !in_place) {
             Ok(n) => {
                 count = n;
@@ -174,20 +178,53 @@ fn pass(
             }
             let mut run = Run::new(plan, out, None);
             let mut checks = StreamChecks::new(stream.info());
-            let info = stream
-                .for_each_part(|part| {
-                    checks.add(&part);
-                    run.part(&part)
-                })
-                .map_err(|e| match e {
-                    StreamError::Read(r) => anyhow::Error::new(r),
-                    StreamError::Stopped(e) => e,
-                })?;
+            let info = read_ahead(stream, |part| {
+                checks.add(&part);
+                run.part(&part)
+            })?;
             run.finish()?;
             checks.conclude(plan, &info, report)?;
             Ok(run.rows)
         }
     }
+}
+
+/// Streams the file's steps to `on_part` with the next step read and parsed on a thread of
+/// its own meanwhile, so reading, correcting, formatting and writing overlap on the cores
+/// (one step in hand, one waiting: memory stays a few steps'). Stops at the first refusal.
+fn read_ahead(
+    stream: RowStream,
+    mut on_part: impl FnMut(Recording) -> anyhow::Result<()>,
+) -> anyhow::Result<StreamInfo> {
+    std::thread::scope(|scope| {
+        let (to_main, parts) = std::sync::mpsc::sync_channel::<Recording>(1);
+        let reader = std::thread::Builder::new()
+            .name("apply-reader".into())
+            .spawn_scoped(scope, move || {
+                stream.for_each_part(|part| to_main.send(part))
+            })?;
+        let mut refused = None;
+        for part in parts.iter() {
+            if let Err(e) = on_part(part) {
+                refused = Some(e);
+                break;
+            }
+        }
+        // The reader, told nothing more is wanted (its next send fails), stops.
+        drop(parts);
+        let read = match reader.join() {
+            Ok(r) => r,
+            Err(panic) => std::panic::resume_unwind(panic),
+        };
+        if let Some(e) = refused {
+            return Err(e);
+        }
+        match read {
+            Ok(info) => Ok(info),
+            Err(StreamError::Read(r)) => Err(anyhow::Error::new(r)),
+            Err(StreamError::Stopped(_)) => Err(anyhow!("the reading stopped early")),
+        }
+    })
 }
 
 /// A recording holding only what the reading notes tell (for `report_reading_notes`).
@@ -348,22 +385,14 @@ impl<'p, 'w> Run<'p, 'w> {
     /// Corrects a step's samples on the cores, refusing the first that is not finite, and
     /// sends on the rows whose average is known.
     fn part(&mut self, part: &Recording) -> anyhow::Result<()> {
+        if self.plan.window_s.is_none() {
+            return self.part_direct(part);
+        }
         let cal = self.plan.cal;
         let base = self.rows;
         let rows: Vec<Row> = map_ranges(part.samples.len(), ROWS_PER_THREAD, |r| {
-            r.map(|i| {
-                let s = &part.samples[i];
-                let corrected = cal.apply(s.raw);
-                Row {
-                    t: s.t,
-                    corrected,
-                    total: crate::sample::norm3(corrected),
-                    raw: s.raw,
-                    line: part.lines.line_of(i),
-                    index: base + i,
-                }
-            })
-            .collect::<Vec<_>>()
+            r.map(|i| corrected_row(cal, part, i, base))
+                .collect::<Vec<_>>()
         })
         .into_iter()
         .flatten()
@@ -396,6 +425,41 @@ impl<'p, 'w> Run<'p, 'w> {
         }
         self.write_ready(&mut ready)?;
         self.ready = ready;
+        Ok(())
+    }
+
+    /// A step without `--window`: each core corrects, checks and formats a stretch of the
+    /// samples straight into text (no rows held between), written in order; the first sample
+    /// that is not finite refuses the run as [`Run::part`] would.
+    fn part_direct(&mut self, part: &Recording) -> anyhow::Result<()> {
+        let cal = self.plan.cal;
+        let base = self.rows;
+        let texts = map_ranges(part.samples.len(), ROWS_PER_THREAD, |r| {
+            let mut text = Vec::with_capacity(r.len() * 96);
+            for i in r {
+                let s = &part.samples[i];
+                let corrected = cal.apply(s.raw);
+                let total = crate::sample::norm3(corrected);
+                if !(corrected.iter().all(|v| v.is_finite()) && total.is_finite()) {
+                    // Its line looked up only now: a search a row would cost every row.
+                    return Err(corrected_row(cal, part, i, base));
+                }
+                push_row(&mut text, s.t, corrected, total, None);
+            }
+            Ok(text)
+        });
+        self.rows += part.samples.len();
+        let header = self.header();
+        for text in texts {
+            let text = text.map_err(|bad| self.not_finite(&bad))?;
+            if let Some(out) = self.out.as_mut() {
+                if !self.header_written {
+                    out.write_all(header)?;
+                    self.header_written = true;
+                }
+                out.write_all(&text)?;
+            }
+        }
         Ok(())
     }
 
@@ -464,24 +528,43 @@ impl<'p, 'w> Run<'p, 'w> {
     }
 }
 
+/// Sample `i` of a step corrected (`base`: the rows of the steps before).
+fn corrected_row(cal: &Calibration, part: &Recording, i: usize, base: usize) -> Row {
+    let s = &part.samples[i];
+    let corrected = cal.apply(s.raw);
+    Row {
+        t: s.t,
+        corrected,
+        total: crate::sample::norm3(corrected),
+        raw: s.raw,
+        line: part.lines.line_of(i),
+        index: base + i,
+    }
+}
+
 /// The CSV text of rows: `t,x,y,z,total[,total_avg]`, each number as `Display` writes it.
 fn format_rows(rows: &[(Row, f64)], averaged: bool) -> Vec<u8> {
     let mut out = Vec::with_capacity(rows.len() * 96);
     for (r, avg) in rows {
-        push_shortest(&mut out, r.t);
-        for v in r.corrected {
-            out.push(b',');
-            push_shortest(&mut out, v);
-        }
-        out.push(b',');
-        push_shortest(&mut out, r.total);
-        if averaged {
-            out.push(b',');
-            push_shortest(&mut out, *avg);
-        }
-        out.push(b'\n');
+        push_row(&mut out, r.t, r.corrected, r.total, averaged.then_some(*avg));
     }
     out
+}
+
+/// One row's CSV line: `t,x,y,z,total`, and `,total_avg` when given.
+fn push_row(out: &mut Vec<u8>, t: f64, corrected: [f64; 3], total: f64, avg: Option<f64>) {
+    push_shortest(out, t);
+    for v in corrected {
+        out.push(b',');
+        push_shortest(out, v);
+    }
+    out.push(b',');
+    push_shortest(out, total);
+    if let Some(avg) = avg {
+        out.push(b',');
+        push_shortest(out, avg);
+    }
+    out.push(b'\n');
 }
 
 /// The centred moving average of the rows' |B| over `len` rows, as

@@ -15,6 +15,7 @@
 //! next write of the same name, once its lock shows its writer is gone.
 
 pub mod checks;
+mod direct;
 mod temp;
 
 pub use checks::{refuse_input_as_output, refuse_repeated_outputs, refuse_unmakeable};
@@ -169,8 +170,32 @@ pub fn write_output(
     match classify(path)? {
         Target::Stdout => write_stdout(body),
         Target::Stream => write_stream(path, body),
-        Target::Replace { real, old } => replace_atomically(path, &real, old, body),
+        Target::Replace { real, old } => {
+            replace_atomically_with(path, &real, old, body, Via::Buffered)
+        }
     }
+}
+
+/// [`write_output`] for an output of gigabytes: a regular file's temporary is written in large
+/// chunks by a thread of its own, bypassing the page cache where the file system allows
+/// ([`direct`]), so producing the bytes and writing them overlap. The same rules, the same bytes.
+pub fn write_large_output(
+    path: &Path,
+    body: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> Result<(), OutputError> {
+    refuse_unmakeable(path)?;
+    match classify(path)? {
+        Target::Stdout => write_stdout(body),
+        Target::Stream => write_stream(path, body),
+        Target::Replace { real, old } => replace_atomically_with(path, &real, old, body, Via::Chunks),
+    }
+}
+
+/// How a replaced file's temporary is written.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Via {
+    Buffered,
+    Chunks,
 }
 
 /// True when `path` is written in place as it is produced (`-`, a device, a FIFO, a socket):
@@ -249,11 +274,12 @@ impl Write for Patient {
     }
 }
 
-fn replace_atomically(
+fn replace_atomically_with(
     shown_as: &Path,
     real: &Path,
     old: Option<Kept>,
     body: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+    via: Via,
 ) -> Result<(), OutputError> {
     let dir = match real.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
@@ -273,12 +299,8 @@ fn replace_atomically(
     temp::sweep_stale(dir, &name);
     let mut tmp = temp::Temporary::create(dir, &name)
         .map_err(|e| OutputError::io(shown_as, "creating a temporary file beside it", e))?;
-    {
-        let mut w = io::BufWriter::with_capacity(1 << 20, tmp.file.as_file_mut());
-        body(&mut w)
-            .and_then(|_| w.flush())
-            .map_err(|e| OutputError::io(shown_as, "writing", e))?;
-    }
+    write_temporary(tmp.file.as_file_mut(), body, via)
+        .map_err(|e| OutputError::io(shown_as, "writing", e))?;
     keep_mode_and_owner(tmp.file.as_file(), old)
         .map_err(|e| OutputError::io(shown_as, "keeping the old file's mode", e))?;
     tmp.file
@@ -292,6 +314,24 @@ fn replace_atomically(
         let _ = d.sync_all();
     }
     Ok(())
+}
+
+fn write_temporary(
+    file: &mut File,
+    body: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+    via: Via,
+) -> io::Result<()> {
+    match via {
+        Via::Buffered => {
+            let mut w = io::BufWriter::with_capacity(1 << 20, file);
+            body(&mut w).and_then(|_| w.flush())
+        }
+        Via::Chunks => {
+            let mut w = direct::ChunkWriter::start(file.try_clone()?, true)?;
+            body(&mut w)?;
+            w.finish()
+        }
+    }
 }
 
 /// Gives the (private) temporary the mode it will have as the file: the old file's mode and

@@ -142,24 +142,24 @@ impl RowStream {
             samples: 0,
             last_line: None,
         };
-        let mut buf: Vec<u8> = Vec::with_capacity(STREAM_STEP_BYTES);
+        // Zeroed once: each step reads over the last (no clearing of 8 MB a step).
+        let mut whole_buf = vec![0u8; STREAM_STEP_BYTES];
         let (mut first_bad, mut bad_count) = (None, 0usize);
         loop {
-            buf.clear();
-            buf.resize(STREAM_STEP_BYTES, 0);
-            let got = self.read_step(&mut buf, pos.at)?;
-            buf.truncate(got);
+            let got = self.read_step(&mut whole_buf, pos.at)?;
+            let buf = &whole_buf[..got];
             let eof = pos.at + got as u64 >= self.len;
             let part = match buf.iter().rposition(|&b| b == b'\n') {
                 Some(nl) => {
-                    let part = self.parse_step(&buf[..=nl], &pos);
+                    // The line count comes from the parsing cores, not a scan of its own.
+                    let (part, lines) = self.parse_step(&buf[..=nl], &pos);
                     pos.last_line = last_line_of(&buf[..=nl]).map(<[u8]>::to_vec);
                     pos.at += nl as u64 + 1;
-                    pos.lines += count_lines(&buf[..=nl]);
+                    pos.lines += lines;
                     part
                 }
                 None if eof => {
-                    let part = self.unended(&buf, &pos);
+                    let part = self.unended(buf, &pos);
                     pos.at = self.len;
                     part
                 }
@@ -208,8 +208,8 @@ impl RowStream {
     }
 
     /// Parses whole lines: split among the cores at line ends, joined in order, placed in the
-    /// file.
-    fn parse_step(&self, bytes: &[u8], pos: &Position) -> Recording {
+    /// file. Returns the step's rows and its number of lines.
+    fn parse_step(&self, bytes: &[u8], pos: &Position) -> (Recording, usize) {
         let threads = parse_threads(bytes.len()).max(1);
         let cuts = line_cuts(bytes, threads);
         let parts: Vec<(Recording, usize)> = map_ranges(cuts.len() - 1, 1, |r| {
@@ -224,9 +224,10 @@ impl RowStream {
         .into_iter()
         .flatten()
         .collect();
+        let lines = parts.iter().map(|(_, n)| n).sum();
         let mut rec = join_parts(parts, self.layout.first_line + pos.lines);
         self.place(&mut rec, pos.samples);
-        rec
+        (rec, lines)
     }
 
     /// The file's last line, without its newline: taken when whole, as a whole read takes it.
@@ -273,10 +274,6 @@ fn line_cuts(bytes: &[u8], parts: usize) -> Vec<usize> {
     }
     cuts.push(bytes.len());
     cuts
-}
-
-fn count_lines(bytes: &[u8]) -> usize {
-    bytes.iter().filter(|&&b| b == b'\n').count()
 }
 
 /// The last line of whole lines, without its newline.
