@@ -1,7 +1,13 @@
-//! `fluxmap map` in bounded memory: the recording is read twice, a block at a time
+//! `fluxmap map` in bounded memory: the recording is read once, a block at a time
 //! ([`crate::io::readers::stream_recording`]), and mapped by [`crate::survey::bounded`]: pass 1
 //! segments a 100 Hz sketch of the walk, pass 2 holds one strip's samples at a time. Memory
 //! follows the map's area and one strip, not the recording's length.
+//!
+//! Pass 2 goes over a compact copy pass 1 wrote of what it needs (a sample's time and corrected
+//! |B|, 16 bytes against the CSV's ≈ 70, in an unnamed temporary file the system removes
+//! however the run ends), not over the CSV again: parsing the text was two thirds of the
+//! time. Where that copy cannot be made (no room in the temporary directory), pass 2 reads
+//! the recording again, as before; the map is the same either way.
 //!
 //! A recording whose times need settling (a wild stamp, a clock step: see
 //! [`crate::io::time_rows`]) is handed back to the in-memory path, which settles them by line.
@@ -10,7 +16,10 @@ use super::map::{Args, UNCALIBRATED_WARNING, emit, map_options, plan_from};
 use crate::calib::{Calibration, Correction};
 use crate::io::readers::{ReadOptions, Recording, SampleBlock, can_stream, stream_recording};
 use crate::sample::Sample;
-use crate::survey::bounded::{SegmentSketch, StripPass};
+use crate::io::output::ChunkWriter;
+use crate::survey::bounded::{SegmentSketch, StripPass, strip_value};
+use std::fs::File;
+use std::io::Write;
 use crate::survey::process::BaseStation;
 use crate::survey::segment::Segmentation;
 use crate::survey::targets::TargetOptions;
@@ -44,7 +53,13 @@ pub fn wants_bounded(args: &Args) -> bool {
 /// Maps `args.file` in two passes. `Ok(false)`: the times need settling; map it in memory.
 pub fn run(args: &Args, i: &Inputs<'_>) -> anyhow::Result<bool> {
     let mut first = FirstPass::new(args.rate_hz, i.default_rate_hz, *i.correction);
-    let summary = stream_recording(&args.file, i.read, &mut |b| first.push(b))?;
+    let mut spill = Spill::create(*i.correction);
+    let summary = stream_recording(&args.file, i.read, &mut |b| {
+        first.push(b);
+        if let Some(s) = &mut spill {
+            s.push(b.samples);
+        }
+    })?;
     if let Some(why) = &first.unsettled {
         eprintln!(
             "note: {}: {why}: the times need settling, so the recording is read whole",
@@ -82,7 +97,14 @@ pub fn run(args: &Args, i: &Inputs<'_>) -> anyhow::Result<bool> {
         .unwrap_or_else(|| SegmentSketch::new(*i.correction, rate_hz))
         .segment(&options);
     let mut pass = StripPass::new(&options, *i.correction, i.base, &seg);
-    stream_recording(&args.file, i.read, &mut |b| pass.push(b.samples))?;
+    match spill.and_then(Spill::finish) {
+        Some(file) => replay(&file, &mut pass).map_err(|e| {
+            anyhow::anyhow!("reading back the samples' copy in the temporary directory: {e}")
+        })?,
+        None => {
+            stream_recording(&args.file, i.read, &mut |b| pass.push(b.samples))?;
+        }
+    }
     let map = pass
         .finish(seg, Vec::new())
         .map_err(|e| anyhow::Error::new(e).context(args.file.display().to_string()))?;
@@ -193,4 +215,86 @@ impl FirstPass {
             }
         }
     }
+}
+
+/// Pass 1's copy of what pass 2 takes of each sample ([`strip_value`]: time and corrected
+/// |B|, two native `f64`s), written in large chunks by a thread of its own.
+struct Spill {
+    correction: Correction,
+    file: File,
+    writer: Option<ChunkWriter>,
+    bytes: Vec<u8>,
+}
+
+/// Samples a read-back step holds (1 MiB).
+const REPLAY_SAMPLES: usize = 1 << 16;
+
+impl Spill {
+    /// An unnamed temporary file for the copy; `None` (pass 2 reads the recording again) when
+    /// the temporary directory takes none.
+    fn create(correction: Correction) -> Option<Spill> {
+        let file = tempfile::tempfile().ok()?;
+        let writer = ChunkWriter::start(file.try_clone().ok()?, true).ok()?;
+        Some(Spill {
+            correction,
+            file,
+            writer: Some(writer),
+            bytes: Vec::new(),
+        })
+    }
+
+    fn push(&mut self, samples: &[Sample]) {
+        let Some(w) = self.writer.as_mut() else {
+            return;
+        };
+        self.bytes.clear();
+        for s in samples {
+            let (t, total) = strip_value(&self.correction, s);
+            self.bytes.extend_from_slice(&t.to_ne_bytes());
+            self.bytes.extend_from_slice(&total.to_ne_bytes());
+        }
+        if w.write_all(&self.bytes).is_err() {
+            // The disk filled: the copy is given up and pass 2 reads the recording again.
+            self.writer = None;
+        }
+    }
+
+    /// The whole copy, or `None` when a write failed.
+    fn finish(mut self) -> Option<File> {
+        self.writer.take()?.finish().ok()?;
+        Some(self.file)
+    }
+}
+
+/// Pass 2 over the copy: every sample's values, in order, a step at a time.
+fn replay(file: &File, pass: &mut StripPass<'_>) -> std::io::Result<()> {
+    use std::os::unix::fs::FileExt;
+    let mut buf = vec![0u8; REPLAY_SAMPLES * 16];
+    let mut values = Vec::with_capacity(REPLAY_SAMPLES);
+    let mut at = 0u64;
+    loop {
+        let mut got = 0;
+        while got < buf.len() {
+            match file.read_at(&mut buf[got..], at + got as u64)? {
+                0 => break,
+                n => got += n,
+            }
+        }
+        values.clear();
+        values.extend(buf[..got - got % 16].chunks_exact(16).map(|p| {
+            let (t, total) = p.split_at(8);
+            (f64_of(t), f64_of(total))
+        }));
+        pass.push_values(&values);
+        at += got as u64;
+        if got < buf.len() {
+            return Ok(());
+        }
+    }
+}
+
+fn f64_of(bytes: &[u8]) -> f64 {
+    let mut b = [0u8; 8];
+    b.copy_from_slice(bytes);
+    f64::from_ne_bytes(b)
 }

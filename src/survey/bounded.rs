@@ -7,7 +7,8 @@
 //!   corrected vectors averaged over `k` samples to at most [`SKETCH_RATE_HZ`] (32 B per
 //!   10 ms, ≈ 11.5 MB an hour whatever the sensor's rate). Strip ends come back at the sketch's
 //!   resolution (`k` samples: 10 ms, 1 cm at a walking pace), which the binning absorbs.
-//! - Pass 2 ([`StripPass`]): a **second pass over the file**. Each strip's samples (|B|,
+//! - Pass 2 ([`StripPass`]): a **second pass over the samples** (the caller's choice: the
+//!   file read again, or the compact `(t, |B|)` pairs pass 1 kept of it: [`strip_value`]). Each strip's samples (|B|,
 //!   base-corrected, exactly as the in-memory path computes it) are held only while that strip
 //!   is walked, then positioned, smoothed and binned by the same [`process_strip`]. Levelling by
 //!   each strip's median is exact: the median is over the strip's bins, which are kept.
@@ -168,6 +169,16 @@ impl SegmentSketch {
     }
 }
 
+/// What pass 2 takes of a sample: its time and its corrected |B| (before any base station),
+/// or `(NaN, NaN)` for a sample that is not finite (skipped, as the in-memory path skips it).
+pub fn strip_value(correction: &Correction, s: &Sample) -> (f64, f64) {
+    if s.is_finite() {
+        (s.t, norm3(correction.apply(s.raw)))
+    } else {
+        (f64::NAN, f64::NAN)
+    }
+}
+
 /// Pass 2: each strip's samples while it is walked, then its bins.
 #[derive(Clone, Debug)]
 pub struct StripPass<'a> {
@@ -212,26 +223,39 @@ impl<'a> StripPass<'a> {
         }
     }
 
-    /// Feeds the next block of samples (the same blocks, in the same order, as pass 1's).
+    /// Feeds the next block of samples (the same samples, in the same order, as pass 1's).
     pub fn push(&mut self, block: &[Sample]) {
         for s in block {
-            let i = self.at;
-            self.at += 1;
-            let Some(span) = self.spans.get(self.next).copied() else {
-                return;
-            };
-            if i < span.start || !s.is_finite() {
-                continue;
-            }
-            let mut total = norm3(self.correction.apply(s.raw));
-            if let Some((b, med)) = self.base {
-                total -= b.variation_at(s.t, med);
-            }
-            self.times.push(s.t);
-            self.totals.push(total);
-            if i + 1 >= span.end {
-                self.finish_strip(span);
-            }
+            let (t, total) = strip_value(&self.correction, s);
+            self.push_value(t, total);
+        }
+    }
+
+    /// Feeds the next samples as [`strip_value`] made them (pass 1 may keep them so that pass
+    /// 2 need not read the recording again).
+    pub fn push_values(&mut self, values: &[(f64, f64)]) {
+        for &(t, total) in values {
+            self.push_value(t, total);
+        }
+    }
+
+    fn push_value(&mut self, t: f64, total: f64) {
+        let i = self.at;
+        self.at += 1;
+        let Some(span) = self.spans.get(self.next).copied() else {
+            return;
+        };
+        if i < span.start || t.is_nan() {
+            return;
+        }
+        let mut total = total;
+        if let Some((b, med)) = self.base {
+            total -= b.variation_at(t, med);
+        }
+        self.times.push(t);
+        self.totals.push(total);
+        if i + 1 >= span.end {
+            self.finish_strip(span);
         }
     }
 

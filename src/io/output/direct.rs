@@ -210,6 +210,10 @@ fn write_chunks(
         }
         let _ = give_back.try_send(chunk);
     }
+    // The file is left as it was opened, so whoever reads it back reads it plainly.
+    if direct {
+        set_direct(&file, false);
+    }
     Ok(())
 }
 

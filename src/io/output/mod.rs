@@ -18,6 +18,7 @@ pub mod checks;
 mod direct;
 mod temp;
 
+pub use direct::ChunkWriter;
 pub use checks::{refuse_input_as_output, refuse_repeated_outputs, refuse_unmakeable};
 pub use temp::remove_temporaries_on_signals;
 
