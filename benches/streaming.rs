@@ -1,5 +1,6 @@
 //! A day's survey on a small laptop: the release binary's `apply`, `calibrate` and `evaluate`
 //! on simulated 10 M and 30 M-row recordings (3 kHz Mag-649 spins, ~0.7 and ~2.1 GB of CSV),
+//! `map` on simulated surveys of as many samples (~0.7 and ~2.1 GB),
 //! each run as a child under `/usr/bin/time -v`, and the size a simulated 3 kHz session grows
 //! by in an hour (`record --source sim` for an hour of the simulator's time).
 //!
@@ -129,6 +130,40 @@ fn commands(dir: &Path, rows: usize) {
     let _ = std::fs::remove_file(&file);
 }
 
+/// `map` on a simulated survey of about `rows` samples (strips × 100 m, 1 m apart, at 1 kHz,
+/// or 2 kHz from 15 M on, as `benches/map_scale.rs` walks them): the bounded path, the default
+/// for a file this large.
+fn map_survey(dir: &Path, rows: usize) {
+    let rate_hz = if rows >= 15_000_000 { 2000.0 } else { 1000.0 };
+    // A strip is 100 s at 1 m/s and its turn ≈ 4.6 s more.
+    let strips = ((rows as f64 / (104.6 * rate_hz)).round() as usize).max(2);
+    let file = dir.join(format!("survey_{rows}.csv"));
+    let (rate, n) = (rate_hz.to_string(), strips.to_string());
+    let common = ["--strips", n.as_str(), "--length", "100", "--spacing", "1"];
+    let mut sim = vec!["simulate", "survey", "--sensor", "generic", "--rate", &rate];
+    sim.extend(common);
+    sim.extend([
+        "--target",
+        "20,30,0.8,3",
+        "--target",
+        "50,70,0.6,2",
+        "-o",
+        s(&file),
+    ]);
+    timed(&sim);
+    let mb_in = std::fs::metadata(&file).map_or(0, |m| m.len()) as f64 / 1e6;
+    let mut args = vec!["map", s(&file), "--speed", "1", "--uncalibrated", "--json"];
+    args.extend(common);
+    let f = timed(&args);
+    print(
+        "map",
+        rows,
+        &f,
+        &format!("  ({strips} strips at {rate} Hz, {mb_in:.0} MB of CSV)"),
+    );
+    let _ = std::fs::remove_file(&file);
+}
+
 /// An hour of the simulator at 3 kHz recorded into a session (sped up 60 times): its bytes.
 fn session_hour(dir: &Path) {
     let session = dir.join("session");
@@ -173,6 +208,7 @@ fn main() {
     };
     for n in rows {
         commands(dir.path(), n);
+        map_survey(dir.path(), n);
     }
     session_hour(dir.path());
 }

@@ -546,7 +546,13 @@ fn corrected_row(cal: &Calibration, part: &Recording, i: usize, base: usize) -> 
 fn format_rows(rows: &[(Row, f64)], averaged: bool) -> Vec<u8> {
     let mut out = Vec::with_capacity(rows.len() * 96);
     for (r, avg) in rows {
-        push_row(&mut out, r.t, r.corrected, r.total, averaged.then_some(*avg));
+        push_row(
+            &mut out,
+            r.t,
+            r.corrected,
+            r.total,
+            averaged.then_some(*avg),
+        );
     }
     out
 }

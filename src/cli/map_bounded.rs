@@ -14,15 +14,15 @@
 
 use super::map::{Args, UNCALIBRATED_WARNING, emit, map_options, plan_from};
 use crate::calib::{Calibration, Correction};
+use crate::io::output::ChunkWriter;
 use crate::io::readers::{ReadOptions, Recording, SampleBlock, can_stream, stream_recording};
 use crate::sample::Sample;
-use crate::io::output::ChunkWriter;
 use crate::survey::bounded::{SegmentSketch, StripPass, strip_value};
-use std::fs::File;
-use std::io::Write;
 use crate::survey::process::BaseStation;
 use crate::survey::segment::Segmentation;
 use crate::survey::targets::TargetOptions;
+use std::fs::File;
+use std::io::Write;
 
 /// Files from this size on are mapped in bounded memory unless `--in-memory` (below it the
 /// whole recording takes less than ≈ 100 MB).

@@ -2,7 +2,9 @@
 //! a time, points folded into sub-cells) against the in-memory map of the same walk.
 
 use crate::support::survey::{Walk, assert_same_targets};
-use fluxmap::survey::bounded::{SegmentSketch, map_survey_bounded, sketch_factor};
+use fluxmap::survey::bounded::{
+    SegmentSketch, StripPass, map_survey_bounded, sketch_factor, strip_value,
+};
 use fluxmap::survey::pipeline::{Levelling, MapOptions, map_survey};
 
 /// A walk at 1 kHz: the sketch averages 10 samples to one.
@@ -47,6 +49,32 @@ fn the_bounded_map_levels_by_the_global_mean_as_the_in_memory_one() {
     let exact = map_survey(&out.samples, &[], &out.correction, None, &o).unwrap();
     let bounded = map_survey_bounded(&out.samples, &[], &out.correction, None, &o, 1000).unwrap();
     assert_same_targets(&bounded.targets.targets, &exact.targets.targets, 0.05);
+}
+
+#[test]
+fn pass_two_over_kept_values_maps_as_pass_two_over_the_samples() {
+    // What `map`'s bounded path does when pass 1 kept `(t, |B|)` of every sample: the same
+    // strips, bins and targets, bit for bit, a sample that is not finite skipped alike.
+    let w = walk(7);
+    let mut out = w.run();
+    out.samples[5000].raw[1] = f64::NAN;
+    let o = w.map_options();
+    let mut sketch = SegmentSketch::new(out.correction, 1000.0);
+    sketch.push(&out.samples, &out.markers);
+    let seg = sketch.segment(&o);
+    let mut from_samples = StripPass::new(&o, out.correction, None, &seg);
+    let mut from_values = StripPass::new(&o, out.correction, None, &seg);
+    for b in out.samples.chunks(3001) {
+        from_samples.push(b);
+        let values: Vec<(f64, f64)> = b.iter().map(|s| strip_value(&out.correction, s)).collect();
+        from_values.push_values(&values);
+    }
+    let a = from_samples.finish(seg.clone(), Vec::new()).unwrap();
+    let b = from_values.finish(seg, Vec::new()).unwrap();
+    assert_eq!(a.points.len(), b.points.len());
+    assert!(a.points.iter().zip(&b.points).all(|(p, q)| p == q));
+    assert_eq!(a.targets.targets.len(), b.targets.targets.len());
+    assert!(!a.targets.targets.is_empty());
 }
 
 #[test]

@@ -18,8 +18,8 @@ pub mod checks;
 mod direct;
 mod temp;
 
-pub use direct::ChunkWriter;
 pub use checks::{refuse_input_as_output, refuse_repeated_outputs, refuse_unmakeable};
+pub use direct::ChunkWriter;
 pub use temp::remove_temporaries_on_signals;
 
 use std::fs::{File, OpenOptions};
@@ -188,7 +188,9 @@ pub fn write_large_output(
     match classify(path)? {
         Target::Stdout => write_stdout(body),
         Target::Stream => write_stream(path, body),
-        Target::Replace { real, old } => replace_atomically_with(path, &real, old, body, Via::Chunks),
+        Target::Replace { real, old } => {
+            replace_atomically_with(path, &real, old, body, Via::Chunks)
+        }
     }
 }
 
