@@ -5,7 +5,8 @@
 //!
 //! Pass 2 goes over a compact copy pass 1 wrote of what it needs (a sample's time and corrected
 //! |B|, 16 bytes against the CSV's ≈ 70, in an unnamed temporary file the system removes
-//! however the run ends), not over the CSV again: parsing the text was two thirds of the
+//! however the run ends: in `$TMPDIR`, or beside the recording when `$TMPDIR` is in memory),
+//! not over the CSV again: parsing the text was two thirds of the
 //! time. Where that copy cannot be made (no room in the temporary directory), pass 2 reads
 //! the recording again, as before; the map is the same either way.
 //!
@@ -23,6 +24,7 @@ use crate::survey::segment::Segmentation;
 use crate::survey::targets::TargetOptions;
 use std::fs::File;
 use std::io::Write;
+use std::path::{Path, PathBuf};
 
 /// Files from this size on are mapped in bounded memory unless `--in-memory` (below it the
 /// whole recording takes less than ≈ 100 MB).
@@ -53,7 +55,7 @@ pub fn wants_bounded(args: &Args) -> bool {
 /// Maps `args.file` in two passes. `Ok(false)`: the times need settling; map it in memory.
 pub fn run(args: &Args, i: &Inputs<'_>) -> anyhow::Result<bool> {
     let mut first = FirstPass::new(args.rate_hz, i.default_rate_hz, *i.correction);
-    let mut spill = Spill::create(*i.correction);
+    let mut spill = Spill::create(*i.correction, &spill_dir(&args.file));
     let summary = stream_recording(&args.file, i.read, &mut |b| {
         first.push(b);
         if let Some(s) = &mut spill {
@@ -230,10 +232,10 @@ struct Spill {
 const REPLAY_SAMPLES: usize = 1 << 16;
 
 impl Spill {
-    /// An unnamed temporary file for the copy; `None` (pass 2 reads the recording again) when
-    /// the temporary directory takes none.
-    fn create(correction: Correction) -> Option<Spill> {
-        let file = tempfile::tempfile().ok()?;
+    /// An unnamed temporary file in `dir` for the copy; `None` (pass 2 reads the recording
+    /// again) when the directory takes none.
+    fn create(correction: Correction, dir: &Path) -> Option<Spill> {
+        let file = tempfile::tempfile_in(dir).ok()?;
         let writer = ChunkWriter::start(file.try_clone().ok()?, true).ok()?;
         Some(Spill {
             correction,
@@ -264,6 +266,29 @@ impl Spill {
         self.writer.take()?.finish().ok()?;
         Some(self.file)
     }
+}
+
+/// Where the copy goes: the temporary directory, unless that is held in memory (a tmpfs `/tmp`,
+/// as on many laptops: a day's copy would take ≈ 1.4 GB of RAM), then beside the recording.
+fn spill_dir(recording: &Path) -> PathBuf {
+    let tmp = std::env::temp_dir();
+    if !held_in_memory(&tmp) {
+        return tmp;
+    }
+    match recording.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// True for a tmpfs or ramfs directory.
+fn held_in_memory(dir: &Path) -> bool {
+    const TMPFS_MAGIC: i128 = 0x0102_1994;
+    const RAMFS_MAGIC: i128 = 0x8584_58f6;
+    rustix::fs::statfs(dir).is_ok_and(|s| {
+        let kind: i128 = s.f_type.into();
+        kind == TMPFS_MAGIC || kind == RAMFS_MAGIC
+    })
 }
 
 /// Pass 2 over the copy: every sample's values, in order, a step at a time.
