@@ -201,7 +201,7 @@ fn read_ahead(
         let reader = std::thread::Builder::new()
             .name("apply-reader".into())
             .spawn_scoped(scope, move || {
-                stream.for_each_part(|part| to_main.send(part))
+                stream.for_each_part(|part| to_main.send(part).map_err(|_| ()))
             })?;
         let mut refused = None;
         for part in parts.iter() {
