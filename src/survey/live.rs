@@ -12,8 +12,8 @@ use super::pipeline::{
     MapOptions, ProcessedStrip, SurveyPoint, level_and_despike, points_of, process_strip,
 };
 use super::segment::{
-    MarkerKind, ScanSign, StripSpan, classify_high, high_runs_are_longer, marker_kind, runs,
-    strips_from_flags, trim_turns,
+    HighRule, MarkerKind, ScanSign, StripSpan, high_runs_are_longer_in, marker_kind,
+    strips_from_runs, trim_turns,
 };
 use crate::calib::Correction;
 use crate::sample::{Marker, Sample, norm3};
@@ -70,6 +70,60 @@ pub enum LiveSource {
 
 const RESERVOIR: usize = 20_000;
 
+/// The levels are found again once the reservoir has taken this share of its length in new
+/// vectors (and at every new vector while it is short): each look at the reservoir sorts
+/// 20,000 vectors, too much for every 50 ms batch, and a percentile moves little in 1/64 more.
+const LEVELS_AGAIN_SHARE: usize = 64;
+
+/// The buffer's samples classified high/low so far, as runs (start, end, is_high): each batch
+/// classifies only its own samples, so a batch costs its length and not the buffer's. Made
+/// again from the buffer's start when the levels (the rule) change or the buffer is cut.
+#[derive(Clone, Debug)]
+struct HighRuns {
+    rule: HighRule,
+    /// Samples of the buffer classified.
+    len: usize,
+    state: bool,
+    runs: Vec<(usize, usize, bool)>,
+}
+
+impl HighRuns {
+    fn new(rule: HighRule) -> Self {
+        HighRuns {
+            rule,
+            len: 0,
+            state: false,
+            runs: Vec::new(),
+        }
+    }
+
+    /// Classifies `v[self.len..]` (the samples that came since), as `classify_high` would.
+    fn extend(&mut self, v: &[[f64; 3]]) {
+        for x in v.get(self.len..).unwrap_or(&[]) {
+            let before = if self.len == 0 {
+                self.rule.initial(x)
+            } else {
+                self.state
+            };
+            let s = self.rule.next(before, x);
+            match self.runs.last_mut() {
+                Some(last) if last.2 == s && last.1 == self.len => last.1 += 1,
+                _ => self.runs.push((self.len, self.len + 1, s)),
+            }
+            self.state = s;
+            self.len += 1;
+        }
+    }
+}
+
+/// The scan runs in the buffer and what trims their turns (see `candidate_strips`).
+struct Candidates {
+    /// (scan run, strip) pairs; the strip is the run until trimmed.
+    runs: Vec<StripSpan>,
+    /// The strongest axis and its idle level, for the turn timing.
+    turn: (usize, f64),
+}
+
 /// Online segmentation and processing of a survey.
 pub struct StripTracker {
     options: MapOptions,
@@ -83,6 +137,11 @@ pub struct StripTracker {
     /// Every k-th vector seen, for the levels of the strongest axis.
     reservoir: Vec<[f64; 3]>,
     reservoir_step: usize,
+    /// Vectors the reservoir has taken so far, and the levels found when it had taken that many.
+    reservoir_taken: usize,
+    levels_at: Option<(usize, Option<(usize, f64, f64)>)>,
+    /// The buffer classified so far (see [`HighRuns`]).
+    high: Option<HighRuns>,
     seen: usize,
     /// Which state is scan, once a strip has been finished (or as set by the rule).
     scan_high: Option<bool>,
@@ -129,6 +188,9 @@ impl StripTracker {
             total: Vec::new(),
             reservoir: Vec::new(),
             reservoir_step: 1,
+            reservoir_taken: 0,
+            levels_at: None,
+            high: None,
             seen: 0,
             scan_high,
             last_scan_high: None,
@@ -294,6 +356,7 @@ impl StripTracker {
             self.total.push(norm3(c));
             if self.seen.is_multiple_of(self.reservoir_step) {
                 self.reservoir.push(c);
+                self.reservoir_taken += 1;
                 if self.reservoir.len() >= RESERVOIR {
                     // Halve the reservoir and double the step: it keeps spanning the whole walk.
                     let kept: Vec<[f64; 3]> = self.reservoir.iter().step_by(2).copied().collect();
@@ -355,8 +418,10 @@ impl StripTracker {
                 }
             }
             LiveSource::Heading => {
-                if let Some(spans) = self.candidate_strips() {
-                    for (_, s) in spans {
+                if let Some(c) = self.candidate_strips() {
+                    let strips: Vec<StripSpan> =
+                        c.runs.iter().map(|r| self.trimmed(*r, c.turn)).collect();
+                    for s in strips {
                         ev.extend(self.finish_strip(s));
                     }
                 }
@@ -382,65 +447,92 @@ impl StripTracker {
         (hi - lo > 0.2 * field).then_some((axis, lo, hi))
     }
 
-    /// Strips in the buffer by the heading rule (spans local to the buffer).
-    /// Returns (scan run, trimmed strip) pairs: the run decides whether a strip is over.
-    fn candidate_strips(&mut self) -> Option<Vec<(StripSpan, StripSpan)>> {
+    /// [`levels`](Self::levels), found again only when the reservoir has grown by
+    /// [`LEVELS_AGAIN_SHARE`] of its length since they were last found.
+    fn levels_now(&mut self) -> Option<(usize, f64, f64)> {
+        let again = (self.reservoir.len() / LEVELS_AGAIN_SHARE).max(1);
+        match self.levels_at {
+            Some((taken, levels)) if self.reservoir_taken < taken + again => levels,
+            _ => {
+                let levels = self.levels();
+                self.levels_at = Some((self.reservoir_taken, levels));
+                levels
+            }
+        }
+    }
+
+    /// Scan runs in the buffer by the heading rule (spans local to the buffer), with what trims
+    /// them: the run decides whether a strip is over, [`trimmed`](Self::trimmed) gives the strip
+    /// (only for those finished: the turn timing reads the whole strip).
+    fn candidate_strips(&mut self) -> Option<Candidates> {
         let (axis, lo, hi) = self
-            .levels()
+            .levels_now()
             .or_else(|| self.scan_reference.and_then(levels_from_reference))?;
-        let rule = &self.options.heading;
-        let high = classify_high(&self.v, axis, lo, hi, rule);
+        let rule = self.options.heading.clone();
+        let high_rule = HighRule::new(axis, lo, hi, &rule);
+        let high = match self.high.take() {
+            Some(h) if h.rule == high_rule => h,
+            _ => HighRuns::new(high_rule),
+        };
+        let high = self.high.insert(high);
+        high.extend(&self.v);
         let from_reference = self.scan_reference.map(|r| r[axis] > 0.5 * (lo + hi));
+        let idle_level = |scan_high: bool| if scan_high { lo } else { hi };
         let scan_high = match self.scan_high.or(from_reference) {
             Some(s) => s,
-            None => match decide_from_complete_runs(&high) {
+            None => match decide_from_complete_runs(&high.runs) {
                 Some(s) => s,
                 // Not yet both orientations held for a whole spell: nothing is a strip yet.
-                None => return Some(Vec::new()),
+                None => {
+                    return Some(Candidates {
+                        runs: Vec::new(),
+                        turn: (axis, idle_level(true)),
+                    });
+                }
             },
         };
         self.last_scan_high = Some(scan_high);
-        let scan: Vec<bool> = high.iter().map(|h| *h == scan_high).collect();
+        let scan_runs: Vec<(usize, usize, bool)> = high
+            .runs
+            .iter()
+            .map(|&(a, b, h)| (a, b, h == scan_high))
+            .collect();
         let min_idle = rule
             .min_idle_samples
             .max((rule.min_idle_s / self.dt).ceil() as usize)
             .max(1);
         let min_strip = ((rule.min_strip_s / self.dt).ceil() as usize).max(1);
-        let mut spans = strips_from_flags(&scan, min_idle, min_strip);
+        let mut spans = strips_from_runs(&scan_runs, min_idle, min_strip);
         // The lead-in is no strip: what was held when the walk began (or for the reference).
         let lead_end = self.lead_end;
         let offset = self.offset;
         spans.retain(|s| offset + s.start > lead_end);
-        // Is a strip under way at the end of the buffer (a scan spell begun after the lead-in)?
-        let tail_scan = scan.len().saturating_sub(min_idle.min(scan.len()));
-        let trailing_start = scan.iter().rposition(|s| !*s).map_or(0, |i| i + 1);
-        let walking = scan.len() > min_idle
-            && scan[tail_scan..].iter().all(|s| *s)
-            && offset + trailing_start > lead_end;
-        self.started = if walking {
-            Some(self.offset + scan.len())
-        } else {
-            None
-        };
-        let runs = spans.clone();
-        let idle_level = if scan_high { lo } else { hi };
-        if rule.trim_turns {
-            for s in &mut spans {
-                *s = trim_turns(
-                    &self.v,
-                    &self.t,
-                    *s,
-                    rule.min_turn_rate_deg_s,
-                    Some((axis, idle_level)),
-                );
-            }
+        // Is a strip under way at the end of the buffer (a scan spell of at least an idle
+        // spell's length, begun after the lead-in)?
+        let n = self.v.len();
+        let walking = n > min_idle
+            && scan_runs
+                .last()
+                .is_some_and(|&(a, b, scan)| scan && b - a >= min_idle && offset + a > lead_end);
+        self.started = if walking { Some(self.offset + n) } else { None };
+        Some(Candidates {
+            runs: spans,
+            turn: (axis, idle_level(scan_high)),
+        })
+    }
+
+    /// The strip of scan run `run`: its ends moved past the turns, when the rule says so.
+    fn trimmed(&self, run: StripSpan, turn: (usize, f64)) -> StripSpan {
+        let rule = &self.options.heading;
+        if !rule.trim_turns {
+            return run;
         }
-        Some(runs.into_iter().zip(spans).collect())
+        trim_turns(&self.v, &self.t, run, rule.min_turn_rate_deg_s, Some(turn))
     }
 
     fn scan_heading(&mut self) -> Vec<StripEvent> {
         let was_walking = self.started.is_some();
-        let Some(spans) = self.candidate_strips() else {
+        let Some(candidates) = self.candidate_strips() else {
             return Vec::new();
         };
         let rule = &self.options.heading;
@@ -454,9 +546,11 @@ impl StripTracker {
         // Finished: the scan run is followed by at least an idle spell within the buffer.
         // Wait a second past the end so the turn that ended it can be timed as offline.
         let settle = min_idle.max((1.0 / self.dt) as usize);
-        let done: Vec<(StripSpan, StripSpan)> = spans
-            .into_iter()
-            .filter(|(run, _)| run.end + settle <= n)
+        let done: Vec<(StripSpan, StripSpan)> = candidates
+            .runs
+            .iter()
+            .filter(|run| run.end + settle <= n)
+            .map(|run| (*run, self.trimmed(*run, candidates.turn)))
             .collect();
         if !done.is_empty() && self.scan_high.is_none() {
             self.scan_high = self.last_scan_high;
@@ -528,6 +622,8 @@ impl StripTracker {
         self.v.drain(..k);
         self.total.drain(..k);
         self.offset += k;
+        // Classified again from the new start, as the whole buffer would be.
+        self.high = None;
     }
 }
 
@@ -542,15 +638,13 @@ impl StripTracker {
 /// seconds, longer than that spell. Told apart on those two alone, the lead-in is taken for a
 /// strip and the scan sign is wrong for the whole walk. With two of each, the first strip
 /// walked is among them.
-fn decide_from_complete_runs(high: &[bool]) -> Option<bool> {
-    let r = runs(high);
+fn decide_from_complete_runs(r: &[(usize, usize, bool)]) -> Option<bool> {
     let complete = r.get(1..r.len().saturating_sub(1)).unwrap_or(&[]);
     let has = |want: bool| complete.iter().filter(|(_, _, s)| *s == want).count() >= 2;
     if !(has(true) && has(false)) {
         return None;
     }
-    let (from, to) = (complete[0].0, complete[complete.len() - 1].1);
-    Some(high_runs_are_longer(&high[from..to]))
+    Some(high_runs_are_longer_in(complete))
 }
 
 /// The levels a scan reference implies, when the reservoir cannot tell them yet: idle is scan

@@ -105,6 +105,50 @@ pub fn segment_by_heading(
     )
 }
 
+/// The high/low rule for one axis: the study's threshold or a hysteresis band. One sample at a
+/// time, so a live tracker can classify only the samples that came since it last looked.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct HighRule {
+    axis: usize,
+    /// The study's threshold (no state), when the rule has one.
+    threshold: Option<f64>,
+    mid: f64,
+    up: f64,
+    down: f64,
+}
+
+impl HighRule {
+    pub(crate) fn new(axis: usize, lo: f64, hi: f64, rule: &HeadingRule) -> Self {
+        let mid = 0.5 * (lo + hi);
+        let half = 0.5 * (hi - lo) * rule.hysteresis_frac.clamp(0.0, 0.95);
+        HighRule {
+            axis,
+            threshold: rule
+                .study_threshold_frac
+                .map(|frac| frac * lo.abs().max(hi.abs())),
+            mid,
+            up: mid + half,
+            down: mid - half,
+        }
+    }
+
+    /// The state before the first sample: the side of the middle it lies on.
+    pub(crate) fn initial(&self, v: &[f64; 3]) -> bool {
+        v[self.axis] > self.mid
+    }
+
+    /// The state at `v` after `state`.
+    pub(crate) fn next(&self, state: bool, v: &[f64; 3]) -> bool {
+        let x = v[self.axis];
+        match self.threshold {
+            Some(thr) => x >= thr,
+            None if state && x < self.down => false,
+            None if !state && x > self.up => true,
+            None => state,
+        }
+    }
+}
+
 /// Per-sample "axis is in the high state", by the study's threshold or with hysteresis.
 pub(crate) fn classify_high(
     vectors: &[[f64; 3]],
@@ -113,23 +157,12 @@ pub(crate) fn classify_high(
     hi: f64,
     rule: &HeadingRule,
 ) -> Vec<bool> {
-    if let Some(frac) = rule.study_threshold_frac {
-        let thr = frac * lo.abs().max(hi.abs());
-        return vectors.iter().map(|v| v[axis] >= thr).collect();
-    }
-    let mid = 0.5 * (lo + hi);
-    let half = 0.5 * (hi - lo) * rule.hysteresis_frac.clamp(0.0, 0.95);
-    let (up, down) = (mid + half, mid - half);
-    let mut state = vectors.first().is_some_and(|v| v[axis] > mid);
+    let r = HighRule::new(axis, lo, hi, rule);
+    let mut state = vectors.first().is_some_and(|v| r.initial(v));
     vectors
         .iter()
         .map(|v| {
-            let x = v[axis];
-            if state && x < down {
-                state = false;
-            } else if !state && x > up {
-                state = true;
-            }
+            state = r.next(state, v);
             state
         })
         .collect()
@@ -152,9 +185,9 @@ fn auto_scan_is_high(high: &[StripSpan], low: &[StripSpan], planned: usize) -> b
     if dh == dl { mh >= ml } else { dh < dl }
 }
 
-/// True when the median length of high runs exceeds that of low runs.
-pub(crate) fn high_runs_are_longer(high: &[bool]) -> bool {
-    let r = runs(high);
+/// True when the median length of high runs exceeds that of low runs, from the runs (start,
+/// end, is_high) of consecutive samples.
+pub(crate) fn high_runs_are_longer_in(r: &[(usize, usize, bool)]) -> bool {
     let med = |want: bool| {
         let mut v: Vec<usize> = r
             .iter()
@@ -169,7 +202,14 @@ pub(crate) fn high_runs_are_longer(high: &[bool]) -> bool {
     };
     let (h, l) = (med(true), med(false));
     if h == l {
-        high.iter().filter(|x| **x).count() * 2 >= high.len()
+        let len = |want: bool| -> usize {
+            r.iter()
+                .filter(|(_, _, s)| *s == want)
+                .map(|(a, b, _)| b - a)
+                .sum()
+        };
+        let (high, all) = (len(true), len(true) + len(false));
+        high * 2 >= all
     } else {
         h > l
     }
@@ -179,10 +219,19 @@ pub(crate) fn high_runs_are_longer(high: &[bool]) -> bool {
 /// bridged; scan runs shorter than `min_strip` are dropped. The first and last runs need not be
 /// bounded by idle samples (a recording may start or end mid-strip).
 pub fn strips_from_flags(scan: &[bool], min_idle: usize, min_strip: usize) -> Vec<StripSpan> {
+    strips_from_runs(&runs(scan), min_idle, min_strip)
+}
+
+/// [`strips_from_flags`] from the runs (start, end, is_scan) of the flags.
+pub(crate) fn strips_from_runs(
+    scan_runs: &[(usize, usize, bool)],
+    min_idle: usize,
+    min_strip: usize,
+) -> Vec<StripSpan> {
     let mut merged: Vec<StripSpan> = Vec::new();
     // Scan blips shorter than an idle spell are glitches inside an idle spell: drop them first,
     // so that they cannot bridge onto a neighbouring strip.
-    for (a, b, s) in runs(scan) {
+    for &(a, b, s) in scan_runs {
         if !s || (b - a < min_idle && b - a < min_strip) {
             continue;
         }
