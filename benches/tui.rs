@@ -5,11 +5,13 @@
 //! - One frame of each screen at 120×40: mean and worst render time.
 //! - Memory over a simulated hour of walking at 3 kHz: RSS every ten minutes.
 //!
-//! - A simulated day (8 h at 3 kHz, `FLUXMAP_BENCH_HOURS` to change): max RSS and RSS every
-//!   hour, the work per finished strip at the first and the last hour, and frame p99 while the
-//!   final fit and the map's last build run on a worker. Accelerated: the app's update loop is
-//!   driven with the simulator's samples in 50 ms batches as fast as it goes (no sleeping), a
-//!   frame rendered each simulated second.
+//! - A simulated day (8 h at 3 kHz, `FLUXMAP_BENCH_HOURS` to change), into a real session on
+//!   disk: per hour the RSS, the session's growth, the loop thread's CPU per finished strip (all
+//!   updates of the hour over its strips, and the update that put a strip on the map), and the
+//!   wall and CPU time of a 120×40 frame drawn into a TestBackend each simulated second; then
+//!   the frames while the final fit (at the start) and the map's last build (a rebuild of the
+//!   whole day, at the end) run on a worker. Accelerated: the app's update loop is driven with
+//!   the simulator's samples in 50 ms batches as fast as it goes (no sleeping).
 //!
 //! Run: `cargo bench --bench tui` (the day alone: `cargo bench --bench tui -- --day`).
 
@@ -444,7 +446,8 @@ fn day() {
         }
         if k % FPS as usize == 0 {
             let (w, c) = (Instant::now(), thread_cpu_s());
-            term.draw(|fr| fr.render_widget(&h, fr.area())).expect("draw");
+            term.draw(|fr| fr.render_widget(&h, fr.area()))
+                .expect("draw");
             f.frame_cpu.push(thread_cpu_s() - c);
             f.frame_wall.push(w.elapsed().as_secs_f64());
         }

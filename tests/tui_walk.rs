@@ -48,8 +48,21 @@ impl Day {
     }
 
     /// The app on `recorder` (a real session, for the resume tests), the simulator as
-    /// configured, and a resumed session's records when there are any.
+    /// configured, and a resumed session's records when there are any (its walk rebuilt at once,
+    /// as by a worker that is never slow).
     fn on(
+        data_dir: &std::path::Path,
+        recorder: Box<dyn fluxmap::tui::ports::Recorder>,
+        config: LiveConfig,
+        resumed: Option<fluxmap::cli::tui::Resumed>,
+    ) -> Day {
+        let mut d = Day::resuming(data_dir, recorder, config, resumed);
+        run_jobs(&mut d.app, d.now);
+        d
+    }
+
+    /// As [`Day::on`], the resumed walk's rebuild left queued in `app.jobs`.
+    fn resuming(
         data_dir: &std::path::Path,
         recorder: Box<dyn fluxmap::tui::ports::Recorder>,
         config: LiveConfig,
@@ -437,6 +450,98 @@ fn killed_mid_walk_then_resumed_remaps_as_the_tui_mapped() {
 fn quit_early_in_the_walk_then_resume_goes_on_at_the_next_strip() {
     quit_and_resume_after(2, false);
     quit_and_resume_after(2, true);
+}
+
+/// What a walk's map shows: strips kept, the grid's size and painted cells, and the targets.
+type WalkShown = (usize, Option<(usize, usize)>, usize, Vec<(f64, f64, f64)>);
+
+fn walk_shown(app: &App) -> WalkShown {
+    let survey = app.walk.survey.as_ref().expect("a survey");
+    let size = survey.grid_size();
+    let (cols, rows) = size.unwrap_or((0, 0));
+    let painted = (0..rows)
+        .flat_map(|r| (0..cols).map(move |c| (c, r)))
+        .filter(|&(c, r)| survey.reading(c, r).is_some_and(|x| x.value_nt.is_some()))
+        .count();
+    let targets = survey
+        .targets()
+        .iter()
+        .map(|t| (t.x_m, t.y_m, t.amplitude_nt))
+        .collect();
+    (app.walk.progress.strips_done, size, painted, targets)
+}
+
+/// A long session's resume is a job: the walk screen says "Resuming the walk … N %" while the
+/// loop goes on drawing and recording (what arrives meanwhile is held for the rebuilt walk), and
+/// the rebuilt walk shows what the straight run showed (it once replayed on the loop, the screen
+/// frozen for as long as the session was long).
+#[test]
+fn a_resume_rebuilds_the_walk_off_the_loop_as_the_straight_run_had_it() {
+    use fluxmap::tui::event::Job;
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path();
+    let profile = shipped("mag649").unwrap();
+    let opened =
+        fluxmap::tui::plug::open_session(data, "mag649", &profile, "sim-1", "sim", None, None)
+            .unwrap();
+    let session = fluxmap::tui::ports::Recorder::path(&opened.recorder)
+        .unwrap()
+        .to_path_buf();
+    let mut d = Day::on(data, Box::new(opened.recorder), sim_config(), None);
+    calibrate_and_walk(&mut d);
+    d.run_until(300.0, |a| a.walk.progress.strips_done >= 3);
+    d.read(4.0);
+    let straight = walk_shown(&d.app);
+    d.key(KeyCode::Char('q'));
+    d.key(KeyCode::Char('y'));
+    d.app.recorder.close().unwrap();
+    drop(d);
+
+    let resumed = fluxmap::cli::tui::read_resume(&session).unwrap();
+    let last_t = resumed.resume.last_t.unwrap();
+    let opened = fluxmap::tui::plug::resume_session(&session).unwrap();
+    let config = LiveConfig {
+        time_offset_s: last_t + fluxmap::cli::tui::RESUME_GAP_S,
+        cold_start: false,
+        ..sim_config()
+    };
+    let mut d = Day::resuming(data, Box::new(opened.recorder), config, Some(resumed));
+    assert_eq!(d.app.step, Step::Walk);
+    assert!(
+        matches!(d.app.jobs[..], [Job::Resume(_)]),
+        "{:?}",
+        d.app.jobs
+    );
+    let screen = draw(&d.app, 120, 40);
+    assert!(screen.contains("Resuming the walk … 0 %"), "{screen}");
+    // The worker is busy: the loop draws, records and holds what arrives.
+    let recorded = d.app.recorder.samples_written();
+    for _ in 0..20 {
+        d.frame_keeping_jobs();
+    }
+    assert!(d.app.recorder.samples_written() > recorded);
+    assert_eq!(d.app.operator_task(), OperatorTask::Rest);
+    let screen = draw(&d.app, 120, 40);
+    assert!(screen.contains("Resuming the walk"), "{screen}");
+    assert!(d.app.walk.survey.is_none());
+    run_jobs(&mut d.app, d.now);
+    assert!(d.app.walk.resuming.is_none());
+    let again = walk_shown(&d.app);
+    assert_eq!(
+        (again.0, again.1, again.2, again.3.len()),
+        (straight.0, straight.1, straight.2, straight.3.len()),
+        "resumed {again:?}, straight {straight:?}"
+    );
+    for (a, b) in again.3.iter().zip(&straight.3) {
+        assert!(
+            (a.0 - b.0).hypot(a.1 - b.1) < 0.05 && (a.2 - b.2).abs() < 0.5,
+            "resumed {again:?}, straight {straight:?}"
+        );
+    }
+    let screen = draw(&d.app, 120, 40);
+    assert!(screen.contains("strips 1-3"), "{screen}");
+    // The walk goes on at strip 4.
+    d.run_until(200.0, |a| a.walk.progress.strips_done >= 4);
 }
 
 fn quit_and_resume_after(k: usize, killed_mid_strip: bool) {

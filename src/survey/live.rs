@@ -70,11 +70,6 @@ pub enum LiveSource {
 
 const RESERVOIR: usize = 20_000;
 
-/// The levels are found again once the reservoir has taken this share of its length in new
-/// vectors (and at every new vector while it is short): each look at the reservoir sorts
-/// 20,000 vectors, too much for every 50 ms batch, and a percentile moves little in 1/64 more.
-const LEVELS_AGAIN_SHARE: usize = 64;
-
 /// The buffer's samples classified high/low so far, as runs (start, end, is_high): each batch
 /// classifies only its own samples, so a batch costs its length and not the buffer's. Made
 /// again from the buffer's start when the levels (the rule) change or the buffer is cut.
@@ -137,9 +132,10 @@ pub struct StripTracker {
     /// Every k-th vector seen, for the levels of the strongest axis.
     reservoir: Vec<[f64; 3]>,
     reservoir_step: usize,
-    /// Vectors the reservoir has taken so far, and the levels found when it had taken that many.
+    /// Vectors the reservoir has taken so far; the levels found with it holding that many, at
+    /// that percentile (see [`levels_now`](Self::levels_now)).
     reservoir_taken: usize,
-    levels_at: Option<(usize, Option<(usize, f64, f64)>)>,
+    levels_at: Option<(usize, f64, Option<(usize, f64, f64)>)>,
     /// The buffer classified so far (see [`HighRuns`]).
     high: Option<HighRuns>,
     seen: usize,
@@ -432,14 +428,7 @@ impl StripTracker {
     }
 
     /// Levels of the strongest axis from the reservoir, once both orientations were seen.
-    fn levels(&self) -> Option<(usize, f64, f64)> {
-        let rule = &self.options.heading;
-        // The levels are those of orientations *held*: at least a shortest strip's worth of
-        // samples beyond each level. Early in a walk the reservoir is short and the
-        // turn from however the sensor was carried to the walking orientation would otherwise
-        // set the levels (and the axis) alone.
-        let held = (rule.min_strip_s / self.dt) / self.seen.max(1) as f64;
-        let percentile = rule.level_percentile.max(100.0 * held).min(25.0);
+    fn levels(&self, percentile: f64) -> Option<(usize, f64, f64)> {
         let (axis, lo, hi) = super::segment::strongest_axis(&self.reservoir, percentile)?;
         let mut mags: Vec<f64> = self.reservoir.iter().map(|v| norm3(*v)).collect();
         let field = super::process::median_in_place(&mut mags);
@@ -447,15 +436,26 @@ impl StripTracker {
         (hi - lo > 0.2 * field).then_some((axis, lo, hi))
     }
 
-    /// [`levels`](Self::levels), found again only when the reservoir has grown by
-    /// [`LEVELS_AGAIN_SHARE`] of its length since they were last found.
+    /// The percentile the levels are read at. The levels are those of orientations *held*: at
+    /// least a shortest strip's worth of samples beyond each level. Early in a walk the
+    /// reservoir is short and the turn from however the sensor was carried to the walking
+    /// orientation would otherwise set the levels (and the axis) alone.
+    fn level_percentile(&self) -> f64 {
+        let rule = &self.options.heading;
+        let held = (rule.min_strip_s / self.dt) / self.seen.max(1) as f64;
+        rule.level_percentile.max(100.0 * held).min(25.0)
+    }
+
+    /// [`levels`](Self::levels), found again only when the reservoir or the percentile changed:
+    /// a look sorts the reservoir's 20,000 vectors, too much for every 50 ms batch once the
+    /// reservoir takes one vector in thousands (the same levels as found every batch).
     fn levels_now(&mut self) -> Option<(usize, f64, f64)> {
-        let again = (self.reservoir.len() / LEVELS_AGAIN_SHARE).max(1);
+        let percentile = self.level_percentile();
         match self.levels_at {
-            Some((taken, levels)) if self.reservoir_taken < taken + again => levels,
+            Some((taken, p, levels)) if taken == self.reservoir_taken && p == percentile => levels,
             _ => {
-                let levels = self.levels();
-                self.levels_at = Some((self.reservoir_taken, levels));
+                let levels = self.levels(percentile);
+                self.levels_at = Some((self.reservoir_taken, percentile, levels));
                 levels
             }
         }
@@ -722,6 +722,40 @@ mod tests {
                     count: 1,
                 })
                 .collect(),
+        }
+    }
+
+    /// The runs classified batch by batch are those of the whole buffer classified at once
+    /// (with hysteresis and with the study's threshold), whatever the batches' sizes.
+    #[test]
+    fn high_runs_fed_in_batches_are_the_whole_buffer_s() {
+        use crate::survey::segment::HeadingRule;
+        let v: Vec<[f64; 3]> = (0..5_000)
+            .map(|i| {
+                let x = 20_000.0 * (i as f64 / 300.0).sin() + 3_000.0 * ((i * 7919) % 13) as f64;
+                [x, 1.0, 40_000.0]
+            })
+            .collect();
+        for rule in [
+            HeadingRule::default(),
+            HeadingRule {
+                study_threshold_frac: Some(0.3),
+                ..HeadingRule::default()
+            },
+        ] {
+            let flags = crate::survey::segment::classify_high(&v, 0, -20_000.0, 20_000.0, &rule);
+            let whole = crate::survey::segment::runs(&flags);
+            let mut h = HighRuns::new(HighRule::new(0, -20_000.0, 20_000.0, &rule));
+            let mut end = 0;
+            for step in [1, 97, 150, 3, 1_000].iter().cycle() {
+                end = (end + step).min(v.len());
+                h.extend(&v[..end]);
+                if end == v.len() {
+                    break;
+                }
+            }
+            assert_eq!(h.runs, whole);
+            assert!(whole.len() > 10, "{}", whole.len());
         }
     }
 

@@ -7,6 +7,7 @@
 //! triangulation as out of the whole survey's; the targets' noise level is the window's.
 
 use super::grid::{Grid, GridError, grid_points};
+use super::legend::robust_clip_nt;
 use super::pipeline::{MapOptions, SurveyPoint};
 use super::targets::{Target, find_targets};
 use std::collections::BTreeMap;
@@ -31,6 +32,8 @@ pub struct LiveMap {
     grid: Option<Grid>,
     targets: Vec<Target>,
     last: UpdateCost,
+    /// The grid's colour range, found at the first look after an update (every cell read).
+    clip: std::cell::OnceCell<f64>,
 }
 
 impl LiveMap {
@@ -41,6 +44,7 @@ impl LiveMap {
             grid: None,
             targets: Vec::new(),
             last: UpdateCost::default(),
+            clip: std::cell::OnceCell::new(),
         }
     }
 
@@ -52,13 +56,22 @@ impl LiveMap {
         &self.targets
     }
 
+    /// The grid's colour range as `survey::legend::robust_clip_nt` finds it (1 nT without a
+    /// grid): found once after each update, so a screen redrawn 20 times a second does not read
+    /// every cell of a day's map each time.
+    pub fn clip_nt(&self) -> f64 {
+        *self
+            .clip
+            .get_or_init(|| self.grid.as_ref().map_or(1.0, robust_clip_nt))
+    }
+
     /// What the last update touched.
     pub fn last_update(&self) -> UpdateCost {
         self.last
     }
 
-    /// Strips on the map.
-    pub fn strips(&self) -> usize {
+    /// Strips whose points the map still holds: only those a later strip's update reads.
+    pub fn strips_held(&self) -> usize {
         self.strips.len()
     }
 
@@ -75,8 +88,12 @@ impl LiveMap {
     }
 
     /// Puts finished strip `strip` (walk order) on the map and picks the targets near it again.
+    /// Strips come in walk order (an undo renumbers them: [`rebuild`](Self::rebuild)); the
+    /// points of strips no later update reads are let go, so the map holds a few strips'
+    /// points however long the walk (the grid and the targets keep what they gave).
     pub fn add_strip(&mut self, strip: usize, points: Vec<SurveyPoint>) -> UpdateCost {
         self.strips.insert(strip, points);
+        self.clip = std::cell::OnceCell::new();
         let mut cost = UpdateCost::default();
         let near = self.points_of(strip.saturating_sub(1), strip + 1);
         cost.points += near.len();
@@ -86,6 +103,8 @@ impl LiveMap {
         }
         cost = self.pick_targets_near(strip, cost);
         self.last = cost;
+        // The next strip reads its neighbours (grid) and TARGET_WINDOW strips each side.
+        self.strips = self.strips.split_off(&strip.saturating_sub(TARGET_WINDOW));
         cost
     }
 

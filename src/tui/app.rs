@@ -141,6 +141,10 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             exported(app, done.0);
             None
         }
+        Event::JobDone(super::event::JobDone::Resumed(r)) => {
+            super::resume::rebuilt_walk(app, *r);
+            None
+        }
     }
 }
 
@@ -180,6 +184,7 @@ fn on_samples(app: &mut App, batch: &[Sample]) {
                 app.spin.calibrator.push(batch);
             }
         }
+        Step::Walk if app.walk.resuming.is_some() => super::resume::hold(app, batch),
         Step::Walk => {
             if let Some(survey) = app.walk.survey.as_mut() {
                 let changes = survey.push(batch);
@@ -199,7 +204,7 @@ fn on_samples(app: &mut App, batch: &[Sample]) {
 
 /// strip-start and strip-end events, at the times the tracker found them; a strip's end names
 /// where it began as mapped (its start event is logged later than that).
-fn log_strip_changes(app: &mut App, changes: &[StripChange]) {
+pub(super) fn log_strip_changes(app: &mut App, changes: &[StripChange]) {
     for c in changes {
         let (kind, t, detail) = match *c {
             StripChange::Started { strip, t_s } => (EventKind::StripStart, t_s, strip.to_string()),
@@ -246,6 +251,9 @@ fn on_tick(app: &mut App, now: f64) {
             app.spin.last_fit = Some(fit);
             app.spin.last_fit_at = Some(now);
         }
+    }
+    if app.walk.resuming.is_some() {
+        app.notice = super::resume::resuming_notice(app);
     }
     if app.step == Step::Walk
         && let Some(survey) = app.walk.survey.as_mut()

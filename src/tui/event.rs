@@ -59,6 +59,8 @@ pub enum Job {
     BuildMap(Box<super::ports::MapJob>),
     /// The grid, the targets and a PNG written into the session.
     Export(Box<super::ports::ExportJob>),
+    /// A resumed session's walk replayed through a new live survey.
+    Resume(Box<super::resume::ResumeJob>),
 }
 
 /// What a [`Job`] gave.
@@ -68,6 +70,7 @@ pub enum JobDone {
     FinalFit(Box<Result<crate::calib::CalibReport, crate::calib::CalibError>>),
     MapBuilt(Box<super::ports::MapBuilt>),
     Exported(Exported),
+    Resumed(Box<super::resume::Resumed>),
 }
 
 /// The files an export wrote, or why it could not.
@@ -91,6 +94,7 @@ impl Job {
             Job::FinalFit(c) => JobDone::FinalFit(Box::new(c.finish())),
             Job::BuildMap(m) => JobDone::MapBuilt(Box::new(m.run())),
             Job::Export(e) => JobDone::Exported(Exported(e.run())),
+            Job::Resume(r) => JobDone::Resumed(Box::new(r.run())),
         }
     }
 }

@@ -572,6 +572,7 @@ impl SurveyLive for LiveSurvey {
             Some(grid) => LiveMap::Ready {
                 grid,
                 targets: &self.rows,
+                clip_nt: Some(self.live_map.clip_nt()),
             },
             None => LiveMap::NotYet {
                 strips_finished: self.tracker.strips().len(),

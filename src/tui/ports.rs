@@ -257,6 +257,9 @@ pub enum LiveMap<'a> {
     Ready {
         grid: &'a Grid,
         targets: &'a [TargetRow],
+        /// The colour range, nT, when the survey keeps it (found once a strip, not each frame:
+        /// it reads every cell); None: the widget finds it.
+        clip_nt: Option<f64>,
     },
 }
 
@@ -279,7 +282,8 @@ pub enum ExportError {
 }
 
 /// The live survey: segmentation, positions, gridding and targets, behind one face.
-pub trait SurveyLive {
+/// `Send`: a resumed walk is rebuilt on a worker and handed to the loop.
+pub trait SurveyLive: Send {
     /// Raw samples in arrival order (the adapter applies the calibration it was made with);
     /// returns the strips that began or ended.
     fn push(&mut self, batch: &[Sample]) -> Vec<StripChange>;

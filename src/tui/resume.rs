@@ -4,12 +4,17 @@
 //! goes on at the next strip. A strip begun and not finished is left out (walked again).
 
 use super::app::{App, Step};
-use super::ports::{EventKind, RecordedWalk, Resume};
+use super::ports::{EventKind, PlanForm, RecordedWalk, Resume, SurveyLive, SurveyStartError};
+use crate::sample::Sample;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 
 /// Samples fed to the survey at once in the replay (about the loop's batch at 3 kHz).
 const REPLAY_BATCH: usize = 150;
 
-/// Applies a resume to a fresh app: the screen reached, the plan, the walk rebuilt.
+/// Applies a resume to a fresh app: the screen reached, the plan; a walk is rebuilt by a
+/// [`ResumeJob`] off the loop (the walk screen says how far it is; samples that arrive
+/// meanwhile are recorded and held for the rebuilt walk).
 pub fn apply(app: &mut App, resume: Resume) {
     app.last_t = resume.last_t;
     if let Some(form) = resume.form {
@@ -21,7 +26,7 @@ pub fn apply(app: &mut App, resume: Resume) {
         (_, true) => Step::SurveySetup,
     };
     match (target, resume.walk) {
-        (Step::Walk, Some(walk)) => rebuild_walk(app, walk),
+        (Step::Walk, Some(walk)) => start_rebuild(app, walk),
         (Step::Walk, None) => {
             app.notice = Some("Resumed: no walk was recorded; Enter starts it".into());
             app.go(Step::SurveySetup);
@@ -41,73 +46,217 @@ pub fn apply(app: &mut App, resume: Resume) {
     }
 }
 
-/// The live survey made again for the walk's plan and fed what was recorded.
-fn rebuild_walk(app: &mut App, walk: RecordedWalk) {
-    let Some(cal) = app.calibration.as_ref() else {
+/// The walk being rebuilt: how far the replay is, and what arrived meanwhile.
+#[derive(Debug)]
+pub struct Resuming {
+    /// Samples the replay has fed so far (the worker counts them), of `total` (per pass).
+    pub fed: Arc<AtomicUsize>,
+    pub total: usize,
+    /// Samples that arrived while the replay ran: fed to the rebuilt walk after it.
+    pub held: Vec<Sample>,
+}
+
+impl Resuming {
+    /// How far the replay is, percent (a second pass, when one is needed, starts again at 0).
+    pub fn percent(&self) -> f64 {
+        let fed = self.fed.load(Ordering::Relaxed) as f64;
+        (100.0 * fed / self.total.max(1) as f64).min(100.0)
+    }
+}
+
+/// The replay of a recorded walk through a new live survey, run on a worker.
+#[derive(Clone, Debug)]
+pub struct ResumeJob {
+    factory: super::ports::SurveyFactory,
+    calibration: crate::calib::Calibration,
+    walk: RecordedWalk,
+    fed: Arc<AtomicUsize>,
+}
+
+impl ResumeJob {
+    /// Rebuilds the walk (on whatever thread calls it).
+    pub fn run(self) -> Resumed {
+        let ResumeJob {
+            factory,
+            calibration,
+            walk,
+            fed,
+        } = self;
+        let survey = rebuilt(factory, &calibration, &walk, &fed);
+        Resumed {
+            survey: Arc::new(Mutex::new(Some(survey))),
+            form: walk.form,
+            started_t: walk.samples.first().map(|s| s.t),
+            strips_kept: walk.strips_kept,
+        }
+    }
+}
+
+/// A rebuilt walk, handed back to the loop once.
+#[derive(Clone)]
+pub struct Resumed {
+    survey: Arc<Mutex<Option<Result<Box<dyn SurveyLive>, SurveyStartError>>>>,
+    form: PlanForm,
+    started_t: Option<f64>,
+    strips_kept: usize,
+}
+
+impl std::fmt::Debug for Resumed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Resumed")
+            .field("strips_kept", &self.strips_kept)
+            .finish_non_exhaustive()
+    }
+}
+
+impl PartialEq for Resumed {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.survey, &other.survey)
+    }
+}
+
+/// Queues the walk's replay: the walk screen shows its progress until [`rebuilt_walk`].
+fn start_rebuild(app: &mut App, walk: RecordedWalk) {
+    let Some(cal) = app.calibration.clone() else {
         return;
     };
-    let factory = app.cfg.adapters.survey;
-    let mut survey = match replayed(factory, cal, &walk, None) {
-        Ok(s) => s,
-        Err(e) => {
+    let fed = Arc::new(AtomicUsize::new(0));
+    app.walk.resuming = Some(Resuming {
+        fed: fed.clone(),
+        total: replay_len(&walk),
+        held: Vec::new(),
+    });
+    app.walk.form = Some(walk.form.clone());
+    app.setup = walk.form.clone();
+    app.jobs.push(super::event::Job::Resume(Box::new(ResumeJob {
+        factory: app.cfg.adapters.survey,
+        calibration: cal,
+        walk,
+        fed,
+    })));
+    app.notice = resuming_notice(app);
+    app.go(Step::Walk);
+}
+
+/// What the walk screen says while the replay runs.
+pub fn resuming_notice(app: &App) -> Option<String> {
+    let r = app.walk.resuming.as_ref()?;
+    Some(format!(
+        "Resuming the walk … {:.0} %: the sensor keeps recording",
+        r.percent().floor()
+    ))
+}
+
+/// Samples that came while the replay runs: kept for the rebuilt walk (they are recorded
+/// already).
+pub fn hold(app: &mut App, batch: &[Sample]) {
+    if let Some(r) = app.walk.resuming.as_mut() {
+        r.held.extend_from_slice(batch);
+    }
+}
+
+/// The replay came back: the walk goes on at the next strip, fed what arrived meanwhile.
+pub fn rebuilt_walk(app: &mut App, resumed: Resumed) {
+    let Some(resuming) = app.walk.resuming.take() else {
+        return;
+    };
+    let taken = match resumed.survey.lock() {
+        Ok(mut g) => g.take(),
+        Err(poisoned) => poisoned.into_inner().take(),
+    };
+    let mut survey = match taken {
+        Some(Ok(s)) => s,
+        Some(Err(e)) => {
             app.notice = Some(format!("The recorded walk cannot be rebuilt: {e}"));
             app.walk.error = Some(e);
             app.go(Step::SurveySetup);
             return;
         }
+        None => return,
     };
-    // A replay cut short early in the walk may end before the tracker can tell scan from idle
-    // by itself (seen: killed during strip 3, it found none and the walk began again at strip
-    // 1, every target 2 m off); the kept strips say which orientation was scan.
-    if survey.progress().strips_done < walk.strips_kept
-        && let Some(raw) = walk.scan_raw_nt
-        && let Ok(again) = replayed(factory, cal, &walk, Some(raw))
-        && again.progress().strips_done > survey.progress().strips_done
-    {
-        survey = again;
-    }
     let progress = survey.progress();
     let done = progress.strips_done;
-    app.walk.started_t = walk.samples.first().map(|s| s.t);
-    app.walk.progress = progress;
-    app.walk.survey = Some(survey);
-    app.walk.form = Some(walk.form.clone());
+    app.walk.started_t = resumed.started_t;
+    app.walk.form = Some(resumed.form.clone());
     app.walk.walk_from = done;
-    app.setup = walk.form;
+    app.setup = resumed.form;
     let planned = app.setup.plan.strips;
     app.log_event(EventKind::WalkContinued, &(done + 1).to_string());
-    app.notice = Some(resume_notice(done, walk.strips_kept, planned));
-    app.go(Step::Walk);
+    app.notice = Some(resume_notice(done, resumed.strips_kept, planned));
+    if !resuming.held.is_empty() {
+        // Logged as the live walk logs them, after the walk's continuation.
+        let changes = survey.push(&resuming.held);
+        super::app::log_strip_changes(app, &changes);
+        survey.refresh_map();
+    }
+    app.walk.progress = survey.progress();
+    app.walk.survey = Some(survey);
+}
+
+/// Samples one pass of the replay feeds.
+fn replay_len(walk: &RecordedWalk) -> usize {
+    let stop_t = walk.replay_until_t.unwrap_or(f64::INFINITY);
+    walk.samples.iter().filter(|s| s.t < stop_t).count()
+}
+
+/// The live survey made again for the walk's plan and fed what was recorded. A replay cut
+/// short early in the walk may end before the tracker can tell scan from idle by itself
+/// (seen: killed during strip 3, it found none and the walk began again at strip 1, every
+/// target 2 m off); the kept strips say which orientation was scan, so it is fed again with it.
+fn rebuilt(
+    factory: super::ports::SurveyFactory,
+    cal: &crate::calib::Calibration,
+    walk: &RecordedWalk,
+    fed: &AtomicUsize,
+) -> Result<Box<dyn SurveyLive>, SurveyStartError> {
+    let survey = replayed(factory, cal, walk, None, fed)?;
+    if survey.progress().strips_done < walk.strips_kept
+        && let Some(raw) = walk.scan_raw_nt
+    {
+        fed.store(0, Ordering::Relaxed);
+        if let Ok(again) = replayed(factory, cal, walk, Some(raw), fed)
+            && again.progress().strips_done > survey.progress().strips_done
+        {
+            return Ok(again);
+        }
+    }
+    Ok(survey)
 }
 
 /// A live survey for the walk's plan, fed the recorded walk up to where the replay stops (with
-/// the scan orientation given first, when `scan_raw_nt` says it).
+/// the scan orientation given first, when `scan_raw_nt` says it); `fed` counts the samples.
 fn replayed(
     factory: super::ports::SurveyFactory,
     cal: &crate::calib::Calibration,
     walk: &RecordedWalk,
     scan_raw_nt: Option<[f64; 3]>,
-) -> Result<Box<dyn super::ports::SurveyLive>, super::ports::SurveyStartError> {
+    fed: &AtomicUsize,
+) -> Result<Box<dyn SurveyLive>, SurveyStartError> {
     let rate = walk.form.plan.rate_hz;
     let mut survey = factory(&walk.form, cal, rate)?;
     if let Some(raw) = scan_raw_nt {
         survey.set_scan_reference(raw);
     }
     let stop_t = walk.replay_until_t.unwrap_or(f64::INFINITY);
-    let fed: Vec<_> = walk.samples.iter().filter(|s| s.t < stop_t).collect();
+    let samples = walk.samples.iter().filter(|s| s.t < stop_t);
     let mut acts = walk.acts.iter().filter(|(t, _)| *t < stop_t).peekable();
     let mut batch = Vec::with_capacity(REPLAY_BATCH);
-    for s in fed {
+    let push = |survey: &mut dyn SurveyLive, batch: &mut Vec<Sample>| {
+        survey.push(batch);
+        fed.fetch_add(batch.len(), Ordering::Relaxed);
+        batch.clear();
+    };
+    for s in samples {
         while let Some((t, kind)) = acts.next_if(|(t, _)| *t < s.t) {
-            survey.push(&std::mem::take(&mut batch));
+            push(survey.as_mut(), &mut batch);
             replay_act(survey.as_mut(), *t, *kind);
         }
         batch.push(*s);
         if batch.len() >= REPLAY_BATCH {
-            survey.push(&std::mem::take(&mut batch));
+            push(survey.as_mut(), &mut batch);
         }
     }
-    survey.push(&batch);
+    push(survey.as_mut(), &mut batch);
     for (t, kind) in acts {
         replay_act(survey.as_mut(), *t, *kind);
     }

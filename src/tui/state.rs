@@ -181,6 +181,8 @@ pub struct WalkState {
     pub walk_from: usize,
     /// The plan the walk in progress was started with (a changed plan on setup starts anew).
     pub form: Option<PlanForm>,
+    /// A resumed walk being rebuilt off the loop (`tui::resume`).
+    pub resuming: Option<super::resume::Resuming>,
 }
 
 impl WalkState {
@@ -201,6 +203,7 @@ impl WalkState {
             },
             walk_from: 0,
             form: None,
+            resuming: None,
         }
     }
 }

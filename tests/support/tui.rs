@@ -17,6 +17,12 @@ pub use super::spin::{noise, spin, still};
 /// (as a worker that is never slow), their outcomes applied at `now` too.
 pub fn send(app: &mut App, msg: Msg, now: f64) {
     send_keeping_jobs(app, msg, now);
+    run_jobs(app, now);
+}
+
+/// Runs the jobs queued in `app.jobs` (a worker done with them), their outcomes applied at
+/// `now`, with the jobs those queue.
+pub fn run_jobs(app: &mut App, now: f64) {
     while !app.jobs.is_empty() {
         for job in std::mem::take(&mut app.jobs) {
             send_keeping_jobs(app, Event::JobDone(job.run()).into(), now);

@@ -232,9 +232,13 @@ fn the_live_map_touches_as_much_at_strip_forty_as_at_strip_ten() {
     };
     let mut map = LiveMap::new(o.clone());
     let mut cost = Vec::new();
+    let mut held = Vec::new();
     for s in 0..60 {
         cost.push(map.add_strip(s, live_strip(s)));
+        held.push(map.strips_held());
     }
+    // Its memory is the grid's: it holds the points of the strips the next update reads only.
+    assert!(held.iter().all(|&h| h <= 3), "strips held: {held:?}");
     eprintln!(
         "touched at strip 10: {:?}, at strip 40: {:?}",
         cost[10], cost[40]

@@ -23,6 +23,8 @@ mod turns;
 mod types;
 
 pub(crate) use heading::{HighRule, high_runs_are_longer_in, strips_from_runs};
+#[cfg(test)]
+pub(crate) use heading::{classify_high, runs};
 pub use heading::{segment_by_heading, strips_from_flags, strongest_axis};
 pub use markers::{MarkerKind, marker_kind, reconcile, segment_by_markers};
 pub use turns::TURN_MIDDLE_SHARE;

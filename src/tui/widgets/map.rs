@@ -350,8 +350,12 @@ fn legend_line(clip_nt: f64, colour: bool, bar_m: f64, bar_cols: usize) -> (Stri
 impl Widget for LiveMapView<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
         let theme = self.theme;
-        let (grid, targets) = match self.map {
-            LiveMap::Ready { grid, targets } => (grid, targets),
+        let (grid, targets, clip_nt) = match self.map {
+            LiveMap::Ready {
+                grid,
+                targets,
+                clip_nt,
+            } => (grid, targets, clip_nt),
             LiveMap::NotYet { strips_finished } => {
                 let msg = if strips_finished == 0 {
                     " The map fills in here strip by strip."
@@ -389,7 +393,9 @@ impl Widget for LiveMapView<'_> {
             // ASCII-only: the shading ramp (half blocks are not ASCII).
             .colour(theme.color && !theme.ascii)
             .basic_colours(theme.basic);
-        let clip = widget.scale_nt();
+        // Found once for the legend and the cells (it reads every cell of the grid).
+        let clip = clip_nt.unwrap_or_else(|| widget.scale_nt());
+        let widget = widget.clip_nt(clip);
         let m_per_col = widget.metres_per_column(map_area.width, map_area.height);
         widget.render(map_area, buf);
         // The columns and rows the grid takes (the rest of the area stays blank).
@@ -534,6 +540,7 @@ mod tests {
             map: LiveMap::Ready {
                 grid: g,
                 targets: &[],
+                clip_nt: None,
             },
             cursor: None,
             theme,
