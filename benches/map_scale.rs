@@ -253,9 +253,9 @@ fn live() {
         );
     }
     println!(
-        "live map: {} targets over {} strips",
+        "live map: {} targets over {strips} strips, the points of {} strips held",
         map.targets().len(),
-        map.strips()
+        map.strips_held()
     );
 }
 

@@ -70,6 +70,9 @@ pub enum LiveSource {
 
 const RESERVOIR: usize = 20_000;
 
+/// The strongest axis with its low and high levels.
+type Levels = (usize, f64, f64);
+
 /// The buffer's samples classified high/low so far, as runs (start, end, is_high): each batch
 /// classifies only its own samples, so a batch costs its length and not the buffer's. Made
 /// again from the buffer's start when the levels (the rule) change or the buffer is cut.
@@ -135,7 +138,7 @@ pub struct StripTracker {
     /// Vectors the reservoir has taken so far; the levels found with it holding that many, at
     /// that percentile (see [`levels_now`](Self::levels_now)).
     reservoir_taken: usize,
-    levels_at: Option<(usize, f64, Option<(usize, f64, f64)>)>,
+    levels_at: Option<(usize, f64, Option<Levels>)>,
     /// The buffer classified so far (see [`HighRuns`]).
     high: Option<HighRuns>,
     seen: usize,

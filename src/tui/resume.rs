@@ -92,10 +92,13 @@ impl ResumeJob {
     }
 }
 
+/// A rebuilt survey (or why it could not be), to be taken once.
+type Rebuilt = Arc<Mutex<Option<Result<Box<dyn SurveyLive>, SurveyStartError>>>>;
+
 /// A rebuilt walk, handed back to the loop once.
 #[derive(Clone)]
 pub struct Resumed {
-    survey: Arc<Mutex<Option<Result<Box<dyn SurveyLive>, SurveyStartError>>>>,
+    survey: Rebuilt,
     form: PlanForm,
     started_t: Option<f64>,
     strips_kept: usize,
