@@ -68,7 +68,7 @@ impl Simulator {
         seed: u64,
         truth: bool,
     ) -> Simulator {
-        let mut front = AnalogFront::new(sensor, chain);
+        let mut front = AnalogFront::new(sensor, chain, seed);
         let pose = motion.next_pose();
         let first = tick_value(&field, &mut front, &pose, 0.0, truth);
         Simulator {

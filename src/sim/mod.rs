@@ -29,4 +29,4 @@ pub use field::{Dipole, EarthField, FieldModel};
 pub use live::{Activity, LiveConfig, LiveSim, OperatorState};
 pub use motion::{OrientationState, Walker};
 pub use run::{MotionPlan, Scenario, SimOutput, simulate};
-pub use sensor::{ChainConfig, SensorErrors, SensorModel};
+pub use sensor::{AnalogNoise, ChainConfig, SensorErrors, SensorModel};

@@ -41,6 +41,7 @@ const WARMUP_DRIFT_FRACTION_OF_OFFSET: f64 = 0.05;
 pub(crate) const STREAM_ERRORS: u64 = 0x5E45_0E44;
 pub(crate) const STREAM_NOISE: u64 = 0x4015_E000;
 pub(crate) const STREAM_MOTION: u64 = 0x3071_0400;
+pub(crate) const STREAM_ANALOG_NOISE: u64 = 0xA4A1_0600;
 
 /// A seeded generator for one of the simulator's independent random streams.
 pub(crate) fn stream_rng(seed: u64, stream: u64) -> SmallRng {
@@ -218,6 +219,11 @@ pub struct ChainConfig {
     /// Pink noise density at 1 Hz, pT/√Hz.
     pub pink_pt_per_rthz_at_1hz: f64,
     pub pink_alpha: f64,
+    /// Noise added to the analog signal at the analog rate, before the sensor's low-pass
+    /// (so the filter band-limits it), as one-sided amplitude densities per axis: the study's
+    /// definition of its simulated self-noise ([`AnalogNoise`]). None: only the converter's
+    /// noise above.
+    pub analog_noise: Option<AnalogNoise>,
     /// Converter resolution (None: no quantisation).
     pub adc_bits: Option<u32>,
     /// Converter full scale, ± nT (quantisation and saturation need it).
@@ -242,6 +248,7 @@ impl ChainConfig {
             noise_white_nt: profile.noise_white_nt.unwrap_or(0.0),
             pink_pt_per_rthz_at_1hz: profile.noise_pt_per_rthz_at_1hz.unwrap_or(0.0),
             pink_alpha: profile.pink_alpha,
+            analog_noise: None,
             adc_bits: profile.adc_bits,
             range_nt: profile.range_nt,
             warmup_s,
@@ -285,6 +292,19 @@ impl ChainConfig {
                 format!("must be between 0 and 2, got {}", self.pink_alpha),
             ));
         }
+        if let Some(n) = &self.analog_noise {
+            check_non_negative("analog_noise.white_nt_per_rthz", n.white_nt_per_rthz)?;
+            check_non_negative(
+                "analog_noise.pink_nt_per_rthz_at_1hz",
+                n.pink_nt_per_rthz_at_1hz,
+            )?;
+            if !(n.pink_alpha.is_finite() && (0.0..=2.0).contains(&n.pink_alpha)) {
+                return Err(SimError::invalid(
+                    "analog_noise.pink_alpha",
+                    format!("must be between 0 and 2, got {}", n.pink_alpha),
+                ));
+            }
+        }
         if let Some(r) = self.range_nt {
             check_positive("range_nt", r)?;
         }
@@ -314,19 +334,50 @@ impl ChainConfig {
     }
 }
 
+/// The study's simulated self-noise (its "Method for finding the best hardware configuration":
+/// "white noise and pink noise are added to the 'analog signal' by using max self-noise of
+/// 0.1 [nT] and alpha parameter (for the pink noise) of -0.75", with the "analog sampling" at
+/// 50 kHz and the sensor's built-in low-pass). Read as a fluxgate's noise is specified (its
+/// Appendix 1: "pT rms/√Hz at 1 Hz"): a one-sided amplitude density per axis, white at
+/// `white_nt_per_rthz` and pink (power ∝ f^−α) at `pink_nt_per_rthz_at_1hz` at 1 Hz, added to
+/// every analog tick before the sensor's filter, so what reaches the converter is the noise
+/// the filter lets through: ≈ 0.1·√(π/2·250 Hz) ≈ 2 nT rms per axis for a 250 Hz single pole,
+/// 0.28 nT for a 5 Hz one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnalogNoise {
+    pub white_nt_per_rthz: f64,
+    pub pink_nt_per_rthz_at_1hz: f64,
+    pub pink_alpha: f64,
+}
+
+impl AnalogNoise {
+    /// The generator at `analog_rate_hz`: a one-sided white density S (nT/√Hz) sampled at fs
+    /// has an rms of S·√(fs/2) per tick.
+    fn generator(&self, analog_rate_hz: f64) -> SensorNoise {
+        SensorNoise::new(
+            analog_rate_hz,
+            self.white_nt_per_rthz * (analog_rate_hz / 2.0).sqrt(),
+            self.pink_nt_per_rthz_at_1hz * 1.0e3,
+            self.pink_alpha,
+        )
+    }
+}
+
 /// The analog side: DC response, warm-up drift and the sensor's low-pass, stepped at the
 /// analog rate.
 #[derive(Clone, Debug)]
 pub(crate) struct AnalogFront {
     sensor: SensorModel,
     lowpass: Option<LowPass>,
+    /// The analog self-noise, with its own random stream (None: no analog noise).
+    noise: Option<(SensorNoise, SmallRng)>,
     /// exp(−elapsed/τ) of the warm-up drift, updated by one factor per tick.
     warmup_decay: f64,
     warmup_step: f64,
 }
 
 impl AnalogFront {
-    pub(crate) fn new(sensor: &SensorModel, chain: &ChainConfig) -> AnalogFront {
+    pub(crate) fn new(sensor: &SensorModel, chain: &ChainConfig, seed: u64) -> AnalogFront {
         let tau = chain.warmup_tau_s();
         let (decay, step) = if tau > 0.0 {
             (
@@ -339,6 +390,15 @@ impl AnalogFront {
         AnalogFront {
             sensor: sensor.clone(),
             lowpass: chain.lowpass(),
+            noise: chain
+                .analog_noise
+                .filter(|n| n.white_nt_per_rthz > 0.0 || n.pink_nt_per_rthz_at_1hz > 0.0)
+                .map(|n| {
+                    (
+                        n.generator(chain.analog_rate_hz),
+                        stream_rng(seed, STREAM_ANALOG_NOISE),
+                    )
+                }),
             warmup_decay: decay,
             warmup_step: step,
         }
@@ -354,6 +414,10 @@ impl AnalogFront {
                 v[i] += d[i] * self.warmup_decay;
             }
             self.warmup_decay *= self.warmup_step;
+        }
+        if let Some((noise, rng)) = &mut self.noise {
+            let n = noise.next(rng);
+            (0..3).for_each(|i| v[i] += n[i]);
         }
         match &mut self.lowpass {
             Some(f) => f.step(v),

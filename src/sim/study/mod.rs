@@ -14,7 +14,7 @@ pub mod table13;
 
 use super::error::SimError;
 use super::run::{DEFAULT_SPIN_RATE_DEG_S, MotionPlan, Scenario, simulate};
-use super::sensor::{ChainConfig, SensorErrors, SensorModel};
+use super::sensor::{AnalogNoise, ChainConfig, SensorErrors, SensorModel};
 use crate::calib::CalibOptions;
 use crate::profile::SensorProfile;
 use heading::{HELD_OUT_HOLDS, heading_error_nt, held_out_means};
@@ -67,6 +67,9 @@ pub struct StudyCase {
     pub errors: StudyErrors,
     /// The chain's analog rate, Hz (None: the profile's chain, 50 kHz).
     pub analog_rate_hz: Option<f64>,
+    /// The study's analog self-noise in place of the profile's converter noise (None: the
+    /// profile's noise).
+    pub analog_noise: Option<AnalogNoise>,
 }
 
 /// The outcome of one case: both methods on the same spin. Variances are nT² (the study wrote
@@ -122,6 +125,7 @@ pub fn study_cases(quick: bool) -> Vec<StudyCase> {
         duration_s: STUDY_DURATION_S,
         errors: StudyErrors::AtSpec,
         analog_rate_hz,
+        analog_noise: None,
     };
     let mut cases = Vec::new();
     for bw in STUDY_BANDWIDTHS_HZ {
@@ -213,6 +217,11 @@ pub fn run_case(
     let mut chain = ChainConfig::for_profile(&sensor.profile);
     if let Some(rate) = case.analog_rate_hz {
         chain.analog_rate_hz = rate;
+    }
+    if let Some(noise) = case.analog_noise {
+        // The study's pink noise replaces the profile's; the white per-sample noise stays.
+        chain.pink_pt_per_rthz_at_1hz = 0.0;
+        chain.analog_noise = Some(noise);
     }
     let scenario = Scenario {
         chain: chain.clone(),

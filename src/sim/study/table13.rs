@@ -14,6 +14,7 @@ use super::{
     STUDY_BANDWIDTHS_HZ, STUDY_DURATION_S, STUDY_INTERNAL_AVG, STUDY_RATE_HZ, StudyCase,
     StudyErrors, StudyRow, StudySpin,
 };
+use crate::sim::sensor::AnalogNoise;
 use serde::Serialize;
 
 /// The group name of the preset's rows.
@@ -21,6 +22,27 @@ pub const TABLE13_GROUP: &str = "table 13";
 /// The sensor the preset starts from: the Mag-649's noise is the study's (0.1 nT white, pink
 /// with α = 0.75); its bandwidth and averaging are set per cell.
 pub const TABLE13_SENSOR: &str = "mag649";
+/// The study's self-noise (its "Method for finding the best hardware configuration"): "white
+/// noise and pink noise are added to the 'analog signal' by using max self-noise of 0.1 [nT]
+/// and alpha parameter (for the pink noise) of -0.75". Read each part as it is usually
+/// specified: the white part as 0.1 nT rms per sample (the Mag-649 profile's `noise_white_nt`,
+/// added at the converter: point-sampling a 50 kHz white noise of that rms gives the same), and
+/// the pink part in place of the data sheet's "≤ 20 pT rms/√Hz at 1 Hz" (Appendix 1, the
+/// figure the word "max" echoes): 0.1 nT/√Hz at 1 Hz per axis, power ∝ f^−0.75, on the
+/// 50 kHz analog signal before the sensor's filter, so the filter band-limits it
+/// (≈ 0.4 nT rms through a 250 Hz single pole, 0.16 nT through 5 Hz).
+///
+/// Measured, plain method, 250 Hz no averaging (seed 1): 0.70 nT with no noise (the smear,
+/// which scales from the 30 Hz cell by (30/250)²), 1.3 nT with the white part alone, 3.4 nT
+/// with both. The other readings: both parts as densities before the filter (0.1 nT/√Hz white
+/// too, ≈ 2 nT rms per axis at 250 Hz) give 16.6 nT, and would put fluxmap's own p-p at
+/// 14–18 nT in every cell from 30 Hz up (noise no calibration removes); the study's 7 nT needs
+/// ≈ 0.05 nT/√Hz of both, a figure the study does not give.
+pub const TABLE13_NOISE: AnalogNoise = AnalogNoise {
+    white_nt_per_rthz: 0.0,
+    pink_nt_per_rthz_at_1hz: 0.1,
+    pink_alpha: 0.75,
+};
 /// The study's non-orthogonality, degrees per pair of axes.
 pub const TABLE13_NONORTHOGONALITY_DEG: f64 = 1.0;
 
@@ -101,6 +123,7 @@ pub fn table13_cases(points: u32) -> Vec<StudyCase> {
                     deg: TABLE13_NONORTHOGONALITY_DEG,
                 },
                 analog_rate_hz: None,
+                analog_noise: Some(TABLE13_NOISE),
             });
         }
     }
