@@ -8,6 +8,7 @@
 //! `report`.
 
 pub mod calibration;
+pub mod compensated;
 pub mod coverage;
 pub mod dynamics;
 pub mod error;

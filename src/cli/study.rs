@@ -174,18 +174,18 @@ pub fn render_table13(table: &[Table13Row], rows: &[StudyRow]) -> String {
          45,000 nT, 0.1 nT white + pink (α = 0.75) noise, single-pole filter. p-p in nT.\n\n"
     ));
     s.push_str(&format!(
-        "{:>5} {:>3} |{:>13} |{:>23} |{:>15}\n",
+        "{:>5} {:>3} |{:>13} |{:>29} |{:>15}\n",
         "", "", "raw p-p", "calibrated p-p", "heading error"
     ));
     s.push_str(&format!(
-        "{:>5} {:>3} |{:>6} {:>6} |{:>6} {:>6} {:>9} |{:>7} {:>7}\n",
-        "bw Hz", "avg", "study", "here", "study", "plain", "fluxmap", "plain", "fluxmap"
+        "{:>5} {:>3} |{:>6} {:>6} |{:>6} {:>6} {:>8} {:>6} |{:>7} {:>7}\n",
+        "bw Hz", "avg", "study", "here", "study", "plain", "fluxmap", "excl%", "plain", "fluxmap"
     ));
-    s.push_str(&format!("{}\n", "-".repeat(62)));
+    s.push_str(&format!("{}\n", "-".repeat(68)));
     for t in table {
         let r = &t.row;
         s.push_str(&format!(
-            "{:>5} {:>3} |{:>6} {:>6} |{:>6} {:>6} {:>9} |{:>7} {:>7}\n",
+            "{:>5} {:>3} |{:>6} {:>6} |{:>6} {:>6} {:>8} {:>6} |{:>7} {:>7}\n",
             r.bandwidth_hz.map_or("wide".to_string(), num),
             r.internal_avg,
             num(t.study_raw_ptp_nt),
@@ -193,6 +193,7 @@ pub fn render_table13(table: &[Table13Row], rows: &[StudyRow]) -> String {
             num(t.study_calibrated_ptp_nt),
             num(r.plain_calibrated_ptp_nt),
             num(r.calibrated_ptp_nt),
+            num(r.excluded_pct),
             num(r.plain_heading_error_nt),
             num(r.heading_error_nt),
         ));
@@ -315,6 +316,8 @@ mod tests {
             plain_calibrated_var_nt2: 1.0,
             calibrated_ptp_nt: flux,
             calibrated_var_nt2: 0.1,
+            unscreened_calibrated_ptp_nt: flux,
+            excluded_pct: 1.5,
             samples_used: 14_000,
             plain_heading_error_nt: 30.0,
             heading_error_nt: f64::NAN,

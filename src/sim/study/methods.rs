@@ -2,6 +2,7 @@
 //! algebraic "RMS" ellipsoid fit on every sample, as `calib::fit` implements it) and fluxmap's
 //! whole engine (`calib::calibrate`: screening, dynamics, refinement).
 
+use crate::calib::compensated::compensated_spin;
 use crate::calib::fit::fit_ellipsoid;
 use crate::calib::moments::Moments;
 use crate::calib::quality::Spread;
@@ -52,8 +53,13 @@ pub fn magnitude_spread(samples: &[Sample], correction: Option<&Correction>) -> 
 #[derive(Clone, Debug, PartialEq)]
 pub struct FluxmapOutcome {
     pub correction: Correction,
+    /// p-p and variance of the kept samples' corrected, compensated |B| ([`compensated_spin`]).
     pub ptp_nt: f64,
     pub var_nt2: f64,
+    /// The same over every sample with a whole derivative window, nothing screened.
+    pub unscreened_ptp_nt: f64,
+    /// Share of the spin's finite samples left out of `ptp_nt`, %.
+    pub excluded_pct: f64,
     pub samples_used: usize,
     pub median_rate_deg_s: f64,
 }
@@ -69,15 +75,27 @@ pub fn fluxmap_fit(
         ..options.clone()
     };
     let report = calibrate(samples, &options)?;
-    Ok(outcome_of(&report))
+    Ok(outcome_of(samples, &report, &options))
 }
 
-fn outcome_of(report: &CalibReport) -> FluxmapOutcome {
-    let q = report.quality_compensated.unwrap_or(report.quality_after);
+/// fluxmap's figures on the spin: its correction applied to every reading with the chain's
+/// dynamics undone, the samples whose derivative window misfits (the path's corners) left out
+/// and counted.
+fn outcome_of(samples: &[Sample], report: &CalibReport, options: &CalibOptions) -> FluxmapOutcome {
+    let spin = compensated_spin(samples, report, options);
+    let kept = Spread::of(&spin.kept_magnitudes());
+    let all: Vec<f64> = spin
+        .magnitude_nt
+        .iter()
+        .copied()
+        .filter(|m| m.is_finite())
+        .collect();
     FluxmapOutcome {
         correction: report.correction,
-        ptp_nt: q.ptp_nt,
-        var_nt2: q.variance_nt2,
+        ptp_nt: kept.ptp,
+        var_nt2: kept.variance,
+        unscreened_ptp_nt: Spread::of(&all).ptp,
+        excluded_pct: spin.excluded_pct(),
         samples_used: report.samples_used,
         median_rate_deg_s: report.median_rate_deg_s,
     }

@@ -95,9 +95,14 @@ pub struct StudyRow {
     /// The study's method (plain algebraic fit on every sample): |B| over the whole spin.
     pub plain_calibrated_ptp_nt: f64,
     pub plain_calibrated_var_nt2: f64,
-    /// fluxmap's method: |B| of the readings it used, as it corrects them (smear compensated).
+    /// fluxmap's method: |B| as it corrects the readings, the chain's dynamics undone at every
+    /// sample, less the samples whose derivative window misfits (`calib::compensated`).
     pub calibrated_ptp_nt: f64,
     pub calibrated_var_nt2: f64,
+    /// The same with nothing left out (every sample with a whole derivative window).
+    pub unscreened_calibrated_ptp_nt: f64,
+    /// Share of the spin's samples left out of `calibrated_ptp_nt`, %.
+    pub excluded_pct: f64,
     /// How many of the spin's samples fluxmap used (the rest it left out, saying why).
     pub samples_used: usize,
     /// p-p of the mean corrected |B| over `holds` held-out static orientations, each method.
@@ -263,6 +268,8 @@ pub fn run_case(
         plain_calibrated_var_nt2: plain_spread.map_or(f64::NAN, |s| s.variance),
         calibrated_ptp_nt: full.as_ref().map_or(f64::NAN, |f| f.ptp_nt),
         calibrated_var_nt2: full.as_ref().map_or(f64::NAN, |f| f.var_nt2),
+        unscreened_calibrated_ptp_nt: full.as_ref().map_or(f64::NAN, |f| f.unscreened_ptp_nt),
+        excluded_pct: full.as_ref().map_or(f64::NAN, |f| f.excluded_pct),
         samples_used: full.as_ref().map_or(0, |f| f.samples_used),
         plain_heading_error_nt: plain
             .as_ref()
