@@ -58,7 +58,7 @@ fn table13() -> Vec<Table13Row> {
         let r = &t.row;
         assert!(r.bandwidth_hz.is_some() && r.points == Some(TABLE13_POINTS));
         eprintln!(
-            "{:>5} Hz avg {}: raw {:.0} (study {:.0}); calibrated p-p study {:.0}, plain {:.1} ({:.2}×), fluxmap {:.2} ({:.1}× below plain); heading error plain {:.2}, fluxmap {:.3} nT{}",
+            "{:>5} Hz avg {}: raw {:.0} (study {:.0}); calibrated p-p study {:.0}, plain {:.1} ({:.2}×), fluxmap {:.2} ({:.1}× below plain; {:.1} % left out, {:.1} with none); heading error plain {:.2}, fluxmap {:.3} nT{}",
             r.bandwidth_hz.unwrap(),
             r.internal_avg,
             r.raw_ptp_nt,
@@ -68,6 +68,8 @@ fn table13() -> Vec<Table13Row> {
             t.plain_over_study,
             r.calibrated_ptp_nt,
             t.plain_over_fluxmap,
+            r.excluded_pct,
+            r.unscreened_calibrated_ptp_nt,
             r.plain_heading_error_nt,
             r.heading_error_nt,
             r.error
@@ -115,11 +117,14 @@ fn table13_the_studys_method_reproduces_its_published_cells_within_a_factor_of_2
 }
 
 /// KNOWN FAILURE, kept as a test so it is seen: the study's 250 Hz no-averaging cell (7 nT) is
-/// not reproduced (1.4 nT here). At the speed the other cells fix, a 250 Hz single pole smears
-/// |B| by about 0.6 nT and the 0.1 nT noise adds about 0.8 nT p-p; the study lists nothing that
-/// gives 7 nT there. Run with `--ignored` to see the figure.
+/// reproduced only to 0.49× (3.4 nT), from 0.20× (1.4 nT) before the study's pink noise was put
+/// on the analog signal as a density (`TABLE13_NOISE`). Without noise the cell is 0.70 nT: the
+/// smear, which scales from the 30 Hz cell that fixes the speed by (30/250)², so the rest is
+/// noise. The study's "max self-noise of 0.1 nT" read as a density for both parts gives 16.6 nT
+/// (2.4×) and puts noise no calibration removes into every cell; 7 nT needs ≈ 0.05 nT/√Hz,
+/// which the study does not give. Run with `--ignored` to see the figure.
 #[test]
-#[ignore = "the study's 250 Hz no-averaging 7 nT is not reproduced (1.4 nT): see the doc comment"]
+#[ignore = "the study's 250 Hz no-averaging 7 nT: 3.4 nT here (0.49×), see the doc comment"]
 fn table13_all_six_cells_within_a_factor_of_2() {
     for t in table13() {
         assert!(
@@ -165,11 +170,14 @@ fn table13_fluxmap_is_ten_times_below_the_studys_method_at_30_hz() {
 /// The 5 Hz cells (issue 16): with the filter's exact inverse the study's spin (~260 °/s, a
 /// 1 % shrink on a 5 Hz single pole) is compensable, so fluxmap calibrates it rather than
 /// refusing it as too fast (as it did when the too-fast screen judged the uncompensated
-/// shrink), and its held-out heading error is well under the plain method's.
+/// shrink), and its held-out heading error is well under the plain method's. The bound
+/// without averaging, 0.75 nT, sits on the floor the study's pink noise on the training spin
+/// sets (0.46–0.51 nT in the 30 and 250 Hz cells, where the dynamics are small; 0.53 nT here,
+/// 0.32 nT with the profile's noise before `TABLE13_NOISE`).
 #[test]
 fn table13_fluxmap_calibrates_the_5_hz_cells() {
     let table = table13();
-    for (avg, heading_nt) in [(1, 0.5), (5, 1.5)] {
+    for (avg, heading_nt) in [(1, 0.75), (5, 1.5)] {
         let t = cell(&table, 5.0, avg);
         let r = &t.row;
         assert!(r.error.is_none(), "5 Hz avg {avg}: {:?}", r.error);
@@ -186,14 +194,11 @@ fn table13_fluxmap_calibrates_the_5_hz_cells() {
     }
 }
 
-/// KNOWN SHORTFALL, kept as a test so it is seen: the whole 10× rule. fluxmap now calibrates
-/// the 5 Hz spins (held-out heading error 0.32 / 1.1 nT), but its p-p on the spin is only
-/// 5.4× (no averaging) and 6.9× (averaging) below the plain method's, and 8.1× at 250 Hz with
-/// averaging: the p-p is set by the readings next to the path's corners, where the turn
-/// changes direction within the derivative windows and no smooth-turn model holds. Leaving
-/// those out (a screen on the windows' own misfit) is what is left to do.
+/// The whole 10× rule, on fluxmap's corrected |B| with the chain's dynamics undone at every
+/// sample and the samples whose derivative window misfits (the path's corners, where the turn
+/// changes direction within the window) left out — and reported: the share left out is
+/// finite, below 40 %, and the figure with nothing left out is given beside it.
 #[test]
-#[ignore = "p-p 5.4× / 6.9× at 5 Hz and 8.1× at 250 Hz avg: the path's corners (see the doc comment)"]
 fn table13_fluxmap_is_ten_times_below_the_studys_method_wherever_it_exceeds_5_nt() {
     for t in table13() {
         if t.row.plain_calibrated_ptp_nt > 5.0 {
@@ -206,6 +211,15 @@ fn table13_fluxmap_is_ten_times_below_the_studys_method_wherever_it_exceeds_5_nt
                 t.row.error
             );
         }
+        let r = &t.row;
+        assert!(
+            r.excluded_pct.is_finite() && r.excluded_pct < 40.0,
+            "{:?} Hz avg {}: {} % left out",
+            r.bandwidth_hz,
+            r.internal_avg,
+            r.excluded_pct
+        );
+        assert!(r.unscreened_calibrated_ptp_nt >= r.calibrated_ptp_nt);
     }
 }
 

@@ -223,17 +223,20 @@ pub fn run_case(
     if let Some(rate) = case.analog_rate_hz {
         chain.analog_rate_hz = rate;
     }
+    // The held-out holds keep the profile's noise: they measure the correction, and the study's
+    // pink noise (0.1 nT/√Hz at 1 Hz) would put ≈ 0.24 nT rms into each 0.25 s hold mean, a
+    // p-p of ≈ 1.3 nT over the holds whatever the correction.
+    let holds = held_out_means(&sensor, &chain, HELD_OUT_HOLDS, seed)?;
     if let Some(noise) = case.analog_noise {
         // The study's pink noise replaces the profile's; the white per-sample noise stays.
         chain.pink_pt_per_rthz_at_1hz = 0.0;
         chain.analog_noise = Some(noise);
     }
     let scenario = Scenario {
-        chain: chain.clone(),
+        chain,
         ..Scenario::new(sensor.clone(), motion_of(case), seed)
     };
     let samples = simulate(&scenario)?.samples;
-    let holds = held_out_means(&sensor, &chain, HELD_OUT_HOLDS, seed)?;
     let raw = magnitude_spread(&samples, None);
     let plain = plain_rms_fit(&samples);
     let full = fluxmap_fit(&samples, &CalibOptions::for_profile(&sensor.profile));

@@ -61,12 +61,15 @@ pub const TABLE13_NONORTHOGONALITY_DEG: f64 = 1.0;
 /// | 171 | 52.1 | 1802 / 1745 | 111.0 | 60.0 / 1.3 |
 /// | 181 | 58.5 | 2013 / 1950 | 124.8 | 67.4 / 1.5 |
 ///
+/// (The sweep was taken with the profile's noise at the converter; with the study's pink noise
+/// on the analog signal, [`TABLE13_NOISE`], r = 161 gives 48.4 nT in the 30 Hz cell, 1.01×, so
+/// r was kept; the other cells moved by under 1 nT except 250 Hz no averaging, 1.4 → 3.4 nT.)
+///
 /// At r = 161 the 5 Hz no-averaging and 250 Hz averaging cells come out at 1.03× and 1.02×
 /// the study's, 5 Hz averaging at 0.78× and 30 Hz averaging at 0.60× (seeds 2 and 3 within
-/// 0.02 of these ratios). The 250 Hz no-averaging cell does not follow: at this speed a 250 Hz
-/// single pole smears |B| by σ²ω²B/2 ≈ 0.6 nT and the study's 0.1 nT noise adds about 0.8 nT
-/// p-p, 1.4 nT in all against the study's 7 nT, which none of the effects the study lists
-/// gives at the speed its other cells fix.
+/// 0.02 of these ratios). The 250 Hz no-averaging cell does not follow: without noise it is
+/// 0.70 nT (the smear, (30/250)² of the 30 Hz cell's), with the study's noise 3.4 nT (0.49×)
+/// against the study's 7 nT — see [`TABLE13_NOISE`] for the readings of its noise tried.
 pub const TABLE13_POINTS: u32 = 161;
 
 /// One cell of the study's Table 13 as published.
