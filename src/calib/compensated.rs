@@ -78,7 +78,7 @@ pub fn local_cubic(
     half: usize,
     dt_s: f64,
 ) -> Option<([f64; 3], [f64; 3], f64)> {
-    if half < 2 || !(dt_s > 0.0) || i < half || i + half >= samples.len() {
+    if half < 2 || dt_s.is_nan() || dt_s <= 0.0 || i < half || i + half >= samples.len() {
         return None;
     }
     let (b, misfit) = cubic_window(samples, i, half)?;
