@@ -14,7 +14,7 @@ pub mod table13;
 
 use super::error::SimError;
 use super::run::{DEFAULT_SPIN_RATE_DEG_S, MotionPlan, Scenario, simulate};
-use super::sensor::{ChainConfig, SensorErrors, SensorModel};
+use super::sensor::{AnalogNoise, ChainConfig, SensorErrors, SensorModel};
 use crate::calib::CalibOptions;
 use crate::profile::SensorProfile;
 use heading::{HELD_OUT_HOLDS, heading_error_nt, held_out_means};
@@ -67,6 +67,9 @@ pub struct StudyCase {
     pub errors: StudyErrors,
     /// The chain's analog rate, Hz (None: the profile's chain, 50 kHz).
     pub analog_rate_hz: Option<f64>,
+    /// The study's analog self-noise in place of the profile's converter noise (None: the
+    /// profile's noise).
+    pub analog_noise: Option<AnalogNoise>,
 }
 
 /// The outcome of one case: both methods on the same spin. Variances are nT² (the study wrote
@@ -92,9 +95,14 @@ pub struct StudyRow {
     /// The study's method (plain algebraic fit on every sample): |B| over the whole spin.
     pub plain_calibrated_ptp_nt: f64,
     pub plain_calibrated_var_nt2: f64,
-    /// fluxmap's method: |B| of the readings it used, as it corrects them (smear compensated).
+    /// fluxmap's method: |B| as it corrects the readings, the chain's dynamics undone at every
+    /// sample, less the samples whose derivative window misfits (`calib::compensated`).
     pub calibrated_ptp_nt: f64,
     pub calibrated_var_nt2: f64,
+    /// The same with nothing left out (every sample with a whole derivative window).
+    pub unscreened_calibrated_ptp_nt: f64,
+    /// Share of the spin's samples left out of `calibrated_ptp_nt`, %.
+    pub excluded_pct: f64,
     /// How many of the spin's samples fluxmap used (the rest it left out, saying why).
     pub samples_used: usize,
     /// p-p of the mean corrected |B| over `holds` held-out static orientations, each method.
@@ -122,6 +130,7 @@ pub fn study_cases(quick: bool) -> Vec<StudyCase> {
         duration_s: STUDY_DURATION_S,
         errors: StudyErrors::AtSpec,
         analog_rate_hz,
+        analog_noise: None,
     };
     let mut cases = Vec::new();
     for bw in STUDY_BANDWIDTHS_HZ {
@@ -214,12 +223,20 @@ pub fn run_case(
     if let Some(rate) = case.analog_rate_hz {
         chain.analog_rate_hz = rate;
     }
+    // The held-out holds keep the profile's noise: they measure the correction, and the study's
+    // pink noise (0.1 nT/√Hz at 1 Hz) would put ≈ 0.24 nT rms into each 0.25 s hold mean, a
+    // p-p of ≈ 1.3 nT over the holds whatever the correction.
+    let holds = held_out_means(&sensor, &chain, HELD_OUT_HOLDS, seed)?;
+    if let Some(noise) = case.analog_noise {
+        // The study's pink noise replaces the profile's; the white per-sample noise stays.
+        chain.pink_pt_per_rthz_at_1hz = 0.0;
+        chain.analog_noise = Some(noise);
+    }
     let scenario = Scenario {
-        chain: chain.clone(),
+        chain,
         ..Scenario::new(sensor.clone(), motion_of(case), seed)
     };
     let samples = simulate(&scenario)?.samples;
-    let holds = held_out_means(&sensor, &chain, HELD_OUT_HOLDS, seed)?;
     let raw = magnitude_spread(&samples, None);
     let plain = plain_rms_fit(&samples);
     let full = fluxmap_fit(&samples, &CalibOptions::for_profile(&sensor.profile));
@@ -254,6 +271,8 @@ pub fn run_case(
         plain_calibrated_var_nt2: plain_spread.map_or(f64::NAN, |s| s.variance),
         calibrated_ptp_nt: full.as_ref().map_or(f64::NAN, |f| f.ptp_nt),
         calibrated_var_nt2: full.as_ref().map_or(f64::NAN, |f| f.var_nt2),
+        unscreened_calibrated_ptp_nt: full.as_ref().map_or(f64::NAN, |f| f.unscreened_ptp_nt),
+        excluded_pct: full.as_ref().map_or(f64::NAN, |f| f.excluded_pct),
         samples_used: full.as_ref().map_or(0, |f| f.samples_used),
         plain_heading_error_nt: plain
             .as_ref()

@@ -14,6 +14,7 @@ use super::{
     STUDY_BANDWIDTHS_HZ, STUDY_DURATION_S, STUDY_INTERNAL_AVG, STUDY_RATE_HZ, StudyCase,
     StudyErrors, StudyRow, StudySpin,
 };
+use crate::sim::sensor::AnalogNoise;
 use serde::Serialize;
 
 /// The group name of the preset's rows.
@@ -21,6 +22,27 @@ pub const TABLE13_GROUP: &str = "table 13";
 /// The sensor the preset starts from: the Mag-649's noise is the study's (0.1 nT white, pink
 /// with α = 0.75); its bandwidth and averaging are set per cell.
 pub const TABLE13_SENSOR: &str = "mag649";
+/// The study's self-noise (its "Method for finding the best hardware configuration"): "white
+/// noise and pink noise are added to the 'analog signal' by using max self-noise of 0.1 [nT]
+/// and alpha parameter (for the pink noise) of -0.75". Read each part as it is usually
+/// specified: the white part as 0.1 nT rms per sample (the Mag-649 profile's `noise_white_nt`,
+/// added at the converter: point-sampling a 50 kHz white noise of that rms gives the same), and
+/// the pink part in place of the data sheet's "≤ 20 pT rms/√Hz at 1 Hz" (Appendix 1, the
+/// figure the word "max" echoes): 0.1 nT/√Hz at 1 Hz per axis, power ∝ f^−0.75, on the
+/// 50 kHz analog signal before the sensor's filter, so the filter band-limits it
+/// (≈ 0.4 nT rms through a 250 Hz single pole, 0.16 nT through 5 Hz).
+///
+/// Measured, plain method, 250 Hz no averaging (seed 1): 0.70 nT with no noise (the smear,
+/// which scales from the 30 Hz cell by (30/250)²), 1.3 nT with the white part alone, 3.4 nT
+/// with both. The other readings: both parts as densities before the filter (0.1 nT/√Hz white
+/// too, ≈ 2 nT rms per axis at 250 Hz) give 16.6 nT, and would put fluxmap's own p-p at
+/// 14–18 nT in every cell from 30 Hz up (noise no calibration removes); the study's 7 nT needs
+/// ≈ 0.05 nT/√Hz of both, a figure the study does not give.
+pub const TABLE13_NOISE: AnalogNoise = AnalogNoise {
+    white_nt_per_rthz: 0.0,
+    pink_nt_per_rthz_at_1hz: 0.1,
+    pink_alpha: 0.75,
+};
 /// The study's non-orthogonality, degrees per pair of axes.
 pub const TABLE13_NONORTHOGONALITY_DEG: f64 = 1.0;
 
@@ -39,12 +61,15 @@ pub const TABLE13_NONORTHOGONALITY_DEG: f64 = 1.0;
 /// | 171 | 52.1 | 1802 / 1745 | 111.0 | 60.0 / 1.3 |
 /// | 181 | 58.5 | 2013 / 1950 | 124.8 | 67.4 / 1.5 |
 ///
+/// (The sweep was taken with the profile's noise at the converter; with the study's pink noise
+/// on the analog signal, [`TABLE13_NOISE`], r = 161 gives 48.4 nT in the 30 Hz cell, 1.01×, so
+/// r was kept; the other cells moved by under 1 nT except 250 Hz no averaging, 1.4 → 3.4 nT.)
+///
 /// At r = 161 the 5 Hz no-averaging and 250 Hz averaging cells come out at 1.03× and 1.02×
 /// the study's, 5 Hz averaging at 0.78× and 30 Hz averaging at 0.60× (seeds 2 and 3 within
-/// 0.02 of these ratios). The 250 Hz no-averaging cell does not follow: at this speed a 250 Hz
-/// single pole smears |B| by σ²ω²B/2 ≈ 0.6 nT and the study's 0.1 nT noise adds about 0.8 nT
-/// p-p, 1.4 nT in all against the study's 7 nT, which none of the effects the study lists
-/// gives at the speed its other cells fix.
+/// 0.02 of these ratios). The 250 Hz no-averaging cell does not follow: without noise it is
+/// 0.70 nT (the smear, (30/250)² of the 30 Hz cell's), with the study's noise 3.4 nT (0.49×)
+/// against the study's 7 nT — see [`TABLE13_NOISE`] for the readings of its noise tried.
 pub const TABLE13_POINTS: u32 = 161;
 
 /// One cell of the study's Table 13 as published.
@@ -101,6 +126,7 @@ pub fn table13_cases(points: u32) -> Vec<StudyCase> {
                     deg: TABLE13_NONORTHOGONALITY_DEG,
                 },
                 analog_rate_hz: None,
+                analog_noise: Some(TABLE13_NOISE),
             });
         }
     }
