@@ -3,14 +3,15 @@
 //! and the simulator's receiver written as NMEA.
 
 use crate::io::gnss::positions::{POSITIONS_FILE, read_positions};
-use crate::io::gnss::{FixClock, fix_sentences, read_nmea_log};
+use crate::io::gnss::{FixClock, NmeaCounts, fix_sentences, read_nmea_log};
 use crate::sim::gnss::{GnssGrade, GnssSimOptions, simulate_fixes};
 use crate::sim::{SimOutput, TruthRow};
 use crate::survey::geo::LocalFrame;
-use crate::survey::gnss_map::{GnssPositioning, reposition_by_gnss};
+use crate::survey::gnss_map::reposition_by_gnss;
 use crate::survey::gnss_track::{Fix, TrackOptions};
 use crate::survey::pipeline::{MapOptions, SurveyMap};
 use anyhow::{Context, bail};
+use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -84,19 +85,30 @@ impl MapGnssArgs {
     }
 }
 
-/// Reads the fixes `args` name for the survey at `input`.
-fn read_fixes(path: &Path, is_nmea: bool, in_session: bool) -> anyhow::Result<Vec<Fix>> {
+/// What the positions file gave: its fixes in their local frame, and for an NMEA log what its
+/// lines were.
+struct ReadFixes {
+    fixes: Vec<Fix>,
+    frame: Option<LocalFrame>,
+    nmea: Option<NmeaCounts>,
+    /// The first line rejected, and why (line number, reason).
+    first_reject: Option<(u64, String)>,
+}
+
+/// Reads the fixes of the positions file at `path` (an NMEA log, or a `positions.csv`).
+fn read_fixes(path: &Path, is_nmea: bool, in_session: bool) -> anyhow::Result<ReadFixes> {
     if is_nmea {
-        let text = std::fs::read_to_string(path).with_context(|| path.display().to_string())?;
-        let (fixes, counts, _, _) = read_nmea_log(&text, None);
-        if counts.bad_checksum > 0 {
-            eprintln!(
-                "fluxmap map: {}: {} sentences with a bad checksum left out",
-                path.display(),
-                counts.bad_checksum
-            );
-        }
-        return Ok(fixes);
+        let bytes = std::fs::read(path)
+            .with_context(|| format!("--gnss {}: cannot read", path.display()))?;
+        // A receiver's junk bytes are rejects, not a refusal of the whole log.
+        let text = String::from_utf8_lossy(&bytes);
+        let (fixes, counts, rejects, frame) = read_nmea_log(&text, None);
+        return Ok(ReadFixes {
+            fixes,
+            frame,
+            nmea: Some(counts),
+            first_reject: rejects.first().map(|r| (r.line_no, r.error.to_string())),
+        });
     }
     // A session's positions share its clock (arrival); a loose file is on the receiver's UTC.
     let clock = if in_session {
@@ -104,7 +116,99 @@ fn read_fixes(path: &Path, is_nmea: bool, in_session: bool) -> anyhow::Result<Ve
     } else {
         FixClock::Utc
     };
-    Ok(read_positions(path, clock, None)?.0)
+    let (fixes, frame) = read_positions(path, clock, None)?;
+    Ok(ReadFixes {
+        fixes,
+        frame,
+        nmea: None,
+        first_reject: None,
+    })
+}
+
+/// The refusal of a positions file without two fixes, saying what its lines were.
+fn no_fix_refusal(path: &Path, r: &ReadFixes) -> anyhow::Error {
+    let what = match &r.nmea {
+        Some(c) => {
+            let mut s = format!(
+                "{} good sentences, {} with a bad checksum, {} other lines rejected",
+                c.good, c.bad_checksum, c.other_rejects
+            );
+            if let Some((line, why)) = &r.first_reject {
+                s.push_str(&format!(" (first at line {line}: {why})"));
+            }
+            s
+        }
+        None => format!("{} rows with a position", r.fixes.len()),
+    };
+    anyhow::anyhow!(
+        "{}: no GNSS fix to position the survey by ({} fix(es) with a position; {what}): a log of a receiver with a fix (GGA quality 1-5, or RMC status A) is needed",
+        path.display(),
+        r.fixes.len()
+    )
+}
+
+/// The NMEA lines rejected, for the report (None when every line was a sentence).
+fn rejects_note(path: &Path, c: &NmeaCounts, first: Option<&(u64, String)>) -> Option<String> {
+    let rejected = c.bad_checksum + c.other_rejects;
+    (rejected > 0).then(|| {
+        let mut s = format!(
+            "{}: {rejected} NMEA line(s) rejected and left out ({} bad checksum, {} other) of {} read",
+            path.display(),
+            c.bad_checksum,
+            c.other_rejects,
+            c.good + rejected
+        );
+        if let Some((line, why)) = first {
+            s.push_str(&format!("; first at line {line}: {why}"));
+        }
+        s
+    })
+}
+
+/// The frame the GNSS-positioned map is in.
+#[derive(Clone, Debug, Serialize)]
+pub struct FrameReport {
+    /// UTM zone (`33N`) and its EPSG code.
+    pub zone: String,
+    pub epsg: u32,
+    /// x = easting − origin_e_m, y = northing − origin_n_m.
+    pub origin_e_m: f64,
+    pub origin_n_m: f64,
+}
+
+/// A target of the GNSS-positioned map, placed on the globe with its position σ.
+#[derive(Clone, Debug, Serialize)]
+pub struct GnssTarget {
+    pub x_m: f64,
+    pub y_m: f64,
+    pub easting_m: f64,
+    pub northing_m: f64,
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    /// Horizontal σ from the positions (the fixes nearest it), m.
+    pub position_sigma_m: f64,
+    /// σ of x and y: the dipole fit's with the positions' added, m.
+    pub sigma_x_m: Option<f64>,
+    pub sigma_y_m: Option<f64>,
+}
+
+/// What the map's GNSS branch did, for the report (`gnss` in `--json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct GnssReport {
+    pub file: String,
+    pub frame: FrameReport,
+    /// The NMEA log's lines (None for a positions.csv).
+    pub nmea: Option<NmeaCounts>,
+    pub fixes: usize,
+    /// Per strip in walking order: G by GNSS, P by pace.
+    pub strips: String,
+    pub strips_by_gnss: usize,
+    /// Median σ of the fixes along the survey, m.
+    pub sigma_m: f64,
+    /// The positions, not the field, limit the map.
+    pub positions_limit: bool,
+    pub pace_fit_rms_m: Option<f64>,
+    pub targets: Vec<GnssTarget>,
 }
 
 /// The map's GNSS branch, when there are positions: re-positions `map` and returns what it did.
@@ -113,17 +217,23 @@ pub fn apply_gnss(
     input: &Path,
     map: &mut SurveyMap,
     o: &MapOptions,
-) -> anyhow::Result<Option<GnssPositioning>> {
+) -> anyhow::Result<Option<GnssReport>> {
     let Some((path, is_nmea)) = args.source(input) else {
         return Ok(None);
     };
     let track = args.track_options()?;
-    let fixes = read_fixes(&path, is_nmea, args.gnss.is_none())?;
-    if fixes.len() < 2 {
-        bail!("{}: fewer than two fixes with a position", path.display());
+    let read = read_fixes(&path, is_nmea, args.gnss.is_none())?;
+    let frame = match read.frame {
+        Some(f) if read.fixes.len() >= 2 => f,
+        _ => return Err(no_fix_refusal(&path, &read)),
+    };
+    if let Some(c) = &read.nmea
+        && let Some(note) = rejects_note(&path, c, read.first_reject.as_ref())
+    {
+        map.warnings.push(note);
     }
-    let g = reposition_by_gnss(map, &fixes, &track, o)
-        .map_err(|e| anyhow::anyhow!("GNSS positioning: {e}"))?;
+    let g = reposition_by_gnss(map, &read.fixes, &track, o)
+        .map_err(|e| anyhow::anyhow!("GNSS positioning by {}: {e}", path.display()))?;
     let choice: String = g
         .strips
         .iter()
@@ -133,6 +243,14 @@ pub fn apply_gnss(
         "positioning per strip (G: GNSS, P: pace): {choice}; GNSS σ {:.3} m",
         g.sigma_m
     ));
+    map.warnings.push(format!(
+        "GNSS frame: UTM {} (EPSG:{}), x = E − {:.0} m, y = N − {:.0} m",
+        frame.zone.label(),
+        frame.zone.epsg(),
+        frame.origin_e_m,
+        frame.origin_n_m
+    ));
+    let mut targets = Vec::with_capacity(g.target_sigma_m.len());
     for (k, (t, s)) in map
         .targets
         .targets
@@ -140,14 +258,42 @@ pub fn apply_gnss(
         .zip(&g.target_sigma_m)
         .enumerate()
     {
+        let (lat, lon) = frame.to_latlon(t.x_m, t.y_m);
         map.warnings.push(format!(
-            "target {}: at ({:.2}, {:.2}) m ± {s:.2} m from the positions",
+            "target {}: at ({:.2}, {:.2}) m ± {s:.2} m from the positions ({lat:.7}, {lon:.7})",
             k + 1,
             t.x_m,
             t.y_m
         ));
+        targets.push(GnssTarget {
+            x_m: t.x_m,
+            y_m: t.y_m,
+            easting_m: frame.origin_e_m + t.x_m,
+            northing_m: frame.origin_n_m + t.y_m,
+            lat_deg: lat,
+            lon_deg: lon,
+            position_sigma_m: *s,
+            sigma_x_m: t.sigma_x_m.is_finite().then_some(t.sigma_x_m),
+            sigma_y_m: t.sigma_y_m.is_finite().then_some(t.sigma_y_m),
+        });
     }
-    Ok(Some(g))
+    Ok(Some(GnssReport {
+        file: path.display().to_string(),
+        frame: FrameReport {
+            zone: frame.zone.label(),
+            epsg: frame.zone.epsg(),
+            origin_e_m: frame.origin_e_m,
+            origin_n_m: frame.origin_n_m,
+        },
+        nmea: read.nmea,
+        fixes: read.fixes.len(),
+        strips_by_gnss: g.strips.iter().filter(|s| s.by_gnss).count(),
+        strips: choice,
+        sigma_m: g.sigma_m,
+        positions_limit: g.positions_limit,
+        pace_fit_rms_m: g.pace_fit_rms_m,
+        targets,
+    }))
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]

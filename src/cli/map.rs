@@ -257,6 +257,9 @@ pub struct Report {
     pub targets: Vec<TargetRow>,
     pub stagger_m: Option<f64>,
     pub written: Vec<String>,
+    /// How GNSS positioned the survey (absent without positions).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gnss: Option<super::gnss_args::GnssReport>,
 }
 
 #[derive(Debug, Serialize)]
@@ -582,13 +585,14 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
         &options,
     )
     .map_err(|e| survey_error(e, &rec))?;
-    super::gnss_args::apply_gnss(&args.gnss, &gnss_input, &mut map, &options)?;
+    let gnss = super::gnss_args::apply_gnss(&args.gnss, &gnss_input, &mut map, &options)?;
     emit(
         &args,
         &map,
         rec.samples.len(),
         rec.bad_rows.len(),
         pre_warnings,
+        gnss,
     )
 }
 
@@ -625,6 +629,7 @@ pub(super) fn emit(
     samples: usize,
     rows_left_out: usize,
     pre_warnings: Vec<String>,
+    gnss: Option<super::gnss_args::GnssReport>,
 ) -> anyhow::Result<()> {
     let mut files = bundle_files(&args.out);
     if let Some(p) = &args.points_out {
@@ -651,6 +656,7 @@ pub(super) fn emit(
         targets: target_rows(&map.targets.targets),
         stagger_m: map.stagger_m,
         written,
+        gnss,
     };
     if args.out.ascii && !args.out.json {
         say_part!(

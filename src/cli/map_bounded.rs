@@ -92,6 +92,7 @@ pub fn run(args: &Args, i: &Inputs<'_>) -> anyhow::Result<bool> {
         summary.samples,
         summary.bad_rows_total,
         warnings,
+        None,
     )?;
     Ok(true)
 }

@@ -121,11 +121,15 @@ pub fn reposition_by_gnss(
             o.cell()
         ));
     }
-    let target_sigma_m = targets
+    let target_sigma_m: Vec<f64> = targets
         .targets
         .iter()
         .map(|t| sigma_near(&points, &at, &map.points, t.x_m, t.y_m).unwrap_or(sigma_m))
         .collect();
+    let mut targets = targets;
+    for (t, s) in targets.targets.iter_mut().zip(&target_sigma_m) {
+        carry_position_sigma(t, *s);
+    }
     map.points = points;
     map.grid = grid;
     map.targets = targets;
@@ -138,6 +142,25 @@ pub fn reposition_by_gnss(
         target_sigma_m,
         notes,
     })
+}
+
+/// A target's x and y σ with the positions' horizontal σ added (half its square on each axis:
+/// the fit's σ says how well the anomaly is placed among the points, this how well the points
+/// are placed on the ground).
+fn carry_position_sigma(t: &mut super::targets::Target, horizontal_sigma_m: f64) {
+    if !horizontal_sigma_m.is_finite() {
+        return;
+    }
+    let axis = horizontal_sigma_m / std::f64::consts::SQRT_2;
+    let add = |fit: f64| {
+        if fit.is_finite() {
+            fit.hypot(axis)
+        } else {
+            axis
+        }
+    };
+    t.sigma_x_m = add(t.sigma_x_m);
+    t.sigma_y_m = add(t.sigma_y_m);
 }
 
 /// σ of the fix at the point nearest (x, y).

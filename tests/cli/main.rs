@@ -10,6 +10,7 @@ mod calibrate;
 mod calibrate_gate;
 mod files_hardening;
 mod files_promise;
+mod gnss;
 mod map;
 mod positioned;
 mod profiles;

@@ -40,3 +40,63 @@ pub fn walk_fixes(out: &WalkOut, grade: GnssGrade, seed: u64) -> Vec<Fix> {
     };
     simulate_fixes(&walk_track(out), &sim_frame(), &o)
 }
+
+/// The three dipoles of the GNSS walks on the command line: (x, y, depth, moment), the plan's
+/// metres (the defaults of `survey::Walk`).
+pub const CLI_DIPOLES: [(f64, f64, f64, f64); 3] = [
+    (2.1, 3.2, 0.9, 0.3),
+    (7.3, 4.1, 0.7, 1.0),
+    (4.6, 8.9, 0.5, 3.0),
+];
+
+/// The plan of the GNSS walks on the command line (`simulate survey` and `map` both take it).
+pub const CLI_PLAN: &str = "--strips 21 --spacing 0.5 --length 12 --speed 1";
+
+/// `simulate survey` of the three dipoles, paced sloppily, with its receiver written as NMEA
+/// (`grade`: rtk or autonomous): the survey CSV and the log, in `dir`.
+pub fn simulate_survey_with_gnss(
+    dir: &std::path::Path,
+    grade: &str,
+    seed: u64,
+) -> (PathBuf, PathBuf) {
+    let (survey, log) = (
+        dir.join(format!("walk-{grade}.csv")),
+        dir.join(format!("walk-{grade}.nmea")),
+    );
+    let mut args: Vec<String> = ["simulate", "survey", "--sensor", "generic", "--rate", "250"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    args.extend(CLI_PLAN.split_whitespace().map(String::from));
+    for (x, y, d, m) in CLI_DIPOLES {
+        args.extend(["--target".into(), format!("{x},{y},{d},{m}")]);
+    }
+    args.extend(
+        [
+            "--pace-jitter",
+            "0.08",
+            "--markers",
+            "--seed",
+            &seed.to_string(),
+            "--gnss-grade",
+            grade,
+            "--origin-latlon",
+            &format!("{},{}", ORIGIN_LAT_LON.0, ORIGIN_LAT_LON.1),
+            "-o",
+        ]
+        .map(String::from),
+    );
+    args.push(survey.display().to_string());
+    args.push("--gnss-out".into());
+    args.push(log.display().to_string());
+    let o = super::cmd::run(&args);
+    assert!(o.status.success(), "{}", super::cmd::text(&o));
+    (survey, log)
+}
+
+/// A point of the GNSS-positioned map (UTM easting, northing) in the plan's metres (the
+/// simulator laid the plan's (0, 0) at `ORIGIN_LAT_LON`, x east, y north, in the same zone).
+pub fn plan_xy_of(easting_m: f64, northing_m: f64) -> (f64, f64) {
+    let f = sim_frame();
+    (easting_m - f.origin_e_m, northing_m - f.origin_n_m)
+}

@@ -20,7 +20,7 @@ pub enum FixClock {
 }
 
 /// What a stream of lines gave.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct NmeaCounts {
     /// Sentences whose checksum held.
     pub good: u64,
