@@ -57,6 +57,7 @@ mod map_bounded;
 pub mod positioned;
 pub mod profiles;
 pub mod record;
+pub mod record_gnss;
 pub mod session_input;
 pub mod simulate;
 pub mod study;

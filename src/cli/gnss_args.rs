@@ -3,6 +3,7 @@
 //! and the simulator's receiver written as NMEA.
 
 use crate::io::gnss::positions::{POSITIONS_FILE, read_positions};
+use crate::io::session::{GnssMeta, SessionMeta};
 use crate::io::gnss::{FixClock, NmeaCounts, fix_sentences, read_nmea_log};
 use crate::sim::gnss::{GnssGrade, GnssSimOptions, simulate_fixes};
 use crate::sim::{SimOutput, TruthRow};
@@ -16,7 +17,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// `A,B` → two finite numbers.
-fn pair(s: &str) -> Result<(f64, f64), String> {
+pub(super) fn pair(s: &str) -> Result<(f64, f64), String> {
     let (a, b) = s
         .split_once(',')
         .ok_or_else(|| format!("'{s}' needs two numbers A,B"))?;
@@ -40,35 +41,36 @@ pub struct MapGnssArgs {
     /// Sensor ahead of and right of the antenna, m (along the walk, across it).
     #[arg(long, value_name = "ALONG,ACROSS", allow_hyphen_values = true, value_parser = pair)]
     pub antenna_offset: Option<(f64, f64)>,
-    /// The receiver's latency: a fix tells where the antenna was this long before it came, s.
-    #[arg(
-        long,
-        value_name = "S",
-        default_value_t = 0.0,
-        allow_hyphen_values = true
-    )]
-    pub gnss_latency: f64,
+    /// The receiver's latency: a fix tells where the antenna was this long before it came, s
+    /// (default 0, or what the session recorded).
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    pub gnss_latency: Option<f64>,
     /// A fix maps the survey when it is RTK, or its σ is at most this, m.
     #[arg(long, value_name = "M", default_value_t = 0.1)]
     pub gnss_max_sigma: f64,
 }
 
 impl MapGnssArgs {
-    fn track_options(&self) -> anyhow::Result<TrackOptions> {
-        if !self.gnss_latency.is_finite() || self.gnss_latency.abs() > 10.0 {
-            bail!(
-                "--gnss-latency: must be within ±10 s, got {}",
-                self.gnss_latency
-            );
+    /// How fixes are carried to the sensor: the flags, else what the session recorded with its
+    /// receiver (`[gnss]` of session.toml), else none.
+    fn track_options(&self, session: Option<&GnssMeta>) -> anyhow::Result<TrackOptions> {
+        let latency = self
+            .gnss_latency
+            .or(session.map(|g| g.latency_s))
+            .unwrap_or(0.0);
+        if !latency.is_finite() || latency.abs() > 10.0 {
+            bail!("--gnss-latency: must be within ±10 s, got {latency}");
         }
         if !(self.gnss_max_sigma.is_finite() && self.gnss_max_sigma > 0.0) {
             bail!("--gnss-max-sigma: must be a positive number of metres");
         }
-        let (along, across) = self.antenna_offset.unwrap_or((0.0, 0.0));
+        let (along, across) = self.antenna_offset.unwrap_or(session.map_or((0.0, 0.0), |g| {
+            (g.antenna_offset_along_m, g.antenna_offset_across_m)
+        }));
         Ok(TrackOptions {
             offset_along_m: along,
             offset_across_m: across,
-            latency_s: self.gnss_latency,
+            latency_s: latency,
             max_sigma_m: self.gnss_max_sigma,
             ..TrackOptions::default()
         })
@@ -96,7 +98,12 @@ struct ReadFixes {
 }
 
 /// Reads the fixes of the positions file at `path` (an NMEA log, or a `positions.csv`).
-fn read_fixes(path: &Path, is_nmea: bool, in_session: bool) -> anyhow::Result<ReadFixes> {
+fn read_fixes(
+    path: &Path,
+    is_nmea: bool,
+    in_session: bool,
+    frame: Option<LocalFrame>,
+) -> anyhow::Result<ReadFixes> {
     if is_nmea {
         let bytes = std::fs::read(path)
             .with_context(|| format!("--gnss {}: cannot read", path.display()))?;
@@ -116,7 +123,7 @@ fn read_fixes(path: &Path, is_nmea: bool, in_session: bool) -> anyhow::Result<Re
     } else {
         FixClock::Utc
     };
-    let (fixes, frame) = read_positions(path, clock, None)?;
+    let (fixes, frame) = read_positions(path, clock, frame)?;
     Ok(ReadFixes {
         fixes,
         frame,
@@ -221,8 +228,18 @@ pub fn apply_gnss(
     let Some((path, is_nmea)) = args.source(input) else {
         return Ok(None);
     };
-    let track = args.track_options()?;
-    let read = read_fixes(&path, is_nmea, args.gnss.is_none())?;
+    // A session's own positions come with its receiver's offset, latency and frame.
+    let in_session = args.gnss.is_none();
+    let session = if in_session {
+        SessionMeta::read(input)
+            .with_context(|| format!("the session of {}", path.display()))?
+            .gnss
+    } else {
+        None
+    };
+    let track = args.track_options(session.as_ref())?;
+    let frame = session.as_ref().and_then(GnssMeta::frame);
+    let read = read_fixes(&path, is_nmea, in_session, frame)?;
     let frame = match read.frame {
         Some(f) if read.fixes.len() >= 2 => f,
         _ => return Err(no_fix_refusal(&path, &read)),

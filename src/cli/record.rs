@@ -51,6 +51,8 @@ pub struct Args {
     /// No status lines, only the summary.
     #[arg(long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub gnss: super::record_gnss::RecordGnssArgs,
 }
 
 /// The rates a stated `--rate` may have: the readers' `Delta_X` range (0.001 Hz to 10 MHz);
@@ -244,7 +246,16 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
         let source = spawn_source_keeping_rejects(spec.clone(), &profile, options, Some(rejects))?;
         Ok((signals, source))
     });
-    let (mut signals, (mut rx, handle)) = match started {
+    let started = started.and_then(|(signals, (rx, handle))| {
+        match super::record_gnss::RecordGnss::start(&args.gnss, &mut session, &handle) {
+            Ok(gnss) => Ok((signals, (rx, handle), gnss)),
+            Err(e) => {
+                handle.stop();
+                Err(e)
+            }
+        }
+    });
+    let (mut signals, (mut rx, handle), mut gnss) = match started {
         Ok(s) => s,
         Err(e) => {
             // A start that fails leaves no session behind (a resumed one is closed as it was).
@@ -262,7 +273,11 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     let dir = session.dir().to_path_buf();
     if !args.quiet {
         say!("recording {spec} into {}", dir.display());
+        if let Some(g) = &gnss {
+            say!("recording GNSS {} into {}", g.spec(), dir.join("positions.csv").display());
+        }
     }
+    let mut gnss_tick = tokio::time::interval(Duration::from_millis(100));
     let started = Instant::now();
     let deadline = args.duration.map(Duration::from_secs_f64);
     let mut tick = tokio::time::interval(Duration::from_secs(1));
@@ -303,8 +318,17 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
                 }
                 Some(SourceEvent::Ended) | None => break Stop::SourceEnded,
             },
+            _ = gnss_tick.tick(), if gnss.is_some() => {
+                if let Some(g) = gnss.as_mut()
+                    && let Err(e) = g.poll(&mut session, &handle)
+                {
+                    failure = Some(e);
+                    break Stop::Signal("write failure");
+                }
+            }
             _ = tick.tick() => {
                 ticks += 1;
+
                 let stats = handle.stats();
                 if !args.quiet {
                     print_status(started.elapsed(), &stats, session.meta().counts.samples, lost);
@@ -347,6 +371,14 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
             failure = Some(e.into());
         }
     }
+    let gnss_counts = match gnss.take().map(|g| g.finish(&mut session)) {
+        Some(Ok(c)) => Some(c),
+        Some(Err(e)) => {
+            failure = failure.or(Some(e));
+            None
+        }
+        None => None,
+    };
     let final_stats = handle.join();
     set_counts(&mut session, &base_counts, &final_stats);
     note_rate(&mut session, &final_stats);
@@ -360,6 +392,11 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
         )));
     }
     let meta = closed.with_context(|| format!("closing session {}", dir.display()))?;
+    if let Some((fixes, rejected)) = gnss_counts {
+        say!(
+            "gnss: {fixes} fixes in positions.csv, {rejected} NMEA lines kept in rejects.csv"
+        );
+    }
     let c = &meta.counts;
     say!(
         "done ({}): {} samples in {} — malformed {}, partial {}, non-finite {}, saturated {}, dropped {}; {} lines kept in rejects.csv{}",

@@ -47,6 +47,11 @@ pub struct Args {
     /// arrival; a file's: the profile's rate).
     #[arg(long)]
     pub rate: Option<f64>,
+    /// A GNSS receiver beside the sensor (off by default): serial:…, tcp:…, file:…[?realtime],
+    /// -, or sim (the simulator's receiver on its walk, RTK-like; sim?grade=autonomous for a
+    /// stand-alone one). Its fixes go to positions.csv in the session.
+    #[command(flatten)]
+    pub gnss: super::record_gnss::RecordGnssArgs,
 }
 
 impl Default for Args {
@@ -62,6 +67,7 @@ impl Default for Args {
             resume: None,
             ascii: false,
             rate: None,
+            gnss: Default::default(),
         }
     }
 }
@@ -93,6 +99,8 @@ pub struct Started {
     pub feed: Feed,
     /// The sensor serial the session was opened with.
     pub serial: String,
+    /// The GNSS receiver beside the sensor, if one was asked for (or the resumed session had).
+    pub gnss: Option<crate::tui::plug_gnss::GnssLink>,
 }
 
 /// Opens the session, then starts the source with the session's `rejects.csv` as the sink of
@@ -130,6 +138,7 @@ pub fn start_with(
             args.rate,
         )?,
     };
+    let mut opened = opened;
     let feed = match spec {
         None => Feed::Sim {
             sim: simulator(profile, args.seed, resumed.as_ref()),
@@ -148,12 +157,51 @@ pub fn start_with(
             }
         }
     };
+    let gnss = match open_gnss(args, &mut opened.recorder, &feed, resume) {
+        Ok(g) => g,
+        Err(e) => {
+            drop(feed);
+            return Err(match opened.recorder.discard() {
+                Ok(()) => e,
+                Err(d) => e.context(format!("and the session it began is left: {d}")),
+            });
+        }
+    };
     Ok(Started {
         resumed,
         recorder: Box::new(opened.recorder),
         feed,
         serial,
+        gnss,
     })
+}
+
+/// The GNSS receiver `--gnss` (or the resumed session) names, on the sensor source's clock;
+/// `sim` only beside the simulator.
+fn open_gnss(
+    args: &Args,
+    recorder: &mut plug::SessionRecorder,
+    feed: &Feed,
+    resume: Option<&Path>,
+) -> anyhow::Result<Option<crate::tui::plug_gnss::GnssLink>> {
+    let before = resume
+        .and_then(|dir| crate::io::session::SessionMeta::read(dir).ok())
+        .and_then(|m| m.gnss);
+    let Some(meta) = args.gnss.meta(before.as_ref())? else {
+        return Ok(None);
+    };
+    let (clock, with_sim) = match feed {
+        Feed::Sim { .. } => (None, true),
+        Feed::Source { handle, .. } => {
+            if meta.source.trim() == "-" && *handle.spec() == SourceSpec::Stdin {
+                anyhow::bail!("--gnss -: stdin is the sensor's already (--source -)");
+            }
+            (Some(handle.clock()), false)
+        }
+    };
+    Ok(Some(crate::tui::plug_gnss::open_gnss(
+        meta, recorder, clock, with_sim,
+    )?))
 }
 
 /// How the outside source runs: at the stated rate (`--rate`, else the one a resumed session
@@ -259,7 +307,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         cfg.calibration = r.calibration.or(cfg.calibration);
         cfg.resume = Some(r.resume);
     }
-    let result = crate::tui::run::run(cfg, started.recorder, started.feed);
+    let result =
+        crate::tui::run::run_with_gnss(cfg, started.recorder, started.feed, started.gnss);
     if let Some(s) = &session {
         print!("{}", exit_summary(s));
     }

@@ -129,6 +129,8 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             app.size = (w, h);
             None
         }
+        // Shown by the walk screen (its own change); here only heard.
+        Event::GnssFix(_) | Event::GnssLost(_) => None,
         Event::JobDone(super::event::JobDone::FinalFit(result)) => {
             final_fit_done(app, *result);
             None

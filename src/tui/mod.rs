@@ -9,6 +9,7 @@ pub mod event;
 pub mod keys;
 pub mod offer;
 pub mod plug;
+pub mod plug_gnss;
 pub mod ports;
 pub mod resume;
 pub mod run;

@@ -51,6 +51,8 @@ pub fn save_calibration(data_dir: &Path, cal: &Calibration) -> Result<PathBuf, S
 /// The simulator with its operator (`sim::live::LiveSim`), for `--source sim`.
 pub struct SimOperator {
     sim: LiveSim,
+    /// The clock offset of its samples (a resumed session's), s.
+    time_offset_s: f64,
 }
 
 impl SimOperator {
@@ -66,6 +68,11 @@ impl SimOperator {
 
     pub fn with_config(profile: &SensorProfile, config: LiveConfig) -> SimOperator {
         SimOperator {
+            time_offset_s: if config.time_offset_s.is_finite() {
+                config.time_offset_s
+            } else {
+                0.0
+            },
             sim: LiveSim::new(profile, config),
         }
     }
@@ -112,6 +119,10 @@ impl Simulator for SimOperator {
     fn rate_hz(&self) -> f64 {
         self.sim.rate_hz()
     }
+    fn truth(&self) -> Option<(f64, f64, f64)> {
+        let op = self.sim.operator();
+        Some((op.t_s + self.time_offset_s, op.x_m, op.y_m))
+    }
 }
 
 /// The simulator with its operator, for `--source sim`.
@@ -136,6 +147,20 @@ pub struct SessionRecorder {
     disk: Option<DiskRoom>,
     /// Sensor time the free space was last looked at.
     disk_checked_t: Option<f64>,
+    /// The GNSS receiver's `[gnss]`, kept up by its link (`plug_gnss`).
+    gnss: Option<std::sync::Arc<std::sync::Mutex<crate::io::session::GnssMeta>>>,
+}
+
+/// Copies the receiver's `[gnss]` into the session's meta before it is written.
+fn copy_gnss(
+    session: &mut Session,
+    gnss: &Option<std::sync::Arc<std::sync::Mutex<crate::io::session::GnssMeta>>>,
+) {
+    if let Some(g) = gnss
+        && let Ok(m) = g.lock()
+    {
+        session.meta_mut().gnss = Some(m.clone());
+    }
 }
 
 /// The free space is looked at this often, s of sensor time.
@@ -150,6 +175,31 @@ pub fn free_bytes(path: &Path) -> std::io::Result<u64> {
 }
 
 impl SessionRecorder {
+    /// The session's directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Where a second source puts its lines that are no reading (None once closed).
+    pub fn reject_log(&self) -> Option<crate::io::session::RejectLog> {
+        self.session.as_ref().map(Session::reject_log)
+    }
+
+    /// Records a GNSS receiver's `[gnss]` (kept up by its link) with the session, now and at
+    /// every later write of `session.toml`.
+    pub fn record_gnss(
+        &mut self,
+        gnss: std::sync::Arc<std::sync::Mutex<crate::io::session::GnssMeta>>,
+    ) {
+        self.gnss = Some(gnss);
+        if let Some(s) = self.session.as_mut() {
+            copy_gnss(s, &self.gnss);
+            if let Err(e) = s.save_meta() {
+                tracing::warn!(%e, "session.toml");
+            }
+        }
+    }
+
     /// Undoes a start that failed (the source could not be started): the session, still holding
     /// nothing the sensor sent, is removed, so no empty session is left behind.
     pub fn discard(mut self) -> Result<(), SessionError> {
@@ -222,6 +272,7 @@ impl Recorder for SessionRecorder {
             }
             s.meta_mut().rate_hz = Some(rate_hz);
             s.meta_mut().rate_from = Some(from);
+            copy_gnss(s, &self.gnss);
             if let Err(e) = s.save_meta() {
                 tracing::warn!(%e, "session.toml");
             }
@@ -244,6 +295,7 @@ impl Recorder for SessionRecorder {
             if let Some(p) = plan.and_then(|p| toml::Table::try_from(p).ok()) {
                 s.meta_mut().plan = Some(p);
             }
+            copy_gnss(s, &self.gnss);
             if let Err(e) = s.save_meta() {
                 tracing::warn!(%e, "session.toml");
             }
@@ -256,6 +308,7 @@ impl Recorder for SessionRecorder {
                 segmentation: stage.segmentation,
                 finished: stage.finished,
             });
+            copy_gnss(s, &self.gnss);
             if let Err(e) = s.save_meta() {
                 tracing::warn!(%e, "session.toml");
             }
@@ -263,7 +316,10 @@ impl Recorder for SessionRecorder {
     }
     fn close(&mut self) -> Result<(), RecordError> {
         match self.session.take() {
-            Some(s) => s.close().map(|_| ()).map_err(session_error),
+            Some(mut s) => {
+                copy_gnss(&mut s, &self.gnss);
+                s.close().map(|_| ()).map_err(session_error)
+            }
             None => Ok(()),
         }
     }
@@ -319,6 +375,7 @@ pub fn open_session(
             written: 0,
             disk: None,
             disk_checked_t: None,
+            gnss: None,
         },
         rejects,
     })
@@ -337,6 +394,7 @@ pub fn resume_session(dir: &Path) -> Result<OpenedSession, SessionError> {
             written,
             disk: None,
             disk_checked_t: None,
+            gnss: None,
         },
         rejects,
     })

@@ -112,6 +112,11 @@ pub trait Simulator {
     fn advance_to(&mut self, t_s: f64, out: &mut Vec<Sample>);
     /// Nominal sample rate, Hz.
     fn rate_hz(&self) -> f64;
+    /// Where the sensor truly is now: (t on the samples' clock, x, y of the plan), for the
+    /// simulated GNSS receiver (None: the simulator does not say).
+    fn truth(&self) -> Option<(f64, f64, f64)> {
+        None
+    }
 }
 
 /// What a module behind a port reported, kept as the error it is (shown with its own words).

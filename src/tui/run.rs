@@ -80,11 +80,22 @@ fn dispatch_jobs(app: &mut App, done: &mpsc::Sender<Event>) {
 
 /// Runs the field workflow until the user quits or a signal arrives.
 pub fn run(cfg: Config, recorder: Box<dyn Recorder>, feed: Feed) -> anyhow::Result<()> {
+    run_with_gnss(cfg, recorder, feed, None)
+}
+
+/// [`run`], with a GNSS receiver beside the sensor: its fixes are recorded into the session's
+/// `positions.csv` and reach the app as [`Event::GnssFix`] / [`Event::GnssLost`].
+pub fn run_with_gnss(
+    cfg: Config,
+    recorder: Box<dyn Recorder>,
+    feed: Feed,
+    gnss: Option<super::plug_gnss::GnssLink>,
+) -> anyhow::Result<()> {
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()?;
     let mut terminal = ratatui::init();
-    let result = rt.block_on(event_loop(&mut terminal, cfg, recorder, feed));
+    let result = rt.block_on(event_loop(&mut terminal, cfg, recorder, feed, gnss));
     ratatui::restore();
     result
 }
@@ -94,6 +105,7 @@ async fn event_loop(
     cfg: Config,
     recorder: Box<dyn Recorder>,
     feed: Feed,
+    mut gnss: Option<super::plug_gnss::GnssLink>,
 ) -> anyhow::Result<()> {
     use tokio::signal::unix::{SignalKind, signal};
     let start = Instant::now();
@@ -147,6 +159,12 @@ async fn event_loop(
                         apply(&mut app, Event::Samples(std::mem::take(&mut batch)).into(), now);
                     }
                 }
+                if let Some(g) = gnss.as_mut() {
+                    let truth = sim.as_ref().and_then(|(s, _)| s.truth());
+                    for ev in g.poll(truth) {
+                        apply(&mut app, ev.into(), now);
+                    }
+                }
                 apply(&mut app, Event::Tick.into(), now);
                 terminal.draw(|f| f.render_widget(&app, f.area()))?;
             }
@@ -156,6 +174,9 @@ async fn event_loop(
     // The source stops before the session closes, so the lines it has rejected so far reach
     // `rejects.csv` ahead of the close.
     drop(handle);
+    if let Some(g) = gnss.as_mut() {
+        g.close();
+    }
     if let Err(e) = app.recorder.close() {
         tracing::error!(%e, "closing the session");
     }

@@ -15,6 +15,7 @@ mod map;
 mod positioned;
 mod profiles;
 mod record;
+mod record_gnss;
 mod record_serial;
 mod simulate;
 mod study;

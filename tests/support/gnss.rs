@@ -100,3 +100,38 @@ pub fn plan_xy_of(easting_m: f64, northing_m: f64) -> (f64, f64) {
     let f = sim_frame();
     (easting_m - f.origin_e_m, northing_m - f.origin_n_m)
 }
+
+/// A receiver's output for a straight walk north at 1 m/s from the plan's origin: one string
+/// per epoch (its GGA, RMC and GST, CRLF-ended), `rate_hz` epochs a second from UTC `utc0_s`.
+pub fn nmea_epochs(n: usize, rate_hz: f64, utc0_s: f64) -> Vec<String> {
+    let f = sim_frame();
+    (0..n)
+        .map(|k| {
+            let dt = k as f64 / rate_hz;
+            let (lat, lon) = f.to_latlon(1.0, 1.0 + dt);
+            let fix = Fix {
+                t: dt,
+                utc_s: Some(utc0_s + dt),
+                lat_deg: lat,
+                lon_deg: lon,
+                x_m: 1.0,
+                y_m: 1.0 + dt,
+                quality: fluxmap::survey::gnss_track::FixQuality::RtkFixed,
+                hdop: Some(0.7),
+                sigma_m: Some(0.02),
+            };
+            fluxmap::io::gnss::fix_sentences(&fix, (16, 12, 26))
+                .into_iter()
+                .map(|s| s + "\r\n")
+                .collect()
+        })
+        .collect()
+}
+
+/// The fixes of a session's `positions.csv` (on the session's clock, in its first fix's frame).
+pub fn session_positions(dir: &std::path::Path) -> Vec<Fix> {
+    use fluxmap::io::gnss::{FixClock, positions::read_positions};
+    read_positions(&dir.join("positions.csv"), FixClock::Arrival, None)
+        .expect("positions.csv reads")
+        .0
+}

@@ -34,7 +34,11 @@ pub struct PositionsWriter {
     path: PathBuf,
     good_len: u64,
     last_sync: Instant,
+    /// Rows written since the last fsync.
+    unsynced: bool,
     pub rows: u64,
+    /// The bytes of a last row a crash cut short, cut off when the file was continued.
+    pub torn: Option<String>,
 }
 
 impl PositionsWriter {
@@ -51,6 +55,10 @@ impl PositionsWriter {
             .open(&path)
             .map_err(io)?;
         let mut good_len = file.metadata().map_err(io)?.len();
+        let torn = cut_torn_row(&path, good_len).map_err(io)?;
+        if let Some(t) = &torn {
+            good_len -= t.len() as u64;
+        }
         if good_len == 0 {
             file.write_all(format!("{HEADER}\n").as_bytes())
                 .map_err(io)?;
@@ -62,8 +70,19 @@ impl PositionsWriter {
             path,
             good_len,
             last_sync: Instant::now(),
+            unsynced: false,
             rows: 0,
+            torn,
         })
+    }
+
+    /// Makes the rows written durable when the last fsync is a second old (the session's
+    /// policy: a crash, even of the machine, loses at most the last second).
+    pub fn sync_if_due(&mut self) -> Result<(), PositionsError> {
+        if self.unsynced && self.last_sync.elapsed() >= SYNC_EVERY {
+            self.sync()?;
+        }
+        Ok(())
     }
 
     pub fn path(&self) -> &Path {
@@ -76,8 +95,10 @@ impl PositionsWriter {
         let res = self.file.write_all(row.as_bytes()).and_then(|_| {
             if self.last_sync.elapsed() >= SYNC_EVERY {
                 self.last_sync = Instant::now();
+                self.unsynced = false;
                 self.file.sync_data()
             } else {
+                self.unsynced = true;
                 Ok(())
             }
         });
@@ -100,11 +121,40 @@ impl PositionsWriter {
 
     /// Makes everything written durable.
     pub fn sync(&mut self) -> Result<(), PositionsError> {
+        self.last_sync = Instant::now();
+        self.unsynced = false;
         self.file.sync_all().map_err(|e| PositionsError::Io {
             path: self.path.clone(),
             reason: e.to_string(),
         })
     }
+}
+
+/// Cuts a last row without its newline (a crash mid-write) off `path` of `len` bytes, so rows
+/// appended after it stay whole; returns what was cut.
+fn cut_torn_row(path: &Path, len: u64) -> std::io::Result<Option<String>> {
+    use std::io::{Read, Seek, SeekFrom};
+    if len == 0 {
+        return Ok(None);
+    }
+    let mut f = OpenOptions::new().read(true).write(true).open(path)?;
+    let from = len.saturating_sub(4096);
+    f.seek(SeekFrom::Start(from))?;
+    let mut tail = Vec::new();
+    f.read_to_end(&mut tail)?;
+    if tail.last() == Some(&b'\n') {
+        return Ok(None);
+    }
+    let keep = match tail.iter().rposition(|&b| b == b'\n') {
+        Some(i) => from + i as u64 + 1,
+        None if from == 0 => 0,
+        // A "row" of 4 KiB without a newline is no row of this file: leave it for the reader.
+        None => return Ok(None),
+    };
+    let cut = String::from_utf8_lossy(&tail[(keep - from) as usize..]).into_owned();
+    f.set_len(keep)?;
+    f.sync_all()?;
+    Ok(Some(cut))
 }
 
 fn opt(v: Option<f64>) -> String {

@@ -58,6 +58,41 @@ pub struct SessionMeta {
     /// Where the session stands (the screen reached), for a resume.
     #[serde(default)]
     pub stage: Option<SessionStage>,
+    /// The GNSS receiver beside the sensor (`positions.csv`), if there was one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gnss: Option<GnssMeta>,
+}
+
+/// The GNSS receiver of a session (`[gnss]` of `session.toml`): where it was read from, how its
+/// fixes are carried to the sensor, and the frame its positions are in.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub struct GnssMeta {
+    /// The receiver's spec (`serial:/dev/ttyACM0?baud=115200`, `tcp:…`, `file:…`, `sim`).
+    pub source: String,
+    /// The sensor is this far ahead of the antenna along the walk, m.
+    #[serde(default)]
+    pub antenna_offset_along_m: f64,
+    /// ... and this far to the right of it, m.
+    #[serde(default)]
+    pub antenna_offset_across_m: f64,
+    /// A fix describes where the antenna was this long before it arrived, s.
+    #[serde(default)]
+    pub latency_s: f64,
+    /// The frame of the fixes: UTM zone (`33N`), its EPSG code, and the whole-metre origin
+    /// taken off (known once the first fix came).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub zone: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub epsg: Option<u32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin_e_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin_n_m: Option<f64>,
+    /// Fixes written to `positions.csv`, and NMEA lines kept in `rejects.csv`.
+    #[serde(default)]
+    pub fixes: u64,
+    #[serde(default)]
+    pub rejects: u64,
 }
 
 /// Where a session stands (`[stage]` of `session.toml`): rewritten on every change of screen,
@@ -81,6 +116,27 @@ impl SessionMeta {
         self.stage.as_ref().is_some_and(|s| {
             !s.finished && matches!(s.screen.as_str(), "survey-setup" | "walk" | "map")
         })
+    }
+}
+
+impl GnssMeta {
+    /// The frame the session's positions are in, once its first fix named one.
+    pub fn frame(&self) -> Option<crate::survey::geo::LocalFrame> {
+        Some(crate::survey::geo::LocalFrame {
+            zone: crate::survey::geo::UtmZone::parse(self.zone.as_deref()?)?,
+            origin_e_m: self.origin_e_m?,
+            origin_n_m: self.origin_n_m?,
+        })
+    }
+
+    /// Notes `frame` (when there is one yet) as the session's.
+    pub fn note_frame(&mut self, frame: Option<crate::survey::geo::LocalFrame>) {
+        if let Some(f) = frame {
+            self.zone = Some(f.zone.label());
+            self.epsg = Some(f.zone.epsg());
+            self.origin_e_m = Some(f.origin_e_m);
+            self.origin_n_m = Some(f.origin_n_m);
+        }
     }
 }
 

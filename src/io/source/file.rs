@@ -54,7 +54,7 @@ impl FileJob {
 /// A file source may be anything that can be read as a stream of bytes: a regular file, and
 /// also a FIFO, a character device or a socket (read until its end). Only what is missing or a
 /// directory is refused, before the session starts.
-fn check_readable(path: &std::path::Path) -> Result<(), SourceError> {
+pub(crate) fn check_readable(path: &std::path::Path) -> Result<(), SourceError> {
     let refuse = |reason: String| SourceError::Start {
         what: path.display().to_string(),
         reason,

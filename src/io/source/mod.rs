@@ -11,9 +11,9 @@
 mod arrival;
 mod decode;
 mod emit;
-mod file;
+pub(crate) mod file;
 mod sim;
-mod stream;
+pub(crate) mod stream;
 
 pub use crate::io::line::{RejectSink, RejectedLine};
 pub use arrival::{ArrivalClock, RateEstimator};
@@ -28,7 +28,32 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
+use std::time::Instant;
 use tokio::sync::mpsc;
+
+/// The clock a live source stamps what arrives on: seconds since its reader started, plus the
+/// offset of a resumed session. A second source beside it (a GNSS receiver) stamps its lines on
+/// the same clock, so the two line up.
+#[derive(Clone, Copy, Debug)]
+pub struct SourceClock {
+    pub origin: Instant,
+    pub offset_s: f64,
+}
+
+impl SourceClock {
+    /// A clock that reads `offset_s` now.
+    pub fn starting_now(offset_s: f64) -> SourceClock {
+        SourceClock {
+            origin: Instant::now(),
+            offset_s,
+        }
+    }
+
+    /// Now on this clock, s.
+    pub fn now_s(&self) -> f64 {
+        self.offset_s + self.origin.elapsed().as_secs_f64()
+    }
+}
 
 /// Where samples come from, as given on the command line.
 #[derive(Clone, Debug, PartialEq)]
@@ -307,6 +332,7 @@ impl Shared {
 /// Controls a running source; dropping it stops the reader.
 pub struct SourceHandle {
     spec: SourceSpec,
+    clock: SourceClock,
     /// The reader may block in a read that no stop can cut (stdin, a FIFO): not waited for.
     unjoinable: bool,
     shared: Arc<Shared>,
@@ -317,6 +343,11 @@ pub struct SourceHandle {
 impl SourceHandle {
     pub fn spec(&self) -> &SourceSpec {
         &self.spec
+    }
+
+    /// The clock lines arriving without their own time are stamped on (a live sensor's).
+    pub fn clock(&self) -> SourceClock {
+        self.clock
     }
 
     /// The latest counters.
@@ -389,6 +420,8 @@ pub fn spawn_source_keeping_rejects(
     rejects: Option<Box<dyn RejectSink>>,
 ) -> Result<(mpsc::Receiver<SourceEvent>, SourceHandle), SourceError> {
     let (tx, rx) = mpsc::channel(options.channel_batches.max(2));
+    // The reader thread starts its clock a moment after this: microseconds apart.
+    let clock = SourceClock::starting_now(options.time_offset_s);
     let shared = Arc::new(Shared {
         stop: AtomicBool::new(false),
         stats: Mutex::new(SourceStats::default()),
@@ -460,6 +493,7 @@ pub fn spawn_source_keeping_rejects(
         rx,
         SourceHandle {
             unjoinable,
+            clock,
             spec,
             shared,
             commands,

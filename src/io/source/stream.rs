@@ -9,9 +9,9 @@ use std::net::{TcpStream, ToSocketAddrs};
 use std::time::{Duration, Instant};
 
 /// A blocking read returns at least this often, so a stop request is seen.
-const READ_TIMEOUT: Duration = Duration::from_millis(50);
-const BACKOFF_FIRST: Duration = Duration::from_millis(100);
-const BACKOFF_MAX: Duration = Duration::from_secs(2);
+pub(crate) const READ_TIMEOUT: Duration = Duration::from_millis(50);
+pub(crate) const BACKOFF_FIRST: Duration = Duration::from_millis(100);
+pub(crate) const BACKOFF_MAX: Duration = Duration::from_secs(2);
 const READ_CHUNK: usize = 64 * 1024;
 
 /// Something that can be (re)opened into a byte stream.
@@ -76,58 +76,46 @@ impl Opener for TcpOpener {
     }
 }
 
+/// What a reconnecting reader does with the stream it is given: the magnetometer's line
+/// decoder, or a GNSS receiver's fix assembler (`io::gnss::source`). [`reconnect`] owns the
+/// opening, the backoff and the `Lost`/`Back` bookkeeping; a link only reads.
+pub(crate) trait Link {
+    fn should_stop(&self) -> bool;
+    /// The stream is open (`stale`: data was already waiting; `reopened`: after a loss).
+    fn opened(&mut self, stale: bool, reopened: bool);
+    /// Reads until the stream ends or fails (the reason) or a stop is asked (`None`).
+    fn read_until_broken<R: Read>(&mut self, stream: &mut R) -> Option<String>;
+    /// The stream was closed (after a break or a stop).
+    fn closed(&mut self);
+    /// The stream went away or cannot be opened (the reason, naming it).
+    fn lost(&mut self, reason: String);
+    /// Waits `d` unless stopped.
+    fn wait(&mut self, d: Duration);
+}
+
 /// Opens, reads until the stream breaks, reports `Lost`, waits, re-opens and reports `Back`,
-/// until stopped.
-pub(crate) fn run_reconnecting<O: Opener>(
-    opener: O,
-    mut decoder: LineDecoder,
-    mut emitter: Emitter,
-) {
-    let start = Instant::now();
+/// until stopped or the stream ends of itself.
+pub(crate) fn reconnect<O: Opener, L: Link>(opener: &O, link: &mut L) {
     let mut backoff = BACKOFF_FIRST;
     let mut lost = false;
-    let mut opened_before = false;
-    let mut first_open_s = 0.0;
-    let mut buf = vec![0u8; READ_CHUNK];
-    while !emitter.should_stop() {
+    while !link.should_stop() {
         match opener.open() {
             Ok((mut stream, stale)) => {
-                if stale {
-                    decoder.skip_to_next_line();
-                }
-                // The stamped clock starts at the first opening and jumps over later outages.
-                if opened_before {
-                    decoder.resync_clock(start.elapsed().as_secs_f64() - first_open_s);
-                } else {
-                    opened_before = true;
-                    first_open_s = start.elapsed().as_secs_f64();
-                }
-                emitter.set_connected(true);
-                if std::mem::take(&mut lost) {
-                    emitter.count_reconnect();
-                    emitter.control(SourceEvent::Back);
-                } else {
-                    emitter.send_status();
-                }
+                link.opened(stale, std::mem::take(&mut lost));
                 let opened_at = Instant::now();
-                let broken =
-                    read_until_broken(&mut stream, &mut buf, start, &mut decoder, &mut emitter);
+                let broken = link.read_until_broken(&mut stream);
                 drop(stream);
-                end_stream(&mut decoder, &mut emitter, start);
-                emitter.set_connected(false);
+                link.closed();
                 match broken {
                     Some(reason) => {
                         lost = true;
-                        emitter.control(SourceEvent::Lost(format!(
-                            "{}: {reason}",
-                            opener.describe()
-                        )));
+                        link.lost(format!("{}: {reason}", opener.describe()));
                         // A link that held is re-opened at once; a peer that accepts and hangs
                         // up straight away is not hammered.
                         if opened_at.elapsed() >= Duration::from_secs(1) {
                             backoff = BACKOFF_FIRST;
                         } else {
-                            wait_unless_stopped(backoff, &mut emitter);
+                            link.wait(backoff);
                             backoff = (backoff * 2).min(BACKOFF_MAX);
                         }
                     }
@@ -137,18 +125,88 @@ pub(crate) fn run_reconnecting<O: Opener>(
             Err(reason) => {
                 if !lost {
                     lost = true;
-                    emitter.set_connected(false);
-                    emitter.control(SourceEvent::Lost(format!(
-                        "{}: cannot open: {reason}",
-                        opener.describe()
-                    )));
+                    link.lost(format!("{}: cannot open: {reason}", opener.describe()));
                 }
-                wait_unless_stopped(backoff, &mut emitter);
+                link.wait(backoff);
                 backoff = (backoff * 2).min(BACKOFF_MAX);
             }
         }
     }
-    finish(&mut decoder, &mut emitter, false);
+}
+
+/// The magnetometer's side of a reconnecting stream.
+struct SampleLink {
+    decoder: LineDecoder,
+    emitter: Emitter,
+    start: Instant,
+    opened_before: bool,
+    first_open_s: f64,
+    buf: Vec<u8>,
+}
+
+impl Link for SampleLink {
+    fn should_stop(&self) -> bool {
+        self.emitter.should_stop()
+    }
+
+    fn opened(&mut self, stale: bool, reopened: bool) {
+        if stale {
+            self.decoder.skip_to_next_line();
+        }
+        // The stamped clock starts at the first opening and jumps over later outages.
+        if self.opened_before {
+            self.decoder
+                .resync_clock(self.start.elapsed().as_secs_f64() - self.first_open_s);
+        } else {
+            self.opened_before = true;
+            self.first_open_s = self.start.elapsed().as_secs_f64();
+        }
+        self.emitter.set_connected(true);
+        if reopened {
+            self.emitter.count_reconnect();
+            self.emitter.control(SourceEvent::Back);
+        } else {
+            self.emitter.send_status();
+        }
+    }
+
+    fn read_until_broken<R: Read>(&mut self, stream: &mut R) -> Option<String> {
+        read_until_broken(
+            stream,
+            &mut self.buf,
+            self.start,
+            &mut self.decoder,
+            &mut self.emitter,
+        )
+    }
+
+    fn closed(&mut self) {
+        end_stream(&mut self.decoder, &mut self.emitter, self.start);
+        self.emitter.set_connected(false);
+    }
+
+    fn lost(&mut self, reason: String) {
+        self.emitter.set_connected(false);
+        self.emitter.control(SourceEvent::Lost(reason));
+    }
+
+    fn wait(&mut self, d: Duration) {
+        wait_unless_stopped(d, &mut self.emitter);
+    }
+}
+
+/// The magnetometer's serial port or TCP connection, re-opened whenever it goes away.
+pub(crate) fn run_reconnecting<O: Opener>(opener: O, decoder: LineDecoder, emitter: Emitter) {
+    let mut link = SampleLink {
+        decoder,
+        emitter,
+        start: Instant::now(),
+        opened_before: false,
+        first_open_s: 0.0,
+        buf: vec![0u8; READ_CHUNK],
+    };
+    reconnect(&opener, &mut link);
+    finish(&mut link.decoder, &mut link.emitter, false);
 }
 
 /// Reads stdin until its end.

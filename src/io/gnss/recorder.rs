@@ -1,0 +1,167 @@
+//! A GNSS receiver recorded into a session, for `record --gnss` and the TUI alike: every fix
+//! to `positions.csv` as it comes (handed to the OS at once, fsynced every second, as
+//! `samples.csv`), every line that is no sentence to the session's `rejects.csv` with its
+//! reason, and the receiver's spec, counts and frame kept for `[gnss]` of `session.toml`.
+
+use super::positions::{PositionsError, PositionsWriter};
+use super::source::{GnssItem, GnssSource, GnssSourceError, TruthFeed, sim_grade};
+use super::FixClock;
+use crate::io::session::{GnssMeta, RejectLog};
+use crate::io::source::{RejectSink, RejectedLine, SourceClock};
+use crate::sim::gnss::GnssSimOptions;
+use crate::survey::geo::{LocalFrame, UtmZone};
+use std::path::Path;
+
+/// Where the simulated receiver lays the simulator's plan on the globe (the plan's (0, 0)).
+pub const SIM_ORIGIN_LAT_LON: (f64, f64) = (59.8586, 17.6389);
+
+#[derive(Debug, thiserror::Error)]
+pub enum GnssRecordError {
+    #[error(transparent)]
+    Source(#[from] GnssSourceError),
+    #[error(transparent)]
+    Positions(#[from] PositionsError),
+    #[error("GNSS source '{0}': the simulated receiver walks with the simulated sensor (source sim)")]
+    NotSim(String),
+}
+
+/// The receiver being recorded.
+pub struct GnssRecorder {
+    source: GnssSource,
+    /// The simulated receiver's truth (None for a real receiver).
+    feed: Option<TruthFeed>,
+    writer: PositionsWriter,
+    rejects: RejectLog,
+    meta: GnssMeta,
+}
+
+impl GnssRecorder {
+    /// Opens the receiver `meta.source` names for the session in `dir`: `sim` (or
+    /// `sim?grade=…`) when the sensor is the simulator (`with_sim`), else the spec's receiver,
+    /// stamped on the sensor source's `clock`. A session that had a frame keeps it.
+    pub fn open(
+        mut meta: GnssMeta,
+        dir: &Path,
+        rejects: RejectLog,
+        clock: SourceClock,
+        with_sim: bool,
+    ) -> Result<GnssRecorder, GnssRecordError> {
+        let frame = meta.frame();
+        let (source, feed) = match sim_grade(&meta.source) {
+            Some(grade) => {
+                let grade = grade?;
+                if !with_sim {
+                    return Err(GnssRecordError::NotSim(meta.source.clone()));
+                }
+                let (lat, lon) = SIM_ORIGIN_LAT_LON;
+                let frame = match frame {
+                    Some(f) => f,
+                    None => LocalFrame::about(lat, lon).map_err(|e| GnssSourceError::Start {
+                        spec: meta.source.clone(),
+                        reason: e.to_string(),
+                    })?,
+                };
+                let o = GnssSimOptions {
+                    grade,
+                    ..GnssSimOptions::default()
+                };
+                let (s, feed) = GnssSource::simulated(o, frame)?;
+                (s, Some(feed))
+            }
+            None => (
+                GnssSource::open_on(&meta.source, FixClock::Arrival, frame, clock)?,
+                None,
+            ),
+        };
+        // Opened after the receiver: a start that fails leaves no positions.csv behind.
+        let writer = PositionsWriter::open(dir)?;
+        let mut rejects = rejects;
+        if let Some(torn) = &writer.torn {
+            // The row a crash cut short is kept where the session keeps what it could not use.
+            rejects.reject(&[RejectedLine {
+                arrival_s: clock.now_s(),
+                reason: "positions.csv: a row cut short by a crash".into(),
+                line: torn.as_bytes().to_vec(),
+            }]);
+        }
+        meta.note_frame(source.frame());
+        Ok(GnssRecorder {
+            source,
+            feed,
+            writer,
+            rejects,
+            meta,
+        })
+    }
+
+    pub fn spec(&self) -> &str {
+        &self.meta.source
+    }
+
+    /// `[gnss]` as it stands (counts and frame so far).
+    pub fn meta(&self) -> &GnssMeta {
+        &self.meta
+    }
+
+    /// Feeds the simulated receiver where the sensor truly is (`truth`: t, x, y of the plan),
+    /// records what the receiver sent and returns it but its rejects (kept in `rejects.csv`).
+    /// A failed write comes back after the fixes were still handed on.
+    pub fn poll(
+        &mut self,
+        truth: Option<(f64, f64, f64)>,
+    ) -> (Vec<GnssItem>, Option<PositionsError>) {
+        if let (Some(feed), Some((t, x, y))) = (&self.feed, truth) {
+            let _ = feed.push(t, x, y);
+        }
+        let items = self.source.try_items();
+        let (out, mut failure) = self.record(items);
+        if let Err(e) = self.writer.sync_if_due() {
+            failure = failure.or(Some(e));
+        }
+        (out, failure)
+    }
+
+    fn record(&mut self, items: Vec<GnssItem>) -> (Vec<GnssItem>, Option<PositionsError>) {
+        let mut out = Vec::with_capacity(items.len());
+        let mut failure = None;
+        for item in items {
+            match item {
+                GnssItem::Fix(f) => {
+                    let zone = self
+                        .source
+                        .frame()
+                        .map_or_else(|| UtmZone::of(f.lat_deg, f.lon_deg), |fr| fr.zone);
+                    match self.writer.write(&f, zone) {
+                        Ok(()) => self.meta.fixes += 1,
+                        Err(e) => failure = failure.or(Some(e)),
+                    }
+                    out.push(GnssItem::Fix(f));
+                }
+                GnssItem::Reject(r) => {
+                    self.rejects.reject(&[RejectedLine {
+                        arrival_s: r.t,
+                        reason: format!("gnss line {}: {}", r.line_no, r.error),
+                        line: r.text.into_bytes(),
+                    }]);
+                    self.meta.rejects += 1;
+                }
+                other => out.push(other),
+            }
+        }
+        self.meta.note_frame(self.source.frame());
+        (out, failure)
+    }
+
+    /// Stops the receiver, records what it still had and makes the positions durable.
+    pub fn close(&mut self) -> (Vec<GnssItem>, Result<GnssMeta, PositionsError>) {
+        self.feed = None;
+        let rest = self.source.close();
+        let (out, failure) = self.record(rest);
+        let synced = self.writer.sync();
+        let meta = match (failure, synced) {
+            (Some(e), _) | (None, Err(e)) => Err(e),
+            (None, Ok(())) => Ok(self.meta.clone()),
+        };
+        (out, meta)
+    }
+}

@@ -1,0 +1,233 @@
+//! `fluxmap record --gnss SPEC`: a receiver on a pseudo-terminal beside a sensor on another,
+//! a receiver over TCP beside the simulator (killed with SIGKILL mid-record, then resumed), and
+//! the public dashcam log replayed at its own pace.
+
+use crate::support::cmd::{record, signal};
+use crate::support::gnss::{dashcam_log, nmea_epochs, session_positions};
+use crate::support::pty::{self, plug_in};
+use fluxmap::io::gnss::{logged_speeds_m_s, nmea};
+use fluxmap::io::session::{SessionMeta, read_session_samples};
+use std::io::{BufRead, BufReader, Write};
+use std::path::Path;
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+fn meta(dir: &Path) -> SessionMeta {
+    SessionMeta::read(dir).unwrap()
+}
+
+/// The GNSS rows of a session's `rejects.csv`.
+fn gnss_rejects(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("rejects.csv"))
+        .unwrap()
+        .lines()
+        .filter(|l| l.contains("gnss line "))
+        .map(String::from)
+        .collect()
+}
+
+/// Waits until the child printed a line starting with `what` (the output is drained after).
+fn wait_for_line(child: &mut std::process::Child, what: &str) {
+    let out = child.stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(out).lines().map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    let until = Instant::now() + Duration::from_secs(30);
+    while Instant::now() < until {
+        if let Ok(l) = rx.recv_timeout(Duration::from_millis(100))
+            && l.starts_with(what)
+        {
+            // Keep draining so the child never blocks on a full pipe.
+            std::thread::spawn(move || while rx.recv().is_ok() {});
+            return;
+        }
+    }
+    panic!("no line starting '{what}'");
+}
+
+#[test]
+fn a_receiver_on_a_pty_beside_a_sensor_on_a_pty() {
+    let _ptys = pty::exclusive();
+    let tmp = tempfile::tempdir().unwrap();
+    let (mag_link, gnss_link) = (tmp.path().join("ttyMAG"), tmp.path().join("ttyGNSS"));
+    let (mut mag, _mag_slave) = plug_in(&mag_link);
+    let (mut gnss, _gnss_slave) = plug_in(&gnss_link);
+    let dir = tmp.path().join("s");
+    let mut child = record(
+        format!("serial:{}?baud=115200", mag_link.display()),
+        "generic",
+        &dir,
+        &tmp.path().join("data"),
+    )
+    .args(["--gnss", &format!("serial:{}?baud=38400", gnss_link.display())])
+    .args(["--antenna-offset-m", "0.8,-0.1", "--gnss-latency-s", "0.05"])
+    .stdout(Stdio::piped())
+    .spawn()
+    .unwrap();
+    wait_for_line(&mut child, "recording GNSS");
+    std::thread::sleep(Duration::from_millis(300));
+    // 4 s: the sensor at 100 Hz, the receiver at 5 Hz, sent together; one corrupted sentence
+    // and one line of junk among them.
+    let epochs = nmea_epochs(20, 5.0, 36_000.0);
+    let start = Instant::now();
+    let mut sent_fixes = 0;
+    for k in 0..400usize {
+        let due = start + Duration::from_millis(10 * k as u64);
+        if let Some(w) = due.checked_duration_since(Instant::now()) {
+            std::thread::sleep(w);
+        }
+        pty::write_all(&mut mag, format!("{:.3},-20000.5,{:.2}\n", 40_000.0 + k as f64, 0.5 * k as f64).as_bytes());
+        if k % 20 == 0 {
+            let mut e = epochs[k / 20].clone();
+            if k == 100 {
+                e = e.replacen("GNGGA,", "GNGGA,9", 1);
+                pty::write_all(&mut gnss, b"\x00\x07 noise on the line\r\n");
+            } else {
+                sent_fixes += 1;
+            }
+            pty::write_all(&mut gnss, e.as_bytes());
+        }
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(signal("-INT", child.id()));
+    assert!(child.wait().unwrap().success());
+
+    let fixes = session_positions(&dir);
+    // The corrupted GGA's epoch still has its RMC: every epoch is a fix, the bad GGA a reject.
+    assert_eq!(fixes.len(), 20, "{fixes:?}");
+    assert_eq!(sent_fixes, 19);
+    let rejects = gnss_rejects(&dir);
+    assert_eq!(rejects.len(), 2, "{rejects:?}");
+    assert!(rejects.iter().any(|r| r.contains("checksum mismatch")), "{rejects:?}");
+    assert!(rejects.iter().any(|r| r.contains("noise on the line")), "{rejects:?}");
+    // On the sensor's clock: the first fix came with the first reading.
+    let samples = read_session_samples(&dir).unwrap().samples;
+    assert!(samples.len() >= 390, "{}", samples.len());
+    let gap = (fixes[0].t - samples[0].t).abs();
+    eprintln!("pty: first fix {:.3} s, first sample {:.3} s", fixes[0].t, samples[0].t);
+    assert!(gap < 0.3, "first fix at {}, first sample at {}", fixes[0].t, samples[0].t);
+    let steps: Vec<f64> = fixes.windows(2).map(|w| w[1].t - w[0].t).collect();
+    assert!(steps.iter().all(|s| (s - 0.2).abs() < 0.1), "{steps:?}");
+    let g = meta(&dir).gnss.expect("[gnss]");
+    assert!(g.source.contains("ttyGNSS"));
+    assert_eq!((g.antenna_offset_along_m, g.antenna_offset_across_m), (0.8, -0.1));
+    assert_eq!(g.latency_s, 0.05);
+    assert_eq!((g.zone.as_deref(), g.epsg), (Some("33N"), Some(32633)));
+    assert_eq!((g.fixes, g.rejects), (20, 2));
+}
+
+/// A TCP server that sends `epochs` one every `every`, then holds the connection open.
+fn serve_nmea(epochs: Vec<String>, every: Duration) -> (String, std::thread::JoinHandle<()>) {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap().to_string();
+    listener.set_nonblocking(true).unwrap();
+    let h = std::thread::spawn(move || {
+        // Gives up after a while: a test that fails never hangs on its server.
+        let until = Instant::now() + Duration::from_secs(20);
+        let mut c = loop {
+            match listener.accept() {
+                Ok((c, _)) => break c,
+                Err(_) if Instant::now() < until => std::thread::sleep(Duration::from_millis(20)),
+                Err(_) => return,
+            }
+        };
+        let _ = c.set_nonblocking(false);
+        for e in epochs {
+            if c.write_all(e.as_bytes()).is_err() {
+                return;
+            }
+            std::thread::sleep(every);
+        }
+        std::thread::sleep(Duration::from_secs(1));
+    });
+    (addr, h)
+}
+
+#[test]
+fn a_receiver_over_tcp_survives_sigkill_and_a_resume_appends() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("s");
+    let data = tmp.path().join("data");
+    let (addr, server) = serve_nmea(nmea_epochs(100, 10.0, 50_000.0), Duration::from_millis(50));
+    let mut child = record("sim", "generic", &dir, &data)
+        .args(["--gnss", &format!("tcp:{addr}"), "--speed-up", "1"])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for_line(&mut child, "recording GNSS");
+    // Killed mid-stream: 2.5 s of the 5 s the server sends.
+    std::thread::sleep(Duration::from_millis(2500));
+    assert!(signal("-KILL", child.id()));
+    let _ = child.wait();
+    let _ = server.join();
+    let fixes = session_positions(&dir);
+    eprintln!("tcp: {} fixes in positions.csv after SIGKILL at 2.5 s", fixes.len());
+    // About 2.5 s / 50 ms of epochs were sent (less the start); at most a second is lost.
+    assert!(fixes.len() >= 20, "{}", fixes.len());
+    assert!(fixes.windows(2).all(|w| w[1].t >= w[0].t && w[1].utc_s > w[0].utc_s));
+
+    // Resumed: the receiver named in session.toml, positions appended after the crash's.
+    let (addr2, server2) = serve_nmea(nmea_epochs(10, 10.0, 60_000.0), Duration::from_millis(50));
+    let toml_path = dir.join("session.toml");
+    let text = std::fs::read_to_string(&toml_path).unwrap();
+    std::fs::write(&toml_path, text.replace(&addr, &addr2)).unwrap();
+    let o = crate::support::cmd::fluxmap(["record", "--resume"])
+        .arg(&dir)
+        .arg("--data-dir")
+        .arg(&data)
+        .args(["--duration", "1.5", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let _ = server2.join();
+    let after = session_positions(&dir);
+    assert_eq!(after.len(), fixes.len() + 10, "{} then {}", fixes.len(), after.len());
+    let text = std::fs::read_to_string(dir.join("positions.csv")).unwrap();
+    assert_eq!(text.matches("t,utc_s").count(), 1);
+    // The resumed run's clock goes on after the crash's.
+    assert!(after[fixes.len()].t > fixes[fixes.len() - 1].t);
+    assert_eq!(meta(&dir).gnss.unwrap().fixes as usize, after.len());
+}
+
+#[test]
+fn the_dashcam_log_replays_at_its_own_pace() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("s");
+    let spec = format!("file:{}?realtime", dashcam_log().display());
+    let o = record("sim", "generic", &dir, &tmp.path().join("data"))
+        .args(["--gnss", &spec, "--duration", "4.5", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let fixes = session_positions(&dir);
+    // Cut short: 4.5 s of the log's 61, one fix a second.
+    assert!((4..=6).contains(&fixes.len()), "{}", fixes.len());
+    // Every line a fix's sentence or a kept reject: the camera's own $GSENSORD lines (no
+    // checksum), never a bad checksum.
+    let rejects = gnss_rejects(&dir);
+    assert!(!rejects.is_empty());
+    assert!(rejects.iter().all(|r| r.contains("GSENSORD") && r.contains("no checksum")), "{rejects:?}");
+    // Paced by the log's UTC: arrivals a second apart as its fixes are.
+    for w in fixes.windows(2) {
+        let (dt, dutc) = (w[1].t - w[0].t, w[1].utc_s.unwrap() - w[0].utc_s.unwrap());
+        assert!((dt - dutc).abs() < 0.15, "{dt} vs {dutc}");
+    }
+    // The speed from the positions recorded matches the log's own speed over ground.
+    let log = std::fs::read_to_string(dashcam_log()).unwrap();
+    let sog: Vec<(f64, f64)> = logged_speeds_m_s(&log)
+        .into_iter()
+        .filter_map(|(t, v)| Some((t?, v)))
+        .collect();
+    for w in fixes.windows(2) {
+        let dt = w[1].utc_s.unwrap() - w[0].utc_s.unwrap();
+        let v = (w[1].x_m - w[0].x_m).hypot(w[1].y_m - w[0].y_m) / dt;
+        let at = |u: f64| sog.iter().find(|(t, _)| (t - u).abs() < 1e-6).map(|x| x.1);
+        let logged = 0.5 * (at(w[0].utc_s.unwrap()).unwrap() + at(w[1].utc_s.unwrap()).unwrap());
+        eprintln!("dashcam replay: {v:.3} m/s by positions, {logged:.3} m/s logged");
+        assert!((v - logged).abs() / logged <= 0.05, "{v} vs {logged}");
+    }
+    let _ = nmea::TALKERS;
+}
