@@ -3,8 +3,8 @@
 //! and the simulator's receiver written as NMEA.
 
 use crate::io::gnss::positions::{POSITIONS_FILE, read_positions};
-use crate::io::session::{GnssMeta, SessionMeta};
 use crate::io::gnss::{FixClock, NmeaCounts, fix_sentences, read_nmea_log};
+use crate::io::session::{GnssMeta, SessionMeta};
 use crate::sim::gnss::{GnssGrade, GnssSimOptions, simulate_fixes};
 use crate::sim::{SimOutput, TruthRow};
 use crate::survey::geo::LocalFrame;
@@ -64,9 +64,11 @@ impl MapGnssArgs {
         if !(self.gnss_max_sigma.is_finite() && self.gnss_max_sigma > 0.0) {
             bail!("--gnss-max-sigma: must be a positive number of metres");
         }
-        let (along, across) = self.antenna_offset.unwrap_or(session.map_or((0.0, 0.0), |g| {
-            (g.antenna_offset_along_m, g.antenna_offset_across_m)
-        }));
+        let (along, across) = self
+            .antenna_offset
+            .unwrap_or(session.map_or((0.0, 0.0), |g| {
+                (g.antenna_offset_along_m, g.antenna_offset_across_m)
+            }));
         Ok(TrackOptions {
             offset_along_m: along,
             offset_across_m: across,

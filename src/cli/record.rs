@@ -274,7 +274,11 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     if !args.quiet {
         say!("recording {spec} into {}", dir.display());
         if let Some(g) = &gnss {
-            say!("recording GNSS {} into {}", g.spec(), dir.join("positions.csv").display());
+            say!(
+                "recording GNSS {} into {}",
+                g.spec(),
+                dir.join("positions.csv").display()
+            );
         }
     }
     let mut gnss_tick = tokio::time::interval(Duration::from_millis(100));
@@ -393,9 +397,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     }
     let meta = closed.with_context(|| format!("closing session {}", dir.display()))?;
     if let Some((fixes, rejected)) = gnss_counts {
-        say!(
-            "gnss: {fixes} fixes in positions.csv, {rejected} NMEA lines kept in rejects.csv"
-        );
+        say!("gnss: {fixes} fixes in positions.csv, {rejected} NMEA lines kept in rejects.csv");
     }
     let c = &meta.counts;
     say!(

@@ -47,11 +47,11 @@ impl RecordGnssArgs {
         if !(latency_s.is_finite() && latency_s.abs() <= 10.0) {
             bail!("--gnss-latency-s: must be within ±10 s, got {latency_s}");
         }
-        let (along, across) = self.antenna_offset_m.unwrap_or(
-            before.map_or((0.0, 0.0), |g| {
+        let (along, across) = self
+            .antenna_offset_m
+            .unwrap_or(before.map_or((0.0, 0.0), |g| {
                 (g.antenna_offset_along_m, g.antenna_offset_across_m)
-            }),
-        );
+            }));
         // The frame stays the session's, so a resumed run's positions are in the same one.
         let same_receiver = before.is_some_and(|g| g.source == source);
         let mut meta = GnssMeta {

@@ -307,8 +307,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         cfg.calibration = r.calibration.or(cfg.calibration);
         cfg.resume = Some(r.resume);
     }
-    let result =
-        crate::tui::run::run_with_gnss(cfg, started.recorder, started.feed, started.gnss);
+    let result = crate::tui::run::run_with_gnss(cfg, started.recorder, started.feed, started.gnss);
     if let Some(s) = &session {
         print!("{}", exit_summary(s));
     }

@@ -62,7 +62,10 @@ fn a_receiver_on_a_pty_beside_a_sensor_on_a_pty() {
         &dir,
         &tmp.path().join("data"),
     )
-    .args(["--gnss", &format!("serial:{}?baud=38400", gnss_link.display())])
+    .args([
+        "--gnss",
+        &format!("serial:{}?baud=38400", gnss_link.display()),
+    ])
     .args(["--antenna-offset-m", "0.8,-0.1", "--gnss-latency-s", "0.05"])
     .stdout(Stdio::piped())
     .spawn()
@@ -79,7 +82,15 @@ fn a_receiver_on_a_pty_beside_a_sensor_on_a_pty() {
         if let Some(w) = due.checked_duration_since(Instant::now()) {
             std::thread::sleep(w);
         }
-        pty::write_all(&mut mag, format!("{:.3},-20000.5,{:.2}\n", 40_000.0 + k as f64, 0.5 * k as f64).as_bytes());
+        pty::write_all(
+            &mut mag,
+            format!(
+                "{:.3},-20000.5,{:.2}\n",
+                40_000.0 + k as f64,
+                0.5 * k as f64
+            )
+            .as_bytes(),
+        );
         if k % 20 == 0 {
             let mut e = epochs[k / 20].clone();
             if k == 100 {
@@ -101,19 +112,36 @@ fn a_receiver_on_a_pty_beside_a_sensor_on_a_pty() {
     assert_eq!(sent_fixes, 19);
     let rejects = gnss_rejects(&dir);
     assert_eq!(rejects.len(), 2, "{rejects:?}");
-    assert!(rejects.iter().any(|r| r.contains("checksum mismatch")), "{rejects:?}");
-    assert!(rejects.iter().any(|r| r.contains("noise on the line")), "{rejects:?}");
+    assert!(
+        rejects.iter().any(|r| r.contains("checksum mismatch")),
+        "{rejects:?}"
+    );
+    assert!(
+        rejects.iter().any(|r| r.contains("noise on the line")),
+        "{rejects:?}"
+    );
     // On the sensor's clock: the first fix came with the first reading.
     let samples = read_session_samples(&dir).unwrap().samples;
     assert!(samples.len() >= 390, "{}", samples.len());
     let gap = (fixes[0].t - samples[0].t).abs();
-    eprintln!("pty: first fix {:.3} s, first sample {:.3} s", fixes[0].t, samples[0].t);
-    assert!(gap < 0.3, "first fix at {}, first sample at {}", fixes[0].t, samples[0].t);
+    eprintln!(
+        "pty: first fix {:.3} s, first sample {:.3} s",
+        fixes[0].t, samples[0].t
+    );
+    assert!(
+        gap < 0.3,
+        "first fix at {}, first sample at {}",
+        fixes[0].t,
+        samples[0].t
+    );
     let steps: Vec<f64> = fixes.windows(2).map(|w| w[1].t - w[0].t).collect();
     assert!(steps.iter().all(|s| (s - 0.2).abs() < 0.1), "{steps:?}");
     let g = meta(&dir).gnss.expect("[gnss]");
     assert!(g.source.contains("ttyGNSS"));
-    assert_eq!((g.antenna_offset_along_m, g.antenna_offset_across_m), (0.8, -0.1));
+    assert_eq!(
+        (g.antenna_offset_along_m, g.antenna_offset_across_m),
+        (0.8, -0.1)
+    );
     assert_eq!(g.latency_s, 0.05);
     assert_eq!((g.zone.as_deref(), g.epsg), (Some("33N"), Some(32633)));
     assert_eq!((g.fixes, g.rejects), (20, 2));
@@ -164,10 +192,17 @@ fn a_receiver_over_tcp_survives_sigkill_and_a_resume_appends() {
     let _ = child.wait();
     let _ = server.join();
     let fixes = session_positions(&dir);
-    eprintln!("tcp: {} fixes in positions.csv after SIGKILL at 2.5 s", fixes.len());
+    eprintln!(
+        "tcp: {} fixes in positions.csv after SIGKILL at 2.5 s",
+        fixes.len()
+    );
     // About 2.5 s / 50 ms of epochs were sent (less the start); at most a second is lost.
     assert!(fixes.len() >= 20, "{}", fixes.len());
-    assert!(fixes.windows(2).all(|w| w[1].t >= w[0].t && w[1].utc_s > w[0].utc_s));
+    assert!(
+        fixes
+            .windows(2)
+            .all(|w| w[1].t >= w[0].t && w[1].utc_s > w[0].utc_s)
+    );
 
     // Resumed: the receiver named in session.toml, positions appended after the crash's.
     let (addr2, server2) = serve_nmea(nmea_epochs(10, 10.0, 60_000.0), Duration::from_millis(50));
@@ -184,7 +219,13 @@ fn a_receiver_over_tcp_survives_sigkill_and_a_resume_appends() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let _ = server2.join();
     let after = session_positions(&dir);
-    assert_eq!(after.len(), fixes.len() + 10, "{} then {}", fixes.len(), after.len());
+    assert_eq!(
+        after.len(),
+        fixes.len() + 10,
+        "{} then {}",
+        fixes.len(),
+        after.len()
+    );
     let text = std::fs::read_to_string(dir.join("positions.csv")).unwrap();
     assert_eq!(text.matches("t,utc_s").count(), 1);
     // The resumed run's clock goes on after the crash's.
@@ -209,7 +250,12 @@ fn the_dashcam_log_replays_at_its_own_pace() {
     // checksum), never a bad checksum.
     let rejects = gnss_rejects(&dir);
     assert!(!rejects.is_empty());
-    assert!(rejects.iter().all(|r| r.contains("GSENSORD") && r.contains("no checksum")), "{rejects:?}");
+    assert!(
+        rejects
+            .iter()
+            .all(|r| r.contains("GSENSORD") && r.contains("no checksum")),
+        "{rejects:?}"
+    );
     // Paced by the log's UTC: arrivals a second apart as its fixes are.
     for w in fixes.windows(2) {
         let (dt, dutc) = (w[1].t - w[0].t, w[1].utc_s.unwrap() - w[0].utc_s.unwrap());

@@ -37,6 +37,8 @@ pub struct PositionsWriter {
     /// Rows written since the last fsync.
     unsynced: bool,
     pub rows: u64,
+    /// Rows the file held when it was opened (a resumed session's).
+    pub rows_before: u64,
     /// The bytes of a last row a crash cut short, cut off when the file was continued.
     pub torn: Option<String>,
 }
@@ -59,6 +61,7 @@ impl PositionsWriter {
         if let Some(t) = &torn {
             good_len -= t.len() as u64;
         }
+        let rows_before = count_rows(&path).map_err(io)?;
         if good_len == 0 {
             file.write_all(format!("{HEADER}\n").as_bytes())
                 .map_err(io)?;
@@ -72,6 +75,7 @@ impl PositionsWriter {
             last_sync: Instant::now(),
             unsynced: false,
             rows: 0,
+            rows_before,
             torn,
         })
     }
@@ -128,6 +132,22 @@ impl PositionsWriter {
             reason: e.to_string(),
         })
     }
+}
+
+/// Whole rows after the header, streamed (the file is never held whole).
+fn count_rows(path: &Path) -> std::io::Result<u64> {
+    use std::io::Read;
+    let mut f = File::open(path)?;
+    let mut buf = vec![0u8; 64 * 1024];
+    let mut lines = 0u64;
+    loop {
+        let n = f.read(&mut buf)?;
+        if n == 0 {
+            break;
+        }
+        lines += buf[..n].iter().filter(|&&b| b == b'\n').count() as u64;
+    }
+    Ok(lines.saturating_sub(1))
 }
 
 /// Cuts a last row without its newline (a crash mid-write) off `path` of `len` bytes, so rows

@@ -3,9 +3,9 @@
 //! `samples.csv`), every line that is no sentence to the session's `rejects.csv` with its
 //! reason, and the receiver's spec, counts and frame kept for `[gnss]` of `session.toml`.
 
+use super::FixClock;
 use super::positions::{PositionsError, PositionsWriter};
 use super::source::{GnssItem, GnssSource, GnssSourceError, TruthFeed, sim_grade};
-use super::FixClock;
 use crate::io::session::{GnssMeta, RejectLog};
 use crate::io::source::{RejectSink, RejectedLine, SourceClock};
 use crate::sim::gnss::GnssSimOptions;
@@ -21,7 +21,9 @@ pub enum GnssRecordError {
     Source(#[from] GnssSourceError),
     #[error(transparent)]
     Positions(#[from] PositionsError),
-    #[error("GNSS source '{0}': the simulated receiver walks with the simulated sensor (source sim)")]
+    #[error(
+        "GNSS source '{0}': the simulated receiver walks with the simulated sensor (source sim)"
+    )]
     NotSim(String),
 }
 
@@ -75,6 +77,8 @@ impl GnssRecorder {
         };
         // Opened after the receiver: a start that fails leaves no positions.csv behind.
         let writer = PositionsWriter::open(dir)?;
+        // What the file holds is the count (a crash may have come before session.toml kept it).
+        meta.fixes = writer.rows_before;
         let mut rejects = rejects;
         if let Some(torn) = &writer.torn {
             // The row a crash cut short is kept where the session keeps what it could not use.

@@ -15,9 +15,7 @@
 //!   same code as a day with it.
 
 use super::{FixAssembler, FixClock, NmeaCounts, fix_sentences, nmea};
-use crate::io::source::stream::{
-    Link, Opener, READ_TIMEOUT, SerialOpener, TcpOpener, reconnect,
-};
+use crate::io::source::stream::{Link, Opener, READ_TIMEOUT, SerialOpener, TcpOpener, reconnect};
 use crate::io::source::{SourceClock, SourceSpec, SpecError};
 use crate::sim::gnss::{GnssSim, GnssSimOptions};
 use crate::survey::geo::LocalFrame;
@@ -380,7 +378,9 @@ impl Feeder {
 
     /// One line that arrived at `arrival_t`.
     fn line(&mut self, line: &str, arrival_t: f64) {
-        let fix = self.assembler.push_line(line.trim_end_matches('\r'), arrival_t);
+        let fix = self
+            .assembler
+            .push_line(line.trim_end_matches('\r'), arrival_t);
         self.publish(fix);
     }
 

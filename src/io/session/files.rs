@@ -73,7 +73,13 @@ pub(super) fn holds_nothing_sent(dir: &Path) -> bool {
 /// Removes the files of a session (not its lock, which the caller holds). Missing ones are fine.
 pub(super) fn remove_session_files(dir: &Path) -> Result<(), SessionError> {
     let positions = crate::io::gnss::positions::POSITIONS_FILE;
-    for name in [SAMPLES_FILE, EVENTS_FILE, REJECTS_FILE, META_FILE, positions] {
+    for name in [
+        SAMPLES_FILE,
+        EVENTS_FILE,
+        REJECTS_FILE,
+        META_FILE,
+        positions,
+    ] {
         let path = dir.join(name);
         match std::fs::remove_file(&path) {
             Ok(()) => {}

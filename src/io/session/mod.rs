@@ -33,8 +33,9 @@ mod writer;
 
 pub use error::SessionError;
 pub use meta::{
-    EVENTS_FILE, EVENTS_HEADER, EventKind, GnssMeta, LOCK_FILE, META_FILE, REJECTS_FILE, REJECTS_HEADER,
-    RateFrom, SAMPLES_FILE, SAMPLES_HEADER, SessionCounts, SessionMeta, SessionStage,
+    EVENTS_FILE, EVENTS_HEADER, EventKind, GnssMeta, LOCK_FILE, META_FILE, REJECTS_FILE,
+    REJECTS_HEADER, RateFrom, SAMPLES_FILE, SAMPLES_HEADER, SessionCounts, SessionMeta,
+    SessionStage,
 };
 pub use read::{SessionSamples, read_session_samples};
 pub use rejects::{REJECTS_MAX_BYTES, RejectLog};
