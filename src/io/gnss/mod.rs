@@ -4,6 +4,7 @@
 
 pub mod nmea;
 pub mod positions;
+pub mod recorder;
 pub mod source;
 
 use crate::survey::geo::LocalFrame;
@@ -20,7 +21,7 @@ pub enum FixClock {
 }
 
 /// What a stream of lines gave.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct NmeaCounts {
     /// Sentences whose checksum held.
     pub good: u64,
