@@ -21,17 +21,15 @@ pub fn map_ranges<R: Send>(
     min_per_thread: usize,
     f: impl Fn(std::ops::Range<usize>) -> R + Sync,
 ) -> Vec<R> {
-    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
-    let threads = (n / min_per_thread.max(1)).clamp(1, cores);
-    if threads == 1 {
-        return vec![f(0..n)];
+    let parts = part_ranges(n, min_per_thread);
+    if let [only] = parts.as_slice() {
+        return vec![f(only.clone())];
     }
-    let chunk = n.div_ceil(threads);
     std::thread::scope(|scope| {
         let f = &f;
-        let handles: Vec<_> = (0..n)
-            .step_by(chunk)
-            .map(|a| scope.spawn(move || f(a..(a + chunk).min(n))))
+        let handles: Vec<_> = parts
+            .into_iter()
+            .map(|r| scope.spawn(move || f(r)))
             .collect();
         handles
             .into_iter()
@@ -41,6 +39,19 @@ pub fn map_ranges<R: Send>(
             })
             .collect()
     })
+}
+
+/// The index ranges [`map_ranges`] hands its threads, in order: one per core, or `0..n`
+/// alone below `min_per_thread` indices per core. A pass fed in order (a streamed file) that
+/// merges its sums at these seams gives the digits of the pass over all cores.
+pub fn part_ranges(n: usize, min_per_thread: usize) -> Vec<std::ops::Range<usize>> {
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let threads = (n / min_per_thread.max(1)).clamp(1, cores);
+    if threads == 1 {
+        return vec![0..n];
+    }
+    let chunk = n.div_ceil(threads);
+    (0..n).step_by(chunk).map(|a| a..(a + chunk).min(n)).collect()
 }
 
 #[cfg(test)]

@@ -222,14 +222,138 @@ pub fn median_spacing_s(times: &[f64]) -> f64 {
     median_spacing_by(times.len(), |i| times[i])
 }
 
+/// Spacings the median spacing of a long recording is taken from: 100,000 fix it well enough.
+const SPACING_POINTS: usize = 100_000;
+
 /// Median positive spacing of the `n` times `time_at(0..n)`, s; NaN when none is positive.
 pub fn median_spacing_by(n: usize, time_at: impl Fn(usize) -> f64) -> f64 {
-    // A long recording is sampled: 100,000 spacings fix the median well enough.
-    let mut d: Vec<f64> = super::thin::thinned(n.saturating_sub(1), 100_000)
+    let mut d: Vec<f64> = super::thin::thinned(n.saturating_sub(1), SPACING_POINTS)
         .map(|i| time_at(i + 1) - time_at(i))
         .filter(|d| d.is_finite() && *d > 0.0)
         .collect();
     median_in_place(&mut d)
+}
+
+/// [`median_spacing_by`] of `n` times fed in order (a streamed file's second pass): only the
+/// spacings the thinned set picks are kept, so the median is the same number.
+pub struct SpacingPicks {
+    runs: Vec<std::ops::Range<usize>>,
+    run: usize,
+    seen: usize,
+    previous_t: f64,
+    spacings: Vec<f64>,
+}
+
+impl SpacingPicks {
+    pub fn new(n: usize) -> SpacingPicks {
+        SpacingPicks {
+            runs: super::thin::runs(n.saturating_sub(1), SPACING_POINTS).collect(),
+            run: 0,
+            seen: 0,
+            previous_t: f64::NAN,
+            spacings: Vec::new(),
+        }
+    }
+
+    /// The next time.
+    pub fn push(&mut self, t: f64) {
+        if let Some(i) = self.seen.checked_sub(1) {
+            // Spacing i lies between times i and i + 1.
+            while self.runs.get(self.run).is_some_and(|r| r.end <= i) {
+                self.run += 1;
+            }
+            let d = t - self.previous_t;
+            if self.runs.get(self.run).is_some_and(|r| r.contains(&i)) && d.is_finite() && d > 0.0
+            {
+                self.spacings.push(d);
+            }
+        }
+        self.previous_t = t;
+        self.seen += 1;
+    }
+
+    pub fn median_s(mut self) -> f64 {
+        median_in_place(&mut self.spacings)
+    }
+}
+
+/// [`Quality::of_series`] of `n` values fed in order (a streamed file): the same blocks, each
+/// with its moving average's reach, summed and merged at the same seams as the pass over all
+/// cores takes them, so the figures are the same digits. Holds one block and the window.
+pub struct SeriesQuality {
+    n: usize,
+    len: usize,
+    window_s: f64,
+    avg_len: usize,
+    /// Where the parts of the pass over all cores end, in blocks.
+    part_ends: Vec<usize>,
+    part: usize,
+    block: usize,
+    /// The values from the start of `block` on.
+    values: Vec<f64>,
+    fed: usize,
+    scratch: Vec<f64>,
+    sums: QualitySums,
+    total: QualitySums,
+}
+
+impl SeriesQuality {
+    pub fn new(n: usize, len: usize, window_s: f64) -> SeriesQuality {
+        let avg_len = effective_window_len(n, len);
+        let blocks = n.div_ceil(SERIES_BLOCK);
+        SeriesQuality {
+            n,
+            len,
+            window_s,
+            avg_len,
+            part_ends: super::parallel::part_ranges(blocks, BLOCKS_PER_THREAD)
+                .into_iter()
+                .map(|r| r.end)
+                .collect(),
+            part: 0,
+            block: 0,
+            values: Vec::with_capacity(SERIES_BLOCK + avg_len),
+            fed: 0,
+            scratch: Vec::with_capacity(SERIES_BLOCK),
+            sums: QualitySums::default(),
+            total: QualitySums::default(),
+        }
+    }
+
+    /// The next value of the series (values past the `n` announced are not counted).
+    pub fn push(&mut self, value: f64) {
+        if self.fed == self.n {
+            return;
+        }
+        self.values.push(value);
+        self.fed += 1;
+        // The last value completes every block still open (the last blocks' averages reach
+        // no further than the end).
+        while self.block * SERIES_BLOCK < self.n {
+            let a = self.block * SERIES_BLOCK;
+            let b = (a + SERIES_BLOCK).min(self.n);
+            if self.fed < QualitySums::block_end(b, self.avg_len, self.n) {
+                return;
+            }
+            self.sums
+                .add_block(&self.values, b - a, self.avg_len, &mut self.scratch);
+            self.values.drain(..b - a);
+            self.block += 1;
+            if self.part_ends.get(self.part) == Some(&self.block) {
+                self.total = self.total.merge(std::mem::take(&mut self.sums));
+                self.part += 1;
+            }
+        }
+    }
+
+    /// Values fed so far.
+    pub fn fed(&self) -> usize {
+        self.fed
+    }
+
+    pub fn quality(self) -> Quality {
+        self.total.merge(self.sums).quality(self.len, self.window_s)
+    }
 }
 
 /// Moving average over `len` samples, "valid" part only (every output is a full window).
@@ -457,6 +581,60 @@ impl HistogramBins {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A |B| series with ripple, a slow drift and a few spikes, as a spin's.
+    fn wobbly(n: usize) -> Vec<f64> {
+        (0..n)
+            .map(|i| {
+                let x = i as f64;
+                let spike = if i % 9973 == 5 { 40.0 } else { 0.0 };
+                45_000.0 + 3.0 * (x * 0.013).sin() + 1e-5 * x + 0.1 * ((i * 7919) % 17) as f64 + spike
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_series_fed_in_order_has_the_digits_of_the_pass_over_all_cores() {
+        let values = wobbly(1_000_003);
+        for (n, len) in [
+            (0, 1),
+            (5, 30),
+            (1000, 1),
+            (SERIES_BLOCK, 7),
+            (SERIES_BLOCK * 9 + 11, 300),
+            (1_000_003, 1),
+            (1_000_003, 3000),
+        ] {
+            let whole = Quality::of_series(n, len, 0.5, |r, out| out.extend_from_slice(&values[r]));
+            let mut fed = SeriesQuality::new(n, len, 0.5);
+            values[..n].iter().for_each(|&v| fed.push(v));
+            assert_eq!(fed.fed(), n);
+            let streamed = fed.quality();
+            let bits = |q: &Quality| {
+                [q.mean_nt, q.ptp_nt, q.variance_nt2, q.window_s, q.ptp_avg_nt, q.variance_avg_nt2]
+                    .map(f64::to_bits)
+            };
+            assert_eq!(bits(&streamed), bits(&whole), "n {n} len {len}");
+        }
+    }
+
+    #[test]
+    fn spacings_picked_in_order_give_the_median_spacing_of_the_whole() {
+        for n in [0, 1, 2, 50, 100_001, 250_000, 1_000_003] {
+            // A 3 kHz clock with jitter, a gap and a stamp running back.
+            let t: Vec<f64> = (0..n)
+                .map(|i| {
+                    let jitter = 1e-6 * ((i * 31) % 7) as f64;
+                    let gap = if i > n / 2 { 2.0 } else { 0.0 };
+                    i as f64 / 3000.0 + jitter + gap - if i == 77 { 0.5 } else { 0.0 }
+                })
+                .collect();
+            let mut picks = SpacingPicks::new(n);
+            t.iter().for_each(|&x| picks.push(x));
+            let (got, want) = (picks.median_s(), median_spacing_s(&t));
+            assert_eq!(got.to_bits(), want.to_bits(), "{n}: {got} vs {want}");
+        }
+    }
 
     #[test]
     fn spread_known_answer() {

@@ -202,8 +202,9 @@ fn info_only(info: &StreamInfo) -> Recording {
     }
 }
 
-/// What a streamed file's checks keep as it goes by: bounded whatever its length.
-struct StreamChecks {
+/// What a streamed file's checks keep as it goes by: bounded whatever its length (`evaluate`'s
+/// streamed files take the same checks).
+pub(super) struct StreamChecks {
     /// An evenly spaced sketch of the samples (every `every`-th), for the checks of the whole.
     sketch: Vec<Sample>,
     every: usize,
@@ -217,7 +218,7 @@ struct StreamChecks {
 }
 
 impl StreamChecks {
-    fn new(info: &StreamInfo) -> StreamChecks {
+    pub(super) fn new(info: &StreamInfo) -> StreamChecks {
         StreamChecks {
             sketch: Vec::new(),
             every: 1,
@@ -234,7 +235,7 @@ impl StreamChecks {
         }
     }
 
-    fn add(&mut self, part: &Recording) {
+    pub(super) fn add(&mut self, part: &Recording) {
         self.bad_total += part.bad_rows.len();
         let room = super::common::SHOWN_BAD_ROWS.saturating_sub(self.bad_shown.len());
         self.bad_shown
@@ -282,6 +283,17 @@ impl StreamChecks {
     /// faults, the units, and how the calibration fits; the last two judged on the sketch (a
     /// median of evenly spaced samples: exact for files of up to [`SKETCH_SAMPLES`]).
     fn conclude(&self, plan: &Plan, info: &StreamInfo, report: bool) -> anyhow::Result<()> {
+        self.conclude_for(plan.read, plan.cal, info, report)
+    }
+
+    /// As [`StreamChecks::conclude`], for reading options and a calibration of any command's.
+    pub(super) fn conclude_for(
+        &self,
+        read: &ReadOptions,
+        cal: &Calibration,
+        info: &StreamInfo,
+        report: bool,
+    ) -> anyhow::Result<()> {
         if report {
             super::common::report_bad_rows_of(&info.path, &self.bad_shown, self.bad_total);
             super::common::report_time_faults_of(&info.path, &self.faults_shown, self.faults_total);
@@ -290,8 +302,8 @@ impl StreamChecks {
             samples: self.sketch.clone(),
             ..info_only(info)
         };
-        super::common::check_units(&sketch, plan.read, None)?;
-        let warnings = super::common::calibration_fits(plan.cal, &sketch)?;
+        super::common::check_units(&sketch, read, None)?;
+        let warnings = super::common::calibration_fits(cal, &sketch)?;
         if report {
             for w in warnings {
                 eprintln!("warning: {w}");
