@@ -49,6 +49,7 @@ pub mod apply;
 pub mod calibrate;
 pub mod common;
 pub mod evaluate;
+mod evaluate_stream;
 pub mod georef;
 pub mod gnss_args;
 pub mod grid;

@@ -191,7 +191,7 @@ fn pass(
 }
 
 /// A recording holding only what the reading notes tell (for `report_reading_notes`).
-fn info_only(info: &StreamInfo) -> Recording {
+pub(super) fn info_only(info: &StreamInfo) -> Recording {
     Recording {
         path: info.path.clone(),
         has_time: info.has_time,

@@ -5,6 +5,7 @@ use super::common::{InputArgs, read_calibration, read_checked};
 use crate::calib::CalibOptions;
 use crate::calib::Quality;
 use crate::calib::strategies::{Strategy, StrategyComparison, compare_strategies, quality_with};
+use super::evaluate_stream::{Evaluated, STREAM_MIN_BYTES, evaluate_streamed};
 use anyhow::bail;
 use std::path::PathBuf;
 
@@ -29,6 +30,11 @@ pub struct Args {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
+    /// Read each file whole into memory (the path pipes and small files take: memory grows
+    /// with the recording). By default a file of 4 MB or more is streamed, three passes in
+    /// bounded memory, to the same figures.
+    #[arg(long)]
+    pub in_memory: bool,
 }
 
 fn quality_json(q: &Quality) -> serde_json::Value {
@@ -121,6 +127,25 @@ fn strategies_report(
     out
 }
 
+/// The figures of a file read whole: its samples' |B|, raw and corrected.
+fn evaluate_whole(
+    path: &std::path::Path,
+    read: &crate::io::readers::ReadOptions,
+    cal: &crate::calib::Calibration,
+    window_s: f64,
+) -> anyhow::Result<Evaluated> {
+    let rec = read_checked(path, read, None)?;
+    for w in super::common::calibration_fits(cal, &rec)? {
+        eprintln!("warning: {w}");
+    }
+    let identity = crate::calib::Correction::IDENTITY;
+    Ok(Evaluated {
+        samples: rec.samples.len(),
+        raw: quality_with(&rec.samples, &identity, window_s),
+        corrected: quality_with(&rec.samples, &cal.correction(), window_s),
+    })
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     let window_s = args.average.window_s()?;
     let data = crate::io::store::DataDir::resolve(None).ok();
@@ -128,15 +153,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let read = args
         .input
         .read_options_for(&profile, args.calibration.as_deref())?;
-    let mut recs = Vec::new();
-    for f in &args.files {
-        recs.push(read_checked(f, &read, None)?);
-    }
     if args.strategies {
-        if recs.len() < 2 {
+        if args.files.len() < 2 {
             bail!("--strategies compares several spins: give at least two files");
         }
-        let spins: Vec<_> = recs.iter().map(|r| r.samples.clone()).collect();
+        // Each spin is calibrated alone and united: the spins are held (see `calibrate`).
+        let mut spins = Vec::new();
+        for f in &args.files {
+            spins.push(read_checked(f, &read, None)?.samples);
+        }
         let mut options = CalibOptions::for_profile(&profile);
         options.window_s = window_s;
         let cmp = compare_strategies(&spins, &options);
@@ -150,18 +175,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bail!("give --calibration CAL.toml, or --strategies");
     };
     let cal = read_calibration(cal_path)?;
-    for r in &recs {
-        for w in super::common::calibration_fits(&cal, r)? {
-            eprintln!("warning: {w}");
-        }
-    }
-    let correction = cal.correction();
-    let identity = crate::calib::Correction::IDENTITY;
+    let min_bytes = if args.in_memory {
+        u64::MAX
+    } else {
+        STREAM_MIN_BYTES
+    };
     let mut rows = Vec::new();
-    for r in &recs {
-        let raw = quality_with(&r.samples, &identity, window_s);
-        let cor = quality_with(&r.samples, &correction, window_s);
-        rows.push((r.path.display().to_string(), r.samples.len(), raw, cor));
+    for f in &args.files {
+        let e = match evaluate_streamed(f, &read, &cal, window_s, min_bytes)? {
+            Some(e) => e,
+            None => evaluate_whole(f, &read, &cal, window_s)?,
+        };
+        rows.push((f.display().to_string(), e.samples, e.raw, e.corrected));
     }
     if args.json {
         let v: Vec<_> = rows
