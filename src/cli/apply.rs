@@ -286,6 +286,12 @@ impl StreamChecks {
         self.conclude_for(plan.read, plan.cal, info, report)
     }
 
+    /// Prints the rows left out and the time faults, as a whole read prints them.
+    pub(super) fn report(&self, info: &StreamInfo) {
+        super::common::report_bad_rows_of(&info.path, &self.bad_shown, self.bad_total);
+        super::common::report_time_faults_of(&info.path, &self.faults_shown, self.faults_total);
+    }
+
     /// As [`StreamChecks::conclude`], for reading options and a calibration of any command's.
     pub(super) fn conclude_for(
         &self,
@@ -295,8 +301,7 @@ impl StreamChecks {
         report: bool,
     ) -> anyhow::Result<()> {
         if report {
-            super::common::report_bad_rows_of(&info.path, &self.bad_shown, self.bad_total);
-            super::common::report_time_faults_of(&info.path, &self.faults_shown, self.faults_total);
+            self.report(info);
         }
         let sketch = Recording {
             samples: self.sketch.clone(),

@@ -71,6 +71,11 @@ pub struct Args {
     /// Also keep the calibration in the data dir's history for this sensor's serial.
     #[arg(long)]
     pub store: bool,
+    /// Read each file with the blocked whole-file reader (its blocks and the joined samples
+    /// are held at once, ≈ 1.5 × the samples at its peak). By default a file of 4 MB or more
+    /// is read in steps joined as they come.
+    #[arg(long)]
+    pub in_memory: bool,
     /// Data directory for --store and for user sensor profiles (default: FLUXMAP_DATA or the
     /// platform's data dir).
     #[arg(long, value_name = "DIR")]
@@ -130,7 +135,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let expected_nt = super::common::spin_units_field(&read, &normalize)?;
     let mut spins = Vec::new();
     for f in &args.files {
-        spins.push(read_checked(f, &read, expected_nt)?.samples);
+        spins.push(read_spin(f, &read, expected_nt, args.in_memory)?.samples);
     }
     let mut options = CalibOptions::for_profile(&profile);
     options.normalize = normalize;
@@ -180,6 +185,78 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         say!("saved {}", args.output.display());
     }
     Ok(())
+}
+
+/// The most samples a spin is read to, as the blocked reader's limit
+/// (`io::readers::block::MAX_SAMPLES`): past it reading stops with a message.
+const MAX_SAMPLES: usize = 64 << 20;
+
+/// Files at least this large are read in steps, each joined onto the samples as it comes.
+const JOINED_MIN_BYTES: u64 = 4 << 20;
+
+/// A spin read and checked as [`read_checked`] reads it (the same recording: samples, lines,
+/// refused rows and markers, every refused row told with its line): a large file in steps
+/// (`io::readers::open_stream`) joined onto one recording, so that only the samples are held,
+/// not the blocked reader's blocks beside them. The fit still holds every sample (32 bytes
+/// each): its stages screen, mask and thin them by index.
+fn read_spin(
+    path: &std::path::Path,
+    read: &crate::io::readers::ReadOptions,
+    expected_nt: Option<f64>,
+    whole: bool,
+) -> anyhow::Result<crate::io::readers::Recording> {
+    use crate::io::readers::{Recording, StreamError, open_stream};
+    let stream = if whole {
+        None
+    } else {
+        open_stream(path, read, JOINED_MIN_BYTES)?
+    };
+    let Some(stream) = stream else {
+        return read_checked(path, read, expected_nt);
+    };
+    super::common::report_reading_notes(&super::apply::info_only(stream.info()), read);
+    let mut checks = super::apply::StreamChecks::new(stream.info());
+    let mut rec = Recording::default();
+    let file_bytes = std::fs::metadata(path).map_or(0, |m| m.len());
+    let info = stream
+        .for_each_part(|part| -> Result<(), ()> {
+            if rec.samples.is_empty() {
+                // Room for the whole file at the first step's bytes a row, and a little more
+                // (the rows' widths vary): the samples are not moved as they grow.
+                let step = (crate::io::readers::STREAM_STEP_BYTES as u64).min(file_bytes.max(1));
+                let rows = file_bytes.saturating_mul(part.samples.len() as u64) / step;
+                let room = (rows + rows / 20).min(MAX_SAMPLES as u64) as usize;
+                rec.samples.reserve_exact(room);
+            }
+            if rec.samples.len() + part.samples.len() > MAX_SAMPLES {
+                return Err(());
+            }
+            checks.add(&part);
+            rec.samples.extend_from_slice(&part.samples);
+            rec.lines.append(&part.lines, 0);
+            rec.bad_rows.extend(part.bad_rows);
+            rec.markers.extend(part.markers);
+            Ok(())
+        })
+        .map_err(|e| match e {
+            StreamError::Read(r) => anyhow::Error::new(r),
+            StreamError::Stopped(()) => anyhow::anyhow!(
+                "{}: more than {} M samples ({} GiB of memory): split the recording",
+                path.display(),
+                MAX_SAMPLES >> 20,
+                (MAX_SAMPLES * std::mem::size_of::<crate::sample::Sample>()) >> 30
+            ),
+        })?;
+    rec.path = path.to_path_buf();
+    rec.has_time = info.has_time;
+    rec.assumed_rate_hz = info.assumed_rate_hz;
+    rec.assumed_rate_from = info.assumed_rate_from;
+    rec.preamble_lines = info.preamble_lines;
+    // The rows left out and the time faults told as the steps went by (a window over the
+    // seams), as a whole read tells them, without a copy of every time.
+    checks.report(&info);
+    super::common::check_units(&rec, read, expected_nt)?;
+    Ok(rec)
 }
 
 /// The file names the refusals and the per-file table name spins by.

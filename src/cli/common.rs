@@ -86,10 +86,16 @@ impl InputArgs {
 /// and notes on how it was read (a preamble skipped, a rate assumed).
 pub fn read_reporting(path: &Path, options: &ReadOptions) -> anyhow::Result<Recording> {
     let rec = read_recording(path, options)?;
-    report_reading_notes(&rec, options);
-    report_bad_rows(&rec);
-    report_time_faults(&rec);
+    report_reading(&rec, options);
     Ok(rec)
+}
+
+/// What [`read_reporting`] tells of a recording read: the notes, the refused rows, the time
+/// faults.
+pub fn report_reading(rec: &Recording, options: &ReadOptions) {
+    report_reading_notes(rec, options);
+    report_bad_rows(rec);
+    report_time_faults(rec);
 }
 
 /// As [`read_reporting`], then the readings' units checked: their typical |B| must be an Earth
@@ -139,15 +145,17 @@ pub(super) fn report_reading_notes(rec: &Recording, options: &ReadOptions) {
 }
 
 /// The typical raw |B| of a recording, nT as read: the median, so a few glitches (or a
-/// reading near f64's limit) do not decide it.
+/// reading near f64's limit) do not decide it; of a thinned set of a long recording (the
+/// check's bounds are factors of units apart: a copy of every |B| would be 8 bytes a sample).
 fn typical_magnitude_nt(rec: &Recording) -> f64 {
-    let m: Vec<f64> = rec
-        .samples
-        .iter()
-        .map(|s| crate::sample::norm3(s.raw))
+    let m: Vec<f64> = crate::calib::thin::thinned(rec.samples.len(), TYPICAL_POINTS)
+        .map(|i| crate::sample::norm3(rec.samples[i].raw))
         .collect();
     crate::numeric::robust::median(&m)
 }
+
+/// Readings the typical |B| is the median of, at most (about).
+const TYPICAL_POINTS: usize = 200_000;
 
 /// Refuses a recording whose readings are not in the units assumed (see
 /// [`crate::calib::units`]), naming the file and the likely unit.
