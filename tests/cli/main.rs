@@ -6,6 +6,7 @@
 mod support;
 
 mod apply_stream;
+mod calib_stream;
 mod calibrate;
 mod calibrate_gate;
 mod files_hardening;

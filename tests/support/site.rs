@@ -106,6 +106,26 @@ impl Site {
         p
     }
 
+    /// A simulated Mag-649 spin of `seconds` at 3 kHz with `bad` of its data rows (from row
+    /// 1000 on, every 997th) not numbers: at 30 s ~6.5 MB, above the size the commands stream.
+    pub fn large_spin(&self, name: &str, seconds: u32, bad: usize) -> PathBuf {
+        let p = self.path(name);
+        let duration = seconds.to_string();
+        self.ok(&[
+            "simulate", "spin", "--sensor", "mag649", "--duration", &duration, "--rate", "3000",
+            "--seed", "5", "-o", s(&p),
+        ]);
+        let text = std::fs::read_to_string(&p).unwrap();
+        let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+        for k in 0..bad {
+            let row = 1 + 1000 + k * 997;
+            lines[row] = format!("{},oops,1,2", k);
+        }
+        std::fs::write(&p, lines.join("\n") + "\n").unwrap();
+        assert!(std::fs::metadata(&p).unwrap().len() > 4 << 20);
+        p
+    }
+
     pub fn calibration(&self, spin: &Path) -> PathBuf {
         let p = self.path("cal.toml");
         self.ok(&["calibrate", s(spin), "--sensor", "mag649", "-o", s(&p)]);
