@@ -6,6 +6,8 @@
 //! `nice cargo bench --bench streaming` (FLUXMAP_BENCH_ROWS=2000000 for a short run; the files
 //! go to a temporary directory under $TMPDIR, ~6 GB at the full size). Prints, per run: wall,
 //! CPU (user + sys), maximum RSS, and for `apply` the MB/s written.
+//! `FLUXMAP_BENCH_ONLY=calib` runs `calibrate` and `evaluate` alone; `FLUXMAP_BENCH_WHOLE=1`
+//! adds their whole-file reads (`--in-memory`) beside the streamed ones.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -86,27 +88,48 @@ fn spin_file(dir: &Path, rows: usize) -> PathBuf {
     p
 }
 
+/// `calibrate` and `evaluate` of `file`: streamed (the default) and, with `FLUXMAP_BENCH_WHOLE`
+/// set, also read whole (`--in-memory`) beside it.
+fn calibrate_and_evaluate(dir: &Path, file: &Path, rows: usize, mb_in: f64) -> PathBuf {
+    let cal = dir.join("cal.toml");
+    let whole = std::env::var_os("FLUXMAP_BENCH_WHOLE").is_some();
+    for (mode, more) in [("", None), (" whole", Some("--in-memory"))] {
+        if more.is_some() && !whole {
+            continue;
+        }
+        let mut args = vec!["calibrate", s(file), "--sensor", "mag649", "-o", s(&cal)];
+        args.extend(more);
+        let f = timed(&args);
+        print(
+            &format!("calibrate{mode}"),
+            rows,
+            &f,
+            &format!("  ({:.0} MB/s read)", mb_in / f.wall_s),
+        );
+        let mut args = vec![
+            "evaluate",
+            s(file),
+            "--calibration",
+            s(&cal),
+            "--sensor",
+            "mag649",
+        ];
+        args.extend(more);
+        print(&format!("evaluate{mode}"), rows, &timed(&args), "");
+    }
+    cal
+}
+
 fn commands(dir: &Path, rows: usize) {
     let file = spin_file(dir, rows);
     let mb_in = std::fs::metadata(&file).map_or(0, |m| m.len()) as f64 / 1e6;
     println!("{} rows: {mb_in:.0} MB of CSV", rows);
-    let cal = dir.join("cal.toml");
-    let f = timed(&["calibrate", s(&file), "--sensor", "mag649", "-o", s(&cal)]);
-    print(
-        "calibrate",
-        rows,
-        &f,
-        &format!("  ({:.0} MB/s read)", mb_in / f.wall_s),
-    );
-    let f = timed(&[
-        "evaluate",
-        s(&file),
-        "--calibration",
-        s(&cal),
-        "--sensor",
-        "mag649",
-    ]);
-    print("evaluate", rows, &f, "");
+    let cal = calibrate_and_evaluate(dir, &file, rows, mb_in);
+    // FLUXMAP_BENCH_ONLY=calib: calibrate and evaluate alone (no apply, no session hour).
+    if only_calib() {
+        let _ = std::fs::remove_file(&file);
+        return;
+    }
     let out = dir.join("corrected.csv");
     let f = timed(&[
         "apply",
@@ -174,5 +197,11 @@ fn main() {
     for n in rows {
         commands(dir.path(), n);
     }
-    session_hour(dir.path());
+    if !only_calib() {
+        session_hour(dir.path());
+    }
+}
+
+fn only_calib() -> bool {
+    std::env::var("FLUXMAP_BENCH_ONLY").is_ok_and(|v| v == "calib")
 }

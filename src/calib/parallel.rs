@@ -51,7 +51,10 @@ pub fn part_ranges(n: usize, min_per_thread: usize) -> Vec<std::ops::Range<usize
         return vec![0..n];
     }
     let chunk = n.div_ceil(threads);
-    (0..n).step_by(chunk).map(|a| a..(a + chunk).min(n)).collect()
+    (0..n)
+        .step_by(chunk)
+        .map(|a| a..(a + chunk).min(n))
+        .collect()
 }
 
 #[cfg(test)]

@@ -263,8 +263,7 @@ impl SpacingPicks {
                 self.run += 1;
             }
             let d = t - self.previous_t;
-            if self.runs.get(self.run).is_some_and(|r| r.contains(&i)) && d.is_finite() && d > 0.0
-            {
+            if self.runs.get(self.run).is_some_and(|r| r.contains(&i)) && d.is_finite() && d > 0.0 {
                 self.spacings.push(d);
             }
         }
@@ -588,7 +587,11 @@ mod tests {
             .map(|i| {
                 let x = i as f64;
                 let spike = if i % 9973 == 5 { 40.0 } else { 0.0 };
-                45_000.0 + 3.0 * (x * 0.013).sin() + 1e-5 * x + 0.1 * ((i * 7919) % 17) as f64 + spike
+                45_000.0
+                    + 3.0 * (x * 0.013).sin()
+                    + 1e-5 * x
+                    + 0.1 * ((i * 7919) % 17) as f64
+                    + spike
             })
             .collect()
     }
@@ -611,8 +614,15 @@ mod tests {
             assert_eq!(fed.fed(), n);
             let streamed = fed.quality();
             let bits = |q: &Quality| {
-                [q.mean_nt, q.ptp_nt, q.variance_nt2, q.window_s, q.ptp_avg_nt, q.variance_avg_nt2]
-                    .map(f64::to_bits)
+                [
+                    q.mean_nt,
+                    q.ptp_nt,
+                    q.variance_nt2,
+                    q.window_s,
+                    q.ptp_avg_nt,
+                    q.variance_avg_nt2,
+                ]
+                .map(f64::to_bits)
             };
             assert_eq!(bits(&streamed), bits(&whole), "n {n} len {len}");
         }

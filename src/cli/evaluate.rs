@@ -2,10 +2,10 @@
 //! calibration strategies over several spins.
 
 use super::common::{InputArgs, read_calibration, read_checked};
+use super::evaluate_stream::{Evaluated, STREAM_MIN_BYTES, evaluate_streamed};
 use crate::calib::CalibOptions;
 use crate::calib::Quality;
 use crate::calib::strategies::{Strategy, StrategyComparison, compare_strategies, quality_with};
-use super::evaluate_stream::{Evaluated, STREAM_MIN_BYTES, evaluate_streamed};
 use anyhow::bail;
 use std::path::PathBuf;
 

@@ -98,7 +98,10 @@ fn each_sample(
         .ok_or_else(|| anyhow!("{}: changed while it was read", path.display()))?;
     stream
         .for_each_part(|part| -> anyhow::Result<()> {
-            part.samples.iter().filter(|s| s.is_finite()).for_each(&mut f);
+            part.samples
+                .iter()
+                .filter(|s| s.is_finite())
+                .for_each(&mut f);
             Ok(())
         })
         .map_err(stream_error)?;

@@ -21,8 +21,15 @@ fn evaluate_streams_a_large_file_to_the_figures_of_the_whole_read() {
     for window in ["0", "0.1", "2.5"] {
         let run = |more: &[&str]| {
             let mut args = vec![
-                "evaluate", s(&large), "--calibration", s(&cal), "--sensor", "mag649",
-                "--json", "--window", window,
+                "evaluate",
+                s(&large),
+                "--calibration",
+                s(&cal),
+                "--sensor",
+                "mag649",
+                "--json",
+                "--window",
+                window,
             ];
             args.extend_from_slice(more);
             site.ok(&args)
@@ -34,10 +41,20 @@ fn evaluate_streams_a_large_file_to_the_figures_of_the_whole_read() {
         assert_eq!(v[0]["samples"], 3000 * SECONDS as usize - BAD_ROWS);
     }
     // The refused rows are told by line, the first ten and then how many more.
-    let o = site.ok(&["evaluate", s(&large), "--calibration", s(&cal), "--sensor", "mag649"]);
+    let o = site.ok(&[
+        "evaluate",
+        s(&large),
+        "--calibration",
+        s(&cal),
+        "--sensor",
+        "mag649",
+    ]);
     let err = stderr(&o);
     assert!(err.contains("large.csv:1002:"), "{err}");
-    assert!(err.contains(&format!("{} more rows left out", BAD_ROWS - 10)), "{err}");
+    assert!(
+        err.contains(&format!("{} more rows left out", BAD_ROWS - 10)),
+        "{err}"
+    );
 }
 
 #[test]
@@ -64,5 +81,9 @@ fn calibrate_reads_a_large_spin_in_steps_to_the_same_profile() {
     assert_eq!(streamed.1, whole.1);
     assert_eq!(streamed.2, whole.2);
     assert!(streamed.2.contains("large.csv:1002:"), "{}", streamed.2);
-    assert!(streamed.1.contains(&format!("{} samples", 3000 * SECONDS as usize - BAD_ROWS)));
+    assert!(
+        streamed
+            .1
+            .contains(&format!("{} samples", 3000 * SECONDS as usize - BAD_ROWS))
+    );
 }

@@ -112,8 +112,18 @@ impl Site {
         let p = self.path(name);
         let duration = seconds.to_string();
         self.ok(&[
-            "simulate", "spin", "--sensor", "mag649", "--duration", &duration, "--rate", "3000",
-            "--seed", "5", "-o", s(&p),
+            "simulate",
+            "spin",
+            "--sensor",
+            "mag649",
+            "--duration",
+            &duration,
+            "--rate",
+            "3000",
+            "--seed",
+            "5",
+            "-o",
+            s(&p),
         ]);
         let text = std::fs::read_to_string(&p).unwrap();
         let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
