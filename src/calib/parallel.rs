@@ -48,7 +48,7 @@ pub fn part_ranges(n: usize, min_per_thread: usize) -> Vec<std::ops::Range<usize
     let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
     let threads = (n / min_per_thread.max(1)).clamp(1, cores);
     if threads == 1 {
-        return vec![0..n];
+        return std::iter::once(0..n).collect();
     }
     let chunk = n.div_ceil(threads);
     (0..n)
