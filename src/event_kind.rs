@@ -30,11 +30,15 @@ pub enum EventKind {
     SurveyEnd,
     /// The operator quit (detail: the screen and what was kept).
     Quit,
+    /// The GNSS fix got worse (detail: how: a worse fix type, a high HDOP, no fix, lost).
+    GnssDegraded,
+    /// The GNSS fix is good again after [`EventKind::GnssDegraded`] (detail: the fix now).
+    GnssRecovered,
     Note,
 }
 
 impl EventKind {
-    pub const ALL: [EventKind; 19] = [
+    pub const ALL: [EventKind; 21] = [
         EventKind::WarmUp,
         EventKind::SpinStart,
         EventKind::SpinStop,
@@ -53,6 +57,8 @@ impl EventKind {
         EventKind::WalkRestarted,
         EventKind::SurveyEnd,
         EventKind::Quit,
+        EventKind::GnssDegraded,
+        EventKind::GnssRecovered,
         EventKind::Note,
     ];
 
@@ -77,6 +83,8 @@ impl EventKind {
             EventKind::WalkRestarted => "walk-restarted",
             EventKind::SurveyEnd => "survey-end",
             EventKind::Quit => "quit",
+            EventKind::GnssDegraded => "gnss-degraded",
+            EventKind::GnssRecovered => "gnss-recovered",
             EventKind::Note => "note",
         }
     }

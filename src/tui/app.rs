@@ -141,6 +141,14 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             exported(app, done.0);
             None
         }
+        Event::GnssFix(fix) => {
+            super::gnss_view::fix_arrived(app, fix, now);
+            None
+        }
+        Event::GnssLost(why) => {
+            super::gnss_view::receiver_lost(app, why, now);
+            None
+        }
     }
 }
 
@@ -220,6 +228,7 @@ fn log_strip_changes(app: &mut App, changes: &[StripChange]) {
 }
 
 fn on_tick(app: &mut App, now: f64) {
+    super::gnss_view::tick(app, now);
     if app.step == Step::Map
         && let Some(notice) = map_job_notice(app, now)
     {

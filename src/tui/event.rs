@@ -45,6 +45,10 @@ pub enum Event {
     Resize(u16, u16),
     /// A [`Job`] the app asked for is done, off the loop (the loop kept drawing and recording).
     JobDone(JobDone),
+    /// A fix from the GNSS receiver.
+    GnssFix(crate::survey::gnss_track::Fix),
+    /// The GNSS receiver went quiet or disconnected; the reason.
+    GnssLost(String),
 }
 
 /// Work too long for the loop (a whole spin's final fit, the map's last build, an export): the

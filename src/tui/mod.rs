@@ -6,6 +6,7 @@
 
 pub mod app;
 pub mod event;
+pub mod gnss_view;
 pub mod keys;
 pub mod offer;
 pub mod plug;

@@ -181,6 +181,8 @@ pub struct WalkState {
     pub walk_from: usize,
     /// The plan the walk in progress was started with (a changed plan on setup starts anew).
     pub form: Option<PlanForm>,
+    /// The plan laid on the GNSS receiver's frame (learned anew with each walk).
+    pub frame: super::gnss_view::PlanFrame,
 }
 
 impl WalkState {
@@ -201,6 +203,7 @@ impl WalkState {
             },
             walk_from: 0,
             form: None,
+            frame: Default::default(),
         }
     }
 }
@@ -260,6 +263,8 @@ pub struct App {
     pub map: MapState,
     /// A one-line message (what was just saved, why an action was refused).
     pub notice: Option<String>,
+    /// What the GNSS receiver said lately (nothing without one).
+    pub gnss: super::gnss_view::GnssState,
     /// Work queued for the loop to run off it ([`Event::JobDone`](super::event::Event) brings
     /// the outcome back); the loop drains it after every message.
     pub jobs: Vec<super::event::Job>,
@@ -299,6 +304,7 @@ impl App {
             walk: WalkState::new(),
             map: MapState::default(),
             notice: None,
+            gnss: Default::default(),
             jobs: Vec::new(),
         }
     }

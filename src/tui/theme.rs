@@ -177,6 +177,21 @@ impl Theme {
     pub fn empty(&self) -> Color {
         self.pick_color(Color::DarkGray)
     }
+    /// The operator's position on the map (the walk with GNSS): white on magenta, a colour
+    /// the map's scale does not use; without colour, reversed.
+    pub fn you(&self) -> Style {
+        self.pick(
+            Style::new()
+                .fg(Color::White)
+                .bg(self.color_of(Color::Magenta))
+                .add_modifier(Modifier::BOLD),
+            Style::new().add_modifier(Modifier::REVERSED | Modifier::BOLD),
+        )
+    }
+    /// The operator's recent positions behind the marker.
+    pub fn trail(&self) -> Style {
+        self.fg(Color::Magenta).add_modifier(Modifier::BOLD)
+    }
     pub fn spark(&self) -> Style {
         self.fg(Color::Cyan)
     }

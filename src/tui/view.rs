@@ -31,6 +31,20 @@ impl Widget for &App {
             body.y += h;
             body.height -= h;
         }
+        // A degraded GNSS fix matters while walking: its banner is the walk's.
+        if self.step == Step::Walk
+            && let Some(d) = &self.gnss.warning
+        {
+            let style = match d {
+                super::gnss_view::Degraded::Lost(_) | super::gnss_view::Degraded::NoFix { .. } => {
+                    self.cfg.theme.bad()
+                }
+                _ => self.cfg.theme.warn(),
+            };
+            let h = bars::draw_banner(&d.banner(), style, body, buf);
+            body.y += h;
+            body.height -= h;
+        }
         if let Some(n) = &self.notice {
             let r = Rect::new(body.x, body.bottom() - 1, body.width, 1);
             Line::styled(format!(" {n}"), self.cfg.theme.warn()).render(r, buf);

@@ -21,6 +21,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         map: survey.map(),
         cursor: Some(app.map.cursor),
         theme: t,
+        position: None,
     }
     .render(map_area, buf);
 

@@ -4,6 +4,7 @@
 use super::{lines, mmss, wrap_words};
 use crate::survey::plan::{Pattern, Plan};
 use crate::tui::app::{App, TURN_S};
+use crate::tui::gnss_view;
 use crate::tui::ports::{Orientation, SegmentMethod};
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
@@ -219,6 +220,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             rows.push(h);
         }
     }
+    rows.extend(gnss_line(app));
     let top = area.y + box_h;
     let n_rows = rows.len() as u16;
     lines(Rect::new(area.x, top, area.width, n_rows), buf, rows);
@@ -246,6 +248,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             map: s.map(),
             cursor: None,
             theme: t,
+            position: gnss_view::map_position(app),
         }
         .render(map_area, buf);
     }
@@ -293,7 +296,11 @@ fn pace_line(app: &App, width: u16) -> Line<'static> {
     let length_m = app.setup.length_m();
     let total_m = (plan.strips as f64 * length_m).max(1e-9);
     let done = app.walk.progress.strips_done.min(plan.strips);
-    let here_m = position_m(app).filter(|_| app.walk.progress.orientation == Orientation::Scan);
+    // A good GNSS fix says where along the strip the operator is; else the pace does.
+    let by_gnss = gnss_view::gnss_along_m(app);
+    let here_m = by_gnss
+        .or_else(|| position_m(app))
+        .filter(|_| app.walk.progress.orientation == Orientation::Scan);
     let you = (
         done + usize::from(here_m.is_some()).min(plan.strips - done),
         here_m,
@@ -302,10 +309,18 @@ fn pace_line(app: &App, width: u16) -> Line<'static> {
     let planned = schedule_position(app);
     let plan_frac = planned.map(|(k, m)| ((k - 1) as f64 * length_m + m) / total_m);
     let bw = if width < 100 { 16 } else { 30 };
-    let you_text = match you {
+    let mut you_text = match you {
         (k, Some(m)) => format!("you: strip {k}, {m:.0} m"),
         (k, None) => format!("you: {k} strips walked"),
     };
+    if app.gnss.active() {
+        // With a receiver, the screen says which one places you.
+        you_text.push_str(if by_gnss.is_some() {
+            " by GNSS"
+        } else {
+            " by pace"
+        });
+    }
     let plan_text = match planned {
         Some((k, m)) => format!("plan: strip {k}, {m:.0} m"),
         None => "plan: not started".into(),
@@ -318,6 +333,61 @@ fn pace_line(app: &App, width: u16) -> Line<'static> {
         Span::styled("  ▲ ", t.warn()),
         Span::raw(plan_text),
     ])
+}
+
+/// The GNSS row (with a receiver only): the cross-track distance to the strip to walk and the
+/// progress along it, or why the fix does not steer.
+fn gnss_line(app: &App) -> Option<Line<'static>> {
+    use gnss_view::WalkFix;
+    let t = app.cfg.theme;
+    let scanning = app.walk.progress.orientation == Orientation::Scan;
+    let (text, style) = match gnss_view::walk_fix(app)? {
+        WalkFix::Steering(g) => {
+            let style = if g.right_m.abs() <= gnss_view::ON_STRIP_M {
+                t.good()
+            } else {
+                t.warn()
+            };
+            if scanning {
+                (
+                    format!("{} · {}", g.cross_track_text(), g.progress_text()),
+                    style,
+                )
+            } else {
+                (format!("next: {}", g.cross_track_text()), style)
+            }
+        }
+        WalkFix::Coarse {
+            guidance: Some(g),
+            sigma_m,
+        } => (
+            format!(
+                "about {}, σ {sigma_m:.1} m: too coarse to steer by",
+                g.cross_track_text()
+            ),
+            t.warn(),
+        ),
+        WalkFix::Coarse {
+            guidance: None,
+            sigma_m,
+        } => (
+            format!("σ {sigma_m:.1} m: too coarse to steer by or to lay out the plan"),
+            t.warn(),
+        ),
+        WalkFix::Placing => (
+            format!(
+                "the plan is laid on the ground after {:.0} m of a strip",
+                gnss_view::FRAME_BASELINE_M
+            ),
+            t.dim(),
+        ),
+        WalkFix::AllWalked => ("every strip of the plan is walked".into(), t.dim()),
+        WalkFix::NoFix => ("no fix: progress by pace".into(), t.bad()),
+    };
+    Some(Line::from(vec![
+        Span::styled(" GNSS  ", t.dim()),
+        Span::styled(text, style),
+    ]))
 }
 
 /// A bar of `width` columns filled to `you`, with `▲` at `plan` (both fractions 0..1).

@@ -158,6 +158,7 @@ pub fn status_bar(app: &App, area: Rect, buf: &mut Buffer) {
         .path()
         .map_or_else(|| "no session".to_string(), |p| p.display().to_string());
     let mut parts = vec![rate_part(app)];
+    parts.extend(gnss_part(app));
     let counters = [
         format!("errors {}", app.link.status.parse_errors),
         format!("drops {}", app.link.status.drops),
@@ -196,8 +197,47 @@ pub fn status_bar(app: &App, area: Rect, buf: &mut Buffer) {
     }
     spans.push(Span::styled(sep, t.bar()));
     spans.push(Span::styled(rec, rec_style));
-    spans.push(Span::styled(format!("{sep}{path}"), t.bar()));
+    // The path takes what is left, shortened from its start: its end names the session.
+    let used: usize = spans.iter().map(|s| s.content.chars().count()).sum();
+    let room = width.saturating_sub(used + sep.chars().count());
+    if room > 0 {
+        spans.push(Span::styled(
+            format!("{sep}{}", shortened_path(&path, room)),
+            t.bar(),
+        ));
+    }
     Line::from(spans).render(area, buf);
+}
+
+/// The GNSS fix as the bar shows it (with a receiver only): "RTK fixed · HDOP 0.7", a warning
+/// while it is degraded, "no fix" or "GNSS lost" as a fault.
+fn gnss_part(app: &App) -> Option<Part> {
+    let t = app.cfg.theme;
+    let g = &app.gnss;
+    if !g.active() {
+        return None;
+    }
+    let now = app.link.now;
+    let style = match (&g.warning, g.fresh_position(now)) {
+        (_, None) => t.bad(),
+        (Some(_), _) => t.warn(),
+        (None, Some(_)) => t.bar(),
+    };
+    Some(Part {
+        text: g.status_text(now),
+        style,
+        gives_way: 0,
+    })
+}
+
+/// `path` in at most `room` characters: its start gives way to an ellipsis.
+fn shortened_path(path: &str, room: usize) -> String {
+    let n = path.chars().count();
+    if n <= room {
+        return path.to_string();
+    }
+    let tail: String = path.chars().skip(n + 1 - room.max(1)).collect();
+    format!("…{tail}")
 }
 
 /// The banner over the screen when data stop: the source lost (with its reason), no data for a
@@ -373,7 +413,16 @@ pub fn too_small(app: &App, area: Rect, buf: &mut Buffer) {
 
 #[cfg(test)]
 mod tests {
-    use super::{shortened, wrap_words};
+    use super::{shortened, shortened_path, wrap_words};
+
+    #[test]
+    fn a_long_session_path_keeps_its_end() {
+        let p = "/data/sessions/2026-12-13T07-00-00Z";
+        assert_eq!(shortened_path(p, 80), p);
+        assert_eq!(shortened_path(p, 21), "…2026-12-13T07-00-00Z");
+        assert_eq!(shortened_path(p, 21).chars().count(), 21);
+        assert_eq!(shortened_path(p, 1), "…");
+    }
 
     #[test]
     fn banner_text_wraps_at_words_and_breaks_only_overlong_ones() {

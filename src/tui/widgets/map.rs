@@ -10,7 +10,7 @@ use crate::tui::ports::LiveMap;
 use crate::tui::theme::Theme;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
-use ratatui::style::{Color, Modifier};
+use ratatui::style::{Color, Modifier, Style};
 use ratatui::widgets::Widget;
 
 /// Positive values by rising |value|.
@@ -60,6 +60,57 @@ pub struct MapWidget<'a> {
     colour: bool,
     scale: &'static [Color; 7],
     clip_nt: Option<f64>,
+    /// An area (left, right, bottom, top), m, the view covers besides the grid.
+    view: Option<Extent>,
+    /// The operator's position and its trail, with their styles.
+    you: Option<((f64, f64), Style)>,
+    trail: (Vec<(f64, f64)>, Style),
+}
+
+/// A rectangle of the survey frame: left, right, bottom, top, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Extent {
+    pub left: f64,
+    pub right: f64,
+    pub bottom: f64,
+    pub top: f64,
+}
+
+impl Extent {
+    /// The rectangle the cells of `g` cover.
+    fn of(g: &Grid) -> Extent {
+        let left = g.x0_m - 0.5 * g.cell_m;
+        let bottom = g.y0_m - 0.5 * g.cell_m;
+        Extent {
+            left,
+            right: left + g.nx as f64 * g.cell_m,
+            bottom,
+            top: bottom + g.ny as f64 * g.cell_m,
+        }
+    }
+
+    /// The rectangle of one point.
+    pub fn point((x, y): (f64, f64)) -> Extent {
+        Extent {
+            left: x,
+            right: x,
+            bottom: y,
+            top: y,
+        }
+    }
+
+    /// The smallest rectangle holding both (a non-finite one is ignored).
+    pub fn union(self, o: Extent) -> Extent {
+        if ![o.left, o.right, o.bottom, o.top].iter().all(|v| v.is_finite()) {
+            return self;
+        }
+        Extent {
+            left: self.left.min(o.left),
+            right: self.right.max(o.right),
+            bottom: self.bottom.min(o.bottom),
+            top: self.top.max(o.top),
+        }
+    }
 }
 
 impl<'a> MapWidget<'a> {
@@ -71,7 +122,25 @@ impl<'a> MapWidget<'a> {
             colour: true,
             scale: &SCALE,
             clip_nt: None,
+            view: None,
+            you: None,
+            trail: (Vec::new(), Style::new()),
         }
+    }
+    /// The view covers `e` as well as the grid (the plan's area, where the operator is).
+    pub fn view(mut self, e: Option<Extent>) -> Self {
+        self.view = e;
+        self
+    }
+    /// The operator's position (x, y), m, marked `●` in `style`.
+    pub fn you(mut self, at: Option<(f64, f64)>, style: Style) -> Self {
+        self.you = at.map(|p| (p, style));
+        self
+    }
+    /// The operator's recent positions, marked `·` in `style`.
+    pub fn trail(mut self, t: impl IntoIterator<Item = (f64, f64)>, style: Style) -> Self {
+        self.trail = (t.into_iter().collect(), style);
+        self
     }
     /// Target positions (x, y) in metres.
     pub fn targets(mut self, t: impl IntoIterator<Item = (f64, f64)>) -> Self {
@@ -105,16 +174,27 @@ impl<'a> MapWidget<'a> {
     /// Metres per character column for an area `w` × `h` characters (a character is twice as
     /// tall as it is wide; the map keeps its proportions).
     pub fn metres_per_column(&self, w: u16, h: u16) -> f64 {
-        let g = self.grid;
-        let width_m = g.nx as f64 * g.cell_m;
-        let height_m = g.ny as f64 * g.cell_m;
+        let e = self.extent();
+        let width_m = e.right - e.left;
+        let height_m = e.top - e.bottom;
         (width_m / w.max(1) as f64).max(height_m / (2.0 * h.max(1) as f64))
+    }
+
+    /// The rectangle shown: the grid's, with the view's when one is set.
+    pub fn extent(&self) -> Extent {
+        let g = Extent::of(self.grid);
+        self.view.map_or(g, |v| g.union(v))
     }
 
     /// The value shown for a block [x0, x0+s) × [y0, y0+s): the one of largest |value| (a small
     /// target must not be averaged away), NaN when all blank.
     fn block(&self, x0: f64, y0: f64, sx: f64, sy: f64) -> f64 {
         let g = self.grid;
+        let e = Extent::of(g);
+        if x0 + sx <= e.left || y0 + sy <= e.bottom || x0 >= e.right || y0 >= e.top {
+            // Wholly outside the grid (a view wider than it): blank, not its edge repeated.
+            return f64::NAN;
+        }
         let i0 = ((x0 - g.x0_m) / g.cell_m + 0.5).floor().max(0.0) as usize;
         let i1 = (((x0 + sx - g.x0_m) / g.cell_m + 0.5).ceil().max(0.0) as usize).min(g.nx);
         let j0 = ((y0 - g.y0_m) / g.cell_m + 0.5).floor().max(0.0) as usize;
@@ -153,10 +233,8 @@ impl<'a> MapWidget<'a> {
 
     /// Terminal cell (column, row) of a map position in `area`, if inside.
     fn cell_of(&self, area: Rect, x: f64, y: f64) -> Option<(u16, u16)> {
-        let g = self.grid;
         let s = self.metres_per_column(area.width, area.height);
-        let left = g.x0_m - 0.5 * g.cell_m;
-        let top = g.y0_m - 0.5 * g.cell_m + g.ny as f64 * g.cell_m;
+        let Extent { left, top, .. } = self.extent();
         let c = ((x - left) / s).floor();
         let r = ((top - y) / (2.0 * s)).floor();
         (c >= 0.0 && r >= 0.0 && c < area.width as f64 && r < area.height as f64)
@@ -169,11 +247,9 @@ impl Widget for MapWidget<'_> {
         if area.width == 0 || area.height == 0 || self.grid.nx == 0 || self.grid.ny == 0 {
             return;
         }
-        let g = self.grid;
         let clip = self.scale_nt().max(1e-9);
         let s = self.metres_per_column(area.width, area.height);
-        let left = g.x0_m - 0.5 * g.cell_m;
-        let top = g.y0_m - 0.5 * g.cell_m + g.ny as f64 * g.cell_m;
+        let Extent { left, top, .. } = self.extent();
         for r in 0..area.height {
             for c in 0..area.width {
                 let x0 = left + c as f64 * s;
@@ -216,6 +292,20 @@ impl Widget for MapWidget<'_> {
                 }
             }
         }
+        let (trail, trail_style) = &self.trail;
+        for &(x, y) in trail {
+            if let Some(p) = self.cell_of(area, x, y)
+                && let Some(cell) = buf.cell_mut(p)
+            {
+                cell.set_char('·').set_style(*trail_style);
+            }
+        }
+        if let Some(((x, y), style)) = self.you
+            && let Some(p) = self.cell_of(area, x, y)
+            && let Some(cell) = buf.cell_mut(p)
+        {
+            cell.set_char('●').set_style(style);
+        }
         if let Some((x, y)) = self.cursor
             && let Some(p) = self.cell_of(area, x, y)
             && let Some(cell) = buf.cell_mut(p)
@@ -233,6 +323,18 @@ pub struct LiveMapView<'a> {
     /// Grid cell (column, row) under the cursor, highlighted.
     pub cursor: Option<(usize, usize)>,
     pub theme: Theme,
+    /// The operator's position on the map (the walk with GNSS).
+    pub position: Option<MapPosition>,
+}
+
+/// Where the operator is, in the survey frame, m, and the area the view must cover for it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MapPosition {
+    pub you: (f64, f64),
+    /// Recent positions, oldest first.
+    pub trail: Vec<(f64, f64)>,
+    /// The plan's area: the strip being walked may lie beyond the grid of those walked.
+    pub plan: Extent,
 }
 
 /// The shading ramp the legend shows between − and +: blanks where the colour ramp is drawn,
@@ -285,12 +387,14 @@ const ARROW_COLS: u16 = 2;
 
 /// Metre ticks under and left of the grid drawn in `map_area` at `s` m a column: `┬` with its
 /// label below ("0m", "2m" …), `┤` with its label left; the step is round (1, 2, 5 × 10ⁿ m).
-fn axes(g: &Grid, map_area: Rect, s: f64, cols: u16, rows: u16, buf: &mut Buffer, theme: Theme) {
+fn axes(e: Extent, map_area: Rect, s: f64, cols: u16, rows: u16, buf: &mut Buffer, theme: Theme) {
     let step = tick_step_m(1.0 / s, 8.0);
-    let left = g.x0_m - 0.5 * g.cell_m;
-    let right = left + g.nx as f64 * g.cell_m;
-    let bottom = g.y0_m - 0.5 * g.cell_m;
-    let top = bottom + g.ny as f64 * g.cell_m;
+    let Extent {
+        left,
+        right,
+        bottom,
+        top,
+    } = e;
     let tick_y = map_area.y + rows;
     let mut free_from = 0u16;
     for x in ticks_in(left, right, step) {
@@ -336,11 +440,18 @@ fn metres_label(v: f64) -> String {
 }
 
 /// The legend line and the width of its head (where the colour ramp starts).
-fn legend_line(clip_nt: f64, colour: bool, bar_m: f64, bar_cols: usize) -> (String, usize) {
+fn legend_line(
+    clip_nt: f64,
+    colour: bool,
+    you: bool,
+    bar_m: f64,
+    bar_cols: usize,
+) -> (String, usize) {
     let head = format!(" scale ±{clip_nt:.0} nT  −");
     let legend = format!(
-        "{head}{}+   X target   {} {} m",
+        "{head}{}+   X target   {}{} {} m",
         legend_ramp(colour),
+        if you { "● you   " } else { "" },
         "─".repeat(bar_cols.min(40)),
         metres_label(bar_m),
     );
@@ -350,16 +461,22 @@ fn legend_line(clip_nt: f64, colour: bool, bar_m: f64, bar_cols: usize) -> (Stri
 impl Widget for LiveMapView<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
         let theme = self.theme;
-        let (grid, targets) = match self.map {
-            LiveMap::Ready { grid, targets } => (grid, targets),
-            LiveMap::NotYet { strips_finished } => {
+        let blank;
+        let (grid, targets, waiting) = match (self.map, &self.position) {
+            (LiveMap::Ready { grid, targets }, _) => (grid, targets, None),
+            (LiveMap::NotYet { strips_finished }, position) => {
                 let msg = if strips_finished == 0 {
                     " The map fills in here strip by strip."
                 } else {
                     " The map appears once two strips are walked."
                 };
-                ratatui::text::Line::styled(msg, theme.dim()).render(area, buf);
-                return;
+                let Some(p) = position else {
+                    ratatui::text::Line::styled(msg, theme.dim()).render(area, buf);
+                    return;
+                };
+                // No grid yet, but a position: the plan's area, blank, to show it on.
+                blank = blank_over(p.plan);
+                (&blank, &[][..], Some(msg))
             }
         };
         if area.height < 3 {
@@ -389,23 +506,43 @@ impl Widget for LiveMapView<'_> {
             // ASCII-only: the shading ramp (half blocks are not ASCII).
             .colour(theme.color && !theme.ascii)
             .basic_colours(theme.basic);
+        let widget = match &self.position {
+            Some(p) => widget
+                .view(Some(p.plan.union(Extent::point(p.you))))
+                .trail(p.trail.iter().copied(), theme.trail())
+                .you(Some(p.you), theme.you()),
+            None => widget,
+        };
         let clip = widget.scale_nt();
         let m_per_col = widget.metres_per_column(map_area.width, map_area.height);
+        let e = widget.extent();
         widget.render(map_area, buf);
-        // The columns and rows the grid takes (the rest of the area stays blank).
-        let cols = ((g.nx as f64 * g.cell_m / m_per_col).ceil() as u16).min(map_area.width);
-        let rows =
-            ((g.ny as f64 * g.cell_m / (2.0 * m_per_col)).ceil() as u16).min(map_area.height);
+        // The columns and rows the view takes (the rest of the area stays blank).
+        let (width_m, height_m) = (e.right - e.left, e.top - e.bottom);
+        let cols = ((width_m / m_per_col).ceil() as u16).min(map_area.width);
+        let rows = ((height_m / (2.0 * m_per_col)).ceil() as u16).min(map_area.height);
         let shown_m = m_per_col * map_area.width as f64;
-        let (bar_m, bar_cols) = scale_bar(shown_m.min(g.nx as f64 * g.cell_m * 2.0), m_per_col);
-        let (legend, head_w) = legend_line(clip, theme.color && !theme.ascii, bar_m, bar_cols);
+        let (bar_m, bar_cols) = scale_bar(shown_m.min(width_m * 2.0), m_per_col);
+        let colour = theme.color && !theme.ascii;
+        let you = self.position.is_some();
+        let (legend, head_w) = legend_line(clip, colour, you, bar_m, bar_cols);
         north_arrow(map_area, cols, buf, theme);
         if with_axes {
-            axes(g, map_area, m_per_col, cols, rows, buf, theme);
+            axes(e, map_area, m_per_col, cols, rows, buf, theme);
         }
         let y = area.bottom() - 1;
+        if let Some(msg) = waiting {
+            buf.set_stringn(area.x, y, msg, area.width as usize, theme.dim());
+            return;
+        }
         buf.set_stringn(area.x, y, &legend, area.width as usize, theme.dim());
-        if theme.color && !theme.ascii {
+        if let Some(at) = legend.chars().position(|c| c == '●').filter(|_| you) {
+            // The legend's marker in the marker's own style.
+            if let Some(cell) = buf.cell_mut((area.x + at as u16, y)) {
+                cell.set_style(theme.you());
+            }
+        }
+        if colour {
             // The colour ramp itself, from strong negative to strong positive.
             let x0 = area.x + head_w as u16;
             for (i, c) in scale_for(theme.basic).iter().enumerate() {
@@ -415,6 +552,23 @@ impl Widget for LiveMapView<'_> {
             }
         }
     }
+}
+
+/// A blank grid over `e`, coarse enough to stay small whatever the plan's size.
+fn blank_over(e: Extent) -> Grid {
+    let span = (e.right - e.left).max(e.top - e.bottom);
+    let cell = if span.is_finite() && span > 0.0 {
+        (span / 100.0).max(0.05)
+    } else {
+        1.0
+    };
+    Grid::blank(
+        e.left + 0.5 * cell,
+        e.right - 0.5 * cell,
+        e.bottom + 0.5 * cell,
+        e.top - 0.5 * cell,
+        cell,
+    )
 }
 
 /// Renders the widget into a `width` × `height` buffer and returns its characters, one line per
@@ -509,13 +663,13 @@ mod tests {
 
     #[test]
     fn legend_names_the_scale_the_ramp_and_the_bar() {
-        let (mono, head) = legend_line(42.4, false, 5.0, 3);
+        let (mono, head) = legend_line(42.4, false, false, 5.0, 3);
         assert_eq!(
             mono,
             " scale ±42 nT  −Wwvuo~;,. .:-=+*#%@+   X target   ─── 5 m"
         );
         assert_eq!(head, 16);
-        let (colour, _) = legend_line(42.4, true, 0.5, 99);
+        let (colour, _) = legend_line(42.4, true, false, 0.5, 99);
         assert_eq!(
             colour,
             format!(
@@ -537,9 +691,59 @@ mod tests {
             },
             cursor: None,
             theme,
+            position: None,
         }
         .render(area, &mut buf);
         buf
+    }
+
+    /// The walk with GNSS: the operator's marker beyond the grid of the strips walked, the view
+    /// widened to the plan's area to hold it; without a position the view is the grid's.
+    #[test]
+    fn the_position_is_marked_beyond_the_grid_in_its_own_style() {
+        let g = grid();
+        let area = Rect::new(0, 0, 60, 16);
+        for theme in [Theme::COLOR, Theme::MONO] {
+            let mut buf = Buffer::empty(area);
+            LiveMapView {
+                map: LiveMap::Ready {
+                    grid: &g,
+                    targets: &[],
+                },
+                cursor: None,
+                theme,
+                position: Some(MapPosition {
+                    you: (7.0, 1.0),
+                    trail: vec![(7.0, 0.0), (7.0, 0.5)],
+                    plan: Extent {
+                        left: -0.5,
+                        right: 9.5,
+                        bottom: 0.0,
+                        top: 2.0,
+                    },
+                }),
+            }
+            .render(area, &mut buf);
+            let marks: Vec<(u16, u16)> = (0..area.height)
+                .flat_map(|y| (0..area.width).map(move |x| (x, y)))
+                .filter(|&(x, y)| buf[(x, y)].symbol() == "●")
+                .collect();
+            // One on the map, one in the legend (the last row).
+            assert_eq!(marks.len(), 2, "{theme:?}");
+            let (x, y) = marks[0];
+            assert!(y < area.height - 1 && x > 30, "{marks:?}");
+            let (cell, you) = (&buf[(x, y)], theme.you());
+            assert_eq!(cell.fg, you.fg.unwrap_or(Color::Reset));
+            assert_eq!(cell.bg, you.bg.unwrap_or(Color::Reset));
+            assert!(cell.modifier.contains(Modifier::BOLD));
+            let trail = (0..area.height)
+                .flat_map(|y| (0..area.width).map(move |x| (x, y)))
+                .filter(|&(x, y)| buf[(x, y)].symbol() == "·")
+                .count();
+            assert!(trail >= 1);
+        }
+        let without = rendered(&g, area, Theme::MONO);
+        assert!(!(0..area.height).any(|y| (0..area.width).any(|x| without[(x, y)].symbol() == "●")));
     }
 
     #[test]
