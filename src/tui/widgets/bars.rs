@@ -202,7 +202,7 @@ pub fn status_bar(app: &App, area: Rect, buf: &mut Buffer) {
     let room = width.saturating_sub(used + sep.chars().count());
     if room > 0 {
         spans.push(Span::styled(
-            format!("{sep}{}", shortened_path(&path, room)),
+            format!("{sep}{}", shortened_path(&path, room, t.ascii)),
             t.bar(),
         ));
     }
@@ -230,14 +230,17 @@ fn gnss_part(app: &App) -> Option<Part> {
     })
 }
 
-/// `path` in at most `room` characters: its start gives way to an ellipsis.
-fn shortened_path(path: &str, room: usize) -> String {
+/// `path` in at most `room` characters: its start gives way to an ellipsis (three dots where
+/// only ASCII shows: one would read as part of the path).
+fn shortened_path(path: &str, room: usize, ascii: bool) -> String {
     let n = path.chars().count();
     if n <= room {
         return path.to_string();
     }
-    let tail: String = path.chars().skip(n + 1 - room.max(1)).collect();
-    format!("…{tail}")
+    let dots = if ascii { "..." } else { "…" };
+    let keep = room.saturating_sub(dots.chars().count());
+    let tail: String = path.chars().skip(n - keep.min(n)).collect();
+    format!("{dots}{tail}")
 }
 
 /// The banner over the screen when data stop: the source lost (with its reason), no data for a
@@ -418,10 +421,11 @@ mod tests {
     #[test]
     fn a_long_session_path_keeps_its_end() {
         let p = "/data/sessions/2026-12-13T07-00-00Z";
-        assert_eq!(shortened_path(p, 80), p);
-        assert_eq!(shortened_path(p, 21), "…2026-12-13T07-00-00Z");
-        assert_eq!(shortened_path(p, 21).chars().count(), 21);
-        assert_eq!(shortened_path(p, 1), "…");
+        assert_eq!(shortened_path(p, 80, false), p);
+        assert_eq!(shortened_path(p, 21, false), "…2026-12-13T07-00-00Z");
+        assert_eq!(shortened_path(p, 21, false).chars().count(), 21);
+        assert_eq!(shortened_path(p, 24, true), ".../2026-12-13T07-00-00Z");
+        assert_eq!(shortened_path(p, 1, false), "…");
     }
 
     #[test]
