@@ -261,17 +261,22 @@ mod honest_screens {
     use fluxmap::tui::ports::SegmentMethod;
 
     /// An app on the survey setup with a calibration given, the walk not yet started.
-    fn app_at_setup() -> App {
+    pub(super) fn app_at_setup() -> App {
+        app_at_setup_logged().0
+    }
+
+    /// [`app_at_setup`] and its session log.
+    pub(super) fn app_at_setup_logged() -> (App, std::rc::Rc<std::cell::RefCell<Log>>) {
         let profile = shipped("mag649").unwrap();
         let mut cfg = Config::new(profile, std::path::PathBuf::from("/data"), adapters());
         cfg.calibration = Some(identity_calibration());
         cfg.theme = Theme::COLOR;
-        let (rec, _log) = MemoryRecorder::new();
+        let (rec, log) = MemoryRecorder::new();
         let mut app = App::new(cfg, Box::new(rec));
         samples(&mut app, still(0.0, 2.0, 3000.0, 0.0), 0.0);
         ch(&mut app, 's', 0.1);
         assert_eq!(app.step, Step::SurveySetup);
-        app
+        (app, log)
     }
 
     #[test]
@@ -438,6 +443,208 @@ mod honest_screens {
             );
             insta::assert_snapshot!(snap, screen);
         }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The walk with GNSS (issue 14, item 5): the position on the live map, the cross-track
+// distance to the strip and the progress along it, the fix in the status bar, the warning when
+// it degrades. Driven by markers and synthetic fixes along the plan's strips.
+// ---------------------------------------------------------------------------------------------
+mod gnss_walk {
+    use super::*;
+    use fluxmap::survey::gnss_track::FixQuality;
+    use fluxmap::tui::event::Event;
+    use fluxmap::tui::ports::SegmentMethod;
+    use std::cell::RefCell;
+    use std::rc::Rc;
+
+    /// The walk by markers on the example site (10 strips of 20 m, 1 m apart): strips 1–6
+    /// walked with the receiver `before` (None: no receiver), then `along_m` of strip 7 with
+    /// `on7`; the app, its log and the time.
+    fn at_strip7(
+        before: Option<&FixWalk>,
+        on7: Option<&FixWalk>,
+        along_m: f64,
+    ) -> (App, Rc<RefCell<Log>>, f64) {
+        let (mut app, log) = honest_screens::app_at_setup_logged();
+        app.setup.segmentation = SegmentMethod::Markers;
+        key(&mut app, KeyCode::Enter, 2.1);
+        assert_eq!(app.step, Step::Walk);
+        let t = stand(&mut app, 2.0, 2.0, 0, 0.0, before);
+        let t = walk_by_markers(&mut app, t, 0..6, before);
+        assert_eq!(app.walk.progress.strips_done, 6);
+        let t = walk_into_strip(&mut app, t, 6, along_m, on7);
+        (app, log, t)
+    }
+
+    fn rtk_right(right_m: f64) -> FixWalk {
+        FixWalk {
+            right_m,
+            ..FixWalk::rtk()
+        }
+    }
+
+    fn autonomous() -> FixWalk {
+        FixWalk {
+            quality: FixQuality::Autonomous,
+            hdop: 1.9,
+            ..FixWalk::rtk()
+        }
+    }
+
+    /// The last row of a drawn screen.
+    fn status_row(screen: &str) -> String {
+        screen.lines().last().unwrap_or_default().to_string()
+    }
+
+    #[test]
+    fn fixes_right_of_strip_7_say_exactly_that() {
+        let (mut app, _log, t) = at_strip7(Some(&FixWalk::rtk()), Some(&rtk_right(0.4)), 12.5);
+        for (w, h) in [(80, 24), (120, 40)] {
+            let screen = draw(&app, w, h);
+            assert!(
+                screen.contains("GNSS  0.4 m right of strip 7 · 12.5 of 20 m"),
+                "{screen}"
+            );
+            assert!(
+                status_row(&screen).contains("RTK fixed · HDOP 0.7"),
+                "{screen}"
+            );
+            assert!(screen.contains("by GNSS") && screen.contains("● you"), "{screen}");
+        }
+        assert_no_cut_words(&app, "walk with RTK");
+        for (snap, screen) in app_renders(&mut app, "walk_gnss_rtk") {
+            let dot = if snap.contains("_ascii_") { "." } else { "·" };
+            assert!(
+                screen.contains(&format!("0.4 m right of strip 7 {dot} 12.5 of 20 m")),
+                "{screen}"
+            );
+            insta::assert_snapshot!(snap, screen);
+        }
+        // Standing still, the pace would walk on: the position says where the operator is.
+        let t = stand(&mut app, t, 5.0, 6, 12.5, Some(&rtk_right(-0.4)));
+        let screen = draw(&app, 80, 24);
+        assert!(screen.contains("0.4 m left of strip 7 · 12.5 of 20 m"), "{screen}");
+        assert!(screen.contains("by GNSS"), "{screen}");
+        assert!(!screen.contains("strip 7, 17 m"), "the pace's estimate: {screen}");
+        // Within the tolerance of the line: on it.
+        stand(&mut app, t, 1.0, 6, 12.5, Some(&rtk_right(0.1)));
+        assert!(draw(&app, 80, 24).contains("on strip 7 · 12.5 of 20 m"));
+    }
+
+    #[test]
+    fn the_walked_back_strip_has_its_own_right() {
+        // Strip 8 is walked south: its right is the plan's −x.
+        let rtk = FixWalk::rtk();
+        let (mut app, _log, t) = at_strip7(Some(&rtk), Some(&rtk), 20.0);
+        ch(&mut app, ' ', t);
+        let t = stand(&mut app, t, 3.0, 6, 20.0, Some(&rtk));
+        let screen = draw(&app, 80, 24);
+        // As the prompt says it: a step right from the end of strip 7 (facing north).
+        assert!(screen.contains("next: step 1.0 m right to strip 8"), "{screen}");
+        walk_into_strip(&mut app, t, 7, 5.0, Some(&rtk_right(0.6)));
+        let screen = draw(&app, 80, 24);
+        assert!(screen.contains("0.6 m right of strip 8 · 5.0 of 20 m"), "{screen}");
+    }
+
+    #[test]
+    fn an_autonomous_fix_does_not_steer_and_the_pace_counts() {
+        let a = autonomous();
+        let (mut app, log, _t) = at_strip7(Some(&a), Some(&a), 12.5);
+        let screen = draw(&app, 80, 24);
+        assert!(status_row(&screen).contains("autonomous · HDOP 1.9"), "{screen}");
+        assert!(screen.contains("too coarse to steer by"), "{screen}");
+        assert!(screen.contains("by pace") && !screen.contains("by GNSS"), "{screen}");
+        assert!(!screen.contains("DEGRADED"), "never better, so not degraded: {screen}");
+        assert!(!log.borrow().events.iter().any(|e| e.1.starts_with("gnss-")));
+        assert_no_cut_words(&app, "walk with an autonomous fix");
+        for (snap, screen) in app_renders(&mut app, "walk_gnss_autonomous") {
+            assert!(screen.contains("too coarse to steer by"), "{screen}");
+            insta::assert_snapshot!(snap, screen);
+        }
+    }
+
+    #[test]
+    fn a_degraded_fix_is_a_banner_and_an_event_until_it_recovers() {
+        let rtk = FixWalk::rtk();
+        let (mut app, log, t) = at_strip7(Some(&rtk), Some(&rtk), 10.0);
+        assert!(!draw(&app, 80, 24).contains("GNSS FIX DEGRADED"));
+        let float = FixWalk {
+            quality: FixQuality::RtkFloat,
+            ..rtk
+        };
+        let t = stand(&mut app, t, 1.0, 6, 10.0, Some(&float));
+        let screen = draw(&app, 80, 24);
+        assert!(
+            screen.contains("GNSS FIX DEGRADED: RTK float (was RTK fixed)"),
+            "{screen}"
+        );
+        assert!(status_row(&screen).contains("RTK float · HDOP 0.7"), "{screen}");
+        assert_no_cut_words(&app, "walk with a degraded fix");
+        for (snap, screen) in app_renders(&mut app, "walk_gnss_degraded") {
+            assert!(screen.contains("GNSS FIX DEGRADED"), "{screen}");
+            insta::assert_snapshot!(snap, screen);
+        }
+        let t = stand(&mut app, t, 1.0, 6, 10.0, Some(&rtk));
+        assert!(!draw(&app, 80, 24).contains("DEGRADED"));
+        // HDOP above the limit.
+        let poor = FixWalk { hdop: 3.4, ..rtk };
+        let t = stand(&mut app, t, 1.0, 6, 10.0, Some(&poor));
+        assert!(draw(&app, 80, 24).contains("GNSS: HDOP 3.4 (above 2.0)"));
+        let t = stand(&mut app, t, 1.0, 6, 10.0, Some(&rtk));
+        // Silence: two seconds is fine, three is a warning, and the bar says "no fix".
+        let t = stand(&mut app, t, 2.0, 6, 10.0, None);
+        assert!(!draw(&app, 80, 24).contains("NO FIX"));
+        let t = stand(&mut app, t, 1.0, 6, 10.0, None);
+        let screen = draw(&app, 80, 24);
+        assert!(screen.contains("GNSS: NO FIX for 3 s"), "{screen}");
+        assert!(status_row(&screen).contains("no fix"), "{screen}");
+        assert!(screen.contains("GNSS  no fix: progress by pace"), "{screen}");
+        send(
+            &mut app,
+            Event::GnssLost("serial /dev/ttyACM0: unplugged".into()).into(),
+            t,
+        );
+        let screen = draw(&app, 80, 24);
+        assert!(screen.contains("GNSS LOST: serial /dev/ttyACM0: unplugged"), "{screen}");
+        assert!(status_row(&screen).contains("GNSS lost"), "{screen}");
+        assert_no_cut_words(&app, "walk with the receiver lost");
+        stand(&mut app, t, 1.0, 6, 10.0, Some(&rtk));
+        assert!(!draw(&app, 80, 24).contains("GNSS LOST"));
+        let events: Vec<(String, String)> = log
+            .borrow()
+            .events
+            .iter()
+            .filter(|e| e.1.starts_with("gnss-"))
+            .map(|e| (e.1.clone(), e.2.clone()))
+            .collect();
+        let want = [
+            ("gnss-degraded", "rtk-float (was rtk-fixed)"),
+            ("gnss-recovered", "RTK fixed · HDOP 0.7"),
+            ("gnss-degraded", "hdop 3.4 above 2.0"),
+            ("gnss-recovered", "RTK fixed · HDOP 0.7"),
+            ("gnss-degraded", "no fix for more than 2 s"),
+            ("gnss-degraded", "lost: serial /dev/ttyACM0: unplugged"),
+            ("gnss-recovered", "RTK fixed · HDOP 0.7"),
+        ];
+        let want: Vec<(String, String)> = want
+            .iter()
+            .map(|(k, d)| (k.to_string(), d.to_string()))
+            .collect();
+        assert_eq!(events, want);
+    }
+
+    #[test]
+    fn without_a_receiver_the_walk_is_as_it_was() {
+        let (mut app, log, _t) = at_strip7(None, None, 12.5);
+        for (snap, screen) in app_renders(&mut app, "walk_no_gnss") {
+            assert!(!screen.contains("GNSS") && !screen.contains("by pace"), "{screen}");
+            assert!(!screen.contains("target   ● you"), "{screen}");
+            assert!(!screen.contains("target   * you"), "{screen}");
+            insta::assert_snapshot!(snap, screen);
+        }
+        assert!(!log.borrow().events.iter().any(|e| e.1.starts_with("gnss-")));
     }
 }
 

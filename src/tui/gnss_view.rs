@@ -400,6 +400,32 @@ impl Guidance {
         }
     }
 
+    /// Between strips: the way to strip `self.strip`'s line, "step 1.0 m right to strip 8",
+    /// right and left as the operator faces at the end of the strip before it (the prompt's
+    /// "step 1.00 m right to the next start"), or along the strip itself before the first.
+    pub fn step_text(&self, plan: &Plan) -> String {
+        let k = self.strip - 1;
+        let own_up = plan.strip_goes_up(k);
+        let facing_up = if k > 0 {
+            plan.strip_goes_up(k - 1)
+        } else {
+            own_up
+        };
+        // The operator is right_m right of the line facing its direction: the line is that far
+        // to the left; facing the other way, to the right.
+        let step_right = if facing_up == own_up {
+            -self.right_m
+        } else {
+            self.right_m
+        };
+        if step_right.abs() <= ON_STRIP_M {
+            format!("on the line of strip {}", self.strip)
+        } else {
+            let side = if step_right > 0.0 { "right" } else { "left" };
+            format!("step {:.1} m {side} to strip {}", step_right.abs(), self.strip)
+        }
+    }
+
     /// "32.5 of 50 m" (the along distance held to the strip).
     pub fn progress_text(&self) -> String {
         let along = self.along_m.clamp(0.0, self.length_m);
@@ -630,6 +656,18 @@ mod tests {
         let g = guidance(&p, &plan, 7, &fix(0.0, e, n, FixQuality::RtkFixed, 0.7)).unwrap();
         assert_eq!(g.cross_track_text(), "on strip 8");
         assert!(guidance(&p, &plan, 10, &fix(0.0, e, n, FixQuality::RtkFixed, 0.7)).is_none());
+        // At the end of strip 7 (x = 6, facing +y), strip 8 is a step right, whichever way it
+        // is walked.
+        let (e, n) = p.place(6.0, 50.0);
+        let end = fix(0.0, e, n, FixQuality::RtkFixed, 0.7);
+        let g = guidance(&p, &plan, 7, &end).unwrap();
+        assert_eq!(g.step_text(&plan), "step 1.0 m right to strip 8");
+        let parallel = Plan {
+            pattern: Pattern::Parallel,
+            ..plan.clone()
+        };
+        let g = guidance(&p, &parallel, 7, &end).unwrap();
+        assert_eq!(g.step_text(&parallel), "step 1.0 m right to strip 8");
     }
 
     /// Fixes walking strip `index` of `plan` laid out by `p`, `right_m` off its line, 5 Hz.

@@ -382,3 +382,137 @@ pub fn app_renders(app: &mut App, case: &str) -> Vec<(String, String)> {
     app.cfg.theme = was;
     renders
 }
+
+// ---------------------------------------------------------------------------------------------
+// The walk with a GNSS receiver: synthetic fixes along the plan's strips, delivered as
+// `Event::GnssFix` between the samples, as the run loop does.
+// ---------------------------------------------------------------------------------------------
+
+use fluxmap::survey::geo::Placement;
+use fluxmap::survey::gnss_track::{Fix, FixQuality};
+
+/// Step of the synthetic walk, s: a batch of samples, a fix (5 Hz) and a tick each.
+pub const FIX_STEP_S: f64 = 0.2;
+/// Sample rate of the synthetic walk, Hz.
+pub const FIX_WALK_RATE_HZ: f64 = 3000.0;
+
+/// A fix at (east, north) of the receiver's local frame at sensor time `t`.
+pub fn gnss_fix(t: f64, e: f64, n: f64, quality: FixQuality, hdop: f64) -> Fix {
+    Fix {
+        t,
+        utc_s: Some(t),
+        lat_deg: 59.8586,
+        lon_deg: 17.6389,
+        x_m: e,
+        y_m: n,
+        quality,
+        hdop: Some(hdop),
+        sigma_m: None,
+    }
+}
+
+/// How the synthetic receiver reports the walk: the plan laid on its frame by `placement`, the
+/// operator `right_m` right of each strip's line (facing its walking direction).
+#[derive(Clone, Copy, Debug)]
+pub struct FixWalk {
+    pub placement: Placement,
+    pub quality: FixQuality,
+    pub hdop: f64,
+    pub right_m: f64,
+}
+
+impl FixWalk {
+    /// RTK fixed on the strips' lines, the plan laid 30° east of north far from the frame's origin.
+    pub fn rtk() -> FixWalk {
+        FixWalk {
+            placement: Placement {
+                origin_e_m: 212.0,
+                origin_n_m: 87.0,
+                azimuth_deg: 30.0,
+            },
+            quality: FixQuality::RtkFixed,
+            hdop: 0.7,
+            right_m: 0.0,
+        }
+    }
+
+    /// The fix at `along_m` of strip `k` (0-based) of `plan` at time `t`.
+    pub fn on_strip(&self, plan: &fluxmap::survey::plan::Plan, k: usize, along_m: f64, t: f64) -> Fix {
+        let up = plan.strip_goes_up(k);
+        let l = plan.length_m.unwrap_or(0.0);
+        let x = plan.strip_x_m(k) + if up { self.right_m } else { -self.right_m };
+        let y = if up { along_m } else { l - along_m };
+        let (e, n) = self.placement.place(x, y);
+        gnss_fix(t, e, n, self.quality, self.hdop)
+    }
+}
+
+/// One step at time `t`: samples, the fix (if any), a tick.
+fn fix_step(app: &mut App, t: f64, fix: Option<Fix>) {
+    samples(app, still(t, FIX_STEP_S, FIX_WALK_RATE_HZ, 0.0), t);
+    if let Some(f) = fix {
+        send(app, Event::GnssFix(f).into(), t + FIX_STEP_S);
+    }
+    tick(app, t + FIX_STEP_S);
+}
+
+/// Walks strips `strips` (0-based) of the walk's plan at its pace by markers (Space at each
+/// start and end, the walk on the walk screen in markers mode), 3 s standing between strips,
+/// a fix each step from `fixes` (None: no receiver). Starts at `t0`; returns the time after.
+pub fn walk_by_markers(
+    app: &mut App,
+    t0: f64,
+    strips: std::ops::Range<usize>,
+    fixes: Option<&FixWalk>,
+) -> f64 {
+    let mut t = t0;
+    for k in strips {
+        let l = app.setup.length_m();
+        t = walk_into_strip(app, t, k, l, fixes);
+        ch(app, ' ', t);
+        t = stand(app, t, 3.0, k, l, fixes);
+    }
+    t
+}
+
+/// Presses Space at `t0` and walks `along_m` of strip `k`; returns the time after.
+pub fn walk_into_strip(
+    app: &mut App,
+    t0: f64,
+    k: usize,
+    along_m: f64,
+    fixes: Option<&FixWalk>,
+) -> f64 {
+    let plan = app.setup.plan.clone();
+    let fix_at = |t: f64| fixes.map(|f| f.on_strip(&plan, k, ((t - t0) * plan.speed_m_s).min(along_m), t));
+    // The first fix is where the strip starts, just as Space is pressed (after the last fix
+    // where the previous strip ended).
+    if let Some(f) = fix_at(t0).map(|f| Fix { t: t0 + 1e-3, ..f }) {
+        send(app, Event::GnssFix(f).into(), t0);
+    }
+    ch(app, ' ', t0);
+    let steps = (along_m / plan.speed_m_s / FIX_STEP_S).round() as usize;
+    for i in 0..steps {
+        let t = t0 + i as f64 * FIX_STEP_S;
+        fix_step(app, t, fix_at(t + FIX_STEP_S));
+    }
+    t0 + steps as f64 * FIX_STEP_S
+}
+
+/// Stands still for `seconds` at `along_m` of strip `k` (fixes from `fixes`); returns the time.
+pub fn stand(
+    app: &mut App,
+    t0: f64,
+    seconds: f64,
+    k: usize,
+    along_m: f64,
+    fixes: Option<&FixWalk>,
+) -> f64 {
+    let plan = app.setup.plan.clone();
+    let steps = (seconds / FIX_STEP_S).round() as usize;
+    for i in 0..steps {
+        let t = t0 + i as f64 * FIX_STEP_S;
+        fix_step(app, t, fixes.map(|f| f.on_strip(&plan, k, along_m, t + FIX_STEP_S)));
+    }
+    t0 + steps as f64 * FIX_STEP_S
+}

@@ -341,6 +341,8 @@ fn gnss_line(app: &App) -> Option<Line<'static>> {
     use gnss_view::WalkFix;
     let t = app.cfg.theme;
     let scanning = app.walk.progress.orientation == Orientation::Scan;
+    // One cell has no plain stand-in for "σ": spelt out where only ASCII shows.
+    let sigma = if t.ascii { "sigma" } else { "σ" };
     let (text, style) = match gnss_view::walk_fix(app)? {
         WalkFix::Steering(g) => {
             let style = if g.right_m.abs() <= gnss_view::ON_STRIP_M {
@@ -354,7 +356,8 @@ fn gnss_line(app: &App) -> Option<Line<'static>> {
                     style,
                 )
             } else {
-                (format!("next: {}", g.cross_track_text()), style)
+                let plan = &app.walk.form.as_ref().unwrap_or(&app.setup).plan;
+                (format!("next: {}", g.step_text(plan)), style)
             }
         }
         WalkFix::Coarse {
@@ -362,7 +365,7 @@ fn gnss_line(app: &App) -> Option<Line<'static>> {
             sigma_m,
         } => (
             format!(
-                "about {}, σ {sigma_m:.1} m: too coarse to steer by",
+                "about {}, {sigma} {sigma_m:.1} m: too coarse to steer by",
                 g.cross_track_text()
             ),
             t.warn(),
@@ -371,7 +374,7 @@ fn gnss_line(app: &App) -> Option<Line<'static>> {
             guidance: None,
             sigma_m,
         } => (
-            format!("σ {sigma_m:.1} m: too coarse to steer by or to lay out the plan"),
+            format!("{sigma} {sigma_m:.1} m: too coarse to steer by or to lay out the plan"),
             t.warn(),
         ),
         WalkFix::Placing => (

@@ -33,6 +33,7 @@ pub fn plain(symbol: &str) -> &'static str {
         "≤" => "<",
         "µ" => "u",
         "·" => ".",
+        "σ" => "s",
         _ => "?",
     }
 }
