@@ -511,7 +511,10 @@ mod gnss_walk {
                 status_row(&screen).contains("RTK fixed · HDOP 0.7"),
                 "{screen}"
             );
-            assert!(screen.contains("by GNSS") && screen.contains("● you"), "{screen}");
+            assert!(
+                screen.contains("by GNSS") && screen.contains("● you"),
+                "{screen}"
+            );
         }
         assert_no_cut_words(&app, "walk with RTK");
         for (snap, screen) in app_renders(&mut app, "walk_gnss_rtk") {
@@ -525,12 +528,55 @@ mod gnss_walk {
         // Standing still, the pace would walk on: the position says where the operator is.
         let t = stand(&mut app, t, 5.0, 6, 12.5, Some(&rtk_right(-0.4)));
         let screen = draw(&app, 80, 24);
-        assert!(screen.contains("0.4 m left of strip 7 · 12.5 of 20 m"), "{screen}");
+        assert!(
+            screen.contains("0.4 m left of strip 7 · 12.5 of 20 m"),
+            "{screen}"
+        );
         assert!(screen.contains("by GNSS"), "{screen}");
-        assert!(!screen.contains("strip 7, 17 m"), "the pace's estimate: {screen}");
+        assert!(
+            !screen.contains("strip 7, 17 m"),
+            "the pace's estimate: {screen}"
+        );
         // Within the tolerance of the line: on it.
         stand(&mut app, t, 1.0, 6, 12.5, Some(&rtk_right(0.1)));
         assert!(draw(&app, 80, 24).contains("on strip 7 · 12.5 of 20 m"));
+    }
+
+    #[test]
+    fn the_first_metres_lay_the_plan_on_the_ground() {
+        let rtk = FixWalk::rtk();
+        let (mut app, _log) = honest_screens::app_at_setup_logged();
+        app.setup.segmentation = SegmentMethod::Markers;
+        key(&mut app, KeyCode::Enter, 2.1);
+        let t = stand(&mut app, 2.0, 2.0, 0, 0.0, Some(&rtk));
+        let placing = "GNSS  the plan is laid on the ground after 3 m of a strip";
+        assert!(draw(&app, 80, 24).contains(placing));
+        let t = walk_into_strip(&mut app, t, 0, 2.0, Some(&rtk));
+        assert!(draw(&app, 80, 24).contains(placing));
+        assert_eq!(app.walk.frame.placement, None);
+        // Further along, the plan is laid out: the start where Space was pressed, north-east
+        // as walked; no map yet, but the position is on the plan's area.
+        stand(&mut app, t, 0.2, 0, 2.0, None);
+        let (mut app, _log) = honest_screens::app_at_setup_logged();
+        app.setup.segmentation = SegmentMethod::Markers;
+        key(&mut app, KeyCode::Enter, 2.1);
+        let t = stand(&mut app, 2.0, 2.0, 0, 0.0, Some(&rtk));
+        walk_into_strip(&mut app, t, 0, 6.0, Some(&rtk));
+        let p = app.walk.frame.placement.expect("laid out");
+        assert!((p.azimuth_deg - 30.0).abs() < 1e-6, "{p:?}");
+        assert!((p.origin_e_m - 212.0).abs() < 1e-6 && (p.origin_n_m - 87.0).abs() < 1e-6);
+        let screen = draw(&app, 80, 24);
+        assert!(
+            screen.contains("GNSS  on strip 1 · 6.0 of 20 m"),
+            "{screen}"
+        );
+        assert!(
+            screen.contains("The map fills in here strip by strip."),
+            "{screen}"
+        );
+        let map_rows: Vec<&str> = screen.lines().skip(9).take(10).collect();
+        assert!(map_rows.iter().any(|r| r.contains('●')), "{screen}");
+        assert_no_cut_words(&app, "strip 1 with RTK");
     }
 
     #[test]
@@ -542,10 +588,16 @@ mod gnss_walk {
         let t = stand(&mut app, t, 3.0, 6, 20.0, Some(&rtk));
         let screen = draw(&app, 80, 24);
         // As the prompt says it: a step right from the end of strip 7 (facing north).
-        assert!(screen.contains("next: step 1.0 m right to strip 8"), "{screen}");
+        assert!(
+            screen.contains("next: step 1.0 m right to strip 8"),
+            "{screen}"
+        );
         walk_into_strip(&mut app, t, 7, 5.0, Some(&rtk_right(0.6)));
         let screen = draw(&app, 80, 24);
-        assert!(screen.contains("0.6 m right of strip 8 · 5.0 of 20 m"), "{screen}");
+        assert!(
+            screen.contains("0.6 m right of strip 8 · 5.0 of 20 m"),
+            "{screen}"
+        );
     }
 
     #[test]
@@ -553,10 +605,19 @@ mod gnss_walk {
         let a = autonomous();
         let (mut app, log, _t) = at_strip7(Some(&a), Some(&a), 12.5);
         let screen = draw(&app, 80, 24);
-        assert!(status_row(&screen).contains("autonomous · HDOP 1.9"), "{screen}");
+        assert!(
+            status_row(&screen).contains("autonomous · HDOP 1.9"),
+            "{screen}"
+        );
         assert!(screen.contains("too coarse to steer by"), "{screen}");
-        assert!(screen.contains("by pace") && !screen.contains("by GNSS"), "{screen}");
-        assert!(!screen.contains("DEGRADED"), "never better, so not degraded: {screen}");
+        assert!(
+            screen.contains("by pace") && !screen.contains("by GNSS"),
+            "{screen}"
+        );
+        assert!(
+            !screen.contains("DEGRADED"),
+            "never better, so not degraded: {screen}"
+        );
         assert!(!log.borrow().events.iter().any(|e| e.1.starts_with("gnss-")));
         assert_no_cut_words(&app, "walk with an autonomous fix");
         for (snap, screen) in app_renders(&mut app, "walk_gnss_autonomous") {
@@ -580,7 +641,10 @@ mod gnss_walk {
             screen.contains("GNSS FIX DEGRADED: RTK float (was RTK fixed)"),
             "{screen}"
         );
-        assert!(status_row(&screen).contains("RTK float · HDOP 0.7"), "{screen}");
+        assert!(
+            status_row(&screen).contains("RTK float · HDOP 0.7"),
+            "{screen}"
+        );
         assert_no_cut_words(&app, "walk with a degraded fix");
         for (snap, screen) in app_renders(&mut app, "walk_gnss_degraded") {
             assert!(screen.contains("GNSS FIX DEGRADED"), "{screen}");
@@ -600,14 +664,20 @@ mod gnss_walk {
         let screen = draw(&app, 80, 24);
         assert!(screen.contains("GNSS: NO FIX for 3 s"), "{screen}");
         assert!(status_row(&screen).contains("no fix"), "{screen}");
-        assert!(screen.contains("GNSS  no fix: progress by pace"), "{screen}");
+        assert!(
+            screen.contains("GNSS  no fix: progress by pace"),
+            "{screen}"
+        );
         send(
             &mut app,
             Event::GnssLost("serial /dev/ttyACM0: unplugged".into()).into(),
             t,
         );
         let screen = draw(&app, 80, 24);
-        assert!(screen.contains("GNSS LOST: serial /dev/ttyACM0: unplugged"), "{screen}");
+        assert!(
+            screen.contains("GNSS LOST: serial /dev/ttyACM0: unplugged"),
+            "{screen}"
+        );
         assert!(status_row(&screen).contains("GNSS lost"), "{screen}");
         assert_no_cut_words(&app, "walk with the receiver lost");
         stand(&mut app, t, 1.0, 6, 10.0, Some(&rtk));
@@ -639,7 +709,10 @@ mod gnss_walk {
     fn without_a_receiver_the_walk_is_as_it_was() {
         let (mut app, log, _t) = at_strip7(None, None, 12.5);
         for (snap, screen) in app_renders(&mut app, "walk_no_gnss") {
-            assert!(!screen.contains("GNSS") && !screen.contains("by pace"), "{screen}");
+            assert!(
+                !screen.contains("GNSS") && !screen.contains("by pace"),
+                "{screen}"
+            );
             assert!(!screen.contains("target   ● you"), "{screen}");
             assert!(!screen.contains("target   * you"), "{screen}");
             insta::assert_snapshot!(snap, screen);

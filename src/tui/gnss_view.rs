@@ -328,7 +328,11 @@ fn placement_from(plan: &Plan, k: usize, start: (f64, f64), walked: (f64, f64)) 
     let azimuth_deg = if up { bearing } else { bearing + 180.0 };
     let (x, y) = (
         plan.strip_x_m(k),
-        if up { 0.0 } else { plan.length_m.unwrap_or(0.0) },
+        if up {
+            0.0
+        } else {
+            plan.length_m.unwrap_or(0.0)
+        },
     );
     let unplaced = Placement {
         origin_e_m: 0.0,
@@ -422,7 +426,11 @@ impl Guidance {
             format!("on the line of strip {}", self.strip)
         } else {
             let side = if step_right > 0.0 { "right" } else { "left" };
-            format!("step {:.1} m {side} to strip {}", step_right.abs(), self.strip)
+            format!(
+                "step {:.1} m {side} to strip {}",
+                step_right.abs(),
+                self.strip
+            )
         }
     }
 
@@ -763,8 +771,15 @@ mod tests {
         assert_eq!(g.status_text(10.5), "RTK fixed · HDOP 0.7");
         g.on_fix(fix(0.2, 1.0, 2.0, FixQuality::Autonomous, 1.94), 10.2);
         assert_eq!(g.status_text(10.5), "autonomous · HDOP 1.9");
-        assert_eq!(g.status_text(12.5), "no fix", "more than 2 s since the last");
-        g.on_fix(fix(0.4, f64::NAN, f64::NAN, FixQuality::Invalid, 99.0), 12.6);
+        assert_eq!(
+            g.status_text(12.5),
+            "no fix",
+            "more than 2 s since the last"
+        );
+        g.on_fix(
+            fix(0.4, f64::NAN, f64::NAN, FixQuality::Invalid, 99.0),
+            12.6,
+        );
         assert_eq!(g.status_text(12.6), "no fix");
         g.on_lost("unplugged".into(), 12.7);
         assert_eq!(g.status_text(12.7), "GNSS lost");
@@ -790,7 +805,13 @@ mod tests {
         at(&mut g, 0.4);
         g.on_fix(fix(0.6, 0.0, 0.0, FixQuality::RtkFloat, 0.7), 0.6);
         at(&mut g, 0.6);
-        assert!(g.warning.as_ref().unwrap().banner().contains("RTK float (was RTK fixed)"));
+        assert!(
+            g.warning
+                .as_ref()
+                .unwrap()
+                .banner()
+                .contains("RTK float (was RTK fixed)")
+        );
         g.on_fix(fix(0.8, 0.0, 0.0, FixQuality::RtkFixed, 0.7), 0.8);
         at(&mut g, 0.8);
         // HDOP too high; 2.3 after 2.1 is the same warning.

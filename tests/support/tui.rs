@@ -437,7 +437,13 @@ impl FixWalk {
     }
 
     /// The fix at `along_m` of strip `k` (0-based) of `plan` at time `t`.
-    pub fn on_strip(&self, plan: &fluxmap::survey::plan::Plan, k: usize, along_m: f64, t: f64) -> Fix {
+    pub fn on_strip(
+        &self,
+        plan: &fluxmap::survey::plan::Plan,
+        k: usize,
+        along_m: f64,
+        t: f64,
+    ) -> Fix {
         let up = plan.strip_goes_up(k);
         let l = plan.length_m.unwrap_or(0.0);
         let x = plan.strip_x_m(k) + if up { self.right_m } else { -self.right_m };
@@ -484,7 +490,8 @@ pub fn walk_into_strip(
     fixes: Option<&FixWalk>,
 ) -> f64 {
     let plan = app.setup.plan.clone();
-    let fix_at = |t: f64| fixes.map(|f| f.on_strip(&plan, k, ((t - t0) * plan.speed_m_s).min(along_m), t));
+    let fix_at =
+        |t: f64| fixes.map(|f| f.on_strip(&plan, k, ((t - t0) * plan.speed_m_s).min(along_m), t));
     // The first fix is where the strip starts, just as Space is pressed (after the last fix
     // where the previous strip ended).
     if let Some(f) = fix_at(t0).map(|f| Fix { t: t0 + 1e-3, ..f }) {
@@ -512,7 +519,11 @@ pub fn stand(
     let steps = (seconds / FIX_STEP_S).round() as usize;
     for i in 0..steps {
         let t = t0 + i as f64 * FIX_STEP_S;
-        fix_step(app, t, fixes.map(|f| f.on_strip(&plan, k, along_m, t + FIX_STEP_S)));
+        fix_step(
+            app,
+            t,
+            fixes.map(|f| f.on_strip(&plan, k, along_m, t + FIX_STEP_S)),
+        );
     }
     t0 + steps as f64 * FIX_STEP_S
 }

@@ -101,7 +101,10 @@ impl Extent {
 
     /// The smallest rectangle holding both (a non-finite one is ignored).
     pub fn union(self, o: Extent) -> Extent {
-        if ![o.left, o.right, o.bottom, o.top].iter().all(|v| v.is_finite()) {
+        if ![o.left, o.right, o.bottom, o.top]
+            .iter()
+            .all(|v| v.is_finite())
+        {
             return self;
         }
         Extent {
@@ -743,7 +746,9 @@ mod tests {
             assert!(trail >= 1);
         }
         let without = rendered(&g, area, Theme::MONO);
-        assert!(!(0..area.height).any(|y| (0..area.width).any(|x| without[(x, y)].symbol() == "●")));
+        assert!(
+            !(0..area.height).any(|y| (0..area.width).any(|x| without[(x, y)].symbol() == "●"))
+        );
     }
 
     #[test]
