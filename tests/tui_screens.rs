@@ -537,6 +537,9 @@ mod gnss_walk {
             !screen.contains("strip 7, 17 m"),
             "the pace's estimate: {screen}"
         );
+        // 7.5 m to go by the fix (7 or 8 as it rounds), 2.5 by the pace.
+        assert!(!screen.contains("about 2 m to go"), "{screen}");
+        assert!(!screen.contains("about 3 m to go"), "{screen}");
         // Within the tolerance of the line: on it.
         stand(&mut app, t, 1.0, 6, 12.5, Some(&rtk_right(0.1)));
         assert!(draw(&app, 80, 24).contains("on strip 7 · 12.5 of 20 m"));
@@ -577,6 +580,59 @@ mod gnss_walk {
         let map_rows: Vec<&str> = screen.lines().skip(9).take(10).collect();
         assert!(map_rows.iter().any(|r| r.contains('●')), "{screen}");
         assert_no_cut_words(&app, "strip 1 with RTK");
+    }
+
+    /// The serial sensor of the status bar's tests (a long path, a rate off its profile, the
+    /// disk nearly full) with a receiver: the flag, the rate and the warnings keep their place
+    /// at every width, the fix is whole (its type alone when the bar is full) or gives way
+    /// while it is good, never cut.
+    #[test]
+    fn the_fix_fits_the_status_bar_at_every_width() {
+        use fluxmap::tui::ports::DiskRoom;
+        let low = DiskRoom {
+            free_bytes: 40_000_000,
+            bytes_per_sample: 48.0,
+        };
+        let (mut app, _log) = serial_app(Theme::COLOR, Some(low));
+        let fix = |q: FixQuality, t: f64| gnss_fix(t, 1.0, 2.0, q, 0.7);
+        send(
+            &mut app,
+            Event::GnssFix(fix(FixQuality::RtkFixed, 5.0)).into(),
+            5.0,
+        );
+        for w in 80..=160u16 {
+            let bar = status_row(&draw(&app, w, 24));
+            assert!(
+                bar.contains("● REC") && bar.contains("500 Hz"),
+                "{w}: {bar}"
+            );
+            assert!(bar.contains("! disk 40 MB 27 min"), "{w}: {bar}");
+            assert!(
+                bar.contains("RTK fixed · HDOP 0.7") || !bar.contains("RTK"),
+                "{w}: {bar}"
+            );
+        }
+        assert!(status_row(&draw(&app, 120, 24)).contains("RTK fixed · HDOP 0.7"));
+        send(
+            &mut app,
+            Event::GnssFix(fix(FixQuality::RtkFloat, 5.1)).into(),
+            5.1,
+        );
+        for w in 80..=160u16 {
+            let bar = status_row(&draw(&app, w, 24));
+            assert!(
+                bar.contains("● REC") && bar.contains("500 Hz"),
+                "{w}: {bar}"
+            );
+            assert!(
+                bar.contains("RTK float"),
+                "a degraded fix always shows: {w}: {bar}"
+            );
+            assert!(
+                !bar.contains("RTK float ·") || bar.contains("· HDOP 0.7"),
+                "{w}: {bar}"
+            );
+        }
     }
 
     #[test]

@@ -251,6 +251,16 @@ impl GnssState {
         }
     }
 
+    /// [`status_text`](Self::status_text) without the HDOP: the fix type alone.
+    pub fn status_short(&self, now: f64) -> String {
+        if self.lost.is_some() {
+            return "GNSS lost".into();
+        }
+        self.fresh_position(now)
+            .map_or("no fix", |f| quality_label(f.quality))
+            .to_string()
+    }
+
     /// The last [`TRAIL_FIXES`] positions, oldest first, in the receiver's frame.
     pub fn trail(&self) -> impl Iterator<Item = &Fix> {
         self.recent

@@ -35,7 +35,7 @@ pub fn prompts(app: &App) -> (String, String) {
     if app.setup.segmentation == SegmentMethod::Markers {
         return marker_prompts(app);
     }
-    let to_go = (app.setup.length_m() - position_m(app).unwrap_or(0.0)).max(0.0);
+    let to_go = (app.setup.length_m() - along_m(app).unwrap_or(0.0)).max(0.0);
     match p.orientation {
         Orientation::Scan => (
             format!(
@@ -82,7 +82,7 @@ fn marker_prompts(app: &App) -> (String, String) {
     let total = plan.strips;
     let p = &app.walk.progress;
     let next = p.strips_done + 1;
-    let to_go = (app.setup.length_m() - position_m(app).unwrap_or(0.0)).max(0.0);
+    let to_go = (app.setup.length_m() - along_m(app).unwrap_or(0.0)).max(0.0);
     match p.orientation {
         Orientation::Scan if to_go < 0.5 => (
             format!("Strip {next}/{total}: at the strip's end, press Space to end the strip"),
@@ -147,6 +147,11 @@ fn gap_s(app: &App) -> f64 {
         Pattern::Parallel => app.setup.length_m() / plan.speed_m_s,
     };
     2.0 * TURN_S + plan.spacing_m / plan.speed_m_s + back_s
+}
+
+/// Where along the current strip the operator is: by a good GNSS fix, else by the pace, m.
+fn along_m(app: &App) -> Option<f64> {
+    gnss_view::gnss_along_m(app).or_else(|| position_m(app))
 }
 
 /// Where along the current strip the operator should be by now, m (time × pace).
@@ -298,9 +303,7 @@ fn pace_line(app: &App, width: u16) -> Line<'static> {
     let done = app.walk.progress.strips_done.min(plan.strips);
     // A good GNSS fix says where along the strip the operator is; else the pace does.
     let by_gnss = gnss_view::gnss_along_m(app);
-    let here_m = by_gnss
-        .or_else(|| position_m(app))
-        .filter(|_| app.walk.progress.orientation == Orientation::Scan);
+    let here_m = along_m(app).filter(|_| app.walk.progress.orientation == Orientation::Scan);
     let you = (
         done + usize::from(here_m.is_some()).min(plan.strips - done),
         here_m,

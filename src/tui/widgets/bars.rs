@@ -48,6 +48,8 @@ pub const DISK_SHOW_S: f64 = 86_400.0;
 pub const DISK_WARN_S: f64 = 3_600.0;
 /// The source's name keeps at least this many characters before other parts give way.
 const SOURCE_MIN: usize = 14;
+/// ... and at least this many whatever gives way.
+const SOURCE_FLOOR: usize = 4;
 
 /// One part of the status bar between the source and the recording flag.
 struct Part {
@@ -55,6 +57,8 @@ struct Part {
     style: ratatui::style::Style,
     /// Parts of a higher rank give way first when the bar is too narrow (0: never).
     gives_way: u8,
+    /// A shorter form it takes when nothing more can give way.
+    short: Option<String>,
 }
 
 /// The sample rate as the bar shows it: the samples' own clock, "no data N s" after a silence,
@@ -66,6 +70,7 @@ fn rate_part(app: &App) -> Part {
             text: format!("no data {quiet:.0} s"),
             style: t.bad(),
             gives_way: 0,
+            short: None,
         };
     }
     let rate = app.link.status.rate_hz.or(app.link.measured.rate_hz);
@@ -76,11 +81,13 @@ fn rate_part(app: &App) -> Part {
             text: format!("{text} {} profile {p:.0}", if t.ascii { "!=" } else { "≠" }),
             style: t.warn(),
             gives_way: 0,
+            short: None,
         },
         None => Part {
             text,
             style: t.bar(),
             gives_way: 0,
+            short: None,
         },
     }
 }
@@ -103,12 +110,14 @@ fn disk_part(app: &App) -> Option<Part> {
             text: format!("! {text}"),
             style: t.bad(),
             gives_way: 0,
+            short: None,
         }
     } else {
         Part {
             text,
             style: t.warn(),
             gives_way: 1,
+            short: None,
         }
     })
 }
@@ -167,6 +176,7 @@ pub fn status_bar(app: &App, area: Rect, buf: &mut Buffer) {
         text,
         style: t.bar(),
         gives_way: 2,
+        short: None,
     }));
     parts.extend(disk_part(app));
     let sep = " │ ";
@@ -186,7 +196,16 @@ pub fn status_bar(app: &App, area: Rect, buf: &mut Buffer) {
         };
         parts.remove(i);
     }
-    let room = room_for_source(&parts).max(4);
+    // Still too narrow: parts with a short form take it (the fix type without its HDOP).
+    for i in 0..parts.len() {
+        if room_for_source(&parts) >= SOURCE_FLOOR {
+            break;
+        }
+        if let Some(short) = parts[i].short.take() {
+            parts[i].text = short;
+        }
+    }
+    let room = room_for_source(&parts).max(SOURCE_FLOOR);
     let mut spans = vec![Span::styled(
         format!(" {}", shortened(&app.cfg.source_name, room)),
         t.bar(),
@@ -210,7 +229,8 @@ pub fn status_bar(app: &App, area: Rect, buf: &mut Buffer) {
 }
 
 /// The GNSS fix as the bar shows it (with a receiver only): "RTK fixed · HDOP 0.7", a warning
-/// while it is degraded, "no fix" or "GNSS lost" as a fault.
+/// while it is degraded, "no fix" or "GNSS lost" as a fault; the fix type alone when the bar
+/// has no room for more.
 fn gnss_part(app: &App) -> Option<Part> {
     let t = app.cfg.theme;
     let g = &app.gnss;
@@ -218,15 +238,18 @@ fn gnss_part(app: &App) -> Option<Part> {
         return None;
     }
     let now = app.link.now;
-    let style = match (&g.warning, g.fresh_position(now)) {
-        (_, None) => t.bad(),
-        (Some(_), _) => t.warn(),
-        (None, Some(_)) => t.bar(),
+    // A good fix gives way like the free space; a degraded one, or none, is a fault.
+    let (style, gives_way) = match (&g.warning, g.fresh_position(now)) {
+        (_, None) => (t.bad(), 0),
+        (Some(_), _) => (t.warn(), 0),
+        (None, Some(_)) => (t.bar(), 1),
     };
+    let (text, short) = (g.status_text(now), g.status_short(now));
     Some(Part {
-        text: g.status_text(now),
+        short: (short != text).then_some(short),
+        text,
         style,
-        gives_way: 0,
+        gives_way,
     })
 }
 
