@@ -129,8 +129,6 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             app.size = (w, h);
             None
         }
-        // Shown by the walk screen (its own change); here only heard.
-        Event::GnssFix(_) | Event::GnssLost(_) => None,
         Event::JobDone(super::event::JobDone::FinalFit(result)) => {
             final_fit_done(app, *result);
             None
@@ -145,6 +143,14 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
         }
         Event::JobDone(super::event::JobDone::Resumed(r)) => {
             super::resume::rebuilt_walk(app, *r);
+            None
+        }
+        Event::GnssFix(fix) => {
+            super::gnss_view::fix_arrived(app, fix, now);
+            None
+        }
+        Event::GnssLost(why) => {
+            super::gnss_view::receiver_lost(app, why, now);
             None
         }
     }
@@ -227,6 +233,7 @@ pub(super) fn log_strip_changes(app: &mut App, changes: &[StripChange]) {
 }
 
 fn on_tick(app: &mut App, now: f64) {
+    super::gnss_view::tick(app, now);
     if app.step == Step::Map
         && let Some(notice) = map_job_notice(app, now)
     {

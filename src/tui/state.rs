@@ -183,6 +183,8 @@ pub struct WalkState {
     pub form: Option<PlanForm>,
     /// A resumed walk being rebuilt off the loop (`tui::resume`).
     pub resuming: Option<super::resume::Resuming>,
+    /// The plan laid on the GNSS receiver's frame (learned anew with each walk).
+    pub frame: super::gnss_view::PlanFrame,
 }
 
 impl WalkState {
@@ -204,6 +206,7 @@ impl WalkState {
             walk_from: 0,
             form: None,
             resuming: None,
+            frame: Default::default(),
         }
     }
 }
@@ -263,6 +266,8 @@ pub struct App {
     pub map: MapState,
     /// A one-line message (what was just saved, why an action was refused).
     pub notice: Option<String>,
+    /// What the GNSS receiver said lately (nothing without one).
+    pub gnss: super::gnss_view::GnssState,
     /// Work queued for the loop to run off it ([`Event::JobDone`](super::event::Event) brings
     /// the outcome back); the loop drains it after every message.
     pub jobs: Vec<super::event::Job>,
@@ -302,6 +307,7 @@ impl App {
             walk: WalkState::new(),
             map: MapState::default(),
             notice: None,
+            gnss: Default::default(),
             jobs: Vec::new(),
         }
     }

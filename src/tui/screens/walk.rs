@@ -4,6 +4,7 @@
 use super::{lines, mmss, wrap_words};
 use crate::survey::plan::{Pattern, Plan};
 use crate::tui::app::{App, TURN_S};
+use crate::tui::gnss_view;
 use crate::tui::ports::{Orientation, SegmentMethod};
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
@@ -34,7 +35,7 @@ pub fn prompts(app: &App) -> (String, String) {
     if app.setup.segmentation == SegmentMethod::Markers {
         return marker_prompts(app);
     }
-    let to_go = (app.setup.length_m() - position_m(app).unwrap_or(0.0)).max(0.0);
+    let to_go = (app.setup.length_m() - along_m(app).unwrap_or(0.0)).max(0.0);
     match p.orientation {
         Orientation::Scan => (
             format!(
@@ -81,7 +82,7 @@ fn marker_prompts(app: &App) -> (String, String) {
     let total = plan.strips;
     let p = &app.walk.progress;
     let next = p.strips_done + 1;
-    let to_go = (app.setup.length_m() - position_m(app).unwrap_or(0.0)).max(0.0);
+    let to_go = (app.setup.length_m() - along_m(app).unwrap_or(0.0)).max(0.0);
     match p.orientation {
         Orientation::Scan if to_go < 0.5 => (
             format!("Strip {next}/{total}: at the strip's end, press Space to end the strip"),
@@ -146,6 +147,11 @@ fn gap_s(app: &App) -> f64 {
         Pattern::Parallel => app.setup.length_m() / plan.speed_m_s,
     };
     2.0 * TURN_S + plan.spacing_m / plan.speed_m_s + back_s
+}
+
+/// Where along the current strip the operator is: by a good GNSS fix, else by the pace, m.
+fn along_m(app: &App) -> Option<f64> {
+    gnss_view::gnss_along_m(app).or_else(|| position_m(app))
 }
 
 /// Where along the current strip the operator should be by now, m (time × pace).
@@ -219,6 +225,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             rows.push(h);
         }
     }
+    rows.extend(gnss_line(app));
     let top = area.y + box_h;
     let n_rows = rows.len() as u16;
     lines(Rect::new(area.x, top, area.width, n_rows), buf, rows);
@@ -246,6 +253,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             map: s.map(),
             cursor: None,
             theme: t,
+            position: gnss_view::map_position(app),
         }
         .render(map_area, buf);
     }
@@ -293,7 +301,9 @@ fn pace_line(app: &App, width: u16) -> Line<'static> {
     let length_m = app.setup.length_m();
     let total_m = (plan.strips as f64 * length_m).max(1e-9);
     let done = app.walk.progress.strips_done.min(plan.strips);
-    let here_m = position_m(app).filter(|_| app.walk.progress.orientation == Orientation::Scan);
+    // A good GNSS fix says where along the strip the operator is; else the pace does.
+    let by_gnss = gnss_view::gnss_along_m(app);
+    let here_m = along_m(app).filter(|_| app.walk.progress.orientation == Orientation::Scan);
     let you = (
         done + usize::from(here_m.is_some()).min(plan.strips - done),
         here_m,
@@ -302,10 +312,18 @@ fn pace_line(app: &App, width: u16) -> Line<'static> {
     let planned = schedule_position(app);
     let plan_frac = planned.map(|(k, m)| ((k - 1) as f64 * length_m + m) / total_m);
     let bw = if width < 100 { 16 } else { 30 };
-    let you_text = match you {
+    let mut you_text = match you {
         (k, Some(m)) => format!("you: strip {k}, {m:.0} m"),
         (k, None) => format!("you: {k} strips walked"),
     };
+    if app.gnss.active() {
+        // With a receiver, the screen says which one places you.
+        you_text.push_str(if by_gnss.is_some() {
+            " by GNSS"
+        } else {
+            " by pace"
+        });
+    }
     let plan_text = match planned {
         Some((k, m)) => format!("plan: strip {k}, {m:.0} m"),
         None => "plan: not started".into(),
@@ -318,6 +336,64 @@ fn pace_line(app: &App, width: u16) -> Line<'static> {
         Span::styled("  ▲ ", t.warn()),
         Span::raw(plan_text),
     ])
+}
+
+/// The GNSS row (with a receiver only): the cross-track distance to the strip to walk and the
+/// progress along it, or why the fix does not steer.
+fn gnss_line(app: &App) -> Option<Line<'static>> {
+    use gnss_view::WalkFix;
+    let t = app.cfg.theme;
+    let scanning = app.walk.progress.orientation == Orientation::Scan;
+    // One cell has no plain stand-in for "σ": spelt out where only ASCII shows.
+    let sigma = if t.ascii { "sigma" } else { "σ" };
+    let (text, style) = match gnss_view::walk_fix(app)? {
+        WalkFix::Steering(g) => {
+            let style = if g.right_m.abs() <= gnss_view::ON_STRIP_M {
+                t.good()
+            } else {
+                t.warn()
+            };
+            if scanning {
+                (
+                    format!("{} · {}", g.cross_track_text(), g.progress_text()),
+                    style,
+                )
+            } else {
+                let plan = &app.walk.form.as_ref().unwrap_or(&app.setup).plan;
+                (format!("next: {}", g.step_text(plan)), style)
+            }
+        }
+        WalkFix::Coarse {
+            guidance: Some(g),
+            sigma_m,
+        } => (
+            format!(
+                "about {}, {sigma} {sigma_m:.1} m: too coarse to steer by",
+                g.cross_track_text()
+            ),
+            t.warn(),
+        ),
+        WalkFix::Coarse {
+            guidance: None,
+            sigma_m,
+        } => (
+            format!("{sigma} {sigma_m:.1} m: too coarse to steer by or to lay out the plan"),
+            t.warn(),
+        ),
+        WalkFix::Placing => (
+            format!(
+                "the plan is laid on the ground after {:.0} m of a strip",
+                gnss_view::FRAME_BASELINE_M
+            ),
+            t.dim(),
+        ),
+        WalkFix::AllWalked => ("every strip of the plan is walked".into(), t.dim()),
+        WalkFix::NoFix => ("no fix: progress by pace".into(), t.bad()),
+    };
+    Some(Line::from(vec![
+        Span::styled(" GNSS  ", t.dim()),
+        Span::styled(text, style),
+    ]))
 }
 
 /// A bar of `width` columns filled to `you`, with `▲` at `plan` (both fractions 0..1).

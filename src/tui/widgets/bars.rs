@@ -48,6 +48,8 @@ pub const DISK_SHOW_S: f64 = 86_400.0;
 pub const DISK_WARN_S: f64 = 3_600.0;
 /// The source's name keeps at least this many characters before other parts give way.
 const SOURCE_MIN: usize = 14;
+/// ... and at least this many whatever gives way.
+const SOURCE_FLOOR: usize = 4;
 
 /// One part of the status bar between the source and the recording flag.
 struct Part {
@@ -55,6 +57,8 @@ struct Part {
     style: ratatui::style::Style,
     /// Parts of a higher rank give way first when the bar is too narrow (0: never).
     gives_way: u8,
+    /// A shorter form it takes when nothing more can give way.
+    short: Option<String>,
 }
 
 /// The sample rate as the bar shows it: the samples' own clock, "no data N s" after a silence,
@@ -66,6 +70,7 @@ fn rate_part(app: &App) -> Part {
             text: format!("no data {quiet:.0} s"),
             style: t.bad(),
             gives_way: 0,
+            short: None,
         };
     }
     let rate = app.link.status.rate_hz.or(app.link.measured.rate_hz);
@@ -76,11 +81,13 @@ fn rate_part(app: &App) -> Part {
             text: format!("{text} {} profile {p:.0}", if t.ascii { "!=" } else { "≠" }),
             style: t.warn(),
             gives_way: 0,
+            short: None,
         },
         None => Part {
             text,
             style: t.bar(),
             gives_way: 0,
+            short: None,
         },
     }
 }
@@ -103,12 +110,14 @@ fn disk_part(app: &App) -> Option<Part> {
             text: format!("! {text}"),
             style: t.bad(),
             gives_way: 0,
+            short: None,
         }
     } else {
         Part {
             text,
             style: t.warn(),
             gives_way: 1,
+            short: None,
         }
     })
 }
@@ -158,6 +167,7 @@ pub fn status_bar(app: &App, area: Rect, buf: &mut Buffer) {
         .path()
         .map_or_else(|| "no session".to_string(), |p| p.display().to_string());
     let mut parts = vec![rate_part(app)];
+    parts.extend(gnss_part(app));
     let counters = [
         format!("errors {}", app.link.status.parse_errors),
         format!("drops {}", app.link.status.drops),
@@ -166,6 +176,7 @@ pub fn status_bar(app: &App, area: Rect, buf: &mut Buffer) {
         text,
         style: t.bar(),
         gives_way: 2,
+        short: None,
     }));
     parts.extend(disk_part(app));
     let sep = " │ ";
@@ -185,7 +196,16 @@ pub fn status_bar(app: &App, area: Rect, buf: &mut Buffer) {
         };
         parts.remove(i);
     }
-    let room = room_for_source(&parts).max(4);
+    // Still too narrow: parts with a short form take it (the fix type without its HDOP).
+    for i in 0..parts.len() {
+        if room_for_source(&parts) >= SOURCE_FLOOR {
+            break;
+        }
+        if let Some(short) = parts[i].short.take() {
+            parts[i].text = short;
+        }
+    }
+    let room = room_for_source(&parts).max(SOURCE_FLOOR);
     let mut spans = vec![Span::styled(
         format!(" {}", shortened(&app.cfg.source_name, room)),
         t.bar(),
@@ -196,8 +216,54 @@ pub fn status_bar(app: &App, area: Rect, buf: &mut Buffer) {
     }
     spans.push(Span::styled(sep, t.bar()));
     spans.push(Span::styled(rec, rec_style));
-    spans.push(Span::styled(format!("{sep}{path}"), t.bar()));
+    // The path takes what is left, shortened from its start: its end names the session.
+    let used: usize = spans.iter().map(|s| s.content.chars().count()).sum();
+    let room = width.saturating_sub(used + sep.chars().count());
+    if room > 0 {
+        spans.push(Span::styled(
+            format!("{sep}{}", shortened_path(&path, room, t.ascii)),
+            t.bar(),
+        ));
+    }
     Line::from(spans).render(area, buf);
+}
+
+/// The GNSS fix as the bar shows it (with a receiver only): "RTK fixed · HDOP 0.7", a warning
+/// while it is degraded, "no fix" or "GNSS lost" as a fault; the fix type alone when the bar
+/// has no room for more.
+fn gnss_part(app: &App) -> Option<Part> {
+    let t = app.cfg.theme;
+    let g = &app.gnss;
+    if !g.active() {
+        return None;
+    }
+    let now = app.link.now;
+    // A good fix gives way like the free space; a degraded one, or none, is a fault.
+    let (style, gives_way) = match (&g.warning, g.fresh_position(now)) {
+        (_, None) => (t.bad(), 0),
+        (Some(_), _) => (t.warn(), 0),
+        (None, Some(_)) => (t.bar(), 1),
+    };
+    let (text, short) = (g.status_text(now), g.status_short(now));
+    Some(Part {
+        short: (short != text).then_some(short),
+        text,
+        style,
+        gives_way,
+    })
+}
+
+/// `path` in at most `room` characters: its start gives way to an ellipsis (three dots where
+/// only ASCII shows: one would read as part of the path).
+fn shortened_path(path: &str, room: usize, ascii: bool) -> String {
+    let n = path.chars().count();
+    if n <= room {
+        return path.to_string();
+    }
+    let dots = if ascii { "..." } else { "…" };
+    let keep = room.saturating_sub(dots.chars().count());
+    let tail: String = path.chars().skip(n - keep.min(n)).collect();
+    format!("{dots}{tail}")
 }
 
 /// The banner over the screen when data stop: the source lost (with its reason), no data for a
@@ -373,7 +439,17 @@ pub fn too_small(app: &App, area: Rect, buf: &mut Buffer) {
 
 #[cfg(test)]
 mod tests {
-    use super::{shortened, wrap_words};
+    use super::{shortened, shortened_path, wrap_words};
+
+    #[test]
+    fn a_long_session_path_keeps_its_end() {
+        let p = "/data/sessions/2026-12-13T07-00-00Z";
+        assert_eq!(shortened_path(p, 80, false), p);
+        assert_eq!(shortened_path(p, 21, false), "…2026-12-13T07-00-00Z");
+        assert_eq!(shortened_path(p, 21, false).chars().count(), 21);
+        assert_eq!(shortened_path(p, 24, true), ".../2026-12-13T07-00-00Z");
+        assert_eq!(shortened_path(p, 1, false), "…");
+    }
 
     #[test]
     fn banner_text_wraps_at_words_and_breaks_only_overlong_ones() {

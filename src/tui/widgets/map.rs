@@ -10,7 +10,7 @@ use crate::tui::ports::LiveMap;
 use crate::tui::theme::Theme;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
-use ratatui::style::{Color, Modifier};
+use ratatui::style::{Color, Modifier, Style};
 use ratatui::widgets::Widget;
 
 /// Positive values by rising |value|.
@@ -60,6 +60,60 @@ pub struct MapWidget<'a> {
     colour: bool,
     scale: &'static [Color; 7],
     clip_nt: Option<f64>,
+    /// An area (left, right, bottom, top), m, the view covers besides the grid.
+    view: Option<Extent>,
+    /// The operator's position and its trail, with their styles.
+    you: Option<((f64, f64), Style)>,
+    trail: (Vec<(f64, f64)>, Style),
+}
+
+/// A rectangle of the survey frame: left, right, bottom, top, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Extent {
+    pub left: f64,
+    pub right: f64,
+    pub bottom: f64,
+    pub top: f64,
+}
+
+impl Extent {
+    /// The rectangle the cells of `g` cover.
+    fn of(g: &Grid) -> Extent {
+        let left = g.x0_m - 0.5 * g.cell_m;
+        let bottom = g.y0_m - 0.5 * g.cell_m;
+        Extent {
+            left,
+            right: left + g.nx as f64 * g.cell_m,
+            bottom,
+            top: bottom + g.ny as f64 * g.cell_m,
+        }
+    }
+
+    /// The rectangle of one point.
+    pub fn point((x, y): (f64, f64)) -> Extent {
+        Extent {
+            left: x,
+            right: x,
+            bottom: y,
+            top: y,
+        }
+    }
+
+    /// The smallest rectangle holding both (a non-finite one is ignored).
+    pub fn union(self, o: Extent) -> Extent {
+        if ![o.left, o.right, o.bottom, o.top]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            return self;
+        }
+        Extent {
+            left: self.left.min(o.left),
+            right: self.right.max(o.right),
+            bottom: self.bottom.min(o.bottom),
+            top: self.top.max(o.top),
+        }
+    }
 }
 
 impl<'a> MapWidget<'a> {
@@ -71,7 +125,25 @@ impl<'a> MapWidget<'a> {
             colour: true,
             scale: &SCALE,
             clip_nt: None,
+            view: None,
+            you: None,
+            trail: (Vec::new(), Style::new()),
         }
+    }
+    /// The view covers `e` as well as the grid (the plan's area, where the operator is).
+    pub fn view(mut self, e: Option<Extent>) -> Self {
+        self.view = e;
+        self
+    }
+    /// The operator's position (x, y), m, marked `●` in `style`.
+    pub fn you(mut self, at: Option<(f64, f64)>, style: Style) -> Self {
+        self.you = at.map(|p| (p, style));
+        self
+    }
+    /// The operator's recent positions, marked `·` in `style`.
+    pub fn trail(mut self, t: impl IntoIterator<Item = (f64, f64)>, style: Style) -> Self {
+        self.trail = (t.into_iter().collect(), style);
+        self
     }
     /// Target positions (x, y) in metres.
     pub fn targets(mut self, t: impl IntoIterator<Item = (f64, f64)>) -> Self {
@@ -105,16 +177,27 @@ impl<'a> MapWidget<'a> {
     /// Metres per character column for an area `w` × `h` characters (a character is twice as
     /// tall as it is wide; the map keeps its proportions).
     pub fn metres_per_column(&self, w: u16, h: u16) -> f64 {
-        let g = self.grid;
-        let width_m = g.nx as f64 * g.cell_m;
-        let height_m = g.ny as f64 * g.cell_m;
+        let e = self.extent();
+        let width_m = e.right - e.left;
+        let height_m = e.top - e.bottom;
         (width_m / w.max(1) as f64).max(height_m / (2.0 * h.max(1) as f64))
+    }
+
+    /// The rectangle shown: the grid's, with the view's when one is set.
+    pub fn extent(&self) -> Extent {
+        let g = Extent::of(self.grid);
+        self.view.map_or(g, |v| g.union(v))
     }
 
     /// The value shown for a block [x0, x0+s) × [y0, y0+s): the one of largest |value| (a small
     /// target must not be averaged away), NaN when all blank.
     fn block(&self, x0: f64, y0: f64, sx: f64, sy: f64) -> f64 {
         let g = self.grid;
+        let e = Extent::of(g);
+        if x0 + sx <= e.left || y0 + sy <= e.bottom || x0 >= e.right || y0 >= e.top {
+            // Wholly outside the grid (a view wider than it): blank, not its edge repeated.
+            return f64::NAN;
+        }
         let i0 = ((x0 - g.x0_m) / g.cell_m + 0.5).floor().max(0.0) as usize;
         let i1 = (((x0 + sx - g.x0_m) / g.cell_m + 0.5).ceil().max(0.0) as usize).min(g.nx);
         let j0 = ((y0 - g.y0_m) / g.cell_m + 0.5).floor().max(0.0) as usize;
@@ -153,10 +236,8 @@ impl<'a> MapWidget<'a> {
 
     /// Terminal cell (column, row) of a map position in `area`, if inside.
     fn cell_of(&self, area: Rect, x: f64, y: f64) -> Option<(u16, u16)> {
-        let g = self.grid;
         let s = self.metres_per_column(area.width, area.height);
-        let left = g.x0_m - 0.5 * g.cell_m;
-        let top = g.y0_m - 0.5 * g.cell_m + g.ny as f64 * g.cell_m;
+        let Extent { left, top, .. } = self.extent();
         let c = ((x - left) / s).floor();
         let r = ((top - y) / (2.0 * s)).floor();
         (c >= 0.0 && r >= 0.0 && c < area.width as f64 && r < area.height as f64)
@@ -169,11 +250,9 @@ impl Widget for MapWidget<'_> {
         if area.width == 0 || area.height == 0 || self.grid.nx == 0 || self.grid.ny == 0 {
             return;
         }
-        let g = self.grid;
         let clip = self.scale_nt().max(1e-9);
         let s = self.metres_per_column(area.width, area.height);
-        let left = g.x0_m - 0.5 * g.cell_m;
-        let top = g.y0_m - 0.5 * g.cell_m + g.ny as f64 * g.cell_m;
+        let Extent { left, top, .. } = self.extent();
         for r in 0..area.height {
             for c in 0..area.width {
                 let x0 = left + c as f64 * s;
@@ -216,6 +295,20 @@ impl Widget for MapWidget<'_> {
                 }
             }
         }
+        let (trail, trail_style) = &self.trail;
+        for &(x, y) in trail {
+            if let Some(p) = self.cell_of(area, x, y)
+                && let Some(cell) = buf.cell_mut(p)
+            {
+                cell.set_char('·').set_style(*trail_style);
+            }
+        }
+        if let Some(((x, y), style)) = self.you
+            && let Some(p) = self.cell_of(area, x, y)
+            && let Some(cell) = buf.cell_mut(p)
+        {
+            cell.set_char('●').set_style(style);
+        }
         if let Some((x, y)) = self.cursor
             && let Some(p) = self.cell_of(area, x, y)
             && let Some(cell) = buf.cell_mut(p)
@@ -233,6 +326,18 @@ pub struct LiveMapView<'a> {
     /// Grid cell (column, row) under the cursor, highlighted.
     pub cursor: Option<(usize, usize)>,
     pub theme: Theme,
+    /// The operator's position on the map (the walk with GNSS).
+    pub position: Option<MapPosition>,
+}
+
+/// Where the operator is, in the survey frame, m, and the area the view must cover for it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MapPosition {
+    pub you: (f64, f64),
+    /// Recent positions, oldest first.
+    pub trail: Vec<(f64, f64)>,
+    /// The plan's area: the strip being walked may lie beyond the grid of those walked.
+    pub plan: Extent,
 }
 
 /// The shading ramp the legend shows between − and +: blanks where the colour ramp is drawn,
@@ -285,12 +390,14 @@ const ARROW_COLS: u16 = 2;
 
 /// Metre ticks under and left of the grid drawn in `map_area` at `s` m a column: `┬` with its
 /// label below ("0m", "2m" …), `┤` with its label left; the step is round (1, 2, 5 × 10ⁿ m).
-fn axes(g: &Grid, map_area: Rect, s: f64, cols: u16, rows: u16, buf: &mut Buffer, theme: Theme) {
+fn axes(e: Extent, map_area: Rect, s: f64, cols: u16, rows: u16, buf: &mut Buffer, theme: Theme) {
     let step = tick_step_m(1.0 / s, 8.0);
-    let left = g.x0_m - 0.5 * g.cell_m;
-    let right = left + g.nx as f64 * g.cell_m;
-    let bottom = g.y0_m - 0.5 * g.cell_m;
-    let top = bottom + g.ny as f64 * g.cell_m;
+    let Extent {
+        left,
+        right,
+        bottom,
+        top,
+    } = e;
     let tick_y = map_area.y + rows;
     let mut free_from = 0u16;
     for x in ticks_in(left, right, step) {
@@ -336,11 +443,18 @@ fn metres_label(v: f64) -> String {
 }
 
 /// The legend line and the width of its head (where the colour ramp starts).
-fn legend_line(clip_nt: f64, colour: bool, bar_m: f64, bar_cols: usize) -> (String, usize) {
+fn legend_line(
+    clip_nt: f64,
+    colour: bool,
+    you: bool,
+    bar_m: f64,
+    bar_cols: usize,
+) -> (String, usize) {
     let head = format!(" scale ±{clip_nt:.0} nT  −");
     let legend = format!(
-        "{head}{}+   X target   {} {} m",
+        "{head}{}+   X target   {}{} {} m",
         legend_ramp(colour),
+        if you { "● you   " } else { "" },
         "─".repeat(bar_cols.min(40)),
         metres_label(bar_m),
     );
@@ -350,20 +464,29 @@ fn legend_line(clip_nt: f64, colour: bool, bar_m: f64, bar_cols: usize) -> (Stri
 impl Widget for LiveMapView<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
         let theme = self.theme;
-        let (grid, targets, clip_nt) = match self.map {
-            LiveMap::Ready {
-                grid,
-                targets,
-                clip_nt,
-            } => (grid, targets, clip_nt),
-            LiveMap::NotYet { strips_finished } => {
+        let blank;
+        let (grid, targets, clip_nt, waiting) = match (self.map, &self.position) {
+            (
+                LiveMap::Ready {
+                    grid,
+                    targets,
+                    clip_nt,
+                },
+                _,
+            ) => (grid, targets, clip_nt, None),
+            (LiveMap::NotYet { strips_finished }, position) => {
                 let msg = if strips_finished == 0 {
                     " The map fills in here strip by strip."
                 } else {
                     " The map appears once two strips are walked."
                 };
-                ratatui::text::Line::styled(msg, theme.dim()).render(area, buf);
-                return;
+                let Some(p) = position else {
+                    ratatui::text::Line::styled(msg, theme.dim()).render(area, buf);
+                    return;
+                };
+                // No grid yet, but a position: the plan's area, blank, to show it on.
+                blank = blank_over(p.plan);
+                (&blank, &[][..], None, Some(msg))
             }
         };
         if area.height < 3 {
@@ -393,25 +516,45 @@ impl Widget for LiveMapView<'_> {
             // ASCII-only: the shading ramp (half blocks are not ASCII).
             .colour(theme.color && !theme.ascii)
             .basic_colours(theme.basic);
+        let widget = match &self.position {
+            Some(p) => widget
+                .view(Some(p.plan.union(Extent::point(p.you))))
+                .trail(p.trail.iter().copied(), theme.trail())
+                .you(Some(p.you), theme.you()),
+            None => widget,
+        };
         // Found once for the legend and the cells (it reads every cell of the grid).
         let clip = clip_nt.unwrap_or_else(|| widget.scale_nt());
         let widget = widget.clip_nt(clip);
         let m_per_col = widget.metres_per_column(map_area.width, map_area.height);
+        let e = widget.extent();
         widget.render(map_area, buf);
-        // The columns and rows the grid takes (the rest of the area stays blank).
-        let cols = ((g.nx as f64 * g.cell_m / m_per_col).ceil() as u16).min(map_area.width);
-        let rows =
-            ((g.ny as f64 * g.cell_m / (2.0 * m_per_col)).ceil() as u16).min(map_area.height);
+        // The columns and rows the view takes (the rest of the area stays blank).
+        let (width_m, height_m) = (e.right - e.left, e.top - e.bottom);
+        let cols = ((width_m / m_per_col).ceil() as u16).min(map_area.width);
+        let rows = ((height_m / (2.0 * m_per_col)).ceil() as u16).min(map_area.height);
         let shown_m = m_per_col * map_area.width as f64;
-        let (bar_m, bar_cols) = scale_bar(shown_m.min(g.nx as f64 * g.cell_m * 2.0), m_per_col);
-        let (legend, head_w) = legend_line(clip, theme.color && !theme.ascii, bar_m, bar_cols);
+        let (bar_m, bar_cols) = scale_bar(shown_m.min(width_m * 2.0), m_per_col);
+        let colour = theme.color && !theme.ascii;
+        let you = self.position.is_some();
+        let (legend, head_w) = legend_line(clip, colour, you, bar_m, bar_cols);
         north_arrow(map_area, cols, buf, theme);
         if with_axes {
-            axes(g, map_area, m_per_col, cols, rows, buf, theme);
+            axes(e, map_area, m_per_col, cols, rows, buf, theme);
         }
         let y = area.bottom() - 1;
+        if let Some(msg) = waiting {
+            buf.set_stringn(area.x, y, msg, area.width as usize, theme.dim());
+            return;
+        }
         buf.set_stringn(area.x, y, &legend, area.width as usize, theme.dim());
-        if theme.color && !theme.ascii {
+        if let Some(at) = legend.chars().position(|c| c == '●').filter(|_| you) {
+            // The legend's marker in the marker's own style.
+            if let Some(cell) = buf.cell_mut((area.x + at as u16, y)) {
+                cell.set_style(theme.you());
+            }
+        }
+        if colour {
             // The colour ramp itself, from strong negative to strong positive.
             let x0 = area.x + head_w as u16;
             for (i, c) in scale_for(theme.basic).iter().enumerate() {
@@ -421,6 +564,23 @@ impl Widget for LiveMapView<'_> {
             }
         }
     }
+}
+
+/// A blank grid over `e`, coarse enough to stay small whatever the plan's size.
+fn blank_over(e: Extent) -> Grid {
+    let span = (e.right - e.left).max(e.top - e.bottom);
+    let cell = if span.is_finite() && span > 0.0 {
+        (span / 100.0).max(0.05)
+    } else {
+        1.0
+    };
+    Grid::blank(
+        e.left + 0.5 * cell,
+        e.right - 0.5 * cell,
+        e.bottom + 0.5 * cell,
+        e.top - 0.5 * cell,
+        cell,
+    )
 }
 
 /// Renders the widget into a `width` × `height` buffer and returns its characters, one line per
@@ -442,180 +602,4 @@ pub fn render_to_string(widget: MapWidget<'_>, width: u16, height: u16) -> Strin
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A 4 × 2 m grid at 0.25 m with a positive bump on the left and a negative one on the right.
-    fn grid() -> Grid {
-        let mut g = Grid::blank(0.0, 3.75, 0.0, 1.75, 0.25);
-        for j in 0..g.ny {
-            for i in 0..g.nx {
-                let (x, y) = (g.x_of(i), g.y_of(j));
-                let b = |cx: f64, cy: f64| (-((x - cx).powi(2) + (y - cy).powi(2)) / 0.3).exp();
-                g.values[j * g.nx + i] = 100.0 * b(1.0, 1.0) - 60.0 * b(3.0, 0.8);
-            }
-        }
-        // a blank corner
-        g.values[0] = f64::NAN;
-        g
-    }
-
-    #[test]
-    fn mono_render_snapshot() {
-        let g = grid();
-        let w = MapWidget::new(&g)
-            .colour(false)
-            .clip_nt(100.0)
-            .targets([(1.0, 1.0)]);
-        insta::assert_snapshot!(render_to_string(w, 16, 4));
-    }
-
-    /// The field report: a column of 1 m under a bar labelled 0.1 m.
-    #[test]
-    fn the_scale_bar_is_as_long_as_it_says() {
-        for (width_m, m_per_col) in [(0.5, 1.0), (20.0, 1.0), (12.0, 0.37), (100.0, 2.5)] {
-            let (bar_m, cols) = scale_bar(width_m, m_per_col);
-            let drawn = cols as f64 * m_per_col;
-            assert!(
-                (bar_m - drawn).abs() <= 0.05 * drawn,
-                "{width_m} m at {m_per_col} m/col: bar says {bar_m} m, drawn {drawn} m"
-            );
-            assert!(bar_m >= m_per_col * 0.95);
-        }
-    }
-
-    #[test]
-    fn colour_render_snapshot() {
-        let g = grid();
-        let w = MapWidget::new(&g).clip_nt(100.0).cursor(Some((3.0, 0.8)));
-        let area = Rect::new(0, 0, 8, 2);
-        let mut buf = Buffer::empty(area);
-        w.render(area, &mut buf);
-        insta::assert_debug_snapshot!(buf);
-    }
-
-    #[test]
-    fn tiny_and_blank_areas_do_not_panic() {
-        let g = grid();
-        for (w, h) in [(0, 0), (1, 1), (1, 50), (200, 1)] {
-            let _ = render_to_string(MapWidget::new(&g), w, h);
-        }
-        let blank = Grid::blank(0.0, 1.0, 0.0, 1.0, 0.5);
-        let s = render_to_string(MapWidget::new(&blank).colour(false), 4, 2);
-        assert_eq!(s, "\n\n");
-    }
-
-    #[test]
-    fn a_bar_length_reads_without_binary_noise() {
-        assert_eq!(metres_label(1.9000000000000001), "1.9");
-        assert_eq!(metres_label(0.55), "0.55");
-        assert_eq!(metres_label(22.0), "22");
-        assert_eq!(metres_label(5.0), "5");
-    }
-
-    #[test]
-    fn legend_names_the_scale_the_ramp_and_the_bar() {
-        let (mono, head) = legend_line(42.4, false, 5.0, 3);
-        assert_eq!(
-            mono,
-            " scale ±42 nT  −Wwvuo~;,. .:-=+*#%@+   X target   ─── 5 m"
-        );
-        assert_eq!(head, 16);
-        let (colour, _) = legend_line(42.4, true, 0.5, 99);
-        assert_eq!(
-            colour,
-            format!(
-                " scale ±42 nT  −{}+   X target   {} 0.5 m",
-                " ".repeat(7),
-                "─".repeat(40)
-            )
-        );
-    }
-
-    /// `TERM=linux`: the map and its legend use the 8 basic colours only (or the default).
-    /// The map of `g` without targets or cursor, drawn into `area`.
-    fn rendered(g: &Grid, area: Rect, theme: Theme) -> Buffer {
-        let mut buf = Buffer::empty(area);
-        LiveMapView {
-            map: LiveMap::Ready {
-                grid: g,
-                targets: &[],
-                clip_nt: None,
-            },
-            cursor: None,
-            theme,
-        }
-        .render(area, &mut buf);
-        buf
-    }
-
-    #[test]
-    fn the_linux_console_gets_only_the_8_basic_colours() {
-        let g = grid();
-        let linux = Theme {
-            color: true,
-            basic: true,
-            ascii: false,
-        };
-        let area = Rect::new(0, 0, 40, 12);
-        let buf = rendered(&g, area, linux);
-        let basic = [
-            Color::Reset,
-            Color::Black,
-            Color::Red,
-            Color::Green,
-            Color::Yellow,
-            Color::Blue,
-            Color::Magenta,
-            Color::Cyan,
-            Color::White,
-        ];
-        let mut colours = std::collections::BTreeSet::new();
-        for y in 0..area.height {
-            for x in 0..area.width {
-                let c = &buf[(x, y)];
-                for col in [c.fg, c.bg] {
-                    assert!(basic.contains(&col), "{col:?} at ({x}, {y})");
-                    colours.insert(format!("{col:?}"));
-                }
-            }
-        }
-        // Both signs are still told apart.
-        assert!(
-            colours.contains("Blue") && colours.contains("Red"),
-            "{colours:?}"
-        );
-    }
-
-    /// Ticks at their metres: a 4 × 2 m grid in 26 × 8 cells (20 map columns: 0.2 m a column)
-    /// has ┬ at the columns of 0, 1, 2, 3 m, labels in m, and N ↑ right of the grid.
-    #[test]
-    fn ticks_sit_at_their_metres_and_north_is_beside_the_grid() {
-        let g = grid();
-        let area = Rect::new(0, 0, 28, 10);
-        let buf = rendered(&g, area, Theme::MONO);
-        let w = MapWidget::new(&g);
-        let s = w.metres_per_column(28 - Y_AXIS_COLS - ARROW_COLS, 7);
-        let rows = (g.ny as f64 * g.cell_m / (2.0 * s)).ceil() as u16;
-        let left = g.x0_m - 0.5 * g.cell_m;
-        let ticks: Vec<u16> = (0..28)
-            .filter(|x| buf[(*x, rows)].symbol() == "┬")
-            .collect();
-        let step = tick_step_m(1.0 / s, 8.0);
-        let want: Vec<u16> = ticks_in(left, left + g.nx as f64 * g.cell_m, step)
-            .iter()
-            .map(|x| Y_AXIS_COLS + ((x - left) / s).floor() as u16)
-            .collect();
-        assert_eq!(ticks, want, "step {step} m at {s} m a column");
-        assert!(want.len() >= 2);
-        let label_row: String = (0..28).map(|x| buf[(x, rows + 1)].symbol()).collect();
-        assert!(label_row.contains("0m"), "{label_row}");
-        let cols = (g.nx as f64 * g.cell_m / s).ceil() as u16;
-        assert_eq!(buf[(Y_AXIS_COLS + cols + 1, 0)].symbol(), "N");
-        assert_eq!(buf[(Y_AXIS_COLS + cols + 1, 1)].symbol(), "↑");
-        let y_axis: String = (0..rows)
-            .map(|r| buf[(Y_AXIS_COLS - 1, r)].symbol())
-            .collect();
-        assert!(y_axis.contains('┤'), "{y_axis}");
-    }
-}
+mod tests;
