@@ -200,8 +200,11 @@ fn sigkill_mid_walk_then_resume_finishes_the_day() {
         "the resumed clock goes on after the kept samples"
     );
     let screen = second.text();
+    // The raw terminal stream: ratatui sends only the cells that changed, so a space already on
+    // the screen from the resume notice's frame is not sent again; compare without spaces.
+    let unspaced: String = screen.split_whitespace().collect();
     assert!(
-        screen.contains(&format!("strips 1-{done}")),
+        unspaced.contains(&format!("strips1-{done}")),
         "{}",
         tail(&screen)
     );
