@@ -167,14 +167,7 @@ pub fn write_output(
     path: &Path,
     body: impl FnOnce(&mut dyn Write) -> io::Result<()>,
 ) -> Result<(), OutputError> {
-    refuse_unmakeable(path)?;
-    match classify(path)? {
-        Target::Stdout => write_stdout(body),
-        Target::Stream => write_stream(path, body),
-        Target::Replace { real, old } => {
-            replace_atomically_with(path, &real, old, body, Via::Buffered)
-        }
-    }
+    write_output_via(path, body, Via::Buffered)
 }
 
 /// [`write_output`] for an output of gigabytes: a regular file's temporary is written in large
@@ -184,13 +177,20 @@ pub fn write_large_output(
     path: &Path,
     body: impl FnOnce(&mut dyn Write) -> io::Result<()>,
 ) -> Result<(), OutputError> {
+    write_output_via(path, body, Via::Chunks)
+}
+
+/// The rules above; `via` says only how a replaced file's temporary is written.
+fn write_output_via(
+    path: &Path,
+    body: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+    via: Via,
+) -> Result<(), OutputError> {
     refuse_unmakeable(path)?;
     match classify(path)? {
         Target::Stdout => write_stdout(body),
         Target::Stream => write_stream(path, body),
-        Target::Replace { real, old } => {
-            replace_atomically_with(path, &real, old, body, Via::Chunks)
-        }
+        Target::Replace { real, old } => replace_atomically_with(path, &real, old, body, via),
     }
 }
 
