@@ -1,0 +1,148 @@
+use super::*;
+
+fn items_until_ended(s: &mut GnssSource) -> Vec<GnssItem> {
+    let mut out = Vec::new();
+    let until = Instant::now() + Duration::from_secs(20);
+    while Instant::now() < until {
+        if let Some(i) = s.next_item(Duration::from_millis(100)) {
+            let end = i == GnssItem::Ended;
+            out.push(i);
+            if end {
+                break;
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn the_simulated_receiver_is_read_back_through_the_parser() {
+    let frame = LocalFrame::about(59.8586, 17.6389).unwrap();
+    let o = GnssSimOptions {
+        dropout_every_s: 4.0,
+        ..GnssSimOptions::default()
+    };
+    let (mut s, feed) = GnssSource::simulated(o, frame).unwrap();
+    let track: Vec<(f64, f64, f64)> = (0..2000)
+        .map(|i| {
+            let t = i as f64 * 0.01;
+            (t, 1.0 + 0.8 * t, 2.0)
+        })
+        .collect();
+    for &(t, x, y) in &track {
+        assert!(feed.push(t, x, y));
+    }
+    drop(feed);
+    let items = items_until_ended(&mut s);
+    let fixes: Vec<Fix> = items
+        .iter()
+        .filter_map(|i| match i {
+            GnssItem::Fix(f) => Some(*f),
+            _ => None,
+        })
+        .collect();
+    let direct = crate::sim::gnss::simulate_fixes(&track, &frame, &o);
+    assert_eq!(fixes.len(), direct.len());
+    for (a, b) in fixes.iter().zip(&direct) {
+        // Through NMEA's digits: to the millimetre.
+        assert!((a.t - b.t).abs() < 1e-9 && (a.x_m - b.x_m).abs() < 1e-3);
+        assert!((a.y_m - b.y_m).abs() < 1e-3 && a.quality == b.quality);
+    }
+    assert!(!items.iter().any(|i| matches!(i, GnssItem::Reject(_))));
+    assert_eq!(s.counts().fixes, fixes.len() as u64);
+    assert_eq!(items.last(), Some(&GnssItem::Ended));
+}
+
+#[test]
+fn a_log_read_as_fast_as_it_goes_keeps_every_fix_and_reject() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("log.nmea");
+    let mut text = String::new();
+    for k in 0..10 {
+        let f = Fix {
+            t: k as f64,
+            utc_s: Some(36_000.0 + k as f64),
+            lat_deg: 59.0,
+            lon_deg: 18.0 + 1e-5 * k as f64,
+            x_m: 0.0,
+            y_m: 0.0,
+            quality: crate::survey::gnss_track::FixQuality::RtkFloat,
+            hdop: Some(0.9),
+            sigma_m: None,
+        };
+        for l in fix_sentences(&f, SIM_DATE) {
+            text.push_str(&l);
+            text.push_str("\r\n");
+        }
+        text.push_str("$GPGGA,broken*00\r\n");
+    }
+    std::fs::write(&p, &text).unwrap();
+    let spec = format!("file:{}", p.display());
+    let mut s = GnssSource::open(&spec, FixClock::Utc, None).unwrap();
+    let items = items_until_ended(&mut s);
+    let n_fix = items
+        .iter()
+        .filter(|i| matches!(i, GnssItem::Fix(_)))
+        .count();
+    let n_rej = items
+        .iter()
+        .filter(|i| matches!(i, GnssItem::Reject(_)))
+        .count();
+    assert_eq!((n_fix, n_rej), (10, 10), "{items:?}");
+    assert!(s.frame().is_some());
+    assert!(matches!(
+        GnssSource::open("file:/nonexistent/x.nmea", FixClock::Utc, None),
+        Err(GnssSourceError::Start { .. })
+    ));
+    assert!(GnssSource::open("sim", FixClock::Utc, None).is_err());
+}
+
+#[test]
+fn a_receiver_that_sends_no_fix_is_reported_lost_then_back() {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap();
+    let server = std::thread::spawn(move || {
+        use std::io::Write;
+        let (mut c, _) = listener.accept().unwrap();
+        let gsv = nmea::with_checksum("GPGSV,1,1,00") + "\r\n";
+        for _ in 0..(2.0 * QUIET_S) as usize * 5 {
+            let _ = c.write_all(gsv.as_bytes());
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        let gga = nmea::format_gga(&nmea::Gga {
+            talker: "GN".into(),
+            utc_s: Some(10.0),
+            lat_deg: Some(59.0),
+            lon_deg: Some(18.0),
+            quality: 4,
+            satellites: Some(10),
+            hdop: Some(0.7),
+            altitude_m: Some(3.0),
+        });
+        let _ = c.write_all(format!("{gga}\r\n").as_bytes());
+        std::thread::sleep(Duration::from_millis(300));
+    });
+    let mut s = GnssSource::open(&format!("tcp:{addr}"), FixClock::Arrival, None).unwrap();
+    let mut seen = Vec::new();
+    let until = Instant::now() + Duration::from_secs(15);
+    while Instant::now() < until && !seen.iter().any(|i| matches!(i, GnssItem::Fix(_))) {
+        seen.extend(s.next_item(Duration::from_millis(100)));
+    }
+    let _ = server.join();
+    let kinds: Vec<&str> = seen
+        .iter()
+        .map(|i| match i {
+            GnssItem::Fix(_) => "fix",
+            GnssItem::Lost(_) => "lost",
+            GnssItem::Back => "back",
+            GnssItem::Reject(_) => "reject",
+            GnssItem::Ended => "ended",
+        })
+        .collect();
+    assert_eq!(kinds, ["lost", "back", "fix"], "{seen:?}");
+    let GnssItem::Fix(f) = seen[2] else {
+        unreachable!()
+    };
+    // Stamped at its arrival: after the quiet seconds.
+    assert!(f.t > QUIET_S && f.t < 4.0 * QUIET_S, "{f:?}");
+}
