@@ -45,6 +45,8 @@ pub struct NmeaReject {
 struct Epoch {
     utc_s: Option<f64>,
     arrival_t: f64,
+    /// The line number and text of its first position sentence, for its reject.
+    first_line: Option<(u64, String)>,
     gga: Option<nmea::Gga>,
     rmc: Option<nmea::Rmc>,
     gst: Option<nmea::Gst>,
@@ -58,6 +60,10 @@ pub struct FixAssembler {
     epoch: Option<Epoch>,
     pub counts: NmeaCounts,
     line_no: u64,
+    /// The last fix let out: its UTC (s of the day) and local position.
+    last: Option<(f64, f64, f64)>,
+    /// Fixes in a row refused as too far from `last` (enough of them move `last`).
+    jumps_in_row: u32,
     rejects: Vec<NmeaReject>,
 }
 
@@ -71,6 +77,8 @@ impl FixAssembler {
             counts: NmeaCounts::default(),
             line_no: 0,
             rejects: Vec::new(),
+            last: None,
+            jumps_in_row: 0,
         }
     }
 
@@ -126,6 +134,9 @@ impl FixAssembler {
             });
         }
         if let Some(e) = self.epoch.as_mut() {
+            if e.first_line.is_none() && matches!(s, Sentence::Gga(_) | Sentence::Rmc(_)) {
+                e.first_line = Some((self.line_no, line.trim_end().chars().take(200).collect()));
+            }
             match s {
                 Sentence::Gga(g) => e.gga = Some(g),
                 Sentence::Rmc(r) => e.rmc = Some(r),
@@ -136,38 +147,94 @@ impl FixAssembler {
         out
     }
 
-    /// The last epoch's fix (at the end of the stream).
+    /// The last epoch's fix (at the end of the stream). An epoch that gives none is a kept
+    /// reject with its reason: every sentence is a fix's part or said why not.
     pub fn flush(&mut self) -> Option<Fix> {
         let e = self.epoch.take()?;
+        match self.epoch_fix(&e) {
+            Ok(fix) => {
+                self.counts.fixes += 1;
+                Some(fix)
+            }
+            Err(why) => {
+                let (line_no, text) = e
+                    .first_line
+                    .clone()
+                    .unwrap_or((self.line_no, String::new()));
+                if !text.is_empty() {
+                    self.counts.other_rejects += 1;
+                    self.rejects.push(NmeaReject {
+                        line_no,
+                        t: e.arrival_t,
+                        text,
+                        error: NmeaError::Unusable(why),
+                    });
+                }
+                None
+            }
+        }
+    }
+
+    /// The fix `e` gives, or why it gives none.
+    fn epoch_fix(&mut self, e: &Epoch) -> Result<Fix, String> {
         let (lat, lon, quality, hdop) = if let Some(g) = &e.gga {
-            (
-                g.lat_deg?,
-                g.lon_deg?,
-                FixQuality::from_gga(g.quality),
-                g.hdop,
-            )
-        } else {
-            let r = e.rmc.as_ref()?;
-            let q = if r.valid {
-                FixQuality::Autonomous
-            } else {
-                FixQuality::Invalid
+            let q = FixQuality::from_gga(g.quality);
+            if !q.has_position() {
+                return Err(format!("no fix (GGA quality {})", g.quality));
+            }
+            let (Some(lat), Some(lon)) = (g.lat_deg, g.lon_deg) else {
+                return Err("no position in the GGA".into());
             };
-            (r.lat_deg?, r.lon_deg?, q, None)
+            (lat, lon, q, g.hdop.filter(|h| *h >= 0.0))
+        } else if let Some(r) = &e.rmc {
+            if !r.valid {
+                return Err("no fix (RMC status V)".into());
+            }
+            let (Some(lat), Some(lon)) = (r.lat_deg, r.lon_deg) else {
+                return Err("no position in the RMC".into());
+            };
+            (lat, lon, FixQuality::Autonomous, None)
+        } else {
+            return Err("no position sentence in the epoch".into());
         };
-        if !quality.has_position() {
-            return None;
+        if lat.abs() > 84.0 {
+            return Err(format!("latitude {lat}° is outside the UTM frame (±84°)"));
         }
         if self.frame.is_none() {
             self.frame = LocalFrame::about(lat, lon).ok();
         }
-        let (x, y) = self.frame?.to_local(lat, lon).ok()?;
+        let frame = self.frame.ok_or("no local frame for this position")?;
+        let (x, y) = frame
+            .to_local(lat, lon)
+            .map_err(|err| format!("position cannot be put in the local frame: {err}"))?;
+        if let (Some(utc), Some((last_utc, lx, ly))) = (e.utc_s, self.last) {
+            let dt = utc_forward_s(last_utc, utc);
+            if dt <= 0.0 {
+                return Err(format!(
+                    "UTC {utc:.2} s is not after the last fix's {last_utc:.2} s (a stale or repeated epoch)"
+                ));
+            }
+            let jump_m = ((x - lx).powi(2) + (y - ly).powi(2)).sqrt();
+            if jump_m > MAX_SPEED_M_S * dt + MAX_JUMP_SLACK_M {
+                self.jumps_in_row += 1;
+                // Many in a row agreeing is the receiver moved (or the first fix was the
+                // glitch): the next one is taken as the new place.
+                if self.jumps_in_row < JUMPS_TO_MOVE {
+                    return Err(format!(
+                        "{jump_m:.0} m from the last fix in {dt:.2} s (faster than {MAX_SPEED_M_S:.0} m/s: a glitch)"
+                    ));
+                }
+            }
+        }
+        self.jumps_in_row = 0;
+        if let Some(utc) = e.utc_s {
+            self.last = Some((utc, x, y));
+        }
         let t = match self.clock {
             FixClock::Arrival => e.arrival_t,
-            FixClock::Utc => e.utc_s?,
+            FixClock::Utc => e.utc_s.ok_or("no UTC in the epoch")?,
         };
-        self.counts.fixes += 1;
-        Some(Fix {
+        Ok(Fix {
             t,
             utc_s: e.utc_s,
             lat_deg: lat,
@@ -179,6 +246,21 @@ impl FixAssembler {
             sigma_m: e.gst.as_ref().and_then(nmea::Gst::horizontal_sigma_m),
         })
     }
+}
+
+/// Faster than any survey on foot or in a vehicle moves: a fix this far from the last is a
+/// glitch (a multipath jump, a corrupt position with a good checksum).
+const MAX_SPEED_M_S: f64 = 100.0;
+/// What any receiver may jump by between two fixes whatever the time between them, m.
+const MAX_JUMP_SLACK_M: f64 = 50.0;
+/// Fixes in a row far from the last good one after which the receiver is taken to have moved.
+const JUMPS_TO_MOVE: u32 = 10;
+
+/// Seconds from UTC `from_s` to `to_s` (seconds of the day), across one midnight: a time more
+/// than 12 h earlier is the next day's.
+fn utc_forward_s(from_s: f64, to_s: f64) -> f64 {
+    let dt = to_s - from_s;
+    if dt < -43_200.0 { dt + 86_400.0 } else { dt }
 }
 
 /// The fixes of a whole NMEA log, on the receiver's UTC clock, with the counts and rejects.
@@ -245,3 +327,6 @@ pub fn fix_sentences(f: &Fix, date: (u32, u32, u32)) -> Vec<String> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests;

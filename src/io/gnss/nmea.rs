@@ -97,6 +97,10 @@ pub enum NmeaError {
     Checksum { stated: u8, computed: u8 },
     #[error("unknown talker '{0}' (GP, GN, GL, GA, GB, BD, GQ are read)")]
     Talker(String),
+    /// A well-formed epoch that gives no usable fix (no fix, a stale or repeated time, a
+    /// position no receiver on foot or vehicle could reach): the reason.
+    #[error("{0}")]
+    Unusable(String),
     #[error("{kind}: field {field} ('{value}'): {reason}")]
     Field {
         kind: String,

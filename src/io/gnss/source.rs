@@ -307,6 +307,10 @@ struct Feeder {
     /// Items are dropped rather than waited for (everything but a file read as fast as it goes).
     live: bool,
     pending: Vec<u8>,
+    /// The last byte seen ended a line with CR (a LF right after it ends nothing more).
+    after_cr: bool,
+    /// The line being received was judged already as too long; the rest of it is passed over.
+    overlong: bool,
     /// Arrival of the last fix (or of the start), on `clock`.
     last_fix_t: f64,
     /// A `Lost` was sent and no `Back` yet.
@@ -334,6 +338,8 @@ impl Feeder {
             clock,
             live,
             pending: Vec::new(),
+            after_cr: false,
+            overlong: false,
             lost: false,
             quiet: false,
         }
@@ -353,20 +359,40 @@ impl Feeder {
         }
     }
 
-    /// Bytes as they came: whole lines are judged, stamped with their arrival now.
+    /// Bytes as they came: whole lines are judged, stamped with their arrival now. A line ends
+    /// at LF, CR or CR LF (some receivers end sentences with CR alone). A line past
+    /// [`MAX_LINE_BYTES`] is judged once, as it began, and the rest of it up to its end is
+    /// passed over, so it is one reject and the lines after it keep their numbers.
     fn bytes(&mut self, mut bytes: &[u8]) {
         let now = self.clock.now_s();
-        while let Some(nl) = bytes.iter().position(|&b| b == b'\n') {
-            self.pending.extend_from_slice(&bytes[..nl]);
-            bytes = &bytes[nl + 1..];
-            self.take_pending(now);
+        while let Some(end) = bytes.iter().position(|&b| b == b'\n' || b == b'\r') {
+            let cr_lf_tail = bytes[end] == b'\n' && self.after_cr && end == 0;
+            self.after_cr = bytes[end] == b'\r';
+            if !cr_lf_tail {
+                self.keep_pending(&bytes[..end]);
+                if !std::mem::take(&mut self.overlong) {
+                    self.take_pending(now);
+                }
+            }
+            bytes = &bytes[end + 1..];
         }
-        self.pending.extend_from_slice(bytes);
-        if self.pending.len() > MAX_LINE_BYTES {
+        if !bytes.is_empty() {
+            self.after_cr = false;
+        }
+        self.keep_pending(bytes);
+        if self.pending.len() > MAX_LINE_BYTES && !self.overlong {
             self.take_pending(now);
+            self.overlong = true;
         }
         if self.live {
             self.check_quiet(now);
+        }
+    }
+
+    /// Keeps `bytes` of the line being received (none of a line already judged as too long).
+    fn keep_pending(&mut self, bytes: &[u8]) {
+        if !self.overlong {
+            self.pending.extend_from_slice(bytes);
         }
     }
 

@@ -1,4 +1,6 @@
 use super::*;
+use crate::io::gnss::NmeaReject;
+use crate::io::gnss::nmea::NmeaError;
 
 fn items_until_ended(s: &mut GnssSource) -> Vec<GnssItem> {
     let mut out = Vec::new();
@@ -145,4 +147,96 @@ fn a_receiver_that_sends_no_fix_is_reported_lost_then_back() {
     };
     // Stamped at its arrival: after the quiet seconds.
     assert!(f.t > QUIET_S && f.t < 4.0 * QUIET_S, "{f:?}");
+}
+
+/// The sentences of a fix at `utc_s`, `east_m` east of a point in Sweden, each ended by `end`.
+fn log_line_ends(n: usize, end: &str) -> String {
+    let mut text = String::new();
+    for k in 0..n {
+        let f = Fix {
+            t: k as f64,
+            utc_s: Some(36_000.0 + k as f64),
+            lat_deg: 59.0,
+            lon_deg: 18.0 + 1e-5 * k as f64,
+            x_m: 0.0,
+            y_m: 0.0,
+            quality: crate::survey::gnss_track::FixQuality::RtkFixed,
+            hdop: Some(0.9),
+            sigma_m: None,
+        };
+        for l in fix_sentences(&f, SIM_DATE) {
+            text.push_str(&l);
+            text.push_str(end);
+        }
+    }
+    text
+}
+
+fn fixes_and_rejects(text: &[u8]) -> (usize, Vec<NmeaReject>) {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("log.nmea");
+    std::fs::write(&p, text).unwrap();
+    let mut s = GnssSource::open(&format!("file:{}", p.display()), FixClock::Utc, None).unwrap();
+    let items = items_until_ended(&mut s);
+    let fixes = items
+        .iter()
+        .filter(|i| matches!(i, GnssItem::Fix(_)))
+        .count();
+    let rejects = items
+        .into_iter()
+        .filter_map(|i| match i {
+            GnssItem::Reject(r) => Some(r),
+            _ => None,
+        })
+        .collect();
+    (fixes, rejects)
+}
+
+/// Seen: a receiver that ends its sentences with CR alone had three good fixes merged into one
+/// "longer than 200 bytes" reject.
+#[test]
+fn sentences_ended_by_cr_alone_are_each_a_sentence() {
+    for end in ["\r", "\n", "\r\n"] {
+        let (fixes, rejects) = fixes_and_rejects(log_line_ends(6, end).as_bytes());
+        assert_eq!(fixes, 6, "{end:?}: {rejects:?}");
+        assert!(rejects.is_empty(), "{end:?}: {rejects:?}");
+    }
+}
+
+/// Seen: a 1 MB line without an end became 257 rejects, and the lines after it were numbered
+/// wrong.
+#[test]
+fn an_endless_line_is_one_reject_and_the_next_lines_keep_their_numbers() {
+    let good = log_line_ends(4, "\r\n");
+    let per_fix = good.lines().count() / 4;
+    let mut text = log_line_ends(2, "\r\n").into_bytes();
+    text.extend(std::iter::repeat_n(b'A', 1 << 20));
+    text.extend(b"\r\n$GPGGA,broken*00\r\n");
+    // As a TCP receiver delivers it: in 4 kB reads.
+    let (tx, rx) = std::sync::mpsc::sync_channel(1 << 16);
+    let assembler = FixAssembler::new(FixClock::Utc, None);
+    let clock = SourceClock::starting_now(0.0);
+    let mut feeder = Feeder::new(assembler, tx, Arc::new(Shared::default()), clock, false);
+    for chunk in text.chunks(4096) {
+        feeder.bytes(chunk);
+    }
+    feeder.flush_epoch();
+    drop(feeder);
+    let items: Vec<GnssItem> = rx.try_iter().collect();
+    let fixes = items
+        .iter()
+        .filter(|i| matches!(i, GnssItem::Fix(_)))
+        .count();
+    let rejects: Vec<NmeaReject> = items
+        .into_iter()
+        .filter_map(|i| match i {
+            GnssItem::Reject(r) => Some(r),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(fixes, 2, "{rejects:?}");
+    assert_eq!(rejects.len(), 2, "{:?}", &rejects[..rejects.len().min(3)]);
+    assert_eq!(rejects[0].error, NmeaError::TooLong);
+    assert_eq!(rejects[0].line_no as usize, 2 * per_fix + 1);
+    assert_eq!(rejects[1].line_no as usize, 2 * per_fix + 2);
 }

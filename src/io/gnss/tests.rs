@@ -1,0 +1,129 @@
+//! The epochs that give no fix: each is a kept reject with its reason (the attacker's log).
+
+use super::*;
+use crate::survey::gnss_track::FixQuality;
+
+/// A GGA at `utc_s` at (`lat`, `lon`) of `quality`, with its checksum.
+fn gga(utc_s: f64, lat: f64, lon: f64, quality: u8) -> String {
+    nmea::format_gga(&nmea::Gga {
+        talker: "GP".into(),
+        utc_s: Some(utc_s),
+        lat_deg: Some(lat),
+        lon_deg: Some(lon),
+        quality,
+        satellites: Some(12),
+        hdop: Some(0.8),
+        altitude_m: Some(20.0),
+    })
+}
+
+/// Walking east at 1 m/s from (59°, 18°) for `n` seconds from `t0`.
+fn walk(t0: f64, n: usize) -> Vec<String> {
+    (0..n)
+        .map(|k| gga(t0 + k as f64, 59.0, 18.0 + k as f64 / 57_300.0, 4))
+        .collect()
+}
+
+fn assemble(lines: &[String]) -> (Vec<Fix>, Vec<NmeaReject>) {
+    let mut a = FixAssembler::new(FixClock::Utc, None);
+    let mut fixes: Vec<Fix> = lines.iter().filter_map(|l| a.push_line(l, 0.0)).collect();
+    fixes.extend(a.flush());
+    (fixes, a.take_rejects())
+}
+
+fn reasons(rejects: &[NmeaReject]) -> Vec<String> {
+    rejects.iter().map(|r| r.error.to_string()).collect()
+}
+
+/// Seen: one GGA with an old UTC took ten strips off GNSS, with no reject and no word.
+#[test]
+fn a_fix_whose_utc_goes_back_is_a_reject_not_a_fix() {
+    let mut lines = walk(36_000.0, 20);
+    lines.insert(10, gga(20.0, 59.0, 18.0, 4));
+    let (fixes, rejects) = assemble(&lines);
+    assert_eq!(fixes.len(), 20);
+    assert!(fixes.windows(2).all(|w| w[1].t > w[0].t));
+    assert_eq!(rejects.len(), 1, "{:?}", reasons(&rejects));
+    assert_eq!(rejects[0].line_no, 11);
+    assert!(
+        reasons(&rejects)[0].contains("not after"),
+        "{:?}",
+        reasons(&rejects)
+    );
+}
+
+/// Seen: one RTK fix at longitude 180° made the grid 78,502,366 cells wide.
+#[test]
+fn a_glitch_far_from_the_walk_is_a_reject_and_the_walk_goes_on() {
+    let mut lines = walk(36_000.0, 20);
+    lines[8] = gga(36_008.0, 59.0, 180.0, 4);
+    lines[12] = gga(36_012.0, -1.0, 18.0, 4);
+    let (fixes, rejects) = assemble(&lines);
+    assert_eq!(fixes.len(), 18, "{:?}", reasons(&rejects));
+    assert!(
+        fixes
+            .iter()
+            .all(|f| f.x_m.abs() < 100.0 && f.y_m.abs() < 100.0)
+    );
+    assert_eq!(rejects.len(), 2);
+    assert!(
+        reasons(&rejects).iter().all(|r| r.contains("a glitch")),
+        "{:?}",
+        reasons(&rejects)
+    );
+}
+
+/// A receiver carried far away (many fixes in a row agreeing) is followed, not refused forever.
+#[test]
+fn many_fixes_in_a_row_at_a_new_place_are_taken_as_a_move() {
+    let mut lines = walk(36_000.0, 5);
+    lines.extend((0..30).map(|k| gga(36_005.0 + k as f64, 59.1, 18.0, 4)));
+    let (fixes, rejects) = assemble(&lines);
+    assert_eq!(
+        rejects.len() as u32,
+        JUMPS_TO_MOVE - 1,
+        "{:?}",
+        reasons(&rejects)
+    );
+    assert_eq!(fixes.len(), 35 - rejects.len());
+}
+
+/// Seen: GGAs of quality 0, RMC status V and latitude 90° vanished without a reject.
+#[test]
+fn epochs_without_a_usable_fix_are_kept_rejects_with_their_reason() {
+    let mut lines = walk(36_000.0, 3);
+    lines.push(gga(36_003.0, 59.0, 18.0, 0));
+    lines.push(gga(36_004.0, 90.0, 18.0, 4));
+    lines.push(nmea::with_checksum("GPRMC,100005.00,V,,,,,,,160126,,,N"));
+    lines.extend(walk(36_006.0, 2));
+    let (fixes, rejects) = assemble(&lines);
+    assert_eq!(fixes.len(), 5);
+    let why = reasons(&rejects);
+    assert_eq!(why.len(), 3, "{why:?}");
+    assert!(why[0].contains("quality 0"), "{why:?}");
+    assert!(why[1].contains("latitude"), "{why:?}");
+    assert!(why[2].contains("status V"), "{why:?}");
+    assert_eq!(
+        rejects.iter().map(|r| r.line_no).collect::<Vec<_>>(),
+        vec![4, 5, 6]
+    );
+}
+
+/// A walk across midnight is not a UTC going back.
+#[test]
+fn midnight_is_not_a_utc_going_back() {
+    let lines: Vec<String> = (0..6)
+        .map(|k| {
+            let utc = (86_397.0 + k as f64) % 86_400.0;
+            gga(utc, 59.0, 18.0 + k as f64 / 57_300.0, 4)
+        })
+        .collect();
+    let (fixes, rejects) = assemble(&lines);
+    assert_eq!(
+        (fixes.len(), rejects.len()),
+        (6, 0),
+        "{:?}",
+        reasons(&rejects)
+    );
+    let _ = FixQuality::RtkFixed;
+}
