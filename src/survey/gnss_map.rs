@@ -112,6 +112,7 @@ pub fn reposition_by_gnss(
         return Err(SurveyError::NoSamples);
     }
     let (grid, targets) = grid_and_targets(&points, o)?;
+    notes.extend(super::pipeline::outside_hull_warning(&targets));
     let mut all: Vec<f64> = at.iter().flatten().map(|p| p.sigma_m).collect();
     let sigma_m = median(&mut all);
     let positions_limit = sigma_m.is_finite() && sigma_m > 0.5 * o.cell();

@@ -43,6 +43,11 @@ impl Hull {
         Hull { points: h }
     }
 
+    /// True when the hull encloses an area (three or more corners).
+    pub fn contains_anything(&self) -> bool {
+        self.points.len() >= 3
+    }
+
     /// True when (x, y) is inside the hull or within `tolerance_m` of its edge.
     pub fn contains(&self, x: f64, y: f64, tolerance_m: f64) -> bool {
         let n = self.points.len();

@@ -402,6 +402,7 @@ fn finish_map_with(
         points = super::thin::thin_points(&points, sub_m);
     }
     let (grid, targets) = grid_and_targets(&points, o)?;
+    warnings.extend(outside_hull_warning(&targets));
     Ok(SurveyMap {
         segmentation: seg,
         strips: strips.into_iter().map(|s| s.report).collect(),
@@ -423,8 +424,25 @@ pub fn grid_and_targets(
     let vs: Vec<f64> = points.iter().map(|p| p.value_nt).collect();
     let grid = grid_points(&xs, &ys, &vs, &o.grid_options())?;
     let pts: Vec<(f64, f64, f64)> = points.iter().map(|p| (p.x_m, p.y_m, p.value_nt)).collect();
-    let targets = find_targets(&grid, &pts, &o.targets);
+    let mut targets = find_targets(&grid, &pts, &o.targets);
+    // A fit that lands beyond the walked area (a source off the side of the last strip, seen
+    // only on its flank) is no target the data can place: left out, counted, and said.
+    let hull = super::hull::Hull::of(&xs, &ys);
+    if hull.contains_anything() {
+        targets.outside_hull = super::targets::keep_within_hull(&mut targets, &hull, o.cell());
+    }
     Ok((grid, targets))
+}
+
+/// The report's line for targets left out as outside the surveyed area, if any.
+pub fn outside_hull_warning(targets: &TargetReport) -> Option<String> {
+    (targets.outside_hull > 0).then(|| {
+        format!(
+            "{} target(s) fitted outside the surveyed area were left out (a source beyond the \
+             last strip: walk further to place it)",
+            targets.outside_hull
+        )
+    })
 }
 
 /// Estimates and removes the stagger between up and down strips; returns it.

@@ -95,6 +95,8 @@ pub struct TargetReport {
     pub targets: Vec<Target>,
     pub noise_sigma_nt: f64,
     pub threshold_nt: f64,
+    /// Targets found but left out as outside the surveyed area ([`keep_within_hull`]).
+    pub outside_hull: usize,
 }
 
 /// Local extrema of |value| above `threshold` that are the largest within `radius_cells`.
@@ -261,6 +263,7 @@ pub fn find_targets(grid: &Grid, points: &[(f64, f64, f64)], o: &TargetOptions) 
         targets,
         noise_sigma_nt: sigma,
         threshold_nt: threshold,
+        outside_hull: 0,
     }
 }
 

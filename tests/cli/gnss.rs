@@ -189,3 +189,48 @@ fn a_log_without_a_fix_is_refused_naming_it() {
     assert_fails_saying(&o, "junk.nmea");
     assert_fails_saying(&o, "2 other lines rejected");
 }
+
+/// Seen (a new user's three strips of a ten-strip walk, placed by RTK GNSS): a source beyond
+/// the last strip, seen only on its flank, was listed as a target 0.8 m past the grid's edge.
+/// It is left out, and the report says so.
+#[test]
+fn a_target_fitted_beyond_the_last_strip_is_left_out_and_said() {
+    let dir = tempfile::tempdir().unwrap();
+    let survey = dir.path().join("walk.csv");
+    let log = dir.path().join("walk.nmea");
+    let plan = ["--strips", "3", "--spacing", "1", "--length", "20"];
+    let mut sim = vec!["simulate", "survey", "--sensor", "mag649", "-o"];
+    sim.push(survey.to_str().unwrap());
+    sim.extend(plan);
+    sim.extend([
+        "--target",
+        "3.0,6,0.6,3.0",
+        "--gnss-out",
+        log.to_str().unwrap(),
+    ]);
+    sim.extend(["--gnss-grade", "rtk", "--gnss-rate", "5"]);
+    sim.extend(["--origin-latlon", "59.8586,17.6389"]);
+    let o = run(&sim);
+    assert!(o.status.success(), "{}", text(&o));
+    let mut map = vec!["map", survey.to_str().unwrap(), "--uncalibrated"];
+    map.extend(plan);
+    map.extend(["--speed", "1", "--gnss", log.to_str().unwrap(), "--json"]);
+    let o = run(&map);
+    assert!(o.status.success(), "{}", text(&o));
+    let report = json(&o);
+    let g = &report["grid"];
+    let cell = g["cell_m"].as_f64().expect("the grid's cell");
+    let right = g["x0_m"].as_f64().expect("the grid's origin") + g["nx"].as_f64().unwrap() * cell;
+    for t in report["targets"].as_array().expect("a target list") {
+        let x = t["x"].as_f64().expect("a target x");
+        assert!(
+            x <= right + cell,
+            "a target beyond the grid's edge {right:.2} m: {t}"
+        );
+    }
+    assert!(
+        text(&o).contains("outside the surveyed area were left out"),
+        "{}",
+        text(&o)
+    );
+}
