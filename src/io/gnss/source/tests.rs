@@ -1,6 +1,7 @@
 use super::*;
 use crate::io::gnss::NmeaReject;
 use crate::io::gnss::nmea::NmeaError;
+use crate::survey::gnss_track::FixQuality;
 
 fn items_until_ended(s: &mut GnssSource) -> Vec<GnssItem> {
     let mut out = Vec::new();
@@ -59,25 +60,7 @@ fn the_simulated_receiver_is_read_back_through_the_parser() {
 fn a_log_read_as_fast_as_it_goes_keeps_every_fix_and_reject() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("log.nmea");
-    let mut text = String::new();
-    for k in 0..10 {
-        let f = Fix {
-            t: k as f64,
-            utc_s: Some(36_000.0 + k as f64),
-            lat_deg: 59.0,
-            lon_deg: 18.0 + 1e-5 * k as f64,
-            x_m: 0.0,
-            y_m: 0.0,
-            quality: crate::survey::gnss_track::FixQuality::RtkFloat,
-            hdop: Some(0.9),
-            sigma_m: None,
-        };
-        for l in fix_sentences(&f, SIM_DATE) {
-            text.push_str(&l);
-            text.push_str("\r\n");
-        }
-        text.push_str("$GPGGA,broken*00\r\n");
-    }
+    let text = fix_log(10, FixQuality::RtkFloat, "\r\n", Some("$GPGGA,broken*00"));
     std::fs::write(&p, &text).unwrap();
     let spec = format!("file:{}", p.display());
     let mut s = GnssSource::open(&spec, FixClock::Utc, None).unwrap();
@@ -149,8 +132,9 @@ fn a_receiver_that_sends_no_fix_is_reported_lost_then_back() {
     assert!(f.t > QUIET_S && f.t < 4.0 * QUIET_S, "{f:?}");
 }
 
-/// The sentences of a fix at `utc_s`, `east_m` east of a point in Sweden, each ended by `end`.
-fn log_line_ends(n: usize, end: &str) -> String {
+/// `n` fixes a second apart, walking east from (59°, 18°), each fix's sentences ended by
+/// `end` and followed by `after` (a line of its own) when given.
+fn fix_log(n: usize, quality: FixQuality, end: &str, after: Option<&str>) -> String {
     let mut text = String::new();
     for k in 0..n {
         let f = Fix {
@@ -160,16 +144,25 @@ fn log_line_ends(n: usize, end: &str) -> String {
             lon_deg: 18.0 + 1e-5 * k as f64,
             x_m: 0.0,
             y_m: 0.0,
-            quality: crate::survey::gnss_track::FixQuality::RtkFixed,
+            quality,
             hdop: Some(0.9),
             sigma_m: None,
         };
-        for l in fix_sentences(&f, SIM_DATE) {
-            text.push_str(&l);
+        for l in fix_sentences(&f, SIM_DATE)
+            .iter()
+            .map(String::as_str)
+            .chain(after)
+        {
+            text.push_str(l);
             text.push_str(end);
         }
     }
     text
+}
+
+/// RTK-fixed fixes ended by `end`.
+fn log_line_ends(n: usize, end: &str) -> String {
+    fix_log(n, FixQuality::RtkFixed, end, None)
 }
 
 fn fixes_and_rejects(text: &[u8]) -> (usize, Vec<NmeaReject>) {
