@@ -179,8 +179,8 @@ fn pass(
             let mut run = Run::new(plan, out, None);
             let mut checks = StreamChecks::new(stream.info());
             let info = read_ahead(stream, |part| {
-                checks.add(&part);
-                run.part(&part)
+                checks.add(part);
+                run.part(part)
             })?;
             run.finish()?;
             checks.conclude(plan, &info, report)?;
@@ -192,23 +192,29 @@ fn pass(
 /// Streams the file's steps to `on_part` with the next step read and parsed on a thread of
 /// its own meanwhile, so reading, correcting, formatting and writing overlap on the cores
 /// (one step in hand, one waiting: memory stays a few steps'). Stops at the first refusal.
+/// Each part's samples buffer goes back to the reader once `on_part` is done with the part
+/// (what it wants of the part it takes out or copies), to be parsed into again.
 pub(super) fn read_ahead(
     stream: RowStream,
-    mut on_part: impl FnMut(Recording) -> anyhow::Result<()>,
+    mut on_part: impl FnMut(&mut Recording) -> anyhow::Result<()>,
 ) -> anyhow::Result<StreamInfo> {
     std::thread::scope(|scope| {
         let (to_main, parts) = std::sync::mpsc::sync_channel::<Recording>(1);
+        let (give_back, spares) = std::sync::mpsc::channel::<Vec<crate::sample::Sample>>();
+        let stream = stream.reusing(spares);
         let reader = std::thread::Builder::new()
             .name("apply-reader".into())
             .spawn_scoped(scope, move || {
                 stream.for_each_part(|part| to_main.send(part).map_err(|_| ()))
             })?;
         let mut refused = None;
-        for part in parts.iter() {
-            if let Err(e) = on_part(part) {
+        for mut part in parts.iter() {
+            if let Err(e) = on_part(&mut part) {
                 refused = Some(e);
                 break;
             }
+            // The reader may have finished: then the buffer is simply dropped.
+            let _ = give_back.send(std::mem::take(&mut part.samples));
         }
         // The reader, told nothing more is wanted (its next send fails), stops.
         drop(parts);
@@ -246,8 +252,13 @@ pub(super) struct StreamChecks {
     sketch: Vec<Sample>,
     every: usize,
     seen: usize,
-    /// The last rows of the step before, for the time check at the seam.
-    seam: Recording,
+    /// The file named in the time faults, and whether its rows carry times.
+    path: std::path::PathBuf,
+    has_time: bool,
+    /// The times of the last rows of the part before, for the time check at the seam.
+    seam_t: Vec<f64>,
+    /// The seam's times and a part's, checked together (kept for its room).
+    window_t: Vec<f64>,
     bad_shown: Vec<BadRow>,
     bad_total: usize,
     faults_shown: Vec<String>,
@@ -260,11 +271,10 @@ impl StreamChecks {
             sketch: Vec::new(),
             every: 1,
             seen: 0,
-            seam: Recording {
-                path: info.path.clone(),
-                has_time: info.has_time,
-                ..Recording::default()
-            },
+            path: info.path.clone(),
+            has_time: info.has_time,
+            seam_t: Vec::new(),
+            window_t: Vec::new(),
             bad_shown: Vec::new(),
             bad_total: 0,
             faults_shown: Vec::new(),
@@ -277,17 +287,18 @@ impl StreamChecks {
         let room = super::common::SHOWN_BAD_ROWS.saturating_sub(self.bad_shown.len());
         self.bad_shown
             .extend(part.bad_rows.iter().take(room).cloned());
-        for s in &part.samples {
-            self.sketch_add(*s);
-        }
+        self.sketch_part(&part.samples);
         self.check_times(part);
     }
 
-    /// Keeps every `every`-th sample; when the sketch is full, every other one of those, at
-    /// twice the spacing (so it stays evenly spaced over the whole file).
-    fn sketch_add(&mut self, s: Sample) {
-        if self.seen.is_multiple_of(self.every) {
-            self.sketch.push(s);
+    /// Keeps every `every`-th sample of the file; when the sketch is full, every other one of
+    /// those, at twice the spacing (so it stays evenly spaced over the whole file). Steps from
+    /// one kept sample to the next rather than asking of each sample.
+    fn sketch_part(&mut self, samples: &[Sample]) {
+        // The first sample of the part whose index in the file is a multiple of `every`.
+        let mut i = (self.every - self.seen % self.every) % self.every;
+        while let Some(s) = samples.get(i) {
+            self.sketch.push(*s);
             if self.sketch.len() >= SKETCH_SAMPLES {
                 let mut k = 0;
                 self.sketch.retain(|_| {
@@ -295,25 +306,40 @@ impl StreamChecks {
                     k % 2 == 1
                 });
                 self.every *= 2;
+                // The next multiple of the new spacing after this sample.
+                let at = self.seen + i;
+                i = (at / self.every + 1) * self.every - self.seen;
+            } else {
+                i += self.every;
             }
         }
-        self.seen += 1;
+        self.seen += samples.len();
     }
 
-    /// The time check of a step, started a few rows before it (a window over the stream):
-    /// faults at the step's own rows are told, each once.
+    /// The time check of a part, started a few rows before it (a window over the stream):
+    /// faults at the part's own rows are told, each once. Only the times are copied into the
+    /// window, not the samples.
     fn check_times(&mut self, part: &Recording) {
-        let seam_len = self.seam.samples.len();
-        self.seam.samples.extend_from_slice(&part.samples);
-        self.seam.lines.append(&part.lines, 0);
-        let faults = crate::io::time_rows::time_faults_from(&self.seam, seam_len);
+        if !self.has_time {
+            return;
+        }
+        let seam_len = self.seam_t.len();
+        self.window_t.clear();
+        self.window_t.extend_from_slice(&self.seam_t);
+        self.window_t.extend(part.samples.iter().map(|s| s.t));
+        let file = self.path.display().to_string();
+        let at = |i: usize| {
+            part.lines
+                .line_of(i - seam_len)
+                .map_or(file.clone(), |l| format!("{file}:{l}"))
+        };
+        let faults = crate::io::time_rows::time_faults_in(&self.window_t, seam_len, at);
         self.faults_total += faults.len();
         let room = super::common::SHOWN_TIME_FAULTS.saturating_sub(self.faults_shown.len());
         self.faults_shown.extend(faults.into_iter().take(room));
-        let keep_from = self.seam.samples.len().saturating_sub(TIME_SEAM_ROWS);
-        let lines = self.seam.lines.retained(|i| i >= keep_from);
-        self.seam.samples.drain(..keep_from);
-        self.seam.lines = lines;
+        let keep_from = self.window_t.len().saturating_sub(TIME_SEAM_ROWS);
+        self.seam_t.clear();
+        self.seam_t.extend_from_slice(&self.window_t[keep_from..]);
     }
 
     /// What a whole read would have said before correcting: the rows left out, the time

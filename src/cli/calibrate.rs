@@ -273,11 +273,11 @@ fn read_spin(
         if rec.samples.len() + part.samples.len() > MAX_SAMPLES {
             return Err(too_many());
         }
-        checks.add(&part);
+        checks.add(part);
         rec.samples.extend_from_slice(&part.samples);
         rec.lines.append(&part.lines, 0);
-        rec.bad_rows.extend(part.bad_rows);
-        rec.markers.extend(part.markers);
+        rec.bad_rows.append(&mut part.bad_rows);
+        rec.markers.append(&mut part.markers);
         Ok(())
     })?;
     rec.path = path.to_path_buf();

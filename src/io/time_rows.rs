@@ -104,13 +104,18 @@ pub fn time_faults_from(rec: &Recording, first: usize) -> Vec<String> {
         return Vec::new();
     }
     let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
-    let check = check_times(&times);
     let file = rec.path.display().to_string();
-    let at = |i: usize| {
+    time_faults_in(&times, first, |i| {
         rec.lines
             .line_of(i)
             .map_or(file.clone(), |l| format!("{file}:{l}"))
-    };
+    })
+}
+
+/// As [`time_faults_from`], of the times alone: `at` names where sample `i` is (file:line).
+/// For a stream's checks, which keep a window of times rather than a recording.
+pub fn time_faults_in(times: &[f64], first: usize, at: impl Fn(usize) -> String) -> Vec<String> {
+    let check = check_times(times);
     let mut notes: Vec<String> = check
         .outliers
         .iter()

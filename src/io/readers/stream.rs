@@ -1,5 +1,5 @@
 //! The streaming reader: a large file read from start to end in steps of a few megabytes, each
-//! step's whole lines parsed by the cores and handed to the caller as a [`Recording`] of its
+//! step's whole lines parsed by the cores and handed to the caller, each core's share as a [`Recording`] of its
 //! own (samples numbered, lines and bad rows placed in the file), then dropped. Memory stays
 //! a few steps' worth, whatever the file's length: for the commands that need each sample
 //! once and in order (`apply`).
@@ -8,11 +8,12 @@
 //! row parser, the same handling of an unended last line); only whole-file limits that exist
 //! because the samples are held ([`super::block::MAX_SAMPLES`]) do not apply.
 
-use super::block::{ByteSource, UnendedLine, join_parts, parse_threads, take_unended_line};
+use super::block::{ByteSource, UnendedLine, parse_threads, take_unended_line};
 use super::layout::Layout;
 use super::recording::{RateFrom, ReadError, ReadOptions, Recording};
 use super::rows::parse_chunk;
 use crate::calib::parallel::map_ranges;
+use crate::sample::Sample;
 use std::path::Path;
 
 /// Bytes read per step: a few megabytes per core, so each core parses a stretch of its own.
@@ -52,6 +53,9 @@ pub struct RowStream {
     factor: f64,
     info: StreamInfo,
     name: String,
+    /// Samples buffers the caller is done with, to parse into again (see
+    /// [`RowStream::reusing`]).
+    spares: Option<std::sync::Mutex<std::sync::mpsc::Receiver<Vec<Sample>>>>,
 }
 
 /// Opens `path` for streaming when it is a regular file of at least `min_bytes` whose head
@@ -98,6 +102,7 @@ pub fn open_stream(
         factor,
         info,
         name,
+        spares: None,
     }))
 }
 
@@ -128,6 +133,30 @@ impl RowStream {
         &self.info
     }
 
+    /// Parses into the samples buffers that come back on `spares` (emptied or not) before it
+    /// asks for new memory: a part's buffer handed back once its samples are taken is filled
+    /// again by a later step, so a long read does not fault in fresh pages and unmap them
+    /// for every step (with the copy, that was a fifth of a streamed read's time).
+    pub fn reusing(mut self, spares: std::sync::mpsc::Receiver<Vec<Sample>>) -> RowStream {
+        self.spares = Some(std::sync::Mutex::new(spares));
+        self
+    }
+
+    /// A buffer to parse `bytes` of rows into: one handed back, or a new one.
+    fn samples_buffer(&self, bytes: usize) -> Vec<Sample> {
+        // Room for rows of 32 bytes or more (a reading's row is 40–70): the samples are not
+        // moved as they grow, only shorter rows grow the room.
+        let room = bytes / 32;
+        let spare = self
+            .spares
+            .as_ref()
+            .and_then(|m| m.lock().ok()?.try_recv().ok());
+        let mut v = spare.unwrap_or_default();
+        v.clear();
+        v.reserve(room);
+        v
+    }
+
     /// Reads the file to its end, handing each step's rows to `on_part` in order. Sample
     /// indices (markers), lines and bad rows are the file's own, as a whole read numbers them;
     /// times of a file without a time column are stamped from the sample's index in the file.
@@ -149,19 +178,19 @@ impl RowStream {
             let got = self.read_step(&mut whole_buf, pos.at)?;
             let buf = &whole_buf[..got];
             let eof = pos.at + got as u64 >= self.len;
-            let part = match buf.iter().rposition(|&b| b == b'\n') {
+            let parts = match buf.iter().rposition(|&b| b == b'\n') {
                 Some(nl) => {
                     // The line count comes from the parsing cores, not a scan of its own.
-                    let (part, lines) = self.parse_step(&buf[..=nl], &pos);
+                    let (parts, lines) = self.parse_step(&buf[..=nl], &pos);
                     pos.last_line = last_line_of(&buf[..=nl]).map(<[u8]>::to_vec);
                     pos.at += nl as u64 + 1;
                     pos.lines += lines;
-                    part
+                    parts
                 }
                 None if eof => {
                     let part = self.unended(buf, &pos);
                     pos.at = self.len;
-                    part
+                    vec![part]
                 }
                 None => {
                     return Err(super::block::BlockError::LineTooLong {
@@ -171,13 +200,15 @@ impl RowStream {
                     .into());
                 }
             };
-            if first_bad.is_none() {
-                first_bad = part.bad_rows.first().cloned();
-            }
-            bad_count += part.bad_rows.len();
-            pos.samples += part.samples.len();
-            if !part.samples.is_empty() || !part.bad_rows.is_empty() {
-                on_part(part).map_err(StreamError::Stopped)?;
+            for part in parts {
+                if first_bad.is_none() {
+                    first_bad = part.bad_rows.first().cloned();
+                }
+                bad_count += part.bad_rows.len();
+                pos.samples += part.samples.len();
+                if !part.samples.is_empty() || !part.bad_rows.is_empty() {
+                    on_part(part).map_err(StreamError::Stopped)?;
+                }
             }
             if pos.at >= self.len {
                 break;
@@ -207,18 +238,20 @@ impl RowStream {
             })
     }
 
-    /// Parses whole lines: split among the cores at line ends, joined in order, placed in the
-    /// file. Returns the step's rows and its number of lines.
-    fn parse_step(&self, bytes: &[u8], pos: &Position) -> (Recording, usize) {
+    /// Parses whole lines: split among the cores at line ends, each core's rows placed in the
+    /// file and handed on in order as a part of their own (not joined into one: that copy, into
+    /// fresh memory, was a tenth of a streamed read's time). Returns the step's parts and its
+    /// number of lines.
+    fn parse_step(&self, bytes: &[u8], pos: &Position) -> (Vec<Recording>, usize) {
         let threads = parse_threads(bytes.len()).max(1);
         let cuts = line_cuts(bytes, threads);
         let parts: Vec<(Recording, usize)> = map_ranges(cuts.len() - 1, 1, |r| {
             r.map(|k| {
-                let mut rec = Recording::default();
                 let chunk = &bytes[cuts[k]..cuts[k + 1]];
-                // Room for rows of 32 bytes or more (a reading's row is 40–70): the samples
-                // are not moved as they grow, only shorter rows grow the room.
-                rec.samples.reserve(chunk.len() / 32);
+                let mut rec = Recording {
+                    samples: self.samples_buffer(chunk.len()),
+                    ..Recording::default()
+                };
                 let n = parse_chunk(chunk, &self.layout, self.factor, 0, &mut rec);
                 (rec, n)
             })
@@ -227,10 +260,18 @@ impl RowStream {
         .into_iter()
         .flatten()
         .collect();
-        let lines = parts.iter().map(|(_, n)| n).sum();
-        let mut rec = join_parts(parts, self.layout.first_line + pos.lines);
-        self.place(&mut rec, pos.samples);
-        (rec, lines)
+        let mut first_line = self.layout.first_line + pos.lines;
+        let mut samples_before = pos.samples;
+        let mut placed = Vec::with_capacity(parts.len());
+        for (mut rec, lines) in parts {
+            rec.bad_rows.iter_mut().for_each(|b| b.line += first_line);
+            rec.lines.shift(first_line);
+            self.place(&mut rec, samples_before);
+            first_line += lines;
+            samples_before += rec.samples.len();
+            placed.push(rec);
+        }
+        (placed, first_line - self.layout.first_line - pos.lines)
     }
 
     /// The file's last line, without its newline: taken when whole, as a whole read takes it.
