@@ -15,14 +15,12 @@
 //! the input found the whole run good.
 
 use super::common::{InputArgs, read_calibration, read_checked};
+use super::streamed::{StreamChecks, info_only, read_ahead};
 use crate::calib::Calibration;
 use crate::calib::parallel::map_ranges;
 use crate::calib::quality::window_len;
 use crate::io::decimal::push_shortest;
-use crate::io::readers::{
-    BadRow, ReadOptions, Recording, RowStream, StreamError, StreamInfo, open_stream,
-};
-use crate::sample::Sample;
+use crate::io::readers::{ReadOptions, Recording, open_stream};
 use anyhow::{anyhow, bail};
 use std::collections::VecDeque;
 use std::io::Write;
@@ -51,15 +49,6 @@ pub struct Args {
 
 /// Files at least this large are streamed; smaller ones are read whole (a few megabytes).
 const STREAM_MIN_BYTES: u64 = 4 << 20;
-
-/// Samples the bounded sketch of a streamed file keeps for the checks that look at the whole
-/// (the typical |B| for the units, the corrected |B| against the calibration's field): evenly
-/// spaced, every sample of a file of up to this many.
-const SKETCH_SAMPLES: usize = 1 << 18;
-
-/// Rows of the step before that a streamed step's time check starts from, so a jump at the
-/// seam between two steps is seen.
-const TIME_SEAM_ROWS: usize = 256;
 
 /// The longest half-window `--window` may ask of a streamed file, rows (the rows waiting for
 /// their average are held: 1 Mi rows are ~70 MB).
@@ -183,201 +172,11 @@ fn pass(
                 run.part(part)
             })?;
             run.finish()?;
-            checks.conclude(plan, &info, report)?;
+            // What a whole read would have said before correcting: the rows left out, the
+            // time faults, the units and how the calibration fits.
+            checks.conclude_for(plan.read, plan.cal, &info, report)?;
             Ok(run.rows)
         }
-    }
-}
-
-/// Streams the file's steps to `on_part` with the next step read and parsed on a thread of
-/// its own meanwhile, so reading, correcting, formatting and writing overlap on the cores
-/// (one step in hand, one waiting: memory stays a few steps'). Stops at the first refusal.
-/// Each part's samples buffer goes back to the reader once `on_part` is done with the part
-/// (what it wants of the part it takes out or copies), to be parsed into again.
-pub(super) fn read_ahead(
-    stream: RowStream,
-    mut on_part: impl FnMut(&mut Recording) -> anyhow::Result<()>,
-) -> anyhow::Result<StreamInfo> {
-    std::thread::scope(|scope| {
-        let (to_main, parts) = std::sync::mpsc::sync_channel::<Recording>(1);
-        let (give_back, spares) = std::sync::mpsc::channel::<Vec<crate::sample::Sample>>();
-        let stream = stream.reusing(spares);
-        let reader = std::thread::Builder::new()
-            .name("apply-reader".into())
-            .spawn_scoped(scope, move || {
-                stream.for_each_part(|part| to_main.send(part).map_err(|_| ()))
-            })?;
-        let mut refused = None;
-        for mut part in parts.iter() {
-            if let Err(e) = on_part(&mut part) {
-                refused = Some(e);
-                break;
-            }
-            // The reader may have finished: then the buffer is simply dropped.
-            let _ = give_back.send(std::mem::take(&mut part.samples));
-        }
-        // The reader, told nothing more is wanted (its next send fails), stops.
-        drop(parts);
-        let read = match reader.join() {
-            Ok(r) => r,
-            Err(panic) => std::panic::resume_unwind(panic),
-        };
-        if let Some(e) = refused {
-            return Err(e);
-        }
-        match read {
-            Ok(info) => Ok(info),
-            Err(StreamError::Read(r)) => Err(anyhow::Error::new(r)),
-            Err(StreamError::Stopped(_)) => Err(anyhow!("the reading stopped early")),
-        }
-    })
-}
-
-/// A recording holding only what the reading notes tell (for `report_reading_notes`).
-pub(super) fn info_only(info: &StreamInfo) -> Recording {
-    Recording {
-        path: info.path.clone(),
-        has_time: info.has_time,
-        assumed_rate_hz: info.assumed_rate_hz,
-        assumed_rate_from: info.assumed_rate_from,
-        preamble_lines: info.preamble_lines,
-        ..Recording::default()
-    }
-}
-
-/// What a streamed file's checks keep as it goes by: bounded whatever its length (`evaluate`'s
-/// streamed files take the same checks).
-pub(super) struct StreamChecks {
-    /// An evenly spaced sketch of the samples (every `every`-th), for the checks of the whole.
-    sketch: Vec<Sample>,
-    every: usize,
-    seen: usize,
-    /// The file named in the time faults, and whether its rows carry times.
-    path: std::path::PathBuf,
-    has_time: bool,
-    /// The times of the last rows of the part before, for the time check at the seam.
-    seam_t: Vec<f64>,
-    /// The seam's times and a part's, checked together (kept for its room).
-    window_t: Vec<f64>,
-    bad_shown: Vec<BadRow>,
-    bad_total: usize,
-    faults_shown: Vec<String>,
-    faults_total: usize,
-}
-
-impl StreamChecks {
-    pub(super) fn new(info: &StreamInfo) -> StreamChecks {
-        StreamChecks {
-            sketch: Vec::new(),
-            every: 1,
-            seen: 0,
-            path: info.path.clone(),
-            has_time: info.has_time,
-            seam_t: Vec::new(),
-            window_t: Vec::new(),
-            bad_shown: Vec::new(),
-            bad_total: 0,
-            faults_shown: Vec::new(),
-            faults_total: 0,
-        }
-    }
-
-    pub(super) fn add(&mut self, part: &Recording) {
-        self.bad_total += part.bad_rows.len();
-        let room = super::common::SHOWN_BAD_ROWS.saturating_sub(self.bad_shown.len());
-        self.bad_shown
-            .extend(part.bad_rows.iter().take(room).cloned());
-        self.sketch_part(&part.samples);
-        self.check_times(part);
-    }
-
-    /// Keeps every `every`-th sample of the file; when the sketch is full, every other one of
-    /// those, at twice the spacing (so it stays evenly spaced over the whole file). Steps from
-    /// one kept sample to the next rather than asking of each sample.
-    fn sketch_part(&mut self, samples: &[Sample]) {
-        // The first sample of the part whose index in the file is a multiple of `every`.
-        let mut i = (self.every - self.seen % self.every) % self.every;
-        while let Some(s) = samples.get(i) {
-            self.sketch.push(*s);
-            if self.sketch.len() >= SKETCH_SAMPLES {
-                let mut k = 0;
-                self.sketch.retain(|_| {
-                    k += 1;
-                    k % 2 == 1
-                });
-                self.every *= 2;
-                // The next multiple of the new spacing after this sample.
-                let at = self.seen + i;
-                i = (at / self.every + 1) * self.every - self.seen;
-            } else {
-                i += self.every;
-            }
-        }
-        self.seen += samples.len();
-    }
-
-    /// The time check of a part, started a few rows before it (a window over the stream):
-    /// faults at the part's own rows are told, each once. Only the times are copied into the
-    /// window, not the samples.
-    fn check_times(&mut self, part: &Recording) {
-        if !self.has_time {
-            return;
-        }
-        let seam_len = self.seam_t.len();
-        self.window_t.clear();
-        self.window_t.extend_from_slice(&self.seam_t);
-        self.window_t.extend(part.samples.iter().map(|s| s.t));
-        let file = self.path.display().to_string();
-        let at = |i: usize| {
-            part.lines
-                .line_of(i - seam_len)
-                .map_or(file.clone(), |l| format!("{file}:{l}"))
-        };
-        let faults = crate::io::time_rows::time_faults_in(&self.window_t, seam_len, at);
-        self.faults_total += faults.len();
-        let room = super::common::SHOWN_TIME_FAULTS.saturating_sub(self.faults_shown.len());
-        self.faults_shown.extend(faults.into_iter().take(room));
-        let keep_from = self.window_t.len().saturating_sub(TIME_SEAM_ROWS);
-        self.seam_t.clear();
-        self.seam_t.extend_from_slice(&self.window_t[keep_from..]);
-    }
-
-    /// What a whole read would have said before correcting: the rows left out, the time
-    /// faults, the units, and how the calibration fits; the last two judged on the sketch (a
-    /// median of evenly spaced samples: exact for files of up to [`SKETCH_SAMPLES`]).
-    fn conclude(&self, plan: &Plan, info: &StreamInfo, report: bool) -> anyhow::Result<()> {
-        self.conclude_for(plan.read, plan.cal, info, report)
-    }
-
-    /// Prints the rows left out and the time faults, as a whole read prints them.
-    pub(super) fn report(&self, info: &StreamInfo) {
-        super::common::report_bad_rows_of(&info.path, &self.bad_shown, self.bad_total);
-        super::common::report_time_faults_of(&info.path, &self.faults_shown, self.faults_total);
-    }
-
-    /// As [`StreamChecks::conclude`], for reading options and a calibration of any command's.
-    pub(super) fn conclude_for(
-        &self,
-        read: &ReadOptions,
-        cal: &Calibration,
-        info: &StreamInfo,
-        report: bool,
-    ) -> anyhow::Result<()> {
-        if report {
-            self.report(info);
-        }
-        let sketch = Recording {
-            samples: self.sketch.clone(),
-            ..info_only(info)
-        };
-        super::common::check_units(&sketch, read, None)?;
-        let warnings = super::common::calibration_fits(cal, &sketch)?;
-        if report {
-            for w in warnings {
-                eprintln!("warning: {w}");
-            }
-        }
-        Ok(())
     }
 }
 

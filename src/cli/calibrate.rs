@@ -248,8 +248,8 @@ fn read_spin(
     let Some(stream) = stream else {
         return read_checked(path, read, expected_nt);
     };
-    super::common::report_reading_notes(&super::apply::info_only(stream.info()), read);
-    let mut checks = super::apply::StreamChecks::new(stream.info());
+    super::common::report_reading_notes(&super::streamed::info_only(stream.info()), read);
+    let mut checks = super::streamed::StreamChecks::new(stream.info());
     let mut rec = Recording::default();
     let file_bytes = std::fs::metadata(path).map_or(0, |m| m.len());
     let too_many = || {
@@ -261,7 +261,7 @@ fn read_spin(
         )
     };
     // The next step is read and parsed on the cores while this one is checked and joined.
-    let info = super::apply::read_ahead(stream, |part| {
+    let info = super::streamed::read_ahead(stream, |part| {
         if rec.samples.is_empty() {
             // Room for the whole file at the first step's bytes a row, and a little more
             // (the rows' widths vary): the samples are not moved as they grow.

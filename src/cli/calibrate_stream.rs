@@ -9,7 +9,7 @@
 //! A pipe, a small file or `--in-memory` is read whole as before (a pipe cannot be read twice;
 //! its memory follows its length).
 
-use super::apply::{StreamChecks, info_only};
+use super::streamed::{StreamChecks, info_only};
 use crate::calib::SamplePasses;
 use crate::io::readers::{ReadOptions, StreamError, open_stream};
 use crate::sample::Sample;

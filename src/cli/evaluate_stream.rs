@@ -15,7 +15,7 @@
 //! A pipe or a small file is read whole, as before (a pipe cannot be read again; its memory
 //! follows its length).
 
-use super::apply::{StreamChecks, info_only};
+use super::streamed::{StreamChecks, info_only};
 use crate::calib::quality::{SeriesQuality, SpacingPicks, window_len_at};
 use crate::calib::{Calibration, Correction, Quality};
 use crate::io::readers::{ReadOptions, StreamError, open_stream};

@@ -1,0 +1,291 @@
+//! What the streamed commands (`apply`, `calibrate`, `evaluate`) share: the read-ahead that
+//! parses the next step on a thread of its own while the caller works on this one, and the
+//! checks a whole read makes (rows left out, time faults, units, the calibration's fit),
+//! kept bounded as the parts go by.
+
+use crate::calib::Calibration;
+use crate::io::readers::{BadRow, ReadOptions, Recording, RowStream, StreamError, StreamInfo};
+use crate::sample::Sample;
+use anyhow::anyhow;
+
+/// Rows of the step before that a streamed step's time check starts from, so a jump at the
+/// seam between two steps is seen.
+const TIME_SEAM_ROWS: usize = 256;
+
+/// Samples the bounded sketch of a streamed file keeps for the checks that look at the whole
+/// (the typical |B| for the units, the corrected |B| against the calibration's field): evenly
+/// spaced, every sample of a file of up to this many.
+const SKETCH_SAMPLES: usize = 1 << 18;
+
+/// Streams the file's steps to `on_part` with the next step read and parsed on a thread of
+/// its own meanwhile, so reading, correcting, formatting and writing overlap on the cores
+/// (one step in hand, one waiting: memory stays a few steps'). Stops at the first refusal.
+/// Each part's samples buffer goes back to the reader once `on_part` is done with the part
+/// (what it wants of the part it takes out or copies), to be parsed into again.
+pub(crate) fn read_ahead(
+    stream: RowStream,
+    mut on_part: impl FnMut(&mut Recording) -> anyhow::Result<()>,
+) -> anyhow::Result<StreamInfo> {
+    std::thread::scope(|scope| {
+        let (to_main, parts) = std::sync::mpsc::sync_channel::<Recording>(1);
+        let (give_back, spares) = std::sync::mpsc::channel::<Vec<crate::sample::Sample>>();
+        let stream = stream.reusing(spares);
+        let reader = std::thread::Builder::new()
+            .name("apply-reader".into())
+            .spawn_scoped(scope, move || {
+                stream.for_each_part(|part| to_main.send(part).map_err(|_| ()))
+            })?;
+        let mut refused = None;
+        for mut part in parts.iter() {
+            if let Err(e) = on_part(&mut part) {
+                refused = Some(e);
+                break;
+            }
+            // The reader may have finished: then the buffer is simply dropped.
+            let _ = give_back.send(std::mem::take(&mut part.samples));
+        }
+        // The reader, told nothing more is wanted (its next send fails), stops.
+        drop(parts);
+        let read = match reader.join() {
+            Ok(r) => r,
+            Err(panic) => std::panic::resume_unwind(panic),
+        };
+        if let Some(e) = refused {
+            return Err(e);
+        }
+        match read {
+            Ok(info) => Ok(info),
+            Err(StreamError::Read(r)) => Err(anyhow::Error::new(r)),
+            Err(StreamError::Stopped(_)) => Err(anyhow!("the reading stopped early")),
+        }
+    })
+}
+
+/// A recording holding only what the reading notes tell (for `report_reading_notes`).
+pub(crate) fn info_only(info: &StreamInfo) -> Recording {
+    Recording {
+        path: info.path.clone(),
+        has_time: info.has_time,
+        assumed_rate_hz: info.assumed_rate_hz,
+        assumed_rate_from: info.assumed_rate_from,
+        preamble_lines: info.preamble_lines,
+        ..Recording::default()
+    }
+}
+
+/// What a streamed file's checks keep as it goes by: bounded whatever its length (`evaluate`'s
+/// streamed files take the same checks).
+pub(crate) struct StreamChecks {
+    /// An evenly spaced sketch of the samples (every `every`-th), for the checks of the whole.
+    sketch: Vec<Sample>,
+    every: usize,
+    seen: usize,
+    /// The file named in the time faults, and whether its rows carry times.
+    path: std::path::PathBuf,
+    has_time: bool,
+    /// The times of the last rows of the part before, for the time check at the seam.
+    seam_t: Vec<f64>,
+    /// The seam's times and a part's, checked together (kept for its room).
+    window_t: Vec<f64>,
+    bad_shown: Vec<BadRow>,
+    bad_total: usize,
+    faults_shown: Vec<String>,
+    faults_total: usize,
+}
+
+impl StreamChecks {
+    pub(crate) fn new(info: &StreamInfo) -> StreamChecks {
+        StreamChecks {
+            sketch: Vec::new(),
+            every: 1,
+            seen: 0,
+            path: info.path.clone(),
+            has_time: info.has_time,
+            seam_t: Vec::new(),
+            window_t: Vec::new(),
+            bad_shown: Vec::new(),
+            bad_total: 0,
+            faults_shown: Vec::new(),
+            faults_total: 0,
+        }
+    }
+
+    pub(crate) fn add(&mut self, part: &Recording) {
+        self.bad_total += part.bad_rows.len();
+        let room = super::common::SHOWN_BAD_ROWS.saturating_sub(self.bad_shown.len());
+        self.bad_shown
+            .extend(part.bad_rows.iter().take(room).cloned());
+        self.sketch_part(&part.samples);
+        self.check_times(part);
+    }
+
+    /// Keeps every `every`-th sample of the file; when the sketch is full, every other one of
+    /// those, at twice the spacing (so it stays evenly spaced over the whole file). Steps from
+    /// one kept sample to the next rather than asking of each sample.
+    fn sketch_part(&mut self, samples: &[Sample]) {
+        // The first sample of the part whose index in the file is a multiple of `every`.
+        let mut i = (self.every - self.seen % self.every) % self.every;
+        while let Some(s) = samples.get(i) {
+            self.sketch.push(*s);
+            if self.sketch.len() >= SKETCH_SAMPLES {
+                let mut k = 0;
+                self.sketch.retain(|_| {
+                    k += 1;
+                    k % 2 == 1
+                });
+                self.every *= 2;
+                // The next multiple of the new spacing after this sample.
+                let at = self.seen + i;
+                i = (at / self.every + 1) * self.every - self.seen;
+            } else {
+                i += self.every;
+            }
+        }
+        self.seen += samples.len();
+    }
+
+    /// The time check of a part, started a few rows before it (a window over the stream):
+    /// faults at the part's own rows are told, each once. Only the times are copied into the
+    /// window, not the samples.
+    fn check_times(&mut self, part: &Recording) {
+        if !self.has_time {
+            return;
+        }
+        let seam_len = self.seam_t.len();
+        self.window_t.clear();
+        self.window_t.extend_from_slice(&self.seam_t);
+        self.window_t.extend(part.samples.iter().map(|s| s.t));
+        let file = self.path.display().to_string();
+        let at = |i: usize| {
+            part.lines
+                .line_of(i - seam_len)
+                .map_or(file.clone(), |l| format!("{file}:{l}"))
+        };
+        let faults = crate::io::time_rows::time_faults_in(&self.window_t, seam_len, at);
+        self.faults_total += faults.len();
+        let room = super::common::SHOWN_TIME_FAULTS.saturating_sub(self.faults_shown.len());
+        self.faults_shown.extend(faults.into_iter().take(room));
+        let keep_from = self.window_t.len().saturating_sub(TIME_SEAM_ROWS);
+        self.seam_t.clear();
+        self.seam_t.extend_from_slice(&self.window_t[keep_from..]);
+    }
+
+    /// Prints the rows left out and the time faults, as a whole read prints them.
+    pub(crate) fn report(&self, info: &StreamInfo) {
+        super::common::report_bad_rows_of(&info.path, &self.bad_shown, self.bad_total);
+        super::common::report_time_faults_of(&info.path, &self.faults_shown, self.faults_total);
+    }
+
+    /// What a whole read would have said: the rows left out and the time faults (told when
+    /// `report`), the units, and how the calibration `cal` fits; the last two judged on the
+    /// sketch (a median of evenly spaced samples: exact for files of up to [`SKETCH_SAMPLES`]).
+    pub(crate) fn conclude_for(
+        &self,
+        read: &ReadOptions,
+        cal: &Calibration,
+        info: &StreamInfo,
+        report: bool,
+    ) -> anyhow::Result<()> {
+        if report {
+            self.report(info);
+        }
+        let sketch = Recording {
+            samples: self.sketch.clone(),
+            ..info_only(info)
+        };
+        super::common::check_units(&sketch, read, None)?;
+        let warnings = super::common::calibration_fits(cal, &sketch)?;
+        if report {
+            for w in warnings {
+                eprintln!("warning: {w}");
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn info() -> StreamInfo {
+        StreamInfo {
+            path: "spin.csv".into(),
+            has_time: true,
+            assumed_rate_hz: None,
+            assumed_rate_from: Default::default(),
+            preamble_lines: 0,
+        }
+    }
+
+    /// The sketch as first defined: each sample asked whether its index is a multiple of the
+    /// spacing; every other one kept and the spacing doubled when full.
+    fn sketch_by_sample(n: usize, full: usize) -> Vec<f64> {
+        let (mut sketch, mut every) = (Vec::new(), 1);
+        for i in 0..n {
+            if i % every == 0 {
+                sketch.push(i as f64);
+                if sketch.len() >= full {
+                    let mut k = 0;
+                    sketch.retain(|_| {
+                        k += 1;
+                        k % 2 == 1
+                    });
+                    every *= 2;
+                }
+            }
+        }
+        sketch
+    }
+
+    #[test]
+    fn the_sketch_of_parts_is_the_sketch_of_the_samples_one_by_one() {
+        let n = 3 * SKETCH_SAMPLES + 12_345;
+        let samples: Vec<Sample> = (0..n).map(|i| Sample::new(i as f64, [1.0; 3])).collect();
+        // Parts of uneven lengths, some shorter than the spacing the sketch reaches.
+        for lens in [&[1usize, 2, 3][..], &[100_003], &[7, 65_536, 1]] {
+            let mut checks = StreamChecks::new(&info());
+            let (mut at, mut k) = (0, 0);
+            while at < n {
+                let len = lens[k % lens.len()].min(n - at);
+                checks.sketch_part(&samples[at..at + len]);
+                at += len;
+                k += 1;
+            }
+            let got: Vec<f64> = checks.sketch.iter().map(|s| s.t).collect();
+            assert_eq!(
+                got,
+                sketch_by_sample(n, SKETCH_SAMPLES),
+                "parts of {lens:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_time_fault_at_a_seam_is_told_once_with_its_line() {
+        let mut checks = StreamChecks::new(&info());
+        let part = |from: usize, n: usize, jump_at: Option<usize>| {
+            let mut rec = Recording::default();
+            for i in from..from + n {
+                let t = if Some(i) == jump_at {
+                    9_999.0
+                } else {
+                    i as f64 * 0.01
+                };
+                rec.samples.push(Sample::new(t, [1.0; 3]));
+                rec.lines.push(i + 2);
+            }
+            rec
+        };
+        checks.add(&part(0, 1000, None));
+        // The first row of the second part jumps ahead: seen only with the rows before it.
+        checks.add(&part(1000, 1000, Some(1000)));
+        checks.add(&part(2000, 1000, None));
+        assert_eq!(checks.faults_total, 1, "{:?}", checks.faults_shown);
+        assert!(
+            checks.faults_shown[0].starts_with("spin.csv:1002: time 9999 s jumps ahead"),
+            "{:?}",
+            checks.faults_shown
+        );
+    }
+}
