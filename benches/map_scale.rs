@@ -9,6 +9,9 @@
 //! point density (10 and 50 fiducials a metre), mapped whole (`--in-memory`) and in bounded
 //! memory (`--bounded`): the bounded RSS follows the map's area, not the file's length.
 //!
+//! The bounded maps of both sizes then run in turn for `MAP_SCALE_ROUNDS` rounds (5): the
+//! ratio is printed best against best and median against median, by wall and by CPU.
+//!
 //! Run: `nice cargo bench --bench map_scale` (needs ≈ 3 GB free in /tmp; the surveys are
 //! deleted after). `MAP_SCALE_ONLY_LIVE=1` runs the live part alone;
 //! `MAP_SCALE_ONLY=positioned` the positioned part alone.
@@ -143,6 +146,23 @@ fn free_tmp_gb() -> f64 {
         .map_or(0.0, |kb| kb / 1e6)
 }
 
+/// Rounds of the two bounded maps run in turn (`MAP_SCALE_ROUNDS`, 5 unless said): a slow
+/// spell of the shared machine falls on both sizes, and the best and median of each are
+/// compared, so the ratio is not one run's luck.
+fn rounds() -> usize {
+    std::env::var("MAP_SCALE_ROUNDS")
+        .ok()
+        .and_then(|r| r.parse().ok())
+        .unwrap_or(5)
+        .max(1)
+}
+
+/// The best and the median (the upper middle) of some figures.
+fn best_and_median(mut v: Vec<f64>) -> (f64, f64) {
+    v.sort_by(f64::total_cmp);
+    (v[0], v[v.len() / 2])
+}
+
 fn files() {
     let free = free_tmp_gb();
     println!("/tmp has {free:.1} GB free");
@@ -166,14 +186,19 @@ fn files() {
             rate_hz: 2000.0,
         },
     ];
-    let mut bounded_wall = Vec::new();
-    let mut bounded_rss = Vec::new();
-    for s in &surveys {
-        let path: PathBuf = dir.path().join(format!("survey_{}.csv", s.strips));
-        simulate(s, &path);
-        let bounded = map(s, &path, "", dir.path());
+    let paths: Vec<PathBuf> = surveys
+        .iter()
+        .map(|s| dir.path().join(format!("survey_{}.csv", s.strips)))
+        .collect();
+    for (s, path) in surveys.iter().zip(&paths) {
+        simulate(s, path);
+    }
+    // Bounded and in memory once each: the same targets either way.
+    let mut samples = Vec::new();
+    for (s, path) in surveys.iter().zip(&paths) {
+        let bounded = map(s, path, "", dir.path());
         print_run(s.name, "bounded", &bounded);
-        let exact = map(s, &path, "--in-memory", dir.path());
+        let exact = map(s, path, "--in-memory", dir.path());
         print_run(s.name, "in memory", &exact);
         let worst = worst_move_m(&bounded.targets, &exact.targets)
             .max(worst_move_m(&exact.targets, &bounded.targets));
@@ -188,14 +213,43 @@ fn files() {
                 "DIFFERENT"
             }
         );
-        bounded_wall.push(bounded.wall_s);
-        bounded_rss.push(bounded.max_rss_mb);
-        let _ = std::fs::remove_file(&path);
+        samples.push(bounded.samples as f64);
     }
+    // Then the bounded maps in turn, round by round.
+    let n = rounds();
+    let mut runs: [Vec<Run>; 2] = [Vec::new(), Vec::new()];
+    for _ in 0..n {
+        for (k, (s, path)) in surveys.iter().zip(&paths).enumerate() {
+            runs[k].push(map(s, path, "", dir.path()));
+        }
+    }
+    let figure = |k: usize, f: fn(&Run) -> f64| best_and_median(runs[k].iter().map(f).collect());
+    for (k, s) in surveys.iter().enumerate() {
+        let (wb, wm) = figure(k, |r| r.wall_s);
+        let (cb, cm) = figure(k, |r| r.cpu_s);
+        let rss = runs[k].iter().map(|r| r.max_rss_mb).fold(0.0, f64::max);
+        println!(
+            "{} bounded, {n} rounds in turn: wall best {wb:.2} s median {wm:.2} s, CPU best {cb:.2} s median {cm:.2} s, max RSS up to {rss:.1} MB",
+            s.name
+        );
+    }
+    let ratio = |f: fn(&Run) -> f64| {
+        let (b0, m0) = figure(0, f);
+        let (b1, m1) = figure(1, f);
+        (b1 / b0, m1 / m0)
+    };
+    let ((wall_best, wall_median), (cpu_best, cpu_median)) =
+        (ratio(|r| r.wall_s), ratio(|r| r.cpu_s));
+    let worst_rss = runs[1].iter().map(|r| r.max_rss_mb).fold(0.0, f64::max);
     println!(
-        "30 M / 10 M bounded wall: {:.2}× (goal ≤ 3×); 30 M max RSS {:.0} MB (goal ≤ 400 MB)",
-        bounded_wall[1] / bounded_wall[0],
-        bounded_rss[1]
+        "30 M / 10 M bounded ({:.2}× the samples): wall {wall_best:.2}× best against best, {wall_median:.2}× median against median; CPU {cpu_best:.2}× / {cpu_median:.2}× (goal ≤ 3×: {}); 30 M max RSS {worst_rss:.0} MB (goal ≤ 400 MB: {})",
+        samples[1] / samples[0],
+        if wall_best <= 3.0 && wall_median <= 3.0 {
+            "met"
+        } else {
+            "NOT met"
+        },
+        if worst_rss <= 400.0 { "met" } else { "NOT met" }
     );
 }
 
