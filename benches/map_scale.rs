@@ -14,7 +14,8 @@
 //!
 //! Run: `nice cargo bench --bench map_scale` (needs ≈ 3 GB free in /tmp; the surveys are
 //! deleted after). `MAP_SCALE_ONLY_LIVE=1` runs the live part alone;
-//! `MAP_SCALE_ONLY=positioned` the positioned part alone.
+//! `MAP_SCALE_ONLY=positioned` the positioned part alone, `MAP_SCALE_ONLY=files` the recording
+//! files alone.
 
 use fluxmap::survey::live_map::LiveMap;
 use fluxmap::survey::pipeline::{MapOptions, SurveyPoint};
@@ -417,6 +418,10 @@ fn main() {
     let only = std::env::var("MAP_SCALE_ONLY").unwrap_or_default();
     if only == "positioned" {
         positioned();
+        return;
+    }
+    if only == "files" {
+        files();
         return;
     }
     if std::env::var_os("MAP_SCALE_ONLY_LIVE").is_none() {
