@@ -3,7 +3,8 @@
 //! they give what the whole read gives, bit for bit: the same profile, the same figures, every
 //! refused row told with its line, the same refusals. A pipe is read whole.
 
-use crate::support::site::{Site, make_fifo, s, stderr};
+use crate::support::cmd::run_within;
+use crate::support::site::{Site, make_fifo, s, stderr, write_fifo_at_once};
 
 /// 100 s at 3 kHz (300,000 rows, ~18 MB: several read steps, ten quality blocks, so the
 /// pass over all cores has a seam) with 30 rows that are not numbers.
@@ -174,4 +175,76 @@ fn a_large_spin_refused_over_passes_says_what_the_whole_read_says() {
         streamed.contains("planar") || streamed.contains("axis"),
         "{streamed}"
     );
+}
+
+/// Seen: a spin written into a FIFO by a quick writer (a `cat` of the file) was killed by
+/// SIGPIPE now and then, and `calibrate` saved a profile all the same: the FIFO was opened
+/// and closed twice (to see whether it could be spooled, then streamed) before it was read,
+/// and what the writer wrote in between was lost, or the writer had gone when it was opened
+/// again. A FIFO is opened once: every try reads every row, and the writer's write succeeds.
+#[test]
+fn a_spin_written_into_a_fifo_at_once_is_read_whole_every_time() {
+    let site = Site::new();
+    let (spin, cal) = site.spin_and_calibration();
+    let bytes = std::fs::read(&spin).unwrap();
+    let rows = bytes.iter().filter(|&&b| b == b'\n').count() - 1;
+    let fifo = site.path("spin.fifo");
+    make_fifo(&fifo);
+    let out = site.path("fifo.toml");
+    let commands: [Vec<&str>; 2] = [
+        vec![
+            "calibrate",
+            s(&fifo),
+            "--sensor",
+            "mag649",
+            "--json",
+            "-o",
+            s(&out),
+        ],
+        vec![
+            "evaluate",
+            s(&fifo),
+            "--calibration",
+            s(&cal),
+            "--sensor",
+            "mag649",
+        ],
+    ];
+    for args in &commands {
+        for attempt in 0..10 {
+            let writer = {
+                let (fifo, bytes) = (fifo.clone(), bytes.clone());
+                std::thread::spawn(move || write_fifo_at_once(&fifo, &bytes))
+            };
+            let o = run_within(args, std::time::Duration::from_secs(20));
+            // (The writer gives up by itself when no reader comes within 30 s.)
+            let Some(o) = o else {
+                panic!(
+                    "{} try {attempt}: still waiting for the FIFO after 20 s (the writer: {:?})",
+                    args[0],
+                    writer.join().unwrap()
+                );
+            };
+            let wrote = writer.join().unwrap();
+            assert!(
+                wrote.is_ok(),
+                "{} try {attempt}: the writer's write failed: {wrote:?}",
+                args[0]
+            );
+            assert!(
+                o.status.success(),
+                "{} try {attempt}: {}",
+                args[0],
+                stderr(&o)
+            );
+            if args[0] == "calibrate" {
+                let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+                assert_eq!(
+                    report["samples_total"].as_u64(),
+                    Some(rows as u64),
+                    "try {attempt}"
+                );
+            }
+        }
+    }
 }

@@ -233,3 +233,42 @@ pub fn make_fifo(path: &Path) {
         .unwrap();
     assert!(made.success(), "mkfifo {}", path.display());
 }
+
+/// Writes `bytes` into the FIFO `fifo` in one go and closes it, as a quick writer does (a
+/// `cat` of a small file, a logger's last burst): opened without blocking, tried until a
+/// reader holds the FIFO, so the write starts the moment the reader has opened it. A reader
+/// that opens the FIFO, closes it and opens it again loses what was written meanwhile (or
+/// makes this write fail, or waits for a writer that has gone). Returns the write's result.
+pub fn write_fifo_at_once(fifo: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    use std::os::unix::fs::OpenOptionsExt;
+    let start = std::time::Instant::now();
+    let mut w = loop {
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .custom_flags(libc::O_NONBLOCK)
+            .open(fifo)
+        {
+            Ok(w) => break w,
+            // ENXIO: no reader yet.
+            Err(e) if e.raw_os_error() == Some(libc::ENXIO) => {
+                if start.elapsed() > std::time::Duration::from_secs(30) {
+                    return Err(e);
+                }
+                std::thread::yield_now();
+            }
+            Err(e) => return Err(e),
+        }
+    };
+    // Blocking again for a write larger than the pipe's buffer.
+    set_blocking(&w)?;
+    w.write_all(bytes)
+}
+
+/// Clears O_NONBLOCK on `f` (the FIFO was opened without blocking only to find a reader).
+fn set_blocking(f: &std::fs::File) -> std::io::Result<()> {
+    use rustix::fs::{OFlags, fcntl_getfl, fcntl_setfl};
+    let flags = fcntl_getfl(f)?;
+    fcntl_setfl(f, flags - OFlags::NONBLOCK)?;
+    Ok(())
+}

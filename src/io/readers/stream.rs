@@ -71,6 +71,12 @@ pub fn open_stream(
         path: path.display().to_string(),
         source,
     };
+    // Looked at before it is opened: a FIFO or a pipe opened here and closed again (it is read
+    // whole, by the caller) would lose what its writer wrote meanwhile, or see its writer gone
+    // when it is opened again, and wait for ever.
+    if !super::can_stream(path) {
+        return Ok(None);
+    }
     let file = std::fs::File::open(path).map_err(io_err)?;
     let meta = file.metadata().map_err(io_err)?;
     if !meta.is_file() || meta.len() < min_bytes.max(1) {
