@@ -3,7 +3,7 @@
 //! against the WKT reader in `support::positioned`).
 
 use crate::support::cmd::{assert_fails_saying, json, run_no_color as run, text};
-use crate::support::positioned::{THREE, Wkt, simulate_args};
+use crate::support::positioned::{THREE, Wkt, as_csv, simulate_args};
 use crate::support::tmp::{arg, tmp};
 use fluxmap::survey::geo::{Placement, UtmZone};
 use serde_json::Value;
@@ -475,6 +475,84 @@ fn decimal_commas_in_a_tab_separated_export_are_read() {
     let r = json(&o);
     assert_eq!(r["lines"], 21, "{r:#}");
     assert_exactly(&r, &[(THREE[0].0, THREE[0].1)]);
+}
+
+/// Seen: a European spreadsheet's CSV (`,` between fields, `"45460,745"` in them) was split
+/// at every comma, quoted or not: "6321 points on 6287 lines", a grid 81 × 1, 0 targets, and no
+/// word of anything wrong.
+#[test]
+fn quoted_decimal_commas_in_a_comma_separated_file_map_as_points_do() {
+    let d = tmp();
+    let src = arg(&d, "site.dat");
+    simulate("geometrics", &THREE, 0.3, 1, &src);
+    let tabs = std::fs::read_to_string(&src).unwrap();
+    let (points, commas) = (arg(&d, "points.csv"), arg(&d, "commas.csv"));
+    std::fs::write(&points, as_csv(&tabs, false)).unwrap();
+    std::fs::write(&commas, as_csv(&tabs, true)).unwrap();
+    assert!(
+        std::fs::read_to_string(&commas)
+            .unwrap()
+            .lines()
+            .nth(1)
+            .is_some_and(|l| l.starts_with("\"0,000\",\"0,300\",\"45460,")),
+        "the layout"
+    );
+    for mode in ["--in-memory", "--bounded"] {
+        let report = |f: &str| {
+            let o = run(&["map", f, "--sensor-height", "0.8", "--json", mode]);
+            assert!(o.status.success(), "{f} {mode}: {}", text(&o));
+            json(&o)
+        };
+        let (a, b) = (report(&points), report(&commas));
+        for key in ["samples", "lines", "rows_left_out", "columns", "stagger_m"] {
+            assert_eq!(a[key], b[key], "{mode}: {key}");
+        }
+        assert_eq!(b["lines"], 21, "{mode}: {b:#}");
+        assert_eq!(b["rows_left_out"], 0, "{mode}: {b:#}");
+        assert_eq!(targets_xy(&a), targets_xy(&b), "{mode}");
+        assert_exactly(&b, &THREE.map(|t| (t.0, t.1)));
+    }
+}
+
+/// A quoted field that is no number (a unit written into the cell) is no position: the row is
+/// left out naming its line and column, and a file of nothing else is refused saying so.
+#[test]
+fn quoted_fields_that_are_not_numbers_are_refused_naming_the_line_and_column() {
+    let d = tmp();
+    let f = arg(&d, "units.csv");
+    let mut csv = String::from("X,Y,MAG\n");
+    for k in 0..40 {
+        csv.push_str(&format!(
+            "\"{},5 m\",\"{},0\",\"45460,{k}\"\n",
+            k / 8,
+            k % 8
+        ));
+    }
+    std::fs::write(&f, &csv).unwrap();
+    for mode in ["--in-memory", "--bounded"] {
+        let o = run(&["map", &f, mode]);
+        assert_fails_saying(
+            &o,
+            "no rows with finite position and value; line 2: no finite position: column 1 (X) holds \"0,5 m\", not a number",
+        );
+    }
+    // One such row among good ones is left out, and said so by its line and column.
+    let good = |k: usize| format!("\"{},5\",\"{},0\",\"45460,{k}\"\n", k / 8, k % 8);
+    let mut csv = String::from("X,Y,MAG\n");
+    for k in 0..40 {
+        csv.push_str(&good(k));
+    }
+    csv.push_str("\"1,0\",\"2,5\",\"45 460,3\"\n");
+    std::fs::write(&f, &csv).unwrap();
+    let o = run(&["map", &f]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains(
+            "units.csv:42: no finite value: column 3 (MAG) holds \"45 460,3\", not a number"
+        ),
+        "{}",
+        text(&o)
+    );
 }
 
 #[test]

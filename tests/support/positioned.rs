@@ -50,6 +50,29 @@ pub fn write(dir: &Path, name: &str, spec: &PositionedSpec, layout: PositionedLa
     p
 }
 
+/// A tab-separated export (the Geometrics layout's text) as a spreadsheet writes it to CSV
+/// with `,` between the fields: with `decimal_comma`, as a European locale does, every decimal
+/// with a comma and quoted (`"45460,745"`, whole numbers bare); else the same data with points,
+/// unquoted. The byte-order mark is left out.
+pub fn as_csv(tab_text: &str, decimal_comma: bool) -> String {
+    let mut out = String::with_capacity(tab_text.len() + tab_text.len() / 4);
+    for (k, line) in tab_text.trim_start_matches('\u{feff}').lines().enumerate() {
+        let fields: Vec<String> = line
+            .split('\t')
+            .map(|f| {
+                if k > 0 && decimal_comma && f.contains('.') {
+                    format!("\"{}\"", f.replace('.', ","))
+                } else {
+                    f.to_string()
+                }
+            })
+            .collect();
+        out.push_str(&fields.join(","));
+        out.push('\n');
+    }
+    out
+}
+
 /// The simulator's own command line for a site (the `simulate survey --positioned` writer).
 pub fn simulate_args(
     layout: &str,

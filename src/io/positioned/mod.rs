@@ -16,6 +16,7 @@ use columns::{
     GRADIENT_NAMES, LAT_NAMES, LINE_NAMES, LON_NAMES, TIME_NAMES, VALUE_NAMES, X_NAMES, Y_NAMES,
     by_user, find, find_vector, normalise,
 };
+use std::borrow::Cow;
 use std::path::Path;
 
 /// Why a positioned file could not be read.
@@ -149,14 +150,36 @@ pub struct PositionedFile {
     pub bad_rows: Vec<(usize, String)>,
 }
 
-/// Splits a row: commas when the header had them, else whitespace (tabs, spaces).
+/// Splits a row: commas when the header had them, else whitespace (tabs, spaces). A comma
+/// inside double quotes is the field's own (`"512345,12"`: a European locale's decimal comma
+/// in a comma-separated export); each field is kept as written, quotes and all ([`unquote`]).
 fn split(line: &str, comma: bool) -> Vec<&str> {
-    if comma {
-        line.split(',')
-            .map(|s| s.trim().trim_matches('"'))
-            .collect()
-    } else {
-        line.split_whitespace().collect()
+    if !comma {
+        return line.split_whitespace().collect();
+    }
+    let mut fields = Vec::new();
+    let (mut start, mut quoted) = (0, false);
+    for (i, b) in line.bytes().enumerate() {
+        match b {
+            // A doubled quote inside quotes (`""`) toggles twice: it stays inside.
+            b'"' => quoted = !quoted,
+            b',' if !quoted => {
+                fields.push(line[start..i].trim());
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    fields.push(line[start..].trim());
+    fields
+}
+
+/// A field's text without its double quotes, and whether it was quoted (a field that opens a
+/// quote it never closes is quoted, and kept whole: it is no number).
+fn unquote(field: &str) -> (&str, bool) {
+    match field.strip_prefix('"') {
+        Some(inner) => (inner.strip_suffix('"').unwrap_or(field), true),
+        None => (field, false),
     }
 }
 
@@ -176,7 +199,7 @@ fn is_comment(line: &str) -> bool {
 }
 
 fn is_number(s: &str) -> bool {
-    number(s).is_some()
+    number(unquote(s).0).is_some()
 }
 
 /// The first row left out, for a refusal: `; line 2: no finite position`, or empty.
@@ -236,7 +259,7 @@ fn header_of(lines: &[&str]) -> Option<(Vec<String>, bool, Option<usize>)> {
         let fields = split(t, comma);
         if fields.iter().any(|f| !is_number(f) && !f.contains(':')) {
             return Some((
-                fields.iter().map(|s| s.to_string()).collect(),
+                fields.iter().map(|s| unquote(s).0.to_string()).collect(),
                 comma,
                 Some(k),
             ));
@@ -244,7 +267,7 @@ fn header_of(lines: &[&str]) -> Option<(Vec<String>, bool, Option<usize>)> {
         let c = last_comment?;
         let names: Vec<String> = split(c, c.contains(','))
             .iter()
-            .map(|s| s.to_string())
+            .map(|s| unquote(s).0.to_string())
             .collect();
         return (names.len() == fields.len()).then_some((names, comma, None));
     }
@@ -406,7 +429,7 @@ pub fn parse_positioned(
             continue;
         }
         let fields = split(t, comma);
-        out.row(&fields, &c, k + 1, block.as_deref());
+        out.row(&fields, &c, &headers, k + 1, block.as_deref());
     }
     finish(out, &headers, &c, name)
 }
@@ -435,31 +458,75 @@ pub struct RowValues {
 }
 
 /// Parses one data row's fields; the reason when it is left out. The one row rule of both the
-/// whole read and the streamed one.
-fn parse_row(f: &[&str], c: &Chosen) -> Result<RowValues, &'static str> {
-    let num = |i: usize| f.get(i).and_then(|s| number(s)).filter(|v| v.is_finite());
+/// whole read and the streamed one. A quoted field that is no number (a spreadsheet's cell
+/// written as text: a unit, a thousands separator) is named in the reason by its column, so
+/// the surveyor can find it; a logger's bare dummy (`*`) is not a mistake to point at.
+fn parse_row(f: &[&str], c: &Chosen, headers: &[String]) -> Result<RowValues, Cow<'static, str>> {
+    let num = |i: usize| {
+        f.get(i)
+            .and_then(|s| number(unquote(s).0))
+            .filter(|v| v.is_finite())
+    };
+    // `why`, and the first of `cols` that is quoted and not `noun` (`read` fails on it).
+    let left_out = |why: &'static str, cols: &[usize], noun: &str, read: &dyn Fn(&str) -> bool| {
+        cols.iter()
+            .find_map(|&i| {
+                let field = *f.get(i)?;
+                let (inner, quoted) = unquote(field);
+                (quoted && !read(inner)).then(|| {
+                    let name = headers.get(i).map_or("", String::as_str);
+                    Cow::Owned(format!(
+                        "{why}: column {} ({name}) holds {field}, not {noun}",
+                        i + 1
+                    ))
+                })
+            })
+            .unwrap_or(Cow::Borrowed(why))
+    };
+    let is_num = |s: &str| number(s).is_some();
     let (Some(x), Some(y)) = (num(c.x), num(c.y)) else {
-        return Err("no finite position");
+        return Err(left_out(
+            "no finite position",
+            &[c.x, c.y],
+            "a number",
+            &is_num,
+        ));
     };
     // Projected to UTM: a latitude past its ±84° or a longitude past ±180° is no position.
     if c.latlon && !((-84.0..=84.0).contains(&y) && (-180.0..=180.0).contains(&x)) {
-        return Err("latitude or longitude out of range (UTM needs |lat| ≤ 84°, |lon| ≤ 180°)");
+        return Err(
+            "latitude or longitude out of range (UTM needs |lat| ≤ 84°, |lon| ≤ 180°)".into(),
+        );
     }
     let (value, vector) = match (c.value, c.vector) {
         // Loggers write a dummy (`*`, empty, 1e32) where a sensor dropped out.
-        (Some(i), _) => (num(i).ok_or("no finite value")?, None),
+        (Some(i), _) => match num(i) {
+            Some(v) => (v, None),
+            None => return Err(left_out("no finite value", &[i], "a number", &is_num)),
+        },
         (None, Some([a, b, cc])) => match (num(a), num(b), num(cc)) {
             (Some(a), Some(b), Some(cc)) => (f64::NAN, Some([a, b, cc])),
-            _ => return Err("no finite vector"),
+            _ => {
+                return Err(left_out(
+                    "no finite vector",
+                    &[a, b, cc],
+                    "a number",
+                    &is_num,
+                ));
+            }
         },
-        _ => return Err(""),
+        _ => return Err("".into()),
     };
     if value.abs() > 1e30 {
-        return Err("a dummy value");
+        return Err("a dummy value".into());
     }
-    let t_s = c.time.and_then(|i| f.get(i)).and_then(|s| parse_time(s));
-    if c.time.is_some() && t_s.is_none() {
-        return Err("no time");
+    let time = |s: &str| parse_time(s).is_some();
+    let t_s = c
+        .time
+        .and_then(|i| f.get(i))
+        .and_then(|s| parse_time(unquote(s).0));
+    if let (Some(i), None) = (c.time, t_s) {
+        return Err(left_out("no time", &[i], "a time", &time));
     }
     Ok(RowValues {
         x,
@@ -473,18 +540,25 @@ fn parse_row(f: &[&str], c: &Chosen) -> Result<RowValues, &'static str> {
 /// A row's line label: the line column's text, or the block header's.
 fn label_of<'a>(f: &[&'a str], c: &Chosen, block: Option<&'a str>) -> &'a str {
     match c.line {
-        Some(i) => f.get(i).copied().unwrap_or_default(),
+        Some(i) => f.get(i).map_or("", |s| unquote(s).0),
         None => block.unwrap_or(""),
     }
 }
 
 impl Rows {
-    fn row(&mut self, f: &[&str], c: &Chosen, line_no: usize, block: Option<&str>) {
-        let r = match parse_row(f, c) {
+    fn row(
+        &mut self,
+        f: &[&str],
+        c: &Chosen,
+        headers: &[String],
+        line_no: usize,
+        block: Option<&str>,
+    ) {
+        let r = match parse_row(f, c, headers) {
             Ok(r) => r,
-            Err("") => return,
+            Err(why) if why.is_empty() => return,
             Err(why) => {
-                self.bad.push((line_no, why.into()));
+                self.bad.push((line_no, why.into_owned()));
                 return;
             }
         };
@@ -624,5 +698,29 @@ mod tests {
         assert_eq!(f.columns.projected_to.map(|z| z.epsg()), Some(32633));
         assert!((f.x_m[0] - 500_000.0).abs() < 1e-6);
         assert!((f.y_m[1] - f.y_m[0] - 11.1).abs() < 0.1);
+    }
+
+    /// Seen: `"512345,12","4987654,30","48213,7"` was split at every comma (x 512345, y 12,
+    /// value 4987654): a comma inside quotes is the field's own.
+    #[test]
+    fn quoted_decimal_commas_in_a_comma_separated_file_are_one_number_each() {
+        let text = "X,Y,MAG,LINE\n\"512345,12\",\"4987654,30\",\"48213,7\",\"L1\"\n\"512345,62\",\"4987654,30\",\"48213,9\",L1\n";
+        let f = parse_positioned(text.as_bytes(), "eu.csv", &ColumnArgs::default()).unwrap();
+        assert_eq!(f.x_m, vec![512_345.12, 512_345.62]);
+        assert_eq!(f.y_m, vec![4_987_654.3, 4_987_654.3]);
+        assert_eq!(f.value, vec![48_213.7, 48_213.9]);
+        assert_eq!(f.line_label.unwrap(), vec!["L1", "L1"]);
+        assert!(f.bad_rows.is_empty(), "{:?}", f.bad_rows);
+        assert_eq!(
+            split("\"a,b\" , 2,\"c\"\"d\"", true),
+            vec!["\"a,b\"", "2", "\"c\"\"d\""]
+        );
+        // Not a number: the row is left out naming the column; a file of nothing else refused.
+        let bad = "X,Y,MAG\n\"1,5\",\"2,0\",\"45 460,7\"\n";
+        let e = parse_positioned(bad.as_bytes(), "eu.csv", &ColumnArgs::default()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "eu.csv: no rows with finite position and value; line 2: no finite value: column 3 (MAG) holds \"45 460,7\", not a number"
+        );
     }
 }

@@ -149,13 +149,13 @@ impl PositionedStream {
                 continue;
             }
             let fields = split(t, self.comma);
-            let r = match parse_row(&fields, &self.chosen) {
+            let r = match parse_row(&fields, &self.chosen, &self.headers) {
                 Ok(r) => r,
-                Err("") => continue,
+                Err(why) if why.is_empty() => continue,
                 Err(why) => {
                     out.bad_rows_total += 1;
                     if out.bad_rows.len() < BAD_ROWS_KEPT {
-                        out.bad_rows.push((k + 1, why.into()));
+                        out.bad_rows.push((k + 1, why.into_owned()));
                     }
                     continue;
                 }
@@ -202,6 +202,8 @@ mod tests {
             "\u{feff}X,Y,TOP_RDG,LINE\r\n0,0,45460.1,1\r\n0,0.1,*,1\r\n1,0.1,45460.3,2\r\n",
             "/ Geosoft XYZ\n/ X Y MAG\nLine 10\n0 0 1.5\n0 1 1.6\nLine 20\n1 1 1.7\n1 0 *\n",
             "lat,lon,mag\n45.0,15.0,45000\n45.0001,15.0,45001\n",
+            // A European spreadsheet's CSV: decimal commas inside quotes, a cell of text.
+            "\"X\",\"Y\",\"MAG\",LINE\n\"0,5\",\"1,25\",\"45460,7\",1\n\"0,5\",\"1,5 m\",\"45460,8\",1\n\"1,5\",\"1,5\",\"45461\",\"2\"\n",
         ] {
             let path = dir.path().join("p.csv");
             std::fs::write(&path, text).unwrap();
