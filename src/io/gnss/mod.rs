@@ -186,7 +186,7 @@ impl FixAssembler {
             let (Some(lat), Some(lon)) = (g.lat_deg, g.lon_deg) else {
                 return Err("no position in the GGA".into());
             };
-            (lat, lon, q, g.hdop.filter(|h| *h >= 0.0))
+            (lat, lon, q, g.hdop)
         } else if let Some(r) = &e.rmc {
             if !r.valid {
                 return Err("no fix (RMC status V)".into());

@@ -161,7 +161,7 @@ pub fn parse_sentence(line: &str) -> Result<Sentence, NmeaError> {
             lon_deg: f.angle(4, 5, 3, ('E', 'W'))?,
             quality: f.number::<u8>(6)?.unwrap_or(0),
             satellites: f.number(7)?,
-            hdop: f.real(8)?,
+            hdop: f.dilution(8)?,
             altitude_m: f.real(9)?,
         }),
         "RMC" => Sentence::Rmc(Rmc {
@@ -222,6 +222,15 @@ impl Fields<'_> {
         match s.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(Some(v)),
             _ => Err(self.bad(i, "not a number")),
+        }
+    }
+
+    /// A dilution of precision: a ratio of σ's, never below zero. A negative one is no
+    /// measurement but a corrupt field (its checksum may still hold), as a bad number is.
+    fn dilution(&self, i: usize) -> Result<Option<f64>, NmeaError> {
+        match self.real(i)? {
+            Some(v) if v < 0.0 => Err(self.bad(i, "a dilution of precision below zero")),
+            v => Ok(v),
         }
     }
 
@@ -425,6 +434,16 @@ mod tests {
             NmeaError::Field { field: 1, .. }
         ));
         assert_eq!(e("GPGGA*00"), NmeaError::NoDollar);
+        assert!(matches!(
+            e(&with_checksum(
+                "GPGGA,141917.00,6001.31475,N,03013.95043,E,1,08,-1.06,1.5,M,15.9,M,,"
+            )),
+            NmeaError::Field {
+                field: 8,
+                reason: "a dilution of precision below zero",
+                ..
+            }
+        ));
     }
 
     #[test]

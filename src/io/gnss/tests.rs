@@ -5,6 +5,11 @@ use crate::survey::gnss_track::FixQuality;
 
 /// A GGA at `utc_s` at (`lat`, `lon`) of `quality`, with its checksum.
 fn gga(utc_s: f64, lat: f64, lon: f64, quality: u8) -> String {
+    gga_hdop(utc_s, lat, lon, quality, Some(0.8))
+}
+
+/// [`gga`] with its HDOP.
+fn gga_hdop(utc_s: f64, lat: f64, lon: f64, quality: u8, hdop: Option<f64>) -> String {
     nmea::format_gga(&nmea::Gga {
         talker: "GP".into(),
         utc_s: Some(utc_s),
@@ -12,7 +17,7 @@ fn gga(utc_s: f64, lat: f64, lon: f64, quality: u8) -> String {
         lon_deg: Some(lon),
         quality,
         satellites: Some(12),
-        hdop: Some(0.8),
+        hdop,
         altitude_m: Some(20.0),
     })
 }
@@ -126,4 +131,32 @@ fn midnight_is_not_a_utc_going_back() {
         reasons(&rejects)
     );
     let _ = FixQuality::RtkFixed;
+}
+
+/// Seen: a GGA with HDOP -1.20 (its checksum good) gave a fix, the HDOP quietly dropped. A
+/// dilution of precision below zero is no measurement: the sentence is corrupt, a kept reject
+/// with its reason and counted as any other bad field, and its epoch gives no fix from it.
+#[test]
+fn a_gga_with_a_negative_hdop_is_a_reject_not_a_fix() {
+    let mut lines = walk(36_000.0, 6);
+    lines[2] = gga_hdop(36_002.0, 59.0, 18.0 + 2.0 / 57_300.0, 4, Some(-1.2));
+    let mut a = FixAssembler::new(FixClock::Utc, None);
+    let mut fixes: Vec<Fix> = lines.iter().filter_map(|l| a.push_line(l, 0.0)).collect();
+    fixes.extend(a.flush());
+    let rejects = a.take_rejects();
+    assert_eq!(fixes.len(), 5, "{:?}", reasons(&rejects));
+    assert!(fixes.iter().all(|f| f.utc_s != Some(36_002.0)));
+    assert_eq!(rejects.len(), 1, "{:?}", reasons(&rejects));
+    assert_eq!(rejects[0].line_no, 3);
+    assert_eq!(
+        reasons(&rejects)[0],
+        "GGA: field 8 ('-1.20'): a dilution of precision below zero"
+    );
+    assert_eq!((a.counts.other_rejects, a.counts.good), (1, 5));
+    // An HDOP of zero is a (perfect) value, and an empty one no value: both fixes.
+    let (fixes, rejects) = assemble(&[
+        gga_hdop(36_000.0, 59.0, 18.0, 4, Some(0.0)),
+        gga_hdop(36_001.0, 59.0, 18.0, 4, None),
+    ]);
+    assert_eq!(fixes.len(), 2, "{:?}", reasons(&rejects));
 }
