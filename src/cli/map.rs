@@ -278,18 +278,38 @@ impl GridSummary {
     /// The report's grid line; `unit` follows the range (" nT", or "" for a value of the
     /// file's own units).
     pub fn line(&self, unit: &str) -> String {
-        let value = |v: Option<f64>| v.map_or("-".into(), |v| format!("{v:.1}"));
+        let value = |v: Option<f64>| v.map_or("-".into(), |v| format!("{:.1}", Shown(v)));
         format!(
             "grid {} × {} cells of {} m from ({:.2}, {:.2}) m, {:.0} % filled, {} … {}{unit}",
             self.nx,
             self.ny,
             self.cell_m,
-            self.x0_m,
-            self.y0_m,
+            Shown(self.x0_m),
+            Shown(self.y0_m),
             self.filled_pct,
             value(self.min_nt),
             value(self.max_nt),
         )
+    }
+}
+
+/// A number of a text report, written as `f64` writes it with the same width, precision and
+/// sign flags, except that a value which rounds to zero is written as zero: `0.00`, never
+/// `-0.00` (an origin a millimetre below zero is no negative place).
+#[derive(Clone, Copy, Debug)]
+pub struct Shown(pub f64);
+
+impl std::fmt::Display for Shown {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        let negative_zero = v.is_finite() && v.is_sign_negative() && {
+            let digits = match f.precision() {
+                Some(p) => format!("{:.p$}", v),
+                None => v.to_string(),
+            };
+            !digits.bytes().any(|b| (b'1'..=b'9').contains(&b))
+        };
+        std::fmt::Display::fmt(&if negative_zero { 0.0 } else { v }, f)
     }
 }
 
@@ -411,7 +431,7 @@ pub fn print_report(r: &Report, json: bool) -> anyhow::Result<()> {
     }
     say!("{}", r.grid.line(" nT"));
     if let Some(s) = r.stagger_m {
-        say!("stagger removed: {s:+.3} m");
+        say!("stagger removed: {:+.3} m", Shown(s));
     }
     say!(
         "noise σ {:.2} nT, threshold {:.1} nT, {} targets",
@@ -425,8 +445,8 @@ pub fn print_report(r: &Report, json: bool) -> anyhow::Result<()> {
             let o = |v: Option<f64>, d: usize| v.map_or("-".to_string(), |v| format!("{v:.d$}"));
             say!(
                 "  {:8.2} {:7.2} {:8.1} {:>8} {:>12} {:8.3}",
-                t.x,
-                t.y,
+                Shown(t.x),
+                Shown(t.y),
                 t.amplitude_nt,
                 o(t.depth_m, 2),
                 o(t.moment_am2, 3),
@@ -691,4 +711,25 @@ pub(super) fn emit(
         );
     }
     print_report(&report, args.out.json)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Shown;
+
+    #[test]
+    fn a_value_that_rounds_to_zero_is_written_without_a_minus() {
+        assert_eq!(format!("{:.2}", Shown(-0.001)), "0.00");
+        assert_eq!(format!("{:.2}", Shown(-0.0)), "0.00");
+        assert_eq!(format!("{}", Shown(-0.0)), "0");
+        assert_eq!(format!("{:8.2}", Shown(-0.004)), "    0.00");
+        assert_eq!(format!("{:+.3}", Shown(-0.0004)), "+0.000");
+        assert_eq!(format!("{:.1}", Shown(-0.04)), "0.0");
+        // Anything else as f64 writes it.
+        assert_eq!(format!("{:.2}", Shown(-0.006)), "-0.01");
+        assert_eq!(format!("{:+.3}", Shown(-0.002)), "-0.002");
+        assert_eq!(format!("{:7.2}", Shown(12.345)), "  12.35");
+        assert_eq!(format!("{:.2}", Shown(f64::NEG_INFINITY)), "-inf");
+        assert_eq!(format!("{:.2}", Shown(f64::NAN)), "NaN");
+    }
 }

@@ -2,7 +2,7 @@
 //! by name), process (diurnal, background, levelling, despike, destagger), place, grid, pick
 //! targets inside the surveyed hull, write the georeferenced bundle, report.
 
-use super::map::{GridSummary, OutputArgs, ascii_map, bundle_files, grid_summary};
+use super::map::{GridSummary, OutputArgs, Shown, ascii_map, bundle_files, grid_summary};
 use crate::calib::Correction;
 use crate::io::export::{BundlePart, MapBundle, write_file, write_map_bundle};
 use crate::io::export_geo::{
@@ -424,8 +424,14 @@ fn print(r: &PositionedReport, json: bool) -> anyhow::Result<()> {
     say!("background: {}", r.background.how);
     say_diurnal(r.diurnal_range_nt);
     match (r.stagger_m, r.destaggered) {
-        (Some(s), true) => say!("stagger: {s:+.3} m measured between the two directions, removed"),
-        (Some(s), false) => say!("stagger: {s:+.3} m measured between the two directions, kept"),
+        (Some(s), true) => say!(
+            "stagger: {:+.3} m measured between the two directions, removed",
+            Shown(s)
+        ),
+        (Some(s), false) => say!(
+            "stagger: {:+.3} m measured between the two directions, kept",
+            Shown(s)
+        ),
         (None, _) if r.stagger_asked => {
             say!("stagger: not measurable (no clear anomaly on neighbouring lines)")
         }
@@ -460,8 +466,8 @@ fn print(r: &PositionedReport, json: bool) -> anyhow::Result<()> {
             };
             say!(
                 "  {:10.2} {:11.2} {:>7} {:8.1} {:>9} {:>5} {:>12} {:8.3}",
-                t.x,
-                t.y,
+                Shown(t.x),
+                Shown(t.y),
                 o(sxy, 2),
                 t.amplitude_nt,
                 depth,

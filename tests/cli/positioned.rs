@@ -555,6 +555,48 @@ fn quoted_fields_that_are_not_numbers_are_refused_naming_the_line_and_column() {
     );
 }
 
+/// The numbers of a text report that are a zero written with a minus (`-0.00`, `-0.0`).
+fn negative_zeros(report: &str) -> Vec<&str> {
+    report
+        .split(|c: char| c.is_whitespace() || "(),…;:".contains(c))
+        .filter(|w| {
+            w.strip_prefix('-')
+                .is_some_and(|n| n.contains('0') && n.chars().all(|c| c == '0' || c == '.'))
+        })
+        .collect()
+}
+
+/// Seen: a survey whose first position is a millimetre below zero was reported with its grid
+/// "from (-0.00, -0.00) m" (`map` and `grid`, whole and bounded).
+#[test]
+fn an_origin_that_rounds_to_zero_is_reported_without_a_minus() {
+    let d = tmp();
+    let f = edited_site(&d, "neg.dat", |l| {
+        let mut fields: Vec<String> = l.split('\t').map(String::from).collect();
+        for v in &mut fields[..2] {
+            *v = format!("{:.3}", v.parse::<f64>().unwrap() - 0.001);
+        }
+        fields.join("\t")
+    });
+    assert!(
+        std::fs::read_to_string(&f)
+            .unwrap()
+            .contains("\n-0.001\t-0.001\t")
+    );
+    for a in [
+        vec!["grid", &f],
+        vec!["grid", &f, "--bounded"],
+        vec!["map", &f, "--sensor-height", "0.8"],
+        vec!["map", &f, "--sensor-height", "0.8", "--bounded"],
+    ] {
+        let o = run(&a);
+        assert!(o.status.success(), "{a:?}: {}", text(&o));
+        let t = text(&o);
+        assert!(t.contains(" m from (0.00, 0.00) m, "), "{a:?}: {t}");
+        assert_eq!(negative_zeros(&t), Vec::<&str>::new(), "{a:?}: {t}");
+    }
+}
+
 #[test]
 fn rows_all_left_out_are_refused_with_the_first_reason() {
     let d = tmp();
