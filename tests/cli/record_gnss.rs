@@ -3,7 +3,7 @@
 //! the public dashcam log replayed at its own pace.
 
 use crate::support::cmd::{record, signal};
-use crate::support::gnss::{dashcam_log, nmea_epochs, session_positions};
+use crate::support::gnss::{dashcam_log, nmea_epochs, nmea_with_rejects, session_positions};
 use crate::support::pty::{self, plug_in};
 use fluxmap::io::gnss::{logged_speeds_m_s, nmea};
 use fluxmap::io::session::{SessionMeta, read_session_samples};
@@ -327,6 +327,40 @@ fn the_dashcam_log_replays_at_its_own_pace() {
         assert!((v - logged).abs() / logged <= 0.05, "{v} vs {logged}");
     }
     let _ = nmea::TALKERS;
+}
+
+/// Seen: the rejects of a receiver's bad lines went into `rejects.csv` before the reject of
+/// the epoch they came in (known only when the next epoch begins): out of the order of their
+/// lines. Every reject is written in line order, with its reason.
+#[test]
+fn gnss_rejects_are_written_in_the_order_of_their_lines() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (text, want) = nmea_with_rejects();
+    let log = tmp.path().join("bad.nmea");
+    std::fs::write(&log, &text).unwrap();
+    let dir = tmp.path().join("s");
+    let spec = format!("file:{}?realtime", log.display());
+    let o = record("sim", "generic", &dir, &tmp.path().join("data"))
+        .args(["--gnss", &spec, "--duration", "2.5", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rejects = gnss_rejects(&dir);
+    let line_of = |r: &String| -> u64 {
+        let rest = &r[r.find("gnss line ").expect("a gnss reject") + 10..];
+        rest[..rest.find(':').expect("its line")].parse().unwrap()
+    };
+    assert_eq!(
+        rejects.iter().map(line_of).collect::<Vec<_>>(),
+        want.iter().map(|w| w.0).collect::<Vec<_>>(),
+        "{rejects:#?}"
+    );
+    for (r, (_, why)) in rejects.iter().zip(&want) {
+        assert!(r.contains(why), "{why}: {r}");
+    }
+    // Epochs 0, 2, 4 and 5 are fixes; the others are their rejects.
+    assert_eq!(session_positions(&dir).len(), 4);
+    assert_eq!(meta(&dir).gnss.unwrap().rejects, want.len() as u64);
 }
 
 /// Seen (an attacker's inputs): a negative latency, an antenna 1000 km from the sensor and

@@ -135,3 +135,65 @@ pub fn session_positions(dir: &std::path::Path) -> Vec<Fix> {
         .expect("positions.csv reads")
         .0
 }
+
+/// A receiver's log with bad sentences at known lines, some of them inside an epoch that itself
+/// gives no fix (its reject is known only when the next epoch begins): the text (CRLF-ended)
+/// and, in line order, each reject's 1-based line and a word of its reason. Epochs 0.2 s apart
+/// from UTC 36,000 s, near the plan's origin.
+pub fn nmea_with_rejects() -> (String, Vec<(u64, &'static str)>) {
+    use fluxmap::io::gnss::nmea::{Gga, Rmc, format_gga, format_rmc, with_checksum};
+    let f = sim_frame();
+    let at = |k: usize| f.to_latlon(1.0, 1.0 + 0.2 * k as f64);
+    let gga = |k: usize, quality: u8, hdop: f64| {
+        let (lat, lon) = at(k);
+        format_gga(&Gga {
+            talker: "GN".into(),
+            utc_s: Some(36_000.0 + 0.2 * k as f64),
+            lat_deg: Some(lat),
+            lon_deg: Some(lon),
+            quality,
+            satellites: Some(12),
+            hdop: Some(hdop),
+            altitude_m: Some(20.0),
+        })
+    };
+    let rmc = |k: usize, valid: bool| {
+        let (lat, lon) = at(k);
+        format_rmc(&Rmc {
+            talker: "GN".into(),
+            utc_s: Some(36_000.0 + 0.2 * k as f64),
+            valid,
+            lat_deg: valid.then_some(lat),
+            lon_deg: valid.then_some(lon),
+            speed_knots: None,
+            course_deg: None,
+            date: Some((16, 12, 26)),
+        })
+    };
+    let lines = [
+        gga(0, 4, 0.7),
+        rmc(0, true),
+        // Epoch 1 gives no fix (quality 0); two bad lines come before it is closed.
+        gga(1, 0, 0.7),
+        "hello from the receiver".to_string(),
+        gga(1, 4, 0.7).replacen("GNGGA,", "GNGGA,9", 1),
+        rmc(1, false),
+        gga(2, 4, 0.7),
+        // A corrupt field, then epoch 3 of an RMC without a fix, a bad checksum inside it.
+        gga(3, 4, -1.2),
+        rmc(3, false),
+        with_checksum("GNGGA,broken").replacen('*', "0*", 1),
+        gga(4, 4, 0.7),
+        gga(5, 4, 0.7),
+    ];
+    let text = lines.iter().map(|l| format!("{l}\r\n")).collect();
+    let rejects = vec![
+        (3, "quality 0"),
+        (4, "no leading '$'"),
+        (5, "checksum mismatch"),
+        (8, "dilution of precision below zero"),
+        (9, "status V"),
+        (10, "checksum mismatch"),
+    ];
+    (text, rejects)
+}

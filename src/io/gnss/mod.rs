@@ -87,9 +87,27 @@ impl FixAssembler {
         self.frame
     }
 
-    /// The rejects kept since the last call.
+    /// The rejects of lines after the first of the epoch under way (they wait for its own).
+    fn held_rejects(&self) -> usize {
+        self.epoch
+            .as_ref()
+            .and_then(|e| e.first_line.as_ref())
+            .map_or(0, |&(first, _)| {
+                self.rejects.len() - self.rejects.partition_point(|r| r.line_no < first)
+            })
+    }
+
+    /// The rejects kept since the last call, in the order of their lines. The epoch under way
+    /// may still be refused, its reject at its first line: the rejects of the lines after that
+    /// wait for it (until the epoch closes, at most an epoch's time).
     pub fn take_rejects(&mut self) -> Vec<NmeaReject> {
-        std::mem::take(&mut self.rejects)
+        match self.epoch.as_ref().and_then(|e| e.first_line.as_ref()) {
+            Some(&(first, _)) => {
+                let ready = self.rejects.partition_point(|r| r.line_no < first);
+                self.rejects.drain(..ready).collect()
+            }
+            None => std::mem::take(&mut self.rejects),
+        }
     }
 
     /// One line that arrived at `arrival_t`; a fix when it closed an epoch.
@@ -105,13 +123,20 @@ impl FixAssembler {
                     NmeaError::Checksum { .. } => self.counts.bad_checksum += 1,
                     _ => self.counts.other_rejects += 1,
                 }
+                // A storm of bad lines inside one epoch: it is over by then, and is let out, so
+                // the rejects held for it (see `take_rejects`) are never held without end.
+                let out = if self.held_rejects() >= MAX_HELD_REJECTS {
+                    self.flush()
+                } else {
+                    None
+                };
                 self.rejects.push(NmeaReject {
                     line_no: self.line_no,
                     t: arrival_t,
                     text: line.trim_end().chars().take(200).collect(),
                     error,
                 });
-                return None;
+                return out;
             }
         };
         self.counts.good += 1;
@@ -164,12 +189,17 @@ impl FixAssembler {
                     .unwrap_or((self.line_no, String::new()));
                 if !text.is_empty() {
                     self.counts.other_rejects += 1;
-                    self.rejects.push(NmeaReject {
-                        line_no,
-                        t: e.arrival_t,
-                        text,
-                        error: NmeaError::Unusable(why),
-                    });
+                    // Before the rejects of the lines that came after its first (held for it).
+                    let at = self.rejects.partition_point(|r| r.line_no < line_no);
+                    self.rejects.insert(
+                        at,
+                        NmeaReject {
+                            line_no,
+                            t: e.arrival_t,
+                            text,
+                            error: NmeaError::Unusable(why),
+                        },
+                    );
                 }
                 None
             }
@@ -248,6 +278,10 @@ impl FixAssembler {
         })
     }
 }
+
+/// Rejected lines inside one epoch past which it is taken to be over: a receiver's epoch is a
+/// dozen sentences, so only a stream of junk reaches it.
+const MAX_HELD_REJECTS: usize = 100;
 
 /// Faster than any survey on foot or in a vehicle moves: a fix this far from the last is a
 /// glitch (a multipath jump, a corrupt position with a good checksum).

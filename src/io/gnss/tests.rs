@@ -160,3 +160,58 @@ fn a_gga_with_a_negative_hdop_is_a_reject_not_a_fix() {
     ]);
     assert_eq!(fixes.len(), 2, "{:?}", reasons(&rejects));
 }
+
+/// Seen: rejects taken as a live reader takes them (after every line) came out of line order:
+/// an epoch's own reject is known only when the next epoch begins, and the bad lines inside it
+/// had gone out before it. They come out in the order of their lines.
+#[test]
+fn rejects_taken_line_by_line_come_out_in_line_order() {
+    let mut lines = walk(36_000.0, 4);
+    lines.insert(1, gga(36_000.5, 59.0, 18.0, 0));
+    lines.insert(2, "junk".into());
+    lines.insert(
+        3,
+        gga(36_000.5, 59.0, 18.0, 0).replacen("GPGGA,", "GPGGA,9", 1),
+    );
+    lines.push(nmea::with_checksum("GPRMC,100004.00,V,,,,,,,160126,,,N"));
+    lines.push("more junk".into());
+    let mut a = FixAssembler::new(FixClock::Utc, None);
+    let mut rejects = Vec::new();
+    for l in &lines {
+        a.push_line(l, 0.0);
+        rejects.extend(a.take_rejects());
+    }
+    a.flush();
+    rejects.extend(a.take_rejects());
+    assert_eq!(
+        rejects.iter().map(|r| r.line_no).collect::<Vec<_>>(),
+        vec![2, 3, 4, 8, 9],
+        "{:?}",
+        reasons(&rejects)
+    );
+    let why = reasons(&rejects);
+    assert!(why[0].contains("quality 0"), "{why:?}");
+    assert!(why[1].contains("no leading '$'"), "{why:?}");
+    assert!(why[2].contains("checksum mismatch"), "{why:?}");
+    assert!(why[3].contains("status V"), "{why:?}");
+    assert!(why[4].contains("no leading '$'"), "{why:?}");
+}
+
+/// The rejects held for an epoch under way are bounded: a stream of junk after a fix's first
+/// sentence lets the epoch out (its fix too) rather than hold every line without end.
+#[test]
+fn a_storm_of_bad_lines_inside_an_epoch_is_not_held_without_end() {
+    let mut a = FixAssembler::new(FixClock::Utc, None);
+    let (mut fixes, mut rejects, mut most_held) = (0, Vec::new(), 0);
+    for l in
+        std::iter::once(gga(36_000.0, 59.0, 18.0, 4)).chain((0..250).map(|k| format!("junk {k}")))
+    {
+        fixes += usize::from(a.push_line(&l, 0.0).is_some());
+        most_held = most_held.max(a.held_rejects());
+        rejects.extend(a.take_rejects());
+    }
+    assert_eq!(fixes, 1);
+    assert_eq!(rejects.len(), 250);
+    assert!(most_held <= MAX_HELD_REJECTS, "{most_held}");
+    assert!(rejects.windows(2).all(|w| w[0].line_no < w[1].line_no));
+}
