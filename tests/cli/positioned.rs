@@ -3,7 +3,7 @@
 //! against the WKT reader in `support::positioned`).
 
 use crate::support::cmd::{assert_fails_saying, json, run_no_color as run, text};
-use crate::support::positioned::{THREE, Wkt, as_csv, simulate_args};
+use crate::support::positioned::{THREE, Wkt, as_csv, as_semicolon_csv, simulate_args};
 use crate::support::tmp::{arg, tmp};
 use fluxmap::survey::geo::{Placement, UtmZone};
 use serde_json::Value;
@@ -512,6 +512,48 @@ fn quoted_decimal_commas_in_a_comma_separated_file_map_as_points_do() {
         assert_eq!(targets_xy(&a), targets_xy(&b), "{mode}");
         assert_exactly(&b, &THREE.map(|t| (t.0, t.1)));
     }
+}
+
+/// Seen: the other European export, `;` between the fields and bare decimal commas
+/// (`X;Y;TOP_RDG`), was not taken for a positioned survey: `map` asked for `--calibration`,
+/// `grid` found no x column in "X;Y;TOP_RDG;…". It maps and grids as the points do.
+#[test]
+fn a_semicolon_separated_file_with_decimal_commas_maps_as_points_do() {
+    let d = tmp();
+    let src = arg(&d, "site.dat");
+    simulate("geometrics", &THREE, 0.3, 1, &src);
+    let tabs = std::fs::read_to_string(&src).unwrap();
+    let (points, semis) = (arg(&d, "points.csv"), arg(&d, "semis.csv"));
+    std::fs::write(&points, as_csv(&tabs, false)).unwrap();
+    std::fs::write(&semis, as_semicolon_csv(&tabs)).unwrap();
+    assert!(
+        std::fs::read_to_string(&semis)
+            .unwrap()
+            .lines()
+            .nth(1)
+            .is_some_and(|l| l.starts_with("0,000;0,300;45460,")),
+        "the layout"
+    );
+    for mode in ["--in-memory", "--bounded"] {
+        let report = |f: &str| {
+            let o = run(&["map", f, "--sensor-height", "0.8", "--json", mode]);
+            assert!(o.status.success(), "{f} {mode}: {}", text(&o));
+            json(&o)
+        };
+        let (a, b) = (report(&points), report(&semis));
+        for key in ["samples", "lines", "rows_left_out", "stagger_m"] {
+            assert_eq!(a[key], b[key], "{mode}: {key}");
+        }
+        assert_eq!(targets_xy(&a), targets_xy(&b), "{mode}");
+        assert_exactly(&b, &THREE.map(|t| (t.0, t.1)));
+    }
+    let grid = |f: &str| {
+        let o = run(&["grid", f, "--json"]);
+        assert!(o.status.success(), "grid {f}: {}", text(&o));
+        json(&o)
+    };
+    let (a, b) = (grid(&points), grid(&semis));
+    assert_eq!(a["grid"], b["grid"]);
 }
 
 /// A quoted field that is no number (a unit written into the cell) is no position: the row is

@@ -73,6 +73,27 @@ pub fn as_csv(tab_text: &str, decimal_comma: bool) -> String {
     out
 }
 
+/// The same export as a European spreadsheet writes it with `;` between the fields and a
+/// decimal comma in every decimal, unquoted (`0,000;0,300;45460,745`).
+pub fn as_semicolon_csv(tab_text: &str) -> String {
+    let mut out = String::with_capacity(tab_text.len());
+    for (k, line) in tab_text.trim_start_matches('\u{feff}').lines().enumerate() {
+        let fields: Vec<String> = line
+            .split('\t')
+            .map(|f| {
+                if k > 0 {
+                    f.replace('.', ",")
+                } else {
+                    f.to_string()
+                }
+            })
+            .collect();
+        out.push_str(&fields.join(";"));
+        out.push('\n');
+    }
+    out
+}
+
 /// The simulator's own command line for a site (the `simulate survey --positioned` writer).
 pub fn simulate_args(
     layout: &str,

@@ -150,20 +150,52 @@ pub struct PositionedFile {
     pub bad_rows: Vec<(usize, String)>,
 }
 
-/// Splits a row: commas when the header had them, else whitespace (tabs, spaces). A comma
-/// inside double quotes is the field's own (`"512345,12"`: a European locale's decimal comma
-/// in a comma-separated export); each field is kept as written, quotes and all ([`unquote`]).
-fn split(line: &str, comma: bool) -> Vec<&str> {
-    if !comma {
-        return line.split_whitespace().collect();
+/// How a positioned file's fields are separated, as its header line shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Separator {
+    /// `;`: a European locale's CSV, whose decimals then carry commas (`512345,12;…`).
+    Semicolon,
+    Comma,
+    /// Tabs or spaces (an XYZ export).
+    Whitespace,
+}
+
+impl Separator {
+    /// The separator of a header (or first) line: a semicolon wins over a comma, which a
+    /// semicolon-separated file's decimals hold; else whitespace.
+    fn of(line: &str) -> Separator {
+        if line.contains(';') {
+            Separator::Semicolon
+        } else if line.contains(',') {
+            Separator::Comma
+        } else {
+            Separator::Whitespace
+        }
     }
+
+    fn byte(self) -> Option<u8> {
+        match self {
+            Separator::Semicolon => Some(b';'),
+            Separator::Comma => Some(b','),
+            Separator::Whitespace => None,
+        }
+    }
+}
+
+/// Splits a row at `sep` (whitespace: tabs, spaces). A separator inside double quotes is the
+/// field's own (`"512345,12"`: a European locale's decimal comma in a comma-separated export);
+/// each field is kept as written, quotes and all ([`unquote`]).
+fn split(line: &str, sep: Separator) -> Vec<&str> {
+    let Some(sep) = sep.byte() else {
+        return line.split_whitespace().collect();
+    };
     let mut fields = Vec::new();
     let (mut start, mut quoted) = (0, false);
     for (i, b) in line.bytes().enumerate() {
         match b {
             // A doubled quote inside quotes (`""`) toggles twice: it stays inside.
             b'"' => quoted = !quoted,
-            b',' if !quoted => {
+            b if b == sep && !quoted => {
                 fields.push(line[start..i].trim());
                 start = i + 1;
             }
@@ -241,7 +273,7 @@ fn parse_time(s: &str) -> Option<f64> {
 /// The header and where the data start: the first non-comment line with a name in it, or the
 /// last comment line before the data when it has as many names as the rows have fields (a
 /// Geosoft `/ X Y MAG`).
-fn header_of(lines: &[&str]) -> Option<(Vec<String>, bool, Option<usize>)> {
+fn header_of(lines: &[&str]) -> Option<(Vec<String>, Separator, Option<usize>)> {
     let mut last_comment: Option<&str> = None;
     for (k, l) in lines.iter().enumerate() {
         let t = l.trim();
@@ -255,21 +287,21 @@ fn header_of(lines: &[&str]) -> Option<(Vec<String>, bool, Option<usize>)> {
         if block_header(t).is_some() {
             continue;
         }
-        let comma = t.contains(',');
-        let fields = split(t, comma);
+        let sep = Separator::of(t);
+        let fields = split(t, sep);
         if fields.iter().any(|f| !is_number(f) && !f.contains(':')) {
             return Some((
                 fields.iter().map(|s| unquote(s).0.to_string()).collect(),
-                comma,
+                sep,
                 Some(k),
             ));
         }
         let c = last_comment?;
-        let names: Vec<String> = split(c, c.contains(','))
+        let names: Vec<String> = split(c, Separator::of(c))
             .iter()
             .map(|s| unquote(s).0.to_string())
             .collect();
-        return (names.len() == fields.len()).then_some((names, comma, None));
+        return (names.len() == fields.len()).then_some((names, sep, None));
     }
     None
 }
@@ -410,7 +442,7 @@ pub fn parse_positioned(
     if text.trim().is_empty() {
         return Err(PositionedError::Empty { path: name.into() });
     }
-    let (headers, comma, header_line) =
+    let (headers, sep, header_line) =
         header_of(&lines).ok_or_else(|| PositionedError::NoHeader { path: name.into() })?;
     let c = choose(&headers, args, name)?;
     let mut out = Rows::default();
@@ -428,7 +460,7 @@ pub fn parse_positioned(
         if Some(k) == header_line {
             continue;
         }
-        let fields = split(t, comma);
+        let fields = split(t, sep);
         out.row(&fields, &c, &headers, k + 1, block.as_deref());
     }
     finish(out, &headers, &c, name)
@@ -712,7 +744,7 @@ mod tests {
         assert_eq!(f.line_label.unwrap(), vec!["L1", "L1"]);
         assert!(f.bad_rows.is_empty(), "{:?}", f.bad_rows);
         assert_eq!(
-            split("\"a,b\" , 2,\"c\"\"d\"", true),
+            split("\"a,b\" , 2,\"c\"\"d\"", Separator::Comma),
             vec!["\"a,b\"", "2", "\"c\"\"d\""]
         );
         // Not a number: the row is left out naming the column; a file of nothing else refused.

@@ -4,8 +4,8 @@
 //! as often as the caller asks (the bounded map reads it twice).
 
 use super::{
-    Chosen, ColumnArgs, ColumnChoice, PositionedError, block_header, choose, column_choice,
-    header_of, is_comment, label_of, parse_row, split,
+    Chosen, ColumnArgs, ColumnChoice, PositionedError, Separator, block_header, choose,
+    column_choice, header_of, is_comment, label_of, parse_row, split,
 };
 use crate::survey::geo::UtmZone;
 use std::io::BufRead;
@@ -47,7 +47,7 @@ pub struct PositionedStream {
     path: PathBuf,
     name: String,
     headers: Vec<String>,
-    comma: bool,
+    sep: Separator,
     header_line: Option<usize>,
     chosen: Chosen,
 }
@@ -77,14 +77,14 @@ pub fn open_positioned_stream(
     if text.trim().is_empty() {
         return Err(PositionedError::Empty { path: name });
     }
-    let (headers, comma, header_line) =
+    let (headers, sep, header_line) =
         header_of(&lines).ok_or_else(|| PositionedError::NoHeader { path: name.clone() })?;
     let chosen = choose(&headers, args, &name)?;
     Ok(PositionedStream {
         path: path.to_path_buf(),
         name,
         headers,
-        comma,
+        sep,
         header_line,
         chosen,
     })
@@ -148,7 +148,7 @@ impl PositionedStream {
             if Some(k) == self.header_line {
                 continue;
             }
-            let fields = split(t, self.comma);
+            let fields = split(t, self.sep);
             let r = match parse_row(&fields, &self.chosen, &self.headers) {
                 Ok(r) => r,
                 Err(why) if why.is_empty() => continue,
