@@ -183,10 +183,10 @@ pub fn parse_sentence(line: &str) -> Result<Sentence, NmeaError> {
         "GST" => Sentence::Gst(Gst {
             talker,
             utc_s: f.time(1)?,
-            rms_m: f.real(2)?,
-            sigma_lat_m: f.real(6)?,
-            sigma_lon_m: f.real(7)?,
-            sigma_alt_m: f.real(8)?,
+            rms_m: f.deviation(2)?,
+            sigma_lat_m: f.deviation(6)?,
+            sigma_lon_m: f.deviation(7)?,
+            sigma_alt_m: f.deviation(8)?,
         }),
         _ => Sentence::Other {
             talker,
@@ -230,6 +230,15 @@ impl Fields<'_> {
     fn dilution(&self, i: usize) -> Result<Option<f64>, NmeaError> {
         match self.real(i)? {
             Some(v) if v < 0.0 => Err(self.bad(i, "a dilution of precision below zero")),
+            v => Ok(v),
+        }
+    }
+
+    /// A standard deviation or an RMS (GST's): never below zero. A negative one is a corrupt
+    /// field, not a σ whose sign the root sum of squares would hide.
+    fn deviation(&self, i: usize) -> Result<Option<f64>, NmeaError> {
+        match self.real(i)? {
+            Some(v) if v < 0.0 => Err(self.bad(i, "a standard deviation below zero")),
             v => Ok(v),
         }
     }
@@ -444,6 +453,20 @@ mod tests {
                 ..
             }
         ));
+        // A GST σ below zero (its root sum of squares would have hidden the sign).
+        assert!(matches!(
+            e(&with_checksum(
+                "GPGST,141917.00,0.006,,,,-0.011,0.013,0.020"
+            )),
+            NmeaError::Field {
+                field: 6,
+                reason: "a standard deviation below zero",
+                ..
+            }
+        ));
+        assert!(
+            parse_sentence(&with_checksum("GPGST,141917.00,0.006,,,,0.011,0.013,0.020")).is_ok()
+        );
     }
 
     #[test]
