@@ -477,33 +477,27 @@ fn decimal_commas_in_a_tab_separated_export_are_read() {
     assert_exactly(&r, &[(THREE[0].0, THREE[0].1)]);
 }
 
-/// Seen: a European spreadsheet's CSV (`,` between fields, `"45460,745"` in them) was split
-/// at every comma, quoted or not: "6321 points on 6287 lines", a grid 81 × 1, 0 targets, and no
-/// word of anything wrong.
-#[test]
-fn quoted_decimal_commas_in_a_comma_separated_file_map_as_points_do() {
+/// The simulated three-target site written with points and as `export` writes it (its
+/// second line starting `first_row`): mapped whole and bounded, and gridded, both give the
+/// same survey, the same targets, the same grid.
+fn maps_as_points_do(export: fn(&str) -> String, first_row: &str) {
     let d = tmp();
     let src = arg(&d, "site.dat");
     simulate("geometrics", &THREE, 0.3, 1, &src);
     let tabs = std::fs::read_to_string(&src).unwrap();
-    let (points, commas) = (arg(&d, "points.csv"), arg(&d, "commas.csv"));
+    let (points, other) = (arg(&d, "points.csv"), arg(&d, "other.csv"));
     std::fs::write(&points, as_csv(&tabs, false)).unwrap();
-    std::fs::write(&commas, as_csv(&tabs, true)).unwrap();
-    assert!(
-        std::fs::read_to_string(&commas)
-            .unwrap()
-            .lines()
-            .nth(1)
-            .is_some_and(|l| l.starts_with("\"0,000\",\"0,300\",\"45460,")),
-        "the layout"
-    );
+    std::fs::write(&other, export(&tabs)).unwrap();
+    let second = std::fs::read_to_string(&other).unwrap();
+    let second = second.lines().nth(1).unwrap_or_default();
+    assert!(second.starts_with(first_row), "the layout: {second}");
     for mode in ["--in-memory", "--bounded"] {
         let report = |f: &str| {
             let o = run(&["map", f, "--sensor-height", "0.8", "--json", mode]);
             assert!(o.status.success(), "{f} {mode}: {}", text(&o));
             json(&o)
         };
-        let (a, b) = (report(&points), report(&commas));
+        let (a, b) = (report(&points), report(&other));
         for key in ["samples", "lines", "rows_left_out", "columns", "stagger_m"] {
             assert_eq!(a[key], b[key], "{mode}: {key}");
         }
@@ -512,6 +506,20 @@ fn quoted_decimal_commas_in_a_comma_separated_file_map_as_points_do() {
         assert_eq!(targets_xy(&a), targets_xy(&b), "{mode}");
         assert_exactly(&b, &THREE.map(|t| (t.0, t.1)));
     }
+    let grid = |f: &str| {
+        let o = run(&["grid", f, "--json"]);
+        assert!(o.status.success(), "grid {f}: {}", text(&o));
+        json(&o)
+    };
+    assert_eq!(grid(&points)["grid"], grid(&other)["grid"]);
+}
+
+/// Seen: a European spreadsheet's CSV (`,` between fields, `"45460,745"` in them) was split
+/// at every comma, quoted or not: "6321 points on 6287 lines", a grid 81 × 1, 0 targets, and no
+/// word of anything wrong.
+#[test]
+fn quoted_decimal_commas_in_a_comma_separated_file_map_as_points_do() {
+    maps_as_points_do(|t| as_csv(t, true), "\"0,000\",\"0,300\",\"45460,");
 }
 
 /// Seen: the other European export, `;` between the fields and bare decimal commas
@@ -519,41 +527,7 @@ fn quoted_decimal_commas_in_a_comma_separated_file_map_as_points_do() {
 /// `grid` found no x column in "X;Y;TOP_RDG;…". It maps and grids as the points do.
 #[test]
 fn a_semicolon_separated_file_with_decimal_commas_maps_as_points_do() {
-    let d = tmp();
-    let src = arg(&d, "site.dat");
-    simulate("geometrics", &THREE, 0.3, 1, &src);
-    let tabs = std::fs::read_to_string(&src).unwrap();
-    let (points, semis) = (arg(&d, "points.csv"), arg(&d, "semis.csv"));
-    std::fs::write(&points, as_csv(&tabs, false)).unwrap();
-    std::fs::write(&semis, as_semicolon_csv(&tabs)).unwrap();
-    assert!(
-        std::fs::read_to_string(&semis)
-            .unwrap()
-            .lines()
-            .nth(1)
-            .is_some_and(|l| l.starts_with("0,000;0,300;45460,")),
-        "the layout"
-    );
-    for mode in ["--in-memory", "--bounded"] {
-        let report = |f: &str| {
-            let o = run(&["map", f, "--sensor-height", "0.8", "--json", mode]);
-            assert!(o.status.success(), "{f} {mode}: {}", text(&o));
-            json(&o)
-        };
-        let (a, b) = (report(&points), report(&semis));
-        for key in ["samples", "lines", "rows_left_out", "stagger_m"] {
-            assert_eq!(a[key], b[key], "{mode}: {key}");
-        }
-        assert_eq!(targets_xy(&a), targets_xy(&b), "{mode}");
-        assert_exactly(&b, &THREE.map(|t| (t.0, t.1)));
-    }
-    let grid = |f: &str| {
-        let o = run(&["grid", f, "--json"]);
-        assert!(o.status.success(), "grid {f}: {}", text(&o));
-        json(&o)
-    };
-    let (a, b) = (grid(&points), grid(&semis));
-    assert_eq!(a["grid"], b["grid"]);
+    maps_as_points_do(as_semicolon_csv, "0,000;0,300;45460,");
 }
 
 /// A quoted field that is no number (a unit written into the cell) is no position: the row is

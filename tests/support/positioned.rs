@@ -55,40 +55,31 @@ pub fn write(dir: &Path, name: &str, spec: &PositionedSpec, layout: PositionedLa
 /// with a comma and quoted (`"45460,745"`, whole numbers bare); else the same data with points,
 /// unquoted. The byte-order mark is left out.
 pub fn as_csv(tab_text: &str, decimal_comma: bool) -> String {
-    let mut out = String::with_capacity(tab_text.len() + tab_text.len() / 4);
-    for (k, line) in tab_text.trim_start_matches('\u{feff}').lines().enumerate() {
-        let fields: Vec<String> = line
-            .split('\t')
-            .map(|f| {
-                if k > 0 && decimal_comma && f.contains('.') {
-                    format!("\"{}\"", f.replace('.', ","))
-                } else {
-                    f.to_string()
-                }
-            })
-            .collect();
-        out.push_str(&fields.join(","));
-        out.push('\n');
-    }
-    out
+    rewritten(tab_text, ",", |f| {
+        if decimal_comma && f.contains('.') {
+            format!("\"{}\"", f.replace('.', ","))
+        } else {
+            f.to_string()
+        }
+    })
 }
 
 /// The same export as a European spreadsheet writes it with `;` between the fields and a
 /// decimal comma in every decimal, unquoted (`0,000;0,300;45460,745`).
 pub fn as_semicolon_csv(tab_text: &str) -> String {
-    let mut out = String::with_capacity(tab_text.len());
+    rewritten(tab_text, ";", |f| f.replace('.', ","))
+}
+
+/// The tab-separated text's header as it is and each data row's fields through `field`,
+/// joined by `sep`; the byte-order mark left out.
+fn rewritten(tab_text: &str, sep: &str, field: impl Fn(&str) -> String) -> String {
+    let mut out = String::with_capacity(tab_text.len() + tab_text.len() / 4);
     for (k, line) in tab_text.trim_start_matches('\u{feff}').lines().enumerate() {
         let fields: Vec<String> = line
             .split('\t')
-            .map(|f| {
-                if k > 0 {
-                    f.replace('.', ",")
-                } else {
-                    f.to_string()
-                }
-            })
+            .map(|f| if k > 0 { field(f) } else { f.to_string() })
             .collect();
-        out.push_str(&fields.join(";"));
+        out.push_str(&fields.join(sep));
         out.push('\n');
     }
     out
