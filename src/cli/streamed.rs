@@ -12,6 +12,11 @@ use anyhow::anyhow;
 /// seam between two steps is seen.
 const TIME_SEAM_ROWS: usize = 256;
 
+/// Last rows of a part whose times are judged only with the next part's (or at the end):
+/// whether a row off the track is a wild stamp or a step the rows after keep is told by the
+/// rows after it (`survey::times` looks 8 ahead), which a part's last rows do not have.
+const TIME_HOLD_ROWS: usize = 64;
+
 /// Samples the bounded sketch of a streamed file keeps for the checks that look at the whole
 /// (the typical |B| for the units, the corrected |B| against the calibration's field): evenly
 /// spaced, every sample of a file of up to this many.
@@ -83,8 +88,11 @@ pub(crate) struct StreamChecks {
     /// The file named in the time faults, and whether its rows carry times.
     path: std::path::PathBuf,
     has_time: bool,
-    /// The times of the last rows of the part before, for the time check at the seam.
+    /// The times of the last rows of the parts before, for the time check at the seam, and
+    /// their lines; the last `unjudged` of them wait for the rows after them.
     seam_t: Vec<f64>,
+    seam_lines: Vec<Option<usize>>,
+    unjudged: usize,
     /// The seam's times and a part's, checked together (kept for its room).
     window_t: Vec<f64>,
     bad_shown: Vec<BadRow>,
@@ -102,6 +110,8 @@ impl StreamChecks {
             path: info.path.clone(),
             has_time: info.has_time,
             seam_t: Vec::new(),
+            seam_lines: Vec::new(),
+            unjudged: 0,
             window_t: Vec::new(),
             bad_shown: Vec::new(),
             bad_total: 0,
@@ -145,8 +155,9 @@ impl StreamChecks {
     }
 
     /// The time check of a part, started a few rows before it (a window over the stream):
-    /// faults at the part's own rows are told, each once. Only the times are copied into the
-    /// window, not the samples.
+    /// faults at the rows not judged before are told, each once, but for the part's last
+    /// [`TIME_HOLD_ROWS`], judged with the next part (or by [`Self::finish_times`]). Only
+    /// the times are copied into the window, not the samples.
     fn check_times(&mut self, part: &Recording) {
         if !self.has_time {
             return;
@@ -155,23 +166,47 @@ impl StreamChecks {
         self.window_t.clear();
         self.window_t.extend_from_slice(&self.seam_t);
         self.window_t.extend(part.samples.iter().map(|s| s.t));
-        let file = self.path.display().to_string();
-        let at = |i: usize| {
-            part.lines
-                .line_of(i - seam_len)
-                .map_or(file.clone(), |l| format!("{file}:{l}"))
+        let seam_lines = std::mem::take(&mut self.seam_lines);
+        let line_at = |i: usize| match i.checked_sub(seam_len) {
+            None => seam_lines[i],
+            Some(k) => part.lines.line_of(k),
         };
-        let faults = crate::io::time_rows::time_faults_in(&self.window_t, seam_len, at);
+        let from = seam_len - self.unjudged;
+        let to = self.window_t.len().saturating_sub(TIME_HOLD_ROWS).max(from);
+        self.judge(from..to, line_at);
+        self.unjudged = self.window_t.len() - to;
+        let keep_from = to.saturating_sub(TIME_SEAM_ROWS);
+        self.seam_t.clear();
+        self.seam_t.extend_from_slice(&self.window_t[keep_from..]);
+        self.seam_lines = (keep_from..self.window_t.len()).map(line_at).collect();
+    }
+
+    /// Judges the rows still waiting for rows after them: the file has ended.
+    fn finish_times(&mut self) {
+        if self.unjudged == 0 {
+            return;
+        }
+        self.window_t.clone_from(&self.seam_t);
+        let seam_lines = std::mem::take(&mut self.seam_lines);
+        let len = self.window_t.len();
+        self.judge(len - self.unjudged..len, |i| seam_lines[i]);
+        self.seam_lines = seam_lines;
+        self.unjudged = 0;
+    }
+
+    /// Tells the time faults at the window's rows `judged`; `line_at` says the line of a row.
+    fn judge(&mut self, judged: std::ops::Range<usize>, line_at: impl Fn(usize) -> Option<usize>) {
+        let file = self.path.display().to_string();
+        let at = |i: usize| line_at(i).map_or(file.clone(), |l| format!("{file}:{l}"));
+        let faults = crate::io::time_rows::time_faults_within(&self.window_t, judged, at);
         self.faults_total += faults.len();
         let room = super::common::SHOWN_TIME_FAULTS.saturating_sub(self.faults_shown.len());
         self.faults_shown.extend(faults.into_iter().take(room));
-        let keep_from = self.window_t.len().saturating_sub(TIME_SEAM_ROWS);
-        self.seam_t.clear();
-        self.seam_t.extend_from_slice(&self.window_t[keep_from..]);
     }
 
     /// Prints the rows left out and the time faults, as a whole read prints them.
-    pub(crate) fn report(&self, info: &StreamInfo) {
+    pub(crate) fn report(&mut self, info: &StreamInfo) {
+        self.finish_times();
         super::common::report_bad_rows_of(&info.path, &self.bad_shown, self.bad_total);
         super::common::report_time_faults_of(&info.path, &self.faults_shown, self.faults_total);
     }
@@ -180,7 +215,7 @@ impl StreamChecks {
     /// `report`), the units, and how the calibration `cal` fits; the last two judged on the
     /// sketch (a median of evenly spaced samples: exact for files of up to [`SKETCH_SAMPLES`]).
     pub(crate) fn conclude_for(
-        &self,
+        &mut self,
         read: &ReadOptions,
         cal: &Calibration,
         info: &StreamInfo,

@@ -115,22 +115,40 @@ pub fn time_faults_from(rec: &Recording, first: usize) -> Vec<String> {
 /// As [`time_faults_from`], of the times alone: `at` names where sample `i` is (file:line).
 /// For a stream's checks, which keep a window of times rather than a recording.
 pub fn time_faults_in(times: &[f64], first: usize, at: impl Fn(usize) -> String) -> Vec<String> {
+    time_faults_within(times, first..times.len(), at)
+}
+
+/// As [`time_faults_in`], only the faults at the samples in `judged`: a stream's window
+/// judges its last rows only once the rows after them (the check's look-ahead) have come.
+/// The faults come in the order of their rows (rows off the track and steps kept mixed), so a
+/// file told step by step tells them as the whole file does.
+pub fn time_faults_within(
+    times: &[f64],
+    judged: std::ops::Range<usize>,
+    at: impl Fn(usize) -> String,
+) -> Vec<String> {
     let check = check_times(times);
-    let mut notes: Vec<String> = check
+    let mut notes: Vec<(usize, String)> = check
         .outliers
         .iter()
-        .filter(|o| o.index >= first)
-        .map(|o| format!("{}: {}", at(o.index), outlier_reason(o.t_s, o.fault)))
+        .filter(|o| judged.contains(&o.index))
+        .map(|o| {
+            let note = format!("{}: {}", at(o.index), outlier_reason(o.t_s, o.fault));
+            (o.index, note)
+        })
         .collect();
-    notes.extend(check.breaks.iter().filter(|b| b.index >= first).map(|b| {
-        format!(
+    notes.extend(check.breaks.iter().filter(|b| judged.contains(&b.index)).map(|b| {
+        let note = format!(
             "{}: time steps from {} s to {} s and the rows after keep it (a pause, a clock reset or two recordings joined?)",
             at(b.index),
             b.from_s,
             b.to_s
-        )
+        );
+        (b.index, note)
     }));
-    notes
+    // Stable: a row is either off the track or a step, never both.
+    notes.sort_by_key(|(i, _)| *i);
+    notes.into_iter().map(|(_, n)| n).collect()
 }
 
 fn outlier_reason(t_s: f64, fault: TimeFault) -> String {

@@ -248,3 +248,132 @@ fn a_spin_written_into_a_fifo_at_once_is_read_whole_every_time() {
         }
     }
 }
+
+/// `spin` rewritten with the times of every row from the last one of the first read step on
+/// moved by `shift_s` (a clock stepped and kept): the line of that row, found again after
+/// the rewrite (the row's own length changes), returned with the file.
+fn clock_stepped_at_the_first_step_end(spin: &std::path::Path, shift_s: f64) -> usize {
+    let text = std::fs::read_to_string(spin).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let step = fluxmap::io::readers::STREAM_STEP_BYTES;
+    let stepped = |from: usize| {
+        let mut out = String::new();
+        for (k, l) in lines.iter().enumerate() {
+            match l.split_once(',') {
+                Some((t, rest)) if k + 1 >= from && k > 0 => {
+                    let t: f64 = t.parse().unwrap();
+                    out.push_str(&format!("{},{rest}\n", t + shift_s));
+                }
+                _ => out.push_str(&format!("{l}\n")),
+            }
+        }
+        out
+    };
+    // The line (1-based) of the last whole line in the first step after the header.
+    let last_of_step = |text: &str| {
+        let header = text.find('\n').unwrap() + 1;
+        let step_end = text[..header + step].rfind('\n').unwrap();
+        text[..step_end].matches('\n').count() + 1
+    };
+    let mut line = last_of_step(&text);
+    for _ in 0..10 {
+        let out = stepped(line);
+        let at = last_of_step(&out);
+        if at == line {
+            std::fs::write(spin, out).unwrap();
+            return line;
+        }
+        line = at;
+    }
+    panic!("no fixed point for the stepped line");
+}
+
+/// A clock stepped back (or ahead) on the last row of a read step, kept by the rows after:
+/// the stream's time check of that step sees no rows after it and called it a row off the
+/// track ('is behind the rows before it'), and the check of the next step did not tell it
+/// again, so the streamed run said something else than the whole read ('time steps from …
+/// and the rows after keep it').
+#[test]
+fn a_clock_step_on_the_last_row_of_a_step_is_told_as_the_whole_read_tells_it() {
+    let site = Site::new();
+    let (_, cal) = site.spin_and_calibration();
+    for shift_s in [-30.0, 5000.0] {
+        let spin = site.large_spin("stepped.csv", 40, 0);
+        let line = clock_stepped_at_the_first_step_end(&spin, shift_s);
+        let evaluate = |more: &[&str]| {
+            let mut args = vec![
+                "evaluate",
+                s(&spin),
+                "--calibration",
+                s(&cal),
+                "--sensor",
+                "mag649",
+                "--json",
+            ];
+            args.extend_from_slice(more);
+            site.ok(&args)
+        };
+        let (streamed, whole) = (evaluate(&[]), evaluate(&["--in-memory"]));
+        let told = format!("stepped.csv:{line}: time steps from");
+        assert!(stderr(&whole).contains(&told), "{}", stderr(&whole));
+        assert_eq!(stderr(&streamed), stderr(&whole), "shift {shift_s} s");
+        assert_eq!(stdout(&streamed), stdout(&whole), "shift {shift_s} s");
+        let calibrate = |name: &str, more: &[&str]| {
+            let out = site.path(name);
+            let mut args = vec!["calibrate", s(&spin), "--sensor", "mag649", "-o", s(&out)];
+            args.extend_from_slice(more);
+            let o = site.ok(&args);
+            (profile_lines(&out), stderr(&o))
+        };
+        let whole = calibrate("whole.toml", &["--in-memory"]);
+        assert!(whole.1.contains(&told), "{}", whole.1);
+        assert_eq!(calibrate("held.toml", &[]), whole, "shift {shift_s} s");
+        let spooled = calibrate("spooled.toml", &["--spool-min-bytes", "1"]);
+        assert_eq!(spooled, whole, "shift {shift_s} s");
+    }
+}
+
+/// A kept clock step early in the file and a wild stamp in a later read step: a whole read
+/// told every row off the track before every step (line 119000 before line 1000), a streamed
+/// read told them step by step (line 1000 first), so the two said them in another order, and
+/// past the ten told by line, different ones. Both now tell them in the order of their lines.
+#[test]
+fn time_faults_are_told_in_line_order_streamed_or_whole() {
+    let site = Site::new();
+    let (_, cal) = site.spin_and_calibration();
+    let spin = site.large_spin("faults.csv", 40, 0);
+    let text = std::fs::read_to_string(&spin).unwrap();
+    let mut out = String::new();
+    for (k, l) in text.lines().enumerate() {
+        let line = k + 1;
+        match l.split_once(',') {
+            Some((_, rest)) if line == 119_000 => out.push_str(&format!("1e9,{rest}\n")),
+            Some((t, rest)) if line >= 1000 => {
+                let t: f64 = t.parse().unwrap();
+                out.push_str(&format!("{},{rest}\n", t + 5000.0));
+            }
+            _ => out.push_str(&format!("{l}\n")),
+        }
+    }
+    std::fs::write(&spin, out).unwrap();
+    let evaluate = |more: &[&str]| {
+        let mut args = vec![
+            "evaluate",
+            s(&spin),
+            "--calibration",
+            s(&cal),
+            "--sensor",
+            "mag649",
+        ];
+        args.extend_from_slice(more);
+        stderr(&site.ok(&args))
+    };
+    let (streamed, whole) = (evaluate(&[]), evaluate(&["--in-memory"]));
+    assert_eq!(streamed, whole);
+    let (at_1000, at_119000) = (
+        whole.find("faults.csv:1000: time steps"),
+        whole.find("faults.csv:119000: time 1000000000 s jumps ahead"),
+    );
+    assert!(at_1000.is_some() && at_119000.is_some(), "{whole}");
+    assert!(at_1000 < at_119000, "{whole}");
+}
