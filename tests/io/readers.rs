@@ -152,3 +152,72 @@ fn a_large_binary_file_is_refused_from_its_head() {
     let e = read(&f, &ReadOptions::default()).unwrap_err();
     assert!(e.contains("MATLAB"), "{e}");
 }
+
+/// Rows enough for a few read steps: `t,x,y,z`, one a line.
+fn stream_rows(n: usize) -> String {
+    let mut text = String::from("t,x,y,z\n");
+    for i in 0..n {
+        text.push_str(&format!(
+            "{},{}.25,-2.5,45000.5\n",
+            i as f64 * 0.01,
+            i % 1000
+        ));
+    }
+    text
+}
+
+/// Streams `path` (opened before `meanwhile` runs) and counts its samples.
+fn streamed_samples(path: &Path, meanwhile: impl FnOnce()) -> Result<usize, String> {
+    use fluxmap::io::readers::{StreamError, open_stream};
+    let stream = open_stream(path, &ReadOptions::default(), 1)
+        .map_err(|e| e.to_string())?
+        .expect("a regular file streams");
+    meanwhile();
+    let mut n = 0;
+    stream
+        .for_each_part(|p| -> Result<(), ()> {
+            n += p.samples.len();
+            Ok(())
+        })
+        .map_err(|e| match e {
+            StreamError::Read(r) => r.to_string(),
+            StreamError::Stopped(()) => "stopped".into(),
+        })?;
+    Ok(n)
+}
+
+/// A file cut short while it is streamed (a copy over it, a logger's rotation) was refused as
+/// 'line 420178: no line end within 1 MB: not a text recording' (seen on `calibrate` of a
+/// 128 MB file truncated to 30 MB a moment after it began): now it says the file shrank.
+#[test]
+fn a_file_cut_short_while_it_is_streamed_is_refused_saying_so() {
+    let d = tmp();
+    let f = p(&d, "cut.csv");
+    std::fs::write(&f, stream_rows(400_000)).unwrap();
+    let e = streamed_samples(&f, || {
+        let file = std::fs::OpenOptions::new().write(true).open(&f).unwrap();
+        file.set_len(3 << 20).unwrap();
+    })
+    .unwrap_err();
+    assert!(e.contains("cut.csv") && e.contains("shrank"), "{e}");
+    assert!(!e.contains("not a text recording"), "{e}");
+}
+
+/// A file that grows while it is streamed (a logger still writing) is read to the length it
+/// had when it was opened, as a whole read opened then reads it: the rows written after,
+/// and a part of a row beyond that length, are not taken in.
+#[test]
+fn a_file_that_grows_while_it_is_streamed_is_read_to_its_length_when_opened() {
+    let d = tmp();
+    let f = p(&d, "grows.csv");
+    std::fs::write(&f, stream_rows(300_000)).unwrap();
+    let n = streamed_samples(&f, || {
+        use std::io::Write;
+        let mut file = std::fs::OpenOptions::new().append(true).open(&f).unwrap();
+        file.write_all(stream_rows(10_000).split_once('\n').unwrap().1.as_bytes())
+            .unwrap();
+        file.write_all(b"99.5,1").unwrap();
+    })
+    .unwrap();
+    assert_eq!(n, 300_000);
+}

@@ -234,14 +234,30 @@ impl RowStream {
     }
 
     /// Reads the next step into `buf`: a step holds many lines, so one that has no line end
-    /// in it is longer than [`LINE_LIMIT_BYTES`].
+    /// in it is longer than [`LINE_LIMIT_BYTES`]. The file is read to the length it had when
+    /// it was opened (the rows a logger adds meanwhile are not taken, as a whole read opened
+    /// then would not take them); one that has become shorter is refused, saying so.
     fn read_step(&self, buf: &mut [u8], at: u64) -> Result<usize, ReadError> {
-        self.file
-            .read_at_most(buf, at)
+        let want =
+            usize::try_from(self.len.saturating_sub(at)).map_or(buf.len(), |w| w.min(buf.len()));
+        let got = self
+            .file
+            .read_at_most(&mut buf[..want], at)
             .map_err(|source| ReadError::Io {
                 path: self.name.clone(),
                 source,
-            })
+            })?;
+        if got < want {
+            return Err(ReadError::Format {
+                path: self.name.clone(),
+                reason: format!(
+                    "the file shrank while it was read (to {} bytes, from {} when it was opened): something else is writing it; read a copy",
+                    at + got as u64,
+                    self.len
+                ),
+            });
+        }
+        Ok(got)
     }
 
     /// Parses whole lines: split among the cores at line ends, each core's rows placed in the
