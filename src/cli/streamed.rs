@@ -323,4 +323,30 @@ mod tests {
             checks.faults_shown
         );
     }
+
+    /// Faults on a part's last rows, or the file's, judged with the rows after them: what the
+    /// whole file's check says, in the order of the lines, for every place of a kept step.
+    #[test]
+    fn faults_at_the_end_of_a_part_are_told_as_the_whole_check_tells_them() {
+        for step_at in [990, 995, 999, 1000, 1001, 2992, 2999] {
+            let times: Vec<f64> = (0..3000)
+                .map(|i| i as f64 * 0.01 - if i >= step_at { 7.0 } else { 0.0 })
+                .map(|t| if t > 29.9 { f64::NAN } else { t })
+                .collect();
+            let whole =
+                crate::io::time_rows::time_faults_in(&times, 0, |i| format!("spin.csv:{}", i + 2));
+            let mut checks = StreamChecks::new(&info());
+            for from in (0..3000).step_by(1000) {
+                let mut rec = Recording::default();
+                for (i, &t) in times.iter().enumerate().skip(from).take(1000) {
+                    rec.samples.push(Sample::new(t, [1.0; 3]));
+                    rec.lines.push(i + 2);
+                }
+                checks.add(&rec);
+            }
+            checks.finish_times();
+            assert_eq!(checks.faults_shown, whole, "a step at {step_at}");
+            assert_eq!(checks.faults_total, whole.len());
+        }
+    }
 }
