@@ -377,3 +377,48 @@ fn time_faults_are_told_in_line_order_streamed_or_whole() {
     assert!(at_1000.is_some() && at_119000.is_some(), "{whole}");
     assert!(at_1000 < at_119000, "{whole}");
 }
+
+/// Known and left (see the attack report): a spin whose rate falls from 3 kHz to 10 Hz for
+/// its last third, with a kept 5 s step in the 10 Hz rows. The whole read judges jumps by the
+/// whole file's typical step (1/3000 s: a step past 1 s is a jump) and tells it; the stream
+/// judges each part by its window's typical step (0.1 s: only past 10 s) and says nothing.
+#[test]
+#[ignore = "streamed time checks judge by the window's typical step, not the file's"]
+fn a_step_in_slower_rows_is_told_streamed_as_whole() {
+    let site = Site::new();
+    let (_, cal) = site.spin_and_calibration();
+    let spin = site.large_spin("rate.csv", 100, 0);
+    let text = std::fs::read_to_string(&spin).unwrap();
+    let mut out = String::new();
+    for (k, l) in text.lines().enumerate() {
+        match (k, l.split_once(',')) {
+            (0, _) | (_, None) => out.push_str(&format!("{l}\n")),
+            (k, Some((_, rest))) => {
+                let i = k - 1;
+                let t = if i < 200_000 {
+                    i as f64 / 3000.0
+                } else {
+                    let slow = 200_000.0 / 3000.0 + (i - 200_000) as f64 * 0.1;
+                    slow + if i >= 280_000 { 5.0 } else { 0.0 }
+                };
+                out.push_str(&format!("{t},{rest}\n"));
+            }
+        }
+    }
+    std::fs::write(&spin, out).unwrap();
+    let evaluate = |more: &[&str]| {
+        let mut args = vec![
+            "evaluate",
+            s(&spin),
+            "--calibration",
+            s(&cal),
+            "--sensor",
+            "mag649",
+        ];
+        args.extend_from_slice(more);
+        stderr(&site.ok(&args))
+    };
+    let whole = evaluate(&["--in-memory"]);
+    assert!(whole.contains("rate.csv:280002: time steps"), "{whole}");
+    assert_eq!(evaluate(&[]), whole);
+}
