@@ -7,20 +7,27 @@
 use super::gnss_args::FrameReport;
 use super::map::{Args, GridSummary, ascii_map, grid_summary};
 use super::positioned::TargetRow;
-use crate::calib::Correction;
+use crate::calib::{Calibration, Correction};
 use crate::io::export_geo::{Crs, sidecar};
 use crate::io::session::{SAMPLES_FILE, SessionMeta, read_session_samples};
+use crate::survey::geo::LocalFrame;
 use crate::survey::gnss_map::targets_carry_sigma;
+use crate::survey::gnss_track::Fix;
 use crate::survey::gnss_walk::{
-    Dropout, GnssWalk, LeftOut, WalkOptions, line_spacing_m, walk_by_gnss,
+    Dropout, LeftOut, WalkLine, WalkOptions, line_spacing_m, walk_by_gnss,
 };
 use crate::survey::grid::{GridOptions, grid_points};
 use crate::survey::hull::Hull;
-use crate::survey::positioned::{Background, LineLevelling, PositionedOptions, process_track};
-use crate::survey::targets::{find_targets, keep_within_hull};
+use crate::survey::positioned::{
+    Background, LineLevelling, PositionedOptions, ProcessedTrack, process_track,
+};
+use crate::survey::process::BaseStation;
+use crate::survey::targets::{TargetOptions, find_targets, keep_within_hull};
 use anyhow::{Context, bail};
 use serde::Serialize;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+mod bounded;
 
 /// Fewest samples on lines with a mappable fix worth a map.
 const MIN_POSITIONED: usize = 50;
@@ -96,21 +103,22 @@ fn strip_letter(kept: usize, by_gnss: bool) -> char {
 }
 
 /// The one-line refusal of a walk too little of which is positioned.
-fn too_little(dir: &Path, w: &GnssWalk, samples: usize, max_sigma_m: f64) -> anyhow::Error {
+fn too_little(dir: &Path, w: &Walked, max_sigma_m: f64) -> anyhow::Error {
     let l = &w.left_out;
     let mut why = format!(
-        "{}: too little of the walk is positioned by GNSS to map: {} of {samples} samples on \
+        "{}: too little of the walk is positioned by GNSS to map: {} of {} samples on \
          {} line(s) found from the track's turns ({} standing, {} turning or off a line, {} \
          without a fix, {} with a fix worse than the limit)",
         dir.display(),
-        w.track.x_m.len(),
+        w.mapped,
+        w.samples,
         w.lines.iter().filter(|l| l.kept > 0).count(),
         l.standing,
         l.off_line,
         l.no_fix,
         l.not_mappable
     );
-    if l.not_mappable > w.track.x_m.len() {
+    if l.not_mappable > w.mapped {
         why.push_str(&format!(
             "; the fixes are neither RTK nor within --gnss-max-sigma {max_sigma_m} m: a larger \
              --gnss-max-sigma maps by them, their σ carried"
@@ -119,8 +127,64 @@ fn too_little(dir: &Path, w: &GnssWalk, samples: usize, max_sigma_m: f64) -> any
     anyhow::anyhow!(why)
 }
 
-/// Maps the session `args.file` by its GNSS track and prints the report.
+/// What the map of a walk is made from, once the arguments, the calibration and the fixes are
+/// read and checked (before any sample is).
+pub(crate) struct Setup {
+    pub dir: PathBuf,
+    pub positions: PathBuf,
+    pub samples_path: PathBuf,
+    pub cal: Option<Calibration>,
+    pub correction: Correction,
+    pub base: Option<BaseStation>,
+    pub fixes: Vec<Fix>,
+    pub frame: LocalFrame,
+    pub walk: WalkOptions,
+    pub processing: PositionedOptions,
+    pub topt: TargetOptions,
+    pub prj: Option<PathBuf>,
+    pub pgw: Option<PathBuf>,
+    pub warnings: Vec<String>,
+}
+
+/// The walk placed and lined: what the report says of it, whether held or streamed.
+pub(crate) struct Walked {
+    pub samples: usize,
+    pub lines: Vec<WalkLine>,
+    pub left_out: LeftOut,
+    pub dropouts: Vec<Dropout>,
+    /// Samples kept.
+    pub mapped: usize,
+    /// Median σ of the fixes at the kept samples, m.
+    pub median_sigma_m: f64,
+    /// The distance between neighbouring lines, m (NaN with fewer than two).
+    pub spacing_m: f64,
+}
+
+/// The walk processed: its points in the receiver's UTM frame (every kept sample when held,
+/// the sub-cells' representatives when bounded) and the σ of the fix at each.
+pub(crate) struct Processed {
+    pub walked: Walked,
+    pub track: ProcessedTrack,
+    pub point_sigma_m: Vec<f64>,
+    /// What reading the samples found to say (a torn last line, a calibration that does not
+    /// fit), after the setup's.
+    pub warnings: Vec<String>,
+}
+
+/// Maps the session `args.file` by its GNSS track and prints the report: held whole with
+/// `--in-memory` or a small `samples.csv`, else in two passes ([`bounded`]).
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let s = setup(&args)?;
+    let p = if bounded::wants_bounded(&args) {
+        bounded::walk(&args, &s)?
+    } else {
+        held(&s)?
+    };
+    finish(&args, s, p)
+}
+
+/// The arguments, the calibration and the fixes read and checked.
+fn setup(args: &Args) -> anyhow::Result<Setup> {
     let dir = args.file.clone();
     let meta = SessionMeta::read(&dir)?;
     let out = &args.out;
@@ -217,54 +281,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             dir.display()
         ),
     };
-    let recorded = read_session_samples(&dir)?;
-    if recorded.torn_tail {
-        warnings.push(format!(
-            "{}: its last line was cut short (left out)",
-            samples_path.display()
-        ));
-    }
-    let rec = crate::io::readers::Recording {
-        path: samples_path.clone(),
-        samples: recorded.samples,
-        has_time: true,
-        ..Default::default()
-    };
-    if rec.samples.is_empty() {
-        bail!("{}: no samples", samples_path.display());
-    }
-    if let Some(c) = &cal {
-        warnings.extend(super::common::calibration_fits(c, &rec)?);
-    }
-    let correction = cal
-        .as_ref()
-        .map_or(Correction::IDENTITY, |c| c.correction());
-    let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
-    let values: Vec<f64> = rec
-        .samples
-        .iter()
-        .map(|s| crate::sample::norm3(correction.apply(s.raw)))
-        .collect();
-    let n_samples = rec.samples.len();
-    // Only the times and values go on.
-    drop(rec);
-    let walk = walk_by_gnss(
-        &times,
-        &values,
-        &read.fixes,
-        &WalkOptions {
-            track,
-            ..WalkOptions::default()
-        },
-    );
-    let kept_lines = walk.lines.iter().filter(|l| l.kept > 0).count();
-    if walk.track.x_m.len() < MIN_POSITIONED || kept_lines < 2 {
-        return Err(too_little(&dir, &walk, n_samples, track.max_sigma_m));
-    }
-    // In the receiver's UTM frame itself, so the grid and its .prj say where it lies.
-    let mut lined = walk.track.clone();
-    lined.x_m.iter_mut().for_each(|x| *x += frame.origin_e_m);
-    lined.y_m.iter_mut().for_each(|y| *y += frame.origin_n_m);
     let processing = PositionedOptions {
         levelling: if args.no_level {
             LineLevelling::None
@@ -277,18 +293,126 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         destagger: args.destagger,
         ..PositionedOptions::default()
     };
-    let processed = process_track(&lined, base.as_ref(), &processing);
-    warnings.extend(processed.warnings.iter().cloned());
-    let spacing = line_spacing_m(&walk.track);
-    // As `map` takes it from a plan, of the measured spacing (to the mm).
-    let cell_m = out.cell.unwrap_or(if spacing.is_finite() {
-        (crate::survey::plan::cell_for_spacing_m(spacing) * 1000.0)
+    Ok(Setup {
+        dir,
+        positions,
+        samples_path,
+        correction: cal
+            .as_ref()
+            .map_or(Correction::IDENTITY, |c| c.correction()),
+        cal,
+        base,
+        fixes: read.fixes,
+        frame,
+        walk: WalkOptions {
+            track,
+            ..WalkOptions::default()
+        },
+        processing,
+        topt,
+        prj,
+        pgw,
+        warnings,
+    })
+}
+
+/// The walk held whole: every sample read, placed, lined and processed.
+fn held(s: &Setup) -> anyhow::Result<Processed> {
+    let mut warnings = Vec::new();
+    let recorded = read_session_samples(&s.dir)?;
+    if recorded.torn_tail {
+        warnings.push(torn_warning(&s.samples_path));
+    }
+    let rec = crate::io::readers::Recording {
+        path: s.samples_path.clone(),
+        samples: recorded.samples,
+        has_time: true,
+        ..Default::default()
+    };
+    if rec.samples.is_empty() {
+        bail!("{}: no samples", s.samples_path.display());
+    }
+    if let Some(c) = &s.cal {
+        warnings.extend(super::common::calibration_fits(c, &rec)?);
+    }
+    let times: Vec<f64> = rec.samples.iter().map(|x| x.t).collect();
+    let values: Vec<f64> = rec
+        .samples
+        .iter()
+        .map(|x| crate::sample::norm3(s.correction.apply(x.raw)))
+        .collect();
+    let n_samples = rec.samples.len();
+    // Only the times and values go on.
+    drop(rec);
+    let walk = walk_by_gnss(&times, &values, &s.fixes, &s.walk);
+    let walked = Walked {
+        samples: n_samples,
+        lines: walk.lines.clone(),
+        left_out: walk.left_out,
+        dropouts: walk.dropouts.clone(),
+        mapped: walk.track.x_m.len(),
+        median_sigma_m: walk.median_sigma_m,
+        spacing_m: line_spacing_m(&walk.track),
+    };
+    refuse_too_little(s, &walked)?;
+    // In the receiver's UTM frame itself, so the grid and its .prj say where it lies.
+    let mut lined = walk.track;
+    lined.x_m.iter_mut().for_each(|x| *x += s.frame.origin_e_m);
+    lined.y_m.iter_mut().for_each(|y| *y += s.frame.origin_n_m);
+    let track = process_track(&lined, s.base.as_ref(), &s.processing);
+    Ok(Processed {
+        walked,
+        track,
+        point_sigma_m: walk.sigma_m,
+        warnings,
+    })
+}
+
+/// Said when the last line of `samples.csv` was cut short.
+pub(crate) fn torn_warning(samples: &Path) -> String {
+    format!(
+        "{}: its last line was cut short (left out)",
+        samples.display()
+    )
+}
+
+/// Refuses a walk too little of which is positioned (fewer than [`MIN_POSITIONED`] samples
+/// kept, or fewer than two lines).
+pub(crate) fn refuse_too_little(s: &Setup, w: &Walked) -> anyhow::Result<()> {
+    let kept_lines = w.lines.iter().filter(|l| l.kept > 0).count();
+    if w.mapped < MIN_POSITIONED || kept_lines < 2 {
+        return Err(too_little(&s.dir, w, s.walk.track.max_sigma_m));
+    }
+    Ok(())
+}
+
+/// The grid's cell: `--cell`, else as `map` takes it from a plan, of the measured spacing (to
+/// the mm).
+pub(crate) fn cell_of(args: &Args, spacing_m: f64) -> f64 {
+    args.out.cell.unwrap_or(if spacing_m.is_finite() {
+        (crate::survey::plan::cell_for_spacing_m(spacing_m) * 1000.0)
             .round()
             .max(1.0)
             / 1000.0
     } else {
         0.25
-    });
+    })
+}
+
+/// The processed walk gridded, its targets found and carried their σ, written and reported.
+fn finish(args: &Args, s: Setup, p: Processed) -> anyhow::Result<()> {
+    let out = &args.out;
+    let Processed {
+        walked: walk,
+        track: processed,
+        point_sigma_m,
+        warnings: read_warnings,
+    } = p;
+    let mut warnings = s.warnings;
+    warnings.extend(read_warnings);
+    warnings.extend(processed.warnings.iter().cloned());
+    let spacing = walk.spacing_m;
+    let cell_m = cell_of(args, spacing);
     let grid = grid_points(
         &processed.x_m,
         &processed.y_m,
@@ -298,17 +422,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             max_edge_m: out.max_edge,
         },
     )
-    .with_context(|| dir.display().to_string())?;
+    .with_context(|| s.dir.display().to_string())?;
     let points: Vec<(f64, f64, f64)> = (0..processed.x_m.len())
         .map(|i| (processed.x_m[i], processed.y_m[i], processed.value[i]))
         .collect();
-    let mut targets = find_targets(&grid, &points, &topt);
+    let mut targets = find_targets(&grid, &points, &s.topt);
     let outside = keep_within_hull(&mut targets, &Hull::of(&processed.x_m, &processed.y_m), 0.0);
     let xy: Vec<(f64, f64)> = points.iter().map(|p| (p.0, p.1)).collect();
     let target_sigma = targets_carry_sigma(
         &mut targets.targets,
         &xy,
-        &walk.sigma_m,
+        &point_sigma_m,
         walk.median_sigma_m,
     );
     let positions_limit = walk.median_sigma_m > 0.5 * cell_m;
@@ -318,8 +442,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             walk.median_sigma_m
         ));
     }
+    let frame = s.frame;
     let crs = out.georef.crs(Some(frame.zone))?;
-    let written = super::positioned::write_all(out, &grid, &targets, crs.as_ref(), prj, pgw)?;
+    let written = super::positioned::write_all(out, &grid, &targets, crs.as_ref(), s.prj, s.pgw)?;
     let lines: Vec<LineRow> = walk
         .lines
         .iter()
@@ -334,18 +459,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         })
         .collect();
     let report = WalkReport {
-        file: dir.display().to_string(),
-        positions: positions.display().to_string(),
-        samples: n_samples,
+        file: s.dir.display().to_string(),
+        positions: s.positions.display().to_string(),
+        samples: walk.samples,
         lines_from: "the track's turns",
         strips: lines
             .iter()
             .map(|l| strip_letter(l.kept, l.by_gnss))
             .collect(),
         lines,
-        mapped: walk.track.x_m.len(),
+        mapped: walk.mapped,
         left_out: walk.left_out,
-        dropouts: walk.dropouts.clone(),
+        dropouts: walk.dropouts,
         line_spacing_m: Some(spacing).filter(|s| s.is_finite()),
         frame: FrameReport {
             zone: frame.zone.label(),

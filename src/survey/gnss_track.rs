@@ -159,15 +159,44 @@ pub struct TrackPoint {
 /// The sensor's position at each of `times` (ascending or not), `None` where the fixes do not
 /// cover it (before the first, after the last, or inside a dropout longer than the limit).
 pub fn positions_at(fixes: &[Fix], times: &[f64], o: &TrackOptions) -> Vec<Option<TrackPoint>> {
-    let good: Vec<&Fix> = fixes
-        .iter()
-        .filter(|f| f.quality.has_position() && f.x_m.is_finite() && f.y_m.is_finite())
-        .collect();
-    let ts: Vec<f64> = good.iter().map(|f| f.t - o.latency_s).collect();
-    times
-        .iter()
-        .map(|&t| position_at(&good, &ts, t, o))
-        .collect()
+    let placer = Placer::new(fixes, o);
+    times.iter().map(|&t| placer.at(t)).collect()
+}
+
+/// The good fixes (a position, finite coordinates) and their times on the samples' clock, found
+/// once: a sample at a time is placed as [`positions_at`] places a slice of them (a streamed
+/// walk places each sample as it goes by).
+#[derive(Clone, Debug)]
+pub struct Placer<'a> {
+    good: Vec<&'a Fix>,
+    ts: Vec<f64>,
+    o: TrackOptions,
+}
+
+impl<'a> Placer<'a> {
+    pub fn new(fixes: &'a [Fix], o: &TrackOptions) -> Self {
+        let good: Vec<&Fix> = fixes
+            .iter()
+            .filter(|f| f.quality.has_position() && f.x_m.is_finite() && f.y_m.is_finite())
+            .collect();
+        let ts: Vec<f64> = good.iter().map(|f| f.t - o.latency_s).collect();
+        Placer { good, ts, o: *o }
+    }
+
+    /// The good fixes, in order.
+    pub fn good(&self) -> &[&'a Fix] {
+        &self.good
+    }
+
+    /// Their times on the samples' clock (less the latency), s.
+    pub fn times(&self) -> &[f64] {
+        &self.ts
+    }
+
+    /// Where the sensor was at `t`, as [`positions_at`] says.
+    pub fn at(&self, t: f64) -> Option<TrackPoint> {
+        position_at(&self.good, &self.ts, t, &self.o)
+    }
 }
 
 fn position_at(good: &[&Fix], ts: &[f64], t: f64, o: &TrackOptions) -> Option<TrackPoint> {

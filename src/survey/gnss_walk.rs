@@ -5,10 +5,13 @@
 //! standing still, turning, a short leg — is left out and counted, as is every sample without
 //! a fix good enough to map by (there is no pace to fall back to).
 
-use super::gnss_map::{StripPositioning, strip_positioning};
-use super::gnss_track::{Fix, TrackOptions, TrackPoint, positions_at};
+use super::gnss_map::StripPositioning;
+use super::gnss_track::{Fix, TrackOptions};
 use super::lines::TurnSplitter;
 use super::positioned::Track;
+
+pub mod stream;
+pub use stream::{Kept, WalkTally, WalkTotals};
 
 /// How the walk is cut into lines.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -98,157 +101,46 @@ enum Leg {
     Line(u32),
 }
 
-/// Places the samples at `times` (their values `value`) by `fixes` and finds the lines.
+/// Places the samples at `times` (their values `value`) by `fixes` and finds the lines: the
+/// walk held whole ([`WalkTally`] a sample at a time, its kept samples collected).
 pub fn walk_by_gnss(times: &[f64], value: &[f64], fixes: &[Fix], o: &WalkOptions) -> GnssWalk {
-    let good: Vec<&Fix> = fixes
-        .iter()
-        .filter(|f| f.quality.has_position() && f.x_m.is_finite() && f.y_m.is_finite())
-        .collect();
-    // On the samples' clock, as `positions_at` takes them.
-    let ts: Vec<f64> = good.iter().map(|f| f.t - o.track.latency_s).collect();
-    let legs = legs_of(&good, &ts, o);
-    let at = positions_at(fixes, times, &o.track);
+    let mut tally = WalkTally::new(fixes, o);
     let n = times.len().min(value.len());
-    let mut left_out = LeftOut::default();
-    // Per splitter line: the track at each of its samples (None: no mappable position).
-    let mut per_line: Vec<(u32, Vec<Option<TrackPoint>>)> = Vec::new();
-    let mut kept: Vec<(usize, u32)> = Vec::new();
-    let mut dropouts: Vec<Dropout> = Vec::new();
-    // Whether the last sample looked at was in a dropout (its samples run on).
-    let mut in_dropout = false;
-    for i in 0..n {
-        let k = ts.partition_point(|&x| x <= times[i]);
-        // The interval the sample lies in, as `positions_at` finds it (exactly on the last fix
-        // still counts).
-        let leg = if k == 0 {
-            None
-        } else if k == ts.len() {
-            legs.last()
-                .copied()
-                .filter(|_| (times[i] - ts[k - 1]).abs() < 1e-9)
-        } else {
-            legs.get(k - 1).copied()
-        };
-        let line = match leg {
-            Some(Leg::Line(l)) => l,
-            Some(Leg::Standing) => {
-                left_out.standing += 1;
-                continue;
-            }
-            Some(Leg::Turn) => {
-                left_out.off_line += 1;
-                continue;
-            }
-            Some(Leg::Gap) | None => {
-                left_out.no_fix += 1;
-                match dropouts.last_mut() {
-                    Some(d) if in_dropout => {
-                        d.to_s = times[i];
-                        d.samples += 1;
-                    }
-                    _ => dropouts.push(Dropout {
-                        from_s: times[i],
-                        to_s: times[i],
-                        samples: 1,
-                        after_line: per_line.len().checked_sub(1),
-                        before_line: None,
-                    }),
-                }
-                in_dropout = true;
-                continue;
-            }
-        };
-        if in_dropout {
-            in_dropout = false;
-            if let Some(d) = dropouts.last_mut() {
-                // The line after it: the one this sample is on (numbered as `per_line` will).
-                let same = per_line.last().is_some_and(|(l, _)| *l == line);
-                d.before_line = Some(if same {
-                    per_line.len() - 1
-                } else {
-                    per_line.len()
-                });
-            }
-        }
-        if per_line.last().is_none_or(|(l, _)| *l != line) {
-            per_line.push((line, Vec::new()));
-        }
-        let a = at[i];
-        if let Some(v) = per_line.last_mut() {
-            v.1.push(a);
-        }
-        match a {
-            Some(p) if p.mappable && value[i].is_finite() => kept.push((i, line)),
-            Some(_) => left_out.not_mappable += 1,
-            None => left_out.no_fix += 1,
-        }
-    }
-    let mut lines: Vec<WalkLine> = per_line
-        .iter()
-        .enumerate()
-        .map(|(k, (_, along))| {
-            let ok = along
-                .iter()
-                .filter(|a| a.is_some_and(|p| p.mappable))
-                .count();
-            WalkLine {
-                positioning: strip_positioning(k, along),
-                kept: ok,
-                unpositioned: along.len() - ok,
-                length_m: 0.0,
-            }
-        })
-        .collect();
     let mut track = Track {
-        t_s: Some(Vec::with_capacity(kept.len())),
+        t_s: Some(Vec::new()),
         ..Track::default()
     };
-    let mut sigma_m = Vec::with_capacity(kept.len());
-    for &(i, line) in &kept {
-        let Some(p) = at[i] else { continue };
-        track.x_m.push(p.x_m);
-        track.y_m.push(p.y_m);
+    let mut sigma_m = Vec::new();
+    for i in 0..n {
+        let Some(k) = tally.push(times[i], value[i]) else {
+            continue;
+        };
+        track.x_m.push(k.x_m);
+        track.y_m.push(k.y_m);
         track.value.push(value[i]);
-        // The splitter's number; renumbered 0, 1, 2, … below.
-        track.line.push(line);
+        track.line.push(k.line);
         if let Some(t) = track.t_s.as_mut() {
             t.push(times[i]);
         }
-        sigma_m.push(p.sigma_m);
+        sigma_m.push(k.sigma_m);
     }
-    renumber_dense(&mut track.line);
-    for (k, (a, b)) in super::lines::line_spans(&track.line)
-        .into_iter()
-        .enumerate()
-    {
-        if let Some(l) = lines.iter_mut().filter(|l| l.kept > 0).nth(k) {
-            l.length_m = (track.x_m[b - 1] - track.x_m[a]).hypot(track.y_m[b - 1] - track.y_m[a]);
-        }
-    }
-    let mut s = sigma_m.clone();
-    s.sort_by(f64::total_cmp);
-    let median_sigma_m = s.get(s.len() / 2).copied().unwrap_or(f64::NAN);
+    let totals = tally.finish();
+    let median_sigma_m = upper_median(&sigma_m);
     GnssWalk {
         track,
         sigma_m,
-        lines,
-        left_out,
-        dropouts,
+        lines: totals.lines,
+        left_out: totals.left_out,
+        dropouts: totals.dropouts,
         median_sigma_m,
     }
 }
 
-/// Lines with no sample kept leave no number: the kept track's lines are 0, 1, 2, … in order.
-fn renumber_dense(line: &mut [u32]) {
-    let mut next = 0u32;
-    let mut prev: Option<u32> = None;
-    for l in line.iter_mut() {
-        if prev.is_some_and(|p| p != *l) {
-            next += 1;
-        }
-        prev = Some(*l);
-        *l = next;
-    }
+/// The median σ as the report gives it: the upper middle of the sorted values (NaN when none).
+pub fn upper_median(values: &[f64]) -> f64 {
+    let mut s = values.to_vec();
+    s.sort_by(f64::total_cmp);
+    s.get(s.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 /// What each interval between consecutive good fixes is: a gap, standing, a turn or a line.

@@ -158,6 +158,9 @@ pub struct LinePass {
     xs: Vec<f64>,
     ys: Vec<f64>,
     vs: Vec<f64>,
+    /// The points' times, s (0 where the rows have none): a sub-cell's representative keeps
+    /// its first point's.
+    ts: Vec<f64>,
     /// Sub-cells of the lines walked like the first (0) and against it (1).
     sets: [SubCells; 2],
     set_values: [Decimated; 2],
@@ -193,6 +196,7 @@ impl LinePass {
             xs: Vec::new(),
             ys: Vec::new(),
             vs: Vec::new(),
+            ts: Vec::new(),
             sets: [SubCells::new(sub_m), SubCells::new(sub_m)],
             set_values: [Decimated::new(SKETCH_VALUES), Decimated::new(SKETCH_VALUES)],
             lines: Vec::new(),
@@ -224,6 +228,20 @@ impl LinePass {
         self.xs.push(x);
         self.ys.push(y);
         self.vs.push(v);
+        self.ts.push(0.0);
+    }
+
+    /// The next point of line `line` (lines numbered by the caller, in walking order: a GNSS
+    /// walk's from its track's turns), at time `t_s`. For a pass made with `labels`.
+    pub fn push_on_line(&mut self, x: f64, y: f64, v: f64, t_s: f64, line: u32) {
+        if self.line_id.is_some_and(|l| l != line) {
+            self.finish_line();
+        }
+        self.line_id = Some(line);
+        self.xs.push(x);
+        self.ys.push(y);
+        self.vs.push(v);
+        self.ts.push(t_s);
     }
 
     fn finish_line(&mut self) {
@@ -257,13 +275,13 @@ impl LinePass {
         let set = usize::from(first.is_some_and(|f| dir[0] * f[0] + dir[1] * f[1] < 0.0));
         let mut profile = SubCells::new(self.sub_m);
         let index = self.lines.len();
-        for ((&x_m, &y_m), &value_nt) in self.xs.iter().zip(&self.ys).zip(&v) {
+        for (((&x_m, &y_m), &value_nt), &t) in self.xs.iter().zip(&self.ys).zip(&v).zip(&self.ts) {
             let p = SurveyPoint {
                 x_m,
                 y_m,
                 value_nt,
                 strip: index,
-                t: 0.0,
+                t,
             };
             self.sets[set].add(p);
             self.set_values[set].push(value_nt);
@@ -282,6 +300,7 @@ impl LinePass {
         });
         self.xs.clear();
         self.ys.clear();
+        self.ts.clear();
         self.vs = v;
         self.vs.clear();
     }

@@ -1,0 +1,341 @@
+//! `map SESSION_DIR` / `grid SESSION_DIR` on a headless GNSS session too long to hold: the
+//! session's samples placed by its fixes and streamed into the positioned survey's bounded
+//! passes ([`crate::survey::positioned::bounded`]), so memory follows the map's area and the
+//! fixes, not the recording's length (an hour at 3 kHz held is ≈ 1 GB).
+//!
+//! What is held: the fixes (10 Hz × 8 h is 288 k of them) and their legs — the lines come from
+//! the track's turns, which the fixes alone decide ([`WalkTally`]) — one line's positions at a
+//! time, and per line a few hundred of its points.
+//!
+//! - Pass 1 reads `samples.csv` (on a thread of its own) and walks it with [`WalkTally`]: every
+//!   count the report gives (samples left out and why, dropouts, each line's cover, σ, kept
+//!   and length) is **exact**, the same code as the held walk. From **bounded sketches**
+//!   ([`Decimated`]: every k-th value, k doubling): the median σ of the kept samples, the
+//!   lines' spacing (each line's median across the walk from its points thinned, its ends
+//!   exact), the track's figures ([`TrackSketch`]: an absolute field or an anomaly, the
+//!   median, the despiking's noise floor) and the samples the calibration's check looks at.
+//! - Pass 2 reads the samples again (up to where pass 1 ended: a session still being written
+//!   is mapped as it was) and hands the kept ones, a line at a time, to [`LinePass`]:
+//!   despiked and levelled on the line held (exact per line), folded into sub-cells of half
+//!   the grid's cell; the grid, targets and hull are made from the sub-cells'
+//!   representatives, each target's σ from the fix at the representative nearest it.
+
+use super::{Processed, Setup, Walked, cell_of, refuse_too_little, torn_warning};
+use crate::cli::map::Args;
+use crate::cli::map_bounded::BOUNDED_FROM_BYTES;
+use crate::io::readers::Recording;
+use crate::io::session::{RowAt, SampleRows, SessionError};
+use crate::sample::Sample;
+use crate::survey::gnss_track::Placer;
+use crate::survey::gnss_walk::{WalkTally, line_spacing_m, upper_median};
+use crate::survey::positioned::bounded::{Decimated, LinePass, SKETCH_VALUES, TrackSketch};
+use crate::survey::positioned::{ProcessedTrack, Track};
+use crate::survey::process::{BaseStation, median};
+use std::path::Path;
+use std::sync::mpsc::sync_channel;
+
+/// Samples in a block handed from the reading thread.
+const BLOCK_SAMPLES: usize = 1 << 16;
+
+/// Samples kept (evenly spread over the walk) for the check that the calibration fits.
+const CHECK_SAMPLES: usize = 40_000;
+
+/// Points a line's sketch keeps for the spacing (twice this at most).
+const LINE_SKETCH_POINTS: usize = 256;
+
+/// True when the session's walk is mapped in two passes: `--bounded`, or a `samples.csv` of
+/// [`BOUNDED_FROM_BYTES`] or more without `--in-memory` (as a planned session chooses).
+pub(super) fn wants_bounded(args: &Args) -> bool {
+    if args.in_memory {
+        return false;
+    }
+    args.bounded
+        || std::fs::metadata(args.file.join(crate::io::session::SAMPLES_FILE))
+            .is_ok_and(|m| m.is_file() && m.len() >= BOUNDED_FROM_BYTES)
+}
+
+/// Both passes: the walk's report figures and its points processed, thinned to sub-cells.
+pub(super) fn walk(args: &Args, s: &Setup) -> anyhow::Result<Processed> {
+    let value = ValueOf::new(s);
+    let mut warnings = Vec::new();
+    let mut first = FirstPass::new(s);
+    let read = stream(&s.dir, None, &mut |block| {
+        for x in block {
+            first.push(x, &value);
+        }
+    })?;
+    if read.torn {
+        warnings.push(torn_warning(&s.samples_path));
+    }
+    if read.samples == 0 {
+        anyhow::bail!("{}: no samples", s.samples_path.display());
+    }
+    if let Some(c) = &s.cal {
+        let check = Recording {
+            path: s.samples_path.clone(),
+            samples: std::mem::take(&mut first.checks.kept),
+            has_time: true,
+            ..Recording::default()
+        };
+        warnings.extend(crate::cli::common::calibration_fits(c, &check)?);
+    }
+    let figures = first.sketch.figures();
+    let diurnal = first.diurnal;
+    let sigma = upper_median(first.sigma.values());
+    let spacing_m = first.spacing_m();
+    let totals = first.tally.finish();
+    let walked = Walked {
+        samples: read.samples,
+        lines: totals.lines,
+        left_out: totals.left_out,
+        dropouts: totals.dropouts,
+        mapped: totals.kept,
+        median_sigma_m: sigma,
+        spacing_m,
+    };
+    refuse_too_little(s, &walked)?;
+    let cell_m = cell_of(args, spacing_m);
+    let (e0, n0) = (s.frame.origin_e_m, s.frame.origin_n_m);
+    let mut pass = LinePass::new(s.processing, figures, true, 0.5 * cell_m);
+    let mut tally = WalkTally::new(&s.fixes, &s.walk);
+    let mut kept = 0;
+    stream(&s.dir, Some((read.start, read.end)), &mut |block| {
+        for x in block {
+            let (t, v, d) = value.of(x);
+            if let Some(k) = tally.push(t, v) {
+                kept += 1;
+                pass.push_on_line(k.x_m + e0, k.y_m + n0, v - d, t, k.line);
+            }
+        }
+    })?;
+    if kept != walked.mapped {
+        anyhow::bail!(
+            "{}: read twice, it kept {} samples then {kept} (was it changed while being mapped?)",
+            s.samples_path.display(),
+            walked.mapped
+        );
+    }
+    let b = pass.finish();
+    // The σ of the fix at each representative (its first point's time).
+    let placer = Placer::new(&s.fixes, &s.walk.track);
+    let point_sigma_m = b
+        .points
+        .iter()
+        .map(|p| placer.at(p.t).map_or(f64::NAN, |a| a.sigma_m))
+        .collect();
+    let track = ProcessedTrack {
+        x_m: b.points.iter().map(|p| p.x_m).collect(),
+        y_m: b.points.iter().map(|p| p.y_m).collect(),
+        value: b.points.iter().map(|p| p.value_nt).collect(),
+        line: b.points.iter().map(|p| p.strip as u32).collect(),
+        lines: b.lines,
+        background: b.background,
+        stagger_m: b.stagger_m,
+        destaggered: b.destaggered,
+        spikes: b.spikes,
+        diurnal_range_nt: value.base.is_some().then_some(diurnal.1 - diurnal.0),
+        warnings: Vec::new(),
+    };
+    Ok(Processed {
+        walked,
+        track,
+        point_sigma_m,
+        warnings,
+    })
+}
+
+/// A sample's time and value as the held path makes them: the corrected |B|, and the base
+/// station's variation at its time (which `process_track` removes).
+struct ValueOf<'a> {
+    correction: crate::calib::Correction,
+    base: Option<(&'a BaseStation, f64)>,
+}
+
+impl<'a> ValueOf<'a> {
+    fn new(s: &'a Setup) -> Self {
+        ValueOf {
+            correction: s.correction,
+            base: s
+                .base
+                .as_ref()
+                .filter(|b| !b.is_empty())
+                .map(|b| (b, median(&b.total_nt))),
+        }
+    }
+
+    /// The time, the value the walk is placed with (the corrected |B|) and the variation.
+    fn of(&self, s: &Sample) -> (f64, f64, f64) {
+        let v = crate::sample::norm3(self.correction.apply(s.raw));
+        let d = self.base.map_or(0.0, |(b, med)| b.variation_at(s.t, med));
+        (s.t, v, d)
+    }
+}
+
+/// Pass 1: the walk tallied, and the sketches of what needs the whole of it.
+struct FirstPass<'a> {
+    tally: WalkTally<'a>,
+    sketch: TrackSketch,
+    sigma: Decimated,
+    /// The base station's variation at the kept samples, least and most, nT.
+    diurnal: (f64, f64),
+    lines: Vec<LineSketch>,
+    checks: Checks,
+    origin: (f64, f64),
+}
+
+/// A kept line's points for its spacing: its ends exact, its points between thinned.
+struct LineSketch {
+    xs: Decimated,
+    ys: Decimated,
+    last: (f64, f64),
+}
+
+impl<'a> FirstPass<'a> {
+    fn new(s: &'a Setup) -> Self {
+        FirstPass {
+            tally: WalkTally::new(&s.fixes, &s.walk),
+            sketch: TrackSketch::default(),
+            sigma: Decimated::new(SKETCH_VALUES),
+            diurnal: (f64::INFINITY, f64::NEG_INFINITY),
+            lines: Vec::new(),
+            checks: Checks::default(),
+            origin: (s.frame.origin_e_m, s.frame.origin_n_m),
+        }
+    }
+
+    fn push(&mut self, x: &Sample, value: &ValueOf<'_>) {
+        self.checks.offer(x);
+        // The walk is placed by the value before the base station's variation, as the held
+        // walk is; the figures are of the value after it, as `process_track` takes them.
+        let (t, v, d) = value.of(x);
+        let Some(k) = self.tally.push(t, v) else {
+            return;
+        };
+        self.sigma.push(k.sigma_m);
+        self.diurnal = (self.diurnal.0.min(d), self.diurnal.1.max(d));
+        self.sketch
+            .push(k.x_m + self.origin.0, k.y_m + self.origin.1, v - d);
+        if self.lines.len() <= k.line as usize {
+            self.lines.push(LineSketch {
+                xs: Decimated::new(LINE_SKETCH_POINTS),
+                ys: Decimated::new(LINE_SKETCH_POINTS),
+                last: (k.x_m, k.y_m),
+            });
+        }
+        if let Some(l) = self.lines.last_mut() {
+            l.xs.push(k.x_m);
+            l.ys.push(k.y_m);
+            l.last = (k.x_m, k.y_m);
+        }
+    }
+
+    /// The lines' spacing from their sketches (each line's first point, its thinned points and
+    /// its last: the main axis from the exact ends, each line's median across from the rest).
+    fn spacing_m(&self) -> f64 {
+        let mut t = Track::default();
+        for (k, l) in self.lines.iter().enumerate() {
+            let xs = l.xs.values().iter().chain([&l.last.0]);
+            let ys = l.ys.values().iter().chain([&l.last.1]);
+            for (&x, &y) in xs.zip(ys) {
+                t.x_m.push(x);
+                t.y_m.push(y);
+                t.line.push(k as u32);
+            }
+        }
+        line_spacing_m(&t)
+    }
+}
+
+/// Every k-th sample of the walk for the calibration's check, k doubling past
+/// [`CHECK_SAMPLES`], so the kept ones span the whole walk.
+struct Checks {
+    kept: Vec<Sample>,
+    every: usize,
+    offered: usize,
+}
+
+impl Default for Checks {
+    fn default() -> Self {
+        Checks {
+            kept: Vec::new(),
+            every: 1,
+            offered: 0,
+        }
+    }
+}
+
+impl Checks {
+    fn offer(&mut self, s: &Sample) {
+        let i = self.offered;
+        self.offered += 1;
+        if !i.is_multiple_of(self.every) {
+            return;
+        }
+        self.kept.push(*s);
+        if self.kept.len() >= 2 * CHECK_SAMPLES {
+            let mut k = 0;
+            self.kept.retain(|_| {
+                k += 1;
+                k % 2 == 1
+            });
+            self.every *= 2;
+        }
+    }
+}
+
+/// One pass over `samples.csv`: where its rows began and ended, how many, whether its last
+/// line was torn.
+struct Read {
+    start: RowAt,
+    end: RowAt,
+    samples: usize,
+    torn: bool,
+}
+
+/// Reads the session's samples on a thread of its own, in blocks, from its first row (or from
+/// `range`'s start up to its end's offset: an earlier pass's) and hands each block to `visit`.
+fn stream(
+    dir: &Path,
+    range: Option<(RowAt, RowAt)>,
+    visit: &mut dyn FnMut(&[Sample]),
+) -> anyhow::Result<Read> {
+    std::thread::scope(|scope| {
+        let (to, blocks) = sync_channel::<Vec<Sample>>(2);
+        let reader = scope.spawn(move || -> Result<Read, SessionError> {
+            let mut rows = match range {
+                None => SampleRows::open(dir)?,
+                Some((start, end)) => SampleRows::at(dir, start, end.offset)?,
+            };
+            let start = rows.position();
+            let mut block = Vec::with_capacity(BLOCK_SAMPLES);
+            let mut samples = 0;
+            for s in rows.by_ref() {
+                block.push(s?);
+                if block.len() == BLOCK_SAMPLES {
+                    samples += block.len();
+                    let full = std::mem::replace(&mut block, Vec::with_capacity(BLOCK_SAMPLES));
+                    if to.send(full).is_err() {
+                        break;
+                    }
+                }
+            }
+            samples += block.len();
+            if !block.is_empty() {
+                let _ = to.send(block);
+            }
+            Ok(Read {
+                start,
+                end: rows.position(),
+                samples,
+                torn: rows.torn_tail(),
+            })
+        });
+        for b in blocks {
+            visit(&b);
+        }
+        let read = reader
+            .join()
+            .map_err(|_| anyhow::anyhow!("the thread reading the session's samples failed"))??;
+        Ok(read)
+    })
+}
