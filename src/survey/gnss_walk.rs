@@ -260,15 +260,25 @@ fn trim_turns(good: &[&Fix], legs: &mut [Leg], o: &WalkOptions) {
 pub fn line_spacing_m(track: &Track) -> f64 {
     let spans = super::lines::line_spans(&track.line);
     let axis = super::lines::main_axis(&track.x_m, &track.y_m, &spans);
-    let mut across: Vec<f64> = spans
+    let across: Vec<f64> = spans
         .iter()
         .map(|&(a, b)| {
             let c: Vec<f64> = (a..b)
-                .map(|i| track.x_m[i] * axis[1] - track.y_m[i] * axis[0])
+                .map(|i| across_of(track.x_m[i], track.y_m[i], axis))
                 .collect();
             crate::numeric::robust::median(&c)
         })
         .collect();
+    spacing_of_lines(across)
+}
+
+/// Where a point lies across the walk's main axis `axis`, m.
+pub fn across_of(x_m: f64, y_m: f64, axis: [f64; 2]) -> f64 {
+    x_m * axis[1] - y_m * axis[0]
+}
+
+/// [`line_spacing_m`] from each line's median position across the main axis.
+pub fn spacing_of_lines(mut across: Vec<f64>) -> f64 {
     across.sort_by(f64::total_cmp);
     let gaps: Vec<f64> = across
         .windows(2)

@@ -380,3 +380,164 @@ fn a_positions_file_with_bytes_that_are_not_text_is_refused_naming_the_line() {
     let o = map_session(&dir, &[]);
     assert_fails_saying(&o, "positions.csv, line 2: bytes that are not UTF-8 text");
 }
+
+/// Maps `dir` held (`--in-memory`) and in two passes (`--bounded`) with `extra`, and checks
+/// the two reports say the same: the walk's counts, lines and notes exactly; the spacing, the
+/// grid's cell and σ to the mm; the targets' count, and each within 0.05 m of the held one's
+/// (a target no dipole was fitted to lies on the grid's peak node: within one cell).
+fn held_and_bounded_agree(dir: &Path, extra: &[&str]) -> (serde_json::Value, serde_json::Value) {
+    let with = |how: &str| {
+        let mut a = vec![how, "--json"];
+        a.extend_from_slice(extra);
+        let o = map_session(dir, &a);
+        assert!(o.status.success(), "{how}: {}", text(&o));
+        json(&o)
+    };
+    let (held, bounded) = (with("--in-memory"), with("--bounded"));
+    for key in [
+        "samples",
+        "lines_from",
+        "strips",
+        "lines",
+        "mapped",
+        "left_out",
+        "dropouts",
+        "frame",
+        "crs",
+        "positions_limit",
+        "warnings",
+        "diurnal_range_nt",
+    ] {
+        assert_eq!(held[key], bounded[key], "{key}: held vs bounded");
+    }
+    assert_eq!(
+        held["background"]["absolute"],
+        bounded["background"]["absolute"]
+    );
+    let close = |key: &str, tol: f64| {
+        let (a, b) = (held[key].as_f64(), bounded[key].as_f64());
+        assert!(
+            matches!((a, b), (Some(a), Some(b)) if (a - b).abs() <= tol),
+            "{key}: held {a:?}, bounded {b:?}"
+        );
+    };
+    close("line_spacing_m", 1e-3);
+    close("sigma_m", 1e-3);
+    // From the sketches and the sub-cells: near, not equal (said, not checked).
+    for key in ["spikes", "noise_sigma_nt", "threshold_nt"] {
+        eprintln!("{key}: held {}, bounded {}", held[key], bounded[key]);
+    }
+    eprintln!(
+        "background median: held {}, bounded {}",
+        held["background"]["median"], bounded["background"]["median"]
+    );
+    let cell_m = held["grid"]["cell_m"].as_f64().unwrap();
+    assert_eq!(held["grid"]["cell_m"], bounded["grid"]["cell_m"]);
+    let (ht, bt) = (
+        held["targets"].as_array().unwrap(),
+        bounded["targets"].as_array().unwrap(),
+    );
+    assert_eq!(ht.len(), bt.len(), "targets: held {ht:?}\nbounded {bt:?}");
+    let xy = |t: &serde_json::Value| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap());
+    let (hs, bs) = (
+        held["target_position_sigma_m"].as_array().unwrap(),
+        bounded["target_position_sigma_m"].as_array().unwrap(),
+    );
+    for (t, s) in bt.iter().zip(bs) {
+        let (x, y) = xy(t);
+        let (d, k) = ht
+            .iter()
+            .enumerate()
+            .map(|(k, h)| ((xy(h).0 - x).hypot(xy(h).1 - y), k))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .unwrap();
+        eprintln!(
+            "bounded target ({x:.3}, {y:.3}) {d:.3} m from the held one, σ {s} against {}",
+            hs[k]
+        );
+        let fitted = t["depth_m"].is_f64() && ht[k]["depth_m"].is_f64();
+        let tol = if fitted { 0.05 } else { cell_m.max(0.05) };
+        assert!(d <= tol + 1e-9, "{t} vs {}", ht[k]);
+        assert!(
+            (s.as_f64().unwrap() - hs[k].as_f64().unwrap()).abs() < 1e-3,
+            "{s} vs {}",
+            hs[k]
+        );
+    }
+    (held, bounded)
+}
+
+#[test]
+fn a_session_mapped_in_two_passes_says_what_the_held_map_says() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = gnss_session(root.path(), "rtk", 11);
+    let (held, _) = held_and_bounded_agree(&dir, &[]);
+    assert_eq!(held["targets"].as_array().unwrap().len(), 3, "{held}");
+    // `grid` (no levelling, no despiking) alike.
+    for how in ["--in-memory", "--bounded"] {
+        let g = run(&["grid", dir.to_str().unwrap(), how]);
+        assert!(g.status.success(), "{how}: {}", text(&g));
+        assert!(text(&g).contains("lines found from the track's turns"));
+    }
+    // Dropouts and autonomous stretches: the same left out, the same notes.
+    let (survey, log) = simulate_survey_with_gnss(root.path(), "rtk", 5);
+    let (mut fixes, _, _, _) =
+        read_nmea_log(&std::fs::read_to_string(&log).unwrap(), Some(sim_frame()));
+    fixes.retain(|f| !(80.0..88.0).contains(&f.t));
+    for f in fixes.iter_mut().filter(|f| (150.0..160.0).contains(&f.t)) {
+        f.quality = FixQuality::Autonomous;
+        f.sigma_m = Some(1.5);
+    }
+    let lost = root.path().join("lost");
+    write_session(&lost, &survey_samples(&survey), &fixes);
+    let (held, _) = held_and_bounded_agree(&lost, &[]);
+    assert!(held["dropouts"].as_array().unwrap().len() >= 1, "{held}");
+    assert!(held["strips"].as_str().unwrap().contains('g'), "{held}");
+    // Autonomous fixes allowed by their σ: the positions limit the map, both ways.
+    let auto = gnss_session(root.path(), "autonomous", 11);
+    let (held, _) = held_and_bounded_agree(&auto, &["--gnss-max-sigma", "3"]);
+    assert_eq!(held["positions_limit"], true, "{held}");
+}
+
+#[test]
+fn the_two_pass_map_refuses_what_the_held_map_refuses() {
+    let root = tempfile::tempdir().unwrap();
+    // Autonomous fixes without --gnss-max-sigma: too little positioned, in one line.
+    let dir = gnss_session(root.path(), "autonomous", 11);
+    let held = map_session(&dir, &["--in-memory"]);
+    let bounded = map_session(&dir, &["--bounded"]);
+    for o in [&held, &bounded] {
+        assert_fails_saying(o, "too little of the walk is positioned");
+        assert_fails_saying(o, "--gnss-max-sigma");
+        assert_eq!(String::from_utf8_lossy(&o.stderr).trim().lines().count(), 1);
+    }
+    assert_eq!(held.stderr, bounded.stderr);
+    // A walk that stands still: nothing on a line.
+    let samples: Vec<Sample> = (0..5000)
+        .map(|k| Sample {
+            t: k as f64 / 250.0,
+            raw: [20_000.0, 1_000.0, 45_000.0],
+        })
+        .collect();
+    let (lat, lon) = sim_frame().to_latlon(1.0, 1.0);
+    let standing: Vec<Fix> = (0..100)
+        .map(|k| Fix {
+            t: k as f64 * 0.2,
+            utc_s: Some(k as f64 * 0.2),
+            lat_deg: lat,
+            lon_deg: lon,
+            x_m: 1.0,
+            y_m: 1.0,
+            quality: FixQuality::RtkFixed,
+            hdop: Some(0.7),
+            sigma_m: Some(0.02),
+        })
+        .collect();
+    let still = root.path().join("still");
+    write_session(&still, &samples, &standing);
+    let held = map_session(&still, &["--in-memory"]);
+    let bounded = map_session(&still, &["--bounded"]);
+    assert_fails_saying(&bounded, "too little of the walk is positioned");
+    assert_fails_saying(&bounded, "standing");
+    assert_eq!(held.stderr, bounded.stderr, "{}", text(&bounded));
+}

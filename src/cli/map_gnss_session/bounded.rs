@@ -27,8 +27,12 @@ use crate::io::readers::Recording;
 use crate::io::session::{RowAt, SampleRows, SessionError};
 use crate::sample::Sample;
 use crate::survey::gnss_track::Placer;
-use crate::survey::gnss_walk::{WalkTally, line_spacing_m, upper_median};
-use crate::survey::positioned::bounded::{Decimated, LinePass, SKETCH_VALUES, TrackSketch};
+use crate::survey::gnss_walk::{
+    Kept, WalkTally, across_of, line_spacing_m, spacing_of_lines, upper_median,
+};
+use crate::survey::positioned::bounded::{
+    Decimated, LinePass, SKETCH_VALUES, TrackFigures, TrackSketch,
+};
 use crate::survey::positioned::{ProcessedTrack, Track};
 use crate::survey::process::{BaseStation, median};
 use std::path::Path;
@@ -82,40 +86,45 @@ pub(super) fn walk(args: &Args, s: &Setup) -> anyhow::Result<Processed> {
     let figures = first.sketch.figures();
     let diurnal = first.diurnal;
     let sigma = upper_median(first.sigma.values());
-    let spacing_m = first.spacing_m();
+    let rough_spacing_m = first.spacing_m();
+    let axis = first.axis();
     let totals = first.tally.finish();
-    let walked = Walked {
+    let mut walked = Walked {
         samples: read.samples,
         lines: totals.lines,
         left_out: totals.left_out,
         dropouts: totals.dropouts,
         mapped: totals.kept,
         median_sigma_m: sigma,
-        spacing_m,
+        spacing_m: rough_spacing_m,
     };
     refuse_too_little(s, &walked)?;
-    let cell_m = cell_of(args, spacing_m);
-    let (e0, n0) = (s.frame.origin_e_m, s.frame.origin_n_m);
-    let mut pass = LinePass::new(s.processing, figures, true, 0.5 * cell_m);
-    let mut tally = WalkTally::new(&s.fixes, &s.walk);
-    let mut kept = 0;
-    stream(&s.dir, Some((read.start, read.end)), &mut |block| {
-        for x in block {
-            let (t, v, d) = value.of(x);
-            if let Some(k) = tally.push(t, v) {
-                kept += 1;
-                pass.push_on_line(k.x_m + e0, k.y_m + n0, v - d, t, k.line);
+    let second = |cell_m: f64| -> anyhow::Result<SecondPass> {
+        let mut p = SecondPass::new(s, figures, cell_m, axis);
+        stream(&s.dir, Some((read.start, read.end)), &mut |block| {
+            for x in block {
+                p.push(x, &value);
             }
+        })?;
+        if p.kept != walked.mapped {
+            anyhow::bail!(
+                "{}: read twice, it kept {} samples then {} (was it changed while being mapped?)",
+                s.samples_path.display(),
+                walked.mapped,
+                p.kept
+            );
         }
-    })?;
-    if kept != walked.mapped {
-        anyhow::bail!(
-            "{}: read twice, it kept {} samples then {kept} (was it changed while being mapped?)",
-            s.samples_path.display(),
-            walked.mapped
-        );
+        Ok(p)
+    };
+    // The cell from the spacing of the lines' sketches; pass 2 measures it exactly, and in
+    // the rare case the exact one makes another cell, pass 2 is made again with that.
+    let rough_cell_m = cell_of(args, rough_spacing_m);
+    let mut pass = second(rough_cell_m)?;
+    walked.spacing_m = pass.spacing.finish();
+    if cell_of(args, walked.spacing_m) != rough_cell_m {
+        pass = second(cell_of(args, walked.spacing_m))?;
     }
-    let b = pass.finish();
+    let b = pass.lines.finish();
     // The σ of the fix at each representative (its first point's time).
     let placer = Placer::new(&s.fixes, &s.walk.track);
     let point_sigma_m = b
@@ -188,6 +197,7 @@ struct LineSketch {
     xs: Decimated,
     ys: Decimated,
     last: (f64, f64),
+    count: usize,
 }
 
 impl<'a> FirstPass<'a> {
@@ -220,13 +230,33 @@ impl<'a> FirstPass<'a> {
                 xs: Decimated::new(LINE_SKETCH_POINTS),
                 ys: Decimated::new(LINE_SKETCH_POINTS),
                 last: (k.x_m, k.y_m),
+                count: 0,
             });
         }
         if let Some(l) = self.lines.last_mut() {
             l.xs.push(k.x_m);
             l.ys.push(k.y_m);
             l.last = (k.x_m, k.y_m);
+            l.count += 1;
         }
+    }
+
+    /// The walk's main axis, exactly as [`line_spacing_m`] finds it from the kept lines' ends
+    /// (a line of one point has none).
+    fn axis(&self) -> [f64; 2] {
+        let (mut xs, mut ys, mut spans) = (Vec::new(), Vec::new(), Vec::new());
+        for l in &self.lines {
+            let a = xs.len();
+            let first = (l.xs.values()[0], l.ys.values()[0]);
+            xs.push(first.0);
+            ys.push(first.1);
+            if l.count > 1 {
+                xs.push(l.last.0);
+                ys.push(l.last.1);
+            }
+            spans.push((a, xs.len()));
+        }
+        crate::survey::lines::main_axis(&xs, &ys, &spans)
     }
 
     /// The lines' spacing from their sketches (each line's first point, its thinned points and
@@ -243,6 +273,78 @@ impl<'a> FirstPass<'a> {
             }
         }
         line_spacing_m(&t)
+    }
+}
+
+/// Pass 2: the kept samples, a line at a time, into the positioned survey's line pass, and
+/// each line's position across the walk measured exactly on the line held.
+struct SecondPass<'a> {
+    tally: WalkTally<'a>,
+    lines: LinePass,
+    spacing: SpacingPass,
+    origin: (f64, f64),
+    kept: usize,
+}
+
+impl<'a> SecondPass<'a> {
+    fn new(s: &'a Setup, figures: TrackFigures, cell_m: f64, axis: [f64; 2]) -> Self {
+        SecondPass {
+            tally: WalkTally::new(&s.fixes, &s.walk),
+            lines: LinePass::new(s.processing, figures, true, 0.5 * cell_m),
+            spacing: SpacingPass {
+                axis,
+                line: None,
+                across: Vec::new(),
+                medians: Vec::new(),
+            },
+            origin: (s.frame.origin_e_m, s.frame.origin_n_m),
+            kept: 0,
+        }
+    }
+
+    fn push(&mut self, x: &Sample, value: &ValueOf<'_>) {
+        let (t, v, d) = value.of(x);
+        let Some(k) = self.tally.push(t, v) else {
+            return;
+        };
+        self.kept += 1;
+        self.spacing.push(&k);
+        let (e0, n0) = self.origin;
+        self.lines
+            .push_on_line(k.x_m + e0, k.y_m + n0, v - d, t, k.line);
+    }
+}
+
+/// Each kept line's median position across the main axis, from the line held (exact: what
+/// [`line_spacing_m`] computes over the whole track).
+struct SpacingPass {
+    axis: [f64; 2],
+    line: Option<u32>,
+    across: Vec<f64>,
+    medians: Vec<f64>,
+}
+
+impl SpacingPass {
+    fn push(&mut self, k: &Kept) {
+        if self.line.is_some_and(|l| l != k.line) {
+            self.end_line();
+        }
+        self.line = Some(k.line);
+        self.across.push(across_of(k.x_m, k.y_m, self.axis));
+    }
+
+    fn end_line(&mut self) {
+        if !self.across.is_empty() {
+            self.medians
+                .push(crate::numeric::robust::median(&self.across));
+        }
+        self.across.clear();
+    }
+
+    /// The lines' spacing, m.
+    fn finish(&mut self) -> f64 {
+        self.end_line();
+        spacing_of_lines(std::mem::take(&mut self.medians))
     }
 }
 
