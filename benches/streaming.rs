@@ -12,6 +12,11 @@
 //! the streamed ones. `FLUXMAP_BENCH_ONLY=map` runs `map` alone (each size twice, the survey
 //! simulated once); with `FLUXMAP_MAP_STAGES=1` as well, `map` prints the wall and CPU time of
 //! each of its stages (pass 1, segmentation, pass 2, levelling/grid/targets, exports).
+//! `FLUXMAP_BENCH_ONLY=gnss` runs `map SESSION_DIR` alone on a simulated hour's headless GNSS
+//! session at 3 kHz (`simulate survey` with its receiver at 10 Hz, written as `record --gnss`
+//! writes a session: samples, positions, `[gnss]`, no plan), bounded (the default) and
+//! `--in-memory`, and says whether their targets agree (`FLUXMAP_BENCH_GNSS_STRIPS` for fewer
+//! than 34 strips of 100 m).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -207,12 +212,172 @@ fn session_hour(dir: &Path) {
     );
 }
 
+/// The plan of the GNSS session's walk: strips × 100 m, 1 m apart, at 1 m/s (≈ 104.6 s a strip
+/// with its turn: 34 strips are an hour).
+const GNSS_PLAN: [&str; 6] = ["--length", "100", "--spacing", "1", "--speed", "1"];
+
+/// An hour's walk at 3 kHz with a 10 Hz RTK receiver, simulated, written as a headless session
+/// (`record --gnss`'s layout: `samples.csv`, `positions.csv`, `[gnss]` with its frame, no plan)
+/// with the library's session and positions writers.
+fn gnss_session(dir: &Path, strips: usize) -> PathBuf {
+    use fluxmap::io::gnss::positions::PositionsWriter;
+    use fluxmap::io::session::{GnssMeta, Session, SessionMeta};
+    let (survey, log) = (dir.join("gnss_walk.csv"), dir.join("gnss_walk.nmea"));
+    let n = strips.to_string();
+    let mut sim = vec![
+        "simulate", "survey", "--sensor", "generic", "--rate", "3000",
+    ];
+    sim.extend(["--strips", &n]);
+    sim.extend(GNSS_PLAN);
+    sim.extend([
+        "--target",
+        "20,30,0.8,3",
+        "--target",
+        "14,70,0.6,2",
+        "--pace-jitter",
+        "0.05",
+        "--gnss-rate",
+        "5",
+        "--gnss-out",
+        s(&log),
+        "-o",
+        s(&survey),
+    ]);
+    let f = timed(&sim);
+    println!(
+        "gnss      simulated {strips} strips at 3 kHz: wall {:.1} s, CPU {:.1} s",
+        f.wall_s, f.cpu_s
+    );
+    let frame = fluxmap::survey::geo::LocalFrame::about(59.8586, 17.6389).expect("a place");
+    let nmea = std::fs::read_to_string(&log).expect("the simulated NMEA");
+    let (fixes, _, _, _) = fluxmap::io::gnss::read_nmea_log(&nmea, Some(frame));
+    drop(nmea);
+    let session = dir.join("gnss_session");
+    let meta = SessionMeta {
+        created_utc: "2026-12-24T10:00:00Z".into(),
+        sensor: "generic".into(),
+        source: "sim".into(),
+        rate_hz: Some(RATE_HZ),
+        gnss: Some(GnssMeta {
+            source: "sim".into(),
+            ..GnssMeta::default()
+        }),
+        ..SessionMeta::default()
+    };
+    let mut w = Session::create(&session, meta).expect("a session");
+    let text = std::io::BufReader::new(std::fs::File::open(&survey).expect("the survey"));
+    let mut chunk = Vec::with_capacity(1 << 16);
+    for line in std::io::BufRead::lines(text).skip(1) {
+        let line = line.expect("the survey reads");
+        let v: Vec<f64> = line
+            .split(',')
+            .take(4)
+            .map(|x| x.parse().expect("a number"))
+            .collect();
+        chunk.push(fluxmap::sample::Sample::new(v[0], [v[1], v[2], v[3]]));
+        if chunk.len() == chunk.capacity() {
+            w.append(&chunk).expect("appended");
+            chunk.clear();
+        }
+    }
+    w.append(&chunk).expect("appended");
+    let mut p = PositionsWriter::open(&session).expect("positions.csv");
+    for x in &fixes {
+        p.write(x, frame.zone).expect("a fix written");
+    }
+    p.sync().expect("positions.csv synced");
+    if let Some(g) = w.meta_mut().gnss.as_mut() {
+        g.fixes = fixes.len() as u64;
+        g.note_frame(Some(frame));
+    }
+    w.close().expect("the session closed");
+    let _ = std::fs::remove_file(&survey);
+    let _ = std::fs::remove_file(&log);
+    session
+}
+
+/// `map SESSION_DIR` on the simulated GNSS session, bounded and held: their figures and whether
+/// their targets agree (the same count, each within 0.05 m).
+fn map_gnss_session(dir: &Path) {
+    let strips = std::env::var("FLUXMAP_BENCH_GNSS_STRIPS").map_or(34, |v| {
+        v.parse().expect("FLUXMAP_BENCH_GNSS_STRIPS is a number")
+    });
+    let session = gnss_session(dir, strips);
+    let mb = std::fs::metadata(session.join("samples.csv")).map_or(0, |m| m.len()) as f64 / 1e6;
+    let fixes = std::fs::read_to_string(session.join("positions.csv"))
+        .map_or(0, |t| t.lines().count().saturating_sub(1));
+    let mut reports = Vec::new();
+    for how in ["--bounded", "--in-memory"] {
+        let mut cmd = Command::new(BIN);
+        cmd.args(["map", s(&session), "--uncalibrated", "--json", how]);
+        let (f, out) = timed::under_time(&cmd);
+        assert!(
+            out.status.success(),
+            "map {how} failed:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let r: serde_json::Value =
+            serde_json::from_slice(&out.stdout).expect("map's report is JSON");
+        let samples = r["samples"].as_u64().unwrap_or(0) as usize;
+        print(
+            &format!("gnss {}", how.trim_start_matches('-')),
+            samples,
+            &f,
+            &format!(
+                "  ({samples} samples, {:.2} h, {mb:.0} MB of CSV, {fixes} fixes; {} lines, {} targets)",
+                samples as f64 / RATE_HZ / 3600.0,
+                r["lines"].as_array().map_or(0, Vec::len),
+                r["targets"].as_array().map_or(0, Vec::len)
+            ),
+        );
+        reports.push(r);
+    }
+    let xy = |t: &serde_json::Value| {
+        (
+            t["x"].as_f64().unwrap_or(f64::NAN),
+            t["y"].as_f64().unwrap_or(f64::NAN),
+        )
+    };
+    let (b, h) = (&reports[0], &reports[1]);
+    let (bt, ht) = (
+        b["targets"].as_array().cloned().unwrap_or_default(),
+        h["targets"].as_array().cloned().unwrap_or_default(),
+    );
+    let worst = bt
+        .iter()
+        .map(|t| {
+            ht.iter()
+                .map(|u| (xy(t).0 - xy(u).0).hypot(xy(t).1 - xy(u).1))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max);
+    let same_walk = ["lines", "mapped", "left_out", "dropouts", "strips"]
+        .iter()
+        .all(|k| b[k] == h[k]);
+    println!(
+        "gnss      bounded vs held: {} and {} targets, farthest {worst:.3} m apart: {}; lines, left out and dropouts {}",
+        bt.len(),
+        ht.len(),
+        if bt.len() == ht.len() && worst <= 0.05 {
+            "agree"
+        } else {
+            "DISAGREE"
+        },
+        if same_walk { "the same" } else { "DIFFER" }
+    );
+    let _ = std::fs::remove_dir_all(&session);
+}
+
 fn main() {
     // `cargo bench` passes --bench; a test run (`cargo test --benches`) is not one.
     if !std::env::args().any(|a| a == "--bench") {
         return;
     }
     let dir = tempfile::tempdir().expect("a temporary directory");
+    if only("gnss") {
+        map_gnss_session(dir.path());
+        return;
+    }
     let rows: Vec<usize> = match std::env::var("FLUXMAP_BENCH_ROWS") {
         Ok(n) => vec![n.parse().expect("FLUXMAP_BENCH_ROWS is a number")],
         Err(_) => vec![10_000_000, 30_000_000],

@@ -491,7 +491,7 @@ fn a_session_mapped_in_two_passes_says_what_the_held_map_says() {
     let lost = root.path().join("lost");
     write_session(&lost, &survey_samples(&survey), &fixes);
     let (held, _) = held_and_bounded_agree(&lost, &[]);
-    assert!(held["dropouts"].as_array().unwrap().len() >= 1, "{held}");
+    assert!(!held["dropouts"].as_array().unwrap().is_empty(), "{held}");
     assert!(held["strips"].as_str().unwrap().contains('g'), "{held}");
     // Autonomous fixes allowed by their σ: the positions limit the map, both ways.
     let auto = gnss_session(root.path(), "autonomous", 11);
