@@ -386,4 +386,39 @@ mod tests {
         assert!(w.left_out.not_mappable > 400, "{:?}", w.left_out);
         assert!(w.lines.iter().any(|l| !l.positioning.by_gnss));
     }
+
+    #[test]
+    fn the_walk_tallied_a_sample_at_a_time_holds_one_line_at_a_time() {
+        let fixes = zigzag_fixes(6);
+        let t_end = fixes.last().unwrap().t;
+        let n = (t_end * 100.0) as usize;
+        let mut tally = WalkTally::new(&fixes, &WalkOptions::default());
+        let mut lines_seen = Vec::new();
+        for k in 0..n {
+            if let Some(kept) = tally.push(k as f64 * 0.01, 1.0) {
+                if lines_seen.last() != Some(&kept.line) {
+                    lines_seen.push(kept.line);
+                }
+            }
+        }
+        let totals = tally.finish();
+        // Dense, in order, one per line.
+        assert_eq!(lines_seen, (0..6).collect::<Vec<u32>>());
+        assert_eq!(totals.lines.len(), 6);
+        // A line is about 10 s of samples (1,000 at 100 Hz, its ends a little more): never
+        // more than one line held.
+        assert!(
+            totals.held_max <= 1_100 && totals.held_max * 5 < n,
+            "{} of {n}",
+            totals.held_max
+        );
+        let whole = walk_by_gnss(
+            &(0..n).map(|k| k as f64 * 0.01).collect::<Vec<_>>(),
+            &vec![1.0; n],
+            &fixes,
+            &WalkOptions::default(),
+        );
+        assert_eq!(totals.kept, whole.track.x_m.len());
+        assert_eq!(totals.lines, whole.lines);
+    }
 }
