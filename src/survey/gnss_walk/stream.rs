@@ -77,11 +77,6 @@ impl<'a> WalkTally<'a> {
         }
     }
 
-    /// Where the sensor was at `t` (the fixes' local frame), as the walk places its samples.
-    pub fn placed_at(&self, t: f64) -> Option<TrackPoint> {
-        self.placer.at(t)
-    }
-
     /// Lines begun so far (the one being walked included).
     fn lines_begun(&self) -> usize {
         self.lines.len() + usize::from(self.current.is_some())
