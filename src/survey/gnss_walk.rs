@@ -395,10 +395,10 @@ mod tests {
         let mut tally = WalkTally::new(&fixes, &WalkOptions::default());
         let mut lines_seen = Vec::new();
         for k in 0..n {
-            if let Some(kept) = tally.push(k as f64 * 0.01, 1.0) {
-                if lines_seen.last() != Some(&kept.line) {
-                    lines_seen.push(kept.line);
-                }
+            if let Some(kept) = tally.push(k as f64 * 0.01, 1.0)
+                && lines_seen.last() != Some(&kept.line)
+            {
+                lines_seen.push(kept.line);
             }
         }
         let totals = tally.finish();
