@@ -566,7 +566,7 @@ fn print(r: &WalkReport, json: bool) -> anyhow::Result<()> {
     say!("background: {}", r.background.how);
     super::positioned::say_diurnal(r.diurnal_range_nt);
     if let Some(s) = r.stagger_m {
-        say!("stagger removed: {s:+.3} m");
+        say!("stagger removed: {:+.3} m", super::map::Shown(s));
     }
     for w in &r.warnings {
         say!("warning: {w}");
@@ -584,8 +584,8 @@ fn print(r: &WalkReport, json: bool) -> anyhow::Result<()> {
         say!(
             "  target {}: E {:.2} N {:.2} ± {s:.2} m from the positions ({}, {}), {:.1} nT, depth {}",
             k + 1,
-            t.x,
-            t.y,
+            super::map::Shown(t.x),
+            super::map::Shown(t.y),
             o(t.lat, 7),
             o(t.lon, 7),
             t.amplitude_nt,
