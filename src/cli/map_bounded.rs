@@ -109,7 +109,7 @@ pub(super) fn two_passes(args: &Args, i: &Inputs<'_>, source: &dyn Source) -> an
     }
     let check = Recording {
         path: args.file.clone(),
-        samples: std::mem::take(&mut first.kept),
+        samples: first.kept.take(),
         bad_rows: summary.bad_rows.clone(),
         has_time: summary.has_time,
         assumed_rate_hz: summary.assumed_rate_hz,
@@ -178,10 +178,8 @@ struct FirstPass {
     unsettled: Option<String>,
     /// Whether [`FirstPass::check_times`] looks at the times (a recording's, not a session's).
     checks_times: bool,
-    kept: Vec<Sample>,
-    keep_every: usize,
-    /// Samples offered to [`FirstPass::keep_for_checks`].
-    offered: usize,
+    /// Samples kept for the checks, evenly over the walk.
+    kept: crate::numeric::EvenSketch<Sample>,
     seen: usize,
 }
 
@@ -200,9 +198,7 @@ impl FirstPass {
             prev_t: None,
             unsettled: None,
             checks_times: true,
-            kept: Vec::new(),
-            keep_every: 1,
-            offered: 0,
+            kept: crate::numeric::EvenSketch::new(2 * CHECK_SAMPLES),
             seen: 0,
         }
     }
@@ -260,26 +256,11 @@ impl FirstPass {
         self.seen += samples.len();
     }
 
-    /// Every `keep_every`-th sample of the recording (counted across blocks, so the kept ones
-    /// do not depend on where the blocks start); past [`CHECK_SAMPLES`] every other one is
-    /// dropped and the step doubled, so the kept ones keep spanning the whole walk.
+    /// Every k-th sample of the recording (counted across blocks, so the kept ones do not
+    /// depend on where the blocks start); past twice [`CHECK_SAMPLES`] k doubles, so the kept
+    /// ones keep spanning the whole walk.
     fn keep_for_checks(&mut self, samples: &[Sample]) {
-        for s in samples {
-            let index = self.offered;
-            self.offered += 1;
-            if !index.is_multiple_of(self.keep_every) {
-                continue;
-            }
-            self.kept.push(*s);
-            if self.kept.len() >= 2 * CHECK_SAMPLES {
-                let mut k = 0;
-                self.kept.retain(|_| {
-                    k += 1;
-                    k % 2 == 1
-                });
-                self.keep_every *= 2;
-            }
-        }
+        self.kept.offer_all(samples);
     }
 }
 
@@ -292,7 +273,7 @@ mod tests {
         for b in samples.chunks(block) {
             first.keep_for_checks(b);
         }
-        first.kept
+        first.kept.take()
     }
 
     #[test]

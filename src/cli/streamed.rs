@@ -81,10 +81,8 @@ pub(crate) fn info_only(info: &StreamInfo) -> Recording {
 /// What a streamed file's checks keep as it goes by: bounded whatever its length (`evaluate`'s
 /// streamed files take the same checks).
 pub(crate) struct StreamChecks {
-    /// An evenly spaced sketch of the samples (every `every`-th), for the checks of the whole.
-    sketch: Vec<Sample>,
-    every: usize,
-    seen: usize,
+    /// An evenly spaced sketch of the samples, for the checks of the whole.
+    sketch: crate::numeric::EvenSketch<Sample>,
     /// The file named in the time faults, and whether its rows carry times.
     path: std::path::PathBuf,
     has_time: bool,
@@ -104,9 +102,7 @@ pub(crate) struct StreamChecks {
 impl StreamChecks {
     pub(crate) fn new(info: &StreamInfo) -> StreamChecks {
         StreamChecks {
-            sketch: Vec::new(),
-            every: 1,
-            seen: 0,
+            sketch: crate::numeric::EvenSketch::new(SKETCH_SAMPLES),
             path: info.path.clone(),
             has_time: info.has_time,
             seam_t: Vec::new(),
@@ -125,33 +121,8 @@ impl StreamChecks {
         let room = super::common::SHOWN_BAD_ROWS.saturating_sub(self.bad_shown.len());
         self.bad_shown
             .extend(part.bad_rows.iter().take(room).cloned());
-        self.sketch_part(&part.samples);
+        self.sketch.offer_all(&part.samples);
         self.check_times(part);
-    }
-
-    /// Keeps every `every`-th sample of the file; when the sketch is full, every other one of
-    /// those, at twice the spacing (so it stays evenly spaced over the whole file). Steps from
-    /// one kept sample to the next rather than asking of each sample.
-    fn sketch_part(&mut self, samples: &[Sample]) {
-        // The first sample of the part whose index in the file is a multiple of `every`.
-        let mut i = (self.every - self.seen % self.every) % self.every;
-        while let Some(s) = samples.get(i) {
-            self.sketch.push(*s);
-            if self.sketch.len() >= SKETCH_SAMPLES {
-                let mut k = 0;
-                self.sketch.retain(|_| {
-                    k += 1;
-                    k % 2 == 1
-                });
-                self.every *= 2;
-                // The next multiple of the new spacing after this sample.
-                let at = self.seen + i;
-                i = (at / self.every + 1) * self.every - self.seen;
-            } else {
-                i += self.every;
-            }
-        }
-        self.seen += samples.len();
     }
 
     /// The time check of a part, started a few rows before it (a window over the stream):
@@ -225,7 +196,7 @@ impl StreamChecks {
             self.report(info);
         }
         let sketch = Recording {
-            samples: self.sketch.clone(),
+            samples: self.sketch.kept().to_vec(),
             ..info_only(info)
         };
         super::common::check_units(&sketch, read, None)?;
@@ -250,49 +221,6 @@ mod tests {
             assumed_rate_hz: None,
             assumed_rate_from: Default::default(),
             preamble_lines: 0,
-        }
-    }
-
-    /// The sketch as first defined: each sample asked whether its index is a multiple of the
-    /// spacing; every other one kept and the spacing doubled when full.
-    fn sketch_by_sample(n: usize, full: usize) -> Vec<f64> {
-        let (mut sketch, mut every) = (Vec::new(), 1);
-        for i in 0..n {
-            if i % every == 0 {
-                sketch.push(i as f64);
-                if sketch.len() >= full {
-                    let mut k = 0;
-                    sketch.retain(|_| {
-                        k += 1;
-                        k % 2 == 1
-                    });
-                    every *= 2;
-                }
-            }
-        }
-        sketch
-    }
-
-    #[test]
-    fn the_sketch_of_parts_is_the_sketch_of_the_samples_one_by_one() {
-        let n = 3 * SKETCH_SAMPLES + 12_345;
-        let samples: Vec<Sample> = (0..n).map(|i| Sample::new(i as f64, [1.0; 3])).collect();
-        // Parts of uneven lengths, some shorter than the spacing the sketch reaches.
-        for lens in [&[1usize, 2, 3][..], &[100_003], &[7, 65_536, 1]] {
-            let mut checks = StreamChecks::new(&info());
-            let (mut at, mut k) = (0, 0);
-            while at < n {
-                let len = lens[k % lens.len()].min(n - at);
-                checks.sketch_part(&samples[at..at + len]);
-                at += len;
-                k += 1;
-            }
-            let got: Vec<f64> = checks.sketch.iter().map(|s| s.t).collect();
-            assert_eq!(
-                got,
-                sketch_by_sample(n, SKETCH_SAMPLES),
-                "parts of {lens:?}"
-            );
         }
     }
 

@@ -77,7 +77,7 @@ pub(super) fn walk(args: &Args, s: &Setup) -> anyhow::Result<Processed> {
     if let Some(c) = &s.cal {
         let check = Recording {
             path: s.samples_path.clone(),
-            samples: std::mem::take(&mut first.checks.kept),
+            samples: first.checks.take(),
             has_time: true,
             ..Recording::default()
         };
@@ -188,7 +188,9 @@ struct FirstPass<'a> {
     /// The base station's variation at the kept samples, least and most, nT.
     diurnal: (f64, f64),
     lines: Vec<LineSketch>,
-    checks: Checks,
+    /// Every k-th sample of the walk for the calibration's check, k doubling past twice
+    /// [`CHECK_SAMPLES`], so the kept ones span the whole walk.
+    checks: crate::numeric::EvenSketch<Sample>,
     origin: (f64, f64),
 }
 
@@ -208,13 +210,13 @@ impl<'a> FirstPass<'a> {
             sigma: Decimated::new(SKETCH_VALUES),
             diurnal: (f64::INFINITY, f64::NEG_INFINITY),
             lines: Vec::new(),
-            checks: Checks::default(),
+            checks: crate::numeric::EvenSketch::new(2 * CHECK_SAMPLES),
             origin: (s.frame.origin_e_m, s.frame.origin_n_m),
         }
     }
 
     fn push(&mut self, x: &Sample, value: &ValueOf<'_>) {
-        self.checks.offer(x);
+        self.checks.offer(*x);
         // The walk is placed by the value before the base station's variation, as the held
         // walk is; the figures are of the value after it, as `process_track` takes them.
         let (t, v, d) = value.of(x);
@@ -345,43 +347,6 @@ impl SpacingPass {
     fn finish(&mut self) -> f64 {
         self.end_line();
         spacing_of_lines(std::mem::take(&mut self.medians))
-    }
-}
-
-/// Every k-th sample of the walk for the calibration's check, k doubling past
-/// [`CHECK_SAMPLES`], so the kept ones span the whole walk.
-struct Checks {
-    kept: Vec<Sample>,
-    every: usize,
-    offered: usize,
-}
-
-impl Default for Checks {
-    fn default() -> Self {
-        Checks {
-            kept: Vec::new(),
-            every: 1,
-            offered: 0,
-        }
-    }
-}
-
-impl Checks {
-    fn offer(&mut self, s: &Sample) {
-        let i = self.offered;
-        self.offered += 1;
-        if !i.is_multiple_of(self.every) {
-            return;
-        }
-        self.kept.push(*s);
-        if self.kept.len() >= 2 * CHECK_SAMPLES {
-            let mut k = 0;
-            self.kept.retain(|_| {
-                k += 1;
-                k % 2 == 1
-            });
-            self.every *= 2;
-        }
     }
 }
 
