@@ -30,10 +30,10 @@ use crate::survey::gnss_track::Placer;
 use crate::survey::gnss_walk::{
     Kept, WalkTally, across_of, line_spacing_m, spacing_of_lines, upper_median,
 };
+use crate::survey::positioned::Track;
 use crate::survey::positioned::bounded::{
     Decimated, LinePass, SKETCH_VALUES, TrackFigures, TrackSketch,
 };
-use crate::survey::positioned::{ProcessedTrack, Track};
 use crate::survey::process::{BaseStation, median};
 use std::path::Path;
 use std::sync::mpsc::sync_channel;
@@ -132,19 +132,8 @@ pub(super) fn walk(args: &Args, s: &Setup) -> anyhow::Result<Processed> {
         .iter()
         .map(|p| placer.at(p.t).map_or(f64::NAN, |a| a.sigma_m))
         .collect();
-    let track = ProcessedTrack {
-        x_m: b.points.iter().map(|p| p.x_m).collect(),
-        y_m: b.points.iter().map(|p| p.y_m).collect(),
-        value: b.points.iter().map(|p| p.value_nt).collect(),
-        line: b.points.iter().map(|p| p.strip as u32).collect(),
-        lines: b.lines,
-        background: b.background,
-        stagger_m: b.stagger_m,
-        destaggered: b.destaggered,
-        spikes: b.spikes,
-        diurnal_range_nt: value.base.is_some().then_some(diurnal.1 - diurnal.0),
-        warnings: Vec::new(),
-    };
+    let diurnal_range_nt = value.base.is_some().then_some(diurnal.1 - diurnal.0);
+    let track = b.into_track(diurnal_range_nt, Vec::new());
     Ok(Processed {
         walked,
         track,

@@ -7,7 +7,6 @@ use super::{PositionedRun, Reading};
 use crate::calib::Correction;
 use crate::io::positioned::LinesFrom;
 use crate::io::positioned::stream::{PositionedRow, open_positioned_stream};
-use crate::survey::positioned::ProcessedTrack;
 use crate::survey::positioned::bounded::{LinePass, TrackSketch};
 use crate::survey::process::median;
 
@@ -46,19 +45,8 @@ pub fn read(r: &PositionedRun<'_>, cell_m: f64) -> anyhow::Result<Reading> {
         pass.push(row.x_m, row.y_m, v, row.label);
     })?;
     let b = pass.finish();
-    let track = ProcessedTrack {
-        x_m: b.points.iter().map(|p| p.x_m).collect(),
-        y_m: b.points.iter().map(|p| p.y_m).collect(),
-        value: b.points.iter().map(|p| p.value_nt).collect(),
-        line: b.points.iter().map(|p| p.strip as u32).collect(),
-        lines: b.lines,
-        background: b.background,
-        stagger_m: b.stagger_m,
-        destaggered: b.destaggered,
-        spikes: b.spikes,
-        diurnal_range_nt: value.base.is_some().then_some(diurnal.1 - diurnal.0),
-        warnings,
-    };
+    let diurnal_range_nt = value.base.is_some().then_some(diurnal.1 - diurnal.0);
+    let track = b.into_track(diurnal_range_nt, warnings);
     Ok(Reading {
         track,
         columns,

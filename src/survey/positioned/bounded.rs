@@ -182,6 +182,30 @@ pub struct BoundedTrack {
     pub held_max: usize,
 }
 
+impl BoundedTrack {
+    /// The processed track of the sub-cell representatives, as the held path hands it to the
+    /// grid: `diurnal_range_nt` when a base station corrected it, and the run's `warnings`.
+    pub fn into_track(
+        self,
+        diurnal_range_nt: Option<f64>,
+        warnings: Vec<String>,
+    ) -> super::ProcessedTrack {
+        super::ProcessedTrack {
+            x_m: self.points.iter().map(|p| p.x_m).collect(),
+            y_m: self.points.iter().map(|p| p.y_m).collect(),
+            value: self.points.iter().map(|p| p.value_nt).collect(),
+            line: self.points.iter().map(|p| p.strip as u32).collect(),
+            lines: self.lines,
+            background: self.background,
+            stagger_m: self.stagger_m,
+            destaggered: self.destaggered,
+            spikes: self.spikes,
+            diurnal_range_nt,
+            warnings,
+        }
+    }
+}
+
 impl LinePass {
     /// `labels`: lines come from the rows' labels (else from the track's turns); `sub_m`: the
     /// sub-cell, m.
