@@ -48,6 +48,19 @@ pub(super) enum BlockError {
     },
     /// More than [`MAX_SAMPLES`] samples.
     TooManySamples,
+    /// The file ends at `now` bytes, before the `opened` it had when its length was taken.
+    Shrank {
+        now: u64,
+        opened: u64,
+    },
+}
+
+/// What a read says of a file cut short under it (a copy over it, a logger's rotation): a
+/// profile or a map of the part left would pass for the whole recording.
+pub(super) fn shrank_reason(now: u64, opened: u64) -> String {
+    format!(
+        "the file shrank while it was read (to {now} bytes, from {opened} when it was opened): something else is writing it; read a copy"
+    )
 }
 
 impl From<std::io::Error> for BlockError {
@@ -77,6 +90,7 @@ impl BlockError {
                 MAX_SAMPLES >> 20,
                 (MAX_SAMPLES * std::mem::size_of::<crate::sample::Sample>()) >> 30
             )),
+            BlockError::Shrank { now, opened } => format(shrank_reason(now, opened)),
         }
     }
 }
@@ -134,6 +148,7 @@ pub(super) fn read_rows_blocked<S: ByteSource + ?Sized>(
     block: usize,
 ) -> Result<Recording, BlockError> {
     let start = layout.data_start as u64;
+    let opened = len;
     // A last line without its newline is judged on its own, after the others (see
     // `take_unended_line`); the stretches end at the last newline.
     let unended = unended_last_line(file, start, len)?;
@@ -169,6 +184,7 @@ pub(super) fn read_rows_blocked<S: ByteSource + ?Sized>(
                 });
             }
             Err(StretchError::Block(e)) => return Err(e),
+            Err(StretchError::Shrank { now }) => return Err(BlockError::Shrank { now, opened }),
         }
     }
     let mut rec = join_parts(ok, layout.first_line);
@@ -178,9 +194,11 @@ pub(super) fn read_rows_blocked<S: ByteSource + ?Sized>(
     Ok(rec)
 }
 
-/// A stretch's trouble: a line too long (numbered from 0 within the stretch), or the file's.
+/// A stretch's trouble: a line too long (numbered from 0 within the stretch), the file ended
+/// (at `now` bytes) before the stretch's last line did, or the file's.
 enum StretchError {
     LineTooLong { line: usize },
+    Shrank { now: u64 },
     Block(BlockError),
 }
 
@@ -211,15 +229,27 @@ pub(super) fn unended_last_line<S: ByteSource + ?Sized>(
         return Ok(None);
     }
     let mut last = [0u8; 1];
-    if file.read_at_most(&mut last, len - 1)? == 1 && last[0] == b'\n' {
-        return Ok(None);
+    match file.read_at_most(&mut last, len - 1)? {
+        1 if last[0] == b'\n' => return Ok(None),
+        1 => {}
+        _ => {
+            return Err(BlockError::Shrank {
+                now: len - 1,
+                opened: len,
+            });
+        }
     }
     // A small window first (rows are short); two whole lines at the limit at most.
     for window in [64 << 10, 2 * LINE_LIMIT_BYTES + 2] {
         let from = len.saturating_sub(window as u64).max(start);
         let mut tail = vec![0u8; (len - from) as usize];
         let got = file.read_at_most(&mut tail, from)?;
-        tail.truncate(got);
+        if got < tail.len() {
+            return Err(BlockError::Shrank {
+                now: from + got as u64,
+                opened: len,
+            });
+        }
         let at_start = from == start;
         let Some(nl) = tail.iter().rposition(|&b| b == b'\n') else {
             if at_start {
@@ -361,8 +391,11 @@ fn read_stretch<S: ByteSource + ?Sized>(
             break;
         }
         if eof {
-            lines += parse_chunk(&buf, layout, factor, lines, &mut rec);
-            break;
+            // The stretch's last line ended, when the length was taken, at or after `to` (the
+            // byte before the rows' end is a newline): the file is shorter now.
+            return Err(StretchError::Shrank {
+                now: at + buf.len() as u64,
+            });
         }
         // Whole lines so far; the partial last one waits for the next block.
         if let Some(i) = buf.iter().rposition(|&b| b == b'\n') {
@@ -417,6 +450,41 @@ mod tests {
         let mut buf = [0u8; 4];
         let got = source.read_at_most(&mut buf, offset).unwrap();
         buf[..got].to_vec()
+    }
+
+    /// `rows` rows of `t,x,y,z` after the header, and the layout the reader finds in them.
+    fn rows_and_layout(rows: usize) -> (Vec<u8>, Layout) {
+        let mut text = String::from("t,x,y,z\n");
+        for i in 0..rows {
+            text.push_str(&format!("{},{}.5,-2.25,45000\n", i as f64 * 0.01, i % 977));
+        }
+        let options = crate::io::readers::ReadOptions::default();
+        let path = std::path::Path::new("cut.csv");
+        let layout =
+            super::super::layout::layout_of(text.as_bytes(), path, &options, "cut.csv").unwrap();
+        (text.into_bytes(), layout)
+    }
+
+    /// A file cut short after its length was taken (a copy over it, a logger's rotation) was
+    /// read whole to where it now ends and fitted as if that were all of it (the streamed read
+    /// refuses it): the whole read refuses it too, saying so, at any block and thread count.
+    #[test]
+    fn a_file_shorter_than_when_it_was_opened_is_refused_saying_it_shrank() {
+        let (bytes, layout) = rows_and_layout(60_000);
+        let opened = bytes.len() as u64;
+        for cut_at in [bytes.len() / 3, bytes.len() - 7, bytes.len() - 1] {
+            let now = &bytes[..cut_at];
+            for (threads, block) in [(1, 1 << 20), (2, 4096), (3, 64 << 10)] {
+                let e = match read_rows_blocked(now, opened, &layout, 1.0, threads, block) {
+                    Ok(rec) => panic!("cut at {cut_at}: read {} samples", rec.samples.len()),
+                    Err(e) => e.for_file("cut.csv").to_string(),
+                };
+                assert!(e.contains("cut.csv") && e.contains("shrank"), "{e}");
+            }
+        }
+        // The whole file, as long as it was, reads whole.
+        let rec = read_rows_blocked(&bytes[..], opened, &layout, 1.0, 2, 4096).unwrap();
+        assert_eq!(rec.samples.len(), 60_000);
     }
 
     #[test]

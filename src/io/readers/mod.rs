@@ -71,11 +71,11 @@ pub fn read_recording(path: &Path, options: &ReadOptions) -> Result<Recording, R
     }
     let len = meta.len();
     if len <= PARALLEL_BYTES as u64 {
-        return read_whole(path, options);
+        return read_whole(&file, len, path, options);
     }
     let name = path.display().to_string();
     let Some((layout, factor)) = head_layout(&file, len, path, options)? else {
-        return read_whole(path, options);
+        return read_whole(&file, len, path, options);
     };
     let threads = parse_threads((len as usize).saturating_sub(layout.data_start));
     let rec = read_rows_blocked(&file, len, &layout, factor, threads, READ_BLOCK_BYTES)
@@ -83,11 +83,30 @@ pub fn read_recording(path: &Path, options: &ReadOptions) -> Result<Recording, R
     finish_recording(rec, path, &layout, options)
 }
 
-fn read_whole(path: &Path, options: &ReadOptions) -> Result<Recording, ReadError> {
-    let bytes = std::fs::read(path).map_err(|source| ReadError::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
+/// The opened file read whole to the `len` bytes it had when it was opened, as a blocked or
+/// streamed read takes it: the rows a logger adds meanwhile are not taken, and a file cut
+/// short meanwhile is refused (a fit of the part left would pass for the whole).
+fn read_whole(
+    file: &std::fs::File,
+    len: u64,
+    path: &Path,
+    options: &ReadOptions,
+) -> Result<Recording, ReadError> {
+    let name = path.display().to_string();
+    let mut bytes = vec![0u8; usize::try_from(len).unwrap_or(usize::MAX)];
+    let got = file
+        .read_at_most(&mut bytes, 0)
+        .map_err(|source| ReadError::Io {
+            path: name.clone(),
+            source,
+        })?;
+    if got < bytes.len() {
+        return Err(BlockError::Shrank {
+            now: got as u64,
+            opened: len,
+        }
+        .for_file(&name));
+    }
     parse_recording(&bytes, path, options)
 }
 
@@ -210,6 +229,36 @@ mod tests {
     use super::*;
     use crate::profile::Units;
     use crate::sample::Sample;
+
+    /// A small file cut short between its opening and its reading was parsed to where it
+    /// ended; one that grew was read past its length when opened. Now read to that length,
+    /// and refused when it is shorter.
+    #[test]
+    fn a_small_file_is_read_to_its_opened_length_and_refused_when_cut_short() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("small.csv");
+        let rows: String = (0..1000).map(|i| format!("{i},1.5,2,45000\n")).collect();
+        std::fs::write(&path, format!("t,x,y,z\n{rows}")).unwrap();
+        let opened = std::fs::metadata(&path).unwrap().len();
+        let file = std::fs::File::open(&path).unwrap();
+        let options = ReadOptions::default();
+        {
+            use std::io::Write;
+            let mut more = std::fs::OpenOptions::new()
+                .append(true)
+                .open(&path)
+                .unwrap();
+            more.write_all(b"1000,1.5,2,45000\n1001,1.5").unwrap();
+        }
+        let grown = read_whole(&file, opened, &path, &options).unwrap();
+        assert_eq!(grown.samples.len(), 1000);
+        let writer = std::fs::OpenOptions::new().write(true).open(&path).unwrap();
+        writer.set_len(opened / 2).unwrap();
+        let e = read_whole(&file, opened, &path, &options)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("small.csv") && e.contains("shrank"), "{e}");
+    }
 
     fn parse(text: &str, name: &str, o: &ReadOptions) -> Result<Recording, ReadError> {
         parse_recording(text.as_bytes(), Path::new(name), o)

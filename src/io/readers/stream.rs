@@ -250,11 +250,7 @@ impl RowStream {
         if got < want {
             return Err(ReadError::Format {
                 path: self.name.clone(),
-                reason: format!(
-                    "the file shrank while it was read (to {} bytes, from {} when it was opened): something else is writing it; read a copy",
-                    at + got as u64,
-                    self.len
-                ),
+                reason: super::block::shrank_reason(at + got as u64, self.len),
             });
         }
         Ok(got)
