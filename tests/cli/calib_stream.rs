@@ -5,6 +5,8 @@
 
 use crate::support::cmd::run_within;
 use crate::support::site::{Site, make_fifo, s, stderr, write_fifo_at_once};
+use std::path::Path;
+use std::process::Output;
 
 /// 100 s at 3 kHz (300,000 rows, ~18 MB: several read steps, ten quality blocks, so the
 /// pass over all cores has a seam) with 30 rows that are not numbers.
@@ -15,28 +17,68 @@ fn stdout(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
+/// `evaluate SPIN --calibration CAL --sensor mag649 MORE…` streamed, then with `--in-memory`.
+fn evaluate_streamed_and_whole(
+    site: &Site,
+    spin: &Path,
+    cal: &Path,
+    more: &[&str],
+) -> (Output, Output) {
+    let run = |how: &[&str]| {
+        let mut args = vec![
+            "evaluate",
+            s(spin),
+            "--calibration",
+            s(cal),
+            "--sensor",
+            "mag649",
+        ];
+        args.extend_from_slice(more);
+        args.extend_from_slice(how);
+        site.ok(&args)
+    };
+    (run(&[]), run(&["--in-memory"]))
+}
+
+/// `calibrate SPIN --sensor mag649 -o NAME HOW…`: the profile (less its time of making), the
+/// report (the output's name as `cal.toml`) and what was said on stderr.
+fn calibrated(site: &Site, spin: &Path, name: &str, how: &[&str]) -> (Vec<String>, String, String) {
+    let out = site.path(name);
+    let mut args = vec!["calibrate", s(spin), "--sensor", "mag649", "-o", s(&out)];
+    args.extend_from_slice(how);
+    let o = site.ok(&args);
+    (
+        profile_lines(&out),
+        stdout(&o).replace(name, "cal.toml"),
+        stderr(&o),
+    )
+}
+
+/// Rewrites the data rows of `spin` (line numbers 1-based, the header is line 1): `row` gets
+/// each row's line, time and the fields after it, and gives the row's new text (None: the
+/// row as it was).
+fn rewrite_rows(spin: &Path, row: impl Fn(usize, f64, &str) -> Option<String>) {
+    let text = std::fs::read_to_string(spin).unwrap();
+    let mut out = String::new();
+    for (k, l) in text.lines().enumerate() {
+        let new = match l.split_once(',') {
+            Some((t, rest)) if k > 0 => row(k + 1, t.parse().unwrap(), rest),
+            _ => None,
+        };
+        out.push_str(new.as_deref().unwrap_or(l));
+        out.push('\n');
+    }
+    std::fs::write(spin, out).unwrap();
+}
+
 #[test]
 fn evaluate_streams_a_large_file_to_the_figures_of_the_whole_read() {
     let site = Site::new();
     let (_, cal) = site.spin_and_calibration();
     let large = site.large_spin("large.csv", SECONDS, BAD_ROWS);
     for window in ["0", "0.1", "2.5"] {
-        let run = |more: &[&str]| {
-            let mut args = vec![
-                "evaluate",
-                s(&large),
-                "--calibration",
-                s(&cal),
-                "--sensor",
-                "mag649",
-                "--json",
-                "--window",
-                window,
-            ];
-            args.extend_from_slice(more);
-            site.ok(&args)
-        };
-        let (streamed, whole) = (run(&[]), run(&["--in-memory"]));
+        let more = ["--json", "--window", window];
+        let (streamed, whole) = evaluate_streamed_and_whole(&site, &large, &cal, &more);
         assert_eq!(stdout(&streamed), stdout(&whole), "window {window}");
         assert_eq!(stderr(&streamed), stderr(&whole), "window {window}");
         let v: serde_json::Value = serde_json::from_str(&stdout(&streamed)).unwrap();
@@ -63,20 +105,7 @@ fn evaluate_streams_a_large_file_to_the_figures_of_the_whole_read() {
 fn calibrate_reads_a_large_spin_in_steps_to_the_same_profile() {
     let site = Site::new();
     let large = site.large_spin("large.csv", SECONDS, BAD_ROWS);
-    let fit = |name: &str, more: &[&str]| {
-        let out = site.path(name);
-        let mut args = vec!["calibrate", s(&large), "--sensor", "mag649", "-o", s(&out)];
-        args.extend_from_slice(more);
-        let o = site.ok(&args);
-        let profile = std::fs::read_to_string(&out).unwrap();
-        // The profile's time of making is the only line that may differ.
-        let profile: Vec<String> = profile
-            .lines()
-            .filter(|l| !l.starts_with("created"))
-            .map(str::to_string)
-            .collect();
-        (profile, stdout(&o).replace(name, "cal.toml"), stderr(&o))
-    };
+    let fit = |name: &str, how: &[&str]| calibrated(&site, &large, name, how);
     let streamed = fit("streamed.toml", &[]);
     let whole = fit("whole.toml", &["--in-memory"]);
     // The spooled fit over passes, as a file of 128 MiB or more takes it.
@@ -300,30 +329,14 @@ fn a_clock_step_on_the_last_row_of_a_step_is_told_as_the_whole_read_tells_it() {
     for shift_s in [-30.0, 5000.0] {
         let spin = site.large_spin("stepped.csv", 40, 0);
         let line = clock_stepped_at_the_first_step_end(&spin, shift_s);
-        let evaluate = |more: &[&str]| {
-            let mut args = vec![
-                "evaluate",
-                s(&spin),
-                "--calibration",
-                s(&cal),
-                "--sensor",
-                "mag649",
-                "--json",
-            ];
-            args.extend_from_slice(more);
-            site.ok(&args)
-        };
-        let (streamed, whole) = (evaluate(&[]), evaluate(&["--in-memory"]));
+        let (streamed, whole) = evaluate_streamed_and_whole(&site, &spin, &cal, &["--json"]);
         let told = format!("stepped.csv:{line}: time steps from");
         assert!(stderr(&whole).contains(&told), "{}", stderr(&whole));
         assert_eq!(stderr(&streamed), stderr(&whole), "shift {shift_s} s");
         assert_eq!(stdout(&streamed), stdout(&whole), "shift {shift_s} s");
-        let calibrate = |name: &str, more: &[&str]| {
-            let out = site.path(name);
-            let mut args = vec!["calibrate", s(&spin), "--sensor", "mag649", "-o", s(&out)];
-            args.extend_from_slice(more);
-            let o = site.ok(&args);
-            (profile_lines(&out), stderr(&o))
+        let calibrate = |name: &str, how: &[&str]| {
+            let (profile, _, said) = calibrated(&site, &spin, name, how);
+            (profile, said)
         };
         let whole = calibrate("whole.toml", &["--in-memory"]);
         assert!(whole.1.contains(&told), "{}", whole.1);
@@ -342,33 +355,13 @@ fn time_faults_are_told_in_line_order_streamed_or_whole() {
     let site = Site::new();
     let (_, cal) = site.spin_and_calibration();
     let spin = site.large_spin("faults.csv", 40, 0);
-    let text = std::fs::read_to_string(&spin).unwrap();
-    let mut out = String::new();
-    for (k, l) in text.lines().enumerate() {
-        let line = k + 1;
-        match l.split_once(',') {
-            Some((_, rest)) if line == 119_000 => out.push_str(&format!("1e9,{rest}\n")),
-            Some((t, rest)) if line >= 1000 => {
-                let t: f64 = t.parse().unwrap();
-                out.push_str(&format!("{},{rest}\n", t + 5000.0));
-            }
-            _ => out.push_str(&format!("{l}\n")),
-        }
-    }
-    std::fs::write(&spin, out).unwrap();
-    let evaluate = |more: &[&str]| {
-        let mut args = vec![
-            "evaluate",
-            s(&spin),
-            "--calibration",
-            s(&cal),
-            "--sensor",
-            "mag649",
-        ];
-        args.extend_from_slice(more);
-        stderr(&site.ok(&args))
-    };
-    let (streamed, whole) = (evaluate(&[]), evaluate(&["--in-memory"]));
+    rewrite_rows(&spin, |line, t, rest| match line {
+        119_000 => Some(format!("1e9,{rest}")),
+        1000.. => Some(format!("{},{rest}", t + 5000.0)),
+        _ => None,
+    });
+    let (streamed, whole) = evaluate_streamed_and_whole(&site, &spin, &cal, &[]);
+    let (streamed, whole) = (stderr(&streamed), stderr(&whole));
     assert_eq!(streamed, whole);
     let (at_1000, at_119000) = (
         whole.find("faults.csv:1000: time steps"),
@@ -388,37 +381,19 @@ fn a_step_in_slower_rows_is_told_streamed_as_whole() {
     let site = Site::new();
     let (_, cal) = site.spin_and_calibration();
     let spin = site.large_spin("rate.csv", 100, 0);
-    let text = std::fs::read_to_string(&spin).unwrap();
-    let mut out = String::new();
-    for (k, l) in text.lines().enumerate() {
-        match (k, l.split_once(',')) {
-            (0, _) | (_, None) => out.push_str(&format!("{l}\n")),
-            (k, Some((_, rest))) => {
-                let i = k - 1;
-                let t = if i < 200_000 {
-                    i as f64 / 3000.0
-                } else {
-                    let slow = 200_000.0 / 3000.0 + (i - 200_000) as f64 * 0.1;
-                    slow + if i >= 280_000 { 5.0 } else { 0.0 }
-                };
-                out.push_str(&format!("{t},{rest}\n"));
-            }
-        }
-    }
-    std::fs::write(&spin, out).unwrap();
-    let evaluate = |more: &[&str]| {
-        let mut args = vec![
-            "evaluate",
-            s(&spin),
-            "--calibration",
-            s(&cal),
-            "--sensor",
-            "mag649",
-        ];
-        args.extend_from_slice(more);
-        stderr(&site.ok(&args))
-    };
-    let whole = evaluate(&["--in-memory"]);
+    // 3 kHz for 200,000 rows, then 10 Hz, with a kept 5 s step at row 280,000.
+    rewrite_rows(&spin, |line, _, rest| {
+        let i = line - 2;
+        let t = if i < 200_000 {
+            i as f64 / 3000.0
+        } else {
+            let slow = 200_000.0 / 3000.0 + (i - 200_000) as f64 * 0.1;
+            slow + if i >= 280_000 { 5.0 } else { 0.0 }
+        };
+        Some(format!("{t},{rest}"))
+    });
+    let (streamed, whole) = evaluate_streamed_and_whole(&site, &spin, &cal, &[]);
+    let (streamed, whole) = (stderr(&streamed), stderr(&whole));
     assert!(whole.contains("rate.csv:280002: time steps"), "{whole}");
-    assert_eq!(evaluate(&[]), whole);
+    assert_eq!(streamed, whole);
 }
