@@ -8,7 +8,7 @@ use crate::io::session::{GnssMeta, SessionMeta};
 use crate::sim::gnss::{GnssGrade, GnssSimOptions, simulate_fixes};
 use crate::sim::{SimOutput, TruthRow};
 use crate::survey::geo::LocalFrame;
-use crate::survey::gnss_map::reposition_by_gnss;
+use crate::survey::gnss_map::reposition_by_gnss_thinned;
 use crate::survey::gnss_track::{Fix, TrackOptions};
 use crate::survey::pipeline::{MapOptions, SurveyError, SurveyMap};
 use anyhow::{Context, bail};
@@ -311,6 +311,18 @@ pub fn apply_gnss(
     map: &mut SurveyMap,
     o: &MapOptions,
 ) -> anyhow::Result<Option<GnssReport>> {
+    apply_gnss_thinned(args, input, map, o, None)
+}
+
+/// [`apply_gnss`], the re-positioned points folded into sub-cells of `sub_cell_m` before they
+/// are gridded when it is given (the bounded map's: [`reposition_by_gnss_thinned`]).
+pub fn apply_gnss_thinned(
+    args: &MapGnssArgs,
+    input: &Path,
+    map: &mut SurveyMap,
+    o: &MapOptions,
+    sub_cell_m: Option<f64>,
+) -> anyhow::Result<Option<GnssReport>> {
     let Some((path, is_nmea)) = args.source(input) else {
         // A session that had a receiver but lost its positions is mapped by pace, and said so.
         if args.gnss.is_none()
@@ -352,7 +364,7 @@ pub fn apply_gnss(
     };
     let (fix_t0, fix_t1) = span(&mut read.fixes.iter().map(|f| f.t));
     let (walk_t0, walk_t1) = span(&mut map.points.iter().map(|p| p.t));
-    let g = reposition_by_gnss(map, &read.fixes, &track, o).map_err(|e| match e {
+    let g = reposition_by_gnss_thinned(map, &read.fixes, &track, o, sub_cell_m).map_err(|e| match e {
         // No strip by GNSS, and pace is laid onto the track only through GNSS strips.
         SurveyError::NoSamples => anyhow::anyhow!(
             "GNSS positioning by {}: no strip has a fix along it (the fixes cover t {fix_t0:.1}–{fix_t1:.1} s, the strips {walk_t0:.1}–{walk_t1:.1} s), so none can be placed by GNSS nor by pace laid onto the track",

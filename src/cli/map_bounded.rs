@@ -26,6 +26,7 @@ use crate::survey::targets::TargetOptions;
 use spill::{Spill, replay, spill_dir};
 use stages::Stages;
 
+mod gnss;
 pub mod session;
 mod spill;
 mod stages;
@@ -149,9 +150,7 @@ pub(super) fn two_passes(args: &Args, i: &Inputs<'_>, source: &dyn Source) -> an
         }
     }
     stages.end("pass 2 (strips binned)");
-    let map = pass
-        .finish(seg, Vec::new())
-        .map_err(|e| anyhow::Error::new(e).context(args.file.display().to_string()))?;
+    let (map, gnss) = gnss::finish(args, pass, seg, &options)?;
     stages.end("level, grid, targets");
     emit(
         args,
@@ -159,7 +158,7 @@ pub(super) fn two_passes(args: &Args, i: &Inputs<'_>, source: &dyn Source) -> an
         summary.samples,
         summary.bad_rows_total,
         warnings,
-        None,
+        gnss,
     )?;
     stages.end("exports and report");
     Ok(true)

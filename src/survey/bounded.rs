@@ -22,7 +22,7 @@ use super::pipeline::{
     level_and_despike, process_strip,
 };
 use super::process::{BaseStation, median};
-use super::segment::{Segmentation, StripSpan, segment};
+use super::segment::{SegmentMethod, Segmentation, StripSpan, segment};
 use crate::calib::Correction;
 use crate::sample::{Marker, Sample, norm3};
 
@@ -53,6 +53,8 @@ pub struct SegmentSketch {
     markers: Vec<Marker>,
     /// Samples seen (every one, finite or not: the indices of both passes must agree).
     seen: usize,
+    /// The finite ones among them.
+    finite: usize,
 }
 
 impl SegmentSketch {
@@ -68,6 +70,7 @@ impl SegmentSketch {
             times: Vec::new(),
             markers: Vec::new(),
             seen: 0,
+            finite: 0,
         }
     }
 
@@ -97,6 +100,7 @@ impl SegmentSketch {
                 }
                 self.acc_t += s.t;
                 self.acc_n += 1;
+                self.finite += 1;
             }
             self.seen += 1;
             if self.seen.is_multiple_of(self.k) {
@@ -164,6 +168,13 @@ impl SegmentSketch {
                 start: full(s.start),
                 end: full(s.end),
             };
+        }
+        if o.segment == SegmentMethod::Markers && self.finite == n {
+            // By markers alone the strips are the markers' own spans, at their full-rate
+            // indices: exactly the in-memory map's (a session's kept strips), not rounded to
+            // the sketch's `k` samples. (With a sample not finite the in-memory map counts its
+            // indices among the finite samples only: the sketch's spans then stand.)
+            seg.strips = super::segment::segment_by_markers(&self.markers, n).0;
         }
         seg
     }
@@ -283,9 +294,29 @@ impl<'a> StripPass<'a> {
 
     /// Levels, despikes, grids and picks targets, as the in-memory path does.
     pub fn finish(
+        self,
+        seg: Segmentation,
+        warnings: Vec<String>,
+    ) -> Result<SurveyMap, SurveyError> {
+        self.finish_with(seg, warnings, true)
+    }
+
+    /// [`StripPass::finish`] with every strip's bins kept as the map's points, not folded
+    /// into sub-cells: the in-memory map's points, for a map re-positioned by GNSS (which
+    /// places each point by its time, then folds them: `gnss_map::reposition_by_gnss_thinned`).
+    pub fn finish_unthinned(
+        self,
+        seg: Segmentation,
+        warnings: Vec<String>,
+    ) -> Result<SurveyMap, SurveyError> {
+        self.finish_with(seg, warnings, false)
+    }
+
+    fn finish_with(
         mut self,
         seg: Segmentation,
         mut warnings: Vec<String>,
+        thinned: bool,
     ) -> Result<SurveyMap, SurveyError> {
         if let Some(span) = self.spans.get(self.next).copied()
             && !self.times.is_empty()
@@ -302,7 +333,11 @@ impl<'a> StripPass<'a> {
             level_and_despike(s, global, o.despike, o.absolute);
         }
         super::pipeline::segmentation_warnings(&seg, o.plan.strips, &mut warnings)?;
-        finish_map_thinned(seg, self.strips, warnings, o)
+        if thinned {
+            finish_map_thinned(seg, self.strips, warnings, o)
+        } else {
+            super::pipeline::finish_map(seg, self.strips, warnings, o)
+        }
     }
 }
 

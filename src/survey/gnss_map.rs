@@ -47,6 +47,21 @@ pub fn reposition_by_gnss(
     track: &TrackOptions,
     o: &MapOptions,
 ) -> Result<GnssPositioning, SurveyError> {
+    reposition_by_gnss_thinned(map, fixes, track, o, None)
+}
+
+/// [`reposition_by_gnss`], the re-positioned points folded into sub-cells `sub_cell_m` on a
+/// side ([`super::thin`]) before they are gridded when it is given (the bounded map's: its
+/// triangulation follows the map's area, not the walk's length). Each strip's choice, the pace
+/// fit and the median σ are made from every point first, as without; a representative's σ is
+/// the fix's at its time (its first point's), as the point's own would be.
+pub fn reposition_by_gnss_thinned(
+    map: &mut SurveyMap,
+    fixes: &[Fix],
+    track: &TrackOptions,
+    o: &MapOptions,
+    sub_cell_m: Option<f64>,
+) -> Result<GnssPositioning, SurveyError> {
     let times: Vec<f64> = map.points.iter().map(|p| p.t).collect();
     let at = positions_at(fixes, &times, track);
     let n_strips = map.points.iter().map(|p| p.strip + 1).max().unwrap_or(0);
@@ -99,6 +114,14 @@ pub fn reposition_by_gnss(
     }
     if points.len() < 3 {
         return Err(SurveyError::NoSamples);
+    }
+    if let Some(size_m) = sub_cell_m {
+        points = super::thin::thin_points(&points, size_m);
+        let placer = super::gnss_track::Placer::new(fixes, track);
+        point_sigma_m = points
+            .iter()
+            .map(|p| placer.at(p.t).map_or(f64::NAN, |a| a.sigma_m))
+            .collect();
     }
     let (grid, targets) = grid_and_targets(&points, o)?;
     notes.extend(super::pipeline::outside_hull_warning(&targets));

@@ -14,6 +14,7 @@ mod files_promise;
 mod gnss;
 mod map;
 mod map_gnss_session;
+mod map_planned_gnss_session;
 mod positioned;
 mod profiles;
 mod record;

@@ -6,28 +6,12 @@
 
 use crate::support::cmd::{assert_fails_saying, json, run_no_color as run, text};
 use crate::support::gnss::{CLI_DIPOLES, plan_xy_of, sim_frame, simulate_survey_with_gnss};
-use fluxmap::io::gnss::positions::PositionsWriter;
+use crate::support::gnss_session::{survey_samples, write_gnss_session};
 use fluxmap::io::gnss::read_nmea_log;
-use fluxmap::io::session::{GnssMeta, Session, SessionMeta};
+use fluxmap::io::session::GnssMeta;
 use fluxmap::sample::Sample;
 use fluxmap::survey::gnss_track::{Fix, FixQuality};
 use std::path::{Path, PathBuf};
-
-/// The samples of a survey CSV (`t,x,y,z[,marker]`), raw nT.
-fn survey_samples(csv: &Path) -> Vec<Sample> {
-    std::fs::read_to_string(csv)
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').take(4).map(|x| x.parse().unwrap()).collect();
-            Sample {
-                t: v[0],
-                raw: [v[1], v[2], v[3]],
-            }
-        })
-        .collect()
-}
 
 /// A headless session in `dir`: `samples` and `fixes` (their `t` on the samples' clock), the
 /// receiver's `[gnss]` with its frame, no plan.
@@ -37,37 +21,7 @@ fn write_session(dir: &Path, samples: &[Sample], fixes: &[Fix]) {
 
 /// [`write_session`] with the receiver's antenna offset and latency of `receiver`.
 fn write_session_with(dir: &Path, samples: &[Sample], fixes: &[Fix], receiver: GnssMeta) {
-    let meta = SessionMeta {
-        created_utc: "2026-12-24T10:00:00Z".into(),
-        sensor: "generic".into(),
-        source: "sim".into(),
-        rate_hz: Some(250.0),
-        gnss: Some(GnssMeta {
-            source: "sim".into(),
-            ..receiver
-        }),
-        ..SessionMeta::default()
-    };
-    let mut s = Session::create(dir, meta).unwrap();
-    for chunk in samples.chunks(4096) {
-        s.append(chunk).unwrap();
-    }
-    let mut w = PositionsWriter::open(dir).unwrap();
-    let frame = sim_frame();
-    for f in fixes {
-        w.write(f, frame.zone).unwrap();
-    }
-    w.sync().unwrap();
-    if let Some(g) = s.meta_mut().gnss.as_mut() {
-        g.fixes = fixes.len() as u64;
-        g.note_frame(
-            fixes
-                .iter()
-                .any(|f| f.quality.has_position())
-                .then_some(frame),
-        );
-    }
-    s.close().unwrap();
+    write_gnss_session(dir, 250.0, samples, Some(fixes), receiver, None);
 }
 
 /// The simulator's survey of [`CLI_DIPOLES`] with its `grade` receiver, as a headless session.

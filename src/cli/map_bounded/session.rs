@@ -13,7 +13,6 @@
 use super::{BOUNDED_FROM_BYTES, Inputs, Source, two_passes};
 use crate::cli::map::Args;
 use crate::cli::session_input::{SessionSurvey, fill_map_args, is_session_dir, strip_window};
-use crate::io::gnss::positions::POSITIONS_FILE;
 use crate::io::readers::{SampleBlock, StreamSummary};
 use crate::io::session::{SAMPLES_FILE, SampleRows, SessionError, read_walk_events};
 use crate::sample::{Marker, Sample};
@@ -39,15 +38,12 @@ pub struct BoundedSession {
 
 /// The session in `args.file` to map in bounded memory, with `args` filled from it as the
 /// in-memory session map fills them; `None` when it is to be mapped in memory: `--in-memory`,
-/// `--gnss` or a session's own `positions.csv` (GNSS positioning works on the held map's
-/// points), a `samples.csv` under [`BOUNDED_FROM_BYTES`] without `--bounded`, or a session
-/// without a walk's events (the in-memory path says what is wrong, or maps it its own way).
+/// a `samples.csv` under [`BOUNDED_FROM_BYTES`] without `--bounded`, or a session without a
+/// walk's events (the in-memory path says what is wrong, or maps it its own way). A session
+/// with positions (its own `positions.csv`, or `--gnss`) is placed by them after the two
+/// passes, as held ([`super::gnss`]).
 pub fn prepare(args: &mut Args) -> anyhow::Result<Option<BoundedSession>> {
-    if args.in_memory || args.gnss.gnss.is_some() || !is_session_dir(&args.file) {
-        return Ok(None);
-    }
-    // A session with a receiver's positions is placed by them, over the held map's points.
-    if args.file.join(POSITIONS_FILE).is_file() {
+    if args.in_memory || !is_session_dir(&args.file) {
         return Ok(None);
     }
     let large = std::fs::metadata(args.file.join(SAMPLES_FILE))

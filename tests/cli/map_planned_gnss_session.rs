@@ -1,0 +1,304 @@
+//! `map SESSION_DIR` / `grid SESSION_DIR` of a *planned* session with positions — the TUI's
+//! day with a receiver (its own `positions.csv`), or a planned session given `--gnss FILE` —
+//! held (`--in-memory`) and in two bounded passes (`--bounded`): the same samples, strips,
+//! choice per strip (GNSS or pace), σ, warnings and refusals, the targets within 0.05 m.
+//! The simulator's survey of three dipoles with its receiver is written as such a session (a
+//! `[plan]`, the walk's start and each strip's events as the TUI logs them, the samples and the
+//! fixes) with the library's writers.
+
+use crate::support::cmd::{fluxmap, json, run_no_color as run, text};
+use crate::support::gnss::{CLI_DIPOLES, sim_frame, simulate_survey_with_gnss};
+use crate::support::gnss_session::{PlannedWalk, survey_rows, write_gnss_session};
+use fluxmap::io::gnss::read_nmea_log;
+use fluxmap::io::session::GnssMeta;
+use fluxmap::survey::gnss_track::{Fix, FixQuality};
+use fluxmap::survey::plan::Plan;
+use std::path::{Path, PathBuf};
+
+/// The plan of `support::gnss::CLI_PLAN` at the simulator's 250 Hz.
+fn cli_plan() -> Plan {
+    Plan {
+        strips: 21,
+        spacing_m: 0.5,
+        length_m: Some(12.0),
+        speed_m_s: 1.0,
+        rate_hz: 250.0,
+        ..Plan::default()
+    }
+}
+
+/// The simulator's survey of [`CLI_DIPOLES`] with its `grade` receiver as a planned session
+/// `name` under `root`: its fixes edited by `edit`, written to its own `positions.csv` when
+/// `own_positions` (else only `[gnss]` names a receiver). Returns the session and the
+/// receiver's NMEA log.
+fn planned_session(
+    root: &Path,
+    name: &str,
+    grade: &str,
+    own_positions: bool,
+    edit: impl FnOnce(&mut Vec<Fix>),
+) -> (PathBuf, PathBuf) {
+    let (survey, log) = simulate_survey_with_gnss(root, grade, 11);
+    let (mut fixes, _, _, _) =
+        read_nmea_log(&std::fs::read_to_string(&log).unwrap(), Some(sim_frame()));
+    edit(&mut fixes);
+    let rows = survey_rows(&survey);
+    assert_eq!(rows.strips.len(), 21, "the simulator's strips");
+    let dir = root.join(name);
+    let plan = cli_plan();
+    write_gnss_session(
+        &dir,
+        250.0,
+        &rows.samples,
+        own_positions.then_some(&fixes[..]),
+        GnssMeta::default(),
+        Some(PlannedWalk {
+            plan: &plan,
+            strips: &rows.strips,
+        }),
+    );
+    (dir, log)
+}
+
+/// The line a bounded map's first pass prints on stderr with `FLUXMAP_MAP_STAGES` set: how a
+/// test knows the bounded path ran (the held one prints none).
+const BOUNDED_STAGE: &str = "stage pass 1";
+
+/// `command` of `dir` held or bounded (`how`), with `extra`; a bounded run is checked to have
+/// taken the bounded path (`FLUXMAP_MAP_STAGES` set, its stage lines then left out of stderr).
+fn remap(command: &str, dir: &Path, how: &str, extra: &[&str]) -> std::process::Output {
+    let mut args: Vec<String> = vec![command.into(), dir.display().to_string(), how.into()];
+    if command == "map" {
+        args.push("--uncalibrated".into());
+    }
+    args.extend(extra.iter().map(|s| s.to_string()));
+    if how != "--bounded" {
+        return run(&args);
+    }
+    let mut o = fluxmap(&args)
+        .env("NO_COLOR", "1")
+        .env("FLUXMAP_MAP_STAGES", "1")
+        .output()
+        .expect("run fluxmap");
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(
+        stderr.contains(BOUNDED_STAGE),
+        "{command} {how} {extra:?}: the bounded path did not run: {}",
+        text(&o)
+    );
+    o.stderr = stderr
+        .lines()
+        .filter(|l| !l.starts_with("stage "))
+        .map(|l| format!("{l}\n"))
+        .collect::<String>()
+        .into_bytes();
+    o
+}
+
+/// `command` (`map` or `grid`) of `dir` with `extra`, held and bounded: the two JSON reports,
+/// checked to say the same — samples, rows left out, strips, warnings and the GNSS branch's
+/// choice per strip exactly; σ and the pace fit to the mm; as many targets, each within
+/// 0.05 m of the held one's, its σ from the positions to the mm.
+fn held_and_bounded_agree(
+    command: &str,
+    dir: &Path,
+    extra: &[&str],
+) -> (serde_json::Value, serde_json::Value) {
+    let with = |how: &str| {
+        let mut a = vec!["--json"];
+        a.extend_from_slice(extra);
+        let o = remap(command, dir, how, &a);
+        assert!(o.status.success(), "{command} {how}: {}", text(&o));
+        json(&o)
+    };
+    let (held, bounded) = (with("--in-memory"), with("--bounded"));
+    for key in [
+        "samples",
+        "rows_left_out",
+        "strips_found",
+        "strips_planned",
+        "warnings",
+    ] {
+        assert_eq!(held[key], bounded[key], "{command} {key}: held vs bounded");
+    }
+    let (hg, bg) = (&held["gnss"], &bounded["gnss"]);
+    assert!(hg.is_object(), "{command}: positioned by GNSS: {held}");
+    for key in [
+        "file",
+        "frame",
+        "nmea",
+        "fixes",
+        "strips",
+        "strips_by_gnss",
+        "positions_limit",
+    ] {
+        assert_eq!(hg[key], bg[key], "{command} gnss.{key}: held vs bounded");
+    }
+    let close = |a: &serde_json::Value, b: &serde_json::Value, what: &str| {
+        assert!(
+            match (a.as_f64(), b.as_f64()) {
+                (Some(a), Some(b)) => (a - b).abs() <= 1e-3,
+                _ => a == b,
+            },
+            "{command} {what}: held {a}, bounded {b}"
+        );
+    };
+    close(&hg["sigma_m"], &bg["sigma_m"], "gnss.sigma_m");
+    close(
+        &hg["pace_fit_rms_m"],
+        &bg["pace_fit_rms_m"],
+        "gnss.pace_fit_rms_m",
+    );
+    assert_eq!(held["grid"]["cell_m"], bounded["grid"]["cell_m"]);
+    // Where the positions limit the map (σ over half a cell: autonomous fixes allowed), the
+    // points placed by them scatter and cross; folded into sub-cells they move the grid's weak
+    // peaks, where no dipole is fitted: those are said, not compared. Every other target is.
+    let limited = hg["positions_limit"] == true;
+    let compared = |r: &serde_json::Value| -> Vec<(serde_json::Value, serde_json::Value)> {
+        let ts = r["targets"].as_array().unwrap();
+        let sigmas = r["gnss"]["targets"].as_array().unwrap();
+        ts.iter()
+            .zip(sigmas)
+            .filter(|(t, _)| !limited || t["depth_m"].is_f64())
+            .map(|(t, s)| (t.clone(), s.clone()))
+            .collect()
+    };
+    let (ht, bt) = (compared(&held), compared(&bounded));
+    if limited {
+        eprintln!(
+            "{command}: positions limit the map; grid peaks without a fit: held {}, bounded {}",
+            held["targets"].as_array().unwrap().len() - ht.len(),
+            bounded["targets"].as_array().unwrap().len() - bt.len()
+        );
+    }
+    assert_eq!(
+        ht.len(),
+        bt.len(),
+        "{command} targets: held {}\nbounded {}",
+        held["targets"],
+        bounded["targets"]
+    );
+    let xy = |t: &serde_json::Value| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap());
+    for (t, s) in &bt {
+        let (x, y) = xy(t);
+        let (d, k) = ht
+            .iter()
+            .enumerate()
+            .map(|(k, h)| ((xy(&h.0).0 - x).hypot(xy(&h.0).1 - y), k))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .unwrap();
+        let hs = &ht[k].1;
+        eprintln!(
+            "{command}: bounded target ({x:.3}, {y:.3}) {d:.3} m from the held one, σ {} against {}",
+            s["position_sigma_m"], hs["position_sigma_m"]
+        );
+        assert!(d <= 0.05, "{command}: {t} vs {}", ht[k].0);
+        close(
+            &s["position_sigma_m"],
+            &hs["position_sigma_m"],
+            "a target's position_sigma_m",
+        );
+    }
+    (held, bounded)
+}
+
+#[test]
+fn a_planned_session_with_its_own_positions_maps_the_same_held_and_bounded() {
+    let root = tempfile::tempdir().unwrap();
+    let (dir, _) = planned_session(root.path(), "rtk", "rtk", true, |_| {});
+    for command in ["map", "grid"] {
+        let (held, _) = held_and_bounded_agree(command, &dir, &[]);
+        assert_eq!(held["strips_found"], 21, "{held}");
+        assert_eq!(
+            held["gnss"]["strips"].as_str().unwrap(),
+            "G".repeat(21),
+            "{held}"
+        );
+        if command == "map" {
+            assert_eq!(
+                held["targets"].as_array().unwrap().len(),
+                CLI_DIPOLES.len(),
+                "{held}"
+            );
+        }
+    }
+}
+
+#[test]
+fn dropouts_and_autonomous_stretches_put_the_same_strips_by_pace_both_ways() {
+    let root = tempfile::tempdir().unwrap();
+    let (dir, _) = planned_session(root.path(), "lost", "rtk", true, |fixes| {
+        fixes.retain(|f| !(80.0..88.0).contains(&f.t));
+        for f in fixes.iter_mut().filter(|f| (150.0..160.0).contains(&f.t)) {
+            f.quality = FixQuality::Autonomous;
+            f.sigma_m = Some(1.5);
+        }
+    });
+    for command in ["map", "grid"] {
+        let (held, _) = held_and_bounded_agree(command, &dir, &[]);
+        let choice = held["gnss"]["strips"].as_str().unwrap();
+        assert!(choice.matches('P').count() >= 2, "{command}: {choice}");
+    }
+    // Autonomous fixes throughout: every strip by pace, laid onto the track; and the same
+    // fixes allowed by their σ: every strip by GNSS, the positions limiting the map.
+    let (auto, _) = planned_session(root.path(), "auto", "autonomous", true, |_| {});
+    let (held, _) = held_and_bounded_agree("map", &auto, &[]);
+    assert_eq!(held["gnss"]["strips_by_gnss"], 0, "{held}");
+    let (held, _) = held_and_bounded_agree("map", &auto, &["--gnss-max-sigma", "3"]);
+    assert_eq!(held["gnss"]["positions_limit"], true, "{held}");
+}
+
+#[test]
+fn a_planned_session_given_its_receivers_log_maps_the_same_held_and_bounded() {
+    let root = tempfile::tempdir().unwrap();
+    let (dir, log) = planned_session(root.path(), "no-positions", "rtk", false, |_| {});
+    let (held, _) = held_and_bounded_agree("map", &dir, &["--gnss", log.to_str().unwrap()]);
+    assert_eq!(held["gnss"]["strips_by_gnss"], 21, "{held}");
+    // Without the log: a receiver named but no positions.csv, mapped by pace, said both ways.
+    let with = |how: &str| {
+        let o = remap("map", &dir, how, &["--json"]);
+        assert!(o.status.success(), "{how}: {}", text(&o));
+        json(&o)
+    };
+    let (held, bounded) = (with("--in-memory"), with("--bounded"));
+    assert!(
+        held["warnings"].to_string().contains("no positions.csv"),
+        "{held}"
+    );
+    assert_eq!(held["warnings"], bounded["warnings"]);
+    assert_eq!(held["targets"].as_array().unwrap().len(), 3, "{held}");
+    assert_eq!(
+        held["targets"].as_array().unwrap().len(),
+        bounded["targets"].as_array().unwrap().len()
+    );
+}
+
+#[test]
+fn the_bounded_map_refuses_what_the_held_map_refuses() {
+    let root = tempfile::tempdir().unwrap();
+    // Fixes that end before the strips: no strip by GNSS nor by pace laid onto the track.
+    let (dir, _) = planned_session(root.path(), "early", "rtk", true, |fixes| {
+        fixes.retain(|f| f.t < 2.0);
+    });
+    let held = remap("map", &dir, "--in-memory", &[]);
+    let bounded = remap("map", &dir, "--bounded", &[]);
+    for o in [&held, &bounded] {
+        assert!(!o.status.success(), "{}", text(o));
+        assert!(
+            text(o).contains("no strip has a fix along it"),
+            "{}",
+            text(o)
+        );
+    }
+    assert_eq!(held.stderr, bounded.stderr);
+    // A receiver that never had a fix.
+    let (dir, _) = planned_session(root.path(), "never", "rtk", true, |fixes| {
+        for f in fixes.iter_mut() {
+            f.quality = FixQuality::Invalid;
+        }
+    });
+    let held = remap("map", &dir, "--in-memory", &[]);
+    let bounded = remap("map", &dir, "--bounded", &[]);
+    assert!(!held.status.success(), "{}", text(&held));
+    assert_eq!(held.stderr, bounded.stderr, "{}", text(&bounded));
+}
