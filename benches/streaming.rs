@@ -16,7 +16,9 @@
 //! session at 3 kHz (`simulate survey` with its receiver at 10 Hz, written as `record --gnss`
 //! writes a session: samples, positions, `[gnss]`, no plan), bounded (the default) and
 //! `--in-memory`, and says whether their targets agree (`FLUXMAP_BENCH_GNSS_STRIPS` for fewer
-//! than 34 strips of 100 m).
+//! than 34 strips of 100 m). `FLUXMAP_BENCH_ONLY=gnss-planned` does the same for planned
+//! sessions with their receiver's positions (the TUI's day with GNSS: a `[plan]`, its strips'
+//! events, `positions.csv`): an hour and half an hour bounded, the half hour held too.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -219,7 +221,10 @@ const GNSS_PLAN: [&str; 6] = ["--length", "100", "--spacing", "1", "--speed", "1
 /// An hour's walk at 3 kHz with a 10 Hz RTK receiver, simulated, written as a headless session
 /// (`record --gnss`'s layout: `samples.csv`, `positions.csv`, `[gnss]` with its frame, no plan)
 /// with the library's session and positions writers.
-fn gnss_session(dir: &Path, strips: usize) -> PathBuf {
+///
+/// `planned`: as the TUI's day with a receiver writes it instead — the same, with a `[plan]`,
+/// the walk's start and each strip's start and end events (from the simulator's markers).
+fn gnss_session(dir: &Path, strips: usize, planned: bool) -> PathBuf {
     use fluxmap::io::gnss::positions::PositionsWriter;
     use fluxmap::io::session::{GnssMeta, Session, SessionMeta};
     let (survey, log) = (dir.join("gnss_walk.csv"), dir.join("gnss_walk.nmea"));
@@ -229,6 +234,9 @@ fn gnss_session(dir: &Path, strips: usize) -> PathBuf {
     ];
     sim.extend(["--strips", &n]);
     sim.extend(GNSS_PLAN);
+    if planned {
+        sim.push("--markers");
+    }
     sim.extend([
         "--target",
         "20,30,0.8,3",
@@ -267,13 +275,18 @@ fn gnss_session(dir: &Path, strips: usize) -> PathBuf {
     let mut w = Session::create(&session, meta).expect("a session");
     let text = std::io::BufReader::new(std::fs::File::open(&survey).expect("the survey"));
     let mut chunk = Vec::with_capacity(1 << 16);
+    let mut walk = planned.then(|| PlannedEvents::new(strips));
     for line in std::io::BufRead::lines(text).skip(1) {
         let line = line.expect("the survey reads");
-        let v: Vec<f64> = line
-            .split(',')
+        let mut cols = line.split(',');
+        let v: Vec<f64> = cols
+            .by_ref()
             .take(4)
             .map(|x| x.parse().expect("a number"))
             .collect();
+        if let Some(e) = &mut walk {
+            e.see(&mut w, v[0], cols.next().unwrap_or(""));
+        }
         chunk.push(fluxmap::sample::Sample::new(v[0], [v[1], v[2], v[3]]));
         if chunk.len() == chunk.capacity() {
             w.append(&chunk).expect("appended");
@@ -290,6 +303,9 @@ fn gnss_session(dir: &Path, strips: usize) -> PathBuf {
         g.fixes = fixes.len() as u64;
         g.note_frame(Some(frame));
     }
+    if let Some(e) = walk {
+        e.finish(&mut w);
+    }
     w.close().expect("the session closed");
     let _ = std::fs::remove_file(&survey);
     let _ = std::fs::remove_file(&log);
@@ -302,7 +318,7 @@ fn map_gnss_session(dir: &Path) {
     let strips = std::env::var("FLUXMAP_BENCH_GNSS_STRIPS").map_or(34, |v| {
         v.parse().expect("FLUXMAP_BENCH_GNSS_STRIPS is a number")
     });
-    let session = gnss_session(dir, strips);
+    let session = gnss_session(dir, strips, false);
     let mb = std::fs::metadata(session.join("samples.csv")).map_or(0, |m| m.len()) as f64 / 1e6;
     let fixes = std::fs::read_to_string(session.join("positions.csv"))
         .map_or(0, |t| t.lines().count().saturating_sub(1));
@@ -368,6 +384,165 @@ fn map_gnss_session(dir: &Path) {
     let _ = std::fs::remove_dir_all(&session);
 }
 
+/// A planned walk's events as the TUI logs them, from the simulator's `strip_start` /
+/// `strip_end` markers as the samples go by: the walk's start at the first sample, each strip's
+/// start and its end naming its start as mapped (times as the session writes its samples').
+struct PlannedEvents {
+    strips: usize,
+    started: bool,
+    open: Option<f64>,
+    done: usize,
+    places: i32,
+}
+
+impl PlannedEvents {
+    fn new(strips: usize) -> Self {
+        let places = fluxmap::io::session::time_decimals(Some(RATE_HZ)) as i32;
+        PlannedEvents {
+            strips,
+            started: false,
+            open: None,
+            done: 0,
+            places,
+        }
+    }
+
+    fn held(&self, t: f64) -> f64 {
+        let f = 10f64.powi(self.places);
+        (t * f).round() / f
+    }
+
+    fn see(&mut self, w: &mut fluxmap::io::session::Session, t: f64, marker: &str) {
+        use fluxmap::event_kind::{EventKind, StripEndDetail};
+        let t = self.held(t);
+        if !self.started {
+            self.started = true;
+            w.event(t, EventKind::SurveyStart, "plan").expect("an event");
+        }
+        if marker.contains("strip_start") {
+            self.open = Some(t);
+            let n = (self.done + 1).to_string();
+            w.event(t, EventKind::StripStart, &n).expect("an event");
+        }
+        if marker.contains("strip_end")
+            && let Some(a) = self.open.take()
+        {
+            self.done += 1;
+            let end = StripEndDetail {
+                strip: self.done,
+                start_t_s: Some(a),
+            };
+            w.event(t, EventKind::StripEnd, &end.to_detail())
+                .expect("an event");
+        }
+    }
+
+    /// The plan in `session.toml` (`GNSS_PLAN` at 3 kHz).
+    fn finish(self, w: &mut fluxmap::io::session::Session) {
+        let plan = fluxmap::survey::plan::Plan {
+            strips: self.strips,
+            spacing_m: 1.0,
+            length_m: Some(100.0),
+            speed_m_s: 1.0,
+            rate_hz: RATE_HZ,
+            ..fluxmap::survey::plan::Plan::default()
+        };
+        let m = w.meta_mut();
+        m.plan = Some(toml::Table::try_from(&plan).expect("a plan as TOML"));
+        m.stage = Some(fluxmap::io::session::SessionStage {
+            screen: "map".into(),
+            segmentation: None,
+            finished: true,
+        });
+    }
+}
+
+/// `map SESSION_DIR` on simulated planned sessions with their receiver's positions (the TUI's
+/// day with GNSS) at 3 kHz: an hour (34 strips) and half an hour (17), bounded; the half hour
+/// held too (`--in-memory`), and whether the two agree (`FLUXMAP_BENCH_GNSS_STRIPS` for one
+/// size; `FLUXMAP_BENCH_HELD_UP_TO` strips, default 17, the largest mapped held as well).
+fn map_planned_gnss_sessions(dir: &Path) {
+    let sizes: Vec<usize> = match std::env::var("FLUXMAP_BENCH_GNSS_STRIPS") {
+        Ok(v) => vec![v.parse().expect("FLUXMAP_BENCH_GNSS_STRIPS is a number")],
+        Err(_) => vec![34, 17],
+    };
+    let held_up_to = std::env::var("FLUXMAP_BENCH_HELD_UP_TO").map_or(17, |v| {
+        v.parse().expect("FLUXMAP_BENCH_HELD_UP_TO is a number")
+    });
+    for strips in sizes {
+        let session = gnss_session(dir, strips, true);
+        let mb = std::fs::metadata(session.join("samples.csv")).map_or(0, |m| m.len()) as f64 / 1e6;
+        let hows: &[&str] = if strips <= held_up_to {
+            &["--bounded", "--in-memory"]
+        } else {
+            &["--bounded"]
+        };
+        let mut reports = Vec::new();
+        for how in hows {
+            let mut cmd = Command::new(BIN);
+            cmd.args(["map", s(&session), "--uncalibrated", "--json", how]);
+            let (f, out) = timed::under_time(&cmd);
+            assert!(
+                out.status.success(),
+                "map {how} failed:\n{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            let r: serde_json::Value =
+                serde_json::from_slice(&out.stdout).expect("map's report is JSON");
+            let samples = r["samples"].as_u64().unwrap_or(0) as usize;
+            print(
+                &format!("planned {}", how.trim_start_matches('-')),
+                samples,
+                &f,
+                &format!(
+                    "  ({samples} samples, {:.2} h, {mb:.0} MB of CSV; {} strips found, by GNSS {}, {} targets)",
+                    samples as f64 / RATE_HZ / 3600.0,
+                    r["strips_found"],
+                    r["gnss"]["strips_by_gnss"],
+                    r["targets"].as_array().map_or(0, Vec::len)
+                ),
+            );
+            reports.push(r);
+        }
+        if let [b, h] = &reports[..] {
+            let xy = |t: &serde_json::Value| {
+                (
+                    t["x"].as_f64().unwrap_or(f64::NAN),
+                    t["y"].as_f64().unwrap_or(f64::NAN),
+                )
+            };
+            let (bt, ht) = (
+                b["targets"].as_array().cloned().unwrap_or_default(),
+                h["targets"].as_array().cloned().unwrap_or_default(),
+            );
+            let worst = bt
+                .iter()
+                .map(|t| {
+                    ht.iter()
+                        .map(|u| (xy(t).0 - xy(u).0).hypot(xy(t).1 - xy(u).1))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .fold(0.0, f64::max);
+            let same = ["samples", "strips_found", "rows_left_out"]
+                .iter()
+                .all(|k| b[k] == h[k])
+                && b["gnss"]["strips"] == h["gnss"]["strips"];
+            println!(
+                "planned   bounded vs held: {} and {} targets, farthest {worst:.3} m apart: {}; samples, strips and their positioning {}",
+                bt.len(),
+                ht.len(),
+                if bt.len() == ht.len() && worst <= 0.05 {
+                    "agree"
+                } else {
+                    "DISAGREE"
+                },
+                if same { "the same" } else { "DIFFER" }
+            );
+        }
+        let _ = std::fs::remove_dir_all(&session);
+    }
+}
+
 fn main() {
     // `cargo bench` passes --bench; a test run (`cargo test --benches`) is not one.
     if !std::env::args().any(|a| a == "--bench") {
@@ -376,6 +551,10 @@ fn main() {
     let dir = tempfile::tempdir().expect("a temporary directory");
     if only("gnss") {
         map_gnss_session(dir.path());
+        return;
+    }
+    if only("gnss-planned") {
+        map_planned_gnss_sessions(dir.path());
         return;
     }
     let rows: Vec<usize> = match std::env::var("FLUXMAP_BENCH_ROWS") {

@@ -91,3 +91,31 @@ fn the_sketch_stays_at_a_hundred_hertz_whatever_the_rate() {
     // Whole groups of ten so far (the last, partial one is flushed when segmenting).
     assert_eq!(s.held(), out.samples.len() / 10);
 }
+
+#[test]
+fn strips_by_markers_alone_are_the_markers_own_spans_not_the_sketchs() {
+    // A session's kept strips come as markers: the bounded map takes their full-rate indices
+    // as the in-memory map does, not rounded to the sketch's 10 samples at 1 kHz.
+    use fluxmap::survey::segment::SegmentMethod;
+    let w = walk(7);
+    let mut out = w.run();
+    for m in &mut out.markers {
+        // Off the sketch's grid of 10 samples.
+        if m.index % 10 == 0 {
+            m.index += 3;
+        }
+    }
+    let o = MapOptions {
+        segment: SegmentMethod::Markers,
+        ..w.map_options()
+    };
+    let exact = map_survey(&out.samples, &out.markers, &out.correction, None, &o).unwrap();
+    let bounded =
+        map_survey_bounded(&out.samples, &out.markers, &out.correction, None, &o, 4096).unwrap();
+    assert!(!exact.segmentation.strips.is_empty());
+    assert_eq!(bounded.segmentation.strips, exact.segmentation.strips);
+    let spans = |m: &fluxmap::survey::pipeline::SurveyMap| -> Vec<_> {
+        m.strips.iter().map(|s| (s.span, s.t_start, s.t_end)).collect()
+    };
+    assert_eq!(spans(&bounded), spans(&exact));
+}
