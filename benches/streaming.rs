@@ -417,7 +417,8 @@ impl PlannedEvents {
         let t = self.held(t);
         if !self.started {
             self.started = true;
-            w.event(t, EventKind::SurveyStart, "plan").expect("an event");
+            w.event(t, EventKind::SurveyStart, "plan")
+                .expect("an event");
         }
         if marker.contains("strip_start") {
             self.open = Some(t);

@@ -565,8 +565,8 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
     };
     let profile = resolve_sensor(&args.sensor)?;
     let base = args.base.as_deref().map(read_base_station).transpose()?;
-    let bounded_file =
-        session.is_none() && args.gnss.gnss.is_none() && super::map_bounded::wants_bounded(&args);
+    // With --gnss too: the bounded map places its points by the fixes as the held one does.
+    let bounded_file = session.is_none() && super::map_bounded::wants_bounded(&args);
     if bounded_file || bounded_session.is_some() {
         let mut read = args
             .input

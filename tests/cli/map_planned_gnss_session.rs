@@ -4,10 +4,11 @@
 //! choice per strip (GNSS or pace), σ, warnings and refusals, the targets within 0.05 m.
 //! The simulator's survey of three dipoles with its receiver is written as such a session (a
 //! `[plan]`, the walk's start and each strip's events as the TUI logs them, the samples and the
-//! fixes) with the library's writers.
+//! fixes) with the library's writers. A recording given its receiver's log (`map FILE --gnss
+//! LOG`) goes the same way.
 
 use crate::support::cmd::{fluxmap, json, run_no_color as run, text};
-use crate::support::gnss::{CLI_DIPOLES, sim_frame, simulate_survey_with_gnss};
+use crate::support::gnss::{CLI_DIPOLES, CLI_PLAN, sim_frame, simulate_survey_with_gnss};
 use crate::support::gnss_session::{PlannedWalk, survey_rows, write_gnss_session};
 use fluxmap::io::gnss::read_nmea_log;
 use fluxmap::io::session::GnssMeta;
@@ -301,4 +302,19 @@ fn the_bounded_map_refuses_what_the_held_map_refuses() {
     let bounded = remap("map", &dir, "--bounded", &[]);
     assert!(!held.status.success(), "{}", text(&held));
     assert_eq!(held.stderr, bounded.stderr, "{}", text(&bounded));
+}
+
+#[test]
+fn a_recording_given_its_receivers_log_maps_the_same_held_and_bounded() {
+    let root = tempfile::tempdir().unwrap();
+    let (survey, log) = simulate_survey_with_gnss(root.path(), "rtk", 11);
+    let mut extra = vec!["--gnss", log.to_str().unwrap()];
+    extra.extend(CLI_PLAN.split_whitespace());
+    let (held, _) = held_and_bounded_agree("map", &survey, &extra);
+    assert_eq!(held["gnss"]["strips_by_gnss"], 21, "{held}");
+    assert_eq!(
+        held["targets"].as_array().unwrap().len(),
+        CLI_DIPOLES.len(),
+        "{held}"
+    );
 }

@@ -115,7 +115,10 @@ fn strips_by_markers_alone_are_the_markers_own_spans_not_the_sketchs() {
     assert!(!exact.segmentation.strips.is_empty());
     assert_eq!(bounded.segmentation.strips, exact.segmentation.strips);
     let spans = |m: &fluxmap::survey::pipeline::SurveyMap| -> Vec<_> {
-        m.strips.iter().map(|s| (s.span, s.t_start, s.t_end)).collect()
+        m.strips
+            .iter()
+            .map(|s| (s.span, s.t_start, s.t_end))
+            .collect()
     };
     assert_eq!(spans(&bounded), spans(&exact));
 }

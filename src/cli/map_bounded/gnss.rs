@@ -1,6 +1,7 @@
 //! The bounded map of a planned walk with positions — a session's own `positions.csv` (the
-//! TUI's day with a receiver, `record` with a plan and `--gnss`), or `map SESSION_DIR --gnss
-//! FILE` — placed by the fixes exactly as the in-memory map places it
+//! TUI's day with a receiver, `record` with a plan and `--gnss`), `map SESSION_DIR --gnss
+//! FILE` or `map SURVEY.csv --gnss FILE` — placed by the fixes exactly as the in-memory map
+//! places it
 //! ([`crate::cli::gnss_args::apply_gnss`]): the map by pace first, then each of its points
 //! (an along-track bin: ≈ 10 a metre walked, whatever the sensor's rate) placed by the fixes
 //! at its time, strip by strip by GNSS or by pace laid onto the track.
