@@ -18,7 +18,8 @@
 //! `--in-memory`, and says whether their targets agree (`FLUXMAP_BENCH_GNSS_STRIPS` for fewer
 //! than 34 strips of 100 m). `FLUXMAP_BENCH_ONLY=gnss-planned` does the same for planned
 //! sessions with their receiver's positions (the TUI's day with GNSS: a `[plan]`, its strips'
-//! events, `positions.csv`): an hour and half an hour bounded, the half hour held too.
+//! events, `positions.csv`): an hour and half an hour bounded, the half hour held too
+//! (`FLUXMAP_MAP_STAGES=1` prints the bounded runs' stages).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -503,6 +504,9 @@ fn map_planned_gnss_sessions(dir: &Path) {
                     r["targets"].as_array().map_or(0, Vec::len)
                 ),
             );
+            for line in &f.stages {
+                println!("          {line}");
+            }
             reports.push(r);
         }
         if let [b, h] = &reports[..] {
