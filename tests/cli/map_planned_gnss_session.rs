@@ -39,6 +39,20 @@ fn planned_session(
     own_positions: bool,
     edit: impl FnOnce(&mut Vec<Fix>),
 ) -> (PathBuf, PathBuf) {
+    planned_session_with(root, name, grade, own_positions, true, edit)
+}
+
+/// [`planned_session`], its strips' ends naming their starts (`ends_name_starts`: the strips
+/// are then taken by their markers) or not (found again by the heading, on the bounded path
+/// from its 100 Hz sketch).
+fn planned_session_with(
+    root: &Path,
+    name: &str,
+    grade: &str,
+    own_positions: bool,
+    ends_name_starts: bool,
+    edit: impl FnOnce(&mut Vec<Fix>),
+) -> (PathBuf, PathBuf) {
     let (survey, log) = simulate_survey_with_gnss(root, grade, 11);
     let (mut fixes, _, _, _) =
         read_nmea_log(&std::fs::read_to_string(&log).unwrap(), Some(sim_frame()));
@@ -56,6 +70,7 @@ fn planned_session(
         Some(PlannedWalk {
             plan: &plan,
             strips: &rows.strips,
+            ends_name_starts,
         }),
     );
     (dir, log)
@@ -222,6 +237,16 @@ fn a_planned_session_with_its_own_positions_maps_the_same_held_and_bounded() {
                 "{held}"
             );
         }
+    }
+}
+
+#[test]
+fn a_planned_session_whose_strips_are_found_by_the_heading_maps_the_same_both_ways() {
+    let root = tempfile::tempdir().unwrap();
+    let (dir, _) = planned_session_with(root.path(), "heading", "rtk", true, false, |_| {});
+    for command in ["map", "grid"] {
+        let (held, _) = held_and_bounded_agree(command, &dir, &[]);
+        assert_eq!(held["strips_found"], 21, "{held}");
     }
 }
 

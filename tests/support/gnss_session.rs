@@ -55,10 +55,12 @@ pub fn survey_samples(csv: &Path) -> Vec<Sample> {
 }
 
 /// A walk the session recorded: its plan, and each kept strip's start and end as the TUI logs
-/// them (the end naming its start as mapped).
+/// them (the end naming its start as mapped, unless `ends_name_starts` is false: a session
+/// written before the TUI recorded it, whose strips a re-map finds again by the heading).
 pub struct PlannedWalk<'a> {
     pub plan: &'a Plan,
     pub strips: &'a [(f64, f64)],
+    pub ends_name_starts: bool,
 }
 
 /// A session in `dir` at `rate_hz`: `samples`, and `fixes` (their `t` on the samples' clock)
@@ -99,7 +101,7 @@ pub fn write_gnss_session(
                 .unwrap();
             let end = StripEndDetail {
                 strip: k + 1,
-                start_t_s: Some(held(a)),
+                start_t_s: w.ends_name_starts.then(|| held(a)),
             };
             s.event(held(b), EventKind::StripEnd, &end.to_detail())
                 .unwrap();
