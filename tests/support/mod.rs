@@ -11,6 +11,7 @@ pub mod cmd;
 pub mod data;
 pub mod fixtures;
 pub mod gnss;
+pub mod gnss_walk;
 pub mod indep_spin;
 pub mod png;
 pub mod positioned;
