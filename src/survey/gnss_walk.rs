@@ -173,11 +173,18 @@ fn legs_of(good: &[&Fix], ts: &[f64], o: &WalkOptions) -> Vec<Leg> {
     };
     let mut split = TurnSplitter::new(median_step);
     let mut fed: Option<usize> = None;
+    // A gap (fixes too far apart to place a sample between) ends the line: the splitter takes
+    // a jump onward along a line for a hole in it, and this one is too long to bridge.
+    let mut gap_since_fed = false;
     for i in 0..n - 1 {
         if !matches!(legs[i], Leg::Line(_)) {
+            gap_since_fed |= legs[i] == Leg::Gap;
             continue;
         }
         if fed != Some(i) {
+            if std::mem::take(&mut gap_since_fed) && fed.is_some() {
+                split.break_line();
+            }
             split.line_of(good[i].x_m, good[i].y_m);
         }
         legs[i] = Leg::Line(split.line_of(good[i + 1].x_m, good[i + 1].y_m));

@@ -29,8 +29,9 @@ pub fn median_step_m(xs: &[f64], ys: &[f64]) -> f64 {
 }
 
 /// Lines found from the track: a new line where the track jumps (more than 10 median steps:
-/// the walk back of a parallel pattern, a gap) or turns back on itself (a step against the
-/// line's running direction once the line is over a metre long: the turn of a zig-zag).
+/// the walk back of a parallel pattern; a jump onward along the line is a hole in it) or turns
+/// back on itself (the track over a chord of a few times its jitter against the line's running
+/// direction once the line is over a metre long: the turn of a zig-zag). See [`TurnSplitter`].
 pub fn lines_from_turns(xs: &[f64], ys: &[f64]) -> Vec<u32> {
     let n = xs.len().min(ys.len());
     let mut split = TurnSplitter::new(median_step_m(&xs[..n], &ys[..n]));
@@ -39,13 +40,42 @@ pub fn lines_from_turns(xs: &[f64], ys: &[f64]) -> Vec<u32> {
 
 /// [`lines_from_turns`] a point at a time, for a track too long to hold: the median step
 /// comes from the caller (the bounded map takes it from a first pass's sketch).
+///
+/// A turn back is judged on a chord of the track, not on one step: at 10 fixes a second and
+/// 1 m/s a step is 0.1 m, and a few centimetres of noise (RTK, a swaying pole) make some
+/// steps point backwards, which cut strips into pieces. The chord runs from the latest point
+/// at least [`TurnSplitter::chord_m`] behind to the new one: that length is a multiple of the
+/// track's own jitter, measured as the points go by (from their second differences), so the
+/// held and the bounded passes, fed the same points, find the same lines. An exact track
+/// (synthetic, no jitter) is judged step by step, as before.
 #[derive(Clone, Debug)]
 pub struct TurnSplitter {
     jump_m: f64,
     line: u32,
     start: Option<[f64; 2]>,
     prev: Option<[f64; 2]>,
+    /// The next point begins a new line (the caller said the track broke there).
+    broken: bool,
+    /// Earlier points, oldest first, the chord's start among them (see [`Self::chord_from`]).
+    recent: std::collections::VecDeque<[f64; 2]>,
+    jitter: Jitter,
 }
+
+/// A turn back is judged on a chord at least this many times the track's jitter (per-axis σ
+/// of its noise): the chord's along-track noise is √2 σ, so noise alone reverses it at 5.7 σ.
+const CHORD_JITTERS: f64 = 8.0;
+/// ... and at least this long on a track that shows any noise, m: a measured track's noise is
+/// rarely white (multipath, a pole swaying with the gait), and 0.3 m is still well inside a
+/// strip (the turn is found within about half of it past the strip's end).
+const MIN_NOISY_CHORD_M: f64 = 0.3;
+/// A track whose jitter is below this is exact (synthetic, or on a grid), m.
+const EXACT_JITTER_M: f64 = 1e-6;
+/// A jump forward (within 60° of the line's direction) of up to this many jump lengths is a
+/// hole in the line (a receiver's dropout, a logger's pause), not a new line.
+const HOLE_JUMPS: f64 = 5.0;
+/// Most earlier points held for the chord (standing still, the chord never grows long enough:
+/// nothing is judged, and no more than this is held).
+const RECENT_MAX: usize = 256;
 
 impl TurnSplitter {
     pub fn new(median_step_m: f64) -> Self {
@@ -54,27 +84,148 @@ impl TurnSplitter {
             line: 0,
             start: None,
             prev: None,
+            broken: false,
+            recent: std::collections::VecDeque::new(),
+            jitter: Jitter::default(),
+        }
+    }
+
+    /// The next point begins a new line (a GNSS walk's dropout too long to bridge).
+    pub fn break_line(&mut self) {
+        self.broken = true;
+    }
+
+    /// The chord a turn is judged on, m: [`CHORD_JITTERS`] × the jitter so far, at least
+    /// [`MIN_NOISY_CHORD_M`] once there is any (0 on an exact track: step by step).
+    pub fn chord_m(&self) -> f64 {
+        let j = self.jitter.sigma_m();
+        if j > EXACT_JITTER_M {
+            (CHORD_JITTERS * j).max(MIN_NOISY_CHORD_M)
+        } else {
+            0.0
         }
     }
 
     /// The line of the next point.
     pub fn line_of(&mut self, x: f64, y: f64) -> u32 {
+        let here = [x, y];
         let (Some(p), Some(s)) = (self.prev, self.start) else {
-            self.start = Some([x, y]);
-            self.prev = Some([x, y]);
+            self.start = Some(here);
+            self.prev = Some(here);
+            self.recent.push_back(here);
+            self.jitter.push(here);
             return self.line;
         };
+        if std::mem::take(&mut self.broken) {
+            // Nothing is judged across the break, the jitter's differences included.
+            self.jitter.last = [None, None];
+            self.jitter.push(here);
+            self.new_line_at(here);
+            return self.line;
+        }
+        self.jitter.push(here);
         let (dx, dy) = (x - p[0], y - p[1]);
         let d = dx.hypot(dy);
-        let (ux, uy) = (p[0] - s[0], p[1] - s[1]);
-        let run = ux.hypot(uy);
-        let back = run > 1.0 && d > 0.0 && (dx * ux + dy * uy) / (d * run) < -0.5;
-        if d > self.jump_m || back {
-            self.line += 1;
-            self.start = Some([x, y]);
+        let new_line = if d > self.jump_m {
+            // A jump: a new line unless it carries on along this one, not too far.
+            let (ux, uy) = (p[0] - s[0], p[1] - s[1]);
+            let run = ux.hypot(uy);
+            let onward = run > 1.0 && (dx * ux + dy * uy) / (d * run) > 0.5;
+            !(onward && d <= HOLE_JUMPS * self.jump_m)
+        } else {
+            self.turns_back(here, s)
+        };
+        if new_line {
+            self.new_line_at(here);
+        } else {
+            self.prev = Some(here);
+            self.push_recent(here);
         }
-        self.prev = Some([x, y]);
         self.line
+    }
+
+    fn new_line_at(&mut self, here: [f64; 2]) {
+        self.line += 1;
+        self.start = Some(here);
+        self.prev = Some(here);
+        // The chord starts on this line: from a point of the last one, the line's running
+        // direction (its start to the chord's start) would point back along the turn.
+        self.recent.clear();
+        self.recent.push_back(here);
+    }
+
+    fn push_recent(&mut self, here: [f64; 2]) {
+        if self.recent.len() == RECENT_MAX {
+            self.recent.pop_front();
+        }
+        self.recent.push_back(here);
+    }
+
+    /// Whether the track from the chord's start to `here` goes back against the line's
+    /// running direction (its start `s` to the chord's start), the line over a metre long.
+    fn turns_back(&mut self, here: [f64; 2], s: [f64; 2]) -> bool {
+        let Some(a) = self.chord_from(here) else {
+            return false;
+        };
+        let (cx, cy) = (here[0] - a[0], here[1] - a[1]);
+        let c = cx.hypot(cy);
+        let (ux, uy) = (a[0] - s[0], a[1] - s[1]);
+        let run = ux.hypot(uy);
+        run > 1.0 && c > 0.0 && (cx * ux + cy * uy) / (c * run) < -0.5
+    }
+
+    /// The latest earlier point at least [`Self::chord_m`] (and more than 0) from `here`; the
+    /// points before it are dropped (the track moves on: the next chord starts no earlier).
+    fn chord_from(&mut self, here: [f64; 2]) -> Option<[f64; 2]> {
+        let need = self.chord_m().max(f64::MIN_POSITIVE);
+        let far = |p: &[f64; 2]| (here[0] - p[0]).hypot(here[1] - p[1]) >= need;
+        while self.recent.len() >= 2 && self.recent.get(1).is_some_and(far) {
+            self.recent.pop_front();
+        }
+        self.recent.front().copied().filter(far)
+    }
+}
+
+/// The track's jitter measured as it goes by: the per-axis σ of white noise that would give
+/// the median length of its second differences (|p₂ − 2p₁ + p₀| is Rayleigh of scale √6 σ;
+/// a median over a batch is untouched by the few turns and jumps in it). The latest full
+/// batch's figure, or the batch so far before there is one.
+#[derive(Clone, Debug, Default)]
+struct Jitter {
+    last: [Option<[f64; 2]>; 2],
+    batch: Vec<f64>,
+    sigma_m: f64,
+}
+
+/// Second differences in a batch.
+const JITTER_BATCH: usize = 32;
+/// Fewest second differences to measure the jitter from before the first batch is full.
+const JITTER_FIRST: usize = 8;
+/// The median of a Rayleigh distribution of scale √6 σ, in σ: √6 · √(2 ln 2).
+const RAYLEIGH_MEDIAN_SIGMAS: f64 = 2.884_4;
+
+impl Jitter {
+    fn push(&mut self, p: [f64; 2]) {
+        if let [Some(p1), Some(p0)] = self.last {
+            let s = (p[0] - 2.0 * p1[0] + p0[0]).hypot(p[1] - 2.0 * p1[1] + p0[1]);
+            if s.is_finite() {
+                self.batch.push(s);
+            }
+            let n = self.batch.len();
+            if n >= JITTER_BATCH || (n >= JITTER_FIRST && self.sigma_m == 0.0 && n % 4 == 0) {
+                let mut b = self.batch.clone();
+                b.sort_by(f64::total_cmp);
+                self.sigma_m = b[n / 2] / RAYLEIGH_MEDIAN_SIGMAS;
+                if n >= JITTER_BATCH {
+                    self.batch.clear();
+                }
+            }
+        }
+        self.last = [Some(p), self.last[0]];
+    }
+
+    fn sigma_m(&self) -> f64 {
+        self.sigma_m
     }
 }
 
@@ -135,10 +286,13 @@ pub fn goes_up(xs: &[f64], ys: &[f64], span: (usize, usize), axis: [f64; 2]) -> 
 }
 
 #[cfg(test)]
+mod noisy_tests;
+
+#[cfg(test)]
 mod tests {
     use super::*;
 
-    fn zigzag(lines: usize, per: usize) -> (Vec<f64>, Vec<f64>) {
+    pub(super) fn zigzag(lines: usize, per: usize) -> (Vec<f64>, Vec<f64>) {
         let (mut xs, mut ys) = (Vec::new(), Vec::new());
         for l in 0..lines {
             for k in 0..per {
