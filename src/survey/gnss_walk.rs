@@ -190,8 +190,38 @@ fn legs_of(good: &[&Fix], ts: &[f64], o: &WalkOptions) -> Vec<Leg> {
         legs[i] = Leg::Line(split.line_of(good[i + 1].x_m, good[i + 1].y_m));
         fed = Some(i + 1);
     }
+    cut_turned_back(good, &mut legs);
     trim_turns(good, &mut legs, o);
     legs
+}
+
+/// A line that goes out and back (`lines::turned_back`: a turn the splitter missed, two
+/// strips as one) cut at its apex, so the turn trimming does not take the pair for one
+/// sideways line and leave both out. The lines are numbered anew, in order.
+fn cut_turned_back(good: &[&Fix], legs: &mut [Leg]) {
+    let xs: Vec<f64> = good.iter().map(|f| f.x_m).collect();
+    let ys: Vec<f64> = good.iter().map(|f| f.y_m).collect();
+    // Each line's legs i..=j cover its fixes i..=j+1.
+    let mut spans: Vec<(u32, usize, usize)> = Vec::new();
+    for (i, l) in legs.iter().enumerate() {
+        if let Leg::Line(n) = *l {
+            match spans.last_mut() {
+                Some(s) if s.0 == n => s.2 = i,
+                _ => spans.push((n, i, i)),
+            }
+        }
+    }
+    let mut next = 0u32;
+    for &(n, a, b) in &spans {
+        let apex = super::lines::turned_back(&xs, &ys, (a, b + 2));
+        for (i, leg) in legs.iter_mut().enumerate().take(b + 1).skip(a) {
+            if *leg == Leg::Line(n) {
+                let after = apex.is_some_and(|apex| i >= apex);
+                *leg = Leg::Line(next + u32::from(after));
+            }
+        }
+        next += 1 + u32::from(apex.is_some());
+    }
 }
 
 /// Length of the step from fix `i` to `i + 1`, m.
@@ -366,6 +396,33 @@ mod tests {
             assert!((x - *l as f64).abs() < 0.05, "{x} on line {l}");
         }
         assert!((line_spacing_m(&w.track) - 1.0).abs() < 0.05);
+    }
+
+    #[test]
+    fn two_strips_taken_as_one_line_are_cut_at_their_apex() {
+        // Two strips and the side step between them as one line (a turn missed).
+        let fixes: Vec<Fix> = zigzag_fixes(2).into_iter().skip(10).collect();
+        let good: Vec<&Fix> = fixes.iter().collect();
+        let mut legs = vec![Leg::Line(0); good.len() - 1];
+        cut_turned_back(&good, &mut legs);
+        // The apex: strip 1's first fix, the farthest from strip 0's first.
+        let cut = 55;
+        assert!(legs[..cut].iter().all(|l| *l == Leg::Line(0)), "{legs:?}");
+        assert!(legs[cut..].iter().all(|l| *l == Leg::Line(1)), "{legs:?}");
+        // The walk's own lines are left as they are (the side steps go across, not back).
+        let fixes = zigzag_fixes(4);
+        let good: Vec<&Fix> = fixes.iter().collect();
+        let ts: Vec<f64> = fixes.iter().map(|f| f.t).collect();
+        let o = WalkOptions::default();
+        let before = legs_of(&good, &ts, &o);
+        let lines: std::collections::BTreeSet<u32> = before
+            .iter()
+            .filter_map(|l| match l {
+                Leg::Line(n) => Some(*n),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(lines.len(), 4, "{lines:?}");
     }
 
     #[test]

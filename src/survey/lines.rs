@@ -242,6 +242,47 @@ pub fn line_spans(lines: &[u32]) -> Vec<(usize, usize)> {
     spans
 }
 
+/// Where a line turns back on itself, if it does: its point farthest from its first (the
+/// apex), when the track after it comes back over a metre and at least half the way out,
+/// against the way it went. Two strips of a zig-zag taken as one line look like this (a turn
+/// the splitter missed, a logger's line label not changed between strips); one strip and its
+/// side step to the next do not (the step goes across, not back).
+pub fn turned_back(xs: &[f64], ys: &[f64], span: (usize, usize)) -> Option<usize> {
+    let (a, b) = span;
+    if b < a + 3 || b > xs.len().min(ys.len()) {
+        return None;
+    }
+    let dist = |i: usize, j: usize| (xs[j] - xs[i]).hypot(ys[j] - ys[i]);
+    let apex = (a..b)
+        .filter(|&i| dist(a, i).is_finite())
+        .max_by(|&i, &j| dist(a, i).total_cmp(&dist(a, j)))?;
+    let (out_m, back_m) = (dist(a, apex), dist(apex, b - 1));
+    if !(back_m >= 1.0 && back_m >= 0.5 * out_m) {
+        return None;
+    }
+    let (ox, oy) = (xs[apex] - xs[a], ys[apex] - ys[a]);
+    let (rx, ry) = (xs[b - 1] - xs[apex], ys[b - 1] - ys[apex]);
+    ((ox * rx + oy * ry) / (out_m * back_m) < -0.5).then_some(apex)
+}
+
+/// The warning for lines that turn back on themselves ([`turned_back`]), 0-based `lines`
+/// named 1-based; None when there are none.
+pub fn turned_back_warning(lines: &[usize]) -> Option<String> {
+    const LISTED: usize = 8;
+    if lines.is_empty() {
+        return None;
+    }
+    let mut named: Vec<String> = lines.iter().take(LISTED).map(|l| (l + 1).to_string()).collect();
+    if lines.len() > LISTED {
+        named.push(format!("… ({} in all)", lines.len()));
+    }
+    Some(format!(
+        "line(s) {} turn back on themselves (out and back at least half the way): each may be \
+         two strips taken as one, and the map's lines and spacing wrong there",
+        named.join(", ")
+    ))
+}
+
 /// The survey's along-track unit vector: the mean of the lines' directions, each flipped onto
 /// the first's half-plane (so up and down lines add), weighted by length.
 pub fn main_axis(xs: &[f64], ys: &[f64], spans: &[(usize, usize)]) -> [f64; 2] {

@@ -4,7 +4,7 @@
 //! The strip functions of `process` (Hampel, the stagger estimator, trends) do the work, so
 //! time-positioned and positioned surveys are processed alike.
 
-use super::lines::{goes_up, line_spans, main_axis};
+use super::lines::{goes_up, line_spans, main_axis, turned_back, turned_back_warning};
 use super::process::{
     BaseStation, Despike, Profile, estimate_stagger_bracketed, hampel, median, remove_linear_trend,
 };
@@ -127,6 +127,11 @@ pub fn process_track(
     let mut value = track.value.clone();
     let diurnal_range_nt = diurnal(track, base, &mut value, &mut warnings);
     let spans = line_spans(&track.line);
+    // A line out and back is likely two strips as one: the map is wrong there, so it is said.
+    let doubled: Vec<usize> = (0..spans.len())
+        .filter(|&k| turned_back(&track.x_m, &track.y_m, spans[k]).is_some())
+        .collect();
+    warnings.extend(turned_back_warning(&doubled));
     let axis = main_axis(&track.x_m, &track.y_m, &spans);
     let ups: Vec<bool> = spans
         .iter()

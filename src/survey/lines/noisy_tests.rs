@@ -207,3 +207,49 @@ fn a_hole_onward_along_a_line_is_no_new_line_but_a_break_is() {
     assert_eq!(line_spans(&lines), vec![(0, 60), (60, 100)]);
 }
 
+
+#[test]
+fn a_line_out_and_back_is_said_to_turn_back_a_strip_and_its_side_step_are_not() {
+    let (xs, ys) = super::tests::zigzag(3, 101);
+    // Strips 0 and 1 as one line: out 10 m, across 1 m, back 10 m.
+    assert_eq!(turned_back(&xs, &ys, (0, 202)), Some(101));
+    // A strip, its side step and the first half metre of the next (the turn found late).
+    let (mut sx, mut sy) = (xs[..101].to_vec(), ys[..101].to_vec());
+    for k in 1..=5 {
+        sx.push(0.2 * k as f64);
+        sy.push(10.0);
+    }
+    for k in 1..=5 {
+        sx.push(1.0);
+        sy.push(10.0 - 0.1 * k as f64);
+    }
+    assert_eq!(turned_back(&sx, &sy, (0, sx.len())), None);
+    assert_eq!(turned_back(&xs, &ys, (0, 101)), None);
+}
+
+#[test]
+fn a_positioned_track_with_two_strips_on_one_line_is_warned_of() {
+    use crate::survey::positioned::{PositionedOptions, Track, process_track};
+    let (xs, ys) = super::tests::zigzag(4, 101);
+    // A logger whose line label was not changed between the first two strips.
+    let line: Vec<u32> = (0..xs.len()).map(|i| (i / 101).max(1) as u32 - 1).collect();
+    let track = Track {
+        value: vec![45_000.0; xs.len()],
+        x_m: xs.clone(),
+        y_m: ys.clone(),
+        line,
+        t_s: None,
+    };
+    let p = process_track(&track, None, &PositionedOptions::default());
+    assert!(
+        p.warnings.iter().any(|w| w.starts_with("line(s) 1 turn back")),
+        "{:?}",
+        p.warnings
+    );
+    let fine = Track {
+        line: lines_from_turns(&xs, &ys),
+        ..track
+    };
+    let p = process_track(&fine, None, &PositionedOptions::default());
+    assert!(p.warnings.iter().all(|w| !w.contains("turn back")), "{:?}", p.warnings);
+}
