@@ -212,7 +212,9 @@ impl Jitter {
                 self.batch.push(s);
             }
             let n = self.batch.len();
-            if n >= JITTER_BATCH || (n >= JITTER_FIRST && self.sigma_m == 0.0 && n % 4 == 0) {
+            if n >= JITTER_BATCH
+                || (n >= JITTER_FIRST && self.sigma_m == 0.0 && n.is_multiple_of(4))
+            {
                 let mut b = self.batch.clone();
                 b.sort_by(f64::total_cmp);
                 self.sigma_m = b[n / 2] / RAYLEIGH_MEDIAN_SIGMAS;
@@ -272,7 +274,11 @@ pub fn turned_back_warning(lines: &[usize]) -> Option<String> {
     if lines.is_empty() {
         return None;
     }
-    let mut named: Vec<String> = lines.iter().take(LISTED).map(|l| (l + 1).to_string()).collect();
+    let mut named: Vec<String> = lines
+        .iter()
+        .take(LISTED)
+        .map(|l| (l + 1).to_string())
+        .collect();
     if lines.len() > LISTED {
         named.push(format!("… ({} in all)", lines.len()));
     }

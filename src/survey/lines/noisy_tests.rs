@@ -118,17 +118,29 @@ fn assert_one_line_per_strip(
         let mut worst = 0;
         for k in 0..strips {
             let on: Vec<usize> = (0..xs.len()).filter(|&i| strip[i] == Some(k)).collect();
-            let off: Vec<usize> = on.iter().copied().filter(|&i| lines[i] as usize != k).collect();
+            let off: Vec<usize> = on
+                .iter()
+                .copied()
+                .filter(|&i| lines[i] as usize != k)
+                .collect();
             // Only the strip's first fixes, on the line before.
             assert!(
-                off.iter().enumerate().all(|(j, &i)| i == on[j] && lines[i] as usize + 1 == k),
+                off.iter()
+                    .enumerate()
+                    .all(|(j, &i)| i == on[j] && lines[i] as usize + 1 == k),
                 "{name}, seed {seed}: strip {k}: fixes {off:?} off it"
             );
             worst = worst.max(off.len());
         }
-        eprintln!("{name}, seed {seed}: {} lines, at most {worst} fixes of a strip's start on the line before", found.len());
+        eprintln!(
+            "{name}, seed {seed}: {} lines, at most {worst} fixes of a strip's start on the line before",
+            found.len()
+        );
         let allowed = (lag_s * rate_hz).ceil() as usize;
-        assert!(worst <= allowed, "{name}, seed {seed}: {worst} fixes off a strip");
+        assert!(
+            worst <= allowed,
+            "{name}, seed {seed}: {worst} fixes off a strip"
+        );
     }
 }
 
@@ -207,7 +219,6 @@ fn a_hole_onward_along_a_line_is_no_new_line_but_a_break_is() {
     assert_eq!(line_spans(&lines), vec![(0, 60), (60, 100)]);
 }
 
-
 #[test]
 fn a_line_out_and_back_is_said_to_turn_back_a_strip_and_its_side_step_are_not() {
     let (xs, ys) = super::tests::zigzag(3, 101);
@@ -242,7 +253,9 @@ fn a_positioned_track_with_two_strips_on_one_line_is_warned_of() {
     };
     let p = process_track(&track, None, &PositionedOptions::default());
     assert!(
-        p.warnings.iter().any(|w| w.starts_with("line(s) 1 turn back")),
+        p.warnings
+            .iter()
+            .any(|w| w.starts_with("line(s) 1 turn back")),
         "{:?}",
         p.warnings
     );
@@ -251,5 +264,9 @@ fn a_positioned_track_with_two_strips_on_one_line_is_warned_of() {
         ..track
     };
     let p = process_track(&fine, None, &PositionedOptions::default());
-    assert!(p.warnings.iter().all(|w| !w.contains("turn back")), "{:?}", p.warnings);
+    assert!(
+        p.warnings.iter().all(|w| !w.contains("turn back")),
+        "{:?}",
+        p.warnings
+    );
 }
