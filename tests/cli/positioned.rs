@@ -723,3 +723,32 @@ fn a_survey_file_that_is_not_there_is_named_before_any_calibration_is_asked() {
     let o = run(&["map", &f]);
     assert_fails_saying(&o, "typo.dat: No such file or directory");
 }
+
+/// Two strips under one line label (the logger's line button not pressed at a turn) go out
+/// and back as one line: mapped, but said, not passed as one line without a word.
+#[test]
+fn two_strips_under_one_line_label_are_warned_of() {
+    let d = tmp();
+    let f = edited_site(&d, "one-label.dat", |l| {
+        let mut fields: Vec<&str> = l.split('\t').collect();
+        // The first two strips both labelled 1 (the labels run 1, 2, 3, …).
+        if fields.get(5) == Some(&"2") {
+            fields[5] = "1";
+        }
+        fields.join("\t")
+    });
+    // Held or streamed, it is said alike.
+    for how in ["--in-memory", "--bounded"] {
+        let o = run(&["map", &f, "--sensor-height", "0.8", how]);
+        assert!(o.status.success(), "{how}: {}", text(&o));
+        assert!(
+            text(&o).contains("warning: line(s) 1 turn back on themselves"),
+            "{how}: {}",
+            text(&o)
+        );
+    }
+    // The site as written is not.
+    let o = run(&["map", &arg(&d, "site.dat"), "--sensor-height", "0.8"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!text(&o).contains("turn back"), "{}", text(&o));
+}

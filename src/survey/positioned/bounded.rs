@@ -19,7 +19,7 @@
 //!
 //! Pure: the caller reads the file twice and hands the rows in, in order.
 
-use super::super::lines::TurnSplitter;
+use super::super::lines::{TurnSplitter, turned_back, turned_back_warning};
 use super::super::pipeline::SurveyPoint;
 use super::super::process::{
     Profile, estimate_stagger_bracketed, hampel, median, remove_linear_trend,
@@ -165,6 +165,9 @@ pub struct LinePass {
     sets: [SubCells; 2],
     set_values: [Decimated; 2],
     lines: Vec<LineSummary>,
+    /// The lines (0-based) that go out and back (`lines::turned_back`), said as the held map
+    /// says them.
+    turned_back: Vec<usize>,
     spikes: usize,
     /// Most points held at once (one line's).
     pub held_max: usize,
@@ -180,6 +183,8 @@ pub struct BoundedTrack {
     pub destaggered: bool,
     pub spikes: usize,
     pub held_max: usize,
+    /// The lines (0-based) that go out and back: each may be two strips as one.
+    pub turned_back: Vec<usize>,
 }
 
 impl BoundedTrack {
@@ -188,8 +193,9 @@ impl BoundedTrack {
     pub fn into_track(
         self,
         diurnal_range_nt: Option<f64>,
-        warnings: Vec<String>,
+        mut warnings: Vec<String>,
     ) -> super::ProcessedTrack {
+        warnings.extend(turned_back_warning(&self.turned_back));
         super::ProcessedTrack {
             x_m: self.points.iter().map(|p| p.x_m).collect(),
             y_m: self.points.iter().map(|p| p.y_m).collect(),
@@ -224,6 +230,7 @@ impl LinePass {
             sets: [SubCells::new(sub_m), SubCells::new(sub_m)],
             set_values: [Decimated::new(SKETCH_VALUES), Decimated::new(SKETCH_VALUES)],
             lines: Vec::new(),
+            turned_back: Vec::new(),
             spikes: 0,
             held_max: 0,
         }
@@ -274,6 +281,9 @@ impl LinePass {
             return;
         }
         self.held_max = self.held_max.max(n);
+        if turned_back(&self.xs, &self.ys, (0, n)).is_some() {
+            self.turned_back.push(self.lines.len());
+        }
         let mut v = std::mem::take(&mut self.vs);
         if let Some(d) = self.o.despike {
             self.spikes += hampel(&mut v, d, self.figures.floor_sigma_nt.max(1e-6));
@@ -393,6 +403,7 @@ impl LinePass {
             destaggered,
             spikes: self.spikes,
             held_max: self.held_max,
+            turned_back: std::mem::take(&mut self.turned_back),
         }
     }
 
