@@ -125,11 +125,11 @@ impl TurnSplitter {
         }
         self.jitter.push(here);
         let (dx, dy) = (x - p[0], y - p[1]);
-        let d = dx.hypot(dy);
+        let d = norm(dx, dy);
         let new_line = if d > self.jump_m {
             // A jump: a new line unless it carries on along this one, not too far.
             let (ux, uy) = (p[0] - s[0], p[1] - s[1]);
-            let run = ux.hypot(uy);
+            let run = norm(ux, uy);
             let onward = run > 1.0 && (dx * ux + dy * uy) / (d * run) > 0.5;
             !(onward && d <= HOLE_JUMPS * self.jump_m)
         } else {
@@ -168,22 +168,33 @@ impl TurnSplitter {
             return false;
         };
         let (cx, cy) = (here[0] - a[0], here[1] - a[1]);
-        let c = cx.hypot(cy);
+        let c = norm(cx, cy);
         let (ux, uy) = (a[0] - s[0], a[1] - s[1]);
-        let run = ux.hypot(uy);
+        let run = norm(ux, uy);
         run > 1.0 && c > 0.0 && (cx * ux + cy * uy) / (c * run) < -0.5
     }
 
     /// The latest earlier point at least [`Self::chord_m`] (and more than 0) from `here`; the
     /// points before it are dropped (the track moves on: the next chord starts no earlier).
     fn chord_from(&mut self, here: [f64; 2]) -> Option<[f64; 2]> {
+        // Squared lengths: this runs for every point of a long track (hypot is slow).
         let need = self.chord_m().max(f64::MIN_POSITIVE);
-        let far = |p: &[f64; 2]| (here[0] - p[0]).hypot(here[1] - p[1]) >= need;
+        let need_sq = need * need;
+        let far = |p: &[f64; 2]| {
+            let (dx, dy) = (here[0] - p[0], here[1] - p[1]);
+            dx * dx + dy * dy >= need_sq
+        };
         while self.recent.len() >= 2 && self.recent.get(1).is_some_and(far) {
             self.recent.pop_front();
         }
         self.recent.front().copied().filter(far)
     }
+}
+
+/// The length of (x, y): `hypot` without its care for overflow, which a track's metres never
+/// need and which costs most of the splitter's time a point.
+fn norm(x: f64, y: f64) -> f64 {
+    (x * x + y * y).sqrt()
 }
 
 /// The track's jitter measured as it goes by: the per-axis σ of white noise that would give
@@ -207,7 +218,7 @@ const RAYLEIGH_MEDIAN_SIGMAS: f64 = 2.884_4;
 impl Jitter {
     fn push(&mut self, p: [f64; 2]) {
         if let [Some(p1), Some(p0)] = self.last {
-            let s = (p[0] - 2.0 * p1[0] + p0[0]).hypot(p[1] - 2.0 * p1[1] + p0[1]);
+            let s = norm(p[0] - 2.0 * p1[0] + p0[0], p[1] - 2.0 * p1[1] + p0[1]);
             if s.is_finite() {
                 self.batch.push(s);
             }
@@ -215,9 +226,9 @@ impl Jitter {
             if n >= JITTER_BATCH
                 || (n >= JITTER_FIRST && self.sigma_m == 0.0 && n.is_multiple_of(4))
             {
-                let mut b = self.batch.clone();
-                b.sort_by(f64::total_cmp);
-                self.sigma_m = b[n / 2] / RAYLEIGH_MEDIAN_SIGMAS;
+                // The batch's middle in place (its order is not needed after).
+                let (_, mid, _) = self.batch.select_nth_unstable_by(n / 2, f64::total_cmp);
+                self.sigma_m = *mid / RAYLEIGH_MEDIAN_SIGMAS;
                 if n >= JITTER_BATCH {
                     self.batch.clear();
                 }
