@@ -12,6 +12,7 @@ pub mod data;
 pub mod fixtures;
 pub mod gnss;
 pub mod gnss_session;
+pub mod gnss_walk;
 pub mod indep_spin;
 pub mod png;
 pub mod positioned;
