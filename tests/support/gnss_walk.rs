@@ -4,9 +4,9 @@
 
 use super::cmd::{json, run_no_color as run, text};
 use super::gnss::{ORIGIN_LAT_LON, sim_frame};
-use fluxmap::io::gnss::positions::PositionsWriter;
+use super::gnss_session::{survey_samples, write_gnss_session};
 use fluxmap::io::gnss::read_nmea_log;
-use fluxmap::io::session::{GnssMeta, Session, SessionMeta};
+use fluxmap::io::session::GnssMeta;
 use fluxmap::sample::Sample;
 use fluxmap::survey::gnss_track::Fix;
 use std::path::{Path, PathBuf};
@@ -135,60 +135,10 @@ pub fn swayed(fixes: &[Fix], spec: &WalkSpec) -> Vec<Fix> {
         .collect()
 }
 
-/// The samples of a survey CSV (`t,x,y,z[,marker]`), raw nT.
-pub fn survey_samples(csv: &Path) -> Vec<Sample> {
-    std::fs::read_to_string(csv)
-        .expect("the simulated survey")
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let v: Vec<f64> = l
-                .split(',')
-                .take(4)
-                .map(|x| x.parse().expect("a number"))
-                .collect();
-            Sample {
-                t: v[0],
-                raw: [v[1], v[2], v[3]],
-            }
-        })
-        .collect()
-}
-
 /// A headless session in `dir`: `samples` and `fixes` (their `t` on the samples' clock), the
 /// receiver's `[gnss]` with its frame, no plan — as `record --gnss` writes one.
 pub fn write_headless_session(dir: &Path, samples: &[Sample], fixes: &[Fix]) {
-    let meta = SessionMeta {
-        created_utc: "2026-12-24T10:00:00Z".into(),
-        sensor: "generic".into(),
-        source: "sim".into(),
-        rate_hz: Some(100.0),
-        gnss: Some(GnssMeta {
-            source: "sim".into(),
-            ..GnssMeta::default()
-        }),
-        ..SessionMeta::default()
-    };
-    let mut s = Session::create(dir, meta).expect("a new session");
-    for chunk in samples.chunks(4096) {
-        s.append(chunk).expect("samples appended");
-    }
-    let mut w = PositionsWriter::open(dir).expect("positions.csv");
-    let frame = sim_frame();
-    for f in fixes {
-        w.write(f, frame.zone).expect("a fix written");
-    }
-    w.sync().expect("positions synced");
-    if let Some(g) = s.meta_mut().gnss.as_mut() {
-        g.fixes = fixes.len() as u64;
-        g.note_frame(
-            fixes
-                .iter()
-                .any(|f| f.quality.has_position())
-                .then_some(frame),
-        );
-    }
-    s.close().expect("the session closed");
+    write_gnss_session(dir, 100.0, samples, Some(fixes), GnssMeta::default(), None);
 }
 
 /// What `map SESSION --json` made of a walk's lines.
