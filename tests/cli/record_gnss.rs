@@ -243,7 +243,9 @@ fn a_receiver_over_tcp_survives_sigkill_and_a_resume_appends() {
         .arg(&dir)
         .arg("--data-dir")
         .arg(&data)
-        .args(["--duration", "1.5", "--quiet"])
+        // The server's 10 epochs take 0.5 s; the rest is room for a loaded machine's start
+        // (a 1.5 s run lost the last epochs once under load).
+        .args(["--duration", "4", "--quiet"])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
