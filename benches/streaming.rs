@@ -313,6 +313,55 @@ fn gnss_session(dir: &Path, strips: usize, planned: bool) -> PathBuf {
     session
 }
 
+/// Whether two map reports' targets agree (the same count, each within 0.05 m of one of the
+/// other's), said as the bench prints it: "2 and 2 targets, farthest 0.000 m apart: agree".
+fn targets_agree(a: &serde_json::Value, b: &serde_json::Value) -> String {
+    let xy = |t: &serde_json::Value| {
+        (
+            t["x"].as_f64().unwrap_or(f64::NAN),
+            t["y"].as_f64().unwrap_or(f64::NAN),
+        )
+    };
+    let (at, bt) = (
+        a["targets"].as_array().cloned().unwrap_or_default(),
+        b["targets"].as_array().cloned().unwrap_or_default(),
+    );
+    let worst = at
+        .iter()
+        .map(|t| {
+            bt.iter()
+                .map(|u| (xy(t).0 - xy(u).0).hypot(xy(t).1 - xy(u).1))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max);
+    let verdict = if at.len() == bt.len() && worst <= 0.05 {
+        "agree"
+    } else {
+        "DISAGREE"
+    };
+    format!(
+        "{} and {} targets, farthest {worst:.3} m apart: {verdict}",
+        at.len(),
+        bt.len()
+    )
+}
+
+/// `map SESSION --uncalibrated --json HOW` timed: its figures, its report and the samples it
+/// mapped; panics if it fails.
+fn map_session_json(session: &Path, how: &str) -> (Figures, serde_json::Value, usize) {
+    let mut cmd = Command::new(BIN);
+    cmd.args(["map", s(session), "--uncalibrated", "--json", how]);
+    let (f, out) = timed::under_time(&cmd);
+    assert!(
+        out.status.success(),
+        "map {how} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).expect("map's report is JSON");
+    let samples = r["samples"].as_u64().unwrap_or(0) as usize;
+    (f, r, samples)
+}
+
 /// `map SESSION_DIR` on the simulated GNSS session, bounded and held: their figures and whether
 /// their targets agree (the same count, each within 0.05 m).
 fn map_gnss_session(dir: &Path) {
@@ -325,17 +374,7 @@ fn map_gnss_session(dir: &Path) {
         .map_or(0, |t| t.lines().count().saturating_sub(1));
     let mut reports = Vec::new();
     for how in ["--bounded", "--in-memory"] {
-        let mut cmd = Command::new(BIN);
-        cmd.args(["map", s(&session), "--uncalibrated", "--json", how]);
-        let (f, out) = timed::under_time(&cmd);
-        assert!(
-            out.status.success(),
-            "map {how} failed:\n{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let r: serde_json::Value =
-            serde_json::from_slice(&out.stdout).expect("map's report is JSON");
-        let samples = r["samples"].as_u64().unwrap_or(0) as usize;
+        let (f, r, samples) = map_session_json(&session, how);
         print(
             &format!("gnss {}", how.trim_start_matches('-')),
             samples,
@@ -349,37 +388,13 @@ fn map_gnss_session(dir: &Path) {
         );
         reports.push(r);
     }
-    let xy = |t: &serde_json::Value| {
-        (
-            t["x"].as_f64().unwrap_or(f64::NAN),
-            t["y"].as_f64().unwrap_or(f64::NAN),
-        )
-    };
     let (b, h) = (&reports[0], &reports[1]);
-    let (bt, ht) = (
-        b["targets"].as_array().cloned().unwrap_or_default(),
-        h["targets"].as_array().cloned().unwrap_or_default(),
-    );
-    let worst = bt
-        .iter()
-        .map(|t| {
-            ht.iter()
-                .map(|u| (xy(t).0 - xy(u).0).hypot(xy(t).1 - xy(u).1))
-                .fold(f64::INFINITY, f64::min)
-        })
-        .fold(0.0, f64::max);
+    let agree = targets_agree(b, h);
     let same_walk = ["lines", "mapped", "left_out", "dropouts", "strips"]
         .iter()
         .all(|k| b[k] == h[k]);
     println!(
-        "gnss      bounded vs held: {} and {} targets, farthest {worst:.3} m apart: {}; lines, left out and dropouts {}",
-        bt.len(),
-        ht.len(),
-        if bt.len() == ht.len() && worst <= 0.05 {
-            "agree"
-        } else {
-            "DISAGREE"
-        },
+        "gnss      bounded vs held: {agree}; lines, left out and dropouts {}",
         if same_walk { "the same" } else { "DIFFER" }
     );
     let _ = std::fs::remove_dir_all(&session);
@@ -481,17 +496,7 @@ fn map_planned_gnss_sessions(dir: &Path) {
         };
         let mut reports = Vec::new();
         for how in hows {
-            let mut cmd = Command::new(BIN);
-            cmd.args(["map", s(&session), "--uncalibrated", "--json", how]);
-            let (f, out) = timed::under_time(&cmd);
-            assert!(
-                out.status.success(),
-                "map {how} failed:\n{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-            let r: serde_json::Value =
-                serde_json::from_slice(&out.stdout).expect("map's report is JSON");
-            let samples = r["samples"].as_u64().unwrap_or(0) as usize;
+            let (f, r, samples) = map_session_json(&session, how);
             print(
                 &format!("planned {}", how.trim_start_matches('-')),
                 samples,
@@ -510,37 +515,13 @@ fn map_planned_gnss_sessions(dir: &Path) {
             reports.push(r);
         }
         if let [b, h] = &reports[..] {
-            let xy = |t: &serde_json::Value| {
-                (
-                    t["x"].as_f64().unwrap_or(f64::NAN),
-                    t["y"].as_f64().unwrap_or(f64::NAN),
-                )
-            };
-            let (bt, ht) = (
-                b["targets"].as_array().cloned().unwrap_or_default(),
-                h["targets"].as_array().cloned().unwrap_or_default(),
-            );
-            let worst = bt
-                .iter()
-                .map(|t| {
-                    ht.iter()
-                        .map(|u| (xy(t).0 - xy(u).0).hypot(xy(t).1 - xy(u).1))
-                        .fold(f64::INFINITY, f64::min)
-                })
-                .fold(0.0, f64::max);
+            let agree = targets_agree(b, h);
             let same = ["samples", "strips_found", "rows_left_out"]
                 .iter()
                 .all(|k| b[k] == h[k])
                 && b["gnss"]["strips"] == h["gnss"]["strips"];
             println!(
-                "planned   bounded vs held: {} and {} targets, farthest {worst:.3} m apart: {}; samples, strips and their positioning {}",
-                bt.len(),
-                ht.len(),
-                if bt.len() == ht.len() && worst <= 0.05 {
-                    "agree"
-                } else {
-                    "DISAGREE"
-                },
+                "planned   bounded vs held: {agree}; samples, strips and their positioning {}",
                 if same { "the same" } else { "DIFFER" }
             );
         }

@@ -144,24 +144,20 @@ fn assert_one_line_per_strip(
     }
 }
 
+/// RTK fixes (2 cm, an antenna's 3 cm sway) at 10 Hz (the rate whose strips were cut) and
+/// 5 Hz (which worked): rows, not copies.
 #[test]
-fn rtk_at_10_hz_is_one_line_per_strip() {
+fn rtk_at_10_and_5_hz_is_one_line_per_strip() {
     let noise = Noise::Rtk {
         sigma_m: 0.02,
         sway_m: 0.03,
     };
-    assert_one_line_per_strip("RTK 10 Hz, 3 strips", 3, 1.0, 10.0, noise, 1.0);
-    assert_one_line_per_strip("RTK 10 Hz, 20 strips", 20, 0.5, 10.0, noise, 1.0);
-}
-
-#[test]
-fn rtk_at_5_hz_is_one_line_per_strip() {
-    let noise = Noise::Rtk {
-        sigma_m: 0.02,
-        sway_m: 0.03,
-    };
-    assert_one_line_per_strip("RTK 5 Hz, 3 strips", 3, 1.0, 5.0, noise, 1.0);
-    assert_one_line_per_strip("RTK 5 Hz, 20 strips", 20, 0.5, 5.0, noise, 1.0);
+    for rate_hz in [10.0, 5.0] {
+        for (strips, spacing_m) in [(3, 1.0), (20, 0.5)] {
+            let name = format!("RTK {rate_hz} Hz, {strips} strips");
+            assert_one_line_per_strip(&name, strips, spacing_m, rate_hz, noise, 1.0);
+        }
+    }
 }
 
 #[test]
