@@ -137,6 +137,11 @@ pub fn reposition_by_gnss_thinned(
     let xy: Vec<(f64, f64)> = points.iter().map(|p| (p.x_m, p.y_m)).collect();
     let mut targets = targets;
     let target_sigma_m = targets_carry_sigma(&mut targets.targets, &xy, &point_sigma_m, sigma_m);
+    // The pace map's targets are replaced: its warning of those left out goes with them (the
+    // GNSS map's own is among `notes`), else the report says it twice, or a stale count.
+    if let Some(stale) = super::pipeline::outside_hull_warning(&map.targets) {
+        map.warnings.retain(|w| *w != stale);
+    }
     map.points = points;
     map.grid = grid;
     map.targets = targets;

@@ -268,6 +268,47 @@ fn a_target_fitted_beyond_the_last_strip_is_left_out_and_said() {
     );
 }
 
+/// Seen (a new user's four-strip TUI walk with the simulated receiver, mapped from the CLI): a
+/// source the pace map and the GNSS map both fit beyond the walked area was warned of twice,
+/// the pace map's warning left beside the GNSS map's, held and bounded alike. It is said once.
+#[test]
+fn a_target_left_out_is_warned_of_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let survey = dir.path().join("walk.csv");
+    let log = dir.path().join("walk.nmea");
+    let plan = ["--strips", "3", "--spacing", "1", "--length", "20"];
+    let mut sim = vec!["simulate", "survey", "--sensor", "mag649", "-o"];
+    sim.push(survey.to_str().unwrap());
+    sim.extend(plan);
+    sim.extend([
+        "--target",
+        "2.5,6,0.6,3.0",
+        "--gnss-out",
+        log.to_str().unwrap(),
+    ]);
+    sim.extend(["--gnss-grade", "rtk", "--gnss-rate", "5"]);
+    sim.extend(["--origin-latlon", "59.8586,17.6389"]);
+    let o = run(&sim);
+    assert!(o.status.success(), "{}", text(&o));
+    for path in ["--in-memory", "--bounded"] {
+        let mut map = vec!["map", survey.to_str().unwrap(), "--uncalibrated", path];
+        map.extend(plan);
+        map.extend(["--speed", "1", "--gnss", log.to_str().unwrap(), "--json"]);
+        let o = run(&map);
+        assert!(o.status.success(), "{path}: {}", text(&o));
+        let report = json(&o);
+        let warnings = report["warnings"].as_array().expect("a warning list");
+        let outside: Vec<_> = warnings
+            .iter()
+            .filter(|w| {
+                w.as_str()
+                    .is_some_and(|w| w.contains("outside the surveyed area"))
+            })
+            .collect();
+        assert_eq!(outside.len(), 1, "{path}: {warnings:?}");
+    }
+}
+
 /// Seen: `map --gnss FIFO` with nothing writing to the FIFO sat silent. A FIFO is taken (a
 /// log piped from `gpspipe -r` or `zcat`), and while it waits for its writer it says so.
 #[test]
