@@ -399,6 +399,15 @@ pub(crate) fn cell_of(args: &Args, spacing_m: f64) -> f64 {
     })
 }
 
+/// The longest triangle edge gridded when `--max-edge` is not given, m: from the lines'
+/// spacing, as a planned survey's (`MapOptions::grid_options`). The grid's own rule (3× the
+/// median edge) fails on every sample held: a 10 Hz track's wiggle makes most edges
+/// millimetres long, and every triangle across two lines was left out (5 % filled). None (that
+/// rule) without a spacing (a single line).
+fn max_edge_of(spacing_m: f64, cell_m: f64) -> Option<f64> {
+    (spacing_m.is_finite() && spacing_m > 0.0).then(|| (2.5 * spacing_m).max(3.0 * cell_m))
+}
+
 /// The processed walk gridded, its targets found and carried their σ, written and reported.
 fn finish(args: &Args, s: Setup, p: Processed) -> anyhow::Result<()> {
     let out = &args.out;
@@ -419,7 +428,7 @@ fn finish(args: &Args, s: Setup, p: Processed) -> anyhow::Result<()> {
         &processed.value,
         &GridOptions {
             cell_m,
-            max_edge_m: out.max_edge,
+            max_edge_m: out.max_edge.or_else(|| max_edge_of(spacing, cell_m)),
         },
     )
     .with_context(|| s.dir.display().to_string())?;

@@ -100,3 +100,27 @@ fn autonomous_fixes_give_one_line_per_strip() {
         });
     }
 }
+
+/// Seen (a new user's 10 Hz RTK walk, recorded headless from the simulator's survey and its
+/// log): held, the map was 5 % filled (bounded: 100 %). Every sample is triangulated there, and
+/// a 10 Hz track's wiggle makes most edges millimetres long, so the longest edge allowed (3× the
+/// median) left out every triangle across two lines. The lines' spacing bounds the edge now,
+/// as a planned survey's does: held and bounded both fill the walked area.
+#[test]
+fn a_10_hz_walk_fills_its_grid_held_and_bounded() {
+    let root = tempfile::tempdir().unwrap();
+    let spec = WalkSpec {
+        spacing_m: 0.5,
+        length_m: 12.0,
+        ..WalkSpec::rtk(6, 10.0)
+    };
+    let dir = headless_walk(root.path(), &spec);
+    for path in ["--in-memory", "--bounded"] {
+        let w = map_walk(&dir, &[path]);
+        assert_eq!(w.lines, spec.strips, "{path}: {}", w.said);
+        let filled = w.report["grid"]["filled_pct"]
+            .as_f64()
+            .expect("the grid's fill");
+        assert!(filled >= 80.0, "{path}: {filled:.0} % filled: {}", w.said);
+    }
+}
