@@ -252,3 +252,29 @@ fn every_reader_reads_a_session_old_and_new_alike() {
         assert_eq!(session_last_t(dir).unwrap(), Some(want[4999].t));
     }
 }
+
+/// Seen (a new user truncating a copy of a session's `samples.csv` while `map SESSION --bounded`
+/// read it): the map said "no strips found", the part left passing for the whole walk. A
+/// session's rows cut short under the reader are refused, naming the file and saying it shrank,
+/// as the command line's reader refuses a file.
+#[test]
+fn session_rows_cut_short_while_read_are_refused_saying_it_shrank() {
+    use fluxmap::io::session::SampleRows;
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = format!("{SAMPLES_HEADER}\n");
+    // Over the reader's 1 MB buffer, so the cut is met by a later read.
+    for i in 0..100_000 {
+        text.push_str(&format!("{},1.5,2.5,45000.125\n", i as f64 * 0.001));
+    }
+    let path = dir.path().join(SAMPLES_FILE);
+    std::fs::write(&path, &text).unwrap();
+    let mut rows = SampleRows::open(dir.path()).unwrap();
+    assert!(rows.next().unwrap().is_ok());
+    let f = std::fs::OpenOptions::new().write(true).open(&path).unwrap();
+    f.set_len(text.len() as u64 / 2).unwrap();
+    let err = rows
+        .find_map(|r| r.err())
+        .expect("rows cut short under the reader are refused");
+    let e = err.to_string();
+    assert!(e.contains(SAMPLES_FILE) && e.contains("shrank"), "{e}");
+}

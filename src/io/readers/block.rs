@@ -57,7 +57,7 @@ pub(super) enum BlockError {
 
 /// What a read says of a file cut short under it (a copy over it, a logger's rotation): a
 /// profile or a map of the part left would pass for the whole recording.
-pub(super) fn shrank_reason(now: u64, opened: u64) -> String {
+pub(crate) fn shrank_reason(now: u64, opened: u64) -> String {
     format!(
         "the file shrank while it was read (to {now} bytes, from {opened} when it was opened): something else is writing it; read a copy"
     )

@@ -8,6 +8,7 @@
 //! - the numbers themselves: [`crate::io::decimal`].
 
 mod block;
+pub(crate) use block::shrank_reason;
 mod layout;
 mod recording;
 mod rows;

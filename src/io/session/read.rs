@@ -48,6 +48,8 @@ pub struct SampleRows {
     next: RowAt,
     /// Rows from here on are not read (the file as it was when a pass measured it).
     end_offset: u64,
+    /// The file's length when it was opened: it ends before that only if cut under the reader.
+    opened_len: u64,
     torn: bool,
     done: bool,
 }
@@ -84,6 +86,10 @@ impl SampleRows {
         let mut file = File::open(&path).map_err(|e| SessionError::io(&path, "open", &e))?;
         file.seek(SeekFrom::Start(from.offset))
             .map_err(|e| SessionError::io(&path, "seek in", &e))?;
+        let opened_len = file
+            .metadata()
+            .map_err(|e| SessionError::io(&path, "stat", &e))?
+            .len();
         Ok(SampleRows {
             reader: BufReader::with_capacity(READ_BUFFER_BYTES, file),
             path,
@@ -93,6 +99,7 @@ impl SampleRows {
                 ..from
             },
             end_offset,
+            opened_len,
             torn: false,
             done: false,
         })
@@ -107,6 +114,25 @@ impl SampleRows {
     /// True when the rows ended in a torn line (one without its newline), left out.
     pub fn torn_tail(&self) -> bool {
         self.torn
+    }
+
+    /// The file ended at `at`: refused when it was longer when opened, or than the earlier
+    /// pass that gave `end_offset` found it (a copy over it, a truncation): the rows left would
+    /// pass for the whole walk. A session being recorded only grows.
+    fn shrank(&self, at: u64) -> Option<SessionError> {
+        let expected = if self.end_offset == u64::MAX {
+            self.opened_len
+        } else {
+            self.end_offset
+        };
+        (at < expected).then(|| SessionError::Invalid {
+            path: self.path.clone(),
+            reason: format!(
+                "line {}: {}",
+                self.next.line,
+                crate::io::readers::shrank_reason(at, expected)
+            ),
+        })
     }
 
     fn bad_row(&self, line: &[u8]) -> SessionError {
@@ -137,13 +163,15 @@ impl Iterator for SampleRows {
             }
         };
         if read == 0 {
-            return None;
+            self.done = true;
+            return self.shrank(self.next.offset).map(Err);
         }
         let Some(row) = self.line.strip_suffix(b"\n") else {
-            // A last line the writer had not finished: not a row (yet).
+            // A last line the writer had not finished: not a row (yet), unless the file was
+            // cut there.
             self.torn = true;
             self.done = true;
-            return None;
+            return self.shrank(self.next.offset + read as u64).map(Err);
         };
         let parsed = std::str::from_utf8(row).ok().and_then(sample_of_row);
         match parsed {
