@@ -125,13 +125,17 @@ impl SampleRows {
         } else {
             self.end_offset
         };
-        (at < expected).then(|| SessionError::Invalid {
-            path: self.path.clone(),
-            reason: format!(
-                "line {}: {}",
-                self.next.line,
-                crate::io::readers::shrank_reason(at, expected)
-            ),
+        (at < expected).then(|| {
+            // Its length now: the reader's buffer may hold bytes read before the cut.
+            let now = std::fs::metadata(&self.path).map_or(at, |m| m.len().min(at));
+            SessionError::Invalid {
+                path: self.path.clone(),
+                reason: format!(
+                    "line {}: {}",
+                    self.next.line,
+                    crate::io::readers::shrank_reason(now, expected)
+                ),
+            }
         })
     }
 
