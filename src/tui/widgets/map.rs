@@ -450,15 +450,62 @@ fn legend_line(
     bar_m: f64,
     bar_cols: usize,
 ) -> (String, usize) {
-    let head = format!(" scale ±{clip_nt:.0} nT  −");
+    legend_line_spaced(clip_nt, colour, you, (bar_m, bar_cols), false)
+}
+
+/// [`legend_line`], `compact` without the word "scale" and with single gaps (for a map too
+/// narrow for the whole line).
+fn legend_line_spaced(
+    clip_nt: f64,
+    colour: bool,
+    you: bool,
+    (bar_m, bar_cols): (f64, usize),
+    compact: bool,
+) -> (String, usize) {
+    let (head, gap) = if compact {
+        (format!(" ±{clip_nt:.0} nT −"), " ")
+    } else {
+        (format!(" scale ±{clip_nt:.0} nT  −"), "   ")
+    };
     let legend = format!(
-        "{head}{}+   X target   {}{} {} m",
+        "{head}{}+{gap}X target{gap}{}{} {} m",
         legend_ramp(colour),
-        if you { "● you   " } else { "" },
+        if you {
+            format!("● you{gap}")
+        } else {
+            String::new()
+        },
         "─".repeat(bar_cols.min(40)),
         metres_label(bar_m),
     );
     (legend, head.chars().count())
+}
+
+/// [`legend_line`] with the longest nice scale bar whose line fits `width` columns: a map
+/// beside the targets' table (80 columns) cut the whole bar off, its length with it. The bar
+/// is for a view `shown_m` wide at `m_per_col` (the `view` pair).
+fn fitted_legend(
+    clip_nt: f64,
+    colour: bool,
+    you: bool,
+    (shown_m, m_per_col): (f64, f64),
+    width: usize,
+) -> (String, usize) {
+    let mut bar = scale_bar(shown_m, m_per_col);
+    let mut line = legend_line(clip_nt, colour, you, bar.0, bar.1);
+    let compact = line.0.chars().count() > width;
+    // A shorter bar can have a longer label ("0.5 m" for "2 m"): tried again, a few times.
+    for _ in 0..4 {
+        line = legend_line_spaced(clip_nt, colour, you, bar, compact);
+        let len = line.0.chars().count();
+        if len <= width || bar.1 <= 1 {
+            break;
+        }
+        let room_cols = bar.1.saturating_sub(len - width).max(1);
+        // `scale_bar` takes a quarter of the width it is given, rounded down to 1, 2 or 5.
+        bar = scale_bar(4.0 * room_cols as f64 * m_per_col, m_per_col);
+    }
+    line
 }
 
 impl Widget for LiveMapView<'_> {
@@ -534,10 +581,15 @@ impl Widget for LiveMapView<'_> {
         let cols = ((width_m / m_per_col).ceil() as u16).min(map_area.width);
         let rows = ((height_m / (2.0 * m_per_col)).ceil() as u16).min(map_area.height);
         let shown_m = m_per_col * map_area.width as f64;
-        let (bar_m, bar_cols) = scale_bar(shown_m.min(width_m * 2.0), m_per_col);
         let colour = theme.color && !theme.ascii;
         let you = self.position.is_some();
-        let (legend, head_w) = legend_line(clip, colour, you, bar_m, bar_cols);
+        let (legend, head_w) = fitted_legend(
+            clip,
+            colour,
+            you,
+            (shown_m.min(width_m * 2.0), m_per_col),
+            area.width as usize,
+        );
         north_arrow(map_area, cols, buf, theme);
         if with_axes {
             axes(e, map_area, m_per_col, cols, rows, buf, theme);

@@ -226,3 +226,31 @@ fn ticks_sit_at_their_metres_and_north_is_beside_the_grid() {
         .collect();
     assert!(y_axis.contains('┤'), "{y_axis}");
 }
+
+/// Seen at 80×24: the map beside the targets' table showed `scale ±109 nT  −…+   X target   ──`,
+/// the bar and its length cut off. The bar is shortened to a nice length that fits, with its
+/// label, and still says what it draws.
+#[test]
+fn the_legend_fits_a_narrow_map_with_its_bar_and_length() {
+    let m_per_col = 0.37;
+    let (wide, _) = fitted_legend(109.0, false, true, (40.0, m_per_col), 200);
+    for width in [200, 66, 62, 58] {
+        let (line, _) = fitted_legend(109.0, false, true, (40.0, m_per_col), width);
+        assert!(line.chars().count() <= width, "{width}: {line:?}");
+        assert!(line.ends_with(" m"), "{width}: {line:?}");
+        let cols = line.chars().filter(|&c| c == '─').count();
+        let (label, _) = line
+            .rsplit_once(' ')
+            .and_then(|(rest, _)| rest.rsplit_once(' '))
+            .map(|(_, l)| (l.parse::<f64>().unwrap(), ()))
+            .unwrap();
+        let drawn = cols as f64 * m_per_col;
+        assert!(
+            (label - drawn).abs() <= 0.05 * drawn + 0.05,
+            "{width}: {line:?}"
+        );
+        if width == 200 {
+            assert_eq!(line, wide);
+        }
+    }
+}
