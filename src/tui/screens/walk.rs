@@ -316,8 +316,10 @@ fn pace_line(app: &App, width: u16) -> Line<'static> {
         (k, Some(m)) => format!("you: strip {k}, {m:.0} m"),
         (k, None) => format!("you: {k} strips walked"),
     };
-    if app.gnss.active() {
-        // With a receiver, the screen says which one places you.
+    if app.gnss.active() && you.1.is_some() {
+        // With a receiver, the screen says which one places you along the strip (between
+        // strips, and once all are walked, nothing does: "4 strips walked by pace" was said
+        // of strips every one of which GNSS had placed).
         you_text.push_str(if by_gnss.is_some() {
             " by GNSS"
         } else {
