@@ -126,17 +126,22 @@ impl TurnSplitter {
         self.jitter.push(here);
         let (dx, dy) = (x - p[0], y - p[1]);
         let d = norm(dx, dy);
+        // A new line, and where its running direction is measured from.
         let new_line = if d > self.jump_m {
             // A jump: a new line unless it carries on along this one, not too far.
             let (ux, uy) = (p[0] - s[0], p[1] - s[1]);
             let run = norm(ux, uy);
             let onward = run > 1.0 && (dx * ux + dy * uy) / (d * run) > 0.5;
-            !(onward && d <= HOLE_JUMPS * self.jump_m)
+            (!(onward && d <= HOLE_JUMPS * self.jump_m)).then_some(here)
         } else {
             self.turns_back(here, s)
         };
-        if new_line {
+        if let Some(from) = new_line {
             self.new_line_at(here);
+            // A turn is found a chord past it: the new line's run counts from the turn (the
+            // chord's start), or a strip little over a metre long would end before its run
+            // passed a metre, its turn be missed, and every later strip join it.
+            self.start = Some(from);
         } else {
             self.prev = Some(here);
             self.push_recent(here);
@@ -161,17 +166,15 @@ impl TurnSplitter {
         self.recent.push_back(here);
     }
 
-    /// Whether the track from the chord's start to `here` goes back against the line's
+    /// The chord's start when the track from it to `here` goes back against the line's
     /// running direction (its start `s` to the chord's start), the line over a metre long.
-    fn turns_back(&mut self, here: [f64; 2], s: [f64; 2]) -> bool {
-        let Some(a) = self.chord_from(here) else {
-            return false;
-        };
+    fn turns_back(&mut self, here: [f64; 2], s: [f64; 2]) -> Option<[f64; 2]> {
+        let a = self.chord_from(here)?;
         let (cx, cy) = (here[0] - a[0], here[1] - a[1]);
         let c = norm(cx, cy);
         let (ux, uy) = (a[0] - s[0], a[1] - s[1]);
         let run = norm(ux, uy);
-        run > 1.0 && c > 0.0 && (cx * ux + cy * uy) / (c * run) < -0.5
+        (run > 1.0 && c > 0.0 && (cx * ux + cy * uy) / (c * run) < -0.5).then_some(a)
     }
 
     /// The latest earlier point at least [`Self::chord_m`] (and more than 0) from `here`; the
@@ -377,6 +380,38 @@ mod tests {
         assert!((axis[1] - 1.0).abs() < 1e-9);
         assert!(goes_up(&xs, &ys, spans[0], axis));
         assert!(!goes_up(&xs, &ys, spans[1], axis));
+    }
+
+    /// A zig-zag of short strips (`length_m`, 0.1 m steps, 0.5 m apart) with a few mm of
+    /// jitter (a fixed pseudo-random sequence): a metre-and-a-bit strip is still a line (a
+    /// turn is judged once a line runs over a metre: strips of a metre or less are not split).
+    fn short_noisy_zigzag(strips: usize, length_m: f64, jitter_m: f64) -> (Vec<f64>, Vec<f64>) {
+        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut noise = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0 * jitter_m
+        };
+        let per = (length_m / 0.1).round() as usize + 1;
+        let (mut xs, mut ys) = (Vec::new(), Vec::new());
+        for l in 0..strips {
+            for k in 0..per {
+                let y = k as f64 * 0.1;
+                xs.push(l as f64 * 0.5 + noise());
+                ys.push(if l % 2 == 0 { y } else { length_m - y } + noise());
+            }
+        }
+        (xs, ys)
+    }
+
+    #[test]
+    fn short_strips_with_jitter_are_lines() {
+        for length_m in [1.2, 1.5, 2.0] {
+            let (xs, ys) = short_noisy_zigzag(21, length_m, 0.005);
+            let spans = line_spans(&lines_from_turns(&xs, &ys));
+            assert_eq!(spans.len(), 21, "{length_m} m strips: {spans:?}");
+        }
     }
 
     #[test]
