@@ -59,7 +59,11 @@ pub fn wants_bounded(args: &Args) -> bool {
 
 /// Maps `args.file` in two passes. `Ok(false)`: the times need settling; map it in memory.
 pub fn run(args: &Args, i: &Inputs<'_>) -> anyhow::Result<bool> {
-    let source = FileSource { args, read: i.read };
+    let source = FileSource {
+        args,
+        read: i.read,
+        first: std::cell::Cell::new(None),
+    };
     two_passes(args, i, &source)
 }
 
@@ -77,11 +81,50 @@ pub(super) trait Source {
 struct FileSource<'a> {
     args: &'a Args,
     read: &'a ReadOptions,
+    /// The file the first pass read: a second one (no room for the copy) must read it too.
+    first: std::cell::Cell<Option<FileId>>,
+}
+
+/// A file as the system knows it, whatever its name: a file renamed over the recording
+/// between the two passes has another.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct FileId {
+    dev: u64,
+    ino: u64,
+}
+
+fn file_id(path: &std::path::Path) -> anyhow::Result<FileId> {
+    use std::os::unix::fs::MetadataExt;
+    let m = std::fs::metadata(path)
+        .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
+    Ok(FileId {
+        dev: m.dev(),
+        ino: m.ino(),
+    })
+}
+
+/// The refusal of a recording replaced while it was mapped: pass 2 would bin another file's
+/// samples into the strips pass 1 found, a map of neither.
+fn replaced(path: &std::path::Path) -> anyhow::Error {
+    anyhow::anyhow!(
+        "{}: the file was replaced while it was mapped (another file renamed over it between the map's two reads): map a copy",
+        path.display()
+    )
 }
 
 impl Source for FileSource<'_> {
     fn pass(&self, visit: &mut dyn FnMut(SampleBlock<'_>)) -> anyhow::Result<StreamSummary> {
-        Ok(stream_recording(&self.args.file, self.read, visit)?)
+        let path = &self.args.file;
+        let before = file_id(path)?;
+        if self.first.get().is_some_and(|id| id != before) {
+            return Err(replaced(path));
+        }
+        let summary = stream_recording(path, self.read, visit)?;
+        if file_id(path)? != before {
+            return Err(replaced(path));
+        }
+        self.first.set(Some(before));
+        Ok(summary)
     }
     fn is_recording(&self) -> bool {
         true
@@ -146,7 +189,17 @@ pub(super) fn two_passes(args: &Args, i: &Inputs<'_>, source: &dyn Source) -> an
             anyhow::anyhow!("reading back the samples' copy in the temporary directory: {e}")
         })?,
         None => {
-            source.pass(&mut |b| pass.push(b.samples))?;
+            // The samples again, as pass 1 counted them: a file cut short or grown between
+            // the passes would be binned into strips found on other samples.
+            let again = source.pass(&mut |b| pass.push(b.samples))?;
+            if again.samples != summary.samples {
+                anyhow::bail!(
+                    "{}: {} samples on the map's second read, {} on its first: the file changed while it was mapped (something else is writing it): map a copy",
+                    args.file.display(),
+                    again.samples,
+                    summary.samples
+                );
+            }
         }
     }
     stages.end("pass 2 (strips binned)");
@@ -288,5 +341,41 @@ mod tests {
         for block in [1, 997, 4096, 120_000] {
             assert_eq!(first_pass_kept(&samples, block), whole, "blocks of {block}");
         }
+    }
+
+    /// A second read of a recording another file was renamed over after the first (the
+    /// fallback when the copy cannot be written) is refused, not binned into the first's
+    /// strips: seen as a map of 1,966,032 samples with the other survey's target.
+    #[test]
+    fn a_recording_replaced_between_the_passes_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("walk.csv");
+        let rows = |x: f64| -> String {
+            let mut t = String::from("t,x,y,z\n");
+            for i in 0..100 {
+                t.push_str(&format!("{},{x},0,45000\n", i as f64 * 0.01));
+            }
+            t
+        };
+        std::fs::write(&path, rows(1.0)).unwrap();
+        let args = Args {
+            file: path.clone(),
+            ..Args::default()
+        };
+        let read = ReadOptions::default();
+        let source = FileSource {
+            args: &args,
+            read: &read,
+            first: std::cell::Cell::new(None),
+        };
+        let first = source.pass(&mut |_| {}).expect("the first pass");
+        assert_eq!(first.samples, 100);
+        // The same file read again is fine.
+        source.pass(&mut |_| {}).expect("the same file again");
+        let other = dir.path().join("other.csv");
+        std::fs::write(&other, rows(2.0)).unwrap();
+        std::fs::rename(&other, &path).unwrap();
+        let e = source.pass(&mut |_| {}).unwrap_err().to_string();
+        assert!(e.contains("walk.csv") && e.contains("replaced"), "{e}");
     }
 }
