@@ -88,12 +88,12 @@ struct FileSource<'a> {
 /// A file as the system knows it, whatever its name: a file renamed over the recording
 /// between the two passes has another.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct FileId {
+pub(crate) struct FileId {
     dev: u64,
     ino: u64,
 }
 
-fn file_id(path: &std::path::Path) -> anyhow::Result<FileId> {
+pub(crate) fn file_id(path: &std::path::Path) -> anyhow::Result<FileId> {
     use std::os::unix::fs::MetadataExt;
     let m = std::fs::metadata(path)
         .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
@@ -105,7 +105,7 @@ fn file_id(path: &std::path::Path) -> anyhow::Result<FileId> {
 
 /// The refusal of a recording replaced while it was mapped: pass 2 would bin another file's
 /// samples into the strips pass 1 found, a map of neither.
-fn replaced(path: &std::path::Path) -> anyhow::Error {
+pub(crate) fn replaced(path: &std::path::Path) -> anyhow::Error {
     anyhow::anyhow!(
         "{}: the file was replaced while it was mapped (another file renamed over it between the map's two reads): map a copy",
         path.display()
