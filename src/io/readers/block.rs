@@ -56,10 +56,12 @@ pub(super) enum BlockError {
 }
 
 /// What a read says of a file cut short under it (a copy over it, a logger's rotation): a
-/// profile or a map of the part left would pass for the whole recording.
+/// profile or a map of the part left would pass for the whole recording. `now` is where a
+/// read met the end, not the file's size: the threads read apart, and one far on meets an
+/// end the file was cut well before (seen: "to 58720027 bytes" of a file cut to 20,000,000).
 pub(super) fn shrank_reason(now: u64, opened: u64) -> String {
     format!(
-        "the file shrank while it was read (to {now} bytes, from {opened} when it was opened): something else is writing it; read a copy"
+        "the file shrank while it was read (its end met by byte {now}, of the {opened} it had when it was opened): something else is writing it; read a copy"
     )
 }
 
