@@ -3,7 +3,7 @@
 
 use crate::support::cmd::{assert_fails_saying, json, run_no_color as run, text};
 use crate::support::gnss::{CLI_DIPOLES, CLI_PLAN, plan_xy_of, simulate_survey_with_gnss};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// `map SURVEY --gnss LOG --json` (uncalibrated: the simulated sensor is near perfect).
 fn map_by_gnss(survey: &Path, log: &Path, extra: &[&str]) -> std::process::Output {
@@ -223,28 +223,33 @@ fn a_log_without_a_fix_is_refused_naming_it() {
     assert_fails_saying(&o, "2 other lines rejected");
 }
 
+/// The plan of [`three_strips_by_rtk`]'s walk.
+const THREE_STRIPS: [&str; 6] = ["--strips", "3", "--spacing", "1", "--length", "20"];
+
+/// Three 20 m strips 1 m apart walked over `target` (`x,y,depth,moment`), simulated into
+/// `walk.csv` with a 5 Hz RTK receiver's log `walk.nmea` in `dir`.
+fn three_strips_by_rtk(dir: &Path, target: &str) -> (PathBuf, PathBuf) {
+    let survey = dir.join("walk.csv");
+    let log = dir.join("walk.nmea");
+    let mut sim = vec!["simulate", "survey", "--sensor", "mag649", "-o"];
+    sim.push(survey.to_str().unwrap());
+    sim.extend(THREE_STRIPS);
+    sim.extend(["--target", target, "--gnss-out", log.to_str().unwrap()]);
+    sim.extend(["--gnss-grade", "rtk", "--gnss-rate", "5"]);
+    sim.extend(["--origin-latlon", "59.8586,17.6389"]);
+    let o = run(&sim);
+    assert!(o.status.success(), "{}", text(&o));
+    (survey, log)
+}
+
 /// Seen (a new user's three strips of a ten-strip walk, placed by RTK GNSS): a source beyond
 /// the last strip, seen only on its flank, was listed as a target 0.8 m past the grid's edge.
 /// It is left out, and the report says so.
 #[test]
 fn a_target_fitted_beyond_the_last_strip_is_left_out_and_said() {
     let dir = tempfile::tempdir().unwrap();
-    let survey = dir.path().join("walk.csv");
-    let log = dir.path().join("walk.nmea");
-    let plan = ["--strips", "3", "--spacing", "1", "--length", "20"];
-    let mut sim = vec!["simulate", "survey", "--sensor", "mag649", "-o"];
-    sim.push(survey.to_str().unwrap());
-    sim.extend(plan);
-    sim.extend([
-        "--target",
-        "3.0,6,0.6,3.0",
-        "--gnss-out",
-        log.to_str().unwrap(),
-    ]);
-    sim.extend(["--gnss-grade", "rtk", "--gnss-rate", "5"]);
-    sim.extend(["--origin-latlon", "59.8586,17.6389"]);
-    let o = run(&sim);
-    assert!(o.status.success(), "{}", text(&o));
+    let (survey, log) = three_strips_by_rtk(dir.path(), "3.0,6,0.6,3.0");
+    let plan = THREE_STRIPS;
     let mut map = vec!["map", survey.to_str().unwrap(), "--uncalibrated"];
     map.extend(plan);
     map.extend(["--speed", "1", "--gnss", log.to_str().unwrap(), "--json"]);
@@ -274,22 +279,8 @@ fn a_target_fitted_beyond_the_last_strip_is_left_out_and_said() {
 #[test]
 fn a_target_left_out_is_warned_of_once() {
     let dir = tempfile::tempdir().unwrap();
-    let survey = dir.path().join("walk.csv");
-    let log = dir.path().join("walk.nmea");
-    let plan = ["--strips", "3", "--spacing", "1", "--length", "20"];
-    let mut sim = vec!["simulate", "survey", "--sensor", "mag649", "-o"];
-    sim.push(survey.to_str().unwrap());
-    sim.extend(plan);
-    sim.extend([
-        "--target",
-        "2.5,6,0.6,3.0",
-        "--gnss-out",
-        log.to_str().unwrap(),
-    ]);
-    sim.extend(["--gnss-grade", "rtk", "--gnss-rate", "5"]);
-    sim.extend(["--origin-latlon", "59.8586,17.6389"]);
-    let o = run(&sim);
-    assert!(o.status.success(), "{}", text(&o));
+    let (survey, log) = three_strips_by_rtk(dir.path(), "2.5,6,0.6,3.0");
+    let plan = THREE_STRIPS;
     for path in ["--in-memory", "--bounded"] {
         let mut map = vec!["map", survey.to_str().unwrap(), "--uncalibrated", path];
         map.extend(plan);
