@@ -205,6 +205,20 @@ fn quality_of(s: &str) -> Option<FixQuality> {
     (0..=8).map(FixQuality::from_gga).find(|q| q.as_str() == s)
 }
 
+/// The session clock's time of the last whole row of `dir/positions.csv` (None when there is
+/// none): a resume's clock must go on after it as after the last sample, since fixes are
+/// fsynced as they come and a kill can leave a fix later than the last sample kept.
+pub fn last_fix_t(dir: &Path) -> Option<f64> {
+    let text = std::fs::read_to_string(dir.join(POSITIONS_FILE)).ok()?;
+    // A last row a crash cut short (no newline) is not taken: it is cut when the file goes on.
+    let whole = &text[..text.rfind('\n')?];
+    whole
+        .lines()
+        .rev()
+        .filter_map(|l| l.split(',').next()?.trim().parse::<f64>().ok())
+        .find(|t| t.is_finite())
+}
+
 /// Reads `positions.csv` into fixes in the local frame `frame` (None: about the first fix),
 /// on the clock asked for. A last row cut short by a crash is left out; any other bad row is an
 /// error naming its line.
@@ -301,4 +315,34 @@ fn parse_row(
         hdop: num(8, "hdop")?,
         sigma_m: num(9, "sigma_m")?,
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Seen under load: a receiver's session killed, then resumed, got fixes stamped before the
+    /// crash's last fix (the clock went on after the last sample kept, and the fixes, fsynced
+    /// as they come, ran later). The resume's clock takes the last whole fix's time too.
+    #[test]
+    fn the_last_whole_fix_time_is_read_and_a_torn_row_is_not() {
+        let dir = tempfile::tempdir().unwrap();
+        assert_eq!(last_fix_t(dir.path()), None, "no positions.csv");
+        let path = dir.path().join(POSITIONS_FILE);
+        std::fs::write(&path, format!("{HEADER}\n")).unwrap();
+        assert_eq!(last_fix_t(dir.path()), None, "header only");
+        let row = |t: f64| format!("{t},1000.5,59.8,17.6,1.0,2.0,33V,rtk,0.8,0.02\n");
+        std::fs::write(&path, format!("{HEADER}\n{}{}", row(12.2), row(12.4))).unwrap();
+        assert_eq!(last_fix_t(dir.path()), Some(12.4));
+        std::fs::write(
+            &path,
+            format!("{HEADER}\n{}{}13.1,100", row(12.2), row(12.4)),
+        )
+        .unwrap();
+        assert_eq!(
+            last_fix_t(dir.path()),
+            Some(12.4),
+            "a torn last row is not taken"
+        );
+    }
 }
