@@ -193,29 +193,45 @@ fn fixes_lost_mid_walk_leave_their_samples_out_and_say_which_lines() {
     assert_eq!(r["targets"].as_array().unwrap().len(), 3, "{r}");
 }
 
-#[test]
-fn a_session_whose_receiver_never_had_a_fix_is_refused_naming_its_positions() {
-    let root = tempfile::tempdir().unwrap();
-    let samples: Vec<Sample> = (0..2500)
+/// `n` samples at 250 Hz of a sensor held still.
+fn steady_samples(n: usize) -> Vec<Sample> {
+    (0..n)
         .map(|k| Sample {
             t: k as f64 / 250.0,
             raw: [20_000.0, 1_000.0, 45_000.0],
         })
-        .collect();
-    let (lat, lon) = sim_frame().to_latlon(0.0, 0.0);
-    let no_fix: Vec<Fix> = (0..50)
+        .collect()
+}
+
+/// `n` fixes at 5 Hz of a receiver standing at `(x, y)` m in the simulator's frame.
+fn fixes_standing_at(
+    n: usize,
+    (x_m, y_m): (f64, f64),
+    quality: FixQuality,
+    hdop: Option<f64>,
+    sigma_m: Option<f64>,
+) -> Vec<Fix> {
+    let (lat_deg, lon_deg) = sim_frame().to_latlon(x_m, y_m);
+    (0..n)
         .map(|k| Fix {
             t: k as f64 * 0.2,
             utc_s: Some(k as f64 * 0.2),
-            lat_deg: lat,
-            lon_deg: lon,
-            x_m: 0.0,
-            y_m: 0.0,
-            quality: FixQuality::Invalid,
-            hdop: None,
-            sigma_m: None,
+            lat_deg,
+            lon_deg,
+            x_m,
+            y_m,
+            quality,
+            hdop,
+            sigma_m,
         })
-        .collect();
+        .collect()
+}
+
+#[test]
+fn a_session_whose_receiver_never_had_a_fix_is_refused_naming_its_positions() {
+    let root = tempfile::tempdir().unwrap();
+    let samples = steady_samples(2500);
+    let no_fix = fixes_standing_at(50, (0.0, 0.0), FixQuality::Invalid, None, None);
     for (name, fixes) in [("none", &no_fix[..]), ("empty", &[][..])] {
         let dir = root.path().join(name);
         write_session(&dir, &samples, fixes);
@@ -467,26 +483,8 @@ fn the_two_pass_map_refuses_what_the_held_map_refuses() {
     }
     assert_eq!(held.stderr, bounded.stderr);
     // A walk that stands still: nothing on a line.
-    let samples: Vec<Sample> = (0..5000)
-        .map(|k| Sample {
-            t: k as f64 / 250.0,
-            raw: [20_000.0, 1_000.0, 45_000.0],
-        })
-        .collect();
-    let (lat, lon) = sim_frame().to_latlon(1.0, 1.0);
-    let standing: Vec<Fix> = (0..100)
-        .map(|k| Fix {
-            t: k as f64 * 0.2,
-            utc_s: Some(k as f64 * 0.2),
-            lat_deg: lat,
-            lon_deg: lon,
-            x_m: 1.0,
-            y_m: 1.0,
-            quality: FixQuality::RtkFixed,
-            hdop: Some(0.7),
-            sigma_m: Some(0.02),
-        })
-        .collect();
+    let samples = steady_samples(5000);
+    let standing = fixes_standing_at(100, (1.0, 1.0), FixQuality::RtkFixed, Some(0.7), Some(0.02));
     let still = root.path().join("still");
     write_session(&still, &samples, &standing);
     let held = map_session(&still, &["--in-memory"]);
