@@ -1,14 +1,12 @@
 //! The workflow's promises that are not about pixels: nothing lost when the source goes away,
 //! clean shutdown, and the simulated operator told what each screen asks.
 
-mod support;
-
+use crate::support::tui::*;
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use fluxmap::io::profiles::shipped;
 use fluxmap::tui::app::{App, Config, Step};
 use fluxmap::tui::event::Event;
 use fluxmap::tui::ports::OperatorTask;
-use support::tui::*;
 
 fn app_with_log() -> (App, std::rc::Rc<std::cell::RefCell<Log>>) {
     let cfg = Config::new(
@@ -228,7 +226,7 @@ fn a_resume_without_a_walk_opens_the_setup() {
     );
     let mut form = PlanForm::default();
     form.plan.strips = 7;
-    cfg.calibration = Some(support::fixtures::calibration(
+    cfg.calibration = Some(crate::support::fixtures::calibration(
         "sim-1",
         "2026-12-13T07:00:00Z",
         &fluxmap::calib::Correction::IDENTITY,
