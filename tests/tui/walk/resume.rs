@@ -1,0 +1,255 @@
+//! Resumes of the walk: after a quit, after a kill, and the long session's resume run off the loop.
+
+use super::*;
+
+/// Quit mid-walk at strip 4 (q, y); a resume on the same session goes on at strip 5 with the
+/// map of strips 1–4; the finished map has the simulated targets; `events.csv` has the quit
+/// and the resume.
+#[test]
+fn quit_mid_walk_then_resume_goes_on_at_the_next_strip() {
+    quit_and_resume_after(4, false);
+}
+
+/// Killed halfway along strip 5 (only what the session had written kept) and resumed: the
+/// finished day re-mapped by `map SESSION_DIR` gives the TUI's targets (it once found strip 7
+/// cut short and a false pair of targets).
+#[test]
+fn killed_mid_walk_then_resumed_remaps_as_the_tui_mapped() {
+    quit_and_resume_after(4, true);
+}
+
+/// Seen after a kill during strip 3: the resumed walk mapped every target 2 m off (the replay
+/// had not yet told strip 1 from the idle turns, so the walk began again at strip 1).
+#[test]
+fn quit_early_in_the_walk_then_resume_goes_on_at_the_next_strip() {
+    quit_and_resume_after(2, false);
+    quit_and_resume_after(2, true);
+}
+
+/// What a walk's map shows: strips kept, the grid's size and painted cells, and the targets.
+type WalkShown = (usize, Option<(usize, usize)>, usize, Vec<(f64, f64, f64)>);
+
+fn walk_shown(app: &App) -> WalkShown {
+    let survey = app.walk.survey.as_ref().expect("a survey");
+    let size = survey.grid_size();
+    let (cols, rows) = size.unwrap_or((0, 0));
+    let painted = (0..rows)
+        .flat_map(|r| (0..cols).map(move |c| (c, r)))
+        .filter(|&(c, r)| survey.reading(c, r).is_some_and(|x| x.value_nt.is_some()))
+        .count();
+    let targets = survey
+        .targets()
+        .iter()
+        .map(|t| (t.x_m, t.y_m, t.amplitude_nt))
+        .collect();
+    (app.walk.progress.strips_done, size, painted, targets)
+}
+
+/// A long session's resume is a job: the walk screen says "Resuming the walk … N %" while the
+/// loop goes on drawing and recording (what arrives meanwhile is held for the rebuilt walk), and
+/// the rebuilt walk shows what the straight run showed (it once replayed on the loop, the screen
+/// frozen for as long as the session was long).
+#[test]
+fn a_resume_rebuilds_the_walk_off_the_loop_as_the_straight_run_had_it() {
+    use fluxmap::tui::event::Job;
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path();
+    let profile = shipped("mag649").unwrap();
+    let opened =
+        fluxmap::tui::plug::open_session(data, "mag649", &profile, "sim-1", "sim", None, None)
+            .unwrap();
+    let session = fluxmap::tui::ports::Recorder::path(&opened.recorder)
+        .unwrap()
+        .to_path_buf();
+    let mut d = Day::on(data, Box::new(opened.recorder), sim_config(), None);
+    calibrate_and_walk(&mut d);
+    d.run_until(300.0, |a| a.walk.progress.strips_done >= 3);
+    d.read(4.0);
+    let straight = walk_shown(&d.app);
+    d.key(KeyCode::Char('q'));
+    d.key(KeyCode::Char('y'));
+    d.app.recorder.close().unwrap();
+    drop(d);
+
+    let resumed = fluxmap::cli::tui::read_resume(&session).unwrap();
+    let last_t = resumed.resume.last_t.unwrap();
+    let opened = fluxmap::tui::plug::resume_session(&session).unwrap();
+    let config = LiveConfig {
+        time_offset_s: last_t + fluxmap::cli::tui::RESUME_GAP_S,
+        cold_start: false,
+        ..sim_config()
+    };
+    let mut d = Day::resuming(data, Box::new(opened.recorder), config, Some(resumed));
+    assert_eq!(d.app.step, Step::Walk);
+    assert!(
+        matches!(d.app.jobs[..], [Job::Resume(_)]),
+        "{:?}",
+        d.app.jobs
+    );
+    let screen = draw(&d.app, 120, 40);
+    assert!(screen.contains("Resuming the walk … 0 %"), "{screen}");
+    // The worker is busy: the loop draws, records and holds what arrives.
+    let recorded = d.app.recorder.samples_written();
+    for _ in 0..20 {
+        d.frame_keeping_jobs();
+    }
+    assert!(d.app.recorder.samples_written() > recorded);
+    assert_eq!(d.app.operator_task(), OperatorTask::Rest);
+    let screen = draw(&d.app, 120, 40);
+    assert!(screen.contains("Resuming the walk"), "{screen}");
+    assert!(d.app.walk.survey.is_none());
+    // The replay streams the walk from the file as it was at the resume: what the loop
+    // recorded since (held, fed after) is not read again.
+    let (fed, total) = {
+        let r = d.app.walk.resuming.as_ref().unwrap();
+        (std::sync::Arc::clone(&r.fed), r.total)
+    };
+    run_jobs(&mut d.app, d.now);
+    assert!(d.app.walk.resuming.is_none());
+    let fed = fed.load(std::sync::atomic::Ordering::Relaxed);
+    assert!(fed > 0 && fed <= total, "fed {fed} of {total}");
+    let again = walk_shown(&d.app);
+    assert_eq!(
+        (again.0, again.1, again.2, again.3.len()),
+        (straight.0, straight.1, straight.2, straight.3.len()),
+        "resumed {again:?}, straight {straight:?}"
+    );
+    for (a, b) in again.3.iter().zip(&straight.3) {
+        assert!(
+            (a.0 - b.0).hypot(a.1 - b.1) < 0.05 && (a.2 - b.2).abs() < 0.5,
+            "resumed {again:?}, straight {straight:?}"
+        );
+    }
+    let screen = draw(&d.app, 120, 40);
+    assert!(screen.contains("strips 1-3"), "{screen}");
+    // The walk goes on at strip 4.
+    d.run_until(200.0, |a| a.walk.progress.strips_done >= 4);
+}
+
+fn quit_and_resume_after(k: usize, killed_mid_strip: bool) {
+    use fluxmap::io::session::{EventKind, read_session_events};
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path();
+    let profile = shipped("mag649").unwrap();
+    let opened =
+        fluxmap::tui::plug::open_session(data, "mag649", &profile, "sim-1", "sim", None, None)
+            .unwrap();
+    let session = fluxmap::tui::ports::Recorder::path(&opened.recorder)
+        .unwrap()
+        .to_path_buf();
+    let mut d = Day::on(data, Box::new(opened.recorder), sim_config(), None);
+    calibrate_and_walk(&mut d);
+    d.run_until(300.0, |a| a.walk.progress.strips_done >= k);
+    if killed_mid_strip {
+        // Killed halfway along strip k + 1: no quit, only what the session had written.
+        d.run_until(60.0, |a| a.walk.progress.strip_started_t.is_some());
+        d.read(8.0);
+    } else {
+        d.read(4.0); // on the way to strip k + 1
+        d.key(KeyCode::Char('q'));
+        let screen = draw(&d.app, 80, 24);
+        assert!(
+            screen.contains(&format!("goes on at strip {}", k + 1)),
+            "{screen}"
+        );
+        d.key(KeyCode::Char('y'));
+        assert!(d.app.should_quit);
+    }
+    d.app.recorder.close().unwrap();
+    let before = d.app.last_t.unwrap();
+    drop(d);
+
+    let resumed = fluxmap::cli::tui::read_resume(&session).unwrap();
+    assert_eq!(resumed.resume.step, Step::Walk);
+    let last_t = resumed.resume.last_t.unwrap();
+    assert_eq!(last_t, before, "every sample given was recorded");
+    let opened = fluxmap::tui::plug::resume_session(&session).unwrap();
+    let config = LiveConfig {
+        time_offset_s: last_t + fluxmap::cli::tui::RESUME_GAP_S,
+        cold_start: false,
+        ..sim_config()
+    };
+    let mut d = Day::on(data, Box::new(opened.recorder), config, Some(resumed));
+    assert_eq!(d.app.step, Step::Walk);
+    assert_eq!(d.app.walk.progress.strips_done, k);
+    assert_eq!(
+        d.app.operator_task(),
+        OperatorTask::Walk {
+            plan: d.app.setup.plan.clone(),
+            first_strip: k
+        }
+    );
+    let screen = draw(&d.app, 120, 40);
+    assert!(screen.contains(&format!("Strips {k}/10")), "{screen}");
+    assert!(screen.contains(&format!("strips 1-{k}")), "{screen}");
+    d.run_until(400.0, |a| a.walk.progress.strips_done >= 10);
+    d.read(2.0);
+    d.key(KeyCode::Enter);
+    assert_eq!(d.app.step, Step::Map);
+    assert_eq!(d.app.operator_task(), OperatorTask::Rest);
+    let m = misses(&d);
+    eprintln!("resumed walk: targets missed by {m:?} m");
+    assert!(m.iter().all(|m| *m < 0.25), "{m:?}");
+    d.key(KeyCode::Enter);
+    d.app.recorder.close().unwrap();
+    let events = read_session_events(&session).unwrap();
+    let has = |k: EventKind| events.iter().any(|e| e.kind == Some(k));
+    assert!(has(EventKind::Resumed) && has(EventKind::WalkContinued));
+    // The day re-mapped with one command (the session's plan, calibration and kept strips)
+    // gives the targets the TUI showed: the same count, each within 0.25 m.
+    let tui: Vec<(f64, f64)> = {
+        let survey = d.app.walk.survey.as_ref().unwrap();
+        survey.targets().iter().map(|t| (t.x_m, t.y_m)).collect()
+    };
+    for command in ["map", "grid"] {
+        let (report, found) = remapped(command, &session);
+        assert_eq!(report["strips_found"], 10, "{command}: {report}");
+        let wrong = target_disagreements(&tui, &found);
+        eprintln!(
+            "{command} SESSION_DIR after strip {k} (killed: {killed_mid_strip}): {found:.2?}, TUI {tui:.2?}"
+        );
+        assert!(
+            wrong.is_empty(),
+            "{command} SESSION_DIR after strip {k} (killed: {killed_mid_strip}): {}",
+            wrong.join("; ")
+        );
+    }
+    // Streamed in bounded memory (as a day's session is) it maps as it does held in memory:
+    // the same samples and strips, the same targets within 0.05 m.
+    for command in ["map", "grid"] {
+        let (held_r, held) = remapped_with(command, &session, &["--in-memory"]);
+        let (bounded_r, bounded) = remapped_with(command, &session, &["--bounded"]);
+        assert_eq!(bounded_r["samples"], held_r["samples"], "{command}");
+        assert_eq!(
+            bounded_r["strips_found"], held_r["strips_found"],
+            "{command}"
+        );
+        assert_eq!(bounded.len(), held.len(), "{command}: {bounded:?} {held:?}");
+        for (x, y) in &held {
+            let d = bounded
+                .iter()
+                .map(|(u, v)| (u - x).hypot(v - y))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                d <= 0.05,
+                "{command} --bounded: a target {d:.3} m off ({x:.2}, {y:.2})"
+            );
+        }
+    }
+    if killed_mid_strip {
+        return;
+    }
+    assert!(has(EventKind::Quit));
+    let quit = events
+        .iter()
+        .find(|e| e.kind == Some(EventKind::Quit))
+        .unwrap();
+    assert!(
+        quit.detail.contains(&format!("{k} strips kept")),
+        "{}",
+        quit.detail
+    );
+    let summary = fluxmap::cli::tui::exit_summary(&session);
+    assert!(summary.contains("map.png"), "{summary}");
+    assert!(!summary.contains("Unfinished"), "{summary}");
+}
