@@ -9,6 +9,7 @@ pub mod dipole;
 pub mod extent;
 pub mod geo;
 pub mod gnss_map;
+pub mod gnss_screen;
 pub mod gnss_track;
 pub mod gnss_walk;
 pub mod grid;
