@@ -2,13 +2,14 @@
 //! (`survey::gnss_map`) fed from a session's `positions.csv`, a `positions.csv` or an NMEA log;
 //! and the simulator's receiver written as NMEA.
 
-use crate::io::gnss::positions::{POSITIONS_FILE, read_positions};
-use crate::io::gnss::{FixClock, NmeaCounts, fix_sentences, read_nmea_log};
+use crate::io::gnss::positions::{POSITIONS_FILE, read_positions_lined};
+use crate::io::gnss::{FixClock, NmeaCounts, fix_sentences, read_nmea_log_offline};
 use crate::io::session::{GnssMeta, SessionMeta};
 use crate::sim::gnss::{GnssGrade, GnssSimOptions, simulate_fixes};
 use crate::sim::{SimOutput, TruthRow};
 use crate::survey::geo::LocalFrame;
 use crate::survey::gnss_map::reposition_by_gnss_thinned;
+use crate::survey::gnss_screen::{MAX_SPEED_M_S, screen_fixes};
 use crate::survey::gnss_track::{Fix, TrackOptions};
 use crate::survey::pipeline::{MapOptions, SurveyError, SurveyMap};
 use anyhow::{Context, bail};
@@ -149,14 +150,125 @@ impl MapGnssArgs {
     }
 }
 
-/// What the positions file gave: its fixes in their local frame, and for an NMEA log what its
-/// lines were.
+/// What the positions file gave: its fixes in their local frame (those screened left out),
+/// and for an NMEA log what its lines were.
 pub(super) struct ReadFixes {
     pub(super) fixes: Vec<Fix>,
     pub(super) frame: Option<LocalFrame>,
     nmea: Option<NmeaCounts>,
     /// The first line rejected, and why (line number, reason).
     first_reject: Option<(u64, String)>,
+    /// The fixes screened out (jumps, time going back).
+    pub(super) screened: ScreenedFixes,
+}
+
+/// The fixes screened out of the positioning ([`crate::survey::gnss_screen`]), for the report
+/// (`gnss.screened` / `screened_fixes` in `--json`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ScreenedFixes {
+    /// Fixes with a position looked at.
+    pub looked_at: usize,
+    /// Screened as jumps: faster than [`MAX_SPEED_M_S`] from their neighbours.
+    pub jumps: usize,
+    /// Screened as their time goes back (or is not a number).
+    pub out_of_order: usize,
+    /// The first jump screened: its line and why.
+    pub first_jump: Option<String>,
+    /// The first fix out of order: its line and why.
+    pub first_out_of_order: Option<String>,
+}
+
+impl ScreenedFixes {
+    /// What the report warns of, one line each.
+    pub(super) fn warnings(&self, path: &Path) -> Vec<String> {
+        let mut out = Vec::new();
+        let fixes = |n: usize| if n == 1 { "fix" } else { "fixes" };
+        if let (n @ 1.., Some(first)) = (self.jumps, &self.first_jump) {
+            let what = if n == 1 {
+                "a jump (> {v} m/s from its neighbours)"
+            } else {
+                "jumps (> {v} m/s from their neighbours)"
+            }
+            .replace("{v}", &format!("{MAX_SPEED_M_S:.0}"));
+            out.push(format!(
+                "{}: {n} {} screened as {what} and left out of the positioning, first at {first}",
+                path.display(),
+                fixes(n)
+            ));
+        }
+        if let (n @ 1.., Some(first)) = (self.out_of_order, &self.first_out_of_order) {
+            out.push(format!(
+                "{}: {n} {} out of time order screened and left out of the positioning, first at {first}",
+                path.display(),
+                fixes(n)
+            ));
+        }
+        out
+    }
+}
+
+/// Screens `fixes` (their lines `lines`) read from `path`: the ones screened left out, the
+/// frame (when it was the file's first fix's, `reframe`) about the first kept; refused when
+/// the file is mostly out of time order or jumps where no short glitch explains it.
+fn screen_read(
+    path: &Path,
+    fixes: Vec<Fix>,
+    lines: &[u64],
+    frame: Option<LocalFrame>,
+    reframe: bool,
+) -> anyhow::Result<(Vec<Fix>, Option<LocalFrame>, ScreenedFixes)> {
+    let s = screen_fixes(&fixes);
+    let line = |i: usize| format!("line {}", lines.get(i).copied().unwrap_or(0));
+    let first = |it: &mut dyn Iterator<Item = &crate::survey::gnss_screen::Screened>| {
+        it.next()
+            .map(|x| format!("{}: {}", line(x.index), x.reason.describe(&line)))
+    };
+    let report = ScreenedFixes {
+        looked_at: s.looked_at,
+        jumps: s.by_jump().count(),
+        out_of_order: s.by_time().count(),
+        first_jump: first(&mut s.by_jump()),
+        first_out_of_order: first(&mut s.by_time()),
+    };
+    if report.out_of_order > 0 && 4 * report.out_of_order > s.looked_at {
+        bail!(
+            "{}: not in time order: {} of {} fixes go back in time ({}); a receiver's fixes come in time order: were its rows sorted or shuffled?",
+            path.display(),
+            report.out_of_order,
+            s.looked_at,
+            report.first_out_of_order.as_deref().unwrap_or_default()
+        );
+    }
+    if let Some(j) = s.kept_jumps.first() {
+        bail!(
+            "{}: the fixes jump {:.0} m in {:.2} s from {} to {} (faster than {MAX_SPEED_M_S:.0} m/s), and neither side is a short glitch ({} fixes before it, {} after): not one receiver's track; map each part by itself",
+            path.display(),
+            j.distance_m,
+            j.dt_s.unwrap_or(f64::NAN),
+            line(j.from),
+            line(j.to),
+            j.before,
+            j.after
+        );
+    }
+    let first_placed = fixes.iter().position(|f| f.quality.has_position());
+    let mut kept = s.kept(&fixes);
+    let mut frame = frame;
+    if reframe && first_placed.is_some_and(|i| s.is_screened(i)) {
+        // The frame was laid about a fix screened out: laid again about the first kept.
+        frame = kept
+            .iter()
+            .find(|f| f.quality.has_position())
+            .and_then(|f| LocalFrame::about(f.lat_deg, f.lon_deg).ok());
+        if let Some(fr) = frame {
+            for f in kept.iter_mut() {
+                if let Ok((x, y)) = fr.to_local(f.lat_deg, f.lon_deg) {
+                    (f.x_m, f.y_m) = (x, y);
+                }
+            }
+        }
+    }
+    Ok((kept, frame, report))
 }
 
 /// A FIFO is read as it is written (a log piped from `gpspipe -r` or `zcat`): opening it waits
@@ -179,7 +291,8 @@ fn say_if_fifo(path: &Path) {
     }
 }
 
-/// Reads the fixes of the positions file at `path` (an NMEA log, or a `positions.csv`).
+/// Reads the fixes of the positions file at `path` (an NMEA log, or a `positions.csv`) and
+/// screens them ([`screen_read`]).
 pub(super) fn read_fixes(
     path: &Path,
     is_nmea: bool,
@@ -192,12 +305,17 @@ pub(super) fn read_fixes(
             .with_context(|| format!("--gnss {}: cannot read", path.display()))?;
         // A receiver's junk bytes are rejects, not a refusal of the whole log.
         let text = String::from_utf8_lossy(&bytes);
-        let (fixes, counts, rejects, frame) = read_nmea_log(&text, None);
+        let log = read_nmea_log_offline(&text, None);
+        let (fixes, frame, screened) = screen_read(path, log.fixes, &log.lines, log.frame, true)?;
         return Ok(ReadFixes {
             fixes,
             frame,
-            nmea: Some(counts),
-            first_reject: rejects.first().map(|r| (r.line_no, r.error.to_string())),
+            nmea: Some(log.counts),
+            first_reject: log
+                .rejects
+                .first()
+                .map(|r| (r.line_no, r.error.to_string())),
+            screened,
         });
     }
     // A session's positions share its clock (arrival); a loose file is on the receiver's UTC.
@@ -206,12 +324,15 @@ pub(super) fn read_fixes(
     } else {
         FixClock::Utc
     };
-    let (fixes, frame) = read_positions(path, clock, frame)?;
+    let given = frame.is_some();
+    let read = read_positions_lined(path, clock, frame)?;
+    let (fixes, frame, screened) = screen_read(path, read.fixes, &read.lines, read.frame, !given)?;
     Ok(ReadFixes {
         fixes,
         frame,
         nmea: None,
         first_reject: None,
+        screened,
     })
 }
 
@@ -290,6 +411,8 @@ pub struct GnssReport {
     /// The NMEA log's lines (None for a positions.csv).
     pub nmea: Option<NmeaCounts>,
     pub fixes: usize,
+    /// The fixes screened out of the positioning (jumps, time going back).
+    pub screened: ScreenedFixes,
     /// Per strip in walking order: G by GNSS, P by pace.
     pub strips: String,
     pub strips_by_gnss: usize,
@@ -357,6 +480,7 @@ pub fn apply_gnss_thinned(
     {
         map.warnings.push(note);
     }
+    map.warnings.extend(read.screened.warnings(&path));
     let span = |t: &mut dyn Iterator<Item = f64>| {
         t.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(v), b.max(v))
@@ -428,6 +552,7 @@ pub fn apply_gnss_thinned(
         },
         nmea: read.nmea,
         fixes: read.fixes.len(),
+        screened: read.screened,
         strips_by_gnss: g.strips.iter().filter(|s| s.by_gnss).count(),
         strips: choice,
         sigma_m: g.sigma_m,

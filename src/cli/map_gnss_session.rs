@@ -72,6 +72,8 @@ pub struct WalkReport {
     pub left_out: LeftOut,
     /// The stretches without a fix (lines 0-based, as `lines` less one).
     pub dropouts: Vec<Dropout>,
+    /// The fixes screened out of the positioning (jumps, time going back).
+    pub screened_fixes: super::gnss_args::ScreenedFixes,
     pub line_spacing_m: Option<f64>,
     pub frame: FrameReport,
     pub crs: Option<String>,
@@ -137,6 +139,8 @@ pub(crate) struct Setup {
     pub correction: Correction,
     pub base: Option<BaseStation>,
     pub fixes: Vec<Fix>,
+    /// The fixes screened out (jumps, time going back).
+    pub screened: super::gnss_args::ScreenedFixes,
     pub frame: LocalFrame,
     pub walk: WalkOptions,
     pub processing: PositionedOptions,
@@ -266,6 +270,7 @@ fn setup(args: &Args) -> anyhow::Result<Setup> {
         in_session,
         session_gnss.and_then(|g| g.frame()),
     )?;
+    warnings.extend(read.screened.warnings(&positions));
     let good = read
         .fixes
         .iter()
@@ -302,6 +307,7 @@ fn setup(args: &Args) -> anyhow::Result<Setup> {
             .map_or(Correction::IDENTITY, |c| c.correction()),
         cal,
         base,
+        screened: read.screened,
         fixes: read.fixes,
         frame,
         walk: WalkOptions {
@@ -480,6 +486,7 @@ fn finish(args: &Args, s: Setup, p: Processed) -> anyhow::Result<()> {
         mapped: walk.mapped,
         left_out: walk.left_out,
         dropouts: walk.dropouts,
+        screened_fixes: s.screened.clone(),
         line_spacing_m: Some(spacing).filter(|s| s.is_finite()),
         frame: FrameReport {
             zone: frame.zone.label(),

@@ -136,9 +136,7 @@ impl Screening {
 
     /// Whether fix `i` is screened (`screened` is in index order).
     pub fn is_screened(&self, i: usize) -> bool {
-        self.screened
-            .binary_search_by_key(&i, |s| s.index)
-            .is_ok()
+        self.screened.binary_search_by_key(&i, |s| s.index).is_ok()
     }
 
     /// `fixes` without the screened ones.
@@ -209,117 +207,39 @@ pub fn screen_fixes(fixes: &[Fix]) -> Screening {
         s
     }));
     let ordered: Vec<usize> = in_order.iter().map(|&k| timed[k]).collect();
-    let pts: Vec<(f64, f64, f64)> = ordered
-        .iter()
-        .map(|&i| (fixes[i].t, fixes[i].x_m, fixes[i].y_m))
-        .collect();
-    let near = |a: usize, b: usize| {
-        let (ta, xa, ya) = pts[a];
-        let (tb, xb, yb) = pts[b];
-        (xb - xa).hypot(yb - ya) <= MAX_SPEED_M_S * (tb - ta).abs() + MAX_JUMP_SLACK_M
-    };
-    let group = MIN_GROUP.max(pts.len() / 4);
-    let (skipped, jumps) = screen_jumps(pts.len(), &near, group);
-    let gap = |a: usize, b: usize| {
-        let (ta, xa, ya) = pts[a];
-        let (tb, xb, yb) = pts[b];
-        ((xb - xa).hypot(yb - ya), Some((tb - ta).abs()))
-    };
-    finish(
-        good.len(),
+    let mut runs = Runs::new(Limit::Speed);
+    for &i in &ordered {
+        runs.push(fixes[i].x_m, fixes[i].y_m, Some(fixes[i].t));
+    }
+    let group = MIN_GROUP.max(ordered.len() / 4);
+    let jumps = runs.screen(group);
+    screened.extend(jumps.screened(&ordered));
+    screened.sort_by_key(|s| s.index);
+    Screening {
+        looked_at: good.len(),
         screened,
-        &ordered,
-        &skipped,
-        &jumps,
-        pts.len(),
-        &gap,
-    )
+        kept_jumps: jumps.kept_jumps(&ordered),
+    }
 }
 
 /// Screens a positioned file's points (x, y in file order, no time taken: a survey's export is
-/// often edited, merged from days, its times not one clock): a short run of points far from
-/// both its neighbours, which agree with each other, or at either end of the file. "Far" is
-/// [`MAX_JUMP_SLACK_M`] or twenty of the file's median steps, whichever is more. A jump no short
-/// run explains (two surveys in one file) stays, returned in `kept_jumps`.
+/// often edited, merged from days, its times not one clock): a group of at most [`MIN_GROUP`]
+/// points further than [`MAX_JUMP_SLACK_M`] from both its neighbours, which are near each
+/// other, or such a group at either end of the file. A jump no short group explains (two
+/// surveys in one file, a line walked back from its far end) stays. The same [`Runs`] fed a
+/// row at a time screens a file streamed.
 pub fn screen_points(x: &[f64], y: &[f64]) -> Screening {
     let n = x.len().min(y.len());
-    let idx: Vec<usize> = (0..n)
-        .filter(|&i| x[i].is_finite() && y[i].is_finite())
-        .collect();
-    let steps: Vec<f64> = idx
-        .windows(2)
-        .map(|w| (x[w[1]] - x[w[0]]).hypot(y[w[1]] - y[w[0]]))
-        .collect();
-    let median_step = if steps.is_empty() {
-        0.0
-    } else {
-        crate::numeric::robust::median(&steps)
-    };
-    let far_m = MAX_JUMP_SLACK_M.max(20.0 * median_step);
-    let d = |a: usize, b: usize| (x[idx[b]] - x[idx[a]]).hypot(y[idx[b]] - y[idx[a]]);
-    let near = |a: usize, b: usize| d(a, b) <= far_m;
-    let group = MIN_GROUP.max(idx.len() / 100);
-    let (skipped, jumps) = screen_jumps(idx.len(), &near, group);
-    let gap = |a: usize, b: usize| (d(a, b), None);
-    finish(
-        idx.len(),
-        Vec::new(),
-        &idx,
-        &skipped,
-        &jumps,
-        idx.len(),
-        &gap,
-    )
-}
-
-/// The screening's result in the caller's indices: `order[k]` is the k-th point looked at for
-/// jumps; `skipped` and `jumps` in those k.
-fn finish(
-    looked_at: usize,
-    mut screened: Vec<Screened>,
-    order: &[usize],
-    skipped: &[bool],
-    jumps: &[(usize, usize)],
-    n: usize,
-    gap: &dyn Fn(usize, usize) -> (f64, Option<f64>),
-) -> Screening {
-    let kept: Vec<usize> = (0..n).filter(|&k| !skipped[k]).collect();
-    for k in (0..n).filter(|&k| skipped[k]) {
-        // The nearest kept neighbour: before it, else after it.
-        let p = kept.partition_point(|&j| j < k);
-        let Some(&nb) = p.checked_sub(1).and_then(|q| kept.get(q)).or(kept.get(p)) else {
-            continue;
-        };
-        let (distance_m, dt_s) = gap(nb.min(k), nb.max(k));
-        screened.push(Screened {
-            index: order[k],
-            reason: ScreenReason::Jump {
-                distance_m,
-                dt_s,
-                neighbour: order[nb],
-            },
-        });
+    let mut runs = Runs::new(Limit::Distance(MAX_JUMP_SLACK_M));
+    for i in 0..n {
+        runs.push(x[i], y[i], None);
     }
-    screened.sort_by_key(|s| s.index);
-    let kept_jumps = jumps
-        .iter()
-        .map(|&(a, b)| {
-            let (distance_m, dt_s) = gap(a, b);
-            let after = kept.partition_point(|&j| j < b);
-            KeptJump {
-                from: order[a],
-                to: order[b],
-                distance_m,
-                dt_s,
-                before: after,
-                after: kept.len() - after,
-            }
-        })
-        .collect();
+    let jumps = runs.screen(MIN_GROUP);
+    let all: Vec<usize> = (0..n).collect();
     Screening {
-        looked_at,
-        screened,
-        kept_jumps,
+        looked_at: n,
+        screened: jumps.screened(&all),
+        kept_jumps: jumps.kept_jumps(&all),
     }
 }
 
@@ -379,99 +299,252 @@ fn out_of_order(ts: &[f64], kept: &[usize]) -> Vec<Screened> {
     out
 }
 
-/// Which of `n` points in order are screened as jumps, and the jumps left between kept ones.
-/// `near(a, b)` (a < b): the two can both be right. The track is cut into runs at each pair of
-/// consecutive points that are not near; the kept runs are chosen for the least cost: each
-/// point screened costs 1, each jump left costs `group + 1`, and a group of runs is screened
-/// only when the runs either side of it are near each other (it is left and come back from) or
-/// it is at an end, and only up to `group` points.
-fn screen_jumps(
-    n: usize,
-    near: &dyn Fn(usize, usize) -> bool,
-    group: usize,
-) -> (Vec<bool>, Vec<(usize, usize)>) {
-    let mut skipped = vec![false; n];
-    if n < 2 {
-        return (skipped, Vec::new());
-    }
-    let mut runs: Vec<(usize, usize)> = Vec::new();
-    let mut start = 0;
-    for k in 1..n {
-        if !near(k - 1, k) {
-            runs.push((start, k));
-            start = k;
+/// When two points in a row can both be right.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Limit {
+    /// No faster than [`MAX_SPEED_M_S`] between their times, give or take [`MAX_JUMP_SLACK_M`].
+    Speed,
+    /// No further apart than this, m.
+    Distance(f64),
+}
+
+/// A point as the screening sees it: its time (NaN: none), x and y.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Pt {
+    t: f64,
+    x: f64,
+    y: f64,
+}
+
+impl Limit {
+    fn near(self, a: Pt, b: Pt) -> bool {
+        let d = (b.x - a.x).hypot(b.y - a.y);
+        match self {
+            Limit::Speed => d <= MAX_SPEED_M_S * (b.t - a.t).abs() + MAX_JUMP_SLACK_M,
+            Limit::Distance(far_m) => d <= far_m,
         }
     }
-    runs.push((start, n));
-    if runs.len() == 1 {
-        return (skipped, Vec::new());
+}
+
+/// A run of points each near the one before: its indices `start..end`, its first and last.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Run {
+    start: usize,
+    end: usize,
+    first: Pt,
+    last: Pt,
+}
+
+/// Points fed in order (a track held, or a file streamed a row at a time), cut into runs at
+/// each pair not near each other: all the screening keeps of them (a few per jump).
+#[derive(Clone, Debug)]
+pub struct Runs {
+    limit: Limit,
+    runs: Vec<Run>,
+}
+
+/// What [`Runs::screen`] chose: the points screened (index ranges, each with its nearest kept
+/// neighbour) and the jumps left between kept runs.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct JumpScreen {
+    /// `(start, end, neighbour, distance_m, dt_s)`: points `start..end` screened, the first's
+    /// distance from the kept point `neighbour` (and the time between them).
+    pub ranges: Vec<(usize, usize, usize, f64, Option<f64>)>,
+    /// `(from, to, distance_m, dt_s, kept before, kept after)`.
+    pub jumps: Vec<(usize, usize, f64, Option<f64>, usize, usize)>,
+}
+
+impl JumpScreen {
+    /// Whether point `i` is screened.
+    pub fn is_screened(&self, i: usize) -> bool {
+        let k = self.ranges.partition_point(|r| r.1 <= i);
+        self.ranges.get(k).is_some_and(|r| r.0 <= i)
     }
-    let jump_cost = group + 1;
-    let m = runs.len();
-    // cost[b]: least cost of a choice whose last kept run is b; from[b]: the kept run before it.
-    let mut cost = vec![usize::MAX; m];
-    let mut from: Vec<Option<usize>> = vec![None; m];
-    for b in 0..m {
-        let prefix = runs[b].0;
-        if prefix <= group {
-            cost[b] = prefix;
+
+    /// Points screened.
+    pub fn count(&self) -> usize {
+        self.ranges.iter().map(|r| r.1 - r.0).sum()
+    }
+
+    /// The screened points as [`Screened`], point k named `order[k]`.
+    fn screened(&self, order: &[usize]) -> Vec<Screened> {
+        let mut out = Vec::new();
+        for &(a, b, nb, distance_m, dt_s) in &self.ranges {
+            for k in a..b {
+                out.push(Screened {
+                    index: order[k],
+                    reason: ScreenReason::Jump {
+                        distance_m,
+                        dt_s,
+                        neighbour: order[nb],
+                    },
+                });
+            }
         }
-        let lowest = b.saturating_sub(LOOKBACK_RUNS);
-        for a in (lowest..b).rev() {
-            let between = runs[b].0 - runs[a].1;
-            if between > group {
-                break;
+        out
+    }
+
+    fn kept_jumps(&self, order: &[usize]) -> Vec<KeptJump> {
+        self.jumps
+            .iter()
+            .map(|&(a, b, distance_m, dt_s, before, after)| KeptJump {
+                from: order[a],
+                to: order[b],
+                distance_m,
+                dt_s,
+                before,
+                after,
+            })
+            .collect()
+    }
+}
+
+impl Runs {
+    pub fn new(limit: Limit) -> Self {
+        Runs {
+            limit,
+            runs: Vec::new(),
+        }
+    }
+
+    /// The next point (numbered from 0 in the order fed); `t_s` None when there is no time.
+    pub fn push(&mut self, x: f64, y: f64, t_s: Option<f64>) {
+        let p = Pt {
+            t: t_s.unwrap_or(f64::NAN),
+            x,
+            y,
+        };
+        match self.runs.last_mut() {
+            Some(r) if self.limit.near(r.last, p) => {
+                r.end += 1;
+                r.last = p;
             }
-            if cost[a] == usize::MAX {
+            last => {
+                let start = last.map_or(0, |r| r.end);
+                self.runs.push(Run {
+                    start,
+                    end: start + 1,
+                    first: p,
+                    last: p,
+                });
+            }
+        }
+    }
+
+    /// The runs chosen for the least cost: each point screened costs 1, each jump left costs
+    /// `group + 1`; a group of runs is screened only when the runs either side of it are near
+    /// each other (it is left and come back from) or it is at an end, and only up to `group`
+    /// points.
+    pub fn screen(&self, group: usize) -> JumpScreen {
+        let runs = &self.runs;
+        let m = runs.len();
+        if m < 2 {
+            return JumpScreen::default();
+        }
+        let n = runs[m - 1].end;
+        let near = |a: &Run, b: &Run| self.limit.near(a.last, b.first);
+        let jump_cost = group + 1;
+        // cost[b]: least cost of a choice whose last kept run is b; from[b]: the one before.
+        let mut cost = vec![usize::MAX; m];
+        let mut from: Vec<Option<usize>> = vec![None; m];
+        for b in 0..m {
+            if runs[b].start <= group {
+                cost[b] = runs[b].start;
+            }
+            for a in (b.saturating_sub(LOOKBACK_RUNS)..b).rev() {
+                let between = runs[b].start - runs[a].end;
+                if between > group {
+                    break;
+                }
+                if cost[a] == usize::MAX {
+                    continue;
+                }
+                let bridged = near(&runs[a], &runs[b]);
+                let c = if a + 1 == b {
+                    cost[a] + if bridged { 0 } else { jump_cost }
+                } else if bridged {
+                    cost[a] + between
+                } else {
+                    continue;
+                };
+                if c < cost[b] {
+                    cost[b] = c;
+                    from[b] = Some(a);
+                }
+            }
+        }
+        let best = (0..m)
+            .filter(|&e| cost[e] != usize::MAX && n - runs[e].end <= group)
+            .min_by_key(|&e| cost[e] + (n - runs[e].end));
+        let Some(mut e) = best else {
+            return JumpScreen::default();
+        };
+        let mut chosen = vec![false; m];
+        loop {
+            chosen[e] = true;
+            match from[e] {
+                Some(a) => e = a,
+                None => break,
+            }
+        }
+        let gap = |a: Pt, b: Pt| {
+            (
+                (b.x - a.x).hypot(b.y - a.y),
+                (a.t.is_finite() && b.t.is_finite()).then(|| (b.t - a.t).abs()),
+            )
+        };
+        let kept_total: usize = (0..m)
+            .filter(|&r| chosen[r])
+            .map(|r| runs[r].end - runs[r].start)
+            .sum();
+        let mut out = JumpScreen::default();
+        let mut last_kept: Option<&Run> = None;
+        let mut kept_so_far = 0;
+        for r in 0..m {
+            let run = &runs[r];
+            if chosen[r] {
+                if let Some(l) = last_kept
+                    && !near(l, run)
+                {
+                    let (d, dt) = gap(l.last, run.first);
+                    out.jumps.push((
+                        l.end - 1,
+                        run.start,
+                        d,
+                        dt,
+                        kept_so_far,
+                        kept_total - kept_so_far,
+                    ));
+                }
+                kept_so_far += run.end - run.start;
+                last_kept = Some(run);
                 continue;
             }
-            let bridged = near(runs[a].1 - 1, runs[b].0);
-            let c = if a + 1 == b {
-                cost[a] + if bridged { 0 } else { jump_cost }
-            } else if bridged {
-                cost[a] + between
-            } else {
-                continue;
+            // Its nearest kept neighbour: the last kept point before it, else the first after.
+            let (nb, d, dt) = match last_kept {
+                Some(l) => {
+                    let (d, dt) = gap(l.last, run.first);
+                    (l.end - 1, d, dt)
+                }
+                None => {
+                    let next = (r + 1..m).find(|&q| chosen[q]).map(|q| &runs[q]);
+                    match next {
+                        Some(q) => {
+                            let (d, dt) = gap(run.last, q.first);
+                            (q.start, d, dt)
+                        }
+                        None => continue,
+                    }
+                }
             };
-            if c < cost[b] {
-                cost[b] = c;
-                from[b] = Some(a);
+            match out.ranges.last_mut() {
+                // A group of runs screened together is one range, named by its first point.
+                Some(g) if g.1 == run.start => g.1 = run.end,
+                _ => out.ranges.push((run.start, run.end, nb, d, dt)),
             }
         }
+        out
     }
-    let best = (0..m)
-        .filter(|&e| cost[e] != usize::MAX && n - runs[e].1 <= group)
-        .min_by_key(|&e| cost[e] + (n - runs[e].1));
-    let Some(mut e) = best else {
-        return (skipped, Vec::new());
-    };
-    let mut chosen = vec![false; m];
-    loop {
-        chosen[e] = true;
-        match from[e] {
-            Some(a) => e = a,
-            None => break,
-        }
-    }
-    for (r, &(a, b)) in runs.iter().enumerate() {
-        if !chosen[r] {
-            skipped[a..b].iter_mut().for_each(|s| *s = true);
-        }
-    }
-    let mut jumps = Vec::new();
-    let mut last: Option<usize> = None;
-    for (r, &(a, b)) in runs.iter().enumerate() {
-        if !chosen[r] {
-            continue;
-        }
-        if let Some(l) = last
-            && !near(l, a)
-        {
-            jumps.push((l, a));
-        }
-        last = Some(b - 1);
-    }
-    (skipped, jumps)
 }
 
 #[cfg(test)]
@@ -516,13 +589,19 @@ mod tests {
 
     #[test]
     fn a_clean_walk_and_one_far_away_are_left_whole() {
-        assert_eq!(screen_fixes(&walk(600, 0.0, 0.0)), Screening {
-            looked_at: 600,
-            ..Screening::default()
-        });
+        assert_eq!(
+            screen_fixes(&walk(600, 0.0, 0.0)),
+            Screening {
+                looked_at: 600,
+                ..Screening::default()
+            }
+        );
         // A real offset: every fix 10 km away is one track like any other.
         let far = screen_fixes(&walk(600, 10_000.0, -7_000.0));
-        assert!(far.screened.is_empty() && far.kept_jumps.is_empty(), "{far:?}");
+        assert!(
+            far.screened.is_empty() && far.kept_jumps.is_empty(),
+            "{far:?}"
+        );
     }
 
     #[test]
@@ -591,11 +670,14 @@ mod tests {
         f[60].t = 500.0;
         let s = screen_fixes(&f);
         assert_eq!(indices(&s), vec![40, 60], "{s:?}");
-        assert_eq!(s.screened[0].reason, ScreenReason::TimeBack {
-            t_s: 3.0,
-            earlier: 39,
-            earlier_t_s: f[39].t
-        });
+        assert_eq!(
+            s.screened[0].reason,
+            ScreenReason::TimeBack {
+                t_s: 3.0,
+                earlier: 39,
+                earlier_t_s: f[39].t
+            }
+        );
         assert!(matches!(
             s.screened[1].reason,
             ScreenReason::TimeAhead { later: 61, .. }
@@ -655,6 +737,10 @@ mod tests {
             }
         }
         let s = screen_points(&x, &y);
-        assert!(s.screened.is_empty(), "{:?}", &s.screened[..3.min(s.screened.len())]);
+        assert!(
+            s.screened.is_empty(),
+            "{:?}",
+            &s.screened[..3.min(s.screened.len())]
+        );
     }
 }

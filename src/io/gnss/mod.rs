@@ -9,6 +9,8 @@ pub mod recorder;
 pub mod source;
 
 use crate::survey::geo::LocalFrame;
+// A fix further from the last than anything moves is a glitch: one limit, live and offline.
+use crate::survey::gnss_screen::{MAX_JUMP_SLACK_M, MAX_SPEED_M_S};
 use crate::survey::gnss_track::{Fix, FixQuality};
 use nmea::{NmeaError, Sentence};
 
@@ -66,6 +68,14 @@ pub struct FixAssembler {
     /// Fixes in a row refused as too far from `last` (enough of them move `last`).
     jumps_in_row: u32,
     rejects: Vec<NmeaReject>,
+    /// Live: a fix too far from the last, or not after it, is refused as it comes. Offline (a
+    /// whole log) they are let out, for [`crate::survey::gnss_screen`] to judge from both
+    /// neighbours (a first fix that is the glitch then costs itself, not the ten after it).
+    live_checks: bool,
+    /// The last fix's time on the UTC clock run on past midnight (offline), s.
+    last_t_s: Option<f64>,
+    /// The line of the last fix let out's first sentence.
+    pub last_fix_line: u64,
 }
 
 impl FixAssembler {
@@ -80,7 +90,17 @@ impl FixAssembler {
             rejects: Vec::new(),
             last: None,
             jumps_in_row: 0,
+            live_checks: true,
+            last_t_s: None,
+            last_fix_line: 0,
         }
+    }
+
+    /// For a whole log read at once: no jump or time-order check as the fixes come (the log
+    /// is screened whole, [`crate::survey::gnss_screen::screen_fixes`]).
+    pub fn offline(mut self) -> Self {
+        self.live_checks = false;
+        self
     }
 
     pub fn frame(&self) -> Option<LocalFrame> {
@@ -180,6 +200,7 @@ impl FixAssembler {
         match self.epoch_fix(&e) {
             Ok(fix) => {
                 self.counts.fixes += 1;
+                self.last_fix_line = e.first_line.as_ref().map_or(self.line_no, |l| l.0);
                 Some(fix)
             }
             Err(why) => {
@@ -238,7 +259,8 @@ impl FixAssembler {
         let (x, y) = frame
             .to_local(lat, lon)
             .map_err(|err| format!("position cannot be put in the local frame: {err}"))?;
-        if let (Some(utc), Some((last_utc, lx, ly))) = (e.utc_s, self.last) {
+        if let (Some(utc), Some((last_utc, lx, ly)), true) = (e.utc_s, self.last, self.live_checks)
+        {
             let dt = utc_forward_s(last_utc, utc);
             if dt <= 0.0 {
                 return Err(format!(
@@ -263,7 +285,18 @@ impl FixAssembler {
         }
         let t = match self.clock {
             FixClock::Arrival => e.arrival_t,
-            FixClock::Utc => e.utc_s.ok_or("no UTC in the epoch")?,
+            FixClock::Utc => {
+                let utc = e.utc_s.ok_or("no UTC in the epoch")?;
+                // Offline, the clock runs on past midnight (the day nearest the last fix's);
+                // live, a replay beside a recording on the same clock of the day keeps it.
+                if self.live_checks {
+                    utc
+                } else {
+                    let t = positions::day_nearest(utc, self.last_t_s);
+                    self.last_t_s = Some(t);
+                    t
+                }
+            }
         };
         Ok(Fix {
             t,
@@ -283,11 +316,6 @@ impl FixAssembler {
 /// dozen sentences, so only a stream of junk reaches it.
 const MAX_HELD_REJECTS: usize = 100;
 
-/// Faster than any survey on foot or in a vehicle moves: a fix this far from the last is a
-/// glitch (a multipath jump, a corrupt position with a good checksum).
-const MAX_SPEED_M_S: f64 = 100.0;
-/// What any receiver may jump by between two fixes whatever the time between them, m.
-const MAX_JUMP_SLACK_M: f64 = 50.0;
 /// Fixes in a row far from the last good one after which the receiver is taken to have moved.
 const JUMPS_TO_MOVE: u32 = 10;
 
@@ -311,6 +339,41 @@ pub fn read_nmea_log(
     fixes.extend(a.flush());
     let rejects = a.take_rejects();
     (fixes, a.counts.clone(), rejects, a.frame())
+}
+
+/// A whole NMEA log read for screening: every fix let out as it is (no check against the one
+/// before, [`FixAssembler::offline`]), its UTC running on across midnight, each with the line
+/// of its first sentence.
+pub struct NmeaLog {
+    pub fixes: Vec<Fix>,
+    /// The 1-based line of each fix's first sentence.
+    pub lines: Vec<u64>,
+    pub counts: NmeaCounts,
+    pub rejects: Vec<NmeaReject>,
+    pub frame: Option<LocalFrame>,
+}
+
+/// [`NmeaLog`] of `text`.
+pub fn read_nmea_log_offline(text: &str, frame: Option<LocalFrame>) -> NmeaLog {
+    let mut a = FixAssembler::new(FixClock::Utc, frame).offline();
+    let (mut fixes, mut lines) = (Vec::new(), Vec::new());
+    for line in text.lines() {
+        if let Some(f) = a.push_line(line, 0.0) {
+            fixes.push(f);
+            lines.push(a.last_fix_line);
+        }
+    }
+    if let Some(f) = a.flush() {
+        fixes.push(f);
+        lines.push(a.last_fix_line);
+    }
+    NmeaLog {
+        fixes,
+        lines,
+        rejects: a.take_rejects(),
+        counts: a.counts.clone(),
+        frame: a.frame(),
+    }
 }
 
 /// Speeds over ground the log states (RMC, VTG) by UTC, m/s.

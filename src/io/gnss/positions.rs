@@ -227,6 +227,25 @@ pub fn read_positions(
     clock: FixClock,
     frame: Option<LocalFrame>,
 ) -> Result<(Vec<Fix>, Option<LocalFrame>), PositionsError> {
+    read_positions_lined(path, clock, frame).map(|r| (r.fixes, r.frame))
+}
+
+/// `positions.csv` read, each fix with its line (for a screening to name it by).
+#[derive(Clone, Debug, Default)]
+pub struct PositionsRead {
+    pub fixes: Vec<Fix>,
+    /// The 1-based line of each fix.
+    pub lines: Vec<u64>,
+    pub frame: Option<LocalFrame>,
+}
+
+/// [`read_positions`], each fix with its line; on the receiver's UTC clock the time runs on
+/// across midnight (each UTC taken as the day's nearest the fix before it).
+pub fn read_positions_lined(
+    path: &Path,
+    clock: FixClock,
+    frame: Option<LocalFrame>,
+) -> Result<PositionsRead, PositionsError> {
     let bytes = std::fs::read(path).map_err(|e| PositionsError::Io {
         path: path.to_path_buf(),
         reason: e.to_string(),
@@ -245,15 +264,24 @@ pub fn read_positions(
     })?;
     let mut frame = frame;
     let mut out = Vec::new();
+    let mut line_of = Vec::new();
     let lines: Vec<&str> = text.lines().collect();
     let ends_whole = text.ends_with('\n');
+    let mut last_t: Option<f64> = None;
     for (i, line) in lines.iter().enumerate() {
         if i == 0 && line.starts_with("t,") || line.trim().is_empty() {
             continue;
         }
         let last_cut = i + 1 == lines.len() && !ends_whole;
         match parse_row(line, clock, &mut frame) {
-            Ok(Some(f)) => out.push(f),
+            Ok(Some(mut f)) => {
+                if clock == FixClock::Utc {
+                    f.t = day_nearest(f.t, last_t);
+                    last_t = Some(f.t).filter(|t| t.is_finite());
+                }
+                out.push(f);
+                line_of.push(i as u64 + 1);
+            }
             Ok(None) => {}
             Err(_) if last_cut => {}
             Err(reason) => {
@@ -265,7 +293,22 @@ pub fn read_positions(
             }
         }
     }
-    Ok((out, frame))
+    Ok(PositionsRead {
+        fixes: out,
+        lines: line_of,
+        frame,
+    })
+}
+
+/// A UTC of the day `utc_s` on the clock that runs on from `last_t` (None: the first): the
+/// day whose `utc_s` is nearest it, so a walk past midnight runs on and a stray time is still
+/// stray.
+pub fn day_nearest(utc_s: f64, last_t: Option<f64>) -> f64 {
+    const DAY_S: f64 = 86_400.0;
+    match last_t {
+        Some(l) if utc_s.is_finite() => utc_s + DAY_S * ((l - utc_s) / DAY_S).round(),
+        _ => utc_s,
+    }
 }
 
 fn parse_row(
