@@ -11,6 +11,7 @@ use crate::io::export_geo::{
 use crate::io::map_png::PngOptions;
 use crate::io::positioned::{ColumnArgs, ColumnChoice, PositionedFile, ValueKind, read_positioned};
 use crate::survey::geo::Placement;
+use crate::survey::gnss_screen::{MAX_JUMP_SLACK_M, ScreenReason, screen_points};
 use crate::survey::grid::{GridOptions, grid_points};
 use crate::survey::hull::Hull;
 use crate::survey::lines::{lines_from_labels, lines_from_turns};
@@ -88,12 +89,48 @@ pub(crate) struct Reading {
     pub rows_left_out: usize,
     /// The first rows left out, by line.
     pub bad_rows: Vec<(usize, String)>,
+    /// Points screened as jumps (far from both neighbours), left out.
+    pub points_screened: usize,
+}
+
+/// The points of a positioned file screened as jumps ([`screen_points`]), said in one line:
+/// how many, the first by its line and its neighbour's (`line_of`: a point's line).
+pub(crate) fn screened_points_warning(
+    file: &Path,
+    count: usize,
+    first: Option<(usize, usize, f64)>,
+) -> Option<String> {
+    let (line, neighbour, distance_m) = first?;
+    (count > 0).then(|| {
+        format!(
+            "{}: {count} {} screened as {} (over {MAX_JUMP_SLACK_M:.0} m from the points either side, which agree) and left out, first at line {line}: {distance_m:.0} m from the point at line {neighbour}",
+            file.display(),
+            if count == 1 { "point" } else { "points" },
+            if count == 1 { "a jump" } else { "jumps" },
+        )
+    })
 }
 
 /// The whole file read and processed.
 fn read_whole(r: &PositionedRun<'_>) -> anyhow::Result<Reading> {
-    let f = read_positioned(r.file, &r.columns)?;
+    let mut f = read_positioned(r.file, &r.columns)?;
     let mut warnings = Vec::new();
+    // A point far from both its neighbours (a glitch of the logger's GNSS, a typo) is left
+    // out and said, not gridded into an empty map.
+    let s = screen_points(&f.x_m, &f.y_m);
+    let first = s.screened.first().and_then(|x| match x.reason {
+        ScreenReason::Jump {
+            distance_m,
+            neighbour,
+            ..
+        } => Some((f.row_lines[x.index], f.row_lines[neighbour], distance_m)),
+        _ => None,
+    });
+    let points_screened = s.screened.len();
+    warnings.extend(screened_points_warning(r.file, points_screened, first));
+    if points_screened > 0 {
+        f.retain_rows(|i| !s.is_screened(i));
+    }
     let values = values_of(&f, r.correction.as_ref(), &mut warnings);
     let track = track_of(&f, values);
     let mut processed = process_track(&track, r.base.as_ref(), &r.processing);
@@ -105,6 +142,7 @@ fn read_whole(r: &PositionedRun<'_>) -> anyhow::Result<Reading> {
         samples: f.x_m.len(),
         rows_left_out: f.bad_rows.len(),
         bad_rows: f.bad_rows,
+        points_screened,
     })
 }
 
@@ -132,6 +170,8 @@ pub struct PositionedReport {
     pub file: String,
     pub samples: usize,
     pub rows_left_out: usize,
+    /// Points screened as jumps (far from both neighbours, which agree), left out.
+    pub points_screened: usize,
     pub columns: ColumnChoice,
     pub lines: usize,
     pub background: Background,
@@ -219,6 +259,7 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
         samples,
         rows_left_out,
         bad_rows,
+        points_screened,
     } = reading;
     let crs = out.georef.crs(columns.projected_to)?;
     let mut warnings = Vec::new();
@@ -271,11 +312,14 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
                 .into(),
         );
     }
+    let summary = grid_summary(&grid);
+    warnings.extend(sparse_grid_warning(&summary, xs.len()));
     let written = write_all(out, &grid, &targets, crs.as_ref(), prj, pgw)?;
     let report = PositionedReport {
         file: r.file.display().to_string(),
         samples,
         rows_left_out,
+        points_screened,
         columns,
         lines: processed.lines,
         background: processed.background.clone(),
@@ -287,7 +331,7 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
         frame: crs.as_ref().map(Crs::name),
         placement,
         warnings,
-        grid: grid_summary(&grid),
+        grid: summary,
         noise_sigma_nt: targets.noise_sigma_nt,
         threshold_nt: targets.threshold_nt,
         targets_outside_hull: outside,
@@ -298,6 +342,21 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
         say_part!("{}", ascii_map(&grid, &targets.targets, out.ascii_width));
     }
     print(&report, out.json)
+}
+
+/// Below this share of its cells filled a grid is mostly empty: said, never silent.
+const SPARSE_GRID_PCT: f64 = 5.0;
+
+/// The warning of a grid mostly empty (points far apart, or a few far from the rest).
+pub(crate) fn sparse_grid_warning(g: &GridSummary, points: usize) -> Option<String> {
+    (g.filled_pct < SPARSE_GRID_PCT).then(|| {
+        format!(
+            "the grid is {:.1} % filled: its {points} points spread over {:.0} × {:.0} m but leave most of it empty (points far from the rest, or lines further apart than --max-edge bridges)",
+            g.filled_pct,
+            g.nx as f64 * g.cell_m,
+            g.ny as f64 * g.cell_m
+        )
+    })
 }
 
 /// The processed points in the output frame: placed when asked, else as they are.

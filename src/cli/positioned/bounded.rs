@@ -7,6 +7,7 @@ use super::{PositionedRun, Reading};
 use crate::calib::Correction;
 use crate::io::positioned::LinesFrom;
 use crate::io::positioned::stream::{PositionedRow, open_positioned_stream};
+use crate::survey::gnss_screen::{Limit, MAX_JUMP_SLACK_M, MIN_GROUP, Runs};
 use crate::survey::positioned::bounded::{LinePass, TrackSketch};
 use crate::survey::process::median;
 
@@ -32,11 +33,22 @@ pub fn read(r: &PositionedRun<'_>, cell_m: f64) -> anyhow::Result<Reading> {
     let mut sketch = TrackSketch::default();
     let mut diurnal = (f64::INFINITY, f64::NEG_INFINITY);
     let id = crate::cli::map_bounded::file_id(r.file)?;
+    // The points screened as jumps: the runs of the track kept as pass 1 goes (a few per
+    // jump), chosen once it is over; pass 2 leaves those points out, as the whole read does.
+    let mut runs = Runs::new(Limit::Distance(MAX_JUMP_SLACK_M));
     let rows = stream.for_each_row(&mut |row| {
+        runs.push(row.x_m, row.y_m, None);
+        // The sketch's medians take every row: a group of at most `MIN_GROUP` screened
+        // points cannot move them.
         let (v, d) = value.of(row);
         diurnal = (diurnal.0.min(d), diurnal.1.max(d));
         sketch.push(row.x_m, row.y_m, v);
     })?;
+    let jumps = runs.screen(MIN_GROUP);
+    drop(runs);
+    // The first screened point and its neighbour, named by their lines in pass 2.
+    let first = jumps.ranges.first().map(|r| (r.0, r.2, r.3));
+    let mut first_lines = (0, 0);
     let columns = stream.columns(&rows);
     let figures = sketch.figures();
     let labels = columns.lines_from != LinesFrom::Turns;
@@ -44,7 +56,21 @@ pub fn read(r: &PositionedRun<'_>, cell_m: f64) -> anyhow::Result<Reading> {
     if crate::cli::map_bounded::file_id(r.file)? != id {
         return Err(crate::cli::map_bounded::replaced(r.file));
     }
+    let mut i = 0;
     let again = stream.for_each_row(&mut |row| {
+        let k = i;
+        i += 1;
+        if let Some((a, nb, _)) = first {
+            if k == a {
+                first_lines.0 = row.line_no;
+            }
+            if k == nb {
+                first_lines.1 = row.line_no;
+            }
+        }
+        if jumps.is_screened(k) {
+            return;
+        }
         let (v, _) = value.of(row);
         pass.push(row.x_m, row.y_m, v, row.label);
     })?;
@@ -63,15 +89,22 @@ pub fn read(r: &PositionedRun<'_>, cell_m: f64) -> anyhow::Result<Reading> {
             rows.bad_rows_total
         );
     }
+    let points_screened = jumps.count();
+    warnings.extend(super::screened_points_warning(
+        r.file,
+        points_screened,
+        first.map(|(_, _, d)| (first_lines.0, first_lines.1, d)),
+    ));
     let b = pass.finish();
     let diurnal_range_nt = value.base.is_some().then_some(diurnal.1 - diurnal.0);
     let track = b.into_track(diurnal_range_nt, warnings);
     Ok(Reading {
         track,
         columns,
-        samples: rows.rows,
+        samples: rows.rows - points_screened,
         rows_left_out: rows.bad_rows_total,
         bad_rows: rows.bad_rows,
+        points_screened,
     })
 }
 

@@ -148,6 +148,35 @@ pub struct PositionedFile {
     pub columns: ColumnChoice,
     /// Rows left out: (1-based line in the file, reason).
     pub bad_rows: Vec<(usize, String)>,
+    /// The 1-based line in the file of each kept row.
+    pub row_lines: Vec<usize>,
+}
+
+impl PositionedFile {
+    /// Keeps the rows `keep` says (by their index among the kept), the rest dropped from every
+    /// column alike.
+    pub fn retain_rows(&mut self, keep: impl Fn(usize) -> bool) {
+        fn retain<T>(v: &mut Vec<T>, keep: &dyn Fn(usize) -> bool) {
+            let mut i = 0;
+            v.retain(|_| {
+                i += 1;
+                keep(i - 1)
+            });
+        }
+        retain(&mut self.x_m, &keep);
+        retain(&mut self.y_m, &keep);
+        retain(&mut self.value, &keep);
+        retain(&mut self.row_lines, &keep);
+        if let Some(v) = self.vector.as_mut() {
+            retain(v, &keep);
+        }
+        if let Some(v) = self.line_label.as_mut() {
+            retain(v, &keep);
+        }
+        if let Some(v) = self.t_s.as_mut() {
+            retain(v, &keep);
+        }
+    }
 }
 
 /// How a positioned file's fields are separated, as its header line shows.
@@ -475,6 +504,7 @@ struct Rows {
     label: Vec<String>,
     t: Vec<f64>,
     bad: Vec<(usize, String)>,
+    lines: Vec<usize>,
     blocks: bool,
 }
 
@@ -604,6 +634,7 @@ impl Rows {
             self.t.push(t);
         }
         self.label.push(label_of(f, c, block).to_string());
+        self.lines.push(line_no);
     }
 }
 
@@ -640,6 +671,7 @@ fn finish(
         line_label: (lines_from != LinesFrom::Turns).then_some(r.label),
         t_s: c.time.map(|_| r.t),
         bad_rows: r.bad,
+        row_lines: r.lines,
     })
 }
 

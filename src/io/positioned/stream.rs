@@ -28,6 +28,8 @@ pub struct PositionedRow<'a> {
     /// The line column's text or the block header's ("" when neither).
     pub label: &'a str,
     pub t_s: Option<f64>,
+    /// Its 1-based line in the file.
+    pub line_no: usize,
 }
 
 /// What a pass over the rows found besides them.
@@ -179,6 +181,7 @@ impl PositionedStream {
                 vector: r.vector,
                 label: label_of(&fields, &self.chosen, block.as_deref()),
                 t_s: r.t_s,
+                line_no: k + 1,
             });
         }
         if out.rows == 0 {
