@@ -232,7 +232,7 @@ fn screen_read(
     };
     if report.out_of_order > 0 && 4 * report.out_of_order > s.looked_at {
         bail!(
-            "{}: not in time order: {} of {} fixes go back in time ({}); a receiver's fixes come in time order: were its rows sorted or shuffled?",
+            "{}: not in time order: {} of {} fixes are out of the order of their times (first at {}); a receiver's fixes come in time order: were its rows sorted or shuffled?",
             path.display(),
             report.out_of_order,
             s.looked_at,

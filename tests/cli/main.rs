@@ -13,6 +13,7 @@ mod files_hardening;
 mod files_promise;
 mod gnss;
 mod gnss_lines;
+mod gnss_screening;
 mod map;
 mod map_gnss_session;
 mod map_planned_gnss_session;

@@ -343,3 +343,47 @@ fn a_recording_given_its_receivers_log_maps_the_same_held_and_bounded() {
         "{held}"
     );
 }
+
+/// Seen on main: one fix 10 km off in a planned session's own positions.csv made `map` refuse
+/// "grid too large". It is screened, held and bounded alike, counted once, and the targets are
+/// the clean session's within 0.05 m.
+#[test]
+fn one_fix_ten_km_away_is_screened_the_same_held_and_bounded() {
+    let root = tempfile::tempdir().unwrap();
+    let (clean, _) = planned_session(root.path(), "clean", "rtk", true, |_| {});
+    let (dir, _) = planned_session(root.path(), "jump", "rtk", true, |fixes| {
+        let at = fixes.len() / 2;
+        fixes[at] = crate::support::gnss::moved(&fixes[at], 7_000.0, 7_000.0);
+    });
+    let (want, _) = held_and_bounded_agree("map", &clean, &[]);
+    let (held, bounded) = held_and_bounded_agree("map", &dir, &[]);
+    for r in [&held, &bounded] {
+        assert_eq!(r["gnss"]["screened"]["jumps"], 1, "{}", r["gnss"]);
+        assert_eq!(r["gnss"]["screened"], held["gnss"]["screened"]);
+        assert_eq!(r["gnss"]["strips"], want["gnss"]["strips"]);
+        assert!(
+            r["warnings"]
+                .to_string()
+                .contains("1 fix screened as a jump"),
+            "{}",
+            r["warnings"]
+        );
+        let xy = |r: &serde_json::Value| -> Vec<(f64, f64)> {
+            r["targets"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|t| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap()))
+                .collect()
+        };
+        let (got, truth) = (xy(r), xy(&want));
+        assert_eq!(got.len(), truth.len(), "{got:?} vs {truth:?}");
+        for p in &got {
+            let d = truth
+                .iter()
+                .map(|q| (q.0 - p.0).hypot(q.1 - p.1))
+                .fold(f64::INFINITY, f64::min);
+            assert!(d <= 0.05, "a target moved {d:.3} m: {got:?} vs {truth:?}");
+        }
+    }
+}

@@ -197,3 +197,47 @@ pub fn nmea_with_rejects() -> (String, Vec<(u64, &'static str)>) {
     ];
     (text, rejects)
 }
+
+/// `f` moved `dx_m` east and `dy_m` north in `sim_frame()` (its lat/lon with it), as a
+/// receiver's glitch reports it.
+pub fn moved(f: &Fix, dx_m: f64, dy_m: f64) -> Fix {
+    let (x_m, y_m) = (f.x_m + dx_m, f.y_m + dy_m);
+    let (lat_deg, lon_deg) = sim_frame().to_latlon(x_m, y_m);
+    Fix {
+        x_m,
+        y_m,
+        lat_deg,
+        lon_deg,
+        ..*f
+    }
+}
+
+/// The fixes as a receiver's NMEA log (GGA, RMC, GST each, CRLF-ended).
+pub fn nmea_text(fixes: &[Fix]) -> String {
+    fixes
+        .iter()
+        .flat_map(|f| fluxmap::io::gnss::fix_sentences(f, (1, 1, 26)))
+        .map(|s| s + "\r\n")
+        .collect()
+}
+
+/// The fixes of a simulated log (`simulate_survey_with_gnss`), in `sim_frame()`.
+pub fn log_fixes(log: &std::path::Path) -> Vec<Fix> {
+    fluxmap::io::gnss::read_nmea_log(
+        &std::fs::read_to_string(log).expect("the simulated log"),
+        Some(sim_frame()),
+    )
+    .0
+}
+
+/// `fixes` written as a loose `positions.csv` in `dir` (its UTM in the simulator's zone); its
+/// path.
+pub fn write_positions(dir: &std::path::Path, fixes: &[Fix]) -> PathBuf {
+    std::fs::create_dir_all(dir).expect("a directory");
+    let mut w = fluxmap::io::gnss::positions::PositionsWriter::open(dir).expect("positions.csv");
+    for f in fixes {
+        w.write(f, sim_frame().zone).expect("a row");
+    }
+    w.sync().expect("synced");
+    dir.join("positions.csv")
+}

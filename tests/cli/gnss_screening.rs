@@ -1,0 +1,356 @@
+//! Positions from a receiver or a positioned file that must not give a silent wrong answer or
+//! a misleading error (the attack on the program found each on main): one fix 10 km from the
+//! rest of a walk, fixes out of time order, a log across midnight, a positioned file with one
+//! point 5 km away. Each is screened and said (the count, the first by its line), or refused
+//! saying why; a walk with one injected jump maps to the targets of the walk without it.
+
+use crate::support::cmd::{assert_fails_saying, json, run_no_color as run, text};
+use crate::support::gnss::{
+    CLI_PLAN, log_fixes, moved, nmea_text, plan_xy_of, simulate_survey_with_gnss, write_positions,
+};
+use crate::support::gnss_walk::{WalkSpec, headless_walk, map_walk, write_headless_session};
+use crate::support::positioned::{THREE, simulate_args};
+use crate::support::tmp::{arg, tmp};
+use fluxmap::survey::gnss_track::Fix;
+use serde_json::Value;
+use std::path::Path;
+
+/// `map SURVEY --gnss POSITIONS --json` (the plan of `CLI_PLAN`), and its output.
+fn map_survey(survey: &Path, positions: &Path) -> std::process::Output {
+    let mut args: Vec<String> = vec!["map".into(), survey.display().to_string()];
+    args.extend(["--uncalibrated", "--json", "--gnss"].map(String::from));
+    args.push(positions.display().to_string());
+    args.extend(CLI_PLAN.split_whitespace().map(String::from));
+    run(&args)
+}
+
+/// The targets of a GNSS-positioned map report in the plan's metres.
+fn placed_targets(r: &Value) -> Vec<(f64, f64)> {
+    r["gnss"]["targets"]
+        .as_array()
+        .expect("gnss.targets")
+        .iter()
+        .map(|t| {
+            plan_xy_of(
+                t["easting_m"].as_f64().unwrap(),
+                t["northing_m"].as_f64().unwrap(),
+            )
+        })
+        .collect()
+}
+
+/// As many targets in `a` as in `b`, each within 0.05 m of its nearest; the worst, m.
+fn same_targets(a: &[(f64, f64)], b: &[(f64, f64)], what: &str) -> f64 {
+    assert_eq!(a.len(), b.len(), "{what}: {a:?} vs {b:?}");
+    let mut worst: f64 = 0.0;
+    for p in a {
+        let d = b
+            .iter()
+            .map(|q| (q.0 - p.0).hypot(q.1 - p.1))
+            .fold(f64::INFINITY, f64::min);
+        worst = worst.max(d);
+    }
+    assert!(
+        worst <= 0.05,
+        "{what}: a target moved {worst:.3} m: {a:?} vs {b:?}"
+    );
+    worst
+}
+
+/// The walk's fixes with one moved `dx, dy` m: the fix at `at` of them.
+fn with_jump(fixes: &[Fix], at: usize, dx: f64, dy: f64) -> Vec<Fix> {
+    let mut f = fixes.to_vec();
+    f[at] = moved(&f[at], dx, dy);
+    f
+}
+
+/// Seen on main: a loose positions.csv with one fix 10 km off refused "grid too large"; an NMEA
+/// log whose first fix was the glitch refused the ten good fixes after it as glitches and
+/// framed the map about the glitch.
+#[test]
+fn one_fix_ten_km_away_is_screened_counted_and_the_targets_stay() {
+    let d = tmp();
+    let (survey, log) = simulate_survey_with_gnss(d.path(), "rtk", 11);
+    let fixes = log_fixes(&log);
+    let clean = json(&map_survey(&survey, &log));
+    let truth = placed_targets(&clean);
+    assert_eq!(clean["gnss"]["screened"]["jumps"], 0, "{}", clean["gnss"]);
+    let mid = fixes.len() / 2;
+    for (name, at) in [("mid", mid), ("first", 0), ("last", fixes.len() - 1)] {
+        let jumped = with_jump(&fixes, at, 7_000.0, 7_000.0);
+        let csv = write_positions(&d.path().join(name), &jumped);
+        let nmea = d.path().join(format!("{name}.nmea"));
+        std::fs::write(&nmea, nmea_text(&jumped)).unwrap();
+        for positions in [&csv, &nmea] {
+            let o = map_survey(&survey, positions);
+            assert!(
+                o.status.success(),
+                "{name} {}: {}",
+                positions.display(),
+                text(&o)
+            );
+            let r = json(&o);
+            let s = &r["gnss"]["screened"];
+            assert_eq!(s["jumps"], 1, "{name}: {s}");
+            assert_eq!(s["out_of_order"], 0, "{name}: {s}");
+            assert_eq!(r["gnss"]["strips"], clean["gnss"]["strips"], "{name}");
+            let worst = same_targets(&placed_targets(&r), &truth, name);
+            let said = r["warnings"].to_string();
+            assert!(
+                said.contains("1 fix screened as a jump (> 100 m/s from its neighbours)"),
+                "{name}: {said}"
+            );
+            // Named by its line: a positions.csv's row is line at + 2 (the header first); a
+            // log's fix its GGA, three sentences an epoch.
+            let line = if positions == &csv {
+                at + 2
+            } else {
+                3 * at + 1
+            };
+            assert!(
+                said.contains(&format!("first at line {line}: 9"))
+                    && said.contains(" m from the fix at line "),
+                "{name}: {said}"
+            );
+            eprintln!(
+                "{name} jump in {}: 1 screened, targets within {worst:.4} m",
+                positions.display()
+            );
+        }
+    }
+}
+
+/// A recording whose fixes all lie far away (a real offset, not a glitch) maps as any other,
+/// and a true gap (a minute without a fix) is no jump.
+#[test]
+fn a_walk_far_away_and_a_minute_without_a_fix_are_no_jumps() {
+    let d = tmp();
+    let (survey, log) = simulate_survey_with_gnss(d.path(), "rtk", 11);
+    let fixes: Vec<Fix> = log_fixes(&log)
+        .iter()
+        .filter(|f| !(100.0..160.0).contains(&f.t))
+        .map(|f| moved(f, 40_000.0, -25_000.0))
+        .collect();
+    let csv = write_positions(&d.path().join("far"), &fixes);
+    let o = map_survey(&survey, &csv);
+    assert!(o.status.success(), "{}", text(&o));
+    let r = json(&o);
+    assert_eq!(r["gnss"]["screened"]["jumps"], 0, "{}", r["gnss"]);
+    assert!(
+        r["gnss"]["strips"].as_str().unwrap().contains('P'),
+        "{}",
+        r["gnss"]
+    );
+}
+
+/// Seen on main: a positions.csv whose rows were shuffled refused "no strip has a fix along
+/// it"; a few stray rows were taken as they came, the strips about them lost without a word.
+#[test]
+fn fixes_out_of_time_order_are_named_screened_when_few_and_refused_when_most() {
+    let d = tmp();
+    let (survey, log) = simulate_survey_with_gnss(d.path(), "rtk", 11);
+    let fixes = log_fixes(&log);
+    // Two rows moved later in the file (a stray copy, an edit).
+    let mut stray = fixes.clone();
+    let a = stray.remove(400);
+    stray.insert(900, a);
+    let b = stray.remove(1000);
+    stray.insert(1300, b);
+    let csv = write_positions(&d.path().join("stray"), &stray);
+    let o = map_survey(&survey, &csv);
+    assert!(o.status.success(), "{}", text(&o));
+    let r = json(&o);
+    assert_eq!(r["gnss"]["screened"]["out_of_order"], 2, "{}", r["gnss"]);
+    assert_eq!(r["gnss"]["screened"]["jumps"], 0, "{}", r["gnss"]);
+    let said = r["warnings"].to_string();
+    assert!(
+        said.contains("2 fixes out of time order screened")
+            && said.contains("first at line 902: time ")
+            && said.contains(" s goes back from "),
+        "{said}"
+    );
+    let clean = json(&map_survey(&survey, &log));
+    same_targets(&placed_targets(&r), &placed_targets(&clean), "stray rows");
+    // Shuffled: refused, saying so.
+    let shuffled: Vec<Fix> = (0..fixes.len())
+        .map(|k| fixes[(k * 389) % fixes.len()])
+        .collect();
+    let csv = write_positions(&d.path().join("shuffled"), &shuffled);
+    let o = map_survey(&survey, &csv);
+    assert_fails_saying(&o, "positions.csv: not in time order:");
+    assert_fails_saying(&o, "fixes are out of the order of their times (first at line ");
+    // The same as a session's own positions.csv (its clock the session's).
+    let session = d.path().join("session-shuffled");
+    let samples = crate::support::gnss_session::survey_samples(&survey);
+    write_headless_session(&session, &samples, &shuffled);
+    let o = run(&["map", session.to_str().unwrap(), "--uncalibrated"]);
+    assert_fails_saying(&o, "not in time order");
+}
+
+/// A log across midnight (UTC 23:58:20 to 00:04) is no time going back: the clock runs on.
+#[test]
+fn a_log_across_midnight_maps_as_the_same_walk_by_day() {
+    let d = tmp();
+    let (survey, log) = simulate_survey_with_gnss(d.path(), "rtk", 11);
+    const SHIFT_S: f64 = 86_300.0;
+    let late: Vec<Fix> = log_fixes(&log)
+        .iter()
+        .map(|f| Fix {
+            utc_s: f.utc_s.map(|u| (u + SHIFT_S) % 86_400.0),
+            ..*f
+        })
+        .collect();
+    let nmea = d.path().join("midnight.nmea");
+    std::fs::write(&nmea, nmea_text(&late)).unwrap();
+    // The recording on the same clock, run on past midnight.
+    let text_in = std::fs::read_to_string(&survey).unwrap();
+    let mut shifted = String::new();
+    for (k, l) in text_in.lines().enumerate() {
+        if k == 0 {
+            shifted.push_str(l);
+        } else {
+            let (t, rest) = l.split_once(',').unwrap();
+            let t: f64 = t.parse().unwrap();
+            shifted.push_str(&format!("{},{rest}", t + SHIFT_S));
+        }
+        shifted.push('\n');
+    }
+    let late_survey = d.path().join("midnight.csv");
+    std::fs::write(&late_survey, shifted).unwrap();
+    let o = map_survey(&late_survey, &nmea);
+    assert!(o.status.success(), "{}", text(&o));
+    let r = json(&o);
+    assert_eq!(r["gnss"]["screened"]["out_of_order"], 0, "{}", r["gnss"]);
+    assert_eq!(r["gnss"]["strips_by_gnss"], 21, "{}", r["gnss"]);
+    let clean = json(&map_survey(&survey, &log));
+    same_targets(&placed_targets(&r), &placed_targets(&clean), "midnight");
+}
+
+/// A headless walk (`record --gnss`, no plan) with one fix 10 km off: the same targets, held
+/// and bounded, one fix screened.
+#[test]
+fn a_headless_walk_with_one_jump_maps_as_without_it_held_and_bounded() {
+    let d = tmp();
+    let spec = WalkSpec::rtk(8, 5.0);
+    let dir = headless_walk(d.path(), &spec);
+    let clean = map_walk(&dir, &[]);
+    let fixes = fluxmap::io::gnss::positions::read_positions(
+        &dir.join("positions.csv"),
+        fluxmap::io::gnss::FixClock::Arrival,
+        Some(crate::support::gnss::sim_frame()),
+    )
+    .expect("positions.csv reads")
+    .0;
+    let jumped = with_jump(&fixes, fixes.len() / 3, 10_000.0, 0.0);
+    let samples = fluxmap::io::session::read_session_samples(&dir)
+        .unwrap()
+        .samples;
+    let jdir = d.path().join("jumped");
+    write_headless_session(&jdir, &samples, &jumped);
+    let xy = |r: &Value| -> Vec<(f64, f64)> {
+        r["targets"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap()))
+            .collect()
+    };
+    for how in ["--in-memory", "--bounded"] {
+        let w = map_walk(&jdir, &[how]);
+        let s = &w.report["screened_fixes"];
+        assert_eq!(s["jumps"], 1, "{how}: {s}");
+        assert!(
+            w.report["warnings"]
+                .to_string()
+                .contains("screened as a jump"),
+            "{how}: {}",
+            w.said
+        );
+        assert_eq!(w.report["strips"], clean.report["strips"], "{how}");
+        let worst = same_targets(&xy(&w.report), &xy(&clean.report), how);
+        eprintln!("headless walk {how}: 1 screened, targets within {worst:.4} m");
+    }
+}
+
+/// Seen on main: a positioned file with one point 5 km from the rest gridded 0 % filled, the
+/// only word a line "turning back on itself".
+#[test]
+fn a_positioned_file_with_one_point_5_km_away_screens_it_by_its_line() {
+    let d = tmp();
+    let site = arg(&d, "site.dat");
+    let o = run(&simulate_args("geometrics", &THREE, 0.0, 4, &site));
+    assert!(o.status.success(), "{}", text(&o));
+    let body = std::fs::read_to_string(&site).unwrap();
+    // Line 1000 of the file (the header first): its X 5 km further east.
+    let far: String = body
+        .lines()
+        .enumerate()
+        .map(|(k, l)| {
+            if k + 1 == 1000 {
+                let (x, rest) = l.split_once('\t').unwrap();
+                format!("{}\t{rest}\n", x.parse::<f64>().unwrap() + 5_000.0)
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    let far_path = arg(&d, "far.dat");
+    std::fs::write(&far_path, far).unwrap();
+    let targets = |r: &Value| -> Vec<(f64, f64)> {
+        r["targets"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap()))
+            .collect()
+    };
+    for command in ["grid", "map"] {
+        for how in ["--in-memory", "--bounded"] {
+            let report = |f: &str| {
+                let o = run(&[command, f, "--json", how]);
+                assert!(o.status.success(), "{command} {how}: {}", text(&o));
+                json(&o)
+            };
+            let (clean, r) = (report(&site), report(&far_path));
+            assert_eq!(r["points_screened"], 1, "{command} {how}");
+            assert_eq!(clean["points_screened"], 0, "{command} {how}");
+            for key in ["nx", "ny", "x0_m", "y0_m", "filled_pct"] {
+                assert_eq!(
+                    r["grid"][key], clean["grid"][key],
+                    "{command} {how}: grid {key}"
+                );
+            }
+            let said = r["warnings"].to_string();
+            assert!(
+                said.contains("1 point screened as a jump")
+                    && said.contains("first at line 1000: 5000 m from the point at line 999"),
+                "{command} {how}: {said}"
+            );
+            same_targets(&targets(&r), &targets(&clean), command);
+        }
+    }
+    // Two surveys 3 km apart in one file: nothing screened, the empty grid said.
+    let two: String = body
+        .lines()
+        .enumerate()
+        .map(|(k, l)| {
+            if k >= 3000 {
+                let (x, rest) = l.split_once('\t').unwrap();
+                format!("{}\t{rest}\n", x.parse::<f64>().unwrap() + 3_000.0)
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    let two_path = arg(&d, "two.dat");
+    std::fs::write(&two_path, two).unwrap();
+    let o = run(&["grid", &two_path, "--json"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let r = json(&o);
+    assert_eq!(r["points_screened"], 0);
+    assert!(
+        r["warnings"].to_string().contains("% filled"),
+        "{}",
+        r["warnings"]
+    );
+}
