@@ -178,7 +178,10 @@ fn fixes_out_of_time_order_are_named_screened_when_few_and_refused_when_most() {
     let csv = write_positions(&d.path().join("shuffled"), &shuffled);
     let o = map_survey(&survey, &csv);
     assert_fails_saying(&o, "positions.csv: not in time order:");
-    assert_fails_saying(&o, "fixes are out of the order of their times (first at line ");
+    assert_fails_saying(
+        &o,
+        "fixes are out of the order of their times (first at line ",
+    );
     // The same as a session's own positions.csv (its clock the session's).
     let session = d.path().join("session-shuffled");
     let samples = crate::support::gnss_session::survey_samples(&survey);

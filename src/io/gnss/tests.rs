@@ -215,3 +215,32 @@ fn a_storm_of_bad_lines_inside_an_epoch_is_not_held_without_end() {
     assert!(most_held <= MAX_HELD_REJECTS, "{most_held}");
     assert!(rejects.windows(2).all(|w| w[0].line_no < w[1].line_no));
 }
+
+/// A whole log read offline lets every fix out (the screening judges them from both
+/// neighbours): a first fix that is the glitch costs no good fix after it, and its UTC runs on
+/// past midnight, each fix with the line of its first sentence.
+#[test]
+fn a_log_read_offline_lets_every_fix_out_on_a_clock_that_runs_past_midnight() {
+    let mut lines: Vec<String> = (0..6)
+        .map(|k| {
+            let utc = (86_397.0 + k as f64) % 86_400.0;
+            gga(utc, 59.0, 18.0 + k as f64 / 57_300.0, 4)
+        })
+        .collect();
+    lines[0] = gga(86_397.0, 59.1, 18.0, 4);
+    let log = read_nmea_log_offline(&(lines.join("\r\n") + "\r\n"), None);
+    assert_eq!(log.fixes.len(), 6, "{:?}", reasons(&log.rejects));
+    let ts: Vec<f64> = log.fixes.iter().map(|f| f.t).collect();
+    assert_eq!(
+        ts,
+        vec![86_397.0, 86_398.0, 86_399.0, 86_400.0, 86_401.0, 86_402.0]
+    );
+    assert_eq!(log.lines, vec![1, 2, 3, 4, 5, 6]);
+    let s = crate::survey::gnss_screen::screen_fixes(&log.fixes);
+    assert_eq!(s.screened.len(), 1);
+    assert_eq!(s.screened[0].index, 0);
+    // A stray time stays stray: the day nearest the fix before it.
+    assert_eq!(positions::day_nearest(20.0, Some(36_000.0)), 20.0);
+    assert_eq!(positions::day_nearest(0.5, Some(86_399.5)), 86_400.5);
+    assert_eq!(positions::day_nearest(86_399.0, Some(86_400.5)), 86_399.0);
+}
