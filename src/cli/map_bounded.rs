@@ -15,6 +15,7 @@
 
 use super::map::{Args, UNCALIBRATED_WARNING, emit, map_options, plan_from};
 use crate::calib::{Calibration, Correction};
+use crate::io::readers::pass_check::{ChangedBetweenPasses, FileStamp, PassStamps, ReadDigest};
 use crate::io::readers::{
     ReadOptions, Recording, SampleBlock, StreamSummary, can_stream, stream_recording,
 };
@@ -75,59 +76,55 @@ pub(super) trait Source {
     /// must run as the bounded path needs (else it is settled in memory). A session's samples
     /// are raw nT and mapped as their times stand, as the in-memory session map maps them.
     fn is_recording(&self) -> bool;
+    /// The file the passes read (named when it changed between them).
+    fn file(&self) -> std::path::PathBuf;
 }
 
 /// A recording file, read with [`stream_recording`].
 struct FileSource<'a> {
     args: &'a Args,
     read: &'a ReadOptions,
-    /// The file the first pass read: a second one (no room for the copy) must read it too.
-    first: std::cell::Cell<Option<FileId>>,
+    /// What the first pass saw of the file: a second one (no room for the copy) must read
+    /// the same file, unchanged.
+    first: std::cell::Cell<Option<FirstRead>>,
 }
 
-/// A file as the system knows it, whatever its name: a file renamed over the recording
-/// between the two passes has another.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) struct FileId {
-    dev: u64,
-    ino: u64,
-}
-
-pub(crate) fn file_id(path: &std::path::Path) -> anyhow::Result<FileId> {
-    use std::os::unix::fs::MetadataExt;
-    let m = std::fs::metadata(path)
-        .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
-    Ok(FileId {
-        dev: m.dev(),
-        ino: m.ino(),
-    })
-}
-
-/// The refusal of a recording replaced while it was mapped: pass 2 would bin another file's
-/// samples into the strips pass 1 found, a map of neither.
-pub(crate) fn replaced(path: &std::path::Path) -> anyhow::Error {
-    anyhow::anyhow!(
-        "{}: the file was replaced while it was mapped (another file renamed over it between the map's two reads): map a copy",
-        path.display()
-    )
+/// The file as the first pass found it: its stamps about the pass, and its rows' digest
+/// (a file the readers take whole has none: its stamps alone tell).
+#[derive(Clone, Copy, Debug)]
+struct FirstRead {
+    stamps: PassStamps,
+    digest: Option<ReadDigest>,
 }
 
 impl Source for FileSource<'_> {
     fn pass(&self, visit: &mut dyn FnMut(SampleBlock<'_>)) -> anyhow::Result<StreamSummary> {
         let path = &self.args.file;
-        let before = file_id(path)?;
-        if self.first.get().is_some_and(|id| id != before) {
-            return Err(replaced(path));
-        }
+        let Some(first) = self.first.get() else {
+            let before = FileStamp::of(path)
+                .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
+            let summary = stream_recording(path, self.read, visit)?;
+            self.first.set(Some(FirstRead {
+                stamps: PassStamps::first(path, before)?,
+                digest: summary.digest,
+            }));
+            return Ok(summary);
+        };
+        first.stamps.check(path)?;
         let summary = stream_recording(path, self.read, visit)?;
-        if file_id(path)? != before {
-            return Err(replaced(path));
+        first.stamps.check(path)?;
+        if let (Some(a), Some(b)) = (&first.digest, &summary.digest)
+            && let Some(e) = ChangedBetweenPasses::unless_agree(path, a, b)
+        {
+            return Err(e.into());
         }
-        self.first.set(Some(before));
         Ok(summary)
     }
     fn is_recording(&self) -> bool {
         true
+    }
+    fn file(&self) -> std::path::PathBuf {
+        self.args.file.clone()
     }
 }
 
@@ -193,12 +190,11 @@ pub(super) fn two_passes(args: &Args, i: &Inputs<'_>, source: &dyn Source) -> an
             // the passes would be binned into strips found on other samples.
             let again = source.pass(&mut |b| pass.push(b.samples))?;
             if again.samples != summary.samples {
-                anyhow::bail!(
-                    "{}: {} samples on the map's second read, {} on its first: the file changed while it was mapped (something else is writing it): map a copy",
-                    args.file.display(),
-                    again.samples,
-                    summary.samples
+                let counts = format!(
+                    "{} samples on the first read, {} on the second",
+                    summary.samples, again.samples
                 );
+                return Err(ChangedBetweenPasses::new(&source.file(), counts).into());
             }
         }
     }
@@ -345,9 +341,11 @@ mod tests {
 
     /// A second read of a recording another file was renamed over after the first (the
     /// fallback when the copy cannot be written) is refused, not binned into the first's
-    /// strips: seen as a map of 1,966,032 samples with the other survey's target.
+    /// strips: seen as a map of 1,966,032 samples with the other survey's target. So is one
+    /// written over in place, as long, with other values (seen: not caught, as it kept its
+    /// inode and its row count).
     #[test]
-    fn a_recording_replaced_between_the_passes_is_refused() {
+    fn a_recording_replaced_or_rewritten_between_the_passes_is_refused() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("walk.csv");
         let rows = |x: f64| -> String {
@@ -357,25 +355,41 @@ mod tests {
             }
             t
         };
-        std::fs::write(&path, rows(1.0)).unwrap();
         let args = Args {
             file: path.clone(),
             ..Args::default()
         };
         let read = ReadOptions::default();
-        let source = FileSource {
-            args: &args,
-            read: &read,
-            first: std::cell::Cell::new(None),
-        };
-        let first = source.pass(&mut |_| {}).expect("the first pass");
-        assert_eq!(first.samples, 100);
-        // The same file read again is fine.
-        source.pass(&mut |_| {}).expect("the same file again");
-        let other = dir.path().join("other.csv");
-        std::fs::write(&other, rows(2.0)).unwrap();
-        std::fs::rename(&other, &path).unwrap();
-        let e = source.pass(&mut |_| {}).unwrap_err().to_string();
-        assert!(e.contains("walk.csv") && e.contains("replaced"), "{e}");
+        // What tells the change: a rewrite within the clock's coarse tick of the first write
+        // keeps the stamp, and the rows' digest tells it.
+        let change: [(&[&str], &dyn Fn()); 2] = [
+            (&["renamed over it"], &|| {
+                let other = dir.path().join("other.csv");
+                std::fs::write(&other, rows(2.0)).unwrap();
+                std::fs::rename(&other, &path).unwrap();
+            }),
+            (&["in place", "read differently"], &|| {
+                std::fs::write(&path, rows(2.0)).unwrap()
+            }),
+        ];
+        for (evidence, change) in change {
+            std::fs::write(&path, rows(1.0)).unwrap();
+            let source = FileSource {
+                args: &args,
+                read: &read,
+                first: std::cell::Cell::new(None),
+            };
+            let first = source.pass(&mut |_| {}).expect("the first pass");
+            assert_eq!(first.samples, 100);
+            // The same file read again is fine.
+            source.pass(&mut |_| {}).expect("the same file again");
+            change();
+            let e = source.pass(&mut |_| {}).unwrap_err().to_string();
+            assert!(
+                e.contains("walk.csv") && e.contains("changed between the map's two reads"),
+                "{e}"
+            );
+            assert!(evidence.iter().any(|w| e.contains(w)), "{e}");
+        }
     }
 }

@@ -409,7 +409,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     }
     let c = &meta.counts;
     say!(
-        "done ({}): {} samples in {} — malformed {}, partial {}, non-finite {}, saturated {}, dropped {}; {} lines kept in rejects.csv{}",
+        "done ({}): {} samples in {} — malformed {}, partial {}, non-finite {}, saturated {}, dropped {}; {}{} lines kept in rejects.csv{}",
         match stop {
             Stop::Duration => "duration reached",
             Stop::SourceEnded => "source ended",
@@ -422,6 +422,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
         c.non_finite,
         c.saturated,
         c.dropped,
+        headers_read(final_stats.headers),
         c.rejects,
         if c.rejects_cut > 0 {
             format!(
@@ -474,6 +475,16 @@ fn rate_differs(s: &SourceStats, profile: &SensorProfile) -> Option<String> {
         .map(|p| rate_warning(measured, p))
 }
 
+/// What the summary says of the header lines this run's source began with (its layout: in
+/// `session.toml`'s counts, not in `rejects.csv`).
+fn headers_read(n: u64) -> String {
+    match n {
+        0 => String::new(),
+        1 => "its header line read as the layout; ".into(),
+        n => format!("{n} header lines read as the layout; "),
+    }
+}
+
 fn set_counts(session: &mut Session, base: &SessionCounts, s: &SourceStats) {
     let c = &mut session.meta_mut().counts;
     c.malformed = base.malformed + s.malformed;
@@ -481,6 +492,7 @@ fn set_counts(session: &mut Session, base: &SessionCounts, s: &SourceStats) {
     c.non_finite = base.non_finite + s.non_finite;
     c.saturated = base.saturated + s.saturated;
     c.dropped = base.dropped + s.dropped;
+    c.headers = base.headers + s.headers;
 }
 
 fn print_status(elapsed: Duration, s: &SourceStats, samples: u64, lost: bool) {

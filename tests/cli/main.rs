@@ -21,6 +21,7 @@ mod profiles;
 mod record;
 mod record_gnss;
 mod record_serial;
+mod session_files;
 mod simulate;
 mod study;
 mod support_selftest;

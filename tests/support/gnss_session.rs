@@ -74,14 +74,32 @@ pub fn write_gnss_session(
     receiver: GnssMeta,
     walk: Option<PlannedWalk<'_>>,
 ) {
+    write_session(dir, rate_hz, samples, fixes, Some(receiver), walk);
+}
+
+/// A planned session without a receiver (no `[gnss]`, no `positions.csv`), as the TUI
+/// writes a day walked by pace.
+pub fn write_planned_session(dir: &Path, rate_hz: f64, samples: &[Sample], walk: PlannedWalk<'_>) {
+    write_session(dir, rate_hz, samples, None, None, Some(walk));
+}
+
+/// [`write_gnss_session`], the receiver's `[gnss]` left out when `receiver` is None.
+pub fn write_session(
+    dir: &Path,
+    rate_hz: f64,
+    samples: &[Sample],
+    fixes: Option<&[Fix]>,
+    receiver: Option<GnssMeta>,
+    walk: Option<PlannedWalk<'_>>,
+) {
     let meta = SessionMeta {
         created_utc: "2026-12-24T10:00:00Z".into(),
         sensor: "generic".into(),
         source: "sim".into(),
         rate_hz: Some(rate_hz),
-        gnss: Some(GnssMeta {
+        gnss: receiver.map(|r| GnssMeta {
             source: "sim".into(),
-            ..receiver
+            ..r
         }),
         ..SessionMeta::default()
     };

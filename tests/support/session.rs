@@ -48,3 +48,31 @@ pub fn events(session: &Path) -> Vec<(f64, String, String)> {
         })
         .collect()
 }
+
+/// A copy of the session `dir` in `to` as Windows leaves it once its CSV files were opened and
+/// saved there: every line of `samples.csv`, `events.csv` and `positions.csv` ending in
+/// "\r\n" (the other files copied as they are).
+pub fn copy_session_with_crlf(dir: &Path, to: &Path) {
+    std::fs::create_dir_all(to).expect("the copy's directory");
+    for entry in std::fs::read_dir(dir).expect("the session") {
+        let path = entry.expect("an entry").path();
+        let name = path.file_name().expect("a name").to_owned();
+        let bytes = std::fs::read(&path).expect("a session file");
+        let csv = ["samples.csv", "events.csv", "positions.csv"]
+            .iter()
+            .any(|n| name == *n);
+        let out = if csv {
+            let mut crlf = Vec::with_capacity(bytes.len() + bytes.len() / 16);
+            for &b in &bytes {
+                if b == b'\n' {
+                    crlf.push(b'\r');
+                }
+                crlf.push(b);
+            }
+            crlf
+        } else {
+            bytes
+        };
+        std::fs::write(to.join(&name), out).expect("the copy");
+    }
+}

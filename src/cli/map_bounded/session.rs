@@ -13,8 +13,9 @@
 use super::{BOUNDED_FROM_BYTES, Inputs, Source, two_passes};
 use crate::cli::map::Args;
 use crate::cli::session_input::{SessionSurvey, fill_map_args, is_session_dir, strip_window};
+use crate::io::readers::pass_check::{ChangedBetweenPasses, ReadDigest};
 use crate::io::readers::{SampleBlock, StreamSummary};
-use crate::io::session::{SAMPLES_FILE, SampleRows, SessionError, read_walk_events};
+use crate::io::session::{RowAt, SAMPLES_FILE, SampleRows, SessionError, read_walk_events};
 use crate::sample::{Marker, Sample};
 use crate::survey::segment::SegmentMethod;
 use std::path::PathBuf;
@@ -34,6 +35,18 @@ pub struct BoundedSession {
     strips: Vec<(f64, f64)>,
     /// Half a sample at the plan's rate, s (the markers' tolerance).
     half_dt_s: f64,
+    /// The stretch of `samples.csv` the first pass read, and its rows' digest: a second pass
+    /// (no room for the copy) reads that stretch again (rows a recording still going appended
+    /// since are not the map's) and must find the same rows.
+    first: std::sync::OnceLock<WalkRead>,
+}
+
+/// Where a pass over the walk's rows began and ended, and what it read.
+#[derive(Clone, Copy, Debug)]
+struct WalkRead {
+    from: RowAt,
+    end: RowAt,
+    digest: ReadDigest,
 }
 
 /// The session in `args.file` to map in bounded memory, with `args` filled from it as the
@@ -82,6 +95,7 @@ pub fn prepare(args: &mut Args) -> anyhow::Result<Option<BoundedSession>> {
         windows,
         strips: w.strips,
         half_dt_s: if rate_hz > 0.0 { 0.5 / rate_hz } else { 0.0 },
+        first: std::sync::OnceLock::new(),
     }))
 }
 
@@ -112,11 +126,20 @@ impl BoundedSession {
         k > 0 && t <= self.windows[k - 1].1
     }
 
-    /// The reading thread: the walk's samples in the windows, in blocks; the markers at the end.
-    fn read_walk(&self, to: &SyncSender<Vec<Sample>>) -> Result<Vec<Marker>, SessionError> {
+    /// The reading thread: the walk's samples in the windows, in blocks; the markers at the
+    /// end, and what the pass read (the whole file for the first, the first's stretch after).
+    fn read_walk(
+        &self,
+        to: &SyncSender<Vec<Sample>>,
+    ) -> Result<(Vec<Marker>, WalkRead), SessionError> {
         let mut marks = MarkerCount::new(&self.strips, self.half_dt_s);
         let mut block = Vec::with_capacity(BLOCK_SAMPLES);
-        for s in SampleRows::open(&self.dir)? {
+        let mut rows = match self.first.get() {
+            None => SampleRows::open(&self.dir)?,
+            Some(first) => SampleRows::at(&self.dir, first.from, first.end.offset)?,
+        };
+        let from = rows.position();
+        for s in rows.by_ref() {
             let s = s?;
             if !(s.t >= self.start_t && self.in_window(s.t)) {
                 continue;
@@ -126,14 +149,19 @@ impl BoundedSession {
             if block.len() == BLOCK_SAMPLES {
                 let full = std::mem::replace(&mut block, Vec::with_capacity(BLOCK_SAMPLES));
                 if to.send(full).is_err() {
-                    return Ok(Vec::new());
+                    break;
                 }
             }
         }
         if !block.is_empty() {
             let _ = to.send(block);
         }
-        Ok(marks.finish(&self.strips))
+        let read = WalkRead {
+            from,
+            end: rows.position(),
+            digest: rows.digest(),
+        };
+        Ok((marks.finish(&self.strips), read))
     }
 }
 
@@ -151,9 +179,22 @@ impl Source for BoundedSession {
                 });
                 at += b.len();
             }
-            let markers = reader.join().map_err(|_| {
+            let (markers, read) = reader.join().map_err(|_| {
                 anyhow::anyhow!("the thread reading the session's samples failed")
             })??;
+            match self.first.get() {
+                None => {
+                    let _ = self.first.set(read);
+                }
+                Some(first) => {
+                    let path = self.file();
+                    if let Some(e) =
+                        ChangedBetweenPasses::unless_agree(&path, &first.digest, &read.digest)
+                    {
+                        return Err(e.into());
+                    }
+                }
+            }
             visit(SampleBlock {
                 first_index: at,
                 samples: &[],
@@ -169,6 +210,9 @@ impl Source for BoundedSession {
 
     fn is_recording(&self) -> bool {
         false
+    }
+    fn file(&self) -> PathBuf {
+        self.dir.join(SAMPLES_FILE)
     }
 }
 
@@ -242,6 +286,48 @@ impl MarkerCount {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Seen: a `samples.csv` written over in place between the passes (as many rows, as
+    /// long, other values) was binned into the strips the first pass found. The second pass
+    /// (the fallback when no copy can be made) reads the first's stretch and must read the
+    /// same rows; rows appended meanwhile (a recording still going) are not read.
+    #[test]
+    fn a_second_pass_over_rows_rewritten_in_place_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let rows = |x: u32| -> String {
+            let mut t = String::from("t,x,y,z\n");
+            for i in 0..1000 {
+                t.push_str(&format!("{},{x},0,45000\n", f64::from(i) * 0.01));
+            }
+            t
+        };
+        let path = dir.path().join(SAMPLES_FILE);
+        std::fs::write(&path, rows(1)).unwrap();
+        let s = BoundedSession {
+            dir: dir.path().to_path_buf(),
+            start_t: 0.0,
+            windows: vec![(0.0, 100.0)],
+            strips: vec![(1.0, 5.0)],
+            half_dt_s: 0.005,
+            first: std::sync::OnceLock::new(),
+        };
+        let count = |s: &BoundedSession| s.pass(&mut |_| {}).map(|r| r.samples);
+        assert_eq!(count(&s).unwrap(), 1000);
+        // Rows appended since the first pass are not the map's.
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .unwrap();
+        std::io::Write::write_all(&mut f, b"10,1,0,45000\n").unwrap();
+        assert_eq!(count(&s).unwrap(), 1000);
+        std::fs::write(&path, rows(2)).unwrap();
+        let e = count(&s).unwrap_err().to_string();
+        assert!(
+            e.contains("samples.csv: the file changed between the map's two reads")
+                && e.contains("read differently"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn windows_merged_hold_the_same_times() {

@@ -24,6 +24,7 @@ use super::{Processed, Setup, Walked, cell_of, refuse_too_little, torn_warning};
 use crate::cli::map::Args;
 use crate::cli::map_bounded::BOUNDED_FROM_BYTES;
 use crate::io::readers::Recording;
+use crate::io::readers::pass_check::{ChangedBetweenPasses, ReadDigest};
 use crate::io::session::{RowAt, SampleRows, SessionError};
 use crate::sample::Sample;
 use crate::survey::gnss_track::Placer;
@@ -101,18 +102,18 @@ pub(super) fn walk(args: &Args, s: &Setup) -> anyhow::Result<Processed> {
     refuse_too_little(s, &walked)?;
     let second = |cell_m: f64| -> anyhow::Result<SecondPass> {
         let mut p = SecondPass::new(s, figures, cell_m, axis);
-        stream(&s.dir, Some((read.start, read.end)), &mut |block| {
+        let again = stream(&s.dir, Some((read.start, read.end)), &mut |block| {
             for x in block {
                 p.push(x, &value);
             }
         })?;
+        read.agrees_with(&again, &s.samples_path)?;
         if p.kept != walked.mapped {
-            anyhow::bail!(
-                "{}: read twice, it kept {} samples then {} (was it changed while being mapped?)",
-                s.samples_path.display(),
-                walked.mapped,
-                p.kept
+            let counts = format!(
+                "{} samples kept on the first read, {} on the second",
+                walked.mapped, p.kept
             );
+            return Err(ChangedBetweenPasses::new(&s.samples_path, counts).into());
         }
         Ok(p)
     };
@@ -340,12 +341,24 @@ impl SpacingPass {
 }
 
 /// One pass over `samples.csv`: where its rows began and ended, how many, whether its last
-/// line was torn.
+/// line was torn, and the rows' digest.
 struct Read {
     start: RowAt,
     end: RowAt,
     samples: usize,
     torn: bool,
+    digest: ReadDigest,
+}
+
+impl Read {
+    /// Refuses a second pass over the first's stretch (`self`) that read other rows: the file
+    /// was written over between the passes (rows appended since are not read).
+    fn agrees_with(&self, again: &Read, path: &Path) -> Result<(), ChangedBetweenPasses> {
+        match ChangedBetweenPasses::unless_agree(path, &self.digest, &again.digest) {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
 }
 
 /// Reads the session's samples on a thread of its own, in blocks, from its first row (or from
@@ -384,6 +397,7 @@ fn stream(
                 end: rows.position(),
                 samples,
                 torn: rows.torn_tail(),
+                digest: rows.digest(),
             })
         });
         for b in blocks {
@@ -394,4 +408,45 @@ fn stream(
             .map_err(|_| anyhow::anyhow!("the thread reading the session's samples failed"))??;
         Ok(read)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::session::SAMPLES_FILE;
+
+    /// Seen: a `samples.csv` written over in place between the passes (as many rows, as long,
+    /// other values) kept as many samples and was mapped from two files. Pass 2 reads pass
+    /// 1's stretch and must read the same rows (appended ones are a recording going on).
+    #[test]
+    fn a_second_pass_over_rows_rewritten_in_place_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let rows = |x: u32| -> String {
+            let mut t = String::from("t,x,y,z\n");
+            for i in 0..100_000 {
+                t.push_str(&format!("{},{x},0,45000\n", f64::from(i) * 0.01));
+            }
+            t
+        };
+        let path = dir.path().join(SAMPLES_FILE);
+        std::fs::write(&path, rows(1)).unwrap();
+        let first = stream(dir.path(), None, &mut |_| {}).unwrap();
+        assert_eq!(first.samples, 100_000);
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .unwrap();
+        std::io::Write::write_all(&mut f, b"1000,1,0,45000\n").unwrap();
+        let range = Some((first.start, first.end));
+        let again = stream(dir.path(), range, &mut |_| {}).unwrap();
+        assert_eq!(again.samples, 100_000);
+        first.agrees_with(&again, &path).expect("the same rows");
+        std::fs::write(&path, rows(2)).unwrap();
+        let again = stream(dir.path(), range, &mut |_| {}).unwrap();
+        let e = first.agrees_with(&again, &path).unwrap_err().to_string();
+        assert!(
+            e.contains("samples.csv: the file changed between the map's two reads"),
+            "{e}"
+        );
+    }
 }

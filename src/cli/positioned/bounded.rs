@@ -7,6 +7,7 @@ use super::{PositionedRun, Reading};
 use crate::calib::Correction;
 use crate::io::positioned::LinesFrom;
 use crate::io::positioned::stream::{PositionedRow, open_positioned_stream};
+use crate::io::readers::pass_check::{ChangedBetweenPasses, FileStamp, PassStamps};
 use crate::survey::positioned::bounded::{LinePass, TrackSketch};
 use crate::survey::process::median;
 
@@ -31,7 +32,8 @@ pub fn read(r: &PositionedRun<'_>, cell_m: f64) -> anyhow::Result<Reading> {
     let value = ValueOf::new(r, stream.has_time(), &mut warnings);
     let mut sketch = TrackSketch::default();
     let mut diurnal = (f64::INFINITY, f64::NEG_INFINITY);
-    let id = crate::cli::map_bounded::file_id(r.file)?;
+    let before = FileStamp::of(r.file)
+        .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", r.file.display()))?;
     let rows = stream.for_each_row(&mut |row| {
         let (v, d) = value.of(row);
         diurnal = (diurnal.0.min(d), diurnal.1.max(d));
@@ -41,27 +43,22 @@ pub fn read(r: &PositionedRun<'_>, cell_m: f64) -> anyhow::Result<Reading> {
     let figures = sketch.figures();
     let labels = columns.lines_from != LinesFrom::Turns;
     let mut pass = LinePass::new(r.processing, figures, labels, 0.5 * cell_m);
-    if crate::cli::map_bounded::file_id(r.file)? != id {
-        return Err(crate::cli::map_bounded::replaced(r.file));
-    }
+    // Pass 2 must read the rows pass 1 did: a file renamed over, written over in place, grown
+    // or cut between the passes would be split and levelled by another file's sketch without
+    // a word. Its stamps tell (an export nothing should write while it is mapped).
+    let stamps = PassStamps::first(r.file, before)?;
+    stamps.check(r.file)?;
     let again = stream.for_each_row(&mut |row| {
         let (v, _) = value.of(row);
         pass.push(row.x_m, row.y_m, v, row.label);
     })?;
-    // Pass 2 must read the rows pass 1 did: a file renamed over, grown or cut between the
-    // passes would be split and levelled by another file's sketch without a word.
-    if crate::cli::map_bounded::file_id(r.file)? != id {
-        return Err(crate::cli::map_bounded::replaced(r.file));
-    }
+    stamps.check(r.file)?;
     if (again.rows, again.bad_rows_total) != (rows.rows, rows.bad_rows_total) {
-        anyhow::bail!(
-            "{}: {} rows ({} left out) on the map's second read, {} ({}) on its first: the file changed while it was mapped (something else is writing it): map a copy",
-            r.file.display(),
-            again.rows,
-            again.bad_rows_total,
-            rows.rows,
-            rows.bad_rows_total
+        let counts = format!(
+            "{} rows ({} left out) on the first read, {} ({}) on the second",
+            rows.rows, rows.bad_rows_total, again.rows, again.bad_rows_total
         );
+        return Err(ChangedBetweenPasses::new(r.file, counts).into());
     }
     let b = pass.finish();
     let diurnal_range_nt = value.base.is_some().then_some(diurnal.1 - diurnal.0);

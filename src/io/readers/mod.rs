@@ -10,6 +10,7 @@
 mod block;
 pub(crate) use block::shrank_reason;
 mod layout;
+pub mod pass_check;
 mod recording;
 mod rows;
 mod stream;

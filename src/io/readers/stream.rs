@@ -10,6 +10,7 @@
 
 use super::block::{ByteSource, UnendedLine, parse_threads, take_unended_line};
 use super::layout::Layout;
+use super::pass_check::ReadDigest;
 use super::recording::{RateFrom, ReadError, ReadOptions, Recording};
 use super::rows::parse_chunk;
 use crate::calib::parallel::map_ranges;
@@ -169,8 +170,19 @@ impl RowStream {
     /// The file without one valid row is refused as a whole read refuses it.
     pub fn for_each_part<E>(
         self,
-        mut on_part: impl FnMut(Recording) -> Result<(), E>,
+        on_part: impl FnMut(Recording) -> Result<(), E>,
     ) -> Result<StreamInfo, StreamError<E>> {
+        self.for_each_part_digested(on_part).map(|(info, _)| info)
+    }
+
+    /// [`RowStream::for_each_part`], and a digest of the rows' bytes read (from the first
+    /// data line to the end): a second read of the file compares it, to know that it read
+    /// what the first did ([`super::pass_check`]).
+    pub fn for_each_part_digested<E>(
+        self,
+        mut on_part: impl FnMut(Recording) -> Result<(), E>,
+    ) -> Result<(StreamInfo, ReadDigest), StreamError<E>> {
+        let mut digest = ReadDigest::default();
         let mut pos = Position {
             at: self.layout.data_start as u64,
             lines: 0,
@@ -183,6 +195,11 @@ impl RowStream {
         loop {
             let got = self.read_step(&mut whole_buf, pos.at)?;
             let buf = &whole_buf[..got];
+            // Every byte is read once, the last step's unended line too.
+            digest.update(match buf.iter().rposition(|&b| b == b'\n') {
+                Some(nl) => &buf[..=nl],
+                None => buf,
+            });
             let eof = pos.at + got as u64 >= self.len;
             let parts = match buf.iter().rposition(|&b| b == b'\n') {
                 Some(nl) => {
@@ -230,7 +247,7 @@ impl RowStream {
             }
             .into());
         }
-        Ok(self.info)
+        Ok((self.info, digest))
     }
 
     /// Reads the next step into `buf`: a step holds many lines, so one that has no line end

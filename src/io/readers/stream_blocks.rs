@@ -33,6 +33,9 @@ pub struct StreamSummary {
     pub assumed_rate_hz: Option<f64>,
     pub assumed_rate_from: RateFrom,
     pub preamble_lines: usize,
+    /// A digest of the rows' bytes, when they were streamed (not for a file read whole):
+    /// what a second read compares to know it read the same rows.
+    pub digest: Option<super::pass_check::ReadDigest>,
 }
 
 /// True when `path` is a regular file a streamed read can take (its size known, readable twice).
@@ -61,12 +64,15 @@ pub fn stream_recording(
         preamble_lines: info.preamble_lines,
         ..StreamSummary::default()
     };
-    let done = stream.for_each_part(|part| {
+    let done = stream.for_each_part_digested(|part| {
         hand_on(&mut summary, part, visit);
         Ok::<(), std::convert::Infallible>(())
     });
     match done {
-        Ok(_) => Ok(summary),
+        Ok((_, digest)) => Ok(StreamSummary {
+            digest: Some(digest),
+            ..summary
+        }),
         Err(StreamError::Read(e)) => Err(e),
         Err(StreamError::Stopped(never)) => match never {},
     }

@@ -15,6 +15,14 @@ pub enum SessionError {
     },
     #[error("{path}: {reason}")]
     Invalid { path: PathBuf, reason: String },
+    /// A session's file that is no regular file (a named pipe, a device): it could be read
+    /// only once, or would wait for a writer; it is refused before it is opened.
+    #[error("{path} is {kind}: {why}; copy it first")]
+    NotAFile {
+        path: PathBuf,
+        kind: &'static str,
+        why: &'static str,
+    },
     #[error("session {0}: the writer has stopped")]
     WriterGone(PathBuf),
     /// Another process writes this session: only one writer at a time.
@@ -39,6 +47,37 @@ impl SessionError {
             kind: e.kind(),
             reason,
         }
+    }
+
+    /// Refuses `path` when it is there and is no regular file (`why` says what needs one);
+    /// looked at without opening it, so a pipe nobody writes to is not waited for. What is
+    /// missing is left for the opener to say.
+    pub(crate) fn unless_regular(path: &Path, why: &'static str) -> Result<(), SessionError> {
+        use std::os::unix::fs::FileTypeExt;
+        let Ok(m) = std::fs::metadata(path) else {
+            return Ok(());
+        };
+        let t = m.file_type();
+        let kind = if t.is_file() {
+            return Ok(());
+        } else if t.is_fifo() {
+            "a pipe"
+        } else if t.is_char_device() {
+            "a character device"
+        } else if t.is_block_device() {
+            "a block device"
+        } else if t.is_socket() {
+            "a socket"
+        } else if t.is_dir() {
+            "a directory"
+        } else {
+            "not a regular file"
+        };
+        Err(SessionError::NotAFile {
+            path: path.to_path_buf(),
+            kind,
+            why,
+        })
     }
 
     /// True when the disk (or quota) is full.

@@ -230,6 +230,10 @@ fn tail_bytes(f: &mut File, from: u64, len: u64) -> std::io::Result<Vec<u8>> {
 /// newline). Nothing before that newline is touched. The file is streamed, never held whole.
 /// It is opened in append mode: every write lands at its end, whatever else has the file open.
 pub(super) fn open_repaired(path: &Path, header: &str) -> Result<(File, Tail), SessionError> {
+    SessionError::unless_regular(
+        path,
+        "a session's files must be regular files to be resumed",
+    )?;
     let mut f = OpenOptions::new()
         .read(true)
         .append(true)
@@ -273,7 +277,7 @@ pub(super) fn open_repaired(path: &Path, header: &str) -> Result<(File, Tail), S
             .map_err(|e| SessionError::io(path, "write", &e))?;
         return Ok((f, tail));
     }
-    if scan.first_line != header.as_bytes() {
+    if super::read::without_cr(&scan.first_line) != header.as_bytes() {
         return Err(SessionError::Invalid {
             path: path.to_path_buf(),
             reason: format!("does not start with the header '{header}'"),

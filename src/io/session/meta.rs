@@ -167,6 +167,10 @@ impl SessionMeta {
     /// The `session.toml` of the session in `dir`.
     pub fn read(dir: &std::path::Path) -> Result<SessionMeta, super::SessionError> {
         let path = dir.join(META_FILE);
+        super::SessionError::unless_regular(
+            &path,
+            "a session's session.toml must be a regular file",
+        )?;
         let text = std::fs::read_to_string(&path)
             .map_err(|e| super::SessionError::io(&path, "read", &e))?;
         // One line naming where and why, never the parser's multi-line snippet.
@@ -198,6 +202,9 @@ pub struct SessionCounts {
     /// Rejected lines not kept because `rejects.csv` had reached its cap.
     #[serde(default)]
     pub rejects_cut: u64,
+    /// Header lines (`t,x,y,z`) a source began with: its layout, noted here, not a reject.
+    #[serde(default)]
+    pub headers: u64,
 }
 
 pub use crate::event_kind::EventKind;

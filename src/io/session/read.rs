@@ -3,6 +3,7 @@
 
 use super::error::SessionError;
 use super::meta::{SAMPLES_FILE, SAMPLES_HEADER};
+use crate::io::readers::pass_check::ReadDigest;
 use crate::io::row::{RowFormat, parse_row};
 use crate::sample::Sample;
 use std::fs::File;
@@ -50,9 +51,16 @@ pub struct SampleRows {
     end_offset: u64,
     /// The file's length when it was opened: it ends before that only if cut under the reader.
     opened_len: u64,
+    /// The rows read so far, as bytes: a later pass over the same rows compares it.
+    digest: ReadDigest,
     torn: bool,
     done: bool,
 }
+
+/// Why `samples.csv` must be a regular file: every reader of a session's walk reads it more
+/// than once (finds the walk, then maps it), from byte offsets.
+pub(crate) const SAMPLES_MUST_BE_A_FILE: &str =
+    "a session's samples must be a regular file to be mapped in two passes";
 
 /// Read buffer: large enough that the parse, not the reads, sets the pace.
 const READ_BUFFER_BYTES: usize = 1 << 20;
@@ -66,7 +74,7 @@ impl SampleRows {
             .reader
             .read_until(b'\n', &mut header)
             .map_err(|e| SessionError::io(&rows.path, "read", &e))?;
-        if header.strip_suffix(b"\n") != Some(SAMPLES_HEADER.as_bytes()) {
+        if header.strip_suffix(b"\n").map(without_cr) != Some(SAMPLES_HEADER.as_bytes()) {
             return Err(SessionError::Invalid {
                 path: rows.path,
                 reason: format!("line 1: expected the header '{SAMPLES_HEADER}'"),
@@ -83,6 +91,7 @@ impl SampleRows {
     /// the byte `end_offset` (exclusive; rows written after that pass are not read).
     pub fn at(dir: &Path, from: RowAt, end_offset: u64) -> Result<SampleRows, SessionError> {
         let path = dir.join(SAMPLES_FILE);
+        SessionError::unless_regular(&path, SAMPLES_MUST_BE_A_FILE)?;
         let mut file = File::open(&path).map_err(|e| SessionError::io(&path, "open", &e))?;
         file.seek(SeekFrom::Start(from.offset))
             .map_err(|e| SessionError::io(&path, "seek in", &e))?;
@@ -100,6 +109,7 @@ impl SampleRows {
             },
             end_offset,
             opened_len,
+            digest: ReadDigest::default(),
             torn: false,
             done: false,
         })
@@ -109,6 +119,13 @@ impl SampleRows {
     /// row is read).
     pub fn position(&self) -> RowAt {
         self.next
+    }
+
+    /// A digest of the rows read so far (their bytes as the file holds them): two passes over
+    /// the same stretch ([`SampleRows::at`] with the first's start and end) read the same rows
+    /// exactly when their digests agree.
+    pub fn digest(&self) -> ReadDigest {
+        self.digest
     }
 
     /// True when the rows ended in a torn line (one without its newline), left out.
@@ -177,9 +194,11 @@ impl Iterator for SampleRows {
             self.done = true;
             return self.shrank(self.next.offset + read as u64).map(Err);
         };
+        let row = without_cr(row);
         let parsed = std::str::from_utf8(row).ok().and_then(sample_of_row);
         match parsed {
             Some(s) => {
+                self.digest.update(&self.line);
                 self.next.offset += read as u64;
                 self.next.line += 1;
                 Some(Ok(s))
@@ -190,6 +209,12 @@ impl Iterator for SampleRows {
             }
         }
     }
+}
+
+/// A line without the `\r` before its `\n`: a file opened and saved on Windows ends every
+/// line in CRLF, and reads as the LF file did (the plain CSV readers take it so too).
+pub(crate) fn without_cr(line: &[u8]) -> &[u8] {
+    line.strip_suffix(b"\r").unwrap_or(line)
 }
 
 /// One `samples.csv` row as the writer leaves it: exactly four comma-separated numbers, read by
@@ -228,6 +253,28 @@ mod tests {
         ] {
             assert_eq!(sample_of_row(bad), None, "{bad:?}");
         }
+    }
+
+    /// Seen: a `samples.csv` saved on Windows (CRLF) was refused at its header.
+    #[test]
+    fn crlf_rows_read_as_their_lf_rows() {
+        let dir = tempfile::tempdir().unwrap();
+        let lf = format!("{SAMPLES_HEADER}\n0,1,2,3\n0.5,-1e-3,2.25,NaN\n1,1,2");
+        std::fs::write(dir.path().join(SAMPLES_FILE), &lf).unwrap();
+        let a = read_session_samples(dir.path()).unwrap();
+        std::fs::write(dir.path().join(SAMPLES_FILE), lf.replace('\n', "\r\n")).unwrap();
+        let b = read_session_samples(dir.path()).unwrap();
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        assert_eq!(b.samples.len(), 2);
+        assert!(b.torn_tail);
+        // A bad row is named without its CR.
+        std::fs::write(
+            dir.path().join(SAMPLES_FILE),
+            format!("{SAMPLES_HEADER}\r\n0,1,x,3\r\n"),
+        )
+        .unwrap();
+        let e = read_session_samples(dir.path()).unwrap_err().to_string();
+        assert!(e.ends_with("'0,1,x,3'"), "{e:?}");
     }
 
     #[test]

@@ -22,6 +22,7 @@ pub struct SessionEvent {
 /// Reads `events.csv` (a torn last line is left out; any other bad row names its line).
 pub fn read_session_events(dir: &Path) -> Result<Vec<SessionEvent>, SessionError> {
     let path = dir.join(EVENTS_FILE);
+    SessionError::unless_regular(&path, "a session's events must be a regular file")?;
     let text = std::fs::read_to_string(&path).map_err(|e| SessionError::io(&path, "read", &e))?;
     let whole = text.rfind('\n').map_or("", |i| &text[..=i]);
     let mut rows = split_rows(whole).into_iter();
@@ -53,7 +54,8 @@ pub fn read_session_events(dir: &Path) -> Result<Vec<SessionEvent>, SessionError
     Ok(out)
 }
 
-/// Rows with their first line number; a quoted field may hold a line break.
+/// Rows with their first line number (a CRLF line end taken as LF); a quoted field may hold a
+/// line break.
 fn split_rows(text: &str) -> Vec<(usize, String)> {
     let mut rows = Vec::new();
     let mut row = String::new();
@@ -62,6 +64,10 @@ fn split_rows(text: &str) -> Vec<(usize, String)> {
         match c {
             '"' => quoted = !quoted,
             '\n' if !quoted => {
+                // A line saved on Windows ends in CRLF: the same row as its LF line.
+                if row.ends_with('\r') {
+                    row.pop();
+                }
                 rows.push((first, std::mem::take(&mut row)));
                 line += 1;
                 first = line;
@@ -384,6 +390,10 @@ mod tests {
         .unwrap();
         let e = read_session_events(dir.path()).unwrap();
         assert_eq!(e.len(), 3);
+        // Saved on Windows: the same events.
+        let text = std::fs::read_to_string(dir.path().join(EVENTS_FILE)).unwrap();
+        std::fs::write(dir.path().join(EVENTS_FILE), text.replace('\n', "\r\n")).unwrap();
+        assert_eq!(read_session_events(dir.path()).unwrap(), e);
         assert_eq!(e[0].detail, "stake \"A\", north");
         assert_eq!(e[1].kind, Some(EventKind::StripStart));
         assert_eq!(e[2].kind, None);

@@ -27,6 +27,9 @@ pub struct LineCounts {
     pub partial: u64,
     pub non_finite: u64,
     pub saturated: u64,
+    /// Header lines the stream began with (`t,x,y,z`): its layout, not a reject and not a line
+    /// of data (a header-like line after the data began is a reject, where it came).
+    pub headers: u64,
 }
 
 /// How lines without a time column get their time.
@@ -83,6 +86,8 @@ pub struct LineDecoder {
     learned_fields: Option<usize>,
     /// A line that may be torn or stray, waiting for the next one.
     held: Option<Held>,
+    /// A line of data (good or bad) has come: a header from here on is a reject.
+    begun: bool,
     counts: LineCounts,
     /// Lines that are no sample, not yet taken by [`LineDecoder::take_rejected`].
     rejected: Vec<RejectedLine>,
@@ -151,6 +156,7 @@ impl LineDecoder {
             untimed: false,
             learned_fields: None,
             held: None,
+            begun: false,
             counts: LineCounts::default(),
             rejected: Vec::new(),
         }
@@ -346,7 +352,11 @@ impl LineDecoder {
         self.counts.lines += 1;
         match reason {
             SkipReason::Fragment => self.counts.partial += 1,
-            SkipReason::Overlong => self.counts.malformed += 1,
+            SkipReason::Overlong => {
+                // Junk is data gone wrong; a fragment before the port opened is not data yet.
+                self.begun = true;
+                self.counts.malformed += 1;
+            }
         }
     }
 
@@ -366,17 +376,30 @@ impl LineDecoder {
             return;
         }
         match parse_line(line) {
-            Ok(parsed) => self.judge_layout(parsed, line, arrival_s, out),
+            Ok(parsed) => {
+                self.begun = true;
+                self.judge_layout(parsed, line, arrival_s, out);
+            }
             Err(LineError::Blank) => {}
             Err(LineError::Header { fields }) => {
                 self.learned_fields = Some(fields);
                 if let Some(held) = self.held.take() {
                     self.settle_held(held, fields, "the header after it", out);
                 }
-                self.reject(line, arrival_s, format!("header ({fields} columns)"));
+                if self.begun {
+                    // A logger restarted, text typed into the port: kept where it came.
+                    let reason = format!(
+                        "header after the data began ({fields} columns): the layout from here on"
+                    );
+                    self.reject(line, arrival_s, reason);
+                } else {
+                    // The stream's header, as the file readers take a CSV's: its layout.
+                    self.counts.headers += 1;
+                }
             }
             Err(e @ LineError::Comment) => self.reject(line, arrival_s, e.to_string()),
             Err(e) => {
+                self.begun = true;
                 self.counts.lines += 1;
                 match e {
                     LineError::Partial { .. } => self.counts.partial += 1,
@@ -556,17 +579,18 @@ mod tests {
                 malformed: 1,
                 partial: 3,
                 non_finite: 1,
-                saturated: 1
+                saturated: 1,
+                headers: 1,
             }
         );
-        // Every line but the two samples is kept, the header too, each as it came; a line of an
-        // odd layout is kept once the next line of numbers has judged it (after any line of no
-        // numbers between them), each with its own arrival time.
+        // Every line but the two samples and the header (the stream's layout, counted) is
+        // kept, each as it came; a line of an odd layout is kept once the next line of numbers
+        // has judged it (after any line of no numbers between them), each with its own
+        // arrival time.
         let kept: Vec<String> = rejected(&mut d).into_iter().map(|(_, l)| l).collect();
         assert_eq!(
             kept,
             [
-                "t,x,y,z",
                 "0.6,100,0,0",
                 "0.7,nan,1,1",
                 "0.9,a,b,c",
@@ -686,9 +710,10 @@ mod tests {
         let out = decode_to_end(&[b"x,y,z\n1,2,3\n0.1,1,2,3\n4,5,6\n"], &mut d);
         assert_eq!(out.len(), 2);
         let kept = rejected(&mut d);
-        assert_eq!(kept[0], ("header (3 columns)".into(), "x,y,z".into()));
-        assert_eq!(kept[1].1, "0.1,1,2,3");
+        assert_eq!(kept.len(), 1, "the header is no reject: {kept:?}");
+        assert_eq!(kept[0].1, "0.1,1,2,3");
         assert_eq!(d.counts().malformed, 1);
+        assert_eq!(d.counts().headers, 1);
     }
 
     #[test]
@@ -708,6 +733,43 @@ mod tests {
         let kept = rejected(&mut d);
         assert_eq!(kept.len(), 1, "{kept:?}");
         assert_eq!(kept[0].1, "x,y,z");
+        assert!(kept[0].0.contains("after the data began"), "{kept:?}");
+        assert_eq!(d.counts().headers, 0);
+    }
+
+    #[test]
+    fn a_header_after_comments_or_a_fragment_is_the_streams() {
+        for text in [
+            &b"# logger v2
+t,x,y,z
+0,1,2,3
+0.1,1,2,3
+"[..],
+            b"t,x,y,z
+0,1,2,3
+0.1,1,2,3
+",
+        ] {
+            let mut d = LineDecoder::new(1.0, None, None, 0.0);
+            assert_eq!(decode_to_end(&[text], &mut d).len(), 2);
+            assert_eq!(d.counts().headers, 1);
+            let kept = rejected(&mut d);
+            assert!(kept.iter().all(|(_, l)| !l.contains("t,x,y,z")), "{kept:?}");
+        }
+        // A port opened mid-line: the fragment is kept, the header after it is the stream's.
+        let mut d = LineDecoder::new(1.0, None, None, 0.0);
+        d.skip_to_next_line();
+        let out = decode_to_end(
+            &[b"5,1,2,3
+t,x,y,z
+0,1,2,3
+0.1,1,2,3
+"],
+            &mut d,
+        );
+        assert_eq!(out.len(), 2);
+        assert_eq!(d.counts().headers, 1);
+        assert_eq!(rejected(&mut d).len(), 1, "the fragment");
     }
 
     #[test]

@@ -98,6 +98,7 @@ impl Emitter {
         self.stats.partial = c.partial;
         self.stats.non_finite = c.non_finite;
         self.stats.saturated = c.saturated;
+        self.stats.headers = c.headers;
     }
 
     /// How lines without time are stamped.

@@ -263,6 +263,8 @@ pub struct SourceStats {
     pub saturated: u64,
     /// Good samples the consumer had no room for.
     pub dropped: u64,
+    /// Header lines the stream began with (its layout: no reject, no line of data).
+    pub headers: u64,
     /// Samples per second over the last status interval (how fast they are read: for a file
     /// read as fast as it goes, no sensor's rate).
     pub rate_hz: f64,

@@ -1,0 +1,305 @@
+//! The evidence that a file read twice (the bounded map's two passes) held the same rows both
+//! times, and the one refusal when it did not.
+//!
+//! - [`FileStamp`]: which file a name is (device, inode), its length, and when it was last
+//!   written (mtime) and changed (ctime, which no tool can set back): for a file nothing should
+//!   write while it is mapped (a recording, a positioned export). A write in place between the
+//!   passes moves the change time even when it keeps the length and the mtime.
+//! - [`ReadDigest`]: a digest of the bytes a pass read, compared with the next pass's over
+//!   the same stretch: for a session still being recorded (its file grows, so its stamp moves;
+//!   the rows up to where the first pass ended must not), and on file systems whose times are
+//!   coarse (FAT keeps 2 s). Not cryptographic: it tells an accident, not an adversary.
+
+use std::path::{Path, PathBuf};
+
+/// A file as the system describes it (see the module's notes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FileStamp {
+    dev: u64,
+    ino: u64,
+    len: u64,
+    mtime_ns: i128,
+    ctime_ns: i128,
+}
+
+impl FileStamp {
+    /// The stamp of the file `path` names now (links followed).
+    pub fn of(path: &Path) -> std::io::Result<FileStamp> {
+        use std::os::unix::fs::MetadataExt;
+        let m = std::fs::metadata(path)?;
+        let ns = |s: i64, n: i64| i128::from(s) * 1_000_000_000 + i128::from(n);
+        Ok(FileStamp {
+            dev: m.dev(),
+            ino: m.ino(),
+            len: m.len(),
+            mtime_ns: ns(m.mtime(), m.mtime_nsec()),
+            ctime_ns: ns(m.ctime(), m.ctime_nsec()),
+        })
+    }
+
+    /// True when both name the same file (whatever was written to it).
+    pub fn same_file(&self, other: &FileStamp) -> bool {
+        (self.dev, self.ino) == (other.dev, other.ino)
+    }
+
+    /// What differs from `before` (None: nothing), in words for [`ChangedBetweenPasses`].
+    pub fn moved_from(&self, before: &FileStamp) -> Option<String> {
+        if !self.same_file(before) {
+            Some("another file was renamed over it".into())
+        } else if self.len != before.len {
+            Some(format!(
+                "its length went from {} to {} bytes",
+                before.len, self.len
+            ))
+        } else if self != before {
+            Some("it was written to in place (its change time moved)".into())
+        } else {
+            None
+        }
+    }
+}
+
+/// A running digest of bytes read in order: four lanes of 64-bit words mixed by multiplication
+/// (a few GB/s, against the ≈ 0.2 GB/s the rows are parsed at), and the count of bytes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReadDigest {
+    lanes: [u64; 4],
+    /// Bytes not yet mixed (fewer than a whole 32-byte block), kept so the digest does not
+    /// depend on how the bytes were cut into calls.
+    tail: [u8; 32],
+    tail_len: usize,
+    bytes: u64,
+}
+
+impl Default for ReadDigest {
+    fn default() -> Self {
+        ReadDigest {
+            lanes: SEEDS,
+            tail: [0; 32],
+            tail_len: 0,
+            bytes: 0,
+        }
+    }
+}
+
+const SEEDS: [u64; 4] = [
+    0x243f_6a88_85a3_08d3,
+    0x1319_8a2e_0370_7344,
+    0xa409_3822_299f_31d0,
+    0x082e_fa98_ec4e_6c89,
+];
+const MIX: u64 = 0x9e37_79b9_7f4a_7c15;
+
+fn mix(lane: u64, word: u64) -> u64 {
+    (lane ^ word).wrapping_mul(MIX).rotate_left(31)
+}
+
+fn word(b: &[u8]) -> u64 {
+    let mut w = [0u8; 8];
+    w.copy_from_slice(&b[..8]);
+    u64::from_le_bytes(w)
+}
+
+impl ReadDigest {
+    /// Mixes `bytes` in, after everything before.
+    pub fn update(&mut self, mut bytes: &[u8]) {
+        self.bytes += bytes.len() as u64;
+        if self.tail_len > 0 {
+            let take = (32 - self.tail_len).min(bytes.len());
+            self.tail[self.tail_len..self.tail_len + take].copy_from_slice(&bytes[..take]);
+            self.tail_len += take;
+            bytes = &bytes[take..];
+            if self.tail_len < 32 {
+                return;
+            }
+            let block = self.tail;
+            self.block(&block);
+            self.tail_len = 0;
+        }
+        let mut blocks = bytes.chunks_exact(32);
+        for b in blocks.by_ref() {
+            self.block(b);
+        }
+        let rest = blocks.remainder();
+        self.tail[..rest.len()].copy_from_slice(rest);
+        self.tail_len = rest.len();
+    }
+
+    fn block(&mut self, b: &[u8]) {
+        for (k, lane) in self.lanes.iter_mut().enumerate() {
+            *lane = mix(*lane, word(&b[8 * k..]));
+        }
+    }
+
+    /// The digest of everything mixed in so far.
+    pub fn value(&self) -> u64 {
+        let mut h = self.bytes.wrapping_mul(MIX);
+        for lane in self.lanes {
+            h = mix(h, lane);
+        }
+        for (k, &b) in self.tail[..self.tail_len].iter().enumerate() {
+            h = mix(h, u64::from(b) << (8 * (k % 8)));
+        }
+        h
+    }
+
+    /// Bytes mixed in so far.
+    pub fn bytes(&self) -> u64 {
+        self.bytes
+    }
+
+    /// True when both read the same bytes.
+    pub fn agrees(&self, other: &ReadDigest) -> bool {
+        (self.bytes, self.value()) == (other.bytes, other.value())
+    }
+}
+
+/// The refusal of a file that changed between a map's two passes: the second would bin
+/// another file's (or another version's) samples into what the first found, a map of
+/// neither. One wording for every bounded reader.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error(
+    "{path}: the file changed between the map's two reads ({evidence}): map a copy, or map it once nothing writes it"
+)]
+pub struct ChangedBetweenPasses {
+    pub path: PathBuf,
+    /// What showed it: a stamp that moved, rows that read differently, counts that differ.
+    pub evidence: String,
+}
+
+impl ChangedBetweenPasses {
+    pub fn new(path: &Path, evidence: impl Into<String>) -> Self {
+        ChangedBetweenPasses {
+            path: path.to_path_buf(),
+            evidence: evidence.into(),
+        }
+    }
+
+    /// The refusal when two digests of the same stretch differ (None when they agree).
+    pub fn unless_agree(path: &Path, first: &ReadDigest, second: &ReadDigest) -> Option<Self> {
+        (!first.agrees(second)).then(|| {
+            let evidence = if first.bytes() == second.bytes() {
+                format!(
+                    "the same {} bytes of rows read differently the second time",
+                    first.bytes()
+                )
+            } else {
+                format!(
+                    "{} bytes of rows on the first read, {} on the second",
+                    first.bytes(),
+                    second.bytes()
+                )
+            };
+            ChangedBetweenPasses::new(path, evidence)
+        })
+    }
+}
+
+/// A file's stamps across two passes: taken before and after the first (a file that moved
+/// during it was read as it moved) and compared before and after the second.
+#[derive(Clone, Copy, Debug)]
+pub struct PassStamps {
+    before: FileStamp,
+    after: FileStamp,
+}
+
+impl PassStamps {
+    /// The stamp before the first pass (`before`) and now, after it. A file renamed over
+    /// during the first pass is refused at once; one written to is noted, and refused if a
+    /// second pass reads it again.
+    pub fn first(path: &Path, before: FileStamp) -> Result<PassStamps, PassCheckError> {
+        let after = FileStamp::of(path).map_err(|e| PassCheckError::io(path, e))?;
+        if !after.same_file(&before) {
+            return Err(ChangedBetweenPasses::new(path, "another file was renamed over it").into());
+        }
+        Ok(PassStamps { before, after })
+    }
+
+    /// Checks, before or after the second pass, that the file is as the first pass left it.
+    pub fn check(&self, path: &Path) -> Result<(), PassCheckError> {
+        let now = FileStamp::of(path).map_err(|e| PassCheckError::io(path, e))?;
+        let moved = now
+            .moved_from(&self.after)
+            .or_else(|| self.after.moved_from(&self.before));
+        match moved {
+            Some(evidence) => Err(ChangedBetweenPasses::new(path, evidence).into()),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Why a pass's check failed: the file changed, or could not be looked at.
+#[derive(Debug, thiserror::Error)]
+pub enum PassCheckError {
+    #[error(transparent)]
+    Changed(#[from] ChangedBetweenPasses),
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+impl PassCheckError {
+    fn io(path: &Path, source: std::io::Error) -> Self {
+        PassCheckError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_digest_does_not_depend_on_how_the_bytes_were_cut() {
+        let bytes: Vec<u8> = (0..10_000u32).map(|i| (i * 7 + i / 13) as u8).collect();
+        let mut whole = ReadDigest::default();
+        whole.update(&bytes);
+        for cut in [1, 3, 31, 32, 33, 64, 999] {
+            let mut parts = ReadDigest::default();
+            for c in bytes.chunks(cut) {
+                parts.update(c);
+            }
+            assert!(parts.agrees(&whole), "cut every {cut}");
+        }
+        // One byte changed anywhere, or the bytes moved, is told.
+        for at in [0, 17, 5000, 9999] {
+            let mut other = bytes.clone();
+            other[at] ^= 1;
+            let mut d = ReadDigest::default();
+            d.update(&other);
+            assert!(!d.agrees(&whole), "byte {at}");
+        }
+        let mut shifted = ReadDigest::default();
+        shifted.update(&bytes[1..]);
+        shifted.update(&bytes[..1]);
+        assert!(!shifted.agrees(&whole));
+    }
+
+    #[test]
+    fn a_write_in_place_of_the_same_length_moves_the_stamp() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("walk.csv");
+        std::fs::write(&path, "t,x,y,z\n0,1,2,3\n").unwrap();
+        let before = FileStamp::of(&path).unwrap();
+        let stamps = PassStamps::first(&path, before).unwrap();
+        stamps.check(&path).unwrap();
+        // The change time is the clock's coarse tick: a write within it would not show.
+        std::thread::sleep(std::time::Duration::from_millis(30));
+        std::fs::write(&path, "t,x,y,z\n0,1,2,4\n").unwrap();
+        let e = stamps.check(&path).unwrap_err().to_string();
+        assert!(
+            e.contains("walk.csv") && e.contains("changed between the map's two reads"),
+            "{e}"
+        );
+        assert!(e.contains("in place"), "{e}");
+        let other = dir.path().join("other.csv");
+        std::fs::write(&other, "t,x,y,z\n0,1,2,3\n").unwrap();
+        std::fs::rename(&other, &path).unwrap();
+        let e = stamps.check(&path).unwrap_err().to_string();
+        assert!(e.contains("renamed over it"), "{e}");
+    }
+}
