@@ -193,15 +193,8 @@ fn prepare_resume(args: &Args, data: &DataDir, dir: &std::path::Path) -> anyhow:
     }
     // The clock goes on after the last sample and the last fix (a kill can leave fixes, fsynced
     // as they come, later than the samples kept), so `t` stays increasing in both files.
-    let step_s = rate_hz.or(meta.rate_hz).map_or(0.001, |r| 1.0 / r);
-    let last_t = [
-        session.last_t(),
-        crate::io::gnss::positions::last_fix_t(dir),
-    ]
-    .into_iter()
-    .flatten()
-    .reduce(f64::max);
-    let time_offset_s = last_t.map_or(0.0, |t| t + step_s);
+    let last_t = crate::io::session::last_recorded_t(dir, session.last_t());
+    let time_offset_s = crate::io::session::resumed_clock_s(last_t, rate_hz.or(meta.rate_hz));
     let options = SourceOptions {
         rate_hz,
         time_offset_s,

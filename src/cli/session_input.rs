@@ -20,6 +20,9 @@ pub struct Resumed {
     pub resume: Resume,
     /// The calibration the session used (read from the path `session.toml` names).
     pub calibration: Option<Calibration>,
+    /// The newest time the session holds, its last sample's or its last whole fix's
+    /// ([`crate::io::session::last_recorded_t`]): the resumed source's clock goes on after it.
+    pub clock_from_t: Option<f64>,
 }
 
 /// Reads what a resume of the session in `dir` needs: the screen it reached, the calibration it
@@ -71,6 +74,7 @@ pub fn read_resume(dir: &Path) -> anyhow::Result<Resumed> {
             last_t,
         },
         calibration,
+        clock_from_t: crate::io::session::last_recorded_t(dir, last_t),
     })
 }
 

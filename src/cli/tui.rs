@@ -145,7 +145,8 @@ pub fn start_with(
             speed_up: args.speed_up,
         },
         Some(spec) => {
-            match plug::spawn_source(spec, profile, source_options(args, resume), opened.rejects) {
+            let options = source_options(args, resume, resumed.as_ref());
+            match plug::spawn_source(spec, profile, options, opened.rejects) {
                 Ok((rx, handle)) => Feed::Source { rx, handle },
                 Err(e) => {
                     let e = anyhow::Error::from(e);
@@ -205,13 +206,27 @@ fn open_gnss(
 }
 
 /// How the outside source runs: at the stated rate (`--rate`, else the one a resumed session
-/// was stated to have), else measuring the sensor's.
-fn source_options(args: &Args, resume: Option<&Path>) -> crate::io::source::SourceOptions {
-    let resumed_rate_hz = resume
-        .and_then(|dir| crate::io::session::SessionMeta::read(dir).ok())
-        .and_then(|meta| meta.stamping_rate_hz());
+/// was stated to have), else measuring the sensor's; a resumed session's clock going on after
+/// everything it holds, as `record --resume`'s does.
+fn source_options(
+    args: &Args,
+    resume: Option<&Path>,
+    resumed: Option<&Resumed>,
+) -> crate::io::source::SourceOptions {
+    let meta = resume.and_then(|dir| crate::io::session::SessionMeta::read(dir).ok());
+    let rate_hz = args
+        .rate
+        .or(meta.as_ref().and_then(|m| m.stamping_rate_hz()));
+    let time_offset_s = match resumed {
+        Some(r) => crate::io::session::resumed_clock_s(
+            r.clock_from_t,
+            rate_hz.or(meta.and_then(|m| m.rate_hz)),
+        ),
+        None => 0.0,
+    };
     crate::io::source::SourceOptions {
-        rate_hz: args.rate.or(resumed_rate_hz),
+        rate_hz,
+        time_offset_s,
         ..Default::default()
     }
 }
@@ -234,11 +249,12 @@ fn start_log(dir: &Path) -> anyhow::Result<tracing_appender::non_blocking::Worke
     Ok(guard)
 }
 
-/// Time between the last recorded sample and the first of a resumed simulator, s.
+/// Time between the newest recorded time (last sample or last whole fix) and the first sample
+/// of a resumed simulator, s.
 pub const RESUME_GAP_S: f64 = 1.0;
 
 /// The built-in simulator; for a resumed session its clock goes on after the last recorded
-/// sample and its sensor is already warm.
+/// sample and the last whole fix, and its sensor is already warm.
 fn simulator(
     profile: &SensorProfile,
     seed: u64,
@@ -251,7 +267,7 @@ fn simulator(
         },
         Some(r) => crate::sim::live::LiveConfig {
             seed,
-            time_offset_s: r.resume.last_t.unwrap_or(0.0) + RESUME_GAP_S,
+            time_offset_s: r.clock_from_t.unwrap_or(0.0) + RESUME_GAP_S,
             cold_start: false,
             ..Default::default()
         },

@@ -268,3 +268,85 @@ fn a_replayed_csvs_header_is_noted_not_rejected() {
         );
     }
 }
+
+/// A session killed mid-walk in `dir`: samples at 100 Hz up to 10 s, and in `positions.csv`
+/// the fixes (fsynced as they come, so later than the samples kept) up to `last_fix_t`, a torn
+/// row after them.
+fn killed_session_with_fixes(dir: &Path, last_fix_t: f64) {
+    use fluxmap::io::session::{Session, SessionMeta};
+    let meta = SessionMeta {
+        created_utc: "2026-12-24T10:00:00Z".into(),
+        sensor: "mag649".into(),
+        source: "sim".into(),
+        rate_hz: Some(100.0),
+        ..SessionMeta::default()
+    };
+    let mut s = Session::create(dir, meta).unwrap();
+    let samples: Vec<fluxmap::sample::Sample> = (0..=1000)
+        .map(|k| fluxmap::sample::Sample::new(k as f64 * 0.01, [20000.0, 1000.0, 43000.0]))
+        .collect();
+    s.append(&samples).unwrap();
+    s.close().unwrap();
+    let row = |t: f64| format!("{t},1000.5,59.8,17.6,1.0,2.0,33V,rtk,0.8,0.02\n");
+    let mut text = format!("{}\n", fluxmap::io::gnss::positions::HEADER);
+    for t in [last_fix_t - 1.0, last_fix_t - 0.5, last_fix_t] {
+        text.push_str(&row(t));
+    }
+    text.push_str(&format!("{},1000", last_fix_t + 0.5));
+    std::fs::write(dir.join("positions.csv"), text).unwrap();
+}
+
+/// `record --resume` goes on after the last sample and the last whole fix (fixed last
+/// session). Seen in the TUI's resume of the same session: its simulator went on one second
+/// after the last sample kept, before the fixes the kill left (written at 10× speed-up, they ran
+/// 1.5 s later), and an outside sensor's lines without time began again at 0 s, before
+/// everything the session held. Both now go on after the last sample and the last whole fix.
+#[test]
+fn a_tui_resume_goes_on_after_the_last_sample_and_the_last_whole_fix() {
+    use fluxmap::cli::tui::{Args, start_with};
+    use fluxmap::io::source::SourceEvent;
+    use fluxmap::tui::run::Feed;
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let lines = tmp.path().join("sensor.txt");
+    let xyz: String = (0..50).map(|_| "20000,1000,43000\n").collect();
+    std::fs::write(&lines, xyz).unwrap();
+    let last_fix_t = 11.5;
+    let mut early = Vec::new();
+    for source in ["sim".to_string(), format!("file:{}", lines.display())] {
+        let dir = tmp.path().join(format!("s-{}", source.len()));
+        killed_session_with_fixes(&dir, last_fix_t);
+        let args = Args {
+            source: source.clone(),
+            data_dir: Some(data.clone()),
+            rate: Some(100.0),
+            ..Args::default()
+        };
+        let profile = fluxmap::io::profiles::resolve_sensor(&args.sensor).unwrap();
+        let started = start_with(&args, &profile, &data, Some(&dir)).unwrap();
+        let mut first = Vec::new();
+        match started.feed {
+            Feed::Sim { mut sim, .. } => sim.advance_to(0.5, &mut first),
+            Feed::Source { mut rx, handle } => {
+                while let Some(event) = rx.blocking_recv() {
+                    match event {
+                        SourceEvent::Samples(batch) => first.extend(batch),
+                        SourceEvent::Ended => break,
+                        _ => {}
+                    }
+                }
+                handle.join();
+            }
+        }
+        let mut recorder = started.recorder;
+        recorder.close().unwrap();
+        assert!(!first.is_empty(), "{source}: no samples");
+        if first[0].t <= last_fix_t {
+            early.push(format!("{source}: at {} s", first[0].t));
+        }
+    }
+    assert!(
+        early.is_empty(),
+        "the resumed clock began before the last whole fix at {last_fix_t} s: {early:?}"
+    );
+}

@@ -43,8 +43,8 @@ pub use meta::{
 pub use read::{RowAt, SampleRows, SessionSamples, read_session_samples};
 pub use rejects::{REJECTS_MAX_BYTES, RejectLog};
 pub use walk::{
-    SessionEvent, SessionWalk, WalkEvents, WalkRows, kept_strips, read_session_events,
-    read_session_walk, read_walk_events, session_last_t,
+    SessionEvent, SessionWalk, WalkEvents, WalkRows, kept_strips, last_recorded_t,
+    read_session_events, read_session_walk, read_walk_events, resumed_clock_s, session_last_t,
 };
 pub use writer::{FLUSH_EVERY, SYNC_EVERY};
 

@@ -294,6 +294,33 @@ pub fn session_last_t(dir: &Path) -> Result<Option<f64>, SessionError> {
     Ok(last)
 }
 
+/// The newest time the session in `dir` holds: its last sample's (`last_sample_t`, as a read
+/// or a resume found it) or its last whole fix's (`positions.csv`). A resumed clock goes on
+/// after it (see [`resumed_clock_s`]): fixes are fsynced as they come, so a kill can leave
+/// them later than the samples kept, and a clock that went on after the samples alone stamped
+/// the resumed fixes before the crash's last one. A `positions.csv` that is no regular file
+/// (a pipe) is not read: it would be waited on.
+pub fn last_recorded_t(dir: &Path, last_sample_t: Option<f64>) -> Option<f64> {
+    let positions = dir.join(crate::io::gnss::positions::POSITIONS_FILE);
+    let last_fix_t = std::fs::metadata(&positions)
+        .is_ok_and(|m| m.is_file())
+        .then(|| crate::io::gnss::positions::last_fix_t(dir))
+        .flatten();
+    [last_sample_t, last_fix_t]
+        .into_iter()
+        .flatten()
+        .reduce(f64::max)
+}
+
+/// Where a resumed source's clock starts: one sample's step (at `rate_hz`, else 1 ms) after
+/// the newest time the session holds ([`last_recorded_t`]); 0 s for a session without one.
+pub fn resumed_clock_s(last_recorded_t: Option<f64>, rate_hz: Option<f64>) -> f64 {
+    let step_s = rate_hz
+        .filter(|r| r.is_finite() && *r > 0.0)
+        .map_or(0.001, |r| 1.0 / r);
+    last_recorded_t.map_or(0.0, |t| t + step_s)
+}
+
 /// The strips a walk's events leave: a strip begun (its number says where in the walk), ended,
 /// or undone (it and every later one leave); where an unfinished one began; and whether every
 /// kept strip's end named its start as mapped (then that start replaces the start event's time,
