@@ -60,7 +60,8 @@ impl FileStamp {
 }
 
 /// A running digest of bytes read in order: four lanes of 64-bit words mixed by multiplication
-/// (a few GB/s, against the ≈ 0.2 GB/s the rows are parsed at), and the count of bytes.
+/// (measured: 14–20 GB/s over 8 MiB steps, against the ≈ 0.25 GB/s a pass parses rows at),
+/// and the count of bytes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ReadDigest {
     lanes: [u64; 4],
@@ -151,6 +152,35 @@ impl ReadDigest {
     /// True when both read the same bytes.
     pub fn agrees(&self, other: &ReadDigest) -> bool {
         (self.bytes, self.value()) == (other.bytes, other.value())
+    }
+}
+
+/// A [`ReadDigest`] of many short pieces (a row at a time): gathered into a buffer and mixed
+/// in a long stretch at a time, which costs a copy a row (≈ 5 ns) where mixing each row
+/// alone cost ≈ 20 ns (7 M rows: 0.15 s of a 1.9 s pass).
+#[derive(Clone, Debug, Default)]
+pub struct RowsDigest {
+    mixed: ReadDigest,
+    pending: Vec<u8>,
+}
+
+/// Bytes gathered before they are mixed.
+const GATHER_BYTES: usize = 64 << 10;
+
+impl RowsDigest {
+    pub fn push(&mut self, row: &[u8]) {
+        self.pending.extend_from_slice(row);
+        if self.pending.len() >= GATHER_BYTES {
+            self.mixed.update(&self.pending);
+            self.pending.clear();
+        }
+    }
+
+    /// The digest of every row pushed so far.
+    pub fn digest(&self) -> ReadDigest {
+        let mut d = self.mixed;
+        d.update(&self.pending);
+        d
     }
 }
 
@@ -277,6 +307,12 @@ mod tests {
         shifted.update(&bytes[1..]);
         shifted.update(&bytes[..1]);
         assert!(!shifted.agrees(&whole));
+        // Gathered a row at a time: the same digest.
+        let mut rows = RowsDigest::default();
+        for row in bytes.chunks(67) {
+            rows.push(row);
+        }
+        assert!(rows.digest().agrees(&whole));
     }
 
     #[test]

@@ -3,7 +3,7 @@
 
 use super::error::SessionError;
 use super::meta::{SAMPLES_FILE, SAMPLES_HEADER};
-use crate::io::readers::pass_check::ReadDigest;
+use crate::io::readers::pass_check::{ReadDigest, RowsDigest};
 use crate::io::row::{RowFormat, parse_row};
 use crate::sample::Sample;
 use std::fs::File;
@@ -52,7 +52,7 @@ pub struct SampleRows {
     /// The file's length when it was opened: it ends before that only if cut under the reader.
     opened_len: u64,
     /// The rows read so far, as bytes: a later pass over the same rows compares it.
-    digest: ReadDigest,
+    digest: RowsDigest,
     torn: bool,
     done: bool,
 }
@@ -109,7 +109,7 @@ impl SampleRows {
             },
             end_offset,
             opened_len,
-            digest: ReadDigest::default(),
+            digest: RowsDigest::default(),
             torn: false,
             done: false,
         })
@@ -125,7 +125,7 @@ impl SampleRows {
     /// the same stretch ([`SampleRows::at`] with the first's start and end) read the same rows
     /// exactly when their digests agree.
     pub fn digest(&self) -> ReadDigest {
-        self.digest
+        self.digest.digest()
     }
 
     /// True when the rows ended in a torn line (one without its newline), left out.
@@ -198,7 +198,7 @@ impl Iterator for SampleRows {
         let parsed = std::str::from_utf8(row).ok().and_then(sample_of_row);
         match parsed {
             Some(s) => {
-                self.digest.update(&self.line);
+                self.digest.push(&self.line);
                 self.next.offset += read as u64;
                 self.next.line += 1;
                 Some(Ok(s))
