@@ -156,8 +156,8 @@ impl ReadDigest {
 }
 
 /// A [`ReadDigest`] of many short pieces (a row at a time): gathered into a buffer and mixed
-/// in a long stretch at a time, which costs a copy a row (≈ 5 ns) where mixing each row
-/// alone cost ≈ 20 ns (7 M rows: 0.15 s of a 1.9 s pass).
+/// in a long stretch at a time, which costs a copy a row (measured ≈ 5 ns) where mixing each
+/// row alone cost ≈ 14 ns (7.2 M rows: 36 ms against 0.10 s, of a pass's 1.9 s CPU).
 #[derive(Clone, Debug, Default)]
 pub struct RowsDigest {
     mixed: ReadDigest,
