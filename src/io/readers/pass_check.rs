@@ -52,7 +52,11 @@ impl FileStamp {
                 before.len, self.len
             ))
         } else if self != before {
-            Some("it was written to in place (its change time moved)".into())
+            // A chmod or a hard link moves it too: rare while a map runs, and refused the same.
+            Some(
+                "it was written to in place, or its attributes changed: its change time moved"
+                    .into(),
+            )
         } else {
             None
         }
