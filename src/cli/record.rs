@@ -193,15 +193,8 @@ fn prepare_resume(args: &Args, data: &DataDir, dir: &std::path::Path) -> anyhow:
     }
     // The clock goes on after the last sample and the last fix (a kill can leave fixes, fsynced
     // as they come, later than the samples kept), so `t` stays increasing in both files.
-    let step_s = rate_hz.or(meta.rate_hz).map_or(0.001, |r| 1.0 / r);
-    let last_t = [
-        session.last_t(),
-        crate::io::gnss::positions::last_fix_t(dir),
-    ]
-    .into_iter()
-    .flatten()
-    .reduce(f64::max);
-    let time_offset_s = last_t.map_or(0.0, |t| t + step_s);
+    let last_t = crate::io::session::last_recorded_t(dir, session.last_t());
+    let time_offset_s = crate::io::session::resumed_clock_s(last_t, rate_hz.or(meta.rate_hz));
     let options = SourceOptions {
         rate_hz,
         time_offset_s,
@@ -409,7 +402,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     }
     let c = &meta.counts;
     say!(
-        "done ({}): {} samples in {} — malformed {}, partial {}, non-finite {}, saturated {}, dropped {}; {} lines kept in rejects.csv{}",
+        "done ({}): {} samples in {} — malformed {}, partial {}, non-finite {}, saturated {}, dropped {}; {}{} lines kept in rejects.csv{}",
         match stop {
             Stop::Duration => "duration reached",
             Stop::SourceEnded => "source ended",
@@ -422,6 +415,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
         c.non_finite,
         c.saturated,
         c.dropped,
+        headers_read(final_stats.headers),
         c.rejects,
         if c.rejects_cut > 0 {
             format!(
@@ -474,6 +468,16 @@ fn rate_differs(s: &SourceStats, profile: &SensorProfile) -> Option<String> {
         .map(|p| rate_warning(measured, p))
 }
 
+/// What the summary says of the header lines this run's source began with (its layout: in
+/// `session.toml`'s counts, not in `rejects.csv`).
+fn headers_read(n: u64) -> String {
+    match n {
+        0 => String::new(),
+        1 => "its header line read as the layout; ".into(),
+        n => format!("{n} header lines read as the layout; "),
+    }
+}
+
 fn set_counts(session: &mut Session, base: &SessionCounts, s: &SourceStats) {
     let c = &mut session.meta_mut().counts;
     c.malformed = base.malformed + s.malformed;
@@ -481,6 +485,7 @@ fn set_counts(session: &mut Session, base: &SessionCounts, s: &SourceStats) {
     c.non_finite = base.non_finite + s.non_finite;
     c.saturated = base.saturated + s.saturated;
     c.dropped = base.dropped + s.dropped;
+    c.headers = base.headers + s.headers;
 }
 
 fn print_status(elapsed: Duration, s: &SourceStats, samples: u64, lost: bool) {

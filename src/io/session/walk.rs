@@ -22,6 +22,7 @@ pub struct SessionEvent {
 /// Reads `events.csv` (a torn last line is left out; any other bad row names its line).
 pub fn read_session_events(dir: &Path) -> Result<Vec<SessionEvent>, SessionError> {
     let path = dir.join(EVENTS_FILE);
+    SessionError::unless_regular(&path, "a session's events must be a regular file")?;
     let text = std::fs::read_to_string(&path).map_err(|e| SessionError::io(&path, "read", &e))?;
     let whole = text.rfind('\n').map_or("", |i| &text[..=i]);
     let mut rows = split_rows(whole).into_iter();
@@ -53,7 +54,8 @@ pub fn read_session_events(dir: &Path) -> Result<Vec<SessionEvent>, SessionError
     Ok(out)
 }
 
-/// Rows with their first line number; a quoted field may hold a line break.
+/// Rows with their first line number (a CRLF line end taken as LF); a quoted field may hold a
+/// line break.
 fn split_rows(text: &str) -> Vec<(usize, String)> {
     let mut rows = Vec::new();
     let mut row = String::new();
@@ -62,6 +64,10 @@ fn split_rows(text: &str) -> Vec<(usize, String)> {
         match c {
             '"' => quoted = !quoted,
             '\n' if !quoted => {
+                // A line saved on Windows ends in CRLF: the same row as its LF line.
+                if row.ends_with('\r') {
+                    row.pop();
+                }
                 rows.push((first, std::mem::take(&mut row)));
                 line += 1;
                 first = line;
@@ -288,6 +294,33 @@ pub fn session_last_t(dir: &Path) -> Result<Option<f64>, SessionError> {
     Ok(last)
 }
 
+/// The newest time the session in `dir` holds: its last sample's (`last_sample_t`, as a read
+/// or a resume found it) or its last whole fix's (`positions.csv`). A resumed clock goes on
+/// after it (see [`resumed_clock_s`]): fixes are fsynced as they come, so a kill can leave
+/// them later than the samples kept, and a clock that went on after the samples alone stamped
+/// the resumed fixes before the crash's last one. A `positions.csv` that is no regular file
+/// (a pipe) is not read: it would be waited on.
+pub fn last_recorded_t(dir: &Path, last_sample_t: Option<f64>) -> Option<f64> {
+    let positions = dir.join(crate::io::gnss::positions::POSITIONS_FILE);
+    let last_fix_t = std::fs::metadata(&positions)
+        .is_ok_and(|m| m.is_file())
+        .then(|| crate::io::gnss::positions::last_fix_t(dir))
+        .flatten();
+    [last_sample_t, last_fix_t]
+        .into_iter()
+        .flatten()
+        .reduce(f64::max)
+}
+
+/// Where a resumed source's clock starts: one sample's step (at `rate_hz`, else 1 ms) after
+/// the newest time the session holds ([`last_recorded_t`]); 0 s for a session without one.
+pub fn resumed_clock_s(last_recorded_t: Option<f64>, rate_hz: Option<f64>) -> f64 {
+    let step_s = rate_hz
+        .filter(|r| r.is_finite() && *r > 0.0)
+        .map_or(0.001, |r| 1.0 / r);
+    last_recorded_t.map_or(0.0, |t| t + step_s)
+}
+
 /// The strips a walk's events leave: a strip begun (its number says where in the walk), ended,
 /// or undone (it and every later one leave); where an unfinished one began; and whether every
 /// kept strip's end named its start as mapped (then that start replaces the start event's time,
@@ -384,6 +417,10 @@ mod tests {
         .unwrap();
         let e = read_session_events(dir.path()).unwrap();
         assert_eq!(e.len(), 3);
+        // Saved on Windows: the same events.
+        let text = std::fs::read_to_string(dir.path().join(EVENTS_FILE)).unwrap();
+        std::fs::write(dir.path().join(EVENTS_FILE), text.replace('\n', "\r\n")).unwrap();
+        assert_eq!(read_session_events(dir.path()).unwrap(), e);
         assert_eq!(e[0].detail, "stake \"A\", north");
         assert_eq!(e[1].kind, Some(EventKind::StripStart));
         assert_eq!(e[2].kind, None);
