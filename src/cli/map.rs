@@ -667,6 +667,24 @@ pub(super) fn map_options(args: &Args, plan: Plan, targets: TargetOptions) -> Ma
     }
 }
 
+/// Refuses a map of `file` whose points cover less ground than cells of `cell_m` can show;
+/// the warning for a small one ([`crate::survey::grid::coverage`]). Before anything is
+/// written: no file is left behind of a map that was refused.
+pub(super) fn walk_coverage(
+    file: &Path,
+    points: &[crate::survey::pipeline::SurveyPoint],
+    cell_m: f64,
+) -> anyhow::Result<Option<String>> {
+    use crate::survey::grid::{Coverage, coverage};
+    let xs: Vec<f64> = points.iter().map(|p| p.x_m).collect();
+    let ys: Vec<f64> = points.iter().map(|p| p.y_m).collect();
+    match coverage(&xs, &ys, cell_m) {
+        Coverage::Mappable => Ok(None),
+        Coverage::Small(w) => Ok(Some(w)),
+        Coverage::TooSmall(why) => bail!("{}: {why}", file.display()),
+    }
+}
+
 /// Writes the files asked for and prints the report of `map` (made from `samples` samples,
 /// `rows_left_out` rows refused), `pre_warnings` before the map's own.
 pub(super) fn emit(
@@ -677,6 +695,8 @@ pub(super) fn emit(
     pre_warnings: Vec<String>,
     gnss: Option<super::gnss_args::GnssReport>,
 ) -> anyhow::Result<()> {
+    let mut warnings = pre_warnings;
+    warnings.extend(walk_coverage(&args.file, &map.points, map.grid.cell_m)?);
     let mut files = bundle_files(&args.out);
     if let Some(p) = &args.points_out {
         files.push((BundlePart::Points, p.clone()));
@@ -687,7 +707,6 @@ pub(super) fn emit(
         points: &map.points,
     };
     let written = write_bundle(&bundle, &files)?;
-    let mut warnings = pre_warnings;
     warnings.extend(map.warnings.iter().cloned());
     let report = Report {
         file: args.file.display().to_string(),

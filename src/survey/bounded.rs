@@ -12,14 +12,15 @@
 //!   base-corrected, exactly as the in-memory path computes it) are held only while that strip
 //!   is walked, then positioned, smoothed and binned by the same [`process_strip`]. Levelling by
 //!   each strip's median is exact: the median is over the strip's bins, which are kept.
-//! - The bins are folded into a bounded point set ([`super::thin`]: one representative per
-//!   sub-cell) before the triangulation, so walking an area twice does not double it.
+//! - The bins are gridded as the in-memory map grids them (not folded into sub-cells: that
+//!   moved a strip's short last bin, and with it the grid's edge row; the bins are kept for
+//!   the medians anyway, one per bin's length walked).
 //!
 //! Pure: the caller reads the file (twice) and hands the blocks in, in order.
 
 use super::pipeline::{
-    Levelling, MapOptions, ProcessedStrip, SurveyError, SurveyMap, finish_map_thinned,
-    level_and_despike, process_strip,
+    Levelling, MapOptions, ProcessedStrip, SurveyError, SurveyMap, finish_map, level_and_despike,
+    process_strip,
 };
 use super::process::{BaseStation, median};
 use super::segment::{SegmentMethod, Segmentation, StripSpan, segment};
@@ -298,25 +299,16 @@ impl<'a> StripPass<'a> {
         seg: Segmentation,
         warnings: Vec<String>,
     ) -> Result<SurveyMap, SurveyError> {
-        self.finish_with(seg, warnings, true)
+        self.finish_unthinned(seg, warnings)
     }
 
-    /// [`StripPass::finish`] with every strip's bins kept as the map's points, not folded
-    /// into sub-cells: the in-memory map's points, for a map re-positioned by GNSS (which
-    /// places each point by its time, then folds them: `gnss_map::reposition_by_gnss_thinned`).
+    /// [`StripPass::finish`]: every strip's bins kept as the map's points, as the in-memory
+    /// map keeps them, for a map re-positioned by GNSS too (which places each point by its
+    /// time, then folds them: `gnss_map::reposition_by_gnss_thinned`).
     pub fn finish_unthinned(
-        self,
-        seg: Segmentation,
-        warnings: Vec<String>,
-    ) -> Result<SurveyMap, SurveyError> {
-        self.finish_with(seg, warnings, false)
-    }
-
-    fn finish_with(
         mut self,
         seg: Segmentation,
         mut warnings: Vec<String>,
-        thinned: bool,
     ) -> Result<SurveyMap, SurveyError> {
         if let Some(span) = self.spans.get(self.next).copied()
             && !self.times.is_empty()
@@ -333,11 +325,7 @@ impl<'a> StripPass<'a> {
             level_and_despike(s, global, o.despike, o.absolute);
         }
         super::pipeline::segmentation_warnings(&seg, o.plan.strips, &mut warnings)?;
-        if thinned {
-            finish_map_thinned(seg, self.strips, warnings, o)
-        } else {
-            super::pipeline::finish_map(seg, self.strips, warnings, o)
-        }
+        finish_map(seg, self.strips, warnings, o)
     }
 }
 

@@ -122,6 +122,10 @@ pub enum GridError {
     Triangulation(String),
 }
 
+/// How far, in cells, a grid reaches past its outermost points to take in a cell centre there
+/// (see [`grid_points`]).
+pub const EDGE_CELLS: f64 = 0.1;
+
 /// Most cells a grid may have (a 10 km² area at 0.125 m would be 640 M cells).
 pub const MAX_CELLS: usize = 50_000_000;
 
@@ -174,8 +178,16 @@ pub fn grid_points(
         ymax = ymax.max(v.pos.y);
     }
     let cell = options.cell_m;
-    let nx = ((xmax - xmin) / cell).floor() + 1.0;
-    let ny = ((ymax - ymin) / cell).floor() + 1.0;
+    // Snap the origin to a multiple of the cell so grids of one site line up: the first cell
+    // centre at or below a tenth of a cell under the lowest point, the last at or past a
+    // tenth of a cell short of the highest. Without that tenth, a walk's edge a millimetre
+    // either side of a cell centre (a strip's last bin, the bounded map's strip ends found on
+    // its 100 Hz sketch) gave the held and the bounded map grids a row apart.
+    let snap = EDGE_CELLS;
+    let x0 = ((xmin / cell) - snap).ceil() * cell;
+    let y0 = ((ymin / cell) - snap).ceil() * cell;
+    let nx = ((xmax - x0) / cell + snap).floor().max(0.0) + 1.0;
+    let ny = ((ymax - y0) / cell + snap).floor().max(0.0) + 1.0;
     if nx * ny > MAX_CELLS as f64 {
         return Err(GridError::TooLarge {
             nx: nx as usize,
@@ -183,10 +195,16 @@ pub fn grid_points(
             cell_m: cell,
         });
     }
-    // Snap the origin to a multiple of the cell so grids of one site line up.
-    let x0 = (xmin / cell).ceil() * cell;
-    let y0 = (ymin / cell).ceil() * cell;
-    let mut grid = Grid::blank(x0, xmax, y0, ymax, cell);
+    let mut grid = Grid::blank(
+        x0,
+        x0 + (nx - 1.0) * cell,
+        y0,
+        y0 + (ny - 1.0) * cell,
+        cell,
+    );
+    // `blank` floors the span: the counts above are meant, not a float's rounding of them.
+    (grid.nx, grid.ny) = (nx as usize, ny as usize);
+    grid.values = vec![f64::NAN; grid.nx * grid.ny];
     let tri: DelaunayTriangulation<Vertex> = DelaunayTriangulation::bulk_load(verts.clone())
         .map_err(|e| GridError::Triangulation(format!("{e:?}")))?;
     let max_edge = options
@@ -207,6 +225,58 @@ pub fn grid_points(
         splat(&mut grid, &verts);
     }
     Ok(grid)
+}
+
+/// What a walk's extent lets a grid of a given cell show ([`coverage`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Coverage {
+    /// Enough for a map.
+    Mappable,
+    /// A map, but a small one: said beside it.
+    Small(String),
+    /// Less than the grid can show: no map is made.
+    TooSmall(String),
+}
+
+/// Fewer cells than this along the walk's longer side: no map (at most 2 × 2 cells of what
+/// is, in effect, one place).
+pub const MAP_MIN_CELLS: f64 = 2.0;
+/// Fewer cells than this across (the shorter side), or than [`MAP_SMALL_LONG_CELLS`] along:
+/// a map, said to be small.
+pub const MAP_SMALL_CELLS: f64 = 4.0;
+/// See [`MAP_SMALL_CELLS`].
+pub const MAP_SMALL_LONG_CELLS: f64 = 10.0;
+
+/// Whether the points `(xs, ys)` cover enough ground for a map of `cell_m` cells: a walker who
+/// stood still (or walked less than a strip) gives a grid of one or two cells that looks like
+/// a map. The extent is that of the finite points; `TooSmall` when its longer side is under
+/// [`MAP_MIN_CELLS`] cells, `Small` when its shorter side is under [`MAP_SMALL_CELLS`] or its
+/// longer under [`MAP_SMALL_LONG_CELLS`].
+pub fn coverage(xs: &[f64], ys: &[f64], cell_m: f64) -> Coverage {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for (&x, &y) in xs.iter().zip(ys) {
+        if x.is_finite() && y.is_finite() {
+            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+        }
+    }
+    if !(x1 >= x0 && y1 >= y0 && cell_m > 0.0) {
+        return Coverage::Mappable;
+    }
+    let (w, h) = (x1 - x0, y1 - y0);
+    let covers = format!("the walk covers only {w:.1} m × {h:.1} m");
+    if w.max(h) < MAP_MIN_CELLS * cell_m {
+        Coverage::TooSmall(format!(
+            "{covers}: no map can be made from it (cells of {cell_m} m need at least {:.2} m of walk)",
+            MAP_MIN_CELLS * cell_m
+        ))
+    } else if w.min(h) < MAP_SMALL_CELLS * cell_m || w.max(h) < MAP_SMALL_LONG_CELLS * cell_m {
+        let (nx, ny) = ((w / cell_m).floor() + 1.0, (h / cell_m).floor() + 1.0);
+        Coverage::Small(format!(
+            "{covers} ({nx} × {ny} cells of {cell_m} m): a small map, too small to show an anomaly's shape"
+        ))
+    } else {
+        Coverage::Mappable
+    }
 }
 
 fn longest_edge2(a: &Vertex, b: &Vertex, c: &Vertex) -> f64 {

@@ -31,7 +31,7 @@ pub fn median_step_m(xs: &[f64], ys: &[f64]) -> f64 {
 /// Lines found from the track: a new line where the track jumps (more than 10 median steps:
 /// the walk back of a parallel pattern; a jump onward along the line is a hole in it) or turns
 /// back on itself (the track over a chord of a few times its jitter against the line's running
-/// direction once the line is over a metre long: the turn of a zig-zag). See [`TurnSplitter`].
+/// direction once the line is over [`MIN_RUN_M`] long: the turn of a zig-zag). See [`TurnSplitter`].
 pub fn lines_from_turns(xs: &[f64], ys: &[f64]) -> Vec<u32> {
     let n = xs.len().min(ys.len());
     let mut split = TurnSplitter::new(median_step_m(&xs[..n], &ys[..n]));
@@ -73,6 +73,12 @@ const EXACT_JITTER_M: f64 = 1e-6;
 /// A jump forward (within 60° of the line's direction) of up to this many jump lengths is a
 /// hole in the line (a receiver's dropout, a logger's pause), not a new line.
 const HOLE_JUMPS: f64 = 5.0;
+/// A turn back is judged once the line has run this far from its start (its turn), m: its
+/// running direction is then sure against a chord's. It was a metre, and a zig-zag of 1.0 m
+/// strips (21 of them at 0.5 m spacing, mm of jitter) gave 19 lines: a strip's run from its
+/// turn to the chord's start, a chord short of its end, is never quite a metre, so some turns
+/// were not judged at all and two strips went as one (no word said).
+const MIN_RUN_M: f64 = 0.5;
 /// Most earlier points held for the chord (standing still, the chord never grows long enough:
 /// nothing is judged, and no more than this is held).
 const RECENT_MAX: usize = 256;
@@ -139,8 +145,8 @@ impl TurnSplitter {
         if let Some(from) = new_line {
             self.new_line_at(here);
             // A turn is found a chord past it: the new line's run counts from the turn (the
-            // chord's start), or a strip little over a metre long would end before its run
-            // passed a metre, its turn be missed, and every later strip join it.
+            // chord's start), or a short strip would end before its run passed
+            // [`MIN_RUN_M`], its turn be missed, and every later strip join it.
             self.start = Some(from);
         } else {
             self.prev = Some(here);
@@ -167,14 +173,14 @@ impl TurnSplitter {
     }
 
     /// The chord's start when the track from it to `here` goes back against the line's
-    /// running direction (its start `s` to the chord's start), the line over a metre long.
+    /// running direction (its start `s` to the chord's start), the line over [`MIN_RUN_M`].
     fn turns_back(&mut self, here: [f64; 2], s: [f64; 2]) -> Option<[f64; 2]> {
         let a = self.chord_from(here)?;
         let (cx, cy) = (here[0] - a[0], here[1] - a[1]);
         let c = norm(cx, cy);
         let (ux, uy) = (a[0] - s[0], a[1] - s[1]);
         let run = norm(ux, uy);
-        (run > 1.0 && c > 0.0 && (cx * ux + cy * uy) / (c * run) < -0.5).then_some(a)
+        (run > MIN_RUN_M && c > 0.0 && (cx * ux + cy * uy) / (c * run) < -0.5).then_some(a)
     }
 
     /// The latest earlier point at least [`Self::chord_m`] (and more than 0) from `here`; the
@@ -383,8 +389,8 @@ mod tests {
     }
 
     /// A zig-zag of short strips (`length_m`, 0.1 m steps, 0.5 m apart) with a few mm of
-    /// jitter (a fixed pseudo-random sequence): a metre-and-a-bit strip is still a line (a
-    /// turn is judged once a line runs over a metre: strips of a metre or less are not split).
+    /// jitter (a fixed pseudo-random sequence): a metre strip is still a line (a turn is
+    /// judged once a line runs over [`MIN_RUN_M`]).
     fn short_noisy_zigzag(strips: usize, length_m: f64, jitter_m: f64) -> (Vec<f64>, Vec<f64>) {
         let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
         let mut noise = || {
@@ -407,7 +413,7 @@ mod tests {
 
     #[test]
     fn short_strips_with_jitter_are_lines() {
-        for length_m in [1.2, 1.5, 2.0] {
+        for length_m in [0.8, 1.0, 1.2, 1.5, 2.0] {
             let (xs, ys) = short_noisy_zigzag(21, length_m, 0.005);
             let spans = line_spans(&lines_from_turns(&xs, &ys));
             assert_eq!(spans.len(), 21, "{length_m} m strips: {spans:?}");

@@ -352,31 +352,9 @@ pub(super) fn segmentation_warnings(
 
 pub fn finish_map(
     seg: Segmentation,
-    strips: Vec<ProcessedStrip>,
-    warnings: Vec<String>,
-    o: &MapOptions,
-) -> Result<SurveyMap, SurveyError> {
-    finish_map_with(seg, strips, warnings, o, None)
-}
-
-/// [`finish_map`] with the points folded into sub-cells ([`super::thin`]) before gridding: the
-/// bounded path's, whose point count follows the map's area.
-pub fn finish_map_thinned(
-    seg: Segmentation,
-    strips: Vec<ProcessedStrip>,
-    warnings: Vec<String>,
-    o: &MapOptions,
-) -> Result<SurveyMap, SurveyError> {
-    let sub_m = super::thin::sub_cell_m(o.cell(), o.bin());
-    finish_map_with(seg, strips, warnings, o, Some(sub_m))
-}
-
-fn finish_map_with(
-    seg: Segmentation,
     mut strips: Vec<ProcessedStrip>,
     mut warnings: Vec<String>,
     o: &MapOptions,
-    sub_cell_m: Option<f64>,
 ) -> Result<SurveyMap, SurveyError> {
     for s in &strips {
         if s.report.geometry.cut_short {
@@ -397,10 +375,12 @@ fn finish_map_with(
     if o.destagger && stagger_m.is_none() {
         warnings.push("destagger: no clear offset between opposite strips; none applied".into());
     }
-    let mut points = points_of(&strips);
-    if let Some(sub_m) = sub_cell_m {
-        points = super::thin::thin_points(&points, sub_m);
-    }
+    // The bins as they are, held or bounded: a strip's bins are one a bin's length walked and
+    // its x is its own, so folding them into sub-cells left out nothing but a strip's short
+    // last bin, folded into the one before — the walk's edge moved in by a few cm, and the
+    // bounded grid lost the held one's edge row. (The bins are held either way: each strip's
+    // median is taken over them.)
+    let points = points_of(&strips);
     let (grid, targets) = grid_and_targets(&points, o)?;
     warnings.extend(outside_hull_warning(&targets));
     Ok(SurveyMap {

@@ -208,9 +208,112 @@ pub fn cell_for_spacing_m(spacing_m: f64) -> f64 {
     (spacing_m / 4.0).min(0.25)
 }
 
+/// What a map says when it found `lengths.len()` lines (or strips: `noun`) where the plan has
+/// `planned`, naming the likely culprits: with fewer, the lines at least [`MERGED_SHARE`] of
+/// the typical (median) length — two strips taken as one, a turn missed; with more, those
+/// under [`CUT_SHARE`] of it — a strip cut in two. `lengths` in walking order, in any unit
+/// (metres, samples). None when the counts agree or nothing is planned.
+pub fn line_count_warning(noun: &str, lengths: &[f64], planned: usize) -> Option<String> {
+    let found = lengths.len();
+    if planned == 0 || found == planned {
+        return None;
+    }
+    let mut sorted: Vec<f64> = lengths.iter().copied().filter(|l| l.is_finite()).collect();
+    sorted.sort_by(f64::total_cmp);
+    let typical = sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN);
+    let pick = |keep: &dyn Fn(f64) -> bool| -> Vec<usize> {
+        (0..found)
+            .filter(|&k| typical > 0.0 && keep(lengths[k] / typical))
+            .map(|k| k + 1)
+            .collect()
+    };
+    let (which, why) = if found < planned {
+        (
+            pick(&|r| r >= MERGED_SHARE),
+            "may each be two strips merged (a turn not found)",
+        )
+    } else {
+        (
+            pick(&|r| r < CUT_SHARE),
+            "are under half the others' length (a strip cut in two, or a stretch walked again)",
+        )
+    };
+    let head = format!("{found} {noun} found, the plan has {planned}");
+    Some(match which_named(noun, &which, why) {
+        Some(tail) => format!("{head}: {tail}"),
+        None => format!(
+            "{head}: the map's {noun} are not the plan's strips (check the turns and the plan)"
+        ),
+    })
+}
+
+/// [`line_count_warning`]'s naming of the lines to doubt alone ("lines 7 and 8 may each be
+/// two strips merged (…)"), for a report that already says the counts; None when no line
+/// stands out.
+pub fn line_count_doubt(noun: &str, lengths: &[f64], planned: usize) -> Option<String> {
+    let w = line_count_warning(noun, lengths, planned)?;
+    (!w.ends_with("(check the turns and the plan)"))
+        .then(|| w.split_once(": ").map(|(_, t)| t.to_string()))
+        .flatten()
+}
+
+fn which_named(noun: &str, which: &[usize], why: &str) -> Option<String> {
+    if which.is_empty() {
+        return None;
+    }
+    let single = noun.strip_suffix('s').unwrap_or(noun);
+    let named = name_list(which);
+    Some(if which.len() == 1 {
+        let why = why.replacen("are ", "is ", 1).replacen("may each ", "may ", 1);
+        format!("{single} {named} {why}")
+    } else {
+        format!("{noun} {named} {why}")
+    })
+}
+
+/// A line at least this share of the typical length is likely two strips in one.
+pub const MERGED_SHARE: f64 = 1.6;
+/// A line under this share of the typical length is likely part of a strip.
+pub const CUT_SHARE: f64 = 0.5;
+
+/// "3", "3 and 7", "3, 7 and 9"; past eight, the first eight and how many in all.
+fn name_list(n: &[usize]) -> String {
+    const LISTED: usize = 8;
+    let words: Vec<String> = n.iter().take(LISTED).map(|k| k.to_string()).collect();
+    if n.len() > LISTED {
+        return format!("{} … ({} in all)", words.join(", "), n.len());
+    }
+    match words.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+        _ => words.join(""),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_line_count_off_the_plan_names_the_lines_to_doubt() {
+        let mut l = vec![20.0; 19];
+        l[6] = 41.0;
+        l[7] = 40.0;
+        assert_eq!(
+            line_count_warning("lines", &l, 21).as_deref(),
+            Some("19 lines found, the plan has 21: lines 7 and 8 may each be two strips merged (a turn not found)")
+        );
+        l[7] = 20.0;
+        assert_eq!(
+            line_count_warning("strips", &l, 20).as_deref(),
+            Some("19 strips found, the plan has 20: strip 7 may be two strips merged (a turn not found)")
+        );
+        let mut more = vec![20.0; 22];
+        more[3] = 4.0;
+        assert!(line_count_warning("lines", &more, 21).unwrap().contains("line 4 is under half"));
+        assert_eq!(line_count_warning("lines", &more, 22), None);
+        assert_eq!(line_count_warning("lines", &more, 0), None);
+        assert!(line_count_warning("lines", &[20.0; 19], 21).unwrap().contains("not the plan's strips"));
+    }
 
     #[test]
     fn default_plan_is_valid() {

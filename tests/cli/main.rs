@@ -16,6 +16,7 @@ mod gnss_lines;
 mod map;
 mod map_gnss_session;
 mod map_planned_gnss_session;
+mod map_warn;
 mod positioned;
 mod profiles;
 mod record;

@@ -20,6 +20,8 @@ pub struct WalkSpec {
     /// `rtk` (2 cm white) or `autonomous` (1.5 m wandering over a minute).
     pub grade: &'static str,
     pub gnss_rate_hz: f64,
+    /// The magnetometer's sample rate, Hz.
+    pub sample_rate_hz: f64,
     /// Amplitude of the antenna's sway about the walker, each axis, m (0: none).
     pub sway_m: f64,
     /// Period of the sway, s (a pole rocking with the gait, slower than the fixes).
@@ -36,6 +38,7 @@ impl WalkSpec {
             length_m: 20.0,
             grade: "rtk",
             gnss_rate_hz,
+            sample_rate_hz: 100.0,
             sway_m: 0.03,
             sway_period_s: 2.5,
             seed: 7,
@@ -44,15 +47,20 @@ impl WalkSpec {
 
     /// A short name for files and messages.
     pub fn name(&self) -> String {
+        let samples = if self.sample_rate_hz == 100.0 {
+            String::new()
+        } else {
+            format!("-{}sps", self.sample_rate_hz)
+        };
         format!(
-            "{}x{}-{}-{}hz",
+            "{}x{}-{}-{}hz{samples}",
             self.strips, self.spacing_m, self.grade, self.gnss_rate_hz
         )
     }
 }
 
-/// The walk of `spec` simulated in `root` (100 samples a second, one weak dipole mid-site) and
-/// written as a headless session; the session's directory.
+/// The walk of `spec` simulated in `root` (`sample_rate_hz` samples a second, one weak dipole
+/// mid-site) and written as a headless session; the session's directory.
 pub fn headless_walk(root: &Path, spec: &WalkSpec) -> PathBuf {
     let name = spec.name();
     let (survey, log) = (
@@ -69,7 +77,7 @@ pub fn headless_walk(root: &Path, spec: &WalkSpec) -> PathBuf {
         "--sensor",
         "generic",
         "--rate",
-        "100",
+        &spec.sample_rate_hz.to_string(),
         "--strips",
         &spec.strips.to_string(),
         "--spacing",
@@ -104,7 +112,12 @@ pub fn headless_walk(root: &Path, spec: &WalkSpec) -> PathBuf {
         Some(sim_frame()),
     );
     let dir = root.join(format!("session-{name}"));
-    write_headless_session(&dir, &survey_samples(&survey), &swayed(&fixes, spec));
+    write_headless_session_at(
+        &dir,
+        spec.sample_rate_hz,
+        &survey_samples(&survey),
+        &swayed(&fixes, spec),
+    );
     dir
 }
 
@@ -138,7 +151,12 @@ pub fn swayed(fixes: &[Fix], spec: &WalkSpec) -> Vec<Fix> {
 /// A headless session in `dir`: `samples` and `fixes` (their `t` on the samples' clock), the
 /// receiver's `[gnss]` with its frame, no plan — as `record --gnss` writes one.
 pub fn write_headless_session(dir: &Path, samples: &[Sample], fixes: &[Fix]) {
-    write_gnss_session(dir, 100.0, samples, Some(fixes), GnssMeta::default(), None);
+    write_headless_session_at(dir, 100.0, samples, fixes);
+}
+
+/// [`write_headless_session`] of samples taken `rate_hz` times a second.
+pub fn write_headless_session_at(dir: &Path, rate_hz: f64, samples: &[Sample], fixes: &[Fix]) {
+    write_gnss_session(dir, rate_hz, samples, Some(fixes), GnssMeta::default(), None);
 }
 
 /// What `map SESSION --json` made of a walk's lines.

@@ -9,6 +9,7 @@
 
 pub mod cmd;
 pub mod data;
+pub mod esri;
 pub mod fixtures;
 pub mod gnss;
 pub mod gnss_session;

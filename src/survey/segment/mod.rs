@@ -70,8 +70,17 @@ pub fn segment(
         }
     }
     if seg.found() != planned {
+        // Each strip's duration: one twice the others' is likely two strips and a missed turn.
+        let t = |i: usize| times.get(i.min(n.saturating_sub(1))).copied().unwrap_or(0.0);
+        let lengths: Vec<f64> = seg
+            .strips
+            .iter()
+            .map(|s| t(s.end.saturating_sub(1)) - t(s.start))
+            .collect();
+        let doubt = super::plan::line_count_doubt("strips", &lengths, planned)
+            .map_or(String::new(), |d| format!(": {d}"));
         seg.notes.push(format!(
-            "{} strips found but {} planned",
+            "{} strips found but {} planned{doubt}",
             seg.found(),
             planned
         ));

@@ -1,0 +1,174 @@
+//! `map` and `grid` never give a plausible-looking map the data cannot support without saying
+//! so. Seen on main: a walk of a few decimetres gave a 1 × 1 or 5 × 7 grid and no word; a
+//! headless walk mapped with `--strips N` said nothing of finding other than N lines; the held
+//! (`--in-memory`) and the bounded (`--bounded`) map of one recording were a row apart at
+//! their edge (a strip's short last bin folded into a sub-cell by the bounded map only).
+
+use crate::support::cmd::{json, run_no_color as run, text};
+use crate::support::esri::{EsriGrid, read_esri};
+use crate::support::gnss_walk::{WalkSpec, headless_walk, map_walk};
+use crate::support::tmp::{arg, tmp};
+
+/// `fluxmap simulate survey` of `strips` strips `length_m` long, `spacing_m` apart, at
+/// `rate_hz`, one target mid-site, to `name` in `dir`.
+fn simulate(
+    dir: &tempfile::TempDir,
+    name: &str,
+    strips: usize,
+    spacing_m: f64,
+    length_m: f64,
+    rate_hz: f64,
+) -> String {
+    let mid = (0.5 * (strips as f64 - 1.0) * spacing_m, 0.5 * length_m);
+    let out = arg(dir, name);
+    let o = run(&[
+        "simulate",
+        "survey",
+        "--sensor",
+        "generic",
+        "--rate",
+        &rate_hz.to_string(),
+        "--strips",
+        &strips.to_string(),
+        "--spacing",
+        &spacing_m.to_string(),
+        "--length",
+        &length_m.to_string(),
+        "--target",
+        &format!("{},{},0.8,1.0", mid.0, mid.1),
+        "--seed",
+        "5",
+        "-o",
+        &out,
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    out
+}
+
+/// `map FILE --uncalibrated --strips … --spacing … --speed 1` plus `extra`.
+fn map_file(file: &str, strips: usize, spacing_m: f64, extra: &[&str]) -> std::process::Output {
+    let mut a: Vec<String> = [
+        "map",
+        file,
+        "--uncalibrated",
+        "--speed",
+        "1",
+        "--strips",
+        &strips.to_string(),
+        "--spacing",
+        &spacing_m.to_string(),
+    ]
+    .map(String::from)
+    .to_vec();
+    a.extend(extra.iter().map(|s| s.to_string()));
+    run(&a)
+}
+
+#[test]
+fn a_walk_of_a_few_decimetres_is_refused_or_said_to_be_small() {
+    let dir = tmp();
+    // One strip 0.4 m long: a walker who hardly moved.
+    let file = simulate(&dir, "short.csv", 1, 0.2, 0.4, 100.0);
+    let grid = arg(&dir, "short.asc");
+    // Its strips stretched to the 0.4 m planned. Cells of 0.25 m: less than two of them
+    // walked. No map, and no grid left behind.
+    let o = map_file(&file, 1, 0.2, &["--length", "0.4", "--cell", "0.25", "--grid-out", &grid]);
+    let said = text(&o);
+    assert!(!o.status.success(), "{said}");
+    assert!(said.contains("the walk covers only 0."), "{said}");
+    assert!(said.contains("no map can be made from it"), "{said}");
+    assert!(!std::path::Path::new(&grid).exists(), "a refused map wrote {grid}");
+    // At the plan's own 5 cm cells: a map, said to be small, once in the text and once in JSON.
+    let o = map_file(&file, 1, 0.2, &["--length", "0.4"]);
+    let said = text(&o);
+    assert!(o.status.success(), "{said}");
+    assert_eq!(said.matches("the walk covers only").count(), 1, "{said}");
+    assert!(said.contains("warning: the walk covers only"), "{said}");
+    let r = json(&map_file(&file, 1, 0.2, &["--length", "0.4", "--json"]));
+    let small: Vec<&str> = r["warnings"]
+        .as_array()
+        .expect("warnings")
+        .iter()
+        .filter_map(|w| w.as_str())
+        .filter(|w| w.contains("the walk covers only"))
+        .collect();
+    assert_eq!(small.len(), 1, "{}", r["warnings"]);
+    assert!(small[0].contains("a small map"), "{}", small[0]);
+}
+
+#[test]
+fn a_survey_of_its_planned_size_says_nothing_of_its_size() {
+    let dir = tmp();
+    let file = simulate(&dir, "site.csv", 6, 0.5, 12.0, 100.0);
+    let o = map_file(&file, 6, 0.5, &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!text(&o).contains("covers only"), "{}", text(&o));
+}
+
+/// A headless walk mapped with `--strips N`: lines found off N are said, naming none when
+/// none stands out; lines found as planned say nothing.
+#[test]
+fn lines_found_off_the_strips_planned_on_the_command_line_are_said() {
+    let root = tmp();
+    let spec = WalkSpec {
+        spacing_m: 0.5,
+        length_m: 12.0,
+        ..WalkSpec::rtk(6, 10.0)
+    };
+    let dir = headless_walk(root.path(), &spec);
+    let planned = map_walk(&dir, &["--strips", "6"]);
+    assert_eq!(planned.lines, 6, "{}", planned.said);
+    assert!(!planned.said.contains("the plan has"), "{}", planned.said);
+    let off = map_walk(&dir, &["--strips", "7"]);
+    let said = off.report["warnings"].to_string();
+    assert_eq!(said.matches("6 lines found, the plan has 7").count(), 1, "{said}");
+}
+
+/// Two ESRI grids the same cell by cell: the same header, the same blank cells, and values
+/// within `tol_nt`.
+fn assert_same_grid(held: &EsriGrid, bounded: &EsriGrid, tol_nt: f64, what: &str) {
+    assert_eq!(
+        (held.ncols, held.nrows, held.cell_m),
+        (bounded.ncols, bounded.nrows, bounded.cell_m),
+        "{what}: shapes"
+    );
+    assert!(
+        (held.xll_m - bounded.xll_m).abs() < 1e-9 && (held.yll_m - bounded.yll_m).abs() < 1e-9,
+        "{what}: origins ({}, {}) and ({}, {})",
+        held.xll_m,
+        held.yll_m,
+        bounded.xll_m,
+        bounded.yll_m
+    );
+    for (j, (a, b)) in held.rows.iter().zip(&bounded.rows).enumerate() {
+        for (i, (u, v)) in a.iter().zip(b).enumerate() {
+            assert_eq!(u.is_nan(), v.is_nan(), "{what}: cell ({i}, row {j} from the north) {u} vs {v}");
+            if u.is_finite() {
+                assert!((u - v).abs() <= tol_nt, "{what}: cell ({i}, row {j}): {u} vs {v}");
+            }
+        }
+    }
+}
+
+/// The held and the bounded map of one recording, cell by cell: at 100 Hz the bounded map's
+/// sketch is the recording, so the grids are the same to the digit; above it, strip ends come
+/// at the sketch's 10 ms, which moves values by a centimetre's gradient at most.
+#[test]
+fn held_and_bounded_grids_agree_cell_by_cell_edge_rows_included() {
+    let dir = tmp();
+    let file = simulate(&dir, "w100.csv", 7, 0.5, 12.3, 100.0);
+    for extra in [&["--length", "12.3"][..], &[], &["--cell", "0.3", "--length", "12.3"]] {
+        let grids: Vec<EsriGrid> = ["--in-memory", "--bounded"]
+            .iter()
+            .map(|path| {
+                let g = arg(&dir, &format!("g{path}.asc"));
+                let mut a = vec![*path, "--grid-out", &g];
+                a.extend(extra);
+                let o = map_file(&file, 7, 0.5, &a);
+                assert!(o.status.success(), "{path}: {}", text(&o));
+                read_esri(std::path::Path::new(&g))
+            })
+            .collect();
+        assert_same_grid(&grids[0], &grids[1], 0.0, &format!("100 Hz {extra:?}"));
+    }
+}
