@@ -244,12 +244,21 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
         // The field's declination was given from the survey's +y; the grid's +y is now north.
         topt.field.declination_deg += p.azimuth_deg;
     }
+    let cell_m = out.cell.unwrap_or(0.25);
+    // Too little ground for a map refused, a small one said (as `map` does).
+    match crate::survey::grid::coverage(&xs, &ys, cell_m) {
+        crate::survey::grid::Coverage::Mappable => {}
+        crate::survey::grid::Coverage::Small(w) => warnings.push(w),
+        crate::survey::grid::Coverage::TooSmall(why) => {
+            anyhow::bail!("{}: {why}", r.file.display())
+        }
+    }
     let grid = grid_points(
         &xs,
         &ys,
         &processed.value,
         &GridOptions {
-            cell_m: out.cell.unwrap_or(0.25),
+            cell_m,
             max_edge_m: out.max_edge,
         },
     )

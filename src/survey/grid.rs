@@ -195,13 +195,7 @@ pub fn grid_points(
             cell_m: cell,
         });
     }
-    let mut grid = Grid::blank(
-        x0,
-        x0 + (nx - 1.0) * cell,
-        y0,
-        y0 + (ny - 1.0) * cell,
-        cell,
-    );
+    let mut grid = Grid::blank(x0, x0 + (nx - 1.0) * cell, y0, y0 + (ny - 1.0) * cell, cell);
     // `blank` floors the span: the counts above are meant, not a float's rounding of them.
     (grid.nx, grid.ny) = (nx as usize, ny as usize);
     grid.values = vec![f64::NAN; grid.nx * grid.ny];
@@ -253,7 +247,12 @@ pub const MAP_SMALL_LONG_CELLS: f64 = 10.0;
 /// [`MAP_MIN_CELLS`] cells, `Small` when its shorter side is under [`MAP_SMALL_CELLS`] or its
 /// longer under [`MAP_SMALL_LONG_CELLS`].
 pub fn coverage(xs: &[f64], ys: &[f64], cell_m: f64) -> Coverage {
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for (&x, &y) in xs.iter().zip(ys) {
         if x.is_finite() && y.is_finite() {
             (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));

@@ -264,7 +264,9 @@ fn which_named(noun: &str, which: &[usize], why: &str) -> Option<String> {
     let single = noun.strip_suffix('s').unwrap_or(noun);
     let named = name_list(which);
     Some(if which.len() == 1 {
-        let why = why.replacen("are ", "is ", 1).replacen("may each ", "may ", 1);
+        let why = why
+            .replacen("are ", "is ", 1)
+            .replacen("may each ", "may ", 1);
         format!("{single} {named} {why}")
     } else {
         format!("{noun} {named} {why}")
@@ -300,19 +302,31 @@ mod tests {
         l[7] = 40.0;
         assert_eq!(
             line_count_warning("lines", &l, 21).as_deref(),
-            Some("19 lines found, the plan has 21: lines 7 and 8 may each be two strips merged (a turn not found)")
+            Some(
+                "19 lines found, the plan has 21: lines 7 and 8 may each be two strips merged (a turn not found)"
+            )
         );
         l[7] = 20.0;
         assert_eq!(
             line_count_warning("strips", &l, 20).as_deref(),
-            Some("19 strips found, the plan has 20: strip 7 may be two strips merged (a turn not found)")
+            Some(
+                "19 strips found, the plan has 20: strip 7 may be two strips merged (a turn not found)"
+            )
         );
         let mut more = vec![20.0; 22];
         more[3] = 4.0;
-        assert!(line_count_warning("lines", &more, 21).unwrap().contains("line 4 is under half"));
+        assert!(
+            line_count_warning("lines", &more, 21)
+                .unwrap()
+                .contains("line 4 is under half")
+        );
         assert_eq!(line_count_warning("lines", &more, 22), None);
         assert_eq!(line_count_warning("lines", &more, 0), None);
-        assert!(line_count_warning("lines", &[20.0; 19], 21).unwrap().contains("not the plan's strips"));
+        assert!(
+            line_count_warning("lines", &[20.0; 19], 21)
+                .unwrap()
+                .contains("not the plan's strips")
+        );
     }
 
     #[test]

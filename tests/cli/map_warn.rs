@@ -72,12 +72,20 @@ fn a_walk_of_a_few_decimetres_is_refused_or_said_to_be_small() {
     let grid = arg(&dir, "short.asc");
     // Its strips stretched to the 0.4 m planned. Cells of 0.25 m: less than two of them
     // walked. No map, and no grid left behind.
-    let o = map_file(&file, 1, 0.2, &["--length", "0.4", "--cell", "0.25", "--grid-out", &grid]);
+    let o = map_file(
+        &file,
+        1,
+        0.2,
+        &["--length", "0.4", "--cell", "0.25", "--grid-out", &grid],
+    );
     let said = text(&o);
     assert!(!o.status.success(), "{said}");
     assert!(said.contains("the walk covers only 0."), "{said}");
     assert!(said.contains("no map can be made from it"), "{said}");
-    assert!(!std::path::Path::new(&grid).exists(), "a refused map wrote {grid}");
+    assert!(
+        !std::path::Path::new(&grid).exists(),
+        "a refused map wrote {grid}"
+    );
     // At the plan's own 5 cm cells: a map, said to be small, once in the text and once in JSON.
     let o = map_file(&file, 1, 0.2, &["--length", "0.4"]);
     let said = text(&o);
@@ -121,7 +129,11 @@ fn lines_found_off_the_strips_planned_on_the_command_line_are_said() {
     assert!(!planned.said.contains("the plan has"), "{}", planned.said);
     let off = map_walk(&dir, &["--strips", "7"]);
     let said = off.report["warnings"].to_string();
-    assert_eq!(said.matches("6 lines found, the plan has 7").count(), 1, "{said}");
+    assert_eq!(
+        said.matches("6 lines found, the plan has 7").count(),
+        1,
+        "{said}"
+    );
 }
 
 /// Two ESRI grids the same cell by cell: the same header, the same blank cells, and values
@@ -142,9 +154,16 @@ fn assert_same_grid(held: &EsriGrid, bounded: &EsriGrid, tol_nt: f64, what: &str
     );
     for (j, (a, b)) in held.rows.iter().zip(&bounded.rows).enumerate() {
         for (i, (u, v)) in a.iter().zip(b).enumerate() {
-            assert_eq!(u.is_nan(), v.is_nan(), "{what}: cell ({i}, row {j} from the north) {u} vs {v}");
+            assert_eq!(
+                u.is_nan(),
+                v.is_nan(),
+                "{what}: cell ({i}, row {j} from the north) {u} vs {v}"
+            );
             if u.is_finite() {
-                assert!((u - v).abs() <= tol_nt, "{what}: cell ({i}, row {j}): {u} vs {v}");
+                assert!(
+                    (u - v).abs() <= tol_nt,
+                    "{what}: cell ({i}, row {j}): {u} vs {v}"
+                );
             }
         }
     }
@@ -157,7 +176,11 @@ fn assert_same_grid(held: &EsriGrid, bounded: &EsriGrid, tol_nt: f64, what: &str
 fn held_and_bounded_grids_agree_cell_by_cell_edge_rows_included() {
     let dir = tmp();
     let file = simulate(&dir, "w100.csv", 7, 0.5, 12.3, 100.0);
-    for extra in [&["--length", "12.3"][..], &[], &["--cell", "0.3", "--length", "12.3"]] {
+    for extra in [
+        &["--length", "12.3"][..],
+        &[],
+        &["--cell", "0.3", "--length", "12.3"],
+    ] {
         let grids: Vec<EsriGrid> = ["--in-memory", "--bounded"]
             .iter()
             .map(|path| {
@@ -171,4 +194,33 @@ fn held_and_bounded_grids_agree_cell_by_cell_edge_rows_included() {
             .collect();
         assert_same_grid(&grids[0], &grids[1], 0.0, &format!("100 Hz {extra:?}"));
     }
+}
+
+/// `grid POINTS.csv` of points a few centimetres apart (a logger that stood still): refused,
+/// as `map` refuses such a walk; at cells fine enough for them, a small map said once.
+#[test]
+fn grid_of_points_that_hardly_moved_is_refused() {
+    let dir = tmp();
+    let points = arg(&dir, "still.csv");
+    let mut csv = String::from("x,y,value_nt\n");
+    for k in 0..40 {
+        let (x, y) = (0.01 * (k % 5) as f64, 0.01 * (k / 5) as f64);
+        csv.push_str(&format!("{x},{y},{}\n", (k as f64).sin()));
+    }
+    std::fs::write(&points, csv).expect("the points");
+    let o = run(&["grid", &points]);
+    assert!(!o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("no map can be made from it"),
+        "{}",
+        text(&o)
+    );
+    let o = run(&["grid", &points, "--cell", "0.01"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(
+        text(&o).matches("the walk covers only").count(),
+        1,
+        "{}",
+        text(&o)
+    );
 }

@@ -26,10 +26,18 @@ pub fn read_esri(path: &Path) -> EsriGrid {
             let v: f64 = w.next().and_then(|v| v.parse().ok()).expect("a number");
             head.insert(first.to_ascii_lowercase(), v);
         } else {
-            rows.push(line.split_whitespace().map(|v| v.parse().expect("a number")).collect());
+            rows.push(
+                line.split_whitespace()
+                    .map(|v| v.parse().expect("a number"))
+                    .collect(),
+            );
         }
     }
-    let h = |k: &str| *head.get(k).unwrap_or_else(|| panic!("no {k} in {}", path.display()));
+    let h = |k: &str| {
+        *head
+            .get(k)
+            .unwrap_or_else(|| panic!("no {k} in {}", path.display()))
+    };
     let nodata = head.get("nodata_value").copied();
     for r in &mut rows {
         for v in r.iter_mut() {

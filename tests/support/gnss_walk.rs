@@ -156,7 +156,14 @@ pub fn write_headless_session(dir: &Path, samples: &[Sample], fixes: &[Fix]) {
 
 /// [`write_headless_session`] of samples taken `rate_hz` times a second.
 pub fn write_headless_session_at(dir: &Path, rate_hz: f64, samples: &[Sample], fixes: &[Fix]) {
-    write_gnss_session(dir, rate_hz, samples, Some(fixes), GnssMeta::default(), None);
+    write_gnss_session(
+        dir,
+        rate_hz,
+        samples,
+        Some(fixes),
+        GnssMeta::default(),
+        None,
+    );
 }
 
 /// What `map SESSION --json` made of a walk's lines.

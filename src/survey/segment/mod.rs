@@ -71,7 +71,12 @@ pub fn segment(
     }
     if seg.found() != planned {
         // Each strip's duration: one twice the others' is likely two strips and a missed turn.
-        let t = |i: usize| times.get(i.min(n.saturating_sub(1))).copied().unwrap_or(0.0);
+        let t = |i: usize| {
+            times
+                .get(i.min(n.saturating_sub(1)))
+                .copied()
+                .unwrap_or(0.0)
+        };
         let lengths: Vec<f64> = seg
             .strips
             .iter()
