@@ -78,6 +78,9 @@ pub struct PositionedRun<'a> {
     /// `Some(true)`: read in two passes, in bounded memory; `Some(false)`: whole; `None`: by
     /// the file's size ([`bounded::BOUNDED_FROM_BYTES`]).
     pub bounded: Option<bool>,
+    /// The strips a plan on the command line has (`map FILE --strips N`): lines found off it
+    /// are said.
+    pub planned_strips: Option<usize>,
 }
 
 /// A positioned file read and processed, whole or in bounded memory.
@@ -238,6 +241,13 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
     warnings.extend(processed.warnings.iter().cloned());
     if columns.value_kind == ValueKind::Gradient {
         warnings.push("the value is a gradient: targets are placed on its peaks, but depths and moments come from a total-field dipole model and are indicative only".into());
+    }
+    if let Some(planned) = r.planned_strips {
+        warnings.extend(crate::survey::plan::line_count_warning(
+            "lines",
+            &line_lengths_m(&processed),
+            planned,
+        ));
     }
     let (xs, ys) = placed(&processed, placement);
     if let Some(p) = placement {
@@ -526,7 +536,40 @@ pub fn run_map(args: super::map::Args) -> anyhow::Result<()> {
         out: &args.out,
         inputs,
         bounded: bounded_choice(args.bounded, args.in_memory),
+        planned_strips: args.strips,
     })
+}
+
+/// Each line's length, m: the diagonal of its points' extent (the held track's points come in
+/// walking order, the bounded one's sub-cells not: the extent serves both).
+fn line_lengths_m(t: &ProcessedTrack) -> Vec<f64> {
+    let mut boxes = vec![
+        [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY
+        ];
+        t.lines
+    ];
+    for ((&x, &y), &l) in t.x_m.iter().zip(&t.y_m).zip(&t.line) {
+        if let Some(b) = boxes.get_mut(l as usize)
+            && x.is_finite()
+            && y.is_finite()
+        {
+            *b = [b[0].min(x), b[1].max(x), b[2].min(y), b[3].max(y)];
+        }
+    }
+    boxes
+        .iter()
+        .map(|b| {
+            if b[1] >= b[0] {
+                (b[1] - b[0]).hypot(b[3] - b[2])
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 /// `--bounded` / `--in-memory` as the run's choice (`None`: by the file's size).
@@ -560,5 +603,6 @@ pub fn run_grid(
         out,
         inputs: vec![file],
         bounded,
+        planned_strips: None,
     })
 }

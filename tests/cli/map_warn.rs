@@ -224,3 +224,42 @@ fn grid_of_points_that_hardly_moved_is_refused() {
         text(&o)
     );
 }
+
+/// A positioned zig-zag of 21 strips 1.0 m long, 0.5 m apart, a few mm of jitter, 0.1 m
+/// between points: the track's turns were judged only once a line ran over a metre, so two
+/// pairs of strips went as one (19 lines, no word). 21 lines now; `--strips 22` says the
+/// count is off.
+#[test]
+fn metre_strips_are_one_line_each_and_a_count_off_the_plan_is_said() {
+    let dir = tmp();
+    let points = arg(&dir, "metre.csv");
+    let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut noise = || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1);
+        ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.01
+    };
+    let mut csv = String::from("x,y,value_nt\n");
+    for l in 0..21 {
+        for k in 0..=10 {
+            let y = 0.1 * k as f64;
+            let y = if l % 2 == 0 { y } else { 1.0 - y };
+            let (x, y) = (0.5 * l as f64 + noise(), y + noise());
+            csv.push_str(&format!("{x:.4},{y:.4},{:.3}\n", 3.0 * (x - 5.0).sin()));
+        }
+    }
+    std::fs::write(&points, csv).expect("the points");
+    let o = run(&["map", &points, "--strips", "21", "--cell", "0.1"]);
+    let said = text(&o);
+    assert!(o.status.success(), "{said}");
+    assert!(said.contains("231 points on 21 lines"), "{said}");
+    assert!(!said.contains("the plan has"), "{said}");
+    let o = run(&["map", &points, "--strips", "22", "--cell", "0.1"]);
+    let said = text(&o);
+    assert_eq!(
+        said.matches("21 lines found, the plan has 22").count(),
+        1,
+        "{said}"
+    );
+}
