@@ -17,6 +17,7 @@ mod gnss_screening;
 mod map;
 mod map_gnss_session;
 mod map_planned_gnss_session;
+mod map_warn;
 mod positioned;
 mod profiles;
 mod record;
