@@ -553,17 +553,7 @@ mod tests {
     use crate::survey::gnss_track::FixQuality;
 
     fn fix(t: f64, x: f64, y: f64) -> Fix {
-        Fix {
-            t,
-            utc_s: Some(t),
-            lat_deg: 0.0,
-            lon_deg: 0.0,
-            x_m: x,
-            y_m: y,
-            quality: FixQuality::RtkFixed,
-            hdop: Some(0.8),
-            sigma_m: Some(0.02),
-        }
+        Fix::test_at(t, x, y, FixQuality::RtkFixed, Some(0.8), Some(0.02))
     }
 
     /// A zig-zag walk at 1 m/s, 5 fixes a second, `n` fixes, about (x0, y0).

@@ -110,6 +110,31 @@ pub struct Fix {
     pub sigma_m: Option<f64>,
 }
 
+#[cfg(test)]
+impl Fix {
+    /// A fix for the tests: at `t` (also its UTC), at (`x_m`, `y_m`) in the local frame.
+    pub(crate) fn test_at(
+        t: f64,
+        x_m: f64,
+        y_m: f64,
+        quality: FixQuality,
+        hdop: Option<f64>,
+        sigma_m: Option<f64>,
+    ) -> Fix {
+        Fix {
+            t,
+            utc_s: Some(t),
+            lat_deg: 0.0,
+            lon_deg: 0.0,
+            x_m,
+            y_m,
+            quality,
+            hdop,
+            sigma_m,
+        }
+    }
+}
+
 impl Fix {
     /// The σ to carry: the stated one, else the quality's typical one.
     pub fn horizontal_sigma_m(&self) -> f64 {
@@ -283,17 +308,7 @@ mod tests {
     use super::*;
 
     fn fix(t: f64, x: f64, y: f64, q: FixQuality, sigma: Option<f64>) -> Fix {
-        Fix {
-            t,
-            utc_s: Some(t),
-            lat_deg: 0.0,
-            lon_deg: 0.0,
-            x_m: x,
-            y_m: y,
-            quality: q,
-            hdop: Some(0.9),
-            sigma_m: sigma,
-        }
+        Fix::test_at(t, x, y, q, Some(0.9), sigma)
     }
 
     fn walk_north(dt: f64, until: f64, q: FixQuality) -> Vec<Fix> {

@@ -340,17 +340,14 @@ mod tests {
         let mut out = Vec::new();
         let mut t = 0.0;
         let mut push = |t: f64, x: f64, y: f64| {
-            out.push(Fix {
+            out.push(Fix::test_at(
                 t,
-                utc_s: Some(t),
-                lat_deg: 0.0,
-                lon_deg: 0.0,
-                x_m: x,
-                y_m: y,
-                quality: FixQuality::RtkFixed,
-                hdop: Some(0.8),
-                sigma_m: Some(0.02),
-            })
+                x,
+                y,
+                FixQuality::RtkFixed,
+                Some(0.8),
+                Some(0.02),
+            ))
         };
         for _ in 0..10 {
             push(t, 0.0, 0.0);

@@ -384,17 +384,7 @@ mod tests {
     use crate::survey::plan::{Pattern, StartCorner};
 
     fn fix(t: f64, x: f64, y: f64, q: FixQuality, hdop: f64) -> Fix {
-        Fix {
-            t,
-            utc_s: Some(t),
-            lat_deg: 0.0,
-            lon_deg: 0.0,
-            x_m: x,
-            y_m: y,
-            quality: q,
-            hdop: Some(hdop),
-            sigma_m: None,
-        }
+        Fix::test_at(t, x, y, q, Some(hdop), None)
     }
 
     fn plan() -> Plan {
