@@ -55,6 +55,11 @@ impl Offer {
         match self {
             Offer::Resume(s) => {
                 let walk = match s.strips {
+                    // Every strip walked: there is no next strip, the map is what comes back.
+                    Some((done, planned)) if done >= planned => format!(
+                        "Its walk has all {planned} strips: resuming rebuilds their map \
+                         to look at and export."
+                    ),
                     Some((done, planned)) => format!(
                         "Its walk has {done} of {planned} strips: resuming rebuilds their map \
                          and goes on at strip {}.",

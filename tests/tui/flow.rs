@@ -203,6 +203,32 @@ fn the_start_offers_say_what_they_bring_back() {
     assert!(text.contains("goes on at strip 5"), "{text}");
 }
 
+/// A session quit after its last strip (the walk goes on behind the quit question) has no next
+/// strip: the offer says the map comes back, never "goes on at strip 11" of 10.
+#[test]
+fn the_resume_offer_of_a_walk_with_every_strip_walked_offers_the_map() {
+    use fluxmap::tui::offer::{Offer, OfferView, SessionOffer};
+    use fluxmap::tui::theme::Theme;
+    let offer = Offer::Resume(SessionOffer {
+        dir: "/data/sessions/2026-12-13T07-00-00Z".into(),
+        created_utc: "2026-12-13T07:00:00Z".into(),
+        screen: "walk".into(),
+        strips: Some((10, 10)),
+        samples: 812_345,
+    });
+    let text = draw_widget(
+        &OfferView {
+            offer: &offer,
+            theme: Theme::COLOR,
+        },
+        80,
+        24,
+    );
+    assert!(!text.contains("strip 11"), "{text}");
+    assert!(text.contains("all 10 strips"), "{text}");
+    assert!(text.contains("map"), "{text}");
+}
+
 #[test]
 fn the_start_offers_are_answered_with_y_n_or_q() {
     use fluxmap::tui::offer::{Answer, answer};
