@@ -533,7 +533,9 @@ pub(super) fn time_base_notes(dt_s: f64, options: &CalibOptions) -> Vec<String> 
         }
     } else if dt_s > 0.5 {
         notes.push(format!(
-            "the samples are {dt_s:.3} s apart: if the t column is not in seconds (milliseconds?), give the rate with --rate and drop the column"
+            // Said of a file stamped at a rate (no time column) too: it must not ask to drop a
+            // column the file does not have.
+            "the samples are {dt_s:.3} s apart, slow for a hand spin: if the sensor ran faster, give its rate with --rate (a time column in other units than seconds, milliseconds?, is to be removed from the file first)"
         ));
     }
     notes

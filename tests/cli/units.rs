@@ -336,3 +336,22 @@ fn a_sensor_profile_may_say_it_gives_counts_and_the_wmm_gives_the_field() {
     ]);
     assert_fails_saying(&o, "pass --field NT");
 }
+
+/// The real spin has no time column: its rows are stamped at the generic profile's 1 Hz, and the
+/// warning about a slow time base says so, never asking to "drop" a t column it does not have.
+#[test]
+fn a_file_without_a_time_column_is_not_told_to_drop_its_t_column() {
+    let d = tmp();
+    let cal = p(&d, "cal.toml");
+    let o = run(&argv![
+        "calibrate",
+        real_spin(),
+        "--sensor generic --units G -o",
+        cal
+    ]);
+    let all = text(&o);
+    assert!(o.status.success(), "{all}");
+    assert!(all.contains("1.000 s apart"), "{all}");
+    assert!(!all.contains("drop the column"), "{all}");
+    assert!(all.contains("--rate"), "{all}");
+}
