@@ -357,3 +357,26 @@ fn a_positioned_file_with_one_point_5_km_away_screens_it_by_its_line() {
         r["warnings"]
     );
 }
+
+/// Seen by a surveyor: a positions.csv row whose e_m moved 10 km (an edit, a tool that rewrote
+/// the eastings) mapped as if nothing was wrong, without a word: the positions come from
+/// lat_deg/lon_deg, and e_m/n_m are only their copy. A row whose copy disagrees is refused by
+/// its line, so no one believes the file holds what it does not.
+#[test]
+fn a_positions_row_whose_easting_disagrees_with_its_lat_lon_is_refused_by_its_line() {
+    let d = tmp();
+    let (survey, log) = simulate_survey_with_gnss(d.path(), "rtk", 11);
+    let fixes = log_fixes(&log);
+    let csv = write_positions(&d.path().join("edited"), &fixes);
+    let text_of = std::fs::read_to_string(&csv).unwrap();
+    let mut lines: Vec<String> = text_of.lines().map(String::from).collect();
+    let at = lines.len() / 2;
+    let mut f: Vec<String> = lines[at].split(',').map(String::from).collect();
+    f[4] = format!("{:.4}", f[4].parse::<f64>().unwrap() + 10_000.0);
+    lines[at] = f.join(",");
+    std::fs::write(&csv, lines.join("\n") + "\n").unwrap();
+    let o = map_survey(&survey, &csv);
+    assert_fails_saying(&o, &format!("positions.csv, line {}", at + 1));
+    assert_fails_saying(&o, "e_m");
+    assert_fails_saying(&o, "lat_deg");
+}

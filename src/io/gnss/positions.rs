@@ -311,6 +311,38 @@ pub fn day_nearest(utc_s: f64, last_t: Option<f64>) -> f64 {
     }
 }
 
+/// How far a row's e_m/n_m may lie from its lat_deg/lon_deg projected, m: they are written
+/// to 0.1 mm from the same numbers, so only an edit moves them a metre.
+const UTM_COPY_TOLERANCE_M: f64 = 1.0;
+
+/// The positions come from lat_deg/lon_deg; e_m/n_m are their copy in `zone`. A row whose
+/// copy disagrees (an edit, a tool that rewrote one pair) is refused rather than mapped by the
+/// pair the reader did not look at, without a word. Empty or unprojectable copies are passed
+/// over (the writer leaves NaN when a fix falls outside its zone).
+fn check_utm_copy(
+    e_m: Option<f64>,
+    n_m: Option<f64>,
+    zone: &str,
+    lat: f64,
+    lon: f64,
+) -> Result<(), String> {
+    let (Some(e), Some(n), Some(z)) = (e_m, n_m, UtmZone::parse(zone)) else {
+        return Ok(());
+    };
+    let Ok(u) = to_utm_in(z, lat, lon) else {
+        return Ok(());
+    };
+    let off_m = (u.easting_m - e).hypot(u.northing_m - n);
+    if off_m.is_finite() && off_m > UTM_COPY_TOLERANCE_M {
+        return Err(format!(
+            "e_m,n_m {e:.2},{n:.2} lie {off_m:.0} m from lat_deg,lon_deg {lat},{lon} in zone \
+             {zone} ({:.2},{:.2}): the row was edited? the positions are taken from lat/lon",
+            u.easting_m, u.northing_m
+        ));
+    }
+    Ok(())
+}
+
 fn parse_row(
     line: &str,
     clock: FixClock,
@@ -333,6 +365,7 @@ fn parse_row(
     let lat = num(2, "lat_deg")?.ok_or("no lat_deg")?;
     let lon = num(3, "lon_deg")?.ok_or("no lon_deg")?;
     let quality = quality_of(c[7]).ok_or_else(|| format!("quality '{}' unknown", c[7]))?;
+    check_utm_copy(num(4, "e_m")?, num(5, "n_m")?, c[6], lat, lon)?;
     if frame.is_none() {
         *frame = LocalFrame::about(lat, lon).ok();
     }
