@@ -615,14 +615,19 @@ fn print(r: &WalkReport, json: bool) -> anyhow::Result<()> {
         say!("  … and {} more lines", short.len() - LINES_LISTED);
     }
     for d in r.dropouts.iter().take(LINES_LISTED) {
-        let line = |l: Option<usize>| l.map_or("-".to_string(), |l| (l + 1).to_string());
+        // Only the lines beside the stretch: one at the walk's start or end has a line on
+        // one side only.
+        let beside = match (d.after_line, d.before_line) {
+            (Some(a), Some(b)) => format!("after line {}, before line {}", a + 1, b + 1),
+            (None, Some(b)) => format!("before line {}", b + 1),
+            (Some(a), None) => format!("after line {}", a + 1),
+            (None, None) => "no line walked".to_string(),
+        };
         say!(
-            "  no fix {:.1}–{:.1} s: {} samples left out (after line {}, before line {})",
+            "  no fix {:.1}–{:.1} s: {} samples left out ({beside})",
             d.from_s,
             d.to_s,
             d.samples,
-            line(d.after_line),
-            line(d.before_line)
         );
     }
     if let Some(s) = r.line_spacing_m {

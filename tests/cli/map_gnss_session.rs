@@ -493,3 +493,22 @@ fn the_two_pass_map_refuses_what_the_held_map_refuses() {
     assert_fails_saying(&bounded, "standing");
     assert_eq!(held.stderr, bounded.stderr, "{}", text(&bounded));
 }
+
+/// A stretch without a fix before the first line or after the last is said as such ("before
+/// line 1", "after line 8"), never as "after line -".
+#[test]
+fn a_stretch_without_a_fix_at_either_end_names_only_the_line_beside_it() {
+    use crate::support::cmd::{run, text};
+    use crate::support::gnss_walk::{WalkSpec, headless_walk};
+    let d = crate::support::tmp::tmp();
+    let dir = headless_walk(d.path(), &WalkSpec::rtk(4, 5.0));
+    let o = run(&[
+        "map".to_string(),
+        dir.display().to_string(),
+        "--uncalibrated".into(),
+    ]);
+    let said = text(&o);
+    assert!(o.status.success(), "{said}");
+    assert!(said.contains("  no fix "), "{said}");
+    assert!(!said.contains("line -"), "{said}");
+}
