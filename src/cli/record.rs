@@ -30,7 +30,8 @@ pub struct Args {
     /// arrivals of its lines; a file's is the profile's rate, else the arrival time).
     #[arg(long)]
     pub rate: Option<f64>,
-    /// Stop after this many seconds.
+    /// Stop after this many seconds of wall-clock time (with --speed-up N the simulator records
+    /// N times as much).
     #[arg(long)]
     pub duration: Option<f64>,
     /// Session directory (default: DATA/sessions/<time>).
