@@ -146,7 +146,9 @@ impl MapGnssArgs {
             return Some((p.clone(), is_nmea));
         }
         let p = input.join(POSITIONS_FILE);
-        (input.is_dir() && p.is_file()).then_some((p, false))
+        // There in any form (a pipe, a link that loops): taken, for its reading to refuse it by
+        // name; only one not there at all is no positions (the map then by pace, and said).
+        (input.is_dir() && std::fs::symlink_metadata(&p).is_ok()).then_some((p, false))
     }
 }
 
@@ -299,6 +301,13 @@ pub(super) fn read_fixes(
     in_session: bool,
     frame: Option<LocalFrame>,
 ) -> anyhow::Result<ReadFixes> {
+    if in_session {
+        // Looked at before it is opened: a pipe nobody writes to would be waited on.
+        crate::io::session::SessionError::unless_regular(
+            path,
+            "a session's positions must be a regular file",
+        )?;
+    }
     say_if_fifo(path);
     if is_nmea {
         let bytes = std::fs::read(path)

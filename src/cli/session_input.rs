@@ -177,9 +177,10 @@ pub struct SessionSurvey {
     pub markers: Vec<Marker>,
 }
 
-/// True when `path` is a session directory (a `session.toml` inside).
+/// True when `path` is a session directory (a `session.toml` inside, in any form: one that is
+/// a pipe or a link that loops is refused by name when it is read, not taken for no session).
 pub fn is_session_dir(path: &Path) -> bool {
-    path.is_dir() && path.join(crate::io::session::META_FILE).is_file()
+    path.is_dir() && std::fs::symlink_metadata(path.join(crate::io::session::META_FILE)).is_ok()
 }
 
 /// Idle time kept on each side of a kept strip, s: enough for the turns that bound it, so

@@ -6,6 +6,7 @@
 mod support;
 
 mod apply_stream;
+mod attack_files;
 mod calib_stream;
 mod calibrate;
 mod calibrate_gate;

@@ -162,7 +162,8 @@ impl SampleRows {
             reason: format!(
                 "line {}: not t,x,y,z: '{}'",
                 self.next.line,
-                String::from_utf8_lossy(line)
+                // Escaped and cut: a lone `\r` inside would move the cursor and hide the fault.
+                crate::echo::echo(line)
             ),
         }
     }

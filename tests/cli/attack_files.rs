@@ -1,0 +1,133 @@
+//! A session's files that are there but cannot be read as they are (a pipe, a link that loops,
+//! a line hiding a lone carriage return): found by the attack on main's session reading. Each
+//! is refused in one line naming the file and why, never taken as missing (a map by pace that
+//! says "there is no positions.csv" when there is one) nor said as another error ("Is a
+//! directory"), and never echoing a control character that moves the terminal's cursor.
+
+use crate::support::cmd::{run_within, text};
+use crate::support::gnss_session::{PlannedWalk, write_gnss_session};
+use crate::support::site::make_fifo;
+use fluxmap::io::session::GnssMeta;
+use fluxmap::survey::plan::Plan;
+use std::path::Path;
+use std::time::Duration;
+
+/// A small planned session with a receiver named (`[gnss]`) in `dir`: four strips of a still
+/// sensor at 100 Hz, no `positions.csv` written.
+fn small_gnss_session(dir: &Path) {
+    let plan = Plan {
+        strips: 4,
+        spacing_m: 1.0,
+        length_m: Some(5.0),
+        speed_m_s: 1.0,
+        rate_hz: 100.0,
+        ..Plan::default()
+    };
+    let samples: Vec<fluxmap::sample::Sample> = (0..4000)
+        .map(|k| fluxmap::sample::Sample::new(k as f64 * 0.01, [20000.0, 1000.0, 43000.0]))
+        .collect();
+    let strips: Vec<(f64, f64)> = (0..4)
+        .map(|s| (s as f64 * 10.0 + 1.0, s as f64 * 10.0 + 6.0))
+        .collect();
+    write_gnss_session(
+        dir,
+        100.0,
+        &samples,
+        None,
+        GnssMeta::default(),
+        Some(PlannedWalk {
+            plan: &plan,
+            strips: &strips,
+            ends_name_starts: true,
+        }),
+    );
+}
+
+/// `map` held and bounded and `grid` of `dir`: each one's exit and what it said.
+fn runs_of(dir: &Path) -> Vec<(String, bool, String)> {
+    let d = dir.display().to_string();
+    let runs: [Vec<&str>; 3] = [
+        vec!["map", &d, "--uncalibrated", "--in-memory"],
+        vec!["map", &d, "--uncalibrated", "--bounded"],
+        vec!["grid", &d],
+    ];
+    runs.iter()
+        .map(|argv| {
+            let o = run_within(argv, Duration::from_secs(30))
+                .unwrap_or_else(|| panic!("{argv:?} waited on a pipe"));
+            (format!("{argv:?}"), o.status.success(), text(&o))
+        })
+        .collect()
+}
+
+/// Seen on main: a session's `positions.csv` that was a named pipe, or a link that loops,
+/// mapped every strip by pace with "session.toml names a receiver ([gnss]) but there is no
+/// positions.csv" and exit 0: the receiver's positions silently left out.
+#[test]
+fn a_sessions_positions_that_is_a_pipe_or_a_looping_link_is_refused_not_taken_as_missing() {
+    let root = tempfile::tempdir().unwrap();
+    let pipe = root.path().join("pipe");
+    small_gnss_session(&pipe);
+    make_fifo(&pipe.join("positions.csv"));
+    for (argv, ok, said) in runs_of(&pipe) {
+        assert!(!ok, "{argv}: {said}");
+        for why in ["positions.csv is a pipe", "regular file"] {
+            assert!(said.contains(why), "{argv}: {said}");
+        }
+        assert!(
+            !said.contains("there is no positions.csv"),
+            "{argv}: {said}"
+        );
+    }
+    let looped = root.path().join("loop");
+    small_gnss_session(&looped);
+    std::os::unix::fs::symlink("positions.csv", looped.join("positions.csv")).unwrap();
+    for (argv, ok, said) in runs_of(&looped) {
+        assert!(!ok, "{argv}: {said}");
+        assert!(
+            said.contains("positions.csv") && !said.contains("there is no positions.csv"),
+            "{argv}: {said}"
+        );
+    }
+}
+
+/// Seen on main: a session whose `session.toml` was a named pipe was refused "s: Is a
+/// directory (os error 21)" (taken for no session, its directory read as a survey).
+#[test]
+fn a_sessions_toml_that_is_a_pipe_is_refused_naming_it() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("s");
+    small_gnss_session(&dir);
+    std::fs::remove_file(dir.join("session.toml")).unwrap();
+    make_fifo(&dir.join("session.toml"));
+    for (argv, ok, said) in runs_of(&dir) {
+        assert!(!ok, "{argv}: {said}");
+        assert!(
+            said.contains("session.toml is a pipe") && said.contains("regular file"),
+            "{argv}: {said}"
+        );
+        assert!(!said.contains("Is a directory"), "{argv}: {said}");
+    }
+}
+
+/// Seen on main: a samples.csv row with a lone carriage return inside was refused with the
+/// row echoed raw: the `\r` sent the terminal's cursor back, so the message showed a row that
+/// looked whole. The row is echoed with its control characters escaped.
+#[test]
+fn a_lone_carriage_return_in_a_sessions_samples_is_shown_escaped() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("s");
+    small_gnss_session(&dir);
+    let path = dir.join("samples.csv");
+    let text_now = std::fs::read_to_string(&path).unwrap();
+    let mut lines: Vec<String> = text_now.lines().map(String::from).collect();
+    lines[100].insert(3, '\r');
+    std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+    for (argv, ok, said) in runs_of(&dir) {
+        assert!(!ok, "{argv}: {said}");
+        assert!(
+            said.contains("line 101") && said.contains("\\r") && !said.contains('\r'),
+            "{argv}: {said:?}"
+        );
+    }
+}
