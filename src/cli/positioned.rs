@@ -332,7 +332,8 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
         );
     }
     let summary = grid_summary(&grid);
-    warnings.extend(sparse_grid_warning(&summary, xs.len()));
+    // The file's points (bounded, `xs` are the sub-cells they were folded into).
+    warnings.extend(sparse_grid_warning(&summary, samples));
     let written = write_all(out, &grid, &targets, crs.as_ref(), prj, pgw)?;
     let report = PositionedReport {
         file: r.file.display().to_string(),

@@ -7,6 +7,7 @@ mod support;
 
 mod apply_stream;
 mod attack_files;
+mod attack_positioned;
 mod calib_stream;
 mod calibrate;
 mod calibrate_gate;
