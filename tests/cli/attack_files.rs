@@ -131,3 +131,38 @@ fn a_lone_carriage_return_in_a_sessions_samples_is_shown_escaped() {
         );
     }
 }
+
+/// Seen on main: `record --resume` of a session whose `positions.csv` was a named pipe, with a
+/// receiver, waited in the pipe's open for ever (ten minutes, and `timeout`'s SIGTERM did not
+/// end it). It is refused before the pipe is opened, naming it.
+#[test]
+fn a_resume_onto_a_positions_pipe_is_refused_not_waited_on() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("s");
+    small_gnss_session(&dir);
+    make_fifo(&dir.join("positions.csv"));
+    let d = dir.display().to_string();
+    let argv = [
+        "record",
+        "--source",
+        "sim",
+        "--sensor",
+        "generic",
+        "--gnss",
+        "sim",
+        "--duration",
+        "1",
+        "--speed-up",
+        "5",
+        "--resume",
+        &d,
+        "--quiet",
+    ];
+    let o = run_within(&argv, Duration::from_secs(30)).expect("record --resume waited on the pipe");
+    let said = text(&o);
+    assert!(!o.status.success(), "{said}");
+    assert!(
+        said.contains("positions.csv: is a pipe") && said.contains("regular file"),
+        "{said}"
+    );
+}

@@ -51,6 +51,19 @@ impl PositionsWriter {
             path: path.clone(),
             reason: e.to_string(),
         };
+        // Looked at before it is opened: a pipe nobody reads is waited on in open() for ever,
+        // and no signal ends that wait.
+        if let Err(crate::io::session::SessionError::NotAFile { kind, why, .. }) =
+            crate::io::session::SessionError::unless_regular(
+                &path,
+                "a session's positions must be a regular file",
+            )
+        {
+            return Err(PositionsError::Io {
+                path,
+                reason: format!("is {kind}: {why}; copy it first"),
+            });
+        }
         let mut file = OpenOptions::new()
             .create(true)
             .append(true)
