@@ -9,7 +9,9 @@ use crate::sim::gnss::{GnssGrade, GnssSimOptions, simulate_fixes};
 use crate::sim::{SimOutput, TruthRow};
 use crate::survey::geo::LocalFrame;
 use crate::survey::gnss_map::reposition_by_gnss_thinned;
-use crate::survey::gnss_screen::{MAX_SPEED_M_S, screen_fixes};
+use crate::survey::gnss_screen::{
+    MAX_REPEATED_TIME_SHARE, MAX_SPEED_M_S, repeated_times, screen_fixes,
+};
 use crate::survey::gnss_track::{Fix, TrackOptions};
 use crate::survey::pipeline::{MapOptions, SurveyError, SurveyMap};
 use anyhow::{Context, bail};
@@ -178,6 +180,10 @@ pub struct ScreenedFixes {
     pub first_jump: Option<String>,
     /// The first fix out of order: its line and why.
     pub first_out_of_order: Option<String>,
+    /// Kept, but at the time of the fix before them in another place (epochs stamped alike).
+    pub repeated_times: usize,
+    /// The first of them: its line, time and distance from the fix before.
+    pub first_repeated_time: Option<String>,
 }
 
 impl ScreenedFixes {
@@ -194,6 +200,13 @@ impl ScreenedFixes {
             .replace("{v}", &format!("{MAX_SPEED_M_S:.0}"));
             out.push(format!(
                 "{}: {n} {} screened as {what} and left out of the positioning, first at {first}",
+                path.display(),
+                fixes(n)
+            ));
+        }
+        if let (n @ 1.., Some(first)) = (self.repeated_times, &self.first_repeated_time) {
+            out.push(format!(
+                "{}: {n} {} share the time of the fix before them at another place, first at {first}: the walk between them is placed as a jump (the receiver's times too coarse?)",
                 path.display(),
                 fixes(n)
             ));
@@ -225,13 +238,37 @@ fn screen_read(
         it.next()
             .map(|x| format!("{}: {}", line(x.index), x.reason.describe(&line)))
     };
+    let repeated = repeated_times(&fixes);
+    let first_repeated_time = repeated.first().map(|&i| {
+        let (f, p) = (
+            &fixes[i],
+            fixes[..i].iter().rev().find(|p| p.t == fixes[i].t),
+        );
+        let apart = p.map_or(f64::NAN, |p| (f.x_m - p.x_m).hypot(f.y_m - p.y_m));
+        format!(
+            "{}: t {:.2} s, {apart:.2} m from the fix before",
+            line(i),
+            f.t
+        )
+    });
     let report = ScreenedFixes {
         looked_at: s.looked_at,
         jumps: s.by_jump().count(),
         out_of_order: s.by_time().count(),
         first_jump: first(&mut s.by_jump()),
         first_out_of_order: first(&mut s.by_time()),
+        repeated_times: repeated.len(),
+        first_repeated_time,
     };
+    if repeated.len() as f64 > MAX_REPEATED_TIME_SHARE * s.looked_at as f64 {
+        bail!(
+            "{}: {} of {} fixes share the time of the fix before them at another place (first at {}): the receiver's times are too coarse to place the walk by (whole seconds?); log its fixes with their fractions of a second",
+            path.display(),
+            report.repeated_times,
+            s.looked_at,
+            report.first_repeated_time.as_deref().unwrap_or_default()
+        );
+    }
     if report.out_of_order > 0 && 4 * report.out_of_order > s.looked_at {
         bail!(
             "{}: not in time order: {} of {} fixes are out of the order of their times (first at {}); a receiver's fixes come in time order: were its rows sorted or shuffled?",

@@ -222,6 +222,35 @@ pub fn screen_fixes(fixes: &[Fix]) -> Screening {
     }
 }
 
+/// Two fixes in a row at one time further apart than this are two epochs stamped alike, not one
+/// epoch sent twice: an RTK fix's jitter is centimetres, a walker moves 0.2 m between 5 Hz
+/// epochs.
+pub const SAME_TIME_APART_M: f64 = 0.1;
+/// A share of fixes stamped alike above which the times cannot place the walk: refused.
+pub const MAX_REPEATED_TIME_SHARE: f64 = 0.1;
+
+/// The fixes (indices) at the time of the positioned fix before them but over
+/// [`SAME_TIME_APART_M`] from it: epochs a receiver stamped alike (times in whole seconds at
+/// 5 Hz), which placing by time cannot tell apart: the samples between them would be laid
+/// on a jump.
+pub fn repeated_times(fixes: &[Fix]) -> Vec<usize> {
+    let mut out = Vec::new();
+    let mut last: Option<&Fix> = None;
+    for (i, f) in fixes.iter().enumerate() {
+        if !(f.quality.has_position() && f.x_m.is_finite() && f.y_m.is_finite()) {
+            continue;
+        }
+        if let Some(p) = last
+            && p.t == f.t
+            && (f.x_m - p.x_m).hypot(f.y_m - p.y_m) > SAME_TIME_APART_M
+        {
+            out.push(i);
+        }
+        last = Some(f);
+    }
+    out
+}
+
 /// Screens a positioned file's points (x, y in file order, no time taken: a survey's export is
 /// often edited, merged from days, its times not one clock): a group of at most [`MIN_GROUP`]
 /// points further than [`MAX_JUMP_SLACK_M`] from both its neighbours, which are near each
@@ -550,6 +579,20 @@ impl Runs {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn epochs_stamped_alike_in_other_places_are_counted_and_one_epoch_sent_twice_is_not() {
+        let rtk = |t: f64, x: f64| Fix::test_at(t, x, 0.0, FixQuality::RtkFixed, None, None);
+        // 5 Hz at 1 m/s stamped in whole seconds: four of every five repeat a time.
+        let whole: Vec<Fix> = (0..50)
+            .map(|i| rtk((f64::from(i) / 5.0).floor(), f64::from(i) * 0.2))
+            .collect();
+        assert_eq!(repeated_times(&whole).len(), 40);
+        assert_eq!(repeated_times(&whole)[0], 1);
+        // The same epoch twice (a GGA sent again), 1 cm apart: not a repeat.
+        let twice = vec![rtk(0.0, 0.0), rtk(0.0, 0.01), rtk(0.2, 0.2)];
+        assert!(repeated_times(&twice).is_empty());
+    }
     use crate::survey::gnss_track::FixQuality;
 
     fn fix(t: f64, x: f64, y: f64) -> Fix {

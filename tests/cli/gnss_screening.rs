@@ -380,3 +380,52 @@ fn a_positions_row_whose_easting_disagrees_with_its_lat_lon_is_refused_by_its_li
     assert_fails_saying(&o, "e_m");
     assert_fails_saying(&o, "lat_deg");
 }
+
+/// Seen (the attack on the screening): a receiver stamping whole seconds at 5 Hz (its GGA and
+/// RMC times `hhmmss.00`) gave five fixes a second at one time in different places, mapped
+/// without a word: 5 targets for the walk's 2, one 0.6 m off. Refused, saying the times
+/// repeat, by its first line; a few repeats among many fixes are said, not refused.
+#[test]
+fn fixes_stamped_in_whole_seconds_are_refused_saying_so() {
+    let d = tmp();
+    let (survey, log) = simulate_survey_with_gnss(d.path(), "rtk", 11);
+    let fixes = log_fixes(&log);
+    let whole: Vec<Fix> = fixes
+        .iter()
+        .map(|f| Fix {
+            utc_s: f.utc_s.map(f64::floor),
+            ..*f
+        })
+        .collect();
+    let nmea = d.path().join("whole.nmea");
+    std::fs::write(&nmea, nmea_text(&whole)).unwrap();
+    let o = map_survey(&survey, &nmea);
+    assert_fails_saying(&o, "share the time of the fix before them at another place");
+    assert_fails_saying(&o, "whole.nmea");
+    assert!(text(&o).lines().count() <= 2, "{}", text(&o));
+    // Two epochs among a walk's stamped alike: mapped, and said once.
+    let mut two = fixes.clone();
+    let moving = |from: usize| {
+        (from..fixes.len())
+            .find(|&i| {
+                (fixes[i].x_m - fixes[i - 1].x_m).hypot(fixes[i].y_m - fixes[i - 1].y_m) > 0.15
+            })
+            .expect("the walker moves")
+    };
+    for at in [moving(fixes.len() / 3), moving(2 * fixes.len() / 3)] {
+        two[at].utc_s = two[at - 1].utc_s;
+    }
+    let nmea = d.path().join("two.nmea");
+    std::fs::write(&nmea, nmea_text(&two)).unwrap();
+    let o = map_survey(&survey, &nmea);
+    assert!(o.status.success(), "{}", text(&o));
+    let r = json(&o);
+    assert_eq!(r["gnss"]["screened"]["repeated_times"], 2, "{}", r["gnss"]);
+    let said = r["warnings"].to_string();
+    assert_eq!(
+        said.matches("share the time of the fix before them")
+            .count(),
+        1,
+        "{said}"
+    );
+}

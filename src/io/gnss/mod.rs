@@ -167,10 +167,18 @@ impl FixAssembler {
             _ => return None,
         };
         let mut out = None;
-        let same = self
-            .epoch
-            .as_ref()
-            .is_some_and(|e| utc.is_some() && e.utc_s == utc);
+        // A part the epoch already has, at its time, is the next epoch stamped alike (a
+        // receiver's times in whole seconds at 5 Hz): its own fix, not laid over the last's
+        // (the screening then says the times repeat).
+        let same = self.epoch.as_ref().is_some_and(|e| {
+            let has_part = match &s {
+                Sentence::Gga(_) => e.gga.is_some(),
+                Sentence::Rmc(_) => e.rmc.is_some(),
+                Sentence::Gst(_) => e.gst.is_some(),
+                _ => false,
+            };
+            utc.is_some() && e.utc_s == utc && !has_part
+        });
         if !same {
             out = self.flush();
             self.epoch = Some(Epoch {
