@@ -6,8 +6,6 @@
 mod support;
 
 mod apply_stream;
-mod attack_files;
-mod attack_positioned;
 mod calib_stream;
 mod calibrate;
 mod calibrate_gate;
@@ -21,11 +19,13 @@ mod map_gnss_session;
 mod map_planned_gnss_session;
 mod map_warn;
 mod positioned;
+mod positioned_counts;
 mod profiles;
 mod record;
 mod record_gnss;
 mod record_serial;
 mod session_files;
+mod session_odd_files;
 mod simulate;
 mod study;
 mod support_selftest;

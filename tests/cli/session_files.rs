@@ -7,7 +7,7 @@
 use crate::support::cmd::{run_no_color as run, run_within, text};
 use crate::support::gnss::{sim_frame, simulate_survey_with_gnss};
 use crate::support::gnss_session::{
-    PlannedWalk, survey_rows, write_gnss_session, write_planned_session,
+    PlannedWalk, survey_rows, write_gnss_session, write_planned_session, write_small_still_session,
 };
 use crate::support::session::copy_session_with_crlf;
 use fluxmap::io::gnss::read_nmea_log;
@@ -121,34 +121,6 @@ fn a_session_saved_with_crlf_line_ends_maps_as_the_lf_one() {
     }
 }
 
-/// A small planned session (by pace) in `dir`: four strips of a still sensor at 100 Hz.
-fn small_session(dir: &Path) {
-    let plan = Plan {
-        strips: 4,
-        spacing_m: 1.0,
-        length_m: Some(5.0),
-        speed_m_s: 1.0,
-        rate_hz: 100.0,
-        ..Plan::default()
-    };
-    let samples: Vec<fluxmap::sample::Sample> = (0..4000)
-        .map(|k| fluxmap::sample::Sample::new(k as f64 * 0.01, [20000.0, 1000.0, 43000.0]))
-        .collect();
-    let strips: Vec<(f64, f64)> = (0..4)
-        .map(|s| (s as f64 * 10.0 + 1.0, s as f64 * 10.0 + 6.0))
-        .collect();
-    write_planned_session(
-        dir,
-        100.0,
-        &samples,
-        PlannedWalk {
-            plan: &plan,
-            strips: &strips,
-            ends_name_starts: true,
-        },
-    );
-}
-
 /// Seen: a session's `samples.csv` that was a named pipe (someone piping a session's samples
 /// in) gave "Illegal seek"; with nobody writing to it, a run waited for a writer for ever. It
 /// is refused in one line naming the file and why, before the pipe is opened, whether or not
@@ -157,7 +129,7 @@ fn small_session(dir: &Path) {
 fn a_pipe_as_a_sessions_samples_is_refused_naming_it() {
     let root = tempfile::tempdir().unwrap();
     let dir = root.path().join("s");
-    small_session(&dir);
+    write_small_still_session(&dir, None);
     let rows = std::fs::read(dir.join("samples.csv")).unwrap();
     std::fs::remove_file(dir.join("samples.csv")).unwrap();
     crate::support::site::make_fifo(&dir.join("samples.csv"));

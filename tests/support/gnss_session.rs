@@ -83,6 +83,31 @@ pub fn write_planned_session(dir: &Path, rate_hz: f64, samples: &[Sample], walk:
     write_session(dir, rate_hz, samples, None, None, Some(walk));
 }
 
+/// A small planned session in `dir`: four 5 m strips of a still sensor at 100 Hz, no
+/// `positions.csv`; with `receiver`, its `[gnss]` named (a receiver that wrote no fix).
+pub fn write_small_still_session(dir: &Path, receiver: Option<GnssMeta>) {
+    let plan = Plan {
+        strips: 4,
+        spacing_m: 1.0,
+        length_m: Some(5.0),
+        speed_m_s: 1.0,
+        rate_hz: 100.0,
+        ..Plan::default()
+    };
+    let samples: Vec<Sample> = (0..4000)
+        .map(|k| Sample::new(k as f64 * 0.01, [20000.0, 1000.0, 43000.0]))
+        .collect();
+    let strips: Vec<(f64, f64)> = (0..4)
+        .map(|s| (s as f64 * 10.0 + 1.0, s as f64 * 10.0 + 6.0))
+        .collect();
+    let walk = PlannedWalk {
+        plan: &plan,
+        strips: &strips,
+        ends_name_starts: true,
+    };
+    write_session(dir, 100.0, &samples, None, receiver, Some(walk));
+}
+
 /// [`write_gnss_session`], the receiver's `[gnss]` left out when `receiver` is None.
 pub fn write_session(
     dir: &Path,

@@ -5,43 +5,11 @@
 //! directory"), and never echoing a control character that moves the terminal's cursor.
 
 use crate::support::cmd::{run_within, text};
-use crate::support::gnss_session::{PlannedWalk, write_gnss_session};
+use crate::support::gnss_session::write_small_still_session;
 use crate::support::site::make_fifo;
 use fluxmap::io::session::GnssMeta;
-use fluxmap::survey::plan::Plan;
 use std::path::Path;
 use std::time::Duration;
-
-/// A small planned session with a receiver named (`[gnss]`) in `dir`: four strips of a still
-/// sensor at 100 Hz, no `positions.csv` written.
-fn small_gnss_session(dir: &Path) {
-    let plan = Plan {
-        strips: 4,
-        spacing_m: 1.0,
-        length_m: Some(5.0),
-        speed_m_s: 1.0,
-        rate_hz: 100.0,
-        ..Plan::default()
-    };
-    let samples: Vec<fluxmap::sample::Sample> = (0..4000)
-        .map(|k| fluxmap::sample::Sample::new(k as f64 * 0.01, [20000.0, 1000.0, 43000.0]))
-        .collect();
-    let strips: Vec<(f64, f64)> = (0..4)
-        .map(|s| (s as f64 * 10.0 + 1.0, s as f64 * 10.0 + 6.0))
-        .collect();
-    write_gnss_session(
-        dir,
-        100.0,
-        &samples,
-        None,
-        GnssMeta::default(),
-        Some(PlannedWalk {
-            plan: &plan,
-            strips: &strips,
-            ends_name_starts: true,
-        }),
-    );
-}
 
 /// `map` held and bounded and `grid` of `dir`: each one's exit and what it said.
 fn runs_of(dir: &Path) -> Vec<(String, bool, String)> {
@@ -67,7 +35,7 @@ fn runs_of(dir: &Path) -> Vec<(String, bool, String)> {
 fn a_sessions_positions_that_is_a_pipe_or_a_looping_link_is_refused_not_taken_as_missing() {
     let root = tempfile::tempdir().unwrap();
     let pipe = root.path().join("pipe");
-    small_gnss_session(&pipe);
+    write_small_still_session(&pipe, Some(GnssMeta::default()));
     make_fifo(&pipe.join("positions.csv"));
     for (argv, ok, said) in runs_of(&pipe) {
         assert!(!ok, "{argv}: {said}");
@@ -80,7 +48,7 @@ fn a_sessions_positions_that_is_a_pipe_or_a_looping_link_is_refused_not_taken_as
         );
     }
     let looped = root.path().join("loop");
-    small_gnss_session(&looped);
+    write_small_still_session(&looped, Some(GnssMeta::default()));
     std::os::unix::fs::symlink("positions.csv", looped.join("positions.csv")).unwrap();
     for (argv, ok, said) in runs_of(&looped) {
         assert!(!ok, "{argv}: {said}");
@@ -97,7 +65,7 @@ fn a_sessions_positions_that_is_a_pipe_or_a_looping_link_is_refused_not_taken_as
 fn a_sessions_toml_that_is_a_pipe_is_refused_naming_it() {
     let root = tempfile::tempdir().unwrap();
     let dir = root.path().join("s");
-    small_gnss_session(&dir);
+    write_small_still_session(&dir, Some(GnssMeta::default()));
     std::fs::remove_file(dir.join("session.toml")).unwrap();
     make_fifo(&dir.join("session.toml"));
     for (argv, ok, said) in runs_of(&dir) {
@@ -117,7 +85,7 @@ fn a_sessions_toml_that_is_a_pipe_is_refused_naming_it() {
 fn a_lone_carriage_return_in_a_sessions_samples_is_shown_escaped() {
     let root = tempfile::tempdir().unwrap();
     let dir = root.path().join("s");
-    small_gnss_session(&dir);
+    write_small_still_session(&dir, Some(GnssMeta::default()));
     let path = dir.join("samples.csv");
     let text_now = std::fs::read_to_string(&path).unwrap();
     let mut lines: Vec<String> = text_now.lines().map(String::from).collect();
@@ -139,7 +107,7 @@ fn a_lone_carriage_return_in_a_sessions_samples_is_shown_escaped() {
 fn a_resume_onto_a_positions_pipe_is_refused_not_waited_on() {
     let root = tempfile::tempdir().unwrap();
     let dir = root.path().join("s");
-    small_gnss_session(&dir);
+    write_small_still_session(&dir, Some(GnssMeta::default()));
     make_fifo(&dir.join("positions.csv"));
     let d = dir.display().to_string();
     let argv = [
