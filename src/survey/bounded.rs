@@ -293,19 +293,10 @@ impl<'a> StripPass<'a> {
         self.next += 1;
     }
 
-    /// Levels, despikes, grids and picks targets, as the in-memory path does.
+    /// Levels, despikes, grids and picks targets, as the in-memory path does: every strip's
+    /// bins kept as the map's points, so a map re-positioned by GNSS places each point by its
+    /// time before folding them (`gnss_map::reposition_by_gnss_thinned`).
     pub fn finish(
-        self,
-        seg: Segmentation,
-        warnings: Vec<String>,
-    ) -> Result<SurveyMap, SurveyError> {
-        self.finish_unthinned(seg, warnings)
-    }
-
-    /// [`StripPass::finish`]: every strip's bins kept as the map's points, as the in-memory
-    /// map keeps them, for a map re-positioned by GNSS too (which places each point by its
-    /// time, then folds them: `gnss_map::reposition_by_gnss_thinned`).
-    pub fn finish_unthinned(
         mut self,
         seg: Segmentation,
         mut warnings: Vec<String>,

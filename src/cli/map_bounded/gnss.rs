@@ -45,7 +45,7 @@ pub(super) fn finish(
         let gnss = apply_gnss_thinned(&args.gnss, &args.file, &mut map, o, None)?;
         return Ok((map, gnss));
     }
-    let mut map = pass.finish_unthinned(seg, Vec::new()).map_err(named)?;
+    let mut map = pass.finish(seg, Vec::new()).map_err(named)?;
     let sub_m = sub_cell_m(o.cell(), o.bin());
     let gnss = apply_gnss_thinned(&args.gnss, &args.file, &mut map, o, Some(sub_m))?;
     Ok((map, gnss))
