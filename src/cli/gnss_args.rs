@@ -239,12 +239,9 @@ fn screen_read(
             .map(|x| format!("{}: {}", line(x.index), x.reason.describe(&line)))
     };
     let repeated = repeated_times(&fixes);
-    let first_repeated_time = repeated.first().map(|&i| {
-        let (f, p) = (
-            &fixes[i],
-            fixes[..i].iter().rev().find(|p| p.t == fixes[i].t),
-        );
-        let apart = p.map_or(f64::NAN, |p| (f.x_m - p.x_m).hypot(f.y_m - p.y_m));
+    let first_repeated_time = repeated.first().map(|&(i, k)| {
+        let (f, p) = (&fixes[i], &fixes[k]);
+        let apart = (f.x_m - p.x_m).hypot(f.y_m - p.y_m);
         format!(
             "{}: t {:.2} s, {apart:.2} m from the fix before",
             line(i),

@@ -233,20 +233,21 @@ pub const MAX_REPEATED_TIME_SHARE: f64 = 0.1;
 /// [`SAME_TIME_APART_M`] from it: epochs a receiver stamped alike (times in whole seconds at
 /// 5 Hz), which placing by time cannot tell apart: the samples between them would be laid
 /// on a jump.
-pub fn repeated_times(fixes: &[Fix]) -> Vec<usize> {
+/// Each with the fix before it that it repeats the time of: (index, previous index).
+pub fn repeated_times(fixes: &[Fix]) -> Vec<(usize, usize)> {
     let mut out = Vec::new();
-    let mut last: Option<&Fix> = None;
+    let mut last: Option<usize> = None;
     for (i, f) in fixes.iter().enumerate() {
         if !(f.quality.has_position() && f.x_m.is_finite() && f.y_m.is_finite()) {
             continue;
         }
-        if let Some(p) = last
-            && p.t == f.t
-            && (f.x_m - p.x_m).hypot(f.y_m - p.y_m) > SAME_TIME_APART_M
-        {
-            out.push(i);
+        if let Some(k) = last {
+            let p = &fixes[k];
+            if p.t == f.t && (f.x_m - p.x_m).hypot(f.y_m - p.y_m) > SAME_TIME_APART_M {
+                out.push((i, k));
+            }
         }
-        last = Some(f);
+        last = Some(i);
     }
     out
 }
@@ -588,7 +589,7 @@ mod tests {
             .map(|i| rtk((f64::from(i) / 5.0).floor(), f64::from(i) * 0.2))
             .collect();
         assert_eq!(repeated_times(&whole).len(), 40);
-        assert_eq!(repeated_times(&whole)[0], 1);
+        assert_eq!(repeated_times(&whole)[0], (1, 0));
         // The same epoch twice (a GGA sent again), 1 cm apart: not a repeat.
         let twice = vec![rtk(0.0, 0.0), rtk(0.0, 0.01), rtk(0.2, 0.2)];
         assert!(repeated_times(&twice).is_empty());

@@ -8,25 +8,12 @@
 //! LOG`) goes the same way.
 
 use crate::support::cmd::{fluxmap, json, run_no_color as run, text};
-use crate::support::gnss::{CLI_DIPOLES, CLI_PLAN, sim_frame, simulate_survey_with_gnss};
+use crate::support::gnss::{CLI_DIPOLES, CLI_PLAN, cli_plan, sim_frame, simulate_survey_with_gnss};
 use crate::support::gnss_session::{PlannedWalk, survey_rows, write_gnss_session};
 use fluxmap::io::gnss::read_nmea_log;
 use fluxmap::io::session::GnssMeta;
 use fluxmap::survey::gnss_track::{Fix, FixQuality};
-use fluxmap::survey::plan::Plan;
 use std::path::{Path, PathBuf};
-
-/// The plan of `support::gnss::CLI_PLAN` at the simulator's 250 Hz.
-fn cli_plan() -> Plan {
-    Plan {
-        strips: 21,
-        spacing_m: 0.5,
-        length_m: Some(12.0),
-        speed_m_s: 1.0,
-        rate_hz: 250.0,
-        ..Plan::default()
-    }
-}
 
 /// The simulator's survey of [`CLI_DIPOLES`] with its `grade` receiver as a planned session
 /// `name` under `root`: its fixes edited by `edit`, written to its own `positions.csv` when

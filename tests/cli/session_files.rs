@@ -5,27 +5,14 @@
 //! headless) with the library's writers, as the TUI and `record` write them.
 
 use crate::support::cmd::{run_no_color as run, run_within, text};
-use crate::support::gnss::{sim_frame, simulate_survey_with_gnss};
+use crate::support::gnss::{cli_plan, sim_frame, simulate_survey_with_gnss};
 use crate::support::gnss_session::{
     PlannedWalk, survey_rows, write_gnss_session, write_planned_session, write_small_still_session,
 };
 use crate::support::session::copy_session_with_crlf;
 use fluxmap::io::gnss::read_nmea_log;
 use fluxmap::io::session::GnssMeta;
-use fluxmap::survey::plan::Plan;
 use std::path::{Path, PathBuf};
-
-/// The plan of `support::gnss::CLI_PLAN` at the simulator's 250 Hz.
-fn cli_plan() -> Plan {
-    Plan {
-        strips: 21,
-        spacing_m: 0.5,
-        length_m: Some(12.0),
-        speed_m_s: 1.0,
-        rate_hz: 250.0,
-        ..Plan::default()
-    }
-}
 
 /// The three kinds of session a map reads, written under `root` from one simulated survey:
 /// planned by pace (no receiver), planned with its own `positions.csv`, headless (fixes, no

@@ -52,6 +52,18 @@ pub const CLI_DIPOLES: [(f64, f64, f64, f64); 3] = [
 /// The plan of the GNSS walks on the command line (`simulate survey` and `map` both take it).
 pub const CLI_PLAN: &str = "--strips 21 --spacing 0.5 --length 12 --speed 1";
 
+/// [`CLI_PLAN`] as a [`Plan`], at the simulator's 250 Hz.
+pub fn cli_plan() -> fluxmap::survey::plan::Plan {
+    fluxmap::survey::plan::Plan {
+        strips: 21,
+        spacing_m: 0.5,
+        length_m: Some(12.0),
+        speed_m_s: 1.0,
+        rate_hz: 250.0,
+        ..fluxmap::survey::plan::Plan::default()
+    }
+}
+
 /// `simulate survey` of the three dipoles, paced sloppily, with its receiver written as NMEA
 /// (`grade`: rtk or autonomous): the survey CSV and the log, in `dir`.
 pub fn simulate_survey_with_gnss(

@@ -40,13 +40,9 @@ pub(super) fn finish(
     o: &MapOptions,
 ) -> anyhow::Result<(SurveyMap, Option<GnssReport>)> {
     let named = |e| anyhow::Error::new(e).context(args.file.display().to_string());
-    if !placed_by_gnss(args) {
-        let mut map = pass.finish(seg, Vec::new()).map_err(named)?;
-        let gnss = apply_gnss_thinned(&args.gnss, &args.file, &mut map, o, None)?;
-        return Ok((map, gnss));
-    }
     let mut map = pass.finish(seg, Vec::new()).map_err(named)?;
-    let sub_m = sub_cell_m(o.cell(), o.bin());
-    let gnss = apply_gnss_thinned(&args.gnss, &args.file, &mut map, o, Some(sub_m))?;
+    // Placed by GNSS, the points are folded into sub-cells once placed.
+    let sub_m = placed_by_gnss(args).then(|| sub_cell_m(o.cell(), o.bin()));
+    let gnss = apply_gnss_thinned(&args.gnss, &args.file, &mut map, o, sub_m)?;
     Ok((map, gnss))
 }
