@@ -59,15 +59,27 @@ fn send_keeping_jobs(app: &mut App, msg: Msg, now: f64) {
 
 /// Runs the queued jobs on a worker thread while frames of `app` are drawn into a 120×40
 /// TestBackend every 5 ms (the loop goes on); returns each frame's wall and thread CPU time, ms,
-/// then hands the outcomes to the app.
+/// then hands the outcomes to the app. The worker is started as the TUI starts its workers
+/// (below the loop's priority).
 fn frames_while_job_runs(app: &mut App, now: f64) -> (Vec<f64>, Vec<f64>) {
+    frames_while_job_runs_at(app, now, true)
+}
+
+/// [`frames_while_job_runs`], the worker below the loop's priority or (`lowered` false, the
+/// baseline `--jobs` compares with) at it.
+fn frames_while_job_runs_at(app: &mut App, now: f64, lowered: bool) -> (Vec<f64>, Vec<f64>) {
     let jobs = std::mem::take(&mut app.jobs);
     let (tx, rx) = std::sync::mpsc::channel();
-    let worker = std::thread::spawn(move || {
+    let work = move || {
         for job in jobs {
             let _ = tx.send(job.run());
         }
-    });
+    };
+    let worker = if lowered {
+        fluxmap::tui::run::spawn_worker("job", work).expect("a worker thread")
+    } else {
+        std::thread::spawn(work)
+    };
     let mut term = Terminal::new(ratatui::backend::TestBackend::new(120, 40)).expect("terminal");
     let (mut wall, mut cpu) = (Vec::new(), Vec::new());
     while !worker.is_finished() || wall.len() < 20 {
@@ -224,9 +236,51 @@ fn walk_frames(
         .collect()
 }
 
-/// An app on the walk screen with a calibration from a real (simulated) spin.
-fn walking_app(
-    form: fluxmap::tui::ports::PlanForm,
+fn enter_key() -> Event {
+    Event::Key(crossterm::event::KeyEvent::new(
+        crossterm::event::KeyCode::Enter,
+        crossterm::event::KeyModifiers::NONE,
+    ))
+}
+
+/// `--jobs`: frames drawn while the final fit runs on a worker, the worker at the loop's
+/// priority and below it, in turn over several rounds (so a busy spell of the shared machine
+/// falls on both): the fit splits its work over every core, as it does on a field laptop.
+fn jobs_in_turn() {
+    let rounds: usize = std::env::var("FLUXMAP_BENCH_ROUNDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(10);
+    println!(
+        "frames while the final fit runs on a worker ({} cores), {rounds} rounds in turn:",
+        std::thread::available_parallelism().map_or(1, |c| c.get())
+    );
+    let mut all = [(Vec::new(), Vec::new()), (Vec::new(), Vec::new())];
+    for _ in 0..rounds {
+        for (k, lowered) in [false, true].into_iter().enumerate() {
+            let (mut round, _, t) = spin_ready_app(Box::new(fluxmap::tui::ports::NoRecorder));
+            send_keeping_jobs(&mut round, enter_key().into(), t);
+            let (w, c) = frames_while_job_runs_at(&mut round, t, lowered);
+            all[k].0.extend(w);
+            all[k].1.extend(c);
+        }
+    }
+    for (k, name) in ["at the loop's priority", "below it (the TUI's)"]
+        .iter()
+        .enumerate()
+    {
+        let (w, c) = (all[k].0.clone(), all[k].1.clone());
+        let n = w.len();
+        let ((w50, w99), (c50, c99)) = (p50_p99(w), p50_p99(c));
+        println!(
+            "  worker {name}: {n} frames: wall p50 {w50:.2} ms p99 {w99:.2} ms, CPU p50 {c50:.2} ms p99 {c99:.2} ms"
+        );
+    }
+}
+
+/// An app whose simulated spin is ready for the final fit, its simulator, and the time they
+/// stand at.
+fn spin_ready_app(
     recorder: Box<dyn fluxmap::tui::ports::Recorder>,
 ) -> (App, fluxmap::tui::plug::SimOperator, f64) {
     use fluxmap::tui::ports::Simulator;
@@ -252,11 +306,18 @@ fn walking_app(
         send(&mut a, Event::Samples(std::mem::take(&mut b)).into(), t);
         send(&mut a, Event::Tick.into(), t);
     }
-    let enter = Event::Key(crossterm::event::KeyEvent::new(
-        crossterm::event::KeyCode::Enter,
-        crossterm::event::KeyModifiers::NONE,
-    ));
-    send_keeping_jobs(&mut a, enter.into(), t);
+    (a, sim, t)
+}
+
+/// An app on the walk screen with a calibration from a real (simulated) spin.
+fn walking_app(
+    form: fluxmap::tui::ports::PlanForm,
+    recorder: Box<dyn fluxmap::tui::ports::Recorder>,
+) -> (App, fluxmap::tui::plug::SimOperator, f64) {
+    use fluxmap::tui::ports::Simulator;
+    let (mut a, mut sim, mut t) = spin_ready_app(recorder);
+    let mut b = Vec::new();
+    send_keeping_jobs(&mut a, enter_key().into(), t);
     let (wall_ms, cpu_ms) = frames_while_job_runs(&mut a, t);
     let (n, (w50, w99), (c50, c99)) = (wall_ms.len(), p50_p99(wall_ms), p50_p99(cpu_ms));
     println!(
@@ -292,6 +353,10 @@ fn main() {
     }
     if args.iter().any(|a| a == "--resume") {
         resume_day();
+        return;
+    }
+    if args.iter().any(|a| a == "--jobs") {
+        jobs_in_turn();
         return;
     }
     println!(

@@ -66,15 +66,48 @@ pub fn apply(app: &mut App, msg: Msg, now: f64) {
 fn dispatch_jobs(app: &mut App, done: &mpsc::Sender<Event>) {
     for job in app.jobs.drain(..) {
         let tx = done.clone();
-        let spawned = std::thread::Builder::new()
-            .name("job".into())
-            .spawn(move || {
-                // The loop may have ended meanwhile: then nobody waits for the outcome.
-                let _ = tx.blocking_send(Event::JobDone(job.run()));
-            });
+        let spawned = spawn_worker("job", move || {
+            // The loop may have ended meanwhile: then nobody waits for the outcome.
+            let _ = tx.blocking_send(Event::JobDone(job.run()));
+        });
         if let Err(e) = spawned {
             tracing::error!(%e, "cannot start a worker thread");
         }
+    }
+}
+
+/// How many nice steps below the loop a worker runs.
+///
+/// A field laptop has two cores, and the final fit and a map build split their work across
+/// every core: at the loop's own priority they would take the cores from the loop and the
+/// session's writer for a scheduler slice at a time, and frames would wait. Ten steps lower
+/// the scheduler gives them about a tenth of a contended core's share against each of those,
+/// and all of the cores the loop and the writer leave idle (they use little).
+pub const WORKER_NICE_STEPS: i32 = 10;
+
+/// Starts `work` on a thread named `name` that runs [`WORKER_NICE_STEPS`] below the
+/// priority of the thread that starts it; the threads `work` starts itself (the fit's parallel
+/// parts) inherit that priority. Where the priority cannot be lowered the work runs as it is.
+pub fn spawn_worker<F>(name: &str, work: F) -> std::io::Result<std::thread::JoinHandle<()>>
+where
+    F: FnOnce() + Send + 'static,
+{
+    let loop_nice = rustix::process::getpriority_process(None).unwrap_or(0);
+    std::thread::Builder::new()
+        .name(name.into())
+        .spawn(move || {
+            lower_this_threads_priority(loop_nice);
+            work()
+        })
+}
+
+/// Sets the calling thread's nice value [`WORKER_NICE_STEPS`] above `loop_nice` (at most 19).
+/// On Linux the nice value belongs to each thread and `setpriority(PRIO_PROCESS, 0)` sets
+/// the calling thread's alone, so the loop keeps its own.
+fn lower_this_threads_priority(loop_nice: i32) {
+    let nice = (loop_nice + WORKER_NICE_STEPS).min(19);
+    if let Err(e) = rustix::process::setpriority_process(None, nice) {
+        tracing::debug!(%e, "a worker runs at the loop's priority");
     }
 }
 
@@ -182,4 +215,33 @@ async fn event_loop(
     }
     tracing::info!(samples = app.link.samples_total, "tui stopped");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_worker_runs_below_the_loop_and_the_loop_keeps_its_priority() {
+        let loop_nice = rustix::process::getpriority_process(None).unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        spawn_worker("test-job", move || {
+            let own = rustix::process::getpriority_process(None).unwrap();
+            // A thread the job starts (as the fit's parallel parts are) inherits it.
+            let child = std::thread::spawn(|| rustix::process::getpriority_process(None).unwrap())
+                .join()
+                .unwrap();
+            tx.send((own, child)).unwrap();
+        })
+        .unwrap()
+        .join()
+        .unwrap();
+        let (own, child) = rx.recv().unwrap();
+        let expected = (loop_nice + WORKER_NICE_STEPS).min(19);
+        assert_eq!((own, child), (expected, expected));
+        assert_eq!(
+            rustix::process::getpriority_process(None).unwrap(),
+            loop_nice
+        );
+    }
 }
