@@ -208,12 +208,47 @@ pub fn cell_for_spacing_m(spacing_m: f64) -> f64 {
     (spacing_m / 4.0).min(0.25)
 }
 
-/// What a map says when it found `lengths.len()` lines (or strips: `noun`) where the plan has
-/// `planned`, naming the likely culprits: with fewer, the lines at least [`MERGED_SHARE`] of
-/// the typical (median) length — two strips taken as one, a turn missed; with more, those
-/// under [`CUT_SHARE`] of it — a strip cut in two. `lengths` in walking order, in any unit
-/// (metres, samples). None when the counts agree or nothing is planned.
-pub fn line_count_warning(noun: &str, lengths: &[f64], planned: usize) -> Option<String> {
+/// Why a line found is doubted when the count is off the plan's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LineDoubt {
+    /// Fewer lines than planned: this one is at least [`MERGED_SHARE`] of the typical length.
+    Merged,
+    /// More lines than planned: this one is under [`CUT_SHARE`] of the typical length.
+    Cut,
+}
+
+impl LineDoubt {
+    /// The reason said after the lines' numbers, for one line or for several.
+    fn reason(self, one: bool) -> &'static str {
+        match (self, one) {
+            (LineDoubt::Merged, true) => "may be two strips merged (a turn not found)",
+            (LineDoubt::Merged, false) => "may each be two strips merged (a turn not found)",
+            (LineDoubt::Cut, true) => {
+                "is under half the others' length (a strip cut in two, or a stretch walked again)"
+            }
+            (LineDoubt::Cut, false) => {
+                "are under half the others' length (a strip cut in two, or a stretch walked again)"
+            }
+        }
+    }
+}
+
+/// A count of lines (or strips) off the plan's, and the lines likely to blame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LineCountOff {
+    pub found: usize,
+    pub planned: usize,
+    /// The 1-based numbers of the lines to doubt, in walking order (empty: none stands out).
+    pub doubted: Vec<usize>,
+    pub why: LineDoubt,
+}
+
+/// The lines to doubt when `lengths.len()` lines were found where the plan has `planned`: with
+/// fewer, those at least [`MERGED_SHARE`] of the typical (median) length — two strips taken as
+/// one, a turn missed; with more, those under [`CUT_SHARE`] of it — a strip cut in two.
+/// `lengths` in walking order, in any unit (metres, samples). None when the counts agree or
+/// nothing is planned.
+pub fn line_count_off(lengths: &[f64], planned: usize) -> Option<LineCountOff> {
     let found = lengths.len();
     if planned == 0 || found == planned {
         return None;
@@ -221,56 +256,68 @@ pub fn line_count_warning(noun: &str, lengths: &[f64], planned: usize) -> Option
     let mut sorted: Vec<f64> = lengths.iter().copied().filter(|l| l.is_finite()).collect();
     sorted.sort_by(f64::total_cmp);
     let typical = sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN);
-    let pick = |keep: &dyn Fn(f64) -> bool| -> Vec<usize> {
-        (0..found)
-            .filter(|&k| typical > 0.0 && keep(lengths[k] / typical))
-            .map(|k| k + 1)
-            .collect()
-    };
-    let (which, why) = if found < planned {
-        (
-            pick(&|r| r >= MERGED_SHARE),
-            "may each be two strips merged (a turn not found)",
-        )
+    let why = if found < planned {
+        LineDoubt::Merged
     } else {
-        (
-            pick(&|r| r < CUT_SHARE),
-            "are under half the others' length (a strip cut in two, or a stretch walked again)",
-        )
+        LineDoubt::Cut
     };
-    let head = format!("{found} {noun} found, the plan has {planned}");
-    Some(match which_named(noun, &which, why) {
-        Some(tail) => format!("{head}: {tail}"),
-        None => format!(
-            "{head}: the map's {noun} are not the plan's strips (check the turns and the plan)"
-        ),
+    let doubted = (0..found)
+        .filter(|&k| {
+            let r = lengths[k] / typical;
+            typical > 0.0
+                && match why {
+                    LineDoubt::Merged => r >= MERGED_SHARE,
+                    LineDoubt::Cut => r < CUT_SHARE,
+                }
+        })
+        .map(|k| k + 1)
+        .collect();
+    Some(LineCountOff {
+        found,
+        planned,
+        doubted,
+        why,
     })
 }
 
-/// [`line_count_warning`]'s naming of the lines to doubt alone ("lines 7 and 8 may each be
-/// two strips merged (…)"), for a report that already says the counts; None when no line
-/// stands out.
-pub fn line_count_doubt(noun: &str, lengths: &[f64], planned: usize) -> Option<String> {
-    let w = line_count_warning(noun, lengths, planned)?;
-    (!w.ends_with("(check the turns and the plan)"))
-        .then(|| w.split_once(": ").map(|(_, t)| t.to_string()))
-        .flatten()
-}
-
-fn which_named(noun: &str, which: &[usize], why: &str) -> Option<String> {
-    if which.is_empty() {
-        return None;
+impl LineCountOff {
+    /// The lines to doubt alone ("lines 7 and 8 may each be two strips merged (…)"), for a
+    /// report that already says the counts; None when no line stands out.
+    pub fn doubt(&self, noun: &str) -> Option<String> {
+        let named = name_list(&self.doubted);
+        match self.doubted.len() {
+            0 => None,
+            1 => {
+                let single = noun.strip_suffix('s').unwrap_or(noun);
+                Some(format!("{single} {named} {}", self.why.reason(true)))
+            }
+            _ => Some(format!("{noun} {named} {}", self.why.reason(false))),
+        }
     }
-    let single = noun.strip_suffix('s').unwrap_or(noun);
-    let named = name_list(which);
-    Some(if which.len() == 1 {
-        let why = why
-            .replacen("are ", "is ", 1)
-            .replacen("may each ", "may ", 1);
-        format!("{single} {named} {why}")
-    } else {
-        format!("{noun} {named} {why}")
-    })
+
+    /// The whole warning: the counts, then the lines to doubt or, when none stands out, that
+    /// the lines are not the plan's strips.
+    pub fn warning(&self, noun: &str) -> String {
+        let head = format!("{} {noun} found, the plan has {}", self.found, self.planned);
+        match self.doubt(noun) {
+            Some(tail) => format!("{head}: {tail}"),
+            None => format!(
+                "{head}: the map's {noun} are not the plan's strips (check the turns and the plan)"
+            ),
+        }
+    }
+}
+
+/// What a map says when it found `lengths.len()` lines (or strips: `noun`) where the plan has
+/// `planned` ([`line_count_off`]'s warning). None when the counts agree or nothing is planned.
+pub fn line_count_warning(noun: &str, lengths: &[f64], planned: usize) -> Option<String> {
+    line_count_off(lengths, planned).map(|off| off.warning(noun))
+}
+
+/// [`line_count_off`]'s lines to doubt alone, for a report that already says the counts; None
+/// when the counts agree or no line stands out.
+pub fn line_count_doubt(noun: &str, lengths: &[f64], planned: usize) -> Option<String> {
+    line_count_off(lengths, planned)?.doubt(noun)
 }
 
 /// A line at least this share of the typical length is likely two strips in one.
@@ -327,6 +374,41 @@ mod tests {
                 .unwrap()
                 .contains("not the plan's strips")
         );
+    }
+
+    #[test]
+    fn the_doubt_is_the_warnings_naming_of_the_lines() {
+        let mut l = vec![20.0; 19];
+        l[6] = 41.0;
+        let off = line_count_off(&l, 21).unwrap();
+        assert_eq!((off.found, off.planned), (19, 21));
+        assert_eq!(
+            (off.doubted.as_slice(), off.why),
+            (&[7][..], LineDoubt::Merged)
+        );
+        assert_eq!(
+            line_count_doubt("strips", &l, 21).as_deref(),
+            Some("strip 7 may be two strips merged (a turn not found)")
+        );
+        assert_eq!(
+            off.warning("strips"),
+            format!(
+                "19 strips found, the plan has 21: {}",
+                off.doubt("strips").unwrap()
+            )
+        );
+        let mut more = vec![20.0; 23];
+        more[3] = 4.0;
+        more[9] = 3.0;
+        assert_eq!(
+            line_count_doubt("lines", &more, 21).as_deref(),
+            Some(
+                "lines 4 and 10 are under half the others' length (a strip cut in two, or a stretch walked again)"
+            )
+        );
+        // No line stands out, or the counts agree: nothing to doubt.
+        assert_eq!(line_count_doubt("strips", &[20.0; 19], 21), None);
+        assert_eq!(line_count_doubt("strips", &[20.0; 21], 21), None);
     }
 
     #[test]
