@@ -189,12 +189,13 @@ pub(super) fn two_passes(args: &Args, i: &Inputs<'_>, source: &dyn Source) -> an
             // The samples again, as pass 1 counted them: a file cut short or grown between
             // the passes would be binned into strips found on other samples.
             let again = source.pass(&mut |b| pass.push(b.samples))?;
-            if again.samples != summary.samples {
-                let counts = format!(
-                    "{} samples on the first read, {} on the second",
-                    summary.samples, again.samples
-                );
-                return Err(ChangedBetweenPasses::new(&source.file(), counts).into());
+            if let Some(e) = ChangedBetweenPasses::unless_counts_agree(
+                &source.file(),
+                "samples",
+                summary.samples.into(),
+                again.samples.into(),
+            ) {
+                return Err(e.into());
             }
         }
     }

@@ -108,12 +108,13 @@ pub(super) fn walk(args: &Args, s: &Setup) -> anyhow::Result<Processed> {
             }
         })?;
         read.agrees_with(&again, &s.samples_path)?;
-        if p.kept != walked.mapped {
-            let counts = format!(
-                "{} samples kept on the first read, {} on the second",
-                walked.mapped, p.kept
-            );
-            return Err(ChangedBetweenPasses::new(&s.samples_path, counts).into());
+        if let Some(e) = ChangedBetweenPasses::unless_counts_agree(
+            &s.samples_path,
+            "samples kept",
+            walked.mapped.into(),
+            p.kept.into(),
+        ) {
+            return Err(e.into());
         }
         Ok(p)
     };

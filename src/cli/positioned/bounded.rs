@@ -7,7 +7,7 @@ use super::{PositionedRun, Reading};
 use crate::calib::Correction;
 use crate::io::positioned::LinesFrom;
 use crate::io::positioned::stream::{PositionedRow, open_positioned_stream};
-use crate::io::readers::pass_check::{ChangedBetweenPasses, FileStamp, PassStamps};
+use crate::io::readers::pass_check::{ChangedBetweenPasses, FileStamp, PassCount, PassStamps};
 use crate::survey::gnss_screen::{Limit, MAX_JUMP_SLACK_M, MIN_GROUP, Runs};
 use crate::survey::positioned::bounded::{LinePass, TrackSketch};
 use crate::survey::process::median;
@@ -79,12 +79,13 @@ pub fn read(r: &PositionedRun<'_>, cell_m: f64) -> anyhow::Result<Reading> {
         pass.push(row.x_m, row.y_m, v, row.label);
     })?;
     stamps.check(r.file)?;
-    if (again.rows, again.bad_rows_total) != (rows.rows, rows.bad_rows_total) {
-        let counts = format!(
-            "{} rows ({} left out) on the first read, {} ({}) on the second",
-            rows.rows, rows.bad_rows_total, again.rows, again.bad_rows_total
-        );
-        return Err(ChangedBetweenPasses::new(r.file, counts).into());
+    if let Some(e) = ChangedBetweenPasses::unless_counts_agree(
+        r.file,
+        "rows",
+        PassCount::with_left_out(rows.rows, rows.bad_rows_total),
+        PassCount::with_left_out(again.rows, again.bad_rows_total),
+    ) {
+        return Err(e.into());
     }
     let points_screened = jumps.count();
     warnings.extend(super::screened_points_warning(

@@ -218,14 +218,67 @@ impl ChangedBetweenPasses {
                     first.bytes()
                 )
             } else {
-                format!(
-                    "{} bytes of rows on the first read, {} on the second",
-                    first.bytes(),
-                    second.bytes()
-                )
+                PassCount::from(first.bytes()).against("bytes of rows", second.bytes().into())
             };
             ChangedBetweenPasses::new(path, evidence)
         })
+    }
+
+    /// The refusal when the second pass counted other than the first ("N samples on the first
+    /// read, M on the second"; None when the counts agree). `noun` names what was counted.
+    pub fn unless_counts_agree(
+        path: &Path,
+        noun: &str,
+        first: PassCount,
+        second: PassCount,
+    ) -> Option<Self> {
+        (first != second).then(|| ChangedBetweenPasses::new(path, first.against(noun, second)))
+    }
+}
+
+/// What a pass counted: how many, and of those how many were left out where the reader says.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PassCount {
+    pub count: u64,
+    pub left_out: Option<u64>,
+}
+
+impl PassCount {
+    pub fn with_left_out(count: usize, left_out: usize) -> Self {
+        PassCount {
+            count: count as u64,
+            left_out: Some(left_out as u64),
+        }
+    }
+
+    /// "N noun (L left out) on the first read, M (K) on the second".
+    fn against(self, noun: &str, second: PassCount) -> String {
+        let left_out = |c: PassCount, said: &str| {
+            c.left_out
+                .map_or(String::new(), |l| format!(" ({l}{said})"))
+        };
+        format!(
+            "{} {noun}{} on the first read, {}{} on the second",
+            self.count,
+            left_out(self, " left out"),
+            second.count,
+            left_out(second, "")
+        )
+    }
+}
+
+impl From<u64> for PassCount {
+    fn from(count: u64) -> Self {
+        PassCount {
+            count,
+            left_out: None,
+        }
+    }
+}
+
+impl From<usize> for PassCount {
+    fn from(count: usize) -> Self {
+        PassCount::from(count as u64)
     }
 }
 
@@ -317,6 +370,29 @@ mod tests {
             rows.push(row);
         }
         assert!(rows.digest().agrees(&whole));
+    }
+
+    #[test]
+    fn counts_that_differ_between_the_passes_are_said_in_one_wording() {
+        let p = Path::new("walk.csv");
+        assert_eq!(
+            ChangedBetweenPasses::unless_counts_agree(p, "samples", 5usize.into(), 5usize.into()),
+            None
+        );
+        let e =
+            ChangedBetweenPasses::unless_counts_agree(p, "samples", 5usize.into(), 4usize.into());
+        assert_eq!(
+            e.map(|e| e.evidence).as_deref(),
+            Some("5 samples on the first read, 4 on the second")
+        );
+        let (a, b) = (
+            PassCount::with_left_out(9, 2),
+            PassCount::with_left_out(9, 3),
+        );
+        assert_eq!(
+            ChangedBetweenPasses::unless_counts_agree(p, "rows", a, b).map(|e| e.evidence),
+            Some("9 rows (2 left out) on the first read, 9 (3) on the second".to_string())
+        );
     }
 
     #[test]
