@@ -6,7 +6,9 @@
 //! re-gridded and its targets picked again in the GNSS frame (east, north of the frame's origin).
 
 use super::gnss_track::{Fix, TrackOptions, TrackPoint, positions_at};
-use super::pipeline::{MapOptions, SurveyError, SurveyMap, SurveyPoint, grid_and_targets};
+use super::pipeline::{
+    MapOptions, MapWarnings, SurveyError, SurveyMap, SurveyPoint, WarningKind, grid_and_targets,
+};
 
 /// A strip is positioned by GNSS when at least this share of its points has a mappable fix.
 pub const MIN_COVER: f64 = 0.9;
@@ -105,11 +107,10 @@ pub fn reposition_by_gnss_thinned(
         strips.len(),
         strips.len() - by_gnss
     );
-    let mut notes = Vec::new();
+    let mut said = MapWarnings::default();
     if fit.is_none() && by_gnss < strips.len() {
-        notes.push(
-            "strips by pace could not be placed on the GNSS track (no fix along them): left out"
-                .into(),
+        said.push(
+            "strips by pace could not be placed on the GNSS track (no fix along them): left out",
         );
     }
     if points.len() < 3 {
@@ -124,12 +125,12 @@ pub fn reposition_by_gnss_thinned(
             .collect();
     }
     let (grid, targets) = grid_and_targets(&points, o)?;
-    notes.extend(super::pipeline::outside_hull_warning(&targets));
+    said.push_outside_hull(&targets);
     let mut all: Vec<f64> = at.iter().flatten().map(|p| p.sigma_m).collect();
     let sigma_m = median(&mut all);
     let positions_limit = sigma_m.is_finite() && sigma_m > 0.5 * o.cell();
     if positions_limit {
-        notes.push(format!(
+        said.push(format!(
             "the positions limit this map: GNSS σ {sigma_m:.2} m against {:.2} m cells; targets carry that σ",
             o.cell()
         ));
@@ -138,15 +139,15 @@ pub fn reposition_by_gnss_thinned(
     let mut targets = targets;
     let target_sigma_m = targets_carry_sigma(&mut targets.targets, &xy, &point_sigma_m, sigma_m);
     // The pace map's targets are replaced: its warning of those left out goes with them (the
-    // GNSS map's own is among `notes`), else the report says it twice, or a stale count.
-    if let Some(stale) = super::pipeline::outside_hull_warning(&map.targets) {
-        map.warnings.retain(|w| *w != stale);
-    }
+    // GNSS map's own is among `said`), else the report says it twice, or a stale count.
+    map.warnings.remove_kind(WarningKind::OutsideHull);
     map.points = points;
     map.grid = grid;
     map.targets = targets;
-    map.warnings.extend(notes.iter().cloned());
-    notes.insert(0, summary);
+    map.warnings.append(&said);
+    let notes = std::iter::once(summary)
+        .chain(said.iter().cloned())
+        .collect();
     Ok(GnssPositioning {
         strips,
         sigma_m,

@@ -18,6 +18,7 @@ pub mod legend;
 pub mod lines;
 pub mod live;
 pub mod live_map;
+pub mod map_warnings;
 pub mod pipeline;
 pub mod plan;
 pub mod position;

@@ -3,6 +3,7 @@
 //! is an error.
 
 use super::grid::{Grid, GridError, GridOptions, grid_points};
+pub use super::map_warnings::{MapWarnings, WarningKind, outside_hull_warning};
 use super::plan::{Plan, PlanError};
 use super::position::{PositionMode, StripGeometry, strip_geometry};
 use super::process::{
@@ -133,7 +134,7 @@ pub struct SurveyMap {
     pub targets: TargetReport,
     /// Stagger removed, m (when destaggering found one).
     pub stagger_m: Option<f64>,
-    pub warnings: Vec<String>,
+    pub warnings: MapWarnings,
 }
 
 /// Nothing could be mapped.
@@ -382,7 +383,8 @@ pub fn finish_map(
     // median is taken over them.)
     let points = points_of(&strips);
     let (grid, targets) = grid_and_targets(&points, o)?;
-    warnings.extend(outside_hull_warning(&targets));
+    let mut warnings = MapWarnings::from(warnings);
+    warnings.push_outside_hull(&targets);
     Ok(SurveyMap {
         segmentation: seg,
         strips: strips.into_iter().map(|s| s.report).collect(),
@@ -425,17 +427,6 @@ pub fn keep_surveyed_targets(
         return 0;
     }
     super::targets::keep_within_hull(targets, &hull, o.cell())
-}
-
-/// The report's line for targets left out as outside the surveyed area, if any.
-pub fn outside_hull_warning(targets: &TargetReport) -> Option<String> {
-    (targets.outside_hull > 0).then(|| {
-        format!(
-            "{} target(s) fitted outside the surveyed area were left out (a source beyond the \
-             last strip: walk further to place it)",
-            targets.outside_hull
-        )
-    })
 }
 
 /// Estimates and removes the stagger between up and down strips; returns it.

@@ -1,0 +1,117 @@
+//! What a map says to heed, each line with its kind: a line said of one stage's result (the
+//! targets left out as outside the surveyed area) goes with that result when a later stage
+//! replaces it (the GNSS branch picks the targets again), found by its kind, not its words.
+
+use super::targets::TargetReport;
+use serde::{Deserialize, Serialize};
+
+/// Which warning a line is, where a later stage needs to tell it from the others.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum WarningKind {
+    /// Targets fitted outside the surveyed area were left out ([`outside_hull_warning`]).
+    OutsideHull,
+    /// Any other.
+    Other,
+}
+
+/// The warnings of a map, in the order they were said.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MapWarnings(Vec<(WarningKind, String)>);
+
+impl MapWarnings {
+    /// Adds a line of no particular kind.
+    pub fn push(&mut self, line: impl Into<String>) {
+        self.0.push((WarningKind::Other, line.into()));
+    }
+
+    /// Adds the line saying how many of `targets` were left out as outside the surveyed area,
+    /// if any were.
+    pub fn push_outside_hull(&mut self, targets: &TargetReport) {
+        if let Some(line) = outside_hull_warning(targets) {
+            self.0.push((WarningKind::OutsideHull, line));
+        }
+    }
+
+    /// Leaves out every line of `kind`.
+    pub fn remove_kind(&mut self, kind: WarningKind) {
+        self.0.retain(|(k, _)| *k != kind);
+    }
+
+    /// Adds `other`'s lines after these, each with its kind.
+    pub fn append(&mut self, other: &MapWarnings) {
+        self.0.extend(other.0.iter().cloned());
+    }
+
+    /// The lines, in order.
+    pub fn iter(&self) -> impl Iterator<Item = &String> {
+        self.0.iter().map(|(_, line)| line)
+    }
+
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+impl Extend<String> for MapWarnings {
+    fn extend<I: IntoIterator<Item = String>>(&mut self, lines: I) {
+        self.0
+            .extend(lines.into_iter().map(|l| (WarningKind::Other, l)));
+    }
+}
+
+impl From<Vec<String>> for MapWarnings {
+    fn from(lines: Vec<String>) -> Self {
+        let mut w = MapWarnings::default();
+        w.extend(lines);
+        w
+    }
+}
+
+/// The report's line for targets left out as outside the surveyed area, if any.
+pub fn outside_hull_warning(targets: &TargetReport) -> Option<String> {
+    (targets.outside_hull > 0).then(|| {
+        format!(
+            "{} target(s) fitted outside the surveyed area were left out (a source beyond the \
+             last strip: walk further to place it)",
+            targets.outside_hull
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_line_is_removed_by_its_kind_whatever_its_words() {
+        let mut targets = TargetReport {
+            outside_hull: 2,
+            ..TargetReport::default()
+        };
+        let mut w = MapWarnings::from(vec!["first".to_string()]);
+        w.push_outside_hull(&targets);
+        w.push("last");
+        assert_eq!(w.len(), 3);
+        // Another report's count: the kind, not the text, finds the line.
+        targets.outside_hull = 5;
+        let mut again = MapWarnings::default();
+        again.push_outside_hull(&targets);
+        w.remove_kind(WarningKind::OutsideHull);
+        w.append(&again);
+        let lines: Vec<&String> = w.iter().collect();
+        assert_eq!(lines.len(), 3);
+        assert_eq!((lines[0].as_str(), lines[1].as_str()), ("first", "last"));
+        assert!(
+            lines[2].starts_with("5 target(s) fitted outside"),
+            "{lines:?}"
+        );
+        targets.outside_hull = 0;
+        let mut none = MapWarnings::default();
+        none.push_outside_hull(&targets);
+        assert!(none.is_empty());
+    }
+}
