@@ -339,7 +339,7 @@ pub(super) fn read_fixes(
         // Looked at before it is opened: a pipe nobody writes to would be waited on.
         crate::io::session::SessionError::unless_regular(
             path,
-            "a session's positions must be a regular file",
+            crate::io::gnss::positions::POSITIONS_REGULAR,
         )?;
     }
     say_if_fifo(path);

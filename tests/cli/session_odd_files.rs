@@ -130,7 +130,7 @@ fn a_resume_onto_a_positions_pipe_is_refused_not_waited_on() {
     let said = text(&o);
     assert!(!o.status.success(), "{said}");
     assert!(
-        said.contains("positions.csv: is a pipe") && said.contains("regular file"),
+        said.contains("positions.csv is a pipe") && said.contains("regular file"),
         "{said}"
     );
 }

@@ -15,6 +15,8 @@ use std::time::{Duration, Instant};
 pub const POSITIONS_FILE: &str = "positions.csv";
 pub const HEADER: &str = "t,utc_s,lat_deg,lon_deg,e_m,n_m,zone,quality,hdop,sigma_m";
 const SYNC_EVERY: Duration = Duration::from_secs(1);
+/// Why `positions.csv` must be a regular file, as its refusal says.
+pub const POSITIONS_REGULAR: &str = "a session's positions must be a regular file";
 
 #[derive(Debug, thiserror::Error)]
 pub enum PositionsError {
@@ -26,6 +28,9 @@ pub enum PositionsError {
         line: usize,
         reason: String,
     },
+    /// No regular file (a pipe): said as every session's file is.
+    #[error(transparent)]
+    NotAFile(#[from] crate::io::session::SessionError),
 }
 
 /// Appends fixes to `positions.csv`.
@@ -53,17 +58,7 @@ impl PositionsWriter {
         };
         // Looked at before it is opened: a pipe nobody reads is waited on in open() for ever,
         // and no signal ends that wait.
-        if let Err(crate::io::session::SessionError::NotAFile { kind, why, .. }) =
-            crate::io::session::SessionError::unless_regular(
-                &path,
-                "a session's positions must be a regular file",
-            )
-        {
-            return Err(PositionsError::Io {
-                path,
-                reason: format!("is {kind}: {why}; copy it first"),
-            });
-        }
+        crate::io::session::SessionError::unless_regular(&path, POSITIONS_REGULAR)?;
         let mut file = OpenOptions::new()
             .create(true)
             .append(true)
