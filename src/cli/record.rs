@@ -194,7 +194,7 @@ fn prepare_resume(args: &Args, data: &DataDir, dir: &std::path::Path) -> anyhow:
     }
     // The clock goes on after the last sample and the last fix (a kill can leave fixes, fsynced
     // as they come, later than the samples kept), so `t` stays increasing in both files.
-    let last_t = crate::io::session::last_recorded_t(dir, session.last_t());
+    let last_t = crate::io::session::last_recorded_t(dir, session.last_t())?;
     let time_offset_s = crate::io::session::resumed_clock_s(last_t, rate_hz.or(meta.rate_hz));
     let options = SourceOptions {
         rate_hz,

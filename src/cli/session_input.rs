@@ -74,7 +74,7 @@ pub fn read_resume(dir: &Path) -> anyhow::Result<Resumed> {
             last_t,
         },
         calibration,
-        clock_from_t: crate::io::session::last_recorded_t(dir, last_t),
+        clock_from_t: crate::io::session::last_recorded_t(dir, last_t)?,
     })
 }
 

@@ -134,3 +134,37 @@ fn a_resume_onto_a_positions_pipe_is_refused_not_waited_on() {
         "{said}"
     );
 }
+
+/// Seen on main: `record --resume` of a session with no receiver whose `positions.csv` was a
+/// named pipe went on without a word (exit 0), its clock set from the samples alone: the pipe
+/// was passed over as if no fix were there. It is refused as every reader of a session refuses
+/// one, in one line naming it, before it is opened; a missing `positions.csv` still holds no
+/// fix (the other tests of `record --resume`).
+#[test]
+fn a_resume_of_a_session_without_a_receiver_refuses_a_positions_pipe() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("s");
+    write_small_still_session(&dir, None);
+    make_fifo(&dir.join("positions.csv"));
+    let d = dir.display().to_string();
+    let data = root.path().join("data").display().to_string();
+    let argv = [
+        "record",
+        "--resume",
+        &d,
+        "--data-dir",
+        &data,
+        "--duration",
+        "1",
+        "--speed-up",
+        "5",
+        "--quiet",
+    ];
+    let o = run_within(&argv, Duration::from_secs(30)).expect("record --resume waited on the pipe");
+    let said = text(&o);
+    assert!(!o.status.success(), "{said}");
+    for why in ["positions.csv is a pipe", "regular file", "copy it first"] {
+        assert!(said.contains(why), "{said}");
+    }
+    assert_eq!(said.trim().lines().count(), 1, "{said}");
+}

@@ -298,18 +298,19 @@ pub fn session_last_t(dir: &Path) -> Result<Option<f64>, SessionError> {
 /// or a resume found it) or its last whole fix's (`positions.csv`). A resumed clock goes on
 /// after it (see [`resumed_clock_s`]): fixes are fsynced as they come, so a kill can leave
 /// them later than the samples kept, and a clock that went on after the samples alone stamped
-/// the resumed fixes before the crash's last one. A `positions.csv` that is no regular file
-/// (a pipe) is not read: it would be waited on.
-pub fn last_recorded_t(dir: &Path, last_sample_t: Option<f64>) -> Option<f64> {
-    let positions = dir.join(crate::io::gnss::positions::POSITIONS_FILE);
-    let last_fix_t = std::fs::metadata(&positions)
-        .is_ok_and(|m| m.is_file())
-        .then(|| crate::io::gnss::positions::last_fix_t(dir))
-        .flatten();
-    [last_sample_t, last_fix_t]
+/// the resumed fixes before the crash's last one. A `positions.csv` that is there but no
+/// regular file (a pipe, a device) is refused as every session reader refuses one, before it
+/// is opened (it would be waited on); a missing one holds no fix.
+pub fn last_recorded_t(
+    dir: &Path,
+    last_sample_t: Option<f64>,
+) -> Result<Option<f64>, SessionError> {
+    use crate::io::gnss::positions::{POSITIONS_FILE, POSITIONS_REGULAR, last_fix_t};
+    SessionError::unless_regular(&dir.join(POSITIONS_FILE), POSITIONS_REGULAR)?;
+    Ok([last_sample_t, last_fix_t(dir)]
         .into_iter()
         .flatten()
-        .reduce(f64::max)
+        .reduce(f64::max))
 }
 
 /// Where a resumed source's clock starts: one sample's step (at `rate_hz`, else 1 ms) after
@@ -429,6 +430,30 @@ mod tests {
         assert!(
             err.contains("events.csv") && err.contains("line 2"),
             "{err}"
+        );
+    }
+
+    #[test]
+    fn the_last_recorded_time_takes_the_last_fix_and_refuses_a_positions_pipe() {
+        use crate::io::gnss::positions::{HEADER, POSITIONS_FILE};
+        let dir = tempfile::tempdir().unwrap();
+        // No positions.csv: the samples' time alone.
+        assert_eq!(last_recorded_t(dir.path(), Some(4.0)), Ok(Some(4.0)));
+        let positions = dir.path().join(POSITIONS_FILE);
+        std::fs::write(&positions, format!("{HEADER}\n5.5,0,0,0,0,0,32N,4,1,0.1\n")).unwrap();
+        assert_eq!(last_recorded_t(dir.path(), Some(4.0)), Ok(Some(5.5)));
+        std::fs::remove_file(&positions).unwrap();
+        let made = std::process::Command::new("mkfifo")
+            .arg(&positions)
+            .status()
+            .unwrap();
+        assert!(made.success());
+        let e = last_recorded_t(dir.path(), Some(4.0))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("positions.csv is a pipe") && e.contains("regular file"),
+            "{e}"
         );
     }
 }
