@@ -1,0 +1,187 @@
+//! The layout of each line (`t,x,y,z` or `x,y,z`), judged against the header or the lines
+//! around it (see the parent module's notes), and the taking of a line of the layout.
+
+use super::{LineDecoder, MAX_LINE_BYTES, SkipReason};
+use crate::io::line::{LineError, ParsedLine, parse_line};
+use crate::sample::Sample;
+
+/// A line whose layout the next line decides.
+#[derive(Clone, Debug)]
+pub(super) struct Held {
+    parsed: ParsedLine,
+    line: Vec<u8>,
+    arrival_s: f64,
+}
+
+/// 4 for `t,x,y,z`, 3 for `x,y,z`.
+fn field_count(parsed: &ParsedLine) -> usize {
+    if parsed.t.is_some() { 4 } else { 3 }
+}
+
+impl LineDecoder {
+    pub(super) fn take_line(&mut self, line: &[u8], arrival_s: f64, out: &mut Vec<Sample>) {
+        if line.len() > MAX_LINE_BYTES {
+            // The same verdict however the stream was cut into chunks.
+            self.count_skipped(SkipReason::Overlong);
+            self.reject(line, arrival_s, SkipReason::Overlong.describe().to_string());
+            return;
+        }
+        match parse_line(line) {
+            Ok(parsed) => {
+                self.begun = true;
+                self.judge_layout(parsed, line, arrival_s, out);
+            }
+            Err(LineError::Blank) => {}
+            Err(LineError::Header { fields }) => {
+                self.learned_fields = Some(fields);
+                if let Some(held) = self.held.take() {
+                    self.settle_held(held, fields, "the header after it", out);
+                }
+                if self.begun {
+                    // A logger restarted, text typed into the port: kept where it came.
+                    let reason = format!(
+                        "header after the data began ({fields} columns): the layout from here on"
+                    );
+                    self.reject(line, arrival_s, reason);
+                } else {
+                    // The stream's header, as the file readers take a CSV's: its layout.
+                    self.counts.headers += 1;
+                }
+            }
+            Err(e @ LineError::Comment) => self.reject(line, arrival_s, e.to_string()),
+            Err(e) => {
+                self.begun = true;
+                self.counts.lines += 1;
+                match e {
+                    LineError::Partial { .. } => self.counts.partial += 1,
+                    LineError::NonFinite { .. } => self.counts.non_finite += 1,
+                    _ => self.counts.malformed += 1,
+                }
+                self.reject(line, arrival_s, e.to_string());
+            }
+        }
+    }
+
+    /// Takes, holds or rejects a line that parsed, by its field count against the header or
+    /// against its neighbours.
+    fn judge_layout(
+        &mut self,
+        parsed: ParsedLine,
+        line: &[u8],
+        arrival_s: f64,
+        out: &mut Vec<Sample>,
+    ) {
+        let fields = field_count(&parsed);
+        if let Some(held) = self.held.take() {
+            let held_fields = field_count(&held.parsed);
+            if held_fields == fields {
+                // Two agreeing lines: this is the stream's layout now.
+                self.learned_fields = Some(fields);
+                self.accept(held.parsed, &held.line, held.arrival_s, out);
+                self.accept(parsed, line, arrival_s, out);
+                return;
+            }
+            self.reject_layout(
+                held_fields,
+                &held.line,
+                held.arrival_s,
+                fields,
+                "the next line",
+            );
+        }
+        if self.learned_fields == Some(fields) {
+            self.accept(parsed, line, arrival_s, out);
+        } else {
+            self.held = Some(Held {
+                parsed,
+                line: line.to_vec(),
+                arrival_s,
+            });
+        }
+    }
+
+    /// Takes a held line whose layout is `fields`, else rejects it.
+    fn settle_held(&mut self, held: Held, fields: usize, against: &str, out: &mut Vec<Sample>) {
+        let held_fields = field_count(&held.parsed);
+        if held_fields == fields {
+            self.accept(held.parsed, &held.line, held.arrival_s, out);
+        } else {
+            self.reject_layout(held_fields, &held.line, held.arrival_s, fields, against);
+        }
+    }
+
+    /// The stream ended with a line held: judged alone, taken when nothing was known of the
+    /// layout, else by the lines before it.
+    pub(super) fn settle_held_at_end(&mut self, out: &mut Vec<Sample>) {
+        if let Some(held) = self.held.take() {
+            match self.learned_fields {
+                None => {
+                    self.learned_fields = Some(field_count(&held.parsed));
+                    self.accept(held.parsed, &held.line, held.arrival_s, out);
+                }
+                Some(fields) => self.settle_held(held, fields, "the lines before it", out),
+            }
+        }
+    }
+
+    /// A line of `fields` fields where `expected` were due: cut short when it has fewer (a torn
+    /// `t,x,y,z`), malformed when it has more (a stray line).
+    fn reject_layout(
+        &mut self,
+        fields: usize,
+        line: &[u8],
+        arrival_s: f64,
+        expected: usize,
+        against: &str,
+    ) {
+        self.counts.lines += 1;
+        let kind = if fields < expected {
+            self.counts.partial += 1;
+            "torn"
+        } else {
+            self.counts.malformed += 1;
+            "stray"
+        };
+        let reason = format!("{kind} line: {fields} fields where {against} has {expected}");
+        self.reject(line, arrival_s, reason);
+    }
+
+    /// A line of the stream's layout: checked against the range and stamped.
+    fn accept(&mut self, parsed: ParsedLine, line: &[u8], arrival_s: f64, out: &mut Vec<Sample>) {
+        self.counts.lines += 1;
+        let raw = parsed.values.map(|v| v * self.to_nt);
+        if let Some(range) = self.range_nt
+            && raw.iter().any(|v| v.abs() >= range)
+        {
+            self.counts.saturated += 1;
+            let reason = format!("saturated: a value at or beyond the sensor's range {range} nT");
+            self.reject(line, arrival_s, reason);
+            return;
+        }
+        if !raw.iter().all(|v| v.is_finite()) {
+            self.counts.non_finite += 1;
+            self.reject(line, arrival_s, "not finite once scaled to nT".into());
+            return;
+        }
+        self.untimed |= parsed.t.is_none();
+        if parsed.t.is_none() && self.arrival.is_some() {
+            // Timed when the read it came in is complete.
+            self.unstamped.push(Sample { t: f64::NAN, raw });
+            return;
+        }
+        if parsed.t.is_some() {
+            // Lines without time before this one keep their place.
+            self.flush_arrival(out);
+        }
+        let t = match (parsed.t, self.rate_hz) {
+            (Some(t), _) => t,
+            (None, Some(rate)) => {
+                let t = self.time_offset_s + self.stamped as f64 / rate;
+                self.stamped += 1;
+                t
+            }
+            (None, None) => self.time_offset_s + arrival_s,
+        };
+        out.push(Sample { t, raw });
+    }
+}

@@ -1,0 +1,261 @@
+//! The line decoder on streams cut anywhere, torn, stray and header lines among them.
+
+use super::*;
+
+fn decode(chunks: &[&[u8]], d: &mut LineDecoder) -> Vec<Sample> {
+    let mut out = Vec::new();
+    for c in chunks {
+        d.push(c, 0.0, &mut out);
+    }
+    out
+}
+
+/// The samples of a whole stream, its end included.
+fn decode_to_end(chunks: &[&[u8]], d: &mut LineDecoder) -> Vec<Sample> {
+    let mut out = decode(chunks, d);
+    d.end_of_stream(0.0, &mut out);
+    out
+}
+
+/// The reasons and texts of the lines rejected so far.
+fn rejected(d: &mut LineDecoder) -> Vec<(String, String)> {
+    d.take_rejected()
+        .into_iter()
+        .map(|r| (r.reason, String::from_utf8_lossy(&r.line).into_owned()))
+        .collect()
+}
+
+#[test]
+fn lines_split_anywhere_are_joined() {
+    let mut d = LineDecoder::new(1.0, None, Some(10.0), 0.0);
+    let out = decode(&[b"1.25,2", b".5,3\n4,5", b",6\n7,8,9", b"\n"], &mut d);
+    let raw: Vec<_> = out.iter().map(|s| s.raw).collect();
+    assert_eq!(
+        raw,
+        vec![[1.25, 2.5, 3.0], [4.0, 5.0, 6.0], [7.0, 8.0, 9.0]]
+    );
+    let t: Vec<_> = out.iter().map(|s| s.t).collect();
+    assert_eq!(t, vec![0.0, 0.1, 0.2]);
+    assert_eq!(d.counts().lines, 3);
+}
+
+#[test]
+fn units_range_and_counts() {
+    // uT in, range 100 uT
+    let mut d = LineDecoder::new(1000.0, Some(100_000.0), None, 0.0);
+    let text = b"t,x,y,z\n0.5,1,2,3\n0.6,100,0,0\n0.7,nan,1,1\n0.8,1,2\n0.9,a,b,c\n1.0,-4,5,6\n1.1,7,8\n1.2,7";
+    let out = decode_to_end(&[text], &mut d);
+    assert_eq!(out.len(), 2);
+    assert_eq!(out[0], Sample::new(0.5, [1000.0, 2000.0, 3000.0]));
+    assert_eq!(out[1], Sample::new(1.0, [-4000.0, 5000.0, 6000.0]));
+    let c = d.counts();
+    assert_eq!(
+        c,
+        LineCounts {
+            lines: 8,
+            malformed: 1,
+            partial: 3,
+            non_finite: 1,
+            saturated: 1,
+            headers: 1,
+        }
+    );
+    // Every line but the two samples and the header (the stream's layout, counted) is
+    // kept, each as it came; a line of an odd layout is kept once the next line of numbers
+    // has judged it (after any line of no numbers between them), each with its own
+    // arrival time.
+    let kept: Vec<String> = rejected(&mut d).into_iter().map(|(_, l)| l).collect();
+    assert_eq!(
+        kept,
+        [
+            "0.6,100,0,0",
+            "0.7,nan,1,1",
+            "0.9,a,b,c",
+            "0.8,1,2",
+            "1.2,7",
+            "1.1,7,8"
+        ]
+    );
+}
+
+#[test]
+fn volts_are_scaled_by_the_profile() {
+    let text = "name = \"v\"\nmodel = \"analogue\"\nunits = \"V\"\nscaling_mv_per_ut = 50.0\nrange_nt = 200000.0\n";
+    let profile = SensorProfile::from_toml_str(text, "v.toml").unwrap();
+    let mut d = LineDecoder::for_profile(&profile, &SourceOptions::default()).unwrap();
+    let mut out = Vec::new();
+    // 50 mV/uT: 2.25 V is 45 uT; 10 V is 200 uT, the range.
+    d.push(b"0,2.25,-0.5,0.05\n1,10,0,0\n", 0.0, &mut out);
+    assert_eq!(out.len(), 1);
+    assert_eq!(out[0].raw, [45_000.0, -10_000.0, 1_000.0]);
+    assert_eq!(d.counts().saturated, 1);
+}
+
+#[test]
+fn overlong_junk_is_one_malformed_line() {
+    let mut d = LineDecoder::new(1.0, None, None, 0.0);
+    let junk = vec![0xAAu8; 5000];
+    let out = decode_to_end(&[&junk, &junk, b"\n1,2,3\n"], &mut d);
+    assert_eq!(out.len(), 1);
+    assert_eq!(d.counts().malformed, 1);
+    let kept = d.take_rejected();
+    assert_eq!(kept.len(), 1);
+    assert_eq!(kept[0].line, vec![0xAAu8; MAX_LINE_BYTES]);
+    assert!(kept[0].reason.contains("overlong"), "{}", kept[0].reason);
+}
+
+#[test]
+fn fragment_after_open_is_skipped_and_clock_jumps_the_gap() {
+    let mut d = LineDecoder::new(1.0, None, Some(100.0), 5.0);
+    d.skip_to_next_line();
+    let out = decode_to_end(&[b"45.6,7,8\n1,2,3\n"], &mut d);
+    assert_eq!(out, vec![Sample::new(5.0, [1.0, 2.0, 3.0])]);
+    assert_eq!(d.counts().partial, 1);
+    let kept = rejected(&mut d);
+    assert_eq!(kept.len(), 1);
+    assert_eq!(kept[0].1, "45.6,7,8");
+    assert!(kept[0].0.starts_with("fragment"), "{kept:?}");
+    d.resync_clock(2.0);
+    let out = decode(&[b"1,2,3\n"], &mut d);
+    assert_eq!(out[0].t, 5.0 + 2.0);
+}
+
+#[test]
+fn arrival_time_without_rate() {
+    let mut d = LineDecoder::new(1.0, None, None, 10.0);
+    let mut out = Vec::new();
+    d.push(b"1,2,3\n", 0.25, &mut out);
+    d.end_of_stream(0.5, &mut out);
+    assert_eq!(out[0].t, 10.25);
+}
+
+/// `n` lines `t,x,y,z` from `t0` (`with_time`) or `x,y,z`.
+fn good_lines(n: usize, with_time: bool) -> String {
+    (0..n)
+        .map(|i| {
+            let xyz = format!("{},-3000,40000", 20000 + i);
+            if with_time {
+                format!("{},{xyz}\n", i as f64 * 0.01)
+            } else {
+                format!("{xyz}\n")
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn a_torn_first_line_of_three_fields_costs_only_itself() {
+    let mut d = LineDecoder::new(1.0, None, None, 0.0);
+    let text = format!("5.2,-20000.5,40000\n{}", good_lines(100, true));
+    let out = decode_to_end(&[text.as_bytes()], &mut d);
+    assert_eq!(out.len(), 100);
+    assert_eq!(out[0].t, 0.0);
+    assert_eq!(d.counts().partial, 1);
+    let kept = rejected(&mut d);
+    assert_eq!(kept.len(), 1);
+    assert_eq!(kept[0].1, "5.2,-20000.5,40000");
+    assert!(kept[0].0.starts_with("torn line: 3 fields"), "{kept:?}");
+}
+
+#[test]
+fn a_stray_first_line_of_four_fields_costs_only_itself() {
+    let mut d = LineDecoder::new(1.0, None, Some(100.0), 0.0);
+    let text = format!("1,2,3,4\n{}", good_lines(100, false));
+    let out = decode_to_end(&[text.as_bytes()], &mut d);
+    assert_eq!(out.len(), 100);
+    assert_eq!((out[0].t, out[99].t), (0.0, 0.99));
+    assert_eq!(d.counts().malformed, 1);
+    assert!(rejected(&mut d)[0].0.starts_with("stray line: 4 fields"));
+}
+
+#[test]
+fn a_lone_odd_line_mid_stream_is_rejected_and_a_new_layout_is_taken() {
+    let mut d = LineDecoder::new(1.0, None, Some(10.0), 0.0);
+    // A t,x,y,z stream with one line that lost its first field, then two in x,y,z: the
+    // device switched format.
+    let text = b"0,1,2,3\n0.1,1,2,3\n1,2,3\n0.3,1,2,3\n4,5,6\n7,8,9\n";
+    let out = decode_to_end(&[text], &mut d);
+    let t: Vec<f64> = out.iter().map(|s| s.t).collect();
+    assert_eq!(t, [0.0, 0.1, 0.3, 0.0, 0.1]);
+    assert_eq!(rejected(&mut d)[0].1, "1,2,3");
+    assert_eq!(d.counts().partial, 1);
+}
+
+#[test]
+fn the_header_decides_the_layout() {
+    let mut d = LineDecoder::new(1.0, None, Some(10.0), 0.0);
+    let out = decode_to_end(&[b"x,y,z\n1,2,3\n0.1,1,2,3\n4,5,6\n"], &mut d);
+    assert_eq!(out.len(), 2);
+    let kept = rejected(&mut d);
+    assert_eq!(kept.len(), 1, "the header is no reject: {kept:?}");
+    assert_eq!(kept[0].1, "0.1,1,2,3");
+    assert_eq!(d.counts().malformed, 1);
+    assert_eq!(d.counts().headers, 1);
+}
+
+#[test]
+fn a_header_like_line_mid_stream_costs_nothing_after_it() {
+    // A t,x,y,z stream; someone's `x,y,z` (a restarted logger's header) in the middle.
+    let mut text = String::new();
+    for i in 0..50 {
+        text.push_str(&format!("{}.0,1,2,3\n", i));
+    }
+    text.push_str("x,y,z\n");
+    for i in 50..100 {
+        text.push_str(&format!("{}.0,1,2,3\n", i));
+    }
+    let mut d = LineDecoder::new(1.0, None, None, 0.0);
+    let out = decode_to_end(&[text.as_bytes()], &mut d);
+    assert_eq!(out.len(), 100, "every t,x,y,z line is a sample");
+    let kept = rejected(&mut d);
+    assert_eq!(kept.len(), 1, "{kept:?}");
+    assert_eq!(kept[0].1, "x,y,z");
+    assert!(kept[0].0.contains("after the data began"), "{kept:?}");
+    assert_eq!(d.counts().headers, 0);
+}
+
+#[test]
+fn a_header_after_comments_or_a_fragment_is_the_streams() {
+    for text in [
+        &b"# logger v2
+t,x,y,z
+0,1,2,3
+0.1,1,2,3
+"[..],
+        b"t,x,y,z
+0,1,2,3
+0.1,1,2,3
+",
+    ] {
+        let mut d = LineDecoder::new(1.0, None, None, 0.0);
+        assert_eq!(decode_to_end(&[text], &mut d).len(), 2);
+        assert_eq!(d.counts().headers, 1);
+        let kept = rejected(&mut d);
+        assert!(kept.iter().all(|(_, l)| !l.contains("t,x,y,z")), "{kept:?}");
+    }
+    // A port opened mid-line: the fragment is kept, the header after it is the stream's.
+    let mut d = LineDecoder::new(1.0, None, None, 0.0);
+    d.skip_to_next_line();
+    let out = decode_to_end(
+        &[b"5,1,2,3
+t,x,y,z
+0,1,2,3
+0.1,1,2,3
+"],
+        &mut d,
+    );
+    assert_eq!(out.len(), 2);
+    assert_eq!(d.counts().headers, 1);
+    assert_eq!(rejected(&mut d).len(), 1, "the fragment");
+}
+
+#[test]
+fn after_a_reconnect_a_line_of_the_known_layout_is_taken_at_once() {
+    let mut d = LineDecoder::new(1.0, None, None, 0.0);
+    let mut out = decode(&[b"0,1,2,3\n0.1,1,2,3\n0.2,1"], &mut d);
+    d.end_of_stream(0.0, &mut out);
+    assert_eq!(out.len(), 2);
+    d.push(b"0.3,1,2,3\n", 0.0, &mut out);
+    assert_eq!(out.len(), 3, "held although it agrees with the stream");
+    assert_eq!(rejected(&mut d)[0].1, "0.2,1");
+}
