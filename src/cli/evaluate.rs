@@ -195,28 +195,32 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .collect();
         say!("{}", serde_json::Value::Array(v));
     } else {
-        say!(
-            "{:<32} {:>9} {:>12} {:>12} {:>14} {:>14} {:>12}",
-            "file",
-            "samples",
-            "raw p-p",
-            "p-p [nT]",
-            "variance [nT²]",
-            "std [nT]",
-            "p-p avg"
+        let header = format!(
+            "{:>9} {:>12} {:>12} {:>14} {:>14} {:>12}",
+            "samples", "raw p-p", "p-p [nT]", "variance [nT²]", "std [nT]", "p-p avg"
         );
+        say!("{}", table_row("file", &header));
         for (f, n, raw, cor) in &rows {
-            say!(
-                "{:<32} {:>9} {:>12.2} {:>12.3} {:>14.4} {:>14.4} {:>12.3}",
-                f,
-                n,
-                raw.ptp_nt,
-                cor.ptp_nt,
-                cor.variance_nt2,
-                cor.std_nt,
-                cor.ptp_avg_nt
+            let figures = format!(
+                "{:>9} {:>12.2} {:>12.3} {:>14.4} {:>14.4} {:>12.3}",
+                n, raw.ptp_nt, cor.ptp_nt, cor.variance_nt2, cor.std_nt, cor.ptp_avg_nt
             );
+            say!("{}", table_row(f, &figures));
         }
     }
     Ok(())
+}
+
+/// Characters of the table's file column.
+const FILE_COLUMN: usize = 32;
+
+/// A row of the evaluation table: the file, then its figures. A file whose name does not fit
+/// the column stands on a line of its own, its figures on the next under the columns, so the
+/// table aligns (and stays as wide as its header) whatever the path's length.
+fn table_row(file: &str, figures: &str) -> String {
+    if file.chars().count() <= FILE_COLUMN {
+        format!("{file:<FILE_COLUMN$} {figures}")
+    } else {
+        format!("{file}\n{:<FILE_COLUMN$} {figures}", "")
+    }
 }

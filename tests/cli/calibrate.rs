@@ -387,3 +387,39 @@ fn a_closed_stdout_does_not_stop_or_crash_a_calibration() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(std::fs::read_to_string(&cal).unwrap().contains("matrix"));
 }
+
+/// Seen: `evaluate` of a file under a long path (a temporary directory's) printed that file's
+/// figures past the header's columns. A path that does not fit the file column stands on a
+/// line of its own, its figures on the next under the columns: the table aligns whatever the
+/// path's length (and stays as wide as the header).
+#[test]
+fn evaluates_table_aligns_whatever_the_paths_length() {
+    use crate::support::site::{Site, s};
+    let site = Site::new();
+    let (spin, cal) = site.spin_and_calibration();
+    let deep = site.path(&"a_long_directory_name_".repeat(4));
+    std::fs::create_dir(&deep).unwrap();
+    let long = deep.join("spin_recorded_at_the_north_corner.csv");
+    std::fs::copy(&spin, &long).unwrap();
+    let o = site.ok(&[
+        "evaluate",
+        "--calibration",
+        s(&cal),
+        s(&spin),
+        s(&long),
+        "--sensor",
+        "mag649",
+    ]);
+    let table = String::from_utf8(o.stdout).unwrap();
+    let lines: Vec<&str> = table.lines().collect();
+    let width = |l: &str| l.chars().count();
+    // The header, the short path's row, the long path alone, then its figures.
+    assert_eq!(lines.len(), 4, "{table}");
+    assert!(lines[1].starts_with(s(&spin)), "{table}");
+    assert_eq!(lines[2], s(&long), "{table}");
+    for row in [lines[1], lines[3]] {
+        assert_eq!(width(row), width(lines[0]), "{table}");
+    }
+    // The same spin's figures, in the same columns (past the 32 of the file column).
+    assert_eq!(lines[1].get(32..), lines[3].get(32..), "{table}");
+}
