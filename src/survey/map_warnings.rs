@@ -14,9 +14,18 @@ pub enum WarningKind {
     Other,
 }
 
-/// The warnings of a map, in the order they were said.
+/// The warnings of a map, in the order they were said. Written out (serde) as their lines, as
+/// the `Vec<String>` it replaced was: the kinds are for the stages, not the reader, and a list
+/// read back has lines of no particular kind.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(into = "Vec<String>", from = "Vec<String>")]
 pub struct MapWarnings(Vec<(WarningKind, String)>);
+
+impl From<MapWarnings> for Vec<String> {
+    fn from(w: MapWarnings) -> Self {
+        w.0.into_iter().map(|(_, line)| line).collect()
+    }
+}
 
 impl MapWarnings {
     /// Adds a line of no particular kind.
@@ -85,6 +94,25 @@ pub fn outside_hull_warning(targets: &TargetReport) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn warnings_are_written_out_as_their_lines() {
+        let mut w = MapWarnings::from(vec!["first".to_string()]);
+        w.push_outside_hull(&TargetReport {
+            outside_hull: 1,
+            ..TargetReport::default()
+        });
+        let json = serde_json::to_value(&w).unwrap();
+        let lines = json.as_array().unwrap();
+        assert_eq!(lines.len(), 2);
+        assert_eq!(lines[0], "first");
+        assert!(lines[1].as_str().unwrap().starts_with("1 target(s)"));
+        let back: MapWarnings = serde_json::from_value(json).unwrap();
+        assert_eq!(
+            back.iter().collect::<Vec<_>>(),
+            w.iter().collect::<Vec<_>>()
+        );
+    }
 
     #[test]
     fn a_line_is_removed_by_its_kind_whatever_its_words() {
