@@ -249,7 +249,9 @@ fn read_spin(
         return read_checked(path, read, expected_nt);
     };
     super::common::report_reading_notes(&super::streamed::info_only(stream.info()), read);
-    let mut checks = super::streamed::StreamChecks::new(stream.info());
+    // The times are judged on the recording joined, as a whole read judges them (by the
+    // whole file's typical step), not spooled again beside it.
+    let mut checks = super::streamed::StreamChecks::times_judged_apart(stream.info());
     let mut rec = Recording::default();
     let file_bytes = std::fs::metadata(path).map_or(0, |m| m.len());
     let too_many = || {
@@ -285,9 +287,10 @@ fn read_spin(
     rec.assumed_rate_hz = info.assumed_rate_hz;
     rec.assumed_rate_from = info.assumed_rate_from;
     rec.preamble_lines = info.preamble_lines;
-    // The rows left out and the time faults told as the steps went by (a window over the
-    // seams), as a whole read tells them, without a copy of every time.
-    checks.report(&info);
+    // The rows left out told as the steps went by, as a whole read tells them; then the
+    // time faults of the recording joined.
+    checks.report(&info)?;
+    super::common::report_time_faults(&rec);
     super::common::check_units(&rec, read, expected_nt)?;
     Ok(rec)
 }

@@ -125,7 +125,7 @@ pub(super) fn spool_spin(
     let file = out.into_inner().map_err(|e| spool_error(e.into_error()))?;
     // The rows left out and the time faults told as the steps went by, as a whole read tells
     // them.
-    checks.report(&info);
+    checks.report(&info)?;
     let mut spool = Spool {
         file,
         len,

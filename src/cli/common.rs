@@ -198,7 +198,7 @@ pub fn spin_units_field(
 
 /// Says, by line, where a recording's time jumps, runs backwards or is not a number: the turn
 /// rate, the smear estimate and the averaged figures assume a steady clock (at most ten shown).
-fn report_time_faults(rec: &Recording) {
+pub(super) fn report_time_faults(rec: &Recording) {
     let faults = crate::io::time_rows::time_faults(rec);
     report_time_faults_of(&rec.path, &faults, faults.len());
 }

@@ -8,14 +8,7 @@ use crate::io::readers::{BadRow, ReadOptions, Recording, RowStream, StreamError,
 use crate::sample::Sample;
 use anyhow::anyhow;
 
-/// Rows of the step before that a streamed step's time check starts from, so a jump at the
-/// seam between two steps is seen.
-const TIME_SEAM_ROWS: usize = 256;
-
-/// Last rows of a part whose times are judged only with the next part's (or at the end):
-/// whether a row off the track is a wild stamp or a step the rows after keep is told by the
-/// rows after it (`survey::times` looks 8 ahead), which a part's last rows do not have.
-const TIME_HOLD_ROWS: usize = 64;
+mod times;
 
 /// Samples the bounded sketch of a streamed file keeps for the checks that look at the whole
 /// (the typical |B| for the units, the corrected |B| against the calibration's field): evenly
@@ -83,16 +76,9 @@ pub(crate) fn info_only(info: &StreamInfo) -> Recording {
 pub(crate) struct StreamChecks {
     /// An evenly spaced sketch of the samples, for the checks of the whole.
     sketch: crate::numeric::EvenSketch<Sample>,
-    /// The file named in the time faults, and whether its rows carry times.
-    path: std::path::PathBuf,
-    has_time: bool,
-    /// The times of the last rows of the parts before, for the time check at the seam, and
-    /// their lines; the last `unjudged` of them wait for the rows after them.
-    seam_t: Vec<f64>,
-    seam_lines: Vec<Option<usize>>,
-    unjudged: usize,
-    /// The seam's times and a part's, checked together (kept for its room).
-    window_t: Vec<f64>,
+    /// The times kept for the time check at the end (None: no time column, or the caller
+    /// judges the times itself, on the samples it holds).
+    times: Option<times::StreamTimes>,
     bad_shown: Vec<BadRow>,
     bad_total: usize,
     faults_shown: Vec<String>,
@@ -103,16 +89,26 @@ impl StreamChecks {
     pub(crate) fn new(info: &StreamInfo) -> StreamChecks {
         StreamChecks {
             sketch: crate::numeric::EvenSketch::new(SKETCH_SAMPLES),
-            path: info.path.clone(),
-            has_time: info.has_time,
-            seam_t: Vec::new(),
-            seam_lines: Vec::new(),
-            unjudged: 0,
-            window_t: Vec::new(),
+            times: info
+                .has_time
+                .then(|| times::StreamTimes::new(info.path.clone())),
             bad_shown: Vec::new(),
             bad_total: 0,
             faults_shown: Vec::new(),
             faults_total: 0,
+        }
+    }
+
+    /// As [`StreamChecks::new`], for a caller that holds every sample and its line (the
+    /// joined read of `calibrate`): it judges the times on them, as a whole read does, and
+    /// nothing of them is spooled here.
+    pub(crate) fn times_judged_apart(info: &StreamInfo) -> StreamChecks {
+        StreamChecks {
+            times: None,
+            ..StreamChecks::new(&StreamInfo {
+                has_time: false,
+                ..info.clone()
+            })
         }
     }
 
@@ -122,64 +118,30 @@ impl StreamChecks {
         self.bad_shown
             .extend(part.bad_rows.iter().take(room).cloned());
         self.sketch.offer_all(&part.samples);
-        self.check_times(part);
+        if let Some(t) = self.times.as_mut() {
+            t.add(part);
+        }
     }
 
-    /// The time check of a part, started a few rows before it (a window over the stream):
-    /// faults at the rows not judged before are told, each once, but for the part's last
-    /// [`TIME_HOLD_ROWS`], judged with the next part (or by [`Self::finish_times`]). Only
-    /// the times are copied into the window, not the samples.
-    fn check_times(&mut self, part: &Recording) {
-        if !self.has_time {
-            return;
-        }
-        let seam_len = self.seam_t.len();
-        self.window_t.clear();
-        self.window_t.extend_from_slice(&self.seam_t);
-        self.window_t.extend(part.samples.iter().map(|s| s.t));
-        let seam_lines = std::mem::take(&mut self.seam_lines);
-        let line_at = |i: usize| match i.checked_sub(seam_len) {
-            None => seam_lines[i],
-            Some(k) => part.lines.line_of(k),
+    /// Judges the times kept, by the whole file's typical step: the file has ended.
+    fn finish_times(&mut self) -> anyhow::Result<()> {
+        let Some(mut times) = self.times.take() else {
+            return Ok(());
         };
-        let from = seam_len - self.unjudged;
-        let to = self.window_t.len().saturating_sub(TIME_HOLD_ROWS).max(from);
-        self.judge(from..to, line_at);
-        self.unjudged = self.window_t.len() - to;
-        let keep_from = to.saturating_sub(TIME_SEAM_ROWS);
-        self.seam_t.clear();
-        self.seam_t.extend_from_slice(&self.window_t[keep_from..]);
-        self.seam_lines = (keep_from..self.window_t.len()).map(line_at).collect();
-    }
-
-    /// Judges the rows still waiting for rows after them: the file has ended.
-    fn finish_times(&mut self) {
-        if self.unjudged == 0 {
-            return;
-        }
-        self.window_t.clone_from(&self.seam_t);
-        let seam_lines = std::mem::take(&mut self.seam_lines);
-        let len = self.window_t.len();
-        self.judge(len - self.unjudged..len, |i| seam_lines[i]);
-        self.seam_lines = seam_lines;
-        self.unjudged = 0;
-    }
-
-    /// Tells the time faults at the window's rows `judged`; `line_at` says the line of a row.
-    fn judge(&mut self, judged: std::ops::Range<usize>, line_at: impl Fn(usize) -> Option<usize>) {
-        let file = self.path.display().to_string();
-        let at = |i: usize| line_at(i).map_or(file.clone(), |l| format!("{file}:{l}"));
-        let faults = crate::io::time_rows::time_faults_within(&self.window_t, judged, at);
-        self.faults_total += faults.len();
-        let room = super::common::SHOWN_TIME_FAULTS.saturating_sub(self.faults_shown.len());
-        self.faults_shown.extend(faults.into_iter().take(room));
+        let (shown, total) = (&mut self.faults_shown, &mut self.faults_total);
+        times.judge(|faults| {
+            *total += faults.len();
+            let room = super::common::SHOWN_TIME_FAULTS.saturating_sub(shown.len());
+            shown.extend(faults.into_iter().take(room));
+        })
     }
 
     /// Prints the rows left out and the time faults, as a whole read prints them.
-    pub(crate) fn report(&mut self, info: &StreamInfo) {
-        self.finish_times();
+    pub(crate) fn report(&mut self, info: &StreamInfo) -> anyhow::Result<()> {
+        self.finish_times()?;
         super::common::report_bad_rows_of(&info.path, &self.bad_shown, self.bad_total);
         super::common::report_time_faults_of(&info.path, &self.faults_shown, self.faults_total);
+        Ok(())
     }
 
     /// What a whole read would have said: the rows left out and the time faults (told when
@@ -193,7 +155,10 @@ impl StreamChecks {
         report: bool,
     ) -> anyhow::Result<()> {
         if report {
-            self.report(info);
+            self.report(info)?;
+        } else {
+            // Nothing is told, but a file whose times cannot be kept is not passed over.
+            self.finish_times()?;
         }
         let sketch = Recording {
             samples: self.sketch.kept().to_vec(),
@@ -244,6 +209,7 @@ mod tests {
         // The first row of the second part jumps ahead: seen only with the rows before it.
         checks.add(&part(1000, 1000, Some(1000)));
         checks.add(&part(2000, 1000, None));
+        checks.finish_times().unwrap();
         assert_eq!(checks.faults_total, 1, "{:?}", checks.faults_shown);
         assert!(
             checks.faults_shown[0].starts_with("spin.csv:1002: time 9999 s jumps ahead"),
@@ -272,7 +238,7 @@ mod tests {
                 }
                 checks.add(&rec);
             }
-            checks.finish_times();
+            checks.finish_times().unwrap();
             assert_eq!(checks.faults_shown, whole, "a step at {step_at}");
             assert_eq!(checks.faults_total, whole.len());
         }

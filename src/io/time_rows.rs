@@ -5,7 +5,7 @@
 
 use super::readers::{BadRow, Recording};
 use crate::sample::Marker;
-use crate::survey::times::{TimeBreak, TimeFault, check_times};
+use crate::survey::times::{TimeBreak, TimeCheck, TimeFault, check_times, check_times_by};
 
 /// What settling did that the caller should tell the user (rows left out are in `bad_rows`).
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -127,7 +127,26 @@ pub fn time_faults_within(
     judged: std::ops::Range<usize>,
     at: impl Fn(usize) -> String,
 ) -> Vec<String> {
-    let check = check_times(times);
+    faults_told(&check_times(times), judged, at)
+}
+
+/// As [`time_faults_within`], judged by the typical step `step_s` (a streamed file's window
+/// judged by the whole file's step: [`crate::survey::times::StepPicks`]).
+pub fn time_faults_by(
+    times: &[f64],
+    judged: std::ops::Range<usize>,
+    step_s: f64,
+    at: impl Fn(usize) -> String,
+) -> Vec<String> {
+    faults_told(&check_times_by(times, step_s), judged, at)
+}
+
+/// The faults of `check` at the samples in `judged`, told in the order of their rows.
+fn faults_told(
+    check: &TimeCheck,
+    judged: std::ops::Range<usize>,
+    at: impl Fn(usize) -> String,
+) -> Vec<String> {
     let mut notes: Vec<(usize, String)> = check
         .outliers
         .iter()

@@ -65,24 +65,88 @@ impl TimeCheck {
     }
 }
 
-/// The median of the positive finite steps (of at most ~100,000 of them, evenly taken).
-pub fn typical_step_s(times: &[f64]) -> f64 {
-    let n = times.len().saturating_sub(1);
-    let stride = (n / 100_000).max(1);
-    let mut steps: Vec<f64> = (0..n)
-        .step_by(stride)
-        .map(|i| times[i + 1] - times[i])
-        .filter(|d| d.is_finite() && *d > 0.0)
-        .collect();
+/// Steps the typical step is the median of, at most (about: evenly taken).
+const TYPICAL_STEPS: usize = 100_000;
+
+/// The stride between the steps the typical step of `len` times is taken from.
+fn step_stride(len: usize) -> usize {
+    (len.saturating_sub(1) / TYPICAL_STEPS).max(1)
+}
+
+fn step_median(mut steps: Vec<f64>) -> f64 {
     if steps.is_empty() {
         return 0.0;
     }
     crate::numeric::median_in_place(&mut steps)
 }
 
+/// The median of the positive finite steps (of at most ~100,000 of them, evenly taken).
+pub fn typical_step_s(times: &[f64]) -> f64 {
+    let n = times.len().saturating_sub(1);
+    let steps: Vec<f64> = (0..n)
+        .step_by(step_stride(times.len()))
+        .map(|i| times[i + 1] - times[i])
+        .filter(|d| d.is_finite() && *d > 0.0)
+        .collect();
+    step_median(steps)
+}
+
+/// [`typical_step_s`] of times that go by one at a time (a streamed file's, once its length
+/// is known): the same steps picked, so the same median, holding only the ~100,000 picked.
+#[derive(Clone, Debug)]
+pub struct StepPicks {
+    len: usize,
+    stride: usize,
+    /// Times seen so far, and the last of them.
+    seen: usize,
+    last_t: f64,
+    steps: Vec<f64>,
+}
+
+impl StepPicks {
+    /// Picks for `len` times.
+    pub fn new(len: usize) -> StepPicks {
+        StepPicks {
+            len,
+            stride: step_stride(len),
+            seen: 0,
+            last_t: f64::NAN,
+            steps: Vec::new(),
+        }
+    }
+
+    /// The next time, in row order.
+    #[inline]
+    pub fn push(&mut self, t: f64) {
+        // The step from time i to i + 1 is picked when i is on the stride.
+        if let Some(i) = self.seen.checked_sub(1)
+            && i % self.stride == 0
+            && self.seen < self.len
+        {
+            let d = t - self.last_t;
+            if d.is_finite() && d > 0.0 {
+                self.steps.push(d);
+            }
+        }
+        self.last_t = t;
+        self.seen += 1;
+    }
+
+    /// The typical step of the times pushed, s (as [`typical_step_s`] of them all).
+    pub fn typical_step_s(self) -> f64 {
+        step_median(self.steps)
+    }
+}
+
 /// Checks `times` (seconds, in row order): the rows to leave out and the breaks to close.
 pub fn check_times(times: &[f64]) -> TimeCheck {
-    let step_s = typical_step_s(times);
+    check_times_by(times, typical_step_s(times))
+}
+
+/// [`check_times`] judged by a typical step `step_s` given: a window over a streamed file is
+/// judged by the whole file's step (a file whose rate falls mid-way is judged by its typical
+/// step everywhere, as when it is read whole), not by the window's own.
+pub fn check_times_by(times: &[f64], step_s: f64) -> TimeCheck {
     let back_tolerance_s = step_s;
     let jump_s = (JUMP_STEPS * step_s).max(MIN_JUMP_S);
     let mut check = TimeCheck {
@@ -236,6 +300,32 @@ mod tests {
 
     fn ramp(n: usize, dt: f64) -> Vec<f64> {
         (0..n).map(|i| i as f64 * dt).collect()
+    }
+
+    /// The picks of a stream are the steps the whole check takes its median of, for files
+    /// shorter and longer than the ~100,000 steps picked, with a rate that changes mid-way.
+    #[test]
+    fn step_picks_give_the_whole_typical_step() {
+        for len in [0, 1, 2, 3, 1000, 100_001, 100_002, 250_007, 1_000_003] {
+            let times: Vec<f64> = (0..len)
+                .map(|i| {
+                    let i = i as f64;
+                    if i < len as f64 * 0.6 {
+                        i * 1e-3
+                    } else {
+                        i * 0.1
+                    }
+                })
+                .collect();
+            let mut picks = StepPicks::new(len);
+            times.iter().for_each(|&t| picks.push(t));
+            let streamed = picks.typical_step_s();
+            assert_eq!(
+                streamed.to_bits(),
+                typical_step_s(&times).to_bits(),
+                "{len}"
+            );
+        }
     }
 
     #[test]

@@ -371,12 +371,12 @@ fn time_faults_are_told_in_line_order_streamed_or_whole() {
     assert!(at_1000 < at_119000, "{whole}");
 }
 
-/// Known and left (see the attack report): a spin whose rate falls from 3 kHz to 10 Hz for
-/// its last third, with a kept 5 s step in the 10 Hz rows. The whole read judges jumps by the
-/// whole file's typical step (1/3000 s: a step past 1 s is a jump) and tells it; the stream
-/// judges each part by its window's typical step (0.1 s: only past 10 s) and says nothing.
+/// A spin whose rate falls from 3 kHz to 10 Hz for its last third, with a kept 5 s step in
+/// the 10 Hz rows. The whole read judges jumps by the whole file's typical step (1/3000 s: a
+/// step past 1 s is a jump) and tells it; the stream judged each part by its window's typical
+/// step (0.1 s: only past 10 s) and said nothing. It now judges by the file's step, taken from
+/// a spool of the times once the file's length is known (`cli::streamed::times`).
 #[test]
-#[ignore = "streamed time checks judge by the window's typical step, not the file's"]
 fn a_step_in_slower_rows_is_told_streamed_as_whole() {
     let site = Site::new();
     let (_, cal) = site.spin_and_calibration();
@@ -396,4 +396,20 @@ fn a_step_in_slower_rows_is_told_streamed_as_whole() {
     let (streamed, whole) = (stderr(&streamed), stderr(&whole));
     assert!(whole.contains("rate.csv:280002: time steps"), "{whole}");
     assert_eq!(streamed, whole);
+    // calibrate: joined as read and spooled, as the whole read.
+    let calibrate = |name: &str, how: &[&str]| {
+        let (profile, _, said) = calibrated(&site, &spin, name, how);
+        (profile, said)
+    };
+    let whole = calibrate("whole.toml", &["--in-memory"]);
+    assert!(
+        whole.1.contains("rate.csv:280002: time steps"),
+        "{}",
+        whole.1
+    );
+    assert_eq!(calibrate("held.toml", &[]), whole);
+    assert_eq!(
+        calibrate("spooled.toml", &["--spool-min-bytes", "1"]),
+        whole
+    );
 }
