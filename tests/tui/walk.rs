@@ -437,6 +437,7 @@ fn kinds(d: &Day) -> Vec<String> {
 }
 
 mod jobs;
+mod map_room;
 mod resume;
 
 /// How many distinct columns of colours the colour map's half blocks show at `w`×`h` (a map

@@ -22,6 +22,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         cursor: Some(app.map.cursor),
         theme: t,
         position: None,
+        may_turn: false,
     }
     .render(map_area, buf);
 

@@ -254,6 +254,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             cursor: None,
             theme: t,
             position: gnss_view::map_position(app),
+            may_turn: true,
         }
         .render(map_area, buf);
     }

@@ -328,6 +328,10 @@ pub struct LiveMapView<'a> {
     pub theme: Theme,
     /// The operator's position on the map (the walk with GNSS).
     pub position: Option<MapPosition>,
+    /// The map may be laid on its side (north to the right) when that shows it clearly
+    /// larger ([`turn`]): the walk screen's, not the map screen's, whose cursor keys move
+    /// north up.
+    pub may_turn: bool,
 }
 
 /// Where the operator is, in the survey frame, m, and the area the view must cover for it.
@@ -374,12 +378,14 @@ pub fn scale_bar(width_m: f64, m_per_col: f64) -> (f64, usize) {
 }
 
 /// `N` over `↑` just right of the drawn grid (`cols` columns of `map_area`): north is the
-/// survey frame's +y, up (the plan has no azimuth: grid north).
-fn north_arrow(map_area: Rect, cols: u16, buf: &mut Buffer, theme: Theme) {
+/// survey frame's +y, up (the plan has no azimuth: grid north); `N` over `→` on a map
+/// `turned` on its side.
+fn north_arrow(map_area: Rect, cols: u16, turned: bool, buf: &mut Buffer, theme: Theme) {
     let x = map_area.x + cols.min(map_area.width) + 1;
     if map_area.height >= 2 && x < buf.area.right() {
         buf.set_string(x, map_area.y, "N", theme.title());
-        buf.set_string(x, map_area.y + 1, "↑", theme.title());
+        let arrow = if turned { "→" } else { "↑" };
+        buf.set_string(x, map_area.y + 1, arrow, theme.title());
     }
 }
 
@@ -390,7 +396,17 @@ const ARROW_COLS: u16 = 2;
 
 /// Metre ticks under and left of the grid drawn in `map_area` at `s` m a column: `┬` with its
 /// label below ("0m", "2m" …), `┤` with its label left; the step is round (1, 2, 5 × 10ⁿ m).
-fn axes(e: Extent, map_area: Rect, s: f64, cols: u16, rows: u16, buf: &mut Buffer, theme: Theme) {
+/// On a map turned on its side the rows run east, down: their labels are the survey's x
+/// (−y of the turned frame).
+fn axes(
+    e: Extent,
+    map_area: Rect,
+    s: f64,
+    (cols, rows): (u16, u16),
+    turned: bool,
+    buf: &mut Buffer,
+    theme: Theme,
+) {
     let step = tick_step_m(1.0 / s, 8.0);
     let Extent {
         left,
@@ -413,9 +429,10 @@ fn axes(e: Extent, map_area: Rect, s: f64, cols: u16, rows: u16, buf: &mut Buffe
     }
     for y in ticks_in(bottom, top, step) {
         let r = (((top - y) / (2.0 * s)).floor() as u16).min(rows.saturating_sub(1));
+        let shown = if turned { 0.0 - y } else { y };
         let label = format!(
             "{:>w$}m┤",
-            tick_label(y, step),
+            tick_label(shown, step),
             w = Y_AXIS_COLS as usize - 2
         );
         buf.set_string(
@@ -556,18 +573,36 @@ impl Widget for LiveMapView<'_> {
                 area.height - 1,
             )
         };
-        let g = grid;
+        // Laid on its side when that shows it clearly larger (cells stay square).
+        let upright = {
+            let e = Extent::of(grid);
+            self.position
+                .as_ref()
+                .map_or(e, |p| e.union(p.plan).union(Extent::point(p.you)))
+        };
+        let turned = self.may_turn && turn::shows_larger(upright, map_area.width, map_area.height);
+        let turned_grid;
+        let g = if turned {
+            turned_grid = turn::grid(grid);
+            &turned_grid
+        } else {
+            grid
+        };
+        let at = |p: (f64, f64)| if turned { turn::point(p) } else { p };
         let widget = MapWidget::new(g)
-            .targets(targets.iter().map(|t| (t.x_m, t.y_m)))
-            .cursor(self.cursor.map(|(c, r)| (g.x_of(c), g.y_of(r))))
+            .targets(targets.iter().map(|t| at((t.x_m, t.y_m))))
+            .cursor(self.cursor.map(|(c, r)| at((grid.x_of(c), grid.y_of(r)))))
             // ASCII-only: the shading ramp (half blocks are not ASCII).
             .colour(theme.color && !theme.ascii)
             .basic_colours(theme.basic);
         let widget = match &self.position {
-            Some(p) => widget
-                .view(Some(p.plan.union(Extent::point(p.you))))
-                .trail(p.trail.iter().copied(), theme.trail())
-                .you(Some(p.you), theme.you()),
+            Some(p) => {
+                let view = p.plan.union(Extent::point(p.you));
+                widget
+                    .view(Some(if turned { turn::extent(view) } else { view }))
+                    .trail(p.trail.iter().map(|&q| at(q)), theme.trail())
+                    .you(Some(at(p.you)), theme.you())
+            }
             None => widget,
         };
         // Found once for the legend and the cells (it reads every cell of the grid).
@@ -590,9 +625,9 @@ impl Widget for LiveMapView<'_> {
             (shown_m.min(width_m * 2.0), m_per_col),
             area.width as usize,
         );
-        north_arrow(map_area, cols, buf, theme);
+        north_arrow(map_area, cols, turned, buf, theme);
         if with_axes {
-            axes(e, map_area, m_per_col, cols, rows, buf, theme);
+            axes(e, map_area, m_per_col, (cols, rows), turned, buf, theme);
         }
         let y = area.bottom() - 1;
         if let Some(msg) = waiting {
@@ -655,3 +690,4 @@ pub fn render_to_string(widget: MapWidget<'_>, width: u16, height: u16) -> Strin
 
 #[cfg(test)]
 mod tests;
+mod turn;

@@ -101,6 +101,7 @@ fn rendered(g: &Grid, area: Rect, theme: Theme) -> Buffer {
         },
         cursor: None,
         theme,
+        may_turn: false,
         position: None,
     }
     .render(area, &mut buf);
@@ -123,6 +124,7 @@ fn the_position_is_marked_beyond_the_grid_in_its_own_style() {
             },
             cursor: None,
             theme,
+            may_turn: false,
             position: Some(MapPosition {
                 you: (7.0, 1.0),
                 trail: vec![(7.0, 0.0), (7.0, 0.5)],
