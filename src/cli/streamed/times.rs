@@ -114,12 +114,11 @@ impl StreamTimes {
     }
 }
 
+/// What gets each block of the spool read back: its times and their lines.
+type OnBlock<'a> = dyn FnMut(&[f64], &[Option<usize>]) + 'a;
+
 /// Reads the spool's `len` rows back in blocks: `f` gets each block's times and lines.
-fn read_rows(
-    file: &mut std::fs::File,
-    len: usize,
-    f: &mut dyn FnMut(&[f64], &[Option<usize>]),
-) -> std::io::Result<()> {
+fn read_rows(file: &mut std::fs::File, len: usize, f: &mut OnBlock<'_>) -> std::io::Result<()> {
     file.seek(SeekFrom::Start(0))?;
     let mut bytes = vec![0u8; BLOCK_ROWS * ROW_BYTES];
     let (mut times, mut lines) = (Vec::new(), Vec::new());
