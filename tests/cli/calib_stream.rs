@@ -413,3 +413,34 @@ fn a_step_in_slower_rows_is_told_streamed_as_whole() {
         whole
     );
 }
+
+/// The streamed time check keeps the times in `TMPDIR`: a temporary directory that is not
+/// there refuses the run in one line naming it, rather than judging the times another way.
+#[test]
+fn a_temporary_directory_that_cannot_hold_the_times_is_named() {
+    let site = Site::new();
+    let (_, cal) = site.spin_and_calibration();
+    let spin = site.large_spin("big.csv", 40, 0);
+    let missing = site.path("no-such-dir");
+    let args = [
+        "evaluate",
+        s(&spin),
+        "--calibration",
+        s(&cal),
+        "--sensor",
+        "mag649",
+    ];
+    let o = crate::support::site::fluxmap_command_in(&site.path("data"), &args)
+        .env("TMPDIR", &missing)
+        .output()
+        .unwrap();
+    let said = stderr(&o);
+    assert!(!o.status.success(), "{said}");
+    assert!(
+        said.contains("big.csv: cannot keep its times in the temporary directory")
+            && said.contains("no-such-dir")
+            && said.contains("set TMPDIR"),
+        "{said}"
+    );
+    assert_eq!(said.trim_end().lines().count(), 1, "{said}");
+}

@@ -86,7 +86,7 @@ impl StreamTimes {
         let result = self.judge_spool(&mut told);
         result.map_err(|e| {
             anyhow::anyhow!(
-                "{}: cannot keep its times in the temporary directory {} for the time check ({e}): set TMPDIR to a disk with room for 16 bytes a row, or pass --in-memory",
+                "{}: cannot keep its times in the temporary directory {} for the time check ({e}): set TMPDIR to a directory with room for 16 bytes a row",
                 self.path.display(),
                 std::env::temp_dir().display()
             )
