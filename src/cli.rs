@@ -63,6 +63,7 @@ pub mod record;
 pub mod record_gnss;
 pub mod session_input;
 pub mod simulate;
+mod spool;
 mod streamed;
 pub mod study;
 pub mod tui;

@@ -24,7 +24,7 @@ use crate::survey::bounded::{SegmentSketch, StripPass};
 use crate::survey::process::BaseStation;
 use crate::survey::segment::Segmentation;
 use crate::survey::targets::TargetOptions;
-use spill::{Spill, replay, spill_dir};
+use spill::{Spill, replay};
 use stages::Stages;
 
 mod gnss;
@@ -133,7 +133,7 @@ pub(super) fn two_passes(args: &Args, i: &Inputs<'_>, source: &dyn Source) -> an
     let mut stages = Stages::from_env();
     let mut first = FirstPass::new(args.rate_hz, i.default_rate_hz, *i.correction);
     first.checks_times = source.is_recording();
-    let mut spill = Spill::create(*i.correction, &spill_dir(&args.file));
+    let mut spill = Spill::create(*i.correction, &args.file);
     let summary = source.pass(&mut |b| {
         first.push(b);
         if let Some(s) = &mut spill {

@@ -16,7 +16,7 @@ use crate::survey::bounded::{StripPass, strip_value};
 use std::fs::File;
 use std::io::Write;
 use std::os::fd::AsFd;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 
 /// Pass 1's copy of what pass 2 takes of each sample ([`strip_value`]: time and corrected
@@ -44,8 +44,10 @@ const SAMPLE_BYTES: usize = 16;
 impl Spill {
     /// An unnamed temporary file in `dir` for the copy; `None` (pass 2 reads the recording
     /// again) when the directory takes none.
-    pub(super) fn create(correction: Correction, dir: &Path) -> Option<Spill> {
-        let file = tempfile::tempfile_in(dir).ok()?;
+    /// A copy of `recording`'s samples, in a spool ([`crate::cli::spool`]); `None` where no
+    /// file can be made (pass 2 then reads the recording again).
+    pub(super) fn create(correction: Correction, recording: &Path) -> Option<Spill> {
+        let (file, _) = crate::cli::spool::spool_file(recording).ok()?;
         let writer = ChunkWriter::start(file.try_clone().ok()?, true).ok()?;
         Some(Spill {
             correction,
@@ -76,29 +78,6 @@ impl Spill {
         self.writer.take()?.finish().ok()?;
         Some(self.file)
     }
-}
-
-/// Where the copy goes: the temporary directory, unless that is held in memory (a tmpfs `/tmp`,
-/// as on many laptops: a day's copy would take ≈ 1.4 GB of RAM), then beside the recording.
-pub(super) fn spill_dir(recording: &Path) -> PathBuf {
-    let tmp = std::env::temp_dir();
-    if !held_in_memory(&tmp) {
-        return tmp;
-    }
-    match recording.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    }
-}
-
-/// True for a tmpfs or ramfs directory.
-fn held_in_memory(dir: &Path) -> bool {
-    const TMPFS_MAGIC: i128 = 0x0102_1994;
-    const RAMFS_MAGIC: i128 = 0x8584_58f6;
-    rustix::fs::statfs(dir).is_ok_and(|s| {
-        let kind: i128 = s.f_type.into();
-        kind == TMPFS_MAGIC || kind == RAMFS_MAGIC
-    })
 }
 
 /// Pass 2 over the copy: every sample's values, in order, a step at a time; the next step is

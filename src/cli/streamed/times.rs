@@ -4,7 +4,8 @@
 //! ~100,000 steps taken evenly over the whole file), and which steps those are depends on the
 //! file's length, known only at its end. So a step cannot be had in the one pass that reads
 //! the text: the times go by into a spool (t and line, 16 bytes a row, an unnamed temporary
-//! file in `TMPDIR`, gone when closed), and at the end two passes of the spool (a few hundred
+//! file in `TMPDIR`, or beside the file where that is held in memory: see [`crate::cli::spool`];
+//! gone when closed), and at the end two passes of the spool (a few hundred
 //! MB/s, far cheaper than the text's parsing) take the typical step
 //! ([`StepPicks`]: the same steps) and then judge the rows window by window by that step. A
 //! window's own step judged a file whose rate fell from 3 kHz to 10 Hz by 0.1 s in its slow
@@ -36,6 +37,8 @@ pub(super) struct StreamTimes {
     path: PathBuf,
     /// None until the first row (and for a file without a time column, never made).
     spool: Option<BufWriter<std::fs::File>>,
+    /// Where the spool is (or was to be made): for the message if it cannot be kept.
+    spool_dir: PathBuf,
     len: usize,
     bytes: Vec<u8>,
     error: Option<std::io::Error>,
@@ -46,6 +49,7 @@ impl StreamTimes {
         StreamTimes {
             path,
             spool: None,
+            spool_dir: std::env::temp_dir(),
             len: 0,
             bytes: Vec::new(),
             error: None,
@@ -58,8 +62,11 @@ impl StreamTimes {
             return;
         }
         if self.spool.is_none() {
-            match tempfile::tempfile() {
-                Ok(f) => self.spool = Some(BufWriter::with_capacity(1 << 20, f)),
+            match crate::cli::spool::spool_file(&self.path) {
+                Ok((f, dir)) => {
+                    self.spool = Some(BufWriter::with_capacity(1 << 20, f));
+                    self.spool_dir = dir;
+                }
                 Err(e) => {
                     self.error = Some(e);
                     return;
@@ -86,9 +93,9 @@ impl StreamTimes {
         let result = self.judge_spool(&mut told);
         result.map_err(|e| {
             anyhow::anyhow!(
-                "{}: cannot keep its times in the temporary directory {} for the time check ({e}): set TMPDIR to a directory with room for 16 bytes a row",
+                "{}: cannot keep its times in {} for the time check ({e}): set TMPDIR to a directory with room for 16 bytes a row",
                 self.path.display(),
-                std::env::temp_dir().display()
+                crate::cli::spool::spool_dir_named(&self.spool_dir)
             )
         })
     }
