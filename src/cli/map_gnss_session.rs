@@ -414,46 +414,6 @@ fn max_edge_of(spacing_m: f64, cell_m: f64) -> Option<f64> {
     (spacing_m.is_finite() && spacing_m > 0.0).then(|| (2.5 * spacing_m).max(3.0 * cell_m))
 }
 
-/// The points the grid is triangulated from: `track`'s folded into sub-cells of `sub_m` (one
-/// set for the lines walked like the first, one for those walked against it), as the bounded
-/// pass folds them (on its representatives this changes nothing). Held, every sample is a
-/// point, and between two fixes the samples lie on the straight leg joining them: at 1 kHz and
-/// 10 Hz fixes, runs of 100 collinear points a line, which cost the Delaunay triangulation
-/// 15–20× its time on points in general position (a 20 MB session: 10 s held against 0.5 s in
-/// two passes). The targets are still fitted on every sample.
-fn folded_for_grid(track: &ProcessedTrack, sub_m: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    use crate::survey::pipeline::SurveyPoint;
-    use crate::survey::thin::SubCells;
-    let n = track.x_m.len().min(track.y_m.len()).min(track.value.len());
-    let mut sets = [SubCells::new(sub_m), SubCells::new(sub_m)];
-    let mut first: Option<[f64; 2]> = None;
-    for (a, b) in crate::survey::lines::line_spans(&track.line[..n.min(track.line.len())]) {
-        let dir = [
-            track.x_m[b - 1] - track.x_m[a],
-            track.y_m[b - 1] - track.y_m[a],
-        ];
-        let f = *first.get_or_insert(dir);
-        let set = usize::from(dir[0] * f[0] + dir[1] * f[1] < 0.0);
-        for i in a..b {
-            sets[set].add(SurveyPoint {
-                x_m: track.x_m[i],
-                y_m: track.y_m[i],
-                value_nt: track.value[i],
-                strip: track.line[i] as usize,
-                t: 0.0,
-            });
-        }
-    }
-    let cells = sets.iter().flat_map(|s| s.cells());
-    let (mut xs, mut ys, mut vs) = (Vec::new(), Vec::new(), Vec::new());
-    for c in cells {
-        xs.push(c.point.x_m);
-        ys.push(c.point.y_m);
-        vs.push(c.point.value_nt);
-    }
-    (xs, ys, vs)
-}
-
 /// The processed walk gridded, its targets found and carried their σ, written and reported.
 fn finish(args: &Args, s: Setup, p: Processed) -> anyhow::Result<()> {
     let out = &args.out;
@@ -476,6 +436,14 @@ fn finish(args: &Args, s: Setup, p: Processed) -> anyhow::Result<()> {
             "lines", &lengths, planned,
         ));
     }
+    // Held, every sample is a point, and between two fixes the samples lie on the straight leg
+    // joining them: at 1 kHz and 10 Hz fixes, runs of 100 collinear points a line, which cost
+    // the Delaunay triangulation 15–20× its time on points in general position (a 20 MB
+    // session: 10 s held against 0.5 s in two passes). Folded as the bounded pass folds them.
+    let (gx, gy, gv) = crate::survey::positioned::folded_for_grid(
+        &processed,
+        crate::survey::positioned::grid_sub_cell_m(cell_m),
+    );
     {
         use crate::survey::grid::{Coverage, coverage};
         match coverage(&processed.x_m, &processed.y_m, cell_m) {
@@ -484,7 +452,6 @@ fn finish(args: &Args, s: Setup, p: Processed) -> anyhow::Result<()> {
             Coverage::TooSmall(why) => bail!("{}: {why}", s.dir.display()),
         }
     }
-    let (gx, gy, gv) = folded_for_grid(&processed, 0.5 * cell_m);
     let grid = grid_points(
         &gx,
         &gy,

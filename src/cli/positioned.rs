@@ -94,6 +94,9 @@ pub(crate) struct Reading {
     pub bad_rows: Vec<(usize, String)>,
     /// Points screened as jumps (far from both neighbours), left out.
     pub points_screened: usize,
+    /// The points the grid is triangulated from (x, y, value), before any placement: the
+    /// track's folded into sub-cells. Held and bounded alike, so one file makes one grid.
+    pub grid_points: (Vec<f64>, Vec<f64>, Vec<f64>),
 }
 
 /// The points of a positioned file screened as jumps ([`screen_points`]), said in one line:
@@ -114,8 +117,9 @@ pub(crate) fn screened_points_warning(
     })
 }
 
-/// The whole file read and processed.
-fn read_whole(r: &PositionedRun<'_>) -> anyhow::Result<Reading> {
+/// The whole file read and processed; its grid's points folded into sub-cells of `cell_m`'s
+/// rule, as the bounded read folds them.
+fn read_whole(r: &PositionedRun<'_>, cell_m: f64) -> anyhow::Result<Reading> {
     let mut f = read_positioned(r.file, &r.columns)?;
     let mut warnings = Vec::new();
     // A point far from both its neighbours (a glitch of the logger's GNSS, a typo) is left
@@ -139,6 +143,10 @@ fn read_whole(r: &PositionedRun<'_>) -> anyhow::Result<Reading> {
     let mut processed = process_track(&track, r.base.as_ref(), &r.processing);
     warnings.append(&mut processed.warnings);
     processed.warnings = warnings;
+    let grid_points = crate::survey::positioned::folded_for_grid(
+        &processed,
+        crate::survey::positioned::grid_sub_cell_m(cell_m),
+    );
     Ok(Reading {
         track: processed,
         columns: f.columns,
@@ -146,6 +154,7 @@ fn read_whole(r: &PositionedRun<'_>) -> anyhow::Result<Reading> {
         rows_left_out: f.bad_rows.len(),
         bad_rows: f.bad_rows,
         points_screened,
+        grid_points,
     })
 }
 
@@ -251,10 +260,11 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
     out.check_cell()?;
     let mut topt = out.target_options()?;
     let placement = out.georef.placement()?;
+    let cell_m = out.cell.unwrap_or(0.25);
     let reading = if bounded::wants_bounded(&r) {
-        bounded::read(&r, out.cell.unwrap_or(0.25))?
+        bounded::read(&r, cell_m)?
     } else {
-        read_whole(&r)?
+        read_whole(&r, cell_m)?
     };
     let Reading {
         track: processed,
@@ -263,6 +273,7 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
         rows_left_out,
         bad_rows,
         points_screened,
+        grid_points: folded,
     } = reading;
     let crs = out.georef.crs(columns.projected_to)?;
     let mut warnings = Vec::new();
@@ -295,9 +306,9 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
         // The field's declination was given from the survey's +y; the grid's +y is now north.
         topt.field.declination_deg += p.azimuth_deg;
     }
-    let cell_m = out.cell.unwrap_or(0.25);
+    let (gx, gy) = placed_xy(&folded.0, &folded.1, placement);
     // Too little ground for a map refused, a small one said (as `map` does).
-    match crate::survey::grid::coverage(&xs, &ys, cell_m) {
+    match crate::survey::grid::coverage(&gx, &gy, cell_m) {
         crate::survey::grid::Coverage::Mappable => {}
         crate::survey::grid::Coverage::Small(w) => warnings.push(w),
         crate::survey::grid::Coverage::TooSmall(why) => {
@@ -305,9 +316,9 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
         }
     }
     let grid = grid_points(
-        &xs,
-        &ys,
-        &processed.value,
+        &gx,
+        &gy,
+        &folded.2,
         &GridOptions {
             cell_m,
             max_edge_m: out.max_edge,
@@ -381,14 +392,14 @@ pub(crate) fn sparse_grid_warning(g: &GridSummary, points: usize) -> Option<Stri
 
 /// The processed points in the output frame: placed when asked, else as they are.
 fn placed(p: &ProcessedTrack, placement: Option<Placement>) -> (Vec<f64>, Vec<f64>) {
+    placed_xy(&p.x_m, &p.y_m, placement)
+}
+
+/// Points `(xs, ys)` in the output frame: placed when asked, else as they are.
+fn placed_xy(xs: &[f64], ys: &[f64], placement: Option<Placement>) -> (Vec<f64>, Vec<f64>) {
     match placement {
-        Some(pl) => p
-            .x_m
-            .iter()
-            .zip(&p.y_m)
-            .map(|(&x, &y)| pl.place(x, y))
-            .unzip(),
-        None => (p.x_m.clone(), p.y_m.clone()),
+        Some(pl) => xs.iter().zip(ys).map(|(&x, &y)| pl.place(x, y)).unzip(),
+        None => (xs.to_vec(), ys.to_vec()),
     }
 }
 

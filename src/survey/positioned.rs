@@ -321,6 +321,58 @@ fn measure_stagger(
     estimate_stagger_bracketed(&profiles, o.max_stagger_m)
 }
 
+/// The side of the sub-cells a positioned survey's points are folded into for the
+/// triangulation, for a grid of `cell_m`: half a cell. One rule for the held and the bounded
+/// reads ([`bounded::LinePass`] folds into these), so both grid the same points.
+pub fn grid_sub_cell_m(cell_m: f64) -> f64 {
+    0.5 * cell_m
+}
+
+/// The points a held track's grid is triangulated from: its points folded into sub-cells of
+/// `sub_m` (one set for the lines walked like the first, one for those walked against it), in
+/// the order and by the rule the bounded pass folds them ([`bounded::LinePass`]). Gridding every
+/// point instead gave the held grid another edge than the bounded one (41 × 49 cells against
+/// 41 × 47 on one walk's points: a sub-cell's mean lies inside the walk's outermost points).
+/// A bounded read's track is already its sub-cells (in set order, not by line): folding it
+/// again can merge the two sets' representatives of one sub-cell, so `map FILE`/`grid FILE`
+/// fold only the held one. The targets are still fitted on every point.
+pub fn folded_for_grid(track: &ProcessedTrack, sub_m: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    use super::pipeline::SurveyPoint;
+    use super::thin::SubCells;
+    let n = track
+        .x_m
+        .len()
+        .min(track.y_m.len())
+        .min(track.value.len())
+        .min(track.line.len());
+    let mut sets = [SubCells::new(sub_m), SubCells::new(sub_m)];
+    let mut first: Option<[f64; 2]> = None;
+    for (a, b) in line_spans(&track.line[..n]) {
+        let dir = [
+            track.x_m[b - 1] - track.x_m[a],
+            track.y_m[b - 1] - track.y_m[a],
+        ];
+        let f = *first.get_or_insert(dir);
+        let set = usize::from(dir[0] * f[0] + dir[1] * f[1] < 0.0);
+        for i in a..b {
+            sets[set].add(SurveyPoint {
+                x_m: track.x_m[i],
+                y_m: track.y_m[i],
+                value_nt: track.value[i],
+                strip: track.line[i] as usize,
+                t: 0.0,
+            });
+        }
+    }
+    let (mut xs, mut ys, mut vs) = (Vec::new(), Vec::new(), Vec::new());
+    for c in sets.iter().flat_map(|s| s.cells()) {
+        xs.push(c.point.x_m);
+        ys.push(c.point.y_m);
+        vs.push(c.point.value_nt);
+    }
+    (xs, ys, vs)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

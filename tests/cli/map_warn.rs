@@ -263,3 +263,69 @@ fn metre_strips_are_one_line_each_and_a_count_off_the_plan_is_said() {
         "{said}"
     );
 }
+
+/// The grid of `args` (a `map` or `grid` command line) written to `name` in `dir`, and the
+/// run's JSON report.
+fn grid_and_report(
+    dir: &tempfile::TempDir,
+    name: &str,
+    args: &[&str],
+) -> (EsriGrid, serde_json::Value) {
+    let g = arg(dir, name);
+    let mut a: Vec<&str> = args.to_vec();
+    a.extend(["--grid-out", &g, "--json"]);
+    let o = run(&a);
+    assert!(o.status.success(), "{a:?}: {}", text(&o));
+    (read_esri(std::path::Path::new(&g)), json(&o))
+}
+
+/// The targets' (x, y) of a JSON report.
+fn targets_xy(r: &serde_json::Value) -> Vec<(f64, f64)> {
+    r["targets"]
+        .as_array()
+        .expect("targets")
+        .iter()
+        .map(|t| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap()))
+        .collect()
+}
+
+/// `grid POINTS.csv` of a clean walk's points (`map --points-out`), held and bounded: seen
+/// 13 × 54 cells held against 13 × 53 bounded (41 × 49 against 41 × 47 on a larger walk), the
+/// targets 0.003 m apart. The bounded read gridded the sub-cells it folded the points into,
+/// whose means lie inside the walk's outermost points; the held read gridded every point.
+/// Both now grid the same sub-cells: the same cells, the same values.
+#[test]
+fn grid_of_a_walks_points_is_the_same_held_and_bounded() {
+    let dir = tmp();
+    let file = simulate(&dir, "w100.csv", 7, 0.5, 12.3, 100.0);
+    let points = arg(&dir, "points.csv");
+    let o = map_file(&file, 7, 0.5, &["--points-out", &points]);
+    assert!(o.status.success(), "{}", text(&o));
+    for cell in ["0.25", "0.3", "0.1"] {
+        let [(held, rh), (bounded, rb)] = ["--in-memory", "--bounded"].map(|how| {
+            grid_and_report(
+                &dir,
+                &format!("g{how}.asc"),
+                &["grid", &points, how, "--cell", cell],
+            )
+        });
+        // The background is taken off before the fold held, after it bounded: the same to
+        // a rounding (the ESRI text has 0.001 nT).
+        assert_same_grid(&held, &bounded, 0.0011, &format!("grid --cell {cell}"));
+        assert_eq!(rh["grid"]["nx"], rb["grid"]["nx"], "cell {cell}");
+        assert_eq!(rh["grid"]["ny"], rb["grid"]["ny"], "cell {cell}");
+        assert_eq!(
+            rh["grid"]["filled_pct"], rb["grid"]["filled_pct"],
+            "cell {cell}"
+        );
+        let (a, b) = (targets_xy(&rh), targets_xy(&rb));
+        assert_eq!(a.len(), b.len(), "cell {cell}: {a:?} vs {b:?}");
+        for (p, q) in a.iter().zip(&b) {
+            // Held, the targets are still fitted on every point; bounded on the sub-cells.
+            assert!(
+                (p.0 - q.0).hypot(p.1 - q.1) <= 0.01,
+                "cell {cell}: {a:?} vs {b:?}"
+            );
+        }
+    }
+}

@@ -282,7 +282,12 @@ impl<'a> SecondPass<'a> {
     fn new(s: &'a Setup, figures: TrackFigures, cell_m: f64, axis: [f64; 2]) -> Self {
         SecondPass {
             tally: WalkTally::new(&s.fixes, &s.walk),
-            lines: LinePass::new(s.processing, figures, true, 0.5 * cell_m),
+            lines: LinePass::new(
+                s.processing,
+                figures,
+                true,
+                crate::survey::positioned::grid_sub_cell_m(cell_m),
+            ),
             spacing: SpacingPass {
                 axis,
                 line: None,

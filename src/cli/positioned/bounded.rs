@@ -54,7 +54,12 @@ pub fn read(r: &PositionedRun<'_>, cell_m: f64) -> anyhow::Result<Reading> {
     let columns = stream.columns(&rows);
     let figures = sketch.figures();
     let labels = columns.lines_from != LinesFrom::Turns;
-    let mut pass = LinePass::new(r.processing, figures, labels, 0.5 * cell_m);
+    let mut pass = LinePass::new(
+        r.processing,
+        figures,
+        labels,
+        crate::survey::positioned::grid_sub_cell_m(cell_m),
+    );
     // Pass 2 must read the rows pass 1 did: a file renamed over, written over in place, grown
     // or cut between the passes would be split and levelled by another file's sketch without
     // a word. Its stamps tell (an export nothing should write while it is mapped).
@@ -95,7 +100,10 @@ pub fn read(r: &PositionedRun<'_>, cell_m: f64) -> anyhow::Result<Reading> {
     let b = pass.finish();
     let diurnal_range_nt = value.base.is_some().then_some(diurnal.1 - diurnal.0);
     let track = b.into_track(diurnal_range_nt, warnings);
+    // Its points are the sub-cells already.
+    let grid_points = (track.x_m.clone(), track.y_m.clone(), track.value.clone());
     Ok(Reading {
+        grid_points,
         track,
         columns,
         samples: rows.rows - points_screened,
