@@ -667,18 +667,19 @@ pub(super) fn map_options(args: &Args, plan: Plan, targets: TargetOptions) -> Ma
     }
 }
 
-/// Refuses a map of `file` whose points cover less ground than cells of `cell_m` can show;
-/// the warning for a small one ([`crate::survey::grid::coverage`]). Before anything is
-/// written: no file is left behind of a map that was refused.
+/// Refuses a map of `file` whose points `(xs, ys)` — those the grid is made from — cover less
+/// ground than cells of `cell_m` can show; the warning for a small one, counting the grid's
+/// cells ([`crate::survey::grid::coverage`]). Before anything is written: no file is left
+/// behind of a map that was refused. `map`, `grid` and a headless session's map all judge by
+/// it.
 pub(super) fn walk_coverage(
     file: &Path,
-    points: &[crate::survey::pipeline::SurveyPoint],
+    xs: &[f64],
+    ys: &[f64],
     cell_m: f64,
 ) -> anyhow::Result<Option<String>> {
     use crate::survey::grid::{Coverage, coverage};
-    let xs: Vec<f64> = points.iter().map(|p| p.x_m).collect();
-    let ys: Vec<f64> = points.iter().map(|p| p.y_m).collect();
-    match coverage(&xs, &ys, cell_m) {
+    match coverage(xs, ys, cell_m) {
         Coverage::Mappable => Ok(None),
         Coverage::Small(w) => Ok(Some(w)),
         Coverage::TooSmall(why) => bail!("{}: {why}", file.display()),
@@ -696,7 +697,9 @@ pub(super) fn emit(
     gnss: Option<super::gnss_args::GnssReport>,
 ) -> anyhow::Result<()> {
     let mut warnings = pre_warnings;
-    warnings.extend(walk_coverage(&args.file, &map.points, map.grid.cell_m)?);
+    let xs: Vec<f64> = map.points.iter().map(|p| p.x_m).collect();
+    let ys: Vec<f64> = map.points.iter().map(|p| p.y_m).collect();
+    warnings.extend(walk_coverage(&args.file, &xs, &ys, map.grid.cell_m)?);
     let mut files = bundle_files(&args.out);
     if let Some(p) = &args.points_out {
         files.push((BundlePart::Points, p.clone()));

@@ -444,14 +444,8 @@ fn finish(args: &Args, s: Setup, p: Processed) -> anyhow::Result<()> {
         &processed,
         crate::survey::positioned::grid_sub_cell_m(cell_m),
     );
-    {
-        use crate::survey::grid::{Coverage, coverage};
-        match coverage(&processed.x_m, &processed.y_m, cell_m) {
-            Coverage::Mappable => {}
-            Coverage::Small(w) => warnings.push(w),
-            Coverage::TooSmall(why) => bail!("{}: {why}", s.dir.display()),
-        }
-    }
+    // Too little ground refused, a small map said, judged on the points gridded.
+    warnings.extend(super::map::walk_coverage(&s.dir, &gx, &gy, cell_m)?);
     let grid = grid_points(
         &gx,
         &gy,

@@ -307,14 +307,9 @@ pub fn run(r: PositionedRun<'_>) -> anyhow::Result<()> {
         topt.field.declination_deg += p.azimuth_deg;
     }
     let (gx, gy) = placed_xy(&folded.0, &folded.1, placement);
-    // Too little ground for a map refused, a small one said (as `map` does).
-    match crate::survey::grid::coverage(&gx, &gy, cell_m) {
-        crate::survey::grid::Coverage::Mappable => {}
-        crate::survey::grid::Coverage::Small(w) => warnings.push(w),
-        crate::survey::grid::Coverage::TooSmall(why) => {
-            anyhow::bail!("{}: {why}", r.file.display())
-        }
-    }
+    // Too little ground for a map refused, a small one said (as `map` does), judged on the
+    // points the grid is made from.
+    warnings.extend(super::map::walk_coverage(r.file, &gx, &gy, cell_m)?);
     let grid = grid_points(
         &gx,
         &gy,

@@ -129,6 +129,33 @@ pub const EDGE_CELLS: f64 = 0.1;
 /// Most cells a grid may have (a 10 km² area at 0.125 m would be 640 M cells).
 pub const MAX_CELLS: usize = 50_000_000;
 
+/// Where a grid of points lies: its first cell centre and its cells along each axis (as
+/// floats: a wild extent's count must not wrap before it is refused).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Extent {
+    pub x0: f64,
+    pub y0: f64,
+    pub nx: f64,
+    pub ny: f64,
+}
+
+/// The grid's one rule for its extent over points spanning `[xmin, xmax] × [ymin, ymax]` at
+/// `cell_m`, used by [`grid_points`] and by [`coverage`] (so a small map's warning counts the
+/// cells of the grid made: it counted by a rule of its own, and said "4 × 4" of a 5 × 5 grid).
+///
+/// The origin snaps to a multiple of the cell so grids of one site line up: the first cell
+/// centre at or below a tenth of a cell ([`EDGE_CELLS`]) under the lowest point, the last at or
+/// past a tenth of a cell short of the highest. Without that tenth, a walk's edge a millimetre
+/// either side of a cell centre (a strip's last bin) gave two maps of one walk grids a row apart.
+pub fn extent(xmin: f64, xmax: f64, ymin: f64, ymax: f64, cell_m: f64) -> Extent {
+    let snap = EDGE_CELLS;
+    let x0 = ((xmin / cell_m) - snap).ceil() * cell_m;
+    let y0 = ((ymin / cell_m) - snap).ceil() * cell_m;
+    let nx = ((xmax - x0) / cell_m + snap).floor().max(0.0) + 1.0;
+    let ny = ((ymax - y0) / cell_m + snap).floor().max(0.0) + 1.0;
+    Extent { x0, y0, nx, ny }
+}
+
 #[derive(Clone, Copy, Debug)]
 struct Vertex {
     pos: Point2<f64>,
@@ -178,16 +205,7 @@ pub fn grid_points(
         ymax = ymax.max(v.pos.y);
     }
     let cell = options.cell_m;
-    // Snap the origin to a multiple of the cell so grids of one site line up: the first cell
-    // centre at or below a tenth of a cell under the lowest point, the last at or past a
-    // tenth of a cell short of the highest. Without that tenth, a walk's edge a millimetre
-    // either side of a cell centre (a strip's last bin, the bounded map's strip ends found on
-    // its 100 Hz sketch) gave the held and the bounded map grids a row apart.
-    let snap = EDGE_CELLS;
-    let x0 = ((xmin / cell) - snap).ceil() * cell;
-    let y0 = ((ymin / cell) - snap).ceil() * cell;
-    let nx = ((xmax - x0) / cell + snap).floor().max(0.0) + 1.0;
-    let ny = ((ymax - y0) / cell + snap).floor().max(0.0) + 1.0;
+    let Extent { x0, y0, nx, ny } = extent(xmin, xmax, ymin, ymax, cell);
     if nx * ny > MAX_CELLS as f64 {
         return Err(GridError::TooLarge {
             nx: nx as usize,
@@ -245,7 +263,8 @@ pub const MAP_SMALL_LONG_CELLS: f64 = 10.0;
 /// stood still (or walked less than a strip) gives a grid of one or two cells that looks like
 /// a map. The extent is that of the finite points; `TooSmall` when its longer side is under
 /// [`MAP_MIN_CELLS`] cells, `Small` when its shorter side is under [`MAP_SMALL_CELLS`] or its
-/// longer under [`MAP_SMALL_LONG_CELLS`].
+/// longer under [`MAP_SMALL_LONG_CELLS`]. The cells said are those [`grid_points`] makes of
+/// the same points ([`extent`]): pass the points the grid is made from.
 pub fn coverage(xs: &[f64], ys: &[f64], cell_m: f64) -> Coverage {
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,
@@ -269,7 +288,7 @@ pub fn coverage(xs: &[f64], ys: &[f64], cell_m: f64) -> Coverage {
             MAP_MIN_CELLS * cell_m
         ))
     } else if w.min(h) < MAP_SMALL_CELLS * cell_m || w.max(h) < MAP_SMALL_LONG_CELLS * cell_m {
-        let (nx, ny) = ((w / cell_m).floor() + 1.0, (h / cell_m).floor() + 1.0);
+        let Extent { nx, ny, .. } = extent(x0, x1, y0, y1, cell_m);
         Coverage::Small(format!(
             "{covers} ({nx} × {ny} cells of {cell_m} m): a small map, too small to show an anomaly's shape"
         ))

@@ -329,3 +329,68 @@ fn grid_of_a_walks_points_is_the_same_held_and_bounded() {
         }
     }
 }
+
+/// The "n × m cells" of a small map's warning, from its text.
+fn cells_said(warnings: &serde_json::Value) -> Option<(u64, u64)> {
+    let w = warnings
+        .as_array()?
+        .iter()
+        .filter_map(|w| w.as_str())
+        .find(|w| w.contains("the walk covers only"))?;
+    let inner = w.split('(').nth(1)?.split(" cells").next()?;
+    let (a, b) = inner.split_once(" × ")?;
+    Some((a.trim().parse().ok()?, b.trim().parse().ok()?))
+}
+
+/// A small map's warning counts the grid's cells: seen "4 × 4 cells" said of a 5 × 5 grid
+/// (the warning counted the walk's extent by its own rule, the grid reaches a tenth of a cell
+/// past its outermost points).
+#[test]
+fn a_small_maps_warning_counts_the_cells_of_the_grid_made() {
+    let dir = tmp();
+    // Points 0.02 … 0.98 m on both axes: 0.96 m is 3.84 cells of 0.25 m, a 5 × 5 grid from
+    // the origin (its first and last centres a tenth of a cell or less outside the points).
+    for (name, lo, hi) in [
+        ("a.csv", 0.02, 0.98),
+        ("b.csv", 0.06, 0.97),
+        ("c.csv", 0.0, 1.1),
+    ] {
+        let points = arg(&dir, name);
+        let mut csv = String::from("x,y,value_nt\n");
+        let n = 9;
+        for j in 0..n {
+            for i in 0..n {
+                let f = |k: usize| lo + (hi - lo) * k as f64 / (n - 1) as f64;
+                csv.push_str(&format!("{},{},{}\n", f(i), f(j), (i * j) as f64 * 0.1));
+            }
+        }
+        std::fs::write(&points, csv).expect("the points");
+        for how in ["--in-memory", "--bounded"] {
+            let (g, r) = grid_and_report(&dir, "small.asc", &["grid", &points, how]);
+            let said = cells_said(&r["warnings"])
+                .unwrap_or_else(|| panic!("{name} {how}: no cells said: {}", r["warnings"]));
+            assert_eq!(
+                said,
+                (g.ncols as u64, g.nrows as u64),
+                "{name} {how}: {}",
+                r["warnings"]
+            );
+        }
+    }
+    // `map` of a walk of a few decimetres (its warning said by the same rule).
+    let file = simulate(&dir, "short.csv", 1, 0.2, 0.4, 100.0);
+    for how in ["--in-memory", "--bounded"] {
+        let g = arg(&dir, "short.asc");
+        let o = map_file(
+            &file,
+            1,
+            0.2,
+            &["--length", "0.4", how, "--grid-out", &g, "--json"],
+        );
+        assert!(o.status.success(), "{}", text(&o));
+        let r = json(&o);
+        let grid = read_esri(std::path::Path::new(&g));
+        let said = cells_said(&r["warnings"]).expect("a small map said");
+        assert_eq!(said, (grid.ncols as u64, grid.nrows as u64), "map {how}");
+    }
+}
