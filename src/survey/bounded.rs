@@ -6,7 +6,9 @@
 //!   the scan/idle runs, the turns around each strip). It runs on a **bounded-rate sketch**: the
 //!   corrected vectors averaged over `k` samples to at most [`SKETCH_RATE_HZ`] (32 B per
 //!   10 ms, ≈ 11.5 MB an hour whatever the sensor's rate). Strip ends come back at the sketch's
-//!   resolution (`k` samples: 10 ms, 1 cm at a walking pace), which the binning absorbs.
+//!   resolution (`k` samples: 10 ms, 1 cm at a walking pace), which the binning absorbs. The
+//!   in-memory map segments the same sketch ([`super::pipeline::map_survey`]), so the two
+//!   maps of one recording have the same strips at any rate.
 //! - Pass 2 ([`StripPass`]): a **second pass over the samples** (the caller's choice: the
 //!   file read again, or the compact `(t, |B|)` pairs pass 1 kept of it: [`strip_value`]). Each strip's samples (|B|,
 //!   base-corrected, exactly as the in-memory path computes it) are held only while that strip
@@ -32,9 +34,14 @@ use crate::sample::{Marker, Sample, norm3};
 pub const SKETCH_RATE_HZ: f64 = 100.0;
 
 /// Samples averaged into one sketch sample at `rate_hz`.
+///
+/// A rate read from the times carries their rounding: the held map read a 1 kHz file's rate
+/// as 999.99999999878 Hz from every spacing (a sketch of 9 samples), the bounded one as
+/// 1000.0000 Hz from its first block (10), and their strips ended 5 ms apart. Within a
+/// millionth of a whole factor the rate is taken as that factor.
 pub fn sketch_factor(rate_hz: f64) -> usize {
     if rate_hz.is_finite() && rate_hz > SKETCH_RATE_HZ {
-        (rate_hz / SKETCH_RATE_HZ).floor() as usize
+        ((rate_hz / SKETCH_RATE_HZ) * (1.0 + 1e-6)).floor() as usize
     } else {
         1
     }

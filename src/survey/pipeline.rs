@@ -9,7 +9,7 @@ use super::process::{
     BaseStation, Bin, Despike, Profile, bin_along_track, corrected_vectors, estimate_stagger,
     hampel, median, moving_average_centered, totals_nt,
 };
-use super::segment::{HeadingRule, SegmentMethod, Segmentation, StripSpan, segment};
+use super::segment::{HeadingRule, SegmentMethod, Segmentation, StripSpan};
 use super::targets::{TargetOptions, TargetReport, find_targets};
 use crate::calib::Correction;
 use crate::sample::{Marker, Sample};
@@ -273,18 +273,19 @@ pub fn map_survey(
     let vectors = corrected_vectors(&samples, correction);
     let times: Vec<f64> = samples.iter().map(|s| s.t).collect();
     let mut totals = totals_nt(&vectors);
+    drop(vectors);
     if let Some(b) = base {
         b.correct(&times, &mut totals);
     }
-    let seg = segment(
-        &vectors,
-        &times,
-        &markers,
-        o.segment,
-        &o.heading,
-        o.plan.strips,
-    );
-    drop(vectors);
+    // Segmented on the bounded map's sketch (the vectors averaged to at most 100 Hz; at 100 Hz
+    // or less, the samples themselves), strips back in full-rate indices: one rule for the
+    // held and the bounded map, so above 100 Hz their strips, grids and targets are the same
+    // to the digit. Segmenting every sample held found each strip end up to half a sketch
+    // sample (5 ms) elsewhere than the bounded map could, and the grids were up to 2.6 nT
+    // apart beside a 260 nT anomaly. Turns last a second or more: 100 Hz resolves them.
+    let mut sketch = super::bounded::SegmentSketch::new(*correction, o.plan.rate_hz);
+    sketch.push(&samples, &markers);
+    let seg = sketch.segment(o);
     segmentation_warnings(&seg, o.plan.strips, &mut warnings)?;
     let strips = process_all(&seg.strips, &times, &totals, o);
     finish_map(seg, strips, warnings, o)

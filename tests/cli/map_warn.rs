@@ -394,3 +394,35 @@ fn a_small_maps_warning_counts_the_cells_of_the_grid_made() {
         assert_eq!(said, (grid.ncols as u64, grid.nrows as u64), "map {how}");
     }
 }
+
+/// The held and the bounded map of one recording above 100 Hz: seen up to 2.6 nT apart next
+/// to a 260 nT anomaly, as the bounded map found the strip ends on its 100 Hz sketch and the
+/// held map on every sample. One rule for both: the same grid to the digit, the same targets.
+#[test]
+fn held_and_bounded_grids_are_the_same_above_a_hundred_hertz() {
+    let dir = tmp();
+    for rate in [1000.0, 3000.0] {
+        let file = simulate(&dir, &format!("w{rate}.csv"), 7, 0.5, 12.3, rate);
+        let [(held, rh), (bounded, rb)] = ["--in-memory", "--bounded"].map(|how| {
+            grid_and_report(
+                &dir,
+                &format!("g{how}.asc"),
+                &[
+                    "map",
+                    &file,
+                    how,
+                    "--uncalibrated",
+                    "--speed",
+                    "1",
+                    "--strips",
+                    "7",
+                    "--spacing",
+                    "0.5",
+                ],
+            )
+        });
+        assert_same_grid(&held, &bounded, 0.0, &format!("{rate} Hz"));
+        assert_eq!(targets_xy(&rh), targets_xy(&rb), "{rate} Hz");
+        assert!(!targets_xy(&rh).is_empty(), "{rate} Hz");
+    }
+}

@@ -122,3 +122,45 @@ fn strips_by_markers_alone_are_the_markers_own_spans_not_the_sketchs() {
     };
     assert_eq!(spans(&bounded), spans(&exact));
 }
+
+#[test]
+fn the_bounded_map_is_the_in_memory_one_at_any_rate() {
+    // Seen: above 100 Hz the bounded map found the strip ends on its sketch, the in-memory
+    // one on every sample, and their grids were up to 2.6 nT apart beside a 260 nT anomaly.
+    // A rate read from the times' median spacing carries their rounding: the same factor.
+    assert_eq!(sketch_factor(999.999_999_998_777_9), 10);
+    assert_eq!(sketch_factor(1000.000_000_001), 10);
+    for rate_hz in [1000.0, 3000.0] {
+        let w = Walk {
+            rate_hz,
+            seed: 7,
+            ..Walk::default()
+        };
+        let out = w.run();
+        let o = w.map_options();
+        let exact = map_survey(&out.samples, &out.markers, &out.correction, None, &o).unwrap();
+        let bounded =
+            map_survey_bounded(&out.samples, &out.markers, &out.correction, None, &o, 4096)
+                .unwrap();
+        assert_eq!(
+            bounded.segmentation.strips, exact.segmentation.strips,
+            "{rate_hz} Hz"
+        );
+        assert_eq!(bounded.grid.nx, exact.grid.nx, "{rate_hz} Hz");
+        assert_eq!(bounded.grid.ny, exact.grid.ny, "{rate_hz} Hz");
+        let same = |a: f64, b: f64| a == b || (a.is_nan() && b.is_nan());
+        assert!(
+            exact
+                .grid
+                .values
+                .iter()
+                .zip(&bounded.grid.values)
+                .all(|(a, b)| same(*a, *b)),
+            "{rate_hz} Hz: the grids differ"
+        );
+        assert_eq!(
+            bounded.targets.targets, exact.targets.targets,
+            "{rate_hz} Hz"
+        );
+    }
+}

@@ -49,7 +49,11 @@ fn tracker_follows_the_walk_strip_by_strip() {
             }
         }
     }
-    assert!(worst < 1.0, "live and offline grids differ by {worst} nT");
+    // The offline map's strips end on its segmentation sketch (at 250 Hz, a sketch sample of
+    // 2 samples: the bounded map's rule, so held and bounded agree), the tracker's on every
+    // sample: their ends within 3 samples, their grids 1.68 nT apart at worst beside
+    // anomalies of thousands of nT (under 1 nT when the offline map segmented every sample).
+    assert!(worst < 2.0, "live and offline grids differ by {worst} nT");
 }
 
 #[test]
