@@ -129,7 +129,7 @@ fn the_bounded_map_is_the_in_memory_one_at_any_rate() {
     // one on every sample, and their grids were up to 2.6 nT apart beside a 260 nT anomaly.
     // A rate read from the times' median spacing carries their rounding: the same factor.
     assert_eq!(sketch_factor(999.999_999_998_777_9), 10);
-    assert_eq!(sketch_factor(1000.000_000_001), 10);
+    assert_eq!(sketch_factor(1_000.000_000_001), 10);
     for rate_hz in [1000.0, 3000.0] {
         let w = Walk {
             rate_hz,
