@@ -169,9 +169,9 @@ fn assert_same_grid(held: &EsriGrid, bounded: &EsriGrid, tol_nt: f64, what: &str
     }
 }
 
-/// The held and the bounded map of one recording, cell by cell: at 100 Hz the bounded map's
-/// sketch is the recording, so the grids are the same to the digit; above it, strip ends come
-/// at the sketch's 10 ms, which moves values by a centimetre's gradient at most.
+/// The held and the bounded map of one recording, cell by cell: at 100 Hz the sketch both
+/// segment is the recording, so the grids are the same to the digit (above it, see
+/// [`held_and_bounded_grids_are_the_same_above_a_hundred_hertz`]).
 #[test]
 fn held_and_bounded_grids_agree_cell_by_cell_edge_rows_included() {
     let dir = tmp();
