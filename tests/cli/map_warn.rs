@@ -169,9 +169,9 @@ fn assert_same_grid(held: &EsriGrid, bounded: &EsriGrid, tol_nt: f64, what: &str
     }
 }
 
-/// The held and the bounded map of one recording, cell by cell: at 100 Hz the bounded map's
-/// sketch is the recording, so the grids are the same to the digit; above it, strip ends come
-/// at the sketch's 10 ms, which moves values by a centimetre's gradient at most.
+/// The held and the bounded map of one recording, cell by cell: at 100 Hz the sketch both
+/// segment is the recording, so the grids are the same to the digit (above it, see
+/// [`held_and_bounded_grids_are_the_same_above_a_hundred_hertz`]).
 #[test]
 fn held_and_bounded_grids_agree_cell_by_cell_edge_rows_included() {
     let dir = tmp();
@@ -262,4 +262,167 @@ fn metre_strips_are_one_line_each_and_a_count_off_the_plan_is_said() {
         1,
         "{said}"
     );
+}
+
+/// The grid of `args` (a `map` or `grid` command line) written to `name` in `dir`, and the
+/// run's JSON report.
+fn grid_and_report(
+    dir: &tempfile::TempDir,
+    name: &str,
+    args: &[&str],
+) -> (EsriGrid, serde_json::Value) {
+    let g = arg(dir, name);
+    let mut a: Vec<&str> = args.to_vec();
+    a.extend(["--grid-out", &g, "--json"]);
+    let o = run(&a);
+    assert!(o.status.success(), "{a:?}: {}", text(&o));
+    (read_esri(std::path::Path::new(&g)), json(&o))
+}
+
+/// The targets' (x, y) of a JSON report.
+fn targets_xy(r: &serde_json::Value) -> Vec<(f64, f64)> {
+    r["targets"]
+        .as_array()
+        .expect("targets")
+        .iter()
+        .map(|t| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap()))
+        .collect()
+}
+
+/// `grid POINTS.csv` of a clean walk's points (`map --points-out`), held and bounded: seen
+/// 13 × 54 cells held against 13 × 53 bounded (41 × 49 against 41 × 47 on a larger walk), the
+/// targets 0.003 m apart. The bounded read gridded the sub-cells it folded the points into,
+/// whose means lie inside the walk's outermost points; the held read gridded every point.
+/// Both now grid the same sub-cells: the same cells, the same values.
+#[test]
+fn grid_of_a_walks_points_is_the_same_held_and_bounded() {
+    let dir = tmp();
+    let file = simulate(&dir, "w100.csv", 7, 0.5, 12.3, 100.0);
+    let points = arg(&dir, "points.csv");
+    let o = map_file(&file, 7, 0.5, &["--points-out", &points]);
+    assert!(o.status.success(), "{}", text(&o));
+    for cell in ["0.25", "0.3", "0.1"] {
+        let [(held, rh), (bounded, rb)] = ["--in-memory", "--bounded"].map(|how| {
+            grid_and_report(
+                &dir,
+                &format!("g{how}.asc"),
+                &["grid", &points, how, "--cell", cell],
+            )
+        });
+        // The background is taken off before the fold held, after it bounded: the same to
+        // a rounding (the ESRI text has 0.001 nT).
+        assert_same_grid(&held, &bounded, 0.0011, &format!("grid --cell {cell}"));
+        assert_eq!(rh["grid"]["nx"], rb["grid"]["nx"], "cell {cell}");
+        assert_eq!(rh["grid"]["ny"], rb["grid"]["ny"], "cell {cell}");
+        assert_eq!(
+            rh["grid"]["filled_pct"], rb["grid"]["filled_pct"],
+            "cell {cell}"
+        );
+        let (a, b) = (targets_xy(&rh), targets_xy(&rb));
+        assert_eq!(a.len(), b.len(), "cell {cell}: {a:?} vs {b:?}");
+        for (p, q) in a.iter().zip(&b) {
+            // Held, the targets are still fitted on every point; bounded on the sub-cells.
+            assert!(
+                (p.0 - q.0).hypot(p.1 - q.1) <= 0.01,
+                "cell {cell}: {a:?} vs {b:?}"
+            );
+        }
+    }
+}
+
+/// The "n × m cells" of a small map's warning, from its text.
+fn cells_said(warnings: &serde_json::Value) -> Option<(u64, u64)> {
+    let w = warnings
+        .as_array()?
+        .iter()
+        .filter_map(|w| w.as_str())
+        .find(|w| w.contains("the walk covers only"))?;
+    let inner = w.split('(').nth(1)?.split(" cells").next()?;
+    let (a, b) = inner.split_once(" × ")?;
+    Some((a.trim().parse().ok()?, b.trim().parse().ok()?))
+}
+
+/// A small map's warning counts the grid's cells: seen "4 × 4 cells" said of a 5 × 5 grid
+/// (the warning counted the walk's extent by its own rule, the grid reaches a tenth of a cell
+/// past its outermost points).
+#[test]
+fn a_small_maps_warning_counts_the_cells_of_the_grid_made() {
+    let dir = tmp();
+    // Points 0.02 … 0.98 m on both axes: 0.96 m is 3.84 cells of 0.25 m, a 5 × 5 grid from
+    // the origin (its first and last centres a tenth of a cell or less outside the points).
+    for (name, lo, hi) in [
+        ("a.csv", 0.02, 0.98),
+        ("b.csv", 0.06, 0.97),
+        ("c.csv", 0.0, 1.1),
+    ] {
+        let points = arg(&dir, name);
+        let mut csv = String::from("x,y,value_nt\n");
+        let n = 9;
+        for j in 0..n {
+            for i in 0..n {
+                let f = |k: usize| lo + (hi - lo) * k as f64 / (n - 1) as f64;
+                csv.push_str(&format!("{},{},{}\n", f(i), f(j), (i * j) as f64 * 0.1));
+            }
+        }
+        std::fs::write(&points, csv).expect("the points");
+        for how in ["--in-memory", "--bounded"] {
+            let (g, r) = grid_and_report(&dir, "small.asc", &["grid", &points, how]);
+            let said = cells_said(&r["warnings"])
+                .unwrap_or_else(|| panic!("{name} {how}: no cells said: {}", r["warnings"]));
+            assert_eq!(
+                said,
+                (g.ncols as u64, g.nrows as u64),
+                "{name} {how}: {}",
+                r["warnings"]
+            );
+        }
+    }
+    // `map` of a walk of a few decimetres (its warning said by the same rule).
+    let file = simulate(&dir, "short.csv", 1, 0.2, 0.4, 100.0);
+    for how in ["--in-memory", "--bounded"] {
+        let g = arg(&dir, "short.asc");
+        let o = map_file(
+            &file,
+            1,
+            0.2,
+            &["--length", "0.4", how, "--grid-out", &g, "--json"],
+        );
+        assert!(o.status.success(), "{}", text(&o));
+        let r = json(&o);
+        let grid = read_esri(std::path::Path::new(&g));
+        let said = cells_said(&r["warnings"]).expect("a small map said");
+        assert_eq!(said, (grid.ncols as u64, grid.nrows as u64), "map {how}");
+    }
+}
+
+/// The held and the bounded map of one recording above 100 Hz: seen up to 2.6 nT apart next
+/// to a 260 nT anomaly, as the bounded map found the strip ends on its 100 Hz sketch and the
+/// held map on every sample. One rule for both: the same grid to the digit, the same targets.
+#[test]
+fn held_and_bounded_grids_are_the_same_above_a_hundred_hertz() {
+    let dir = tmp();
+    for rate in [1000.0, 3000.0] {
+        let file = simulate(&dir, &format!("w{rate}.csv"), 7, 0.5, 12.3, rate);
+        let [(held, rh), (bounded, rb)] = ["--in-memory", "--bounded"].map(|how| {
+            grid_and_report(
+                &dir,
+                &format!("g{how}.asc"),
+                &[
+                    "map",
+                    &file,
+                    how,
+                    "--uncalibrated",
+                    "--speed",
+                    "1",
+                    "--strips",
+                    "7",
+                    "--spacing",
+                    "0.5",
+                ],
+            )
+        });
+        assert_same_grid(&held, &bounded, 0.0, &format!("{rate} Hz"));
+        assert_eq!(targets_xy(&rh), targets_xy(&rb), "{rate} Hz");
+        assert!(!targets_xy(&rh).is_empty(), "{rate} Hz");
+    }
 }
