@@ -377,36 +377,47 @@ pub struct Runs {
 /// neighbour) and the jumps left between kept runs.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct JumpScreen {
-    /// `(start, end, neighbour, distance_m, dt_s)`: points `start..end` screened, the first's
-    /// distance from the kept point `neighbour` (and the time between them).
-    pub ranges: Vec<(usize, usize, usize, f64, Option<f64>)>,
-    /// `(from, to, distance_m, dt_s, kept before, kept after)`.
-    pub jumps: Vec<(usize, usize, f64, Option<f64>, usize, usize)>,
+    /// The points screened, a range of them at a time.
+    pub ranges: Vec<ScreenedRange>,
+    /// The jumps left between kept runs: [`KeptJump`]s with the points numbered in the order
+    /// fed.
+    pub jumps: Vec<KeptJump>,
+}
+
+/// Points `start..end` (in the order fed) screened together, named by the first: its
+/// distance from the kept point `neighbour`, and the time between them (None without times).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScreenedRange {
+    pub start: usize,
+    pub end: usize,
+    pub neighbour: usize,
+    pub distance_m: f64,
+    pub dt_s: Option<f64>,
 }
 
 impl JumpScreen {
     /// Whether point `i` is screened.
     pub fn is_screened(&self, i: usize) -> bool {
-        let k = self.ranges.partition_point(|r| r.1 <= i);
-        self.ranges.get(k).is_some_and(|r| r.0 <= i)
+        let k = self.ranges.partition_point(|r| r.end <= i);
+        self.ranges.get(k).is_some_and(|r| r.start <= i)
     }
 
     /// Points screened.
     pub fn count(&self) -> usize {
-        self.ranges.iter().map(|r| r.1 - r.0).sum()
+        self.ranges.iter().map(|r| r.end - r.start).sum()
     }
 
     /// The screened points as [`Screened`], point k named `order[k]`.
     fn screened(&self, order: &[usize]) -> Vec<Screened> {
         let mut out = Vec::new();
-        for &(a, b, nb, distance_m, dt_s) in &self.ranges {
-            for k in a..b {
+        for r in &self.ranges {
+            for k in r.start..r.end {
                 out.push(Screened {
                     index: order[k],
                     reason: ScreenReason::Jump {
-                        distance_m,
-                        dt_s,
-                        neighbour: order[nb],
+                        distance_m: r.distance_m,
+                        dt_s: r.dt_s,
+                        neighbour: order[r.neighbour],
                     },
                 });
             }
@@ -417,13 +428,10 @@ impl JumpScreen {
     fn kept_jumps(&self, order: &[usize]) -> Vec<KeptJump> {
         self.jumps
             .iter()
-            .map(|&(a, b, distance_m, dt_s, before, after)| KeptJump {
-                from: order[a],
-                to: order[b],
-                distance_m,
-                dt_s,
-                before,
-                after,
+            .map(|j| KeptJump {
+                from: order[j.from],
+                to: order[j.to],
+                ..*j
             })
             .collect()
     }
@@ -537,14 +545,14 @@ impl Runs {
                     && !near(l, run)
                 {
                     let (d, dt) = gap(l.last, run.first);
-                    out.jumps.push((
-                        l.end - 1,
-                        run.start,
-                        d,
-                        dt,
-                        kept_so_far,
-                        kept_total - kept_so_far,
-                    ));
+                    out.jumps.push(KeptJump {
+                        from: l.end - 1,
+                        to: run.start,
+                        distance_m: d,
+                        dt_s: dt,
+                        before: kept_so_far,
+                        after: kept_total - kept_so_far,
+                    });
                 }
                 kept_so_far += run.end - run.start;
                 last_kept = Some(run);
@@ -569,8 +577,14 @@ impl Runs {
             };
             match out.ranges.last_mut() {
                 // A group of runs screened together is one range, named by its first point.
-                Some(g) if g.1 == run.start => g.1 = run.end,
-                _ => out.ranges.push((run.start, run.end, nb, d, dt)),
+                Some(g) if g.end == run.start => g.end = run.end,
+                _ => out.ranges.push(ScreenedRange {
+                    start: run.start,
+                    end: run.end,
+                    neighbour: nb,
+                    distance_m: d,
+                    dt_s: dt,
+                }),
             }
         }
         out

@@ -49,7 +49,10 @@ pub fn read(r: &PositionedRun<'_>, cell_m: f64) -> anyhow::Result<Reading> {
     let jumps = runs.screen(MIN_GROUP);
     drop(runs);
     // The first screened point and its neighbour, named by their lines in pass 2.
-    let first = jumps.ranges.first().map(|r| (r.0, r.2, r.3));
+    let first = jumps
+        .ranges
+        .first()
+        .map(|r| (r.start, r.neighbour, r.distance_m));
     let mut first_lines = (0, 0);
     let columns = stream.columns(&rows);
     let figures = sketch.figures();
