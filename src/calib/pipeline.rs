@@ -162,6 +162,7 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         condition_number: fit.ellipsoid.condition_number,
         residual_histogram: assessed.residuals,
         median_rate_deg_s: screen.median_rate_deg_s,
+        median_spacing_s: dt_s,
         fit_quality,
         observability,
         per_spin: Vec::new(),

@@ -428,6 +428,7 @@ pub fn calibrate_in_passes(
         condition_number: ellipsoid.condition_number,
         residual_histogram: assessed.residuals,
         median_rate_deg_s: screen.median_rate_deg_s,
+        median_spacing_s: seen.dt_s,
         fit_quality,
         observability,
         per_spin: Vec::new(),

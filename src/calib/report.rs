@@ -191,8 +191,11 @@ pub struct CalibReport {
     pub condition_number: f64,
     /// |B| − field over the used samples.
     pub residual_histogram: Histogram,
-    /// Median angular rate of the spin, °/s.
+    /// Median angular rate of the spin, °/s (by the time stamps: see
+    /// [`CalibReport::turn_rate_judged`]).
     pub median_rate_deg_s: f64,
+    /// Median spacing of the samples' time stamps, s.
+    pub median_spacing_s: f64,
     /// How well the fit explains the readings (the gate of `calib::gate`).
     pub fit_quality: FitQuality,
     /// What the spin's directions determine (`calib::observability`).
@@ -210,7 +213,32 @@ pub struct PerSpin {
     pub united_std_nt: f64,
 }
 
+/// Samples further apart than this cannot tell a hand spin's turn rate, s: it turns tens of
+/// degrees between them (and a file of whole-second stamps, or one stamped at a guessed
+/// 1 Hz, gives a figure of its stamps, not of the turn: "0 °/s" of the real spin).
+pub const MAX_TURN_RATE_SPACING_S: f64 = 0.5;
+
 impl CalibReport {
+    /// Whether the stamps can tell the spin's turn rate: samples at most
+    /// [`MAX_TURN_RATE_SPACING_S`] apart.
+    pub fn turn_rate_judged(&self) -> bool {
+        self.median_spacing_s.is_finite() && self.median_spacing_s <= MAX_TURN_RATE_SPACING_S
+    }
+
+    /// The turn rate in words: "median turn rate 52 °/s", or why it is not judged.
+    pub fn turn_rate_text(&self) -> String {
+        if self.turn_rate_judged() {
+            format!("median turn rate {:.0} °/s", self.median_rate_deg_s)
+        } else if self.median_spacing_s.is_finite() {
+            format!(
+                "median turn rate not judged: the samples are {:.3} s apart, too far to tell a hand spin's turn",
+                self.median_spacing_s
+            )
+        } else {
+            "median turn rate not judged: the time stamps do not increase".into()
+        }
+    }
+
     pub fn samples_left_out(&self) -> usize {
         self.left_out.iter().map(|l| l.count).sum()
     }

@@ -477,7 +477,7 @@ pub fn report_text(r: &CalibReport, model: &str, files: usize) -> String {
     }
     let (up, down) = r.coverage.hemisphere_fractions();
     s.push_str(&format!(
-        "\n  field {:.1} nT ({}), method {}\n  coverage {:.0} % of {} cells (upper {:.0} %, lower {:.0} %), condition number {:.1}\n  median turn rate {:.0} °/s, {}\n",
+        "\n  field {:.1} nT ({}), method {}\n  coverage {:.0} % of {} cells (upper {:.0} %, lower {:.0} %), condition number {:.1}\n  {}, {}\n",
         r.field_nt,
         r.normalize.name(),
         r.method,
@@ -486,7 +486,7 @@ pub fn report_text(r: &CalibReport, model: &str, files: usize) -> String {
         100.0 * up,
         100.0 * down,
         r.condition_number,
-        r.median_rate_deg_s,
+        r.turn_rate_text(),
         if r.smear_s2 > 0.0 {
             format!("filter smear {:.3e} s² compensated", r.smear_s2)
         } else {
@@ -533,7 +533,8 @@ fn report_json(r: &CalibReport, output: &std::path::Path) -> String {
         "left_out": r.left_out.iter().map(|l| serde_json::json!({"reason": l.reason.describe(), "count": l.count})).collect::<Vec<_>>(),
         "coverage_pct": 100.0 * r.coverage.fraction(),
         "condition_number": r.condition_number,
-        "median_rate_deg_s": r.median_rate_deg_s,
+        "median_rate_deg_s": r.turn_rate_judged().then_some(r.median_rate_deg_s),
+        "median_spacing_s": r.median_spacing_s,
         "quality_before": q(&r.quality_before),
         "quality_after": q(&r.quality_after),
         "quality_compensated": r.quality_compensated.as_ref().map(q),

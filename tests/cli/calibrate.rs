@@ -1,7 +1,7 @@
 //! The calibrate, apply and evaluate commands, run as a surveyor would, with good and bad input.
 
 use crate::support::cmd::{argv, assert_fails_saying, fluxmap, json, run, text, words};
-use crate::support::data::real_spin;
+use crate::support::data::{real_spin, write_real_spin_stamped_1hz};
 use crate::support::spin::write_spin;
 use crate::support::tmp::{p, tmp};
 use std::ffi::{OsStr, OsString};
@@ -253,6 +253,43 @@ fn the_real_spin_calibrates_at_least_ten_times_tighter() {
     // The study's plain algebraic fit takes the same data too.
     let o = calibrate_real("--json --plain");
     assert!(o.status.success(), "{}", text(&o));
+}
+
+/// Seen: the real spin stamped at 1 Hz (a logger's whole seconds, or no time column and the
+/// rows stamped at the 1 Hz guessed) reported "median turn rate 0 °/s" (2 °/s whole-second
+/// stamps): no hand spin turns so slowly; stamps a second apart cannot tell its turn rate. The
+/// report says it is not judged, and why, rather than a number.
+#[test]
+fn a_spin_stamped_at_1_hz_says_its_turn_rate_is_not_judged() {
+    let d = tmp();
+    let stamped = p(&d, "whole-seconds.csv");
+    write_real_spin_stamped_1hz(&stamped, 50);
+    let cal = p(&d, "cal.toml");
+    let runs = [
+        calibrate(&stamped, "--sensor generic --units G", &cal),
+        calibrate(
+            &real_spin(),
+            "--sensor generic --columns mx,my,mz --units G",
+            &cal,
+        ),
+    ];
+    for o in &runs {
+        assert!(o.status.success(), "{}", text(o));
+        let out = text(o);
+        assert!(
+            out.contains("median turn rate not judged: the samples are 1.000 s apart"),
+            "{out}"
+        );
+        assert!(!out.contains(" °/s, "), "{out}");
+    }
+    let o = calibrate(&stamped, "--sensor generic --units G --json", &cal);
+    let v = json(&o);
+    assert!(
+        v["median_rate_deg_s"].is_null(),
+        "{}",
+        v["median_rate_deg_s"]
+    );
+    assert_eq!(v["median_spacing_s"], 1.0);
 }
 
 #[test]

@@ -21,6 +21,23 @@ pub fn real_spin() -> PathBuf {
     real("ck-explorer-acc_mag_log.csv")
 }
 
+/// The real spin as a logger stamping whole seconds writes it: `t,x,y,z` (gauss), its times
+/// the row's at `rows_per_s` rounded down to the second (`rows_per_s` rows share each stamp).
+pub fn write_real_spin_stamped_1hz(path: &std::path::Path, rows_per_s: usize) {
+    let text = std::fs::read_to_string(real_spin()).expect("the real spin");
+    let mut out = String::from("t,x,y,z\n");
+    for (i, line) in text
+        .lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .enumerate()
+    {
+        let c: Vec<&str> = line.split(',').collect();
+        out.push_str(&format!("{},{},{},{}\n", i / rows_per_s, c[3], c[4], c[5]));
+    }
+    std::fs::write(path, out).expect("write the 1 Hz-stamped spin");
+}
+
 /// `fluxmap calibrate` of the real spin in gauss into `cal`, as the report's JSON (the run
 /// must succeed).
 pub fn calibrate_real_spin_in_gauss(cal: &std::path::Path) -> serde_json::Value {
