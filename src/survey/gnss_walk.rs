@@ -6,6 +6,7 @@
 //! a fix good enough to map by (there is no pace to fall back to).
 
 use super::gnss_map::StripPositioning;
+use super::gnss_screen::SAME_TIME_APART_M;
 use super::gnss_track::{Fix, TrackOptions};
 use super::lines::TurnSplitter;
 use super::positioned::Track;
@@ -95,6 +96,8 @@ pub struct GnssWalk {
 enum Leg {
     /// Fixes too far apart: no position between them.
     Gap,
+    /// A fix repeated at the time and place of the one before (an epoch sent twice).
+    Repeat,
     Standing,
     Turn,
     /// On line n (the splitter's number).
@@ -152,7 +155,11 @@ fn legs_of(good: &[&Fix], ts: &[f64], o: &WalkOptions) -> Vec<Leg> {
     let mut legs: Vec<Leg> = (0..n - 1)
         .map(|i| {
             let span = ts[i + 1] - ts[i];
-            if !(span > 0.0 && span <= o.track.max_gap_s) {
+            if span == 0.0 && step(good, i) <= SAME_TIME_APART_M {
+                // A fix repeated at its time and place (an epoch sent twice): no time passes,
+                // nothing is walked, so no sample lies in it and no line breaks at it.
+                Leg::Repeat
+            } else if !(span > 0.0 && span <= o.track.max_gap_s) {
                 Leg::Gap
             } else if speed_about(good, ts, i, o.track.max_gap_s) < o.min_speed_m_s {
                 Leg::Standing
@@ -177,6 +184,13 @@ fn legs_of(good: &[&Fix], ts: &[f64], o: &WalkOptions) -> Vec<Leg> {
     // a jump onward along a line for a hole in it, and this one is too long to bridge.
     let mut gap_since_fed = false;
     for i in 0..n - 1 {
+        if legs[i] == Leg::Repeat {
+            // Its second fix stands for the first: fed already when the first was.
+            if fed == Some(i) {
+                fed = Some(i + 1);
+            }
+            continue;
+        }
         if !matches!(legs[i], Leg::Line(_)) {
             gap_since_fed |= legs[i] == Leg::Gap;
             continue;

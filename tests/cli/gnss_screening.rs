@@ -275,6 +275,53 @@ fn a_headless_walk_with_one_jump_maps_as_without_it_held_and_bounded() {
     }
 }
 
+/// Seen: a fix repeated at its time and place (an epoch sent twice) is kept, and the headless
+/// walk broke its line at the zero-length gap between the two. A zero-length step is no gap:
+/// the same lines and targets as without the repeat.
+#[test]
+fn a_headless_walk_with_one_fix_repeated_maps_as_without_it() {
+    let d = tmp();
+    let spec = WalkSpec::rtk(8, 5.0);
+    let dir = headless_walk(d.path(), &spec);
+    let clean = map_walk(&dir, &[]);
+    let fixes = fluxmap::io::gnss::positions::read_positions(
+        &dir.join("positions.csv"),
+        fluxmap::io::gnss::FixClock::Arrival,
+        Some(crate::support::gnss::sim_frame()),
+    )
+    .expect("positions.csv reads")
+    .0;
+    // A fix along a line (the walker moving), sent twice.
+    let at = (fixes.len() / 3..fixes.len())
+        .find(|&i| (fixes[i].x_m - fixes[i - 1].x_m).hypot(fixes[i].y_m - fixes[i - 1].y_m) > 0.1)
+        .expect("the walker moves");
+    let mut twice = fixes.clone();
+    twice.insert(at, fixes[at]);
+    let samples = fluxmap::io::session::read_session_samples(&dir)
+        .unwrap()
+        .samples;
+    let tdir = d.path().join("twice");
+    write_headless_session(&tdir, &samples, &twice);
+    let xy = |r: &Value| -> Vec<(f64, f64)> {
+        r["targets"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap()))
+            .collect()
+    };
+    for how in ["--in-memory", "--bounded"] {
+        let w = map_walk(&tdir, &[how]);
+        assert_eq!(w.lines, clean.lines, "{how}: {}", w.report["strips"]);
+        assert_eq!(w.report["strips"], clean.report["strips"], "{how}");
+        let worst = same_targets(&xy(&w.report), &xy(&clean.report), how);
+        eprintln!(
+            "headless walk {how}, one fix twice: {} lines, targets within {worst:.4} m",
+            w.lines
+        );
+    }
+}
+
 /// Seen on main: a positioned file with one point 5 km from the rest gridded 0 % filled, the
 /// only word a line "turning back on itself".
 #[test]

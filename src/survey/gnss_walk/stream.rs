@@ -88,16 +88,25 @@ impl<'a> WalkTally<'a> {
         let k = ts.partition_point(|&x| x <= t);
         // The interval the sample lies in, as the placer finds it (exactly on the last fix
         // still counts).
-        let leg = if k == 0 {
+        let at = if k == 0 {
             None
         } else if k == ts.len() {
             self.legs
-                .last()
-                .copied()
+                .len()
+                .checked_sub(1)
                 .filter(|_| (t - ts[k - 1]).abs() < 1e-9)
         } else {
-            self.legs.get(k - 1).copied()
+            Some(k - 1)
         };
+        // A fix repeated at its time holds no time between the two: a sample at that time is
+        // on the leg before them.
+        let leg = at.and_then(|i| {
+            self.legs[..=i.min(self.legs.len().saturating_sub(1))]
+                .iter()
+                .rev()
+                .copied()
+                .find(|l| *l != Leg::Repeat)
+        });
         let line = match leg {
             Some(Leg::Line(l)) => l,
             Some(Leg::Standing) => {
@@ -108,7 +117,7 @@ impl<'a> WalkTally<'a> {
                 self.left_out.off_line += 1;
                 return None;
             }
-            Some(Leg::Gap) | None => {
+            Some(Leg::Gap | Leg::Repeat) | None => {
                 self.no_fix_at(t);
                 return None;
             }
