@@ -3,7 +3,9 @@
 //! and the simulator's receiver written as NMEA.
 
 use crate::io::gnss::positions::{POSITIONS_FILE, read_positions_lined};
-use crate::io::gnss::{FixClock, NmeaCounts, fix_sentences, read_nmea_log_offline};
+use crate::io::gnss::{
+    FixClock, LogDay, NmeaCounts, fix_sentences, iso_date, read_nmea_log_offline,
+};
 use crate::io::session::{GnssMeta, SessionMeta};
 use crate::sim::gnss::{GnssGrade, GnssSimOptions, simulate_fixes};
 use crate::sim::{SimOutput, TruthRow};
@@ -349,6 +351,9 @@ pub(super) fn read_fixes(
         // A receiver's junk bytes are rejects, not a refusal of the whole log.
         let text = String::from_utf8_lossy(&bytes);
         let log = read_nmea_log_offline(&text, None);
+        if let Some(days) = log.separate_days() {
+            return Err(two_days_refusal(path, &days));
+        }
         let (fixes, frame, screened) = screen_read(path, log.fixes, &log.lines, log.frame, true)?;
         return Ok(ReadFixes {
             fixes,
@@ -377,6 +382,32 @@ pub(super) fn read_fixes(
         first_reject: None,
         screened,
     })
+}
+
+/// The refusal of an NMEA log that holds more than one day's recording. Mapped in order, the
+/// later day's fixes would run on past 86,400 s where no survey's clock (its time of day)
+/// reaches, and a survey of the later day would be placed by the first day's fixes at the
+/// same times, without a word: so it is refused, with the dates and where to cut the log.
+fn two_days_refusal(path: &Path, days: &[LogDay]) -> anyhow::Error {
+    let mut parts: Vec<String> = Vec::new();
+    for (k, day) in days.iter().enumerate() {
+        let last_line = days
+            .get(k + 1)
+            .map_or(String::from("the end"), |n| (n.first_line - 1).to_string());
+        parts.push(format!(
+            "{} ({} fixes, lines {}–{last_line})",
+            iso_date(day.date),
+            day.fixes,
+            day.first_line
+        ));
+    }
+    anyhow::anyhow!(
+        "{}: the log holds {} days, {}: a survey's clock is its time of day, which names a moment on each day, so the fixes of one survey cannot be told from another's; map each day's survey by that day's part of the log (cut it at line {})",
+        path.display(),
+        days.len(),
+        parts.join(", "),
+        days.get(1).map_or(0, |d| d.first_line)
+    )
 }
 
 /// The refusal of a positions file without two fixes, saying what its lines were.

@@ -6,7 +6,8 @@
 
 use crate::support::cmd::{assert_fails_saying, json, run_no_color as run, text};
 use crate::support::gnss::{
-    CLI_PLAN, log_fixes, moved, nmea_text, plan_xy_of, simulate_survey_with_gnss, write_positions,
+    CLI_PLAN, log_fixes, moved, nmea_text, nmea_text_dated, plan_xy_of, simulate_survey_with_gnss,
+    write_positions,
 };
 use crate::support::gnss_walk::{WalkSpec, headless_walk, map_walk, write_headless_session};
 use crate::support::positioned::{THREE, simulate_args};
@@ -203,8 +204,20 @@ fn a_log_across_midnight_maps_as_the_same_walk_by_day() {
             ..*f
         })
         .collect();
+    // The receiver's date rolls over at midnight, as a receiver's does.
     let nmea = d.path().join("midnight.nmea");
-    std::fs::write(&nmea, nmea_text(&late)).unwrap();
+    let dated = late.iter().map(|f| {
+        let before_midnight = f.utc_s.is_some_and(|u| u >= SHIFT_S - 1_000.0);
+        (
+            f,
+            if before_midnight {
+                (31, 12, 25)
+            } else {
+                (1, 1, 26)
+            },
+        )
+    });
+    std::fs::write(&nmea, nmea_text_dated(dated)).unwrap();
     // The recording on the same clock, run on past midnight.
     let text_in = std::fs::read_to_string(&survey).unwrap();
     let mut shifted = String::new();
@@ -227,6 +240,32 @@ fn a_log_across_midnight_maps_as_the_same_walk_by_day() {
     assert_eq!(r["gnss"]["strips_by_gnss"], 21, "{}", r["gnss"]);
     let clean = json(&map_survey(&survey, &log));
     same_targets(&placed_targets(&r), &placed_targets(&clean), "midnight");
+}
+
+/// Seen: a log of two days' walks at the same clock times (its RMC dates saying two days) was
+/// refused "were its rows sorted or shuffled?". By date and time it is in order; but the
+/// survey's clock is the time of day, which names a moment on each day, so it is refused
+/// saying it holds two days, naming them and the line to cut it at. A walk across midnight
+/// whose date rolls over at midnight maps as before (the next test).
+#[test]
+fn a_log_of_two_days_at_the_same_clock_times_is_refused_naming_the_days() {
+    let d = tmp();
+    let (survey, log) = simulate_survey_with_gnss(d.path(), "rtk", 11);
+    let fixes = log_fixes(&log);
+    let two_days = fixes
+        .iter()
+        .map(|f| (f, (24, 12, 26)))
+        .chain(fixes.iter().map(|f| (f, (25, 12, 26))));
+    let nmea = d.path().join("two-days.nmea");
+    std::fs::write(&nmea, nmea_text_dated(two_days)).unwrap();
+    let o = map_survey(&survey, &nmea);
+    assert_fails_saying(&o, "two-days.nmea: the log holds 2 days");
+    assert_fails_saying(&o, "2026-12-24");
+    assert_fails_saying(&o, "2026-12-25");
+    // Three sentences an epoch: the second day begins at line 3 n + 1.
+    assert_fails_saying(&o, &format!("cut it at line {}", 3 * fixes.len() + 1));
+    assert!(!text(&o).contains("sorted or shuffled"), "{}", text(&o));
+    assert!(text(&o).lines().count() <= 2, "{}", text(&o));
 }
 
 /// A headless walk (`record --gnss`, no plan) with one fix 10 km off: the same targets, held

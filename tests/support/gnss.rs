@@ -224,11 +224,16 @@ pub fn moved(f: &Fix, dx_m: f64, dy_m: f64) -> Fix {
     }
 }
 
-/// The fixes as a receiver's NMEA log (GGA, RMC, GST each, CRLF-ended).
+/// The fixes as a receiver's NMEA log (GGA, RMC, GST each, CRLF-ended), all on 1 Jan 2026.
 pub fn nmea_text(fixes: &[Fix]) -> String {
+    nmea_text_dated(fixes.iter().map(|f| (f, (1, 1, 26))))
+}
+
+/// Fixes each with its RMC date (day, month, two-digit year) as a receiver's NMEA log.
+pub fn nmea_text_dated<'a>(fixes: impl IntoIterator<Item = (&'a Fix, (u32, u32, u32))>) -> String {
     fixes
-        .iter()
-        .flat_map(|f| fluxmap::io::gnss::fix_sentences(f, (1, 1, 26)))
+        .into_iter()
+        .flat_map(|(f, date)| fluxmap::io::gnss::fix_sentences(f, date))
         .map(|s| s + "\r\n")
         .collect()
 }

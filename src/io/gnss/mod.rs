@@ -74,6 +74,11 @@ pub struct FixAssembler {
     live_checks: bool,
     /// The last fix's time on the UTC clock run on past midnight (offline), s.
     last_t_s: Option<f64>,
+    /// Offline: the day (days since 1970-01-01) the clock's 0 s is midnight of, once an RMC
+    /// gave a date: a dated fix's time is its day's distance from it plus its UTC.
+    base_day: Option<i64>,
+    /// The RMC date of the last fix let out (day, month, two-digit year), if it had one.
+    pub last_fix_date: Option<(u32, u32, u32)>,
     /// The line of the last fix let out's first sentence.
     pub last_fix_line: u64,
 }
@@ -92,6 +97,8 @@ impl FixAssembler {
             jumps_in_row: 0,
             live_checks: true,
             last_t_s: None,
+            base_day: None,
+            last_fix_date: None,
             last_fix_line: 0,
         }
     }
@@ -209,6 +216,7 @@ impl FixAssembler {
             Ok(fix) => {
                 self.counts.fixes += 1;
                 self.last_fix_line = e.first_line.as_ref().map_or(self.line_no, |l| l.0);
+                self.last_fix_date = e.rmc.as_ref().and_then(|r| r.date);
                 Some(fix)
             }
             Err(why) => {
@@ -295,12 +303,18 @@ impl FixAssembler {
             FixClock::Arrival => e.arrival_t,
             FixClock::Utc => {
                 let utc = e.utc_s.ok_or("no UTC in the epoch")?;
-                // Offline, the clock runs on past midnight (the day nearest the last fix's);
-                // live, a replay beside a recording on the same clock of the day keeps it.
+                // Offline, the clock runs on past midnight: by the RMC's date where the epoch
+                // has one (two days at the same times are then two days, in order), else the
+                // day nearest the last fix's; live, a replay beside a recording on the same
+                // clock of the day keeps it.
                 if self.live_checks {
                     utc
                 } else {
-                    let t = positions::day_nearest(utc, self.last_t_s);
+                    let date = e.rmc.as_ref().and_then(|r| r.date);
+                    let t = match date {
+                        Some(d) => self.dated_t_s(d, utc),
+                        None => positions::day_nearest(utc, self.last_t_s),
+                    };
                     self.last_t_s = Some(t);
                     t
                 }
@@ -317,6 +331,99 @@ impl FixAssembler {
             hdop,
             sigma_m: e.gst.as_ref().and_then(nmea::Gst::horizontal_sigma_m),
         })
+    }
+}
+
+impl FixAssembler {
+    /// The offline clock's time of UTC `utc_s` on `date`: the days from the clock's first day
+    /// (the first dated fix's, or the day the undated fixes before it had run on to).
+    fn dated_t_s(&mut self, date: (u32, u32, u32), utc_s: f64) -> f64 {
+        let day = days_since_1970(date);
+        let base = *self.base_day.get_or_insert_with(|| {
+            let run_on = self
+                .last_t_s
+                .map_or(0.0, |l| positions::day_nearest(utc_s, Some(l)) - utc_s);
+            day - (run_on / DAY_S).round() as i64
+        });
+        (day - base) as f64 * DAY_S + utc_s
+    }
+}
+
+const DAY_S: f64 = 86_400.0;
+
+/// Days from 1970-01-01 to an RMC date (day, month, two-digit year: 80–99 the 1900s), by the
+/// proleptic Gregorian calendar.
+pub fn days_since_1970((d, m, yy): (u32, u32, u32)) -> i64 {
+    let y = i64::from(if yy >= 80 { 1900 + yy } else { 2000 + yy });
+    let (m, d) = (i64::from(m), i64::from(d));
+    let y = if m <= 2 { y - 1 } else { y };
+    let era = y.div_euclid(400);
+    let yoe = y - era * 400;
+    let doy = (153 * ((m + 9) % 12) + 2) / 5 + d - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    era * 146_097 + doe - 719_468
+}
+
+/// An RMC date as the ISO date (`2026-12-25`).
+pub fn iso_date((d, m, yy): (u32, u32, u32)) -> String {
+    let y = if yy >= 80 { 1900 + yy } else { 2000 + yy };
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
+/// The part of a log on one date: its first line and fix, how many fixes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LogDay {
+    pub date: (u32, u32, u32),
+    pub first_line: u64,
+    pub first: usize,
+    pub fixes: usize,
+}
+
+/// Longest pause between two fixes of one stretch of walking across a midnight, s: a log whose
+/// dates change across a longer one holds separate recordings.
+const MAX_PAUSE_ACROSS_DAYS_S: f64 = 3_600.0;
+
+impl NmeaLog {
+    /// The dates the log's fixes lie on, in order (fixes without a date go with the one
+    /// before them).
+    pub fn days(&self) -> Vec<LogDay> {
+        let mut out: Vec<LogDay> = Vec::new();
+        for (i, date) in self.dates.iter().enumerate() {
+            match (date, out.last_mut()) {
+                (Some(d), Some(day)) if day.date == *d => day.fixes += 1,
+                (None, Some(day)) => day.fixes += 1,
+                (None, None) => {}
+                (Some(d), _) => out.push(LogDay {
+                    date: *d,
+                    first_line: self.lines.get(i).copied().unwrap_or(0),
+                    first: i,
+                    fixes: 1,
+                }),
+            }
+        }
+        out
+    }
+
+    /// The days of a log that holds more than one day's recording: fixes on two dates or more,
+    /// spanning 24 h or more (a time of day then names a moment on each) or paused an hour or
+    /// more across a change of date (each day a recording of its own, its clock the day's).
+    /// None for one day, or one stretch of walking across midnight.
+    pub fn separate_days(&self) -> Option<Vec<LogDay>> {
+        let days = self.days();
+        if days.len() < 2 {
+            return None;
+        }
+        let (t0, t1) = self
+            .fixes
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), f| {
+                (a.min(f.t), b.max(f.t))
+            });
+        let paused = days.iter().skip(1).any(|day| {
+            day.first > 0
+                && self.fixes[day.first].t - self.fixes[day.first - 1].t >= MAX_PAUSE_ACROSS_DAYS_S
+        });
+        (t1 - t0 >= DAY_S || paused).then_some(days)
     }
 }
 
@@ -356,6 +463,8 @@ pub struct NmeaLog {
     pub fixes: Vec<Fix>,
     /// The 1-based line of each fix's first sentence.
     pub lines: Vec<u64>,
+    /// The RMC date of each fix (None when its epoch had none).
+    pub dates: Vec<Option<(u32, u32, u32)>>,
     pub counts: NmeaCounts,
     pub rejects: Vec<NmeaReject>,
     pub frame: Option<LocalFrame>,
@@ -364,20 +473,23 @@ pub struct NmeaLog {
 /// [`NmeaLog`] of `text`.
 pub fn read_nmea_log_offline(text: &str, frame: Option<LocalFrame>) -> NmeaLog {
     let mut a = FixAssembler::new(FixClock::Utc, frame).offline();
-    let (mut fixes, mut lines) = (Vec::new(), Vec::new());
+    let (mut fixes, mut lines, mut dates) = (Vec::new(), Vec::new(), Vec::new());
     for line in text.lines() {
         if let Some(f) = a.push_line(line, 0.0) {
             fixes.push(f);
             lines.push(a.last_fix_line);
+            dates.push(a.last_fix_date);
         }
     }
     if let Some(f) = a.flush() {
         fixes.push(f);
         lines.push(a.last_fix_line);
+        dates.push(a.last_fix_date);
     }
     NmeaLog {
         fixes,
         lines,
+        dates,
         rejects: a.take_rejects(),
         counts: a.counts.clone(),
         frame: a.frame(),

@@ -244,3 +244,58 @@ fn a_log_read_offline_lets_every_fix_out_on_a_clock_that_runs_past_midnight() {
     assert_eq!(positions::day_nearest(0.5, Some(86_399.5)), 86_400.5);
     assert_eq!(positions::day_nearest(86_399.0, Some(86_400.5)), 86_399.0);
 }
+
+#[test]
+fn rmc_dates_count_days_from_1970() {
+    assert_eq!(days_since_1970((1, 1, 0)), 10_957);
+    assert_eq!(days_since_1970((25, 12, 26)), 20_812);
+    assert_eq!(
+        days_since_1970((1, 3, 24)) - days_since_1970((28, 2, 24)),
+        2
+    );
+    assert_eq!(iso_date((5, 1, 26)), "2026-01-05");
+}
+
+/// The same walk on two dates: by date and time in order, one day on from the other; without
+/// dates (GGA alone) the second day is the same times again (the midnight rule cannot tell).
+#[test]
+fn a_dated_log_runs_on_by_its_dates_and_says_its_days() {
+    let rmc = |utc_s: f64, date| {
+        nmea::format_rmc(&nmea::Rmc {
+            talker: "GP".into(),
+            utc_s: Some(utc_s),
+            valid: true,
+            lat_deg: Some(59.0),
+            lon_deg: Some(18.0 + utc_s / 57_300.0),
+            speed_knots: None,
+            course_deg: None,
+            date: Some(date),
+        })
+    };
+    let mut text = String::new();
+    for date in [(24, 12, 26), (25, 12, 26)] {
+        for k in 0..5 {
+            text.push_str(&rmc(36_000.0 + f64::from(k), date));
+            text.push('\n');
+        }
+    }
+    let log = read_nmea_log_offline(&text, None);
+    let t: Vec<f64> = log.fixes.iter().map(|f| f.t).collect();
+    assert_eq!(t[4], 36_004.0);
+    assert_eq!(t[5], 86_400.0 + 36_000.0);
+    let days = log.separate_days().expect("two days");
+    assert_eq!(days.len(), 2);
+    assert_eq!((days[1].first_line, days[1].fixes), (6, 5));
+    // Across midnight, the date rolling over: one stretch, not two days.
+    let text: String = [
+        (86_398.0, (24, 12, 26)),
+        (86_399.0, (24, 12, 26)),
+        (0.0, (25, 12, 26)),
+    ]
+    .iter()
+    .map(|&(u, d)| rmc(u, d) + "\n")
+    .collect();
+    let log = read_nmea_log_offline(&text, None);
+    assert_eq!(log.fixes[2].t, 86_400.0);
+    assert_eq!(log.separate_days(), None);
+}
