@@ -4,7 +4,7 @@
 
 use crate::io::gnss::positions::{POSITIONS_FILE, read_positions_lined};
 use crate::io::gnss::{
-    FixClock, LogDay, NmeaCounts, fix_sentences, iso_date, read_nmea_log_offline,
+    FixClock, LogDay, NmeaCounts, fix_sentences, frame_screened, iso_date, read_nmea_log_offline,
 };
 use crate::io::session::{GnssMeta, SessionMeta};
 use crate::sim::gnss::{GnssGrade, GnssSimOptions, simulate_fixes};
@@ -225,14 +225,14 @@ impl ScreenedFixes {
 }
 
 /// Screens `fixes` (their lines `lines`) read from `path`: the ones screened left out, the
-/// frame (when it was the file's first fix's, `reframe`) about the first kept; refused when
-/// the file is mostly out of time order or jumps where no short glitch explains it.
+/// frame `given_frame` (a session's) or else laid on the fixes kept ([`frame_screened`]);
+/// refused when the file is mostly out of time order or jumps where no short glitch explains
+/// it.
 fn screen_read(
     path: &Path,
     fixes: Vec<Fix>,
     lines: &[u64],
-    frame: Option<LocalFrame>,
-    reframe: bool,
+    given_frame: Option<LocalFrame>,
 ) -> anyhow::Result<(Vec<Fix>, Option<LocalFrame>, ScreenedFixes)> {
     let s = screen_fixes(&fixes);
     let line = |i: usize| format!("line {}", lines.get(i).copied().unwrap_or(0));
@@ -289,23 +289,8 @@ fn screen_read(
             j.after
         );
     }
-    let first_placed = fixes.iter().position(|f| f.quality.has_position());
     let mut kept = s.kept(&fixes);
-    let mut frame = frame;
-    if reframe && first_placed.is_some_and(|i| s.is_screened(i)) {
-        // The frame was laid about a fix screened out: laid again about the first kept.
-        frame = kept
-            .iter()
-            .find(|f| f.quality.has_position())
-            .and_then(|f| LocalFrame::about(f.lat_deg, f.lon_deg).ok());
-        if let Some(fr) = frame {
-            for f in kept.iter_mut() {
-                if let Ok((x, y)) = fr.to_local(f.lat_deg, f.lon_deg) {
-                    (f.x_m, f.y_m) = (x, y);
-                }
-            }
-        }
-    }
+    let frame = frame_screened(&mut kept, given_frame);
     Ok((kept, frame, report))
 }
 
@@ -354,7 +339,7 @@ pub(super) fn read_fixes(
         if let Some(days) = log.separate_days() {
             return Err(two_days_refusal(path, &days));
         }
-        let (fixes, frame, screened) = screen_read(path, log.fixes, &log.lines, log.frame, true)?;
+        let (fixes, frame, screened) = screen_read(path, log.fixes, &log.lines, None)?;
         return Ok(ReadFixes {
             fixes,
             frame,
@@ -372,9 +357,8 @@ pub(super) fn read_fixes(
     } else {
         FixClock::Utc
     };
-    let given = frame.is_some();
     let read = read_positions_lined(path, clock, frame)?;
-    let (fixes, frame, screened) = screen_read(path, read.fixes, &read.lines, read.frame, !given)?;
+    let (fixes, frame, screened) = screen_read(path, read.fixes, &read.lines, frame)?;
     Ok(ReadFixes {
         fixes,
         frame,

@@ -71,6 +71,7 @@ impl RecordGnssArgs {
                 meta.epsg = b.epsg;
                 meta.origin_e_m = b.origin_e_m;
                 meta.origin_n_m = b.origin_n_m;
+                meta.frame_laid_on.clone_from(&b.frame_laid_on);
             }
         }
         Ok(Some(meta))

@@ -3,7 +3,9 @@
 //! the public dashcam log replayed at its own pace.
 
 use crate::support::cmd::{record, signal};
-use crate::support::gnss::{dashcam_log, nmea_epochs, nmea_with_rejects, session_positions};
+use crate::support::gnss::{
+    dashcam_log, nmea_epochs, nmea_text, nmea_with_rejects, session_positions, sim_frame,
+};
 use crate::support::pty::{self, plug_in};
 use fluxmap::io::gnss::{logged_speeds_m_s, nmea};
 use fluxmap::io::session::{SessionMeta, read_session_samples};
@@ -363,6 +365,66 @@ fn gnss_rejects_are_written_in_the_order_of_their_lines() {
     // Epochs 0, 2, 4 and 5 are fixes; the others are their rejects.
     assert_eq!(session_positions(&dir).len(), 4);
     assert_eq!(meta(&dir).gnss.unwrap().rejects, want.len() as u64);
+}
+
+/// Seen: a receiver whose first fix was a glitch 10 km off laid the session's frame on it (the
+/// map later screened that fix and kept the frame), and its nine good fixes after it were
+/// refused as jumps. The first fix waits for the next to confirm it: the glitch is a reject,
+/// the frame is laid on the first good fix, and `[gnss]` says what it was laid on.
+#[test]
+fn a_first_fix_that_is_a_glitch_lays_no_frame_and_costs_no_good_fix() {
+    use fluxmap::survey::gnss_track::{Fix, FixQuality};
+    let tmp = tempfile::tempdir().unwrap();
+    let f = sim_frame();
+    let fixes: Vec<Fix> = (0..12)
+        .map(|k| {
+            let dt = f64::from(k) / 5.0;
+            let (x, y) = if k == 0 {
+                (1.0, 10_001.0)
+            } else {
+                (1.0, 1.0 + dt)
+            };
+            let (lat_deg, lon_deg) = f.to_latlon(x, y);
+            Fix {
+                t: dt,
+                utc_s: Some(36_000.0 + dt),
+                lat_deg,
+                lon_deg,
+                x_m: x,
+                y_m: y,
+                quality: FixQuality::RtkFixed,
+                hdop: Some(0.7),
+                sigma_m: Some(0.02),
+            }
+        })
+        .collect();
+    let log = tmp.path().join("glitch-first.nmea");
+    std::fs::write(&log, nmea_text(&fixes)).unwrap();
+    let dir = tmp.path().join("s");
+    let spec = format!("file:{}?realtime", log.display());
+    let o = record("sim", "generic", &dir, &tmp.path().join("data"))
+        .args(["--gnss", &spec, "--duration", "3.5", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(session_positions(&dir).len(), 11);
+    let rejects = gnss_rejects(&dir);
+    assert_eq!(rejects.len(), 1, "{rejects:?}");
+    assert!(
+        rejects[0].contains("gnss line 1: not confirmed by the fix after it"),
+        "{rejects:?}"
+    );
+    let g = meta(&dir).gnss.unwrap();
+    let good = f.to_latlon(1.0, 1.2);
+    let want = fluxmap::survey::geo::LocalFrame::about(good.0, good.1).unwrap();
+    assert_eq!(g.origin_n_m, Some(want.origin_n_m), "{g:?}");
+    assert_eq!(g.origin_e_m, Some(want.origin_e_m), "{g:?}");
+    assert!(
+        g.frame_laid_on
+            .as_deref()
+            .is_some_and(|s| s.contains("first fix confirmed by the fix after it")),
+        "{g:?}"
+    );
 }
 
 /// Seen (an attacker's inputs): a negative latency, an antenna 1000 km from the sensor and

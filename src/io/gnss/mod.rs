@@ -44,6 +44,14 @@ pub struct NmeaReject {
     pub error: NmeaError,
 }
 
+/// Live, the first fix waits for the one after it: a fix with its first sentence's line and
+/// text and its arrival, its x/y not yet in a frame.
+struct Candidate {
+    fix: Fix,
+    line: (u64, String),
+    arrival_t: f64,
+}
+
 #[derive(Default)]
 struct Epoch {
     utc_s: Option<f64>,
@@ -81,6 +89,12 @@ pub struct FixAssembler {
     pub last_fix_date: Option<(u32, u32, u32)>,
     /// The line of the last fix let out's first sentence.
     pub last_fix_line: u64,
+    /// Live, until a first fix is confirmed by the one after it: the fix waiting (neither the
+    /// frame nor the jump check is laid on a fix alone: a first fix 10 km off framed the
+    /// session about itself and refused the nine good fixes after it as jumps).
+    candidate: Option<Candidate>,
+    /// A first fix was confirmed (live): the fixes after it are judged against the last.
+    confirmed: bool,
 }
 
 impl FixAssembler {
@@ -100,6 +114,8 @@ impl FixAssembler {
             base_day: None,
             last_fix_date: None,
             last_fix_line: 0,
+            candidate: None,
+            confirmed: false,
         }
     }
 
@@ -114,22 +130,35 @@ impl FixAssembler {
         self.frame
     }
 
-    /// The rejects of lines after the first of the epoch under way (they wait for its own).
-    fn held_rejects(&self) -> usize {
-        self.epoch
+    /// The line from which rejects wait: the first of the epoch under way, or of the first
+    /// fix waiting to be confirmed (either may still be refused, its reject at that line).
+    fn held_from(&self) -> Option<u64> {
+        let epoch = self
+            .epoch
             .as_ref()
             .and_then(|e| e.first_line.as_ref())
-            .map_or(0, |&(first, _)| {
-                self.rejects.len() - self.rejects.partition_point(|r| r.line_no < first)
-            })
+            .map(|l| l.0);
+        let candidate = self.candidate.as_ref().map(|c| c.line.0);
+        match (epoch, candidate) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+
+    /// The rejects of lines after the one they wait from ([`Self::held_from`]).
+    fn held_rejects(&self) -> usize {
+        self.held_from().map_or(0, |first| {
+            self.rejects.len() - self.rejects.partition_point(|r| r.line_no < first)
+        })
     }
 
     /// The rejects kept since the last call, in the order of their lines. The epoch under way
-    /// may still be refused, its reject at its first line: the rejects of the lines after that
-    /// wait for it (until the epoch closes, at most an epoch's time).
+    /// (or a first fix waiting for the next) may still be refused, its reject at its first
+    /// line: the rejects of the lines after that wait for it (until the epoch closes, at most
+    /// an epoch's time; a first fix waits at most [`MAX_HELD_REJECTS`] rejects).
     pub fn take_rejects(&mut self) -> Vec<NmeaReject> {
-        match self.epoch.as_ref().and_then(|e| e.first_line.as_ref()) {
-            Some(&(first, _)) => {
+        match self.held_from() {
+            Some(first) => {
                 let ready = self.rejects.partition_point(|r| r.line_no < first);
                 self.rejects.drain(..ready).collect()
             }
@@ -137,11 +166,43 @@ impl FixAssembler {
         }
     }
 
-    /// One line that arrived at `arrival_t`; a fix when it closed an epoch.
-    pub fn push_line(&mut self, line: &str, arrival_t: f64) -> Option<Fix> {
+    /// Keeps the reject of the line `line_no` (`text`, arrived at `t`), among the others in the
+    /// order of their lines.
+    fn reject_at(&mut self, line_no: u64, text: String, t: f64, why: String) {
+        self.counts.other_rejects += 1;
+        let at = self.rejects.partition_point(|r| r.line_no < line_no);
+        self.rejects.insert(
+            at,
+            NmeaReject {
+                line_no,
+                t,
+                text,
+                error: NmeaError::Unusable(why),
+            },
+        );
+    }
+
+    /// Refuses the first fix waiting to be confirmed, saying why.
+    fn refuse_candidate(&mut self, why: String) {
+        if let Some(c) = self.candidate.take() {
+            self.reject_at(c.line.0, c.line.1, c.arrival_t, why);
+        }
+    }
+
+    /// The end of the stream: the last epoch's fix, and a first fix that nothing came after
+    /// to confirm refused.
+    pub fn finish(&mut self) -> Vec<Fix> {
+        let out = self.flush();
+        self.refuse_candidate(UNCONFIRMED_AT_END.into());
+        out
+    }
+
+    /// One line that arrived at `arrival_t`; a fix when it closed an epoch (two when it
+    /// confirmed the first, live).
+    pub fn push_line(&mut self, line: &str, arrival_t: f64) -> Vec<Fix> {
         self.line_no += 1;
         if line.trim().is_empty() {
-            return None;
+            return Vec::new();
         }
         let s = match nmea::parse_sentence(line) {
             Ok(s) => s,
@@ -152,11 +213,14 @@ impl FixAssembler {
                 }
                 // A storm of bad lines inside one epoch: it is over by then, and is let out, so
                 // the rejects held for it (see `take_rejects`) are never held without end.
-                let out = if self.held_rejects() >= MAX_HELD_REJECTS {
-                    self.flush()
-                } else {
-                    None
-                };
+                let mut out = Vec::new();
+                if self.held_rejects() >= MAX_HELD_REJECTS {
+                    out = self.flush();
+                    if self.held_rejects() >= MAX_HELD_REJECTS {
+                        // Nor is a first fix waited on for ever.
+                        self.refuse_candidate(UNCONFIRMED_AT_END.into());
+                    }
+                }
                 self.rejects.push(NmeaReject {
                     line_no: self.line_no,
                     t: arrival_t,
@@ -171,9 +235,9 @@ impl FixAssembler {
             Sentence::Gga(g) => g.utc_s,
             Sentence::Rmc(r) => r.utc_s,
             Sentence::Gst(g) => g.utc_s,
-            _ => return None,
+            _ => return Vec::new(),
         };
-        let mut out = None;
+        let mut out = Vec::new();
         // A part the epoch already has, at its time, is the next epoch stamped alike (a
         // receiver's times in whole seconds at 5 Hz): its own fix, not laid over the last's
         // (the screening then says the times repeat).
@@ -210,14 +274,18 @@ impl FixAssembler {
 
     /// The last epoch's fix (at the end of the stream). An epoch that gives none is a kept
     /// reject with its reason: every sentence is a fix's part or said why not.
-    pub fn flush(&mut self) -> Option<Fix> {
-        let e = self.epoch.take()?;
+    pub fn flush(&mut self) -> Vec<Fix> {
+        let Some(e) = self.epoch.take() else {
+            return Vec::new();
+        };
         match self.epoch_fix(&e) {
-            Ok(fix) => {
-                self.counts.fixes += 1;
-                self.last_fix_line = e.first_line.as_ref().map_or(self.line_no, |l| l.0);
-                self.last_fix_date = e.rmc.as_ref().and_then(|r| r.date);
-                Some(fix)
+            Ok(fixes) => {
+                self.counts.fixes += fixes.len() as u64;
+                if !fixes.is_empty() {
+                    self.last_fix_line = e.first_line.as_ref().map_or(self.line_no, |l| l.0);
+                    self.last_fix_date = e.rmc.as_ref().and_then(|r| r.date);
+                }
+                fixes
             }
             Err(why) => {
                 let (line_no, text) = e
@@ -225,26 +293,89 @@ impl FixAssembler {
                     .clone()
                     .unwrap_or((self.line_no, String::new()));
                 if !text.is_empty() {
-                    self.counts.other_rejects += 1;
                     // Before the rejects of the lines that came after its first (held for it).
-                    let at = self.rejects.partition_point(|r| r.line_no < line_no);
-                    self.rejects.insert(
-                        at,
-                        NmeaReject {
-                            line_no,
-                            t: e.arrival_t,
-                            text,
-                            error: NmeaError::Unusable(why),
-                        },
-                    );
+                    self.reject_at(line_no, text, e.arrival_t, why);
                 }
-                None
+                if self.held_rejects() >= MAX_HELD_REJECTS {
+                    // Epochs without a fix for long after a first fix: it is not waited on
+                    // for ever (nor are their rejects held behind it).
+                    self.refuse_candidate(UNCONFIRMED_AT_END.into());
+                }
+                Vec::new()
             }
         }
     }
 
-    /// The fix `e` gives, or why it gives none.
-    fn epoch_fix(&mut self, e: &Epoch) -> Result<Fix, String> {
+    /// Live, the first fix: it waits for the next, which confirms it (near enough for the time
+    /// between them) or refuses it as a glitch and waits in its place. Confirmed, the frame
+    /// (when none was given) is laid about it and both go out.
+    fn confirm_first(&mut self, e: &Epoch, fix: Fix) -> Result<Vec<Fix>, String> {
+        let waiting = |fix: Fix| Candidate {
+            fix,
+            line: e
+                .first_line
+                .clone()
+                .unwrap_or((self.line_no, String::new())),
+            arrival_t: e.arrival_t,
+        };
+        let Some(mut c) = self.candidate.take() else {
+            self.candidate = Some(waiting(fix));
+            return Ok(Vec::new());
+        };
+        let dt = match (c.fix.utc_s, fix.utc_s) {
+            (Some(a), Some(b)) => utc_forward_s(a, b),
+            _ => fix.t - c.fix.t,
+        };
+        if dt <= 0.0 {
+            let why = format!(
+                "time {:.2} s is not after the first fix's {:.2} s (a stale or repeated epoch)",
+                fix.utc_s.unwrap_or(fix.t),
+                c.fix.utc_s.unwrap_or(c.fix.t)
+            );
+            self.candidate = Some(c);
+            return Err(why);
+        }
+        let frame = self
+            .frame
+            .or_else(|| LocalFrame::about(c.fix.lat_deg, c.fix.lon_deg).ok());
+        let local = |f: &Fix| frame.and_then(|fr| fr.to_local(f.lat_deg, f.lon_deg).ok());
+        let (Some(a), Some(b)) = (local(&c.fix), local(&fix)) else {
+            self.refuse_candidate_then_wait(
+                c,
+                waiting(fix),
+                "cannot be put in a frame with the fix after it".into(),
+            );
+            return Ok(Vec::new());
+        };
+        let apart_m = (b.0 - a.0).hypot(b.1 - a.1);
+        if apart_m > MAX_SPEED_M_S * dt + MAX_JUMP_SLACK_M {
+            let why = format!(
+                "not confirmed by the fix after it: {apart_m:.0} m from it in {dt:.2} s (faster than {MAX_SPEED_M_S:.0} m/s: a glitch); the frame is laid on a first fix the next one confirms"
+            );
+            self.refuse_candidate_then_wait(c, waiting(fix), why);
+            return Ok(Vec::new());
+        }
+        self.frame = frame;
+        self.confirmed = true;
+        let mut fix = fix;
+        (c.fix.x_m, c.fix.y_m) = a;
+        (fix.x_m, fix.y_m) = b;
+        if let Some(utc) = fix.utc_s {
+            self.last = Some((utc, b.0, b.1));
+        }
+        Ok(vec![c.fix, fix])
+    }
+
+    /// `refused` (the first fix waiting) refused for `why`, and `next` waits in its place.
+    fn refuse_candidate_then_wait(&mut self, refused: Candidate, next: Candidate, why: String) {
+        self.candidate = Some(refused);
+        self.refuse_candidate(why);
+        self.candidate = Some(next);
+    }
+
+    /// The fix `e` gives (live, the first waits for the next: none, or two), or why it gives
+    /// none.
+    fn epoch_fix(&mut self, e: &Epoch) -> Result<Vec<Fix>, String> {
         let (lat, lon, quality, hdop) = if let Some(g) = &e.gga {
             let q = FixQuality::from_gga(g.quality);
             if !q.has_position() {
@@ -267,6 +398,25 @@ impl FixAssembler {
         };
         if lat.abs() > 84.0 {
             return Err(format!("latitude {lat}° is outside the UTM frame (±84°)"));
+        }
+        let sigma_m = e.gst.as_ref().and_then(nmea::Gst::horizontal_sigma_m);
+        if self.live_checks && !self.confirmed {
+            let t = match self.clock {
+                FixClock::Arrival => e.arrival_t,
+                FixClock::Utc => e.utc_s.ok_or("no UTC in the epoch")?,
+            };
+            let fix = Fix {
+                t,
+                utc_s: e.utc_s,
+                lat_deg: lat,
+                lon_deg: lon,
+                x_m: f64::NAN,
+                y_m: f64::NAN,
+                quality,
+                hdop,
+                sigma_m,
+            };
+            return self.confirm_first(e, fix);
         }
         if self.frame.is_none() {
             self.frame = LocalFrame::about(lat, lon).ok();
@@ -320,7 +470,7 @@ impl FixAssembler {
                 }
             }
         };
-        Ok(Fix {
+        Ok(vec![Fix {
             t,
             utc_s: e.utc_s,
             lat_deg: lat,
@@ -329,8 +479,8 @@ impl FixAssembler {
             y_m: y,
             quality,
             hdop,
-            sigma_m: e.gst.as_ref().and_then(nmea::Gst::horizontal_sigma_m),
-        })
+            sigma_m,
+        }])
     }
 }
 
@@ -427,6 +577,10 @@ impl NmeaLog {
     }
 }
 
+/// Why a first fix is refused when nothing came after it to confirm it.
+const UNCONFIRMED_AT_END: &str =
+    "not confirmed: no fix came after it (the frame is laid on a first fix the next one confirms)";
+
 /// Rejected lines inside one epoch past which it is taken to be over: a receiver's epoch is a
 /// dozen sentences, so only a stream of junk reaches it.
 const MAX_HELD_REJECTS: usize = 100;
@@ -451,7 +605,7 @@ pub fn read_nmea_log(
     for line in text.lines() {
         fixes.extend(a.push_line(line, 0.0));
     }
-    fixes.extend(a.flush());
+    fixes.extend(a.finish());
     let rejects = a.take_rejects();
     (fixes, a.counts.clone(), rejects, a.frame())
 }
@@ -474,14 +628,15 @@ pub struct NmeaLog {
 pub fn read_nmea_log_offline(text: &str, frame: Option<LocalFrame>) -> NmeaLog {
     let mut a = FixAssembler::new(FixClock::Utc, frame).offline();
     let (mut fixes, mut lines, mut dates) = (Vec::new(), Vec::new(), Vec::new());
+    // Offline, each epoch gives one fix at most (no first fix waits for the next).
     for line in text.lines() {
-        if let Some(f) = a.push_line(line, 0.0) {
+        for f in a.push_line(line, 0.0) {
             fixes.push(f);
             lines.push(a.last_fix_line);
             dates.push(a.last_fix_date);
         }
     }
-    if let Some(f) = a.flush() {
+    for f in a.finish() {
         fixes.push(f);
         lines.push(a.last_fix_line);
         dates.push(a.last_fix_date);
@@ -494,6 +649,24 @@ pub fn read_nmea_log_offline(text: &str, frame: Option<LocalFrame>) -> NmeaLog {
         counts: a.counts.clone(),
         frame: a.frame(),
     }
+}
+
+/// The frame of a screened fix list: `given` when there is one (a session's frame, kept so its
+/// positions stay in it), else laid about the first of `kept` with a position, and every fix
+/// of `kept` projected into it. The frame a file was read in was laid about its first fix,
+/// which the screening may have left out as a glitch: one 10 km off framed the map about it.
+pub fn frame_screened(kept: &mut [Fix], given: Option<LocalFrame>) -> Option<LocalFrame> {
+    if given.is_some() {
+        return given;
+    }
+    let first = kept.iter().find(|f| f.quality.has_position())?;
+    let frame = LocalFrame::about(first.lat_deg, first.lon_deg).ok()?;
+    for f in kept.iter_mut() {
+        if let Ok((x, y)) = frame.to_local(f.lat_deg, f.lon_deg) {
+            (f.x_m, f.y_m) = (x, y);
+        }
+    }
+    Some(frame)
 }
 
 /// Speeds over ground the log states (RMC, VTG) by UTC, m/s.

@@ -17,6 +17,15 @@ use std::path::Path;
 /// Where the simulated receiver lays the simulator's plan on the globe (the plan's (0, 0)).
 pub const SIM_ORIGIN_LAT_LON: (f64, f64) = (59.8586, 17.6389);
 
+/// What `[gnss]` says its frame was laid on (`frame_laid_on`): a receiver's first fix once
+/// the fix after it confirmed it (a first fix that jumps is refused, not framed on)...
+pub const FRAME_CONFIRMED: &str =
+    "the receiver's first fix confirmed by the fix after it (within 100 m/s)";
+/// ... the simulator's plan origin ...
+pub const FRAME_OF_SIM: &str = "the simulator's plan origin (59.8586, 17.6389)";
+/// ... or, resumed, the session's frame (its positions stay in one frame).
+pub const FRAME_KEPT: &str = "the session's frame, kept on resume";
+
 #[derive(Debug, thiserror::Error)]
 pub enum GnssRecordError {
     #[error(transparent)]
@@ -75,6 +84,13 @@ impl GnssRecorder {
                 reason: "positions.csv: a row cut short by a crash".into(),
                 line: torn.as_bytes().to_vec(),
             }]);
+        }
+        if frame.is_some() {
+            if meta.frame_laid_on.is_none() {
+                meta.frame_laid_on = Some(FRAME_KEPT.into());
+            }
+        } else if feed.is_some() {
+            meta.frame_laid_on = Some(FRAME_OF_SIM.into());
         }
         meta.note_frame(source.frame());
         Ok(GnssRecorder {
@@ -139,6 +155,9 @@ impl GnssRecorder {
                 }
                 other => out.push(other),
             }
+        }
+        if self.meta.frame_laid_on.is_none() && self.source.frame().is_some() {
+            self.meta.frame_laid_on = Some(FRAME_CONFIRMED.into());
         }
         self.meta.note_frame(self.source.frame());
         (out, failure)

@@ -432,26 +432,26 @@ impl Feeder {
 
     /// One line that arrived at `arrival_t`.
     fn line(&mut self, line: &str, arrival_t: f64) {
-        let fix = self
+        let fixes = self
             .assembler
             .push_line(line.trim_end_matches('\r'), arrival_t);
-        self.publish(fix);
+        self.publish(fixes);
     }
 
     /// The epoch under way is complete (the line after it is late in coming): its fix goes out.
     fn flush_epoch(&mut self) {
-        let fix = self.assembler.flush();
-        self.publish(fix);
+        let fixes = self.assembler.flush();
+        self.publish(fixes);
     }
 
-    fn publish(&mut self, fix: Option<Fix>) {
+    fn publish(&mut self, fixes: Vec<Fix>) {
         for r in self.assembler.take_rejects() {
             self.send(GnssItem::Reject(r));
         }
         if let Ok(mut c) = self.shared.counts.lock() {
             c.clone_from(&self.assembler.counts);
         }
-        if let Some(f) = fix {
+        for f in fixes {
             if let Ok(mut fr) = self.shared.frame.lock()
                 && fr.is_none()
             {
@@ -498,7 +498,8 @@ impl Feeder {
         if !self.pending.is_empty() {
             self.take_pending(self.clock.now_s());
         }
-        self.flush_epoch();
+        let fixes = self.assembler.finish();
+        self.publish(fixes);
     }
 
     fn finish(mut self) {

@@ -31,8 +31,8 @@ fn walk(t0: f64, n: usize) -> Vec<String> {
 
 fn assemble(lines: &[String]) -> (Vec<Fix>, Vec<NmeaReject>) {
     let mut a = FixAssembler::new(FixClock::Utc, None);
-    let mut fixes: Vec<Fix> = lines.iter().filter_map(|l| a.push_line(l, 0.0)).collect();
-    fixes.extend(a.flush());
+    let mut fixes: Vec<Fix> = lines.iter().flat_map(|l| a.push_line(l, 0.0)).collect();
+    fixes.extend(a.finish());
     (fixes, a.take_rejects())
 }
 
@@ -141,8 +141,8 @@ fn a_gga_with_a_negative_hdop_is_a_reject_not_a_fix() {
     let mut lines = walk(36_000.0, 6);
     lines[2] = gga_hdop(36_002.0, 59.0, 18.0 + 2.0 / 57_300.0, 4, Some(-1.2));
     let mut a = FixAssembler::new(FixClock::Utc, None);
-    let mut fixes: Vec<Fix> = lines.iter().filter_map(|l| a.push_line(l, 0.0)).collect();
-    fixes.extend(a.flush());
+    let mut fixes: Vec<Fix> = lines.iter().flat_map(|l| a.push_line(l, 0.0)).collect();
+    fixes.extend(a.finish());
     let rejects = a.take_rejects();
     assert_eq!(fixes.len(), 5, "{:?}", reasons(&rejects));
     assert!(fixes.iter().all(|f| f.utc_s != Some(36_002.0)));
@@ -203,14 +203,14 @@ fn rejects_taken_line_by_line_come_out_in_line_order() {
 fn a_storm_of_bad_lines_inside_an_epoch_is_not_held_without_end() {
     let mut a = FixAssembler::new(FixClock::Utc, None);
     let (mut fixes, mut rejects, mut most_held) = (0, Vec::new(), 0);
-    for l in
-        std::iter::once(gga(36_000.0, 59.0, 18.0, 4)).chain((0..250).map(|k| format!("junk {k}")))
-    {
-        fixes += usize::from(a.push_line(&l, 0.0).is_some());
+    // Two fixes (the first confirmed by the second), the second's epoch held open by junk.
+    let two = [gga(35_999.0, 59.0, 18.0, 4), gga(36_000.0, 59.0, 18.0, 4)];
+    for l in two.into_iter().chain((0..250).map(|k| format!("junk {k}"))) {
+        fixes += a.push_line(&l, 0.0).len();
         most_held = most_held.max(a.held_rejects());
         rejects.extend(a.take_rejects());
     }
-    assert_eq!(fixes, 1);
+    assert_eq!(fixes, 2);
     assert_eq!(rejects.len(), 250);
     assert!(most_held <= MAX_HELD_REJECTS, "{most_held}");
     assert!(rejects.windows(2).all(|w| w[0].line_no < w[1].line_no));
@@ -298,4 +298,37 @@ fn a_dated_log_runs_on_by_its_dates_and_says_its_days() {
     let log = read_nmea_log_offline(&text, None);
     assert_eq!(log.fixes[2].t, 86_400.0);
     assert_eq!(log.separate_days(), None);
+}
+
+/// Seen: a live receiver whose first fix was a glitch 10 km off laid the session's frame on
+/// it, and refused the nine good fixes after it as jumps. The first fix waits for the one
+/// after it: far from it, it is refused (the frame is not laid on it) and the next waits in
+/// its place; near it, the frame is laid on the first and both go out.
+#[test]
+fn a_live_first_fix_that_is_a_glitch_lays_no_frame_and_costs_no_good_fix() {
+    let mut lines = walk(36_000.0, 20);
+    lines.insert(0, gga(35_999.0, 59.09, 18.0, 4));
+    let mut a = FixAssembler::new(FixClock::Arrival, None);
+    let mut fixes: Vec<Fix> = lines.iter().flat_map(|l| a.push_line(l, 0.0)).collect();
+    fixes.extend(a.finish());
+    let rejects = a.take_rejects();
+    assert_eq!(fixes.len(), 20, "{:?}", reasons(&rejects));
+    assert_eq!(rejects.len(), 1, "{:?}", reasons(&rejects));
+    assert_eq!(rejects[0].line_no, 1);
+    assert!(
+        reasons(&rejects)[0].contains("not confirmed"),
+        "{:?}",
+        reasons(&rejects)
+    );
+    let good = LocalFrame::about(59.0, 18.0).unwrap();
+    let frame = a.frame().expect("a frame");
+    assert!(
+        (frame.origin_n_m - good.origin_n_m).abs() < 2.0,
+        "{frame:?} vs {good:?}"
+    );
+    assert!(
+        fixes
+            .iter()
+            .all(|f| f.x_m.abs() < 100.0 && f.y_m.abs() < 100.0)
+    );
 }

@@ -88,6 +88,10 @@ pub struct GnssMeta {
     pub origin_e_m: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub origin_n_m: Option<f64>,
+    /// What the frame was laid on (a live receiver's first fix confirmed by the one after it,
+    /// the simulator's plan origin, the session's frame kept on resume).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame_laid_on: Option<String>,
     /// Fixes written to `positions.csv`, and NMEA lines kept in `rejects.csv`.
     #[serde(default)]
     pub fixes: u64,

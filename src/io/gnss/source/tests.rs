@@ -94,17 +94,21 @@ fn a_receiver_that_sends_no_fix_is_reported_lost_then_back() {
             let _ = c.write_all(gsv.as_bytes());
             std::thread::sleep(Duration::from_millis(100));
         }
-        let gga = nmea::format_gga(&nmea::Gga {
-            talker: "GN".into(),
-            utc_s: Some(10.0),
-            lat_deg: Some(59.0),
-            lon_deg: Some(18.0),
-            quality: 4,
-            satellites: Some(10),
-            hdop: Some(0.7),
-            altitude_m: Some(3.0),
-        });
-        let _ = c.write_all(format!("{gga}\r\n").as_bytes());
+        // Two fixes: the first goes out once the second confirms it.
+        for utc_s in [10.0, 10.2] {
+            let gga = nmea::format_gga(&nmea::Gga {
+                talker: "GN".into(),
+                utc_s: Some(utc_s),
+                lat_deg: Some(59.0),
+                lon_deg: Some(18.0),
+                quality: 4,
+                satellites: Some(10),
+                hdop: Some(0.7),
+                altitude_m: Some(3.0),
+            });
+            let _ = c.write_all(format!("{gga}\r\n").as_bytes());
+            std::thread::sleep(Duration::from_millis(200));
+        }
         std::thread::sleep(Duration::from_millis(300));
     });
     let mut s = GnssSource::open(&format!("tcp:{addr}"), FixClock::Arrival, None).unwrap();
