@@ -3,7 +3,9 @@
 //! and the simulator's receiver written as NMEA.
 
 use crate::io::gnss::positions::{POSITIONS_FILE, read_positions_lined};
-use crate::io::gnss::{FixClock, NmeaCounts, fix_sentences, read_nmea_log_offline};
+use crate::io::gnss::{
+    FixClock, LogDay, NmeaCounts, fix_sentences, frame_screened, iso_date, read_nmea_log_offline,
+};
 use crate::io::session::{GnssMeta, SessionMeta};
 use crate::sim::gnss::{GnssGrade, GnssSimOptions, simulate_fixes};
 use crate::sim::{SimOutput, TruthRow};
@@ -223,14 +225,14 @@ impl ScreenedFixes {
 }
 
 /// Screens `fixes` (their lines `lines`) read from `path`: the ones screened left out, the
-/// frame (when it was the file's first fix's, `reframe`) about the first kept; refused when
-/// the file is mostly out of time order or jumps where no short glitch explains it.
+/// frame `given_frame` (a session's) or else laid on the fixes kept ([`frame_screened`]);
+/// refused when the file is mostly out of time order or jumps where no short glitch explains
+/// it.
 fn screen_read(
     path: &Path,
     fixes: Vec<Fix>,
     lines: &[u64],
-    frame: Option<LocalFrame>,
-    reframe: bool,
+    given_frame: Option<LocalFrame>,
 ) -> anyhow::Result<(Vec<Fix>, Option<LocalFrame>, ScreenedFixes)> {
     let s = screen_fixes(&fixes);
     let line = |i: usize| format!("line {}", lines.get(i).copied().unwrap_or(0));
@@ -287,23 +289,8 @@ fn screen_read(
             j.after
         );
     }
-    let first_placed = fixes.iter().position(|f| f.quality.has_position());
     let mut kept = s.kept(&fixes);
-    let mut frame = frame;
-    if reframe && first_placed.is_some_and(|i| s.is_screened(i)) {
-        // The frame was laid about a fix screened out: laid again about the first kept.
-        frame = kept
-            .iter()
-            .find(|f| f.quality.has_position())
-            .and_then(|f| LocalFrame::about(f.lat_deg, f.lon_deg).ok());
-        if let Some(fr) = frame {
-            for f in kept.iter_mut() {
-                if let Ok((x, y)) = fr.to_local(f.lat_deg, f.lon_deg) {
-                    (f.x_m, f.y_m) = (x, y);
-                }
-            }
-        }
-    }
+    let frame = frame_screened(&mut kept, given_frame);
     Ok((kept, frame, report))
 }
 
@@ -349,7 +336,10 @@ pub(super) fn read_fixes(
         // A receiver's junk bytes are rejects, not a refusal of the whole log.
         let text = String::from_utf8_lossy(&bytes);
         let log = read_nmea_log_offline(&text, None);
-        let (fixes, frame, screened) = screen_read(path, log.fixes, &log.lines, log.frame, true)?;
+        if let Some(days) = log.separate_days() {
+            return Err(two_days_refusal(path, &days));
+        }
+        let (fixes, frame, screened) = screen_read(path, log.fixes, &log.lines, None)?;
         return Ok(ReadFixes {
             fixes,
             frame,
@@ -367,9 +357,8 @@ pub(super) fn read_fixes(
     } else {
         FixClock::Utc
     };
-    let given = frame.is_some();
     let read = read_positions_lined(path, clock, frame)?;
-    let (fixes, frame, screened) = screen_read(path, read.fixes, &read.lines, read.frame, !given)?;
+    let (fixes, frame, screened) = screen_read(path, read.fixes, &read.lines, frame)?;
     Ok(ReadFixes {
         fixes,
         frame,
@@ -377,6 +366,32 @@ pub(super) fn read_fixes(
         first_reject: None,
         screened,
     })
+}
+
+/// The refusal of an NMEA log that holds more than one day's recording. Mapped in order, the
+/// later day's fixes would run on past 86,400 s where no survey's clock (its time of day)
+/// reaches, and a survey of the later day would be placed by the first day's fixes at the
+/// same times, without a word: so it is refused, with the dates and where to cut the log.
+fn two_days_refusal(path: &Path, days: &[LogDay]) -> anyhow::Error {
+    let mut parts: Vec<String> = Vec::new();
+    for (k, day) in days.iter().enumerate() {
+        let last_line = days
+            .get(k + 1)
+            .map_or(String::from("the end"), |n| (n.first_line - 1).to_string());
+        parts.push(format!(
+            "{} ({} fixes, lines {}–{last_line})",
+            iso_date(day.date),
+            day.fixes,
+            day.first_line
+        ));
+    }
+    anyhow::anyhow!(
+        "{}: the log holds {} days, {}: a survey's clock is its time of day, which names a moment on each day, so the fixes of one survey cannot be told from another's; map each day's survey by that day's part of the log (cut it at line {})",
+        path.display(),
+        days.len(),
+        parts.join(", "),
+        days.get(1).map_or(0, |d| d.first_line)
+    )
 }
 
 /// The refusal of a positions file without two fixes, saying what its lines were.

@@ -31,8 +31,8 @@ fn walk(t0: f64, n: usize) -> Vec<String> {
 
 fn assemble(lines: &[String]) -> (Vec<Fix>, Vec<NmeaReject>) {
     let mut a = FixAssembler::new(FixClock::Utc, None);
-    let mut fixes: Vec<Fix> = lines.iter().filter_map(|l| a.push_line(l, 0.0)).collect();
-    fixes.extend(a.flush());
+    let mut fixes: Vec<Fix> = lines.iter().flat_map(|l| a.push_line(l, 0.0)).collect();
+    fixes.extend(a.finish());
     (fixes, a.take_rejects())
 }
 
@@ -141,8 +141,8 @@ fn a_gga_with_a_negative_hdop_is_a_reject_not_a_fix() {
     let mut lines = walk(36_000.0, 6);
     lines[2] = gga_hdop(36_002.0, 59.0, 18.0 + 2.0 / 57_300.0, 4, Some(-1.2));
     let mut a = FixAssembler::new(FixClock::Utc, None);
-    let mut fixes: Vec<Fix> = lines.iter().filter_map(|l| a.push_line(l, 0.0)).collect();
-    fixes.extend(a.flush());
+    let mut fixes: Vec<Fix> = lines.iter().flat_map(|l| a.push_line(l, 0.0)).collect();
+    fixes.extend(a.finish());
     let rejects = a.take_rejects();
     assert_eq!(fixes.len(), 5, "{:?}", reasons(&rejects));
     assert!(fixes.iter().all(|f| f.utc_s != Some(36_002.0)));
@@ -203,14 +203,14 @@ fn rejects_taken_line_by_line_come_out_in_line_order() {
 fn a_storm_of_bad_lines_inside_an_epoch_is_not_held_without_end() {
     let mut a = FixAssembler::new(FixClock::Utc, None);
     let (mut fixes, mut rejects, mut most_held) = (0, Vec::new(), 0);
-    for l in
-        std::iter::once(gga(36_000.0, 59.0, 18.0, 4)).chain((0..250).map(|k| format!("junk {k}")))
-    {
-        fixes += usize::from(a.push_line(&l, 0.0).is_some());
+    // Two fixes (the first confirmed by the second), the second's epoch held open by junk.
+    let two = [gga(35_999.0, 59.0, 18.0, 4), gga(36_000.0, 59.0, 18.0, 4)];
+    for l in two.into_iter().chain((0..250).map(|k| format!("junk {k}"))) {
+        fixes += a.push_line(&l, 0.0).len();
         most_held = most_held.max(a.held_rejects());
         rejects.extend(a.take_rejects());
     }
-    assert_eq!(fixes, 1);
+    assert_eq!(fixes, 2);
     assert_eq!(rejects.len(), 250);
     assert!(most_held <= MAX_HELD_REJECTS, "{most_held}");
     assert!(rejects.windows(2).all(|w| w[0].line_no < w[1].line_no));
@@ -243,4 +243,92 @@ fn a_log_read_offline_lets_every_fix_out_on_a_clock_that_runs_past_midnight() {
     assert_eq!(positions::day_nearest(20.0, Some(36_000.0)), 20.0);
     assert_eq!(positions::day_nearest(0.5, Some(86_399.5)), 86_400.5);
     assert_eq!(positions::day_nearest(86_399.0, Some(86_400.5)), 86_399.0);
+}
+
+#[test]
+fn rmc_dates_count_days_from_1970() {
+    assert_eq!(days_since_1970((1, 1, 0)), 10_957);
+    assert_eq!(days_since_1970((25, 12, 26)), 20_812);
+    assert_eq!(
+        days_since_1970((1, 3, 24)) - days_since_1970((28, 2, 24)),
+        2
+    );
+    assert_eq!(iso_date((5, 1, 26)), "2026-01-05");
+}
+
+/// The same walk on two dates: by date and time in order, one day on from the other; without
+/// dates (GGA alone) the second day is the same times again (the midnight rule cannot tell).
+#[test]
+fn a_dated_log_runs_on_by_its_dates_and_says_its_days() {
+    let rmc = |utc_s: f64, date| {
+        nmea::format_rmc(&nmea::Rmc {
+            talker: "GP".into(),
+            utc_s: Some(utc_s),
+            valid: true,
+            lat_deg: Some(59.0),
+            lon_deg: Some(18.0 + utc_s / 57_300.0),
+            speed_knots: None,
+            course_deg: None,
+            date: Some(date),
+        })
+    };
+    let mut text = String::new();
+    for date in [(24, 12, 26), (25, 12, 26)] {
+        for k in 0..5 {
+            text.push_str(&rmc(36_000.0 + f64::from(k), date));
+            text.push('\n');
+        }
+    }
+    let log = read_nmea_log_offline(&text, None);
+    let t: Vec<f64> = log.fixes.iter().map(|f| f.t).collect();
+    assert_eq!(t[4], 36_004.0);
+    assert_eq!(t[5], 86_400.0 + 36_000.0);
+    let days = log.separate_days().expect("two days");
+    assert_eq!(days.len(), 2);
+    assert_eq!((days[1].first_line, days[1].fixes), (6, 5));
+    // Across midnight, the date rolling over: one stretch, not two days.
+    let text: String = [
+        (86_398.0, (24, 12, 26)),
+        (86_399.0, (24, 12, 26)),
+        (0.0, (25, 12, 26)),
+    ]
+    .iter()
+    .map(|&(u, d)| rmc(u, d) + "\n")
+    .collect();
+    let log = read_nmea_log_offline(&text, None);
+    assert_eq!(log.fixes[2].t, 86_400.0);
+    assert_eq!(log.separate_days(), None);
+}
+
+/// Seen: a live receiver whose first fix was a glitch 10 km off laid the session's frame on
+/// it, and refused the nine good fixes after it as jumps. The first fix waits for the one
+/// after it: far from it, it is refused (the frame is not laid on it) and the next waits in
+/// its place; near it, the frame is laid on the first and both go out.
+#[test]
+fn a_live_first_fix_that_is_a_glitch_lays_no_frame_and_costs_no_good_fix() {
+    let mut lines = walk(36_000.0, 20);
+    lines.insert(0, gga(35_999.0, 59.09, 18.0, 4));
+    let mut a = FixAssembler::new(FixClock::Arrival, None);
+    let mut fixes: Vec<Fix> = lines.iter().flat_map(|l| a.push_line(l, 0.0)).collect();
+    fixes.extend(a.finish());
+    let rejects = a.take_rejects();
+    assert_eq!(fixes.len(), 20, "{:?}", reasons(&rejects));
+    assert_eq!(rejects.len(), 1, "{:?}", reasons(&rejects));
+    assert_eq!(rejects[0].line_no, 1);
+    assert!(
+        reasons(&rejects)[0].contains("not confirmed"),
+        "{:?}",
+        reasons(&rejects)
+    );
+    let good = LocalFrame::about(59.0, 18.0).unwrap();
+    let frame = a.frame().expect("a frame");
+    assert!(
+        (frame.origin_n_m - good.origin_n_m).abs() < 2.0,
+        "{frame:?} vs {good:?}"
+    );
+    assert!(
+        fixes
+            .iter()
+            .all(|f| f.x_m.abs() < 100.0 && f.y_m.abs() < 100.0)
+    );
 }
