@@ -111,8 +111,10 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         Line::from(vec![
             Span::styled(" Method    ", t.dim()),
             Span::raw(format!(
-                "{}  (median turn rate {:.0} °/s, condition {:.1})",
-                report.method, report.median_rate_deg_s, report.condition_number
+                "{}  ({}, condition {:.1})",
+                report.method,
+                report.turn_rate_text(),
+                report.condition_number
             )),
         ]),
     ];
