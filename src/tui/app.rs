@@ -82,6 +82,7 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             None
         }
         Event::Status(s) => {
+            app.recorder.note_counts(&s);
             app.link.status = s;
             super::stats::note_rate(app);
             None

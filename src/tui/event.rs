@@ -22,6 +22,14 @@ pub struct SourceStatus {
     pub drops: u64,
     /// Readings beyond the sensor's range.
     pub saturated: u64,
+    /// Of `parse_errors`: lines that are no reading (junk, bad numbers, too many fields).
+    pub malformed: u64,
+    /// Of `parse_errors`: lines cut short (too few fields, a fragment at a reconnect).
+    pub partial: u64,
+    /// Of `parse_errors`: lines with NaN or infinite values.
+    pub non_finite: u64,
+    /// Header lines the stream began with (its layout, no error).
+    pub headers: u64,
 }
 
 /// Something that happened outside the app.

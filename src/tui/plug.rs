@@ -10,7 +10,7 @@ use super::ports::{
 use super::ports::{DiskRoom, OperatorTask, Recorder, Simulator};
 use crate::calib::Calibration;
 use crate::io::export::{MapBundle, session_bundle_files, write_map_bundle};
-use crate::io::session::{RateFrom, Session, SessionError, SessionMeta};
+use crate::io::session::{RateFrom, Session, SessionCounts, SessionError, SessionMeta};
 use crate::io::source::{
     RejectSink, SourceError, SourceEvent, SourceHandle, SourceOptions, SourceSpec, StampClock,
     spawn_source_keeping_rejects,
@@ -149,7 +149,16 @@ pub struct SessionRecorder {
     disk_checked_t: Option<f64>,
     /// The GNSS receiver's `[gnss]`, kept up by its link (`plug_gnss`).
     gnss: Option<std::sync::Arc<std::sync::Mutex<crate::io::session::GnssMeta>>>,
+    /// The line counts the session held when it was opened (a resumed one's), to which this
+    /// run's source adds its own.
+    base_counts: SessionCounts,
+    /// When `session.toml` was last written for the counts alone.
+    counts_saved_at: Option<std::time::Instant>,
 }
+
+/// How often new line counts alone rewrite `session.toml` (a kill loses at most this much of
+/// them; a close writes them all).
+const COUNTS_SAVE_EVERY: std::time::Duration = std::time::Duration::from_secs(5);
 
 /// Copies the receiver's `[gnss]` into the session's meta before it is written.
 fn copy_gnss(
@@ -281,6 +290,45 @@ impl Recorder for SessionRecorder {
     fn disk(&self) -> Option<DiskRoom> {
         self.disk
     }
+    fn note_counts(&mut self, st: &SourceStatus) {
+        let base = &self.base_counts;
+        let Some(s) = self.session.as_mut() else {
+            return;
+        };
+        let c = &mut s.meta_mut().counts;
+        let before = (
+            c.malformed,
+            c.partial,
+            c.non_finite,
+            c.saturated,
+            c.dropped,
+            c.headers,
+        );
+        c.malformed = base.malformed + st.malformed;
+        c.partial = base.partial + st.partial;
+        c.non_finite = base.non_finite + st.non_finite;
+        c.saturated = base.saturated + st.saturated;
+        c.dropped = base.dropped + st.drops;
+        c.headers = base.headers + st.headers;
+        let after = (
+            c.malformed,
+            c.partial,
+            c.non_finite,
+            c.saturated,
+            c.dropped,
+            c.headers,
+        );
+        let due = self
+            .counts_saved_at
+            .is_none_or(|at| at.elapsed() >= COUNTS_SAVE_EVERY);
+        if before != after && due {
+            self.counts_saved_at = Some(std::time::Instant::now());
+            copy_gnss(s, &self.gnss);
+            if let Err(e) = s.save_meta() {
+                tracing::warn!(%e, "session.toml");
+            }
+        }
+    }
     fn event(&mut self, t_s: f64, kind: EventKind, detail: &str) -> Result<(), RecordError> {
         self.live()?.event(t_s, kind, detail).map_err(session_error)
     }
@@ -376,6 +424,8 @@ pub fn open_session(
             disk: None,
             disk_checked_t: None,
             gnss: None,
+            base_counts: SessionCounts::default(),
+            counts_saved_at: None,
         },
         rejects,
     })
@@ -387,6 +437,7 @@ pub fn resume_session(dir: &Path) -> Result<OpenedSession, SessionError> {
     let session = Session::resume(dir)?;
     let rejects = Box::new(session.reject_log());
     let written = session.meta().counts.samples;
+    let base_counts = session.meta().counts.clone();
     Ok(OpenedSession {
         recorder: SessionRecorder {
             session: Some(session),
@@ -395,6 +446,8 @@ pub fn resume_session(dir: &Path) -> Result<OpenedSession, SessionError> {
             disk: None,
             disk_checked_t: None,
             gnss: None,
+            base_counts,
+            counts_saved_at: None,
         },
         rejects,
     })
@@ -427,6 +480,10 @@ pub fn source_event(e: SourceEvent) -> Event {
             parse_errors: st.parse_errors(),
             drops: st.dropped,
             saturated: st.saturated,
+            malformed: st.malformed,
+            partial: st.partial,
+            non_finite: st.non_finite,
+            headers: st.headers,
         }),
         SourceEvent::Lost(why) => Event::SourceLost(why),
         SourceEvent::Back => Event::SourceBack,

@@ -210,6 +210,11 @@ pub trait Recorder {
     fn note_rate(&mut self, rate_hz: f64, measured: bool) {
         let _ = (rate_hz, measured);
     }
+    /// Notes the source's counts of lines that are no sample, by kind, in the session's
+    /// description.
+    fn note_counts(&mut self, status: &crate::tui::event::SourceStatus) {
+        let _ = status;
+    }
     /// Room left where the session is written (None: not known).
     fn disk(&self) -> Option<DiskRoom> {
         None

@@ -173,6 +173,13 @@ async fn event_loop(
     }
     // The source stops before the session closes, so the lines it has rejected so far reach
     // `rejects.csv` ahead of the close.
+    // Its last counts too: a status the channel had no room for is still the handle's.
+    if let Some(h) = handle.as_ref()
+        && let Event::Status(s) =
+            super::plug::source_event(crate::io::source::SourceEvent::Status(h.stats()))
+    {
+        app.recorder.note_counts(&s);
+    }
     drop(handle);
     if let Some(g) = gnss.as_mut() {
         g.close();

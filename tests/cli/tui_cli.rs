@@ -172,3 +172,67 @@ fn resume_refuses_a_finished_session_and_changes_nothing() {
     crate::support::cmd::assert_fails_saying(&o, "this session is finished");
     assert_eq!(std::fs::read(dir.join("session.toml")).unwrap(), before);
 }
+
+/// Seen on a serial sensor: the TUI's `session.toml` said `malformed = 0`, `partial = 0` while
+/// its `rejects.csv` held the garbage and torn lines the status bar counted (`record` writes
+/// them). The counts of every kind reach `session.toml`, as `record`'s do.
+#[test]
+fn the_tui_session_counts_each_kind_of_bad_line_in_session_toml() {
+    use fluxmap::cli::tui::{Args, start};
+    use fluxmap::tui::app::{App, Config, update};
+    use fluxmap::tui::plug::{adapters, source_event};
+    use fluxmap::tui::run::Feed;
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let recording = dir.path().join("walk.txt");
+    let mut text = String::from("t,x,y,z\n");
+    for i in 0..300 {
+        match i {
+            100 => text.push_str("hello sensor\n"),
+            150 => text.push_str("1.5,12000\n"),
+            200 => text.push_str("2.0,nan,1,2\n"),
+            _ => {}
+        }
+        text.push_str(&format!("{},12000.5,-3000.25,45000\n", i as f64 * 0.01));
+    }
+    std::fs::write(&recording, text).unwrap();
+    let args = Args {
+        source: format!("file:{}", recording.display()),
+        data_dir: Some(data.clone()),
+        ..Args::default()
+    };
+    let profile = fluxmap::io::profiles::resolve_sensor(&args.sensor).unwrap();
+    let started = start(&args, &profile, &data).unwrap();
+    let Feed::Source { mut rx, handle } = started.feed else {
+        panic!("a file source is no simulator");
+    };
+    let mut cfg = Config::new(profile, data.clone(), adapters());
+    cfg.is_sim = false;
+    let mut app = App::new(cfg, started.recorder);
+    let mut now = 0.0;
+    // Until the source has gone: its last status comes after `Ended`.
+    while let Some(event) = rx.blocking_recv() {
+        now += 0.05;
+        let mut next = Some(source_event(event).into());
+        while let Some(m) = next {
+            next = update(&mut app, m, now);
+        }
+    }
+    handle.join();
+    app.recorder.close().unwrap();
+    let session = sessions(&data).pop().unwrap();
+    let meta = fluxmap::io::session::SessionMeta::read(&session).unwrap();
+    let c = &meta.counts;
+    assert_eq!(
+        (
+            c.samples,
+            c.rejects,
+            c.malformed,
+            c.partial,
+            c.non_finite,
+            c.headers
+        ),
+        (300, 3, 1, 1, 1, 1),
+        "{c:?}"
+    );
+}
