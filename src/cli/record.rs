@@ -289,6 +289,8 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     let mut tick = tokio::time::interval(Duration::from_secs(1));
     tick.tick().await;
     let mut lost = false;
+    // Back after a loss, and no sample since.
+    let mut back_pending = false;
     let mut rate_warned = false;
     let mut ticks = 0u64;
     let mut failure: Option<anyhow::Error> = None;
@@ -297,6 +299,17 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
         tokio::select! {
             event = rx.recv() => match event {
                 Some(SourceEvent::Samples(batch)) => {
+                    // The return is written with the first sample that came back (the newest
+                    // sample's time is the loss's).
+                    if back_pending
+                        && let Some(t) = batch.iter().map(|s| s.t).find(|t| t.is_finite())
+                    {
+                        back_pending = false;
+                        if let Err(e) = session.event(t, EventKind::SourceBack, &spec.to_string()) {
+                            failure = Some(e.into());
+                            break Stop::Signal("write failure");
+                        }
+                    }
                     if let Err(e) = session.append(&batch) {
                         failure = Some(e.into());
                         break Stop::Signal("write failure");
@@ -308,6 +321,12 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
                     lost = true;
                     say!("source lost: {reason} (retrying)");
                     let t = session.last_t().unwrap_or(0.0);
+                    if std::mem::take(&mut back_pending)
+                        && let Err(e) = session.event(t, EventKind::SourceBack, &spec.to_string())
+                    {
+                        failure = Some(e.into());
+                        break Stop::Signal("write failure");
+                    }
                     if let Err(e) = session.event(t, EventKind::SourceLost, &reason) {
                         failure = Some(e.into());
                         break Stop::Signal("write failure");
@@ -316,11 +335,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
                 Some(SourceEvent::Back) => {
                     lost = false;
                     say!("source back");
-                    let t = session.last_t().unwrap_or(0.0);
-                    if let Err(e) = session.event(t, EventKind::SourceBack, &spec.to_string()) {
-                        failure = Some(e.into());
-                        break Stop::Signal("write failure");
-                    }
+                    back_pending = true;
                 }
                 Some(SourceEvent::Ended) | None => break Stop::SourceEnded,
             },
@@ -372,8 +387,22 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     while let Ok(Some(event)) = tokio::time::timeout_at(drain_until, rx.recv()).await {
         if failure.is_none()
             && let SourceEvent::Samples(batch) = event
-            && let Err(e) = session.append(&batch)
         {
+            if back_pending && let Some(t) = batch.iter().map(|s| s.t).find(|t| t.is_finite()) {
+                back_pending = false;
+                if let Err(e) = session.event(t, EventKind::SourceBack, &spec.to_string()) {
+                    failure = Some(e.into());
+                }
+            }
+            if let Err(e) = session.append(&batch) {
+                failure = Some(e.into());
+            }
+        }
+    }
+    // Back, and nothing came after: the return is still said, at the last sample's time.
+    if back_pending && failure.is_none() {
+        let t = session.last_t().unwrap_or(0.0);
+        if let Err(e) = session.event(t, EventKind::SourceBack, &spec.to_string()) {
             failure = Some(e.into());
         }
     }

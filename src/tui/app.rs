@@ -78,6 +78,12 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             if !batch.is_empty() {
                 app.link.last_data_at = Some(now);
             }
+            if app.link.back_pending
+                && let Some(t) = batch.iter().map(|s| s.t).find(|t| t.is_finite())
+            {
+                app.link.back_pending = false;
+                app.log_event_at(t, EventKind::SourceBack, "");
+            }
             on_samples(app, &batch);
             None
         }
@@ -88,13 +94,16 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             None
         }
         Event::SourceLost(why) => {
+            if std::mem::take(&mut app.link.back_pending) {
+                app.log_event(EventKind::SourceBack, "");
+            }
             app.log_event(EventKind::SourceLost, &why);
             app.link.lost = Some((why, now));
             None
         }
         Event::SourceBack => {
             if app.link.lost.take().is_some() {
-                app.log_event(EventKind::SourceBack, "");
+                app.link.back_pending = true;
             }
             None
         }

@@ -75,6 +75,9 @@ pub struct Link {
     pub measured: RateMeter,
     /// Why and since when (loop clock) the source is gone.
     pub lost: Option<(String, f64)>,
+    /// Back after a loss, and no sample since: `source-back` is written with the first one
+    /// (the newest sample's time is the loss's, not the return's).
+    pub back_pending: bool,
     pub ended: bool,
     pub samples_total: u64,
     /// Loop time the last samples came (None: none yet).

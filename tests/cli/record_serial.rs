@@ -280,3 +280,59 @@ fn a_500_hz_sensor_without_time_is_timed_by_its_own_clock() {
         "{events}"
     );
 }
+
+/// Seen with a sensor unplugged for 5 s: `events.csv` had `source-lost` and `source-back` at
+/// the same time, the last sample's before the loss (an outage of 0 s on the session's clock).
+/// The return is stamped with the first sample after it.
+#[test]
+fn source_back_is_stamped_when_the_samples_come_back() {
+    let _ptys = pty::exclusive();
+    let tmp = tempfile::tempdir().unwrap();
+    let link = tmp.path().join("ttyFLUX1");
+    let dir = tmp.path().join("s");
+    let (mut master, slave) = plug_in(&link);
+    let source = format!("serial:{}?baud=115200", link.display());
+    let (mut child, mut out) = spawn_record(source, "generic", &dir, &tmp.path().join("data"));
+    until(&mut out, "the start", |l| l.starts_with("recording"));
+    let first = readings(0..600);
+    pty::send_paced(&mut master, &first, 400.0, 50.0);
+    until(&mut out, "the first part", |l| {
+        samples_in(l).is_some_and(|n| n >= 599)
+    });
+    drop(master);
+    drop(slave);
+    until(&mut out, "the loss", |l| l.starts_with("source lost"));
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    let (mut master, slave) = plug_in(&link);
+    until(&mut out, "the return", |l| l.starts_with("source back"));
+    pty::send_paced(&mut master, &readings(600..1200), 400.0, 50.0);
+    until(&mut out, "the second part", |l| {
+        samples_in(l).is_some_and(|n| n >= 1199)
+    });
+    kill("-INT", child.id());
+    until(&mut out, "the summary", |l| l.starts_with("done"));
+    assert!(child.wait().unwrap().success());
+    drop(master);
+    drop(slave);
+
+    let events = std::fs::read_to_string(dir.join("events.csv")).unwrap();
+    let at = |kind: &str| -> f64 {
+        events
+            .lines()
+            .find(|l| l.split(',').nth(1) == Some(kind))
+            .and_then(|l| l.split(',').next()?.parse().ok())
+            .unwrap_or_else(|| panic!("no {kind} in {events}"))
+    };
+    let got = read_session_samples(&dir).unwrap();
+    let after = got
+        .samples
+        .iter()
+        .map(|s| s.t)
+        .find(|t| *t > at("source-lost") + 1.0)
+        .expect("samples after the return");
+    assert!(
+        at("source-back") - at("source-lost") > 1.5,
+        "the outage lasted over 2 s: {events}"
+    );
+    assert_eq!(at("source-back"), after, "{events}");
+}

@@ -59,6 +59,28 @@ fn source_lost_and_back_loses_nothing_and_says_so() {
     assert_eq!(app.spin.calibrator.samples().len(), 20_000);
 }
 
+/// Seen with a serial sensor unplugged for 5 s: `events.csv` had `source-lost` and
+/// `source-back` at the same time (the last sample's before the loss), an outage of 0 s. The
+/// return is stamped with the first sample that came back.
+#[test]
+fn source_back_is_stamped_when_the_samples_come_back() {
+    let (mut app, log) = app_with_log();
+    samples(&mut app, still(0.0, 2.0, 100.0, 0.0), 2.0);
+    send(&mut app, Event::SourceLost("unplugged".into()).into(), 2.1);
+    send(&mut app, Event::SourceBack.into(), 7.0);
+    samples(&mut app, still(7.0, 1.0, 100.0, 0.0), 7.1);
+    let log = log.borrow();
+    let at = |kind: &str| {
+        log.events
+            .iter()
+            .find(|e| e.1 == kind)
+            .map(|e| e.0)
+            .unwrap_or_else(|| panic!("no {kind} in {:?}", log.events))
+    };
+    assert!((at("source-lost") - 1.99).abs() < 1e-9, "{:?}", log.events);
+    assert_eq!(at("source-back"), 7.0, "{:?}", log.events);
+}
+
 #[test]
 fn ctrl_c_flushes_and_quits_without_asking() {
     let (mut app, log) = app_with_log();
