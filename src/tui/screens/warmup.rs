@@ -16,7 +16,10 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let done = left <= 0.0;
     let drift = app.drift_nt_per_min();
     let stable = app.drift_stable();
-    let prompt = if done || stable {
+    let prompt = if (done || stable) && app.calibration.is_some() {
+        // Enter skips the spin (`leave_warmup`): a calibration is in use.
+        "The sensor is ready: press Enter to plan the survey (calibrated, no spin)"
+    } else if done || stable {
         "The sensor is ready: press Enter to start the spin"
     } else {
         "Let the sensor warm up: keep it still, away from iron"

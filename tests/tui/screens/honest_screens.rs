@@ -185,3 +185,26 @@ fn markers_mode_says_press_space() {
         insta::assert_snapshot!(snap, screen);
     }
 }
+
+/// Seen with a saved calibration taken at the start (`y` on the offer): the warm-up said
+/// "press Enter to start the spin", and Enter went to the survey setup. With a calibration in
+/// use the prompt says where Enter goes.
+#[test]
+fn the_warm_up_with_a_calibration_does_not_promise_a_spin() {
+    let profile = shipped("generic").unwrap();
+    let mut cfg = Config::new(profile, std::path::PathBuf::from("/data"), adapters());
+    cfg.calibration = Some(identity_calibration());
+    let (rec, _log) = MemoryRecorder::new();
+    let mut app = App::new(cfg, Box::new(rec));
+    samples(&mut app, still(0.0, 2.0, 200.0, 0.0), 0.0);
+    tick(&mut app, 0.05);
+    assert_eq!(app.step, Step::Warmup);
+    let screen = draw(&app, 80, 24);
+    assert!(!screen.contains("start the spin"), "{screen}");
+    assert!(
+        screen.contains("press Enter to plan the survey"),
+        "{screen}"
+    );
+    key(&mut app, KeyCode::Enter, 0.1);
+    assert_eq!(app.step, Step::SurveySetup);
+}
