@@ -535,3 +535,57 @@ fn case9_a_time_outlier_in_a_spin_is_named_by_line() {
     let o = site.ok(&["calibrate", s(&spin), "--sensor", "mag649", "-o", s(&out)]);
     assert!(!stderr(&o).contains("time "), "{}", stderr(&o));
 }
+
+/// Seen: `fluxmap calibrate SESSION_DIR` (the directory `record` had just written) said only
+/// "rec2: Is a directory (os error 21)". A directory given as a recording is refused naming
+/// what to give instead (a session's samples are its `samples.csv`).
+#[test]
+fn a_directory_given_as_a_recording_names_the_file_to_give() {
+    use crate::support::cmd::{run, stderr};
+    let tmp = tempfile::tempdir().unwrap();
+    let session = tmp.path().join("rec2");
+    std::fs::create_dir(&session).unwrap();
+    std::fs::write(session.join("samples.csv"), "t,x,y,z\n0,1,2,3\n").unwrap();
+    let cal = tmp.path().join("cal.toml");
+    let out = tmp.path().join("out.csv");
+    let s = session.to_str().unwrap();
+    for args in [
+        vec![
+            "calibrate",
+            s,
+            "--sensor",
+            "generic",
+            "-o",
+            cal.to_str().unwrap(),
+        ],
+        vec!["evaluate", "--calibration", cal.to_str().unwrap(), s],
+        vec![
+            "apply",
+            "--calibration",
+            cal.to_str().unwrap(),
+            s,
+            "-o",
+            out.to_str().unwrap(),
+        ],
+    ] {
+        if args[0] != "calibrate" {
+            let c = fluxmap::calib::Correction {
+                matrix: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+                offset_nt: [0.0; 3],
+            };
+            let cal_text =
+                crate::support::fixtures::calibration("1", "2026-12-25T00:00:00Z", &c, 50_000.0)
+                    .to_toml_string()
+                    .unwrap();
+            std::fs::write(&cal, cal_text).unwrap();
+        }
+        let o = run(&args);
+        let err = stderr(&o);
+        assert!(!o.status.success(), "{args:?}");
+        assert!(
+            err.contains("rec2: a directory, not a recording") && err.contains("rec2/samples.csv"),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("os error"), "{err}");
+    }
+}

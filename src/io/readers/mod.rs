@@ -66,6 +66,16 @@ pub fn read_recording(path: &Path, options: &ReadOptions) -> Result<Recording, R
     };
     let file = std::fs::File::open(path).map_err(io_err)?;
     let meta = file.metadata().map_err(io_err)?;
+    if meta.is_dir() {
+        // A session's directory, most likely (`record` and the TUI write one).
+        return Err(ReadError::Format {
+            path: path.display().to_string(),
+            reason: format!(
+                "a directory, not a recording (a session's samples are {})",
+                path.join(crate::io::session::SAMPLES_FILE).display()
+            ),
+        });
+    }
     if !meta.is_file() {
         // A pipe, FIFO or device has no size to plan blocks by, and may never end.
         let bytes = read_stream(file, &path.display().to_string())?;
