@@ -288,3 +288,41 @@ fn a_missing_port_is_reported_not_fatal() {
     assert!(!handle.stats().connected);
     handle.join();
 }
+
+/// Seen with an emulated sensor on a pty whose lines end in a lone CR (a logger set to CR, as
+/// many terminals send): 1,000 lines gave 0 samples and one reject, "overlong line: no newline
+/// within 1024 bytes (first 1024 kept)"; the other 27 KB the sensor sent were in no file. The
+/// NMEA reader takes LF, CR and CR LF; the sensor's decoder splits at LF only, so a stream
+/// mixing the three lost every CR-ended line to a "more than 4 fields" reject.
+/// Not fixed here: the split is `LineDecoder::push_lines` (src/io/source/decode.rs, being split
+/// by another helper); a lone `\r` taken as a line end there (a CR LF then ends one line and an
+/// empty one, which is ignored) makes this pass.
+#[test]
+#[ignore = "CR-ended sensor lines are lost: LineDecoder::push_lines splits at LF only (decode.rs)"]
+fn a_sensor_whose_lines_end_in_cr_loses_none() {
+    use fluxmap::io::source::LineDecoder;
+    let mut text = Vec::new();
+    for k in 0..1000 {
+        let end: &[u8] = [&b"\r"[..], b"\r\n", b"\n"][k % 3];
+        text.extend_from_slice(format!("{:.3},60.000,47000.000", 17000.0 + k as f64).as_bytes());
+        text.extend_from_slice(end);
+    }
+    let mut d = LineDecoder::new(1.0, None, Some(200.0), 0.0);
+    let mut out = Vec::new();
+    for chunk in text.chunks(61) {
+        d.push(chunk, 0.0, &mut out);
+    }
+    d.end_of_stream(0.0, &mut out);
+    let rejected = d.take_rejected();
+    assert_eq!(
+        (out.len(), rejected.len()),
+        (1000, 0),
+        "{:?}",
+        rejected.first()
+    );
+    assert!(
+        out.iter()
+            .enumerate()
+            .all(|(k, s)| s.raw[0] == 17000.0 + k as f64)
+    );
+}
