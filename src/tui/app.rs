@@ -78,22 +78,32 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             if !batch.is_empty() {
                 app.link.last_data_at = Some(now);
             }
+            if app.link.back_pending
+                && let Some(t) = batch.iter().map(|s| s.t).find(|t| t.is_finite())
+            {
+                app.link.back_pending = false;
+                app.log_event_at(t, EventKind::SourceBack, "");
+            }
             on_samples(app, &batch);
             None
         }
         Event::Status(s) => {
+            app.recorder.note_counts(&s);
             app.link.status = s;
             super::stats::note_rate(app);
             None
         }
         Event::SourceLost(why) => {
+            if std::mem::take(&mut app.link.back_pending) {
+                app.log_event(EventKind::SourceBack, "");
+            }
             app.log_event(EventKind::SourceLost, &why);
             app.link.lost = Some((why, now));
             None
         }
         Event::SourceBack => {
             if app.link.lost.take().is_some() {
-                app.log_event(EventKind::SourceBack, "");
+                app.link.back_pending = true;
             }
             None
         }
