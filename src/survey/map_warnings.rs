@@ -91,9 +91,49 @@ pub fn outside_hull_warning(targets: &TargetReport) -> Option<String> {
     })
 }
 
+/// The stretches along a strip with no samples, longer than `min_gap_m`: (from, to) in the
+/// bins' along-track coordinate, m, in increasing order. `ys` are the strip's bins' along-track
+/// positions, in any order (a strip walked south has them decreasing).
+pub fn holes_along(ys: &[f64], min_gap_m: f64) -> Vec<(f64, f64)> {
+    let mut sorted: Vec<f64> = ys.iter().copied().filter(|y| y.is_finite()).collect();
+    sorted.sort_by(f64::total_cmp);
+    sorted
+        .windows(2)
+        .filter(|w| w[1] - w[0] > min_gap_m)
+        .map(|w| (w[0], w[1]))
+        .collect()
+}
+
+/// The report's line for a hole along strip `strip` (1-based) from `from_m` to `to_m`.
+pub fn hole_warning(strip: usize, from_m: f64, to_m: f64) -> String {
+    format!(
+        "strip {strip} has no samples for {:.1} m along it (y {from_m:.1} m to {to_m:.1} m): the \
+         map there is filled in from the strips beside it; walk that stretch again to map it",
+        to_m - from_m
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn holes_wider_than_the_spacing_are_found_walked_either_way() {
+        let north: Vec<f64> = (0..100)
+            .map(|k| 0.1 * k as f64)
+            .filter(|y| !(3.0..7.0).contains(y))
+            .collect();
+        let holes = holes_along(&north, 1.0);
+        assert_eq!(holes.len(), 1);
+        assert!((holes[0].0 - 2.9).abs() < 1e-9 && (holes[0].1 - 7.0).abs() < 1e-9);
+        let south: Vec<f64> = north.iter().rev().copied().collect();
+        assert_eq!(holes_along(&south, 1.0), holes);
+        // A hole narrower than the spacing, and an evenly sampled strip: nothing.
+        assert!(holes_along(&north, 5.0).is_empty());
+        let whole: Vec<f64> = (0..100).map(|k| 0.1 * k as f64).collect();
+        assert!(holes_along(&whole, 0.15).is_empty());
+        assert!(hole_warning(3, 2.9, 7.0).starts_with("strip 3 has no samples for 4.1 m along it"));
+    }
 
     #[test]
     fn warnings_are_written_out_as_their_lines() {

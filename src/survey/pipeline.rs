@@ -358,6 +358,19 @@ pub fn finish_map(
     mut warnings: Vec<String>,
     o: &MapOptions,
 ) -> Result<SurveyMap, SurveyError> {
+    // A hole along a strip wider than the line spacing (a sensor unplugged, samples dropped):
+    // the grid fills it from the strips beside it, so it looks mapped; it is said instead.
+    let widest_gap_m = o.plan.spacing_m.max(2.0 * o.bin());
+    for s in &strips {
+        let ys: Vec<f64> = s.bins.iter().map(|b| b.y_m).collect();
+        for (from, to) in super::map_warnings::holes_along(&ys, widest_gap_m) {
+            warnings.push(super::map_warnings::hole_warning(
+                s.report.geometry.index + 1,
+                from,
+                to,
+            ));
+        }
+    }
     for s in &strips {
         if s.report.geometry.cut_short {
             warnings.push(format!(

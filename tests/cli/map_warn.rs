@@ -426,3 +426,67 @@ fn held_and_bounded_grids_are_the_same_above_a_hundred_hertz() {
         assert!(!targets_xy(&rh).is_empty(), "{rate} Hz");
     }
 }
+
+/// Seen with a serial sensor unplugged for 4 s mid-strip: the strip had no samples for 4.2 m,
+/// right over the target, and `map SESSION` (and the TUI's map) showed the grid "98 % filled"
+/// and said nothing: the hole was filled in from the strips beside it. A hole along a strip
+/// wider than the line spacing is now said, naming the strip and where along it; the same
+/// walk whole says nothing.
+#[test]
+fn a_hole_along_a_strip_is_said_naming_the_strip_and_where() {
+    use crate::support::gnss_session::{PlannedWalk, write_planned_session};
+    use fluxmap::sample::Sample;
+    use fluxmap::survey::plan::Plan;
+    let plan = Plan {
+        strips: 5,
+        spacing_m: 1.0,
+        length_m: Some(20.0),
+        speed_m_s: 1.0,
+        rate_hz: 100.0,
+        ..Plan::default()
+    };
+    // Strips of 20 s at 1 m/s, 5 s turns; the sensor lost 8–12 s into strip 3.
+    let strips: Vec<(f64, f64)> = (0..5)
+        .map(|k| (1.0 + 25.0 * k as f64, 21.0 + 25.0 * k as f64))
+        .collect();
+    let lost = (strips[2].0 + 8.0, strips[2].0 + 12.0);
+    let walk = |holed: bool| -> Vec<Sample> {
+        (0..12_700)
+            .map(|k| k as f64 * 0.01)
+            .filter(|t| !holed || *t < lost.0 || *t > lost.1)
+            .map(|t| Sample::new(t, [20000.0, 1000.0, 43000.0 + (0.3 * t).sin()]))
+            .collect()
+    };
+    let root = tmp();
+    let gaps = |holed: bool| -> Vec<String> {
+        let dir = root.path().join(if holed { "holed" } else { "whole" });
+        let walked = PlannedWalk {
+            plan: &plan,
+            strips: &strips,
+            ends_name_starts: true,
+        };
+        write_planned_session(&dir, 100.0, &walk(holed), walked);
+        let r = json(&run(&[
+            "map",
+            dir.to_str().unwrap(),
+            "--uncalibrated",
+            "--json",
+        ]));
+        r["warnings"]
+            .as_array()
+            .expect("warnings")
+            .iter()
+            .filter_map(|w| w.as_str())
+            .filter(|w| w.contains("no samples for"))
+            .map(String::from)
+            .collect()
+    };
+    assert!(gaps(false).is_empty(), "{:?}", gaps(false));
+    let said = gaps(true);
+    assert_eq!(said.len(), 1, "{said:?}");
+    assert!(
+        said[0].starts_with("strip 3 has no samples for 4.") && said[0].contains(" m along it"),
+        "{}",
+        said[0]
+    );
+}

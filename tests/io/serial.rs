@@ -293,12 +293,10 @@ fn a_missing_port_is_reported_not_fatal() {
 /// many terminals send): 1,000 lines gave 0 samples and one reject, "overlong line: no newline
 /// within 1024 bytes (first 1024 kept)"; the other 27 KB the sensor sent were in no file. The
 /// NMEA reader takes LF, CR and CR LF; the sensor's decoder splits at LF only, so a stream
-/// mixing the three lost every CR-ended line to a "more than 4 fields" reject.
-/// Not fixed here: the split is `LineDecoder::push_lines` (src/io/source/decode.rs, being split
-/// by another helper); a lone `\r` taken as a line end there (a CR LF then ends one line and an
-/// empty one, which is ignored) makes this pass.
+/// mixing the three lost every CR-ended line to a "more than 4 fields" reject. The decoder now
+/// ends a line at LF, CR or CR LF (the CR LF's LF ends a blank line, ignored), however the
+/// stream is cut into chunks.
 #[test]
-#[ignore = "CR-ended sensor lines are lost: LineDecoder::push_lines splits at LF only (decode.rs)"]
 fn a_sensor_whose_lines_end_in_cr_loses_none() {
     use fluxmap::io::source::LineDecoder;
     let mut text = Vec::new();

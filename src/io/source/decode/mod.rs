@@ -179,7 +179,10 @@ impl LineDecoder {
     }
 
     fn push_lines(&mut self, mut bytes: &[u8], arrival_s: f64, out: &mut Vec<Sample>) {
-        while let Some(nl) = bytes.iter().position(|&b| b == b'\n') {
+        // A line ends at LF, CR or CRLF: a sensor that ends its lines with a lone CR (some
+        // loggers and old firmwares do) would otherwise be read as one endless line, and every
+        // reading lost to an "overlong" reject. CRLF's LF then ends a blank line, ignored.
+        while let Some(nl) = bytes.iter().position(|&b| b == b'\n' || b == b'\r') {
             let (head, rest) = bytes.split_at(nl);
             bytes = &rest[1..];
             if let Some(reason) = self.skipping.take() {
