@@ -168,3 +168,58 @@ fn a_resume_of_a_session_without_a_receiver_refuses_a_positions_pipe() {
     }
     assert_eq!(said.trim().lines().count(), 1, "{said}");
 }
+
+/// Seen on main: a session whose `session.lock` was a symbolic link (planted, or left by a
+/// copy) had the writer's PID written through it: `record --resume` replaced the content of
+/// the file the link named (another user's file, outside the session) with "15534\n", then
+/// removed the link. A lock that is a link, a pipe or a directory is refused in one line
+/// naming it, before anything is written; the link and what it names are left as they were.
+#[test]
+fn a_resume_onto_a_lock_that_is_a_link_or_a_pipe_writes_nothing_through_it() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("s");
+    write_small_still_session(&dir, None);
+    let victim = root.path().join("victim.txt");
+    std::fs::write(&victim, "precious\n").unwrap();
+    let lock = dir.join("session.lock");
+    let samples_before = std::fs::read(dir.join("samples.csv")).unwrap();
+    let d = dir.display().to_string();
+    let data = root.path().join("data").display().to_string();
+    let argv = [
+        "record",
+        "--resume",
+        &d,
+        "--data-dir",
+        &data,
+        "--duration",
+        "1",
+        "--speed-up",
+        "5",
+        "--quiet",
+    ];
+    for kind in ["a symbolic link", "a pipe"] {
+        let _ = std::fs::remove_file(&lock);
+        if kind == "a pipe" {
+            make_fifo(&lock);
+        } else {
+            std::os::unix::fs::symlink(&victim, &lock).unwrap();
+        }
+        let o = run_within(&argv, Duration::from_secs(30)).expect("record --resume waited");
+        let said = text(&o);
+        assert!(!o.status.success(), "{kind}: {said}");
+        assert!(
+            said.contains(&format!("session.lock is {kind}")) && said.contains("regular file"),
+            "{kind}: {said}"
+        );
+        assert_eq!(said.trim().lines().count(), 1, "{kind}: {said}");
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious\n");
+        assert!(
+            std::fs::symlink_metadata(&lock).is_ok(),
+            "{kind}: the lock was removed"
+        );
+        assert_eq!(
+            std::fs::read(dir.join("samples.csv")).unwrap(),
+            samples_before
+        );
+    }
+}

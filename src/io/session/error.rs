@@ -23,6 +23,12 @@ pub enum SessionError {
         kind: &'static str,
         why: &'static str,
     },
+    /// A session's `session.lock` that is no regular file (a link, a pipe): the writer's PID
+    /// would go through it; refused before anything is written.
+    #[error(
+        "{path} is {kind}: a session's lock must be a regular file fluxmap makes; remove it if no fluxmap writes this session"
+    )]
+    NotALock { path: PathBuf, kind: &'static str },
     #[error("session {0}: the writer has stopped")]
     WriterGone(PathBuf),
     /// Another process writes this session: only one writer at a time.

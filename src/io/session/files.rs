@@ -50,13 +50,36 @@ impl Drop for HeldLock {
 }
 
 fn open_and_lock(dir: &Path, path: &Path) -> Result<File, SessionError> {
+    use std::os::unix::fs::OpenOptionsExt;
+    // A link is not followed (the PID would be written into the file it names, outside the
+    // session) and a pipe is not waited on; what was opened is checked to be a regular file.
+    let not_a_lock = |kind| SessionError::NotALock {
+        path: path.to_path_buf(),
+        kind,
+    };
+    if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
+        return Err(not_a_lock("a symbolic link"));
+    }
+    SessionError::unless_regular(path, "").map_err(|e| match e {
+        SessionError::NotAFile { kind, .. } => not_a_lock(kind),
+        e => e,
+    })?;
     let f = OpenOptions::new()
         .read(true)
         .write(true)
         .create(true)
         .truncate(false)
+        .custom_flags((rustix::fs::OFlags::NOFOLLOW | rustix::fs::OFlags::NONBLOCK).bits() as i32)
         .open(path)
-        .map_err(|e| SessionError::io(path, "open", &e))?;
+        .map_err(|e| match e.raw_os_error() {
+            Some(e) if e == rustix::io::Errno::LOOP.raw_os_error() => not_a_lock("a symbolic link"),
+            _ => SessionError::io(path, "open", &e),
+        })?;
+    match f.metadata() {
+        Ok(m) if m.is_file() => {}
+        Ok(_) => return Err(not_a_lock("not a regular file")),
+        Err(e) => return Err(SessionError::io(path, "look at", &e)),
+    }
     match f.try_lock() {
         Ok(()) => Ok(f),
         Err(TryLockError::WouldBlock) => {
