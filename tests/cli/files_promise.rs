@@ -148,3 +148,49 @@ fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
         &rec,
     );
 }
+
+/// Seen on main: `map … --grid-out g.asc --png DIR` (DIR an existing directory, or a link to
+/// one) wrote g.asc, then failed on the PNG "is a directory, not a file": a refused run that
+/// left an output behind. An output that is a directory is refused before anything is read or
+/// written, as a missing directory is; the other outputs are not made.
+#[test]
+fn an_output_that_is_a_directory_refuses_the_run_before_any_output_is_written() {
+    let site = Site::new();
+    let (_, cal) = site.spin_and_calibration();
+    let survey = site.survey("survey.csv");
+    let dir = site.path("a_dir");
+    std::fs::create_dir(&dir).unwrap();
+    let link = site.path("link_to_dir");
+    symlink(&dir, &link).unwrap();
+    for target in [&dir, &link] {
+        let grid = site.path("g.asc");
+        let targets = site.path("t.csv");
+        let args = site.map_args(
+            &survey,
+            &cal,
+            &[
+                "--grid-out",
+                s(&grid),
+                "--targets-out",
+                s(&targets),
+                "--png",
+                s(target),
+            ],
+        );
+        let o = site.run(&args);
+        let err = stderr(&o);
+        assert!(!o.status.success(), "{args:?}: {err}");
+        assert!(err.contains("is a directory"), "{err}");
+        assert!(
+            !grid.exists(),
+            "{}: the grid was written by a refused run",
+            target.display()
+        );
+        assert!(
+            !targets.exists(),
+            "{}: the targets were written",
+            target.display()
+        );
+        assert!(!err.contains("wrote"), "{err}");
+    }
+}

@@ -84,7 +84,7 @@ pub fn refuse_repeated_outputs(outputs: &[&Path]) -> Result<(), OutputError> {
 }
 
 /// Refuses, before any work, an output that cannot be made: its directory is missing or not a
-/// directory, or it is another user's symlink in a shared (sticky, world-writable) directory —
+/// directory, it is a directory itself, or it is another user's symlink in a shared (sticky, world-writable) directory —
 /// the link a planted-symlink attack leaves, which fluxmap does not follow (like the kernel's
 /// `fs.protected_symlinks`, whatever this machine's setting).
 pub fn refuse_unmakeable(output: &Path) -> Result<(), OutputError> {
@@ -108,6 +108,13 @@ pub fn refuse_unmakeable(output: &Path) -> Result<(), OutputError> {
             });
         }
     };
+    // A directory (or a link to one) cannot be written: said now, before any other output
+    // of the run is made, not when its turn comes.
+    if std::fs::metadata(output).is_ok_and(|m| m.is_dir()) {
+        return Err(OutputError::IsDirectory {
+            path: shown(output),
+        });
+    }
     if let Ok(link) = std::fs::symlink_metadata(output)
         && link.file_type().is_symlink()
     {
