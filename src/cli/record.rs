@@ -211,6 +211,21 @@ fn prepare_resume(args: &Args, data: &DataDir, dir: &std::path::Path) -> anyhow:
     })
 }
 
+/// The first time in `batch` below the one before it (`last_t`, the session's last sample,
+/// then each of the batch's): (from, to), s.
+fn first_step_back(last_t: Option<f64>, batch: &[crate::sample::Sample]) -> Option<(f64, f64)> {
+    let mut before = last_t;
+    for s in batch {
+        if let Some(b) = before
+            && s.t < b
+        {
+            return Some((b, s.t));
+        }
+        before = Some(s.t);
+    }
+    None
+}
+
 /// Why the acquisition ended.
 #[derive(Debug)]
 enum Stop {
@@ -290,6 +305,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     tick.tick().await;
     let mut lost = false;
     let mut rate_warned = false;
+    let mut time_back_said = false;
     let mut ticks = 0u64;
     let mut failure: Option<anyhow::Error> = None;
     let stop = loop {
@@ -297,6 +313,22 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
         tokio::select! {
             event = rx.recv() => match event {
                 Some(SourceEvent::Samples(batch)) => {
+                    // A source that sends its own times keeps them (they are the sensor's), so
+                    // a step back (a resumed replay, a logger's clock restarted) is said once
+                    // and noted, never passed over.
+                    if !time_back_said
+                        && let Some((from_s, to_s)) = first_step_back(session.last_t(), &batch)
+                    {
+                        time_back_said = true;
+                        let detail = format!(
+                            "the source's time goes back from {from_s} s to {to_s} s (its own clock restarted, or a replay?); its rows are kept as sent"
+                        );
+                        say!("warning: {detail}");
+                        if let Err(e) = session.event(from_s, EventKind::Note, &detail) {
+                            failure = Some(e.into());
+                            break Stop::Signal("write failure");
+                        }
+                    }
                     if let Err(e) = session.append(&batch) {
                         failure = Some(e.into());
                         break Stop::Signal("write failure");

@@ -433,3 +433,50 @@ fn a_failed_start_leaves_nothing_that_blocks_the_next() {
     }
     assert!(existing.is_dir(), "a directory that was there stays");
 }
+
+/// Seen on main: `record --resume` of a session with a source that sends its own times (a
+/// replayed `t,x,y,z` file, a logger whose clock restarted) appended samples whose `t` began
+/// again at 0 below the session's last sample, exit 0 and not a word: the session's clock went
+/// back silently (its map and calibration then split at the step). The rows are kept as sent,
+/// and the step is said in the run's output and kept as a note in `events.csv`.
+#[test]
+fn a_resumed_source_whose_own_times_go_back_is_said_and_noted() {
+    let tmp = tempfile::tempdir().unwrap();
+    let input = tmp.path().join("timed.csv");
+    let mut text = String::from("t,x,y,z\n");
+    for k in 0..500 {
+        text.push_str(&format!("{},20000,1000,-40000\n", k as f64 * 0.01));
+    }
+    std::fs::write(&input, text).unwrap();
+    let dir = tmp.path().join("s");
+    let data = tmp.path().join("data");
+    let src = format!("file:{}", input.display());
+    let first = crate::support::cmd::record(&src, "generic", &dir, &data)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(
+        first.status.success(),
+        "{}",
+        crate::support::cmd::text(&first)
+    );
+    let d = dir.display().to_string();
+    let dd = data.display().to_string();
+    let o = crate::support::cmd::run(&["record", "--resume", &d, "--data-dir", &dd, "--quiet"]);
+    let said = crate::support::cmd::text(&o);
+    assert!(o.status.success(), "{said}");
+    assert!(
+        said.contains("goes back") && said.contains("4.99") && said.contains("kept as sent"),
+        "{said}"
+    );
+    let notes: Vec<_> = crate::support::session::events(&dir)
+        .into_iter()
+        .filter(|(_, kind, detail)| kind == "note" && detail.contains("goes back"))
+        .collect();
+    assert_eq!(notes.len(), 1, "{notes:?}");
+    let rows = std::fs::read_to_string(dir.join("samples.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(rows, 1 + 2 * 500, "every row kept");
+}
