@@ -226,6 +226,28 @@ fn first_step_back(last_t: Option<f64>, batch: &[crate::sample::Sample]) -> Opti
     None
 }
 
+/// A file replayed as fast as it is read, whose lines have no time column and no rate to count
+/// them by: their times are those of the reads, which say nothing of the sensor's.
+fn read_time_warning(spec: &SourceSpec, s: &SourceStats) -> Option<String> {
+    let SourceSpec::File {
+        path,
+        realtime: false,
+        ..
+    } = spec
+    else {
+        return None;
+    };
+    match s.clock {
+        Some(StampClock::Arrival | StampClock::Measuring | StampClock::Measured(_)) => {
+            Some(format!(
+                "{}: its lines have no time column and no rate was given: they are timed by when they were read, not measured; pass --rate HZ (or use a profile with a rate)",
+                path.display()
+            ))
+        }
+        _ => None,
+    }
+}
+
 /// Why the acquisition ended.
 #[derive(Debug)]
 enum Stop {
@@ -420,6 +442,15 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     let final_stats = handle.join();
     set_counts(&mut session, &base_counts, &final_stats);
     note_rate(&mut session, &final_stats);
+    if failure.is_none()
+        && let Some(warning) = read_time_warning(&spec, &final_stats)
+    {
+        say!("warning: {warning}");
+        let t = session.last_t().unwrap_or(0.0);
+        if let Err(e) = session.event(t, EventKind::Note, &format!("warning: {warning}")) {
+            failure = Some(e.into());
+        }
+    }
     let closed = session.close();
     // The last writes happen in close: a full disk may show up only there.
     let failure = failure.or_else(|| closed.as_ref().err().cloned().map(anyhow::Error::from));

@@ -480,3 +480,42 @@ fn a_resumed_source_whose_own_times_go_back_is_said_and_noted() {
         .count();
     assert_eq!(rows, 1 + 2 * 500, "every row kept");
 }
+
+/// Seen on main: `record --source file:F --sensor generic` of a file without a time column
+/// (and no rate in the profile, none stated) stamped its 390 lines all at 0.000012659 s, the
+/// arrival of the read they came in: a session whose time base says nothing, exit 0 without a
+/// word. The run says how the lines were timed and what to pass, and notes it in events.csv.
+#[test]
+fn an_untimed_file_replayed_without_a_rate_is_said_to_be_timed_by_its_reading() {
+    let tmp = tempfile::tempdir().unwrap();
+    let input = tmp.path().join("untimed.csv");
+    let text: String = (0..400)
+        .map(|k| format!("{},1000,-40000\n", 20000 + k % 7))
+        .collect();
+    std::fs::write(&input, text).unwrap();
+    let dir = tmp.path().join("s");
+    let data = tmp.path().join("data");
+    let src = format!("file:{}", input.display());
+    let o = crate::support::cmd::record(&src, "generic", &dir, &data)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    let said = crate::support::cmd::text(&o);
+    assert!(o.status.success(), "{said}");
+    assert!(
+        said.contains("no time column") && said.contains("--rate"),
+        "{said}"
+    );
+    let notes = crate::support::session::events(&dir)
+        .into_iter()
+        .filter(|(_, kind, detail)| kind == "note" && detail.contains("--rate"))
+        .count();
+    assert_eq!(notes, 1);
+    // With a rate stated, nothing is said.
+    let dir2 = tmp.path().join("s2");
+    let o = crate::support::cmd::record(&src, "generic", &dir2, &data)
+        .args(["--quiet", "--rate", "100"])
+        .output()
+        .unwrap();
+    assert!(!crate::support::cmd::text(&o).contains("no time column"));
+}
