@@ -211,6 +211,43 @@ fn prepare_resume(args: &Args, data: &DataDir, dir: &std::path::Path) -> anyhow:
     })
 }
 
+/// The first time in `batch` below the one before it (`last_t`, the session's last sample,
+/// then each of the batch's): (from, to), s.
+fn first_step_back(last_t: Option<f64>, batch: &[crate::sample::Sample]) -> Option<(f64, f64)> {
+    let mut before = last_t;
+    for s in batch {
+        if let Some(b) = before
+            && s.t < b
+        {
+            return Some((b, s.t));
+        }
+        before = Some(s.t);
+    }
+    None
+}
+
+/// A file replayed as fast as it is read, whose lines have no time column and no rate to count
+/// them by: their times are those of the reads, which say nothing of the sensor's.
+fn read_time_warning(spec: &SourceSpec, s: &SourceStats) -> Option<String> {
+    let SourceSpec::File {
+        path,
+        realtime: false,
+        ..
+    } = spec
+    else {
+        return None;
+    };
+    match s.clock {
+        Some(StampClock::Arrival | StampClock::Measuring | StampClock::Measured(_)) => {
+            Some(format!(
+                "{}: its lines have no time column and no rate was given: they are timed by when they were read, not measured; pass --rate HZ (or use a profile with a rate)",
+                path.display()
+            ))
+        }
+        _ => None,
+    }
+}
+
 /// Why the acquisition ended.
 #[derive(Debug)]
 enum Stop {
@@ -292,6 +329,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     // Back after a loss, and no sample since.
     let mut back_pending = false;
     let mut rate_warned = false;
+    let mut time_back_said = false;
     let mut ticks = 0u64;
     let mut failure: Option<anyhow::Error> = None;
     let stop = loop {
@@ -306,6 +344,22 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
                     {
                         back_pending = false;
                         if let Err(e) = session.event(t, EventKind::SourceBack, &spec.to_string()) {
+                            failure = Some(e.into());
+                            break Stop::Signal("write failure");
+                        }
+                    }
+                    // A source that sends its own times keeps them (they are the sensor's), so
+                    // a step back (a resumed replay, a logger's clock restarted) is said once
+                    // and noted, never passed over.
+                    if !time_back_said
+                        && let Some((from_s, to_s)) = first_step_back(session.last_t(), &batch)
+                    {
+                        time_back_said = true;
+                        let detail = format!(
+                            "the source's time goes back from {from_s} s to {to_s} s (its own clock restarted, or a replay?); its rows are kept as sent"
+                        );
+                        say!("warning: {detail}");
+                        if let Err(e) = session.event(from_s, EventKind::Note, &detail) {
                             failure = Some(e.into());
                             break Stop::Signal("write failure");
                         }
@@ -417,6 +471,15 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     let final_stats = handle.join();
     set_counts(&mut session, &base_counts, &final_stats);
     note_rate(&mut session, &final_stats);
+    if failure.is_none()
+        && let Some(warning) = read_time_warning(&spec, &final_stats)
+    {
+        say!("warning: {warning}");
+        let t = session.last_t().unwrap_or(0.0);
+        if let Err(e) = session.event(t, EventKind::Note, &format!("warning: {warning}")) {
+            failure = Some(e.into());
+        }
+    }
     let closed = session.close();
     // The last writes happen in close: a full disk may show up only there.
     let failure = failure.or_else(|| closed.as_ref().err().cloned().map(anyhow::Error::from));
