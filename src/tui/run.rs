@@ -79,11 +79,13 @@ fn dispatch_jobs(app: &mut App, done: &mpsc::Sender<Event>) {
 /// How many nice steps below the loop a worker runs.
 ///
 /// A field laptop has two cores, and the final fit and a map build split their work across
-/// every core: at the loop's own priority they would take the cores from the loop and the
-/// session's writer for a scheduler slice at a time, and frames would wait. Ten steps lower
-/// the scheduler gives them about a tenth of a contended core's share against each of those,
-/// and all of the cores the loop and the writer leave idle (they use little).
-pub const WORKER_NICE_STEPS: i32 = 10;
+/// every core: at the loop's own priority they compete with the loop and the session's writer
+/// for a scheduler slice at a time. Below it, the scheduler weighs them at about a third of
+/// those threads (which use little, so the workers still have every idle core). Ten steps
+/// took the frames' p99 from 11–15 ms to 8–9 ms at a load of 10 (`cargo bench --bench tui --
+/// --jobs`) but left a fit about ten times slower beside any other busy program at the normal
+/// priority; five costs a fit about half again beside four such programs.
+pub const WORKER_NICE_STEPS: i32 = 5;
 
 /// Starts `work` on a thread named `name` that runs [`WORKER_NICE_STEPS`] below the
 /// priority of the thread that starts it; the threads `work` starts itself (the fit's parallel
