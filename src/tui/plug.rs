@@ -296,32 +296,18 @@ impl Recorder for SessionRecorder {
             return;
         };
         let c = &mut s.meta_mut().counts;
-        let before = (
-            c.malformed,
-            c.partial,
-            c.non_finite,
-            c.saturated,
-            c.dropped,
-            c.headers,
-        );
+        let before = c.clone();
         c.malformed = base.malformed + st.malformed;
         c.partial = base.partial + st.partial;
         c.non_finite = base.non_finite + st.non_finite;
         c.saturated = base.saturated + st.saturated;
         c.dropped = base.dropped + st.drops;
         c.headers = base.headers + st.headers;
-        let after = (
-            c.malformed,
-            c.partial,
-            c.non_finite,
-            c.saturated,
-            c.dropped,
-            c.headers,
-        );
+        let changed = *c != before;
         let due = self
             .counts_saved_at
             .is_none_or(|at| at.elapsed() >= COUNTS_SAVE_EVERY);
-        if before != after && due {
+        if changed && due {
             self.counts_saved_at = Some(std::time::Instant::now());
             copy_gnss(s, &self.gnss);
             if let Err(e) = s.save_meta() {

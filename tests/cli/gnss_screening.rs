@@ -4,7 +4,7 @@
 //! point 5 km away. Each is screened and said (the count, the first by its line), or refused
 //! saying why; a walk with one injected jump maps to the targets of the walk without it.
 
-use crate::support::cmd::{assert_fails_saying, json, run_no_color as run, text};
+use crate::support::cmd::{assert_fails_saying, json, run_no_color as run, targets_xy, text};
 use crate::support::gnss::{
     CLI_PLAN, log_fixes, moved, nmea_text, nmea_text_dated, plan_xy_of, simulate_survey_with_gnss,
     write_positions,
@@ -289,14 +289,6 @@ fn a_headless_walk_with_one_jump_maps_as_without_it_held_and_bounded() {
         .samples;
     let jdir = d.path().join("jumped");
     write_headless_session(&jdir, &samples, &jumped);
-    let xy = |r: &Value| -> Vec<(f64, f64)> {
-        r["targets"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|t| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap()))
-            .collect()
-    };
     for how in ["--in-memory", "--bounded"] {
         let w = map_walk(&jdir, &[how]);
         let s = &w.report["screened_fixes"];
@@ -309,7 +301,7 @@ fn a_headless_walk_with_one_jump_maps_as_without_it_held_and_bounded() {
             w.said
         );
         assert_eq!(w.report["strips"], clean.report["strips"], "{how}");
-        let worst = same_targets(&xy(&w.report), &xy(&clean.report), how);
+        let worst = same_targets(&targets_xy(&w.report), &targets_xy(&clean.report), how);
         eprintln!("headless walk {how}: 1 screened, targets within {worst:.4} m");
     }
 }
@@ -341,19 +333,11 @@ fn a_headless_walk_with_one_fix_repeated_maps_as_without_it() {
         .samples;
     let tdir = d.path().join("twice");
     write_headless_session(&tdir, &samples, &twice);
-    let xy = |r: &Value| -> Vec<(f64, f64)> {
-        r["targets"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|t| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap()))
-            .collect()
-    };
     for how in ["--in-memory", "--bounded"] {
         let w = map_walk(&tdir, &[how]);
         assert_eq!(w.lines, clean.lines, "{how}: {}", w.report["strips"]);
         assert_eq!(w.report["strips"], clean.report["strips"], "{how}");
-        let worst = same_targets(&xy(&w.report), &xy(&clean.report), how);
+        let worst = same_targets(&targets_xy(&w.report), &targets_xy(&clean.report), how);
         eprintln!(
             "headless walk {how}, one fix twice: {} lines, targets within {worst:.4} m",
             w.lines
@@ -385,14 +369,7 @@ fn a_positioned_file_with_one_point_5_km_away_screens_it_by_its_line() {
         .collect();
     let far_path = arg(&d, "far.dat");
     std::fs::write(&far_path, far).unwrap();
-    let targets = |r: &Value| -> Vec<(f64, f64)> {
-        r["targets"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|t| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap()))
-            .collect()
-    };
+    let targets = targets_xy;
     for command in ["grid", "map"] {
         for how in ["--in-memory", "--bounded"] {
             let report = |f: &str| {

@@ -355,15 +355,10 @@ fn one_fix_ten_km_away_is_screened_the_same_held_and_bounded() {
             "{}",
             r["warnings"]
         );
-        let xy = |r: &serde_json::Value| -> Vec<(f64, f64)> {
-            r["targets"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|t| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap()))
-                .collect()
-        };
-        let (got, truth) = (xy(r), xy(&want));
+        let (got, truth) = (
+            crate::support::cmd::targets_xy(r),
+            crate::support::cmd::targets_xy(&want),
+        );
         assert_eq!(got.len(), truth.len(), "{got:?} vs {truth:?}");
         for p in &got {
             let d = truth

@@ -4,7 +4,7 @@
 //! (`--in-memory`) and the bounded (`--bounded`) map of one recording were a row apart at
 //! their edge (a strip's short last bin folded into a sub-cell by the bounded map only).
 
-use crate::support::cmd::{json, run_no_color as run, text};
+use crate::support::cmd::{json, run_no_color as run, targets_xy, text};
 use crate::support::esri::{EsriGrid, read_esri};
 use crate::support::gnss_walk::{WalkSpec, headless_walk, map_walk};
 use crate::support::tmp::{arg, tmp};
@@ -277,16 +277,6 @@ fn grid_and_report(
     let o = run(&a);
     assert!(o.status.success(), "{a:?}: {}", text(&o));
     (read_esri(std::path::Path::new(&g)), json(&o))
-}
-
-/// The targets' (x, y) of a JSON report.
-fn targets_xy(r: &serde_json::Value) -> Vec<(f64, f64)> {
-    r["targets"]
-        .as_array()
-        .expect("targets")
-        .iter()
-        .map(|t| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap()))
-        .collect()
 }
 
 /// `grid POINTS.csv` of a clean walk's points (`map --points-out`), held and bounded: seen

@@ -86,6 +86,16 @@ pub fn json(o: &Output) -> serde_json::Value {
     serde_json::from_slice(&o.stdout).expect("a JSON report on stdout")
 }
 
+/// The targets' (x, y) of a JSON map report, m.
+pub fn targets_xy(r: &serde_json::Value) -> Vec<(f64, f64)> {
+    r["targets"]
+        .as_array()
+        .expect("targets")
+        .iter()
+        .map(|t| (t["x"].as_f64().unwrap(), t["y"].as_f64().unwrap()))
+        .collect()
+}
+
 /// Sends signal `sig` (`"-INT"`, `"-KILL"`, …) to process `pid`; true when `kill` succeeded.
 pub fn signal(sig: &str, pid: u32) -> bool {
     Command::new("kill")
