@@ -493,6 +493,8 @@ pub struct LiveSurvey {
     /// The map, updated a strip at a time (`survey::live_map`).
     live_map: crate::survey::live_map::LiveMap,
     rows: Vec<TargetRow>,
+    /// What the map screen says to heed, found when the map is gridded again.
+    heed: Vec<String>,
     markers_open: bool,
 }
 
@@ -523,6 +525,7 @@ impl LiveSurvey {
             gridded: None,
             live_map: crate::survey::live_map::LiveMap::new(options),
             rows: Vec::new(),
+            heed: Vec::new(),
             markers_open: false,
         })
     }
@@ -572,6 +575,34 @@ impl LiveSurvey {
             _ => self.live_map.rebuild(&self.tracker.kept_points()),
         }
         self.rows = self.live_map.targets().iter().map(target_row).collect();
+        self.heed = self.heed_of_strips();
+    }
+
+    /// A hole along a kept strip wider than the line spacing (the sensor lost while walking),
+    /// and more strips than the plan has: said as `map` says them, not left to the eye.
+    fn heed_of_strips(&self) -> Vec<String> {
+        use crate::survey::map_warnings::{hole_warning, holes_along};
+        let widest_gap_m = self.options.plan.spacing_m.max(2.0 * self.options.bin());
+        let mut out = Vec::new();
+        for m in 0..self.tracker.strip_counts().0 {
+            let ys: Vec<f64> = self
+                .tracker
+                .kept_strip_points(m)
+                .iter()
+                .map(|p| p.y_m)
+                .collect();
+            for (from, to) in holes_along(&ys, widest_gap_m) {
+                out.push(hole_warning(self.tracker.walk_index(m) + 1, from, to));
+            }
+        }
+        let (kept, planned) = (self.tracker.strips_kept(), self.options.plan.strips);
+        if planned > 0 && kept > planned {
+            out.push(format!(
+                "{kept} strips walked, the plan has {planned}: a turn or a pause may have been \
+                 taken for a strip (u undoes the last)"
+            ));
+        }
+        out
     }
 }
 
@@ -649,6 +680,10 @@ impl SurveyLive for LiveSurvey {
 
     fn targets(&self) -> &[TargetRow] {
         &self.rows
+    }
+
+    fn heed(&self) -> &[String] {
+        &self.heed
     }
 
     fn grid_size(&self) -> Option<(usize, usize)> {

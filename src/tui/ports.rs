@@ -372,6 +372,11 @@ pub trait SurveyLive: Send {
     /// Re-grids what has been walked (called about once a second and at the end, never per frame).
     fn refresh_map(&mut self);
     fn targets(&self) -> &[TargetRow];
+    /// What the map screen says to heed (a hole along a strip, more strips than planned), as of
+    /// the last [`SurveyLive::refresh_map`].
+    fn heed(&self) -> &[String] {
+        &[]
+    }
     /// Grid columns and rows, once there is a grid.
     fn grid_size(&self) -> Option<(usize, usize)>;
     fn reading(&self, col: usize, row: usize) -> Option<Reading>;

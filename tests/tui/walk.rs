@@ -125,6 +125,15 @@ impl Day {
         send(&mut self.app, Event::Tick.into(), self.now);
     }
 
+    /// A frame whose samples are lost on the way (a sensor unplugged while the walk goes on):
+    /// the simulator moves on, nothing reaches the app but the tick.
+    fn frame_dropping_samples(&mut self) {
+        self.now += FRAME_S;
+        let mut lost = Vec::new();
+        self.sim.advance_to(self.now, &mut lost);
+        send(&mut self.app, Event::Tick.into(), self.now);
+    }
+
     fn run_until(&mut self, max_s: f64, done: impl Fn(&App) -> bool) {
         let end = self.now + max_s;
         while !done(&self.app) {
@@ -231,6 +240,8 @@ fn a_field_day_on_the_simulator() {
         screen.contains("0m") && screen.contains("┤") && screen.contains("N"),
         "{screen}"
     );
+    // The samples held while the source was lost arrived: no hole to heed.
+    assert!(!screen.contains("Heed:"), "{screen}");
     insta::assert_snapshot!("map_120x40", masked(draw(&d.app, 120, 40)));
     insta::assert_snapshot!("map_80x24", masked(draw(&d.app, 80, 24)));
     d.app.cfg.theme = fluxmap::tui::theme::Theme::MONO;
@@ -436,6 +447,7 @@ fn kinds(d: &Day) -> Vec<String> {
     d.log.borrow().events.iter().map(|e| e.1.clone()).collect()
 }
 
+mod holes;
 mod jobs;
 mod map_room;
 mod resume;

@@ -16,7 +16,32 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         return;
     };
     let list_w = 30.min(area.width / 3);
-    let map_area = Rect::new(area.x, area.y, area.width - list_w - 1, area.height - 2);
+    // What the map cannot show (a hole filled in from the strips beside it) is said under it.
+    let heed: Vec<String> = survey
+        .heed()
+        .iter()
+        .map(|h| format!(" Heed: {h}"))
+        .collect();
+    let width = usize::from(area.width.max(1));
+    let wrapped: usize = heed.iter().map(|h| h.chars().count().div_ceil(width)).sum();
+    let heed_rows = (wrapped.min(4) as u16).min(area.height.saturating_sub(8) / 2);
+    let map_area = Rect::new(
+        area.x,
+        area.y,
+        area.width - list_w - 1,
+        area.height - 2 - heed_rows,
+    );
+    if heed_rows > 0 {
+        let said = heed
+            .into_iter()
+            .map(|h| Line::styled(h, t.warn()))
+            .collect();
+        lines(
+            Rect::new(area.x, area.bottom() - 2 - heed_rows, area.width, heed_rows),
+            buf,
+            said,
+        );
+    }
     LiveMapView {
         map: survey.map(),
         cursor: Some(app.map.cursor),
