@@ -645,10 +645,9 @@ fn a_sidecar_that_is_a_directory_refuses_the_run_before_anything_is_written() {
     std::fs::create_dir(d.path().join("map.pgw")).unwrap();
     let (grid, png) = (arg(&d, "g.asc"), arg(&d, "map.png"));
     let o = run(&["map", &f, "--grid-out", &grid, "--png", &png]);
-    assert_fails_saying(
-        &o,
-        "map.pgw: is a directory, not a file; nothing was written",
-    );
+    // Refused by the outputs' check before anything is read (or, were that check to miss
+    // it, by `refuse_directories`, which says "nothing was written" too).
+    assert_fails_saying(&o, "map.pgw: is a directory, not a file");
     assert!(
         !Path::new(&grid).exists(),
         "the grid was written by a refused run"
