@@ -493,7 +493,9 @@ pub struct LiveSurvey {
     /// The map, updated a strip at a time (`survey::live_map`).
     live_map: crate::survey::live_map::LiveMap,
     rows: Vec<TargetRow>,
-    /// What the map screen says to heed, found when the map is gridded again.
+    /// The holes along the strips on the map so far, one line each (see `holes_of`).
+    holes: Vec<String>,
+    /// What the map screen says to heed: the holes, and a strip count beyond the plan.
     heed: Vec<String>,
     markers_open: bool,
 }
@@ -525,6 +527,7 @@ impl LiveSurvey {
             gridded: None,
             live_map: crate::survey::live_map::LiveMap::new(options),
             rows: Vec::new(),
+            holes: Vec::new(),
             heed: Vec::new(),
             markers_open: false,
         })
@@ -568,41 +571,41 @@ impl LiveSurvey {
                 for m in done..now.0 {
                     let points = self.tracker.kept_strip_points(m);
                     if !points.is_empty() {
+                        self.holes.extend(self.holes_of(m, &points));
                         self.live_map.add_strip(self.tracker.walk_index(m), points);
                     }
                 }
             }
-            _ => self.live_map.rebuild(&self.tracker.kept_points()),
-        }
-        self.rows = self.live_map.targets().iter().map(target_row).collect();
-        self.heed = self.heed_of_strips();
-    }
-
-    /// A hole along a kept strip wider than the line spacing (the sensor lost while walking),
-    /// and more strips than the plan has: said as `map` says them, not left to the eye.
-    fn heed_of_strips(&self) -> Vec<String> {
-        use crate::survey::map_warnings::{hole_warning, holes_along};
-        let widest_gap_m = self.options.plan.spacing_m.max(2.0 * self.options.bin());
-        let mut out = Vec::new();
-        for m in 0..self.tracker.strip_counts().0 {
-            let ys: Vec<f64> = self
-                .tracker
-                .kept_strip_points(m)
-                .iter()
-                .map(|p| p.y_m)
-                .collect();
-            for (from, to) in holes_along(&ys, widest_gap_m) {
-                out.push(hole_warning(self.tracker.walk_index(m) + 1, from, to));
+            _ => {
+                // An undo renumbers the strips after it: their holes are named again.
+                self.holes = (0..now.0)
+                    .flat_map(|m| self.holes_of(m, &self.tracker.kept_strip_points(m)))
+                    .collect();
+                self.live_map.rebuild(&self.tracker.kept_points());
             }
         }
+        self.rows = self.live_map.targets().iter().map(target_row).collect();
+        self.heed = self.holes.clone();
         let (kept, planned) = (self.tracker.strips_kept(), self.options.plan.strips);
         if planned > 0 && kept > planned {
-            out.push(format!(
+            self.heed.push(format!(
                 "{kept} strips walked, the plan has {planned}: a turn or a pause may have been \
                  taken for a strip (u undoes the last)"
             ));
         }
-        out
+    }
+
+    /// A hole along tracker strip `m` (its `points`) wider than the line spacing (the sensor
+    /// lost while walking), said as `map` says it, not left to the eye. Found once, as the
+    /// strip goes on the map: the cost does not grow with the strips walked before it.
+    fn holes_of(&self, m: usize, points: &[crate::survey::pipeline::SurveyPoint]) -> Vec<String> {
+        use crate::survey::map_warnings::{hole_warning, holes_along};
+        let widest_gap_m = self.options.plan.spacing_m.max(2.0 * self.options.bin());
+        let ys: Vec<f64> = points.iter().map(|p| p.y_m).collect();
+        holes_along(&ys, widest_gap_m)
+            .into_iter()
+            .map(|(from, to)| hole_warning(self.tracker.walk_index(m) + 1, from, to))
+            .collect()
     }
 }
 
