@@ -146,21 +146,7 @@ fn a_resume_of_a_session_without_a_receiver_refuses_a_positions_pipe() {
     let dir = root.path().join("s");
     write_small_still_session(&dir, None);
     make_fifo(&dir.join("positions.csv"));
-    let d = dir.display().to_string();
-    let data = root.path().join("data").display().to_string();
-    let argv = [
-        "record",
-        "--resume",
-        &d,
-        "--data-dir",
-        &data,
-        "--duration",
-        "1",
-        "--speed-up",
-        "5",
-        "--quiet",
-    ];
-    let o = run_within(&argv, Duration::from_secs(30)).expect("record --resume waited on the pipe");
+    let o = resume_for_a_second(&dir, root.path()).expect("record --resume waited on the pipe");
     let said = text(&o);
     assert!(!o.status.success(), "{said}");
     for why in ["positions.csv is a pipe", "regular file", "copy it first"] {
@@ -183,20 +169,6 @@ fn a_resume_onto_a_lock_that_is_a_link_or_a_pipe_writes_nothing_through_it() {
     std::fs::write(&victim, "precious\n").unwrap();
     let lock = dir.join("session.lock");
     let samples_before = std::fs::read(dir.join("samples.csv")).unwrap();
-    let d = dir.display().to_string();
-    let data = root.path().join("data").display().to_string();
-    let argv = [
-        "record",
-        "--resume",
-        &d,
-        "--data-dir",
-        &data,
-        "--duration",
-        "1",
-        "--speed-up",
-        "5",
-        "--quiet",
-    ];
     for kind in ["a symbolic link", "a pipe"] {
         let _ = std::fs::remove_file(&lock);
         if kind == "a pipe" {
@@ -204,7 +176,7 @@ fn a_resume_onto_a_lock_that_is_a_link_or_a_pipe_writes_nothing_through_it() {
         } else {
             std::os::unix::fs::symlink(&victim, &lock).unwrap();
         }
-        let o = run_within(&argv, Duration::from_secs(30)).expect("record --resume waited");
+        let o = resume_for_a_second(&dir, root.path()).expect("record --resume waited");
         let said = text(&o);
         assert!(!o.status.success(), "{kind}: {said}");
         assert!(
@@ -222,4 +194,29 @@ fn a_resume_onto_a_lock_that_is_a_link_or_a_pipe_writes_nothing_through_it() {
             samples_before
         );
     }
+}
+
+/// `record --resume DIR` for a second of the simulator (data in `root/data`), or None when it
+/// did not end within 30 s (it waited on something).
+fn resume_for_a_second(
+    dir: &std::path::Path,
+    root: &std::path::Path,
+) -> Option<std::process::Output> {
+    let (d, data) = (
+        dir.display().to_string(),
+        root.join("data").display().to_string(),
+    );
+    let argv = [
+        "record",
+        "--resume",
+        &d,
+        "--data-dir",
+        &data,
+        "--duration",
+        "1",
+        "--speed-up",
+        "5",
+        "--quiet",
+    ];
+    run_within(&argv, Duration::from_secs(30))
 }

@@ -294,13 +294,8 @@ mod tests {
     #[test]
     fn a_second_pass_over_rows_rewritten_in_place_is_refused() {
         let dir = tempfile::tempdir().unwrap();
-        let rows = |x: u32| -> String {
-            let mut t = String::from("t,x,y,z\n");
-            for i in 0..1000 {
-                t.push_str(&format!("{},{x},0,45000\n", f64::from(i) * 0.01));
-            }
-            t
-        };
+        use crate::io::readers::pass_check::fixtures::{append, still_rows};
+        let rows = |x: u32| still_rows(1000, x);
         let path = dir.path().join(SAMPLES_FILE);
         std::fs::write(&path, rows(1)).unwrap();
         let s = BoundedSession {
@@ -314,11 +309,7 @@ mod tests {
         let count = |s: &BoundedSession| s.pass(&mut |_| {}).map(|r| r.samples);
         assert_eq!(count(&s).unwrap(), 1000);
         // Rows appended since the first pass are not the map's.
-        let mut f = std::fs::OpenOptions::new()
-            .append(true)
-            .open(&path)
-            .unwrap();
-        std::io::Write::write_all(&mut f, b"10,1,0,45000\n").unwrap();
+        append(&path, b"10,1,0,45000\n");
         assert_eq!(count(&s).unwrap(), 1000);
         std::fs::write(&path, rows(2)).unwrap();
         let e = count(&s).unwrap_err().to_string();

@@ -427,22 +427,13 @@ mod tests {
     #[test]
     fn a_second_pass_over_rows_rewritten_in_place_is_refused() {
         let dir = tempfile::tempdir().unwrap();
-        let rows = |x: u32| -> String {
-            let mut t = String::from("t,x,y,z\n");
-            for i in 0..100_000 {
-                t.push_str(&format!("{},{x},0,45000\n", f64::from(i) * 0.01));
-            }
-            t
-        };
+        use crate::io::readers::pass_check::fixtures::{append, still_rows};
+        let rows = |x: u32| still_rows(100_000, x);
         let path = dir.path().join(SAMPLES_FILE);
         std::fs::write(&path, rows(1)).unwrap();
         let first = stream(dir.path(), None, &mut |_| {}).unwrap();
         assert_eq!(first.samples, 100_000);
-        let mut f = std::fs::OpenOptions::new()
-            .append(true)
-            .open(&path)
-            .unwrap();
-        std::io::Write::write_all(&mut f, b"1000,1,0,45000\n").unwrap();
+        append(&path, b"1000,1,0,45000\n");
         let range = Some((first.start, first.end));
         let again = stream(dir.path(), range, &mut |_| {}).unwrap();
         assert_eq!(again.samples, 100_000);

@@ -336,6 +336,26 @@ impl PassCheckError {
     }
 }
 
+/// Files the map's two-pass tests rewrite between their passes.
+#[cfg(test)]
+pub(crate) mod fixtures {
+    /// A `t,x,y,z` file's text: its header and `n` rows of a still sensor at 100 Hz whose x
+    /// is `x` (another `x`, the same length: the same file written over in place).
+    pub(crate) fn still_rows(n: u32, x: u32) -> String {
+        let mut t = String::from("t,x,y,z\n");
+        for i in 0..n {
+            t.push_str(&format!("{},{x},0,45000\n", f64::from(i) * 0.01));
+        }
+        t
+    }
+
+    /// Appends `line` to the file at `path`, as a recording still going on does.
+    pub(crate) fn append(path: &std::path::Path, line: &[u8]) {
+        let mut f = std::fs::OpenOptions::new().append(true).open(path).unwrap();
+        std::io::Write::write_all(&mut f, line).unwrap();
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
