@@ -453,6 +453,50 @@ fn dir_bytes(dir: &std::path::Path) -> u64 {
         .sum()
 }
 
+/// The session's files and their sizes, largest first: where its growth goes.
+fn print_session_files(dir: &std::path::Path) {
+    let mut files: Vec<(u64, String)> = std::fs::read_dir(dir)
+        .map(|rd| {
+            rd.flatten()
+                .map(|e| {
+                    let name = e.file_name().to_string_lossy().into_owned();
+                    (dir_bytes_of(&e.path()), name)
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    files.sort_by(|a, b| b.cmp(a));
+    let listed: Vec<String> = files
+        .iter()
+        .map(|(bytes, name)| format!("{name} {:.3} MB", *bytes as f64 / 1e6))
+        .collect();
+    println!("  session files: {}", listed.join(", "));
+    if let Some(tail) = last_lines(&dir.join("samples.csv"), 3) {
+        println!("  samples.csv ends: {}", tail.join(" | "));
+    }
+}
+
+/// The last `n` whole lines of a file (read from its last 4 KiB).
+fn last_lines(path: &std::path::Path, n: usize) -> Option<Vec<String>> {
+    use std::io::{Read, Seek, SeekFrom};
+    let mut f = std::fs::File::open(path).ok()?;
+    let len = f.metadata().ok()?.len();
+    f.seek(SeekFrom::Start(len.saturating_sub(4096))).ok()?;
+    let mut text = String::new();
+    f.read_to_string(&mut text).ok()?;
+    let lines: Vec<String> = text.lines().skip(1).map(str::to_string).collect();
+    Some(lines[lines.len().saturating_sub(n)..].to_vec())
+}
+
+/// Bytes of a file, or of the files under a directory.
+fn dir_bytes_of(path: &std::path::Path) -> u64 {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => dir_bytes(path),
+        Ok(m) => m.len(),
+        Err(_) => 0,
+    }
+}
+
 /// What one hour of the day measured.
 #[derive(Default)]
 struct HourFigures {
@@ -607,6 +651,9 @@ fn day() {
     let hwm = vm_hwm_mb().unwrap_or(f64::NAN);
     let rss = rss_mb().unwrap_or(f64::NAN);
     let session = dir_bytes(dir.path()) as f64 / 1e6;
+    if let Some(session_dir) = h.recorder.path() {
+        print_session_files(session_dir);
+    }
     println!(
         "  RSS at the end {rss:.1} MB (goal ≤ 150 MB: {}), max RSS (VmHWM) {hwm:.1} MB; session {session:.0} MB ({:.0} MB/h, the worst hour {worst_hour_mb:.1} MB, goal ≤ 450 every hour: {}); {samples_fed} samples, process cpu {cpu:.0} s, wall {:.0} s",
         if rss <= 150.0 { "met" } else { "NOT met" },
