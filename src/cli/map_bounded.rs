@@ -141,7 +141,23 @@ pub(super) fn two_passes(args: &Args, i: &Inputs<'_>, source: &dyn Source) -> an
         }
     })?;
     stages.end("pass 1 (read, sketch, copy)");
-    if let Some(why) = &first.unsettled {
+    let mut unsettled = first.judge.as_ref().and_then(|j| j.unsettled.clone());
+    let copy = spill.and_then(Spill::finish);
+    if first.checks_times
+        && unsettled.is_none()
+        && let Some(judge) = first.judge.as_ref().filter(|j| j.may_be_too_lenient())
+    {
+        unsettled = match &copy {
+            Some(file) => judged_by_the_whole_step(file, summary.samples, judge),
+            // No copy to read the times back from: the in-memory path judges them.
+            None => Some(
+                "its time step changes after its first block (no room for the copy that would judge it)"
+                    .into(),
+            ),
+        };
+        stages.end("times judged by the whole file's step");
+    }
+    if let Some(why) = &unsettled {
         eprintln!(
             "note: {}: {why}: the times need settling, so the recording is read whole",
             args.file.display()
@@ -181,7 +197,7 @@ pub(super) fn two_passes(args: &Args, i: &Inputs<'_>, source: &dyn Source) -> an
         .segment(&options);
     stages.end("segment the sketch");
     let mut pass = StripPass::new(&options, *i.correction, i.base, &seg);
-    match spill.and_then(Spill::finish) {
+    match copy {
         Some(file) => replay(&file, &mut pass).map_err(|e| {
             anyhow::anyhow!("reading back the samples' copy in the temporary directory: {e}")
         })?,
@@ -223,13 +239,12 @@ struct FirstPass {
     sketch: Option<SegmentSketch>,
     /// The typical step, from the first block, s.
     step_s: Option<f64>,
-    prev_t: Option<f64>,
-    unsettled: Option<String>,
-    /// Whether [`FirstPass::check_times`] looks at the times (a recording's, not a session's).
+    /// The times judged as they go by, by the first block's step (see [`TimeJudge`]).
+    judge: Option<TimeJudge>,
+    /// Whether the times are judged (a recording's, not a session's).
     checks_times: bool,
     /// Samples kept for the checks, evenly over the walk.
     kept: crate::numeric::EvenSketch<Sample>,
-    seen: usize,
 }
 
 impl FirstPass {
@@ -244,11 +259,9 @@ impl FirstPass {
             correction,
             sketch: None,
             step_s: None,
-            prev_t: None,
-            unsettled: None,
+            judge: None,
             checks_times: true,
             kept: crate::numeric::EvenSketch::new(2 * CHECK_SAMPLES),
-            seen: 0,
         }
     }
 
@@ -271,38 +284,20 @@ impl FirstPass {
         if self.step_s.is_none() {
             let times: Vec<f64> = b.samples.iter().map(|s| s.t).collect();
             let dt = crate::calib::quality::median_spacing_s(&times);
-            self.step_s = Some(if dt.is_finite() && dt > 0.0 { dt } else { 0.0 });
+            let step_s = if dt.is_finite() && dt > 0.0 { dt } else { 0.0 };
+            self.step_s = Some(step_s);
+            self.judge = Some(TimeJudge::new(step_s));
             self.sketch = Some(SegmentSketch::new(self.correction, self.rate_hz()));
         }
-        self.check_times(b.samples);
+        if self.checks_times
+            && let Some(judge) = &mut self.judge
+        {
+            judge.judge(b.samples.iter().map(|s| s.t));
+        }
         self.keep_for_checks(b.samples);
         if let Some(s) = &mut self.sketch {
             s.push(b.samples, b.markers);
         }
-    }
-
-    /// Notes the first time that the in-memory path would settle: not finite, behind the one
-    /// before by more than a step, or ahead by more than `time_rows`' jump.
-    fn check_times(&mut self, samples: &[Sample]) {
-        if self.unsettled.is_some() || !self.checks_times {
-            return;
-        }
-        let step = self.step_s.unwrap_or(0.0);
-        let jump = (100.0 * step).max(1.0);
-        for (k, s) in samples.iter().enumerate() {
-            let why = match self.prev_t {
-                _ if !s.t.is_finite() => Some("a time that is not a number"),
-                Some(p) if s.t < p - step => Some("a time that goes back"),
-                Some(p) if s.t - p > jump => Some("a jump in time"),
-                _ => None,
-            };
-            if let Some(why) = why {
-                self.unsettled = Some(format!("{why} (sample {})", self.seen + k + 1));
-                return;
-            }
-            self.prev_t = Some(s.t);
-        }
-        self.seen += samples.len();
     }
 
     /// Every k-th sample of the recording (counted across blocks, so the kept ones do not
@@ -313,9 +308,134 @@ impl FirstPass {
     }
 }
 
+/// A step counts as shorter than another when it is by more than this share of it: far more
+/// than the differences of two times leave (a time of 10⁴ s is exact to ≈ 2e-12 s, a step of
+/// 1/3000 s then to ≈ 1e-8 of itself), far less than any change of rate.
+const SHORTER_STEP: f64 = 1e-6;
+
+/// The times of a recording as the bounded path needs them (finite, forward, no jumps), judged
+/// as they go by with a typical step given: it notes the first time the in-memory path would
+/// settle (`survey::times`: not finite, behind the one before by more than a step, or ahead by
+/// more than its jump). It also counts the steps shorter than the step it judges by: the
+/// in-memory path judges by the whole file's typical step, which pass 1 knows only at the end,
+/// so where many steps are shorter than the first block's, the file may be judged too
+/// leniently and is judged again by the whole file's step ([`judged_by_the_whole_step`]).
+#[derive(Clone, Debug)]
+struct TimeJudge {
+    step_s: f64,
+    jump_s: f64,
+    prev_t: Option<f64>,
+    seen: usize,
+    unsettled: Option<String>,
+    steps: usize,
+    steps_shorter: usize,
+}
+
+impl TimeJudge {
+    fn new(step_s: f64) -> TimeJudge {
+        TimeJudge {
+            step_s,
+            jump_s: (crate::survey::times::JUMP_STEPS * step_s)
+                .max(crate::survey::times::MIN_JUMP_S),
+            prev_t: None,
+            seen: 0,
+            unsettled: None,
+            steps: 0,
+            steps_shorter: 0,
+        }
+    }
+
+    fn judge(&mut self, times: impl Iterator<Item = f64>) {
+        if self.unsettled.is_some() {
+            return;
+        }
+        let shorter_than_s = self.step_s * (1.0 - SHORTER_STEP);
+        for t in times {
+            let why = match self.prev_t {
+                _ if !t.is_finite() => Some("a time that is not a number"),
+                Some(p) if t < p - self.step_s => Some("a time that goes back"),
+                Some(p) if t - p > self.jump_s => Some("a jump in time"),
+                _ => None,
+            };
+            if let Some(why) = why {
+                self.unsettled = Some(format!("{why} (sample {})", self.seen + 1));
+                return;
+            }
+            if let Some(p) = self.prev_t {
+                let dt = t - p;
+                if dt > 0.0 {
+                    self.steps += 1;
+                    self.steps_shorter += usize::from(dt < shorter_than_s);
+                }
+            }
+            self.prev_t = Some(t);
+            self.seen += 1;
+        }
+    }
+
+    /// True when the whole file's typical step may be shorter than the one judged by: a
+    /// quarter of the steps or more are shorter. (The typical step is the median of steps taken
+    /// evenly over the file, so it can be shorter only when about half of all steps are; a
+    /// quarter leaves room for where the picks fall, and a regular file's steps, rounded to
+    /// its times' places, are not shorter than its median at all.)
+    fn may_be_too_lenient(&self) -> bool {
+        4 * self.steps_shorter >= self.steps.max(1)
+    }
+}
+
+/// Where pass 1 judged the times by its first block's step and the whole file's may be shorter
+/// ([`TimeJudge::may_be_too_lenient`]): the copy's times read back for the whole file's typical
+/// step (the in-memory path's: [`StepPicks`] over `samples`), and, when it is shorter, judged
+/// again by it. `Some(why)` when the in-memory path would settle a time; `None` when the copy
+/// cannot be read back (then pass 1's judgement stands, and the error comes with pass 2).
+fn judged_by_the_whole_step(
+    copy: &std::fs::File,
+    samples: usize,
+    first: &TimeJudge,
+) -> Option<String> {
+    let mut picks = crate::survey::times::StepPicks::new(samples);
+    spill::replay_times(copy, &mut |times| times.iter().for_each(|&t| picks.push(t))).ok()?;
+    let whole_step_s = picks.typical_step_s();
+    if !(whole_step_s > 0.0 && whole_step_s < first.step_s * (1.0 - SHORTER_STEP)) {
+        return None;
+    }
+    let mut judge = TimeJudge::new(whole_step_s);
+    spill::replay_times(copy, &mut |times| judge.judge(times.iter().copied())).ok()?;
+    judge.unsettled
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A regular recording's steps (its times' last bits aside) are not shorter than its first
+    /// block's: no second look. One whose rate doubles after its head has most of its steps
+    /// shorter: it is looked at again, and a stamp 1.5 short steps back is then seen.
+    #[test]
+    fn the_times_are_looked_at_again_only_where_the_steps_grow_shorter() {
+        let regular: Vec<f64> = (0..100_000).map(|i| 10_000.0 + i as f64 / 3000.0).collect();
+        let mut judge = TimeJudge::new(1.0 / 3000.0);
+        judge.judge(regular.iter().copied());
+        assert!(judge.unsettled.is_none());
+        assert!(!judge.may_be_too_lenient(), "{judge:?}");
+        let mut doubled: Vec<f64> = (0..40_000).map(|i| i as f64 / 1500.0).collect();
+        let from = doubled[doubled.len() - 1];
+        doubled.extend((1..=60_000).map(|i| from + i as f64 / 3000.0));
+        doubled[80_000] = doubled[79_999] - 1.5 / 3000.0;
+        let mut first = TimeJudge::new(1.0 / 1500.0);
+        first.judge(doubled.iter().copied());
+        assert!(
+            first.unsettled.is_none(),
+            "judged by the head's step it passes"
+        );
+        assert!(first.may_be_too_lenient(), "{first:?}");
+        let mut whole = TimeJudge::new(crate::survey::times::typical_step_s(&doubled));
+        whole.judge(doubled.iter().copied());
+        assert_eq!(
+            whole.unsettled.as_deref(),
+            Some("a time that goes back (sample 80001)")
+        );
+    }
 
     fn first_pass_kept(samples: &[Sample], block: usize) -> Vec<Sample> {
         let mut first = FirstPass::new(Some(100.0), None, Correction::IDENTITY);

@@ -12,10 +12,10 @@
 const LOOK_AHEAD: usize = 8;
 
 /// Typical steps a forward step may be before it is a jump.
-const JUMP_STEPS: f64 = 100.0;
+pub const JUMP_STEPS: f64 = 100.0;
 
 /// A forward step shorter than this is never a jump, s (a dropout of a second is walked on).
-const MIN_JUMP_S: f64 = 1.0;
+pub const MIN_JUMP_S: f64 = 1.0;
 
 /// What is wrong with one row's time.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -419,6 +419,44 @@ fn map_in_bounded_memory_hands_unsettled_times_to_the_in_memory_path() {
     assert!(out.contains(&format!("survey.csv:{}", mid + 1)), "{out}");
 }
 
+/// The bounded map judged the times by its first block's typical step: a recording whose
+/// head (longer than the readers' first block) runs at half the rate of the rest, every other
+/// row missing, had a stamp 1.5 steps back mapped without a word, where the in-memory map
+/// (judging by the whole file's typical step) leaves that row out and names its line. The
+/// bounded map is now judged by the whole file's step, and hands such a file to the in-memory
+/// path.
+#[test]
+fn map_in_bounded_memory_judges_times_by_the_whole_files_step_not_its_first_blocks() {
+    let rate_hz = 3000.0;
+    let w = Walk {
+        rate_hz,
+        ..Walk::seeded(25)
+    };
+    let f = Fixture::new(w, &[]);
+    let text_in = std::fs::read_to_string(f.path("survey.csv")).unwrap();
+    let mut lines: Vec<String> = text_in.lines().map(String::from).collect();
+    // The head's first 400,000 rows at every other row (≈ 7.5 MB at two steps apart): the
+    // first block's step is two of the file's.
+    assert!(lines.len() > 800_000, "{} rows", lines.len());
+    let head: Vec<String> = lines[1..400_001].iter().step_by(2).cloned().collect();
+    lines.splice(1..400_001, head);
+    // Well past the head, one stamp 1.5 steps behind the row before it.
+    let at = lines.len() * 3 / 4;
+    let t_before: f64 = lines[at - 1].split(',').next().unwrap().parse().unwrap();
+    let fields: Vec<&str> = lines[at].split(',').collect();
+    lines[at] = format!("{},{}", t_before - 1.5 / rate_hz, fields[1..].join(","));
+    std::fs::write(f.path("survey.csv"), lines.join("\n") + "\n").unwrap();
+    let line = format!("survey.csv:{}", at + 1);
+    let held = f.map("--calibration @cal.toml --in-memory");
+    assert!(held.status.success(), "{}", text(&held));
+    assert!(text(&held).contains(&line), "{}", text(&held));
+    let o = f.map("--calibration @cal.toml --bounded");
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert!(out.contains("read whole"), "{out}");
+    assert!(out.contains(&line), "{out}");
+}
+
 /// Seen: `map <(cat survey.csv)` (a pipe) or a FIFO lost the head of its input to the check
 /// of its layout, then read the rest as a survey: "a file without a header needs 3 (x,y,z) or
 /// 4 (t,x,y,z) columns, found 2", or, cut inside a row's first field, a survey without its

@@ -83,6 +83,25 @@ impl Spill {
 /// Pass 2 over the copy: every sample's values, in order, a step at a time; the next step is
 /// read while this one is binned.
 pub(super) fn replay(file: &File, pass: &mut StripPass<'_>) -> std::io::Result<()> {
+    replay_values(file, &mut |values| pass.push_values(values))
+}
+
+/// The copy's times, in order, a step at a time (for the time check by the whole file's step).
+pub(super) fn replay_times(file: &File, on_times: &mut dyn FnMut(&[f64])) -> std::io::Result<()> {
+    let mut times = Vec::new();
+    replay_values(file, &mut |values| {
+        times.clear();
+        times.extend(values.iter().map(|&(t, _)| t));
+        on_times(&times);
+    })
+}
+
+/// What takes each step of the copy read back: its samples' (time s, |B| nT).
+type OnValues<'a> = dyn FnMut(&[(f64, f64)]) + 'a;
+
+/// Every sample's (time, |B|) in the copy, in order, a step at a time; the next step is read
+/// while `on_values` takes this one.
+fn replay_values(file: &File, on_values: &mut OnValues<'_>) -> std::io::Result<()> {
     let direct = set_direct(file, true);
     std::thread::scope(|scope| {
         let (to_pass, steps) = sync_channel::<std::io::Result<Step>>(1);
@@ -96,7 +115,7 @@ pub(super) fn replay(file: &File, pass: &mut StripPass<'_>) -> std::io::Result<(
                 let (t, total) = p.split_at(8);
                 (f64_of(t), f64_of(total))
             }));
-            pass.push_values(&values);
+            on_values(&values);
             // The reader may have stopped at the end: then the step is not needed back.
             let _ = give_back.try_send(step);
         }
