@@ -66,6 +66,7 @@ pub mod simulate;
 mod spool;
 mod streamed;
 pub mod study;
+mod time_order;
 pub mod tui;
 
 #[derive(Debug, Parser)]

@@ -7,6 +7,7 @@
 //! re-fits from its moments without re-reading old samples. Both answer in the types of
 //! `report`.
 
+pub mod axis_units;
 pub mod calibration;
 pub mod compensated;
 mod compensated_passes;
@@ -46,4 +47,6 @@ pub use passes::{SamplePasses, SlicePasses};
 pub use pipeline::calibrate;
 pub use pipeline_passes::calibrate_in_passes;
 pub use quality::Quality;
-pub use report::{CalibOptions, CalibReport, LeftOut, LeftOutReason, Normalize, PerSpin};
+pub use report::{
+    CalibOptions, CalibReport, LeftOut, LeftOutReason, Normalize, PerSpin, TurnRatesFrom,
+};

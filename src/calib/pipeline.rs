@@ -167,6 +167,7 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
         observability,
         per_spin: Vec::new(),
         warnings: Vec::new(),
+        turn_rates: screen.turn_rates,
     };
     if report.fit_quality.poor && !options.accept_poor_fit {
         return Err(CalibError::PoorFit {

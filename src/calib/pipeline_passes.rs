@@ -37,7 +37,8 @@ use super::pipeline::{
 use super::quality::SpacingPicks;
 use super::refine::MAX_REFINE_POINTS;
 use super::report::{
-    CalibOptions, CalibReport, LeftOutReason, add_left_out, push_left_out, warnings_for,
+    CalibOptions, CalibReport, LeftOutReason, TurnRatesFrom, add_left_out, push_left_out,
+    warnings_for,
 };
 use super::screen::{
     DynamicsPlan, PLAUSIBILITY_POINTS, Plausibility, ScreenFeed, Screening, cheap_rate_step,
@@ -239,8 +240,10 @@ pub fn calibrate_in_passes(
         let mut found = screen_pass(src, &stage, n, limit, lead.as_ref());
         let mut notes = Vec::new();
         let gaps = found.gaps;
+        let mut turn_rates = TurnRatesFrom::Stamps;
         if gaps * 2 > n {
             // Most spacings are off the median: take the samples as evenly spaced instead.
+            turn_rates = TurnRatesFrom::RowOrder;
             setup.check_gaps = false;
             stage.dynamics = Some(setup);
             found = screen_pass(src, &stage, n, limit, lead.as_ref());
@@ -257,6 +260,7 @@ pub fn calibrate_in_passes(
             keep: Vec::new(),
             median_rate_deg_s: median_rate.to_degrees(),
             notes,
+            turn_rates,
         };
         let mask = Mask {
             limit: Some(limit),
@@ -273,6 +277,7 @@ pub fn calibrate_in_passes(
             keep: Vec::new(),
             median_rate_deg_s: median(&rates).to_degrees(),
             notes: time_base_notes(dt_s, options),
+            turn_rates: TurnRatesFrom::NotUsed,
         };
         (screen, points, 0, Mask::default())
     };
@@ -433,6 +438,7 @@ pub fn calibrate_in_passes(
         observability,
         per_spin: Vec::new(),
         warnings: Vec::new(),
+        turn_rates: screen.turn_rates,
     };
     if report.fit_quality.poor && !options.accept_poor_fit {
         return Err(CalibError::PoorFit {

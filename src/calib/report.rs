@@ -203,6 +203,24 @@ pub struct CalibReport {
     /// With several spins united (the TUI's `a`): each spin's residual alone and united.
     pub per_spin: Vec<PerSpin>,
     pub warnings: Vec<String>,
+    /// Where the smear compensation took its turn rates from: the front ends judge the
+    /// file's time order by it (rows out of order or sharing stamps cannot give turn rates
+    /// taken along the rows).
+    pub turn_rates: TurnRatesFrom,
+}
+
+/// Where the dynamics' turn rates (and the derivatives the smear is undone by) came from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TurnRatesFrom {
+    /// No smear was worth undoing: the time stamps gave only the median turn rate shown.
+    #[default]
+    NotUsed,
+    /// The time stamps, each derivative window checked for gaps (windows over a gap, a step
+    /// back or a repeated stamp left out).
+    Stamps,
+    /// The rows' order at the median spacing: most spacings were off the median (coarse or
+    /// jittery stamps of a converter taken to run steadily), so the stamps were not used.
+    RowOrder,
 }
 
 /// One spin of a united fit: its residual alone (None: refused alone) and under the union.

@@ -10,7 +10,7 @@ use super::filter_model::{FilterLead, FilterModel, chain_bias_nt, rate_for_chain
 use super::fit::Ellipsoid;
 use super::moments::{Frame, Moments};
 use super::parallel::{PASS_CHUNK, map_chunks};
-use super::report::{CalibOptions, LeftOut, LeftOutReason, push_left_out};
+use super::report::{CalibOptions, LeftOut, LeftOutReason, TurnRatesFrom, push_left_out};
 use super::thin::thinned;
 use crate::numeric::robust::median;
 use crate::sample::{Sample, norm3};
@@ -313,6 +313,8 @@ pub(super) struct Screening {
     pub(super) median_rate_deg_s: f64,
     /// Things the surveyor should know about the time base.
     pub(super) notes: Vec<String>,
+    /// Where the turn rates came from (for the front ends' judgement of time order).
+    pub(super) turn_rates: TurnRatesFrom,
 }
 
 /// Decides whether the smear is worth compensating, measures turn rates, and leaves out what
@@ -338,13 +340,16 @@ pub(super) fn screen_dynamics(
             keep,
             median_rate_deg_s: median(&rates).to_degrees(),
             notes: time_base_notes(dt_s, options),
+            turn_rates: TurnRatesFrom::NotUsed,
         });
     }
     let centre = first.centre_nt;
     let mut d = spin_dynamics(finite, dt_s, half, true, centre);
     let mut notes = Vec::new();
+    let mut turn_rates = TurnRatesFrom::Stamps;
     let gaps = d.known.iter().filter(|k| !**k).count();
     if gaps * 2 > finite.len() {
+        turn_rates = TurnRatesFrom::RowOrder;
         // Most spacings are off the median: coarse (e.g. millisecond) or jittery stamps of a
         // converter that runs steadily. Take the samples as evenly spaced instead.
         d = spin_dynamics(finite, dt_s, half, false, centre);
@@ -371,6 +376,7 @@ pub(super) fn screen_dynamics(
         second: d.second,
         keep,
         notes,
+        turn_rates,
     })
 }
 

@@ -49,6 +49,19 @@ pub enum UnitsRefused {
         "readings in counts are scaled to nT by a known field: pass --field NT, or --lat, --lon and --date for the World Magnetic Model's"
     )]
     CountsNeedField,
+    /// One axis reads a power of ten `factor` off the other two, and only with it scaled
+    /// back is |B| a field's steady magnitude (see [`super::axis_units`]).
+    #[error("{}", super::axis_units::one_axis_sentence(*.axis, *.factor, *.spread_pct, *.spread_scaled_pct))]
+    OneAxisOff {
+        /// 0 = x.
+        axis: usize,
+        /// What the axis's readings are to be multiplied by to match the others (1000: the
+        /// axis in µT beside two in nT; 0.001: the other way about).
+        factor: f64,
+        /// The spread of |B| as read and with the axis scaled, % of its median.
+        spread_pct: f64,
+        spread_scaled_pct: f64,
+    },
     /// Nothing to judge by (no reading, or only zeros and non-numbers).
     #[error("the readings' magnitude is {0}: not a field a sensor measures")]
     NoMagnitude(f64),

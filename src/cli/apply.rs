@@ -125,7 +125,8 @@ struct Plan<'a> {
 
 /// The input: read whole and checked (small files, pipes), or a file streamed on each pass.
 enum Input {
-    Whole(Recording),
+    /// The recording and its rows' time order.
+    Whole(Recording, crate::io::readers::TimeOrder),
     Stream,
 }
 
@@ -139,7 +140,8 @@ fn load(plan: &Plan) -> anyhow::Result<Input> {
     for w in super::common::calibration_fits(plan.cal, &rec)? {
         eprintln!("warning: {w}");
     }
-    Ok(Input::Whole(rec))
+    let order = crate::io::readers::TimeOrder::of(&rec);
+    Ok(Input::Whole(rec, order))
 }
 
 /// One pass over the input: every row corrected and checked, and written to `out` when given;
@@ -151,7 +153,10 @@ fn pass(
     report: bool,
 ) -> anyhow::Result<usize> {
     match input {
-        Input::Whole(rec) => {
+        Input::Whole(rec, order) => {
+            // Known before a row is written: a window the stamps cannot count is refused
+            // with nothing written.
+            told_order(plan, order, report)?;
             let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
             let len = plan.window_s.map(|w| window_len(&times, w));
             let mut run = Run::new(plan, out, len);
@@ -175,9 +180,25 @@ fn pass(
             // What a whole read would have said before correcting: the rows left out, the
             // time faults, the units and how the calibration fits.
             checks.conclude_for(plan.read, plan.cal, &info, report)?;
+            // Known at the end: a refusal here leaves nothing, as the units' does.
+            told_order(plan, checks.order(), report)?;
             Ok(run.rows)
         }
     }
+}
+
+/// The rows' time order judged (`cli::time_order`): a refusal, or the warning printed when
+/// `report`.
+fn told_order(
+    plan: &Plan,
+    order: &crate::io::readers::TimeOrder,
+    report: bool,
+) -> anyhow::Result<()> {
+    let note = super::time_order::judge_apply(order, plan.file, plan.window_s)?;
+    if report && let Some(n) = note {
+        eprintln!("warning: {n}");
+    }
+    Ok(())
 }
 
 /// One corrected row.

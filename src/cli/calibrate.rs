@@ -139,15 +139,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let read = args.input.read_options(&profile)?;
     let normalize = normalisation(&args)?;
     let expected_nt = super::common::spin_units_field(&read, &normalize)?;
-    let spins = read_spins(&args, &read, expected_nt)?;
+    let (spins, orders) = read_spins(&args, &read, expected_nt)?;
     let mut options = CalibOptions::for_profile(&profile);
     options.normalize = normalize;
     options.window_s = window_s;
     if args.plain {
         options = options.plain_algebraic();
     }
-    let (report, union) = fit_checked(&args, spins, &options)
-        .with_context(|| format!("nothing was written to {}", args.output.display()))?;
+    let nothing_written = || format!("nothing was written to {}", args.output.display());
+    let (mut report, union) = fit_checked(&args, spins, &options).with_context(nothing_written)?;
+    // The files' time order judged by where the fit took its turn rates from: refused before
+    // anything is written, or said in the report (see `cli::time_order`).
+    let named: Vec<(&std::path::Path, &crate::io::readers::TimeOrder)> = args
+        .files
+        .iter()
+        .map(|f| f.as_path())
+        .zip(orders.iter())
+        .collect();
+    let order_notes =
+        super::time_order::judge_calibration(&named, &report).with_context(nothing_written)?;
+    report.warnings.extend(order_notes);
     let mut cal = report.to_calibration(&profile, &args.serial, &utc_now_rfc3339());
     cal.units = Some(read.units);
     if union.as_ref().is_some_and(|u| u.differs()) {
@@ -179,7 +190,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         eprintln!("kept in the history: {}", k.display());
     }
     if args.json {
-        say!("{}", report_json(&report, &args.output));
+        say!("{}", report_json(&report, &args.output, &named));
     } else {
         say_part!("{}", report_text(&report, &profile.model, args.files.len()));
         if let Some(u) = &union {
@@ -197,22 +208,27 @@ enum Spins {
     Spooled(super::calibrate_stream::Spool),
 }
 
+/// The spins, and each file's time order (counted as it was read: the same whole, joined or
+/// spooled).
 fn read_spins(
     args: &Args,
     read: &crate::io::readers::ReadOptions,
     expected_nt: Option<f64>,
-) -> anyhow::Result<Spins> {
+) -> anyhow::Result<(Spins, Vec<crate::io::readers::TimeOrder>)> {
     if let ([one], false) = (args.files.as_slice(), args.in_memory)
-        && let Some(spool) =
+        && let Some((spool, order)) =
             super::calibrate_stream::spool_spin(one, read, expected_nt, args.spool_min_bytes)?
     {
-        return Ok(Spins::Spooled(spool));
+        return Ok((Spins::Spooled(spool), vec![order]));
     }
     let mut spins = Vec::new();
+    let mut orders = Vec::new();
     for f in &args.files {
-        spins.push(read_spin(f, read, expected_nt, args.in_memory)?.samples);
+        let rec = read_spin(f, read, expected_nt, args.in_memory)?;
+        orders.push(crate::io::readers::TimeOrder::of(&rec));
+        spins.push(rec.samples);
     }
-    Ok(Spins::Held(spins))
+    Ok((Spins::Held(spins), orders))
 }
 
 /// The most samples a spin is read to, as the blocked reader's limit
@@ -515,7 +531,11 @@ fn histogram_text(r: &CalibReport) -> String {
     s
 }
 
-fn report_json(r: &CalibReport, output: &std::path::Path) -> String {
+fn report_json(
+    r: &CalibReport,
+    output: &std::path::Path,
+    orders: &[(&std::path::Path, &crate::io::readers::TimeOrder)],
+) -> String {
     let q = |q: &crate::calib::Quality| {
         serde_json::json!({
             "mean_nt": q.mean_nt, "ptp_nt": q.ptp_nt, "variance_nt2": q.variance_nt2,
@@ -547,6 +567,12 @@ fn report_json(r: &CalibReport, output: &std::path::Path) -> String {
         "observability_pct": 100.0 * r.observability.ratio,
         "residual_histogram": {"start_nt": r.residual_histogram.start_nt, "bin_nt": r.residual_histogram.bin_nt, "counts": r.residual_histogram.counts},
         "warnings": r.warnings,
+        // Each file's time order (steps back, repeated stamps, rows written twice).
+        "time_order": orders.iter().map(|(f, o)| {
+            let mut v = o.to_json();
+            v["file"] = serde_json::json!(f.display().to_string());
+            v
+        }).collect::<Vec<_>>(),
     })
     .to_string()
 }

@@ -93,7 +93,7 @@ pub(super) fn spool_spin(
     read: &ReadOptions,
     expected_nt: Option<f64>,
     min_bytes: u64,
-) -> anyhow::Result<Option<Spool>> {
+) -> anyhow::Result<Option<(Spool, crate::io::readers::TimeOrder)>> {
     let Some(stream) = open_stream(path, read, min_bytes)? else {
         return Ok(None);
     };
@@ -133,12 +133,12 @@ pub(super) fn spool_spin(
     };
     // The units, judged on the thinned readings a whole read judges them on.
     let mut picks = crate::calib::thin::thinned(len, super::common::TYPICAL_POINTS).peekable();
-    let mut magnitudes = Vec::new();
+    let mut readings = Vec::new();
     let mut i = 0usize;
     spool.pass(&mut |block| {
         for s in block {
             if picks.peek() == Some(&i) {
-                magnitudes.push(crate::sample::norm3(s.raw));
+                readings.push(s.raw);
                 picks.next();
             }
             i += 1;
@@ -147,9 +147,8 @@ pub(super) fn spool_spin(
     if let Some(e) = spool.take_error() {
         return Err(spool_error(e));
     }
-    let typical_nt = crate::numeric::robust::median(&magnitudes);
-    super::common::check_units_of(typical_nt, path, read, expected_nt)?;
-    Ok(Some(spool))
+    super::common::check_units_on(&readings, path, read, expected_nt)?;
+    Ok(Some((spool, checks.order().clone())))
 }
 
 #[cfg(test)]

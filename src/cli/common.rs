@@ -144,27 +144,49 @@ pub(super) fn report_reading_notes(rec: &Recording, options: &ReadOptions) {
     }
 }
 
-/// The typical raw |B| of a recording, nT as read: the median, so a few glitches (or a
-/// reading near f64's limit) do not decide it; of a thinned set of a long recording (the
-/// check's bounds are factors of units apart: a copy of every |B| would be 8 bytes a sample).
-fn typical_magnitude_nt(rec: &Recording) -> f64 {
-    let m: Vec<f64> = crate::calib::thin::thinned(rec.samples.len(), TYPICAL_POINTS)
-        .map(|i| crate::sample::norm3(rec.samples[i].raw))
-        .collect();
-    crate::numeric::robust::median(&m)
-}
-
 /// Readings the typical |B| is the median of, at most (about).
 pub const TYPICAL_POINTS: usize = 200_000;
 
 /// Refuses a recording whose readings are not in the units assumed (see
-/// [`crate::calib::units`]), naming the file and the likely unit.
+/// [`crate::calib::units`]), naming the file and the likely unit; or whose one axis is in
+/// another unit than the other two ([`crate::calib::axis_units`]). Judged on a thinned set
+/// of a long recording (the checks' bounds are factors of units apart: a copy of every
+/// reading would be 24 bytes a sample).
 pub fn check_units(
     rec: &Recording,
     options: &ReadOptions,
     expected_nt: Option<f64>,
 ) -> anyhow::Result<()> {
-    check_units_of(typical_magnitude_nt(rec), &rec.path, options, expected_nt)
+    let picks: Vec<[f64; 3]> = crate::calib::thin::thinned(rec.samples.len(), TYPICAL_POINTS)
+        .map(|i| rec.samples[i].raw)
+        .collect();
+    check_units_on(&picks, &rec.path, options, expected_nt)
+}
+
+/// [`check_units`] of the readings `picks` (`thin::thinned(n, TYPICAL_POINTS)` of a
+/// recording's, or a streamed file's same picks): the typical |B| is their median (so a few
+/// glitches, or a reading near f64's limit, do not decide it), then each axis against the
+/// other two.
+pub fn check_units_on(
+    picks: &[[f64; 3]],
+    path: &Path,
+    options: &ReadOptions,
+    expected_nt: Option<f64>,
+) -> anyhow::Result<()> {
+    let m: Vec<f64> = picks.iter().map(|&h| crate::sample::norm3(h)).collect();
+    check_units_of(
+        crate::numeric::robust::median(&m),
+        path,
+        options,
+        expected_nt,
+    )?;
+    // Counts are scaled per axis by the fit itself; the units of a physical reading are the
+    // same for all three axes, so one a power of ten off the others is a wrong column.
+    if options.units.is_physical() {
+        crate::calib::axis_units::check_axis_units(picks)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    }
+    Ok(())
 }
 
 /// [`check_units`] of a recording whose typical |B| (the median over

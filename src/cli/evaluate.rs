@@ -143,6 +143,7 @@ fn evaluate_whole(
         samples: rec.samples.len(),
         raw: quality_with(&rec.samples, &identity, window_s),
         corrected: quality_with(&rec.samples, &cal.correction(), window_s),
+        order: crate::io::readers::TimeOrder::of(&rec),
     })
 }
 
@@ -186,12 +187,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Some(e) => e,
             None => evaluate_whole(f, &read, &cal, window_s)?,
         };
-        rows.push((f.display().to_string(), e.samples, e.raw, e.corrected));
+        // The figures hold for the rows as they come; what their time order means is said
+        // (`cli::time_order`), on stderr and in the JSON row.
+        let note = super::time_order::note_for_evaluate(&e.order, f, window_s);
+        if let Some(n) = &note {
+            eprintln!("warning: {n}");
+        }
+        rows.push((f.display().to_string(), e, note));
     }
     if args.json {
         let v: Vec<_> = rows
             .iter()
-            .map(|(f, n, raw, cor)| serde_json::json!({"file": f, "samples": n, "raw": quality_json(raw), "corrected": quality_json(cor)}))
+            .map(|(f, e, note)| serde_json::json!({"file": f, "samples": e.samples, "raw": quality_json(&e.raw), "corrected": quality_json(&e.corrected), "warnings": note.iter().collect::<Vec<_>>(), "time_order": e.order.to_json()}))
             .collect();
         say!("{}", serde_json::Value::Array(v));
     } else {
@@ -200,10 +207,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "samples", "raw p-p", "p-p [nT]", "variance [nT²]", "std [nT]", "p-p avg"
         );
         say!("{}", table_row("file", &header));
-        for (f, n, raw, cor) in &rows {
+        for (f, e, _) in &rows {
+            let (raw, cor) = (&e.raw, &e.corrected);
             let figures = format!(
                 "{:>9} {:>12.2} {:>12.3} {:>14.4} {:>14.4} {:>12.3}",
-                n, raw.ptp_nt, cor.ptp_nt, cor.variance_nt2, cor.std_nt, cor.ptp_avg_nt
+                e.samples, raw.ptp_nt, cor.ptp_nt, cor.variance_nt2, cor.std_nt, cor.ptp_avg_nt
             );
             say!("{}", table_row(f, &figures));
         }

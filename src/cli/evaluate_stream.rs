@@ -31,6 +31,8 @@ pub(super) struct Evaluated {
     pub samples: usize,
     pub raw: Quality,
     pub corrected: Quality,
+    /// The rows' time order, counted as they were read.
+    pub order: crate::io::readers::TimeOrder,
 }
 
 /// The figures of a regular file of at least `min_bytes`, streamed; `None` for any other input
@@ -84,6 +86,7 @@ pub(super) fn evaluate_streamed(
         samples: n,
         raw: raw.quality(),
         corrected: corrected.quality(),
+        order: checks.order().clone(),
     }))
 }
 

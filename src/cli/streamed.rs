@@ -79,6 +79,10 @@ pub(crate) struct StreamChecks {
     /// The times kept for the time check at the end (None: no time column, or the caller
     /// judges the times itself, on the samples it holds).
     times: Option<times::StreamTimes>,
+    /// The rows' time order, counted as they go by (the same count a whole read makes with
+    /// `TimeOrder::of`); nothing for a file without a time column.
+    order: crate::io::readers::TimeOrder,
+    has_time: bool,
     bad_shown: Vec<BadRow>,
     bad_total: usize,
     faults_shown: Vec<String>,
@@ -92,6 +96,8 @@ impl StreamChecks {
             times: info
                 .has_time
                 .then(|| times::StreamTimes::new(info.path.clone())),
+            order: Default::default(),
+            has_time: info.has_time,
             bad_shown: Vec::new(),
             bad_total: 0,
             faults_shown: Vec::new(),
@@ -118,9 +124,19 @@ impl StreamChecks {
         self.bad_shown
             .extend(part.bad_rows.iter().take(room).cloned());
         self.sketch.offer_all(&part.samples);
+        if self.has_time {
+            for (k, s) in part.samples.iter().enumerate() {
+                self.order.push(s.t, s.raw, part.lines.line_of(k));
+            }
+        }
         if let Some(t) = self.times.as_mut() {
             t.add(part);
         }
+    }
+
+    /// The time order of the rows added so far.
+    pub(crate) fn order(&self) -> &crate::io::readers::TimeOrder {
+        &self.order
     }
 
     /// Judges the times kept, by the whole file's typical step: the file has ended.

@@ -29,6 +29,7 @@ mod session_odd_files;
 mod simulate;
 mod study;
 mod support_selftest;
+mod time_order;
 mod tui_cli;
 mod tui_kill;
 mod units;

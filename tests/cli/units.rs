@@ -355,3 +355,70 @@ fn a_file_without_a_time_column_is_not_told_to_drop_its_t_column() {
     assert!(!all.contains("drop the column"), "{all}");
     assert!(all.contains("--rate"), "{all}");
 }
+
+/// One axis in µT beside two in nT (x, y ~ 20,000, z ~ −40): the |B| of the readings as read
+/// is still in the Earth band (it is x and y's alone), and it passed. On a spin the |B| as
+/// read swings from nothing to the field as the sensor turns, and with z ×1000 it is steady:
+/// refused, naming the axis, by every command that reads raw readings.
+#[test]
+fn one_axis_in_microtesla_beside_two_in_nanotesla_is_refused() {
+    use crate::support::disorder::rescale_axis;
+    use crate::support::site::{Site, s};
+    let site = Site::new();
+    let (spin, cal) = site.spin_and_calibration();
+    let bad = site.path("z_in_ut.csv");
+    std::fs::copy(&spin, &bad).unwrap();
+    rescale_axis(&bad, 2, 1000.0);
+    let out = site.path("out.toml");
+    let why = "z reads about 1000 times less than x and y";
+    let o = site.run(&["calibrate", s(&bad), "--sensor", "mag649", "-o", s(&out)]);
+    assert_fails_saying(&o, why);
+    assert_fails_saying(&o, "z in µT");
+    assert!(!out.exists());
+    let applied = site.path("applied.csv");
+    let o = site.run(&site.apply_args(&cal, &bad, &applied));
+    assert_fails_saying(&o, why);
+    assert!(!applied.exists());
+    let o = site.run(&[
+        "evaluate",
+        s(&bad),
+        "--calibration",
+        s(&cal),
+        "--sensor",
+        "mag649",
+    ]);
+    assert_fails_saying(&o, why);
+}
+
+/// A walk with the sensor held level, its y axis across the field: y reads near 0 nT (a sway
+/// of ±30 nT) beside x and z in the tens of thousands. Small values are no evidence of a unit:
+/// |B| as read is steady, as a field's magnitude is. It passes.
+#[test]
+fn a_walk_held_level_with_an_axis_near_zero_passes() {
+    use crate::support::site::{Site, s};
+    let site = Site::new();
+    let (_, cal) = site.spin_and_calibration();
+    let walk = site.path("walk.csv");
+    let mut text = String::from("t,x,y,z\n");
+    for i in 0..6000 {
+        let t = i as f64 / 100.0;
+        let anomaly = 40.0 * (-(((t % 10.0) - 5.0) / 0.8).powi(2)).exp();
+        let x = 20_000.0 + 0.3 * anomaly;
+        let y = 30.0 * (t * 1.7).sin();
+        let z = 40_000.0 + anomaly;
+        text.push_str(&format!("{t},{x},{y},{z}\n"));
+    }
+    std::fs::write(&walk, text).unwrap();
+    let out = site.path("out.csv");
+    let o = site.run(&site.apply_args(&cal, &walk, &out));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = site.run(&[
+        "evaluate",
+        s(&walk),
+        "--calibration",
+        s(&cal),
+        "--sensor",
+        "mag649",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

@@ -9,6 +9,7 @@
 
 pub mod cmd;
 pub mod data;
+pub mod disorder;
 pub mod esri;
 pub mod fixtures;
 pub mod gnss;

@@ -10,6 +10,7 @@
 mod block;
 pub(crate) use block::shrank_reason;
 mod layout;
+pub mod order;
 pub mod pass_check;
 mod recording;
 mod rows;
@@ -17,6 +18,7 @@ mod stream;
 mod stream_blocks;
 
 pub use crate::io::decimal::parse_f64;
+pub use order::TimeOrder;
 pub use recording::{BadRow, RateFrom, ReadError, ReadOptions, Recording};
 pub use stream::{RowStream, STREAM_STEP_BYTES, StreamError, StreamInfo, open_stream};
 pub use stream_blocks::{SampleBlock, StreamSummary, can_stream, stream_recording};
