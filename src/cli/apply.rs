@@ -125,8 +125,7 @@ struct Plan<'a> {
 
 /// The input: read whole and checked (small files, pipes), or a file streamed on each pass.
 enum Input {
-    /// The recording and its rows' time order.
-    Whole(Recording, crate::io::readers::TimeOrder),
+    Whole(Recording),
     Stream,
 }
 
@@ -140,8 +139,7 @@ fn load(plan: &Plan) -> anyhow::Result<Input> {
     for w in super::common::calibration_fits(plan.cal, &rec)? {
         eprintln!("warning: {w}");
     }
-    let order = crate::io::readers::TimeOrder::of(&rec);
-    Ok(Input::Whole(rec, order))
+    Ok(Input::Whole(rec))
 }
 
 /// One pass over the input: every row corrected and checked, and written to `out` when given;
@@ -153,10 +151,11 @@ fn pass(
     report: bool,
 ) -> anyhow::Result<usize> {
     match input {
-        Input::Whole(rec, order) => {
+        Input::Whole(rec) => {
             // Known before a row is written: a window the stamps cannot count is refused
-            // with nothing written.
-            told_order(plan, order, report)?;
+            // with nothing written (one scan of the held rows, each pass: cheaper than
+            // keeping it beside them).
+            told_order(plan, &crate::io::readers::TimeOrder::of(rec), report)?;
             let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
             let len = plan.window_s.map(|w| window_len(&times, w));
             let mut run = Run::new(plan, out, len);
