@@ -152,6 +152,10 @@ fn pass(
 ) -> anyhow::Result<usize> {
     match input {
         Input::Whole(rec) => {
+            // Known before a row is written: a window the stamps cannot count is refused
+            // with nothing written (one scan of the held rows, each pass: cheaper than
+            // keeping it beside them).
+            told_order(plan, &crate::io::readers::TimeOrder::of(rec), report)?;
             let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
             let len = plan.window_s.map(|w| window_len(&times, w));
             let mut run = Run::new(plan, out, len);
@@ -175,9 +179,25 @@ fn pass(
             // What a whole read would have said before correcting: the rows left out, the
             // time faults, the units and how the calibration fits.
             checks.conclude_for(plan.read, plan.cal, &info, report)?;
+            // Known at the end: a refusal here leaves nothing, as the units' does.
+            told_order(plan, checks.order(), report)?;
             Ok(run.rows)
         }
     }
+}
+
+/// The rows' time order judged (`cli::time_order`): a refusal, or the warning printed when
+/// `report`.
+fn told_order(
+    plan: &Plan,
+    order: &crate::io::readers::TimeOrder,
+    report: bool,
+) -> anyhow::Result<()> {
+    let note = super::time_order::judge_apply(order, plan.file, plan.window_s)?;
+    if report && let Some(n) = note {
+        eprintln!("warning: {n}");
+    }
+    Ok(())
 }
 
 /// One corrected row.
