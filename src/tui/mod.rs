@@ -11,6 +11,7 @@ pub mod keys;
 pub mod offer;
 pub mod plug;
 pub mod plug_gnss;
+pub mod plug_survey;
 pub mod ports;
 pub mod resume;
 pub mod run;
