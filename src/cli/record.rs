@@ -572,13 +572,8 @@ fn headers_read(n: u64) -> String {
 }
 
 fn set_counts(session: &mut Session, base: &SessionCounts, s: &SourceStats) {
-    let c = &mut session.meta_mut().counts;
-    c.malformed = base.malformed + s.malformed;
-    c.partial = base.partial + s.partial;
-    c.non_finite = base.non_finite + s.non_finite;
-    c.saturated = base.saturated + s.saturated;
-    c.dropped = base.dropped + s.dropped;
-    c.headers = base.headers + s.headers;
+    let run = crate::io::session::SourceLines::from(s);
+    session.meta_mut().counts.set_source_lines(base, &run);
 }
 
 fn print_status(elapsed: Duration, s: &SourceStats, samples: u64, lost: bool) {

@@ -134,11 +134,19 @@ pub fn session_offer(data: &DataDir) -> Option<SessionOffer> {
     let strips = read_walk_events(&dir)
         .ok()
         .map(|w| (w.strips.len(), w.plan.strips));
+    // The counts are the files' (a kill leaves session.toml's behind them): the sample rows
+    // are counted, not parsed, and every count session.toml had otherwise is said.
+    let mut counts = meta.counts.clone();
+    let recounted = match crate::io::session::file_counts(&dir) {
+        Ok(files) => crate::io::session::agree_with_files(&mut counts, &files),
+        Err(e) => vec![format!("not counted ({e}): session.toml's counts shown")],
+    };
     Some(SessionOffer {
         created_utc: meta.created_utc,
         screen: meta.stage.map(|s| s.screen).unwrap_or_default(),
         strips,
-        samples: meta.counts.samples,
+        samples: counts.samples,
+        recounted,
         dir,
     })
 }

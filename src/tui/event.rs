@@ -32,6 +32,19 @@ pub struct SourceStatus {
     pub headers: u64,
 }
 
+impl From<&SourceStatus> for crate::io::session::SourceLines {
+    fn from(st: &SourceStatus) -> Self {
+        crate::io::session::SourceLines {
+            malformed: st.malformed,
+            partial: st.partial,
+            non_finite: st.non_finite,
+            saturated: st.saturated,
+            dropped: st.drops,
+            headers: st.headers,
+        }
+    }
+}
+
 /// Something that happened outside the app.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Event {

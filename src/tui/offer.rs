@@ -19,7 +19,11 @@ pub struct SessionOffer {
     pub screen: String,
     /// Strips kept and planned, when a walk was begun.
     pub strips: Option<(usize, usize)>,
+    /// Samples in `samples.csv`.
     pub samples: u64,
+    /// The counts `session.toml` had otherwise than the files (`samples 100 → 150
+    /// (samples.csv)`): the files' are taken, and the offer says so.
+    pub recounted: Vec<String>,
 }
 
 /// A calibration of this sensor's serial from the profiles store.
@@ -70,18 +74,27 @@ impl Offer {
                         s.screen
                     ),
                 };
+                let mut body = vec![format!(
+                    "{} (started {}, {} samples).",
+                    s.dir.display(),
+                    s.created_utc,
+                    s.samples
+                )];
+                if !s.recounted.is_empty() {
+                    // Never silently: session.toml was behind (a kill) or had lost its counts.
+                    body.push(format!(
+                        "Its {}: {}.",
+                        crate::io::session::COUNTS_NOTE,
+                        s.recounted.join(", ")
+                    ));
+                }
+                body.push(walk);
+                body.push(
+                    "A new session leaves it as it is (fluxmap tui --resume DIR later).".into(),
+                );
                 Question {
                     title: "Resume the unfinished session?".into(),
-                    body: vec![
-                        format!(
-                            "{} (started {}, {} samples).",
-                            s.dir.display(),
-                            s.created_utc,
-                            s.samples
-                        ),
-                        walk,
-                        "A new session leaves it as it is (fluxmap tui --resume DIR later).".into(),
-                    ],
+                    body,
                     answers: vec![
                         ("y", "resume".into()),
                         ("n", "new session".into()),

@@ -288,12 +288,7 @@ impl Recorder for SessionRecorder {
         };
         let c = &mut s.meta_mut().counts;
         let before = c.clone();
-        c.malformed = base.malformed + st.malformed;
-        c.partial = base.partial + st.partial;
-        c.non_finite = base.non_finite + st.non_finite;
-        c.saturated = base.saturated + st.saturated;
-        c.dropped = base.dropped + st.drops;
-        c.headers = base.headers + st.headers;
+        c.set_source_lines(base, &crate::io::session::SourceLines::from(st));
         let changed = *c != before;
         let due = self
             .counts_saved_at

@@ -24,6 +24,7 @@ mod profiles;
 mod record;
 mod record_gnss;
 mod record_serial;
+mod resume_counts;
 mod session_files;
 mod session_odd_files;
 mod simulate;

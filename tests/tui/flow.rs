@@ -188,6 +188,7 @@ fn offers() -> [fluxmap::tui::offer::Offer; 2] {
             screen: "walk".into(),
             strips: Some((4, 10)),
             samples: 812_345,
+            recounted: Vec::new(),
         }),
         Offer::Calibration(CalibrationOffer {
             path: "/data/calibrations/sim-1/2026-12-13T07-02-10Z.toml".into(),
@@ -237,6 +238,7 @@ fn the_resume_offer_of_a_walk_with_every_strip_walked_offers_the_map() {
         screen: "walk".into(),
         strips: Some((10, 10)),
         samples: 812_345,
+        recounted: Vec::new(),
     });
     let text = draw_widget(
         &OfferView {
@@ -249,6 +251,51 @@ fn the_resume_offer_of_a_walk_with_every_strip_walked_offers_the_map() {
     assert!(!text.contains("strip 11"), "{text}");
     assert!(text.contains("all 10 strips"), "{text}");
     assert!(text.contains("map"), "{text}");
+}
+
+/// Seen after a kill -9: the offer said session.toml's stale sample count. It says the
+/// files' count, and that session.toml had another, on an 80×24 terminal.
+#[test]
+fn the_resume_offer_says_the_counts_it_took_from_the_files() {
+    use fluxmap::tui::offer::{Offer, OfferView, SessionOffer};
+    use fluxmap::tui::theme::Theme;
+    let offer = Offer::Resume(SessionOffer {
+        dir: "/data/sessions/2026-12-13T07-00-00Z".into(),
+        created_utc: "2026-12-13T07:00:00Z".into(),
+        screen: "walk".into(),
+        strips: Some((4, 10)),
+        samples: 812_345,
+        recounted: vec![
+            "samples 800000 → 812345 (samples.csv)".into(),
+            "malformed 0 → 2 (rejects.csv)".into(),
+        ],
+    });
+    let text = draw_widget(
+        &OfferView {
+            offer: &offer,
+            theme: Theme::MONO,
+        },
+        80,
+        24,
+    );
+    // The box's lines read as one text (its borders and the backend's quotes left out).
+    let flat = text
+        .lines()
+        .map(|l| l.trim_matches(|c: char| c == '"' || c == '│' || c.is_whitespace()))
+        .collect::<Vec<_>>()
+        .join(" ")
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
+    for said in [
+        "812345 samples",
+        "not session.toml",
+        "800000 → 812345",
+        "malformed 0 → 2",
+        "goes on at strip 5",
+    ] {
+        assert!(flat.contains(said), "{said}: {text}");
+    }
 }
 
 #[test]

@@ -30,6 +30,7 @@ mod error;
 mod files;
 mod meta;
 mod read;
+mod recount;
 mod rejects;
 mod walk;
 mod writer;
@@ -41,6 +42,9 @@ pub use meta::{
     SessionStage,
 };
 pub use read::{RowAt, SampleRows, SessionSamples, read_session_samples};
+pub use recount::{
+    COUNTS_NOTE, FileCounts, SourceLines, agree_with_files, count_sample_rows, file_counts,
+};
 pub use rejects::{REJECTS_MAX_BYTES, RejectLog};
 pub use walk::{
     SessionEvent, SessionWalk, WalkEvents, WalkRows, kept_strips, last_recorded_t,
@@ -132,9 +136,14 @@ impl Session {
         let (events, event_tail) = open_repaired(&events_path, EVENTS_HEADER)?;
         let rejects_path = dir.join(REJECTS_FILE);
         let (rejects, reject_tail) = open_repaired(&rejects_path, REJECTS_HEADER)?;
-        meta.counts.samples = sample_tail.rows;
-        meta.counts.events = event_tail.rows;
-        meta.counts.rejects = reject_tail.rows;
+        // The files win over `session.toml` (stale after a kill, zeros without `[counts]`),
+        // and each count they change is said in the `resumed` event.
+        let files = recount::FileCounts {
+            samples: sample_tail.rows,
+            events: Some(event_tail.rows),
+            ..recount::count_rejects(dir)?
+        };
+        let recounted = recount::agree_with_files(&mut meta.counts, &files);
         meta.counts.torn_lines_repaired +=
             u64::from(sample_tail.torn) + u64::from(event_tail.torn) + u64::from(reject_tail.torn);
         meta.resumed += 1;
@@ -153,7 +162,10 @@ impl Session {
             session.meta.counts.rejects_cut,
         ));
         session.last_t = last_t;
-        let detail = resume_detail(&sample_tail);
+        let mut detail = resume_detail(&sample_tail);
+        if !recounted.is_empty() {
+            detail.push_str(&format!("; {COUNTS_NOTE}: {}", recounted.join(", ")));
+        }
         keep_torn_lines(
             &mut session.reject_log(),
             last_t.unwrap_or(0.0),
