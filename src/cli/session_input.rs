@@ -20,6 +20,8 @@ pub struct Resumed {
     pub resume: Resume,
     /// The calibration the session used (read from the path `session.toml` names).
     pub calibration: Option<Calibration>,
+    /// That path.
+    pub calibration_path: Option<PathBuf>,
     /// The newest time the session holds, its last sample's or its last whole fix's
     /// ([`crate::io::session::last_recorded_t`]): the resumed source's clock goes on after it.
     pub clock_from_t: Option<f64>,
@@ -74,6 +76,7 @@ pub fn read_resume(dir: &Path) -> anyhow::Result<Resumed> {
             last_t,
         },
         calibration,
+        calibration_path: meta.calibration.as_deref().map(PathBuf::from),
         clock_from_t: crate::io::session::last_recorded_t(dir, last_t)?,
     })
 }

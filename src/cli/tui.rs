@@ -316,10 +316,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     cfg.source_name = args.source.clone();
     cfg.is_sim = args.is_sim();
     cfg.calibration = calibration;
+    cfg.calibration_path = args.calibration.clone();
     cfg.sensor_serial = started.serial;
     cfg.theme = theme;
     cfg.start_unix_s = start_unix_s;
     if let Some(r) = started.resumed {
+        if r.calibration.is_some() {
+            cfg.calibration_path = r.calibration_path;
+        }
         cfg.calibration = r.calibration.or(cfg.calibration);
         cfg.resume = Some(r.resume);
     }

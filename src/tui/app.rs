@@ -230,7 +230,15 @@ pub(super) fn log_strip_changes(app: &mut App, changes: &[StripChange]) {
                 strip,
                 t_s,
                 start_t_s,
+                cut_short,
             } => {
+                if let Some(c) = cut_short {
+                    // Fits 80 columns: the map's list says the rest.
+                    app.notice = Some(format!(
+                        "Strip {strip} is cut short: {:.1} m of {:.0} m walked; u undoes it",
+                        c.walked_m, c.planned_m
+                    ));
+                }
                 let detail = crate::event_kind::StripEndDetail {
                     strip,
                     start_t_s: Some(start_t_s),
@@ -497,11 +505,17 @@ fn review_action(app: &mut App, action: Action, now: f64) {
                     app.calibration = Some(cal);
                     // The spin's samples (a minute at 3 kHz is 5 MB) are in the session; free them.
                     app.spin = SpinState::new(&app.cfg.profile, SpinMode::Calibrate);
-                    // Relative to the data directory: the whole path would not fit at 80 columns.
-                    app.notice = Some(match p.strip_prefix(&app.cfg.data_dir) {
-                        Ok(rel) => format!("Calibration saved in the data dir: {}", rel.display()),
-                        Err(_) => format!("Calibration saved to {}", p.display()),
-                    });
+                    // The notice is one line: the setup screen names the file, shortened from
+                    // its start to fit (a long serial or data dir once cut its name off).
+                    app.notice = Some(
+                        if p.starts_with(&app.cfg.data_dir) {
+                            "Calibration saved in the data dir (its file is named above)"
+                        } else {
+                            "Calibration saved (its file is named above)"
+                        }
+                        .into(),
+                    );
+                    app.calibration_path = Some(p);
                     app.go(Step::SurveySetup);
                 }
                 Err(e) => app.notice = Some(format!("Could not save the calibration: {e}")),

@@ -3,8 +3,8 @@
 //! a time, and an export writes the session's map bundle.
 
 use super::ports::{
-    Cause, ExportError, ExportJob, LiveMap, MapBuilt, MapJob, MapWork, Orientation, PlanForm,
-    Progress, Reading, StripChange, SurveyLive, SurveyStartError, TargetRow,
+    Cause, CutShort, ExportError, ExportJob, LiveMap, MapBuilt, MapJob, MapWork, Orientation,
+    PlanForm, Progress, Reading, StripChange, SurveyLive, SurveyStartError, TargetRow,
 };
 use crate::calib::Calibration;
 use crate::io::export::{MapBundle, session_bundle_files, write_map_bundle};
@@ -91,15 +91,13 @@ impl LiveSurvey {
                 }
                 StripEvent::Finished { index, t_end } => {
                     self.strip_started_t = None;
-                    let start_t_s = self
-                        .tracker
-                        .strips()
-                        .get(index)
-                        .map_or(t_end, |p| p.report.t_start);
+                    let report = self.tracker.strips().get(index).map(|p| &p.report);
+                    let start_t_s = report.map_or(t_end, |r| r.t_start);
                     StripChange::Finished {
                         strip: self.tracker.walk_index(index) + 1,
                         t_s: t_end,
                         start_t_s,
+                        cut_short: report.and_then(|r| self.cut_short(r)),
                     }
                 }
             })
@@ -115,15 +113,15 @@ impl LiveSurvey {
                 for m in done..now.0 {
                     let points = self.tracker.kept_strip_points(m);
                     if !points.is_empty() {
-                        self.holes.extend(self.holes_of(m, &points));
+                        self.holes.extend(self.said_of(m, &points));
                         self.live_map.add_strip(self.tracker.walk_index(m), points);
                     }
                 }
             }
             _ => {
-                // An undo renumbers the strips after it: their holes are named again.
+                // An undo renumbers the strips after it: what is said of them is said again.
                 self.holes = (0..now.0)
-                    .flat_map(|m| self.holes_of(m, &self.tracker.kept_strip_points(m)))
+                    .flat_map(|m| self.said_of(m, &self.tracker.kept_strip_points(m)))
                     .collect();
                 self.live_map.rebuild(&self.tracker.kept_points());
             }
@@ -139,17 +137,44 @@ impl LiveSurvey {
         }
     }
 
-    /// A hole along tracker strip `m` (its `points`) wider than the line spacing (the sensor
-    /// lost while walking), said as `map` says it, not left to the eye. Found once, as the
-    /// strip goes on the map: the cost does not grow with the strips walked before it.
-    fn holes_of(&self, m: usize, points: &[crate::survey::pipeline::SurveyPoint]) -> Vec<String> {
+    /// What the map says of kept tracker strip `m` (its `points`): a hole along it wider than
+    /// the line spacing (the sensor lost while walking), and a strip cut short, each as `map`
+    /// says it, not left to the eye. Found once, as the strip goes on the map: the cost does
+    /// not grow with the strips walked before it.
+    fn said_of(&self, m: usize, points: &[crate::survey::pipeline::SurveyPoint]) -> Vec<String> {
         use crate::survey::map_warnings::{hole_warning, holes_along};
         let widest_gap_m = self.options.plan.spacing_m.max(2.0 * self.options.bin());
         let ys: Vec<f64> = points.iter().map(|p| p.y_m).collect();
-        holes_along(&ys, widest_gap_m)
+        let strip = self.tracker.walk_index(m) + 1;
+        let mut said: Vec<String> = holes_along(&ys, widest_gap_m)
             .into_iter()
-            .map(|(from, to)| hole_warning(self.tracker.walk_index(m) + 1, from, to))
-            .collect()
+            .map(|(from, to)| hole_warning(strip, from, to))
+            .collect();
+        let short = self
+            .tracker
+            .strips()
+            .get(m)
+            .and_then(|p| self.cut_short(&p.report));
+        if let (Some(short), false) = (short, points.is_empty()) {
+            said.push(format!(
+                "strip {strip} is cut short ({:.1} m walked of {:.1} m planned): positioned by \
+                 pace from its start; a stretch after a resume or a pause? u undoes the last strip",
+                short.walked_m, short.planned_m
+            ));
+        }
+        said
+    }
+
+    /// The walked and planned lengths of a strip cut short (under
+    /// `survey::position::CUT_SHORT_FRACTION` of the plan's length: positioned by pace from
+    /// its start, not stretched between the ends). Seen after a resume: the rest of the strip
+    /// the kill interrupted, walked on to its end, was taken for the whole strip, silently.
+    fn cut_short(&self, r: &crate::survey::pipeline::StripReport) -> Option<CutShort> {
+        let planned_m = self.options.plan.length_m?;
+        r.geometry.cut_short.then_some(CutShort {
+            walked_m: r.walked_m,
+            planned_m,
+        })
     }
 }
 

@@ -315,7 +315,17 @@ pub enum StripChange {
         strip: usize,
         t_s: f64,
         start_t_s: f64,
+        /// The strip is far shorter than planned (mapped from its start by pace): kept, and
+        /// said on the walk screen (u undoes it), never taken silently for a whole strip.
+        cut_short: Option<CutShort>,
     },
+}
+
+/// A strip walked far shorter than the plan's length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CutShort {
+    pub walked_m: f64,
+    pub planned_m: f64,
 }
 
 /// The live map as the map widget draws it: plain data, no drawing.

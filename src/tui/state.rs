@@ -39,6 +39,8 @@ pub struct Config {
     pub data_dir: PathBuf,
     /// A calibration given on the command line: the spin may be skipped.
     pub calibration: Option<Calibration>,
+    /// The file it was read from (the command line's, a resumed session's), to show.
+    pub calibration_path: Option<PathBuf>,
     /// Where an accepted calibration is saved, and under which serial.
     pub sensor_serial: String,
     pub theme: Theme,
@@ -59,6 +61,7 @@ impl Config {
             is_sim: true,
             data_dir,
             calibration: None,
+            calibration_path: None,
             sensor_serial: String::new(),
             theme: Theme::COLOR,
             start_unix_s: 0.0,
@@ -263,6 +266,9 @@ pub struct App {
     pub review: Option<ReviewState>,
     /// The calibration in use (accepted, or from the command line).
     pub calibration: Option<Calibration>,
+    /// The file the calibration in use is kept in, when it has one (saved on accept, or the
+    /// command line's): the setup screen names it.
+    pub calibration_path: Option<PathBuf>,
     pub setup: PlanForm,
     pub setup_field: usize,
     pub walk: WalkState,
@@ -289,6 +295,7 @@ impl App {
     fn fresh(cfg: Config, recorder: Box<dyn Recorder>) -> App {
         let spin = SpinState::new(&cfg.profile, SpinMode::Calibrate);
         let calibration = cfg.calibration.clone();
+        let calibration_path = cfg.calibration_path.clone();
         App {
             cfg,
             step: Step::Warmup,
@@ -305,6 +312,7 @@ impl App {
             spin,
             review: None,
             calibration,
+            calibration_path,
             setup: PlanForm::default(),
             setup_field: 0,
             walk: WalkState::new(),

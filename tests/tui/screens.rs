@@ -126,6 +126,38 @@ fn setup_with_a_calibration_from_the_command_line() {
     insta::assert_snapshot!("setup_120x40", draw(&app, 120, 40));
 }
 
+/// Seen at 80×24: a long calibration path ran off the screen's edge, its file name cut away.
+/// The setup screen names the file with its start elided (…/end/of/path.toml), at any width.
+#[test]
+fn setup_names_a_long_calibration_path_by_its_end() {
+    let profile = shipped("mag649").unwrap();
+    let mut cfg = Config::new(profile, std::path::PathBuf::from("/data"), adapters());
+    cfg.calibration = Some(identity_calibration());
+    let file = "2026-12-25T07-02-10Z.toml";
+    cfg.calibration_path = Some(
+        format!(
+            "/home/surveyor/field-work/2026/site-7-north-corner/calibrations/MAG649-SN-0012345/{file}"
+        )
+        .into(),
+    );
+    let (rec, _log) = MemoryRecorder::new();
+    let mut app = App::new(cfg, Box::new(rec));
+    samples(&mut app, still(0.0, 2.0, 3000.0, 0.0), 0.0);
+    ch(&mut app, 's', 0.1);
+    assert_eq!(app.step, Step::SurveySetup);
+    for (w, h) in [(80, 24), (120, 40)] {
+        let screen = draw(&app, w, h);
+        assert!(
+            screen.contains('…') && screen.contains(&format!("MAG649-SN-0012345/{file}")),
+            "{w}×{h}: {screen}"
+        );
+    }
+    insta::assert_snapshot!("setup_long_calibration_path_80x24", draw(&app, 80, 24));
+    app.cfg.theme.ascii = true;
+    let screen = draw(&app, 80, 24);
+    assert!(screen.contains("...") && screen.contains(file), "{screen}");
+}
+
 fn app_at_spin(data_dir: &std::path::Path) -> App {
     let profile = shipped("mag649").unwrap();
     let cfg = Config::new(profile, data_dir.to_path_buf(), adapters());

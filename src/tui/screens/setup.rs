@@ -4,6 +4,7 @@ use super::{grouped, lines, mmss};
 use crate::survey::plan::Pattern;
 use crate::tui::app::{App, Field, TURN_S};
 use crate::tui::ports::SegmentMethod;
+use crate::tui::widgets::bars::shortened_path;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
@@ -103,6 +104,16 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             "   No calibration yet: Esc goes back to the spin.",
             t.warn(),
         ));
+    } else if let Some(path) = &app.calibration_path {
+        // Its start gives way to an ellipsis: the file's name, at the end, stays readable.
+        let label = format!("   {:<14} ", "Calibration");
+        let room = (area.width as usize).saturating_sub(label.chars().count() + 1);
+        let shown = shortened_path(&path.display().to_string(), room, t.ascii);
+        l.push(Line::from(""));
+        l.push(Line::from(vec![
+            Span::styled(label, t.dim()),
+            Span::raw(shown),
+        ]));
     }
     lines(area, buf, l);
 }

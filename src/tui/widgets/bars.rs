@@ -255,7 +255,7 @@ fn gnss_part(app: &App) -> Option<Part> {
 
 /// `path` in at most `room` characters: its start gives way to an ellipsis (three dots where
 /// only ASCII shows: one would read as part of the path).
-fn shortened_path(path: &str, room: usize, ascii: bool) -> String {
+pub(crate) fn shortened_path(path: &str, room: usize, ascii: bool) -> String {
     let n = path.chars().count();
     if n <= room {
         return path.to_string();

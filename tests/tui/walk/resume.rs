@@ -253,3 +253,90 @@ fn quit_and_resume_after(k: usize, killed_mid_strip: bool) {
     assert!(summary.contains("map.png"), "{summary}");
     assert!(!summary.contains("Unfinished"), "{summary}");
 }
+
+/// Seen in the field: killed mid-strip and resumed, the surveyor walked on to the strip's end,
+/// and that 4.4 m stretch was taken for a whole strip ("Strips 5/4"), mapped from the strip's
+/// start, without a word. The resumed walk leaves the unfinished strip out (it is walked
+/// again); a stretch so short of the plan is kept (u undoes it) but said: on the walk screen
+/// and in the map's list of what to heed.
+#[test]
+fn a_short_stretch_walked_after_a_resume_is_said_not_taken_silently() {
+    use fluxmap::event_kind::StripEndDetail;
+    use fluxmap::io::session::{EventKind, read_session_events};
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path();
+    let profile = shipped("mag649").unwrap();
+    let opened =
+        fluxmap::tui::plug::open_session(data, "mag649", &profile, "sim-1", "sim", None, None)
+            .unwrap();
+    let session = fluxmap::tui::ports::Recorder::path(&opened.recorder)
+        .unwrap()
+        .to_path_buf();
+    let mut d = Day::on(data, Box::new(opened.recorder), sim_config(), None);
+    calibrate_and_walk(&mut d);
+    d.run_until(300.0, |a| a.walk.progress.strips_done >= 3);
+    // Killed some metres along strip 4: only what the session had written is kept.
+    d.run_until(60.0, |a| a.walk.progress.strip_started_t.is_some());
+    d.read(8.0);
+    d.app.recorder.close().unwrap();
+    drop(d);
+
+    // What the surveyor walks after the resume: on from where the kill found them to the
+    // strip's end (the last 4.4 s at 1 m/s of the recorded scan), then the turn to idle and
+    // idle, as after strip 3 (its end and the 2.4 s after it).
+    let recorded = fluxmap::io::session::read_session_samples(&session)
+        .unwrap()
+        .samples;
+    let last_t = recorded.last().unwrap().t;
+    let end_3 = read_session_events(&session)
+        .unwrap()
+        .iter()
+        .filter(|e| e.kind == Some(EventKind::StripEnd))
+        .filter_map(|e| StripEndDetail::parse(&e.detail).map(|s| (s.strip, e.t)))
+        .find(|(strip, _)| *strip == 3)
+        .map(|(_, t)| t)
+        .unwrap();
+    let within = |a: f64, b: f64| recorded.iter().filter(move |s| s.t > a && s.t <= b);
+    let idle: Vec<_> = within(end_3 + 1.6, end_3 + 2.4).collect();
+    let stretch: Vec<fluxmap::Sample> = within(last_t - 4.4, last_t)
+        .chain(within(end_3, end_3 + 2.4))
+        .chain(idle.iter().copied().cycle().take(3 * idle.len()))
+        .copied()
+        .collect();
+    let stretch_from_t = last_t + fluxmap::cli::tui::RESUME_GAP_S;
+    let stretch_s = stretch.len() as f64 / RATE_HZ;
+
+    let resumed = fluxmap::cli::tui::read_resume(&session).unwrap();
+    let opened = fluxmap::tui::plug::resume_session(&session).unwrap();
+    let config = LiveConfig {
+        // The simulated operator comes in after the stretch fed by hand.
+        time_offset_s: stretch_from_t + stretch_s + 1.0,
+        cold_start: false,
+        ..sim_config()
+    };
+    let mut d = Day::on(data, Box::new(opened.recorder), config, Some(resumed));
+    assert_eq!(d.app.walk.progress.strips_done, 3);
+    for (i, chunk) in stretch.chunks(150).enumerate() {
+        let batch: Vec<fluxmap::Sample> = chunk
+            .iter()
+            .enumerate()
+            .map(|(j, s)| {
+                let k = (i * 150 + j) as f64;
+                fluxmap::Sample::new(stretch_from_t + k / RATE_HZ, s.raw)
+            })
+            .collect();
+        send(&mut d.app, Event::Samples(batch).into(), d.now);
+        send(&mut d.app, Event::Tick.into(), d.now);
+    }
+    let p = &d.app.walk.progress;
+    assert_eq!(p.strips_done, 4, "{p:?}");
+    let screen = draw(&d.app, 80, 24);
+    assert!(screen.contains("Strip 4 is cut short"), "{screen}");
+    let survey = d.app.walk.survey.as_mut().unwrap();
+    survey.refresh_map();
+    let heed = survey.heed().join("\n");
+    assert!(
+        heed.contains("strip 4 is cut short") && heed.contains("of 20.0 m planned"),
+        "{heed}"
+    );
+}
