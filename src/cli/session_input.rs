@@ -140,9 +140,12 @@ pub fn session_offer(data: &DataDir) -> Option<SessionOffer> {
     // The counts are the files' (a kill leaves session.toml's behind them): the sample rows
     // are counted, not parsed, and every count session.toml had otherwise is said.
     let mut counts = meta.counts.clone();
-    let recounted = match crate::io::session::file_counts(&dir) {
-        Ok(files) => crate::io::session::agree_with_files(&mut counts, &files),
-        Err(e) => vec![format!("not counted ({e}): session.toml's counts shown")],
+    let (recounted, uncounted) = match crate::io::session::file_counts(&dir) {
+        Ok(files) => (
+            crate::io::session::agree_with_files(&mut counts, &files),
+            None,
+        ),
+        Err(e) => (Vec::new(), Some(e.to_string())),
     };
     Some(SessionOffer {
         created_utc: meta.created_utc,
@@ -150,6 +153,7 @@ pub fn session_offer(data: &DataDir) -> Option<SessionOffer> {
         strips,
         samples: counts.samples,
         recounted,
+        uncounted,
         dir,
     })
 }

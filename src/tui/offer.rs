@@ -24,6 +24,8 @@ pub struct SessionOffer {
     /// The counts `session.toml` had otherwise than the files (`samples 100 → 150
     /// (samples.csv)`): the files' are taken, and the offer says so.
     pub recounted: Vec<String>,
+    /// Why the files could not be counted (the counts shown are then `session.toml`'s).
+    pub uncounted: Option<String>,
 }
 
 /// A calibration of this sensor's serial from the profiles store.
@@ -86,6 +88,12 @@ impl Offer {
                         "Its {}: {}.",
                         crate::io::session::COUNTS_NOTE,
                         s.recounted.join(", ")
+                    ));
+                }
+                if let Some(why) = &s.uncounted {
+                    body.push(format!(
+                        "Its files could not be counted ({why}): the counts shown are \
+                         session.toml's."
                     ));
                 }
                 body.push(walk);

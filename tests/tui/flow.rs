@@ -189,6 +189,7 @@ fn offers() -> [fluxmap::tui::offer::Offer; 2] {
             strips: Some((4, 10)),
             samples: 812_345,
             recounted: Vec::new(),
+            uncounted: None,
         }),
         Offer::Calibration(CalibrationOffer {
             path: "/data/calibrations/sim-1/2026-12-13T07-02-10Z.toml".into(),
@@ -239,6 +240,7 @@ fn the_resume_offer_of_a_walk_with_every_strip_walked_offers_the_map() {
         strips: Some((10, 10)),
         samples: 812_345,
         recounted: Vec::new(),
+        uncounted: None,
     });
     let text = draw_widget(
         &OfferView {
@@ -269,6 +271,7 @@ fn the_resume_offer_says_the_counts_it_took_from_the_files() {
             "samples 800000 → 812345 (samples.csv)".into(),
             "malformed 0 → 2 (rejects.csv)".into(),
         ],
+        uncounted: None,
     });
     let text = draw_widget(
         &OfferView {

@@ -336,7 +336,11 @@ mod tests {
                 x ^= x >> 7;
                 x ^= x << 17;
                 // Every byte value, '\n' often.
-                if x % 5 == 0 { b'\n' } else { (x >> 24) as u8 }
+                if x.is_multiple_of(5) {
+                    b'\n'
+                } else {
+                    (x >> 24) as u8
+                }
             })
             .collect();
         for len in [0, 1, 7, 8, 9, 63, 64, 65, 10_003] {
