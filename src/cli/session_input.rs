@@ -20,6 +20,8 @@ pub struct Resumed {
     pub resume: Resume,
     /// The calibration the session used (read from the path `session.toml` names).
     pub calibration: Option<Calibration>,
+    /// That path.
+    pub calibration_path: Option<PathBuf>,
     /// The newest time the session holds, its last sample's or its last whole fix's
     /// ([`crate::io::session::last_recorded_t`]): the resumed source's clock goes on after it.
     pub clock_from_t: Option<f64>,
@@ -74,6 +76,7 @@ pub fn read_resume(dir: &Path) -> anyhow::Result<Resumed> {
             last_t,
         },
         calibration,
+        calibration_path: meta.calibration.as_deref().map(PathBuf::from),
         clock_from_t: crate::io::session::last_recorded_t(dir, last_t)?,
     })
 }
@@ -134,11 +137,23 @@ pub fn session_offer(data: &DataDir) -> Option<SessionOffer> {
     let strips = read_walk_events(&dir)
         .ok()
         .map(|w| (w.strips.len(), w.plan.strips));
+    // The counts are the files' (a kill leaves session.toml's behind them): the sample rows
+    // are counted, not parsed, and every count session.toml had otherwise is said.
+    let mut counts = meta.counts.clone();
+    let (recounted, uncounted) = match crate::io::session::file_counts(&dir) {
+        Ok(files) => (
+            crate::io::session::agree_with_files(&mut counts, &files),
+            None,
+        ),
+        Err(e) => (Vec::new(), Some(e.to_string())),
+    };
     Some(SessionOffer {
         created_utc: meta.created_utc,
         screen: meta.stage.map(|s| s.screen).unwrap_or_default(),
         strips,
-        samples: meta.counts.samples,
+        samples: counts.samples,
+        recounted,
+        uncounted,
         dir,
     })
 }
