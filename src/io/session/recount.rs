@@ -160,21 +160,10 @@ fn for_each_row(path: &Path, mut row: impl FnMut(&[u8])) -> Result<u64, SessionE
     Ok(lines)
 }
 
-/// Newlines in `bytes`, eight bytes at a time (a byte-by-byte count is 4× slower: a day's
-/// 3.6 GB `samples.csv` would keep the resume offer waiting seconds).
+/// Newlines in `bytes`, by memchr's vectorised search (a byte-by-byte count is 4× slower: a
+/// day's 3.6 GB `samples.csv` would keep the resume offer waiting seconds).
 fn count_newlines(bytes: &[u8]) -> u64 {
-    const LOW7: u64 = 0x7f7f_7f7f_7f7f_7f7f;
-    const NEWLINES: u64 = 0x0a0a_0a0a_0a0a_0a0a;
-    let mut words = bytes.chunks_exact(8);
-    let mut total = 0u64;
-    for w in words.by_ref() {
-        let mut word = [0u8; 8];
-        word.copy_from_slice(w);
-        // A byte that was '\n' is 0 now; its high bit is set below, no other byte's is.
-        let v = u64::from_le_bytes(word) ^ NEWLINES;
-        total += u64::from((!(((v & LOW7) + LOW7) | v | LOW7)).count_ones());
-    }
-    total + words.remainder().iter().filter(|&&b| b == b'\n').count() as u64
+    memchr::memchr_iter(b'\n', bytes).count() as u64
 }
 
 /// Rows of `samples.csv` in `dir`: newlines counted, nothing parsed (measured: 1.2 GB in
