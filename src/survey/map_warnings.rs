@@ -91,15 +91,29 @@ pub fn outside_hull_warning(targets: &TargetReport) -> Option<String> {
     })
 }
 
-/// The stretches along a strip with no samples, longer than `min_gap_m`: (from, to) in the
-/// bins' along-track coordinate, m, in increasing order. `ys` are the strip's bins' along-track
+/// How many of the strip's own typical steps a gap must span to be a hole: a sensor sampling
+/// sparser than the line spacing (2 Hz at 1 m/s over strips 0.25 m apart) leaves every step
+/// wider than the spacing, which is its sampling, not a loss.
+const HOLE_STEPS: f64 = 3.0;
+
+/// The stretches along a strip with no samples, longer than `min_gap_m` and than
+/// [`HOLE_STEPS`] of the strip's median step between bins: (from, to) in the bins'
+/// along-track coordinate, m, in increasing order. `ys` are the strip's bins' along-track
 /// positions, in any order (a strip walked south has them decreasing).
 pub fn holes_along(ys: &[f64], min_gap_m: f64) -> Vec<(f64, f64)> {
     let mut sorted: Vec<f64> = ys.iter().copied().filter(|y| y.is_finite()).collect();
     sorted.sort_by(f64::total_cmp);
+    let mut steps_m: Vec<f64> = sorted.windows(2).map(|w| w[1] - w[0]).collect();
+    let typical_step_m = if steps_m.is_empty() {
+        0.0
+    } else {
+        let mid = steps_m.len() / 2;
+        *steps_m.select_nth_unstable_by(mid, f64::total_cmp).1
+    };
+    let widest_m = min_gap_m.max(HOLE_STEPS * typical_step_m);
     sorted
         .windows(2)
-        .filter(|w| w[1] - w[0] > min_gap_m)
+        .filter(|w| w[1] - w[0] > widest_m)
         .map(|w| (w[0], w[1]))
         .collect()
 }
@@ -133,6 +147,19 @@ mod tests {
         let whole: Vec<f64> = (0..100).map(|k| 0.1 * k as f64).collect();
         assert!(holes_along(&whole, 0.15).is_empty());
         assert!(hole_warning(3, 2.9, 7.0).starts_with("strip 3 has no samples for 4.1 m along it"));
+    }
+
+    #[test]
+    fn a_sparse_strip_s_own_steps_are_no_holes() {
+        // Bins every 0.5 m over a 0.25 m spacing: its sampling. A 4 m loss in it is a hole.
+        let sparse: Vec<f64> = (0..41).map(|k| 0.5 * k as f64).collect();
+        assert!(holes_along(&sparse, 0.25).is_empty());
+        let lost: Vec<f64> = sparse
+            .iter()
+            .copied()
+            .filter(|y| !(6.0..10.0).contains(y))
+            .collect();
+        assert_eq!(holes_along(&lost, 0.25), vec![(5.5, 10.0)]);
     }
 
     #[test]

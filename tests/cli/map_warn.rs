@@ -424,59 +424,83 @@ fn held_and_bounded_grids_are_the_same_above_a_hundred_hertz() {
 /// walk whole says nothing.
 #[test]
 fn a_hole_along_a_strip_is_said_naming_the_strip_and_where() {
-    use crate::support::gnss_session::{PlannedWalk, write_planned_session};
-    use fluxmap::sample::Sample;
-    use fluxmap::survey::plan::Plan;
-    let plan = Plan {
-        strips: 5,
-        spacing_m: 1.0,
-        length_m: Some(20.0),
-        speed_m_s: 1.0,
-        rate_hz: 100.0,
-        ..Plan::default()
-    };
-    // Strips of 20 s at 1 m/s, 5 s turns; the sensor lost 8–12 s into strip 3.
-    let strips: Vec<(f64, f64)> = (0..5)
-        .map(|k| (1.0 + 25.0 * k as f64, 21.0 + 25.0 * k as f64))
-        .collect();
-    let lost = (strips[2].0 + 8.0, strips[2].0 + 12.0);
-    let walk = |holed: bool| -> Vec<Sample> {
-        (0..12_700)
-            .map(|k| k as f64 * 0.01)
-            .filter(|t| !holed || *t < lost.0 || *t > lost.1)
-            .map(|t| Sample::new(t, [20000.0, 1000.0, 43000.0 + (0.3 * t).sin()]))
-            .collect()
-    };
-    let root = tmp();
-    let gaps = |holed: bool| -> Vec<String> {
-        let dir = root.path().join(if holed { "holed" } else { "whole" });
-        let walked = PlannedWalk {
-            plan: &plan,
-            strips: &strips,
-            ends_name_starts: true,
-        };
-        write_planned_session(&dir, 100.0, &walk(holed), walked);
-        let r = json(&run(&[
-            "map",
-            dir.to_str().unwrap(),
-            "--uncalibrated",
-            "--json",
-        ]));
-        r["warnings"]
-            .as_array()
-            .expect("warnings")
-            .iter()
-            .filter_map(|w| w.as_str())
-            .filter(|w| w.contains("no samples for"))
-            .map(String::from)
-            .collect()
-    };
-    assert!(gaps(false).is_empty(), "{:?}", gaps(false));
-    let said = gaps(true);
+    assert!(holes_said(100.0, 1.0, false).is_empty());
+    let said = holes_said(100.0, 1.0, true);
     assert_eq!(said.len(), 1, "{said:?}");
     assert!(
         said[0].starts_with("strip 3 has no samples for 4.") && said[0].contains(" m along it"),
         "{}",
         said[0]
     );
+}
+
+/// Seen mapping a recording at 1 Hz with `--speed 1 --spacing 1`: every step between two
+/// samples (1.0 m, a hair over the spacing) was a hole, 358 warnings of "no samples for 1.0 m"
+/// burying the report. A sensor sampling sparser than the line spacing (2 Hz at 1 m/s over
+/// strips 0.25 m apart) leaves steps wider than the spacing all along every strip: those are
+/// its sampling, not holes. The same 4 s lost mid-strip is still said, once.
+#[test]
+fn a_sparse_sensor_s_steps_are_not_holes_but_a_loss_still_is() {
+    let whole = holes_said(2.0, 0.25, false);
+    assert!(
+        whole.is_empty(),
+        "{} said, first {:?}",
+        whole.len(),
+        whole.first()
+    );
+    let said = holes_said(2.0, 0.25, true);
+    assert_eq!(said.len(), 1, "{said:?}");
+    assert!(
+        said[0].starts_with("strip 3 has no samples for "),
+        "{}",
+        said[0]
+    );
+}
+
+/// The hole warnings of `map SESSION` on five strips of 20 m walked at 1 m/s with 5 s turns,
+/// sampled at `rate_hz` over strips `spacing_m` apart; `holed`: the sensor lost 8–12 s into
+/// strip 3.
+fn holes_said(rate_hz: f64, spacing_m: f64, holed: bool) -> Vec<String> {
+    use crate::support::gnss_session::{PlannedWalk, write_planned_session};
+    use fluxmap::sample::Sample;
+    use fluxmap::survey::plan::Plan;
+    let plan = Plan {
+        strips: 5,
+        spacing_m,
+        length_m: Some(20.0),
+        speed_m_s: 1.0,
+        rate_hz,
+        ..Plan::default()
+    };
+    let strips: Vec<(f64, f64)> = (0..5)
+        .map(|k| (1.0 + 25.0 * k as f64, 21.0 + 25.0 * k as f64))
+        .collect();
+    let lost = (strips[2].0 + 8.0, strips[2].0 + 12.0);
+    let walk: Vec<Sample> = (0..(127.0 * rate_hz) as usize)
+        .map(|k| k as f64 / rate_hz)
+        .filter(|t| !holed || *t < lost.0 || *t > lost.1)
+        .map(|t| Sample::new(t, [20000.0, 1000.0, 43000.0 + (0.3 * t).sin()]))
+        .collect();
+    let root = tmp();
+    let dir = root.path().join("walk");
+    let walked = PlannedWalk {
+        plan: &plan,
+        strips: &strips,
+        ends_name_starts: true,
+    };
+    write_planned_session(&dir, rate_hz, &walk, walked);
+    let r = json(&run(&[
+        "map",
+        dir.to_str().unwrap(),
+        "--uncalibrated",
+        "--json",
+    ]));
+    r["warnings"]
+        .as_array()
+        .expect("warnings")
+        .iter()
+        .filter_map(|w| w.as_str())
+        .filter(|w| w.contains("no samples for"))
+        .map(String::from)
+        .collect()
 }
