@@ -214,17 +214,53 @@ fn quality_of(s: &str) -> Option<FixQuality> {
 }
 
 /// The session clock's time of the last whole row of `dir/positions.csv` (None when there is
-/// none): a resume's clock must go on after it as after the last sample, since fixes are
-/// fsynced as they come and a kill can leave a fix later than the last sample kept.
-pub fn last_fix_t(dir: &Path) -> Option<f64> {
-    let text = std::fs::read_to_string(dir.join(POSITIONS_FILE)).ok()?;
-    // A last row a crash cut short (no newline) is not taken: it is cut when the file goes on.
-    let whole = &text[..text.rfind('\n')?];
-    whole
-        .lines()
-        .rev()
-        .filter_map(|l| l.split(',').next()?.trim().parse::<f64>().ok())
-        .find(|t| t.is_finite())
+/// none, or no file): a resume's clock must go on after it as after the last sample, since
+/// fixes are fsynced as they come and a kill can leave a fix later than the last sample kept.
+/// A file that is there but cannot be read (no permission, a directory, a link to itself, an
+/// I/O error) is an error naming it and why: taken as "no fix", a resume's clock went on after
+/// the samples alone and stamped its fixes before the crash's last. Streamed: a day of fixes
+/// is never held.
+pub fn last_fix_t(dir: &Path) -> Result<Option<f64>, crate::io::session::SessionError> {
+    use std::io::BufRead;
+    let path = dir.join(POSITIONS_FILE);
+    let err = |action: &'static str, e: std::io::Error| crate::io::session::SessionError::Io {
+        path: path.clone(),
+        action,
+        kind: e.kind(),
+        reason: e.to_string(),
+    };
+    let file = match File::open(&path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(err("open", e)),
+    };
+    let mut rows = std::io::BufReader::new(file);
+    let mut line = Vec::new();
+    let mut last = None;
+    loop {
+        line.clear();
+        if rows
+            .read_until(b'\n', &mut line)
+            .map_err(|e| err("read", e))?
+            == 0
+        {
+            break;
+        }
+        // A last row a crash cut short (no newline) is not taken: it is cut when the file
+        // goes on.
+        if line.last() != Some(&b'\n') {
+            break;
+        }
+        let first = line.split(|&b| b == b',').next().unwrap_or_default();
+        if let Some(t) = std::str::from_utf8(first)
+            .ok()
+            .and_then(|s| s.trim().parse::<f64>().ok())
+            .filter(|t| t.is_finite())
+        {
+            last = Some(t);
+        }
+    }
+    Ok(last)
 }
 
 /// Reads `positions.csv` into fixes in the local frame `frame` (None: about the first fix),
@@ -405,19 +441,46 @@ fn parse_row(
 mod tests {
     use super::*;
 
+    /// Seen: a positions.csv that could not be read (a directory, a link to itself, no
+    /// permission) was "no fix", so a resume's clock went on after the samples alone, the
+    /// fixes ignored. It is an error naming the file and why; a missing file is no fix.
+    #[test]
+    fn an_unreadable_positions_file_is_an_error_naming_it_not_no_fix() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(POSITIONS_FILE);
+        // A link to itself: its metadata cannot be had either, so nothing before it refused it.
+        std::os::unix::fs::symlink(&path, &path).unwrap();
+        let e = crate::io::session::last_recorded_t(dir.path(), Some(4.0))
+            .expect_err("a positions.csv that cannot be read is no 'no fix'")
+            .to_string();
+        assert!(
+            e.contains(&path.display().to_string()) && e.contains("symbolic links"),
+            "{e}"
+        );
+        // A directory where the file should be: read, it says so (the session's readers
+        // refuse it by its kind before they get here; this reader does not lean on that).
+        std::fs::remove_file(&path).unwrap();
+        std::fs::create_dir(&path).unwrap();
+        let e = last_fix_t(dir.path()).expect_err("a directory").to_string();
+        assert!(
+            e.contains(&path.display().to_string()) && e.contains("directory"),
+            "{e}"
+        );
+    }
+
     /// Seen under load: a receiver's session killed, then resumed, got fixes stamped before the
     /// crash's last fix (the clock went on after the last sample kept, and the fixes, fsynced
     /// as they come, ran later). The resume's clock takes the last whole fix's time too.
     #[test]
     fn the_last_whole_fix_time_is_read_and_a_torn_row_is_not() {
         let dir = tempfile::tempdir().unwrap();
-        assert_eq!(last_fix_t(dir.path()), None, "no positions.csv");
+        assert_eq!(last_fix_t(dir.path()), Ok(None), "no positions.csv");
         let path = dir.path().join(POSITIONS_FILE);
         std::fs::write(&path, format!("{HEADER}\n")).unwrap();
-        assert_eq!(last_fix_t(dir.path()), None, "header only");
+        assert_eq!(last_fix_t(dir.path()), Ok(None), "header only");
         let row = |t: f64| format!("{t},1000.5,59.8,17.6,1.0,2.0,33V,rtk,0.8,0.02\n");
         std::fs::write(&path, format!("{HEADER}\n{}{}", row(12.2), row(12.4))).unwrap();
-        assert_eq!(last_fix_t(dir.path()), Some(12.4));
+        assert_eq!(last_fix_t(dir.path()), Ok(Some(12.4)));
         std::fs::write(
             &path,
             format!("{HEADER}\n{}{}13.1,100", row(12.2), row(12.4)),
@@ -425,7 +488,7 @@ mod tests {
         .unwrap();
         assert_eq!(
             last_fix_t(dir.path()),
-            Some(12.4),
+            Ok(Some(12.4)),
             "a torn last row is not taken"
         );
     }

@@ -307,7 +307,7 @@ pub fn last_recorded_t(
 ) -> Result<Option<f64>, SessionError> {
     use crate::io::gnss::positions::{POSITIONS_FILE, POSITIONS_REGULAR, last_fix_t};
     SessionError::unless_regular(&dir.join(POSITIONS_FILE), POSITIONS_REGULAR)?;
-    Ok([last_sample_t, last_fix_t(dir)]
+    Ok([last_sample_t, last_fix_t(dir)?]
         .into_iter()
         .flatten()
         .reduce(f64::max))
