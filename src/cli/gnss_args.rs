@@ -528,7 +528,20 @@ pub fn apply_gnss_thinned(
     };
     let track = args.track_options(session.as_ref())?;
     let frame = session.as_ref().and_then(GnssMeta::frame);
-    let read = read_fixes(&path, is_nmea, in_session, frame)?;
+    let mut read = read_fixes(&path, is_nmea, in_session, frame)?;
+    let span = |t: &mut dyn Iterator<Item = f64>| {
+        t.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        })
+    };
+    let (walk_t0, walk_t1) = span(&mut map.points.iter().map(|p| p.t));
+    // A loose file's clock is the receiver's UTC run on from its first day; the survey's is its
+    // time of day: laid on the survey's day (a log begun before midnight, a survey after it).
+    let days_moved = if in_session {
+        0
+    } else {
+        crate::io::gnss::lay_on_walk_days(&mut read.fixes, (walk_t0, walk_t1))
+    };
     let frame = match read.frame {
         Some(f) if read.fixes.len() >= 2 => f,
         _ => return Err(no_fix_refusal(&path, &read)),
@@ -539,13 +552,7 @@ pub fn apply_gnss_thinned(
         map.warnings.push(note);
     }
     map.warnings.extend(read.screened.warnings(&path));
-    let span = |t: &mut dyn Iterator<Item = f64>| {
-        t.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        })
-    };
     let (fix_t0, fix_t1) = span(&mut read.fixes.iter().map(|f| f.t));
-    let (walk_t0, walk_t1) = span(&mut map.points.iter().map(|p| p.t));
     let g = reposition_by_gnss_thinned(map, &read.fixes, &track, o, sub_cell_m).map_err(|e| match e {
         // No strip by GNSS, and pace is laid onto the track only through GNSS strips.
         SurveyError::NoSamples => anyhow::anyhow!(
@@ -566,6 +573,19 @@ pub fn apply_gnss_thinned(
         "positioning per strip (G: GNSS, P: pace): {choice}; GNSS σ {:.3} m",
         g.sigma_m
     ));
+    if days_moved != 0 {
+        notes.push(format!(
+            "{}: the fixes' clock runs on from the log's first day; the survey's times are \
+             its time of day, on the day {} the log's first: the fixes were laid on it",
+            path.display(),
+            match days_moved {
+                1 => "after".to_string(),
+                -1 => "before".to_string(),
+                k if k > 0 => format!("{k} days after"),
+                k => format!("{} days before", -k),
+            }
+        ));
+    }
     notes.push(format!(
         "GNSS frame: UTM {} (EPSG:{}), x = E − {:.0} m, y = N − {:.0} m",
         frame.zone.label(),

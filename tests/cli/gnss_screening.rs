@@ -196,18 +196,115 @@ fn fixes_out_of_time_order_are_named_screened_when_few_and_refused_when_most() {
 fn a_log_across_midnight_maps_as_the_same_walk_by_day() {
     let d = tmp();
     let (survey, log) = simulate_survey_with_gnss(d.path(), "rtk", 11);
-    const SHIFT_S: f64 = 86_300.0;
-    let late: Vec<Fix> = log_fixes(&log)
+    let nmea = across_midnight_log(d.path(), &log, true);
+    // The recording on the same clock, run on past midnight.
+    let late_survey = d.path().join("midnight.csv");
+    shift_survey(&survey, &late_survey, |t| t + MIDNIGHT_SHIFT_S);
+    let o = map_survey(&late_survey, &nmea);
+    assert!(o.status.success(), "{}", text(&o));
+    let r = json(&o);
+    assert_eq!(r["gnss"]["screened"]["out_of_order"], 0, "{}", r["gnss"]);
+    assert_eq!(r["gnss"]["strips_by_gnss"], 21, "{}", r["gnss"]);
+    let clean = json(&map_survey(&survey, &log));
+    same_targets(&placed_targets(&r), &placed_targets(&clean), "midnight");
+}
+
+/// Seen: a survey whose own clock is the time of day (23:58:20 … 23:59:59.996, then 0.000 …)
+/// had no positions after midnight: the fixes ran on past 86,400 s, the samples began again at
+/// 0. The samples are matched by their time of day on the fixes' day, so the walk maps as the
+/// same walk, whether the log's RMC dates roll over or it sends GGA alone (no date: the day
+/// after the fix before).
+#[test]
+fn a_survey_whose_clock_turns_over_at_midnight_is_positioned_after_it() {
+    let d = tmp();
+    let (survey, log) = simulate_survey_with_gnss(d.path(), "rtk", 11);
+    let clean = json(&map_survey(&survey, &log));
+    let wrapped = d.path().join("wrapped.csv");
+    shift_survey(&survey, &wrapped, |t| (t + MIDNIGHT_SHIFT_S) % 86_400.0);
+    for dated in [true, false] {
+        let nmea = across_midnight_log(d.path(), &log, dated);
+        let o = map_survey(&wrapped, &nmea);
+        assert!(o.status.success(), "dated {dated}: {}", text(&o));
+        let r = json(&o);
+        assert_eq!(
+            r["gnss"]["strips_by_gnss"], 21,
+            "dated {dated}: {}",
+            r["gnss"]
+        );
+        same_targets(
+            &placed_targets(&r),
+            &placed_targets(&clean),
+            &format!("wrapped survey, dated {dated}"),
+        );
+    }
+}
+
+/// Seen: a survey begun after midnight (its clock 00:00:10 on) by a log begun before it (the
+/// receiver switched on at 23:59:30 and left standing) had no positions at all ("no strip has
+/// a fix along it"): the log's clock ran on past 86,400 s from its first day, the survey's is
+/// its time of day. The fixes are laid on the survey's day, whether the log's RMC dates say it
+/// or it sends GGA alone.
+#[test]
+fn a_survey_begun_after_midnight_is_positioned_by_a_log_begun_before_it() {
+    let d = tmp();
+    let (survey, log) = simulate_survey_with_gnss(d.path(), "rtk", 11);
+    let clean = json(&map_survey(&survey, &log));
+    const START_S: f64 = 10.0;
+    let fixes = log_fixes(&log);
+    let first = fixes[0];
+    // Standing where the walk begins from 23:59:30 to midnight, 5 Hz, then the walk from
+    // 00:00:10.
+    let standing = (0..150).map(|k| Fix {
+        utc_s: Some(86_370.0 + 0.2 * f64::from(k)),
+        ..first
+    });
+    let walk = fixes.iter().map(|f| Fix {
+        utc_s: f.utc_s.map(|u| u + START_S),
+        ..*f
+    });
+    let all: Vec<Fix> = standing.chain(walk).collect();
+    let dated = all.iter().map(|f| {
+        let date = if f.utc_s.is_some_and(|u| u >= 86_000.0) {
+            (31, 12, 25)
+        } else {
+            (1, 1, 26)
+        };
+        (f, date)
+    });
+    let text_dated = nmea_text_dated(dated);
+    let gga_only: String = text_dated
+        .lines()
+        .filter(|l| !l.contains("RMC,"))
+        .map(|l| format!("{l}\r\n"))
+        .collect();
+    let late_survey = d.path().join("after-midnight.csv");
+    shift_survey(&survey, &late_survey, |t| t + START_S);
+    for (name, body) in [("dated", text_dated), ("gga", gga_only)] {
+        let nmea = d.path().join(format!("before-midnight-{name}.nmea"));
+        std::fs::write(&nmea, body).unwrap();
+        let o = map_survey(&late_survey, &nmea);
+        assert!(o.status.success(), "{name}: {}", text(&o));
+        let r = json(&o);
+        assert_eq!(r["gnss"]["strips_by_gnss"], 21, "{name}: {}", r["gnss"]);
+        same_targets(&placed_targets(&r), &placed_targets(&clean), name);
+    }
+}
+
+/// The simulated walk's UTC moved so it crosses midnight (23:58:20 to 00:04).
+const MIDNIGHT_SHIFT_S: f64 = 86_300.0;
+
+/// The simulated `log` moved across midnight ([`MIDNIGHT_SHIFT_S`]), in `dir`: with RMC dates
+/// that roll over at midnight as a receiver's do (`dated`), or GGA and GST alone (no date).
+fn across_midnight_log(dir: &Path, log: &Path, dated: bool) -> std::path::PathBuf {
+    let late: Vec<Fix> = log_fixes(log)
         .iter()
         .map(|f| Fix {
-            utc_s: f.utc_s.map(|u| (u + SHIFT_S) % 86_400.0),
+            utc_s: f.utc_s.map(|u| (u + MIDNIGHT_SHIFT_S) % 86_400.0),
             ..*f
         })
         .collect();
-    // The receiver's date rolls over at midnight, as a receiver's does.
-    let nmea = d.path().join("midnight.nmea");
-    let dated = late.iter().map(|f| {
-        let before_midnight = f.utc_s.is_some_and(|u| u >= SHIFT_S - 1_000.0);
+    let with_dates = late.iter().map(|f| {
+        let before_midnight = f.utc_s.is_some_and(|u| u >= MIDNIGHT_SHIFT_S - 1_000.0);
         (
             f,
             if before_midnight {
@@ -217,9 +314,25 @@ fn a_log_across_midnight_maps_as_the_same_walk_by_day() {
             },
         )
     });
-    std::fs::write(&nmea, nmea_text_dated(dated)).unwrap();
-    // The recording on the same clock, run on past midnight.
-    let text_in = std::fs::read_to_string(&survey).unwrap();
+    let mut text = nmea_text_dated(with_dates);
+    let name = if dated {
+        "midnight.nmea"
+    } else {
+        text = text
+            .lines()
+            .filter(|l| !l.contains("RMC,"))
+            .map(|l| format!("{l}\r\n"))
+            .collect();
+        "midnight-gga.nmea"
+    };
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The survey CSV `from` written to `to` with each row's time `t` made `shift(t)`.
+fn shift_survey(from: &Path, to: &Path, shift: impl Fn(f64) -> f64) {
+    let text_in = std::fs::read_to_string(from).unwrap();
     let mut shifted = String::new();
     for (k, l) in text_in.lines().enumerate() {
         if k == 0 {
@@ -227,19 +340,11 @@ fn a_log_across_midnight_maps_as_the_same_walk_by_day() {
         } else {
             let (t, rest) = l.split_once(',').unwrap();
             let t: f64 = t.parse().unwrap();
-            shifted.push_str(&format!("{},{rest}", t + SHIFT_S));
+            shifted.push_str(&format!("{},{rest}", shift(t)));
         }
         shifted.push('\n');
     }
-    let late_survey = d.path().join("midnight.csv");
-    std::fs::write(&late_survey, shifted).unwrap();
-    let o = map_survey(&late_survey, &nmea);
-    assert!(o.status.success(), "{}", text(&o));
-    let r = json(&o);
-    assert_eq!(r["gnss"]["screened"]["out_of_order"], 0, "{}", r["gnss"]);
-    assert_eq!(r["gnss"]["strips_by_gnss"], 21, "{}", r["gnss"]);
-    let clean = json(&map_survey(&survey, &log));
-    same_targets(&placed_targets(&r), &placed_targets(&clean), "midnight");
+    std::fs::write(to, shifted).unwrap();
 }
 
 /// Seen: a log of two days' walks at the same clock times (its RMC dates saying two days) was

@@ -669,6 +669,44 @@ pub fn frame_screened(kept: &mut [Fix], given: Option<LocalFrame>) -> Option<Loc
     Some(frame)
 }
 
+/// Lays fixes on the receiver's UTC clock (run on past midnight from its first day, so
+/// 00:00:10 after a log begun at 23:59:30 is 86,410 s) on the day of a walk timed by its time
+/// of day (`walk_s`: its first and last time, s): moved by the whole days that make them cover
+/// the most of the walk (none when no whole day does better). A log spans less than a day (one
+/// that holds two is refused before), so at most one such shift covers any of it. Returns the
+/// days the walk's day is after the log's first (the fixes moved back by as many).
+pub fn lay_on_walk_days(fixes: &mut [Fix], walk_s: (f64, f64)) -> i64 {
+    let (t0, t1) = fixes
+        .iter()
+        .map(|f| f.t)
+        .filter(|t| t.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
+            (a.min(t), b.max(t))
+        });
+    let (w0, w1) = walk_s;
+    if !(t0 <= t1 && w0.is_finite() && w1.is_finite() && w0 <= w1) {
+        return 0;
+    }
+    let cover = |k: i64| {
+        let shift = k as f64 * DAY_S;
+        ((t1 - shift).min(w1) - (t0 - shift).max(w0)).max(0.0)
+    };
+    let k0 = ((t0 - w0) / DAY_S).round() as i64;
+    let best = [k0 - 1, k0, k0 + 1]
+        .into_iter()
+        .filter(|&k| k != 0)
+        .max_by(|&a, &b| cover(a).total_cmp(&cover(b)))
+        .filter(|&k| cover(k) > cover(0))
+        .unwrap_or(0);
+    if best != 0 {
+        let shift = best as f64 * DAY_S;
+        for f in fixes.iter_mut() {
+            f.t -= shift;
+        }
+    }
+    best
+}
+
 /// Speeds over ground the log states (RMC, VTG) by UTC, m/s.
 pub fn logged_speeds_m_s(text: &str) -> Vec<(Option<f64>, f64)> {
     const KNOT_M_S: f64 = 1852.0 / 3600.0;

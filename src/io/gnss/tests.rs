@@ -332,3 +332,30 @@ fn a_live_first_fix_that_is_a_glitch_lays_no_frame_and_costs_no_good_fix() {
             .all(|f| f.x_m.abs() < 100.0 && f.y_m.abs() < 100.0)
     );
 }
+
+/// A log's clock runs on from its first day; a walk timed by its time of day is laid on by
+/// whole days, only when that covers more of it.
+#[test]
+fn fixes_are_laid_on_the_walk_s_day_by_whole_days() {
+    let at = |ts: &[f64]| -> Vec<Fix> {
+        ts.iter()
+            .map(|&t| Fix::test_at(t, 0.0, 0.0, FixQuality::RtkFixed, None, None))
+            .collect()
+    };
+    // Begun at 23:59:30, the walk at 00:00:10–00:05 of the next day.
+    let mut f = at(&[86_370.0, 86_410.0, 86_700.0]);
+    assert_eq!(lay_on_walk_days(&mut f, (10.0, 300.0)), 1);
+    assert_eq!(f[1].t, 10.0);
+    // The same day: left as it is (a walk across midnight on a clock run on, too).
+    let mut f = at(&[86_370.0, 86_410.0, 86_700.0]);
+    assert_eq!(lay_on_walk_days(&mut f, (86_380.0, 86_600.0)), 0);
+    assert_eq!(f[0].t, 86_370.0);
+    // A log begun after midnight beside a walk timed from before it: a day back.
+    let mut f = at(&[5.0, 400.0]);
+    assert_eq!(lay_on_walk_days(&mut f, (86_300.0, 86_800.0)), -1);
+    assert_eq!(f[0].t, 86_405.0);
+    // Nothing covers the walk on any day: left as it is (the refusal names both spans).
+    let mut f = at(&[1_000.0, 2_000.0]);
+    assert_eq!(lay_on_walk_days(&mut f, (50_000.0, 51_000.0)), 0);
+    assert_eq!(lay_on_walk_days(&mut [], (0.0, 1.0)), 0);
+}
