@@ -4,7 +4,8 @@
 
 use crate::io::gnss::positions::{POSITIONS_FILE, read_positions_lined};
 use crate::io::gnss::{
-    FixClock, LogDay, NmeaCounts, fix_sentences, frame_screened, iso_date, read_nmea_log_offline,
+    FixClock, LogDay, NmeaCounts, fix_sentences, frame_screened, iso_day, read_nmea_log_offline,
+    separate_days_of,
 };
 use crate::io::session::{GnssMeta, SessionMeta};
 use crate::sim::gnss::{GnssGrade, GnssSimOptions, simulate_fixes};
@@ -186,6 +187,9 @@ pub struct ScreenedFixes {
     pub repeated_times: usize,
     /// The first of them: its line, time and distance from the fix before.
     pub first_repeated_time: Option<String>,
+    /// Where a positions file without dates pauses an hour or more, so the rows after it may
+    /// be of another day (its lines and times), when it does.
+    pub undated_pause: Option<String>,
 }
 
 impl ScreenedFixes {
@@ -211,6 +215,12 @@ impl ScreenedFixes {
                 "{}: {n} {} share the time of the fix before them at another place, first at {first}: the walk between them is placed as a jump (the receiver's times too coarse?)",
                 path.display(),
                 fixes(n)
+            ));
+        }
+        if let Some(pause) = &self.undated_pause {
+            out.push(format!(
+                "{}: {pause}; its rows have no date (written before positions.csv had one), so the fixes after it are taken as of the same day: were they of another, a survey at their times of day is placed by the wrong day's fixes",
+                path.display()
             ));
         }
         if let (n @ 1.., Some(first)) = (self.out_of_order, &self.first_out_of_order) {
@@ -258,6 +268,7 @@ fn screen_read(
         first_out_of_order: first(&mut s.by_time()),
         repeated_times: repeated.len(),
         first_repeated_time,
+        undated_pause: None,
     };
     if repeated.len() as f64 > MAX_REPEATED_TIME_SHARE * s.looked_at as f64 {
         bail!(
@@ -337,7 +348,7 @@ pub(super) fn read_fixes(
         let text = String::from_utf8_lossy(&bytes);
         let log = read_nmea_log_offline(&text, None);
         if let Some(days) = log.separate_days() {
-            return Err(two_days_refusal(path, &days));
+            return Err(two_days_refusal(path, &days, "log"));
         }
         let (fixes, frame, screened) = screen_read(path, log.fixes, &log.lines, None)?;
         return Ok(ReadFixes {
@@ -358,7 +369,38 @@ pub(super) fn read_fixes(
         FixClock::Utc
     };
     let read = read_positions_lined(path, clock, frame)?;
-    let (fixes, frame, screened) = screen_read(path, read.fixes, &read.lines, frame)?;
+    let mut undated_pause = None;
+    if clock == FixClock::Utc {
+        // Its times of day are the survey's clock: each must name one moment.
+        if let Some(days) = separate_days_of(&read.fixes, &read.lines, &read.days) {
+            return Err(two_days_refusal(path, &days, "file"));
+        }
+        if let Some(step) = read.first_undated_step() {
+            let hms = |t: f64| clock_hms(t.rem_euclid(86_400.0));
+            let said = format!(
+                "line {} ({}) to line {} ({})",
+                step.from.0,
+                hms(step.from.1),
+                step.to.0,
+                hms(step.to.1)
+            );
+            if step.to.1 < step.from.1 {
+                bail!(
+                    "{}: the time of day goes back {:.0} s from {said}, and the rows after keep it: the file holds two recordings, and its rows have no date to tell their days apart (written before positions.csv had one); map each recording by its own part of the file (cut it at line {})",
+                    path.display(),
+                    step.from.1 - step.to.1,
+                    step.to.0
+                );
+            } else {
+                undated_pause = Some(format!(
+                    "no fix for {:.1} h from {said}",
+                    (step.to.1 - step.from.1) / 3_600.0
+                ));
+            }
+        }
+    }
+    let (fixes, frame, mut screened) = screen_read(path, read.fixes, &read.lines, frame)?;
+    screened.undated_pause = undated_pause;
     Ok(ReadFixes {
         fixes,
         frame,
@@ -372,7 +414,7 @@ pub(super) fn read_fixes(
 /// later day's fixes would run on past 86,400 s where no survey's clock (its time of day)
 /// reaches, and a survey of the later day would be placed by the first day's fixes at the
 /// same times, without a word: so it is refused, with the dates and where to cut the log.
-fn two_days_refusal(path: &Path, days: &[LogDay]) -> anyhow::Error {
+fn two_days_refusal(path: &Path, days: &[LogDay], what: &str) -> anyhow::Error {
     let mut parts: Vec<String> = Vec::new();
     for (k, day) in days.iter().enumerate() {
         let last_line = days
@@ -380,18 +422,24 @@ fn two_days_refusal(path: &Path, days: &[LogDay]) -> anyhow::Error {
             .map_or(String::from("the end"), |n| (n.first_line - 1).to_string());
         parts.push(format!(
             "{} ({} fixes, lines {}–{last_line})",
-            iso_date(day.date),
+            iso_day(day.day),
             day.fixes,
             day.first_line
         ));
     }
     anyhow::anyhow!(
-        "{}: the log holds {} days, {}: a survey's clock is its time of day, which names a moment on each day, so the fixes of one survey cannot be told from another's; map each day's survey by that day's part of the log (cut it at line {})",
+        "{}: the {what} holds {} days, {}: a survey's clock is its time of day, which names a moment on each day, so the fixes of one survey cannot be told from another's; map each day's survey by that day's part of the {what} (cut it at line {})",
         path.display(),
         days.len(),
         parts.join(", "),
         days.get(1).map_or(0, |d| d.first_line)
     )
+}
+
+/// A time of day as `hh:mm:ss` (s of the day).
+fn clock_hms(s: f64) -> String {
+    let s = s.floor() as u64;
+    format!("{:02}:{:02}:{:02}", s / 3_600, (s / 60) % 60, s % 60)
 }
 
 /// The refusal of a positions file without two fixes, saying what its lines were.

@@ -6,8 +6,8 @@
 
 use crate::support::cmd::{assert_fails_saying, json, run_no_color as run, targets_xy, text};
 use crate::support::gnss::{
-    CLI_PLAN, log_fixes, moved, nmea_text, nmea_text_dated, plan_xy_of, simulate_survey_with_gnss,
-    write_positions,
+    log_fixes, map_survey, moved, nmea_text, nmea_text_dated, plan_xy_of,
+    simulate_survey_with_gnss, write_positions,
 };
 use crate::support::gnss_walk::{WalkSpec, headless_walk, map_walk, write_headless_session};
 use crate::support::positioned::{THREE, simulate_args};
@@ -15,15 +15,6 @@ use crate::support::tmp::{arg, tmp};
 use fluxmap::survey::gnss_track::Fix;
 use serde_json::Value;
 use std::path::Path;
-
-/// `map SURVEY --gnss POSITIONS --json` (the plan of `CLI_PLAN`), and its output.
-fn map_survey(survey: &Path, positions: &Path) -> std::process::Output {
-    let mut args: Vec<String> = vec!["map".into(), survey.display().to_string()];
-    args.extend(["--uncalibrated", "--json", "--gnss"].map(String::from));
-    args.push(positions.display().to_string());
-    args.extend(CLI_PLAN.split_whitespace().map(String::from));
-    run(&args)
-}
 
 /// The targets of a GNSS-positioned map report in the plan's metres.
 fn placed_targets(r: &Value) -> Vec<(f64, f64)> {

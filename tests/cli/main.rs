@@ -12,6 +12,7 @@ mod calibrate_gate;
 mod files_hardening;
 mod files_promise;
 mod gnss;
+mod gnss_days;
 mod gnss_lines;
 mod gnss_screening;
 mod map;

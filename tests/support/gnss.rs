@@ -247,14 +247,32 @@ pub fn log_fixes(log: &std::path::Path) -> Vec<Fix> {
     .0
 }
 
-/// `fixes` written as a loose `positions.csv` in `dir` (its UTM in the simulator's zone); its
-/// path.
+/// `fixes` written as a loose `positions.csv` in `dir` (its UTM in the simulator's zone),
+/// without dates (as a file written before positions.csv had them); its path.
 pub fn write_positions(dir: &std::path::Path, fixes: &[Fix]) -> PathBuf {
+    write_positions_dated(dir, fixes.iter().map(|f| (f, None)))
+}
+
+/// Fixes each with its UTC date (days since 1970, or none) as a loose `positions.csv` in
+/// `dir`; its path.
+pub fn write_positions_dated<'a>(
+    dir: &std::path::Path,
+    fixes: impl IntoIterator<Item = (&'a Fix, Option<i64>)>,
+) -> PathBuf {
     std::fs::create_dir_all(dir).expect("a directory");
     let mut w = fluxmap::io::gnss::positions::PositionsWriter::open(dir).expect("positions.csv");
-    for f in fixes {
-        w.write(f, sim_frame().zone).expect("a row");
+    for (f, day) in fixes {
+        w.write(f, sim_frame().zone, day).expect("a row");
     }
     w.sync().expect("synced");
     dir.join("positions.csv")
+}
+
+/// `map SURVEY --gnss POSITIONS --json` (the plan of [`CLI_PLAN`]), and its output.
+pub fn map_survey(survey: &std::path::Path, positions: &std::path::Path) -> std::process::Output {
+    let mut args: Vec<String> = vec!["map".into(), survey.display().to_string()];
+    args.extend(["--uncalibrated", "--json", "--gnss"].map(String::from));
+    args.push(positions.display().to_string());
+    args.extend(CLI_PLAN.split_whitespace().map(String::from));
+    super::cmd::run_no_color(&args)
 }

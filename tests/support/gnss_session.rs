@@ -164,7 +164,7 @@ pub fn write_session(
     if let Some(fixes) = fixes {
         let mut w = PositionsWriter::open(dir).unwrap();
         for f in fixes {
-            w.write(f, frame.zone).unwrap();
+            w.write(f, frame.zone, None).unwrap();
         }
         w.sync().unwrap();
         if let Some(g) = s.meta_mut().gnss.as_mut() {

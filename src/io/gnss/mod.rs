@@ -48,6 +48,8 @@ pub struct NmeaReject {
 /// text and its arrival, its x/y not yet in a frame.
 struct Candidate {
     fix: Fix,
+    /// Its UTC date ([`FixAssembler::take_days`]).
+    day: Option<i64>,
     line: (u64, String),
     arrival_t: f64,
 }
@@ -95,6 +97,11 @@ pub struct FixAssembler {
     candidate: Option<Candidate>,
     /// A first fix was confirmed (live): the fixes after it are judged against the last.
     confirmed: bool,
+    /// The UTC date (days since 1970) and UTC (s of the day) of the last fix dated, for the
+    /// date of an epoch without an RMC.
+    last_day: Option<(i64, f64)>,
+    /// The UTC date of each fix let out since [`FixAssembler::take_days`], in their order.
+    out_days: Vec<Option<i64>>,
 }
 
 impl FixAssembler {
@@ -116,7 +123,31 @@ impl FixAssembler {
             last_fix_line: 0,
             candidate: None,
             confirmed: false,
+            last_day: None,
+            out_days: Vec::new(),
         }
+    }
+
+    /// The UTC date (days since 1970) of each fix let out since the last call, in their
+    /// order: its RMC's, else the day the fix before it had, run on across midnight (None
+    /// before any RMC gave a date: a GGA carries none).
+    pub fn take_days(&mut self) -> Vec<Option<i64>> {
+        std::mem::take(&mut self.out_days)
+    }
+
+    /// The UTC date of epoch `e`'s fix ([`Self::take_days`]).
+    fn day_of(&mut self, e: &Epoch) -> Option<i64> {
+        let utc = e.utc_s?;
+        let day = match e.rmc.as_ref().and_then(|r| r.date) {
+            Some(d) => days_since_1970(d),
+            None => {
+                let (day, last_utc) = self.last_day?;
+                // The day whose `utc` is nearest the last fix's time.
+                day + ((last_utc - utc) / DAY_S).round() as i64
+            }
+        };
+        self.last_day = Some((day, utc));
+        Some(day)
     }
 
     /// For a whole log read at once: no jump or time-order check as the fixes come (the log
@@ -279,7 +310,9 @@ impl FixAssembler {
             return Vec::new();
         };
         match self.epoch_fix(&e) {
-            Ok(fixes) => {
+            Ok(dated) => {
+                let (fixes, days): (Vec<Fix>, Vec<Option<i64>>) = dated.into_iter().unzip();
+                self.out_days.extend(days);
                 self.counts.fixes += fixes.len() as u64;
                 if !fixes.is_empty() {
                     self.last_fix_line = e.first_line.as_ref().map_or(self.line_no, |l| l.0);
@@ -309,9 +342,15 @@ impl FixAssembler {
     /// Live, the first fix: it waits for the next, which confirms it (near enough for the time
     /// between them) or refuses it as a glitch and waits in its place. Confirmed, the frame
     /// (when none was given) is laid about it and both go out.
-    fn confirm_first(&mut self, e: &Epoch, fix: Fix) -> Result<Vec<Fix>, String> {
+    fn confirm_first(
+        &mut self,
+        e: &Epoch,
+        fix: Fix,
+        day: Option<i64>,
+    ) -> Result<Vec<(Fix, Option<i64>)>, String> {
         let waiting = |fix: Fix| Candidate {
             fix,
+            day,
             line: e
                 .first_line
                 .clone()
@@ -363,7 +402,7 @@ impl FixAssembler {
         if let Some(utc) = fix.utc_s {
             self.last = Some((utc, b.0, b.1));
         }
-        Ok(vec![c.fix, fix])
+        Ok(vec![(c.fix, c.day), (fix, day)])
     }
 
     /// `refused` (the first fix waiting) refused for `why`, and `next` waits in its place.
@@ -375,7 +414,7 @@ impl FixAssembler {
 
     /// The fix `e` gives (live, the first waits for the next: none, or two), or why it gives
     /// none.
-    fn epoch_fix(&mut self, e: &Epoch) -> Result<Vec<Fix>, String> {
+    fn epoch_fix(&mut self, e: &Epoch) -> Result<Vec<(Fix, Option<i64>)>, String> {
         let (lat, lon, quality, hdop) = if let Some(g) = &e.gga {
             let q = FixQuality::from_gga(g.quality);
             if !q.has_position() {
@@ -400,6 +439,7 @@ impl FixAssembler {
             return Err(format!("latitude {lat}° is outside the UTM frame (±84°)"));
         }
         let sigma_m = e.gst.as_ref().and_then(nmea::Gst::horizontal_sigma_m);
+        let day = self.day_of(e);
         if self.live_checks && !self.confirmed {
             let t = match self.clock {
                 FixClock::Arrival => e.arrival_t,
@@ -416,7 +456,7 @@ impl FixAssembler {
                 hdop,
                 sigma_m,
             };
-            return self.confirm_first(e, fix);
+            return self.confirm_first(e, fix, day);
         }
         if self.frame.is_none() {
             self.frame = LocalFrame::about(lat, lon).ok();
@@ -470,17 +510,20 @@ impl FixAssembler {
                 }
             }
         };
-        Ok(vec![Fix {
-            t,
-            utc_s: e.utc_s,
-            lat_deg: lat,
-            lon_deg: lon,
-            x_m: x,
-            y_m: y,
-            quality,
-            hdop,
-            sigma_m,
-        }])
+        Ok(vec![(
+            Fix {
+                t,
+                utc_s: e.utc_s,
+                lat_deg: lat,
+                lon_deg: lon,
+                x_m: x,
+                y_m: y,
+                quality,
+                hdop,
+                sigma_m,
+            },
+            day,
+        )])
     }
 }
 
@@ -520,10 +563,38 @@ pub fn iso_date((d, m, yy): (u32, u32, u32)) -> String {
     format!("{y:04}-{m:02}-{d:02}")
 }
 
-/// The part of a log on one date: its first line and fix, how many fixes.
+/// A UTC date (days since 1970-01-01) as the ISO date (`2026-12-25`).
+pub fn iso_day(day: i64) -> String {
+    const UNIX_JULIAN_DAY: i64 = 2_440_588;
+    i32::try_from(day + UNIX_JULIAN_DAY)
+        .ok()
+        .and_then(|j| time::Date::from_julian_day(j).ok())
+        .map_or_else(
+            || format!("day {day} since 1970"),
+            |d| format!("{:04}-{:02}-{:02}", d.year(), u8::from(d.month()), d.day()),
+        )
+}
+
+/// An ISO date (`2026-12-25`) as days since 1970-01-01; None when it is no date of the
+/// calendar (`2026-02-30`, `25.12.2026`).
+pub fn day_of_iso(text: &str) -> Option<i64> {
+    const UNIX_JULIAN_DAY: i64 = 2_440_588;
+    let mut parts = text.trim().splitn(3, '-');
+    let (y, m, d) = (parts.next()?, parts.next()?, parts.next()?);
+    if y.len() != 4 || m.len() != 2 || d.len() != 2 {
+        return None;
+    }
+    let month = time::Month::try_from(m.parse::<u8>().ok()?).ok()?;
+    let date = time::Date::from_calendar_date(y.parse().ok()?, month, d.parse().ok()?).ok()?;
+    Some(i64::from(date.to_julian_day()) - UNIX_JULIAN_DAY)
+}
+
+/// The part of a log (or of a positions file) on one date: its first line and fix, how many
+/// fixes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LogDay {
-    pub date: (u32, u32, u32),
+    /// Days since 1970-01-01 ([`iso_day`]).
+    pub day: i64,
     pub first_line: u64,
     pub first: usize,
     pub fixes: usize,
@@ -531,49 +602,65 @@ pub struct LogDay {
 
 /// Longest pause between two fixes of one stretch of walking across a midnight, s: a log whose
 /// dates change across a longer one holds separate recordings.
-const MAX_PAUSE_ACROSS_DAYS_S: f64 = 3_600.0;
+pub const MAX_PAUSE_ACROSS_DAYS_S: f64 = 3_600.0;
+
+/// The dates `fixes` (their lines `lines`, their UTC dates `days`) lie on, in order (fixes
+/// without a date go with the one before them).
+pub fn days_of(lines: &[u64], days: &[Option<i64>]) -> Vec<LogDay> {
+    let mut out: Vec<LogDay> = Vec::new();
+    for (i, date) in days.iter().enumerate() {
+        match (date, out.last_mut()) {
+            (Some(d), Some(day)) if day.day == *d => day.fixes += 1,
+            (None, Some(day)) => day.fixes += 1,
+            (None, None) => {}
+            (Some(d), _) => out.push(LogDay {
+                day: *d,
+                first_line: lines.get(i).copied().unwrap_or(0),
+                first: i,
+                fixes: 1,
+            }),
+        }
+    }
+    out
+}
+
+/// The days of fixes that hold more than one day's recording: on two dates or more, spanning
+/// 24 h or more (a time of day then names a moment on each) or paused an hour or more across a
+/// change of date (each day a recording of its own, its clock the day's). None for one day,
+/// or one stretch of walking across midnight. `fixes`' times are on the clock run on by date.
+pub fn separate_days_of(fixes: &[Fix], lines: &[u64], days: &[Option<i64>]) -> Option<Vec<LogDay>> {
+    let parts = days_of(lines, days);
+    if parts.len() < 2 {
+        return None;
+    }
+    let (t0, t1) = fixes
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), f| {
+            (a.min(f.t), b.max(f.t))
+        });
+    let paused = parts.iter().skip(1).any(|day| {
+        day.first > 0
+            && day.first < fixes.len()
+            && fixes[day.first].t - fixes[day.first - 1].t >= MAX_PAUSE_ACROSS_DAYS_S
+    });
+    (t1 - t0 >= DAY_S || paused).then_some(parts)
+}
 
 impl NmeaLog {
+    /// The UTC date of each fix, days since 1970 (None when its epoch had no RMC).
+    fn fix_days(&self) -> Vec<Option<i64>> {
+        self.dates.iter().map(|d| d.map(days_since_1970)).collect()
+    }
+
     /// The dates the log's fixes lie on, in order (fixes without a date go with the one
     /// before them).
     pub fn days(&self) -> Vec<LogDay> {
-        let mut out: Vec<LogDay> = Vec::new();
-        for (i, date) in self.dates.iter().enumerate() {
-            match (date, out.last_mut()) {
-                (Some(d), Some(day)) if day.date == *d => day.fixes += 1,
-                (None, Some(day)) => day.fixes += 1,
-                (None, None) => {}
-                (Some(d), _) => out.push(LogDay {
-                    date: *d,
-                    first_line: self.lines.get(i).copied().unwrap_or(0),
-                    first: i,
-                    fixes: 1,
-                }),
-            }
-        }
-        out
+        days_of(&self.lines, &self.fix_days())
     }
 
-    /// The days of a log that holds more than one day's recording: fixes on two dates or more,
-    /// spanning 24 h or more (a time of day then names a moment on each) or paused an hour or
-    /// more across a change of date (each day a recording of its own, its clock the day's).
-    /// None for one day, or one stretch of walking across midnight.
+    /// The days of a log that holds more than one day's recording ([`separate_days_of`]).
     pub fn separate_days(&self) -> Option<Vec<LogDay>> {
-        let days = self.days();
-        if days.len() < 2 {
-            return None;
-        }
-        let (t0, t1) = self
-            .fixes
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), f| {
-                (a.min(f.t), b.max(f.t))
-            });
-        let paused = days.iter().skip(1).any(|day| {
-            day.first > 0
-                && self.fixes[day.first].t - self.fixes[day.first - 1].t >= MAX_PAUSE_ACROSS_DAYS_S
-        });
-        (t1 - t0 >= DAY_S || paused).then_some(days)
+        separate_days_of(&self.fixes, &self.lines, &self.fix_days())
     }
 }
 

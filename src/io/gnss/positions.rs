@@ -1,5 +1,8 @@
 //! `positions.csv` in a session: one row per fix, `t,utc_s,lat_deg,lon_deg,e_m,n_m,zone,
-//! quality,hdop,sigma_m` (t: arrival on the session clock; e/n: UTM in `zone`). Written with the
+//! quality,hdop,sigma_m,date` (t: arrival on the session clock; e/n: UTM in `zone`; date: the
+//! UTC date of utc_s, `2026-12-25`, so a file of two days tells them apart; files written
+//! before it, of ten columns, still read, each day then taken as the one nearest the row
+//! before). Written with the
 //! session's habits: append-only, whole rows, handed to the OS at every fix and fsynced at least
 //! every second, so a crash loses at most the last second; a failed write is cut back to the
 //! last whole row and reported.
@@ -13,7 +16,9 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 pub const POSITIONS_FILE: &str = "positions.csv";
-pub const HEADER: &str = "t,utc_s,lat_deg,lon_deg,e_m,n_m,zone,quality,hdop,sigma_m";
+pub const HEADER: &str = "t,utc_s,lat_deg,lon_deg,e_m,n_m,zone,quality,hdop,sigma_m,date";
+/// The columns of a file written before the date was: read as they were.
+const UNDATED_COLUMNS: usize = 10;
 const SYNC_EVERY: Duration = Duration::from_secs(1);
 /// Why `positions.csv` must be a regular file, as its refusal says.
 pub const POSITIONS_REGULAR: &str = "a session's positions must be a regular file";
@@ -101,9 +106,15 @@ impl PositionsWriter {
         &self.path
     }
 
-    /// Writes one fix's row (its UTM in `zone`).
-    pub fn write(&mut self, f: &Fix, zone: UtmZone) -> Result<(), PositionsError> {
-        let row = format_row(f, zone);
+    /// Writes one fix's row (its UTM in `zone`, its UTC date `day`, days since 1970, when
+    /// known).
+    pub fn write(
+        &mut self,
+        f: &Fix,
+        zone: UtmZone,
+        day: Option<i64>,
+    ) -> Result<(), PositionsError> {
+        let row = format_row(f, zone, day);
         let res = self.file.write_all(row.as_bytes()).and_then(|_| {
             if self.last_sync.elapsed() >= SYNC_EVERY {
                 self.last_sync = Instant::now();
@@ -190,12 +201,12 @@ fn opt(v: Option<f64>) -> String {
 }
 
 /// One row; f64's Display reads back to the same number.
-pub fn format_row(f: &Fix, zone: UtmZone) -> String {
+pub fn format_row(f: &Fix, zone: UtmZone, day: Option<i64>) -> String {
     let (e, n) = to_utm_in(zone, f.lat_deg, f.lon_deg)
         .map(|u| (u.easting_m, u.northing_m))
         .unwrap_or((f64::NAN, f64::NAN));
     format!(
-        "{},{},{},{},{:.4},{:.4},{},{},{},{}\n",
+        "{},{},{},{},{:.4},{:.4},{},{},{},{},{}\n",
         f.t,
         opt(f.utc_s),
         f.lat_deg,
@@ -205,7 +216,8 @@ pub fn format_row(f: &Fix, zone: UtmZone) -> String {
         zone.label(),
         f.quality.as_str(),
         opt(f.hdop),
-        opt(f.sigma_m)
+        opt(f.sigma_m),
+        day.map(super::iso_day).unwrap_or_default()
     )
 }
 
@@ -280,11 +292,54 @@ pub struct PositionsRead {
     pub fixes: Vec<Fix>,
     /// The 1-based line of each fix.
     pub lines: Vec<u64>,
+    /// The UTC date of each fix (days since 1970), None where its row has none.
+    pub days: Vec<Option<i64>>,
     pub frame: Option<LocalFrame>,
 }
 
-/// [`read_positions`], each fix with its line; on the receiver's UTC clock the time runs on
-/// across midnight (each UTC taken as the day's nearest the fix before it).
+/// Where undated rows leave their day open: two rows next to each other, one or both without
+/// a date, whose times of day either pause an hour or more (the rows after may be of the same
+/// day or of any day after it) or go back, the rows after keeping the earlier time (a second
+/// recording appended: no date says which day either is).
+#[derive(Clone, Debug, PartialEq)]
+pub struct UndatedStep {
+    /// The two rows' lines and times (s, the clock run on).
+    pub from: (u64, f64),
+    pub to: (u64, f64),
+}
+
+/// Rows after a step back that must run on in order behind it for it to be a second
+/// recording, not a stray row or two nor rows shuffled (which the screening judges).
+const KEPT_BACK_ROWS: usize = 10;
+
+impl PositionsRead {
+    /// The first place undated rows leave their day open ([`UndatedStep`]); None when every
+    /// such place has its dates, or there is none.
+    pub fn first_undated_step(&self) -> Option<UndatedStep> {
+        let f = &self.fixes;
+        (1..f.len()).find_map(|i| {
+            let undated = self.days[i - 1].is_none() || self.days[i].is_none();
+            let step_s = f[i].t - f[i - 1].t;
+            let paused = step_s >= super::MAX_PAUSE_ACROSS_DAYS_S;
+            // Back by more than a second, and the rows after run on in order from there,
+            // behind it: a second recording, not a stray row nor a shuffle (a second recording
+            // of fewer rows, at the end, is left to the screening).
+            let after = f.get(i..=i + KEPT_BACK_ROWS).unwrap_or_default();
+            let back_kept = step_s < -1.0
+                && !after.is_empty()
+                && after.iter().all(|n| n.t < f[i - 1].t)
+                && after.windows(2).all(|w| w[1].t >= w[0].t);
+            (undated && (paused || back_kept)).then(|| UndatedStep {
+                from: (self.lines[i - 1], f[i - 1].t),
+                to: (self.lines[i], f[i].t),
+            })
+        })
+    }
+}
+
+/// [`read_positions`], each fix with its line and date; on the receiver's UTC clock the time
+/// runs on across midnight: by the rows' dates where they have them (two days at the same
+/// times are two days, in order), else each UTC taken as the day's nearest the fix before it.
 pub fn read_positions_lined(
     path: &Path,
     clock: FixClock,
@@ -309,6 +364,9 @@ pub fn read_positions_lined(
     let mut frame = frame;
     let mut out = Vec::new();
     let mut line_of = Vec::new();
+    let mut days = Vec::new();
+    // The day the UTC clock's 0 s is midnight of, once a row gave a date.
+    let mut base_day: Option<i64> = None;
     let lines: Vec<&str> = text.lines().collect();
     let ends_whole = text.ends_with('\n');
     let mut last_t: Option<f64> = None;
@@ -318,13 +376,25 @@ pub fn read_positions_lined(
         }
         let last_cut = i + 1 == lines.len() && !ends_whole;
         match parse_row(line, clock, &mut frame) {
-            Ok(Some(mut f)) => {
+            Ok(Some((mut f, day))) => {
                 if clock == FixClock::Utc {
-                    f.t = day_nearest(f.t, last_t);
+                    f.t = match day {
+                        Some(d) => {
+                            let base = *base_day.get_or_insert_with(|| {
+                                // Undated rows before it ran on to a day: it is that day.
+                                let run_on =
+                                    last_t.map_or(0.0, |l| day_nearest(f.t, Some(l)) - f.t);
+                                d - (run_on / DAY_S).round() as i64
+                            });
+                            (d - base) as f64 * DAY_S + f.t
+                        }
+                        None => day_nearest(f.t, last_t),
+                    };
                     last_t = Some(f.t).filter(|t| t.is_finite());
                 }
                 out.push(f);
                 line_of.push(i as u64 + 1);
+                days.push(day);
             }
             Ok(None) => {}
             Err(_) if last_cut => {}
@@ -340,15 +410,17 @@ pub fn read_positions_lined(
     Ok(PositionsRead {
         fixes: out,
         lines: line_of,
+        days,
         frame,
     })
 }
+
+const DAY_S: f64 = 86_400.0;
 
 /// A UTC of the day `utc_s` on the clock that runs on from `last_t` (None: the first): the
 /// day whose `utc_s` is nearest it, so a walk past midnight runs on and a stray time is still
 /// stray.
 pub fn day_nearest(utc_s: f64, last_t: Option<f64>) -> f64 {
-    const DAY_S: f64 = 86_400.0;
     match last_t {
         Some(l) if utc_s.is_finite() => utc_s + DAY_S * ((l - utc_s) / DAY_S).round(),
         _ => utc_s,
@@ -387,15 +459,27 @@ fn check_utm_copy(
     Ok(())
 }
 
+/// One row: its fix, and its UTC date (days since 1970) when it has one.
 fn parse_row(
     line: &str,
     clock: FixClock,
     frame: &mut Option<LocalFrame>,
-) -> Result<Option<Fix>, String> {
+) -> Result<Option<(Fix, Option<i64>)>, String> {
     let c: Vec<&str> = line.split(',').collect();
-    if c.len() != 10 {
-        return Err(format!("{} fields, 10 expected ({HEADER})", c.len()));
+    let columns = HEADER.split(',').count();
+    if c.len() != columns && c.len() != UNDATED_COLUMNS {
+        return Err(format!(
+            "{} fields, {columns} expected ({HEADER}; or {UNDATED_COLUMNS}, without the date)",
+            c.len()
+        ));
     }
+    let day = match c.get(UNDATED_COLUMNS).map(|d| d.trim()) {
+        None | Some("") => None,
+        Some(d) => Some(
+            super::day_of_iso(d)
+                .ok_or_else(|| format!("date '{d}' is no date (yyyy-mm-dd, UTC)"))?,
+        ),
+    };
     let num = |i: usize, name: &str| -> Result<Option<f64>, String> {
         if c[i].is_empty() {
             return Ok(None);
@@ -424,17 +508,20 @@ fn parse_row(
             None => return Ok(None),
         },
     };
-    Ok(Some(Fix {
-        t,
-        utc_s,
-        lat_deg: lat,
-        lon_deg: lon,
-        x_m: x,
-        y_m: y,
-        quality,
-        hdop: num(8, "hdop")?,
-        sigma_m: num(9, "sigma_m")?,
-    }))
+    Ok(Some((
+        Fix {
+            t,
+            utc_s,
+            lat_deg: lat,
+            lon_deg: lon,
+            x_m: x,
+            y_m: y,
+            quality,
+            hdop: num(8, "hdop")?,
+            sigma_m: num(9, "sigma_m")?,
+        },
+        day,
+    )))
 }
 
 #[cfg(test)]
@@ -466,6 +553,87 @@ mod tests {
             e.contains(&path.display().to_string()) && e.contains("directory"),
             "{e}"
         );
+    }
+
+    /// A row's UTC date is written and read back; rows of a file written before the date
+    /// column (ten fields) read as before, undated; a date that is no date is refused by its
+    /// line. On the UTC clock the dates run the time on (two days at the same times are a day
+    /// apart), and undated rows around a pause of an hour or more are found by their lines.
+    #[test]
+    fn the_date_column_is_written_read_back_and_runs_the_clock_on() {
+        use crate::survey::geo::LocalFrame;
+        let dir = tempfile::tempdir().unwrap();
+        let frame = LocalFrame::about(59.8586, 17.6389).unwrap();
+        let fix = |utc: f64| Fix {
+            t: utc - 36_000.0,
+            utc_s: Some(utc),
+            lat_deg: 59.8586,
+            lon_deg: 17.6389,
+            x_m: 0.0,
+            y_m: 0.0,
+            quality: FixQuality::RtkFixed,
+            hdop: Some(0.7),
+            sigma_m: Some(0.02),
+        };
+        let mut w = PositionsWriter::open(dir.path()).unwrap();
+        let day = 20_812; // 2026-12-25
+        w.write(&fix(36_000.0), frame.zone, Some(day)).unwrap();
+        w.write(&fix(36_000.2), frame.zone, Some(day + 1)).unwrap();
+        w.write(&fix(36_000.4), frame.zone, None).unwrap();
+        w.sync().unwrap();
+        let path = dir.path().join(POSITIONS_FILE);
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.starts_with(&format!("{HEADER}\n")), "{text}");
+        assert!(
+            text.lines().nth(1).unwrap().ends_with(",2026-12-25"),
+            "{text}"
+        );
+        // An older row of ten fields among them.
+        let old_row = "4.0,36004.0,59.8586,17.6389,,,33V,rtk-fixed,0.7,0.02\n";
+        std::fs::write(&path, format!("{text}{old_row}")).unwrap();
+        let r = read_positions_lined(&path, FixClock::Utc, Some(frame)).unwrap();
+        assert_eq!(r.days, [Some(day), Some(day + 1), None, None]);
+        let t: Vec<f64> = r.fixes.iter().map(|f| f.t).collect();
+        assert_eq!(
+            t,
+            [
+                36_000.0,
+                86_400.0 + 36_000.2,
+                86_400.0 + 36_000.4,
+                86_400.0 + 36_004.0
+            ]
+        );
+        assert_eq!(r.first_undated_step(), None);
+        let r = read_positions_lined(&path, FixClock::Arrival, Some(frame)).unwrap();
+        assert!(
+            (r.fixes[1].t - 0.2).abs() < 1e-9,
+            "the session's clock is the arrival's"
+        );
+        // A pause of two hours between undated rows.
+        std::fs::write(
+            &path,
+            format!(
+                "{HEADER}\n{}{}",
+                format_row(&fix(36_000.0), frame.zone, None),
+                format_row(&fix(43_200.0), frame.zone, None)
+            ),
+        )
+        .unwrap();
+        let r = read_positions_lined(&path, FixClock::Utc, Some(frame)).unwrap();
+        let step = r.first_undated_step().expect("a pause of two hours");
+        assert_eq!((step.from, step.to), ((2, 36_000.0), (3, 43_200.0)));
+        std::fs::write(
+            &path,
+            format!(
+                "{HEADER}\n{}",
+                format_row(&fix(36_000.0), frame.zone, None).replace(",\n", ",2026-02-30\n")
+            ),
+        )
+        .unwrap();
+        let e = read_positions_lined(&path, FixClock::Utc, Some(frame))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 2: date '2026-02-30' is no date"), "{e}");
     }
 
     /// Seen under load: a receiver's session killed, then resumed, got fixes stamped before the

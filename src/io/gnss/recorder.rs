@@ -121,7 +121,7 @@ impl GnssRecorder {
         if let (Some(feed), Some((t, x, y))) = (&self.feed, truth) {
             let _ = feed.push(t, x, y);
         }
-        let items = self.source.try_items();
+        let items = self.source.try_items_dated();
         let (out, mut failure) = self.record(items);
         if let Err(e) = self.writer.sync_if_due() {
             failure = failure.or(Some(e));
@@ -129,17 +129,23 @@ impl GnssRecorder {
         (out, failure)
     }
 
-    fn record(&mut self, items: Vec<GnssItem>) -> (Vec<GnssItem>, Option<PositionsError>) {
+    fn record(
+        &mut self,
+        items: Vec<(GnssItem, Option<i64>)>,
+    ) -> (Vec<GnssItem>, Option<PositionsError>) {
         let mut out = Vec::with_capacity(items.len());
         let mut failure = None;
-        for item in items {
+        for (item, day) in items {
             match item {
                 GnssItem::Fix(f) => {
                     let zone = self
                         .source
                         .frame()
                         .map_or_else(|| UtmZone::of(f.lat_deg, f.lon_deg), |fr| fr.zone);
-                    match self.writer.write(&f, zone) {
+                    // The receiver's date (an RMC's), else this computer's: a receiver of GGA
+                    // alone sends none, and undated rows cannot tell two days apart.
+                    let day = day.or_else(|| f.utc_s.and_then(computer_day_of_utc));
+                    match self.writer.write(&f, zone, day) {
                         Ok(()) => self.meta.fixes += 1,
                         Err(e) => failure = failure.or(Some(e)),
                     }
@@ -166,7 +172,7 @@ impl GnssRecorder {
     /// Stops the receiver, records what it still had and makes the positions durable.
     pub fn close(&mut self) -> (Vec<GnssItem>, Result<GnssMeta, PositionsError>) {
         self.feed = None;
-        let rest = self.source.close();
+        let rest = self.source.close_dated();
         let (out, failure) = self.record(rest);
         if let Err(e) = self.source.sync_raw() {
             tracing::error!(%e, "gnss.nmea");
@@ -178,6 +184,24 @@ impl GnssRecorder {
         };
         (out, meta)
     }
+}
+
+/// The UTC date (days since 1970) of a fix at `utc_s` (s of the day) that arrived now, by this
+/// computer's clock: the day whose `utc_s` is nearest now (a fix at 23:59:59 written at
+/// 00:00:01 is of the day before). None when the clock is before 1970.
+fn computer_day_of_utc(utc_s: f64) -> Option<i64> {
+    let now_s = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .ok()?
+        .as_secs_f64();
+    day_of_utc_near(utc_s, now_s)
+}
+
+/// The UTC date (days since 1970) whose `utc_s` (s of the day) is nearest `unix_s`.
+fn day_of_utc_near(utc_s: f64, unix_s: f64) -> Option<i64> {
+    const DAY_S: f64 = 86_400.0;
+    let day = ((unix_s - utc_s) / DAY_S).round();
+    (utc_s.is_finite() && day.is_finite()).then_some(day as i64)
 }
 
 /// The receiver `meta.source` names (the simulated one beside the simulator), its stream kept
@@ -215,4 +239,21 @@ fn open_source(
             None,
         ),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::day_of_utc_near;
+
+    /// A fix stamped just before midnight and written just after is of the day before; one
+    /// stamped just after midnight and written a moment before it (a fast receiver clock) of
+    /// the day after.
+    #[test]
+    fn a_fix_s_date_by_the_computer_is_the_day_nearest_its_utc() {
+        let day = 20_812.0 * 86_400.0; // 2026-12-25 00:00 UTC
+        assert_eq!(day_of_utc_near(86_399.0, day + 1.0), Some(20_811));
+        assert_eq!(day_of_utc_near(0.5, day - 0.2), Some(20_812));
+        assert_eq!(day_of_utc_near(43_200.0, day + 43_100.0), Some(20_812));
+        assert_eq!(day_of_utc_near(f64::NAN, day), None);
+    }
 }

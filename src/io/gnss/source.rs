@@ -92,10 +92,14 @@ impl Shared {
     }
 }
 
+/// What the reader sends: an item, and a fix's UTC date (days since 1970) when it is known
+/// ([`FixAssembler::take_days`]), for `positions.csv`.
+type Sent = (GnssItem, Option<i64>);
+
 /// A running receiver; dropping it stops the reader.
 pub struct GnssSource {
     spec: String,
-    rx: Receiver<GnssItem>,
+    rx: Receiver<Sent>,
     shared: Arc<Shared>,
     thread: Option<JoinHandle<()>>,
     /// The reader may block in a read no stop can cut (stdin, a FIFO): not waited for.
@@ -254,12 +258,18 @@ impl GnssSource {
 
     /// Everything that came since the last call, in order; never waits.
     pub fn try_items(&mut self) -> Vec<GnssItem> {
+        self.rx.try_iter().map(|(item, _)| item).collect()
+    }
+
+    /// [`Self::try_items`], each fix with its UTC date (days since 1970) when the receiver
+    /// gave one (an RMC's, run on across midnight to the epochs without one).
+    pub fn try_items_dated(&mut self) -> Vec<(GnssItem, Option<i64>)> {
         self.rx.try_iter().collect()
     }
 
     /// Waits up to `timeout` for the next item (None: nothing came, or the reader is gone).
     pub fn next_item(&mut self, timeout: Duration) -> Option<GnssItem> {
-        self.rx.recv_timeout(timeout).ok()
+        self.rx.recv_timeout(timeout).ok().map(|(item, _)| item)
     }
 
     /// The sentences, rejects and fixes so far.
@@ -291,6 +301,14 @@ impl GnssSource {
     /// Stops the reader and returns what it sent after the last [`GnssSource::try_items`]
     /// (a reader blocked on stdin or a FIFO is not waited for).
     pub fn close(&mut self) -> Vec<GnssItem> {
+        self.close_dated()
+            .into_iter()
+            .map(|(item, _)| item)
+            .collect()
+    }
+
+    /// [`Self::close`], each fix with its date ([`Self::try_items_dated`]).
+    pub fn close_dated(&mut self) -> Vec<(GnssItem, Option<i64>)> {
         self.stop();
         let mut rest = Vec::new();
         if let Some(t) = self.thread.take() {
@@ -319,7 +337,7 @@ impl Drop for GnssSource {
 /// The reader's side: lines in, items out.
 struct Feeder {
     assembler: FixAssembler,
-    tx: SyncSender<GnssItem>,
+    tx: SyncSender<Sent>,
     shared: Arc<Shared>,
     clock: SourceClock,
     /// Items are dropped rather than waited for (everything but a file read as fast as it goes).
@@ -340,7 +358,7 @@ struct Feeder {
 impl Feeder {
     fn new(
         assembler: FixAssembler,
-        tx: SyncSender<GnssItem>,
+        tx: SyncSender<Sent>,
         shared: Arc<Shared>,
         clock: SourceClock,
         live: bool,
@@ -368,12 +386,16 @@ impl Feeder {
     }
 
     fn send(&mut self, item: GnssItem) {
+        self.send_dated(item, None);
+    }
+
+    fn send_dated(&mut self, item: GnssItem, day: Option<i64>) {
         if self.live {
-            if let Err(TrySendError::Full(_)) = self.tx.try_send(item) {
+            if let Err(TrySendError::Full(_)) = self.tx.try_send((item, day)) {
                 self.shared.dropped.fetch_add(1, Ordering::Relaxed);
             }
         } else {
-            let _ = self.tx.send(item);
+            let _ = self.tx.send((item, day));
         }
     }
 
@@ -451,7 +473,8 @@ impl Feeder {
         if let Ok(mut c) = self.shared.counts.lock() {
             c.clone_from(&self.assembler.counts);
         }
-        for f in fixes {
+        let days = self.assembler.take_days();
+        for (k, f) in fixes.into_iter().enumerate() {
             if let Ok(mut fr) = self.shared.frame.lock()
                 && fr.is_none()
             {
@@ -461,7 +484,7 @@ impl Feeder {
             if self.quiet {
                 self.back();
             }
-            self.send(GnssItem::Fix(f));
+            self.send_dated(GnssItem::Fix(f), days.get(k).copied().flatten());
         }
     }
 
@@ -507,7 +530,7 @@ impl Feeder {
         // `Ended` always goes out, even when the channel was full.
         self.live = false;
         if self.stopped() {
-            let _ = self.tx.try_send(GnssItem::Ended);
+            let _ = self.tx.try_send((GnssItem::Ended, None));
         } else {
             self.send(GnssItem::Ended);
         }

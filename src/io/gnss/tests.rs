@@ -359,3 +359,59 @@ fn fixes_are_laid_on_the_walk_s_day_by_whole_days() {
     assert_eq!(lay_on_walk_days(&mut f, (50_000.0, 51_000.0)), 0);
     assert_eq!(lay_on_walk_days(&mut [], (0.0, 1.0)), 0);
 }
+
+/// Each fix let out carries its UTC date for positions.csv: its RMC's, else the day the fix
+/// before it had run on across midnight (a GGA after 23:59:59 is the next day's); none before
+/// any RMC gave one. Live, the first fix (held until the next confirms it) keeps its own.
+#[test]
+fn each_fix_has_its_date_run_on_across_midnight() {
+    let rmc = |utc_s: f64| {
+        nmea::format_rmc(&nmea::Rmc {
+            talker: "GP".into(),
+            utc_s: Some(utc_s),
+            valid: true,
+            lat_deg: Some(59.0),
+            lon_deg: Some(18.0),
+            speed_knots: None,
+            course_deg: None,
+            date: Some((24, 12, 26)),
+        })
+    };
+    for live in [true, false] {
+        let mut a = FixAssembler::new(FixClock::Arrival, None);
+        if !live {
+            a = a.offline();
+        }
+        let lines = [
+            gga(86_397.0, 59.0, 18.0, 4),
+            gga(86_398.0, 59.0, 18.0, 4),
+            rmc(86_398.0),
+            gga(86_399.0, 59.0, 18.0, 4),
+            gga(0.0, 59.0, 18.0, 4),
+            gga(1.0, 59.0, 18.0, 4),
+        ];
+        let mut n = 0;
+        for l in &lines {
+            n += a.push_line(l, 0.0).len();
+        }
+        n += a.finish().len();
+        assert_eq!(n, 5, "live {live}");
+        let days = a.take_days();
+        let (dec_24, dec_25) = (days_since_1970((24, 12, 26)), days_since_1970((25, 12, 26)));
+        assert_eq!(
+            days,
+            [None, Some(dec_24), Some(dec_24), Some(dec_25), Some(dec_25)],
+            "live {live}"
+        );
+        assert!(a.take_days().is_empty());
+    }
+    assert_eq!(iso_day(days_since_1970((25, 12, 26))), "2026-12-25");
+    assert_eq!(
+        day_of_iso("2026-12-25"),
+        Some(days_since_1970((25, 12, 26)))
+    );
+    assert_eq!(day_of_iso("1970-01-01"), Some(0));
+    for bad in ["2026-02-30", "25.12.2026", "2026-12-5", "", "2026-13-01"] {
+        assert_eq!(day_of_iso(bad), None, "{bad}");
+    }
+}

@@ -219,7 +219,7 @@ fn an_endless_line_is_one_reject_and_the_next_lines_keep_their_numbers() {
     }
     feeder.flush_epoch();
     drop(feeder);
-    let items: Vec<GnssItem> = rx.try_iter().collect();
+    let items: Vec<GnssItem> = rx.try_iter().map(|(item, _)| item).collect();
     let fixes = items
         .iter()
         .filter(|i| matches!(i, GnssItem::Fix(_)))
