@@ -297,7 +297,7 @@ fn gnss_session(dir: &Path, strips: usize, planned: bool) -> PathBuf {
     w.append(&chunk).expect("appended");
     let mut p = PositionsWriter::open(&session).expect("positions.csv");
     for x in &fixes {
-        p.write(x, frame.zone).expect("a fix written");
+        p.write(x, frame.zone, None).expect("a fix written");
     }
     p.sync().expect("positions.csv synced");
     if let Some(g) = w.meta_mut().gnss.as_mut() {
