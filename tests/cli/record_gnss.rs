@@ -301,6 +301,12 @@ fn the_dashcam_log_replays_at_its_own_pace() {
     let fixes = session_positions(&dir);
     // Cut short: 4.5 s of the log's 61, one fix a second.
     assert!((4..=6).contains(&fixes.len()), "{}", fixes.len());
+    // Each row carries the receiver's date (its RMC's, 11 April 2016), not the computer's.
+    let rows = std::fs::read_to_string(dir.join("positions.csv")).unwrap();
+    assert!(
+        rows.lines().skip(1).all(|r| r.ends_with(",2016-04-11")),
+        "{rows}"
+    );
     // Every line a fix's sentence or a kept reject: the camera's own $GSENSORD lines (no
     // checksum), never a bad checksum.
     let rejects = gnss_rejects(&dir);
