@@ -7,7 +7,7 @@
 //! every second, so a crash loses at most the last second; a failed write is cut back to the
 //! last whole row and reported.
 
-use super::FixClock;
+use super::{DAY_S, FixClock};
 use crate::survey::geo::{LocalFrame, UtmZone, to_utm_in};
 use crate::survey::gnss_track::{Fix, FixQuality};
 use std::fs::{File, OpenOptions};
@@ -414,8 +414,6 @@ pub fn read_positions_lined(
         frame,
     })
 }
-
-const DAY_S: f64 = 86_400.0;
 
 /// A UTC of the day `utc_s` on the clock that runs on from `last_t` (None: the first): the
 /// day whose `utc_s` is nearest it, so a walk past midnight runs on and a stray time is still

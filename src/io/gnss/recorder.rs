@@ -199,7 +199,7 @@ fn computer_day_of_utc(utc_s: f64) -> Option<i64> {
 
 /// The UTC date (days since 1970) whose `utc_s` (s of the day) is nearest `unix_s`.
 fn day_of_utc_near(utc_s: f64, unix_s: f64) -> Option<i64> {
-    const DAY_S: f64 = 86_400.0;
+    use super::DAY_S;
     let day = ((unix_s - utc_s) / DAY_S).round();
     (utc_s.is_finite() && day.is_finite()).then_some(day as i64)
 }
