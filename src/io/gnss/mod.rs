@@ -2,6 +2,7 @@
 //! metric frame (`survey::geo`), positions recorded as `positions.csv` (`positions`), and a
 //! receiver read live from the same specs as the magnetometer's `--source` (`source`).
 
+mod days;
 pub mod nmea;
 pub mod positions;
 pub mod raw;
@@ -12,6 +13,10 @@ use crate::survey::geo::LocalFrame;
 // A fix further from the last than anything moves is a glitch: one limit, live and offline.
 use crate::survey::gnss_screen::{MAX_JUMP_SLACK_M, MAX_SPEED_M_S};
 use crate::survey::gnss_track::{Fix, FixQuality};
+pub use days::{
+    LogDay, MAX_PAUSE_ACROSS_DAYS_S, day_of_iso, days_of, days_since_1970, iso_date, iso_day,
+    lay_on_walk_days, separate_days_of,
+};
 use nmea::{NmeaError, Sentence};
 
 /// Which clock a fix's `t` is on.
@@ -48,6 +53,8 @@ pub struct NmeaReject {
 /// text and its arrival, its x/y not yet in a frame.
 struct Candidate {
     fix: Fix,
+    /// Its UTC date ([`FixAssembler::take_days`]).
+    day: Option<i64>,
     line: (u64, String),
     arrival_t: f64,
 }
@@ -95,6 +102,11 @@ pub struct FixAssembler {
     candidate: Option<Candidate>,
     /// A first fix was confirmed (live): the fixes after it are judged against the last.
     confirmed: bool,
+    /// The UTC date (days since 1970) and UTC (s of the day) of the last fix dated, for the
+    /// date of an epoch without an RMC.
+    last_day: Option<(i64, f64)>,
+    /// The UTC date of each fix let out since [`FixAssembler::take_days`], in their order.
+    out_days: Vec<Option<i64>>,
 }
 
 impl FixAssembler {
@@ -116,7 +128,31 @@ impl FixAssembler {
             last_fix_line: 0,
             candidate: None,
             confirmed: false,
+            last_day: None,
+            out_days: Vec::new(),
         }
+    }
+
+    /// The UTC date (days since 1970) of each fix let out since the last call, in their
+    /// order: its RMC's, else the day the fix before it had, run on across midnight (None
+    /// before any RMC gave a date: a GGA carries none).
+    pub fn take_days(&mut self) -> Vec<Option<i64>> {
+        std::mem::take(&mut self.out_days)
+    }
+
+    /// The UTC date of epoch `e`'s fix ([`Self::take_days`]).
+    fn day_of(&mut self, e: &Epoch) -> Option<i64> {
+        let utc = e.utc_s?;
+        let day = match e.rmc.as_ref().and_then(|r| r.date) {
+            Some(d) => days_since_1970(d),
+            None => {
+                let (day, last_utc) = self.last_day?;
+                // The day whose `utc` is nearest the last fix's time.
+                day + ((last_utc - utc) / DAY_S).round() as i64
+            }
+        };
+        self.last_day = Some((day, utc));
+        Some(day)
     }
 
     /// For a whole log read at once: no jump or time-order check as the fixes come (the log
@@ -279,7 +315,9 @@ impl FixAssembler {
             return Vec::new();
         };
         match self.epoch_fix(&e) {
-            Ok(fixes) => {
+            Ok(dated) => {
+                let (fixes, days): (Vec<Fix>, Vec<Option<i64>>) = dated.into_iter().unzip();
+                self.out_days.extend(days);
                 self.counts.fixes += fixes.len() as u64;
                 if !fixes.is_empty() {
                     self.last_fix_line = e.first_line.as_ref().map_or(self.line_no, |l| l.0);
@@ -309,9 +347,15 @@ impl FixAssembler {
     /// Live, the first fix: it waits for the next, which confirms it (near enough for the time
     /// between them) or refuses it as a glitch and waits in its place. Confirmed, the frame
     /// (when none was given) is laid about it and both go out.
-    fn confirm_first(&mut self, e: &Epoch, fix: Fix) -> Result<Vec<Fix>, String> {
+    fn confirm_first(
+        &mut self,
+        e: &Epoch,
+        fix: Fix,
+        day: Option<i64>,
+    ) -> Result<Vec<(Fix, Option<i64>)>, String> {
         let waiting = |fix: Fix| Candidate {
             fix,
+            day,
             line: e
                 .first_line
                 .clone()
@@ -363,7 +407,7 @@ impl FixAssembler {
         if let Some(utc) = fix.utc_s {
             self.last = Some((utc, b.0, b.1));
         }
-        Ok(vec![c.fix, fix])
+        Ok(vec![(c.fix, c.day), (fix, day)])
     }
 
     /// `refused` (the first fix waiting) refused for `why`, and `next` waits in its place.
@@ -375,7 +419,7 @@ impl FixAssembler {
 
     /// The fix `e` gives (live, the first waits for the next: none, or two), or why it gives
     /// none.
-    fn epoch_fix(&mut self, e: &Epoch) -> Result<Vec<Fix>, String> {
+    fn epoch_fix(&mut self, e: &Epoch) -> Result<Vec<(Fix, Option<i64>)>, String> {
         let (lat, lon, quality, hdop) = if let Some(g) = &e.gga {
             let q = FixQuality::from_gga(g.quality);
             if !q.has_position() {
@@ -400,6 +444,7 @@ impl FixAssembler {
             return Err(format!("latitude {lat}° is outside the UTM frame (±84°)"));
         }
         let sigma_m = e.gst.as_ref().and_then(nmea::Gst::horizontal_sigma_m);
+        let day = self.day_of(e);
         if self.live_checks && !self.confirmed {
             let t = match self.clock {
                 FixClock::Arrival => e.arrival_t,
@@ -416,7 +461,7 @@ impl FixAssembler {
                 hdop,
                 sigma_m,
             };
-            return self.confirm_first(e, fix);
+            return self.confirm_first(e, fix, day);
         }
         if self.frame.is_none() {
             self.frame = LocalFrame::about(lat, lon).ok();
@@ -470,17 +515,20 @@ impl FixAssembler {
                 }
             }
         };
-        Ok(vec![Fix {
-            t,
-            utc_s: e.utc_s,
-            lat_deg: lat,
-            lon_deg: lon,
-            x_m: x,
-            y_m: y,
-            quality,
-            hdop,
-            sigma_m,
-        }])
+        Ok(vec![(
+            Fix {
+                t,
+                utc_s: e.utc_s,
+                lat_deg: lat,
+                lon_deg: lon,
+                x_m: x,
+                y_m: y,
+                quality,
+                hdop,
+                sigma_m,
+            },
+            day,
+        )])
     }
 }
 
@@ -499,83 +547,8 @@ impl FixAssembler {
     }
 }
 
+/// A day, s.
 const DAY_S: f64 = 86_400.0;
-
-/// Days from 1970-01-01 to an RMC date (day, month, two-digit year: 80–99 the 1900s), by the
-/// proleptic Gregorian calendar.
-pub fn days_since_1970((d, m, yy): (u32, u32, u32)) -> i64 {
-    let y = i64::from(if yy >= 80 { 1900 + yy } else { 2000 + yy });
-    let (m, d) = (i64::from(m), i64::from(d));
-    let y = if m <= 2 { y - 1 } else { y };
-    let era = y.div_euclid(400);
-    let yoe = y - era * 400;
-    let doy = (153 * ((m + 9) % 12) + 2) / 5 + d - 1;
-    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-    era * 146_097 + doe - 719_468
-}
-
-/// An RMC date as the ISO date (`2026-12-25`).
-pub fn iso_date((d, m, yy): (u32, u32, u32)) -> String {
-    let y = if yy >= 80 { 1900 + yy } else { 2000 + yy };
-    format!("{y:04}-{m:02}-{d:02}")
-}
-
-/// The part of a log on one date: its first line and fix, how many fixes.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LogDay {
-    pub date: (u32, u32, u32),
-    pub first_line: u64,
-    pub first: usize,
-    pub fixes: usize,
-}
-
-/// Longest pause between two fixes of one stretch of walking across a midnight, s: a log whose
-/// dates change across a longer one holds separate recordings.
-const MAX_PAUSE_ACROSS_DAYS_S: f64 = 3_600.0;
-
-impl NmeaLog {
-    /// The dates the log's fixes lie on, in order (fixes without a date go with the one
-    /// before them).
-    pub fn days(&self) -> Vec<LogDay> {
-        let mut out: Vec<LogDay> = Vec::new();
-        for (i, date) in self.dates.iter().enumerate() {
-            match (date, out.last_mut()) {
-                (Some(d), Some(day)) if day.date == *d => day.fixes += 1,
-                (None, Some(day)) => day.fixes += 1,
-                (None, None) => {}
-                (Some(d), _) => out.push(LogDay {
-                    date: *d,
-                    first_line: self.lines.get(i).copied().unwrap_or(0),
-                    first: i,
-                    fixes: 1,
-                }),
-            }
-        }
-        out
-    }
-
-    /// The days of a log that holds more than one day's recording: fixes on two dates or more,
-    /// spanning 24 h or more (a time of day then names a moment on each) or paused an hour or
-    /// more across a change of date (each day a recording of its own, its clock the day's).
-    /// None for one day, or one stretch of walking across midnight.
-    pub fn separate_days(&self) -> Option<Vec<LogDay>> {
-        let days = self.days();
-        if days.len() < 2 {
-            return None;
-        }
-        let (t0, t1) = self
-            .fixes
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), f| {
-                (a.min(f.t), b.max(f.t))
-            });
-        let paused = days.iter().skip(1).any(|day| {
-            day.first > 0
-                && self.fixes[day.first].t - self.fixes[day.first - 1].t >= MAX_PAUSE_ACROSS_DAYS_S
-        });
-        (t1 - t0 >= DAY_S || paused).then_some(days)
-    }
-}
 
 /// Why a first fix is refused when nothing came after it to confirm it.
 const UNCONFIRMED_AT_END: &str =
