@@ -149,7 +149,7 @@ proptest! {
         let started = Instant::now();
         // A refusal (no rows left, a grid too large) is fine; a panic or an abort is not.
         let mut cells = None;
-        if let Ok((rec, _breaks)) = read_survey(&path, &ReadOptions::default()) {
+        if let Ok((rec, _breaks)) = read_survey(&path, &ReadOptions::default(), fluxmap::io::time_rows::Breaks::Close) {
             let map = map_survey(&rec.samples, &rec.markers, &out.correction, None, &options);
             cells = map.ok().map(|m| m.grid.nx * m.grid.ny);
         }

@@ -246,11 +246,16 @@ pub(super) fn report_time_faults_of(path: &Path, shown: &[String], total: usize)
 pub(super) const SHOWN_TIME_FAULTS: usize = 10;
 
 /// Reads a survey recording: as [`read_checked`], with its times settled first (rows off the
-/// time track left out and named by line, breaks closed). Returns the notes on breaks closed,
-/// for the command's report; the rows left out are printed with the other refused rows.
-pub fn read_survey(path: &Path, options: &ReadOptions) -> anyhow::Result<(Recording, Vec<String>)> {
+/// time track left out and named by line, breaks closed or kept as `breaks` says: kept for a
+/// survey placed by GNSS). Returns the notes on the breaks, for the command's report; the rows
+/// left out are printed with the other refused rows.
+pub fn read_survey(
+    path: &Path,
+    options: &ReadOptions,
+    breaks: crate::io::time_rows::Breaks,
+) -> anyhow::Result<(Recording, Vec<String>)> {
     let mut rec = read_recording(path, options)?;
-    let settled = crate::io::time_rows::settle_times(&mut rec);
+    let settled = crate::io::time_rows::settle_times_with(&mut rec, breaks);
     report_reading_notes(&rec, options);
     report_bad_rows(&rec);
     if rec.samples.is_empty() {

@@ -598,7 +598,13 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
                 .read_options_for(&profile, args.calibration.as_deref())?;
             // map's own --rate takes the flag: it stamps a file without time too.
             read.rate_hz = read.rate_hz.or(args.rate_hz);
-            read_survey(&args.file, &read)?
+            // Placed by GNSS, a sample's time is its link to the fixes: a gap stays a gap.
+            let breaks = if args.gnss.source(&args.file).is_some() {
+                crate::io::time_rows::Breaks::Keep
+            } else {
+                crate::io::time_rows::Breaks::Close
+            };
+            read_survey(&args.file, &read, breaks)?
         }
     };
     let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();

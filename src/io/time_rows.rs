@@ -5,7 +5,9 @@
 
 use super::readers::{BadRow, Recording};
 use crate::sample::Marker;
-use crate::survey::times::{TimeBreak, TimeCheck, TimeFault, check_times, check_times_by};
+use crate::survey::times::{
+    TimeBreak, TimeCheck, TimeFault, check_times, check_times_by, check_times_keeping_gaps,
+};
 
 /// What settling did that the caller should tell the user (rows left out are in `bad_rows`).
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -15,15 +17,36 @@ pub struct SettledTimes {
     pub breaks: Vec<String>,
 }
 
+/// What to do with a break the rows keep (a forward jump in time the rows after it follow).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Breaks {
+    /// Closed: the times after it shifted so the walk goes on one typical step after the
+    /// track. For a survey placed by pace (position from time walked), where a gap in time
+    /// would be a gap walked.
+    Close,
+    /// A break forward kept as recorded, and said (a break back is closed): for a survey placed
+    /// by GNSS, whose times are the link to the fixes (closing a dropout's gap would place every
+    /// sample after it at the fix of the gap's length before).
+    Keep,
+}
+
 /// Leaves out the rows whose time is off the track and closes the breaks the rows keep (later
 /// times shifted so the walk goes on one typical step after the track). Files without a time
 /// column (times made from the rate) are left as they are.
 pub fn settle_times(rec: &mut Recording) -> SettledTimes {
+    settle_times_with(rec, Breaks::Close)
+}
+
+/// [`settle_times`], with the breaks closed or kept as `breaks` says.
+pub fn settle_times_with(rec: &mut Recording, breaks_are: Breaks) -> SettledTimes {
     if !rec.has_time {
         return SettledTimes::default();
     }
     let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
-    let check = check_times(&times);
+    let check = match breaks_are {
+        Breaks::Close => check_times(&times),
+        Breaks::Keep => check_times_keeping_gaps(&times),
+    };
     drop(times);
     if check.is_clean() {
         return SettledTimes::default();
@@ -33,7 +56,7 @@ pub fn settle_times(rec: &mut Recording) -> SettledTimes {
     let breaks = check
         .breaks
         .iter()
-        .map(|b| break_note(&file, line_of(rec, b.index), b))
+        .map(|b| break_note(&file, line_of(rec, b.index), b, breaks_are))
         .collect();
     let mut drop_at = vec![false; rec.samples.len()];
     for o in &check.outliers {
@@ -182,12 +205,23 @@ fn outlier_reason(t_s: f64, fault: TimeFault) -> String {
     }
 }
 
-fn break_note(file: &str, line: Option<usize>, b: &TimeBreak) -> String {
+fn break_note(file: &str, line: Option<usize>, b: &TimeBreak, breaks_are: Breaks) -> String {
     let at = line.map_or(file.to_string(), |l| format!("{file}:{l}"));
-    format!(
-        "{at}: time steps from {} s to {} s and the rows after keep it (a pause, a clock reset or two recordings joined?): the recording is split there, the times after it shifted by {:+} s so the gap is not walked",
-        b.from_s, b.to_s, b.shift_s
-    )
+    // Kept: a break forward, when gaps are kept (a break back is closed either way).
+    let kept = breaks_are == Breaks::Keep && b.to_s > b.from_s;
+    if kept {
+        format!(
+            "{at}: time steps from {} s to {} s and the rows after keep it (a dropout, a clock reset or two recordings joined?): placed by GNSS, the times are kept as recorded, so a dropout is a gap on the map; had the recording's clock jumped there instead, the samples after it are placed where the walk was {:.3} s later",
+            b.from_s,
+            b.to_s,
+            b.to_s - b.from_s
+        )
+    } else {
+        format!(
+            "{at}: time steps from {} s to {} s and the rows after keep it (a pause, a clock reset or two recordings joined?): the recording is split there, the times after it shifted by {:+} s so the gap is not walked",
+            b.from_s, b.to_s, b.shift_s
+        )
+    }
 }
 
 #[cfg(test)]

@@ -147,6 +147,25 @@ pub fn check_times(times: &[f64]) -> TimeCheck {
 /// judged by the whole file's step (a file whose rate falls mid-way is judged by its typical
 /// step everywhere, as when it is read whole), not by the window's own.
 pub fn check_times_by(times: &[f64], step_s: f64) -> TimeCheck {
+    check_times_with(times, step_s, ForwardBreaks::Close)
+}
+
+/// [`check_times`] of a survey placed by GNSS, whose times are its link to the fixes: a break
+/// forward (a dropout the rows after keep) is noted but not closed (its `shift_s` is the one
+/// before it), so the times after it stay as recorded; a break back (a clock reset, two
+/// recordings joined, a time of day turning over at midnight) is closed as always.
+pub fn check_times_keeping_gaps(times: &[f64]) -> TimeCheck {
+    check_times_with(times, typical_step_s(times), ForwardBreaks::Keep)
+}
+
+/// Whether a break forward is closed (the times after it shifted back) or kept.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ForwardBreaks {
+    Close,
+    Keep,
+}
+
+fn check_times_with(times: &[f64], step_s: f64, forward: ForwardBreaks) -> TimeCheck {
     let back_tolerance_s = step_s;
     let jump_s = (JUMP_STEPS * step_s).max(MIN_JUMP_S);
     let mut check = TimeCheck {
@@ -193,16 +212,21 @@ pub fn check_times_by(times: &[f64], step_s: f64) -> TimeCheck {
             }
             i = resume;
         } else if rows_follow(times, i, back_tolerance_s, jump_s) {
-            // The rows after keep the new time: go on one typical step after the track.
+            // The rows after keep the new time: go on one typical step after the track, or,
+            // a gap forward kept, from the new time itself.
             let from_s = track - shift;
-            shift += (track + step_s) - t;
+            if forward == ForwardBreaks::Keep && t > track {
+                track = t;
+            } else {
+                shift += (track + step_s) - t;
+                track += step_s;
+            }
             check.breaks.push(TimeBreak {
                 index: i,
                 from_s,
                 to_s: times[i],
                 shift_s: shift,
             });
-            track += step_s;
             i += 1;
         } else {
             // Neither the track nor the rows after go on from it: this row alone is wrong.
@@ -360,6 +384,32 @@ mod tests {
         let c = check_times(&t);
         assert_eq!(c.outliers.len(), 1);
         assert_eq!(c.outliers[0].index, 0);
+    }
+
+    /// Placed by GNSS, a gap forward stays (its shift is nought, and so is a later row's),
+    /// while a step back after it is closed as always.
+    #[test]
+    fn keeping_gaps_a_gap_forward_stays_and_a_step_back_is_closed() {
+        let mut t = ramp(1000, 0.01);
+        for x in &mut t[400..] {
+            *x += 5.0;
+        }
+        for x in &mut t[700..] {
+            *x -= 100.0;
+        }
+        let c = check_times_keeping_gaps(&t);
+        assert!(c.outliers.is_empty(), "{c:?}");
+        assert_eq!(c.breaks.len(), 2, "{c:?}");
+        assert_eq!((c.breaks[0].index, c.breaks[0].shift_s), (400, 0.0));
+        assert_eq!(c.breaks[1].index, 700);
+        // The row at 700 goes on one step after row 699, as recorded (gap kept).
+        assert!(
+            (t[700] + c.breaks[1].shift_s - (t[699] + 0.01)).abs() < 1e-9,
+            "{c:?}"
+        );
+        // Closing both moves the rows after the gap back by it.
+        let closed = check_times(&t);
+        assert!((closed.breaks[0].shift_s + 5.0).abs() < 1e-9, "{closed:?}");
     }
 
     #[test]

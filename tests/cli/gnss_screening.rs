@@ -588,3 +588,40 @@ fn fixes_stamped_in_whole_seconds_are_refused_saying_so() {
         "{said}"
     );
 }
+
+/// A survey recording positioned by GNSS whose sensor dropped out for 5 s mid-walk: the
+/// time check closed the gap (the times after it shifted back 5 s, "so the gap is not
+/// walked"), so every sample after it took the fix of 5 s before: the strips after the gap
+/// were mapped metres from where they were walked. Positioned by GNSS, the times are the link
+/// to the fixes: they are kept as recorded (the gap is a gap on the map), and the report says
+/// the jump and what it would mean if the clock stepped instead.
+#[test]
+fn a_dropout_in_a_gnss_positioned_recording_keeps_its_times() {
+    let d = tmp();
+    let (survey, log) = simulate_survey_with_gnss(d.path(), "rtk", 12);
+    let clean = json(&map_survey(&survey, &log));
+    let text_in = std::fs::read_to_string(&survey).unwrap();
+    let rows: Vec<&str> = text_in.lines().collect();
+    let t_of = |l: &str| -> f64 { l.split(',').next().unwrap().parse().unwrap() };
+    let (t0, t1) = (t_of(rows[1]), t_of(rows[rows.len() - 1]));
+    // 5 s of rows gone a third of the way through the walk.
+    let gap_from = t0 + (t1 - t0) / 3.0;
+    let kept: Vec<&str> = rows
+        .iter()
+        .enumerate()
+        .filter(|&(k, l)| k == 0 || !(gap_from..gap_from + 5.0).contains(&t_of(l)))
+        .map(|(_, l)| *l)
+        .collect();
+    let dropped = d.path().join("dropout.csv");
+    std::fs::write(&dropped, kept.join("\n") + "\n").unwrap();
+    let o = map_survey(&dropped, &log);
+    assert!(o.status.success(), "{}", text(&o));
+    let r = json(&o);
+    let said = r["warnings"].to_string();
+    assert!(
+        said.contains("dropout.csv:"),
+        "the jump named by line: {said}"
+    );
+    assert!(!said.contains("shifted"), "the times kept: {said}");
+    same_targets(&placed_targets(&r), &placed_targets(&clean), "dropout");
+}
