@@ -65,8 +65,58 @@ pub trait RejectSink: Send {
     fn reject(&mut self, lines: &[RejectedLine]);
 }
 
+/// How a number stood on its line: what a torn line changes (a field cut short loses its last
+/// digits), for the decoder to compare with the lines before it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FieldShape {
+    /// Digits after the decimal point (0 for a whole number); `None` for a number in exponent
+    /// form, whose digits say nothing of where it was cut.
+    pub decimals: Option<u8>,
+    /// Digits before the decimal point (the sign not counted).
+    pub int_digits: u8,
+}
+
+impl FieldShape {
+    fn of(field: &[u8]) -> FieldShape {
+        let digits = field
+            .strip_prefix(b"-")
+            .or_else(|| field.strip_prefix(b"+"));
+        let digits = digits.unwrap_or(field);
+        if digits.iter().any(|b| matches!(b, b'e' | b'E')) {
+            return FieldShape {
+                decimals: None,
+                int_digits: 0,
+            };
+        }
+        let count = |s: &[u8]| s.iter().filter(|b| b.is_ascii_digit()).count().min(255) as u8;
+        match digits.iter().position(|&b| b == b'.') {
+            Some(dot) => FieldShape {
+                decimals: Some(count(&digits[dot + 1..])),
+                int_digits: count(&digits[..dot]),
+            },
+            None => FieldShape {
+                decimals: Some(0),
+                int_digits: count(digits),
+            },
+        }
+    }
+}
+
+/// The shapes of the fields of a line [`parse_line`] took (split the same way), in order;
+/// returns how many fields there are (at most 4).
+pub fn field_shapes(line: &[u8], out: &mut [FieldShape; MAX_FIELDS]) -> usize {
+    let mut fields: [&[u8]; MAX_FIELDS] = [&[]; MAX_FIELDS];
+    let Ok(count) = split_fields(trim_ascii_space(line), &mut fields) else {
+        return 0;
+    };
+    for (shape, field) in out.iter_mut().zip(&fields[..count]) {
+        *shape = FieldShape::of(field);
+    }
+    count
+}
+
 /// Most fields a line may have before it is taken as malformed.
-const MAX_FIELDS: usize = 4;
+pub const MAX_FIELDS: usize = 4;
 
 /// Parses one line (without or with its `\n` / `\r\n`).
 pub fn parse_line(line: &[u8]) -> Result<ParsedLine, LineError> {
@@ -303,5 +353,31 @@ mod tests {
         assert!(LineError::Comment.is_ignorable());
         assert!(!LineError::Partial { fields: 1 }.is_ignorable());
         assert!(!LineError::NonFinite { field: 1 }.is_ignorable());
+    }
+
+    #[test]
+    fn field_shapes_count_decimals_and_digits() {
+        let mut s = [FieldShape::default(); MAX_FIELDS];
+        assert_eq!(
+            field_shapes(b" 12.34567,20123.456 , -24,+7.\r\n", &mut s),
+            4
+        );
+        let got: Vec<(Option<u8>, u8)> = s.iter().map(|f| (f.decimals, f.int_digits)).collect();
+        assert_eq!(
+            got,
+            [(Some(5), 2), (Some(3), 5), (Some(0), 2), (Some(0), 1)]
+        );
+        assert_eq!(field_shapes(b"1e3 -2.5E-1\t.5", &mut s), 3);
+        assert_eq!(
+            (s[0].decimals, s[1].decimals, s[2]),
+            (
+                None,
+                None,
+                FieldShape {
+                    decimals: Some(1),
+                    int_digits: 0
+                }
+            )
+        );
     }
 }

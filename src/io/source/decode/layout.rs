@@ -34,6 +34,8 @@ impl LineDecoder {
             Err(LineError::Blank) => {}
             Err(LineError::Header { fields }) => {
                 self.learned_fields = Some(fields);
+                // A header says a logger (re)started: its lines may be printed anew.
+                self.shape = super::shape::LineShape::default();
                 if let Some(held) = self.held.take() {
                     self.settle_held(held, fields, "the header after it", out);
                 }
@@ -161,6 +163,13 @@ impl LineDecoder {
         if !raw.iter().all(|v| v.is_finite()) {
             self.counts.non_finite += 1;
             self.reject(line, arrival_s, "not finite once scaled to nT".into());
+            return;
+        }
+        let fields: Vec<f64> = parsed.t.into_iter().chain(parsed.values).collect();
+        if let Some(reason) = self.shape.judge(line, &fields) {
+            // Cut short, as a line with a field missing is.
+            self.counts.partial += 1;
+            self.reject(line, arrival_s, reason);
             return;
         }
         self.untimed |= parsed.t.is_none();

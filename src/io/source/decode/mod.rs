@@ -10,11 +10,12 @@
 //! costs nothing of what follows it.
 
 //!
-//! Its parts: framing and the counts here, the layout of each line in [`layout`], the time
-//! stamps of lines without time in [`clock`].
+//! Its parts: framing and the counts here, the layout of each line in [`layout`], lines torn
+//! inside a field in [`shape`], the time stamps of lines without time in [`clock`].
 
 mod clock;
 mod layout;
+mod shape;
 #[cfg(test)]
 mod tests;
 
@@ -84,6 +85,9 @@ pub struct LineDecoder {
     held: Option<layout::Held>,
     /// A line of data (good or bad) has come: a header from here on is a reject.
     begun: bool,
+    /// The shape of the stream's lines (decimals, digits), learned from its first good lines:
+    /// a line torn inside a field departs from it.
+    shape: shape::LineShape,
     counts: LineCounts,
     /// Lines that are no sample, not yet taken by [`LineDecoder::take_rejected`].
     rejected: Vec<RejectedLine>,
@@ -153,6 +157,7 @@ impl LineDecoder {
             learned_fields: None,
             held: None,
             begun: false,
+            shape: shape::LineShape::default(),
             counts: LineCounts::default(),
             rejected: Vec::new(),
         }

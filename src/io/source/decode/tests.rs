@@ -259,3 +259,170 @@ fn after_a_reconnect_a_line_of_the_known_layout_is_taken_at_once() {
     assert_eq!(out.len(), 3, "held although it agrees with the stream");
     assert_eq!(rejected(&mut d)[0].1, "0.2,1");
 }
+
+/// A small deterministic generator (the tests need no rand).
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> u64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        self.0 >> 33
+    }
+
+    /// Uniform in [lo, hi).
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next() as f64 / (1u64 << 31) as f64)
+    }
+}
+
+/// `line` cut at a random place inside its last field, at least its first two bytes kept (a
+/// lone `-` is no number at all, rejected anyway).
+fn torn_in_last_field(line: &str, rng: &mut Lcg) -> String {
+    let start = line.rfind(',').map_or(0, |c| c + 1);
+    let keep = 2 + (rng.next() as usize) % (line.len() - start - 2);
+    line[..start + keep].to_string()
+}
+
+/// Seen with a pty sensor sending `12.34567,20123.456,-3456.789,-24567.123`: a line that lost
+/// its end inside the last field (`…,-3456.789,-24`) still has four numbers, and 17 of 2,000 such
+/// lines became samples with z wrong by tens of thousands of nT. The stream's lines all carry
+/// three decimals in z: one with fewer is torn, kept as a reject naming the field.
+#[test]
+fn a_line_torn_inside_its_last_field_is_a_reject_naming_the_field() {
+    let mut rng = Lcg(15);
+    let mut text = String::new();
+    let mut good_z = Vec::new();
+    let mut torn = Vec::new();
+    for k in 0..4300 {
+        let line = format!(
+            "{:.5},{:.3},{:.3},{:.3}",
+            k as f64 / 3000.0 + 12.0,
+            rng.range(-30_000.0, 30_000.0),
+            rng.range(-30_000.0, 30_000.0),
+            rng.range(-30_000.0, 30_000.0)
+        );
+        good_z.push(line.rsplit(',').next().unwrap().parse::<f64>().unwrap());
+        text.push_str(&line);
+        text.push('\n');
+        // Torn lines within the first 256 are learned from (see the next test); here the link
+        // goes bad after them, and then badly: one line in three torn.
+        if k >= 300 && k % 2 == 0 {
+            let t = torn_in_last_field(&line, &mut rng);
+            text.push_str(&t);
+            text.push('\n');
+            torn.push(t);
+        }
+    }
+    assert_eq!(torn.len(), 2000);
+    let mut d = LineDecoder::new(1.0, None, None, 0.0);
+    let out = decode_to_end(&[text.as_bytes()], &mut d);
+    let z: Vec<f64> = out.iter().map(|s| s.raw[2]).collect();
+    assert_eq!(out.len(), good_z.len(), "torn lines became samples");
+    assert_eq!(z, good_z, "every sample is a line the sensor sent whole");
+    let kept = rejected(&mut d);
+    let kept_lines: Vec<&str> = kept.iter().map(|(_, l)| l.as_str()).collect();
+    assert_eq!(kept_lines, torn, "every torn line is kept, in order");
+    let by_shape = kept
+        .iter()
+        .filter(|(r, _)| r.starts_with("torn line: field z has"))
+        .count();
+    assert!(
+        by_shape > 1500,
+        "{by_shape} named by the rule; {:?}",
+        &kept[..3]
+    );
+    assert!(
+        kept.iter().any(|(r, _)| r
+            == "torn line: field z has 0 decimals where this sensor's lines have 3"),
+        "{:?}",
+        &kept[..5]
+    );
+    assert_eq!(d.counts().partial + d.counts().malformed, 2000);
+}
+
+/// A sensor sending counts has no decimals to lose: a last field whose digits drop by two or
+/// more while its value jumps far beyond the stream's steps is torn; a value that passes
+/// through zero step by step is not.
+#[test]
+fn a_torn_count_is_a_reject_and_a_slow_zero_crossing_is_not() {
+    let mut text = String::new();
+    let mut sent = 0;
+    for k in 0..700i64 {
+        // z rises from -24567 by 50 counts a line: it passes through zero near line 491.
+        let z = -24_567 + 50 * k;
+        text.push_str(&format!("{},{},{z}\n", 20_123 + k % 7, -3_456 - k % 5));
+        sent += 1;
+        if k == 300 {
+            // …,-9567 torn to …,-95.
+            text.push_str(&format!("{},{},-95\n", 20_123 + k % 7, -3_456 - k % 5));
+        }
+    }
+    let mut d = LineDecoder::new(1.0, None, Some(100.0), 0.0);
+    let out = decode_to_end(&[text.as_bytes()], &mut d);
+    assert_eq!(out.len(), sent);
+    let kept = rejected(&mut d);
+    assert_eq!(kept.len(), 1, "{kept:?}");
+    assert!(
+        kept[0]
+            .0
+            .starts_with("torn line: field z has 2 digits where the line before had 4"),
+        "{kept:?}"
+    );
+}
+
+/// A writer of the shortest round trip drops trailing zeros: its decimals vary from the start,
+/// and no line of it is judged by its decimals.
+#[test]
+fn a_stream_whose_decimals_vary_is_not_judged_by_them() {
+    let mut rng = Lcg(7);
+    let mut text = String::new();
+    for _ in 0..5000 {
+        let v: Vec<f64> = (0..3)
+            .map(|_| (rng.range(-50_000.0, 50_000.0) * 1000.0).round() / 1000.0)
+            .collect();
+        text.push_str(&format!("{},{},{}\n", v[0], v[1], v[2]));
+    }
+    let mut d = LineDecoder::new(1.0, None, Some(100.0), 0.0);
+    let out = decode_to_end(&[text.as_bytes()], &mut d);
+    assert_eq!((out.len(), rejected(&mut d).len()), (5000, 0));
+}
+
+/// Such a writer whose first hundred lines all happened to carry three decimals: the shape is
+/// learned from more lines than that, and none of its lines is judged.
+#[test]
+fn a_writer_that_looked_fixed_at_first_is_not_judged() {
+    let mut rng = Lcg(9);
+    let mut text = String::new();
+    for k in 0..5000 {
+        let mut millis = rng.range(-50_000_000.0, 50_000_000.0).round() as i64;
+        if k < 100 && millis % 10 == 0 {
+            millis += 1;
+        }
+        text.push_str(&format!("1.5,2.5,{}\n", millis as f64 / 1000.0));
+    }
+    let mut d = LineDecoder::new(1.0, None, Some(100.0), 0.0);
+    let out = decode_to_end(&[text.as_bytes()], &mut d);
+    assert_eq!((out.len(), rejected(&mut d).len()), (5000, 0));
+}
+
+/// A few lines torn while the shape is learned do not hide it: the later ones are caught.
+#[test]
+fn lines_torn_while_the_shape_is_learned_do_not_hide_it() {
+    let mut text = String::new();
+    for k in 0..1000 {
+        let z = format!("{:.3}", -24_567.123 + k as f64 * 0.25);
+        let torn = [40, 90, 200, 600, 900].contains(&k);
+        let z = if torn { &z[..3] } else { &z[..] };
+        text.push_str(&format!("20123.456,-3456.789,{z}\n"));
+    }
+    let mut d = LineDecoder::new(1.0, None, Some(100.0), 0.0);
+    let out = decode_to_end(&[text.as_bytes()], &mut d);
+    let kept = rejected(&mut d);
+    assert_eq!(out.len(), 998, "three taken while learning, two rejected");
+    assert_eq!(kept.len(), 2);
+    assert!(kept.iter().all(|(r, l)| l.ends_with(",-24")
+        && r == "torn line: field z has 0 decimals where this sensor's lines have 3"));
+}

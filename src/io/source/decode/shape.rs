@@ -1,0 +1,182 @@
+//! Torn lines that still have every field: a line that lost bytes inside its last field (a UART
+//! overrun, a replug mid-line) reads `…,-3456.789,-24` where the sensor sent
+//! `…,-3456.789,-24567.123`, parses, and would be a sample with z wrong by tens of thousands of
+//! nT. Nothing in the line itself says so; the lines before it do: a sensor prints its fields
+//! the same way every time. So the shape of the stream's lines is learned from its first good
+//! lines and a line that departs from it is kept as a reject naming the field:
+//!
+//! - **Decimals**: a field printed with the same number of decimals on nearly every one of the
+//!   first [`LEARN_LINES`] lines (all but [`LEARN_SLACK`] of them, so a few lines torn while the
+//!   shape is learned do not hide it, and none with more) is judged by it; a line with fewer in
+//!   that field is torn. A torn field can only lose digits, so a field with more decimals than
+//!   learned (or in exponent form) shows that this writer varies after all, and the field is
+//!   judged no more.
+//! - **Whole numbers** (a sensor sending counts): no decimals to lose, so a field whose digits
+//!   drop by two or more from the line before while its value jumps by more than
+//!   [`JUMP_FACTOR`] times the largest step seen so far is torn.
+//!
+//! A writer whose decimals vary (the shortest round trip, trailing zeros dropped) shows it within
+//! the first lines and is not judged: one value in ten ends in a zero, so about 26 of 256 lines
+//! have fewer decimals, and fewer than the slack's 8 come about once in a million streams. The
+//! departures cannot be used to find such a writer later: a bad link tears as many lines.
+//! What the rule does not see: a line torn among the first [`LEARN_LINES`] (taken, as before).
+
+use crate::io::line::{FieldShape, MAX_FIELDS, field_shapes};
+
+/// Good lines the shape is learned from before any line is judged by it.
+pub(super) const LEARN_LINES: u32 = 256;
+/// Lines among those that may depart from a field's decimals (torn ones) for it to be judged.
+pub(super) const LEARN_SLACK: u32 = 8;
+/// A whole-number field is torn when its value jumps by more than this many times the largest
+/// step seen (and its digits drop by two or more).
+pub(super) const JUMP_FACTOR: f64 = 8.0;
+/// Decimals counted while learning (more are as "varies").
+const MAX_DECIMALS: usize = 20;
+/// How the largest step is forgotten per line, so one fast turn does not blind the rule for the
+/// rest of the day.
+const STEP_DECAY: f64 = 0.999;
+
+/// The learned shape of one field.
+#[derive(Clone, Copy, Debug, Default)]
+struct Field {
+    /// Decimals this field's lines have (once learned); `None`: they vary, or still learning.
+    decimals: Option<u8>,
+    /// Lines learned with each number of decimals (the last slot: exponent form or more).
+    seen: [u32; MAX_DECIMALS + 2],
+    /// The line before's value and digits.
+    prev: Option<(f64, u8)>,
+    /// Largest step between lines (decayed), in the stream's units.
+    max_step: f64,
+}
+
+/// The shape of a stream's lines, learned from its first good lines.
+#[derive(Clone, Debug, Default)]
+pub(super) struct LineShape {
+    /// Field count of the layout learned (a new layout is learned afresh).
+    fields: usize,
+    learned: u32,
+    per_field: [Field; MAX_FIELDS],
+}
+
+/// The names of the fields of a line of `count` fields.
+fn name(count: usize, i: usize) -> &'static str {
+    let names: &[&str] = if count == 4 {
+        &["t", "x", "y", "z"]
+    } else {
+        &["x", "y", "z"]
+    };
+    names.get(i).copied().unwrap_or("?")
+}
+
+impl LineShape {
+    /// Judges a line that parsed (`values`: its fields' numbers in order, the time first when it
+    /// has one): `Some(reason)` when it is torn; else it is learned from.
+    pub(super) fn judge(&mut self, line: &[u8], values: &[f64]) -> Option<String> {
+        let mut shapes = [FieldShape::default(); MAX_FIELDS];
+        let count = field_shapes(line, &mut shapes);
+        if count != values.len() || count == 0 {
+            return None;
+        }
+        if count != self.fields {
+            *self = LineShape {
+                fields: count,
+                ..LineShape::default()
+            };
+        }
+        let shapes = &shapes[..count];
+        if self.learned < LEARN_LINES {
+            self.learn(shapes, values);
+            return None;
+        }
+        if let Some(reason) = self.torn(shapes, values) {
+            return Some(reason);
+        }
+        self.follow(shapes, values);
+        None
+    }
+
+    fn learn(&mut self, shapes: &[FieldShape], values: &[f64]) {
+        for (f, s) in self.per_field.iter_mut().zip(shapes) {
+            let slot = s
+                .decimals
+                .map_or(MAX_DECIMALS + 1, |d| (d as usize).min(MAX_DECIMALS + 1));
+            f.seen[slot] += 1;
+        }
+        self.learned += 1;
+        self.step(shapes, values);
+        if self.learned == LEARN_LINES {
+            for f in &mut self.per_field {
+                f.decimals = fixed_decimals(&f.seen);
+            }
+        }
+    }
+
+    /// Notes the line's values as the line before the next one, and the steps.
+    fn step(&mut self, shapes: &[FieldShape], values: &[f64]) {
+        for ((f, s), &v) in self.per_field.iter_mut().zip(shapes).zip(values) {
+            if let Some((p, _)) = f.prev {
+                let d = (v - p).abs();
+                if d.is_finite() {
+                    f.max_step = (f.max_step * STEP_DECAY).max(d);
+                }
+            }
+            f.prev = Some((v, s.int_digits));
+        }
+    }
+
+    /// A line that is not torn: a field showing more decimals than learned is judged no more.
+    fn follow(&mut self, shapes: &[FieldShape], values: &[f64]) {
+        for (f, s) in self.per_field.iter_mut().zip(shapes) {
+            if let Some(d) = f.decimals
+                && s.decimals.is_none_or(|got| got > d)
+            {
+                f.decimals = None;
+            }
+        }
+        self.step(shapes, values);
+    }
+
+    /// Why the line is torn, naming the first field that says so.
+    fn torn(&self, shapes: &[FieldShape], values: &[f64]) -> Option<String> {
+        let count = shapes.len();
+        for (i, ((f, s), &v)) in self.per_field.iter().zip(shapes).zip(values).enumerate() {
+            let Some(want) = f.decimals else {
+                continue;
+            };
+            let Some(got) = s.decimals else {
+                continue;
+            };
+            if got < want {
+                return Some(format!(
+                    "torn line: field {} has {got} decimals where this sensor's lines have {want}",
+                    name(count, i)
+                ));
+            }
+            if want == 0
+                && let Some((p, p_digits)) = f.prev
+                && s.int_digits + 2 <= p_digits
+                && (v - p).abs() > JUMP_FACTOR * f.max_step
+            {
+                return Some(format!(
+                    "torn line: field {} has {} digits where the line before had {p_digits} (a jump of {} where steps are up to {})",
+                    name(count, i),
+                    s.int_digits,
+                    (v - p).abs(),
+                    f.max_step
+                ));
+            }
+        }
+        None
+    }
+}
+
+/// The decimals of a field's learned lines, if all but [`LEARN_SLACK`] had the same number and
+/// none had more (a torn field only loses digits).
+fn fixed_decimals(seen: &[u32; MAX_DECIMALS + 2]) -> Option<u8> {
+    let (mode, &most) = seen[..=MAX_DECIMALS]
+        .iter()
+        .enumerate()
+        .max_by_key(|&(d, &n)| (n, d))?;
+    let more: u32 = seen[mode + 1..].iter().sum();
+    (more == 0 && most + LEARN_SLACK >= LEARN_LINES).then_some(mode as u8)
+}
