@@ -64,6 +64,7 @@ pub mod record_gnss;
 pub mod session_input;
 pub mod simulate;
 mod spool;
+mod stdin_input;
 mod streamed;
 pub mod study;
 pub mod tui;
@@ -110,7 +111,15 @@ pub enum Command {
 }
 
 /// Runs the parsed command line; errors are printed with their causes and give exit code 1.
-pub fn run(cli: Cli) -> ExitCode {
+pub fn run(mut cli: Cli) -> ExitCode {
+    // `-` among the input files: standard input where the command can read it, else refused in
+    // words, before anything is opened.
+    if let Some(command) = cli.command.as_mut()
+        && let Err(e) = stdin_input::resolve_stdin_inputs(command)
+    {
+        eprintln!("fluxmap: {}", error_chain(&e));
+        return ExitCode::FAILURE;
+    }
     let result = match cli.command {
         None => tui::run(cli.tui),
         Some(Command::Calibrate(a)) => calibrate::run(a),

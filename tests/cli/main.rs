@@ -27,6 +27,7 @@ mod record_serial;
 mod session_files;
 mod session_odd_files;
 mod simulate;
+mod stdin_input;
 mod study;
 mod support_selftest;
 mod tui_cli;

@@ -78,7 +78,7 @@ fn script_with_garbage_every(n: usize, seed: u64, sentinel: f64, every: usize) -
     }
     s.valid.push([sentinel; 3]);
     s.lines
-        .push(format!("{sentinel},{sentinel},{sentinel}\n").into_bytes());
+        .push(format!("{sentinel:.6},{sentinel:.6},{sentinel:.6}\n").into_bytes());
     s
 }
 
@@ -323,4 +323,95 @@ fn a_sensor_whose_lines_end_in_cr_loses_none() {
             .enumerate()
             .all(|(k, s)| s.raw[0] == 17000.0 + k as f64)
     );
+}
+
+/// Keeps what the source rejects, for the test to read.
+#[derive(Clone, Default)]
+struct Kept(std::sync::Arc<std::sync::Mutex<Vec<fluxmap::io::source::RejectedLine>>>);
+
+impl fluxmap::io::source::RejectSink for Kept {
+    fn reject(&mut self, lines: &[fluxmap::io::source::RejectedLine]) {
+        self.0.lock().unwrap().extend_from_slice(lines);
+    }
+}
+
+/// Seen with a pty sensor that was sending before the port was opened: the lines waiting in the
+/// port were stamped back from their arrival at the open, one period apart, so the recording
+/// began at a negative time (before the source started). They were sent at times nobody can
+/// know (the port holds what came since it was last read: a second or an hour): they are kept
+/// as rejects saying so, and no sample is timed before the open.
+#[test]
+fn lines_waiting_in_the_port_at_the_open_are_kept_and_none_is_timed_before_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let link: PathBuf = dir.path().join("ttyFLUX2");
+    let (mut master, slave) = plug_in(&link);
+    let waiting: String = (0..300)
+        .map(|k| format!("{:.3},1.000,2.000\n", 1000.0 + k as f64))
+        .collect();
+    pty::write_all(&mut master, waiting.as_bytes());
+    let kept = Kept::default();
+    let profile = resolve_sensor("mag649").unwrap();
+    let spec = SourceSpec::parse(&format!("serial:{}?baud=115200", link.display())).unwrap();
+    let (rx, handle) = fluxmap::io::source::spawn_source_keeping_rejects(
+        spec,
+        &profile,
+        SourceOptions::default(),
+        Some(Box::new(kept.clone())),
+    )
+    .unwrap();
+    let mut l = Listener::new(rx);
+    l.until(
+        "the port to open",
+        |e, _| matches!(e, SourceEvent::Status(s) if s.connected),
+    );
+    let mut sent: Vec<String> = (0..600)
+        .map(|k| format!("{:.3},3.000,4.000\n", 5000.0 + k as f64))
+        .collect();
+    sent.push("7.000,7.000,7.000\n".into());
+    pty::send_paced(&mut master, &sent, 300.0, 100.0);
+    l.until("the sentinel", |_, s| has_sentinel(s, 7.0));
+    let stats = handle.join();
+    drop(master);
+    drop(slave);
+    let first_t = l.samples.first().map(|s| s.t);
+    println!(
+        "waiting at the open: 300 lines; samples {}, first at {first_t:?} s; before_open {}, partial {}",
+        l.samples.len(),
+        stats.before_open,
+        stats.partial
+    );
+    assert!(
+        l.samples.iter().all(|s| s.t >= 0.0),
+        "a sample timed before the open: first at {first_t:?} s"
+    );
+    assert!(
+        l.samples
+            .iter()
+            .all(|s| s.raw[0] >= 5000.0 || s.raw[0] == 7.0),
+        "a line that waited in the port became a sample"
+    );
+    assert_eq!(
+        l.samples.len(),
+        601,
+        "every line sent after the open is a sample"
+    );
+    let kept = kept.0.lock().unwrap();
+    let texts: Vec<String> = kept
+        .iter()
+        .map(|r| format!("{}\n", String::from_utf8_lossy(&r.line)))
+        .collect();
+    assert_eq!(
+        texts.concat(),
+        waiting,
+        "every waiting line is kept, in order"
+    );
+    assert!(kept[0].reason.starts_with("fragment"), "{:?}", kept[0]);
+    assert!(
+        kept[1..]
+            .iter()
+            .all(|r| r.reason.starts_with("waiting in the port when it opened")),
+        "{:?}",
+        kept[1]
+    );
+    assert_eq!(stats.before_open, 299);
 }

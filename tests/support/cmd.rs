@@ -149,3 +149,36 @@ pub fn assert_fails_saying(o: &Output, why: &str) {
     assert!(!o.status.success(), "should have failed: {}", text(o));
     assert!(text(o).contains(why), "expected '{why}' in: {}", text(o));
 }
+
+/// What a command's standard input is fed from.
+pub enum Fed<'a> {
+    /// A pipe the test writes these bytes into, then closes.
+    Pipe(&'a [u8]),
+    /// A regular file, as the shell's `< FILE` gives it.
+    File(&'a std::path::Path),
+}
+
+/// Runs `cmd` to its end with its standard input fed as `fed` (stdout and stderr kept).
+pub fn output_fed(mut cmd: Command, fed: Fed) -> Output {
+    use std::io::Write;
+    cmd.stdout(Stdio::piped()).stderr(Stdio::piped());
+    match fed {
+        Fed::File(path) => {
+            let file = std::fs::File::open(path).expect("open the file fed to stdin");
+            cmd.stdin(Stdio::from(file)).output().expect("run fluxmap")
+        }
+        Fed::Pipe(bytes) => {
+            let mut child = cmd.stdin(Stdio::piped()).spawn().expect("run fluxmap");
+            let mut pipe = child.stdin.take().expect("the child's stdin");
+            let bytes = bytes.to_vec();
+            // Written from a thread: a command that refuses without reading must not leave the
+            // test blocked on a full pipe (its write then fails, which is fine).
+            let writer = std::thread::spawn(move || {
+                let _ = pipe.write_all(&bytes);
+            });
+            let out = child.wait_with_output().expect("fluxmap's output");
+            let _ = writer.join();
+            out
+        }
+    }
+}

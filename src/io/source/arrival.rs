@@ -144,6 +144,8 @@ pub struct ArrivalClock {
     /// Share by which the steps are lengthened (positive: the clock catches up).
     slew: f64,
     relocks: u64,
+    /// No line is stamped before this (the open of the port), s.
+    floor_s: Option<f64>,
 }
 
 impl ArrivalClock {
@@ -154,6 +156,15 @@ impl ArrivalClock {
     /// The measured rate, Hz.
     pub fn rate_hz(&self) -> Option<f64> {
         self.rate.rate_hz()
+    }
+
+    /// No line is stamped before `open_s`: lines that came in the first reads after an open are
+    /// not stamped back, a period apart, to before it (a burst of more lines than the time since
+    /// the open holds: a port that held them, or a jittery first read).
+    pub fn not_before(&mut self, open_s: f64) {
+        if open_s.is_finite() {
+            self.floor_s = Some(open_s);
+        }
     }
 
     /// Times the clock was re-locked after a silence (the first start not counted).
@@ -236,6 +247,10 @@ impl ArrivalClock {
                 // Start (or start again after a silence): the newest line is taken as sent when
                 // it arrived, the others one period apart before it, never before the last.
                 let mut first = arrival_s - (n - 1) as f64 * period;
+                if let Some(floor) = self.floor_s {
+                    // The newest then a little after its arrival: the phase lock slews back.
+                    first = first.max(floor);
+                }
                 if let Some(last) = self.last_t {
                     first = first.max(last + period);
                     self.relocks += 1;
@@ -459,5 +474,31 @@ mod tests {
         lone.stamp(2.0, 1, &mut t);
         lone.flush(None, &mut t);
         assert_eq!(t, [2.0]);
+    }
+
+    #[test]
+    fn lines_of_a_burst_at_the_open_are_not_stamped_before_it() {
+        // 300 lines in the first read, 5 ms after the open, then a 300 Hz sensor's reads.
+        let mut clock = ArrivalClock::new();
+        clock.not_before(0.0);
+        let mut times = Vec::new();
+        clock.stamp(0.005, 300, &mut times);
+        stamp_all(
+            &mut clock,
+            &reads(0.01, 3.0, 300.0, 0.01, 0.002),
+            &mut times,
+        );
+        clock.flush(None, &mut times);
+        assert!(times[0] >= 0.0, "first at {}", times[0]);
+        assert!(times.windows(2).all(|w| w[1] > w[0]));
+        let mut unfloored = ArrivalClock::new();
+        let mut t = Vec::new();
+        unfloored.stamp(0.005, 300, &mut t);
+        stamp_all(
+            &mut unfloored,
+            &reads(0.01, 3.0, 300.0, 0.01, 0.002),
+            &mut t,
+        );
+        assert!(t[0] < -0.5, "without the floor: {}", t[0]);
     }
 }

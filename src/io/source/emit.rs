@@ -99,6 +99,7 @@ impl Emitter {
         self.stats.non_finite = c.non_finite;
         self.stats.saturated = c.saturated;
         self.stats.headers = c.headers;
+        self.stats.before_open = c.before_open;
     }
 
     /// How lines without time are stamped.

@@ -265,6 +265,9 @@ pub struct SourceStats {
     pub dropped: u64,
     /// Header lines the stream began with (its layout: no reject, no line of data).
     pub headers: u64,
+    /// Lines of data waiting in the port when it opened (sent before the open, at times
+    /// unknown): kept as rejects, not samples, and no parse error.
+    pub before_open: u64,
     /// Samples per second over the last status interval (how fast they are read: for a file
     /// read as fast as it goes, no sensor's rate).
     pub rate_hz: f64,

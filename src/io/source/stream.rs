@@ -18,8 +18,9 @@ const READ_CHUNK: usize = 64 * 1024;
 pub(crate) trait Opener: Send + 'static {
     type Stream: Read;
     fn describe(&self) -> String;
-    /// The stream, and whether data was already waiting (then the first line is a fragment).
-    fn open(&self) -> Result<(Self::Stream, bool), String>;
+    /// The stream, and how many bytes were already waiting in it (then the first line is most
+    /// likely a fragment, and the lines after it were sent before the open).
+    fn open(&self) -> Result<(Self::Stream, usize), String>;
 }
 
 pub(crate) struct SerialOpener {
@@ -34,14 +35,14 @@ impl Opener for SerialOpener {
         format!("serial {}", self.path)
     }
 
-    fn open(&self) -> Result<(Self::Stream, bool), String> {
+    fn open(&self) -> Result<(Self::Stream, usize), String> {
         use serialport::SerialPort;
         let port = serialport::new(&self.path, self.baud)
             .timeout(READ_TIMEOUT)
             .open_native()
             .map_err(|e| e.to_string())?;
-        let stale = port.bytes_to_read().map(|n| n > 0).unwrap_or(false);
-        Ok((port, stale))
+        let waiting = port.bytes_to_read().map_or(0, |n| n as usize);
+        Ok((port, waiting))
     }
 }
 
@@ -56,7 +57,7 @@ impl Opener for TcpOpener {
         format!("tcp {}", self.addr)
     }
 
-    fn open(&self) -> Result<(Self::Stream, bool), String> {
+    fn open(&self) -> Result<(Self::Stream, usize), String> {
         let addrs = self
             .addr
             .to_socket_addrs()
@@ -67,7 +68,7 @@ impl Opener for TcpOpener {
                 Ok(s) => {
                     s.set_read_timeout(Some(READ_TIMEOUT))
                         .map_err(|e| e.to_string())?;
-                    return Ok((s, false));
+                    return Ok((s, 0));
                 }
                 Err(e) => last = e.to_string(),
             }
@@ -83,6 +84,10 @@ pub(crate) trait Link {
     fn should_stop(&self) -> bool;
     /// The stream is open (`stale`: data was already waiting; `reopened`: after a loss).
     fn opened(&mut self, stale: bool, reopened: bool);
+    /// The stream is open with `waiting_bytes` already in it: for a link that sets them aside.
+    fn opened_waiting(&mut self, waiting_bytes: usize, reopened: bool) {
+        self.opened(waiting_bytes > 0, reopened);
+    }
     /// Reads until the stream ends or fails (the reason) or a stop is asked (`None`).
     fn read_until_broken<R: Read>(&mut self, stream: &mut R) -> Option<String>;
     /// The stream was closed (after a break or a stop).
@@ -100,8 +105,8 @@ pub(crate) fn reconnect<O: Opener, L: Link>(opener: &O, link: &mut L) {
     let mut lost = false;
     while !link.should_stop() {
         match opener.open() {
-            Ok((mut stream, stale)) => {
-                link.opened(stale, std::mem::take(&mut lost));
+            Ok((mut stream, waiting)) => {
+                link.opened_waiting(waiting, std::mem::take(&mut lost));
                 let opened_at = Instant::now();
                 let broken = link.read_until_broken(&mut stream);
                 drop(stream);
@@ -150,16 +155,20 @@ impl Link for SampleLink {
     }
 
     fn opened(&mut self, stale: bool, reopened: bool) {
-        if stale {
-            self.decoder.skip_to_next_line();
-        }
+        self.opened_waiting(usize::from(stale), reopened);
+    }
+
+    fn opened_waiting(&mut self, waiting_bytes: usize, reopened: bool) {
+        let open_s = self.start.elapsed().as_secs_f64();
+        // What waited in the port was sent before the open, when nobody can say.
+        self.decoder.set_aside_waiting(waiting_bytes);
+        self.decoder.not_before(open_s);
         // The stamped clock starts at the first opening and jumps over later outages.
         if self.opened_before {
-            self.decoder
-                .resync_clock(self.start.elapsed().as_secs_f64() - self.first_open_s);
+            self.decoder.resync_clock(open_s - self.first_open_s);
         } else {
             self.opened_before = true;
-            self.first_open_s = self.start.elapsed().as_secs_f64();
+            self.first_open_s = open_s;
         }
         self.emitter.set_connected(true);
         if reopened {
@@ -215,6 +224,8 @@ pub(crate) fn run_stdin(mut decoder: LineDecoder, mut emitter: Emitter) {
     let stdin = std::io::stdin();
     let mut lock = stdin.lock();
     let mut buf = vec![0u8; READ_CHUNK];
+    // What a pipe held before the reading began is not stamped back to before the start.
+    decoder.not_before(0.0);
     emitter.set_connected(true);
     emitter.send_status();
     let broken = read_until_broken(&mut lock, &mut buf, start, &mut decoder, &mut emitter);

@@ -14,6 +14,14 @@ impl LineDecoder {
         self
     }
 
+    /// No line is stamped from its arrival before `open_s` (s since the source started): the
+    /// port opened then, and nothing read from it was sent to this recording earlier.
+    pub fn not_before(&mut self, open_s: f64) {
+        if let Some(c) = self.arrival.as_mut() {
+            c.not_before(open_s);
+        }
+    }
+
     /// How lines without time are stamped now, and at what rate (None before the first).
     pub fn clock(&self) -> Option<StampClock> {
         if !self.untimed {

@@ -40,6 +40,9 @@ pub struct LineCounts {
     /// Header lines the stream began with (`t,x,y,z`): its layout, not a reject and not a line
     /// of data (a header-like line after the data began is a reject, where it came).
     pub headers: u64,
+    /// Lines of data that were waiting in the port when it opened: sent before the open, at
+    /// times nobody can know; kept as rejects (counted in `lines`).
+    pub before_open: u64,
 }
 
 /// How lines without a time column get their time.
@@ -62,6 +65,8 @@ pub struct LineDecoder {
     pending: Vec<u8>,
     /// Throw away everything up to the next newline (a fragment of a line, or an overlong line).
     skipping: Option<SkipReason>,
+    /// Bytes of the stream still to come that were waiting in the port when it opened.
+    waiting_left: usize,
     to_nt: f64,
     range_nt: Option<f64>,
     rate_hz: Option<f64>,
@@ -145,6 +150,7 @@ impl LineDecoder {
         LineDecoder {
             pending: Vec::with_capacity(MAX_LINE_BYTES),
             skipping: None,
+            waiting_left: 0,
             to_nt,
             range_nt,
             rate_hz,
@@ -190,11 +196,22 @@ impl LineDecoder {
         while let Some(nl) = bytes.iter().position(|&b| b == b'\n' || b == b'\r') {
             let (head, rest) = bytes.split_at(nl);
             bytes = &rest[1..];
+            // The line ended before the open: all of it was waiting in the port.
+            let waited = self.waiting_left > nl;
+            self.waiting_left = self.waiting_left.saturating_sub(nl + 1);
             if let Some(reason) = self.skipping.take() {
                 self.keep_pending(head);
                 let kept = std::mem::take(&mut self.pending);
                 self.count_skipped(reason);
                 self.reject(&kept, arrival_s, reason.describe().to_string());
+                continue;
+            }
+            if waited {
+                let mut line = std::mem::take(&mut self.pending);
+                line.extend_from_slice(head);
+                self.take_waiting_line(&line, arrival_s, out);
+                line.clear();
+                self.pending = line;
                 continue;
             }
             if self.pending.is_empty() {
@@ -207,6 +224,7 @@ impl LineDecoder {
                 self.pending = line;
             }
         }
+        self.waiting_left = self.waiting_left.saturating_sub(bytes.len());
         if self.skipping.is_some() {
             self.keep_pending(bytes);
         } else {
@@ -262,6 +280,37 @@ impl LineDecoder {
     pub fn skip_to_next_line(&mut self) {
         self.pending.clear();
         self.skipping = Some(SkipReason::Fragment);
+    }
+
+    /// A device opened with `bytes` already waiting in it (none: nothing to set aside). Its first
+    /// line is most likely a fragment ([`LineDecoder::skip_to_next_line`]); the lines of data
+    /// that end within the bytes were sent before the open. A sensor sends into a port nobody
+    /// reads (the buffer holds the last few kilobytes: a second ago, or an hour), so when is
+    /// not known; timing them back from the open at the sensor's period (as they were) puts
+    /// them before the recording began, at made-up times, and a surveyor's walk starts when the
+    /// port opens. They are kept as rejects saying so, not samples; the line that was
+    /// half-waiting, half-sent after the open, is a sample as any other.
+    pub fn set_aside_waiting(&mut self, bytes: usize) {
+        if bytes > 0 {
+            self.skip_to_next_line();
+        }
+        self.waiting_left = bytes;
+    }
+
+    /// A line that ended before the open: a line of data is kept as a reject that says so; any
+    /// other (a header, a comment, a malformed line) is judged as it would be after the open.
+    fn take_waiting_line(&mut self, line: &[u8], arrival_s: f64, out: &mut Vec<Sample>) {
+        if line.len() <= MAX_LINE_BYTES && crate::io::line::parse_line(line).is_ok() {
+            self.counts.lines += 1;
+            self.counts.before_open += 1;
+            self.reject(
+                line,
+                arrival_s,
+                "waiting in the port when it opened: sent before the open, at a time that cannot be known".into(),
+            );
+        } else {
+            self.take_line(line, arrival_s, out);
+        }
     }
 
     fn count_skipped(&mut self, reason: SkipReason) {

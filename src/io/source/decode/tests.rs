@@ -58,6 +58,7 @@ fn units_range_and_counts() {
             non_finite: 1,
             saturated: 1,
             headers: 1,
+            before_open: 0,
         }
     );
     // Every line but the two samples and the header (the stream's layout, counted) is
@@ -425,4 +426,37 @@ fn lines_torn_while_the_shape_is_learned_do_not_hide_it() {
     assert_eq!(kept.len(), 2);
     assert!(kept.iter().all(|(r, l)| l.ends_with(",-24")
         && r == "torn line: field z has 0 decimals where this sensor's lines have 3"));
+}
+
+/// A port opened with 3 lines and half a line waiting: the first (a fragment, most likely) and
+/// the two whole ones after it are kept, the half-sent one is a sample, however the bytes come.
+#[test]
+fn lines_that_waited_in_the_port_are_kept_as_sent_before_the_open() {
+    let waiting = b"1,2,3\n4,5,6\nx,y,z\n# note\n7,8,9\n10,1";
+    let after = b"1,12\n13,14,15\n";
+    for cut in [1, 7, waiting.len()] {
+        let mut d = LineDecoder::new(1.0, None, Some(10.0), 0.0);
+        d.set_aside_waiting(waiting.len());
+        let mut stream = waiting.to_vec();
+        stream.extend_from_slice(after);
+        let (a, b) = stream.split_at(cut);
+        let out = decode_to_end(&[a, b], &mut d);
+        let raw: Vec<[f64; 3]> = out.iter().map(|s| s.raw).collect();
+        assert_eq!(
+            raw,
+            [[10.0, 11.0, 12.0], [13.0, 14.0, 15.0]],
+            "cut at {cut}"
+        );
+        let kept = rejected(&mut d);
+        let lines: Vec<&str> = kept.iter().map(|(_, l)| l.as_str()).collect();
+        assert_eq!(lines, ["1,2,3", "4,5,6", "# note", "7,8,9"], "cut at {cut}");
+        assert!(kept[0].0.starts_with("fragment"));
+        assert!(
+            kept[1].0.starts_with("waiting in the port when it opened"),
+            "{kept:?}"
+        );
+        assert_eq!(kept[2].0, "comment line");
+        assert_eq!(d.counts().before_open, 2);
+        assert_eq!(d.counts().headers, 1);
+    }
 }

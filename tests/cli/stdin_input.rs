@@ -1,0 +1,168 @@
+//! `-` as an input file was "-: No such file or directory" for every command. It is standard
+//! input where the command reads that input once (calibrate, evaluate, apply: a pipe is read
+//! whole), the file itself when stdin is redirected from one (`< FILE`, which any command can
+//! read again), and refused in words naming `-` where a pipe would have to be read twice.
+
+use crate::support::cmd::{Fed, output_fed};
+use crate::support::site::{Site, fluxmap_command_in, s, stderr};
+use std::path::Path;
+use std::process::Output;
+
+fn run_fed(site: &Site, args: &[&str], fed: Fed) -> Output {
+    output_fed(fluxmap_command_in(&site.path("data"), args), fed)
+}
+
+/// The profile's lines without its creation time (which differs run to run).
+fn profile_body(p: &Path) -> String {
+    std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with("created_utc"))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn assert_ok(o: &Output, what: &str) {
+    assert!(o.status.success(), "{what}: {}", stderr(o));
+}
+
+fn assert_refused(o: &Output, what: &str, why: &str) {
+    let said = stderr(o);
+    assert!(!o.status.success(), "{what} should be refused");
+    assert!(said.contains(why), "{what}: expected '{why}' in: {said}");
+    assert!(!said.contains("No such file"), "{what}: {said}");
+    assert_eq!(
+        said.trim_end().lines().count(),
+        1,
+        "{what}: one line: {said}"
+    );
+}
+
+#[test]
+fn dash_is_standard_input_where_a_command_reads_its_input_once() {
+    let site = Site::new();
+    let (spin, cal) = site.spin_and_calibration();
+    let bytes = std::fs::read(&spin).unwrap();
+    for (name, fed) in [
+        ("piped", Fed::Pipe(&bytes)),
+        ("redirected", Fed::File(&spin)),
+    ] {
+        let out = site.path(&format!("{name}.toml"));
+        let o = run_fed(
+            &site,
+            &["calibrate", "-", "--sensor", "mag649", "-o", s(&out)],
+            fed,
+        );
+        assert_ok(&o, &format!("calibrate - ({name})"));
+        assert_eq!(
+            profile_body(&out),
+            profile_body(&cal),
+            "calibrate - ({name})"
+        );
+    }
+    let want = site.path("want.csv");
+    site.ok(&site.apply_args(&cal, &spin, &want));
+    let got = site.path("got.csv");
+    let o = run_fed(
+        &site,
+        &site.apply_args(&cal, Path::new("-"), &got),
+        Fed::Pipe(&bytes),
+    );
+    assert_ok(&o, "apply -");
+    assert_eq!(std::fs::read(&got).unwrap(), std::fs::read(&want).unwrap());
+    let o = run_fed(
+        &site,
+        &[
+            "evaluate",
+            "--calibration",
+            s(&cal),
+            "--sensor",
+            "mag649",
+            "-",
+        ],
+        Fed::Pipe(&bytes),
+    );
+    assert_ok(&o, "evaluate -");
+}
+
+#[test]
+fn dash_is_refused_in_words_where_a_pipe_would_be_read_twice() {
+    let site = Site::new();
+    let (spin, cal) = site.spin_and_calibration();
+    let survey = site.survey("survey.csv");
+    let bytes = std::fs::read(&survey).unwrap();
+    let o = run_fed(
+        &site,
+        &site.map_args(Path::new("-"), &cal, &[]),
+        Fed::Pipe(&bytes),
+    );
+    assert_refused(
+        &o,
+        "map -",
+        "`-` (standard input) cannot be read twice: map reads a survey",
+    );
+    let o = run_fed(&site, &["grid", "-"], Fed::Pipe(&bytes));
+    assert_refused(
+        &o,
+        "grid -",
+        "`-` (standard input) cannot be read twice: grid",
+    );
+    let out = site.path("out.csv");
+    let cal_bytes = std::fs::read(&cal).unwrap();
+    let o = run_fed(
+        &site,
+        &site.apply_args(Path::new("-"), &spin, &out),
+        Fed::Pipe(&cal_bytes),
+    );
+    assert_refused(
+        &o,
+        "apply --calibration -",
+        "cannot be read twice: apply reads a calibration",
+    );
+    let o = run_fed(
+        &site,
+        &[
+            "calibrate",
+            "-",
+            "-",
+            "--sensor",
+            "mag649",
+            "-o",
+            s(&site.path("c.toml")),
+        ],
+        Fed::Pipe(&bytes),
+    );
+    assert_refused(
+        &o,
+        "calibrate - -",
+        "`-` (standard input) given twice to calibrate",
+    );
+    let o = run_fed(
+        &site,
+        &["record", "--source", "sim", "--resume", "-"],
+        Fed::Pipe(b""),
+    );
+    assert_refused(
+        &o,
+        "record --resume -",
+        "`-` (standard input) cannot be a session directory",
+    );
+    assert!(!site.path("out.csv").exists() && !site.path("c.toml").exists());
+}
+
+#[test]
+fn dash_redirected_from_a_survey_is_that_survey() {
+    let site = Site::new();
+    let (_, cal) = site.spin_and_calibration();
+    let survey = site.survey("survey.csv");
+    let by_name = site.ok(&site.map_args(&survey, &cal, &[]));
+    let o = run_fed(
+        &site,
+        &site.map_args(Path::new("-"), &cal, &[]),
+        Fed::File(&survey),
+    );
+    assert_ok(&o, "map - < survey.csv");
+    let canonical = survey.canonicalize().unwrap();
+    let said = String::from_utf8_lossy(&o.stdout).replace(s(&canonical), s(&survey));
+    assert_eq!(said, String::from_utf8_lossy(&by_name.stdout));
+}
