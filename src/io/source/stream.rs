@@ -21,7 +21,18 @@ pub(crate) trait Opener: Send + 'static {
     /// The stream, and how many bytes were already waiting in it (then the first line is most
     /// likely a fragment, and the lines after it were sent before the open).
     fn open(&self) -> Result<(Self::Stream, usize), String>;
+    /// Reads what was waiting in a stream just opened (for a link that sets it aside): nothing
+    /// but for a serial port.
+    fn drain_waiting(&self, _stream: &mut Self::Stream) -> Vec<u8> {
+        Vec::new()
+    }
 }
+
+/// Most bytes read as waiting at an open (a tty holds a few tens of kilobytes at most).
+const DRAIN_MAX_BYTES: usize = 1 << 20;
+/// What a tty's buffer refills with at once from the bytes it holds behind it; less than this
+/// after a pause is fresh data, or the last of what waited.
+const DRAIN_REFILL_BYTES: usize = 1024;
 
 pub(crate) struct SerialOpener {
     pub(crate) path: String,
@@ -43,6 +54,37 @@ impl Opener for SerialOpener {
             .map_err(|e| e.to_string())?;
         let waiting = port.bytes_to_read().map_or(0, |n| n as usize);
         Ok((port, waiting))
+    }
+
+    /// A port reports only what its line discipline holds (4 KB on Linux); the rest of what
+    /// waited moves in as that is read, at memory speed, while a sensor's fresh lines trickle in
+    /// at its line rate. So: read what is reported, pause a millisecond, and go on while a
+    /// buffer's refill is there; a last short remainder is taken as the tail of what waited
+    /// (at most [`DRAIN_REFILL_BYTES`] of fresh lines may be among it: kept, as waiting).
+    fn drain_waiting(&self, port: &mut Self::Stream) -> Vec<u8> {
+        use serialport::SerialPort;
+        let mut drained = Vec::new();
+        let available = |p: &Self::Stream| p.bytes_to_read().map_or(0, |n| n as usize);
+        let mut n = available(port);
+        while n > 0 && drained.len() < DRAIN_MAX_BYTES {
+            let start = drained.len();
+            drained.resize(start + n, 0);
+            match port.read(&mut drained[start..]) {
+                Ok(got) => drained.truncate(start + got),
+                Err(_) => {
+                    drained.truncate(start);
+                    break;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(1));
+            let refill = available(port);
+            n = if refill >= DRAIN_REFILL_BYTES || n >= DRAIN_REFILL_BYTES {
+                refill
+            } else {
+                0
+            };
+        }
+        drained
     }
 }
 
@@ -84,8 +126,15 @@ pub(crate) trait Link {
     fn should_stop(&self) -> bool;
     /// The stream is open (`stale`: data was already waiting; `reopened`: after a loss).
     fn opened(&mut self, stale: bool, reopened: bool);
-    /// The stream is open with `waiting_bytes` already in it: for a link that sets them aside.
-    fn opened_waiting(&mut self, waiting_bytes: usize, reopened: bool) {
+    /// True for a link that sets aside what waited in a port when it opened (given to
+    /// [`Link::opened_waiting`], read); else it reads it as any other bytes.
+    fn sets_aside_waiting(&self) -> bool {
+        false
+    }
+    /// The stream is open with `waiting_bytes` already in it; `waited`: those bytes, read, for a
+    /// link that [`Link::sets_aside_waiting`] (else empty).
+    fn opened_waiting(&mut self, waiting_bytes: usize, waited: Vec<u8>, reopened: bool) {
+        let _ = waited;
         self.opened(waiting_bytes > 0, reopened);
     }
     /// Reads until the stream ends or fails (the reason) or a stop is asked (`None`).
@@ -106,7 +155,12 @@ pub(crate) fn reconnect<O: Opener, L: Link>(opener: &O, link: &mut L) {
     while !link.should_stop() {
         match opener.open() {
             Ok((mut stream, waiting)) => {
-                link.opened_waiting(waiting, std::mem::take(&mut lost));
+                let waited = if waiting > 0 && link.sets_aside_waiting() {
+                    opener.drain_waiting(&mut stream)
+                } else {
+                    Vec::new()
+                };
+                link.opened_waiting(waiting, waited, std::mem::take(&mut lost));
                 let opened_at = Instant::now();
                 let broken = link.read_until_broken(&mut stream);
                 drop(stream);
@@ -155,14 +209,29 @@ impl Link for SampleLink {
     }
 
     fn opened(&mut self, stale: bool, reopened: bool) {
-        self.opened_waiting(usize::from(stale), reopened);
+        self.opened_waiting(usize::from(stale), Vec::new(), reopened);
     }
 
-    fn opened_waiting(&mut self, waiting_bytes: usize, reopened: bool) {
+    fn sets_aside_waiting(&self) -> bool {
+        true
+    }
+
+    fn opened_waiting(&mut self, waiting_bytes: usize, waited: Vec<u8>, reopened: bool) {
         let open_s = self.start.elapsed().as_secs_f64();
-        // What waited in the port was sent before the open, when nobody can say.
-        self.decoder.set_aside_waiting(waiting_bytes);
+        // What waited in the port was sent before the open, when nobody can say: its lines are
+        // kept as such (read already, or to come first when the port could not be drained).
         self.decoder.not_before(open_s);
+        if waited.is_empty() {
+            self.decoder.set_aside_waiting(waiting_bytes);
+        } else {
+            self.decoder.set_aside_waiting(waited.len());
+            let mut out = Vec::new();
+            self.emitter.add_bytes(waited.len());
+            self.decoder.push(&waited, open_s, &mut out);
+            self.emitter.push(&mut out);
+            self.emitter.reject(self.decoder.take_rejected());
+            self.emitter.set_line_counts(self.decoder.counts());
+        }
         // The stamped clock starts at the first opening and jumps over later outages.
         if self.opened_before {
             self.decoder.resync_clock(open_s - self.first_open_s);

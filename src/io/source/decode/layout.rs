@@ -165,8 +165,15 @@ impl LineDecoder {
             self.reject(line, arrival_s, "not finite once scaled to nT".into());
             return;
         }
-        let fields: Vec<f64> = parsed.t.into_iter().chain(parsed.values).collect();
-        if let Some(reason) = self.shape.judge(line, &fields) {
+        let mut fields = [0.0; 4];
+        let n = parsed
+            .t
+            .into_iter()
+            .chain(parsed.values)
+            .zip(&mut fields)
+            .map(|(v, f)| *f = v)
+            .count();
+        if let Some(reason) = self.shape.judge(line, &fields[..n]) {
             // Cut short, as a line with a field missing is.
             self.counts.partial += 1;
             self.reject(line, arrival_s, reason);

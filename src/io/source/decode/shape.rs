@@ -20,6 +20,9 @@
 //! have fewer decimals, and fewer than the slack's 8 come about once in a million streams. The
 //! departures cannot be used to find such a writer later: a bad link tears as many lines.
 //! What the rule does not see: a line torn among the first [`LEARN_LINES`] (taken, as before).
+//! A sensor that starts to print its lines otherwise (fewer decimals from now on, a count that
+//! moved to another range) departs on every line: after [`CHANGED_AFTER`] in a row (kept as
+//! rejects) its shape is learned again.
 
 use crate::io::line::{FieldShape, MAX_FIELDS, field_shapes};
 
@@ -30,6 +33,9 @@ pub(super) const LEARN_SLACK: u32 = 8;
 /// A whole-number field is torn when its value jumps by more than this many times the largest
 /// step seen (and its digits drop by two or more).
 pub(super) const JUMP_FACTOR: f64 = 8.0;
+/// Torn lines in a row after which the stream is taken to print its lines anew (and its shape
+/// is learned again): the lines before stay kept as rejects.
+pub(super) const CHANGED_AFTER: u32 = 8;
 /// Decimals counted while learning (more are as "varies").
 const MAX_DECIMALS: usize = 20;
 /// How the largest step is forgotten per line, so one fast turn does not blind the rule for the
@@ -55,6 +61,8 @@ pub(super) struct LineShape {
     /// Field count of the layout learned (a new layout is learned afresh).
     fields: usize,
     learned: u32,
+    /// Torn lines in a row.
+    streak: u32,
     per_field: [Field; MAX_FIELDS],
 }
 
@@ -89,8 +97,20 @@ impl LineShape {
             return None;
         }
         if let Some(reason) = self.torn(shapes, values) {
-            return Some(reason);
+            self.streak += 1;
+            if self.streak < CHANGED_AFTER {
+                return Some(reason);
+            }
+            // Lines in a row depart alike: not tears (they come alone, between whole lines) but
+            // a sensor that prints anew (a setting, a range changed). Learned afresh.
+            *self = LineShape {
+                fields: count,
+                ..LineShape::default()
+            };
+            self.learn(shapes, values);
+            return None;
         }
+        self.streak = 0;
         self.follow(shapes, values);
         None
     }
@@ -147,9 +167,11 @@ impl LineShape {
                 continue;
             };
             if got < want {
+                let plural = |n: u8| if n == 1 { "" } else { "s" };
                 return Some(format!(
-                    "torn line: field {} has {got} decimals where this sensor's lines have {want}",
-                    name(count, i)
+                    "torn line: field {} has {got} decimal{} where this sensor's lines have {want}",
+                    name(count, i),
+                    plural(got)
                 ));
             }
             if want == 0

@@ -460,3 +460,29 @@ fn lines_that_waited_in_the_port_are_kept_as_sent_before_the_open() {
         assert_eq!(d.counts().headers, 1);
     }
 }
+
+/// A sensor that starts to print fewer decimals (a setting changed) departs on every line: a
+/// few are kept as rejects, then its lines are learned anew and are samples again.
+#[test]
+fn a_sensor_that_prints_anew_costs_a_few_lines_not_the_rest() {
+    let mut text = String::new();
+    for k in 0..2000 {
+        let z = -24_567.123 + k as f64 * 0.25;
+        let z = if k < 500 {
+            format!("{z:.3}")
+        } else {
+            format!("{z:.1}")
+        };
+        text.push_str(&format!("20123.456,-3456.789,{z}\n"));
+    }
+    let mut d = LineDecoder::new(1.0, None, Some(100.0), 0.0);
+    let out = decode_to_end(&[text.as_bytes()], &mut d);
+    let kept = rejected(&mut d);
+    assert_eq!(kept.len(), 7, "{kept:?}");
+    assert_eq!(out.len(), 1993);
+    assert!(
+        kept[0]
+            .0
+            .contains("field z has 1 decimal where this sensor's lines have 3")
+    );
+}
