@@ -29,6 +29,7 @@ mod resume_counts;
 mod session_files;
 mod session_odd_files;
 mod simulate;
+mod stdin_input;
 mod study;
 mod support_selftest;
 mod time_order;
