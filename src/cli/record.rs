@@ -519,7 +519,28 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
             String::new()
         }
     );
-    Ok(())
+    no_sample_at_all(c, &dir)
+}
+
+/// A recording in which the source's lines came but none was a sample is no recording: it
+/// fails (the lines stay in rejects.csv), so neither a script nor a glance at the summary
+/// takes it for one.
+fn no_sample_at_all(
+    c: &crate::io::session::SessionCounts,
+    dir: &std::path::Path,
+) -> anyhow::Result<()> {
+    if c.samples > 0 || c.rejects == 0 {
+        return Ok(());
+    }
+    anyhow::bail!(
+        "{}: no line was a sample: all {} lines the source sent are in rejects.csv with their reasons (malformed {}, partial {}, non-finite {}, saturated {}); a live source's lines are t,x,y,z or x,y,z in the sensor profile's units (a logger's file of other columns is read by calibrate, evaluate, apply and map with --columns and --units)",
+        dir.display(),
+        c.rejects + c.rejects_cut,
+        c.malformed,
+        c.partial,
+        c.non_finite,
+        c.saturated
+    )
 }
 
 async fn sleep_or_forever(d: Option<Duration>) {

@@ -519,3 +519,38 @@ fn an_untimed_file_replayed_without_a_rate_is_said_to_be_timed_by_its_reading() 
         .unwrap();
     assert!(!crate::support::cmd::text(&o).contains("no time column"));
 }
+
+/// Seen by a new user: a MEMS logger's lines (`ax,ay,az,mx,my,mz`, the real recording in
+/// shared/data/real) replayed into `record`: every line a reject ("more than 4 fields"), the
+/// summary "0 samples", and status 0, so a script or a glance at the end took it for a
+/// recording. It now fails, saying that no line was a sample, where the lines are, and what a
+/// live source's lines must be; the lines stay kept in rejects.csv.
+#[test]
+fn a_recording_where_no_line_was_a_sample_fails_saying_so() {
+    let tmp = tempfile::tempdir().unwrap();
+    let input = tmp.path().join("imu.csv");
+    let mut text = String::from("ax,ay,az,mx,my,mz\n");
+    for k in 0..300 {
+        text.push_str(&format!("0.01,-0.02,0.98,0.21{},-0.05,0.4\n", k % 10));
+    }
+    std::fs::write(&input, text).unwrap();
+    let dir = tmp.path().join("s");
+    let data = tmp.path().join("data");
+    let src = format!("file:{}", input.display());
+    let o = crate::support::cmd::record(&src, "generic", &dir, &data)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    let said = crate::support::cmd::text(&o);
+    assert!(!o.status.success(), "{said}");
+    assert!(
+        said.contains("no line was a sample") && said.contains("rejects.csv"),
+        "{said}"
+    );
+    assert!(said.contains("t,x,y,z"), "what a line must be: {said}");
+    let rejects = std::fs::read_to_string(dir.join("rejects.csv")).unwrap();
+    assert!(
+        rejects.lines().count() >= 300,
+        "the lines are kept: {rejects}"
+    );
+}
