@@ -174,6 +174,29 @@ mod tests {
         source: std::io::Error,
     }
 
+    /// clap checks that no two arguments of a command share a long name only in debug builds
+    /// (its `debug_assert` too), and the tests run in release: `map --help` listed `--rate`
+    /// twice, with two meanings (its own and the input's), unseen. Checked here, every command.
+    #[test]
+    fn no_two_arguments_of_a_command_share_a_long_name() {
+        use clap::CommandFactory;
+        fn check(cmd: &clap::Command, path: &str) {
+            let mut seen = std::collections::BTreeMap::new();
+            for a in cmd.get_arguments() {
+                if let Some(long) = a.get_long() {
+                    let id = a.get_id().as_str().to_string();
+                    if let Some(other) = seen.insert(long.to_string(), id.clone()) {
+                        panic!("{path}: --{long} is both {other} and {id}");
+                    }
+                }
+            }
+            for sub in cmd.get_subcommands() {
+                check(sub, &format!("{path} {}", sub.get_name()));
+            }
+        }
+        check(&super::Cli::command(), "fluxmap");
+    }
+
     #[test]
     fn each_cause_is_said_once() {
         let io = std::io::Error::from_raw_os_error(2);

@@ -18,7 +18,8 @@ pub struct InputArgs {
     /// Names of the x, y, z columns, e.g. `mx,my,mz`.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_columns)]
     pub columns: Option<ColumnNames>,
-    /// Sample rate for files without a time column, Hz (default: the profile's).
+    /// Sample rate, Hz: a file without a time column is stamped at it (default: the profile's);
+    /// `map` and `grid` also take it as the survey's rate where the times give another.
     #[arg(long, value_name = "HZ")]
     pub rate: Option<f64>,
 }

@@ -153,9 +153,6 @@ pub struct Args {
     /// Strip length, m (strips are then stretched between their ends).
     #[arg(long, value_name = "M")]
     pub length: Option<f64>,
-    /// Sample rate, Hz (default: from the recording's times).
-    #[arg(long = "rate", value_name = "HZ")]
-    pub rate_hz: Option<f64>,
     /// zigzag (the study's) or parallel strips.
     #[arg(long, value_enum, default_value_t = Pattern::ZigZag)]
     pub pattern: Pattern,
@@ -568,10 +565,9 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
     // With --gnss too: the bounded map places its points by the fixes as the held one does.
     let bounded_file = session.is_none() && super::map_bounded::wants_bounded(&args);
     if bounded_file || bounded_session.is_some() {
-        let mut read = args
+        let read = args
             .input
             .read_options_for(&profile, args.calibration.as_deref())?;
-        read.rate_hz = read.rate_hz.or(args.rate_hz);
         let inputs = super::map_bounded::Inputs {
             read: &read,
             correction: &correction,
@@ -593,11 +589,9 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
             Vec::new(),
         ),
         None => {
-            let mut read = args
+            let read = args
                 .input
                 .read_options_for(&profile, args.calibration.as_deref())?;
-            // map's own --rate takes the flag: it stamps a file without time too.
-            read.rate_hz = read.rate_hz.or(args.rate_hz);
             // Placed by GNSS, a sample's time is its link to the fixes: a gap stays a gap.
             let breaks = if args.gnss.source(&args.file).is_some() {
                 crate::io::time_rows::Breaks::Keep
@@ -608,7 +602,7 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
         }
     };
     let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
-    let rate_hz = match args.rate_hz {
+    let rate_hz = match args.input.rate {
         Some(r) => r,
         None => {
             let dt = crate::calib::quality::median_spacing_s(&times);

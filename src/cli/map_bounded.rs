@@ -131,7 +131,7 @@ impl Source for FileSource<'_> {
 /// Both passes over `source`. `Ok(false)`: the times need settling; map it in memory.
 pub(super) fn two_passes(args: &Args, i: &Inputs<'_>, source: &dyn Source) -> anyhow::Result<bool> {
     let mut stages = Stages::from_env();
-    let mut first = FirstPass::new(args.rate_hz, i.default_rate_hz, *i.correction);
+    let mut first = FirstPass::new(args.input.rate, i.default_rate_hz, *i.correction);
     first.checks_times = source.is_recording();
     let mut spill = Spill::create(*i.correction, &args.file);
     let summary = source.pass(&mut |b| {
@@ -186,7 +186,7 @@ pub(super) fn two_passes(args: &Args, i: &Inputs<'_>, source: &dyn Source) -> an
     if args.uncalibrated {
         warnings.push(UNCALIBRATED_WARNING.into());
     }
-    let rate_hz = args.rate_hz.unwrap_or(first.rate_hz());
+    let rate_hz = args.input.rate.unwrap_or(first.rate_hz());
     let plan = plan_from(args, rate_hz)?;
     plan.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
     let options = map_options(args, plan, i.targets);

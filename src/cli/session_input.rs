@@ -284,8 +284,8 @@ pub fn fill_map_args(args: &mut super::map::Args, s: &SessionSurvey) {
     if args.length.is_none() {
         args.length = s.plan.length_m;
     }
-    if args.rate_hz.is_none() && s.plan.rate_hz > 0.0 {
-        args.rate_hz = Some(s.plan.rate_hz);
+    if args.input.rate.is_none() && s.plan.rate_hz > 0.0 {
+        args.input.rate = Some(s.plan.rate_hz);
     }
     args.pattern = s.plan.pattern;
     args.start = s.plan.start;
