@@ -429,7 +429,9 @@ impl App {
         let stage = Stage {
             step: self.step,
             segmentation: self.walk.form.as_ref().map(|f| f.segmentation),
-            finished: self.step == Step::Map,
+            // The map looked at mid-walk (strips left) finishes nothing: a surveyor who
+            // quits from it for lunch resumes at the next strip.
+            finished: self.step == Step::Map && self.walk_complete(),
         };
         self.recorder.stage(&stage);
     }

@@ -450,6 +450,7 @@ fn kinds(d: &Day) -> Vec<String> {
 mod holes;
 mod jobs;
 mod map_room;
+mod field_day_fixes;
 mod resume;
 
 /// How many distinct columns of colours the colour map's half blocks show at `w`×`h` (a map

@@ -98,7 +98,9 @@ fn quit_consequence(app: &App) -> String {
     let planned = app.walk.form.as_ref().unwrap_or(&app.setup).plan.strips;
     let done = app.walk.progress.strips_done;
     match app.step {
-        Step::Map => "The map was shown; what was exported stays in the session.".into(),
+        Step::Map if app.walk_complete() => {
+            "The map was shown; what was exported stays in the session.".into()
+        }
         // Every strip walked: what comes back is the map, there is no next strip.
         _ if app.walk.survey.is_some() && done >= planned => format!(
             "All {planned} strips are walked; the map comes back when you start fluxmap again \
