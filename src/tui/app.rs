@@ -652,6 +652,11 @@ fn start_walk(app: &mut App) {
 }
 
 fn walk_action(app: &mut App, action: Action, now: f64) {
+    // The walk is being rebuilt: no key of the walk acts on it until it is.
+    if let Some(wait) = super::resume::wait_notice(app) {
+        app.notice = Some(wait);
+        return;
+    }
     match action {
         Action::Mark => {
             let t = app.event_t();

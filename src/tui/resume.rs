@@ -54,6 +54,8 @@ pub struct Resuming {
     pub total: usize,
     /// Samples that arrived while the replay ran: fed to the rebuilt walk after it.
     pub held: Vec<Sample>,
+    /// Strips the session kept: the walk goes on at the one after.
+    pub strips_kept: usize,
 }
 
 impl Resuming {
@@ -128,6 +130,7 @@ fn start_rebuild(app: &mut App, walk: RecordedWalk) {
         fed: fed.clone(),
         total: replay_len(&walk),
         held: Vec::new(),
+        strips_kept: walk.strips_kept,
     });
     app.walk.form = Some(walk.form.clone());
     app.setup = walk.form.clone();
@@ -147,6 +150,17 @@ pub fn resuming_notice(app: &App) -> Option<String> {
     Some(format!(
         "Resuming the walk … {:.0} %: the sensor keeps recording",
         r.percent().floor()
+    ))
+}
+
+/// What a key on the walk screen is told while the replay runs: it waits (a Space would be a
+/// marker — a strip's start when strips are marked — the walk cannot place yet).
+pub fn wait_notice(app: &App) -> Option<String> {
+    let r = app.walk.resuming.as_ref()?;
+    Some(format!(
+        "Resuming the walk … {:.0} %: wait, it goes on at strip {}",
+        r.percent().floor(),
+        r.strips_kept + 1
     ))
 }
 

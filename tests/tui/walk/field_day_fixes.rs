@@ -69,3 +69,68 @@ fn a_quit_from_the_map_with_strips_left_stays_resumable() {
     assert_eq!(d.app.walk.progress.strips_done, 4);
 }
 
+/// The rows of a drawn screen but its last two (the key bar and the status bar).
+fn main_area(screen: &str) -> String {
+    let rows: Vec<&str> = screen.lines().filter(|l| l.starts_with('"')).collect();
+    rows[..rows.len().saturating_sub(2)].join("\n")
+}
+
+/// A real session walked to 3 of 10 strips, quit (q, y), closed a minute and resumed: the
+/// walk's rebuild left queued in `app.jobs`, ten frames in.
+fn resumed_after_three(data: &std::path::Path) -> Day {
+    let (mut d, session) = session_walking(data, 10);
+    d.run_until(300.0, |a| a.walk.progress.strips_done >= 3);
+    d.read(4.0);
+    d.key(KeyCode::Char('q'));
+    d.key(KeyCode::Char('y'));
+    d.app.recorder.close().unwrap();
+    drop(d);
+    let resumed = fluxmap::cli::tui::read_resume(&session).unwrap();
+    let opened = fluxmap::tui::plug::resume_session(&session).unwrap();
+    let config = LiveConfig {
+        time_offset_s: resumed.resume.last_t.unwrap() + 60.0,
+        cold_start: false,
+        ..sim_config()
+    };
+    let mut d = Day::resuming(data, Box::new(opened.recorder), config, Some(resumed));
+    for _ in 0..10 {
+        d.frame_keeping_jobs();
+    }
+    assert!(d.app.walk.resuming.is_some());
+    d
+}
+
+/// Seen: during a resume's rebuild (about 3 s) the walk screen said "Strip 1/10: at the
+/// corner … press Space" and "Strips 0/10", only the bottom line "Resuming the walk … 66 %".
+/// The main area says the walk is being resumed and where it goes on; Space (a marker, which
+/// starts a strip when strips are marked) does nothing meanwhile.
+#[test]
+fn a_resume_says_so_until_the_walk_is_rebuilt() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut d = resumed_after_three(dir.path());
+    let screen = draw(&d.app, 80, 24);
+    let main = main_area(&screen);
+    assert!(
+        main.contains("Resuming the walk") && main.contains("strip 4"),
+        "{screen}"
+    );
+    for stale in ["Strip 1/10", "press Space", "Strips 0/10"] {
+        assert!(!main.contains(stale), "{stale:?} while resuming:\n{screen}");
+    }
+    // The status bar names the session (a new temporary directory each run): left out.
+    insta::assert_snapshot!("walk_resuming_80x24", main);
+    let marks = d.app.walk.marks;
+    // Pressed while the worker is still busy (`Day::key` would let it finish first).
+    let space = crossterm::event::KeyEvent::new(
+        KeyCode::Char(' '),
+        crossterm::event::KeyModifiers::NONE,
+    );
+    send_keeping_jobs(&mut d.app, Event::Key(space).into(), d.now);
+    assert!(d.app.walk.resuming.is_some());
+    assert_eq!(d.app.walk.marks, marks, "Space acted while the walk was rebuilt");
+    let said = d.app.notice.clone().unwrap_or_default();
+    assert!(said.contains("Resuming") && said.contains("strip 4"), "{said}");
+    run_jobs(&mut d.app, d.now);
+    assert!(d.app.walk.resuming.is_none());
+    assert_eq!(d.app.walk.progress.strips_done, 3);
+}
