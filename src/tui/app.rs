@@ -224,6 +224,7 @@ fn on_samples(app: &mut App, batch: &[Sample]) {
 /// where it began as mapped (its start event is logged later than that).
 pub(super) fn log_strip_changes(app: &mut App, changes: &[StripChange]) {
     for c in changes {
+        app.start_plan_clock(c);
         let (kind, t, detail) = match *c {
             StripChange::Started { strip, t_s } => (EventKind::StripStart, t_s, strip.to_string()),
             StripChange::Finished {

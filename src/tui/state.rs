@@ -4,6 +4,7 @@
 use super::event::SourceStatus;
 use super::ports::{
     Adapters, EventKind, ExportError, OperatorTask, Orientation, PlanForm, Progress, RecordError,
+    StripChange,
     Recorder, Resume, SaveError, Stage, SurveyLive, SurveyStartError,
 };
 use super::stats::{RateMeter, Trace};
@@ -191,6 +192,11 @@ pub struct WalkState {
     pub resuming: Option<super::resume::Resuming>,
     /// The plan laid on the GNSS receiver's frame (learned anew with each walk).
     pub frame: super::gnss_view::PlanFrame,
+    /// Where the plan's schedule is counted from: the sensor time the first strip of this run
+    /// began, and the strips kept then. None until a strip begins: the time on the setup, at
+    /// the corner, or closed before a resume is not "behind plan" (a resumed walk's earlier
+    /// lead or delay is not carried over; its clock starts again with its next strip).
+    pub plan_clock: Option<(f64, usize)>,
 }
 
 impl WalkState {
@@ -213,6 +219,7 @@ impl WalkState {
             form: None,
             resuming: None,
             frame: Default::default(),
+            plan_clock: None,
         }
     }
 }
@@ -394,6 +401,23 @@ impl App {
         };
         let plan = self.setup.survey_plan(rate);
         (Some(plan.samples_per_m()), plan.expected_duration_s(TURN_S))
+    }
+
+    /// Starts the plan's clock at the first strip begun in this run of the walk (strip 1 is
+    /// often known only once finished: its start then comes with its end).
+    pub(super) fn start_plan_clock(&mut self, change: &StripChange) {
+        if self.walk.plan_clock.is_some() {
+            return;
+        }
+        let (strip, t_s) = match *change {
+            StripChange::Started { strip, t_s } => (strip, t_s),
+            StripChange::Finished {
+                strip, start_t_s, ..
+            } => (strip, start_t_s),
+        };
+        if t_s.is_finite() {
+            self.walk.plan_clock = Some((t_s, strip.saturating_sub(1)));
+        }
     }
 
     /// Sensor time events are stamped with: the newest sample's.

@@ -120,7 +120,7 @@ fn marker_prompts(app: &App) -> (String, String) {
 
 /// Where the plan's schedule puts the operator now: (strip, 1-based, and metres along it).
 fn schedule_position(app: &App) -> Option<(usize, f64)> {
-    let start = app.walk.started_t?;
+    let (start, done_then) = app.walk.plan_clock?;
     let now = app.last_t?;
     let plan = &app.setup.plan;
     let strip_s = app.setup.length_m() / plan.speed_m_s;
@@ -131,7 +131,7 @@ fn schedule_position(app: &App) -> Option<(usize, f64)> {
     let elapsed = (now - start).max(0.0);
     let k = (elapsed / period_s).floor();
     let within = elapsed - k * period_s;
-    let k = k as usize;
+    let k = k as usize + done_then;
     if k >= plan.strips {
         return Some((plan.strips, app.setup.length_m()));
     }
@@ -161,9 +161,10 @@ fn position_m(app: &App) -> Option<f64> {
     Some(((now - start) * app.setup.plan.speed_m_s).clamp(0.0, app.setup.length_m()))
 }
 
-/// Seconds behind (+) or ahead (−) of the plan's schedule.
+/// Seconds behind (+) or ahead (−) of the plan's schedule, counted from the first strip begun
+/// in this run of the walk (None before it: see `WalkState::plan_clock`).
 fn behind_schedule_s(app: &App) -> Option<f64> {
-    let start = app.walk.started_t?;
+    let (start, done_then) = app.walk.plan_clock?;
     let now = app.last_t?;
     let plan = &app.setup.plan;
     if app.walk.progress.strips_done >= plan.strips {
@@ -171,7 +172,8 @@ fn behind_schedule_s(app: &App) -> Option<f64> {
     }
     let strip_s = app.setup.length_m() / plan.speed_m_s;
     let gap_s = gap_s(app);
-    let done = app.walk.progress.strips_done as f64;
+    // An undo below the strips kept when the clock started walks one again: behind.
+    let done = app.walk.progress.strips_done as f64 - done_then as f64;
     let in_strip = match (
         app.walk.progress.orientation,
         app.walk.progress.strip_started_t,
@@ -322,6 +324,10 @@ fn status_line(app: &App) -> Line<'static> {
         Some(s) if s > 3.0 => Span::styled(format!("behind plan by {}", mmss(s)), t.warn()),
         Some(s) if s < -3.0 => Span::styled(format!("ahead of plan by {}", mmss(-s)), t.warn()),
         Some(_) => Span::styled("on plan", t.good()),
+        None if app.walk.plan_clock.is_none() && !app.walk_complete() => Span::styled(
+            format!("plan starts with strip {}", progress.strips_done + 1),
+            t.dim(),
+        ),
         None => Span::styled("", t.dim()),
     };
     Line::from(vec![

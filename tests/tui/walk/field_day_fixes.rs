@@ -75,6 +75,15 @@ fn main_area(screen: &str) -> String {
     rows[..rows.len().saturating_sub(2)].join("\n")
 }
 
+/// The walk screen's status row (strips, sensor, schedule).
+fn strips_row(screen: &str) -> String {
+    screen
+        .lines()
+        .find(|l| l.contains(" Strips "))
+        .unwrap_or("")
+        .to_string()
+}
+
 /// A real session walked to 3 of 10 strips, quit (q, y), closed a minute and resumed: the
 /// walk's rebuild left queued in `app.jobs`, ten frames in.
 fn resumed_after_three(data: &std::path::Path) -> Day {
@@ -133,4 +142,67 @@ fn a_resume_says_so_until_the_walk_is_rebuilt() {
     run_jobs(&mut d.app, d.now);
     assert!(d.app.walk.resuming.is_none());
     assert_eq!(d.app.walk.progress.strips_done, 3);
+}
+
+/// Seen: right after a resume, "behind plan by 0:58" (the time closed and rebuilding
+/// counted). The plan's clock starts again with the next strip walked.
+#[test]
+fn a_resumed_walk_s_plan_clock_skips_the_time_closed() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut d = resumed_after_three(dir.path());
+    run_jobs(&mut d.app, d.now);
+    assert_eq!(d.app.walk.progress.strips_done, 3);
+    let row = strips_row(&draw(&d.app, 80, 24));
+    assert!(
+        !row.contains("behind plan") && row.contains("plan starts with strip 4"),
+        "{row}"
+    );
+    // The next strip begun: the plan's clock runs from there.
+    d.run_until(120.0, |a| a.walk.progress.strip_started_t.is_some());
+    d.read(2.0);
+    let row = strips_row(&draw(&d.app, 80, 24));
+    assert!(row.contains("on plan"), "{row}");
+}
+
+/// Seen: 2 s after Enter on the setup, strip 1 not yet begun, "behind plan by 0:20". The
+/// plan's clock starts when the first strip starts; before that no schedule is judged.
+#[test]
+fn the_plan_clock_starts_with_the_first_strip() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut d = walking_identity(dir.path(), 10);
+    while d.app.walk.plan_clock.is_none() {
+        let row = strips_row(&draw(&d.app, 80, 24));
+        assert!(
+            !row.contains("behind") && !row.contains("ahead") && !row.contains("on plan"),
+            "before strip 1 at t = {:.1} s: {row}",
+            d.now
+        );
+        assert!(row.contains("plan starts with strip 1"), "{row}");
+        assert!(d.now < 120.0, "strip 1 never began");
+        d.frame();
+    }
+    let (start_t, kept) = d.app.walk.plan_clock.unwrap();
+    assert_eq!(kept, 0);
+    eprintln!("plan clock from t = {start_t:.1} s, now {:.1} s", d.now);
+    d.read(2.0);
+    let row = strips_row(&draw(&d.app, 80, 24));
+    assert!(!row.contains("behind plan"), "{row}");
+}
+
+/// The quit dialog at 80×24 on the user's real session: its counts follow the walk behind it.
+#[test]
+fn the_quit_dialog_counts_follow_the_walk_at_80x24() {
+    let dir = tempfile::tempdir().unwrap();
+    let (mut d, _session) = session_walking(dir.path(), 6);
+    d.run_until(300.0, |a| a.walk.progress.strips_done >= 1);
+    d.key(KeyCode::Char('q'));
+    let screen = draw(&d.app, 80, 24);
+    assert!(screen.contains("1 of 6 strips"), "{screen}");
+    d.run_until(120.0, |a| a.walk.progress.strips_done >= 2);
+    assert!(d.app.dialog.is_some());
+    let screen = draw(&d.app, 80, 24);
+    assert!(
+        screen.contains("2 of 6 strips") && screen.contains("strip 3"),
+        "{screen}"
+    );
 }
