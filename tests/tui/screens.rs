@@ -295,6 +295,9 @@ mod honest_screens;
 // ---------------------------------------------------------------------------------------------
 mod gnss_walk;
 
+// The validation spin at 80×24 (a new user's field day): aligned, its result judged.
+mod validation_spin;
+
 /// A long source path, as udev names a USB serial sensor.
 const LONG_SOURCE: &str = "serial:/dev/serial/by-id/usb-Bartington_Instruments_Mag649_Digital_MS2-00017-if00-port0?baud=115200";
 

@@ -163,18 +163,33 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             " Validation: none yet (v spins again to check the fit on held-out data)",
             t.dim(),
         )),
-        Some(Ok(q)) => l.push(Line::from(vec![
-            Span::styled(" Validation ", t.dim()),
-            Span::styled(
+        Some(Ok(q)) => {
+            let fit_std = report.quality_after.std_nt;
+            let agrees = validation_agrees(q.std_nt, fit_std);
+            let verdict = if agrees {
+                format!("agrees with the fit ({} nT std in it)", grouped(fit_std, 2))
+            } else {
                 format!(
-                    "held-out spin, corrected: {} nT p-p, {} nT² variance, {} nT std",
-                    grouped(q.ptp_nt, 1),
-                    precise(q.variance_nt2, 1),
-                    grouped(q.std_nt, 2)
-                ),
-                t.good(),
-            ),
-        ])),
+                    "worse than the fit ({} nT std in it): spin again away from iron, or redo",
+                    grouped(fit_std, 2)
+                )
+            };
+            let text = format!(
+                "held-out spin, corrected: {} nT p-p, {} nT² variance, {} nT std; {verdict}",
+                grouped(q.ptp_nt, 1),
+                precise(q.variance_nt2, 1),
+                grouped(q.std_nt, 2)
+            );
+            let style = if agrees { t.good() } else { t.warn() };
+            let inner = area.width.saturating_sub(13) as usize;
+            for (i, row) in super::wrap_words(&text, inner).into_iter().enumerate() {
+                let label = if i == 0 { " Validation " } else { "            " };
+                l.push(Line::from(vec![
+                    Span::styled(label, t.dim()),
+                    Span::styled(row, style),
+                ]));
+            }
+        }
         Some(Err(e)) => l.push(Line::styled(format!(" Validation: {e}"), t.warn())),
     }
     if let Some(Err(e)) = &review.saved {
@@ -190,4 +205,13 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         buf,
         l,
     );
+}
+
+/// Whether a held-out spin's corrected |B| std agrees with the fit's own (on its training
+/// spin), nT. The rule: at most 1.5 × the fit's std plus 0.05 nT. A fit that generalises leaves
+/// the same sensor noise on any spin (the two stds differ by their sampling spread, a few %,
+/// and by what the orientations covered differ); the 0.05 nT keeps a near-noiseless fit from
+/// failing on a hundredth of a nT. Seen: 0.40 nT held out against 0.20 in the fit is worse.
+fn validation_agrees(held_out_std_nt: f64, fit_std_nt: f64) -> bool {
+    held_out_std_nt.is_finite() && held_out_std_nt <= 1.5 * fit_std_nt + 0.05
 }

@@ -30,10 +30,15 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             "Turn the sensor slowly through every orientation, upside down too".to_string()
         }
         SpinMode::Validate => {
-            "Validation spin: turn the sensor through every orientation again (held out of the fit)"
-                .to_string()
+            "Validation spin: every orientation again, held out of the fit".to_string()
         }
     };
+    // The title wrapped under itself (a long one once went on at column 0).
+    let title_lines: Vec<Line> = super::wrap_words(&title, area.width.saturating_sub(2) as usize)
+        .into_iter()
+        .map(|l| Line::styled(format!(" {l}"), t.prompt()))
+        .collect();
+    let head = title_lines.len() as u16 + 1;
     let second = if app.spin_ready() {
         Line::styled(
             "  Coverage ≥ 90 % and the residual is stable: press Enter to finish",
@@ -45,16 +50,14 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             t.dim(),
         )
     };
-    lines(
-        Rect::new(area.x, area.y, area.width, 2),
-        buf,
-        vec![Line::styled(format!(" {title}"), t.prompt()), second],
-    );
+    let mut header = title_lines;
+    header.push(second);
+    lines(Rect::new(area.x, area.y, area.width, head), buf, header);
     let body = Rect::new(
         area.x + 1,
-        area.y + 3,
+        area.y + head + 1,
         area.width - 1,
-        area.height.saturating_sub(3),
+        area.height.saturating_sub(head + 1),
     );
     // The sphere takes the left part: discs of up to 12 rows.
     let disc_rows = body
@@ -91,12 +94,16 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         t.text()
     };
     let residual = match (&app.spin.mode, &app.spin.last_fit) {
-        (SpinMode::Validate, _) => Span::styled("held out: checked at the end", t.dim()),
+        // Short enough for one row at 80 columns (it once wrapped and pushed the rows below
+        // onto the sparkline and the status bar).
+        (SpinMode::Validate, _) => Span::styled("held out of the fit", t.dim()),
         (_, None) => Span::styled("fitting once a second…", t.dim()),
         (_, Some(Ok(f))) => Span::raw(format!("{:.2} nT rms", f.residual_rms_nt)),
         (_, Some(Err(e))) => Span::styled(short(&e.to_string(), 60), t.warn()),
     };
-    let stable = if app.spin.residual_stable() {
+    let stable = if app.spin.mode == SpinMode::Validate {
+        Span::styled("judged at Enter", t.dim())
+    } else if app.spin.residual_stable() {
         Span::styled("stable", t.good())
     } else {
         Span::styled("settling", t.dim())
