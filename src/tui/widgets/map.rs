@@ -407,13 +407,26 @@ fn axes(
     buf: &mut Buffer,
     theme: Theme,
 ) {
-    let step = tick_step_m(1.0 / s, 8.0);
     let Extent {
         left,
         right,
         bottom,
         top,
     } = e;
+    let mut step = tick_step_m(1.0 / s, 8.0);
+    if ticks_in(left, right, step).len() < 2 {
+        // A narrow map (the map screen's 9 m at 80×24) got a lone "0m": ticks as close as their
+        // labels read apart ("10m" and three blanks) rather than none past the first.
+        let widest = [left, right]
+            .iter()
+            .map(|v| tick_label(*v, 1.0).len() + 1)
+            .max()
+            .unwrap_or(2);
+        let finer = tick_step_m(1.0 / s, (widest + 3) as f64);
+        if ticks_in(left, right, finer).len() >= 2 {
+            step = finer;
+        }
+    }
     let tick_y = map_area.y + rows;
     let mut free_from = 0u16;
     for x in ticks_in(left, right, step) {

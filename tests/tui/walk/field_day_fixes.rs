@@ -206,3 +206,25 @@ fn the_quit_dialog_counts_follow_the_walk_at_80x24() {
         "{screen}"
     );
 }
+
+/// Seen: the map screen at 80×24 for the default plan (10 strips 1 m apart, 20 m long) had a
+/// single `0m` tick under the map though a `5m` one had room.
+#[test]
+fn the_map_screen_s_x_axis_has_two_ticks_at_80x24() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut d = walking_identity(dir.path(), 10);
+    d.run_until(600.0, |a| a.walk.progress.strips_done >= 10);
+    d.read(2.0);
+    d.key(KeyCode::Enter);
+    assert_eq!(d.app.step, Step::Map);
+    d.read(1.0);
+    let screen = draw(&d.app, 80, 24);
+    let rows: Vec<&str> = screen.lines().collect();
+    let ticks = rows.iter().position(|l| l.contains('┬')).expect("x ticks");
+    let labels = rows[ticks + 1]
+        .split_whitespace()
+        .filter(|w| w.trim_matches('"').ends_with('m'))
+        .count();
+    assert!(labels >= 2, "{labels} x tick label(s):\n{screen}");
+    insta::assert_snapshot!("map_default_plan_80x24", masked(screen));
+}
