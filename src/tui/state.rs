@@ -4,8 +4,7 @@
 use super::event::SourceStatus;
 use super::ports::{
     Adapters, EventKind, ExportError, OperatorTask, Orientation, PlanForm, Progress, RecordError,
-    StripChange,
-    Recorder, Resume, SaveError, Stage, SurveyLive, SurveyStartError,
+    Recorder, Resume, SaveError, Stage, StripChange, SurveyLive, SurveyStartError,
 };
 use super::stats::{RateMeter, Trace};
 use super::step::Step;

@@ -447,10 +447,10 @@ fn kinds(d: &Day) -> Vec<String> {
     d.log.borrow().events.iter().map(|e| e.1.clone()).collect()
 }
 
+mod field_day_fixes;
 mod holes;
 mod jobs;
 mod map_room;
-mod field_day_fixes;
 mod resume;
 
 /// How many distinct columns of colours the colour map's half blocks show at `w`×`h` (a map

@@ -183,7 +183,11 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             let style = if agrees { t.good() } else { t.warn() };
             let inner = area.width.saturating_sub(13) as usize;
             for (i, row) in super::wrap_words(&text, inner).into_iter().enumerate() {
-                let label = if i == 0 { " Validation " } else { "            " };
+                let label = if i == 0 {
+                    " Validation "
+                } else {
+                    "            "
+                };
                 l.push(Line::from(vec![
                     Span::styled(label, t.dim()),
                     Span::styled(row, style),

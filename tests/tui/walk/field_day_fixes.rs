@@ -45,7 +45,10 @@ fn a_quit_from_the_map_with_strips_left_stays_resumable() {
     d.key(KeyCode::Enter);
     assert_eq!(d.app.step, Step::Map);
     d.read(1.0);
-    assert!(!finished(&session), "the map of 4 of 6 strips finishes nothing");
+    assert!(
+        !finished(&session),
+        "the map of 4 of 6 strips finishes nothing"
+    );
     d.key(KeyCode::Char('q'));
     let screen = draw(&d.app, 80, 24);
     assert!(
@@ -130,15 +133,19 @@ fn a_resume_says_so_until_the_walk_is_rebuilt() {
     insta::assert_snapshot!("walk_resuming_80x24", main);
     let marks = d.app.walk.marks;
     // Pressed while the worker is still busy (`Day::key` would let it finish first).
-    let space = crossterm::event::KeyEvent::new(
-        KeyCode::Char(' '),
-        crossterm::event::KeyModifiers::NONE,
-    );
+    let space =
+        crossterm::event::KeyEvent::new(KeyCode::Char(' '), crossterm::event::KeyModifiers::NONE);
     send_keeping_jobs(&mut d.app, Event::Key(space).into(), d.now);
     assert!(d.app.walk.resuming.is_some());
-    assert_eq!(d.app.walk.marks, marks, "Space acted while the walk was rebuilt");
+    assert_eq!(
+        d.app.walk.marks, marks,
+        "Space acted while the walk was rebuilt"
+    );
     let said = d.app.notice.clone().unwrap_or_default();
-    assert!(said.contains("Resuming") && said.contains("strip 4"), "{said}");
+    assert!(
+        said.contains("Resuming") && said.contains("strip 4"),
+        "{said}"
+    );
     run_jobs(&mut d.app, d.now);
     assert!(d.app.walk.resuming.is_none());
     assert_eq!(d.app.walk.progress.strips_done, 3);
