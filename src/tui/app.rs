@@ -224,6 +224,7 @@ fn on_samples(app: &mut App, batch: &[Sample]) {
 /// where it began as mapped (its start event is logged later than that).
 pub(super) fn log_strip_changes(app: &mut App, changes: &[StripChange]) {
     for c in changes {
+        app.start_plan_clock(c);
         let (kind, t, detail) = match *c {
             StripChange::Started { strip, t_s } => (EventKind::StripStart, t_s, strip.to_string()),
             StripChange::Finished {
@@ -652,6 +653,11 @@ fn start_walk(app: &mut App) {
 }
 
 fn walk_action(app: &mut App, action: Action, now: f64) {
+    // The walk is being rebuilt: no key of the walk acts on it until it is.
+    if let Some(wait) = super::resume::wait_notice(app) {
+        app.notice = Some(wait);
+        return;
+    }
     match action {
         Action::Mark => {
             let t = app.event_t();

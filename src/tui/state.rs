@@ -4,7 +4,7 @@
 use super::event::SourceStatus;
 use super::ports::{
     Adapters, EventKind, ExportError, OperatorTask, Orientation, PlanForm, Progress, RecordError,
-    Recorder, Resume, SaveError, Stage, SurveyLive, SurveyStartError,
+    Recorder, Resume, SaveError, Stage, StripChange, SurveyLive, SurveyStartError,
 };
 use super::stats::{RateMeter, Trace};
 use super::step::Step;
@@ -191,6 +191,11 @@ pub struct WalkState {
     pub resuming: Option<super::resume::Resuming>,
     /// The plan laid on the GNSS receiver's frame (learned anew with each walk).
     pub frame: super::gnss_view::PlanFrame,
+    /// Where the plan's schedule is counted from: the sensor time the first strip of this run
+    /// began, and the strips kept then. None until a strip begins: the time on the setup, at
+    /// the corner, or closed before a resume is not "behind plan" (a resumed walk's earlier
+    /// lead or delay is not carried over; its clock starts again with its next strip).
+    pub plan_clock: Option<(f64, usize)>,
 }
 
 impl WalkState {
@@ -213,6 +218,7 @@ impl WalkState {
             form: None,
             resuming: None,
             frame: Default::default(),
+            plan_clock: None,
         }
     }
 }
@@ -396,6 +402,23 @@ impl App {
         (Some(plan.samples_per_m()), plan.expected_duration_s(TURN_S))
     }
 
+    /// Starts the plan's clock at the first strip begun in this run of the walk (strip 1 is
+    /// often known only once finished: its start then comes with its end).
+    pub(super) fn start_plan_clock(&mut self, change: &StripChange) {
+        if self.walk.plan_clock.is_some() {
+            return;
+        }
+        let (strip, t_s) = match *change {
+            StripChange::Started { strip, t_s } => (strip, t_s),
+            StripChange::Finished {
+                strip, start_t_s, ..
+            } => (strip, start_t_s),
+        };
+        if t_s.is_finite() {
+            self.walk.plan_clock = Some((t_s, strip.saturating_sub(1)));
+        }
+    }
+
     /// Sensor time events are stamped with: the newest sample's.
     pub(super) fn event_t(&self) -> f64 {
         self.last_t.unwrap_or(0.0)
@@ -429,7 +452,9 @@ impl App {
         let stage = Stage {
             step: self.step,
             segmentation: self.walk.form.as_ref().map(|f| f.segmentation),
-            finished: self.step == Step::Map,
+            // The map looked at mid-walk (strips left) finishes nothing: a surveyor who
+            // quits from it for lunch resumes at the next strip.
+            finished: self.step == Step::Map && self.walk_complete(),
         };
         self.recorder.stage(&stage);
     }

@@ -447,6 +447,7 @@ fn kinds(d: &Day) -> Vec<String> {
     d.log.borrow().events.iter().map(|e| e.1.clone()).collect()
 }
 
+mod field_day_fixes;
 mod holes;
 mod jobs;
 mod map_room;

@@ -120,7 +120,7 @@ fn marker_prompts(app: &App) -> (String, String) {
 
 /// Where the plan's schedule puts the operator now: (strip, 1-based, and metres along it).
 fn schedule_position(app: &App) -> Option<(usize, f64)> {
-    let start = app.walk.started_t?;
+    let (start, done_then) = app.walk.plan_clock?;
     let now = app.last_t?;
     let plan = &app.setup.plan;
     let strip_s = app.setup.length_m() / plan.speed_m_s;
@@ -131,7 +131,7 @@ fn schedule_position(app: &App) -> Option<(usize, f64)> {
     let elapsed = (now - start).max(0.0);
     let k = (elapsed / period_s).floor();
     let within = elapsed - k * period_s;
-    let k = k as usize;
+    let k = k as usize + done_then;
     if k >= plan.strips {
         return Some((plan.strips, app.setup.length_m()));
     }
@@ -161,9 +161,10 @@ fn position_m(app: &App) -> Option<f64> {
     Some(((now - start) * app.setup.plan.speed_m_s).clamp(0.0, app.setup.length_m()))
 }
 
-/// Seconds behind (+) or ahead (−) of the plan's schedule.
+/// Seconds behind (+) or ahead (−) of the plan's schedule, counted from the first strip begun
+/// in this run of the walk (None before it: see `WalkState::plan_clock`).
 fn behind_schedule_s(app: &App) -> Option<f64> {
-    let start = app.walk.started_t?;
+    let (start, done_then) = app.walk.plan_clock?;
     let now = app.last_t?;
     let plan = &app.setup.plan;
     if app.walk.progress.strips_done >= plan.strips {
@@ -171,7 +172,8 @@ fn behind_schedule_s(app: &App) -> Option<f64> {
     }
     let strip_s = app.setup.length_m() / plan.speed_m_s;
     let gap_s = gap_s(app);
-    let done = app.walk.progress.strips_done as f64;
+    // An undo below the strips kept when the clock started walks one again: behind.
+    let done = app.walk.progress.strips_done as f64 - done_then as f64;
     let in_strip = match (
         app.walk.progress.orientation,
         app.walk.progress.strip_started_t,
@@ -201,6 +203,9 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             ],
         );
         return;
+    }
+    if let Some(r) = &app.walk.resuming {
+        return resuming(app, r, area, buf);
     }
     let (p1, p2) = prompts(app);
     let inner = area.width.saturating_sub(3) as usize;
@@ -260,6 +265,46 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     }
 }
 
+/// While a resume rebuilds the walk: that it does, how far, and where the walk goes on (the
+/// prompts of strip 1 would send the operator back to the corner).
+fn resuming(app: &App, r: &crate::tui::resume::Resuming, area: Rect, buf: &mut Buffer) {
+    let t = app.cfg.theme;
+    let total = app.setup.plan.strips;
+    let kept = r.strips_kept;
+    let p1 = format!(
+        "Resuming the walk: rebuilding the map of the {kept} strip(s) kept … {:.0} %",
+        r.percent().floor()
+    );
+    let p2 = format!(
+        "Stay where you stopped; the walk goes on at strip {}/{total} when it is rebuilt",
+        kept + 1
+    );
+    let inner = area.width.saturating_sub(3) as usize;
+    let mut prompt_lines: Vec<Line> = wrap_words(&p1, inner)
+        .into_iter()
+        .map(|l| Line::styled(format!(" {l}"), t.prompt()))
+        .collect();
+    prompt_lines.extend(
+        wrap_words(&p2, inner)
+            .into_iter()
+            .map(|l| Line::from(format!(" {l}"))),
+    );
+    let box_h = (prompt_lines.len() as u16 + 2).min(area.height);
+    Paragraph::new(prompt_lines)
+        .block(Block::default().borders(Borders::ALL))
+        .render(Rect::new(area.x, area.y, area.width, box_h), buf);
+    let status = Line::from(vec![
+        Span::styled(" Strips ", t.dim()),
+        Span::raw(format!("{kept}/{total} kept  ")),
+        Span::styled("the sensor keeps recording", t.dim()),
+    ]);
+    lines(
+        Rect::new(area.x, area.y + box_h, area.width, 1),
+        buf,
+        vec![status],
+    );
+}
+
 /// Strips walked, the sensor's orientation and the schedule (or the lost source, instead).
 fn status_line(app: &App) -> Line<'static> {
     let t = app.cfg.theme;
@@ -279,6 +324,10 @@ fn status_line(app: &App) -> Line<'static> {
         Some(s) if s > 3.0 => Span::styled(format!("behind plan by {}", mmss(s)), t.warn()),
         Some(s) if s < -3.0 => Span::styled(format!("ahead of plan by {}", mmss(-s)), t.warn()),
         Some(_) => Span::styled("on plan", t.good()),
+        None if app.walk.plan_clock.is_none() && !app.walk_complete() => Span::styled(
+            format!("plan starts with strip {}", progress.strips_done + 1),
+            t.dim(),
+        ),
         None => Span::styled("", t.dim()),
     };
     Line::from(vec![
