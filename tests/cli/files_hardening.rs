@@ -2,20 +2,11 @@
 //! a profile that cannot be a correction, a time outlier, endless or odd inputs, serial names
 //! that collide. Each failed (lost data, aborted or gave a wrong number) before it was mended.
 
+use crate::support::site::profile_body;
 use crate::support::site::{Site, assert_no_crash, s, stderr};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
-
-/// The profile's lines without its creation time (which differs run to run).
-fn profile_body(p: &Path) -> String {
-    std::fs::read_to_string(p)
-        .unwrap()
-        .lines()
-        .filter(|l| !l.starts_with("created_utc"))
-        .collect::<Vec<_>>()
-        .join("\n")
-}
 
 #[test]
 fn case6_a_bom_gives_the_same_calibration_as_the_file_without_it() {

@@ -4,22 +4,13 @@
 //! read again), and refused in words naming `-` where a pipe would have to be read twice.
 
 use crate::support::cmd::{Fed, output_fed};
+use crate::support::site::profile_body;
 use crate::support::site::{Site, fluxmap_command_in, s, stderr};
 use std::path::Path;
 use std::process::Output;
 
 fn run_fed(site: &Site, args: &[&str], fed: Fed) -> Output {
     output_fed(fluxmap_command_in(&site.path("data"), args), fed)
-}
-
-/// The profile's lines without its creation time (which differs run to run).
-fn profile_body(p: &Path) -> String {
-    std::fs::read_to_string(p)
-        .unwrap()
-        .lines()
-        .filter(|l| !l.starts_with("created_utc"))
-        .collect::<Vec<_>>()
-        .join("\n")
 }
 
 fn assert_ok(o: &Output, what: &str) {

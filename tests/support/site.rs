@@ -272,3 +272,13 @@ fn set_blocking(f: &std::fs::File) -> std::io::Result<()> {
     fcntl_setfl(f, flags - OFlags::NONBLOCK)?;
     Ok(())
 }
+
+/// The profile's lines without its creation time (which differs run to run).
+pub fn profile_body(p: &std::path::Path) -> String {
+    std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with("created_utc"))
+        .collect::<Vec<_>>()
+        .join("\n")
+}

@@ -208,20 +208,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         return resuming(app, r, area, buf);
     }
     let (p1, p2) = prompts(app);
-    let inner = area.width.saturating_sub(3) as usize;
-    let mut prompt_lines: Vec<Line> = wrap_words(&p1, inner)
-        .into_iter()
-        .map(|l| Line::styled(format!(" {l}"), t.prompt()))
-        .collect();
-    prompt_lines.extend(
-        wrap_words(&p2, inner)
-            .into_iter()
-            .map(|l| Line::from(format!(" {l}"))),
-    );
-    let box_h = (prompt_lines.len() as u16 + 2).min(area.height);
-    Paragraph::new(prompt_lines)
-        .block(Block::default().borders(Borders::ALL))
-        .render(Rect::new(area.x, area.y, area.width, box_h), buf);
+    let box_h = prompt_box(&p1, &p2, t, area, buf);
 
     let mut rows = vec![status_line(app)];
     if app.link.lost.is_none() {
@@ -265,20 +252,15 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     }
 }
 
-/// While a resume rebuilds the walk: that it does, how far, and where the walk goes on (the
-/// prompts of strip 1 would send the operator back to the corner).
-fn resuming(app: &App, r: &crate::tui::resume::Resuming, area: Rect, buf: &mut Buffer) {
-    let t = app.cfg.theme;
-    let total = app.setup.plan.strips;
-    let kept = r.strips_kept;
-    let p1 = format!(
-        "Resuming the walk: rebuilding the map of the {kept} strip(s) kept … {:.0} %",
-        r.percent().floor()
-    );
-    let p2 = format!(
-        "Stay where you stopped; the walk goes on at strip {}/{total} when it is rebuilt",
-        kept + 1
-    );
+/// The walk screen's boxed prompts at the top of `area`: what to do (`p1`, styled as a
+/// prompt) and the detail (`p2`), each wrapped to the width. Returns the box's height.
+fn prompt_box(
+    p1: &str,
+    p2: &str,
+    t: crate::tui::theme::Theme,
+    area: Rect,
+    buf: &mut Buffer,
+) -> u16 {
     let inner = area.width.saturating_sub(3) as usize;
     let mut prompt_lines: Vec<Line> = wrap_words(&p1, inner)
         .into_iter()
@@ -293,6 +275,24 @@ fn resuming(app: &App, r: &crate::tui::resume::Resuming, area: Rect, buf: &mut B
     Paragraph::new(prompt_lines)
         .block(Block::default().borders(Borders::ALL))
         .render(Rect::new(area.x, area.y, area.width, box_h), buf);
+    box_h
+}
+
+/// While a resume rebuilds the walk: that it does, how far, and where the walk goes on (the
+/// prompts of strip 1 would send the operator back to the corner).
+fn resuming(app: &App, r: &crate::tui::resume::Resuming, area: Rect, buf: &mut Buffer) {
+    let t = app.cfg.theme;
+    let total = app.setup.plan.strips;
+    let kept = r.strips_kept;
+    let p1 = format!(
+        "Resuming the walk: rebuilding the map of the {kept} strip(s) kept … {:.0} %",
+        r.percent().floor()
+    );
+    let p2 = format!(
+        "Stay where you stopped; the walk goes on at strip {}/{total} when it is rebuilt",
+        kept + 1
+    );
+    let box_h = prompt_box(&p1, &p2, t, area, buf);
     let status = Line::from(vec![
         Span::styled(" Strips ", t.dim()),
         Span::raw(format!("{kept}/{total} kept  ")),
