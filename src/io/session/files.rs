@@ -239,6 +239,24 @@ fn is_whole_numeric_row(line: &[u8], header: &str) -> bool {
             .all(|f| f.trim().parse::<f64>().is_ok_and(f64::is_finite))
 }
 
+/// True when the last field of `tail` (a line without its newline) looks cut short: its
+/// magnitude under a fifth of the row above's. A crash cuts a line at any byte, so a last field
+/// of `-38970.856` may stand as `-389`, every field still a number; lost integer digits divide
+/// it by ten or more, where the next sample of a sensor is near the last. Such a row goes to
+/// rejects.csv (kept, not lost); a near-zero axis that truly fell that far is the price.
+fn lost_digits(tail: &[u8], above: &[u8]) -> bool {
+    let last = |line: &[u8]| {
+        std::str::from_utf8(line)
+            .ok()
+            .and_then(|l| l.rsplit(',').next())
+            .and_then(|f| f.trim().parse::<f64>().ok())
+    };
+    match (last(tail), last(super::read::without_cr(above))) {
+        (Some(v), Some(p)) => v.abs() * 5.0 < p.abs(),
+        _ => false,
+    }
+}
+
 /// The bytes after the last newline, up to [`TORN_KEPT_BYTES`].
 fn tail_bytes(f: &mut File, from: u64, len: u64) -> std::io::Result<Vec<u8>> {
     use std::io::Read;
@@ -275,7 +293,7 @@ pub(super) fn open_repaired(path: &Path, header: &str) -> Result<(File, Tail), S
     if tail.torn {
         let bytes =
             tail_bytes(&mut f, keep, scan.len).map_err(|e| SessionError::io(path, "read", &e))?;
-        if keep > 0 && is_whole_numeric_row(&bytes, header) {
+        if keep > 0 && is_whole_numeric_row(&bytes, header) && !lost_digits(&bytes, &last_line) {
             // A row whose newline the crash took: every field is there, so it is kept.
             f.write_all(b"\n")
                 .and_then(|()| f.sync_all())

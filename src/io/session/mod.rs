@@ -548,6 +548,34 @@ mod tests {
     }
 
     #[test]
+    fn resume_cuts_a_last_row_torn_inside_its_last_field() {
+        // Seen: kill -9 mid-write left `2.748,0.276,22500.332,-389` (z was -38970.856); every
+        // field parsed, so it was ended and kept as a sample 38,000 nT off.
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        let mut s = Session::create(d, meta()).unwrap();
+        let rows: Vec<Sample> = (0..10)
+            .map(|i| Sample::new(i as f64 / 1000.0, [0.276, 22_500.332, -38_970.856]))
+            .collect();
+        s.append(&rows).unwrap();
+        s.close().unwrap();
+        let mut f = OpenOptions::new()
+            .append(true)
+            .open(d.join(SAMPLES_FILE))
+            .unwrap();
+        f.write_all(b"0.01,0.276,22500.332,-389").unwrap();
+        drop(f);
+        let s = Session::resume(d).unwrap();
+        assert_eq!(s.meta().counts.samples, 10);
+        assert_eq!(s.meta().counts.torn_lines_repaired, 1);
+        s.close().unwrap();
+        let text = std::fs::read_to_string(d.join(SAMPLES_FILE)).unwrap();
+        assert!(!text.contains(",-389\n"), "{text}");
+        let rejects = std::fs::read_to_string(d.join(REJECTS_FILE)).unwrap();
+        assert!(rejects.contains("-389"), "{rejects}");
+    }
+
+    #[test]
     fn resume_cuts_only_the_torn_line_and_appends() {
         let dir = tempfile::tempdir().unwrap();
         let d = dir.path();
