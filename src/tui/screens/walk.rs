@@ -262,12 +262,12 @@ fn prompt_box(
     buf: &mut Buffer,
 ) -> u16 {
     let inner = area.width.saturating_sub(3) as usize;
-    let mut prompt_lines: Vec<Line> = wrap_words(&p1, inner)
+    let mut prompt_lines: Vec<Line> = wrap_words(p1, inner)
         .into_iter()
         .map(|l| Line::styled(format!(" {l}"), t.prompt()))
         .collect();
     prompt_lines.extend(
-        wrap_words(&p2, inner)
+        wrap_words(p2, inner)
             .into_iter()
             .map(|l| Line::from(format!(" {l}"))),
     );
