@@ -413,8 +413,9 @@ fn misses(d: &Day) -> Vec<f64> {
         .collect()
 }
 
-/// Warm-up skipped, a spin to ≥ 90 %, accepted (saved in the data dir), the walk begun.
-fn calibrate_and_walk(d: &mut Day) {
+/// Warm-up skipped, a spin to ≥ 90 %, accepted (saved in the data dir), the walk begun on the
+/// setup's plan, or on one of `strips` when given.
+fn calibrate_and_walk(d: &mut Day, strips: Option<usize>) {
     d.read(3.0);
     d.key(KeyCode::Char('s'));
     d.run_until(400.0, |a| a.spin_ready());
@@ -423,8 +424,48 @@ fn calibrate_and_walk(d: &mut Day) {
     d.key(KeyCode::Enter);
     d.read(5.0);
     assert_eq!(d.app.step, Step::SurveySetup);
+    if let Some(n) = strips {
+        d.app.setup.plan.strips = n;
+    }
     d.key(KeyCode::Enter);
     assert_eq!(d.app.step, Step::Walk);
+}
+
+/// A real session on the simulator, written to files in `data` as the TUI writes them (for
+/// the resume tests), and the session's folder.
+fn recorded_day(data: &std::path::Path) -> (Day, std::path::PathBuf) {
+    let profile = shipped("mag649").unwrap();
+    let opened =
+        fluxmap::tui::plug::open_session(data, "mag649", &profile, "sim-1", "sim", None, None)
+            .unwrap();
+    let session = fluxmap::tui::ports::Recorder::path(&opened.recorder)
+        .unwrap()
+        .to_path_buf();
+    (
+        Day::on(data, Box::new(opened.recorder), sim_config(), None),
+        session,
+    )
+}
+
+/// `session` (closed) resumed as `fluxmap tui --resume` does, the simulator going on `gap_s`
+/// after the session's last sample, the walk's rebuild left queued in `app.jobs`
+/// ([`Day::resuming`]).
+fn resumed_queued(data: &std::path::Path, session: &std::path::Path, gap_s: f64) -> Day {
+    let resumed = fluxmap::cli::tui::read_resume(session).unwrap();
+    let opened = fluxmap::tui::plug::resume_session(session).unwrap();
+    let config = LiveConfig {
+        time_offset_s: resumed.resume.last_t.unwrap() + gap_s,
+        cold_start: false,
+        ..sim_config()
+    };
+    Day::resuming(data, Box::new(opened.recorder), config, Some(resumed))
+}
+
+/// As [`resumed_queued`], the walk rebuilt at once ([`Day::on`]).
+fn resumed_day(data: &std::path::Path, session: &std::path::Path, gap_s: f64) -> Day {
+    let mut d = resumed_queued(data, session, gap_s);
+    run_jobs(&mut d.app, d.now);
+    d
 }
 
 /// The app with the identity calibration on the setup screen, walking a plan of `strips`.

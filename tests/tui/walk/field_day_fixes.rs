@@ -5,25 +5,8 @@ use super::*;
 
 /// A real session on the simulator, calibrated by a spin and walking a plan of `strips`.
 fn session_walking(data: &std::path::Path, strips: usize) -> (Day, std::path::PathBuf) {
-    let profile = shipped("mag649").unwrap();
-    let opened =
-        fluxmap::tui::plug::open_session(data, "mag649", &profile, "sim-1", "sim", None, None)
-            .unwrap();
-    let session = fluxmap::tui::ports::Recorder::path(&opened.recorder)
-        .unwrap()
-        .to_path_buf();
-    let mut d = Day::on(data, Box::new(opened.recorder), sim_config(), None);
-    d.read(3.0);
-    d.key(KeyCode::Char('s'));
-    d.run_until(400.0, |a| a.spin_ready());
-    d.key(KeyCode::Enter);
-    d.read(5.0);
-    d.key(KeyCode::Enter);
-    d.read(5.0);
-    assert_eq!(d.app.step, Step::SurveySetup);
-    d.app.setup.plan.strips = strips;
-    d.key(KeyCode::Enter);
-    assert_eq!(d.app.step, Step::Walk);
+    let (mut d, session) = recorded_day(data);
+    calibrate_and_walk(&mut d, Some(strips));
     (d, session)
 }
 
@@ -60,14 +43,7 @@ fn a_quit_from_the_map_with_strips_left_stays_resumable() {
     d.app.recorder.close().unwrap();
     drop(d);
     assert!(!finished(&session));
-    let resumed = fluxmap::cli::tui::read_resume(&session).unwrap();
-    let opened = fluxmap::tui::plug::resume_session(&session).unwrap();
-    let config = LiveConfig {
-        time_offset_s: resumed.resume.last_t.unwrap() + fluxmap::cli::tui::RESUME_GAP_S,
-        cold_start: false,
-        ..sim_config()
-    };
-    let d = Day::on(dir.path(), Box::new(opened.recorder), config, Some(resumed));
+    let d = resumed_day(dir.path(), &session, fluxmap::cli::tui::RESUME_GAP_S);
     assert_eq!(d.app.step, Step::Walk);
     assert_eq!(d.app.walk.progress.strips_done, 4);
 }
@@ -97,14 +73,7 @@ fn resumed_after_three(data: &std::path::Path) -> Day {
     d.key(KeyCode::Char('y'));
     d.app.recorder.close().unwrap();
     drop(d);
-    let resumed = fluxmap::cli::tui::read_resume(&session).unwrap();
-    let opened = fluxmap::tui::plug::resume_session(&session).unwrap();
-    let config = LiveConfig {
-        time_offset_s: resumed.resume.last_t.unwrap() + 60.0,
-        cold_start: false,
-        ..sim_config()
-    };
-    let mut d = Day::resuming(data, Box::new(opened.recorder), config, Some(resumed));
+    let mut d = resumed_queued(data, &session, 60.0);
     for _ in 0..10 {
         d.frame_keeping_jobs();
     }

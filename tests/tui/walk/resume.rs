@@ -54,15 +54,8 @@ fn a_resume_rebuilds_the_walk_off_the_loop_as_the_straight_run_had_it() {
     use fluxmap::tui::event::Job;
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path();
-    let profile = shipped("mag649").unwrap();
-    let opened =
-        fluxmap::tui::plug::open_session(data, "mag649", &profile, "sim-1", "sim", None, None)
-            .unwrap();
-    let session = fluxmap::tui::ports::Recorder::path(&opened.recorder)
-        .unwrap()
-        .to_path_buf();
-    let mut d = Day::on(data, Box::new(opened.recorder), sim_config(), None);
-    calibrate_and_walk(&mut d);
+    let (mut d, session) = recorded_day(data);
+    calibrate_and_walk(&mut d, None);
     d.run_until(300.0, |a| a.walk.progress.strips_done >= 3);
     d.read(4.0);
     let straight = walk_shown(&d.app);
@@ -71,15 +64,7 @@ fn a_resume_rebuilds_the_walk_off_the_loop_as_the_straight_run_had_it() {
     d.app.recorder.close().unwrap();
     drop(d);
 
-    let resumed = fluxmap::cli::tui::read_resume(&session).unwrap();
-    let last_t = resumed.resume.last_t.unwrap();
-    let opened = fluxmap::tui::plug::resume_session(&session).unwrap();
-    let config = LiveConfig {
-        time_offset_s: last_t + fluxmap::cli::tui::RESUME_GAP_S,
-        cold_start: false,
-        ..sim_config()
-    };
-    let mut d = Day::resuming(data, Box::new(opened.recorder), config, Some(resumed));
+    let mut d = resumed_queued(data, &session, fluxmap::cli::tui::RESUME_GAP_S);
     assert_eq!(d.app.step, Step::Walk);
     assert!(
         matches!(d.app.jobs[..], [Job::Resume(_)]),
@@ -130,15 +115,8 @@ fn quit_and_resume_after(k: usize, killed_mid_strip: bool) {
     use fluxmap::io::session::{EventKind, read_session_events};
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path();
-    let profile = shipped("mag649").unwrap();
-    let opened =
-        fluxmap::tui::plug::open_session(data, "mag649", &profile, "sim-1", "sim", None, None)
-            .unwrap();
-    let session = fluxmap::tui::ports::Recorder::path(&opened.recorder)
-        .unwrap()
-        .to_path_buf();
-    let mut d = Day::on(data, Box::new(opened.recorder), sim_config(), None);
-    calibrate_and_walk(&mut d);
+    let (mut d, session) = recorded_day(data);
+    calibrate_and_walk(&mut d, None);
     d.run_until(300.0, |a| a.walk.progress.strips_done >= k);
     if killed_mid_strip {
         // Killed halfway along strip k + 1: no quit, only what the session had written.
@@ -161,15 +139,12 @@ fn quit_and_resume_after(k: usize, killed_mid_strip: bool) {
 
     let resumed = fluxmap::cli::tui::read_resume(&session).unwrap();
     assert_eq!(resumed.resume.step, Step::Walk);
-    let last_t = resumed.resume.last_t.unwrap();
-    assert_eq!(last_t, before, "every sample given was recorded");
-    let opened = fluxmap::tui::plug::resume_session(&session).unwrap();
-    let config = LiveConfig {
-        time_offset_s: last_t + fluxmap::cli::tui::RESUME_GAP_S,
-        cold_start: false,
-        ..sim_config()
-    };
-    let mut d = Day::on(data, Box::new(opened.recorder), config, Some(resumed));
+    assert_eq!(
+        resumed.resume.last_t.unwrap(),
+        before,
+        "every sample given was recorded"
+    );
+    let mut d = resumed_day(data, &session, fluxmap::cli::tui::RESUME_GAP_S);
     assert_eq!(d.app.step, Step::Walk);
     assert_eq!(d.app.walk.progress.strips_done, k);
     assert_eq!(
@@ -265,15 +240,8 @@ fn a_short_stretch_walked_after_a_resume_is_said_not_taken_silently() {
     use fluxmap::io::session::{EventKind, read_session_events};
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path();
-    let profile = shipped("mag649").unwrap();
-    let opened =
-        fluxmap::tui::plug::open_session(data, "mag649", &profile, "sim-1", "sim", None, None)
-            .unwrap();
-    let session = fluxmap::tui::ports::Recorder::path(&opened.recorder)
-        .unwrap()
-        .to_path_buf();
-    let mut d = Day::on(data, Box::new(opened.recorder), sim_config(), None);
-    calibrate_and_walk(&mut d);
+    let (mut d, session) = recorded_day(data);
+    calibrate_and_walk(&mut d, None);
     d.run_until(300.0, |a| a.walk.progress.strips_done >= 3);
     // Killed some metres along strip 4: only what the session had written is kept.
     d.run_until(60.0, |a| a.walk.progress.strip_started_t.is_some());
@@ -306,15 +274,9 @@ fn a_short_stretch_walked_after_a_resume_is_said_not_taken_silently() {
     let stretch_from_t = last_t + fluxmap::cli::tui::RESUME_GAP_S;
     let stretch_s = stretch.len() as f64 / RATE_HZ;
 
-    let resumed = fluxmap::cli::tui::read_resume(&session).unwrap();
-    let opened = fluxmap::tui::plug::resume_session(&session).unwrap();
-    let config = LiveConfig {
-        // The simulated operator comes in after the stretch fed by hand.
-        time_offset_s: stretch_from_t + stretch_s + 1.0,
-        cold_start: false,
-        ..sim_config()
-    };
-    let mut d = Day::on(data, Box::new(opened.recorder), config, Some(resumed));
+    // The simulated operator comes in after the stretch fed by hand.
+    let operator_after_s = stretch_from_t + stretch_s + 1.0 - last_t;
+    let mut d = resumed_day(data, &session, operator_after_s);
     assert_eq!(d.app.walk.progress.strips_done, 3);
     for (i, chunk) in stretch.chunks(150).enumerate() {
         let batch: Vec<fluxmap::Sample> = chunk
