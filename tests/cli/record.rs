@@ -442,19 +442,13 @@ fn a_failed_start_leaves_nothing_that_blocks_the_next() {
 #[test]
 fn a_resumed_source_whose_own_times_go_back_is_said_and_noted() {
     let tmp = tempfile::tempdir().unwrap();
-    let input = tmp.path().join("timed.csv");
     let mut text = String::from("t,x,y,z\n");
     for k in 0..500 {
         text.push_str(&format!("{},20000,1000,-40000\n", k as f64 * 0.01));
     }
-    std::fs::write(&input, text).unwrap();
-    let dir = tmp.path().join("s");
+    let (first, dir) =
+        crate::support::cmd::record_text(tmp.path(), "timed.csv", &text, "generic", &[]);
     let data = tmp.path().join("data");
-    let src = format!("file:{}", input.display());
-    let first = crate::support::cmd::record(&src, "generic", &dir, &data)
-        .arg("--quiet")
-        .output()
-        .unwrap();
     assert!(
         first.status.success(),
         "{}",
@@ -488,18 +482,11 @@ fn a_resumed_source_whose_own_times_go_back_is_said_and_noted() {
 #[test]
 fn an_untimed_file_replayed_without_a_rate_is_said_to_be_timed_by_its_reading() {
     let tmp = tempfile::tempdir().unwrap();
-    let input = tmp.path().join("untimed.csv");
     let text: String = (0..400)
         .map(|k| format!("{},1000,-40000\n", 20000 + k % 7))
         .collect();
-    std::fs::write(&input, text).unwrap();
-    let dir = tmp.path().join("s");
-    let data = tmp.path().join("data");
-    let src = format!("file:{}", input.display());
-    let o = crate::support::cmd::record(&src, "generic", &dir, &data)
-        .arg("--quiet")
-        .output()
-        .unwrap();
+    let (o, dir) =
+        crate::support::cmd::record_text(tmp.path(), "untimed.csv", &text, "generic", &[]);
     let said = crate::support::cmd::text(&o);
     assert!(o.status.success(), "{said}");
     assert!(
@@ -512,11 +499,15 @@ fn an_untimed_file_replayed_without_a_rate_is_said_to_be_timed_by_its_reading() 
         .count();
     assert_eq!(notes, 1);
     // With a rate stated, nothing is said.
-    let dir2 = tmp.path().join("s2");
-    let o = crate::support::cmd::record(&src, "generic", &dir2, &data)
-        .args(["--quiet", "--rate", "100"])
-        .output()
-        .unwrap();
+    let again = tmp.path().join("again");
+    std::fs::create_dir(&again).unwrap();
+    let (o, _) = crate::support::cmd::record_text(
+        &again,
+        "untimed.csv",
+        &text,
+        "generic",
+        &["--rate", "100"],
+    );
     assert!(!crate::support::cmd::text(&o).contains("no time column"));
 }
 
@@ -528,19 +519,11 @@ fn an_untimed_file_replayed_without_a_rate_is_said_to_be_timed_by_its_reading() 
 #[test]
 fn a_recording_where_no_line_was_a_sample_fails_saying_so() {
     let tmp = tempfile::tempdir().unwrap();
-    let input = tmp.path().join("imu.csv");
     let mut text = String::from("ax,ay,az,mx,my,mz\n");
     for k in 0..300 {
         text.push_str(&format!("0.01,-0.02,0.98,0.21{},-0.05,0.4\n", k % 10));
     }
-    std::fs::write(&input, text).unwrap();
-    let dir = tmp.path().join("s");
-    let data = tmp.path().join("data");
-    let src = format!("file:{}", input.display());
-    let o = crate::support::cmd::record(&src, "generic", &dir, &data)
-        .arg("--quiet")
-        .output()
-        .unwrap();
+    let (o, dir) = crate::support::cmd::record_text(tmp.path(), "imu.csv", &text, "generic", &[]);
     let said = crate::support::cmd::text(&o);
     assert!(!o.status.success(), "{said}");
     assert!(

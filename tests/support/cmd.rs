@@ -144,6 +144,32 @@ pub fn record(
     c
 }
 
+/// `fluxmap record --quiet` of `text` written to `tmp/NAME` and replayed as a `file:` source
+/// into the session `tmp/s` (data dir `tmp/data`), `args` added: the run and the session's
+/// folder.
+pub fn record_text(
+    tmp: &std::path::Path,
+    name: &str,
+    text: &str,
+    sensor: &str,
+    args: &[&str],
+) -> (Output, std::path::PathBuf) {
+    let input = tmp.join(name);
+    std::fs::write(&input, text).expect("write the replayed lines");
+    let dir = tmp.join("s");
+    let o = record(
+        format!("file:{}", input.display()),
+        sensor,
+        &dir,
+        &tmp.join("data"),
+    )
+    .arg("--quiet")
+    .args(args)
+    .output()
+    .expect("run fluxmap record");
+    (o, dir)
+}
+
 /// Asserts that the command failed and said `why` (on stdout or stderr).
 pub fn assert_fails_saying(o: &Output, why: &str) {
     assert!(!o.status.success(), "should have failed: {}", text(o));
