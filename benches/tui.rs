@@ -309,6 +309,25 @@ fn spin_ready_app(
     (a, sim, t)
 }
 
+/// A real session on disk in `dir`, on the simulator, as the TUI opens one.
+fn bench_session(dir: &std::path::Path) -> fluxmap::tui::plug::OpenedSession {
+    let profile = shipped("mag649").expect("profile");
+    fluxmap::tui::plug::open_session(dir, "mag649", &profile, "bench", "sim", None, None)
+        .expect("session")
+}
+
+/// The example site's plan with `strips` strips of 100 m.
+fn strips_of_100_m(strips: usize) -> fluxmap::tui::ports::PlanForm {
+    fluxmap::tui::ports::PlanForm {
+        plan: fluxmap::survey::plan::Plan {
+            strips,
+            length_m: Some(100.0),
+            ..fluxmap::survey::plan::Plan::example_site()
+        },
+        ..fluxmap::tui::ports::PlanForm::default()
+    }
+}
+
 /// An app on the walk screen with a calibration from a real (simulated) spin.
 fn walking_app(
     form: fluxmap::tui::ports::PlanForm,
@@ -519,25 +538,8 @@ fn day() {
          each simulated second; CPU = the loop thread's own (CLOCK_THREAD_CPUTIME_ID)"
     );
     let dir = tempfile::tempdir().expect("tempdir");
-    let profile = shipped("mag649").expect("profile");
-    let opened = fluxmap::tui::plug::open_session(
-        dir.path(),
-        "mag649",
-        &profile,
-        "bench",
-        "sim",
-        None,
-        None,
-    )
-    .expect("session");
-    let form = fluxmap::tui::ports::PlanForm {
-        plan: fluxmap::survey::plan::Plan {
-            strips: 40 * hours + 10,
-            length_m: Some(100.0),
-            ..fluxmap::survey::plan::Plan::example_site()
-        },
-        ..fluxmap::tui::ports::PlanForm::default()
-    };
+    let opened = bench_session(dir.path());
+    let form = strips_of_100_m(40 * hours + 10);
     let (mut h, mut sim, t0) = walking_app(form, Box::new(opened.recorder));
     let mut term = Terminal::new(ratatui::backend::TestBackend::new(120, 40)).expect("terminal");
     let mut samples_fed = 0usize;
@@ -673,26 +675,9 @@ fn hour() {
         "memory over a simulated hour of walking at 3 kHz (36 strips of 100 m), session on disk"
     );
     let dir = tempfile::tempdir().expect("tempdir");
-    let profile = shipped("mag649").expect("profile");
-    let opened = fluxmap::tui::plug::open_session(
-        dir.path(),
-        "mag649",
-        &profile,
-        "bench",
-        "sim",
-        None,
-        None,
-    )
-    .expect("session");
+    let opened = bench_session(dir.path());
     let rec = Box::new(opened.recorder);
-    let form = fluxmap::tui::ports::PlanForm {
-        plan: fluxmap::survey::plan::Plan {
-            strips: 36,
-            length_m: Some(100.0),
-            ..fluxmap::survey::plan::Plan::example_site()
-        },
-        ..fluxmap::tui::ports::PlanForm::default()
-    };
+    let form = strips_of_100_m(36);
     let (mut h, mut sim, t0) = walking_app(form, rec);
     let area = Rect::new(0, 0, 120, 40);
     let mut buf = Buffer::empty(area);
@@ -748,28 +733,11 @@ fn resume_day() {
          then read back and rebuilt in a fresh process"
     );
     let dir = tempfile::tempdir().expect("tempdir");
-    let profile = shipped("mag649").expect("profile");
-    let opened = fluxmap::tui::plug::open_session(
-        dir.path(),
-        "mag649",
-        &profile,
-        "bench",
-        "sim",
-        None,
-        None,
-    )
-    .expect("session");
+    let opened = bench_session(dir.path());
     let session = fluxmap::tui::ports::Recorder::path(&opened.recorder)
         .expect("a session dir")
         .to_path_buf();
-    let form = fluxmap::tui::ports::PlanForm {
-        plan: fluxmap::survey::plan::Plan {
-            strips: 40 * hours + 10,
-            length_m: Some(100.0),
-            ..fluxmap::survey::plan::Plan::example_site()
-        },
-        ..fluxmap::tui::ports::PlanForm::default()
-    };
+    let form = strips_of_100_m(40 * hours + 10);
     let (mut h, mut sim, t0) = walking_app(form, Box::new(opened.recorder));
     let wall = Instant::now();
     let frames = hours * (3600.0 * FPS) as usize;

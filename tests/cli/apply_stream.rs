@@ -2,27 +2,13 @@
 //! writes exactly what the whole-file computation writes; a run refused part-way leaves no
 //! output; a FIFO is written as the rows come, and not at all when the run is refused.
 
-use crate::support::site::{Site, apply_expected, make_fifo, s, stderr};
+use crate::support::site::{Site, apply_expected, make_fifo, stderr};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// A 60 s spin at 3 kHz (180,000 rows, ~13 MB: above the size that is streamed).
 fn large_spin(site: &Site) -> PathBuf {
-    let p = site.path("large.csv");
-    site.ok(&[
-        "simulate",
-        "spin",
-        "--sensor",
-        "mag649",
-        "--duration",
-        "60",
-        "--rate",
-        "3000",
-        "--seed",
-        "5",
-        "-o",
-        s(&p),
-    ]);
+    let p = site.large_spin("large.csv", 60, 0);
     assert!(std::fs::metadata(&p).unwrap().len() > 8 << 20);
     p
 }

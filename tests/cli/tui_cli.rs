@@ -9,6 +9,23 @@ fn fluxmap<S: AsRef<OsStr>>(args: &[S]) -> (bool, String) {
     (out.status.success(), stderr(&out))
 }
 
+/// What `fluxmap tui --source file:RECORDING --data-dir DATA` starts with (the session opened,
+/// the source reading), and the default sensor's profile.
+fn started_on(
+    recording: &std::path::Path,
+    data: &std::path::Path,
+) -> (fluxmap::cli::tui::Started, fluxmap::profile::SensorProfile) {
+    use fluxmap::cli::tui::{Args, start};
+    let args = Args {
+        source: format!("file:{}", recording.display()),
+        data_dir: Some(data.to_path_buf()),
+        ..Args::default()
+    };
+    let profile = fluxmap::io::profiles::resolve_sensor(&args.sensor).unwrap();
+    let started = start(&args, &profile, data).unwrap();
+    (started, profile)
+}
+
 #[test]
 fn bad_arguments_are_refused_with_the_reason() {
     let dir = tempfile::tempdir().unwrap();
@@ -60,7 +77,6 @@ fn sessions(data: &std::path::Path) -> Vec<std::path::PathBuf> {
 /// is opened before the source, and the source hands its rejects to the session's `rejects.csv`.
 #[test]
 fn the_tui_session_keeps_a_torn_first_line_and_garbage_in_rejects_csv() {
-    use fluxmap::cli::tui::{Args, start};
     use fluxmap::tui::run::Feed;
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("data");
@@ -73,13 +89,7 @@ fn the_tui_session_keeps_a_torn_first_line_and_garbage_in_rejects_csv() {
         text.push_str(&format!("{},12000.5,-3000.25,45000\n", i as f64 * 0.01));
     }
     std::fs::write(&recording, text).unwrap();
-    let args = Args {
-        source: format!("file:{}", recording.display()),
-        data_dir: Some(data.clone()),
-        ..Args::default()
-    };
-    let profile = fluxmap::io::profiles::resolve_sensor(&args.sensor).unwrap();
-    let started = start(&args, &profile, &data).unwrap();
+    let (started, _) = started_on(&recording, &data);
     let mut recorder = started.recorder;
     let Feed::Source { mut rx, handle } = started.feed else {
         panic!("a file source is no simulator");
@@ -178,7 +188,6 @@ fn resume_refuses_a_finished_session_and_changes_nothing() {
 /// them). The counts of every kind reach `session.toml`, as `record`'s do.
 #[test]
 fn the_tui_session_counts_each_kind_of_bad_line_in_session_toml() {
-    use fluxmap::cli::tui::{Args, start};
     use fluxmap::tui::app::{App, Config, update};
     use fluxmap::tui::plug::{adapters, source_event};
     use fluxmap::tui::run::Feed;
@@ -196,13 +205,7 @@ fn the_tui_session_counts_each_kind_of_bad_line_in_session_toml() {
         text.push_str(&format!("{},12000.5,-3000.25,45000\n", i as f64 * 0.01));
     }
     std::fs::write(&recording, text).unwrap();
-    let args = Args {
-        source: format!("file:{}", recording.display()),
-        data_dir: Some(data.clone()),
-        ..Args::default()
-    };
-    let profile = fluxmap::io::profiles::resolve_sensor(&args.sensor).unwrap();
-    let started = start(&args, &profile, &data).unwrap();
+    let (started, profile) = started_on(&recording, &data);
     let Feed::Source { mut rx, handle } = started.feed else {
         panic!("a file source is no simulator");
     };
