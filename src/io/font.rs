@@ -1,6 +1,7 @@
 //! A 3×5 pixel font for the labels of the PNG charts: digits, capitals, and the punctuation the
-//! labels need. Lower case is drawn in capitals, except in the units nT, Hz and mm, whose `n`,
-//! `z` and `m` have glyphs of their own (so that "nT" does not read "NT").
+//! labels need, for the charts and the map. Lower case is drawn in capitals, except in the
+//! units nT, Hz, mm and m, whose `n`, `z` and `m` have glyphs of their own (so that "nT" does
+//! not read "NT").
 
 use super::export::Rgb;
 
@@ -39,7 +40,7 @@ pub fn glyph(c: char) -> [u8; 5] {
         'K' => [0b101, 0b101, 0b110, 0b101, 0b101],
         'L' => [0b100, 0b100, 0b100, 0b100, 0b111],
         'M' => [0b101, 0b111, 0b111, 0b101, 0b101],
-        'N' => [0b110, 0b101, 0b101, 0b101, 0b101],
+        'N' => [0b101, 0b111, 0b111, 0b111, 0b101],
         'O' => [0b111, 0b101, 0b101, 0b101, 0b111],
         'P' => [0b111, 0b101, 0b111, 0b100, 0b100],
         'Q' => [0b111, 0b101, 0b101, 0b111, 0b001],
@@ -80,8 +81,8 @@ pub fn text_height(scale: usize) -> usize {
     GLYPH_H * scale
 }
 
-/// The units whose lower case is kept.
-const UNITS: [&str; 3] = ["nT", "Hz", "mm"];
+/// The units whose lower case is kept (a map's axes are in "m", not mega-anything).
+const UNITS: [&str; 4] = ["nT", "Hz", "mm", "m"];
 
 /// `text` as drawn: in capitals, but for the units.
 pub fn shown(text: &str) -> String {
@@ -133,6 +134,7 @@ mod tests {
             shown("p-p of |B|, nT (sensor Hz)"),
             "P-P OF |B|, nT (SENSOR Hz)"
         );
+        assert_eq!(shown("x m"), "X m");
         assert_eq!(glyph('a'), glyph('A'));
         assert_eq!(text_width("10", 2), 14);
         let mut img = Rgb::new(20, 12, [255; 3]);

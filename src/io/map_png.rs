@@ -44,52 +44,14 @@ pub fn diverging(u: f64) -> [u8; 3] {
     [mix(0), mix(1), mix(2)]
 }
 
-/// 3×5 pixel glyphs for labels: digits, '.', '-', '+', ' ', 'm', 'n', 'T', and the letters of
-/// "GRID N".
-fn glyph(c: char) -> [u8; 5] {
-    match c {
-        '0' => [0b111, 0b101, 0b101, 0b101, 0b111],
-        '1' => [0b010, 0b110, 0b010, 0b010, 0b111],
-        '2' => [0b111, 0b001, 0b111, 0b100, 0b111],
-        '3' => [0b111, 0b001, 0b111, 0b001, 0b111],
-        '4' => [0b101, 0b101, 0b111, 0b001, 0b001],
-        '5' => [0b111, 0b100, 0b111, 0b001, 0b111],
-        '6' => [0b111, 0b100, 0b111, 0b101, 0b111],
-        '7' => [0b111, 0b001, 0b010, 0b010, 0b010],
-        '8' => [0b111, 0b101, 0b111, 0b101, 0b111],
-        '9' => [0b111, 0b101, 0b111, 0b001, 0b111],
-        '.' => [0, 0, 0, 0, 0b010],
-        '-' => [0, 0, 0b111, 0, 0],
-        '+' => [0, 0b010, 0b111, 0b010, 0],
-        'm' => [0, 0, 0b111, 0b111, 0b101],
-        'n' => [0, 0, 0b110, 0b101, 0b101],
-        'T' => [0b111, 0b010, 0b010, 0b010, 0b010],
-        'G' => [0b111, 0b100, 0b101, 0b101, 0b111],
-        'R' => [0b110, 0b101, 0b110, 0b101, 0b101],
-        'I' => [0b111, 0b010, 0b010, 0b010, 0b111],
-        'D' => [0b110, 0b101, 0b101, 0b101, 0b110],
-        'N' => [0b101, 0b111, 0b111, 0b111, 0b101],
-        _ => [0; 5],
-    }
-}
-
-/// Width of `text` as drawn, px.
+/// Width of `text` as drawn on the map, px.
 fn text_width(text: &str) -> usize {
-    (text.chars().count() * CHAR_W).saturating_sub(TEXT_SCALE)
+    super::font::text_width(text, TEXT_SCALE)
 }
 
+/// Draws a label of the map in the charts' font ("m" and "nT" kept in lower case).
 fn draw_text(img: &mut Rgb, x: usize, y: usize, text: &str, c: [u8; 3]) {
-    let s = TEXT_SCALE;
-    for (k, ch) in text.chars().enumerate() {
-        let g = glyph(ch);
-        for (row, bits) in g.iter().enumerate() {
-            for col in 0..3 {
-                if bits & (0b100 >> col) != 0 {
-                    img.rect(x + (k * 4 + col) * s, y + row * s, s, s, c);
-                }
-            }
-        }
-    }
+    super::font::draw_text(img, x, y, text, TEXT_SCALE, c);
 }
 
 /// Options of the PNG image.

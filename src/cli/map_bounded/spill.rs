@@ -10,12 +10,11 @@
 //! (its pass 2 took 3.3× the time for 3× the samples, and most of it waiting).
 
 use crate::calib::Correction;
-use crate::io::output::ChunkWriter;
+use crate::io::output::{ChunkWriter, EINVAL, set_direct};
 use crate::sample::Sample;
 use crate::survey::bounded::{StripPass, strip_value};
 use std::fs::File;
 use std::io::Write;
-use std::os::fd::AsFd;
 use std::path::Path;
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 
@@ -204,24 +203,6 @@ fn read_full(file: &File, buf: &mut [u8], at: u64, direct: &mut bool) -> std::io
         }
     }
     Ok(got)
-}
-
-/// Linux's EINVAL: what a direct read the file system cannot do is refused with.
-const EINVAL: i32 = 22;
-
-/// Sets or clears `O_DIRECT` on `file`; false when the file system refuses it (tmpfs: the
-/// copy is then read plainly, from memory).
-fn set_direct(file: &File, on: bool) -> bool {
-    use rustix::fs::{OFlags, fcntl_getfl, fcntl_setfl};
-    let Ok(flags) = fcntl_getfl(file.as_fd()) else {
-        return false;
-    };
-    let flags = if on {
-        flags | OFlags::DIRECT
-    } else {
-        flags - OFlags::DIRECT
-    };
-    fcntl_setfl(file.as_fd(), flags).is_ok()
 }
 
 fn f64_of(bytes: &[u8]) -> f64 {

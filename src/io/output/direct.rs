@@ -217,11 +217,12 @@ fn write_chunks(
     Ok(())
 }
 
-/// Linux's EINVAL: what a direct write the file system cannot do is refused with.
-const EINVAL: i32 = 22;
+/// Linux's EINVAL: what a direct read or write the file system cannot do is refused with.
+pub(crate) const EINVAL: i32 = 22;
 
-/// Sets or clears `O_DIRECT` on `file`; false when the file system refuses it.
-fn set_direct(file: &File, on: bool) -> bool {
+/// Sets or clears `O_DIRECT` on `file`; false when the file system refuses it (tmpfs: the file
+/// is then read or written plainly, through the page cache).
+pub(crate) fn set_direct(file: &File, on: bool) -> bool {
     use rustix::fs::{OFlags, fcntl_getfl, fcntl_setfl};
     let Ok(flags) = fcntl_getfl(file.as_fd()) else {
         return false;

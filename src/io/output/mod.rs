@@ -16,6 +16,7 @@
 
 pub mod checks;
 mod direct;
+pub(crate) use direct::{EINVAL, set_direct};
 mod temp;
 
 pub use checks::{refuse_input_as_output, refuse_repeated_outputs, refuse_unmakeable};
