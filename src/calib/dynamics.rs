@@ -281,6 +281,24 @@ impl WindowSums {
     }
 }
 
+/// A test spin: `n` samples at `fs_hz` of a 45,000 nT field wandering over the sphere (two
+/// slow angles, one with a wobble), every sample from `gap_from` on 0.5 s later (a gap).
+#[cfg(test)]
+pub(crate) fn wandering_spin_with_gap(n: usize, fs_hz: f64, gap_from: usize) -> Vec<Sample> {
+    (0..n)
+        .map(|i| {
+            let t = i as f64 / fs_hz;
+            let (a, b) = (0.9 * t, 0.4 * t + 0.2 * (3.0 * t).sin());
+            let r = 45_000.0;
+            let gap_s = if i >= gap_from { 0.5 } else { 0.0 };
+            Sample::new(
+                t + gap_s,
+                [r * a.cos() * b.cos(), r * a.sin() * b.cos(), r * b.sin()],
+            )
+        })
+        .collect()
+}
+
 /// Turn rate of each sample, rad/s, from the first derivative of the field about `centre_nt`:
 /// the tangential part of ḣ divided by |h − centre|. (Serial, for the tests, as [`Derivatives`].)
 #[cfg(test)]
@@ -420,20 +438,7 @@ mod tests {
     #[test]
     fn spin_dynamics_on_all_cores_equals_the_serial_derivatives() {
         let fs = 1000.0;
-        let mut s: Vec<Sample> = (0..20_011)
-            .map(|i| {
-                let t = i as f64 / fs;
-                let (a, b) = (0.9 * t, 0.4 * t + 0.2 * (3.0 * t).sin());
-                let r = 45_000.0;
-                Sample::new(
-                    t,
-                    [r * a.cos() * b.cos(), r * a.sin() * b.cos(), r * b.sin()],
-                )
-            })
-            .collect();
-        for x in s.iter_mut().skip(7_000) {
-            x.t += 0.5; // a gap
-        }
+        let s = wandering_spin_with_gap(20_011, fs, 7_000);
         let centre = [10.0, -20.0, 5.0];
         for (half, check) in [(3, true), (16, true), (16, false)] {
             let d = derivatives_with(&s, 1.0 / fs, half, check);

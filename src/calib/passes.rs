@@ -424,20 +424,7 @@ mod tests {
     #[test]
     fn dynamics_fed_in_order_are_the_digits_of_the_whole() {
         let fs = 1000.0;
-        let mut s: Vec<Sample> = (0..40_011)
-            .map(|i| {
-                let t = i as f64 / fs;
-                let (a, b) = (0.9 * t, 0.4 * t + 0.2 * (3.0 * t).sin());
-                let r = 45_000.0;
-                Sample::new(
-                    t,
-                    [r * a.cos() * b.cos(), r * a.sin() * b.cos(), r * b.sin()],
-                )
-            })
-            .collect();
-        for x in s.iter_mut().skip(17_000) {
-            x.t += 0.5;
-        }
+        let s = super::super::dynamics::wandering_spin_with_gap(40_011, fs, 17_000);
         let centre = [10.0, -20.0, 5.0];
         for (n, half, check) in [
             (40_011, 3, true),

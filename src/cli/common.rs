@@ -229,16 +229,29 @@ pub(super) fn report_time_faults(rec: &Recording) {
 /// As [`report_time_faults`], of `shown`, the first of `total` faults (a streamed file keeps
 /// only the first few).
 pub(super) fn report_time_faults_of(path: &Path, shown: &[String], total: usize) {
-    for f in shown.iter().take(SHOWN_TIME_FAULTS) {
-        eprintln!(
-            "warning: {f} (the turn rate and averaged figures near it are not to be trusted)"
-        );
+    let lines = shown
+        .iter()
+        .map(|f| format!("{f} (the turn rate and averaged figures near it are not to be trusted)"));
+    warn_first_then_count(path, lines, total, SHOWN_TIME_FAULTS, "time faults");
+}
+
+/// Prints the first `shown_at_most` of `lines` as warnings, then how many more of `total` there
+/// were (`more_what`: "rows left out"), so a file with a million faults says ten and a count.
+fn warn_first_then_count(
+    path: &Path,
+    lines: impl Iterator<Item = String>,
+    total: usize,
+    shown_at_most: usize,
+    more_what: &str,
+) {
+    for line in lines.take(shown_at_most) {
+        eprintln!("warning: {line}");
     }
-    if total > SHOWN_TIME_FAULTS {
+    if total > shown_at_most {
         eprintln!(
-            "warning: {}: {} more time faults",
+            "warning: {}: {} more {more_what}",
             path.display(),
-            total - SHOWN_TIME_FAULTS
+            total - shown_at_most
         );
     }
 }
@@ -272,21 +285,10 @@ pub fn report_bad_rows(rec: &Recording) {
 
 /// The rows left out, of `shown`, the first of `total` (a streamed file keeps only the first).
 pub(super) fn report_bad_rows_of(path: &Path, shown: &[crate::io::readers::BadRow], total: usize) {
-    for b in shown.iter().take(SHOWN_BAD_ROWS) {
-        eprintln!(
-            "warning: {}:{}: {} (row left out)",
-            path.display(),
-            b.line,
-            b.reason
-        );
-    }
-    if total > SHOWN_BAD_ROWS {
-        eprintln!(
-            "warning: {}: {} more rows left out",
-            path.display(),
-            total - SHOWN_BAD_ROWS
-        );
-    }
+    let lines = shown
+        .iter()
+        .map(|b| format!("{}:{}: {} (row left out)", path.display(), b.line, b.reason));
+    warn_first_then_count(path, lines, total, SHOWN_BAD_ROWS, "rows left out");
 }
 
 /// Refused rows printed by line (the rest counted).

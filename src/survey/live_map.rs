@@ -156,26 +156,10 @@ impl LiveMap {
                 }
                 let (w, h) = (0.5 * (have.1 - have.0), 0.5 * (have.3 - have.2));
                 (
-                    if want.0 < have.0 {
-                        want.0.min(have.0 - w)
-                    } else {
-                        have.0
-                    },
-                    if want.1 > have.1 {
-                        want.1.max(have.1 + w)
-                    } else {
-                        have.1
-                    },
-                    if want.2 < have.2 {
-                        want.2.min(have.2 - h)
-                    } else {
-                        have.2
-                    },
-                    if want.3 > have.3 {
-                        want.3.max(have.3 + h)
-                    } else {
-                        have.3
-                    },
+                    grown_low_edge(want.0, have.0, w),
+                    -grown_low_edge(-want.1, -have.1, w),
+                    grown_low_edge(want.2, have.2, h),
+                    -grown_low_edge(-want.3, -have.3, h),
                 )
             }
             None => {
@@ -295,4 +279,15 @@ fn window_of(grid: &Grid, points: &[SurveyPoint]) -> Option<Grid> {
         ny,
         values,
     })
+}
+
+/// A grid's lower edge (m) made to reach `want_m`: kept where it already does, else moved past
+/// it by at least `margin_m` (half the old grid's size), so a walk re-makes the grid a few times,
+/// not every strip. The upper edge is the same rule on negated values.
+fn grown_low_edge(want_m: f64, have_m: f64, margin_m: f64) -> f64 {
+    if want_m < have_m {
+        want_m.min(have_m - margin_m)
+    } else {
+        have_m
+    }
 }
