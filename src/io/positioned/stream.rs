@@ -4,8 +4,8 @@
 //! as often as the caller asks (the bounded map reads it twice).
 
 use super::{
-    Chosen, ColumnArgs, ColumnChoice, PositionedError, Separator, block_header, choose,
-    column_choice, header_of, is_comment, label_of, parse_row, split,
+    Chosen, ColumnArgs, ColumnChoice, LineKind, PositionedError, Separator, choose, column_choice,
+    header_of, label_of, line_kind, parse_row, split,
 };
 use crate::survey::geo::UtmZone;
 use std::io::BufRead;
@@ -138,18 +138,15 @@ impl PositionedStream {
             if k == 0 {
                 t = t.trim_start_matches('\u{feff}');
             }
-            let t = t.trim();
-            if t.is_empty() || is_comment(t) {
-                continue;
-            }
-            if let Some(label) = block_header(t) {
-                block = Some(label);
-                out.blocks = true;
-                continue;
-            }
-            if Some(k) == self.header_line {
-                continue;
-            }
+            let t = match line_kind(t.trim(), k, self.header_line) {
+                LineKind::Skip => continue,
+                LineKind::Block(label) => {
+                    block = Some(label);
+                    out.blocks = true;
+                    continue;
+                }
+                LineKind::Data(t) => t,
+            };
             let fields = split(t, self.sep);
             let r = match parse_row(&fields, &self.chosen, &self.headers) {
                 Ok(r) => r,
