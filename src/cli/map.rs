@@ -529,10 +529,13 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
         None => session_input(&mut args)?,
     };
     let sensor_file = super::common::sensor_profile_file(None, &args.sensor);
-    let mut inputs: Vec<&Path> = vec![&args.file];
+    // The session directory as given (its every file an input: a session's samples are read
+    // through `args.file`, rewritten to them) and the GNSS log the survey is placed by.
+    let mut inputs: Vec<&Path> = vec![&args.file, &gnss_input];
     inputs.extend(args.calibration.as_deref());
     inputs.extend(args.base.as_deref());
     inputs.extend(sensor_file.as_deref());
+    inputs.extend(args.gnss.gnss.as_deref());
     super::common::check_outputs(
         &[
             args.out.grid_out.as_deref(),

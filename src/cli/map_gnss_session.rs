@@ -229,7 +229,9 @@ fn setup(args: &Args) -> anyhow::Result<Setup> {
     let samples_path = dir.join(SAMPLES_FILE);
     let prj = out.grid_out.as_deref().map(|p| sidecar(p, "prj"));
     let pgw = out.png.as_deref().map(|p| sidecar(p, "pgw"));
-    let mut inputs: Vec<&Path> = vec![&samples_path, &positions];
+    // The session directory itself: every file in it (its log, its plan, its rejects) is an
+    // input no output may replace.
+    let mut inputs: Vec<&Path> = vec![&dir, &samples_path, &positions];
     inputs.extend(calibration.as_deref());
     inputs.extend(args.base.as_deref());
     let outputs = [

@@ -118,6 +118,7 @@ fn prepare_new(args: &Args, data: &DataDir) -> anyhow::Result<Prepared> {
         Some(d) => d.clone(),
         None => data.new_session_dir(&created_utc),
     };
+    refuse_replaying_into_itself(&spec, &dir)?;
     let serial = args.serial.clone().unwrap_or_default();
     let calibration = (!serial.is_empty())
         .then(|| store::latest_calibration(data, &serial))
@@ -168,6 +169,16 @@ fn prepare_new(args: &Args, data: &DataDir) -> anyhow::Result<Prepared> {
     })
 }
 
+/// A recording replayed into the session directory that holds it (`--resume S --source
+/// file:S/samples.csv`) would read back its own rows as they are appended, for ever: refused
+/// before the session is touched.
+fn refuse_replaying_into_itself(spec: &SourceSpec, dir: &std::path::Path) -> anyhow::Result<()> {
+    if let SourceSpec::File { path, .. } = spec {
+        crate::io::output::refuse_input_inside_output_dir(path, dir)?;
+    }
+    Ok(())
+}
+
 fn prepare_resume(args: &Args, data: &DataDir, dir: &std::path::Path) -> anyhow::Result<Prepared> {
     // Everything that can refuse the run is checked before the session is touched.
     let meta = SessionMeta::read(dir)?;
@@ -184,6 +195,7 @@ fn prepare_resume(args: &Args, data: &DataDir, dir: &std::path::Path) -> anyhow:
         .with_context(|| format!("the sensor of session {}", dir.display()))?;
     let source = args.source.clone().unwrap_or(meta.source.clone());
     let spec = SourceSpec::parse(&source)?;
+    refuse_replaying_into_itself(&spec, dir)?;
     let mut session = Session::resume(dir)?;
     let meta = session.meta().clone();
     let rate_hz = args.rate.or(meta.stamping_rate_hz());

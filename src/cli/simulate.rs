@@ -229,7 +229,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let sensor_file = super::common::sensor_profile_file(None, &args.sensor);
     let inputs: Vec<&Path> = sensor_file.as_deref().into_iter().collect();
     super::common::check_outputs(
-        &[Some(args.output.as_path()), args.truth.as_deref()],
+        &[
+            Some(args.output.as_path()),
+            args.truth.as_deref(),
+            args.gnss.gnss_out.as_deref(),
+        ],
         &inputs,
     )?;
     let scenario = scenario_of(&args)?;

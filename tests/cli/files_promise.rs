@@ -194,3 +194,122 @@ fn an_output_that_is_a_directory_refuses_the_run_before_any_output_is_written() 
         assert!(!err.contains("wrote"), "{err}");
     }
 }
+
+/// Runs `args`; the run must fail, say the output is one of its inputs (a file of an input
+/// session, a log it reads), and leave `kept` byte-identical.
+fn assert_input_kept(site: &Site, args: &[&str], kept: &Path) {
+    let before = std::fs::read(kept).unwrap();
+    let o = site.run(args);
+    let err = stderr(&o);
+    assert!(!o.status.success(), "{args:?} succeeded");
+    assert!(
+        err.contains("same file as the input") || err.contains("an input of this run"),
+        "{args:?}: {err}"
+    );
+    assert_eq!(
+        std::fs::read(kept).unwrap(),
+        before,
+        "{args:?} changed {}",
+        kept.display()
+    );
+}
+
+/// Seen (an attacker, on main): `map SESSION --grid-out SESSION/samples.csv` printed "wrote …",
+/// exit 0, and a 125 MB recording became a 22 KB grid; the same with --png, --points-out,
+/// --targets-out, with `grid SESSION`, and for events.csv and session.toml (a resume then
+/// broke). A session named as the input protects every file in it, whatever the spelling.
+#[test]
+fn no_output_replaces_a_file_of_the_session_it_maps() {
+    let site = Site::new();
+    let dir = site.path("day");
+    crate::support::gnss_session::write_small_still_session(&dir, None);
+    let alias = site.path("alias.csv");
+    symlink(dir.join("samples.csv"), &alias).unwrap();
+    let d = s(&dir);
+    for (flag, file) in [
+        ("--grid-out", "samples.csv"),
+        ("--png", "events.csv"),
+        ("--targets-out", "session.toml"),
+        ("--points-out", "samples.csv"),
+    ] {
+        let out = dir.join(file);
+        let args = ["map", d, "--uncalibrated", flag, s(&out)];
+        assert_input_kept(&site, &args, &out);
+    }
+    let samples = dir.join("samples.csv");
+    assert_input_kept(
+        &site,
+        &["map", d, "--uncalibrated", "--grid-out", s(&alias)],
+        &samples,
+    );
+    let events = dir.join("events.csv");
+    assert_input_kept(&site, &["grid", d, "--grid-out", s(&events)], &events);
+    // A new file in the session's directory is not one of its inputs: it may be written.
+    let fresh = dir.join("office.asc");
+    site.ok(&["map", d, "--uncalibrated", "--grid-out", s(&fresh)]);
+    assert!(fresh.is_file());
+}
+
+/// Seen: `map survey.csv … --gnss walk.nmea --targets-out walk.nmea` read the log, then
+/// replaced it with the targets; `--grid-out walk.nmea` the same.
+#[test]
+fn the_gnss_log_a_map_reads_is_an_input() {
+    let site = Site::new();
+    let (survey, log) = crate::support::gnss::simulate_survey_with_gnss(&site.path(""), "rtk", 3);
+    let plan: Vec<&str> = crate::support::gnss::CLI_PLAN.split_whitespace().collect();
+    for flag in ["--targets-out", "--grid-out"] {
+        let mut args = vec!["map", s(&survey), "--uncalibrated", "--gnss", s(&log)];
+        args.extend(&plan);
+        args.extend([flag, s(&log)]);
+        assert_input_kept(&site, &args, &log);
+    }
+}
+
+/// Seen: `simulate survey -o y.csv --gnss-out y.csv` wrote the NMEA, then the samples over
+/// it; `--truth L --gnss-out L` lost the truth. Both exit 0.
+#[test]
+fn simulate_s_gnss_log_is_an_output_of_its_own() {
+    let site = Site::new();
+    let y = site.path("y.csv");
+    let l = site.path("l.csv");
+    let base = ["simulate", "survey", "--sensor", "generic", "--strips", "2"];
+    for more in [
+        vec!["-o", s(&y), "--gnss-out", s(&y)],
+        vec!["-o", s(&y), "--truth", s(&l), "--gnss-out", s(&l)],
+    ] {
+        let mut args = base.to_vec();
+        args.extend(more);
+        let o = site.run(&args);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert!(
+            stderr(&o).contains("same file as the output"),
+            "{}",
+            stderr(&o)
+        );
+        assert!(!y.exists() && !l.exists(), "a refused run wrote a file");
+    }
+}
+
+/// Seen: `record --resume s1 --source file:s1/samples.csv` read its own rows back as it
+/// appended them: the session grew from 8,995 to 468,550 rows of itself, times going back.
+#[test]
+fn record_never_replays_a_session_s_own_file_into_it() {
+    let site = Site::new();
+    let dir = site.path("s1");
+    crate::support::gnss_session::write_small_still_session(&dir, None);
+    let samples = dir.join("samples.csv");
+    let source = format!("file:{}", samples.display());
+    let before = std::fs::read(&samples).unwrap();
+    let o = site.run(&["record", "--resume", s(&dir), "--source", &source]);
+    assert!(!o.status.success(), "the replay into itself ran");
+    assert!(
+        stderr(&o).contains("read its own rows back"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read(&samples).unwrap(),
+        before,
+        "samples.csv changed"
+    );
+}

@@ -36,16 +36,62 @@ pub fn refuse_input_as_output(output: &Path, inputs: &[&Path]) -> Result<(), Out
         return Ok(());
     }
     for input in inputs {
-        if let Ok(m) = std::fs::metadata(input)
-            && same_file(&out, &m)
-        {
+        let Ok(m) = std::fs::metadata(input) else {
+            continue;
+        };
+        if same_file(&out, &m) {
             return Err(OutputError::SameAsInput {
                 output: shown(output),
                 input: shown(input),
             });
         }
+        if m.is_dir() && holds_file(input, &out, INPUT_DIR_DEPTH) {
+            return Err(OutputError::InInputDirectory {
+                output: shown(output),
+                dir: shown(input),
+            });
+        }
     }
     Ok(())
+}
+
+/// How deep below an input directory (a session) its files are protected: the session's own
+/// files and one level of folders under it.
+const INPUT_DIR_DEPTH: usize = 2;
+
+/// Whether the file `file` (its metadata, links followed) is one of the files below `dir`, to
+/// `depth` levels, by device and inode: the session's `samples.csv` is found whether the output
+/// names it, a symlink to it or a hard link elsewhere. A directory's files are all the run's
+/// inputs when a directory is (a session is read whole: its samples, events, plan, log).
+pub fn holds_file(dir: &Path, file: &Metadata, depth: usize) -> bool {
+    if depth == 0 {
+        return false;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return false;
+    };
+    entries.flatten().any(|e| {
+        let path = e.path();
+        match std::fs::metadata(&path) {
+            Ok(m) if m.is_file() => same_file(&m, file),
+            Ok(m) if m.is_dir() => holds_file(&path, file, depth - 1),
+            _ => false,
+        }
+    })
+}
+
+/// Refuses a file to be read into the directory `dir` it lies in (a recording replayed into
+/// the session that holds it would read its own rows back as they are written).
+pub fn refuse_input_inside_output_dir(input: &Path, dir: &Path) -> Result<(), OutputError> {
+    match std::fs::metadata(input) {
+        Ok(m) if m.is_file() && holds_file(dir, &m, INPUT_DIR_DEPTH) => {
+            Err(OutputError::InputInsideOutputDirectory {
+                input: shown(input),
+                dir: shown(dir),
+            })
+        }
+        _ => Ok(()),
+    }
 }
 
 /// Where an output will land, to compare two outputs that do not exist yet: its directory's

@@ -19,7 +19,10 @@ mod direct;
 pub(crate) use direct::{EINVAL, set_direct};
 mod temp;
 
-pub use checks::{refuse_input_as_output, refuse_repeated_outputs, refuse_unmakeable};
+pub use checks::{
+    refuse_input_as_output, refuse_input_inside_output_dir, refuse_repeated_outputs,
+    refuse_unmakeable,
+};
 pub use direct::ChunkWriter;
 pub use temp::remove_temporaries_on_signals;
 
@@ -33,6 +36,14 @@ use std::path::{Path, PathBuf};
 pub enum OutputError {
     #[error("{output}: is the same file as the input {input}; refusing to overwrite it")]
     SameAsInput { output: String, input: String },
+    #[error(
+        "{output}: is a file of {dir}, an input of this run; refusing to overwrite it (write it elsewhere, or under a new name)"
+    )]
+    InInputDirectory { output: String, dir: String },
+    #[error(
+        "{input}: is a file of {dir}, where this run records; it would read its own rows back (copy it elsewhere first)"
+    )]
+    InputInsideOutputDirectory { input: String, dir: String },
     #[error("{second}: is the same file as the output {first}; give each output its own name")]
     Repeated { first: String, second: String },
     #[error("{path}: no such directory to write into")]
