@@ -289,6 +289,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     {
         anyhow::bail!("--rate must be a positive number of Hz, got {r}");
     }
+    if !args.is_sim() {
+        SourceSpec::parse(&args.source)?;
+    }
     let profile = crate::io::profiles::resolve_sensor(&args.sensor)?;
     let data = crate::io::store::DataDir::resolve(args.data_dir.as_deref())?;
     let dir = data.root().to_path_buf();
@@ -305,6 +308,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .as_deref()
         .map(super::common::read_calibration)
         .transpose()?;
+    // Checked before the session is made: a run without a terminal leaves nothing behind.
+    crate::tui::run::require_a_terminal()?;
     let started = start_with(&args, &profile, &dir, resume.as_deref())?;
     let session = started.recorder.path().map(Path::to_path_buf);
     let start_unix_s = std::time::SystemTime::now()

@@ -166,7 +166,7 @@ impl Widget for &OfferView<'_> {
 
 /// Asks on the terminal and waits for the answer.
 pub fn ask(offer: &Offer, theme: Theme) -> anyhow::Result<Answer> {
-    let mut terminal = ratatui::init();
+    let mut terminal = super::run::open_terminal()?;
     let view = OfferView { offer, theme };
     let result = (|| loop {
         terminal.draw(|f| f.render_widget(&view, f.area()))?;

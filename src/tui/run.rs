@@ -113,6 +113,31 @@ fn lower_this_threads_priority(loop_nice: i32) {
     }
 }
 
+/// Whether this process has a terminal to draw on and read keys from: standard output is one,
+/// and keys come from standard input or, where that is redirected, the controlling terminal
+/// (as crossterm reads them).
+pub fn has_a_terminal() -> bool {
+    use std::io::IsTerminal;
+    std::io::stdout().is_terminal()
+        && (std::io::stdin().is_terminal() || std::fs::File::open("/dev/tty").is_ok())
+}
+
+/// The field screens' refusal without a terminal, said before anything is made.
+pub fn require_a_terminal() -> anyhow::Result<()> {
+    if has_a_terminal() {
+        return Ok(());
+    }
+    anyhow::bail!(
+        "the field screens need a terminal (standard output, or the keys' input, is not one); run fluxmap in a terminal, or record headless with `fluxmap record`"
+    )
+}
+
+/// Opens the terminal for the screens: an error, not a panic, where it cannot be.
+pub fn open_terminal() -> anyhow::Result<ratatui::DefaultTerminal> {
+    require_a_terminal()?;
+    ratatui::try_init().map_err(|e| anyhow::anyhow!("the terminal could not be opened: {e}"))
+}
+
 /// Runs the field workflow until the user quits or a signal arrives.
 pub fn run(cfg: Config, recorder: Box<dyn Recorder>, feed: Feed) -> anyhow::Result<()> {
     run_with_gnss(cfg, recorder, feed, None)
@@ -129,7 +154,7 @@ pub fn run_with_gnss(
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()?;
-    let mut terminal = ratatui::init();
+    let mut terminal = open_terminal()?;
     let result = rt.block_on(event_loop(&mut terminal, cfg, recorder, feed, gnss));
     ratatui::restore();
     result

@@ -239,3 +239,23 @@ fn the_tui_session_counts_each_kind_of_bad_line_in_session_toml() {
         "{c:?}"
     );
 }
+
+/// Seen (a new user, `echo | fluxmap --data-dir d8 > out`): a panic in the terminal's set-up
+/// (exit 101, a backtrace), and an empty session directory left by each try. Without a
+/// terminal the field screens are refused in a line, and no session is made.
+#[test]
+fn without_a_terminal_the_screens_are_refused_and_no_session_is_left() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let out = crate::support::cmd::fluxmap(argv!["--data-dir", d])
+        .stdin(std::process::Stdio::piped())
+        .output()
+        .expect("fluxmap runs");
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("need a terminal"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let sessions = dir.path().join("sessions");
+    let left = std::fs::read_dir(&sessions).map_or(0, |d| d.count());
+    assert_eq!(left, 0, "a session was left in {}", sessions.display());
+}
