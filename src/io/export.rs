@@ -196,18 +196,35 @@ pub fn bundle_part_bytes(bundle: &MapBundle<'_>, part: BundlePart) -> Vec<u8> {
     }
 }
 
-/// Writes the parts of a map bundle asked for, each atomically, in the order given; returns the
-/// files written. `fluxmap map`/`grid` and the TUI's export both write through this.
+/// Writes the parts of a map bundle asked for, all or none ([`crate::io::output::write_all_or_none`]);
+/// returns the files written. `fluxmap map`/`grid` and the TUI's export both write through this.
 pub fn write_map_bundle(
     bundle: &MapBundle<'_>,
     files: &[(BundlePart, PathBuf)],
 ) -> Result<Vec<PathBuf>, WriteError> {
-    let mut written = Vec::with_capacity(files.len());
-    for (part, path) in files {
-        write_file(path, &bundle_part_bytes(bundle, *part))?;
-        written.push(path.clone());
-    }
-    Ok(written)
+    // All or none: a full disk on the last file leaves the others as they were.
+    let bytes: Vec<Vec<u8>> = files
+        .iter()
+        .map(|(part, _)| bundle_part_bytes(bundle, *part))
+        .collect();
+    let parts: Vec<(&Path, &[u8])> = files
+        .iter()
+        .zip(&bytes)
+        .map(|((_, p), b)| (p.as_path(), b.as_slice()))
+        .collect();
+    crate::io::output::write_all_or_none(&parts).map_err(|cause| {
+        // The file the failure is of, by the path the error names (the first as a fallback).
+        let named = cause.to_string();
+        let path = files
+            .iter()
+            .map(|(_, p)| p)
+            .find(|p| named.contains(&*crate::io::output::shown(p)))
+            .or_else(|| files.first().map(|(_, p)| p))
+            .cloned()
+            .unwrap_or_default();
+        WriteError { path, cause }
+    })?;
+    Ok(files.iter().map(|(_, p)| p.clone()).collect())
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -405,6 +422,38 @@ mod tests {
             read("points.csv"),
             b"x,y,value_nt,strip,t\n0.0000,0.5000,1.250,1,2.0000\n"
         );
+    }
+
+    /// Seen (an attacker): `map … --grid-out r3.asc --png r3.png --targets-out FULL/t.csv`
+    /// failed on the last (a full disk) after r3.asc and r3.png were written: the old files of
+    /// those names were replaced by a refused run. The bundle is written all or none.
+    #[test]
+    fn a_bundle_that_fails_on_its_last_file_leaves_the_others_as_they_were() {
+        let dir = tempfile::tempdir().unwrap();
+        let grid = Grid::blank(0.0, 1.0, 0.0, 1.0, 0.5);
+        let bundle = MapBundle {
+            grid: &grid,
+            targets: &[],
+            points: &[],
+        };
+        let asc = dir.path().join("r3.asc");
+        std::fs::write(&asc, b"yesterday's grid").unwrap();
+        let png = dir.path().join("r3.png");
+        let lost = dir.path().join("missing").join("t.csv");
+        let e = write_map_bundle(
+            &bundle,
+            &[
+                (BundlePart::Grid(GridFormat::Esri), asc.clone()),
+                (BundlePart::Png, png.clone()),
+                (BundlePart::Targets, lost.clone()),
+            ],
+        )
+        .unwrap_err();
+        assert_eq!(e.path, lost);
+        assert_eq!(std::fs::read(&asc).unwrap(), b"yesterday's grid");
+        assert!(!png.exists(), "the PNG of a refused run was written");
+        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert_eq!(left.len(), 1, "a temporary was left: {left:?}");
     }
 
     #[test]

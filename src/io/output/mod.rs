@@ -296,6 +296,80 @@ fn replace_atomically_with(
     body: impl FnOnce(&mut dyn Write) -> io::Result<()>,
     via: Via,
 ) -> Result<(), OutputError> {
+    stage(shown_as, real, old, body, via)?.commit()
+}
+
+/// A file written whole to its temporary beside the place it goes, not yet in place.
+struct Staged {
+    tmp: temp::Temporary,
+    shown_as: PathBuf,
+    real: PathBuf,
+}
+
+impl Staged {
+    /// Renames the temporary into place and makes the rename durable.
+    fn commit(self) -> Result<(), OutputError> {
+        let Staged {
+            tmp,
+            shown_as,
+            real,
+        } = self;
+        tmp.persist(&real)
+            .map_err(|e| OutputError::io(&shown_as, "renaming into place", e))?;
+        if let Ok(d) = File::open(dir_of(&real)) {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    }
+}
+
+/// The directory a path lies in (`.` for a bare name).
+fn dir_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    }
+}
+
+/// Writes several outputs of one run all or none: every regular file is written whole to its
+/// temporary first, then what streams (a FIFO, a device, standard output: these cannot wait)
+/// is written, and only then are the temporaries renamed into place. A failure on any of them
+/// (a full disk on the last) leaves every file as it was: a refused run writes nothing.
+pub fn write_all_or_none(parts: &[(&Path, &[u8])]) -> Result<(), OutputError> {
+    let mut staged = Vec::with_capacity(parts.len());
+    let mut streamed = Vec::new();
+    for (path, bytes) in parts {
+        refuse_unmakeable(path)?;
+        match classify(path)? {
+            Target::Replace { real, old } => staged.push(stage(
+                path,
+                &real,
+                old,
+                |w| w.write_all(bytes),
+                Via::Buffered,
+            )?),
+            Target::Stdout | Target::Stream => streamed.push((*path, *bytes)),
+        }
+    }
+    for (path, bytes) in streamed {
+        if path.as_os_str() == "-" {
+            write_stdout(|w| w.write_all(bytes))?;
+        } else {
+            write_stream(path, |w| w.write_all(bytes))?;
+        }
+    }
+    staged.into_iter().try_for_each(Staged::commit)
+}
+
+/// Writes `body` to a temporary beside `real` with the old file's mode, synced: ready to be
+/// renamed into place.
+fn stage(
+    shown_as: &Path,
+    real: &Path,
+    old: Option<Kept>,
+    body: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+    via: Via,
+) -> Result<Staged, OutputError> {
     let dir = match real.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -322,13 +396,11 @@ fn replace_atomically_with(
         .as_file()
         .sync_all()
         .map_err(|e| OutputError::io(shown_as, "syncing", e))?;
-    tmp.persist(real)
-        .map_err(|e| OutputError::io(shown_as, "renaming into place", e))?;
-    // Make the rename itself durable.
-    if let Ok(d) = File::open(dir) {
-        let _ = d.sync_all();
-    }
-    Ok(())
+    Ok(Staged {
+        tmp,
+        shown_as: shown_as.to_path_buf(),
+        real: real.to_path_buf(),
+    })
 }
 
 fn write_temporary(
