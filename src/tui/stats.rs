@@ -108,6 +108,15 @@ impl Trace {
             _ => 0.0,
         }
     }
+
+    /// The time the points' buckets cover, s: from the first one's start to the start of the
+    /// bucket being filled (where the last one ended); 0 without points.
+    pub fn covered_s(&self) -> f64 {
+        match (self.points.front(), self.bucket_start) {
+            (Some(a), Some(now)) => (now - a.0).max(0.0),
+            _ => 0.0,
+        }
+    }
 }
 
 /// A step between samples longer than this is a gap, s: no window spans it.

@@ -513,3 +513,27 @@ fn free_space_shows_under_a_day_and_warns_under_an_hour() {
         insta::assert_snapshot!(snap, screen);
     }
 }
+
+/// After 30 s of warm-up the screen said "over the last minute": it says the span its drift and
+/// its trace were taken over, and "the last minute" once they span one.
+#[test]
+fn warmup_says_the_span_its_drift_is_taken_over() {
+    let mut app = new_app();
+    samples(&mut app, still(0.0, 30.0, 3000.0, 0.5), 0.0);
+    tick(&mut app, 0.05);
+    let screen = draw(&app, 80, 24);
+    assert!(!screen.contains("minute"), "after 30 s:\n{screen}");
+    assert_eq!(
+        screen.matches("over the last 29 s").count(),
+        2,
+        "the drift and the trace, over the 29 whole seconds in:\n{screen}"
+    );
+    samples(&mut app, still(30.0, 40.0, 3000.0, 0.5), 1.0);
+    tick(&mut app, 1.05);
+    let screen = draw(&app, 80, 24);
+    assert_eq!(
+        screen.matches("over the last minute").count(),
+        2,
+        "{screen}"
+    );
+}

@@ -1,5 +1,6 @@
 //! Warm-up: a countdown from the profile's warm-up time and the drift of |B| over the last
-//! minute; "stable" when the drift is small. `s` skips (recorded as an event).
+//! minute (over what there is of it, and said so, in the first minute); "stable" when the drift
+//! is small. `s` skips (recorded as an event).
 
 use super::{bar, grouped, kv, lines, mmss};
 use crate::tui::app::{App, STABLE_DRIFT_NT_PER_MIN};
@@ -8,6 +9,19 @@ use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::Widget;
+
+/// The span the drift and the trace are taken over, in words: "over the last minute" once the
+/// trace holds one (its 60 one-second means), else the whole seconds it holds ("over the last
+/// 29 s" after 30 s: the second being filled is not in yet), and "so far" before the first.
+fn span_words(covered_s: f64) -> String {
+    if covered_s >= 59.5 {
+        "over the last minute".into()
+    } else if covered_s >= 0.5 {
+        format!("over the last {covered_s:.0} s")
+    } else {
+        "so far".into()
+    }
+}
 
 pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let t = app.cfg.theme;
@@ -24,9 +38,10 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     } else {
         "Let the sensor warm up: keep it still, away from iron"
     };
+    let span = span_words(app.warmup.minute.covered_s());
     let drift_text = match drift {
         None => Span::styled("measuring (needs 10 s of data)", t.dim()),
-        Some(d) => Span::raw(format!("{d:+.2} nT/min over the last minute")),
+        Some(d) => Span::raw(format!("{d:+.2} nT/min {span}")),
     };
     let verdict = match drift {
         None => Span::styled("", t.dim()),
@@ -59,7 +74,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         Line::from(""),
         Line::styled(
             format!(
-                "  |B| over the last minute   {}",
+                "  |B| {span}   {}",
                 crate::tui::widgets::spark::range_text(&minute)
             ),
             t.dim(),
