@@ -537,3 +537,33 @@ fn warmup_says_the_span_its_drift_is_taken_over() {
         "{screen}"
     );
 }
+
+/// The setup screen's "Duration   about 4:47" said neither of what (the walk, not the
+/// session) nor in what (4:47 reads as hours and minutes as well): it names the walk's time in
+/// minutes and seconds, the strips' share and the rest (turns, steps between strips).
+#[test]
+fn setup_says_the_walk_time_in_words_at_80x24() {
+    let profile = shipped("mag649").unwrap();
+    let mut cfg = Config::new(profile, std::path::PathBuf::from("/data"), adapters());
+    cfg.calibration = Some(identity_calibration());
+    let (rec, _log) = MemoryRecorder::new();
+    let mut app = App::new(cfg, Box::new(rec));
+    samples(&mut app, still(0.0, 2.0, 3000.0, 0.0), 0.0);
+    ch(&mut app, 's', 0.1);
+    key(&mut app, KeyCode::Right, 0.2);
+    key(&mut app, KeyCode::Right, 0.3);
+    key(&mut app, KeyCode::Down, 0.4);
+    key(&mut app, KeyCode::Right, 0.5);
+    // 12 strips of 20 m at 1 m/s: 240 s on the strips; 11 gaps of two 1.5 s turns and a
+    // 1.25 m step: 46.75 s between them; 286.75 s in all.
+    let screen = draw(&app, 80, 24);
+    let line = screen
+        .lines()
+        .find(|l| l.contains("Walk time"))
+        .unwrap_or_else(|| panic!("no walk time:\n{screen}"));
+    assert!(
+        line.contains("about 4 min 47 s: 4 min on the strips, 47 s between them"),
+        "{line}"
+    );
+    assert!(!screen.contains("Duration"), "{screen}");
+}

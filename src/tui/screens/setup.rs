@@ -1,8 +1,8 @@
 //! Survey setup: strips, spacing, length, pace, pattern and segmentation, with derived figures.
 
-use super::{grouped, lines, mmss};
+use super::{grouped, lines};
 use crate::survey::plan::Pattern;
-use crate::tui::app::{App, Field, TURN_S};
+use crate::tui::app::{App, Field};
 use crate::tui::ports::SegmentMethod;
 use crate::tui::widgets::bars::shortened_path;
 use ratatui::buffer::Buffer;
@@ -86,15 +86,20 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             None => " -- (sample rate not known yet)".into(),
         }),
     ]));
+    // The walk's time (not the session's: no warm-up, no spin), in words: "4:47" reads as
+    // hours and minutes as well as minutes and seconds.
     l.push(Line::from(vec![
-        Span::styled(format!("   {:<14}", "Duration"), t.dim()),
+        Span::styled(format!("   {:<14}", "Walk time"), t.dim()),
         Span::raw(match duration {
-            Some(d) => format!(
-                " about {}  ({} walking, turns of {:.1} s)",
-                mmss(d),
-                mmss(p.strips as f64 * length_m / p.speed_m_s),
-                TURN_S
-            ),
+            Some(d) => {
+                let strips_s = p.strips as f64 * length_m / p.speed_m_s;
+                format!(
+                    " about {}: {} on the strips, {} between them",
+                    min_s(d),
+                    min_s(strips_s),
+                    min_s(d - strips_s)
+                )
+            }
             None => " --".into(),
         }),
     ]));
@@ -116,4 +121,21 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         ]));
     }
     lines(area, buf, l);
+}
+
+/// A time in words, rounded to the second: "47 s", "4 min", "4 min 47 s", "1 h 2 min".
+fn min_s(s: f64) -> String {
+    let total = if s.is_finite() {
+        s.max(0.0).round() as u64
+    } else {
+        0
+    };
+    let (h, m, sec) = (total / 3600, total % 3600 / 60, total % 60);
+    match (h, m, sec) {
+        (0, 0, sec) => format!("{sec} s"),
+        (0, m, 0) => format!("{m} min"),
+        (0, m, sec) => format!("{m} min {sec} s"),
+        (h, 0, _) => format!("{h} h"),
+        (h, m, _) => format!("{h} h {m} min"),
+    }
 }
