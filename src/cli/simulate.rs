@@ -15,7 +15,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// What to simulate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Mode {
     /// A calibration hand spin through random orientations.
     #[default]
@@ -26,16 +26,119 @@ pub enum Mode {
     Survey,
 }
 
-#[derive(Debug, Default, clap::Args)]
+/// `fluxmap simulate MODE`: each mode a subcommand with the flags it uses, so its `--help`
+/// lists only those.
+#[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:\n  \
     fluxmap simulate spin --sensor mag649 -o spin.csv\n  \
     fluxmap simulate static --sensor mag649 --duration 600 --holds 1 -o still.csv\n  \
     fluxmap simulate survey --sensor mag649 --strips 10 --spacing 1 --length 20 --speed 1 \\\n      \
     --target 4,8,0.6,1.5 --target 7,15,0.8,3 --drift 20 -o survey.csv --truth truth.csv")]
 pub struct Args {
-    /// spin, static or survey.
-    #[arg(value_enum)]
-    pub mode: Mode,
+    #[command(subcommand)]
+    pub mode: ModeArgs,
+}
+
+#[derive(Debug, clap::Subcommand)]
+pub enum ModeArgs {
+    /// A calibration hand spin through random orientations.
+    #[command(
+        after_help = "Example:\n  fluxmap simulate spin --sensor mag649 --spin-rate 36 -o spin.csv"
+    )]
+    Spin(SpinArgs),
+    /// Random orientations, each held still (held-out evaluation, noise studies).
+    #[command(
+        after_help = "Example:\n  fluxmap simulate static --sensor mag649 --duration 600 --holds 1 -o still.csv"
+    )]
+    Static(StaticArgs),
+    /// A walked survey: strips in the scan orientation, idle between them.
+    #[command(
+        after_help = "Example:\n  fluxmap simulate survey --sensor mag649 --strips 10 --spacing 1 --length 20 --speed 1 \\\n      \
+        --target 4,8,0.6,1.5 --target 7,15,0.8,3 --drift 20 -o survey.csv --truth truth.csv"
+    )]
+    Survey(SurveyArgs),
+}
+
+/// The spin's own flags.
+#[derive(Debug, clap::Args)]
+pub struct SpinArgs {
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Duration of the spin, s (default 120: long enough at the default spin rate for the
+    /// ≥ 90 % coverage the TUI asks for).
+    #[arg(long, value_name = "S", allow_hyphen_values = true, value_parser = positive_f64)]
+    pub duration: Option<f64>,
+    /// Mean angular rate of the spin, °/s (default 36, the study's slow spin).
+    #[arg(long, value_name = "DEG_S", allow_hyphen_values = true, value_parser = positive_f64)]
+    pub spin_rate: Option<f64>,
+}
+
+/// The static holds' own flags.
+#[derive(Debug, clap::Args)]
+pub struct StaticArgs {
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Duration of the run, s (default 60).
+    #[arg(long, value_name = "S", allow_hyphen_values = true, value_parser = positive_f64)]
+    pub duration: Option<f64>,
+    /// Number of static holds, each held for duration / holds.
+    #[arg(long, value_name = "N", default_value_t = 1,
+          value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub holds: u32,
+}
+
+/// The survey's own flags (its duration follows from its plan).
+#[derive(Debug, clap::Args)]
+pub struct SurveyArgs {
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Add a `marker` column with strip_start / strip_end at the strips' first and last samples.
+    #[arg(long)]
+    pub markers: bool,
+    /// Number of strips (default 10).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=MAX_STRIPS as i64))]
+    pub strips: Option<u32>,
+    /// Distance between strips, m (default 1).
+    #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = positive_f64)]
+    pub spacing: Option<f64>,
+    /// Length of each strip, m (default 20).
+    #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = positive_f64)]
+    pub length: Option<f64>,
+    /// Walking pace, m/s (default 1).
+    #[arg(long, value_name = "MPS", allow_hyphen_values = true, value_parser = positive_f64)]
+    pub speed: Option<f64>,
+    /// zigzag (the study's) or parallel strips.
+    #[arg(long, value_enum)]
+    pub pattern: Option<Pattern>,
+    /// Pace variation, fraction (default 0.05 = ±5 %).
+    #[arg(long, value_name = "F")]
+    pub pace_jitter: Option<f64>,
+    /// Hand wobble, rms degrees (default 1.5).
+    #[arg(long, value_name = "DEG")]
+    pub wobble: Option<f64>,
+    /// Sensor height above the plane target depths are measured from, m (default 0).
+    #[arg(long, value_name = "M")]
+    pub sensor_height: Option<f64>,
+    /// Write a positioned survey (a gradiometer logger's fiducials with x, y, both sensors'
+    /// total field and the line) in this layout instead of the raw `t,x,y,z`.
+    #[arg(long, value_enum, value_name = "LAYOUT")]
+    pub positioned: Option<crate::io::positioned::write::PositionedLayout>,
+    /// With --positioned: the logged position runs this far ahead of the sensor along the
+    /// walk, m (a stagger to measure and remove).
+    #[arg(
+        long,
+        value_name = "M",
+        allow_hyphen_values = true,
+        requires = "positioned"
+    )]
+    pub stagger: Option<f64>,
+    #[command(flatten)]
+    pub gnss: super::gnss_args::SimGnssArgs,
+}
+
+/// The flags every mode uses: the sensor, its signal chain, the field and the outputs.
+#[derive(Debug, Default, clap::Args)]
+pub struct CommonArgs {
     /// Sensor profile: mag649, mag648, generic, or a path to a profile (.toml).
     #[arg(long, value_name = "NAME")]
     pub sensor: String,
@@ -45,22 +148,12 @@ pub struct Args {
     /// Also write the truth of every sample: t,x_m,y_m,state,strip,anomaly_nt,total_nt.
     #[arg(long, value_name = "TRUTH.csv")]
     pub truth: Option<PathBuf>,
-    /// Add a `marker` column with strip_start / strip_end at the strips' first and last samples.
-    #[arg(long)]
-    pub markers: bool,
     /// Sampling rate fs, Hz (default: the profile's).
     #[arg(long, value_name = "HZ", allow_hyphen_values = true, value_parser = positive_f64)]
     pub rate: Option<f64>,
-    /// Duration of a spin or static run, s (default: a spin 120, long enough at the default rate
-    /// for the ≥ 90 % coverage the TUI asks for; static 60; a survey's follows from its plan).
-    #[arg(long, value_name = "S", allow_hyphen_values = true, value_parser = positive_f64)]
-    pub duration: Option<f64>,
     /// Seed of the sensor's errors, the motion and the noise.
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub seed: u64,
-    /// Mean angular rate of the spin, °/s (default 36, the study's slow spin).
-    #[arg(long, value_name = "DEG_S", allow_hyphen_values = true, value_parser = positive_f64)]
-    pub spin_rate: Option<f64>,
     /// Conversions averaged into each sample by the converter (1 = none; default: profile's).
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub internal_avg: Option<u32>,
@@ -73,10 +166,6 @@ pub struct Args {
     /// Rate of the simulated analog world, Hz (default 50,000; a survey runs at 4 × fs, at least 10 × the bandwidth).
     #[arg(long, value_name = "HZ", allow_hyphen_values = true, value_parser = positive_f64)]
     pub analog_rate: Option<f64>,
-    /// Number of static holds (static mode), each held for duration / holds.
-    #[arg(long, value_name = "N", default_value_t = 1,
-          value_parser = clap::value_parser!(u32).range(1..=100_000))]
-    pub holds: u32,
     /// Start with a cold sensor (its offset drifts over the warm-up time).
     #[arg(long)]
     pub cold: bool,
@@ -84,34 +173,11 @@ pub struct Args {
     /// drawing them within the limits.
     #[arg(long)]
     pub at_spec: bool,
-    /// A buried target: x, y, depth (m) and moment (A·m²), magnetised along the Earth field.
+    /// A buried target: x, y, depth (m) and moment (A·m²), magnetised along the Earth field
+    /// (a spin or a hold stands at x = y = 0).
     #[arg(long = "target", value_name = "X,Y,DEPTH,MOMENT", allow_hyphen_values = true,
           value_parser = parse_target)]
     pub targets: Vec<Dipole>,
-    /// Survey: number of strips (default 10).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=MAX_STRIPS as i64))]
-    pub strips: Option<u32>,
-    /// Survey: distance between strips, m (default 1).
-    #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = positive_f64)]
-    pub spacing: Option<f64>,
-    /// Survey: length of each strip, m (default 20).
-    #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = positive_f64)]
-    pub length: Option<f64>,
-    /// Survey: walking pace, m/s (default 1).
-    #[arg(long, value_name = "MPS", allow_hyphen_values = true, value_parser = positive_f64)]
-    pub speed: Option<f64>,
-    /// Survey: zigzag (the study's) or parallel strips.
-    #[arg(long, value_enum)]
-    pub pattern: Option<Pattern>,
-    /// Survey: pace variation, fraction (default 0.05 = ±5 %).
-    #[arg(long, value_name = "F")]
-    pub pace_jitter: Option<f64>,
-    /// Survey: hand wobble, rms degrees (default 1.5).
-    #[arg(long, value_name = "DEG")]
-    pub wobble: Option<f64>,
-    /// Survey: sensor height above the plane target depths are measured from, m (default 0).
-    #[arg(long, value_name = "M")]
-    pub sensor_height: Option<f64>,
     /// Diurnal drift of the total field, nT per hour.
     #[arg(
         long,
@@ -139,21 +205,69 @@ pub struct Args {
     /// Declination, degrees east (default 0).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub declination: Option<f64>,
-    /// Survey: write a positioned survey (a gradiometer logger's fiducials with x, y, both
-    /// sensors' total field and the line) in this layout instead of the raw `t,x,y,z`.
-    #[arg(long, value_enum, value_name = "LAYOUT")]
+}
+
+/// Everything a simulation takes, whatever its mode: the subcommand's flags, with the other
+/// modes' left at their defaults (which the mode's own run never reads).
+#[derive(Debug, Default)]
+pub struct Params {
+    pub mode: Mode,
+    pub common: CommonArgs,
+    pub markers: bool,
+    pub duration: Option<f64>,
+    pub spin_rate: Option<f64>,
+    pub holds: u32,
+    pub strips: Option<u32>,
+    pub spacing: Option<f64>,
+    pub length: Option<f64>,
+    pub speed: Option<f64>,
+    pub pattern: Option<Pattern>,
+    pub pace_jitter: Option<f64>,
+    pub wobble: Option<f64>,
+    pub sensor_height: Option<f64>,
     pub positioned: Option<crate::io::positioned::write::PositionedLayout>,
-    /// With --positioned: the logged position runs this far ahead of the sensor along the
-    /// walk, m (a stagger to measure and remove).
-    #[arg(
-        long,
-        value_name = "M",
-        allow_hyphen_values = true,
-        requires = "positioned"
-    )]
     pub stagger: Option<f64>,
-    #[command(flatten)]
     pub gnss: super::gnss_args::SimGnssArgs,
+}
+
+impl From<ModeArgs> for Params {
+    fn from(m: ModeArgs) -> Params {
+        match m {
+            ModeArgs::Spin(a) => Params {
+                mode: Mode::Spin,
+                common: a.common,
+                duration: a.duration,
+                spin_rate: a.spin_rate,
+                holds: 1,
+                ..Params::default()
+            },
+            ModeArgs::Static(a) => Params {
+                mode: Mode::Static,
+                common: a.common,
+                duration: a.duration,
+                holds: a.holds,
+                ..Params::default()
+            },
+            ModeArgs::Survey(a) => Params {
+                mode: Mode::Survey,
+                common: a.common,
+                markers: a.markers,
+                holds: 1,
+                strips: a.strips,
+                spacing: a.spacing,
+                length: a.length,
+                speed: a.speed,
+                pattern: a.pattern,
+                pace_jitter: a.pace_jitter,
+                wobble: a.wobble,
+                sensor_height: a.sensor_height,
+                positioned: a.positioned,
+                stagger: a.stagger,
+                gnss: a.gnss,
+                ..Params::default()
+            },
+        }
+    }
 }
 
 /// A finite number above zero.
@@ -223,15 +337,16 @@ fn with_flag(e: SimError) -> anyhow::Error {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let args = Params::from(args.mode);
     if let Some(layout) = args.positioned {
         return run_positioned(&args, layout);
     }
-    let sensor_file = super::common::sensor_profile_file(None, &args.sensor);
+    let sensor_file = super::common::sensor_profile_file(None, &args.common.sensor);
     let inputs: Vec<&Path> = sensor_file.as_deref().into_iter().collect();
     super::common::check_outputs(
         &[
-            Some(args.output.as_path()),
-            args.truth.as_deref(),
+            Some(args.common.output.as_path()),
+            args.common.truth.as_deref(),
             args.gnss.gnss_out.as_deref(),
         ],
         &inputs,
@@ -239,18 +354,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let scenario = scenario_of(&args)?;
     let out = simulate(&scenario).map_err(with_flag)?;
     let markers = args.markers.then(|| strip_markers(&out.truth));
-    write_samples(&args.output, &out, markers.as_deref())?;
-    if let Some(path) = &args.truth {
+    write_samples(&args.common.output, &out, markers.as_deref())?;
+    if let Some(path) = &args.common.truth {
         write_truth(path, &out.truth)?;
     }
-    super::gnss_args::write_sim_gnss(&args.gnss, &out, args.seed)?;
+    super::gnss_args::write_sim_gnss(&args.gnss, &out, args.common.seed)?;
     eprintln!(
         "fluxmap simulate: {} samples at {} Hz ({:.1} s) to {}{}",
         out.samples.len(),
         scenario.chain.rate_hz,
         out.samples.last().map_or(0.0, |s| s.t),
-        args.output.display(),
-        args.truth
+        args.common.output.display(),
+        args.common
+            .truth
             .as_ref()
             .map(|p| format!(", truth to {}", p.display()))
             .unwrap_or_default()
@@ -263,17 +379,14 @@ const GRADIOMETER_SEPARATION_M: f64 = 0.5;
 
 /// `simulate survey --positioned LAYOUT`: a logger's positioned export of a walked survey.
 fn run_positioned(
-    args: &Args,
+    args: &Params,
     layout: crate::io::positioned::write::PositionedLayout,
 ) -> anyhow::Result<()> {
     use crate::sim::positioned::{PositionedSpec, simulate_positioned};
-    if args.mode != Mode::Survey {
-        bail!("--positioned applies to a survey (use 'fluxmap simulate survey')");
-    }
-    if args.truth.is_some() || args.markers {
+    if args.common.truth.is_some() || args.markers {
         bail!("--truth and --markers apply to the raw recording, not to --positioned");
     }
-    super::common::check_outputs(&[Some(args.output.as_path())], &[])?;
+    super::common::check_outputs(&[Some(args.common.output.as_path())], &[])?;
     let d = PositionedSpec::default();
     let top = args.sensor_height.unwrap_or(d.top_height_m);
     if !(top.is_finite() && top >= GRADIOMETER_SEPARATION_M) {
@@ -290,117 +403,83 @@ fn run_positioned(
         lines: args.strips.map_or(d.lines, |n| n as usize),
         spacing_m: args.spacing.unwrap_or(d.spacing_m),
         length_m: args.length.unwrap_or(d.length_m),
-        step_m: speed / args.rate.unwrap_or(10.0),
+        step_m: speed / args.common.rate.unwrap_or(10.0),
         speed_m_s: speed,
         top_height_m: top,
         bottom_height_m: top - GRADIOMETER_SEPARATION_M,
         stagger_m: stagger,
-        drift_nt_per_h: args.drift,
+        drift_nt_per_h: args.common.drift,
         earth: earth_of(args)?,
-        targets: args.targets.clone(),
-        seed: args.seed,
+        targets: args.common.targets.clone(),
+        seed: args.common.seed,
         ..d
     };
     let rows = simulate_positioned(&spec).map_err(with_flag)?;
     let text =
         crate::io::positioned::write::positioned_text(&rows, layout, GRADIOMETER_SEPARATION_M);
-    crate::io::export::write_file(&args.output, text.as_bytes())?;
+    crate::io::export::write_file(&args.common.output, text.as_bytes())?;
     eprintln!(
         "fluxmap simulate: {} positioned fiducials on {} lines ({layout:?} layout) to {}",
         rows.len(),
         spec.lines,
-        args.output.display()
+        args.common.output.display()
     );
     Ok(())
 }
 
 /// Builds and checks the scenario the flags describe.
-pub fn scenario_of(args: &Args) -> anyhow::Result<Scenario> {
-    refuse_flags_of_other_modes(args)?;
-    let mut profile = resolve_sensor(&args.sensor).context("--sensor")?;
-    if let Some(bw) = args.bandwidth {
+pub fn scenario_of(args: &Params) -> anyhow::Result<Scenario> {
+    let mut profile = resolve_sensor(&args.common.sensor).context("--sensor")?;
+    if let Some(bw) = args.common.bandwidth {
         profile.bandwidth_hz = Some(bw);
     }
-    if let Some(order) = args.filter_order {
+    if let Some(order) = args.common.filter_order {
         profile.filter_order = order;
     }
-    if let Some(k) = args.internal_avg {
+    if let Some(k) = args.common.internal_avg {
         profile.internal_avg = k;
     }
-    if let Some(r) = args.rate {
+    if let Some(r) = args.common.rate {
         profile.default_rate_hz = Some(r);
     }
-    let sensor = if args.at_spec {
-        SensorModel::with_errors(&profile, SensorErrors::at_spec(&profile, args.seed))
+    let sensor = if args.common.at_spec {
+        SensorModel::with_errors(&profile, SensorErrors::at_spec(&profile, args.common.seed))
     } else {
-        SensorModel::from_profile(&profile, args.seed)
+        SensorModel::from_profile(&profile, args.common.seed)
     };
     let motion = motion_of(args)?;
-    let mut scenario = Scenario::new(sensor, motion, args.seed);
-    if let Some(a) = args.analog_rate {
+    let mut scenario = Scenario::new(sensor, motion, args.common.seed);
+    if let Some(a) = args.common.analog_rate {
         scenario.chain.analog_rate_hz = a;
     } else if args.mode == Mode::Survey {
         scenario.chain.analog_rate_hz =
             economical_analog_rate_hz(scenario.chain.rate_hz, scenario.chain.bandwidth_hz);
     }
-    if args.cold {
+    if args.common.cold {
         scenario.chain.powered_on_s = 0.0;
     }
-    scenario.field = FieldModel::new(earth_of(args)?, args.drift, args.targets.clone());
-    if !args.drift.is_finite() {
+    scenario.field = FieldModel::new(
+        earth_of(args)?,
+        args.common.drift,
+        args.common.targets.clone(),
+    );
+    if !args.common.drift.is_finite() {
         bail!(
             "--drift: must be a finite number of nT per hour, got {}",
-            args.drift
+            args.common.drift
         );
     }
-    scenario.record_truth = args.truth.is_some() || args.markers || args.gnss.gnss_out.is_some();
+    scenario.record_truth =
+        args.common.truth.is_some() || args.markers || args.gnss.gnss_out.is_some();
     scenario.validate().map_err(with_flag)?;
     Ok(scenario)
-}
-
-/// Survey flags on a spin (and the other way round) are a mistake worth saying.
-fn refuse_flags_of_other_modes(args: &Args) -> anyhow::Result<()> {
-    let survey_flags = [
-        ("--strips", args.strips.is_some()),
-        ("--spacing", args.spacing.is_some()),
-        ("--length", args.length.is_some()),
-        ("--speed", args.speed.is_some()),
-        ("--pattern", args.pattern.is_some()),
-        ("--pace-jitter", args.pace_jitter.is_some()),
-        ("--wobble", args.wobble.is_some()),
-        ("--sensor-height", args.sensor_height.is_some()),
-    ];
-    match args.mode {
-        Mode::Survey => {
-            if args.duration.is_some() {
-                bail!(
-                    "--duration does not apply to a survey: its length follows from --strips, --length and --speed"
-                );
-            }
-            if args.spin_rate.is_some() {
-                bail!("--spin-rate applies to a spin, not to a survey");
-            }
-        }
-        Mode::Spin | Mode::Static => {
-            if let Some((flag, _)) = survey_flags.iter().find(|(_, set)| *set) {
-                bail!("{flag} applies to a survey only (use 'fluxmap simulate survey')");
-            }
-            if args.mode == Mode::Static && args.spin_rate.is_some() {
-                bail!("--spin-rate applies to a spin, not to static holds");
-            }
-        }
-    }
-    if args.mode != Mode::Static && args.holds != 1 {
-        bail!("--holds applies to static holds only (use 'fluxmap simulate static')");
-    }
-    Ok(())
 }
 
 /// A default spin's length, s: at the study's 36 °/s, 60 s cover about 70 % of orientations,
 /// under the 90 % the TUI asks for; 120 s cover over 90 % (seeds 1 to 4: 93–98 %).
 const DEFAULT_SPIN_S: f64 = 120.0;
 
-fn motion_of(args: &Args) -> anyhow::Result<MotionPlan> {
+fn motion_of(args: &Params) -> anyhow::Result<MotionPlan> {
     let duration_s = args.duration.unwrap_or(match args.mode {
         Mode::Spin => DEFAULT_SPIN_S,
         _ => 60.0,
@@ -435,16 +514,20 @@ fn motion_of(args: &Args) -> anyhow::Result<MotionPlan> {
     })
 }
 
-fn earth_of(args: &Args) -> anyhow::Result<EarthField> {
-    if let (Some(lat), Some(lon), Some(date)) = (args.lat, args.lon, &args.date) {
+fn earth_of(args: &Params) -> anyhow::Result<EarthField> {
+    if let (Some(lat), Some(lon), Some(date)) =
+        (args.common.lat, args.common.lon, &args.common.date)
+    {
         return EarthField::from_wmm(lat, lon, date)
             .map_err(with_flag)
             .context("--lat/--lon/--date");
     }
     EarthField::try_from_elements(
-        args.field.unwrap_or(crate::sim::field::DEFAULT_FIELD_NT),
-        args.inclination.unwrap_or(DEFAULT_INCLINATION_DEG),
-        args.declination.unwrap_or(DEFAULT_DECLINATION_DEG),
+        args.common
+            .field
+            .unwrap_or(crate::sim::field::DEFAULT_FIELD_NT),
+        args.common.inclination.unwrap_or(DEFAULT_INCLINATION_DEG),
+        args.common.declination.unwrap_or(DEFAULT_DECLINATION_DEG),
     )
     .map_err(with_flag)
 }

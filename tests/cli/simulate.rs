@@ -205,3 +205,74 @@ fn the_default_spin_covers_what_the_tui_asks_for() {
     eprintln!("default spin coverage {pct} %");
     assert!(pct >= 90.0, "the default spin covers {pct} %");
 }
+
+/// `simulate spin --help` listed the survey's flags, which do nothing for a spin: each mode's
+/// help lists only the flags it uses.
+#[test]
+fn each_modes_help_lists_only_the_flags_it_uses() {
+    let survey_only = [
+        "--markers",
+        "--strips",
+        "--spacing",
+        "--length",
+        "--speed",
+        "--pattern",
+        "--pace-jitter",
+        "--wobble",
+        "--sensor-height",
+        "--positioned",
+        "--stagger",
+        "--gnss-out",
+        "--gnss-grade",
+        "--gnss-rate",
+        "--origin-latlon",
+    ];
+    let common = [
+        "--sensor",
+        "--output",
+        "--truth",
+        "--rate",
+        "--seed",
+        "--bandwidth",
+        "--drift",
+        "--target",
+        "--field",
+        "--lat",
+    ];
+    // (mode, its own flags, flags of other modes it must not list)
+    let cases: [(&str, Vec<&str>, Vec<&str>); 3] = [
+        (
+            "spin",
+            vec!["--duration", "--spin-rate"],
+            [survey_only.as_slice(), &["--holds"]].concat(),
+        ),
+        (
+            "static",
+            vec!["--duration", "--holds"],
+            [survey_only.as_slice(), &["--spin-rate"]].concat(),
+        ),
+        (
+            "survey",
+            survey_only.to_vec(),
+            vec!["--duration", "--spin-rate", "--holds"],
+        ),
+    ];
+    for (mode, own, foreign) in &cases {
+        let o = fluxmap(&["simulate", mode, "--help"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let help = String::from_utf8_lossy(&o.stdout).to_string();
+        let listed = |flag: &str| {
+            help.lines()
+                .any(|l| l.trim_start().split([' ', ',', '=']).any(|w| w == flag))
+        };
+        for f in own.iter().chain(common.iter()) {
+            assert!(listed(f), "simulate {mode} --help lacks {f}:\n{help}");
+        }
+        for f in foreign {
+            assert!(
+                !listed(f),
+                "simulate {mode} --help lists {f}, which it does not use:\n{help}"
+            );
+        }
+    }
+}
