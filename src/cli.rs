@@ -57,6 +57,7 @@ pub mod grid;
 pub mod map;
 mod map_bounded;
 mod map_gnss_session;
+mod map_spin;
 pub mod positioned;
 pub mod profiles;
 pub mod record;

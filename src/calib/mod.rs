@@ -32,6 +32,7 @@ pub mod quality;
 pub mod refine;
 pub mod report;
 mod screen;
+pub mod spin_look;
 pub mod strategies;
 pub mod thin;
 pub mod union;

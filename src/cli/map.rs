@@ -172,6 +172,10 @@ pub struct Args {
     /// Map in bounded memory whatever the file's size (two passes over the file).
     #[arg(long)]
     pub bounded: bool,
+    /// Map a recording that looks like a calibration spin (the field's direction in the
+    /// sensor frame spread over the sphere, as a hand spin spreads it), which is refused.
+    #[arg(long)]
+    pub allow_spin: bool,
     /// The study's |deviation| instead of the signed anomaly.
     #[arg(long)]
     pub absolute: bool,
@@ -626,6 +630,7 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
     if args.uncalibrated {
         pre_warnings.push(UNCALIBRATED_WARNING.into());
     }
+    super::map_spin::refuse_a_spin(&args.file, &rec.samples, &correction, args.allow_spin)?;
     let mut map: SurveyMap = map_survey(
         &rec.samples,
         &rec.markers,

@@ -179,6 +179,7 @@ pub(super) fn two_passes(args: &Args, i: &Inputs<'_>, source: &dyn Source) -> an
         super::common::report_bad_rows(&check);
         super::common::check_units(&check, i.read, None)?;
     }
+    super::map_spin::refuse_a_spin(&args.file, &check.samples, i.correction, args.allow_spin)?;
     let mut warnings = Vec::new();
     if let Some(c) = i.calibration {
         warnings.extend(super::common::calibration_fits(c, &check)?);

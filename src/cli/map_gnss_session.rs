@@ -148,6 +148,8 @@ pub(crate) struct Setup {
     pub prj: Option<PathBuf>,
     pub pgw: Option<PathBuf>,
     pub warnings: Vec<String>,
+    /// `--allow-spin`: map a recording that looks like a calibration spin.
+    pub allow_spin: bool,
 }
 
 /// The walk placed and lined: what the report says of it, whether held or streamed.
@@ -301,6 +303,7 @@ fn setup(args: &Args) -> anyhow::Result<Setup> {
         ..PositionedOptions::default()
     };
     Ok(Setup {
+        allow_spin: args.allow_spin,
         dir,
         positions,
         samples_path,
@@ -343,6 +346,7 @@ fn held(s: &Setup) -> anyhow::Result<Processed> {
     if let Some(c) = &s.cal {
         warnings.extend(super::common::calibration_fits(c, &rec)?);
     }
+    super::map_spin::refuse_a_spin(&rec.path, &rec.samples, &s.correction, s.allow_spin)?;
     let times: Vec<f64> = rec.samples.iter().map(|x| x.t).collect();
     let values: Vec<f64> = rec
         .samples

@@ -18,6 +18,7 @@ mod gnss_screening;
 mod map;
 mod map_gnss_session;
 mod map_planned_gnss_session;
+mod map_spin;
 mod map_warn;
 mod positioned;
 mod positioned_counts;

@@ -23,6 +23,12 @@ pub fn words(line: &str) -> Vec<&str> {
     line.split_whitespace().collect()
 }
 
+/// Runs fluxmap with a command line written as one string (see [`words`]: no argument holds a
+/// space, as temporary paths do not), to its end.
+pub fn run_line(line: &str) -> Output {
+    run(&words(line))
+}
+
 /// Runs fluxmap with `args` to its end.
 pub fn run<S: AsRef<OsStr>>(args: &[S]) -> Output {
     fluxmap(args).output().expect("run fluxmap")

@@ -75,10 +75,12 @@ pub(super) fn walk(args: &Args, s: &Setup) -> anyhow::Result<Processed> {
     if read.samples == 0 {
         anyhow::bail!("{}: no samples", s.samples_path.display());
     }
+    let checks = first.checks.take();
+    crate::cli::map_spin::refuse_a_spin(&s.samples_path, &checks, &s.correction, s.allow_spin)?;
     if let Some(c) = &s.cal {
         let check = Recording {
             path: s.samples_path.clone(),
-            samples: first.checks.take(),
+            samples: checks,
             has_time: true,
             ..Recording::default()
         };
