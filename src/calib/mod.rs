@@ -9,6 +9,7 @@
 
 pub mod axis_units;
 pub mod calibration;
+pub mod coarse_stamps;
 pub mod compensated;
 mod compensated_passes;
 pub mod coverage;

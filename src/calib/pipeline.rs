@@ -42,6 +42,17 @@ pub(super) const MAX_SMEAR_OVER_PRIOR: f64 = 10.0;
 /// screen the dynamics (smear prior, derivatives, too-fast readings); fit and refine, once more
 /// without outliers; normalise the radius; check coverage; measure quality.
 pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibReport, CalibError> {
+    // Coarse stamps of a steady sampler are re-stamped at the rate's spacing before anything
+    // takes a spacing or a derivative from them (`calib::coarse_stamps`).
+    let coarse = super::coarse_stamps::steady_coarse_stamps(samples);
+    let restamped;
+    let samples = match &coarse {
+        Some(c) => {
+            restamped = c.restamp(samples);
+            restamped.as_slice()
+        }
+        None => samples,
+    };
     let total = samples.len();
     let mut left_out = Vec::new();
     let (mut finite, mut moments) = finite_samples(samples, options, &mut left_out)?;
@@ -181,6 +192,7 @@ pub fn calibrate(samples: &[Sample], options: &CalibOptions) -> Result<CalibRepo
     report.compensated_left_out = compensated.map(|c| c.left_out);
     report.warnings = warnings_for(&report, rough_field_nt);
     report.warnings.extend(screen.notes);
+    super::coarse_stamps::say_restamped(&mut report, coarse.as_ref());
     Ok(report)
 }
 

@@ -186,6 +186,19 @@ pub fn calibrate_in_passes(
     src: &mut dyn SamplePasses,
     options: &CalibOptions,
 ) -> Result<CalibReport, CalibError> {
+    // As `calibrate`: coarse stamps of a steady sampler re-stamped at the rate's spacing.
+    let coarse = super::coarse_stamps::steady_coarse_in_passes(src);
+    let mut restamped;
+    let src: &mut dyn SamplePasses = match coarse {
+        Some(c) => {
+            restamped = super::coarse_stamps::Restamped {
+                inner: src,
+                coarse: c,
+            };
+            &mut restamped
+        }
+        None => src,
+    };
     let total = src.len();
     let mut left_out = Vec::new();
     let test = plausibility(src, options);
@@ -465,6 +478,7 @@ pub fn calibrate_in_passes(
     report.compensated_left_out = compensated.map(|c| c.left_out);
     report.warnings = warnings_for(&report, rough_field_nt);
     report.warnings.extend(screen.notes);
+    super::coarse_stamps::say_restamped(&mut report, coarse.as_ref());
     Ok(report)
 }
 

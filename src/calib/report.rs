@@ -221,6 +221,11 @@ pub enum TurnRatesFrom {
     /// The rows' order at the median spacing: most spacings were off the median (coarse or
     /// jittery stamps of a converter taken to run steadily), so the stamps were not used.
     RowOrder,
+    /// The rows' order at the spacing the rate gives: coarse stamps of a steady sampler (most
+    /// steps zero, the rest one tick, as many samples to each tick along the recording), the
+    /// samples re-stamped evenly at the elapsed time over their count
+    /// ([`super::coarse_stamps`]), not at their stamps.
+    Rate,
 }
 
 /// One spin of a united fit: its residual alone (None: refused alone) and under the union.

@@ -8,7 +8,9 @@
 //!   back or a repeat is a window left out like a gap: sound, said. With the stamps too
 //!   irregular to use, the rows' order is taken at the median spacing, which is the rows'
 //!   spacing only when no stamp repeats or goes back (pairs sharing a stamp made it twice the
-//!   real one: the turn rate halved, the smear four times what it is): refused. Rows written
+//!   real one: the turn rate halved, the smear four times what it is): refused. Coarse stamps
+//!   of a steady sampler (`calib::coarse_stamps`) were re-stamped at the rate's spacing: said.
+//!   Rows written
 //!   twice give a staircase for the derivatives whichever way: refused. Without dynamics the
 //!   time base only gives the median turn rate and the averaging window: said.
 //! - `apply` corrects row by row, so its rows are sound whatever their order: said, and that
@@ -23,6 +25,11 @@ use crate::io::readers::order::REPEATED_SHARE_FOR_SECONDS;
 use anyhow::bail;
 use std::path::Path;
 
+/// With the spacing taken from the rate, the share of rows repeating the row before exactly
+/// from which the file is taken for one written twice: a third (every row twice is a half;
+/// quantised readings of a slow turn under shared stamps repeat far less often).
+const DUPLICATED_SHARE_WITH_RATE: f64 = 1.0 / 3.0;
+
 /// The judgement of a calibration on the time order of its files (each named): refused
 /// (nothing is to be written) or the warnings for its report.
 pub(super) fn judge_calibration(
@@ -35,7 +42,16 @@ pub(super) fn judge_calibration(
             continue;
         };
         let dynamics = report.turn_rates != TurnRatesFrom::NotUsed;
-        if dynamics && order.duplicated.count > 0 {
+        // Coarse stamps (the rate's spacing taken) repeat a row exactly now and then where the
+        // readings are quantised and the stamp is shared: only a share like a log written
+        // twice (half its rows) is the staircase.
+        let written_twice = match report.turn_rates {
+            TurnRatesFrom::Rate => {
+                order.duplicated.count as f64 >= DUPLICATED_SHARE_WITH_RATE * order.steps as f64
+            }
+            _ => order.duplicated.count > 0,
+        };
+        if dynamics && written_twice {
             bail!(
                 "calibration refused: {said}: rows written twice (a log joined onto itself?) make a staircase of the turn rates the sensor's smear is undone by: remove the repeated rows"
             );
@@ -48,6 +64,9 @@ pub(super) fn judge_calibration(
         let consequence = match report.turn_rates {
             TurnRatesFrom::Stamps => {
                 "the derivative windows over them were left out, as over a gap in the time stamps"
+            }
+            TurnRatesFrom::Rate => {
+                "the turn rates were taken at the spacing the rate gives, not from these stamps"
             }
             _ => "the turn rate and the averaged figures take the rows as they come",
         };

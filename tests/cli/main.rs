@@ -8,6 +8,7 @@ mod support;
 mod apply_stream;
 mod calib_stream;
 mod calibrate;
+mod calibrate_coarse;
 mod calibrate_gate;
 mod files_hardening;
 mod files_promise;

@@ -3,8 +3,9 @@
 //! back of one typical step and takes a repeated stamp as none, so these went through
 //! `calibrate`, `apply` and `evaluate` with no word, while a calibration that undoes a narrow
 //! band's smear takes its turn rates along the rows' times (pairs of stamps halved the turn
-//! rate and made the smear four times what it is). Each command says what it found, by line,
-//! the same read whole or streamed; a calibration the stamps cannot support is refused.
+//! rate and made the smear four times what it is: now taken, as coarse stamps of a steady
+//! sampler, at the spacing the rate gives). Each command says what it found, by line, the same
+//! read whole or streamed; a calibration the stamps cannot support is refused.
 
 use crate::support::disorder::{
     duplicate_every_row, narrow_band_profile, pair_stamps, swap_rows_at_line,
@@ -101,22 +102,33 @@ fn every_row_twice_is_refused_by_a_calibration_that_takes_turn_rates_along_time(
     }
 }
 
+/// Pairs of rows sharing a stamp halved the turn rate when the rows were taken at the stamps'
+/// median spacing, and were refused. They are coarse stamps of a steady sampler (two rows to
+/// each stamp, all along): the samples are taken at the spacing the rate gives, half the
+/// stamps' step, and said so.
 #[test]
-fn pairs_of_rows_sharing_a_stamp_are_refused_by_a_calibration_that_takes_turn_rates_along_time() {
+fn pairs_of_rows_sharing_a_stamp_calibrate_at_the_spacing_the_rate_gives() {
     let site = Site::new();
     let (spin, profile) = narrow_band_spin(&site, "spin.csv");
     pair_stamps(&spin);
     for (o, out) in calibrate_every_way(&site, &spin, s(&profile)) {
-        let e = stderr(&o);
-        assert!(!o.status.success(), "{e}");
-        assert!(e.contains("calibration refused"), "{e}");
+        assert!(o.status.success(), "{}", stderr(&o));
+        let w = warnings(&o);
         assert!(
-            e.contains(
+            w.iter().any(|w| w.contains(
                 "spin.csv: 15000 rows share the time stamp of the row before (first at line 3,"
-            ),
-            "{e}"
+            ) && w
+                .contains("the turn rates were taken at the spacing the rate gives")),
+            "{w:?}"
         );
-        assert!(!out.exists());
+        assert!(
+            w.iter().any(
+                |w| w.contains("each sample's spacing was taken from the rate")
+                    && w.contains("(250.0 Hz, 4.000 ms apart)")
+            ),
+            "{w:?}"
+        );
+        assert!(out.exists());
     }
 }
 

@@ -9,10 +9,21 @@ use std::path::{Path, PathBuf};
 /// A narrow-band sensor (30 Hz, first order, 250 Hz), whose calibration undoes the filter's
 /// smear from turn rates taken along the rows' times, written as a profile in `dir`.
 pub fn narrow_band_profile(dir: &Path) -> PathBuf {
-    let p = dir.join("nb30.toml");
+    narrow_band_profile_at(dir, 250)
+}
+
+/// The narrow-band sensor of [`narrow_band_profile`] sampled at `rate_hz` (its own file in
+/// `dir`, `nb30.toml` at 250 Hz, else `nb30-<rate>hz.toml`).
+pub fn narrow_band_profile_at(dir: &Path, rate_hz: u32) -> PathBuf {
+    let p = match rate_hz {
+        250 => dir.join("nb30.toml"),
+        r => dir.join(format!("nb30-{r}hz.toml")),
+    };
     std::fs::write(
         &p,
-        "name = \"nb30\"\nmodel = \"30 Hz test fluxgate\"\ndescription = \"narrow band\"\nunits = \"nT\"\nbandwidth_hz = 30.0\nfilter_order = 1\ndefault_rate_hz = 250.0\ninternal_avg = 1\n",
+        format!(
+            "name = \"nb30\"\nmodel = \"30 Hz test fluxgate\"\ndescription = \"narrow band\"\nunits = \"nT\"\nbandwidth_hz = 30.0\nfilter_order = 1\ndefault_rate_hz = {rate_hz}.0\ninternal_avg = 1\n"
+        ),
     )
     .unwrap();
     p
@@ -64,6 +75,23 @@ pub fn pair_stamps(path: &Path) {
             }
         }
         out
+    });
+}
+
+/// Every data row's stamp cut down to its whole millisecond (a steady sampler stamped by a
+/// millisecond clock: above 1 kHz most steps zero, the rest one tick), written with three
+/// decimals; only the rows `keep` says yes to (by data row, 0-based) are kept.
+pub fn millisecond_stamps(path: &Path, keep: impl Fn(usize) -> bool) {
+    edit_rows(path, |rows| {
+        rows.into_iter()
+            .enumerate()
+            .filter(|(i, _)| keep(*i))
+            .map(|(_, r)| {
+                let (t, rest) = r.split_once(',').unwrap();
+                let t: f64 = t.parse().unwrap();
+                format!("{:.3},{rest}", (t * 1000.0 + 1e-6).floor() / 1000.0)
+            })
+            .collect()
     });
 }
 
