@@ -9,6 +9,7 @@
 
 pub mod axis_units;
 pub mod calibration;
+pub mod coarse_stamps;
 pub mod compensated;
 mod compensated_passes;
 pub mod coverage;
@@ -32,6 +33,7 @@ pub mod quality;
 pub mod refine;
 pub mod report;
 mod screen;
+pub mod spin_look;
 pub mod strategies;
 pub mod thin;
 pub mod union;

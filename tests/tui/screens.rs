@@ -513,3 +513,57 @@ fn free_space_shows_under_a_day_and_warns_under_an_hour() {
         insta::assert_snapshot!(snap, screen);
     }
 }
+
+/// After 30 s of warm-up the screen said "over the last minute": it says the span its drift and
+/// its trace were taken over, and "the last minute" once they span one.
+#[test]
+fn warmup_says_the_span_its_drift_is_taken_over() {
+    let mut app = new_app();
+    samples(&mut app, still(0.0, 30.0, 3000.0, 0.5), 0.0);
+    tick(&mut app, 0.05);
+    let screen = draw(&app, 80, 24);
+    assert!(!screen.contains("minute"), "after 30 s:\n{screen}");
+    assert_eq!(
+        screen.matches("over the last 29 s").count(),
+        2,
+        "the drift and the trace, over the 29 whole seconds in:\n{screen}"
+    );
+    samples(&mut app, still(30.0, 40.0, 3000.0, 0.5), 1.0);
+    tick(&mut app, 1.05);
+    let screen = draw(&app, 80, 24);
+    assert_eq!(
+        screen.matches("over the last minute").count(),
+        2,
+        "{screen}"
+    );
+}
+
+/// The setup screen's "Duration   about 4:47" said neither of what (the walk, not the
+/// session) nor in what (4:47 reads as hours and minutes as well): it names the walk's time in
+/// minutes and seconds, the strips' share and the rest (turns, steps between strips).
+#[test]
+fn setup_says_the_walk_time_in_words_at_80x24() {
+    let profile = shipped("mag649").unwrap();
+    let mut cfg = Config::new(profile, std::path::PathBuf::from("/data"), adapters());
+    cfg.calibration = Some(identity_calibration());
+    let (rec, _log) = MemoryRecorder::new();
+    let mut app = App::new(cfg, Box::new(rec));
+    samples(&mut app, still(0.0, 2.0, 3000.0, 0.0), 0.0);
+    ch(&mut app, 's', 0.1);
+    key(&mut app, KeyCode::Right, 0.2);
+    key(&mut app, KeyCode::Right, 0.3);
+    key(&mut app, KeyCode::Down, 0.4);
+    key(&mut app, KeyCode::Right, 0.5);
+    // 12 strips of 20 m at 1 m/s: 240 s on the strips; 11 gaps of two 1.5 s turns and a
+    // 1.25 m step: 46.75 s between them; 286.75 s in all.
+    let screen = draw(&app, 80, 24);
+    let line = screen
+        .lines()
+        .find(|l| l.contains("Walk time"))
+        .unwrap_or_else(|| panic!("no walk time:\n{screen}"));
+    assert!(
+        line.contains("about 4 min 47 s: 4 min on the strips, 47 s between them"),
+        "{line}"
+    );
+    assert!(!screen.contains("Duration"), "{screen}");
+}
