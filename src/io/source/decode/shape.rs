@@ -174,15 +174,25 @@ impl LineShape {
                     plural(got)
                 ));
             }
-            if want == 0
-                && let Some((p, p_digits)) = f.prev
-                && s.int_digits + 2 <= p_digits
+            // A byte lost inside the integer part (or the sign) keeps the decimals: the value
+            // jumps far beyond the stream's steps with fewer digits (or the other sign). A count
+            // must lose two digits, one being common enough between counts.
+            let lost = if want == 0 { 2 } else { 1 };
+            if let Some((p, p_digits)) = f.prev
+                && (s.int_digits + lost <= p_digits || (v < 0.0) != (p < 0.0))
                 && (v - p).abs() > JUMP_FACTOR * f.max_step
             {
+                let what = if (v < 0.0) != (p < 0.0) {
+                    "the other sign than the line before".to_string()
+                } else {
+                    format!(
+                        "{} digits where the line before had {p_digits}",
+                        s.int_digits
+                    )
+                };
                 return Some(format!(
-                    "torn line: field {} has {} digits where the line before had {p_digits} (a jump of {} where steps are up to {})",
+                    "torn line: field {} has {what} (a jump of {} where steps are up to {})",
                     name(count, i),
-                    s.int_digits,
                     (v - p).abs(),
                     f.max_step
                 ));

@@ -486,3 +486,39 @@ fn a_sensor_that_prints_anew_costs_a_few_lines_not_the_rest() {
             .contains("field z has 1 decimal where this sensor's lines have 3")
     );
 }
+
+/// A UART overrun drops a byte anywhere, not only at the end: `-24567.123` standing as
+/// `-2567.123` (an integer digit lost) or `24567.123` (the sign lost) keeps its decimals and
+/// parsed as a sample 22,000 or 49,000 nT off. Seen with `record --source file:`. A field that
+/// crosses 10000 (`10000.100` to `9999.900`) or zero step by step is no tear.
+#[test]
+fn a_byte_lost_inside_a_decimal_field_is_a_reject_and_a_slow_crossing_is_not() {
+    let mut text = String::new();
+    let mut sent = 0;
+    for k in 0..600 {
+        let x = 10_050.0 - 0.2 * k as f64; // through 10000 at k = 250..
+        let y = 0.5 - 0.002 * k as f64; // through zero at k = 250
+        let z = -24_567.123 + 0.01 * (k % 7) as f64;
+        let line = format!("{:.2},{x:.3},{y:.3},{z:.3}", k as f64 * 0.01);
+        let line = match k {
+            400 => line.replacen(",-2456", ",-256", 1),
+            410 => line.replacen(",-2456", ",2456", 1),
+            _ => {
+                sent += 1;
+                line
+            }
+        };
+        text.push_str(&line);
+        text.push('\n');
+    }
+    let mut d = LineDecoder::new(1.0, None, None, 0.0);
+    let out = decode_to_end(&[text.as_bytes()], &mut d);
+    let kept = rejected(&mut d);
+    assert_eq!(out.len(), sent, "{kept:?}");
+    assert_eq!(kept.len(), 2, "{kept:?}");
+    assert!(
+        kept.iter()
+            .all(|(r, _)| r.starts_with("torn line: field z")),
+        "{kept:?}"
+    );
+}
