@@ -119,16 +119,35 @@ impl Listener {
         }
     }
 
-    /// Takes events until `done` says so; a hang guard (not a timing assertion) stops a broken run.
-    fn until(&mut self, what: &str, mut done: impl FnMut(&SourceEvent, &[Sample]) -> bool) {
+    /// Takes events until `done` says so; a hang guard (not a timing assertion) stops a broken
+    /// run. The guard is on the whole wait, not on each event: the source sends its status
+    /// every second, so a guard per event never fired and a wait for a line the decoder had
+    /// made a reject (a sentinel taken for a torn line) ran for ever.
+    fn until(&mut self, what: &str, done: impl FnMut(&SourceEvent, &[Sample]) -> bool) {
+        if let Err(e) = self.try_until(what, done) {
+            panic!("{e}");
+        }
+    }
+
+    /// [`Listener::until`], saying what went wrong instead of panicking.
+    fn try_until(
+        &mut self,
+        what: &str,
+        mut done: impl FnMut(&SourceEvent, &[Sample]) -> bool,
+    ) -> Result<(), String> {
+        let deadline = tokio::time::Instant::now() + WAIT_AT_MOST;
         loop {
             let event = self
                 .rt
-                .block_on(async {
-                    tokio::time::timeout(Duration::from_secs(30), self.rx.recv()).await
-                })
-                .unwrap_or_else(|_| panic!("no event while waiting for {what}"))
-                .unwrap_or_else(|| panic!("source closed while waiting for {what}"));
+                .block_on(async { tokio::time::timeout_at(deadline, self.rx.recv()).await })
+                .map_err(|_| {
+                    format!(
+                        "not seen in {} s: {what} ({} samples so far)",
+                        WAIT_AT_MOST.as_secs(),
+                        self.samples.len()
+                    )
+                })?
+                .ok_or_else(|| format!("source closed while waiting for {what}"))?;
             match &event {
                 SourceEvent::Samples(batch) => self.samples.extend_from_slice(batch),
                 SourceEvent::Lost(reason) => self.lost.push(reason.clone()),
@@ -136,11 +155,14 @@ impl Listener {
                 _ => {}
             }
             if done(&event, &self.samples) {
-                return;
+                return Ok(());
             }
         }
     }
 }
+
+/// The longest a test waits for what it expects (its lines take a few seconds to send).
+const WAIT_AT_MOST: Duration = Duration::from_secs(30);
 
 fn has_sentinel(samples: &[Sample], v: f64) -> bool {
     samples.iter().rev().take(4096).any(|s| s.raw == [v; 3])
@@ -369,8 +391,12 @@ fn lines_waiting_in_the_port_at_the_open_are_kept_and_none_is_timed_before_it() 
         .collect();
     sent.push("7.000,7.000,7.000\n".into());
     pty::send_paced(&mut master, &sent, 300.0, 100.0);
-    l.until("the sentinel", |_, s| has_sentinel(s, 7.0));
+    let seen = l.try_until("the sentinel", |_, s| has_sentinel(s, 7.0));
     let stats = handle.join();
+    if let Err(e) = seen {
+        let kept = kept.0.lock().unwrap();
+        panic!("{e}; the last line kept: {:?}", kept.last());
+    }
     drop(master);
     drop(slave);
     let first_t = l.samples.first().map(|s| s.t);
