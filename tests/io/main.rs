@@ -13,3 +13,4 @@ mod readers;
 mod serial;
 mod session_text;
 mod sources;
+mod torn;

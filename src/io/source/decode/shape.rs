@@ -175,21 +175,14 @@ impl LineShape {
                 ));
             }
             // A byte lost inside the integer part (or the sign) keeps the decimals: the value
-            // jumps far beyond the stream's steps with fewer digits (or the other sign). A count
-            // must lose two digits, one being common enough between counts.
+            // jumps far beyond the stream's steps, to what the sent value (near the line
+            // before's) reads with a digit or its sign gone. A count must lose two digits, one
+            // being common enough between counts.
             let lost = if want == 0 { 2 } else { 1 };
             if let Some((p, p_digits)) = f.prev
-                && (s.int_digits + lost <= p_digits || (v < 0.0) != (p < 0.0))
                 && (v - p).abs() > JUMP_FACTOR * f.max_step
+                && let Some(what) = lost_inside(v, s.int_digits, p, p_digits, f.max_step, lost)
             {
-                let what = if (v < 0.0) != (p < 0.0) {
-                    "the other sign than the line before".to_string()
-                } else {
-                    format!(
-                        "{} digits where the line before had {p_digits}",
-                        s.int_digits
-                    )
-                };
                 return Some(format!(
                     "torn line: field {} has {what} (a jump of {} where steps are up to {})",
                     name(count, i),
@@ -211,4 +204,44 @@ fn fixed_decimals(seen: &[u32; MAX_DECIMALS + 2]) -> Option<u8> {
         .max_by_key(|&(d, &n)| (n, d))?;
     let more: u32 = seen[mode + 1..].iter().sum();
     (more == 0 && most + LEARN_SLACK >= LEARN_LINES).then_some(mode as u8)
+}
+
+/// What a byte lost inside the integer part or the sign of a value sent near `p` (within the
+/// steps seen, `step`) left as `v` (its decimals kept): `Some(what)` when `v` reads as such a
+/// value with its sign gone, or with `lost` or more of its integer digits gone (the digits
+/// left in order); `None` when no such value reads as `v` (a jump to digits the sent value
+/// cannot have held, as `7.000` after `5599.000`, is no tear).
+fn lost_inside(v: f64, digits: u8, p: f64, p_digits: u8, step: f64, lost: u8) -> Option<String> {
+    // Rounding of the values' last digits: within this, two values are one.
+    let slack = step + 1e-9 * p.abs().max(1.0);
+    if p < 0.0 && v >= 0.0 && (v + p).abs() <= slack {
+        return Some("the other sign than the line before".into());
+    }
+    if (v < 0.0) != (p < 0.0) || u16::from(digits) + u16::from(lost) > u16::from(p_digits) {
+        return None;
+    }
+    // The sent value is `whole + frac`: the decimals are `v`'s, the integer part any near `p`.
+    let (a, b) = (v.abs(), p.abs());
+    let frac = a.fract();
+    let low = (b - slack - frac).ceil().max(0.0);
+    let high = (b + slack - frac).floor();
+    if !(high >= low) {
+        return None;
+    }
+    let kept = format!("{}", a.trunc() as u64);
+    // A jump beyond the steps with more candidates than this is taken as a tear (a stream this
+    // coarse is rare, and a sign or digit count already departs).
+    const MAX_CANDIDATES: f64 = 4096.0;
+    let could = high - low >= MAX_CANDIDATES
+        || (low as u64..=high as u64).any(|whole| {
+            let sent = format!("{whole}");
+            sent.len() > kept.len() && is_subsequence(kept.as_bytes(), sent.as_bytes())
+        });
+    could.then(|| format!("{digits} digits where the line before had {p_digits}"))
+}
+
+/// `short` is `long` with some bytes left out, the rest in order.
+fn is_subsequence(short: &[u8], long: &[u8]) -> bool {
+    let mut rest = long.iter();
+    short.iter().all(|c| rest.any(|l| l == c))
 }
