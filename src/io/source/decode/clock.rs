@@ -52,6 +52,13 @@ impl LineDecoder {
         self.release_stamped(out);
     }
 
+    /// Gives the arrival clock the lines of the latest read put in `unstamped`.
+    pub(super) fn clock_pending(&mut self, out: &mut Vec<Sample>) {
+        if let Some((arrival_s, lines)) = self.clock_group.take() {
+            self.stamp_from_arrival(arrival_s, lines, out);
+        }
+    }
+
     /// Moves the samples that have their time into `out`.
     fn release_stamped(&mut self, out: &mut Vec<Sample>) {
         if self.times.is_empty() {
@@ -68,6 +75,15 @@ impl LineDecoder {
     /// Nothing arrived in a read (at `now_s`): samples held for the first rate are not held
     /// without end when the stream pauses.
     pub fn idle(&mut self, now_s: f64, out: &mut Vec<Sample>) {
+        // Lines held for the shape are not held without end either.
+        if self
+            .early
+            .last()
+            .is_some_and(|e| now_s - e.arrival_s() >= crate::io::source::arrival::GAP_S)
+        {
+            self.settle_early(out);
+            self.clock_pending(out);
+        }
         if self.unstamped.is_empty() {
             return;
         }
@@ -79,6 +95,7 @@ impl LineDecoder {
 
     /// Stamps every sample still waiting for the arrival clock, with what is known now.
     pub(super) fn flush_arrival(&mut self, out: &mut Vec<Sample>) {
+        self.clock_pending(out);
         if self.unstamped.is_empty() {
             return;
         }

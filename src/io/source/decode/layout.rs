@@ -1,6 +1,7 @@
 //! The layout of each line (`t,x,y,z` or `x,y,z`), judged against the header or the lines
 //! around it (see the parent module's notes), and the taking of a line of the layout.
 
+use super::shape::Verdict;
 use super::{LineDecoder, MAX_LINE_BYTES, SkipReason};
 use crate::io::line::{LineError, ParsedLine, parse_line};
 use crate::sample::Sample;
@@ -34,7 +35,9 @@ impl LineDecoder {
             Err(LineError::Blank) => {}
             Err(LineError::Header { fields }) => {
                 self.learned_fields = Some(fields);
-                // A header says a logger (re)started: its lines may be printed anew.
+                // A header says a logger (re)started: its lines may be printed anew. Those
+                // held for the shape before it are judged by what they showed.
+                self.settle_early(out);
                 self.shape = super::shape::LineShape::default();
                 if let Some(held) = self.held.take() {
                     self.settle_held(held, fields, "the header after it", out);
@@ -173,23 +176,84 @@ impl LineDecoder {
             .zip(&mut fields)
             .map(|(v, f)| *f = v)
             .count();
-        if let Some(reason) = self.shape.judge(line, &fields[..n]) {
-            // Cut short, as a line with a field missing is.
-            self.counts.partial += 1;
-            self.reject(line, arrival_s, reason);
+        if n != self.shape.fields() {
+            // The shape of another layout is learned afresh: the lines held for this one first.
+            self.settle_early(out);
+        }
+        match self.shape.judge(line, &fields[..n]) {
+            Verdict::Sample => self.take_sample(parsed.t, raw, arrival_s, out),
+            Verdict::Torn(reason) => self.reject_torn(line, arrival_s, reason),
+            Verdict::Learning => {
+                self.early.push(Early {
+                    t: parsed.t,
+                    raw,
+                    fields,
+                    n,
+                    line: line.to_vec(),
+                    arrival_s,
+                });
+                if self.shape.learned_enough() {
+                    self.settle_early(out);
+                }
+            }
+        }
+    }
+
+    /// The lines held while the stream's shape is learned are judged by what is learned now
+    /// (the shape is learned, the stream paused or ended, a new layout or header came): each
+    /// is a sample or a torn line's reject, in order, at its own arrival. The rejects come
+    /// after those of other lines that came meanwhile.
+    pub(super) fn settle_early(&mut self, out: &mut Vec<Sample>) {
+        if self.early.is_empty() {
             return;
         }
-        self.untimed |= parsed.t.is_none();
-        if parsed.t.is_none() && self.arrival.is_some() {
-            // Timed when the read it came in is complete.
+        let early = std::mem::take(&mut self.early);
+        let lines: Vec<(&[u8], &[f64])> = early
+            .iter()
+            .map(|e| (&e.line[..], &e.fields[..e.n]))
+            .collect();
+        let verdicts = self.shape.settle(&lines);
+        for (e, verdict) in early.into_iter().zip(verdicts) {
+            match verdict {
+                Some(reason) => self.reject_torn(&e.line, e.arrival_s, reason),
+                None => self.take_sample(e.t, e.raw, e.arrival_s, out),
+            }
+        }
+    }
+
+    /// A line torn inside a field: cut short, as a line with a field missing is.
+    fn reject_torn(&mut self, line: &[u8], arrival_s: f64, reason: String) {
+        self.counts.partial += 1;
+        self.reject(line, arrival_s, reason);
+    }
+
+    /// A line judged a sample: stamped (`t`, else by the rate, the arrival clock or its
+    /// arrival) into `out`, or held for the arrival clock.
+    fn take_sample(
+        &mut self,
+        t: Option<f64>,
+        raw: [f64; 3],
+        arrival_s: f64,
+        out: &mut Vec<Sample>,
+    ) {
+        self.untimed |= t.is_none();
+        if t.is_none() && self.arrival.is_some() {
+            // Timed with the other lines that arrived with it, in one read.
             self.unstamped.push(Sample { t: f64::NAN, raw });
+            match &mut self.clock_group {
+                Some((a, lines)) if *a == arrival_s => *lines += 1,
+                _ => {
+                    self.clock_pending(out);
+                    self.clock_group = Some((arrival_s, 1));
+                }
+            }
             return;
         }
-        if parsed.t.is_some() {
+        if t.is_some() {
             // Lines without time before this one keep their place.
             self.flush_arrival(out);
         }
-        let t = match (parsed.t, self.rate_hz) {
+        let t = match (t, self.rate_hz) {
             (Some(t), _) => t,
             (None, Some(rate)) => {
                 let t = self.time_offset_s + self.stamped as f64 / rate;
@@ -199,5 +263,24 @@ impl LineDecoder {
             (None, None) => self.time_offset_s + arrival_s,
         };
         out.push(Sample { t, raw });
+    }
+}
+
+/// A line of the stream's layout held while the stream's shape is learned.
+#[derive(Clone, Debug)]
+pub(super) struct Early {
+    t: Option<f64>,
+    /// In nT.
+    raw: [f64; 3],
+    /// The line's numbers as the shape judges them (the time first, if any).
+    fields: [f64; 4],
+    n: usize,
+    line: Vec<u8>,
+    arrival_s: f64,
+}
+
+impl Early {
+    pub(super) fn arrival_s(&self) -> f64 {
+        self.arrival_s
     }
 }

@@ -93,6 +93,11 @@ pub struct LineDecoder {
     /// The shape of the stream's lines (decimals, digits), learned from its first good lines:
     /// a line torn inside a field departs from it.
     shape: shape::LineShape,
+    /// Lines held while the shape is learned (at most [`shape::LEARN_LINES`]), to be judged
+    /// by it.
+    early: Vec<layout::Early>,
+    /// Lines of one read (its arrival) put in `unstamped`, not yet given to the arrival clock.
+    clock_group: Option<(f64, usize)>,
     counts: LineCounts,
     /// Lines that are no sample, not yet taken by [`LineDecoder::take_rejected`].
     rejected: Vec<RejectedLine>,
@@ -164,6 +169,8 @@ impl LineDecoder {
             held: None,
             begun: false,
             shape: shape::LineShape::default(),
+            early: Vec::new(),
+            clock_group: None,
             counts: LineCounts::default(),
             rejected: Vec::new(),
         }
@@ -181,12 +188,8 @@ impl LineDecoder {
     /// Decodes a chunk of the stream; `arrival_s` (seconds since the source started) stamps
     /// lines without time when there is no rate. Good samples are appended to `out`.
     pub fn push(&mut self, bytes: &[u8], arrival_s: f64, out: &mut Vec<Sample>) {
-        let waiting = self.unstamped.len();
         self.push_lines(bytes, arrival_s, out);
-        let arrived = self.unstamped.len().saturating_sub(waiting);
-        if arrived > 0 {
-            self.stamp_from_arrival(arrival_s, arrived, out);
-        }
+        self.clock_pending(out);
     }
 
     fn push_lines(&mut self, mut bytes: &[u8], arrival_s: f64, out: &mut Vec<Sample>) {
@@ -247,12 +250,8 @@ impl LineDecoder {
     /// held line is judged alone: taken when nothing was known of the layout, rejected when it
     /// differs from the lines before it. Its sample, if any, goes to `out`.
     pub fn end_of_stream(&mut self, arrival_s: f64, out: &mut Vec<Sample>) {
-        let waiting = self.unstamped.len();
         self.judge_rest(arrival_s, out);
-        let arrived = self.unstamped.len().saturating_sub(waiting);
-        if arrived > 0 {
-            self.stamp_from_arrival(arrival_s, arrived, out);
-        }
+        self.settle_early(out);
         self.flush_arrival(out);
     }
 

@@ -19,7 +19,12 @@
 //! the first lines and is not judged: one value in ten ends in a zero, so about 26 of 256 lines
 //! have fewer decimals, and fewer than the slack's 8 come about once in a million streams. The
 //! departures cannot be used to find such a writer later: a bad link tears as many lines.
-//! What the rule does not see: a line torn among the first [`LEARN_LINES`] (taken, as before).
+//! The lines the shape is learned from are judged too: the decoder holds them back (a quarter
+//! of a second at the sensors' 1–3 kHz) and, once the shape is learned, they are judged by it
+//! in order ([`LineShape::settle`]), against steps that the torn ones among them cannot
+//! inflate. A stream that pauses or ends sooner has them judged by what it showed, if it
+//! showed at least [`LEARN_MIN`] lines; what the rule does not see: a line torn among the
+//! first lines of a stream that pauses or ends before [`LEARN_MIN`] (taken, as before).
 //! A sensor that starts to print its lines otherwise (fewer decimals from now on, a count that
 //! moved to another range) departs on every line: after [`CHANGED_AFTER`] in a row (kept as
 //! rejects) its shape is learned again.
@@ -28,6 +33,10 @@ use crate::io::line::{FieldShape, MAX_FIELDS, field_shapes};
 
 /// Good lines the shape is learned from before any line is judged by it.
 pub(super) const LEARN_LINES: u32 = 256;
+/// Fewest lines a stream that pauses or ends while the shape is learned must have shown for
+/// its lines to be judged by what they showed (with a slack in proportion): fewer do not tell
+/// a writer of the shortest round trip (one line in ten with a decimal fewer) from a fixed one.
+pub(super) const LEARN_MIN: u32 = LEARN_LINES / 2;
 /// Lines among those that may depart from a field's decimals (torn ones) for it to be judged.
 pub(super) const LEARN_SLACK: u32 = 8;
 /// A whole-number field is torn when its value jumps by more than this many times the largest
@@ -61,9 +70,22 @@ pub(super) struct LineShape {
     /// Field count of the layout learned (a new layout is learned afresh).
     fields: usize,
     learned: u32,
+    /// The shape is learned and judges each line as it comes.
+    judging: bool,
     /// Torn lines in a row.
     streak: u32,
     per_field: [Field; MAX_FIELDS],
+}
+
+/// What a line that parsed is, by the stream's shape.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) enum Verdict {
+    /// A sample.
+    Sample,
+    /// Torn, for this reason.
+    Torn(String),
+    /// Learned from, not yet judged: the caller holds it until [`LineShape::settle`].
+    Learning,
 }
 
 /// The names of the fields of a line of `count` fields.
@@ -77,13 +99,24 @@ fn name(count: usize, i: usize) -> &'static str {
 }
 
 impl LineShape {
+    /// Fields of the lines whose shape is learned (or being learned); a line of another count
+    /// starts it afresh, so lines held for the old one are settled first.
+    pub(super) fn fields(&self) -> usize {
+        self.fields
+    }
+
+    /// Enough lines are learned to judge those held ([`LineShape::settle`]).
+    pub(super) fn learned_enough(&self) -> bool {
+        self.learned >= LEARN_LINES && !self.judging
+    }
+
     /// Judges a line that parsed (`values`: its fields' numbers in order, the time first when it
-    /// has one): `Some(reason)` when it is torn; else it is learned from.
-    pub(super) fn judge(&mut self, line: &[u8], values: &[f64]) -> Option<String> {
+    /// has one). While the shape is learned, the line is learned from and held by the caller.
+    pub(super) fn judge(&mut self, line: &[u8], values: &[f64]) -> Verdict {
         let mut shapes = [FieldShape::default(); MAX_FIELDS];
         let count = field_shapes(line, &mut shapes);
         if count != values.len() || count == 0 {
-            return None;
+            return Verdict::Sample;
         }
         if count != self.fields {
             *self = LineShape {
@@ -92,14 +125,14 @@ impl LineShape {
             };
         }
         let shapes = &shapes[..count];
-        if self.learned < LEARN_LINES {
+        if !self.judging {
             self.learn(shapes, values);
-            return None;
+            return Verdict::Learning;
         }
         if let Some(reason) = self.torn(shapes, values) {
             self.streak += 1;
             if self.streak < CHANGED_AFTER {
-                return Some(reason);
+                return Verdict::Torn(reason);
             }
             // Lines in a row depart alike: not tears (they come alone, between whole lines) but
             // a sensor that prints anew (a setting, a range changed). Learned afresh.
@@ -108,11 +141,78 @@ impl LineShape {
                 ..LineShape::default()
             };
             self.learn(shapes, values);
-            return None;
+            return Verdict::Learning;
         }
         self.streak = 0;
         self.follow(shapes, values);
-        None
+        Verdict::Sample
+    }
+
+    /// Judges the lines held while the shape was learned (`lines`: each line and its values,
+    /// in order): a reason for each torn one. Called once [`LineShape::learned_enough`], or
+    /// sooner when the stream pauses or ends: with fewer than [`LEARN_MIN`] lines learned,
+    /// none is judged (and the learning goes on). The steps they are judged against are the
+    /// largest between them but for as many as the torn ones among them can make (a torn
+    /// line jumps there and back), so those do not hide themselves.
+    pub(super) fn settle(&mut self, lines: &[(&[u8], &[f64])]) -> Vec<Option<String>> {
+        if self.judging || self.learned < LEARN_MIN {
+            return vec![None; lines.len()];
+        }
+        let slack = LEARN_SLACK * self.learned / LEARN_LINES;
+        for f in &mut self.per_field[..self.fields] {
+            f.decimals = fixed_decimals(&f.seen, self.learned, slack);
+        }
+        self.judging = true;
+        let mut shaped = Vec::with_capacity(lines.len());
+        for &(line, values) in lines {
+            let mut shapes = [FieldShape::default(); MAX_FIELDS];
+            let count = field_shapes(line, &mut shapes);
+            // Lines the shape did not learn from (another count) are no business of it.
+            shaped
+                .push((count == self.fields && values.len() == count).then_some((shapes, values)));
+        }
+        for (i, f) in self.per_field[..self.fields].iter_mut().enumerate() {
+            let mut steps: Vec<f64> = shaped
+                .iter()
+                .flatten()
+                .map(|(_, v)| v[i])
+                .collect::<Vec<_>>()
+                .windows(2)
+                .map(|w| (w[1] - w[0]).abs())
+                .filter(|d| d.is_finite())
+                .collect();
+            steps.sort_by(|a, b| b.total_cmp(a));
+            f.max_step = steps
+                .get((2 * slack) as usize)
+                .or(steps.last())
+                .copied()
+                .unwrap_or(0.0);
+            f.prev = None;
+        }
+        let mut verdicts = Vec::with_capacity(lines.len());
+        let mut taken_any = false;
+        for k in 0..shaped.len() {
+            let Some((shapes, values)) = shaped[k] else {
+                verdicts.push(None);
+                continue;
+            };
+            let shapes = &shapes[..self.fields];
+            if !taken_any {
+                // Before any line is taken, the next line stands for the line before: a tear
+                // only loses digits, so a whole line is not read as torn against a torn one.
+                let next = shaped[k + 1..].iter().flatten().next();
+                for (i, f) in self.per_field[..self.fields].iter_mut().enumerate() {
+                    f.prev = next.map(|(s, v)| (v[i], s[i].int_digits));
+                }
+            }
+            let reason = self.torn(shapes, values);
+            if reason.is_none() {
+                taken_any = true;
+                self.follow(shapes, values);
+            }
+            verdicts.push(reason);
+        }
+        verdicts
     }
 
     fn learn(&mut self, shapes: &[FieldShape], values: &[f64]) {
@@ -124,11 +224,6 @@ impl LineShape {
         }
         self.learned += 1;
         self.step(shapes, values);
-        if self.learned == LEARN_LINES {
-            for f in &mut self.per_field {
-                f.decimals = fixed_decimals(&f.seen);
-            }
-        }
     }
 
     /// Notes the line's values as the line before the next one, and the steps.
@@ -195,15 +290,15 @@ impl LineShape {
     }
 }
 
-/// The decimals of a field's learned lines, if all but [`LEARN_SLACK`] had the same number and
-/// none had more (a torn field only loses digits).
-fn fixed_decimals(seen: &[u32; MAX_DECIMALS + 2]) -> Option<u8> {
+/// The decimals of a field's `learned` lines, if all but `slack` had the same number and none
+/// had more (a torn field only loses digits).
+fn fixed_decimals(seen: &[u32; MAX_DECIMALS + 2], learned: u32, slack: u32) -> Option<u8> {
     let (mode, &most) = seen[..=MAX_DECIMALS]
         .iter()
         .enumerate()
         .max_by_key(|&(d, &n)| (n, d))?;
     let more: u32 = seen[mode + 1..].iter().sum();
-    (more == 0 && most + LEARN_SLACK >= LEARN_LINES).then_some(mode as u8)
+    (more == 0 && most + slack >= learned).then_some(mode as u8)
 }
 
 /// What a byte lost inside the integer part or the sign of a value sent near `p` (within the

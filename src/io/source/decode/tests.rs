@@ -28,7 +28,7 @@ fn rejected(d: &mut LineDecoder) -> Vec<(String, String)> {
 #[test]
 fn lines_split_anywhere_are_joined() {
     let mut d = LineDecoder::new(1.0, None, Some(10.0), 0.0);
-    let out = decode(&[b"1.25,2", b".5,3\n4,5", b",6\n7,8,9", b"\n"], &mut d);
+    let out = decode_to_end(&[b"1.25,2", b".5,3\n4,5", b",6\n7,8,9", b"\n"], &mut d);
     let raw: Vec<_> = out.iter().map(|s| s.raw).collect();
     assert_eq!(
         raw,
@@ -87,6 +87,7 @@ fn volts_are_scaled_by_the_profile() {
     let mut out = Vec::new();
     // 50 mV/uT: 2.25 V is 45 uT; 10 V is 200 uT, the range.
     d.push(b"0,2.25,-0.5,0.05\n1,10,0,0\n", 0.0, &mut out);
+    d.end_of_stream(0.0, &mut out);
     assert_eq!(out.len(), 1);
     assert_eq!(out[0].raw, [45_000.0, -10_000.0, 1_000.0]);
     assert_eq!(d.counts().saturated, 1);
@@ -117,7 +118,7 @@ fn fragment_after_open_is_skipped_and_clock_jumps_the_gap() {
     assert_eq!(kept[0].1, "45.6,7,8");
     assert!(kept[0].0.starts_with("fragment"), "{kept:?}");
     d.resync_clock(2.0);
-    let out = decode(&[b"1,2,3\n"], &mut d);
+    let out = decode_to_end(&[b"1,2,3\n"], &mut d);
     assert_eq!(out[0].t, 5.0 + 2.0);
 }
 
@@ -253,11 +254,14 @@ t,x,y,z
 #[test]
 fn after_a_reconnect_a_line_of_the_known_layout_is_taken_at_once() {
     let mut d = LineDecoder::new(1.0, None, None, 0.0);
-    let mut out = decode(&[b"0,1,2,3\n0.1,1,2,3\n0.2,1"], &mut d);
+    // Enough lines for the stream's shape to be learned: only the layout could hold the next.
+    let mut text = good_lines(300, true);
+    text.push_str("0.2,1");
+    let mut out = decode(&[text.as_bytes()], &mut d);
     d.end_of_stream(0.0, &mut out);
-    assert_eq!(out.len(), 2);
-    d.push(b"0.3,1,2,3\n", 0.0, &mut out);
-    assert_eq!(out.len(), 3, "held although it agrees with the stream");
+    assert_eq!(out.len(), 300);
+    d.push(b"3.1,20300,-3000,40000\n", 0.0, &mut out);
+    assert_eq!(out.len(), 301, "held although it agrees with the stream");
     assert_eq!(rejected(&mut d)[0].1, "0.2,1");
 }
 
@@ -409,23 +413,94 @@ fn a_writer_that_looked_fixed_at_first_is_not_judged() {
     assert_eq!((out.len(), rejected(&mut d).len()), (5000, 0));
 }
 
-/// A few lines torn while the shape is learned do not hide it: the later ones are caught.
+/// A few lines torn while the shape is learned do not hide it: the later ones are caught, and
+/// so are they (held until the shape is learned, then judged by it).
 #[test]
 fn lines_torn_while_the_shape_is_learned_do_not_hide_it() {
     let mut text = String::new();
     for k in 0..1000 {
         let z = format!("{:.3}", -24_567.123 + k as f64 * 0.25);
-        let torn = [40, 90, 200, 600, 900].contains(&k);
+        let torn = [0, 40, 90, 200, 600, 900].contains(&k);
         let z = if torn { &z[..3] } else { &z[..] };
         text.push_str(&format!("20123.456,-3456.789,{z}\n"));
     }
     let mut d = LineDecoder::new(1.0, None, Some(100.0), 0.0);
     let out = decode_to_end(&[text.as_bytes()], &mut d);
     let kept = rejected(&mut d);
-    assert_eq!(out.len(), 998, "three taken while learning, two rejected");
-    assert_eq!(kept.len(), 2);
+    assert_eq!(out.len(), 994, "{kept:?}");
+    assert_eq!(kept.len(), 6);
     assert!(kept.iter().all(|(r, l)| l.ends_with(",-24")
         && r == "torn line: field z has 0 decimals where this sensor's lines have 3"));
+    assert_eq!(d.counts().partial, 6);
+    assert_eq!(
+        (out[0].t, out[993].t),
+        (0.0, 9.93),
+        "stamped in order, none left out"
+    );
+}
+
+/// A byte lost inside the integer part or the sign among a stream's first lines (its very
+/// first included), seen before its steps are known: judged once they are, as later ones.
+/// A stream that ends before 256 lines has its lines judged by what it showed.
+#[test]
+fn a_byte_lost_inside_a_field_among_the_first_lines_is_a_reject() {
+    for (n, chunk) in [(600, 7), (600, 4096), (150, 100)] {
+        let mut text = String::new();
+        let mut sent = Vec::new();
+        for k in 0..n {
+            let z = -24_567.123 + 0.01 * (k % 7) as f64;
+            let line = format!(
+                "{:.3},{:.3},{z:.3}",
+                20_123.4 - k as f64 * 0.5,
+                0.7 - 0.01 * k as f64
+            );
+            let line = match k {
+                0 => line.replacen(",-2456", ",-256", 1),
+                3 => line.replacen(",-2456", ",2456", 1),
+                60 => line.replacen("20", "2", 1),
+                _ => {
+                    sent.push(line.clone());
+                    line
+                }
+            };
+            text.push_str(&line);
+            text.push('\n');
+        }
+        let mut d = LineDecoder::new(1.0, None, Some(100.0), 0.0);
+        let chunks: Vec<&[u8]> = text.as_bytes().chunks(chunk).collect();
+        let out = decode_to_end(&chunks, &mut d);
+        let kept = rejected(&mut d);
+        assert_eq!(out.len(), sent.len(), "{n} lines: {kept:?}");
+        assert_eq!(kept.len(), 3, "{n} lines: {kept:?}");
+        assert!(
+            kept[0].0.starts_with("torn line: field z has 4 digits"),
+            "{kept:?}"
+        );
+        assert!(
+            kept[1]
+                .0
+                .starts_with("torn line: field z has the other sign"),
+            "{kept:?}"
+        );
+        assert!(
+            kept[2].0.starts_with("torn line: field x has 4 digits"),
+            "{kept:?}"
+        );
+    }
+}
+
+/// A live stream that pauses while its shape is learned: the lines held are not held without
+/// end; they come out (judged if enough came to judge by) when the pause is seen.
+#[test]
+fn lines_held_for_the_shape_come_out_when_the_stream_pauses() {
+    let mut d = LineDecoder::new(1.0, None, Some(10.0), 0.0);
+    let mut out = Vec::new();
+    d.push(good_lines(20, false).as_bytes(), 0.0, &mut out);
+    d.idle(0.1, &mut out);
+    assert_eq!(out.len(), 0, "held while the stream flows");
+    d.idle(1.0, &mut out);
+    assert_eq!(out.len(), 20, "out once it paused");
+    assert_eq!(out[19].t, 1.9);
 }
 
 /// A port opened with 3 lines and half a line waiting: the first (a fragment, most likely) and
