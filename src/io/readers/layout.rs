@@ -195,6 +195,24 @@ fn format_err(path: &str, reason: impl Into<String>) -> ReadError {
     }
 }
 
+/// A file without a content line: empty, or (a logger's notes, a recording that never
+/// began) comments only, counted: they were read, and none was a sample or a reject.
+fn nothing_to_read(bytes: &[u8], path: &str) -> ReadError {
+    let comments = lines_with_offsets(bytes)
+        .filter(|(_, l)| !l.trim_ascii().is_empty())
+        .count();
+    if comments == 0 {
+        return format_err(path, "the file is empty");
+    }
+    let s = if comments == 1 { "" } else { "s" };
+    format_err(
+        path,
+        format!(
+            "no rows: the file holds only comments ({comments} comment line{s} read; 0 samples, 0 rejects)"
+        ),
+    )
+}
+
 /// Lines of a buffer with their byte offsets, `\r\n` tolerated.
 fn lines_with_offsets(bytes: &[u8]) -> impl Iterator<Item = (usize, &[u8])> {
     let mut pos = 0;
@@ -411,7 +429,7 @@ pub(super) fn csv_layout(
     let (mut line_idx, (mut offset, mut first)) = lines_with_offsets(bytes)
         .enumerate()
         .find(|(_, (_, l))| is_content(l))
-        .ok_or_else(|| format_err(path, "the file is empty"))?;
+        .ok_or_else(|| nothing_to_read(bytes, path))?;
     let mut preamble_lines = 0;
     let mut preamble_rate_hz = None;
     if !is_numeric_row(first)

@@ -286,6 +286,23 @@ mod tests {
         }
     }
 
+    /// A file of comments only was "empty": its failure counted no line read. It names the
+    /// comment lines read (and that none was a sample or a reject).
+    #[test]
+    fn a_file_of_comments_only_counts_the_lines_read() {
+        for o in [ReadOptions::default(), columns(["a", "b", "c"])] {
+            let e = parse("# logger v2\n\n# probe 7\r\n  # end\n", "c.csv", &o)
+                .unwrap_err()
+                .to_string();
+            assert_eq!(
+                e,
+                "c.csv: no rows: the file holds only comments (3 comment lines read; 0 samples, 0 rejects)"
+            );
+        }
+        let e = parse("\n\n", "e.csv", &ReadOptions::default()).unwrap_err();
+        assert_eq!(e.to_string(), "e.csv: the file is empty");
+    }
+
     #[test]
     fn header_csv_with_extra_columns_and_marker() {
         let text = "t,x,y,z,temp,marker\n0,1,2,3,20,\n0.5,4,5,6,20,strip_start\n";
