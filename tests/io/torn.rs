@@ -21,7 +21,12 @@ fn decode(text: &str) -> (Vec<Sample>, Vec<RejectedLine>) {
 /// The reasons and lines of rejects, for a failure message.
 fn said(kept: &[RejectedLine]) -> Vec<(String, String)> {
     kept.iter()
-        .map(|r| (r.reason.clone(), String::from_utf8_lossy(&r.line).into_owned()))
+        .map(|r| {
+            (
+                r.reason.clone(),
+                String::from_utf8_lossy(&r.line).into_owned(),
+            )
+        })
         .collect()
 }
 
@@ -79,8 +84,19 @@ fn walk() -> impl Strategy<Value = Walk> {
 /// digit. A walk without such noise (a value drifting one decimal step in 45 lines) printed
 /// so is a writer no lines can tell apart from a fixed one that is then torn, so these walks
 /// get a noise of a few units of their last decimal.
-fn stream(walks: &[Walk; 3], n: usize, decimals: usize, timed: bool, shortest: bool, seed: u64) -> String {
-    let last_digit_noise = if shortest { 5.0 * 10f64.powi(-(decimals as i32)) } else { 0.0 };
+fn stream(
+    walks: &[Walk; 3],
+    n: usize,
+    decimals: usize,
+    timed: bool,
+    shortest: bool,
+    seed: u64,
+) -> String {
+    let last_digit_noise = if shortest {
+        5.0 * 10f64.powi(-(decimals as i32))
+    } else {
+        0.0
+    };
     let mut x = seed | 1;
     let mut uniform = move || {
         x ^= x << 13;
