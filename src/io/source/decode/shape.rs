@@ -320,7 +320,8 @@ fn lost_inside(v: f64, digits: u8, p: f64, p_digits: u8, step: f64, lost: u8) ->
     let frac = a.fract();
     let low = (b - slack - frac).ceil().max(0.0);
     let high = (b + slack - frac).floor();
-    if !(high >= low) {
+    // None also for a NaN bound (a value out of reach of the arithmetic).
+    if high.partial_cmp(&low).is_none_or(std::cmp::Ordering::is_lt) {
         return None;
     }
     let kept = format!("{}", a.trunc() as u64);
