@@ -80,6 +80,7 @@ impl LineDecoder {
             .early
             .last()
             .is_some_and(|e| now_s - e.arrival_s() >= crate::io::source::arrival::GAP_S)
+            || self.held_too_long(now_s)
         {
             self.settle_early(out);
             self.clock_pending(out);

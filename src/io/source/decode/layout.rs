@@ -192,7 +192,7 @@ impl LineDecoder {
                     line: line.to_vec(),
                     arrival_s,
                 });
-                if self.shape.learned_enough() {
+                if self.shape.learned_enough() || self.held_too_long(arrival_s) {
                     self.settle_early(out);
                 }
             }
@@ -219,6 +219,14 @@ impl LineDecoder {
                 None => self.take_sample(e.t, e.raw, e.arrival_s, out),
             }
         }
+    }
+
+    /// Whether the lines held for the shape have waited [`EARLY_HOLD_MAX_S`] by `now_s`: a slow
+    /// sensor (10 Hz: 256 lines are 25 s) is not kept off the screen while its shape is learned.
+    pub(super) fn held_too_long(&self, now_s: f64) -> bool {
+        self.early
+            .first()
+            .is_some_and(|e| now_s - e.arrival_s() >= EARLY_HOLD_MAX_S)
     }
 
     /// A line torn inside a field: cut short, as a line with a field missing is.
@@ -265,6 +273,10 @@ impl LineDecoder {
         out.push(Sample { t, raw });
     }
 }
+
+/// The longest a line is held for the stream's shape, s (its arrival to the settling): the
+/// lines held by then are judged if enough came (at 1–3 kHz they are), else taken as before.
+pub(super) const EARLY_HOLD_MAX_S: f64 = 1.0;
 
 /// A line of the stream's layout held while the stream's shape is learned.
 #[derive(Clone, Debug)]

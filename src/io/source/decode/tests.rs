@@ -503,6 +503,22 @@ fn lines_held_for_the_shape_come_out_when_the_stream_pauses() {
     assert_eq!(out[19].t, 1.9);
 }
 
+/// A 10 Hz sensor that never pauses: its first 256 lines would be 25 s off the screen while
+/// the shape is learned. They are held a second at most, then taken.
+#[test]
+fn a_slow_sensor_s_lines_are_held_a_second_at_most() {
+    let mut d = LineDecoder::new(1.0, None, Some(10.0), 0.0);
+    let mut out = Vec::new();
+    let lines = good_lines(30, false);
+    for (i, line) in lines.lines().enumerate() {
+        d.push(format!("{line}\n").as_bytes(), i as f64 * 0.1, &mut out);
+        if i == 5 {
+            assert_eq!(out.len(), 0, "held for the shape within the second");
+        }
+    }
+    assert!(out.len() >= 20, "{} of 30 lines out after 3 s", out.len());
+}
+
 /// A port opened with 3 lines and half a line waiting: the first (a fragment, most likely) and
 /// the two whole ones after it are kept, the half-sent one is a sample, however the bytes come.
 #[test]
