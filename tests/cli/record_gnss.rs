@@ -473,3 +473,38 @@ fn impossible_offsets_and_latencies_are_refused_naming_the_flag() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// Seen: a receiver's log of GGA alone (no RMC, so no date in it) replayed by `record
+/// --gnss file:LOG?realtime` got this computer's date in every row of `positions.csv`: a
+/// date the log never said, which the day checks then trusted. A replayed log's fix without a
+/// date of its own is written undated (the column empty), and the file reads back.
+#[test]
+fn an_undated_log_replayed_leaves_the_date_unknown() {
+    let tmp = tempfile::tempdir().unwrap();
+    let gga_only: String = nmea_epochs(40, 5.0, 36_000.0)
+        .iter()
+        .flat_map(|epoch| epoch.split_inclusive('\n'))
+        .filter(|s| s.get(3..6) == Some("GGA"))
+        .collect();
+    assert!(!gga_only.contains("RMC") && gga_only.contains("GGA"));
+    let log = tmp.path().join("gga.nmea");
+    std::fs::write(&log, &gga_only).unwrap();
+    let dir = tmp.path().join("s");
+    let spec = format!("file:{}?realtime", log.display());
+    let o = record("sim", "generic", &dir, &tmp.path().join("data"))
+        .args(["--gnss", &spec, "--duration", "2.5", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = std::fs::read_to_string(dir.join("positions.csv")).unwrap();
+    let data: Vec<&str> = rows.lines().skip(1).collect();
+    assert!(data.len() >= 5, "{rows}");
+    // The eleventh column, the date, is there and empty: unknown, not the computer's.
+    assert!(
+        data.iter()
+            .all(|r| r.split(',').count() == 11 && r.ends_with(',')),
+        "{rows}"
+    );
+    // Read back, every row.
+    assert_eq!(session_positions(&dir).len(), data.len());
+}

@@ -46,6 +46,10 @@ pub struct GnssRecorder {
     writer: PositionsWriter,
     rejects: RejectLog,
     meta: GnssMeta,
+    /// The receiver is a log replayed from a file: its fixes were taken some other day, so a
+    /// fix without a date of its own (a log of GGA alone) is written undated, never given
+    /// this computer's date.
+    replayed_log: bool,
 }
 
 impl GnssRecorder {
@@ -93,12 +97,14 @@ impl GnssRecorder {
             meta.frame_laid_on = Some(FRAME_OF_SIM.into());
         }
         meta.note_frame(source.frame());
+        let replayed_log = is_replayed_log(&meta.source);
         Ok(GnssRecorder {
             source,
             feed,
             writer,
             rejects,
             meta,
+            replayed_log,
         })
     }
 
@@ -142,9 +148,15 @@ impl GnssRecorder {
                         .source
                         .frame()
                         .map_or_else(|| UtmZone::of(f.lat_deg, f.lon_deg), |fr| fr.zone);
-                    // The receiver's date (an RMC's), else this computer's: a receiver of GGA
-                    // alone sends none, and undated rows cannot tell two days apart.
-                    let day = day.or_else(|| f.utc_s.and_then(computer_day_of_utc));
+                    // The receiver's date (an RMC's), else this computer's for a live receiver
+                    // (a fix arrives the moment it describes; a receiver of GGA alone sends
+                    // none, and undated rows cannot tell two days apart). A log replayed was
+                    // taken some other day: without its own date the row says none.
+                    let day = day.or_else(|| {
+                        (!self.replayed_log)
+                            .then(|| f.utc_s.and_then(computer_day_of_utc))
+                            .flatten()
+                    });
                     match self.writer.write(&f, zone, day) {
                         Ok(()) => self.meta.fixes += 1,
                         Err(e) => failure = failure.or(Some(e)),
@@ -183,6 +195,17 @@ impl GnssRecorder {
             (None, Ok(())) => Ok(self.meta.clone()),
         };
         (out, meta)
+    }
+}
+
+/// True when `spec` replays a log from a regular file (`file:LOG.nmea[?realtime]`), not a
+/// receiver's stream (a FIFO or a device named as a file).
+fn is_replayed_log(spec: &str) -> bool {
+    match crate::io::source::SourceSpec::parse(spec) {
+        Ok(crate::io::source::SourceSpec::File { path, .. }) => {
+            !crate::io::source::file::is_stream(&path)
+        }
+        _ => false,
     }
 }
 
