@@ -509,6 +509,23 @@ pub struct GnssTarget {
     pub sigma_y_m: Option<f64>,
 }
 
+/// How one strip was positioned, and why (`gnss.per_strip[]` in `--json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct StripRow {
+    /// 1-based, in walking order.
+    pub strip: usize,
+    /// `gnss` or `pace` (laid onto the track).
+    pub by: &'static str,
+    /// Share of its samples with a mappable fix.
+    pub cover: f64,
+    /// Median σ of the fixes along it, m.
+    pub sigma_m: Option<f64>,
+    /// Walked shorter than the plan.
+    pub cut_short: bool,
+    /// Why, in words.
+    pub why: String,
+}
+
 /// What the map's GNSS branch did, for the report (`gnss` in `--json`).
 #[derive(Clone, Debug, Serialize)]
 pub struct GnssReport {
@@ -521,6 +538,8 @@ pub struct GnssReport {
     pub screened: ScreenedFixes,
     /// Per strip in walking order: G by GNSS, P by pace.
     pub strips: String,
+    /// Each strip in walking order: how it was positioned and why.
+    pub per_strip: Vec<StripRow>,
     pub strips_by_gnss: usize,
     /// Median σ of the fixes along the survey, m.
     pub sigma_m: f64,
@@ -621,6 +640,36 @@ pub fn apply_gnss_thinned(
         "positioning per strip (G: GNSS, P: pace): {choice}; GNSS σ {:.3} m",
         g.sigma_m
     ));
+    let cut_short = |k: usize| {
+        map.strips
+            .iter()
+            .any(|r| r.geometry.index == k && r.geometry.cut_short)
+    };
+    let per_strip: Vec<StripRow> = g
+        .strips
+        .iter()
+        .map(|s| StripRow {
+            strip: s.strip + 1,
+            by: if s.by_gnss { "gnss" } else { "pace" },
+            cover: s.cover,
+            sigma_m: s.sigma_m.is_finite().then_some(s.sigma_m),
+            cut_short: cut_short(s.strip),
+            why: s.why(),
+        })
+        .collect();
+    // Why each strip is as it is: those by GNSS together (a strip cut short among them is said
+    // in the warnings), each by pace on its own.
+    let by_gnss = per_strip.iter().filter(|r| r.by == "gnss").count();
+    if by_gnss > 0 {
+        notes.push(format!(
+            "  {by_gnss} strip(s) by GNSS: at least {:.0} % of each one's samples with a mappable fix (RTK, or σ ≤ {:.2} m)",
+            100.0 * crate::survey::gnss_map::MIN_COVER,
+            track.max_sigma_m
+        ));
+    }
+    for (s, r) in g.strips.iter().zip(&per_strip).filter(|(s, _)| !s.by_gnss) {
+        notes.push(format!("  strip {} {}", r.strip, s.how()));
+    }
     if days_moved != 0 {
         notes.push(format!(
             "{}: the fixes' clock runs on from the log's first day; the survey's times are \
@@ -681,6 +730,7 @@ pub fn apply_gnss_thinned(
         screened: read.screened,
         strips_by_gnss: g.strips.iter().filter(|s| s.by_gnss).count(),
         strips: choice,
+        per_strip,
         sigma_m: g.sigma_m,
         positions_limit: g.positions_limit,
         pace_fit_rms_m: g.pace_fit_rms_m,

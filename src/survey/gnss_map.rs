@@ -138,6 +138,25 @@ pub fn reposition_by_gnss_thinned(
     let xy: Vec<(f64, f64)> = points.iter().map(|p| (p.x_m, p.y_m)).collect();
     let mut targets = targets;
     let target_sigma_m = targets_carry_sigma(&mut targets.targets, &xy, &point_sigma_m, sigma_m);
+    // A strip cut short was said as the pace placed it ("positioned by pace from its start"):
+    // said again as it is placed now, by GNSS or by pace laid onto the track, and why.
+    map.warnings.remove_kind(WarningKind::CutShort);
+    for r in map.strips.iter().filter(|r| r.geometry.cut_short) {
+        let k = r.geometry.index;
+        let how = strips.get(k).map_or_else(
+            || "positioned by pace from its start: no point of it was mapped".to_string(),
+            StripPositioning::how,
+        );
+        said.push_kind(
+            WarningKind::CutShort,
+            format!(
+                "strip {} is cut short ({:.1} m walked of {:.1} m planned): {how}",
+                k + 1,
+                r.walked_m,
+                o.plan.length_m.unwrap_or(0.0)
+            ),
+        );
+    }
     // The pace map's targets are replaced: its warning of those left out goes with them (the
     // GNSS map's own is among `said`), else the report says it twice, or a stale count.
     map.warnings.remove_kind(WarningKind::OutsideHull);
@@ -156,6 +175,39 @@ pub fn reposition_by_gnss_thinned(
         target_sigma_m,
         notes,
     })
+}
+
+impl StripPositioning {
+    /// Why it was positioned as it was, in words: its share of samples with a mappable fix
+    /// against [`MIN_COVER`].
+    pub fn why(&self) -> String {
+        let pct = 100.0 * self.cover;
+        let need = 100.0 * MIN_COVER;
+        if self.by_gnss {
+            format!(
+                "{pct:.0} % of its samples with a mappable fix, σ {:.3} m",
+                self.sigma_m
+            )
+        } else if self.cover == 0.0 && self.sigma_m.is_nan() {
+            format!("no fix along it ({need:.0} % of its samples with a mappable fix needed)")
+        } else if self.cover == 0.0 {
+            format!("no mappable fix along it ({need:.0} % of its samples needed one)")
+        } else {
+            format!("only {pct:.0} % of its samples with a mappable fix ({need:.0} % needed)")
+        }
+    }
+
+    /// How it was positioned and why, in words.
+    pub fn how(&self) -> String {
+        if self.by_gnss {
+            format!("positioned by GNSS as walked ({})", self.why())
+        } else {
+            format!(
+                "positioned by pace from its start, laid onto the GNSS track ({})",
+                self.why()
+            )
+        }
+    }
 }
 
 /// How strip `strip` is positioned, from the track at each of its points (`None`: no fix):

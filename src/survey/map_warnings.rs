@@ -10,6 +10,9 @@ use serde::{Deserialize, Serialize};
 pub enum WarningKind {
     /// Targets fitted outside the surveyed area were left out ([`outside_hull_warning`]).
     OutsideHull,
+    /// A strip cut short, said as the pace placed it: the GNSS branch says again how it was
+    /// placed ([`cut_short_by_pace_warning`]).
+    CutShort,
     /// Any other.
     Other,
 }
@@ -39,6 +42,11 @@ impl MapWarnings {
         if let Some(line) = outside_hull_warning(targets) {
             self.0.push((WarningKind::OutsideHull, line));
         }
+    }
+
+    /// Adds a line of `kind`.
+    pub fn push_kind(&mut self, kind: WarningKind, line: impl Into<String>) {
+        self.0.push((kind, line.into()));
     }
 
     /// Leaves out every line of `kind`.
@@ -89,6 +97,15 @@ pub fn outside_hull_warning(targets: &TargetReport) -> Option<String> {
             targets.outside_hull
         )
     })
+}
+
+/// The report's line for strip `strip` (1-based) cut short, `walked_m` of `planned_m`,
+/// placed by pace from its start (not stretched between the plan's ends).
+pub fn cut_short_by_pace_warning(strip: usize, walked_m: f64, planned_m: f64) -> String {
+    format!(
+        "strip {strip} is cut short ({walked_m:.1} m walked of {planned_m:.1} m planned): \
+         positioned by pace from its start"
+    )
 }
 
 /// How many of the strip's own typical steps a gap must span to be a hole: a sensor sampling

@@ -371,14 +371,18 @@ pub fn finish_map(
             ));
         }
     }
+    let mut warnings = MapWarnings::from(warnings);
     for s in &strips {
         if s.report.geometry.cut_short {
-            warnings.push(format!(
-                "strip {} is cut short ({:.1} m walked of {:.1} m planned): positioned by pace from its start",
-                s.report.geometry.index + 1,
-                s.report.walked_m,
-                o.plan.length_m.unwrap_or(0.0)
-            ));
+            // Of its kind: a map re-positioned by GNSS says again how the strip was placed.
+            warnings.push_kind(
+                super::map_warnings::WarningKind::CutShort,
+                super::map_warnings::cut_short_by_pace_warning(
+                    s.report.geometry.index + 1,
+                    s.report.walked_m,
+                    o.plan.length_m.unwrap_or(0.0),
+                ),
+            );
         }
     }
     super::extent::check_extent(&strips, o.cell(), o.max_stagger_m)?;
@@ -388,7 +392,7 @@ pub fn finish_map(
         None
     };
     if o.destagger && stagger_m.is_none() {
-        warnings.push("destagger: no clear offset between opposite strips; none applied".into());
+        warnings.push("destagger: no clear offset between opposite strips; none applied");
     }
     // The bins as they are, held or bounded: a strip's bins are one a bin's length walked and
     // its x is its own, so folding them into sub-cells left out nothing but a strip's short
@@ -397,7 +401,6 @@ pub fn finish_map(
     // median is taken over them.)
     let points = points_of(&strips);
     let (grid, targets) = grid_and_targets(&points, o)?;
-    let mut warnings = MapWarnings::from(warnings);
     warnings.push_outside_hull(&targets);
     Ok(SurveyMap {
         segmentation: seg,

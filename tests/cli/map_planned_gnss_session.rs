@@ -369,3 +369,72 @@ fn one_fix_ten_km_away_is_screened_the_same_held_and_bounded() {
         }
     }
 }
+
+/// Seen: the report of a planned session with its own positions said the strips were all
+/// positioned by GNSS ("GGGG…") and then, of a strip cut short, "positioned by pace from its
+/// start": both of one strip. The report now says per strip how it was positioned and why, the
+/// cut-short strip by GNSS as it was, and a strip without fixes by pace with its reason.
+#[test]
+fn each_strip_is_said_positioned_as_it_was_and_why() {
+    let root = tempfile::tempdir().unwrap();
+    let (survey, log) = simulate_survey_with_gnss(root.path(), "rtk", 11);
+    let (mut fixes, _, _, _) =
+        read_nmea_log(&std::fs::read_to_string(&log).unwrap(), Some(sim_frame()));
+    let rows = survey_rows(&survey);
+    let mut strips = rows.strips.clone();
+    // The last strip ended after 5 s of its 12 (a stretch walked after a pause): cut short.
+    strips[20].1 = strips[20].0 + 5.0;
+    // No fix along the ninth strip: by pace, laid onto the track.
+    let (a, b) = strips[8];
+    fixes.retain(|f| !(a - 0.5..b + 0.5).contains(&f.t));
+    let dir = root.path().join("cut");
+    let plan = cli_plan();
+    write_gnss_session(
+        &dir,
+        250.0,
+        &rows.samples,
+        Some(&fixes),
+        GnssMeta::default(),
+        Some(PlannedWalk {
+            plan: &plan,
+            strips: &strips,
+            ends_name_starts: true,
+        }),
+    );
+    let o = remap("map", &dir, "--in-memory", &[]);
+    let said = text(&o);
+    assert!(o.status.success(), "{said}");
+    let choice = format!("{}P{}G", "G".repeat(8), "G".repeat(11));
+    assert!(
+        said.contains(&format!("(G: GNSS, P: pace): {choice}")),
+        "{said}"
+    );
+    // The cut-short strip was placed by GNSS: never "by pace" of it.
+    let of_21: Vec<&str> = said.lines().filter(|l| l.contains("strip 21 ")).collect();
+    assert!(!of_21.is_empty(), "{said}");
+    for l in &of_21 {
+        assert!(!l.contains("by pace"), "{l}");
+    }
+    assert!(
+        of_21
+            .iter()
+            .any(|l| l.contains("cut short") && l.contains("by GNSS")),
+        "{of_21:?}"
+    );
+    // The strip by pace, with why.
+    let of_9: Vec<&str> = said.lines().filter(|l| l.contains("strip 9 ")).collect();
+    assert!(
+        of_9.iter()
+            .any(|l| l.contains("by pace") && l.contains("mappable fix")),
+        "{said}"
+    );
+    // Held and bounded say the same, per strip in the JSON too.
+    let (held, _) = held_and_bounded_agree("map", &dir, &[]);
+    let per = held["gnss"]["per_strip"]
+        .as_array()
+        .expect("gnss.per_strip");
+    assert_eq!(per.len(), 21, "{per:?}");
+    assert_eq!(per[8]["by"], "pace", "{}", per[8]);
+    assert_eq!(per[20]["by"], "gnss", "{}", per[20]);
+    assert_eq!(per[20]["cut_short"], true, "{}", per[20]);
+}
