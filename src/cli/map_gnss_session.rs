@@ -407,6 +407,46 @@ pub(crate) fn cell_of(args: &Args, spacing_m: f64) -> f64 {
     })
 }
 
+/// The holes along the walk's lines (the sensor silent while the fixes went on, wider than
+/// the lines' spacing, as a planned strip's are judged: `survey::pipeline::finish_map`), each
+/// left empty on `grid` (the UTM frame of `frame`) rather than filled in from the lines beside
+/// it, and said.
+fn holes_emptied(
+    walk: &Walked,
+    grid: &mut crate::survey::grid::Grid,
+    frame: &LocalFrame,
+) -> Vec<String> {
+    let cell_m = grid.cell_m;
+    let spacing_m = walk.spacing_m;
+    let widest_gap_m = if spacing_m.is_finite() {
+        spacing_m
+    } else {
+        0.0
+    }
+    .max(2.0 * cell_m.min(0.1));
+    let half_width_m = if spacing_m.is_finite() {
+        0.5 * spacing_m
+    } else {
+        cell_m
+    }
+    .max(0.5 * cell_m);
+    let origin = (frame.origin_e_m, frame.origin_n_m);
+    let in_utm = |xy: [f64; 2]| [xy[0] + origin.0, xy[1] + origin.1];
+    let mut said = Vec::new();
+    for (k, l) in walk.lines.iter().enumerate() {
+        for g in l.gaps.iter().filter(|g| g.is_hole(widest_gap_m)) {
+            let emptied = grid.blank_along(in_utm(g.from_xy_m), in_utm(g.to_xy_m), half_width_m);
+            said.push(crate::survey::map_warnings::walk_hole_warning(
+                k + 1,
+                g,
+                origin,
+                emptied,
+            ));
+        }
+    }
+    said
+}
+
 /// The longest triangle edge gridded when `--max-edge` is not given, m: from the lines'
 /// spacing, as a planned survey's (`MapOptions::grid_options`). The grid's own rule (3× the
 /// median edge) fails on every sample held: a 10 Hz track's wiggle makes most edges
@@ -448,7 +488,7 @@ fn finish(args: &Args, s: Setup, p: Processed) -> anyhow::Result<()> {
     );
     // Too little ground refused, a small map said, judged on the points gridded.
     warnings.extend(super::map::walk_coverage(&s.dir, &gx, &gy, cell_m)?);
-    let grid = grid_points(
+    let mut grid = grid_points(
         &gx,
         &gy,
         &gv,
@@ -458,6 +498,7 @@ fn finish(args: &Args, s: Setup, p: Processed) -> anyhow::Result<()> {
         },
     )
     .with_context(|| s.dir.display().to_string())?;
+    warnings.extend(holes_emptied(&walk, &mut grid, &s.frame));
     let points: Vec<(f64, f64, f64)> = (0..processed.x_m.len())
         .map(|i| (processed.x_m[i], processed.y_m[i], processed.value[i]))
         .collect();

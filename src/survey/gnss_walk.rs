@@ -74,6 +74,78 @@ pub struct WalkLine {
     pub unpositioned: usize,
     /// Its length along its direction, m.
     pub length_m: f64,
+    /// Stretches along it without a sample while the fixes went on (the sensor silent), in
+    /// the order of their times: a hole in the map when wider than the lines' spacing
+    /// ([`LineGap::is_hole`]).
+    pub gaps: Vec<LineGap>,
+}
+
+/// A stretch along a line without a sample: its ends are the samples either side of it.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct LineGap {
+    /// The samples' times either side, s.
+    pub from_s: f64,
+    pub to_s: f64,
+    /// Where they lay (the fixes' local frame), m.
+    pub from_xy_m: [f64; 2],
+    pub to_xy_m: [f64; 2],
+    /// Its length along the line, m.
+    pub length_m: f64,
+}
+
+/// Gaps along a line shorter than this are not kept at all, m (a hole is judged against the
+/// lines' spacing only once every line is walked: the candidates wait beside their line).
+const GAP_KEPT_M: f64 = 0.1;
+
+impl LineGap {
+    /// A hole in the map: wider than `widest_gap_m` (the lines' spacing, as a planned strip's
+    /// hole is judged: `pipeline::finish_map`).
+    pub fn is_hole(&self, widest_gap_m: f64) -> bool {
+        self.length_m > widest_gap_m
+    }
+}
+
+/// The gaps along a line (its samples' track `along` and their `times`), found by the same
+/// check a planned strip's holes are (`map_warnings::holes_along`) on the samples' positions
+/// along the line's direction (its first positioned sample to its last).
+fn gaps_along_line(along: &[Option<super::gnss_track::TrackPoint>], times: &[f64]) -> Vec<LineGap> {
+    let placed: Vec<(f64, f64, f64)> = along
+        .iter()
+        .zip(times)
+        .filter_map(|(a, &t)| a.map(|p| (p.x_m, p.y_m, t)))
+        .collect();
+    let (Some(first), Some(last)) = (placed.first(), placed.last()) else {
+        return Vec::new();
+    };
+    let (dx, dy) = (last.0 - first.0, last.1 - first.1);
+    let len = dx.hypot(dy);
+    if len.is_nan() || len <= 0.0 {
+        return Vec::new();
+    }
+    let (ux, uy) = (dx / len, dy / len);
+    let s: Vec<f64> = placed
+        .iter()
+        .map(|p| (p.0 - first.0) * ux + (p.1 - first.1) * uy)
+        .collect();
+    let at = |v: f64| s.iter().position(|&x| x == v);
+    let mut gaps: Vec<LineGap> = super::map_warnings::holes_along(&s, GAP_KEPT_M)
+        .into_iter()
+        .filter_map(|(from, to)| {
+            let (mut i, mut j) = (at(from)?, at(to)?);
+            if placed[i].2 > placed[j].2 {
+                std::mem::swap(&mut i, &mut j);
+            }
+            Some(LineGap {
+                from_s: placed[i].2,
+                to_s: placed[j].2,
+                from_xy_m: [placed[i].0, placed[i].1],
+                to_xy_m: [placed[j].0, placed[j].1],
+                length_m: to - from,
+            })
+        })
+        .collect();
+    gaps.sort_by(|a, b| a.from_s.total_cmp(&b.from_s));
+    gaps
 }
 
 /// The walk as mapped: the kept samples positioned (the fixes' local frame) and lined.

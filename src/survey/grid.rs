@@ -84,6 +84,41 @@ impl Grid {
         self.values.iter().filter(|v| v.is_finite()).count()
     }
 
+    /// Blanks the cells whose centre lies within `half_width_m` of the segment from `a` to `b`
+    /// and beyond half a cell from either end (a hole along a line: its ends are samples);
+    /// the cells blanked that had a value.
+    pub fn blank_along(&mut self, a: [f64; 2], b: [f64; 2], half_width_m: f64) -> usize {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len = dx.hypot(dy);
+        if len.is_nan() || len <= self.cell_m {
+            return 0;
+        }
+        let (ux, uy) = (dx / len, dy / len);
+        let reach = half_width_m + len;
+        let cell = |v: f64, v0: f64| ((v - v0) / self.cell_m).floor();
+        let (lo_x, hi_x) = (a[0].min(b[0]) - reach, a[0].max(b[0]) + reach);
+        let (lo_y, hi_y) = (a[1].min(b[1]) - reach, a[1].max(b[1]) + reach);
+        let i0 = cell(lo_x, self.x0_m).max(0.0) as usize;
+        let j0 = cell(lo_y, self.y0_m).max(0.0) as usize;
+        let i1 = (cell(hi_x, self.x0_m) + 1.0).clamp(0.0, self.nx as f64) as usize;
+        let j1 = (cell(hi_y, self.y0_m) + 1.0).clamp(0.0, self.ny as f64) as usize;
+        let mut blanked = 0;
+        for j in j0..j1 {
+            for i in i0..i1 {
+                let (px, py) = (self.x_of(i) - a[0], self.y_of(j) - a[1]);
+                let along = px * ux + py * uy;
+                let across = (px * uy - py * ux).abs();
+                let inside = along > 0.5 * self.cell_m && along < len - 0.5 * self.cell_m;
+                let v = &mut self.values[j * self.nx + i];
+                if inside && across <= half_width_m && v.is_finite() {
+                    *v = f64::NAN;
+                    blanked += 1;
+                }
+            }
+        }
+        blanked
+    }
+
     /// Smallest and largest value (None when blank).
     pub fn range(&self) -> Option<(f64, f64)> {
         let mut it = self.values.iter().copied().filter(|v| v.is_finite());

@@ -144,6 +144,31 @@ pub fn hole_warning(strip: usize, from_m: f64, to_m: f64) -> String {
     )
 }
 
+/// The report's line for a hole along line `line` (1-based) of a walk mapped by its positions:
+/// `gap` with its ends in the frame whose origin is (`origin_e_m`, `origin_n_m`), and the
+/// `cells_emptied` of the grid it leaves empty. Worded as [`hole_warning`], placed by easting
+/// and northing and by time (the walk has no along-strip coordinate).
+pub fn walk_hole_warning(
+    line: usize,
+    gap: &super::gnss_walk::LineGap,
+    (origin_e_m, origin_n_m): (f64, f64),
+    cells_emptied: usize,
+) -> String {
+    format!(
+        "line {line} has no samples for {:.1} m along it (E {:.2} N {:.2} to E {:.2} N {:.2}, \
+         {:.1}–{:.1} s: the sensor sent nothing while the fixes went on): its {cells_emptied} \
+         cells are left empty, not filled in from the lines beside it; walk that stretch again \
+         to map it",
+        gap.length_m,
+        origin_e_m + gap.from_xy_m[0],
+        origin_n_m + gap.from_xy_m[1],
+        origin_e_m + gap.to_xy_m[0],
+        origin_n_m + gap.to_xy_m[1],
+        gap.from_s,
+        gap.to_s,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -512,3 +512,73 @@ fn a_stretch_without_a_fix_at_either_end_names_only_the_line_beside_it() {
     assert!(said.contains("  no fix "), "{said}");
     assert!(!said.contains("line -"), "{said}");
 }
+
+/// Seen: a headless session whose sensor sent nothing for 5 s mid-line (the receiver kept
+/// giving fixes, so the walk's line went on) mapped 100 % filled and said nothing: the grid
+/// filled the hole in from the lines beside it. A planned walk says such a hole ("strip 3 has
+/// no samples for 4.2 m along it"); the walk by its positions says it too, by where (its ends'
+/// eastings and northings) and when, and leaves its cells empty, held and bounded alike.
+#[test]
+fn a_sensor_lost_mid_line_is_a_hole_said_by_place_and_time_and_left_empty() {
+    use crate::support::gnss_session::survey_rows;
+    let root = tempfile::tempdir().unwrap();
+    let (survey, log) = simulate_survey_with_gnss(root.path(), "rtk", 11);
+    let fixes = crate::support::gnss::log_fixes(&log);
+    let rows = survey_rows(&survey);
+    // 5 s lost on the eleventh strip, from 3.5 s after its start: the receiver goes on.
+    let (a, _) = rows.strips[10];
+    let lost = (a + 3.5, a + 8.5);
+    let holed: Vec<Sample> = rows
+        .samples
+        .iter()
+        .copied()
+        .filter(|s| s.t < lost.0 || s.t > lost.1)
+        .collect();
+    let (whole, holey) = (root.path().join("whole"), root.path().join("holed"));
+    write_session(&whole, &rows.samples, &fixes);
+    write_session(&holey, &holed, &fixes);
+    let holes_of = |r: &serde_json::Value| -> Vec<String> {
+        r["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|w| w.as_str())
+            .filter(|w| w.contains("no samples for"))
+            .map(String::from)
+            .collect()
+    };
+    let filled = |r: &serde_json::Value| r["grid"]["filled_pct"].as_f64().unwrap();
+    let (wh, _) = held_and_bounded_agree(&whole, &[]);
+    assert!(holes_of(&wh).is_empty(), "{:?}", holes_of(&wh));
+    let (held, bounded) = held_and_bounded_agree(&holey, &[]);
+    for (how, r) in [("held", &held), ("bounded", &bounded)] {
+        let said = holes_of(r);
+        eprintln!(
+            "{how}: {said:?}; {:.1} % filled, whole {:.1} %",
+            filled(r),
+            filled(&wh)
+        );
+        assert_eq!(said.len(), 1, "{how}: {said:?}");
+        let s = &said[0];
+        assert!(
+            s.starts_with("line 11 has no samples for 4.")
+                || s.starts_with("line 11 has no samples for 5."),
+            "{s}"
+        );
+        // When: the stretch's times, to the tenth of a second.
+        let when = format!("{:.1}–{:.1} s", lost.0, lost.1);
+        assert!(
+            s.contains(&when) || s.contains(&format!("{:.1}–", lost.0 - 0.1)),
+            "{when}: {s}"
+        );
+        // Where: its ends' eastings and northings.
+        assert!(s.contains(" E ") && s.contains(" N "), "{s}");
+        // The map leaves it empty: about 5 m × 0.5 m of a 10.5 m × 12 m walk.
+        assert!(
+            filled(r) < filled(&wh) - 1.0,
+            "{how}: {} vs {}",
+            filled(r),
+            filled(&wh)
+        );
+    }
+}

@@ -37,6 +37,8 @@ pub struct WalkTally<'a> {
     lines: Vec<WalkLine>,
     /// The line being walked: its splitter number and the track at each of its samples.
     current: Option<(u32, Vec<Option<TrackPoint>>)>,
+    /// The time of each of the current line's samples, s (beside `current`'s track).
+    current_t: Vec<f64>,
     kept: usize,
     /// The last kept sample's splitter line and its dense number.
     dense: Option<(u32, u32)>,
@@ -70,6 +72,7 @@ impl<'a> WalkTally<'a> {
             in_dropout: false,
             lines: Vec::new(),
             current: None,
+            current_t: Vec::new(),
             kept: 0,
             dense: None,
             ends: Vec::new(),
@@ -138,6 +141,7 @@ impl<'a> WalkTally<'a> {
         let a = self.placer.at(t);
         if let Some((_, along)) = self.current.as_mut() {
             along.push(a);
+            self.current_t.push(t);
         }
         match a {
             Some(p) if p.mappable && value.is_finite() => Some(self.keep(p, line)),
@@ -206,11 +210,13 @@ impl<'a> WalkTally<'a> {
             .filter(|a| a.is_some_and(|p| p.mappable))
             .count();
         let positioning: StripPositioning = strip_positioning(self.lines.len(), &along);
+        let times = std::mem::take(&mut self.current_t);
         self.lines.push(WalkLine {
             positioning,
             kept: ok,
             unpositioned: along.len() - ok,
             length_m: 0.0,
+            gaps: super::gaps_along_line(&along, &times),
         });
     }
 
