@@ -540,6 +540,10 @@ fn enter_walk(app: &mut App) {
 
 /// Back into the walk in progress: the operator goes on at the next strip.
 fn continue_walk(app: &mut App) {
+    if let Some(s) = app.walk.survey.as_mut() {
+        // The walk screen steers by the plan's frame.
+        s.plan_frame();
+    }
     app.walk.walk_from = app.walk.progress.strips_done;
     let next = app.walk.progress.strips_done + 1;
     app.log_event(EventKind::WalkContinued, &next.to_string());
@@ -613,10 +617,13 @@ fn walk_action(app: &mut App, action: Action, now: f64) {
             }
         }
         Action::Main => {
+            let session = app.recorder.path().map(|p| p.to_path_buf());
             if let Some(s) = app.walk.survey.as_mut() {
                 // The map's last build runs off the loop (after an undo it is a whole
-                // rebuild): the screen keeps drawing and the session recording.
-                let job = s.take_map_job();
+                // rebuild): the screen keeps drawing and the session recording. A session
+                // with positions: the build also places the map by them, in the frame and
+                // with the targets `fluxmap map SESSION` gives.
+                let job = s.take_map_job(session.as_deref());
                 app.walk.last_regrid_at = Some(now);
                 let done = app.walk.progress.strips_done.to_string();
                 app.log_event(EventKind::SurveyEnd, &done);

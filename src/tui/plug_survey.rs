@@ -4,7 +4,8 @@
 
 use super::ports::{
     Cause, CutShort, ExportError, ExportJob, LiveMap, MapBuilt, MapJob, MapWork, Orientation,
-    PlanForm, Progress, Reading, StripChange, SurveyLive, SurveyStartError, TargetRow,
+    GnssJob, GnssMap, GnssPlaced, PlanForm, Progress, Reading, StripChange, SurveyLive,
+    SurveyStartError, TargetRow,
 };
 use crate::calib::Calibration;
 use crate::io::export::{MapBundle, session_bundle_files, write_map_bundle};
@@ -15,6 +16,8 @@ use crate::survey::segment::{HeadingRule, SegmentMethod};
 use crate::survey::targets::Target;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+
+mod gnss;
 
 /// A module's error as the cause a port carries.
 fn cause(e: impl std::error::Error + Send + Sync + 'static) -> Cause {
@@ -42,6 +45,13 @@ pub struct LiveSurvey {
     /// What the map screen says to heed: the holes, and a strip count beyond the plan.
     heed: Vec<String>,
     markers_open: bool,
+    /// The map placed by the session's positions, as `fluxmap map SESSION` places it (shown on
+    /// the map screen; the walk screen keeps the plan's frame), and its targets' rows.
+    gnss: Option<(GnssMap, Vec<TargetRow>)>,
+    /// Why the map could not be placed by the session's positions, when it could not.
+    gnss_refused: Option<String>,
+    /// The tracker's strip counts the placement (or its refusal) was made from.
+    gnss_counts: Option<(usize, usize)>,
 }
 
 impl LiveSurvey {
@@ -74,6 +84,9 @@ impl LiveSurvey {
             holes: Vec::new(),
             heed: Vec::new(),
             markers_open: false,
+            gnss: None,
+            gnss_refused: None,
+            gnss_counts: None,
         })
     }
 
@@ -178,6 +191,63 @@ impl LiveSurvey {
     }
 }
 
+impl LiveSurvey {
+    /// The grid shown: the one placed by GNSS when there is one, else the walk's.
+    fn shown_grid(&self) -> Option<&crate::survey::grid::Grid> {
+        match &self.gnss {
+            Some((g, _)) => Some(&g.grid),
+            None => self.live_map.grid(),
+        }
+    }
+
+    /// The placement by the session's positions the map screen shows, or why there is none.
+    fn install_gnss(&mut self, p: GnssPlaced) {
+        self.gnss_counts = Some(p.counts);
+        match p.placed {
+            Ok(m) => {
+                self.gnss = m.map(|m| {
+                    let rows = m.targets.iter().map(target_row).collect();
+                    (m, rows)
+                });
+                self.gnss_refused = None;
+            }
+            Err(why) => {
+                self.gnss = None;
+                self.gnss_refused = Some(format!(
+                    "Map by pace in the plan's frame: the session's positions could not place it ({why})"
+                ));
+            }
+        }
+    }
+
+    /// The placement of the kept strips by the positions in `session`, when it has them and
+    /// the map shown is not placed from these strips yet.
+    fn gnss_job(&self, session: Option<&Path>) -> Option<GnssJob> {
+        use crate::io::gnss::positions::POSITIONS_FILE;
+        let counts = self.tracker.strip_counts();
+        let dir = session.filter(|d| d.join(POSITIONS_FILE).is_file())?;
+        (self.gnss_counts != Some(counts)).then(|| GnssJob {
+            session: dir.to_path_buf(),
+            points: self.tracker.kept_points(),
+            strips: self.kept_reports(),
+            options: self.options.clone(),
+            counts,
+        })
+    }
+
+    /// The kept strips' reports, each numbered in walk order as its points are.
+    fn kept_reports(&self) -> Vec<crate::survey::pipeline::StripReport> {
+        (0..self.tracker.strips().len())
+            .filter(|&m| !self.tracker.kept_strip_points(m).is_empty())
+            .map(|m| {
+                let mut r = self.tracker.strips()[m].report.clone();
+                r.geometry.index = self.tracker.walk_index(m);
+                r
+            })
+            .collect()
+    }
+}
+
 /// A target as the target list shows it (an unknown depth left out).
 fn target_row(t: &Target) -> TargetRow {
     TargetRow {
@@ -251,19 +321,35 @@ impl SurveyLive for LiveSurvey {
     }
 
     fn targets(&self) -> &[TargetRow] {
-        &self.rows
+        match &self.gnss {
+            Some((_, rows)) => rows,
+            None => &self.rows,
+        }
     }
 
     fn heed(&self) -> &[String] {
         &self.heed
     }
 
+    fn plan_frame(&mut self) {
+        self.gnss = None;
+        self.gnss_refused = None;
+        self.gnss_counts = None;
+    }
+
+    fn frame_note(&self) -> Option<&str> {
+        match &self.gnss {
+            Some((g, _)) => Some(&g.frame_note),
+            None => self.gnss_refused.as_deref(),
+        }
+    }
+
     fn grid_size(&self) -> Option<(usize, usize)> {
-        self.live_map.grid().map(|g| (g.nx, g.ny))
+        self.shown_grid().map(|g| (g.nx, g.ny))
     }
 
     fn reading(&self, col: usize, row: usize) -> Option<Reading> {
-        let g = self.live_map.grid()?;
+        let g = self.shown_grid()?;
         if col >= g.nx || row >= g.ny {
             return None;
         }
@@ -276,6 +362,13 @@ impl SurveyLive for LiveSurvey {
     }
 
     fn map(&self) -> LiveMap<'_> {
+        if let Some((g, rows)) = &self.gnss {
+            return LiveMap::Ready {
+                grid: &g.grid,
+                targets: rows,
+                clip_nt: None,
+            };
+        }
         match self.live_map.grid() {
             Some(grid) => LiveMap::Ready {
                 grid,
@@ -293,6 +386,13 @@ impl SurveyLive for LiveSurvey {
     }
 
     fn export_job(&self, dir: &Path) -> Result<ExportJob, ExportError> {
+        if let Some((g, _)) = &self.gnss {
+            return Ok(ExportJob {
+                grid: g.grid.clone(),
+                targets: g.targets.clone(),
+                dir: dir.to_path_buf(),
+            });
+        }
         let Some(grid) = self.live_map.grid() else {
             return Err(ExportError::NoMap);
         };
@@ -303,9 +403,12 @@ impl SurveyLive for LiveSurvey {
         })
     }
 
-    fn take_map_job(&mut self) -> Option<MapJob> {
+    fn take_map_job(&mut self, session: Option<&Path>) -> Option<MapJob> {
         let now = self.tracker.strip_counts();
+        let gnss = self.gnss_job(session);
         let work = match self.gridded {
+            // The map is up to date; only its placement by the positions is still to come.
+            Some(g) if g == now && gnss.is_some() => MapWork::Add(Vec::new()),
             Some(g) if g == now => return None,
             Some((done, undone)) if undone == now.1 && done <= now.0 => MapWork::Add(
                 (done..now.0)
@@ -327,10 +430,16 @@ impl SurveyLive for LiveSurvey {
             map: std::mem::replace(&mut self.live_map, empty),
             work,
             counts: now,
+            gnss,
         })
     }
 
     fn install_map(&mut self, built: MapBuilt) {
+        if let Some(p) = built.gnss
+            && p.counts == self.tracker.strip_counts()
+        {
+            self.install_gnss(p);
+        }
         if self.gridded.is_some() {
             // Rebuilt on the loop meanwhile (a refresh while it ran): that one is newer.
             return;

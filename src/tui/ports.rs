@@ -387,6 +387,14 @@ pub trait SurveyLive: Send {
     fn heed(&self) -> &[String] {
         &[]
     }
+    /// Back to the plan's frame (the walk goes on: the operator steers by the plan), after the
+    /// map screen showed the map placed by the session's positions ([`MapJob::gnss`]).
+    fn plan_frame(&mut self) {}
+    /// What the map screen says of the frame its map is in, when it is not the plan's (or why
+    /// the session's positions could not place it).
+    fn frame_note(&self) -> Option<&str> {
+        None
+    }
     /// Grid columns and rows, once there is a grid.
     fn grid_size(&self) -> Option<(usize, usize)>;
     fn reading(&self, col: usize, row: usize) -> Option<Reading>;
@@ -399,8 +407,11 @@ pub trait SurveyLive: Send {
     fn export_job(&self, dir: &Path) -> Result<ExportJob, ExportError>;
     /// The map's last build, handed to a worker thread (None: nothing to build). The survey
     /// shows no map until [`SurveyLive::install_map`] brings it back (a lost job is rebuilt
-    /// from the kept points at the next refresh).
-    fn take_map_job(&mut self) -> Option<MapJob> {
+    /// from the kept points at the next refresh). With the `session` directory and positions
+    /// in it, the job also places the map by them as `fluxmap map SESSION` does
+    /// ([`MapJob::gnss`]): the map screen then shows that map, its frame and its targets.
+    fn take_map_job(&mut self, session: Option<&Path>) -> Option<MapJob> {
+        let _ = session;
         None
     }
     /// A map a [`MapJob`] built.
@@ -433,6 +444,42 @@ pub struct MapJob {
     pub work: MapWork,
     /// The tracker's strip counts (finished, undone) the map will be up to.
     pub counts: (usize, usize),
+    /// The same strips to be placed by the session's positions, when it has them.
+    pub gnss: Option<GnssJob>,
+}
+
+/// The kept strips of a walk to be placed by the positions of its session as `fluxmap map
+/// SESSION` places them (the offline map's own GNSS branch, run by [`GnssJob::run`]): one
+/// frame and one set of targets for the map screen and the office map.
+#[derive(Clone, Debug)]
+pub struct GnssJob {
+    /// The session directory (its `positions.csv` and `session.toml`'s `[gnss]`).
+    pub session: PathBuf,
+    /// The kept points, by pace in the plan's frame.
+    pub points: Vec<crate::survey::pipeline::SurveyPoint>,
+    /// The kept strips' reports, numbered in walk order as the points are.
+    pub strips: Vec<crate::survey::pipeline::StripReport>,
+    pub options: crate::survey::pipeline::MapOptions,
+    /// The tracker's strip counts (finished, undone) the points are of.
+    pub counts: (usize, usize),
+}
+
+/// A walk's map placed by its session's positions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GnssMap {
+    pub grid: Grid,
+    pub targets: Vec<crate::survey::targets::Target>,
+    /// One line: the frame (UTM zone, EPSG, the origin taken off) and the strips by GNSS and
+    /// by pace, as `fluxmap map SESSION` says them.
+    pub frame_note: String,
+}
+
+/// What a [`GnssJob`] gave: the map (None: the session has no positions, the map stays by
+/// pace in the plan's frame), or why the positions could not place it (as `map` refuses).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GnssPlaced {
+    pub counts: (usize, usize),
+    pub placed: Result<Option<GnssMap>, String>,
 }
 
 /// A map built off the loop.
@@ -440,6 +487,7 @@ pub struct MapJob {
 pub struct MapBuilt {
     pub map: crate::survey::live_map::LiveMap,
     pub counts: (usize, usize),
+    pub gnss: Option<GnssPlaced>,
 }
 
 impl PartialEq for MapBuilt {
@@ -447,6 +495,7 @@ impl PartialEq for MapBuilt {
         self.counts == other.counts
             && self.map.grid() == other.map.grid()
             && self.map.targets() == other.map.targets()
+            && self.gnss == other.gnss
     }
 }
 
@@ -465,6 +514,7 @@ impl MapJob {
         MapBuilt {
             map,
             counts: self.counts,
+            gnss: self.gnss.map(GnssJob::run),
         }
     }
 }

@@ -37,6 +37,8 @@ struct Day {
     lost: bool,
     /// A simulated receiver fed the walker's true track each frame (None: no GNSS).
     gnss: Option<fluxmap::sim::gnss::GnssSim>,
+    /// Every fix the receiver gave the app, in order.
+    fixes: Vec<fluxmap::survey::gnss_track::Fix>,
 }
 
 impl Day {
@@ -87,6 +89,7 @@ impl Day {
             held: Vec::new(),
             lost: false,
             gnss: None,
+            fixes: Vec::new(),
         }
     }
 
@@ -119,6 +122,7 @@ impl Day {
             let mut fixes = Vec::new();
             g.push(t, x, y, &mut fixes);
             for f in fixes {
+                self.fixes.push(f);
                 send(&mut self.app, Event::GnssFix(f).into(), self.now);
             }
         }
@@ -489,6 +493,7 @@ fn kinds(d: &Day) -> Vec<String> {
 }
 
 mod field_day_fixes;
+mod gnss_map;
 mod holes;
 mod jobs;
 mod map_room;

@@ -16,11 +16,14 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         return;
     };
     let list_w = 30.min(area.width / 3);
-    // What the map cannot show (a hole filled in from the strips beside it) is said under it.
+    // The frame the map is in when it is not the plan's (placed by the session's positions, as
+    // `fluxmap map SESSION` places it), then what the map cannot show (a hole filled in from
+    // the strips beside it), under it.
     let heed: Vec<String> = survey
-        .heed()
-        .iter()
-        .map(|h| format!(" Heed: {h}"))
+        .frame_note()
+        .map(|n| format!(" {n}"))
+        .into_iter()
+        .chain(survey.heed().iter().map(|h| format!(" Heed: {h}")))
         .collect();
     let width = usize::from(area.width.max(1));
     let wrapped: usize = heed.iter().map(|h| h.chars().count().div_ceil(width)).sum();
