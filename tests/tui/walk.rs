@@ -39,6 +39,9 @@ struct Day {
     gnss: Option<fluxmap::sim::gnss::GnssSim>,
     /// Every fix the receiver gave the app, in order.
     fixes: Vec<fluxmap::survey::gnss_track::Fix>,
+    /// The plan as laid on the ground: its y axis (along the strips) this far clockwise from
+    /// north, degrees (0: x east, y north).
+    ground_azimuth_deg: f64,
 }
 
 impl Day {
@@ -90,6 +93,7 @@ impl Day {
             lost: false,
             gnss: None,
             fixes: Vec::new(),
+            ground_azimuth_deg: 0.0,
         }
     }
 
@@ -119,8 +123,10 @@ impl Day {
             send(&mut self.app, Event::Samples(batch).into(), self.now);
         }
         if let (Some(g), Some((t, x, y))) = (self.gnss.as_mut(), self.sim.truth()) {
+            let (sin, cos) = self.ground_azimuth_deg.to_radians().sin_cos();
+            let (east, north) = (x * cos + y * sin, y * cos - x * sin);
             let mut fixes = Vec::new();
-            g.push(t, x, y, &mut fixes);
+            g.push(t, east, north, &mut fixes);
             for f in fixes {
                 self.fixes.push(f);
                 send(&mut self.app, Event::GnssFix(f).into(), self.now);

@@ -2,7 +2,9 @@
 //! pace in the plan's frame (x across the strips from strip 1's start, y along them), and
 //! `fluxmap map SESSION` the same session placed by its positions in the receiver's UTM frame
 //! (x = E − the frame's origin): another grid, other coordinates for the targets, and neither
-//! said so. A target seen in the field could not be found in the office map by its place.
+//! said so. A target seen in the field could not be found in the office map by its place
+//! (strips run north-east: 4–10 m off, the grids 38×82 against 78×85). The map screen now
+//! places the walk through `map SESSION`'s own GNSS branch.
 
 use super::*;
 
@@ -26,6 +28,8 @@ fn the_map_screen_of_a_walk_with_a_receiver_is_the_offline_map_s() {
         ..GnssSimOptions::default()
     };
     d.gnss = Some(GnssSim::new(sim_frame(), options));
+    // The strips run north-east: the plan's frame is not the ground's.
+    d.ground_azimuth_deg = 40.0;
     d.run_until(600.0, |a| a.walk.progress.strips_done >= 10);
     d.read(2.0);
     // The session's positions as the receiver's recorder (`tui::plug_gnss`) writes them, a row
