@@ -39,9 +39,11 @@ impl GnssJob {
         // A session's own positions, with its receiver's offset, latency and frame: what
         // `map SESSION` without `--gnss` takes.
         let args = crate::cli::gnss_args::MapGnssArgs::default();
+        // Refused as `map` refuses, its files named as in the session (the screen is narrow).
+        let in_session = format!("{}/", self.session.display());
         let report =
             crate::cli::gnss_args::apply_gnss(&args, &self.session, &mut map, &self.options)
-                .map_err(|e| format!("{e:#}"))?;
+                .map_err(|e| format!("{e:#}").replace(&in_session, ""))?;
         let Some(r) = report else {
             return Ok(None);
         };

@@ -8,12 +8,12 @@
 
 use super::*;
 
-#[test]
-fn the_map_screen_of_a_walk_with_a_receiver_is_the_offline_map_s() {
-    use crate::support::gnss::{sim_frame, write_positions};
+/// Ten strips walked with a receiver whose fixes reach the app (not yet the session), the
+/// strips running north-east on the ground (the plan's frame is not the ground's); the day and
+/// its session directory.
+fn walked_with_a_receiver(data: &std::path::Path) -> (Day, std::path::PathBuf) {
+    use crate::support::gnss::sim_frame;
     use fluxmap::sim::gnss::{GnssSim, GnssSimOptions};
-    let dir = tempfile::tempdir().unwrap();
-    let data = dir.path();
     let profile = shipped("mag649").unwrap();
     let opened =
         fluxmap::tui::plug::open_session(data, "mag649", &profile, "sim-1", "sim", None, None)
@@ -28,10 +28,17 @@ fn the_map_screen_of_a_walk_with_a_receiver_is_the_offline_map_s() {
         ..GnssSimOptions::default()
     };
     d.gnss = Some(GnssSim::new(sim_frame(), options));
-    // The strips run north-east: the plan's frame is not the ground's.
     d.ground_azimuth_deg = 40.0;
     d.run_until(600.0, |a| a.walk.progress.strips_done >= 10);
     d.read(2.0);
+    (d, session)
+}
+
+#[test]
+fn the_map_screen_of_a_walk_with_a_receiver_is_the_offline_map_s() {
+    use crate::support::gnss::write_positions;
+    let dir = tempfile::tempdir().unwrap();
+    let (mut d, session) = walked_with_a_receiver(dir.path());
     // The session's positions as the receiver's recorder (`tui::plug_gnss`) writes them, a row
     // as each fix comes: here the test's receiver hands its fixes to the app itself.
     write_positions(&session, &d.fixes);
@@ -43,6 +50,7 @@ fn the_map_screen_of_a_walk_with_a_receiver_is_the_offline_map_s() {
     let corner = survey.reading(0, 0).expect("the grid's first cell");
     let tui: Vec<(f64, f64)> = survey.targets().iter().map(|t| (t.x_m, t.y_m)).collect();
     let screen = draw(&d.app, 120, 40);
+    assert_no_cut_words(&d.app, "the map placed by GNSS");
     // Exported from the map screen: what the surveyor takes home beside the session.
     d.key(KeyCode::Enter);
     d.read(0.5);
@@ -95,4 +103,47 @@ fn the_map_screen_of_a_walk_with_a_receiver_is_the_offline_map_s() {
     assert!(off.is_empty(), "map screen against map SESSION: {off:?}");
     let off = target_disagreements(&exported, &found);
     assert!(off.is_empty(), "exported targets.csv against map SESSION: {off:?}");
+}
+
+/// Positions `map SESSION` refuses to place the walk by (none along any strip): the map screen
+/// says why, as `map` does, and keeps the map by pace in the plan's frame.
+#[test]
+fn positions_the_offline_map_refuses_are_said_and_the_map_stays_the_plan_s() {
+    use crate::support::gnss::write_positions;
+    let dir = tempfile::tempdir().unwrap();
+    let (mut d, session) = walked_with_a_receiver(dir.path());
+    // The receiver's clock an hour off the walk's.
+    let late: Vec<_> = d
+        .fixes
+        .iter()
+        .map(|f| fluxmap::survey::gnss_track::Fix { t: f.t + 3600.0, ..*f })
+        .collect();
+    write_positions(&session, &late);
+    d.key(KeyCode::Enter);
+    assert_eq!(d.app.step, Step::Map);
+    d.read(1.0);
+    let survey = d.app.walk.survey.as_ref().unwrap();
+    let corner = survey.reading(0, 0).expect("a map on the map screen");
+    assert_eq!((corner.x_m, corner.y_m), (0.0, 0.0), "the plan's frame");
+    assert!(!survey.targets().is_empty());
+    let screen = draw(&d.app, 120, 40);
+    let flat = screen.split_whitespace().collect::<Vec<_>>().join(" ");
+    for said in [
+        "Map by pace in the plan's frame: the session's positions could not place it",
+        "no strip has a fix along it",
+    ] {
+        assert!(flat.contains(said), "{said:?} not on the map screen:\n{screen}");
+    }
+    d.app.recorder.close().unwrap();
+    let o = crate::support::cmd::run(&[
+        std::ffi::OsStr::new("map"),
+        session.as_os_str(),
+        std::ffi::OsStr::new("--uncalibrated"),
+    ]);
+    assert!(!o.status.success(), "{}", crate::support::cmd::text(&o));
+    assert!(
+        crate::support::cmd::text(&o).contains("no strip has a fix along it"),
+        "{}",
+        crate::support::cmd::text(&o)
+    );
 }
