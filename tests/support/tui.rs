@@ -189,6 +189,16 @@ where
         .all(|c| c.fg == Color::Reset && c.bg == Color::Reset)
 }
 
+/// The words of a drawn screen (as `draw` returns it) in reading order, one space between
+/// them: a sentence wrapped over rows reads as one (the rows' quotes taken off).
+pub fn screen_words(screen: &str) -> String {
+    screen
+        .lines()
+        .flat_map(|l| l.trim_matches('"').split_whitespace())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// Rows of a drawn screen (as `draw` returns it) where text runs into the right edge mid-word:
 /// the last column inside any border holds a letter or digit and so does the one before it, so a
 /// sentence was cut where it could have wrapped. The status bar (the last row), which

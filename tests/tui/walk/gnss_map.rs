@@ -82,7 +82,7 @@ fn the_map_screen_of_a_walk_with_a_receiver_is_the_offline_map_s() {
         f["zone"].as_str().unwrap(),
         f["epsg"]
     );
-    let flat = screen.split_whitespace().collect::<Vec<_>>().join(" ");
+    let flat = screen_words(&screen);
     assert!(flat.contains(&said), "{said} not on the map screen:\n{screen}");
     // The same targets at the same place on the ground (E, N).
     let on_ground = |xy: &[(f64, f64)]| -> Vec<(f64, f64)> {
@@ -127,7 +127,7 @@ fn positions_the_offline_map_refuses_are_said_and_the_map_stays_the_plan_s() {
     assert_eq!((corner.x_m, corner.y_m), (0.0, 0.0), "the plan's frame");
     assert!(!survey.targets().is_empty());
     let screen = draw(&d.app, 120, 40);
-    let flat = screen.split_whitespace().collect::<Vec<_>>().join(" ");
+    let flat = screen_words(&screen);
     for said in [
         "Map by pace in the plan's frame: the session's positions could not place it",
         "no strip has a fix along it",
