@@ -3,8 +3,8 @@
 //! a time, and an export writes the session's map bundle.
 
 use super::ports::{
-    Cause, CutShort, ExportError, ExportJob, LiveMap, MapBuilt, MapJob, MapWork, Orientation,
-    GnssJob, GnssMap, GnssPlaced, PlanForm, Progress, Reading, StripChange, SurveyLive,
+    Cause, CutShort, ExportError, ExportJob, GnssJob, GnssMap, GnssPlaced, LiveMap, MapBuilt,
+    MapJob, MapWork, Orientation, PlanForm, Progress, Reading, StripChange, SurveyLive,
     SurveyStartError, TargetRow,
 };
 use crate::calib::Calibration;

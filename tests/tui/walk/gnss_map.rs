@@ -61,7 +61,9 @@ fn the_map_screen_of_a_walk_with_a_receiver_is_the_offline_map_s() {
     let g = &report["grid"];
     let f = &report["gnss"]["frame"];
     let (e0, n0) = (
-        f["origin_e_m"].as_f64().expect("map SESSION placed by GNSS"),
+        f["origin_e_m"]
+            .as_f64()
+            .expect("map SESSION placed by GNSS"),
         f["origin_n_m"].as_f64().unwrap(),
     );
     assert!(!found.is_empty(), "{report}");
@@ -83,7 +85,10 @@ fn the_map_screen_of_a_walk_with_a_receiver_is_the_offline_map_s() {
         f["epsg"]
     );
     let flat = screen_words(&screen);
-    assert!(flat.contains(&said), "{said} not on the map screen:\n{screen}");
+    assert!(
+        flat.contains(&said),
+        "{said} not on the map screen:\n{screen}"
+    );
     // The same targets at the same place on the ground (E, N).
     let on_ground = |xy: &[(f64, f64)]| -> Vec<(f64, f64)> {
         xy.iter().map(|(x, y)| (e0 + x, n0 + y)).collect()
@@ -102,7 +107,10 @@ fn the_map_screen_of_a_walk_with_a_receiver_is_the_offline_map_s() {
     let off = target_disagreements(&on_ground(&tui), &office);
     assert!(off.is_empty(), "map screen against map SESSION: {off:?}");
     let off = target_disagreements(&exported, &found);
-    assert!(off.is_empty(), "exported targets.csv against map SESSION: {off:?}");
+    assert!(
+        off.is_empty(),
+        "exported targets.csv against map SESSION: {off:?}"
+    );
 }
 
 /// Positions `map SESSION` refuses to place the walk by (none along any strip): the map screen
@@ -116,7 +124,10 @@ fn positions_the_offline_map_refuses_are_said_and_the_map_stays_the_plan_s() {
     let late: Vec<_> = d
         .fixes
         .iter()
-        .map(|f| fluxmap::survey::gnss_track::Fix { t: f.t + 3600.0, ..*f })
+        .map(|f| fluxmap::survey::gnss_track::Fix {
+            t: f.t + 3600.0,
+            ..*f
+        })
         .collect();
     write_positions(&session, &late);
     d.key(KeyCode::Enter);
@@ -132,7 +143,10 @@ fn positions_the_offline_map_refuses_are_said_and_the_map_stays_the_plan_s() {
         "Map by pace in the plan's frame: the session's positions could not place it",
         "no strip has a fix along it",
     ] {
-        assert!(flat.contains(said), "{said:?} not on the map screen:\n{screen}");
+        assert!(
+            flat.contains(said),
+            "{said:?} not on the map screen:\n{screen}"
+        );
     }
     d.app.recorder.close().unwrap();
     let o = crate::support::cmd::run(&[
