@@ -10,6 +10,9 @@ use serde::{Deserialize, Serialize};
 pub enum WarningKind {
     /// Targets fitted outside the surveyed area were left out ([`outside_hull_warning`]).
     OutsideHull,
+    /// A strip cut short, said as the pace placed it: the GNSS branch says again how it was
+    /// placed ([`cut_short_by_pace_warning`]).
+    CutShort,
     /// Any other.
     Other,
 }
@@ -39,6 +42,11 @@ impl MapWarnings {
         if let Some(line) = outside_hull_warning(targets) {
             self.0.push((WarningKind::OutsideHull, line));
         }
+    }
+
+    /// Adds a line of `kind`.
+    pub fn push_kind(&mut self, kind: WarningKind, line: impl Into<String>) {
+        self.0.push((kind, line.into()));
     }
 
     /// Leaves out every line of `kind`.
@@ -91,6 +99,15 @@ pub fn outside_hull_warning(targets: &TargetReport) -> Option<String> {
     })
 }
 
+/// The report's line for strip `strip` (1-based) cut short, `walked_m` of `planned_m`,
+/// placed by pace from its start (not stretched between the plan's ends).
+pub fn cut_short_by_pace_warning(strip: usize, walked_m: f64, planned_m: f64) -> String {
+    format!(
+        "strip {strip} is cut short ({walked_m:.1} m walked of {planned_m:.1} m planned): \
+         positioned by pace from its start"
+    )
+}
+
 /// How many of the strip's own typical steps a gap must span to be a hole: a sensor sampling
 /// sparser than the line spacing (2 Hz at 1 m/s over strips 0.25 m apart) leaves every step
 /// wider than the spacing, which is its sampling, not a loss.
@@ -124,6 +141,31 @@ pub fn hole_warning(strip: usize, from_m: f64, to_m: f64) -> String {
         "strip {strip} has no samples for {:.1} m along it (y {from_m:.1} m to {to_m:.1} m): the \
          map there is filled in from the strips beside it; walk that stretch again to map it",
         to_m - from_m
+    )
+}
+
+/// The report's line for a hole along line `line` (1-based) of a walk mapped by its positions:
+/// `gap` with its ends in the frame whose origin is (`origin_e_m`, `origin_n_m`), and the
+/// `cells_emptied` of the grid it leaves empty. Worded as [`hole_warning`], placed by easting
+/// and northing and by time (the walk has no along-strip coordinate).
+pub fn walk_hole_warning(
+    line: usize,
+    gap: &super::gnss_walk::LineGap,
+    (origin_e_m, origin_n_m): (f64, f64),
+    cells_emptied: usize,
+) -> String {
+    format!(
+        "line {line} has no samples for {:.1} m along it (E {:.2} N {:.2} to E {:.2} N {:.2}, \
+         {:.1}–{:.1} s: the sensor sent nothing while the fixes went on): its {cells_emptied} \
+         cells are left empty, not filled in from the lines beside it; walk that stretch again \
+         to map it",
+        gap.length_m,
+        origin_e_m + gap.from_xy_m[0],
+        origin_n_m + gap.from_xy_m[1],
+        origin_e_m + gap.to_xy_m[0],
+        origin_n_m + gap.to_xy_m[1],
+        gap.from_s,
+        gap.to_s,
     )
 }
 

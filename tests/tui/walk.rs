@@ -37,6 +37,11 @@ struct Day {
     lost: bool,
     /// A simulated receiver fed the walker's true track each frame (None: no GNSS).
     gnss: Option<fluxmap::sim::gnss::GnssSim>,
+    /// Every fix the receiver gave the app, in order.
+    fixes: Vec<fluxmap::survey::gnss_track::Fix>,
+    /// The plan as laid on the ground: its y axis (along the strips) this far clockwise from
+    /// north, degrees (0: x east, y north).
+    ground_azimuth_deg: f64,
 }
 
 impl Day {
@@ -87,6 +92,8 @@ impl Day {
             held: Vec::new(),
             lost: false,
             gnss: None,
+            fixes: Vec::new(),
+            ground_azimuth_deg: 0.0,
         }
     }
 
@@ -116,9 +123,12 @@ impl Day {
             send(&mut self.app, Event::Samples(batch).into(), self.now);
         }
         if let (Some(g), Some((t, x, y))) = (self.gnss.as_mut(), self.sim.truth()) {
+            let (sin, cos) = self.ground_azimuth_deg.to_radians().sin_cos();
+            let (east, north) = (x * cos + y * sin, y * cos - x * sin);
             let mut fixes = Vec::new();
-            g.push(t, x, y, &mut fixes);
+            g.push(t, east, north, &mut fixes);
             for f in fixes {
+                self.fixes.push(f);
                 send(&mut self.app, Event::GnssFix(f).into(), self.now);
             }
         }
@@ -489,6 +499,7 @@ fn kinds(d: &Day) -> Vec<String> {
 }
 
 mod field_day_fixes;
+mod gnss_map;
 mod holes;
 mod jobs;
 mod map_room;
