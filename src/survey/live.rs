@@ -269,17 +269,43 @@ impl StripTracker {
 
     /// Drops the last strip still kept from the map (the operator walks it again); false when
     /// there is none. Its samples are gone already, so it is only marked: the next strip
-    /// finished takes its place in the walk order.
+    /// finished takes its place in the walk order. A strip under way (the sensor in scan
+    /// since the last one) is dropped with it: it lies on the next strip's line, and taken
+    /// for the strip walked again it was mapped on the undone one's line and its end logged
+    /// under the undone strip's number. The operator walks the undone strip from its start.
     pub fn undo_last_strip(&mut self) -> bool {
         let last_kept = (0..self.strips.len())
             .rev()
             .find(|m| !self.undone.contains(m));
-        match last_kept {
-            Some(m) => {
-                self.undone.push(m);
-                true
+        let Some(m) = last_kept else {
+            return false;
+        };
+        self.undone.push(m);
+        self.drop_strip_under_way();
+        true
+    }
+
+    /// The scan spell held now is no strip (as the lead-in is none): the next strip starts
+    /// at the next turn to scan, or the next start marker.
+    fn drop_strip_under_way(&mut self) {
+        match self.source {
+            LiveSource::Markers => self.marker_open = None,
+            LiveSource::Heading if self.in_scan_spell() => {
+                self.lead_end = self.lead_end.max(self.seen)
             }
-            None => false,
+            LiveSource::Heading => {}
+        }
+        self.started = None;
+        self.announced = self.announced.min(self.strips.len());
+    }
+
+    /// Whether the newest samples are in the scan orientation (a strip under way, announced
+    /// or not yet).
+    fn in_scan_spell(&self) -> bool {
+        let newest = self.high.as_ref().and_then(|h| h.runs.last());
+        match (newest, self.scan_high.or(self.last_scan_high)) {
+            (Some(&(_, _, high)), Some(scan_high)) => high == scan_high,
+            _ => self.started.is_some(),
         }
     }
 

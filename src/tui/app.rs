@@ -704,6 +704,9 @@ fn redo_spin(app: &mut App) {
 
 /// The last strip leaves the map; the operator walks it again.
 fn undo_strip(app: &mut App) {
+    // The strip under way (if one is) is dropped with the undone one (see the tracker's
+    // `undo_last_strip`): said on screen and in the session.
+    let under_way = app.walk.progress.strip_started_t.is_some();
     let undone = app
         .walk
         .survey
@@ -720,8 +723,16 @@ fn undo_strip(app: &mut App) {
     let n = app.walk.progress.strips_done + 1;
     app.walk.walk_from = n - 1;
     app.log_event(EventKind::StripUndone, &n.to_string());
+    let dropped = if under_way {
+        let next = n + 1;
+        let note = format!("strip {next}, under way, dropped with the undo of strip {n}");
+        app.log_event(EventKind::Note, &note);
+        format!("; strip {next}, under way, is dropped too")
+    } else {
+        String::new()
+    };
     app.notice = Some(format!(
-        "Strip {n} undone (its samples stay in the session): walk strip {n} again"
+        "Strip {n} undone (its samples stay in the session){dropped}: walk strip {n} again"
     ));
 }
 

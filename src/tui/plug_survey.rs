@@ -222,7 +222,13 @@ impl SurveyLive for LiveSurvey {
     }
 
     fn undo_last_strip(&mut self) -> bool {
-        self.tracker.undo_last_strip()
+        let undone = self.tracker.undo_last_strip();
+        if undone {
+            // The tracker dropped a strip under way with it: the next mark starts a strip.
+            self.markers_open = false;
+            self.strip_started_t = None;
+        }
+        undone
     }
 
     fn progress(&self) -> Progress {

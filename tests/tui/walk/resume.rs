@@ -302,3 +302,60 @@ fn a_short_stretch_walked_after_a_resume_is_said_not_taken_silently() {
         "{heed}"
     );
 }
+
+/// Seen by a new user: `u`, `y` three metres into strip 6 undid strip 5 and silently took the
+/// strip under way for strip 5 (mapped on strip 5's line, its end logged as strip 5 with no
+/// start), so the resume and `map SESSION` kept 4 strips where the walk had 8 and the quit
+/// said 8. The undo drops the strip under way too and says so; the walk, the quit, the
+/// resume and the re-map then agree on every strip walked after it.
+#[test]
+fn an_undo_while_the_next_strip_is_under_way_drops_it_and_keeps_the_later_strips() {
+    use fluxmap::io::session::{EventKind, read_session_events};
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path();
+    let (mut d, session) = recorded_day(data);
+    calibrate_and_walk(&mut d, None);
+    d.run_until(300.0, |a| a.walk.progress.strips_done >= 5);
+    d.run_until(60.0, |a| a.walk.progress.strip_started_t.is_some());
+    d.read(3.0);
+    assert_eq!(d.app.walk.progress.strips_done, 5);
+    d.key(KeyCode::Char('u'));
+    let screen = draw(&d.app, 80, 24);
+    assert!(screen.contains("Undo strip 5?"), "{screen}");
+    d.key(KeyCode::Char('y'));
+    let p = d.app.walk.progress.clone();
+    assert_eq!((p.strips_done, p.strip_started_t), (4, None), "{p:?}");
+    let notice = d.app.notice.clone().unwrap_or_default();
+    assert!(
+        notice.contains("Strip 5 undone") && notice.contains("strip 6, under way, is dropped"),
+        "{notice}"
+    );
+    d.run_until(400.0, |a| a.walk.progress.strips_done >= 8);
+    d.read(4.0);
+    d.key(KeyCode::Char('q'));
+    let screen = draw(&d.app, 80, 24);
+    assert!(screen.contains("goes on at strip 9"), "{screen}");
+    d.key(KeyCode::Char('y'));
+    d.app.recorder.close().unwrap();
+    drop(d);
+
+    let events = read_session_events(&session).unwrap();
+    let quit = events.iter().find(|e| e.kind == Some(EventKind::Quit));
+    assert!(
+        quit.is_some_and(|q| q.detail.contains("8 strips kept")),
+        "{events:?}"
+    );
+    assert!(
+        events
+            .iter()
+            .any(|e| e.kind == Some(EventKind::Note)
+                && e.detail.contains("strip 6, under way, dropped")),
+        "{events:?}"
+    );
+    let d = resumed_day(data, &session, fluxmap::cli::tui::RESUME_GAP_S);
+    assert_eq!(d.app.walk.progress.strips_done, 8);
+    let screen = draw(&d.app, 120, 40);
+    assert!(screen.contains("strips 1-8"), "{screen}");
+    let (report, _) = remapped("map", &session);
+    assert_eq!(report["strips_found"], 8, "{report}");
+}
