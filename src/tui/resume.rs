@@ -198,7 +198,15 @@ pub fn rebuilt_walk(app: &mut App, resumed: Resumed) {
     app.walk.walk_from = done;
     app.setup = resumed.form;
     let planned = app.setup.plan.strips;
-    app.log_event(EventKind::WalkContinued, &(done + 1).to_string());
+    // The strip the walk goes on at; none past the plan's last (seen: "walk-continued,9" of 8).
+    if done < planned {
+        app.log_event(EventKind::WalkContinued, &(done + 1).to_string());
+    } else {
+        app.log_event(
+            EventKind::Note,
+            &format!("walk resumed with all {planned} strips walked"),
+        );
+    }
     app.notice = Some(resume_notice(done, resumed.strips_kept, planned));
     if !resuming.held.is_empty() {
         // Logged as the live walk logs them, after the walk's continuation.
@@ -309,7 +317,12 @@ fn resume_notice(done: usize, kept: usize, planned: usize) -> String {
         format!("walk strip {} of {planned}", done + 1)
     };
     if done == kept {
-        format!("Resumed: the map holds strips 1-{done}; {next}")
+        let held = match done {
+            0 => "no strip".to_string(),
+            1 => "strip 1".to_string(),
+            d => format!("strips 1-{d}"),
+        };
+        format!("Resumed: the map holds {held}; {next}")
     } else {
         format!("Resumed: the session kept {kept} strips, the rebuilt map has {done}; {next}")
     }

@@ -288,10 +288,14 @@ fn resuming(app: &App, r: &crate::tui::resume::Resuming, area: Rect, buf: &mut B
         "Resuming the walk: rebuilding the map of the {kept} strip(s) kept … {:.0} %",
         r.percent().floor()
     );
-    let p2 = format!(
-        "Stay where you stopped; the walk goes on at strip {}/{total} when it is rebuilt",
-        kept + 1
-    );
+    let p2 = if kept >= total {
+        format!("All {total} strips are walked: Enter shows the map once it is rebuilt")
+    } else {
+        format!(
+            "Stay where you stopped; the walk goes on at strip {}/{total} when it is rebuilt",
+            kept + 1
+        )
+    };
     let box_h = prompt_box(&p1, &p2, t, area, buf);
     let status = Line::from(vec![
         Span::styled(" Strips ", t.dim()),

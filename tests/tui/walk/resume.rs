@@ -359,3 +359,35 @@ fn an_undo_while_the_next_strip_is_under_way_drops_it_and_keeps_the_later_strips
     let (report, _) = remapped("map", &session);
     assert_eq!(report["strips_found"], 8, "{report}");
 }
+
+/// Seen (a new user): a session quit after its last strip resumed saying "the walk goes on at
+/// strip 9/8", and logged `walk-continued,9`. It says every strip is walked and logs no strip
+/// past the plan.
+#[test]
+fn a_walk_resumed_after_its_last_strip_goes_on_at_no_strip_past_the_plan() {
+    use fluxmap::io::session::{EventKind, read_session_events};
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path();
+    let (mut d, session) = recorded_day(data);
+    calibrate_and_walk(&mut d, None);
+    d.run_until(400.0, |a| a.walk.progress.strips_done >= 10);
+    d.read(2.0);
+    d.key(KeyCode::Char('q'));
+    d.key(KeyCode::Char('y'));
+    d.app.recorder.close().unwrap();
+    drop(d);
+    let mut d = resumed_queued(data, &session, fluxmap::cli::tui::RESUME_GAP_S);
+    let screen = draw(&d.app, 120, 40);
+    assert!(!screen.contains("strip 11/10"), "{screen}");
+    assert!(screen.contains("All 10 strips are walked"), "{screen}");
+    run_jobs(&mut d.app, d.now);
+    let notice = d.app.notice.clone().unwrap_or_default();
+    assert!(notice.contains("all 10 strips walked"), "{notice}");
+    d.app.recorder.close().unwrap();
+    let events = read_session_events(&session).unwrap();
+    let past_plan = events
+        .iter()
+        .filter(|e| e.kind == Some(EventKind::WalkContinued))
+        .any(|e| e.detail.trim().parse::<usize>().is_ok_and(|n| n > 10));
+    assert!(!past_plan, "a walk-continued past the plan's 10 strips");
+}
