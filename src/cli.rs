@@ -54,6 +54,7 @@ mod evaluate_stream;
 pub mod georef;
 pub mod gnss_args;
 pub mod grid;
+mod judged;
 pub mod map;
 mod map_bounded;
 mod map_gnss_session;

@@ -27,6 +27,7 @@ pub mod passes;
 mod passes_quality;
 pub mod pipeline;
 pub mod pipeline_passes;
+pub mod plausible;
 pub mod profile_check;
 pub mod quality;
 pub mod refine;

@@ -3,6 +3,7 @@
 
 use super::common::{InputArgs, read_calibration, read_checked};
 use super::evaluate_stream::{Evaluated, STREAM_MIN_BYTES, evaluate_streamed};
+use super::judged::{ensure_enough, judged_samples};
 use crate::calib::CalibOptions;
 use crate::calib::Quality;
 use crate::calib::strategies::{Strategy, StrategyComparison, compare_strategies, quality_with};
@@ -127,23 +128,29 @@ fn strategies_report(
     out
 }
 
-/// The figures of a file read whole: its samples' |B|, raw and corrected.
+/// The figures of a file read whole: its samples' |B|, raw and corrected, over the readings
+/// the calibration's screening keeps (`cli::judged`).
 fn evaluate_whole(
     path: &std::path::Path,
     read: &crate::io::readers::ReadOptions,
     cal: &crate::calib::Calibration,
     window_s: f64,
+    screen: &CalibOptions,
 ) -> anyhow::Result<Evaluated> {
     let rec = read_checked(path, read, None)?;
     for w in super::common::calibration_fits(cal, &rec)? {
         eprintln!("warning: {w}");
     }
+    let (kept, left) = judged_samples(&rec, screen.range_nt);
+    left.warn();
+    ensure_enough(path, kept.len(), screen.min_samples)?;
     let identity = crate::calib::Correction::IDENTITY;
     Ok(Evaluated {
-        samples: rec.samples.len(),
-        raw: quality_with(&rec.samples, &identity, window_s),
-        corrected: quality_with(&rec.samples, &cal.correction(), window_s),
+        samples: kept.len(),
+        raw: quality_with(&kept, &identity, window_s),
+        corrected: quality_with(&kept, &cal.correction(), window_s),
         order: crate::io::readers::TimeOrder::of(&rec),
+        left_out: left.notes(),
     })
 }
 
@@ -159,12 +166,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             bail!("--strategies compares several spins: give at least two files");
         }
         // Each spin is calibrated alone and united: the spins are held (see `calibrate`).
-        let mut spins = Vec::new();
-        for f in &args.files {
-            spins.push(read_checked(f, &read, None)?.samples);
-        }
+        // Each spin is rated over the readings its own calibration keeps (a sentinel left in
+        // would rate every strategy in the billions); a spin too short to judge is refused,
+        // not averaged in at a p-p of 0.
         let mut options = CalibOptions::for_profile(&profile);
         options.window_s = window_s;
+        let mut spins = Vec::new();
+        for f in &args.files {
+            let (kept, left) = judged_samples(&read_checked(f, &read, None)?, options.range_nt);
+            left.warn();
+            ensure_enough(f, kept.len(), options.min_samples)?;
+            spins.push(kept);
+        }
         let cmp = compare_strategies(&spins, &options);
         say_part!(
             "{}",
@@ -176,6 +189,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bail!("give --calibration CAL.toml, or --strategies");
     };
     let cal = read_calibration(cal_path)?;
+    let screen = CalibOptions::for_profile(&profile);
     let min_bytes = if args.in_memory {
         u64::MAX
     } else {
@@ -183,9 +197,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let mut rows = Vec::new();
     for f in &args.files {
-        let e = match evaluate_streamed(f, &read, &cal, window_s, min_bytes)? {
+        let e = match evaluate_streamed(f, &read, &cal, window_s, min_bytes, &screen)? {
             Some(e) => e,
-            None => evaluate_whole(f, &read, &cal, window_s)?,
+            None => evaluate_whole(f, &read, &cal, window_s, &screen)?,
         };
         // The figures hold for the rows as they come; what their time order means is said
         // (`cli::time_order`), on stderr and in the JSON row.
@@ -193,12 +207,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if let Some(n) = &note {
             eprintln!("warning: {n}");
         }
-        rows.push((f.display().to_string(), e, note));
+        let mut warnings = e.left_out.clone();
+        warnings.extend(note);
+        rows.push((f.display().to_string(), e, warnings));
     }
     if args.json {
         let v: Vec<_> = rows
             .iter()
-            .map(|(f, e, note)| serde_json::json!({"file": f, "samples": e.samples, "raw": quality_json(&e.raw), "corrected": quality_json(&e.corrected), "warnings": note.iter().collect::<Vec<_>>(), "time_order": e.order.to_json()}))
+            .map(|(f, e, warnings)| serde_json::json!({"file": f, "samples": e.samples, "raw": quality_json(&e.raw), "corrected": quality_json(&e.corrected), "warnings": warnings, "time_order": e.order.to_json()}))
             .collect();
         say!("{}", serde_json::Value::Array(v));
     } else {

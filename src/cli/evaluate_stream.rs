@@ -6,16 +6,22 @@
 //!   told with its line, the first ten printed and the rest counted, as a whole read prints
 //!   them; the time faults; the units and the calibration's fit judged on an evenly spaced
 //!   bounded sketch, exact for files of up to 2¹⁸ samples).
-//! - Pass 2 (only with an average): the spacings the median spacing is taken from, picked by
+//! - Pass 2: the thinned readings the calibration's plausibility test is taken from
+//!   (`calib::plausible`); pass 3: the readings it leaves out, named by line (`cli::judged`).
+//!   The later passes see only the readings it keeps, as a whole read does.
+//! - Pass 4 (only with an average): the spacings the median spacing is taken from, picked by
 //!   their place ([`SpacingPicks`]): the same thinned set as the whole file's, so the same
 //!   window length.
-//! - Pass 3: |B| raw and corrected, block by block ([`SeriesQuality`]): the same blocks merged
+//! - Pass 5: |B| raw and corrected, block by block ([`SeriesQuality`]): the same blocks merged
 //!   at the same seams as the pass over all cores.
 //!
 //! A pipe or a small file is read whole, as before (a pipe cannot be read again; its memory
 //! follows its length).
 
+use super::judged::{LeftOutRows, ensure_enough};
 use super::streamed::{StreamChecks, info_only};
+use crate::calib::CalibOptions;
+use crate::calib::plausible::{CheckPicks, ReadingCheck};
 use crate::calib::quality::{SeriesQuality, SpacingPicks, window_len_at};
 use crate::calib::{Calibration, Correction, Quality};
 use crate::io::readers::{ReadOptions, StreamError, open_stream};
@@ -33,6 +39,8 @@ pub(super) struct Evaluated {
     pub corrected: Quality,
     /// The rows' time order, counted as they were read.
     pub order: crate::io::readers::TimeOrder,
+    /// The readings left out as implausible, by line (`cli::judged`).
+    pub left_out: Vec<String>,
 }
 
 /// The figures of a regular file of at least `min_bytes`, streamed; `None` for any other input
@@ -43,6 +51,7 @@ pub(super) fn evaluate_streamed(
     cal: &Calibration,
     window_s: f64,
     min_bytes: u64,
+    screen: &CalibOptions,
 ) -> anyhow::Result<Option<Evaluated>> {
     let Some(stream) = open_stream(path, read, min_bytes)? else {
         return Ok(None);
@@ -59,9 +68,33 @@ pub(super) fn evaluate_streamed(
         .map_err(stream_error)?;
     checks.conclude_for(read, cal, &info, true)?;
 
+    let mut picks = CheckPicks::new(n);
+    each_sample(path, read, min_bytes, None, |s| picks.push(s))?;
+    let check = picks.finish(screen.range_nt);
+    let mut left = LeftOutRows::new(path);
+    let mut kept = 0usize;
+    open_stream(path, read, min_bytes)?
+        .ok_or_else(|| anyhow!("{}: changed while it was read", path.display()))?
+        .for_each_part(|part| -> anyhow::Result<()> {
+            for (i, s) in part.samples.iter().enumerate() {
+                if !s.is_finite() {
+                    continue;
+                }
+                match check.verdict(s) {
+                    None => kept += 1,
+                    Some(why) => left.add(part.lines.line_of(i), s, why),
+                }
+            }
+            Ok(())
+        })
+        .map_err(stream_error)?;
+    left.warn();
+    ensure_enough(path, kept, screen.min_samples)?;
+    let n = kept;
+
     let len = if window_s > 0.0 && n >= 2 {
         let mut picks = SpacingPicks::new(n);
-        each_sample(path, read, min_bytes, |s| picks.push(s.t))?;
+        each_sample(path, read, min_bytes, Some(&check), |s| picks.push(s.t))?;
         window_len_at(picks.median_s(), window_s, n)
     } else {
         1
@@ -71,7 +104,7 @@ pub(super) fn evaluate_streamed(
     let identity = Correction::IDENTITY;
     let mut raw = SeriesQuality::new(n, len, window_s);
     let mut corrected = SeriesQuality::new(n, len, window_s);
-    each_sample(path, read, min_bytes, |s| {
+    each_sample(path, read, min_bytes, Some(&check), |s| {
         raw.push(identity.magnitude_nt(s.raw));
         corrected.push(correction.magnitude_nt(s.raw));
     })?;
@@ -87,14 +120,17 @@ pub(super) fn evaluate_streamed(
         raw: raw.quality(),
         corrected: corrected.quality(),
         order: checks.order().clone(),
+        left_out: left.notes(),
     }))
 }
 
-/// One more pass over a streamed file: `f` for each finite sample, in order.
+/// One more pass over a streamed file: `f` for each finite sample (that `check` keeps, when
+/// given), in order.
 fn each_sample(
     path: &Path,
     read: &ReadOptions,
     min_bytes: u64,
+    check: Option<&ReadingCheck>,
     mut f: impl FnMut(&Sample),
 ) -> anyhow::Result<()> {
     let stream = open_stream(path, read, min_bytes)?
@@ -103,7 +139,7 @@ fn each_sample(
         .for_each_part(|part| -> anyhow::Result<()> {
             part.samples
                 .iter()
-                .filter(|s| s.is_finite())
+                .filter(|s| s.is_finite() && check.is_none_or(|c| c.verdict(s).is_none()))
                 .for_each(&mut f);
             Ok(())
         })

@@ -237,6 +237,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &inputs,
     )?;
     let scenario = scenario_of(&args)?;
+    check_size(&args, &scenario)?;
     let out = simulate(&scenario).map_err(with_flag)?;
     let markers = args.markers.then(|| strip_markers(&out.truth));
     write_samples(&args.output, &out, markers.as_deref())?;
@@ -255,6 +256,49 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .map(|p| format!(", truth to {}", p.display()))
             .unwrap_or_default()
     );
+    Ok(())
+}
+
+/// The most samples one run holds (each sample and its truth row are held until written: about
+/// 5 GB at this count), so a mistyped duration or pace is refused before memory runs out.
+const MAX_SIM_SAMPLES: f64 = 5e7;
+
+/// Refuses a run that would hold more than [`MAX_SIM_SAMPLES`], naming the flag that makes it
+/// so long (`--duration`, or a survey's `--speed`, `--length` and `--strips`).
+fn check_size(args: &Args, scenario: &Scenario) -> anyhow::Result<()> {
+    let rate_hz = scenario.chain.rate_hz;
+    let (duration_s, flag) = match &scenario.motion {
+        MotionPlan::Spin { duration_s, .. } | MotionPlan::Static { duration_s, .. } => {
+            (*duration_s, "--duration".to_string())
+        }
+        MotionPlan::Survey(w) => {
+            let Some(d) = w.plan.expected_duration_s(w.turn_s) else {
+                return Ok(());
+            };
+            let given: Vec<String> = [
+                ("--speed", args.speed),
+                ("--length", args.length),
+                ("--strips", args.strips.map(f64::from)),
+            ]
+            .into_iter()
+            .filter_map(|(f, v)| v.map(|v| format!("{f} {v}")))
+            .collect();
+            let flags = if given.is_empty() {
+                "the plan".to_string()
+            } else {
+                given.join(", ")
+            };
+            (d, flags)
+        }
+    };
+    let samples = duration_s * rate_hz;
+    // Written so that a NaN is refused too.
+    if !(samples <= MAX_SIM_SAMPLES) {
+        bail!(
+            "{flag}: a run of {duration_s:.3e} s at {rate_hz} Hz would be {samples:.3e} samples, more than one run holds ({MAX_SIM_SAMPLES:.0e}: at most {:.0} s at this rate); simulate a shorter run",
+            MAX_SIM_SAMPLES / rate_hz
+        );
+    }
     Ok(())
 }
 

@@ -101,6 +101,29 @@ fn evaluate_streams_a_large_file_to_the_figures_of_the_whole_read() {
     );
 }
 
+/// Seen: a streamed `evaluate` rated a 1.96e10 nT reading under mag649 (range 1e5 nT) into a
+/// p-p of 1.97e10 nT. It is left out by line, streamed as read whole.
+#[test]
+fn evaluate_streamed_leaves_out_a_saturated_reading_as_the_whole_read() {
+    let site = Site::new();
+    let (_, cal) = site.spin_and_calibration();
+    let large = site.large_spin("large0.csv", SECONDS, BAD_ROWS);
+    let bad = site.with_reading_at(&large, "large.csv", 5000, "19600000000,0,0");
+    let (streamed, whole) = evaluate_streamed_and_whole(&site, &bad, &cal, &["--json"]);
+    assert_eq!(stdout(&streamed), stdout(&whole));
+    assert_eq!(stderr(&streamed), stderr(&whole));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&streamed)).unwrap();
+    assert!(
+        v[0]["corrected"]["ptp_nt"].as_f64().unwrap() < 1_000.0,
+        "{v}"
+    );
+    assert!(
+        stderr(&streamed).contains("large.csv:5000:"),
+        "{}",
+        stderr(&streamed)
+    );
+}
+
 #[test]
 fn calibrate_reads_a_large_spin_in_steps_to_the_same_profile() {
     let site = Site::new();

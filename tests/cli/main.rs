@@ -6,9 +6,11 @@
 mod support;
 
 mod apply_stream;
+mod broken_pipe;
 mod calib_stream;
 mod calibrate;
 mod calibrate_gate;
+mod evaluate_screen;
 mod files_hardening;
 mod files_promise;
 mod gnss;

@@ -205,3 +205,27 @@ fn the_default_spin_covers_what_the_tui_asks_for() {
     eprintln!("default spin coverage {pct} %");
     assert!(pct >= 90.0, "the default spin covers {pct} %");
 }
+
+/// Seen: `--duration 1e18` panicked (capacity overflow, exit 101) and a survey at
+/// `--speed 1e-9` aborted allocating 532 TB. Both are refused, naming the flag.
+#[test]
+fn a_run_too_long_to_hold_is_refused_naming_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.csv");
+    for (line, flag) in [
+        (
+            "simulate spin --sensor mag649 --duration 1e18 -o",
+            "--duration",
+        ),
+        (
+            "simulate static --sensor mag649 --duration 1e9 -o",
+            "--duration",
+        ),
+        ("simulate survey --sensor mag649 --speed 1e-9 -o", "--speed"),
+    ] {
+        let o = fluxmap(&argv![line, out]);
+        assert_eq!(o.status.code(), Some(1), "{line}: {}", stderr(&o));
+        assert!(stderr(&o).contains(flag), "{line}: {}", stderr(&o));
+        assert!(!out.exists(), "{line}");
+    }
+}

@@ -45,6 +45,19 @@ pub fn spawn_piped<S: AsRef<OsStr>>(args: &[S]) -> std::process::Child {
         .expect("cannot start fluxmap")
 }
 
+/// Runs fluxmap with `args` to its end, its stdout a pipe this test made whose reader takes the
+/// first `bytes` and then closes it (as `| head -c BYTES` does): what a command says when the
+/// reader of its output goes away early.
+pub fn run_reader_closing_after<S: AsRef<OsStr>>(args: &[S], bytes: usize) -> Output {
+    use std::io::Read;
+    let mut child = spawn_piped(args);
+    let mut out = child.stdout.take().expect("the child's stdout");
+    let mut head = vec![0u8; bytes];
+    let _ = out.read_exact(&mut head);
+    drop(out);
+    child.wait_with_output().expect("fluxmap's output")
+}
+
 /// Runs fluxmap with `args` (NO_COLOR) for at most `limit`; None when it was still running then
 /// (it is killed): for runs that must not block, as on a FIFO nobody writes to.
 pub fn run_within<S: AsRef<OsStr>>(args: &[S], limit: std::time::Duration) -> Option<Output> {

@@ -136,6 +136,27 @@ impl Site {
         p
     }
 
+    /// A copy of `from` as `name` with the reading of file line `line` (1-based, the header is
+    /// line 1) replaced by `fields` (`x,y,z`), its time kept: one bad reading in a good file.
+    pub fn with_reading_at(&self, from: &Path, name: &str, line: usize, fields: &str) -> PathBuf {
+        let text = std::fs::read_to_string(from).unwrap();
+        let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+        let t = lines[line - 1].split(',').next().unwrap().to_string();
+        lines[line - 1] = format!("{t},{fields}");
+        let p = self.path(name);
+        std::fs::write(&p, lines.join("\n") + "\n").unwrap();
+        p
+    }
+
+    /// The first `rows` data rows of `from` (with its header), as `name`.
+    pub fn head_of(&self, from: &Path, name: &str, rows: usize) -> PathBuf {
+        let text = std::fs::read_to_string(from).unwrap();
+        let head: Vec<&str> = text.lines().take(rows + 1).collect();
+        let p = self.path(name);
+        std::fs::write(&p, head.join("\n") + "\n").unwrap();
+        p
+    }
+
     pub fn calibration(&self, spin: &Path) -> PathBuf {
         let p = self.path("cal.toml");
         self.ok(&["calibrate", s(spin), "--sensor", "mag649", "-o", s(&p)]);

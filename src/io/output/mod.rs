@@ -54,6 +54,8 @@ pub enum OutputError {
     IsDirectory { path: String },
     #[error("standard output is closed: nothing could be written to -")]
     StdoutClosed,
+    #[error("-: the reader closed the pipe before all was written: the output is cut short")]
+    ReaderGone,
     /// The OS's reason is part of the message (not a separate cause), so it is said once.
     #[error("{path}: {action}: {cause}")]
     Io {
@@ -232,8 +234,9 @@ fn write_stdout(body: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> Result<(
     }
     let mut out = io::stdout().lock();
     match body(&mut out).and_then(|_| out.flush()) {
-        // The reader stopped (`| head`): what it wanted it has, as with any Unix filter.
-        Err(e) if e.kind() == io::ErrorKind::BrokenPipe => Ok(()),
+        // The reader stopped (`| head`): the data did not all arrive, so the run did not finish
+        // (a filter killed by SIGPIPE exits non-zero too); said, never a success.
+        Err(e) if e.kind() == io::ErrorKind::BrokenPipe => Err(OutputError::ReaderGone),
         r => r.map_err(|e| OutputError::io(Path::new("-"), "writing", e)),
     }
 }
