@@ -268,9 +268,9 @@ const MAX_SIM_SAMPLES: f64 = 5e7;
 fn check_size(args: &Args, scenario: &Scenario) -> anyhow::Result<()> {
     let rate_hz = scenario.chain.rate_hz;
     let (duration_s, flag) = match &scenario.motion {
-        MotionPlan::Spin { duration_s, .. } | MotionPlan::Static { duration_s, .. } => {
-            (*duration_s, "--duration".to_string())
-        }
+        MotionPlan::Spin { duration_s, .. }
+        | MotionPlan::Static { duration_s, .. }
+        | MotionPlan::RandomPoints { duration_s, .. } => (*duration_s, "--duration".to_string()),
         MotionPlan::Survey(w) => {
             let Some(d) = w.plan.expected_duration_s(w.turn_s) else {
                 return Ok(());
