@@ -223,7 +223,9 @@ fn a_run_too_long_to_hold_is_refused_naming_the_flag() {
         ),
         ("simulate survey --sensor mag649 --speed 1e-9 -o", "--speed"),
     ] {
-        let o = fluxmap(&argv![line, out]);
+        let mut args: Vec<std::ffi::OsString> = words(line).into_iter().map(Into::into).collect();
+        args.push(out.clone().into());
+        let o = fluxmap(&args);
         assert_eq!(o.status.code(), Some(1), "{line}: {}", stderr(&o));
         assert!(stderr(&o).contains(flag), "{line}: {}", stderr(&o));
         assert!(!out.exists(), "{line}");
