@@ -1,8 +1,8 @@
 //! A data output on `-` whose reader goes away early (`| head`) is a run that did not finish:
 //! seen, `apply -o - | head -5000` exited 0 saying 'corrected 0 samples', `simulate -o - |
-//! head` claimed its 15000 samples. The cut is said and the exit is not 0 (`map --points-out -`,
-//! also seen saying 'wrote -', is not yet covered here). Each output here is far larger than a pipe holds, so the cut is
-//! certain.
+//! head` claimed its 15000 samples. The cut is said and the exit is not 0 (`map --points-out
+//! -`, also seen saying 'wrote -', is not yet covered here). Each output here is far larger
+//! than a pipe holds, so the cut is certain.
 
 use crate::support::cmd::run_reader_closing_after;
 use crate::support::site::{Site, stderr};
