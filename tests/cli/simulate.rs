@@ -276,3 +276,29 @@ fn each_modes_help_lists_only_the_flags_it_uses() {
         }
     }
 }
+
+/// Seen: `--duration 1e18` panicked (capacity overflow, exit 101) and a survey at
+/// `--speed 1e-9` aborted allocating 532 TB. Both are refused, naming the flag.
+#[test]
+fn a_run_too_long_to_hold_is_refused_naming_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.csv");
+    for (line, flag) in [
+        (
+            "simulate spin --sensor mag649 --duration 1e18 -o",
+            "--duration",
+        ),
+        (
+            "simulate static --sensor mag649 --duration 1e9 -o",
+            "--duration",
+        ),
+        ("simulate survey --sensor mag649 --speed 1e-9 -o", "--speed"),
+    ] {
+        let mut args: Vec<std::ffi::OsString> = words(line).into_iter().map(Into::into).collect();
+        args.push(out.clone().into());
+        let o = fluxmap(&args);
+        assert_eq!(o.status.code(), Some(1), "{line}: {}", stderr(&o));
+        assert!(stderr(&o).contains(flag), "{line}: {}", stderr(&o));
+        assert!(!out.exists(), "{line}");
+    }
+}
