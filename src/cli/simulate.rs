@@ -409,7 +409,7 @@ fn check_size(args: &Params, scenario: &Scenario) -> anyhow::Result<()> {
     };
     let samples = duration_s * rate_hz;
     // Written so that a NaN is refused too.
-    if !(samples <= MAX_SIM_SAMPLES) {
+    if samples.is_nan() || samples > MAX_SIM_SAMPLES {
         bail!(
             "{flag}: a run of {duration_s:.3e} s at {rate_hz} Hz would be {samples:.3e} samples, more than one run holds ({MAX_SIM_SAMPLES:.0e}: at most {:.0} s at this rate); simulate a shorter run",
             MAX_SIM_SAMPLES / rate_hz
