@@ -431,11 +431,7 @@ mod tests {
     fn a_bundle_that_fails_on_its_last_file_leaves_the_others_as_they_were() {
         let dir = tempfile::tempdir().unwrap();
         let grid = Grid::blank(0.0, 1.0, 0.0, 1.0, 0.5);
-        let bundle = MapBundle {
-            grid: &grid,
-            targets: &[],
-            points: &[],
-        };
+        let bundle = blank_bundle(&grid);
         let asc = dir.path().join("r3.asc");
         std::fs::write(&asc, b"yesterday's grid").unwrap();
         let png = dir.path().join("r3.png");
@@ -456,15 +452,20 @@ mod tests {
         assert_eq!(left.len(), 1, "a temporary was left: {left:?}");
     }
 
+    /// A bundle of `grid` alone (no targets, no points).
+    fn blank_bundle(grid: &Grid) -> MapBundle<'_> {
+        MapBundle {
+            grid,
+            targets: &[],
+            points: &[],
+        }
+    }
+
     #[test]
     fn a_bundle_that_cannot_be_written_names_the_file() {
         let dir = tempfile::tempdir().unwrap();
         let grid = Grid::blank(0.0, 1.0, 0.0, 1.0, 0.5);
-        let bundle = MapBundle {
-            grid: &grid,
-            targets: &[],
-            points: &[],
-        };
+        let bundle = blank_bundle(&grid);
         let path = dir.path().join("missing").join("map.asc");
         let e = write_map_bundle(
             &bundle,

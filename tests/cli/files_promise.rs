@@ -87,11 +87,16 @@ fn an_output_through_a_symlink_writes_its_target_and_keeps_the_link() {
 
 /// Runs `args`; the run must fail, name the refusal, and leave `kept` byte-identical.
 fn assert_refused_and_kept(site: &Site, args: &[&str], kept: &Path) {
+    assert_refused_saying(site, args, kept, &["same file as the input"]);
+}
+
+/// Runs `args`; the run must fail saying one of `why`, and leave `kept` byte-identical.
+fn assert_refused_saying(site: &Site, args: &[&str], kept: &Path, why: &[&str]) {
     let before = std::fs::read(kept).unwrap();
     let o = site.run(args);
     let err = stderr(&o);
     assert!(!o.status.success(), "{args:?} succeeded");
-    assert!(err.contains("same file as the input"), "{args:?}: {err}");
+    assert!(why.iter().any(|w| err.contains(w)), "{args:?}: {err}");
     assert_eq!(
         std::fs::read(kept).unwrap(),
         before,
@@ -198,20 +203,8 @@ fn an_output_that_is_a_directory_refuses_the_run_before_any_output_is_written() 
 /// Runs `args`; the run must fail, say the output is one of its inputs (a file of an input
 /// session, a log it reads), and leave `kept` byte-identical.
 fn assert_input_kept(site: &Site, args: &[&str], kept: &Path) {
-    let before = std::fs::read(kept).unwrap();
-    let o = site.run(args);
-    let err = stderr(&o);
-    assert!(!o.status.success(), "{args:?} succeeded");
-    assert!(
-        err.contains("same file as the input") || err.contains("an input of this run"),
-        "{args:?}: {err}"
-    );
-    assert_eq!(
-        std::fs::read(kept).unwrap(),
-        before,
-        "{args:?} changed {}",
-        kept.display()
-    );
+    let why = ["same file as the input", "an input of this run"];
+    assert_refused_saying(site, args, kept, &why);
 }
 
 /// Seen (an attacker, on main): `map SESSION --grid-out SESSION/samples.csv` printed "wrote …",
