@@ -34,8 +34,14 @@ use ratatui::widgets::Widget;
 use ratatui::{Terminal, TerminalOptions, Viewport};
 use std::time::{Duration, Instant};
 
+#[path = "support/session_files.rs"]
+mod session_files;
 #[path = "support/timed.rs"]
 mod timed;
+#[path = "support/tui_resume.rs"]
+mod tui_resume;
+use session_files::{dir_bytes, print_session_files};
+use tui_resume::{resume_day, resume_from};
 
 const RATE_HZ: f64 = 3000.0;
 const FPS: f64 = 20.0;
@@ -458,64 +464,6 @@ fn p50_p99(mut v: Vec<f64>) -> (f64, f64) {
     (v[n / 2], v[(n * 99 / 100).min(n - 1)])
 }
 
-/// Bytes of the files under `dir` (the session as written so far).
-fn dir_bytes(dir: &std::path::Path) -> u64 {
-    let Ok(rd) = std::fs::read_dir(dir) else {
-        return 0;
-    };
-    rd.flatten()
-        .map(|e| match e.metadata() {
-            Ok(m) if m.is_dir() => dir_bytes(&e.path()),
-            Ok(m) => m.len(),
-            Err(_) => 0,
-        })
-        .sum()
-}
-
-/// The session's files and their sizes, largest first: where its growth goes.
-fn print_session_files(dir: &std::path::Path) {
-    let mut files: Vec<(u64, String)> = std::fs::read_dir(dir)
-        .map(|rd| {
-            rd.flatten()
-                .map(|e| {
-                    let name = e.file_name().to_string_lossy().into_owned();
-                    (dir_bytes_of(&e.path()), name)
-                })
-                .collect()
-        })
-        .unwrap_or_default();
-    files.sort_by(|a, b| b.cmp(a));
-    let listed: Vec<String> = files
-        .iter()
-        .map(|(bytes, name)| format!("{name} {:.3} MB", *bytes as f64 / 1e6))
-        .collect();
-    println!("  session files: {}", listed.join(", "));
-    if let Some(tail) = last_lines(&dir.join("samples.csv"), 3) {
-        println!("  samples.csv ends: {}", tail.join(" | "));
-    }
-}
-
-/// The last `n` whole lines of a file (read from its last 4 KiB).
-fn last_lines(path: &std::path::Path, n: usize) -> Option<Vec<String>> {
-    use std::io::{Read, Seek, SeekFrom};
-    let mut f = std::fs::File::open(path).ok()?;
-    let len = f.metadata().ok()?.len();
-    f.seek(SeekFrom::Start(len.saturating_sub(4096))).ok()?;
-    let mut text = String::new();
-    f.read_to_string(&mut text).ok()?;
-    let lines: Vec<String> = text.lines().skip(1).map(str::to_string).collect();
-    Some(lines[lines.len().saturating_sub(n)..].to_vec())
-}
-
-/// Bytes of a file, or of the files under a directory.
-fn dir_bytes_of(path: &std::path::Path) -> u64 {
-    match std::fs::metadata(path) {
-        Ok(m) if m.is_dir() => dir_bytes(path),
-        Ok(m) => m.len(),
-        Err(_) => 0,
-    }
-}
-
 /// What one hour of the day measured.
 #[derive(Default)]
 struct HourFigures {
@@ -722,122 +670,4 @@ fn bench_hours() -> usize {
         .and_then(|h| h.parse().ok())
         .unwrap_or(8)
         .max(1)
-}
-
-/// A day walked into a session, quit; then its resume measured in a fresh process.
-fn resume_day() {
-    use fluxmap::tui::ports::Simulator;
-    let hours = bench_hours();
-    println!(
-        "a resume at hour {hours}: {hours} h of walking at 3 kHz into a session on disk (under $TMPDIR), quit, \
-         then read back and rebuilt in a fresh process"
-    );
-    let dir = tempfile::tempdir().expect("tempdir");
-    let opened = bench_session(dir.path());
-    let session = fluxmap::tui::ports::Recorder::path(&opened.recorder)
-        .expect("a session dir")
-        .to_path_buf();
-    let form = strips_of_100_m(40 * hours + 10);
-    let (mut h, mut sim, t0) = walking_app(form, Box::new(opened.recorder));
-    let wall = Instant::now();
-    let frames = hours * (3600.0 * FPS) as usize;
-    let mut b = Vec::new();
-    for k in 1..=frames {
-        let now = t0 + k as f64 / FPS;
-        sim.advance_to(now, &mut b);
-        send(&mut h, Event::Samples(std::mem::take(&mut b)).into(), now);
-        send(&mut h, Event::Tick.into(), now);
-    }
-    let now = t0 + frames as f64 / FPS;
-    let strips = h.walk.progress.strips_done;
-    key(&mut h, crossterm::event::KeyCode::Char('q'), now);
-    key(&mut h, crossterm::event::KeyCode::Char('y'), now);
-    let closed = h.recorder.close();
-    drop(h);
-    let samples_mb =
-        std::fs::metadata(session.join("samples.csv")).map_or(0.0, |m| m.len() as f64 / 1e6);
-    println!(
-        "  walked {hours} h ({strips} strips) in {:.0} s wall; samples.csv {samples_mb:.0} MB; closed: {}",
-        wall.elapsed().as_secs_f64(),
-        if closed.is_ok() { "ok" } else { "FAILED" }
-    );
-    let exe = std::env::current_exe().expect("bench executable");
-    let status = std::process::Command::new(exe)
-        .arg("--resume-from")
-        .arg(&session)
-        .status();
-    if !status.as_ref().is_ok_and(|s| s.success()) {
-        println!("  the resume run failed: {status:?}");
-    }
-    if std::env::args().any(|a| a == "--map") {
-        map_session(&session);
-    }
-}
-
-/// `fluxmap map SESSION_DIR` of the walked day, streamed (`--bounded`) and held
-/// (`--in-memory`), each a child under `/usr/bin/time -v`: wall, CPU, max RSS, targets.
-fn map_session(session: &std::path::Path) {
-    for how in ["--bounded", "--in-memory"] {
-        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_fluxmap"));
-        cmd.arg("map").arg(session).args(["--json", how]);
-        let (f, out) = timed::under_time(&cmd);
-        let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap_or_default();
-        println!(
-            "  map SESSION_DIR {how:<12} wall {:>6.2} s  CPU {:>6.2} s  max RSS {:>7.1} MB  ({} samples, {} strips, {} targets){}",
-            f.wall_s,
-            f.cpu_s,
-            f.max_rss_mb,
-            report["samples"],
-            report["strips_found"],
-            report["targets"].as_array().map_or(0, Vec::len),
-            if out.status.success() { "" } else { "  FAILED" }
-        );
-        for line in &f.stages {
-            println!("    {line}");
-        }
-    }
-}
-
-/// `fluxmap tui --resume DIR` as far as the rebuilt walk: the session read back, the resumed
-/// session opened, the walk replayed on a worker while frames are drawn; its figures printed.
-fn resume_from(session: &std::path::Path) {
-    let (wall, cpu0) = (Instant::now(), cpu_time());
-    let resumed = fluxmap::cli::tui::read_resume(session).expect("the session reads back");
-    let read_s = wall.elapsed().as_secs_f64();
-    let rss_read = rss_mb().unwrap_or(f64::NAN);
-    let samples = resumed.resume.walk.as_ref().map_or(0, |w| w.samples.count);
-    let opened = fluxmap::tui::plug::resume_session(session).expect("the session resumes");
-    let profile = shipped("mag649").expect("profile");
-    let mut cfg = Config::new(
-        profile,
-        std::env::temp_dir(),
-        fluxmap::tui::plug::adapters(),
-    );
-    cfg.calibration = resumed.calibration;
-    cfg.resume = Some(resumed.resume);
-    let mut app = App::new(cfg, Box::new(opened.recorder));
-    let now = app.last_t.unwrap_or(0.0);
-    let replay = Instant::now();
-    let (wall_ms, _) = frames_while_job_runs(&mut app, now);
-    let replay_s = replay.elapsed().as_secs_f64();
-    let strips = app.walk.progress.strips_done;
-    let (n, (w50, w99)) = (wall_ms.len(), p50_p99(wall_ms));
-    let _ = app.recorder.close();
-    let cpu = match (cpu0, cpu_time()) {
-        (Some(a), Some(b)) => (b - a).as_secs_f64(),
-        _ => f64::NAN,
-    };
-    let (rss, hwm) = (
-        rss_mb().unwrap_or(f64::NAN),
-        vm_hwm_mb().unwrap_or(f64::NAN),
-    );
-    println!(
-        "  read back {samples} walk samples in {read_s:.1} s (RSS {rss_read:.1} MB); replayed on a worker in {replay_s:.1} s ({:.2} M samples/s), {strips} strips rebuilt; {n} frames meanwhile: wall p50 {w50:.2} ms p99 {w99:.2} ms",
-        samples as f64 / replay_s.max(1e-9) / 1e6
-    );
-    println!(
-        "  RSS after the resume {rss:.1} MB, max RSS (VmHWM) {hwm:.1} MB (goal ≤ 150 MB: {}); process cpu {cpu:.0} s, wall {:.0} s",
-        if hwm <= 150.0 { "met" } else { "NOT met" },
-        wall.elapsed().as_secs_f64()
-    );
 }
