@@ -50,21 +50,7 @@ fn a_sentinel_or_saturated_reading_is_left_out_by_line() {
 fn strategies_rate_without_the_saturated_reading() {
     let site = Site::new();
     let spin = site.spin("spin.csv");
-    let other = site.path("other.csv");
-    site.ok(&[
-        "simulate",
-        "spin",
-        "--sensor",
-        "mag649",
-        "--duration",
-        "60",
-        "--rate",
-        "100",
-        "--seed",
-        "4",
-        "-o",
-        s(&other),
-    ]);
+    let other = site.spin_of_seed("other.csv", 4);
     let bad = site.with_reading_at(&spin, "bad.csv", 1000, "19600000000,0,0");
     let o = site.ok(&[
         "evaluate",

@@ -88,6 +88,12 @@ impl Site {
 
     /// A 60 s simulated Mag-649 spin at 100 Hz.
     pub fn spin(&self, name: &str) -> PathBuf {
+        self.spin_of_seed(name, 3)
+    }
+
+    /// [`Site::spin`] of the simulator's `seed` (another spin of the same sensor).
+    pub fn spin_of_seed(&self, name: &str, seed: u32) -> PathBuf {
+        let seed = seed.to_string();
         let p = self.path(name);
         self.ok(&[
             "simulate",
@@ -99,7 +105,7 @@ impl Site {
             "--rate",
             "100",
             "--seed",
-            "3",
+            &seed,
             "-o",
             s(&p),
         ]);

@@ -14,14 +14,7 @@ use super::*;
 fn walked_with_a_receiver(data: &std::path::Path) -> (Day, std::path::PathBuf) {
     use crate::support::gnss::sim_frame;
     use fluxmap::sim::gnss::{GnssSim, GnssSimOptions};
-    let profile = shipped("mag649").unwrap();
-    let opened =
-        fluxmap::tui::plug::open_session(data, "mag649", &profile, "sim-1", "sim", None, None)
-            .unwrap();
-    let session = fluxmap::tui::ports::Recorder::path(&opened.recorder)
-        .unwrap()
-        .to_path_buf();
-    let d = Day::on(data, Box::new(opened.recorder), sim_config(), None);
+    let (d, session) = recorded_day(data);
     let mut d = identity_walk(d, 10);
     let options = GnssSimOptions {
         dropout_every_s: 0.0,
