@@ -212,17 +212,9 @@ pub fn write_map_bundle(
         .zip(&bytes)
         .map(|((_, p), b)| (p.as_path(), b.as_slice()))
         .collect();
-    crate::io::output::write_all_or_none(&parts).map_err(|cause| {
-        // The file the failure is of, by the path the error names (the first as a fallback).
-        let named = cause.to_string();
-        let path = files
-            .iter()
-            .map(|(_, p)| p)
-            .find(|p| named.contains(&*crate::io::output::shown(p)))
-            .or_else(|| files.first().map(|(_, p)| p))
-            .cloned()
-            .unwrap_or_default();
-        WriteError { path, cause }
+    crate::io::output::write_all_or_none(&parts).map_err(|(i, cause)| WriteError {
+        path: files[i].1.clone(),
+        cause,
     })?;
     Ok(files.iter().map(|(_, p)| p.clone()).collect())
 }

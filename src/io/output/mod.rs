@@ -337,31 +337,33 @@ fn dir_of(path: &Path) -> &Path {
 /// Writes several outputs of one run all or none: every regular file is written whole to its
 /// temporary first, then what streams (a FIFO, a device, standard output: these cannot wait)
 /// is written, and only then are the temporaries renamed into place. A failure on any of them
-/// (a full disk on the last) leaves every file as it was: a refused run writes nothing.
-pub fn write_all_or_none(parts: &[(&Path, &[u8])]) -> Result<(), OutputError> {
+/// (a full disk on the last) leaves every file as it was: a refused run writes nothing. The
+/// error comes with the index of the part it is of.
+pub fn write_all_or_none(parts: &[(&Path, &[u8])]) -> Result<(), (usize, OutputError)> {
     let mut staged = Vec::with_capacity(parts.len());
     let mut streamed = Vec::new();
-    for (path, bytes) in parts {
-        refuse_unmakeable(path)?;
-        match classify(path)? {
-            Target::Replace { real, old } => staged.push(stage(
-                path,
-                &real,
-                old,
-                |w| w.write_all(bytes),
-                Via::Buffered,
-            )?),
-            Target::Stdout | Target::Stream => streamed.push((*path, *bytes)),
+    for (i, (path, bytes)) in parts.iter().enumerate() {
+        let at = |e| (i, e);
+        refuse_unmakeable(path).map_err(at)?;
+        match classify(path).map_err(at)? {
+            Target::Replace { real, old } => staged.push((
+                i,
+                stage(path, &real, old, |w| w.write_all(bytes), Via::Buffered).map_err(at)?,
+            )),
+            Target::Stdout | Target::Stream => streamed.push((i, *path, *bytes)),
         }
     }
-    for (path, bytes) in streamed {
-        if path.as_os_str() == "-" {
-            write_stdout(|w| w.write_all(bytes))?;
+    for (i, path, bytes) in streamed {
+        let written = if path.as_os_str() == "-" {
+            write_stdout(|w| w.write_all(bytes))
         } else {
-            write_stream(path, |w| w.write_all(bytes))?;
-        }
+            write_stream(path, |w| w.write_all(bytes))
+        };
+        written.map_err(|e| (i, e))?;
     }
-    staged.into_iter().try_for_each(Staged::commit)
+    staged
+        .into_iter()
+        .try_for_each(|(i, s)| s.commit().map_err(|e| (i, e)))
 }
 
 /// Writes `body` to a temporary beside `real` with the old file's mode, synced: ready to be
