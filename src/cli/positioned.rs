@@ -4,7 +4,7 @@
 
 use super::map::{GridSummary, OutputArgs, Shown, ascii_map, bundle_files, grid_summary};
 use crate::calib::Correction;
-use crate::io::export::{BundlePart, MapBundle, write_file, write_map_bundle};
+use crate::io::export::{BundlePart, MapBundle, write_map_bundle_with};
 use crate::io::export_geo::{
     Crs, depth_note, sidecar, targets_geo_csv, targets_geojson, wkt, world_file_text,
 };
@@ -433,23 +433,30 @@ pub(super) fn write_all(
         targets: &targets.targets,
         points: &[],
     };
-    let mut written: Vec<PathBuf> = write_map_bundle(&bundle, &files)?;
+    // The sidecars go in the bundle's all-or-none set: a refused run writes none of them.
+    let mut extra: Vec<(PathBuf, Vec<u8>)> = Vec::new();
     if let (Some(p), true) = (&out.targets_out, crs.is_some()) {
-        write_file(p, targets_geo_csv(&targets.targets, crs).as_bytes())?;
-        written.push(p.clone());
+        extra.push((
+            p.clone(),
+            targets_geo_csv(&targets.targets, crs).into_bytes(),
+        ));
     }
     if let Some(p) = &out.georef.targets_geojson {
-        write_file(p, targets_geojson(&targets.targets, crs).as_bytes())?;
-        written.push(p.clone());
+        extra.push((
+            p.clone(),
+            targets_geojson(&targets.targets, crs).into_bytes(),
+        ));
     }
     if let (Some(p), Some(text)) = (prj, crs.and_then(wkt)) {
-        write_file(&p, text.as_bytes())?;
-        written.push(p);
+        extra.push((p, text.into_bytes()));
     }
     if let Some(p) = pgw {
-        write_file(&p, world_file_text(grid, &PngOptions::default()).as_bytes())?;
-        written.push(p);
+        extra.push((
+            p,
+            world_file_text(grid, &PngOptions::default()).into_bytes(),
+        ));
     }
+    let written = write_map_bundle_with(&bundle, &files, extra)?;
     Ok(written.iter().map(|p| p.display().to_string()).collect())
 }
 

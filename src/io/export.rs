@@ -202,21 +202,32 @@ pub fn write_map_bundle(
     bundle: &MapBundle<'_>,
     files: &[(BundlePart, PathBuf)],
 ) -> Result<Vec<PathBuf>, WriteError> {
+    write_map_bundle_with(bundle, files, Vec::new())
+}
+
+/// [`write_map_bundle`] with other files of the same run (a placed map's `.prj`, world file,
+/// GeoJSON: `extra`, their bytes made by the caller) in the same all-or-none set, so a failure
+/// on a sidecar leaves the grid and PNG as they were too. Returns every file written.
+pub fn write_map_bundle_with(
+    bundle: &MapBundle<'_>,
+    files: &[(BundlePart, PathBuf)],
+    extra: Vec<(PathBuf, Vec<u8>)>,
+) -> Result<Vec<PathBuf>, WriteError> {
     // All or none: a full disk on the last file leaves the others as they were.
-    let bytes: Vec<Vec<u8>> = files
+    let all: Vec<(PathBuf, Vec<u8>)> = files
         .iter()
-        .map(|(part, _)| bundle_part_bytes(bundle, *part))
+        .map(|(part, p)| (p.clone(), bundle_part_bytes(bundle, *part)))
+        .chain(extra)
         .collect();
-    let parts: Vec<(&Path, &[u8])> = files
+    let parts: Vec<(&Path, &[u8])> = all
         .iter()
-        .zip(&bytes)
-        .map(|((_, p), b)| (p.as_path(), b.as_slice()))
+        .map(|(p, b)| (p.as_path(), b.as_slice()))
         .collect();
     crate::io::output::write_all_or_none(&parts).map_err(|(i, cause)| WriteError {
-        path: files[i].1.clone(),
+        path: all[i].0.clone(),
         cause,
     })?;
-    Ok(files.iter().map(|(_, p)| p.clone()).collect())
+    Ok(all.into_iter().map(|(p, _)| p).collect())
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -4,7 +4,7 @@
 
 use crate::support::cmd::{assert_fails_saying, json, run_no_color as run, text};
 use crate::support::positioned::{THREE, Wkt, as_csv, as_semicolon_csv, simulate_args};
-use crate::support::tmp::{arg, tmp};
+use crate::support::tmp::{arg, full_disk_device, tmp};
 use fluxmap::survey::geo::{Placement, UtmZone};
 use serde_json::Value;
 use std::path::Path;
@@ -750,4 +750,41 @@ fn two_strips_under_one_line_label_are_warned_of() {
     let o = run(&["map", &arg(&d, "site.dat"), "--sensor-height", "0.8"]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(!text(&o).contains("turn back"), "{}", text(&o));
+}
+
+#[test]
+fn a_placed_map_whose_last_sidecar_fails_writes_none_of_its_files() {
+    let d = tmp();
+    let f = arg(&d, "site.dat");
+    simulate("geometrics", &THREE, 0.0, 1, &f);
+    let asc = arg(&d, "m.asc");
+    std::fs::write(&asc, "yesterday's grid").unwrap();
+    // The GeoJSON goes to a full disk, found only when writing it, after the grid and PNG.
+    let Some(full) = full_disk_device(&d, "t.geojson") else {
+        println!("cannot make a device node here: the full-disk case is not tried");
+        return;
+    };
+    let o = run(&[
+        "map",
+        &f,
+        "--origin",
+        "500000,5000000",
+        "--utm-zone",
+        "33N",
+        "--grid-out",
+        &asc,
+        "--png",
+        &arg(&d, "m.png"),
+        "--targets-geojson",
+        full.to_str().unwrap(),
+    ]);
+    assert_fails_saying(&o, &format!("cannot write {}", full.display()));
+    let grid_now = std::fs::read_to_string(&asc).unwrap();
+    assert!(
+        grid_now == "yesterday's grid",
+        "a refused run replaced the grid"
+    );
+    for name in ["m.png", "m.prj", "m.pgw"] {
+        assert!(!d.path().join(name).exists(), "a refused run wrote {name}");
+    }
 }
