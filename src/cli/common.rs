@@ -366,10 +366,6 @@ pub fn sensor_profile_file(data_dir: Option<&Path>, name_or_path: &str) -> Optio
     p.exists().then(|| p.to_path_buf())
 }
 
-/// Checks a run's outputs before anything is read: none is one of its inputs (writing it would
-/// destroy the recording, calibration or profile the run is made from), no two are one file,
-/// and each can be made. When one is standard output, the run's report goes to stderr so the
-/// data on stdout stays clean. Also starts removing temporaries on SIGINT/SIGTERM.
 /// `map` and `grid` read a survey more than once (its layout is looked at, then its rows are
 /// read; a large one in two passes): from a pipe or a FIFO the first look would take the head
 /// of the survey away from the reading. Refused, naming the input, before anything is opened.
@@ -383,12 +379,18 @@ pub(super) fn refuse_a_pipe_as_survey(path: &Path, command: &str) -> anyhow::Res
     }
 }
 
+/// Checks a run's outputs before anything is read: none is one of its inputs (writing it would
+/// destroy the recording, calibration or profile the run is made from) or a session's own
+/// recording, no two are one file, and each can be made. When one is standard output, the
+/// run's report goes to stderr so the data on stdout stays clean. Also starts removing
+/// temporaries on SIGINT/SIGTERM.
 pub fn check_outputs(outputs: &[Option<&Path>], inputs: &[&Path]) -> anyhow::Result<()> {
     use crate::io::output;
     let outputs: Vec<&Path> = outputs.iter().flatten().copied().collect();
     output::refuse_repeated_outputs(&outputs)?;
     for out in &outputs {
         output::refuse_input_as_output(out, inputs)?;
+        output::refuse_session_recording(out)?;
         output::refuse_unmakeable(out)?;
     }
     if outputs.iter().any(|o| o.as_os_str() == "-") {

@@ -2,15 +2,9 @@
 //! FIFO, a device or a symlink's link, and an output that is one of the inputs is refused with
 //! the input left byte for byte as it was. Every case here destroyed something before.
 
-use crate::support::site::{Site, s, stderr};
+use crate::support::site::{NOBODY_UID, Site, fluxmap_as_nobody, make_fifo, s, stderr};
 use std::os::unix::fs::{FileTypeExt, PermissionsExt, symlink};
 use std::path::Path;
-use std::process::Command;
-
-fn mkfifo(p: &Path) {
-    let made = Command::new("mkfifo").arg(p).status().expect("mkfifo runs");
-    assert!(made.success());
-}
 
 /// A 5 s spin's command line into `out`.
 fn short_spin_to<'a>(out: &'a str, more: &[&'a str]) -> Vec<&'a str> {
@@ -34,7 +28,7 @@ fn short_spin_to<'a>(out: &'a str, more: &[&'a str]) -> Vec<&'a str> {
 fn a_fifo_output_is_streamed_and_stays_a_fifo() {
     let site = Site::new();
     let fifo = site.path("samples.fifo");
-    mkfifo(&fifo);
+    make_fifo(&fifo);
     let reader = {
         let fifo = fifo.clone();
         std::thread::spawn(move || std::fs::read(fifo).unwrap())
@@ -305,4 +299,91 @@ fn record_never_replays_a_session_s_own_file_into_it() {
         before,
         "samples.csv changed"
     );
+}
+
+/// Seen (an attacker, on main): `apply … -o live/samples.csv` while `record` wrote that session
+/// said "corrected 2000 samples … into live/samples.csv", exit 0; the recorder went on writing
+/// to the file it had open, no longer in the directory, and the whole recording was lost.
+/// `simulate -o live/rejects.csv` the same. A session's own files (and the names it records
+/// into, even before they exist) are never the output of another command.
+#[test]
+fn no_command_writes_over_a_session_s_recording() {
+    let site = Site::new();
+    let dir = site.path("live");
+    crate::support::gnss_session::write_small_still_session(&dir, None);
+    let (spin, cal) = site.spin_and_calibration();
+    for name in ["samples.csv", "events.csv", "session.toml"] {
+        let out = dir.join(name);
+        let args = site.apply_args(&cal, &spin, &out);
+        assert_refused_saying(&site, &args, &out, &["the recording of the session"]);
+    }
+    let rejects = dir.join("rejects.csv");
+    let _ = std::fs::remove_file(&rejects);
+    let o = site.run(&short_spin_to(s(&rejects), &[]));
+    assert!(
+        !o.status.success(),
+        "simulate wrote the session's rejects.csv"
+    );
+    assert!(
+        stderr(&o).contains("the recording of the session"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        !rejects.exists(),
+        "a refused run made {}",
+        rejects.display()
+    );
+    // Another name in the session's directory is the user's to write.
+    site.ok(&site.apply_args(&cal, &spin, &dir.join("corrected.csv")));
+}
+
+/// Seen (an attacker, as user nobody): `apply … -o ro.csv` replaced nobody's own 0444 file,
+/// where the shell's `>>` was refused "Permission denied"; in a world-writable directory it
+/// replaced root's 0444 file, the new one owned by nobody. A file the user may not write, or
+/// whose owner could not be kept, is not replaced.
+#[test]
+fn a_file_the_user_may_not_write_is_not_replaced() {
+    use std::os::unix::fs::{MetadataExt, chown};
+    let site = Site::new();
+    let (spin, cal) = site.spin_and_calibration();
+    let shared = site.path("shared");
+    std::fs::create_dir(&shared).unwrap();
+    for (dir, mode) in [(site.dir.path(), 0o755), (shared.as_path(), 0o777)] {
+        std::fs::set_permissions(dir, std::fs::Permissions::from_mode(mode)).unwrap();
+    }
+    let write_kept = |name: &str, mode: u32, owner: Option<u32>| {
+        let p = shared.join(name);
+        std::fs::write(&p, b"keep\n").unwrap();
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(mode)).unwrap();
+        chown(&p, owner, owner).unwrap();
+        p
+    };
+    let own_read_only = write_kept("ro.csv", 0o444, Some(NOBODY_UID));
+    let roots_read_only = write_kept("theirs.csv", 0o444, None);
+    let roots_writable = write_kept("shared.csv", 0o666, None);
+    for (kept, why) in [
+        (&own_read_only, "not writable by this user"),
+        (&roots_read_only, "not writable by this user"),
+        (&roots_writable, "belongs to another user"),
+    ] {
+        let args = site.apply_args(&cal, &spin, kept);
+        let Some(o) = fluxmap_as_nobody(&shared.join("data"), &args) else {
+            println!("cannot run as another user here: the permission case is not tried");
+            return;
+        };
+        assert!(!o.status.success(), "{}: replaced", kept.display());
+        assert!(
+            stderr(&o).contains(why),
+            "{}: {}",
+            kept.display(),
+            stderr(&o)
+        );
+        assert_eq!(std::fs::read(kept).unwrap(), b"keep\n");
+    }
+    // Nobody's own writable file is nobody's to replace.
+    let own = write_kept("mine.csv", 0o644, Some(NOBODY_UID));
+    let o = fluxmap_as_nobody(&shared.join("data"), &site.apply_args(&cal, &spin, &own)).unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::metadata(&own).unwrap().uid(), NOBODY_UID);
 }

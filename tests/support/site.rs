@@ -309,3 +309,23 @@ pub fn profile_body(p: &std::path::Path) -> String {
         .collect::<Vec<_>>()
         .join("\n")
 }
+
+/// The user id the tests run a command as to try another user's view (`nobody`).
+pub const NOBODY_UID: u32 = 65534;
+
+/// Runs fluxmap with `args` as user `nobody` (through `setpriv`), its data directory `data`.
+/// None where this process cannot change user (not root, or no `setpriv`).
+pub fn fluxmap_as_nobody(data: &Path, args: &[&str]) -> Option<Output> {
+    let uid = format!("--reuid={NOBODY_UID}");
+    let gid = format!("--regid={NOBODY_UID}");
+    let o = Command::new("setpriv")
+        .args([uid.as_str(), gid.as_str(), "--clear-groups"])
+        .arg(env!("CARGO_BIN_EXE_fluxmap"))
+        .args(args)
+        .env("FLUXMAP_DATA", data)
+        .output()
+        .ok()?;
+    // setpriv's own failure (no permission to change user) is not fluxmap's answer.
+    let refused = String::from_utf8_lossy(&o.stderr).starts_with("setpriv:");
+    (!refused).then_some(o)
+}

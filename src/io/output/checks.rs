@@ -94,6 +94,53 @@ pub fn refuse_input_inside_output_dir(input: &Path, dir: &Path) -> Result<(), Ou
     }
 }
 
+/// The files a session records into: its samples, events, rejects, plan and lock, and the
+/// receiver's positions and raw log. Another command writing one (`apply -o SESSION/samples.csv`)
+/// would replace a recording, while `record` or the TUI may still be appending to the file it
+/// has open; a name not yet made is reserved too, as the session makes it when it needs it.
+const SESSION_RECORDING_FILES: [&str; 7] = [
+    crate::io::session::SAMPLES_FILE,
+    crate::io::session::EVENTS_FILE,
+    crate::io::session::REJECTS_FILE,
+    crate::io::session::META_FILE,
+    crate::io::session::LOCK_FILE,
+    crate::io::gnss::positions::POSITIONS_FILE,
+    crate::io::gnss::raw::RAW_NMEA_FILE,
+];
+
+/// Refuses an output that is (or would be) one of a session's recording files: named so in a
+/// directory that holds a `session.toml`, the name looked at after links are followed. Other
+/// names in a session's directory (an office map, `corrected.csv`) are the user's to write.
+/// The session's own writer does not come through here: this is the check of a command's
+/// outputs ([`crate::cli`]'s `check_outputs`).
+pub fn refuse_session_recording(output: &Path) -> Result<(), OutputError> {
+    if output.as_os_str() == "-" {
+        return Ok(());
+    }
+    let Some(real) = landing_through_links(output) else {
+        return Ok(());
+    };
+    let (Some(dir), Some(name)) = (real.parent(), real.file_name()) else {
+        return Ok(());
+    };
+    let recorded = SESSION_RECORDING_FILES.iter().any(|f| name == *f);
+    if recorded && dir.join(crate::io::session::META_FILE).is_file() {
+        return Err(OutputError::SessionRecording {
+            output: shown(output),
+            dir: shown(dir),
+        });
+    }
+    Ok(())
+}
+
+/// Where an output lands: the file it names with every link followed when it exists, else its
+/// directory's real path and its name.
+fn landing_through_links(output: &Path) -> Option<PathBuf> {
+    std::fs::canonicalize(output)
+        .ok()
+        .or_else(|| landing(output))
+}
+
 /// Where an output will land, to compare two outputs that do not exist yet: its directory's
 /// real path and its name.
 fn landing(output: &Path) -> Option<PathBuf> {

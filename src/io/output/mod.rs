@@ -21,7 +21,7 @@ mod temp;
 
 pub use checks::{
     refuse_input_as_output, refuse_input_inside_output_dir, refuse_repeated_outputs,
-    refuse_unmakeable,
+    refuse_session_recording, refuse_unmakeable,
 };
 pub use direct::ChunkWriter;
 pub use temp::remove_temporaries_on_signals;
@@ -44,6 +44,10 @@ pub enum OutputError {
         "{input}: is a file of {dir}, where this run records; it would read its own rows back (copy it elsewhere first)"
     )]
     InputInsideOutputDirectory { input: String, dir: String },
+    #[error(
+        "{output}: is the recording of the session {dir}; fluxmap never writes over a session's own files (write elsewhere, or under a new name)"
+    )]
+    SessionRecording { output: String, dir: String },
     #[error("{second}: is the same file as the output {first}; give each output its own name")]
     Repeated { first: String, second: String },
     #[error("{path}: no such directory to write into")]
@@ -52,6 +56,12 @@ pub enum OutputError {
     ForeignLink { path: String },
     #[error("{path}: is a directory, not a file")]
     IsDirectory { path: String },
+    #[error("{path}: is not writable by this user (read-only); not replaced")]
+    NotWritable { path: String },
+    #[error(
+        "{path}: belongs to another user (uid {uid}); replacing it would make it this user's: not replaced (write elsewhere)"
+    )]
+    OthersFile { path: String, uid: u32 },
     #[error("standard output is closed: nothing could be written to -")]
     StdoutClosed,
     #[error("-: the reader closed the pipe before all was written: the output is cut short")]
@@ -131,6 +141,7 @@ fn classify(path: &Path) -> Result<Target, OutputError> {
     match std::fs::metadata(path) {
         Ok(m) if m.is_dir() => Err(OutputError::IsDirectory { path: shown(path) }),
         Ok(m) if m.is_file() => {
+            refuse_a_file_not_ours_to_replace(path, &m)?;
             let real = std::fs::canonicalize(path)
                 .map_err(|e| OutputError::io(path, "resolving the path", e))?;
             let old = Kept {
@@ -150,6 +161,28 @@ fn classify(path: &Path) -> Result<Target, OutputError> {
         }),
         Err(e) => Err(OutputError::io(path, "reading what the path is", e)),
     }
+}
+
+/// Refuses to replace a file this user may not write (a rename needs only the directory's
+/// permission, so replacing a read-only file would get round the file's own, where the
+/// shell's `>>` is refused), or one of another user's that it may write but could not keep the
+/// owner of (the new file would be this user's). Root may write any file and keeps owners.
+fn refuse_a_file_not_ours_to_replace(
+    path: &Path,
+    m: &std::fs::Metadata,
+) -> Result<(), OutputError> {
+    use rustix::fs::{Access, access};
+    if access(path, Access::WRITE_OK).is_err() {
+        return Err(OutputError::NotWritable { path: shown(path) });
+    }
+    let me = rustix::process::geteuid();
+    if !me.is_root() && m.uid() != me.as_raw() {
+        return Err(OutputError::OthersFile {
+            path: shown(path),
+            uid: m.uid(),
+        });
+    }
+    Ok(())
 }
 
 /// Where a path that does not exist yet should be created: itself, or, when it is a dangling
