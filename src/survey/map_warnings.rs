@@ -108,6 +108,24 @@ pub fn cut_short_by_pace_warning(strip: usize, walked_m: f64, planned_m: f64) ->
     )
 }
 
+/// How many times the plan's time a strip may take before it is said: a walker's pace varies
+/// by a fifth or so; a strip taking half again as long holds a pause, an outage or the turn
+/// after it, and its samples are spread over the planned length as if walked evenly.
+pub const OVERLONG_FACTOR: f64 = 1.5;
+
+/// The report's line for strip `strip` (1-based) that took the time of `walked_m` at the
+/// planned pace for a `planned_m` strip, when that is over [`OVERLONG_FACTOR`] times as long.
+pub fn overlong_strip_warning(strip: usize, walked_m: f64, planned_m: f64) -> Option<String> {
+    let ratio = walked_m / planned_m;
+    (planned_m > 0.0 && ratio > OVERLONG_FACTOR).then(|| {
+        format!(
+            "strip {strip} took {ratio:.1}× the planned time ({walked_m:.1} m at the planned pace \
+             for {planned_m:.1} m): far longer than planned: a pause, an outage or a turn inside \
+             it puts its samples in the wrong place along it (walk it again)"
+        )
+    })
+}
+
 /// How many of the strip's own typical steps a gap must span to be a hole: a sensor sampling
 /// sparser than the line spacing (2 Hz at 1 m/s over strips 0.25 m apart) leaves every step
 /// wider than the spacing, which is its sampling, not a loss.

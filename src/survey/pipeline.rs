@@ -372,6 +372,17 @@ pub fn finish_map(
         }
     }
     let mut warnings = MapWarnings::from(warnings);
+    if let Some(planned_m) = o.plan.length_m {
+        for s in &strips {
+            if let Some(line) = super::map_warnings::overlong_strip_warning(
+                s.report.geometry.index + 1,
+                s.report.walked_m,
+                planned_m,
+            ) {
+                warnings.push(line);
+            }
+        }
+    }
     for s in &strips {
         if s.report.geometry.cut_short {
             // Of its kind: a map re-positioned by GNSS says again how the strip was placed.

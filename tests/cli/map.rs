@@ -209,6 +209,37 @@ fn fewer_strips_than_planned_still_maps_what_is_there() {
     );
 }
 
+/// Seen (a new user): a strip walked through an unplug and the turn after it took 28.9 s of a
+/// 10 m plan at 1 m/s and swallowed the next; its samples were spread over the planned 10 m
+/// and two false targets came out, the only warnings a hole and the next strip cut short.
+#[test]
+fn a_strip_far_longer_than_planned_is_said() {
+    let f = Fixture::new(
+        Walk {
+            strips: 6,
+            slow_strip: Some((2, 0.4)),
+            seed: 25,
+            ..Walk::default()
+        },
+        &[],
+    );
+    let o = f.map("--calibration @cal.toml --json");
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let said: Vec<String> = json(&o)["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap().to_string())
+        .collect();
+    let slow: Vec<&String> = said
+        .iter()
+        .filter(|w| w.contains("longer than planned"))
+        .collect();
+    assert_eq!(slow.len(), 1, "{said:#?}");
+    assert!(slow[0].starts_with("strip 3 took 2."), "{}", slow[0]);
+}
+
 #[test]
 fn a_strip_cut_short_is_reported_and_placed_by_pace() {
     let f = Fixture::new(

@@ -38,6 +38,9 @@ pub struct Walk {
     pub walk_only: Option<usize>,
     /// The last strip walked stops at this fraction of its length.
     pub last_strip_fraction: f64,
+    /// One strip (0-based) walked at this fraction of the pace (a stroll, a pause inside it):
+    /// it takes longer than the plan gives it.
+    pub slow_strip: Option<(usize, f64)>,
     /// The sensor is carried this far ahead of the walker's (recorded) position, m: the
     /// stagger between up and down strips.
     pub sensor_ahead_m: f64,
@@ -78,6 +81,7 @@ impl Default for Walk {
             seed: 7,
             walk_only: None,
             last_strip_fraction: 1.0,
+            slow_strip: None,
             sensor_ahead_m: 0.0,
             diurnal: None,
             rest_s: 0.0,
@@ -239,6 +243,10 @@ impl Walk {
             let up = !self.zigzag || k % 2 == 0;
             let x = self.spacing_m * k as f64;
             let pace = self.speed_mps * (1.0 + self.pace_jitter * rng.random_range(-1.0..1.0));
+            let pace = match self.slow_strip {
+                Some((slow, fraction)) if slow == k => pace * fraction,
+                _ => pace,
+            };
             let wander_phase = rng.random_range(0.0..std::f64::consts::TAU);
             let len = if k + 1 == walked {
                 self.length_m * self.last_strip_fraction
