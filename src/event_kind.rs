@@ -15,6 +15,9 @@ pub enum EventKind {
     Marker,
     SourceLost,
     SourceBack,
+    /// The source's own clock went back (a sensor power-cycled); detail: its time and the
+    /// offset its times are written with from here on ([`crate::io::source::ClockRestart`]).
+    ClockRestarted,
     Resumed,
     /// The last strip was undone (detail: its walk-order number); its samples stay in the file.
     StripUndone,
@@ -38,7 +41,7 @@ pub enum EventKind {
 }
 
 impl EventKind {
-    pub const ALL: [EventKind; 21] = [
+    pub const ALL: [EventKind; 22] = [
         EventKind::WarmUp,
         EventKind::SpinStart,
         EventKind::SpinStop,
@@ -49,6 +52,7 @@ impl EventKind {
         EventKind::Marker,
         EventKind::SourceLost,
         EventKind::SourceBack,
+        EventKind::ClockRestarted,
         EventKind::Resumed,
         EventKind::StripUndone,
         EventKind::SpinDiscarded,
@@ -75,6 +79,7 @@ impl EventKind {
             EventKind::Marker => "marker",
             EventKind::SourceLost => "source-lost",
             EventKind::SourceBack => "source-back",
+            EventKind::ClockRestarted => "clock-restarted",
             EventKind::Resumed => "resumed",
             EventKind::StripUndone => "strip-undone",
             EventKind::SpinDiscarded => "spin-discarded",

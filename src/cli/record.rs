@@ -207,10 +207,13 @@ fn prepare_resume(args: &Args, data: &DataDir, dir: &std::path::Path) -> anyhow:
     // The clock goes on after the last sample and the last fix (a kill can leave fixes, fsynced
     // as they come, later than the samples kept), so `t` stays increasing in both files.
     let last_t = crate::io::session::last_recorded_t(dir, session.last_t())?;
-    let time_offset_s = crate::io::session::resumed_clock_s(last_t, rate_hz.or(meta.rate_hz));
+    // ... and after the outage: the wall time since the session last wrote a sample.
+    let time_offset_s = crate::io::session::resumed_clock_s(last_t, rate_hz.or(meta.rate_hz))
+        + session.outage_s().unwrap_or(0.0);
     let options = SourceOptions {
         rate_hz,
         time_offset_s,
+        clock_floor_s: last_t,
         speed_up: args.speed_up.unwrap_or(1.0),
         ..SourceOptions::default()
     };
@@ -403,6 +406,13 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
                     say!("source back");
                     back_pending = true;
                 }
+                Some(SourceEvent::ClockRestarted(c)) => {
+                    say!("warning: {}", c.said());
+                    if let Err(e) = session.event(c.session_t_s, EventKind::ClockRestarted, &c.detail()) {
+                        failure = Some(e.into());
+                        break Stop::Signal("write failure");
+                    }
+                }
                 Some(SourceEvent::Ended) | None => break Stop::SourceEnded,
             },
             _ = gnss_tick.tick(), if gnss.is_some() => {
@@ -451,6 +461,12 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     // (a reader blocked on stdin never goes: the drain gives up after a moment).
     let drain_until = tokio::time::Instant::now() + Duration::from_secs(2);
     while let Ok(Some(event)) = tokio::time::timeout_at(drain_until, rx.recv()).await {
+        if failure.is_none()
+            && let SourceEvent::ClockRestarted(c) = &event
+            && let Err(e) = session.event(c.session_t_s, EventKind::ClockRestarted, &c.detail())
+        {
+            failure = Some(e.into());
+        }
         if failure.is_none()
             && let SourceEvent::Samples(batch) = event
         {

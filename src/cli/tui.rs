@@ -217,16 +217,25 @@ fn source_options(
     let rate_hz = args
         .rate
         .or(meta.as_ref().and_then(|m| m.stamping_rate_hz()));
+    // The clock carries the outage: the wall time since the session last wrote a sample.
+    let outage_s = resume
+        .and_then(|dir| {
+            crate::io::session::wall_since_written(&dir.join(crate::io::session::SAMPLES_FILE))
+        })
+        .unwrap_or(0.0);
     let time_offset_s = match resumed {
-        Some(r) => crate::io::session::resumed_clock_s(
-            r.clock_from_t,
-            rate_hz.or(meta.and_then(|m| m.rate_hz)),
-        ),
+        Some(r) => {
+            crate::io::session::resumed_clock_s(
+                r.clock_from_t,
+                rate_hz.or(meta.and_then(|m| m.rate_hz)),
+            ) + outage_s
+        }
         None => 0.0,
     };
     crate::io::source::SourceOptions {
         rate_hz,
         time_offset_s,
+        clock_floor_s: resumed.and_then(|r| r.clock_from_t),
         ..Default::default()
     }
 }

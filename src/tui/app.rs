@@ -87,6 +87,11 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             }
             None
         }
+        Event::ClockRestarted(c) => {
+            app.log_event_at(c.session_t_s, EventKind::ClockRestarted, &c.detail());
+            app.notice = Some(c.said());
+            None
+        }
         Event::SourceEnded => {
             app.link.ended = true;
             app.log_event(EventKind::Note, "source ended");

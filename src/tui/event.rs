@@ -56,6 +56,8 @@ pub enum Event {
     SourceLost(String),
     /// The source is back after [`Event::SourceLost`].
     SourceBack,
+    /// The source's own clock went back; its samples are moved on after it (the offset said).
+    ClockRestarted(crate::io::source::ClockRestart),
     /// The source has no more data (end of a replayed file).
     SourceEnded,
     /// A key press.

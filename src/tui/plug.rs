@@ -459,6 +459,7 @@ pub fn source_event(e: SourceEvent) -> Event {
         }),
         SourceEvent::Lost(why) => Event::SourceLost(why),
         SourceEvent::Back => Event::SourceBack,
+        SourceEvent::ClockRestarted(c) => Event::ClockRestarted(c),
         SourceEvent::Ended => Event::SourceEnded,
     }
 }

@@ -437,8 +437,9 @@ fn a_failed_start_leaves_nothing_that_blocks_the_next() {
 /// Seen on main: `record --resume` of a session with a source that sends its own times (a
 /// replayed `t,x,y,z` file, a logger whose clock restarted) appended samples whose `t` began
 /// again at 0 below the session's last sample, exit 0 and not a word: the session's clock went
-/// back silently (its map and calibration then split at the step). The rows are kept as sent,
-/// and the step is said in the run's output and kept as a note in `events.csv`.
+/// back silently (its map and calibration then split at the step). The step is said in the
+/// run's output; the rows go on on the session's clock and the offset is a `clock-restarted`
+/// event (the sensor's own times stay recoverable), so samples.csv never runs backwards.
 #[test]
 fn a_resumed_source_whose_own_times_go_back_is_said_and_noted() {
     let tmp = tempfile::tempdir().unwrap();
@@ -460,19 +461,25 @@ fn a_resumed_source_whose_own_times_go_back_is_said_and_noted() {
     let said = crate::support::cmd::text(&o);
     assert!(o.status.success(), "{said}");
     assert!(
-        said.contains("goes back") && said.contains("4.99") && said.contains("kept as sent"),
+        said.contains("sensor clock restarted") && said.contains("4.99"),
         "{said}"
     );
     let notes: Vec<_> = crate::support::session::events(&dir)
         .into_iter()
-        .filter(|(_, kind, detail)| kind == "note" && detail.contains("goes back"))
+        .filter(|(_, kind, detail)| kind == "clock-restarted" && detail.contains("offset_s="))
         .collect();
     assert_eq!(notes.len(), 1, "{notes:?}");
-    let rows = std::fs::read_to_string(dir.join("samples.csv"))
+    let t: Vec<f64> = read_session_samples(&dir)
         .unwrap()
-        .lines()
-        .count();
-    assert_eq!(rows, 1 + 2 * 500, "every row kept");
+        .samples
+        .iter()
+        .map(|s| s.t)
+        .collect();
+    assert_eq!(t.len(), 2 * 500, "every row kept");
+    assert!(
+        t.windows(2).all(|w| w[1] > w[0]),
+        "the session's clock runs backwards"
+    );
 }
 
 /// Seen on main: `record --source file:F --sensor generic` of a file without a time column

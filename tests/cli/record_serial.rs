@@ -45,7 +45,7 @@ fn readings(range: std::ops::Range<usize>) -> Vec<String> {
 fn until(
     lines: &mut Lines<BufReader<ChildStdout>>,
     what: &str,
-    done: impl Fn(&str) -> bool,
+    mut done: impl FnMut(&str) -> bool,
 ) -> String {
     for line in lines.by_ref() {
         let line = line.unwrap();
@@ -335,4 +335,106 @@ fn source_back_is_stamped_when_the_samples_come_back() {
         "the outage lasted over 2 s: {events}"
     );
     assert_eq!(at("source-back"), after, "{events}");
+}
+
+/// `t,x,y,z` lines at `rate_hz` whose own times run from `t0_s`.
+fn timed_readings(range: std::ops::Range<usize>, t0_s: f64, rate_hz: f64) -> Vec<String> {
+    range
+        .enumerate()
+        .map(|(i, k)| {
+            format!(
+                "{:.3},{:.6},-20000.125000,{:.6}\n",
+                t0_s + i as f64 / rate_hz,
+                40_000.0 + k as f64 * 0.001_001,
+                0.5 * k as f64
+            )
+        })
+        .collect()
+}
+
+/// Seen on main: a sensor that sends its own `t`, power-cycled mid-walk (unplugged, plugged
+/// back in: its clock starts again at 0), made samples.csv run backwards (206.985 → 1.385) and
+/// `map SESSION` merge the strips; nothing said the clock went back. The rows go on on the
+/// session's clock after the outage, the offset is a `clock-restarted` event (the sensor's
+/// times are recoverable) and the run says "sensor clock restarted".
+#[test]
+fn a_sensor_clock_that_restarts_after_a_replug_keeps_one_increasing_time_base() {
+    let _ptys = pty::exclusive();
+    let tmp = tempfile::tempdir().unwrap();
+    let link = tmp.path().join("ttyFLUX1");
+    let dir = tmp.path().join("s");
+    let (mut master, slave) = plug_in(&link);
+    let source = format!("serial:{}?baud=115200", link.display());
+    let (mut child, mut out) = spawn_record(source, "generic", &dir, &tmp.path().join("data"));
+    until(&mut out, "the start", |l| l.starts_with("recording"));
+    pty::send_paced(
+        &mut master,
+        &timed_readings(0..400, 40.0, 200.0),
+        400.0,
+        50.0,
+    );
+    until(&mut out, "the first part", |l| {
+        samples_in(l).is_some_and(|n| n >= 399)
+    });
+    drop(master);
+    drop(slave);
+    until(&mut out, "the loss", |l| l.starts_with("source lost"));
+    std::thread::sleep(std::time::Duration::from_secs(1));
+    let (mut master, slave) = plug_in(&link);
+    until(&mut out, "the return", |l| l.starts_with("source back"));
+    pty::send_paced(
+        &mut master,
+        &timed_readings(400..800, 1.0, 200.0),
+        400.0,
+        50.0,
+    );
+    let mut said = Vec::new();
+    until(&mut out, "the second part", |l| {
+        said.push(l.to_string());
+        samples_in(l).is_some_and(|n| n >= 799)
+    });
+    kill("-INT", child.id());
+    until(&mut out, "the summary", |l| l.starts_with("done"));
+    assert!(child.wait().unwrap().success());
+    drop(master);
+    drop(slave);
+    let restart_said = said
+        .iter()
+        .find(|l| l.contains("sensor clock restarted"))
+        .unwrap_or_else(|| panic!("nothing said the clock went back: {said:?}"));
+    assert!(
+        restart_said.contains("41.995") && restart_said.contains(" 1 s"),
+        "{restart_said}"
+    );
+
+    let got = read_session_samples(&dir).unwrap();
+    let t: Vec<f64> = got.samples.iter().map(|s| s.t).collect();
+    assert_eq!(t.len(), 800);
+    assert!(
+        t.windows(2).all(|w| w[1] > w[0]),
+        "samples.csv runs backwards: {:?}",
+        t.windows(2).find(|w| w[1] <= w[0])
+    );
+    // Placed after the outage (over 1 s of wall time), not straight after the last row.
+    assert!(t[400] - t[399] > 1.0, "{} then {}", t[399], t[400]);
+    let events = crate::support::session::events(&dir);
+    let restarted: Vec<_> = events
+        .iter()
+        .filter(|(_, kind, _)| kind == "clock-restarted")
+        .collect();
+    assert_eq!(restarted.len(), 1, "{events:?}");
+    let (at, _, detail) = restarted[0];
+    assert_eq!(*at, t[400], "{detail}");
+    let offset: f64 = detail
+        .split_whitespace()
+        .find_map(|w| w.strip_prefix("offset_s="))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no offset in {detail}"));
+    assert!(detail.contains("sensor_t_s=1 "), "{detail}");
+    // The sensor's own times are recoverable: t - offset.
+    assert!(
+        (t[401] - offset - 1.005).abs() < 1e-3,
+        "{} {offset}",
+        t[401]
+    );
 }

@@ -157,3 +157,54 @@ fn dash_redirected_from_a_survey_is_that_survey() {
     let said = String::from_utf8_lossy(&o.stdout).replace(s(&canonical), s(&survey));
     assert_eq!(said, String::from_utf8_lossy(&by_name.stdout));
 }
+
+/// Seen on main: lines without a time column on stdin (timed at the measured rate), then a
+/// 10 s pause between `record … < pipe` and `record --resume DIR … < pipe`: samples.csv showed
+/// the gap as 0.65 s and neither events.csv nor session.toml kept the wall time of it. The
+/// resumed clock carries the outage, and the `resumed` event says how long it was.
+#[test]
+fn a_resume_carries_the_wall_time_of_the_outage() {
+    use crate::support::cmd::record;
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("s");
+    let data = tmp.path().join("data");
+    let lines: String = (0..300)
+        .map(|k| format!("{},1000,-40000\n", 20000 + k % 7))
+        .collect();
+    let mut first = record("-", "generic", &dir, &data);
+    first.args(["--rate", "100", "--quiet"]);
+    let o = output_fed(first, Fed::Pipe(lines.as_bytes()));
+    assert!(o.status.success(), "{}", crate::support::cmd::text(&o));
+    let before = crate::support::session::last_sample_t(&dir).unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(3));
+    let mut again = crate::support::cmd::fluxmap(["record", "--resume"]);
+    again
+        .arg(&dir)
+        .args(["--source", "-", "--quiet", "--data-dir"])
+        .arg(&data);
+    let o = output_fed(again, Fed::Pipe(lines.as_bytes()));
+    assert!(o.status.success(), "{}", crate::support::cmd::text(&o));
+    let t: Vec<f64> = fluxmap::io::session::read_session_samples(&dir)
+        .unwrap()
+        .samples
+        .iter()
+        .map(|s| s.t)
+        .collect();
+    assert_eq!(t.len(), 600);
+    let gap = t[300] - before;
+    assert!(
+        gap > 2.9 && gap < 10.0,
+        "the 3 s outage is {gap} s on the session's clock"
+    );
+    let resumed = crate::support::session::events(&dir)
+        .into_iter()
+        .find(|(_, kind, _)| kind == "resumed")
+        .expect("a resumed event");
+    let outage: f64 = resumed
+        .2
+        .split(|c: char| c.is_whitespace() || c == ';')
+        .find_map(|w| w.strip_prefix("outage_s="))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no outage in {resumed:?}"));
+    assert!(outage > 2.9 && outage < 10.0, "{outage}");
+}

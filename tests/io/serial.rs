@@ -441,3 +441,49 @@ fn lines_waiting_in_the_port_at_the_open_are_kept_and_none_is_timed_before_it() 
     );
     assert_eq!(stats.before_open, 299);
 }
+
+/// Seen on main: after each (re)connect of a serial sensor whose every line carries its own
+/// `t`, ~71 lines (0.35 s) were rejected as "waiting in the port when it opened: … a time that
+/// cannot be known". A line with its own time is not unknowable: it is a sample (the rule is
+/// for lines timed by their arrival).
+#[test]
+fn timed_lines_waiting_in_the_port_at_the_open_are_samples() {
+    let dir = tempfile::tempdir().unwrap();
+    let link: PathBuf = dir.path().join("ttyFLUX3");
+    let (mut master, slave) = plug_in(&link);
+    let waiting: String = (0..300)
+        .map(|k| format!("{:.3},1000.000,1.000,2.000\n", 10.0 + k as f64 * 0.005))
+        .collect();
+    pty::write_all(&mut master, waiting.as_bytes());
+    let kept = Kept::default();
+    let profile = resolve_sensor("mag649").unwrap();
+    let spec = SourceSpec::parse(&format!("serial:{}?baud=115200", link.display())).unwrap();
+    let (rx, handle) = fluxmap::io::source::spawn_source_keeping_rejects(
+        spec,
+        &profile,
+        SourceOptions::default(),
+        Some(Box::new(kept.clone())),
+    )
+    .unwrap();
+    let mut l = Listener::new(rx);
+    l.until(
+        "the port to open",
+        |e, _| matches!(e, SourceEvent::Status(s) if s.connected),
+    );
+    let mut sent: Vec<String> = (0..600)
+        .map(|k| format!("{:.3},5000.000,3.000,4.000\n", 12.0 + k as f64 * 0.005))
+        .collect();
+    sent.push("15.000,7.000,7.000,7.000\n".into());
+    pty::send_paced(&mut master, &sent, 300.0, 100.0);
+    let seen = l.try_until("the sentinel", |_, s| has_sentinel(s, 7.0));
+    let stats = handle.join();
+    drop(master);
+    drop(slave);
+    seen.unwrap();
+    let kept = kept.0.lock().unwrap();
+    assert_eq!(stats.before_open, 0, "{:?}", kept.get(1));
+    // The first line that waited is taken for a fragment (nothing says it is whole).
+    assert_eq!(kept.len(), 1, "{:?}", kept.get(1));
+    assert_eq!(l.samples.len(), 299 + 601);
+    assert!((l.samples[0].t - 10.005).abs() < 1e-9, "{:?}", l.samples[0]);
+}

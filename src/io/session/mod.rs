@@ -74,6 +74,8 @@ pub struct Session {
     writer: Option<JoinHandle<WriterReport>>,
     failure: Arc<Mutex<Option<SessionError>>>,
     last_t: Option<f64>,
+    /// Wall time from the last write of samples.csv to this resume, s (None: a new session).
+    outage_s: Option<f64>,
     rejects: Arc<RejectTally>,
     /// Created by this process in a directory that did not exist before (removed on discard).
     made_dir: bool,
@@ -131,6 +133,8 @@ impl Session {
         // Nothing is touched before the lock is held.
         let lock = lock_session(dir)?;
         let samples_path = dir.join(SAMPLES_FILE);
+        // Read before a repair can write the file: how long the session was not recording.
+        let outage_s = wall_since_written(&samples_path);
         let (samples, sample_tail) = open_repaired(&samples_path, SAMPLES_HEADER)?;
         let events_path = dir.join(EVENTS_FILE);
         let (events, event_tail) = open_repaired(&events_path, EVENTS_HEADER)?;
@@ -162,7 +166,13 @@ impl Session {
             session.meta.counts.rejects_cut,
         ));
         session.last_t = last_t;
+        session.outage_s = outage_s;
         let mut detail = resume_detail(&sample_tail);
+        if let Some(gap) = outage_s {
+            detail.push_str(&format!(
+                "; outage_s={gap:.3} (wall time since samples.csv was last written: the clock goes on after it)"
+            ));
+        }
         if !recounted.is_empty() {
             detail.push_str(&format!("; {COUNTS_NOTE}: {}", recounted.join(", ")));
         }
@@ -224,6 +234,7 @@ impl Session {
             writer,
             failure,
             last_t: None,
+            outage_s: None,
             rejects: Arc::new(RejectTally::default()),
             made_dir: false,
             text,
@@ -276,6 +287,12 @@ impl Session {
     /// Time of the last sample appended (or found on resume).
     pub fn last_t(&self) -> Option<f64> {
         self.last_t
+    }
+
+    /// A resumed session: the wall time from the last write of samples.csv to the resume, s
+    /// (the outage the resumed clock carries).
+    pub fn outage_s(&self) -> Option<f64> {
+        self.outage_s
     }
 
     /// The first failure of the writer, if any.
@@ -382,6 +399,16 @@ fn keep_torn_lines(log: &mut RejectLog, t: f64, tails: [(&str, &files::Tail); 3]
 }
 
 /// What a resume found in `samples.csv`: torn or whole, and whether its time ever runs back.
+/// Wall time since `path` was last written, s (None when it cannot be told; 0 for a time in
+/// the future, a clock set back).
+pub fn wall_since_written(path: &Path) -> Option<f64> {
+    let written = std::fs::metadata(path).and_then(|m| m.modified()).ok()?;
+    let since = std::time::SystemTime::now()
+        .duration_since(written)
+        .map_or(0.0, |d| d.as_secs_f64());
+    Some(since)
+}
+
 fn resume_detail(tail: &files::Tail) -> String {
     let state = if tail.torn {
         "torn last line of samples.csv cut off (kept in rejects.csv)"

@@ -36,6 +36,8 @@ pub(crate) struct Emitter {
     /// Time of the newest sample sent, and the steps between samples since the last status.
     last_sample_t: Option<f64>,
     steps: Vec<f64>,
+    /// Keeps the samples' times increasing when the source's clock restarts.
+    time_base: super::timebase::TimeBase,
 }
 
 /// Steps kept per status interval for the sample clock's rate (the first ones suffice).
@@ -60,7 +62,17 @@ impl Emitter {
             started: now,
             last_sample_t: None,
             steps: Vec::with_capacity(STEPS_MAX),
+            time_base: super::timebase::TimeBase::default(),
         }
+    }
+
+    /// The session's clock already reached `floor_s` (a resumed session's last time; its
+    /// clock reads `offset_s` at the start): an own time that restarted below it goes on at
+    /// the session's clock of its arrival.
+    pub(crate) fn with_clock_floor(mut self, floor_s: Option<f64>, offset_s: f64) -> Emitter {
+        let floor_wall_s = floor_s.map_or(0.0, |f| f - offset_s);
+        self.time_base = super::timebase::TimeBase::starting_after(floor_s, floor_wall_s);
+        self
     }
 
     /// When the source started.
@@ -122,8 +134,27 @@ impl Emitter {
         }
     }
 
-    /// Moves samples into the batch, sending full batches.
+    /// Moves samples into the batch, sending full batches; a restart of the source's clock
+    /// among them goes out, in its place, as [`SourceEvent::ClockRestarted`].
     pub(crate) fn push(&mut self, samples: &mut Vec<Sample>) {
+        let now_s = self.started.elapsed().as_secs_f64();
+        let restarts = self.time_base.rebase(samples, now_s);
+        if restarts.is_empty() {
+            return self.push_rebased(samples);
+        }
+        let mut rest = std::mem::take(samples);
+        let mut done = 0;
+        for (i, restart) in restarts {
+            let mut before: Vec<Sample> = rest.drain(..i - done).collect();
+            done = i;
+            self.push_rebased(&mut before);
+            self.control(SourceEvent::ClockRestarted(restart));
+        }
+        self.push_rebased(&mut rest);
+        *samples = rest;
+    }
+
+    fn push_rebased(&mut self, samples: &mut Vec<Sample>) {
         self.note_steps(samples);
         let mut drained = samples.drain(..);
         loop {

@@ -14,11 +14,13 @@ mod emit;
 pub(crate) mod file;
 mod sim;
 pub(crate) mod stream;
+mod timebase;
 
 pub use crate::io::line::{RejectSink, RejectedLine};
 pub use arrival::{ArrivalClock, RateEstimator};
 pub use decode::{LineDecoder, MAX_LINE_BYTES, StampClock};
 pub use sim::SimCommand;
+pub use timebase::{CLOCK_JITTER_S, ClockRestart};
 
 use crate::profile::{ProfileError, SensorProfile};
 use crate::sample::Sample;
@@ -226,6 +228,9 @@ pub struct SourceOptions {
     pub rate_hz: Option<f64>,
     /// Time of the first stamped sample, s (a resumed session continues its clock).
     pub time_offset_s: f64,
+    /// The session's clock already reached this, s (a resumed session): a source's own time
+    /// below it is a clock that restarted, moved on after it ([`SourceEvent::ClockRestarted`]).
+    pub clock_floor_s: Option<f64>,
     /// Batches the channel holds before a live source starts dropping.
     pub channel_batches: usize,
     /// The simulator runs this many times faster than the wall clock.
@@ -239,6 +244,7 @@ impl Default for SourceOptions {
         SourceOptions {
             rate_hz: None,
             time_offset_s: 0.0,
+            clock_floor_s: None,
             channel_batches: 1024,
             speed_up: 1.0,
             seed: 1,
@@ -265,8 +271,8 @@ pub struct SourceStats {
     pub dropped: u64,
     /// Header lines the stream began with (its layout: no reject, no line of data).
     pub headers: u64,
-    /// Lines of data waiting in the port when it opened (sent before the open, at times
-    /// unknown): kept as rejects, not samples, and no parse error.
+    /// Lines of data without their own time waiting in the port when it opened (sent before
+    /// the open, at times unknown): kept as rejects, not samples, and no parse error.
     pub before_open: u64,
     /// Samples per second over the last status interval (how fast they are read: for a file
     /// read as fast as it goes, no sensor's rate).
@@ -301,6 +307,9 @@ pub enum SourceEvent {
     Lost(String),
     /// It is back after a `Lost`.
     Back,
+    /// The source's own clock went back (a sensor power-cycled): its samples from here on are
+    /// on the session's clock, moved by the offset said.
+    ClockRestarted(ClockRestart),
     /// No more data (end of a file or of stdin, or the source was stopped).
     Ended,
 }
@@ -449,7 +458,9 @@ pub fn spawn_source_keeping_rejects(
     let thread_shared = Arc::clone(&shared);
     let name = format!("fluxmap-source-{}", kind_name(&spec));
     let builder = std::thread::Builder::new().name(name);
-    let emitter = emit::Emitter::new(tx, thread_shared, spec.is_live()).with_rejects(rejects);
+    let emitter = emit::Emitter::new(tx, thread_shared, spec.is_live())
+        .with_rejects(rejects)
+        .with_clock_floor(options.clock_floor_s, options.time_offset_s);
     let spawned = match &spec {
         SourceSpec::Serial { path, baud } => {
             let opener = stream::SerialOpener {

@@ -296,10 +296,12 @@ impl LineDecoder {
         self.waiting_left = bytes;
     }
 
-    /// A line that ended before the open: a line of data is kept as a reject that says so; any
-    /// other (a header, a comment, a malformed line) is judged as it would be after the open.
+    /// A line that ended before the open: a line of data without its own time is kept as a
+    /// reject that says so; any other (one with its `t`, which says when it was sent; a header,
+    /// a comment, a malformed line) is judged as it would be after the open.
     fn take_waiting_line(&mut self, line: &[u8], arrival_s: f64, out: &mut Vec<Sample>) {
-        if line.len() <= MAX_LINE_BYTES && crate::io::line::parse_line(line).is_ok() {
+        let untimed = |p: crate::io::line::ParsedLine| p.t.is_none();
+        if line.len() <= MAX_LINE_BYTES && crate::io::line::parse_line(line).is_ok_and(untimed) {
             self.counts.lines += 1;
             self.counts.before_open += 1;
             self.reject(
