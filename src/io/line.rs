@@ -245,15 +245,95 @@ fn looks_like_header(fields: &[&[u8]]) -> bool {
     if !names {
         return false;
     }
-    let mut axes = [b'x', b'y', b'z'].into_iter().peekable();
-    for f in fields {
-        if let Some(&axis) = axes.peek()
-            && f.iter().any(|b| b.to_ascii_lowercase() == axis)
-        {
-            axes.next();
+    // Each axis named, in whatever order (`t,z,y,x` is a header too: its order is applied).
+    [b'x', b'y', b'z']
+        .iter()
+        .all(|axis| fields.iter().any(|f| f.to_ascii_lowercase().contains(axis)))
+}
+
+/// Where a header puts the time and the axes: the fields (0-based) of `t`, if any, and of x, y, z.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ColumnOrder {
+    pub time: Option<usize>,
+    pub xyz: [usize; 3],
+}
+
+impl ColumnOrder {
+    /// The order a line of `fields` fields has without a header: `x,y,z` or `t,x,y,z`.
+    pub fn plain(fields: usize) -> ColumnOrder {
+        if fields == 4 {
+            ColumnOrder {
+                time: Some(0),
+                xyz: [1, 2, 3],
+            }
+        } else {
+            ColumnOrder {
+                time: None,
+                xyz: [0, 1, 2],
+            }
         }
     }
-    axes.peek().is_none()
+
+    /// A line [`parse_line`] read in the plain order, in this order instead.
+    pub fn apply(&self, plain: ParsedLine) -> ParsedLine {
+        let mut fields = [0.0; MAX_FIELDS];
+        let n = plain
+            .t
+            .into_iter()
+            .chain(plain.values)
+            .zip(&mut fields)
+            .map(|(v, f)| *f = v)
+            .count();
+        let at = |i: usize| fields[i.min(n.saturating_sub(1))];
+        ParsedLine {
+            t: self.time.map(at),
+            values: self.xyz.map(at),
+        }
+    }
+}
+
+/// The order of the columns a header line names (`t,x,y,z`, `x,y,z,t`, `time Bz By Bx`), by
+/// name: a field with one of the letters x, y, z in it is that axis, a field named `t` or
+/// `time…` is the time. A header that names another column, or an axis twice, cannot be
+/// applied: the reason, naming the field.
+pub fn header_order(line: &[u8]) -> Result<ColumnOrder, String> {
+    let mut fields: [&[u8]; MAX_FIELDS] = [&[]; MAX_FIELDS];
+    let count = split_fields(trim_ascii_space(line), &mut fields).map_err(|e| e.to_string())?;
+    let mut time = None;
+    let mut xyz: [Option<usize>; 3] = [None; 3];
+    for (i, field) in fields[..count].iter().enumerate() {
+        let name = String::from_utf8_lossy(field).to_ascii_lowercase();
+        let axes: Vec<usize> = ['x', 'y', 'z']
+            .iter()
+            .enumerate()
+            .filter(|(_, a)| name.contains(**a))
+            .map(|(k, _)| k)
+            .collect();
+        let is_time = name == "t"
+            || ["time", "t_", "t(", "t["]
+                .iter()
+                .any(|p| name.starts_with(p));
+        let slot = match (axes.as_slice(), is_time) {
+            ([k], false) => &mut xyz[*k],
+            ([], true) => &mut time,
+            _ => {
+                return Err(format!(
+                    "column {} '{name}' is neither the time (t) nor one axis (x, y or z)",
+                    i + 1
+                ));
+            }
+        };
+        if slot.replace(i).is_some() {
+            return Err(format!("column {} '{name}' names a column again", i + 1));
+        }
+    }
+    match xyz {
+        [Some(x), Some(y), Some(z)] => Ok(ColumnOrder {
+            time,
+            xyz: [x, y, z],
+        }),
+        _ => Err("it does not name each of x, y and z".into()),
+    }
 }
 
 /// Only characters of a decimal number: what is left of a number cut anywhere.

@@ -208,3 +208,70 @@ fn a_resume_carries_the_wall_time_of_the_outage() {
         .unwrap_or_else(|| panic!("no outage in {resumed:?}"));
     assert!(outage > 2.9 && outage < 10.0, "{outage}");
 }
+
+/// `record -` of `text` on stdin into a fresh session: the run and the session's samples.
+fn record_stdin(text: &str) -> (Output, Vec<fluxmap::Sample>) {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("s");
+    let mut cmd = crate::support::cmd::record("-", "generic", &dir, &tmp.path().join("data"));
+    cmd.arg("--quiet");
+    let o = output_fed(cmd, Fed::Pipe(text.as_bytes()));
+    let samples = fluxmap::io::session::read_session_samples(&dir)
+        .map(|s| s.samples)
+        .unwrap_or_default();
+    (o, samples)
+}
+
+/// Seen on main: `record` took the header `x,y,z,t` for the layout but stored the rows as
+/// t,x,y,z (mx became the time, rounded: the value lost); `t,z,y,x` was rejected as malformed
+/// and its rows read as t,x,y,z (x and z swapped silently); a header `x,y,z,t` in mid-stream
+/// was noted "the layout from here on" and not applied. The header's order is applied by
+/// name; a header that cannot be applied is refused with its lines, and the run fails.
+#[test]
+fn record_applies_the_column_order_its_header_names() {
+    let rows = |order: &dyn Fn(f64, [f64; 3]) -> String, from: usize| -> String {
+        (from..from + 50)
+            .map(|k| {
+                let t = k as f64 * 0.01;
+                order(t, [20000.0 + k as f64, 1000.5, -40000.25])
+            })
+            .collect()
+    };
+    let xyzt = |t: f64, v: [f64; 3]| format!("{},{},{},{t:.2}\n", v[0], v[1], v[2]);
+    let tzyx = |t: f64, v: [f64; 3]| format!("{t:.2},{},{},{}\n", v[2], v[1], v[0]);
+    let txyz = |t: f64, v: [f64; 3]| format!("{t:.2},{},{},{}\n", v[0], v[1], v[2]);
+    let check = |what: &str, samples: &[fluxmap::Sample], n: usize| {
+        assert_eq!(samples.len(), n, "{what}");
+        for (k, s) in samples.iter().enumerate() {
+            assert!((s.t - k as f64 * 0.01).abs() < 1e-9, "{what}: {s:?}");
+            assert_eq!(s.raw, [20000.0 + k as f64, 1000.5, -40000.25], "{what}");
+        }
+    };
+    for (header, order) in [
+        ("x,y,z,t", &xyzt as &dyn Fn(f64, [f64; 3]) -> String),
+        ("t,z,y,x", &tzyx),
+    ] {
+        let (o, samples) = record_stdin(&format!("{header}\n{}", rows(order, 0)));
+        assert!(
+            o.status.success(),
+            "{header}: {}",
+            crate::support::cmd::text(&o)
+        );
+        check(header, &samples, 50);
+    }
+    let (o, samples) = record_stdin(&format!(
+        "t,x,y,z\n{}x,y,z,t\n{}",
+        rows(&txyz, 0),
+        rows(&xyzt, 50)
+    ));
+    assert!(o.status.success(), "{}", crate::support::cmd::text(&o));
+    check("a header in mid-stream", &samples, 100);
+    let (o, samples) = record_stdin(&format!("x,y,z,temp\n{}", rows(&xyzt, 0)));
+    assert!(!o.status.success(), "{}", crate::support::cmd::text(&o));
+    assert!(samples.is_empty());
+    assert!(
+        crate::support::cmd::text(&o).contains("no line was a sample"),
+        "{}",
+        crate::support::cmd::text(&o)
+    );
+}

@@ -3,7 +3,7 @@
 
 use super::shape::Verdict;
 use super::{LineDecoder, MAX_LINE_BYTES, SkipReason};
-use crate::io::line::{LineError, ParsedLine, parse_line};
+use crate::io::line::{ColumnOrder, LineError, ParsedLine, parse_line};
 use crate::sample::Sample;
 
 /// A line whose layout the next line decides.
@@ -28,6 +28,13 @@ impl LineDecoder {
             return;
         }
         match parse_line(line) {
+            Ok(_) if self.refusing.is_some() => {
+                self.begun = true;
+                self.counts.lines += 1;
+                self.counts.malformed += 1;
+                let reason = self.refusing.clone().unwrap_or_default();
+                self.reject(line, arrival_s, reason);
+            }
             Ok(parsed) => {
                 self.begun = true;
                 self.judge_layout(parsed, line, arrival_s, out);
@@ -35,6 +42,22 @@ impl LineDecoder {
             Err(LineError::Blank) => {}
             Err(LineError::Header { fields }) => {
                 self.learned_fields = Some(fields);
+                // Its columns are mapped by name; a header whose columns cannot be is refused
+                // with every line after it, never read in another order.
+                match crate::io::line::header_order(line) {
+                    Ok(order) => {
+                        self.refusing = None;
+                        self.header_order =
+                            (order != ColumnOrder::plain(fields)).then_some((fields, order));
+                    }
+                    Err(why) => {
+                        self.header_order = None;
+                        self.refusing = Some(format!(
+                            "after the header '{}', which cannot be applied: {why} (its lines are refused, never read in another order)",
+                            String::from_utf8_lossy(line).trim()
+                        ));
+                    }
+                }
                 // A header says a logger (re)started: its lines may be printed anew. Those
                 // held for the shape before it are judged by what they showed.
                 self.settle_early(out);
@@ -42,7 +65,10 @@ impl LineDecoder {
                 if let Some(held) = self.held.take() {
                     self.settle_held(held, fields, "the header after it", out);
                 }
-                if self.begun {
+                if let Some(why) = self.refusing.clone() {
+                    let reason = format!("header that cannot be applied: {why}");
+                    self.reject(line, arrival_s, reason);
+                } else if self.begun {
                     // A logger restarted, text typed into the port: kept where it came.
                     let reason = format!(
                         "header after the data began ({fields} columns): the layout from here on"
@@ -152,8 +178,13 @@ impl LineDecoder {
     }
 
     /// A line of the stream's layout: checked against the range and stamped.
-    fn accept(&mut self, parsed: ParsedLine, line: &[u8], arrival_s: f64, out: &mut Vec<Sample>) {
+    fn accept(&mut self, plain: ParsedLine, line: &[u8], arrival_s: f64, out: &mut Vec<Sample>) {
         self.counts.lines += 1;
+        // In the order the header named (the shape is judged on the line as it stands).
+        let parsed = match self.header_order {
+            Some((fields, order)) if fields == field_count(&plain) => order.apply(plain),
+            _ => plain,
+        };
         let raw = parsed.values.map(|v| v * self.to_nt);
         if let Some(range) = self.range_nt
             && raw.iter().any(|v| v.abs() >= range)
@@ -169,10 +200,10 @@ impl LineDecoder {
             return;
         }
         let mut fields = [0.0; 4];
-        let n = parsed
+        let n = plain
             .t
             .into_iter()
-            .chain(parsed.values)
+            .chain(plain.values)
             .zip(&mut fields)
             .map(|(v, f)| *f = v)
             .count();

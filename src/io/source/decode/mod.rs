@@ -86,6 +86,12 @@ pub struct LineDecoder {
     /// Fields per line of the stream's layout now: named by its latest header or by the lines
     /// taken last.
     learned_fields: Option<usize>,
+    /// The column order the latest header named, for lines of its field count (None: the
+    /// plain `x,y,z` / `t,x,y,z`).
+    header_order: Option<(usize, crate::io::line::ColumnOrder)>,
+    /// The latest header cannot be applied (why): lines of data are refused until a header
+    /// that can, never read in another order.
+    refusing: Option<String>,
     /// A line that may be torn or stray, waiting for the next one.
     held: Option<layout::Held>,
     /// A line of data (good or bad) has come: a header from here on is a reject.
@@ -166,6 +172,8 @@ impl LineDecoder {
             times: Vec::new(),
             untimed: false,
             learned_fields: None,
+            header_order: None,
+            refusing: None,
             held: None,
             begun: false,
             shape: shape::LineShape::default(),
