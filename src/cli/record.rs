@@ -295,6 +295,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
         options,
         base_counts,
     } = prepared;
+    let options_speed_up = options.speed_up;
     let rejects = Box::new(session.reject_log());
     let started = watch_signals().and_then(|signals| {
         let source = spawn_source_keeping_rejects(spec.clone(), &profile, options, Some(rejects))?;
@@ -341,6 +342,8 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
     let mut tick = tokio::time::interval(Duration::from_secs(1));
     tick.tick().await;
     let mut lost = false;
+    // Why the source was last lost (what a run that recorded nothing says).
+    let mut last_lost: Option<String> = None;
     // Back after a loss, and no sample since.
     let mut back_pending = false;
     let mut rate_warned = false;
@@ -389,6 +392,7 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
                 Some(SourceEvent::Lost(reason)) => {
                     lost = true;
                     say!("source lost: {reason} (retrying)");
+                    last_lost = Some(reason.clone());
                     let t = session.last_t().unwrap_or(0.0);
                     if std::mem::take(&mut back_pending)
                         && let Err(e) = session.event(t, EventKind::SourceBack, &spec.to_string())
@@ -508,6 +512,15 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
             failure = Some(e.into());
         }
     }
+    if failure.is_none()
+        && let Some(warning) = sim_behind(&spec, &final_stats, options_speed_up)
+    {
+        say!("warning: {warning}");
+        let t = session.last_t().unwrap_or(0.0);
+        if let Err(e) = session.event(t, EventKind::Note, &format!("warning: {warning}")) {
+            failure = Some(e.into());
+        }
+    }
     let closed = session.close();
     // The last writes happen in close: a full disk may show up only there.
     let failure = failure.or_else(|| closed.as_ref().err().cloned().map(anyhow::Error::from));
@@ -547,7 +560,40 @@ async fn acquire(args: Args, prepared: Prepared) -> anyhow::Result<()> {
             String::new()
         }
     );
-    no_sample_at_all(c, &dir)
+    no_sample_at_all(c, &dir)?;
+    nothing_recorded(&spec, &final_stats, last_lost.as_deref())
+}
+
+/// A run that recorded no sample is no recording (exit 1), whatever ended it: the reason names
+/// the source (refused, not a serial port, every sample dropped, nothing sent).
+fn nothing_recorded(spec: &SourceSpec, s: &SourceStats, lost: Option<&str>) -> anyhow::Result<()> {
+    if s.samples > 0 {
+        return Ok(());
+    }
+    let why = match lost {
+        Some(reason) => format!("it could not be read: {reason}"),
+        _ if s.dropped > 0 => format!(
+            "all {} samples it made were dropped: the recording could not keep up with it",
+            s.dropped
+        ),
+        _ if s.lines > 0 => "none of its lines was a sample (see rejects.csv)".to_string(),
+        _ => "it sent nothing".to_string(),
+    };
+    anyhow::bail!("source {spec}: no sample was recorded: {why}")
+}
+
+/// The simulator fell behind its `--speed-up` (a machine too slow for it): how much it
+/// simulated of what was asked, said rather than hidden.
+fn sim_behind(spec: &SourceSpec, s: &SourceStats, speed_up: f64) -> Option<String> {
+    let (simulated_s, asked_s) = s.simulated?;
+    if *spec != SourceSpec::Sim || asked_s <= 0.0 || simulated_s >= 0.95 * asked_s {
+        return None;
+    }
+    Some(format!(
+        "the simulator could not keep up with --speed-up {speed_up}: it simulated {simulated_s:.1} s of the {asked_s:.1} s asked ({:.0} %, {:.0}x); give a lower --speed-up for the rate asked",
+        100.0 * simulated_s / asked_s,
+        speed_up * simulated_s / asked_s
+    ))
 }
 
 /// A recording in which the source's lines came but none was a sample is no recording: it

@@ -544,3 +544,65 @@ fn a_recording_where_no_line_was_a_sample_fails_saying_so() {
         "the lines are kept: {rejects}"
     );
 }
+
+/// Seen by a new user: `record --source tcp:127.0.0.1:1` (refused) and `--source serial:FILE`
+/// (a regular file, no tty) ended "done (duration reached): 0 samples", exit 0; `--source sim
+/// --speed-up 1e9` ended "0 samples … dropped 4490697", exit 0. A run that recorded nothing
+/// fails naming the source and why; a --speed-up the simulator cannot give is refused naming
+/// the flag, and one it cannot keep up with is said with how much it simulated.
+#[test]
+fn a_recording_of_no_sample_fails_and_an_impossible_speed_up_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let not_a_tty = tmp.path().join("plain.txt");
+    std::fs::write(&not_a_tty, "1,2,3\n").unwrap();
+    for (i, source) in [
+        "tcp:127.0.0.1:1".to_string(),
+        format!("serial:{}", not_a_tty.display()),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let dir = tmp.path().join(format!("s{i}"));
+        let o = record_cmd(&source, "generic", &dir, &data)
+            .args(["--duration", "1", "--quiet"])
+            .output()
+            .unwrap();
+        let said = crate::support::cmd::text(&o);
+        assert!(!o.status.success(), "{source}: {said}");
+        assert!(
+            said.contains("no sample was recorded") && said.contains(&source),
+            "{source}: {said}"
+        );
+    }
+    let dir = tmp.path().join("sim");
+    let o = record_cmd("sim", "generic", &dir, &data)
+        .args(["--duration", "1", "--quiet", "--speed-up", "1e9"])
+        .output()
+        .unwrap();
+    let said = crate::support::cmd::text(&o);
+    assert!(!o.status.success(), "{said}");
+    let most: f64 = said
+        .split("give --speed-up ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next()?.parse().ok())
+        .unwrap_or_else(|| panic!("no bound named: {said}"));
+    // At the bound, far more than two shared cores simulate and write: said, not hidden.
+    let dir = tmp.path().join("sim2");
+    let o = record_cmd("sim", "generic", &dir, &data)
+        .args([
+            "--duration",
+            "2",
+            "--quiet",
+            "--speed-up",
+            &most.to_string(),
+        ])
+        .output()
+        .unwrap();
+    let said = crate::support::cmd::text(&o);
+    assert!(o.status.success(), "{said}");
+    assert!(
+        said.contains("could not keep up with --speed-up") && said.contains("s asked"),
+        "{said}"
+    );
+}

@@ -231,6 +231,11 @@ impl Emitter {
         self.stats.connected = connected;
     }
 
+    /// The simulator's clock reached `simulated_s` of the `asked_s` its speed-up asked for.
+    pub(crate) fn set_sim_progress(&mut self, simulated_s: f64, asked_s: f64) {
+        self.stats.simulated = Some((simulated_s, asked_s));
+    }
+
     pub(crate) fn count_reconnect(&mut self) {
         self.stats.reconnects += 1;
     }

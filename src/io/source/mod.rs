@@ -286,6 +286,8 @@ pub struct SourceStats {
     pub connected: bool,
     /// How many times the source came back after being lost.
     pub reconnects: u64,
+    /// The simulator only: seconds simulated, and seconds its speed-up asked for by now.
+    pub simulated: Option<(f64, f64)>,
     pub bytes: u64,
 }
 

@@ -19,6 +19,10 @@ pub enum SimCommand {
     SetSpeedUp(f64),
 }
 
+/// Most samples a second the simulator is asked for (its rate times the speed-up): one core
+/// simulates and a session writes well under this; beyond it every sample would be dropped.
+pub const MAX_SIM_SAMPLES_PER_S: f64 = 5.0e6;
+
 /// How often the simulator is stepped.
 const STEP: Duration = Duration::from_millis(10);
 /// Most simulated time one step may cover, in wall seconds of the speed-up: a machine too slow
@@ -54,6 +58,18 @@ impl SimJob {
             what: "sim".into(),
             reason: e.to_string(),
         })?;
+        let asked = sim.rate_hz() * options.speed_up;
+        if asked > MAX_SIM_SAMPLES_PER_S {
+            return Err(SourceError::Start {
+                what: "sim".into(),
+                reason: format!(
+                    "--speed-up {} asks the simulator for {asked:.3e} samples a second (at its {} Hz); at most {MAX_SIM_SAMPLES_PER_S:.0e} can be simulated and recorded: give --speed-up {:.0} or less",
+                    options.speed_up,
+                    sim.rate_hz(),
+                    (MAX_SIM_SAMPLES_PER_S / sim.rate_hz()).floor()
+                ),
+            });
+        }
         Ok(SimJob {
             sim,
             speed_up: options.speed_up,
@@ -90,6 +106,9 @@ pub(crate) fn run_sim(mut job: SimJob, commands: Receiver<SimCommand>, mut emitt
             s.t += job.time_offset_s;
         }
         emitter.push(&mut out);
+        // How far the simulated clock got against the one asked for (a machine too slow for
+        // the speed-up falls behind: said, not hidden).
+        emitter.set_sim_progress(job.sim.operator().t_s, clock_s);
         emitter.publish_operator(job.sim.operator());
         emitter.tick();
         std::thread::sleep(STEP);
