@@ -374,7 +374,7 @@ fn a_sensor_clock_that_restarts_after_a_replug_keeps_one_increasing_time_base() 
         50.0,
     );
     until(&mut out, "the first part", |l| {
-        samples_in(l).is_some_and(|n| n >= 399)
+        samples_in(l).is_some_and(|n| n >= 400)
     });
     drop(master);
     drop(slave);
@@ -391,7 +391,7 @@ fn a_sensor_clock_that_restarts_after_a_replug_keeps_one_increasing_time_base() 
     let mut said = Vec::new();
     until(&mut out, "the second part", |l| {
         said.push(l.to_string());
-        samples_in(l).is_some_and(|n| n >= 799)
+        samples_in(l).is_some_and(|n| n >= 800)
     });
     kill("-INT", child.id());
     until(&mut out, "the summary", |l| l.starts_with("done"));
