@@ -10,10 +10,14 @@
 //! swings as that axis's share of the field comes and goes — from nothing to the whole field
 //! on a spin — and it is steady again once that axis is scaled back. So an axis is refused
 //! when its readings are all a power of ten (≥ 100) below (or above) the others' and scaling
-//! it by that power makes a |B| that swung wide at least four times steadier. A walk held in
-//! one orientation gives no such swing (its |B| is steady either way) and passes; so does a
-//! file turned only about the odd axis, whose share of the field then never changes: the
-//! readings cannot tell it, and it passes (the header's unit names are the only other witness).
+//! it by that power makes a |B| that swung wide at least four times steadier. A walk turns
+//! only between strips, about the vertical: its |B| as read swings less (the odd axis's share
+//! comes and goes in the turns alone, a tenth of the walk), so it is judged by a smaller swing
+//! made far steadier still ([`WALK_MIN_SWING`], [`WALK_STEADIER`]): `map` refuses what
+//! `calibrate` refuses. A walk held in one orientation throughout gives no swing (its |B| is
+//! steady either way) and passes; so does a file turned only about the odd axis, whose share
+//! of the field then never changes: the readings cannot tell it, and it passes (the header's
+//! unit names are the only other witness).
 //!
 //! Pure: readings in, a verdict out.
 
@@ -33,6 +37,17 @@ const MIN_SWING: f64 = 0.25;
 
 /// Scaling the suspect axis back must make |B| at least this many times steadier.
 const STEADIER: f64 = 4.0;
+
+/// The swing a walk's turns give |B| as read with one axis 1000× off: the simulated Mag-649
+/// survey with x, y or z in µT beside the others in nT swings by 7, 11 and 15 % (read right,
+/// raw, by 0.44 %: its heading error; a raw sensor's is a per cent or two of the field).
+const WALK_MIN_SWING: f64 = 0.02;
+
+/// ... and scaling the axis back must then make |B| this many times steadier (those walks: 16,
+/// 25 and 34 times, as steady as the raw sensor reads). A legitimately small axis (a sway of
+/// tens of nT across the field) scaled by 100 or more adds thousands of nT: it never steadies
+/// |B| at all.
+const WALK_STEADIER: f64 = 8.0;
 
 /// Refuses readings (nT as read; a thinned set of a long recording will do) with one axis a
 /// power of ten off the other two by the evidence above.
@@ -70,7 +85,9 @@ pub fn check_axis_units(readings: &[[f64; 3]]) -> Result<(), UnitsRefused> {
                 })
                 .collect(),
         );
-        if swing >= MIN_SWING && scaled * STEADIER <= swing {
+        let spin_like = swing >= MIN_SWING && scaled * STEADIER <= swing;
+        let walk_like = swing >= WALK_MIN_SWING && scaled * WALK_STEADIER <= swing;
+        if spin_like || walk_like {
             return Err(UnitsRefused::OneAxisOff {
                 axis,
                 factor,
@@ -204,5 +221,45 @@ mod tests {
         // changes, so the readings cannot tell it (and it passes, as said above).
         let ut: Vec<[f64; 3]> = walk.iter().map(|h| [h[0], h[1], h[2] / 1000.0]).collect();
         assert_eq!(check_axis_units(&ut), Ok(()));
+    }
+
+    #[test]
+    fn a_walk_turning_between_strips_with_one_axis_in_microtesla_is_refused() {
+        // 10 s strips at 100 Hz, a 1 s turn about z between them: x along the walk carries the
+        // horizontal field, y takes it during the turns.
+        let walk: Vec<[f64; 3]> = (0..11_000)
+            .map(|i| {
+                let t = i as f64 / 100.0;
+                let (k, u) = ((t / 11.0) as i64, t % 11.0);
+                let turn = ((u - 10.0).max(0.0) + k as f64) * std::f64::consts::PI;
+                let sway = 30.0 * (t * 1.7).sin();
+                [
+                    20_000.0 * turn.cos(),
+                    20_000.0 * turn.sin() + sway,
+                    40_000.0,
+                ]
+            })
+            .collect();
+        assert_eq!(check_axis_units(&walk), Ok(()));
+        for axis in 0..3 {
+            let ut: Vec<[f64; 3]> = walk
+                .iter()
+                .map(|h| {
+                    let mut h = *h;
+                    h[axis] /= 1000.0;
+                    h
+                })
+                .collect();
+            let e = check_axis_units(&ut);
+            if axis == 2 {
+                // Turned about z: its share never changes (as above).
+                assert_eq!(e, Ok(()));
+            } else {
+                assert!(
+                    matches!(e, Err(UnitsRefused::OneAxisOff { axis: a, .. }) if a == axis),
+                    "{axis}: {e:?}"
+                );
+            }
+        }
     }
 }
