@@ -241,6 +241,19 @@ pub struct PerSpin {
 /// 1 Hz, gives a figure of its stamps, not of the turn: "0 °/s" of the real spin).
 pub const MAX_TURN_RATE_SPACING_S: f64 = 0.5;
 
+/// The note on samples more than [`MAX_TURN_RATE_SPACING_S`] apart, said of `what` ("a
+/// hand spin"; `map`: "a walked survey", and how far apart that puts them along a strip):
+/// slow for a hand sensor, and the spacing a time column in milliseconds read as seconds
+/// gives. None when they are closer (or the spacing is no number). Said of a file stamped at
+/// a rate (no time column) too: it must not ask to drop a column the file does not have.
+pub fn slow_samples_note(dt_s: f64, what: &str) -> Option<String> {
+    (dt_s.is_finite() && dt_s > MAX_TURN_RATE_SPACING_S).then(|| {
+        format!(
+            "the samples are {dt_s:.3} s apart, slow for {what}: if the sensor ran faster, give its rate with --rate (a time column in other units than seconds, milliseconds?, is to be removed from the file first)"
+        )
+    })
+}
+
 impl CalibReport {
     /// Whether the stamps can tell the spin's turn rate: samples at most
     /// [`MAX_TURN_RATE_SPACING_S`] apart.

@@ -537,12 +537,8 @@ pub(super) fn time_base_notes(dt_s: f64, options: &CalibOptions) -> Vec<String> 
                 "the time stamps do not increase, so the sensor's filter smear could not be compensated: check the t column, or drop it and give --rate".into(),
             );
         }
-    } else if dt_s > super::report::MAX_TURN_RATE_SPACING_S {
-        notes.push(format!(
-            // Said of a file stamped at a rate (no time column) too: it must not ask to drop a
-            // column the file does not have.
-            "the samples are {dt_s:.3} s apart, slow for a hand spin: if the sensor ran faster, give its rate with --rate (a time column in other units than seconds, milliseconds?, is to be removed from the file first)"
-        ));
+    } else {
+        notes.extend(super::report::slow_samples_note(dt_s, "a hand spin"));
     }
     notes
 }
