@@ -56,6 +56,7 @@ pub mod gnss_args;
 pub mod grid;
 mod judged;
 pub mod map;
+mod map_base;
 mod map_bounded;
 mod map_gnss_session;
 mod map_spin;

@@ -10,11 +10,11 @@ use crate::survey::dipole::{FieldDirection, MomentModel};
 use crate::survey::grid::Grid;
 use crate::survey::pipeline::{Levelling, MapOptions, SurveyError, SurveyMap, map_survey};
 use crate::survey::plan::{Pattern, Plan, StartCorner};
-use crate::survey::process::{BaseStation, Despike};
+use crate::survey::process::Despike;
 use crate::survey::segment::SegmentMethod;
 use crate::survey::targets::{Target, TargetOptions, TargetReport};
 use crate::tui::widgets::map::{MapWidget, render_to_string};
-use anyhow::{Context, bail};
+use anyhow::bail;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -205,42 +205,6 @@ pub struct Args {
     pub out: OutputArgs,
     #[command(flatten)]
     pub gnss: super::gnss_args::MapGnssArgs,
-}
-
-/// Reads a base-station CSV: columns `t` and `total` (or the first two columns).
-pub fn read_base_station(path: &Path) -> anyhow::Result<BaseStation> {
-    let mut rdr = csv::ReaderBuilder::new()
-        .flexible(true)
-        .from_path(path)
-        .with_context(|| format!("cannot read base station {}", path.display()))?;
-    let headers = rdr
-        .headers()
-        .with_context(|| format!("{}: no header", path.display()))?
-        .clone();
-    let col = |name: &str, fallback: usize| {
-        headers
-            .iter()
-            .position(|h| h.trim().eq_ignore_ascii_case(name))
-            .unwrap_or(fallback)
-    };
-    let (ct, cv) = (col("t", 0), col("total", 1));
-    let mut pairs = Vec::new();
-    for (k, rec) in rdr.records().enumerate() {
-        let line = k + 2;
-        let rec = rec.with_context(|| format!("{}:{line}", path.display()))?;
-        let get = |c: usize| rec.get(c).and_then(|s| s.trim().parse::<f64>().ok());
-        match (get(ct), get(cv)) {
-            (Some(t), Some(v)) if t.is_finite() && v.is_finite() => pairs.push((t, v)),
-            _ => eprintln!(
-                "warning: {}:{line}: not a number pair (t, total); row left out",
-                path.display()
-            ),
-        }
-    }
-    if pairs.is_empty() {
-        bail!("base station {}: no valid (t, total) rows", path.display());
-    }
-    Ok(BaseStation::new(pairs))
 }
 
 /// The report printed (or emitted as JSON).
@@ -568,7 +532,11 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
         ),
     };
     let profile = resolve_sensor(&args.sensor)?;
-    let base = args.base.as_deref().map(read_base_station).transpose()?;
+    let base = args
+        .base
+        .as_deref()
+        .map(super::map_base::read_base_station)
+        .transpose()?;
     // With --gnss too: the bounded map places its points by the fixes as the held one does.
     let bounded_file = session.is_none() && super::map_bounded::wants_bounded(&args);
     if bounded_file || bounded_session.is_some() {
@@ -609,12 +577,12 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
         }
     };
     let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
+    let dt_s = crate::calib::quality::median_spacing_s(&times);
     let rate_hz = match args.input.rate {
         Some(r) => r,
         None => {
-            let dt = crate::calib::quality::median_spacing_s(&times);
-            if dt.is_finite() && dt > 0.0 {
-                1.0 / dt
+            if dt_s.is_finite() && dt_s > 0.0 {
+                1.0 / dt_s
             } else {
                 profile.default_rate_hz.unwrap_or(1.0)
             }
@@ -624,6 +592,10 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
     plan.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
     let options = map_options(&args, plan, targets);
     let mut pre_warnings = time_breaks;
+    if let Some(b) = &base {
+        pre_warnings.extend(b.notes.iter().cloned());
+        pre_warnings.extend(b.coverage(times.iter().copied())?);
+    }
     if let Some(c) = &calibration {
         pre_warnings.extend(super::common::calibration_fits(c, &rec)?);
     }
@@ -635,7 +607,7 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
         &rec.samples,
         &rec.markers,
         &correction,
-        base.as_ref(),
+        base.as_ref().map(|b| &b.station),
         &options,
     )
     .map_err(|e| survey_error(e, &rec))?;

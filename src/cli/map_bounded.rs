@@ -21,7 +21,6 @@ use crate::io::readers::{
 };
 use crate::sample::Sample;
 use crate::survey::bounded::{SegmentSketch, StripPass};
-use crate::survey::process::BaseStation;
 use crate::survey::segment::Segmentation;
 use crate::survey::targets::TargetOptions;
 use spill::{Spill, replay};
@@ -45,7 +44,7 @@ pub struct Inputs<'a> {
     pub read: &'a ReadOptions,
     pub correction: &'a Correction,
     pub calibration: Option<&'a Calibration>,
-    pub base: Option<&'a BaseStation>,
+    pub base: Option<&'a super::map_base::Base>,
     pub default_rate_hz: Option<f64>,
     pub targets: TargetOptions,
 }
@@ -134,8 +133,14 @@ pub(super) fn two_passes(args: &Args, i: &Inputs<'_>, source: &dyn Source) -> an
     let mut first = FirstPass::new(args.input.rate, i.default_rate_hz, *i.correction);
     first.checks_times = source.is_recording();
     let mut spill = Spill::create(*i.correction, &args.file);
+    let mut coverage = i
+        .base
+        .map(|b| crate::survey::base_check::BaseCoverage::new(&b.station));
     let summary = source.pass(&mut |b| {
         first.push(b);
+        if let Some(c) = &mut coverage {
+            b.samples.iter().for_each(|s| c.push(s.t));
+        }
         if let Some(s) = &mut spill {
             s.push(b.samples);
         }
@@ -181,6 +186,10 @@ pub(super) fn two_passes(args: &Args, i: &Inputs<'_>, source: &dyn Source) -> an
     }
     super::map_spin::refuse_a_spin(&args.file, &check.samples, i.correction, args.allow_spin)?;
     let mut warnings = Vec::new();
+    if let (Some(b), Some(c)) = (i.base, &coverage) {
+        warnings.extend(b.notes.iter().cloned());
+        warnings.extend(b.verdict(c)?);
+    }
     if let Some(c) = i.calibration {
         warnings.extend(super::common::calibration_fits(c, &check)?);
     }
@@ -197,7 +206,7 @@ pub(super) fn two_passes(args: &Args, i: &Inputs<'_>, source: &dyn Source) -> an
         .unwrap_or_else(|| SegmentSketch::new(*i.correction, rate_hz))
         .segment(&options);
     stages.end("segment the sketch");
-    let mut pass = StripPass::new(&options, *i.correction, i.base, &seg);
+    let mut pass = StripPass::new(&options, *i.correction, i.base.map(|b| &b.station), &seg);
     match copy {
         Some(file) => replay(&file, &mut pass).map_err(|e| {
             anyhow::anyhow!("reading back the samples' copy in the temporary directory: {e}")

@@ -262,8 +262,9 @@ fn setup(args: &Args) -> anyhow::Result<Setup> {
     let base = args
         .base
         .as_deref()
-        .map(super::map::read_base_station)
-        .transpose()?;
+        .map(super::map_base::read_base_station)
+        .transpose()?
+        .map(super::map_base::Base::warned);
     // The fixes, with the receiver's offset, latency and frame the session recorded.
     let in_session = args.gnss.gnss.is_none();
     let session_gnss = meta.gnss.as_ref().filter(|_| in_session);

@@ -588,8 +588,9 @@ pub fn run_map(args: super::map::Args) -> anyhow::Result<()> {
     let base = args
         .base
         .as_deref()
-        .map(super::map::read_base_station)
-        .transpose()?;
+        .map(super::map_base::read_base_station)
+        .transpose()?
+        .map(super::map_base::Base::warned);
     let processing = PositionedOptions {
         levelling: if args.no_level {
             LineLevelling::None

@@ -4,6 +4,7 @@
 //! functions: [`pipeline::map_survey`] runs the whole chain on a recording, and
 //! [`live::StripTracker`] follows a survey a batch at a time.
 
+pub mod base_check;
 pub mod bounded;
 pub mod dipole;
 pub mod extent;

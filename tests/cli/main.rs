@@ -20,6 +20,7 @@ mod gnss_lines;
 mod gnss_screening;
 mod map;
 mod map_gnss_session;
+mod map_inputs;
 mod map_planned_gnss_session;
 mod map_spin;
 mod map_warn;

@@ -7,6 +7,7 @@
 //! of it, hence the allowances.
 #![allow(dead_code, unused_imports, unused_macros)]
 
+pub mod base;
 pub mod cmd;
 pub mod data;
 pub mod disorder;

@@ -177,6 +177,14 @@ impl Site {
         args
     }
 
+    /// `map SURVEY --uncalibrated` with the plan of [`Site::survey`], then `more`.
+    pub fn map_raw_args<'a>(&self, survey: &'a Path, more: &[&'a str]) -> Vec<&'a str> {
+        let mut args = vec!["map", s(survey), "--uncalibrated"];
+        args.extend_from_slice(&SURVEY_PLAN);
+        args.extend_from_slice(more);
+        args
+    }
+
     /// `apply --calibration CAL FILE --sensor mag649 -o OUT`.
     pub fn apply_args<'a>(&self, cal: &'a Path, file: &'a Path, out: &'a Path) -> Vec<&'a str> {
         vec![
