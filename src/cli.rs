@@ -58,6 +58,7 @@ mod judged;
 pub mod map;
 mod map_base;
 mod map_bounded;
+mod map_checks;
 mod map_gnss_session;
 mod map_spin;
 pub mod positioned;

@@ -592,6 +592,11 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
     plan.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
     let options = map_options(&args, plan, targets);
     let mut pre_warnings = time_breaks;
+    if args.input.rate.is_none() {
+        pre_warnings.extend(super::map_checks::slow_samples(
+            &args.file, dt_s, args.speed,
+        ));
+    }
     if let Some(b) = &base {
         pre_warnings.extend(b.notes.iter().cloned());
         pre_warnings.extend(b.coverage(times.iter().copied())?);
@@ -677,6 +682,11 @@ pub(super) fn emit(
     gnss: Option<super::gnss_args::GnssReport>,
 ) -> anyhow::Result<()> {
     let mut warnings = pre_warnings;
+    warnings.extend(super::map_checks::smoothing(
+        args.smooth,
+        map,
+        args.spacing,
+    )?);
     let xs: Vec<f64> = map.points.iter().map(|p| p.x_m).collect();
     let ys: Vec<f64> = map.points.iter().map(|p| p.y_m).collect();
     warnings.extend(walk_coverage(&args.file, &xs, &ys, map.grid.cell_m)?);

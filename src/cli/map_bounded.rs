@@ -186,6 +186,12 @@ pub(super) fn two_passes(args: &Args, i: &Inputs<'_>, source: &dyn Source) -> an
     }
     super::map_spin::refuse_a_spin(&args.file, &check.samples, i.correction, args.allow_spin)?;
     let mut warnings = Vec::new();
+    if args.input.rate.is_none() {
+        let dt_s = first.step_s.unwrap_or(f64::NAN);
+        warnings.extend(super::map_checks::slow_samples(
+            &args.file, dt_s, args.speed,
+        ));
+    }
     if let (Some(b), Some(c)) = (i.base, &coverage) {
         warnings.extend(b.notes.iter().cloned());
         warnings.extend(b.verdict(c)?);

@@ -7,7 +7,7 @@
 
 use crate::support::base::{quiet_base, time_span_s, write_base};
 use crate::support::cmd::{assert_fails_saying, json, text};
-use crate::support::disorder::{edit_rows, rescale_axis};
+use crate::support::disorder::{edit_rows, rescale_axis, times_in_ms};
 use crate::support::site::Site;
 use std::path::PathBuf;
 
@@ -140,6 +140,23 @@ fn a_base_whose_times_run_back_is_refused_naming_the_line() {
 }
 
 #[test]
+fn a_survey_timed_in_milliseconds_is_said_as_calibrate_says_it() {
+    let site = Site::new();
+    let survey = site.survey("survey.csv");
+    times_in_ms(&survey);
+    for mode in ["--in-memory", "--bounded"] {
+        let o = site.run(&site.map_raw_args(&survey, &["--json", mode]));
+        assert!(o.status.success(), "{mode}: {}", text(&o));
+        let said = warnings(&o);
+        assert!(
+            said.contains("survey.csv: the samples are 10.000 s apart, slow for a walked survey"),
+            "{mode}: {said}"
+        );
+        assert!(said.contains("milliseconds?"), "{said}");
+    }
+}
+
+#[test]
 fn a_survey_with_x_in_microtesla_is_refused_as_calibrate_refuses_it() {
     let site = Site::new();
     for axis in [0, 1] {
@@ -157,5 +174,26 @@ fn a_survey_with_x_in_microtesla_is_refused_as_calibrate_refuses_it() {
                 ],
             );
         }
+    }
+}
+
+#[test]
+fn a_smoothing_longer_than_half_a_strip_is_refused_and_a_wide_one_said() {
+    let site = Site::new();
+    let survey = site.survey("survey.csv");
+    for mode in ["--in-memory", "--bounded"] {
+        let o = site.run(&site.map_raw_args(&survey, &["--smooth", "1e9", mode]));
+        assert_refused_in_one_line(&o, &["--smooth 1000000000", "more than half a strip"]);
+        // 3 s at 1 m/s: 3 m along the strips, 1 m apart.
+        let o = site.run(&site.map_raw_args(&survey, &["--smooth", "3", "--json", mode]));
+        assert!(o.status.success(), "{mode}: {}", text(&o));
+        assert!(
+            warnings(&o).contains("more than the 1 m between strips"),
+            "{}",
+            text(&o)
+        );
+        let o = site.run(&site.map_raw_args(&survey, &["--smooth", "0.1", "--json", mode]));
+        assert!(o.status.success(), "{mode}: {}", text(&o));
+        assert!(!warnings(&o).contains("--smooth"), "{}", text(&o));
     }
 }

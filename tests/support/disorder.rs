@@ -109,3 +109,17 @@ pub fn rescale_axis(path: &Path, axis: usize, factor: f64) {
             .collect()
     });
 }
+
+/// Every data row's time written in milliseconds (a logger's `t` column in ms, the header
+/// still `t`).
+pub fn times_in_ms(path: &Path) {
+    edit_rows(path, |rows| {
+        rows.into_iter()
+            .map(|r| {
+                let (t, rest) = r.split_once(',').unwrap();
+                let t: f64 = t.parse().unwrap();
+                format!("{},{rest}", t * 1000.0)
+            })
+            .collect()
+    });
+}
