@@ -27,6 +27,9 @@ pub enum LineError {
     /// Fewer than three fields: the line was cut short.
     #[error("partial line: {fields} field(s), 3 (x,y,z) or 4 (t,x,y,z) expected")]
     Partial { fields: usize },
+    /// More fields than a reading has.
+    #[error("{fields} fields, 3 (x,y,z) or 4 (t,x,y,z) expected")]
+    TooManyFields { fields: usize },
     /// Something that is not a reading at all.
     #[error("malformed line: field {field}: {reason}")]
     Malformed { field: usize, reason: &'static str },
@@ -197,18 +200,26 @@ fn trim_ascii_space(mut s: &[u8]) -> &[u8] {
 /// Splits on commas when the line has any (fields trimmed), else on runs of spaces and tabs.
 fn split_fields<'a>(line: &'a [u8], out: &mut [&'a [u8]; MAX_FIELDS]) -> Result<usize, LineError> {
     let mut count = 0;
+    let commas = line.contains(&b',');
+    // The whole line's fields, said in the reason (seen: a logger of 6 columns).
+    let too_many = || LineError::TooManyFields {
+        fields: if commas {
+            line.split(|&b| b == b',').count()
+        } else {
+            line.split(|&b| b == b' ' || b == b'\t')
+                .filter(|f| !f.is_empty())
+                .count()
+        },
+    };
     let mut push = |field: &'a [u8], count: &mut usize| -> Result<(), LineError> {
         if *count == MAX_FIELDS {
-            return Err(LineError::Malformed {
-                field: MAX_FIELDS + 1,
-                reason: "more than 4 fields (t,x,y,z)",
-            });
+            return Err(too_many());
         }
         out[*count] = field;
         *count += 1;
         Ok(())
     };
-    if line.contains(&b',') {
+    if commas {
         for field in line.split(|&b| b == b',') {
             let field = trim_ascii_space(field);
             if field.is_empty() {
@@ -319,12 +330,13 @@ mod tests {
             assert_eq!(parse_line(line), Err(want), "{:?}", line.escape_ascii());
         }
         assert_eq!(parse_line(b"1e999,1,2"), Err(NonFinite { field: 1 }));
+        assert_eq!(parse_line(b"1,2,3,4,5"), Err(TooManyFields { fields: 5 }));
+        assert_eq!(parse_line(b"1 2 3\t4 5 6"), Err(TooManyFields { fields: 6 }));
         // Malformed, whatever the reason, in this field.
-        let malformed: [(&[u8], usize); 6] = [
+        let malformed: [(&[u8], usize); 5] = [
             (b"ERR adc overrun", 1),
             (b"bad", 1),
             (b"x,y", 1),
-            (b"1,2,3,4,5", 5),
             (b"1,,3", 2),
             (b"1,\xff\xfe,3", 2),
         ];

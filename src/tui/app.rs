@@ -68,6 +68,9 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             None
         }
         Event::Status(s) => {
+            if s.parse_errors > app.link.status.parse_errors {
+                app.link.rejects_grew_at = Some(now);
+            }
             app.recorder.note_counts(&s);
             app.link.status = s;
             super::stats::note_rate(app);

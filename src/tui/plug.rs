@@ -278,6 +278,9 @@ impl Recorder for SessionRecorder {
             }
         }
     }
+    fn rejects_seen(&self) -> Option<crate::io::session::RejectsSeen> {
+        self.session.as_ref()?.rejects_seen()
+    }
     fn disk(&self) -> Option<DiskRoom> {
         self.disk
     }

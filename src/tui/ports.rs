@@ -215,6 +215,11 @@ pub trait Recorder {
     fn note_counts(&mut self, status: &crate::tui::event::SourceStatus) {
         let _ = status;
     }
+    /// The lines the source sent that were no sample since the session was opened, and why
+    /// (None: none, or no session keeps them).
+    fn rejects_seen(&self) -> Option<crate::io::session::RejectsSeen> {
+        None
+    }
     /// Room left where the session is written (None: not known).
     fn disk(&self) -> Option<DiskRoom> {
         None

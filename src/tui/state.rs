@@ -87,6 +87,8 @@ pub struct Link {
     pub last_data_at: Option<f64>,
     /// Loop time of the latest tick (what the screens measure silences against).
     pub now: f64,
+    /// Loop time the source's count of lines that are no sample last grew.
+    pub rejects_grew_at: Option<f64>,
     /// The profile's rate, once the sensor's was found more than 5 % from it (warned once).
     pub rate_differs_from: Option<f64>,
     /// The rate last noted in the session's description, Hz.

@@ -298,6 +298,9 @@ mod gnss_walk;
 // The validation spin at 80×24 (a new user's field day): aligned, its result judged.
 mod validation_spin;
 
+// What a new user saw at 80×24 in tmux (review columns, lost source, plan state, rejects).
+mod new_user_80x24;
+
 /// A long source path, as udev names a USB serial sensor.
 const LONG_SOURCE: &str = "serial:/dev/serial/by-id/usb-Bartington_Instruments_Mag649_Digital_MS2-00017-if00-port0?baud=115200";
 

@@ -45,7 +45,7 @@ pub use read::{RowAt, SampleRows, SessionSamples, read_session_samples};
 pub use recount::{
     COUNTS_NOTE, FileCounts, SourceLines, agree_with_files, count_sample_rows, file_counts,
 };
-pub use rejects::{REJECTS_MAX_BYTES, RejectLog};
+pub use rejects::{REJECTS_MAX_BYTES, RejectLog, RejectsSeen};
 pub use walk::{
     SessionEvent, SessionWalk, WalkEvents, WalkRows, kept_strips, last_recorded_t,
     read_session_events, read_session_walk, read_walk_events, resumed_clock_s, session_last_t,
@@ -229,6 +229,11 @@ impl Session {
             text,
             _lock: lock,
         }
+    }
+
+    /// The lines its sources have rejected since the session was opened (None: none).
+    pub fn rejects_seen(&self) -> Option<RejectsSeen> {
+        self.rejects.seen()
     }
 
     /// Where a source puts the lines that are no sample: this session's `rejects.csv`.

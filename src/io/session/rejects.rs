@@ -4,8 +4,8 @@
 
 use super::writer::{Command, csv_field};
 use crate::io::line::{RejectSink, RejectedLine};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::sync::mpsc;
 
 /// Most bytes `rejects.csv` grows to (64 MiB, about a million typical lines): a source that sends
@@ -18,6 +18,21 @@ pub(super) struct RejectTally {
     pub(super) bytes: AtomicU64,
     pub(super) rows: AtomicU64,
     pub(super) cut: AtomicU64,
+    /// The lines rejected since the session was opened, by reason (the first
+    /// [`REASONS_KEPT`] reasons named; what the screen says of them).
+    pub(super) reasons: Mutex<Vec<(String, u64)>>,
+}
+
+/// Distinct reasons a tally names (a source sending junk of every kind cannot grow it).
+const REASONS_KEPT: usize = 16;
+
+/// The lines a session has rejected since it was opened, as the screen says them: how many,
+/// and the reason most of them had (with how many had it).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RejectsSeen {
+    pub lines: u64,
+    pub reason: String,
+    pub of_reason: u64,
 }
 
 impl RejectTally {
@@ -26,6 +41,30 @@ impl RejectTally {
             bytes: AtomicU64::new(bytes),
             rows: AtomicU64::new(rows),
             cut: AtomicU64::new(cut),
+            reasons: Mutex::new(Vec::new()),
+        }
+    }
+
+    /// The lines rejected since the session was opened (None: none).
+    pub(super) fn seen(&self) -> Option<RejectsSeen> {
+        let reasons = self.reasons.lock().unwrap_or_else(|p| p.into_inner());
+        let lines = reasons.iter().map(|(_, n)| n).sum();
+        let (reason, of_reason) = reasons.iter().max_by_key(|(_, n)| *n)?;
+        Some(RejectsSeen {
+            lines,
+            reason: reason.clone(),
+            of_reason: *of_reason,
+        })
+    }
+
+    fn count_reasons(&self, lines: &[RejectedLine]) {
+        let mut reasons = self.reasons.lock().unwrap_or_else(|p| p.into_inner());
+        for line in lines {
+            match reasons.iter().position(|(r, _)| *r == line.reason) {
+                Some(i) => reasons[i].1 += 1,
+                None if reasons.len() < REASONS_KEPT => reasons.push((line.reason.clone(), 1)),
+                None => {}
+            }
         }
     }
 
@@ -46,6 +85,7 @@ pub struct RejectLog {
 
 impl RejectSink for RejectLog {
     fn reject(&mut self, lines: &[RejectedLine]) {
+        self.tally.count_reasons(lines);
         let mut text = String::new();
         for line in lines {
             let row = format_reject(line);

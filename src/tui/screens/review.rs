@@ -54,43 +54,82 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             t.prompt(),
         )],
     );
-    let header = Row::new(vec![
-        Cell::from(""),
-        Cell::from("raw"),
-        Cell::from("corrected"),
-        Cell::from(format!("raw {win}")),
-        Cell::from(format!("corr. {win}")),
-    ])
-    .style(t.title());
-    let row = |name: &str, f: fn(&Quality) -> f64, avg: fn(&Quality) -> f64, d: usize| {
-        Row::new(vec![
-            Cell::from(name.to_string()),
-            Cell::from(precise(f(b), d)),
-            Cell::from(Span::styled(precise(f(a), d), t.good())),
-            Cell::from(precise(avg(b), d)),
-            Cell::from(Span::styled(precise(avg(a), d), t.good())),
-        ])
-    };
-    let rows = vec![
-        row("p-p, nT", |q| q.ptp_nt, |q| q.ptp_avg_nt, 1),
-        row(
+    let heads = [
+        "raw".to_string(),
+        "corrected".to_string(),
+        format!("raw {win}"),
+        format!("corr. {win}"),
+    ];
+    type Figure = fn(&Quality) -> f64;
+    let figures: [(&str, Figure, Figure, usize); 3] = [
+        ("p-p, nT", |q| q.ptp_nt, |q| q.ptp_avg_nt, 1),
+        (
             "variance, nT²",
             |q| q.variance_nt2,
             |q| q.variance_avg_nt2,
             1,
         ),
-        row("std, nT", |q| q.std_nt, |q| q.std_avg_nt, 2),
+        ("std, nT", |q| q.std_nt, |q| q.std_avg_nt, 2),
     ];
+    let cells: Vec<(&str, [String; 4])> = figures
+        .iter()
+        .map(|&(name, f, avg, d)| {
+            (
+                name,
+                [
+                    precise(f(b), d),
+                    precise(f(a), d),
+                    precise(avg(b), d),
+                    precise(avg(a), d),
+                ],
+            )
+        })
+        .collect();
+    // Each column as wide as its widest figure or heading, the figures right-aligned: a
+    // thousands group is set off by one space, so columns stand two or more apart (seen at
+    // 80×24: a raw variance of millions was cut and ran into the next column).
+    let mut widths = heads.each_ref().map(|h| h.chars().count());
+    for (_, row) in &cells {
+        for (w, c) in widths.iter_mut().zip(row) {
+            *w = (*w).max(c.chars().count());
+        }
+    }
+    let label_w = 14;
+    let room = usize::from(area.width.saturating_sub(2));
+    let figures_w: usize = label_w + widths.iter().sum::<usize>();
+    let gap = (1..=3u16)
+        .rev()
+        .find(|g| figures_w + 4 * usize::from(*g) <= room)
+        .unwrap_or(1);
+    let right = |text: String, style: ratatui::style::Style| {
+        Cell::from(Line::styled(text, style).alignment(ratatui::layout::Alignment::Right))
+    };
+    let header = Row::new(
+        std::iter::once(Cell::from(""))
+            .chain(heads.into_iter().map(|h| right(h, t.title())))
+            .collect::<Vec<_>>(),
+    )
+    .style(t.title());
+    let rows: Vec<Row> = cells
+        .into_iter()
+        .map(|(name, [rb, ra, rab, raa])| {
+            Row::new(vec![
+                Cell::from(name.to_string()),
+                right(rb, ratatui::style::Style::default()),
+                right(ra, t.good()),
+                right(rab, ratatui::style::Style::default()),
+                right(raa, t.good()),
+            ])
+        })
+        .collect();
+    let constraint = |w: usize| Constraint::Length(w as u16);
     let table = Table::new(
         rows,
-        [
-            Constraint::Length(15),
-            Constraint::Length(11),
-            Constraint::Length(11),
-            Constraint::Length(17),
-            Constraint::Length(17),
-        ],
+        std::iter::once(constraint(label_w))
+            .chain(widths.into_iter().map(constraint))
+            .collect::<Vec<_>>(),
     )
+    .column_spacing(gap)
     .header(header);
     let table_area = Rect::new(area.x + 1, area.y + 2, area.width.saturating_sub(2), 4);
     Widget::render(table, table_area, buf);

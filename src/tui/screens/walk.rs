@@ -210,7 +210,7 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
     let (p1, p2) = prompts(app);
     let box_h = prompt_box(&p1, &p2, t, area, buf);
 
-    let mut rows = vec![status_line(app)];
+    let mut rows = status_lines(app, area.width);
     if app.link.lost.is_none() {
         rows.push(pace_line(app, area.width));
         if let Some(h) = heading_line(app, area.width) {
@@ -309,14 +309,16 @@ fn resuming(app: &App, r: &crate::tui::resume::Resuming, area: Rect, buf: &mut B
     );
 }
 
-/// Strips walked, the sensor's orientation and the schedule (or the lost source, instead).
-fn status_line(app: &App) -> Line<'static> {
+/// Strips walked, the sensor's orientation and the schedule (or the lost source, instead,
+/// wrapped to `width`: at 80 columns its sentence ran off the edge).
+fn status_lines(app: &App, width: u16) -> Vec<Line<'static>> {
     let t = app.cfg.theme;
     if let Some((why, _)) = &app.link.lost {
-        return Line::from(vec![Span::styled(
-            format!(" SOURCE LOST ({why}): keep still; recording resumes when it is back "),
-            t.bad(),
-        )]);
+        let text = format!("SOURCE LOST ({why}): keep still; recording resumes when it is back");
+        return wrap_words(&text, usize::from(width.saturating_sub(2)))
+            .into_iter()
+            .map(|l| Line::styled(format!(" {l}"), t.bad()))
+            .collect();
     }
     let progress = &app.walk.progress;
     let orient = match progress.orientation {
@@ -334,7 +336,7 @@ fn status_line(app: &App) -> Line<'static> {
         ),
         None => Span::styled("", t.dim()),
     };
-    Line::from(vec![
+    vec![Line::from(vec![
         Span::styled(" Strips ", t.dim()),
         Span::raw(format!(
             "{}/{}  ",
@@ -344,7 +346,7 @@ fn status_line(app: &App) -> Line<'static> {
         orient,
         Span::raw("  "),
         schedule,
-    ])
+    ])]
 }
 
 /// The pace bar over the whole survey: `●` where you are (strips done and this strip at the
@@ -364,7 +366,12 @@ fn pace_line(app: &App, width: u16) -> Line<'static> {
     );
     let you_frac = (done as f64 * length_m + here_m.unwrap_or(0.0)) / total_m;
     let planned = schedule_position(app);
-    let plan_frac = planned.map(|(k, m)| ((k - 1) as f64 * length_m + m) / total_m);
+    // Before its clock starts the plan stands where this run's walk begins: at the strips
+    // walked.
+    let plan_frac = match planned {
+        Some((k, m)) => Some(((k - 1) as f64 * length_m + m) / total_m),
+        None => (done > 0).then(|| done as f64 * length_m / total_m),
+    };
     let bw = if width < 100 { 16 } else { 30 };
     let mut you_text = match you {
         (k, Some(m)) => format!("you: strip {k}, {m:.0} m"),
@@ -380,8 +387,12 @@ fn pace_line(app: &App, width: u16) -> Line<'static> {
             " by pace"
         });
     }
+    // No clock yet (it starts with the first strip of this run): the plan's word agrees
+    // with the strips walked (seen after a resume: "8 strips walked ▲ plan: not started").
     let plan_text = match planned {
         Some((k, m)) => format!("plan: strip {k}, {m:.0} m"),
+        None if done >= plan.strips => format!("plan: all {} strips", plan.strips),
+        None if done > 0 => format!("plan: from strip {}", done + 1),
         None => "plan: not started".into(),
     };
     Line::from(vec![

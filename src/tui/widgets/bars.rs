@@ -280,6 +280,9 @@ pub fn loss_banner(app: &App) -> Option<(String, ratatui::style::Style)> {
             t.bad(),
         ));
     }
+    if let Some(text) = rejects_text(app) {
+        return Some((text, t.warn()));
+    }
     if let Some(quiet) = silence_s(&app.link) {
         return Some((
             format!(
@@ -309,6 +312,36 @@ pub fn loss_banner(app: &App) -> Option<(String, ratatui::style::Style)> {
             ),
             t.bad(),
         )
+    })
+}
+
+/// How long after the last line rejected the banner says why, s (the bar's counter stays).
+const REJECTS_SAID_S: f64 = 10.0;
+
+/// While the source's lines are being rejected: how many and why, from the session's
+/// `rejects.csv` tally (seen: a logger of 6 columns, every line refused, the screen silent).
+fn rejects_text(app: &App) -> Option<String> {
+    let grew_at = app.link.rejects_grew_at?;
+    if app.link.now - grew_at > REJECTS_SAID_S {
+        return None;
+    }
+    let lines = |n: u64| if n == 1 { "1 line".to_string() } else { format!("{n} lines") };
+    Some(match app.recorder.rejects_seen() {
+        Some(r) if r.of_reason == r.lines => format!(
+            "{} rejected: {}. They are kept in rejects.csv in the session.",
+            lines(r.lines),
+            r.reason
+        ),
+        Some(r) => format!(
+            "{} rejected, {} of them: {}. They are kept in rejects.csv in the session.",
+            lines(r.lines),
+            r.of_reason,
+            r.reason
+        ),
+        None => format!(
+            "{} rejected: not readings of t,x,y,z or x,y,z.",
+            lines(app.link.status.parse_errors)
+        ),
     })
 }
 
