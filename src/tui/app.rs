@@ -336,6 +336,11 @@ fn warmup_action(app: &mut App, action: Action) {
     }
 }
 
+/// A calibration spin begun anew (a resumed session killed during its spin goes on here).
+pub(super) fn start_calibration_spin(app: &mut App) {
+    start_spin(app, SpinMode::Calibrate);
+}
+
 fn start_spin(app: &mut App, mode: SpinMode) {
     app.spin = SpinState::new(&app.cfg.profile, mode);
     let detail = match mode {

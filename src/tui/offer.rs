@@ -71,6 +71,18 @@ impl Offer {
                          and goes on at strip {}.",
                         done + 1
                     ),
+                    // No calibration was accepted yet: the spin is done again.
+                    None if matches!(s.screen.as_str(), "spin" | "review") => {
+                        let what = if s.screen == "spin" {
+                            "The spin was not finished"
+                        } else {
+                            "The spin's fit was not accepted"
+                        };
+                        format!(
+                            "{what}: resuming keeps this session and its samples, and \
+                             resumes at the spin (spin again)."
+                        )
+                    }
                     None => format!(
                         "It reached {}; its calibration and plan come back.",
                         s.screen

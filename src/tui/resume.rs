@@ -21,6 +21,13 @@ pub fn apply(app: &mut App, resume: Resume) {
         app.setup = form;
     }
     let target = match (resume.step, app.calibration.is_some()) {
+        // Killed during the spin or its review: the day goes on at the spin (the sensor has
+        // been on; the interrupted spin is not fitted).
+        (Step::Spin | Step::Review, false) => {
+            super::app::start_calibration_spin(app);
+            app.notice = Some("Resumed at the spin: spin again to calibrate".into());
+            return;
+        }
         (_, false) => Step::Warmup,
         (Step::Walk | Step::Map, true) => Step::Walk,
         (_, true) => Step::SurveySetup,

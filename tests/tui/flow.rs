@@ -394,3 +394,52 @@ fn the_final_fit_runs_off_the_loop_while_the_screen_draws_and_records() {
     );
     assert!(!app.spin_ready() || app.step == Step::Review);
 }
+
+/// Seen after a TUI was killed during the spin: the next start offered nothing (only setup,
+/// walk and map were resumable) while `--resume DIR` opened it. A half-done day is offered,
+/// and the offer says where it goes on: the spin was not finished, it is done again.
+#[test]
+fn a_session_killed_during_the_spin_is_offered_saying_so() {
+    use fluxmap::io::session::{Session, SessionMeta, SessionStage};
+    use fluxmap::tui::offer::{Offer, OfferView, SessionOffer};
+    let tmp = tempfile::tempdir().unwrap();
+    let data = fluxmap::io::store::DataDir::at(tmp.path());
+    let dir = data.sessions_dir().join("2026-12-25T07-00-00Z");
+    let meta = SessionMeta {
+        created_utc: "2026-12-25T07:00:00Z".into(),
+        sensor: "mag649".into(),
+        source: "sim".into(),
+        rate_hz: Some(1000.0),
+        stage: Some(SessionStage {
+            screen: "spin".into(),
+            ..SessionStage::default()
+        }),
+        ..SessionMeta::default()
+    };
+    let mut s = Session::create(&dir, meta).unwrap();
+    s.append(&spin(0.0, 20.0, 1000.0, 60.0)).unwrap();
+    s.close().unwrap();
+    let offer = fluxmap::cli::session_input::session_offer(&data).expect("a resume offered");
+    assert_eq!(offer.dir, dir);
+    // Snapshotted under a fixed folder (the temporary one differs each run).
+    let offer = Offer::Resume(SessionOffer {
+        dir: "/data/sessions/2026-12-25T07-00-00Z".into(),
+        ..offer
+    });
+    for (snap, screen) in themed_renders("offer_resume_spin", |theme, f| {
+        f.render_widget(
+            &OfferView {
+                offer: &offer,
+                theme,
+            },
+            f.area(),
+        )
+    }) {
+        let words = screen_words(&screen);
+        assert!(
+            words.contains("spin was not finished") && words.contains("resumes at the spin"),
+            "{snap}: {words}"
+        );
+        insta::assert_snapshot!(snap, screen);
+    }
+}

@@ -114,11 +114,16 @@ pub struct SessionStage {
 }
 
 impl SessionMeta {
-    /// True when the session got as far as a calibration (setup, walk) and its map was not
-    /// shown: worth offering to resume.
+    /// True when the session got as far as the spin and its map was not shown: worth
+    /// offering to resume. A day killed during the spin or its review is offered too (it
+    /// resumes at the spin): `--resume DIR` opened it while the start offered nothing.
     pub fn resumable(&self) -> bool {
         self.stage.as_ref().is_some_and(|s| {
-            !s.finished && matches!(s.screen.as_str(), "survey-setup" | "walk" | "map")
+            !s.finished
+                && matches!(
+                    s.screen.as_str(),
+                    "spin" | "review" | "survey-setup" | "walk" | "map"
+                )
         })
     }
 }
