@@ -31,6 +31,12 @@ pub struct LiveMap {
     strips: BTreeMap<usize, Vec<SurveyPoint>>,
     grid: Option<Grid>,
     targets: Vec<Target>,
+    /// Targets fitted outside the walked area, left out as `map` leaves them out (and counted,
+    /// as it counts them: `map_warnings::outside_hull_warning`).
+    outside: Vec<Target>,
+    /// The first and the last strip (walk order) put on the map: the points of the strips
+    /// no later update reads are let go, these are not forgotten.
+    walked: Option<(usize, usize)>,
     last: UpdateCost,
     /// The grid's colour range, found at the first look after an update (every cell read).
     clip: std::cell::OnceCell<f64>,
@@ -43,6 +49,8 @@ impl LiveMap {
             strips: BTreeMap::new(),
             grid: None,
             targets: Vec::new(),
+            outside: Vec::new(),
+            walked: None,
             last: UpdateCost::default(),
             clip: std::cell::OnceCell::new(),
         }
@@ -54,6 +62,11 @@ impl LiveMap {
 
     pub fn targets(&self) -> &[Target] {
         &self.targets
+    }
+
+    /// How many targets were fitted outside the walked area and left out.
+    pub fn targets_outside(&self) -> usize {
+        self.outside.len()
     }
 
     /// The grid's colour range as `survey::legend::robust_clip_nt` finds it (1 nT without a
@@ -93,6 +106,9 @@ impl LiveMap {
     /// points however long the walk (the grid and the targets keep what they gave).
     pub fn add_strip(&mut self, strip: usize, points: Vec<SurveyPoint>) -> UpdateCost {
         self.strips.insert(strip, points);
+        self.walked = Some(self.walked.map_or((strip, strip), |(a, b)| {
+            (a.min(strip), b.max(strip))
+        }));
         self.clip = std::cell::OnceCell::new();
         let mut cost = UpdateCost::default();
         let near = self.points_of(strip.saturating_sub(1), strip + 1);
@@ -213,15 +229,48 @@ impl LiveMap {
         let mut found = find_targets(&sub, &pts, &self.options.targets);
         let band = self.x_band(strip.saturating_sub(1), strip + 1);
         let inside = |t: &Target| band.is_some_and(|(a, b)| t.x_m >= a && t.x_m < b);
-        found.targets.retain(inside);
         // Those fitted outside the walked area are left out as `map` leaves them out (the
-        // window's hull is the survey's near the strips whose targets are picked here).
+        // window's hull is the survey's near the strips whose targets are picked here), and
+        // kept aside to be counted as `map` counts them. One fitted beyond the first or the
+        // last strip is this window's when it holds that strip (no band lies beyond it).
+        let fitted = found.targets.clone();
         keep_surveyed_targets(&mut found, &window, &self.options);
+        let open = self.open_band(band, strip);
+        let owned = |t: &Target| open.is_some_and(|(a, b)| t.x_m >= a && t.x_m < b);
+        let outside: Vec<Target> = fitted
+            .into_iter()
+            .filter(|t| owned(t) && !found.targets.contains(t))
+            .collect();
+        self.outside.retain(|t| !owned(t));
+        self.outside.extend(outside);
+        found.targets.retain(inside);
         self.targets.retain(|t| !inside(t));
         self.targets.extend(found.targets);
         self.targets
             .sort_by(|a, b| b.amplitude_nt.abs().total_cmp(&a.amplitude_nt.abs()));
         cost
+    }
+
+    /// `band` (of the window around `strip`) open beyond the first or the last strip walked
+    /// when the window holds it.
+    fn open_band(&self, band: Option<(f64, f64)>, strip: usize) -> Option<(f64, f64)> {
+        let (a, b) = band?;
+        let (first, last) = self.walked?;
+        let plan = &self.options.plan;
+        // Which side is "first" in x depends on the plan's start corner: by x, not by index.
+        let (lo_x, hi_x) = {
+            let (x0, x1) = (plan.strip_x_m(first), plan.strip_x_m(last));
+            (x0.min(x1), x0.max(x1))
+        };
+        let xs: Vec<f64> = (strip.saturating_sub(1)..=strip + 1)
+            .filter(|s| self.strips.contains_key(s))
+            .map(|s| plan.strip_x_m(s))
+            .collect();
+        let holds = |x: f64| xs.iter().any(|&v| (v - x).abs() < 1e-9);
+        Some((
+            if holds(lo_x) { f64::NEG_INFINITY } else { a },
+            if holds(hi_x) { f64::INFINITY } else { b },
+        ))
     }
 
     /// The x range the strips `from..=to` own: up to half way to the strips beside them.

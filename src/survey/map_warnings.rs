@@ -90,11 +90,16 @@ impl From<Vec<String>> for MapWarnings {
 
 /// The report's line for targets left out as outside the surveyed area, if any.
 pub fn outside_hull_warning(targets: &TargetReport) -> Option<String> {
-    (targets.outside_hull > 0).then(|| {
+    outside_hull_line(targets.outside_hull)
+}
+
+/// The line for `count` targets left out as outside the surveyed area (None for none): the
+/// map screen says it of its live map as `map` says it of its report.
+pub fn outside_hull_line(count: usize) -> Option<String> {
+    (count > 0).then(|| {
         format!(
-            "{} target(s) fitted outside the surveyed area were left out (a source beyond the \
-             last strip: walk further to place it)",
-            targets.outside_hull
+            "{count} target(s) fitted outside the surveyed area were left out (a source beyond \
+             the last strip: walk further to place it)"
         )
     })
 }

@@ -333,6 +333,13 @@ impl SurveyLive for LiveSurvey {
         }
     }
 
+    fn targets_left_out(&self) -> usize {
+        match &self.gnss {
+            Some((g, _)) => g.outside_hull,
+            None => self.live_map.targets_outside(),
+        }
+    }
+
     fn heed(&self) -> &[String] {
         &self.heed
     }

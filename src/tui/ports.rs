@@ -387,6 +387,11 @@ pub trait SurveyLive: Send {
     /// Re-grids what has been walked (called about once a second and at the end, never per frame).
     fn refresh_map(&mut self);
     fn targets(&self) -> &[TargetRow];
+    /// Targets fitted outside the walked area and left out, as `map SESSION` leaves them out
+    /// and counts them (`survey::map_warnings::outside_hull_line` says it).
+    fn targets_left_out(&self) -> usize {
+        0
+    }
     /// What the map screen says to heed (a hole along a strip, more strips than planned), as of
     /// the last [`SurveyLive::refresh_map`].
     fn heed(&self) -> &[String] {
@@ -474,6 +479,8 @@ pub struct GnssJob {
 pub struct GnssMap {
     pub grid: Grid,
     pub targets: Vec<crate::survey::targets::Target>,
+    /// Targets fitted outside the surveyed area and left out, as `map SESSION` counts them.
+    pub outside_hull: usize,
     /// One line: the frame (UTM zone, EPSG, the origin taken off) and the strips by GNSS and
     /// by pace, as `fluxmap map SESSION` says them.
     pub frame_note: String,

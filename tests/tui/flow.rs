@@ -442,4 +442,17 @@ fn a_session_killed_during_the_spin_is_offered_saying_so() {
         );
         insta::assert_snapshot!(snap, screen);
     }
+    // Resumed, the day goes on at the spin (in the same session), as the offer says.
+    let resumed = fluxmap::cli::tui::read_resume(&dir).unwrap();
+    assert_eq!(resumed.resume.step, Step::Spin);
+    let mut cfg = Config::new(
+        shipped("mag649").unwrap(),
+        tmp.path().to_path_buf(),
+        fluxmap::tui::plug::adapters(),
+    );
+    cfg.resume = Some(resumed.resume);
+    let (rec, _log) = MemoryRecorder::new();
+    let app = App::new(cfg, Box::new(rec));
+    assert_eq!(app.step, Step::Spin);
+    assert!(draw(&app, 80, 24).contains("spin again"));
 }

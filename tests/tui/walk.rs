@@ -503,6 +503,7 @@ mod gnss_map;
 mod holes;
 mod jobs;
 mod map_room;
+mod outside;
 mod resume;
 
 /// How many distinct columns of colours the colour map's half blocks show at `w`×`h` (a map

@@ -64,6 +64,7 @@ impl GnssJob {
         );
         Ok(Some(GnssMap {
             grid: map.grid,
+            outside_hull: map.targets.outside_hull,
             targets: map.targets.targets,
             frame_note,
         }))

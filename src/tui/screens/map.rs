@@ -1,7 +1,8 @@
 //! Map: the anomaly map with its scale, the target list, a cursor that reads values, and the
 //! export of grid, targets and PNG.
 
-use super::{grouped, lines};
+use super::{grouped, lines, wrap_words};
+use crate::survey::map_warnings::outside_hull_line;
 use crate::tui::app::App;
 use crate::tui::widgets::map::LiveMapView;
 use ratatui::buffer::Buffer;
@@ -24,10 +25,13 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
         .map(|n| format!(" {n}"))
         .into_iter()
         .chain(survey.heed().iter().map(|h| format!(" Heed: {h}")))
+        .chain(outside_hull_line(survey.targets_left_out()).map(|h| format!(" Heed: {h}")))
         .collect();
-    let width = usize::from(area.width.max(1));
-    let wrapped: usize = heed.iter().map(|h| h.chars().count().div_ceil(width)).sum();
-    let heed_rows = (wrapped.min(4) as u16).min(area.height.saturating_sub(8) / 2);
+    // Wrapped here, short of the last column (a word ending there reads as cut), so the rows
+    // it takes are known.
+    let width = usize::from(area.width.max(2)) - 1;
+    let heed: Vec<String> = heed.iter().flat_map(|h| wrap_words(h, width)).collect();
+    let heed_rows = (heed.len().min(4) as u16).min(area.height.saturating_sub(8) / 2);
     let map_area = Rect::new(
         area.x,
         area.y,
@@ -77,8 +81,19 @@ pub fn render(app: &App, area: Rect, buf: &mut Buffer) {
             style,
         ));
     }
-    if targets.is_empty() {
-        l.push(Line::styled("none above the noise", t.dim()));
+    // Seen: "none above the noise" where `map SESSION` warned of a target fitted outside the
+    // area; the list says what was left out, as `map` does.
+    match (targets.is_empty(), survey.targets_left_out()) {
+        (true, 0) => l.push(Line::styled("none above the noise", t.dim())),
+        (true, n) => l.push(Line::styled(
+            format!("none inside the walked area; {n} fitted outside it (Heed, below)"),
+            t.warn(),
+        )),
+        (false, 0) => {}
+        (false, n) => l.push(Line::styled(
+            format!("{n} more fitted outside the walked area (Heed, below)"),
+            t.warn(),
+        )),
     }
     lines(
         Rect::new(area.right() - list_w, area.y, list_w, area.height - 2),
