@@ -28,7 +28,9 @@ pub enum LineError {
     #[error("partial line: {fields} field(s), 3 (x,y,z) or 4 (t,x,y,z) expected")]
     Partial { fields: usize },
     /// More fields than a reading has.
-    #[error("{fields} fields, 3 (x,y,z) or 4 (t,x,y,z) expected")]
+    /// Its reason begins "malformed line" as the others of its count do (`rejects.csv` is
+    /// recounted by it).
+    #[error("malformed line: {fields} fields, 3 (x,y,z) or 4 (t,x,y,z) expected")]
     TooManyFields { fields: usize },
     /// Something that is not a reading at all.
     #[error("malformed line: field {field}: {reason}")]

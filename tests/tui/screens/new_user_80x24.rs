@@ -147,7 +147,7 @@ fn rejected_lines_are_said_with_their_reason() {
     for (w, h) in SIZES {
         let words = screen_words(&draw(&app, w, h));
         assert!(
-            words.contains("12 lines rejected: 6 fields")
+            words.contains("12 lines rejected: malformed line: 6 fields")
                 && words.contains("rejects.csv"),
             "{w}x{h}: {words}"
         );
