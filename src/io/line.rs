@@ -333,7 +333,10 @@ mod tests {
         }
         assert_eq!(parse_line(b"1e999,1,2"), Err(NonFinite { field: 1 }));
         assert_eq!(parse_line(b"1,2,3,4,5"), Err(TooManyFields { fields: 5 }));
-        assert_eq!(parse_line(b"1 2 3\t4 5 6"), Err(TooManyFields { fields: 6 }));
+        assert_eq!(
+            parse_line(b"1 2 3\t4 5 6"),
+            Err(TooManyFields { fields: 6 })
+        );
         // Malformed, whatever the reason, in this field.
         let malformed: [(&[u8], usize); 5] = [
             (b"ERR adc overrun", 1),

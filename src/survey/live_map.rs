@@ -106,9 +106,10 @@ impl LiveMap {
     /// points however long the walk (the grid and the targets keep what they gave).
     pub fn add_strip(&mut self, strip: usize, points: Vec<SurveyPoint>) -> UpdateCost {
         self.strips.insert(strip, points);
-        self.walked = Some(self.walked.map_or((strip, strip), |(a, b)| {
-            (a.min(strip), b.max(strip))
-        }));
+        self.walked = Some(
+            self.walked
+                .map_or((strip, strip), |(a, b)| (a.min(strip), b.max(strip))),
+        );
         self.clip = std::cell::OnceCell::new();
         let mut cost = UpdateCost::default();
         let near = self.points_of(strip.saturating_sub(1), strip + 1);

@@ -5,8 +5,8 @@
 use super::writer::{Command, csv_field};
 use crate::io::line::{RejectSink, RejectedLine};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
 use std::sync::mpsc;
+use std::sync::{Arc, Mutex};
 
 /// Most bytes `rejects.csv` grows to (64 MiB, about a million typical lines): a source that sends
 /// nothing but junk cannot fill the disk the samples need.

@@ -325,7 +325,13 @@ fn rejects_text(app: &App) -> Option<String> {
     if app.link.now - grew_at > REJECTS_SAID_S {
         return None;
     }
-    let lines = |n: u64| if n == 1 { "1 line".to_string() } else { format!("{n} lines") };
+    let lines = |n: u64| {
+        if n == 1 {
+            "1 line".to_string()
+        } else {
+            format!("{n} lines")
+        }
+    };
     Some(match app.recorder.rejects_seen() {
         Some(r) if r.of_reason == r.lines => format!(
             "{} rejected: {}. They are kept in rejects.csv in the session.",

@@ -30,7 +30,13 @@ fn the_review_columns_stand_apart_at_80_columns() {
     let now = feed_spin(&mut app, 1.0, 90.0, 1000.0, 60.0);
     key(&mut app, KeyCode::Enter, now);
     assert_eq!(app.step, Step::Review);
-    let report = app.review.as_mut().unwrap().result.as_mut().expect("the fit");
+    let report = app
+        .review
+        .as_mut()
+        .unwrap()
+        .result
+        .as_mut()
+        .expect("the fit");
     report.quality_before.variance_nt2 = 12_345_678.9;
     report.quality_before.variance_avg_nt2 = 12_345_600.1;
     report.quality_before.ptp_nt = 10_234.5;
@@ -107,7 +113,10 @@ fn the_plan_agrees_with_the_strips_walked() {
         app.walk.plan_clock = None;
         for (w, h) in SIZES {
             let screen = draw(&app, w, h);
-            assert!(!screen.contains("not started"), "{done} walked, {w}x{h}:\n{screen}");
+            assert!(
+                !screen.contains("not started"),
+                "{done} walked, {w}x{h}:\n{screen}"
+            );
             assert!(screen.contains(said), "{done} walked, {w}x{h}:\n{screen}");
         }
         assert_no_cut_words(&app, "walk with strips walked and no plan clock");
@@ -122,10 +131,19 @@ fn rejected_lines_are_said_with_their_reason() {
     use fluxmap::io::line::{RejectedLine, parse_line};
     let dir = tempfile::tempdir().unwrap();
     let profile = shipped("mag649").unwrap();
-    let mut opened =
-        fluxmap::tui::plug::open_session(dir.path(), "mag649", &profile, "sim-1", "sim", None, None)
-            .unwrap();
-    let why = parse_line(b"0.1,20000,-3000,43000,12.5,7").unwrap_err().to_string();
+    let mut opened = fluxmap::tui::plug::open_session(
+        dir.path(),
+        "mag649",
+        &profile,
+        "sim-1",
+        "sim",
+        None,
+        None,
+    )
+    .unwrap();
+    let why = parse_line(b"0.1,20000,-3000,43000,12.5,7")
+        .unwrap_err()
+        .to_string();
     let lines: Vec<RejectedLine> = (0..12)
         .map(|k| RejectedLine {
             arrival_s: 0.1 * k as f64,

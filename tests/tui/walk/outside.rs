@@ -53,10 +53,12 @@ fn a_target_fitted_outside_the_walked_area_is_said_as_map_session_says_it() {
     for (w, h) in SIZES {
         let words = screen_words(&draw(&d.app, w, h));
         for s in &said {
-            assert!(words.contains(s.as_str()), "{w}x{h}: {s:?} not said: {words}");
+            assert!(
+                words.contains(s.as_str()),
+                "{w}x{h}: {s:?} not said: {words}"
+            );
         }
         assert!(!words.contains("none above the noise"), "{w}x{h}: {words}");
     }
     assert_no_cut_words(&d.app, "map with a target fitted outside");
 }
-
