@@ -41,7 +41,7 @@ fn the_review_columns_stand_apart_at_80_columns() {
     report.quality_before.variance_avg_nt2 = 12_345_600.1;
     report.quality_before.ptp_nt = 10_234.5;
     report.quality_before.ptp_avg_nt = 10_230.1;
-    let q = (report.quality_before.clone(), report.quality_after.clone());
+    let after = report.quality_after;
     for (w, h) in SIZES {
         let screen = draw(&app, w, h);
         for (label, want) in [
@@ -49,18 +49,18 @@ fn the_review_columns_stand_apart_at_80_columns() {
                 "variance, nT²",
                 [
                     "12 345 678.9".to_string(),
-                    precise(q.1.variance_nt2, 1),
+                    precise(after.variance_nt2, 1),
                     "12 345 600.1".to_string(),
-                    precise(q.1.variance_avg_nt2, 1),
+                    precise(after.variance_avg_nt2, 1),
                 ],
             ),
             (
                 "p-p, nT",
                 [
                     "10 234.5".to_string(),
-                    precise(q.1.ptp_nt, 1),
+                    precise(after.ptp_nt, 1),
                     "10 230.1".to_string(),
-                    precise(q.1.ptp_avg_nt, 1),
+                    precise(after.ptp_avg_nt, 1),
                 ],
             ),
         ] {
