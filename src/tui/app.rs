@@ -68,6 +68,9 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             None
         }
         Event::Status(s) => {
+            if s.parse_errors > app.link.status.parse_errors {
+                app.link.rejects_grew_at = Some(now);
+            }
             app.recorder.note_counts(&s);
             app.link.status = s;
             super::stats::note_rate(app);
@@ -336,6 +339,11 @@ fn warmup_action(app: &mut App, action: Action) {
         }
         _ => {}
     }
+}
+
+/// A calibration spin begun anew (a resumed session killed during its spin goes on here).
+pub(super) fn start_calibration_spin(app: &mut App) {
+    start_spin(app, SpinMode::Calibrate);
 }
 
 fn start_spin(app: &mut App, mode: SpinMode) {

@@ -215,6 +215,11 @@ pub trait Recorder {
     fn note_counts(&mut self, status: &crate::tui::event::SourceStatus) {
         let _ = status;
     }
+    /// The lines the source sent that were no sample since the session was opened, and why
+    /// (None: none, or no session keeps them).
+    fn rejects_seen(&self) -> Option<crate::io::session::RejectsSeen> {
+        None
+    }
     /// Room left where the session is written (None: not known).
     fn disk(&self) -> Option<DiskRoom> {
         None
@@ -382,6 +387,11 @@ pub trait SurveyLive: Send {
     /// Re-grids what has been walked (called about once a second and at the end, never per frame).
     fn refresh_map(&mut self);
     fn targets(&self) -> &[TargetRow];
+    /// Targets fitted outside the walked area and left out, as `map SESSION` leaves them out
+    /// and counts them (`survey::map_warnings::outside_hull_line` says it).
+    fn targets_left_out(&self) -> usize {
+        0
+    }
     /// What the map screen says to heed (a hole along a strip, more strips than planned), as of
     /// the last [`SurveyLive::refresh_map`].
     fn heed(&self) -> &[String] {
@@ -469,6 +479,8 @@ pub struct GnssJob {
 pub struct GnssMap {
     pub grid: Grid,
     pub targets: Vec<crate::survey::targets::Target>,
+    /// Targets fitted outside the surveyed area and left out, as `map SESSION` counts them.
+    pub outside_hull: usize,
     /// One line: the frame (UTM zone, EPSG, the origin taken off) and the strips by GNSS and
     /// by pace, as `fluxmap map SESSION` says them.
     pub frame_note: String,
