@@ -59,6 +59,7 @@ pub mod map;
 mod map_bounded;
 mod map_gnss_session;
 mod map_spin;
+mod map_stamps;
 pub mod positioned;
 pub mod profiles;
 pub mod record;

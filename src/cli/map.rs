@@ -590,7 +590,7 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
             return Ok(());
         }
     }
-    let (rec, time_breaks) = match session {
+    let (mut rec, mut time_breaks) = match session {
         Some(s) => (
             super::session_input::session_recording(s, &args.file),
             Vec::new(),
@@ -608,6 +608,8 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
             read_survey(&args.file, &read, breaks)?
         }
     };
+    // Whole-second stamps at 50 Hz would place fifty samples on one spot: re-stamped or refused.
+    time_breaks.extend(super::map_stamps::settle_coarse_stamps(&mut rec)?);
     let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
     let rate_hz = match args.input.rate {
         Some(r) => r,

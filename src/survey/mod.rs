@@ -5,6 +5,7 @@
 //! [`live::StripTracker`] follows a survey a batch at a time.
 
 pub mod bounded;
+pub mod coarse_times;
 pub mod dipole;
 pub mod extent;
 pub mod geo;

@@ -22,6 +22,7 @@ mod map;
 mod map_gnss_session;
 mod map_planned_gnss_session;
 mod map_spin;
+mod map_stamps;
 mod map_warn;
 mod positioned;
 mod positioned_counts;
