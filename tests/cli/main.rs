@@ -31,6 +31,7 @@ mod record;
 mod record_gnss;
 mod record_serial;
 mod resume_counts;
+mod session_bom;
 mod session_files;
 mod session_odd_files;
 mod simulate;

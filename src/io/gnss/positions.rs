@@ -371,6 +371,12 @@ pub fn read_positions_lined(
     let ends_whole = text.ends_with('\n');
     let mut last_t: Option<f64> = None;
     for (i, line) in lines.iter().enumerate() {
+        // A BOM before the first line (a file saved by a Windows editor) is no part of it.
+        let line: &str = if i == 0 {
+            crate::io::session::header::without_bom(line)
+        } else {
+            line
+        };
         if i == 0 && line.starts_with("t,") || line.trim().is_empty() {
             continue;
         }

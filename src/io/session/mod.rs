@@ -28,6 +28,7 @@
 
 mod error;
 mod files;
+pub mod header;
 mod meta;
 mod read;
 mod recount;

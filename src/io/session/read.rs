@@ -74,7 +74,7 @@ impl SampleRows {
             .reader
             .read_until(b'\n', &mut header)
             .map_err(|e| SessionError::io(&rows.path, "read", &e))?;
-        if header.strip_suffix(b"\n").map(without_cr) != Some(SAMPLES_HEADER.as_bytes()) {
+        if !(header.ends_with(b"\n") && super::header::is_header(&header, SAMPLES_HEADER)) {
             return Err(SessionError::Invalid {
                 path: rows.path,
                 reason: format!("line 1: expected the header '{SAMPLES_HEADER}'"),

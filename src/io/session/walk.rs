@@ -26,7 +26,10 @@ pub fn read_session_events(dir: &Path) -> Result<Vec<SessionEvent>, SessionError
     let text = std::fs::read_to_string(&path).map_err(|e| SessionError::io(&path, "read", &e))?;
     let whole = text.rfind('\n').map_or("", |i| &text[..=i]);
     let mut rows = split_rows(whole).into_iter();
-    if rows.next().map(|(_, r)| r) != Some(EVENTS_HEADER.to_string()) {
+    if !rows
+        .next()
+        .is_some_and(|(_, r)| super::header::is_header(r.as_bytes(), EVENTS_HEADER))
+    {
         return Err(SessionError::Invalid {
             path,
             reason: format!("line 1: expected the header '{EVENTS_HEADER}'"),
