@@ -64,6 +64,7 @@ pub mod positioned;
 pub mod profiles;
 pub mod record;
 pub mod record_gnss;
+mod repeated_inputs;
 pub mod session_input;
 pub mod simulate;
 mod spool;

@@ -129,6 +129,7 @@ fn normalisation(args: &Args) -> anyhow::Result<Normalize> {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::repeated_inputs::refuse_repeated_inputs(&args.files)?;
     let sensor_file = super::common::sensor_profile_file(args.data_dir.as_deref(), &args.sensor);
     let mut inputs: Vec<&std::path::Path> = args.files.iter().map(|f| f.as_path()).collect();
     inputs.extend(sensor_file.as_deref());

@@ -155,6 +155,7 @@ fn evaluate_whole(
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::repeated_inputs::refuse_repeated_inputs(&args.files)?;
     let window_s = args.average.window_s()?;
     let data = crate::io::store::DataDir::resolve(None).ok();
     let profile = super::common::sensor_profile(data.as_ref(), &args.sensor)?;

@@ -30,6 +30,7 @@ mod profiles;
 mod record;
 mod record_gnss;
 mod record_serial;
+mod repeated_inputs;
 mod resume_counts;
 mod session_bom;
 mod session_files;

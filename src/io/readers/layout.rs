@@ -359,6 +359,31 @@ fn map_columns(
     Ok(xyz)
 }
 
+/// Refuses a header in which a column that is read (`used`, by index) has its name twice
+/// (`t,x,y,z,x`): the first would be read and the other silently left, which may be the one
+/// meant.
+fn refuse_repeated_columns<'a>(
+    header: &[String],
+    used: impl Iterator<Item = &'a usize>,
+    path: &str,
+    line: usize,
+) -> Result<(), ReadError> {
+    for &i in used {
+        let name = &header[i];
+        if header.iter().filter(|h| *h == name).count() > 1 {
+            return Err(format_err(
+                path,
+                format!(
+                    "line {line}: column '{}' is named twice in the header (columns: {}): which one to read cannot be told; rename one",
+                    crate::echo::echo(name.as_bytes()),
+                    crate::echo::echo(header.join(",").as_bytes())
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn find_column(header: &[String], name: &str) -> Option<usize> {
     let n = name.trim().to_ascii_lowercase();
     header.iter().position(|h| *h == n)
@@ -487,6 +512,13 @@ pub(super) fn csv_layout(
     let time = ["t", "time", "time_s", "t_s"]
         .iter()
         .find_map(|n| find_column(&header, n));
+    let marker = find_column(&header, "marker");
+    refuse_repeated_columns(
+        &header,
+        time.iter().chain(&xyz).chain(&marker),
+        path,
+        line_idx + 1,
+    )?;
     let after = offset + first.len();
     let data_start = bytes[after..]
         .iter()
@@ -499,7 +531,7 @@ pub(super) fn csv_layout(
         decimal_comma: false,
         time,
         xyz,
-        marker: find_column(&header, "marker"),
+        marker,
         names,
         delta_x_s: preamble_rate_hz.map(|r| 1.0 / r),
         preamble_lines,
