@@ -60,6 +60,7 @@ mod map_bounded;
 mod map_gnss_session;
 mod map_spin;
 mod map_stamps;
+mod map_unplanned;
 pub mod positioned;
 pub mod profiles;
 pub mod record;

@@ -525,6 +525,8 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
             "--origin, --azimuth, --epsg, --utm-zone and --targets-geojson place a positioned survey; for a time-positioned one, write its points with --points-out and place them with `fluxmap grid POINTS.csv --origin E,N --azimuth DEG --epsg CODE`"
         );
     }
+    // A `record` session (no walk started): mapped by the command line's plan, or refused saying so.
+    super::map_unplanned::plan_from_the_command_line(&mut args)?;
     let gnss_input = args.file.clone();
     // A large session (or --bounded) is streamed: super::map_bounded::session.
     let bounded_session = super::map_bounded::session::prepare(&mut args)?;

@@ -23,6 +23,7 @@ mod map_gnss_session;
 mod map_planned_gnss_session;
 mod map_spin;
 mod map_stamps;
+mod map_unplanned;
 mod map_warn;
 mod positioned;
 mod positioned_counts;
