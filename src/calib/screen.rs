@@ -133,15 +133,23 @@ impl ScreenFeed {
 const SCREEN_BATCH: usize = 1024;
 
 /// Readings a fit must never see: non-finite and saturated ones, and glitches — a reading
-/// more than three times the median distance from the median reading (no turn of a sensor in
-/// a steady field does that; a sentinel such as 2³¹ − 1 or a 1e12 does).
+/// more than three times the median distance from the median reading and more than
+/// [`GLITCH_FIELD_FACTOR`] fields from it (no turn of a sensor in a steady field does that,
+/// nor its noise; a sentinel such as 2³¹ − 1 or a 1e12 does).
 pub(super) struct Plausibility {
     range_nt: Option<f64>,
     centre_nt: [f64; 3],
     median_distance_nt: f64,
+    /// The median |reading|: the field the sensor sits in, as it reads it.
+    median_field_nt: f64,
     /// A frame for the moments of the plausible readings.
     frame: Option<Frame>,
 }
+
+/// How many fields (the median |reading|) from the median reading a reading must lie to be a
+/// glitch: any turn of a sensor keeps its readings within twice the field of each other,
+/// offsets and scale errors of a quarter included.
+const GLITCH_FIELD_FACTOR: f64 = 2.5;
 
 /// Readings the medians of the plausibility test are taken from (a thinned copy of a long
 /// recording: the test's bounds are a factor of 3 wide).
@@ -168,6 +176,7 @@ impl Plausibility {
             range_nt,
             centre_nt: [axis_median(0), axis_median(1), axis_median(2)],
             median_distance_nt: f64::NAN,
+            median_field_nt: median(&thinned.iter().map(|&h| norm3(h)).collect::<Vec<f64>>()),
             frame: None,
         };
         let d: Vec<f64> = thinned.iter().map(|&h| test.distance_nt(h)).collect();
@@ -206,7 +215,12 @@ impl Plausibility {
         // (`off_the_fitted_shell`), after the first fit.
         let r = self.distance_nt(h);
         let d_med = self.median_distance_nt;
-        let glitch = d_med > 0.0 && (r.is_nan() || r > 3.0 * d_med);
+        // Three median distances alone is noise on a still sensor (d_med is then its noise: a
+        // 3.9 σ reading was a "glitch"), and the idle readings of a walk (the sensor turned
+        // over) are twice the field from the scanning majority. No turn moves a reading by
+        // more than twice the field, so a glitch is also beyond [`GLITCH_FIELD_FACTOR`] fields.
+        let bound = (3.0 * d_med).max(GLITCH_FIELD_FACTOR * self.median_field_nt);
+        let glitch = d_med > 0.0 && (r.is_nan() || r > bound);
         glitch.then_some(LeftOutReason::Glitch)
     }
 

@@ -11,6 +11,7 @@ mod calib_stream;
 mod calibrate;
 mod calibrate_coarse;
 mod calibrate_gate;
+mod evaluate_noise;
 mod evaluate_screen;
 mod files_hardening;
 mod files_promise;
