@@ -489,6 +489,8 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
             "--origin, --azimuth, --epsg, --utm-zone and --targets-geojson place a positioned survey; for a time-positioned one, write its points with --points-out and place them with `fluxmap grid POINTS.csv --origin E,N --azimuth DEG --epsg CODE`"
         );
     }
+    // A `record` session (no walk started): mapped by the command line's plan, or refused saying so.
+    super::map_unplanned::plan_from_the_command_line(&mut args)?;
     let gnss_input = args.file.clone();
     // A large session (or --bounded) is streamed: super::map_bounded::session.
     let bounded_session = super::map_bounded::session::prepare(&mut args)?;
@@ -558,7 +560,7 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
             return Ok(());
         }
     }
-    let (rec, time_breaks) = match session {
+    let (mut rec, mut time_breaks) = match session {
         Some(s) => (
             super::session_input::session_recording(s, &args.file),
             Vec::new(),
@@ -576,6 +578,8 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
             read_survey(&args.file, &read, breaks)?
         }
     };
+    // Whole-second stamps at 50 Hz would place fifty samples on one spot: re-stamped or refused.
+    time_breaks.extend(super::map_stamps::settle_coarse_stamps(&mut rec)?);
     let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
     let dt_s = crate::calib::quality::median_spacing_s(&times);
     let rate_hz = match args.input.rate {

@@ -6,6 +6,7 @@
 
 pub mod base_check;
 pub mod bounded;
+pub mod coarse_times;
 pub mod dipole;
 pub mod extent;
 pub mod geo;
