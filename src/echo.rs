@@ -40,6 +40,35 @@ pub fn echo(bytes: &[u8]) -> String {
     out
 }
 
+/// A number for a message, short whatever its size: as `f64`'s `Display` writes it (with the
+/// precision asked, `{:.2}`) within a sane magnitude, in `{:e}` beyond it, so a `--cell 1e-300`
+/// or a reading of 1e300 is echoed as `1e-300`, `1e300`, not as 300 digits on the user's screen.
+#[derive(Clone, Copy, Debug)]
+pub struct Num(pub f64);
+
+/// At or above this magnitude a number is written `1e15` (f64's digits run out at ~1e16).
+const LARGE: f64 = 1e15;
+
+/// Below this magnitude a number without a precision is written `1e-5`.
+const SMALL: f64 = 1e-4;
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        let a = v.abs();
+        // With a precision a small number is short already (`0.00`); a large one never is.
+        let fixed =
+            !v.is_finite() || a == 0.0 || (a < LARGE && (a >= SMALL || f.precision().is_some()));
+        if fixed {
+            return std::fmt::Display::fmt(&v, f);
+        }
+        match f.precision() {
+            Some(p) => write!(f, "{v:.p$e}"),
+            None => write!(f, "{v:e}"),
+        }
+    }
+}
+
 /// A TOML parse error of `text` (the file being read as a profile), told without echoing the
 /// file: line and column, the parser's message and at most [`ECHO_CHARS`] of the offending
 /// line. A file that is plainly not TOML (no line of it looks like `key = value`, `[table]` or
@@ -100,6 +129,21 @@ mod tests {
         assert!(e.ends_with('…'));
         assert_eq!(echo(b"\xff1"), "\u{fffd}1");
         assert_eq!(echo(b""), "");
+    }
+
+    #[test]
+    fn a_number_is_echoed_short_at_any_size() {
+        assert_eq!(Num(1e300).to_string(), "1e300");
+        assert_eq!(Num(-1e-300).to_string(), "-1e-300");
+        assert_eq!(format!("{:.1}", Num(3.9e300)), "3.9e300");
+        assert_eq!(format!("{:.2}", Num(1e-300)), "0.00");
+        assert_eq!(Num(0.25).to_string(), "0.25");
+        assert_eq!(Num(45000.0).to_string(), "45000");
+        assert_eq!(Num(f64::NAN).to_string(), "NaN");
+        assert_eq!(format!("{:+.3}", Num(0.5)), "+0.500");
+        for v in [f64::MAX, f64::MIN_POSITIVE, 1e-310, 123456789012345678.0] {
+            assert!(Num(v).to_string().len() <= 24, "{v:e}");
+        }
     }
 
     #[test]

@@ -195,7 +195,7 @@ impl SensorProfile {
             match v {
                 Some(x) if !(x.is_finite() && x > 0.0) => Err(ProfileError::Field {
                     field: field.into(),
-                    reason: format!("must be a positive number, got {x}"),
+                    reason: format!("must be a positive number, got {}", crate::echo::Num(x)),
                 }),
                 _ => Ok(()),
             }
@@ -204,7 +204,7 @@ impl SensorProfile {
             match v {
                 Some(x) if !(x.is_finite() && x >= 0.0) => Err(ProfileError::Field {
                     field: field.into(),
-                    reason: format!("must be zero or more, got {x}"),
+                    reason: format!("must be zero or more, got {}", crate::echo::Num(x)),
                 }),
                 _ => Ok(()),
             }

@@ -175,7 +175,8 @@ fn check_offset(b: &[f64; 3]) -> Result<(), String> {
         .find(|v| !(v.is_finite() && v.abs() <= MAX_OFFSET_NT))
     {
         Some(v) => Err(format!(
-            "{v} nT is not an offset of a fluxgate (finite, |b| ≤ {MAX_OFFSET_NT} nT)"
+            "{} nT is not an offset of a fluxgate (finite, |b| ≤ {MAX_OFFSET_NT} nT)",
+            crate::echo::Num(*v)
         )),
         None => Ok(()),
     }

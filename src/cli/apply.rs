@@ -65,7 +65,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(w) = args.window
         && !(w.is_finite() && w > 0.0)
     {
-        bail!("--window must be a positive number of seconds, got {w}");
+        bail!(
+            "--window must be a positive number of seconds, got {}",
+            crate::echo::Num(w)
+        );
     }
     let cal = read_calibration(&args.calibration)?;
     let data = crate::io::store::DataDir::resolve(None).ok();
@@ -274,7 +277,8 @@ impl<'p, 'w> Run<'p, 'w> {
             });
             if len / 2 > MAX_HALF_WINDOW_ROWS {
                 bail!(
-                    "--window {w} s is {len} rows: more than {} rows a side cannot be streamed; give a shorter window",
+                    "--window {} s is {len} rows: more than {} rows a side cannot be streamed; give a shorter window",
+                    crate::echo::Num(w),
                     MAX_HALF_WINDOW_ROWS
                 );
             }

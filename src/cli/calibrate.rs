@@ -93,7 +93,10 @@ fn normalisation(args: &Args) -> anyhow::Result<Normalize> {
     let known = match (args.field, args.lat, args.lon, args.date.as_deref()) {
         (Some(f), ..) => {
             if !(f.is_finite() && f > 0.0) {
-                bail!("--field must be a positive number of nT, got {f}");
+                bail!(
+                    "--field must be a positive number of nT, got {}",
+                    crate::echo::Num(f)
+                );
             }
             Some(f)
         }

@@ -71,7 +71,10 @@ impl InputArgs {
         if let Some(r) = self.rate
             && !(r.is_finite() && r > 0.0)
         {
-            anyhow::bail!("--rate must be a positive number of Hz, got {r}");
+            anyhow::bail!(
+                "--rate must be a positive number of Hz, got {}",
+                crate::echo::Num(r)
+            );
         }
         Ok(ReadOptions {
             units: self.units.unwrap_or(profile.units),
@@ -334,7 +337,10 @@ impl AverageArgs {
     pub fn window_s(&self) -> anyhow::Result<f64> {
         let w = self.window;
         if !(w.is_finite() && w >= 0.0) {
-            anyhow::bail!("--window must be zero or a positive number of seconds, got {w}");
+            anyhow::bail!(
+                "--window must be zero or a positive number of seconds, got {}",
+                crate::echo::Num(w)
+            );
         }
         Ok(w)
     }

@@ -2,10 +2,17 @@
 //! `--azimuth`), which projected frame the coordinates are in (`--epsg`, `--utm-zone`), and
 //! the targets as GeoJSON.
 
+use crate::echo::Num;
 use crate::io::export_geo::Crs;
 use crate::survey::geo::{Placement, UtmZone};
 use anyhow::bail;
 use std::path::PathBuf;
+
+/// The largest easting or northing an `--origin` may have, m: a UTM northing is at most
+/// 10,000 km, other projected frames on the Earth stay within some 40,000 km; beyond this is a
+/// typo (at 1e300 the map's triangulation gave out, naming no flag; at 1e17 a 0.25 m cell is
+/// below f64's resolution).
+const MAX_PROJECTED_M: f64 = 1e8;
 
 #[derive(Debug, Default, Clone, clap::Args)]
 pub struct GeorefArgs {
@@ -52,9 +59,19 @@ impl GeorefArgs {
         if parts.len() != 2 || nums.len() != 2 || !nums.iter().all(|v| v.is_finite()) {
             bail!("--origin needs two numbers E,N (m), got '{o}'");
         }
+        if let Some(v) = nums.iter().find(|v| v.abs() > MAX_PROJECTED_M) {
+            bail!(
+                "--origin: {} m is beyond any projected coordinate (|E|, |N| ≤ {} m); give the survey origin's easting,northing",
+                Num(*v),
+                Num(MAX_PROJECTED_M)
+            );
+        }
         let az = self.azimuth.unwrap_or(0.0);
         if !az.is_finite() {
-            bail!("--azimuth must be a number of degrees, got {az}");
+            bail!(
+                "--azimuth must be a number of degrees, got {}",
+                crate::echo::Num(az)
+            );
         }
         Ok(Some(Placement {
             origin_e_m: nums[0],

@@ -64,7 +64,10 @@ pub const MAX_ANTENNA_OFFSET_M: f64 = 10.0;
 /// position it gives).
 pub(super) fn checked_latency(flag: &str, s: f64) -> anyhow::Result<f64> {
     if !(s.is_finite() && (0.0..=MAX_LATENCY_S).contains(&s)) {
-        bail!("{flag}: a receiver's latency is 0 to {MAX_LATENCY_S} s, got {s}");
+        bail!(
+            "{flag}: a receiver's latency is 0 to {MAX_LATENCY_S} s, got {}",
+            crate::echo::Num(s)
+        );
     }
     Ok(s)
 }
@@ -78,7 +81,9 @@ pub(super) fn checked_offset(
     if !(fits(along) && fits(across)) {
         bail!(
             "{flag}: the sensor is within {MAX_ANTENNA_OFFSET_M} m of the antenna along and \
-             across the walk, got {along},{across}"
+             across the walk, got {},{}",
+            crate::echo::Num(along),
+            crate::echo::Num(across)
         );
     }
     Ok((along, across))

@@ -5,6 +5,7 @@
 
 use crate::calib::plausible::ReadingCheck;
 use crate::calib::report::LeftOutReason;
+use crate::echo::Num;
 use crate::io::readers::Recording;
 use crate::sample::Sample;
 use anyhow::bail;
@@ -37,9 +38,9 @@ impl LeftOutRows {
             self.shown.push(format!(
                 "{}{at}: reading ({}, {}, {}) left out: {}",
                 self.path.display(),
-                s.raw[0],
-                s.raw[1],
-                s.raw[2],
+                Num(s.raw[0]),
+                Num(s.raw[1]),
+                Num(s.raw[2]),
                 reason.describe()
             ));
         }

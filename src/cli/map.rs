@@ -4,6 +4,7 @@ use super::common::{
     DEFAULT_DECLINATION_DEG, DEFAULT_INCLINATION_DEG, InputArgs, read_calibration, read_survey,
 };
 use crate::calib::Correction;
+use crate::echo::Num;
 use crate::io::export::{BundlePart, GridFormat, MapBundle, write_map_bundle};
 use crate::io::profiles::resolve_sensor;
 use crate::survey::dipole::{FieldDirection, MomentModel};
@@ -86,19 +87,22 @@ impl OutputArgs {
             ("--sensor-height", self.sensor_height),
         ] {
             if !v.is_finite() {
-                bail!("{name} must be a number, got {v}");
+                bail!("{name} must be a number, got {}", Num(v));
             }
         }
         if self.k_sigma <= 0.0 {
-            bail!("--k-sigma must be positive, got {}", self.k_sigma);
+            bail!("--k-sigma must be positive, got {}", Num(self.k_sigma));
         }
         if self.sensor_height < 0.0 {
-            bail!("--sensor-height must be ≥ 0, got {}", self.sensor_height);
+            bail!(
+                "--sensor-height must be ≥ 0, got {}",
+                Num(self.sensor_height)
+            );
         }
         if !(-90.0..=90.0).contains(&self.inclination) {
             bail!(
                 "--inclination must be within ±90°, got {}",
-                self.inclination
+                Num(self.inclination)
             );
         }
         Ok(TargetOptions {
@@ -122,7 +126,7 @@ impl OutputArgs {
             if let Some(v) = v
                 && !(v.is_finite() && v > 0.0)
             {
-                bail!("{name} must be a positive number of metres, got {v}");
+                bail!("{name} must be a positive number of metres, got {}", Num(v));
             }
         }
         Ok(())
@@ -284,7 +288,7 @@ impl GridSummary {
             "grid {} × {} cells of {} m from ({:.2}, {:.2}) m, {:.0} % filled, {} … {}{unit}",
             self.nx,
             self.ny,
-            self.cell_m,
+            Num(self.cell_m),
             Shown(self.x0_m),
             Shown(self.y0_m),
             self.filled_pct,
@@ -310,7 +314,7 @@ impl std::fmt::Display for Shown {
             };
             !digits.bytes().any(|b| (b'1'..=b'9').contains(&b))
         };
-        std::fmt::Display::fmt(&if negative_zero { 0.0 } else { v }, f)
+        std::fmt::Display::fmt(&Num(if negative_zero { 0.0 } else { v }), f)
     }
 }
 
@@ -436,8 +440,8 @@ pub fn print_report(r: &Report, json: bool) -> anyhow::Result<()> {
     }
     say!(
         "noise σ {:.2} nT, threshold {:.1} nT, {} targets",
-        r.noise_sigma_nt,
-        r.threshold_nt,
+        Num(r.noise_sigma_nt),
+        Num(r.threshold_nt),
         r.targets.len()
     );
     if !r.targets.is_empty() {
@@ -554,7 +558,7 @@ pub fn run(mut args: Args) -> anyhow::Result<()> {
     if !(args.smooth.is_finite() && args.smooth >= 0.0) {
         bail!(
             "--smooth must be a non-negative number of seconds, got {}",
-            args.smooth
+            Num(args.smooth)
         );
     }
     let (correction, calibration) = match (&args.calibration, args.uncalibrated) {

@@ -64,21 +64,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(d) = args.duration
         && !(d.is_finite() && d > 0.0)
     {
-        bail!("--duration must be a positive number of seconds, got {d}");
+        bail!(
+            "--duration must be a positive number of seconds, got {}",
+            crate::echo::Num(d)
+        );
     }
     if let Some(r) = args.rate
         && !(r.is_finite() && (RATE_RANGE_HZ.0..=RATE_RANGE_HZ.1).contains(&r))
     {
         bail!(
-            "--rate must be between {} and {} Hz, got {r}",
+            "--rate must be between {} and {} Hz, got {}",
             RATE_RANGE_HZ.0,
-            RATE_RANGE_HZ.1
+            RATE_RANGE_HZ.1,
+            crate::echo::Num(r)
         );
     }
     if let Some(s) = args.speed_up
         && !(s.is_finite() && s > 0.0)
     {
-        bail!("--speed-up must be a positive number, got {s}");
+        bail!(
+            "--speed-up must be a positive number, got {}",
+            crate::echo::Num(s)
+        );
     }
     let data = DataDir::resolve(args.data_dir.as_deref())?;
     let prepared = match &args.resume {

@@ -435,13 +435,17 @@ fn run_positioned(
     let top = args.sensor_height.unwrap_or(d.top_height_m);
     if !(top.is_finite() && top >= GRADIOMETER_SEPARATION_M) {
         bail!(
-            "--sensor-height: the top sensor must be at least {GRADIOMETER_SEPARATION_M} m up (the bottom one is {GRADIOMETER_SEPARATION_M} m below it), got {top}"
+            "--sensor-height: the top sensor must be at least {GRADIOMETER_SEPARATION_M} m up (the bottom one is {GRADIOMETER_SEPARATION_M} m below it), got {}",
+            crate::echo::Num(top)
         );
     }
     let speed = args.speed.unwrap_or(d.speed_m_s);
     let stagger = args.stagger.unwrap_or(0.0);
     if !(stagger.is_finite() && stagger.abs() < 5.0) {
-        bail!("--stagger must be a number of metres within ±5, got {stagger}");
+        bail!(
+            "--stagger must be a number of metres within ±5, got {}",
+            crate::echo::Num(stagger)
+        );
     }
     let spec = PositionedSpec {
         lines: args.strips.map_or(d.lines, |n| n as usize),
@@ -510,7 +514,7 @@ pub fn scenario_of(args: &Params) -> anyhow::Result<Scenario> {
     if !args.common.drift.is_finite() {
         bail!(
             "--drift: must be a finite number of nT per hour, got {}",
-            args.common.drift
+            crate::echo::Num(args.common.drift)
         );
     }
     scenario.record_truth =

@@ -89,7 +89,8 @@ pub(super) fn judge_apply(
         && order.repeated_share() > REPEATED_SHARE_FOR_SECONDS
     {
         bail!(
-            "{said}: a --window of {w} s would average about {} s of these rows (its rows are counted by the typical step, which leaves repeated stamps out): drop --window, or fix the stamps; nothing was written",
+            "{said}: a --window of {} s would average about {} s of these rows (its rows are counted by the typical step, which leaves repeated stamps out): drop --window, or fix the stamps; nothing was written",
+            crate::echo::Num(w),
             seconds_spanned(order, w)
         );
     }
@@ -104,8 +105,9 @@ pub(super) fn note_for_evaluate(order: &TimeOrder, file: &Path, window_s: f64) -
     let mut note = format!("{said}: the figures take the rows as they come");
     if window_s > 0.0 && order.repeated_share() > REPEATED_SHARE_FOR_SECONDS {
         note.push_str(&format!(
-            "; the averaged ones span about {} s of these rows, not {window_s} s",
-            seconds_spanned(order, window_s)
+            "; the averaged ones span about {} s of these rows, not {} s",
+            seconds_spanned(order, window_s),
+            crate::echo::Num(window_s)
         ));
     }
     Some(note)
@@ -115,8 +117,9 @@ pub(super) fn note_for_evaluate(order: &TimeOrder, file: &Path, window_s: f64) -
 /// whose stamps repeat at `order`'s share: the rows come 1/(1 − share) times as fast.
 fn seconds_spanned(order: &TimeOrder, window_s: f64) -> String {
     let s = window_s * (1.0 - order.repeated_share());
-    format!("{:.3}", s)
-        .trim_end_matches('0')
-        .trim_end_matches('.')
-        .to_string()
+    let text = format!("{:.3}", crate::echo::Num(s));
+    if text.contains('e') {
+        return text;
+    }
+    text.trim_end_matches('0').trim_end_matches('.').to_string()
 }

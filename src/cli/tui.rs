@@ -281,13 +281,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !(args.speed_up.is_finite() && args.speed_up > 0.0) {
         anyhow::bail!(
             "--speed-up must be a positive number, got {}",
-            args.speed_up
+            crate::echo::Num(args.speed_up)
         );
     }
     if let Some(r) = args.rate
         && !(r.is_finite() && r > 0.0)
     {
-        anyhow::bail!("--rate must be a positive number of Hz, got {r}");
+        anyhow::bail!(
+            "--rate must be a positive number of Hz, got {}",
+            crate::echo::Num(r)
+        );
     }
     if !args.is_sim() {
         SourceSpec::parse(&args.source)?;

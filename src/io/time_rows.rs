@@ -4,6 +4,7 @@
 //! (named by line too), so every command that positions by time sees the same samples.
 
 use super::readers::{BadRow, Recording};
+use crate::echo::Num;
 use crate::sample::Marker;
 use crate::survey::times::{
     TimeBreak, TimeCheck, TimeFault, check_times, check_times_by, check_times_keeping_gaps,
@@ -183,8 +184,8 @@ fn faults_told(
         let note = format!(
             "{}: time steps from {} s to {} s and the rows after keep it (a pause, a clock reset or two recordings joined?)",
             at(b.index),
-            b.from_s,
-            b.to_s
+            Num(b.from_s),
+            Num(b.to_s)
         );
         (b.index, note)
     }));
@@ -195,12 +196,20 @@ fn faults_told(
 
 fn outlier_reason(t_s: f64, fault: TimeFault) -> String {
     match fault {
-        TimeFault::NotFinite => format!("time {t_s} s is not a number"),
+        TimeFault::NotFinite => format!("time {} s is not a number", Num(t_s)),
         TimeFault::Ahead { track_s } => {
-            format!("time {t_s} s jumps ahead of the rows around it ({track_s} s)")
+            format!(
+                "time {} s jumps ahead of the rows around it ({} s)",
+                Num(t_s),
+                Num(track_s)
+            )
         }
         TimeFault::Behind { track_s } => {
-            format!("time {t_s} s is behind the rows before it ({track_s} s)")
+            format!(
+                "time {} s is behind the rows before it ({} s)",
+                Num(t_s),
+                Num(track_s)
+            )
         }
     }
 }
@@ -212,14 +221,16 @@ fn break_note(file: &str, line: Option<usize>, b: &TimeBreak, breaks_are: Breaks
     if kept {
         format!(
             "{at}: time steps from {} s to {} s and the rows after keep it (a dropout, a clock reset or two recordings joined?): placed by GNSS, the times are kept as recorded, so a dropout is a gap on the map; had the recording's clock jumped there instead, the samples after it are placed where the walk was {:.3} s later",
-            b.from_s,
-            b.to_s,
-            b.to_s - b.from_s
+            Num(b.from_s),
+            Num(b.to_s),
+            Num(b.to_s - b.from_s)
         )
     } else {
         format!(
             "{at}: time steps from {} s to {} s and the rows after keep it (a pause, a clock reset or two recordings joined?): the recording is split there, the times after it shifted by {:+} s so the gap is not walked",
-            b.from_s, b.to_s, b.shift_s
+            Num(b.from_s),
+            Num(b.to_s),
+            Num(b.shift_s)
         )
     }
 }

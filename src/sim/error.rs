@@ -38,7 +38,7 @@ pub(crate) fn check_positive(field: &'static str, value: f64) -> Result<(), SimE
     } else {
         Err(SimError::invalid(
             field,
-            format!("must be a positive number, got {value}"),
+            format!("must be a positive number, got {}", crate::echo::Num(value)),
         ))
     }
 }
@@ -50,7 +50,7 @@ pub(crate) fn check_non_negative(field: &'static str, value: f64) -> Result<(), 
     } else {
         Err(SimError::invalid(
             field,
-            format!("must be zero or more, got {value}"),
+            format!("must be zero or more, got {}", crate::echo::Num(value)),
         ))
     }
 }

@@ -26,13 +26,19 @@ impl EarthField {
         if !(inclination_deg.is_finite() && (-90.0..=90.0).contains(&inclination_deg)) {
             return Err(SimError::invalid(
                 "inclination_deg",
-                format!("must be between -90 and 90, got {inclination_deg}"),
+                format!(
+                    "must be between -90 and 90, got {}",
+                    crate::echo::Num(inclination_deg)
+                ),
             ));
         }
         if !(declination_deg.is_finite() && (-180.0..=180.0).contains(&declination_deg)) {
             return Err(SimError::invalid(
                 "declination_deg",
-                format!("must be between -180 and 180, got {declination_deg}"),
+                format!(
+                    "must be between -180 and 180, got {}",
+                    crate::echo::Num(declination_deg)
+                ),
             ));
         }
         Ok(Self::from_elements(
@@ -67,7 +73,7 @@ impl Dipole {
             if !v.is_finite() {
                 return Err(SimError::invalid(
                     "target",
-                    format!("{name} must be finite, got {v}"),
+                    format!("{name} must be finite, got {}", crate::echo::Num(v)),
                 ));
             }
         }

@@ -5,13 +5,19 @@
 use super::grid::MAX_CELLS;
 use super::pipeline::ProcessedStrip;
 use super::segment::StripSpan;
+use crate::echo::Num;
 
 /// A grid past the cell limit, and the strip that stretched it most.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error(
-    "a {nx} × {ny} grid of {cell_m} m cells is too large (limit {MAX_CELLS} cells): strip {strip} (samples {}–{}) runs from y = {y_from_m:.1} m to {y_to_m:.1} m",
+    "a {} × {} grid of {} m cells is too large (limit {MAX_CELLS} cells): strip {strip} (samples {}–{}) runs from y = {:.1} m to {:.1} m",
+    Num(*nx),
+    Num(*ny),
+    Num(*cell_m),
     span.start + 1,
-    span.end
+    span.end,
+    Num(*y_from_m),
+    Num(*y_to_m)
 )]
 pub struct ExtentError {
     pub nx: f64,

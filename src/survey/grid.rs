@@ -6,6 +6,7 @@
 //! longer than `max_edge_m` span a gap in the survey and are left blank — that is the mask: no
 //! value is made up far from the samples.
 
+use crate::echo::Num;
 use serde::{Deserialize, Serialize};
 use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
 
@@ -149,9 +150,9 @@ impl Default for GridOptions {
 pub enum GridError {
     #[error("no points with finite x, y and value to grid")]
     NoPoints,
-    #[error("grid cell must be a positive number of metres, got {0}")]
+    #[error("grid cell must be a positive number of metres, got {}", Num(*.0))]
     BadCell(f64),
-    #[error("a {nx} × {ny} grid is too large (cell {cell_m} m); choose a larger cell")]
+    #[error("a {nx} × {ny} grid is too large (cell {} m); choose a larger cell", Num(*cell_m))]
     TooLarge { nx: usize, ny: usize, cell_m: f64 },
     #[error("triangulation failed: {0}")]
     Triangulation(String),
@@ -316,16 +317,18 @@ pub fn coverage(xs: &[f64], ys: &[f64], cell_m: f64) -> Coverage {
         return Coverage::Mappable;
     }
     let (w, h) = (x1 - x0, y1 - y0);
-    let covers = format!("the walk covers only {w:.1} m × {h:.1} m");
+    let covers = format!("the walk covers only {:.1} m × {:.1} m", Num(w), Num(h));
     if w.max(h) < MAP_MIN_CELLS * cell_m {
         Coverage::TooSmall(format!(
-            "{covers}: no map can be made from it (cells of {cell_m} m need at least {:.2} m of walk)",
-            MAP_MIN_CELLS * cell_m
+            "{covers}: no map can be made from it (cells of {} m need at least {:.2} m of walk)",
+            Num(cell_m),
+            Num(MAP_MIN_CELLS * cell_m)
         ))
     } else if w.min(h) < MAP_SMALL_CELLS * cell_m || w.max(h) < MAP_SMALL_LONG_CELLS * cell_m {
         let Extent { nx, ny, .. } = extent(x0, x1, y0, y1, cell_m);
         Coverage::Small(format!(
-            "{covers} ({nx} × {ny} cells of {cell_m} m): a small map, too small to show an anomaly's shape"
+            "{covers} ({nx} × {ny} cells of {} m): a small map, too small to show an anomaly's shape",
+            Num(cell_m)
         ))
     } else {
         Coverage::Mappable

@@ -94,7 +94,7 @@ fn positive_finite(field: &'static str, v: f64) -> Result<(), PlanError> {
     } else {
         Err(invalid(
             field,
-            format!("must be a positive number, got {v}"),
+            format!("must be a positive number, got {}", crate::echo::Num(v)),
         ))
     }
 }

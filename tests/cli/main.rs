@@ -23,6 +23,7 @@ mod map_gnss_session;
 mod map_planned_gnss_session;
 mod map_spin;
 mod map_warn;
+mod number_echo;
 mod positioned;
 mod positioned_counts;
 mod profiles;

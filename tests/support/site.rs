@@ -146,9 +146,16 @@ impl Site {
     /// line 1) replaced by `fields` (`x,y,z`), its time kept: one bad reading in a good file.
     pub fn with_reading_at(&self, from: &Path, name: &str, line: usize, fields: &str) -> PathBuf {
         let text = std::fs::read_to_string(from).unwrap();
+        let row = text.lines().nth(line - 1).unwrap();
+        let t = row.split(',').next().unwrap();
+        self.with_line_at(from, name, line, &format!("{t},{fields}"))
+    }
+
+    /// A copy of `from` as `name` with file line `line` (1-based) replaced by `row` whole.
+    pub fn with_line_at(&self, from: &Path, name: &str, line: usize, row: &str) -> PathBuf {
+        let text = std::fs::read_to_string(from).unwrap();
         let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-        let t = lines[line - 1].split(',').next().unwrap().to_string();
-        lines[line - 1] = format!("{t},{fields}");
+        lines[line - 1] = row.to_string();
         let p = self.path(name);
         std::fs::write(&p, lines.join("\n") + "\n").unwrap();
         p

@@ -12,6 +12,7 @@
 //! the same rows and name the same lines.
 
 use super::Recording;
+use crate::echo::Num;
 
 /// The first row of a kind of fault: its line (None: a stream with no lines) and its time and
 /// the time of the row before it, s.
@@ -127,8 +128,8 @@ impl TimeOrder {
             parts.push(format!(
                 "the time goes backward at {n} {places} (first at {}: {} s after {} s)",
                 at(f),
-                f.t_s,
-                f.before_s
+                Num(f.t_s),
+                Num(f.before_s)
             ));
         }
         if let Some(f) = &self.repeated.first {
@@ -137,7 +138,7 @@ impl TimeOrder {
             parts.push(format!(
                 "{n} {rows} the time stamp of the row before (first at {}, {} s)",
                 at(f),
-                f.t_s
+                Num(f.t_s)
             ));
         }
         if let Some(f) = &self.duplicated.first {

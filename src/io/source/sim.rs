@@ -41,7 +41,7 @@ impl SimJob {
                 what: "sim".into(),
                 reason: format!(
                     "speed-up must be a positive number, got {}",
-                    options.speed_up
+                    crate::echo::Num(options.speed_up)
                 ),
             });
         }

@@ -79,7 +79,10 @@ impl Walker {
             ("sensor_height_m", self.sensor_height_m),
         ] {
             if !v.is_finite() {
-                return Err(SimError::invalid(name, format!("must be finite, got {v}")));
+                return Err(SimError::invalid(
+                    name,
+                    format!("must be finite, got {}", crate::echo::Num(v)),
+                ));
             }
         }
         Ok(())

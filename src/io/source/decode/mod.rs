@@ -134,7 +134,7 @@ impl LineDecoder {
         {
             return Err(ProfileError::Field {
                 field: "rate_hz".into(),
-                reason: format!("must be a positive number, got {r}"),
+                reason: format!("must be a positive number, got {}", crate::echo::Num(r)),
             });
         }
         Ok(LineDecoder::new(
