@@ -261,7 +261,11 @@ mod tests {
         assert_eq!(rec.samples.len(), 19);
         assert_eq!(rec.bad_rows.len(), 1);
         assert_eq!(rec.bad_rows[0].line, 6, "header on line 1, row 4 on line 6");
-        assert!(rec.bad_rows[0].reason.contains("1000000000000000"));
+        assert!(
+            rec.bad_rows[0].reason.contains("time 1e15 s"),
+            "{}",
+            rec.bad_rows[0].reason
+        );
         assert_eq!(rec.markers[0].index, 5);
         assert_eq!(rec.lines.line_of(4), Some(7));
     }
