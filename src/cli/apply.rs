@@ -9,15 +9,22 @@
 //! text that reads back to the same number (`io::decimal::push_shortest`), so the output is
 //! what it always was, only faster.
 //!
+//! Rows are screened as `calibrate` and `evaluate` screen them (`calib::plausible`, through
+//! `cli::judged`): a reading no sensor could give (saturated, a sentinel far from the rest) is
+//! left out of the corrected file and named on stderr by its line, with the count; a reading
+//! whose correction overflows refuses the run as before.
+//!
 //! A run refused part-way (a corrected value that is not finite, readings in the wrong units)
 //! leaves nothing: a regular file is renamed into place only at the end (`io::output`); a
 //! FIFO, a device or `-`, which cannot be taken back, is written only after a first pass over
 //! the input found the whole run good.
 
 use super::common::{InputArgs, read_calibration, read_checked};
+use super::judged::LeftOutRows;
 use super::streamed::{StreamChecks, info_only, read_ahead};
 use crate::calib::Calibration;
 use crate::calib::parallel::map_ranges;
+use crate::calib::plausible::{CheckPicks, ReadingCheck};
 use crate::calib::quality::window_len;
 use crate::io::decimal::push_shortest;
 use crate::io::readers::{ReadOptions, Recording, open_stream};
@@ -81,6 +88,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         window_s: args.window,
         read: &read,
         file: &args.file,
+        range_nt: profile.range_nt,
     };
     let input = load(&plan)?;
     // What reaches a FIFO, a device or stdout cannot be taken back: the whole run is checked
@@ -90,7 +98,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         pass(&plan, &input, None, true)?;
     }
     let mut refused = None;
-    let mut count = 0;
+    let mut count = (0, 0);
     let written = crate::io::output::write_large_output(&args.output, |w| {
         match pass(&plan, &input, Some(w), !in_place) {
             Ok(n) => {
@@ -110,8 +118,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return Err(e);
     }
     written?;
+    let (count, left_out) = count;
+    let left = if left_out > 0 {
+        format!("; {left_out} left out, no sensor gives them (named above)")
+    } else {
+        String::new()
+    };
     eprintln!(
-        "corrected {count} samples of {} into {}",
+        "corrected {count} samples of {} into {}{left}",
         args.file.display(),
         args.output.display()
     );
@@ -124,55 +138,93 @@ struct Plan<'a> {
     window_s: Option<f64>,
     read: &'a ReadOptions,
     file: &'a Path,
+    /// The sensor's full-scale range, nT, for the screening.
+    range_nt: Option<f64>,
 }
 
 /// The input: read whole and checked (small files, pipes), or a file streamed on each pass.
 enum Input {
-    Whole(Recording),
-    Stream,
+    Whole(Recording, ReadingCheck),
+    Stream(ReadingCheck),
 }
 
 /// Reads a small file (or a pipe) whole and checks it as `apply` always did; a large file is
 /// only opened, to stream.
 fn load(plan: &Plan) -> anyhow::Result<Input> {
     if open_stream(plan.file, plan.read, STREAM_MIN_BYTES)?.is_some() {
-        return Ok(Input::Stream);
+        return Ok(Input::Stream(streamed_check(plan)?));
     }
     let rec = read_checked(plan.file, plan.read, None)?;
     for w in super::common::calibration_fits(plan.cal, &rec)? {
         eprintln!("warning: {w}");
     }
-    Ok(Input::Whole(rec))
+    let finite: Vec<_> = rec
+        .samples
+        .iter()
+        .copied()
+        .filter(|s| s.is_finite())
+        .collect();
+    let check = ReadingCheck::of(&finite, plan.range_nt);
+    Ok(Input::Whole(rec, check))
+}
+
+/// The screening of a streamed file, taken from the same thinned readings a whole read takes
+/// it from: two passes (the finite readings counted, then picked).
+fn streamed_check(plan: &Plan) -> anyhow::Result<ReadingCheck> {
+    let mut n = 0usize;
+    each_part(plan, |part| {
+        n += part.samples.iter().filter(|s| s.is_finite()).count();
+    })?;
+    let mut picks = CheckPicks::new(n);
+    each_part(plan, |part| part.samples.iter().for_each(|s| picks.push(s)))?;
+    Ok(picks.finish(plan.range_nt))
+}
+
+/// `f` for each step of the streamed file, in order.
+fn each_part(plan: &Plan, mut f: impl FnMut(&Recording)) -> anyhow::Result<()> {
+    let stream = open_stream(plan.file, plan.read, STREAM_MIN_BYTES)?
+        .ok_or_else(|| anyhow!("{}: changed while it was read", plan.file.display()))?;
+    stream
+        .for_each_part(|part| -> anyhow::Result<()> {
+            f(&part);
+            Ok(())
+        })
+        .map_err(|e| match e {
+            crate::io::readers::StreamError::Read(r) => anyhow::Error::new(r),
+            crate::io::readers::StreamError::Stopped(e) => e,
+        })?;
+    Ok(())
 }
 
 /// One pass over the input: every row corrected and checked, and written to `out` when given;
-/// `report` prints what the reading found. Returns the rows.
+/// `report` prints what the reading found and the rows left out. Returns the rows written and
+/// the rows left out.
 fn pass(
     plan: &Plan,
     input: &Input,
     out: Option<&mut dyn Write>,
     report: bool,
-) -> anyhow::Result<usize> {
-    match input {
-        Input::Whole(rec) => {
+) -> anyhow::Result<(usize, usize)> {
+    let (run_rows, left) = match input {
+        Input::Whole(rec, check) => {
             // Known before a row is written: a window the stamps cannot count is refused
             // with nothing written (one scan of the held rows, each pass: cheaper than
             // keeping it beside them).
             told_order(plan, &crate::io::readers::TimeOrder::of(rec), report)?;
             let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
             let len = plan.window_s.map(|w| window_len(&times, w));
-            let mut run = Run::new(plan, out, len);
+            let mut run = Run::new(plan, check, out, len);
             run.part(rec)?;
             run.finish()?;
-            Ok(run.rows)
+            (run.rows, run.left)
         }
-        Input::Stream => {
+        Input::Stream(check) => {
             let stream = open_stream(plan.file, plan.read, STREAM_MIN_BYTES)?
                 .ok_or_else(|| anyhow!("{}: changed while it was read", plan.file.display()))?;
             if report {
                 super::common::report_reading_notes(&info_only(stream.info()), plan.read);
             }
-            let mut run = Run::new(plan, out, None);
+            let mut run = Run::new(plan, check, out, None);
             let mut checks = StreamChecks::new(stream.info());
             let info = read_ahead(stream, |part| {
                 checks.add(part);
@@ -184,9 +236,13 @@ fn pass(
             checks.conclude_for(plan.read, plan.cal, &info, report)?;
             // Known at the end: a refusal here leaves nothing, as the units' does.
             told_order(plan, checks.order(), report)?;
-            Ok(run.rows)
+            (run.rows, run.left)
         }
+    };
+    if report {
+        left.warn();
     }
+    Ok((run_rows - left.total(), left.total()))
 }
 
 /// The rows' time order judged (`cli::time_order`): a refusal, or the warning printed when
@@ -224,6 +280,9 @@ impl Row {
 /// A pass's rows going through: corrected, averaged, checked, formatted and written in order.
 struct Run<'p, 'w> {
     plan: &'p Plan<'p>,
+    check: &'p ReadingCheck,
+    /// The rows the screening left out, by line.
+    left: LeftOutRows,
     out: Option<&'w mut dyn Write>,
     /// The window's length in rows: known at the start for a whole file, from the first step
     /// of a streamed one.
@@ -235,9 +294,16 @@ struct Run<'p, 'w> {
 }
 
 impl<'p, 'w> Run<'p, 'w> {
-    fn new(plan: &'p Plan<'p>, out: Option<&'w mut dyn Write>, len: Option<usize>) -> Self {
+    fn new(
+        plan: &'p Plan<'p>,
+        check: &'p ReadingCheck,
+        out: Option<&'w mut dyn Write>,
+        len: Option<usize>,
+    ) -> Self {
         Run {
             plan,
+            check,
+            left: LeftOutRows::new(plan.file),
             out,
             window_len: len,
             average: None,
@@ -266,6 +332,14 @@ impl<'p, 'w> Run<'p, 'w> {
         if let Some(bad) = rows.iter().find(|r| !r.is_finite()) {
             return Err(self.not_finite(bad));
         }
+        self.screen(part);
+        let check = self.check;
+        let rows: Vec<Row> = rows
+            .into_iter()
+            .zip(&part.samples)
+            .filter(|(_, s)| check.verdict(s).is_none())
+            .map(|(r, _)| r)
+            .collect();
         if self.average.is_none()
             && let Some(w) = self.plan.window_s
         {
@@ -300,6 +374,7 @@ impl<'p, 'w> Run<'p, 'w> {
     fn part_direct(&mut self, part: &Recording) -> anyhow::Result<()> {
         let cal = self.plan.cal;
         let base = self.rows;
+        let check = self.check;
         let texts = map_ranges(part.samples.len(), ROWS_PER_THREAD, |r| {
             let mut text = Vec::with_capacity(r.len() * 96);
             for i in r {
@@ -310,14 +385,21 @@ impl<'p, 'w> Run<'p, 'w> {
                     // Its line looked up only now: a search a row would cost every row.
                     return Err(corrected_row(cal, part, i, base));
                 }
+                if check.verdict(s).is_some() {
+                    continue;
+                }
                 push_row(&mut text, s.t, corrected, total, None);
             }
             Ok(text)
         });
         self.rows += part.samples.len();
         let header = self.header();
+        let mut texts_ok = Vec::with_capacity(texts.len());
         for text in texts {
-            let text = text.map_err(|bad| self.not_finite(&bad))?;
+            texts_ok.push(text.map_err(|bad| self.not_finite(&bad))?);
+        }
+        self.screen(part);
+        for text in texts_ok {
             if let Some(out) = self.out.as_mut() {
                 if !self.header_written {
                     out.write_all(header)?;
@@ -327,6 +409,16 @@ impl<'p, 'w> Run<'p, 'w> {
             }
         }
         Ok(())
+    }
+
+    /// The step's readings the screening leaves out, named by line (a scan of the step after
+    /// its rows were found finite: an overflow refuses the run first).
+    fn screen(&mut self, part: &Recording) {
+        for (i, s) in part.samples.iter().enumerate() {
+            if let Some(why) = self.check.verdict(s) {
+                self.left.add(part.lines.line_of(i), s, why);
+            }
+        }
     }
 
     /// The rows still waiting for the end of the file to know their average.

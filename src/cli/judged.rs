@@ -46,6 +46,11 @@ impl LeftOutRows {
         }
     }
 
+    /// How many rows were left out.
+    pub(super) fn total(&self) -> usize {
+        self.total
+    }
+
     /// What is said: the first rows by line, then how many more.
     pub(super) fn notes(&self) -> Vec<String> {
         let mut notes = self.shown.clone();

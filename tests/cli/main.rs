@@ -5,6 +5,7 @@
 #[path = "../support/mod.rs"]
 mod support;
 
+mod apply_screen;
 mod apply_stream;
 mod broken_pipe;
 mod calib_stream;
