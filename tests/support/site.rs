@@ -207,12 +207,17 @@ impl Site {
 
     /// A 4-strip simulated survey at 100 Hz with one target.
     pub fn survey(&self, name: &str) -> PathBuf {
+        self.survey_of_length(name, "10")
+    }
+
+    /// [`Site::survey`] with strips `length_m` long (its plan otherwise the same).
+    pub fn survey_of_length(&self, name: &str, length_m: &str) -> PathBuf {
         let p = self.path(name);
         let mut args = vec!["simulate", "survey"];
         args.extend_from_slice(&SURVEY_PLAN);
         args.extend_from_slice(&[
             "--length",
-            "10",
+            length_m,
             "--rate",
             "100",
             "--seed",
