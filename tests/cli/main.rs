@@ -39,6 +39,7 @@ mod stdin_input;
 mod study;
 mod support_selftest;
 mod time_order;
+mod torn_rows;
 mod tui_cli;
 mod tui_kill;
 mod units;

@@ -167,6 +167,10 @@ pub(super) struct Layout {
     /// Lines of text before the header that were not the header (a logger's `Fs,50.00`):
     /// skipped because a header with the wanted columns follows them.
     pub(super) preamble_lines: usize,
+    /// The fields of the header (or of a headerless file's first row) every row must have: a
+    /// row with more is two lines run together (a logger's lost newline), one with fewer is
+    /// cut short. None where rows may differ (a LabVIEW file's trailing tabs).
+    pub(super) columns: Option<usize>,
 }
 
 impl Layout {
@@ -473,6 +477,7 @@ pub(super) fn csv_layout(
             names: wanted_names(options),
             delta_x_s: None,
             preamble_lines: 0,
+            columns: Some(fields.len()),
         });
     }
     let header = header_names(&fields);
@@ -503,6 +508,7 @@ pub(super) fn csv_layout(
         names,
         delta_x_s: preamble_rate_hz.map(|r| 1.0 / r),
         preamble_lines,
+        columns: Some(fields.len()),
     })
 }
 
@@ -627,5 +633,6 @@ pub(super) fn lvm_layout(
         names,
         delta_x_s,
         preamble_lines: 0,
+        columns: None,
     })
 }

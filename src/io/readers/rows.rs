@@ -65,6 +65,9 @@ struct QuickRows {
     slots: Vec<Option<usize>>,
     /// The columns wanted are t, x, y, z, in that order, first (the usual layout).
     txyz: bool,
+    /// The separators a row holds after the last column read (the header's fields less those
+    /// read), when its field count is known: any other row goes the careful way.
+    after: Option<usize>,
 }
 
 impl QuickRows {
@@ -86,7 +89,13 @@ impl QuickRows {
             }
         }
         let txyz = slots == [Some(0), Some(1), Some(2), Some(3)];
-        Some(QuickRows { sep, slots, txyz })
+        let after = layout.columns.map(|n| n.saturating_sub(needed));
+        Some(QuickRows {
+            sep,
+            slots,
+            txyz,
+            after,
+        })
     }
 
     /// [`QuickRows::row`] of the usual layout (t, x, y, z the first four columns, in order),
@@ -126,13 +135,19 @@ impl QuickRows {
         if !at_end && chunk[i] != self.sep {
             return None;
         }
-        // Columns beyond the last one wanted are not read.
-        Some(
-            chunk[i..]
-                .iter()
-                .position(|&b| b == b'\n')
-                .map_or(n, |j| i + j + 1),
-        )
+        // Columns beyond the last one wanted are not read, only counted: a row of another
+        // field count than the header's is left to the careful path, which refuses it.
+        let end = chunk[i..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(n, |j| i + j);
+        if let Some(after) = self.after {
+            let seps = chunk[i..end].iter().filter(|&&b| b == self.sep).count();
+            if seps != after {
+                return None;
+            }
+        }
+        Some(if end < n { end + 1 } else { n })
     }
 
     /// The sample of the row starting at `chunk[start]` and where the next row starts, when
@@ -193,6 +208,13 @@ fn take_row(
     if t.is_empty() || t.starts_with(b"#") || t.starts_with(b"***") {
         return;
     }
+    if let Some(reason) = torn(fields, layout, format) {
+        rec.bad_rows.push(BadRow {
+            line: line_no,
+            reason,
+        });
+        return;
+    }
     match parse_row(fields, format) {
         Ok(row) => {
             let s = Sample {
@@ -217,6 +239,27 @@ fn take_row(
             reason: bad_row_reason(&e, fields, layout),
         }),
     }
+}
+
+/// Why a row of another field count than the header's is refused, or None when it fits: the
+/// header's count, a trailing empty field beyond it (a writer that ends each row with a
+/// separator), or no marker field where the marker is the last column (markers are sparse).
+/// A row with too few fields to read is left to the row parser, which says so.
+fn torn(fields: &[&[u8]], layout: &Layout, format: &RowFormat) -> Option<String> {
+    let columns = layout.columns?;
+    let found = fields.len();
+    let fits = found == columns
+        || (found == columns + 1 && fields.last().is_some_and(|f| f.is_empty()))
+        || (found + 1 == columns && layout.marker == Some(found));
+    if fits || found < format.fields_needed() {
+        return None;
+    }
+    let why = if found > columns {
+        "two lines run together?"
+    } else {
+        "a line cut short?"
+    };
+    Some(format!("{found} fields, the header has {columns} ({why})"))
 }
 
 /// What a refused row is told, naming the column by the name the user knows it by.
@@ -288,15 +331,15 @@ mod tests {
             ["1", "2.", "-.25", "3e2"],
             ["2", "1234567.1234567", "12345678.5", "-0.000001"],
         ];
-        let ends = ["\n", ",extra\n", "\r\n", ",9,9\r\n"];
+        let ends = [",e\n", ",extra\n", ",e\r\n", ",9\r\n"];
         let mut usual = String::new();
         let mut other = String::new();
         for (r, end) in rows.iter().zip(ends) {
             usual.push_str(&format!("{},{},{},{}{end}", r[0], r[1], r[2], r[3]));
             other.push_str(&format!("{},{},{},{}{end}", r[2], r[0], r[3], r[1]));
         }
-        usual.push_str("3,4,5,6");
-        other.push_str("5,3,6,4");
+        usual.push_str("3,4,5,6,e");
+        other.push_str("5,3,6,4,e");
         let a = chunk_under("t,x,y,z,e", &usual);
         let b = chunk_under("y,t,z,x,e", &other);
         assert_eq!(a.samples.len(), 5);
@@ -307,6 +350,32 @@ mod tests {
             Sample::new(0.000333, [-68654.5238, 50172.0716, 31857.0744])
         );
         assert_eq!(a.samples[2], Sample::new(1.0, [4.0, -0.5, 600.0]));
+    }
+
+    /// Seen: a row of 5 fields under a 4-column header (two lines a logger ran together) was
+    /// read as a sample, on the quick path and the careful one alike.
+    #[test]
+    fn a_row_of_another_field_count_than_the_header_is_refused() {
+        let rows = "0,1,2,3\n0.1,1,2,3,4\n0.2, 4,5,6,7\n0.3,1,2,3,\n0.4,1,2,3\n";
+        let rec = chunk_of(rows);
+        let reasons: Vec<(usize, &str)> = rec
+            .bad_rows
+            .iter()
+            .map(|b| (b.line, b.reason.as_str()))
+            .collect();
+        assert_eq!(
+            reasons,
+            [
+                (1, "5 fields, the header has 4 (two lines run together?)"),
+                (2, "5 fields, the header has 4 (two lines run together?)"),
+            ]
+        );
+        assert_eq!(rec.samples.len(), 3, "a trailing separator is no torn row");
+        let marked = chunk_under("t,x,y,z,marker", "0,1,2,3\n1,1,2,3,m\n2,1,2,3,m,9\n");
+        assert_eq!(marked.samples.len(), 2);
+        assert_eq!(marked.bad_rows.len(), 1);
+        let headerless = chunk_under("0,1,2", "1,2,3,4\n");
+        assert_eq!(headerless.bad_rows.len(), 1);
     }
 
     #[test]
