@@ -5,6 +5,7 @@
 #[path = "../support/mod.rs"]
 mod support;
 
+mod apply_screen;
 mod apply_stream;
 mod broken_pipe;
 mod calib_stream;
@@ -27,6 +28,7 @@ mod map_spin;
 mod map_stamps;
 mod map_unplanned;
 mod map_warn;
+mod number_echo;
 mod positioned;
 mod positioned_counts;
 mod profiles;
@@ -43,6 +45,7 @@ mod stdin_input;
 mod study;
 mod support_selftest;
 mod time_order;
+mod torn_rows;
 mod tui_cli;
 mod tui_kill;
 mod units;
