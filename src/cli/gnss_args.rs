@@ -521,7 +521,9 @@ pub struct StripRow {
     pub by: &'static str,
     /// Share of its samples with a mappable fix.
     pub cover: f64,
-    /// Median σ of the fixes along it, m.
+    /// How well it is placed, m: the median σ of the fixes along it when by GNSS, the RMS
+    /// misfit of the pace laid onto the track when by pace (never the σ of fixes it was not
+    /// placed by).
     pub sigma_m: Option<f64>,
     /// Walked shorter than the plan.
     pub cut_short: bool,
@@ -544,8 +546,8 @@ pub struct GnssReport {
     /// Each strip in walking order: how it was positioned and why.
     pub per_strip: Vec<StripRow>,
     pub strips_by_gnss: usize,
-    /// Median σ of the fixes along the survey, m.
-    pub sigma_m: f64,
+    /// Median σ of the fixes the strips by GNSS were placed by, m (null when none was).
+    pub sigma_m: Option<f64>,
     /// The positions, not the field, limit the map.
     pub positions_limit: bool,
     pub pace_fit_rms_m: Option<f64>,
@@ -553,6 +555,22 @@ pub struct GnssReport {
     /// The text report's lines of what the positioning did (the fields above, in words).
     #[serde(skip)]
     pub notes: Vec<String>,
+}
+
+/// How well the map is placed, in words: by the fixes' σ for the strips by GNSS, by the pace
+/// fit's misfit for those by pace (`by_pace`); never a σ of fixes no strip was placed by.
+fn placement_quality(gnss_sigma_m: f64, pace_fit_rms_m: Option<f64>, by_pace: bool) -> String {
+    let pace = match pace_fit_rms_m {
+        Some(r) => format!("pace laid onto the track within {r:.3} m RMS"),
+        None => "pace not laid onto the track".into(),
+    };
+    match (gnss_sigma_m.is_finite(), by_pace) {
+        (true, false) => format!("GNSS σ {gnss_sigma_m:.3} m"),
+        (true, true) => {
+            format!("GNSS σ {gnss_sigma_m:.3} m (strips by GNSS), {pace} (strips by pace)")
+        }
+        (false, _) => format!("no strip by GNSS: placed by pace, {pace}"),
+    }
 }
 
 /// The map's GNSS branch, when there are positions: re-positions `map` and returns what it did.
@@ -640,8 +658,8 @@ pub fn apply_gnss_thinned(
     // warnings.
     let mut notes = vec![g.notes.first().cloned().unwrap_or_default()];
     notes.push(format!(
-        "positioning per strip (G: GNSS, P: pace): {choice}; GNSS σ {:.3} m",
-        g.sigma_m
+        "positioning per strip (G: GNSS, P: pace): {choice}; {}",
+        placement_quality(g.sigma_m, g.pace_fit_rms_m, choice.contains('P'))
     ));
     let cut_short = |k: usize| {
         map.strips
@@ -655,7 +673,11 @@ pub fn apply_gnss_thinned(
             strip: s.strip + 1,
             by: if s.by_gnss { "gnss" } else { "pace" },
             cover: s.cover,
-            sigma_m: s.sigma_m.is_finite().then_some(s.sigma_m),
+            sigma_m: if s.by_gnss {
+                s.sigma_m.is_finite().then_some(s.sigma_m)
+            } else {
+                g.pace_fit_rms_m
+            },
             cut_short: cut_short(s.strip),
             why: s.why(),
         })
@@ -734,7 +756,7 @@ pub fn apply_gnss_thinned(
         strips_by_gnss: g.strips.iter().filter(|s| s.by_gnss).count(),
         strips: choice,
         per_strip,
-        sigma_m: g.sigma_m,
+        sigma_m: g.sigma_m.is_finite().then_some(g.sigma_m),
         positions_limit: g.positions_limit,
         pace_fit_rms_m: g.pace_fit_rms_m,
         targets,

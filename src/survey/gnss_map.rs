@@ -29,7 +29,9 @@ pub struct StripPositioning {
 #[derive(Clone, Debug, PartialEq)]
 pub struct GnssPositioning {
     pub strips: Vec<StripPositioning>,
-    /// Median σ of the fixes over the survey, m.
+    /// Median σ of the fixes at the points of the strips placed by GNSS, m (NaN when none is:
+    /// a map placed by pace is not as good as a receiver's figure for fixes it was not placed
+    /// by, such as those before the receiver died).
     pub sigma_m: f64,
     /// RMS misfit of the pace positions laid onto the track, m (None when no strip was by pace
     /// or no fix covered one).
@@ -97,7 +99,8 @@ pub fn reposition_by_gnss_thinned(
                 y_m: y,
                 ..*p
             });
-            point_sigma_m.push(a.map_or(f64::NAN, |a| a.sigma_m));
+            // Placed by pace: as good as the pace laid onto the track, not as the fix there.
+            point_sigma_m.push(f.rms_m);
         }
     }
     // What was done (a note) and what the user must heed (warnings, also in the map's).
@@ -119,15 +122,26 @@ pub fn reposition_by_gnss_thinned(
     if let Some(size_m) = sub_cell_m {
         points = super::thin::thin_points(&points, size_m);
         let placer = super::gnss_track::Placer::new(fixes, track);
+        let pace_rms_m = fit.map_or(f64::NAN, |f| f.rms_m);
         point_sigma_m = points
             .iter()
-            .map(|p| placer.at(p.t).map_or(f64::NAN, |a| a.sigma_m))
+            .map(|p| match strips.get(p.strip).is_some_and(|s| s.by_gnss) {
+                true => placer.at(p.t).map_or(f64::NAN, |a| a.sigma_m),
+                false => pace_rms_m,
+            })
             .collect();
     }
     let (grid, targets) = grid_and_targets(&points, o)?;
     said.push_outside_hull(&targets);
-    let mut all: Vec<f64> = at.iter().flatten().map(|p| p.sigma_m).collect();
-    let sigma_m = median(&mut all);
+    // The σ of the fixes the map was placed by: at the points of the strips by GNSS only.
+    let mut by_fix: Vec<f64> = map
+        .points
+        .iter()
+        .zip(&at)
+        .filter(|(p, _)| strips.get(p.strip).is_some_and(|s| s.by_gnss))
+        .filter_map(|(_, a)| a.map(|a| a.sigma_m))
+        .collect();
+    let sigma_m = median(&mut by_fix);
     let positions_limit = sigma_m.is_finite() && sigma_m > 0.5 * o.cell();
     if positions_limit {
         said.push(format!(
@@ -137,7 +151,12 @@ pub fn reposition_by_gnss_thinned(
     }
     let xy: Vec<(f64, f64)> = points.iter().map(|p| (p.x_m, p.y_m)).collect();
     let mut targets = targets;
-    let target_sigma_m = targets_carry_sigma(&mut targets.targets, &xy, &point_sigma_m, sigma_m);
+    let fallback_m = if sigma_m.is_finite() {
+        sigma_m
+    } else {
+        fit.map_or(f64::NAN, |f| f.rms_m)
+    };
+    let target_sigma_m = targets_carry_sigma(&mut targets.targets, &xy, &point_sigma_m, fallback_m);
     // A strip cut short was said as the pace placed it ("positioned by pace from its start"):
     // said again as it is placed now, by GNSS or by pace laid onto the track, and why.
     map.warnings.remove_kind(WarningKind::CutShort);

@@ -438,3 +438,63 @@ fn each_strip_is_said_positioned_as_it_was_and_why() {
     assert_eq!(per[20]["by"], "gnss", "{}", per[20]);
     assert_eq!(per[20]["cut_short"], true, "{}", per[20]);
 }
+
+/// Seen: a session whose receiver died as the walk began (its fixes end 2 s into strip 1) was
+/// mapped wholly by pace, laid onto that scrap of track, and the report said "GNSS σ 0.028 m" —
+/// the dead receiver's figure, of fixes no strip was placed by. The position quality said is
+/// now that of how each strip was placed: no GNSS σ without a strip by GNSS, the pace's fit
+/// for the strips by pace, held and bounded alike.
+#[test]
+fn a_receiver_dead_before_the_walk_gives_no_gnss_sigma_to_a_map_by_pace() {
+    let root = tempfile::tempdir().unwrap();
+    let (survey, log) = simulate_survey_with_gnss(root.path(), "rtk", 11);
+    let (mut fixes, _, _, _) =
+        read_nmea_log(&std::fs::read_to_string(&log).unwrap(), Some(sim_frame()));
+    let rows = survey_rows(&survey);
+    let died_t = rows.strips[0].0 + 2.0;
+    fixes.retain(|f| f.t < died_t);
+    let dir = root.path().join("died");
+    let plan = cli_plan();
+    write_gnss_session(
+        &dir,
+        250.0,
+        &rows.samples,
+        Some(&fixes),
+        GnssMeta::default(),
+        Some(PlannedWalk {
+            plan: &plan,
+            strips: &rows.strips,
+            ends_name_starts: true,
+        }),
+    );
+    for how in ["--in-memory", "--bounded"] {
+        let o = remap("map", &dir, how, &[]);
+        let said = text(&o);
+        assert!(o.status.success(), "{how}: {said}");
+        assert!(said.contains(&"P".repeat(21)), "{how}: {said}");
+        assert!(
+            !said.contains("GNSS σ"),
+            "{how}: the dead receiver's σ: {said}"
+        );
+        assert!(
+            said.contains("no strip by GNSS: placed by pace, pace laid onto the track within"),
+            "{how}: {said}"
+        );
+        let o = remap("map", &dir, how, &["--json"]);
+        assert!(o.status.success(), "{how}: {}", text(&o));
+        let r = json(&o);
+        let g = &r["gnss"];
+        assert_eq!(g["strips_by_gnss"], 0, "{how}: {g}");
+        assert!(
+            g["sigma_m"].is_null(),
+            "{how}: gnss.sigma_m {}",
+            g["sigma_m"]
+        );
+        assert_eq!(g["positions_limit"], false, "{how}: {g}");
+        let rms = g["pace_fit_rms_m"].as_f64().expect("a pace fit");
+        for s in g["per_strip"].as_array().unwrap() {
+            assert_eq!(s["by"], "pace", "{how}: {s}");
+            assert_eq!(s["sigma_m"].as_f64(), Some(rms), "{how}: {s}");
+        }
+    }
+}
