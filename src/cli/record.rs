@@ -108,6 +108,11 @@ fn prepare_new(args: &Args, data: &DataDir) -> anyhow::Result<Prepared> {
         .as_deref()
         .context("--source is required (or --resume DIR)")?;
     let spec = SourceSpec::parse(source)?;
+    super::record_gnss::refuse_speed_up_beside_a_real_source(
+        args.speed_up.unwrap_or(1.0),
+        source,
+        args.gnss.gnss.as_deref(),
+    )?;
     let sensor = args
         .sensor
         .as_deref()
@@ -195,6 +200,16 @@ fn prepare_resume(args: &Args, data: &DataDir, dir: &std::path::Path) -> anyhow:
         .with_context(|| format!("the sensor of session {}", dir.display()))?;
     let source = args.source.clone().unwrap_or(meta.source.clone());
     let spec = SourceSpec::parse(&source)?;
+    let gnss = args
+        .gnss
+        .gnss
+        .clone()
+        .or_else(|| meta.gnss.as_ref().map(|g| g.source.clone()));
+    super::record_gnss::refuse_speed_up_beside_a_real_source(
+        args.speed_up.unwrap_or(1.0),
+        &source,
+        gnss.as_deref(),
+    )?;
     refuse_replaying_into_itself(&spec, dir)?;
     let mut session = Session::resume(dir)?;
     let meta = session.meta().clone();

@@ -78,6 +78,36 @@ impl RecordGnssArgs {
     }
 }
 
+/// `--speed-up` runs the simulator's clock `speed_up` times the wall's: only when every source
+/// is simulated. A real receiver stamps its fixes as they arrive, on the wall's time, so beside
+/// a simulator sped up they land on another clock than the samples (the map placed by them is
+/// wrong without a word); a real sensor's clock cannot be sped up at all. `sensor` is the
+/// sensor's spec, `gnss` the receiver's (none: no receiver).
+pub fn refuse_speed_up_beside_a_real_source(
+    speed_up: f64,
+    sensor: &str,
+    gnss: Option<&str>,
+) -> anyhow::Result<()> {
+    if speed_up == 1.0 {
+        return Ok(());
+    }
+    if sensor.trim() != "sim" {
+        bail!(
+            "--speed-up {speed_up}: only with every source simulated: the sensor {sensor} runs \
+             on its own clock, which cannot be sped up (--source sim, or no --speed-up)"
+        );
+    }
+    if let Some(g) = gnss.filter(|g| crate::io::gnss::source::sim_grade(g).is_none()) {
+        bail!(
+            "--speed-up {speed_up}: only with every source simulated: the receiver --gnss {g} \
+             stamps its fixes on the wall clock while the simulated samples run {speed_up}× \
+             faster, so the fixes would land on another clock than the samples (--gnss sim, \
+             or no --speed-up)"
+        );
+    }
+    Ok(())
+}
+
 /// A receiver's log replayed beside a live sensor must come at its own pace: read at once,
 /// every fix would be stamped at the same arrival (t ≈ 0) on the sensor's clock and the
 /// session's positions would be useless without a word.

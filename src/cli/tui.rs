@@ -301,6 +301,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !args.is_sim() {
         SourceSpec::parse(&args.source)?;
     }
+    super::record_gnss::refuse_speed_up_beside_a_real_source(
+        args.speed_up,
+        &args.source,
+        args.gnss.gnss.as_deref(),
+    )?;
     let profile = crate::io::profiles::resolve_sensor(&args.sensor)?;
     let data = crate::io::store::DataDir::resolve(args.data_dir.as_deref())?;
     let dir = data.root().to_path_buf();
@@ -312,6 +317,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let Some(resume) = choose_start(&mut args, &profile, &data, theme)? else {
         return Ok(());
     };
+    // A resumed session's receiver, when --gnss names none: the one it goes on with.
+    if args.gnss.gnss.is_none()
+        && let Some(g) = resume
+            .as_deref()
+            .and_then(|d| crate::io::session::SessionMeta::read(d).ok())
+            .and_then(|m| m.gnss)
+    {
+        super::record_gnss::refuse_speed_up_beside_a_real_source(
+            args.speed_up,
+            &args.source,
+            Some(&g.source),
+        )?;
+    }
     let calibration = args
         .calibration
         .as_deref()

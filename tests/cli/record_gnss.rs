@@ -288,6 +288,54 @@ fn a_log_without_realtime_is_refused_and_nothing_is_written() {
     assert!(!dir.exists(), "a refused run wrote {}", dir.display());
 }
 
+/// Seen: `--speed-up 10` beside a real receiver: the simulated samples ran ten times the wall
+/// clock, the receiver's fixes came on it, and the session's positions lay on another clock
+/// than its samples. Refused unless every source is simulated, naming the flag and why; with
+/// the simulated receiver (or at 1×) it runs.
+#[test]
+fn speed_up_beside_a_real_receiver_is_refused_naming_the_flag() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    for (sensor, gnss, why) in [
+        ("sim", Some("tcp:127.0.0.1:9"), "--gnss tcp:127.0.0.1:9"),
+        (
+            "serial:/dev/fluxmap-no-such-tty",
+            None,
+            "the sensor serial:",
+        ),
+    ] {
+        let dir = tmp.path().join("s");
+        let mut cmd = record(sensor, "generic", &dir, &data);
+        cmd.args(["--speed-up", "10", "--duration", "1", "--quiet"]);
+        if let Some(g) = gnss {
+            cmd.args(["--gnss", g]);
+        }
+        let o = cmd.output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{sensor} {gnss:?}: {err}");
+        assert!(
+            err.contains("--speed-up 10") && err.contains(why) && err.contains("clock"),
+            "{err}"
+        );
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(!dir.exists(), "a refused run wrote {}", dir.display());
+    }
+    let dir = tmp.path().join("ok");
+    let o = record("sim", "generic", &dir, &data)
+        .args([
+            "--gnss",
+            "sim",
+            "--speed-up",
+            "10",
+            "--duration",
+            "1",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 #[test]
 fn the_dashcam_log_replays_at_its_own_pace() {
     let tmp = tempfile::tempdir().unwrap();

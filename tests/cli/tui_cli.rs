@@ -39,6 +39,20 @@ fn bad_arguments_are_refused_with_the_reason() {
     );
     let (ok, err) = fluxmap(&argv!["--speed-up 0 --data-dir", d]);
     assert!(!ok && err.contains("--speed-up"), "{err}");
+    // Beside a real receiver the fixes would come on the wall clock, the samples sped up.
+    let fresh = tempfile::tempdir().unwrap();
+    let (ok, err) = fluxmap(&argv![
+        "tui --speed-up 10 --gnss tcp:127.0.0.1:9 --data-dir",
+        fresh.path()
+    ]);
+    assert!(
+        !ok && err.contains("--speed-up 10") && err.contains("--gnss tcp:127.0.0.1:9"),
+        "{err}"
+    );
+    assert!(
+        !fresh.path().join("sessions").exists(),
+        "a refused run made a session"
+    );
     let missing = dir.path().join("nope.toml");
     let (ok, err) = fluxmap(&argv!["tui --calibration", missing, "--data-dir", d]);
     assert!(!ok && err.contains("nope.toml"), "{err}");
