@@ -95,6 +95,12 @@ pub enum Activity {
     Spin,
     /// Walk this survey plan.
     Walk(Walker),
+    /// A walk by markers: stand ready at the start of strip `strip` (0-based) of the plan, in
+    /// scan orientation, until told to walk it (Space on the walk screen).
+    ReadyAt { walk: Walker, strip: usize },
+    /// A walk by markers: walk strip `strip` now at the plan's pace, then stand at its end
+    /// until told otherwise (Space again).
+    WalkStrip { walk: Walker, strip: usize },
 }
 
 /// What the simulated person is doing, for the screens to show (and to debug by).
@@ -125,6 +131,8 @@ pub struct LiveSim {
     walk_end_s: Option<f64>,
     walk_finished: bool,
     time_offset_s: f64,
+    /// On a walk by markers, standing ready at a strip's start: from when (None otherwise).
+    ready_from_s: Option<f64>,
 }
 
 impl LiveSim {
@@ -176,6 +184,7 @@ impl LiveSim {
             default_plan: config.plan,
             walk_end_s: None,
             walk_finished: false,
+            ready_from_s: None,
             time_offset_s: if config.time_offset_s.is_finite() {
                 config.time_offset_s
             } else {
@@ -204,6 +213,7 @@ impl LiveSim {
     /// default plan rather than leaving the operator idle.
     pub fn set_activity(&mut self, activity: Activity) {
         let now = self.sim.horizon_s();
+        self.ready_from_s = None;
         match &activity {
             Activity::Rest => self.sim.motion_mut().rest_from(now),
             Activity::Spin => {
@@ -220,11 +230,31 @@ impl LiveSim {
                 self.walk_end_s = Some(end);
                 self.walk_finished = false;
             }
+            Activity::ReadyAt { walk, strip } => {
+                let walk = self.valid_or_default(walk);
+                let k = (*strip).min(walk.plan.strips.saturating_sub(1));
+                let ready = self.sim.motion_mut().ready_at_strip_from(now, &walk, k);
+                self.ready_from_s = Some(ready);
+            }
+            Activity::WalkStrip { walk, strip } => {
+                let walk = self.valid_or_default(walk);
+                let k = (*strip).min(walk.plan.strips.saturating_sub(1));
+                self.sim.motion_mut().walk_strip_from(now, &walk, k);
+            }
         }
         if !matches!(activity, Activity::Walk(_)) {
             self.walk_end_s = None;
         }
         self.activity = activity;
+    }
+
+    /// `walk` when it passes its checks, else the default plan (as [`LiveSim::set_activity`]).
+    fn valid_or_default(&self, walk: &Walker) -> Walker {
+        if walk.validate().is_ok() {
+            walk.clone()
+        } else {
+            self.default_plan.clone()
+        }
     }
 
     /// Appends every sample with a time up to `t_s`. A time that is not finite is ignored
@@ -247,6 +277,12 @@ impl LiveSim {
             self.walk_finished = true;
             self.activity = Activity::Rest;
         }
+    }
+
+    /// On a walk by markers, told to stand ready at a strip's start: whether the operator
+    /// stands there now, in scan orientation (false: still getting there). None otherwise.
+    pub fn ready_at_start(&self) -> Option<bool> {
+        self.ready_from_s.map(|t| self.sim.horizon_s() >= t)
     }
 
     /// What the operator is doing now.

@@ -9,8 +9,10 @@
 
 use super::grid::{Grid, GridError, GridOptions, grid_points};
 use super::pipeline::{
-    MapOptions, ProcessedStrip, SurveyPoint, level_and_despike, points_of, process_strip,
+    MapOptions, ProcessedStrip, StripSamples, SurveyPoint, level_and_despike, points_of,
+    process_strip_still,
 };
+use super::position::StillSpan;
 use super::segment::{
     HighRule, MarkerKind, ScanSign, StripSpan, high_runs_are_longer_in, marker_kind,
     strips_from_runs, trim_turns,
@@ -18,39 +20,9 @@ use super::segment::{
 use crate::calib::Correction;
 use crate::sample::{Marker, Sample, norm3};
 
-/// The sensor's heading against the scan reference (see [`StripTracker::heading_offset_deg`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HeadingOffset {
-    /// Turn this far left (negative: right) about the sensor's z axis to be back on heading.
-    pub turn_left_deg: f64,
-    /// The whole angle between the field now and the reference, degrees.
-    pub total_deg: f64,
-}
-
-/// The offset of field vector `now` from `reference` (both corrected, sensor frame). Turning
-/// the sensor left by θ about z turns the field it reads right by θ: the turn back is the
-/// angle from the reference to now, measured counter-clockwise in the sensor's x–y plane.
-pub fn heading_offset(reference: [f64; 3], now: [f64; 3]) -> HeadingOffset {
-    let cross_z = reference[0] * now[1] - reference[1] * now[0];
-    let dot_xy = reference[0] * now[0] + reference[1] * now[1];
-    let turn_left_deg = cross_z.atan2(dot_xy).to_degrees();
-    let dot: f64 = (0..3).map(|i| reference[i] * now[i]).sum();
-    let cos = (dot / (norm3(reference) * norm3(now)).max(1e-12)).clamp(-1.0, 1.0);
-    HeadingOffset {
-        turn_left_deg,
-        total_deg: cos.acos().to_degrees(),
-    }
-}
-
-/// Per-axis median of some vectors (one glitch cannot move it).
-fn median_vector(vs: &[[f64; 3]]) -> [f64; 3] {
-    let mut out = [0.0; 3];
-    for (axis, o) in out.iter_mut().enumerate() {
-        let mut a: Vec<f64> = vs.iter().map(|v| v[axis]).collect();
-        *o = super::process::median_in_place(&mut a);
-    }
-    out
-}
+mod heading;
+use heading::median_vector;
+pub use heading::{HeadingOffset, heading_offset};
 
 /// Something the walk screen may want to announce.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -160,6 +132,16 @@ pub struct StripTracker {
     /// reference) is no strip. A strip starts at a turn into scan.
     lead_end: usize,
     dt: f64,
+    /// Spans the operator held still (the source lost), from the buffer's start on.
+    still: Vec<StillSpan>,
+    /// Seconds held still within finished strips: (tracker index, seconds), those with any.
+    still_s: Vec<(usize, f64)>,
+    /// A strip's scan is over and the heading rule has yet to confirm it (a second): it is the
+    /// last strip walked, the one an undo now means.
+    ending: bool,
+    /// An undo came while a strip was [`ending`](Self::strip_ending): that strip leaves the map
+    /// as it is confirmed (or, should its scan go on, is dropped as a strip under way).
+    undo_ending: bool,
 }
 
 impl StripTracker {
@@ -200,7 +182,45 @@ impl StripTracker {
             announced: 0,
             scan_reference: None,
             lead_end: 0,
+            still: Vec::new(),
+            still_s: Vec::new(),
+            ending: false,
+            undo_ending: false,
         }
+    }
+
+    /// The operator held still from `from_t` to `to_t` (sensor time: the last sample before the
+    /// source was lost, the first after it came back; the walk screen said "keep still"): that
+    /// span does not advance the position along the strip it falls in. False when it is too
+    /// short to be an outage (see `survey::position::MIN_STILL_S`).
+    pub fn hold_still(&mut self, from_t: f64, to_t: f64) -> bool {
+        match StillSpan::between(from_t, to_t) {
+            Some(span) => {
+                self.still.push(span);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Seconds held still within finished strip `m` (tracker index): not counted as walked.
+    pub fn still_s(&self, m: usize) -> f64 {
+        self.still_s
+            .iter()
+            .find(|(k, _)| *k == m)
+            .map_or(0.0, |(_, s)| *s)
+    }
+
+    /// Seconds held still since sensor time `t` (a strip under way's start): the pace along it
+    /// leaves them out.
+    pub fn still_since_s(&self, t: f64) -> f64 {
+        self.still.iter().map(|s| s.within(t, f64::INFINITY)).sum()
+    }
+
+    /// A strip's scan is over and it is not yet confirmed (the heading rule waits a second past
+    /// its end to time the turn): it is the last strip walked, the one an undo now takes.
+    pub fn strip_ending(&self) -> bool {
+        self.ending && !self.undo_ending
     }
 
     /// Tells the tracker which orientation is scan from one raw reading taken while the operator
@@ -273,7 +293,15 @@ impl StripTracker {
     /// since the last one) is dropped with it: it lies on the next strip's line, and taken
     /// for the strip walked again it was mapped on the undone one's line and its end logged
     /// under the undone strip's number. The operator walks the undone strip from its start.
+    ///
+    /// While a strip is [ending](Self::strip_ending) the strip just walked is the last: it is
+    /// undone as it is confirmed, not the one before it (which the strip just walked would then
+    /// have replaced on the map, the strip before walked again replacing it in turn).
     pub fn undo_last_strip(&mut self) -> bool {
+        if self.strip_ending() {
+            self.undo_ending = true;
+            return true;
+        }
         let last_kept = (0..self.strips.len())
             .rev()
             .find(|m| !self.undone.contains(m));
@@ -586,7 +614,16 @@ impl StripTracker {
         }
         let last_end = done.last().map(|(run, _)| run.end);
         for (_, s) in done {
-            ev.extend(self.finish_strip(s));
+            let finished = self.finish_strip(s);
+            ev.extend(self.undone_if_asked(finished));
+        }
+        // A strip's scan over, not yet confirmed: the last strip walked (for an undo).
+        self.ending = !walking_now && candidates.runs.iter().any(|run| run.end + settle > n);
+        if walking_now && self.undo_ending {
+            // The scan went on after all: the strip the undo named is under way; dropped.
+            self.undo_ending = false;
+            self.drop_strip_under_way();
+            return ev;
         }
         if let Some(e) = last_end {
             self.drop_before(e);
@@ -601,6 +638,24 @@ impl StripTracker {
         ev
     }
 
+    /// A strip just confirmed (`finished`: its events) that an undo named while it was ending is
+    /// undone now: it leaves the map, and its end is no strip's end.
+    fn undone_if_asked(&mut self, finished: Vec<StripEvent>) -> Vec<StripEvent> {
+        if !self.undo_ending {
+            return finished;
+        }
+        let Some(&StripEvent::Finished { index, .. }) = finished.last() else {
+            return finished;
+        };
+        self.undo_ending = false;
+        self.ending = false;
+        self.undone.push(index);
+        finished
+            .into_iter()
+            .filter(|e| !matches!(e, StripEvent::Finished { .. }))
+            .collect()
+    }
+
     /// Processes buffer span `s` as the next strip and drops the buffer before its end.
     fn finish_strip(&mut self, s: StripSpan) -> Vec<StripEvent> {
         let (a, b) = (s.start.min(self.t.len()), s.end.min(self.t.len()));
@@ -613,17 +668,33 @@ impl StripTracker {
             start: a + self.offset,
             end: b + self.offset,
         };
-        let mut p = process_strip(
+        // The spans held still within it (the source lost mid-strip): not walked.
+        let (t_a, t_b) = (self.t[a], self.t[b - 1]);
+        let still: Vec<StillSpan> = self
+            .still
+            .iter()
+            .copied()
+            .filter(|s| s.within(t_a, t_b) > 0.0)
+            .collect();
+        let held_s: f64 = still.iter().map(|s| s.within(t_a, t_b)).sum();
+        let samples = StripSamples {
+            times: &self.t[a..b],
+            totals_nt: &self.total[a..b],
+        };
+        let mut p = process_strip_still(
             &self.options.plan,
             index,
             global,
-            &self.t[a..b],
-            &self.total[a..b],
+            samples,
             self.options.position,
             prev,
             self.options.smooth_s,
             self.options.bin(),
+            &still,
         );
+        if held_s > 0.0 {
+            self.still_s.push((index, held_s));
+        }
         level_and_despike(&mut p, None, self.options.despike, self.options.absolute);
         let t_end = p.report.t_end;
         let t_start = p.report.t_start;
@@ -653,6 +724,9 @@ impl StripTracker {
         self.offset += k;
         // Classified again from the new start, as the whole buffer would be.
         self.high = None;
+        if let Some(&t0) = self.t.first() {
+            self.still.retain(|s| s.to_t >= t0);
+        }
     }
 }
 

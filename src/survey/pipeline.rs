@@ -5,7 +5,7 @@
 use super::grid::{Grid, GridError, GridOptions, grid_points};
 pub use super::map_warnings::{MapWarnings, WarningKind, outside_hull_warning};
 use super::plan::{Plan, PlanError};
-use super::position::{PositionMode, StripGeometry, strip_geometry};
+use super::position::{PositionMode, StillSpan, StripGeometry, strip_geometry, walked_clock};
 use super::process::{
     BaseStation, Bin, Despike, Profile, bin_along_track, corrected_vectors, estimate_stagger,
     hampel, median, moving_average_centered, totals_nt,
@@ -166,15 +166,46 @@ pub fn process_strip(
     smooth_s: f64,
     bin_m: f64,
 ) -> ProcessedStrip {
+    let s = StripSamples { times, totals_nt };
+    process_strip_still(plan, index, span, s, mode, prev_end_y, smooth_s, bin_m, &[])
+}
+
+/// A strip's samples: their times and |B|, side by side.
+#[derive(Clone, Copy, Debug)]
+pub struct StripSamples<'a> {
+    pub times: &'a [f64],
+    pub totals_nt: &'a [f64],
+}
+
+/// [`process_strip`] with the spans the operator held still (`still`: the source lost, the walk
+/// screen saying "keep still"): they advance neither the pace nor the stretch along the strip,
+/// so the samples after an outage lie where they were taken, not as far on as it lasted (and
+/// no hole is made up there to send the operator back over covered ground). The bins keep
+/// their own times (the GNSS placement reads them).
+#[allow(clippy::too_many_arguments)]
+pub fn process_strip_still(
+    plan: &Plan,
+    index: usize,
+    span: StripSpan,
+    samples: StripSamples<'_>,
+    mode: PositionMode,
+    prev_end_y: Option<f64>,
+    smooth_s: f64,
+    bin_m: f64,
+    still: &[StillSpan],
+) -> ProcessedStrip {
+    let StripSamples { times, totals_nt } = samples;
     let n = times.len().min(totals_nt.len());
     let (t0, t1) = match (times.first(), times.get(n.saturating_sub(1))) {
         (Some(a), Some(b)) => (*a, *b),
         _ => (0.0, 0.0),
     };
-    let geometry = strip_geometry(plan, index, t0, t1, mode, prev_end_y);
+    let walked = |t: f64| walked_clock(t, still);
+    let (w0, w1) = (walked(t0), walked(t1));
+    let geometry = strip_geometry(plan, index, w0, w1, mode, prev_end_y);
     let smoothed;
     let values = if smooth_s > 0.0 && n > 2 {
-        let dt = (t1 - t0) / (n - 1) as f64;
+        let dt = (w1 - w0) / (n - 1) as f64;
         let len = if dt > 0.0 {
             (smooth_s / dt).round() as usize | 1
         } else {
@@ -188,11 +219,11 @@ pub fn process_strip(
     // Bin along the walking direction so bins follow the walk order.
     let along: Vec<f64> = times[..n]
         .iter()
-        .map(|&t| (t - t0) * plan.speed_m_s)
+        .map(|&t| (walked(t) - w0) * plan.speed_m_s)
         .collect();
     let mut bins = bin_along_track(&along, &times[..n], values, bin_m);
     for b in &mut bins {
-        b.y_m = geometry.y_at(b.t, t0, t1);
+        b.y_m = geometry.y_at(walked(b.t), w0, w1);
     }
     ProcessedStrip {
         report: StripReport {
@@ -200,7 +231,7 @@ pub fn process_strip(
             t_start: t0,
             t_end: t1,
             geometry,
-            walked_m: (t1 - t0) * plan.speed_m_s,
+            walked_m: (w1 - w0) * plan.speed_m_s,
             level_nt: 0.0,
             spikes: 0,
             bins: bins.len(),

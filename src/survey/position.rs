@@ -52,6 +52,48 @@ impl StripGeometry {
     }
 }
 
+/// A source lost for less than this, s, is no span held still (a batch late, a sample or two
+/// dropped): only an outage the walk screen could say "keep still" for counts.
+pub const MIN_STILL_S: f64 = 0.5;
+
+/// A span of sensor time the operator held still: the source was lost and the walk screen
+/// said "keep still" until it was back. It is not walked, so it does not advance the position
+/// along a strip (by pace or stretched between the ends).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StillSpan {
+    pub from_t: f64,
+    pub to_t: f64,
+}
+
+impl StillSpan {
+    /// The span from the last sample before an outage to the first after it, when it is one
+    /// ([`MIN_STILL_S`] or longer, finite, forwards).
+    pub fn between(from_t: f64, to_t: f64) -> Option<StillSpan> {
+        (from_t.is_finite() && to_t.is_finite() && to_t - from_t >= MIN_STILL_S)
+            .then_some(StillSpan { from_t, to_t })
+    }
+
+    /// Seconds of it before `t`.
+    fn before(&self, t: f64) -> f64 {
+        (t.min(self.to_t) - self.from_t).max(0.0)
+    }
+
+    /// Seconds of it between `t0` and `t1`.
+    pub fn within(&self, t0: f64, t1: f64) -> f64 {
+        (self.before(t1) - self.before(t0)).max(0.0)
+    }
+}
+
+/// The walking clock at `t`: `t` less the time held still before it (inside a span, its start).
+/// Without spans it is `t` itself, to the bit.
+#[inline]
+pub fn walked_clock(t: f64, still: &[StillSpan]) -> f64 {
+    if still.is_empty() {
+        return t;
+    }
+    t - still.iter().map(|s| s.before(t)).sum::<f64>()
+}
+
 /// Lays out strip `index` that runs from `t0` to `t1`. `prev_end_y` is the y where the previous
 /// strip ended (the study's rule for a down strip of unknown length starts it there).
 pub fn strip_geometry(
@@ -133,5 +175,20 @@ mod tests {
         assert_eq!((short.y_start_m, short.y_end_m), (0.0, 8.0));
         let pace = strip_geometry(&p, 1, 0.0, 18.0, PositionMode::Pace, None);
         assert_eq!((pace.y_start_m, pace.y_end_m), (20.0, 2.0));
+    }
+
+    #[test]
+    fn time_held_still_is_not_walked() {
+        let still = [StillSpan::between(10.0, 16.0).unwrap()];
+        assert_eq!(walked_clock(5.0, &still), 5.0);
+        assert_eq!(walked_clock(12.0, &still), 10.0);
+        assert_eq!(walked_clock(20.0, &still), 14.0);
+        assert_eq!(still[0].within(0.0, 30.0), 6.0);
+        assert_eq!(still[0].within(12.0, 30.0), 4.0);
+        assert_eq!(walked_clock(7.25, &[]), 7.25);
+        assert!(
+            StillSpan::between(1.0, 1.2).is_none(),
+            "a late batch is no outage"
+        );
     }
 }

@@ -63,6 +63,7 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             {
                 app.link.back_pending = false;
                 app.log_event_at(t, EventKind::SourceBack, "");
+                held_still(app, t);
             }
             on_samples(app, &batch);
             None
@@ -148,6 +149,30 @@ fn on_event(app: &mut App, event: Event, now: f64) -> Option<Msg> {
             super::gnss_view::receiver_lost(app, why, now);
             None
         }
+        Event::OperatorReady(ready) => {
+            app.walk.operator_ready = Some(ready);
+            None
+        }
+    }
+}
+
+/// The source is back, its first sample at `back_t`: the operator kept still since the last
+/// sample before (the screen said so), and the walk's pace does not count that span.
+fn held_still(app: &mut App, back_t: f64) {
+    let (Some(from_t), Step::Walk) = (app.last_t, app.step) else {
+        return;
+    };
+    let under_way = app.walk.progress.strip_started_t.is_some();
+    let Some(survey) = app.walk.survey.as_mut() else {
+        return;
+    };
+    if survey.hold_still(from_t, back_t) && under_way {
+        app.walk.progress = survey.progress();
+        app.notice = Some(format!(
+            "Source back: its {:.1} s away are not counted as walked along strip {}",
+            back_t - from_t,
+            app.walk.progress.strips_done + 1
+        ));
     }
 }
 
@@ -217,7 +242,14 @@ pub(super) fn log_strip_changes(app: &mut App, changes: &[StripChange]) {
                 t_s,
                 start_t_s,
                 cut_short,
+                still_s,
             } => {
+                if still_s > 0.0 {
+                    app.notice = Some(format!(
+                        "Strip {strip}: the {still_s:.1} s the source was lost are not counted \
+                         as walked"
+                    ));
+                }
                 if let Some(c) = cut_short {
                     // Fits 80 columns: the map's list says the rest.
                     app.notice = Some(format!(
@@ -604,17 +636,23 @@ fn walk_action(app: &mut App, action: Action, now: f64) {
         Action::Mark => {
             let t = app.event_t();
             app.walk.marks += 1;
+            // A simulated operator walks off (or on to the next start): ready again when it says.
+            if app.walk.operator_ready.is_some() {
+                app.walk.operator_ready = Some(false);
+            }
+            let n = app.walk.marks.to_string();
+            // Said first: what the strip it ends has to say (cut short, held still) goes over it.
+            app.notice = Some(format!("Mark {n} at t = {t:.1} s"));
             if let Some(s) = app.walk.survey.as_mut() {
                 let changes = s.mark(t);
                 app.walk.progress = s.progress();
                 log_strip_changes(app, &changes);
             }
-            let n = app.walk.marks.to_string();
             app.log_event(EventKind::Marker, &n);
-            app.notice = Some(format!("Mark {n} at t = {t:.1} s"));
         }
         Action::UndoStrip => {
-            let done = app.walk.progress.strips_done;
+            // The strip just walked counts though the tracker is still confirming it.
+            let done = app.walk.progress.last_strip();
             if app.walk.survey.is_some() && done > 0 {
                 app.dialog = Some(Dialog::UndoStrip);
             } else {

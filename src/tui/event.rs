@@ -72,6 +72,9 @@ pub enum Event {
     GnssFix(crate::survey::gnss_track::Fix),
     /// The GNSS receiver went quiet or disconnected; the reason.
     GnssLost(String),
+    /// On a walk by markers, the simulated operator stands ready at the strip's start (true)
+    /// or is still getting there (false).
+    OperatorReady(bool),
 }
 
 /// Work too long for the loop (a whole spin's final fit, the map's last build, an export): the

@@ -101,6 +101,22 @@ impl Simulator for SimOperator {
                 first_strip: *first_strip,
                 ..self.walker(plan)
             }),
+            OperatorTask::WalkMarked {
+                plan,
+                strip,
+                walking: false,
+            } => Activity::ReadyAt {
+                walk: self.walker(plan),
+                strip: *strip,
+            },
+            OperatorTask::WalkMarked {
+                plan,
+                strip,
+                walking: true,
+            } => Activity::WalkStrip {
+                walk: self.walker(plan),
+                strip: *strip,
+            },
         };
         self.sim.set_activity(activity);
     }
@@ -109,6 +125,9 @@ impl Simulator for SimOperator {
     }
     fn rate_hz(&self) -> f64 {
         self.sim.rate_hz()
+    }
+    fn ready_at_start(&self) -> Option<bool> {
+        self.sim.ready_at_start()
     }
     fn truth(&self) -> Option<(f64, f64, f64)> {
         let op = self.sim.operator();

@@ -111,6 +111,7 @@ impl LiveSurvey {
                         t_s: t_end,
                         start_t_s,
                         cut_short: report.and_then(|r| self.cut_short(r)),
+                        still_s: self.tracker.still_s(index),
                     }
                 }
             })
@@ -168,6 +169,13 @@ impl LiveSurvey {
             .strips()
             .get(m)
             .and_then(|p| self.cut_short(&p.report));
+        let still_s = self.tracker.still_s(m);
+        if still_s > 0.0 && !points.is_empty() {
+            said.push(format!(
+                "strip {strip}: the {still_s:.1} s the source was lost are not counted as \
+                 walked (the screen said keep still); if you walked on, u undoes the last strip"
+            ));
+        }
         if let (Some(short), false) = (short, points.is_empty()) {
             said.push(format!(
                 "strip {strip} is cut short ({:.1} m walked of {:.1} m planned): positioned by \
@@ -291,6 +299,10 @@ impl SurveyLive for LiveSurvey {
         self.changes(events)
     }
 
+    fn hold_still(&mut self, from_t: f64, to_t: f64) -> bool {
+        self.tracker.hold_still(from_t, to_t)
+    }
+
     fn undo_last_strip(&mut self) -> bool {
         let undone = self.tracker.undo_last_strip();
         if undone {
@@ -315,6 +327,12 @@ impl SurveyLive for LiveSurvey {
             strip_started_t: self.tracker.walking().and(self.strip_started_t),
             scan_reference: self.tracker.has_scan_reference(),
             turn_left_deg: self.tracker.heading_offset_deg().map(|h| h.turn_left_deg),
+            strip_ending: self.tracker.strip_ending(),
+            still_s: self
+                .tracker
+                .walking()
+                .and(self.strip_started_t)
+                .map_or(0.0, |t| self.tracker.still_since_s(t)),
         }
     }
 

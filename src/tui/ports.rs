@@ -59,6 +59,14 @@ pub enum OperatorTask {
         plan: Plan,
         first_strip: usize,
     },
+    /// A walk by markers, as the Space key says: stand ready at the start of strip `strip`
+    /// (0-based) until Space starts it (`walking` false), then walk it at the plan's pace and
+    /// stand at its end until Space ends it (`walking` true).
+    WalkMarked {
+        plan: Plan,
+        strip: usize,
+        walking: bool,
+    },
 }
 
 /// Where a session stands, for `session.toml` (what a resume needs besides the plan and the
@@ -81,7 +89,8 @@ pub struct RecordedWalk {
     pub form: PlanForm,
     /// Its samples from the walk's start on, read afresh on each pass of the replay.
     pub samples: ReplaySamples,
-    /// `strip-undone` and `marker` events at their sensor times, in order.
+    /// `strip-undone`, `marker`, `source-lost` and `source-back` events at their sensor times,
+    /// in order.
     pub acts: Vec<(f64, EventKind)>,
     /// Where the replay stops: before the turn into a strip that was begun and not finished
     /// (None: the whole walk is replayed).
@@ -175,6 +184,12 @@ pub trait Simulator {
     /// Where the sensor truly is now: (t on the samples' clock, x, y of the plan), for the
     /// simulated GNSS receiver (None: the simulator does not say).
     fn truth(&self) -> Option<(f64, f64, f64)> {
+        None
+    }
+    /// On a walk by markers: whether the simulated operator stands ready at the strip's start
+    /// (true) or is still getting there, so the screen asks for Space only then (None: not
+    /// waiting for it).
+    fn ready_at_start(&self) -> Option<bool> {
         None
     }
 }
@@ -285,6 +300,19 @@ pub struct Progress {
     pub scan_reference: bool,
     /// How far to turn the sensor left (negative: right) to be back on the scan heading, °.
     pub turn_left_deg: Option<f64>,
+    /// A strip's scan is over and the tracker has yet to confirm it: the strip just walked is
+    /// the last one (the one an undo now takes), though not yet in `strips_done`.
+    pub strip_ending: bool,
+    /// Seconds of the strip under way held still (the source lost, the screen saying keep
+    /// still): the pace along it leaves them out.
+    pub still_s: f64,
+}
+
+impl Progress {
+    /// The last strip walked (1-based; 0 before any): the one an undo takes.
+    pub fn last_strip(&self) -> usize {
+        self.strips_done + usize::from(self.strip_ending)
+    }
 }
 
 /// A target as the target list shows it.
@@ -318,6 +346,8 @@ pub enum StripChange {
         /// The strip is far shorter than planned (mapped from its start by pace): kept, and
         /// said on the walk screen (u undoes it), never taken silently for a whole strip.
         cut_short: Option<CutShort>,
+        /// Seconds of it held still (the source lost): not counted as walked.
+        still_s: f64,
     },
 }
 
@@ -378,6 +408,13 @@ pub trait SurveyLive: Send {
     }
     /// Drops the last strip; false when there is none.
     fn undo_last_strip(&mut self) -> bool;
+    /// The operator held still from sensor time `from_t` to `to_t` (the source was lost and the
+    /// screen said keep still): the span does not advance the position along a strip. False
+    /// when it is too short to count.
+    fn hold_still(&mut self, from_t: f64, to_t: f64) -> bool {
+        let _ = (from_t, to_t);
+        false
+    }
     fn progress(&self) -> Progress;
     /// Re-grids what has been walked (called about once a second and at the end, never per frame).
     fn refresh_map(&mut self);

@@ -267,6 +267,8 @@ fn replayed(
     let mut samples = walk.samples.read().map_err(SurveyStartError::Replay)?;
     let mut acts = walk.acts.iter().filter(|(t, _)| *t < stop_t).peekable();
     let mut batch = Vec::with_capacity(REPLAY_BATCH);
+    // When the source was lost, until it is back: the span is held still, as it was live.
+    let mut lost_t = None;
     let push = |survey: &mut dyn SurveyLive, batch: &mut Vec<Sample>| {
         survey.push(batch);
         fed.fetch_add(batch.len(), Ordering::Relaxed);
@@ -280,7 +282,7 @@ fn replayed(
         }
         while let Some((t, kind)) = acts.next_if(|(t, _)| *t < s.t) {
             push(survey.as_mut(), &mut batch);
-            replay_act(survey.as_mut(), *t, *kind);
+            replay_act(survey.as_mut(), *t, *kind, &mut lost_t);
         }
         batch.push(s);
         if batch.len() >= REPLAY_BATCH {
@@ -289,15 +291,27 @@ fn replayed(
     }
     push(survey.as_mut(), &mut batch);
     for (t, kind) in acts {
-        replay_act(survey.as_mut(), *t, *kind);
+        replay_act(survey.as_mut(), *t, *kind, &mut lost_t);
     }
     survey.refresh_map();
     Ok(survey)
 }
 
-/// One recorded act, repeated on the rebuilt survey.
-fn replay_act(survey: &mut dyn super::ports::SurveyLive, t: f64, kind: EventKind) {
+/// One recorded act, repeated on the rebuilt survey (`lost_t`: when the source was lost, until
+/// its return says how long the operator held still).
+fn replay_act(
+    survey: &mut dyn super::ports::SurveyLive,
+    t: f64,
+    kind: EventKind,
+    lost_t: &mut Option<f64>,
+) {
     match kind {
+        EventKind::SourceLost => *lost_t = Some(t),
+        EventKind::SourceBack => {
+            if let Some(from_t) = lost_t.take() {
+                survey.hold_still(from_t, t);
+            }
+        }
         EventKind::StripUndone => {
             survey.undo_last_strip();
         }

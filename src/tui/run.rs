@@ -218,6 +218,11 @@ async fn event_loop(
                     if !batch.is_empty() {
                         apply(&mut app, Event::Samples(std::mem::take(&mut batch)).into(), now);
                     }
+                    if let Some(ready) = s.ready_at_start()
+                        && app.walk.operator_ready != Some(ready)
+                    {
+                        apply(&mut app, Event::OperatorReady(ready).into(), now);
+                    }
                 }
                 if let Some(g) = gnss.as_mut() {
                     let truth = sim.as_ref().and_then(|(s, _)| s.truth());

@@ -4,7 +4,7 @@
 use super::event::SourceStatus;
 use super::ports::{
     Adapters, EventKind, ExportError, OperatorTask, Orientation, PlanForm, Progress, RecordError,
-    Recorder, Resume, SaveError, Stage, StripChange, SurveyLive, SurveyStartError,
+    Recorder, Resume, SaveError, SegmentMethod, Stage, StripChange, SurveyLive, SurveyStartError,
 };
 use super::stats::{RateMeter, Trace};
 use super::step::Step;
@@ -196,6 +196,9 @@ pub struct WalkState {
     /// the corner, or closed before a resume is not "behind plan" (a resumed walk's earlier
     /// lead or delay is not carried over; its clock starts again with its next strip).
     pub plan_clock: Option<(f64, usize)>,
+    /// On a walk by markers on the simulator: whether its operator stands ready at the strip's
+    /// start (None: no simulator says, a person walks).
+    pub operator_ready: Option<bool>,
 }
 
 impl WalkState {
@@ -213,12 +216,15 @@ impl WalkState {
                 strip_started_t: None,
                 scan_reference: false,
                 turn_left_deg: None,
+                strip_ending: false,
+                still_s: 0.0,
             },
             walk_from: 0,
             form: None,
             resuming: None,
             frame: Default::default(),
             plan_clock: None,
+            operator_ready: None,
         }
     }
 }
@@ -370,9 +376,21 @@ impl App {
         match self.step {
             Step::Spin => OperatorTask::Spin,
             Step::Walk if self.walk.survey.is_some() && !self.walk_complete() => {
-                OperatorTask::Walk {
-                    plan: self.walk.form.as_ref().unwrap_or(&self.setup).plan.clone(),
-                    first_strip: self.walk.walk_from,
+                let form = self.walk.form.as_ref().unwrap_or(&self.setup);
+                let plan = form.plan.clone();
+                if form.segmentation == SegmentMethod::Markers {
+                    // Strips start and end where Space says: the operator waits for it.
+                    let p = &self.walk.progress;
+                    OperatorTask::WalkMarked {
+                        plan,
+                        strip: self.walk.walk_from.max(p.strips_done),
+                        walking: p.strip_started_t.is_some(),
+                    }
+                } else {
+                    OperatorTask::Walk {
+                        plan,
+                        first_strip: self.walk.walk_from,
+                    }
                 }
             }
             _ => OperatorTask::Rest,

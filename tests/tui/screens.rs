@@ -295,6 +295,9 @@ mod honest_screens;
 // ---------------------------------------------------------------------------------------------
 mod gnss_walk;
 
+// The source lost mid-strip by markers, the operator keeping still: the pace leaves it out.
+mod outage;
+
 // The validation spin at 80×24 (a new user's field day): aligned, its result judged.
 mod validation_spin;
 

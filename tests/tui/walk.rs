@@ -122,6 +122,10 @@ impl Day {
         } else {
             send(&mut self.app, Event::Samples(batch).into(), self.now);
         }
+        // As the run loop does: on a walk by markers, whether the operator stands ready.
+        if let Some(ready) = self.sim.ready_at_start() {
+            send(&mut self.app, Event::OperatorReady(ready).into(), self.now);
+        }
         if let (Some(g), Some((t, x, y))) = (self.gnss.as_mut(), self.sim.truth()) {
             let (sin, cos) = self.ground_azimuth_deg.to_radians().sin_cos();
             let (east, north) = (x * cos + y * sin, y * cos - x * sin);
@@ -503,7 +507,9 @@ mod gnss_map;
 mod holes;
 mod jobs;
 mod map_room;
+mod markers_sim;
 mod resume;
+mod undo_window;
 
 /// How many distinct columns of colours the colour map's half blocks show at `w`×`h` (a map
 /// drawn from one column repeated would give 1).

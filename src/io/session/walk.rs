@@ -103,7 +103,7 @@ pub struct SessionWalk {
     /// The samples over the middle half of the first kept strip (what the sensor read in the
     /// scan orientation), in order.
     pub first_strip: Vec<Sample>,
-    /// Undone strips and markers, at their times, in order.
+    /// Undone strips, markers and the source's losses and returns, at their times, in order.
     pub acts: Vec<(f64, EventKind)>,
     /// The kept strips (finished, not undone), in walk order: start and end, s.
     pub strips: Vec<(f64, f64)>,
@@ -207,7 +207,13 @@ pub fn read_walk_events(dir: &Path) -> Result<WalkEvents, SessionError> {
     let acts = walk_events
         .iter()
         .filter_map(|e| match e.kind {
-            Some(k @ (EventKind::StripUndone | EventKind::Marker)) => Some((e.t, k)),
+            // The source lost and back: the span between was held still (not walked).
+            Some(
+                k @ (EventKind::StripUndone
+                | EventKind::Marker
+                | EventKind::SourceLost
+                | EventKind::SourceBack),
+            ) => Some((e.t, k)),
             _ => None,
         })
         .collect();

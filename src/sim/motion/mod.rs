@@ -30,6 +30,8 @@ const LEAD_IN_S: f64 = 3.0;
 const IDLE_PAUSE_S: f64 = 0.5;
 /// A hand turns the sensor at most this fast when getting ready, rad/s.
 const READY_TURN_RATE_RAD_S: f64 = PI / 2.0;
+/// An orientation this close to another is taken for it (a hand's wobble is smaller), rad.
+const NEAR_RAD: f64 = 0.2;
 
 /// Shortest spin segment, s (a hand does not flick the sensor).
 const MIN_SPIN_SEGMENT_S: f64 = 0.3;
@@ -445,6 +447,72 @@ impl Motion {
         let end = walk.strip_ends_m(strips.saturating_sub(1)).1;
         self.push_hold(&mut t, LEAD_IN_S, idle, end, OrientationState::Idle);
         t
+    }
+
+    /// A walk by markers (Space at each strip's start and end): from `t_s` on (after any turn in
+    /// progress), go to strip `k`'s start, turned to idle and stepping over from where the
+    /// sensor is (the end of the strip before), then turn to scan and stand there, ready, until
+    /// told to walk it ([`Motion::walk_strip_from`]). Returns when it stands there ready.
+    pub fn ready_at_strip_from(&mut self, t_s: f64, walk: &Walker, k: usize) -> f64 {
+        let (cut, q, p) = self.cut_point(t_s);
+        self.truncate_at(cut);
+        let (scan, idle) = (walk.scan_orientation(), walk.idle_orientation());
+        let start = walk.strip_ends_m(k).0;
+        let mut t = cut;
+        let distance = dist(p, start);
+        if distance > 1e-6 || q.angle_to(&scan) > NEAR_RAD {
+            let mut q = q;
+            if q.angle_to(&scan) <= NEAR_RAD {
+                // Off the end of the strip just walked: turned to idle where it ended.
+                self.push_turn(&mut t, walk, q, idle, p);
+                q = idle;
+            }
+            let d = (q.angle_to(&idle) / READY_TURN_RATE_RAD_S)
+                .max(distance / walk.plan.speed_m_s)
+                .max(1.0);
+            let mut s = Segment::turn(t, d, q, idle, p, OrientationState::Idle).handheld(true);
+            s.p1 = start;
+            self.queue.push_back(s);
+            t += d;
+            self.push_hold(&mut t, IDLE_PAUSE_S, idle, start, OrientationState::Idle);
+            self.push_turn(&mut t, walk, idle, scan, start);
+        }
+        self.tail = Tail::Hold(OrientationState::Scan);
+        self.queue
+            .push_back(Segment::hold(t, scan, start, OrientationState::Scan).handheld(true));
+        t
+    }
+
+    /// A walk by markers: Space started strip `k` at `t_s`, so walk it from where the sensor is
+    /// to its end at the plan's pace — the pace the walk screen counts from that Space, so the
+    /// sensor is at the end when the screen says so — and stand there, in scan, until Space
+    /// ends it. A turn still in progress (Space pressed early) is finished first and the walk
+    /// hurries to be at the end on time all the same.
+    pub fn walk_strip_from(&mut self, t_s: f64, walk: &Walker, k: usize) {
+        let (cut, q, p) = self.cut_point(t_s);
+        self.truncate_at(cut);
+        let scan = walk.scan_orientation();
+        let end = walk.strip_ends_m(k).1;
+        let mut t = cut;
+        if q.angle_to(&scan) > NEAR_RAD {
+            self.push_turn(&mut t, walk, q, scan, p);
+        }
+        let due_s = t_s + dist(p, end) / walk.plan.speed_m_s;
+        let walk_s = (due_s - t).max(1.0);
+        let c = walk.pace_jitter * self.rng.random_range(-1.0..=1.0);
+        let strip = u32::try_from(k + 1).unwrap_or(u32::MAX);
+        let mut s = Segment::hold(t, scan, p, OrientationState::Scan)
+            .with_duration(walk_s)
+            .handheld(true);
+        s.p1 = end;
+        s.timing = Timing::Paced { c };
+        s.strip = strip;
+        self.queue.push_back(s);
+        t += walk_s;
+        let mut at_end = Segment::hold(t, scan, end, OrientationState::Scan).handheld(true);
+        at_end.strip = strip;
+        self.tail = Tail::Hold(OrientationState::Scan);
+        self.queue.push_back(at_end);
     }
 
     fn push_hold(

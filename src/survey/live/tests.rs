@@ -142,3 +142,110 @@ fn a_strip_walked_again_after_an_undo_takes_the_undone_strip_s_place() {
         [(0.0, 1.0, 1.0, 0), (0.0, 2.0, 2.0, 0), (1.0, 7.0, 3.0, 1)]
     );
 }
+
+/// Samples at 10 Hz from `t0` for `seconds`, the sensor held still in `field`.
+fn held(t0: f64, seconds: f64, field: [f64; 3]) -> Vec<Sample> {
+    (0..(seconds * 10.0).round() as usize)
+        .map(|i| Sample::new(t0 + i as f64 * 0.1, field))
+        .collect()
+}
+
+/// A strip by markers walked 4 s, the source lost 6 s (the operator keeping still, as the
+/// screen says), then 6 s more to the end: every bin after the outage lies where the walk put
+/// it (the walked time, not the clock, along the strip), and no hole is made up at the outage.
+#[test]
+fn a_span_held_still_does_not_advance_the_strip() {
+    use crate::survey::segment::SegmentMethod;
+    let mut t = StripTracker::new(
+        MapOptions {
+            segment: SegmentMethod::Markers,
+            ..tracker().options.clone()
+        },
+        Correction::IDENTITY,
+    );
+    let field = [20_000.0, 1000.0, 40_000.0];
+    let mark = |t: f64, index: usize, label: &str| Marker {
+        t,
+        index,
+        label: label.into(),
+    };
+    t.push_marker(&mark(0.0, 0, "strip_start"));
+    t.push(&held(0.0, 4.0, field));
+    assert!(t.hold_still(3.9, 10.0));
+    t.push(&held(10.0, 6.0, field));
+    let ev = t.push_marker(&mark(15.9, t.samples_seen(), "strip_end"));
+    assert!(
+        matches!(ev.last(), Some(StripEvent::Finished { .. })),
+        "{ev:?}"
+    );
+    assert!((t.still_s(0) - 6.1).abs() < 1e-9, "{}", t.still_s(0));
+    let pts = t.kept_points();
+    let outage = [crate::survey::position::StillSpan::between(3.9, 10.0).unwrap()];
+    for p in &pts {
+        // A bin across the outage has its mean time inside it: walked up to its start.
+        let walked_s = crate::survey::position::walked_clock(p.t, &outage);
+        let want_y = walked_s * 10.0 / 9.8;
+        assert!(
+            (p.y_m - want_y).abs() < 0.15,
+            "t {} at y {} (want {want_y})",
+            p.t,
+            p.y_m
+        );
+    }
+    let mut ys: Vec<f64> = pts.iter().map(|p| p.y_m).collect();
+    ys.sort_by(f64::total_cmp);
+    let widest = ys.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+    assert!(widest < 0.3, "a hole of {widest} m at the outage");
+    assert!(!t.hold_still(20.0, 20.2), "a late batch is no outage");
+}
+
+/// The heading rule confirms a strip a second after its scan ended; an undo in that second
+/// takes the strip just walked, not the one before it (which the strip just walked then
+/// replaced on the map).
+#[test]
+fn an_undo_while_a_strip_is_being_confirmed_takes_that_strip() {
+    let mut t = tracker();
+    let (scan, idle) = ([20_000.0, -1000.0, 40_000.0], [-20_000.0, 1000.0, 40_000.0]);
+    t.set_scan_reference(scan);
+    let mut at = 0.0;
+    let mut feed = |t: &mut StripTracker, seconds: f64, field: [f64; 3]| {
+        let ev = t.push(&held(at, seconds, field));
+        at += seconds;
+        ev
+    };
+    feed(&mut t, 3.0, idle);
+    for _ in 0..2 {
+        feed(&mut t, 10.0, scan);
+        feed(&mut t, 5.0, idle);
+    }
+    assert_eq!(t.strip_counts(), (2, 0));
+    feed(&mut t, 10.0, scan);
+    feed(&mut t, 0.3, idle);
+    assert!(
+        t.strip_ending(),
+        "strip 3's scan is over, not yet confirmed"
+    );
+    assert_eq!(t.strips().len(), 2);
+    assert!(t.undo_last_strip());
+    assert!(!t.strip_ending());
+    let ev = feed(&mut t, 3.0, idle);
+    assert!(
+        !ev.iter().any(|e| matches!(e, StripEvent::Finished { .. })),
+        "an undone strip ends no strip: {ev:?}"
+    );
+    assert_eq!(t.strip_counts(), (3, 1), "strip 3 finished and undone");
+    assert_eq!(t.strips_kept(), 2);
+    let strips: Vec<usize> = t.kept_points().iter().map(|p| p.strip).collect();
+    assert!(strips.contains(&0) && strips.contains(&1) && !strips.contains(&2));
+    // Walked again, it is strip 3.
+    feed(&mut t, 10.0, scan);
+    let ev = feed(&mut t, 5.0, idle);
+    let finished: Vec<usize> = ev
+        .iter()
+        .filter_map(|e| match e {
+            StripEvent::Finished { index, .. } => Some(t.walk_index(*index)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(finished, [2]);
+}

@@ -72,7 +72,7 @@ pub fn question(app: &App, dialog: Dialog) -> Question {
         }
         Dialog::UndoStrip => {
             // The last strip kept now: strips go on being walked behind the question.
-            let strip = app.walk.progress.strips_done;
+            let strip = app.walk.progress.last_strip();
             Question {
                 title: format!("Undo strip {strip}?"),
                 body: vec![format!(

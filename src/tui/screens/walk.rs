@@ -76,6 +76,9 @@ pub fn prompts(app: &App) -> (String, String) {
     }
 }
 
+/// The pace puts the operator at the strip's end within this, m.
+const AT_END_M: f64 = 0.05;
+
 /// The prompts when strips are marked by hand: Space starts and ends each one.
 fn marker_prompts(app: &App) -> (String, String) {
     let plan = &app.setup.plan;
@@ -84,7 +87,9 @@ fn marker_prompts(app: &App) -> (String, String) {
     let next = p.strips_done + 1;
     let to_go = (app.setup.length_m() - along_m(app).unwrap_or(0.0)).max(0.0);
     match p.orientation {
-        Orientation::Scan if to_go < 0.5 => (
+        // At the end by the pace counted from the Space that started it (within a sample's
+        // step; not half a metre before: a Space then cut the strip short of its end).
+        Orientation::Scan if to_go < AT_END_M => (
             format!("Strip {next}/{total}: at the strip's end, press Space to end the strip"),
             "Then step across to the next strip's start".into(),
         ),
@@ -96,6 +101,14 @@ fn marker_prompts(app: &App) -> (String, String) {
             format!(
                 "Steady pace, {:.1} m/s, about {to_go:.0} m to go",
                 plan.speed_m_s
+            ),
+        ),
+        // The simulated operator walks where Space says, once at the start: asked for then.
+        _ if app.walk.operator_ready == Some(false) => (
+            format!("Strip {next}/{total}: the simulated operator goes to its start"),
+            format!(
+                "Space once they stand there in scan orientation (they walk {})",
+                direction(plan, next)
             ),
         ),
         _ if p.strips_done == 0 => (
@@ -158,7 +171,9 @@ fn along_m(app: &App) -> Option<f64> {
 fn position_m(app: &App) -> Option<f64> {
     let start = app.walk.progress.strip_started_t?;
     let now = app.last_t?;
-    Some(((now - start) * app.setup.plan.speed_m_s).clamp(0.0, app.setup.length_m()))
+    // A span held still (the source lost) is not walked.
+    let walked_s = now - start - app.walk.progress.still_s;
+    Some((walked_s * app.setup.plan.speed_m_s).clamp(0.0, app.setup.length_m()))
 }
 
 /// Seconds behind (+) or ahead (−) of the plan's schedule, counted from the first strip begun
