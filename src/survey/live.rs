@@ -475,7 +475,8 @@ impl StripTracker {
                     let strips: Vec<StripSpan> =
                         c.runs.iter().map(|r| self.trimmed(*r, c.turn)).collect();
                     for s in strips {
-                        ev.extend(self.finish_strip(s));
+                        let finished = self.finish_strip(s);
+                        ev.extend(self.undone_if_asked(finished));
                     }
                 }
             }

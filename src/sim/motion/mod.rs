@@ -465,7 +465,7 @@ impl Motion {
             if q.angle_to(&scan) <= NEAR_RAD {
                 // Off the end of the strip just walked: turned to idle where it ended.
                 self.push_turn(&mut t, walk, q, idle, p);
-                q = idle;
+                q = self.queue.back().map_or(idle, |s| s.end().0);
             }
             let d = (q.angle_to(&idle) / READY_TURN_RATE_RAD_S)
                 .max(distance / walk.plan.speed_m_s)
@@ -494,8 +494,12 @@ impl Motion {
         let scan = walk.scan_orientation();
         let end = walk.strip_ends_m(k).1;
         let mut t = cut;
-        if q.angle_to(&scan) > NEAR_RAD {
-            self.push_turn(&mut t, walk, q, scan, p);
+        if q.angle_to(&scan) > 1e-9 {
+            // Space before the operator stood ready: turned to scan first, ending on it.
+            let d = walk.turn_s.max(q.angle_to(&scan) / READY_TURN_RATE_RAD_S);
+            let s = Segment::turn(t, d, q, scan, p, OrientationState::Turning).handheld(true);
+            self.queue.push_back(s);
+            t += d;
         }
         let due_s = t_s + dist(p, end) / walk.plan.speed_m_s;
         let walk_s = (due_s - t).max(1.0);
