@@ -36,7 +36,9 @@ pub struct GnssPositioning {
     /// RMS misfit of the pace positions laid onto the track, m (None when no strip was by pace
     /// or no fix covered one).
     pub pace_fit_rms_m: Option<f64>,
-    /// The positions, not the field, limit the map: its σ exceeds half a cell.
+    /// The positions, not the field, limit the map: the median of its points' placement σ (the
+    /// fix's for a strip by GNSS; for one by pace the pace fit's RMS misfit, or the fix's σ there
+    /// when larger) exceeds half a cell.
     pub positions_limit: bool,
     /// σ of each target's position from the positions (the fixes nearest it), m.
     pub target_sigma_m: Vec<f64>,
@@ -99,8 +101,9 @@ pub fn reposition_by_gnss_thinned(
                 y_m: y,
                 ..*p
             });
-            // Placed by pace: as good as the pace laid onto the track, not as the fix there.
-            point_sigma_m.push(f.rms_m);
+            // Placed by pace laid onto the track: as good as that fit, and no better than the
+            // fix there (where the track covers it); never a fix's σ alone.
+            point_sigma_m.push(a.map_or(f.rms_m, |a| a.sigma_m.max(f.rms_m)));
         }
     }
     // What was done (a note) and what the user must heed (warnings, also in the map's).
@@ -119,6 +122,14 @@ pub fn reposition_by_gnss_thinned(
     if points.len() < 3 {
         return Err(SurveyError::NoSamples);
     }
+    // How well the map is placed: the median of its points' placement σ (every point, before
+    // any thinning, so the bounded map judges it as the held one).
+    let mut placed: Vec<f64> = point_sigma_m
+        .iter()
+        .copied()
+        .filter(|s| s.is_finite())
+        .collect();
+    let placed_sigma_m = median(&mut placed);
     if let Some(size_m) = sub_cell_m {
         points = super::thin::thin_points(&points, size_m);
         let placer = super::gnss_track::Placer::new(fixes, track);
@@ -127,7 +138,9 @@ pub fn reposition_by_gnss_thinned(
             .iter()
             .map(|p| match strips.get(p.strip).is_some_and(|s| s.by_gnss) {
                 true => placer.at(p.t).map_or(f64::NAN, |a| a.sigma_m),
-                false => pace_rms_m,
+                false => placer
+                    .at(p.t)
+                    .map_or(pace_rms_m, |a| a.sigma_m.max(pace_rms_m)),
             })
             .collect();
     }
@@ -142,21 +155,17 @@ pub fn reposition_by_gnss_thinned(
         .filter_map(|(_, a)| a.map(|a| a.sigma_m))
         .collect();
     let sigma_m = median(&mut by_fix);
-    let positions_limit = sigma_m.is_finite() && sigma_m > 0.5 * o.cell();
+    let positions_limit = placed_sigma_m.is_finite() && placed_sigma_m > 0.5 * o.cell();
     if positions_limit {
         said.push(format!(
-            "the positions limit this map: GNSS σ {sigma_m:.2} m against {:.2} m cells; targets carry that σ",
+            "the positions limit this map: placed within σ {placed_sigma_m:.2} m against {:.2} m cells; targets carry that σ",
             o.cell()
         ));
     }
     let xy: Vec<(f64, f64)> = points.iter().map(|p| (p.x_m, p.y_m)).collect();
     let mut targets = targets;
-    let fallback_m = if sigma_m.is_finite() {
-        sigma_m
-    } else {
-        fit.map_or(f64::NAN, |f| f.rms_m)
-    };
-    let target_sigma_m = targets_carry_sigma(&mut targets.targets, &xy, &point_sigma_m, fallback_m);
+    let target_sigma_m =
+        targets_carry_sigma(&mut targets.targets, &xy, &point_sigma_m, placed_sigma_m);
     // A strip cut short was said as the pace placed it ("positioned by pace from its start"):
     // said again as it is placed now, by GNSS or by pace laid onto the track, and why.
     map.warnings.remove_kind(WarningKind::CutShort);
