@@ -620,16 +620,16 @@ impl StripTracker {
         }
         // A strip's scan over, not yet confirmed: the last strip walked (for an undo).
         self.ending = !walking_now && candidates.runs.iter().any(|run| run.end + settle > n);
-        if walking_now && self.undo_ending {
-            // The scan went on after all: the strip the undo named is under way; dropped.
+        // The scan went on after all: the strip the undo named is under way, and dropped.
+        let dropped = walking_now && self.undo_ending;
+        if dropped {
             self.undo_ending = false;
             self.drop_strip_under_way();
-            return ev;
         }
         if let Some(e) = last_end {
             self.drop_before(e);
         }
-        if walking_now && !was_walking && self.announced <= self.strips.len() {
+        if walking_now && !dropped && !was_walking && self.announced <= self.strips.len() {
             self.announced = self.strips.len() + 1;
             ev.push(StripEvent::Started {
                 index: self.strips.len(),
