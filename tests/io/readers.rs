@@ -63,8 +63,11 @@ fn the_preamble_is_reported_by_the_commands() {
             1.0
         ));
     }
-    std::fs::write(&f, rows).unwrap();
-    let o = run(&argv!["evaluate --strategies", f, f]);
+    std::fs::write(&f, &rows).unwrap();
+    // Two recordings (one file given twice is refused: its samples would count twice).
+    let f2 = p(&d, "log2.csv");
+    std::fs::write(&f2, rows).unwrap();
+    let o = run(&argv!["evaluate --strategies", f, f2]);
     assert!(
         stderr(&o).contains("skipped 2 preamble lines before the header"),
         "{}",

@@ -76,7 +76,8 @@ fn autonomous_positions_are_said_to_limit_the_map() {
         "{:?}",
         g.target_sigma_m
     );
-    assert!((g.sigma_m - 1.5).abs() < 1e-9);
+    // No strip was placed by GNSS: no fixes' σ is the map's (the targets carry theirs).
+    assert!(g.sigma_m.is_nan(), "σ {} of fixes no strip was placed by", g.sigma_m);
     // Placed by pace and laid onto the wandering track: still within a few σ of the truth.
     for d in &w.dipoles {
         let (_, t) = nearest_target(&map.targets.targets, d.x_m, d.y_m).expect("a target");
