@@ -77,7 +77,11 @@ fn autonomous_positions_are_said_to_limit_the_map() {
         g.target_sigma_m
     );
     // No strip was placed by GNSS: no fixes' σ is the map's (the targets carry theirs).
-    assert!(g.sigma_m.is_nan(), "σ {} of fixes no strip was placed by", g.sigma_m);
+    assert!(
+        g.sigma_m.is_nan(),
+        "σ {} of fixes no strip was placed by",
+        g.sigma_m
+    );
     // Placed by pace and laid onto the wandering track: still within a few σ of the truth.
     for d in &w.dipoles {
         let (_, t) = nearest_target(&map.targets.targets, d.x_m, d.y_m).expect("a target");
