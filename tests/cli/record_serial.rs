@@ -41,6 +41,27 @@ fn readings(range: std::ops::Range<usize>) -> Vec<String> {
         .collect()
 }
 
+/// `lines` after an empty one.
+fn after_an_empty_line(lines: Vec<String>) -> Vec<String> {
+    std::iter::once("\n".to_string()).chain(lines).collect()
+}
+
+/// Unplugs the sensor (both ends of its pty closed), waits for `record` to say the loss, then
+/// `away` more, plugs a new one in at `link` and waits for `record` to say it is back.
+fn unplug_and_replug(
+    ends: (TTYPort, TTYPort),
+    link: &std::path::Path,
+    out: &mut Lines<BufReader<ChildStdout>>,
+    away: std::time::Duration,
+) -> (TTYPort, TTYPort) {
+    drop(ends);
+    until(out, "the loss", |l| l.starts_with("source lost"));
+    std::thread::sleep(away);
+    let ends = plug_in(link);
+    until(out, "the return", |l| l.starts_with("source back"));
+    ends
+}
+
 /// Reads stdout until a line satisfies `done`.
 fn until(
     lines: &mut Lines<BufReader<ChildStdout>>,
@@ -299,12 +320,8 @@ fn source_back_is_stamped_when_the_samples_come_back() {
     until(&mut out, "the first part", |l| {
         samples_in(l).is_some_and(|n| n >= 599)
     });
-    drop(master);
-    drop(slave);
-    until(&mut out, "the loss", |l| l.starts_with("source lost"));
-    std::thread::sleep(std::time::Duration::from_secs(2));
-    let (mut master, slave) = plug_in(&link);
-    until(&mut out, "the return", |l| l.starts_with("source back"));
+    let away = std::time::Duration::from_secs(2);
+    let (mut master, slave) = unplug_and_replug((master, slave), &link, &mut out, away);
     pty::send_paced(&mut master, &readings(600..1200), 400.0, 50.0);
     until(&mut out, "the second part", |l| {
         samples_in(l).is_some_and(|n| n >= 1199)
@@ -367,24 +384,22 @@ fn a_sensor_clock_that_restarts_after_a_replug_keeps_one_increasing_time_base() 
     let source = format!("serial:{}?baud=115200", link.display());
     let (mut child, mut out) = spawn_record(source, "generic", &dir, &tmp.path().join("data"));
     until(&mut out, "the start", |l| l.starts_with("recording"));
+    // Each part begins with an empty line: the first line after the port opens may be taken as
+    // the rest of one begun before (when its bytes were waiting), and costs only itself.
     pty::send_paced(
         &mut master,
-        &timed_readings(0..400, 40.0, 200.0),
+        &after_an_empty_line(timed_readings(0..400, 40.0, 200.0)),
         400.0,
         50.0,
     );
     until(&mut out, "the first part", |l| {
         samples_in(l).is_some_and(|n| n >= 400)
     });
-    drop(master);
-    drop(slave);
-    until(&mut out, "the loss", |l| l.starts_with("source lost"));
-    std::thread::sleep(std::time::Duration::from_secs(1));
-    let (mut master, slave) = plug_in(&link);
-    until(&mut out, "the return", |l| l.starts_with("source back"));
+    let away = std::time::Duration::from_secs(1);
+    let (mut master, slave) = unplug_and_replug((master, slave), &link, &mut out, away);
     pty::send_paced(
         &mut master,
-        &timed_readings(400..800, 1.0, 200.0),
+        &after_an_empty_line(timed_readings(400..800, 1.0, 200.0)),
         400.0,
         50.0,
     );

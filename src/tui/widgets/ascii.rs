@@ -39,10 +39,11 @@ pub fn plain(symbol: &str) -> &'static str {
 }
 
 /// Rewrites every non-ASCII cell of `area` in `buf` into its plain stand-in; a degree sign
-/// becomes the word "deg" ("57 deg/s", "turn 12 deg left") where the row has room for it.
+/// becomes the word "deg" ("57 deg/s", "turn 12 deg left"), `±` "+-" and `→` "->" where the
+/// row has room for it.
 pub fn asciify(area: Rect, buf: &mut Buffer) {
     for y in area.top()..area.bottom() {
-        spell_degrees(area, y, buf);
+        spell_words(area, y, buf);
     }
     for y in area.top()..area.bottom() {
         for x in area.left()..area.right() {
@@ -57,18 +58,28 @@ pub fn asciify(area: Rect, buf: &mut Buffer) {
     }
 }
 
-/// Each `°` of row `y` becomes " deg" (or "deg" after a space): the rest of the text is moved
-/// right into the blank run that follows it (two spaces or more, or the row's end), so a
-/// column layout beyond that run stays where it was. Without such room, "d" stays.
-fn spell_degrees(area: Rect, y: u16, buf: &mut Buffer) {
+/// Symbols whose one-cell stand-in would read as other mathematics, spelled out where the row
+/// has room: (symbol, word, word after a space). `±` alone as `+` read "scale +73 nT" as a
+/// positive bound; `→` as `>` read "samples 205546 > 492055" as a comparison.
+const SPELLED: [(&str, &str, &str); 3] =
+    [("°", " deg", "deg"), ("±", "+-", "+-"), ("→", "->", "->")];
+
+/// Each spelled symbol ([`SPELLED`]) of row `y` becomes its word (`°` " deg", or "deg" after a
+/// space): the rest of the text is moved right into the blank run that follows it (two spaces
+/// or more, or the row's end), so a column layout beyond that run stays where it was. Without
+/// such room, the one-cell stand-in stays.
+fn spell_words(area: Rect, y: u16, buf: &mut Buffer) {
     let mut x = area.left();
     while x < area.right() {
-        if buf[(x, y)].symbol() != "°" {
+        let Some(&(_, word, after_space_word)) = SPELLED
+            .iter()
+            .find(|(sym, _, _)| buf[(x, y)].symbol() == *sym)
+        else {
             x += 1;
             continue;
-        }
+        };
         let after_space = x > area.left() && buf[(x - 1, y)].symbol() == " ";
-        let word = if after_space { "deg" } else { " deg" };
+        let word = if after_space { after_space_word } else { word };
         let extra = word.len() as u16 - 1;
         let Some(room) = blank_run_after(area, y, x, extra, buf) else {
             x += 1;
@@ -132,5 +143,18 @@ mod tests {
         assert_eq!(row(&buf, 0), "Turn rate 57 deg/s  (limit 180)   ");
         assert_eq!(row(&buf, 1), "turn 12 deg left  |               ");
         assert_eq!(row(&buf, 2), "12d|no room at all for it, none...");
+    }
+
+    /// Seen (a new user, `--ascii`): the map's scale read "scale +73 nT" and the resume offer
+    /// "samples 205546 > 492055 (samples.csv)".
+    #[test]
+    fn a_plus_minus_and_an_arrow_are_spelled_where_there_is_room() {
+        let mut buf = Buffer::empty(Rect::new(0, 0, 30, 2));
+        let st = ratatui::style::Style::new();
+        buf.set_string(0, 0, "scale ±73 nT", st);
+        buf.set_string(0, 1, "samples 205546 → 492055", st);
+        asciify(buf.area, &mut buf);
+        assert_eq!(row(&buf, 0), "scale +-73 nT                 ");
+        assert_eq!(row(&buf, 1), "samples 205546 -> 492055      ");
     }
 }
